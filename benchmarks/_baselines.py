@@ -1,0 +1,461 @@
+"""Independent reference integrators for the Varney & Green (2015) rub model.
+
+The benchmark scripts compare rotorjax against the integrators in this module.
+They are written straight from the paper's equations (Eqs. (10)-(13) of
+Varney & Green, "Rotor-stator contact", 2015) and import neither rotorjax nor
+JAX, so a mistake in rotorjax's model or solver cannot be copied into them.
+
+Model, in the non-dimensional time tau = n t (Eqs. (12)-(13)), with the state
+x = [ux, ux', uy, uy'] and ' = d/dtau::
+
+    ux'' = -(c/(m n)) ux' - (kxx/(m n^2)) ux - (kxy/(m n^2)) uy
+           - (kc/(m n^2)) P (ux - mu uy) + e cos(tau)
+    uy'' = -(c/(m n)) uy' - (kyy/(m n^2)) uy - (kxy/(m n^2)) ux
+           - (kc/(m n^2)) P (uy + mu ux) + e sin(tau) - g/n^2
+
+where r = sqrt(ux^2 + uy^2) and P = (r - delta)/r if r > delta else 0.
+
+Parameters are a float64 array ``p = [m, kxx, kyy, kxy, c, e, delta, mu, kc,
+g, n]`` (n: shaft speed in rad/s); a batch is a (B, 11) array of such rows.
+
+Integrators:
+
+* :func:`scipy_poincare` -- scipy's ``solve_ivp`` (RK45 or DOP853), one call
+  per revolution so that every Poincare time tau = 2 pi k is an integration
+  endpoint, not an interpolated point.
+* :func:`numba_dopri5_poincare` / :func:`numba_dopri5_sweep` -- a hand-written
+  Dormand-Prince 5(4) integrator (the tableau, FSAL, error norm, PI step-size
+  control and initial-step heuristic of Hairer's DOPRI5), compiled with numba
+  and run on one core, one parameter set after another: the "compiled loop"
+  baseline.
+
+Both return the states at tau = 2 pi k for k = periods - keep, ..., periods - 1
+(``keep`` rows, oldest first) after integrating from tau = 0 to
+tau = 2 pi periods.
+
+``python benchmarks/_baselines.py`` runs a self-check on the period-2 case of
+the paper's Fig. 4.
+"""
+
+import math
+import time
+
+import numba
+import numpy as np
+from scipy.integrate import solve_ivp
+
+TWO_PI = 2.0 * math.pi
+N_PARAMS = 11
+
+
+# ----------------------------------------------------------------------------
+# Model
+# ----------------------------------------------------------------------------
+
+
+def rhs(tau, x, p):
+    """Right-hand side of Eqs. (12)-(13) as a first-order system, for scipy.
+
+    Parameters
+    ----------
+    tau : float
+        Non-dimensional time n t.
+    x : array_like, shape (4,)
+        State [ux, ux', uy, uy'].
+    p : array_like, shape (11,)
+        [m, kxx, kyy, kxy, c, e, delta, mu, kc, g, n].
+
+    Returns
+    -------
+    numpy.ndarray, shape (4,)
+        d x / d tau.
+    """
+    m, kxx, kyy, kxy, c, e, delta, mu, kc, g, n = p
+    ux, vx, uy, vy = x
+    mn2 = m * n * n
+    r = math.sqrt(ux * ux + uy * uy)
+    contact = (r - delta) / r if r > delta else 0.0
+    fc = kc / mn2 * contact
+    ax = (-(c / (m * n)) * vx - (kxx / mn2) * ux - (kxy / mn2) * uy
+          - fc * (ux - mu * uy) + e * math.cos(tau))
+    ay = (-(c / (m * n)) * vy - (kyy / mn2) * uy - (kxy / mn2) * ux
+          - fc * (uy + mu * ux) + e * math.sin(tau) - g / (n * n))
+    return np.array([vx, ax, vy, ay])
+
+
+# ----------------------------------------------------------------------------
+# scipy reference
+# ----------------------------------------------------------------------------
+
+
+def scipy_poincare(p, x0, periods, keep, rtol=1e-9, atol=1e-13, method="RK45"):
+    """Poincare points from scipy's ``solve_ivp``, integrated revolution by revolution.
+
+    Each revolution [2 pi k, 2 pi (k+1)] is one ``solve_ivp`` call starting
+    from the previous call's final state, so the Poincare points are exact
+    integration endpoints. The initial step of each call is the larger of the
+    previous call's last two steps (the last one is usually shortened to land
+    on the revolution boundary); the first call uses scipy's own heuristic.
+
+    Parameters
+    ----------
+    p : array_like, shape (11,)
+        Parameter row, see the module docstring.
+    x0 : array_like, shape (4,)
+        State at tau = 0.
+    periods : int
+        Number of revolutions to integrate.
+    keep : int
+        Number of Poincare points to return (1 <= keep <= periods).
+    rtol, atol : float
+        Tolerances passed to ``solve_ivp``.
+    method : str
+        ``solve_ivp`` method, e.g. ``"RK45"`` or ``"DOP853"``.
+
+    Returns
+    -------
+    poincare : numpy.ndarray, shape (keep, 4)
+        States at tau = 2 pi k, k = periods - keep, ..., periods - 1.
+    nfev : int
+        Total number of right-hand-side evaluations.
+    """
+    if not 1 <= keep <= periods:
+        raise ValueError("need 1 <= keep <= periods")
+    p = tuple(float(v) for v in p)
+    x = np.asarray(x0, dtype=np.float64).copy()
+    poincare = np.empty((keep, 4))
+    nfev = 0
+    first_step = None
+    for k in range(periods):
+        if k >= periods - keep:
+            poincare[k - (periods - keep)] = x
+        sol = solve_ivp(rhs, (TWO_PI * k, TWO_PI * (k + 1)), x, method=method,
+                        rtol=rtol, atol=atol, args=(p,), first_step=first_step)
+        if not sol.success:
+            raise RuntimeError(f"solve_ivp failed in revolution {k}: {sol.message}")
+        nfev += sol.nfev
+        x = sol.y[:, -1]
+        first_step = float(np.max(np.diff(sol.t[-3:])))
+    return poincare, nfev
+
+
+# ----------------------------------------------------------------------------
+# numba Dormand-Prince 5(4)
+# ----------------------------------------------------------------------------
+
+# Dormand & Prince (1980) tableau, as in Hairer's DOPRI5 and MATLAB's ode45.
+C2, C3, C4, C5 = 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0
+A21 = 1.0 / 5.0
+A31, A32 = 3.0 / 40.0, 9.0 / 40.0
+A41, A42, A43 = 44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0
+A51, A52, A53, A54 = (19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0,
+                      -212.0 / 729.0)
+A61, A62, A63, A64, A65 = (9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0,
+                           49.0 / 176.0, -5103.0 / 18656.0)
+# 5th-order weights (also row 7 of the tableau: FSAL).
+B1, B3, B4, B5, B6 = (35.0 / 384.0, 500.0 / 1113.0, 125.0 / 192.0,
+                      -2187.0 / 6784.0, 11.0 / 84.0)
+# Error weights: 5th-order minus embedded 4th-order weights.
+E1, E3, E4, E5, E6, E7 = (71.0 / 57600.0, -71.0 / 16695.0, 71.0 / 1920.0,
+                          -17253.0 / 339200.0, 22.0 / 525.0, -1.0 / 40.0)
+
+# Hairer's DOPRI5 step-size controller constants.
+SAFETY = 0.9
+FAC_MIN = 0.2    # smallest allowed h_new / h
+FAC_MAX = 10.0   # largest allowed h_new / h
+BETA = 0.04      # PI (Lund stabilisation) exponent
+EXPO1 = 0.2 - 0.75 * BETA
+MAX_STEPS = 100_000_000
+
+
+@numba.njit(cache=False, fastmath=False)
+def _coefficients(p):
+    """Per-parameter-set constants of the tau-form equations."""
+    m, kxx, kyy, kxy, c, e, delta, mu, kc, g, n = (
+        p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10])
+    mn2 = m * n * n
+    return (c / (m * n), kxx / mn2, kyy / mn2, kxy / mn2, kc / mn2,
+            e, delta, mu, g / (n * n))
+
+
+@numba.njit(cache=False, fastmath=False)
+def _f(tau, x, cf, out):
+    """Eqs. (12)-(13) with the contact law inline; writes d x / d tau to ``out``."""
+    damp, wxx, wyy, wxy, wc, e, delta, mu, grav = cf
+    ux, vx, uy, vy = x[0], x[1], x[2], x[3]
+    r = math.sqrt(ux * ux + uy * uy)
+    fc = wc * (r - delta) / r if r > delta else 0.0
+    out[0] = vx
+    out[1] = (-damp * vx - wxx * ux - wxy * uy - fc * (ux - mu * uy)
+              + e * math.cos(tau))
+    out[2] = vy
+    out[3] = (-damp * vy - wyy * uy - wxy * ux - fc * (uy + mu * ux)
+              + e * math.sin(tau) - grav)
+
+
+@numba.njit(cache=False, fastmath=False)
+def _initial_step(tau, y, f0, cf, rtol, atol, hmax, y1, f1):
+    """Hairer's DOPRI5 starting-step heuristic (HINIT, order 5)."""
+    dnf = 0.0
+    dny = 0.0
+    for i in range(4):
+        sk = atol + rtol * abs(y[i])
+        dnf += (f0[i] / sk) ** 2
+        dny += (y[i] / sk) ** 2
+    if dnf <= 1e-10 or dny <= 1e-10:
+        h = 1e-6
+    else:
+        h = 0.01 * math.sqrt(dny / dnf)
+    h = min(h, hmax)
+    for i in range(4):
+        y1[i] = y[i] + h * f0[i]
+    _f(tau + h, y1, cf, f1)
+    der2 = 0.0
+    for i in range(4):
+        sk = atol + rtol * abs(y[i])
+        der2 += ((f1[i] - f0[i]) / sk) ** 2
+    der2 = math.sqrt(der2) / h
+    der12 = max(der2, math.sqrt(dnf))
+    if der12 <= 1e-15:
+        h1 = max(1e-6, h * 1e-3)
+    else:
+        h1 = (0.01 / der12) ** 0.2
+    return min(100.0 * h, h1, hmax)
+
+
+@numba.njit(cache=False, fastmath=False)
+def _dopri5_core(p, x0, periods, keep, rtol, atol, out):
+    """Integrate one parameter set; fill ``out`` (keep, 4); return step counts.
+
+    Steps are clipped so that every tau = 2 pi k is a step endpoint (as Hairer
+    clips the final step: when tau + 1.01 h would reach the boundary); the
+    controller then proceeds from the clipped step as from any other.
+    """
+    cf = _coefficients(p)
+    y = x0.copy()
+    ytmp = np.empty(4)
+    ynew = np.empty(4)
+    k1 = np.empty(4)
+    k2 = np.empty(4)
+    k3 = np.empty(4)
+    k4 = np.empty(4)
+    k5 = np.empty(4)
+    k6 = np.empty(4)
+    k7 = np.empty(4)
+
+    first_kept = periods - keep
+    if first_kept == 0:
+        out[0, :] = y
+    tau = 0.0
+    _f(tau, y, cf, k1)
+    h = _initial_step(tau, y, k1, cf, rtol, atol, TWO_PI, ytmp, k2)
+    facold = 1e-4
+    rejected_last = False
+    n_acc = 0
+    n_rej = 0
+    rev = 1                      # index of the next boundary tau = 2 pi rev
+    t_next = TWO_PI * rev
+    while rev <= periods:
+        if n_acc + n_rej >= MAX_STEPS:
+            raise RuntimeError("dopri5: too many steps")
+        clipped = tau + 1.01 * h >= t_next
+        if clipped:
+            h = t_next - tau
+
+        for i in range(4):
+            ytmp[i] = y[i] + h * A21 * k1[i]
+        _f(tau + C2 * h, ytmp, cf, k2)
+        for i in range(4):
+            ytmp[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i])
+        _f(tau + C3 * h, ytmp, cf, k3)
+        for i in range(4):
+            ytmp[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
+        _f(tau + C4 * h, ytmp, cf, k4)
+        for i in range(4):
+            ytmp[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i]
+                                  + A54 * k4[i])
+        _f(tau + C5 * h, ytmp, cf, k5)
+        for i in range(4):
+            ytmp[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i]
+                                  + A64 * k4[i] + A65 * k5[i])
+        _f(tau + h, ytmp, cf, k6)
+        for i in range(4):
+            ynew[i] = y[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i]
+                                  + B5 * k5[i] + B6 * k6[i])
+        t_end = t_next if clipped else tau + h
+        _f(t_end, ynew, cf, k7)
+
+        err = 0.0
+        for i in range(4):
+            ei = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i]
+                      + E6 * k6[i] + E7 * k7[i])
+            sk = atol + rtol * max(abs(y[i]), abs(ynew[i]))
+            err += (ei / sk) ** 2
+        err = math.sqrt(err / 4.0)
+
+        fac11 = err ** EXPO1
+        if err <= 1.0:
+            # Accepted: PI controller (Hairer's DOPRI5).
+            fac = fac11 / facold ** BETA
+            fac = max(1.0 / FAC_MAX, min(1.0 / FAC_MIN, fac / SAFETY))
+            h_new = h / fac
+            if rejected_last:
+                h_new = min(h_new, h)
+            facold = max(err, 1e-4)
+            n_acc += 1
+            rejected_last = False
+            tau = t_end
+            for i in range(4):
+                y[i] = ynew[i]
+                k1[i] = k7[i]
+            if clipped:
+                if first_kept <= rev < periods:
+                    out[rev - first_kept, :] = y
+                rev += 1
+                t_next = TWO_PI * rev
+        else:
+            h_new = h / min(1.0 / FAC_MIN, fac11 / SAFETY)
+            n_rej += 1
+            rejected_last = True
+        h = min(h_new, TWO_PI)
+    return n_acc, n_rej
+
+
+@numba.njit(cache=False, fastmath=False)
+def _dopri5_sweep_loop(P, X0, periods, keep, rtol, atol, out, n_acc, n_rej):
+    """Sequential loop over parameter rows (one thread)."""
+    for b in range(P.shape[0]):
+        n_acc[b], n_rej[b] = _dopri5_core(P[b], X0[b], periods, keep, rtol,
+                                          atol, out[b])
+
+
+def numba_dopri5_poincare(p, x0, periods, keep, rtol=1e-9, atol=1e-13):
+    """Poincare points from the numba Dormand-Prince 5(4) integrator.
+
+    Hand-written from the Dormand-Prince (1980) tableau with FSAL; error norm
+    RMS_i err_i / (atol + rtol max(|y_i|, |ynew_i|)); Hairer's PI step-size
+    control (beta = 0.04, safety 0.9, h_new / h in [0.2, 10]) and Hairer's
+    starting-step heuristic. Steps are clipped to end exactly on every
+    tau = 2 pi k. The first call compiles (a few seconds); time later calls.
+
+    Parameters
+    ----------
+    p : array_like, shape (11,)
+        Parameter row, see the module docstring.
+    x0 : array_like, shape (4,)
+        State at tau = 0.
+    periods : int
+        Number of revolutions to integrate.
+    keep : int
+        Number of Poincare points to return (1 <= keep <= periods).
+    rtol, atol : float
+        Tolerances.
+
+    Returns
+    -------
+    poincare : numpy.ndarray, shape (keep, 4)
+        States at tau = 2 pi k, k = periods - keep, ..., periods - 1.
+    n_accepted : int
+        Accepted steps (revolution-boundary steps included).
+    n_rejected : int
+        Rejected steps.
+    """
+    poincare, n_acc, n_rej = numba_dopri5_sweep(
+        np.asarray(p, dtype=np.float64)[None, :],
+        np.asarray(x0, dtype=np.float64)[None, :], periods, keep, rtol, atol)
+    return poincare[0], int(n_acc[0]), int(n_rej[0])
+
+
+def numba_dopri5_sweep(P, X0, periods, keep, rtol=1e-9, atol=1e-13):
+    """Run :func:`numba_dopri5_poincare` over the rows of ``P``, one after another.
+
+    A plain compiled loop on a single thread (no ``parallel=True``).
+
+    Parameters
+    ----------
+    P : array_like, shape (B, 11)
+        Parameter rows.
+    X0 : array_like, shape (B, 4) or (4,)
+        Initial states (a single state is used for every row).
+    periods, keep, rtol, atol
+        As in :func:`numba_dopri5_poincare`.
+
+    Returns
+    -------
+    poincare : numpy.ndarray, shape (B, keep, 4)
+    n_accepted : numpy.ndarray of int64, shape (B,)
+    n_rejected : numpy.ndarray of int64, shape (B,)
+    """
+    P = np.ascontiguousarray(P, dtype=np.float64)
+    if P.ndim != 2 or P.shape[1] != N_PARAMS:
+        raise ValueError(f"P must have shape (B, {N_PARAMS})")
+    X0 = np.ascontiguousarray(
+        np.broadcast_to(np.asarray(X0, dtype=np.float64), (P.shape[0], 4)))
+    if not 1 <= keep <= periods:
+        raise ValueError("need 1 <= keep <= periods")
+    out = np.empty((P.shape[0], keep, 4))
+    n_acc = np.zeros(P.shape[0], dtype=np.int64)
+    n_rej = np.zeros(P.shape[0], dtype=np.int64)
+    _dopri5_sweep_loop(P, X0, int(periods), int(keep), float(rtol), float(atol),
+                       out, n_acc, n_rej)
+    return out, n_acc, n_rej
+
+
+# ----------------------------------------------------------------------------
+# Self-check
+# ----------------------------------------------------------------------------
+
+
+def _self_check():
+    """Period-2 case of the paper's Fig. 4 (symmetric parameter set 1)."""
+    m, k = 15.0, 2e6
+    # Table A1 lists kc/k = 20; kc = 400 k (omega_c / omega_n = 20) is used here.
+    p = np.array([m, k, k, 0.0, 4820.0, 5e-5, 9e-5, 0.25, 400.0 * k, 9.81,
+                  1.54 * math.sqrt(k / m)])
+    delta = p[6]
+    x0 = np.array([0.0, 0.0, -m * p[9] / k, 0.0])
+    periods, keep = 300, 8
+    np.set_printoptions(precision=6, suppress=True, linewidth=110)
+
+    numba_dopri5_poincare(p, x0, 2, 1)  # compile
+    t0 = time.perf_counter()
+    pn, n_acc, n_rej = numba_dopri5_poincare(p, x0, periods, keep)
+    t_nb = time.perf_counter() - t0
+    print(f"numba DOPRI5, {periods} rev: {t_nb * 1e3:.1f} ms, "
+          f"{n_acc / periods:.1f} accepted + {n_rej / periods:.2f} rejected "
+          f"steps/rev")
+    print("  Poincare [ux, ux', uy, uy'] / delta:")
+    print(pn / delta)
+
+    ref = {}
+    for method in ("RK45", "DOP853"):
+        t0 = time.perf_counter()
+        ps, nfev = scipy_poincare(p, x0, periods, keep, method=method)
+        t_sp = time.perf_counter() - t0
+        ref[method] = ps
+        print(f"scipy {method}, {periods} rev: {t_sp:.2f} s, "
+              f"{nfev / periods:.1f} rhs evals/rev")
+        print(ps / delta)
+        print(f"  max |numba - scipy {method}| / delta = "
+              f"{np.max(np.abs(pn - ps)) / delta:.2e}")
+    print(f"max |RK45 - DOP853| / delta = "
+          f"{np.max(np.abs(ref['RK45'] - ref['DOP853'])) / delta:.2e}")
+
+    # Period 2: points two revolutions apart agree, neighbours do not.
+    pos = pn[:, [0, 2]] / delta
+    same = np.max(np.abs(pos[2:] - pos[:-2]))
+    apart = np.min(np.linalg.norm(pos[1:] - pos[:-1], axis=1))
+    period2 = same < 1e-6 and apart > 1e-3
+    print(f"period-2 check: max |x_k+2 - x_k|/delta = {same:.1e}, "
+          f"min |x_k+1 - x_k|/delta = {apart:.3f} -> "
+          f"{'period 2' if period2 else 'NOT period 2'}")
+
+    t0 = time.perf_counter()
+    _, n_acc, n_rej = numba_dopri5_poincare(p, x0, 1500, 1)
+    t_long = time.perf_counter() - t0
+    print(f"numba DOPRI5, 1500 rev: {t_long:.3f} s "
+          f"({n_acc} accepted, {n_rej} rejected steps)")
+
+
+if __name__ == "__main__":
+    _self_check()

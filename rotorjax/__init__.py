@@ -1,0 +1,27 @@
+"""rotorjax: a differentiable JAX simulator of rotor-stator rub.
+
+The model is the asymmetrically supported 2-DOF rotor with stator contact of Varney &
+Green, J. Sound Vib. 2015 (Eqs. 10-13). Importing rotorjax enables JAX's float64 mode
+(``jax_enable_x64``): the paper's tolerances (rtol 1e-9, atol 1e-13 m) are meaningless in
+float32. Importing it therefore changes the default dtype of JAX for the whole process.
+"""
+
+import jax
+
+jax.config.update("jax_enable_x64", True)
+if not jax.config.read("jax_enable_x64"):  # pragma: no cover - defensive
+    raise ImportError("rotorjax needs JAX float64 (jax_enable_x64) and could not enable it")
+
+from . import presets as presets
+from ._contact import AbstractContact as AbstractContact
+from ._contact import HardContact as HardContact
+from ._contact import SmoothContact as SmoothContact
+from ._params import RotorParams as RotorParams
+from ._solve import Response as Response
+from ._solve import equilibrium_state as equilibrium_state
+from ._solve import simulate as simulate
+from ._solve import static_state as static_state
+from ._vector_field import DimensionalVectorField as DimensionalVectorField
+from ._vector_field import VectorField as VectorField
+
+__version__ = "0.1.0"

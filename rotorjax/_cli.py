@@ -1,0 +1,67 @@
+"""The `rotorjax` command line: `rotorjax demo`, and one subcommand per task."""
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+
+def _demo(args) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import numpy as np
+
+    from . import presets, simulate
+    from .plot import response_figure
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    params = presets.symmetric(1, c=4820.0)
+    print(
+        "rotorjax demo: Varney & Green (2015) Fig. 4, symmetric parameter set 1, "
+        f"c = 4820.0 N s/m (zeta = {float(params.zeta):.3f}), n = 1.54 omega_n; "
+        f"{args.periods} revolutions, keeping the last {args.keep}."
+    )
+    start = time.perf_counter()
+    response = simulate(params, 1.54, periods=args.periods, keep=args.keep)
+    response.check()
+    elapsed = time.perf_counter() - start
+    data = out / "fig04_period2.npz"
+    np.savez(
+        data,
+        tau=np.asarray(response.tau),
+        t=np.asarray(response.t),
+        waveform=np.asarray(response.waveform),
+        poincare=np.asarray(response.poincare),
+        speed=float(response.speed),
+        delta=float(params.delta),
+        columns=np.array(["ux", "ux_prime", "uy", "uy_prime"]),
+    )
+    figure = out / "fig04_period2.png"
+    response_figure(response).savefig(figure, dpi=120)
+    print(f"  integrated in {elapsed:.2f} s (compilation included), {int(response.num_steps)} steps")
+    print("  Poincaré points (ux/delta, uy/delta), last 4 revolutions:")
+    for point in np.asarray(response.poincare[-4:]):
+        print(f"    {point[0] / float(params.delta):+.6f}  {point[2] / float(params.delta):+.6f}")
+    print(f"  wrote {data}")
+    print(f"  wrote {figure}")
+    return 0
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="rotorjax", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    demo = sub.add_parser("demo", help="simulate the paper's Fig. 4 case and write data + PNG")
+    demo.add_argument("--out", default="rotorjax-out", help="output folder (default: %(default)s)")
+    demo.add_argument("--periods", type=int, default=500, help="revolutions (default: %(default)s)")
+    demo.add_argument("--keep", type=int, default=40, help="kept revolutions (default: %(default)s)")
+    demo.set_defaults(run=_demo)
+
+    args = parser.parse_args(argv)
+    return args.run(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

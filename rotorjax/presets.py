@@ -1,0 +1,120 @@
+r"""Named parameter sets of Varney & Green (2015), Appendix A.
+
+`symmetric(i)` is Table A1's "symmetric rotor parameter set i" ($k_{xx} = k_{yy} = k$,
+$k_{xy} = 0$) and `asymmetric(i)` is Table A2's "asymmetric rotor parameter set i". Values
+the paper gives only in the text are required keywords. Any field can be overridden by
+keyword, e.g. `symmetric(1, c=4820.0, g=0.0)`; `zeta=` sets $c = 2 m\bar\omega_n\zeta$.
+
+**The kc row of Table A1.** The row is printed "kc/k" with values 20 (PS1-PS5) and 32.34
+(PS6). Read literally (kc = 20 k) the paper's Figs. 3-6 and 10 do not reproduce: at
+$n = 1.54\,\omega_n$ with kc = 20 k, the c = 4820 case is not the period-2 orbit of Fig. 4.
+Read as $\sqrt{k_c/k} = \omega_c/\omega_n$ (so kc = 400 k), the whole c-sequence
+P1, P2, P3, P12, chaos of Figs. 3-6 and 10 reproduces, and this is how Fig. 9's caption
+states PS6's value ("$\sqrt{k_c/k} = 32.34$"). We use kc = (row value)$^2$ k; the tests
+(`tests/test_paper_cases.py`) check both readings. Table A2 gives kc directly
+(100 kxx, 100 kyy, 2e8 N/m) and reproduces Fig. 16 as printed.
+
+All values SI: m (kg), stiffness (N/m), c (N s/m), e and delta (m).
+"""
+
+from ._params import RotorParams
+
+# Table A1: (m, k, c or None when given in the text, e, delta, mu, sqrt(kc/k)).
+_TABLE_A1 = {
+    1: (15.0, 2.0e6, None, 5.0e-5, 9.0e-5, 0.25, 20.0),
+    2: (15.0, 2.0e6, None, 8.0e-5, 1.5e-4, 0.15, 20.0),
+    3: (5.0, 1.0e6, 1341.6, 4.0e-5, 9.0e-5, 0.2, 20.0),
+    4: (15.0, 2.0e6, 3834.1, 5.0e-5, 9.0e-5, 0.25, 20.0),
+    5: (15.0, 2.0e6, 3834.1, 4.0e-5, 9.0e-5, 0.25, 20.0),
+    6: (5.0, 2.0e6, 2529.8, 8.0e-5, 1.5e-4, 0.2, 32.34),
+}
+
+# Table A2: (m, kxx, kyy, kxy or None when given in the text, c, e, delta, mu, kc).
+_TABLE_A2 = {
+    1: (5.0, 0.5e6, 1.0e6, None, 1908.6, 5.0e-5, 9.0e-5, 0.2, 100 * 0.5e6),
+    2: (5.0, 1.0e5, 1.0e6, 0.0, 1177.3, 5.0e-5, 9.0e-5, 0.2, 100 * 1.0e6),
+    3: (1.0, 1.0e5, 3.0e5, 0.0, 302.4, 6.0e-5, 1.2e-4, 0.2, 2.0e8),
+    4: (1.0, 3.0e5, 1.0e5, 0.0, 302.4, 6.0e-5, 1.2e-4, 0.2, 2.0e8),
+}
+
+# Where the text gives the value a table leaves out.
+_TEXT_C = {
+    1: "Figs. 3-6 and 10 use c = 3943.6, 4820.0, 4381.8, 4321.5, 4309.5 N s/m",
+    2: "Fig. 15 uses c = 4685.2 N s/m",
+}
+
+
+def _build(values: dict, overrides: dict, what: str) -> RotorParams:
+    unknown = set(overrides) - set(RotorParams.__dataclass_fields__) - {"zeta"}
+    if unknown:
+        raise TypeError(f"{what}: unknown parameter(s) {sorted(unknown)}")
+    zeta = overrides.pop("zeta", None)
+    values.update(overrides)
+    if zeta is not None:
+        if "c" in overrides:
+            raise TypeError(f"{what}: give c or zeta, not both")
+        values["c"] = 1.0  # placeholder; replaced below from omega_bar
+        p = RotorParams(**values)
+        values["c"] = float(2.0 * p.m * p.omega_bar * zeta)
+    return RotorParams(**values)
+
+
+def symmetric(i: int, *, literal_kc: bool = False, **overrides) -> RotorParams:
+    r"""Symmetric rotor parameter set `i` (1..6) of Table A1.
+
+    **Arguments:**
+
+    - `i`: the set number, 1 to 6.
+    - `literal_kc`: read Table A1's kc row literally (kc = 20 k) instead of as
+      $\sqrt{k_c/k}$ (kc = 400 k, the default; see the module docstring). For checking the
+      paper only.
+    - `**overrides`: any `RotorParams` field, or `zeta`. Sets 1 and 2 require `c` (or
+      `zeta`): the paper gives their damping in the text only.
+
+    **Returns:** the `RotorParams`.
+    """
+    if i not in _TABLE_A1:
+        raise ValueError(f"presets.symmetric: i must be 1..6 (Table A1), got {i}")
+    m, k, c, e, delta, mu, kc_row = _TABLE_A1[i]
+    if c is None and "c" not in overrides and "zeta" not in overrides:
+        raise TypeError(
+            f"presets.symmetric({i}) needs c= (N s/m) or zeta=: Table A1 leaves it to the "
+            f"text ({_TEXT_C[i]})"
+        )
+    kc = kc_row * k if literal_kc else kc_row**2 * k
+    values = dict(m=m, kxx=k, kyy=k, kxy=0.0, c=c, e=e, delta=delta, mu=mu, kc=kc)
+    return _build(values, dict(overrides), f"presets.symmetric({i})")
+
+
+def asymmetric(i: int, **overrides) -> RotorParams:
+    r"""Asymmetric rotor parameter set `i` (1..4) of Table A2.
+
+    **Arguments:**
+
+    - `i`: the set number, 1 to 4.
+    - `**overrides`: any `RotorParams` field, or `zeta`. Set 1 requires `kxy` (N/m): the
+      paper varies it in the text (Fig. 16: 0, kyy/4, kyy/2, 4 kyy/5, kyy, 2 kyy).
+
+    Note that set 1's kc = 100 kxx and set 2's kc = 100 kyy are fixed numbers
+    (5e7 and 1e8 N/m); overriding kxx or kyy does not change kc.
+
+    **Returns:** the `RotorParams`.
+    """
+    if i not in _TABLE_A2:
+        raise ValueError(f"presets.asymmetric: i must be 1..4 (Table A2), got {i}")
+    m, kxx, kyy, kxy, c, e, delta, mu, kc = _TABLE_A2[i]
+    if kxy is None and "kxy" not in overrides:
+        raise TypeError(
+            "presets.asymmetric(1) needs kxy= (N/m): Table A2 leaves it to the text "
+            "(Fig. 16 uses kxy/kyy = 0, 1/4, 1/2, 4/5, 1, 2 with kyy = 1e6 N/m)"
+        )
+    values = dict(m=m, kxx=kxx, kyy=kyy, kxy=kxy, c=c, e=e, delta=delta, mu=mu, kc=kc)
+    return _build(values, dict(overrides), f"presets.asymmetric({i})")
+
+
+def by_name(name: str, **overrides) -> RotorParams:
+    """A preset by its short name: ``"sym1"``..``"sym6"``, ``"asym1"``..``"asym4"``."""
+    for prefix, factory in (("asym", asymmetric), ("sym", symmetric)):
+        if name.startswith(prefix) and name[len(prefix):].isdigit():
+            return factory(int(name[len(prefix):]), **overrides)
+    raise ValueError(f"unknown preset {name!r}: use sym1..sym6 or asym1..asym4")
