@@ -101,7 +101,9 @@ class RotorParams(eqx.Module):
                 warnings.warn(
                     "RotorParams: the support stiffness matrix [[kxx, kxy], [kxy, kyy]] is "
                     f"not positive definite (kxx={kxx}, kyy={kyy}, kxy={kxy}); the "
-                    "non-contacting rotor has no stable static position.",
+                    "non-contacting rotor has no stable static position, and its static "
+                    "deflection (simulate's default x0) is a saddle point that may lie "
+                    "outside the clearance: consider passing x0 explicitly.",
                     stacklevel=3,
                 )
 

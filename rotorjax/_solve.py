@@ -371,5 +371,7 @@ def simulate(
     )  # fmt: skip
     ok = _concrete(response.success)
     if ok is not None and not np.all(ok):
-        warnings.warn(f"rotorjax.simulate: the solve failed: {response.reason}", stacklevel=2)
+        warnings.warn(
+            f"rotorjax.simulate: the solve failed: {response.reason}", RuntimeWarning, stacklevel=2
+        )
     return response
