@@ -13,14 +13,24 @@ if not jax.config.read("jax_enable_x64"):  # pragma: no cover - defensive
     raise ImportError("rotorjax needs JAX float64 (jax_enable_x64) and could not enable it")
 
 from . import presets as presets
+from ._analysis import classify as classify
+from ._analysis import poincare_period as poincare_period
 from ._contact import AbstractContact as AbstractContact
 from ._contact import HardContact as HardContact
 from ._contact import SmoothContact as SmoothContact
+from ._gravity import gravity_forcing as gravity_forcing
+from ._gravity import gravity_threshold as gravity_threshold
+from ._lyapunov import lyapunov as lyapunov
+from ._lyapunov import lyapunov_spectrum as lyapunov_spectrum
 from ._params import RotorParams as RotorParams
 from ._solve import Response as Response
 from ._solve import equilibrium_state as equilibrium_state
 from ._solve import simulate as simulate
 from ._solve import static_state as static_state
+from ._spectrum import FullSpectrum as FullSpectrum
+from ._spectrum import Spectrum as Spectrum
+from ._spectrum import full_spectrum as full_spectrum
+from ._spectrum import spectrum as spectrum
 from ._vector_field import DimensionalVectorField as DimensionalVectorField
 from ._vector_field import VectorField as VectorField
 

@@ -49,6 +49,61 @@ def _demo(args) -> int:
     return 0
 
 
+_PARAM_FIELDS = ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "mu", "kc", "g")
+
+
+def _simulate(args) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import numpy as np
+
+    from . import classify, poincare_period, presets, simulate
+    from .plot import response_figure
+
+    names = ("c", "zeta", "e", "g")
+    overrides = {k: getattr(args, k) for k in names if getattr(args, k) is not None}
+    start = time.perf_counter()
+    try:
+        params = presets.by_name(args.preset, **overrides)
+        response = simulate(params, args.speed_ratio, periods=args.periods, keep=args.keep)
+    except (TypeError, ValueError) as error:
+        print(f"rotorjax simulate: {error}", file=sys.stderr)
+        return 2
+    if not bool(response.success):
+        print(f"rotorjax simulate: the solve failed: {response.reason}", file=sys.stderr)
+        return 1
+    elapsed = time.perf_counter() - start
+    verdict = classify(response)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    stem = f"{args.preset}_n{args.speed_ratio:g}"
+    data = out / f"{stem}.npz"
+    np.savez(
+        data,
+        tau=np.asarray(response.tau),
+        t=np.asarray(response.t),
+        waveform=np.asarray(response.waveform),
+        poincare=np.asarray(response.poincare),
+        speed=float(response.speed),
+        speed_ratio=float(response.speed_ratio),
+        period=poincare_period(response.poincare, params.delta),
+        classification=verdict,
+        columns=np.array(["ux", "ux_prime", "uy", "uy_prime"]),
+        **{name: float(getattr(params, name)) for name in _PARAM_FIELDS},
+    )
+    figure = out / f"{stem}.png"
+    response_figure(response, classification=verdict).savefig(figure, dpi=120)
+    print(
+        f"rotorjax simulate: {args.preset}, n = {args.speed_ratio:g} omega_bar, "
+        f"zeta = {float(params.zeta):.4g}: {verdict}"
+    )
+    print(f"  integrated {args.periods} revolutions in {elapsed:.2f} s (compilation included)")
+    print(f"  wrote {data}")
+    print(f"  wrote {figure}")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="rotorjax", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -58,6 +113,20 @@ def main(argv=None) -> int:
     demo.add_argument("--periods", type=int, default=500, help="revolutions (default: %(default)s)")
     demo.add_argument("--keep", type=int, default=40, help="kept revolutions (default: %(default)s)")
     demo.set_defaults(run=_demo)
+
+    simulate = sub.add_parser(
+        "simulate", help="simulate a preset, write data (npz) + four-panel PNG, classify"
+    )
+    simulate.add_argument("--preset", required=True, help="sym1..sym6 or asym1..asym4")
+    simulate.add_argument("--speed-ratio", type=float, required=True, help="n / omega_bar")
+    simulate.add_argument("--c", type=float, help="damping c (N s/m), overrides the preset")
+    simulate.add_argument("--zeta", type=float, help="mean damping ratio, instead of --c")
+    simulate.add_argument("--e", type=float, help="eccentricity e (m), overrides the preset")
+    simulate.add_argument("--g", type=float, help="gravity (m/s^2); 0 switches it off")
+    simulate.add_argument("--periods", type=int, default=1500, help="revolutions (default: %(default)s)")
+    simulate.add_argument("--keep", type=int, default=96, help="kept revolutions (default: %(default)s)")
+    simulate.add_argument("--out", default="rotorjax-out", help="output folder (default: %(default)s)")
+    simulate.set_defaults(run=_simulate)
 
     args = parser.parse_args(argv)
     return args.run(args)

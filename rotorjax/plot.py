@@ -1,4 +1,4 @@
-"""Figures of a response, in the layout of the paper's Figs. 3-13.
+"""Figures of a response, in the layout of the paper's Figs. 3-13, and Fig. 14.
 
 Every function returns a matplotlib `Figure`; saving it is the caller's choice. Import
 matplotlib's backend as you like before calling (the CLI uses Agg).
@@ -7,82 +7,167 @@ matplotlib's backend as you like before calling (the CLI uses Agg).
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ._gravity import gravity_forcing, gravity_threshold
+from ._params import RotorParams
 from ._solve import Response
+from ._spectrum import full_spectrum, spectrum
+
+_MICRONS = 1e6
 
 
-def _amplitude_spectrum(signal: np.ndarray, samples_per_period: int):
-    """One-sided amplitude spectrum of whole revolutions, frequency in orders of n."""
-    n = signal.shape[-1]
-    window = np.hanning(n)
-    amplitude = 2.0 * np.abs(np.fft.rfft((signal - signal.mean()) * window)) / window.sum()
-    order = np.fft.rfftfreq(n, d=1.0 / samples_per_period)
-    return order, amplitude
-
-
-def response_figure(response: Response, *, coordinate: str = "r", max_order: float = 5.0):
+def response_figure(
+    response: Response,
+    *,
+    coordinate: str = "r",
+    max_order: float = 5.0,
+    full: bool = False,
+    classification: str | None = None,
+    revolutions: int | None = 24,
+):
     """The paper's four panels for one `Response`.
 
     (a) waveform of r/delta (or ux/delta, uy/delta) over the kept revolutions with the
     contact threshold r/delta = 1; (b) orbit uy/delta against ux/delta with the clearance
-    circle and the Poincaré points; (c) amplitude spectra of ux, uy against frequency in
-    orders of the shaft speed (log scale); (d) the Poincaré section.
+    circle and the Poincaré points; (c) amplitude spectra of ux, uy (`spectrum`) against
+    frequency in orders of the shaft speed, log scale, or with `full=True` the full
+    spectrum (forward and backward whirl, `full_spectrum`); (d) the Poincaré section.
 
     **Arguments:**
 
     - `response`: a successful `Response` (a failed one raises `RuntimeError`).
     - `coordinate`: the waveform panel's quantity, "r", "ux" or "uy".
-    - `max_order`: the spectrum's upper frequency in orders of n.
+    - `max_order`: the spectrum's upper frequency in orders of n, > 0.
+    - `full`: plot the full spectrum in panel (c).
+    - `revolutions`: how many of the last kept revolutions panels (a) and (b) draw (None:
+      all); the spectrum and the Poincaré points always use all of them.
+    - `classification`: a verdict (e.g. from `rotorjax.classify`) to add to the title.
 
     **Returns:** the matplotlib `Figure`.
     """
     response.check()
+    if np.ndim(response.success) != 0:
+        raise ValueError("response_figure: pass one Response, not a batch")
     if coordinate not in ("r", "ux", "uy"):
-        raise ValueError(f"response_figure: coordinate must be 'r', 'ux' or 'uy', got {coordinate!r}")
+        raise ValueError(
+            f"response_figure: coordinate must be 'r', 'ux' or 'uy', got {coordinate!r}"
+        )
+    if not max_order > 0:
+        raise ValueError(f"response_figure: max_order must be > 0, got {max_order}")
+    if revolutions is not None and not (isinstance(revolutions, int) and revolutions >= 1):
+        raise ValueError(f"response_figure: revolutions must be None or an int >= 1, got {revolutions!r}")
     delta = float(response.params.delta)
-    revolutions = np.asarray(response.tau) / (2 * np.pi)
-    ux = np.asarray(response.ux) / delta
-    uy = np.asarray(response.uy) / delta
+    shown = slice(None) if revolutions is None else slice(-revolutions * response.samples_per_period, None)
+    time = np.asarray(response.tau[shown]) / (2 * np.pi)
+    ux = np.asarray(response.ux[shown]) / delta
+    uy = np.asarray(response.uy[shown]) / delta
     wave = {"r": np.hypot(ux, uy), "ux": ux, "uy": uy}[coordinate]
     px = np.asarray(response.poincare[:, 0]) / delta
     py = np.asarray(response.poincare[:, 2]) / delta
 
     fig, axes = plt.subplots(2, 2, figsize=(10, 8), layout="constrained")
     ax = axes[0, 0]
-    ax.plot(revolutions, wave, lw=0.8)
+    ax.plot(time, wave, lw=0.8)
     if coordinate == "r":
         ax.axhline(1.0, ls="--", color="k", lw=0.8, label="contact, r/δ = 1")
         ax.legend(loc="lower right", fontsize="small")
-    ax.set_xlabel("shaft revolutions, nt / 2π")
-    ax.set_ylabel({"r": "r / δ", "ux": "u_x / δ", "uy": "u_y / δ"}[coordinate])
+    ax.set_xlabel("shaft revolutions, nt / 2π (–)")
+    ax.set_ylabel({"r": "r / δ (–)", "ux": "u_x / δ (–)", "uy": "u_y / δ (–)"}[coordinate])
     ax.set_title("(a) waveform")
 
     ax = axes[0, 1]
     theta = np.linspace(0, 2 * np.pi, 400)
     ax.plot(np.cos(theta), np.sin(theta), color="k", lw=1.5, label="clearance")
-    ax.plot(ux, uy, lw=0.6)
+    ax.plot(ux, uy, lw=0.6, label="orbit")
     ax.plot(px, py, "o", color="C3", ms=4, label="Poincaré points")
     ax.set_aspect("equal")
-    ax.set_xlabel("u_x / δ")
-    ax.set_ylabel("u_y / δ")
+    ax.set_xlabel("u_x / δ (–)")
+    ax.set_ylabel("u_y / δ (–)")
     ax.set_title("(b) orbit")
     ax.legend(loc="upper right", fontsize="small")
 
     ax = axes[1, 0]
-    for signal, label in ((ux, "u_x"), (uy, "u_y")):
-        order, amplitude = _amplitude_spectrum(signal * delta, response.samples_per_period)
+    peak = 0.0
+    if full:
+        s = full_spectrum(response)
+        order = np.asarray(s.order)
+        amplitude = np.asarray(s.amplitude) * _MICRONS
+        sel = (order != 0) & (np.abs(order) <= max_order)
+        ax.semilogy(order[sel], amplitude[sel], lw=0.8, color="C2", label="u_x + i u_y")
+        ax.axvline(0.0, color="k", lw=0.5)
+        ax.set_xlabel("frequency / shaft speed (orders; < 0: backward whirl)")
+        ax.set_ylabel("whirl amplitude (μm)")
+        ax.set_title("(c) full spectrum")
+        peak = amplitude[sel].max(initial=0.0)
+    else:
+        s = spectrum(response)
+        order = np.asarray(s.order)
         sel = (order > 0) & (order <= max_order)
-        ax.semilogy(order[sel], amplitude[sel], lw=0.8, label=label)
-    ax.set_xlabel("frequency / shaft speed")
-    ax.set_ylabel("amplitude (m)")
-    ax.set_title("(c) spectrum")
+        for values, label in ((s.ux, "u_x"), (s.uy, "u_y")):
+            amplitude = np.asarray(values) * _MICRONS
+            ax.semilogy(order[sel], amplitude[sel], lw=0.8, label=label)
+            peak = max(peak, amplitude[sel].max(initial=0.0))
+        ax.set_xlabel("frequency / shaft speed (orders)")
+        ax.set_ylabel("amplitude (μm)")
+        ax.set_title("(c) spectrum")
+    if peak > 0:
+        # Exactly periodic responses have leakage-free floors near 1e-20 m; show 8 decades.
+        ax.set_ylim(peak * 1e-8, peak * 3)
     ax.legend(fontsize="small")
 
     ax = axes[1, 1]
     ax.plot(px, py, ".", color="C3", ms=3)
-    ax.set_xlabel("u_x / δ")
-    ax.set_ylabel("u_y / δ")
+    ax.set_xlabel("u_x / δ (–)")
+    ax.set_ylabel("u_y / δ (–)")
     ax.set_title("(d) Poincaré section")
 
     ratio = float(response.speed_ratio)
-    fig.suptitle(f"n / ω̄ = {ratio:.4g}, ζ = {float(response.params.zeta):.4g}")
+    title = f"n / ω̄ = {ratio:.4g}, ζ = {float(response.params.zeta):.4g}"
+    if classification is not None:
+        title += f": {classification}"
+    fig.suptitle(title)
+    return fig
+
+
+def gravity_figure(
+    params: RotorParams,
+    speed_ratios=None,
+    *,
+    ratio: float = 0.1,
+):
+    r"""Fig. 14: the gravity and imbalance terms of Eq. (13) against shaft speed.
+
+    Plots the imbalance amplitude $\epsilon$ and the gravity term $g/n^2$ (m) on a log scale
+    against $n/\bar\omega_n$, with the threshold above which gravity is below `ratio`
+    times imbalance (`gravity_threshold`).
+
+    **Arguments:**
+
+    - `params`: the `RotorParams` (uses `e`, `g` and $\bar\omega_n$).
+    - `speed_ratios`: the speed ratios plotted; default 200 points from 0.5 to 6 or past
+      the threshold.
+    - `ratio`: the gravity-to-imbalance ratio that sets the threshold (0.1: the paper's
+      "an order of magnitude").
+
+    **Returns:** the matplotlib `Figure`.
+    """
+    threshold = float(gravity_threshold(params, ratio))
+    if speed_ratios is None:
+        speed_ratios = np.linspace(0.5, max(6.0, 1.5 * threshold), 200)
+    speed_ratios = np.asarray(speed_ratios, dtype=np.float64)
+    if speed_ratios.ndim != 1 or speed_ratios.size < 2 or np.any(~(speed_ratios > 0)):
+        raise ValueError("gravity_figure: speed_ratios must be a 1-D array of values > 0")
+    gravity = np.asarray(gravity_forcing(params, speed_ratios))
+    imbalance = np.full_like(speed_ratios, float(params.e))
+
+    fig, ax = plt.subplots(figsize=(6, 4), layout="constrained")
+    ax.semilogy(speed_ratios, imbalance, label="imbalance, ε")
+    ax.semilogy(speed_ratios, gravity, label="gravity, g / n²")
+    ax.semilogy(speed_ratios, ratio * imbalance, ls=":", color="C0", lw=0.8,
+                label=f"{ratio:g} ε")  # fmt: skip
+    ax.axvline(threshold, ls="--", color="k", lw=0.8,
+               label=f"threshold n / ω̄ = {threshold:.3g}")  # fmt: skip
+    ax.set_xlabel("shaft speed ratio n / ω̄ (–)")
+    ax.set_ylabel("forcing amplitude in Eq. (13) (m)")
+    ax.set_title(f"Influence of gravity, ε = {float(params.e):.3g} m")
+    ax.legend(fontsize="small")
     return fig
