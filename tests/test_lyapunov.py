@@ -1,0 +1,148 @@
+"""Lyapunov exponents against the linear system's closed form, finite differences of the
+once-per-revolution map, Floquet theory at a period-1 orbit, and the trace identity."""
+
+import jax
+import numpy as np
+import pytest
+import scipy.linalg
+
+import rotorjax
+from rotorjax import presets
+from rotorjax._lyapunov import _one_revolution
+from rotorjax._solve import default_solver
+
+SPEED_RATIO = 1.54
+# Shared by the tests below, so that each lyapunov configuration compiles once.
+PERIODS = 100
+
+
+def _on_attractor(params):
+    """A state on the attractor (after 300 revolutions from the static deflection)."""
+    response = rotorjax.simulate(params, SPEED_RATIO, periods=300, keep=1, samples_per_period=1)
+    return np.asarray(response.final_state)
+
+
+def _map(params, speed_ratio, rtol=1e-9, atol=1e-13):
+    step = _one_revolution(
+        params, params.speed(speed_ratio), rotorjax.HardContact(), default_solver(),
+        rtol, atol, 4000,
+    )  # fmt: skip
+    return jax.jit(lambda x: step(x)[0])
+
+
+def _linear_monodromy(params, speed_ratio):
+    """exp(2 pi A) of the non-contacting Eqs. (12)-(13) in tau (forcing does not enter)."""
+    n = float(params.speed(speed_ratio))
+    m, c = float(params.m), float(params.c)
+    kxx, kyy, kxy = float(params.kxx), float(params.kyy), float(params.kxy)
+    a = np.zeros((4, 4))
+    a[0, 1] = a[2, 3] = 1.0
+    a[1, :] = [-kxx / (m * n**2), -c / (m * n), -kxy / (m * n**2), 0.0]
+    a[3, :] = [-kxy / (m * n**2), 0.0, -kyy / (m * n**2), -c / (m * n)]
+    return scipy.linalg.expm(2 * np.pi * a)
+
+
+# Clearance of 1 m: the rotor (deflection ~ 1e-4 m) never touches the stator.
+LINEAR = {
+    "symmetric": presets.symmetric(1, c=4820.0, delta=1.0),
+    "asymmetric": presets.asymmetric(2, kxy=2.0e5, delta=1.0),
+}
+
+
+@pytest.mark.parametrize("name", list(LINEAR))
+def test_tangent_map_of_linear_rotor_is_its_monodromy_matrix(name):
+    params = LINEAR[name]
+    x0 = np.array([1e-5, 2e-6, -3e-5, 1e-6])
+    jacobian = jax.jacfwd(_map(params, SPEED_RATIO))(x0)
+    exact = _linear_monodromy(params, SPEED_RATIO)
+    assert np.allclose(jacobian, exact, rtol=0, atol=1e-7 * np.abs(exact).max())
+
+
+@pytest.mark.parametrize("name", list(LINEAR))
+def test_exponents_of_damped_linear_rotor(name):
+    """The exponents of the linear map are log |eigenvalue| of its monodromy matrix. For the
+    symmetric (underdamped) rotor every eigenvalue has modulus exp(-pi c / (m n)), so all
+    four are -2 pi zeta omega_n / n per revolution; the asymmetric set's cross-coupling
+    makes one mode overdamped, splitting them, while their sum stays -4 pi c / (m n)."""
+    params = LINEAR[name]
+    eigenvalues, vectors = np.linalg.eig(_linear_monodromy(params, SPEED_RATIO))
+    exact = np.sort(np.log(np.abs(eigenvalues)))[::-1]
+    zeta_rate = -2 * np.pi * float(params.zeta) / SPEED_RATIO
+    if name == "symmetric":
+        assert np.allclose(exact, zeta_rate, rtol=1e-9)
+    periods = PERIODS
+    # For a finite average the norm of M^N v can differ from |rho|^N by at most the
+    # condition number of the eigenvector basis.
+    bound = 2 * np.log(np.linalg.cond(vectors)) / periods
+    largest = rotorjax.lyapunov(params, SPEED_RATIO, periods=periods, transient=0)
+    assert largest < 0
+    assert abs(largest - exact[0]) < bound
+    spectrum = rotorjax.lyapunov_spectrum(params, SPEED_RATIO, periods=periods, transient=0)
+    assert np.all(np.abs(spectrum - exact) < bound)
+    assert np.sum(spectrum) == pytest.approx(4 * zeta_rate, rel=1e-8)
+
+
+def test_tangent_map_matches_finite_differences_in_contact():
+    """At a point of the chaotic attractor of Fig. 10 (the revolution includes contacts),
+    the JVP through the solve agrees with central differences of the map."""
+    params = presets.symmetric(1, c=4309.5)
+    x0 = _on_attractor(params)
+    rotation = _map(params, SPEED_RATIO, rtol=1e-12, atol=1e-16)
+    jacobian = np.asarray(jax.jacfwd(rotation)(x0))
+    # Contact shapes the map: it is far from the non-contacting rotor's.
+    linear = _linear_monodromy(params, SPEED_RATIO)
+    assert np.abs(jacobian - linear).max() > 0.1 * np.abs(linear).max()
+    h = 1e-4 * float(params.delta)
+    columns = [(rotation(x0 + h * e) - rotation(x0 - h * e)) / (2 * h) for e in np.eye(4)]
+    finite = np.stack([np.asarray(col) for col in columns], axis=1)
+    assert np.allclose(jacobian, finite, rtol=0, atol=1e-4 * np.abs(jacobian).max())
+
+
+@pytest.mark.slow
+def test_exponent_of_period1_case_is_its_floquet_multiplier():
+    """Fig. 3 (PS1, c = 3943.6): a clearly negative exponent, equal to log of the largest
+    |eigenvalue| of the map's Jacobian at the period-1 point."""
+    params = presets.symmetric(1, c=3943.6)
+    fixed_point = _on_attractor(params)
+    multipliers = np.linalg.eigvals(np.asarray(jax.jacfwd(_map(params, SPEED_RATIO))(fixed_point)))
+    floquet = np.log(np.max(np.abs(multipliers)))
+    largest = rotorjax.lyapunov(
+        params, SPEED_RATIO, periods=PERIODS, transient=0, x0=fixed_point
+    )
+    assert largest < -0.3
+    assert largest == pytest.approx(floquet, abs=0.02)
+
+
+@pytest.mark.slow
+def test_exponents_of_chaotic_case():
+    """Fig. 10 (PS1, c = 4309.5): positive largest exponent; the four sum to
+    -4 pi c / (m n) (the divergence of Eqs. 12-13, contact included)."""
+    params = presets.symmetric(1, c=4309.5)
+    x0 = _on_attractor(params)
+    spectrum = rotorjax.lyapunov_spectrum(
+        params, SPEED_RATIO, periods=PERIODS, transient=0, x0=x0
+    )
+    trace = -4 * np.pi * float(params.c) / (float(params.m) * float(params.speed(SPEED_RATIO)))
+    assert spectrum[0] > 0.05
+    assert np.all(spectrum[1:] < 0)
+    assert np.sum(spectrum) == pytest.approx(trace, rel=1e-6)
+    largest = rotorjax.lyapunov(params, SPEED_RATIO, periods=PERIODS, transient=0, x0=x0)
+    assert largest == pytest.approx(spectrum[0], rel=1e-6)
+
+
+def test_lyapunov_rejects_bad_input():
+    params = presets.symmetric(1, c=4820.0)
+    with pytest.raises(ValueError, match="periods"):
+        rotorjax.lyapunov(params, SPEED_RATIO, periods=0)
+    with pytest.raises(ValueError, match="transient"):
+        rotorjax.lyapunov(params, SPEED_RATIO, periods=10, transient=-1)
+    with pytest.raises(TypeError, match="exactly one"):
+        rotorjax.lyapunov(params, periods=10)
+    with pytest.raises(ValueError, match="speed_ratio"):
+        rotorjax.lyapunov(params, -1.0, periods=10)
+
+
+def test_lyapunov_reports_failed_solve():
+    params = presets.symmetric(1, c=4820.0)
+    with pytest.raises(RuntimeError, match="failed"):
+        rotorjax.lyapunov(params, SPEED_RATIO, periods=2, transient=0, max_steps=5)
