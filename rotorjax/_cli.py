@@ -68,7 +68,7 @@ def _simulate(args) -> int:
         params = presets.by_name(args.preset, **overrides)
         response = simulate(params, args.speed_ratio, periods=args.periods, keep=args.keep)
     except (TypeError, ValueError) as error:
-        print(f"rotorjax simulate: {error}", file=sys.stderr)
+        print(f"rotorjax simulate --preset {args.preset}: {error}", file=sys.stderr)
         return 2
     if not bool(response.success):
         print(f"rotorjax simulate: the solve failed: {response.reason}", file=sys.stderr)
@@ -123,9 +123,15 @@ def main(argv=None) -> int:
     simulate.add_argument("--zeta", type=float, help="mean damping ratio, instead of --c")
     simulate.add_argument("--e", type=float, help="eccentricity e (m), overrides the preset")
     simulate.add_argument("--g", type=float, help="gravity (m/s^2); 0 switches it off")
-    simulate.add_argument("--periods", type=int, default=1500, help="revolutions (default: %(default)s)")
-    simulate.add_argument("--keep", type=int, default=96, help="kept revolutions (default: %(default)s)")
-    simulate.add_argument("--out", default="rotorjax-out", help="output folder (default: %(default)s)")
+    simulate.add_argument(
+        "--periods", type=int, default=1500, help="revolutions (default: %(default)s)"
+    )
+    simulate.add_argument(
+        "--keep", type=int, default=96, help="kept revolutions (default: %(default)s)"
+    )
+    simulate.add_argument(
+        "--out", default="rotorjax-out", help="output folder (default: %(default)s)"
+    )
     simulate.set_defaults(run=_simulate)
 
     args = parser.parse_args(argv)

@@ -54,9 +54,13 @@ def response_figure(
     if not max_order > 0:
         raise ValueError(f"response_figure: max_order must be > 0, got {max_order}")
     if revolutions is not None and not (isinstance(revolutions, int) and revolutions >= 1):
-        raise ValueError(f"response_figure: revolutions must be None or an int >= 1, got {revolutions!r}")
+        raise ValueError(
+            f"response_figure: revolutions must be None or an int >= 1, got {revolutions!r}"
+        )
     delta = float(response.params.delta)
-    shown = slice(None) if revolutions is None else slice(-revolutions * response.samples_per_period, None)
+    shown = slice(None)
+    if revolutions is not None:
+        shown = slice(-revolutions * response.samples_per_period, None)
     time = np.asarray(response.tau[shown]) / (2 * np.pi)
     ux = np.asarray(response.ux[shown]) / delta
     uy = np.asarray(response.uy[shown]) / delta

@@ -1,5 +1,6 @@
 """Spectra against synthetic signals whose lines are known in closed form."""
 
+import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -99,6 +100,6 @@ def test_spectrum_rejects_bad_window_and_failed_response():
     with pytest.raises(ValueError, match="window"):
         rotorjax.spectrum(response, window="hamming")
     failed = _response(np.cos(tau), np.sin(tau), 16)
-    failed = rotorjax.Response(**{**failed.__dict__, "success": jnp.asarray(False), "result": jnp.asarray(3)})
+    failed = eqx.tree_at(lambda r: (r.success, r.result), failed, (jnp.asarray(False), 3))
     with pytest.raises(ValueError, match="failed"):
         rotorjax.full_spectrum(failed)
