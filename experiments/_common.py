@@ -1,0 +1,119 @@
+"""Shared plumbing of the figure scripts: arguments, output folder, one paper case run.
+
+Each script reproduces one group of the paper's figures. `--fast` runs at small sizes (for
+CI); without it, at the paper's resolution (1500 revolutions for responses). Outputs go to
+`experiments/out/<script>/` unless `--out` says otherwise.
+"""
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+import rotorjax as rj  # noqa: E402
+from rotorjax.plot import response_figure  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+
+
+def parse_args(script: str, description: str, argv=None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("--fast", action="store_true", help="small sizes, for CI")
+    parser.add_argument("--out", type=Path, default=HERE / "out" / Path(script).stem)
+    args = parser.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    return args
+
+
+def sizes(fast: bool) -> dict:
+    """Revolutions for a response: the paper's 1500 (with 96 kept), or a CI-sized run."""
+    if fast:
+        return dict(periods=200, keep=24, exponent_periods=60)
+    return dict(periods=1500, keep=96, exponent_periods=500)
+
+
+def run_case(case: rj.presets.PaperCase, fast: bool, *, samples_per_period: int = 128) -> dict:
+    """Simulate one paper case, classify it, and return a summary (and the Response)."""
+    size = sizes(fast)
+    start = time.perf_counter()
+    periods = min(case.periods, size["periods"])
+    response = rj.simulate(
+        case.params, case.speed_ratio, periods=periods, keep=size["keep"],
+        samples_per_period=samples_per_period, x0=case.x0,
+    ).check()  # fmt: skip
+    period = rj.poincare_period(response.poincare, case.params.delta)
+    exponent = rj.lyapunov(
+        case.params, speed=response.speed, periods=size["exponent_periods"], transient=0,
+        x0=response.final_state,
+    )  # fmt: skip
+    verdict = rj._analysis.verdict(period, exponent)
+    r_over_delta = np.asarray(response.r) / float(case.params.delta)
+    return dict(
+        figure=case.figure,
+        description=case.description,
+        speed_ratio=case.speed_ratio,
+        paper=case.paper_response,
+        rotorjax=verdict,
+        period=int(period),
+        exponent=float(exponent),
+        max_r_over_delta=float(r_over_delta.max()),
+        contact_fraction=float(np.mean(r_over_delta > 1.0)),
+        periods=periods,
+        seconds=time.perf_counter() - start,
+        response=response,
+    )
+
+
+def save_response(summary: dict, out: Path) -> None:
+    """Write the case's four-panel PNG, its data (npz) and its summary (json)."""
+    response = summary["response"]
+    name = summary["figure"]
+    fig = response_figure(response, classification=summary["rotorjax"])
+    fig.savefig(out / f"{name}.png", dpi=110)
+    plt.close(fig)
+    np.savez(
+        out / f"{name}.npz",
+        tau=np.asarray(response.tau),
+        waveform=np.asarray(response.waveform),
+        poincare=np.asarray(response.poincare),
+        speed=float(response.speed),
+        delta=float(response.params.delta),
+    )
+    record = {k: v for k, v in summary.items() if k != "response"}
+    (out / f"{name}.json").write_text(json.dumps(record, indent=2))
+    print(
+        f"{name:7s} paper: {record['paper'] or '-':14s} rotorjax: {record['rotorjax']:14s} "
+        f"largest exponent {record['exponent']:+.3f}/rev, max r/delta {record['max_r_over_delta']:.3f}"
+        f"  ({record['seconds']:.1f} s)",
+        flush=True,
+    )
+
+
+def run_figures(script: str, description: str, figures: list[str], argv=None) -> list[dict]:
+    args = parse_args(script, description, argv)
+    cases = rj.presets.paper_cases()
+    summaries = []
+    for name in figures:
+        summary = run_case(cases[name], args.fast)
+        save_response(summary, args.out)
+        summaries.append(summary)
+    print(f"wrote {len(figures)} figures to {args.out}")
+    return summaries
+
+
+def fast_from_env() -> bool:
+    """Notebooks and CI select small sizes with ROTORJAX_FAST=1."""
+    return os.environ.get("ROTORJAX_FAST", "0") not in ("", "0")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit("run one of the figure scripts, e.g. experiments/fig03_06_periodic.py")
