@@ -14,9 +14,15 @@ if not jax.config.read("jax_enable_x64"):  # pragma: no cover - defensive
 
 from . import presets as presets
 from ._contact import AbstractContact as AbstractContact
+from ._continuation import Branch as Branch
+from ._continuation import BranchEvent as BranchEvent
+from ._continuation import continuation as continuation
 from ._contact import HardContact as HardContact
 from ._contact import SmoothContact as SmoothContact
 from ._params import RotorParams as RotorParams
+from ._periodic import CONTROLS as CONTROLS
+from ._periodic import PeriodicOrbit as PeriodicOrbit
+from ._periodic import periodic_orbit as periodic_orbit
 from ._solve import Response as Response
 from ._solve import equilibrium_state as equilibrium_state
 from ._solve import simulate as simulate

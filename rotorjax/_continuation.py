@@ -1,0 +1,512 @@
+r"""Pseudo-arclength continuation of periodic orbits, with bifurcation detection.
+
+A branch of period-k orbits is the curve $G(z, \lambda) = P^k_\lambda(z) - z = 0$ in the
+five unknowns $y = (z, \lambda/\lambda_s)$ — the state scaled by the clearance and the control
+parameter scaled by $\lambda_s = |\lambda_\text{start}|$. Each step predicts along the unit
+tangent $t$ (the null vector of $\partial G/\partial y$) and corrects by Newton's method on
+$G(y) = 0$, $t\cdot(y - y_\text{pred}) = 0$, so the branch is followed through folds, and its
+unstable parts are kept. The Jacobians come from forward-mode autodiff through the integrator
+(`rotorjax.periodic_orbit`'s kernel).
+
+Events are sign changes of test functions of the monodromy $M$ between accepted points,
+located by regula falsi on the arclength:
+
+- fold: $\det(M - I)$ (a multiplier through +1);
+- period doubling: $\det(M + I)$ (a multiplier through -1);
+- Neimark-Sacker: $\prod_{i<j}(\mu_i\mu_j - 1)$ (the bialternate product), kept only where a
+  complex pair sits on the unit circle (not a neutral saddle);
+- grazing: $\max r/\delta - 1$, where a contact episode appears or disappears. The hard
+  contact law makes the monodromy jump there, so multipliers can also jump across $\pm 1$
+  at a grazing point; such a point is reported under both names.
+
+At a period-doubling point the doubled branch is entered by solving the period-2k problem on
+the hyperplane a distance $\epsilon$ from the event along the critical eigenvector (made
+orthogonal to the period-k branch, which therefore does not cross it).
+"""
+
+import dataclasses
+import math
+from typing import NamedTuple
+
+import diffrax
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, Bool, Complex, Float
+
+from ._contact import AbstractContact, HardContact
+from ._custom_types import Scalar, State
+from ._params import RotorParams
+from ._periodic import (
+    CONTROLS,
+    _MapSetup,
+    _apply_control,
+    _check_int,
+    _check_tolerance,
+    _settled_guess,
+    _sorted_eigvals,
+    default_solver,
+    resolve_speed,
+)
+
+EVENT_KINDS = ("fold", "period_doubling", "neimark_sacker", "grazing")
+
+
+class BranchEvent(eqx.Module):
+    """A bifurcation or grazing point located on a `Branch`.
+
+    **Fields:**
+
+    - `kind`: "fold", "period_doubling", "neimark_sacker" or "grazing".
+    - `value`: the control parameter's value there.
+    - `state`: the orbit's state at $\\tau = 0$ (m), shape (4,).
+    - `multipliers`: its Floquet multipliers (complex, (4,)).
+    - `max_radius`: its largest excursion $\\max r/\\delta$.
+    - `period`: the period of the branch it lies on.
+    """
+
+    value: Scalar
+    state: State
+    multipliers: Complex[Array, "4"]
+    max_radius: Scalar
+    kind: str = eqx.field(static=True)
+    period: int = eqx.field(static=True)
+
+
+class Branch(eqx.Module):
+    """A continued branch of period-`period` orbits.
+
+    **Fields:**
+
+    - `name`: the control parameter (a name `rotorjax.CONTROLS` lists); `values`: its value
+      at each of the N points, in arclength order (event points included).
+    - `states`: the orbit's state at $\\tau = 0$ (m), (N, 4); `poincare`: all its Poincaré
+      points, (N, period, 4).
+    - `multipliers`: Floquet multipliers, (N, 4), by decreasing modulus; `stable`: (N,).
+    - `max_radius`: $\\max r/\\delta$ over each orbit, (N,).
+    - `events`: the located `BranchEvent`s, in arclength order.
+    - `children`: branches switched onto at period-doubling points (period 2k), in the order
+      of their events.
+    - `params`, `speed`: the base parameters; the control overrides one of them.
+    - `termination`: why the continuation stopped, in words.
+    """
+
+    values: Float[Array, " N"]
+    states: Float[Array, "N 4"]
+    poincare: Float[Array, "N period 4"]
+    multipliers: Complex[Array, "N 4"]
+    stable: Bool[Array, " N"]
+    max_radius: Float[Array, " N"]
+    events: tuple[BranchEvent, ...]
+    children: tuple["Branch", ...]
+    params: RotorParams
+    speed: Scalar
+    name: str = eqx.field(static=True)
+    period: int = eqx.field(static=True)
+    termination: str = eqx.field(static=True)
+
+    def events_of(self, kind: str) -> tuple[BranchEvent, ...]:
+        """The events of one `kind`."""
+        if kind not in EVENT_KINDS:
+            raise ValueError(f"Branch.events_of: kind must be one of {EVENT_KINDS}, got {kind!r}")
+        return tuple(e for e in self.events if e.kind == kind)
+
+
+class _Point(NamedTuple):
+    """An accepted point of the branch, numpy: y = (z, value/scale)."""
+
+    y: np.ndarray
+    tangent: np.ndarray
+    monodromy: np.ndarray
+    multipliers: np.ndarray
+    points: np.ndarray
+    max_radius: float
+    iterations: int
+
+
+def _null_vector(jz, jv_scaled):
+    a = np.concatenate([jz, jv_scaled[:, None]], axis=1)
+    t = np.linalg.svd(a)[2][-1]
+    return t / np.linalg.norm(t)
+
+
+def _test_functions(m: np.ndarray, mu: np.ndarray, max_radius: float) -> dict:
+    eye = np.eye(4)
+    pairs = [mu[i] * mu[j] - 1.0 for i in range(4) for j in range(i + 1, 4)]
+    return {
+        "fold": float(np.linalg.det(m - eye)),
+        "period_doubling": float(np.linalg.det(m + eye)),
+        "neimark_sacker": float(np.real(np.prod(pairs))),
+        "grazing": max_radius - 1.0,
+    }
+
+
+def _is_neimark_sacker(mu: np.ndarray) -> bool:
+    complex_pair = np.abs(mu.imag) > 1e-6
+    return bool(np.any(complex_pair & (np.abs(np.abs(mu) - 1.0) < 1e-2)))
+
+
+class _Tracer:
+    """Continues one branch. Python control flow around the compiled kernels of
+    `_periodic`: each corrector iteration is one kernel call."""
+
+    def __init__(self, setup: _MapSetup, scale: float, tol: float, max_corrector: int):
+        self.setup = setup
+        self.scale = scale
+        self.tol = tol
+        self.max_corrector = max_corrector
+
+    def value(self, y) -> float:
+        return float(y[4] * self.scale)
+
+    def linearise(self, y):
+        g, jz, jv, ok = self.setup.linearise(y[:4], y[4] * self.scale)
+        return g, jz, jv * self.scale, ok
+
+    def correct(self, y_pred, normal, offset=0.0):
+        """Newton on G(y) = 0, normal . (y - y_pred) = offset, damped by backtracking on the
+        residual: near grazing the map's Jacobian changes quickly and plain Newton steps
+        can cycle across the non-smooth point. Returns (y, jz, jv, iterations) or None."""
+        y = np.array(y_pred, dtype=np.float64)
+        g, jz, jv, ok = self.linearise(y)
+        if not ok:
+            return None
+        h = float(normal @ (y - y_pred)) - offset
+        for iteration in range(self.max_corrector + 1):
+            if np.max(np.abs(g)) <= self.tol and abs(h) <= self.tol:
+                return y, jz, jv, iteration
+            if iteration == self.max_corrector:
+                return None
+            a = np.vstack([np.concatenate([jz, jv[:, None]], axis=1), normal[None, :]])
+            try:
+                dy = -np.linalg.solve(a, np.concatenate([g, [h]]))
+            except np.linalg.LinAlgError:
+                return None
+            size = np.linalg.norm(np.concatenate([g, [h]]))
+            alpha = 1.0
+            while True:
+                trial = y + alpha * dy
+                g_t, jz_t, jv_t, ok = self.linearise(trial)
+                h_t = float(normal @ (trial - y_pred)) - offset
+                if ok and np.linalg.norm(np.concatenate([g_t, [h_t]])) < (1 - 1e-4 * alpha) * size:
+                    break
+                alpha *= 0.5
+                if alpha < 1.0 / 32:
+                    if not ok:
+                        return None
+                    break  # accept the short step; the iteration limit decides
+            y, g, jz, jv, h = trial, g_t, jz_t, jv_t, h_t
+        return None
+
+    def point(self, y, jz, jv, tangent_hint, iterations) -> _Point:
+        t = _null_vector(jz, jv)
+        if t @ tangent_hint < 0:
+            t = -t
+        m = jz + np.eye(4)
+        points, peak, ok = self.setup.points(y[:4], y[4] * self.scale)
+        if not ok:
+            peak = np.nan
+        return _Point(y, t, m, _sorted_eigvals(m), points, peak, iterations)
+
+    def locate(self, a: _Point, b: _Point, step: float, kind: str, max_iterations: int = 20):
+        """Regula falsi (Illinois) on the arclength s in (0, step) from `a` along a's
+        tangent for the zero of test function `kind`. Returns a `_Point` or None."""
+        fa = _test_functions(a.monodromy, a.multipliers, a.max_radius)[kind]
+        fb = _test_functions(b.monodromy, b.multipliers, b.max_radius)[kind]
+        s_lo, s_hi = 0.0, step
+        found = b
+        side = 0
+        for _ in range(max_iterations):
+            s = (s_lo * fb - s_hi * fa) / (fb - fa)
+            if not (s_lo < s < s_hi):
+                s = 0.5 * (s_lo + s_hi)
+            result = self.correct(a.y + s * a.tangent, a.tangent)
+            if result is None:
+                return None
+            y, jz, jv, its = result
+            found = self.point(y, jz, jv, a.tangent, its)
+            f = _test_functions(found.monodromy, found.multipliers, found.max_radius)[kind]
+            if f == 0.0 or abs(s_hi - s_lo) < 1e-5:
+                break
+            if np.sign(f) == np.sign(fa):
+                s_lo, fa = s, f
+                if side == -1:
+                    fb *= 0.5
+                side = -1
+            else:
+                s_hi, fb = s, f
+                if side == 1:
+                    fa *= 0.5
+                side = 1
+        return found
+
+
+def _event(tracer: _Tracer, p: _Point, kind: str) -> BranchEvent:
+    delta = float(tracer.setup.at(tracer.value(p.y))[0].delta)
+    return BranchEvent(
+        value=jnp.asarray(tracer.value(p.y)),
+        state=jnp.asarray(p.y[:4] * delta),
+        multipliers=jnp.asarray(p.multipliers),
+        max_radius=jnp.asarray(p.max_radius),
+        kind=kind,
+        period=tracer.setup.period,
+    )
+
+
+def _trace(tracer: _Tracer, first: _Point, lo, hi, step, min_step, max_step, max_points):
+    """Follow the branch from `first` along its tangent until the value leaves [lo, hi] (the
+    last point is then solved at the boundary), the step size underflows, or `max_points`
+    are taken. Returns (points, events as (index, kind, point), termination)."""
+    points = [first]
+    events = []
+    h = step
+    termination = f"max_points={max_points} reached"
+    while len(points) < max_points:
+        a = points[-1]
+        result = tracer.correct(a.y + h * a.tangent, a.tangent)
+        if result is not None and np.linalg.norm(result[0] - a.y) > 2.0 * h:
+            result = None  # jumped to another branch
+        if result is None:
+            h *= 0.5
+            if h < min_step:
+                termination = (
+                    f"the corrector failed at {tracer.setup.name} = {tracer.value(a.y):.6g} "
+                    f"with the step size below min_step={min_step}"
+                )
+                break
+            continue
+        y, jz, jv, its = result
+        b = tracer.point(y, jz, jv, a.tangent, its)
+        value = tracer.value(b.y)
+        outside = value < lo or value > hi
+        if outside:
+            boundary = lo if value < lo else hi
+            # Land exactly on the boundary: predict there along a's tangent and hold the
+            # value fixed in the corrector.
+            s = (boundary / tracer.scale - a.y[4]) / a.tangent[4]
+            e4 = np.eye(5)[4]
+            result = tracer.correct(a.y + s * a.tangent, e4)
+            if result is None:
+                termination = f"the corrector failed at the boundary {boundary:.6g}"
+                break
+            y, jz, jv, its = result
+            b = tracer.point(y, jz, jv, a.tangent, its)
+            h = float(np.linalg.norm(b.y - a.y))
+        fa = _test_functions(a.monodromy, a.multipliers, a.max_radius)
+        fb = _test_functions(b.monodromy, b.multipliers, b.max_radius)
+        found = []
+        for kind in EVENT_KINDS:
+            if np.isfinite(fa[kind]) and np.isfinite(fb[kind]) and fa[kind] * fb[kind] < 0:
+                e = tracer.locate(a, b, h, kind)
+                if e is None:
+                    continue
+                if kind == "neimark_sacker" and not _is_neimark_sacker(e.multipliers):
+                    continue
+                found.append((float(a.tangent @ (e.y - a.y)), kind, e))
+        for _, kind, e in sorted(found, key=lambda f: f[0]):
+            points.append(e)
+            events.append((len(points) - 1, kind, e))
+        points.append(b)
+        if outside:
+            termination = f"reached {tracer.setup.name} = {tracer.value(b.y):.6g}"
+            break
+        if its <= 2:
+            h = min(1.5 * h, max_step)
+        elif its >= 5:
+            h = max(0.6 * h, min_step)
+    return points, events, termination
+
+
+def _branch(tracer, points, events, children, termination, base_params, base_speed):
+    values = np.array([tracer.value(p.y) for p in points])
+    deltas = np.array([float(tracer.setup.at(v)[0].delta) for v in values])
+    mus = np.stack([p.multipliers for p in points])
+    return Branch(
+        values=jnp.asarray(values),
+        states=jnp.asarray(np.stack([p.y[:4] for p in points]) * deltas[:, None]),
+        poincare=jnp.asarray(np.stack([p.points for p in points]) * deltas[:, None, None]),
+        multipliers=jnp.asarray(mus),
+        stable=jnp.asarray(np.max(np.abs(mus), axis=1) < 1.0),
+        max_radius=jnp.asarray([p.max_radius for p in points]),
+        events=tuple(_event(tracer, e, kind) for _, kind, e in events),
+        children=tuple(children),
+        params=base_params,
+        speed=jnp.asarray(base_speed),
+        name=tracer.setup.name,
+        period=tracer.setup.period,
+        termination=termination,
+    )
+
+
+def _switch(tracer: _Tracer, event: _Point, epsilon: float):
+    """The first point of the period-doubled branch born at `event`, or None."""
+    parent = tracer.setup
+    doubled = _Tracer(
+        dataclasses.replace(parent, period=2 * parent.period),
+        tracer.scale, tracer.tol, tracer.max_corrector,
+    )  # fmt: skip
+    mu, vecs = np.linalg.eig(event.monodromy)
+    v = np.real(vecs[:, np.argmin(np.abs(mu + 1.0))])
+    normal = np.concatenate([v, [0.0]])
+    normal = normal - (normal @ event.tangent) * event.tangent
+    normal /= np.linalg.norm(normal)
+    for eps in (epsilon, epsilon / 3, epsilon / 10):
+        result = doubled.correct(event.y + eps * normal, normal)
+        if result is None:
+            continue
+        y, jz, jv, its = result
+        first = doubled.point(y, jz, jv, normal, its)
+        # A genuine doubled orbit has two distinct Poincaré points.
+        if np.max(np.abs(first.points[1] - first.points[0])) > 0.1 * eps:
+            # The event point itself (the period-k orbit traversed twice) starts the
+            # doubled branch, so that a plot joins it to its parent.
+            g, jz, jv, ok = doubled.linearise(event.y)
+            origin = doubled.point(event.y, jz, jv, normal, 0) if ok else None
+            return doubled, first, origin
+    return None
+
+
+def _validate_value(name, value, params, speed, what):
+    v = float(value)
+    if not math.isfinite(v):
+        raise ValueError(f"continuation: {what} must be finite, got {value}")
+    if name in ("speed", "speed_ratio") and v <= 0:
+        raise ValueError(f"continuation: {what} ({name}) must be > 0, got {v}")
+    _apply_control(params, speed, name, v)  # RotorParams validates the value
+
+
+def continuation(
+    params: RotorParams,
+    name: str,
+    start,
+    stop,
+    *,
+    speed_ratio=None,
+    speed=None,
+    period: int = 1,
+    guess: State | None = None,
+    contact: AbstractContact = HardContact(),
+    solver: diffrax.AbstractAdaptiveSolver | None = None,
+    rtol=1e-11,
+    atol=1e-17,
+    tol=1e-8,
+    step: float = 0.02,
+    min_step: float = 1e-4,
+    max_step: float = 0.1,
+    max_points: int = 200,
+    max_corrector_steps: int = 12,
+    switch: int = 1,
+    settle: int = 300,
+    max_steps: int | None = None,
+) -> Branch:
+    r"""Continue a branch of period-`period` orbits in the control parameter `name`.
+
+    Pseudo-arclength continuation of $P^k_\lambda(x) = x$ (k = `period`) from `start` towards
+    `stop`, through folds, unstable parts kept, with fold, period-doubling,
+    Neimark-Sacker and grazing points located (see the module docstring), and, at each
+    period-doubling point, the doubled branch continued as a child.
+
+    **Arguments:**
+
+    - `params`: the base `RotorParams`.
+    - `name`: the control: a `RotorParams` field ("c", "kc", "mu", ...), "speed_ratio",
+      "speed" (rad/s), "kxx/kyy" (kxx varied, kyy fixed) or "kxy/kyy".
+    - `start`, `stop`: the control's range; the branch starts at `start` and ends at `stop`
+      or where it leaves the range.
+    - `speed_ratio` or `speed`: the shaft speed, unless it is the control. Varying a support
+      stiffness keeps the speed in rad/s.
+    - `period`: k of the branch.
+    - `guess`: a state (m) near the orbit at `start`; None: from a simulation of `settle`
+      revolutions.
+    - `contact`, `solver`, `rtol`, `atol`, `tol`, `max_steps`: as for `periodic_orbit`.
+    - `step`, `min_step`, `max_step`: arclength step sizes in the scaled unknowns
+      ($x/\delta$, $\lambda/|\lambda_\text{start}|$).
+    - `max_points`: points per branch at most; `max_corrector_steps`: Newton iterations per
+      corrector.
+    - `switch`: levels of period-doubling branch switching (0: none; 1: the doubled branches
+      of this branch; 2: theirs too ...).
+
+    **Returns:** a `Branch`, whose `children` are the doubled branches.
+
+    **Raises:** `ValueError` for a bad argument; `RuntimeError` when no orbit is found at
+    `start`.
+    """
+    caller = "continuation"
+    if name not in CONTROLS:
+        raise ValueError(f"{caller}: name must be one of {CONTROLS}, got {name!r}")
+    period = _check_int(caller, "period", period)
+    max_points = _check_int(caller, "max_points", max_points, 2)
+    max_corrector_steps = _check_int(caller, "max_corrector_steps", max_corrector_steps)
+    switch = _check_int(caller, "switch", switch, 0)
+    settle = _check_int(caller, "settle", settle)
+    max_steps = _check_int(caller, "max_steps", 20000 * period if max_steps is None else max_steps)
+    for what, value, upper in (("rtol", rtol, 1.0), ("atol", atol, math.inf), ("tol", tol, 1.0)):
+        _check_tolerance(caller, what, value, upper)
+    if not 0 < min_step <= step <= max_step:
+        raise ValueError(
+            f"{caller}: need 0 < min_step <= step <= max_step, got {min_step}, {step}, {max_step}"
+        )
+    if name in ("speed", "speed_ratio"):
+        if speed_ratio is not None or speed is not None:
+            raise TypeError(f"{caller}: the speed is the control {name!r}; give no speed_ratio/speed")
+        base_speed = params.omega_bar
+    else:
+        base_speed = resolve_speed(params, speed_ratio, speed, caller)
+    _validate_value(name, start, params, base_speed, "start")
+    _validate_value(name, stop, params, base_speed, "stop")
+    start, stop = float(start), float(stop)
+    if start == stop:
+        raise ValueError(f"{caller}: start and stop must differ, got {start}")
+    solver = default_solver() if solver is None else solver
+    setup = _MapSetup(
+        params, base_speed, contact, solver, jnp.asarray(rtol), jnp.asarray(atol), name, period,
+        max_steps,
+    )  # fmt: skip
+    scale = abs(start) if start != 0 else abs(stop - start)
+    tracer = _Tracer(setup, scale, tol, max_corrector_steps)
+
+    p0, n0 = setup.at(start)
+    if guess is None:
+        guess = _settled_guess(p0, n0, period, contact, settle)
+    z = np.asarray(guess, dtype=np.float64) / float(p0.delta)
+    if z.shape != (4,) or not np.all(np.isfinite(z)):
+        raise ValueError(f"{caller}: guess must be a finite state of shape (4,), got {guess!r}")
+    y0 = np.concatenate([z, [start / scale]])
+    result = tracer.correct(y0, np.eye(5)[4])
+    if result is None:
+        raise RuntimeError(
+            f"{caller}: no period-{period} orbit found at {name} = {start} from the guess; "
+            "pass guess= (a Poincaré point of a simulation near the orbit)"
+        )
+    direction = np.zeros(5)
+    direction[4] = np.sign(stop - start)
+    first = tracer.point(*result[:3], direction, result[3])
+    lo, hi = min(start, stop), max(start, stop)
+    return _continue(tracer, first, lo, hi, step, min_step, max_step, max_points, switch,
+                     params, base_speed)  # fmt: skip
+
+
+def _continue(
+    tracer, first, lo, hi, step, min_step, max_step, max_points, switch, params, speed,
+    origin=None,
+):
+    points, events, termination = _trace(
+        tracer, first, lo, hi, step, min_step, max_step, max_points
+    )
+    if origin is not None:
+        points = [origin] + points
+        events = [(i + 1, kind, e) for i, kind, e in events]
+    children = []
+    if switch > 0:
+        for _, kind, e in events:
+            if kind != "period_doubling":
+                continue
+            entered = _switch(tracer, e, step)
+            if entered is None:
+                continue
+            doubled, start_point, origin = entered
+            children.append(
+                _continue(doubled, start_point, lo, hi, step, min_step, max_step, max_points,
+                          switch - 1, params, speed, origin)
+            )  # fmt: skip
+    return _branch(tracer, points, events, children, termination, params, speed)

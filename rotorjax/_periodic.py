@@ -1,0 +1,429 @@
+r"""Periodic orbits of the forced rotor as fixed points of the stroboscopic map.
+
+The imbalance forcing of Eqs. (12)-(13) is $2\pi$-periodic in $\tau = n t$, so the
+once-per-revolution (stroboscopic, Poincaré) map $P: x(2\pi j) \mapsto x(2\pi (j+1))$ does not
+depend on $j$. A period-$k$ orbit is a fixed point of $P^k$, and because the forcing fixes the
+period no phase condition is needed: Newton's method on $P^k(x) - x = 0$ in the four states.
+
+The Jacobian $\partial P^k/\partial x$ — the monodromy matrix, whose eigenvalues are the
+Floquet multipliers — is computed by forward-mode automatic differentiation through the
+integrator (`diffrax.ForwardMode`): the derivative of the discretised map, with step sizes held
+fixed (diffrax stops gradients through the step-size controller), never a finite difference.
+
+With the hard contact law the force is continuous with a jump in its slope at $r = \delta$, so
+the flow is $C^1$ wherever the orbit crosses the clearance transversally and the monodromy is
+well defined; it jumps at grazing, where a contact episode appears or disappears.
+
+Unknowns are scaled by the clearance ($z = x/\delta$): tolerances and residuals below are
+relative to $\delta$, and the monodromy of $z$ equals that of $x$.
+"""
+
+import dataclasses
+import math
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, Complex, Float
+
+from ._contact import AbstractContact, HardContact
+from ._custom_types import BoolScalar, IntScalar, Scalar, State
+from ._params import RotorParams, _concrete
+from ._solve import (
+    TWO_PI,
+    default_solver,
+    resolve_speed,
+    simulate,
+)
+from ._vector_field import VectorField
+
+Monodromy = Float[Array, "4 4"]
+Multipliers = Complex[Array, "4"]
+
+# Waveform samples per revolution used for the orbit's largest excursion (grazing test).
+_SAMPLES_PER_REVOLUTION = 256
+
+
+def _flow(
+    z: State,
+    params: RotorParams,
+    speed: Scalar,
+    contact: AbstractContact,
+    solver: diffrax.AbstractAdaptiveSolver,
+    rtol,
+    atol,
+    revolutions: int,
+    max_steps: int,
+):
+    """$P^k(z\\delta)/\\delta$ for k = `revolutions`, from $\\tau = 0$; also whether the solve
+    succeeded. Forward-mode differentiable."""
+    term = diffrax.ODETerm(VectorField(params, contact, speed))
+    sol = diffrax.diffeqsolve(
+        term, solver, 0.0, TWO_PI * revolutions, None, z * params.delta,
+        saveat=diffrax.SaveAt(t1=True),
+        stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol),
+        max_steps=max_steps, throw=False, adjoint=diffrax.ForwardMode(),
+    )  # fmt: skip
+    end = sol.ys[-1] / params.delta
+    ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(end))
+    return end, ok
+
+
+def _orbit_points(
+    z: State,
+    params: RotorParams,
+    speed: Scalar,
+    contact: AbstractContact,
+    solver: diffrax.AbstractAdaptiveSolver,
+    rtol,
+    atol,
+    revolutions: int,
+    max_steps: int,
+):
+    """The orbit's Poincaré points $P^j(z)$, j = 0..k-1 (scaled), and its largest radial
+    excursion $\\max r/\\delta$ over the k revolutions (sampled, refined by a parabola through
+    the largest sample and its neighbours)."""
+    term = diffrax.ODETerm(VectorField(params, contact, speed))
+    n = _SAMPLES_PER_REVOLUTION * revolutions
+    taus = TWO_PI * jnp.arange(n + 1) / _SAMPLES_PER_REVOLUTION
+    step_ts = TWO_PI * jnp.arange(revolutions + 1, dtype=jnp.float64)
+    sol = diffrax.diffeqsolve(
+        term, solver, 0.0, TWO_PI * revolutions, None, z * params.delta,
+        saveat=diffrax.SaveAt(ts=taus),
+        stepsize_controller=diffrax.ClipStepSizeController(
+            diffrax.PIDController(rtol=rtol, atol=atol), step_ts=step_ts
+        ),
+        max_steps=max_steps, throw=False,
+    )  # fmt: skip
+    ys = sol.ys / params.delta
+    r = jnp.hypot(ys[:-1, 0], ys[:-1, 2])
+    i = jnp.argmax(r)
+    r0, r1, r2 = r[(i - 1) % n], r[i], r[(i + 1) % n]
+    curvature = r0 - 2.0 * r1 + r2
+    safe = jnp.where(curvature < 0, curvature, -1.0)
+    peak = jnp.where(curvature < 0, r1 - 0.125 * (r2 - r0) ** 2 / safe, r1)
+    ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(ys))
+    return ys[:-1:_SAMPLES_PER_REVOLUTION], peak, ok
+
+
+class PeriodicOrbit(eqx.Module):
+    r"""A periodic orbit of the rotor: a fixed point of the `period`-fold stroboscopic map.
+
+    **Fields:**
+
+    - `params`, `speed`: the `RotorParams` and shaft speed $n$ (rad/s).
+    - `state`: the fixed point $x^* = P^k(x^*)$, the state at $\tau = 0$ (mod $2\pi$), shape
+      `(4,)`, in the units of `simulate` (m, primes $d/d\tau$).
+    - `poincare`: the orbit's Poincaré points $P^j(x^*)$, j = 0..period-1, shape
+      `(period, 4)`.
+    - `period`: k, the number of revolutions after which the orbit repeats.
+    - `monodromy`: $\partial P^k/\partial x$ at $x^*$ (4, 4), by forward-mode autodiff.
+    - `multipliers`: the Floquet multipliers, eigenvalues of `monodromy` (complex, (4,)),
+      sorted by decreasing modulus.
+    - `max_radius`: the orbit's largest excursion $\max r/\delta$; above 1 the orbit rubs.
+    - `residual`: $\max|P^k(x^*) - x^*|/\delta$.
+    - `success`: Newton's method converged and every integration succeeded. A failed
+      orbit's `state`, `monodromy` and `multipliers` are NaN.
+    - `num_newton_steps`: Newton iterations taken.
+    """
+
+    params: RotorParams
+    speed: Scalar
+    state: State
+    poincare: Float[Array, "period 4"]
+    monodromy: Monodromy
+    multipliers: Multipliers
+    max_radius: Scalar
+    residual: Scalar
+    success: BoolScalar
+    num_newton_steps: IntScalar
+    period: int = eqx.field(static=True)
+
+    @property
+    def stable(self) -> BoolScalar:
+        """All Floquet multipliers strictly inside the unit circle (linearly stable)."""
+        return self.success & (jnp.max(jnp.abs(self.multipliers), axis=-1) < 1.0)
+
+    @property
+    def speed_ratio(self) -> Scalar:
+        r"""$n / \bar\omega_n$."""
+        return self.speed / self.params.omega_bar
+
+    def check(self) -> "PeriodicOrbit":
+        """Raise `RuntimeError` if Newton's method failed; else return self."""
+        if not bool(np.all(np.asarray(self.success))):
+            raise RuntimeError(
+                "rotorjax: no periodic orbit found (Newton's method on P^k(x) - x did not "
+                f"converge; residual {np.asarray(self.residual)} of the clearance). Try another "
+                "guess, e.g. a Poincaré point of a simulation."
+            )
+        return self
+
+
+def _sorted_eigvals(m) -> np.ndarray:
+    mu = np.linalg.eigvals(np.asarray(m))
+    return mu[np.argsort(-np.abs(mu), kind="stable")]
+
+
+CONTROLS = ("speed_ratio", "speed", "kxx/kyy", "kxy/kyy") + tuple(
+    f for f in RotorParams.__dataclass_fields__
+)
+"""Parameter names a branch can be continued in: a `RotorParams` field, the speed (as
+`speed_ratio` or `speed` in rad/s), or a stiffness ratio (`kxx/kyy` varies kxx with kyy
+fixed; `kxy/kyy` varies kxy)."""
+
+
+def _apply_control(params: RotorParams, speed: Scalar, name: str | None, value):
+    """(params, speed) with the control `name` set to `value`. Varying a support stiffness
+    keeps the shaft speed in rad/s (not the speed ratio, whose reference would move)."""
+    if name is None:
+        return params, speed
+    if name == "speed_ratio":
+        return params, params.omega_bar * value
+    if name == "speed":
+        return params, jnp.asarray(value, dtype=jnp.float64)
+    if name == "kxx/kyy":
+        return dataclasses.replace(params, kxx=value * params.kyy), speed
+    if name == "kxy/kyy":
+        return dataclasses.replace(params, kxy=value * params.kyy), speed
+    return dataclasses.replace(params, **{name: value}), speed
+
+
+@eqx.filter_jit
+def _linearised_map(z, value, params, speed, name, contact, solver, rtol, atol, period, max_steps):
+    """$G = P^k(z) - z$ at control value `value`, its Jacobians $\partial G/\partial z$ and
+    $\partial G/\partial$`value` by forward-mode autodiff, and whether the solve succeeded.
+
+    One compiled kernel serves the shooting Newton iteration, the continuation's corrector and
+    its event location."""
+
+    def residual(z, value):
+        p, n = _apply_control(params, speed, name, value)
+        end, ok = _flow(z, p, n, contact, solver, rtol, atol, period, max_steps)
+        g = end - z
+        return g, (g, ok)
+
+    (jac_z, jac_value), (g, ok) = jax.jacfwd(residual, argnums=(0, 1), has_aux=True)(z, value)
+    ok = ok & jnp.all(jnp.isfinite(jac_z)) & jnp.all(jnp.isfinite(jac_value))
+    return g, jac_z, jac_value, ok
+
+
+_orbit_points_jit = eqx.filter_jit(
+    lambda z, value, params, speed, name, contact, solver, rtol, atol, period, max_steps: (
+        _orbit_points(
+            z, *_apply_control(params, speed, name, value), contact, solver, rtol, atol,
+            period, max_steps,
+        )
+    )
+)  # fmt: skip
+
+
+class _MapSetup(eqx.Module):
+    """Everything that fixes the stroboscopic map but the state and the control value."""
+
+    params: RotorParams
+    speed: Scalar
+    contact: AbstractContact
+    solver: diffrax.AbstractAdaptiveSolver
+    rtol: Scalar
+    atol: Scalar
+    name: str | None = eqx.field(static=True)
+    period: int = eqx.field(static=True)
+    max_steps: int = eqx.field(static=True)
+
+    def _args(self, value):
+        value = jnp.asarray(0.0 if value is None else value, dtype=jnp.float64)
+        return (
+            value, self.params, self.speed, self.name, self.contact, self.solver,
+            self.rtol, self.atol, self.period, self.max_steps,
+        )  # fmt: skip
+
+    def linearise(self, z, value=None):
+        """(G, dG/dz, dG/dvalue, ok) as numpy."""
+        g, jz, jv, ok = _linearised_map(jnp.asarray(z), *self._args(value))
+        return np.asarray(g), np.asarray(jz), np.asarray(jv), bool(ok)
+
+    def points(self, z, value=None):
+        """(Poincaré points (period, 4) scaled, max r/delta, ok) as numpy."""
+        pts, peak, ok = _orbit_points_jit(jnp.asarray(z), *self._args(value))
+        return np.asarray(pts), float(peak), bool(ok)
+
+    def at(self, value):
+        """(params, speed) at control value `value`."""
+        if value is None:
+            return self.params, self.speed
+        return _apply_control(self.params, self.speed, self.name, jnp.asarray(value))
+
+
+def _newton(setup: _MapSetup, z, value, tol: float, max_iterations: int):
+    """Newton's method on $P^k(z) - z = 0$ at fixed control value.
+
+    **Returns:** (z, monodromy, residual, converged, iterations), numpy."""
+    z = np.asarray(z, dtype=np.float64)
+    for iteration in range(max_iterations + 1):
+        g, jz, _, ok = setup.linearise(z, value)
+        if not ok:
+            return z, np.full((4, 4), np.nan), np.nan, False, iteration
+        residual = float(np.max(np.abs(g)))
+        if residual <= tol:
+            return z, jz + np.eye(4), residual, True, iteration
+        if iteration == max_iterations:
+            break
+        try:
+            dz = -np.linalg.solve(jz, g)
+        except np.linalg.LinAlgError:
+            break
+        dz_norm = float(np.max(np.abs(dz)))
+        # A step longer than the clearance leaves the region where the linearisation means
+        # anything; shorten it rather than jump across the phase space.
+        if dz_norm > 0.5:
+            dz *= 0.5 / dz_norm
+        z = z + dz
+    return z, jz + np.eye(4), residual, False, iteration
+
+
+def _make_orbit(setup: _MapSetup, z, value, monodromy, residual, converged, iterations):
+    params, speed = setup.at(value)
+    points, peak, ok = setup.points(z, value) if converged else (None, np.nan, False)
+    success = bool(converged and ok)
+    nan4 = np.full(4, np.nan)
+    delta = float(params.delta)
+    return PeriodicOrbit(
+        params=params,
+        speed=jnp.asarray(speed),
+        state=jnp.asarray(z * delta if success else nan4),
+        poincare=jnp.asarray(points * delta if success else np.full((setup.period, 4), np.nan)),
+        monodromy=jnp.asarray(monodromy if success else np.full((4, 4), np.nan)),
+        multipliers=jnp.asarray(
+            _sorted_eigvals(monodromy) if success else nan4.astype(np.complex128)
+        ),
+        max_radius=jnp.asarray(peak if success else np.nan),
+        residual=jnp.asarray(residual),
+        success=jnp.asarray(success),
+        num_newton_steps=jnp.asarray(iterations),
+        period=setup.period,
+    )
+
+
+def _check_int(caller: str, name: str, value, minimum: int = 1) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ValueError(f"{caller}: {name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def _check_tolerance(caller: str, name: str, value, upper: float) -> None:
+    v = _concrete(value)
+    if v is not None and not (np.all(np.isfinite(v)) and np.all(v > 0) and np.all(v < upper)):
+        raise ValueError(f"{caller}: {name} must be in (0, {upper}), got {value}")
+
+
+def _detect_period(points: np.ndarray, tol: float, longest: int) -> int | None:
+    """The smallest q <= longest with points[-1] == points[-1-q] (to tol), or None."""
+    for q in range(1, longest + 1):
+        if np.max(np.abs(points[-1] - points[-1 - q])) < tol:
+            return q
+    return None
+
+
+def _settled_guess(
+    params: RotorParams,
+    speed: Scalar,
+    period: int,
+    contact: AbstractContact,
+    revolutions: int,
+) -> State:
+    """A starting point for Newton's method from a simulation of `revolutions` revolutions.
+
+    The simulation settles on an attractor. If its period q is a multiple of `period` (a
+    period-doubled attractor next to the sought orbit, say) the guess is the mean of the q/k
+    points $x_{-1}, x_{-1-k}, \\dots$ — the centre of the doubled orbit, near the orbit it
+    doubled from; otherwise the last Poincaré point. State in m."""
+    longest = 12
+    response = simulate(
+        params, speed=speed, periods=revolutions + 2 * longest, keep=2 * longest + 1,
+        samples_per_period=2, contact=contact,
+    )  # fmt: skip
+    points = np.asarray(response.poincare)
+    if not np.all(np.isfinite(points)):
+        raise RuntimeError(
+            f"rotorjax: the simulation for the default guess failed ({response.reason}); "
+            "pass guess= explicitly"
+        )
+    q = _detect_period(points / float(params.delta), 1e-5, longest)
+    if q is not None and q % period == 0:
+        return jnp.asarray(points[-1::-period][: q // period].mean(axis=0))
+    return jnp.asarray(points[-1])
+
+
+def periodic_orbit(
+    params: RotorParams,
+    speed_ratio=None,
+    *,
+    speed=None,
+    period: int = 1,
+    guess: State | None = None,
+    contact: AbstractContact = HardContact(),
+    solver: diffrax.AbstractAdaptiveSolver | None = None,
+    rtol=1e-11,
+    atol=1e-17,
+    tol=1e-8,
+    max_steps: int | None = None,
+    max_newton_steps: int = 40,
+    settle: int = 300,
+) -> PeriodicOrbit:
+    r"""Find a period-`period` orbit and its Floquet multipliers by shooting.
+
+    Solves $P^k(x) - x = 0$ (k = `period`, $P$ the once-per-revolution map of Eqs. (12)-(13))
+    by Newton's method, the Jacobian by forward-mode differentiation
+    through the integrator. The monodromy matrix $\partial P^k/\partial x$ at the solution
+    gives the Floquet multipliers; the orbit is stable when all lie inside the unit circle.
+    Unstable orbits are found as readily as stable ones, given a guess in their basin of
+    Newton convergence.
+
+    **Arguments:**
+
+    - `params`: the `RotorParams`.
+    - `speed_ratio`: shaft speed as $n/\bar\omega_n$; or `speed`: $n$ in rad/s. Exactly one.
+    - `period`: k, the revolutions after which the orbit repeats (1 for synchronous P1).
+    - `guess`: a state $(u_x, u_x', u_y, u_y')$ (m, primes $d/d\tau$) at $\tau = 0$ to start
+      Newton's method from, e.g. a `Response.poincare` point. None: from a simulation of
+      `settle` revolutions from the static deflection (`_settled_guess`).
+    - `contact`: the contact law.
+    - `solver`: a diffrax adaptive solver; default `Tsit5`.
+    - `rtol`, `atol`: integrator tolerances (atol in m). Tighter than `simulate`'s defaults:
+      the map's accuracy bounds how small the residual can get.
+    - `tol`: Newton's tolerance on the residual $\max|P^k(x) - x|/\delta$.
+    - `max_steps`: integrator step budget; default 20000 per revolution.
+    - `max_newton_steps`: Newton iterations at most.
+    - `settle`: revolutions of the simulation behind the default guess.
+
+    **Returns:** a `PeriodicOrbit`. A failed search has `success=False` and NaN data; call
+    `.check()` to raise instead.
+    """
+    caller = "periodic_orbit"
+    period = _check_int(caller, "period", period)
+    max_newton_steps = _check_int(caller, "max_newton_steps", max_newton_steps)
+    settle = _check_int(caller, "settle", settle)
+    max_steps = _check_int(caller, "max_steps", 20000 * period if max_steps is None else max_steps)
+    _check_tolerance(caller, "rtol", rtol, 1.0)
+    _check_tolerance(caller, "atol", atol, math.inf)
+    _check_tolerance(caller, "tol", tol, 1.0)
+    n = resolve_speed(params, speed_ratio, speed, caller)
+    if guess is None:
+        guess = _settled_guess(params, n, period, contact, settle)
+    guess = jnp.asarray(guess, dtype=jnp.float64)
+    if guess.shape != (4,) or not np.all(np.isfinite(np.asarray(guess))):
+        raise ValueError(
+            f"{caller}: guess must be a finite state [ux, ux', uy, uy'] of shape (4,), got "
+            f"{guess!r}"
+        )
+    solver = default_solver() if solver is None else solver
+    setup = _MapSetup(
+        params, n, contact, solver, jnp.asarray(rtol), jnp.asarray(atol), None, period, max_steps
+    )
+    z, monodromy, residual, converged, iterations = _newton(
+        setup, np.asarray(guess) / float(params.delta), None, tol, max_newton_steps
+    )
+    return _make_orbit(setup, z, None, monodromy, residual, converged, iterations)
