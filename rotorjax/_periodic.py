@@ -193,7 +193,7 @@ def _apply_control(params: RotorParams, speed: Scalar, name: str | None, value):
 
 @eqx.filter_jit
 def _linearised_map(z, value, params, speed, name, contact, solver, rtol, atol, period, max_steps):
-    """$G = P^k(z) - z$ at control value `value`, its Jacobians $\partial G/\partial z$ and
+    r"""$G = P^k(z) - z$ at control value `value`, its Jacobians $\partial G/\partial z$ and
     $\partial G/\partial$`value` by forward-mode autodiff, and whether the solve succeeded.
 
     One compiled kernel serves the shooting Newton iteration, the continuation's corrector and

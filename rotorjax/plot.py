@@ -86,3 +86,82 @@ def response_figure(response: Response, *, coordinate: str = "r", max_order: flo
     ratio = float(response.speed_ratio)
     fig.suptitle(f"n / ω̄ = {ratio:.4g}, ζ = {float(response.params.zeta):.4g}")
     return fig
+
+
+def branches_figure(branches, sweep=None, *, coordinate: str = "ux", ax=None):
+    """Continued branches of periodic orbits over a brute-force bifurcation diagram.
+
+    Each branch (and the branches switched onto from it, `Branch.children`) is drawn as its
+    Poincaré points against the control parameter: solid where stable, dashed where
+    unstable, with a marker at every located event (fold, period doubling, Neimark-Sacker,
+    grazing).
+
+    **Arguments:**
+
+    - `branches`: a `rotorjax.Branch` or a sequence of them.
+    - `sweep`: optional brute-force diagram to draw underneath, any object with `values`
+      (B,), `poincare` (B, keep, 4) in m, `success` (B,) and `name` (e.g. a sweep result);
+      its name must be the branches' control.
+    - `coordinate`: "ux" or "uy", the Poincaré coordinate plotted (divided by delta).
+    - `ax`: a matplotlib axes to draw into; None makes a new figure.
+
+    **Returns:** the matplotlib `Figure`.
+    """
+    if coordinate not in ("ux", "uy"):
+        raise ValueError(f"branches_figure: coordinate must be 'ux' or 'uy', got {coordinate!r}")
+    if not isinstance(branches, (list, tuple)):
+        branches = [branches]
+    if not branches:
+        raise ValueError("branches_figure: give at least one branch")
+    index = {"ux": 0, "uy": 2}[coordinate]
+    name = branches[0].name
+    delta = float(branches[0].params.delta)
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(8, 5), layout="constrained")
+    else:
+        fig = ax.figure
+    if sweep is not None:
+        if getattr(sweep, "name", name) != name:
+            raise ValueError(
+                f"branches_figure: the sweep varies {sweep.name!r}, the branches {name!r}"
+            )
+        values = np.asarray(sweep.values)
+        points = np.asarray(sweep.poincare)[..., index] / delta
+        ok = np.asarray(sweep.success)
+        xs = np.repeat(values[ok], points.shape[1])
+        ax.plot(xs, points[ok].ravel(), ",", color="0.5", label="simulation (Poincaré)")
+    markers = {"fold": "s", "period_doubling": "o", "neimark_sacker": "D", "grazing": "^"}
+    labelled = set()
+
+    def draw(branch, colour_index):
+        colour = f"C{colour_index % 10}"
+        values = np.asarray(branch.values)
+        points = np.asarray(branch.poincare)[..., index] / delta
+        stable = np.asarray(branch.stable)
+        for j in range(branch.period):
+            for flag, style in ((True, "-"), (False, "--")):
+                # Mask the other stability, keeping the joining point so segments meet.
+                keep = stable == flag
+                keep = keep | np.roll(keep, 1) & (np.arange(len(keep)) > 0)
+                y = np.where(keep, points[:, j], np.nan)
+                label = None
+                if j == 0:
+                    label = f"P{branch.period} {'stable' if flag else 'unstable'}"
+                    label = None if label in labelled else label
+                    labelled.add(label)
+                ax.plot(values, y, style, color=colour, lw=1.5, label=label)
+        for event in branch.events:
+            state = np.asarray(event.state)[index] / delta
+            label = event.kind.replace("_", " ")
+            ax.plot(float(event.value), state, markers[event.kind], color="k", mfc="none",
+                    ms=7, label=None if label in labelled else label)  # fmt: skip
+            labelled.add(label)
+        for child in branch.children:
+            draw(child, colour_index + 1)
+
+    for i, branch in enumerate(branches):
+        draw(branch, 2 * i)
+    ax.set_xlabel(name)
+    ax.set_ylabel(f"{coordinate.replace('u', 'u_')} / δ at τ = 2πk")
+    ax.legend(fontsize="small")
+    return fig

@@ -1,0 +1,148 @@
+"""Periodic orbits by shooting: against long simulations, the paper's figure cases, a
+closed-form monodromy and finite differences."""
+
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+import scipy.linalg
+
+import rotorjax as rj
+from rotorjax._periodic import _flow
+
+RATIO = 1.54  # n / omega_n of Figs. 3-6
+
+
+@pytest.fixture(scope="module")
+def fig3():
+    return rj.presets.symmetric(1, c=3943.6)
+
+
+@pytest.fixture(scope="module")
+def fig4():
+    return rj.presets.symmetric(1, c=4820.0)
+
+
+def test_fig3_p1_matches_long_simulation(fig3):
+    orbit = rj.periodic_orbit(fig3, RATIO, period=1).check()
+    # An independent route to the same orbit: integrate long enough for the transient to
+    # die out (|multiplier| 0.54 per revolution), at tolerances tight enough that the
+    # simulation's own revolution-to-revolution scatter is ~1e-8 delta.
+    delta = float(fig3.delta)
+    response = rj.simulate(fig3, RATIO, periods=300, keep=3, rtol=1e-11, atol=1e-4 * 1e-11 * delta)
+    settled = np.asarray(response.poincare) / delta
+    assert np.ptp(settled, axis=0).max() < 2e-8  # the reference itself scatters this much
+    np.testing.assert_allclose(np.asarray(orbit.state) / delta, settled.mean(0), rtol=0, atol=1e-8)
+    assert float(orbit.residual) < 1e-8
+    assert np.all(np.abs(np.asarray(orbit.multipliers)) < 1.0)
+    assert bool(orbit.stable)
+    # det M = exp(trace of the linearised field over a period): contact adds no trace, so
+    # det M = exp(-2 * 2 pi c / (m n)) whatever the orbit.
+    n = float(fig3.speed(RATIO))
+    expected = np.exp(-2 * 2 * np.pi * float(fig3.c) / (float(fig3.m) * n))
+    np.testing.assert_allclose(np.linalg.det(np.asarray(orbit.monodromy)), expected, rtol=1e-3)
+    assert float(orbit.max_radius) > 1.0  # Fig. 3 rubs
+
+
+def test_fig4_p2_stable_p1_unstable(fig4):
+    p2 = rj.periodic_orbit(fig4, RATIO, period=2).check()
+    assert bool(p2.stable)
+    delta = float(fig4.delta)
+    points = np.asarray(p2.poincare)[:, [0, 2]] / delta
+    # Two distinct Poincaré points: a genuine period-2 orbit, the same one a simulation
+    # settles on.
+    assert np.abs(points[0] - points[1]).max() > 0.1
+    response = rj.simulate(fig4, RATIO, periods=300, keep=2, rtol=1e-11, atol=1e-17)
+    sim = np.asarray(response.poincare)[:, [0, 2]] / delta
+    match = min(np.abs(sim - points).max(), np.abs(sim - points[::-1]).max())
+    assert match < 1e-7
+
+    p1 = rj.periodic_orbit(fig4, RATIO, period=1).check()
+    mu = np.asarray(p1.multipliers)
+    assert not bool(p1.stable)
+    leading = mu[np.argmax(np.abs(mu))]
+    assert abs(leading.imag) < 1e-12 and leading.real < -1.0
+    # The P1 orbit sits between the two points of the P2 orbit it doubled into.
+    z = np.asarray(p1.state)[[0, 2]] / delta
+    assert np.all(z >= points.min(axis=0) - 0.05) and np.all(z <= points.max(axis=0) + 0.05)
+
+
+def _linear_monodromy(params, n):
+    """exp(2 pi A) for the contact-free Eqs. (12)-(13): the closed-form monodromy."""
+    m = float(params.m)
+    a = np.zeros((4, 4))
+    a[0, 1] = a[2, 3] = 1.0
+    a[1, 0] = -float(params.kxx) / (m * n**2)
+    a[1, 2] = a[3, 0] = -float(params.kxy) / (m * n**2)
+    a[3, 2] = -float(params.kyy) / (m * n**2)
+    a[1, 1] = a[3, 3] = -float(params.c) / (m * n)
+    return scipy.linalg.expm(2 * np.pi * a)
+
+
+def test_monodromy_closed_form_without_contact():
+    # A large clearance: the orbit never touches the stator and the map is affine.
+    params = rj.presets.asymmetric(2, delta=1e-2)
+    orbit = rj.periodic_orbit(params, 1.3).check()
+    assert float(orbit.max_radius) < 1.0
+    n = float(params.speed(1.3))
+    np.testing.assert_allclose(
+        np.asarray(orbit.monodromy), _linear_monodromy(params, n), rtol=0, atol=1e-8
+    )
+
+
+@pytest.mark.slow
+def test_monodromy_matches_finite_differences():
+    # A smooth point: the C^2 contact law, on an orbit in contact.
+    params = rj.presets.symmetric(1, c=3943.6)
+    contact = rj.SmoothContact(width=0.05)
+    orbit = rj.periodic_orbit(params, RATIO, contact=contact).check()
+    assert float(orbit.max_radius) > 1.0
+    z = np.asarray(orbit.state) / float(params.delta)
+    n = params.speed(RATIO)
+    rtol, atol = jnp.asarray(1e-12), jnp.asarray(1e-18)
+
+    def step(z):
+        return _flow(z, params, n, contact, rj._solve.default_solver(), rtol, atol, 1, 20000)[0]
+
+    step = jax.jit(step)
+    eps = 1e-5
+    fd = np.stack(
+        [(np.asarray(step(z + eps * e)) - np.asarray(step(z - eps * e))) / (2 * eps)
+         for e in np.eye(4)],
+        axis=1,
+    )  # fmt: skip
+    ad = np.asarray(jax.jit(jax.jacfwd(step))(z))
+    np.testing.assert_allclose(ad, fd, rtol=0, atol=1e-5 * np.abs(fd).max())
+
+
+@pytest.mark.slow
+def test_unstable_orbit_is_not_what_simulation_finds(fig4):
+    """The shooting solution is a fixed point of the map even where it is unstable: one
+    revolution from it returns to it, whereas the simulation leaves."""
+    p1 = rj.periodic_orbit(fig4, RATIO, period=1).check()
+    one = rj.simulate(fig4, RATIO, periods=1, keep=1, x0=p1.state, rtol=1e-11, atol=1e-17)
+    delta = float(fig4.delta)
+    np.testing.assert_allclose(
+        np.asarray(one.final_state) / delta, np.asarray(p1.state) / delta, atol=1e-7
+    )
+
+
+def test_bad_input(fig3):
+    with pytest.raises(ValueError, match="period"):
+        rj.periodic_orbit(fig3, RATIO, period=0)
+    with pytest.raises(ValueError, match="guess"):
+        rj.periodic_orbit(fig3, RATIO, guess=[0.0, 0.0])
+    with pytest.raises(ValueError, match="rtol"):
+        rj.periodic_orbit(fig3, RATIO, rtol=2.0)
+    with pytest.raises(TypeError, match="exactly one"):
+        rj.periodic_orbit(fig3)
+
+
+def test_failure_is_reported(fig3):
+    # Far too few Newton iterations from a poor guess: reported as failed, data NaN.
+    orbit = rj.periodic_orbit(fig3, RATIO, guess=[0.0, 0.0, 0.0, 0.0], max_newton_steps=1)
+    assert not bool(orbit.success)
+    assert np.all(np.isnan(np.asarray(orbit.state)))
+    with pytest.raises(RuntimeError, match="no periodic orbit"):
+        orbit.check()
