@@ -16,6 +16,9 @@ from . import presets as presets
 from ._analysis import classify as classify
 from ._analysis import poincare_period as poincare_period
 from ._contact import AbstractContact as AbstractContact
+from ._continuation import Branch as Branch
+from ._continuation import BranchEvent as BranchEvent
+from ._continuation import continuation as continuation
 from ._contact import HardContact as HardContact
 from ._contact import SmoothContact as SmoothContact
 from ._gravity import gravity_forcing as gravity_forcing
@@ -23,6 +26,9 @@ from ._gravity import gravity_threshold as gravity_threshold
 from ._lyapunov import lyapunov as lyapunov
 from ._lyapunov import lyapunov_spectrum as lyapunov_spectrum
 from ._params import RotorParams as RotorParams
+from ._periodic import CONTROLS as CONTROLS
+from ._periodic import PeriodicOrbit as PeriodicOrbit
+from ._periodic import periodic_orbit as periodic_orbit
 from ._solve import Response as Response
 from ._solve import equilibrium_state as equilibrium_state
 from ._solve import simulate as simulate
