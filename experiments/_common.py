@@ -65,6 +65,7 @@ def run_case(case: rj.presets.PaperCase, fast: bool, *, samples_per_period: int 
         rotorjax=verdict,
         period=int(period),
         exponent=float(exponent),
+        exponent_periods=size["exponent_periods"],
         max_r_over_delta=float(r_over_delta.max()),
         contact_fraction=float(np.mean(r_over_delta > 1.0)),
         periods=periods,
