@@ -41,3 +41,13 @@ from ._vector_field import DimensionalVectorField as DimensionalVectorField
 from ._vector_field import VectorField as VectorField
 
 __version__ = "0.1.0"
+
+
+def __getattr__(name):
+    # `rotorjax.plot` is imported on first use, so that importing rotorjax pulls in no
+    # matplotlib.
+    if name == "plot":
+        import importlib
+
+        return importlib.import_module(".plot", __name__)
+    raise AttributeError(f"module 'rotorjax' has no attribute {name!r}")
