@@ -16,6 +16,10 @@ from . import presets as presets
 from ._contact import AbstractContact as AbstractContact
 from ._contact import HardContact as HardContact
 from ._contact import SmoothContact as SmoothContact
+from ._identify import Fit as Fit
+from ._identify import identify as identify
+from ._orbit import Orbit as Orbit
+from ._orbit import synthetic_orbit as synthetic_orbit
 from ._params import RotorParams as RotorParams
 from ._solve import Response as Response
 from ._solve import equilibrium_state as equilibrium_state

@@ -49,6 +49,69 @@ def _demo(args) -> int:
     return 0
 
 
+def _identify(args) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from . import Orbit, identify, presets
+
+    path = Path(args.orbit)
+    if path.suffix == ".npz":
+        orbit = Orbit.from_npz(path, speed=args.speed)
+    else:
+        if args.speed is None:
+            raise SystemExit("rotorjax identify: --speed (rad/s) is required for a CSV orbit")
+        orbit = Orbit.from_csv(path, speed=args.speed)
+    overrides = {
+        name: getattr(args, name)
+        for name in ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "mu", "kc", "g")
+        if getattr(args, name) is not None
+    }
+    fit = tuple(s.strip() for s in args.fit.split(",") if s.strip())
+    guess = presets.by_name(args.preset, **overrides)
+    print(
+        f"rotorjax identify: {path.name}, {orbit.revolutions:.1f} revolutions at "
+        f"{float(orbit.speed):.6g} rad/s ({orbit.samples_per_revolution:.1f} samples/rev); "
+        f"preset {args.preset}, fitting {', '.join(fit)}"
+    )
+    result = identify(orbit, guess, fit, window_revolutions=args.window)
+    print(result.summary())
+    figure = Path(args.figure) if args.figure else path.with_suffix(".fit.png")
+    delta = float(result.params.delta)
+    measured = np.asarray(result.measured) / delta
+    model = np.asarray(result.model) / delta
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5), layout="constrained")
+    theta = np.linspace(0, 2 * np.pi, 400)
+    ax = axes[0]
+    ax.plot(np.cos(theta), np.sin(theta), color="k", lw=1.2, label="clearance")
+    ax.plot(measured[:, 0], measured[:, 1], ".", ms=2, color="C0", label="measured")
+    ax.plot(model[:, 0], model[:, 1], lw=0.7, color="C3", label="fitted model")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x / δ")
+    ax.set_ylabel("y / δ")
+    ax.set_title("orbit")
+    ax.legend(loc="upper right", fontsize="small")
+    ax = axes[1]
+    revolutions = np.asarray(result.t) * float(orbit.speed) / (2 * np.pi)
+    ax.plot(revolutions, np.hypot(*measured.T), ".", ms=2, color="C0", label="measured")
+    ax.plot(revolutions, np.hypot(*model.T), lw=0.7, color="C3", label="fitted model")
+    ax.axhline(1.0, ls="--", color="k", lw=0.8)
+    ax.set_xlabel("shaft revolutions, nt / 2π")
+    ax.set_ylabel("r / δ")
+    text = ", ".join(
+        f"{n} = {float(getattr(result.params, n)):.4g} ± {float(result.stderr[n]):.2g}"
+        for n in result.fit
+    )
+    ax.set_title(text, fontsize="small")
+    ax.legend(loc="lower right", fontsize="small")
+    fig.savefig(figure, dpi=120)
+    print(f"  wrote {figure}")
+    return 0 if bool(result.success) else 1
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="rotorjax", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -58,6 +121,19 @@ def main(argv=None) -> int:
     demo.add_argument("--periods", type=int, default=500, help="revolutions (default: %(default)s)")
     demo.add_argument("--keep", type=int, default=40, help="kept revolutions (default: %(default)s)")
     demo.set_defaults(run=_demo)
+
+    ident = sub.add_parser(
+        "identify", help="fit contact stiffness, friction (or other fields) to a measured orbit"
+    )
+    ident.add_argument("orbit", help="CSV with a header t,x,y (s, m), or .npz with t, x, y")
+    ident.add_argument("--preset", required=True, help="known rotor: sym1..sym6, asym1..asym4")
+    ident.add_argument("--speed", type=float, help="shaft speed (rad/s)")
+    ident.add_argument("--fit", default="kc,mu", help="fields to fit (default: %(default)s)")
+    ident.add_argument("--window", type=float, default=0.5, help="revolutions per shooting window")
+    ident.add_argument("--figure", help="output PNG (default: next to the orbit file)")
+    for name in ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "mu", "kc", "g"):
+        ident.add_argument(f"--{name}", type=float, help=f"override the preset's {name} (SI)")
+    ident.set_defaults(run=_identify)
 
     args = parser.parse_args(argv)
     return args.run(args)

@@ -1,0 +1,103 @@
+"""Identification of kc and mu (and other fields) from synthetic hard-law orbits."""
+
+import dataclasses
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import rotorjax as rj
+from rotorjax import _identify, presets
+from rotorjax._solve import default_solver
+
+
+@pytest.fixture(scope="module")
+def ps1():
+    params = presets.symmetric(1, c=4820.0)
+    orbit = rj.synthetic_orbit(params, 1.54, revolutions=10, samples_per_rev=32, transient=200)
+    return params, orbit
+
+
+def _problem(params, orbit, windows=3, per_window=16):
+    tau = np.asarray(orbit.tau)
+    index = per_window * np.arange(windows)[:, None] + np.arange(per_window + 1)[None, :]
+    delta = float(params.delta)
+    data = np.stack([np.asarray(orbit.x)[index], np.asarray(orbit.y)[index]], -1) / delta
+    mask = np.ones(index.shape)
+    mask[:-1, -1] = 0.0
+    return _identify._Problem(
+        guess=params, speed=orbit.speed, taus=jnp.asarray(tau[index]), data=jnp.asarray(data),
+        mask=jnp.asarray(mask), join_weight=jnp.asarray(10.0), rtol=jnp.asarray(1e-12),
+        atol=jnp.asarray(1e-17), fit=("kc", "mu", "c"), solver=default_solver(), max_steps=20000,
+    )  # fmt: skip
+
+
+def test_jacobian_matches_finite_differences(ps1):
+    """The assembled multiple-shooting Jacobian (forward mode through diffrax and the
+    smoothed law) against central differences of the residual."""
+    params, orbit = ps1
+    problem = _problem(params, orbit)
+    contact = rj.SmoothContact(width=jnp.asarray(0.05))
+    rng = np.random.default_rng(0)
+    x = np.concatenate([[0.1, -0.2, 0.05], rng.normal(0, 0.5, 12)])
+    _, jac, ok, _ = _identify._residual_and_jacobian(problem, jnp.asarray(x), contact)
+    assert bool(ok)
+    jac = np.asarray(jac)
+    h = 1e-6
+    for k in [0, 1, 2, 3, 6, 9, 14]:
+        e = np.zeros_like(x)
+        e[k] = h
+        plus = np.asarray(_identify._residual(problem, jnp.asarray(x + e), contact)[0])
+        minus = np.asarray(_identify._residual(problem, jnp.asarray(x - e), contact)[0])
+        fd = (plus - minus) / (2 * h)
+        np.testing.assert_allclose(jac[:, k], fd, atol=1e-5 * np.max(np.abs(fd)) + 1e-9)
+
+
+def test_identifies_kc_mu_noise_free_period2(ps1):
+    """Fig. 4's period-2 orbit (PS1, c = 4820): from kc off by 2 and mu = 0.1."""
+    params, orbit = ps1
+    guess = dataclasses.replace(params, kc=2 * params.kc, mu=0.1)
+    fit = rj.identify(orbit, guess)
+    assert bool(fit.success), fit.message
+    assert float(fit.params.kc) == pytest.approx(float(params.kc), rel=5e-3)
+    assert float(fit.params.mu) == pytest.approx(float(params.mu), rel=5e-3)
+    # The known fields are untouched, the fitted orbit overlays the data.
+    assert float(fit.params.c) == float(params.c)
+    assert fit.rms < 1e-3
+    assert fit.model.shape == fit.measured.shape
+    assert set(fit.stderr) == {"kc", "mu"}
+
+
+def test_marginal_stderr_is_the_parameter_block_of_the_inverse():
+    """Nuisance states inflate a parameter's standard error: the block of the inverse
+    (what identify reports) is at least the inverse of the block."""
+    rng = np.random.default_rng(1)
+    jac = rng.normal(size=(50, 6))
+    jac[:, 2:] += 0.8 * jac[:, :1]  # correlate states with the first parameter
+    full = np.linalg.inv(jac.T @ jac)[:2, :2]
+    conditional = np.linalg.inv((jac.T @ jac)[:2, :2])
+    assert np.all(np.diag(full) >= np.diag(conditional))
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(fit=("kc", "spin")), "fit names RotorParams fields"),
+        (dict(fit=("kc", "kc")), "twice"),
+        (dict(fit=()), "at least one"),
+        (dict(window_revolutions=-1.0), "window_revolutions"),
+        (dict(window_revolutions=8.0), "two windows"),
+        (dict(join_weight=0.0), "join_weight"),
+        (dict(anneal=(1.5,)), "anneal"),
+    ],
+)
+def test_identify_rejects_bad_arguments(ps1, kwargs, match):
+    params, orbit = ps1
+    with pytest.raises(ValueError, match=match):
+        rj.identify(orbit, params, **kwargs)
+
+
+def test_identify_needs_positive_guess_for_log_fields(ps1):
+    params, orbit = ps1
+    with pytest.raises(ValueError, match="guess of mu must be > 0"):
+        rj.identify(orbit, dataclasses.replace(params, mu=0.0))
