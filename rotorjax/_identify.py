@@ -362,6 +362,50 @@ def _optax_descent(optimizer, evaluate_jacobian, x, max_iterations, ftol, histor
     return (*best[1:], False, f"no convergence in {max_iterations} iterations", max_iterations)
 
 
+def _shooting_problem(orbit, guess, fit, window_revolutions, join_weight, rtol, atol, solver):
+    """The multiple-shooting problem of a record: windows, data, starting window states.
+
+    Returns (problem, z0, index, mask, window_revs): the `_Problem`, the starting scaled
+    states (windows, 4), the sample index of each window point, the data mask, and the
+    revolutions one residual evaluation integrates.
+    """
+    # Windows of a whole number of samples, sharing their end samples.
+    tau = np.asarray(orbit.tau)
+    x_meas, y_meas = np.asarray(orbit.x), np.asarray(orbit.y)
+    delta = float(guess.delta)
+    per_window = max(2, int(round(window_revolutions * orbit.samples_per_revolution)))
+    windows = (tau.size - 1) // per_window
+    if windows < 2:
+        raise ValueError(
+            f"identify: the record ({orbit.revolutions:.3g} revolutions) must hold at least "
+            f"two windows of window_revolutions={window_revolutions}"
+        )
+    index = per_window * np.arange(windows)[:, None] + np.arange(per_window + 1)[None, :]
+    mask = np.ones(index.shape)
+    mask[:-1, -1] = 0.0  # the shared end sample belongs to the next window
+    data = np.stack([x_meas[index], y_meas[index]], axis=-1) / delta
+    z0 = np.zeros((windows, 4))
+    for j in range(windows):
+        k = index[j, 0]
+        z0[j] = [
+            x_meas[k],
+            _initial_velocity(tau, x_meas, k),
+            y_meas[k],
+            _initial_velocity(tau, y_meas, k),
+        ]
+    z0 /= delta
+    steps_per_rev = 4000
+    problem = _Problem(
+        guess=guess, speed=orbit.speed, taus=jnp.asarray(tau[index]), data=jnp.asarray(data),
+        mask=jnp.asarray(mask), join_weight=jnp.asarray(float(join_weight)),
+        rtol=jnp.asarray(float(rtol)), atol=jnp.asarray(float(atol)), fit=fit,
+        solver=default_solver() if solver is None else solver,
+        max_steps=int(steps_per_rev * math.ceil(window_revolutions)),
+    )  # fmt: skip
+    window_revs = windows * per_window / orbit.samples_per_revolution
+    return problem, z0, index, mask, window_revs
+
+
 def identify(
     orbit: Orbit,
     guess: RotorParams,
@@ -435,40 +479,14 @@ def identify(
         stages.append(contact)
         widths.append(0.0)
 
-    # Windows of a whole number of samples, sharing their end samples.
+    problem, z0, index, mask, window_revs = _shooting_problem(
+        orbit, guess, fit, window_revolutions, join_weight, rtol, atol, solver
+    )
     tau = np.asarray(orbit.tau)
     x_meas, y_meas = np.asarray(orbit.x), np.asarray(orbit.y)
     delta = float(guess.delta)
-    per_window = max(2, int(round(window_revolutions * orbit.samples_per_revolution)))
-    windows = (tau.size - 1) // per_window
-    if windows < 2:
-        raise ValueError(
-            f"identify: the record ({orbit.revolutions:.3g} revolutions) must hold at least "
-            f"two windows of window_revolutions={window_revolutions}"
-        )
-    index = per_window * np.arange(windows)[:, None] + np.arange(per_window + 1)[None, :]
-    mask = np.ones(index.shape)
-    mask[:-1, -1] = 0.0  # the shared end sample belongs to the next window
-    data = np.stack([x_meas[index], y_meas[index]], axis=-1) / delta
-    z0 = np.zeros((windows, 4))
-    for j in range(windows):
-        k = index[j, 0]
-        z0[j] = [
-            x_meas[k],
-            _initial_velocity(tau, x_meas, k),
-            y_meas[k],
-            _initial_velocity(tau, y_meas, k),
-        ]
-    z0 /= delta
-    steps_per_rev = 4000
-    problem = _Problem(
-        guess=guess, speed=orbit.speed, taus=jnp.asarray(tau[index]), data=jnp.asarray(data),
-        mask=jnp.asarray(mask), join_weight=jnp.asarray(float(join_weight)),
-        rtol=jnp.asarray(float(rtol)), atol=jnp.asarray(float(atol)), fit=fit,
-        solver=default_solver() if solver is None else solver,
-        max_steps=int(steps_per_rev * math.ceil(window_revolutions)),
-    )  # fmt: skip
-    window_revs = windows * per_window / orbit.samples_per_revolution
+    windows = index.shape[0]
+    data = np.asarray(problem.data)
     tangents = len(fit) + 4
     revolutions = [0.0]
 
