@@ -22,8 +22,14 @@ depends only on the parameters and its own initial state, so its Jacobian takes
 **Optimiser.** Levenberg-Marquardt on the residual vector by default (the structured
 Jacobian is assembled densely; its normal equations are small). Any optax gradient
 transformation can be passed instead; it then minimises $\frac12\|r\|^2$ with the same
-gradients. The smoothing width is annealed toward the hard law over a few stages, each
-warm-started from the last.
+gradients (`benchmarks/identify.py --adam`: on the period-5 case Adam reached the same
+accuracy after about 35 times more integrated revolutions). The smoothing width is
+annealed toward the hard law over a few stages, each warm-started from the last: a wide
+law lets the gradient see contacts that a trajectory narrowly misses.
+
+**Limitation.** On the strongly chaotic asymmetric set 2 at $n = 2\bar\omega_n$
+(Fig. 13) a few runs of windows settle in local minima and kc comes out about 10 % high;
+the misfit per window (large on those windows) shows it.
 
 **Uncertainty.** At the optimum, $\mathrm{cov} = s^2 (J^T J)^{-1}$ with
 $s^2 = \|r_{data}\|^2/(N_{data} - N_{unknowns})$; the parameters' block of the full inverse
