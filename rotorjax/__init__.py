@@ -25,6 +25,10 @@ from ._gravity import gravity_forcing as gravity_forcing
 from ._gravity import gravity_threshold as gravity_threshold
 from ._lyapunov import lyapunov as lyapunov
 from ._lyapunov import lyapunov_spectrum as lyapunov_spectrum
+from ._identify import Fit as Fit
+from ._identify import identify as identify
+from ._orbit import Orbit as Orbit
+from ._orbit import synthetic_orbit as synthetic_orbit
 from ._params import RotorParams as RotorParams
 from ._periodic import CONTROLS as CONTROLS
 from ._periodic import PeriodicOrbit as PeriodicOrbit
