@@ -118,3 +118,45 @@ def fast_from_env() -> bool:
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit("run one of the figure scripts, e.g. experiments/fig03_06_periodic.py")
+
+
+def sweep_sizes(fast: bool, num: int) -> dict:
+    """Control values and revolutions of a bifurcation diagram: the paper's 500-revolution
+    runs (keeping 100 return points) at `num` values, or a CI-sized run."""
+    if fast:
+        return dict(num=8, periods=60, keep=10)
+    return dict(num=num, periods=500, keep=100)
+
+
+def run_sweep(args, label: str, params, name: str, values, *, coordinate="ux", title="", **kw):
+    """One bifurcation diagram: sweep, write npz and PNG. The store under the output folder
+    makes an interrupted full run resume where it stopped."""
+    from rotorjax.plot import bifurcation_figure
+
+    start = time.perf_counter()
+    size = sweep_sizes(args.fast, len(values))
+    result = rj.sweep(
+        params, name, values, periods=size["periods"], keep=size["keep"],
+        store=args.out / f"store_{label}", **kw,
+    )  # fmt: skip
+    seconds = time.perf_counter() - start
+    np.savez(
+        args.out / f"{label}.npz",
+        values=np.asarray(result.values),
+        poincare=np.asarray(result.poincare),
+        success=np.asarray(result.success),
+        num_steps=np.asarray(result.num_steps),
+    )
+    coordinates = (coordinate,) if isinstance(coordinate, str) else coordinate
+    for c in coordinates:
+        fig = bifurcation_figure(result, coordinate=c)
+        fig.axes[0].set_title(title)
+        fig.savefig(args.out / f"{label}_{c}.png", dpi=110)
+        plt.close(fig)
+    failed = int(np.sum(~np.asarray(result.success)))
+    print(
+        f"{label}: {len(values)} values x {size['periods']} revolutions in {seconds:.1f} s"
+        f" ({failed} failed members)",
+        flush=True,
+    )
+    return result

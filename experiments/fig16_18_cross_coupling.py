@@ -1,0 +1,82 @@
+"""Figs. 16-18: cross-coupling stiffness kxy on asymmetric set 1 at n = 2 omega_bar. Orbits
+for kxy/kyy = 0, 1/4, 1/2, 4/5, 1, 2 (Fig. 16), a close view of the chaotic attractor at
+kxy = 2 kyy (Fig. 17), and the bifurcation diagram in kxy/kyy (Fig. 18)."""
+
+import matplotlib.pyplot as plt
+import numpy as np
+from _common import parse_args, run_case, run_sweep, save_response, sizes
+
+import rotorjax as rj
+
+PANELS = ["fig16a", "fig16b", "fig16c", "fig16d", "fig16e", "fig16f"]
+
+
+def initial_states(params: rj.RotorParams, ratios: np.ndarray) -> np.ndarray:
+    """The paper's static deflection where the support is positive definite; the centred
+    rotor where it is not (there the static deflection is a saddle outside the clearance)."""
+    kxx, kyy, m, g = (float(getattr(params, f)) for f in ("kxx", "kyy", "m", "g"))
+    kxy = ratios * kyy
+    det = kxx * kyy - kxy**2
+    positive = det > 0
+    safe = np.where(positive, det, 1.0)
+    ux = np.where(positive, kxy * m * g / safe, 0.0)
+    uy = np.where(positive, -kxx * m * g / safe, 0.0)
+    zero = np.zeros_like(ux)
+    return np.stack([ux, zero, uy, zero], axis=-1)
+
+
+def main(argv=None):
+    args = parse_args(__file__, __doc__, argv)
+    cases = rj.presets.paper_cases()
+    fig, axes = plt.subplots(2, 3, figsize=(12, 8), layout="constrained")
+    theta = np.linspace(0, 2 * np.pi, 400)
+    for ax, name in zip(axes.ravel(), PANELS):
+        summary = run_case(cases[name], args.fast)
+        save_response(summary, args.out)
+        r = summary["response"]
+        d = float(r.params.delta)
+        ax.plot(np.cos(theta), np.sin(theta), "k", lw=1.2)
+        tail = slice(-24 * r.samples_per_period, None)
+        ax.plot(np.asarray(r.ux[tail]) / d, np.asarray(r.uy[tail]) / d, lw=0.5)
+        ax.plot(r.poincare[:, 0] / d, r.poincare[:, 2] / d, ".", color="C3", ms=3)
+        ax.set_title(f"({name[-1]}) {cases[name].description.split(', ')[-1]}: {summary['rotorjax']}", fontsize="small")
+        ax.set_aspect("equal")
+        ax.set_xlabel("u_x / δ")
+        ax.set_ylabel("u_y / δ")
+        if name == "fig16f":
+            attractor = summary
+    fig.savefig(args.out / "fig16.png", dpi=110)
+    plt.close(fig)
+
+    # Fig. 17: the chaotic attractor's return points, many of them.
+    case = cases["fig16f"]
+    size = sizes(args.fast)
+    more = rj.simulate(
+        case.params, case.speed_ratio, periods=size["periods"] + (200 if args.fast else 3000),
+        keep=200 if args.fast else 3000, samples_per_period=1, x0=attractor["response"].final_state,
+    ).check()  # fmt: skip
+    d = float(case.params.delta)
+    fig, ax = plt.subplots(figsize=(6, 5), layout="constrained")
+    ax.plot(more.poincare[:, 0] / d, more.poincare[:, 2] / d, ".", ms=1.5, color="C3")
+    ax.set_xlabel("u_x / δ")
+    ax.set_ylabel("u_y / δ")
+    ax.set_title(f"Fig. 17: chaotic attractor, kxy = 2 kyy ({more.poincare.shape[0]} return points)")
+    fig.savefig(args.out / "fig17.png", dpi=110)
+    plt.close(fig)
+
+    # Fig. 18: bifurcation diagram in kxy/kyy.
+    params = rj.presets.asymmetric(1, kxy=0.0)
+    ratios = np.linspace(0.0, 2.0, 8 if args.fast else 400)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # the upper range is not positive definite
+        run_sweep(
+            args, "fig18", params, "kxy/kyy", ratios, speed_ratio=2.0,
+            x0=initial_states(params, ratios), title="Fig. 18: asymmetric set 1, n = 2 ω̄",
+        )  # fmt: skip
+    print(f"wrote Figs. 16-18 to {args.out}")
+
+
+if __name__ == "__main__":
+    main()

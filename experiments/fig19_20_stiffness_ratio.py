@@ -1,0 +1,28 @@
+"""Figs. 19-20: direct stiffness asymmetry. Bifurcation diagram of asymmetric set 2 in
+kxx/kyy (kyy fixed, n = 2 omega_bar of each member), and close views of its period-doubling
+cascade and of a sudden transition to chaos."""
+
+import numpy as np
+from _common import parse_args, run_sweep
+
+import rotorjax as rj
+
+# The close views: windows of the kxx/kyy axis where Fig. 19 shows a period-doubling
+# cascade and a sudden periodic-to-chaotic transition; placed from the full-size diagram.
+ZOOMS = {"fig20a": (0.40, 0.55), "fig20b": (0.80, 0.95)}
+
+
+def main(argv=None):
+    args = parse_args(__file__, __doc__, argv)
+    params = rj.presets.asymmetric(2)
+    ratios = np.linspace(0.05, 1.0, 8 if args.fast else 400)
+    run_sweep(args, "fig19", params, "kxx/kyy", ratios, speed_ratio=2.0,
+              title="Fig. 19: asymmetric set 2, n = 2 ω̄")  # fmt: skip
+    for label, (lo, hi) in ZOOMS.items():
+        run_sweep(args, label, params, "kxx/kyy", np.linspace(lo, hi, 8 if args.fast else 300),
+                  speed_ratio=2.0, title=f"Fig. {label[3:]}: kxx/kyy in [{lo}, {hi}]")  # fmt: skip
+    print(f"wrote Figs. 19-20 to {args.out}")
+
+
+if __name__ == "__main__":
+    main()
