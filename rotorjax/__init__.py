@@ -41,6 +41,8 @@ from ._spectrum import FullSpectrum as FullSpectrum
 from ._spectrum import Spectrum as Spectrum
 from ._spectrum import full_spectrum as full_spectrum
 from ._spectrum import spectrum as spectrum
+from ._sweep import Sweep as Sweep
+from ._sweep import sweep as sweep
 from ._vector_field import DimensionalVectorField as DimensionalVectorField
 from ._vector_field import VectorField as VectorField
 

@@ -1,0 +1,162 @@
+r"""On-disk store of a sweep, written chunk by chunk so that an interrupted sweep resumes.
+
+Layout of a store folder:
+
+- `sweep.json`: the sweep's full definition (base parameters, control name and values,
+  speed, revolutions, initial state, contact law, solver, tolerances, chunk size) and its
+  SHA-256 `hash`.
+- `chunk-000000.npz`, ...: the results of one chunk of members, plain numeric arrays.
+- `chunk-000000.json`, ...: the definition hash, the chunk index and the SHA-256 of the
+  `.npz` file's bytes.
+
+Why npz: the results are a handful of small dense arrays per chunk; numpy reads and
+writes them without a new dependency, and `np.load(allow_pickle=False)` never runs code
+from the file. A chunk is written to a temporary file and moved into place with
+`os.replace` (atomic on POSIX and Windows), the `.npz` first and its `.json` record last;
+a chunk counts as done only when its record exists and the checksum of the `.npz` matches
+it, so a crash mid-write leaves a chunk that is detected and recomputed, never trusted.
+"""
+
+import hashlib
+import io
+import json
+import os
+import tempfile
+import warnings
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+_FORMAT = "rotorjax-sweep"
+_VERSION = 1
+_DEFINITION = "sweep.json"
+
+
+def definition_hash(definition: dict) -> str:
+    """SHA-256 of the definition's canonical JSON (sorted keys, exact float reprs)."""
+    text = json.dumps(definition, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _atomic_write(path: Path, data: bytes) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _differences(old: dict, new: dict, prefix: str = "") -> list[str]:
+    out = []
+    for key in sorted(set(old) | set(new)):
+        a, b = old.get(key, "<absent>"), new.get(key, "<absent>")
+        if isinstance(a, dict) and isinstance(b, dict):
+            out += _differences(a, b, f"{prefix}{key}.")
+        elif a != b:
+            shown_a, shown_b = (repr(v) if len(repr(v)) < 60 else repr(v)[:57] + "..." for v in (a, b))
+            out.append(f"{prefix}{key}: store has {shown_a}, this sweep has {shown_b}")
+    return out
+
+
+class SweepStore:
+    """A folder holding one sweep's definition and its finished chunks.
+
+    **Arguments:**
+
+    - `path`: the folder; created if absent.
+    - `definition`: the sweep's definition (JSON-serialisable, floats finite).
+
+    **Raises:** `ValueError` if the folder holds a store of a different definition, or
+    files that are not a rotorjax sweep store.
+    """
+
+    def __init__(self, path, definition: dict):
+        self.path = Path(path)
+        self.definition = definition
+        self.hash = definition_hash(definition)
+        header = {"format": _FORMAT, "version": _VERSION, "hash": self.hash,
+                  "definition": definition}  # fmt: skip
+        target = self.path / _DEFINITION
+        if target.exists():
+            try:
+                existing = json.loads(target.read_text())
+            except (OSError, ValueError) as error:
+                raise ValueError(
+                    f"rotorjax.sweep: store {self.path} has an unreadable {_DEFINITION} "
+                    f"({error}); use a new store folder"
+                ) from None
+            if existing.get("format") != _FORMAT or existing.get("version") != _VERSION:
+                raise ValueError(
+                    f"rotorjax.sweep: {self.path} is not a rotorjax sweep store of format "
+                    f"version {_VERSION}; use a new store folder"
+                )
+            if existing.get("hash") != self.hash:
+                changes = _differences(existing.get("definition", {}), definition)
+                listing = "; ".join(changes[:6]) + ("; ..." if len(changes) > 6 else "")
+                raise ValueError(
+                    f"rotorjax.sweep: store {self.path} holds a different sweep, refusing to "
+                    f"mix results ({listing or 'definitions differ'}). Use a new store "
+                    "folder, or delete this one to start over."
+                )
+        else:
+            if self.path.exists() and any(
+                not p.name.startswith(".") for p in self.path.iterdir()
+            ):
+                raise ValueError(
+                    f"rotorjax.sweep: store folder {self.path} exists, is not empty and has "
+                    f"no {_DEFINITION}; refusing to write into it"
+                )
+            self.path.mkdir(parents=True, exist_ok=True)
+            _atomic_write(target, json.dumps(header, indent=1, allow_nan=False).encode())
+
+    def _files(self, index: int) -> tuple[Path, Path]:
+        stem = f"chunk-{index:06d}"
+        return self.path / f"{stem}.npz", self.path / f"{stem}.json"
+
+    def write(self, index: int, arrays: dict[str, np.ndarray]) -> None:
+        """Write chunk `index` atomically: the arrays first, then the record with their
+        checksum."""
+        data_path, record_path = self._files(index)
+        buffer = io.BytesIO()
+        np.savez(buffer, **{k: np.asarray(v) for k, v in arrays.items()})
+        data = buffer.getvalue()
+        _atomic_write(data_path, data)
+        record = {"hash": self.hash, "index": index, "sha256": hashlib.sha256(data).hexdigest()}
+        _atomic_write(record_path, json.dumps(record).encode())
+
+    def read(self, index: int, shapes: dict[str, tuple]) -> dict[str, np.ndarray] | None:
+        """Chunk `index` if it is complete and intact, else None.
+
+        A chunk with a missing record, a checksum mismatch, an unreadable file or arrays of
+        the wrong names or shapes is reported (a warning) and treated as not done.
+        """
+        data_path, record_path = self._files(index)
+        if not record_path.exists():
+            return None
+        try:
+            record = json.loads(record_path.read_text())
+            data = data_path.read_bytes()
+            if record.get("hash") != self.hash or record.get("index") != index:
+                raise ValueError("its record belongs to another sweep or chunk")
+            if hashlib.sha256(data).hexdigest() != record.get("sha256"):
+                raise ValueError("checksum mismatch (truncated or corrupt file)")
+            with np.load(io.BytesIO(data), allow_pickle=False) as npz:
+                arrays = {name: npz[name] for name in shapes}
+            for name, shape in shapes.items():
+                if arrays[name].shape != tuple(shape):
+                    raise ValueError(f"{name} has shape {arrays[name].shape}, expected {shape}")
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as error:
+            warnings.warn(
+                f"rotorjax.sweep: chunk {index} in store {self.path} is not usable "
+                f"({error}); recomputing it",
+                stacklevel=3,
+            )
+            return None
+        return arrays
