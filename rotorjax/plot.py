@@ -254,3 +254,62 @@ def branches_figure(branches, sweep=None, *, coordinate: str = "ux", ax=None):
     ax.set_ylabel(f"{coordinate.replace('u', 'u_')} / δ at τ = 2πk")
     ax.legend(fontsize="small")
     return fig
+
+
+_CONTROL_LABELS = {
+    "speed_ratio": "n / ω̄",
+    "speed": "shaft speed n (rad/s)",
+    "kxx/kyy": "k_xx / k_yy",
+    "kxy/kyy": "k_xy / k_yy",
+}
+
+
+def bifurcation_figure(sweep, *, coordinate: str = "ux", ax=None, markersize: float = 1.0):
+    """Poincaré return points against the control value: the paper's Figs. 18-22.
+
+    Each member contributes its `keep` return points $u_x/\\delta$ (or $u_y/\\delta$) at
+    its control value. Failed members (`success=False`) have no points; they are marked
+    with a red cross at the bottom of the axes, so a gap in the diagram is never mistaken
+    for missing physics. In follow mode the upward and downward continuations are drawn
+    in two colours, so coexisting attractors and hysteresis show.
+
+    **Arguments:**
+
+    - `sweep`: a `rotorjax.Sweep`.
+    - `coordinate`: `"ux"` (Figs. 18-21) or `"uy"` (Fig. 22).
+    - `ax`: a matplotlib `Axes` to draw into; default a new figure.
+    - `markersize`: size of the return-point dots.
+
+    **Returns:** the matplotlib `Figure`.
+    """
+    if coordinate not in ("ux", "uy"):
+        raise ValueError(f"bifurcation_figure: coordinate must be 'ux' or 'uy', got {coordinate!r}")
+    column = 0 if coordinate == "ux" else 2
+    values = np.asarray(sweep.values)
+    delta = np.asarray(sweep.params.delta)
+    points = np.asarray(sweep.poincare[..., column]) / delta[:, None]
+    ok = np.asarray(sweep.success)
+    direction = np.asarray(sweep.direction)
+    keep = points.shape[1]
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(8, 5), layout="constrained")
+    else:
+        fig = ax.figure
+    groups = [(direction == 0, "k", None)]
+    if np.any(direction != 0):
+        groups = [(direction > 0, "C0", "upward"), (direction < 0, "C1", "downward")]
+    for select, color, label in groups:
+        good = select & ok
+        ax.plot(np.repeat(values[good], keep), points[good].ravel(), ".", color=color,
+                ms=markersize, ls="none", label=label)  # fmt: skip
+    failed = ~ok
+    if np.any(failed):
+        ax.plot(values[failed], np.full(failed.sum(), 0.02), "x", color="C3", ms=5,
+                transform=ax.get_xaxis_transform(), ls="none",
+                label=f"failed ({int(failed.sum())})")  # fmt: skip
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="best", fontsize="small", markerscale=4)
+    ax.set_xlabel(_CONTROL_LABELS.get(sweep.name, sweep.name))
+    ax.set_ylabel(f"{'u_x' if column == 0 else 'u_y'} / δ (Poincaré return points)")
+    ax.set_title(f"bifurcation diagram, last {keep} of {sweep.periods} revolutions")
+    return fig

@@ -1,0 +1,151 @@
+"""Sweeps: members against `simulate`, control names, failures, follow mode, devices."""
+
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import jax  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+import rotorjax  # noqa: E402
+from rotorjax import presets  # noqa: E402
+from rotorjax.plot import bifurcation_figure  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+PERIODS, KEEP = 12, 3
+# Fig. 4 case (PS1, c = 4820): P1 at n/omega_n = 1.3, P2 at 1.54.
+PARAMS = presets.symmetric(1, c=4820.0)
+DELTA = float(PARAMS.delta)
+
+
+def _sweep(values, **kwargs):
+    kwargs.setdefault("periods", PERIODS)
+    kwargs.setdefault("keep", KEEP)
+    kwargs.setdefault("progress", False)
+    return rotorjax.sweep(PARAMS, "speed_ratio", values, **kwargs)
+
+
+def test_members_are_the_simulate_solve():
+    values = [1.3, 1.54]
+    s = _sweep(values, chunk_size=2)
+    assert s.poincare.shape == (2, KEEP, 4) and s.success.shape == (2,)
+    assert bool(np.all(s.success))
+    for i, ratio in enumerate(values):
+        r = rotorjax.simulate(PARAMS, ratio, periods=PERIODS, keep=KEEP)
+        # The same solve; batched and scalar XLA kernels differ in the last bit now and
+        # then, and the adaptive step sequence carries that on at the integration-error
+        # level (here ~1e-7 delta), not more.
+        np.testing.assert_allclose(s.poincare[i], r.poincare, rtol=0, atol=1e-5 * DELTA)
+        np.testing.assert_allclose(s.final_state[i], r.final_state, rtol=0, atol=1e-5 * DELTA)
+        assert abs(int(s.num_steps[i]) - int(r.num_steps)) < 0.05 * int(r.num_steps)
+        np.testing.assert_allclose(s.speed[i], ratio * PARAMS.omega_bar, rtol=1e-15)
+
+
+def test_stiffness_ratio_controls_and_speed_holding():
+    values = np.array([0.25, 0.5])
+    held_ratio = rotorjax.sweep(PARAMS, "kxx/kyy", values, speed_ratio=1.5, periods=1,
+                                keep=1, progress=False)  # fmt: skip
+    np.testing.assert_array_equal(held_ratio.params.kxx, values * float(PARAMS.kyy))
+    np.testing.assert_array_equal(held_ratio.params.kyy, float(PARAMS.kyy))
+    # speed_ratio holds n / omega_bar of each member: n changes with kxx.
+    omega_bar = 0.5 * (np.sqrt(values * float(PARAMS.kyy) / 15.0) + np.sqrt(float(PARAMS.kyy) / 15.0))
+    np.testing.assert_allclose(held_ratio.speed, 1.5 * omega_bar, rtol=1e-14)
+    np.testing.assert_allclose(held_ratio.speed_ratio, 1.5, rtol=1e-14)
+    held_speed = rotorjax.sweep(PARAMS, "kxy/kyy", values, speed=500.0, periods=1, keep=1,
+                                progress=False)  # fmt: skip
+    np.testing.assert_array_equal(held_speed.params.kxy, values * float(PARAMS.kyy))
+    np.testing.assert_array_equal(held_speed.speed, 500.0)
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, match",
+    [
+        (dict(name="spin"), ValueError, "name must be one of"),
+        (dict(name="c"), TypeError, "exactly one of speed_ratio"),
+        (dict(name="c", speed_ratio=1.5, speed=400.0), TypeError, "exactly one"),
+        (dict(name="speed_ratio", speed=400.0), TypeError, "do not pass"),
+        (dict(values=[[1.0, 2.0]]), ValueError, "1-D"),
+        (dict(values=[1.0, np.nan]), ValueError, "finite"),
+        (dict(keep=5, periods=2), ValueError, "keep must be in"),
+        (dict(mode="sideways"), ValueError, "mode must be"),
+        (dict(name="c", values=[-1.0], speed_ratio=1.5), ValueError, "damping c must be >= 0"),
+        (dict(values=[-1.0]), ValueError, "speeds must be finite and > 0"),
+        (dict(x0=np.zeros(3)), ValueError, "x0 must be a state"),
+    ],
+)
+def test_bad_input(kwargs, error, match):
+    call = dict(name="speed_ratio", values=[1.5], periods=2, keep=1, progress=False)
+    call.update(kwargs)
+    with pytest.raises(error, match=match):
+        rotorjax.sweep(PARAMS, call.pop("name"), call.pop("values"), **call)
+
+
+def test_failed_member_is_flagged_and_does_not_poison_others():
+    # An imbalance of 11 clearances drives hard rub that needs ~6x the steps: with a
+    # budget of 3x what the paper's imbalance needs, that member runs out of steps.
+    e = float(PARAMS.e)
+    budget = 3 * int(rotorjax.sweep(PARAMS, "e", [e], speed_ratio=1.54, periods=4, keep=1,
+                                    progress=False).num_steps[0])  # fmt: skip
+    common = dict(speed_ratio=1.54, periods=4, keep=1, max_steps=budget, progress=False)
+    bad = rotorjax.sweep(PARAMS, "e", [e, 20 * e], **common)
+    good = rotorjax.sweep(PARAMS, "e", [e, 1.2 * e], **common)
+    np.testing.assert_array_equal(bad.success, [True, False])
+    assert "max_steps" in bad.reason[1]
+    assert np.all(np.isnan(bad.poincare[1])) and np.all(np.isnan(bad.final_state[1]))
+    assert bool(np.all(good.success))
+    np.testing.assert_array_equal(bad.poincare[0], good.poincare[0])
+
+    fig = bifurcation_figure(bad)
+    labels = fig.axes[0].get_legend_handles_labels()[1]
+    assert "failed (1)" in labels
+
+
+def test_follow_mode_continues_from_the_previous_member():
+    values = [1.3, 1.54]
+    s = _sweep(values, mode="follow", chunk_size=1)
+    np.testing.assert_array_equal(s.values, [1.3, 1.54, 1.54, 1.3])
+    np.testing.assert_array_equal(s.direction, [1, 1, -1, -1])
+    assert bool(np.all(s.success))
+    tol = dict(rtol=0, atol=1e-5 * DELTA)
+    first_up = rotorjax.simulate(PARAMS, 1.3, periods=PERIODS, keep=KEEP)
+    np.testing.assert_allclose(s.poincare[0], first_up.poincare, **tol)
+    second_up = rotorjax.simulate(PARAMS, 1.54, periods=PERIODS, keep=KEEP, x0=s.final_state[0])
+    np.testing.assert_allclose(s.poincare[1], second_up.poincare, **tol)
+    first_down = rotorjax.simulate(PARAMS, 1.54, periods=PERIODS, keep=KEEP)
+    np.testing.assert_allclose(s.poincare[2], first_down.poincare, **tol)
+    second_down = rotorjax.simulate(PARAMS, 1.3, periods=PERIODS, keep=KEEP, x0=s.final_state[2])
+    np.testing.assert_allclose(s.poincare[3], second_down.poincare, **tol)
+
+    fig = bifurcation_figure(s, coordinate="uy")
+    assert {"upward", "downward"} <= set(fig.axes[0].get_legend_handles_labels()[1])
+
+
+def test_two_devices_equal_one_device(tmp_path):
+    values = [1.3, 1.42, 1.54, 1.66, 1.8]
+    script = textwrap.dedent(
+        f"""
+        import jax, numpy as np, rotorjax
+        from rotorjax import presets
+        assert len(jax.devices()) == 2, jax.devices()
+        s = rotorjax.sweep(presets.symmetric(1, c=4820.0), "speed_ratio", {values},
+                           periods={PERIODS}, keep={KEEP}, chunk_size=4, progress=False)
+        np.savez({str(tmp_path / "two.npz")!r}, poincare=s.poincare, num_steps=s.num_steps,
+                 final_state=s.final_state)
+        """
+    )
+    env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2",
+               PYTHONPATH=str(ROOT), JAX_PLATFORMS="cpu")  # fmt: skip
+    subprocess.run([sys.executable, "-c", script], env=env, check=True, timeout=300)
+    two = np.load(tmp_path / "two.npz")
+    one = _sweep(values, chunk_size=4, devices=jax.devices()[:1])
+    # Each member's arithmetic does not depend on which device runs it.
+    np.testing.assert_array_equal(one.poincare, two["poincare"])
+    np.testing.assert_array_equal(one.final_state, two["final_state"])
+    np.testing.assert_array_equal(one.num_steps, two["num_steps"])
