@@ -43,6 +43,7 @@ from ._spectrum import full_spectrum as full_spectrum
 from ._spectrum import spectrum as spectrum
 from ._sweep import Sweep as Sweep
 from ._sweep import sweep as sweep
+from ._sweep import use_cpu_cores as use_cpu_cores
 from ._vector_field import DimensionalVectorField as DimensionalVectorField
 from ._vector_field import VectorField as VectorField
 

@@ -165,6 +165,64 @@ def _identify(args) -> int:
     return 0 if bool(result.success) else 1
 
 
+def _sweep(args) -> int:
+    import os
+
+    from . import _sweep as sweeps
+
+    if "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
+        sweeps.use_cpu_cores()  # one JAX device per core, set before JAX starts
+    import jax
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import numpy as np
+
+    from . import presets
+    from .plot import bifurcation_figure
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    params = presets.by_name(args.preset)
+    values = np.linspace(args.start, args.stop, args.num)
+    speed = {}
+    if args.param not in ("speed_ratio", "speed"):
+        speed = {"speed": args.speed} if args.speed is not None else {"speed_ratio": args.speed_ratio}
+    held = ", ".join(f"{k} = {v:g}" for k, v in speed.items())
+    print(
+        f"rotorjax sweep: preset {args.preset}, {args.param} from {args.start:g} to "
+        f"{args.stop:g} ({args.num} values{', ' + held if held else ''}), {args.periods} "
+        f"revolutions keeping {args.keep}, mode {args.mode}; {len(jax.devices())} device(s)"
+    )
+    start = time.perf_counter()
+    result = sweeps.sweep(
+        params, args.param, values, periods=args.periods, keep=args.keep, mode=args.mode,
+        chunk_size=args.chunk_size, store=out / "store", **speed,
+    )  # fmt: skip
+    elapsed = time.perf_counter() - start
+    data = out / "sweep.npz"
+    np.savez(
+        data,
+        name=np.array(args.param),
+        values=np.asarray(result.values),
+        direction=np.asarray(result.direction),
+        speed=np.asarray(result.speed),
+        poincare=np.asarray(result.poincare),
+        final_state=np.asarray(result.final_state),
+        success=np.asarray(result.success),
+        num_steps=np.asarray(result.num_steps),
+        delta=np.asarray(result.params.delta),
+        columns=np.array(["ux", "ux_prime", "uy", "uy_prime"]),
+    )
+    figure = out / f"bifurcation_{args.coordinate}.png"
+    bifurcation_figure(result, coordinate=args.coordinate).savefig(figure, dpi=150)
+    failed = int((~np.asarray(result.success)).sum())
+    print(f"  {result.values.size} members in {elapsed:.1f} s (compilation included); "
+          f"{failed} failed")  # fmt: skip
+    print(f"  wrote {data}\n  wrote {figure}\n  chunks in {out / 'store'} (rerun to resume)")
+    return 0 if failed == 0 else 1
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="rotorjax", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -206,6 +264,25 @@ def main(argv=None) -> int:
     for name in ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "mu", "kc", "g"):
         ident.add_argument(f"--{name}", type=float, help=f"override the preset's {name} (SI)")
     ident.set_defaults(run=_identify)
+
+    sw = sub.add_parser("sweep", help="bifurcation diagram: Poincaré points against a parameter")
+    sw.add_argument("--preset", default="asym2", help="parameter set, sym1..sym6 or asym1..asym4 "
+                    "(default: %(default)s; sym1 and sym2 need c, not settable here)")
+    sw.add_argument("--param", default="kxx/kyy", help="control: speed_ratio, speed, a "
+                    "RotorParams field, kxx/kyy or kxy/kyy (default: %(default)s)")
+    sw.add_argument("--from", dest="start", type=float, required=True, help="first value")
+    sw.add_argument("--to", dest="stop", type=float, required=True, help="last value")
+    sw.add_argument("--num", type=int, default=200, help="values (default: %(default)s)")
+    sw.add_argument("--speed-ratio", type=float, default=2.0, help="n / omega_bar of each "
+                    "member when the control is not the speed (default: %(default)s, Fig. 18)")
+    sw.add_argument("--speed", type=float, default=None, help="or n in rad/s, the same for all")
+    sw.add_argument("--periods", type=int, default=500, help="revolutions (default: %(default)s)")
+    sw.add_argument("--keep", type=int, default=100, help="Poincaré points (default: %(default)s)")
+    sw.add_argument("--mode", choices=("independent", "follow"), default="independent")
+    sw.add_argument("--chunk-size", type=int, default=None, help="members per chunk")
+    sw.add_argument("--coordinate", choices=("ux", "uy"), default="ux")
+    sw.add_argument("--out", default="rotorjax-sweep", help="output folder (default: %(default)s)")
+    sw.set_defaults(run=_sweep)
 
     args = parser.parse_args(argv)
     return args.run(args)

@@ -23,6 +23,8 @@ all hosts see, so that a resumed run on any host finds it).
 
 import dataclasses
 import math
+import os
+import re
 from typing import Literal
 
 import diffrax
@@ -95,6 +97,41 @@ class Sweep(eqx.Module):
     def reason(self) -> list[str]:
         """Why each member failed, in words ("success" for those that did not)."""
         return [_REASONS[int(c)] for c in np.asarray(self.result)]
+
+
+def use_cpu_cores(count: int | None = None) -> int:
+    """Give JAX one CPU device per core, so that a sweep on a CPU runs on every core.
+
+    Sets `XLA_FLAGS=--xla_force_host_platform_device_count=count` for this process. It
+    must run before JAX's first computation (importing rotorjax is fine, computing is
+    not); setting the variable in the shell does the same.
+
+    **Arguments:**
+
+    - `count`: devices wanted; default `os.cpu_count()`.
+
+    **Returns:** the number of CPU devices JAX will have.
+
+    **Raises:** `RuntimeError` when JAX has already started with a different count.
+    """
+    count = (os.cpu_count() or 1) if count is None else _check_int("count", count)
+    flags = os.environ.get("XLA_FLAGS", "")
+    match = re.search(r"--xla_force_host_platform_device_count=(\d+)", flags)
+    from jax._src import xla_bridge
+
+    if xla_bridge.backends_are_initialized():
+        have = len(jax.devices("cpu"))
+        if have != count:
+            raise RuntimeError(
+                f"rotorjax.use_cpu_cores: JAX already runs with {have} CPU device(s); call "
+                "this before the first JAX computation, or start Python with "
+                f"XLA_FLAGS=--xla_force_host_platform_device_count={count}"
+            )
+        return have
+    if match:
+        flags = flags.replace(match.group(0), "")
+    os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={count}".strip()
+    return count
 
 
 def _check_int(name: str, value, minimum: int = 1) -> int:

@@ -1,0 +1,68 @@
+r"""Tsitouras' 5(4) pair with its stages written out: the default solver of rotorjax.
+
+diffrax's `Tsit5` evaluates its seven stages in a loop over the rows of the Butcher
+tableau (a `while_loop` with dynamic tableau indexing and a dot product over all stored
+stages), which is general but is most of the per-step cost for a 4-state system: on the
+CPU each loop iteration and each small kernel has a fixed dispatch cost. `UnrolledTsit5`
+is the same method (diffrax's tableau and dense-output interpolation, FSAL, the same
+error estimate) with the stages unrolled into straight-line code that XLA fuses into a few
+kernels. Everything around the step (`diffeqsolve`'s loop, `PIDController`,
+`ClipStepSizeController`, saving) is diffrax's.
+
+Measured on the Fig. 4 case, one CPU core, 256 members vmapped: 0.17 µs of CPU time per
+member-step against 0.38 µs for `Tsit5(scan_kind="bounded")`.
+"""
+
+from typing import ClassVar
+
+import diffrax
+import equinox.internal as eqxi
+import jax
+import numpy as np
+
+_TABLEAU = diffrax.Tsit5.tableau
+
+
+class UnrolledTsit5(diffrax.AbstractERK):
+    """Tsit5 with unrolled stages; a drop-in for `diffrax.Tsit5()`.
+
+    Fifth order with an embedded fourth-order error estimate, seven stages, FSAL, and
+    diffrax's fifth-order dense output (`Tsit5`'s interpolation).
+    """
+
+    tableau: ClassVar[diffrax.ButcherTableau] = _TABLEAU
+    interpolation_cls: ClassVar = diffrax.Tsit5.interpolation_cls
+
+    def order(self, terms):
+        return 5
+
+    def step(self, terms, t0, t1, y0, args, solver_state, made_jump):
+        first_step, f0 = solver_state
+        h = t1 - t0
+        # As diffrax: the stored FSAL stage is invalid on the first step and after a jump.
+        # The predicate is unbatched so that a vmapped solve keeps a real branch.
+        stale = eqxi.unvmap_any(first_step | made_jump)
+        f0 = jax.lax.cond(stale, lambda: terms.vf(t0, y0, args), lambda: f0)
+        ks = [terms.prod(f0, h)]
+        for row, c in zip(_TABLEAU.a_lower, _TABLEAU.c):
+            increment = _combine(row, ks)
+            ti = t1 if c == 1 else t0 + float(c) * h
+            yi = jax.tree.map(lambda a, b: a + b, y0, increment)
+            fi = terms.vf(ti, yi, args)
+            ks.append(terms.prod(fi, h))
+        # The last row of Tsit5's tableau is its solution weights (FSAL): y1 is that stage.
+        y1 = yi
+        y_error = _combine(_TABLEAU.b_error, ks)
+        k = jax.tree.map(lambda *leaves: jax.numpy.stack(leaves), *ks)
+        dense_info = dict(y0=y0, y1=y1, k=k)
+        return y1, y_error, dense_info, (False, fi), diffrax.RESULTS.successful
+
+
+def _combine(weights: np.ndarray, ks: list):
+    """sum_j weights[j] * ks[j] over the non-zero weights, in a fixed order."""
+    terms = [(float(w), k) for w, k in zip(weights, ks) if w != 0]
+    w, k = terms[0]
+    total = jax.tree.map(lambda x: w * x, k)
+    for w, k in terms[1:]:
+        total = jax.tree.map(lambda s, x, w=w: s + w * x, total, k)
+    return total
