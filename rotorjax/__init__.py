@@ -44,6 +44,7 @@ from ._spectrum import spectrum as spectrum
 from ._sweep import Sweep as Sweep
 from ._sweep import sweep as sweep
 from ._sweep import use_cpu_cores as use_cpu_cores
+from ._tsit5 import UnrolledTsit5 as UnrolledTsit5
 from ._vector_field import DimensionalVectorField as DimensionalVectorField
 from ._vector_field import VectorField as VectorField
 

@@ -26,7 +26,6 @@ import optimistix as optx
 from ._contact import AbstractContact, HardContact
 from ._custom_types import BoolScalar, IntScalar, Poincare, Scalar, State, Taus, Waveform
 from ._params import RotorParams, _concrete
-from ._tsit5 import UnrolledTsit5
 from ._vector_field import VectorField
 
 TWO_PI = 2.0 * math.pi
@@ -123,9 +122,8 @@ class Response(eqx.Module):
 
 
 def default_solver() -> diffrax.AbstractAdaptiveSolver:
-    """Tsit5 with its stages unrolled (`UnrolledTsit5`): diffrax's method, about half the
-    per-step cost of `diffrax.Tsit5`'s stage loop."""
-    return UnrolledTsit5()
+    """Tsit5 with the plain bounded stage loop (cheaper per step than the checkpointed)."""
+    return diffrax.Tsit5(scan_kind="bounded")
 
 
 def _result_code(sol: diffrax.Solution) -> IntScalar:
@@ -343,7 +341,7 @@ def simulate(
       paper's static deflection with zero velocity; "equilibrium" for the static
       equilibrium including contact (`equilibrium_state`).
     - `contact`: `HardContact()` (the paper's law) or `SmoothContact(width)`.
-    - `solver`: a diffrax adaptive solver; default `UnrolledTsit5()` (Tsit5, stages unrolled).
+    - `solver`: a diffrax adaptive solver; default `Tsit5(scan_kind="bounded")`.
     - `rtol`, `atol`: tolerances of the PID step-size controller (atol in metres).
     - `max_steps`: step budget of each leg; default 4000 per revolution.
     - `adjoint`: diffrax adjoint; `diffrax.ForwardMode()` for forward-mode derivatives.
@@ -359,6 +357,8 @@ def simulate(
     samples_per_period = _check_positive_int("samples_per_period", samples_per_period)
     if keep > periods:
         raise ValueError(f"simulate: keep must be in [1, periods={periods}], got {keep}")
+    if periods > 250_000:  # the forcing's sin/cos are accurate for |tau| < 1.6e6
+        raise ValueError(f"simulate: periods must be <= 250000, got {periods}")
     if max_steps is None:
         max_steps = 4000 * periods
     max_steps = _check_positive_int("max_steps", max_steps)

@@ -38,14 +38,16 @@ from jax.sharding import PartitionSpec as P
 from ._contact import AbstractContact, HardContact
 from ._custom_types import Array, Bool, Float, Int
 from ._params import RotorParams
-from ._solve import _REASONS, _equilibrium_solve, _solve, default_solver, static_state
+from ._solve import _REASONS, _equilibrium_solve, _solve, static_state
 from ._store import SweepStore
+from ._tsit5 import UnrolledTsit5
 
 _FIELDS = ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "mu", "kc", "g")
 # control name -> (field varied, field it is a ratio to, held fixed)
 _RATIOS = {"kxx/kyy": ("kxx", "kyy"), "kxy/kyy": ("kxy", "kyy")}
 _CONTROLS = ("speed_ratio", "speed") + _FIELDS + tuple(_RATIOS)
 _DEFAULT_CHUNK = 256
+_LANES = 8
 # Stored per member; `poincare` and `final_state` also carry the keep and state axes.
 _MEMBER_ARRAYS = ("poincare", "final_state", "success", "result", "num_steps", "num_rejected")
 
@@ -343,8 +345,10 @@ def sweep(
       hands its own start state on to the next one.
     - `x0`: None (each member's static deflection, as `simulate`), `"equilibrium"`, a state
       of shape `(4,)`, or (independent mode) one state per value, shape `(B, 4)`.
-    - `contact`, `solver`, `rtol`, `atol`, `max_steps`: as in `simulate` (the step budget
-      is per member and leg).
+    - `contact`, `rtol`, `atol`, `max_steps`: as in `simulate` (the step budget is per
+      member and leg).
+    - `solver`: default `UnrolledTsit5()`, Tsit5 with its stages unrolled (half the cost per
+      step of `diffrax.Tsit5`; see `rotorjax.UnrolledTsit5`).
     - `chunk_size`: members solved per chunk (default 256); memory is
       O(`chunk_size` x `keep`). In follow mode, continuation steps per chunk (default 16).
     - `store`: a folder; each finished chunk is written there with the sweep's definition,
@@ -357,8 +361,11 @@ def sweep(
     **Returns:** a `Sweep`. Failed members (step budget exhausted, divergence) have
     `success=False` and NaN Poincaré points; the other members are unaffected.
 
-    A member equals `simulate(member_params, speed=member_speed, x0=..., periods=...,
-    keep=...)` to round-off: it is the same solve.
+    A member is the solve of `simulate(member_params, speed=member_speed, x0=...,
+    periods=..., keep=..., solver=UnrolledTsit5())`. Batched and scalar XLA kernels round
+    differently now and then in the last bit; adaptive step-size decisions carry such a
+    bit on, so results agree to the integration error (~1e-7 clearance on the paper's
+    cases), not bit for bit. Results do not depend on the number of devices.
     """
     if name not in _CONTROLS:
         raise ValueError(f"sweep: name must be one of {', '.join(_CONTROLS)}; got {name!r}")
@@ -368,6 +375,8 @@ def sweep(
     keep = _check_int("keep", keep)
     if keep > periods:
         raise ValueError(f"sweep: keep must be in [1, periods={periods}], got {keep}")
+    if periods > 250_000:  # the forcing's sin/cos are accurate for |tau| < 1.6e6
+        raise ValueError(f"sweep: periods must be <= 250000, got {periods}")
     max_steps = _check_int("max_steps", 4000 * periods if max_steps is None else max_steps)
     for tol_name, tol, upper in (("rtol", rtol, 1.0), ("atol", atol, math.inf)):
         if not (isinstance(tol, (int, float)) and 0 < tol < upper):
@@ -381,7 +390,7 @@ def sweep(
         raise ValueError(f"sweep: values must be a non-empty 1-D array of finite numbers, got {values}")
     if mode == "follow":
         values = np.concatenate([np.sort(values), np.sort(values)[::-1]])
-    solver = default_solver() if solver is None else solver
+    solver = UnrolledTsit5() if solver is None else solver
     members = _member_params(params, name, values)
     speeds = _member_speeds(members, name, values, speed_ratio, speed)
     x0s = _initial_states(members, x0, contact)
@@ -451,9 +460,12 @@ def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, de
     batch = speeds.size
     n_devices = len(devices)
     mesh = Mesh(np.array(devices), ("batch",)) if n_devices > 1 else None
-    # Every chunk is padded to the same width (a multiple of the device count), so that
-    # one compilation serves the whole sweep.
-    width = -(-min(chunk_size, batch) // n_devices) * n_devices
+    # Every chunk is padded to the same width, so that one compilation serves the whole
+    # sweep, and each device gets a multiple of _LANES members: XLA's vectorised loops
+    # then treat every member alike whatever the device count (a remainder loop rounds
+    # differently in the last bit, which adaptive stepping would carry on).
+    quantum = _LANES * n_devices
+    width = -(-min(chunk_size, batch) // quantum) * quantum
     chunks = []
     with _progress(batch, progress, name) as bar:
         for index, lo in enumerate(range(0, batch, chunk_size)):

@@ -1,4 +1,4 @@
-r"""Tsitouras' 5(4) pair with its stages written out: the default solver of rotorjax.
+r"""Tsitouras' 5(4) pair with its stages written out: the default solver of sweeps.
 
 diffrax's `Tsit5` evaluates its seven stages in a loop over the rows of the Butcher
 tableau (a `while_loop` with dynamic tableau indexing and a dot product over all stored
@@ -11,6 +11,12 @@ kernels. Everything around the step (`diffeqsolve`'s loop, `PIDController`,
 
 Measured on the Fig. 4 case, one CPU core, 256 members vmapped: 0.17 µs of CPU time per
 member-step against 0.38 µs for `Tsit5(scan_kind="bounded")`.
+
+**Forward computations only.** Values and forward-mode derivatives (`ForwardMode`,
+`jax.jvp`, `jax.jacfwd`) agree with `diffrax.Tsit5`; reverse-mode derivatives through
+`RecursiveCheckpointAdjoint` do not (off by 1e-9 relative on a smooth test problem and
+by several per cent on a rub orbit). `simulate`, which is differentiated in reverse mode,
+therefore keeps `diffrax.Tsit5`; `sweep`, which is never differentiated, uses this one.
 """
 
 from typing import ClassVar
@@ -24,7 +30,7 @@ _TABLEAU = diffrax.Tsit5.tableau
 
 
 class UnrolledTsit5(diffrax.AbstractERK):
-    """Tsit5 with unrolled stages; a drop-in for `diffrax.Tsit5()`.
+    """Tsit5 with unrolled stages; a drop-in for `diffrax.Tsit5()` in forward solves.
 
     Fifth order with an embedded fourth-order error estimate, seven stages, FSAL, and
     diffrax's fifth-order dense output (`Tsit5`'s interpolation).

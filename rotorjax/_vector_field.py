@@ -14,10 +14,52 @@ so that tests can check that the two agree.
 
 import equinox as eqx
 import jax.numpy as jnp
+import numpy as np
 
 from ._contact import AbstractContact
 from ._custom_types import Scalar, State
 from ._params import RotorParams
+
+
+# Cody-Waite split of pi/2 (fdlibm's pio2_1, pio2_2, pio2_3): k * _PIO2_1 is exact for
+# |k| < 2**20, so the reduction below is exact to double rounding for |x| < 1.6e6.
+_PIO2_1 = 1.57079632673412561417e00
+_PIO2_2 = 6.07710050630396597660e-11
+_PIO2_3 = 2.02226624871116645580e-21
+# Minimax coefficients of sin and cos on [-pi/4, pi/4] (fdlibm's __kernel_sin/cos).
+_S = (-1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04,
+      2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10)
+_C = (4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05,
+      -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11)
+FORCING_RANGE = 1.6e6
+"""|tau| below which `sincos` is accurate to about an ulp (2 pi x 250 000 revolutions)."""
+
+
+def sincos(x):
+    r"""$(\sin x, \cos x)$ to about 1 ulp for $|x| <$ `FORCING_RANGE`.
+
+    The imbalance forcing needs both at every stage of every step. XLA's float64 `sin`
+    and `cos` cost ~13 ns per element pair on a CPU, about half of a sweep's step;
+    this shares one range reduction and evaluates two short polynomials (~2 ns).
+    """
+    k = jnp.round(x * (2.0 / np.pi))
+    r = ((x - k * _PIO2_1) - k * _PIO2_2) - k * _PIO2_3
+    z = r * r
+    s_poly = _S[5]
+    for c in _S[4::-1]:
+        s_poly = c + z * s_poly
+    c_poly = _C[5]
+    for c in _C[4::-1]:
+        c_poly = c + z * c_poly
+    sin_r = r + r * z * s_poly
+    cos_r = 1.0 - (0.5 * z - z * z * c_poly)
+    quadrant = k.astype(jnp.int32) & 3
+    odd = (quadrant & 1) == 1
+    sin_x = jnp.where(odd, cos_r, sin_r)
+    cos_x = jnp.where(odd, sin_r, cos_r)
+    sin_x = jnp.where(quadrant >= 2, -sin_x, sin_x)
+    cos_x = jnp.where((quadrant == 1) | (quadrant == 2), -cos_x, cos_x)
+    return sin_x, cos_x
 
 
 class VectorField(eqx.Module):
@@ -47,15 +89,16 @@ class VectorField(eqx.Module):
         inv_mn2 = 1.0 / (p.m * self.speed**2)
         damping = p.c / (p.m * self.speed)
         fx, fy = self.contact.force(ux, uy, p.kc, p.mu, p.delta)
+        sin_tau, cos_tau = sincos(tau)
         ax = (
             -damping * vx
             + (fx - p.kxx * ux - p.kxy * uy) * inv_mn2
-            + p.e * jnp.cos(tau)
+            + p.e * cos_tau
         )
         ay = (
             -damping * vy
             + (fy - p.kxy * ux - p.kyy * uy) * inv_mn2
-            + p.e * jnp.sin(tau)
+            + p.e * sin_tau
             - p.g / self.speed**2
         )
         return jnp.stack([vx, ax, vy, ay])

@@ -1,0 +1,70 @@
+"""The fast kernels behind sweeps: the forcing's sin/cos and the unrolled Tsit5 step."""
+
+import diffrax
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import rotorjax
+from rotorjax import presets
+from rotorjax._vector_field import FORCING_RANGE, VectorField, sincos
+
+
+def test_sincos_matches_libm_to_an_ulp():
+    rng = np.random.default_rng(0)
+    x = np.concatenate([
+        np.linspace(-20.0, 20.0, 40001),
+        np.pi / 4 * np.arange(-64, 65),  # quadrant boundaries
+        rng.uniform(-FORCING_RANGE, FORCING_RANGE, 40000),
+    ])  # fmt: skip
+    s, c = jax.jit(sincos)(jnp.asarray(x))
+    # Absolute error: both are in [-1, 1], and an ulp of 1 is 2.2e-16.
+    assert np.max(np.abs(np.asarray(s) - np.sin(x))) <= 2.3e-16
+    assert np.max(np.abs(np.asarray(c) - np.cos(x))) <= 2.3e-16
+    # The derivative is the other function (k = round(2x/pi) is piecewise constant).
+    ds = jax.vmap(jax.grad(lambda t: sincos(t)[0]))(jnp.asarray(x[:2000]))
+    np.testing.assert_allclose(ds, np.cos(x[:2000]), rtol=0, atol=1e-15)
+
+
+def _term(ratio=1.54):
+    p = presets.symmetric(1, c=4820.0)
+    return diffrax.ODETerm(VectorField(p, rotorjax.HardContact(), p.speed(ratio))), p
+
+
+@pytest.mark.parametrize("first_step", [True, False])
+def test_unrolled_step_is_diffrax_tsit5(first_step):
+    term, p = _term()
+    rng = np.random.default_rng(1)
+    y0 = jnp.asarray(rng.normal(size=4) * 1e-4)  # |u| ~ delta: in and out of contact
+    t0, t1 = 3.0, 3.0 + 0.02
+    f0 = term.vf(t0, y0, None)
+    state = (jnp.array(first_step), jnp.zeros(4) if first_step else f0)
+    ours = rotorjax.UnrolledTsit5().step(term, t0, t1, y0, None, state, False)
+    ref = diffrax.Tsit5().step(term, t0, t1, y0, None, (jnp.array(first_step), state[1]), False)
+    scale = 1e-4
+    np.testing.assert_allclose(ours[0], ref[0], rtol=0, atol=1e-15 * scale)  # y1
+    np.testing.assert_allclose(ours[1], ref[1], rtol=0, atol=1e-15 * scale)  # error
+    np.testing.assert_allclose(ours[2]["k"], ref[2]["k"], rtol=0, atol=1e-15 * scale)
+    np.testing.assert_allclose(ours[3][1], ref[3][1], rtol=1e-14)  # FSAL stage
+    interp = rotorjax.UnrolledTsit5.interpolation_cls(t0=t0, t1=t1, **ours[2])
+    np.testing.assert_allclose(interp.evaluate(t1), ours[0], rtol=0, atol=1e-15 * scale)
+
+
+def test_unrolled_solve_and_forward_derivative_match_tsit5():
+    p = presets.symmetric(1, c=4820.0)
+
+    def poincare(mu, solver):
+        q = rotorjax.RotorParams(**{**{f: getattr(p, f) for f in ("m", "kxx", "kyy", "kxy",
+                                   "c", "e", "delta", "kc", "g")}, "mu": mu})  # fmt: skip
+        r = rotorjax.simulate(q, 1.54, periods=4, keep=2, samples_per_period=1, solver=solver,
+                              contact=rotorjax.SmoothContact(0.05), rtol=1e-11, atol=1e-16,
+                              adjoint=diffrax.ForwardMode())  # fmt: skip
+        return r.poincare[:, 0::2] / q.delta
+
+    ours = poincare(0.25, rotorjax.UnrolledTsit5())
+    ref = poincare(0.25, diffrax.Tsit5())
+    np.testing.assert_allclose(ours, ref, rtol=0, atol=1e-8)
+    d_ours = jax.jacfwd(poincare)(0.25, rotorjax.UnrolledTsit5())
+    d_ref = jax.jacfwd(poincare)(0.25, diffrax.Tsit5())
+    np.testing.assert_allclose(d_ours, d_ref, rtol=1e-5, atol=1e-8)
