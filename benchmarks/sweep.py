@@ -92,15 +92,16 @@ def main(argv=None) -> int:
     first_call = time.perf_counter() - start
     numba_dopri5_sweep(P[:1], x0, 2, 1)  # compile numba
 
-    jax_times, jax_cpu, nb_times = [], [], []
+    jax_times, jax_cpu, nb_times, nb_cpu = [], [], [], []
     for _ in range(args.repeats):
         start, cpu = time.perf_counter(), time.process_time()
         sweep = run_rotorjax()
         jax_times.append(time.perf_counter() - start)
         jax_cpu.append(time.process_time() - cpu)
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         nb_points, nb_acc, nb_rej = numba_dopri5_sweep(P, x0, N, K)
         nb_times.append(time.perf_counter() - start)
+        nb_cpu.append(time.process_time() - cpu)
     t_jax, t_nb = min(jax_times), min(nb_times)
     compile_time = max(first_call - t_jax, 0.0)
 
@@ -126,11 +127,14 @@ def main(argv=None) -> int:
     print(f"\n  rotorjax: {t_jax:.3f} s per sweep (best of {args.repeats}: "
           f"{', '.join(f'{t:.3f}' for t in jax_times)}; CPU time {min(jax_cpu):.3f} s), "
           f"compile {compile_time:.1f} s")  # fmt: skip
-    print(f"  numba:    {t_nb:.3f} s ({', '.join(f'{t:.3f}' for t in nb_times)})")
+    print(f"  numba:    {t_nb:.3f} s ({', '.join(f'{t:.3f}' for t in nb_times)}; CPU time "
+          f"{min(nb_cpu):.3f} s)")  # fmt: skip
     print(f"  scipy:    {t_sp:.2f} s for {args.scipy_members} members x "
           f"{args.scipy_revolutions} revolutions")  # fmt: skip
     print(f"\n  rotorjax / scipy RK45 : {jax_rate / sp_rate:8.1f} x")
-    print(f"  rotorjax / numba loop : {jax_rate / nb_rate:8.2f} x")
+    print(f"  rotorjax / numba loop : {jax_rate / nb_rate:8.2f} x   (wall time)")
+    print(f"  CPU time, numba / rotorjax (all cores): {min(nb_cpu) / min(jax_cpu):5.2f} x   "
+          "(work per core; wall-time gain on an idle machine is this x min(cores, devices))")
 
     # Agreement on periodic members: their attractor does not depend on the integrator.
     jax_points = np.asarray(sweep.poincare)[:, :, [0, 2]] / delta

@@ -145,9 +145,13 @@ def _solve(
     samples_per_period: int,
     max_steps: int,
     adjoint: diffrax.AbstractAdjoint,
+    fast_forcing: bool = False,
 ) -> Response:
-    """The traceable solve behind `simulate` (and every sweep member). Not jitted itself."""
-    term = diffrax.ODETerm(VectorField(params, contact, speed))
+    """The traceable solve behind `simulate` (and every sweep member). Not jitted itself.
+
+    `fast_forcing` selects `VectorField`'s shared-reduction sin/cos of the imbalance forcing
+    (sweeps; |tau| < 1.6e6) instead of XLA's; both are accurate to about an ulp."""
+    term = diffrax.ODETerm(VectorField(params, contact, speed, fast_forcing=fast_forcing))
     pid = diffrax.PIDController(rtol=rtol, atol=atol)
     skip = periods - keep
     steps = jnp.asarray(0)
@@ -357,8 +361,6 @@ def simulate(
     samples_per_period = _check_positive_int("samples_per_period", samples_per_period)
     if keep > periods:
         raise ValueError(f"simulate: keep must be in [1, periods={periods}], got {keep}")
-    if periods > 250_000:  # the forcing's sin/cos are accurate for |tau| < 1.6e6
-        raise ValueError(f"simulate: periods must be <= 250000, got {periods}")
     if max_steps is None:
         max_steps = 4000 * periods
     max_steps = _check_positive_int("max_steps", max_steps)

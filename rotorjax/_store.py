@@ -72,12 +72,14 @@ class SweepStore:
 
     - `path`: the folder; created if absent.
     - `definition`: the sweep's definition (JSON-serialisable, floats finite).
+    - `create`: write the definition if the folder has none (False: read only, for the
+      processes other than 0 of a multi-host sweep).
 
     **Raises:** `ValueError` if the folder holds a store of a different definition, or
     files that are not a rotorjax sweep store.
     """
 
-    def __init__(self, path, definition: dict):
+    def __init__(self, path, definition: dict, create: bool = True):
         self.path = Path(path)
         self.definition = definition
         self.hash = definition_hash(definition)
@@ -105,7 +107,7 @@ class SweepStore:
                     f"mix results ({listing or 'definitions differ'}). Use a new store "
                     "folder, or delete this one to start over."
                 )
-        else:
+        elif create:
             if self.path.exists() and any(
                 not p.name.startswith(".") for p in self.path.iterdir()
             ):

@@ -261,7 +261,7 @@ def _independent_chunk(params, speeds, x0s, contact, solver, rtol, atol, periods
     # and the checkpointed loop of RecursiveCheckpointAdjoint costs ~25 % per step.
     def member(p, n, x):
         response = _solve(p, n, x, contact, solver, rtol, atol, periods, keep, 1, max_steps,
-                          diffrax.ForwardMode())  # fmt: skip
+                          diffrax.ForwardMode(), fast_forcing=True)  # fmt: skip
         return _member_outputs(response)
 
     local = jax.vmap(member)
@@ -279,7 +279,7 @@ def _follow_chunk(params, speeds, starts, contact, solver, rtol, atol, periods, 
     def branch(p, n, start):
         def member(x, pn):
             response = _solve(pn[0], pn[1], x, contact, solver, rtol, atol, periods, keep, 1,
-                              max_steps, diffrax.ForwardMode())  # fmt: skip
+                              max_steps, diffrax.ForwardMode(), fast_forcing=True)  # fmt: skip
             # A failed member hands on the state it started from, so that the rest of the
             # branch goes on from the last good attractor instead of from NaN.
             x_next = jnp.where(response.success, response.final_state, x)
@@ -362,10 +362,13 @@ def sweep(
     `success=False` and NaN Poincaré points; the other members are unaffected.
 
     A member is the solve of `simulate(member_params, speed=member_speed, x0=...,
-    periods=..., keep=..., solver=UnrolledTsit5())`. Batched and scalar XLA kernels round
+    periods=..., keep=..., solver=UnrolledTsit5())` (`rotorjax._solve._solve`), with the
+    forcing's sin/cos from `VectorField(fast_forcing=True)`. Batched and scalar XLA kernels round
     differently now and then in the last bit; adaptive step-size decisions carry such a
     bit on, so results agree to the integration error (~1e-7 clearance on the paper's
-    cases), not bit for bit. Results do not depend on the number of devices.
+    periodic cases), not bit for bit; the same holds between runs on different numbers of
+    devices. With `solver=diffrax.Tsit5(scan_kind="bounded")` the device count changes no
+    bit (at about 4x the cost per step).
     """
     if name not in _CONTROLS:
         raise ValueError(f"sweep: name must be one of {', '.join(_CONTROLS)}; got {name!r}")
@@ -389,6 +392,8 @@ def sweep(
     if values.ndim != 1 or values.size == 0 or not np.all(np.isfinite(values)):
         raise ValueError(f"sweep: values must be a non-empty 1-D array of finite numbers, got {values}")
     if mode == "follow":
+        if x0 is not None and not isinstance(x0, str) and np.ndim(x0) != 1:
+            raise ValueError("sweep: in follow mode x0 is one state, shape (4,)")
         values = np.concatenate([np.sort(values), np.sort(values)[::-1]])
     solver = UnrolledTsit5() if solver is None else solver
     members = _member_params(params, name, values)
@@ -412,9 +417,11 @@ def sweep(
         "max_steps": max_steps,
         "chunk_size": chunk_size,
     }
+    # Every process reads the store, so that all agree on which chunks to compute (each
+    # chunk is a computation all of them join); process 0 alone writes.
     writer = store is not None and jax.process_index() == 0
     if store is not None:
-        store = SweepStore(store, definition) if writer else store
+        store = SweepStore(store, definition, create=writer)
     devices = list(jax.devices() if devices is None else devices)
     static = (contact, solver, float(rtol), float(atol), periods, keep, max_steps)
 
@@ -447,11 +454,7 @@ def _chunk_shapes(members: int, keep: int, lead=()) -> dict:
 
 
 def _read(store, writer, index, shapes):
-    if store is None:
-        return None
-    if writer:
-        return store.read(index, shapes)
-    return None  # other processes compute; process 0 alone reads and writes the store
+    return None if store is None else store.read(index, shapes)
 
 
 def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, devices,

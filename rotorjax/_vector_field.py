@@ -75,6 +75,9 @@ class VectorField(eqx.Module):
     - `params`: the `RotorParams`.
     - `contact`: the contact law giving $F_{Cx}, F_{Cy}$ (Eqs. 8-9).
     - `speed`: the shaft speed $n$ (rad/s).
+    - `fast_forcing`: evaluate $\sin\tau, \cos\tau$ with `sincos` (one shared range
+      reduction, ~6x cheaper than XLA's pair on a CPU, valid for $|\tau| < 1.6\cdot10^6$);
+      sweeps use it.
 
     Called as `field(tau, x, args)` (diffrax's `ODETerm` convention; `args` is unused).
     """
@@ -82,6 +85,7 @@ class VectorField(eqx.Module):
     params: RotorParams
     contact: AbstractContact
     speed: Scalar
+    fast_forcing: bool = eqx.field(static=True, default=False)
 
     def __call__(self, tau: Scalar, x: State, args=None) -> State:
         p = self.params
@@ -89,7 +93,10 @@ class VectorField(eqx.Module):
         inv_mn2 = 1.0 / (p.m * self.speed**2)
         damping = p.c / (p.m * self.speed)
         fx, fy = self.contact.force(ux, uy, p.kc, p.mu, p.delta)
-        sin_tau, cos_tau = sincos(tau)
+        if self.fast_forcing:
+            sin_tau, cos_tau = sincos(tau)
+        else:
+            sin_tau, cos_tau = jnp.sin(tau), jnp.cos(tau)
         ax = (
             -damping * vx
             + (fx - p.kxx * ux - p.kxy * uy) * inv_mn2

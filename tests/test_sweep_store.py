@@ -126,3 +126,20 @@ def test_store_is_read_without_unpickling(tmp_path):
     np.testing.assert_array_equal(store.read(1, {"poincare": (1, 2, 3)})["poincare"], arrays["poincare"])
     with pytest.warns(UserWarning, match="shape"):
         assert store.read(1, {"poincare": (2, 2, 3)}) is None
+
+
+def test_follow_sweep_resumes_from_the_stored_state(tmp_path):
+    store = tmp_path / "store"
+    follow = dict(mode="follow", values=VALUES[:2])
+
+    def run(store=None):
+        return rotorjax.sweep(presets.symmetric(1, c=4820.0), "speed_ratio", follow["values"],
+                              mode="follow", store=store, **SETTINGS)  # fmt: skip
+
+    full = run(store)
+    # Lose the second chunk, as if the run had died after the first: the resumed run must
+    # start its second members from the state stored with the first chunk.
+    (store / "chunk-000001.json").unlink()
+    (store / "chunk-000001.npz").unlink()
+    _assert_same(run(store), full)
+    _assert_same(run(), full)
