@@ -47,20 +47,25 @@ def main(argv=None) -> int:
           f"revolutions, keep {K}, rtol 1e-9, atol 1e-13; jax {jax.__version__} on "
           f"{jax.devices()[0].platform}; best of {args.repeats}")  # fmt: skip
 
-    def run():
-        response = rotorjax.simulate(params, ratio, periods=N, keep=K)
+    def run(solver=None):
+        response = rotorjax.simulate(params, ratio, periods=N, keep=K, solver=solver)
         jax.block_until_ready(response.poincare)
         return response
 
     start = time.perf_counter()
     run()
     first = time.perf_counter() - start
+    unrolled = rotorjax.UnrolledTsit5()
+    run(unrolled)
     numba_dopri5_poincare(p, x0, 2, 1)  # compile numba
-    t_jax, t_nb = [], []
+    t_jax, t_nb, t_unrolled = [], [], []
     for _ in range(args.repeats):
         start = time.perf_counter()
         response = run()
         t_jax.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        run(unrolled)
+        t_unrolled.append(time.perf_counter() - start)
         start = time.perf_counter()
         nb_points, nb_acc, nb_rej = numba_dopri5_poincare(p, x0, N, K)
         t_nb.append(time.perf_counter() - start)
@@ -73,6 +78,7 @@ def main(argv=None) -> int:
     steps = int(response.num_steps)
     print(f"\n  rotorjax.simulate : {tj:8.3f} s  ({steps / N:.0f} steps/rev, "
           f"{tj / steps * 1e6:.3f} us/step; compile {max(first - tj, 0):.1f} s)")  # fmt: skip
+    print(f"  simulate(solver=UnrolledTsit5()): {min(t_unrolled):.3f} s (forward-only solver)")
     print(f"  numba DOPRI5      : {tn:8.3f} s  ({(nb_acc + nb_rej) / N:.0f} steps/rev, "
           f"{tn / (nb_acc + nb_rej) * 1e6:.3f} us/step)")  # fmt: skip
     print(f"  scipy RK45        : {t_sp:8.1f} s  (scaled from {args.scipy_revolutions} revolutions)")
