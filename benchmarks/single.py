@@ -40,7 +40,8 @@ def main(argv=None) -> int:
     params = presets.symmetric(1, c=4820.0)
     delta = float(params.delta)
     ratio = 1.54
-    row = [float(getattr(params, f)) for f in ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "mu", "kc", "g")]
+    fields = ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "mu", "kc", "g")
+    row = [float(getattr(params, f)) for f in fields]
     p = np.array(row + [ratio * float(params.omega_bar)])
     x0 = np.asarray(rotorjax.static_state(params))
     print(f"rotorjax single-trajectory benchmark: Fig. 4 case, n = {ratio} omega_n, {N} "
@@ -81,7 +82,8 @@ def main(argv=None) -> int:
     print(f"  simulate(solver=UnrolledTsit5()): {min(t_unrolled):.3f} s (forward-only solver)")
     print(f"  numba DOPRI5      : {tn:8.3f} s  ({(nb_acc + nb_rej) / N:.0f} steps/rev, "
           f"{tn / (nb_acc + nb_rej) * 1e6:.3f} us/step)")  # fmt: skip
-    print(f"  scipy RK45        : {t_sp:8.1f} s  (scaled from {args.scipy_revolutions} revolutions)")
+    print(f"  scipy RK45        : {t_sp:8.1f} s  (scaled from {args.scipy_revolutions} "
+          "revolutions)")
     print(f"\n  rotorjax / scipy RK45 : {t_sp / tj:8.1f} x faster")
     print(f"  rotorjax / numba      : {tn / tj:8.2f} x (above 1: rotorjax faster)")
     jx = np.asarray(response.poincare)[-4:, [0, 2]] / delta

@@ -25,7 +25,6 @@ times, interleaved, and the best time is reported.
 """
 
 import argparse
-import math
 import os
 import sys
 import time
@@ -74,7 +73,8 @@ def main(argv=None) -> int:
     delta = float(params.delta)
     ratios = np.linspace(1.3, 1.8, B)
     omega_n = float(params.omega_bar)
-    row = [float(getattr(params, f)) for f in ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "mu", "kc", "g")]
+    fields = ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "mu", "kc", "g")
+    row = [float(getattr(params, f)) for f in fields]
     P = np.array([row + [r * omega_n] for r in ratios])
     x0 = np.asarray(rotorjax.static_state(params))
 

@@ -171,7 +171,10 @@ def _sweep(args) -> int:
     from . import _sweep as sweeps
 
     if "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
-        sweeps.use_cpu_cores()  # one JAX device per core, set before JAX starts
+        try:
+            sweeps.use_cpu_cores()  # one JAX device per core, set before JAX starts
+        except RuntimeError:  # JAX already started in this process (main() called from Python)
+            pass
     import jax
     import matplotlib
 
@@ -195,10 +198,14 @@ def _sweep(args) -> int:
         f"revolutions keeping {args.keep}, mode {args.mode}; {len(jax.devices())} device(s)"
     )
     start = time.perf_counter()
-    result = sweeps.sweep(
-        params, args.param, values, periods=args.periods, keep=args.keep, mode=args.mode,
-        chunk_size=args.chunk_size, store=out / "store", **speed,
-    )  # fmt: skip
+    try:
+        result = sweeps.sweep(
+            params, args.param, values, periods=args.periods, keep=args.keep, mode=args.mode,
+            chunk_size=args.chunk_size, store=out / "store", **speed,
+        )  # fmt: skip
+    except (TypeError, ValueError) as error:
+        print(f"rotorjax sweep: error: {error}", file=sys.stderr)
+        return 2
     elapsed = time.perf_counter() - start
     data = out / "sweep.npz"
     np.savez(

@@ -60,7 +60,8 @@ def _differences(old: dict, new: dict, prefix: str = "") -> list[str]:
         if isinstance(a, dict) and isinstance(b, dict):
             out += _differences(a, b, f"{prefix}{key}.")
         elif a != b:
-            shown_a, shown_b = (repr(v) if len(repr(v)) < 60 else repr(v)[:57] + "..." for v in (a, b))
+            shown_a, shown_b = (repr(v) if len(repr(v)) < 60 else repr(v)[:57] + "..."
+                                for v in (a, b))  # fmt: skip
             out.append(f"{prefix}{key}: store has {shown_a}, this sweep has {shown_b}")
     return out
 

@@ -390,7 +390,9 @@ def sweep(
         raise ValueError("sweep: params must be one parameter set (scalar fields), not a batch")
     values = np.asarray(values, dtype=np.float64)
     if values.ndim != 1 or values.size == 0 or not np.all(np.isfinite(values)):
-        raise ValueError(f"sweep: values must be a non-empty 1-D array of finite numbers, got {values}")
+        raise ValueError(
+            f"sweep: values must be a non-empty 1-D array of finite numbers, got {values}"
+        )
     if mode == "follow":
         if x0 is not None and not isinstance(x0, str) and np.ndim(x0) != 1:
             raise ValueError("sweep: in follow mode x0 is one state, shape (4,)")
@@ -520,7 +522,9 @@ def _run_follow(members, speeds, x0s, static, chunk_size, store, writer, devices
             chunks.append(arrays)
             bar.update(2 * (hi - lo))
     return {
-        k: np.concatenate([c[k] for c in chunks], axis=1).reshape((2 * half,) + chunks[0][k].shape[2:])
+        k: np.concatenate([c[k] for c in chunks], axis=1).reshape(
+            (2 * half,) + chunks[0][k].shape[2:]
+        )
         for k in _MEMBER_ARRAYS
     }
 

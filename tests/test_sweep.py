@@ -39,7 +39,8 @@ def test_members_are_the_simulate_solve():
     assert s.poincare.shape == (2, KEEP, 4) and s.success.shape == (2,)
     assert bool(np.all(s.success))
     for i, ratio in enumerate(values):
-        r = rotorjax.simulate(PARAMS, ratio, periods=PERIODS, keep=KEEP, solver=rotorjax.UnrolledTsit5())
+        r = rotorjax.simulate(PARAMS, ratio, periods=PERIODS, keep=KEEP,
+                              solver=rotorjax.UnrolledTsit5())
         # The same solve; batched and scalar XLA kernels differ in the last bit now and
         # then, and the adaptive step sequence carries that on at the integration-error
         # level (here ~1e-7 delta), not more.
@@ -56,7 +57,8 @@ def test_stiffness_ratio_controls_and_speed_holding():
     np.testing.assert_array_equal(held_ratio.params.kxx, values * float(PARAMS.kyy))
     np.testing.assert_array_equal(held_ratio.params.kyy, float(PARAMS.kyy))
     # speed_ratio holds n / omega_bar of each member: n changes with kxx.
-    omega_bar = 0.5 * (np.sqrt(values * float(PARAMS.kyy) / 15.0) + np.sqrt(float(PARAMS.kyy) / 15.0))
+    kyy, m = float(PARAMS.kyy), float(PARAMS.m)
+    omega_bar = 0.5 * (np.sqrt(values * kyy / m) + np.sqrt(kyy / m))
     np.testing.assert_allclose(held_ratio.speed, 1.5 * omega_bar, rtol=1e-14)
     np.testing.assert_allclose(held_ratio.speed_ratio, 1.5, rtol=1e-14)
     held_speed = rotorjax.sweep(PARAMS, "kxy/kyy", values, speed=500.0, periods=1, keep=1,
@@ -163,3 +165,19 @@ def test_two_devices_equal_one_device(tmp_path):
     one = _sweep(values, **one_device)
     np.testing.assert_allclose(one.poincare, two["unrolled_poincare"], rtol=0, atol=1e-5 * DELTA)
     np.testing.assert_allclose(one.num_steps, two["unrolled_num_steps"], rtol=0.03)
+
+
+def test_cli_sweep_writes_data_figure_and_store(tmp_path, capsys):
+    from rotorjax._cli import main
+
+    argv = ["sweep", "--preset", "sym4", "--param", "speed_ratio", "--from", "1.3", "--to",
+            "1.54", "--num", "2", "--periods", str(PERIODS), "--keep", str(KEEP), "--out",
+            str(tmp_path)]  # fmt: skip
+    assert main(argv) == 0
+    data = np.load(tmp_path / "sweep.npz", allow_pickle=False)
+    assert data["poincare"].shape == (2, KEEP, 4) and bool(np.all(data["success"]))
+    assert (tmp_path / "bifurcation_ux.png").stat().st_size > 0
+    assert (tmp_path / "store" / "chunk-000000.json").exists()
+    argv[argv.index("--num") + 1] = "3"
+    assert main(argv) == 2  # a different sweep into the same store is refused, cleanly
+    assert "holds a different sweep" in capsys.readouterr().err

@@ -123,17 +123,17 @@ def test_store_is_read_without_unpickling(tmp_path):
     # A well-formed chunk reads back exactly.
     arrays = {"poincare": np.arange(6.0).reshape(1, 2, 3)}
     store.write(1, arrays)
-    np.testing.assert_array_equal(store.read(1, {"poincare": (1, 2, 3)})["poincare"], arrays["poincare"])
+    back = store.read(1, {"poincare": (1, 2, 3)})
+    np.testing.assert_array_equal(back["poincare"], arrays["poincare"])
     with pytest.warns(UserWarning, match="shape"):
         assert store.read(1, {"poincare": (2, 2, 3)}) is None
 
 
 def test_follow_sweep_resumes_from_the_stored_state(tmp_path):
     store = tmp_path / "store"
-    follow = dict(mode="follow", values=VALUES[:2])
 
     def run(store=None):
-        return rotorjax.sweep(presets.symmetric(1, c=4820.0), "speed_ratio", follow["values"],
+        return rotorjax.sweep(presets.symmetric(1, c=4820.0), "speed_ratio", VALUES[:2],
                               mode="follow", store=store, **SETTINGS)  # fmt: skip
 
     full = run(store)
