@@ -145,9 +145,13 @@ def _solve(
     samples_per_period: int,
     max_steps: int,
     adjoint: diffrax.AbstractAdjoint,
+    fast_forcing: bool = False,
 ) -> Response:
-    """The traceable solve behind `simulate` (and every sweep member). Not jitted itself."""
-    term = diffrax.ODETerm(VectorField(params, contact, speed))
+    """The traceable solve behind `simulate` (and every sweep member). Not jitted itself.
+
+    `fast_forcing` selects `VectorField`'s shared-reduction sin/cos of the imbalance forcing
+    (sweeps; |tau| < 1.6e6) instead of XLA's; both are accurate to about an ulp."""
+    term = diffrax.ODETerm(VectorField(params, contact, speed, fast_forcing=fast_forcing))
     pid = diffrax.PIDController(rtol=rtol, atol=atol)
     skip = periods - keep
     steps = jnp.asarray(0)
