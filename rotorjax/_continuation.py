@@ -32,7 +32,7 @@ import diffrax
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
-from jaxtyping import Array, Bool, Complex, Float
+from jaxtyping import Array, Bool, Complex, Float, Int
 
 from ._contact import AbstractContact, HardContact
 from ._custom_types import Scalar, State
@@ -43,6 +43,7 @@ from ._periodic import (
     _apply_control,
     _check_int,
     _check_tolerance,
+    _contact_episodes,
     _settled_guess,
     _sorted_eigvals,
     default_solver,
@@ -83,7 +84,8 @@ class Branch(eqx.Module):
     - `states`: the orbit's state at $\\tau = 0$ (m), (N, 4); `poincare`: all its Poincaré
       points, (N, period, 4).
     - `multipliers`: Floquet multipliers, (N, 4), by decreasing modulus; `stable`: (N,).
-    - `max_radius`: $\\max r/\\delta$ over each orbit, (N,).
+    - `max_radius`: $\\max r/\\delta$ over each orbit, (N,); `contacts`: its number of
+      separate contact episodes, (N,) (a grazing event changes it).
     - `events`: the located `BranchEvent`s, in arclength order.
     - `children`: branches switched onto at period-doubling points (period 2k), in the order
       of their events.
@@ -97,6 +99,7 @@ class Branch(eqx.Module):
     multipliers: Complex[Array, "N 4"]
     stable: Bool[Array, " N"]
     max_radius: Float[Array, " N"]
+    contacts: Int[Array, " N"]
     events: tuple[BranchEvent, ...]
     children: tuple["Branch", ...]
     params: RotorParams
@@ -121,6 +124,8 @@ class _Point(NamedTuple):
     multipliers: np.ndarray
     points: np.ndarray
     max_radius: float
+    radius: np.ndarray  # r/delta samples over the orbit
+    episodes: int  # contact episodes per orbit
     iterations: int
 
 
@@ -130,15 +135,21 @@ def _null_vector(jz, jv_scaled):
     return t / np.linalg.norm(t)
 
 
-def _test_functions(m: np.ndarray, mu: np.ndarray, max_radius: float) -> dict:
+def _test_functions(p: "_Point") -> dict:
     eye = np.eye(4)
+    mu = p.multipliers
     pairs = [mu[i] * mu[j] - 1.0 for i in range(4) for j in range(i + 1, 4)]
     return {
-        "fold": float(np.linalg.det(m - eye)),
-        "period_doubling": float(np.linalg.det(m + eye)),
+        "fold": float(np.linalg.det(p.monodromy - eye)),
+        "period_doubling": float(np.linalg.det(p.monodromy + eye)),
         "neimark_sacker": float(np.real(np.prod(pairs))),
-        "grazing": max_radius - 1.0,
     }
+
+
+def _changed(kind: str, a: "_Point", b: "_Point", fa: dict, fb: dict) -> bool:
+    if kind == "grazing":
+        return a.episodes != b.episodes
+    return bool(np.isfinite(fa[kind]) and np.isfinite(fb[kind]) and fa[kind] * fb[kind] < 0)
 
 
 def _is_neimark_sacker(mu: np.ndarray) -> bool:
@@ -203,16 +214,20 @@ class _Tracer:
         if t @ tangent_hint < 0:
             t = -t
         m = jz + np.eye(4)
-        points, peak, ok = self.setup.points(y[:4], y[4] * self.scale)
+        points, peak, r, ok = self.setup.points(y[:4], y[4] * self.scale)
         if not ok:
             peak = np.nan
-        return _Point(y, t, m, _sorted_eigvals(m), points, peak, iterations)
+        episodes = _contact_episodes(r) if ok else -1
+        return _Point(y, t, m, _sorted_eigvals(m), points, peak, r, episodes, iterations)
 
     def locate(self, a: _Point, b: _Point, step: float, kind: str, max_iterations: int = 20):
         """Regula falsi (Illinois) on the arclength s in (0, step) from `a` along a's
-        tangent for the zero of test function `kind`. Returns a `_Point` or None."""
-        fa = _test_functions(a.monodromy, a.multipliers, a.max_radius)[kind]
-        fb = _test_functions(b.monodromy, b.multipliers, b.max_radius)[kind]
+        tangent for the zero of test function `kind`; bisection on the number of contact
+        episodes for grazing. Returns a `_Point` or None."""
+        if kind == "grazing":
+            return self._bisect_grazing(a, b, step, max_iterations)
+        fa = _test_functions(a)[kind]
+        fb = _test_functions(b)[kind]
         s_lo, s_hi = 0.0, step
         found = b
         side = 0
@@ -225,7 +240,7 @@ class _Tracer:
                 return None
             y, jz, jv, its = result
             found = self.point(y, jz, jv, a.tangent, its)
-            f = _test_functions(found.monodromy, found.multipliers, found.max_radius)[kind]
+            f = _test_functions(found)[kind]
             if f == 0.0 or abs(s_hi - s_lo) < 1e-5:
                 break
             if np.sign(f) == np.sign(fa):
@@ -238,6 +253,26 @@ class _Tracer:
                 if side == 1:
                     fa *= 0.5
                 side = 1
+        return found
+
+    def _bisect_grazing(self, a: _Point, b: _Point, step: float, max_iterations: int):
+        """The first point past `a` (to 1e-5 in arclength) whose contact episodes differ
+        from a's: where an extremum of r crosses the clearance."""
+        s_lo, s_hi = 0.0, step
+        found = b
+        for _ in range(max_iterations):
+            if s_hi - s_lo < 1e-5:
+                break
+            s = 0.5 * (s_lo + s_hi)
+            result = self.correct(a.y + s * a.tangent, a.tangent)
+            if result is None:
+                return None
+            y, jz, jv, its = result
+            p = self.point(y, jz, jv, a.tangent, its)
+            if p.episodes == a.episodes:
+                s_lo = s
+            else:
+                s_hi, found = s, p
         return found
 
 
@@ -292,11 +327,11 @@ def _trace(tracer: _Tracer, first: _Point, lo, hi, step, min_step, max_step, max
             y, jz, jv, its = result
             b = tracer.point(y, jz, jv, a.tangent, its)
             h = float(np.linalg.norm(b.y - a.y))
-        fa = _test_functions(a.monodromy, a.multipliers, a.max_radius)
-        fb = _test_functions(b.monodromy, b.multipliers, b.max_radius)
+        fa = _test_functions(a)
+        fb = _test_functions(b)
         found = []
         for kind in EVENT_KINDS:
-            if np.isfinite(fa[kind]) and np.isfinite(fb[kind]) and fa[kind] * fb[kind] < 0:
+            if _changed(kind, a, b, fa, fb):
                 e = tracer.locate(a, b, h, kind)
                 if e is None:
                     continue
@@ -307,6 +342,8 @@ def _trace(tracer: _Tracer, first: _Point, lo, hi, step, min_step, max_step, max
             points.append(e)
             events.append((len(points) - 1, kind, e))
         points.append(b)
+        if b.episodes >= 0:
+            tracer.setup = tracer.setup.with_windows(b.radius)
         if outside:
             termination = f"reached {tracer.setup.name} = {tracer.value(b.y):.6g}"
             break
@@ -328,6 +365,7 @@ def _branch(tracer, points, events, children, termination, base_params, base_spe
         multipliers=jnp.asarray(mus),
         stable=jnp.asarray(np.max(np.abs(mus), axis=1) < 1.0),
         max_radius=jnp.asarray([p.max_radius for p in points]),
+        contacts=jnp.asarray([p.episodes for p in points]),
         events=tuple(_event(tracer, e, kind) for _, kind, e in events),
         children=tuple(children),
         params=base_params,
@@ -341,8 +379,9 @@ def _branch(tracer, points, events, children, termination, base_params, base_spe
 def _switch(tracer: _Tracer, event: _Point, epsilon: float):
     """The first point of the period-doubled branch born at `event`, or None."""
     parent = tracer.setup
+    doubled_map = dataclasses.replace(parent, period=2 * parent.period, windows=None)
     doubled = _Tracer(
-        dataclasses.replace(parent, period=2 * parent.period),
+        doubled_map.with_windows(np.tile(event.radius, 2)),
         tracer.scale, tracer.tol, tracer.max_corrector,
     )  # fmt: skip
     mu, vecs = np.linalg.eig(event.monodromy)
@@ -481,6 +520,16 @@ def continuation(
     direction = np.zeros(5)
     direction[4] = np.sign(stop - start)
     first = tracer.point(*result[:3], direction, result[3])
+    tracer.setup = tracer.setup.with_windows(first.radius)
+    if tracer.setup.windows is not None:
+        # Near grazing, polish on the map with the orbit's shallow contacts resolved.
+        result = tracer.correct(first.y, np.eye(5)[4])
+        if result is None:
+            raise RuntimeError(
+                f"{caller}: the period-{period} orbit at {name} = {start} was lost when its "
+                "shallow contacts were resolved; start a little further from grazing"
+            )
+        first = tracer.point(*result[:3], direction, result[3])
     lo, hi = min(start, stop), max(start, stop)
     return _continue(tracer, first, lo, hi, step, min_step, max_step, max_points, switch,
                      params, base_speed)  # fmt: skip

@@ -46,6 +46,15 @@ Multipliers = Complex[Array, "4"]
 _SAMPLES_PER_REVOLUTION = 256
 
 
+def _controller(rtol, atol, refine, revolutions: int):
+    """The step-size controller: PID, made to step to the times `refine` (grazing windows,
+    see `_grazing_windows`) when given."""
+    pid = diffrax.PIDController(rtol=rtol, atol=atol)
+    ends = TWO_PI * jnp.arange(1, revolutions + 1, dtype=jnp.float64)
+    step_ts = ends if refine is None else jnp.concatenate([ends, refine])
+    return diffrax.ClipStepSizeController(pid, step_ts=step_ts)
+
+
 def _flow(
     z: State,
     params: RotorParams,
@@ -56,14 +65,16 @@ def _flow(
     atol,
     revolutions: int,
     max_steps: int,
+    refine=None,
 ):
     """$P^k(z\\delta)/\\delta$ for k = `revolutions`, from $\\tau = 0$; also whether the solve
-    succeeded. Forward-mode differentiable."""
+    succeeded. Forward-mode differentiable. `refine`: extra times (in [0, 2πk]) the
+    integrator must step to."""
     term = diffrax.ODETerm(VectorField(params, contact, speed))
     sol = diffrax.diffeqsolve(
         term, solver, 0.0, TWO_PI * revolutions, None, z * params.delta,
         saveat=diffrax.SaveAt(t1=True),
-        stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol),
+        stepsize_controller=_controller(rtol, atol, refine, revolutions),
         max_steps=max_steps, throw=False, adjoint=diffrax.ForwardMode(),
     )  # fmt: skip
     end = sol.ys[-1] / params.delta
@@ -81,20 +92,19 @@ def _orbit_points(
     atol,
     revolutions: int,
     max_steps: int,
+    refine=None,
 ):
-    """The orbit's Poincaré points $P^j(z)$, j = 0..k-1 (scaled), and its largest radial
+    """The orbit's Poincaré points $P^j(z)$, j = 0..k-1 (scaled), its largest radial
     excursion $\\max r/\\delta$ over the k revolutions (sampled, refined by a parabola through
-    the largest sample and its neighbours)."""
+    the largest sample and its neighbours), and the samples of $r/\\delta$ (256 per
+    revolution, from $\\tau = 0$)."""
     term = diffrax.ODETerm(VectorField(params, contact, speed))
     n = _SAMPLES_PER_REVOLUTION * revolutions
     taus = TWO_PI * jnp.arange(n + 1) / _SAMPLES_PER_REVOLUTION
-    step_ts = TWO_PI * jnp.arange(revolutions + 1, dtype=jnp.float64)
     sol = diffrax.diffeqsolve(
         term, solver, 0.0, TWO_PI * revolutions, None, z * params.delta,
         saveat=diffrax.SaveAt(ts=taus),
-        stepsize_controller=diffrax.ClipStepSizeController(
-            diffrax.PIDController(rtol=rtol, atol=atol), step_ts=step_ts
-        ),
+        stepsize_controller=_controller(rtol, atol, refine, revolutions),
         max_steps=max_steps, throw=False,
     )  # fmt: skip
     ys = sol.ys / params.delta
@@ -105,7 +115,71 @@ def _orbit_points(
     safe = jnp.where(curvature < 0, curvature, -1.0)
     peak = jnp.where(curvature < 0, r1 - 0.125 * (r2 - r0) ** 2 / safe, r1)
     ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(ys))
-    return ys[:-1:_SAMPLES_PER_REVOLUTION], peak, ok
+    return ys[:-1:_SAMPLES_PER_REVOLUTION], peak, r, ok
+
+
+# Grazing windows. Where the orbit's radius has an extremum close to the clearance, a contact
+# episode is shallow: it lasts about 2 sqrt(2 d) in tau for a penetration d/delta, shorter
+# than the integrator's steps (~0.03) once d < 1e-4, and an adaptive step can pass over it
+# unseen. The discretised map is then discontinuous there (measured on PS1 at n = 1.54,
+# zeta = 0.5002: a 1e-7 move changed P(x) - x by 1.3e-5 and a multiplier from 0.12 to 1.2),
+# though the true map is C^1 (the correction to it grows as d^(3/2)). Steps forced onto a
+# graded grid around each such extremum resolve episodes down to d ~ 1e-8, where the
+# correction is below the Newton tolerances.
+_GRAZING_BAND = 0.02
+_WINDOW_OFFSETS = 2e-4 * 1.3 ** np.arange(22)  # out to ~0.05 rad either side
+_WINDOWS_PER_REVOLUTION = 3
+
+
+def _window_size(period: int) -> int:
+    return _WINDOWS_PER_REVOLUTION * period * (2 * len(_WINDOW_OFFSETS) + 1)
+
+
+def _no_windows(period: int):
+    # Forced steps at the end time are no-ops: the unused part of the fixed-size grid.
+    return jnp.full(_window_size(period), TWO_PI * period)
+
+
+def _extrema(r: np.ndarray):
+    """Local extrema of the periodic samples `r` refined by parabolas: (tau, value, is_max),
+    numpy."""
+    n = len(r)
+    r0, r2 = np.roll(r, 1), np.roll(r, -1)
+    is_max = (r > r0) & (r >= r2)
+    is_min = (r < r0) & (r <= r2)
+    i = np.flatnonzero(is_max | is_min)
+    curvature = r0[i] - 2.0 * r[i] + r2[i]
+    safe = np.where(curvature != 0, curvature, 1.0)
+    shift = np.where(curvature != 0, 0.5 * (r0[i] - r2[i]) / safe, 0.0)
+    value = r[i] - 0.125 * (r2[i] - r0[i]) ** 2 / safe * (curvature != 0)
+    tau = (i + shift) * TWO_PI / _SAMPLES_PER_REVOLUTION
+    return tau % (TWO_PI * n / _SAMPLES_PER_REVOLUTION), value, is_max[i]
+
+
+def _contact_episodes(r: np.ndarray) -> int:
+    """The number of separate contact episodes ($r > \\delta$) of the periodic samples `r`
+    (r/delta): maxima above the clearance less minima above it."""
+    _, value, is_max = _extrema(r)
+    if len(value) == 0:
+        return int(np.mean(r) > 1.0)
+    return int(np.sum(is_max & (value > 1.0)) - np.sum(~is_max & (value > 1.0)))
+
+
+def _grazing_windows(r: np.ndarray, period: int):
+    """The forced step times around the extrema of `r` (r/delta samples over `period`
+    revolutions) within `_GRAZING_BAND` of the clearance, closest first, in a fixed-size
+    array; None if there are none."""
+    tau, value, _ = _extrema(r)
+    order = np.argsort(np.abs(value - 1.0))
+    order = order[np.abs(value[order] - 1.0) < _GRAZING_BAND][: _WINDOWS_PER_REVOLUTION * period]
+    if len(order) == 0:
+        return None
+    offsets = np.concatenate([-_WINDOW_OFFSETS[::-1], [0.0], _WINDOW_OFFSETS])
+    end = TWO_PI * period
+    grid = np.full(_window_size(period), end)
+    times = (tau[order, None] + offsets[None, :]).ravel() % end
+    grid[: len(times)] = np.where(times > 0, times, end)
+    return jnp.asarray(grid)
 
 
 class PeriodicOrbit(eqx.Module):
@@ -192,7 +266,9 @@ def _apply_control(params: RotorParams, speed: Scalar, name: str | None, value):
 
 
 @eqx.filter_jit
-def _linearised_map(z, value, params, speed, name, contact, solver, rtol, atol, period, max_steps):
+def _linearised_map(
+    z, value, params, speed, name, contact, solver, rtol, atol, period, max_steps, refine
+):
     r"""$G = P^k(z) - z$ at control value `value`, its Jacobians $\partial G/\partial z$ and
     $\partial G/\partial$`value` by forward-mode autodiff, and whether the solve succeeded.
 
@@ -201,7 +277,7 @@ def _linearised_map(z, value, params, speed, name, contact, solver, rtol, atol, 
 
     def residual(z, value):
         p, n = _apply_control(params, speed, name, value)
-        end, ok = _flow(z, p, n, contact, solver, rtol, atol, period, max_steps)
+        end, ok = _flow(z, p, n, contact, solver, rtol, atol, period, max_steps, refine)
         g = end - z
         return g, (g, ok)
 
@@ -211,10 +287,10 @@ def _linearised_map(z, value, params, speed, name, contact, solver, rtol, atol, 
 
 
 _orbit_points_jit = eqx.filter_jit(
-    lambda z, value, params, speed, name, contact, solver, rtol, atol, period, max_steps: (
+    lambda z, value, params, speed, name, contact, solver, rtol, atol, period, max_steps, refine: (
         _orbit_points(
             z, *_apply_control(params, speed, name, value), contact, solver, rtol, atol,
-            period, max_steps,
+            period, max_steps, refine,
         )
     )
 )  # fmt: skip
@@ -232,13 +308,21 @@ class _MapSetup(eqx.Module):
     name: str | None = eqx.field(static=True)
     period: int = eqx.field(static=True)
     max_steps: int = eqx.field(static=True)
+    windows: Float[Array, " w"] | None = None
 
     def _args(self, value):
         value = jnp.asarray(0.0 if value is None else value, dtype=jnp.float64)
+        windows = _no_windows(self.period) if self.windows is None else self.windows
         return (
             value, self.params, self.speed, self.name, self.contact, self.solver,
-            self.rtol, self.atol, self.period, self.max_steps,
+            self.rtol, self.atol, self.period, self.max_steps, windows,
         )  # fmt: skip
+
+    def with_windows(self, r=None) -> "_MapSetup":
+        """This map with grazing windows placed from an orbit's r/delta samples `r` (over
+        `period` revolutions); None: none."""
+        windows = None if r is None else _grazing_windows(np.asarray(r), self.period)
+        return dataclasses.replace(self, windows=windows)
 
     def linearise(self, z, value=None):
         """(G, dG/dz, dG/dvalue, ok) as numpy."""
@@ -246,9 +330,10 @@ class _MapSetup(eqx.Module):
         return np.asarray(g), np.asarray(jz), np.asarray(jv), bool(ok)
 
     def points(self, z, value=None):
-        """(Poincaré points (period, 4) scaled, max r/delta, ok) as numpy."""
-        pts, peak, ok = _orbit_points_jit(jnp.asarray(z), *self._args(value))
-        return np.asarray(pts), float(peak), bool(ok)
+        """(Poincaré points (period, 4) scaled, max r/delta, r/delta samples, ok) as
+        numpy."""
+        pts, peak, r, ok = _orbit_points_jit(jnp.asarray(z), *self._args(value))
+        return np.asarray(pts), float(peak), np.asarray(r), bool(ok)
 
     def at(self, value):
         """(params, speed) at control value `value`."""
@@ -286,7 +371,7 @@ def _newton(setup: _MapSetup, z, value, tol: float, max_iterations: int):
 
 def _make_orbit(setup: _MapSetup, z, value, monodromy, residual, converged, iterations):
     params, speed = setup.at(value)
-    points, peak, ok = setup.points(z, value) if converged else (None, np.nan, False)
+    points, peak, _, ok = setup.points(z, value) if converged else (None, np.nan, None, False)
     success = bool(converged and ok)
     nan4 = np.full(4, np.nan)
     delta = float(params.delta)
@@ -426,4 +511,14 @@ def periodic_orbit(
     z, monodromy, residual, converged, iterations = _newton(
         setup, np.asarray(guess) / float(params.delta), None, tol, max_newton_steps
     )
+    if converged:
+        # Near grazing, polish on the map with the orbit's shallow contacts resolved.
+        _, _, r, ok = setup.points(z)
+        if ok:
+            setup = setup.with_windows(r)
+        if setup.windows is not None:
+            z, monodromy, residual, converged, more = _newton(
+                setup, z, None, tol, max_newton_steps
+            )
+            iterations += more
     return _make_orbit(setup, z, None, monodromy, residual, converged, iterations)
