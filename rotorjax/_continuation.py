@@ -176,13 +176,16 @@ class _Tracer:
 
     def correct(self, y_pred, normal, offset=0.0):
         """Newton on G(y) = 0, normal . (y - y_pred) = offset, damped by backtracking on the
-        residual: near grazing the map's Jacobian changes quickly and plain Newton steps
-        can cycle across the non-smooth point. Returns (y, jz, jv, iterations) or None."""
+        residual. Gives up as soon as the iteration stops contracting (a Newton step not
+        at most half the previous one, or no decrease of the residual along it): a
+        shorter predictor step is then cheaper than more iterations. Returns
+        (y, jz, jv, iterations) or None."""
         y = np.array(y_pred, dtype=np.float64)
         g, jz, jv, ok = self.linearise(y)
         if not ok:
             return None
         h = float(normal @ (y - y_pred)) - offset
+        previous = math.inf
         for iteration in range(self.max_corrector + 1):
             if np.max(np.abs(g)) <= self.tol and abs(h) <= self.tol:
                 return y, jz, jv, iteration
@@ -193,6 +196,10 @@ class _Tracer:
                 dy = -np.linalg.solve(a, np.concatenate([g, [h]]))
             except np.linalg.LinAlgError:
                 return None
+            dy_norm = float(np.linalg.norm(dy))
+            if dy_norm > 10.0 * self.tol and dy_norm > 0.5 * previous:
+                return None
+            previous = dy_norm
             size = np.linalg.norm(np.concatenate([g, [h]]))
             alpha = 1.0
             while True:
@@ -202,10 +209,8 @@ class _Tracer:
                 if ok and np.linalg.norm(np.concatenate([g_t, [h_t]])) < (1 - 1e-4 * alpha) * size:
                     break
                 alpha *= 0.5
-                if alpha < 1.0 / 32:
-                    if not ok:
-                        return None
-                    break  # accept the short step; the iteration limit decides
+                if alpha < 1.0 / 8:
+                    return None
             y, g, jz, jv, h = trial, g_t, jz_t, jv_t, h_t
         return None
 
@@ -339,6 +344,9 @@ def _trace(tracer: _Tracer, first: _Point, lo, hi, step, min_step, max_step, max
                     continue
                 found.append((float(a.tangent @ (e.y - a.y)), kind, e))
         for _, kind, e in sorted(found, key=lambda f: f[0]):
+            if e is b:  # located at the step's end (bisection never left a's side)
+                events.append((len(points), kind, e))
+                continue
             points.append(e)
             events.append((len(points) - 1, kind, e))
         points.append(b)
@@ -430,7 +438,7 @@ def continuation(
     atol=1e-17,
     tol=1e-8,
     step: float = 0.02,
-    min_step: float = 1e-4,
+    min_step: float = 1e-6,
     max_step: float = 0.1,
     max_points: int = 200,
     max_corrector_steps: int = 12,

@@ -119,3 +119,125 @@ def test_branches_figure(branch):
     assert {"P1 stable", "P1 unstable", "P2 stable", "period doubling"} <= labels
     with pytest.raises(ValueError, match="varies"):
         branches_figure(branch, SimpleNamespace(**{**vars(sweep), "name": "kc"}))
+
+
+# The P1 branch from zeta = 0.55 down to 0.44. Two P1 orbits coexist for 0.5002 < zeta <
+# 0.5429: the one a simulation from the static deflection settles on at zeta = 0.55 (one
+# contact episode per revolution) and the one it settles on below zeta = 0.535 (two
+# episodes), which period-doubles at zeta = 0.470. They are joined by an unstable orbit
+# through two folds.
+
+
+@pytest.fixture(scope="module")
+def from_055():
+    p = rj.presets.symmetric(1, zeta=0.55)
+    return rj.continuation(p, "c", _c(0.55), _c(0.44), speed_ratio=RATIO)
+
+
+def _zeta(c):
+    return float(c) / _c(1.0)
+
+
+def test_from_055_period_doubling_matches_sweep(from_055):
+    branch = from_055
+    sweep = _brute_force_poincare([0.48, 0.46, 0.44])
+    assert np.ptp(sweep[0], axis=0).max() < 1e-5  # P1 at zeta = 0.48
+    for s in sweep[1:]:  # P2 at 0.46 and 0.44
+        assert np.abs(s[0] - s[2]).max() < 1e-5 < np.abs(s[0] - s[1]).max()
+
+    doublings = branch.events_of("period_doubling")
+    assert len(doublings) == 1
+    assert _c(0.46) < float(doublings[0].value) < _c(0.48)
+    assert np.min(np.abs(np.asarray(doublings[0].multipliers) + 1.0)) < 1e-3
+    np.testing.assert_allclose(float(branch.values[-1]), _c(0.44), rtol=1e-10)
+
+    assert len(branch.children) == 1
+    doubled = branch.children[0]
+    assert doubled.period == 2 and bool(doubled.stable[-1])
+    np.testing.assert_allclose(float(doubled.values[-1]), _c(0.44), rtol=1e-10)
+    points = np.asarray(doubled.poincare[-1]) / float(branch.params.delta)
+    sim = sweep[2, -2:]
+    assert min(np.abs(sim - points).max(), np.abs(sim - points[::-1]).max()) < 1e-5
+
+
+def _settle_from(zetas, states, periods=600):
+    """Last Poincaré point of simulations at `zetas` from `states` (m), scaled."""
+    base = rj.presets.symmetric(1, zeta=0.5)
+
+    def one(c, x0):
+        import dataclasses
+
+        p = dataclasses.replace(base, c=c)
+        adjoint = rj._solve.diffrax.RecursiveCheckpointAdjoint()
+        r = _solve(p, p.speed(RATIO), x0, rj.HardContact(), default_solver(), 1e-9, 1e-13,
+                   periods, 2, 2, 4000 * periods, adjoint)  # fmt: skip
+        return r.poincare, r.success
+
+    cs = jnp.asarray([_c(z) for z in zetas])
+    points, ok = jax.jit(jax.vmap(one))(cs, jnp.asarray(states))
+    assert np.all(np.asarray(ok))
+    points = np.asarray(points) / float(base.delta)
+    assert np.all(np.abs(points[:, 0] - points[:, 1]).max(axis=1) < 1e-5)  # settled on P1
+    return points[:, -1]
+
+
+def test_from_055_folds_match_simulation_hysteresis(from_055):
+    """Both folds of the branch, against simulation: 0.002 in zeta inside a fold, a
+    simulation from the fold's orbit stays near it; 0.002 beyond, the orbit is gone and
+    the simulation leaves for the other P1 orbit."""
+    branch = from_055
+    folds = branch.events_of("fold")
+    assert len(folds) == 2
+    low, high = sorted(folds, key=lambda e: float(e.value))
+    assert 0.49 < _zeta(low.value) < 0.51 and 0.53 < _zeta(high.value) < 0.55
+    for e in folds:
+        assert np.min(np.abs(np.asarray(e.multipliers) - 1.0)) < 5e-3
+
+    # The branch turns exactly twice: down, up the unstable part, down again.
+    zetas = np.asarray(branch.values) / _c(1.0)
+    direction = np.sign(np.diff(zetas))
+    direction = direction[direction != 0]
+    turns = np.flatnonzero(np.diff(direction))
+    assert len(turns) == 2 and direction[0] < 0
+    values = np.asarray(branch.values)
+    stable = np.asarray(branch.stable)
+    index = np.arange(len(values))
+    # Stable down to the lower fold, unstable between the folds, stable from the upper
+    # fold down to the period doubling, unstable below it; 1e-3 margins at the folds.
+    inside = (values > float(low.value) * (1 + 1e-3)) & (values < float(high.value) * (1 - 1e-3))
+    middle = (index > turns[0] + 1) & (index <= turns[1]) & inside
+    last = index > turns[1] + 1
+    assert np.all(stable[(index <= turns[0]) & inside])
+    assert np.sum(middle) > 5 and not np.any(stable[middle])
+    assert np.all(stable[last & (values > _c(0.475))])
+    assert not np.any(stable[last & (values < _c(0.465))])
+
+    delta = float(branch.params.delta)
+    z_low, z_high = _zeta(low.value), _zeta(high.value)
+    states = [low.state, low.state, high.state, high.state]
+    settled = _settle_from([z_low + 0.002, z_low - 0.002, z_high - 0.002, z_high + 0.002], states)
+    distance = np.abs(settled - np.asarray(states) / delta).max(axis=1)
+    assert distance[0] < 0.05 and distance[2] < 0.05  # inside: the orbit is still there
+    assert distance[1] > 0.1 and distance[3] > 0.1  # beyond: gone
+
+
+def test_from_055_grazing_of_a_second_contact(from_055):
+    """The lower fold sits where a second contact episode appears (the orbit's radius has a
+    second maximum reaching the clearance): the stable orbit from zeta = 0.55 touches once
+    per revolution, the orbit that period-doubles twice."""
+    branch = from_055
+    contacts = np.asarray(branch.contacts)
+    assert contacts[0] == 1 and contacts[-1] == 2
+    grazings = branch.events_of("grazing")
+    assert len(grazings) >= 1
+    low_fold = min(float(e.value) for e in branch.events_of("fold"))
+    assert any(abs(float(g.value) - low_fold) < 1e-4 * low_fold for g in grazings)
+    # Independently of the continuation: a fine simulation of one revolution from the
+    # grazing orbit has a second maximum of r at the clearance.
+    g = grazings[0]
+    p = rj.presets.symmetric(1, c=float(g.value))
+    one = rj.simulate(p, RATIO, periods=1, keep=1, samples_per_period=8192, x0=g.state,
+                      rtol=1e-12, atol=1e-18)  # fmt: skip
+    r = np.asarray(one.r) / float(p.delta)
+    peaks = np.sort(r[(r > np.roll(r, 1)) & (r > np.roll(r, -1))])
+    assert len(peaks) == 2 and abs(peaks[0] - 1.0) < 1e-4 and peaks[1] > 1.04
