@@ -91,6 +91,40 @@ def test_monodromy_closed_form_without_contact():
     )
 
 
+def _symplectic_defect(params, orbit, ratio):
+    """max|W^T J W - J| for the monodromy with the uniform damping taken out: with
+    $\\delta x = e^{-a\\tau} w$, $2a = c/(m n)$, the variational equations become
+    $w'' + (K(\\tau) - a^2) w = 0$, Hamiltonian when the contact's stiffness matrix
+    $K(\\tau)$ is symmetric (no friction)."""
+    n = float(params.speed(ratio))
+    a = float(params.c) / (2.0 * float(params.m) * n)
+    t = np.eye(4)
+    t[1, 0] = t[3, 2] = a  # (dx, dx') -> (w, w') up to the factor e^{a tau}
+    w = t @ np.asarray(orbit.monodromy) @ np.linalg.inv(t) * np.exp(2 * np.pi * a)
+    j = np.kron(np.eye(2), np.array([[0.0, 1.0], [-1.0, 0.0]]))
+    return np.abs(w.T @ j @ w - j).max()
+
+
+def test_monodromy_symplectic_without_friction():
+    """An orbit in contact: without friction the contact force has a potential, so the
+    damping-free monodromy is symplectic (multipliers in pairs mu, exp(-4 pi a)/mu); with
+    friction it is not. Also why, at mu = 0.25, a stable orbit with one short contact per
+    revolution has all four |multipliers| close to exp(-2 pi a): an elliptic symplectic
+    part, perturbed by friction."""
+    frictionless = rj.presets.symmetric(1, zeta=0.55, mu=0.0)
+    orbit = rj.periodic_orbit(frictionless, RATIO).check()
+    assert float(orbit.max_radius) > 1.04
+    assert _symplectic_defect(frictionless, orbit, RATIO) < 1e-8
+    mu = np.abs(np.asarray(orbit.multipliers))
+    a = float(frictionless.c) / (2.0 * float(frictionless.m) * float(frictionless.speed(RATIO)))
+    np.testing.assert_allclose(mu[0] * mu[3], np.exp(-4 * np.pi * a), rtol=1e-8)
+    np.testing.assert_allclose(mu[1] * mu[2], np.exp(-4 * np.pi * a), rtol=1e-8)
+
+    rubbing = rj.presets.symmetric(1, zeta=0.55)
+    orbit = rj.periodic_orbit(rubbing, RATIO).check()
+    assert _symplectic_defect(rubbing, orbit, RATIO) > 0.1
+
+
 @pytest.mark.slow
 def test_monodromy_matches_finite_differences():
     # A smooth point: the C^2 contact law, on an orbit in contact.
