@@ -241,3 +241,41 @@ def test_from_055_grazing_of_a_second_contact(from_055):
     r = np.asarray(one.r) / float(p.delta)
     peaks = np.sort(r[(r > np.roll(r, 1)) & (r > np.roll(r, -1))])
     assert len(peaks) == 2 and abs(peaks[0] - 1.0) < 1e-4 and peaks[1] > 1.04
+
+
+def test_neimark_sacker_matches_torus_onset_in_simulation():
+    """PS3: the P1 orbit loses stability to a complex pair between n = 2.225 and 2.25
+    omega_n (Fig. 7 at 2.25 is quasiperiodic). Against simulation: just below the event a
+    perturbation decays onto the orbit; just above, it settles on an invariant circle about
+    it whose rotation per revolution is the pair's argument and whose radius grows as the
+    square root of the distance from onset (a supercritical Neimark-Sacker bifurcation)."""
+    p = rj.presets.symmetric(3)
+    branch = rj.continuation(p, "speed_ratio", 2.2, 2.26, switch=0)
+    events = branch.events_of("neimark_sacker")
+    assert len(events) == 1 and not branch.events_of("period_doubling")
+    ns = events[0]
+    onset = float(ns.value)
+    assert 2.225 < onset < 2.25
+    mu = np.asarray(ns.multipliers)
+    assert abs(abs(mu[0]) - 1.0) < 1e-3 and abs(mu[0].imag) > 0.1
+    rotation = abs(np.angle(mu[0]))
+
+    delta = float(p.delta)
+    radii = []
+    for offset in (-0.0015, 0.001, 0.004):
+        orbit = rj.periodic_orbit(p, onset + offset, guess=ns.state).check()
+        eigenvalues, vectors = np.linalg.eig(np.asarray(orbit.monodromy))
+        k = int(np.argmax(np.abs(eigenvalues)))
+        mode = np.linalg.inv(vectors)[k]  # the critical mode's left eigenvector
+        kick = orbit.state + 1e-3 * delta * jnp.asarray(np.real(vectors[:, k]))
+        response = rj.simulate(p, onset + offset, periods=3000, keep=300, x0=kick,
+                               samples_per_period=2)  # fmt: skip
+        w = ((np.asarray(response.poincare) - np.asarray(orbit.state)) / delta) @ mode
+        radii.append(np.abs(w))
+        if offset > 0:
+            turn = np.abs(np.angle(w[1:] / w[:-1]))
+            assert abs(turn.mean() - rotation) < 0.05
+    # Decayed onto the stable orbit (to the simulation's own accuracy, rtol = 1e-9).
+    assert radii[0].max() < 1e-2 * radii[1].min()
+    assert radii[1].min() > 0.01 and np.ptp(radii[1]) < 0.5 * radii[1].mean()  # a circle
+    np.testing.assert_allclose(radii[2].mean() / radii[1].mean(), 2.0, rtol=0.2)  # sqrt(4)
