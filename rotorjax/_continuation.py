@@ -15,9 +15,17 @@ located by regula falsi on the arclength:
 - period doubling: $\det(M + I)$ (a multiplier through -1);
 - Neimark-Sacker: $\prod_{i<j}(\mu_i\mu_j - 1)$ (the bialternate product), kept only where a
   complex pair sits on the unit circle (not a neutral saddle);
-- grazing: $\max r/\delta - 1$, where a contact episode appears or disappears. The hard
-  contact law makes the monodromy jump there, so multipliers can also jump across $\pm 1$
-  at a grazing point; such a point is reported under both names.
+- grazing: a change in the number of separate contact episodes per orbit (an extremum of
+  $r$ crossing $\delta$: first contact, a second episode appearing, or one splitting),
+  located by bisection.
+
+With the hard contact law the force's slope jumps at $r = \delta$; the map stays $C^1$
+through grazing, but the correction a shallow episode of penetration $d$ makes to it grows
+as $d^{3/2}$, so its Jacobian changes as $\sqrt d$ — with $k_c/k = 400$, very fast. A fold
+can then sit within a hair of a grazing point (see `continuation`), and a shallow episode
+lasts less than an integrator step; the map's integrations are forced to step finely
+around extrema of $r$ near $\delta$ (`rotorjax._periodic._grazing_windows`) so that the
+discretised map does not jump there.
 
 At a period-doubling point the doubled branch is entered by solving the period-2k problem on
 the hyperplane a distance $\epsilon$ from the event along the critical eigenvector (made
@@ -468,12 +476,26 @@ def continuation(
     - `contact`, `solver`, `rtol`, `atol`, `tol`, `max_steps`: as for `periodic_orbit`.
     - `step`, `min_step`, `max_step`: arclength step sizes in the scaled unknowns
       ($x/\delta$, $\lambda/|\lambda_\text{start}|$).
+      Folds next to grazing points are sharp: rounding the one in the example below takes
+      steps of ~5e-6.
     - `max_points`: points per branch at most; `max_corrector_steps`: Newton iterations per
       corrector.
     - `switch`: levels of period-doubling branch switching (0: none; 1: the doubled branches
       of this branch; 2: theirs too ...).
 
     **Returns:** a `Branch`, whose `children` are the doubled branches.
+
+    For example, PS1 at $n = 1.54\bar\omega_n$ continued in `c` from $\zeta = 0.55$ down to
+    0.44: the orbit a simulation settles on at 0.55 touches the stator once per revolution.
+    Below $\zeta \approx 0.50021$ a second maximum of $r$ reaches the clearance (grazing)
+    and, $\Delta\zeta \approx 3\times10^{-7}$ further, the branch folds (a multiplier
+    rising from 0.12 to +1 across that sliver). It returns unstable, with two contacts per
+    revolution, up to a smooth fold at $\zeta = 0.54289$, and comes down again as the
+    stable two-contact orbit a simulation settles on below $\zeta = 0.535$; that one
+    period-doubles at $\zeta = 0.47006$ (the sweep: P1 at 0.48, P2 at 0.46), where the
+    doubled branch is entered. The two stable P1 orbits coexist for
+    $0.50021 < \zeta < 0.54289$ (simulations followed up and down in $\zeta$ jump between
+    them there).
 
     **Raises:** `ValueError` for a bad argument; `RuntimeError` when no orbit is found at
     `start`.

@@ -12,7 +12,10 @@ fixed (diffrax stops gradients through the step-size controller), never a finite
 
 With the hard contact law the force is continuous with a jump in its slope at $r = \delta$, so
 the flow is $C^1$ wherever the orbit crosses the clearance transversally and the monodromy is
-well defined; it jumps at grazing, where a contact episode appears or disappears.
+well defined. At grazing, where a contact episode appears or disappears, the map stays $C^1$
+but its Jacobian changes as the square root of the penetration; near there the integrator is
+made to step finely around the shallow episode (`_grazing_windows`), which it could otherwise
+step over.
 
 Unknowns are scaled by the clearance ($z = x/\delta$): tolerances and residuals below are
 relative to $\delta$, and the monodromy of $z$ equals that of $x$.
