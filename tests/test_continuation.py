@@ -279,3 +279,30 @@ def test_neimark_sacker_matches_torus_onset_in_simulation():
     assert radii[0].max() < 1e-2 * radii[1].min()
     assert radii[1].min() > 0.01 and np.ptp(radii[1]) < 0.5 * radii[1].mean()  # a circle
     np.testing.assert_allclose(radii[2].mean() / radii[1].mean(), 2.0, rtol=0.2)  # sqrt(4)
+
+
+def test_from_055_grazing_fold_orbits_are_orbits_of_a_resolved_integration(from_055):
+    """At the grazing and fold points the second contact episode is ~1e-6 delta deep and
+    lasts ~3e-3 in tau, shorter than the integrator's steps. A SciPy DOP853 integration of
+    an independent right-hand side with steps capped at 2 pi / 20000 returns to each
+    point after one revolution. (Without the forced steps around the shallow episode the
+    map misses it: P(x) - x ~ 3e-6 to 8e-6 there.)"""
+    import sys
+    from pathlib import Path
+
+    from scipy.integrate import solve_ivp
+
+    sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
+    from _baselines import rhs
+
+    branch = from_055
+    names = ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "mu", "kc", "g")
+    low_fold = min(branch.events_of("fold"), key=lambda e: float(e.value))
+    for event in (branch.events_of("grazing")[0], low_fold):
+        p = rj.presets.symmetric(1, c=float(event.value))
+        row = [float(getattr(p, k)) for k in names] + [float(p.speed(RATIO))]
+        x = np.asarray(event.state)
+        sol = solve_ivp(rhs, [0.0, 2 * np.pi], x, method="DOP853", rtol=1e-12, atol=1e-20,
+                        max_step=2 * np.pi / 20000, args=(row,))  # fmt: skip
+        assert sol.success
+        assert np.abs(sol.y[:, -1] - x).max() / float(p.delta) < 2e-8
