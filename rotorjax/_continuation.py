@@ -184,9 +184,9 @@ class _Tracer:
 
     def correct(self, y_pred, normal, offset=0.0):
         """Newton on G(y) = 0, normal . (y - y_pred) = offset, damped by backtracking on the
-        residual. Gives up as soon as the iteration stops contracting (a Newton step not
-        at most half the previous one, or no decrease of the residual along it): a
-        shorter predictor step is then cheaper than more iterations. Returns
+        residual. Gives up as soon as the iteration stops contracting (from the third
+        iteration, a Newton step more than half the previous one; or no decrease of the
+        residual along it): a shorter predictor step is then cheaper than more iterations. Returns
         (y, jz, jv, iterations) or None."""
         y = np.array(y_pred, dtype=np.float64)
         g, jz, jv, ok = self.linearise(y)
@@ -205,7 +205,9 @@ class _Tracer:
             except np.linalg.LinAlgError:
                 return None
             dy_norm = float(np.linalg.norm(dy))
-            if dy_norm > 10.0 * self.tol and dy_norm > 0.5 * previous:
+            # Across a contact's onset the first steps may grow (the Jacobian of one side
+            # predicts the other poorly); after that they must shrink.
+            if iteration >= 2 and dy_norm > 10.0 * self.tol and dy_norm > 0.5 * previous:
                 return None
             previous = dy_norm
             size = np.linalg.norm(np.concatenate([g, [h]]))
@@ -233,59 +235,57 @@ class _Tracer:
         episodes = _contact_episodes(r) if ok else -1
         return _Point(y, t, m, _sorted_eigvals(m), points, peak, r, episodes, iterations)
 
-    def locate(self, a: _Point, b: _Point, step: float, kind: str, max_iterations: int = 20):
-        """Regula falsi (Illinois) on the arclength s in (0, step) from `a` along a's
-        tangent for the zero of test function `kind`; bisection on the number of contact
-        episodes for grazing. Returns a `_Point` or None."""
-        if kind == "grazing":
-            return self._bisect_grazing(a, b, step, max_iterations)
-        fa = _test_functions(a)[kind]
-        fb = _test_functions(b)[kind]
-        s_lo, s_hi = 0.0, step
-        found = b
+    def locate(self, a: _Point, b: _Point, kind: str, max_iterations: int = 24):
+        """The point between accepted points `a` and `b` where test function `kind`
+        vanishes, by regula falsi (Illinois), or for grazing the first point whose number
+        of contact episodes differs from a's, by bisection. Each trial point lies on the
+        chord between the bracket's ends and is corrected on the hyperplane normal to that
+        chord: as the bracket shrinks the chord follows the branch, however sharply it
+        bends (at first contact against a stiff stator it turns within ~1e-4 in the
+        control). Returns a `_Point` or None."""
+        grazing = kind == "grazing"
+        f_lo = 0.0 if grazing else _test_functions(a)[kind]
+        f_hi = 0.0 if grazing else _test_functions(b)[kind]
+        lo, hi = a, b
+        found, best = b, math.inf
         side = 0
         for _ in range(max_iterations):
-            s = (s_lo * fb - s_hi * fa) / (fb - fa)
-            if not (s_lo < s < s_hi):
-                s = 0.5 * (s_lo + s_hi)
-            result = self.correct(a.y + s * a.tangent, a.tangent)
-            if result is None:
-                return None
-            y, jz, jv, its = result
-            found = self.point(y, jz, jv, a.tangent, its)
-            f = _test_functions(found)[kind]
-            if f == 0.0 or abs(s_hi - s_lo) < 1e-5:
+            chord = hi.y - lo.y
+            length = float(np.linalg.norm(chord))
+            if length < (1e-7 if grazing else 1e-6):
                 break
-            if np.sign(f) == np.sign(fa):
-                s_lo, fa = s, f
-                if side == -1:
-                    fb *= 0.5
-                side = -1
-            else:
-                s_hi, fb = s, f
-                if side == 1:
-                    fa *= 0.5
-                side = 1
-        return found
-
-    def _bisect_grazing(self, a: _Point, b: _Point, step: float, max_iterations: int):
-        """The first point past `a` (to 1e-5 in arclength) whose contact episodes differ
-        from a's: where an extremum of r crosses the clearance."""
-        s_lo, s_hi = 0.0, step
-        found = b
-        for _ in range(max_iterations):
-            if s_hi - s_lo < 1e-5:
-                break
-            s = 0.5 * (s_lo + s_hi)
-            result = self.correct(a.y + s * a.tangent, a.tangent)
+            sigma = 0.5 if grazing else f_lo / (f_lo - f_hi)
+            if not 0.0 < sigma < 1.0:
+                sigma = 0.5
+            guess = lo.y + sigma * chord
+            result = self.correct(guess, chord / length)
             if result is None:
                 return None
             y, jz, jv, its = result
             p = self.point(y, jz, jv, a.tangent, its)
-            if p.episodes == a.episodes:
-                s_lo = s
+            if grazing:
+                if p.episodes == a.episodes:
+                    lo = p
+                else:
+                    hi = found = p
+                continue
+            f = _test_functions(p)[kind]
+            # The test functions carry noise of the monodromy (~1e-4 near contact onsets);
+            # keep the point closest to the zero rather than the last one.
+            if found is b or abs(f) < best:
+                found, best = p, abs(f)
+            if f == 0.0:
+                break
+            if np.sign(f) == np.sign(f_lo):
+                lo, f_lo = p, f
+                if side == -1:
+                    f_hi *= 0.5
+                side = -1
             else:
-                s_hi, found = s, p
+                hi, f_hi = p, f
+                if side == 1:
+                    f_lo *= 0.5
+                side = 1
         return found
 
 
@@ -345,7 +345,7 @@ def _trace(tracer: _Tracer, first: _Point, lo, hi, step, min_step, max_step, max
         found = []
         for kind in EVENT_KINDS:
             if _changed(kind, a, b, fa, fb):
-                e = tracer.locate(a, b, h, kind)
+                e = tracer.locate(a, b, kind)
                 if e is None:
                     continue
                 if kind == "neimark_sacker" and not _is_neimark_sacker(e.multipliers):

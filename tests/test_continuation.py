@@ -306,3 +306,25 @@ def test_from_055_grazing_fold_orbits_are_orbits_of_a_resolved_integration(from_
                         max_step=2 * np.pi / 20000, args=(row,))  # fmt: skip
         assert sol.success
         assert np.abs(sol.y[:, -1] - x).max() / float(p.delta) < 2e-8
+
+
+def test_first_contact_grazing_matches_closed_form():
+    """PS1 (zeta = 0.5) in speed: before contact the orbit is the linear one, a circle of
+    radius e r^2 / sqrt((1 - r^2)^2 + (2 zeta r)^2) about the static deflection mg/k, so
+    contact begins where the two add up to the clearance."""
+    from scipy.optimize import brentq
+
+    p = rj.presets.symmetric(1, zeta=0.5)
+    e, delta = float(p.e), float(p.delta)
+    sag = float(p.m * p.g / p.kyy)
+
+    def radius(r):
+        return e * r**2 / np.sqrt((1 - r**2) ** 2 + (2 * 0.5 * r) ** 2)
+
+    onset = brentq(lambda r: sag + radius(r) - delta, 0.1, 1.0)
+    branch = rj.continuation(p, "speed_ratio", 0.5, 0.58, switch=0)
+    grazings = branch.events_of("grazing")
+    assert len(grazings) == 1
+    assert abs(float(grazings[0].value) - onset) < 1e-6
+    contacts = np.asarray(branch.contacts)
+    assert contacts[0] == 0 and contacts[-1] == 1
