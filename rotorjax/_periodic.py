@@ -163,9 +163,10 @@ def _contact_episodes(r: np.ndarray) -> int:
     """The number of separate contact episodes ($r > \\delta$) of the periodic samples `r`
     (r/delta): maxima above the clearance less minima above it."""
     _, value, is_max = _extrema(r)
-    if len(value) == 0:
-        return int(np.mean(r) > 1.0)
-    return int(np.sum(is_max & (value > 1.0)) - np.sum(~is_max & (value > 1.0)))
+    episodes = int(np.sum(is_max & (value > 1.0)) - np.sum(~is_max & (value > 1.0)))
+    if episodes == 0 and np.all(r > 1.0):
+        return 1  # permanent contact (a full annular rub): no maximum or minimum below
+    return episodes
 
 
 def _grazing_windows(r: np.ndarray, period: int):

@@ -180,3 +180,20 @@ def test_failure_is_reported(fig3):
     assert np.all(np.isnan(np.asarray(orbit.state)))
     with pytest.raises(RuntimeError, match="no periodic orbit"):
         orbit.check()
+
+
+def test_contact_episodes_of_synthetic_radii():
+    """Counted from extrema refined between samples: a shallow episode whose peak falls
+    between samples, a permanent rub, and separate episodes are each counted."""
+    from rotorjax._periodic import _contact_episodes
+
+    tau = np.arange(256) * 2 * np.pi / 256
+    peak = 2 * np.pi * 100.5 / 256  # midway between two samples
+    # Peaks at 1 + 5e-8 between samples 100 and 101, which both lie inside the clearance.
+    shallow = 1.0 + 5e-8 - 1.5e-3 + 1.5e-3 * np.cos(tau - peak)
+    assert np.all(shallow < 1.0)
+    assert _contact_episodes(shallow) == 1
+    assert _contact_episodes(shallow - 1e-7) == 0
+    assert _contact_episodes(1.0001 + 1e-13 * np.sin(7 * tau)) == 1  # full annular rub
+    assert _contact_episodes(1.05 + 0.1 * np.cos(2 * tau)) == 2
+    assert _contact_episodes(1.0 + 0.5 * np.cos(tau) + 0.49 * np.cos(2 * tau)) == 1
