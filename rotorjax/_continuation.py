@@ -487,11 +487,11 @@ def continuation(
 
     For example, PS1 at $n = 1.54\bar\omega_n$ continued in `c` from $\zeta = 0.55$ down to
     0.44: the orbit a simulation settles on at 0.55 touches the stator once per revolution.
-    At $\zeta = 0.500214$ a second maximum of $r$ reaches the clearance (grazing) and the
-    branch folds there too: on the two-contact side a multiplier rises as the square root
-    of the penetration, from 0.12 to +1 within $\Delta\zeta < 10^{-6}$ (closer than the
-    grazing point can be located from the sampled orbit, so the two events may be listed
-    in either order). It returns unstable, with two contacts per
+    At $\zeta \approx 0.500215$ a second maximum of $r$ reaches the clearance (grazing)
+    and the branch folds there too, at $\zeta = 0.5002142$: on the two-contact side a
+    multiplier rises as the square root of the penetration, from 0.12 to +1 within a
+    few $10^{-6}$ in $\zeta$ (about as finely as the grazing point is located from the
+    sampled orbit, so the two events may be listed in either order). It returns unstable, with two contacts per
     revolution, up to a smooth fold at $\zeta = 0.54289$, and comes down again as the
     stable two-contact orbit a simulation settles on below $\zeta = 0.535$; that one
     period-doubles at $\zeta = 0.47006$ (the sweep: P1 at 0.48, P2 at 0.46), where the
