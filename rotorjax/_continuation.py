@@ -15,9 +15,17 @@ located by regula falsi on the arclength:
 - period doubling: $\det(M + I)$ (a multiplier through -1);
 - Neimark-Sacker: $\prod_{i<j}(\mu_i\mu_j - 1)$ (the bialternate product), kept only where a
   complex pair sits on the unit circle (not a neutral saddle);
-- grazing: $\max r/\delta - 1$, where a contact episode appears or disappears. The hard
-  contact law makes the monodromy jump there, so multipliers can also jump across $\pm 1$
-  at a grazing point; such a point is reported under both names.
+- grazing: a change in the number of separate contact episodes per orbit (an extremum of
+  $r$ crossing $\delta$: first contact, a second episode appearing, or one splitting),
+  located by bisection.
+
+With the hard contact law the force's slope jumps at $r = \delta$; the map stays $C^1$
+through grazing, but the correction a shallow episode of penetration $d$ makes to it grows
+as $d^{3/2}$, so its Jacobian changes as $\sqrt d$ — with $k_c/k = 400$, very fast. A fold
+can then sit within a hair of a grazing point (see `continuation`), and a shallow episode
+lasts less than an integrator step; the map's integrations are forced to step finely
+around extrema of $r$ near $\delta$ (`rotorjax._periodic._grazing_windows`) so that the
+discretised map does not jump there.
 
 At a period-doubling point the doubled branch is entered by solving the period-2k problem on
 the hyperplane a distance $\epsilon$ from the event along the critical eigenvector (made
@@ -32,7 +40,7 @@ import diffrax
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
-from jaxtyping import Array, Bool, Complex, Float
+from jaxtyping import Array, Bool, Complex, Float, Int
 
 from ._contact import AbstractContact, HardContact
 from ._custom_types import Scalar, State
@@ -43,6 +51,7 @@ from ._periodic import (
     _apply_control,
     _check_int,
     _check_tolerance,
+    _contact_episodes,
     _settled_guess,
     _sorted_eigvals,
     default_solver,
@@ -83,7 +92,8 @@ class Branch(eqx.Module):
     - `states`: the orbit's state at $\\tau = 0$ (m), (N, 4); `poincare`: all its Poincaré
       points, (N, period, 4).
     - `multipliers`: Floquet multipliers, (N, 4), by decreasing modulus; `stable`: (N,).
-    - `max_radius`: $\\max r/\\delta$ over each orbit, (N,).
+    - `max_radius`: $\\max r/\\delta$ over each orbit, (N,); `contacts`: its number of
+      separate contact episodes, (N,) (a grazing event changes it).
     - `events`: the located `BranchEvent`s, in arclength order.
     - `children`: branches switched onto at period-doubling points (period 2k), in the order
       of their events.
@@ -97,6 +107,7 @@ class Branch(eqx.Module):
     multipliers: Complex[Array, "N 4"]
     stable: Bool[Array, " N"]
     max_radius: Float[Array, " N"]
+    contacts: Int[Array, " N"]
     events: tuple[BranchEvent, ...]
     children: tuple["Branch", ...]
     params: RotorParams
@@ -121,6 +132,8 @@ class _Point(NamedTuple):
     multipliers: np.ndarray
     points: np.ndarray
     max_radius: float
+    radius: np.ndarray  # r/delta samples over the orbit
+    episodes: int  # contact episodes per orbit
     iterations: int
 
 
@@ -130,15 +143,21 @@ def _null_vector(jz, jv_scaled):
     return t / np.linalg.norm(t)
 
 
-def _test_functions(m: np.ndarray, mu: np.ndarray, max_radius: float) -> dict:
+def _test_functions(p: "_Point") -> dict:
     eye = np.eye(4)
+    mu = p.multipliers
     pairs = [mu[i] * mu[j] - 1.0 for i in range(4) for j in range(i + 1, 4)]
     return {
-        "fold": float(np.linalg.det(m - eye)),
-        "period_doubling": float(np.linalg.det(m + eye)),
+        "fold": float(np.linalg.det(p.monodromy - eye)),
+        "period_doubling": float(np.linalg.det(p.monodromy + eye)),
         "neimark_sacker": float(np.real(np.prod(pairs))),
-        "grazing": max_radius - 1.0,
     }
+
+
+def _changed(kind: str, a: "_Point", b: "_Point", fa: dict, fb: dict) -> bool:
+    if kind == "grazing":
+        return a.episodes != b.episodes
+    return bool(np.isfinite(fa[kind]) and np.isfinite(fb[kind]) and fa[kind] * fb[kind] < 0)
 
 
 def _is_neimark_sacker(mu: np.ndarray) -> bool:
@@ -165,13 +184,16 @@ class _Tracer:
 
     def correct(self, y_pred, normal, offset=0.0):
         """Newton on G(y) = 0, normal . (y - y_pred) = offset, damped by backtracking on the
-        residual: near grazing the map's Jacobian changes quickly and plain Newton steps
-        can cycle across the non-smooth point. Returns (y, jz, jv, iterations) or None."""
+        residual. Gives up as soon as the iteration stops contracting (from the third
+        iteration, a Newton step more than half the previous one; or no decrease of the
+        residual along it): a shorter predictor step is then cheaper than more iterations. Returns
+        (y, jz, jv, iterations) or None."""
         y = np.array(y_pred, dtype=np.float64)
         g, jz, jv, ok = self.linearise(y)
         if not ok:
             return None
         h = float(normal @ (y - y_pred)) - offset
+        previous = math.inf
         for iteration in range(self.max_corrector + 1):
             if np.max(np.abs(g)) <= self.tol and abs(h) <= self.tol:
                 return y, jz, jv, iteration
@@ -182,6 +204,12 @@ class _Tracer:
                 dy = -np.linalg.solve(a, np.concatenate([g, [h]]))
             except np.linalg.LinAlgError:
                 return None
+            dy_norm = float(np.linalg.norm(dy))
+            # Across a contact's onset the first steps may grow (the Jacobian of one side
+            # predicts the other poorly); after that they must shrink.
+            if iteration >= 2 and dy_norm > 10.0 * self.tol and dy_norm > 0.5 * previous:
+                return None
+            previous = dy_norm
             size = np.linalg.norm(np.concatenate([g, [h]]))
             alpha = 1.0
             while True:
@@ -191,10 +219,8 @@ class _Tracer:
                 if ok and np.linalg.norm(np.concatenate([g_t, [h_t]])) < (1 - 1e-4 * alpha) * size:
                     break
                 alpha *= 0.5
-                if alpha < 1.0 / 32:
-                    if not ok:
-                        return None
-                    break  # accept the short step; the iteration limit decides
+                if alpha < 1.0 / 8:
+                    return None
             y, g, jz, jv, h = trial, g_t, jz_t, jv_t, h_t
         return None
 
@@ -203,40 +229,62 @@ class _Tracer:
         if t @ tangent_hint < 0:
             t = -t
         m = jz + np.eye(4)
-        points, peak, ok = self.setup.points(y[:4], y[4] * self.scale)
+        points, peak, r, ok = self.setup.points(y[:4], y[4] * self.scale)
         if not ok:
             peak = np.nan
-        return _Point(y, t, m, _sorted_eigvals(m), points, peak, iterations)
+        episodes = _contact_episodes(r) if ok else -1
+        return _Point(y, t, m, _sorted_eigvals(m), points, peak, r, episodes, iterations)
 
-    def locate(self, a: _Point, b: _Point, step: float, kind: str, max_iterations: int = 20):
-        """Regula falsi (Illinois) on the arclength s in (0, step) from `a` along a's
-        tangent for the zero of test function `kind`. Returns a `_Point` or None."""
-        fa = _test_functions(a.monodromy, a.multipliers, a.max_radius)[kind]
-        fb = _test_functions(b.monodromy, b.multipliers, b.max_radius)[kind]
-        s_lo, s_hi = 0.0, step
-        found = b
+    def locate(self, a: _Point, b: _Point, kind: str, max_iterations: int = 24):
+        """The point between accepted points `a` and `b` where test function `kind`
+        vanishes, by regula falsi (Illinois), or for grazing the first point whose number
+        of contact episodes differs from a's, by bisection. Each trial point lies on the
+        chord between the bracket's ends and is corrected on the hyperplane normal to that
+        chord: as the bracket shrinks the chord follows the branch, however sharply it
+        bends (at first contact against a stiff stator it turns within ~1e-4 in the
+        control). Returns a `_Point` or None."""
+        grazing = kind == "grazing"
+        f_lo = 0.0 if grazing else _test_functions(a)[kind]
+        f_hi = 0.0 if grazing else _test_functions(b)[kind]
+        lo, hi = a, b
+        found, best = b, math.inf
         side = 0
         for _ in range(max_iterations):
-            s = (s_lo * fb - s_hi * fa) / (fb - fa)
-            if not (s_lo < s < s_hi):
-                s = 0.5 * (s_lo + s_hi)
-            result = self.correct(a.y + s * a.tangent, a.tangent)
+            chord = hi.y - lo.y
+            length = float(np.linalg.norm(chord))
+            if length < (1e-7 if grazing else 1e-6):
+                break
+            sigma = 0.5 if grazing else f_lo / (f_lo - f_hi)
+            if not 0.0 < sigma < 1.0:
+                sigma = 0.5
+            guess = lo.y + sigma * chord
+            result = self.correct(guess, chord / length)
             if result is None:
                 return None
             y, jz, jv, its = result
-            found = self.point(y, jz, jv, a.tangent, its)
-            f = _test_functions(found.monodromy, found.multipliers, found.max_radius)[kind]
-            if f == 0.0 or abs(s_hi - s_lo) < 1e-5:
+            p = self.point(y, jz, jv, a.tangent, its)
+            if grazing:
+                if p.episodes == a.episodes:
+                    lo = p
+                else:
+                    hi = found = p
+                continue
+            f = _test_functions(p)[kind]
+            # The test functions carry noise of the monodromy (~1e-4 near contact onsets);
+            # keep the point closest to the zero rather than the last one.
+            if found is b or abs(f) < best:
+                found, best = p, abs(f)
+            if f == 0.0:
                 break
-            if np.sign(f) == np.sign(fa):
-                s_lo, fa = s, f
+            if np.sign(f) == np.sign(f_lo):
+                lo, f_lo = p, f
                 if side == -1:
-                    fb *= 0.5
+                    f_hi *= 0.5
                 side = -1
             else:
-                s_hi, fb = s, f
+                hi, f_hi = p, f
                 if side == 1:
-                    fa *= 0.5
+                    f_lo *= 0.5
                 side = 1
         return found
 
@@ -292,21 +340,26 @@ def _trace(tracer: _Tracer, first: _Point, lo, hi, step, min_step, max_step, max
             y, jz, jv, its = result
             b = tracer.point(y, jz, jv, a.tangent, its)
             h = float(np.linalg.norm(b.y - a.y))
-        fa = _test_functions(a.monodromy, a.multipliers, a.max_radius)
-        fb = _test_functions(b.monodromy, b.multipliers, b.max_radius)
+        fa = _test_functions(a)
+        fb = _test_functions(b)
         found = []
         for kind in EVENT_KINDS:
-            if np.isfinite(fa[kind]) and np.isfinite(fb[kind]) and fa[kind] * fb[kind] < 0:
-                e = tracer.locate(a, b, h, kind)
+            if _changed(kind, a, b, fa, fb):
+                e = tracer.locate(a, b, kind)
                 if e is None:
                     continue
                 if kind == "neimark_sacker" and not _is_neimark_sacker(e.multipliers):
                     continue
                 found.append((float(a.tangent @ (e.y - a.y)), kind, e))
         for _, kind, e in sorted(found, key=lambda f: f[0]):
+            if e is b:  # located at the step's end (bisection never left a's side)
+                events.append((len(points), kind, e))
+                continue
             points.append(e)
             events.append((len(points) - 1, kind, e))
         points.append(b)
+        if b.episodes >= 0:
+            tracer.setup = tracer.setup.with_windows(b.radius)
         if outside:
             termination = f"reached {tracer.setup.name} = {tracer.value(b.y):.6g}"
             break
@@ -328,6 +381,7 @@ def _branch(tracer, points, events, children, termination, base_params, base_spe
         multipliers=jnp.asarray(mus),
         stable=jnp.asarray(np.max(np.abs(mus), axis=1) < 1.0),
         max_radius=jnp.asarray([p.max_radius for p in points]),
+        contacts=jnp.asarray([p.episodes for p in points]),
         events=tuple(_event(tracer, e, kind) for _, kind, e in events),
         children=tuple(children),
         params=base_params,
@@ -341,8 +395,9 @@ def _branch(tracer, points, events, children, termination, base_params, base_spe
 def _switch(tracer: _Tracer, event: _Point, epsilon: float):
     """The first point of the period-doubled branch born at `event`, or None."""
     parent = tracer.setup
+    doubled_map = dataclasses.replace(parent, period=2 * parent.period, windows=None)
     doubled = _Tracer(
-        dataclasses.replace(parent, period=2 * parent.period),
+        doubled_map.with_windows(np.tile(event.radius, 2)),
         tracer.scale, tracer.tol, tracer.max_corrector,
     )  # fmt: skip
     mu, vecs = np.linalg.eig(event.monodromy)
@@ -391,7 +446,7 @@ def continuation(
     atol=1e-17,
     tol=1e-8,
     step: float = 0.02,
-    min_step: float = 1e-4,
+    min_step: float = 1e-6,
     max_step: float = 0.1,
     max_points: int = 200,
     max_corrector_steps: int = 12,
@@ -421,12 +476,28 @@ def continuation(
     - `contact`, `solver`, `rtol`, `atol`, `tol`, `max_steps`: as for `periodic_orbit`.
     - `step`, `min_step`, `max_step`: arclength step sizes in the scaled unknowns
       ($x/\delta$, $\lambda/|\lambda_\text{start}|$).
+      Folds next to grazing points are sharp: rounding the one in the example below takes
+      steps of ~5e-6.
     - `max_points`: points per branch at most; `max_corrector_steps`: Newton iterations per
       corrector.
     - `switch`: levels of period-doubling branch switching (0: none; 1: the doubled branches
       of this branch; 2: theirs too ...).
 
     **Returns:** a `Branch`, whose `children` are the doubled branches.
+
+    For example, PS1 at $n = 1.54\bar\omega_n$ continued in `c` from $\zeta = 0.55$ down to
+    0.44: the orbit a simulation settles on at 0.55 touches the stator once per revolution.
+    At $\zeta \approx 0.500215$ a second maximum of $r$ reaches the clearance (grazing)
+    and the branch folds there too, at $\zeta = 0.5002142$: on the two-contact side a
+    multiplier rises as the square root of the penetration, from 0.12 to +1 within a
+    few $10^{-6}$ in $\zeta$ (about as finely as the grazing point is located from the
+    sampled orbit, so the two events may be listed in either order). It returns unstable, with two contacts per
+    revolution, up to a smooth fold at $\zeta = 0.54289$, and comes down again as the
+    stable two-contact orbit a simulation settles on below $\zeta = 0.535$; that one
+    period-doubles at $\zeta = 0.47006$ (the sweep: P1 at 0.48, P2 at 0.46), where the
+    doubled branch is entered. The two stable P1 orbits coexist for
+    $0.50021 < \zeta < 0.54289$ (simulations followed up and down in $\zeta$ jump between
+    them there).
 
     **Raises:** `ValueError` for a bad argument; `RuntimeError` when no orbit is found at
     `start`.
@@ -481,6 +552,16 @@ def continuation(
     direction = np.zeros(5)
     direction[4] = np.sign(stop - start)
     first = tracer.point(*result[:3], direction, result[3])
+    tracer.setup = tracer.setup.with_windows(first.radius)
+    if tracer.setup.windows is not None:
+        # Near grazing, polish on the map with the orbit's shallow contacts resolved.
+        result = tracer.correct(first.y, np.eye(5)[4])
+        if result is None:
+            raise RuntimeError(
+                f"{caller}: the period-{period} orbit at {name} = {start} was lost when its "
+                "shallow contacts were resolved; start a little further from grazing"
+            )
+        first = tracer.point(*result[:3], direction, result[3])
     lo, hi = min(start, stop), max(start, stop)
     return _continue(tracer, first, lo, hi, step, min_step, max_step, max_points, switch,
                      params, base_speed)  # fmt: skip

@@ -91,6 +91,40 @@ def test_monodromy_closed_form_without_contact():
     )
 
 
+def _symplectic_defect(params, orbit, ratio):
+    """max|W^T J W - J| for the monodromy with the uniform damping taken out: with
+    $\\delta x = e^{-a\\tau} w$, $2a = c/(m n)$, the variational equations become
+    $w'' + (K(\\tau) - a^2) w = 0$, Hamiltonian when the contact's stiffness matrix
+    $K(\\tau)$ is symmetric (no friction)."""
+    n = float(params.speed(ratio))
+    a = float(params.c) / (2.0 * float(params.m) * n)
+    t = np.eye(4)
+    t[1, 0] = t[3, 2] = a  # (dx, dx') -> (w, w') up to the factor e^{a tau}
+    w = t @ np.asarray(orbit.monodromy) @ np.linalg.inv(t) * np.exp(2 * np.pi * a)
+    j = np.kron(np.eye(2), np.array([[0.0, 1.0], [-1.0, 0.0]]))
+    return np.abs(w.T @ j @ w - j).max()
+
+
+def test_monodromy_symplectic_without_friction():
+    """An orbit in contact: without friction the contact force has a potential, so the
+    damping-free monodromy is symplectic (multipliers in pairs mu, exp(-4 pi a)/mu); with
+    friction it is not. Also why, at mu = 0.25, a stable orbit with one short contact per
+    revolution has all four |multipliers| close to exp(-2 pi a): an elliptic symplectic
+    part, perturbed by friction."""
+    frictionless = rj.presets.symmetric(1, zeta=0.55, mu=0.0)
+    orbit = rj.periodic_orbit(frictionless, RATIO).check()
+    assert float(orbit.max_radius) > 1.04
+    assert _symplectic_defect(frictionless, orbit, RATIO) < 1e-8
+    mu = np.abs(np.asarray(orbit.multipliers))
+    a = float(frictionless.c) / (2.0 * float(frictionless.m) * float(frictionless.speed(RATIO)))
+    np.testing.assert_allclose(mu[0] * mu[3], np.exp(-4 * np.pi * a), rtol=1e-8)
+    np.testing.assert_allclose(mu[1] * mu[2], np.exp(-4 * np.pi * a), rtol=1e-8)
+
+    rubbing = rj.presets.symmetric(1, zeta=0.55)
+    orbit = rj.periodic_orbit(rubbing, RATIO).check()
+    assert _symplectic_defect(rubbing, orbit, RATIO) > 0.1
+
+
 @pytest.mark.slow
 def test_monodromy_matches_finite_differences():
     # A smooth point: the C^2 contact law, on an orbit in contact.
@@ -146,3 +180,20 @@ def test_failure_is_reported(fig3):
     assert np.all(np.isnan(np.asarray(orbit.state)))
     with pytest.raises(RuntimeError, match="no periodic orbit"):
         orbit.check()
+
+
+def test_contact_episodes_of_synthetic_radii():
+    """Counted from extrema refined between samples: a shallow episode whose peak falls
+    between samples, a permanent rub, and separate episodes are each counted."""
+    from rotorjax._periodic import _contact_episodes
+
+    tau = np.arange(256) * 2 * np.pi / 256
+    peak = 2 * np.pi * 100.5 / 256  # midway between two samples
+    # Peaks at 1 + 5e-8 between samples 100 and 101, which both lie inside the clearance.
+    shallow = 1.0 + 5e-8 - 1.5e-3 + 1.5e-3 * np.cos(tau - peak)
+    assert np.all(shallow < 1.0)
+    assert _contact_episodes(shallow) == 1
+    assert _contact_episodes(shallow - 1e-7) == 0
+    assert _contact_episodes(1.0001 + 1e-13 * np.sin(7 * tau)) == 1  # full annular rub
+    assert _contact_episodes(1.05 + 0.1 * np.cos(2 * tau)) == 2
+    assert _contact_episodes(1.0 + 0.5 * np.cos(tau) + 0.49 * np.cos(2 * tau)) == 1
