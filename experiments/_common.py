@@ -31,6 +31,10 @@ def parse_args(script: str, description: str, argv=None) -> argparse.Namespace:
     parser.add_argument("--out", type=Path, default=HERE / "out" / Path(script).stem)
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
+    try:  # sweeps spread their members over one JAX device per core
+        rj.use_cpu_cores()
+    except RuntimeError:  # JAX already started (e.g. run in-process by the tests)
+        pass
     return args
 
 
