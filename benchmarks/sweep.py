@@ -88,7 +88,7 @@ def main(argv=None) -> int:
                               chunk_size=args.chunk_size, progress=False)  # fmt: skip
 
     start = time.perf_counter()
-    first = run_rotorjax()
+    run_rotorjax()  # compile
     first_call = time.perf_counter() - start
     numba_dopri5_sweep(P[:1], x0, 2, 1)  # compile numba
 

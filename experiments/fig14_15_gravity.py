@@ -31,8 +31,12 @@ def main(argv=None):
         delta = float(response.params.delta)
         ax.plot(np.cos(theta), np.sin(theta), color="k", lw=1.2)
         tail = slice(-24 * response.samples_per_period, None)
-        ax.plot(np.asarray(response.ux[tail]) / delta, np.asarray(response.uy[tail]) / delta, lw=0.6)
-        ax.plot(response.poincare[:, 0] / delta, response.poincare[:, 2] / delta, ".", color="C3", ms=3)
+        ax.plot(
+            np.asarray(response.ux[tail]) / delta, np.asarray(response.uy[tail]) / delta, lw=0.6
+        )
+        ax.plot(
+            response.poincare[:, 0] / delta, response.poincare[:, 2] / delta, ".", color="C3", ms=3
+        )
         gravity = "with" if float(response.params.g) > 0 else "without"
         ax.set_title(
             f"({name[-1]}) {gravity} gravity, n = {cases[name].speed_ratio} ω_n: {summary['rotorjax']}",

@@ -39,7 +39,10 @@ def main(argv=None):
         tail = slice(-24 * r.samples_per_period, None)
         ax.plot(np.asarray(r.ux[tail]) / d, np.asarray(r.uy[tail]) / d, lw=0.5)
         ax.plot(r.poincare[:, 0] / d, r.poincare[:, 2] / d, ".", color="C3", ms=3)
-        ax.set_title(f"({name[-1]}) {cases[name].description.split(', ')[-1]}: {summary['rotorjax']}", fontsize="small")
+        ax.set_title(
+            f"({name[-1]}) {cases[name].description.split(', ')[-1]}: {summary['rotorjax']}",
+            fontsize="small",
+        )
         ax.set_aspect("equal")
         ax.set_xlabel("u_x / δ")
         ax.set_ylabel("u_y / δ")
@@ -60,7 +63,9 @@ def main(argv=None):
     ax.plot(more.poincare[:, 0] / d, more.poincare[:, 2] / d, ".", ms=1.5, color="C3")
     ax.set_xlabel("u_x / δ")
     ax.set_ylabel("u_y / δ")
-    ax.set_title(f"Fig. 17: chaotic attractor, kxy = 2 kyy ({more.poincare.shape[0]} return points)")
+    ax.set_title(
+        f"Fig. 17: chaotic attractor, kxy = 2 kyy ({more.poincare.shape[0]} return points)"
+    )
     fig.savefig(args.out / "fig17.png", dpi=110)
     plt.close(fig)
 

@@ -45,12 +45,11 @@ from jaxtyping import Array, Bool, Complex, Float, Int
 from ._contact import AbstractContact, HardContact
 from ._custom_types import Scalar, State
 from ._params import RotorParams
+from ._solve import _check_positive_int, _check_tolerance
 from ._periodic import (
     CONTROLS,
     _MapSetup,
     _apply_control,
-    _check_int,
-    _check_tolerance,
     _contact_episodes,
     _settled_guess,
     _sorted_eigvals,
@@ -505,14 +504,18 @@ def continuation(
     caller = "continuation"
     if name not in CONTROLS:
         raise ValueError(f"{caller}: name must be one of {CONTROLS}, got {name!r}")
-    period = _check_int(caller, "period", period)
-    max_points = _check_int(caller, "max_points", max_points, 2)
-    max_corrector_steps = _check_int(caller, "max_corrector_steps", max_corrector_steps)
-    switch = _check_int(caller, "switch", switch, 0)
-    settle = _check_int(caller, "settle", settle)
-    max_steps = _check_int(caller, "max_steps", 20000 * period if max_steps is None else max_steps)
+    period = _check_positive_int("period", period, caller=caller)
+    max_points = _check_positive_int("max_points", max_points, 2, caller=caller)
+    max_corrector_steps = _check_positive_int(
+        "max_corrector_steps", max_corrector_steps, caller=caller
+    )
+    switch = _check_positive_int("switch", switch, 0, caller=caller)
+    settle = _check_positive_int("settle", settle, caller=caller)
+    max_steps = _check_positive_int(
+        "max_steps", 20000 * period if max_steps is None else max_steps, caller=caller
+    )
     for what, value, upper in (("rtol", rtol, 1.0), ("atol", atol, math.inf), ("tol", tol, 1.0)):
-        _check_tolerance(caller, what, value, upper)
+        _check_tolerance(what, value, upper, caller=caller)
     if not 0 < min_step <= step <= max_step:
         raise ValueError(
             f"{caller}: need 0 < min_step <= step <= max_step, got {min_step}, {step}, {max_step}"

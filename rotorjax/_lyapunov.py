@@ -107,13 +107,13 @@ _exponents_jit = eqx.filter_jit(_exponents)
 
 def _run(caller, params, speed_ratio, speed, periods, transient, x0, contact, solver, rtol,
          atol, max_steps, n_vectors):  # fmt: skip
-    periods = _check_positive_int("periods", periods)
-    transient = _check_positive_int("transient", transient, minimum=0)
+    periods = _check_positive_int("periods", periods, caller=caller)
+    transient = _check_positive_int("transient", transient, minimum=0, caller=caller)
     if max_steps is None:
         max_steps = 4000
-    max_steps = _check_positive_int("max_steps", max_steps)
-    _check_tolerance("rtol", rtol, 1.0)
-    _check_tolerance("atol", atol, math.inf)
+    max_steps = _check_positive_int("max_steps", max_steps, caller=caller)
+    _check_tolerance("rtol", rtol, 1.0, caller)
+    _check_tolerance("atol", atol, math.inf, caller)
     n = resolve_speed(params, speed_ratio, speed, caller)
     state = resolve_initial_state(params, x0, contact, caller)
     solver = default_solver() if solver is None else solver

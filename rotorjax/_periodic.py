@@ -33,13 +33,17 @@ from jaxtyping import Array, Complex, Float
 
 from ._contact import AbstractContact, HardContact
 from ._custom_types import BoolScalar, IntScalar, Scalar, State
-from ._params import RotorParams, _concrete
+from ._params import RotorParams
 from ._solve import (
     TWO_PI,
+    _check_positive_int,
+    _check_tolerance,
     default_solver,
     resolve_speed,
     simulate,
 )
+from ._sweep import _CONTROLS as _SWEEP_CONTROLS
+from ._sweep import _RATIOS
 from ._vector_field import VectorField
 
 Monodromy = Float[Array, "4 4"]
@@ -245,9 +249,7 @@ def _sorted_eigvals(m) -> np.ndarray:
     return mu[np.argsort(-np.abs(mu), kind="stable")]
 
 
-CONTROLS = ("speed_ratio", "speed", "kxx/kyy", "kxy/kyy") + tuple(
-    f for f in RotorParams.__dataclass_fields__
-)
+CONTROLS = _SWEEP_CONTROLS
 """Parameter names a branch can be continued in: a `RotorParams` field, the speed (as
 `speed_ratio` or `speed` in rad/s), or a stiffness ratio (`kxx/kyy` varies kxx with kyy
 fixed; `kxy/kyy` varies kxy)."""
@@ -262,10 +264,9 @@ def _apply_control(params: RotorParams, speed: Scalar, name: str | None, value):
         return params, params.omega_bar * value
     if name == "speed":
         return params, jnp.asarray(value, dtype=jnp.float64)
-    if name == "kxx/kyy":
-        return dataclasses.replace(params, kxx=value * params.kyy), speed
-    if name == "kxy/kyy":
-        return dataclasses.replace(params, kxy=value * params.kyy), speed
+    if name in _RATIOS:
+        varied, fixed = _RATIOS[name]
+        return dataclasses.replace(params, **{varied: value * getattr(params, fixed)}), speed
     return dataclasses.replace(params, **{name: value}), speed
 
 
@@ -396,18 +397,6 @@ def _make_orbit(setup: _MapSetup, z, value, monodromy, residual, converged, iter
     )
 
 
-def _check_int(caller: str, name: str, value, minimum: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{caller}: {name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
-
-
-def _check_tolerance(caller: str, name: str, value, upper: float) -> None:
-    v = _concrete(value)
-    if v is not None and not (np.all(np.isfinite(v)) and np.all(v > 0) and np.all(v < upper)):
-        raise ValueError(f"{caller}: {name} must be in (0, {upper}), got {value}")
-
-
 def _detect_period(points: np.ndarray, tol: float, longest: int) -> int | None:
     """The smallest q <= longest with points[-1] == points[-1-q] (to tol), or None."""
     for q in range(1, longest + 1):
@@ -492,13 +481,15 @@ def periodic_orbit(
     `.check()` to raise instead.
     """
     caller = "periodic_orbit"
-    period = _check_int(caller, "period", period)
-    max_newton_steps = _check_int(caller, "max_newton_steps", max_newton_steps)
-    settle = _check_int(caller, "settle", settle)
-    max_steps = _check_int(caller, "max_steps", 20000 * period if max_steps is None else max_steps)
-    _check_tolerance(caller, "rtol", rtol, 1.0)
-    _check_tolerance(caller, "atol", atol, math.inf)
-    _check_tolerance(caller, "tol", tol, 1.0)
+    period = _check_positive_int("period", period, caller=caller)
+    max_newton_steps = _check_positive_int("max_newton_steps", max_newton_steps, caller=caller)
+    settle = _check_positive_int("settle", settle, caller=caller)
+    max_steps = _check_positive_int(
+        "max_steps", 20000 * period if max_steps is None else max_steps, caller=caller
+    )
+    _check_tolerance("rtol", rtol, 1.0, caller=caller)
+    _check_tolerance("atol", atol, math.inf, caller=caller)
+    _check_tolerance("tol", tol, 1.0, caller=caller)
     n = resolve_speed(params, speed_ratio, speed, caller)
     if guess is None:
         guess = _settled_guess(params, n, period, contact, settle)

@@ -18,7 +18,6 @@ from typing import Literal
 
 import diffrax
 import equinox as eqx
-import jax
 import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
@@ -259,18 +258,19 @@ def equilibrium_state(params: RotorParams, contact: AbstractContact = HardContac
     return jnp.stack([u[0], 0.0, u[1], 0.0])
 
 
-def _check_positive_int(name: str, value, minimum: int = 1) -> int:
+def _check_positive_int(name: str, value, minimum: int = 1, caller: str = "simulate") -> int:
+    """`value` as an int >= `minimum`; `TypeError` for a non-integer, `ValueError` below."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise TypeError(f"simulate: {name} must be an integer >= {minimum}, got {value!r}")
+        raise TypeError(f"{caller}: {name} must be an integer >= {minimum}, got {value!r}")
     if value < minimum:
-        raise ValueError(f"simulate: {name} must be an integer >= {minimum}, got {value}")
+        raise ValueError(f"{caller}: {name} must be an integer >= {minimum}, got {value}")
     return int(value)
 
 
-def _check_tolerance(name: str, value, upper: float) -> None:
+def _check_tolerance(name: str, value, upper: float, caller: str = "simulate") -> None:
     v = _concrete(value)
     if v is not None and not (np.all(np.isfinite(v)) and np.all(v > 0) and np.all(v < upper)):
-        raise ValueError(f"simulate: {name} must be in (0, {upper}), got {value}")
+        raise ValueError(f"{caller}: {name} must be in (0, {upper}), got {value}")
 
 
 def resolve_speed(params: RotorParams, speed_ratio, speed, caller: str = "simulate") -> Scalar:

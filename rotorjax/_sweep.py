@@ -38,7 +38,7 @@ from jax.sharding import PartitionSpec as P
 from ._contact import AbstractContact, HardContact
 from ._custom_types import Array, Bool, Float, Int
 from ._params import RotorParams
-from ._solve import _REASONS, _equilibrium_solve, _solve, static_state
+from ._solve import _REASONS, _check_positive_int, _equilibrium_solve, _solve, static_state
 from ._store import SweepStore
 from ._tsit5 import UnrolledTsit5
 
@@ -116,7 +116,10 @@ def use_cpu_cores(count: int | None = None) -> int:
 
     **Raises:** `RuntimeError` when JAX has already started with a different count.
     """
-    count = (os.cpu_count() or 1) if count is None else _check_int("count", count)
+    if count is None:
+        count = os.cpu_count() or 1
+    else:
+        count = _check_positive_int("count", count, caller="use_cpu_cores")
     flags = os.environ.get("XLA_FLAGS", "")
     match = re.search(r"--xla_force_host_platform_device_count=(\d+)", flags)
     from jax._src import xla_bridge
@@ -134,14 +137,6 @@ def use_cpu_cores(count: int | None = None) -> int:
         flags = flags.replace(match.group(0), "")
     os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={count}".strip()
     return count
-
-
-def _check_int(name: str, value, minimum: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise TypeError(f"sweep: {name} must be an integer >= {minimum}, got {value!r}")
-    if value < minimum:
-        raise ValueError(f"sweep: {name} must be an integer >= {minimum}, got {value}")
-    return int(value)
 
 
 def _member_params(params: RotorParams, name: str, values: np.ndarray) -> RotorParams:
@@ -374,18 +369,22 @@ def sweep(
         raise ValueError(f"sweep: name must be one of {', '.join(_CONTROLS)}; got {name!r}")
     if mode not in ("independent", "follow"):
         raise ValueError(f"sweep: mode must be 'independent' or 'follow', got {mode!r}")
-    periods = _check_int("periods", periods)
-    keep = _check_int("keep", keep)
+    periods = _check_positive_int("periods", periods, caller="sweep")
+    keep = _check_positive_int("keep", keep, caller="sweep")
     if keep > periods:
         raise ValueError(f"sweep: keep must be in [1, periods={periods}], got {keep}")
     if periods > 250_000:  # the forcing's sin/cos are accurate for |tau| < 1.6e6
         raise ValueError(f"sweep: periods must be <= 250000, got {periods}")
-    max_steps = _check_int("max_steps", 4000 * periods if max_steps is None else max_steps)
+    max_steps = _check_positive_int(
+        "max_steps", 4000 * periods if max_steps is None else max_steps, caller="sweep"
+    )
     for tol_name, tol, upper in (("rtol", rtol, 1.0), ("atol", atol, math.inf)):
         if not (isinstance(tol, (int, float)) and 0 < tol < upper):
             raise ValueError(f"sweep: {tol_name} must be a float in (0, {upper}), got {tol!r}")
     default_chunk = _DEFAULT_CHUNK if mode == "independent" else 16
-    chunk_size = _check_int("chunk_size", default_chunk if chunk_size is None else chunk_size)
+    chunk_size = _check_positive_int(
+        "chunk_size", default_chunk if chunk_size is None else chunk_size, caller="sweep"
+    )
     if jnp.ndim(params.m) != 0:
         raise ValueError("sweep: params must be one parameter set (scalar fields), not a batch")
     values = np.asarray(values, dtype=np.float64)

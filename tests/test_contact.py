@@ -34,7 +34,9 @@ def test_hard_law_is_eqs_8_9():
 
 
 @pytest.mark.parametrize("contact", LAWS, ids=["hard", "smooth0.05", "smooth0.001"])
-@pytest.mark.parametrize("point", [(0.0, 0.0), (DELTA, 0.0), (0.0, -DELTA), (1.2 * DELTA, 0.3 * DELTA)])
+@pytest.mark.parametrize(
+    "point", [(0.0, 0.0), (DELTA, 0.0), (0.0, -DELTA), (1.2 * DELTA, 0.3 * DELTA)]
+)
 def test_values_and_gradients_finite_everywhere(contact, point):
     ux, uy = map(jnp.asarray, point)
     jac = jax.jacfwd(lambda u: _force(contact, u[0], u[1]))(jnp.stack([ux, uy]))

@@ -1,6 +1,5 @@
 """Every notebook executes, at the small sizes ROTORJAX_FAST=1 selects."""
 
-import os
 from pathlib import Path
 
 import nbformat

@@ -64,8 +64,17 @@ def _scipy_poincare(p: rj.RotorParams, n: float, revolutions: int) -> np.ndarray
         ux, vx, uy, vy = s
         r = math.hypot(ux, uy)
         h = kc * (r - delta) / r if r > delta else 0.0
-        ax = (m * e * n**2 * math.cos(n * t) - c * vx - kxx * ux - kxy * uy - h * (ux - mu * uy)) / m
-        ay = (m * e * n**2 * math.sin(n * t) - m * g - c * vy - kyy * uy - kxy * ux - h * (uy + mu * ux)) / m
+        ax = (
+            m * e * n**2 * math.cos(n * t) - c * vx - kxx * ux - kxy * uy - h * (ux - mu * uy)
+        ) / m
+        ay = (
+            m * e * n**2 * math.sin(n * t)
+            - m * g
+            - c * vy
+            - kyy * uy
+            - kxy * ux
+            - h * (uy + mu * ux)
+        ) / m
         return [vx, ax, vy, ay]
 
     det = kxx * kyy - kxy**2
@@ -73,7 +82,9 @@ def _scipy_poincare(p: rj.RotorParams, n: float, revolutions: int) -> np.ndarray
     period = 2 * math.pi / n
     points = [state]
     for k in range(revolutions):
-        sol = solve_ivp(rhs, (k * period, (k + 1) * period), state, method="DOP853", rtol=1e-11, atol=1e-15)
+        sol = solve_ivp(
+            rhs, (k * period, (k + 1) * period), state, method="DOP853", rtol=1e-11, atol=1e-15
+        )
         state = sol.y[:, -1]
         points.append(state)
     return np.array(points)

@@ -7,7 +7,6 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-import rotorjax as rj
 from rotorjax import presets
 
 
@@ -105,5 +104,6 @@ def test_static_deflection_solves_the_linear_support():
     p = presets.asymmetric(1, kxy=0.3e6)
     ux, uy = p.static_deflection
     K = np.array([[p.kxx, p.kxy], [p.kxy, p.kyy]], dtype=float)
-    np.testing.assert_allclose(K @ np.array([ux, uy]), [0.0, -float(p.m * p.g)], rtol=1e-12, atol=1e-12 * float(p.m * p.g)
+    np.testing.assert_allclose(
+        K @ np.array([ux, uy]), [0.0, -float(p.m * p.g)], rtol=1e-12, atol=1e-12 * float(p.m * p.g)
     )
