@@ -12,17 +12,23 @@ PANELS = ["fig16a", "fig16b", "fig16c", "fig16d", "fig16e", "fig16f"]
 
 
 def initial_states(params: rj.RotorParams, ratios: np.ndarray) -> np.ndarray:
-    """The paper's static deflection where the support is positive definite; the centred
-    rotor where it is not (there the static deflection is a saddle outside the clearance)."""
+    """The paper's initial state, the static deflection of the linear support, where it lies
+    within two clearances of the centre; the centred rotor elsewhere.
+
+    As kxy approaches 0.71 kyy the support matrix nears singularity and its static
+    deflection runs far outside the stator (past it, a saddle). Started there, the rotor is
+    thrown into full annular rub, which the model's fixed-direction friction drives off to
+    infinity. Measured: from the static deflection, kxy/kyy = 0.5 (1.5 clearances out)
+    gives Fig. 16c's period-5 orbit, while every member from kxy/kyy = 0.60 (2.9 clearances
+    out) to 0.71 ran out of steps."""
     kxx, kyy, m, g = (float(getattr(params, f)) for f in ("kxx", "kyy", "m", "g"))
     kxy = ratios * kyy
     det = kxx * kyy - kxy**2
-    positive = det > 0
-    safe = np.where(positive, det, 1.0)
-    ux = np.where(positive, kxy * m * g / safe, 0.0)
-    uy = np.where(positive, -kxx * m * g / safe, 0.0)
+    safe = np.where(det > 0, det, 1.0)
+    ux, uy = kxy * m * g / safe, -kxx * m * g / safe
+    inside = (det > 0) & (np.hypot(ux, uy) < 2.0 * float(params.delta))
     zero = np.zeros_like(ux)
-    return np.stack([ux, zero, uy, zero], axis=-1)
+    return np.where(inside[:, None], np.stack([ux, zero, uy, zero], axis=-1), 0.0)
 
 
 def main(argv=None):
