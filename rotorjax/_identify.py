@@ -18,6 +18,10 @@ gradients; within a window of a few revolutions the growth is modest.
 (`SmoothContact`; the hard law's kink would make the Jacobian discontinuous). Each window
 depends only on the parameters and its own initial state, so its Jacobian takes
 `len(fit) + 4` forward-mode tangents (`diffrax.ForwardMode`), whatever the number of windows.
+The hard law may still be the final stage (`contact=HardContact()`, `anneal=()` from a close
+start): its forward-mode derivative exists away from grazing. On noise-free records it
+removes the 0.001-0.01 % bias of `SmoothContact(0.002)` in kc at one and a half to four
+times the iterations; with probe noise the bias is far below the standard errors.
 
 **Optimiser.** Levenberg-Marquardt on the residual vector by default (the structured
 Jacobian is assembled densely; its normal equations are small). Any optax gradient
@@ -27,9 +31,15 @@ accuracy after about 35 times more integrated revolutions). The smoothing width 
 annealed toward the hard law over a few stages, each warm-started from the last: a wide
 law lets the gradient see contacts that a trajectory narrowly misses.
 
-**Limitation.** On the strongly chaotic asymmetric set 2 at $n = 2\bar\omega_n$
-(Fig. 13) a few runs of windows settle in local minima and kc comes out about 10 % high;
-the misfit per window (large on those windows) shows it.
+**Start.** The fit starts kc and mu from a closed-form equation-error estimate: given the
+measured displacements, Eqs. (12)-(13) are linear in $k_c$ and $\mu k_c$, and their weak
+form (integrated against smooth bumps, so no acceleration is differentiated from the data)
+is a small linear least-squares problem. On the strongly chaotic asymmetric set 2 at
+$n = 2\bar\omega_n$ (Fig. 13) this is what makes the fit work: from kc off by a factor 2
+and mu = 0.1, runs of windows settled in local minima and kc came out 10 % high, while
+from the estimate (within 1 % at 64 samples a revolution) the fit converges to the
+truth. The estimate is biased when a contact episode spans only a sample or two, so
+the annealing stages are kept.
 
 **Uncertainty.** At the optimum, $\mathrm{cov} = s^2 (J^T J)^{-1}$ with
 $s^2 = \|r_{data}\|^2/(N_{data} - N_{unknowns})$; the parameters' block of the full inverse
@@ -66,6 +76,8 @@ class Fit(eqx.Module):
     **Fields:**
 
     - `params`: the identified `RotorParams` (fitted fields replaced, the rest as guessed).
+    - `start`: the `RotorParams` the optimiser started from (the guess, with kc and mu
+      from the equation-error estimate when `identify(start="equation_error")`).
     - `fit`: names of the fitted fields.
     - `stderr`: standard error of each fitted field (its units), a dict name -> scalar;
       `inf` where the data do not determine it.
@@ -83,6 +95,7 @@ class Fit(eqx.Module):
     """
 
     params: RotorParams
+    start: RotorParams
     stderr: dict
     covariance: Float[Array, "p p"]
     success: BoolScalar
@@ -160,6 +173,101 @@ def _initial_velocity(tau: np.ndarray, u: np.ndarray, index: int, half: int = 3)
         lo, hi = max(0, hi - 5), min(u.size, lo + 5)
     coef = np.polyfit(tau[lo:hi] - tau[index], u[lo:hi], 3)
     return float(coef[-2])
+
+
+def _upsample(tau: np.ndarray, u: np.ndarray, factor: int) -> tuple[np.ndarray, np.ndarray]:
+    """`factor` points per sampling interval by 4-point Lagrange (cubic) interpolation."""
+    n = u.size
+    s = (np.arange(factor) / factor)[None, :]
+    k = np.arange(n - 1)[:, None]
+    # One-sided stencils at the ends of the record.
+    lo = np.clip(k - 1, 0, n - 4)
+    s = s + (k - lo)
+    stencil = [u[lo + j] for j in range(4)]
+    weights = [
+        -(s - 1) * (s - 2) * (s - 3) / 6,
+        s * (s - 2) * (s - 3) / 2,
+        -s * (s - 1) * (s - 3) / 2,
+        s * (s - 1) * (s - 2) / 6,
+    ]
+    fine = sum(w * v for w, v in zip(weights, stencil))
+    h = tau[1] - tau[0]
+    t_fine = tau[:-1, None] + (np.arange(factor) / factor)[None, :] * h
+    return np.append(t_fine.ravel(), tau[-1]), np.append(fine.ravel(), u[-1])
+
+
+def _equation_error_estimate(
+    orbit: Orbit, guess: RotorParams, fit: tuple[str, ...], half_width: int = 4, factor: int = 8
+) -> dict:
+    r"""Closed-form estimate of kc and mu from the equation error of Eqs. (12)-(13).
+
+    Given the measured displacements, the equations of motion are linear in
+    $a = k_c/(m n^2)$ and $b = \mu k_c/(m n^2)$ (Eqs. 8-9 with the hard law's $p$). The
+    accelerations are not differentiated from the data: each equation is multiplied by a
+    smooth bump $\psi$ of `half_width` samples (a test function vanishing with its
+    derivative at its ends) and integrated, so that $\int\psi u'' = \int\psi'' u$ and
+    $\int\psi u' = -\int\psi' u$ (the weak form). The integrals run on the record
+    interpolated `factor` times finer (a contact episode spans only a few samples). One
+    bump per sample whose support holds contact gives two rows of a linear least-squares
+    problem in $(a, b)$; the rest of the rotor is taken from `guess`.
+
+    **Returns:** `{"kc": ..., "mu": ...}` restricted to the fitted ones, or `{}` when the
+    record holds no contact or the estimate is not physical ($k_c, \mu \le 0$).
+    """
+    wanted = [name for name in ("kc", "mu") if name in fit]
+    if not wanted:
+        return {}
+    tau = np.asarray(orbit.tau)
+    n = float(orbit.speed)
+    m, kxx, kyy, kxy, c, e, delta, g, kc, mu = (
+        float(getattr(guess, f)) for f in ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "g", "kc", "mu")
+    )
+    t_fine, x = _upsample(tau, np.asarray(orbit.x), factor)
+    _, y = _upsample(tau, np.asarray(orbit.y), factor)
+    r = np.hypot(x, y)
+    phi = np.where(r > delta, (r - delta) / np.where(r > 0, r, 1.0), 0.0)
+    mn2, damping = m * n * n, c / (m * n)
+    points = half_width * factor
+    s = np.arange(-points, points + 1) / points
+    length = half_width * (tau[1] - tau[0])
+    psi = (1 - s * s) ** 4
+    dpsi = -8 * s * (1 - s * s) ** 3 / length
+    ddpsi = (-8 * (1 - s * s) ** 3 + 48 * s * s * (1 - s * s) ** 2) / length**2
+    h = (tau[1] - tau[0]) / factor
+    w = np.full(s.size, h)
+    w[0] = w[-1] = h / 2
+    centres = np.arange(points, t_fine.size - points, factor)
+    window = centres[:, None] + np.arange(-points, points + 1)[None, :]
+    X, Y, T, P = x[window], y[window], t_fine[window], phi[window]
+    touching = np.any(P > 0, axis=1)
+    if not np.any(touching):
+        return {}
+    X, Y, T, P = X[touching], Y[touching], T[touching], P[touching]
+
+    def weak(f):
+        return np.sum(w * f, axis=1)
+
+    known_x = weak((ddpsi - damping * dpsi) * X + psi * ((kxx * X + kxy * Y) / mn2 - e * np.cos(T)))
+    known_y = weak(
+        (ddpsi - damping * dpsi) * Y + psi * ((kxy * X + kyy * Y) / mn2 - e * np.sin(T) + g / n**2)
+    )
+    # Contact terms: a * (-phi u_x, -phi u_y) + b * (phi u_y, -phi u_x).
+    a_col = np.concatenate([weak(-psi * P * X), weak(-psi * P * Y)])
+    b_col = np.concatenate([weak(psi * P * Y), weak(-psi * P * X)])
+    rhs = np.concatenate([known_x, known_y])
+    if wanted == ["kc", "mu"]:
+        (a, b), *_ = np.linalg.lstsq(np.stack([a_col, b_col], axis=1), rhs, rcond=None)
+    elif wanted == ["kc"]:
+        col = a_col + mu * b_col
+        a = float(col @ rhs / (col @ col))
+        b = mu * a
+    else:
+        a = kc / mn2
+        b = float(b_col @ (rhs - a * a_col) / (b_col @ b_col))
+    estimate = {"kc": a * mn2, "mu": b / a if a != 0 else math.nan}
+    if not all(math.isfinite(v) and v > 0 for v in estimate.values()):
+        return {}
+    return {name: estimate[name] for name in wanted}
 
 
 class _Problem(eqx.Module):
@@ -421,6 +529,7 @@ def identify(
     anneal: Sequence[float] = (0.05, 0.01),
     window_revolutions: float = 0.5,
     join_weight: float = 10.0,
+    start: str = "equation_error",
     optimizer: optax.GradientTransformation | None = None,
     max_iterations: int = 100,
     reseeds: int = 3,
@@ -446,9 +555,16 @@ def identify(
       width approaches the hard law of the paper).
     - `anneal`: smoothing widths (relative to delta) of the stages before the final one;
       those not wider than `contact`'s width are skipped. `()` fits at `contact` only.
+      The wide stages matter even from the equation-error start: at coarse sampling
+      (a contact episode of one or two samples) that estimate can be 20 % off, and the
+      final law alone then settles in a local minimum.
     - `window_revolutions`: revolutions per shooting window (a few; shorter for strongly
       chaotic records).
     - `join_weight`: weight of the join mismatch relative to one sample's misfit.
+    - `start`: `"equation_error"` (default) starts kc and mu (those fitted) from the
+      closed-form equation-error estimate of the record (weak form of Eqs. 12-13, linear
+      in kc and kc mu), falling back to `guess` where the record gives none;
+      `"guess"` starts every fitted field from `guess`.
     - `optimizer`: None for Levenberg-Marquardt on the residuals; or an optax
       transformation (e.g. `optax.adam(1e-2)`) run on $\frac12\|r\|^2$.
     - `max_iterations`: optimiser steps per stage; `ftol`: relative decrease of the loss
@@ -472,6 +588,8 @@ def identify(
         raise ValueError(f"identify: join_weight must be > 0, got {join_weight}")
     if isinstance(max_iterations, bool) or not isinstance(max_iterations, int) or max_iterations < 1:
         raise ValueError(f"identify: max_iterations must be an integer >= 1, got {max_iterations}")
+    if start not in ("equation_error", "guess"):
+        raise ValueError(f"identify: start must be 'equation_error' or 'guess', got {start!r}")
     final_width = getattr(contact, "width", None)
     widths = [float(w) for w in anneal if final_width is None or float(w) > float(final_width)]
     for w in widths:
@@ -485,9 +603,15 @@ def identify(
         stages.append(contact)
         widths.append(0.0)
 
+    initial = guess
+    if start == "equation_error":
+        initial = dataclasses.replace(guess, **_equation_error_estimate(orbit, guess, fit))
+    # The unknowns are relative to the start (log(value / start)); the guess keeps the
+    # fields that are not fitted.
     problem, z0, index, mask, window_revs = _shooting_problem(
-        orbit, guess, fit, window_revolutions, join_weight, rtol, atol, solver
+        orbit, initial, fit, window_revolutions, join_weight, rtol, atol, solver
     )
+    guess = initial
     tau = np.asarray(orbit.tau)
     x_meas, y_meas = np.asarray(orbit.x), np.asarray(orbit.y)
     delta = float(guess.delta)
@@ -576,6 +700,7 @@ def identify(
     keep = mask.astype(bool)
     return Fit(
         params=params,
+        start=guess,
         stderr=stderr,
         covariance=jnp.asarray(covariance),
         success=jnp.asarray(success),
