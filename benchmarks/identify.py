@@ -1,17 +1,32 @@
 """Identification of kc and mu from synthetic hard-law orbits: accuracy, cost, baseline.
 
-For each case (40 revolutions, 64 samples per revolution, from kc off by a factor 2 and
-mu = 0.1) this fits with `rotorjax.identify` (multiple-shooting Levenberg-Marquardt) on
-noise-free data and on data with probe noise of 1 % of delta, and prints the errors, the
-errors in reported standard errors, the revolutions integrated and the wall time.
+For each case (40 revolutions, 64 samples per revolution, the guess kc off by a factor 2
+and mu = 0.1) and each probe noise level this prints:
 
-`--de` also runs scipy's differential_evolution (the evolutionary approach of
-Abu-Mahfouz & Banerjee 2013) on the same multiple-shooting data misfit over (kc, mu),
-the window initial states held at their estimates from the data (a derivative-free
-method cannot carry hundreds of state unknowns), and prints the same numbers.
-`--adam` runs optax's Adam on the same loss in place of Levenberg-Marquardt.
+- `equation error`: the closed-form start `identify` computes from the record (no
+  simulation).
+- `LM`: `rotorjax.identify` with its defaults (multiple-shooting Levenberg-Marquardt from
+  the equation-error start, smoothing annealed 0.05 -> 0.01 -> 0.002): errors, errors in
+  reported standard errors, revolutions integrated, wall time.
+- `DE`: scipy's differential_evolution (the evolutionary approach of Abu-Mahfouz &
+  Banerjee 2013) on the same loss, the LM's final-stage multiple-shooting loss
+  1/2 |r|^2 (data misfit and joins, SmoothContact(0.002)), over (kc, mu) only: a
+  derivative-free method cannot carry the hundreds of window states, so they are held
+  fixed, either at their estimates from the data (what DE has on its own), or at the LM
+  fit's final states (generous to DE: the loss minimum then lies at the LM's answer).
+  DE gets the same start as LM: its first member is the equation-error estimate, its
+  bounds a factor 2 either way around it. It stops when its best member reaches the LM's
+  final accuracy, when its population converges, or after `--de-budget` times the LM's
+  revolutions.
+- for each method, the revolutions it integrated until its estimate first reached an
+  accuracy level (both kc and mu), for two levels: the acceptance tolerance (noise-free
+  0.5 % / 0.5 %, noisy 2 % / 5 %) and the LM's final accuracy; and the ratio DE / LM.
+  "> N" means not reached within N revolutions.
 
-    PYTHONPATH=. python benchmarks/identify.py [--cases ps1,asym2,asym1] [--de] [--adam]
+`--adam` adds optax's Adam (learning rate 1e-2) on the same loss, stages and start.
+
+    PYTHONPATH=. python benchmarks/identify.py [--cases ps1,asym2,asym1] [--noise 0,0.01]
+        [--no-de] [--adam]
 
 Timings include compilation and are noisy on a shared machine.
 """
@@ -35,82 +50,147 @@ CASES = {
 }  # fmt: skip
 
 
-def report(label, params, fit_params, stderr, revolutions, seconds):
-    kc_err = float(fit_params["kc"]) / float(params.kc) - 1
-    mu_err = float(fit_params["mu"]) / float(params.mu) - 1
-    z = ""
-    if stderr is not None:
-        zk = (float(fit_params["kc"]) - float(params.kc)) / float(stderr["kc"])
-        zm = (float(fit_params["mu"]) - float(params.mu)) / float(stderr["mu"])
-        z = f"  (error/stderr: kc {zk:+.2f}, mu {zm:+.2f})"
-    print(
-        f"  {label:<24} kc {100 * kc_err:+8.3f} %  mu {100 * mu_err:+8.3f} %{z}  "
-        f"{revolutions:9.0f} rev  {seconds:6.1f} s"
-    )
+def errors(params, kc, mu):
+    return float(kc) / float(params.kc) - 1, float(mu) / float(params.mu) - 1
 
 
-def differential_evolution(orbit, guess, seed=0):
+def first_reached(errs, revolutions, level):
+    """Revolutions at the first estimate with |kc err| <= level[0] and |mu err| <= level[1]."""
+    for (ek, em), rev in zip(errs, revolutions):
+        if abs(ek) <= level[0] and abs(em) <= level[1]:
+            return rev
+    return None
+
+
+def row(label, err, revolutions, seconds, z=None, note=""):
+    zs = f"  z: kc {z[0]:+6.2f} mu {z[1]:+6.2f}" if z is not None else " " * 25
+    rev = f"{revolutions:9.0f} rev" if revolutions is not None else " " * 13
+    sec = f"{seconds:6.1f} s" if seconds is not None else " " * 8
+    print(f"  {label:<26} kc {100 * err[0]:+9.4f} %  mu {100 * err[1]:+9.4f} %{zs}  {rev}  {sec}"
+          f"{note}")  # fmt: skip
+
+
+def differential_evolution(params, problem, window_revs, start, z, target, budget, seed=0):
+    """DE over log(kc/start), log(mu/start) with the window states z held fixed."""
     from scipy.optimize import differential_evolution as de
 
     fit = ("kc", "mu")
-    problem, z0, _, _, window_revs = _identify._shooting_problem(
-        orbit, guess, fit, 0.5, 10.0, 1e-8, 1e-13, None
-    )
     contact = rj.SmoothContact(width=jnp.asarray(0.002))
-    n_data = problem.data.size
-    evaluations = [0]
+    revs = [0.0]
+    best = [np.inf, None]
+    track_err, track_rev = [], []
 
     def loss(theta):
-        x = jnp.asarray(np.concatenate([theta, z0.ravel()]))
+        x = jnp.asarray(np.concatenate([theta, np.asarray(z).ravel()]))
         r, ok, _ = _identify._residual(problem, x, contact)
-        evaluations[0] += 1
-        r = np.asarray(r)[:n_data]
-        return float(r @ r) if bool(ok) else 1e30
+        revs[0] += window_revs
+        value = 0.5 * float(np.asarray(r) @ np.asarray(r)) if bool(ok) else 1e30
+        if value < best[0]:
+            best[0], best[1] = value, np.array(theta)
+            p = _identify._build_params(jnp.asarray(theta), start, fit)
+            track_err.append(errors(params, p.kc, p.mu))
+            track_rev.append(revs[0])
+        return value
 
-    start = time.perf_counter()
-    bounds = [(np.log(0.25), np.log(4.0)), (np.log(0.2), np.log(5.0))]  # around the guess
-    result = de(loss, bounds, seed=seed, tol=1e-8, maxiter=200, polish=False)
-    seconds = time.perf_counter() - start
-    p = _identify._build_params(jnp.asarray(result.x), guess, fit)
-    return {"kc": p.kc, "mu": p.mu}, evaluations[0] * window_revs, seconds
+    def stop(intermediate_result):
+        e = track_err[-1]
+        return (abs(e[0]) <= target[0] and abs(e[1]) <= target[1]) or revs[0] >= budget
+
+    t0 = time.perf_counter()
+    bound = np.log(2.0)
+    result = de(
+        loss, [(-bound, bound)] * 2, x0=np.zeros(2), seed=seed, tol=1e-10, atol=0,
+        maxiter=100000, polish=False, callback=stop,
+    )  # fmt: skip
+    seconds = time.perf_counter() - t0
+    p = _identify._build_params(jnp.asarray(result.x), start, fit)
+    return errors(params, p.kc, p.mu), track_err, track_rev, revs[0], seconds
 
 
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--cases", default="ps1,asym2,asym1")
     parser.add_argument("--noise", default="0,0.01")
-    parser.add_argument("--de", action="store_true")
+    parser.add_argument("--no-de", action="store_true")
+    parser.add_argument("--de-budget", type=float, default=12.0,
+                        help="DE revolutions at most, as a multiple of the LM's")  # fmt: skip
     parser.add_argument("--adam", action="store_true")
     args = parser.parse_args()
+    summary = []
     for name in args.cases.split(","):
         title, make, ratio = CASES[name]
         params = make()
-        print(f"{title}: true kc = {float(params.kc):.4g} N/m, mu = {float(params.mu):.3g}")
+        print(f"\n{title}: true kc = {float(params.kc):.4g} N/m, mu = {float(params.mu):.3g}")
         guess = dataclasses.replace(params, kc=2 * params.kc, mu=0.1)
         for noise in (float(v) for v in args.noise.split(",")):
             orbit = rj.synthetic_orbit(
                 params, ratio, revolutions=40, samples_per_rev=64, transient=300, noise=noise
             )
+            tolerance = (0.005, 0.005) if noise == 0 else (0.02, 0.05)
+            print(f" noise {noise:g} delta (acceptance: kc {100 * tolerance[0]:g} %, "
+                  f"mu {100 * tolerance[1]:g} %)")  # fmt: skip
             fit = rj.identify(orbit, guess)
-            report(
-                f"LM, noise {noise:g} delta", params,
-                {"kc": fit.params.kc, "mu": fit.params.mu}, fit.stderr,
-                fit.simulated_revolutions, fit.wall_time,
-            )  # fmt: skip
-            if not bool(fit.success):
-                print(f"    not converged: {fit.message}")
+            start = fit.start
+            row("equation error (start)", errors(params, start.kc, start.mu), 0, None)
+            err = errors(params, fit.params.kc, fit.params.mu)
+            z = [
+                (float(getattr(fit.params, f)) - float(getattr(params, f))) / float(fit.stderr[f])
+                for f in ("kc", "mu")
+            ]
+            ok = abs(err[0]) <= tolerance[0] and abs(err[1]) <= tolerance[1]
+            if noise > 0:  # the truth within about 3 reported standard errors
+                ok = ok and max(abs(v) for v in z) <= 3.5
+            row("LM", err, fit.simulated_revolutions, fit.wall_time, z,
+                "" if bool(fit.success) else f"  NOT converged: {fit.message}")  # fmt: skip
+            lm_errs = [errors(params, *v) for v in np.asarray(fit.value_history)]
+            lm_revs = list(np.asarray(fit.revolution_history))
+            # LM's final accuracy, as a level the others are asked to reach.
+            final = (max(abs(err[0]), 1e-6), max(abs(err[1]), 1e-6))
+            levels = {"acceptance": tolerance, "LM final": final}
+            reached = {"LM": {k: first_reached(lm_errs, lm_revs, v) for k, v in levels.items()}}
+            totals = {"LM": fit.simulated_revolutions}
             if args.adam:
                 import optax
 
-                fit = rj.identify(orbit, guess, optimizer=optax.adam(1e-2), max_iterations=300)
-                report(
-                    f"Adam, noise {noise:g} delta", params,
-                    {"kc": fit.params.kc, "mu": fit.params.mu}, fit.stderr,
-                    fit.simulated_revolutions, fit.wall_time,
-                )  # fmt: skip
-            if args.de:
-                values, revolutions, seconds = differential_evolution(orbit, guess)
-                report(f"DE, noise {noise:g} delta", params, values, None, revolutions, seconds)
+                adam = rj.identify(orbit, guess, optimizer=optax.adam(1e-2), max_iterations=300)
+                row("Adam", errors(params, adam.params.kc, adam.params.mu),
+                    adam.simulated_revolutions, adam.wall_time)  # fmt: skip
+                a_errs = [errors(params, *v) for v in np.asarray(adam.value_history)]
+                a_revs = list(np.asarray(adam.revolution_history))
+                reached["Adam"] = {k: first_reached(a_errs, a_revs, v) for k, v in levels.items()}
+                totals["Adam"] = adam.simulated_revolutions
+            if not args.no_de:
+                problem, z_data, _, _, window_revs = _identify._shooting_problem(
+                    orbit, start, ("kc", "mu"), 0.5, 10.0, 1e-8, 1e-13, None
+                )
+                budget = args.de_budget * fit.simulated_revolutions
+                z_fit = np.asarray(fit.window_states) / float(params.delta)
+                for label, states in (("DE, states from data", z_data),
+                                      ("DE, states from LM fit", z_fit)):  # fmt: skip
+                    de_err, errs, revs, total, seconds = differential_evolution(
+                        params, problem, window_revs, start, states, final, budget
+                    )
+                    row(label, de_err, total, seconds)
+                    reached[label] = {k: first_reached(errs, revs, v) for k, v in levels.items()}
+                    totals[label] = total
+            for level, value in levels.items():
+                lm = reached["LM"][level]
+                parts = []
+                for method, hits in reached.items():
+                    hit = hits[level]
+                    text = f"{hit:.0f}" if hit is not None else f">{totals[method]:.0f}"
+                    if method != "LM" and lm:
+                        ratio_text = f"{hit / lm:.1f}x" if hit is not None else (
+                            f">{totals[method] / lm:.1f}x")  # fmt: skip
+                        text += f" ({ratio_text} LM)"
+                    parts.append(f"{method} {text}")
+                print(f"    revolutions to kc {100 * value[0]:.3g} %, mu {100 * value[1]:.3g} %: "
+                      + "; ".join(parts))  # fmt: skip
+            summary.append((name, noise, ok, fit.wall_time))
+    print("\nacceptance (accuracy, under a minute):")
+    for name, noise, ok, seconds in summary:
+        print(f"  {name:<6} noise {noise:<5g} {'pass' if ok and seconds < 60 else 'FAIL'}"
+              f"  ({seconds:.1f} s)")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -84,7 +84,9 @@ class Fit(eqx.Module):
     - `covariance`: covariance of the fitted fields, in the order of `fit`.
     - `success`: whether the optimiser converged, every solve succeeded and the
       covariance is finite. `message` says why not.
-    - `loss_history`: $\\frac12\\|r\\|^2$ after each accepted step, over all stages.
+    - `loss_history`: $\\frac12\\|r\\|^2$ after each accepted step, over all stages;
+      `value_history`: the fitted fields there (their units), shape `(steps, len(fit))`;
+      `revolution_history`: the revolutions integrated until then.
     - `rms`: root-mean-square misfit of the fitted samples, in units of delta.
     - `t`: the fitted sample times (s); `measured`, `model`: $(x, y)$ (m) measured and
       simulated at `t`, shape `(samples, 2)`; `window_states`: the fitted initial state
@@ -100,6 +102,8 @@ class Fit(eqx.Module):
     covariance: Float[Array, "p p"]
     success: BoolScalar
     loss_history: Float[Array, " steps"]
+    value_history: Float[Array, "steps p"]
+    revolution_history: Float[Array, " steps"]
     rms: float
     t: Float[Array, " samples"]
     measured: Float[Array, "samples 2"]
@@ -369,7 +373,7 @@ def _residual_and_jacobian(problem, x, contact):
     return problem.residual_and_jacobian(x, contact)
 
 
-def _levenberg_marquardt(evaluate, evaluate_jacobian, x, max_iterations, ftol, history, frozen=0):
+def _levenberg_marquardt(evaluate, evaluate_jacobian, x, max_iterations, ftol, record, frozen=0):
     """Levenberg-Marquardt with Marquardt's diagonal scaling and Nielsen's damping update.
 
     Returns (x, r, J, converged, message, iterations).
@@ -382,7 +386,7 @@ def _levenberg_marquardt(evaluate, evaluate_jacobian, x, max_iterations, ftol, h
         jac = jac.copy()
         jac[:, :frozen] = 0.0
     loss = 0.5 * float(r @ r)
-    history.append(loss)
+    record(x, loss)
     lam, nu = 1e-3, 2.0
     for iteration in range(1, max_iterations + 1):
         a = jac.T @ jac
@@ -402,7 +406,7 @@ def _levenberg_marquardt(evaluate, evaluate_jacobian, x, max_iterations, ftol, h
             x = x + step
             small = loss - loss_new <= ftol * loss
             loss = loss_new
-            history.append(loss)
+            record(x, loss)
             r, jac, ok = evaluate_jacobian(x)
             if not ok:
                 return x, r, jac, False, "the solve failed during the fit", iteration
@@ -450,14 +454,14 @@ def _freeze(evaluate_jacobian, frozen):
     return frozen_jacobian
 
 
-def _optax_descent(optimizer, evaluate_jacobian, x, max_iterations, ftol, history):
+def _optax_descent(optimizer, evaluate_jacobian, x, max_iterations, ftol, record):
     """Minimise 0.5 |r|^2 with an optax transformation, gradients J^T r."""
     state = optimizer.init(jnp.asarray(x))
     r, jac, ok = evaluate_jacobian(x)
     best = (0.5 * float(r @ r), x, r, jac)
     if not ok:
         return x, r, jac, False, "the solve failed at the starting point", 0
-    history.append(best[0])
+    record(x, best[0])
     previous = best[0]
     for iteration in range(1, max_iterations + 1):
         grad = jnp.asarray(jac.T @ r)
@@ -467,7 +471,7 @@ def _optax_descent(optimizer, evaluate_jacobian, x, max_iterations, ftol, histor
         if not ok:
             return (*best[1:], False, "the solve failed during the fit", iteration)
         loss = 0.5 * float(r @ r)
-        history.append(loss)
+        record(x, loss)
         if loss < best[0]:
             best = (loss, x, r, jac)
         if abs(previous - loss) <= ftol * previous and loss <= best[0]:
@@ -632,6 +636,14 @@ def identify(
 
     x = np.concatenate([np.zeros(len(fit)), z0.ravel()])
     history: list[float] = []
+    value_history: list[np.ndarray] = []
+    revolution_history: list[float] = []
+
+    def record(x, loss):
+        history.append(loss)
+        theta = _build_params(jnp.asarray(x[: len(fit)]), guess, fit)
+        value_history.append(np.array([float(getattr(theta, name)) for name in fit]))
+        revolution_history.append(revolutions[0])
     iterations = 0
     contact_now = [stages[0]]
     converged, message, r, jac = False, "", None, None
@@ -640,11 +652,11 @@ def identify(
         for _ in range(reseeds + 1):
             if optimizer is None:
                 out = _levenberg_marquardt(
-                    evaluate, evaluate_jacobian, x, max_iterations, ftol, history
+                    evaluate, evaluate_jacobian, x, max_iterations, ftol, record
                 )
             else:
                 out = _optax_descent(
-                    optimizer, evaluate_jacobian, x, max_iterations, ftol, history
+                    optimizer, evaluate_jacobian, x, max_iterations, ftol, record
                 )
             x, r, jac, converged, message, its = out
             iterations += its
@@ -705,6 +717,8 @@ def identify(
         covariance=jnp.asarray(covariance),
         success=jnp.asarray(success),
         loss_history=jnp.asarray(history),
+        value_history=jnp.asarray(np.array(value_history).reshape(-1, len(fit))),
+        revolution_history=jnp.asarray(revolution_history),
         rms=rms,
         t=jnp.asarray(tau[index][keep] / float(orbit.speed)),
         measured=jnp.asarray(np.stack([x_meas[index][keep], y_meas[index][keep]], axis=-1)),

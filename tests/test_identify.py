@@ -101,3 +101,75 @@ def test_identify_needs_positive_guess_for_log_fields(ps1):
     params, orbit = ps1
     with pytest.raises(ValueError, match="guess of mu must be > 0"):
         rj.identify(orbit, dataclasses.replace(params, mu=0.0))
+
+
+@pytest.fixture(scope="module")
+def chaotic():
+    """Fig. 13's chaotic orbit (asymmetric set 2, n = 2 omega_bar): deep, short rubs."""
+    params = presets.asymmetric(2)
+    orbit = rj.synthetic_orbit(params, 2.0, revolutions=12, samples_per_rev=64, transient=300)
+    return params, orbit
+
+
+def test_equation_error_estimate_against_the_true_values(chaotic):
+    """The closed-form weak-form estimate from the hard-law record lands near the values
+    that generated it; fitting only one of kc, mu uses the other's known value."""
+    params, orbit = chaotic
+    both = _identify._equation_error_estimate(orbit, params, ("kc", "mu"))
+    assert both["kc"] == pytest.approx(float(params.kc), rel=0.01)
+    assert both["mu"] == pytest.approx(float(params.mu), rel=0.01)
+    kc_only = _identify._equation_error_estimate(orbit, params, ("kc", "c"))
+    assert set(kc_only) == {"kc"}
+    assert kc_only["kc"] == pytest.approx(float(params.kc), rel=0.01)
+    mu_only = _identify._equation_error_estimate(orbit, params, ("mu",))
+    assert mu_only["mu"] == pytest.approx(float(params.mu), rel=0.01)
+    # A record that never touches the stator says nothing about the contact.
+    free = rj.synthetic_orbit(params, 0.5, revolutions=4, samples_per_rev=32, transient=50)
+    assert np.max(np.hypot(free.x, free.y)) < float(params.delta)
+    assert _identify._equation_error_estimate(free, params, ("kc", "mu")) == {}
+
+
+def test_identifies_kc_mu_noise_free_chaotic(chaotic):
+    """Fig. 13's chaotic orbit, from kc off by 2 and mu = 0.1 (the multiple-shooting fit
+    starts from the equation-error estimate)."""
+    params, orbit = chaotic
+    guess = dataclasses.replace(params, kc=2 * params.kc, mu=0.1)
+    fit = rj.identify(orbit, guess)
+    assert bool(fit.success), fit.message
+    assert float(fit.start.kc) != float(guess.kc)  # the estimate, not the guess
+    assert float(fit.params.kc) == pytest.approx(float(params.kc), rel=5e-3)
+    assert float(fit.params.mu) == pytest.approx(float(params.mu), rel=5e-3)
+    assert fit.value_history.shape == (fit.loss_history.size, 2)
+    assert np.all(np.diff(np.asarray(fit.revolution_history)) > 0)
+    np.testing.assert_allclose(fit.value_history[-1], [fit.params.kc, fit.params.mu])
+
+
+def test_identify_rejects_bad_start(ps1):
+    params, orbit = ps1
+    with pytest.raises(ValueError, match="start must be"):
+        rj.identify(orbit, params, start="truth")
+
+
+def test_cli_identify_prints_fit_and_writes_figure(ps1, tmp_path, capsys):
+    """`rotorjax identify` on a CSV written by Orbit.to_csv."""
+    from rotorjax._cli import main
+
+    params, orbit = ps1
+    path = tmp_path / "orbit.csv"
+    orbit.to_csv(path)
+    figure = tmp_path / "fit.png"
+    code = main(
+        ["identify", str(path), "--preset", "sym1", "--c", "4820", "--speed",
+         repr(float(orbit.speed)), "--kc", repr(2 * float(params.kc)), "--mu", "0.1",
+         "--figure", str(figure)]
+    )  # fmt: skip
+    out = capsys.readouterr().out
+    assert code == 0, out
+    values = {}
+    for line in out.splitlines():
+        name, _, rest = line.strip().partition(" = ")
+        if name in ("kc", "mu"):
+            values[name] = float(rest.split()[0])
+    assert values["kc"] == pytest.approx(float(params.kc), rel=5e-3)
+    assert values["mu"] == pytest.approx(float(params.mu), rel=5e-3)
+    assert figure.stat().st_size > 10_000
