@@ -173,8 +173,13 @@ def main():
                     row(label, de_err, total, seconds)
                     reached[label] = {k: first_reached(errs, revs, v) for k, v in levels.items()}
                     totals[label] = total
+            start_err = errors(params, start.kc, start.mu)
             for level, value in levels.items():
                 lm = reached["LM"][level]
+                if abs(start_err[0]) <= value[0] and abs(start_err[1]) <= value[1]:
+                    print(f"    kc {100 * value[0]:.3g} %, mu {100 * value[1]:.3g} %: met by the "
+                          "equation-error start, before any simulation (all methods)")
+                    continue
                 parts = []
                 for method, hits in reached.items():
                     hit = hits[level]

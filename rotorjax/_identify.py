@@ -20,14 +20,17 @@ depends only on the parameters and its own initial state, so its Jacobian takes
 `len(fit) + 4` forward-mode tangents (`diffrax.ForwardMode`), whatever the number of windows.
 The hard law may still be the final stage (`contact=HardContact()`, `anneal=()` from a close
 start): its forward-mode derivative exists away from grazing. On noise-free records it
-removes the 0.001-0.01 % bias of `SmoothContact(0.002)` in kc at one and a half to four
-times the iterations; with probe noise the bias is far below the standard errors.
+removes the 0.001-0.01 % bias of `SmoothContact(0.002)` in kc, at two to five times the
+iterations of the smoothed law from the same start (PS1 period 2, asymmetric set 2);
+with probe noise that bias is far below the standard errors.
 
 **Optimiser.** Levenberg-Marquardt on the residual vector by default (the structured
 Jacobian is assembled densely; its normal equations are small). Any optax gradient
 transformation can be passed instead; it then minimises $\frac12\|r\|^2$ with the same
-gradients (`benchmarks/identify.py --adam`: on the period-5 case Adam reached the same
-accuracy after about 35 times more integrated revolutions). The smoothing width is
+gradients. Measured (`benchmarks/identify.py --cases asym1 --noise 0 --adam --no-de`,
+period-5 case, same start and stages): Adam (learning rate 1e-2) reached the final
+accuracy of Levenberg-Marquardt (kc 0.002 %) after about 20 times more integrated
+revolutions (113,000 against 5,200) and four times the wall time. The smoothing width is
 annealed toward the hard law over a few stages, each warm-started from the last: a wide
 law lets the gradient see contacts that a trajectory narrowly misses.
 
@@ -68,6 +71,8 @@ from ._vector_field import VectorField
 # Fields identified in log space (positive by the model's bounds); kxy can take any sign.
 _LOG_FIELDS = ("m", "kxx", "kyy", "c", "e", "delta", "mu", "kc")
 _LINEAR_FIELDS = ("kxy", "g")
+# Relative loss decrease at which a stage before the final one stops.
+STAGE_FTOL = 1e-3
 
 
 class Fit(eqx.Module):
@@ -572,7 +577,8 @@ def identify(
     - `optimizer`: None for Levenberg-Marquardt on the residuals; or an optax
       transformation (e.g. `optax.adam(1e-2)`) run on $\frac12\|r\|^2$.
     - `max_iterations`: optimiser steps per stage; `ftol`: relative decrease of the loss
-      below which a stage has converged.
+      below which the final stage has converged (the earlier ones stop at
+      `max(ftol, 1e-3)`).
     - `rtol`, `atol`: integrator tolerances (atol in metres); `solver`: diffrax solver,
       default Tsit5.
 
@@ -647,16 +653,18 @@ def identify(
     iterations = 0
     contact_now = [stages[0]]
     converged, message, r, jac = False, "", None, None
-    for stage in stages:
+    for number, stage in enumerate(stages):
         contact_now[0] = stage
+        # A wide stage only has to bring the fit into the final law's basin.
+        tol = ftol if number == len(stages) - 1 else max(ftol, STAGE_FTOL)
         for _ in range(reseeds + 1):
             if optimizer is None:
                 out = _levenberg_marquardt(
-                    evaluate, evaluate_jacobian, x, max_iterations, ftol, record
+                    evaluate, evaluate_jacobian, x, max_iterations, tol, record
                 )
             else:
                 out = _optax_descent(
-                    optimizer, evaluate_jacobian, x, max_iterations, ftol, record
+                    optimizer, evaluate_jacobian, x, max_iterations, tol, record
                 )
             x, r, jac, converged, message, its = out
             iterations += its
