@@ -228,9 +228,8 @@ def _equation_error_estimate(
         return {}
     tau = np.asarray(orbit.tau)
     n = float(orbit.speed)
-    m, kxx, kyy, kxy, c, e, delta, g, kc, mu = (
-        float(getattr(guess, f)) for f in ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "g", "kc", "mu")
-    )
+    names = ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "g", "kc", "mu")
+    m, kxx, kyy, kxy, c, e, delta, g, kc, mu = (float(getattr(guess, f)) for f in names)
     t_fine, x = _upsample(tau, np.asarray(orbit.x), factor)
     _, y = _upsample(tau, np.asarray(orbit.y), factor)
     r = np.hypot(x, y)

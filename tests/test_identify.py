@@ -111,6 +111,17 @@ def chaotic():
     return params, orbit
 
 
+def test_upsample_is_exact_for_cubics():
+    """The 4-point Lagrange interpolation the equation-error estimate integrates on
+    reproduces any cubic, the end intervals (one-sided stencils) included."""
+    tau = np.linspace(0.3, 2.0, 11)
+    cubic = np.polynomial.Polynomial([0.2, -1.0, 0.7, 0.4])
+    fine_tau, fine = _identify._upsample(tau, cubic(tau), 5)
+    assert fine_tau.size == 5 * (tau.size - 1) + 1
+    np.testing.assert_allclose(fine_tau[::5], tau)
+    np.testing.assert_allclose(fine, cubic(fine_tau), rtol=1e-12, atol=1e-12)
+
+
 def test_equation_error_estimate_against_the_true_values(chaotic):
     """The closed-form weak-form estimate from the hard-law record lands near the values
     that generated it; fitting only one of kc, mu uses the other's known value."""
