@@ -15,13 +15,13 @@ and mu = 0.1) and each probe noise level this prints:
   fixed, either at their estimates from the data (what DE has on its own), or at the LM
   fit's final states (generous to DE: the loss minimum then lies at the LM's answer).
   DE gets the same start as LM: its first member is the equation-error estimate, its
-  bounds a factor 2 either way around it. It stops when its best member reaches the LM's
-  final accuracy, when its population converges, or after `--de-budget` times the LM's
-  revolutions.
-- for each method, the revolutions it integrated until its estimate first reached an
-  accuracy level (both kc and mu), for two levels: the acceptance tolerance (noise-free
-  0.5 % / 0.5 %, noisy 2 % / 5 %) and the LM's final accuracy; and the ratio DE / LM.
-  "> N" means not reached within N revolutions.
+  bounds a factor 2 either way around it. It stops when its population converges or
+  after `--de-budget` times the LM's revolutions.
+- for each method, the revolutions it integrated until its estimate (DE: its best member)
+  entered an accuracy level for good (both kc and mu, against the true values), for two
+  levels: the acceptance tolerance (noise-free 0.5 % / 0.5 %, noisy 2 % / 5 %) and the
+  LM's final accuracy; and the ratio DE / LM. "> N" means not within the level at the
+  end of N revolutions.
 
 `--adam` adds optax's Adam (learning rate 1e-2) on the same loss, stages and start.
 
@@ -55,11 +55,13 @@ def errors(params, kc, mu):
 
 
 def first_reached(errs, revolutions, level):
-    """Revolutions at the first estimate with |kc err| <= level[0] and |mu err| <= level[1]."""
+    """Revolutions after which the estimate stays within the level: |kc err| <= level[0]
+    and |mu err| <= level[1] from there to the end (None when the last one is not)."""
+    hit = None
     for (ek, em), rev in zip(errs, revolutions):
-        if abs(ek) <= level[0] and abs(em) <= level[1]:
-            return rev
-    return None
+        inside = abs(ek) <= level[0] and abs(em) <= level[1]
+        hit = (rev if hit is None else hit) if inside else None
+    return hit
 
 
 def row(label, err, revolutions, seconds, z=None, note=""):
@@ -70,7 +72,7 @@ def row(label, err, revolutions, seconds, z=None, note=""):
           f"{note}")  # fmt: skip
 
 
-def differential_evolution(params, problem, window_revs, start, z, target, budget, seed=0):
+def differential_evolution(params, problem, window_revs, start, z, budget, seed=0):
     """DE over log(kc/start), log(mu/start) with the window states z held fixed."""
     from scipy.optimize import differential_evolution as de
 
@@ -93,8 +95,7 @@ def differential_evolution(params, problem, window_revs, start, z, target, budge
         return value
 
     def stop(intermediate_result):
-        e = track_err[-1]
-        return (abs(e[0]) <= target[0] and abs(e[1]) <= target[1]) or revs[0] >= budget
+        return revs[0] >= budget
 
     t0 = time.perf_counter()
     bound = np.log(2.0)
@@ -168,7 +169,7 @@ def main():
                 for label, states in (("DE, states from data", z_data),
                                       ("DE, states from LM fit", z_fit)):  # fmt: skip
                     de_err, errs, revs, total, seconds = differential_evolution(
-                        params, problem, window_revs, start, states, final, budget
+                        params, problem, window_revs, start, states, budget
                     )
                     row(label, de_err, total, seconds)
                     reached[label] = {k: first_reached(errs, revs, v) for k, v in levels.items()}
