@@ -38,10 +38,11 @@ law lets the gradient see contacts that a trajectory narrowly misses.
 measured displacements, Eqs. (12)-(13) are linear in $k_c$ and $\mu k_c$, and their weak
 form (integrated against smooth bumps, so no acceleration is differentiated from the data)
 is a small linear least-squares problem. On the strongly chaotic asymmetric set 2 at
-$n = 2\bar\omega_n$ (Fig. 13) this is what makes the fit work: from kc off by a factor 2
-and mu = 0.1, runs of windows settled in local minima and kc came out 10 % high, while
-from the estimate (within 1 % at 64 samples a revolution) the fit converges to the
-truth. The estimate is biased when a contact episode spans only a sample or two, so
+$n = 2\bar\omega_n$ (Fig. 13, 40 revolutions at 64 samples) this is what makes the fit
+work: started from kc off by a factor 2 and mu = 0.1, runs of windows settle in local
+minima and kc comes out 12 % high (44,000 revolutions integrated, 86 s); from the
+estimate (kc within 1 % at 64 samples a revolution) it converges to within 0.001 %
+(5,500 revolutions). The estimate is biased when a contact episode spans only a sample or two, so
 the annealing stages are kept.
 
 **Uncertainty.** At the optimum, $\mathrm{cov} = s^2 (J^T J)^{-1}$ with
@@ -129,6 +130,8 @@ class Fit(eqx.Module):
             err = float(self.stderr[name])
             rel = abs(err / value) * 100 if value != 0 else math.inf
             lines.append(f"{name:>4} = {value:.6g} +/- {err:.2g}  ({rel:.2g} %)")
+        started = ", ".join(f"{name} = {float(getattr(self.start, name)):.6g}" for name in self.fit)
+        lines.append(f"started from {started}")
         lines.append(
             f"rms misfit {self.rms:.3g} delta, {self.iterations} iterations, "
             f"{self.simulated_revolutions:.0f} simulated revolutions, {self.wall_time:.1f} s; "
@@ -612,15 +615,13 @@ def identify(
         stages.append(contact)
         widths.append(0.0)
 
-    initial = guess
     if start == "equation_error":
-        initial = dataclasses.replace(guess, **_equation_error_estimate(orbit, guess, fit))
-    # The unknowns are relative to the start (log(value / start)); the guess keeps the
-    # fields that are not fitted.
+        # The unknowns are scaled by the start (log(value / start)), so it takes the
+        # guess's place; the fields not fitted are the guess's either way.
+        guess = dataclasses.replace(guess, **_equation_error_estimate(orbit, guess, fit))
     problem, z0, index, mask, window_revs = _shooting_problem(
-        orbit, initial, fit, window_revolutions, join_weight, rtol, atol, solver
+        orbit, guess, fit, window_revolutions, join_weight, rtol, atol, solver
     )
-    guess = initial
     tau = np.asarray(orbit.tau)
     x_meas, y_meas = np.asarray(orbit.x), np.asarray(orbit.y)
     delta = float(guess.delta)

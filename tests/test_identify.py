@@ -140,21 +140,6 @@ def test_equation_error_estimate_against_the_true_values(chaotic):
     assert _identify._equation_error_estimate(free, params, ("kc", "mu")) == {}
 
 
-def test_identifies_kc_mu_noise_free_chaotic(chaotic):
-    """Fig. 13's chaotic orbit, from kc off by 2 and mu = 0.1 (the multiple-shooting fit
-    starts from the equation-error estimate)."""
-    params, orbit = chaotic
-    guess = dataclasses.replace(params, kc=2 * params.kc, mu=0.1)
-    fit = rj.identify(orbit, guess)
-    assert bool(fit.success), fit.message
-    assert float(fit.start.kc) != float(guess.kc)  # the estimate, not the guess
-    assert float(fit.params.kc) == pytest.approx(float(params.kc), rel=5e-3)
-    assert float(fit.params.mu) == pytest.approx(float(params.mu), rel=5e-3)
-    assert fit.value_history.shape == (fit.loss_history.size, 2)
-    assert np.all(np.diff(np.asarray(fit.revolution_history)) > 0)
-    np.testing.assert_allclose(fit.value_history[-1], [fit.params.kc, fit.params.mu])
-
-
 def test_identify_rejects_bad_start(ps1):
     params, orbit = ps1
     with pytest.raises(ValueError, match="start must be"):
@@ -184,3 +169,29 @@ def test_cli_identify_prints_fit_and_writes_figure(ps1, tmp_path, capsys):
     assert values["kc"] == pytest.approx(float(params.kc), rel=5e-3)
     assert values["mu"] == pytest.approx(float(params.mu), rel=5e-3)
     assert figure.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.01])
+def test_identifies_chaotic_record_of_40_revolutions(noise):
+    """Fig. 13's chaotic case at full size (40 revolutions, 64 a revolution), from kc off
+    by 2 and mu = 0.1: from the guess itself some windows settle in local minima (kc
+    about 12 % high); from the equation-error start the fit recovers kc, mu, and with
+    probe noise of 1 % of delta the truth lies within a few reported standard errors."""
+    params = presets.asymmetric(2)
+    orbit = rj.synthetic_orbit(
+        params, 2.0, revolutions=40, samples_per_rev=64, transient=300, noise=noise
+    )
+    guess = dataclasses.replace(params, kc=2 * params.kc, mu=0.1)
+    fit = rj.identify(orbit, guess)
+    assert bool(fit.success), fit.message
+    assert float(fit.start.kc) != float(guess.kc)  # the estimate, not the guess
+    assert fit.value_history.shape == (fit.loss_history.size, 2)
+    assert np.all(np.diff(np.asarray(fit.revolution_history)) > 0)
+    np.testing.assert_allclose(fit.value_history[-1], [fit.params.kc, fit.params.mu])
+    tolerance = {"kc": 5e-3, "mu": 5e-3} if noise == 0 else {"kc": 0.02, "mu": 0.05}
+    for name, rel in tolerance.items():
+        true = float(getattr(params, name))
+        value = float(getattr(fit.params, name))
+        assert value == pytest.approx(true, rel=rel)
+        if noise > 0:
+            assert abs(value - true) <= 3.5 * float(fit.stderr[name])
