@@ -28,9 +28,10 @@ with probe noise that bias is far below the standard errors.
 Jacobian is assembled densely; its normal equations are small). Any optax gradient
 transformation can be passed instead; it then minimises $\frac12\|r\|^2$ with the same
 gradients. Measured (`benchmarks/identify.py --cases asym1 --noise 0 --adam --no-de`,
-period-5 case, same start and stages): Adam (learning rate 1e-2) reached the final
-accuracy of Levenberg-Marquardt (kc 0.002 %) after about 20 times more integrated
-revolutions (113,000 against 5,200) and four times the wall time. The smoothing width is
+noise-free period-5 case, same start and stages): Adam (learning rate 1e-2, up to 300
+steps a stage) integrated 409,000 revolutions against Levenberg-Marquardt's 6,200 (57 s
+against 6 s) and ended no more accurate (kc 0.0018 %, mu 0.0010 % against 0.0019 %,
+0.0006 %). The smoothing width is
 annealed toward the hard law over a few stages, each warm-started from the last: a wide
 law lets the gradient see contacts that a trajectory narrowly misses.
 
@@ -42,8 +43,8 @@ $n = 2\bar\omega_n$ (Fig. 13, 40 revolutions at 64 samples) this is what makes t
 work: started from kc off by a factor 2 and mu = 0.1, runs of windows settle in local
 minima and kc comes out 12 % high (44,000 revolutions integrated, 86 s); from the
 estimate (kc within 1 % at 64 samples a revolution) it converges to within 0.001 %
-(5,500 revolutions). The estimate is biased when a contact episode spans only a sample or two, so
-the annealing stages are kept.
+(5,500 revolutions). The estimate is biased when a contact episode spans only a sample
+or two, so the annealing stages are kept.
 
 **Uncertainty.** At the optimum, $\mathrm{cov} = s^2 (J^T J)^{-1}$ with
 $s^2 = \|r_{data}\|^2/(N_{data} - N_{unknowns})$; the parameters' block of the full inverse
