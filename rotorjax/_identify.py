@@ -18,18 +18,33 @@ gradients; within a window of a few revolutions the growth is modest.
 (`SmoothContact`; the hard law's kink would make the Jacobian discontinuous). Each window
 depends only on the parameters and its own initial state, so its Jacobian takes
 `len(fit) + 4` forward-mode tangents (`diffrax.ForwardMode`), whatever the number of windows.
+The hard law may still be the final stage (`contact=HardContact()`, `anneal=()` from a close
+start): its forward-mode derivative exists away from grazing. On noise-free records it
+removes the 0.001-0.01 % bias of `SmoothContact(0.002)` in kc, at two to five times the
+iterations of the smoothed law from the same start (PS1 period 2, asymmetric set 2);
+with probe noise that bias is far below the standard errors.
 
 **Optimiser.** Levenberg-Marquardt on the residual vector by default (the structured
 Jacobian is assembled densely; its normal equations are small). Any optax gradient
 transformation can be passed instead; it then minimises $\frac12\|r\|^2$ with the same
-gradients (`benchmarks/identify.py --adam`: on the period-5 case Adam reached the same
-accuracy after about 35 times more integrated revolutions). The smoothing width is
+gradients. Measured (`benchmarks/identify.py --cases asym1 --noise 0 --adam --no-de`,
+noise-free period-5 case, same start and stages): Adam (learning rate 1e-2, up to 300
+steps a stage) integrated 409,000 revolutions against Levenberg-Marquardt's 6,200 (57 s
+against 6 s) and ended no more accurate (kc 0.0018 %, mu 0.0010 % against 0.0019 %,
+0.0006 %). The smoothing width is
 annealed toward the hard law over a few stages, each warm-started from the last: a wide
 law lets the gradient see contacts that a trajectory narrowly misses.
 
-**Limitation.** On the strongly chaotic asymmetric set 2 at $n = 2\bar\omega_n$
-(Fig. 13) a few runs of windows settle in local minima and kc comes out about 10 % high;
-the misfit per window (large on those windows) shows it.
+**Start.** The fit starts kc and mu from a closed-form equation-error estimate: given the
+measured displacements, Eqs. (12)-(13) are linear in $k_c$ and $\mu k_c$, and their weak
+form (integrated against smooth bumps, so no acceleration is differentiated from the data)
+is a small linear least-squares problem. On the strongly chaotic asymmetric set 2 at
+$n = 2\bar\omega_n$ (Fig. 13, 40 revolutions at 64 samples) this is what makes the fit
+work: started from kc off by a factor 2 and mu = 0.1, runs of windows settle in local
+minima and kc comes out 12 % high (44,000 revolutions integrated, 86 s); from the
+estimate (kc within 1 % at 64 samples a revolution) it converges to within 0.001 %
+(5,500 revolutions). The estimate is biased when a contact episode spans only a sample
+or two, so the annealing stages are kept.
 
 **Uncertainty.** At the optimum, $\mathrm{cov} = s^2 (J^T J)^{-1}$ with
 $s^2 = \|r_{data}\|^2/(N_{data} - N_{unknowns})$; the parameters' block of the full inverse
@@ -58,6 +73,8 @@ from ._vector_field import VectorField
 # Fields identified in log space (positive by the model's bounds); kxy can take any sign.
 _LOG_FIELDS = ("m", "kxx", "kyy", "c", "e", "delta", "mu", "kc")
 _LINEAR_FIELDS = ("kxy", "g")
+# Relative loss decrease at which a stage before the final one stops.
+STAGE_FTOL = 1e-3
 
 
 class Fit(eqx.Module):
@@ -66,13 +83,17 @@ class Fit(eqx.Module):
     **Fields:**
 
     - `params`: the identified `RotorParams` (fitted fields replaced, the rest as guessed).
+    - `start`: the `RotorParams` the optimiser started from (the guess, with kc and mu
+      from the equation-error estimate when `identify(start="equation_error")`).
     - `fit`: names of the fitted fields.
     - `stderr`: standard error of each fitted field (its units), a dict name -> scalar;
       `inf` where the data do not determine it.
     - `covariance`: covariance of the fitted fields, in the order of `fit`.
     - `success`: whether the optimiser converged, every solve succeeded and the
       covariance is finite. `message` says why not.
-    - `loss_history`: $\\frac12\\|r\\|^2$ after each accepted step, over all stages.
+    - `loss_history`: $\\frac12\\|r\\|^2$ after each accepted step, over all stages;
+      `value_history`: the fitted fields there (their units), shape `(steps, len(fit))`;
+      `revolution_history`: the revolutions integrated until then.
     - `rms`: root-mean-square misfit of the fitted samples, in units of delta.
     - `t`: the fitted sample times (s); `measured`, `model`: $(x, y)$ (m) measured and
       simulated at `t`, shape `(samples, 2)`; `window_states`: the fitted initial state
@@ -83,10 +104,13 @@ class Fit(eqx.Module):
     """
 
     params: RotorParams
+    start: RotorParams
     stderr: dict
     covariance: Float[Array, "p p"]
     success: BoolScalar
     loss_history: Float[Array, " steps"]
+    value_history: Float[Array, "steps p"]
+    revolution_history: Float[Array, " steps"]
     rms: float
     t: Float[Array, " samples"]
     measured: Float[Array, "samples 2"]
@@ -107,6 +131,8 @@ class Fit(eqx.Module):
             err = float(self.stderr[name])
             rel = abs(err / value) * 100 if value != 0 else math.inf
             lines.append(f"{name:>4} = {value:.6g} +/- {err:.2g}  ({rel:.2g} %)")
+        started = ", ".join(f"{name} = {float(getattr(self.start, name)):.6g}" for name in self.fit)
+        lines.append(f"started from {started}")
         lines.append(
             f"rms misfit {self.rms:.3g} delta, {self.iterations} iterations, "
             f"{self.simulated_revolutions:.0f} simulated revolutions, {self.wall_time:.1f} s; "
@@ -160,6 +186,100 @@ def _initial_velocity(tau: np.ndarray, u: np.ndarray, index: int, half: int = 3)
         lo, hi = max(0, hi - 5), min(u.size, lo + 5)
     coef = np.polyfit(tau[lo:hi] - tau[index], u[lo:hi], 3)
     return float(coef[-2])
+
+
+def _upsample(tau: np.ndarray, u: np.ndarray, factor: int) -> tuple[np.ndarray, np.ndarray]:
+    """`factor` points per sampling interval by 4-point Lagrange (cubic) interpolation."""
+    n = u.size
+    s = (np.arange(factor) / factor)[None, :]
+    k = np.arange(n - 1)[:, None]
+    # One-sided stencils at the ends of the record.
+    lo = np.clip(k - 1, 0, n - 4)
+    s = s + (k - lo)
+    stencil = [u[lo + j] for j in range(4)]
+    weights = [
+        -(s - 1) * (s - 2) * (s - 3) / 6,
+        s * (s - 2) * (s - 3) / 2,
+        -s * (s - 1) * (s - 3) / 2,
+        s * (s - 1) * (s - 2) / 6,
+    ]
+    fine = sum(w * v for w, v in zip(weights, stencil))
+    h = tau[1] - tau[0]
+    t_fine = tau[:-1, None] + (np.arange(factor) / factor)[None, :] * h
+    return np.append(t_fine.ravel(), tau[-1]), np.append(fine.ravel(), u[-1])
+
+
+def _equation_error_estimate(
+    orbit: Orbit, guess: RotorParams, fit: tuple[str, ...], half_width: int = 4, factor: int = 8
+) -> dict:
+    r"""Closed-form estimate of kc and mu from the equation error of Eqs. (12)-(13).
+
+    Given the measured displacements, the equations of motion are linear in
+    $a = k_c/(m n^2)$ and $b = \mu k_c/(m n^2)$ (Eqs. 8-9 with the hard law's $p$). The
+    accelerations are not differentiated from the data: each equation is multiplied by a
+    smooth bump $\psi$ of `half_width` samples (a test function vanishing with its
+    derivative at its ends) and integrated, so that $\int\psi u'' = \int\psi'' u$ and
+    $\int\psi u' = -\int\psi' u$ (the weak form). The integrals run on the record
+    interpolated `factor` times finer (a contact episode spans only a few samples). One
+    bump per sample whose support holds contact gives two rows of a linear least-squares
+    problem in $(a, b)$; the rest of the rotor is taken from `guess`.
+
+    **Returns:** `{"kc": ..., "mu": ...}` restricted to the fitted ones, or `{}` when the
+    record holds no contact or the estimate is not physical ($k_c, \mu \le 0$).
+    """
+    wanted = [name for name in ("kc", "mu") if name in fit]
+    if not wanted:
+        return {}
+    tau = np.asarray(orbit.tau)
+    n = float(orbit.speed)
+    names = ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "g", "kc", "mu")
+    m, kxx, kyy, kxy, c, e, delta, g, kc, mu = (float(getattr(guess, f)) for f in names)
+    t_fine, x = _upsample(tau, np.asarray(orbit.x), factor)
+    _, y = _upsample(tau, np.asarray(orbit.y), factor)
+    r = np.hypot(x, y)
+    phi = np.where(r > delta, (r - delta) / np.where(r > 0, r, 1.0), 0.0)
+    mn2, damping = m * n * n, c / (m * n)
+    points = half_width * factor
+    s = np.arange(-points, points + 1) / points
+    length = half_width * (tau[1] - tau[0])
+    psi = (1 - s * s) ** 4
+    dpsi = -8 * s * (1 - s * s) ** 3 / length
+    ddpsi = (-8 * (1 - s * s) ** 3 + 48 * s * s * (1 - s * s) ** 2) / length**2
+    h = (tau[1] - tau[0]) / factor
+    w = np.full(s.size, h)
+    w[0] = w[-1] = h / 2
+    centres = np.arange(points, t_fine.size - points, factor)
+    window = centres[:, None] + np.arange(-points, points + 1)[None, :]
+    X, Y, T, P = x[window], y[window], t_fine[window], phi[window]
+    touching = np.any(P > 0, axis=1)
+    if not np.any(touching):
+        return {}
+    X, Y, T, P = X[touching], Y[touching], T[touching], P[touching]
+
+    def weak(f):
+        return np.sum(w * f, axis=1)
+
+    known_x = weak((ddpsi - damping * dpsi) * X + psi * ((kxx * X + kxy * Y) / mn2 - e * np.cos(T)))
+    known_y = weak(
+        (ddpsi - damping * dpsi) * Y + psi * ((kxy * X + kyy * Y) / mn2 - e * np.sin(T) + g / n**2)
+    )
+    # Contact terms: a * (-phi u_x, -phi u_y) + b * (phi u_y, -phi u_x).
+    a_col = np.concatenate([weak(-psi * P * X), weak(-psi * P * Y)])
+    b_col = np.concatenate([weak(psi * P * Y), weak(-psi * P * X)])
+    rhs = np.concatenate([known_x, known_y])
+    if wanted == ["kc", "mu"]:
+        (a, b), *_ = np.linalg.lstsq(np.stack([a_col, b_col], axis=1), rhs, rcond=None)
+    elif wanted == ["kc"]:
+        col = a_col + mu * b_col
+        a = float(col @ rhs / (col @ col))
+        b = mu * a
+    else:
+        a = kc / mn2
+        b = float(b_col @ (rhs - a * a_col) / (b_col @ b_col))
+    estimate = {"kc": a * mn2, "mu": b / a if a != 0 else math.nan}
+    if not all(math.isfinite(v) and v > 0 for v in estimate.values()):
+        return {}
+    return {name: estimate[name] for name in wanted}
 
 
 class _Problem(eqx.Module):
@@ -261,7 +381,7 @@ def _residual_and_jacobian(problem, x, contact):
     return problem.residual_and_jacobian(x, contact)
 
 
-def _levenberg_marquardt(evaluate, evaluate_jacobian, x, max_iterations, ftol, history, frozen=0):
+def _levenberg_marquardt(evaluate, evaluate_jacobian, x, max_iterations, ftol, record, frozen=0):
     """Levenberg-Marquardt with Marquardt's diagonal scaling and Nielsen's damping update.
 
     Returns (x, r, J, converged, message, iterations).
@@ -274,7 +394,7 @@ def _levenberg_marquardt(evaluate, evaluate_jacobian, x, max_iterations, ftol, h
         jac = jac.copy()
         jac[:, :frozen] = 0.0
     loss = 0.5 * float(r @ r)
-    history.append(loss)
+    record(x, loss)
     lam, nu = 1e-3, 2.0
     for iteration in range(1, max_iterations + 1):
         a = jac.T @ jac
@@ -294,7 +414,7 @@ def _levenberg_marquardt(evaluate, evaluate_jacobian, x, max_iterations, ftol, h
             x = x + step
             small = loss - loss_new <= ftol * loss
             loss = loss_new
-            history.append(loss)
+            record(x, loss)
             r, jac, ok = evaluate_jacobian(x)
             if not ok:
                 return x, r, jac, False, "the solve failed during the fit", iteration
@@ -342,14 +462,14 @@ def _freeze(evaluate_jacobian, frozen):
     return frozen_jacobian
 
 
-def _optax_descent(optimizer, evaluate_jacobian, x, max_iterations, ftol, history):
+def _optax_descent(optimizer, evaluate_jacobian, x, max_iterations, ftol, record):
     """Minimise 0.5 |r|^2 with an optax transformation, gradients J^T r."""
     state = optimizer.init(jnp.asarray(x))
     r, jac, ok = evaluate_jacobian(x)
     best = (0.5 * float(r @ r), x, r, jac)
     if not ok:
         return x, r, jac, False, "the solve failed at the starting point", 0
-    history.append(best[0])
+    record(x, best[0])
     previous = best[0]
     for iteration in range(1, max_iterations + 1):
         grad = jnp.asarray(jac.T @ r)
@@ -359,7 +479,7 @@ def _optax_descent(optimizer, evaluate_jacobian, x, max_iterations, ftol, histor
         if not ok:
             return (*best[1:], False, "the solve failed during the fit", iteration)
         loss = 0.5 * float(r @ r)
-        history.append(loss)
+        record(x, loss)
         if loss < best[0]:
             best = (loss, x, r, jac)
         if abs(previous - loss) <= ftol * previous and loss <= best[0]:
@@ -421,6 +541,7 @@ def identify(
     anneal: Sequence[float] = (0.05, 0.01),
     window_revolutions: float = 0.5,
     join_weight: float = 10.0,
+    start: str = "equation_error",
     optimizer: optax.GradientTransformation | None = None,
     max_iterations: int = 100,
     reseeds: int = 3,
@@ -446,13 +567,21 @@ def identify(
       width approaches the hard law of the paper).
     - `anneal`: smoothing widths (relative to delta) of the stages before the final one;
       those not wider than `contact`'s width are skipped. `()` fits at `contact` only.
+      The wide stages matter even from the equation-error start: at coarse sampling
+      (a contact episode of one or two samples) that estimate can be 20 % off, and the
+      final law alone then settles in a local minimum.
     - `window_revolutions`: revolutions per shooting window (a few; shorter for strongly
       chaotic records).
     - `join_weight`: weight of the join mismatch relative to one sample's misfit.
+    - `start`: `"equation_error"` (default) starts kc and mu (those fitted) from the
+      closed-form equation-error estimate of the record (weak form of Eqs. 12-13, linear
+      in kc and kc mu), falling back to `guess` where the record gives none;
+      `"guess"` starts every fitted field from `guess`.
     - `optimizer`: None for Levenberg-Marquardt on the residuals; or an optax
       transformation (e.g. `optax.adam(1e-2)`) run on $\frac12\|r\|^2$.
     - `max_iterations`: optimiser steps per stage; `ftol`: relative decrease of the loss
-      below which a stage has converged.
+      below which the final stage has converged (the earlier ones stop at
+      `max(ftol, 1e-3)`).
     - `rtol`, `atol`: integrator tolerances (atol in metres); `solver`: diffrax solver,
       default Tsit5.
 
@@ -472,6 +601,8 @@ def identify(
         raise ValueError(f"identify: join_weight must be > 0, got {join_weight}")
     if isinstance(max_iterations, bool) or not isinstance(max_iterations, int) or max_iterations < 1:
         raise ValueError(f"identify: max_iterations must be an integer >= 1, got {max_iterations}")
+    if start not in ("equation_error", "guess"):
+        raise ValueError(f"identify: start must be 'equation_error' or 'guess', got {start!r}")
     final_width = getattr(contact, "width", None)
     widths = [float(w) for w in anneal if final_width is None or float(w) > float(final_width)]
     for w in widths:
@@ -485,6 +616,10 @@ def identify(
         stages.append(contact)
         widths.append(0.0)
 
+    if start == "equation_error":
+        # The unknowns are scaled by the start (log(value / start)), so it takes the
+        # guess's place; the fields not fitted are the guess's either way.
+        guess = dataclasses.replace(guess, **_equation_error_estimate(orbit, guess, fit))
     problem, z0, index, mask, window_revs = _shooting_problem(
         orbit, guess, fit, window_revolutions, join_weight, rtol, atol, solver
     )
@@ -508,19 +643,29 @@ def identify(
 
     x = np.concatenate([np.zeros(len(fit)), z0.ravel()])
     history: list[float] = []
+    value_history: list[np.ndarray] = []
+    revolution_history: list[float] = []
+
+    def record(x, loss):
+        history.append(loss)
+        theta = _build_params(jnp.asarray(x[: len(fit)]), guess, fit)
+        value_history.append(np.array([float(getattr(theta, name)) for name in fit]))
+        revolution_history.append(revolutions[0])
     iterations = 0
     contact_now = [stages[0]]
     converged, message, r, jac = False, "", None, None
-    for stage in stages:
+    for number, stage in enumerate(stages):
         contact_now[0] = stage
+        # A wide stage only has to bring the fit into the final law's basin.
+        tol = ftol if number == len(stages) - 1 else max(ftol, STAGE_FTOL)
         for _ in range(reseeds + 1):
             if optimizer is None:
                 out = _levenberg_marquardt(
-                    evaluate, evaluate_jacobian, x, max_iterations, ftol, history
+                    evaluate, evaluate_jacobian, x, max_iterations, tol, record
                 )
             else:
                 out = _optax_descent(
-                    optimizer, evaluate_jacobian, x, max_iterations, ftol, history
+                    optimizer, evaluate_jacobian, x, max_iterations, tol, record
                 )
             x, r, jac, converged, message, its = out
             iterations += its
@@ -576,10 +721,13 @@ def identify(
     keep = mask.astype(bool)
     return Fit(
         params=params,
+        start=guess,
         stderr=stderr,
         covariance=jnp.asarray(covariance),
         success=jnp.asarray(success),
         loss_history=jnp.asarray(history),
+        value_history=jnp.asarray(np.array(value_history).reshape(-1, len(fit))),
+        revolution_history=jnp.asarray(revolution_history),
         rms=rms,
         t=jnp.asarray(tau[index][keep] / float(orbit.speed)),
         measured=jnp.asarray(np.stack([x_meas[index][keep], y_meas[index][keep]], axis=-1)),

@@ -101,3 +101,97 @@ def test_identify_needs_positive_guess_for_log_fields(ps1):
     params, orbit = ps1
     with pytest.raises(ValueError, match="guess of mu must be > 0"):
         rj.identify(orbit, dataclasses.replace(params, mu=0.0))
+
+
+@pytest.fixture(scope="module")
+def chaotic():
+    """Fig. 13's chaotic orbit (asymmetric set 2, n = 2 omega_bar): deep, short rubs."""
+    params = presets.asymmetric(2)
+    orbit = rj.synthetic_orbit(params, 2.0, revolutions=12, samples_per_rev=64, transient=300)
+    return params, orbit
+
+
+def test_upsample_is_exact_for_cubics():
+    """The 4-point Lagrange interpolation the equation-error estimate integrates on
+    reproduces any cubic, the end intervals (one-sided stencils) included."""
+    tau = np.linspace(0.3, 2.0, 11)
+    cubic = np.polynomial.Polynomial([0.2, -1.0, 0.7, 0.4])
+    fine_tau, fine = _identify._upsample(tau, cubic(tau), 5)
+    assert fine_tau.size == 5 * (tau.size - 1) + 1
+    np.testing.assert_allclose(fine_tau[::5], tau)
+    np.testing.assert_allclose(fine, cubic(fine_tau), rtol=1e-12, atol=1e-12)
+
+
+def test_equation_error_estimate_against_the_true_values(chaotic):
+    """The closed-form weak-form estimate from the hard-law record lands near the values
+    that generated it; fitting only one of kc, mu uses the other's known value."""
+    params, orbit = chaotic
+    both = _identify._equation_error_estimate(orbit, params, ("kc", "mu"))
+    assert both["kc"] == pytest.approx(float(params.kc), rel=0.01)
+    assert both["mu"] == pytest.approx(float(params.mu), rel=0.01)
+    kc_only = _identify._equation_error_estimate(orbit, params, ("kc", "c"))
+    assert set(kc_only) == {"kc"}
+    assert kc_only["kc"] == pytest.approx(float(params.kc), rel=0.01)
+    mu_only = _identify._equation_error_estimate(orbit, params, ("mu",))
+    assert mu_only["mu"] == pytest.approx(float(params.mu), rel=0.01)
+    # A record that never touches the stator says nothing about the contact.
+    free = rj.synthetic_orbit(params, 0.5, revolutions=4, samples_per_rev=32, transient=50)
+    assert np.max(np.hypot(free.x, free.y)) < float(params.delta)
+    assert _identify._equation_error_estimate(free, params, ("kc", "mu")) == {}
+
+
+def test_identify_rejects_bad_start(ps1):
+    params, orbit = ps1
+    with pytest.raises(ValueError, match="start must be"):
+        rj.identify(orbit, params, start="truth")
+
+
+def test_cli_identify_prints_fit_and_writes_figure(ps1, tmp_path, capsys):
+    """`rotorjax identify` on a CSV written by Orbit.to_csv."""
+    from rotorjax._cli import main
+
+    params, orbit = ps1
+    path = tmp_path / "orbit.csv"
+    orbit.to_csv(path)
+    figure = tmp_path / "fit.png"
+    code = main(
+        ["identify", str(path), "--preset", "sym1", "--c", "4820", "--speed",
+         repr(float(orbit.speed)), "--kc", repr(2 * float(params.kc)), "--mu", "0.1",
+         "--figure", str(figure)]
+    )  # fmt: skip
+    out = capsys.readouterr().out
+    assert code == 0, out
+    values = {}
+    for line in out.splitlines():
+        name, _, rest = line.strip().partition(" = ")
+        if name in ("kc", "mu"):
+            values[name] = float(rest.split()[0])
+    assert values["kc"] == pytest.approx(float(params.kc), rel=5e-3)
+    assert values["mu"] == pytest.approx(float(params.mu), rel=5e-3)
+    assert figure.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.01])
+def test_identifies_chaotic_record_of_40_revolutions(noise):
+    """Fig. 13's chaotic case at full size (40 revolutions, 64 a revolution), from kc off
+    by 2 and mu = 0.1: from the guess itself some windows settle in local minima (kc
+    about 12 % high); from the equation-error start the fit recovers kc, mu, and with
+    probe noise of 1 % of delta the truth lies within a few reported standard errors."""
+    params = presets.asymmetric(2)
+    orbit = rj.synthetic_orbit(
+        params, 2.0, revolutions=40, samples_per_rev=64, transient=300, noise=noise
+    )
+    guess = dataclasses.replace(params, kc=2 * params.kc, mu=0.1)
+    fit = rj.identify(orbit, guess)
+    assert bool(fit.success), fit.message
+    assert float(fit.start.kc) != float(guess.kc)  # the estimate, not the guess
+    assert fit.value_history.shape == (fit.loss_history.size, 2)
+    assert np.all(np.diff(np.asarray(fit.revolution_history)) > 0)
+    np.testing.assert_allclose(fit.value_history[-1], [fit.params.kc, fit.params.mu])
+    tolerance = {"kc": 5e-3, "mu": 5e-3} if noise == 0 else {"kc": 0.02, "mu": 0.05}
+    for name, rel in tolerance.items():
+        true = float(getattr(params, name))
+        value = float(getattr(fit.params, name))
+        assert value == pytest.approx(true, rel=rel)
+        if noise > 0:
+            assert abs(value - true) <= 3.5 * float(fit.stderr[name])
