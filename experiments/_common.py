@@ -141,7 +141,8 @@ def run_sweep(args, label: str, params, name: str, values, *, coordinate="ux", t
     size = sweep_sizes(args.fast, len(values))
     result = rj.sweep(
         params, name, values, periods=size["periods"], keep=size["keep"],
-        store=args.out / f"store_{label}{'_fast' if args.fast else ''}", **kw,
+        store=args.out / f"store_{label}_{values[0]:g}-{values[-1]:g}x{len(values)}_{size['periods']}rev",
+        **kw,
     )  # fmt: skip
     seconds = time.perf_counter() - start
     np.savez(

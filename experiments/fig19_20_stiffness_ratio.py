@@ -8,8 +8,9 @@ from _common import parse_args, run_sweep
 import rotorjax as rj
 
 # The close views: windows of the kxx/kyy axis where Fig. 19 shows a period-doubling
-# cascade and a sudden periodic-to-chaotic transition; placed from the full-size diagram.
-ZOOMS = {"fig20a": (0.40, 0.55), "fig20b": (0.80, 0.95)}
+# cascade (P1 -> P2 -> P4 near 0.42-0.46) and a sudden periodic-to-chaotic transition
+# (near 0.79), placed by eye from rotorjax's full-size Fig. 19 (the paper gives no ranges).
+ZOOMS = {"fig20a": (0.38, 0.52), "fig20b": (0.72, 0.84)}
 
 
 def main(argv=None):
