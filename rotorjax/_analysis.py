@@ -113,7 +113,7 @@ def classify(
     keep: int = 96,
     exponent_periods: int = 500,
     x0=None,
-    contact: AbstractContact = HardContact(),
+    contact: AbstractContact | None = None,
     tol: float = PERIOD_TOL,
     max_period: int | None = None,
     exponent_tol: float = EXPONENT_TOL,
@@ -136,6 +136,8 @@ def classify(
       used), or `RotorParams`, which are simulated first with `periods`, `keep`, `x0`,
       `contact` and `speed_ratio` or `speed`.
     - `exponent_periods`: revolutions over which the exponent is averaged when needed.
+    - `contact`: the contact law; default the `Response`'s own, or `HardContact()` for
+      `RotorParams`.
     - `tol`, `max_period`: as for `poincare_period`; `exponent_tol`: as above.
 
     **Returns:** the verdict string.
@@ -151,7 +153,7 @@ def classify(
     elif isinstance(response_or_params, RotorParams):
         response = simulate(
             response_or_params, speed_ratio, speed=speed, periods=periods, keep=keep, x0=x0,
-            contact=contact, samples_per_period=1,
+            contact=HardContact() if contact is None else contact, samples_per_period=1,
         )  # fmt: skip
     else:
         raise TypeError(
@@ -166,6 +168,6 @@ def classify(
     if period == 0:
         exponent = lyapunov(
             response.params, speed=response.speed, periods=exponent_periods, transient=0,
-            x0=response.final_state, contact=contact,
+            x0=response.final_state, contact=response.contact if contact is None else contact,
         )  # fmt: skip
     return verdict(period, exponent, exponent_tol=exponent_tol)

@@ -44,7 +44,8 @@ class Response(eqx.Module):
 
     **Fields:**
 
-    - `params`: the `RotorParams` simulated; `speed`: shaft speed $n$ (rad/s).
+    - `params`: the `RotorParams` simulated; `contact`: the contact law; `speed`: shaft
+      speed $n$ (rad/s).
     - `tau`: sample times of the kept revolutions in $\\tau = n t$ (rad), shape
       `(keep * samples_per_period,)`, uniformly spaced and starting at a whole revolution,
       so an FFT of the waveform sees whole revolutions.
@@ -61,6 +62,7 @@ class Response(eqx.Module):
     """
 
     params: RotorParams
+    contact: AbstractContact
     speed: Scalar
     tau: Taus
     waveform: Waveform
@@ -185,6 +187,7 @@ def _solve(
     ys = jnp.where(success, ys, jnp.nan)
     return Response(
         params=params,
+        contact=contact,
         speed=jnp.asarray(speed, dtype=jnp.float64),
         tau=taus[:-1],
         waveform=ys[:-1],

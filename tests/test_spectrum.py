@@ -18,6 +18,7 @@ def _response(ux, uy, samples_per_period):
     waveform = np.stack([ux, np.zeros(n), uy, np.zeros(n)], axis=-1)
     return rotorjax.Response(
         params=presets.symmetric(1, c=4820.0),
+        contact=rotorjax.HardContact(),
         speed=jnp.asarray(300.0),
         tau=jnp.asarray(tau),
         waveform=jnp.asarray(waveform),
