@@ -103,6 +103,34 @@ def save_response(summary: dict, out: Path) -> None:
     )
 
 
+def orbit_grid(args, names: list[str], shape: tuple[int, int], title, filename: str) -> dict:
+    """Run paper cases and draw their orbits side by side (the layout of Figs. 15 and 16):
+    the clearance circle, the last 24 revolutions and the Poincaré points. `title(name,
+    summary)` gives each panel's title. Returns the summaries by figure panel."""
+    cases = rj.presets.paper_cases()
+    rows, cols = shape
+    fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 3.7 * rows), layout="constrained")
+    theta = np.linspace(0, 2 * np.pi, 400)
+    summaries = {}
+    for ax, name in zip(axes.ravel(), names):
+        summary = run_case(cases[name], args.fast)
+        save_response(summary, args.out)
+        summaries[name] = summary
+        r = summary["response"]
+        d = float(r.params.delta)
+        tail = slice(-24 * r.samples_per_period, None)
+        ax.plot(np.cos(theta), np.sin(theta), "k", lw=1.2)
+        ax.plot(np.asarray(r.ux[tail]) / d, np.asarray(r.uy[tail]) / d, lw=0.5)
+        ax.plot(r.poincare[:, 0] / d, r.poincare[:, 2] / d, ".", color="C3", ms=3)
+        ax.set_title(title(name, summary), fontsize="small")
+        ax.set_aspect("equal")
+        ax.set_xlabel("u_x / δ")
+        ax.set_ylabel("u_y / δ")
+    fig.savefig(args.out / filename, dpi=110)
+    plt.close(fig)
+    return summaries
+
+
 def run_figures(script: str, description: str, figures: list[str], argv=None) -> list[dict]:
     args = parse_args(script, description, argv)
     cases = rj.presets.paper_cases()

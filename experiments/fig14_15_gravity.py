@@ -3,8 +3,7 @@ shaft speed with the threshold speed, and symmetric set 2 (c = 4685.2 N s/m) wit
 without gravity at n = 1.5, 2.5 and 3.5 omega_n."""
 
 import matplotlib.pyplot as plt
-import numpy as np
-from _common import parse_args, run_case, save_response
+from _common import orbit_grid, parse_args
 
 import rotorjax as rj
 from rotorjax.plot import gravity_figure
@@ -22,31 +21,12 @@ def main(argv=None):
     plt.close(fig)
 
     cases = rj.presets.paper_cases()
-    fig, axes = plt.subplots(3, 2, figsize=(8, 11), layout="constrained")
-    theta = np.linspace(0, 2 * np.pi, 400)
-    for ax, name in zip(axes.ravel(), PANELS):
-        summary = run_case(cases[name], args.fast)
-        save_response(summary, args.out)
-        response = summary["response"]
-        delta = float(response.params.delta)
-        ax.plot(np.cos(theta), np.sin(theta), color="k", lw=1.2)
-        tail = slice(-24 * response.samples_per_period, None)
-        ax.plot(
-            np.asarray(response.ux[tail]) / delta, np.asarray(response.uy[tail]) / delta, lw=0.6
-        )
-        ax.plot(
-            response.poincare[:, 0] / delta, response.poincare[:, 2] / delta, ".", color="C3", ms=3
-        )
-        gravity = "with" if float(response.params.g) > 0 else "without"
-        ax.set_title(
-            f"({name[-1]}) {gravity} gravity, n = {cases[name].speed_ratio} ω_n: {summary['rotorjax']}",
-            fontsize="small",
-        )
-        ax.set_aspect("equal")
-        ax.set_xlabel("u_x / δ")
-        ax.set_ylabel("u_y / δ")
-    fig.savefig(args.out / "fig15.png", dpi=110)
-    plt.close(fig)
+
+    def title(name, summary):
+        gravity = "with" if float(cases[name].params.g) > 0 else "without"
+        return f"({name[-1]}) {gravity} gravity, n = {cases[name].speed_ratio} ω_n: {summary['rotorjax']}"
+
+    orbit_grid(args, PANELS, (3, 2), title, "fig15.png")
     print(f"wrote Figs. 14-15 to {args.out}")
 
 

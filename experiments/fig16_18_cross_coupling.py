@@ -4,7 +4,7 @@ kxy = 2 kyy (Fig. 17), and the bifurcation diagram in kxy/kyy (Fig. 18)."""
 
 import matplotlib.pyplot as plt
 import numpy as np
-from _common import parse_args, run_case, run_sweep, save_response, sizes
+from _common import orbit_grid, parse_args, run_sweep, sizes
 
 import rotorjax as rj
 
@@ -34,28 +34,11 @@ def initial_states(params: rj.RotorParams, ratios: np.ndarray) -> np.ndarray:
 def main(argv=None):
     args = parse_args(__file__, __doc__, argv)
     cases = rj.presets.paper_cases()
-    fig, axes = plt.subplots(2, 3, figsize=(12, 8), layout="constrained")
-    theta = np.linspace(0, 2 * np.pi, 400)
-    for ax, name in zip(axes.ravel(), PANELS):
-        summary = run_case(cases[name], args.fast)
-        save_response(summary, args.out)
-        r = summary["response"]
-        d = float(r.params.delta)
-        ax.plot(np.cos(theta), np.sin(theta), "k", lw=1.2)
-        tail = slice(-24 * r.samples_per_period, None)
-        ax.plot(np.asarray(r.ux[tail]) / d, np.asarray(r.uy[tail]) / d, lw=0.5)
-        ax.plot(r.poincare[:, 0] / d, r.poincare[:, 2] / d, ".", color="C3", ms=3)
-        ax.set_title(
-            f"({name[-1]}) {cases[name].description.split(', ')[-1]}: {summary['rotorjax']}",
-            fontsize="small",
-        )
-        ax.set_aspect("equal")
-        ax.set_xlabel("u_x / δ")
-        ax.set_ylabel("u_y / δ")
-        if name == "fig16f":
-            attractor = summary
-    fig.savefig(args.out / "fig16.png", dpi=110)
-    plt.close(fig)
+
+    def title(name, summary):
+        return f"({name[-1]}) {cases[name].description.split(', ')[-1]}: {summary['rotorjax']}"
+
+    attractor = orbit_grid(args, PANELS, (2, 3), title, "fig16.png")["fig16f"]
 
     # Fig. 17: the chaotic attractor's return points, many of them.
     case = cases["fig16f"]
