@@ -1,6 +1,12 @@
 """Figs. 19-20: direct stiffness asymmetry. Bifurcation diagram of asymmetric set 2 in
 kxx/kyy (kyy fixed, n = 2 omega_bar of each member), and close views of its period-doubling
-cascade and of a sudden transition to chaos."""
+cascade and of a sudden transition to chaos.
+
+The paper does not state Fig. 19's shaft speed; n = 2 omega_bar (its Fig. 13 case for the
+same set) is assumed. At that speed the kxx/kyy = 0.8-1.0 end of the diagram is aperiodic,
+whereas the paper describes a large periodic region near kxx/kyy = 1; the symmetric end
+(kxx = kyy) is periodic only in windows of speed (measured: P1 at n/omega_bar = 1.0-1.2,
+1.5, 1.6, 2.2, 2.25), so the difference may be the unstated speed."""
 
 import numpy as np
 from _common import parse_args, run_sweep
