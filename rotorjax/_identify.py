@@ -75,6 +75,11 @@ _LOG_FIELDS = ("m", "kxx", "kyy", "c", "e", "delta", "mu", "kc")
 _LINEAR_FIELDS = ("kxy", "g")
 # Relative loss decrease at which a stage before the final one stops.
 STAGE_FTOL = 1e-3
+# A window is reported as not fitted when its rms misfit exceeds both this many times the
+# median window's and STUCK_FLOOR (in delta; 2.5x the largest bias of the final smoothed law,
+# 3 w delta / 16 at w = 0.002, so a noise-free fit's contact windows are never flagged).
+STUCK_FACTOR = 10.0
+STUCK_FLOOR = 1e-3
 
 
 class Fit(eqx.Module):
@@ -89,8 +94,9 @@ class Fit(eqx.Module):
     - `stderr`: standard error of each fitted field (its units), a dict name -> scalar;
       `inf` where the data do not determine it.
     - `covariance`: covariance of the fitted fields, in the order of `fit`.
-    - `success`: whether the optimiser converged, every solve succeeded and the
-      covariance is finite. `message` says why not.
+    - `success`: whether the optimiser converged, every solve succeeded, the covariance is
+      finite, and no window is fitted far worse than the rest (a local minimum, or a fault
+      in the record). `message` says why not.
     - `loss_history`: $\\frac12\\|r\\|^2$ after each accepted step, over all stages;
       `value_history`: the fitted fields there (their units), shape `(steps, len(fit))`;
       `revolution_history`: the revolutions integrated until then.
@@ -712,6 +718,20 @@ def identify(
     success = bool(converged and finite and cov_ok)
     if converged and finite and not cov_ok:
         message = "the covariance is singular: the data do not determine every fitted field"
+    if success:
+        # A converged optimiser can still sit in a local minimum where some windows missed
+        # (or gained) a contact event: their misfit stands far above the rest.
+        window_rms = np.sqrt(np.mean(r_data.reshape(windows, -1) ** 2, axis=1))
+        bad = window_rms > max(STUCK_FACTOR * float(np.median(window_rms)), STUCK_FLOOR)
+        if np.any(bad):
+            success = False
+            message = (
+                f"{int(bad.sum())} of {windows} windows are not fitted (rms misfit up to "
+                f"{window_rms.max():.2g} delta against a median of {np.median(window_rms):.2g}): "
+                "a local minimum or a fault in the record there (windows "
+                f"{np.flatnonzero(bad)[:8].tolist()}); try start='equation_error', more "
+                "reseeds, or check the data"
+            )
     model = np.full((index.shape[0], index.shape[1], 2), np.nan)
     if finite:
         ys, _, _ = jax.vmap(problem.window, in_axes=(None, 0, 0, None))(

@@ -195,3 +195,16 @@ def test_identifies_chaotic_record_of_40_revolutions(noise):
         assert value == pytest.approx(true, rel=rel)
         if noise > 0:
             assert abs(value - true) <= 3.5 * float(fit.stderr[name])
+
+
+def test_a_record_it_cannot_fit_is_not_reported_as_success(ps1):
+    """A probe glitch (a 0.3 delta step in x over half a revolution) leaves a few windows
+    far worse fitted than the rest: the fit must say so instead of claiming success."""
+    params, orbit = ps1
+    x = np.array(orbit.x)
+    glitch = slice(4 * 32, 4 * 32 + 16)
+    x[glitch] += 0.3 * float(params.delta)
+    faulty = rj.Orbit(t=orbit.t, x=jnp.asarray(x), y=orbit.y, speed=orbit.speed)
+    fit = rj.identify(faulty, dataclasses.replace(params, kc=2 * params.kc, mu=0.1))
+    assert not bool(fit.success)
+    assert "not fitted" in fit.message
