@@ -6,6 +6,23 @@ import time
 from pathlib import Path
 
 
+def _write_response(path: Path, response, **extra) -> None:
+    """A `Response`'s steady state as npz: sample times (tau, and t in s), the waveform and
+    Poincaré states (columns ux, ux', uy, uy'; primes d/dtau), the speed, and `extra`."""
+    import numpy as np
+
+    np.savez(
+        path,
+        tau=np.asarray(response.tau),
+        t=np.asarray(response.t),
+        waveform=np.asarray(response.waveform),
+        poincare=np.asarray(response.poincare),
+        speed=float(response.speed),
+        columns=np.array(["ux", "ux_prime", "uy", "uy_prime"]),
+        **extra,
+    )
+
+
 def _demo(args) -> int:
     import matplotlib
 
@@ -28,16 +45,7 @@ def _demo(args) -> int:
     response.check()
     elapsed = time.perf_counter() - start
     data = out / "fig04_period2.npz"
-    np.savez(
-        data,
-        tau=np.asarray(response.tau),
-        t=np.asarray(response.t),
-        waveform=np.asarray(response.waveform),
-        poincare=np.asarray(response.poincare),
-        speed=float(response.speed),
-        delta=float(params.delta),
-        columns=np.array(["ux", "ux_prime", "uy", "uy_prime"]),
-    )
+    _write_response(data, response, delta=float(params.delta))
     figure = out / "fig04_period2.png"
     response_figure(response).savefig(figure, dpi=120)
     print(f"  integrated in {elapsed:.2f} s (compilation included), {int(response.num_steps)} steps")
@@ -56,7 +64,6 @@ def _simulate(args) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    import numpy as np
 
     from . import classify, poincare_period, presets, simulate
     from .plot import response_figure
@@ -79,19 +86,13 @@ def _simulate(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     stem = f"{args.preset}_n{args.speed_ratio:g}"
     data = out / f"{stem}.npz"
-    np.savez(
-        data,
-        tau=np.asarray(response.tau),
-        t=np.asarray(response.t),
-        waveform=np.asarray(response.waveform),
-        poincare=np.asarray(response.poincare),
-        speed=float(response.speed),
+    _write_response(
+        data, response,
         speed_ratio=float(response.speed_ratio),
         period=poincare_period(response.poincare, params.delta),
         classification=verdict,
-        columns=np.array(["ux", "ux_prime", "uy", "uy_prime"]),
         **{name: float(getattr(params, name)) for name in _PARAM_FIELDS},
-    )
+    )  # fmt: skip
     figure = out / f"{stem}.png"
     response_figure(response, classification=verdict).savefig(figure, dpi=120)
     print(
