@@ -67,7 +67,7 @@ from ._contact import AbstractContact, SmoothContact
 from ._custom_types import Array, BoolScalar, Float
 from ._orbit import Orbit
 from ._params import RotorParams
-from ._solve import TWO_PI, default_solver
+from ._solve import default_solver
 from ._vector_field import VectorField
 
 # Fields identified in log space (positive by the model's bounds); kxy can take any sign.

@@ -36,29 +36,22 @@ import numpy as np
 from ._contact import AbstractContact, HardContact
 from ._params import _concrete
 from ._solve import (
-    TWO_PI,
     _check_positive_int,
     _check_tolerance,
+    _flow,
     _solve,
     default_solver,
     resolve_initial_state,
     resolve_speed,
 )
-from ._vector_field import VectorField
 
 
 def _one_revolution(params, speed, contact, solver, rtol, atol, max_steps):
-    term = diffrax.ODETerm(VectorField(params, contact, speed))
-    controller = diffrax.PIDController(rtol=rtol, atol=atol)
+    """The once-per-revolution map in metres, and whether its solve succeeded."""
 
     def step(x):
-        sol = diffrax.diffeqsolve(
-            term, solver, 0.0, TWO_PI, None, x,
-            saveat=diffrax.SaveAt(t1=True), stepsize_controller=controller,
-            max_steps=max_steps, throw=False, adjoint=diffrax.ForwardMode(),
-        )  # fmt: skip
-        ok = sol.result == diffrax.RESULTS.successful
-        return sol.ys[-1], ok
+        end, ok = _flow(x / params.delta, params, speed, contact, solver, rtol, atol, 1, max_steps)
+        return end * params.delta, ok
 
     return step
 

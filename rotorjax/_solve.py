@@ -204,6 +204,43 @@ def _solve(
 _solve_jit = eqx.filter_jit(_solve)
 
 
+def _controller(rtol, atol, refine, revolutions: int):
+    """The step-size controller: PID, made to step to the times `refine` (grazing windows,
+    see `_grazing_windows`) when given."""
+    pid = diffrax.PIDController(rtol=rtol, atol=atol)
+    ends = TWO_PI * jnp.arange(1, revolutions + 1, dtype=jnp.float64)
+    step_ts = ends if refine is None else jnp.concatenate([ends, refine])
+    return diffrax.ClipStepSizeController(pid, step_ts=step_ts)
+
+
+def _flow(
+    z: State,
+    params: RotorParams,
+    speed: Scalar,
+    contact: AbstractContact,
+    solver: diffrax.AbstractAdaptiveSolver,
+    rtol,
+    atol,
+    revolutions: int,
+    max_steps: int,
+    refine=None,
+):
+    """$P^k(z\\delta)/\\delta$ for k = `revolutions`, from $\\tau = 0$: the k-fold
+    once-per-revolution map in clearance units (Floquet analysis, Lyapunov exponents), and
+    whether the solve succeeded. Forward-mode differentiable. `refine`: extra times (in
+    [0, 2πk]) the integrator must step to."""
+    term = diffrax.ODETerm(VectorField(params, contact, speed))
+    sol = diffrax.diffeqsolve(
+        term, solver, 0.0, TWO_PI * revolutions, None, z * params.delta,
+        saveat=diffrax.SaveAt(t1=True),
+        stepsize_controller=_controller(rtol, atol, refine, revolutions),
+        max_steps=max_steps, throw=False, adjoint=diffrax.ForwardMode(),
+    )  # fmt: skip
+    end = sol.ys[-1] / params.delta
+    ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(end))
+    return end, ok
+
+
 def static_state(params: RotorParams) -> State:
     """The paper's initial condition: static deflection of the linear support under
     gravity (the stator ignored), zero velocity. Traceable."""
