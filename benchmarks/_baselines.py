@@ -1,9 +1,11 @@
-"""Independent reference integrators for the Varney & Green (2015) rub model.
+"""Compiled-loop baselines for the Varney & Green (2015) rub model (benchmarks only).
 
-The benchmark scripts compare rotorjax against the integrators in this module.
-They are written straight from the paper's equations (Eqs. (10)-(13) of
-Varney & Green, "Rotor-stator contact", 2015) and import neither rotorjax nor
-JAX, so a mistake in rotorjax's model or solver cannot be copied into them.
+The benchmark scripts compare rotorjax against the integrators in this module and
+against the SciPy reference of `tests/_oracle.py` (re-exported here as `rhs` and
+`scipy_poincare`). They are written straight from the paper's equations (Eqs. (10)-(13)
+of Varney & Green, "Rotor-stator contact", 2015) and import neither rotorjax nor JAX, so
+a mistake in rotorjax's model or solver cannot be copied into them. Needs numba (the
+`[bench]` extra).
 
 Model, in the non-dimensional time tau = n t (Eqs. (12)-(13)), with the state
 x = [ux, ux', uy, uy'] and ' = d/dtau::
@@ -20,9 +22,9 @@ g, n]`` (n: shaft speed in rad/s); a batch is a (B, 11) array of such rows.
 
 Integrators:
 
-* :func:`scipy_poincare` -- scipy's ``solve_ivp`` (RK45 or DOP853), one call
-  per revolution so that every Poincare time tau = 2 pi k is an integration
-  endpoint, not an interpolated point.
+* :func:`scipy_poincare` (from `tests/_oracle.py`) -- scipy's ``solve_ivp`` (RK45
+  or DOP853), one call per revolution so that every Poincare time tau = 2 pi k is
+  an integration endpoint, not an interpolated point.
 * :func:`numba_dopri5_poincare` / :func:`numba_dopri5_sweep` -- a hand-written
   Dormand-Prince 5(4) integrator (the tableau, FSAL, error norm, PI step-size
   control and initial-step heuristic of Hairer's DOPRI5), compiled with numba
@@ -38,105 +40,16 @@ the paper's Fig. 4.
 """
 
 import math
+import sys
 import time
+from pathlib import Path
 
 import numba
 import numpy as np
-from scipy.integrate import solve_ivp
 
-TWO_PI = 2.0 * math.pi
-N_PARAMS = 11
-
-
-# ----------------------------------------------------------------------------
-# Model
-# ----------------------------------------------------------------------------
-
-
-def rhs(tau, x, p):
-    """Right-hand side of Eqs. (12)-(13) as a first-order system, for scipy.
-
-    Parameters
-    ----------
-    tau : float
-        Non-dimensional time n t.
-    x : array_like, shape (4,)
-        State [ux, ux', uy, uy'].
-    p : array_like, shape (11,)
-        [m, kxx, kyy, kxy, c, e, delta, mu, kc, g, n].
-
-    Returns
-    -------
-    numpy.ndarray, shape (4,)
-        d x / d tau.
-    """
-    m, kxx, kyy, kxy, c, e, delta, mu, kc, g, n = p
-    ux, vx, uy, vy = x
-    mn2 = m * n * n
-    r = math.sqrt(ux * ux + uy * uy)
-    contact = (r - delta) / r if r > delta else 0.0
-    fc = kc / mn2 * contact
-    ax = (-(c / (m * n)) * vx - (kxx / mn2) * ux - (kxy / mn2) * uy
-          - fc * (ux - mu * uy) + e * math.cos(tau))
-    ay = (-(c / (m * n)) * vy - (kyy / mn2) * uy - (kxy / mn2) * ux
-          - fc * (uy + mu * ux) + e * math.sin(tau) - g / (n * n))
-    return np.array([vx, ax, vy, ay])
-
-
-# ----------------------------------------------------------------------------
-# scipy reference
-# ----------------------------------------------------------------------------
-
-
-def scipy_poincare(p, x0, periods, keep, rtol=1e-9, atol=1e-13, method="RK45"):
-    """Poincare points from scipy's ``solve_ivp``, integrated revolution by revolution.
-
-    Each revolution [2 pi k, 2 pi (k+1)] is one ``solve_ivp`` call starting
-    from the previous call's final state, so the Poincare points are exact
-    integration endpoints. The initial step of each call is the larger of the
-    previous call's last two steps (the last one is usually shortened to land
-    on the revolution boundary); the first call uses scipy's own heuristic.
-
-    Parameters
-    ----------
-    p : array_like, shape (11,)
-        Parameter row, see the module docstring.
-    x0 : array_like, shape (4,)
-        State at tau = 0.
-    periods : int
-        Number of revolutions to integrate.
-    keep : int
-        Number of Poincare points to return (1 <= keep <= periods).
-    rtol, atol : float
-        Tolerances passed to ``solve_ivp``.
-    method : str
-        ``solve_ivp`` method, e.g. ``"RK45"`` or ``"DOP853"``.
-
-    Returns
-    -------
-    poincare : numpy.ndarray, shape (keep, 4)
-        States at tau = 2 pi k, k = periods - keep, ..., periods - 1.
-    nfev : int
-        Total number of right-hand-side evaluations.
-    """
-    if not 1 <= keep <= periods:
-        raise ValueError("need 1 <= keep <= periods")
-    p = tuple(float(v) for v in p)
-    x = np.asarray(x0, dtype=np.float64).copy()
-    poincare = np.empty((keep, 4))
-    nfev = 0
-    first_step = None
-    for k in range(periods):
-        if k >= periods - keep:
-            poincare[k - (periods - keep)] = x
-        sol = solve_ivp(rhs, (TWO_PI * k, TWO_PI * (k + 1)), x, method=method,
-                        rtol=rtol, atol=atol, args=(p,), first_step=first_step)
-        if not sol.success:
-            raise RuntimeError(f"solve_ivp failed in revolution {k}: {sol.message}")
-        nfev += sol.nfev
-        x = sol.y[:, -1]
-        first_step = float(np.max(np.diff(sol.t[-3:])))
-    return poincare, nfev
+# The SciPy reference lives with the tests (benchmarks may import tests, never the reverse).
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from _oracle import N_PARAMS, TWO_PI, rhs, scipy_poincare  # noqa: E402,F401
 
 
 # ----------------------------------------------------------------------------

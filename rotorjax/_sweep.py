@@ -104,7 +104,8 @@ class Sweep(eqx.Module):
 def use_cpu_cores(count: int | None = None) -> int:
     """Give JAX one CPU device per core, so that a sweep on a CPU runs on every core.
 
-    Sets `XLA_FLAGS=--xla_force_host_platform_device_count=count` for this process. It
+    Sets JAX's `jax_num_cpu_devices` option to `count` (on a jax too old to have it, the
+    environment variable `XLA_FLAGS=--xla_force_host_platform_device_count=count`). It
     must run before JAX's first computation (importing rotorjax is fine, computing is
     not); setting the variable in the shell does the same.
 
@@ -120,19 +121,21 @@ def use_cpu_cores(count: int | None = None) -> int:
         count = os.cpu_count() or 1
     else:
         count = _check_positive_int("count", count, caller="use_cpu_cores")
+    if hasattr(jax.config, "jax_num_cpu_devices"):
+        try:
+            jax.config.update("jax_num_cpu_devices", count)
+        except RuntimeError:  # JAX's backends are already initialised
+            have = len(jax.devices("cpu"))
+            if have != count:
+                raise RuntimeError(
+                    f"rotorjax.use_cpu_cores: JAX already runs with {have} CPU device(s); "
+                    "call this before the first JAX computation"
+                ) from None
+            return have
+        return count
+    # Older jax: the XLA flag, read when the CPU backend starts.
     flags = os.environ.get("XLA_FLAGS", "")
     match = re.search(r"--xla_force_host_platform_device_count=(\d+)", flags)
-    from jax._src import xla_bridge
-
-    if xla_bridge.backends_are_initialized():
-        have = len(jax.devices("cpu"))
-        if have != count:
-            raise RuntimeError(
-                f"rotorjax.use_cpu_cores: JAX already runs with {have} CPU device(s); call "
-                "this before the first JAX computation, or start Python with "
-                f"XLA_FLAGS=--xla_force_host_platform_device_count={count}"
-            )
-        return have
     if match:
         flags = flags.replace(match.group(0), "")
     os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={count}".strip()

@@ -287,23 +287,16 @@ def test_from_055_grazing_fold_orbits_are_orbits_of_a_resolved_integration(from_
     an independent right-hand side with steps capped at 2 pi / 20000 returns to each
     point after one revolution. (Without the forced steps around the shallow episode the
     map misses it: P(x) - x ~ 3e-6 to 8e-6 there.)"""
-    import sys
-    from pathlib import Path
-
+    from _oracle import rhs, row
     from scipy.integrate import solve_ivp
 
-    sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
-    from _baselines import rhs
-
     branch = from_055
-    names = ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "mu", "kc", "g")
     low_fold = min(branch.events_of("fold"), key=lambda e: float(e.value))
     for event in (branch.events_of("grazing")[0], low_fold):
         p = rj.presets.symmetric(1, c=float(event.value))
-        row = [float(getattr(p, k)) for k in names] + [float(p.speed(RATIO))]
         x = np.asarray(event.state)
         sol = solve_ivp(rhs, [0.0, 2 * np.pi], x, method="DOP853", rtol=1e-12, atol=1e-20,
-                        max_step=2 * np.pi / 20000, args=(row,))  # fmt: skip
+                        max_step=2 * np.pi / 20000, args=(row(p, p.speed(RATIO)),))  # fmt: skip
         assert sol.success
         assert np.abs(sol.y[:, -1] - x).max() / float(p.delta) < 2e-8
 

@@ -4,7 +4,7 @@ once-per-revolution map, Floquet theory at a period-1 orbit, and the trace ident
 import jax
 import numpy as np
 import pytest
-import scipy.linalg
+from _oracle import linear_monodromy
 
 import rotorjax
 from rotorjax import presets
@@ -31,15 +31,7 @@ def _map(params, speed_ratio, rtol=1e-9, atol=1e-13):
 
 
 def _linear_monodromy(params, speed_ratio):
-    """exp(2 pi A) of the non-contacting Eqs. (12)-(13) in tau (forcing does not enter)."""
-    n = float(params.speed(speed_ratio))
-    m, c = float(params.m), float(params.c)
-    kxx, kyy, kxy = float(params.kxx), float(params.kyy), float(params.kxy)
-    a = np.zeros((4, 4))
-    a[0, 1] = a[2, 3] = 1.0
-    a[1, :] = [-kxx / (m * n**2), -c / (m * n), -kxy / (m * n**2), 0.0]
-    a[3, :] = [-kxy / (m * n**2), 0.0, -kyy / (m * n**2), -c / (m * n)]
-    return scipy.linalg.expm(2 * np.pi * a)
+    return linear_monodromy(params, float(params.speed(speed_ratio)))
 
 
 # Clearance of 1 m: the rotor (deflection ~ 1e-4 m) never touches the stator.

@@ -1,17 +1,13 @@
 """Orbit loading/validation and synthetic data, checked against an independent integrator."""
 
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from _oracle import row, scipy_poincare
 
 import rotorjax as rj
 from rotorjax import presets
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-from _baselines import scipy_poincare  # noqa: E402
 
 SPEED = 400.0
 
@@ -93,10 +89,9 @@ def test_synthetic_orbit_matches_independent_integrator():
     )
     n = float(orbit.speed)
     assert float(orbit.t[0]) == 0.0
-    p = [float(getattr(params, k)) for k in ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "mu", "kc", "g")]
     x0 = np.asarray(rj.static_state(params))
     reference, _ = scipy_poincare(
-        np.array(p + [n]), x0, transient + revolutions, revolutions, rtol=1e-11, atol=1e-15
+        row(params, n), x0, transient + revolutions, revolutions, rtol=1e-11, atol=1e-15
     )
     delta = float(params.delta)
     np.testing.assert_allclose(np.asarray(orbit.x[::16]) / delta, reference[:, 0] / delta, atol=1e-6)

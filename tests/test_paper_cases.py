@@ -1,10 +1,8 @@
 """The paper's section-3 cases, and an independent integration of the same equations."""
 
-import math
-
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
+from _oracle import least_period, scipy_poincare_dimensional
 
 import rotorjax as rj
 from rotorjax import presets
@@ -12,13 +10,8 @@ from rotorjax import presets
 TOL = 1e-4  # relative to delta: ~100x the integration floor (~1e-6 delta), far below real gaps
 
 
-def _least_period(poincare, delta, max_period=24):
-    """Least k with P[i + k] = P[i] (all four state components, relative to delta)."""
-    pts = np.asarray(poincare) / delta
-    for k in range(1, max_period + 1):
-        if np.max(np.abs(pts[k:] - pts[:-k])) < TOL:
-            return k
-    return None
+def _least_period(poincare, delta):
+    return least_period(poincare, delta, TOL)
 
 
 @pytest.mark.parametrize(
@@ -53,43 +46,6 @@ def test_asymmetric_set_1_fig16_as_printed(kxy_over_kyy, period):
     assert float(np.max(np.hypot(r.waveform[:, 0], r.waveform[:, 2]))) > float(p.delta)
 
 
-def _scipy_poincare(p: rj.RotorParams, n: float, revolutions: int) -> np.ndarray:
-    """Eqs. (10)-(11) written out again, in physical time, integrated by SciPy's DOP853
-    one revolution at a time so that each return point is an integration end point."""
-    m, kxx, kyy, kxy, c, e, delta, mu, kc, g = (
-        float(getattr(p, f)) for f in ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "mu", "kc", "g")
-    )
-
-    def rhs(t, s):
-        ux, vx, uy, vy = s
-        r = math.hypot(ux, uy)
-        h = kc * (r - delta) / r if r > delta else 0.0
-        ax = (
-            m * e * n**2 * math.cos(n * t) - c * vx - kxx * ux - kxy * uy - h * (ux - mu * uy)
-        ) / m
-        ay = (
-            m * e * n**2 * math.sin(n * t)
-            - m * g
-            - c * vy
-            - kyy * uy
-            - kxy * ux
-            - h * (uy + mu * ux)
-        ) / m
-        return [vx, ax, vy, ay]
-
-    det = kxx * kyy - kxy**2
-    state = np.array([kxy * m * g / det, 0.0, -kxx * m * g / det, 0.0])
-    period = 2 * math.pi / n
-    points = [state]
-    for k in range(revolutions):
-        sol = solve_ivp(
-            rhs, (k * period, (k + 1) * period), state, method="DOP853", rtol=1e-11, atol=1e-15
-        )
-        state = sol.y[:, -1]
-        points.append(state)
-    return np.array(points)
-
-
 @pytest.mark.parametrize("rtol, atol, agree", [(1e-11, 1e-16, 1e-7), (1e-9, 1e-13, 1e-5)])
 def test_fig4_case_matches_independent_scipy_integration(rtol, atol, agree):
     # At the paper's tolerances (rtol 1e-9) different integrators agree to a few 1e-6 delta
@@ -97,7 +53,7 @@ def test_fig4_case_matches_independent_scipy_integration(rtol, atol, agree):
     p = presets.symmetric(1, c=4820.0)
     n = float(p.omega_bar) * 1.54
     revolutions = 40
-    reference = _scipy_poincare(p, n, revolutions)
+    reference = scipy_poincare_dimensional(p, n, revolutions)
     r = rj.simulate(
         p, 1.54, periods=revolutions, keep=revolutions, samples_per_period=1, rtol=rtol, atol=atol
     ).check()

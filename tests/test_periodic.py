@@ -6,7 +6,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-import scipy.linalg
+from _oracle import linear_monodromy
 
 import rotorjax as rj
 from rotorjax._periodic import _flow
@@ -68,18 +68,6 @@ def test_fig4_p2_stable_p1_unstable(fig4):
     assert np.all(z >= points.min(axis=0) - 0.05) and np.all(z <= points.max(axis=0) + 0.05)
 
 
-def _linear_monodromy(params, n):
-    """exp(2 pi A) for the contact-free Eqs. (12)-(13): the closed-form monodromy."""
-    m = float(params.m)
-    a = np.zeros((4, 4))
-    a[0, 1] = a[2, 3] = 1.0
-    a[1, 0] = -float(params.kxx) / (m * n**2)
-    a[1, 2] = a[3, 0] = -float(params.kxy) / (m * n**2)
-    a[3, 2] = -float(params.kyy) / (m * n**2)
-    a[1, 1] = a[3, 3] = -float(params.c) / (m * n)
-    return scipy.linalg.expm(2 * np.pi * a)
-
-
 def test_monodromy_closed_form_without_contact():
     # A large clearance: the orbit never touches the stator and the map is affine.
     params = rj.presets.asymmetric(2, delta=1e-2)
@@ -87,7 +75,7 @@ def test_monodromy_closed_form_without_contact():
     assert float(orbit.max_radius) < 1.0
     n = float(params.speed(1.3))
     np.testing.assert_allclose(
-        np.asarray(orbit.monodromy), _linear_monodromy(params, n), rtol=0, atol=1e-8
+        np.asarray(orbit.monodromy), linear_monodromy(params, n), rtol=0, atol=1e-8
     )
 
 

@@ -167,6 +167,30 @@ def test_two_devices_equal_one_device(tmp_path):
     np.testing.assert_allclose(one.num_steps, two["unrolled_num_steps"], rtol=0.03)
 
 
+def test_use_cpu_cores_sets_the_device_count_before_jax_starts():
+    # A fresh interpreter: the count is taken before the first computation, a repeated call
+    # with the same count is harmless, and a different count once JAX runs is refused.
+    script = textwrap.dedent(
+        """
+        import jax, rotorjax
+        assert rotorjax.use_cpu_cores(3) == 3
+        assert len(jax.devices("cpu")) == 3, jax.devices("cpu")
+        assert rotorjax.use_cpu_cores(3) == 3
+        try:
+            rotorjax.use_cpu_cores(2)
+        except RuntimeError as error:
+            assert "already runs with 3 CPU device" in str(error), error
+        else:
+            raise AssertionError("no error for a changed count")
+        """
+    )
+    env = dict(os.environ, PYTHONPATH=str(ROOT), JAX_PLATFORMS="cpu")
+    env.pop("XLA_FLAGS", None)
+    subprocess.run([sys.executable, "-c", script], env=env, check=True, timeout=120)
+    with pytest.raises(ValueError, match="count"):
+        rotorjax.use_cpu_cores(0)
+
+
 def test_cli_sweep_writes_data_figure_and_store(tmp_path, capsys):
     from rotorjax._cli import main
 
