@@ -1,7 +1,6 @@
 """Period detection, classification and the gravity threshold, against the paper's figures
 (Figs. 3-6, 10, 14) and synthetic sequences of known period."""
 
-import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -11,7 +10,6 @@ import pytest
 import rotorjax
 from rotorjax import presets
 from rotorjax._analysis import verdict
-from rotorjax._solve import _solve, default_solver, static_state
 
 # PS1 at n = 1.54 omega_n: the paper's Figs. 3, 4, 5, 6 and 10.
 PAPER_CASES = {3943.6: 1, 4820.0: 2, 4381.8: 3, 4321.5: 12, 4309.5: 0}
@@ -20,21 +18,15 @@ KEEP = 48  # a multiple of 2, 3 and 12, and >= 2 * 12
 
 @pytest.fixture(scope="module")
 def paper_responses():
-    """The five PS1 cases as one vmapped solve (one compilation), 1500 revolutions as the
-    paper uses at low damping (the P12 orbit converges slowly)."""
-    params = [presets.symmetric(1, c=c) for c in PAPER_CASES]
-    batched = jax.tree.map(lambda *x: jnp.stack(x), *params)
-    speed = params[0].omega_bar * 1.54
-
-    def one(p):
-        return _solve(
-            p, speed, static_state(p), rotorjax.HardContact(), default_solver(),
-            1e-9, 1e-13, 1500, KEEP, 8, 4000 * 1500, diffrax.RecursiveCheckpointAdjoint(),
-        )  # fmt: skip
-
-    responses = eqx.filter_jit(jax.vmap(one))(batched)
-    assert bool(jnp.all(responses.success))
-    return responses
+    """The five PS1 cases, 1500 revolutions as the paper uses at low damping (the P12 orbit
+    converges slowly), stacked into one batched Response (simulate compiles once: the
+    parameter values are traced)."""
+    responses = [
+        rotorjax.simulate(presets.symmetric(1, c=c), 1.54, periods=1500, keep=KEEP,
+                          samples_per_period=8).check()
+        for c in PAPER_CASES
+    ]  # fmt: skip
+    return jax.tree.map(lambda *x: jnp.stack(x), *responses)
 
 
 def _member(responses, i):

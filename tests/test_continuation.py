@@ -1,12 +1,10 @@
 """Continuation of periodic branches against a brute-force simulation sweep."""
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 import rotorjax as rj
-from rotorjax._solve import _solve, default_solver
 
 RATIO = 1.54
 
@@ -15,23 +13,19 @@ def _c(zeta):
     return float(rj.presets.symmetric(1, zeta=zeta).c)
 
 
-def _brute_force_poincare(zetas, periods=300, keep=4):
-    """Poincaré points of long simulations over c: vmap of the solve `simulate` uses."""
+def _brute_force_sweep(zetas, periods=300, keep=4):
+    """Long simulations over c from the static deflection: a sweep of c."""
     base = rj.presets.symmetric(1, zeta=0.5)
-    cs = jnp.asarray([_c(z) for z in zetas])
+    sweep = rj.sweep(base, "c", [_c(z) for z in zetas], speed_ratio=RATIO, periods=periods,
+                     keep=keep, progress=False)  # fmt: skip
+    assert np.all(np.asarray(sweep.success))
+    return sweep
 
-    def one(c):
-        import dataclasses
 
-        p = dataclasses.replace(base, c=c)
-        r = _solve(p, p.speed(RATIO), rj.static_state(p), rj.HardContact(), default_solver(),
-                   1e-9, 1e-13, periods, keep, 2, 4000 * periods,
-                   rj._solve.diffrax.RecursiveCheckpointAdjoint())  # fmt: skip
-        return r.poincare, r.success
-
-    points, ok = jax.jit(jax.vmap(one))(cs)
-    assert np.all(np.asarray(ok))
-    return np.asarray(points) / float(base.delta)
+def _brute_force_poincare(zetas, periods=300, keep=4):
+    """Poincaré points of `_brute_force_sweep`, in units of delta."""
+    sweep = _brute_force_sweep(zetas, periods, keep)
+    return np.asarray(sweep.poincare) / float(sweep.params.delta[0])
 
 
 @pytest.fixture(scope="module")
@@ -103,22 +97,17 @@ def test_branches_figure(branch):
     import matplotlib
 
     matplotlib.use("Agg")
-    from types import SimpleNamespace
-
     from rotorjax.plot import branches_figure
 
-    zetas = [0.48, 0.46]
-    sweep = SimpleNamespace(
-        name="c", values=np.array([_c(z) for z in zetas]),
-        poincare=_brute_force_poincare(zetas) * float(branch.params.delta),
-        success=np.array([True, True]),
-    )  # fmt: skip
+    sweep = _brute_force_sweep([0.48, 0.46])
     fig = branches_figure(branch, sweep)
     ax = fig.axes[0]
     labels = {line.get_label() for line in ax.lines}
     assert {"P1 stable", "P1 unstable", "P2 stable", "period doubling"} <= labels
+    other = rj.sweep(branch.params, "kc", [8e8, 9e8], speed_ratio=RATIO, periods=2, keep=1,
+                     progress=False)  # fmt: skip
     with pytest.raises(ValueError, match="varies"):
-        branches_figure(branch, SimpleNamespace(**{**vars(sweep), "name": "kc"}))
+        branches_figure(branch, other)
 
 
 # The P1 branch from zeta = 0.55 down to 0.44. Two P1 orbits coexist for 0.5002 < zeta <
@@ -163,20 +152,10 @@ def test_from_055_period_doubling_matches_sweep(from_055):
 def _settle_from(zetas, states, periods=600):
     """Last Poincaré point of simulations at `zetas` from `states` (m), scaled."""
     base = rj.presets.symmetric(1, zeta=0.5)
-
-    def one(c, x0):
-        import dataclasses
-
-        p = dataclasses.replace(base, c=c)
-        adjoint = rj._solve.diffrax.RecursiveCheckpointAdjoint()
-        r = _solve(p, p.speed(RATIO), x0, rj.HardContact(), default_solver(), 1e-9, 1e-13,
-                   periods, 2, 2, 4000 * periods, adjoint)  # fmt: skip
-        return r.poincare, r.success
-
-    cs = jnp.asarray([_c(z) for z in zetas])
-    points, ok = jax.jit(jax.vmap(one))(cs, jnp.asarray(states))
-    assert np.all(np.asarray(ok))
-    points = np.asarray(points) / float(base.delta)
+    sweep = rj.sweep(base, "c", [_c(z) for z in zetas], speed_ratio=RATIO, periods=periods,
+                     keep=2, x0=np.asarray(states), progress=False)  # fmt: skip
+    assert np.all(np.asarray(sweep.success))
+    points = np.asarray(sweep.poincare) / float(base.delta)
     assert np.all(np.abs(points[:, 0] - points[:, 1]).max(axis=1) < 1e-5)  # settled on P1
     return points[:, -1]
 

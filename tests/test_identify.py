@@ -68,17 +68,6 @@ def test_identifies_kc_mu_noise_free_period2(ps1):
     assert set(fit.stderr) == {"kc", "mu"}
 
 
-def test_marginal_stderr_is_the_parameter_block_of_the_inverse():
-    """Nuisance states inflate a parameter's standard error: the block of the inverse
-    (what identify reports) is at least the inverse of the block."""
-    rng = np.random.default_rng(1)
-    jac = rng.normal(size=(50, 6))
-    jac[:, 2:] += 0.8 * jac[:, :1]  # correlate states with the first parameter
-    full = np.linalg.inv(jac.T @ jac)[:2, :2]
-    conditional = np.linalg.inv((jac.T @ jac)[:2, :2])
-    assert np.all(np.diag(full) >= np.diag(conditional))
-
-
 @pytest.mark.parametrize(
     "kwargs, match",
     [

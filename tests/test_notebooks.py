@@ -27,12 +27,11 @@ def test_notebook_executes(path, monkeypatch, tmp_path):
     client = NotebookClient(
         nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
     )
+    # Raises CellExecutionError, naming the cell, at the first cell that fails.
     client.execute()
-    errors = [
-        output
-        for cell in nb.cells
-        if cell.cell_type == "code"
-        for output in cell.outputs
-        if output.output_type == "error"
-    ]
-    assert not errors
+    # And every non-empty code cell ran (none skipped), in order.
+    counts = [
+        cell.execution_count for cell in nb.cells
+        if cell.cell_type == "code" and cell.source.strip()
+    ]  # fmt: skip
+    assert counts == list(range(1, len(counts) + 1)), (path.name, counts)

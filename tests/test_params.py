@@ -90,14 +90,19 @@ def test_non_positive_definite_support_warns_but_is_allowed():
 
 
 def test_tracers_pass_unchecked():
+    # Validation needs concrete values: a negative kc raises when given as a number, but
+    # inside jit, grad and vmap the same negative kc is a tracer and must pass unchecked
+    # (checking it would raise a concretisation error or the ValueError).
     p = _sym1()
+    with pytest.raises(ValueError, match="kc must be >= 0"):
+        dataclasses.replace(p, kc=-1e8)
 
     def f(kc):
-        return dataclasses.replace(p, kc=kc).omega_c
+        return 3.0 * dataclasses.replace(p, kc=kc).kc
 
-    # A negative traced kc would fail validation if checked; inside grad it must not be.
-    assert np.isfinite(jax.grad(f)(jnp.asarray(8e8)))
-    assert jax.vmap(f)(jnp.array([1e8, 4e8])).shape == (2,)
+    assert float(jax.jit(f)(jnp.asarray(-1e8))) == -3e8
+    assert float(jax.grad(f)(jnp.asarray(-1e8))) == 3.0
+    np.testing.assert_array_equal(jax.vmap(f)(jnp.array([-1e8, 4e8])), [-3e8, 1.2e9])
 
 
 def test_static_deflection_solves_the_linear_support():
