@@ -1,5 +1,7 @@
 """Continuation of periodic branches against a brute-force simulation sweep."""
 
+import dataclasses
+
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -70,8 +72,6 @@ def test_period_doubling_between_sweep_p1_and_p2(branch):
 
 def test_branch_points_are_fixed_points(branch):
     """Every point of the branch is an orbit: a plain shooting solve at its value agrees."""
-    import dataclasses
-
     i = len(branch.values) // 2
     p = dataclasses.replace(branch.params, c=branch.values[i])
     orbit = rj.periodic_orbit(p, RATIO, guess=branch.states[i]).check()
@@ -104,10 +104,8 @@ def test_branches_figure(branch):
     ax = fig.axes[0]
     labels = {line.get_label() for line in ax.lines}
     assert {"P1 stable", "P1 unstable", "P2 stable", "period doubling"} <= labels
-    other = rj.sweep(branch.params, "kc", [8e8, 9e8], speed_ratio=RATIO, periods=2, keep=1,
-                     progress=False)  # fmt: skip
     with pytest.raises(ValueError, match="varies"):
-        branches_figure(branch, other)
+        branches_figure(branch, dataclasses.replace(sweep, name="kc"))
 
 
 # The P1 branch from zeta = 0.55 down to 0.44. Two P1 orbits coexist for 0.5002 < zeta <

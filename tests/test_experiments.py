@@ -56,9 +56,11 @@ def test_experiment_runs_fast(script, tmp_path, monkeypatch):
     monkeypatch.syspath_prepend(str(EXPERIMENTS))
     monkeypatch.setattr(sys, "argv", [str(script), "--fast", "--out", str(tmp_path)])
     runpy.run_path(str(script), run_name="__main__")
+    # The sweep stores' chunk files are the sweep's own business (tests/test_sweep_store.py).
+    folders = lambda p: p.relative_to(tmp_path).parts[:-1]  # noqa: E731
     written = sorted(
         p for p in tmp_path.rglob("*")
-        if p.is_file() and not any(d.startswith("store") for d in p.relative_to(tmp_path).parts[:-1])
+        if p.is_file() and not any(d.startswith("store") for d in folders(p))
     )  # fmt: skip
     assert any(p.suffix in (".png", ".md") for p in written), [p.name for p in written]
     for path in written:

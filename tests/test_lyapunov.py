@@ -1,6 +1,7 @@
 """Lyapunov exponents against the linear system's closed form, finite differences of the
 once-per-revolution map, Floquet theory at a period-1 orbit, and the trace identity."""
 
+import diffrax
 import jax
 import numpy as np
 import pytest
@@ -8,8 +9,6 @@ from _oracle import linear_monodromy
 
 import rotorjax
 from rotorjax import presets
-from rotorjax._lyapunov import _one_revolution
-from rotorjax._solve import default_solver
 
 SPEED_RATIO = 1.54
 # Shared by the tests below, so that each lyapunov configuration compiles once.
@@ -23,11 +22,16 @@ def _on_attractor(params):
 
 
 def _map(params, speed_ratio, rtol=1e-9, atol=1e-13):
-    step = _one_revolution(
-        params, params.speed(speed_ratio), rotorjax.HardContact(), default_solver(),
-        rtol, atol, 4000,
-    )  # fmt: skip
-    return jax.jit(lambda x: step(x)[0])
+    """The once-per-revolution map x(0) -> x(2 pi), through `simulate` (forward mode)."""
+
+    def step(x):
+        response = rotorjax.simulate(
+            params, speed_ratio, periods=1, keep=1, samples_per_period=1, x0=x, rtol=rtol,
+            atol=atol, adjoint=diffrax.ForwardMode(),
+        )  # fmt: skip
+        return response.final_state
+
+    return jax.jit(step)
 
 
 def _linear_monodromy(params, speed_ratio):

@@ -2,14 +2,13 @@
 closed-form monodromy and finite differences."""
 
 
+import diffrax
 import jax
-import jax.numpy as jnp
 import numpy as np
 import pytest
 from _oracle import linear_monodromy
 
 import rotorjax as rj
-from rotorjax._periodic import _flow
 
 RATIO = 1.54  # n / omega_n of Figs. 3-6
 
@@ -120,12 +119,16 @@ def test_monodromy_matches_finite_differences():
     contact = rj.SmoothContact(width=0.05)
     orbit = rj.periodic_orbit(params, RATIO, contact=contact).check()
     assert float(orbit.max_radius) > 1.0
-    z = np.asarray(orbit.state) / float(params.delta)
-    n = params.speed(RATIO)
-    rtol, atol = jnp.asarray(1e-12), jnp.asarray(1e-18)
+    delta = float(params.delta)
+    z = np.asarray(orbit.state) / delta
 
-    def step(z):
-        return _flow(z, params, n, contact, rj._solve.default_solver(), rtol, atol, 1, 20000)[0]
+    def step(z):  # the once-per-revolution map in units of delta
+        response = rj.simulate(
+            params, RATIO, periods=1, keep=1, samples_per_period=1, x0=z * delta,
+            contact=contact, rtol=1e-12, atol=1e-18, max_steps=20000,
+            adjoint=diffrax.ForwardMode(),
+        )  # fmt: skip
+        return response.final_state / delta
 
     step = jax.jit(step)
     eps = 1e-5

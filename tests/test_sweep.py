@@ -43,9 +43,10 @@ def test_members_are_the_simulate_solve():
                               solver=rotorjax.UnrolledTsit5())
         # The same solve; batched and scalar XLA kernels differ in the last bit now and
         # then, and the adaptive step sequence carries that on at the integration-error
-        # level (here ~1e-7 delta), not more.
-        np.testing.assert_allclose(s.poincare[i], r.poincare, rtol=0, atol=1e-5 * DELTA)
-        np.testing.assert_allclose(s.final_state[i], r.final_state, rtol=0, atol=1e-5 * DELTA)
+        # level, not more: measured 2.1e-7 delta (Poincare points), 2.7e-7 delta (final
+        # state) and 3.3 % in steps; bounds 1e-6 delta and 5 %.
+        np.testing.assert_allclose(s.poincare[i], r.poincare, rtol=0, atol=1e-6 * DELTA)
+        np.testing.assert_allclose(s.final_state[i], r.final_state, rtol=0, atol=1e-6 * DELTA)
         assert abs(int(s.num_steps[i]) - int(r.num_steps)) < 0.05 * int(r.num_steps)
         np.testing.assert_allclose(s.speed[i], ratio * PARAMS.omega_bar, rtol=1e-15)
 
@@ -116,6 +117,8 @@ def test_follow_mode_continues_from_the_previous_member():
     np.testing.assert_array_equal(s.values, [1.3, 1.54, 1.54, 1.3])
     np.testing.assert_array_equal(s.direction, [1, 1, -1, -1])
     assert bool(np.all(s.success))
+    # Measured: 4.0e-6 delta for the second upward member (its start is the first member's
+    # end, which carries the batched-kernel rounding on), 2e-7 delta for the others.
     tol = dict(rtol=0, atol=1e-5 * DELTA)
     unrolled = rotorjax.UnrolledTsit5()
     first_up = rotorjax.simulate(PARAMS, 1.3, periods=PERIODS, keep=KEEP, solver=unrolled)
