@@ -12,6 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import rotorjax
+
 ROOT = Path(__file__).parent.parent
 EXPERIMENTS = ROOT / "experiments"
 SCRIPTS = sorted(p for p in EXPERIMENTS.glob("*.py") if not p.name.startswith("_"))
@@ -38,9 +40,13 @@ def _check_summary(path):
         "chaotic", "quasiperiodic", "unresolved"
     ), (path.name, verdict, period)  # fmt: skip
     assert np.isfinite(record["exponent"]) and record["max_r_over_delta"] > 0, path.name
-    # The figure and the data of the same case are there too.
-    for suffix in (".png", ".npz"):
-        assert path.with_suffix(suffix).exists(), path.with_suffix(suffix).name
+    if verdict == "chaotic":
+        assert record["exponent"] > 0, (path.name, record["exponent"])
+    # The figure and the data of the same case are there too, and the data has the period
+    # the summary reports.
+    assert path.with_suffix(".png").exists(), path.with_suffix(".png").name
+    data = np.load(path.with_suffix(".npz"), allow_pickle=False)
+    assert rotorjax.poincare_period(data["poincare"], float(data["delta"])) == period, path.name
 
 
 def _tracked_changes():

@@ -51,7 +51,8 @@ def test_tangent_map_of_linear_rotor_is_its_monodromy_matrix(name):
     x0 = np.array([1e-5, 2e-6, -3e-5, 1e-6])
     jacobian = jax.jacfwd(_map(params, SPEED_RATIO))(x0)
     exact = _linear_monodromy(params, SPEED_RATIO)
-    assert np.allclose(jacobian, exact, rtol=0, atol=1e-7 * np.abs(exact).max())
+    # Measured: 2.8e-10 (symmetric), 3.0e-10 (asymmetric) of the largest entry; bound 2e-9.
+    assert np.allclose(jacobian, exact, rtol=0, atol=2e-9 * np.abs(exact).max())
 
 
 @pytest.mark.parametrize("name", list(LINEAR))

@@ -94,8 +94,9 @@ def test_synthetic_orbit_matches_independent_integrator():
         row(params, n), x0, transient + revolutions, revolutions, rtol=1e-11, atol=1e-15
     )
     delta = float(params.delta)
-    np.testing.assert_allclose(np.asarray(orbit.x[::16]) / delta, reference[:, 0] / delta, atol=1e-6)
-    np.testing.assert_allclose(np.asarray(orbit.y[::16]) / delta, reference[:, 2] / delta, atol=1e-6)
+    # Measured: 5.7e-9 delta (x), 3.1e-9 delta (y); bound 3e-8 delta, a factor 5 above.
+    np.testing.assert_allclose(np.asarray(orbit.x[::16]) / delta, reference[:, 0] / delta, atol=3e-8)
+    np.testing.assert_allclose(np.asarray(orbit.y[::16]) / delta, reference[:, 2] / delta, atol=3e-8)
 
 
 def test_synthetic_noise_is_a_fraction_of_delta():

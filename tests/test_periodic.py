@@ -73,8 +73,9 @@ def test_monodromy_closed_form_without_contact():
     orbit = rj.periodic_orbit(params, 1.3).check()
     assert float(orbit.max_radius) < 1.0
     n = float(params.speed(1.3))
+    # Measured: 1.2e-12 (entries up to 0.68); bound 1e-11, a factor 8 above.
     np.testing.assert_allclose(
-        np.asarray(orbit.monodromy), linear_monodromy(params, n), rtol=0, atol=1e-8
+        np.asarray(orbit.monodromy), linear_monodromy(params, n), rtol=0, atol=1e-11
     )
 
 
