@@ -51,7 +51,7 @@ def _check_summary(path):
 
 def _tracked_changes():
     status = subprocess.run(["git", "status", "--porcelain", "--", "docs", "experiments"],
-                            cwd=ROOT, capture_output=True, text=True)  # fmt: skip
+                            cwd=ROOT, capture_output=True, text=True, check=False)  # fmt: skip
     return status.stdout if status.returncode == 0 else None
 
 
@@ -63,10 +63,10 @@ def test_experiment_runs_fast(script, tmp_path, monkeypatch):
     monkeypatch.setattr(sys, "argv", [str(script), "--fast", "--out", str(tmp_path)])
     runpy.run_path(str(script), run_name="__main__")
     # The sweep stores' chunk files are the sweep's own business (tests/test_sweep_store.py).
-    folders = lambda p: p.relative_to(tmp_path).parts[:-1]  # noqa: E731
     written = sorted(
         p for p in tmp_path.rglob("*")
-        if p.is_file() and not any(d.startswith("store") for d in folders(p))
+        if p.is_file()
+        and not any(d.startswith("store") for d in p.relative_to(tmp_path).parts[:-1])
     )  # fmt: skip
     assert any(p.suffix in (".png", ".md") for p in written), [p.name for p in written]
     for path in written:
