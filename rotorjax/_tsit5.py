@@ -9,14 +9,20 @@ error estimate) with the stages unrolled into straight-line code that XLA fuses 
 kernels. Everything around the step (`diffeqsolve`'s loop, `PIDController`,
 `ClipStepSizeController`, saving) is diffrax's.
 
-Measured on the Fig. 4 case, one CPU core, 256 members vmapped: 0.17 µs of CPU time per
-member-step against 0.38 µs for `Tsit5(scan_kind="bounded")`.
-
-**Forward computations only.** Values and forward-mode derivatives (`ForwardMode`,
-`jax.jvp`, `jax.jacfwd`) agree with `diffrax.Tsit5`; reverse-mode derivatives through
-`RecursiveCheckpointAdjoint` do not (off by 1e-9 relative on a smooth test problem and
-by several per cent on a rub orbit). `simulate`, which is differentiated in reverse mode,
-therefore keeps `diffrax.Tsit5`; `sweep`, which is never differentiated, uses this one.
+**Not reverse-mode differentiable.** Values and forward-mode derivatives (`ForwardMode`,
+`jax.jvp`, `jax.jacfwd`) agree with `diffrax.Tsit5` to the discretisation error. Reverse
+mode (`jax.grad`, `jax.vjp`, any diffrax adjoint) raises an error naming the alternatives.
+Reverse mode through an adaptive solve recomputes forward steps inside the backward pass
+(`RecursiveCheckpointAdjoint` from its checkpoints), which is only right if the
+recomputation reproduces the forward pass bit for bit. Straight-line stages do not: XLA
+compiles the same arithmetic differently inside a different program (it contracts
+`a * b + c` into fused multiply-adds within a fusion, and what fuses changes when the
+backward pass keeps intermediates as residuals), so the recomputed stages round
+differently. The error estimate is a difference of nearly equal stage sums, so last-bit
+differences move the controller's step sizes and flip accept/reject decisions, and the
+backward pass pairs the forward trajectory's cotangents with a different step sequence:
+a silently wrong gradient. `diffrax.Tsit5` evaluates its stages in a loop whose body
+compiles the same way in both passes. For reverse mode use `simulate`'s default solver.
 """
 
 from typing import ClassVar
@@ -27,10 +33,16 @@ import jax
 import numpy as np
 
 _TABLEAU = diffrax.Tsit5.tableau
+_NO_VJP = (
+    "UnrolledTsit5 cannot be differentiated in reverse mode (jax.grad, jax.vjp, "
+    "RecursiveCheckpointAdjoint): its recomputed steps are not bit-identical to the forward "
+    "ones, which makes the gradient wrong. Use diffrax.Tsit5() (simulate's default) for "
+    "reverse mode, or adjoint=diffrax.ForwardMode() with jax.jvp/jax.jacfwd."
+)
 
 
 class UnrolledTsit5(diffrax.AbstractERK):
-    """Tsit5 with unrolled stages; a drop-in for `diffrax.Tsit5()` in forward solves.
+    """Tsit5 with unrolled stages; a drop-in for `diffrax.Tsit5()` in solves and forward mode.
 
     Fifth order with an embedded fourth-order error estimate, seven stages, FSAL, and
     diffrax's fifth-order dense output (`Tsit5`'s interpolation).
@@ -60,6 +72,8 @@ class UnrolledTsit5(diffrax.AbstractERK):
         y1 = yi
         y_error = _combine(_TABLEAU.b_error, ks)
         k = jax.tree.map(lambda *leaves: jax.numpy.stack(leaves), *ks)
+        # Any cotangent reaching the step raises (at trace time); tangents pass unchanged.
+        y1, y_error, k, fi = eqxi.nondifferentiable_backward((y1, y_error, k, fi), msg=_NO_VJP)
         dense_info = dict(y0=y0, y1=y1, k=k)
         return y1, y_error, dense_info, (False, fi), diffrax.RESULTS.successful
 
