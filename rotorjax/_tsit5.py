@@ -74,7 +74,7 @@ class UnrolledTsit5(diffrax.AbstractERK):
         k = jax.tree.map(lambda *leaves: jax.numpy.stack(leaves), *ks)
         # Any cotangent reaching the step raises (at trace time); tangents pass unchanged.
         y1, y_error, k, fi = eqxi.nondifferentiable_backward((y1, y_error, k, fi), msg=_NO_VJP)
-        dense_info = dict(y0=y0, y1=y1, k=k)
+        dense_info = {"y0": y0, "y1": y1, "k": k}
         return y1, y_error, dense_info, (False, fi), diffrax.RESULTS.successful
 
 

@@ -4,7 +4,7 @@ The smoothed-contact Fig. 4 case (symmetric set 1, c = 4820 N s/m, n = 1.54 omeg
 `SmoothContact(width=0.01)`), a few revolutions with rub, at simulate's tolerances. The
 output is the sum of the kept Poincare points' u_x / delta; the parameters are kc and mu.
 Forward mode (`jax.jvp` with `adjoint=ForwardMode()`) for both solvers; reverse mode
-(`jax.grad`) for diffrax's Tsit5, and for `UnrolledTsit5` the check that reverse mode
+(`jax.grad`) for the default diffrax Tsit5, and for `UnrolledTsit5` the check that reverse mode
 raises instead of returning a wrong gradient.
 """
 
@@ -12,7 +12,6 @@ import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
-import numpy as np
 import pytest
 
 import rotorjax
@@ -31,18 +30,27 @@ STEP = 1e-3
 # 3e-5). Tolerance: 9x the largest, still 3000x below the 3.5 % of the old reverse mode.
 RTOL = 1e-5
 
+REVERSE = diffrax.RecursiveCheckpointAdjoint()
+# None: simulate's default solver (diffrax's Tsit5).
 SOLVERS = {
-    "Tsit5": rotorjax._solve.default_solver(),
+    "default Tsit5": None,
     "UnrolledTsit5": rotorjax.UnrolledTsit5(),
 }
 
 
-def output(values, solver, adjoint=diffrax.RecursiveCheckpointAdjoint()):
+def output(values, solver, adjoint=REVERSE):
     params = eqx.tree_at(lambda p: [getattr(p, n) for n in NAMES], PARAMS,
                          [values[n] for n in NAMES])  # fmt: skip
     response = rotorjax.simulate(
-        params, 1.54, periods=3, keep=2, contact=CONTACT, solver=solver, adjoint=adjoint,
-        rtol=RTOL_SOLVE, atol=ATOL_SOLVE,
+        params,
+        1.54,
+        periods=3,
+        keep=2,
+        contact=CONTACT,
+        solver=solver,
+        adjoint=adjoint,
+        rtol=RTOL_SOLVE,
+        atol=ATOL_SOLVE,
     )
     return jnp.sum(response.poincare[:, 0]) / PARAMS.delta
 
@@ -67,7 +75,9 @@ def solver_and_differences(request):
 def _check(derivative, reference, label):
     for name in NAMES:
         error = abs(derivative[name] - reference[name]) / abs(reference[name])
-        assert error < RTOL, f"{label} d/d{name}: {derivative[name]} vs {reference[name]} ({error:.1e})"
+        assert error < RTOL, (
+            f"{label} d/d{name}: {derivative[name]} vs {reference[name]} ({error:.1e})"
+        )
 
 
 def test_forward_mode_matches_central_differences(solver_and_differences):
