@@ -23,6 +23,7 @@ from ._contact import HardContact as HardContact
 from ._contact import SmoothContact as SmoothContact
 from ._gravity import gravity_forcing as gravity_forcing
 from ._gravity import gravity_threshold as gravity_threshold
+from ._lyapunov import LyapunovExponent as LyapunovExponent
 from ._lyapunov import lyapunov as lyapunov
 from ._lyapunov import lyapunov_spectrum as lyapunov_spectrum
 from ._identify import Fit as Fit
@@ -30,13 +31,13 @@ from ._identify import identify as identify
 from ._orbit import Orbit as Orbit
 from ._orbit import synthetic_orbit as synthetic_orbit
 from ._params import RotorParams as RotorParams
-from ._periodic import CONTROLS as CONTROLS
+from ._misc import CONTROLS as CONTROLS
+from ._misc import equilibrium_state as equilibrium_state
+from ._misc import static_state as static_state
 from ._periodic import PeriodicOrbit as PeriodicOrbit
 from ._periodic import periodic_orbit as periodic_orbit
 from ._solve import Response as Response
-from ._solve import equilibrium_state as equilibrium_state
 from ._solve import simulate as simulate
-from ._solve import static_state as static_state
 from ._spectrum import FullSpectrum as FullSpectrum
 from ._spectrum import Spectrum as Spectrum
 from ._spectrum import full_spectrum as full_spectrum

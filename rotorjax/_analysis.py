@@ -109,9 +109,9 @@ def classify(
     speed_ratio=None,
     *,
     speed=None,
-    periods: int = 1500,
+    revolutions: int = 1500,
     keep: int = 96,
-    exponent_periods: int = 500,
+    exponent_revolutions: int = 500,
     x0=None,
     contact: AbstractContact | None = None,
     tol: float = PERIOD_TOL,
@@ -133,16 +133,18 @@ def classify(
     **Arguments:**
 
     - `response_or_params`: a `Response` from `simulate` (its `keep` Poincaré points are
-      used), or `RotorParams`, which are simulated first with `periods`, `keep`, `x0`,
+      used), or `RotorParams`, which are simulated first with `revolutions`, `keep`, `x0`,
       `contact` and `speed_ratio` or `speed`.
-    - `exponent_periods`: revolutions over which the exponent is averaged when needed.
+    - `exponent_revolutions`: revolutions over which the exponent is averaged when needed
+      (continued from the response's final state, no transient).
     - `contact`: the contact law; default the `Response`'s own, or `HardContact()` for
       `RotorParams`.
     - `tol`, `max_period`: as for `poincare_period`; `exponent_tol`: as above.
 
     **Returns:** the verdict string.
 
-    **Raises:** `RuntimeError` when a solve failed.
+    **Raises:** `RuntimeError` when a solve failed (the simulation's or the exponent's;
+    their `check()`).
     """
     if isinstance(response_or_params, Response):
         if speed_ratio is not None or speed is not None:
@@ -152,8 +154,9 @@ def classify(
             raise ValueError("classify: pass one Response, not a batch (vmap over classify)")
     elif isinstance(response_or_params, RotorParams):
         response = simulate(
-            response_or_params, speed_ratio, speed=speed, periods=periods, keep=keep, x0=x0,
-            contact=HardContact() if contact is None else contact, samples_per_period=1,
+            response_or_params, speed_ratio, speed=speed, revolutions=revolutions, keep=keep,
+            x0=x0, contact=HardContact() if contact is None else contact,
+            samples_per_revolution=1,
         )  # fmt: skip
     else:
         raise TypeError(
@@ -166,8 +169,10 @@ def classify(
     )
     exponent = None
     if period == 0:
-        exponent = lyapunov(
-            response.params, speed=response.speed, periods=exponent_periods, transient=0,
-            x0=response.final_state, contact=response.contact if contact is None else contact,
+        estimate = lyapunov(
+            response.params, speed=response.speed, revolutions=exponent_revolutions,
+            transient=0, x0=response.final_state,
+            contact=response.contact if contact is None else contact,
         )  # fmt: skip
+        exponent = float(estimate.check())
     return verdict(period, exponent, exponent_tol=exponent_tol)

@@ -41,7 +41,7 @@ def _demo(args) -> int:
         f"{args.periods} revolutions, keeping the last {args.keep}."
     )
     start = time.perf_counter()
-    response = simulate(params, 1.54, periods=args.periods, keep=args.keep)
+    response = simulate(params, 1.54, revolutions=args.periods, keep=args.keep)
     response.check()
     elapsed = time.perf_counter() - start
     data = out / "fig04_period2.npz"
@@ -73,7 +73,7 @@ def _simulate(args) -> int:
     start = time.perf_counter()
     try:
         params = presets.by_name(args.preset, **overrides)
-        response = simulate(params, args.speed_ratio, periods=args.periods, keep=args.keep)
+        response = simulate(params, args.speed_ratio, revolutions=args.periods, keep=args.keep)
     except (TypeError, ValueError) as error:
         print(f"rotorjax simulate --preset {args.preset}: {error}", file=sys.stderr)
         return 2
@@ -201,7 +201,7 @@ def _sweep(args) -> int:
     start = time.perf_counter()
     try:
         result = sweeps.sweep(
-            params, args.param, values, periods=args.periods, keep=args.keep, mode=args.mode,
+            params, args.param, values, revolutions=args.periods, keep=args.keep, mode=args.mode,
             chunk_size=args.chunk_size, store=out / "store", **speed,
         )  # fmt: skip
     except (TypeError, ValueError) as error:

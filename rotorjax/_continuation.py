@@ -43,19 +43,24 @@ import numpy as np
 from jaxtyping import Array, Bool, Complex, Float, Int
 
 from ._contact import AbstractContact, HardContact
-from ._custom_types import Scalar, State
-from ._params import RotorParams
-from ._solve import _check_positive_int, _check_tolerance
-from ._periodic import (
-    CONTROLS,
-    _MapSetup,
-    _apply_control,
-    _contact_episodes,
-    _settled_guess,
-    _sorted_eigvals,
-    default_solver,
+from ._custom_types import BoolScalar, Scalar, State
+from ._misc import (
+    apply_control,
+    check_control,
+    check_int,
+    check_tolerance,
+    check_tolerances,
+    resolve_max_steps,
     resolve_speed,
 )
+from ._params import RotorParams
+from ._periodic import (
+    _contact_episodes,
+    _MapSetup,
+    _settled_guess,
+    _sorted_eigvals,
+)
+from ._solve import default_solver
 
 EVENT_KINDS = ("fold", "period_doubling", "neimark_sacker", "grazing")
 
@@ -97,7 +102,10 @@ class Branch(eqx.Module):
     - `children`: branches switched onto at period-doubling points (period 2k), in the order
       of their events.
     - `params`, `speed`: the base parameters; the control overrides one of them.
-    - `termination`: why the continuation stopped, in words.
+    - `success`: the branch was followed to the end of the requested range (a failed
+      corrector or `max_points` exhausted before it is a failure; the points found are
+      kept and valid). `reason` says why it failed ("success" when it did not);
+      `termination`: why the continuation stopped, in words, either way.
     """
 
     values: Float[Array, " N"]
@@ -111,9 +119,23 @@ class Branch(eqx.Module):
     children: tuple["Branch", ...]
     params: RotorParams
     speed: Scalar
+    success: BoolScalar
     name: str = eqx.field(static=True)
     period: int = eqx.field(static=True)
     termination: str = eqx.field(static=True)
+
+    @property
+    def reason(self) -> str:
+        """Why the continuation stopped short of the range, in words ("success" when it
+        did not)."""
+        return "success" if bool(np.asarray(self.success)) else self.termination
+
+    def check(self) -> "Branch":
+        """Raise `RuntimeError` with the reason if the branch stopped short; else return
+        self."""
+        if not bool(np.asarray(self.success)):
+            raise RuntimeError(f"rotorjax: the continuation stopped short: {self.reason}")
+        return self
 
     def events_of(self, kind: str) -> tuple[BranchEvent, ...]:
         """The events of one `kind`."""
@@ -303,9 +325,11 @@ def _event(tracer: _Tracer, p: _Point, kind: str) -> BranchEvent:
 def _trace(tracer: _Tracer, first: _Point, lo, hi, step, min_step, max_step, max_points):
     """Follow the branch from `first` along its tangent until the value leaves [lo, hi] (the
     last point is then solved at the boundary), the step size underflows, or `max_points`
-    are taken. Returns (points, events as (index, kind, point), termination)."""
+    are taken. Returns (points, events as (index, kind, point), termination, whether the
+    end of the range was reached)."""
     points = [first]
     events = []
+    reached = False
     h = step
     termination = f"max_points={max_points} reached"
     while len(points) < max_points:
@@ -361,15 +385,16 @@ def _trace(tracer: _Tracer, first: _Point, lo, hi, step, min_step, max_step, max
             tracer.setup = tracer.setup.with_windows(b.radius)
         if outside:
             termination = f"reached {tracer.setup.name} = {tracer.value(b.y):.6g}"
+            reached = True
             break
         if its <= 2:
             h = min(1.5 * h, max_step)
         elif its >= 5:
             h = max(0.6 * h, min_step)
-    return points, events, termination
+    return points, events, termination, reached
 
 
-def _branch(tracer, points, events, children, termination, base_params, base_speed):
+def _branch(tracer, points, events, children, termination, reached, base_params, base_speed):
     values = np.array([tracer.value(p.y) for p in points])
     deltas = np.array([float(tracer.setup.at(v)[0].delta) for v in values])
     mus = np.stack([p.multipliers for p in points])
@@ -385,6 +410,7 @@ def _branch(tracer, points, events, children, termination, base_params, base_spe
         children=tuple(children),
         params=base_params,
         speed=jnp.asarray(base_speed),
+        success=jnp.asarray(reached),
         name=tracer.setup.name,
         period=tracer.setup.period,
         termination=termination,
@@ -426,7 +452,7 @@ def _validate_value(name, value, params, speed, what):
         raise ValueError(f"continuation: {what} must be finite, got {value}")
     if name in ("speed", "speed_ratio") and v <= 0:
         raise ValueError(f"continuation: {what} ({name}) must be > 0, got {v}")
-    _apply_control(params, speed, name, v)  # RotorParams validates the value
+    apply_control(params, speed, name, v)  # RotorParams validates the value
 
 
 def continuation(
@@ -502,20 +528,15 @@ def continuation(
     `start`.
     """
     caller = "continuation"
-    if name not in CONTROLS:
-        raise ValueError(f"{caller}: name must be one of {CONTROLS}, got {name!r}")
-    period = _check_positive_int("period", period, caller=caller)
-    max_points = _check_positive_int("max_points", max_points, 2, caller=caller)
-    max_corrector_steps = _check_positive_int(
-        "max_corrector_steps", max_corrector_steps, caller=caller
-    )
-    switch = _check_positive_int("switch", switch, 0, caller=caller)
-    settle = _check_positive_int("settle", settle, caller=caller)
-    max_steps = _check_positive_int(
-        "max_steps", 20000 * period if max_steps is None else max_steps, caller=caller
-    )
-    for what, value, upper in (("rtol", rtol, 1.0), ("atol", atol, math.inf), ("tol", tol, 1.0)):
-        _check_tolerance(what, value, upper, caller=caller)
+    check_control(caller, name)
+    period = check_int(caller, "period", period)
+    max_points = check_int(caller, "max_points", max_points, 2)
+    max_corrector_steps = check_int(caller, "max_corrector_steps", max_corrector_steps)
+    switch = check_int(caller, "switch", switch, 0)
+    settle = check_int(caller, "settle", settle)
+    max_steps = resolve_max_steps(caller, max_steps)
+    check_tolerances(caller, rtol, atol)
+    check_tolerance(caller, "tol", tol, 1.0)
     if not 0 < min_step <= step <= max_step:
         raise ValueError(
             f"{caller}: need 0 < min_step <= step <= max_step, got {min_step}, {step}, {max_step}"
@@ -574,7 +595,7 @@ def _continue(
     tracer, first, lo, hi, step, min_step, max_step, max_points, switch, params, speed,
     origin=None,
 ):
-    points, events, termination = _trace(
+    points, events, termination, reached = _trace(
         tracer, first, lo, hi, step, min_step, max_step, max_points
     )
     if origin is not None:
@@ -593,4 +614,4 @@ def _continue(
                 _continue(doubled, start_point, lo, hi, step, min_step, max_step, max_points,
                           switch - 1, params, speed, origin)
             )  # fmt: skip
-    return _branch(tracer, points, events, children, termination, params, speed)
+    return _branch(tracer, points, events, children, termination, reached, params, speed)

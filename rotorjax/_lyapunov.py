@@ -25,7 +25,7 @@ sum to $-4\pi c/(m n) = -8\pi\zeta\bar\omega_n/n$ per revolution. For the non-co
 linear rotor each exponent is $-2\pi\zeta\bar\omega_n/n$ (underdamped).
 """
 
-import math
+import warnings
 
 import diffrax
 import equinox as eqx
@@ -34,16 +34,74 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._contact import AbstractContact, HardContact
-from ._params import _concrete
-from ._solve import (
-    _check_positive_int,
-    _check_tolerance,
-    _flow,
-    _solve,
-    default_solver,
+from ._custom_types import BoolScalar, IntScalar, Scalar, State
+from ._misc import (
+    check_int,
+    check_tolerances,
     resolve_initial_state,
+    resolve_max_steps,
     resolve_speed,
 )
+from ._solve import _flow, _solve, default_solver
+
+# Failure codes of an exponent estimate; `LyapunovExponent.reason` turns them into words.
+_REASONS = (
+    "success",
+    "the transient's solve failed (step budget of max_steps per revolution exhausted, "
+    "integrator failure or divergence): raise max_steps or loosen rtol/atol",
+    "a revolution of the tangent propagation failed (step budget of max_steps per "
+    "revolution exhausted, integrator failure, divergence, or a tangent vector that "
+    "collapsed to zero): raise max_steps or loosen rtol/atol",
+)
+# Batches of the per-revolution log growth for the standard error by batch means.
+_BATCHES = 10
+
+
+class LyapunovExponent(eqx.Module):
+    r"""The largest Lyapunov exponent of the once-per-revolution map, with its standard error.
+
+    `float(result)` is the exponent, so the result reads as a number where one is expected.
+
+    **Fields:**
+
+    - `exponent`: the mean log growth of the tangent vector per revolution (1/revolution)
+      over the averaging window of `revolutions - transient` revolutions; NaN on failure.
+    - `stderr`: its standard error by batch means: the window's per-revolution log growths
+      split into 10 consecutive batches (fewer for a window shorter than 10), the standard
+      deviation of the batch means over the square root of their number. It measures the
+      fluctuation of the finite-time estimate, not the $O(1/N)$ bias from the initial
+      tangent vector. NaN for a window of one revolution or on failure.
+    - `rtol`, `atol`: the integrator's tolerances.
+    - `revolutions`, `transient`: revolutions integrated in all, and those discarded first.
+    - `final_state`: the state after `revolutions` revolutions (m), where a continuation
+      starts; NaN on failure.
+    - `success`, `result`: whether every solve succeeded, and a code that `reason`
+      explains.
+    """
+
+    exponent: Scalar
+    stderr: Scalar
+    rtol: Scalar
+    atol: Scalar
+    final_state: State
+    success: BoolScalar
+    result: IntScalar
+    revolutions: int = eqx.field(static=True)
+    transient: int = eqx.field(static=True)
+
+    @property
+    def reason(self) -> str:
+        """Why the estimate failed, in words ("success" when it did not)."""
+        return _REASONS[int(np.asarray(self.result))]
+
+    def check(self) -> "LyapunovExponent":
+        """Raise `RuntimeError` with the reason if the estimate failed; else return self."""
+        if not bool(np.asarray(self.success)):
+            raise RuntimeError(f"rotorjax: the Lyapunov exponent failed: {self.reason}")
+        return self
+
+    def __float__(self) -> float:
+        return float(np.asarray(self.exponent))
 
 
 def _one_revolution(params, speed, contact, solver, rtol, atol, max_steps):
@@ -57,20 +115,20 @@ def _one_revolution(params, speed, contact, solver, rtol, atol, max_steps):
 
 
 def _exponents(
-    params, speed, x0, contact, solver, rtol, atol, transient: int, periods: int,
+    params, speed, x0, contact, solver, rtol, atol, transient: int, window: int,
     max_steps: int, n_vectors: int,
 ):  # fmt: skip
-    """Traceable core: `(exponents, sum of log growth per revolution, final state, ok)`."""
-    ok = jnp.asarray(True)
+    """Traceable core: `(exponents, log growth per revolution, final state, code)` with
+    `code` as in `_REASONS`."""
+    code = jnp.asarray(0)
     x = x0
     if transient > 0:
         response = _solve(
             params, speed, x0, contact, solver, rtol, atol, transient, 1, 1,
-            max_steps * transient, diffrax.RecursiveCheckpointAdjoint(),
+            max_steps, diffrax.RecursiveCheckpointAdjoint(),
         )  # fmt: skip
-        x = response.final_state
-        ok = response.success
-        x = jnp.where(ok, x, x0)
+        code = jnp.where(response.success, 0, 1)
+        x = jnp.where(response.success, response.final_state, x0)
     step = _one_revolution(params, speed, contact, solver, rtol, atol, max_steps)
 
     def revolution(carry, _):
@@ -91,35 +149,39 @@ def _exponents(
         return (x_next, q, ok), growth
 
     basis = jnp.eye(4, n_vectors, dtype=jnp.float64)
-    (x, _, ok), growth = jax.lax.scan(revolution, (x, basis, ok), None, length=periods)
-    return jnp.mean(growth, axis=0), growth, x, ok
+    carry = (x, basis, jnp.asarray(True))
+    (x, _, ok), growth = jax.lax.scan(revolution, carry, None, length=window)
+    code = jnp.where((code == 0) & ~ok, 2, code)
+    return jnp.mean(growth, axis=0), growth, x, code
 
 
 _exponents_jit = eqx.filter_jit(_exponents)
 
 
-def _run(caller, params, speed_ratio, speed, periods, transient, x0, contact, solver, rtol,
-         atol, max_steps, n_vectors):  # fmt: skip
-    periods = _check_positive_int("periods", periods, caller=caller)
-    transient = _check_positive_int("transient", transient, minimum=0, caller=caller)
-    if max_steps is None:
-        max_steps = 4000
-    max_steps = _check_positive_int("max_steps", max_steps, caller=caller)
-    _check_tolerance("rtol", rtol, 1.0, caller)
-    _check_tolerance("atol", atol, math.inf, caller)
+def _run(caller, params, speed_ratio, speed, revolutions, transient, x0, contact, solver,
+         rtol, atol, max_steps, n_vectors):  # fmt: skip
+    revolutions = check_int(caller, "revolutions", revolutions, 1)
+    transient = check_int(caller, "transient", transient, 0, revolutions - 1)
+    max_steps = resolve_max_steps(caller, max_steps)
+    check_tolerances(caller, rtol, atol)
     n = resolve_speed(params, speed_ratio, speed, caller)
     state = resolve_initial_state(params, x0, contact, caller)
     solver = default_solver() if solver is None else solver
-    exponents, growth, _, ok = _exponents_jit(
+    exponents, growth, final_state, code = _exponents_jit(
         params, n, state, contact, solver, jnp.asarray(rtol), jnp.asarray(atol),
-        transient, periods, max_steps, n_vectors,
+        transient, revolutions - transient, max_steps, n_vectors,
     )  # fmt: skip
-    if not bool(_concrete(ok)):
-        raise RuntimeError(
-            f"rotorjax.{caller}: the solve failed (step budget of {max_steps} per revolution "
-            "exhausted, integrator failure or divergence); raise max_steps or loosen rtol/atol"
-        )
-    return np.asarray(exponents), np.asarray(growth)
+    counts = (revolutions, transient)
+    return np.asarray(exponents), np.asarray(growth), final_state, int(code), counts
+
+
+def _batch_means_stderr(growth: np.ndarray) -> float:
+    """Standard error of the mean of `growth` (per-revolution increments) by batch means."""
+    batches = min(_BATCHES, growth.size)
+    if batches < 2:
+        return float("nan")
+    means = np.array([b.mean() for b in np.array_split(growth, batches)])
+    return float(np.std(means, ddof=1) / np.sqrt(batches))
 
 
 def lyapunov(
@@ -127,7 +189,7 @@ def lyapunov(
     speed_ratio=None,
     *,
     speed=None,
-    periods: int = 500,
+    revolutions: int = 1000,
     transient: int = 500,
     x0=None,
     contact: AbstractContact = HardContact(),
@@ -135,39 +197,59 @@ def lyapunov(
     rtol=1e-9,
     atol=1e-13,
     max_steps: int | None = None,
-) -> float:
+) -> LyapunovExponent:
     r"""Largest Lyapunov exponent of the once-per-revolution map, per revolution.
 
     Integrates `transient` revolutions from `x0` (discarded), then propagates one tangent
-    vector with the flow for `periods` revolutions by forward-mode differentiation through
-    the solve, renormalising it every revolution; the exponent is the mean log growth. The
-    hard contact force is continuous at $r = \delta$ (both $k_c(r-\delta)$ and its friction
-    vanish there), so the tangent flow is well defined; see the module notes.
+    vector with the flow for the remaining `revolutions - transient` revolutions by
+    forward-mode differentiation through the solve, renormalising it every revolution; the
+    exponent is the mean log growth. The hard contact force is continuous at $r = \delta$
+    (both $k_c(r-\delta)$ and its friction vanish there), so the tangent flow is well
+    defined; see the module notes.
 
     Negative for a periodic attractor (it is $\ln|\rho|/k$ per revolution for the leading
     Floquet multiplier $\rho$ of a period-$k$ orbit), zero for a quasiperiodic one, positive
-    for chaos. The finite-`periods` estimate converges like $1/$`periods`.
+    for chaos. The finite-window estimate converges like $1/N$ for a window of $N$
+    revolutions.
 
     **Arguments:**
 
     - `params`: the `RotorParams`.
     - `speed_ratio` ($n/\bar\omega_n$) or `speed` (rad/s): exactly one.
-    - `periods`: revolutions over which the exponent is averaged.
-    - `transient`: revolutions integrated first and discarded (0 when `x0` is already on
-      the attractor, e.g. `response.final_state`).
+    - `revolutions`: revolutions integrated in all; the exponent is averaged over the last
+      `revolutions - transient`.
+    - `transient`: revolutions integrated first and discarded, 0 <= transient <
+      revolutions (0 when `x0` is already on the attractor, e.g. `response.final_state`).
     - `x0`: initial state as for `simulate` (None: the paper's static deflection).
     - `contact`, `solver`, `rtol`, `atol`: as for `simulate`.
-    - `max_steps`: step budget per revolution (default 4000).
+    - `max_steps`: the integrator's step budget per revolution (default 4000).
 
-    **Returns:** the exponent (1/revolution) as a float.
+    **Returns:** a `LyapunovExponent` (`float(...)` of it is the exponent, 1/revolution).
+    A failed solve gives `success=False`, a `reason` and a NaN exponent (and a warning),
+    never a number.
 
-    **Raises:** `RuntimeError` when a solve fails.
+    **Raises:** `ValueError`/`TypeError` for bad arguments, before any integration.
     """
-    exponents, _ = _run(
-        "lyapunov", params, speed_ratio, speed, periods, transient, x0, contact, solver,
+    caller = "lyapunov"
+    exponents, growth, final_state, code, (revolutions, transient) = _run(
+        caller, params, speed_ratio, speed, revolutions, transient, x0, contact, solver,
         rtol, atol, max_steps, 1,
     )  # fmt: skip
-    return float(exponents[0])
+    success = code == 0
+    if not success:
+        warnings.warn(f"rotorjax.{caller}: {_REASONS[code]}", RuntimeWarning, stacklevel=2)
+    nan = float("nan")
+    return LyapunovExponent(
+        exponent=jnp.asarray(float(exponents[0]) if success else nan),
+        stderr=jnp.asarray(_batch_means_stderr(growth[:, 0]) if success else nan),
+        rtol=jnp.asarray(rtol, dtype=jnp.float64),
+        atol=jnp.asarray(atol, dtype=jnp.float64),
+        final_state=jnp.where(success, final_state, jnp.nan),
+        success=jnp.asarray(success),
+        result=jnp.asarray(code),
+        revolutions=revolutions,
+        transient=transient,
+    )
 
 
 def lyapunov_spectrum(
@@ -175,7 +257,7 @@ def lyapunov_spectrum(
     speed_ratio=None,
     *,
     speed=None,
-    periods: int = 500,
+    revolutions: int = 1000,
     transient: int = 500,
     x0=None,
     contact: AbstractContact = HardContact(),
@@ -194,10 +276,14 @@ def lyapunov_spectrum(
 
     **Returns:** the exponents (1/revolution), shape `(4,)`, in decreasing order.
 
-    **Raises:** `RuntimeError` when a solve fails.
+    **Raises:** `ValueError`/`TypeError` for bad arguments; `RuntimeError` when a solve
+    fails (the reason as for `LyapunovExponent.reason`).
     """
-    exponents, _ = _run(
-        "lyapunov_spectrum", params, speed_ratio, speed, periods, transient, x0, contact,
-        solver, rtol, atol, max_steps, 4,
+    caller = "lyapunov_spectrum"
+    exponents, _, _, code, _ = _run(
+        caller, params, speed_ratio, speed, revolutions, transient, x0, contact, solver,
+        rtol, atol, max_steps, 4,
     )  # fmt: skip
+    if code != 0:
+        raise RuntimeError(f"rotorjax.{caller}: {_REASONS[code]}")
     return np.sort(exponents)[::-1]

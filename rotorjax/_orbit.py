@@ -217,8 +217,8 @@ def synthetic_orbit(
     if isinstance(transient, bool) or not isinstance(transient, int) or transient < 0:
         raise ValueError(f"synthetic_orbit: transient must be an integer >= 0, got {transient}")
     response = simulate(
-        params, speed_ratio, speed=speed, periods=transient + revolutions, keep=revolutions,
-        samples_per_period=samples_per_rev, contact=HardContact(), rtol=rtol, atol=atol,
+        params, speed_ratio, speed=speed, revolutions=transient + revolutions, keep=revolutions,
+        samples_per_revolution=samples_per_rev, contact=HardContact(), rtol=rtol, atol=atol,
     )  # fmt: skip
     response.check()
     n = float(response.speed)

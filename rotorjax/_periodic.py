@@ -22,7 +22,6 @@ relative to $\delta$, and the monodromy of $z$ equals that of $x$.
 """
 
 import dataclasses
-import math
 
 import diffrax
 import equinox as eqx
@@ -33,20 +32,26 @@ from jaxtyping import Array, Complex, Float
 
 from ._contact import AbstractContact, HardContact
 from ._custom_types import BoolScalar, IntScalar, Scalar, State
-from ._params import RotorParams
-from ._solve import (
-    TWO_PI,
-    _check_positive_int,
-    _check_tolerance,
-    _controller,
-    _flow,
-    default_solver,
+from ._misc import (
+    apply_control,
+    check_int,
+    check_tolerance,
+    check_tolerances,
+    resolve_max_steps,
     resolve_speed,
-    simulate,
 )
-from ._sweep import _CONTROLS as _SWEEP_CONTROLS
-from ._sweep import _RATIOS
+from ._params import RotorParams
+from ._solve import TWO_PI, _controller, _flow, default_solver, simulate
 from ._vector_field import VectorField
+
+# Failure codes of a periodic-orbit search; `PeriodicOrbit.reason` turns them into words.
+_REASONS = (
+    "success",
+    "Newton's method on P^k(x) - x did not converge within max_newton_steps (or met a "
+    "singular Jacobian); try another guess, e.g. a Poincaré point of a simulation",
+    "an integration of the map failed (step budget of max_steps per revolution exhausted, "
+    "integrator failure or divergence): raise max_steps or loosen rtol/atol",
+)
 
 Monodromy = Float[Array, "4 4"]
 Multipliers = Complex[Array, "4"]
@@ -78,7 +83,7 @@ def _orbit_points(
         term, solver, 0.0, TWO_PI * revolutions, None, z * params.delta,
         saveat=diffrax.SaveAt(ts=taus),
         stepsize_controller=_controller(rtol, atol, refine, revolutions),
-        max_steps=max_steps, throw=False,
+        max_steps=max_steps * revolutions, throw=False,
     )  # fmt: skip
     ys = sol.ys / params.delta
     r = jnp.hypot(ys[:-1, 0], ys[:-1, 2])
@@ -172,8 +177,9 @@ class PeriodicOrbit(eqx.Module):
       sorted by decreasing modulus.
     - `max_radius`: the orbit's largest excursion $\max r/\delta$; above 1 the orbit rubs.
     - `residual`: $\max|P^k(x^*) - x^*|/\delta$.
-    - `success`: Newton's method converged and every integration succeeded. A failed
-      orbit's `state`, `monodromy` and `multipliers` are NaN.
+    - `success`, `result`: Newton's method converged and every integration succeeded, and
+      a code that `reason` explains. A failed orbit's `state`, `monodromy` and
+      `multipliers` are NaN.
     - `num_newton_steps`: Newton iterations taken.
     """
 
@@ -186,6 +192,7 @@ class PeriodicOrbit(eqx.Module):
     max_radius: Scalar
     residual: Scalar
     success: BoolScalar
+    result: IntScalar
     num_newton_steps: IntScalar
     period: int = eqx.field(static=True)
 
@@ -199,13 +206,20 @@ class PeriodicOrbit(eqx.Module):
         r"""$n / \bar\omega_n$."""
         return self.speed / self.params.omega_bar
 
+    @property
+    def reason(self) -> str | list[str]:
+        """Why the search failed, in words ("success" when it did not)."""
+        codes = np.asarray(self.result)
+        if codes.ndim == 0:
+            return _REASONS[int(codes)]
+        return [_REASONS[int(c)] for c in codes.ravel()]
+
     def check(self) -> "PeriodicOrbit":
-        """Raise `RuntimeError` if Newton's method failed; else return self."""
+        """Raise `RuntimeError` with the reason if the search failed; else return self."""
         if not bool(np.all(np.asarray(self.success))):
             raise RuntimeError(
-                "rotorjax: no periodic orbit found (Newton's method on P^k(x) - x did not "
-                f"converge; residual {np.asarray(self.residual)} of the clearance). Try another "
-                "guess, e.g. a Poincaré point of a simulation."
+                f"rotorjax: no periodic orbit found: {self.reason} (residual "
+                f"{np.asarray(self.residual)} of the clearance)"
             )
         return self
 
@@ -213,27 +227,6 @@ class PeriodicOrbit(eqx.Module):
 def _sorted_eigvals(m) -> np.ndarray:
     mu = np.linalg.eigvals(np.asarray(m))
     return mu[np.argsort(-np.abs(mu), kind="stable")]
-
-
-CONTROLS = _SWEEP_CONTROLS
-"""Parameter names a branch can be continued in: a `RotorParams` field, the speed (as
-`speed_ratio` or `speed` in rad/s), or a stiffness ratio (`kxx/kyy` varies kxx with kyy
-fixed; `kxy/kyy` varies kxy)."""
-
-
-def _apply_control(params: RotorParams, speed: Scalar, name: str | None, value):
-    """(params, speed) with the control `name` set to `value`. Varying a support stiffness
-    keeps the shaft speed in rad/s (not the speed ratio, whose reference would move)."""
-    if name is None:
-        return params, speed
-    if name == "speed_ratio":
-        return params, params.omega_bar * value
-    if name == "speed":
-        return params, jnp.asarray(value, dtype=jnp.float64)
-    if name in _RATIOS:
-        varied, fixed = _RATIOS[name]
-        return dataclasses.replace(params, **{varied: value * getattr(params, fixed)}), speed
-    return dataclasses.replace(params, **{name: value}), speed
 
 
 @eqx.filter_jit
@@ -247,7 +240,7 @@ def _linearised_map(
     its event location."""
 
     def residual(z, value):
-        p, n = _apply_control(params, speed, name, value)
+        p, n = apply_control(params, speed, name, value)
         end, ok = _flow(z, p, n, contact, solver, rtol, atol, period, max_steps, refine)
         g = end - z
         return g, (g, ok)
@@ -260,7 +253,7 @@ def _linearised_map(
 _orbit_points_jit = eqx.filter_jit(
     lambda z, value, params, speed, name, contact, solver, rtol, atol, period, max_steps, refine: (
         _orbit_points(
-            z, *_apply_control(params, speed, name, value), contact, solver, rtol, atol,
+            z, *apply_control(params, speed, name, value), contact, solver, rtol, atol,
             period, max_steps, refine,
         )
     )
@@ -310,7 +303,7 @@ class _MapSetup(eqx.Module):
         """(params, speed) at control value `value`."""
         if value is None:
             return self.params, self.speed
-        return _apply_control(self.params, self.speed, self.name, jnp.asarray(value))
+        return apply_control(self.params, self.speed, self.name, jnp.asarray(value))
 
 
 def _newton(setup: _MapSetup, z, value, tol: float, max_iterations: int):
@@ -344,6 +337,8 @@ def _make_orbit(setup: _MapSetup, z, value, monodromy, residual, converged, iter
     params, speed = setup.at(value)
     points, peak, _, ok = setup.points(z, value) if converged else (None, np.nan, None, False)
     success = bool(converged and ok)
+    integrated = bool(np.isfinite(residual)) and (ok or not converged)
+    code = 0 if success else (1 if integrated else 2)
     nan4 = np.full(4, np.nan)
     delta = float(params.delta)
     return PeriodicOrbit(
@@ -358,6 +353,7 @@ def _make_orbit(setup: _MapSetup, z, value, monodromy, residual, converged, iter
         max_radius=jnp.asarray(peak if success else np.nan),
         residual=jnp.asarray(residual),
         success=jnp.asarray(success),
+        result=jnp.asarray(code),
         num_newton_steps=jnp.asarray(iterations),
         period=setup.period,
     )
@@ -386,8 +382,8 @@ def _settled_guess(
     doubled from; otherwise the last Poincaré point. State in m."""
     longest = 12
     response = simulate(
-        params, speed=speed, periods=revolutions + 2 * longest, keep=2 * longest + 1,
-        samples_per_period=2, contact=contact,
+        params, speed=speed, revolutions=revolutions + 2 * longest, keep=2 * longest + 1,
+        samples_per_revolution=2, contact=contact,
     )  # fmt: skip
     points = np.asarray(response.poincare)
     if not np.all(np.isfinite(points)):
@@ -439,7 +435,7 @@ def periodic_orbit(
     - `rtol`, `atol`: integrator tolerances (atol in m). Tighter than `simulate`'s defaults:
       the map's accuracy bounds how small the residual can get.
     - `tol`: Newton's tolerance on the residual $\max|P^k(x) - x|/\delta$.
-    - `max_steps`: integrator step budget; default 20000 per revolution.
+    - `max_steps`: the integrator's step budget per revolution (default 4000).
     - `max_newton_steps`: Newton iterations at most.
     - `settle`: revolutions of the simulation behind the default guess.
 
@@ -447,15 +443,12 @@ def periodic_orbit(
     `.check()` to raise instead.
     """
     caller = "periodic_orbit"
-    period = _check_positive_int("period", period, caller=caller)
-    max_newton_steps = _check_positive_int("max_newton_steps", max_newton_steps, caller=caller)
-    settle = _check_positive_int("settle", settle, caller=caller)
-    max_steps = _check_positive_int(
-        "max_steps", 20000 * period if max_steps is None else max_steps, caller=caller
-    )
-    _check_tolerance("rtol", rtol, 1.0, caller=caller)
-    _check_tolerance("atol", atol, math.inf, caller=caller)
-    _check_tolerance("tol", tol, 1.0, caller=caller)
+    period = check_int(caller, "period", period)
+    max_newton_steps = check_int(caller, "max_newton_steps", max_newton_steps)
+    settle = check_int(caller, "settle", settle)
+    max_steps = resolve_max_steps(caller, max_steps)
+    check_tolerances(caller, rtol, atol)
+    check_tolerance(caller, "tol", tol, 1.0)
     n = resolve_speed(params, speed_ratio, speed, caller)
     if guess is None:
         guess = _settled_guess(params, n, period, contact, settle)

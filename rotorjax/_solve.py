@@ -5,7 +5,7 @@ reports SI quantities, and `Response.t` gives physical time. States are
 $(u_x, u_x', u_y, u_y')$ with primes $d/d\tau$: multiply the velocity components by $n$ for
 m/s.
 
-A solve runs in two legs. The transient leg integrates the first `periods - keep`
+A solve runs in two legs. The transient leg integrates the first `transient = revolutions - keep`
 revolutions saving only its end point. The kept leg forces the step-size controller to
 land exactly on every $\tau = 2\pi k$ (diffrax's `ClipStepSizeController(step_ts=...)`), so
 the Poincaré points are step end points, never an interpolation across a contact kink;
@@ -20,10 +20,16 @@ import diffrax
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
-import optimistix as optx
 
 from ._contact import AbstractContact, HardContact
 from ._custom_types import BoolScalar, IntScalar, Poincare, Scalar, State, Taus, Waveform
+from ._misc import (
+    check_int,
+    check_tolerances,
+    resolve_initial_state,
+    resolve_max_steps,
+    resolve_speed,
+)
 from ._params import RotorParams, _concrete
 from ._vector_field import VectorField
 
@@ -47,18 +53,19 @@ class Response(eqx.Module):
     - `params`: the `RotorParams` simulated; `contact`: the contact law; `speed`: shaft
       speed $n$ (rad/s).
     - `tau`: sample times of the kept revolutions in $\\tau = n t$ (rad), shape
-      `(keep * samples_per_period,)`, uniformly spaced and starting at a whole revolution,
+      `(keep * samples_per_revolution,)`, uniformly spaced and starting at a whole revolution,
       so an FFT of the waveform sees whole revolutions.
-    - `waveform`: the state at `tau`, shape `(keep * samples_per_period, 4)`.
+    - `waveform`: the state at `tau`, shape `(keep * samples_per_revolution, 4)`.
     - `poincare`: the state at $\\tau = 2\\pi k$ for the last `keep` revolutions
-      ($k = $ `periods - keep, ..., periods - 1`), shape `(keep, 4)`; each is a step end
+      ($k = $ `revolutions - keep, ..., revolutions - 1`), shape `(keep, 4)`; each is a step end
       point of the integrator.
-    - `final_state`: the state at $\\tau = 2\\pi\\,$`periods`, where a continuation starts.
+    - `final_state`: the state at $\\tau = 2\\pi\\,$`revolutions`, where a continuation starts.
     - `success`, `result`: whether the solve succeeded, and a code that `reason` explains.
       A failed solve's `waveform`, `poincare` and `final_state` are NaN, never a truncated
       orbit.
     - `num_steps`, `num_rejected`: integrator steps taken (accepted and rejected) and
       rejected.
+    - `samples_per_revolution`: waveform samples per revolution.
     """
 
     params: RotorParams
@@ -72,7 +79,7 @@ class Response(eqx.Module):
     result: IntScalar
     num_steps: IntScalar
     num_rejected: IntScalar
-    samples_per_period: int = eqx.field(static=True)
+    samples_per_revolution: int = eqx.field(static=True)
 
     @property
     def speed_ratio(self) -> Scalar:
@@ -141,20 +148,22 @@ def _solve(
     solver: diffrax.AbstractAdaptiveSolver,
     rtol,
     atol,
-    periods: int,
+    revolutions: int,
     keep: int,
-    samples_per_period: int,
+    samples_per_revolution: int,
     max_steps: int,
     adjoint: diffrax.AbstractAdjoint,
     fast_forcing: bool = False,
 ) -> Response:
     """The traceable solve behind `simulate` (and every sweep member). Not jitted itself.
 
+    `max_steps` is the step budget per revolution: each leg gets it times its revolutions.
+
     `fast_forcing` selects `VectorField`'s shared-reduction sin/cos of the imbalance forcing
     (sweeps; |tau| < 1.6e6) instead of XLA's; both are accurate to about an ulp."""
     term = diffrax.ODETerm(VectorField(params, contact, speed, fast_forcing=fast_forcing))
     pid = diffrax.PIDController(rtol=rtol, atol=atol)
-    skip = periods - keep
+    skip = revolutions - keep
     steps = jnp.asarray(0)
     rejected = jnp.asarray(0)
     code = jnp.asarray(0)
@@ -163,20 +172,20 @@ def _solve(
         sol = diffrax.diffeqsolve(
             term, solver, 0.0, TWO_PI * skip, None, y,
             saveat=diffrax.SaveAt(t1=True), stepsize_controller=pid,
-            max_steps=max_steps, throw=False, adjoint=adjoint,
+            max_steps=max_steps * skip, throw=False, adjoint=adjoint,
         )  # fmt: skip
         y = sol.ys[-1]
         steps = steps + sol.stats["num_steps"]
         rejected = rejected + sol.stats["num_rejected_steps"]
         code = _result_code(sol)
-    n_samples = keep * samples_per_period
-    taus = TWO_PI * (skip + jnp.arange(n_samples + 1) / samples_per_period)
-    revolutions = TWO_PI * (skip + jnp.arange(keep + 1, dtype=jnp.float64))
+    n_samples = keep * samples_per_revolution
+    taus = TWO_PI * (skip + jnp.arange(n_samples + 1) / samples_per_revolution)
+    ends = TWO_PI * (skip + jnp.arange(keep + 1, dtype=jnp.float64))
     sol = diffrax.diffeqsolve(
-        term, solver, revolutions[0], revolutions[-1], None, y,
+        term, solver, ends[0], ends[-1], None, y,
         saveat=diffrax.SaveAt(ts=taus),
-        stepsize_controller=diffrax.ClipStepSizeController(pid, step_ts=revolutions),
-        max_steps=max_steps, throw=False, adjoint=adjoint,
+        stepsize_controller=diffrax.ClipStepSizeController(pid, step_ts=ends),
+        max_steps=max_steps * keep, throw=False, adjoint=adjoint,
     )  # fmt: skip
     steps = steps + sol.stats["num_steps"]
     rejected = rejected + sol.stats["num_rejected_steps"]
@@ -191,13 +200,13 @@ def _solve(
         speed=jnp.asarray(speed, dtype=jnp.float64),
         tau=taus[:-1],
         waveform=ys[:-1],
-        poincare=ys[:-1:samples_per_period],
+        poincare=ys[:-1:samples_per_revolution],
         final_state=ys[-1],
         success=success,
         result=code,
         num_steps=steps,
         num_rejected=rejected,
-        samples_per_period=samples_per_period,
+        samples_per_revolution=samples_per_revolution,
     )
 
 
@@ -227,130 +236,18 @@ def _flow(
 ):
     """$P^k(z\\delta)/\\delta$ for k = `revolutions`, from $\\tau = 0$: the k-fold
     once-per-revolution map in clearance units (Floquet analysis, Lyapunov exponents), and
-    whether the solve succeeded. Forward-mode differentiable. `refine`: extra times (in
-    [0, 2πk]) the integrator must step to."""
+    whether the solve succeeded. Forward-mode differentiable. `max_steps`: the step budget
+    per revolution. `refine`: extra times (in [0, 2πk]) the integrator must step to."""
     term = diffrax.ODETerm(VectorField(params, contact, speed))
     sol = diffrax.diffeqsolve(
         term, solver, 0.0, TWO_PI * revolutions, None, z * params.delta,
         saveat=diffrax.SaveAt(t1=True),
         stepsize_controller=_controller(rtol, atol, refine, revolutions),
-        max_steps=max_steps, throw=False, adjoint=diffrax.ForwardMode(),
+        max_steps=max_steps * revolutions, throw=False, adjoint=diffrax.ForwardMode(),
     )  # fmt: skip
     end = sol.ys[-1] / params.delta
     ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(end))
     return end, ok
-
-
-def static_state(params: RotorParams) -> State:
-    """The paper's initial condition: static deflection of the linear support under
-    gravity (the stator ignored), zero velocity. Traceable."""
-    ux, uy = params.static_deflection
-    zero = jnp.zeros_like(ux)
-    return jnp.stack([ux, zero, uy, zero])
-
-
-def _equilibrium_residual(u_scaled, args):
-    params, contact = args
-    u = u_scaled * params.delta
-    fx, fy = contact.force(u[0], u[1], params.kc, params.mu, params.delta)
-    rx = -(params.kxx * u[0] + params.kxy * u[1]) + fx
-    ry = -(params.kxy * u[0] + params.kyy * u[1]) + fy - params.m * params.g
-    # Scale forces by the support force at one clearance so that tolerances are relative.
-    scale = (jnp.abs(params.kxx) + jnp.abs(params.kyy) + params.kc) * params.delta
-    return jnp.stack([rx, ry]) / scale
-
-
-@eqx.filter_jit
-def _equilibrium_solve(params, contact):
-    ux, uy = params.static_deflection
-    guess = jnp.stack([ux, uy]) / params.delta
-    guess = jnp.where(jnp.all(jnp.isfinite(guess)), guess, jnp.zeros(2))
-    sol = optx.root_find(
-        _equilibrium_residual,
-        optx.Newton(rtol=1e-12, atol=1e-14),
-        guess,
-        args=(params, contact),
-        max_steps=100,
-        throw=False,
-    )
-    residual = jnp.max(jnp.abs(_equilibrium_residual(sol.value, (params, contact))))
-    ok = (sol.result == optx.RESULTS.successful) & (residual < 1e-9)
-    return sol.value * params.delta, ok, residual
-
-
-def equilibrium_state(params: RotorParams, contact: AbstractContact = HardContact()) -> State:
-    r"""Static equilibrium of the rotor under gravity, the stator contact included.
-
-    Solves $K u = F_C(u) - m g\,\hat y$ (Eqs. 10-11 with $\ddot u = \dot u = 0$ and no
-    imbalance) by Newton's method from the static deflection of the linear support.
-
-    **Returns:** the state $(u_x, 0, u_y, 0)$.
-
-    **Raises:** `RuntimeError` when Newton's method finds no equilibrium.
-    """
-    u, ok, residual = _equilibrium_solve(params, contact)
-    if not bool(ok):
-        raise RuntimeError(
-            "rotorjax: no static equilibrium found (Newton's method on the static "
-            f"force balance did not converge; relative residual {float(residual):.3g}). "
-            "Check the support stiffnesses kxx, kyy, kxy, or pass x0 explicitly."
-        )
-    return jnp.stack([u[0], 0.0, u[1], 0.0])
-
-
-def _check_positive_int(name: str, value, minimum: int = 1, caller: str = "simulate") -> int:
-    """`value` as an int >= `minimum`; `TypeError` for a non-integer, `ValueError` below."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise TypeError(f"{caller}: {name} must be an integer >= {minimum}, got {value!r}")
-    if value < minimum:
-        raise ValueError(f"{caller}: {name} must be an integer >= {minimum}, got {value}")
-    return int(value)
-
-
-def _check_tolerance(name: str, value, upper: float, caller: str = "simulate") -> None:
-    v = _concrete(value)
-    if v is not None and not (np.all(np.isfinite(v)) and np.all(v > 0) and np.all(v < upper)):
-        raise ValueError(f"{caller}: {name} must be in (0, {upper}), got {value}")
-
-
-def resolve_speed(params: RotorParams, speed_ratio, speed, caller: str = "simulate") -> Scalar:
-    """Shaft speed $n$ (rad/s) from exactly one of `speed_ratio` ($n/\\bar\\omega_n$) and
-    `speed` (rad/s), validated when concrete."""
-    if (speed_ratio is None) == (speed is None):
-        raise TypeError(
-            f"{caller}: give exactly one of speed_ratio (n / omega_bar) and speed (rad/s)"
-        )
-    name, value = ("speed_ratio", speed_ratio) if speed is None else ("speed", speed)
-    v = _concrete(value)
-    if v is not None and not (np.all(np.isfinite(v)) and np.all(v > 0)):
-        raise ValueError(f"{caller}: {name} must be finite and > 0, got {value}")
-    value = jnp.asarray(value, dtype=jnp.float64)
-    return params.omega_bar * value if speed is None else value
-
-
-def resolve_initial_state(
-    params: RotorParams, x0, contact: AbstractContact, caller: str = "simulate"
-) -> State:
-    """The initial state for `x0`: None (static deflection), "equilibrium" or a state."""
-    if x0 is None:
-        return static_state(params)
-    if isinstance(x0, str):
-        if x0 != "equilibrium":
-            raise ValueError(
-                f"{caller}: x0 must be None, 'equilibrium' or a state [ux, ux', uy, uy'], "
-                f"got {x0!r}"
-            )
-        return equilibrium_state(params, contact)
-    x0 = jnp.asarray(x0, dtype=jnp.float64)
-    if x0.shape[-1:] != (4,):
-        raise ValueError(
-            f"{caller}: x0 must be a state [ux, ux', uy, uy'] of shape (4,), got shape "
-            f"{x0.shape}"
-        )
-    v = _concrete(x0)
-    if v is not None and not np.all(np.isfinite(v)):
-        raise ValueError(f"{caller}: x0 must be finite, got {v}")
-    return x0
 
 
 def simulate(
@@ -358,9 +255,9 @@ def simulate(
     speed_ratio=None,
     *,
     speed=None,
-    periods: int,
+    revolutions: int,
     keep: int,
-    samples_per_period: int = 128,
+    samples_per_revolution: int = 128,
     x0: State | Literal["equilibrium"] | None = None,
     contact: AbstractContact = HardContact(),
     solver: diffrax.AbstractAdaptiveSolver | None = None,
@@ -369,49 +266,47 @@ def simulate(
     max_steps: int | None = None,
     adjoint: diffrax.AbstractAdjoint = diffrax.RecursiveCheckpointAdjoint(),
 ) -> Response:
-    r"""Simulate the rotor for `periods` revolutions and keep the last `keep`.
+    r"""Simulate the rotor for `revolutions` revolutions and keep the last `keep`.
 
-    Integrates Eqs. (12)-(13) from $\tau = 0$ to $2\pi\,$`periods` with an adaptive
+    Integrates Eqs. (12)-(13) from $\tau = 0$ to $2\pi\,$`revolutions` with an adaptive
     Runge-Kutta method at the paper's tolerances (rtol $10^{-9}$, atol $10^{-13}$ m).
 
     **Arguments:**
 
     - `params`: the `RotorParams`.
     - `speed_ratio`: shaft speed as $n/\bar\omega_n$; or `speed`: $n$ in rad/s. Exactly one.
-    - `periods`: revolutions to integrate in all (the paper uses 500, or 1500 at low
-      damping); `keep`: the last revolutions to return, 1 <= keep <= periods.
-    - `samples_per_period`: waveform samples per kept revolution.
+    - `revolutions`: revolutions to integrate in all (the paper uses 500, or 1500 at low
+      damping); `keep`: the last revolutions to return, 1 <= keep <= revolutions (the
+      first `revolutions - keep` are the transient).
+    - `samples_per_revolution`: waveform samples per kept revolution.
     - `x0`: initial state $(u_x, u_x', u_y, u_y')$ (m, primes $d/d\tau$); None for the
       paper's static deflection with zero velocity; "equilibrium" for the static
       equilibrium including contact (`equilibrium_state`).
     - `contact`: `HardContact()` (the paper's law) or `SmoothContact(width)`.
     - `solver`: a diffrax adaptive solver; default `Tsit5(scan_kind="bounded")`.
     - `rtol`, `atol`: tolerances of the PID step-size controller (atol in metres).
-    - `max_steps`: step budget of each leg; default 4000 per revolution.
+    - `max_steps`: the integrator's step budget per revolution (default 4000); the
+      transient leg gets `max_steps * (revolutions - keep)`, the kept one `max_steps * keep`.
     - `adjoint`: diffrax adjoint; `diffrax.ForwardMode()` for forward-mode derivatives.
 
     **Returns:** a `Response`. A failed solve (step budget exhausted, divergence) has
     `success=False`, a `reason`, and NaN data; a warning is issued when called eagerly.
 
-    Jitted once per (periods, keep, samples_per_period, solver, contact type); parameter
+    Jitted once per (revolutions, keep, samples_per_revolution, solver, contact type); parameter
     values, speed and x0 are traced, so new values do not recompile.
     """
-    periods = _check_positive_int("periods", periods)
-    keep = _check_positive_int("keep", keep)
-    samples_per_period = _check_positive_int("samples_per_period", samples_per_period)
-    if keep > periods:
-        raise ValueError(f"simulate: keep must be in [1, periods={periods}], got {keep}")
-    if max_steps is None:
-        max_steps = 4000 * periods
-    max_steps = _check_positive_int("max_steps", max_steps)
-    _check_tolerance("rtol", rtol, 1.0)
-    _check_tolerance("atol", atol, math.inf)
-    n = resolve_speed(params, speed_ratio, speed)
-    state = resolve_initial_state(params, x0, contact)
+    caller = "simulate"
+    revolutions = check_int(caller, "revolutions", revolutions)
+    keep = check_int(caller, "keep", keep, 1, revolutions)
+    samples_per_revolution = check_int(caller, "samples_per_revolution", samples_per_revolution)
+    max_steps = resolve_max_steps(caller, max_steps)
+    check_tolerances(caller, rtol, atol)
+    n = resolve_speed(params, speed_ratio, speed, caller)
+    state = resolve_initial_state(params, x0, contact, caller)
     solver = default_solver() if solver is None else solver
     response = _solve_jit(
         params, n, state, contact, solver, jnp.asarray(rtol), jnp.asarray(atol),
-        periods, keep, samples_per_period, max_steps, adjoint,
+        revolutions, keep, samples_per_revolution, max_steps, adjoint,
     )  # fmt: skip
     ok = _concrete(response.success)
     if ok is not None and not np.all(ok):

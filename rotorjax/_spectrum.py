@@ -109,7 +109,7 @@ def spectrum(response: Response, *, window: Literal["hann", "rectangular"] = "ha
     """
     _check(response, "spectrum")
     n = response.waveform.shape[-2]
-    order = jnp.asarray(np.fft.rfftfreq(n, d=1.0 / response.samples_per_period))
+    order = jnp.asarray(np.fft.rfftfreq(n, d=1.0 / response.samples_per_revolution))
     amplitudes = []
     for signal in (response.ux, response.uy):
         coefficients, mean = _windowed_fft(signal, window, one_sided=True)
@@ -141,6 +141,6 @@ def full_spectrum(
     z = response.ux + 1j * response.uy
     coefficients, mean = _windowed_fft(z, window, one_sided=False)
     amplitude = jnp.abs(coefficients).at[..., 0].set(jnp.abs(mean))
-    order = np.fft.fftfreq(n, d=1.0 / response.samples_per_period)
+    order = np.fft.fftfreq(n, d=1.0 / response.samples_per_revolution)
     index = np.argsort(order, kind="stable")
     return FullSpectrum(order=jnp.asarray(order[index]), amplitude=amplitude[..., index])

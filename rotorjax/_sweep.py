@@ -22,7 +22,6 @@ all hosts see, so that a resumed run on any host finds it).
 """
 
 import dataclasses
-import math
 import os
 import re
 from typing import Literal
@@ -37,15 +36,22 @@ from jax.sharding import PartitionSpec as P
 
 from ._contact import AbstractContact, HardContact
 from ._custom_types import Array, Bool, Float, Int
+from ._misc import (
+    PARAM_FIELDS,
+    apply_control,
+    check_control,
+    check_int,
+    check_speed_choice,
+    check_tolerances,
+    equilibrium_solve,
+    resolve_max_steps,
+    static_state,
+)
 from ._params import RotorParams
-from ._solve import _REASONS, _check_positive_int, _equilibrium_solve, _solve, static_state
+from ._solve import _REASONS, _solve
 from ._store import SweepStore
 from ._tsit5 import UnrolledTsit5
 
-_FIELDS = ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "mu", "kc", "g")
-# control name -> (field varied, field it is a ratio to, held fixed)
-_RATIOS = {"kxx/kyy": ("kxx", "kyy"), "kxy/kyy": ("kxy", "kyy")}
-_CONTROLS = ("speed_ratio", "speed") + _FIELDS + tuple(_RATIOS)
 _DEFAULT_CHUNK = 256
 _LANES = 8
 # Stored per member; `poincare` and `final_state` also carry the keep and state axes.
@@ -66,14 +72,14 @@ class Sweep(eqx.Module):
     - `params`: the `RotorParams` of each member (every field of shape `(B,)`).
     - `speed`: shaft speed $n$ of each member (rad/s), shape `(B,)`.
     - `direction`: `0` for independent members, `+1` upward, `-1` downward continuation.
-    - `poincare`: states at $\tau = 2\pi k$, $k = $ `periods - keep, ..., periods - 1`,
+    - `poincare`: states at $\tau = 2\pi k$, $k = $ `revolutions - keep, ..., revolutions - 1`,
       shape `(B, keep, 4)`; NaN for failed members.
-    - `final_state`: each member's state at $\tau = 2\pi\,$`periods`, shape `(B, 4)`.
+    - `final_state`: each member's state at $\tau = 2\pi\,$`revolutions`, shape `(B, 4)`.
     - `success`, `result`: per member, whether its solve succeeded and the failure code
       (`reason` gives words).
     - `num_steps`, `num_rejected`: integrator steps (accepted and rejected) and rejected
       steps of each member.
-    - `periods`, `mode`: as passed to `sweep`.
+    - `revolutions`, `mode`: as passed to `sweep`.
     """
 
     name: str = eqx.field(static=True)
@@ -87,7 +93,7 @@ class Sweep(eqx.Module):
     result: Int[Array, " batch"]
     num_steps: Int[Array, " batch"]
     num_rejected: Int[Array, " batch"]
-    periods: int = eqx.field(static=True)
+    revolutions: int = eqx.field(static=True)
     mode: str = eqx.field(static=True)
 
     @property
@@ -99,6 +105,19 @@ class Sweep(eqx.Module):
     def reason(self) -> list[str]:
         """Why each member failed, in words ("success" for those that did not)."""
         return [_REASONS[int(c)] for c in np.asarray(self.result)]
+
+    def check(self) -> "Sweep":
+        """Raise `RuntimeError` naming the failed members and the first reason if any
+        member failed; else return self."""
+        ok = np.asarray(self.success)
+        if not np.all(ok):
+            bad = np.flatnonzero(~ok)
+            first = int(bad[0])
+            raise RuntimeError(
+                f"rotorjax: {bad.size} of {ok.size} sweep members failed, first #{first} "
+                f"({self.name} = {float(self.values[first]):g}): {self.reason[first]}"
+            )
+        return self
 
 
 def use_cpu_cores(count: int | None = None) -> int:
@@ -119,7 +138,7 @@ def use_cpu_cores(count: int | None = None) -> int:
     if count is None:
         count = os.cpu_count() or 1
     else:
-        count = _check_positive_int("count", count, caller="use_cpu_cores")
+        count = check_int("use_cpu_cores", "count", count)
     flags = os.environ.get("XLA_FLAGS", "")
     match = re.search(r"--xla_force_host_platform_device_count=(\d+)", flags)
     from jax._src import xla_bridge
@@ -140,13 +159,14 @@ def use_cpu_cores(count: int | None = None) -> int:
 
 
 def _member_params(params: RotorParams, name: str, values: np.ndarray) -> RotorParams:
-    fields = {f: np.full(values.shape, float(getattr(params, f))) for f in _FIELDS}
-    if name in _FIELDS:
-        fields[name] = values
-    elif name in _RATIOS:
-        varied, fixed = _RATIOS[name]
-        fields[varied] = values * fields[fixed]
-    return RotorParams(**fields)  # validates every member, naming the parameter
+    batched = RotorParams(
+        **{f: np.full(values.shape, float(getattr(params, f))) for f in PARAM_FIELDS}
+    )
+    if name in ("speed_ratio", "speed"):
+        return batched
+    # RotorParams validates every member, naming the parameter.
+    members, _ = apply_control(batched, None, name, values)
+    return members
 
 
 def _member_speeds(members: RotorParams, name: str, values, speed_ratio, speed) -> np.ndarray:
@@ -156,11 +176,7 @@ def _member_speeds(members: RotorParams, name: str, values, speed_ratio, speed) 
             raise TypeError(f"sweep: the control is {name!r}; do not pass speed_ratio or speed")
         speeds = values * omega_bar if name == "speed_ratio" else values.copy()
     else:
-        if (speed_ratio is None) == (speed is None):
-            raise TypeError(
-                "sweep: give exactly one of speed_ratio (n / omega_bar of each member) and "
-                "speed (rad/s, the same for every member)"
-            )
+        check_speed_choice("sweep", speed_ratio, speed)
         if speed is None:
             speeds = float(speed_ratio) * omega_bar
         else:
@@ -180,7 +196,7 @@ def _initial_states(members: RotorParams, x0, contact: AbstractContact) -> np.nd
             raise ValueError(
                 f"sweep: x0 must be None, 'equilibrium' or states [ux, ux', uy, uy'], got {x0!r}"
             )
-        u, ok, _ = jax.vmap(_equilibrium_solve, in_axes=(0, None))(members, contact)
+        u, ok, _ = jax.vmap(equilibrium_solve, in_axes=(0, None))(members, contact)
         ok = np.asarray(ok)
         if not np.all(ok):
             raise RuntimeError(
@@ -250,12 +266,12 @@ def _member_outputs(response) -> dict:
 
 
 @eqx.filter_jit
-def _independent_chunk(params, speeds, x0s, contact, solver, rtol, atol, periods, keep,
+def _independent_chunk(params, speeds, x0s, contact, solver, rtol, atol, revolutions, keep,
                        max_steps, mesh):  # fmt: skip
     # ForwardMode runs diffrax's plain while loops: a sweep is never reverse-differentiated,
     # and the checkpointed loop of RecursiveCheckpointAdjoint costs ~25 % per step.
     def member(p, n, x):
-        response = _solve(p, n, x, contact, solver, rtol, atol, periods, keep, 1, max_steps,
+        response = _solve(p, n, x, contact, solver, rtol, atol, revolutions, keep, 1, max_steps,
                           diffrax.ForwardMode(), fast_forcing=True)  # fmt: skip
         return _member_outputs(response)
 
@@ -269,11 +285,11 @@ def _independent_chunk(params, speeds, x0s, contact, solver, rtol, atol, periods
 
 
 @eqx.filter_jit
-def _follow_chunk(params, speeds, starts, contact, solver, rtol, atol, periods, keep,
+def _follow_chunk(params, speeds, starts, contact, solver, rtol, atol, revolutions, keep,
                   max_steps, mesh):  # fmt: skip
     def branch(p, n, start):
         def member(x, pn):
-            response = _solve(pn[0], pn[1], x, contact, solver, rtol, atol, periods, keep, 1,
+            response = _solve(pn[0], pn[1], x, contact, solver, rtol, atol, revolutions, keep, 1,
                               max_steps, diffrax.ForwardMode(), fast_forcing=True)  # fmt: skip
             # A failed member hands on the state it started from, so that the rest of the
             # branch goes on from the last good attractor instead of from NaN.
@@ -303,7 +319,7 @@ def sweep(
     *,
     speed_ratio=None,
     speed=None,
-    periods: int,
+    revolutions: int,
     keep: int,
     mode: Literal["independent", "follow"] = "independent",
     x0=None,
@@ -332,7 +348,7 @@ def sweep(
       the shaft speed. **`speed_ratio` holds $n/\bar\omega_n$ of each member**, so when a
       stiffness varies $\bar\omega_n$ and hence $n$ (rad/s) vary with it; **`speed` holds
       $n$ in rad/s** the same for every member.
-    - `periods`, `keep`: revolutions integrated and Poincaré points kept, as in `simulate`.
+    - `revolutions`, `keep`: revolutions integrated and Poincaré points kept, as in `simulate`.
     - `mode`: `"independent"`, each member from `x0`; or `"follow"`, sequential
       continuation: each member starts from the previous member's final state, run upward
       (values ascending) and downward (descending), so that coexisting attractors and
@@ -340,8 +356,8 @@ def sweep(
       hands its own start state on to the next one.
     - `x0`: None (each member's static deflection, as `simulate`), `"equilibrium"`, a state
       of shape `(4,)`, or (independent mode) one state per value, shape `(B, 4)`.
-    - `contact`, `rtol`, `atol`, `max_steps`: as in `simulate` (the step budget is per
-      member and leg).
+    - `contact`, `rtol`, `atol`, `max_steps`: as in `simulate` (`max_steps` is the step
+      budget per revolution of each member).
     - `solver`: default `UnrolledTsit5()`, Tsit5 with its stages unrolled (half the cost per
       step of `diffrax.Tsit5`; see `rotorjax.UnrolledTsit5`).
     - `chunk_size`: members solved per chunk (default 256); memory is
@@ -357,7 +373,7 @@ def sweep(
     `success=False` and NaN Poincaré points; the other members are unaffected.
 
     A member is the solve of `simulate(member_params, speed=member_speed, x0=...,
-    periods=..., keep=..., solver=UnrolledTsit5())` (`rotorjax._solve._solve`), with the
+    revolutions=..., keep=..., solver=UnrolledTsit5())` (`rotorjax._solve._solve`), with the
     forcing's sin/cos from `VectorField(fast_forcing=True)`. Batched and scalar XLA kernels round
     differently now and then in the last bit; adaptive step-size decisions carry such a
     bit on, so results agree to the integration error (~1e-7 clearance on the paper's
@@ -365,25 +381,19 @@ def sweep(
     devices. With `solver=diffrax.Tsit5(scan_kind="bounded")` the device count changes no
     bit (at about 4x the cost per step).
     """
-    if name not in _CONTROLS:
-        raise ValueError(f"sweep: name must be one of {', '.join(_CONTROLS)}; got {name!r}")
+    caller = "sweep"
+    check_control(caller, name)
     if mode not in ("independent", "follow"):
-        raise ValueError(f"sweep: mode must be 'independent' or 'follow', got {mode!r}")
-    periods = _check_positive_int("periods", periods, caller="sweep")
-    keep = _check_positive_int("keep", keep, caller="sweep")
-    if keep > periods:
-        raise ValueError(f"sweep: keep must be in [1, periods={periods}], got {keep}")
-    if periods > 250_000:  # the forcing's sin/cos are accurate for |tau| < 1.6e6
-        raise ValueError(f"sweep: periods must be <= 250000, got {periods}")
-    max_steps = _check_positive_int(
-        "max_steps", 4000 * periods if max_steps is None else max_steps, caller="sweep"
-    )
-    for tol_name, tol, upper in (("rtol", rtol, 1.0), ("atol", atol, math.inf)):
-        if not (isinstance(tol, (int, float)) and 0 < tol < upper):
-            raise ValueError(f"sweep: {tol_name} must be a float in (0, {upper}), got {tol!r}")
+        raise ValueError(f"{caller}: mode must be 'independent' or 'follow', got {mode!r}")
+    # The forcing's fast sin/cos are accurate for |tau| < 1.6e6.
+    revolutions = check_int(caller, "revolutions", revolutions, 1, 250_000)
+    keep = check_int(caller, "keep", keep, 1, revolutions)
+    max_steps = resolve_max_steps(caller, max_steps)
+    check_tolerances(caller, rtol, atol)
+    rtol, atol = float(rtol), float(atol)
     default_chunk = _DEFAULT_CHUNK if mode == "independent" else 16
-    chunk_size = _check_positive_int(
-        "chunk_size", default_chunk if chunk_size is None else chunk_size, caller="sweep"
+    chunk_size = check_int(
+        caller, "chunk_size", default_chunk if chunk_size is None else chunk_size
     )
     if jnp.ndim(params.m) != 0:
         raise ValueError("sweep: params must be one parameter set (scalar fields), not a batch")
@@ -404,10 +414,10 @@ def sweep(
     definition = {
         "control": name,
         "values": values.tolist(),
-        "params": {f: float(getattr(params, f)) for f in _FIELDS},
+        "params": {f: float(getattr(params, f)) for f in PARAM_FIELDS},
         "speed_ratio": None if speed_ratio is None else float(speed_ratio),
         "speed": None if speed is None else float(speed),
-        "periods": periods,
+        "revolutions": revolutions,
         "keep": keep,
         "mode": mode,
         "x0": x0 if x0 is None or isinstance(x0, str) else np.asarray(x0, float).tolist(),
@@ -424,7 +434,7 @@ def sweep(
     if store is not None:
         store = SweepStore(store, definition, create=writer)
     devices = list(jax.devices() if devices is None else devices)
-    static = (contact, solver, float(rtol), float(atol), periods, keep, max_steps)
+    static = (contact, solver, float(rtol), float(atol), revolutions, keep, max_steps)
 
     if mode == "independent":
         arrays = _run_independent(members, speeds, x0s, static, chunk_size, store, writer,
@@ -442,7 +452,7 @@ def sweep(
         params=members,
         speed=jnp.asarray(speeds),
         direction=jnp.asarray(direction),
-        periods=periods,
+        revolutions=revolutions,
         mode=mode,
         **{k: jnp.asarray(v) for k, v in arrays.items()},
     )
@@ -460,7 +470,7 @@ def _read(store, writer, index, shapes):
 
 def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, devices,
                      progress, name) -> dict:  # fmt: skip
-    contact, solver, rtol, atol, periods, keep, max_steps = static
+    contact, solver, rtol, atol, revolutions, keep, max_steps = static
     batch = speeds.size
     n_devices = len(devices)
     mesh = Mesh(np.array(devices), ("batch",)) if n_devices > 1 else None
@@ -479,7 +489,7 @@ def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, de
                 take = np.minimum(np.arange(lo, lo + width), hi - 1)
                 inputs = _shard((_tree_take(members, take), speeds[take], x0s[take]), mesh,
                                 P("batch"))  # fmt: skip
-                out = _independent_chunk(*inputs, contact, solver, rtol, atol, periods, keep,
+                out = _independent_chunk(*inputs, contact, solver, rtol, atol, revolutions, keep,
                                          max_steps, mesh)  # fmt: skip
                 arrays = {k: _to_numpy(v)[: hi - lo] for k, v in out.items()}
                 if writer:
@@ -491,7 +501,7 @@ def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, de
 
 def _run_follow(members, speeds, x0s, static, chunk_size, store, writer, devices, progress,
                 name) -> dict:  # fmt: skip
-    contact, solver, rtol, atol, periods, keep, max_steps = static
+    contact, solver, rtol, atol, revolutions, keep, max_steps = static
     half = speeds.size // 2
     # Branch axis first: (2, half) for upward and downward continuation.
     branch_params = jax.tree.map(lambda a: np.asarray(a).reshape(2, half), members)
@@ -511,7 +521,7 @@ def _run_follow(members, speeds, x0s, static, chunk_size, store, writer, devices
                 take = np.minimum(np.arange(lo, lo + width), hi - 1)
                 inputs = _shard((_tree_take(branch_params, (slice(None), take)),
                                  branch_speeds[:, take], state), mesh, P("batch"))  # fmt: skip
-                _, out = _follow_chunk(*inputs, contact, solver, rtol, atol, periods, keep,
+                _, out = _follow_chunk(*inputs, contact, solver, rtol, atol, revolutions, keep,
                                        max_steps, mesh)  # fmt: skip
                 arrays = {k: _to_numpy(v)[:, : hi - lo] for k, v in out.items()}
                 arrays["next_state"] = _follow_carry(arrays, state)

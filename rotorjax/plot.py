@@ -60,7 +60,7 @@ def response_figure(
     delta = float(response.params.delta)
     shown = slice(None)
     if revolutions is not None:
-        shown = slice(-revolutions * response.samples_per_period, None)
+        shown = slice(-revolutions * response.samples_per_revolution, None)
     time = np.asarray(response.tau[shown]) / (2 * np.pi)
     ux = np.asarray(response.ux[shown]) / delta
     uy = np.asarray(response.uy[shown]) / delta
@@ -311,5 +311,5 @@ def bifurcation_figure(sweep, *, coordinate: str = "ux", ax=None, markersize: fl
         ax.legend(loc="best", fontsize="small", markerscale=4)
     ax.set_xlabel(_CONTROL_LABELS.get(sweep.name, sweep.name))
     ax.set_ylabel(f"{'u_x' if column == 0 else 'u_y'} / δ (Poincaré return points)")
-    ax.set_title(f"bifurcation diagram, last {keep} of {sweep.periods} revolutions")
+    ax.set_title(f"bifurcation diagram, last {keep} of {sweep.revolutions} revolutions")
     return fig

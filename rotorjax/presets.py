@@ -133,7 +133,7 @@ class PaperCase(NamedTuple):
     - `params`: the `RotorParams`; `speed_ratio`: $n/\\bar\\omega_n$.
     - `paper_response`: what the paper says the response is ("P2", "quasiperiodic",
       "chaotic", ...; "" where the paper shows the case without naming its type).
-    - `periods`: revolutions to integrate (the paper's 500 or 1500).
+    - `revolutions`: revolutions to integrate (the paper's 500 or 1500).
     - `x0`: initial state; None is the paper's static deflection.
     """
 
@@ -142,7 +142,7 @@ class PaperCase(NamedTuple):
     params: RotorParams
     speed_ratio: float
     paper_response: str
-    periods: int = 1500
+    revolutions: int = 1500
     x0: tuple | None = None
 
 
