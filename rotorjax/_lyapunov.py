@@ -160,11 +160,11 @@ _exponents_jit = eqx.filter_jit(_exponents)
 
 def _run(caller, params, speed_ratio, speed, revolutions, transient, x0, contact, solver,
          rtol, atol, max_steps, n_vectors):  # fmt: skip
+    n = resolve_speed(params, speed_ratio, speed, caller)
     revolutions = check_int(caller, "revolutions", revolutions, 1)
     transient = check_int(caller, "transient", transient, 0, revolutions - 1)
     max_steps = resolve_max_steps(caller, max_steps)
     check_tolerances(caller, rtol, atol)
-    n = resolve_speed(params, speed_ratio, speed, caller)
     state = resolve_initial_state(params, x0, contact, caller)
     solver = default_solver() if solver is None else solver
     exponents, growth, final_state, code = _exponents_jit(

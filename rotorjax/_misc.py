@@ -27,7 +27,7 @@ RATIOS: dict[str, tuple[str, str]] = {"kxx/kyy": ("kxx", "kyy"), "kxy/kyy": ("kx
 """Ratio controls: name -> (field varied, field it is a ratio to, held fixed)."""
 
 CONTROLS: tuple[str, ...] = ("speed_ratio", "speed") + PARAM_FIELDS + tuple(RATIOS)
-"""Parameter names a sweep or a branch can vary: the speed (as `speed_ratio`,
+r"""Parameter names a sweep or a branch can vary: the speed (as `speed_ratio`,
 $n/\bar\omega_n$, or `speed` in rad/s), any `RotorParams` field, or a stiffness ratio
 (`"kxx/kyy"` varies $k_{xx}$ = value $\cdot k_{yy}$ with $k_{yy}$ fixed, Figs. 19-20;
 `"kxy/kyy"` varies $k_{xy}$, Fig. 18)."""

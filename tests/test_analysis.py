@@ -11,7 +11,8 @@ import pytest
 import rotorjax
 from rotorjax import presets
 from rotorjax._analysis import verdict
-from rotorjax._solve import _solve, default_solver, static_state
+from rotorjax._misc import static_state
+from rotorjax._solve import _solve, default_solver
 
 # PS1 at n = 1.54 omega_n: the paper's Figs. 3, 4, 5, 6 and 10.
 PAPER_CASES = {3943.6: 1, 4820.0: 2, 4381.8: 3, 4321.5: 12, 4309.5: 0}
@@ -29,7 +30,7 @@ def paper_responses():
     def one(p):
         return _solve(
             p, speed, static_state(p), rotorjax.HardContact(), default_solver(),
-            1e-9, 1e-13, 1500, KEEP, 8, 4000 * 1500, diffrax.RecursiveCheckpointAdjoint(),
+            1e-9, 1e-13, 1500, KEEP, 8, 4000, diffrax.RecursiveCheckpointAdjoint(),
         )  # fmt: skip
 
     responses = eqx.filter_jit(jax.vmap(one))(batched)
@@ -43,8 +44,8 @@ def _member(responses, i):
 
 @pytest.mark.slow
 def test_period_of_paper_cases(paper_responses):
-    periods = rotorjax.poincare_period(paper_responses.poincare, paper_responses.params.delta)
-    assert list(periods) == list(PAPER_CASES.values())
+    least = rotorjax.poincare_period(paper_responses.poincare, paper_responses.params.delta)
+    assert list(least) == list(PAPER_CASES.values())
     # One member at a time gives the same, as a plain int.
     assert rotorjax.poincare_period(_member(paper_responses, 2).poincare, 9e-5) == 3
 
@@ -80,7 +81,7 @@ def test_spectrum_lines_of_paper_cases(paper_responses):
 def test_classify_paper_cases(paper_responses):
     assert rotorjax.classify(_member(paper_responses, 0)) == "P1"
     assert rotorjax.classify(_member(paper_responses, 3)) == "P12"
-    assert rotorjax.classify(_member(paper_responses, 4), exponent_periods=300) == "chaotic"
+    assert rotorjax.classify(_member(paper_responses, 4), exponent_revolutions=300) == "chaotic"
 
 
 def test_poincare_period_synthetic():

@@ -15,7 +15,7 @@ def _c(zeta):
     return float(rj.presets.symmetric(1, zeta=zeta).c)
 
 
-def _brute_force_poincare(zetas, periods=300, keep=4):
+def _brute_force_poincare(zetas, revolutions=300, keep=4):
     """Poincaré points of long simulations over c: vmap of the solve `simulate` uses."""
     base = rj.presets.symmetric(1, zeta=0.5)
     cs = jnp.asarray([_c(z) for z in zetas])
@@ -25,7 +25,7 @@ def _brute_force_poincare(zetas, periods=300, keep=4):
 
         p = dataclasses.replace(base, c=c)
         r = _solve(p, p.speed(RATIO), rj.static_state(p), rj.HardContact(), default_solver(),
-                   1e-9, 1e-13, periods, keep, 2, 4000 * periods,
+                   1e-9, 1e-13, revolutions, keep, 2, 4000,
                    rj._solve.diffrax.RecursiveCheckpointAdjoint())  # fmt: skip
         return r.poincare, r.success
 
@@ -160,7 +160,7 @@ def test_from_055_period_doubling_matches_sweep(from_055):
     assert min(np.abs(sim - points).max(), np.abs(sim - points[::-1]).max()) < 1e-5
 
 
-def _settle_from(zetas, states, periods=600):
+def _settle_from(zetas, states, revolutions=600):
     """Last Poincaré point of simulations at `zetas` from `states` (m), scaled."""
     base = rj.presets.symmetric(1, zeta=0.5)
 
@@ -170,7 +170,7 @@ def _settle_from(zetas, states, periods=600):
         p = dataclasses.replace(base, c=c)
         adjoint = rj._solve.diffrax.RecursiveCheckpointAdjoint()
         r = _solve(p, p.speed(RATIO), x0, rj.HardContact(), default_solver(), 1e-9, 1e-13,
-                   periods, 2, 2, 4000 * periods, adjoint)  # fmt: skip
+                   revolutions, 2, 2, 4000, adjoint)  # fmt: skip
         return r.poincare, r.success
 
     cs = jnp.asarray([_c(z) for z in zetas])
@@ -236,7 +236,7 @@ def test_from_055_grazing_of_a_second_contact(from_055):
     # grazing orbit has a second maximum of r at the clearance.
     g = grazings[0]
     p = rj.presets.symmetric(1, c=float(g.value))
-    one = rj.simulate(p, RATIO, periods=1, keep=1, samples_per_period=8192, x0=g.state,
+    one = rj.simulate(p, RATIO, revolutions=1, keep=1, samples_per_revolution=8192, x0=g.state,
                       rtol=1e-12, atol=1e-18)  # fmt: skip
     r = np.asarray(one.r) / float(p.delta)
     peaks = np.sort(r[(r > np.roll(r, 1)) & (r > np.roll(r, -1))])
@@ -268,8 +268,8 @@ def test_neimark_sacker_matches_torus_onset_in_simulation():
         k = int(np.argmax(np.abs(eigenvalues)))
         mode = np.linalg.inv(vectors)[k]  # the critical mode's left eigenvector
         kick = orbit.state + 1e-3 * delta * jnp.asarray(np.real(vectors[:, k]))
-        response = rj.simulate(p, onset + offset, periods=3000, keep=300, x0=kick,
-                               samples_per_period=2)  # fmt: skip
+        response = rj.simulate(p, onset + offset, revolutions=3000, keep=300, x0=kick,
+                               samples_per_revolution=2)  # fmt: skip
         w = ((np.asarray(response.poincare) - np.asarray(orbit.state)) / delta) @ mode
         radii.append(np.abs(w))
         if offset > 0:

@@ -13,12 +13,12 @@ from rotorjax._solve import default_solver
 
 SPEED_RATIO = 1.54
 # Shared by the tests below, so that each lyapunov configuration compiles once.
-PERIODS = 100
+REVOLUTIONS = 100
 
 
 def _on_attractor(params):
     """A state on the attractor (after 300 revolutions from the static deflection)."""
-    response = rotorjax.simulate(params, SPEED_RATIO, periods=300, keep=1, samples_per_period=1)
+    response = rotorjax.simulate(params, SPEED_RATIO, revolutions=300, keep=1, samples_per_revolution=1)
     return np.asarray(response.final_state)
 
 
@@ -70,14 +70,14 @@ def test_exponents_of_damped_linear_rotor(name):
     zeta_rate = -2 * np.pi * float(params.zeta) / SPEED_RATIO
     if name == "symmetric":
         assert np.allclose(exact, zeta_rate, rtol=1e-9)
-    periods = PERIODS
+    revolutions = REVOLUTIONS
     # For a finite average the norm of M^N v can differ from |rho|^N by at most the
     # condition number of the eigenvector basis.
-    bound = 2 * np.log(np.linalg.cond(vectors)) / periods
-    largest = rotorjax.lyapunov(params, SPEED_RATIO, periods=periods, transient=0)
+    bound = 2 * np.log(np.linalg.cond(vectors)) / revolutions
+    largest = float(rotorjax.lyapunov(params, SPEED_RATIO, revolutions=revolutions, transient=0))
     assert largest < 0
     assert abs(largest - exact[0]) < bound
-    spectrum = rotorjax.lyapunov_spectrum(params, SPEED_RATIO, periods=periods, transient=0)
+    spectrum = rotorjax.lyapunov_spectrum(params, SPEED_RATIO, revolutions=revolutions, transient=0)
     assert np.all(np.abs(spectrum - exact) < bound)
     assert np.sum(spectrum) == pytest.approx(4 * zeta_rate, rel=1e-8)
 
@@ -106,9 +106,9 @@ def test_exponent_of_period1_case_is_its_floquet_multiplier():
     fixed_point = _on_attractor(params)
     multipliers = np.linalg.eigvals(np.asarray(jax.jacfwd(_map(params, SPEED_RATIO))(fixed_point)))
     floquet = np.log(np.max(np.abs(multipliers)))
-    largest = rotorjax.lyapunov(
-        params, SPEED_RATIO, periods=PERIODS, transient=0, x0=fixed_point
-    )
+    largest = float(rotorjax.lyapunov(
+        params, SPEED_RATIO, revolutions=REVOLUTIONS, transient=0, x0=fixed_point
+    ))
     assert largest < -0.3
     assert largest == pytest.approx(floquet, abs=0.02)
 
@@ -120,29 +120,29 @@ def test_exponents_of_chaotic_case():
     params = presets.symmetric(1, c=4309.5)
     x0 = _on_attractor(params)
     spectrum = rotorjax.lyapunov_spectrum(
-        params, SPEED_RATIO, periods=PERIODS, transient=0, x0=x0
+        params, SPEED_RATIO, revolutions=REVOLUTIONS, transient=0, x0=x0
     )
     trace = -4 * np.pi * float(params.c) / (float(params.m) * float(params.speed(SPEED_RATIO)))
     assert spectrum[0] > 0.05
     assert np.all(spectrum[1:] < 0)
     assert np.sum(spectrum) == pytest.approx(trace, rel=1e-6)
-    largest = rotorjax.lyapunov(params, SPEED_RATIO, periods=PERIODS, transient=0, x0=x0)
+    largest = float(rotorjax.lyapunov(params, SPEED_RATIO, revolutions=REVOLUTIONS, transient=0, x0=x0))
     assert largest == pytest.approx(spectrum[0], rel=1e-6)
 
 
 def test_lyapunov_rejects_bad_input():
     params = presets.symmetric(1, c=4820.0)
-    with pytest.raises(ValueError, match="periods"):
-        rotorjax.lyapunov(params, SPEED_RATIO, periods=0)
+    with pytest.raises(ValueError, match="revolutions"):
+        rotorjax.lyapunov(params, SPEED_RATIO, revolutions=0)
     with pytest.raises(ValueError, match="transient"):
-        rotorjax.lyapunov(params, SPEED_RATIO, periods=10, transient=-1)
+        rotorjax.lyapunov(params, SPEED_RATIO, revolutions=10, transient=-1)
     with pytest.raises(TypeError, match="exactly one"):
-        rotorjax.lyapunov(params, periods=10)
+        rotorjax.lyapunov(params, revolutions=10)
     with pytest.raises(ValueError, match="speed_ratio"):
-        rotorjax.lyapunov(params, -1.0, periods=10)
+        rotorjax.lyapunov(params, -1.0, revolutions=10)
 
 
 def test_lyapunov_reports_failed_solve():
     params = presets.symmetric(1, c=4820.0)
-    with pytest.raises(RuntimeError, match="failed"):
-        rotorjax.lyapunov(params, SPEED_RATIO, periods=2, transient=0, max_steps=5)
+    with pytest.raises(RuntimeError, match="failed"), pytest.warns(RuntimeWarning):
+        rotorjax.lyapunov(params, SPEED_RATIO, revolutions=2, transient=0, max_steps=5).check()

@@ -27,9 +27,9 @@ def _least_period(poincare, delta, max_period=24):
     ids=["fig3-P1", "fig4-P2", "fig5-P3", "fig6-P12", "fig10-aperiodic"],
 )
 def test_ps1_damping_sequence_figs_3_to_6_and_10(c, period):
-    # Paper: PS1, n = 1.54 omega_n, 1500 periods for low damping, static deflection start.
+    # Paper: PS1, n = 1.54 omega_n, 1500 revolutions for low damping, static deflection start.
     p = presets.symmetric(1, c=c)
-    r = rj.simulate(p, 1.54, periods=1500, keep=48, samples_per_period=1).check()
+    r = rj.simulate(p, 1.54, revolutions=1500, keep=48, samples_per_revolution=1).check()
     assert _least_period(r.poincare, float(p.delta)) == period
     if period is None:  # aperiodic: the return points really are spread, not nearly periodic
         pts = np.asarray(r.poincare)[:, 0::2] / float(p.delta)
@@ -40,7 +40,7 @@ def test_ps1_damping_sequence_figs_3_to_6_and_10(c, period):
 def test_literal_reading_of_table_a1_kc_does_not_reproduce_fig4():
     # kc = 20 k (the row read as kc/k) gives period 1 where Fig. 4 shows period 2.
     p = presets.symmetric(1, c=4820.0, literal_kc=True)
-    r = rj.simulate(p, 1.54, periods=500, keep=24, samples_per_period=1).check()
+    r = rj.simulate(p, 1.54, revolutions=500, keep=24, samples_per_revolution=1).check()
     assert _least_period(r.poincare, float(p.delta)) == 1
 
 
@@ -48,7 +48,7 @@ def test_literal_reading_of_table_a1_kc_does_not_reproduce_fig4():
 def test_asymmetric_set_1_fig16_as_printed(kxy_over_kyy, period):
     # Fig. 16(a)-(c): n = 2 omega_bar, kc = 100 kxx from Table A2.
     p = presets.asymmetric(1, kxy=kxy_over_kyy * 1e6)
-    r = rj.simulate(p, 2.0, periods=1000, keep=30, samples_per_period=1).check()
+    r = rj.simulate(p, 2.0, revolutions=1000, keep=30, samples_per_revolution=1).check()
     assert _least_period(r.poincare, float(p.delta)) == period
     assert float(np.max(np.hypot(r.waveform[:, 0], r.waveform[:, 2]))) > float(p.delta)
 
@@ -99,7 +99,7 @@ def test_fig4_case_matches_independent_scipy_integration(rtol, atol, agree):
     revolutions = 40
     reference = _scipy_poincare(p, n, revolutions)
     r = rj.simulate(
-        p, 1.54, periods=revolutions, keep=revolutions, samples_per_period=1, rtol=rtol, atol=atol
+        p, 1.54, revolutions=revolutions, keep=revolutions, samples_per_revolution=1, rtol=rtol, atol=atol
     ).check()
     ours = np.asarray(r.poincare)  # states at 2 pi k, k = 0..39
     delta = float(p.delta)

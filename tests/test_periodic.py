@@ -30,7 +30,7 @@ def test_fig3_p1_matches_long_simulation(fig3):
     # die out (|multiplier| 0.54 per revolution), at tolerances tight enough that the
     # simulation's own revolution-to-revolution scatter is ~1e-8 delta.
     delta = float(fig3.delta)
-    response = rj.simulate(fig3, RATIO, periods=300, keep=3, rtol=1e-11, atol=1e-4 * 1e-11 * delta)
+    response = rj.simulate(fig3, RATIO, revolutions=300, keep=3, rtol=1e-11, atol=1e-4 * 1e-11 * delta)
     settled = np.asarray(response.poincare) / delta
     assert np.ptp(settled, axis=0).max() < 2e-8  # the reference itself scatters this much
     np.testing.assert_allclose(np.asarray(orbit.state) / delta, settled.mean(0), rtol=0, atol=1e-8)
@@ -53,7 +53,7 @@ def test_fig4_p2_stable_p1_unstable(fig4):
     # Two distinct Poincaré points: a genuine period-2 orbit, the same one a simulation
     # settles on.
     assert np.abs(points[0] - points[1]).max() > 0.1
-    response = rj.simulate(fig4, RATIO, periods=300, keep=2, rtol=1e-11, atol=1e-17)
+    response = rj.simulate(fig4, RATIO, revolutions=300, keep=2, rtol=1e-11, atol=1e-17)
     sim = np.asarray(response.poincare)[:, [0, 2]] / delta
     match = min(np.abs(sim - points).max(), np.abs(sim - points[::-1]).max())
     assert match < 1e-7
@@ -155,7 +155,7 @@ def test_unstable_orbit_is_not_what_simulation_finds(fig4):
     """The shooting solution is a fixed point of the map even where it is unstable: one
     revolution from it returns to it, whereas the simulation leaves."""
     p1 = rj.periodic_orbit(fig4, RATIO, period=1).check()
-    one = rj.simulate(fig4, RATIO, periods=1, keep=1, x0=p1.state, rtol=1e-11, atol=1e-17)
+    one = rj.simulate(fig4, RATIO, revolutions=1, keep=1, x0=p1.state, rtol=1e-11, atol=1e-17)
     delta = float(fig4.delta)
     np.testing.assert_allclose(
         np.asarray(one.final_state) / delta, np.asarray(p1.state) / delta, atol=1e-7

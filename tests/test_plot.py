@@ -14,7 +14,7 @@ from rotorjax.plot import gravity_figure, response_figure
 @pytest.fixture(scope="module")
 def period2():
     params = presets.symmetric(1, c=4820.0)
-    return rotorjax.simulate(params, 1.54, periods=300, keep=8, samples_per_period=32).check()
+    return rotorjax.simulate(params, 1.54, revolutions=300, keep=8, samples_per_revolution=32).check()
 
 
 def _lines(ax):

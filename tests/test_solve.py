@@ -33,13 +33,13 @@ def _linear_steady_state(p: rj.RotorParams, n: float, tau: np.ndarray) -> np.nda
 def test_no_contact_matches_closed_form_linear_response(kxy):
     # Asymmetric set 1 with the clearance opened far beyond the orbit: a linear system.
     p = presets.asymmetric(1, kxy=kxy, delta=1.0)
-    response = rj.simulate(p, 1.7, periods=120, keep=3, samples_per_period=16)
+    response = rj.simulate(p, 1.7, revolutions=120, keep=3, samples_per_revolution=16)
     assert bool(response.success)
     expected = _linear_steady_state(p, float(response.speed), np.asarray(response.tau))
     scale = np.max(np.abs(expected), axis=0)
     np.testing.assert_allclose(np.asarray(response.waveform) / scale, expected / scale, atol=1e-8)
     np.testing.assert_allclose(
-        np.asarray(response.poincare), expected[:: response.samples_per_period], rtol=1e-8,
+        np.asarray(response.poincare), expected[:: response.samples_per_revolution], rtol=1e-8,
         atol=1e-8 * scale.max(),
     )  # fmt: skip
 
@@ -96,7 +96,7 @@ def test_rotational_symmetry_of_symmetric_rotor_without_gravity():
 def test_starved_solve_reports_failure_not_data():
     p = presets.symmetric(1, c=4820.0)
     with pytest.warns(RuntimeWarning, match="max_steps"):
-        response = rj.simulate(p, 1.54, periods=20, keep=4, max_steps=50)
+        response = rj.simulate(p, 1.54, revolutions=20, keep=4, max_steps=50)
     assert not bool(response.success)
     assert "max_steps" in response.reason
     assert np.all(np.isnan(np.asarray(response.poincare)))
@@ -109,17 +109,17 @@ def test_successful_solve_is_quiet_and_consistent():
     p = presets.symmetric(1, c=4820.0)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        r = rj.simulate(p, 1.54, periods=30, keep=4, samples_per_period=8)
+        r = rj.simulate(p, 1.54, revolutions=30, keep=4, samples_per_revolution=8)
     assert bool(r.success) and r.reason == "success"
     assert r.poincare.shape == (4, 4) and r.waveform.shape == (32, 4) and r.tau.shape == (32,)
     np.testing.assert_array_equal(r.poincare, r.waveform[::8])
     np.testing.assert_allclose(r.tau[::8] / TWO_PI, np.arange(26, 30), rtol=1e-15)
     # speed and speed_ratio are the same thing.
-    r2 = rj.simulate(p, speed=float(p.omega_bar) * 1.54, periods=30, keep=4, samples_per_period=8)
+    r2 = rj.simulate(p, speed=float(p.omega_bar) * 1.54, revolutions=30, keep=4, samples_per_revolution=8)
     np.testing.assert_allclose(r2.poincare, r.poincare, rtol=1e-13, atol=1e-20)
     # The kept leg starts from where the transient leg ended: one leg or two, same orbit.
     # (At rtol 1e-9 the two step sequences differ by ~1e-6 delta, so compare tightly solved.)
-    tight = dict(periods=30, samples_per_period=8, rtol=1e-12, atol=1e-17)
+    tight = dict(revolutions=30, samples_per_revolution=8, rtol=1e-12, atol=1e-17)
     r3 = rj.simulate(p, 1.54, keep=30, **tight)
     r4 = rj.simulate(p, 1.54, keep=4, **tight)
     np.testing.assert_allclose(r3.poincare[-4:] / 9e-5, r4.poincare / 9e-5, atol=1e-8)
@@ -128,13 +128,13 @@ def test_successful_solve_is_quiet_and_consistent():
 @pytest.mark.parametrize(
     "kwargs, needle",
     [
-        (dict(periods=0, keep=1), "periods must be an integer >= 1"),
-        (dict(periods=10, keep=11), "keep must be in"),
-        (dict(periods=10, keep=2, rtol=0.0), "rtol must be in"),
-        (dict(periods=10, keep=2, atol=-1.0), "atol must be in"),
-        (dict(periods=10, keep=2, x0=[1.0, 2.0]), "shape"),
-        (dict(periods=10, keep=2, x0="centre"), "x0 must be"),
-        (dict(periods=10.0, keep=2), "periods must be an integer"),
+        (dict(revolutions=0, keep=1), "revolutions must be an integer >= 1"),
+        (dict(revolutions=10, keep=11), "keep must be an integer in"),
+        (dict(revolutions=10, keep=2, rtol=0.0), "rtol must be in"),
+        (dict(revolutions=10, keep=2, atol=-1.0), "atol must be in"),
+        (dict(revolutions=10, keep=2, x0=[1.0, 2.0]), "shape"),
+        (dict(revolutions=10, keep=2, x0="centre"), "x0 must be"),
+        (dict(revolutions=10.0, keep=2), "revolutions must be an integer"),
     ],
 )
 def test_bad_arguments(kwargs, needle):
@@ -146,11 +146,11 @@ def test_bad_arguments(kwargs, needle):
 def test_speed_arguments():
     p = presets.symmetric(1, c=4820.0)
     with pytest.raises(TypeError, match="exactly one"):
-        rj.simulate(p, periods=2, keep=1)
+        rj.simulate(p, revolutions=2, keep=1)
     with pytest.raises(TypeError, match="exactly one"):
-        rj.simulate(p, 1.5, speed=500.0, periods=2, keep=1)
+        rj.simulate(p, 1.5, speed=500.0, revolutions=2, keep=1)
     with pytest.raises(ValueError, match="speed_ratio must be finite and > 0"):
-        rj.simulate(p, -1.5, periods=2, keep=1)
+        rj.simulate(p, -1.5, revolutions=2, keep=1)
 
 
 def test_equilibrium_with_contact_matches_closed_form():
@@ -171,7 +171,7 @@ def test_equilibrium_with_contact_matches_closed_form():
     fy = k * uy + kc * (r - delta) / r * (uy + 0.25 * ux) + m * g
     assert abs(fx) < 1e-9 * m * g and abs(fy) < 1e-9 * m * g
     # And simulate(x0="equilibrium") starts there.
-    r_eq = rj.simulate(p, 1.54, periods=1, keep=1, samples_per_period=4, x0="equilibrium")
+    r_eq = rj.simulate(p, 1.54, revolutions=1, keep=1, samples_per_revolution=4, x0="equilibrium")
     np.testing.assert_allclose(r_eq.waveform[0], x, rtol=1e-14)
 
 
@@ -185,15 +185,15 @@ def test_equilibrium_not_found_is_reported():
 
 def test_default_initial_state_is_static_deflection():
     p = presets.symmetric(1, c=4820.0)
-    r = rj.simulate(p, 1.54, periods=1, keep=1, samples_per_period=4)
+    r = rj.simulate(p, 1.54, revolutions=1, keep=1, samples_per_revolution=4)
     np.testing.assert_allclose(r.waveform[0], [0.0, 0.0, -15 * 9.81 / 2e6, 0.0], rtol=1e-14)
 
 
-def _poincare_loss(kc, mu, contact, periods=12):
+def _poincare_loss(kc, mu, contact, revolutions=12):
     p = presets.symmetric(1, c=4820.0)
     p = dataclasses.replace(p, kc=kc, mu=mu)
     r = rj.simulate(
-        p, 1.54, periods=periods, keep=3, samples_per_period=1, contact=contact,
+        p, 1.54, revolutions=revolutions, keep=3, samples_per_revolution=1, contact=contact,
         rtol=1e-11, atol=1e-16,
     )  # fmt: skip
     return jnp.sum(r.poincare[:, 0::2] / p.delta)
@@ -216,7 +216,7 @@ def test_gradients_through_simulate_match_finite_differences():
 
 
 def test_hard_contact_gradients_finite():
-    grad = jax.grad(_poincare_loss, argnums=(0, 1))(8e8, 0.25, rj.HardContact(), periods=6)
+    grad = jax.grad(_poincare_loss, argnums=(0, 1))(8e8, 0.25, rj.HardContact(), revolutions=6)
     assert all(np.isfinite(float(g)) and float(g) != 0.0 for g in grad)
 
 
@@ -224,11 +224,11 @@ def test_smooth_contact_converges_to_hard_contact():
     # Period-2 case of Fig. 4: the attractor's Poincare points under SmoothContact(w)
     # approach those of HardContact as w -> 0, roughly linearly in w.
     p = presets.symmetric(1, c=4820.0)
-    hard = rj.simulate(p, 1.54, periods=200, keep=2, samples_per_period=1)
+    hard = rj.simulate(p, 1.54, revolutions=200, keep=2, samples_per_revolution=1)
     errors = []
     for w in (0.04, 0.01, 0.0025):
         smooth = rj.simulate(
-            p, 1.54, periods=200, keep=2, samples_per_period=1, contact=rj.SmoothContact(width=w)
+            p, 1.54, revolutions=200, keep=2, samples_per_revolution=1, contact=rj.SmoothContact(width=w)
         )
         errors.append(float(jnp.max(jnp.abs(smooth.poincare - hard.poincare)) / p.delta))
     assert errors[0] > errors[1] > errors[2]

@@ -11,10 +11,10 @@ from rotorjax import presets
 TWO_PI = 2.0 * np.pi
 
 
-def _response(ux, uy, samples_per_period):
+def _response(ux, uy, samples_per_revolution):
     """A Response holding a given waveform (the spectra read only ux, uy and the sampling)."""
     n = ux.shape[-1]
-    tau = TWO_PI * np.arange(n) / samples_per_period
+    tau = TWO_PI * np.arange(n) / samples_per_revolution
     waveform = np.stack([ux, np.zeros(n), uy, np.zeros(n)], axis=-1)
     return rotorjax.Response(
         params=presets.symmetric(1, c=4820.0),
@@ -22,13 +22,13 @@ def _response(ux, uy, samples_per_period):
         speed=jnp.asarray(300.0),
         tau=jnp.asarray(tau),
         waveform=jnp.asarray(waveform),
-        poincare=jnp.asarray(waveform[::samples_per_period]),
+        poincare=jnp.asarray(waveform[::samples_per_revolution]),
         final_state=jnp.asarray(waveform[-1]),
         success=jnp.asarray(True),
         result=jnp.asarray(0),
         num_steps=jnp.asarray(0),
         num_rejected=jnp.asarray(0),
-        samples_per_period=samples_per_period,
+        samples_per_revolution=samples_per_revolution,
     )
 
 

@@ -20,14 +20,14 @@ from rotorjax import presets  # noqa: E402
 from rotorjax.plot import bifurcation_figure  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-PERIODS, KEEP = 12, 3
+REVOLUTIONS, KEEP = 12, 3
 # Fig. 4 case (PS1, c = 4820): P1 at n/omega_n = 1.3, P2 at 1.54.
 PARAMS = presets.symmetric(1, c=4820.0)
 DELTA = float(PARAMS.delta)
 
 
 def _sweep(values, **kwargs):
-    kwargs.setdefault("periods", PERIODS)
+    kwargs.setdefault("revolutions", REVOLUTIONS)
     kwargs.setdefault("keep", KEEP)
     kwargs.setdefault("progress", False)
     return rotorjax.sweep(PARAMS, "speed_ratio", values, **kwargs)
@@ -39,7 +39,7 @@ def test_members_are_the_simulate_solve():
     assert s.poincare.shape == (2, KEEP, 4) and s.success.shape == (2,)
     assert bool(np.all(s.success))
     for i, ratio in enumerate(values):
-        r = rotorjax.simulate(PARAMS, ratio, periods=PERIODS, keep=KEEP,
+        r = rotorjax.simulate(PARAMS, ratio, revolutions=REVOLUTIONS, keep=KEEP,
                               solver=rotorjax.UnrolledTsit5())
         # The same solve; batched and scalar XLA kernels differ in the last bit now and
         # then, and the adaptive step sequence carries that on at the integration-error
@@ -52,7 +52,7 @@ def test_members_are_the_simulate_solve():
 
 def test_stiffness_ratio_controls_and_speed_holding():
     values = np.array([0.25, 0.5])
-    held_ratio = rotorjax.sweep(PARAMS, "kxx/kyy", values, speed_ratio=1.5, periods=1,
+    held_ratio = rotorjax.sweep(PARAMS, "kxx/kyy", values, speed_ratio=1.5, revolutions=1,
                                 keep=1, progress=False)  # fmt: skip
     np.testing.assert_array_equal(held_ratio.params.kxx, values * float(PARAMS.kyy))
     np.testing.assert_array_equal(held_ratio.params.kyy, float(PARAMS.kyy))
@@ -61,7 +61,7 @@ def test_stiffness_ratio_controls_and_speed_holding():
     omega_bar = 0.5 * (np.sqrt(values * kyy / m) + np.sqrt(kyy / m))
     np.testing.assert_allclose(held_ratio.speed, 1.5 * omega_bar, rtol=1e-14)
     np.testing.assert_allclose(held_ratio.speed_ratio, 1.5, rtol=1e-14)
-    held_speed = rotorjax.sweep(PARAMS, "kxy/kyy", values, speed=500.0, periods=1, keep=1,
+    held_speed = rotorjax.sweep(PARAMS, "kxy/kyy", values, speed=500.0, revolutions=1, keep=1,
                                 progress=False)  # fmt: skip
     np.testing.assert_array_equal(held_speed.params.kxy, values * float(PARAMS.kyy))
     np.testing.assert_array_equal(held_speed.speed, 500.0)
@@ -76,7 +76,7 @@ def test_stiffness_ratio_controls_and_speed_holding():
         (dict(name="speed_ratio", speed=400.0), TypeError, "do not pass"),
         (dict(values=[[1.0, 2.0]]), ValueError, "1-D"),
         (dict(values=[1.0, np.nan]), ValueError, "finite"),
-        (dict(keep=5, periods=2), ValueError, "keep must be in"),
+        (dict(keep=5, revolutions=2), ValueError, "keep must be an integer in"),
         (dict(mode="sideways"), ValueError, "mode must be"),
         (dict(name="c", values=[-1.0], speed_ratio=1.5), ValueError, "damping c must be >= 0"),
         (dict(values=[-1.0]), ValueError, "speeds must be finite and > 0"),
@@ -84,7 +84,7 @@ def test_stiffness_ratio_controls_and_speed_holding():
     ],
 )
 def test_bad_input(kwargs, error, match):
-    call = dict(name="speed_ratio", values=[1.5], periods=2, keep=1, progress=False)
+    call = dict(name="speed_ratio", values=[1.5], revolutions=2, keep=1, progress=False)
     call.update(kwargs)
     with pytest.raises(error, match=match):
         rotorjax.sweep(PARAMS, call.pop("name"), call.pop("values"), **call)
@@ -94,9 +94,10 @@ def test_failed_member_is_flagged_and_does_not_poison_others():
     # An imbalance of 11 clearances drives hard rub that needs ~6x the steps: with a
     # budget of 3x what the paper's imbalance needs, that member runs out of steps.
     e = float(PARAMS.e)
-    budget = 3 * int(rotorjax.sweep(PARAMS, "e", [e], speed_ratio=1.54, periods=4, keep=1,
-                                    progress=False).num_steps[0])  # fmt: skip
-    common = dict(speed_ratio=1.54, periods=4, keep=1, max_steps=budget, progress=False)
+    # (max_steps is per revolution: 3x the steps of the paper's imbalance over 4 revolutions.)
+    budget = 3 * int(rotorjax.sweep(PARAMS, "e", [e], speed_ratio=1.54, revolutions=4, keep=1,
+                                    progress=False).num_steps[0]) // 4  # fmt: skip
+    common = dict(speed_ratio=1.54, revolutions=4, keep=1, max_steps=budget, progress=False)
     bad = rotorjax.sweep(PARAMS, "e", [e, 20 * e], **common)
     good = rotorjax.sweep(PARAMS, "e", [e, 1.2 * e], **common)
     np.testing.assert_array_equal(bad.success, [True, False])
@@ -118,14 +119,14 @@ def test_follow_mode_continues_from_the_previous_member():
     assert bool(np.all(s.success))
     tol = dict(rtol=0, atol=1e-5 * DELTA)
     unrolled = rotorjax.UnrolledTsit5()
-    first_up = rotorjax.simulate(PARAMS, 1.3, periods=PERIODS, keep=KEEP, solver=unrolled)
+    first_up = rotorjax.simulate(PARAMS, 1.3, revolutions=REVOLUTIONS, keep=KEEP, solver=unrolled)
     np.testing.assert_allclose(s.poincare[0], first_up.poincare, **tol)
-    second_up = rotorjax.simulate(PARAMS, 1.54, periods=PERIODS, keep=KEEP, x0=s.final_state[0],
+    second_up = rotorjax.simulate(PARAMS, 1.54, revolutions=REVOLUTIONS, keep=KEEP, x0=s.final_state[0],
                                   solver=unrolled)
     np.testing.assert_allclose(s.poincare[1], second_up.poincare, **tol)
-    first_down = rotorjax.simulate(PARAMS, 1.54, periods=PERIODS, keep=KEEP, solver=unrolled)
+    first_down = rotorjax.simulate(PARAMS, 1.54, revolutions=REVOLUTIONS, keep=KEEP, solver=unrolled)
     np.testing.assert_allclose(s.poincare[2], first_down.poincare, **tol)
-    second_down = rotorjax.simulate(PARAMS, 1.3, periods=PERIODS, keep=KEEP, x0=s.final_state[2],
+    second_down = rotorjax.simulate(PARAMS, 1.3, revolutions=REVOLUTIONS, keep=KEEP, x0=s.final_state[2],
                                    solver=unrolled)
     np.testing.assert_allclose(s.poincare[3], second_down.poincare, **tol)
 
@@ -144,7 +145,7 @@ def test_two_devices_equal_one_device(tmp_path):
         out = {{}}
         for name, solver in (("unrolled", None), ("tsit5", diffrax.Tsit5(scan_kind="bounded"))):
             s = rotorjax.sweep(presets.symmetric(1, c=4820.0), "speed_ratio", {values},
-                               periods={PERIODS}, keep={KEEP}, chunk_size=4, progress=False,
+                               revolutions={REVOLUTIONS}, keep={KEEP}, chunk_size=4, progress=False,
                                solver=solver)
             out[name + "_poincare"] = s.poincare
             out[name + "_num_steps"] = s.num_steps
@@ -171,7 +172,7 @@ def test_cli_sweep_writes_data_figure_and_store(tmp_path, capsys):
     from rotorjax._cli import main
 
     argv = ["sweep", "--preset", "sym4", "--param", "speed_ratio", "--from", "1.3", "--to",
-            "1.54", "--num", "2", "--periods", str(PERIODS), "--keep", str(KEEP), "--out",
+            "1.54", "--num", "2", "--periods", str(REVOLUTIONS), "--keep", str(KEEP), "--out",
             str(tmp_path)]  # fmt: skip
     assert main(argv) == 0
     data = np.load(tmp_path / "sweep.npz", allow_pickle=False)

@@ -20,7 +20,7 @@ from rotorjax._store import SweepStore
 
 ROOT = Path(__file__).resolve().parents[1]
 VALUES = [1.3, 1.54, 1.8]
-SETTINGS = dict(periods=8, keep=2, chunk_size=1, progress=False)
+SETTINGS = dict(revolutions=8, keep=2, chunk_size=1, progress=False)
 
 
 def _sweep(store=None, **overrides):
@@ -86,8 +86,8 @@ def test_killed_sweep_resumes_to_the_same_arrays(tmp_path, uninterrupted):
 def test_a_different_sweep_is_refused(tmp_path, uninterrupted):
     store = tmp_path / "store"
     _sweep(store)
-    with pytest.raises(ValueError, match=r"different sweep.*periods: store has 8"):
-        _sweep(store, periods=9)
+    with pytest.raises(ValueError, match=r"different sweep.*revolutions: store has 8"):
+        _sweep(store, revolutions=9)
     with pytest.raises(ValueError, match="different sweep"):
         rotorjax.sweep(presets.symmetric(1, c=4000.0), "speed_ratio", VALUES, store=store,
                        **SETTINGS)  # fmt: skip
