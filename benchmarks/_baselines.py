@@ -29,9 +29,9 @@ Integrators:
   and run on one core, one parameter set after another: the "compiled loop"
   baseline.
 
-Both return the states at tau = 2 pi k for k = periods - keep, ..., periods - 1
+Both return the states at tau = 2 pi k for k = revolutions - keep, ..., revolutions - 1
 (``keep`` rows, oldest first) after integrating from tau = 0 to
-tau = 2 pi periods.
+tau = 2 pi revolutions.
 
 ``python benchmarks/_baselines.py`` runs a self-check on the period-2 case of
 the paper's Fig. 4.
@@ -88,7 +88,7 @@ def rhs(tau, x, p):
 # ----------------------------------------------------------------------------
 
 
-def scipy_poincare(p, x0, periods, keep, rtol=1e-9, atol=1e-13, method="RK45"):
+def scipy_poincare(p, x0, revolutions, keep, rtol=1e-9, atol=1e-13, method="RK45"):
     """Poincare points from scipy's ``solve_ivp``, integrated revolution by revolution.
 
     Each revolution [2 pi k, 2 pi (k+1)] is one ``solve_ivp`` call starting
@@ -103,10 +103,10 @@ def scipy_poincare(p, x0, periods, keep, rtol=1e-9, atol=1e-13, method="RK45"):
         Parameter row, see the module docstring.
     x0 : array_like, shape (4,)
         State at tau = 0.
-    periods : int
+    revolutions : int
         Number of revolutions to integrate.
     keep : int
-        Number of Poincare points to return (1 <= keep <= periods).
+        Number of Poincare points to return (1 <= keep <= revolutions).
     rtol, atol : float
         Tolerances passed to ``solve_ivp``.
     method : str
@@ -115,20 +115,20 @@ def scipy_poincare(p, x0, periods, keep, rtol=1e-9, atol=1e-13, method="RK45"):
     Returns
     -------
     poincare : numpy.ndarray, shape (keep, 4)
-        States at tau = 2 pi k, k = periods - keep, ..., periods - 1.
+        States at tau = 2 pi k, k = revolutions - keep, ..., revolutions - 1.
     nfev : int
         Total number of right-hand-side evaluations.
     """
-    if not 1 <= keep <= periods:
-        raise ValueError("need 1 <= keep <= periods")
+    if not 1 <= keep <= revolutions:
+        raise ValueError("need 1 <= keep <= revolutions")
     p = tuple(float(v) for v in p)
     x = np.asarray(x0, dtype=np.float64).copy()
     poincare = np.empty((keep, 4))
     nfev = 0
     first_step = None
-    for k in range(periods):
-        if k >= periods - keep:
-            poincare[k - (periods - keep)] = x
+    for k in range(revolutions):
+        if k >= revolutions - keep:
+            poincare[k - (revolutions - keep)] = x
         sol = solve_ivp(rhs, (TWO_PI * k, TWO_PI * (k + 1)), x, method=method,
                         rtol=rtol, atol=atol, args=(p,), first_step=first_step)
         if not sol.success:
@@ -224,7 +224,7 @@ def _initial_step(tau, y, f0, cf, rtol, atol, hmax, y1, f1):
 
 
 @numba.njit(cache=False, fastmath=False)
-def _dopri5_core(p, x0, periods, keep, rtol, atol, out):
+def _dopri5_core(p, x0, revolutions, keep, rtol, atol, out):
     """Integrate one parameter set; fill ``out`` (keep, 4); return step counts.
 
     Steps are clipped so that every tau = 2 pi k is a step endpoint (as Hairer
@@ -243,7 +243,7 @@ def _dopri5_core(p, x0, periods, keep, rtol, atol, out):
     k6 = np.empty(4)
     k7 = np.empty(4)
 
-    first_kept = periods - keep
+    first_kept = revolutions - keep
     if first_kept == 0:
         out[0, :] = y
     tau = 0.0
@@ -255,7 +255,7 @@ def _dopri5_core(p, x0, periods, keep, rtol, atol, out):
     n_rej = 0
     rev = 1                      # index of the next boundary tau = 2 pi rev
     t_next = TWO_PI * rev
-    while rev <= periods:
+    while rev <= revolutions:
         if n_acc + n_rej >= MAX_STEPS:
             raise RuntimeError("dopri5: too many steps")
         clipped = tau + 1.01 * h >= t_next
@@ -309,7 +309,7 @@ def _dopri5_core(p, x0, periods, keep, rtol, atol, out):
                 y[i] = ynew[i]
                 k1[i] = k7[i]
             if clipped:
-                if first_kept <= rev < periods:
+                if first_kept <= rev < revolutions:
                     out[rev - first_kept, :] = y
                 rev += 1
                 t_next = TWO_PI * rev
@@ -322,14 +322,14 @@ def _dopri5_core(p, x0, periods, keep, rtol, atol, out):
 
 
 @numba.njit(cache=False, fastmath=False)
-def _dopri5_sweep_loop(P, X0, periods, keep, rtol, atol, out, n_acc, n_rej):
+def _dopri5_sweep_loop(P, X0, revolutions, keep, rtol, atol, out, n_acc, n_rej):
     """Sequential loop over parameter rows (one thread)."""
     for b in range(P.shape[0]):
-        n_acc[b], n_rej[b] = _dopri5_core(P[b], X0[b], periods, keep, rtol,
+        n_acc[b], n_rej[b] = _dopri5_core(P[b], X0[b], revolutions, keep, rtol,
                                           atol, out[b])
 
 
-def numba_dopri5_poincare(p, x0, periods, keep, rtol=1e-9, atol=1e-13):
+def numba_dopri5_poincare(p, x0, revolutions, keep, rtol=1e-9, atol=1e-13):
     """Poincare points from the numba Dormand-Prince 5(4) integrator.
 
     Hand-written from the Dormand-Prince (1980) tableau with FSAL; error norm
@@ -344,17 +344,17 @@ def numba_dopri5_poincare(p, x0, periods, keep, rtol=1e-9, atol=1e-13):
         Parameter row, see the module docstring.
     x0 : array_like, shape (4,)
         State at tau = 0.
-    periods : int
+    revolutions : int
         Number of revolutions to integrate.
     keep : int
-        Number of Poincare points to return (1 <= keep <= periods).
+        Number of Poincare points to return (1 <= keep <= revolutions).
     rtol, atol : float
         Tolerances.
 
     Returns
     -------
     poincare : numpy.ndarray, shape (keep, 4)
-        States at tau = 2 pi k, k = periods - keep, ..., periods - 1.
+        States at tau = 2 pi k, k = revolutions - keep, ..., revolutions - 1.
     n_accepted : int
         Accepted steps (revolution-boundary steps included).
     n_rejected : int
@@ -362,11 +362,11 @@ def numba_dopri5_poincare(p, x0, periods, keep, rtol=1e-9, atol=1e-13):
     """
     poincare, n_acc, n_rej = numba_dopri5_sweep(
         np.asarray(p, dtype=np.float64)[None, :],
-        np.asarray(x0, dtype=np.float64)[None, :], periods, keep, rtol, atol)
+        np.asarray(x0, dtype=np.float64)[None, :], revolutions, keep, rtol, atol)
     return poincare[0], int(n_acc[0]), int(n_rej[0])
 
 
-def numba_dopri5_sweep(P, X0, periods, keep, rtol=1e-9, atol=1e-13):
+def numba_dopri5_sweep(P, X0, revolutions, keep, rtol=1e-9, atol=1e-13):
     """Run :func:`numba_dopri5_poincare` over the rows of ``P``, one after another.
 
     A plain compiled loop on a single thread (no ``parallel=True``).
@@ -377,7 +377,7 @@ def numba_dopri5_sweep(P, X0, periods, keep, rtol=1e-9, atol=1e-13):
         Parameter rows.
     X0 : array_like, shape (B, 4) or (4,)
         Initial states (a single state is used for every row).
-    periods, keep, rtol, atol
+    revolutions, keep, rtol, atol
         As in :func:`numba_dopri5_poincare`.
 
     Returns
@@ -391,12 +391,12 @@ def numba_dopri5_sweep(P, X0, periods, keep, rtol=1e-9, atol=1e-13):
         raise ValueError(f"P must have shape (B, {N_PARAMS})")
     X0 = np.ascontiguousarray(
         np.broadcast_to(np.asarray(X0, dtype=np.float64), (P.shape[0], 4)))
-    if not 1 <= keep <= periods:
-        raise ValueError("need 1 <= keep <= periods")
+    if not 1 <= keep <= revolutions:
+        raise ValueError("need 1 <= keep <= revolutions")
     out = np.empty((P.shape[0], keep, 4))
     n_acc = np.zeros(P.shape[0], dtype=np.int64)
     n_rej = np.zeros(P.shape[0], dtype=np.int64)
-    _dopri5_sweep_loop(P, X0, int(periods), int(keep), float(rtol), float(atol),
+    _dopri5_sweep_loop(P, X0, int(revolutions), int(keep), float(rtol), float(atol),
                        out, n_acc, n_rej)
     return out, n_acc, n_rej
 
@@ -414,15 +414,15 @@ def _self_check():
                   1.54 * math.sqrt(k / m)])
     delta = p[6]
     x0 = np.array([0.0, 0.0, -m * p[9] / k, 0.0])
-    periods, keep = 300, 8
+    revolutions, keep = 300, 8
     np.set_printoptions(precision=6, suppress=True, linewidth=110)
 
     numba_dopri5_poincare(p, x0, 2, 1)  # compile
     t0 = time.perf_counter()
-    pn, n_acc, n_rej = numba_dopri5_poincare(p, x0, periods, keep)
+    pn, n_acc, n_rej = numba_dopri5_poincare(p, x0, revolutions, keep)
     t_nb = time.perf_counter() - t0
-    print(f"numba DOPRI5, {periods} rev: {t_nb * 1e3:.1f} ms, "
-          f"{n_acc / periods:.1f} accepted + {n_rej / periods:.2f} rejected "
+    print(f"numba DOPRI5, {revolutions} rev: {t_nb * 1e3:.1f} ms, "
+          f"{n_acc / revolutions:.1f} accepted + {n_rej / revolutions:.2f} rejected "
           f"steps/rev")
     print("  Poincare [ux, ux', uy, uy'] / delta:")
     print(pn / delta)
@@ -430,11 +430,11 @@ def _self_check():
     ref = {}
     for method in ("RK45", "DOP853"):
         t0 = time.perf_counter()
-        ps, nfev = scipy_poincare(p, x0, periods, keep, method=method)
+        ps, nfev = scipy_poincare(p, x0, revolutions, keep, method=method)
         t_sp = time.perf_counter() - t0
         ref[method] = ps
-        print(f"scipy {method}, {periods} rev: {t_sp:.2f} s, "
-              f"{nfev / periods:.1f} rhs evals/rev")
+        print(f"scipy {method}, {revolutions} rev: {t_sp:.2f} s, "
+              f"{nfev / revolutions:.1f} rhs evals/rev")
         print(ps / delta)
         print(f"  max |numba - scipy {method}| / delta = "
               f"{np.max(np.abs(pn - ps)) / delta:.2e}")

@@ -26,20 +26,25 @@ and mu = 0.1) and each probe noise level this prints:
 `--adam` adds optax's Adam (learning rate 1e-2) on the same loss, stages and start.
 
     PYTHONPATH=. python benchmarks/identify.py [--cases ps1,asym2,asym1] [--noise 0,0.01]
-        [--no-de] [--adam]
+        [--no-de] [--adam] [--markdown docs/benchmarks.md]
 
 Timings include compilation and are noisy on a shared machine.
 """
 
 import argparse
 import dataclasses
+import sys
 import time
+from pathlib import Path
 
 import jax.numpy as jnp
 import numpy as np
 
 import rotorjax as rj
 from rotorjax import _identify, presets
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _report import recorded  # noqa: E402
 
 CASES = {
     "ps1": ("PS1 c = 4820, n = 1.54 omega_n, period 2 (Fig. 4)",
@@ -116,7 +121,15 @@ def main():
     parser.add_argument("--de-budget", type=float, default=12.0,
                         help="DE revolutions at most, as a multiple of the LM's")  # fmt: skip
     parser.add_argument("--adam", action="store_true")
+    parser.add_argument("--markdown", metavar="PATH", default=None,
+                        help="also write the output as this script's section of PATH "
+                        "(docs/benchmarks.md)")  # fmt: skip
     args = parser.parse_args()
+    with recorded(args.markdown, "identify"):
+        _benchmark(args)
+
+
+def _benchmark(args):
     summary = []
     for name in args.cases.split(","):
         title, make, ratio = CASES[name]

@@ -7,6 +7,7 @@ default). Times are after compilation (rotorjax's compile time is printed separa
 scipy's `solve_ivp(method="RK45")` integrates a few dozen revolutions and is scaled.
 
     python benchmarks/single.py
+    python benchmarks/single.py --markdown docs/benchmarks.md   # also write its section
     python benchmarks/single.py --revolutions 500 --scipy-revolutions 20
 
 A single trajectory is a sequential computation: rotorjax runs it on one core.
@@ -24,6 +25,7 @@ import jax  # noqa: E402
 import numpy as np  # noqa: E402
 
 import rotorjax  # noqa: E402
+from _report import recorded  # noqa: E402
 from _baselines import numba_dopri5_poincare, scipy_poincare  # noqa: E402
 from rotorjax import presets  # noqa: E402
 
@@ -34,12 +36,21 @@ def main(argv=None) -> int:
     parser.add_argument("--keep", type=int, default=40)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--scipy-revolutions", type=int, default=36)
+    parser.add_argument("--markdown", metavar="PATH", default=None,
+                        help="also write the output as this script's section of PATH "
+                        "(docs/benchmarks.md)")  # fmt: skip
     args = parser.parse_args(argv)
+    with recorded(args.markdown, "single", argv):
+        return _benchmark(args)
+
+
+def _benchmark(args) -> int:
     N, K = args.revolutions, args.keep
 
     params = presets.symmetric(1, c=4820.0)
     delta = float(params.delta)
     ratio = 1.54
+    # The baselines' parameter vector (`_baselines.rhs`'s p), in its own fixed order.
     fields = ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "mu", "kc", "g")
     row = [float(getattr(params, f)) for f in fields]
     p = np.array(row + [ratio * float(params.omega_bar)])
@@ -49,7 +60,7 @@ def main(argv=None) -> int:
           f"{jax.devices()[0].platform}; best of {args.repeats}")  # fmt: skip
 
     def run(solver=None):
-        response = rotorjax.simulate(params, ratio, periods=N, keep=K, solver=solver)
+        response = rotorjax.simulate(params, ratio, revolutions=N, keep=K, solver=solver)
         jax.block_until_ready(response.poincare)
         return response
 

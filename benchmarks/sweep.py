@@ -45,6 +45,7 @@ import jax  # noqa: E402
 import numpy as np  # noqa: E402
 
 import rotorjax  # noqa: E402
+from _report import recorded  # noqa: E402
 from _baselines import numba_dopri5_sweep, scipy_poincare  # noqa: E402
 from rotorjax import presets  # noqa: E402
 
@@ -66,13 +67,22 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--scipy-members", type=int, default=2)
     parser.add_argument("--scipy-revolutions", type=int, default=20)
+    parser.add_argument("--markdown", metavar="PATH", default=None,
+                        help="also write the output as this script's section of PATH "
+                        "(docs/benchmarks.md)")  # fmt: skip
     args = parser.parse_args(argv)
+    with recorded(args.markdown, "sweep", argv):
+        return _benchmark(args)
+
+
+def _benchmark(args) -> int:
     B, N, K = args.members, args.revolutions, args.keep
 
     params = presets.symmetric(1, c=4820.0)
     delta = float(params.delta)
     ratios = np.linspace(1.3, 1.8, B)
     omega_n = float(params.omega_bar)
+    # The baselines' parameter vector (`_baselines.rhs`'s p), in its own fixed order.
     fields = ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "mu", "kc", "g")
     row = [float(getattr(params, f)) for f in fields]
     P = np.array([row + [r * omega_n] for r in ratios])
@@ -84,7 +94,7 @@ def main(argv=None) -> int:
           f"{os.cpu_count()} cores; best of {args.repeats}")  # fmt: skip
 
     def run_rotorjax():
-        return rotorjax.sweep(params, "speed_ratio", ratios, periods=N, keep=K,
+        return rotorjax.sweep(params, "speed_ratio", ratios, revolutions=N, keep=K,
                               chunk_size=args.chunk_size, progress=False)  # fmt: skip
 
     start = time.perf_counter()

@@ -41,23 +41,25 @@ def parse_args(script: str, description: str, argv=None) -> argparse.Namespace:
 def sizes(fast: bool) -> dict:
     """Revolutions for a response: the paper's 1500 (with 96 kept), or a CI-sized run."""
     if fast:
-        return dict(periods=200, keep=24, exponent_periods=60)
-    return dict(periods=1500, keep=96, exponent_periods=500)
+        return dict(revolutions=200, keep=24, exponent_revolutions=60)
+    return dict(revolutions=1500, keep=96, exponent_revolutions=500)
 
 
-def run_case(case: rj.presets.PaperCase, fast: bool, *, samples_per_period: int = 128) -> dict:
+def run_case(case: rj.presets.PaperCase, fast: bool, *, samples_per_revolution: int = 128) -> dict:
     """Simulate one paper case, classify it, and return a summary (and the Response)."""
     size = sizes(fast)
     start = time.perf_counter()
-    periods = min(case.periods, size["periods"])
+    revolutions = min(case.revolutions, size["revolutions"])
     response = rj.simulate(
-        case.params, case.speed_ratio, periods=periods, keep=size["keep"],
-        samples_per_period=samples_per_period, x0=case.x0,
+        case.params, case.speed_ratio, revolutions=revolutions, keep=size["keep"],
+        samples_per_revolution=samples_per_revolution, x0=case.x0,
     ).check()  # fmt: skip
     period = rj.poincare_period(response.poincare, case.params.delta)
-    exponent = rj.lyapunov(
-        case.params, speed=response.speed, periods=size["exponent_periods"], transient=0,
-        x0=response.final_state,
+    exponent = float(
+        rj.lyapunov(
+            case.params, speed=response.speed, revolutions=size["exponent_revolutions"],
+            transient=0, x0=response.final_state,
+        ).check()
     )  # fmt: skip
     verdict = rj._analysis.verdict(period, exponent)
     r_over_delta = np.asarray(response.r) / float(case.params.delta)
@@ -69,10 +71,10 @@ def run_case(case: rj.presets.PaperCase, fast: bool, *, samples_per_period: int 
         rotorjax=verdict,
         period=int(period),
         exponent=float(exponent),
-        exponent_periods=size["exponent_periods"],
+        exponent_revolutions=size["exponent_revolutions"],
         max_r_over_delta=float(r_over_delta.max()),
         contact_fraction=float(np.mean(r_over_delta > 1.0)),
-        periods=periods,
+        revolutions=revolutions,
         seconds=time.perf_counter() - start,
         response=response,
     )
@@ -118,7 +120,7 @@ def orbit_grid(args, names: list[str], shape: tuple[int, int], title, filename: 
         summaries[name] = summary
         r = summary["response"]
         d = float(r.params.delta)
-        tail = slice(-24 * r.samples_per_period, None)
+        tail = slice(-24 * r.samples_per_revolution, None)
         ax.plot(np.cos(theta), np.sin(theta), "k", lw=1.2)
         ax.plot(np.asarray(r.ux[tail]) / d, np.asarray(r.uy[tail]) / d, lw=0.5)
         ax.plot(r.poincare[:, 0] / d, r.poincare[:, 2] / d, ".", color="C3", ms=3)
@@ -156,8 +158,8 @@ def sweep_sizes(fast: bool, num: int) -> dict:
     """Control values and revolutions of a bifurcation diagram: the paper's 500-revolution
     runs (keeping 100 return points) at `num` values, or a CI-sized run."""
     if fast:
-        return dict(num=8, periods=60, keep=10)
-    return dict(num=num, periods=500, keep=100)
+        return dict(num=8, revolutions=60, keep=10)
+    return dict(num=num, revolutions=500, keep=100)
 
 
 def run_sweep(args, label: str, params, name: str, values, *, coordinate="ux", title="", **kw):
@@ -168,8 +170,8 @@ def run_sweep(args, label: str, params, name: str, values, *, coordinate="ux", t
     start = time.perf_counter()
     size = sweep_sizes(args.fast, len(values))
     result = rj.sweep(
-        params, name, values, periods=size["periods"], keep=size["keep"],
-        store=args.out / f"store_{label}_{values[0]:g}-{values[-1]:g}x{len(values)}_{size['periods']}rev",
+        params, name, values, revolutions=size["revolutions"], keep=size["keep"],
+        store=args.out / f"store_{label}_{values[0]:g}-{values[-1]:g}x{len(values)}_{size['revolutions']}rev",
         **kw,
     )  # fmt: skip
     seconds = time.perf_counter() - start
@@ -188,7 +190,7 @@ def run_sweep(args, label: str, params, name: str, values, *, coordinate="ux", t
         plt.close(fig)
     failed = int(np.sum(~np.asarray(result.success)))
     print(
-        f"{label}: {len(values)} values x {size['periods']} revolutions in {seconds:.1f} s"
+        f"{label}: {len(values)} values x {size['revolutions']} revolutions in {seconds:.1f} s"
         f" ({failed} failed members)",
         flush=True,
     )
