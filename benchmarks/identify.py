@@ -138,7 +138,7 @@ def _benchmark(args):
         guess = dataclasses.replace(params, kc=2 * params.kc, mu=0.1)
         for noise in (float(v) for v in args.noise.split(",")):
             orbit = rj.synthetic_orbit(
-                params, ratio, revolutions=40, samples_per_rev=64, transient=300, noise=noise
+                params, ratio, revolutions=40, samples_per_revolution=64, transient=300, noise=noise
             )
             tolerance = (0.005, 0.005) if noise == 0 else (0.02, 0.05)
             print(f" noise {noise:g} delta (acceptance: kc {100 * tolerance[0]:g} %, "
