@@ -42,13 +42,10 @@ class _Tee(io.TextIOBase):
 
 
 def _machine() -> str:
-    try:
-        import jax
+    import jax
 
-        devices = jax.devices()
-        backend = f"jax {jax.__version__}, {len(devices)} x {devices[0].platform}"
-    except Exception:  # pragma: no cover - jax always imports in this project
-        backend = "jax unavailable"
+    devices = jax.devices()
+    backend = f"jax {jax.__version__}, {len(devices)} x {devices[0].platform}"
     return f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, {backend}"
 
 
@@ -56,7 +53,7 @@ def write_section(path, name: str, command: str, output: str) -> None:
     """Replace (or append) section `name` of the markdown file `path`."""
     path = Path(path)
     begin, end = f"<!-- benchmark:{name} -->", f"<!-- /benchmark:{name} -->"
-    date = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    date = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
     body = (
         f"{begin}\n## {name}\n\n`{command}`\n\n{_machine()}; {date}.\n\n"
         f"```text\n{output.strip()}\n```\n{end}"

@@ -43,10 +43,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import jax  # noqa: E402
 import numpy as np  # noqa: E402
+from _baselines import numba_dopri5_sweep, scipy_poincare  # noqa: E402
+from _report import recorded  # noqa: E402
 
 import rotorjax  # noqa: E402
-from _report import recorded  # noqa: E402
-from _baselines import numba_dopri5_sweep, scipy_poincare  # noqa: E402
 from rotorjax import presets  # noqa: E402
 
 

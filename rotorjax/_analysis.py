@@ -26,6 +26,7 @@ import numpy as np
 
 from ._contact import AbstractContact, HardContact
 from ._lyapunov import lyapunov
+from ._misc import check_int, check_positive, check_speed_choice, check_tolerance
 from ._params import RotorParams
 from ._solve import Response, simulate
 
@@ -146,23 +147,34 @@ def classify(
     **Raises:** `RuntimeError` when a solve failed (the simulation's or the exponent's;
     their `check()`).
     """
+    caller = "classify"
+    exponent_revolutions = check_int(caller, "exponent_revolutions", exponent_revolutions)
+    check_tolerance(caller, "tol", tol, 1.0)
+    check_positive(caller, "exponent_tol", exponent_tol)
     if isinstance(response_or_params, Response):
         if speed_ratio is not None or speed is not None:
-            raise TypeError("classify: a Response carries its speed; pass no speed_ratio/speed")
+            raise TypeError(f"{caller}: a Response carries its speed; pass no speed_ratio/speed")
         response = response_or_params
         if np.ndim(response.success) != 0:
-            raise ValueError("classify: pass one Response, not a batch (vmap over classify)")
+            raise ValueError(f"{caller}: pass one Response, not a batch (vmap over classify)")
+        kept = response.poincare.shape[-2]
     elif isinstance(response_or_params, RotorParams):
+        revolutions = check_int(caller, "revolutions", revolutions)
+        kept = check_int(caller, "keep", keep, 1, revolutions)
+        check_speed_choice(caller, speed_ratio, speed)
+    else:
+        raise TypeError(
+            f"{caller}: response_or_params must be a Response or RotorParams, got "
+            f"{type(response_or_params).__name__}"
+        )
+    if max_period is not None:
+        check_int(caller, "max_period", max_period, 1, max(kept // 2, 1))
+    if isinstance(response_or_params, RotorParams):
         response = simulate(
             response_or_params, speed_ratio, speed=speed, revolutions=revolutions, keep=keep,
             x0=x0, contact=HardContact() if contact is None else contact,
             samples_per_revolution=1,
         )  # fmt: skip
-    else:
-        raise TypeError(
-            "classify: response_or_params must be a Response or RotorParams, got "
-            f"{type(response_or_params).__name__}"
-        )
     response.check()
     period = poincare_period(
         response.poincare, response.params.delta, tol=tol, max_period=max_period

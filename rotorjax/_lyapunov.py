@@ -47,11 +47,15 @@ from ._solve import _flow, _solve, default_solver
 # Failure codes of an exponent estimate; `LyapunovExponent.reason` turns them into words.
 _REASONS = (
     "success",
-    "the transient's solve failed (step budget of max_steps per revolution exhausted, "
-    "integrator failure or divergence): raise max_steps or loosen rtol/atol",
-    "a revolution of the tangent propagation failed (step budget of max_steps per "
-    "revolution exhausted, integrator failure, divergence, or a tangent vector that "
-    "collapsed to zero): raise max_steps or loosen rtol/atol",
+    (
+        "the transient's solve failed (step budget of max_steps per revolution exhausted, "
+        "integrator failure or divergence): raise max_steps or loosen rtol/atol"
+    ),
+    (
+        "a revolution of the tangent propagation failed (step budget of max_steps per "
+        "revolution exhausted, integrator failure, divergence, or a tangent vector that "
+        "collapsed to zero): raise max_steps or loosen rtol/atol"
+    ),
 )
 # Batches of the per-revolution log growth for the standard error by batch means.
 _BATCHES = 10

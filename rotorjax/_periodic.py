@@ -47,10 +47,14 @@ from ._vector_field import VectorField
 # Failure codes of a periodic-orbit search; `PeriodicOrbit.reason` turns them into words.
 _REASONS = (
     "success",
-    "Newton's method on P^k(x) - x did not converge within max_newton_steps (or met a "
-    "singular Jacobian); try another guess, e.g. a Poincaré point of a simulation",
-    "an integration of the map failed (step budget of max_steps per revolution exhausted, "
-    "integrator failure or divergence): raise max_steps or loosen rtol/atol",
+    (
+        "Newton's method on P^k(x) - x did not converge within max_newton_steps (or met a "
+        "singular Jacobian); try another guess, e.g. a Poincaré point of a simulation"
+    ),
+    (
+        "an integration of the map failed (step budget of max_steps per revolution "
+        "exhausted, integrator failure or divergence): raise max_steps or loosen rtol/atol"
+    ),
 )
 
 Monodromy = Float[Array, "4 4"]

@@ -269,7 +269,7 @@ def _member_outputs(response) -> dict:
 def _independent_chunk(params, speeds, x0s, contact, solver, rtol, atol, revolutions, keep,
                        max_steps, mesh):  # fmt: skip
     # ForwardMode runs diffrax's plain while loops: a sweep is never reverse-differentiated,
-    # and the checkpointed loop of RecursiveCheckpointAdjoint costs ~25 % per step.
+    # so the checkpointing of RecursiveCheckpointAdjoint's loop would be pure overhead.
     def member(p, n, x):
         response = _solve(p, n, x, contact, solver, rtol, atol, revolutions, keep, 1, max_steps,
                           diffrax.ForwardMode(), fast_forcing=True)  # fmt: skip
@@ -358,8 +358,9 @@ def sweep(
       of shape `(4,)`, or (independent mode) one state per value, shape `(B, 4)`.
     - `contact`, `rtol`, `atol`, `max_steps`: as in `simulate` (`max_steps` is the step
       budget per revolution of each member).
-    - `solver`: default `UnrolledTsit5()`, Tsit5 with its stages unrolled (half the cost per
-      step of `diffrax.Tsit5`; see `rotorjax.UnrolledTsit5`).
+    - `solver`: default `UnrolledTsit5()`, Tsit5 with its stages written out, cheaper per
+      step than `diffrax.Tsit5`'s stage loop (see `rotorjax.UnrolledTsit5`; the costs are
+      in `benchmarks/sweep.py`'s output and docs/benchmarks.md).
     - `chunk_size`: members solved per chunk (default 256); memory is
       O(`chunk_size` x `keep`). In follow mode, continuation steps per chunk (default 16).
     - `store`: a folder; each finished chunk is written there with the sweep's definition,
@@ -376,10 +377,10 @@ def sweep(
     revolutions=..., keep=..., solver=UnrolledTsit5())` (`rotorjax._solve._solve`), with the
     forcing's sin/cos from `VectorField(fast_forcing=True)`. Batched and scalar XLA kernels round
     differently now and then in the last bit; adaptive step-size decisions carry such a
-    bit on, so results agree to the integration error (~1e-7 clearance on the paper's
-    periodic cases), not bit for bit; the same holds between runs on different numbers of
-    devices. With `solver=diffrax.Tsit5(scan_kind="bounded")` the device count changes no
-    bit (at about 4x the cost per step).
+    bit on, so results agree to the integration error (1e-7 to 2e-6 of the clearance on the
+    Fig. 4 case at rtol 1e-9, as the README states), not bit for bit; the same holds between
+    runs on different numbers of devices. With `solver=diffrax.Tsit5(scan_kind="bounded")`
+    the device count changes no bit (at a higher cost per step).
     """
     caller = "sweep"
     check_control(caller, name)
