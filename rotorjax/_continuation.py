@@ -519,8 +519,10 @@ def continuation(
     sampled orbit, so the two events may be listed in either order). It returns unstable, with two contacts per
     revolution, up to a smooth fold at $\zeta = 0.54289$, and comes down again as the
     stable two-contact orbit a simulation settles on below $\zeta = 0.535$; that one
-    period-doubles at $\zeta = 0.47006$ (the sweep: P1 at 0.48, P2 at 0.46), where the
-    doubled branch is entered. The two stable P1 orbits coexist for
+    period-doubles at $\zeta \approx 0.4701$ (the sweep: P1 at 0.48, P2 at 0.46), where the
+    doubled branch is entered. (The multipliers of this rubbing orbit scatter by about
+    $10^{-3}$ between nearby $\zeta$, which places the crossing of $-1$ only to about
+    $10^{-4}$ in $\zeta$; hence four digits.) The two stable P1 orbits coexist for
     $0.50021 < \zeta < 0.54289$ (simulations followed up and down in $\zeta$ jump between
     them there).
 
