@@ -565,6 +565,11 @@ def continuation(
     p0, n0 = setup.at(start)
     if guess is None:
         guess = _settled_guess(p0, n0, period, contact, settle)
+        if guess is None:
+            raise RuntimeError(
+                f"{caller}: the simulation for the default guess at {name} = {start} failed; "
+                "pass guess= explicitly"
+            )
     z = np.asarray(guess, dtype=np.float64) / float(p0.delta)
     if z.shape != (4,) or not np.all(np.isfinite(z)):
         raise ValueError(f"{caller}: guess must be a finite state of shape (4,), got {guess!r}")

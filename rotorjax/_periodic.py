@@ -55,6 +55,7 @@ _REASONS = (
         "an integration of the map failed (step budget of max_steps per revolution "
         "exhausted, integrator failure or divergence): raise max_steps or loosen rtol/atol"
     ),
+    "the simulation behind the default guess failed: pass guess= explicitly",
 )
 
 Monodromy = Float[Array, "4 4"]
@@ -337,12 +338,15 @@ def _newton(setup: _MapSetup, z, value, tol: float, max_iterations: int):
     return z, jz + np.eye(4), residual, False, iteration
 
 
-def _make_orbit(setup: _MapSetup, z, value, monodromy, residual, converged, iterations):
+def _make_orbit(
+    setup: _MapSetup, z, value, monodromy, residual, converged, iterations, code=None
+):
     params, speed = setup.at(value)
     points, peak, _, ok = setup.points(z, value) if converged else (None, np.nan, None, False)
     success = bool(converged and ok)
     integrated = bool(np.isfinite(residual)) and (ok or not converged)
-    code = 0 if success else (1 if integrated else 2)
+    if code is None:
+        code = 0 if success else (1 if integrated else 2)
     nan4 = np.full(4, np.nan)
     delta = float(params.delta)
     return PeriodicOrbit(
@@ -383,7 +387,8 @@ def _settled_guess(
     The simulation settles on an attractor. If its period q is a multiple of `period` (a
     period-doubled attractor next to the sought orbit, say) the guess is the mean of the q/k
     points $x_{-1}, x_{-1-k}, \\dots$ — the centre of the doubled orbit, near the orbit it
-    doubled from; otherwise the last Poincaré point. State in m."""
+    doubled from; otherwise the last Poincaré point. State in m; None when the simulation
+    failed."""
     longest = 12
     response = simulate(
         params, speed=speed, revolutions=revolutions + 2 * longest, keep=2 * longest + 1,
@@ -391,10 +396,7 @@ def _settled_guess(
     )  # fmt: skip
     points = np.asarray(response.poincare)
     if not np.all(np.isfinite(points)):
-        raise RuntimeError(
-            f"rotorjax: the simulation for the default guess failed ({response.reason}); "
-            "pass guess= explicitly"
-        )
+        return None
     q = _detect_period(points / float(params.delta), 1e-5, longest)
     if q is not None and q % period == 0:
         return jnp.asarray(points[-1::-period][: q // period].mean(axis=0))
@@ -443,8 +445,11 @@ def periodic_orbit(
     - `max_newton_steps`: Newton iterations at most.
     - `settle`: revolutions of the simulation behind the default guess.
 
-    **Returns:** a `PeriodicOrbit`. A failed search has `success=False` and NaN data; call
-    `.check()` to raise instead.
+    **Returns:** a `PeriodicOrbit`. A failed search (Newton's method not converging, a
+    failed integration, a failed simulation behind the default guess) has `success=False`,
+    a `reason` and NaN data; call `.check()` to raise instead.
+
+    **Raises:** `ValueError`/`TypeError` for bad arguments, before any integration.
     """
     caller = "periodic_orbit"
     period = check_int(caller, "period", period)
@@ -454,18 +459,22 @@ def periodic_orbit(
     check_tolerances(caller, rtol, atol)
     check_tolerance(caller, "tol", tol, 1.0)
     n = resolve_speed(params, speed_ratio, speed, caller)
-    if guess is None:
-        guess = _settled_guess(params, n, period, contact, settle)
-    guess = jnp.asarray(guess, dtype=jnp.float64)
-    if guess.shape != (4,) or not np.all(np.isfinite(np.asarray(guess))):
-        raise ValueError(
-            f"{caller}: guess must be a finite state [ux, ux', uy, uy'] of shape (4,), got "
-            f"{guess!r}"
-        )
+    if guess is not None:
+        guess = jnp.asarray(guess, dtype=jnp.float64)
+        if guess.shape != (4,) or not np.all(np.isfinite(np.asarray(guess))):
+            raise ValueError(
+                f"{caller}: guess must be a finite state [ux, ux', uy, uy'] of shape (4,), "
+                f"got {guess!r}"
+            )
     solver = default_solver() if solver is None else solver
     setup = _MapSetup(
         params, n, contact, solver, jnp.asarray(rtol), jnp.asarray(atol), None, period, max_steps
     )
+    if guess is None:
+        guess = _settled_guess(params, n, period, contact, settle)
+        if guess is None:
+            nan = np.full(4, np.nan)
+            return _make_orbit(setup, nan, None, np.full((4, 4), np.nan), np.nan, False, 0, 3)
     z, monodromy, residual, converged, iterations = _newton(
         setup, np.asarray(guess) / float(params.delta), None, tol, max_newton_steps
     )
