@@ -65,7 +65,7 @@ def test_spectrum_lines_of_paper_cases(paper_responses):
             continue
         synchronous = at(case, 1.0)
         lines = [at(case, j / k) for j in range(1, 2 * k + 1)]
-        # Sub-harmonics of other periods, away from this response's lines (and their
+        # Sub-harmonics of another period k, away from this response's lines (and their
         # Hann main lobe, +-1 bin = 1/48 order).
         others = [
             at(case, nu) for nu in (1 / 5, 2 / 5, 3 / 5, 4 / 5)
