@@ -46,7 +46,11 @@ def _machine() -> str:
 
     devices = jax.devices()
     backend = f"jax {jax.__version__}, {len(devices)} x {devices[0].platform}"
-    return f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, {backend}"
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    return (
+        f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+        f"{backend}; load average {load:.1f} at the end of the run"
+    )
 
 
 def write_section(path, name: str, command: str, output: str) -> None:
