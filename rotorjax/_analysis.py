@@ -26,6 +26,7 @@ import numpy as np
 
 from ._contact import AbstractContact, HardContact
 from ._lyapunov import lyapunov
+from ._misc import check_int, check_positive, check_speed_choice, check_tolerance
 from ._params import RotorParams
 from ._solve import Response, simulate
 
@@ -109,9 +110,9 @@ def classify(
     speed_ratio=None,
     *,
     speed=None,
-    periods: int = 1500,
+    revolutions: int = 1500,
     keep: int = 96,
-    exponent_periods: int = 500,
+    exponent_revolutions: int = 500,
     x0=None,
     contact: AbstractContact | None = None,
     tol: float = PERIOD_TOL,
@@ -133,41 +134,57 @@ def classify(
     **Arguments:**
 
     - `response_or_params`: a `Response` from `simulate` (its `keep` Poincaré points are
-      used), or `RotorParams`, which are simulated first with `periods`, `keep`, `x0`,
+      used), or `RotorParams`, which are simulated first with `revolutions`, `keep`, `x0`,
       `contact` and `speed_ratio` or `speed`.
-    - `exponent_periods`: revolutions over which the exponent is averaged when needed.
+    - `exponent_revolutions`: revolutions over which the exponent is averaged when needed
+      (continued from the response's final state, no transient).
     - `contact`: the contact law; default the `Response`'s own, or `HardContact()` for
       `RotorParams`.
     - `tol`, `max_period`: as for `poincare_period`; `exponent_tol`: as above.
 
     **Returns:** the verdict string.
 
-    **Raises:** `RuntimeError` when a solve failed.
+    **Raises:** `RuntimeError` when a solve failed (the simulation's or the exponent's;
+    their `check()`).
     """
+    caller = "classify"
+    exponent_revolutions = check_int(caller, "exponent_revolutions", exponent_revolutions)
+    check_tolerance(caller, "tol", tol, 1.0)
+    check_positive(caller, "exponent_tol", exponent_tol)
     if isinstance(response_or_params, Response):
         if speed_ratio is not None or speed is not None:
-            raise TypeError("classify: a Response carries its speed; pass no speed_ratio/speed")
+            raise TypeError(f"{caller}: a Response carries its speed; pass no speed_ratio/speed")
         response = response_or_params
         if np.ndim(response.success) != 0:
-            raise ValueError("classify: pass one Response, not a batch (vmap over classify)")
+            raise ValueError(f"{caller}: pass one Response, not a batch (vmap over classify)")
+        kept = response.poincare.shape[-2]
     elif isinstance(response_or_params, RotorParams):
-        response = simulate(
-            response_or_params, speed_ratio, speed=speed, periods=periods, keep=keep, x0=x0,
-            contact=HardContact() if contact is None else contact, samples_per_period=1,
-        )  # fmt: skip
+        revolutions = check_int(caller, "revolutions", revolutions)
+        kept = check_int(caller, "keep", keep, 1, revolutions)
+        check_speed_choice(caller, speed_ratio, speed)
     else:
         raise TypeError(
-            "classify: response_or_params must be a Response or RotorParams, got "
+            f"{caller}: response_or_params must be a Response or RotorParams, got "
             f"{type(response_or_params).__name__}"
         )
+    if max_period is not None:
+        check_int(caller, "max_period", max_period, 1, max(kept // 2, 1))
+    if isinstance(response_or_params, RotorParams):
+        response = simulate(
+            response_or_params, speed_ratio, speed=speed, revolutions=revolutions, keep=keep,
+            x0=x0, contact=HardContact() if contact is None else contact,
+            samples_per_revolution=1,
+        )  # fmt: skip
     response.check()
     period = poincare_period(
         response.poincare, response.params.delta, tol=tol, max_period=max_period
     )
     exponent = None
     if period == 0:
-        exponent = lyapunov(
-            response.params, speed=response.speed, periods=exponent_periods, transient=0,
-            x0=response.final_state, contact=response.contact if contact is None else contact,
+        estimate = lyapunov(
+            response.params, speed=response.speed, revolutions=exponent_revolutions,
+            transient=0, x0=response.final_state,
+            contact=response.contact if contact is None else contact,
         )  # fmt: skip
+        exponent = float(estimate.check())
     return verdict(period, exponent, exponent_tol=exponent_tol)

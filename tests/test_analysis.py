@@ -35,8 +35,8 @@ def _member(responses, i):
 
 @pytest.mark.slow
 def test_period_of_paper_cases(paper_responses):
-    periods = rotorjax.poincare_period(paper_responses.poincare, paper_responses.params.delta)
-    assert list(periods) == list(PAPER_CASES.values())
+    least = rotorjax.poincare_period(paper_responses.poincare, paper_responses.params.delta)
+    assert list(least) == list(PAPER_CASES.values())
     # One member at a time gives the same, as a plain int.
     assert rotorjax.poincare_period(_member(paper_responses, 2).poincare, 9e-5) == 3
 
@@ -56,7 +56,7 @@ def test_spectrum_lines_of_paper_cases(paper_responses):
             continue
         synchronous = at(case, 1.0)
         lines = [at(case, j / k) for j in range(1, 2 * k + 1)]
-        # Sub-harmonics of other periods, away from this response's lines (and their
+        # Sub-harmonics of another period k, away from this response's lines (and their
         # Hann main lobe, +-1 bin = 1/48 order).
         others = [
             at(case, nu) for nu in (1 / 5, 2 / 5, 3 / 5, 4 / 5)
@@ -72,7 +72,7 @@ def test_spectrum_lines_of_paper_cases(paper_responses):
 def test_classify_paper_cases(paper_responses):
     assert rotorjax.classify(_member(paper_responses, 0)) == "P1"
     assert rotorjax.classify(_member(paper_responses, 3)) == "P12"
-    assert rotorjax.classify(_member(paper_responses, 4), exponent_periods=300) == "chaotic"
+    assert rotorjax.classify(_member(paper_responses, 4), exponent_revolutions=300) == "chaotic"
 
 
 def test_poincare_period_synthetic():

@@ -147,7 +147,7 @@ def test_from_055_period_doubling_matches_sweep(from_055):
     assert min(np.abs(sim - points).max(), np.abs(sim - points[::-1]).max()) < 1e-5
 
 
-def _settle_from(zetas, states, periods=600):
+def _settle_from(zetas, states, revolutions=600):
     """Last Poincaré point of simulations at `zetas` from `states` (m), scaled."""
     base = rj.presets.symmetric(1, zeta=0.5)
     sweep = rj.sweep(base, "c", [_c(z) for z in zetas], speed_ratio=RATIO, periods=periods,
@@ -213,7 +213,7 @@ def test_from_055_grazing_of_a_second_contact(from_055):
     # grazing orbit has a second maximum of r at the clearance.
     g = grazings[0]
     p = rj.presets.symmetric(1, c=float(g.value))
-    one = rj.simulate(p, RATIO, periods=1, keep=1, samples_per_period=8192, x0=g.state,
+    one = rj.simulate(p, RATIO, revolutions=1, keep=1, samples_per_revolution=8192, x0=g.state,
                       rtol=1e-12, atol=1e-18)  # fmt: skip
     r = np.asarray(one.r) / float(p.delta)
     peaks = np.sort(r[(r > np.roll(r, 1)) & (r > np.roll(r, -1))])
@@ -245,8 +245,8 @@ def test_neimark_sacker_matches_torus_onset_in_simulation():
         k = int(np.argmax(np.abs(eigenvalues)))
         mode = np.linalg.inv(vectors)[k]  # the critical mode's left eigenvector
         kick = orbit.state + 1e-3 * delta * jnp.asarray(np.real(vectors[:, k]))
-        response = rj.simulate(p, onset + offset, periods=3000, keep=300, x0=kick,
-                               samples_per_period=2)  # fmt: skip
+        response = rj.simulate(p, onset + offset, revolutions=3000, keep=300, x0=kick,
+                               samples_per_revolution=2)  # fmt: skip
         w = ((np.asarray(response.poincare) - np.asarray(orbit.state)) / delta) @ mode
         radii.append(np.abs(w))
         if offset > 0:
