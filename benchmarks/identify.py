@@ -84,7 +84,7 @@ def differential_evolution(params, problem, window_revs, start, z, budget, seed=
 
     def loss(theta):
         x = jnp.asarray(np.concatenate([theta, np.asarray(z).ravel()]))
-        r, ok, _ = _identify._residual(problem, x, contact)
+        r, ok = _identify._residual(problem, x, contact)
         revs[0] += window_revs
         value = 0.5 * float(np.asarray(r) @ np.asarray(r)) if bool(ok) else 1e30
         if value < best[0]:
@@ -125,7 +125,7 @@ def main():
         guess = dataclasses.replace(params, kc=2 * params.kc, mu=0.1)
         for noise in (float(v) for v in args.noise.split(",")):
             orbit = rj.synthetic_orbit(
-                params, ratio, revolutions=40, samples_per_rev=64, transient=300, noise=noise
+                params, ratio, revolutions=340, keep=40, samples_per_revolution=64, noise=noise
             )
             tolerance = (0.005, 0.005) if noise == 0 else (0.02, 0.05)
             print(f" noise {noise:g} delta (acceptance: kc {100 * tolerance[0]:g} %, "
@@ -142,7 +142,7 @@ def main():
             if noise > 0:  # the truth within about 3 reported standard errors
                 ok = ok and max(abs(v) for v in z) <= 3.5
             row("LM", err, fit.simulated_revolutions, fit.wall_time, z,
-                "" if bool(fit.success) else f"  NOT converged: {fit.message}")  # fmt: skip
+                "" if bool(fit.success) else f"  NOT a success: {fit.reason}")  # fmt: skip
             lm_errs = [errors(params, *v) for v in np.asarray(fit.value_history)]
             lm_revs = list(np.asarray(fit.revolution_history))
             # LM's final accuracy, as a level the others are asked to reach.
@@ -162,8 +162,9 @@ def main():
                 totals["Adam"] = adam.simulated_revolutions
             if not args.no_de:
                 problem, z_data, _, _, window_revs = _identify._shooting_problem(
-                    orbit, start, ("kc", "mu"), 0.5, 10.0, 1e-8, 1e-13, None
-                )
+                    orbit, start, ("kc", "mu"), window_revolutions=0.5, join_weight=10.0,
+                    rtol=1e-8, atol=1e-13, solver=None, max_steps=4000,
+                )  # fmt: skip
                 budget = args.de_budget * fit.simulated_revolutions
                 z_fit = np.asarray(fit.window_states) / float(params.delta)
                 for label, states in (("DE, states from data", z_data),
@@ -178,8 +179,10 @@ def main():
             for level, value in levels.items():
                 lm = reached["LM"][level]
                 if abs(start_err[0]) <= value[0] and abs(start_err[1]) <= value[1]:
-                    print(f"    kc {100 * value[0]:.3g} %, mu {100 * value[1]:.3g} %: met by the "
-                          "equation-error start, before any simulation (all methods)")
+                    print(
+                        f"    kc {100 * value[0]:.3g} %, mu {100 * value[1]:.3g} %: met by the "
+                        "equation-error start, before any simulation (all methods)"
+                    )
                     continue
                 parts = []
                 for method, hits in reached.items():

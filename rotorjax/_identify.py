@@ -49,6 +49,27 @@ or two, so the annealing stages are kept.
 **Uncertainty.** At the optimum, $\mathrm{cov} = s^2 (J^T J)^{-1}$ with
 $s^2 = \|r_{data}\|^2/(N_{data} - N_{unknowns})$; the parameters' block of the full inverse
 is taken, which marginalises over the window states.
+
+**Plausibility.** A converged optimiser is not yet a right answer: a wrong clearance, speed
+or known parameter makes the optimiser settle on whatever compromise fits best (measured:
+a guess with delta 10 % too large drives kc to 1e30 with a standard error 1e4 times larger;
+a speed 2 % off gives kc 25 times too small and an rms misfit of 0.25 delta on noise-free
+data). `identify` therefore reports `success=False`, with the numbers in `Fit.reason`, when
+
+- a fitted field's standard error exceeds `MAX_RELATIVE_STDERR` (50 %) of its value: the
+  data do not determine it;
+- the rms misfit exceeds both `MISFIT_FACTOR` (3) times the probe noise estimated from the
+  record itself and `MISFIT_FLOOR` (1e-3 delta, the final smoothed law's own bias): the
+  model cannot reproduce the record, so some input is wrong. The noise estimate uses
+  differences of neighbouring samples: the sixth difference of white noise of standard
+  deviation $\sigma$ has standard deviation $\sigma\sqrt{\binom{12}{6}}$, while that of a
+  smooth orbit sampled $N$ times a revolution shrinks like $(2\pi h/N)^6$ for its $h$-th
+  harmonic; the median absolute value (scaled by 1.4826, robust to the few samples of a
+  rub) gives $\sigma$. On noise-free records it reads 1e-6 to 1e-8 delta, with 1 % noise
+  within about 15 % of the truth (biased high, which only makes the check more lenient);
+- a fitted field ends on the search box (`SEARCH_RANGE`: a factor 1000 from its start);
+- a few windows are fitted far worse than the rest (`STUCK_FACTOR`): a local minimum, or a
+  fault in the record there.
 """
 
 import dataclasses
@@ -75,11 +96,23 @@ _LOG_FIELDS = ("m", "kxx", "kyy", "c", "e", "delta", "mu", "kc")
 _LINEAR_FIELDS = ("kxy", "g")
 # Relative loss decrease at which a stage before the final one stops.
 STAGE_FTOL = 1e-3
+# Misfit the model itself may leave on exact data (in delta): 2.5x the largest bias of the
+# final smoothed law, 3 w delta / 16 at w = 0.002, so that a noise-free fit is never flagged.
+MISFIT_FLOOR = 1e-3
 # A window is reported as not fitted when its rms misfit exceeds both this many times the
-# median window's and STUCK_FLOOR (in delta; 2.5x the largest bias of the final smoothed law,
-# 3 w delta / 16 at w = 0.002, so a noise-free fit's contact windows are never flagged).
+# median window's and MISFIT_FLOOR.
 STUCK_FACTOR = 10.0
-STUCK_FLOOR = 1e-3
+# A fit is implausible when its rms misfit exceeds both this many times the probe noise
+# estimated from the record (`_noise_level`) and MISFIT_FLOOR: a model or input error.
+MISFIT_FACTOR = 3.0
+# A fitted field whose standard error exceeds this fraction of its value is not determined
+# by the data (its 95 % interval spans more than a factor e either way).
+MAX_RELATIVE_STDERR = 0.5
+# The search box: log-space fields stay within this factor of their start, kxy and g within
+# this many scales (sqrt(kxx kyy), 1 m/s^2) of it. A fit that ends on the box is not a success.
+SEARCH_RANGE = 1e3
+# Order of the differences the noise level is estimated from (`_noise_level`).
+NOISE_DIFFERENCE_ORDER = 6
 
 
 class Fit(eqx.Module):
@@ -95,8 +128,11 @@ class Fit(eqx.Module):
       `inf` where the data do not determine it.
     - `covariance`: covariance of the fitted fields, in the order of `fit`.
     - `success`: whether the optimiser converged, every solve succeeded, the covariance is
-      finite, and no window is fitted far worse than the rest (a local minimum, or a fault
-      in the record). `message` says why not.
+      finite, and the fit is plausible (module docstring, "Plausibility"): every fitted
+      field determined, the misfit at the noise level, no field on the search box, no
+      window fitted far worse than the rest. `reason` says why not, with the numbers.
+    - `noise`: the probe noise standard deviation estimated from the record (in delta),
+      the level the misfit is judged against.
     - `loss_history`: $\\frac12\\|r\\|^2$ after each accepted step, over all stages;
       `value_history`: the fitted fields there (their units), shape `(steps, len(fit))`;
       `revolution_history`: the revolutions integrated until then.
@@ -118,16 +154,23 @@ class Fit(eqx.Module):
     value_history: Float[Array, "steps p"]
     revolution_history: Float[Array, " steps"]
     rms: float
+    noise: float
     t: Float[Array, " samples"]
     measured: Float[Array, "samples 2"]
     model: Float[Array, "samples 2"]
     window_states: Float[Array, "windows 4"]
     fit: tuple[str, ...] = eqx.field(static=True)
-    message: str = eqx.field(static=True)
+    reason: str = eqx.field(static=True)
     widths: tuple[float, ...] = eqx.field(static=True)
     iterations: int = eqx.field(static=True)
     simulated_revolutions: float = eqx.field(static=True)
     wall_time: float = eqx.field(static=True)
+
+    def check(self) -> "Fit":
+        """Raise `RuntimeError` with the reason when the fit is not a success; else self."""
+        if not bool(self.success):
+            raise RuntimeError(f"identify: the fit is not a success: {self.reason}")
+        return self
 
     def summary(self) -> str:
         """The fitted values with standard errors, one line each."""
@@ -140,11 +183,37 @@ class Fit(eqx.Module):
         started = ", ".join(f"{name} = {float(getattr(self.start, name)):.6g}" for name in self.fit)
         lines.append(f"started from {started}")
         lines.append(
-            f"rms misfit {self.rms:.3g} delta, {self.iterations} iterations, "
-            f"{self.simulated_revolutions:.0f} simulated revolutions, {self.wall_time:.1f} s; "
-            f"{'converged' if bool(self.success) else 'NOT converged: ' + self.message}"
+            f"rms misfit {self.rms:.3g} delta (noise estimated {self.noise:.2g}), "
+            f"{self.iterations} iterations, {self.simulated_revolutions:.0f} simulated "
+            f"revolutions, {self.wall_time:.1f} s; "
+            f"{'success: ' if bool(self.success) else 'NOT a success: '}{self.reason}"
         )
         return "\n".join(lines)
+
+
+# TODO(_misc): use the shared argument checks (check_int, tolerance checks) of _misc.
+def _check_int(name: str, value, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise TypeError(
+            f"identify: {name} must be an integer >= {minimum}, got {value!r} "
+            f"({type(value).__name__})"
+        )
+    if value < minimum:
+        raise ValueError(f"identify: {name} must be an integer >= {minimum}, got {value}")
+    return int(value)
+
+
+# TODO(_misc): use the shared argument checks of _misc.
+def _check_real(name: str, value, low: float, high: float = math.inf) -> float:
+    """A real number in the open interval (low, high)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(
+            f"identify: {name} must be a real number in ({low:g}, {high:g}), got {value!r} "
+            f"({type(value).__name__})"
+        )
+    if not (math.isfinite(value) and low < value < high):
+        raise ValueError(f"identify: {name} must be in ({low:g}, {high:g}), got {value}")
+    return float(value)
 
 
 def _check_fit(fit, guess: RotorParams) -> tuple[str, ...]:
@@ -315,7 +384,7 @@ class _Problem(eqx.Module):
             adjoint=diffrax.ForwardMode(), max_steps=self.max_steps, throw=False,
         )  # fmt: skip
         ok = sol.result == diffrax.RESULTS.successful
-        return sol.ys / delta, (sol.ys, ok, sol.stats["num_steps"])
+        return sol.ys / delta, (sol.ys, ok)
 
     def residual_parts(self, ys, z):
         """Data rows (windows, points, 2) and join rows (windows - 1, 4) from window states."""
@@ -326,18 +395,18 @@ class _Problem(eqx.Module):
     def residual(self, x, contact):
         p = len(self.fit)
         theta, z = x[:p], x[p:].reshape(-1, 4)
-        ys, (_, ok, steps) = jax.vmap(self.window, in_axes=(None, 0, 0, None))(
+        ys, (_, ok) = jax.vmap(self.window, in_axes=(None, 0, 0, None))(
             theta, z, self.taus, contact
         )
         data, joins = self.residual_parts(ys, z)
         r = jnp.concatenate([data.ravel(), joins.ravel()])
-        return jnp.where(jnp.all(ok), r, jnp.nan), jnp.all(ok), steps
+        return jnp.where(jnp.all(ok), r, jnp.nan), jnp.all(ok)
 
     def residual_and_jacobian(self, x, contact):
         p = len(self.fit)
         theta, z = x[:p], x[p:].reshape(-1, 4)
         jac = jax.jacfwd(self.window, argnums=(0, 1), has_aux=True)
-        (j_theta, j_z), (states, ok, steps) = jax.vmap(jac, in_axes=(None, 0, 0, None))(
+        (j_theta, j_z), (states, ok) = jax.vmap(jac, in_axes=(None, 0, 0, None))(
             theta, z, self.taus, contact
         )
         ys = states / self.guess.delta
@@ -352,9 +421,7 @@ class _Problem(eqx.Module):
         jd = jnp.concatenate(
             [
                 jd_theta.reshape(w * rows, p),
-                jnp.einsum("jrk,jl->jrlk", jd_z.reshape(w, rows, 4), eye).reshape(
-                    w * rows, w * 4
-                ),
+                jnp.einsum("jrk,jl->jrlk", jd_z.reshape(w, rows, 4), eye).reshape(w * rows, w * 4),
             ],
             axis=1,
         )
@@ -365,12 +432,10 @@ class _Problem(eqx.Module):
         blocks = jnp.einsum("jab,jl->jalb", je_z, shift) - self.join_weight * jnp.einsum(
             "ab,jl->jalb", jnp.eye(4), jnp.eye(w, k=1)[:-1]
         )
-        jj = jnp.concatenate(
-            [je_theta.reshape(-1, p), blocks.reshape((w - 1) * 4, w * 4)], axis=1
-        )
+        jj = jnp.concatenate([je_theta.reshape(-1, p), blocks.reshape((w - 1) * 4, w * 4)], axis=1)
         jacobian = jnp.concatenate([jd, jj], axis=0)
         ok = jnp.all(ok) & jnp.all(jnp.isfinite(jacobian))
-        return jnp.where(ok, r, jnp.nan), jacobian, ok, steps
+        return jnp.where(ok, r, jnp.nan), jacobian, ok
 
     @property
     def windows(self) -> int:
@@ -387,20 +452,60 @@ def _residual_and_jacobian(problem, x, contact):
     return problem.residual_and_jacobian(x, contact)
 
 
-def _levenberg_marquardt(evaluate, evaluate_jacobian, x, max_iterations, ftol, record, frozen=0):
-    """Levenberg-Marquardt with Marquardt's diagonal scaling and Nielsen's damping update.
+class _Evaluations:
+    """The residual evaluations of one fit: the stage's contact law, the revolutions
+    integrated so far, and the history of accepted steps."""
+
+    def __init__(self, problem: _Problem, window_revs: float, guess: RotorParams, fit):
+        self.problem, self.window_revs, self.guess, self.fit = problem, window_revs, guess, fit
+        self.contact = None
+        self.revolutions = 0.0
+        self.loss_history: list[float] = []
+        self.value_history: list[np.ndarray] = []
+        self.revolution_history: list[float] = []
+
+    def residual(self, x):
+        r, ok = _residual(self.problem, jnp.asarray(x), self.contact)
+        self.revolutions += self.window_revs
+        return np.asarray(r), bool(ok)
+
+    def residual_and_jacobian(self, x):
+        r, jac, ok = _residual_and_jacobian(self.problem, jnp.asarray(x), self.contact)
+        self.revolutions += self.window_revs * (1 + len(self.fit) + 4)  # with the tangents
+        return np.asarray(r), np.asarray(jac), bool(ok)
+
+    def record(self, x, loss):
+        params = _build_params(jnp.asarray(x[: len(self.fit)]), self.guess, self.fit)
+        self.loss_history.append(loss)
+        self.value_history.append(np.array([float(getattr(params, name)) for name in self.fit]))
+        self.revolution_history.append(self.revolutions)
+
+
+def _search_box(fit, guess) -> np.ndarray:
+    """Half-width of the search box of each scaled unknown (`SEARCH_RANGE`)."""
+    return np.array(
+        [math.log(SEARCH_RANGE) if name in _LOG_FIELDS else SEARCH_RANGE for name in fit]
+    )
+
+
+def _project(x, box):
+    """x with its first len(box) entries (the scaled fitted fields) clipped to the box."""
+    x = np.array(x, dtype=np.float64)
+    x[: box.size] = np.clip(x[: box.size], -box, box)
+    return x
+
+
+def _levenberg_marquardt(ev: _Evaluations, x, box, max_iterations, ftol):
+    """Levenberg-Marquardt with Marquardt's diagonal scaling and Nielsen's damping update,
+    steps projected onto the search box.
 
     Returns (x, r, J, converged, message, iterations).
     """
-    r, jac, ok = evaluate_jacobian(x)
+    r, jac, ok = ev.residual_and_jacobian(x)
     if not ok:
         return x, r, jac, False, "the solve failed at the starting point", 0
-    if frozen:
-        evaluate_jacobian = _freeze(evaluate_jacobian, frozen)
-        jac = jac.copy()
-        jac[:, :frozen] = 0.0
     loss = 0.5 * float(r @ r)
-    record(x, loss)
+    ev.record(x, loss)
     lam, nu = 1e-3, 2.0
     for iteration in range(1, max_iterations + 1):
         a = jac.T @ jac
@@ -412,16 +517,17 @@ def _levenberg_marquardt(evaluate, evaluate_jacobian, x, max_iterations, ftol, r
             lam *= nu
             nu *= 2.0
             continue
+        step = _project(x + step, box) - x
         predicted = -(g @ step + 0.5 * step @ a @ step)
-        r_new, ok_new = evaluate(x + step)
+        r_new, ok_new = ev.residual(x + step)
         loss_new = 0.5 * float(r_new @ r_new) if ok_new else math.inf
         rho = (loss - loss_new) / predicted if predicted > 0 else -1.0
         if ok_new and np.isfinite(loss_new) and rho > 1e-4:
             x = x + step
             small = loss - loss_new <= ftol * loss
             loss = loss_new
-            record(x, loss)
-            r, jac, ok = evaluate_jacobian(x)
+            ev.record(x, loss)
+            r, jac, ok = ev.residual_and_jacobian(x)
             if not ok:
                 return x, r, jac, False, "the solve failed during the fit", iteration
             lam *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
@@ -434,6 +540,33 @@ def _levenberg_marquardt(evaluate, evaluate_jacobian, x, max_iterations, ftol, r
             if lam > 1e12:
                 return x, r, jac, True, "converged (no further decrease possible)", iteration
     return x, r, jac, False, f"no convergence in {max_iterations} iterations", max_iterations
+
+
+def _optax_descent(optimizer, ev: _Evaluations, x, box, max_iterations, ftol):
+    """Minimise 0.5 |r|^2 with an optax transformation (gradients J^T r), iterates
+    projected onto the search box. Returns what `_levenberg_marquardt` does."""
+    state = optimizer.init(jnp.asarray(x))
+    r, jac, ok = ev.residual_and_jacobian(x)
+    best = (0.5 * float(r @ r), x, r, jac)
+    if not ok:
+        return x, r, jac, False, "the solve failed at the starting point", 0
+    ev.record(x, best[0])
+    previous = best[0]
+    for iteration in range(1, max_iterations + 1):
+        grad = jnp.asarray(jac.T @ r)
+        updates, state = optimizer.update(grad, state, jnp.asarray(x))
+        x = _project(np.asarray(optax.apply_updates(jnp.asarray(x), updates)), box)
+        r, jac, ok = ev.residual_and_jacobian(x)
+        if not ok:
+            return (*best[1:], False, "the solve failed during the fit", iteration)
+        loss = 0.5 * float(r @ r)
+        ev.record(x, loss)
+        if loss < best[0]:
+            best = (loss, x, r, jac)
+        if abs(previous - loss) <= ftol * previous and loss <= best[0]:
+            return (*best[1:], True, "converged", iteration)
+        previous = loss
+    return (*best[1:], False, f"no convergence in {max_iterations} iterations", max_iterations)
 
 
 def _reseed(x, r, p, windows, n_data, join_weight, factor=3.0):
@@ -458,43 +591,9 @@ def _reseed(x, r, p, windows, n_data, join_weight, factor=3.0):
     return np.concatenate([x[:p], z.ravel()]), reseeded
 
 
-def _freeze(evaluate_jacobian, frozen):
-    def frozen_jacobian(x):
-        r, jac, ok = evaluate_jacobian(x)
-        jac = jac.copy()
-        jac[:, :frozen] = 0.0
-        return r, jac, ok
-
-    return frozen_jacobian
-
-
-def _optax_descent(optimizer, evaluate_jacobian, x, max_iterations, ftol, record):
-    """Minimise 0.5 |r|^2 with an optax transformation, gradients J^T r."""
-    state = optimizer.init(jnp.asarray(x))
-    r, jac, ok = evaluate_jacobian(x)
-    best = (0.5 * float(r @ r), x, r, jac)
-    if not ok:
-        return x, r, jac, False, "the solve failed at the starting point", 0
-    record(x, best[0])
-    previous = best[0]
-    for iteration in range(1, max_iterations + 1):
-        grad = jnp.asarray(jac.T @ r)
-        updates, state = optimizer.update(grad, state, jnp.asarray(x))
-        x = np.asarray(optax.apply_updates(jnp.asarray(x), updates))
-        r, jac, ok = evaluate_jacobian(x)
-        if not ok:
-            return (*best[1:], False, "the solve failed during the fit", iteration)
-        loss = 0.5 * float(r @ r)
-        record(x, loss)
-        if loss < best[0]:
-            best = (loss, x, r, jac)
-        if abs(previous - loss) <= ftol * previous and loss <= best[0]:
-            return (*best[1:], True, "converged", iteration)
-        previous = loss
-    return (*best[1:], False, f"no convergence in {max_iterations} iterations", max_iterations)
-
-
-def _shooting_problem(orbit, guess, fit, window_revolutions, join_weight, rtol, atol, solver):
+def _shooting_problem(
+    orbit, guess, fit, *, window_revolutions, join_weight, rtol, atol, solver, max_steps
+):
     """The multiple-shooting problem of a record: windows, data, starting window states.
 
     Returns (problem, z0, index, mask, window_revs): the `_Problem`, the starting scaled
@@ -526,16 +625,171 @@ def _shooting_problem(orbit, guess, fit, window_revolutions, join_weight, rtol, 
             _initial_velocity(tau, y_meas, k),
         ]
     z0 /= delta
-    steps_per_rev = 4000
     problem = _Problem(
         guess=guess, speed=orbit.speed, taus=jnp.asarray(tau[index]), data=jnp.asarray(data),
         mask=jnp.asarray(mask), join_weight=jnp.asarray(float(join_weight)),
         rtol=jnp.asarray(float(rtol)), atol=jnp.asarray(float(atol)), fit=fit,
         solver=default_solver() if solver is None else solver,
-        max_steps=int(steps_per_rev * math.ceil(window_revolutions)),
+        max_steps=int(max_steps * math.ceil(window_revolutions)),
     )  # fmt: skip
     window_revs = windows * per_window / orbit.samples_per_revolution
     return problem, z0, index, mask, window_revs
+
+
+def _stages(contact: AbstractContact, anneal) -> tuple[list[AbstractContact], list[float]]:
+    """The contact law of each stage and its width (0 for the hard law): the `anneal`
+    widths wider than the final law's, then the final law."""
+    final_width = getattr(contact, "width", None)
+    widths = [float(w) for w in anneal if final_width is None or float(w) > float(final_width)]
+    stages: list[AbstractContact] = [SmoothContact(width=jnp.asarray(w)) for w in widths]
+    if isinstance(contact, SmoothContact):
+        stages.append(SmoothContact(width=jnp.asarray(float(contact.width))))
+        widths.append(float(contact.width))
+    else:
+        stages.append(contact)
+        widths.append(0.0)
+    return stages, widths
+
+
+def _fit_stage(ev, x, *, optimizer, box, max_iterations, ftol, reseeds, windows, n_rows):
+    """One stage at `ev.contact`: optimise, and restart windows stuck in a local minimum
+    (`_reseed`) up to `reseeds` times.
+
+    Returns (x, r, J, converged, message, iterations).
+    """
+    p = box.size
+    iterations = 0
+    for _ in range(reseeds + 1):
+        if optimizer is None:
+            out = _levenberg_marquardt(ev, x, box, max_iterations, ftol)
+        else:
+            out = _optax_descent(optimizer, ev, x, box, max_iterations, ftol)
+        x, r, jac, converged, message, its = out
+        iterations += its
+        if not np.all(np.isfinite(r)):
+            break
+        x, reseeded = _reseed(x, r, p, windows, n_rows, float(ev.problem.join_weight))
+        if not reseeded:
+            break
+    return x, r, jac, converged, message, iterations
+
+
+def _covariance(r, jac, x, fit, guess, n_data, n_rows):
+    r"""Covariance of the fitted fields, their standard errors, and the rms misfit.
+
+    $\mathrm{cov} = s^2 (J^T J)^{-1}$, $s^2 = \|r_{data}\|^2/(N_{data} - N_{unknowns})$, the
+    fields' block of the full inverse (marginal over the window states), carried from the
+    scaled unknowns to the fields by the chain rule. Non-finite residuals give NaN.
+    """
+    p = len(fit)
+    if not (np.all(np.isfinite(r)) and np.all(np.isfinite(jac))):
+        return np.full((p, p), np.nan), math.nan
+    r_data = r[:n_rows]
+    s2 = float(r_data @ r_data) / max(n_data - x.size, 1)
+    try:
+        cov_theta = s2 * np.linalg.inv(jac.T @ jac)[:p, :p]
+    except np.linalg.LinAlgError:
+        cov_theta = np.full((p, p), np.inf)
+    params = _build_params(jnp.asarray(x[:p]), guess, fit)
+    # d value / d theta: the value for log-space fields, the scale for linear ones.
+    scale = np.array(
+        [
+            float(getattr(params, name)) if name in _LOG_FIELDS else _linear_scale(guess, name)
+            for name in fit
+        ]
+    )
+    return cov_theta * scale[:, None] * scale[None, :], float(np.sqrt(r_data @ r_data / n_data))
+
+
+def _noise_level(orbit: Orbit, delta: float) -> float:
+    """Probe noise standard deviation (in delta) estimated from the record alone.
+
+    The `NOISE_DIFFERENCE_ORDER`-th difference of white noise of standard deviation sigma
+    has standard deviation sigma sqrt(binomial(2k, k)); a smooth orbit's is smaller by
+    $(2\\pi h / N)^k$ for its h-th harmonic at N samples a revolution. The median absolute
+    normalised difference over both probes, times 1.4826 (the Gaussian's ratio of standard
+    deviation to median absolute value), is robust to the few samples around a rub.
+    """
+    k = NOISE_DIFFERENCE_ORDER
+    norm = math.sqrt(math.comb(2 * k, k))
+    diffs = np.concatenate([np.diff(np.asarray(u), n=k) for u in (orbit.x, orbit.y)])
+    return float(1.4826 * np.median(np.abs(diffs)) / norm / delta)
+
+
+def _implausibilities(fit, params, stderr, rms, noise, x, box, window_rms) -> list[str]:
+    """Why a converged fit cannot be right (module docstring, "Plausibility"); [] if none."""
+    problems = []
+    for name in fit:
+        value, err = float(getattr(params, name)), float(stderr[name])
+        ref = abs(value) if name in _LOG_FIELDS else max(abs(value), _linear_scale(params, name))
+        if not err <= MAX_RELATIVE_STDERR * ref:
+            problems.append(
+                f"{name} is not determined by the data: {name} = {value:.4g} +/- {err:.2g} "
+                f"(relative standard error {err / ref if ref > 0 else math.inf:.2g} > "
+                f"{MAX_RELATIVE_STDERR:g})"
+            )
+    if rms > max(MISFIT_FACTOR * noise, MISFIT_FLOOR):
+        problems.append(
+            f"the misfit is far above the noise: rms misfit {rms:.3g} delta > "
+            f"{MISFIT_FACTOR:g} x the probe noise estimated from the record ({noise:.2g} "
+            f"delta) and > {MISFIT_FLOOR:g} delta; the model cannot reproduce the record "
+            "(check delta, the speed, the known parameters and the keyphasor alignment)"
+        )
+    at_bound = [name for name, v, b in zip(fit, x[: box.size], box) if abs(v) >= b * (1 - 1e-9)]
+    for name in at_bound:
+        problems.append(
+            f"{name} = {float(getattr(params, name)):.4g} ended on a bound of the search "
+            f"(a factor {SEARCH_RANGE:g} from its start)"
+        )
+    median = float(np.median(window_rms))
+    bad = window_rms > max(STUCK_FACTOR * median, MISFIT_FLOOR)
+    if np.any(bad):
+        problems.append(
+            f"{int(bad.sum())} of {window_rms.size} windows are not fitted (rms misfit up "
+            f"to {window_rms.max():.2g} delta against a median of {median:.2g}): a local "
+            f"minimum or a fault in the record there (windows {np.flatnonzero(bad)[:8].tolist()}); "
+            "try start='equation_error', more reseeds, or check the data"
+        )
+    return problems
+
+
+def _validate(orbit, guess, fit, contact, anneal, window_revolutions, join_weight, start,
+              optimizer, max_iterations, reseeds, ftol, rtol, atol, max_steps, solver):  # fmt: skip
+    """The checked arguments of `identify` (fit names, windows, stage widths, optimiser)."""
+    if not isinstance(orbit, Orbit):
+        raise TypeError(f"identify: orbit must be a rotorjax.Orbit, got {type(orbit).__name__}")
+    if not isinstance(guess, RotorParams):
+        raise TypeError(f"identify: guess must be RotorParams, got {type(guess).__name__}")
+    fit = _check_fit(fit, guess)
+    if not isinstance(contact, AbstractContact):
+        raise TypeError(
+            "identify: contact must be a contact law (SmoothContact(width) or HardContact()), "
+            f"got {contact!r}"
+        )
+    if isinstance(anneal, (str, bytes)) or not isinstance(anneal, Sequence):
+        raise TypeError(f"identify: anneal must be a sequence of widths in (0, 1), got {anneal!r}")
+    for w in anneal:
+        _check_real("anneal widths", w, 0.0, 1.0)
+    _check_real("window_revolutions", window_revolutions, 0.0)
+    _check_real("join_weight", join_weight, 0.0)
+    if start not in ("equation_error", "guess"):
+        raise ValueError(f"identify: start must be 'equation_error' or 'guess', got {start!r}")
+    if optimizer is not None and not isinstance(optimizer, optax.GradientTransformation):
+        raise TypeError(
+            "identify: optimizer must be None (Levenberg-Marquardt) or an "
+            f"optax.GradientTransformation such as optax.adam(1e-2), got {optimizer!r}"
+        )
+    _check_int("max_iterations", max_iterations, 1)
+    _check_int("reseeds", reseeds, 0)
+    _check_int("max_steps", max_steps, 1)
+    _check_real("ftol", ftol, 0.0, 1.0)
+    _check_real("rtol", rtol, 0.0, 1.0)
+    _check_real("atol", atol, 0.0)
+    if solver is not None and not isinstance(solver, diffrax.AbstractAdaptiveSolver):
+        raise TypeError(
+            f"identify: solver must be None (Tsit5) or a diffrax adaptive solver, got {solver!r}"
+        )
+    return fit
 
 
 def identify(
@@ -554,13 +808,17 @@ def identify(
     ftol: float = 1e-8,
     rtol: float = 1e-8,
     atol: float = 1e-13,
+    max_steps: int = 4000,
     solver: diffrax.AbstractAdaptiveSolver | None = None,
 ) -> Fit:
     r"""Identify rotor parameters from a measured orbit by multiple shooting.
 
     Minimises the misfit between the measured probe signals and Eqs. (12)-(13) integrated
     over windows of `window_revolutions` revolutions, each from a free initial state, plus
-    the state mismatch at the windows' joins (see the module docstring).
+    the state mismatch at the windows' joins (see the module docstring). The steps: the
+    stages (`anneal` widths, then `contact`), each optimised from the last's end
+    (`_fit_stage`), then the covariance at the optimum (`_covariance`), the plausibility
+    checks (`_implausibilities`) and the `Fit`.
 
     **Arguments:**
 
@@ -585,178 +843,94 @@ def identify(
       `"guess"` starts every fitted field from `guess`.
     - `optimizer`: None for Levenberg-Marquardt on the residuals; or an optax
       transformation (e.g. `optax.adam(1e-2)`) run on $\frac12\|r\|^2$.
-    - `max_iterations`: optimiser steps per stage; `ftol`: relative decrease of the loss
+    - `max_iterations`: optimiser steps per stage (integer >= 1); `reseeds`: restarts of
+      stuck windows per stage (integer >= 0); `ftol`: relative decrease of the loss
       below which the final stage has converged (the earlier ones stop at
       `max(ftol, 1e-3)`).
-    - `rtol`, `atol`: integrator tolerances (atol in metres); `solver`: diffrax solver,
-      default Tsit5.
+    - `rtol`, `atol`: integrator tolerances (atol in metres); `max_steps`: the
+      integrator's step budget per revolution (a window of k revolutions, rounded up,
+      gets `max_steps * k`); `solver`: diffrax solver, default Tsit5.
 
-    **Returns:** a `Fit`.
+    **Returns:** a `Fit`; `success=False` with a `reason` when the optimiser did not
+    converge, a solve failed, or the fit is implausible. Bad arguments raise `ValueError`
+    or `TypeError` before any work.
     """
     start_time = time.perf_counter()
-    if not isinstance(orbit, Orbit):
-        raise TypeError(f"identify: orbit must be a rotorjax.Orbit, got {type(orbit).__name__}")
-    if not isinstance(guess, RotorParams):
-        raise TypeError(f"identify: guess must be RotorParams, got {type(guess).__name__}")
-    fit = _check_fit(fit, guess)
-    if not (math.isfinite(window_revolutions) and window_revolutions > 0):
-        raise ValueError(
-            f"identify: window_revolutions must be > 0, got {window_revolutions}"
-        )
-    if not (math.isfinite(join_weight) and join_weight > 0):
-        raise ValueError(f"identify: join_weight must be > 0, got {join_weight}")
-    if isinstance(max_iterations, bool) or not isinstance(max_iterations, int) or max_iterations < 1:
-        raise ValueError(f"identify: max_iterations must be an integer >= 1, got {max_iterations}")
-    if start not in ("equation_error", "guess"):
-        raise ValueError(f"identify: start must be 'equation_error' or 'guess', got {start!r}")
-    final_width = getattr(contact, "width", None)
-    widths = [float(w) for w in anneal if final_width is None or float(w) > float(final_width)]
-    for w in widths:
-        if not 0.0 < w < 1.0:
-            raise ValueError(f"identify: anneal widths must be in (0, 1), got {w}")
-    stages = [SmoothContact(width=jnp.asarray(w)) for w in widths]
-    if isinstance(contact, SmoothContact):
-        stages.append(SmoothContact(width=jnp.asarray(float(contact.width))))
-        widths.append(float(contact.width))
-    else:
-        stages.append(contact)
-        widths.append(0.0)
-
+    fit = _validate(orbit, guess, fit, contact, anneal, window_revolutions, join_weight, start,
+                    optimizer, max_iterations, reseeds, ftol, rtol, atol, max_steps, solver)  # fmt: skip
+    stages, widths = _stages(contact, anneal)
     if start == "equation_error":
         # The unknowns are scaled by the start (log(value / start)), so it takes the
         # guess's place; the fields not fitted are the guess's either way.
         guess = dataclasses.replace(guess, **_equation_error_estimate(orbit, guess, fit))
     problem, z0, index, mask, window_revs = _shooting_problem(
-        orbit, guess, fit, window_revolutions, join_weight, rtol, atol, solver
-    )
-    tau = np.asarray(orbit.tau)
-    x_meas, y_meas = np.asarray(orbit.x), np.asarray(orbit.y)
-    delta = float(guess.delta)
-    windows = index.shape[0]
-    data = np.asarray(problem.data)
-    tangents = len(fit) + 4
-    revolutions = [0.0]
-
-    def evaluate(x):
-        r, ok, _ = _residual(problem, jnp.asarray(x), contact_now[0])
-        revolutions[0] += window_revs
-        return np.asarray(r), bool(ok)
-
-    def evaluate_jacobian(x):
-        r, jac, ok, _ = _residual_and_jacobian(problem, jnp.asarray(x), contact_now[0])
-        revolutions[0] += window_revs * (1 + tangents)
-        return np.asarray(r), np.asarray(jac), bool(ok)
+        orbit, guess, fit, window_revolutions=window_revolutions, join_weight=join_weight,
+        rtol=rtol, atol=atol, solver=solver, max_steps=max_steps,
+    )  # fmt: skip
+    windows, n_rows, n_data = index.shape[0], problem.data.size, int(mask.sum()) * 2
+    box = _search_box(fit, guess)
+    ev = _Evaluations(problem, window_revs, guess, fit)
 
     x = np.concatenate([np.zeros(len(fit)), z0.ravel()])
-    history: list[float] = []
-    value_history: list[np.ndarray] = []
-    revolution_history: list[float] = []
-
-    def record(x, loss):
-        history.append(loss)
-        theta = _build_params(jnp.asarray(x[: len(fit)]), guess, fit)
-        value_history.append(np.array([float(getattr(theta, name)) for name in fit]))
-        revolution_history.append(revolutions[0])
     iterations = 0
-    contact_now = [stages[0]]
-    converged, message, r, jac = False, "", None, None
     for number, stage in enumerate(stages):
-        contact_now[0] = stage
+        ev.contact = stage
         # A wide stage only has to bring the fit into the final law's basin.
         tol = ftol if number == len(stages) - 1 else max(ftol, STAGE_FTOL)
-        for _ in range(reseeds + 1):
-            if optimizer is None:
-                out = _levenberg_marquardt(
-                    evaluate, evaluate_jacobian, x, max_iterations, tol, record
-                )
-            else:
-                out = _optax_descent(
-                    optimizer, evaluate_jacobian, x, max_iterations, tol, record
-                )
-            x, r, jac, converged, message, its = out
-            iterations += its
-            if not np.all(np.isfinite(r)):
-                break
-            x, reseeded = _reseed(x, r, len(fit), windows, data.size, float(join_weight))
-            if not reseeded:
-                break
+        x, r, jac, converged, message, its = _fit_stage(
+            ev, x, optimizer=optimizer, box=box, max_iterations=max_iterations, ftol=tol,
+            reseeds=reseeds, windows=windows, n_rows=n_rows,
+        )  # fmt: skip
+        iterations += its
         if not np.all(np.isfinite(r)):
             break
 
-    p = len(fit)
-    params = _build_params(jnp.asarray(x[:p]), guess, fit)
-    n_data = int(mask.sum()) * 2
-    finite = np.all(np.isfinite(r)) and np.all(np.isfinite(jac))
-    if finite:
-        r_data = r[: data.size]
-        dof = max(n_data - x.size, 1)
-        s2 = float(r_data @ r_data) / dof
-        a = jac.T @ jac
-        try:
-            cov_all = s2 * np.linalg.inv(a)
-            cov_theta = cov_all[:p, :p]
-        except np.linalg.LinAlgError:
-            cov_theta = np.full((p, p), np.inf)
-        rms = float(np.sqrt(r_data @ r_data / n_data))
-    else:
-        cov_theta = np.full((p, p), np.nan)
-        rms = math.nan
-    # Chain rule from the scaled unknowns to the fields: d value / d theta.
-    scale = np.array(
-        [
-            float(getattr(params, name)) if name in _LOG_FIELDS else _linear_scale(guess, name)
-            for name in fit
-        ]
-    )
-    covariance = cov_theta * scale[:, None] * scale[None, :]
+    params = _build_params(jnp.asarray(x[: len(fit)]), guess, fit)
+    covariance, rms = _covariance(r, jac, x, fit, guess, n_data, n_rows)
     variances = np.diag(covariance)
     stderr = {
         name: jnp.asarray(math.sqrt(v) if np.isfinite(v) and v >= 0 else math.inf)
         for name, v in zip(fit, variances)
     }
-    cov_ok = bool(np.all(np.isfinite(covariance)) and np.all(variances >= 0))
-    success = bool(converged and finite and cov_ok)
-    if converged and finite and not cov_ok:
-        message = "the covariance is singular: the data do not determine every fitted field"
-    if success:
-        # A converged optimiser can still sit in a local minimum where some windows missed
-        # (or gained) a contact event: their misfit stands far above the rest.
-        window_rms = np.sqrt(np.mean(r_data.reshape(windows, -1) ** 2, axis=1))
-        bad = window_rms > max(STUCK_FACTOR * float(np.median(window_rms)), STUCK_FLOOR)
-        if np.any(bad):
-            success = False
-            message = (
-                f"{int(bad.sum())} of {windows} windows are not fitted (rms misfit up to "
-                f"{window_rms.max():.2g} delta against a median of {np.median(window_rms):.2g}): "
-                "a local minimum or a fault in the record there (windows "
-                f"{np.flatnonzero(bad)[:8].tolist()}); try start='equation_error', more "
-                "reseeds, or check the data"
-            )
+    finite = bool(np.all(np.isfinite(r)))
+    noise = _noise_level(orbit, float(guess.delta))
+    problems = [] if converged and finite else [message if not converged else "a solve failed"]
+    if finite and converged and not np.all(np.isfinite(covariance) & (variances >= 0)):
+        problems.append("the covariance is singular: the data do not determine every fitted field")
+    elif finite:
+        window_rms = np.sqrt(np.mean(r[:n_rows].reshape(windows, -1) ** 2, axis=1))
+        problems += _implausibilities(fit, params, stderr, rms, noise, x, box, window_rms)
+    return _fit_record(
+        orbit, problem, ev, x, index, mask, params=params, start=guess, fit=fit,
+        stderr=stderr, covariance=covariance, problems=problems, message=message, rms=rms,
+        noise=noise, widths=tuple(widths), iterations=iterations, finite=finite,
+        wall_time=time.perf_counter() - start_time,
+    )  # fmt: skip
+
+
+def _fit_record(orbit, problem, ev, x, index, mask, *, problems, message, finite, **fields) -> Fit:
+    """The `Fit`: the fitted model at the samples, the histories, success and reason."""
+    p = len(fields["fit"])
     model = np.full((index.shape[0], index.shape[1], 2), np.nan)
     if finite:
-        ys, _, _ = jax.vmap(problem.window, in_axes=(None, 0, 0, None))(
-            jnp.asarray(x[:p]), jnp.asarray(x[p:].reshape(-1, 4)), problem.taus, contact_now[0]
-        )[1]
+        ys = jax.vmap(problem.window, in_axes=(None, 0, 0, None))(
+            jnp.asarray(x[:p]), jnp.asarray(x[p:].reshape(-1, 4)), problem.taus, ev.contact
+        )[1][0]
         model = np.asarray(ys)[..., ::2]
     keep = mask.astype(bool)
+    tau = np.asarray(orbit.tau)
+    x_meas, y_meas = np.asarray(orbit.x), np.asarray(orbit.y)
     return Fit(
-        params=params,
-        start=guess,
-        stderr=stderr,
-        covariance=jnp.asarray(covariance),
-        success=jnp.asarray(success),
-        loss_history=jnp.asarray(history),
-        value_history=jnp.asarray(np.array(value_history).reshape(-1, len(fit))),
-        revolution_history=jnp.asarray(revolution_history),
-        rms=rms,
+        covariance=jnp.asarray(fields.pop("covariance")),
+        success=jnp.asarray(not problems),
+        reason="; ".join(problems) if problems else message,
+        loss_history=jnp.asarray(ev.loss_history),
+        value_history=jnp.asarray(np.array(ev.value_history).reshape(-1, p)),
+        revolution_history=jnp.asarray(ev.revolution_history),
         t=jnp.asarray(tau[index][keep] / float(orbit.speed)),
         measured=jnp.asarray(np.stack([x_meas[index][keep], y_meas[index][keep]], axis=-1)),
         model=jnp.asarray(model[keep]),
-        window_states=jnp.asarray(x[p:].reshape(-1, 4) * delta),
-        fit=fit,
-        message=message,
-        widths=tuple(widths),
-        iterations=iterations,
-        simulated_revolutions=revolutions[0],
-        wall_time=time.perf_counter() - start_time,
+        window_states=jnp.asarray(x[p:].reshape(-1, 4) * float(problem.guess.delta)),
+        simulated_revolutions=ev.revolutions,
+        **fields,
     )

@@ -16,7 +16,7 @@ import numpy as np
 from ._contact import HardContact
 from ._custom_types import Scalar, Taus
 from ._params import RotorParams
-from ._solve import TWO_PI, simulate
+from ._solve import TWO_PI, resolve_speed, simulate
 
 # A record shorter than this many revolutions holds too little of the orbit to fit to.
 MIN_REVOLUTIONS = 2.0
@@ -108,7 +108,8 @@ class Orbit(eqx.Module):
     def from_csv(cls, path, *, speed) -> "Orbit":
         """Read an orbit from a CSV file with a header line naming columns `t,x,y`.
 
-        Other columns are ignored; the order of columns is free. Units: s and m.
+        Other columns are ignored; the order of columns is free; a column name may appear
+        only once. The file is UTF-8 (a leading byte-order mark is allowed). Units: s and m.
 
         **Arguments:**
 
@@ -118,8 +119,17 @@ class Orbit(eqx.Module):
         **Returns:** the `Orbit`.
         """
         path = Path(path)
-        with path.open() as f:
-            header = f.readline()
+        try:
+            # utf-8-sig: a byte-order mark (as spreadsheet programs write) is not part of
+            # the first column's name.
+            text = path.read_bytes().decode("utf-8-sig")
+        except UnicodeDecodeError as err:
+            raise ValueError(
+                f"Orbit.from_csv: {path}: not UTF-8 text (byte 0x{err.object[err.start]:02x} "
+                f"at offset {err.start}: {err.reason}); save the file as UTF-8 (or ASCII)"
+            ) from None
+        lines = text.splitlines()
+        header = lines[0] if lines else ""
         names = [h.strip().strip('"').lower() for h in header.split(",")]
         missing = [c for c in ("t", "x", "y") if c not in names]
         if missing:
@@ -127,8 +137,14 @@ class Orbit(eqx.Module):
                 f"Orbit.from_csv: {path}: the header line must name the columns t, x, y; "
                 f"missing {missing} in {header.strip()!r}"
             )
+        repeated = sorted({name for name in names if names.count(name) > 1 and name})
+        if repeated:
+            raise ValueError(
+                f"Orbit.from_csv: {path}: the header names column(s) {', '.join(map(repr, repeated))} "
+                f"more than once ({header.strip()!r}); which one is meant is ambiguous"
+            )
         try:
-            data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, dtype=np.float64)
+            data = np.loadtxt(lines[1:], delimiter=",", ndmin=2, dtype=np.float64)
         except ValueError as err:
             raise ValueError(f"Orbit.from_csv: {path}: cannot read numbers: {err}") from None
         if data.shape[1] != len(names):
@@ -174,14 +190,26 @@ class Orbit(eqx.Module):
         np.savetxt(Path(path), table, delimiter=",", header="t,x,y", comments="", fmt="%.17g")
 
 
+# TODO(_misc): use the shared check_int of _misc.
+def _check_int(name: str, value, minimum: int, caller: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise TypeError(
+            f"{caller}: {name} must be an integer >= {minimum}, got {value!r} "
+            f"({type(value).__name__})"
+        )
+    if value < minimum:
+        raise ValueError(f"{caller}: {name} must be an integer >= {minimum}, got {value}")
+    return int(value)
+
+
 def synthetic_orbit(
     params: RotorParams,
     speed_ratio=None,
     *,
     speed=None,
-    revolutions: int = 40,
-    samples_per_rev: int = 64,
-    transient: int = 300,
+    revolutions: int = 340,
+    keep: int = 40,
+    samples_per_revolution: int = 64,
     noise: float = 0.0,
     seed: int = 0,
     rtol: float = 1e-11,
@@ -190,9 +218,10 @@ def synthetic_orbit(
     r"""A synthetic measured orbit: the paper's hard contact law, tight tolerances, noise.
 
     Simulates Eqs. (12)-(13) with `HardContact` from the static deflection for
-    `transient + revolutions` revolutions and keeps the last `revolutions`, sampled
-    `samples_per_rev` times a revolution. Time restarts at 0 on a whole revolution, so the
-    record is keyphasor-aligned. Independent Gaussian noise of standard deviation
+    `revolutions` revolutions and records the last `keep`, sampled
+    `samples_per_revolution` times a revolution (the first `revolutions - keep` are the
+    transient that reaches the attractor). Time restarts at 0 on a whole revolution, so
+    the record is keyphasor-aligned. Independent Gaussian noise of standard deviation
     `noise * delta` is added to each probe.
 
     The data come from the hard law at tight tolerances, never from the smoothed law an
@@ -202,23 +231,34 @@ def synthetic_orbit(
 
     - `params`: the true `RotorParams`.
     - `speed_ratio` ($n/\bar\omega_n$) or `speed` (rad/s): exactly one.
-    - `revolutions`: revolutions in the record; `samples_per_rev`: samples per revolution.
-    - `transient`: revolutions simulated and discarded first (to reach the attractor).
+    - `revolutions`: revolutions integrated in all; `keep`: the last ones recorded,
+      1 <= keep <= revolutions; `samples_per_revolution`: samples per revolution.
     - `noise`: probe noise standard deviation as a fraction of the clearance delta, >= 0.
     - `seed`: seed of the noise generator.
     - `rtol`, `atol`: integrator tolerances (atol in metres).
 
     **Returns:** the `Orbit`.
 
-    **Raises:** `RuntimeError` when the simulation fails.
+    **Raises:** `RuntimeError` when the simulation fails (a synthetic record must not be
+    plausible-looking garbage).
     """
-    if not (isinstance(noise, (int, float)) and math.isfinite(noise) and noise >= 0):
-        raise ValueError(f"synthetic_orbit: noise must be a finite fraction of delta >= 0, got {noise}")
-    if isinstance(transient, bool) or not isinstance(transient, int) or transient < 0:
-        raise ValueError(f"synthetic_orbit: transient must be an integer >= 0, got {transient}")
+    caller = "synthetic_orbit"
+    revolutions = _check_int("revolutions", revolutions, 1, caller)
+    keep = _check_int("keep", keep, 1, caller)
+    if keep > revolutions:
+        raise ValueError(f"{caller}: keep must be in [1, revolutions={revolutions}], got {keep}")
+    samples_per_revolution = _check_int("samples_per_revolution", samples_per_revolution, 1, caller)
+    _check_int("seed", seed, 0, caller)
+    if isinstance(noise, bool) or not (
+        isinstance(noise, (int, float)) and math.isfinite(noise) and noise >= 0
+    ):
+        raise ValueError(f"{caller}: noise must be a finite fraction of delta >= 0, got {noise!r}")
+    resolve_speed(params, speed_ratio, speed, caller=caller)  # TODO(_misc): the shared one
+    transient = revolutions - keep
+    # TODO(vocabulary merge): simulate's new names are revolutions= and samples_per_revolution=.
     response = simulate(
-        params, speed_ratio, speed=speed, periods=transient + revolutions, keep=revolutions,
-        samples_per_period=samples_per_rev, contact=HardContact(), rtol=rtol, atol=atol,
+        params, speed_ratio, speed=speed, periods=revolutions, keep=keep,
+        samples_per_period=samples_per_revolution, contact=HardContact(), rtol=rtol, atol=atol,
     )  # fmt: skip
     response.check()
     n = float(response.speed)

@@ -14,7 +14,7 @@ from rotorjax._solve import default_solver
 @pytest.fixture(scope="module")
 def ps1():
     params = presets.symmetric(1, c=4820.0)
-    orbit = rj.synthetic_orbit(params, 1.54, revolutions=10, samples_per_rev=32, transient=200)
+    orbit = rj.synthetic_orbit(params, 1.54, revolutions=210, keep=10, samples_per_revolution=32)
     return params, orbit
 
 
@@ -40,7 +40,7 @@ def test_jacobian_matches_finite_differences(ps1):
     contact = rj.SmoothContact(width=jnp.asarray(0.05))
     rng = np.random.default_rng(0)
     x = np.concatenate([[0.1, -0.2, 0.05], rng.normal(0, 0.5, 12)])
-    _, jac, ok, _ = _identify._residual_and_jacobian(problem, jnp.asarray(x), contact)
+    _, jac, ok = _identify._residual_and_jacobian(problem, jnp.asarray(x), contact)
     assert bool(ok)
     jac = np.asarray(jac)
     h = 1e-6
@@ -58,7 +58,8 @@ def test_identifies_kc_mu_noise_free_period2(ps1):
     params, orbit = ps1
     guess = dataclasses.replace(params, kc=2 * params.kc, mu=0.1)
     fit = rj.identify(orbit, guess)
-    assert bool(fit.success), fit.message
+    assert bool(fit.success), fit.reason
+    assert fit.check() is fit
     assert float(fit.params.kc) == pytest.approx(float(params.kc), rel=5e-3)
     assert float(fit.params.mu) == pytest.approx(float(params.mu), rel=5e-3)
     # The known fields are untouched, the fitted orbit overlays the data.
@@ -66,17 +67,6 @@ def test_identifies_kc_mu_noise_free_period2(ps1):
     assert fit.rms < 1e-3
     assert fit.model.shape == fit.measured.shape
     assert set(fit.stderr) == {"kc", "mu"}
-
-
-def test_marginal_stderr_is_the_parameter_block_of_the_inverse():
-    """Nuisance states inflate a parameter's standard error: the block of the inverse
-    (what identify reports) is at least the inverse of the block."""
-    rng = np.random.default_rng(1)
-    jac = rng.normal(size=(50, 6))
-    jac[:, 2:] += 0.8 * jac[:, :1]  # correlate states with the first parameter
-    full = np.linalg.inv(jac.T @ jac)[:2, :2]
-    conditional = np.linalg.inv((jac.T @ jac)[:2, :2])
-    assert np.all(np.diag(full) >= np.diag(conditional))
 
 
 @pytest.mark.parametrize(
@@ -97,6 +87,84 @@ def test_identify_rejects_bad_arguments(ps1, kwargs, match):
         rj.identify(orbit, params, **kwargs)
 
 
+@pytest.mark.parametrize(
+    "kwargs, error, match",
+    [
+        (dict(reseeds=-1), ValueError, "reseeds must be an integer >= 0"),
+        (dict(reseeds=1.5), TypeError, "reseeds must be an integer"),
+        (dict(optimizer="adam"), TypeError, "optimizer must be None .* optax"),
+        (dict(max_iterations=10.5), TypeError, "max_iterations must be an integer >= 1"),
+        (dict(max_iterations=0), ValueError, "max_iterations must be an integer >= 1"),
+        (dict(max_steps=0), ValueError, "max_steps must be an integer >= 1"),
+        (dict(window_revolutions="0.5"), TypeError, "window_revolutions must be a real"),
+        (dict(rtol="1e-9"), TypeError, "rtol must be a real"),
+        (dict(ftol=2.0), ValueError, "ftol must be in"),
+        (dict(contact="hard"), TypeError, "contact must be a contact law"),
+        (dict(anneal=0.05), TypeError, "anneal must be a sequence"),
+    ],
+)
+def test_identify_rejects_bad_argument_types(ps1, kwargs, error, match):
+    """Issue 15 item 6: a clear error naming the argument and what it allows, before any
+    work starts."""
+    params, orbit = ps1
+    with pytest.raises(error, match=match):
+        rj.identify(orbit, params, **kwargs)
+
+
+def test_max_steps_is_a_budget_per_revolution(ps1):
+    """max_steps=1 a revolution cannot integrate a half-revolution window: the fit fails,
+    reported (not raised), and check() raises with that reason."""
+    params, orbit = ps1
+    fit = rj.identify(orbit, params, max_steps=1, anneal=())
+    assert not bool(fit.success)
+    assert "solve failed" in fit.reason
+    with pytest.raises(RuntimeError, match="solve failed"):
+        fit.check()
+
+
+def test_noise_level_estimated_from_the_record(ps1):
+    """The probe noise identify judges the misfit against, from sixth differences of the
+    record alone, against the standard deviation the synthetic record was made with
+    (320 samples a probe: the estimate scatters by about 10 %, margin 2.5x), and far below
+    the misfit floor on a noise-free record."""
+    params, orbit = ps1
+    delta = float(params.delta)
+    assert _identify._noise_level(orbit, delta) < 1e-2 * _identify.MISFIT_FLOOR
+    for seed in (0, 1):
+        noisy = rj.synthetic_orbit(
+            params, 1.54, revolutions=210, keep=10, samples_per_revolution=32, noise=0.01,
+            seed=seed,
+        )  # fmt: skip
+        assert _identify._noise_level(noisy, delta) == pytest.approx(0.01, rel=0.25)
+
+
+def test_wrong_clearance_is_not_a_success(ps1):
+    """Issue 15 item 2: the record simulated with delta, fitted with delta 10 % too large.
+    The model's contact starts beyond most of the measured rub, kc runs away (to 2e30 +/-
+    4e34 before this check) and the orbit cannot be matched: not a success, and the reason
+    names the unidentified kc and the misfit."""
+    params, orbit = ps1
+    fit = rj.identify(orbit, dataclasses.replace(params, delta=1.1 * params.delta))
+    assert not bool(fit.success)
+    assert "misfit is far above the noise" in fit.reason
+    assert "kc" in fit.reason
+    with pytest.raises(RuntimeError, match="misfit"):
+        fit.check()
+
+
+@pytest.mark.parametrize("factor", [1.02, 0.98])
+def test_wrong_speed_is_not_a_success(ps1, factor):
+    """Issue 15 item 2: the same noise-free record with its speed 2 % off (before this
+    check: success with kc 25 times too small, rms misfit 0.25 delta). The misfit stands
+    far above the noise estimated from the record: not a success."""
+    params, orbit = ps1
+    wrong = rj.Orbit(orbit.t, orbit.x, orbit.y, factor * orbit.speed)
+    fit = rj.identify(wrong, params)
+    assert not bool(fit.success)
+    assert "misfit is far above the noise" in fit.reason
+    assert fit.rms > 100 * fit.noise
+
+
 def test_identify_needs_positive_guess_for_log_fields(ps1):
     params, orbit = ps1
     with pytest.raises(ValueError, match="guess of mu must be > 0"):
@@ -107,7 +175,7 @@ def test_identify_needs_positive_guess_for_log_fields(ps1):
 def chaotic():
     """Fig. 13's chaotic orbit (asymmetric set 2, n = 2 omega_bar): deep, short rubs."""
     params = presets.asymmetric(2)
-    orbit = rj.synthetic_orbit(params, 2.0, revolutions=12, samples_per_rev=64, transient=300)
+    orbit = rj.synthetic_orbit(params, 2.0, revolutions=312, keep=12, samples_per_revolution=64)
     return params, orbit
 
 
@@ -135,7 +203,7 @@ def test_equation_error_estimate_against_the_true_values(chaotic):
     mu_only = _identify._equation_error_estimate(orbit, params, ("mu",))
     assert mu_only["mu"] == pytest.approx(float(params.mu), rel=0.01)
     # A record that never touches the stator says nothing about the contact.
-    free = rj.synthetic_orbit(params, 0.5, revolutions=4, samples_per_rev=32, transient=50)
+    free = rj.synthetic_orbit(params, 0.5, revolutions=54, keep=4, samples_per_revolution=32)
     assert np.max(np.hypot(free.x, free.y)) < float(params.delta)
     assert _identify._equation_error_estimate(free, params, ("kc", "mu")) == {}
 
@@ -179,11 +247,11 @@ def test_identifies_chaotic_record_of_40_revolutions(noise):
     probe noise of 1 % of delta the truth lies within a few reported standard errors."""
     params = presets.asymmetric(2)
     orbit = rj.synthetic_orbit(
-        params, 2.0, revolutions=40, samples_per_rev=64, transient=300, noise=noise
+        params, 2.0, revolutions=340, keep=40, samples_per_revolution=64, noise=noise
     )
     guess = dataclasses.replace(params, kc=2 * params.kc, mu=0.1)
     fit = rj.identify(orbit, guess)
-    assert bool(fit.success), fit.message
+    assert bool(fit.success), fit.reason
     assert float(fit.start.kc) != float(guess.kc)  # the estimate, not the guess
     assert fit.value_history.shape == (fit.loss_history.size, 2)
     assert np.all(np.diff(np.asarray(fit.revolution_history)) > 0)
@@ -207,4 +275,4 @@ def test_a_record_it_cannot_fit_is_not_reported_as_success(ps1):
     faulty = rj.Orbit(t=orbit.t, x=jnp.asarray(x), y=orbit.y, speed=orbit.speed)
     fit = rj.identify(faulty, dataclasses.replace(params, kc=2 * params.kc, mu=0.1))
     assert not bool(fit.success)
-    assert "not fitted" in fit.message
+    assert "not fitted" in fit.reason
