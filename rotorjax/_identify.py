@@ -27,11 +27,8 @@ with probe noise that bias is far below the standard errors.
 **Optimiser.** Levenberg-Marquardt on the residual vector by default (the structured
 Jacobian is assembled densely; its normal equations are small). Any optax gradient
 transformation can be passed instead; it then minimises $\frac12\|r\|^2$ with the same
-gradients. Measured (`benchmarks/identify.py --cases asym1 --noise 0 --adam --no-de`,
-noise-free period-5 case, same start and stages): Adam (learning rate 1e-2, up to 300
-steps a stage) integrated 409,000 revolutions against Levenberg-Marquardt's 6,200 (57 s
-against 6 s) and ended no more accurate (kc 0.0018 %, mu 0.0010 % against 0.0019 %,
-0.0006 %). The smoothing width is
+gradients; on the same start and stages it needs far more simulated revolutions for no
+better accuracy (`benchmarks/identify.py --adam` measures both). The smoothing width is
 annealed toward the hard law over a few stages, each warm-started from the last: a wide
 law lets the gradient see contacts that a trajectory narrowly misses.
 
@@ -41,9 +38,8 @@ form (integrated against smooth bumps, so no acceleration is differentiated from
 is a small linear least-squares problem. On the strongly chaotic asymmetric set 2 at
 $n = 2\bar\omega_n$ (Fig. 13, 40 revolutions at 64 samples) this is what makes the fit
 work: started from kc off by a factor 2 and mu = 0.1, runs of windows settle in local
-minima and kc comes out 12 % high (44,000 revolutions integrated, 86 s); from the
-estimate (kc within 1 % at 64 samples a revolution) it converges to within 0.001 %
-(5,500 revolutions). The estimate is biased when a contact episode spans only a sample
+minima and kc comes out high; from the estimate (kc within about 1 % at 64 samples a
+revolution) it converges to the truth (`benchmarks/identify.py`). The estimate is biased when a contact episode spans only a sample
 or two, so the annealing stages are kept.
 
 **Uncertainty.** At the optimum, $\mathrm{cov} = s^2 (J^T J)^{-1}$ with
@@ -51,10 +47,10 @@ $s^2 = \|r_{data}\|^2/(N_{data} - N_{unknowns})$; the parameters' block of the f
 is taken, which marginalises over the window states.
 
 **Plausibility.** A converged optimiser is not yet a right answer: a wrong clearance, speed
-or known parameter makes the optimiser settle on whatever compromise fits best (measured:
-a guess with delta 10 % too large drives kc to 1e30 with a standard error 1e4 times larger;
-a speed 2 % off gives kc 25 times too small and an rms misfit of 0.25 delta on noise-free
-data). `identify` therefore reports `success=False`, with the numbers in `Fit.reason`, when
+or known parameter makes the optimiser settle on whatever compromise fits best: a guess
+with delta 10 % too large sends kc toward infinity with a standard error larger still, a
+speed 2 % off gives a kc far from the truth with a misfit far above the noise, even on
+noise-free data (issue 15; `tests/test_identify.py`). `identify` therefore reports `success=False`, with the numbers in `Fit.reason`, when
 
 - a fitted field's standard error exceeds `MAX_RELATIVE_STDERR` (50 %) of its value: the
   data do not determine it;
@@ -65,9 +61,10 @@ data). `identify` therefore reports `success=False`, with the numbers in `Fit.re
   deviation $\sigma$ has standard deviation $\sigma\sqrt{\binom{12}{6}}$, while that of a
   smooth orbit sampled $N$ times a revolution shrinks like $(2\pi h/N)^6$ for its $h$-th
   harmonic; the median absolute value (scaled by 1.4826, robust to the few samples of a
-  rub) gives $\sigma$. On noise-free records it reads 1e-6 to 1e-8 delta, with 1 % noise
-  within about 15 % of the truth (biased high, which only makes the check more lenient);
-- a fitted field ends on the search box (`SEARCH_RANGE`: a factor 1000 from its start);
+  rub) gives $\sigma$. What the orbit itself contributes biases it high, which only makes
+  the check more lenient; on noise-free records it lies far below `MISFIT_FLOOR`;
+- a fitted field ends on the search box (`SEARCH_RANGE`: a factor 1000 from its start;
+  the optimiser's steps are projected onto it, so a runaway field stops there);
 - a few windows are fitted far worse than the rest (`STUCK_FACTOR`): a local minimum, or a
   fault in the record there.
 """
@@ -737,9 +734,10 @@ def _implausibilities(fit, params, stderr, rms, noise, x, box, window_rms) -> li
         )
     at_bound = [name for name, v, b in zip(fit, x[: box.size], box) if abs(v) >= b * (1 - 1e-9)]
     for name in at_bound:
+        span = f"a factor {SEARCH_RANGE:g}" if name in _LOG_FIELDS else f"{SEARCH_RANGE:g} scales"
         problems.append(
             f"{name} = {float(getattr(params, name)):.4g} ended on a bound of the search "
-            f"(a factor {SEARCH_RANGE:g} from its start)"
+            f"({span} from its start): the data push it beyond any plausible value"
         )
     median = float(np.median(window_rms))
     bad = window_rms > max(STUCK_FACTOR * median, MISFIT_FLOOR)
@@ -902,7 +900,7 @@ def identify(
         problems += _implausibilities(fit, params, stderr, rms, noise, x, box, window_rms)
     return _fit_record(
         orbit, problem, ev, x, index, mask, params=params, start=guess, fit=fit,
-        stderr=stderr, covariance=covariance, problems=problems, message=message, rms=rms,
+        stderr=stderr, covariance=jnp.asarray(covariance), problems=problems, message=message, rms=rms,
         noise=noise, widths=tuple(widths), iterations=iterations, finite=finite,
         wall_time=time.perf_counter() - start_time,
     )  # fmt: skip
@@ -921,7 +919,6 @@ def _fit_record(orbit, problem, ev, x, index, mask, *, problems, message, finite
     tau = np.asarray(orbit.tau)
     x_meas, y_meas = np.asarray(orbit.x), np.asarray(orbit.y)
     return Fit(
-        covariance=jnp.asarray(fields.pop("covariance")),
         success=jnp.asarray(not problems),
         reason="; ".join(problems) if problems else message,
         loss_history=jnp.asarray(ev.loss_history),
