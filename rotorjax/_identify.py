@@ -514,7 +514,9 @@ def _levenberg_marquardt(ev: _Evaluations, x, box, max_iterations, ftol):
             lam *= nu
             nu *= 2.0
             continue
-        step = _project(x + step, box) - x
+        inside = _project(x + step, box)
+        if np.any(inside[: box.size] != (x + step)[: box.size]):  # else keep the step exact
+            step = inside - x
         predicted = -(g @ step + 0.5 * step @ a @ step)
         r_new, ok_new = ev.residual(x + step)
         loss_new = 0.5 * float(r_new @ r_new) if ok_new else math.inf
