@@ -52,6 +52,18 @@ def check_int(caller: str, name: str, value, minimum: int = 1, maximum: int | No
     return int(value)
 
 
+def check_real(caller: str, name: str, value, low: float, high: float = math.inf) -> float:
+    """A real number in the open interval (low, high)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(
+            f"{caller}: {name} must be a real number in ({low:g}, {high:g}), got {value!r} "
+            f"({type(value).__name__})"
+        )
+    if not (math.isfinite(value) and low < value < high):
+        raise ValueError(f"{caller}: {name} must be in ({low:g}, {high:g}), got {value}")
+    return float(value)
+
+
 def check_tolerance(caller: str, name: str, value, upper: float = math.inf) -> None:
     """A tolerance must be finite and in (0, `upper`); traced values pass unchecked."""
     v = _concrete(value)

@@ -59,7 +59,7 @@ def rhs(tau, x, p):
     return np.array([vx, ax, vy, ay])
 
 
-def scipy_poincare(p, x0, periods, keep, rtol=1e-9, atol=1e-13, method="RK45"):
+def scipy_poincare(p, x0, revolutions, keep, rtol=1e-9, atol=1e-13, method="RK45"):
     """Poincare points from scipy's ``solve_ivp``, integrated revolution by revolution.
 
     Each revolution [2 pi k, 2 pi (k+1)] is one ``solve_ivp`` call starting from the
@@ -67,19 +67,19 @@ def scipy_poincare(p, x0, periods, keep, rtol=1e-9, atol=1e-13, method="RK45"):
     The initial step of each call is the larger of the previous call's last two steps (the
     last one is usually shortened to land on the revolution boundary).
 
-    Returns ``(poincare, nfev)``: the states at tau = 2 pi k, k = periods - keep, ...,
-    periods - 1, shape (keep, 4), and the number of right-hand-side evaluations.
+    Returns ``(poincare, nfev)``: the states at tau = 2 pi k, k = revolutions - keep, ...,
+    revolutions - 1, shape (keep, 4), and the number of right-hand-side evaluations.
     """
-    if not 1 <= keep <= periods:
-        raise ValueError("need 1 <= keep <= periods")
+    if not 1 <= keep <= revolutions:
+        raise ValueError("need 1 <= keep <= revolutions")
     p = tuple(float(v) for v in p)
     x = np.asarray(x0, dtype=np.float64).copy()
     poincare = np.empty((keep, 4))
     nfev = 0
     first_step = None
-    for k in range(periods):
-        if k >= periods - keep:
-            poincare[k - (periods - keep)] = x
+    for k in range(revolutions):
+        if k >= revolutions - keep:
+            poincare[k - (revolutions - keep)] = x
         sol = solve_ivp(rhs, (TWO_PI * k, TWO_PI * (k + 1)), x, method=method,
                         rtol=rtol, atol=atol, args=(p,), first_step=first_step)  # fmt: skip
         if not sol.success:

@@ -6,7 +6,7 @@ from rotorjax import _cli
 
 
 def test_demo_writes_the_fig4_period2_data_and_figure(tmp_path, capsys):
-    assert _cli.main(["demo", "--periods", "200", "--keep", "8", "--out", str(tmp_path)]) == 0
+    assert _cli.main(["demo", "--revolutions", "200", "--keep", "8", "--out", str(tmp_path)]) == 0
     printed = capsys.readouterr().out
     data = np.load(tmp_path / "fig04_period2.npz", allow_pickle=False)
     assert (tmp_path / "fig04_period2.png").stat().st_size > 10_000

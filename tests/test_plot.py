@@ -78,7 +78,7 @@ def test_gravity_figure_marks_the_threshold():
 def test_cli_simulate_writes_data_and_figure(tmp_path, capsys):
     code = main(
         ["simulate", "--preset", "sym1", "--c", "3943.6", "--speed-ratio", "1.54",
-         "--periods", "300", "--keep", "8", "--out", str(tmp_path)]
+         "--revolutions", "300", "--keep", "8", "--out", str(tmp_path)]
     )  # fmt: skip
     assert code == 0
     out = capsys.readouterr().out
