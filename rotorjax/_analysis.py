@@ -31,7 +31,11 @@ from ._params import RotorParams
 from ._solve import Response, simulate
 
 PERIOD_TOL = 1e-3
-EXPONENT_TOL = 0.02
+# The exponent's verdict (see `verdict`): resolution floor of a 500-revolution window,
+# standard errors of confidence, and the widest interval accepted as a zero exponent.
+EXPONENT_TOL = 0.01
+CONFIDENCE = 3.0
+RESOLUTION = 0.05
 
 
 def poincare_period(poincare, delta, *, tol: float = PERIOD_TOL, max_period: int | None = None):
@@ -84,25 +88,63 @@ def poincare_period(poincare, delta, *, tol: float = PERIOD_TOL, max_period: int
     return int(period) if period.ndim == 0 else period
 
 
-def verdict(period: int, exponent: float | None, *, exponent_tol: float = EXPONENT_TOL) -> str:
-    """The classification from a period (0: none) and the largest exponent (per revolution).
+def verdict_codes(period, exponent, uncertainty=0.0, *, success=True, contact=True,
+                  exponent_tol: float = EXPONENT_TOL, confidence: float = CONFIDENCE,
+                  resolution: float = RESOLUTION) -> np.ndarray:
+    """The verdicts of `verdict` for arrays (broadcast together), as strings (an object
+    array): the per-member classification of a sweep. `success` False gives `"failed"`;
+    a period-1 member with `contact` False gives `"no contact"`; a NaN uncertainty counts
+    as 0."""
+    period = np.asarray(period, dtype=int)
+    exponent = np.asarray(exponent, dtype=np.float64)
+    uncertainty = np.nan_to_num(np.asarray(uncertainty, dtype=np.float64), nan=0.0)
+    success = np.asarray(success, dtype=bool)
+    contact = np.asarray(contact, dtype=bool)
+    shape = np.broadcast_shapes(period.shape, exponent.shape, uncertainty.shape,
+                                success.shape, contact.shape)  # fmt: skip
+    period, exponent, uncertainty, success, contact = (
+        np.broadcast_to(a, shape) for a in (period, exponent, uncertainty, success, contact)
+    )
+    width = exponent_tol + confidence * uncertainty
+    out = np.full(shape, "unresolved", dtype=object)
+    zero = (np.abs(exponent) <= width) & (width <= resolution)
+    out[zero] = "quasiperiodic"
+    out[exponent - width > 0] = "chaotic"
+    out[~np.isfinite(exponent) & (period < 1)] = "failed"
+    for k in np.unique(period[period >= 1]):
+        out[period == k] = f"P{k}"
+    out[(period == 1) & ~contact] = "no contact"
+    out[~success] = "failed"
+    return out
+
+
+def verdict(period: int, exponent: float | None, uncertainty: float = 0.0, *,
+            exponent_tol: float = EXPONENT_TOL, confidence: float = CONFIDENCE,
+            resolution: float = RESOLUTION) -> str:  # fmt: skip
+    r"""The classification from a period (0: none), the largest exponent $\lambda$ (per
+    revolution) and its uncertainty $\sigma$ (`LyapunovExponent.uncertainty`: the
+    batch-means standard error and the tolerance error combined).
+
+    The exponent is known to lie in $\lambda \pm w$ with the half-width
+    $w = $ `exponent_tol` $+$ `confidence` $\cdot\,\sigma$: `exponent_tol` is the
+    resolution floor of a finite window (the $O(1/N)$ bias from the initial tangent
+    vector, which no standard error measures), `confidence` the number of standard errors.
 
     - period k >= 1: `"P<k>"`;
-    - otherwise exponent > `exponent_tol`: `"chaotic"`;
-    - otherwise |exponent| <= `exponent_tol`: `"quasiperiodic"` (an invariant circle of the
-      map has a zero exponent; the finite-time estimate converges like 1/revolutions);
-    - otherwise (no period, yet clearly contracting): `"unresolved"`, a period longer than
-      `max_period` or a transient not yet decayed: simulate longer or keep more.
+    - otherwise $\lambda - w > 0$: `"chaotic"` (positive beyond its uncertainty);
+    - otherwise $|\lambda| \le w$ and $w \le$ `resolution`: `"quasiperiodic"` (an invariant
+      circle of the map has a zero exponent, and the estimate is consistent with zero and
+      sharp enough to tell it from a slowly contracting orbit);
+    - otherwise `"unresolved"`: clearly contracting yet with no period (a period longer than
+      `max_period`, a transient not yet decayed: simulate longer or keep more), or an
+      estimate too uncertain to tell zero from contraction (tighten rtol/atol).
     """
     if period >= 1:
         return f"P{period}"
     if exponent is None or not math.isfinite(exponent):
         raise ValueError("verdict: an aperiodic response needs a finite exponent")
-    if exponent > exponent_tol:
-        return "chaotic"
-    if exponent >= -exponent_tol:
-        return "quasiperiodic"
-    return "unresolved"
+    return str(verdict_codes(period, exponent, uncertainty, exponent_tol=exponent_tol,
+                             confidence=confidence, resolution=resolution)[()])  # fmt: skip
 
 
 def classify(
@@ -118,18 +160,25 @@ def classify(
     tol: float = PERIOD_TOL,
     max_period: int | None = None,
     exponent_tol: float = EXPONENT_TOL,
+    confidence: float = CONFIDENCE,
+    resolution: float = RESOLUTION,
+    tolerance_revolutions: int = 100,
 ) -> str:
-    r"""Classify a steady-state response: `"P<k>"`, `"quasiperiodic"` or `"chaotic"`.
+    r"""Classify a steady-state response: `"P<k>"`, `"quasiperiodic"`, `"chaotic"` or
+    `"unresolved"`.
 
     The Poincaré points decide periodicity (`poincare_period`); an aperiodic response is
     then told apart by the largest Lyapunov exponent of the once-per-revolution map
-    (`lyapunov`, continued from the response's final state): positive is chaos, zero
-    (within `exponent_tol` per revolution) a torus. A response that repeats within no
-    `max_period` revolutions yet contracts clearly is `"unresolved"` (see `verdict`).
+    (`lyapunov`, continued from the response's final state) and its uncertainty (the
+    batch-means standard error and the tolerance error combined): positive beyond its
+    uncertainty is chaos; consistent with zero, with an uncertainty interval no wider
+    than `resolution`, a torus; otherwise `"unresolved"` (see `verdict` for the rule).
 
-    The default `exponent_tol` = 0.02 per revolution: the chaotic Fig. 10 case
-    (PS1, c = 4309.5 N s/m) has +0.15, the quasiperiodic Figs. 7-8 (PS3) estimates over
-    500 revolutions are -0.002 and -0.008.
+    The defaults: `exponent_tol` = 0.01 per revolution (the floor of a 500-revolution
+    window's initial-vector bias), `confidence` = 3 standard errors, `resolution` = 0.05
+    per revolution (narrower than the contraction of the slowest periodic paper case,
+    Fig. 6's P12 at -0.03, plus its own uncertainty). The chaotic Fig. 10 case (PS1,
+    c = 4309.5 N s/m) has about +0.13.
 
     **Arguments:**
 
@@ -140,7 +189,10 @@ def classify(
       (continued from the response's final state, no transient).
     - `contact`: the contact law; default the `Response`'s own, or `HardContact()` for
       `RotorParams`.
-    - `tol`, `max_period`: as for `poincare_period`; `exponent_tol`: as above.
+    - `tol`, `max_period`: as for `poincare_period`; `exponent_tol`, `confidence`,
+      `resolution`: as for `verdict`.
+    - `tolerance_revolutions`: the revolutions of `lyapunov`'s tolerance check (0: none,
+      the uncertainty is then the standard error alone).
 
     **Returns:** the verdict string.
 
@@ -151,6 +203,8 @@ def classify(
     exponent_revolutions = check_int(caller, "exponent_revolutions", exponent_revolutions)
     check_tolerance(caller, "tol", tol, 1.0)
     check_positive(caller, "exponent_tol", exponent_tol)
+    check_positive(caller, "confidence", confidence)
+    check_positive(caller, "resolution", resolution)
     if isinstance(response_or_params, Response):
         if speed_ratio is not None or speed is not None:
             raise TypeError(f"{caller}: a Response carries its speed; pass no speed_ratio/speed")
@@ -179,12 +233,14 @@ def classify(
     period = poincare_period(
         response.poincare, response.params.delta, tol=tol, max_period=max_period
     )
-    exponent = None
+    exponent, uncertainty = None, 0.0
     if period == 0:
         estimate = lyapunov(
             response.params, speed=response.speed, revolutions=exponent_revolutions,
-            transient=0, x0=response.final_state,
-            contact=response.contact if contact is None else contact,
+            transient=0, tolerance_revolutions=tolerance_revolutions,
+            x0=response.final_state, contact=response.contact if contact is None else contact,
         )  # fmt: skip
         exponent = float(estimate.check())
-    return verdict(period, exponent, exponent_tol=exponent_tol)
+        uncertainty = estimate.uncertainty
+    return verdict(period, exponent, uncertainty, exponent_tol=exponent_tol,
+                   confidence=confidence, resolution=resolution)  # fmt: skip

@@ -56,13 +56,19 @@ _REASONS = (
         "revolution exhausted, integrator failure, divergence, or a tangent vector that "
         "collapsed to zero): raise max_steps or loosen rtol/atol"
     ),
+    (
+        "the tolerance check (the exponent again at rtol/100, atol/100) failed: raise "
+        "max_steps, or pass tolerance_revolutions=0 to skip the check"
+    ),
 )
 # Batches of the per-revolution log growth for the standard error by batch means.
 _BATCHES = 10
+# The tolerance check integrates again at the tolerances divided by this.
+_TIGHTER = 100.0
 
 
 class LyapunovExponent(eqx.Module):
-    r"""The largest Lyapunov exponent of the once-per-revolution map, with its standard error.
+    r"""The largest Lyapunov exponent of the once-per-revolution map, with its uncertainty.
 
     `float(result)` is the exponent, so the result reads as a number where one is expected.
 
@@ -75,8 +81,17 @@ class LyapunovExponent(eqx.Module):
       deviation of the batch means over the square root of their number. It measures the
       fluctuation of the finite-time estimate, not the $O(1/N)$ bias from the initial
       tangent vector. NaN for a window of one revolution or on failure.
+    - `tolerance_error`: an estimate of the error the integrator's tolerances put into the
+      exponent: over the first `tolerance_revolutions` revolutions of the window, the
+      tangent map at rtol/100 and atol/100 is propagated beside the one at rtol, atol, along
+      the same trajectory; the absolute mean difference of their log growths per
+      revolution. (Along one trajectory their fluctuations cancel and the difference is
+      the bias of the tangent map; two separate runs would drift apart on the attractor
+      and measure mostly the finite-time fluctuation.) NaN when the check was skipped
+      (`tolerance_revolutions=0`) or failed.
     - `rtol`, `atol`: the integrator's tolerances.
-    - `revolutions`, `transient`: revolutions integrated in all, and those discarded first.
+    - `revolutions`, `transient`, `tolerance_revolutions`: revolutions integrated in all,
+      those discarded first, and those of the tolerance check.
     - `final_state`: the state after `revolutions` revolutions (m), where a continuation
       starts; NaN on failure.
     - `success`, `result`: whether every solve succeeded, and a code that `reason`
@@ -85,6 +100,7 @@ class LyapunovExponent(eqx.Module):
 
     exponent: Scalar
     stderr: Scalar
+    tolerance_error: Scalar
     rtol: Scalar
     atol: Scalar
     final_state: State
@@ -92,6 +108,13 @@ class LyapunovExponent(eqx.Module):
     result: IntScalar
     revolutions: int = eqx.field(static=True)
     transient: int = eqx.field(static=True)
+    tolerance_revolutions: int = eqx.field(static=True, default=0)
+
+    @property
+    def uncertainty(self) -> float:
+        r"""The combined uncertainty $\sqrt{\mathrm{stderr}^2 + \mathrm{tolerance\_error}^2}$
+        (a missing term counts as 0); NaN on failure."""
+        return float(combined_uncertainty(self.stderr, self.tolerance_error))
 
     @property
     def reason(self) -> str:
@@ -108,6 +131,16 @@ class LyapunovExponent(eqx.Module):
         return float(np.asarray(self.exponent))
 
 
+def combined_uncertainty(stderr, tolerance_error):
+    """$\\sqrt{s^2 + t^2}$ with a NaN term counted as 0 (NaN only when both are NaN);
+    numpy, broadcasting."""
+    s = np.asarray(stderr, dtype=np.float64)
+    t = np.asarray(tolerance_error, dtype=np.float64)
+    both = np.isnan(s) & np.isnan(t)
+    total = np.sqrt(np.nan_to_num(s) ** 2 + np.nan_to_num(t) ** 2)
+    return np.where(both, np.nan, total)
+
+
 def _one_revolution(params, speed, contact, solver, rtol, atol, max_steps):
     """The once-per-revolution map in metres, and whether its solve succeeded."""
 
@@ -118,21 +151,11 @@ def _one_revolution(params, speed, contact, solver, rtol, atol, max_steps):
     return step
 
 
-def _exponents(
-    params, speed, x0, contact, solver, rtol, atol, transient: int, window: int,
-    max_steps: int, n_vectors: int,
-):  # fmt: skip
-    """Traceable core: `(exponents, log growth per revolution, final state, code)` with
-    `code` as in `_REASONS`."""
-    code = jnp.asarray(0)
-    x = x0
-    if transient > 0:
-        response = _solve(
-            params, speed, x0, contact, solver, rtol, atol, transient, 1, 1,
-            max_steps, diffrax.RecursiveCheckpointAdjoint(),
-        )  # fmt: skip
-        code = jnp.where(response.success, 0, 1)
-        x = jnp.where(response.success, response.final_state, x0)
+def _tangent_window(params, speed, x, contact, solver, rtol, atol, window, max_steps,
+                    n_vectors):  # fmt: skip
+    """`window` revolutions of the state and `n_vectors` tangent vectors from `x`:
+    `(state at the end, ok, log growth (window, n_vectors), state at the start of every
+    revolution (window, 4))`."""
     step = _one_revolution(params, speed, contact, solver, rtol, atol, max_steps)
 
     def revolution(carry, _):
@@ -150,42 +173,117 @@ def _exponents(
         q = q * jnp.sign(jnp.where(diag == 0, 1.0, diag))
         growth = jnp.log(jnp.abs(diag))
         ok = ok & step_ok & jnp.all(jnp.isfinite(growth))
-        return (x_next, q, ok), growth
+        return (x_next, q, ok), (growth, x)
 
     basis = jnp.eye(4, n_vectors, dtype=jnp.float64)
     carry = (x, basis, jnp.asarray(True))
-    (x, _, ok), growth = jax.lax.scan(revolution, carry, None, length=window)
+    (x, _, ok), (growth, states) = jax.lax.scan(revolution, carry, None, length=window)
+    return x, ok, growth, states
+
+
+def _tolerance_check(params, speed, x, contact, solver, rtol, atol, window, max_steps):
+    """Mean over `window` revolutions of the difference in log growth per revolution between
+    the tangent map at rtol/100, atol/100 and at rtol, atol, both along the same trajectory
+    (the one at rtol, atol) with their own unit tangent vectors; and whether every solve
+    succeeded.
+
+    Along one trajectory the two growths fluctuate together, so their difference isolates
+    the error of the tangent map itself (the bias of the discrete adaptive map's
+    derivative) from the trajectory's own finite-time fluctuations."""
+    loose = _one_revolution(params, speed, contact, solver, rtol, atol, max_steps)
+    tight = _one_revolution(params, speed, contact, solver, rtol / _TIGHTER, atol / _TIGHTER,
+                            max_steps)  # fmt: skip
+
+    def revolution(carry, _):
+        x, v_loose, v_tight, ok = carry
+        x_next, image_loose, ok_loose = jax.jvp(loose, (x,), (v_loose,), has_aux=True)
+        _, image_tight, ok_tight = jax.jvp(tight, (x,), (v_tight,), has_aux=True)
+        norm_loose = jnp.linalg.norm(image_loose)
+        norm_tight = jnp.linalg.norm(image_tight)
+        difference = jnp.log(norm_tight) - jnp.log(norm_loose)
+        ok = ok & ok_loose & ok_tight & jnp.isfinite(difference)
+        return (x_next, image_loose / norm_loose, image_tight / norm_tight, ok), difference
+
+    e1 = jnp.eye(4, 1, dtype=jnp.float64)[:, 0]
+    (_, _, _, ok), difference = jax.lax.scan(
+        revolution, (x, e1, e1, jnp.asarray(True)), None, length=window
+    )
+    return jnp.mean(difference), ok
+
+
+def _batch_means(growth, batches: int = _BATCHES):
+    """Standard error of the mean of `growth` (per-revolution increments, shape (N,)) by
+    batch means (`np.array_split` batches); traceable, NaN for N < 2."""
+    size = growth.shape[0]
+    batches = min(batches, size)
+    if batches < 2:
+        return jnp.asarray(jnp.nan)
+    means = jnp.stack([b.mean() for b in jnp.array_split(growth, batches)])
+    return jnp.std(means, ddof=1) / jnp.sqrt(batches)
+
+
+def _exponents(
+    params, speed, x0, contact, solver, rtol, atol, transient: int, window: int,
+    max_steps: int, n_vectors: int, tolerance_revolutions: int = 0,
+    adjoint=diffrax.RecursiveCheckpointAdjoint(),
+):  # fmt: skip
+    """Traceable core (a sweep member vmaps it): a dict of the exponents `(n_vectors,)`,
+    the log growth per revolution `(window, n_vectors)`, the batch-means standard error and
+    the tolerance error of the first exponent, the state at the start of every revolution
+    of the window `(window, 4)` (Poincaré points), the final state and the failure code
+    (as in `_REASONS`)."""
+    code = jnp.asarray(0)
+    x = x0
+    if transient > 0:
+        response = _solve(
+            params, speed, x0, contact, solver, rtol, atol, transient, 1, 1,
+            max_steps, adjoint,
+        )  # fmt: skip
+        code = jnp.where(response.success, 0, 1)
+        x = jnp.where(response.success, response.final_state, x0)
+    start = x
+    x, ok, growth, states = _tangent_window(
+        params, speed, start, contact, solver, rtol, atol, window, max_steps, n_vectors
+    )
     code = jnp.where((code == 0) & ~ok, 2, code)
-    return jnp.mean(growth, axis=0), growth, x, code
+    tolerance_error = jnp.asarray(jnp.nan)
+    if tolerance_revolutions > 0:
+        difference, tight_ok = _tolerance_check(
+            params, speed, start, contact, solver, rtol, atol, tolerance_revolutions, max_steps
+        )
+        tolerance_error = jnp.where(tight_ok, jnp.abs(difference), jnp.nan)
+        code = jnp.where((code == 0) & ~tight_ok, 3, code)
+    return dict(
+        exponents=jnp.mean(growth, axis=0),
+        growth=growth,
+        stderr=_batch_means(growth[:, 0]),
+        tolerance_error=tolerance_error,
+        poincare=states,
+        final_state=x,
+        code=code,
+    )
 
 
 _exponents_jit = eqx.filter_jit(_exponents)
 
 
 def _run(caller, params, speed_ratio, speed, revolutions, transient, x0, contact, solver,
-         rtol, atol, max_steps, n_vectors):  # fmt: skip
+         rtol, atol, max_steps, n_vectors, tolerance_revolutions=0):  # fmt: skip
     n = resolve_speed(params, speed_ratio, speed, caller)
     revolutions = check_int(caller, "revolutions", revolutions, 1)
     transient = check_int(caller, "transient", transient, 0, revolutions - 1)
+    tolerance_revolutions = check_int(
+        caller, "tolerance_revolutions", tolerance_revolutions, 0, revolutions - transient
+    )
     max_steps = resolve_max_steps(caller, max_steps)
     check_tolerances(caller, rtol, atol)
     state = resolve_initial_state(params, x0, contact, caller)
     solver = default_solver() if solver is None else solver
-    exponents, growth, final_state, code = _exponents_jit(
+    out = _exponents_jit(
         params, n, state, contact, solver, jnp.asarray(rtol), jnp.asarray(atol),
-        transient, revolutions - transient, max_steps, n_vectors,
+        transient, revolutions - transient, max_steps, n_vectors, tolerance_revolutions,
     )  # fmt: skip
-    counts = (revolutions, transient)
-    return np.asarray(exponents), np.asarray(growth), final_state, int(code), counts
-
-
-def _batch_means_stderr(growth: np.ndarray) -> float:
-    """Standard error of the mean of `growth` (per-revolution increments) by batch means."""
-    batches = min(_BATCHES, growth.size)
-    if batches < 2:
-        return float("nan")
-    means = np.array([b.mean() for b in np.array_split(growth, batches)])
-    return float(np.std(means, ddof=1) / np.sqrt(batches))
+    return out, (revolutions, transient, tolerance_revolutions)
 
 
 def lyapunov(
@@ -195,6 +293,7 @@ def lyapunov(
     speed=None,
     revolutions: int = 1000,
     transient: int = 500,
+    tolerance_revolutions: int = 100,
     x0=None,
     contact: AbstractContact = HardContact(),
     solver: diffrax.AbstractAdaptiveSolver | None = None,
@@ -202,7 +301,8 @@ def lyapunov(
     atol=1e-13,
     max_steps: int | None = None,
 ) -> LyapunovExponent:
-    r"""Largest Lyapunov exponent of the once-per-revolution map, per revolution.
+    r"""Largest Lyapunov exponent of the once-per-revolution map, per revolution, with its
+    standard error and an estimate of its tolerance error.
 
     Integrates `transient` revolutions from `x0` (discarded), then propagates one tangent
     vector with the flow for the remaining `revolutions - transient` revolutions by
@@ -216,6 +316,15 @@ def lyapunov(
     for chaos. The finite-window estimate converges like $1/N$ for a window of $N$
     revolutions.
 
+    **The tolerance check.** Over the first `tolerance_revolutions` revolutions of the
+    window, each revolution's tangent map is computed again at rtol/100 and atol/100 from
+    the same state, with its own tangent vector; `tolerance_error` is the absolute mean
+    difference of the two log growths per revolution. Cost: those revolutions once more at
+    the window's tolerance and once at the tighter one, which with a fifth-order method
+    takes about $100^{1/5} \approx 2.5$ times the steps; the default (100 revolutions of a
+    500-revolution window) adds about 0.7 times the window's cost.
+    `tolerance_revolutions=0` skips it.
+
     **Arguments:**
 
     - `params`: the `RotorParams`.
@@ -224,6 +333,8 @@ def lyapunov(
       `revolutions - transient`.
     - `transient`: revolutions integrated first and discarded, 0 <= transient <
       revolutions (0 when `x0` is already on the attractor, e.g. `response.final_state`).
+    - `tolerance_revolutions`: revolutions of the tolerance check, 0 <= it <=
+      `revolutions - transient` (0: no check, `tolerance_error` NaN).
     - `x0`: initial state as for `simulate` (None: the paper's static deflection).
     - `contact`, `solver`, `rtol`, `atol`: as for `simulate`.
     - `max_steps`: the integrator's step budget per revolution (default 4000).
@@ -235,24 +346,31 @@ def lyapunov(
     **Raises:** `ValueError`/`TypeError` for bad arguments, before any integration.
     """
     caller = "lyapunov"
-    exponents, growth, final_state, code, (revolutions, transient) = _run(
+    ints = (revolutions, transient, tolerance_revolutions)
+    if all(isinstance(v, int) and not isinstance(v, bool) for v in ints):
+        if revolutions > transient >= 0:  # a window shorter than the check shortens it
+            tolerance_revolutions = min(tolerance_revolutions, revolutions - transient)
+    out, (revolutions, transient, tolerance_revolutions) = _run(
         caller, params, speed_ratio, speed, revolutions, transient, x0, contact, solver,
-        rtol, atol, max_steps, 1,
+        rtol, atol, max_steps, 1, tolerance_revolutions,
     )  # fmt: skip
+    code = int(out["code"])
     success = code == 0
     if not success:
         warnings.warn(f"rotorjax.{caller}: {_REASONS[code]}", RuntimeWarning, stacklevel=2)
-    nan = float("nan")
+    nan = jnp.asarray(float("nan"))
     return LyapunovExponent(
-        exponent=jnp.asarray(float(exponents[0]) if success else nan),
-        stderr=jnp.asarray(_batch_means_stderr(growth[:, 0]) if success else nan),
+        exponent=jnp.where(success, out["exponents"][0], nan),
+        stderr=jnp.where(success, out["stderr"], nan),
+        tolerance_error=jnp.where(success, out["tolerance_error"], nan),
         rtol=jnp.asarray(rtol, dtype=jnp.float64),
         atol=jnp.asarray(atol, dtype=jnp.float64),
-        final_state=jnp.where(success, final_state, jnp.nan),
+        final_state=jnp.where(success, out["final_state"], jnp.nan),
         success=jnp.asarray(success),
         result=jnp.asarray(code),
         revolutions=revolutions,
         transient=transient,
+        tolerance_revolutions=tolerance_revolutions,
     )
 
 
@@ -284,10 +402,11 @@ def lyapunov_spectrum(
     fails (the reason as for `LyapunovExponent.reason`).
     """
     caller = "lyapunov_spectrum"
-    exponents, _, _, code, _ = _run(
+    out, _ = _run(
         caller, params, speed_ratio, speed, revolutions, transient, x0, contact, solver,
         rtol, atol, max_steps, 4,
     )  # fmt: skip
+    code, exponents = int(out["code"]), np.asarray(out["exponents"])
     if code != 0:
         raise RuntimeError(f"rotorjax.{caller}: {_REASONS[code]}")
     return np.sort(exponents)[::-1]

@@ -9,7 +9,7 @@ import pytest
 
 import rotorjax
 from rotorjax import presets
-from rotorjax._analysis import verdict
+from rotorjax._analysis import verdict, verdict_codes
 
 # PS1 at n = 1.54 omega_n: the paper's Figs. 3, 4, 5, 6 and 10.
 PAPER_CASES = {3943.6: 1, 4820.0: 2, 4381.8: 3, 4321.5: 12, 4309.5: 0}
@@ -109,8 +109,19 @@ def test_verdict_logic():
     assert verdict(0, 0.15) == "chaotic"
     assert verdict(0, -0.005) == "quasiperiodic"
     assert verdict(0, -0.5) == "unresolved"
+    # The interval is the exponent +- (0.01 + 3 * uncertainty): -0.03 +- 0.04 holds 0,
+    # -0.03 +- 0.01 does not (contracting); +0.05 +- 0.04 is positive (chaotic); +0.05 +-
+    # 0.055 holds 0 but is wider than the 0.05 resolution (undecided).
+    assert verdict(0, -0.03, 0.01) == "quasiperiodic"
+    assert verdict(0, -0.03, 0.0) == "unresolved"
+    assert verdict(0, 0.05, 0.01) == "chaotic"
+    assert verdict(0, 0.05, 0.015) == "unresolved"
     with pytest.raises(ValueError):
         verdict(0, None)
+    codes = verdict_codes([1, 1, 0, 0, 2], [-1.0, -1.0, 0.2, np.nan, -0.1], 0.0,
+                          success=[True, True, True, True, False],
+                          contact=[True, False, True, True, True])  # fmt: skip
+    assert codes.tolist() == ["P1", "no contact", "chaotic", "failed", "failed"]
 
 
 def test_classify_rejects_wrong_input():
