@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from ._contact import AbstractContact, HardContact
-from ._lyapunov import lyapunov
+from ._lyapunov import combined_uncertainty, lyapunov
 from ._misc import check_int, check_positive, check_speed_choice, check_tolerance
 from ._params import RotorParams
 from ._solve import Response, simulate
@@ -97,7 +97,8 @@ def verdict_codes(period, exponent, uncertainty=0.0, *, success=True, contact=Tr
     as 0."""
     period = np.asarray(period, dtype=int)
     exponent = np.asarray(exponent, dtype=np.float64)
-    uncertainty = np.nan_to_num(np.asarray(uncertainty, dtype=np.float64), nan=0.0)
+    uncertainty = np.asarray(uncertainty, dtype=np.float64)
+    uncertainty = np.where(np.isnan(uncertainty), 0.0, uncertainty)
     success = np.asarray(success, dtype=bool)
     contact = np.asarray(contact, dtype=bool)
     shape = np.broadcast_shapes(period.shape, exponent.shape, uncertainty.shape,
@@ -244,3 +245,38 @@ def classify(
         uncertainty = estimate.uncertainty
     return verdict(period, exponent, uncertainty, exponent_tol=exponent_tol,
                    confidence=confidence, resolution=resolution)  # fmt: skip
+
+
+def classify_members(
+    sweep,
+    *,
+    tol: float = PERIOD_TOL,
+    max_period: int | None = None,
+    exponent_tol: float = EXPONENT_TOL,
+    confidence: float = CONFIDENCE,
+    resolution: float = RESOLUTION,
+) -> np.ndarray:
+    """Each member's verdict for a `Sweep` (a string array of the sweep's shape), by the
+    rules of `classify`: the period of its Poincaré points, then its exponent and the
+    uncertainty (the standard error and tolerance error combined), `"no contact"` for a
+    period-1 member whose `max_radius` stays below the clearance, `"failed"` for a failed
+    member. Without exponents an aperiodic member is `"unresolved"`."""
+    success = np.asarray(sweep.success)
+    delta = np.asarray(sweep.params.delta)
+    keep = np.shape(sweep.poincare)[-2]
+    if keep >= 2:
+        period = poincare_period(sweep.poincare, delta, tol=tol, max_period=max_period)
+    else:
+        period = np.zeros(success.shape, dtype=int)
+    period = np.where(success, period, 0)
+    radius = sweep.max_radius
+    contact = np.ones(success.shape, bool) if radius is None else ~(np.asarray(radius) < delta)
+    if sweep.lyapunov is None:
+        exponent = np.zeros(success.shape)
+        uncertainty = np.full(success.shape, np.inf)  # never decides quasiperiodic/chaotic
+    else:
+        exponent = np.asarray(sweep.lyapunov)
+        uncertainty = combined_uncertainty(sweep.lyapunov_stderr, sweep.lyapunov_tolerance_error)
+    return verdict_codes(period, exponent, uncertainty, success=success, contact=contact,
+                         exponent_tol=exponent_tol, confidence=confidence,
+                         resolution=resolution)  # fmt: skip

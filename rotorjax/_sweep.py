@@ -47,43 +47,67 @@ from ._misc import (
     resolve_max_steps,
     static_state,
 )
+from ._analysis import PERIOD_TOL, classify_members
+from ._lyapunov import _REASONS as _LYAPUNOV_REASONS
+from ._lyapunov import _exponents
 from ._params import RotorParams
-from ._solve import _REASONS, _solve
+from ._solve import _REASONS as _SOLVE_REASONS
+from ._solve import _solve
 from ._store import SweepStore
 from ._tsit5 import UnrolledTsit5
 
 _DEFAULT_CHUNK = 256
 _LANES = 8
 # Stored per member; `poincare` and `final_state` also carry the keep and state axes.
-_MEMBER_ARRAYS = ("poincare", "final_state", "success", "result", "num_steps", "num_rejected")
+_MEMBER_ARRAYS = ("poincare", "final_state", "success", "result", "num_steps", "num_rejected",
+                  "max_radius")  # fmt: skip
+_EXPONENT_ARRAYS = ("lyapunov", "lyapunov_stderr", "lyapunov_tolerance_error")
+# Waveform samples of the extra revolution after the end that measures the largest radius.
+_RADIUS_SAMPLES = 64
+# A member's failure codes: a solve's (0-3), then an exponent's (lyapunov=True), shifted.
+_REASONS = _SOLVE_REASONS + _LYAPUNOV_REASONS[1:]
+_LYAPUNOV_CODE_OFFSET = len(_SOLVE_REASONS) - 1
 
 
 class Sweep(eqx.Module):
-    r"""The Poincaré return points of every member of a sweep.
+    r"""The Poincaré return points of every member of a sweep (and, with `lyapunov=True`,
+    the largest Lyapunov exponent of each).
 
-    Members are indexed by the leading axis `batch`. In `mode="independent"` member `i` is
-    `values[i]`; in `mode="follow"` the first half of the members is the upward
-    continuation (values ascending) and the second half the downward one (descending),
-    told apart by `direction`.
+    Members are indexed by the leading axes: `batch` for one control, the grid axes
+    `(n1, n2)` for two (`shape`). In `mode="independent"` member `i` is `values[i]`; in
+    `mode="follow"` the first half of the members is the upward continuation (values
+    ascending) and the second half the downward one (descending), told apart by
+    `direction`.
 
     **Fields:**
 
-    - `name`: the control parameter; `values`: its value for each member, shape `(B,)`.
-    - `params`: the `RotorParams` of each member (every field of shape `(B,)`).
-    - `speed`: shaft speed $n$ of each member (rad/s), shape `(B,)`.
+    - `name`: the control parameter, or the two of a grid (a tuple); `values`: its value for
+      each member, shape `(B,)`, or for a grid the two axes' values (a tuple of 1-D arrays;
+      member `[i, j]` has `values[0][i]`, `values[1][j]`).
+    - `params`: the `RotorParams` of each member (every field of shape `shape`).
+    - `speed`: shaft speed $n$ of each member (rad/s).
     - `direction`: `0` for independent members, `+1` upward, `-1` downward continuation.
     - `poincare`: states at $\tau = 2\pi k$, $k = $ `revolutions - keep, ..., revolutions - 1`,
-      shape `(B, keep, 4)`; NaN for failed members.
-    - `final_state`: each member's state at $\tau = 2\pi\,$`revolutions`, shape `(B, 4)`.
+      shape `shape + (keep, 4)`; NaN for failed members.
+    - `final_state`: each member's state at $\tau = 2\pi\,$`revolutions`, shape `shape + (4,)`.
     - `success`, `result`: per member, whether its solve succeeded and the failure code
       (`reason` gives words).
     - `num_steps`, `num_rejected`: integrator steps (accepted and rejected) and rejected
-      steps of each member.
+      steps of each member; -1 with `lyapunov=True` (the tangent propagation's solves are
+      not counted).
+    - `max_radius`: the largest $r = \sqrt{u_x^2 + u_y^2}$ (m) over one more revolution
+      after the end, sampled 64 times: below `params.delta`, a period-1 member touches
+      nothing (`"no contact"`); NaN for failed members.
+    - `lyapunov`, `lyapunov_stderr`, `lyapunov_tolerance_error`: with `lyapunov=True`, the
+      largest exponent per revolution over the `keep` kept revolutions (the same
+      computation as `rotorjax.lyapunov(member, revolutions=revolutions, transient=revolutions
+      - keep, tolerance_revolutions=...)`), its batch-means standard error and its tolerance
+      error; None otherwise.
     - `revolutions`, `mode`: as passed to `sweep`.
     """
 
-    name: str = eqx.field(static=True)
-    values: Float[Array, " batch"]
+    name: str | tuple[str, ...] = eqx.field(static=True)
+    values: Float[Array, " batch"] | tuple
     params: RotorParams
     speed: Float[Array, " batch"]
     direction: Int[Array, " batch"]
@@ -95,6 +119,15 @@ class Sweep(eqx.Module):
     num_rejected: Int[Array, " batch"]
     revolutions: int = eqx.field(static=True)
     mode: str = eqx.field(static=True)
+    max_radius: Float[Array, " batch"] | None = None
+    lyapunov: Float[Array, " batch"] | None = None
+    lyapunov_stderr: Float[Array, " batch"] | None = None
+    lyapunov_tolerance_error: Float[Array, " batch"] | None = None
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """The members' shape: `(B,)` for one control, `(n1, n2)` for a grid."""
+        return tuple(np.shape(self.success))
 
     @property
     def speed_ratio(self) -> Float[Array, " batch"]:
@@ -103,19 +136,36 @@ class Sweep(eqx.Module):
 
     @property
     def reason(self) -> list[str]:
-        """Why each member failed, in words ("success" for those that did not)."""
-        return [_REASONS[int(c)] for c in np.asarray(self.result)]
+        """Why each member failed, in words ("success" for those that did not), in the
+        members' order (row-major for a grid)."""
+        return [_REASONS[int(c)] for c in np.asarray(self.result).ravel()]
+
+    @property
+    def classification(self) -> np.ndarray:
+        """Each member's verdict (a string array of `shape`): `"P<k>"`, `"quasiperiodic"`,
+        `"chaotic"`, `"unresolved"`, `"no contact"` or `"failed"`, with the defaults of
+        `rotorjax.classify` (`rotorjax.classify_sweep` takes other tolerances). Without
+        exponents (`lyapunov=False`) an aperiodic member is `"unresolved"`."""
+        return classify_members(self)
+
+    def _describe_member(self, flat: int) -> str:
+        if isinstance(self.name, tuple):
+            index = np.unravel_index(flat, self.shape)
+            return ", ".join(
+                f"{n} = {float(v[i]):g}" for n, v, i in zip(self.name, self.values, index)
+            )
+        return f"{self.name} = {float(np.asarray(self.values)[flat]):g}"
 
     def check(self) -> "Sweep":
         """Raise `RuntimeError` naming the failed members and the first reason if any
         member failed; else return self."""
-        ok = np.asarray(self.success)
+        ok = np.asarray(self.success).ravel()
         if not np.all(ok):
             bad = np.flatnonzero(~ok)
             first = int(bad[0])
             raise RuntimeError(
                 f"rotorjax: {bad.size} of {ok.size} sweep members failed, first #{first} "
-                f"({self.name} = {float(self.values[first]):g}): {self.reason[first]}"
+                f"({self._describe_member(first)}): {self.reason[first]}"
             )
         return self
 
@@ -161,29 +211,42 @@ def use_cpu_cores(count: int | None = None) -> int:
     return count
 
 
-def _member_params(params: RotorParams, name: str, values: np.ndarray) -> RotorParams:
+def _member_params(params: RotorParams, names, values) -> RotorParams:
+    """Every member's parameters: `params` with each control in `names` set to its column
+    of `values` (shape (B,) for one control, (B, len(names)) for several)."""
+    names = (names,) if isinstance(names, str) else tuple(names)
+    values = np.asarray(values).reshape(-1, len(names))
     batched = RotorParams(
-        **{f: np.full(values.shape, float(getattr(params, f))) for f in PARAM_FIELDS}
+        **{f: np.full(values.shape[0], float(getattr(params, f))) for f in PARAM_FIELDS}
     )
-    if name in ("speed_ratio", "speed"):
-        return batched
-    # RotorParams validates every member, naming the parameter.
-    members, _ = apply_control(batched, None, name, values)
-    return members
+    for i, name in enumerate(names):
+        if name not in ("speed_ratio", "speed"):
+            # RotorParams validates every member, naming the parameter.
+            batched, _ = apply_control(batched, None, name, values[:, i])
+    return batched
 
 
-def _member_speeds(members: RotorParams, name: str, values, speed_ratio, speed) -> np.ndarray:
+def _member_speeds(members: RotorParams, names, values, speed_ratio, speed) -> np.ndarray:
+    names = (names,) if isinstance(names, str) else tuple(names)
+    values = np.asarray(values).reshape(-1, len(names))
     omega_bar = np.asarray(members.omega_bar)
-    if name in ("speed_ratio", "speed"):
+    speed_names = [i for i, name in enumerate(names) if name in ("speed_ratio", "speed")]
+    if len(speed_names) > 1:
+        raise ValueError("sweep: at most one of the controls may be the speed")
+    if speed_names:
+        i = speed_names[0]
         if speed_ratio is not None or speed is not None:
-            raise TypeError(f"sweep: the control is {name!r}; do not pass speed_ratio or speed")
-        speeds = values * omega_bar if name == "speed_ratio" else values.copy()
+            raise TypeError(
+                f"sweep: a control is {names[i]!r}; do not pass speed_ratio or speed"
+            )
+        column = values[:, i]
+        speeds = column * omega_bar if names[i] == "speed_ratio" else column.copy()
     else:
         check_speed_choice("sweep", speed_ratio, speed)
         if speed is None:
             speeds = float(speed_ratio) * omega_bar
         else:
-            speeds = np.full(values.shape, float(speed))
+            speeds = np.full(values.shape[0], float(speed))
     if not np.all(np.isfinite(speeds) & (speeds > 0)):
         raise ValueError(f"sweep: shaft speeds must be finite and > 0, got {speeds}")
     return speeds
@@ -257,7 +320,15 @@ def _to_numpy(a) -> np.ndarray:
     return np.asarray(multihost_utils.process_allgather(a, tiled=True))
 
 
-def _member_outputs(response) -> dict:
+def _max_radius(p, n, x, contact, solver, rtol, atol, max_steps):
+    """The largest radius (m) over one revolution from `x` (at a whole revolution, so the
+    forcing's phase is 0), sampled `_RADIUS_SAMPLES` times; NaN if that solve fails."""
+    response = _solve(p, n, x, contact, solver, rtol, atol, 1, 1, _RADIUS_SAMPLES, max_steps,
+                      diffrax.ForwardMode(), fast_forcing=True)  # fmt: skip
+    return jnp.max(jnp.hypot(response.waveform[:, 0], response.waveform[:, 2]))
+
+
+def _member_outputs(response, p, n, contact, solver, rtol, atol, max_steps) -> dict:
     return dict(
         poincare=response.poincare,
         final_state=response.final_state,
@@ -265,7 +336,18 @@ def _member_outputs(response) -> dict:
         result=response.result,
         num_steps=response.num_steps,
         num_rejected=response.num_rejected,
+        max_radius=_max_radius(p, n, response.final_state, contact, solver, rtol, atol,
+                               max_steps),  # fmt: skip
     )
+
+
+def _shard_members(local, mesh):
+    if mesh is None:
+        return local
+    # check_vma=False: diffrax's loops mix per-member and replicated values in the
+    # branches of a cond, which the varying-axis checker rejects.
+    return jax.shard_map(local, mesh=mesh, in_specs=P("batch"), out_specs=P("batch"),
+                         check_vma=False)  # fmt: skip
 
 
 @eqx.filter_jit
@@ -276,15 +358,41 @@ def _independent_chunk(params, speeds, x0s, contact, solver, rtol, atol, revolut
     def member(p, n, x):
         response = _solve(p, n, x, contact, solver, rtol, atol, revolutions, keep, 1, max_steps,
                           diffrax.ForwardMode(), fast_forcing=True)  # fmt: skip
-        return _member_outputs(response)
+        return _member_outputs(response, p, n, contact, solver, rtol, atol, max_steps)
 
-    local = jax.vmap(member)
-    if mesh is not None:
-        # check_vma=False: diffrax's loops mix per-member and replicated values in the
-        # branches of a cond, which the varying-axis checker rejects.
-        local = jax.shard_map(local, mesh=mesh, in_specs=P("batch"), out_specs=P("batch"),
-                              check_vma=False)
-    return local(params, speeds, x0s)
+    return _shard_members(jax.vmap(member), mesh)(params, speeds, x0s)
+
+
+@eqx.filter_jit
+def _lyapunov_chunk(params, speeds, x0s, contact, solver, rtol, atol, revolutions, keep,
+                    max_steps, tolerance_revolutions, mesh):  # fmt: skip
+    """Members with exponents: `rotorjax.lyapunov`'s computation (`_exponents`, one tangent
+    vector), vmapped; its states at the start of every revolution of the window are the
+    Poincaré points."""
+
+    def member(p, n, x):
+        out = _exponents(p, n, x, contact, solver, rtol, atol, revolutions - keep, keep,
+                         max_steps, 1, tolerance_revolutions, diffrax.ForwardMode())  # fmt: skip
+        code = out["code"]
+        success = code == 0
+        nan = jnp.asarray(jnp.nan)
+        final = jnp.where(success, out["final_state"], nan)
+        return dict(
+            poincare=jnp.where(success, out["poincare"], nan),
+            final_state=final,
+            success=success,
+            result=jnp.where(success, 0, code + _LYAPUNOV_CODE_OFFSET),
+            num_steps=jnp.asarray(-1),
+            num_rejected=jnp.asarray(-1),
+            max_radius=jnp.where(
+                success, _max_radius(p, n, out["final_state"], contact, solver, rtol, atol,
+                                     max_steps), nan),  # fmt: skip
+            lyapunov=jnp.where(success, out["exponents"][0], nan),
+            lyapunov_stderr=jnp.where(success, out["stderr"], nan),
+            lyapunov_tolerance_error=jnp.where(success, out["tolerance_error"], nan),
+        )
+
+    return _shard_members(jax.vmap(member), mesh)(params, speeds, x0s)
 
 
 @eqx.filter_jit
@@ -297,15 +405,12 @@ def _follow_chunk(params, speeds, starts, contact, solver, rtol, atol, revolutio
             # A failed member hands on the state it started from, so that the rest of the
             # branch goes on from the last good attractor instead of from NaN.
             x_next = jnp.where(response.success, response.final_state, x)
-            return x_next, _member_outputs(response)
+            return x_next, _member_outputs(response, pn[0], pn[1], contact, solver, rtol, atol,
+                                           max_steps)  # fmt: skip
 
         return jax.lax.scan(member, start, (p, n))
 
-    local = jax.vmap(branch)
-    if mesh is not None:
-        local = jax.shard_map(local, mesh=mesh, in_specs=P("batch"), out_specs=P("batch"),
-                              check_vma=False)
-    return local(params, speeds, starts)
+    return _shard_members(jax.vmap(branch), mesh)(params, speeds, starts)
 
 
 def _progress(total: int, enabled: bool, name: str):
@@ -317,8 +422,8 @@ def _progress(total: int, enabled: bool, name: str):
 
 def sweep(
     params: RotorParams,
-    name: str,
-    values,
+    name: str | dict,
+    values=None,
     *,
     speed_ratio=None,
     speed=None,
@@ -335,9 +440,12 @@ def sweep(
     max_steps: int | None = None,
     devices=None,
     progress: bool = True,
+    lyapunov: bool = False,
+    tolerance_revolutions: int = 0,
 ) -> Sweep:
-    r"""Solve Eqs. (12)-(13) for every value of one control parameter; keep the Poincaré
-    return points (the data of a bifurcation diagram, Figs. 18-22).
+    r"""Solve Eqs. (12)-(13) for every value of one control parameter, or every point of a
+    grid of two; keep the Poincaré return points (the data of a bifurcation diagram,
+    Figs. 18-22) and, on request, each member's largest Lyapunov exponent (regime maps).
 
     **Arguments:**
 
@@ -347,6 +455,12 @@ def sweep(
       ratios `"kxx/kyy"` ($k_{xx}$ = value $\cdot k_{yy}$, $k_{yy}$ fixed; Figs. 19-20) and
       `"kxy/kyy"` ($k_{xy}$ = value $\cdot k_{yy}$; Fig. 18).
     - `values`: the control values, a 1-D array.
+    - **Two-parameter grids**: `name` a dict of two controls and their 1-D values,
+      `sweep(params, {"speed_ratio": v1, "kxx/kyy": v2}, ...)` with no `values`: the outer
+      product, member `[i, j]` at `v1[i]`, `v2[j]`; results keep the grid shape
+      `(n1, n2, ...)`. Any two different controls, at most one of them the speed;
+      independent mode only. Chunking, the store and the devices work on the row-major
+      flattened members as for one control.
     - `speed_ratio` or `speed`: when the control is not the speed, exactly one of them sets
       the shaft speed. **`speed_ratio` holds $n/\bar\omega_n$ of each member**, so when a
       stiffness varies $\bar\omega_n$ and hence $n$ (rad/s) vary with it; **`speed` holds
@@ -372,9 +486,17 @@ def sweep(
     - `devices`: the devices to spread members over; default all of `jax.devices()`.
       Follow mode uses at most two (one per direction).
     - `progress`: show a progress bar (members done, members per second).
+    - `lyapunov`: also compute each member's largest Lyapunov exponent over the `keep`
+      kept revolutions, by the tangent propagation of `rotorjax.lyapunov` vmapped over the
+      members (`Sweep.lyapunov`, its standard error and tolerance error); the Poincaré
+      points are then the states the tangent propagation passes at every revolution.
+      Independent mode only. Costs are in `benchmarks/regime_map.py`'s output.
+    - `tolerance_revolutions`: with `lyapunov`, revolutions of `lyapunov`'s tolerance check
+      per member (default 0: none; the check roughly adds 3.5 times its revolutions' cost).
 
     **Returns:** a `Sweep`. Failed members (step budget exhausted, divergence) have
     `success=False` and NaN Poincaré points; the other members are unaffected.
+    `Sweep.classification` gives each member's verdict.
 
     A member is the solve of `simulate(member_params, speed=member_speed, x0=...,
     revolutions=..., keep=..., solver=UnrolledTsit5())` (`rotorjax._solve._solve`), with the
@@ -386,12 +508,23 @@ def sweep(
     the device count changes no bit (at a higher cost per step).
     """
     caller = "sweep"
-    check_control(caller, name)
+    names, values, grid = _controls(caller, name, values, mode)
     if mode not in ("independent", "follow"):
         raise ValueError(f"{caller}: mode must be 'independent' or 'follow', got {mode!r}")
+    if not isinstance(lyapunov, bool):
+        raise TypeError(f"{caller}: lyapunov must be True or False, got {lyapunov!r}")
+    if lyapunov and mode != "independent":
+        raise ValueError(f"{caller}: lyapunov=True needs mode='independent'")
     # The forcing's fast sin/cos are accurate for |tau| < 1.6e6.
     revolutions = check_int(caller, "revolutions", revolutions, 1, 250_000)
     keep = check_int(caller, "keep", keep, 1, revolutions)
+    tolerance_revolutions = check_int(caller, "tolerance_revolutions", tolerance_revolutions, 0,
+                                      keep)  # fmt: skip
+    if lyapunov and keep == revolutions:
+        raise ValueError(
+            f"{caller}: with lyapunov=True keep must be < revolutions (the transient's "
+            f"revolutions - keep are integrated first), got keep = revolutions = {keep}"
+        )
     max_steps = resolve_max_steps(caller, max_steps)
     check_tolerances(caller, rtol, atol)
     rtol, atol = float(rtol), float(atol)
@@ -401,23 +534,27 @@ def sweep(
     )
     if jnp.ndim(params.m) != 0:
         raise ValueError("sweep: params must be one parameter set (scalar fields), not a batch")
-    values = np.asarray(values, dtype=np.float64)
-    if values.ndim != 1 or values.size == 0 or not np.all(np.isfinite(values)):
-        raise ValueError(
-            f"sweep: values must be a non-empty 1-D array of finite numbers, got {values}"
-        )
     if mode == "follow":
         if x0 is not None and not isinstance(x0, str) and np.ndim(x0) != 1:
             raise ValueError("sweep: in follow mode x0 is one state, shape (4,)")
         values = np.concatenate([np.sort(values), np.sort(values)[::-1]])
     solver = UnrolledTsit5() if solver is None else solver
-    members = _member_params(params, name, values)
-    speeds = _member_speeds(members, name, values, speed_ratio, speed)
-    x0s = _initial_states(members, x0, contact)
+    # Flat members: (B, len(names)) columns of control values.
+    if grid:
+        mesh_values = np.meshgrid(*values, indexing="ij")
+        flat = np.stack([v.ravel() for v in mesh_values], axis=-1)
+        shape = mesh_values[0].shape
+    else:
+        flat = values[:, None]
+        shape = values.shape
+    members = _member_params(params, names, flat)
+    speeds = _member_speeds(members, names, flat, speed_ratio, speed)
+    x0s = _initial_states(members, x0.reshape(-1, 4) if _is_state_grid(x0, shape) else x0,
+                          contact)  # fmt: skip
 
     definition = {
-        "control": name,
-        "values": values.tolist(),
+        "control": list(names) if grid else names[0],
+        "values": [v.tolist() for v in values] if grid else values.tolist(),
         "params": {f: float(getattr(params, f)) for f in PARAM_FIELDS},
         "speed_ratio": None if speed_ratio is None else float(speed_ratio),
         "speed": None if speed is None else float(speed),
@@ -432,6 +569,8 @@ def sweep(
         "max_steps": max_steps,
         "chunk_size": chunk_size,
     }
+    if lyapunov:
+        definition["lyapunov"] = {"tolerance_revolutions": tolerance_revolutions}
     # Every process reads the store, so that all agree on which chunks to compute (each
     # chunk is a computation all of them join); process 0 alone writes.
     writer = store is not None and jax.process_index() == 0
@@ -439,33 +578,85 @@ def sweep(
         store = SweepStore(store, definition, create=writer)
     devices = list(jax.devices() if devices is None else devices)
     static = (contact, solver, float(rtol), float(atol), revolutions, keep, max_steps)
+    label = "/".join(names) if grid else names[0]
 
     if mode == "independent":
+        exponents = tolerance_revolutions if lyapunov else None
         arrays = _run_independent(members, speeds, x0s, static, chunk_size, store, writer,
-                                  devices, progress, name)  # fmt: skip
-        direction = np.zeros(values.shape, dtype=np.int32)
+                                  devices, progress, label, exponents)  # fmt: skip
+        direction = np.zeros(speeds.shape, dtype=np.int32)
     else:
         arrays = _run_follow(members, speeds, x0s, static, chunk_size, store, writer,
-                             devices, progress, name)  # fmt: skip
+                             devices, progress, label)  # fmt: skip
         half = values.size // 2
         direction = np.concatenate([np.ones(half, np.int32), -np.ones(half, np.int32)])
 
+    def shaped(a):
+        a = np.asarray(a)
+        return jnp.asarray(a.reshape(shape + a.shape[1:]))
+
     return Sweep(
-        name=name,
-        values=jnp.asarray(values),
-        params=members,
-        speed=jnp.asarray(speeds),
-        direction=jnp.asarray(direction),
+        name=tuple(names) if grid else names[0],
+        values=tuple(jnp.asarray(v) for v in values) if grid else jnp.asarray(values),
+        params=jax.tree.map(shaped, members),
+        speed=shaped(speeds),
+        direction=shaped(direction),
         revolutions=revolutions,
         mode=mode,
-        **{k: jnp.asarray(v) for k, v in arrays.items()},
+        **{k: shaped(v) for k, v in arrays.items()},
     )
 
 
-def _chunk_shapes(members: int, keep: int, lead=()) -> dict:
+def _is_state_grid(x0, shape) -> bool:
+    return (x0 is not None and not isinstance(x0, str) and len(shape) > 1
+            and np.shape(x0) == tuple(shape) + (4,))  # fmt: skip
+
+
+def _controls(caller: str, name, values, mode: str):
+    """`(names, values, grid)`: the controls as a tuple, their values (one 1-D array, or a
+    tuple of two for a grid) and whether it is a grid; validated."""
+
+    def axis(control, v):
+        v = np.asarray(v, dtype=np.float64)
+        if v.ndim != 1 or v.size == 0 or not np.all(np.isfinite(v)):
+            raise ValueError(
+                f"{caller}: the values of {control!r} must be a non-empty 1-D array of finite "
+                f"numbers, got {v}"
+            )
+        return v
+
+    if isinstance(name, dict):
+        if values is not None:
+            raise TypeError(f"{caller}: a grid's values are the dict's; pass no values")
+        if len(name) != 2:
+            raise ValueError(
+                f"{caller}: a grid takes two controls, e.g. {{'speed_ratio': v1, 'kxx/kyy': "
+                f"v2}}; got {len(name)}"
+            )
+        if mode != "independent":
+            raise ValueError(f"{caller}: a two-parameter grid needs mode='independent'")
+        names = tuple(name)
+        for n in names:
+            check_control(caller, n)
+        return names, tuple(axis(n, v) for n, v in name.items()), True
+    check_control(caller, name)
+    if values is None:
+        raise TypeError(f"{caller}: give the control's values")
+    values = np.asarray(values, dtype=np.float64)
+    if values.ndim != 1 or values.size == 0 or not np.all(np.isfinite(values)):
+        raise ValueError(
+            f"sweep: values must be a non-empty 1-D array of finite numbers, got {values}"
+        )
+    return (name,), values, False
+
+
+def _chunk_shapes(members: int, keep: int, lead=(), exponents: bool = False) -> dict:
     lead = tuple(lead) + (members,)
-    return dict(poincare=lead + (keep, 4), final_state=lead + (4,), success=lead,
-                result=lead, num_steps=lead, num_rejected=lead)  # fmt: skip
+    shapes = dict(poincare=lead + (keep, 4), final_state=lead + (4,), success=lead,
+                  result=lead, num_steps=lead, num_rejected=lead, max_radius=lead)  # fmt: skip
+    if exponents:
+        shapes.update({k: lead for k in _EXPONENT_ARRAYS})
+    return shapes
 
 
 def _read(store, writer, index, shapes):
@@ -473,7 +664,9 @@ def _read(store, writer, index, shapes):
 
 
 def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, devices,
-                     progress, name) -> dict:  # fmt: skip
+                     progress, name, exponents=None) -> dict:  # fmt: skip
+    """Chunks of independent members; `exponents`: None (plain solves) or the
+    tolerance-check revolutions of members with Lyapunov exponents."""
     contact, solver, rtol, atol, revolutions, keep, max_steps = static
     batch = speeds.size
     n_devices = len(devices)
@@ -488,19 +681,24 @@ def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, de
     with _progress(batch, progress, name) as bar:
         for index, lo in enumerate(range(0, batch, chunk_size)):
             hi = min(lo + chunk_size, batch)
-            arrays = _read(store, writer, index, _chunk_shapes(hi - lo, keep))
+            shapes = _chunk_shapes(hi - lo, keep, exponents=exponents is not None)
+            arrays = _read(store, writer, index, shapes)
             if arrays is None:
                 take = np.minimum(np.arange(lo, lo + width), hi - 1)
                 inputs = _shard((_tree_take(members, take), speeds[take], x0s[take]), mesh,
                                 P("batch"))  # fmt: skip
-                out = _independent_chunk(*inputs, contact, solver, rtol, atol, revolutions, keep,
-                                         max_steps, mesh)  # fmt: skip
+                if exponents is None:
+                    out = _independent_chunk(*inputs, contact, solver, rtol, atol, revolutions,
+                                             keep, max_steps, mesh)  # fmt: skip
+                else:
+                    out = _lyapunov_chunk(*inputs, contact, solver, rtol, atol, revolutions,
+                                          keep, max_steps, exponents, mesh)  # fmt: skip
                 arrays = {k: _to_numpy(v)[: hi - lo] for k, v in out.items()}
                 if writer:
                     store.write(index, arrays)
             chunks.append(arrays)
             bar.update(hi - lo)
-    return {k: np.concatenate([c[k] for c in chunks]) for k in _MEMBER_ARRAYS}
+    return {k: np.concatenate([c[k] for c in chunks]) for k in shapes}
 
 
 def _run_follow(members, speeds, x0s, static, chunk_size, store, writer, devices, progress,
