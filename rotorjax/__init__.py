@@ -28,6 +28,10 @@ from ._identify import identify as identify
 from ._lyapunov import LyapunovExponent as LyapunovExponent
 from ._lyapunov import lyapunov as lyapunov
 from ._lyapunov import lyapunov_spectrum as lyapunov_spectrum
+from ._maps import REGIMES as REGIMES
+from ._maps import Basins as Basins
+from ._maps import basins as basins
+from ._maps import classify_sweep as classify_sweep
 from ._misc import CONTROLS as CONTROLS
 from ._misc import equilibrium_state as equilibrium_state
 from ._misc import static_state as static_state

@@ -313,3 +313,137 @@ def bifurcation_figure(sweep, *, coordinate: str = "ux", ax=None, markersize: fl
     ax.set_ylabel(f"{'u_x' if column == 0 else 'u_y'} / δ (Poincaré return points)")
     ax.set_title(f"bifurcation diagram, last {keep} of {sweep.revolutions} revolutions")
     return fig
+
+
+def _regime_colours():
+    """One colour per `REGIMES` entry: periods 1-8 from a qualitative map, then grey for
+    longer periods, blue quasiperiodic, red chaotic, light grey unresolved, white no
+    contact, black failed."""
+    from ._maps import MAX_COLOURED_PERIOD
+
+    periods = [plt.get_cmap("tab10")(i) for i in (2, 1, 4, 8, 6, 5, 9, 7)][:MAX_COLOURED_PERIOD]
+    return periods + ["#7f7f7f", "#1f4fbf", "#d62728", "#d9d9d9", "#ffffff", "#000000"]
+
+
+def _edges(values):
+    """Cell edges around 1-D centres (for pcolormesh)."""
+    v = np.asarray(values, dtype=np.float64)
+    if v.size == 1:
+        return np.array([v[0] - 0.5, v[0] + 0.5])
+    middle = (v[1:] + v[:-1]) / 2
+    return np.concatenate([[2 * v[0] - middle[0]], middle, [2 * v[-1] - middle[-1]]])
+
+
+def regime_map(sweep, *, classification=None, axes=None):
+    """A regime map of a two-parameter sweep: each member's verdict as a categorical
+    colour (periods 1-8 each a colour, longer periods, quasiperiodic, chaotic, unresolved,
+    no contact, failed), and beside it the largest Lyapunov exponent when the sweep has
+    them (`sweep(..., lyapunov=True)`).
+
+    **Arguments:**
+
+    - `sweep`: a two-parameter `rotorjax.Sweep` (`sweep(params, {a: v1, b: v2}, ...)`); the
+      first control is the horizontal axis.
+    - `classification`: the verdicts to draw (default `sweep.classification`; e.g.
+      `rotorjax.classify_sweep(sweep, tol=...)` for other tolerances).
+    - `axes`: one or two matplotlib `Axes` to draw into; default a new figure.
+
+    **Returns:** the matplotlib `Figure`.
+    """
+    from matplotlib.colors import BoundaryNorm, ListedColormap, TwoSlopeNorm
+    from matplotlib.patches import Patch
+
+    from ._maps import REGIMES, regime_codes
+
+    if not isinstance(sweep.name, tuple) or len(sweep.shape) != 2:
+        raise ValueError("regime_map: the sweep must be a two-parameter grid "
+                         "(sweep(params, {a: v1, b: v2}, ...))")  # fmt: skip
+    labels = sweep.classification if classification is None else np.asarray(classification)
+    codes = regime_codes(labels)
+    exponents = sweep.lyapunov is not None
+    if axes is None:
+        count = 2 if exponents else 1
+        fig, axes = plt.subplots(1, count, figsize=(6.5 * count, 5), layout="constrained",
+                                 squeeze=False)  # fmt: skip
+        axes = list(axes[0])
+    else:
+        axes = list(np.atleast_1d(axes))
+        fig = axes[0].figure
+    x, y = (np.asarray(v) for v in sweep.values)
+    colours = _regime_colours()
+    cmap = ListedColormap(colours)
+    norm = BoundaryNorm(np.arange(len(REGIMES) + 1) - 0.5, len(REGIMES))
+    ax = axes[0]
+    ax.pcolormesh(_edges(x), _edges(y), codes.T, cmap=cmap, norm=norm, edgecolors="none")
+    present = sorted(set(codes.ravel().tolist()))
+    ax.legend(
+        handles=[Patch(facecolor=colours[i], edgecolor="0.5", label=REGIMES[i]) for i in present],
+        loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small", frameon=False,
+    )  # fmt: skip
+    xname, yname = sweep.name
+    for a in axes:
+        a.set_xlabel(_CONTROL_LABELS.get(xname, xname))
+        a.set_ylabel(_CONTROL_LABELS.get(yname, yname))
+    ax.set_title(f"regimes, last {sweep.poincare.shape[-2]} of {sweep.revolutions} revolutions")
+    if exponents and len(axes) > 1:
+        values = np.asarray(sweep.lyapunov)
+        finite = values[np.isfinite(values)]
+        span = max(float(np.abs(finite).max()) if finite.size else 1.0, 1e-3)
+        mesh = axes[1].pcolormesh(
+            _edges(x), _edges(y), values.T, cmap="RdBu_r",
+            norm=TwoSlopeNorm(vcenter=0.0, vmin=-span, vmax=span), edgecolors="none",
+        )  # fmt: skip
+        fig.colorbar(mesh, ax=axes[1], label="largest Lyapunov exponent (1/revolution)")
+        axes[1].set_title("largest Lyapunov exponent (NaN: failed, blank)")
+    return fig
+
+
+def basin_figure(basins, *, ax=None):
+    """Basins of attraction (`rotorjax.basins`): each initial displacement coloured by the
+    attractor it settles on, with each attractor's Poincaré points marked.
+
+    **Arguments:**
+
+    - `basins`: a `rotorjax.Basins`.
+    - `ax`: a matplotlib `Axes`; default a new figure.
+
+    **Returns:** the matplotlib `Figure`.
+    """
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+    from matplotlib.patches import Patch
+
+    from ._maps import APERIODIC, FAILED
+
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(7, 5.5), layout="constrained")
+    else:
+        fig = ax.figure
+    delta = float(np.asarray(basins.sweep.params.delta).ravel()[0])
+    labels = np.asarray(basins.labels)
+    count = len(basins.attractors)
+    palette = [plt.get_cmap("tab10")(i % 10) for i in range(count)]
+    colours = ["#000000", "#d9d9d9"] + palette  # FAILED, APERIODIC, attractors 0..
+    cmap = ListedColormap(colours)
+    norm = BoundaryNorm(np.arange(FAILED, count + 1) - 0.5, len(colours))
+    ax.pcolormesh(_edges(basins.ux / delta), _edges(basins.uy / delta), labels.T, cmap=cmap,
+                  norm=norm, edgecolors="none")  # fmt: skip
+    handles = []
+    for i, (points, k) in enumerate(zip(basins.attractors, basins.periods)):
+        share = float(np.mean(labels == i))
+        ax.plot(points[:, 0] / delta, points[:, 2] / delta, "o", mfc=palette[i], mec="k",
+                ms=7, ls="none")  # fmt: skip
+        handles.append(Patch(facecolor=palette[i], edgecolor="0.5",
+                             label=f"attractor {i}: P{k} ({100 * share:.0f}%)"))  # fmt: skip
+    for value, text, colour in ((APERIODIC, "aperiodic", colours[1]), (FAILED, "failed", "k")):
+        if np.any(labels == value):
+            handles.append(Patch(facecolor=colour, edgecolor="0.5", label=text))
+    theta = np.linspace(0, 2 * np.pi, 200)
+    ax.plot(np.cos(theta), np.sin(theta), "k--", lw=0.8)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small",
+              frameon=False)  # fmt: skip
+    ax.set_xlabel("initial u_x / δ")
+    ax.set_ylabel("initial u_y / δ")
+    ax.set_aspect("equal")
+    speed = float(np.asarray(basins.sweep.speed_ratio).ravel()[0])
+    ax.set_title(f"basins of attraction, n / ω̄ = {speed:.4g} (dots: Poincaré points)")
+    return fig
