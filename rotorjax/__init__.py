@@ -26,6 +26,7 @@ from ._gravity import gravity_threshold as gravity_threshold
 from ._identify import Fit as Fit
 from ._identify import identify as identify
 from ._lyapunov import LyapunovExponent as LyapunovExponent
+from ._lyapunov import LyapunovSpectrum as LyapunovSpectrum
 from ._lyapunov import lyapunov as lyapunov
 from ._lyapunov import lyapunov_spectrum as lyapunov_spectrum
 from ._misc import CONTROLS as CONTROLS

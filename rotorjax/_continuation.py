@@ -34,6 +34,7 @@ orthogonal to the period-k branch, which therefore does not cross it).
 
 import dataclasses
 import math
+import warnings
 from typing import NamedTuple
 
 import diffrax
@@ -104,7 +105,7 @@ class Branch(eqx.Module):
     - `params`, `speed`: the base parameters; the control overrides one of them.
     - `success`: the branch was followed to the end of the requested range (a failed
       corrector or `max_points` exhausted before it is a failure; the points found are
-      kept and valid). `reason` says why it failed ("success" when it did not);
+      kept and valid; no orbit found at the start leaves no points). `reason` says why it failed ("success" when it did not);
       `termination`: why the continuation stopped, in words, either way.
     """
 
@@ -417,6 +418,29 @@ def _branch(tracer, points, events, children, termination, reached, base_params,
     )
 
 
+def _failed(tracer: _Tracer, params, speed, reason: str) -> Branch:
+    """The empty `Branch` of a continuation that found no orbit to start from."""
+    warnings.warn(f"rotorjax.continuation: {reason}", RuntimeWarning, stacklevel=3)
+    period = tracer.setup.period
+    return Branch(
+        values=jnp.zeros(0),
+        states=jnp.zeros((0, 4)),
+        poincare=jnp.zeros((0, period, 4)),
+        multipliers=jnp.zeros((0, 4), dtype=jnp.complex128),
+        stable=jnp.zeros(0, dtype=bool),
+        max_radius=jnp.zeros(0),
+        contacts=jnp.zeros(0, dtype=int),
+        events=(),
+        children=(),
+        params=params,
+        speed=jnp.asarray(speed),
+        success=jnp.asarray(False),
+        name=tracer.setup.name,
+        period=period,
+        termination=reason,
+    )
+
+
 def _switch(tracer: _Tracer, event: _Point, epsilon: float):
     """The first point of the period-doubled branch born at `event`, or None."""
     parent = tracer.setup
@@ -508,7 +532,10 @@ def continuation(
     - `switch`: levels of period-doubling branch switching (0: none; 1: the doubled branches
       of this branch; 2: theirs too ...).
 
-    **Returns:** a `Branch`, whose `children` are the doubled branches.
+    **Returns:** a `Branch`, whose `children` are the doubled branches. When no orbit is
+    found at `start` (Newton's method from the guess fails, or the simulation behind the
+    default guess does) it has no points, `success=False` and a `reason` (and a warning
+    is issued); a branch that stops short of `stop` keeps the points it found.
 
     For example, PS1 at $n = 1.54\bar\omega_n$ continued in `c` from $\zeta = 0.55$ down to
     0.44: the orbit a simulation settles on at 0.55 touches the stator once per revolution.
@@ -526,8 +553,7 @@ def continuation(
     $0.50021 < \zeta < 0.54289$ (simulations followed up and down in $\zeta$ jump between
     them there).
 
-    **Raises:** `ValueError` for a bad argument; `RuntimeError` when no orbit is found at
-    `start`.
+    **Raises:** `ValueError`/`TypeError` for a bad argument, before any integration.
     """
     caller = "continuation"
     check_control(caller, name)
@@ -566,20 +592,20 @@ def continuation(
     if guess is None:
         guess = _settled_guess(p0, n0, period, contact, settle)
         if guess is None:
-            raise RuntimeError(
-                f"{caller}: the simulation for the default guess at {name} = {start} failed; "
-                "pass guess= explicitly"
-            )
+            return _failed(tracer, params, base_speed, (
+                f"the simulation for the default guess at {name} = {start} failed; pass "
+                "guess= explicitly"
+            ))  # fmt: skip
     z = np.asarray(guess, dtype=np.float64) / float(p0.delta)
     if z.shape != (4,) or not np.all(np.isfinite(z)):
         raise ValueError(f"{caller}: guess must be a finite state of shape (4,), got {guess!r}")
     y0 = np.concatenate([z, [start / scale]])
     result = tracer.correct(y0, np.eye(5)[4])
     if result is None:
-        raise RuntimeError(
-            f"{caller}: no period-{period} orbit found at {name} = {start} from the guess; "
-            "pass guess= (a Poincaré point of a simulation near the orbit)"
-        )
+        return _failed(tracer, params, base_speed, (
+            f"no period-{period} orbit found at {name} = {start} from the guess; pass guess= "
+            "(a Poincaré point of a simulation near the orbit), or raise max_steps"
+        ))  # fmt: skip
     direction = np.zeros(5)
     direction[4] = np.sign(stop - start)
     first = tracer.point(*result[:3], direction, result[3])
@@ -588,10 +614,10 @@ def continuation(
         # Near grazing, polish on the map with the orbit's shallow contacts resolved.
         result = tracer.correct(first.y, np.eye(5)[4])
         if result is None:
-            raise RuntimeError(
-                f"{caller}: the period-{period} orbit at {name} = {start} was lost when its "
-                "shallow contacts were resolved; start a little further from grazing"
-            )
+            return _failed(tracer, params, base_speed, (
+                f"the period-{period} orbit at {name} = {start} was lost when its shallow "
+                "contacts were resolved; start a little further from grazing"
+            ))  # fmt: skip
         first = tracer.point(*result[:3], direction, result[3])
     lo, hi = min(start, stop), max(start, stop)
     return _continue(tracer, first, lo, hi, step, min_step, max_step, max_points, switch,

@@ -32,6 +32,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jaxtyping import Array, Float
 
 from ._contact import AbstractContact, HardContact
 from ._custom_types import BoolScalar, IntScalar, Scalar, State
@@ -106,6 +107,46 @@ class LyapunovExponent(eqx.Module):
 
     def __float__(self) -> float:
         return float(np.asarray(self.exponent))
+
+
+class LyapunovSpectrum(eqx.Module):
+    r"""All four Lyapunov exponents of the once-per-revolution map.
+
+    `np.asarray(result)` is the array of exponents, so the result reads as one where an
+    array is expected.
+
+    **Fields:**
+
+    - `exponents`: the four exponents (1/revolution), shape `(4,)`, in decreasing order;
+      NaN on failure. They sum to $-4\pi c/(mn)$ for every trajectory.
+    - `rtol`, `atol`, `revolutions`, `transient`, `final_state`: as for
+      `LyapunovExponent`.
+    - `success`, `result`: whether every solve succeeded, and a code that `reason`
+      explains.
+    """
+
+    exponents: Float[Array, "4"]
+    rtol: Scalar
+    atol: Scalar
+    final_state: State
+    success: BoolScalar
+    result: IntScalar
+    revolutions: int = eqx.field(static=True)
+    transient: int = eqx.field(static=True)
+
+    @property
+    def reason(self) -> str:
+        """Why the estimate failed, in words ("success" when it did not)."""
+        return _REASONS[int(np.asarray(self.result))]
+
+    def check(self) -> "LyapunovSpectrum":
+        """Raise `RuntimeError` with the reason if the estimate failed; else return self."""
+        if not bool(np.asarray(self.success)):
+            raise RuntimeError(f"rotorjax: the Lyapunov spectrum failed: {self.reason}")
+        return self
+
+    def __array__(self, dtype=None, copy=None):
+        return np.asarray(self.exponents, dtype=dtype)
 
 
 def _one_revolution(params, speed, contact, solver, rtol, atol, max_steps):
@@ -269,7 +310,7 @@ def lyapunov_spectrum(
     rtol=1e-9,
     atol=1e-13,
     max_steps: int | None = None,
-) -> np.ndarray:
+) -> LyapunovSpectrum:
     r"""All four Lyapunov exponents of the once-per-revolution map, per revolution.
 
     As `lyapunov`, propagating four tangent vectors and re-orthonormalising them by QR every
@@ -278,16 +319,27 @@ def lyapunov_spectrum(
 
     **Arguments:** as `lyapunov`.
 
-    **Returns:** the exponents (1/revolution), shape `(4,)`, in decreasing order.
+    **Returns:** a `LyapunovSpectrum` (`np.asarray(...)` of it is the exponents,
+    1/revolution, shape `(4,)`, in decreasing order). A failed solve gives `success=False`,
+    a `reason` and NaN exponents (and a warning), never numbers.
 
-    **Raises:** `ValueError`/`TypeError` for bad arguments; `RuntimeError` when a solve
-    fails (the reason as for `LyapunovExponent.reason`).
+    **Raises:** `ValueError`/`TypeError` for bad arguments, before any integration.
     """
     caller = "lyapunov_spectrum"
-    exponents, _, _, code, _ = _run(
+    exponents, _, final_state, code, (revolutions, transient) = _run(
         caller, params, speed_ratio, speed, revolutions, transient, x0, contact, solver,
         rtol, atol, max_steps, 4,
     )  # fmt: skip
-    if code != 0:
-        raise RuntimeError(f"rotorjax.{caller}: {_REASONS[code]}")
-    return np.sort(exponents)[::-1]
+    success = code == 0
+    if not success:
+        warnings.warn(f"rotorjax.{caller}: {_REASONS[code]}", RuntimeWarning, stacklevel=2)
+    return LyapunovSpectrum(
+        exponents=jnp.asarray(np.sort(exponents)[::-1] if success else np.full(4, np.nan)),
+        rtol=jnp.asarray(rtol, dtype=jnp.float64),
+        atol=jnp.asarray(atol, dtype=jnp.float64),
+        final_state=jnp.where(success, final_state, jnp.nan),
+        success=jnp.asarray(success),
+        result=jnp.asarray(code),
+        revolutions=revolutions,
+        transient=transient,
+    )

@@ -26,6 +26,7 @@ from ._custom_types import BoolScalar, IntScalar, Poincare, Scalar, State, Taus,
 from ._misc import (
     check_int,
     check_tolerances,
+    equilibrium_solve,
     resolve_initial_state,
     resolve_max_steps,
     resolve_speed,
@@ -42,6 +43,8 @@ _REASONS = (
     "(raise max_steps, or loosen rtol/atol)",
     "the integrator failed (step size underflow or another diffrax failure)",
     "the state became non-finite (the solution diverged)",
+    "no static equilibrium found for x0='equilibrium' (Newton's method on the static force "
+    "balance did not converge); check kxx, kyy, kxy, or pass x0 explicitly",
 )
 
 
@@ -250,6 +253,20 @@ def _flow(
     return end, ok
 
 
+def _without_equilibrium(response: Response, found) -> Response:
+    """`response` marked failed (code 4, NaN data) where no equilibrium was `found`."""
+
+    def nan(a):
+        return jnp.where(found, a, jnp.nan)
+
+    return eqx.tree_at(
+        lambda r: (r.waveform, r.poincare, r.final_state, r.success, r.result),
+        response,
+        (nan(response.waveform), nan(response.poincare), nan(response.final_state),
+         response.success & found, jnp.where(found, response.result, 4)),
+    )  # fmt: skip
+
+
 def simulate(
     params: RotorParams,
     speed_ratio=None,
@@ -281,7 +298,8 @@ def simulate(
     - `samples_per_revolution`: waveform samples per kept revolution.
     - `x0`: initial state $(u_x, u_x', u_y, u_y')$ (m, primes $d/d\tau$); None for the
       paper's static deflection with zero velocity; "equilibrium" for the static
-      equilibrium including contact (`equilibrium_state`).
+      equilibrium including contact (`equilibrium_state`); where none is found the
+      `Response` reports it (`success=False`, a `reason`, NaN data), it does not raise.
     - `contact`: `HardContact()` (the paper's law) or `SmoothContact(width)`.
     - `solver`: a diffrax adaptive solver; default `Tsit5(scan_kind="bounded")`.
     - `rtol`, `atol`: tolerances of the PID step-size controller (atol in metres).
@@ -302,12 +320,20 @@ def simulate(
     max_steps = resolve_max_steps(caller, max_steps)
     check_tolerances(caller, rtol, atol)
     n = resolve_speed(params, speed_ratio, speed, caller)
-    state = resolve_initial_state(params, x0, contact, caller)
+    found = True
+    if isinstance(x0, str) and x0 == "equilibrium":
+        # A failed equilibrium is a numerical failure: reported in the Response, not raised.
+        u, found, _ = equilibrium_solve(params, contact)
+        state = jnp.where(found, jnp.stack([u[0], 0.0, u[1], 0.0]), 0.0)
+    else:
+        state = resolve_initial_state(params, x0, contact, caller)
     solver = default_solver() if solver is None else solver
     response = _solve_jit(
         params, n, state, contact, solver, jnp.asarray(rtol), jnp.asarray(atol),
         revolutions, keep, samples_per_revolution, max_steps, adjoint,
     )  # fmt: skip
+    if found is not True:
+        response = _without_equilibrium(response, found)
     ok = _concrete(response.success)
     if ok is not None and not np.all(ok):
         warnings.warn(

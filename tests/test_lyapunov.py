@@ -74,7 +74,10 @@ def test_exponents_of_damped_linear_rotor(name):
     largest = float(rotorjax.lyapunov(params, SPEED_RATIO, revolutions=revolutions, transient=0))
     assert largest < 0
     assert abs(largest - exact[0]) < bound
-    spectrum = rotorjax.lyapunov_spectrum(params, SPEED_RATIO, revolutions=revolutions, transient=0)
+    result = rotorjax.lyapunov_spectrum(params, SPEED_RATIO, revolutions=revolutions, transient=0)
+    spectrum = np.asarray(result.check())
+    assert result.success and result.reason == "success" and spectrum.shape == (4,)
+    np.testing.assert_array_equal(spectrum, np.asarray(result.exponents))
     assert np.all(np.abs(spectrum - exact) < bound)
     assert np.sum(spectrum) == pytest.approx(4 * zeta_rate, rel=1e-8)
 
@@ -116,14 +119,16 @@ def test_exponents_of_chaotic_case():
     -4 pi c / (m n) (the divergence of Eqs. 12-13, contact included)."""
     params = presets.symmetric(1, c=4309.5)
     x0 = _on_attractor(params)
-    spectrum = rotorjax.lyapunov_spectrum(
+    spectrum = np.asarray(rotorjax.lyapunov_spectrum(
         params, SPEED_RATIO, revolutions=REVOLUTIONS, transient=0, x0=x0
-    )
+    ).check())
     trace = -4 * np.pi * float(params.c) / (float(params.m) * float(params.speed(SPEED_RATIO)))
     assert spectrum[0] > 0.05
     assert np.all(spectrum[1:] < 0)
     assert np.sum(spectrum) == pytest.approx(trace, rel=1e-6)
-    largest = float(rotorjax.lyapunov(params, SPEED_RATIO, revolutions=REVOLUTIONS, transient=0, x0=x0))
+    largest = float(
+        rotorjax.lyapunov(params, SPEED_RATIO, revolutions=REVOLUTIONS, transient=0, x0=x0)
+    )
     assert largest == pytest.approx(spectrum[0], rel=1e-6)
 
 
@@ -139,7 +144,51 @@ def test_lyapunov_rejects_bad_input():
         rotorjax.lyapunov(params, -1.0, revolutions=10)
 
 
+def test_exponent_and_stderr_of_symmetric_linear_rotor():
+    """`float()` is the exponent, which for the non-contacting symmetric rotor is
+    -c/(2m) * 2 pi/n per revolution; `stderr` is the batch-means standard error of the
+    per-revolution log growths, here recomputed from the closed-form monodromy matrix
+    (iterated in NumPy from the same initial tangent vector e1), not from the integrator."""
+    params = LINEAR["symmetric"]
+    n = float(params.speed(SPEED_RATIO))
+    result = rotorjax.lyapunov(params, SPEED_RATIO, revolutions=REVOLUTIONS, transient=0)
+    assert result.check() is result and result.reason == "success"
+    assert float(result) == float(result.exponent)
+    exact = -float(params.c) / (2 * float(params.m)) * 2 * np.pi / n
+    eigenvectors = np.linalg.eig(_linear_monodromy(params, SPEED_RATIO))[1]
+    # Finite window: |M^N v| differs from |rho|^N by at most cond(eigenvectors) (1.9 here):
+    # bound 2 log(cond)/N = 0.013; measured 0.0039.
+    assert abs(float(result) - exact) < 2 * np.log(np.linalg.cond(eigenvectors)) / REVOLUTIONS
+    monodromy = _linear_monodromy(params, SPEED_RATIO)
+    v, growth = np.eye(4)[:, 0], []
+    for _ in range(REVOLUTIONS):
+        w = monodromy @ v
+        growth.append(np.log(np.linalg.norm(w)))
+        v = w / np.linalg.norm(w)
+    growth = np.array(growth)
+    batch_means = [b.mean() for b in np.array_split(growth, 10)]
+    stderr = np.std(batch_means, ddof=1) / np.sqrt(10)
+    # The growths fluctuate with the oscillators' phase, so the stderr is far from zero
+    # (0.0136), and the integrated tangent reproduces it: measured 8e-9 relative, bound 1e-6.
+    assert stderr > 0.01
+    assert float(result.stderr) == pytest.approx(stderr, rel=1e-6)
+    assert float(result) == pytest.approx(growth.mean(), abs=1e-8)  # measured 4e-10
+
+
 def test_lyapunov_reports_failed_solve():
-    params = presets.symmetric(1, c=4820.0)
-    with pytest.raises(RuntimeError, match="failed"), pytest.warns(RuntimeWarning):
-        rotorjax.lyapunov(params, SPEED_RATIO, revolutions=2, transient=0, max_steps=5).check()
+    # About 60 steps a revolution are needed: a budget of 5 per revolution fails.
+    params = LINEAR["symmetric"]
+    for function in (rotorjax.lyapunov, rotorjax.lyapunov_spectrum):
+        with pytest.warns(RuntimeWarning, match="max_steps"):
+            result = function(params, SPEED_RATIO, revolutions=3, transient=1, max_steps=5)
+        assert not bool(result.success) and int(result.result) == 1
+        assert "max_steps" in result.reason
+        spectrum = function is rotorjax.lyapunov_spectrum
+        assert np.all(np.isnan(np.asarray(result) if spectrum else float(result)))
+        assert np.all(np.isnan(np.asarray(result.final_state)))
+        with pytest.raises(RuntimeError, match="failed: the transient"):
+            result.check()
+    with pytest.warns(RuntimeWarning):
+        result = rotorjax.lyapunov(params, SPEED_RATIO, revolutions=3, transient=0, max_steps=5)
+    assert int(result.result) == 2 and "tangent propagation" in result.reason
+    assert np.isnan(float(result)) and np.isnan(float(result.stderr))
