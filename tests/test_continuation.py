@@ -298,3 +298,30 @@ def test_first_contact_grazing_matches_closed_form():
     assert abs(float(grazings[0].value) - onset) < 1e-6
     contacts = np.asarray(branch.contacts)
     assert contacts[0] == 0 and contacts[-1] == 1
+
+
+def test_branch_success_reason_and_check():
+    """On the contact-free rotor (clearance 1 m) the P1 orbit exists for every c. Traced
+    as a period-3 branch, `max_steps` is per revolution: half the ~222 steps a revolution
+    needs at these tolerances finds no orbit at all (reported in the Branch, not raised);
+    300 succeeds, although 3 revolutions need 666."""
+    p = rj.presets.symmetric(1, c=4820.0, delta=1.0)
+    common = dict(speed_ratio=RATIO, guess=jnp.zeros(4), period=3, switch=0)
+    with pytest.warns(RuntimeWarning, match="no period-3 orbit"):
+        lost = rj.continuation(p, "c", 4820.0, 4900.0, max_steps=111, **common)
+    assert not bool(lost.success) and lost.values.shape == (0,) and lost.states.shape == (0, 4)
+    assert lost.reason.startswith("no period-3 orbit found at c = 4820")
+    with pytest.raises(RuntimeError, match="no period-3 orbit"):
+        lost.check()
+
+    branch = rj.continuation(p, "c", 4820.0, 4900.0, max_steps=300, **common)
+    assert branch.check() is branch and branch.reason == "success"
+    np.testing.assert_allclose(np.asarray(branch.values)[[0, -1]], [4820.0, 4900.0], rtol=1e-12)
+    assert np.all(np.asarray(branch.stable)) and branch.events == ()
+
+    # Stopped short of the range by max_points: the points found are kept.
+    short = rj.continuation(p, "c", 4820.0, 9000.0, max_steps=300, max_points=2, **common)
+    assert not bool(short.success) and short.reason == "max_points=2 reached"
+    assert len(short.values) == 2 and float(short.values[-1]) < 9000.0
+    with pytest.raises(RuntimeError, match="stopped short: max_points=2 reached"):
+        short.check()

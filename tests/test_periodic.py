@@ -172,6 +172,17 @@ def test_failure_is_reported(fig3):
     assert np.all(np.isnan(np.asarray(orbit.state)))
     with pytest.raises(RuntimeError, match="no periodic orbit"):
         orbit.check()
+    assert int(orbit.result) == 1 and "Newton's method" in orbit.reason
+
+
+def test_failed_integration_is_reported(fig3):
+    # A step budget of 20 per revolution (the map needs a few hundred): code 2, data NaN.
+    orbit = rj.periodic_orbit(fig3, RATIO, guess=[0.0, 0.0, 0.0, 0.0], max_steps=20)
+    assert not bool(orbit.success) and int(orbit.result) == 2
+    assert "integration of the map failed" in orbit.reason
+    assert np.all(np.isnan(np.asarray(orbit.multipliers)))
+    with pytest.raises(RuntimeError, match="integration of the map failed"):
+        orbit.check()
 
 
 def test_contact_episodes_of_synthetic_radii():
