@@ -99,7 +99,8 @@ def save_response(summary: dict, out: Path) -> None:
     (out / f"{name}.json").write_text(json.dumps(record, indent=2))
     print(
         f"{name:7s} paper: {record['paper'] or '-':14s} rotorjax: {record['rotorjax']:14s} "
-        f"largest exponent {record['exponent']:+.3f}/rev, max r/delta {record['max_r_over_delta']:.3f}"
+        f"largest exponent {record['exponent']:+.3f}/rev, "
+        f"max r/delta {record['max_r_over_delta']:.3f}"
         f"  ({record['seconds']:.1f} s)",
         flush=True,
     )
@@ -171,7 +172,9 @@ def run_sweep(args, label: str, params, name: str, values, *, coordinate="ux", t
     size = sweep_sizes(args.fast, len(values))
     result = rj.sweep(
         params, name, values, revolutions=size["revolutions"], keep=size["keep"],
-        store=args.out / f"store_{label}_{values[0]:g}-{values[-1]:g}x{len(values)}_{size['revolutions']}rev",
+        store=args.out / (
+            f"store_{label}_{values[0]:g}-{values[-1]:g}x{len(values)}_{size['revolutions']}rev"
+        ),
         **kw,
     )  # fmt: skip
     seconds = time.perf_counter() - start

@@ -24,7 +24,8 @@ def main(argv=None):
 
     def title(name, summary):
         gravity = "with" if float(cases[name].params.g) > 0 else "without"
-        return f"({name[-1]}) {gravity} gravity, n = {cases[name].speed_ratio} ω_n: {summary['rotorjax']}"
+        speed = cases[name].speed_ratio
+        return f"({name[-1]}) {gravity} gravity, n = {speed} ω_n: {summary['rotorjax']}"
 
     orbit_grid(args, PANELS, (3, 2), title, "fig15.png")
     print(f"wrote Figs. 14-15 to {args.out}")

@@ -44,8 +44,10 @@ def main(argv=None):
     case = cases["fig16f"]
     size = sizes(args.fast)
     more = rj.simulate(
-        case.params, case.speed_ratio, revolutions=size["revolutions"] + (200 if args.fast else 3000),
-        keep=200 if args.fast else 3000, samples_per_revolution=1, x0=attractor["response"].final_state,
+        case.params, case.speed_ratio,
+        revolutions=size["revolutions"] + (200 if args.fast else 3000),
+        keep=200 if args.fast else 3000, samples_per_revolution=1,
+        x0=attractor["response"].final_state,
     ).check()  # fmt: skip
     d = float(case.params.delta)
     fig, ax = plt.subplots(figsize=(6, 5), layout="constrained")

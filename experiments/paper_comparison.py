@@ -30,12 +30,14 @@ def _why(summary: dict) -> str:
     if paper == "quasiperiodic" and ours == "chaotic":
         return (
             f"the largest exponent, {exponent:+.3f} per revolution over "
-            f"{summary['exponent_revolutions']} revolutions, is positive: weakly chaotic rather than a torus."
+            f"{summary['exponent_revolutions']} revolutions, is positive: weakly chaotic rather "
+            "than a torus."
         )
     if ours == "unresolved":
         return (
             f"no period up to {points.shape[0] // 2} revolutions, yet the largest exponent is "
-            f"{exponent:+.3f} per revolution (contracting): a long period or a slowly decaying transient."
+            f"{exponent:+.3f} per revolution (contracting): a long period or a slowly decaying "
+            "transient."
         )
     if ours == "quasiperiodic" and paper.startswith("P"):
         return f"no period found; exponent {exponent:+.3f} per revolution, consistent with a torus."
@@ -49,7 +51,8 @@ def main(argv=None):
         summary = run_case(case, args.fast, samples_per_revolution=32)
         rows.append(summary)
         print(
-            f"{case.figure:7s} paper {case.paper_response or '-':14s} rotorjax {summary['rotorjax']:14s}"
+            f"{case.figure:7s} paper {case.paper_response or '-':14s} "
+            f"rotorjax {summary['rotorjax']:14s}"
             f" {summary['exponent']:+.3f}/rev",
             flush=True,
         )
@@ -57,8 +60,9 @@ def main(argv=None):
     literal = rj.presets.symmetric(1, c=4820.0, literal_kc=True)
     size = sizes(args.fast)
     literal_period = rj.poincare_period(
-        rj.simulate(literal, 1.54, revolutions=size["revolutions"], keep=size["keep"], samples_per_revolution=1)
-        .check().poincare, literal.delta,
+        rj.simulate(literal, 1.54, revolutions=size["revolutions"], keep=size["keep"],
+                    samples_per_revolution=1).check().poincare,
+        literal.delta,
     )  # fmt: skip
     threshold = float(rj.gravity_threshold(rj.presets.symmetric(2, c=4685.2), ratio=0.1))
 
@@ -74,7 +78,8 @@ def main(argv=None):
         "(within 1e-3 δ), else chaotic for an exponent above +0.02 per revolution, "
         "quasiperiodic within ±0.02, unresolved below −0.02.",
         "",
-        "| case | paper's caption | n/ω̄ | paper | rotorjax | largest exponent (1/rev) | max r/δ | where they differ |",
+        "| case | paper's caption | n/ω̄ | paper | rotorjax | largest exponent (1/rev) | max r/δ "
+        "| where they differ |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for s in rows:
@@ -96,7 +101,8 @@ def main(argv=None):
         "",
         "## Gravity threshold (Section 3.2, Fig. 14)",
         "",
-        f"For symmetric set 2 with e = 0.8e-4 m, g/n² falls below 0.1 e above n/ω_n = {threshold:.3f} "
+        "For symmetric set 2 with e = 0.8e-4 m, g/n² falls below 0.1 e above "
+        f"n/ω_n = {threshold:.3f} "
         "(`rotorjax.gravity_threshold`); the paper says 3. Compare the with/without-gravity pairs "
         "fig15a-f above.",
         "",

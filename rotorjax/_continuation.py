@@ -105,8 +105,9 @@ class Branch(eqx.Module):
     - `params`, `speed`: the base parameters; the control overrides one of them.
     - `success`: the branch was followed to the end of the requested range (a failed
       corrector or `max_points` exhausted before it is a failure; the points found are
-      kept and valid; no orbit found at the start leaves no points). `reason` says why it failed ("success" when it did not);
-      `termination`: why the continuation stopped, in words, either way.
+      kept and valid; no orbit found at the start leaves no points). `reason` says why it
+      failed ("success" when it did not); `termination`: why the continuation stopped, in
+      words, either way.
     """
 
     values: Float[Array, " N"]
@@ -464,7 +465,7 @@ def _switch(tracer: _Tracer, event: _Point, epsilon: float):
         if np.max(np.abs(first.points[1] - first.points[0])) > 0.1 * eps:
             # The event point itself (the period-k orbit traversed twice) starts the
             # doubled branch, so that a plot joins it to its parent.
-            g, jz, jv, ok = doubled.linearise(event.y)
+            _, jz, jv, ok = doubled.linearise(event.y)
             origin = doubled.point(event.y, jz, jv, normal, 0) if ok else None
             return doubled, first, origin
     return None
@@ -543,15 +544,15 @@ def continuation(
     and the branch folds there too, at $\zeta = 0.5002142$: on the two-contact side a
     multiplier rises as the square root of the penetration, from 0.12 to +1 within a
     few $10^{-6}$ in $\zeta$ (about as finely as the grazing point is located from the
-    sampled orbit, so the two events may be listed in either order). It returns unstable, with two contacts per
-    revolution, up to a smooth fold at $\zeta = 0.54289$, and comes down again as the
-    stable two-contact orbit a simulation settles on below $\zeta = 0.535$; that one
-    period-doubles at $\zeta \approx 0.4701$ (the sweep: P1 at 0.48, P2 at 0.46), where the
-    doubled branch is entered. (The multipliers of this rubbing orbit scatter by about
-    $10^{-3}$ between nearby $\zeta$, which places the crossing of $-1$ only to about
-    $10^{-4}$ in $\zeta$; hence four digits.) The two stable P1 orbits coexist for
-    $0.50021 < \zeta < 0.54289$ (simulations followed up and down in $\zeta$ jump between
-    them there).
+    sampled orbit, so the two events may be listed in either order). It returns unstable,
+    with two contacts per revolution, up to a smooth fold at $\zeta = 0.54289$, and comes
+    down again as the stable two-contact orbit a simulation settles on below
+    $\zeta = 0.535$; that one period-doubles at $\zeta \approx 0.4701$ (the sweep: P1 at
+    0.48, P2 at 0.46), where the doubled branch is entered. (The multipliers of this
+    rubbing orbit scatter by about $10^{-3}$ between nearby $\zeta$, which places the
+    crossing of $-1$ only to about $10^{-4}$ in $\zeta$; hence four digits.) The two stable
+    P1 orbits coexist for $0.50021 < \zeta < 0.54289$ (simulations followed up and down in
+    $\zeta$ jump between them there).
 
     **Raises:** `ValueError`/`TypeError` for a bad argument, before any integration.
     """
@@ -571,7 +572,9 @@ def continuation(
         )
     if name in ("speed", "speed_ratio"):
         if speed_ratio is not None or speed is not None:
-            raise TypeError(f"{caller}: the speed is the control {name!r}; give no speed_ratio/speed")
+            raise TypeError(
+                f"{caller}: the speed is the control {name!r}; give no speed_ratio/speed"
+            )
         base_speed = params.omega_bar
     else:
         base_speed = resolve_speed(params, speed_ratio, speed, caller)

@@ -100,7 +100,9 @@ SPEED_CALLS = {
 
 
 @pytest.mark.parametrize("caller", list(SPEED_CALLS))
-@pytest.mark.parametrize("speeds", [{}, {"speed_ratio": RATIO, "speed": 500.0}], ids=["neither", "both"])
+@pytest.mark.parametrize(
+    "speeds", [{}, {"speed_ratio": RATIO, "speed": 500.0}], ids=["neither", "both"]
+)
 def test_speed_ratio_xor_speed_error_is_the_same_everywhere(caller, speeds):
     with pytest.raises(TypeError) as error:
         SPEED_CALLS[caller](**speeds)
@@ -120,9 +122,13 @@ BUDGET_CALLS = {
         lambda k: rj.simulate(LINEAR, RATIO, revolutions=10, keep=2, max_steps=k), 10, STEPS
     ),
     "sweep": (
-        lambda k: rj.sweep(LINEAR, "c", [4820.0], speed_ratio=RATIO, revolutions=10, keep=2,
-                           max_steps=k, progress=False), 10, STEPS,
-    ),  # fmt: skip
+        lambda k: rj.sweep(
+            LINEAR, "c", [4820.0], speed_ratio=RATIO, revolutions=10, keep=2, max_steps=k,
+            progress=False,
+        ),
+        10,
+        STEPS,
+    ),
     "lyapunov": (
         lambda k: rj.lyapunov(LINEAR, RATIO, revolutions=10, transient=5, max_steps=k), 10, STEPS
     ),
@@ -156,7 +162,8 @@ def test_sweep_check_names_the_failed_members():
     ))  # fmt: skip
     np.testing.assert_array_equal(result.success, [True, False, True])
     assert result.reason[0] == "success" and "max_steps" in result.reason[1]
-    with pytest.raises(RuntimeError, match=r"1 of 3 sweep members failed, first #1 \(speed_ratio = 0.3\)"):
+    first = r"1 of 3 sweep members failed, first #1 \(speed_ratio = 0.3\)"
+    with pytest.raises(RuntimeError, match=first):
         result.check()
     good = rj.sweep(LINEAR, "speed_ratio", [RATIO], revolutions=10, keep=2,
                     max_steps=int(1.35 * STEPS), progress=False)  # fmt: skip

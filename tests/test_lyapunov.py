@@ -17,7 +17,9 @@ REVOLUTIONS = 100
 
 def _on_attractor(params):
     """A state on the attractor (after 300 revolutions from the static deflection)."""
-    response = rotorjax.simulate(params, SPEED_RATIO, revolutions=300, keep=1, samples_per_revolution=1)
+    response = rotorjax.simulate(
+        params, SPEED_RATIO, revolutions=300, keep=1, samples_per_revolution=1
+    )
     return np.asarray(response.final_state)
 
 

@@ -97,8 +97,8 @@ def test_synthetic_orbit_matches_independent_integrator():
     )
     delta = float(params.delta)
     # Measured: 5.7e-9 delta (x), 3.1e-9 delta (y); bound 3e-8 delta, a factor 5 above.
-    np.testing.assert_allclose(np.asarray(orbit.x[::16]) / delta, reference[:, 0] / delta, atol=3e-8)
-    np.testing.assert_allclose(np.asarray(orbit.y[::16]) / delta, reference[:, 2] / delta, atol=3e-8)
+    for ours, theirs in ((orbit.x, reference[:, 0]), (orbit.y, reference[:, 2])):
+        np.testing.assert_allclose(np.asarray(ours[::16]) / delta, theirs / delta, atol=3e-8)
 
 
 def test_synthetic_noise_is_a_fraction_of_delta():

@@ -29,7 +29,9 @@ def test_fig3_p1_matches_long_simulation(fig3):
     # die out (|multiplier| 0.54 per revolution), at tolerances tight enough that the
     # simulation's own revolution-to-revolution scatter is ~1e-8 delta.
     delta = float(fig3.delta)
-    response = rj.simulate(fig3, RATIO, revolutions=300, keep=3, rtol=1e-11, atol=1e-4 * 1e-11 * delta)
+    response = rj.simulate(
+        fig3, RATIO, revolutions=300, keep=3, rtol=1e-11, atol=1e-4 * 1e-11 * delta
+    )
     settled = np.asarray(response.poincare) / delta
     assert np.ptp(settled, axis=0).max() < 2e-8  # the reference itself scatters this much
     np.testing.assert_allclose(np.asarray(orbit.state) / delta, settled.mean(0), rtol=0, atol=1e-8)

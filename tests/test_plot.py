@@ -14,7 +14,8 @@ from rotorjax.plot import gravity_figure, response_figure
 @pytest.fixture(scope="module")
 def period2():
     params = presets.symmetric(1, c=4820.0)
-    return rotorjax.simulate(params, 1.54, revolutions=300, keep=8, samples_per_revolution=32).check()
+    response = rotorjax.simulate(params, 1.54, revolutions=300, keep=8, samples_per_revolution=32)
+    return response.check()
 
 
 def _lines(ax):

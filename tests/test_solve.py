@@ -115,7 +115,9 @@ def test_successful_solve_is_quiet_and_consistent():
     np.testing.assert_array_equal(r.poincare, r.waveform[::8])
     np.testing.assert_allclose(r.tau[::8] / TWO_PI, np.arange(26, 30), rtol=1e-15)
     # speed and speed_ratio are the same thing.
-    r2 = rj.simulate(p, speed=float(p.omega_bar) * 1.54, revolutions=30, keep=4, samples_per_revolution=8)
+    r2 = rj.simulate(
+        p, speed=float(p.omega_bar) * 1.54, revolutions=30, keep=4, samples_per_revolution=8
+    )
     np.testing.assert_allclose(r2.poincare, r.poincare, rtol=1e-13, atol=1e-20)
     # The kept leg starts from where the transient leg ended: one leg or two, same orbit.
     # (At rtol 1e-9 the two step sequences differ by ~1e-6 delta, so compare tightly solved.)
@@ -228,7 +230,8 @@ def test_smooth_contact_converges_to_hard_contact():
     errors = []
     for w in (0.04, 0.01, 0.0025):
         smooth = rj.simulate(
-            p, 1.54, revolutions=200, keep=2, samples_per_revolution=1, contact=rj.SmoothContact(width=w)
+            p, 1.54, revolutions=200, keep=2, samples_per_revolution=1,
+            contact=rj.SmoothContact(width=w),
         )
         errors.append(float(jnp.max(jnp.abs(smooth.poincare - hard.poincare)) / p.delta))
     assert errors[0] > errors[1] > errors[2]

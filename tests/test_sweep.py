@@ -124,13 +124,15 @@ def test_follow_mode_continues_from_the_previous_member():
     unrolled = rotorjax.UnrolledTsit5()
     first_up = rotorjax.simulate(PARAMS, 1.3, revolutions=REVOLUTIONS, keep=KEEP, solver=unrolled)
     np.testing.assert_allclose(s.poincare[0], first_up.poincare, **tol)
-    second_up = rotorjax.simulate(PARAMS, 1.54, revolutions=REVOLUTIONS, keep=KEEP, x0=s.final_state[0],
-                                  solver=unrolled)
+    second_up = rotorjax.simulate(PARAMS, 1.54, revolutions=REVOLUTIONS, keep=KEEP,
+                                  x0=s.final_state[0], solver=unrolled)  # fmt: skip
     np.testing.assert_allclose(s.poincare[1], second_up.poincare, **tol)
-    first_down = rotorjax.simulate(PARAMS, 1.54, revolutions=REVOLUTIONS, keep=KEEP, solver=unrolled)
+    first_down = rotorjax.simulate(
+        PARAMS, 1.54, revolutions=REVOLUTIONS, keep=KEEP, solver=unrolled
+    )
     np.testing.assert_allclose(s.poincare[2], first_down.poincare, **tol)
-    second_down = rotorjax.simulate(PARAMS, 1.3, revolutions=REVOLUTIONS, keep=KEEP, x0=s.final_state[2],
-                                   solver=unrolled)
+    second_down = rotorjax.simulate(PARAMS, 1.3, revolutions=REVOLUTIONS, keep=KEEP,
+                                    x0=s.final_state[2], solver=unrolled)  # fmt: skip
     np.testing.assert_allclose(s.poincare[3], second_down.poincare, **tol)
 
     fig = bifurcation_figure(s, coordinate="uy")

@@ -57,8 +57,9 @@ def test_unrolled_solve_and_forward_derivative_match_tsit5():
     def poincare(mu, solver):
         q = rotorjax.RotorParams(**{**{f: getattr(p, f) for f in ("m", "kxx", "kyy", "kxy",
                                    "c", "e", "delta", "kc", "g")}, "mu": mu})  # fmt: skip
-        r = rotorjax.simulate(q, 1.54, revolutions=4, keep=2, samples_per_revolution=1, solver=solver,
-                              contact=rotorjax.SmoothContact(0.05), rtol=1e-11, atol=1e-16,
+        r = rotorjax.simulate(q, 1.54, revolutions=4, keep=2, samples_per_revolution=1,
+                              solver=solver, contact=rotorjax.SmoothContact(0.05), rtol=1e-11,
+                              atol=1e-16,
                               adjoint=diffrax.ForwardMode())  # fmt: skip
         return r.poincare[:, 0::2] / q.delta
 
