@@ -54,16 +54,41 @@ class AbstractContact(eqx.Module):
         s = kc * self.phi(ux, uy, delta)
         return s * (mu * uy - ux), s * (-uy - mu * ux)
 
+    def switching(self, ux: Scalar, uy: Scalar, delta: Scalar) -> Scalar | None:
+        r"""Where the law is not smooth: a switching function $g(u_x, u_y)$ (m) whose zero
+        set is the surface across which the force's derivatives jump, or `None` for a law
+        whose force is $C^2$ (the default).
+
+        The integrator uses it to keep every Runge-Kutta step on one side of the surface
+        (`rotorjax._controller.SwitchingController`): a step whose stages straddle a jump
+        in the force's Jacobian makes the solution's derivatives with respect to parameters
+        and initial state (and so Lyapunov exponents) only first-order accurate in the step
+        size. A law with a kink at first contact returns the gap $r - \delta$; its gradient
+        must be finite everywhere (`_gap` is safe at $r = 0$).
+        """
+        return None
+
+
+def _gap(ux: Scalar, uy: Scalar, delta: Scalar) -> Scalar:
+    """$r - \delta$ with a finite gradient at $r = 0$ (where it is far from zero)."""
+    r2 = ux * ux + uy * uy
+    positive = r2 > 0
+    return jnp.where(positive, jnp.sqrt(jnp.where(positive, r2, 1.0)), 0.0) - delta
+
 
 class HardContact(AbstractContact):
     r"""The paper's contact law, Eqs. (3)-(9): $p = (r-\delta)\,h(r-\delta)$.
 
     The force is continuous at $r = \delta$ (it vanishes there) with a jump in its slope,
-    so trajectories are $C^1$ across contact and the tangent flow is well defined.
+    so trajectories are $C^1$ across contact and the tangent flow is well defined. The
+    switching function is the gap $r - \delta$.
     """
 
     def interference(self, gap: Scalar, delta: Scalar) -> Scalar:
         return jnp.where(gap > 0, gap, 0.0)
+
+    def switching(self, ux: Scalar, uy: Scalar, delta: Scalar) -> Scalar:
+        return _gap(ux, uy, delta)
 
 
 class SmoothContact(AbstractContact):

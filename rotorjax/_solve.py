@@ -23,6 +23,7 @@ import numpy as np
 import optimistix as optx
 
 from ._contact import AbstractContact, HardContact
+from ._controller import switching_controller
 from ._custom_types import BoolScalar, IntScalar, Poincare, Scalar, State, Taus, Waveform
 from ._params import RotorParams, _concrete
 from ._vector_field import VectorField
@@ -153,7 +154,7 @@ def _solve(
     `fast_forcing` selects `VectorField`'s shared-reduction sin/cos of the imbalance forcing
     (sweeps; |tau| < 1.6e6) instead of XLA's; both are accurate to about an ulp."""
     term = diffrax.ODETerm(VectorField(params, contact, speed, fast_forcing=fast_forcing))
-    pid = diffrax.PIDController(rtol=rtol, atol=atol)
+    pid = switching_controller(diffrax.PIDController(rtol=rtol, atol=atol), term.vector_field)
     skip = periods - keep
     steps = jnp.asarray(0)
     rejected = jnp.asarray(0)
@@ -204,10 +205,12 @@ def _solve(
 _solve_jit = eqx.filter_jit(_solve)
 
 
-def _controller(rtol, atol, refine, revolutions: int):
+def _controller(rtol, atol, refine, revolutions: int, field=None):
     """The step-size controller: PID, made to step to the times `refine` (grazing windows,
-    see `_grazing_windows`) when given."""
+    see `_grazing_windows`) when given, and kept off the contact kink for `field` (a
+    `VectorField`; `rotorjax._controller`) when given."""
     pid = diffrax.PIDController(rtol=rtol, atol=atol)
+    pid = pid if field is None else switching_controller(pid, field)
     ends = TWO_PI * jnp.arange(1, revolutions + 1, dtype=jnp.float64)
     step_ts = ends if refine is None else jnp.concatenate([ends, refine])
     return diffrax.ClipStepSizeController(pid, step_ts=step_ts)
@@ -233,7 +236,7 @@ def _flow(
     sol = diffrax.diffeqsolve(
         term, solver, 0.0, TWO_PI * revolutions, None, z * params.delta,
         saveat=diffrax.SaveAt(t1=True),
-        stepsize_controller=_controller(rtol, atol, refine, revolutions),
+        stepsize_controller=_controller(rtol, atol, refine, revolutions, term.vector_field),
         max_steps=max_steps, throw=False, adjoint=diffrax.ForwardMode(),
     )  # fmt: skip
     end = sol.ys[-1] / params.delta

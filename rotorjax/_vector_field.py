@@ -13,6 +13,7 @@ so that tests can check that the two agree.
 """
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -109,6 +110,17 @@ class VectorField(eqx.Module):
             - p.g / self.speed**2
         )
         return jnp.stack([vx, ax, vy, ay])
+
+    def switching(self, x: State):
+        r"""The contact law's switching function along the state, $(g, g')$ with
+        $g' = dg/d\tau = \partial_{u_x} g\, u_x' + \partial_{u_y} g\, u_y'$; `None` for
+        a smooth law (see `AbstractContact.switching`)."""
+        def g(ux, uy):
+            return self.contact.switching(ux, uy, self.params.delta)
+
+        if g(x[0], x[2]) is None:
+            return None
+        return jax.jvp(g, (x[0], x[2]), (x[1], x[3]))
 
 
 class DimensionalVectorField(eqx.Module):

@@ -1,0 +1,223 @@
+r"""Step-size control that keeps Runge-Kutta steps off the contact law's kink.
+
+The hard contact force (Eqs. 3-9) is continuous at $r = \delta$ but its Jacobian jumps
+there. A Runge-Kutta step whose stages lie on both sides integrates the solution itself
+to high order (the solution is $C^2$ in $\tau$ there, the local error stays small), but
+its *derivative* with respect to the initial state or a parameter, which is the
+Runge-Kutta method applied to the variational equation $v' = J(x(\tau))\,v$, sees the
+jump of $J$ as a discontinuous integrand: each straddling step commits an error
+$\sim h\,b_i\,\Delta J$ in the tangent, first order in the step size $h$ and invisible to
+the error estimate. Derivatives of a solve (forward or reverse mode) and the tangent
+propagation behind Lyapunov exponents then carry an error that shrinks only like the step
+size, not like the tolerance.
+
+`SwitchingController` wraps a `diffrax.PIDController` and watches the contact law's
+switching function $g$ (`AbstractContact.switching`, $g = r - \delta$ for the hard law)
+at each step's end points, with its rate $g'$ from the state's velocities. A step across
+which $g$ changes sign (or across which the cubic Hermite interpolant of $g, g'$ does,
+so that a short contact hidden inside one step is seen too) is rejected and replaced by
+three steps:
+
+1. a step that ends just *before* the crossing (the root of the Hermite cubic, less a
+   quarter sliver), so that all its stages, including those at $c = 1$, lie on the side
+   it started on; repeated if the estimate overshot;
+2. a *sliver*: a step of length `sliver` times the step size the PID controller wanted
+   (default $10^{-7}$), which straddles the crossing; its tangent error is of the order
+   of its length, negligible;
+3. a step of the size the PID controller wanted, starting just *past* the crossing.
+   Tsit5 reuses the last stage of the previous step as its first stage (FSAL), evaluated
+   at the sliver's end point; landing just past makes that stage's Jacobian the one of
+   this step's side. (Landing just before would hand it the other side's Jacobian with
+   the first stage's weight: the same $O(h)$ error again.)
+
+Every step's stages then lie on one side of $r = \delta$ except the slivers'. The
+decisions (accept, the next step's end) are taken under `stop_gradient`, as diffrax's PID
+controller does, so derivatives are those of the Runge-Kutta map with frozen steps.
+
+Grazing ($r$ touching $\delta$ with $r' \approx 0$) can make the crossing estimates
+converge slowly; after `max_rejections` consecutive rejections for one crossing the
+controller accepts the PID controller's decision (the tangent is then first-order
+accurate there, as without this controller). The wrapper composes inside
+`diffrax.ClipStepSizeController`, which `rotorjax` uses to land on whole revolutions.
+"""
+
+from collections.abc import Callable
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+# Hermite samples per step at which a hidden sign change of g is looked for.
+_SAMPLES = 8
+_NEWTON_ITERATIONS = 3
+# Phases of a crossing: the step just accepted was a normal step, a landing far before the
+# crossing (a probe step follows), a landing just before it (a sliver follows), a sliver
+# or a probe (the saved step size follows).
+_NORMAL, _LANDED_FAR, _LANDED_CLOSE, _SLIVER, _PROBE = range(5)
+
+
+def _hermite(s, g0, g1, m0, m1):
+    """Cubic Hermite interpolant on [0, 1] of end values g0, g1 and slopes m0, m1 (per unit
+    s), and its derivative."""
+    s2 = s * s
+    s3 = s2 * s
+    p = (2 * s3 - 3 * s2 + 1) * g0 + (s3 - 2 * s2 + s) * m0 + (3 * s2 - 2 * s3) * g1 + (s3 - s2) * m1
+    dp = (6 * s2 - 6 * s) * (g0 - g1) + (3 * s2 - 4 * s + 1) * m0 + (3 * s2 - 2 * s) * m1
+    return p, dp
+
+
+def _first_crossing(g0, g1, m0, m1, hidden: bool):
+    """Whether g changes side (g > 0 against g <= 0) within the step, and the fraction
+    s in [0, 1] of the step where it first does: a sign change bracketed on `_SAMPLES`
+    samples of the Hermite cubic (only the end points when `hidden` is False), located by a
+    secant in the bracket and a few Newton steps kept inside it."""
+    side0 = g0 > 0
+    if hidden:
+        s = jnp.arange(1, _SAMPLES + 1, dtype=g0.dtype) / _SAMPLES
+        p, _ = _hermite(s, g0, g1, m0, m1)
+        p = p.at[-1].set(g1)
+    else:
+        s = jnp.ones(1, dtype=g0.dtype)
+        p = g1[None]
+    changed = (p > 0) != side0
+    crossed = jnp.any(changed)
+    k = jnp.argmax(changed)
+    lo = jnp.where(k == 0, 0.0, s[k - 1])
+    hi = s[k]
+    p_lo = jnp.where(k == 0, g0, p[k - 1])
+    p_hi = p[k]
+    denominator = p_lo - p_hi
+    frac = jnp.where(denominator != 0, p_lo / jnp.where(denominator != 0, denominator, 1.0), 0.5)
+    root = lo + jnp.clip(frac, 0.0, 1.0) * (hi - lo)
+    for _ in range(_NEWTON_ITERATIONS):
+        value, slope = _hermite(root, g0, g1, m0, m1)
+        step = jnp.where(slope != 0, value / jnp.where(slope != 0, slope, 1.0), 0.0)
+        candidate = root - step
+        ok = jnp.isfinite(candidate) & (candidate >= lo) & (candidate <= hi)
+        root = jnp.where(ok, candidate, root)
+    return crossed, root
+
+
+class SwitchingController(diffrax.AbstractAdaptiveStepSizeController):
+    """Wraps an adaptive step-size controller so that no step straddles the zero set of a
+    switching function except slivers (see the module notes).
+
+    **Arguments:**
+
+    - `controller`: the controller wrapped (a `diffrax.PIDController`).
+    - `switching`: state -> $(g, dg/d\\tau)$, e.g. `VectorField.switching`.
+    - `sliver`: length of the straddling step, relative to the step size the wrapped
+      controller asked for.
+    - `max_rejections`: consecutive rejections for one crossing after which the wrapped
+      controller decides alone.
+    - `hidden`: also look for a sign change inside a step (a short contact whose entry and
+      exit fall in one step), on the Hermite cubic of $g, g'$.
+    """
+
+    controller: diffrax.AbstractAdaptiveStepSizeController
+    switching: Callable
+    sliver: float = eqx.field(static=True, default=1e-7)
+    stray: float = eqx.field(static=True, default=200.0)
+    max_rejections: int = eqx.field(static=True, default=12)
+    hidden: bool = eqx.field(static=True, default=True)
+
+    @property
+    def rtol(self):
+        return self.controller.rtol
+
+    @property
+    def atol(self):
+        return self.controller.atol
+
+    @property
+    def norm(self):  # pyright: ignore[reportIncompatibleMethodOverride]
+        return self.controller.norm
+
+    def wrap(self, direction):
+        return eqx.tree_at(lambda c: c.controller, self, self.controller.wrap(direction))
+
+    def init(self, terms, t0, t1, y0, dt0, args, func, error_order):
+        t1, inner = self.controller.init(terms, t0, t1, y0, dt0, args, func, error_order)
+        # (wrapped state, phase of the crossing, step size to resume with, length of the
+        # probe step, consecutive rejections for this crossing)
+        dt = jnp.asarray(t1 - t0)
+        return t1, (inner, jnp.asarray(_NORMAL), dt, dt, jnp.asarray(0))
+
+    def adapt_step_size(self, t0, t1, y0, y1_candidate, args, y_error, error_order,
+                        controller_state):  # fmt: skip
+        inner, phase, saved, probe, rejections = controller_state
+        keep, next_t0, next_t1, made_jump, new_inner, result = self.controller.adapt_step_size(
+            t0, t1, y0, y1_candidate, args, y_error, error_order, inner
+        )
+        h = jax.lax.stop_gradient(t1 - t0)
+        g0, dg0 = jax.lax.stop_gradient(self.switching(y0))
+        g1, dg1 = jax.lax.stop_gradient(self.switching(y1_candidate))
+        crossed, s = _first_crossing(g0, g1, h * dg0, h * dg1, self.hidden)
+        distance = s * h
+        wanted = jax.lax.stop_gradient(next_t1 - next_t0)
+        # The step size to come back to after the crossing, fixed when it is first seen.
+        saved = jnp.where((rejections == 0) & (phase == _NORMAL), wanted, saved)
+        sliver = self.sliver * saved
+        is_sliver = h <= 1.01 * sliver
+        intervene = crossed & ~is_sliver & (rejections < self.max_rejections)
+        given_up = crossed & ~is_sliver & ~intervene
+        # Rejected: step across the crossing by a sliver when already there; else to
+        # before it, by a margin that the step's stages at c = 1 cannot cross: they stray
+        # from its end point by ~ L^3 g'''  for a step of length L (Tsit5's sixth stage),
+        # so the margin is `stray * L^3 |g''' / g'|` (g''' of the Hermite cubic), at least a
+        # quarter sliver and at most half the distance. A margin above a quarter sliver is
+        # closed by a probe step (rejected, from close by, so precise) and another landing.
+        at_crossing = distance <= 0.5 * sliver
+        third = 6.0 * jnp.abs(2.0 * (g0 - g1) + h * (dg0 + dg1)) / h**3
+        rate = jnp.maximum(jnp.abs(dg0), jnp.abs(dg1))
+        stray = self.stray * distance**3 * third / jnp.where(rate > 0, rate, 1.0)
+        stray = jnp.where(rate > 0, stray, 0.5 * distance)
+        margin = jnp.clip(stray, 0.25 * sliver, 0.5 * distance)
+        close = margin <= 0.25 * sliver
+        target = jnp.where(at_crossing, distance + 0.5 * sliver, distance - margin)
+        target_phase = jnp.where(
+            at_crossing, _SLIVER, jnp.where(close, _LANDED_CLOSE, _LANDED_FAR)
+        )
+        probe = jnp.where(intervene, 2.0 * margin, probe)
+        # Accepted: the next step of the sequence, or the wrapped controller's proposal.
+        accepted_dt = jnp.select(
+            [given_up | (phase == _NORMAL), phase == _LANDED_FAR, phase == _LANDED_CLOSE],
+            [wanted, probe, sliver],
+            saved,
+        )
+        accepted_phase = jnp.select(
+            [given_up | (phase == _NORMAL), phase == _LANDED_FAR, phase == _LANDED_CLOSE],
+            [_NORMAL, _PROBE, _SLIVER],
+            _NORMAL,
+        )
+        special = phase != _NORMAL
+        keep = keep & ~intervene
+        next_t0 = jnp.where(intervene, t0, next_t0)
+        next_t1 = jnp.where(
+            intervene, t0 + target, jnp.where(keep, next_t0 + accepted_dt, next_t1)
+        )
+        next_t1 = jax.lax.stop_gradient(next_t1)
+        new_phase = jnp.where(intervene, target_phase, jnp.where(keep, accepted_phase, phase))
+        new_rejections = jnp.where(intervene, rejections + 1, jnp.where(keep, 0, rejections))
+        # The wrapped controller's history is left as it was before the crossing: landing
+        # steps and slivers say nothing about the step size the solution needs.
+        frozen = intervene | (keep & special)
+        new_inner = jax.tree.map(
+            lambda old, new: new if isinstance(new, bool) else jnp.where(frozen, old, new),
+            inner,
+            new_inner,
+        )
+        state = (new_inner, new_phase, saved, probe, new_rejections)
+        return keep, next_t0, next_t1, made_jump, state, result
+
+
+def switching_controller(
+    controller: diffrax.AbstractAdaptiveStepSizeController, field
+) -> diffrax.AbstractAdaptiveStepSizeController:
+    """`controller` wrapped in a `SwitchingController` watching `field.switching` (a
+    `VectorField`), or `controller` itself when the contact law is smooth (its
+    `switching` is None)."""
+    if field.switching(jnp.zeros(4)) is None:
+        return controller
+    return SwitchingController(controller, field.switching)
