@@ -70,7 +70,7 @@ class AbstractContact(eqx.Module):
 
 
 def _gap(ux: Scalar, uy: Scalar, delta: Scalar) -> Scalar:
-    """$r - \delta$ with a finite gradient at $r = 0$ (where it is far from zero)."""
+    r"""$r - \delta$ with a finite gradient at $r = 0$ (where it is far from zero)."""
     r2 = ux * ux + uy * uy
     positive = r2 > 0
     return jnp.where(positive, jnp.sqrt(jnp.where(positive, r2, 1.0)), 0.0) - delta

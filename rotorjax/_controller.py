@@ -15,24 +15,32 @@ size, not like the tolerance.
 switching function $g$ (`AbstractContact.switching`, $g = r - \delta$ for the hard law)
 at each step's end points, with its rate $g'$ from the state's velocities. A step across
 which $g$ changes sign (or across which the cubic Hermite interpolant of $g, g'$ does,
-so that a short contact hidden inside one step is seen too) is rejected and replaced by
-three steps:
+so that a short contact hidden inside one step is seen too) is rejected and replaced by:
 
-1. a step that ends just *before* the crossing (the root of the Hermite cubic, less a
-   quarter sliver), so that all its stages, including those at $c = 1$, lie on the side
-   it started on; repeated if the estimate overshot;
-2. a *sliver*: a step of length `sliver` times the step size the PID controller wanted
-   (default $10^{-7}$), which straddles the crossing; its tangent error is of the order
-   of its length, negligible;
+1. a step that ends *before* the crossing (the root of the Hermite cubic) by a margin
+   that its stages cannot cross. Tsit5's sixth stage sits at $c = 1$ with weight
+   $b_6 \approx 2.3$, but its state strays from the step's end point by about
+   $10^{-3} L^3$ m for a step of length $L$ near contact (measured on Fig. 4); the margin
+   is `stray` $L^3 |g'''/g'|$ in time ($g'''$ from the Hermite cubic), at least a quarter
+   sliver. A margin above a quarter sliver is closed by a short probe step (rejected; its
+   estimate of the crossing is precise) and a second, short landing;
+2. a *sliver*: a step of `sliver` times the step size the PID controller wanted (default
+   $10^{-7}$) that straddles the crossing; its tangent error is of the order of its length;
 3. a step of the size the PID controller wanted, starting just *past* the crossing.
    Tsit5 reuses the last stage of the previous step as its first stage (FSAL), evaluated
    at the sliver's end point; landing just past makes that stage's Jacobian the one of
-   this step's side. (Landing just before would hand it the other side's Jacobian with
-   the first stage's weight: the same $O(h)$ error again.)
+   this step's side. (Ending the crossing there directly, with one step, would put that
+   step's stages at $c = 1$ on the far side: the same $O(h)$ error; ending just before
+   would hand the next step's first stage the near side's Jacobian.)
 
 Every step's stages then lie on one side of $r = \delta$ except the slivers'. The
 decisions (accept, the next step's end) are taken under `stop_gradient`, as diffrax's PID
-controller does, so derivatives are those of the Runge-Kutta map with frozen steps.
+controller does, so derivatives are those of the Runge-Kutta map with frozen steps. The
+wrapped controller's history is left as it was before the crossing.
+
+The cost is a few steps per crossing, against the rejections the PID controller makes
+at the kink without it: on the Fig. 4 case the solve takes *fewer* steps
+(`benchmarks/hard_derivatives.py`).
 
 Grazing ($r$ touching $\delta$ with $r' \approx 0$) can make the crossing estimates
 converge slowly; after `max_rejections` consecutive rejections for one crossing the
@@ -51,9 +59,9 @@ import jax.numpy as jnp
 # Hermite samples per step at which a hidden sign change of g is looked for.
 _SAMPLES = 8
 _NEWTON_ITERATIONS = 3
-# Phases of a crossing: the step just accepted was a normal step, a landing far before the
-# crossing (a probe step follows), a landing just before it (a sliver follows), a sliver
-# or a probe (the saved step size follows).
+# What the step being tried is: a normal step; a landing well before a crossing (a probe
+# follows it); a landing just before (a sliver follows); a sliver or a probe (the saved
+# step size follows either).
 _NORMAL, _LANDED_FAR, _LANDED_CLOSE, _SLIVER, _PROBE = range(5)
 
 
@@ -109,6 +117,8 @@ class SwitchingController(diffrax.AbstractAdaptiveStepSizeController):
     - `switching`: state -> $(g, dg/d\\tau)$, e.g. `VectorField.switching`.
     - `sliver`: length of the straddling step, relative to the step size the wrapped
       controller asked for.
+    - `stray`: safety factor of the landing margin against the straying of the stages
+      at $c = 1$ (see the module notes).
     - `max_rejections`: consecutive rejections for one crossing after which the wrapped
       controller decides alone.
     - `hidden`: also look for a sign change inside a step (a short contact whose entry and
