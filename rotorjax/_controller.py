@@ -81,20 +81,17 @@ def _first_crossing(g0, g1, m0, m1, hidden: bool):
     samples of the Hermite cubic (only the end points when `hidden` is False), located by a
     secant in the bracket and a few Newton steps kept inside it."""
     side0 = g0 > 0
-    if hidden:
-        s = jnp.arange(1, _SAMPLES + 1, dtype=g0.dtype) / _SAMPLES
-        p, _ = _hermite(s, g0, g1, m0, m1)
-        p = p.at[-1].set(g1)
-    else:
-        s = jnp.ones(1, dtype=g0.dtype)
-        p = g1[None]
+    # Elementwise only (no gathers): cheap under a sweep's vmap. The cubic is g0 at s = 0
+    # and g1 at s = 1 exactly.
+    samples = _SAMPLES if hidden else 1
+    s = jnp.arange(1, samples + 1, dtype=g0.dtype) / samples
+    p, _ = _hermite(s, g0, g1, m0, m1)
     changed = (p > 0) != side0
     crossed = jnp.any(changed)
-    k = jnp.argmax(changed)
-    lo = jnp.where(k == 0, 0.0, s[k - 1])
-    hi = s[k]
-    p_lo = jnp.where(k == 0, g0, p[k - 1])
-    p_hi = p[k]
+    hi = jnp.min(jnp.where(changed, s, 1.0))
+    lo = hi - 1.0 / samples
+    p_lo, _ = _hermite(lo, g0, g1, m0, m1)
+    p_hi, _ = _hermite(hi, g0, g1, m0, m1)
     denominator = p_lo - p_hi
     frac = jnp.where(denominator != 0, p_lo / jnp.where(denominator != 0, denominator, 1.0), 0.5)
     root = lo + jnp.clip(frac, 0.0, 1.0) * (hi - lo)
