@@ -34,8 +34,16 @@ _REV_KW = "revolutions" if "revolutions" in solve_module.simulate.__kwdefaults__
 def objective(name, revolutions, rtol, atol, adjoint):
     def f(s):
         p = PERTURB[name](P, s)
-        r = rj.simulate(p, 1.54, **{_REV_KW: revolutions}, keep=revolutions,
-                        samples_per_period=1, rtol=rtol, atol=atol, adjoint=adjoint)
+        r = rj.simulate(
+            p,
+            1.54,
+            **{_REV_KW: revolutions},
+            keep=revolutions,
+            samples_per_period=1,
+            rtol=rtol,
+            atol=atol,
+            adjoint=adjoint,
+        )
         return jnp.sum(r.poincare[:, 0] + r.poincare[:, 2]) / D, r.num_steps
 
     return f
@@ -62,11 +70,14 @@ def main():
                 fwd = objective(name, revolutions, rtol, atol, diffrax.ForwardMode())
                 (_, steps), (dj, _) = jax.jvp(fwd, (0.0,), (1.0,))
                 rev = objective(name, revolutions, rtol, atol, diffrax.RecursiveCheckpointAdjoint())
-                gj = jax.grad(lambda s: rev(s)[0])(0.0)
-                print(f"  rtol {rtol:.0e} atol {atol:.0e}: forward {float(dj):.6e} "
-                      f"(err {float(dj) / cd - 1:+.2e}), reverse {float(gj):.6e} "
-                      f"(err {float(gj) / cd - 1:+.2e}), steps {int(steps)}, "
-                      f"{time.perf_counter() - t:.1f} s", flush=True)
+                gj = jax.grad(lambda s, rev=rev: rev(s)[0])(0.0)
+                print(
+                    f"  rtol {rtol:.0e} atol {atol:.0e}: forward {float(dj):.6e} "
+                    f"(err {float(dj) / cd - 1:+.2e}), reverse {float(gj):.6e} "
+                    f"(err {float(gj) / cd - 1:+.2e}), steps {int(steps)}, "
+                    f"{time.perf_counter() - t:.1f} s",
+                    flush=True,
+                )
 
 
 if __name__ == "__main__":

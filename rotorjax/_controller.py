@@ -70,7 +70,12 @@ def _hermite(s, g0, g1, m0, m1):
     s), and its derivative."""
     s2 = s * s
     s3 = s2 * s
-    p = (2 * s3 - 3 * s2 + 1) * g0 + (s3 - 2 * s2 + s) * m0 + (3 * s2 - 2 * s3) * g1 + (s3 - s2) * m1
+    p = (
+        (2 * s3 - 3 * s2 + 1) * g0
+        + (s3 - 2 * s2 + s) * m0
+        + (3 * s2 - 2 * s3) * g1
+        + (s3 - s2) * m1
+    )
     dp = (6 * s2 - 6 * s) * (g0 - g1) + (3 * s2 - 4 * s + 1) * m0 + (3 * s2 - 2 * s) * m1
     return p, dp
 
@@ -183,9 +188,7 @@ class SwitchingController(diffrax.AbstractAdaptiveStepSizeController):
         margin = jnp.clip(stray, 0.25 * sliver, 0.5 * distance)
         close = margin <= 0.25 * sliver
         target = jnp.where(at_crossing, distance + 0.5 * sliver, distance - margin)
-        target_phase = jnp.where(
-            at_crossing, _SLIVER, jnp.where(close, _LANDED_CLOSE, _LANDED_FAR)
-        )
+        target_phase = jnp.where(at_crossing, _SLIVER, jnp.where(close, _LANDED_CLOSE, _LANDED_FAR))
         probe = jnp.where(intervene, 2.0 * margin, probe)
         # Accepted: the next step of the sequence, or the wrapped controller's proposal.
         accepted_dt = jnp.select(
@@ -201,9 +204,7 @@ class SwitchingController(diffrax.AbstractAdaptiveStepSizeController):
         special = phase != _NORMAL
         keep = keep & ~intervene
         next_t0 = jnp.where(intervene, t0, next_t0)
-        next_t1 = jnp.where(
-            intervene, t0 + target, jnp.where(keep, next_t0 + accepted_dt, next_t1)
-        )
+        next_t1 = jnp.where(intervene, t0 + target, jnp.where(keep, next_t0 + accepted_dt, next_t1))
         next_t1 = jax.lax.stop_gradient(next_t1)
         new_phase = jnp.where(intervene, target_phase, jnp.where(keep, accepted_phase, phase))
         new_rejections = jnp.where(intervene, rejections + 1, jnp.where(keep, 0, rejections))

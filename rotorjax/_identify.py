@@ -64,6 +64,7 @@ import numpy as np
 import optax
 
 from ._contact import AbstractContact, SmoothContact
+from ._controller import switching_controller
 from ._custom_types import Array, BoolScalar, Float
 from ._orbit import Orbit
 from ._params import RotorParams
@@ -307,11 +308,13 @@ class _Problem(eqx.Module):
         """One window from scaled initial state `z` (state / delta): states / delta."""
         params = _build_params(theta, self.guess, self.fit)
         delta = self.guess.delta
+        field = VectorField(params, contact, self.speed)
+        pid = diffrax.PIDController(rtol=self.rtol, atol=self.atol)
         sol = diffrax.diffeqsolve(
-            diffrax.ODETerm(VectorField(params, contact, self.speed)),
+            diffrax.ODETerm(field),
             self.solver, taus[0], taus[-1], None, z * delta,
             saveat=diffrax.SaveAt(ts=taus),
-            stepsize_controller=diffrax.PIDController(rtol=self.rtol, atol=self.atol),
+            stepsize_controller=switching_controller(pid, field),
             adjoint=diffrax.ForwardMode(), max_steps=self.max_steps, throw=False,
         )  # fmt: skip
         ok = sol.result == diffrax.RESULTS.successful

@@ -6,7 +6,10 @@ computed by forward-mode differentiation (`jax.jvp`) through one revolution of t
 adaptive solve `simulate` uses, with `diffrax.ForwardMode()`; diffrax freezes the step-size
 decisions (`stop_gradient` on the controller's factor), so this is the exact derivative of
 the Runge-Kutta map with its steps, which converges to the tangent flow as the tolerances
-shrink.
+shrink. The steps are kept off the hard law's kink at $r = \delta$
+(`rotorjax._controller.SwitchingController`): a step straddling it would make the tangent
+first-order accurate in the step size and bias the exponent (by a few $10^{-2}$ per
+revolution on quasiperiodic orbits at the default tolerance, before that control).
 
 **Why the tangent flow exists for the hard contact law.** The contact force of Eqs. (8)-(9)
 is continuous at $r = \delta$: both $k_c(r-\delta)$ and the friction $\mu k_c (r-\delta)$

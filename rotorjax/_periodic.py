@@ -77,7 +77,7 @@ def _orbit_points(
     sol = diffrax.diffeqsolve(
         term, solver, 0.0, TWO_PI * revolutions, None, z * params.delta,
         saveat=diffrax.SaveAt(ts=taus),
-        stepsize_controller=_controller(rtol, atol, refine, revolutions),
+        stepsize_controller=_controller(rtol, atol, refine, revolutions, term.vector_field),
         max_steps=max_steps, throw=False,
     )  # fmt: skip
     ys = sol.ys / params.delta
