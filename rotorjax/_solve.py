@@ -148,13 +148,17 @@ def _solve(
     max_steps: int,
     adjoint: diffrax.AbstractAdjoint,
     fast_forcing: bool = False,
+    switching: bool = True,
 ) -> Response:
     """The traceable solve behind `simulate` (and every sweep member). Not jitted itself.
 
     `fast_forcing` selects `VectorField`'s shared-reduction sin/cos of the imbalance forcing
-    (sweeps; |tau| < 1.6e6) instead of XLA's; both are accurate to about an ulp."""
+    (sweeps; |tau| < 1.6e6) instead of XLA's; both are accurate to about an ulp.
+    `switching`: keep steps off the contact law's kink (`rotorjax._controller`), which
+    derivatives need; derivative-free sweeps turn it off (it costs them time per step)."""
     term = diffrax.ODETerm(VectorField(params, contact, speed, fast_forcing=fast_forcing))
-    pid = switching_controller(diffrax.PIDController(rtol=rtol, atol=atol), term.vector_field)
+    pid = diffrax.PIDController(rtol=rtol, atol=atol)
+    pid = switching_controller(pid, term.vector_field) if switching else pid
     skip = periods - keep
     steps = jnp.asarray(0)
     rejected = jnp.asarray(0)

@@ -254,9 +254,11 @@ def _independent_chunk(params, speeds, x0s, contact, solver, rtol, atol, periods
                        max_steps, mesh):  # fmt: skip
     # ForwardMode runs diffrax's plain while loops: a sweep is never reverse-differentiated,
     # and the checkpointed loop of RecursiveCheckpointAdjoint costs ~25 % per step.
+    # switching=False: the control that keeps steps off the hard law's kink is for
+    # derivatives; in a vmapped member it costs more time per step than the steps it saves.
     def member(p, n, x):
         response = _solve(p, n, x, contact, solver, rtol, atol, periods, keep, 1, max_steps,
-                          diffrax.ForwardMode(), fast_forcing=True)  # fmt: skip
+                          diffrax.ForwardMode(), fast_forcing=True, switching=False)  # fmt: skip
         return _member_outputs(response)
 
     local = jax.vmap(member)
@@ -274,7 +276,8 @@ def _follow_chunk(params, speeds, starts, contact, solver, rtol, atol, periods, 
     def branch(p, n, start):
         def member(x, pn):
             response = _solve(pn[0], pn[1], x, contact, solver, rtol, atol, periods, keep, 1,
-                              max_steps, diffrax.ForwardMode(), fast_forcing=True)  # fmt: skip
+                              max_steps, diffrax.ForwardMode(), fast_forcing=True,
+                              switching=False)  # fmt: skip
             # A failed member hands on the state it started from, so that the rest of the
             # branch goes on from the last good attractor instead of from NaN.
             x_next = jnp.where(response.success, response.final_state, x)
