@@ -41,12 +41,11 @@ def test_members_are_the_simulate_solve():
     for i, ratio in enumerate(values):
         r = rotorjax.simulate(PARAMS, ratio, periods=PERIODS, keep=KEEP,
                               solver=rotorjax.UnrolledTsit5())
-        # The same solve; batched and scalar XLA kernels differ in the last bit now and
-        # then, and the adaptive step sequence carries that on at the integration-error
-        # level (here ~1e-7 delta), not more.
+        # The same solve but for the step-size control at the contact kink, which sweeps
+        # leave out (it serves derivatives; simulate keeps steps off r = delta): the two
+        # agree at the integration-error level, not more.
         np.testing.assert_allclose(s.poincare[i], r.poincare, rtol=0, atol=1e-5 * DELTA)
         np.testing.assert_allclose(s.final_state[i], r.final_state, rtol=0, atol=1e-5 * DELTA)
-        assert abs(int(s.num_steps[i]) - int(r.num_steps)) < 0.05 * int(r.num_steps)
         np.testing.assert_allclose(s.speed[i], ratio * PARAMS.omega_bar, rtol=1e-15)
 
 
