@@ -98,7 +98,8 @@ class SmoothContact(AbstractContact):
     $0$ for $s \le 0$, $2h(s^3 - s^4/2)$ for $0 < s < 1$ and $r - \delta$ for $s \ge 1$: a
     ramp whose slope follows the smoothstep $3s^2 - 2s^3$. It agrees with the hard law
     outside $|r - \delta| < h$, differs from it by at most $3h/16$ (at $r = \delta$), and
-    converges to it as $w \to 0$. Contact forces start at $r = \delta(1 - w)$.
+    converges to it as $w \to 0$. Contact forces start at $r = \delta(1 - w)$. The force
+    is $C^2$, so the law declares no switching function (`switching` is None).
 
     **Arguments:**
 

@@ -81,3 +81,13 @@ def test_grazing_orbit_does_not_stall(touch):
     assert int(response.num_steps) < 1.5 * int(free.num_steps)
     d = jax.jacfwd(lambda mu: solve(mu, (1.0 - touch) * radius).final_state)(PARAMS.mu)
     assert np.all(np.isfinite(np.asarray(d)))
+
+
+def test_contact_laws_declare_their_kink():
+    """The hard law's switching function is the gap r - delta, with a finite gradient at the
+    centre; the C^2 smooth law declares none (its solves use the plain PID controller)."""
+    hard = rj.HardContact()
+    np.testing.assert_allclose(hard.switching(3e-5, 4e-5, DELTA), 5e-5 - DELTA, rtol=1e-15)
+    grad = jax.grad(lambda u: hard.switching(u[0], u[1], DELTA))(jnp.zeros(2))
+    assert np.all(np.isfinite(np.asarray(grad)))
+    assert rj.SmoothContact(width=0.01).switching(3e-5, 4e-5, DELTA) is None
