@@ -22,6 +22,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._contact import AbstractContact, HardContact
+from ._controller import switching_controller
 from ._custom_types import BoolScalar, IntScalar, Poincare, Scalar, State, Taus, Waveform
 from ._misc import (
     check_int,
@@ -154,15 +155,19 @@ def _solve(
     max_steps: int,
     adjoint: diffrax.AbstractAdjoint,
     fast_forcing: bool = False,
+    switching: bool = True,
 ) -> Response:
     """The traceable solve behind `simulate` (and every sweep member). Not jitted itself.
 
     `max_steps` is the step budget per revolution: each leg gets it times its revolutions.
 
     `fast_forcing` selects `VectorField`'s shared-reduction sin/cos of the imbalance forcing
-    (sweeps; |tau| < 1.6e6) instead of XLA's; both are accurate to about an ulp."""
+    (sweeps; |tau| < 1.6e6) instead of XLA's; both are accurate to about an ulp.
+    `switching`: keep steps off the contact law's kink (`rotorjax._controller`), which
+    derivatives need; derivative-free sweeps turn it off (it costs them time per step)."""
     term = diffrax.ODETerm(VectorField(params, contact, speed, fast_forcing=fast_forcing))
     pid = diffrax.PIDController(rtol=rtol, atol=atol)
+    pid = switching_controller(pid, term.vector_field) if switching else pid
     skip = revolutions - keep
     steps = jnp.asarray(0)
     rejected = jnp.asarray(0)
@@ -213,10 +218,12 @@ def _solve(
 _solve_jit = eqx.filter_jit(_solve)
 
 
-def _controller(rtol, atol, refine, revolutions: int):
+def _controller(rtol, atol, refine, revolutions: int, field=None):
     """The step-size controller: PID, made to step to the times `refine` (grazing windows,
-    see `_grazing_windows`) when given."""
+    see `_grazing_windows`) when given, and kept off the contact kink for `field` (a
+    `VectorField`; `rotorjax._controller`) when given."""
     pid = diffrax.PIDController(rtol=rtol, atol=atol)
+    pid = pid if field is None else switching_controller(pid, field)
     ends = TWO_PI * jnp.arange(1, revolutions + 1, dtype=jnp.float64)
     step_ts = ends if refine is None else jnp.concatenate([ends, refine])
     return diffrax.ClipStepSizeController(pid, step_ts=step_ts)
@@ -242,7 +249,7 @@ def _flow(
     sol = diffrax.diffeqsolve(
         term, solver, 0.0, TWO_PI * revolutions, None, z * params.delta,
         saveat=diffrax.SaveAt(t1=True),
-        stepsize_controller=_controller(rtol, atol, refine, revolutions),
+        stepsize_controller=_controller(rtol, atol, refine, revolutions, term.vector_field),
         max_steps=max_steps * revolutions, throw=False, adjoint=diffrax.ForwardMode(),
     )  # fmt: skip
     end = sol.ys[-1] / params.delta
