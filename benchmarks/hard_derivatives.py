@@ -19,7 +19,6 @@ import jax
 import jax.numpy as jnp
 
 import rotorjax as rj
-from rotorjax import _solve as solve_module
 
 P = rj.presets.symmetric(1, c=4820.0)
 D = float(P.delta)
