@@ -37,12 +37,15 @@ def _objectives(theta, adjoint, rtol=1e-9, atol=1e-13):
 @pytest.fixture(scope="module")
 def central_differences():
     step = 1e-6
+
+    def f(t):
+        adjoint = diffrax.RecursiveCheckpointAdjoint()
+        return _objectives(jnp.asarray(t), adjoint, rtol=1e-12, atol=1e-16)
+
     columns = []
     for i in range(2):
         e = np.zeros(2)
         e[i] = step
-        f = lambda t: _objectives(jnp.asarray(t), diffrax.RecursiveCheckpointAdjoint(),
-                                  rtol=1e-12, atol=1e-16)  # fmt: skip
         columns.append((f(e) - f(-e)) / (2 * step))
     return np.stack(columns, axis=1)  # (objective, parameter)
 
