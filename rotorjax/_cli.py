@@ -1,9 +1,251 @@
-"""The `rotorjax` command line: `rotorjax demo`, and one subcommand per task."""
+"""The `rotorjax` command line: `rotorjax demo`, and one subcommand per task.
+
+Every subcommand but `demo` takes the same rotor description (`--preset`, `--set NAME=VALUE`,
+`--params FILE`), the same speed choice (`--speed-ratio` xor `--speed`) and the same
+integration names as the library (`--revolutions`, `--keep`, `--samples-per-revolution`,
+`--max-steps`, per revolution). Each run writes into its own run folder `OUT/RUN/`, where
+RUN names the preset, every parameter set differently from the preset, the speed (and
+for a sweep the control and its range), and `OUT/RUN/params.json` records the full
+parameter set and every setting (feed it back with `--params` to repeat the run).
+
+Exit codes: 0 success; 1 a numerical failure (a solve failed, sweep members failed, a fit
+that is not a success); 2 bad input (an argument, a parameter, a missing or unreadable
+file), reported in one line on stderr before any output folder is created.
+"""
 
 import argparse
+import json
+import math
+import os
 import sys
 import time
 from pathlib import Path
+
+COLUMNS = ("ux", "ux_prime", "uy", "uy_prime")
+X0_CHOICES = ("static", "equilibrium", "centred")
+
+
+class UserError(Exception):
+    """Bad input: reported as ``rotorjax CMD: error: MESSAGE``, exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argparse parser whose errors are one line (no usage block), exit code 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _formatter(prog):
+    return argparse.RawDescriptionHelpFormatter(prog, max_help_position=32)
+
+
+# ----------------------------------------------------------------------------------------
+# The rotor: --preset, --params FILE, --set NAME=VALUE
+
+
+def _parameter_names() -> tuple[str, ...]:
+    from ._misc import PARAM_FIELDS
+
+    return PARAM_FIELDS + ("zeta",)
+
+
+def _setting(text: str) -> tuple[str, float]:
+    """An argparse type: ``NAME=VALUE`` with NAME a RotorParams field (or zeta), VALUE a
+    finite number."""
+    name, sep, value = text.partition("=")
+    name = name.strip()
+    names = _parameter_names()
+    if not sep:
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
+    if name not in names:
+        raise argparse.ArgumentTypeError(
+            f"unknown parameter {name!r} in {text!r}; one of {', '.join(names)}"
+        )
+    return name, _number(name, value)
+
+
+def _number(name: str, value) -> float:
+    """A finite float for parameter `name`; `argparse.ArgumentTypeError` otherwise."""
+    if isinstance(value, bool):
+        raise argparse.ArgumentTypeError(f"{name} must be a number, got {value!r}")
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise argparse.ArgumentTypeError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(number):
+        raise argparse.ArgumentTypeError(f"{name} must be finite, got {value!r}")
+    return number
+
+
+def _read_params_file(path: str) -> dict[str, float]:
+    """``--params FILE``: a JSON object of parameter values ({"c": 4820, "kc": 8e8}), or a
+    run's params.json (its "params" object)."""
+    try:
+        with open(path, encoding="utf-8-sig") as file:
+            data = json.load(file)
+    except FileNotFoundError:
+        raise UserError(f"--params: no such file {path!r}") from None
+    except OSError as error:
+        raise UserError(f"--params: cannot read {path!r}: {error.strerror or error}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise UserError(f"--params: {path!r} is not valid JSON ({error})") from None
+    if isinstance(data, dict) and isinstance(data.get("params"), dict):
+        data = data["params"]  # a run record written by this command line
+    if not isinstance(data, dict):
+        raise UserError(f"--params: {path!r} must hold a JSON object of NAME: VALUE")
+    unknown = sorted(set(data) - set(_parameter_names()))
+    if unknown:
+        raise UserError(
+            f"--params: unknown parameter(s) {', '.join(map(repr, unknown))} in {path!r}; "
+            f"allowed: {', '.join(_parameter_names())}"
+        )
+    try:
+        return {name: _number(name, value) for name, value in data.items()}
+    except argparse.ArgumentTypeError as error:
+        raise UserError(f"--params: {error} in {path!r}") from None
+
+
+def _overrides(args) -> dict[str, float]:
+    """The parameter values the user gave: the --params file, then each --set (later wins;
+    c and zeta replace each other)."""
+    given = {}
+    sources = [_read_params_file(args.params).items()] if args.params else []
+    sources.append(args.set or [])
+    for items in sources:
+        for name, value in items:
+            if name in ("c", "zeta"):
+                given.pop("zeta" if name == "c" else "c", None)
+            given[name] = value
+    return given
+
+
+def _rotor(args, extra=None):
+    """(RotorParams, the user's overrides) from --preset, --params and --set; `extra` are
+    placeholders for a preset's required value that a sweep varies anyway."""
+    from . import presets
+
+    given = _overrides(args)
+    required = presets.REQUIRED.get(args.preset, ())
+    if required and not set(required) & (set(given) | set(extra or {})):
+        flags = " or ".join(f"--set {name}=VALUE" for name in required)
+        try:
+            presets.by_name(args.preset)
+        except TypeError as error:
+            reason = str(error).partition(": ")[2]
+        else:  # pragma: no cover - REQUIRED and the tables disagree
+            reason = ""
+        raise UserError(f"preset {args.preset} needs {flags}: {reason}")
+    try:
+        params = presets.by_name(args.preset, **{**(extra or {}), **given})
+    except (TypeError, ValueError) as error:
+        raise UserError(f"preset {args.preset}: {error}") from None
+    return params, given
+
+
+def _preset_value(preset: str, name: str):
+    """The preset's own value of `name`, or None where the preset has none."""
+    from . import presets
+
+    if name == "zeta" or name in presets.REQUIRED.get(preset, ()):
+        return None
+    return float(getattr(presets.by_name(preset), name))
+
+
+# ----------------------------------------------------------------------------------------
+# Run folders
+
+
+def _fmt(value: float) -> str:
+    """A number for a folder name: short where ``%g`` round-trips, exact otherwise."""
+    text = f"{value:g}"
+    return text if float(text) == value else repr(float(value))
+
+
+def _run_name(preset: str, given: dict, *parts: str, skip=()) -> str:
+    """``PRESET_NAME1VALUE1_..._PARTS``: every parameter set differently from the preset,
+    in RotorParams field order (zeta with c), then `parts`."""
+    names = _parameter_names()
+    diffs = [
+        f"{name}{_fmt(value)}"
+        for name, value in sorted(given.items(), key=lambda item: names.index(item[0]))
+        if name not in skip and value != _preset_value(preset, name)
+    ]
+    name = "_".join([preset, *diffs, *parts]).replace("/", "-per-")
+    if len(name) > 120:  # keep file-system limits; params.json holds the values
+        import hashlib
+
+        digest = hashlib.sha256(name.encode()).hexdigest()[:12]
+        name = f"{name[:100]}_{digest}"
+    return name
+
+
+def _check_out(path: Path) -> None:
+    """Refuse an output folder that cannot be created or written, before any work."""
+    if path.exists() and not path.is_dir():
+        raise UserError(f"--out: {str(path)!r} exists and is not a folder")
+    parent = path
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise UserError(f"--out: cannot write in {str(parent)!r}")
+
+
+def _record(run: Path, args, params, given, **settings) -> Path:
+    """Write ``run/params.json``: the command, the preset, the user's overrides, the full
+    parameter set and every setting."""
+    from . import __version__
+    from ._misc import PARAM_FIELDS
+
+    record = {
+        "rotorjax": __version__,
+        "command": args.command,
+        "argv": list(args.argv),
+        "preset": args.preset,
+        "overrides": given,
+        "params": {name: float(getattr(params, name)) for name in PARAM_FIELDS},
+        "zeta": float(params.zeta),
+        "settings": settings,
+    }
+    path = run / "params.json"
+    path.write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
+    return path
+
+
+def _speed(args) -> dict:
+    """``{"speed_ratio": ...}`` or ``{"speed": ...}`` from the mutually exclusive pair."""
+    if args.speed is not None:
+        return {"speed": args.speed}
+    return {} if args.speed_ratio is None else {"speed_ratio": args.speed_ratio}
+
+
+def _speed_part(speed: dict) -> list[str]:
+    return [f"{'ratio' if name == 'speed_ratio' else 'speed'}{_fmt(v)}" for name, v in speed.items()]
+
+
+def _x0(args):
+    return {"static": None, "equilibrium": "equilibrium", "centred": [0.0, 0.0, 0.0, 0.0]}[
+        args.x0
+    ]
+
+
+def _checked(function, *args, **kwargs):
+    """Call a library function that validates its arguments before any work: its
+    ValueError/TypeError is bad input; its failure warning is left to the caller's report."""
+    import warnings
+
+    try:
+        with warnings.catch_warnings():  # a failure is reported once, by the command line
+            warnings.filterwarnings("ignore", r"rotorjax\.\w+: .*failed", RuntimeWarning)
+            return function(*args, **kwargs)
+    except (TypeError, ValueError) as error:
+        raise UserError(str(error)) from None
+
+
+def _agg():
+    import matplotlib
+
+    matplotlib.use("Agg")
 
 
 def _write_response(path: Path, response, **extra) -> None:
@@ -18,22 +260,24 @@ def _write_response(path: Path, response, **extra) -> None:
         waveform=np.asarray(response.waveform),
         poincare=np.asarray(response.poincare),
         speed=float(response.speed),
-        columns=np.array(["ux", "ux_prime", "uy", "uy_prime"]),
+        columns=np.array(COLUMNS),
         **extra,
     )
 
 
-def _demo(args) -> int:
-    import matplotlib
+# ----------------------------------------------------------------------------------------
+# Subcommands: each one function, its parser in `_parsers`
 
-    matplotlib.use("Agg")
+
+def _demo(args) -> int:
+    _agg()
     import numpy as np
 
     from . import presets, simulate
     from .plot import response_figure
 
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    _check_out(out)
     params = presets.symmetric(1, c=4820.0)
     print(
         "rotorjax demo: Varney & Green (2015) Fig. 4, symmetric parameter set 1, "
@@ -41,9 +285,12 @@ def _demo(args) -> int:
         f"{args.revolutions} revolutions, keeping the last {args.keep}."
     )
     start = time.perf_counter()
-    response = simulate(params, 1.54, revolutions=args.revolutions, keep=args.keep)
-    response.check()
+    response = _checked(simulate, params, 1.54, revolutions=args.revolutions, keep=args.keep)
+    if not bool(response.success):
+        print(f"rotorjax demo: the solve failed: {response.reason}", file=sys.stderr)
+        return 1
     elapsed = time.perf_counter() - start
+    out.mkdir(parents=True, exist_ok=True)
     data = out / "fig04_period2.npz"
     _write_response(data, response, delta=float(params.delta))
     figure = out / "fig04_period2.png"
@@ -57,83 +304,147 @@ def _demo(args) -> int:
     return 0
 
 
-_PARAM_FIELDS = ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "mu", "kc", "g")
-
-
 def _simulate(args) -> int:
-    import matplotlib
-
-    matplotlib.use("Agg")
-
-    from . import classify, poincare_period, presets, simulate
+    _agg()
+    from . import classify, poincare_period, simulate
+    from ._misc import PARAM_FIELDS
     from .plot import response_figure
 
-    names = ("c", "zeta", "e", "g")
-    overrides = {k: getattr(args, k) for k in names if getattr(args, k) is not None}
+    params, given = _rotor(args)
+    speed = _speed(args)
+    run = Path(args.out) / _run_name(args.preset, given, *_speed_part(speed))
+    _check_out(run)
+    settings = dict(
+        revolutions=args.revolutions, keep=args.keep,
+        samples_per_revolution=args.samples_per_revolution, max_steps=args.max_steps,
+    )  # fmt: skip
     start = time.perf_counter()
-    try:
-        params = presets.by_name(args.preset, **overrides)
-        response = simulate(params, args.speed_ratio, revolutions=args.revolutions, keep=args.keep)
-    except (TypeError, ValueError) as error:
-        print(f"rotorjax simulate --preset {args.preset}: {error}", file=sys.stderr)
-        return 2
-    if not bool(response.success):
-        print(f"rotorjax simulate: the solve failed: {response.reason}", file=sys.stderr)
-        return 1
+    response = _checked(simulate, params, **speed, x0=_x0(args), **settings)
     elapsed = time.perf_counter() - start
+    if not bool(response.success):
+        print(f"rotorjax simulate: error: the solve failed: {response.reason}", file=sys.stderr)
+        return 1
     verdict = classify(response)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    stem = f"{args.preset}_n{args.speed_ratio:g}"
-    data = out / f"{stem}.npz"
+    run.mkdir(parents=True, exist_ok=True)
+    record = _record(run, args, params, given, **speed, x0=args.x0, **settings)
+    data = run / "response.npz"
     _write_response(
         data, response,
         speed_ratio=float(response.speed_ratio),
         period=poincare_period(response.poincare, params.delta),
         classification=verdict,
-        **{name: float(getattr(params, name)) for name in _PARAM_FIELDS},
+        **{name: float(getattr(params, name)) for name in PARAM_FIELDS},
     )  # fmt: skip
-    figure = out / f"{stem}.png"
+    figure = run / "response.png"
     response_figure(response, classification=verdict).savefig(figure, dpi=120)
     print(
-        f"rotorjax simulate: {args.preset}, n = {args.speed_ratio:g} omega_bar, "
+        f"rotorjax simulate: {args.preset}, n = {float(response.speed_ratio):.6g} omega_bar, "
         f"zeta = {float(params.zeta):.4g}: {verdict}"
     )
     print(f"  integrated {args.revolutions} revolutions in {elapsed:.2f} s (compilation included)")
-    print(f"  wrote {data}")
-    print(f"  wrote {figure}")
+    for path in (record, data, figure):
+        print(f"  wrote {path}")
     return 0
-def _identify(args) -> int:
-    import matplotlib
 
-    matplotlib.use("Agg")
+
+def _sweep(args) -> int:
+    from . import _sweep as sweeps
+    from ._misc import RATIOS
+
+    varied = RATIOS.get(args.param, (args.param,))[0]
+    varies_speed = args.param in ("speed_ratio", "speed")
+    speed = _speed(args)
+    if varies_speed and speed:
+        raise UserError(f"--param {args.param} varies the speed: leave out --speed/--speed-ratio")
+    if not varies_speed and not speed:
+        speed = {"speed_ratio": 2.0}  # the paper's Figs. 18-20
+    conflicts = {varied} | ({"c", "zeta"} if varied == "c" else set())
+    if conflicts & set(_overrides(args)):
+        raise UserError(f"--param {args.param} varies {varied}: do not also set it")
+    if args.num < 1:
+        raise UserError(f"--num must be >= 1, got {args.num}")
+    params, given = _rotor(args, extra={varied: 1.0} if varied in ("c", "kxy") else None)
+    parts = [args.param, _fmt(args.start), _fmt(args.stop), str(args.num), *_speed_part(speed)]
+    run = Path(args.out) / _run_name(args.preset, given, *parts, skip=conflicts)
+    _check_out(run)
+
+    if "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
+        try:
+            sweeps.use_cpu_cores()  # one JAX device per core, set before JAX starts
+        except RuntimeError:  # JAX already started in this process (main() called from Python)
+            pass
+    import jax
+    import numpy as np
+
+    _agg()
+    from .plot import bifurcation_figure
+
+    values = np.linspace(args.start, args.stop, args.num)
+    settings = dict(revolutions=args.revolutions, keep=args.keep, max_steps=args.max_steps)
+    held = ", ".join(f"{k} = {v:g}" for k, v in speed.items())
+    print(
+        f"rotorjax sweep: preset {args.preset}, {args.param} from {args.start:g} to "
+        f"{args.stop:g} ({args.num} values{', ' + held if held else ''}), {args.revolutions} "
+        f"revolutions keeping {args.keep}, mode {args.mode}; {len(jax.devices())} device(s)"
+    )
+    start = time.perf_counter()
+    result = _checked(
+        sweeps.sweep, params, args.param, values, mode=args.mode, x0=_x0(args),
+        chunk_size=args.chunk_size, store=run / "store", **speed, **settings,
+    )  # fmt: skip
+    elapsed = time.perf_counter() - start
+    record = _record(
+        run, args, params, given, control=args.param, values=values.tolist(), mode=args.mode,
+        x0=args.x0, chunk_size=args.chunk_size, **speed, **settings,
+    )  # fmt: skip
+    data = run / "sweep.npz"
+    np.savez(
+        data,
+        name=np.array(args.param),
+        values=np.asarray(result.values),
+        direction=np.asarray(result.direction),
+        speed=np.asarray(result.speed),
+        poincare=np.asarray(result.poincare),
+        final_state=np.asarray(result.final_state),
+        success=np.asarray(result.success),
+        num_steps=np.asarray(result.num_steps),
+        delta=np.asarray(result.params.delta),
+        columns=np.array(COLUMNS),
+    )
+    figure = run / f"bifurcation_{args.coordinate}.png"
+    bifurcation_figure(result, coordinate=args.coordinate).savefig(figure, dpi=150)
+    failed = int((~np.asarray(result.success)).sum())
+    print(f"  {result.values.size} members in {elapsed:.1f} s (compilation included); "
+          f"{failed} failed")  # fmt: skip
+    for path in (record, data, figure):
+        print(f"  wrote {path}")
+    print(f"  chunks in {run / 'store'} (rerun to resume)")
+    if failed:
+        print(f"rotorjax sweep: error: {failed} of {result.values.size} members failed "
+              f"(flagged in {data.name}: success)", file=sys.stderr)  # fmt: skip
+        return 1
+    return 0
+
+
+def _read_orbit(path: Path, speed):
+    from . import Orbit
+
+    if not path.is_file():
+        raise UserError(f"no such orbit file {str(path)!r}")
+    try:
+        if path.suffix == ".npz":
+            return Orbit.from_npz(path, speed=speed)
+        if speed is None:
+            raise UserError("--speed or --speed-ratio is required for a CSV orbit")
+        return Orbit.from_csv(path, speed=speed)
+    except (OSError, ValueError, TypeError, KeyError) as error:
+        raise UserError(f"cannot read the orbit {str(path)!r}: {error}") from None
+
+
+def _fit_figure(result, orbit):
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from . import Orbit, identify, presets
-
-    path = Path(args.orbit)
-    if path.suffix == ".npz":
-        orbit = Orbit.from_npz(path, speed=args.speed)
-    else:
-        if args.speed is None:
-            raise SystemExit("rotorjax identify: --speed (rad/s) is required for a CSV orbit")
-        orbit = Orbit.from_csv(path, speed=args.speed)
-    overrides = {
-        name: getattr(args, name)
-        for name in ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "mu", "kc", "g")
-        if getattr(args, name) is not None
-    }
-    fit = tuple(s.strip() for s in args.fit.split(",") if s.strip())
-    guess = presets.by_name(args.preset, **overrides)
-    print(
-        f"rotorjax identify: {path.name}, {orbit.revolutions:.1f} revolutions at "
-        f"{float(orbit.speed):.6g} rad/s ({orbit.samples_per_revolution:.1f} samples/rev); "
-        f"preset {args.preset}, fitting {', '.join(fit)}"
-    )
-    result = identify(orbit, guess, fit, window_revolutions=args.window)
-    print(result.summary())
-    figure = Path(args.figure) if args.figure else path.with_suffix(".fit.png")
     delta = float(result.params.delta)
     measured = np.asarray(result.measured) / delta
     model = np.asarray(result.model) / delta
@@ -161,139 +472,263 @@ def _identify(args) -> int:
     )
     ax.set_title(text, fontsize="small")
     ax.legend(loc="lower right", fontsize="small")
-    fig.savefig(figure, dpi=120)
-    print(f"  wrote {figure}")
-    return 0 if bool(result.success) else 1
+    return fig
 
 
-def _sweep(args) -> int:
-    import os
+def _identify(args) -> int:
+    _agg()
+    from . import identify
 
-    from . import _sweep as sweeps
-
-    if "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
-        try:
-            sweeps.use_cpu_cores()  # one JAX device per core, set before JAX starts
-        except RuntimeError:  # JAX already started in this process (main() called from Python)
-            pass
-    import jax
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import numpy as np
-
-    from . import presets
-    from .plot import bifurcation_figure
-
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    params = presets.by_name(args.preset)
-    values = np.linspace(args.start, args.stop, args.num)
-    speed = {}
-    if args.param not in ("speed_ratio", "speed"):
-        speed = {"speed": args.speed} if args.speed is not None else {"speed_ratio": args.speed_ratio}
-    held = ", ".join(f"{k} = {v:g}" for k, v in speed.items())
+    path = Path(args.orbit)
+    guess, given = _rotor(args)
+    speed = _speed(args)
+    if "speed_ratio" in speed:
+        speed = {"speed": args.speed_ratio * float(guess.omega_bar)}
+    fit = tuple(s.strip() for s in args.fit.split(",") if s.strip())
+    parts = [path.stem, "fit-" + "-".join(fit), *_speed_part(_speed(args))]
+    run = Path(args.out) / _run_name(args.preset, given, *parts)
+    _check_out(run)
+    orbit = _read_orbit(path, speed.get("speed"))
     print(
-        f"rotorjax sweep: preset {args.preset}, {args.param} from {args.start:g} to "
-        f"{args.stop:g} ({args.num} values{', ' + held if held else ''}), {args.revolutions} "
-        f"revolutions keeping {args.keep}, mode {args.mode}; {len(jax.devices())} device(s)"
+        f"rotorjax identify: {path.name}, {orbit.revolutions:.1f} revolutions at "
+        f"{float(orbit.speed):.6g} rad/s ({orbit.samples_per_revolution:.1f} samples/rev); "
+        f"preset {args.preset}, fitting {', '.join(fit)}"
     )
-    start = time.perf_counter()
+    result = _checked(
+        identify, orbit, guess, fit, window_revolutions=args.window_revolutions,
+        max_steps=args.max_steps,
+    )  # fmt: skip
+    print(result.summary())
+    run.mkdir(parents=True, exist_ok=True)
+    record = _record(
+        run, args, guess, given, orbit=str(path), speed=float(orbit.speed), fit=list(fit),
+        window_revolutions=args.window_revolutions, max_steps=args.max_steps,
+    )  # fmt: skip
+    values = run / "fit.json"
+    values.write_text(json.dumps({
+        "success": bool(result.success), "reason": str(result.reason),
+        "values": {n: float(getattr(result.params, n)) for n in result.fit},
+        "stderr": {n: float(result.stderr[n]) for n in result.fit},
+    }, indent=2) + "\n", encoding="utf-8")  # fmt: skip
+    figure = run / "fit.png"
+    _fit_figure(result, orbit).savefig(figure, dpi=120)
+    for written in (record, values, figure):
+        print(f"  wrote {written}")
+    if not bool(result.success):
+        print(f"rotorjax identify: error: the fit is not a success: {result.reason}",
+              file=sys.stderr)  # fmt: skip
+        return 1
+    return 0
+
+
+# ----------------------------------------------------------------------------------------
+# Parsers
+
+
+def _positive_int(text: str) -> int:
     try:
-        result = sweeps.sweep(
-            params, args.param, values, revolutions=args.revolutions, keep=args.keep, mode=args.mode,
-            chunk_size=args.chunk_size, store=out / "store", **speed,
-        )  # fmt: skip
-    except (TypeError, ValueError) as error:
-        print(f"rotorjax sweep: error: {error}", file=sys.stderr)
-        return 2
-    elapsed = time.perf_counter() - start
-    data = out / "sweep.npz"
-    np.savez(
-        data,
-        name=np.array(args.param),
-        values=np.asarray(result.values),
-        direction=np.asarray(result.direction),
-        speed=np.asarray(result.speed),
-        poincare=np.asarray(result.poincare),
-        final_state=np.asarray(result.final_state),
-        success=np.asarray(result.success),
-        num_steps=np.asarray(result.num_steps),
-        delta=np.asarray(result.params.delta),
-        columns=np.array(["ux", "ux_prime", "uy", "uy_prime"]),
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
+    return value
+
+
+def _add_rotor(parser, *, preset_default=None, speed_required=False, speed_help=""):
+    """The options every subcommand but demo shares: rotor, speed, output, step budget."""
+    from . import presets
+
+    parser.add_argument(
+        "--preset", choices=presets.NAMES, default=preset_default,
+        required=preset_default is None, metavar="NAME",
+        help=f"parameter set of the paper's Appendix A: {', '.join(presets.NAMES)}"
+        + (" (default: %(default)s)" if preset_default else "")
+        + "; sym1 and sym2 need c or zeta, asym1 needs kxy",
+    )  # fmt: skip
+    parser.add_argument(
+        "--set", action="append", type=_setting, metavar="NAME=VALUE",
+        help="override one parameter (SI units), repeatable: any RotorParams field "
+        "(m, kxx, kyy, kxy, c, e, delta, mu, kc, g) or zeta (sets c); applied after --params",
+    )  # fmt: skip
+    parser.add_argument(
+        "--params", metavar="FILE", help="JSON object of parameter values, e.g. "
+        '{"c": 4820, "kc": 8e8}, or a run\'s params.json'
+    )  # fmt: skip
+    group = parser.add_mutually_exclusive_group(required=speed_required)
+    group.add_argument(
+        "--speed-ratio", type=_positive_float, metavar="N",
+        help=f"shaft speed as n / omega_bar{speed_help}",
     )
-    figure = out / f"bifurcation_{args.coordinate}.png"
-    bifurcation_figure(result, coordinate=args.coordinate).savefig(figure, dpi=150)
-    failed = int((~np.asarray(result.success)).sum())
-    print(f"  {result.values.size} members in {elapsed:.1f} s (compilation included); "
-          f"{failed} failed")  # fmt: skip
-    print(f"  wrote {data}\n  wrote {figure}\n  chunks in {out / 'store'} (rerun to resume)")
-    return 0 if failed == 0 else 1
+    group.add_argument("--speed", type=_positive_float, metavar="RAD_S",
+                       help="shaft speed n in rad/s")  # fmt: skip
+    parser.add_argument(
+        "--max-steps", type=_positive_int, default=4000, metavar="N",
+        help="integrator step budget per revolution (default: %(default)s)",
+    )
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="rotorjax", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
+def _add_out(parser, default):
+    parser.add_argument(
+        "--out", default=default, metavar="DIR",
+        help="parent folder of the run folder DIR/RUN (default: %(default)s)",
+    )
 
-    demo = sub.add_parser("demo", help="simulate the paper's Fig. 4 case and write data + PNG")
-    demo.add_argument("--out", default="rotorjax-out", help="output folder (default: %(default)s)")
-    demo.add_argument("--revolutions", type=int, default=500, help="revolutions (default: %(default)s)")
-    demo.add_argument("--keep", type=int, default=40, help="kept revolutions (default: %(default)s)")
+
+def _add_integration(parser, revolutions, keep):
+    parser.add_argument("--revolutions", type=_positive_int, default=revolutions, metavar="N",
+                        help="revolutions integrated in all (default: %(default)s)")  # fmt: skip
+    parser.add_argument("--keep", type=_positive_int, default=keep, metavar="N",
+                        help="last revolutions kept (default: %(default)s)")  # fmt: skip
+
+
+def _add_x0(parser):
+    parser.add_argument(
+        "--x0", choices=X0_CHOICES, default="static",
+        help="initial state: the linear support's static deflection (the paper's), the "
+        "static equilibrium with contact, or the centred rotor (default: %(default)s)",
+    )
+
+
+RUN_FOLDER = (
+    "Output: the run folder DIR/RUN, RUN naming the preset, each parameter set differently\n"
+    "from it, and the speed{more}; DIR/RUN/params.json holds the full parameter set and\n"
+    "every setting (repeat the run with --params DIR/RUN/params.json)."
+)
+CODES = "Exit codes: 0 success, 1 a numerical failure{what}, 2 bad input or a missing file."
+
+
+def _epilog(example: str, more: str = "", what: str = "") -> str:
+    return (
+        f"example:\n  {example}\n\n" + RUN_FOLDER.format(more=more) + "\n" + CODES.format(what=what)
+    )
+
+
+def _parsers(sub) -> None:
+    demo = sub.add_parser(
+        "demo", help="simulate the paper's Fig. 4 case and write data + PNG",
+        description="Simulate Varney & Green (2015) Fig. 4 (symmetric set 1, c = 4820 N s/m, "
+        "n = 1.54 omega_n) and write OUT/fig04_period2.npz and .png.",
+        epilog="example:\n  rotorjax demo --out demo-out\n\n" + CODES.format(what=""),
+        formatter_class=_formatter,
+    )  # fmt: skip
+    demo.add_argument("--out", default="rotorjax-out", metavar="DIR",
+                      help="output folder (default: %(default)s)")  # fmt: skip
+    _add_integration(demo, 500, 40)
     demo.set_defaults(run=_demo)
 
     simulate = sub.add_parser(
-        "simulate", help="simulate a preset, write data (npz) + four-panel PNG, classify"
-    )
-    simulate.add_argument("--preset", required=True, help="sym1..sym6 or asym1..asym4")
-    simulate.add_argument("--speed-ratio", type=float, required=True, help="n / omega_bar")
-    simulate.add_argument("--c", type=float, help="damping c (N s/m), overrides the preset")
-    simulate.add_argument("--zeta", type=float, help="mean damping ratio, instead of --c")
-    simulate.add_argument("--e", type=float, help="eccentricity e (m), overrides the preset")
-    simulate.add_argument("--g", type=float, help="gravity (m/s^2); 0 switches it off")
-    simulate.add_argument(
-        "--revolutions", type=int, default=1500, help="revolutions (default: %(default)s)"
-    )
-    simulate.add_argument(
-        "--keep", type=int, default=96, help="kept revolutions (default: %(default)s)"
-    )
-    simulate.add_argument(
-        "--out", default="rotorjax-out", help="output folder (default: %(default)s)"
-    )
+        "simulate", help="simulate a preset, write data (npz) + four-panel PNG, classify",
+        description="Simulate one rotor at one speed; write RUN/response.npz (the kept "
+        "waveform and Poincaré points), RUN/response.png and RUN/params.json.",
+        epilog=_epilog("rotorjax simulate --preset sym1 --set c=4820 --speed-ratio 1.54 "
+                       "--out runs", what=" (the solve failed)"),
+        formatter_class=_formatter,
+    )  # fmt: skip
+    _add_rotor(simulate, speed_required=True)
+    _add_integration(simulate, 1500, 96)
+    simulate.add_argument("--samples-per-revolution", type=_positive_int, default=128,
+                          metavar="N", help="waveform samples per kept revolution "
+                          "(default: %(default)s)")  # fmt: skip
+    _add_x0(simulate)
+    _add_out(simulate, "rotorjax-out")
     simulate.set_defaults(run=_simulate)
+
+    sweep = sub.add_parser(
+        "sweep", help="bifurcation diagram: Poincaré points against a parameter",
+        description="Poincaré points of one member per value of a control parameter; "
+        "resumable (the store RUN/store keeps finished chunks).",
+        epilog=_epilog(
+            "rotorjax sweep --preset asym1 --param kxy/kyy --from 0 --to 2 --num 400 "
+            "--x0 centred --out runs   (Fig. 18)\n"
+            "  rotorjax sweep --preset sym1 --set zeta=0.44 --param speed_ratio --from 1.3 "
+            "--to 1.6 --num 100",
+            more=", the control, its range and the number of values",
+            what=" (some members failed; they are flagged in sweep.npz)",
+        ),
+        formatter_class=_formatter,
+    )  # fmt: skip
+    _add_rotor(sweep, preset_default="asym2",
+               speed_help=" of each member when the control is not the speed (default: 2, "
+               "Figs. 18-20)")  # fmt: skip
+    from ._misc import CONTROLS
+
+    sweep.add_argument("--param", default="kxx/kyy", choices=CONTROLS, metavar="CONTROL",
+                       help="the control: speed_ratio, speed, a RotorParams field, kxx/kyy or "
+                       "kxy/kyy (default: %(default)s); a required preset value it varies "
+                       "need not be given")  # fmt: skip
+    sweep.add_argument("--from", dest="start", type=float, required=True, help="first value")
+    sweep.add_argument("--to", dest="stop", type=float, required=True, help="last value")
+    sweep.add_argument("--num", type=_positive_int, default=200,
+                       help="number of values (default: %(default)s)")  # fmt: skip
+    _add_integration(sweep, 500, 100)
+    _add_x0(sweep)
+    sweep.add_argument("--mode", choices=("independent", "follow"), default="independent",
+                       help="independent members, or follow each from the previous "
+                       "(default: %(default)s)")  # fmt: skip
+    sweep.add_argument("--chunk-size", type=_positive_int, default=None, metavar="N",
+                       help="members per chunk")  # fmt: skip
+    sweep.add_argument("--coordinate", choices=("ux", "uy"), default="ux",
+                       help="coordinate drawn (default: %(default)s)")  # fmt: skip
+    _add_out(sweep, "rotorjax-sweep")
+    sweep.set_defaults(run=_sweep)
+
     ident = sub.add_parser(
-        "identify", help="fit contact stiffness, friction (or other fields) to a measured orbit"
-    )
+        "identify", help="fit contact stiffness, friction (or other fields) to a measured orbit",
+        description="Fit rotor parameters to a measured orbit by multiple shooting; the "
+        "preset with --set/--params is the known rotor and the starting guess. Writes "
+        "RUN/fit.json (values, standard errors, success, reason), RUN/fit.png, RUN/params.json.",
+        epilog=_epilog("rotorjax identify orbit.csv --preset sym1 --set c=4820 --speed 562.3 "
+                       "--fit kc,mu", more=", the orbit file's name and the fitted fields",
+                       what=" (the fit is not a success)"),
+        formatter_class=_formatter,
+    )  # fmt: skip
     ident.add_argument("orbit", help="CSV with a header t,x,y (s, m), or .npz with t, x, y")
-    ident.add_argument("--preset", required=True, help="known rotor: sym1..sym6, asym1..asym4")
-    ident.add_argument("--speed", type=float, help="shaft speed (rad/s)")
+    _add_rotor(ident, speed_help=" of the guess (a CSV needs a speed; an npz may hold it)")
     ident.add_argument("--fit", default="kc,mu", help="fields to fit (default: %(default)s)")
-    ident.add_argument("--window", type=float, default=0.5, help="revolutions per shooting window")
-    ident.add_argument("--figure", help="output PNG (default: next to the orbit file)")
-    for name in ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "mu", "kc", "g"):
-        ident.add_argument(f"--{name}", type=float, help=f"override the preset's {name} (SI)")
+    ident.add_argument("--window-revolutions", type=_positive_float, default=0.5, metavar="W",
+                       help="revolutions per shooting window (default: %(default)s)")  # fmt: skip
+    _add_out(ident, "rotorjax-fit")
     ident.set_defaults(run=_identify)
 
-    sw = sub.add_parser("sweep", help="bifurcation diagram: Poincaré points against a parameter")
-    sw.add_argument("--preset", default="asym2", help="parameter set, sym1..sym6 or asym1..asym4 "
-                    "(default: %(default)s; sym1 and sym2 need c, not settable here)")
-    sw.add_argument("--param", default="kxx/kyy", help="control: speed_ratio, speed, a "
-                    "RotorParams field, kxx/kyy or kxy/kyy (default: %(default)s)")
-    sw.add_argument("--from", dest="start", type=float, required=True, help="first value")
-    sw.add_argument("--to", dest="stop", type=float, required=True, help="last value")
-    sw.add_argument("--num", type=int, default=200, help="values (default: %(default)s)")
-    sw.add_argument("--speed-ratio", type=float, default=2.0, help="n / omega_bar of each "
-                    "member when the control is not the speed (default: %(default)s, Fig. 18)")
-    sw.add_argument("--speed", type=float, default=None, help="or n in rad/s, the same for all")
-    sw.add_argument("--revolutions", type=int, default=500, help="revolutions (default: %(default)s)")
-    sw.add_argument("--keep", type=int, default=100, help="Poincaré points (default: %(default)s)")
-    sw.add_argument("--mode", choices=("independent", "follow"), default="independent")
-    sw.add_argument("--chunk-size", type=int, default=None, help="members per chunk")
-    sw.add_argument("--coordinate", choices=("ux", "uy"), default="ux")
-    sw.add_argument("--out", default="rotorjax-sweep", help="output folder (default: %(default)s)")
-    sw.set_defaults(run=_sweep)
 
-    args = parser.parse_args(argv)
-    return args.run(args)
+def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
+    parser = _Parser(
+        prog="rotorjax", description=__doc__, formatter_class=_formatter,
+        epilog="example:\n  rotorjax simulate --preset sym1 --set c=4820 --speed-ratio 1.54\n"
+        "  rotorjax COMMAND --help   (each command's options and an example)",
+    )  # fmt: skip
+    parser.add_argument("--version", action="version", version=f"rotorjax {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _parsers(sub)
+    return parser
+
+
+def main(argv=None) -> int:
+    """Run the command line on `argv` (default `sys.argv[1:]`); returns the exit code."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as stop:  # argparse: --help, --version (0) or a usage error (2)
+        return stop.code if isinstance(stop.code, int) else 2
+    args.argv = argv
+    try:
+        return args.run(args)
+    except UserError as error:
+        print(f"rotorjax {args.command}: error: {error}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -47,6 +47,17 @@ _TEXT_C = {
 }
 
 
+NAMES: tuple[str, ...] = tuple(f"sym{i}" for i in _TABLE_A1) + tuple(f"asym{i}" for i in _TABLE_A2)
+"""The short names `by_name` accepts: ``"sym1"``..``"sym6"``, ``"asym1"``..``"asym4"``."""
+
+REQUIRED: dict[str, tuple[str, ...]] = {
+    **{f"sym{i}": ("c", "zeta") for i, row in _TABLE_A1.items() if row[2] is None},
+    **{f"asym{i}": ("kxy",) for i, row in _TABLE_A2.items() if row[3] is None},
+}
+"""Presets whose table leaves a value to the text: name -> the keywords that supply it
+(any one of them), read from the tables (``sym1``, ``sym2``: c or zeta; ``asym1``: kxy)."""
+
+
 def _build(values: dict, overrides: dict, what: str) -> RotorParams:
     unknown = set(overrides) - set(RotorParams.__dataclass_fields__) - {"zeta"}
     if unknown:
