@@ -147,9 +147,11 @@ def _preset_value(preset: str, name: str):
     """The preset's own value of `name`, or None where the preset has none."""
     from . import presets
 
-    if name == "zeta" or name in presets.REQUIRED.get(preset, ()):
+    required = presets.REQUIRED.get(preset, ())
+    if name == "zeta" or name in required:
         return None
-    return float(getattr(presets.by_name(preset), name))
+    placeholder = {required[0]: 1.0} if required else {}  # only the required value unset
+    return float(getattr(presets.by_name(preset, **placeholder), name))
 
 
 # ----------------------------------------------------------------------------------------

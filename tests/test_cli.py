@@ -1,6 +1,12 @@
 """`rotorjax demo`, the README's main job: the Fig. 4 case as data and a figure."""
 
+import json
+
 import numpy as np
+import pytest
+
+import rotorjax
+from rotorjax import presets
 
 from rotorjax import _cli
 
@@ -17,3 +23,213 @@ def test_demo_writes_the_fig4_period2_data_and_figure(tmp_path, capsys):
     assert np.max(np.abs(poincare[2:] - poincare[:-2])) < 1e-3
     assert np.min(np.abs(poincare[1:] - poincare[:-1]).max(axis=1)) > 0.1
     np.testing.assert_allclose(data["t"] * float(data["speed"]), data["tau"], rtol=1e-14)
+
+
+# ------------------------------------------------------------------------------------------
+# Misuse: one line on stderr, exit code 2, no traceback, no output folder.
+
+MISUSES = {
+    "unknown preset": ["sweep", "--preset", "foo", "--from", "0", "--to", "1"],
+    "missing orbit file": ["identify", "missing.csv", "--preset", "sym3", "--speed", "100"],
+    "sym1 without c or zeta": ["sweep", "--preset", "sym1", "--param", "speed_ratio",
+                               "--from", "1.3", "--to", "1.5", "--num", "2"],
+    "asym1 without kxy": ["simulate", "--preset", "asym1", "--speed-ratio", "2"],
+    "speed and speed ratio": ["simulate", "--preset", "sym3", "--speed", "300",
+                              "--speed-ratio", "1.5"],
+    "no speed": ["simulate", "--preset", "sym3"],
+    "unknown --set name": ["simulate", "--preset", "sym3", "--speed-ratio", "1.5",
+                           "--set", "stiffness=1"],
+    "--set without =": ["simulate", "--preset", "sym3", "--speed-ratio", "1.5", "--set", "kc"],
+    "non-numeric --set": ["simulate", "--preset", "sym3", "--speed-ratio", "1.5",
+                          "--set", "kc=lots"],
+    "non-finite --set": ["simulate", "--preset", "sym3", "--speed-ratio", "1.5",
+                         "--set", "kc=nan"],
+    "negative kc": ["simulate", "--preset", "sym3", "--speed-ratio", "1.5", "--set", "kc=-1"],
+    "a bad second --set": ["simulate", "--preset", "sym3", "--speed-ratio", "1.5",
+                                     "--set", "mu=0.1", "--set", "mu=x"],
+    "keep above revolutions": ["simulate", "--preset", "sym3", "--speed-ratio", "1.5",
+                               "--revolutions", "10", "--keep", "20"],
+    "zero revolutions": ["simulate", "--preset", "sym3", "--speed-ratio", "1.5",
+                         "--revolutions", "0"],
+    "unknown control": ["sweep", "--param", "stiffness", "--from", "0", "--to", "1"],
+    "sweep sets the field it varies": ["sweep", "--preset", "asym2", "--param", "kxx/kyy",
+                                       "--set", "kxx=1e5", "--from", "0.1", "--to", "1"],
+    "speed given to a speed sweep": ["sweep", "--preset", "sym3", "--param", "speed_ratio",
+                                     "--speed-ratio", "2", "--from", "1", "--to", "2"],
+    "missing --params file": ["simulate", "--preset", "sym3", "--speed-ratio", "1.5",
+                              "--params", "missing.json"],
+    "identify CSV without a speed": ["identify", "ORBIT", "--preset", "sym3"],
+}
+
+
+@pytest.mark.parametrize("argv", MISUSES.values(), ids=MISUSES.keys())
+def test_misuse_is_one_line_exit_2_and_writes_nothing(argv, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "ORBIT").write_text("t,x,y\n0,0,0\n")
+    out = tmp_path / "out"
+    assert _cli.main([*argv, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"rotorjax {argv[0]}: error: "), err
+    assert "Traceback" not in err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "content, words",
+    [
+        ('{"c": 4820, "stiffness": 1}', "unknown parameter(s) 'stiffness'"),
+        ('{"c": "lots"}', "c must be a number"),
+        ("[4820]", "JSON object"),
+        ("{c: 4820}", "not valid JSON"),
+    ],
+)
+def test_bad_params_file_is_exit_2(content, words, tmp_path, capsys):
+    path = tmp_path / "p.json"
+    path.write_text(content)
+    out = tmp_path / "out"
+    argv = ["simulate", "--preset", "sym1", "--speed-ratio", "1.54", "--params", str(path)]
+    assert _cli.main([*argv, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and words in err, err
+    assert not out.exists()
+
+
+def test_preset_choices_are_the_presets_and_required_values_are_named(capsys):
+    assert set(presets.NAMES) == {f"sym{i}" for i in range(1, 7)} | {f"asym{i}" for i in range(1, 5)}
+    for name in presets.NAMES:  # REQUIRED names exactly the presets that refuse to build alone
+        needs = presets.REQUIRED.get(name)
+        if needs is None:
+            presets.by_name(name)
+        else:
+            with pytest.raises(TypeError):
+                presets.by_name(name)
+            for keyword in needs:
+                presets.by_name(name, **{keyword: 0.4 if keyword == "zeta" else 1000.0})
+    assert _cli.main(["simulate", "--preset", "sym1", "--speed-ratio", "1.5"]) == 2
+    assert "--set c=VALUE or --set zeta=VALUE" in capsys.readouterr().err
+
+
+def test_version_and_help(capsys):
+    assert _cli.main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"rotorjax {rotorjax.__version__}"
+    for command in ("demo", "simulate", "sweep", "identify"):
+        assert _cli.main([command, "--help"]) == 0
+        text = capsys.readouterr().out
+        assert f"example:\n  rotorjax {command} " in text
+        assert "Exit codes" in text
+
+
+def test_overrides_params_file_then_set(tmp_path):
+    from rotorjax._cli import _rotor, build_parser
+
+    path = tmp_path / "p.json"
+    path.write_text('{"c": 4000, "kc": 8e8, "e": 4e-5}')
+    argv = ["simulate", "--preset", "sym1", "--speed-ratio", "1.5", "--params", str(path),
+            "--set", "zeta=0.44", "--set", "e=6e-5", "--set", "e=7e-5"]  # fmt: skip
+    params, given = _rotor(build_parser().parse_args(argv))
+    assert given == {"zeta": 0.44, "kc": 8e8, "e": 7e-5}  # zeta replaced the file's c
+    expected = presets.symmetric(1, zeta=0.44, kc=8e8, e=7e-5)
+    for name in ("c", "kc", "e", "m"):
+        assert float(getattr(params, name)) == float(getattr(expected, name))
+
+
+def test_run_names_encode_every_parameter_that_differs_from_the_preset():
+    from rotorjax._cli import _run_name
+
+    assert _run_name("sym3", {}, "ratio1.5") == "sym3_ratio1.5"
+    assert _run_name("sym3", {"c": 1341.6}, "ratio1.5") == "sym3_ratio1.5"  # the preset's own
+    assert _run_name("sym3", {"g": 0.0, "c": 1000.0}, "x") == "sym3_c1000_g0_x"
+    # Values that %g would round alike stay distinct; names never contain a separator.
+    assert _run_name("sym1", {"c": 4820.0}) != _run_name("sym1", {"c": 4820.0001})
+    assert "/" not in _run_name("asym2", {}, "kxx/kyy")
+    long = _run_name("sym3", {name: 1.000001 + i for i, name in enumerate("m kxx kyy kxy c e "
+                                                                          "delta mu kc g".split())})
+    assert len(long) <= 120
+
+
+# ------------------------------------------------------------------------------------------
+# Successful runs and numerical failure.
+
+
+def _simulate(tmp_path, *extra):
+    argv = ["simulate", "--preset", "sym1", "--speed-ratio", "1.54", "--revolutions", "20",
+            "--keep", "2", "--samples-per-revolution", "16", "--out", str(tmp_path), *extra]  # fmt: skip
+    return _cli.main(argv)
+
+
+def test_simulate_runs_differing_only_in_c_e_or_g_get_distinct_folders(tmp_path, capsys):
+    runs = [("c=4820",), ("c=4821",), ("c=4820", "e=4e-5"), ("c=4820", "g=0")]
+    for settings in runs:
+        argv = [arg for setting in settings for arg in ("--set", setting)]
+        assert _simulate(tmp_path, *argv) == 0
+    capsys.readouterr()
+    folders = sorted(p.name for p in tmp_path.iterdir())
+    assert folders == sorted(["sym1_c4820_ratio1.54", "sym1_c4821_ratio1.54",
+                              "sym1_c4820_e4e-05_ratio1.54", "sym1_c4820_g0_ratio1.54"])  # fmt: skip
+    for folder in folders:
+        record = json.loads((tmp_path / folder / "params.json").read_text())
+        data = np.load(tmp_path / folder / "response.npz")
+        for name in ("c", "e", "g"):
+            assert float(data[name]) == record["params"][name]
+        assert data["waveform"].shape == (2 * 16, 4)
+    assert json.loads((tmp_path / "sym1_c4820_g0_ratio1.54" / "params.json").read_text())[
+        "params"
+    ]["g"] == 0.0
+    # A run's params.json repeats it: same folder name, same parameters.
+    record = tmp_path / "sym1_c4820_e4e-05_ratio1.54" / "params.json"
+    again = tmp_path / "again"
+    assert _simulate(again, "--params", str(record)) == 0
+    assert [p.name for p in again.iterdir()] == ["sym1_c4820_e4e-05_ratio1.54"]
+
+
+def test_simulate_numerical_failure_is_exit_1(tmp_path, capsys):
+    assert _simulate(tmp_path, "--set", "c=4820", "--max-steps", "1") == 1
+    err = capsys.readouterr().err
+    assert err.strip().splitlines() == [
+        line for line in err.strip().splitlines() if line.startswith("rotorjax simulate: error:")
+    ] and "max_steps" in err
+    assert not any(tmp_path.iterdir())  # no data that could pass for a result
+
+
+def _sweep(out, *extra):
+    argv = ["sweep", "--from", "1.5", "--to", "1.54", "--num", "2", "--revolutions", "6",
+            "--keep", "2", "--out", str(out), *extra]  # fmt: skip
+    return _cli.main(argv)
+
+
+def test_sweeps_differing_only_in_c_or_zeta_get_distinct_folders(tmp_path, capsys):
+    for setting in ("c=4820", "c=4821", "zeta=0.44"):
+        assert _sweep(tmp_path, "--preset", "sym1", "--param", "speed_ratio",
+                      "--set", setting) == 0  # fmt: skip
+    capsys.readouterr()
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == [f"sym1_{s}_speed_ratio_1.5_1.54_2" for s in ("c4820", "c4821", "zeta0.44")]
+    c = {name: json.loads((tmp_path / name / "params.json").read_text())["params"]["c"]
+         for name in names}  # fmt: skip
+    assert c[names[0]] == 4820.0 and c[names[1]] == 4821.0
+    assert c[names[2]] == pytest.approx(float(presets.symmetric(1, zeta=0.44).c), rel=1e-15)
+
+
+def test_sweep_of_a_required_value_needs_no_placeholder_fig18(tmp_path, capsys):
+    """Fig. 18's control kxy/kyy on asym1, whose kxy the table leaves to the text."""
+    argv = ["--preset", "asym1", "--param", "kxy/kyy", "--x0", "centred", "--from", "0",
+            "--to", "0.5"]  # fmt: skip
+    assert _sweep(tmp_path, *argv) == 0
+    (run,) = tmp_path.iterdir()
+    assert run.name == "asym1_kxy-per-kyy_0_0.5_2_ratio2"  # speed ratio 2 by default
+    record = json.loads((run / "params.json").read_text())
+    assert record["settings"]["speed_ratio"] == 2.0 and record["settings"]["x0"] == "centred"
+    data = np.load(run / "sweep.npz")
+    np.testing.assert_allclose(data["values"], [0.0, 0.5])
+
+
+def test_sweep_with_failed_members_is_exit_1_and_flags_them(tmp_path, capsys):
+    argv = ["--preset", "sym3", "--param", "speed_ratio", "--max-steps", "1"]
+    assert _sweep(tmp_path, *argv) == 1
+    err = capsys.readouterr().err.strip().splitlines()  # after the progress bar
+    assert err[-1] == "rotorjax sweep: error: 2 of 2 members failed (flagged in sweep.npz: success)"
+    assert "Traceback" not in "".join(err)
+    (run,) = tmp_path.iterdir()
+    data = np.load(run / "sweep.npz")
+    assert not np.any(data["success"]) and np.all(np.isnan(data["poincare"]))

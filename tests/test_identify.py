@@ -1,6 +1,7 @@
 """Identification of kc and mu (and other fields) from synthetic hard-law orbits."""
 
 import dataclasses
+import json
 
 import jax.numpy as jnp
 import numpy as np
@@ -221,12 +222,13 @@ def test_cli_identify_prints_fit_and_writes_figure(ps1, tmp_path, capsys):
     params, orbit = ps1
     path = tmp_path / "orbit.csv"
     orbit.to_csv(path)
-    figure = tmp_path / "fit.png"
     code = main(
-        ["identify", str(path), "--preset", "sym1", "--c", "4820", "--speed",
-         repr(float(orbit.speed)), "--kc", repr(2 * float(params.kc)), "--mu", "0.1",
-         "--figure", str(figure)]
+        ["identify", str(path), "--preset", "sym1", "--set", "c=4820", "--speed",
+         repr(float(orbit.speed)), "--set", f"kc={2 * float(params.kc)!r}", "--set", "mu=0.1",
+         "--out", str(tmp_path / "fits")]
     )  # fmt: skip
+    (run,) = (tmp_path / "fits").iterdir()
+    figure = run / "fit.png"
     out = capsys.readouterr().out
     assert code == 0, out
     values = {}
@@ -237,6 +239,9 @@ def test_cli_identify_prints_fit_and_writes_figure(ps1, tmp_path, capsys):
     assert values["kc"] == pytest.approx(float(params.kc), rel=5e-3)
     assert values["mu"] == pytest.approx(float(params.mu), rel=5e-3)
     assert figure.stat().st_size > 10_000
+    record = json.loads((run / "fit.json").read_text())
+    assert record["success"] and record["values"]["kc"] == pytest.approx(values["kc"], rel=1e-4)
+    assert run.name.startswith("sym1_c4820_kc") and "_mu0.1_orbit_fit-kc-mu_speed" in run.name
 
 
 @pytest.mark.parametrize("noise", [0.0, 0.01])

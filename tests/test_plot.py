@@ -77,17 +77,18 @@ def test_gravity_figure_marks_the_threshold():
 
 def test_cli_simulate_writes_data_and_figure(tmp_path, capsys):
     code = main(
-        ["simulate", "--preset", "sym1", "--c", "3943.6", "--speed-ratio", "1.54",
+        ["simulate", "--preset", "sym1", "--set", "c=3943.6", "--speed-ratio", "1.54",
          "--revolutions", "300", "--keep", "8", "--out", str(tmp_path)]
     )  # fmt: skip
     assert code == 0
     out = capsys.readouterr().out
     assert ": P1" in out
-    data = np.load(tmp_path / "sym1_n1.54.npz")
+    run = tmp_path / "sym1_c3943.6_ratio1.54"
+    data = np.load(run / "response.npz")
     assert data["waveform"].shape == (8 * 128, 4)
     assert str(data["classification"]) == "P1"
     assert float(data["c"]) == 3943.6
-    assert (tmp_path / "sym1_n1.54.png").stat().st_size > 10_000
+    assert (run / "response.png").stat().st_size > 10_000
 
 
 def test_cli_simulate_reports_bad_input(tmp_path, capsys):

@@ -202,10 +202,11 @@ def test_cli_sweep_writes_data_figure_and_store(tmp_path, capsys):
             "1.54", "--num", "2", "--revolutions", str(REVOLUTIONS), "--keep", str(KEEP), "--out",
             str(tmp_path)]  # fmt: skip
     assert main(argv) == 0
-    data = np.load(tmp_path / "sweep.npz", allow_pickle=False)
+    run = tmp_path / "sym4_speed_ratio_1.3_1.54_2"
+    data = np.load(run / "sweep.npz", allow_pickle=False)
     assert data["poincare"].shape == (2, KEEP, 4) and bool(np.all(data["success"]))
-    assert (tmp_path / "bifurcation_ux.png").stat().st_size > 0
-    assert (tmp_path / "store" / "chunk-000000.json").exists()
-    argv[argv.index("--num") + 1] = "3"
-    assert main(argv) == 2  # a different sweep into the same store is refused, cleanly
+    assert (run / "bifurcation_ux.png").stat().st_size > 0
+    assert (run / "store" / "chunk-000000.json").exists()
+    argv += ["--keep", str(KEEP - 1)]  # a different sweep into the same store: refused, cleanly
+    assert main(argv) == 2
     assert "holds a different sweep" in capsys.readouterr().err
