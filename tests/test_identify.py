@@ -241,7 +241,7 @@ def test_cli_identify_prints_fit_and_writes_figure(ps1, tmp_path, capsys):
     assert figure.stat().st_size > 10_000
     record = json.loads((run / "fit.json").read_text())
     assert record["success"] and record["values"]["kc"] == pytest.approx(values["kc"], rel=1e-4)
-    assert run.name.startswith("sym1_c4820_kc") and "_mu0.1_orbit_fit-kc-mu_speed" in run.name
+    assert run.name == f"sym1_c4820_mu0.1_kc1.6e+09_orbit_fit-kc-mu_speed{float(orbit.speed)!r}"
 
 
 @pytest.mark.parametrize("noise", [0.0, 0.01])
