@@ -443,6 +443,12 @@ def _read_orbit(path: Path, speed):
         raise UserError(f"cannot read the orbit {str(path)!r}: {error}") from None
 
 
+def _finite(value):
+    """A float for JSON, None where it is not finite (standard JSON has no NaN or inf)."""
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
 def _fit_figure(result, orbit):
     import matplotlib.pyplot as plt
     import numpy as np
@@ -509,9 +515,9 @@ def _identify(args) -> int:
     values = run / "fit.json"
     values.write_text(json.dumps({
         "success": bool(result.success), "reason": str(result.reason),
-        "values": {n: float(getattr(result.params, n)) for n in result.fit},
-        "stderr": {n: float(result.stderr[n]) for n in result.fit},
-    }, indent=2) + "\n", encoding="utf-8")  # fmt: skip
+        "values": {n: _finite(getattr(result.params, n)) for n in result.fit},
+        "stderr": {n: _finite(result.stderr[n]) for n in result.fit},
+    }, indent=2, allow_nan=False) + "\n", encoding="utf-8")  # fmt: skip
     figure = run / "fit.png"
     _fit_figure(result, orbit).savefig(figure, dpi=120)
     for written in (record, values, figure):

@@ -233,3 +233,50 @@ def test_sweep_with_failed_members_is_exit_1_and_flags_them(tmp_path, capsys):
     (run,) = tmp_path.iterdir()
     data = np.load(run / "sweep.npz")
     assert not np.any(data["success"]) and np.all(np.isnan(data["poincare"]))
+
+
+@pytest.fixture(scope="module")
+def orbit_csv(tmp_path_factory):
+    """A small synthetic record of the Fig. 4 case (3 revolutions, 16 samples each)."""
+    params = presets.symmetric(1, c=4820.0)
+    orbit = rotorjax.synthetic_orbit(params, 1.54, revolutions=24, keep=3, samples_per_revolution=16)
+    path = tmp_path_factory.mktemp("orbit") / "orbit.csv"
+    orbit.to_csv(path)
+    return path, float(orbit.speed)
+
+
+@pytest.mark.parametrize(
+    "content", ["", "t,x\n0,1\n", "t,x,y\n0,0,abc\n", b"t,x,y\n\xff\xfe,0,0\n"],
+    ids=["empty", "no y column", "not a number", "not UTF-8"],
+)
+def test_identify_unreadable_orbit_is_exit_2(content, tmp_path, capsys):
+    path = tmp_path / "orbit.csv"
+    path.write_bytes(content if isinstance(content, bytes) else content.encode())
+    out = tmp_path / "out"
+    argv = ["identify", str(path), "--preset", "sym3", "--speed", "300", "--out", str(out)]
+    assert _cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "cannot read the orbit" in err, err
+    assert not out.exists()
+
+
+def test_identify_failed_fit_is_exit_1_with_its_record(orbit_csv, tmp_path, capsys):
+    path, speed = orbit_csv
+    argv = ["identify", str(path), "--preset", "sym1", "--set", "c=4820", "--speed", repr(speed),
+            "--max-steps", "1", "--out", str(tmp_path)]  # fmt: skip
+    assert _cli.main(argv) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("rotorjax identify: error: the fit is not a success")
+    (run,) = tmp_path.iterdir()
+    assert run.name == f"sym1_c4820_orbit_fit-kc-mu_speed{speed!r}"
+    record = json.loads((run / "fit.json").read_text())  # standard JSON: no NaN
+    assert record["success"] is False and record["reason"]
+    assert json.loads((run / "params.json").read_text())["settings"]["max_steps"] == 1
+
+
+def test_out_that_is_a_file_is_exit_2(tmp_path, capsys):
+    out = tmp_path / "taken"
+    out.write_text("")
+    argv = ["simulate", "--preset", "sym3", "--speed-ratio", "1.5", "--out", str(out)]
+    assert _cli.main(argv) == 2
+    assert "--out" in capsys.readouterr().err
