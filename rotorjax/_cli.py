@@ -222,13 +222,13 @@ def _speed(args) -> dict:
 
 
 def _speed_part(speed: dict) -> list[str]:
-    return [f"{'ratio' if name == 'speed_ratio' else 'speed'}{_fmt(v)}" for name, v in speed.items()]
+    return [
+        f"{'ratio' if name == 'speed_ratio' else 'speed'}{_fmt(v)}" for name, v in speed.items()
+    ]
 
 
 def _x0(args):
-    return {"static": None, "equilibrium": "equilibrium", "centred": [0.0, 0.0, 0.0, 0.0]}[
-        args.x0
-    ]
+    return {"static": None, "equilibrium": "equilibrium", "centred": [0.0, 0.0, 0.0, 0.0]}[args.x0]
 
 
 def _checked(function, *args, **kwargs):
@@ -297,7 +297,9 @@ def _demo(args) -> int:
     _write_response(data, response, delta=float(params.delta))
     figure = out / "fig04_period2.png"
     response_figure(response).savefig(figure, dpi=120)
-    print(f"  integrated in {elapsed:.2f} s (compilation included), {int(response.num_steps)} steps")
+    print(
+        f"  integrated in {elapsed:.2f} s (compilation included), {int(response.num_steps)} steps"
+    )
     print("  Poincaré points (ux/delta, uy/delta), last 4 revolutions:")
     for point in np.asarray(response.poincare[-4:]):
         print(f"    {point[0] / float(params.delta):+.6f}  {point[2] / float(params.delta):+.6f}")
@@ -316,10 +318,10 @@ def _simulate(args) -> int:
     speed = _speed(args)
     run = Path(args.out) / _run_name(args.preset, given, *_speed_part(speed))
     _check_out(run)
-    settings = dict(
-        revolutions=args.revolutions, keep=args.keep,
-        samples_per_revolution=args.samples_per_revolution, max_steps=args.max_steps,
-    )  # fmt: skip
+    settings = {
+        "revolutions": args.revolutions, "keep": args.keep,
+        "samples_per_revolution": args.samples_per_revolution, "max_steps": args.max_steps,
+    }  # fmt: skip
     start = time.perf_counter()
     response = _checked(simulate, params, **speed, x0=_x0(args), **settings)
     elapsed = time.perf_counter() - start
@@ -382,7 +384,7 @@ def _sweep(args) -> int:
     from .plot import bifurcation_figure
 
     values = np.linspace(args.start, args.stop, args.num)
-    settings = dict(revolutions=args.revolutions, keep=args.keep, max_steps=args.max_steps)
+    settings = {"revolutions": args.revolutions, "keep": args.keep, "max_steps": args.max_steps}
     held = ", ".join(f"{k} = {v:g}" for k, v in speed.items())
     print(
         f"rotorjax sweep: preset {args.preset}, {args.param} from {args.start:g} to "
@@ -575,20 +577,27 @@ def _add_rotor(parser, *, preset_default=None, speed_required=False, speed_help=
     )  # fmt: skip
     group = parser.add_mutually_exclusive_group(required=speed_required)
     group.add_argument(
-        "--speed-ratio", type=_positive_float, metavar="N",
+        "--speed-ratio",
+        type=_positive_float,
+        metavar="N",
         help=f"shaft speed as n / omega_bar{speed_help}",
     )
     group.add_argument("--speed", type=_positive_float, metavar="RAD_S",
                        help="shaft speed n in rad/s")  # fmt: skip
     parser.add_argument(
-        "--max-steps", type=_positive_int, default=4000, metavar="N",
+        "--max-steps",
+        type=_positive_int,
+        default=4000,
+        metavar="N",
         help="integrator step budget per revolution (default: %(default)s)",
     )
 
 
 def _add_out(parser, default):
     parser.add_argument(
-        "--out", default=default, metavar="DIR",
+        "--out",
+        default=default,
+        metavar="DIR",
         help="parent folder of the run folder DIR/RUN (default: %(default)s)",
     )
 
@@ -602,7 +611,9 @@ def _add_integration(parser, revolutions, keep):
 
 def _add_x0(parser):
     parser.add_argument(
-        "--x0", choices=X0_CHOICES, default="static",
+        "--x0",
+        choices=X0_CHOICES,
+        default="static",
         help="initial state: the linear support's static deflection (the paper's), the "
         "static equilibrium with contact, or the centred rotor (default: %(default)s)",
     )

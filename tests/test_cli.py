@@ -6,9 +6,7 @@ import numpy as np
 import pytest
 
 import rotorjax
-from rotorjax import presets
-
-from rotorjax import _cli
+from rotorjax import _cli, presets
 
 
 def test_demo_writes_the_fig4_period2_data_and_figure(tmp_path, capsys):
@@ -31,33 +29,118 @@ def test_demo_writes_the_fig4_period2_data_and_figure(tmp_path, capsys):
 MISUSES = {
     "unknown preset": ["sweep", "--preset", "foo", "--from", "0", "--to", "1"],
     "missing orbit file": ["identify", "missing.csv", "--preset", "sym3", "--speed", "100"],
-    "sym1 without c or zeta": ["sweep", "--preset", "sym1", "--param", "speed_ratio",
-                               "--from", "1.3", "--to", "1.5", "--num", "2"],
+    "sym1 without c or zeta": [
+        "sweep",
+        "--preset",
+        "sym1",
+        "--param",
+        "speed_ratio",
+        "--from",
+        "1.3",
+        "--to",
+        "1.5",
+        "--num",
+        "2",
+    ],
     "asym1 without kxy": ["simulate", "--preset", "asym1", "--speed-ratio", "2"],
-    "speed and speed ratio": ["simulate", "--preset", "sym3", "--speed", "300",
-                              "--speed-ratio", "1.5"],
+    "speed and speed ratio": [
+        "simulate",
+        "--preset",
+        "sym3",
+        "--speed",
+        "300",
+        "--speed-ratio",
+        "1.5",
+    ],
     "no speed": ["simulate", "--preset", "sym3"],
-    "unknown --set name": ["simulate", "--preset", "sym3", "--speed-ratio", "1.5",
-                           "--set", "stiffness=1"],
+    "unknown --set name": [
+        "simulate",
+        "--preset",
+        "sym3",
+        "--speed-ratio",
+        "1.5",
+        "--set",
+        "stiffness=1",
+    ],
     "--set without =": ["simulate", "--preset", "sym3", "--speed-ratio", "1.5", "--set", "kc"],
-    "non-numeric --set": ["simulate", "--preset", "sym3", "--speed-ratio", "1.5",
-                          "--set", "kc=lots"],
-    "non-finite --set": ["simulate", "--preset", "sym3", "--speed-ratio", "1.5",
-                         "--set", "kc=nan"],
+    "non-numeric --set": [
+        "simulate",
+        "--preset",
+        "sym3",
+        "--speed-ratio",
+        "1.5",
+        "--set",
+        "kc=lots",
+    ],
+    "non-finite --set": ["simulate", "--preset", "sym3", "--speed-ratio", "1.5", "--set", "kc=nan"],
     "negative kc": ["simulate", "--preset", "sym3", "--speed-ratio", "1.5", "--set", "kc=-1"],
-    "a bad second --set": ["simulate", "--preset", "sym3", "--speed-ratio", "1.5",
-                                     "--set", "mu=0.1", "--set", "mu=x"],
-    "keep above revolutions": ["simulate", "--preset", "sym3", "--speed-ratio", "1.5",
-                               "--revolutions", "10", "--keep", "20"],
-    "zero revolutions": ["simulate", "--preset", "sym3", "--speed-ratio", "1.5",
-                         "--revolutions", "0"],
+    "a bad second --set": [
+        "simulate",
+        "--preset",
+        "sym3",
+        "--speed-ratio",
+        "1.5",
+        "--set",
+        "mu=0.1",
+        "--set",
+        "mu=x",
+    ],
+    "keep above revolutions": [
+        "simulate",
+        "--preset",
+        "sym3",
+        "--speed-ratio",
+        "1.5",
+        "--revolutions",
+        "10",
+        "--keep",
+        "20",
+    ],
+    "zero revolutions": [
+        "simulate",
+        "--preset",
+        "sym3",
+        "--speed-ratio",
+        "1.5",
+        "--revolutions",
+        "0",
+    ],
     "unknown control": ["sweep", "--param", "stiffness", "--from", "0", "--to", "1"],
-    "sweep sets the field it varies": ["sweep", "--preset", "asym2", "--param", "kxx/kyy",
-                                       "--set", "kxx=1e5", "--from", "0.1", "--to", "1"],
-    "speed given to a speed sweep": ["sweep", "--preset", "sym3", "--param", "speed_ratio",
-                                     "--speed-ratio", "2", "--from", "1", "--to", "2"],
-    "missing --params file": ["simulate", "--preset", "sym3", "--speed-ratio", "1.5",
-                              "--params", "missing.json"],
+    "sweep sets the field it varies": [
+        "sweep",
+        "--preset",
+        "asym2",
+        "--param",
+        "kxx/kyy",
+        "--set",
+        "kxx=1e5",
+        "--from",
+        "0.1",
+        "--to",
+        "1",
+    ],
+    "speed given to a speed sweep": [
+        "sweep",
+        "--preset",
+        "sym3",
+        "--param",
+        "speed_ratio",
+        "--speed-ratio",
+        "2",
+        "--from",
+        "1",
+        "--to",
+        "2",
+    ],
+    "missing --params file": [
+        "simulate",
+        "--preset",
+        "sym3",
+        "--speed-ratio",
+        "1.5",
+        "--params",
+        "missing.json",
+    ],
     "identify CSV without a speed": ["identify", "ORBIT", "--preset", "sym3"],
 }
 
@@ -96,7 +179,9 @@ def test_bad_params_file_is_exit_2(content, words, tmp_path, capsys):
 
 
 def test_preset_choices_are_the_presets_and_required_values_are_named(capsys):
-    assert set(presets.NAMES) == {f"sym{i}" for i in range(1, 7)} | {f"asym{i}" for i in range(1, 5)}
+    assert set(presets.NAMES) == {f"sym{i}" for i in range(1, 7)} | {
+        f"asym{i}" for i in range(1, 5)
+    }
     for name in presets.NAMES:  # REQUIRED names exactly the presets that refuse to build alone
         needs = presets.REQUIRED.get(name)
         if needs is None:
@@ -143,8 +228,8 @@ def test_run_names_encode_every_parameter_that_differs_from_the_preset():
     # Values that %g would round alike stay distinct; names never contain a separator.
     assert _run_name("sym1", {"c": 4820.0}) != _run_name("sym1", {"c": 4820.0001})
     assert "/" not in _run_name("asym2", {}, "kxx/kyy")
-    long = _run_name("sym3", {name: 1.000001 + i for i, name in enumerate("m kxx kyy kxy c e "
-                                                                          "delta mu kc g".split())})
+    fields = ["m", "kxx", "kyy", "kxy", "c", "e", "delta", "mu", "kc", "g"]
+    long = _run_name("sym3", {name: 1.000001 + i for i, name in enumerate(fields)})
     assert len(long) <= 120
 
 
@@ -173,9 +258,12 @@ def test_simulate_runs_differing_only_in_c_e_or_g_get_distinct_folders(tmp_path,
         for name in ("c", "e", "g"):
             assert float(data[name]) == record["params"][name]
         assert data["waveform"].shape == (2 * 16, 4)
-    assert json.loads((tmp_path / "sym1_c4820_g0_ratio1.54" / "params.json").read_text())[
-        "params"
-    ]["g"] == 0.0
+    assert (
+        json.loads((tmp_path / "sym1_c4820_g0_ratio1.54" / "params.json").read_text())["params"][
+            "g"
+        ]
+        == 0.0
+    )
     # A run's params.json repeats it: same folder name, same parameters.
     record = tmp_path / "sym1_c4820_e4e-05_ratio1.54" / "params.json"
     again = tmp_path / "again"
@@ -186,9 +274,15 @@ def test_simulate_runs_differing_only_in_c_e_or_g_get_distinct_folders(tmp_path,
 def test_simulate_numerical_failure_is_exit_1(tmp_path, capsys):
     assert _simulate(tmp_path, "--set", "c=4820", "--max-steps", "1") == 1
     err = capsys.readouterr().err
-    assert err.strip().splitlines() == [
-        line for line in err.strip().splitlines() if line.startswith("rotorjax simulate: error:")
-    ] and "max_steps" in err
+    assert (
+        err.strip().splitlines()
+        == [
+            line
+            for line in err.strip().splitlines()
+            if line.startswith("rotorjax simulate: error:")
+        ]
+        and "max_steps" in err
+    )
     assert not any(tmp_path.iterdir())  # no data that could pass for a result
 
 
@@ -239,14 +333,17 @@ def test_sweep_with_failed_members_is_exit_1_and_flags_them(tmp_path, capsys):
 def orbit_csv(tmp_path_factory):
     """A small synthetic record of the Fig. 4 case (3 revolutions, 16 samples each)."""
     params = presets.symmetric(1, c=4820.0)
-    orbit = rotorjax.synthetic_orbit(params, 1.54, revolutions=24, keep=3, samples_per_revolution=16)
+    orbit = rotorjax.synthetic_orbit(
+        params, 1.54, revolutions=24, keep=3, samples_per_revolution=16
+    )
     path = tmp_path_factory.mktemp("orbit") / "orbit.csv"
     orbit.to_csv(path)
     return path, float(orbit.speed)
 
 
 @pytest.mark.parametrize(
-    "content", ["", "t,x\n0,1\n", "t,x,y\n0,0,abc\n", b"t,x,y\n\xff\xfe,0,0\n"],
+    "content",
+    ["", "t,x\n0,1\n", "t,x,y\n0,0,abc\n", b"t,x,y\n\xff\xfe,0,0\n"],
     ids=["empty", "no y column", "not a number", "not UTF-8"],
 )
 def test_identify_unreadable_orbit_is_exit_2(content, tmp_path, capsys):
