@@ -14,9 +14,7 @@ from rotorjax.plot import gravity_figure, response_figure
 @pytest.fixture(scope="module")
 def period2():
     params = presets.symmetric(1, c=4820.0)
-    return rotorjax.simulate(
-        params, 1.54, revolutions=300, keep=8, samples_per_revolution=32
-    ).check()
+    return rotorjax.simulate(params, 1.54, revolutions=300, keep=8, samples_per_revolution=32).check()
 
 
 def _lines(ax):
@@ -34,7 +32,8 @@ def test_response_figure_has_the_four_panels(period2, full):
         assert any(np.allclose(line.get_ydata(), 1.0) for line in _lines(waveform))
         # (b) the clearance circle (radius 1 in units of delta) and the 8 Poincaré points.
         assert any(
-            np.allclose(np.hypot(line.get_xdata(), line.get_ydata()), 1.0) for line in _lines(orbit)
+            np.allclose(np.hypot(line.get_xdata(), line.get_ydata()), 1.0)
+            for line in _lines(orbit)
         )
         points = [line for line in _lines(orbit) if line.get_marker() == "o"]
         assert [len(line.get_xdata()) for line in points] == [8]

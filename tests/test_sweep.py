@@ -39,9 +39,8 @@ def test_members_are_the_simulate_solve():
     assert s.poincare.shape == (2, KEEP, 4) and s.success.shape == (2,)
     assert bool(np.all(s.success))
     for i, ratio in enumerate(values):
-        r = rotorjax.simulate(
-            PARAMS, ratio, revolutions=REVOLUTIONS, keep=KEEP, solver=rotorjax.UnrolledTsit5()
-        )
+        r = rotorjax.simulate(PARAMS, ratio, revolutions=REVOLUTIONS, keep=KEEP,
+                              solver=rotorjax.UnrolledTsit5())
         # The same solve; batched and scalar XLA kernels differ in the last bit now and
         # then, and the adaptive step sequence carries that on at the integration-error
         # level, not more: measured 2.1e-7 delta (Poincare points), 2.7e-7 delta (final
@@ -125,17 +124,13 @@ def test_follow_mode_continues_from_the_previous_member():
     unrolled = rotorjax.UnrolledTsit5()
     first_up = rotorjax.simulate(PARAMS, 1.3, revolutions=REVOLUTIONS, keep=KEEP, solver=unrolled)
     np.testing.assert_allclose(s.poincare[0], first_up.poincare, **tol)
-    second_up = rotorjax.simulate(
-        PARAMS, 1.54, revolutions=REVOLUTIONS, keep=KEEP, x0=s.final_state[0], solver=unrolled
-    )
+    second_up = rotorjax.simulate(PARAMS, 1.54, revolutions=REVOLUTIONS, keep=KEEP, x0=s.final_state[0],
+                                  solver=unrolled)
     np.testing.assert_allclose(s.poincare[1], second_up.poincare, **tol)
-    first_down = rotorjax.simulate(
-        PARAMS, 1.54, revolutions=REVOLUTIONS, keep=KEEP, solver=unrolled
-    )
+    first_down = rotorjax.simulate(PARAMS, 1.54, revolutions=REVOLUTIONS, keep=KEEP, solver=unrolled)
     np.testing.assert_allclose(s.poincare[2], first_down.poincare, **tol)
-    second_down = rotorjax.simulate(
-        PARAMS, 1.3, revolutions=REVOLUTIONS, keep=KEEP, x0=s.final_state[2], solver=unrolled
-    )
+    second_down = rotorjax.simulate(PARAMS, 1.3, revolutions=REVOLUTIONS, keep=KEEP, x0=s.final_state[2],
+                                   solver=unrolled)
     np.testing.assert_allclose(s.poincare[3], second_down.poincare, **tol)
 
     fig = bifurcation_figure(s, coordinate="uy")
