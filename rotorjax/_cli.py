@@ -620,17 +620,21 @@ def _add_x0(parser):
 
 
 RUN_FOLDER = (
-    "Output: the run folder DIR/RUN, RUN naming the preset, each parameter set differently\n"
-    "from it, and the speed{more}; DIR/RUN/params.json holds the full parameter set and\n"
+    "Output: the run folder DIR/RUN, RUN naming the preset, each parameter set differently "
+    "from it, and the speed{more}; DIR/RUN/params.json holds the full parameter set and "
     "every setting (repeat the run with --params DIR/RUN/params.json)."
 )
 CODES = "Exit codes: 0 success, 1 a numerical failure{what}, 2 bad input or a missing file."
 
 
-def _epilog(example: str, more: str = "", what: str = "") -> str:
-    return (
-        f"example:\n  {example}\n\n" + RUN_FOLDER.format(more=more) + "\n" + CODES.format(what=what)
-    )
+def _epilog(*examples: str, more: str = "", what: str = "", run_folder: bool = True) -> str:
+    """The help's epilog: the examples verbatim, then the output and exit-code paragraphs."""
+    import textwrap
+
+    text = [RUN_FOLDER.format(more=more)] if run_folder else []
+    text.append(CODES.format(what=what))
+    lines = "\n".join(f"  {example}" for example in examples)
+    return f"example:\n{lines}\n\n" + "\n".join(textwrap.fill(t, 88) for t in text)
 
 
 def _parsers(sub) -> None:
@@ -638,7 +642,8 @@ def _parsers(sub) -> None:
         "demo", help="simulate the paper's Fig. 4 case and write data + PNG",
         description="Simulate Varney & Green (2015) Fig. 4 (symmetric set 1, c = 4820 N s/m, "
         "n = 1.54 omega_n) and write OUT/fig04_period2.npz and .png.",
-        epilog="example:\n  rotorjax demo --out demo-out\n\n" + CODES.format(what=""),
+        epilog=_epilog("rotorjax demo --out demo-out", what=" (the solve failed)",
+                       run_folder=False),
         formatter_class=_formatter,
     )  # fmt: skip
     demo.add_argument("--out", default="rotorjax-out", metavar="DIR",
@@ -669,8 +674,8 @@ def _parsers(sub) -> None:
         "resumable (the store RUN/store keeps finished chunks).",
         epilog=_epilog(
             "rotorjax sweep --preset asym1 --param kxy/kyy --from 0 --to 2 --num 400 "
-            "--x0 centred --out runs   (Fig. 18)\n"
-            "  rotorjax sweep --preset sym1 --set zeta=0.44 --param speed_ratio --from 1.3 "
+            "--x0 centred --out runs   (Fig. 18)",
+            "rotorjax sweep --preset sym1 --set zeta=0.44 --param speed_ratio --from 1.3 "
             "--to 1.6 --num 100",
             more=", the control, its range and the number of values",
             what=" (some members failed; they are flagged in sweep.npz)",
