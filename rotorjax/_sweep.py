@@ -324,7 +324,7 @@ def _max_radius(p, n, x, contact, solver, rtol, atol, max_steps):
     """The largest radius (m) over one revolution from `x` (at a whole revolution, so the
     forcing's phase is 0), sampled `_RADIUS_SAMPLES` times; NaN if that solve fails."""
     response = _solve(p, n, x, contact, solver, rtol, atol, 1, 1, _RADIUS_SAMPLES, max_steps,
-                      diffrax.ForwardMode(), fast_forcing=True)  # fmt: skip
+                      diffrax.ForwardMode(), fast_forcing=True, switching=False)  # fmt: skip
     return jnp.max(jnp.hypot(response.waveform[:, 0], response.waveform[:, 2]))
 
 
@@ -355,9 +355,11 @@ def _independent_chunk(params, speeds, x0s, contact, solver, rtol, atol, revolut
                        max_steps, mesh):  # fmt: skip
     # ForwardMode runs diffrax's plain while loops: a sweep is never reverse-differentiated,
     # so the checkpointing of RecursiveCheckpointAdjoint's loop would be pure overhead.
+    # switching=False: the control that keeps steps off the hard law's kink is for
+    # derivatives; in a vmapped member it costs more time per step than the steps it saves.
     def member(p, n, x):
         response = _solve(p, n, x, contact, solver, rtol, atol, revolutions, keep, 1, max_steps,
-                          diffrax.ForwardMode(), fast_forcing=True)  # fmt: skip
+                          diffrax.ForwardMode(), fast_forcing=True, switching=False)  # fmt: skip
         return _member_outputs(response, p, n, contact, solver, rtol, atol, max_steps)
 
     return _shard_members(jax.vmap(member), mesh)(params, speeds, x0s)
@@ -401,7 +403,8 @@ def _follow_chunk(params, speeds, starts, contact, solver, rtol, atol, revolutio
     def branch(p, n, start):
         def member(x, pn):
             response = _solve(pn[0], pn[1], x, contact, solver, rtol, atol, revolutions, keep, 1,
-                              max_steps, diffrax.ForwardMode(), fast_forcing=True)  # fmt: skip
+                              max_steps, diffrax.ForwardMode(), fast_forcing=True,
+                              switching=False)  # fmt: skip
             # A failed member hands on the state it started from, so that the rest of the
             # branch goes on from the last good attractor instead of from NaN.
             x_next = jnp.where(response.success, response.final_state, x)
