@@ -55,13 +55,13 @@ def run_case(case: rj.presets.PaperCase, fast: bool, *, samples_per_revolution: 
         samples_per_revolution=samples_per_revolution, x0=case.x0,
     ).check()  # fmt: skip
     period = rj.poincare_period(response.poincare, case.params.delta)
-    exponent = float(
-        rj.lyapunov(
-            case.params, speed=response.speed, revolutions=size["exponent_revolutions"],
-            transient=0, x0=response.final_state,
-        ).check()
-    )  # fmt: skip
-    verdict = rj._analysis.verdict(period, exponent)
+    estimate = rj.lyapunov(
+        case.params, speed=response.speed, revolutions=size["exponent_revolutions"],
+        transient=0, x0=response.final_state,
+        tolerance_revolutions=min(100, size["exponent_revolutions"]),
+    ).check()  # fmt: skip
+    exponent = float(estimate)
+    verdict = rj._analysis.verdict(period, exponent, estimate.uncertainty)
     r_over_delta = np.asarray(response.r) / float(case.params.delta)
     return dict(
         figure=case.figure,
@@ -71,6 +71,9 @@ def run_case(case: rj.presets.PaperCase, fast: bool, *, samples_per_revolution: 
         rotorjax=verdict,
         period=int(period),
         exponent=float(exponent),
+        stderr=float(estimate.stderr),
+        tolerance_error=float(estimate.tolerance_error),
+        uncertainty=float(estimate.uncertainty),
         exponent_revolutions=size["exponent_revolutions"],
         max_r_over_delta=float(r_over_delta.max()),
         contact_fraction=float(np.mean(r_over_delta > 1.0)),

@@ -34,10 +34,17 @@ def _why(summary: dict) -> str:
             "than a torus."
         )
     if ours == "unresolved":
+        width = rj._analysis.EXPONENT_TOL + rj._analysis.CONFIDENCE * summary["uncertainty"]
+        if exponent + width < 0:
+            return (
+                f"no period up to {points.shape[0] // 2} revolutions, yet the largest exponent "
+                f"is {exponent:+.3f} ± {width:.3f} per revolution (contracting): a long period "
+                "or a slowly decaying transient."
+            )
         return (
-            f"no period up to {points.shape[0] // 2} revolutions, yet the largest exponent is "
-            f"{exponent:+.3f} per revolution (contracting): a long period or a slowly decaying "
-            "transient."
+            f"no period up to {points.shape[0] // 2} revolutions; the exponent "
+            f"{exponent:+.3f} ± {width:.3f} per revolution holds 0 but the interval is wider "
+            f"than the {rj._analysis.RESOLUTION} resolution: average over more revolutions."
         )
     if ours == "quasiperiodic" and paper.startswith("P"):
         return f"no period found; exponent {exponent:+.3f} per revolution, consistent with a torus."
@@ -47,18 +54,28 @@ def _why(summary: dict) -> str:
 def main(argv=None):
     args = parse_args(__file__, __doc__, argv)
     rows = []
+    size = sizes(args.fast)
     for case in rj.presets.paper_cases().values():
         summary = run_case(case, args.fast, samples_per_revolution=32)
+        summary["reference"] = float("nan")
+        if case.paper_response == "quasiperiodic":
+            # The same exponent at rtol 1e-12 / atol 1e-16 (the check of the default).
+            summary["reference"] = float(rj.lyapunov(
+                case.params, speed=summary["response"].speed,
+                revolutions=size["exponent_revolutions"], transient=0,
+                x0=summary["response"].final_state, tolerance_revolutions=0, rtol=1e-12,
+                atol=1e-16,
+            ).check())  # fmt: skip
         rows.append(summary)
         print(
             f"{case.figure:7s} paper {case.paper_response or '-':14s} "
             f"rotorjax {summary['rotorjax']:14s}"
-            f" {summary['exponent']:+.3f}/rev",
+            f" {summary['exponent']:+.3f} ± {summary['uncertainty']:.3f}/rev"
+            f" (rtol 1e-12: {summary['reference']:+.3f})",
             flush=True,
         )
 
     literal = rj.presets.symmetric(1, c=4820.0, literal_kc=True)
-    size = sizes(args.fast)
     literal_period = rj.poincare_period(
         rj.simulate(literal, 1.54, revolutions=size["revolutions"], keep=size["keep"],
                     samples_per_revolution=1).check().poincare,
@@ -74,18 +91,24 @@ def main(argv=None):
         + f". Each response: {size['revolutions']} revolutions from the paper's initial state, "
         f"{size['keep']} Poincaré points kept, tolerance rtol 1e-9 / atol 1e-13 m; largest "
         f"Lyapunov exponent of the once-per-revolution map over {size['exponent_revolutions']} "
-        "further revolutions. Verdict: Pk when the return points repeat after k revolutions "
-        "(within 1e-3 δ), else chaotic for an exponent above +0.02 per revolution, "
-        "quasiperiodic within ±0.02, unresolved below −0.02.",
+        "further revolutions, with its uncertainty σ (batch-means standard error and the "
+        "tolerance error from 100 revolutions at rtol/100 combined). Verdict: Pk when the "
+        "return points repeat after k revolutions (within 1e-3 δ); otherwise, with the "
+        f"interval λ ± w, w = {rj._analysis.EXPONENT_TOL} + {rj._analysis.CONFIDENCE:g} σ: "
+        "chaotic when λ − w > 0, quasiperiodic when the interval holds 0 and w ≤ "
+        f"{rj._analysis.RESOLUTION}, unresolved otherwise. For the paper's quasiperiodic "
+        "cases the same exponent at rtol 1e-12 / atol 1e-16 m is given too.",
         "",
-        "| case | paper's caption | n/ω̄ | paper | rotorjax | largest exponent (1/rev) | max r/δ "
-        "| where they differ |",
-        "|---|---|---|---|---|---|---|---|",
+        "| case | paper's caption | n/ω̄ | paper | rotorjax | largest exponent λ ± σ (1/rev) "
+        "| λ at rtol 1e-12 | max r/δ | where they differ |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for s in rows:
         lines.append(
             f"| {s['figure']} | {s['description']} | {s['speed_ratio']:g} | {s['paper'] or '—'} | "
-            f"{s['rotorjax']} | {s['exponent']:+.3f} | {s['max_r_over_delta']:.3f} | {_why(s)} |"
+            f"{s['rotorjax']} | {s['exponent']:+.4f} ± {s['uncertainty']:.4f} | "
+            + ("—" if np.isnan(s["reference"]) else f"{s['reference']:+.4f}")
+            + f" | {s['max_r_over_delta']:.3f} | {_why(s)} |"
         )
     agree = sum(1 for s in rows if s["paper"] and not _why(s))
     named = sum(1 for s in rows if s["paper"])
