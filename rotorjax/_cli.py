@@ -535,6 +535,91 @@ def _identify(args) -> int:
 # Parsers
 
 
+def _axis(text: str) -> tuple[str, float, float, int]:
+    """``CONTROL:FROM:TO:NUM`` of `rotorjax map`'s --x and --y."""
+    from ._misc import CONTROLS
+
+    parts = text.split(":")
+    if len(parts) != 4:
+        raise argparse.ArgumentTypeError(f"expected CONTROL:FROM:TO:NUM, got {text!r}")
+    name, start, stop, num = parts
+    if name not in CONTROLS:
+        raise argparse.ArgumentTypeError(f"CONTROL must be one of {', '.join(CONTROLS)}, got {name!r}")
+    try:
+        start, stop, num = float(start), float(stop), int(num)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"FROM and TO must be numbers, NUM an integer: {text!r}") from None
+    if not (math.isfinite(start) and math.isfinite(stop)) or num < 1:
+        raise argparse.ArgumentTypeError(f"FROM, TO finite and NUM >= 1: {text!r}")
+    return name, start, stop, num
+
+
+def _map(args) -> int:
+    """`rotorjax map`: a two-parameter sweep with exponents, its regime map and data."""
+    from . import _sweep as sweeps
+    from ._misc import RATIOS
+
+    (xname, x0_, x1, xn), (yname, y0, y1, yn) = args.x, args.y
+    if xname == yname:
+        raise UserError("--x and --y must be different controls")
+    speed = _speed(args)
+    varies_speed = {xname, yname} & {"speed_ratio", "speed"}
+    if varies_speed and speed:
+        raise UserError("a map axis is the speed: leave out --speed/--speed-ratio")
+    if not varies_speed and not speed:
+        speed = {"speed_ratio": 2.0}
+    varied = [RATIOS.get(n, (n,))[0] for n in (xname, yname)]
+    if args.keep >= args.revolutions:
+        raise UserError(f"--keep must be < --revolutions ({args.revolutions}), got {args.keep}")
+    params, given = _rotor(args, extra={v: 1.0 for v in varied if v in ("c", "kxy")})
+    parts = ["map", xname, _fmt(x0_), _fmt(x1), str(xn), yname, _fmt(y0), _fmt(y1), str(yn),
+             *_speed_part(speed)]  # fmt: skip
+    run = Path(args.out) / _run_name(args.preset, given, *parts, skip=set(varied))
+    _check_out(run)
+    if "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
+        try:
+            sweeps.use_cpu_cores()
+        except RuntimeError:
+            pass
+    import numpy as np
+
+    _agg()
+    from .plot import regime_map
+
+    xs, ys = np.linspace(x0_, x1, xn), np.linspace(y0, y1, yn)
+    settings = {"revolutions": args.revolutions, "keep": args.keep, "max_steps": args.max_steps}
+    print(f"rotorjax map: preset {args.preset}, {xname} {x0_:g}..{x1:g} ({xn}) x {yname} "
+          f"{y0:g}..{y1:g} ({yn}), {args.revolutions} revolutions, exponents over the last "
+          f"{args.keep}")  # fmt: skip
+    start = time.perf_counter()
+    result = _checked(sweeps.sweep, params, {xname: xs, yname: ys}, lyapunov=True,
+                      chunk_size=args.chunk_size, store=run / "store", **speed, **settings)  # fmt: skip
+    elapsed = time.perf_counter() - start
+    record = _record(run, args, params, given, x=[xname, x0_, x1, xn], y=[yname, y0, y1, yn],
+                     chunk_size=args.chunk_size, **speed, **settings)  # fmt: skip
+    labels = result.classification
+    data = run / "map.npz"
+    np.savez(data, x_name=np.array(xname), y_name=np.array(yname), x=xs, y=ys,
+             classification=np.asarray(labels, dtype=str),
+             lyapunov=np.asarray(result.lyapunov), lyapunov_stderr=np.asarray(result.lyapunov_stderr),
+             poincare=np.asarray(result.poincare), success=np.asarray(result.success),
+             max_radius=np.asarray(result.max_radius), delta=np.asarray(result.params.delta),
+             columns=np.array(COLUMNS))  # fmt: skip
+    figure = run / "regime_map.png"
+    regime_map(result).savefig(figure, dpi=120)
+    failed = int((~np.asarray(result.success)).sum())
+    kinds, counts = np.unique(labels, return_counts=True)
+    print(f"  {xn * yn} members in {elapsed:.1f} s (compilation included); {failed} failed; "
+          + ", ".join(f"{k} {c}" for k, c in zip(kinds, counts)))  # fmt: skip
+    for path in (record, data, figure):
+        print(f"  wrote {path}")
+    if failed:
+        print(f"rotorjax map: error: {failed} of {xn * yn} members failed (flagged in "
+              f"{data.name}: success)", file=sys.stderr)  # fmt: skip
+        return 1
+    return 0
+
+
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
@@ -706,6 +791,30 @@ def _parsers(sub) -> None:
                        help="coordinate drawn (default: %(default)s)")  # fmt: skip
     _add_out(sweep, "rotorjax-sweep")
     sweep.set_defaults(run=_sweep)
+
+    regimes = sub.add_parser(
+        "map", help="regime map: every member of a two-parameter grid classified",
+        description="A two-parameter grid of members, each with its largest Lyapunov "
+        "exponent; writes RUN/map.npz (classification, exponents, Poincaré points), "
+        "RUN/regime_map.png and RUN/params.json; resumable (RUN/store).",
+        epilog=_epilog(
+            "rotorjax map --preset asym2 --x speed_ratio:1:3:200 --y kxx/kyy:0.05:1:200 --out DIR",
+            more=", the two axes",
+            what=" (some members failed; they are flagged in map.npz)",
+        ),
+        formatter_class=_formatter,
+    )  # fmt: skip
+    _add_rotor(regimes, preset_default="asym2",
+               speed_help=" when neither axis is the speed (default: 2)")  # fmt: skip
+    regimes.add_argument("--x", type=_axis, required=True, metavar="CONTROL:FROM:TO:NUM",
+                         help="horizontal axis, e.g. speed_ratio:1:3:200")  # fmt: skip
+    regimes.add_argument("--y", type=_axis, required=True, metavar="CONTROL:FROM:TO:NUM",
+                         help="vertical axis, e.g. kxx/kyy:0.05:1:200")  # fmt: skip
+    _add_integration(regimes, 1000, 500)
+    regimes.add_argument("--chunk-size", type=_positive_int, default=None, metavar="N",
+                         help="members per chunk")  # fmt: skip
+    _add_out(regimes, "rotorjax-map")
+    regimes.set_defaults(run=_map)
 
     ident = sub.add_parser(
         "identify", help="fit contact stiffness, friction (or other fields) to a measured orbit",

@@ -211,3 +211,19 @@ def test_basins_bad_input():
         rj.basins(p, 1.54, ux=[[0.0]], uy=[0.0])
     with pytest.raises(ValueError, match="keep"):
         rj.basins(p, 1.54, ux=[0.0], uy=[0.0], keep=1)
+
+
+def test_cli_map_writes_data_and_figure(tmp_path, capsys):
+    from rotorjax._cli import main
+
+    argv = ["map", "--preset", "sym1", "--set", "c=4820", "--x", "speed_ratio:0.5:1.54:2",
+            "--y", "c:4000:4820:2", "--revolutions", "6", "--keep", "3", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    (run,) = tmp_path.iterdir()
+    with np.load(run / "map.npz") as data:
+        assert data["classification"].shape == (2, 2) and data["lyapunov"].shape == (2, 2)
+        assert data["classification"][0, 0] == "no contact"
+    assert (run / "regime_map.png").stat().st_size > 5_000
+    assert main(argv[:4] + ["--x", "c:1:2:2", "--y", "c:1:2:2", "--out", str(tmp_path)]) == 2
+    assert main(argv[:4] + ["--x", "speed_ratio:1:2", "--y", "c:1:2:2"]) == 2
+    assert "different controls" in capsys.readouterr().err
