@@ -18,7 +18,18 @@ uses them all. For several hosts, call `jax.distributed.initialize()` on each ho
 Open MPI), then run the same `rotorjax.sweep(...)` call on every host: the mesh spans
 all global devices, each host computes the members on its own devices, results are
 gathered on every host, and only process 0 writes the `store` (put it on a file system
-all hosts see, so that a resumed run on any host finds it).
+all hosts see, so that a resumed run on any host finds it). On CPUs, select gloo
+collectives first: `jax.config.update("jax_cpu_collectives_implementation", "gloo")`
+(tests/test_distributed.py runs two processes on localhost so). Under SLURM, `srun` one
+task per node or GPU and call `jax.distributed.initialize()` with no arguments. Every
+process takes part in every chunk; a job killed mid-way leaves the finished chunks in the
+store, and the resubmitted job recomputes the others.
+
+**Two-parameter grids and exponents.** `sweep(params, {a: v1, b: v2}, ...)` flattens the
+outer product row-major into members (chunks, store and sharding as for one control) and
+reshapes every result to `(n1, n2, ...)`. `lyapunov=True` replaces each member's solve by
+`rotorjax.lyapunov`'s computation (`_lyapunov._exponents`: the transient, then one
+tangent vector carried through `keep` one-revolution solves), vmapped the same way.
 """
 
 import dataclasses

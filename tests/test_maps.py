@@ -224,6 +224,6 @@ def test_cli_map_writes_data_and_figure(tmp_path, capsys):
         assert data["classification"].shape == (2, 2) and data["lyapunov"].shape == (2, 2)
         assert data["classification"][0, 0] == "no contact"
     assert (run / "regime_map.png").stat().st_size > 5_000
-    assert main(argv[:4] + ["--x", "c:1:2:2", "--y", "c:1:2:2", "--out", str(tmp_path)]) == 2
-    assert main(argv[:4] + ["--x", "speed_ratio:1:2", "--y", "c:1:2:2"]) == 2
+    assert main(argv[:5] + ["--x", "c:1:2:2", "--y", "c:1:2:2", "--out", str(tmp_path)]) == 2
+    assert main(argv[:5] + ["--x", "speed_ratio:1:2", "--y", "c:1:2:2"]) == 2
     assert "different controls" in capsys.readouterr().err
