@@ -38,7 +38,9 @@ def main(argv=None) -> int:
     parser.add_argument("--transient", type=int, default=100)
     parser.add_argument("--tolerance-revolutions", type=int, default=0,
                         help="lyapunov's tolerance check per member (default 0)")
-    parser.add_argument("--chunk-size", type=int, default=None)
+    parser.add_argument("--chunk-size", type=int, default=64,
+                        help="members per chunk (default %(default)s); the untimed warm-up "
+                        "compiles this width")
     parser.add_argument("--numba-members", type=int, default=8,
                         help="members the numba loop integrates (its cost is per member)")
     args = parser.parse_args(argv)
@@ -64,11 +66,15 @@ def main(argv=None) -> int:
     print(f"  jax {jax.__version__}, {len(jax.devices())} x {jax.devices()[0].platform} "
           f"devices, {os.cpu_count()} cores, load average {load:.1f} at start")  # fmt: skip
 
+    chunk = min(args.chunk_size, members)
+
     def timed(**kwargs):
-        kwargs = dict(revolutions=R, keep=keep, chunk_size=args.chunk_size, progress=False) | kwargs
+        kwargs = dict(revolutions=R, keep=keep, chunk_size=chunk, progress=False) | kwargs
         start = time.perf_counter()
-        rotorjax.sweep(params, {"speed_ratio": speeds[:1], "kxx/kyy": ratios[:1]}, **kwargs)
-        first = time.perf_counter() - start  # compile + one tiny chunk
+        # Warm-up (compilation + one chunk of the same width), not timed.
+        rotorjax.sweep(params, {"speed_ratio": speeds[:1],
+                                "kxx/kyy": np.linspace(0.05, 1.0, chunk)}, **kwargs)  # fmt: skip
+        first = time.perf_counter() - start
         start = time.perf_counter()
         result = rotorjax.sweep(params, controls, **kwargs)
         return result, time.perf_counter() - start, first
@@ -107,7 +113,8 @@ def main(argv=None) -> int:
     print(f"  {'rotorjax.sweep(lyapunov=True)':38s} {t_exp:9.1f} {us_exp:16.2f}  {ok_exp}/{members}")
     print(f"  {'numba DOPRI5 loop, 1 core (plain)':38s} {t_numba:9.1f} {us_numba:16.2f}  "
           f"({len(pick)} members)")  # fmt: skip
-    print(f"  compile + first tiny call: plain {c_plain:.1f} s, with exponents {c_exp:.1f} s")
+    print(f"  untimed warm-up (compilation + one chunk): plain {c_plain:.1f} s, with exponents "
+          f"{c_exp:.1f} s")  # fmt: skip
     print(f"  exponents / plain: {t_exp / t_plain:.2f} x (target <= 3)")
     print(f"  rotorjax plain / numba per member-revolution: {us_plain / us_numba:.2f} x; "
           f"with exponents / numba plain: {us_exp / us_numba:.2f} x")  # fmt: skip
