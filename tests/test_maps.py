@@ -227,3 +227,16 @@ def test_cli_map_writes_data_and_figure(tmp_path, capsys):
     assert main(argv[:5] + ["--x", "c:1:2:2", "--y", "c:1:2:2", "--out", str(tmp_path)]) == 2
     assert main(argv[:5] + ["--x", "speed_ratio:1:2", "--y", "c:1:2:2"]) == 2
     assert "different controls" in capsys.readouterr().err
+
+
+def test_failed_member_with_exponents_is_flagged():
+    """A step budget too small for the transient: the member fails with lyapunov's reason,
+    NaN data and the 'failed' verdict; never a number."""
+    base = rj.presets.symmetric(1, c=4820.0)
+    s = rj.sweep(base, "speed_ratio", [1.54], revolutions=3, keep=1, lyapunov=True,
+                 max_steps=1, progress=False)  # fmt: skip
+    assert not bool(s.success[0]) and s.reason[0].startswith("the transient's solve failed")
+    assert np.isnan(float(s.lyapunov[0])) and np.all(np.isnan(np.asarray(s.poincare)))
+    assert s.classification.tolist() == ["failed"]
+    with pytest.raises(RuntimeError, match="1 of 1 sweep members failed"):
+        s.check()
