@@ -5,9 +5,10 @@ uncertainty; and the basins of the two coexisting P1 orbits of PS1 at n = 1.54 Ï
 Î¶ = 0.52 (between the folds `continuation` finds).
 
 Full mode writes docs/gallery/regime_asym2_speed_kxx.png, regime_ps1_speed_damping.png
-and basins_ps1.png (80 x 80 members, 600 revolutions: 300 transient, 300 averaged; it
-takes long on a shared 2-core machine); `--fast` writes 6 x 6 maps of 60 revolutions to
-the output folder only.
+and basins_ps1.png (40 x 40 members, 400 revolutions: 200 transient, 200 averaged, sized
+for a shared 2-core machine; `--n`, `--revolutions` for finer maps) and the summary
+regime_maps.md beside them; `--fast` writes 6 x 6 maps of 60 revolutions to the output
+folder only.
 """
 
 import matplotlib.pyplot as plt
@@ -46,8 +47,8 @@ def main(argv=None):
     args = parse_args(__file__, __doc__, argv)
     gallery = args.out if args.fast else HERE.parent / "docs" / "gallery"
     gallery.mkdir(parents=True, exist_ok=True)
-    n = 6 if args.fast else 80
-    revolutions, keep = (60, 30) if args.fast else (600, 300)
+    n = 6 if args.fast else 40
+    revolutions, keep = (60, 30) if args.fast else (400, 200)
     options = dict(revolutions=revolutions, keep=keep, lyapunov=True, progress=not args.fast,
                    store=args.out / "store-asym2")  # fmt: skip
 
@@ -66,7 +67,7 @@ def main(argv=None):
           "symmetric set 1: speed x damping (Figs. 3-6, 10 at n = 1.54, c 3944-4820)")  # fmt: skip
 
     p = rj.presets.symmetric(1, zeta=0.52)
-    axis = np.linspace(-0.9, 0.9, 4 if args.fast else 40) * float(p.delta)
+    axis = np.linspace(-0.9, 0.9, 4 if args.fast else 24) * float(p.delta)
     b = rj.basins(p, 1.54, ux=axis, uy=axis, revolutions=100 if args.fast else 400,
                   keep=8, progress=not args.fast)  # fmt: skip
     fig = rj.plot.basin_figure(b)
@@ -82,6 +83,8 @@ def main(argv=None):
     lines += [f"| {label} | {k} | {share:.2f} |" for label, (k, share) in enumerate(
         zip(b.periods, [b.fractions().get(i, 0.0) for i in range(len(b.periods))]))]  # fmt: skip
     (args.out / "regime_maps.md").write_text("\n".join(lines) + "\n")
+    if not args.fast:
+        (gallery / "regime_maps.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     print(f"wrote the regime maps to {gallery}")
 
