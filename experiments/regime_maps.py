@@ -6,7 +6,7 @@ uncertainty; and the basins of the two coexisting P1 orbits of PS1 at n = 1.54 Ï
 
 Full mode writes docs/gallery/regime_asym2_speed_kxx.png, regime_ps1_speed_damping.png
 and basins_ps1.png (40 x 40 members, 400 revolutions: 200 transient, 200 averaged, sized
-for a shared 2-core machine; `--n`, `--revolutions` for finer maps) and the summary
+for a shared 2-core machine; edit `n` and `revolutions` in `main` for finer maps) and the summary
 regime_maps.md beside them; `--fast` writes 6 x 6 maps of 60 revolutions to the output
 folder only.
 """
