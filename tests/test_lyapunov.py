@@ -194,3 +194,25 @@ def test_lyapunov_reports_failed_solve():
         result = rotorjax.lyapunov(params, SPEED_RATIO, revolutions=3, transient=0, max_steps=5)
     assert int(result.result) == 2 and "tangent propagation" in result.reason
     assert np.isnan(float(result)) and np.isnan(float(result.stderr))
+
+
+def test_tolerance_error_bounds_the_change_at_tighter_tolerance():
+    """On the Fig. 3 period-1 orbit (stable, so runs at two tolerances stay on the same
+    orbit): the difference of two separate runs at rtol 1e-9 and 1e-11 over the same
+    window lies within the reported tolerance error (x3, plus 1e-4 for the runs' own
+    finite-window difference); for the linear rotor the error is at round-off level."""
+    params = presets.symmetric(1, c=3943.6)
+    x0 = _on_attractor(params)
+    window = 30
+    default = rotorjax.lyapunov(params, SPEED_RATIO, revolutions=window, transient=0, x0=x0,
+                                tolerance_revolutions=window).check()  # fmt: skip
+    tight = rotorjax.lyapunov(params, SPEED_RATIO, revolutions=window, transient=0, x0=x0,
+                              tolerance_revolutions=0, rtol=1e-11, atol=1e-15).check()  # fmt: skip
+    assert np.isnan(float(tight.tolerance_error))
+    error = float(default.tolerance_error)
+    assert np.isfinite(error)
+    assert abs(float(default) - float(tight)) <= 3 * error + 1e-4
+    assert default.uncertainty >= max(error, float(default.stderr))
+    linear = rotorjax.lyapunov(LINEAR["symmetric"], SPEED_RATIO, revolutions=20, transient=0,
+                               tolerance_revolutions=20).check()  # fmt: skip
+    assert float(linear.tolerance_error) < 1e-6
