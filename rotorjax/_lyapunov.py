@@ -67,8 +67,11 @@ _REASONS = (
 )
 # Batches of the per-revolution log growth for the standard error by batch means.
 _BATCHES = 10
-# The tolerance check integrates again at the tolerances divided by this.
+# The tolerance check integrates again at the tolerances divided by this, with this many
+# times the step budget per revolution (a fifth-order method needs 100**(1/5) = 2.5 times
+# the steps).
 _TIGHTER = 100.0
+_TIGHT_BUDGET = 3
 
 
 class LyapunovExponent(eqx.Module):
@@ -292,8 +295,10 @@ def _exponents(
     code = jnp.where((code == 0) & ~ok, 2, code)
     tolerance_error = jnp.asarray(jnp.nan)
     if tolerance_revolutions > 0:
+        # The tighter run takes about 100**(1/5) = 2.5 times the steps: 3 times the budget.
         difference, tight_ok = _tolerance_check(
-            params, speed, start, contact, solver, rtol, atol, tolerance_revolutions, max_steps
+            params, speed, start, contact, solver, rtol, atol, tolerance_revolutions,
+            _TIGHT_BUDGET * max_steps,
         )
         tolerance_error = jnp.where(tight_ok, jnp.abs(difference), jnp.nan)
         code = jnp.where((code == 0) & ~tight_ok, 3, code)
@@ -381,7 +386,8 @@ def lyapunov(
       `revolutions - transient` (0: no check, `tolerance_error` NaN).
     - `x0`: initial state as for `simulate` (None: the paper's static deflection).
     - `contact`, `solver`, `rtol`, `atol`: as for `simulate`.
-    - `max_steps`: the integrator's step budget per revolution (default 4000).
+    - `max_steps`: the integrator's step budget per revolution (default 4000); the
+      tolerance check, at tolerances 100 times tighter, gets 3 times it.
 
     **Returns:** a `LyapunovExponent` (`float(...)` of it is the exponent, 1/revolution).
     A failed solve gives `success=False`, a `reason` and a NaN exponent (and a warning),

@@ -14,11 +14,11 @@ matplotlib.use("Agg")
 RATIOS = np.array([0.5, 1.3, 1.45, 1.54])  # 0.5: below contact
 DAMPINGS = np.array([3943.6, 4309.5, 4381.8, 4820.0])  # Figs. 3, 10, 5, 4 at n = 1.54
 REVOLUTIONS, KEEP = 40, 20
-# Tighter than the default: at rtol 1e-9 a step straddling the hard law's kink makes each
-# revolution's tangent growth sensitive to last-bit rounding (batched against unbatched,
-# UnrolledTsit5 against Tsit5), measured up to 0.47 per revolution apart over this 20-
-# revolution window on the chaotic Fig. 10 member; at 1e-11 / 1e-15, 2e-3.
-TOLERANCES = dict(rtol=1e-11, atol=1e-15)
+# The default tolerances. (Before the switching control kept steps off the hard law's
+# kink, a step straddling it made each revolution's tangent growth sensitive to last-bit
+# rounding, batched against unbatched: 0.47 per revolution apart on the chaotic Fig. 10
+# member over this window at rtol 1e-9; with the control, 1.9e-10.)
+TOLERANCES = {}
 
 
 @pytest.fixture(scope="module")
@@ -50,10 +50,10 @@ def test_sweep_exponents_equal_lyapunov_member_by_member(grid):
             distances.append(np.abs(np.asarray(grid.poincare[i, j] - response.poincare)).max()
                              / float(p.delta))  # fmt: skip
     print("largest exponent difference", max(differences), "Poincaré distance", max(distances))
-    # Measured: largest difference MEASURED_EXP per revolution; Poincaré points 2.8e-4 delta
-    # apart at most (per-revolution solves against one continuous kept leg, amplified by the
-    # chaotic members over 40 revolutions; 5e-8 for the others); bounds 0.005 (the
-    # issue's) and 2e-3 delta.
+    # Measured: largest difference 1.9e-10 per revolution (UnrolledTsit5 batched against
+    # Tsit5 unbatched); Poincaré points at most 2.8e-4 delta apart at rtol 1e-11 (per-
+    # revolution solves against one continuous kept leg, amplified by the chaotic members
+    # over 40 revolutions); bounds 0.005 (the issue's) and 2e-3 delta.
     assert max(differences) < 0.005, differences
     assert max(distances) < 2e-3, distances
     assert np.all(np.isfinite(np.asarray(grid.lyapunov_stderr)))
