@@ -51,11 +51,11 @@ def test_sweep_exponents_equal_lyapunov_member_by_member(grid):
                              / float(p.delta))  # fmt: skip
     print("largest exponent difference", max(differences), "Poincaré distance", max(distances))
     # Measured: largest difference 1.9e-10 per revolution (UnrolledTsit5 batched against
-    # Tsit5 unbatched); Poincaré points at most 2.8e-4 delta apart at rtol 1e-11 (per-
-    # revolution solves against one continuous kept leg, amplified by the chaotic members
-    # over 40 revolutions); bounds 0.005 (the issue's) and 2e-3 delta.
+    # Tsit5 unbatched), Poincaré points 2.2e-9 delta apart (per-revolution solves against
+    # one continuous kept leg); bounds 0.005 (the issue's) and 1e-6 delta (room for the
+    # chaotic members' amplification of a last-bit difference over 40 revolutions).
     assert max(differences) < 0.005, differences
-    assert max(distances) < 2e-3, distances
+    assert max(distances) < 1e-6, distances
     assert np.all(np.isfinite(np.asarray(grid.lyapunov_stderr)))
     assert np.all(np.isnan(np.asarray(grid.lyapunov_tolerance_error)))  # not asked for
 
