@@ -49,7 +49,6 @@ def main(argv=None) -> int:
     except RuntimeError:
         pass
     import jax
-
     from _baselines import numba_dopri5_sweep
 
     n1, n2, R, T = args.n1, args.n2, args.revolutions, args.transient

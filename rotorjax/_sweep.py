@@ -45,8 +45,11 @@ import numpy as np
 from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
+from ._analysis import classify_members
 from ._contact import AbstractContact, HardContact
 from ._custom_types import Array, Bool, Float, Int
+from ._lyapunov import _REASONS as _LYAPUNOV_REASONS
+from ._lyapunov import _exponents
 from ._misc import (
     PARAM_FIELDS,
     apply_control,
@@ -58,9 +61,6 @@ from ._misc import (
     resolve_max_steps,
     static_state,
 )
-from ._analysis import PERIOD_TOL, classify_members
-from ._lyapunov import _REASONS as _LYAPUNOV_REASONS
-from ._lyapunov import _exponents
 from ._params import RotorParams
 from ._solve import _REASONS as _SOLVE_REASONS
 from ._solve import _solve

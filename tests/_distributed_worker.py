@@ -22,7 +22,6 @@ jax.distributed.initialize(coordinator_address=f"localhost:{port}", num_processe
 
 import numpy as np  # noqa: E402
 
-import rotorjax as rj  # noqa: E402
 from rotorjax import _store  # noqa: E402
 
 assert jax.process_count() == 2 and len(jax.devices()) == 2
