@@ -81,7 +81,7 @@ def main(argv=None):
     lines += ["## basins, PS1, n = 1.54 ω̄, ζ = 0.52", "", "| attractor | period | share |",
               "|---|---|---|"]  # fmt: skip
     lines += [f"| {label} | {k} | {share:.2f} |" for label, (k, share) in enumerate(
-        zip(b.periods, [b.fractions().get(i, 0.0) for i in range(len(b.periods))]))]  # fmt: skip
+        zip(b.attractor_period, [b.fractions().get(i, 0.0) for i in range(len(b.attractor_period))]))]  # fmt: skip
     (args.out / "regime_maps.md").write_text("\n".join(lines) + "\n")
     if not args.fast:
         (gallery / "regime_maps.md").write_text("\n".join(lines) + "\n")

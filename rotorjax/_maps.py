@@ -104,7 +104,7 @@ class Basins(eqx.Module):
       `FAILED` (-2) for a failed solve.
     - `attractors`: the periodic attractors found, a tuple of their Poincaré sets (arrays of
       shape `(k, 4)`, m), in order of first appearance in the row-major grid.
-    - `periods`: the period of each attractor.
+    - `attractor_period`: the period of each attractor.
     - `sweep`: the underlying `Sweep` (shape `(n1, n2)`), with every member's Poincaré
       points.
     - `success`: whether every member's solve succeeded.
@@ -115,7 +115,7 @@ class Basins(eqx.Module):
     velocity: np.ndarray
     labels: np.ndarray
     attractors: tuple
-    periods: tuple
+    attractor_period: tuple
     sweep: Sweep
     success: bool
 
@@ -291,7 +291,7 @@ def basins(
         velocity=velocity,
         labels=labels.reshape(shape),
         attractors=sets,
-        periods=set_periods,
+        attractor_period=set_periods,
         sweep=shaped,
         success=bool(np.all(success)),
     )

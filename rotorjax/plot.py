@@ -316,12 +316,13 @@ def bifurcation_figure(sweep, *, coordinate: str = "ux", ax=None, markersize: fl
 
 
 def _regime_colours():
-    """One colour per `REGIMES` entry: periods 1-8 from a qualitative map, then grey for
+    """One colour per `REGIMES` entry: periods 1-8 from a qualitative map (and yellow), grey for
     longer periods, blue quasiperiodic, red chaotic, light grey unresolved, white no
     contact, black failed."""
     from ._maps import MAX_COLOURED_PERIOD
 
-    periods = [plt.get_cmap("tab10")(i) for i in (2, 1, 4, 8, 6, 5, 9, 7)][:MAX_COLOURED_PERIOD]
+    periods = [plt.get_cmap("tab10")(i) for i in (2, 1, 4, 8, 6, 5, 9)] + ["#ffd92f"]
+    periods = periods[:MAX_COLOURED_PERIOD]
     return periods + ["#7f7f7f", "#1f4fbf", "#d62728", "#d9d9d9", "#ffffff", "#000000"]
 
 
@@ -428,7 +429,7 @@ def basin_figure(basins, *, ax=None):
     ax.pcolormesh(_edges(basins.ux / delta), _edges(basins.uy / delta), labels.T, cmap=cmap,
                   norm=norm, edgecolors="none")  # fmt: skip
     handles = []
-    for i, (points, k) in enumerate(zip(basins.attractors, basins.periods)):
+    for i, (points, k) in enumerate(zip(basins.attractors, basins.attractor_period)):
         share = float(np.mean(labels == i))
         ax.plot(points[:, 0] / delta, points[:, 2] / delta, "o", mfc=palette[i], mec="k",
                 ms=7, ls="none")  # fmt: skip

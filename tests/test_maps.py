@@ -165,7 +165,7 @@ def test_basins_find_both_coexisting_orbits(coexisting):
     p, b = coexisting
     b.check()
     delta = float(p.delta)
-    assert b.periods == (1, 1) and b.labels.shape == (4, 4)
+    assert b.attractor_period == (1, 1) and b.labels.shape == (4, 4)
     fractions = b.fractions()
     assert set(fractions) == {0, 1} and min(fractions.values()) >= 1 / 16
     orbits = []
