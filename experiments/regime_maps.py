@@ -29,7 +29,7 @@ def _summary(name: str, result) -> list[str]:
 def _save(args, gallery, stem: str, result, title: str) -> None:
     fig = rj.plot.regime_map(result)
     fig.suptitle(title)
-    fig.savefig(gallery / f"{stem}.png", dpi=70 if not args.fast else 50)
+    fig.savefig(gallery / f"{stem}.png", dpi=70 if not args.fast else 50, bbox_inches="tight")
     plt.close(fig)
     np.savez(
         args.out / f"{stem}.npz",
@@ -71,7 +71,7 @@ def main(argv=None):
     b = rj.basins(p, 1.54, ux=axis, uy=axis, revolutions=100 if args.fast else 400,
                   keep=8, progress=not args.fast)  # fmt: skip
     fig = rj.plot.basin_figure(b)
-    fig.savefig(gallery / "basins_ps1.png", dpi=70)
+    fig.savefig(gallery / "basins_ps1.png", dpi=70, bbox_inches="tight")
     plt.close(fig)
 
     lines = ["# Regime maps", "", f"{n} x {n} members, {revolutions} revolutions "
