@@ -147,18 +147,18 @@ def _set_distance(a: np.ndarray, b: np.ndarray) -> float:
     return float(max(d.min(axis=1).max(), d.min(axis=0).max()))
 
 
-def label_attractors(poincare, periods, delta: float, match_tol: float = MATCH_TOL):
-    """Group members into attractors by their Poincaré sets: `(labels, sets, periods)`.
+def label_attractors(poincare, period, delta: float, match_tol: float = MATCH_TOL):
+    """Group members into attractors by their Poincaré sets: `(labels, sets, their periods)`.
 
-    `poincare`: `(..., keep, 4)` points (m); `periods`: each member's period (0: none, -1:
+    `poincare`: `(..., keep, 4)` points (m); `period`: each member's period (0: none, -1:
     failed). A member of period $k \\geq 1$ joins the first attractor of the same period
     whose set of $k$ points lies within `match_tol` $\\cdot\\,\\delta$ of its own last $k$
     points (both ways); otherwise it starts a new one."""
     points = np.asarray(poincare, dtype=np.float64)
-    periods = np.asarray(periods)
-    shape = periods.shape
+    period = np.asarray(period)
+    shape = period.shape
     flat_points = points.reshape((-1,) + points.shape[-2:])
-    flat_periods = periods.ravel()
+    flat_periods = period.ravel()
     labels = np.empty(flat_periods.shape, dtype=int)
     sets, set_periods = [], []
     for i, k in enumerate(flat_periods):
