@@ -27,6 +27,8 @@ from ._lyapunov import lyapunov as lyapunov
 from ._lyapunov import lyapunov_spectrum as lyapunov_spectrum
 from ._identify import Fit as Fit
 from ._identify import identify as identify
+from ._io import load as load
+from ._io import save as save
 from ._orbit import Orbit as Orbit
 from ._orbit import synthetic_orbit as synthetic_orbit
 from ._params import RotorParams as RotorParams
