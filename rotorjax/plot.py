@@ -1,4 +1,5 @@
-"""Figures of a response, in the layout of the paper's Figs. 3-13, and Fig. 14.
+"""Figures of a response, in the layout of the paper's Figs. 3-13, and Fig. 14; bifurcation
+diagrams and branches; the cascade of a speed sweep and the orbit plot (`rotorjax._figures`).
 
 Every function returns a matplotlib `Figure`; saving it is the caller's choice. Import
 matplotlib's backend as you like before calling (the CLI uses Agg).
@@ -7,10 +8,27 @@ matplotlib's backend as you like before calling (the CLI uses Agg).
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ._figures import (
+    LABELS,
+    SPEED_UNITS,
+    cascade_figure,
+    orbit_figure,
+    speed_in,
+    speed_label,
+)
 from ._gravity import gravity_forcing, gravity_threshold
 from ._params import RotorParams
 from ._solve import Response
 from ._spectrum import full_spectrum, spectrum
+
+__all__ = [
+    "bifurcation_figure",
+    "branches_figure",
+    "cascade_figure",
+    "gravity_figure",
+    "orbit_figure",
+    "response_figure",
+]
 
 _MICRONS = 1e6
 
@@ -75,7 +93,7 @@ def response_figure(
         ax.axhline(1.0, ls="--", color="k", lw=0.8, label="contact, r/δ = 1")
         ax.legend(loc="lower right", fontsize="small")
     ax.set_xlabel("shaft revolutions, nt / 2π (–)")
-    ax.set_ylabel({"r": "r / δ (–)", "ux": "u_x / δ (–)", "uy": "u_y / δ (–)"}[coordinate])
+    ax.set_ylabel(LABELS[coordinate])
     ax.set_title("(a) waveform")
 
     ax = axes[0, 1]
@@ -84,8 +102,8 @@ def response_figure(
     ax.plot(ux, uy, lw=0.6, label="orbit")
     ax.plot(px, py, "o", color="C3", ms=4, label="Poincaré points")
     ax.set_aspect("equal")
-    ax.set_xlabel("u_x / δ (–)")
-    ax.set_ylabel("u_y / δ (–)")
+    ax.set_xlabel(LABELS["ux"])
+    ax.set_ylabel(LABELS["uy"])
     ax.set_title("(b) orbit")
     ax.legend(loc="upper right", fontsize="small")
 
@@ -96,7 +114,7 @@ def response_figure(
         order = np.asarray(s.order)
         amplitude = np.asarray(s.amplitude) * _MICRONS
         sel = (order != 0) & (np.abs(order) <= max_order)
-        ax.semilogy(order[sel], amplitude[sel], lw=0.8, color="C2", label="u_x + i u_y")
+        ax.semilogy(order[sel], amplitude[sel], lw=0.8, color="C2", label=r"$u_x + i\,u_y$")
         ax.axvline(0.0, color="k", lw=0.5)
         ax.set_xlabel("frequency / shaft speed (orders; < 0: backward whirl)")
         ax.set_ylabel("whirl amplitude (μm)")
@@ -106,7 +124,7 @@ def response_figure(
         s = spectrum(response)
         order = np.asarray(s.order)
         sel = (order > 0) & (order <= max_order)
-        for values, label in ((s.ux, "u_x"), (s.uy, "u_y")):
+        for values, label in ((s.ux, r"$u_x$"), (s.uy, r"$u_y$")):
             amplitude = np.asarray(values) * _MICRONS
             ax.semilogy(order[sel], amplitude[sel], lw=0.8, label=label)
             peak = max(peak, amplitude[sel].max(initial=0.0))
@@ -120,12 +138,12 @@ def response_figure(
 
     ax = axes[1, 1]
     ax.plot(px, py, ".", color="C3", ms=3)
-    ax.set_xlabel("u_x / δ (–)")
-    ax.set_ylabel("u_y / δ (–)")
+    ax.set_xlabel(LABELS["ux"])
+    ax.set_ylabel(LABELS["uy"])
     ax.set_title("(d) Poincaré section")
 
     ratio = float(response.speed_ratio)
-    title = f"n / ω̄ = {ratio:.4g}, ζ = {float(response.params.zeta):.4g}"
+    title = rf"$n/\bar\omega_n$ = {ratio:.4g}, $\zeta$ = {float(response.params.zeta):.4g}"
     if classification is not None:
         title += f": {classification}"
     fig.suptitle(title)
@@ -169,8 +187,8 @@ def gravity_figure(
     ax.semilogy(speed_ratios, ratio * imbalance, ls=":", color="C0", lw=0.8,
                 label=f"{ratio:g} ε")  # fmt: skip
     ax.axvline(threshold, ls="--", color="k", lw=0.8,
-               label=f"threshold n / ω̄ = {threshold:.3g}")  # fmt: skip
-    ax.set_xlabel("shaft speed ratio n / ω̄ (–)")
+               label=rf"threshold $n/\bar\omega_n$ = {threshold:.3g}")  # fmt: skip
+    ax.set_xlabel(r"shaft speed ratio $n/\bar\omega_n$ (–)")
     ax.set_ylabel("forcing amplitude in Eq. (13) (m)")
     ax.set_title(f"Influence of gravity, ε = {float(params.e):.3g} m")
     ax.legend(fontsize="small")
@@ -251,20 +269,22 @@ def branches_figure(branches, sweep=None, *, coordinate: str = "ux", ax=None):
     for i, branch in enumerate(branches):
         draw(branch, 2 * i)
     ax.set_xlabel(name)
-    ax.set_ylabel(f"{coordinate.replace('u', 'u_')} / δ at τ = 2πk")
+    ax.set_ylabel(rf"${coordinate[0]}_{coordinate[1]}/\delta$ at $\tau = 2\pi k$ (–)")
     ax.legend(fontsize="small")
     return fig
 
 
 _CONTROL_LABELS = {
-    "speed_ratio": "n / ω̄",
-    "speed": "shaft speed n (rad/s)",
-    "kxx/kyy": "k_xx / k_yy",
-    "kxy/kyy": "k_xy / k_yy",
+    "speed_ratio": r"shaft speed $n/\bar\omega_n$ (–)",
+    "speed": r"shaft speed $n$ (rad/s)",
+    "kxx/kyy": r"$k_{xx}/k_{yy}$ (–)",
+    "kxy/kyy": r"$k_{xy}/k_{yy}$ (–)",
 }
 
 
-def bifurcation_figure(sweep, *, coordinate: str = "ux", ax=None, markersize: float = 1.0):
+def bifurcation_figure(
+    sweep, *, coordinate: str = "ux", ax=None, markersize: float = 1.0, speed_unit=None
+):
     """Poincaré return points against the control value: the paper's Figs. 18-22.
 
     Each member contributes its `keep` return points $u_x/\\delta$ (or $u_y/\\delta$) at
@@ -279,6 +299,8 @@ def bifurcation_figure(sweep, *, coordinate: str = "ux", ax=None, markersize: fl
     - `coordinate`: `"ux"` (Figs. 18-21) or `"uy"` (Fig. 22).
     - `ax`: a matplotlib `Axes` to draw into; default a new figure.
     - `markersize`: size of the return-point dots.
+    - `speed_unit`: for a sweep of the speed, the axis unit: `"ratio"` ($n/\\bar\\omega_n$),
+      `"rad/s"` or `"rpm"`; default the control's own.
 
     **Returns:** the matplotlib `Figure`.
     """
@@ -286,6 +308,15 @@ def bifurcation_figure(sweep, *, coordinate: str = "ux", ax=None, markersize: fl
         raise ValueError(f"bifurcation_figure: coordinate must be 'ux' or 'uy', got {coordinate!r}")
     column = 0 if coordinate == "ux" else 2
     values = np.asarray(sweep.values)
+    xlabel = _CONTROL_LABELS.get(sweep.name, sweep.name)
+    if speed_unit is not None:
+        if sweep.name not in ("speed_ratio", "speed") or speed_unit not in SPEED_UNITS:
+            raise ValueError(
+                "bifurcation_figure: speed_unit ('ratio', 'rad/s' or 'rpm') is for sweeps of "
+                f"the speed; got {speed_unit!r} for a sweep of {sweep.name!r}"
+            )
+        values = speed_in(speed_unit, sweep.speed, sweep.params.omega_bar)
+        xlabel = speed_label(speed_unit)
     delta = np.asarray(sweep.params.delta)
     points = np.asarray(sweep.poincare[..., column]) / delta[:, None]
     ok = np.asarray(sweep.success)
@@ -309,7 +340,7 @@ def bifurcation_figure(sweep, *, coordinate: str = "ux", ax=None, markersize: fl
                 label=f"failed ({int(failed.sum())})")  # fmt: skip
     if ax.get_legend_handles_labels()[0]:
         ax.legend(loc="best", fontsize="small", markerscale=4)
-    ax.set_xlabel(_CONTROL_LABELS.get(sweep.name, sweep.name))
-    ax.set_ylabel(f"{'u_x' if column == 0 else 'u_y'} / δ (Poincaré return points)")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(LABELS[coordinate][:-4] + " (Poincaré return points)")
     ax.set_title(f"bifurcation diagram, last {keep} of {sweep.periods} revolutions")
     return fig

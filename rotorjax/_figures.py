@@ -1,0 +1,311 @@
+r"""The figures rotordynamicists read: the cascade of a speed sweep and the orbit plot.
+
+Re-exported by `rotorjax.plot`. Axis units are chosen per figure: frequency in orders of
+the shaft speed (`"order"`), Hz or cycles per minute (`"cpm"`); shaft speed as
+$n/\bar\omega_n$ (`"ratio"`), rad/s or rpm. Every figure takes the result objects, so it
+draws the same from a result in memory and from one read back by `rotorjax.load`.
+"""
+
+import math
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+FREQUENCY_UNITS = ("order", "Hz", "cpm")
+SPEED_UNITS = ("ratio", "rad/s", "rpm")
+_MICRONS = 1e6
+_DELTA = r"\delta"
+LABELS = {
+    "ux": rf"$u_x/{_DELTA}$ (–)",
+    "uy": rf"$u_y/{_DELTA}$ (–)",
+    "r": rf"$r/{_DELTA}$ (–)",
+    "x": rf"$x/{_DELTA}$ (–)",
+    "y": rf"$y/{_DELTA}$ (–)",
+}
+
+
+def _check_unit(caller: str, kind: str, unit: str, allowed) -> None:
+    if unit not in allowed:
+        raise ValueError(f"{caller}: {kind} must be one of {', '.join(allowed)}; got {unit!r}")
+
+
+def speed_in(unit: str, speed, omega_bar):
+    """Shaft speed `speed` (rad/s) in `unit`: "ratio" ($n/\\bar\\omega_n$), "rad/s", "rpm"."""
+    speed = np.asarray(speed, dtype=np.float64)
+    if unit == "ratio":
+        return speed / np.asarray(omega_bar, dtype=np.float64)
+    if unit == "rad/s":
+        return speed
+    return speed * 60.0 / (2.0 * math.pi)
+
+
+def speed_label(unit: str) -> str:
+    return {
+        "ratio": r"shaft speed $n/\bar\omega_n$ (–)",
+        "rad/s": r"shaft speed $n$ (rad/s)",
+        "rpm": r"shaft speed $n$ (rpm)",
+    }[unit]
+
+
+def frequency_in(unit: str, order, speed):
+    """Frequency of `order` (multiples of the shaft speed `speed`, rad/s) in `unit`:
+    "order", "Hz" or "cpm" (cycles per minute). Broadcasts `order` against `speed`."""
+    order = np.asarray(order, dtype=np.float64)
+    if unit == "order":
+        return order * np.ones_like(np.asarray(speed, dtype=np.float64))
+    hertz = order * np.asarray(speed, dtype=np.float64) / (2.0 * math.pi)
+    return hertz if unit == "Hz" else 60.0 * hertz
+
+
+def frequency_label(unit: str, signed: bool = True) -> str:
+    tail = "; < 0: backward whirl" if signed else ""
+    return {
+        "order": f"frequency / shaft speed (orders{tail})",
+        "Hz": f"frequency (Hz{tail})",
+        "cpm": f"frequency (cycles/min{tail})",
+    }[unit]
+
+
+def cascade_figure(
+    sweep,
+    *,
+    style: str = "waterfall",
+    frequency_unit: str = "order",
+    speed_unit: str = "ratio",
+    max_order: float = 3.0,
+    orders=(-1.0, -0.5, 0.5, 1.0, 2.0),
+    decades: float = 4.0,
+    ax=None,
+):
+    r"""Cascade of a speed sweep: full-spectrum whirl amplitude against frequency and speed.
+
+    Each member's full spectrum (forward whirl at positive, backward whirl at negative
+    frequencies; `rotorjax.full_spectrum` of $u_x + i u_y$ over its kept revolutions) is
+    drawn at its shaft speed. `style="waterfall"`: one trace per member, offset to its
+    speed, heights in decades above the floor; `style="map"`: a colour map of
+    $\log_{10}$ amplitude over frequency and speed. Dashed guides mark the whirl orders
+    `orders` (vertical lines in orders, rays from the origin in Hz or cpm), so that a
+    subharmonic such as the half-order line of a period-2 response is read off at once.
+
+    **Arguments:**
+
+    - `sweep`: a `rotorjax.Sweep` computed with `spectra=True` (its `order` and
+      `spectrum` fields), over the speed (`"speed_ratio"` or `"speed"`) or any control.
+    - `style`: `"waterfall"` or `"map"`.
+    - `frequency_unit`: `"order"`, `"Hz"` or `"cpm"`; `speed_unit`: `"ratio"`
+      ($n/\bar\omega_n$), `"rad/s"` or `"rpm"`.
+    - `max_order`: the frequency range shown, $|\nu| \le$ `max_order` orders.
+    - `orders`: whirl orders marked by guides (empty for none).
+    - `decades`: the amplitude range drawn below the largest amplitude.
+    - `ax`: a matplotlib `Axes` to draw into; default a new figure.
+
+    **Returns:** the matplotlib `Figure`.
+    """
+    caller = "cascade_figure"
+    if style not in ("waterfall", "map"):
+        raise ValueError(f"{caller}: style must be 'waterfall' or 'map', got {style!r}")
+    _check_unit(caller, "frequency_unit", frequency_unit, FREQUENCY_UNITS)
+    _check_unit(caller, "speed_unit", speed_unit, SPEED_UNITS)
+    if getattr(sweep, "spectrum", None) is None:
+        raise ValueError(
+            f"{caller}: the sweep holds no spectra; run rotorjax.sweep(..., spectra=True)"
+        )
+    if not max_order > 0 or not decades > 0:
+        raise ValueError(f"{caller}: max_order and decades must be > 0")
+    order = np.asarray(sweep.order)
+    amplitude = np.asarray(sweep.spectrum) * _MICRONS
+    ok = np.asarray(sweep.success)
+    speed = np.asarray(sweep.speed)
+    y = speed_in(speed_unit, speed, sweep.params.omega_bar)
+    shown = (np.abs(order) <= max_order) & (order != 0)
+    order, amplitude = order[shown], amplitude[:, shown]
+    direction = np.asarray(sweep.direction)
+    # Members in speed order (a follow sweep holds each speed twice; draw the upward one).
+    members = np.flatnonzero(ok & (direction >= 0))
+    members = members[np.argsort(y[members], kind="stable")]
+    if members.size == 0:
+        raise ValueError(f"{caller}: no successful member to draw")
+    peak = float(np.max(amplitude[members]))
+    floor = peak * 10.0 ** (-decades)
+    logs = np.log10(np.clip(amplitude, floor, None))
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(8, 6), layout="constrained")
+    else:
+        fig = ax.figure
+
+    if style == "map":
+        # Quadrilateral cells: x edges per member (Hz and cpm scale with speed), y edges
+        # half-way between neighbouring speeds.
+        ys = y[members]
+        if ys.size == 1:
+            edges = np.array([ys[0] * 0.99, ys[0] * 1.01])
+        else:
+            mid = 0.5 * (ys[1:] + ys[:-1])
+            edges = np.concatenate([[2 * ys[0] - mid[0]], mid, [2 * ys[-1] - mid[-1]]])
+        d = np.diff(order).min(initial=1.0) if order.size > 1 else 1.0
+        order_edges = np.concatenate([order - 0.5 * d, [order[-1] + 0.5 * d]])
+        speeds = speed[members]
+        speed_edges = np.interp(edges, ys, speeds) if ys.size > 1 else speeds[[0, 0]]
+        x = frequency_in(frequency_unit, order_edges[None, :], speed_edges[:, None])
+        yy = np.broadcast_to(edges[:, None], x.shape)
+        mesh = ax.pcolormesh(x, yy, logs[members], shading="flat", cmap="viridis",
+                             vmin=math.log10(floor), vmax=math.log10(peak))  # fmt: skip
+        fig.colorbar(mesh, ax=ax, label=r"$\log_{10}$ whirl amplitude (μm)")
+    else:
+        ys = y[members]
+        spacing = np.min(np.diff(ys)) if ys.size > 1 else 1.0
+        height = 2.5 * spacing / decades  # a trace rises `decades` x this over its floor
+        for rank, m in enumerate(members):
+            x = frequency_in(frequency_unit, order, speed[m])
+            base = y[m]
+            trace = base + height * (logs[m] - math.log10(floor))
+            # Front (low speed) traces hide what rises behind them, as on a cascade plot.
+            z = 3.0 - rank / (2.0 * members.size)
+            ax.fill_between(x, base, trace, color="white", zorder=z, lw=0)
+            ax.plot(x, trace, color="C0", lw=0.7, zorder=z)
+        ax.text(0.99, 0.01, f"trace height: {decades:g} decades per {2.5 * spacing:.3g}",
+                transform=ax.transAxes, ha="right", va="bottom", fontsize="small")  # fmt: skip
+    low, top = y[members].min(), y[members].max()
+    per_speed = top / speed[members][np.argmax(y[members])]  # axis units per rad/s
+    for nu in orders:
+        if abs(nu) > max_order:
+            continue
+        if frequency_unit == "order":
+            xs, line_y = np.array([nu, nu]), np.array([low, top])
+        else:  # a ray from the origin: frequency = nu * n
+            line_y = np.array([0.0, top])
+            xs = frequency_in(frequency_unit, nu, line_y / per_speed)
+        ax.plot(xs, line_y, ls="--", lw=0.8, color="C3", zorder=10)
+        ax.annotate(f"{nu:g}×", (xs[-1], top), textcoords="offset points", xytext=(0, 3),
+                    ha="center", fontsize="small", color="C3")  # fmt: skip
+    ax.set_ylim(low - 0.05 * (top - low + 1e-12), None)
+    ax.axvline(0.0, color="k", lw=0.5)
+    ax.set_xlabel(frequency_label(frequency_unit))
+    ax.set_ylabel(speed_label(speed_unit))
+    kept = np.shape(sweep.poincare)[-2]
+    ax.set_title(f"cascade: full spectrum of the last {kept} revolutions")
+    return fig
+
+
+def _keyphasor_points(t, x, y, speed):
+    """Positions at the keyphasor pulses $t_k = 2\\pi k / n$ within the record."""
+    period = 2.0 * math.pi / speed
+    first, last = math.ceil(t[0] / period - 1e-9), math.floor(t[-1] / period + 1e-9)
+    tk = period * np.arange(first, last + 1)
+    return np.interp(tk, t, x), np.interp(tk, t, y)
+
+
+def _contact_arcs(x, y, pad: float = math.radians(2.0)):
+    """The arcs of the stator rubbed: for each contact episode (consecutive samples with
+    r > 1 in clearance units) the angles it spans, widened by `pad` each side so that a
+    one-sample touch still shows. Returns the arcs' x and y, NaN between arcs, and the
+    contact mask."""
+    rubbing = np.hypot(x, y) > 1.0
+    theta = np.unwrap(np.arctan2(y, x))
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], rubbing.astype(int), [0]])))
+    arc_x, arc_y = [], []
+    for start, stop in zip(edges[::2], edges[1::2], strict=True):
+        lo, hi = theta[start:stop].min() - pad, theta[start:stop].max() + pad
+        angles = np.linspace(lo, hi, max(8, int((hi - lo) / math.radians(1.0))))
+        arc_x += [*np.cos(angles), np.nan]
+        arc_y += [*np.sin(angles), np.nan]
+    return np.asarray(arc_x), np.asarray(arc_y), rubbing
+
+
+def orbit_figure(
+    result,
+    *,
+    delta: float | None = None,
+    revolutions: int | None = None,
+    keyphasor: bool = True,
+    contact: bool = True,
+    ax=None,
+):
+    r"""The orbit plot: rotor centre in clearance units, the clearance circle, the rubbed
+    arcs of the stator, and a keyphasor dot once per revolution.
+
+    The keyphasor fires at $\tau = nt = 2\pi k$ (the imbalance at angle 0), so the dots of
+    a simulated response are its Poincaré points, and for a measured orbit the positions
+    at $t_k = 2\pi k/n$ (interpolated); a period-$k$ orbit shows $k$ dots. Samples with
+    $r > \delta$ are drawn thick in red on the orbit, and their directions as thick arcs
+    on the clearance circle: where on the stator the rotor rubbed.
+
+    **Arguments:**
+
+    - `result`: a `Response` (simulated), an `Orbit` (measured; give `delta`), or a `Fit`
+      (its measured and fitted model orbits).
+    - `delta`: the clearance (m) for an `Orbit`; default the result's own
+      `params.delta`.
+    - `revolutions`: the last revolutions drawn; default all.
+    - `keyphasor`, `contact`: draw the keyphasor dots, the contact marks.
+    - `ax`: a matplotlib `Axes`; default a new figure.
+
+    **Returns:** the matplotlib `Figure`.
+    """
+    caller = "orbit_figure"
+    if revolutions is not None and not (isinstance(revolutions, int) and revolutions >= 1):
+        raise ValueError(f"{caller}: revolutions must be None or an int >= 1, got {revolutions!r}")
+    traces = _orbit_traces(result, delta, caller)
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(6, 6), layout="constrained")
+    else:
+        fig = ax.figure
+    theta = np.linspace(0, 2 * np.pi, 400)
+    ax.plot(np.cos(theta), np.sin(theta), color="k", lw=1.2, label="clearance")
+    for i, (label, t, x, y, speed, style) in enumerate(traces):
+        if revolutions is not None and speed is not None:
+            start = t[-1] - revolutions * 2.0 * math.pi / speed
+            sel = t >= start - 1e-9 * abs(start)
+            t, x, y = t[sel], x[sel], y[sel]
+        colour = f"C{i}"
+        ax.plot(x, y, style, lw=0.7, ms=2, color=colour, label=label)
+        if contact:
+            arc_x, arc_y, rubbing = _contact_arcs(x, y)
+            if np.any(rubbing):
+                ax.plot(x[rubbing], y[rubbing], "o", ms=2.5, color="C3",
+                        label="in contact" if i == 0 else None)  # fmt: skip
+                ax.plot(1.04 * arc_x, 1.04 * arc_y, lw=4.0, color="C3", alpha=0.6,
+                        solid_capstyle="butt", label="rubbed arc" if i == 0 else None)  # fmt: skip
+        if keyphasor and speed is not None:
+            kx, ky = _keyphasor_points(t, x, y, speed)
+            ax.plot(kx, ky, "o", color="k", mfc=colour, ms=6, zorder=5,
+                    label="keyphasor" if i == 0 else None)  # fmt: skip
+    ax.set_aspect("equal")
+    ax.set_xlabel(LABELS["ux"])
+    ax.set_ylabel(LABELS["uy"])
+    ax.legend(loc="upper right", fontsize="small")
+    ax.set_title("orbit")
+    return fig
+
+
+def _orbit_traces(result, delta, caller):
+    """`(label, t, x/delta, y/delta, speed, style)` for each orbit the result holds."""
+    from ._orbit import Orbit
+    from ._solve import Response
+
+    if isinstance(result, Response):
+        result.check()
+        if np.ndim(result.success) != 0:
+            raise ValueError(f"{caller}: pass one Response, not a batch")
+        d = float(result.params.delta) if delta is None else float(delta)
+        t, speed = np.asarray(result.t), float(result.speed)
+        return [("orbit", t, np.asarray(result.ux) / d, np.asarray(result.uy) / d, speed, "-")]
+    if isinstance(result, Orbit):
+        if delta is None:
+            raise ValueError(f"{caller}: a measured Orbit needs delta= (the clearance, m)")
+        d, t, speed = float(delta), np.asarray(result.t), float(result.speed)
+        return [("measured", t, np.asarray(result.x) / d, np.asarray(result.y) / d, speed, "-")]
+    if hasattr(result, "measured") and hasattr(result, "model"):  # a Fit
+        d = float(result.params.delta) if delta is None else float(delta)
+        t = np.asarray(result.t)
+        speed = _fit_speed(result)
+        measured, model = np.asarray(result.measured) / d, np.asarray(result.model) / d
+        return [("measured", t, measured[:, 0], measured[:, 1], speed, "."),
+                ("fitted model", t, model[:, 0], model[:, 1], speed, "-")]  # fmt: skip
+    raise TypeError(f"{caller}: expected a Response, an Orbit or a Fit, got {type(result).__name__}")
+
+
+def _fit_speed(fit) -> float | None:
+    """The Fit's shaft speed (rad/s) where it records one (no keyphasor dots otherwise)."""
+    speed = getattr(fit, "speed", None)
+    return None if speed is None else float(speed)
