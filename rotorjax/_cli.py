@@ -231,6 +231,43 @@ def _sweep(args) -> int:
     return 0 if failed == 0 else 1
 
 
+def _plot(args) -> int:
+    """`rotorjax plot FILE`: redraw a result file written by `rotorjax.save` (or any
+    command here) as PNGs next to it, or in --out."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+
+    from ._figures import redraw
+    from ._io import load
+
+    path = Path(args.file)
+    try:
+        result = load(path)
+        figures = redraw(result, delta=args.delta)
+    except (FileNotFoundError, TypeError, ValueError) as error:
+        print(f"rotorjax plot: {error}", file=sys.stderr)
+        return 2
+    out = Path(args.out) if args.out else path.parent
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"rotorjax plot: {path} holds a {type(result).__name__}")
+    for name, figure in figures.items():
+        target = out / f"{path.stem}_{name}.png"
+        figure.savefig(target, dpi=args.dpi)
+        print(f"  wrote {target}")
+    return 0
+
+
+def _add_plot_command(sub) -> None:
+    plot = sub.add_parser("plot", help="redraw a saved result file (.nc) as PNG figures")
+    plot.add_argument("file", help="a result file written by rotorjax.save or a command")
+    plot.add_argument("--out", default=None, help="output folder (default: the file's)")
+    plot.add_argument("--delta", type=float, default=None,
+                      help="clearance (m), for a measured orbit file")  # fmt: skip
+    plot.add_argument("--dpi", type=int, default=120, help="resolution (default: %(default)s)")
+    plot.set_defaults(run=_plot)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="rotorjax", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -291,6 +328,7 @@ def main(argv=None) -> int:
     sw.add_argument("--coordinate", choices=("ux", "uy"), default="ux")
     sw.add_argument("--out", default="rotorjax-sweep", help="output folder (default: %(default)s)")
     sw.set_defaults(run=_sweep)
+    _add_plot_command(sub)
 
     args = parser.parse_args(argv)
     return args.run(args)

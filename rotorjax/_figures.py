@@ -252,11 +252,13 @@ def orbit_figure(
         fig = ax.figure
     theta = np.linspace(0, 2 * np.pi, 400)
     ax.plot(np.cos(theta), np.sin(theta), color="k", lw=1.2, label="clearance")
-    for i, (label, t, x, y, speed, style) in enumerate(traces):
+    for i, (label, t, x, y, speed, style, dots) in enumerate(traces):
         if revolutions is not None and speed is not None:
-            start = t[-1] - revolutions * 2.0 * math.pi / speed
-            sel = t >= start - 1e-9 * abs(start)
+            shown = min(revolutions, math.ceil((t[-1] - t[0]) * speed / (2.0 * math.pi) - 1e-9))
+            start = t[-1] - shown * 2.0 * math.pi / speed
+            sel = t > start
             t, x, y = t[sel], x[sel], y[sel]
+            dots = None if dots is None else dots[-shown:]
         colour = f"C{i}"
         ax.plot(x, y, style, lw=0.7, ms=2, color=colour, label=label)
         if contact:
@@ -266,8 +268,8 @@ def orbit_figure(
                         label="in contact" if i == 0 else None)  # fmt: skip
                 ax.plot(1.04 * arc_x, 1.04 * arc_y, lw=4.0, color="C3", alpha=0.6,
                         solid_capstyle="butt", label="rubbed arc" if i == 0 else None)  # fmt: skip
-        if keyphasor and speed is not None:
-            kx, ky = _keyphasor_points(t, x, y, speed)
+        if keyphasor and (speed is not None or dots is not None):
+            kx, ky = _keyphasor_points(t, x, y, speed) if dots is None else dots.T
             ax.plot(kx, ky, "o", color="k", mfc=colour, ms=6, zorder=5,
                     label="keyphasor" if i == 0 else None)  # fmt: skip
     ax.set_aspect("equal")
@@ -279,7 +281,8 @@ def orbit_figure(
 
 
 def _orbit_traces(result, delta, caller):
-    """`(label, t, x/delta, y/delta, speed, style)` for each orbit the result holds."""
+    """`(label, t, x/delta, y/delta, speed, style, keyphasor points or None)` for each
+    orbit the result holds."""
     from ._orbit import Orbit
     from ._solve import Response
 
@@ -289,19 +292,23 @@ def _orbit_traces(result, delta, caller):
             raise ValueError(f"{caller}: pass one Response, not a batch")
         d = float(result.params.delta) if delta is None else float(delta)
         t, speed = np.asarray(result.t), float(result.speed)
-        return [("orbit", t, np.asarray(result.ux) / d, np.asarray(result.uy) / d, speed, "-")]
+        # The keyphasor fires at tau = 2 pi k: the Poincaré points, step ends of the solve.
+        dots = np.asarray(result.poincare)[:, [0, 2]] / d
+        return [("orbit", t, np.asarray(result.ux) / d, np.asarray(result.uy) / d, speed, "-",
+                 dots)]  # fmt: skip
     if isinstance(result, Orbit):
         if delta is None:
             raise ValueError(f"{caller}: a measured Orbit needs delta= (the clearance, m)")
         d, t, speed = float(delta), np.asarray(result.t), float(result.speed)
-        return [("measured", t, np.asarray(result.x) / d, np.asarray(result.y) / d, speed, "-")]
+        return [("measured", t, np.asarray(result.x) / d, np.asarray(result.y) / d, speed, "-",
+                 None)]  # fmt: skip
     if hasattr(result, "measured") and hasattr(result, "model"):  # a Fit
         d = float(result.params.delta) if delta is None else float(delta)
         t = np.asarray(result.t)
         speed = _fit_speed(result)
         measured, model = np.asarray(result.measured) / d, np.asarray(result.model) / d
-        return [("measured", t, measured[:, 0], measured[:, 1], speed, "."),
-                ("fitted model", t, model[:, 0], model[:, 1], speed, "-")]  # fmt: skip
+        return [("measured", t, measured[:, 0], measured[:, 1], speed, ".", None),
+                ("fitted model", t, model[:, 0], model[:, 1], speed, "-", None)]  # fmt: skip
     raise TypeError(f"{caller}: expected a Response, an Orbit or a Fit, got {type(result).__name__}")
 
 
@@ -309,3 +316,64 @@ def _fit_speed(fit) -> float | None:
     """The Fit's shaft speed (rad/s) where it records one (no keyphasor dots otherwise)."""
     speed = getattr(fit, "speed", None)
     return None if speed is None else float(speed)
+
+
+def redraw(result, *, delta: float | None = None) -> dict:
+    """The figures that fit a result, by name: what `rotorjax plot FILE` draws.
+
+    - `Response`: `"response"` (the four panels) and `"orbit"`;
+    - `Sweep`: `"bifurcation_ux"`, `"bifurcation_uy"`, and `"cascade"` and
+      `"cascade_map"` when it kept spectra;
+    - `Branch`: `"branches"`; `Fit`: `"orbit"` (measured and fitted);
+    - `Orbit` (measured): `"orbit"`, given `delta`;
+    - `PeriodicOrbit`: `"orbit"`, the orbit integrated over one period from its fixed
+      point (a short solve).
+
+    **Arguments:** `result`: a rotorjax result, e.g. from `rotorjax.load`; `delta`: the
+    clearance (m) for a measured `Orbit`.
+
+    **Returns:** a dict name -> matplotlib `Figure`.
+
+    **Raises:** `TypeError` for a result with no figure.
+    """
+    from ._contact import HardContact
+    from ._continuation import Branch
+    from ._orbit import Orbit
+    from ._periodic import PeriodicOrbit
+    from ._solve import Response, simulate
+    from ._sweep import Sweep
+    from .plot import bifurcation_figure, branches_figure, response_figure
+
+    if isinstance(result, Response):
+        return {"response": response_figure(result), "orbit": orbit_figure(result)}
+    if isinstance(result, Sweep):
+        out = {f"bifurcation_{c}": bifurcation_figure(result, coordinate=c) for c in ("ux", "uy")}
+        if getattr(result, "spectrum", None) is not None:
+            out["cascade"] = cascade_figure(result)
+            out["cascade_map"] = cascade_figure(result, style="map")
+        return out
+    if isinstance(result, Branch):
+        return {"branches": branches_figure(result)}
+    if isinstance(result, Orbit):
+        return {"orbit": orbit_figure(result, delta=delta)}
+    if isinstance(result, PeriodicOrbit):
+        result.check()
+        k = result.period
+        # A PeriodicOrbit keeps no contact law; the paper's is assumed.
+        response = simulate(result.params, speed=result.speed, x0=result.state,
+                            **_periods_keep(k), contact=HardContact())  # fmt: skip
+        return {"orbit": orbit_figure(response)}
+    if hasattr(result, "measured") and hasattr(result, "model"):
+        return {"orbit": orbit_figure(result)}
+    raise TypeError(f"rotorjax plot: no figure for a {type(result).__name__}")
+
+
+def _periods_keep(k: int) -> dict:
+    """`simulate`'s revolution arguments for k revolutions all kept, in either vocabulary."""
+    import inspect
+
+    from ._solve import simulate
+
+    names = inspect.signature(simulate).parameters
+    total = "revolutions" if "revolutions" in names else "periods"
+    return {total: k, "keep": k}

@@ -292,22 +292,34 @@ def _file_attrs(type_name: str) -> dict:
     }
 
 
-def save(result, path) -> Path:
+def save(result, path, *, attrs: dict | None = None) -> Path:
     """Write a result to a netCDF-4 file (netCDF4-python) that `load` reads back exactly.
+
+    The file is written under a temporary name and moved into place, so an interrupted
+    save never leaves a truncated file under `path`.
 
     **Arguments:**
 
     - `result`: a rotorjax result (see `to_xarray`).
     - `path`: the file; `.nc` is the usual suffix. An existing file is replaced.
+    - `attrs`: extra global attributes for the reader (strings or numbers, e.g. a
+      classification or the command that made the file); `load` does not read them.
 
     **Returns:** the path written.
     """
     path = Path(path)
+    extra = {}
+    for key, value in (attrs or {}).items():
+        if not isinstance(value, (str, int, float)) or isinstance(value, bool):
+            raise TypeError(f"save: attrs[{key!r}] must be a string or a number, got {value!r}")
+        if key.startswith("rotorjax.") or key in _encode(result)[2]:
+            raise ValueError(f"save: attrs[{key!r}] would overwrite the result's own attribute")
+        extra[key] = value
     tmp = path.with_name(f".{path.name}.tmp")
     if tmp.exists():
         tmp.unlink()
     try:
-        _write(result, tmp, group=None)
+        _write(result, tmp, group=None, extra=extra)
         tmp.replace(path)
     finally:
         if tmp.exists():
@@ -315,11 +327,12 @@ def save(result, path) -> Path:
     return path
 
 
-def _write(result, path: Path, group: str | None) -> None:
+def _write(result, path: Path, group: str | None, extra: dict | None = None) -> None:
     variables, coords, attrs, nested = _encode(result)
     ds = _dataset(variables, coords, attrs)
     if group is None:
         ds.attrs.update(_file_attrs(type(result).__name__))
+        ds.attrs.update(extra or {})
     ds.to_netcdf(path, mode="w" if group is None else "a", group=group, engine=ENGINE)
     for sub, module in nested.items():
         _write(module, path, sub if group is None else f"{group}/{sub}")

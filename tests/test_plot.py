@@ -94,3 +94,61 @@ def test_cli_simulate_reports_bad_input(tmp_path, capsys):
     code = main(["simulate", "--preset", "sym9", "--speed-ratio", "1.5", "--out", str(tmp_path)])
     assert code == 2
     assert "sym9" in capsys.readouterr().err
+
+
+def test_orbit_figure_marks_clearance_contact_and_keyphasor(period2):
+    """The keyphasor dots are the Poincaré points; the rubbed arcs lie on the clearance
+    circle (drawn just outside it) in the directions of the samples with r > delta."""
+    from rotorjax.plot import orbit_figure
+
+    delta = float(period2.params.delta)
+    fig = orbit_figure(period2, revolutions=4)
+    try:
+        ax = fig.axes[0]
+        lines = {line.get_label(): line for line in _lines(ax)}
+        circle = lines["clearance"]
+        np.testing.assert_allclose(np.hypot(circle.get_xdata(), circle.get_ydata()), 1.0)
+        dots = lines["keyphasor"]
+        poincare = np.asarray(period2.poincare)[-4:] / delta
+        np.testing.assert_array_equal(dots.get_xdata(), poincare[:, 0])
+        np.testing.assert_array_equal(dots.get_ydata(), poincare[:, 2])
+        ux, uy = np.asarray(period2.ux) / delta, np.asarray(period2.uy) / delta
+        rubbing = np.hypot(ux, uy) > 1.0
+        assert rubbing.any()  # Fig. 4 rubs
+        contact = lines["in contact"]
+        assert np.all(np.hypot(contact.get_xdata(), contact.get_ydata()) > 1.0)
+        arc = lines["rubbed arc"]
+        ax_, ay_ = arc.get_xdata(), arc.get_ydata()
+        finite = np.isfinite(ax_)
+        np.testing.assert_allclose(np.hypot(ax_[finite], ay_[finite]), 1.04)
+        # Every contact sample's direction is covered by an arc (to the 2-degree padding).
+        arc_angles = np.arctan2(ay_[finite], ax_[finite])
+        for angle in np.arctan2(contact.get_ydata(), contact.get_xdata()):
+            assert np.min(np.abs(np.angle(np.exp(1j * (arc_angles - angle))))) < np.radians(1.0)
+        assert ax.get_xlabel() == r"$u_x/\delta$ (–)" and ax.get_ylabel() == r"$u_y/\delta$ (–)"
+        fig.canvas.draw()
+    finally:
+        plt.close(fig)
+
+
+def test_orbit_figure_of_a_measured_orbit_needs_the_clearance():
+    from rotorjax.plot import orbit_figure
+
+    params = presets.symmetric(1, c=4820.0)
+    speed = float(params.speed(1.54))
+    t = np.arange(0, 4 * 2 * np.pi / speed, 2 * np.pi / speed / 64)
+    radius = 1.1 * float(params.delta)
+    orbit = rotorjax.Orbit(t, radius * np.cos(speed * t), radius * np.sin(speed * t), speed)
+    with pytest.raises(ValueError, match="delta"):
+        orbit_figure(orbit)
+    fig = orbit_figure(orbit, delta=float(params.delta))
+    try:
+        lines = {line.get_label(): line for line in _lines(fig.axes[0])}
+        # A synchronous circular whirl: one keyphasor position, once per revolution.
+        dots = lines["keyphasor"]
+        assert len(dots.get_xdata()) == 4
+        np.testing.assert_allclose(dots.get_xdata(), 1.1, rtol=1e-9)
+        np.testing.assert_allclose(dots.get_ydata(), 0.0, atol=1e-9)
+        assert "rubbed arc" in lines  # r = 1.1 delta all the way round
+    finally:
+        plt.close(fig)
