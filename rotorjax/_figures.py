@@ -361,19 +361,9 @@ def redraw(result, *, delta: float | None = None) -> dict:
         k = result.period
         # A PeriodicOrbit keeps no contact law; the paper's is assumed.
         response = simulate(result.params, speed=result.speed, x0=result.state,
-                            **_periods_keep(k), contact=HardContact())  # fmt: skip
+                            revolutions=k, keep=k, contact=HardContact())  # fmt: skip
         return {"orbit": orbit_figure(response)}
     if hasattr(result, "measured") and hasattr(result, "model"):
         return {"orbit": orbit_figure(result)}
     raise TypeError(f"rotorjax plot: no figure for a {type(result).__name__}")
 
-
-def _periods_keep(k: int) -> dict:
-    """`simulate`'s revolution arguments for k revolutions all kept, in either vocabulary."""
-    import inspect
-
-    from ._solve import simulate
-
-    names = inspect.signature(simulate).parameters
-    total = "revolutions" if "revolutions" in names else "periods"
-    return {total: k, "keep": k}

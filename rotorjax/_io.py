@@ -475,11 +475,8 @@ def _sweep_coords(sweep) -> dict:
 
 
 def _total_revolutions(result):
-    for name in ("revolutions", "periods"):
-        value = getattr(result, name, None)
-        if isinstance(value, int):
-            return value
-    return None
+    value = getattr(result, "revolutions", None)
+    return value if isinstance(value, int) else None
 
 
 def _ensure_registered() -> None:

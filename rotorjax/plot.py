@@ -78,7 +78,7 @@ def response_figure(
     delta = float(response.params.delta)
     shown = slice(None)
     if revolutions is not None:
-        shown = slice(-revolutions * response.samples_per_period, None)
+        shown = slice(-revolutions * response.samples_per_revolution, None)
     time = np.asarray(response.tau[shown]) / (2 * np.pi)
     ux = np.asarray(response.ux[shown]) / delta
     uy = np.asarray(response.uy[shown]) / delta
@@ -342,5 +342,5 @@ def bifurcation_figure(
         ax.legend(loc="best", fontsize="small", markerscale=4)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(LABELS[coordinate][:-4] + " (Poincaré return points)")
-    ax.set_title(f"bifurcation diagram, last {keep} of {sweep.periods} revolutions")
+    ax.set_title(f"bifurcation diagram, last {keep} of {sweep.revolutions} revolutions")
     return fig

@@ -45,14 +45,14 @@ def round_trip(result, tmp_path, name="result.nc"):
 @pytest.fixture(scope="module")
 def response():
     # A smoothed contact law, so that the law's type and its field both have to come back.
-    return rj.simulate(presets.symmetric(1, c=4820.0), RATIO, periods=40, keep=8,
-                       samples_per_period=16, contact=rj.SmoothContact(width=0.05))  # fmt: skip
+    return rj.simulate(presets.symmetric(1, c=4820.0), RATIO, revolutions=40, keep=8,
+                       samples_per_revolution=16, contact=rj.SmoothContact(width=0.05))  # fmt: skip
 
 
 @pytest.fixture(scope="module")
 def small_sweep():
     return rj.sweep(presets.symmetric(1, c=4820.0), "kxy/kyy", [0.0, 0.1, 0.2],
-                    speed_ratio=RATIO, periods=8, keep=2, progress=False)  # fmt: skip
+                    speed_ratio=RATIO, revolutions=8, keep=2, progress=False)  # fmt: skip
 
 
 def test_response_round_trip(response, tmp_path):
@@ -80,7 +80,7 @@ def test_sweep_round_trip_draws_the_same_bifurcation_figure(small_sweep, tmp_pat
 
 def test_failed_member_round_trip(tmp_path):
     """NaN Poincaré points and failure codes of a failed member come back as they were."""
-    sweep = rj.sweep(presets.symmetric(1, c=4820.0), "speed_ratio", [1.3, 1.54], periods=8,
+    sweep = rj.sweep(presets.symmetric(1, c=4820.0), "speed_ratio", [1.3, 1.54], revolutions=8,
                      keep=2, max_steps=50, progress=False)  # fmt: skip
     assert not np.any(np.asarray(sweep.success))
     loaded, _ = round_trip(sweep, tmp_path)
