@@ -137,10 +137,17 @@ def full_spectrum(
     **Returns:** a `FullSpectrum`, orders ascending from $-$Nyquist to Nyquist.
     """
     _check(response, "full_spectrum")
+    order, amplitude = _full_amplitude(response, window)
+    return FullSpectrum(order=jnp.asarray(order), amplitude=amplitude)
+
+
+def _full_amplitude(response: Response, window: str = "hann"):
+    """`(order, amplitude)` of the full spectrum, unchecked and traceable (the orders are
+    static): what `full_spectrum` returns, and what a sweep keeps per member."""
     n = response.waveform.shape[-2]
     z = response.ux + 1j * response.uy
     coefficients, mean = _windowed_fft(z, window, one_sided=False)
     amplitude = jnp.abs(coefficients).at[..., 0].set(jnp.abs(mean))
     order = np.fft.fftfreq(n, d=1.0 / response.samples_per_revolution)
     index = np.argsort(order, kind="stable")
-    return FullSpectrum(order=jnp.asarray(order[index]), amplitude=amplitude[..., index])
+    return order[index], amplitude[..., index]

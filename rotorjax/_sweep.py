@@ -49,6 +49,7 @@ from ._misc import (
 )
 from ._params import RotorParams
 from ._solve import _REASONS, _solve
+from ._spectrum import _full_amplitude
 from ._store import SweepStore
 from ._tsit5 import UnrolledTsit5
 
@@ -80,6 +81,10 @@ class Sweep(eqx.Module):
     - `num_steps`, `num_rejected`: integrator steps (accepted and rejected) and rejected
       steps of each member.
     - `revolutions`, `mode`: as passed to `sweep`.
+    - `order`, `spectrum`: with `sweep(..., spectra=True)`, the full-spectrum orders
+      (ascending, < 0 backward whirl), shape `(bins,)`, and each member's whirl amplitude
+      (m) at them over its kept revolutions, shape `(B, bins)` (NaN for failed members);
+      otherwise None.
     """
 
     name: str = eqx.field(static=True)
@@ -95,6 +100,8 @@ class Sweep(eqx.Module):
     num_rejected: Int[Array, " batch"]
     revolutions: int = eqx.field(static=True)
     mode: str = eqx.field(static=True)
+    order: Float[Array, " bins"] | None = None
+    spectrum: Float[Array, "batch bins"] | None = None
 
     @property
     def speed_ratio(self) -> Float[Array, " batch"]:
@@ -254,8 +261,8 @@ def _to_numpy(a) -> np.ndarray:
     return np.asarray(multihost_utils.process_allgather(a, tiled=True))
 
 
-def _member_outputs(response) -> dict:
-    return dict(
+def _member_outputs(response, spectra: int) -> dict:
+    out = dict(
         poincare=response.poincare,
         final_state=response.final_state,
         success=response.success,
@@ -263,17 +270,22 @@ def _member_outputs(response) -> dict:
         num_steps=response.num_steps,
         num_rejected=response.num_rejected,
     )
+    if spectra:
+        # The full spectrum, not the waveform, is kept: O(members x frequencies) memory.
+        out["spectrum"] = _full_amplitude(response)[1]
+    return out
 
 
 @eqx.filter_jit
 def _independent_chunk(params, speeds, x0s, contact, solver, rtol, atol, revolutions, keep,
-                       max_steps, mesh):  # fmt: skip
+                       max_steps, mesh, spectra=0):  # fmt: skip
     # ForwardMode runs diffrax's plain while loops: a sweep is never reverse-differentiated,
     # so the checkpointing of RecursiveCheckpointAdjoint's loop would be pure overhead.
     def member(p, n, x):
-        response = _solve(p, n, x, contact, solver, rtol, atol, revolutions, keep, 1, max_steps,
-                          diffrax.ForwardMode(), fast_forcing=True)  # fmt: skip
-        return _member_outputs(response)
+        response = _solve(p, n, x, contact, solver, rtol, atol, revolutions, keep,
+                          max(spectra, 1), max_steps, diffrax.ForwardMode(),
+                          fast_forcing=True)  # fmt: skip
+        return _member_outputs(response, spectra)
 
     local = jax.vmap(member)
     if mesh is not None:
@@ -286,15 +298,16 @@ def _independent_chunk(params, speeds, x0s, contact, solver, rtol, atol, revolut
 
 @eqx.filter_jit
 def _follow_chunk(params, speeds, starts, contact, solver, rtol, atol, revolutions, keep,
-                  max_steps, mesh):  # fmt: skip
+                  max_steps, mesh, spectra=0):  # fmt: skip
     def branch(p, n, start):
         def member(x, pn):
-            response = _solve(pn[0], pn[1], x, contact, solver, rtol, atol, revolutions, keep, 1,
-                              max_steps, diffrax.ForwardMode(), fast_forcing=True)  # fmt: skip
+            response = _solve(pn[0], pn[1], x, contact, solver, rtol, atol, revolutions, keep,
+                              max(spectra, 1), max_steps, diffrax.ForwardMode(),
+                              fast_forcing=True)  # fmt: skip
             # A failed member hands on the state it started from, so that the rest of the
             # branch goes on from the last good attractor instead of from NaN.
             x_next = jnp.where(response.success, response.final_state, x)
-            return x_next, _member_outputs(response)
+            return x_next, _member_outputs(response, spectra)
 
         return jax.lax.scan(member, start, (p, n))
 
@@ -332,6 +345,8 @@ def sweep(
     max_steps: int | None = None,
     devices=None,
     progress: bool = True,
+    spectra: bool = False,
+    samples_per_revolution: int | None = None,
 ) -> Sweep:
     r"""Solve Eqs. (12)-(13) for every value of one control parameter; keep the Poincaré
     return points (the data of a bifurcation diagram, Figs. 18-22).
@@ -369,6 +384,13 @@ def sweep(
     - `devices`: the devices to spread members over; default all of `jax.devices()`.
       Follow mode uses at most two (one per direction).
     - `progress`: show a progress bar (members done, members per second).
+    - `spectra`: also keep each member's full spectrum of its kept revolutions
+      (`rotorjax.full_spectrum`, Hann window) in `Sweep.spectrum`, with the orders in
+      `Sweep.order`: the data of a cascade plot (`rotorjax.plot.cascade_figure`). Memory
+      O(members x `keep` x `samples_per_revolution`) floats; the waveforms are not kept.
+    - `samples_per_revolution`: waveform samples per kept revolution behind the spectra
+      (default 32: orders up to 16), only with `spectra=True`. The Poincaré points are
+      the same step end points either way.
 
     **Returns:** a `Sweep`. Failed members (step budget exhausted, divergence) have
     `success=False` and NaN Poincaré points; the other members are unaffected.
@@ -384,6 +406,12 @@ def sweep(
     """
     caller = "sweep"
     check_control(caller, name)
+    if not isinstance(spectra, bool):
+        raise TypeError(f"{caller}: spectra must be True or False, got {spectra!r}")
+    if samples_per_revolution is not None and not spectra:
+        raise ValueError(f"{caller}: samples_per_revolution is used only with spectra=True")
+    spectra = check_int(caller, "samples_per_revolution", 32 if samples_per_revolution is None
+                        else samples_per_revolution, 2) if spectra else 0  # fmt: skip
     if mode not in ("independent", "follow"):
         raise ValueError(f"{caller}: mode must be 'independent' or 'follow', got {mode!r}")
     # The forcing's fast sin/cos are accurate for |tau| < 1.6e6.
@@ -429,13 +457,15 @@ def sweep(
         "max_steps": max_steps,
         "chunk_size": chunk_size,
     }
+    if spectra:  # only then, so that stores of sweeps without spectra keep their hash
+        definition["spectra_samples_per_revolution"] = spectra
     # Every process reads the store, so that all agree on which chunks to compute (each
     # chunk is a computation all of them join); process 0 alone writes.
     writer = store is not None and jax.process_index() == 0
     if store is not None:
         store = SweepStore(store, definition, create=writer)
     devices = list(jax.devices() if devices is None else devices)
-    static = (contact, solver, float(rtol), float(atol), revolutions, keep, max_steps)
+    static = (contact, solver, float(rtol), float(atol), revolutions, keep, max_steps, spectra)
 
     if mode == "independent":
         arrays = _run_independent(members, speeds, x0s, static, chunk_size, store, writer,
@@ -455,14 +485,24 @@ def sweep(
         direction=jnp.asarray(direction),
         revolutions=revolutions,
         mode=mode,
+        # The orders of `full_spectrum` (ascending from -Nyquist), one set for all members.
+        order=jnp.asarray(np.sort(np.fft.fftfreq(keep * spectra, 1.0 / spectra)))
+        if spectra else None,
         **{k: jnp.asarray(v) for k, v in arrays.items()},
-    )
+    )  # fmt: skip
 
 
-def _chunk_shapes(members: int, keep: int, lead=()) -> dict:
+def _chunk_shapes(members: int, keep: int, lead=(), spectra: int = 0) -> dict:
     lead = tuple(lead) + (members,)
-    return dict(poincare=lead + (keep, 4), final_state=lead + (4,), success=lead,
-                result=lead, num_steps=lead, num_rejected=lead)  # fmt: skip
+    shapes = dict(poincare=lead + (keep, 4), final_state=lead + (4,), success=lead,
+                  result=lead, num_steps=lead, num_rejected=lead)  # fmt: skip
+    if spectra:
+        shapes["spectrum"] = lead + (keep * spectra,)
+    return shapes
+
+
+def _member_arrays(spectra: int) -> tuple[str, ...]:
+    return _MEMBER_ARRAYS + (("spectrum",) if spectra else ())
 
 
 def _read(store, writer, index, shapes):
@@ -471,7 +511,7 @@ def _read(store, writer, index, shapes):
 
 def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, devices,
                      progress, name) -> dict:  # fmt: skip
-    contact, solver, rtol, atol, revolutions, keep, max_steps = static
+    contact, solver, rtol, atol, revolutions, keep, max_steps, spectra = static
     batch = speeds.size
     n_devices = len(devices)
     mesh = Mesh(np.array(devices), ("batch",)) if n_devices > 1 else None
@@ -485,24 +525,24 @@ def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, de
     with _progress(batch, progress, name) as bar:
         for index, lo in enumerate(range(0, batch, chunk_size)):
             hi = min(lo + chunk_size, batch)
-            arrays = _read(store, writer, index, _chunk_shapes(hi - lo, keep))
+            arrays = _read(store, writer, index, _chunk_shapes(hi - lo, keep, spectra=spectra))
             if arrays is None:
                 take = np.minimum(np.arange(lo, lo + width), hi - 1)
                 inputs = _shard((_tree_take(members, take), speeds[take], x0s[take]), mesh,
                                 P("batch"))  # fmt: skip
                 out = _independent_chunk(*inputs, contact, solver, rtol, atol, revolutions, keep,
-                                         max_steps, mesh)  # fmt: skip
+                                         max_steps, mesh, spectra)  # fmt: skip
                 arrays = {k: _to_numpy(v)[: hi - lo] for k, v in out.items()}
                 if writer:
                     store.write(index, arrays)
             chunks.append(arrays)
             bar.update(hi - lo)
-    return {k: np.concatenate([c[k] for c in chunks]) for k in _MEMBER_ARRAYS}
+    return {k: np.concatenate([c[k] for c in chunks]) for k in _member_arrays(spectra)}
 
 
 def _run_follow(members, speeds, x0s, static, chunk_size, store, writer, devices, progress,
                 name) -> dict:  # fmt: skip
-    contact, solver, rtol, atol, revolutions, keep, max_steps = static
+    contact, solver, rtol, atol, revolutions, keep, max_steps, spectra = static
     half = speeds.size // 2
     # Branch axis first: (2, half) for upward and downward continuation.
     branch_params = jax.tree.map(lambda a: np.asarray(a).reshape(2, half), members)
@@ -515,7 +555,7 @@ def _run_follow(members, speeds, x0s, static, chunk_size, store, writer, devices
     with _progress(2 * half, progress, name) as bar:
         for index, lo in enumerate(range(0, half, chunk_size)):
             hi = min(lo + chunk_size, half)
-            shapes = _chunk_shapes(hi - lo, keep, lead=(2,))
+            shapes = _chunk_shapes(hi - lo, keep, lead=(2,), spectra=spectra)
             shapes["next_state"] = (2, 4)
             arrays = _read(store, writer, index, shapes)
             if arrays is None:
@@ -523,7 +563,7 @@ def _run_follow(members, speeds, x0s, static, chunk_size, store, writer, devices
                 inputs = _shard((_tree_take(branch_params, (slice(None), take)),
                                  branch_speeds[:, take], state), mesh, P("batch"))  # fmt: skip
                 _, out = _follow_chunk(*inputs, contact, solver, rtol, atol, revolutions, keep,
-                                       max_steps, mesh)  # fmt: skip
+                                       max_steps, mesh, spectra)  # fmt: skip
                 arrays = {k: _to_numpy(v)[:, : hi - lo] for k, v in out.items()}
                 arrays["next_state"] = _follow_carry(arrays, state)
                 if writer:
@@ -535,7 +575,7 @@ def _run_follow(members, speeds, x0s, static, chunk_size, store, writer, devices
         k: np.concatenate([c[k] for c in chunks], axis=1).reshape(
             (2 * half,) + chunks[0][k].shape[2:]
         )
-        for k in _MEMBER_ARRAYS
+        for k in _member_arrays(spectra)
     }
 
 

@@ -152,3 +152,83 @@ def test_orbit_figure_of_a_measured_orbit_needs_the_clearance():
         assert "rubbed arc" in lines  # r = 1.1 delta all the way round
     finally:
         plt.close(fig)
+
+
+@pytest.fixture(scope="module")
+def ps1_speed_sweep():
+    """PS1 at c = 4820 N s/m (Fig. 4's damping), n / omega_bar 1.3-1.8, with spectra."""
+    return rotorjax.sweep(presets.symmetric(1, c=4820.0), "speed_ratio",
+                          np.linspace(1.3, 1.8, 6), revolutions=150, keep=16, spectra=True,
+                          progress=False)  # fmt: skip
+
+
+def test_sweep_spectra_are_the_full_spectra_of_the_members(ps1_speed_sweep):
+    """Keeping spectra changes no Poincaré point (the extra waveform samples are dense
+    output, not steps), and a member's spectrum is `full_spectrum` of the same solve run
+    through `simulate` (to the sweep/simulate agreement, 1e-7 to 2e-6 delta)."""
+    sweep = ps1_speed_sweep
+    plain = rotorjax.sweep(presets.symmetric(1, c=4820.0), "speed_ratio",
+                           np.linspace(1.3, 1.8, 6), revolutions=150, keep=16,
+                           progress=False)  # fmt: skip
+    np.testing.assert_array_equal(sweep.poincare, plain.poincare)
+    assert plain.spectrum is None and sweep.spectrum.shape == (6, 16 * 32)
+    response = rotorjax.simulate(presets.symmetric(1, c=4820.0), float(sweep.values[2]),
+                                 revolutions=150, keep=16, samples_per_revolution=32,
+                                 solver=rotorjax.UnrolledTsit5())  # fmt: skip
+    full = rotorjax.full_spectrum(response)
+    np.testing.assert_array_equal(full.order, sweep.order)
+    delta = float(response.params.delta)
+    assert np.max(np.abs(np.asarray(full.amplitude) - np.asarray(sweep.spectrum[2]))) < 2e-6 * delta
+    with pytest.raises(ValueError, match="only with spectra=True"):
+        rotorjax.sweep(presets.symmetric(1, c=4820.0), "speed_ratio", [1.5], revolutions=2,
+                       keep=1, samples_per_revolution=16, progress=False)  # fmt: skip
+
+
+def test_cascade_shows_the_half_order_line_where_the_sweep_is_period_2(ps1_speed_sweep):
+    """Fig. 4's period-2 response has a line at half the shaft speed: the cascade shows it
+    on exactly the members whose Poincaré points have period 2, and not on the P1 ones.
+    Measured: the 0.5-order line is 0.12-0.17 of the synchronous one on the P2 members,
+    below 3e-8 on the P1 members (bounds 1e-2 and 1e-5)."""
+    from rotorjax.plot import cascade_figure
+
+    sweep = ps1_speed_sweep
+    period = rotorjax.poincare_period(sweep.poincare, np.asarray(sweep.params.delta))
+    p2, p1 = period == 2, period == 1
+    assert p2.any() and p1.any()  # the sweep crosses Fig. 4's period-2 window
+    order = np.asarray(sweep.order)
+    half, one = np.argmin(np.abs(order - 0.5)), np.argmin(np.abs(order - 1.0))
+    assert order[half] == 0.5 and order[one] == 1.0
+    amplitude = np.asarray(sweep.spectrum)
+    line = amplitude[:, half] / amplitude[:, one]
+    assert np.all(line[p2] > 1e-2) and np.all(line[p1] < 1e-5)
+    # A peak: the Hann window spreads a line over +-1 bin, so two bins away is the floor.
+    assert np.all(amplitude[p2, half] > 100 * amplitude[p2][:, [half - 2, half + 2]].max(axis=1))
+    fig = cascade_figure(sweep, style="map")
+    try:
+        mesh = fig.axes[0].collections[0]
+        cells = np.asarray(mesh.get_array()).reshape(6, -1)  # rows: members by speed
+        shown = order[(np.abs(order) <= 3.0) & (order != 0)]
+        column = np.argmin(np.abs(shown - 0.5))
+        speeds = np.argsort(np.asarray(sweep.speed))
+        drawn = cells[:, column]  # log10 amplitude in micrometres, in speed order
+        assert np.all(drawn[p2[speeds]] > drawn[p1[speeds]].max() + 3)  # > 3 decades above
+        assert "orders" in fig.axes[0].get_xlabel()
+    finally:
+        plt.close(fig)
+    for frequency_unit, speed_unit in (("Hz", "rpm"), ("cpm", "rad/s")):
+        fig = cascade_figure(sweep, frequency_unit=frequency_unit, speed_unit=speed_unit)
+        try:
+            # The synchronous peak of the slowest (P1) member sits at n / (2 pi) Hz (x 60
+            # in cpm), on the trace drawn lowest.
+            n = float(np.min(sweep.speed))
+            scale = 1.0 if frequency_unit == "Hz" else 60.0
+            traces = [line for line in _lines(fig.axes[0]) if len(line.get_xdata()) > 10]
+            assert len(traces) == 6
+            lowest = min(traces, key=lambda line: np.min(line.get_ydata()))
+            peak = lowest.get_xdata()[np.argmax(lowest.get_ydata())]
+            assert peak == pytest.approx(scale * n / (2 * np.pi), rel=1e-12)
+            fig.canvas.draw()
+        finally:
+            plt.close(fig)
+    with pytest.raises(ValueError, match="frequency_unit"):
+        cascade_figure(sweep, frequency_unit="rpm")
