@@ -143,6 +143,13 @@ class Branch(eqx.Module):
             raise ValueError(f"Branch.events_of: kind must be one of {EVENT_KINDS}, got {kind!r}")
         return tuple(e for e in self.events if e.kind == kind)
 
+    def to_xarray(self):
+        """This result as a labelled `xarray.Dataset`: named dimensions, coordinates,
+        units, the parameters as attributes (see `rotorjax.save`, which writes it)."""
+        from ._io import to_xarray
+
+        return to_xarray(self)
+
 
 class _Point(NamedTuple):
     """An accepted point of the branch, numpy: y = (z, value/scale)."""

@@ -146,6 +146,13 @@ class Fit(eqx.Module):
         )
         return "\n".join(lines)
 
+    def to_xarray(self):
+        """This result as a labelled `xarray.Dataset`: named dimensions, coordinates,
+        units, the parameters as attributes (see `rotorjax.save`, which writes it)."""
+        from ._io import to_xarray
+
+        return to_xarray(self)
+
 
 def _check_fit(fit, guess: RotorParams) -> tuple[str, ...]:
     if isinstance(fit, str):

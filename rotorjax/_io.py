@@ -18,7 +18,8 @@ by what it holds:
   `parameter_units`); for a batch of members the fields that differ between members are
   variables along `member`, the rest attributes;
 - a contact law: its class name (`contact.type = "SmoothContact"`) and fields;
-- strings, numbers, tuples, dicts: attributes (JSON where netCDF has no type for them);
+- strings and numbers: attributes of their own type; tuples, dicts, None, booleans:
+  attributes holding JSON (netCDF has no type for them);
 - nested results (the events and children of a `Branch`): groups of the file
   (`events/0`, `children/1`, ...), each laid out the same way.
 
@@ -222,6 +223,9 @@ def _encode(result) -> tuple[dict, dict, dict, dict]:
         elif isinstance(value, str):
             attrs[name] = value
             kinds[name] = "str"
+        elif isinstance(value, (int, float)) and not isinstance(value, bool):
+            attrs[name] = value  # a number reads as a number in any netCDF tool
+            kinds[name] = type(value).__name__
         else:
             attrs[name] = _json(value)
     if layout.derived is not None:
@@ -396,6 +400,8 @@ def _read(path: Path, group: str | None):
             values[name] = tuple(_read(path, f"{sub}/{i}") for i in range(count))
         elif kind == "str":
             values[name] = str(attrs[name])
+        elif kind in ("int", "float"):
+            values[name] = int(attrs[name]) if kind == "int" else float(attrs[name])
         else:
             values[name] = _unjson(str(attrs[name]))
     fields = {f.name for f in dataclasses.fields(cls) if f.init}
@@ -590,5 +596,13 @@ def _register_lyapunov() -> None:
         from ._lyapunov import LyapunovExponent
     except ImportError:  # before the Lyapunov result type exists
         return
-    register(LyapunovExponent, units={"speed": "rad/s"})
+    register(
+        LyapunovExponent,
+        dims={"final_state": ("component",)},
+        units={"exponent": "1/revolution", "stderr": "1/revolution", "atol": "m",
+               "rtol": "1", "final_state": "m"},
+        long_names={"exponent": "largest Lyapunov exponent of the once-per-revolution map",
+                    "stderr": "standard error by batch means",
+                    "final_state": "state after the last revolution"},
+    )  # fmt: skip
 

@@ -107,6 +107,13 @@ class LyapunovExponent(eqx.Module):
     def __float__(self) -> float:
         return float(np.asarray(self.exponent))
 
+    def to_xarray(self):
+        """This result as a labelled `xarray.Dataset`: named dimensions, coordinates,
+        units, the parameters as attributes (see `rotorjax.save`, which writes it)."""
+        from ._io import to_xarray
+
+        return to_xarray(self)
+
 
 def _one_revolution(params, speed, contact, solver, rtol, atol, max_steps):
     """The once-per-revolution map in metres, and whether its solve succeeded."""

@@ -173,6 +173,13 @@ class Orbit(eqx.Module):
         table = np.stack([np.asarray(self.t), np.asarray(self.x), np.asarray(self.y)], axis=1)
         np.savetxt(Path(path), table, delimiter=",", header="t,x,y", comments="", fmt="%.17g")
 
+    def to_xarray(self):
+        """This result as a labelled `xarray.Dataset`: named dimensions, coordinates,
+        units, the parameters as attributes (see `rotorjax.save`, which writes it)."""
+        from ._io import to_xarray
+
+        return to_xarray(self)
+
 
 def synthetic_orbit(
     params: RotorParams,

@@ -228,6 +228,13 @@ class PeriodicOrbit(eqx.Module):
             )
         return self
 
+    def to_xarray(self):
+        """This result as a labelled `xarray.Dataset`: named dimensions, coordinates,
+        units, the parameters as attributes (see `rotorjax.save`, which writes it)."""
+        from ._io import to_xarray
+
+        return to_xarray(self)
+
 
 def _sorted_eigvals(m) -> np.ndarray:
     mu = np.linalg.eigvals(np.asarray(m))

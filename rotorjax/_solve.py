@@ -128,6 +128,13 @@ class Response(eqx.Module):
             raise RuntimeError(f"rotorjax: the solve failed: {reasons}")
         return self
 
+    def to_xarray(self):
+        """This result as a labelled `xarray.Dataset`: named dimensions, coordinates,
+        units, the parameters as attributes (see `rotorjax.save`, which writes it)."""
+        from ._io import to_xarray
+
+        return to_xarray(self)
+
 
 def default_solver() -> diffrax.AbstractAdaptiveSolver:
     """Tsit5 with the plain bounded stage loop (cheaper per step than the checkpointed)."""

@@ -126,6 +126,13 @@ class Sweep(eqx.Module):
             )
         return self
 
+    def to_xarray(self):
+        """This result as a labelled `xarray.Dataset`: named dimensions, coordinates,
+        units, the parameters as attributes (see `rotorjax.save`, which writes it)."""
+        from ._io import to_xarray
+
+        return to_xarray(self)
+
 
 def use_cpu_cores(count: int | None = None) -> int:
     """Give JAX one CPU device per core, so that a sweep on a CPU runs on every core.

@@ -65,8 +65,7 @@ def test_sweep_round_trip_draws_the_same_bifurcation_figure(small_sweep, tmp_pat
 
     loaded, _ = round_trip(small_sweep, tmp_path)
     # Members differ in kxy: it is a variable along `member`, the rest are attributes.
-    ds = small_sweep.to_xarray() if hasattr(small_sweep, "to_xarray") else None
-    ds = rj._io.to_xarray(small_sweep) if ds is None else ds
+    ds = small_sweep.to_xarray()
     assert ds["params.kxy"].dims == ("member",) and "params.kxx" in ds.attrs
     lines = []
     for sweep in (small_sweep, loaded):
@@ -124,6 +123,24 @@ def test_fit_and_orbit_round_trip(tmp_path):
     round_trip(orbit, tmp_path, "orbit.nc")
 
 
+def test_lyapunov_result_round_trip(tmp_path):
+    exponent = rj.lyapunov(presets.symmetric(1, c=4820.0), RATIO, revolutions=12, transient=4)
+    loaded, path = round_trip(exponent, tmp_path)
+    assert float(loaded) == float(exponent)
+    with xr.open_dataset(path) as ds:
+        assert ds.exponent.attrs["units"] == "1/revolution"
+        assert ds.attrs["revolutions"] == 12 and ds.attrs["transient"] == 4
+
+
+def test_sweep_with_spectra_round_trip(tmp_path):
+    sweep = rj.sweep(presets.symmetric(1, c=4820.0), "speed_ratio", [1.3, 1.54], revolutions=8,
+                     keep=2, spectra=True, samples_per_revolution=8, progress=False)  # fmt: skip
+    loaded, path = round_trip(sweep, tmp_path)
+    with xr.open_dataset(path) as ds:
+        assert ds.spectrum.dims == ("member", "order") and ds.order.attrs["units"] == "1"
+        np.testing.assert_array_equal(ds.order.values, np.asarray(sweep.order))
+
+
 def test_files_open_in_plain_xarray_with_units(response, small_sweep, tmp_path):
     path = rj.save(response, tmp_path / "response.nc")
     with xr.open_dataset(path) as ds:  # no engine, no rotorjax
@@ -165,7 +182,7 @@ def test_load_refuses_what_it_cannot_trust(response, tmp_path):
     with pytest.raises(TypeError, match="not a result type"):
         rj.load(tmp_path / "type.nc")
     fields = json.loads(rj._io.to_xarray(response).attrs["rotorjax.fields"])
-    assert set(fields.values()) <= {"params", "contact", "array", "json", "str"}
+    assert set(fields.values()) <= {"params", "contact", "array", "json", "str", "int", "float"}
 
 
 def test_importing_rotorjax_imports_no_file_format():
