@@ -6,30 +6,13 @@ import time
 from pathlib import Path
 
 
-def _write_response(path: Path, response, **extra) -> None:
-    """A `Response`'s steady state as npz: sample times (tau, and t in s), the waveform and
-    Poincaré states (columns ux, ux', uy, uy'; primes d/dtau), the speed, and `extra`."""
-    import numpy as np
-
-    np.savez(
-        path,
-        tau=np.asarray(response.tau),
-        t=np.asarray(response.t),
-        waveform=np.asarray(response.waveform),
-        poincare=np.asarray(response.poincare),
-        speed=float(response.speed),
-        columns=np.array(["ux", "ux_prime", "uy", "uy_prime"]),
-        **extra,
-    )
-
-
 def _demo(args) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
     import numpy as np
 
-    from . import presets, simulate
+    from . import presets, save, simulate
     from .plot import response_figure
 
     out = Path(args.out)
@@ -44,8 +27,8 @@ def _demo(args) -> int:
     response = simulate(params, 1.54, revolutions=args.periods, keep=args.keep)
     response.check()
     elapsed = time.perf_counter() - start
-    data = out / "fig04_period2.npz"
-    _write_response(data, response, delta=float(params.delta))
+    data = out / "fig04_period2.nc"
+    save(response, data, attrs={"case": "Varney & Green (2015) Fig. 4, period 2"})
     figure = out / "fig04_period2.png"
     response_figure(response).savefig(figure, dpi=120)
     print(f"  integrated in {elapsed:.2f} s (compilation included), {int(response.num_steps)} steps")
@@ -57,15 +40,12 @@ def _demo(args) -> int:
     return 0
 
 
-_PARAM_FIELDS = ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "mu", "kc", "g")
-
-
 def _simulate(args) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
 
-    from . import classify, poincare_period, presets, simulate
+    from . import classify, poincare_period, presets, save, simulate
     from .plot import response_figure
 
     names = ("c", "zeta", "e", "g")
@@ -85,14 +65,9 @@ def _simulate(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     stem = f"{args.preset}_n{args.speed_ratio:g}"
-    data = out / f"{stem}.npz"
-    _write_response(
-        data, response,
-        speed_ratio=float(response.speed_ratio),
-        period=poincare_period(response.poincare, params.delta),
-        classification=verdict,
-        **{name: float(getattr(params, name)) for name in _PARAM_FIELDS},
-    )  # fmt: skip
+    data = out / f"{stem}.nc"
+    period = poincare_period(response.poincare, params.delta)
+    save(response, data, attrs={"classification": verdict, "period": int(period)})
     figure = out / f"{stem}.png"
     response_figure(response, classification=verdict).savefig(figure, dpi=120)
     print(
@@ -163,6 +138,11 @@ def _identify(args) -> int:
     ax.legend(loc="lower right", fontsize="small")
     fig.savefig(figure, dpi=120)
     print(f"  wrote {figure}")
+    from ._io import save
+
+    data = figure.with_suffix(".nc")
+    save(result, data)
+    print(f"  wrote {data} (rotorjax plot {data.name} redraws the orbits)")
     return 0 if bool(result.success) else 1
 
 
@@ -182,8 +162,8 @@ def _sweep(args) -> int:
     matplotlib.use("Agg")
     import numpy as np
 
-    from . import presets
-    from .plot import bifurcation_figure
+    from . import presets, save
+    from .plot import bifurcation_figure, cascade_figure
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -202,28 +182,20 @@ def _sweep(args) -> int:
     try:
         result = sweeps.sweep(
             params, args.param, values, revolutions=args.periods, keep=args.keep, mode=args.mode,
-            chunk_size=args.chunk_size, store=out / "store", **speed,
+            chunk_size=args.chunk_size, store=out / "store", spectra=args.spectra, **speed,
         )  # fmt: skip
     except (TypeError, ValueError) as error:
         print(f"rotorjax sweep: error: {error}", file=sys.stderr)
         return 2
     elapsed = time.perf_counter() - start
-    data = out / "sweep.npz"
-    np.savez(
-        data,
-        name=np.array(args.param),
-        values=np.asarray(result.values),
-        direction=np.asarray(result.direction),
-        speed=np.asarray(result.speed),
-        poincare=np.asarray(result.poincare),
-        final_state=np.asarray(result.final_state),
-        success=np.asarray(result.success),
-        num_steps=np.asarray(result.num_steps),
-        delta=np.asarray(result.params.delta),
-        columns=np.array(["ux", "ux_prime", "uy", "uy_prime"]),
-    )
+    data = out / "sweep.nc"
+    save(result, data)
     figure = out / f"bifurcation_{args.coordinate}.png"
     bifurcation_figure(result, coordinate=args.coordinate).savefig(figure, dpi=150)
+    if args.spectra:
+        cascade = out / "cascade.png"
+        cascade_figure(result, style="map").savefig(cascade, dpi=150)
+        print(f"  wrote {cascade}")
     failed = int((~np.asarray(result.success)).sum())
     print(f"  {result.values.size} members in {elapsed:.1f} s (compilation included); "
           f"{failed} failed")  # fmt: skip
@@ -279,7 +251,7 @@ def main(argv=None) -> int:
     demo.set_defaults(run=_demo)
 
     simulate = sub.add_parser(
-        "simulate", help="simulate a preset, write data (npz) + four-panel PNG, classify"
+        "simulate", help="simulate a preset, write the result (.nc) + four-panel PNG, classify"
     )
     simulate.add_argument("--preset", required=True, help="sym1..sym6 or asym1..asym4")
     simulate.add_argument("--speed-ratio", type=float, required=True, help="n / omega_bar")
@@ -326,6 +298,8 @@ def main(argv=None) -> int:
     sw.add_argument("--mode", choices=("independent", "follow"), default="independent")
     sw.add_argument("--chunk-size", type=int, default=None, help="members per chunk")
     sw.add_argument("--coordinate", choices=("ux", "uy"), default="ux")
+    sw.add_argument("--spectra", action="store_true", help="keep each member's full spectrum "
+                    "and draw the cascade (cascade.png)")  # fmt: skip
     sw.add_argument("--out", default="rotorjax-sweep", help="output folder (default: %(default)s)")
     sw.set_defaults(run=_sweep)
     _add_plot_command(sub)

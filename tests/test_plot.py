@@ -3,6 +3,7 @@
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
+import xarray as xr
 from matplotlib.lines import Line2D
 
 import rotorjax
@@ -83,10 +84,12 @@ def test_cli_simulate_writes_data_and_figure(tmp_path, capsys):
     assert code == 0
     out = capsys.readouterr().out
     assert ": P1" in out
-    data = np.load(tmp_path / "sym1_n1.54.npz")
-    assert data["waveform"].shape == (8 * 128, 4)
-    assert str(data["classification"]) == "P1"
-    assert float(data["c"]) == 3943.6
+    response = rotorjax.load(tmp_path / "sym1_n1.54.nc")
+    assert response.waveform.shape == (8 * 128, 4)
+    assert float(response.params.c) == 3943.6
+    data = xr.open_dataset(tmp_path / "sym1_n1.54.nc")
+    assert data.attrs["classification"] == "P1" and data.attrs["period"] == 1
+    data.close()
     assert (tmp_path / "sym1_n1.54.png").stat().st_size > 10_000
 
 

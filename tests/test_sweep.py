@@ -175,9 +175,12 @@ def test_cli_sweep_writes_data_figure_and_store(tmp_path, capsys):
             "1.54", "--num", "2", "--periods", str(REVOLUTIONS), "--keep", str(KEEP), "--out",
             str(tmp_path)]  # fmt: skip
     assert main(argv) == 0
-    data = np.load(tmp_path / "sweep.npz", allow_pickle=False)
-    assert data["poincare"].shape == (2, KEEP, 4) and bool(np.all(data["success"]))
+    data = rotorjax.load(tmp_path / "sweep.nc")
+    assert data.poincare.shape == (2, KEEP, 4) and bool(np.all(data.success))
     assert (tmp_path / "bifurcation_ux.png").stat().st_size > 0
+    # `rotorjax plot` redraws the diagram from the file: the same points as in memory.
+    assert main(["plot", str(tmp_path / "sweep.nc"), "--out", str(tmp_path / "redrawn")]) == 0
+    assert (tmp_path / "redrawn" / "sweep_bifurcation_ux.png").stat().st_size > 0
     assert (tmp_path / "store" / "chunk-000000.json").exists()
     argv[argv.index("--num") + 1] = "3"
     assert main(argv) == 2  # a different sweep into the same store is refused, cleanly
