@@ -13,6 +13,7 @@ from ._figures import (
     SPEED_UNITS,
     cascade_figure,
     orbit_figure,
+    redraw,
     speed_in,
     speed_label,
 )
@@ -27,6 +28,7 @@ __all__ = [
     "cascade_figure",
     "gravity_figure",
     "orbit_figure",
+    "redraw",
     "response_figure",
 ]
 
