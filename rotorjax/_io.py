@@ -234,9 +234,22 @@ def _encode(result) -> tuple[dict, dict, dict, dict]:
     if any("component" in spec[0] for spec in list(variables.values()) + list(coords.values())):
         coords.setdefault("component", (("component",), np.array(STATE), {
             "long_name": "state component: displacements and their d/dtau", "units": "m"}))
+    _rename_clashing_dims(variables, coords)
     attrs["rotorjax.type"] = cls.__name__
     attrs["rotorjax.fields"] = json.dumps(kinds)
     return variables, coords, attrs, nested
+
+
+def _rename_clashing_dims(variables: dict, coords: dict) -> None:
+    """A batch of responses has `tau` of shape (member, tau): a variable may share its
+    name with one of its dimensions only when it is that dimension's 1-D index, so the
+    dimension becomes `<name>_index` in every variable."""
+    clashes = {name for table in (variables, coords) for name, (dims, _, _) in table.items()
+               if name in dims and len(dims) > 1}  # fmt: skip
+    for table in (variables, coords):
+        for name, (dims, values, var_attrs) in list(table.items()):
+            dims = tuple(f"{d}_index" if d in clashes else d for d in dims)
+            table[name] = (dims, values, var_attrs)
 
 
 def _encode_params(name, params: RotorParams, variables, attrs, layout: Layout) -> None:
@@ -485,6 +498,12 @@ def _total_revolutions(result):
     return value if isinstance(value, int) else None
 
 
+def _scalars(*names) -> dict:
+    """Fields that are one value per result: a batch of results stacks them along
+    `member`."""
+    return dict.fromkeys(names, ())
+
+
 def _ensure_registered() -> None:
     if _LAYOUTS:
         return
@@ -498,7 +517,8 @@ def _ensure_registered() -> None:
 
     register(
         Response,
-        dims={"tau": ("tau",), "waveform": ("tau", "component"),
+        dims={**_scalars("params", "speed", "success", "result", "num_steps", "num_rejected"),
+              "tau": ("tau",), "waveform": ("tau", "component"),
               "poincare": ("revolution", "component"), "final_state": ("component",)},
         units={"tau": "rad", "waveform": "m", "poincare": "m", "final_state": "m",
                "speed": "rad/s", "num_steps": "1", "num_rejected": "1"},
@@ -530,7 +550,9 @@ def _ensure_registered() -> None:
     )  # fmt: skip
     register(
         PeriodicOrbit,
-        dims={"state": ("component",), "poincare": ("revolution", "component"),
+        dims={**_scalars("params", "speed", "max_radius", "residual", "success", "result",
+                         "num_newton_steps"),
+              "state": ("component",), "poincare": ("revolution", "component"),
               "monodromy": ("component", "component_in"), "multipliers": ("multiplier",)},
         units={"state": "m", "poincare": "m", "speed": "rad/s", "monodromy": "1",
                "multipliers": "1", "max_radius": "1", "residual": "1"},
@@ -541,12 +563,14 @@ def _ensure_registered() -> None:
     )  # fmt: skip
     register(
         BranchEvent,
-        dims={"state": ("component",), "multipliers": ("multiplier",)},
+        dims={**_scalars("value", "max_radius"), "state": ("component",),
+              "multipliers": ("multiplier",)},
         units={"state": "m", "multipliers": "1", "max_radius": "1"},
     )  # fmt: skip
     register(
         Branch,
-        dims={"values": ("point",), "states": ("point", "component"),
+        dims={**_scalars("params", "speed", "success", "result"),
+              "values": ("point",), "states": ("point", "component"),
               "poincare": ("point", "revolution", "component"),
               "multipliers": ("point", "multiplier"),
               "stable": ("point",), "max_radius": ("point",), "contacts": ("point",)},
@@ -559,7 +583,8 @@ def _ensure_registered() -> None:
     )  # fmt: skip
     register(
         Fit,
-        dims={"covariance": ("fitted", "fitted_"), "loss_history": ("step",),
+        dims={**_scalars("params", "start", "success", "result"),
+              "covariance": ("fitted", "fitted_"), "loss_history": ("step",),
               "value_history": ("step", "fitted"), "revolution_history": ("step",),
               "t": ("sample",), "measured": ("sample", "probe"), "model": ("sample", "probe"),
               "window_states": ("window", "component")},
@@ -572,7 +597,7 @@ def _ensure_registered() -> None:
     )  # fmt: skip
     register(
         Orbit,
-        dims={"t": ("time",), "x": ("time",), "y": ("time",)},
+        dims={"t": ("time",), "x": ("time",), "y": ("time",), "speed": ()},
         units={"t": "s", "x": "m", "y": "m", "speed": "rad/s"},
         long_names={"t": "time (keyphasor-aligned)", "x": "probe x", "y": "probe y",
                     "speed": "shaft speed n"},
@@ -598,7 +623,8 @@ def _register_lyapunov() -> None:
         return
     register(
         LyapunovExponent,
-        dims={"final_state": ("component",)},
+        dims={**_scalars("exponent", "stderr", "rtol", "atol", "success", "result"),
+              "final_state": ("component",)},
         units={"exponent": "1/revolution", "stderr": "1/revolution", "atol": "m",
                "rtol": "1", "final_state": "m"},
         long_names={"exponent": "largest Lyapunov exponent of the once-per-revolution map",

@@ -60,6 +60,17 @@ def test_response_round_trip(response, tmp_path):
     assert isinstance(loaded.contact, rj.SmoothContact) and loaded.contact.width == 0.05
 
 
+def test_batch_of_responses_round_trip(tmp_path):
+    """A `jax.vmap` of simulate stacks every field along `member`."""
+    params = presets.symmetric(1, c=4820.0)
+    batch = jax.vmap(lambda n: rj.simulate(params, speed=n, revolutions=20, keep=4,
+                                           samples_per_revolution=8))(jax.numpy.array([500.0, 560.0]))
+    _, path = round_trip(batch, tmp_path)
+    with xr.open_dataset(path) as ds:
+        assert ds.waveform.dims == ("member", "tau_index", "component")
+        assert ds.speed.dims == ("member",) and ds.time.dims == ("member", "tau_index")
+
+
 def test_sweep_round_trip_draws_the_same_bifurcation_figure(small_sweep, tmp_path):
     from rotorjax.plot import bifurcation_figure
 
@@ -135,7 +146,7 @@ def test_lyapunov_result_round_trip(tmp_path):
 def test_sweep_with_spectra_round_trip(tmp_path):
     sweep = rj.sweep(presets.symmetric(1, c=4820.0), "speed_ratio", [1.3, 1.54], revolutions=8,
                      keep=2, spectra=True, samples_per_revolution=8, progress=False)  # fmt: skip
-    loaded, path = round_trip(sweep, tmp_path)
+    _, path = round_trip(sweep, tmp_path)
     with xr.open_dataset(path) as ds:
         assert ds.spectrum.dims == ("member", "order") and ds.order.attrs["units"] == "1"
         np.testing.assert_array_equal(ds.order.values, np.asarray(sweep.order))
