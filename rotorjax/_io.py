@@ -504,9 +504,15 @@ def _scalars(*names) -> dict:
     return dict.fromkeys(names, ())
 
 
+_BUILT_IN = []
+
+
 def _ensure_registered() -> None:
-    if _LAYOUTS:
+    # Lazily, so that importing rotorjax._io imports no result module (and a layout
+    # registered from elsewhere before the first save does not stop these).
+    if _BUILT_IN:
         return
+    _BUILT_IN.append(True)
     from ._continuation import Branch, BranchEvent
     from ._identify import Fit
     from ._orbit import Orbit
