@@ -1,12 +1,12 @@
 """Continuation of periodic branches against a brute-force simulation sweep."""
 
-import jax
+import dataclasses
+
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 import rotorjax as rj
-from rotorjax._solve import _solve, default_solver
 
 RATIO = 1.54
 
@@ -15,23 +15,19 @@ def _c(zeta):
     return float(rj.presets.symmetric(1, zeta=zeta).c)
 
 
-def _brute_force_poincare(zetas, revolutions=300, keep=4):
-    """Poincaré points of long simulations over c: vmap of the solve `simulate` uses."""
+def _brute_force_sweep(zetas, periods=300, keep=4):
+    """Long simulations over c from the static deflection: a sweep of c."""
     base = rj.presets.symmetric(1, zeta=0.5)
-    cs = jnp.asarray([_c(z) for z in zetas])
+    sweep = rj.sweep(base, "c", [_c(z) for z in zetas], speed_ratio=RATIO, periods=periods,
+                     keep=keep, progress=False)  # fmt: skip
+    assert np.all(np.asarray(sweep.success))
+    return sweep
 
-    def one(c):
-        import dataclasses
 
-        p = dataclasses.replace(base, c=c)
-        r = _solve(p, p.speed(RATIO), rj.static_state(p), rj.HardContact(), default_solver(),
-                   1e-9, 1e-13, revolutions, keep, 2, 4000,
-                   rj._solve.diffrax.RecursiveCheckpointAdjoint())  # fmt: skip
-        return r.poincare, r.success
-
-    points, ok = jax.jit(jax.vmap(one))(cs)
-    assert np.all(np.asarray(ok))
-    return np.asarray(points) / float(base.delta)
+def _brute_force_poincare(zetas, periods=300, keep=4):
+    """Poincaré points of `_brute_force_sweep`, in units of delta."""
+    sweep = _brute_force_sweep(zetas, periods, keep)
+    return np.asarray(sweep.poincare) / float(sweep.params.delta[0])
 
 
 @pytest.fixture(scope="module")
@@ -76,8 +72,6 @@ def test_period_doubling_between_sweep_p1_and_p2(branch):
 
 def test_branch_points_are_fixed_points(branch):
     """Every point of the branch is an orbit: a plain shooting solve at its value agrees."""
-    import dataclasses
-
     i = len(branch.values) // 2
     p = dataclasses.replace(branch.params, c=branch.values[i])
     orbit = rj.periodic_orbit(p, RATIO, guess=branch.states[i]).check()
@@ -103,22 +97,15 @@ def test_branches_figure(branch):
     import matplotlib
 
     matplotlib.use("Agg")
-    from types import SimpleNamespace
-
     from rotorjax.plot import branches_figure
 
-    zetas = [0.48, 0.46]
-    sweep = SimpleNamespace(
-        name="c", values=np.array([_c(z) for z in zetas]),
-        poincare=_brute_force_poincare(zetas) * float(branch.params.delta),
-        success=np.array([True, True]),
-    )  # fmt: skip
+    sweep = _brute_force_sweep([0.48, 0.46])
     fig = branches_figure(branch, sweep)
     ax = fig.axes[0]
     labels = {line.get_label() for line in ax.lines}
     assert {"P1 stable", "P1 unstable", "P2 stable", "period doubling"} <= labels
     with pytest.raises(ValueError, match="varies"):
-        branches_figure(branch, SimpleNamespace(**{**vars(sweep), "name": "kc"}))
+        branches_figure(branch, dataclasses.replace(sweep, name="kc"))
 
 
 # The P1 branch from zeta = 0.55 down to 0.44. Two P1 orbits coexist for 0.5002 < zeta <
@@ -163,20 +150,10 @@ def test_from_055_period_doubling_matches_sweep(from_055):
 def _settle_from(zetas, states, revolutions=600):
     """Last Poincaré point of simulations at `zetas` from `states` (m), scaled."""
     base = rj.presets.symmetric(1, zeta=0.5)
-
-    def one(c, x0):
-        import dataclasses
-
-        p = dataclasses.replace(base, c=c)
-        adjoint = rj._solve.diffrax.RecursiveCheckpointAdjoint()
-        r = _solve(p, p.speed(RATIO), x0, rj.HardContact(), default_solver(), 1e-9, 1e-13,
-                   revolutions, 2, 2, 4000, adjoint)  # fmt: skip
-        return r.poincare, r.success
-
-    cs = jnp.asarray([_c(z) for z in zetas])
-    points, ok = jax.jit(jax.vmap(one))(cs, jnp.asarray(states))
-    assert np.all(np.asarray(ok))
-    points = np.asarray(points) / float(base.delta)
+    sweep = rj.sweep(base, "c", [_c(z) for z in zetas], speed_ratio=RATIO, periods=periods,
+                     keep=2, x0=np.asarray(states), progress=False)  # fmt: skip
+    assert np.all(np.asarray(sweep.success))
+    points = np.asarray(sweep.poincare) / float(base.delta)
     assert np.all(np.abs(points[:, 0] - points[:, 1]).max(axis=1) < 1e-5)  # settled on P1
     return points[:, -1]
 
@@ -287,23 +264,16 @@ def test_from_055_grazing_fold_orbits_are_orbits_of_a_resolved_integration(from_
     an independent right-hand side with steps capped at 2 pi / 20000 returns to each
     point after one revolution. (Without the forced steps around the shallow episode the
     map misses it: P(x) - x ~ 3e-6 to 8e-6 there.)"""
-    import sys
-    from pathlib import Path
-
+    from _oracle import rhs, row
     from scipy.integrate import solve_ivp
 
-    sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
-    from _baselines import rhs
-
     branch = from_055
-    names = ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "mu", "kc", "g")
     low_fold = min(branch.events_of("fold"), key=lambda e: float(e.value))
     for event in (branch.events_of("grazing")[0], low_fold):
         p = rj.presets.symmetric(1, c=float(event.value))
-        row = [float(getattr(p, k)) for k in names] + [float(p.speed(RATIO))]
         x = np.asarray(event.state)
         sol = solve_ivp(rhs, [0.0, 2 * np.pi], x, method="DOP853", rtol=1e-12, atol=1e-20,
-                        max_step=2 * np.pi / 20000, args=(row,))  # fmt: skip
+                        max_step=2 * np.pi / 20000, args=(row(p, p.speed(RATIO)),))  # fmt: skip
         assert sol.success
         assert np.abs(sol.y[:, -1] - x).max() / float(p.delta) < 2e-8
 

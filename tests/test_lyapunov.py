@@ -1,15 +1,14 @@
 """Lyapunov exponents against the linear system's closed form, finite differences of the
 once-per-revolution map, Floquet theory at a period-1 orbit, and the trace identity."""
 
+import diffrax
 import jax
 import numpy as np
 import pytest
-import scipy.linalg
+from _oracle import linear_monodromy
 
 import rotorjax
 from rotorjax import presets
-from rotorjax._lyapunov import _one_revolution
-from rotorjax._solve import default_solver
 
 SPEED_RATIO = 1.54
 # Shared by the tests below, so that each lyapunov configuration compiles once.
@@ -23,23 +22,20 @@ def _on_attractor(params):
 
 
 def _map(params, speed_ratio, rtol=1e-9, atol=1e-13):
-    step = _one_revolution(
-        params, params.speed(speed_ratio), rotorjax.HardContact(), default_solver(),
-        rtol, atol, 4000,
-    )  # fmt: skip
-    return jax.jit(lambda x: step(x)[0])
+    """The once-per-revolution map x(0) -> x(2 pi), through `simulate` (forward mode)."""
+
+    def step(x):
+        response = rotorjax.simulate(
+            params, speed_ratio, periods=1, keep=1, samples_per_period=1, x0=x, rtol=rtol,
+            atol=atol, adjoint=diffrax.ForwardMode(),
+        )  # fmt: skip
+        return response.final_state
+
+    return jax.jit(step)
 
 
 def _linear_monodromy(params, speed_ratio):
-    """exp(2 pi A) of the non-contacting Eqs. (12)-(13) in tau (forcing does not enter)."""
-    n = float(params.speed(speed_ratio))
-    m, c = float(params.m), float(params.c)
-    kxx, kyy, kxy = float(params.kxx), float(params.kyy), float(params.kxy)
-    a = np.zeros((4, 4))
-    a[0, 1] = a[2, 3] = 1.0
-    a[1, :] = [-kxx / (m * n**2), -c / (m * n), -kxy / (m * n**2), 0.0]
-    a[3, :] = [-kxy / (m * n**2), 0.0, -kyy / (m * n**2), -c / (m * n)]
-    return scipy.linalg.expm(2 * np.pi * a)
+    return linear_monodromy(params, float(params.speed(speed_ratio)))
 
 
 # Clearance of 1 m: the rotor (deflection ~ 1e-4 m) never touches the stator.
@@ -55,7 +51,8 @@ def test_tangent_map_of_linear_rotor_is_its_monodromy_matrix(name):
     x0 = np.array([1e-5, 2e-6, -3e-5, 1e-6])
     jacobian = jax.jacfwd(_map(params, SPEED_RATIO))(x0)
     exact = _linear_monodromy(params, SPEED_RATIO)
-    assert np.allclose(jacobian, exact, rtol=0, atol=1e-7 * np.abs(exact).max())
+    # Measured: 2.8e-10 (symmetric), 3.0e-10 (asymmetric) of the largest entry; bound 2e-9.
+    assert np.allclose(jacobian, exact, rtol=0, atol=2e-9 * np.abs(exact).max())
 
 
 @pytest.mark.parametrize("name", list(LINEAR))

@@ -2,14 +2,13 @@
 closed-form monodromy and finite differences."""
 
 
+import diffrax
 import jax
-import jax.numpy as jnp
 import numpy as np
 import pytest
-import scipy.linalg
+from _oracle import linear_monodromy
 
 import rotorjax as rj
-from rotorjax._periodic import _flow
 
 RATIO = 1.54  # n / omega_n of Figs. 3-6
 
@@ -68,26 +67,15 @@ def test_fig4_p2_stable_p1_unstable(fig4):
     assert np.all(z >= points.min(axis=0) - 0.05) and np.all(z <= points.max(axis=0) + 0.05)
 
 
-def _linear_monodromy(params, n):
-    """exp(2 pi A) for the contact-free Eqs. (12)-(13): the closed-form monodromy."""
-    m = float(params.m)
-    a = np.zeros((4, 4))
-    a[0, 1] = a[2, 3] = 1.0
-    a[1, 0] = -float(params.kxx) / (m * n**2)
-    a[1, 2] = a[3, 0] = -float(params.kxy) / (m * n**2)
-    a[3, 2] = -float(params.kyy) / (m * n**2)
-    a[1, 1] = a[3, 3] = -float(params.c) / (m * n)
-    return scipy.linalg.expm(2 * np.pi * a)
-
-
 def test_monodromy_closed_form_without_contact():
     # A large clearance: the orbit never touches the stator and the map is affine.
     params = rj.presets.asymmetric(2, delta=1e-2)
     orbit = rj.periodic_orbit(params, 1.3).check()
     assert float(orbit.max_radius) < 1.0
     n = float(params.speed(1.3))
+    # Measured: 1.2e-12 (entries up to 0.68); bound 1e-11, a factor 8 above.
     np.testing.assert_allclose(
-        np.asarray(orbit.monodromy), _linear_monodromy(params, n), rtol=0, atol=1e-8
+        np.asarray(orbit.monodromy), linear_monodromy(params, n), rtol=0, atol=1e-11
     )
 
 
@@ -132,12 +120,16 @@ def test_monodromy_matches_finite_differences():
     contact = rj.SmoothContact(width=0.05)
     orbit = rj.periodic_orbit(params, RATIO, contact=contact).check()
     assert float(orbit.max_radius) > 1.0
-    z = np.asarray(orbit.state) / float(params.delta)
-    n = params.speed(RATIO)
-    rtol, atol = jnp.asarray(1e-12), jnp.asarray(1e-18)
+    delta = float(params.delta)
+    z = np.asarray(orbit.state) / delta
 
-    def step(z):
-        return _flow(z, params, n, contact, rj._solve.default_solver(), rtol, atol, 1, 20000)[0]
+    def step(z):  # the once-per-revolution map in units of delta
+        response = rj.simulate(
+            params, RATIO, periods=1, keep=1, samples_per_period=1, x0=z * delta,
+            contact=contact, rtol=1e-12, atol=1e-18, max_steps=20000,
+            adjoint=diffrax.ForwardMode(),
+        )  # fmt: skip
+        return response.final_state / delta
 
     step = jax.jit(step)
     eps = 1e-5

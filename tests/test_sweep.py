@@ -43,9 +43,10 @@ def test_members_are_the_simulate_solve():
                               solver=rotorjax.UnrolledTsit5())
         # The same solve; batched and scalar XLA kernels differ in the last bit now and
         # then, and the adaptive step sequence carries that on at the integration-error
-        # level (here ~1e-7 delta), not more.
-        np.testing.assert_allclose(s.poincare[i], r.poincare, rtol=0, atol=1e-5 * DELTA)
-        np.testing.assert_allclose(s.final_state[i], r.final_state, rtol=0, atol=1e-5 * DELTA)
+        # level, not more: measured 2.1e-7 delta (Poincare points), 2.7e-7 delta (final
+        # state) and 3.3 % in steps; bounds 1e-6 delta and 5 %.
+        np.testing.assert_allclose(s.poincare[i], r.poincare, rtol=0, atol=1e-6 * DELTA)
+        np.testing.assert_allclose(s.final_state[i], r.final_state, rtol=0, atol=1e-6 * DELTA)
         assert abs(int(s.num_steps[i]) - int(r.num_steps)) < 0.05 * int(r.num_steps)
         np.testing.assert_allclose(s.speed[i], ratio * PARAMS.omega_bar, rtol=1e-15)
 
@@ -117,6 +118,8 @@ def test_follow_mode_continues_from_the_previous_member():
     np.testing.assert_array_equal(s.values, [1.3, 1.54, 1.54, 1.3])
     np.testing.assert_array_equal(s.direction, [1, 1, -1, -1])
     assert bool(np.all(s.success))
+    # Measured: 4.0e-6 delta for the second upward member (its start is the first member's
+    # end, which carries the batched-kernel rounding on), 2e-7 delta for the others.
     tol = dict(rtol=0, atol=1e-5 * DELTA)
     unrolled = rotorjax.UnrolledTsit5()
     first_up = rotorjax.simulate(PARAMS, 1.3, revolutions=REVOLUTIONS, keep=KEEP, solver=unrolled)
@@ -166,6 +169,30 @@ def test_two_devices_equal_one_device(tmp_path):
     one = _sweep(values, **one_device)
     np.testing.assert_allclose(one.poincare, two["unrolled_poincare"], rtol=0, atol=1e-5 * DELTA)
     np.testing.assert_allclose(one.num_steps, two["unrolled_num_steps"], rtol=0.03)
+
+
+def test_use_cpu_cores_sets_the_device_count_before_jax_starts():
+    # A fresh interpreter: the count is taken before the first computation, a repeated call
+    # with the same count is harmless, and a different count once JAX runs is refused.
+    script = textwrap.dedent(
+        """
+        import jax, rotorjax
+        assert rotorjax.use_cpu_cores(3) == 3
+        assert len(jax.devices("cpu")) == 3, jax.devices("cpu")
+        assert rotorjax.use_cpu_cores(3) == 3
+        try:
+            rotorjax.use_cpu_cores(2)
+        except RuntimeError as error:
+            assert "already runs with 3 CPU device" in str(error), error
+        else:
+            raise AssertionError("no error for a changed count")
+        """
+    )
+    env = dict(os.environ, PYTHONPATH=str(ROOT), JAX_PLATFORMS="cpu")
+    env.pop("XLA_FLAGS", None)
+    subprocess.run([sys.executable, "-c", script], env=env, check=True, timeout=120)
+    with pytest.raises(ValueError, match="count"):
+        rotorjax.use_cpu_cores(0)
 
 
 def test_cli_sweep_writes_data_figure_and_store(tmp_path, capsys):
