@@ -21,10 +21,10 @@ def _demo(args) -> int:
     print(
         "rotorjax demo: Varney & Green (2015) Fig. 4, symmetric parameter set 1, "
         f"c = 4820.0 N s/m (zeta = {float(params.zeta):.3f}), n = 1.54 omega_n; "
-        f"{args.periods} revolutions, keeping the last {args.keep}."
+        f"{args.revolutions} revolutions, keeping the last {args.keep}."
     )
     start = time.perf_counter()
-    response = simulate(params, 1.54, revolutions=args.periods, keep=args.keep)
+    response = simulate(params, 1.54, revolutions=args.revolutions, keep=args.keep)
     response.check()
     elapsed = time.perf_counter() - start
     data = out / "fig04_period2.nc"
@@ -53,7 +53,7 @@ def _simulate(args) -> int:
     start = time.perf_counter()
     try:
         params = presets.by_name(args.preset, **overrides)
-        response = simulate(params, args.speed_ratio, revolutions=args.periods, keep=args.keep)
+        response = simulate(params, args.speed_ratio, revolutions=args.revolutions, keep=args.keep)
     except (TypeError, ValueError) as error:
         print(f"rotorjax simulate --preset {args.preset}: {error}", file=sys.stderr)
         return 2
@@ -74,7 +74,7 @@ def _simulate(args) -> int:
         f"rotorjax simulate: {args.preset}, n = {args.speed_ratio:g} omega_bar, "
         f"zeta = {float(params.zeta):.4g}: {verdict}"
     )
-    print(f"  integrated {args.periods} revolutions in {elapsed:.2f} s (compilation included)")
+    print(f"  integrated {args.revolutions} revolutions in {elapsed:.2f} s (compilation included)")
     print(f"  wrote {data}")
     print(f"  wrote {figure}")
     return 0
@@ -175,13 +175,13 @@ def _sweep(args) -> int:
     held = ", ".join(f"{k} = {v:g}" for k, v in speed.items())
     print(
         f"rotorjax sweep: preset {args.preset}, {args.param} from {args.start:g} to "
-        f"{args.stop:g} ({args.num} values{', ' + held if held else ''}), {args.periods} "
+        f"{args.stop:g} ({args.num} values{', ' + held if held else ''}), {args.revolutions} "
         f"revolutions keeping {args.keep}, mode {args.mode}; {len(jax.devices())} device(s)"
     )
     start = time.perf_counter()
     try:
         result = sweeps.sweep(
-            params, args.param, values, revolutions=args.periods, keep=args.keep, mode=args.mode,
+            params, args.param, values, revolutions=args.revolutions, keep=args.keep, mode=args.mode,
             chunk_size=args.chunk_size, store=out / "store", spectra=args.spectra, **speed,
         )  # fmt: skip
     except (TypeError, ValueError) as error:
@@ -246,7 +246,7 @@ def main(argv=None) -> int:
 
     demo = sub.add_parser("demo", help="simulate the paper's Fig. 4 case and write data + PNG")
     demo.add_argument("--out", default="rotorjax-out", help="output folder (default: %(default)s)")
-    demo.add_argument("--periods", type=int, default=500, help="revolutions (default: %(default)s)")
+    demo.add_argument("--revolutions", type=int, default=500, help="revolutions (default: %(default)s)")
     demo.add_argument("--keep", type=int, default=40, help="kept revolutions (default: %(default)s)")
     demo.set_defaults(run=_demo)
 
@@ -260,7 +260,7 @@ def main(argv=None) -> int:
     simulate.add_argument("--e", type=float, help="eccentricity e (m), overrides the preset")
     simulate.add_argument("--g", type=float, help="gravity (m/s^2); 0 switches it off")
     simulate.add_argument(
-        "--periods", type=int, default=1500, help="revolutions (default: %(default)s)"
+        "--revolutions", type=int, default=1500, help="revolutions (default: %(default)s)"
     )
     simulate.add_argument(
         "--keep", type=int, default=96, help="kept revolutions (default: %(default)s)"
@@ -293,7 +293,7 @@ def main(argv=None) -> int:
     sw.add_argument("--speed-ratio", type=float, default=2.0, help="n / omega_bar of each "
                     "member when the control is not the speed (default: %(default)s, Fig. 18)")
     sw.add_argument("--speed", type=float, default=None, help="or n in rad/s, the same for all")
-    sw.add_argument("--periods", type=int, default=500, help="revolutions (default: %(default)s)")
+    sw.add_argument("--revolutions", type=int, default=500, help="revolutions (default: %(default)s)")
     sw.add_argument("--keep", type=int, default=100, help="Poincaré points (default: %(default)s)")
     sw.add_argument("--mode", choices=("independent", "follow"), default="independent")
     sw.add_argument("--chunk-size", type=int, default=None, help="members per chunk")

@@ -22,8 +22,8 @@ def paper_responses():
     converges slowly), stacked into one batched Response (simulate compiles once: the
     parameter values are traced)."""
     responses = [
-        rotorjax.simulate(presets.symmetric(1, c=c), 1.54, periods=1500, keep=KEEP,
-                          samples_per_period=8).check()
+        rotorjax.simulate(presets.symmetric(1, c=c), 1.54, revolutions=1500, keep=KEEP,
+                          samples_per_revolution=8).check()
         for c in PAPER_CASES
     ]  # fmt: skip
     return jax.tree.map(lambda *x: jnp.stack(x), *responses)

@@ -15,18 +15,18 @@ def _c(zeta):
     return float(rj.presets.symmetric(1, zeta=zeta).c)
 
 
-def _brute_force_sweep(zetas, periods=300, keep=4):
+def _brute_force_sweep(zetas, revolutions=300, keep=4):
     """Long simulations over c from the static deflection: a sweep of c."""
     base = rj.presets.symmetric(1, zeta=0.5)
-    sweep = rj.sweep(base, "c", [_c(z) for z in zetas], speed_ratio=RATIO, periods=periods,
+    sweep = rj.sweep(base, "c", [_c(z) for z in zetas], speed_ratio=RATIO, revolutions=revolutions,
                      keep=keep, progress=False)  # fmt: skip
     assert np.all(np.asarray(sweep.success))
     return sweep
 
 
-def _brute_force_poincare(zetas, periods=300, keep=4):
+def _brute_force_poincare(zetas, revolutions=300, keep=4):
     """Poincaré points of `_brute_force_sweep`, in units of delta."""
-    sweep = _brute_force_sweep(zetas, periods, keep)
+    sweep = _brute_force_sweep(zetas, revolutions, keep)
     return np.asarray(sweep.poincare) / float(sweep.params.delta[0])
 
 
@@ -150,7 +150,7 @@ def test_from_055_period_doubling_matches_sweep(from_055):
 def _settle_from(zetas, states, revolutions=600):
     """Last Poincaré point of simulations at `zetas` from `states` (m), scaled."""
     base = rj.presets.symmetric(1, zeta=0.5)
-    sweep = rj.sweep(base, "c", [_c(z) for z in zetas], speed_ratio=RATIO, periods=periods,
+    sweep = rj.sweep(base, "c", [_c(z) for z in zetas], speed_ratio=RATIO, revolutions=revolutions,
                      keep=2, x0=np.asarray(states), progress=False)  # fmt: skip
     assert np.all(np.asarray(sweep.success))
     points = np.asarray(sweep.poincare) / float(base.delta)

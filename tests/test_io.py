@@ -127,7 +127,7 @@ def test_periodic_orbit_and_branch_round_trip(branch, tmp_path):
 
 def test_fit_and_orbit_round_trip(tmp_path):
     params = presets.symmetric(1, c=4820.0)
-    orbit = rj.synthetic_orbit(params, RATIO, revolutions=4, samples_per_rev=16, transient=50)
+    orbit = rj.synthetic_orbit(params, RATIO, revolutions=54, keep=4, samples_per_revolution=16)
     fit = rj.identify(orbit, params, ("kc",), max_iterations=3, reseeds=0, anneal=(0.05,))
     loaded, _ = round_trip(fit, tmp_path, "fit.nc")
     assert loaded.stderr.keys() == fit.stderr.keys()

@@ -26,7 +26,7 @@ def _map(params, speed_ratio, rtol=1e-9, atol=1e-13):
 
     def step(x):
         response = rotorjax.simulate(
-            params, speed_ratio, periods=1, keep=1, samples_per_period=1, x0=x, rtol=rtol,
+            params, speed_ratio, revolutions=1, keep=1, samples_per_revolution=1, x0=x, rtol=rtol,
             atol=atol, adjoint=diffrax.ForwardMode(),
         )  # fmt: skip
         return response.final_state

@@ -125,7 +125,7 @@ def test_monodromy_matches_finite_differences():
 
     def step(z):  # the once-per-revolution map in units of delta
         response = rj.simulate(
-            params, RATIO, periods=1, keep=1, samples_per_period=1, x0=z * delta,
+            params, RATIO, revolutions=1, keep=1, samples_per_revolution=1, x0=z * delta,
             contact=contact, rtol=1e-12, atol=1e-18, max_steps=20000,
             adjoint=diffrax.ForwardMode(),
         )  # fmt: skip

@@ -44,7 +44,7 @@ def output(values, solver, adjoint=REVERSE):
     response = rotorjax.simulate(
         params,
         1.54,
-        periods=3,
+        revolutions=3,
         keep=2,
         contact=CONTACT,
         solver=solver,

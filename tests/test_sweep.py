@@ -199,7 +199,7 @@ def test_cli_sweep_writes_data_figure_and_store(tmp_path, capsys):
     from rotorjax._cli import main
 
     argv = ["sweep", "--preset", "sym4", "--param", "speed_ratio", "--from", "1.3", "--to",
-            "1.54", "--num", "2", "--periods", str(REVOLUTIONS), "--keep", str(KEEP), "--out",
+            "1.54", "--num", "2", "--revolutions", str(REVOLUTIONS), "--keep", str(KEEP), "--out",
             str(tmp_path)]  # fmt: skip
     assert main(argv) == 0
     data = rotorjax.load(tmp_path / "sweep.nc")
