@@ -209,6 +209,7 @@ def _plot(args) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
 
     from ._figures import redraw
     from ._io import load
@@ -226,6 +227,7 @@ def _plot(args) -> int:
     for name, figure in figures.items():
         target = out / f"{path.stem}_{name}.png"
         figure.savefig(target, dpi=args.dpi)
+        plt.close(figure)
         print(f"  wrote {target}")
     return 0
 

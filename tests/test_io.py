@@ -125,10 +125,16 @@ def test_periodic_orbit_and_branch_round_trip(branch, tmp_path):
     event.close()
 
 
-def test_fit_and_orbit_round_trip(tmp_path):
+@pytest.fixture(scope="module")
+def fit():
     params = presets.symmetric(1, c=4820.0)
     orbit = rj.synthetic_orbit(params, RATIO, revolutions=54, keep=4, samples_per_revolution=16)
-    fit = rj.identify(orbit, params, ("kc",), max_iterations=3, reseeds=0, anneal=(0.05,))
+    return orbit, rj.identify(orbit, params, ("kc",), max_iterations=3, reseeds=0,
+                              anneal=(0.05,))  # fmt: skip
+
+
+def test_fit_and_orbit_round_trip(fit, tmp_path):
+    orbit, fit = fit
     loaded, _ = round_trip(fit, tmp_path, "fit.nc")
     assert loaded.stderr.keys() == fit.stderr.keys()
     round_trip(orbit, tmp_path, "orbit.nc")
@@ -203,3 +209,27 @@ def test_importing_rotorjax_imports_no_file_format():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          env=env)  # fmt: skip
     assert out.stdout.strip() == "[]"
+
+
+def test_every_loaded_result_redraws(response, small_sweep, branch, fit, tmp_path):
+    """`rotorjax plot FILE` draws, from the file, the figures that fit each result."""
+    import matplotlib.pyplot as plt
+
+    from rotorjax._cli import main
+
+    orbit, branch = branch
+    measured, fit = fit
+    expected = {"response": ["response", "orbit"], "sweep": ["bifurcation_ux", "bifurcation_uy"],
+                "branch": ["branches"], "periodic": ["orbit"], "fit": ["orbit"],
+                "measured": ["orbit"]}  # fmt: skip
+    results = {"response": response, "sweep": small_sweep, "branch": branch,
+               "periodic": orbit, "fit": fit, "measured": measured}  # fmt: skip
+    for stem, result in results.items():
+        path = rj.save(result, tmp_path / f"{stem}.nc")
+        extra = ["--delta", repr(float(fit.params.delta))] if stem == "measured" else []
+        assert main(["plot", str(path), "--dpi", "40", *extra]) == 0
+        for name in expected[stem]:
+            assert (tmp_path / f"{stem}_{name}.png").stat().st_size > 1000
+        plt.close("all")
+    # A measured orbit has no clearance of its own: the command says so.
+    assert main(["plot", str(tmp_path / "measured.nc")]) == 2
