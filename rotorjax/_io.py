@@ -30,14 +30,14 @@ and the subclasses of `AbstractContact`, values are numbers, strings and JSON.
 
 **Why netCDF4-python (engine "netcdf4") and not h5netcdf.** xarray writes netCDF-4
 through either; the files are the same format (HDF5 underneath) and each reads the
-other's. Measured on a sweep-sized dataset (2000 members x 100 Poincaré points, 6.4 MB,
-netCDF4 1.7.5, h5netcdf 1.8.3 on h5py 3.16, this 2-core machine): netCDF4 wrote it in
-22 ms and read it in 13 ms, h5netcdf in 63 ms and 38 ms. netCDF4-python is the binding of
+other's (`benchmarks/files.py` checks both ways). netCDF4-python wrote and read a
+sweep-sized result several times faster than h5netcdf in every run measured
+(the numbers are in that benchmark's section of docs/benchmarks.md). It is the binding of
 Unidata's reference netCDF-C library, which every netCDF tool (ncdump, Panoply, MATLAB's
-ncread) is built on, and it is xarray's default engine, so `xarray.open_dataset(path)`
-with no arguments reads these files through the same library that wrote them. Its wheels
-(Linux, macOS, Windows) carry netCDF-C and HDF5, about the installed size of h5py's. The
-files stay strict netCDF-4 (complex arrays split, booleans as bytes).
+ncread) is built on, and xarray's default engine, so `xarray.open_dataset(path)` with no
+arguments reads these files through the library that wrote them. Its wheels (Linux,
+macOS, Windows) carry netCDF-C and HDF5. The files stay strict netCDF-4 (complex arrays
+split, booleans as bytes).
 
 **Adding a result type.** Call `register(MyResult, dims={...}, units={...})` next to the
 others below; fields not named in `dims` get dimensions of their own (`field_0`, ...).

@@ -16,15 +16,14 @@ from the file. A chunk is written to a temporary file and moved into place with
 a chunk counts as done only when its record exists and the checksum of the `.npz` matches
 it, so a crash mid-write leaves a chunk that is detected and recomputed, never trusted.
 
-Why not zarr (measured, zarr 3.1, one chunk of 256 members x 100 Poincaré points, 20
-chunks, this 2-core machine): npz wrote a chunk in 47 ms including the SHA-256, an fsync
-and the atomic rename, zarr v3 in 171 ms without any of them (six arrays, twelve files per
-chunk: 241 files against 41); zarr read faster (20 ms against 33 ms), which a sweep does
-once per chunk on resume. A flipped byte in a chunk is caught by the npz store's checksum;
-zarr returns the altered numbers silently unless every array carries a `Crc32cCodec`, and
-its multi-file writes are not atomic, so resume would still need a record written last.
-Finished sweeps are kept as netCDF (`rotorjax.save`), where labelled, self-describing
-files matter; the store stays the fast, checksummed scratch space.
+Why not zarr (measured by `benchmarks/files.py`, numbers in docs/benchmarks.md): the npz
+store writes a chunk, with its SHA-256, an fsync and the atomic rename, faster than zarr
+v3 writes one with none of them, in 2 files per chunk against 12; a flipped byte in a
+chunk is caught by the npz store's checksum, while zarr returns the altered numbers
+silently unless every array carries a `Crc32cCodec`; and zarr's multi-file writes are not
+atomic, so resuming would still need a record written last. Finished sweeps are kept as
+netCDF (`rotorjax.save`), where labelled, self-describing files matter; the store stays the
+fast, checksummed scratch space of a running sweep.
 """
 
 import hashlib
