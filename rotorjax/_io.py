@@ -329,8 +329,6 @@ def save(result, path, *, attrs: dict | None = None) -> Path:
     for key, value in (attrs or {}).items():
         if not isinstance(value, (str, int, float)) or isinstance(value, bool):
             raise TypeError(f"save: attrs[{key!r}] must be a string or a number, got {value!r}")
-        if key.startswith("rotorjax.") or key in _encode(result)[2]:
-            raise ValueError(f"save: attrs[{key!r}] would overwrite the result's own attribute")
         extra[key] = value
     tmp = path.with_name(f".{path.name}.tmp")
     if tmp.exists():
@@ -349,6 +347,9 @@ def _write(result, path: Path, group: str | None, extra: dict | None = None) -> 
     ds = _dataset(variables, coords, attrs)
     if group is None:
         ds.attrs.update(_file_attrs(type(result).__name__))
+        clash = sorted(set(extra or {}) & set(ds.attrs))
+        if clash:
+            raise ValueError(f"save: attrs {clash} would overwrite the result's own attributes")
         ds.attrs.update(extra or {})
     ds.to_netcdf(path, mode="w" if group is None else "a", group=group, engine=ENGINE)
     for sub, module in nested.items():

@@ -198,6 +198,9 @@ def test_load_refuses_what_it_cannot_trust(response, tmp_path):
     ds.to_netcdf(tmp_path / "type.nc")
     with pytest.raises(TypeError, match="not a result type"):
         rj.load(tmp_path / "type.nc")
+    with pytest.raises(ValueError, match="overwrite"):
+        rj.save(response, tmp_path / "clash.nc", attrs={"params.kc": 1.0})
+    assert not (tmp_path / "clash.nc").exists()
     fields = json.loads(rj._io.to_xarray(response).attrs["rotorjax.fields"])
     assert set(fields.values()) <= {"params", "contact", "array", "json", "str", "int", "float"}
 
