@@ -12,6 +12,7 @@ the Poincaré points are step end points, never an interpolation across a contac
 the waveform samples in between come from the solver's dense output.
 """
 
+import dataclasses
 import math
 import warnings
 from typing import Literal
@@ -66,6 +67,9 @@ class Response(eqx.Module):
     - `num_steps`, `num_rejected`: integrator steps taken (accepted and rejected) and
       rejected.
     - `samples_per_revolution`: waveform samples per revolution.
+    - `solver`, `rtol`, `atol`, `max_steps`: the integrator settings `simulate` ran with
+      (its repr, tolerances, step budget per revolution), recorded for the result files;
+      None for a solve run under a transformation with traced tolerances.
     """
 
     params: RotorParams
@@ -80,6 +84,10 @@ class Response(eqx.Module):
     num_steps: IntScalar
     num_rejected: IntScalar
     samples_per_revolution: int = eqx.field(static=True)
+    solver: str | None = eqx.field(static=True, default=None)
+    rtol: float | None = eqx.field(static=True, default=None)
+    atol: float | None = eqx.field(static=True, default=None)
+    max_steps: int | None = eqx.field(static=True, default=None)
 
     @property
     def speed_ratio(self) -> Scalar:
@@ -315,6 +323,10 @@ def simulate(
         params, n, state, contact, solver, jnp.asarray(rtol), jnp.asarray(atol),
         revolutions, keep, samples_per_revolution, max_steps, adjoint,
     )  # fmt: skip
+    tolerances = _concrete(rtol), _concrete(atol)
+    if all(t is not None and t.ndim == 0 for t in tolerances):
+        response = dataclasses.replace(response, solver=repr(solver), rtol=float(tolerances[0]),
+                                       atol=float(tolerances[1]), max_steps=max_steps)  # fmt: skip
     ok = _concrete(response.success)
     if ok is not None and not np.all(ok):
         warnings.warn(

@@ -85,6 +85,8 @@ class Sweep(eqx.Module):
       (ascending, < 0 backward whirl), shape `(bins,)`, and each member's whirl amplitude
       (m) at them over its kept revolutions, shape `(B, bins)` (NaN for failed members);
       otherwise None.
+    - `solver`, `rtol`, `atol`, `max_steps`: the integrator settings of every member (the
+      solver's repr, tolerances, step budget per revolution).
     """
 
     name: str = eqx.field(static=True)
@@ -102,6 +104,10 @@ class Sweep(eqx.Module):
     mode: str = eqx.field(static=True)
     order: Float[Array, " bins"] | None = None
     spectrum: Float[Array, "batch bins"] | None = None
+    solver: str | None = eqx.field(static=True, default=None)
+    rtol: float | None = eqx.field(static=True, default=None)
+    atol: float | None = eqx.field(static=True, default=None)
+    max_steps: int | None = eqx.field(static=True, default=None)
 
     @property
     def speed_ratio(self) -> Float[Array, " batch"]:
@@ -495,6 +501,7 @@ def sweep(
         direction=jnp.asarray(direction),
         revolutions=revolutions,
         mode=mode,
+        solver=repr(solver), rtol=rtol, atol=atol, max_steps=max_steps,
         # The orders of `full_spectrum` (ascending from -Nyquist), one set for all members.
         order=jnp.asarray(np.sort(np.fft.fftfreq(keep * spectra, 1.0 / spectra)))
         if spectra else None,

@@ -170,11 +170,14 @@ def test_files_open_in_plain_xarray_with_units(response, small_sweep, tmp_path):
         assert ds.attrs["params.kc"] == float(response.params.kc)
         assert "kc: N/m" in ds.attrs["parameter_units"]
         assert ds.attrs["contact.type"] == "SmoothContact"
+        # The solver settings: tolerances, step budget per revolution, the solver.
+        assert ds.attrs["rtol"] == 1e-9 and ds.attrs["atol"] == 1e-13
+        assert ds.attrs["max_steps"] == 4000 and ds.attrs["solver"].startswith("Tsit5")
         assert ds.success.dtype == bool
     path = rj.save(small_sweep, tmp_path / "sweep.nc")
     with xr.open_dataset(path) as ds:
         assert ds.poincare.dims == ("member", "revolution", "component")
-        assert ds.attrs["name"] == "kxy/kyy"
+        assert ds.attrs["name"] == "kxy/kyy" and ds.attrs["solver"] == "UnrolledTsit5()"
         np.testing.assert_array_equal(ds["values"].values, [0.0, 0.1, 0.2])
         assert ds.speed.attrs["units"] == "rad/s"
 
