@@ -163,7 +163,9 @@ def cascade_figure(
             z = 3.0 - rank / (2.0 * members.size)
             ax.fill_between(x, base, trace, color="white", zorder=z, lw=0)
             ax.plot(x, trace, color="C0", lw=0.7, zorder=z)
-        ax.text(0.99, 0.01, f"trace height: {decades:g} decades per {2.5 * spacing:.3g}",
+        unit = {"ratio": "", "rad/s": " rad/s", "rpm": " rpm"}[speed_unit]
+        ax.text(0.99, 0.01, f"trace height: {decades:g} decades of amplitude = "
+                f"{2.5 * spacing:.3g}{unit} of speed axis",
                 transform=ax.transAxes, ha="right", va="bottom", fontsize="small")  # fmt: skip
     low, top = y[members].min(), y[members].max()
     per_speed = top / speed[members][np.argmax(y[members])]  # axis units per rad/s
