@@ -28,6 +28,7 @@ from ._identify import identify as identify
 from ._io import load as load
 from ._io import save as save
 from ._lyapunov import LyapunovExponent as LyapunovExponent
+from ._lyapunov import LyapunovSpectrum as LyapunovSpectrum
 from ._lyapunov import lyapunov as lyapunov
 from ._lyapunov import lyapunov_spectrum as lyapunov_spectrum
 from ._misc import CONTROLS as CONTROLS

@@ -23,10 +23,12 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._contact import AbstractContact, HardContact
+from ._controller import switching_controller
 from ._custom_types import BoolScalar, IntScalar, Poincare, Scalar, State, Taus, Waveform
 from ._misc import (
     check_int,
     check_tolerances,
+    equilibrium_solve,
     resolve_initial_state,
     resolve_max_steps,
     resolve_speed,
@@ -43,6 +45,8 @@ _REASONS = (
     "(raise max_steps, or loosen rtol/atol)",
     "the integrator failed (step size underflow or another diffrax failure)",
     "the state became non-finite (the solution diverged)",
+    "no static equilibrium found for x0='equilibrium' (Newton's method on the static force "
+    "balance did not converge); check kxx, kyy, kxy, or pass x0 explicitly",
 )
 
 
@@ -169,15 +173,19 @@ def _solve(
     max_steps: int,
     adjoint: diffrax.AbstractAdjoint,
     fast_forcing: bool = False,
+    switching: bool = True,
 ) -> Response:
     """The traceable solve behind `simulate` (and every sweep member). Not jitted itself.
 
     `max_steps` is the step budget per revolution: each leg gets it times its revolutions.
 
     `fast_forcing` selects `VectorField`'s shared-reduction sin/cos of the imbalance forcing
-    (sweeps; |tau| < 1.6e6) instead of XLA's; both are accurate to about an ulp."""
+    (sweeps; |tau| < 1.6e6) instead of XLA's; both are accurate to about an ulp.
+    `switching`: keep steps off the contact law's kink (`rotorjax._controller`), which
+    derivatives need; derivative-free sweeps turn it off (it costs them time per step)."""
     term = diffrax.ODETerm(VectorField(params, contact, speed, fast_forcing=fast_forcing))
     pid = diffrax.PIDController(rtol=rtol, atol=atol)
+    pid = switching_controller(pid, term.vector_field) if switching else pid
     skip = revolutions - keep
     steps = jnp.asarray(0)
     rejected = jnp.asarray(0)
@@ -228,10 +236,12 @@ def _solve(
 _solve_jit = eqx.filter_jit(_solve)
 
 
-def _controller(rtol, atol, refine, revolutions: int):
+def _controller(rtol, atol, refine, revolutions: int, field=None):
     """The step-size controller: PID, made to step to the times `refine` (grazing windows,
-    see `_grazing_windows`) when given."""
+    see `_grazing_windows`) when given, and kept off the contact kink for `field` (a
+    `VectorField`; `rotorjax._controller`) when given."""
     pid = diffrax.PIDController(rtol=rtol, atol=atol)
+    pid = pid if field is None else switching_controller(pid, field)
     ends = TWO_PI * jnp.arange(1, revolutions + 1, dtype=jnp.float64)
     step_ts = ends if refine is None else jnp.concatenate([ends, refine])
     return diffrax.ClipStepSizeController(pid, step_ts=step_ts)
@@ -257,12 +267,26 @@ def _flow(
     sol = diffrax.diffeqsolve(
         term, solver, 0.0, TWO_PI * revolutions, None, z * params.delta,
         saveat=diffrax.SaveAt(t1=True),
-        stepsize_controller=_controller(rtol, atol, refine, revolutions),
+        stepsize_controller=_controller(rtol, atol, refine, revolutions, term.vector_field),
         max_steps=max_steps * revolutions, throw=False, adjoint=diffrax.ForwardMode(),
     )  # fmt: skip
     end = sol.ys[-1] / params.delta
     ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(end))
     return end, ok
+
+
+def _without_equilibrium(response: Response, found) -> Response:
+    """`response` marked failed (code 4, NaN data) where no equilibrium was `found`."""
+
+    def nan(a):
+        return jnp.where(found, a, jnp.nan)
+
+    return eqx.tree_at(
+        lambda r: (r.waveform, r.poincare, r.final_state, r.success, r.result),
+        response,
+        (nan(response.waveform), nan(response.poincare), nan(response.final_state),
+         response.success & found, jnp.where(found, response.result, 4)),
+    )  # fmt: skip
 
 
 def simulate(
@@ -296,7 +320,8 @@ def simulate(
     - `samples_per_revolution`: waveform samples per kept revolution.
     - `x0`: initial state $(u_x, u_x', u_y, u_y')$ (m, primes $d/d\tau$); None for the
       paper's static deflection with zero velocity; "equilibrium" for the static
-      equilibrium including contact (`equilibrium_state`).
+      equilibrium including contact (`equilibrium_state`); where none is found the
+      `Response` reports it (`success=False`, a `reason`, NaN data), it does not raise.
     - `contact`: `HardContact()` (the paper's law) or `SmoothContact(width)`.
     - `solver`: a diffrax adaptive solver; default `Tsit5(scan_kind="bounded")`.
     - `rtol`, `atol`: tolerances of the PID step-size controller (atol in metres).
@@ -317,12 +342,20 @@ def simulate(
     max_steps = resolve_max_steps(caller, max_steps)
     check_tolerances(caller, rtol, atol)
     n = resolve_speed(params, speed_ratio, speed, caller)
-    state = resolve_initial_state(params, x0, contact, caller)
+    found = True
+    if isinstance(x0, str) and x0 == "equilibrium":
+        # A failed equilibrium is a numerical failure: reported in the Response, not raised.
+        u, found, _ = equilibrium_solve(params, contact)
+        state = jnp.where(found, jnp.stack([u[0], 0.0, u[1], 0.0]), 0.0)
+    else:
+        state = resolve_initial_state(params, x0, contact, caller)
     solver = default_solver() if solver is None else solver
     response = _solve_jit(
         params, n, state, contact, solver, jnp.asarray(rtol), jnp.asarray(atol),
         revolutions, keep, samples_per_revolution, max_steps, adjoint,
     )  # fmt: skip
+    if found is not True:
+        response = _without_equilibrium(response, found)
     tolerances = _concrete(rtol), _concrete(atol)
     if all(t is not None and t.ndim == 0 for t in tolerances):
         response = dataclasses.replace(response, solver=repr(solver), rtol=float(tolerances[0]),

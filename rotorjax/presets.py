@@ -47,6 +47,17 @@ _TEXT_C = {
 }
 
 
+NAMES: tuple[str, ...] = tuple(f"sym{i}" for i in _TABLE_A1) + tuple(f"asym{i}" for i in _TABLE_A2)
+"""The short names `by_name` accepts: ``"sym1"``..``"sym6"``, ``"asym1"``..``"asym4"``."""
+
+REQUIRED: dict[str, tuple[str, ...]] = {
+    **{f"sym{i}": ("c", "zeta") for i, row in _TABLE_A1.items() if row[2] is None},
+    **{f"asym{i}": ("kxy",) for i, row in _TABLE_A2.items() if row[3] is None},
+}
+"""Presets whose table leaves a value to the text: name -> the keywords that supply it
+(any one of them), read from the tables (``sym1``, ``sym2``: c or zeta; ``asym1``: kxy)."""
+
+
 def _build(values: dict, overrides: dict, what: str) -> RotorParams:
     unknown = set(overrides) - set(RotorParams.__dataclass_fields__) - {"zeta"}
     if unknown:
@@ -160,21 +171,28 @@ def paper_cases() -> dict[str, PaperCase]:
     # fmt: off
     cases = [
         # figure, the paper's caption in short, parameters, n / omega_bar, paper's verdict
-        ("fig3", "Period-1 response, PS1, c = 3943.6 (zeta = 0.36)", replace(s1, c=3943.6), 1.54, "P1"),
-        ("fig4", "Period-2 response, PS1, c = 4820.0 (zeta = 0.44)", replace(s1, c=4820.0), 1.54, "P2"),
-        ("fig5", "Period-3 response, PS1, c = 4381.8 (zeta = 0.4)", replace(s1, c=4381.8), 1.54, "P3"),
-        ("fig6", "Period-12 response, PS1, c = 4321.5 (zeta = 0.3945)", replace(s1, c=4321.5), 1.54, "P12"),
+        ("fig3", "Period-1 response, PS1, c = 3943.6 (zeta = 0.36)",
+         replace(s1, c=3943.6), 1.54, "P1"),
+        ("fig4", "Period-2 response, PS1, c = 4820.0 (zeta = 0.44)",
+         replace(s1, c=4820.0), 1.54, "P2"),
+        ("fig5", "Period-3 response, PS1, c = 4381.8 (zeta = 0.4)",
+         replace(s1, c=4381.8), 1.54, "P3"),
+        ("fig6", "Period-12 response, PS1, c = 4321.5 (zeta = 0.3945)",
+         replace(s1, c=4321.5), 1.54, "P12"),
         ("fig7", "Quasiperiodic response, PS3", symmetric(3), 2.25, "quasiperiodic"),
         ("fig8", "Quasiperiodic response, PS3", symmetric(3), 2.41, "quasiperiodic"),
-        ("fig9a", "Quasiperiodic response, PS6, sqrt(kc/k) = 32.34", symmetric(6), 2.5, "quasiperiodic"),
+        ("fig9a", "Quasiperiodic response, PS6, sqrt(kc/k) = 32.34",
+         symmetric(6), 2.5, "quasiperiodic"),
         ("fig9b", "Quasiperiodic response, PS6, sqrt(kc/k) = 66.67",
          symmetric(6, kc=66.67**2 * 2.0e6), 2.5, "quasiperiodic"),
-        ("fig10", "Chaotic response, PS1, c = 4309.5 (zeta = 0.3934)", replace(s1, c=4309.5), 1.54, "chaotic"),
+        ("fig10", "Chaotic response, PS1, c = 4309.5 (zeta = 0.3934)",
+         replace(s1, c=4309.5), 1.54, "chaotic"),
         ("fig11", "Chaotic response, PS4", symmetric(4), 1.545, "chaotic"),
         ("fig12", "Chaotic response, PS3", symmetric(3), 1.34, "chaotic"),
         ("fig13", "Chaotic response, asymmetric PS2", asymmetric(2), 2.0, "chaotic"),
         ("fig15a", "PS2, c = 4685.2, with gravity", s2, 1.5, ""),
-        ("fig15b", "PS2, c = 4685.2, without gravity: no contact", replace(s2, g=0.0), 1.5, "no contact"),
+        ("fig15b", "PS2, c = 4685.2, without gravity: no contact",
+         replace(s2, g=0.0), 1.5, "no contact"),
         ("fig15c", "PS2, c = 4685.2, with gravity", s2, 2.5, "P7"),
         ("fig15d", "PS2, c = 4685.2, without gravity: fully contacting synchronous",
          replace(s2, g=0.0), 2.5, "P1"),

@@ -29,7 +29,9 @@ def test_fig3_p1_matches_long_simulation(fig3):
     # die out (|multiplier| 0.54 per revolution), at tolerances tight enough that the
     # simulation's own revolution-to-revolution scatter is ~1e-8 delta.
     delta = float(fig3.delta)
-    response = rj.simulate(fig3, RATIO, revolutions=300, keep=3, rtol=1e-11, atol=1e-4 * 1e-11 * delta)
+    response = rj.simulate(
+        fig3, RATIO, revolutions=300, keep=3, rtol=1e-11, atol=1e-4 * 1e-11 * delta
+    )
     settled = np.asarray(response.poincare) / delta
     assert np.ptp(settled, axis=0).max() < 2e-8  # the reference itself scatters this much
     np.testing.assert_allclose(np.asarray(orbit.state) / delta, settled.mean(0), rtol=0, atol=1e-8)
@@ -171,6 +173,17 @@ def test_failure_is_reported(fig3):
     assert not bool(orbit.success)
     assert np.all(np.isnan(np.asarray(orbit.state)))
     with pytest.raises(RuntimeError, match="no periodic orbit"):
+        orbit.check()
+    assert int(orbit.result) == 1 and "Newton's method" in orbit.reason
+
+
+def test_failed_integration_is_reported(fig3):
+    # A step budget of 20 per revolution (the map needs a few hundred): code 2, data NaN.
+    orbit = rj.periodic_orbit(fig3, RATIO, guess=[0.0, 0.0, 0.0, 0.0], max_steps=20)
+    assert not bool(orbit.success) and int(orbit.result) == 2
+    assert "integration of the map failed" in orbit.reason
+    assert np.all(np.isnan(np.asarray(orbit.multipliers)))
+    with pytest.raises(RuntimeError, match="integration of the map failed"):
         orbit.check()
 
 

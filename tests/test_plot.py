@@ -15,7 +15,8 @@ from rotorjax.plot import gravity_figure, response_figure
 @pytest.fixture(scope="module")
 def period2():
     params = presets.symmetric(1, c=4820.0)
-    return rotorjax.simulate(params, 1.54, revolutions=300, keep=8, samples_per_revolution=32).check()
+    response = rotorjax.simulate(params, 1.54, revolutions=300, keep=8, samples_per_revolution=32)
+    return response.check()
 
 
 def _lines(ax):
@@ -78,19 +79,20 @@ def test_gravity_figure_marks_the_threshold():
 
 def test_cli_simulate_writes_data_and_figure(tmp_path, capsys):
     code = main(
-        ["simulate", "--preset", "sym1", "--c", "3943.6", "--speed-ratio", "1.54",
+        ["simulate", "--preset", "sym1", "--set", "c=3943.6", "--speed-ratio", "1.54",
          "--revolutions", "300", "--keep", "8", "--out", str(tmp_path)]
     )  # fmt: skip
     assert code == 0
     out = capsys.readouterr().out
     assert ": P1" in out
-    response = rotorjax.load(tmp_path / "sym1_n1.54.nc")
+    run = tmp_path / "sym1_c3943.6_ratio1.54"
+    response = rotorjax.load(run / "response.nc")
     assert response.waveform.shape == (8 * 128, 4)
     assert float(response.params.c) == 3943.6
-    data = xr.open_dataset(tmp_path / "sym1_n1.54.nc")
-    assert data.attrs["classification"] == "P1" and data.attrs["period"] == 1
-    data.close()
-    assert (tmp_path / "sym1_n1.54.png").stat().st_size > 10_000
+    with xr.open_dataset(run / "response.nc") as data:  # plain xarray: the verdict, the units
+        assert data.attrs["classification"] == "P1" and data.attrs["period"] == 1
+        assert data.waveform.attrs["units"] == "m"
+    assert (run / "response.png").stat().st_size > 10_000
 
 
 def test_cli_simulate_reports_bad_input(tmp_path, capsys):
