@@ -16,7 +16,11 @@ from . import presets as presets
 from ._analysis import classify as classify
 from ._analysis import poincare_period as poincare_period
 from ._contact import AbstractContact as AbstractContact
+from ._contact import AbstractFriction as AbstractFriction
+from ._contact import Coulomb as Coulomb
 from ._contact import HardContact as HardContact
+from ._contact import HertzContact as HertzContact
+from ._contact import SlipFriction as SlipFriction
 from ._contact import SmoothContact as SmoothContact
 from ._continuation import Branch as Branch
 from ._continuation import BranchEvent as BranchEvent

@@ -92,7 +92,11 @@ class VectorField(eqx.Module):
         ux, vx, uy, vy = x[0], x[1], x[2], x[3]
         inv_mn2 = 1.0 / (p.m * self.speed**2)
         damping = p.c / (p.m * self.speed)
-        fx, fy = self.contact.force(ux, uy, p.kc, p.mu, p.delta)
+        # Physical velocities (m/s) for damped and slip-dependent laws; the paper's law
+        # never reads them, so its arithmetic is Eqs. (8)-(9) alone.
+        fx, fy = self.contact.force(
+            ux, uy, p.kc, p.mu, p.delta, vx=self.speed * vx, vy=self.speed * vy, speed=self.speed
+        )
         if self.fast_forcing:
             sin_tau, cos_tau = sincos(tau)
         else:
@@ -128,7 +132,7 @@ class DimensionalVectorField(eqx.Module):
         p = self.params
         n = self.speed
         ux, vx, uy, vy = x[0], x[1], x[2], x[3]
-        fx, fy = self.contact.force(ux, uy, p.kc, p.mu, p.delta)
+        fx, fy = self.contact.force(ux, uy, p.kc, p.mu, p.delta, vx=vx, vy=vy, speed=n)
         ax = (fx - p.c * vx - p.kxx * ux - p.kxy * uy) / p.m + p.e * n**2 * jnp.cos(n * t)
         ay = (
             (fy - p.c * vy - p.kxy * ux - p.kyy * uy) / p.m
