@@ -15,6 +15,8 @@ if not jax.config.read("jax_enable_x64"):  # pragma: no cover - defensive
 from . import presets as presets
 from ._analysis import classify as classify
 from ._analysis import poincare_period as poincare_period
+from ._compare import ContactLawComparison as ContactLawComparison
+from ._compare import compare_contact_laws as compare_contact_laws
 from ._contact import AbstractContact as AbstractContact
 from ._contact import AbstractFriction as AbstractFriction
 from ._contact import Coulomb as Coulomb

@@ -81,7 +81,13 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
-from ._contact import AbstractContact, SmoothContact
+from ._contact import (
+    AbstractContact,
+    AbstractHardLaw,
+    SmoothContact,
+    law_parameters,
+    replace_law_parameters,
+)
 from ._custom_types import Array, BoolScalar, Float
 from ._misc import check_int, check_real
 from ._orbit import Orbit
@@ -138,6 +144,16 @@ class Fit(eqx.Module):
     - `t`: the fitted sample times (s); `measured`, `model`: $(x, y)$ (m) measured and
       simulated at `t`, shape `(samples, 2)`; `window_states`: the fitted initial state
       of each window, shape `(windows, 4)` ($u_x, u_x', u_y, u_y'$, primes $d/d\\tau$).
+    - `contact`: the final stage's contact law with its fitted parameters (`"contact.*"`
+      names in `fit`); `value(name)` reads a fitted value of either kind.
+    - `log_likelihood`, `aic`, `bic`: the maximised Gaussian log-likelihood of the data
+      rows and Akaike's and Schwarz's criteria (`_information`): the probe samples are
+      taken as independent Gaussian errors of one unknown variance $\sigma^2$ (estimated
+      as $\hat\sigma^2 = \mathrm{RSS}/N$, residuals in metres, $N$ = 2 x fitted samples),
+      $\ln L = -\frac N2(\ln 2\pi\hat\sigma^2 + 1)$; the free parameters are
+      $k$ = `len(fit)` + 4 per window (its initial state) + 1 ($\sigma$); AIC =
+      $2k - 2\ln L$, BIC = $k\ln N - 2\ln L$. Fits of one record with the same `fit`
+      and windows differ in $k$ only by their law's fitted parameters.
     - `widths`: the smoothing widths of the stages; `iterations`: optimiser steps taken;
       `simulated_revolutions`: revolutions integrated in all (Jacobian evaluations
       included, each carrying its tangents); `wall_time`: seconds, compilation included.
@@ -157,6 +173,10 @@ class Fit(eqx.Module):
     measured: Float[Array, "samples 2"]
     model: Float[Array, "samples 2"]
     window_states: Float[Array, "windows 4"]
+    contact: AbstractContact
+    log_likelihood: float
+    aic: float
+    bic: float
     fit: tuple[str, ...] = eqx.field(static=True)
     reason: str = eqx.field(static=True)
     widths: tuple[float, ...] = eqx.field(static=True)
@@ -170,43 +190,79 @@ class Fit(eqx.Module):
             raise RuntimeError(f"identify: the fit is not a success: {self.reason}")
         return self
 
+    def value(self, name: str) -> float:
+        """A fitted value: a `RotorParams` field or a `"contact.*"` law parameter."""
+        return _value(self.params, self.contact, name)
+
     def summary(self) -> str:
         """The fitted values with standard errors, one line each."""
         lines = []
         for name in self.fit:
-            value = float(getattr(self.params, name))
+            value = self.value(name)
             err = float(self.stderr[name])
             rel = abs(err / value) * 100 if value != 0 else math.inf
             lines.append(f"{name:>4} = {value:.6g} +/- {err:.2g}  ({rel:.2g} %)")
-        started = ", ".join(f"{name} = {float(getattr(self.start, name)):.6g}" for name in self.fit)
+        started = ", ".join(
+            f"{name} = {float(getattr(self.start, name)):.6g}" for name in self.fit if "." not in name
+        )
         lines.append(f"started from {started}")
         lines.append(
             f"rms misfit {self.rms:.3g} delta (noise estimated {self.noise:.2g}), "
             f"{self.iterations} iterations, {self.simulated_revolutions:.0f} simulated "
-            f"revolutions, {self.wall_time:.1f} s; "
+            f"revolutions, {self.wall_time:.1f} s; AIC {self.aic:.6g}, BIC {self.bic:.6g}; "
             f"{'success: ' if bool(self.success) else 'NOT a success: '}{self.reason}"
         )
         return "\n".join(lines)
 
 
-def _check_fit(fit, guess: RotorParams) -> tuple[str, ...]:
+def _check_fit(fit, guess: RotorParams, contact: AbstractContact) -> tuple[str, ...]:
     if isinstance(fit, str):
         fit = tuple(s.strip() for s in fit.split(",") if s.strip())
     fit = tuple(fit)
-    allowed = _LOG_FIELDS + _LINEAR_FIELDS
+    law = law_parameters(contact)
+    allowed = _LOG_FIELDS + _LINEAR_FIELDS + tuple(law)
     if not fit:
         raise ValueError("identify: fit must name at least one RotorParams field")
     for name in fit:
         if name not in allowed:
-            raise ValueError(f"identify: fit names RotorParams fields {allowed}; got {name!r}")
-        if name in _LOG_FIELDS and not float(getattr(guess, name)) > 0:
+            hint = (
+                " (a contact law's parameter is fitted from its value in `contact`: give "
+                "e.g. contact=HardContact(alpha=0.1) to fit contact.alpha)"
+                if name.startswith("contact.") else ""
+            )  # fmt: skip
+            raise ValueError(
+                f"identify: fit names RotorParams fields or the law's parameters {allowed}; "
+                f"got {name!r}{hint}"
+            )
+        start = float(law[name]) if name in law else float(getattr(guess, name))
+        if _is_log(name) and not start > 0:
             raise ValueError(
                 f"identify: the guess of {name} must be > 0 (it is fitted in log space), got "
-                f"{float(getattr(guess, name))}"
+                f"{start}"
             )
     if len(set(fit)) != len(fit):
         raise ValueError(f"identify: fit names a field twice: {fit}")
     return fit
+
+
+def _is_log(name: str) -> bool:
+    """Whether a fitted name is fitted in log space (the contact law's all are)."""
+    return name in _LOG_FIELDS or name.startswith("contact.")
+
+
+def _value(params: RotorParams, contact: AbstractContact, name: str) -> float:
+    """The value of a fitted name: a `RotorParams` field or a law parameter."""
+    if name.startswith("contact."):
+        return float(law_parameters(contact)[name])
+    return float(getattr(params, name))
+
+
+def _build_contact(theta, contact: AbstractContact, fit: tuple[str, ...]) -> AbstractContact:
+    """The law with its fitted parameters (`"contact.*"` names) from the scaled unknowns,
+    log(value / value in `contact`); `contact` itself when none is fitted."""
+    start = law_parameters(contact)
+    values = {name: start[name] * jnp.exp(theta[i]) for i, name in enumerate(fit) if name in start}
+    return replace_law_parameters(contact, values) if values else contact
 
 
 def _linear_scale(guess: RotorParams, name: str) -> float:
@@ -219,6 +275,8 @@ def _build_params(theta, guess: RotorParams, fit: tuple[str, ...]) -> RotorParam
     """Parameters from the scaled unknowns: log(value/guess), or (value-guess)/scale."""
     values = {}
     for i, name in enumerate(fit):
+        if name.startswith("contact."):
+            continue  # `_build_contact`
         g = getattr(guess, name)
         if name in _LOG_FIELDS:
             values[name] = g * jnp.exp(theta[i])
@@ -258,7 +316,8 @@ def _upsample(tau: np.ndarray, u: np.ndarray, factor: int) -> tuple[np.ndarray, 
 
 
 def _equation_error_estimate(
-    orbit: Orbit, guess: RotorParams, fit: tuple[str, ...], half_width: int = 4, factor: int = 8
+    orbit: Orbit, guess: RotorParams, fit: tuple[str, ...], half_width: int = 4, factor: int = 8,
+    exponent: float = 1.0,
 ) -> dict:
     r"""Closed-form estimate of kc and mu from the equation error of Eqs. (12)-(13).
 
@@ -270,7 +329,9 @@ def _equation_error_estimate(
     $\int\psi u' = -\int\psi' u$ (the weak form). The integrals run on the record
     interpolated `factor` times finer (a contact episode spans only a few samples). One
     bump per sample whose support holds contact gives two rows of a linear least-squares
-    problem in $(a, b)$; the rest of the rotor is taken from `guess`.
+    problem in $(a, b)$; the rest of the rotor is taken from `guess`. For a power law
+    (`HertzContact`, known `exponent` $e$) the contact terms carry $(r-\delta)_+^e/r$ and
+    the problem stays linear in $k_c$ (N/m$^e$) and $\mu k_c$; damping is neglected.
 
     **Returns:** `{"kc": ..., "mu": ...}` restricted to the fitted ones, or `{}` when the
     record holds no contact or the estimate is not physical ($k_c, \mu \le 0$).
@@ -285,7 +346,7 @@ def _equation_error_estimate(
     t_fine, x = _upsample(tau, np.asarray(orbit.x), factor)
     _, y = _upsample(tau, np.asarray(orbit.y), factor)
     r = np.hypot(x, y)
-    phi = np.where(r > delta, (r - delta) / np.where(r > 0, r, 1.0), 0.0)
+    phi = np.where(r > delta, np.maximum(r - delta, 0.0) ** exponent / np.where(r > 0, r, 1.0), 0.0)
     mn2, damping = m * n * n, c / (m * n)
     points = half_width * factor
     s = np.arange(-points, points + 1) / points
@@ -348,6 +409,7 @@ class _Problem(eqx.Module):
     def window(self, theta, z, taus, contact):
         """One window from scaled initial state `z` (state / delta): states / delta."""
         params = _build_params(theta, self.guess, self.fit)
+        contact = _build_contact(theta, contact, self.fit)
         delta = self.guess.delta
         sol = diffrax.diffeqsolve(
             diffrax.ODETerm(VectorField(params, contact, self.speed)),
@@ -448,17 +510,17 @@ class _Evaluations:
         return np.asarray(r), np.asarray(jac), bool(ok)
 
     def record(self, x, loss):
-        params = _build_params(jnp.asarray(x[: len(self.fit)]), self.guess, self.fit)
+        theta = jnp.asarray(x[: len(self.fit)])
+        params = _build_params(theta, self.guess, self.fit)
+        contact = _build_contact(theta, self.contact, self.fit)
         self.loss_history.append(loss)
-        self.value_history.append(np.array([float(getattr(params, name)) for name in self.fit]))
+        self.value_history.append(np.array([_value(params, contact, name) for name in self.fit]))
         self.revolution_history.append(self.revolutions)
 
 
 def _search_box(fit, guess) -> np.ndarray:
     """Half-width of the search box of each scaled unknown (`SEARCH_RANGE`)."""
-    return np.array(
-        [math.log(SEARCH_RANGE) if name in _LOG_FIELDS else SEARCH_RANGE for name in fit]
-    )
+    return np.array([math.log(SEARCH_RANGE) if _is_log(name) else SEARCH_RANGE for name in fit])
 
 
 def _project(x, box):
@@ -613,12 +675,14 @@ def _shooting_problem(
 
 def _stages(contact: AbstractContact, anneal) -> tuple[list[AbstractContact], list[float]]:
     """The contact law of each stage and its width (0 for the hard law): the `anneal`
-    widths wider than the final law's, then the final law."""
+    widths wider than the final law's, then the final law. Every stage smooths the same
+    hard law (`contact` itself, or the law `SmoothContact` wraps) by `SmoothContact`."""
     final_width = getattr(contact, "width", None)
+    hard = contact.law if isinstance(contact, SmoothContact) else contact
     widths = [float(w) for w in anneal if final_width is None or float(w) > float(final_width)]
-    stages: list[AbstractContact] = [SmoothContact(width=jnp.asarray(w)) for w in widths]
+    stages: list[AbstractContact] = [SmoothContact(jnp.asarray(w), hard) for w in widths]
     if isinstance(contact, SmoothContact):
-        stages.append(SmoothContact(width=jnp.asarray(float(contact.width))))
+        stages.append(SmoothContact(jnp.asarray(float(contact.width)), hard))
         widths.append(float(contact.width))
     else:
         stages.append(contact)
@@ -649,7 +713,7 @@ def _fit_stage(ev, x, *, optimizer, box, max_iterations, ftol, reseeds, windows,
     return x, r, jac, converged, message, iterations
 
 
-def _covariance(r, jac, x, fit, guess, n_data, n_rows):
+def _covariance(r, jac, x, fit, guess, n_data, n_rows, contact):
     r"""Covariance of the fitted fields, their standard errors, and the rms misfit.
 
     $\mathrm{cov} = s^2 (J^T J)^{-1}$, $s^2 = \|r_{data}\|^2/(N_{data} - N_{unknowns})$, the
@@ -666,10 +730,11 @@ def _covariance(r, jac, x, fit, guess, n_data, n_rows):
     except np.linalg.LinAlgError:
         cov_theta = np.full((p, p), np.inf)
     params = _build_params(jnp.asarray(x[:p]), guess, fit)
+    contact = _build_contact(jnp.asarray(x[:p]), contact, fit)
     # d value / d theta: the value for log-space fields, the scale for linear ones.
     scale = np.array(
         [
-            float(getattr(params, name)) if name in _LOG_FIELDS else _linear_scale(guess, name)
+            _value(params, contact, name) if _is_log(name) else _linear_scale(guess, name)
             for name in fit
         ]
     )
@@ -691,12 +756,13 @@ def _noise_level(orbit: Orbit, delta: float) -> float:
     return float(1.4826 * np.median(np.abs(diffs)) / norm / delta)
 
 
-def _implausibilities(fit, params, stderr, rms, noise, x, box, window_rms) -> list[str]:
+def _implausibilities(fit, params, stderr, rms, noise, x, box, window_rms,
+                      contact) -> list[str]:  # fmt: skip
     """Why a converged fit cannot be right (module docstring, "Plausibility"); [] if none."""
     problems = []
     for name in fit:
-        value, err = float(getattr(params, name)), float(stderr[name])
-        ref = abs(value) if name in _LOG_FIELDS else max(abs(value), _linear_scale(params, name))
+        value, err = _value(params, contact, name), float(stderr[name])
+        ref = abs(value) if _is_log(name) else max(abs(value), _linear_scale(params, name))
         if not err <= MAX_RELATIVE_STDERR * ref:
             problems.append(
                 f"{name} is not determined by the data: {name} = {value:.4g} +/- {err:.2g} "
@@ -712,9 +778,9 @@ def _implausibilities(fit, params, stderr, rms, noise, x, box, window_rms) -> li
         )
     at_bound = [name for name, v, b in zip(fit, x[: box.size], box) if abs(v) >= b * (1 - 1e-9)]
     for name in at_bound:
-        span = f"a factor {SEARCH_RANGE:g}" if name in _LOG_FIELDS else f"{SEARCH_RANGE:g} scales"
+        span = f"a factor {SEARCH_RANGE:g}" if _is_log(name) else f"{SEARCH_RANGE:g} scales"
         problems.append(
-            f"{name} = {float(getattr(params, name)):.4g} ended on a bound of the search "
+            f"{name} = {_value(params, contact, name):.4g} ended on a bound of the search "
             f"({span} from its start): the data push it beyond any plausible value"
         )
     median = float(np.median(window_rms))
@@ -736,12 +802,12 @@ def _validate(orbit, guess, fit, contact, anneal, window_revolutions, join_weigh
         raise TypeError(f"identify: orbit must be a rotorjax.Orbit, got {type(orbit).__name__}")
     if not isinstance(guess, RotorParams):
         raise TypeError(f"identify: guess must be RotorParams, got {type(guess).__name__}")
-    fit = _check_fit(fit, guess)
-    if not isinstance(contact, AbstractContact):
+    if not isinstance(contact, (SmoothContact, AbstractHardLaw)):
         raise TypeError(
-            "identify: contact must be a contact law (SmoothContact(width) or HardContact()), "
-            f"got {contact!r}"
+            "identify: contact must be a contact law (SmoothContact(width, law), or a hard "
+            f"law: HardContact(...), HertzContact(...)), got {contact!r}"
         )
+    fit = _check_fit(fit, guess, contact)
     if isinstance(anneal, (str, bytes)) or not isinstance(anneal, Sequence):
         raise TypeError(f"identify: anneal must be a sequence of widths in (0, 1), got {anneal!r}")
     for w in anneal:
@@ -802,9 +868,14 @@ def identify(
     - `guess`: `RotorParams` holding the known values and the starting guess of the fitted
       ones (> 0 for all but `kxy` and `g`, which are fitted in log space).
     - `fit`: names of the `RotorParams` fields to fit, e.g. `("kc", "mu")` (default),
-      `("kc", "mu", "c")`, or a comma-separated string.
-    - `contact`: the smoothed contact law of the final stage (a small `SmoothContact`
-      width approaches the hard law of the paper).
+      `("kc", "mu", "c")`, or a comma-separated string; and the contact law's own
+      parameters as `"contact.alpha"` (Hunt-Crossley damping, s/m), `"contact.exponent"`
+      (`HertzContact`), `"contact.radius"` (`SlipFriction`), each fitted in log space from
+      its value in `contact` (so `alpha` must be given there, > 0).
+    - `contact`: the law of the final stage: `SmoothContact(width, law)` (default the
+      paper's law at width 0.002) or a hard law (`HardContact(...)`,
+      `HertzContact(...)`), which is then the final stage itself. Every stage smooths the
+      same hard law, annealed toward it over `anneal`. kc is in N/m^exponent of the law.
     - `anneal`: smoothing widths (relative to delta) of the stages before the final one;
       those not wider than `contact`'s width are skipped. `()` fits at `contact` only.
       The wide stages matter even from the equation-error start: at coarse sampling
@@ -838,7 +909,9 @@ def identify(
     if start == "equation_error":
         # The unknowns are scaled by the start (log(value / start)), so it takes the
         # guess's place; the fields not fitted are the guess's either way.
-        guess = dataclasses.replace(guess, **_equation_error_estimate(orbit, guess, fit))
+        guess = dataclasses.replace(
+            guess, **_equation_error_estimate(orbit, guess, fit, exponent=_exponent(contact))
+        )
     problem, z0, index, mask, window_revs = _shooting_problem(
         orbit, guess, fit, window_revolutions=window_revolutions, join_weight=join_weight,
         rtol=rtol, atol=atol, solver=solver, max_steps=max_steps,
@@ -862,7 +935,8 @@ def identify(
             break
 
     params = _build_params(jnp.asarray(x[: len(fit)]), guess, fit)
-    covariance, rms = _covariance(r, jac, x, fit, guess, n_data, n_rows)
+    covariance, rms = _covariance(r, jac, x, fit, guess, n_data, n_rows, ev.contact)
+    fitted_contact = _build_contact(jnp.asarray(x[: len(fit)]), ev.contact, fit)
     variances = np.diag(covariance)
     stderr = {
         name: jnp.asarray(math.sqrt(v) if np.isfinite(v) and v >= 0 else math.inf)
@@ -875,13 +949,36 @@ def identify(
         problems.append("the covariance is singular: the data do not determine every fitted field")
     elif finite:
         window_rms = np.sqrt(np.mean(r[:n_rows].reshape(windows, -1) ** 2, axis=1))
-        problems += _implausibilities(fit, params, stderr, rms, noise, x, box, window_rms)
+        problems += _implausibilities(fit, params, stderr, rms, noise, x, box, window_rms,
+                                      fitted_contact)  # fmt: skip
     return _fit_record(
         orbit, problem, ev, x, index, mask, params=params, start=guess, fit=fit,
         stderr=stderr, covariance=jnp.asarray(covariance), problems=problems, message=message, rms=rms,
         noise=noise, widths=tuple(widths), iterations=iterations, finite=finite,
+        contact=fitted_contact, **_information(rms, n_data, len(fit), windows, float(guess.delta)),
         wall_time=time.perf_counter() - start_time,
     )  # fmt: skip
+
+
+def _exponent(contact: AbstractContact) -> float:
+    """The normal law's exponent (1 for the paper's linear law)."""
+    law = contact.law if isinstance(contact, SmoothContact) else contact
+    return float(getattr(law, "exponent", 1.0))
+
+
+def _information(rms: float, n_data: int, n_fit: int, windows: int, delta: float) -> dict:
+    r"""Gaussian log-likelihood, AIC and BIC of a fit (`Fit`'s docstring): $N$ = `n_data`
+    residuals of rms `rms` (in delta), $k$ = `n_fit` + 4 `windows` + 1 free parameters."""
+    if not (math.isfinite(rms) and rms > 0):
+        return {"log_likelihood": math.nan, "aic": math.nan, "bic": math.nan}
+    sigma2 = (rms * delta) ** 2
+    log_likelihood = -0.5 * n_data * (math.log(2 * math.pi * sigma2) + 1.0)
+    k = n_fit + 4 * windows + 1
+    return {
+        "log_likelihood": log_likelihood,
+        "aic": 2 * k - 2 * log_likelihood,
+        "bic": k * math.log(n_data) - 2 * log_likelihood,
+    }
 
 
 def _fit_record(orbit, problem, ev, x, index, mask, *, problems, message, finite, **fields) -> Fit:

@@ -13,7 +13,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from ._contact import HardContact
+from ._contact import AbstractHardLaw, HardContact
 from ._custom_types import Scalar, Taus
 from ._params import RotorParams
 from ._misc import check_int, resolve_speed
@@ -203,10 +203,12 @@ def synthetic_orbit(
     seed: int = 0,
     rtol: float = 1e-11,
     atol: float = 1e-15,
+    contact: AbstractHardLaw = HardContact(),
 ) -> Orbit:
-    r"""A synthetic measured orbit: the paper's hard contact law, tight tolerances, noise.
+    r"""A synthetic measured orbit: a hard contact law (default the paper's), tight
+    tolerances, noise.
 
-    Simulates Eqs. (12)-(13) with `HardContact` from the static deflection for
+    Simulates Eqs. (12)-(13) with `contact` (default `HardContact()`) from the static deflection for
     `revolutions` revolutions and records the last `keep`, sampled
     `samples_per_revolution` times a revolution (the first `revolutions - keep` are the
     transient that reaches the attractor). Time restarts at 0 on a whole revolution, so
@@ -225,6 +227,8 @@ def synthetic_orbit(
     - `noise`: probe noise standard deviation as a fraction of the clearance delta, >= 0.
     - `seed`: seed of the noise generator.
     - `rtol`, `atol`: integrator tolerances (atol in metres).
+    - `contact`: the hard law generating the record (`HardContact(...)`,
+      `HertzContact(...)`; kc of `params` in its units, N/m^exponent).
 
     **Returns:** the `Orbit`.
 
@@ -242,11 +246,16 @@ def synthetic_orbit(
         isinstance(noise, (int, float)) and math.isfinite(noise) and noise >= 0
     ):
         raise ValueError(f"{caller}: noise must be a finite fraction of delta >= 0, got {noise!r}")
+    if not isinstance(contact, AbstractHardLaw):
+        raise TypeError(
+            f"{caller}: contact must be a hard law (HardContact(...), HertzContact(...)), got "
+            f"{contact!r}"
+        )
     resolve_speed(params, speed_ratio, speed, caller=caller)
     transient = revolutions - keep
     response = simulate(
         params, speed_ratio, speed=speed, revolutions=revolutions, keep=keep,
-        samples_per_revolution=samples_per_revolution, contact=HardContact(), rtol=rtol, atol=atol,
+        samples_per_revolution=samples_per_revolution, contact=contact, rtol=rtol, atol=atol,
     )  # fmt: skip
     response.check()
     n = float(response.speed)
