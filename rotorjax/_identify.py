@@ -88,6 +88,7 @@ from ._contact import (
     law_parameters,
     replace_law_parameters,
 )
+from ._controller import switching_controller
 from ._custom_types import Array, BoolScalar, Float
 from ._misc import check_int, check_real
 from ._orbit import Orbit
@@ -411,11 +412,13 @@ class _Problem(eqx.Module):
         params = _build_params(theta, self.guess, self.fit)
         contact = _build_contact(theta, contact, self.fit)
         delta = self.guess.delta
+        field = VectorField(params, contact, self.speed)
+        pid = diffrax.PIDController(rtol=self.rtol, atol=self.atol)
         sol = diffrax.diffeqsolve(
-            diffrax.ODETerm(VectorField(params, contact, self.speed)),
+            diffrax.ODETerm(field),
             self.solver, taus[0], taus[-1], None, z * delta,
             saveat=diffrax.SaveAt(ts=taus),
-            stepsize_controller=diffrax.PIDController(rtol=self.rtol, atol=self.atol),
+            stepsize_controller=switching_controller(pid, field),
             adjoint=diffrax.ForwardMode(), max_steps=self.max_steps, throw=False,
         )  # fmt: skip
         ok = sol.result == diffrax.RESULTS.successful

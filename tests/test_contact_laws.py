@@ -203,3 +203,18 @@ def test_gradients_through_smoothed_laws(name, state):
     np.testing.assert_allclose(forward, central, rtol=0, atol=2e-6)
     np.testing.assert_allclose(reverse, forward, rtol=1e-12, atol=1e-14)
     assert np.all(np.isfinite(forward))
+
+
+def test_switching_declarations():
+    """A hard law with a slope jump at contact (linear, damped or not, either friction)
+    declares the gap; the Hertzian law's Jacobian is continuous there (none); smoothed
+    laws are C^2 (none)."""
+    gap = 5e-5 - DELTA
+    for law in (rj.HardContact(), rj.HardContact(alpha=0.5), HARD_LAWS["linear-slip"][0]):
+        assert float(law.switching(3e-5, 4e-5, DELTA)) == pytest.approx(gap, rel=1e-15)
+    for law in (rj.HertzContact(), rj.HertzContact(alpha=0.5), rj.SmoothContact(0.01, rj.HardContact())):
+        assert law.switching(3e-5, 4e-5, DELTA) is None
+    # The Hertzian force's Jacobian is continuous at r = delta: its slope there is 0.
+    law = rj.HertzContact()
+    slope = jax.jacfwd(lambda u: jnp.stack(law.force(u, 0.0, KC_HERTZ, MU, DELTA)))
+    assert np.all(np.abs(np.asarray(slope(jnp.asarray(DELTA * (1 + 1e-12))))) < 1e-3 * KC)

@@ -53,9 +53,19 @@ class AbstractContact(eqx.Module):
         r"""The effective penetration $p \ge 0$ (m) for the gap $r - \delta$ (m)."""
 
     def switching(self, ux: Scalar, uy: Scalar, delta: Scalar) -> Scalar | None:
-        r"""Where the law's force has a jump in its Jacobian across a surface in position
-        space: a switching function whose zero set is that surface (m), or `None` (the
-        default) for a law with no such surface."""
+        r"""Where the law is not smooth: a switching function $g(u_x, u_y)$ (m) whose zero
+        set is the surface across which the force's derivatives jump, or `None` for a law
+        with no such surface in position space (the default).
+
+        The integrator uses it to keep every Runge-Kutta step on one side of the surface
+        (`rotorjax._controller.SwitchingController`): a step whose stages straddle a jump
+        in the force's Jacobian makes the solution's derivatives with respect to parameters
+        and initial state (and so Lyapunov exponents) only first-order accurate in the step
+        size. A law with a kink at first contact returns the gap $r - \delta$; its gradient
+        must be finite everywhere (`gap` is safe at $r = 0$). Jumps across surfaces that
+        involve velocities (the Hunt-Crossley clip, `SlipFriction`'s slip reversal) cannot
+        be declared here (`_normal.py`).
+        """
         return None
 
 

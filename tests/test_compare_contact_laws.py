@@ -1,0 +1,95 @@
+"""compare_contact_laws (issue 12): on records generated with each law (hard form, 1 %
+probe noise) it ranks the generating law first and recovers its kc within 3 % and mu
+within 5 %; the table prints and converts to a dict; identify fits a law's own parameter."""
+
+import dataclasses
+import math
+
+import pytest
+
+import rotorjax as rj
+from rotorjax import presets
+
+PARAMS = presets.symmetric(1, c=4820.0)  # Fig. 4: period 2 at n = 1.54 omega_bar
+DELTA = float(PARAMS.delta)
+# The Hertzian law matched to the linear one at a penetration of 0.1 delta.
+KC = {"linear": float(PARAMS.kc), "hertz": float(PARAMS.kc) * (0.1 * DELTA) ** -0.5}
+LAWS = {"linear": rj.HardContact(), "hertz": rj.HertzContact(exponent=1.5)}
+
+
+@pytest.fixture(scope="module")
+def records():
+    out = {}
+    for name, law in LAWS.items():
+        truth = dataclasses.replace(PARAMS, kc=PARAMS.kc * 0 + KC[name])
+        out[name] = rj.synthetic_orbit(
+            truth, 1.54, revolutions=210, keep=10, samples_per_revolution=64, noise=0.01,
+            seed=3, contact=law,
+        )  # fmt: skip
+    return out
+
+
+@pytest.fixture(scope="module")
+def comparisons(records):
+    # The guess: the linear law's kc off by a factor 2 (only a fallback start) and mu = 0.1.
+    guess = dataclasses.replace(PARAMS, kc=2 * PARAMS.kc, mu=PARAMS.mu * 0 + 0.1)
+    return {name: rj.compare_contact_laws(orbit, guess, laws=LAWS) for name, orbit in records.items()}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("generating", list(LAWS))
+def test_ranks_the_generating_law_first_and_recovers_it(comparisons, generating):
+    comparison = comparisons[generating]
+    assert comparison.best == generating, str(comparison)
+    fit = comparison.fits[generating]
+    assert bool(fit.success), fit.reason
+    assert fit.value("kc") == pytest.approx(KC[generating], rel=0.03), str(comparison)
+    assert fit.value("mu") == pytest.approx(float(PARAMS.mu), rel=0.05), str(comparison)
+    # The misfit is the noise (1 % of delta), and the other law's is larger.
+    assert 0.009 < fit.rms < 0.011
+    other = next(name for name in LAWS if name != generating)
+    assert comparison.fits[other].rms > fit.rms
+
+
+@pytest.mark.slow
+def test_table_and_information_criteria(comparisons, records):
+    comparison = comparisons["hertz"]
+    table = comparison.to_dict()
+    assert table["best"] == "hertz" and table["ranking"][0] == "hertz"
+    assert set(table["laws"]) == set(LAWS)
+    for name, row in table["laws"].items():
+        fit = comparison.fits[name]
+        assert set(row["values"]) == {"kc", "mu"} and set(row["stderr"]) == {"kc", "mu"}
+        # Gaussian log-likelihood at sigma^2 = RSS / N, k = 2 + 4 windows + 1.
+        n = fit.measured.size
+        sigma2 = (fit.rms * DELTA) ** 2
+        assert row["log_likelihood"] == pytest.approx(-0.5 * n * (math.log(2 * math.pi * sigma2) + 1))
+        k = 2 + 4 * fit.window_states.shape[0] + 1
+        assert row["aic"] == pytest.approx(2 * k - 2 * row["log_likelihood"])
+        assert row["bic"] == pytest.approx(k * math.log(n) - 2 * row["log_likelihood"])
+    text = str(comparison)
+    assert "best: hertz" in text and "linear" in text
+
+
+@pytest.mark.slow
+def test_identify_fits_a_law_parameter(records):
+    """contact.exponent fitted with kc and mu on the Hertzian record (exponent 1.5)."""
+    guess = dataclasses.replace(PARAMS, kc=PARAMS.kc * 0 + KC["hertz"], mu=PARAMS.mu * 0 + 0.2)
+    fit = rj.identify(
+        records["hertz"], guess, ("kc", "mu", "contact.exponent"),
+        contact=rj.SmoothContact(0.002, rj.HertzContact(exponent=1.4)),
+    )  # fmt: skip
+    assert bool(fit.success), fit.reason
+    assert fit.value("contact.exponent") == pytest.approx(1.5, abs=3 * float(fit.stderr["contact.exponent"]))
+    assert set(fit.stderr) == {"kc", "mu", "contact.exponent"}
+
+
+def test_bad_arguments(records):
+    orbit = records["linear"]
+    with pytest.raises(TypeError, match="laws"):
+        rj.compare_contact_laws(orbit, PARAMS, laws={"smooth": rj.SmoothContact()})
+    # A law parameter is fitted from its value in the law: an undamped law has no alpha.
+    with pytest.raises(ValueError, match="contact.alpha"):
+        rj.identify(orbit, PARAMS, ("kc", "contact.alpha"), contact=rj.HardContact())
+    with pytest.raises(TypeError, match="hard law"):
+        rj.synthetic_orbit(PARAMS, 1.54, contact=rj.SmoothContact())
