@@ -23,7 +23,7 @@ from collections.abc import Mapping, Sequence
 
 import jax.numpy as jnp
 
-from ._contact import AbstractHardLaw, HardContact, HertzContact, SmoothContact
+from ._contact import AbstractHardLaw, HardContact, HertzContact, SmoothContact, law_parameters
 from ._identify import Fit, identify
 from ._orbit import Orbit
 from ._params import RotorParams
@@ -116,8 +116,10 @@ def compare_contact_laws(
       only where a law's equation-error estimate fails).
     - `laws`: dict name -> hard law, default
       `{"linear": HardContact(), "hertz": HertzContact()}`.
-    - `fit`: as `identify`; the same for every law (a `"contact.*"` name must exist in
-      every law).
+    - `fit`: as `identify`, the same for every law, except that a `"contact.*"` name is
+      fitted only in the laws that have the parameter (e.g. `"contact.alpha"` in the
+      damped ones, from the law's `alpha`); the others are fitted without it and carry
+      one free parameter fewer.
     - `width`: the final stage's smoothing width (`SmoothContact(width, law)`), or None to
       end on the hard law itself.
     - `identify_kwargs`: passed to `identify` (`anneal`, `window_revolutions`, ...).
@@ -138,10 +140,15 @@ def compare_contact_laws(
         raise ValueError(f"compare_contact_laws: width must be in (0, 1) or None, got {width!r}")
     if "start" in identify_kwargs:
         raise TypeError("compare_contact_laws: every law starts from its own equation-error estimate")
+    if isinstance(fit, str):
+        fit = tuple(s.strip() for s in fit.split(",") if s.strip())
     fits = {}
     for name, law in laws.items():
         contact = law if width is None else SmoothContact(width, law)
+        own = law_parameters(law)
+        names = tuple(f for f in fit if not f.startswith("contact.") or f in own)
         fits[name] = identify(
-            orbit, _start(guess, law), fit, contact=contact, start="equation_error", **identify_kwargs
-        )
+            orbit, _start(guess, law), names, contact=contact, start="equation_error",
+            **identify_kwargs,
+        )  # fmt: skip
     return ContactLawComparison(fits)

@@ -149,11 +149,11 @@ class Fit(eqx.Module):
       names in `fit`); `value(name)` reads a fitted value of either kind.
     - `log_likelihood`, `aic`, `bic`: the maximised Gaussian log-likelihood of the data
       rows and Akaike's and Schwarz's criteria (`_information`): the probe samples are
-      taken as independent Gaussian errors of one unknown variance $\sigma^2$ (estimated
-      as $\hat\sigma^2 = \mathrm{RSS}/N$, residuals in metres, $N$ = 2 x fitted samples),
-      $\ln L = -\frac N2(\ln 2\pi\hat\sigma^2 + 1)$; the free parameters are
-      $k$ = `len(fit)` + 4 per window (its initial state) + 1 ($\sigma$); AIC =
-      $2k - 2\ln L$, BIC = $k\ln N - 2\ln L$. Fits of one record with the same `fit`
+      taken as independent Gaussian errors of one unknown variance $\\sigma^2$ (estimated
+      as $\\hat\\sigma^2 = \\mathrm{RSS}/N$, residuals in metres, $N$ = 2 x fitted samples),
+      $\\ln L = -\\frac N2(\\ln 2\\pi\\hat\\sigma^2 + 1)$; the free parameters are
+      $k$ = `len(fit)` + 4 per window (its initial state) + 1 ($\\sigma$); AIC =
+      $2k - 2\\ln L$, BIC = $k\\ln N - 2\\ln L$. Fits of one record with the same `fit`
       and windows differ in $k$ only by their law's fitted parameters.
     - `widths`: the smoothing widths of the stages; `iterations`: optimiser steps taken;
       `simulated_revolutions`: revolutions integrated in all (Jacobian evaluations

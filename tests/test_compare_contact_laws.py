@@ -40,6 +40,7 @@ def comparisons(records):
 @pytest.mark.parametrize("generating", list(LAWS))
 def test_ranks_the_generating_law_first_and_recovers_it(comparisons, generating):
     comparison = comparisons[generating]
+    print(f"record generated with {generating}:\n{comparison}")
     assert comparison.best == generating, str(comparison)
     fit = comparison.fits[generating]
     assert bool(fit.success), fit.reason
@@ -73,15 +74,22 @@ def test_table_and_information_criteria(comparisons, records):
 
 @pytest.mark.slow
 def test_identify_fits_a_law_parameter(records):
-    """contact.exponent fitted with kc and mu on the Hertzian record (exponent 1.5)."""
-    guess = dataclasses.replace(PARAMS, kc=PARAMS.kc * 0 + KC["hertz"], mu=PARAMS.mu * 0 + 0.2)
+    """contact.exponent fitted with mu on the Hertzian record (exponent 1.5), kc known in
+    its units. (Fitted together with kc, the exponent is not determined by one record:
+    kc g^e over the narrow range of penetrations trades kc against e; measured relative
+    standard error of kc 0.96.)"""
+    truth = dataclasses.replace(PARAMS, kc=PARAMS.kc * 0 + KC["hertz"])
+    guess = dataclasses.replace(truth, mu=PARAMS.mu * 0 + 0.2)
     fit = rj.identify(
-        records["hertz"], guess, ("kc", "mu", "contact.exponent"),
-        contact=rj.SmoothContact(0.002, rj.HertzContact(exponent=1.4)),
+        records["hertz"], guess, ("mu", "contact.exponent"),
+        contact=rj.SmoothContact(0.002, rj.HertzContact(exponent=1.45)),
     )  # fmt: skip
     assert bool(fit.success), fit.reason
-    assert fit.value("contact.exponent") == pytest.approx(1.5, abs=3 * float(fit.stderr["contact.exponent"]))
-    assert set(fit.stderr) == {"kc", "mu", "contact.exponent"}
+    err = float(fit.stderr["contact.exponent"])
+    assert fit.value("contact.exponent") == pytest.approx(1.5, abs=max(3 * err, 1e-3))
+    assert err < 0.01
+    assert fit.value("mu") == pytest.approx(float(PARAMS.mu), rel=0.05)
+    assert fit.contact.law.exponent == pytest.approx(fit.value("contact.exponent"))
 
 
 def test_bad_arguments(records):
