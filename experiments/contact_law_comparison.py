@@ -110,7 +110,7 @@ def main(argv=None):
     report = ["# Linear versus Hertzian contact (experiments/contact_law_comparison.py)", ""]
 
     # The PS1 damping sequence, matched at Fig. 4's typical penetration.
-    ps1 = dataclasses.replace(rj.presets.symmetric(1), c=SEQUENCE["fig4"])
+    ps1 = rj.presets.symmetric(1, c=SEQUENCE["fig4"])
     g0 = typical_penetration(ps1, SPEED_RATIO, size["revolutions"])
     hertz, ps1_hertz = matched(ps1, g0)
     laws = {"linear": (rj.HardContact(), ps1), "hertz": (hertz, ps1_hertz)}

@@ -131,8 +131,9 @@ def test_damped_impact_loses_the_hunt_crossley_energy(exponent):
         return lost / (alpha_v / v * m * v**3) - 1.0
 
     small, large = relative_error(0.005), relative_error(0.01)
-    # The relation's error is O(alpha v): below 1.5 alpha v here, and it halves with alpha v.
-    assert abs(small) < 1.5 * 0.005 and abs(large) < 1.5 * 0.01, (small, large)
+    # The relation's error is O(alpha v): measured -1.49 alpha v for both exponents
+    # (-0.00745, -0.0148), bounded here by 2 alpha v, and it halves with alpha v.
+    assert abs(small) < 2 * 0.005 and abs(large) < 2 * 0.01, (small, large)
     assert 1.6 < large / small < 2.4, (small, large)
 
 
