@@ -504,6 +504,8 @@ def _identify(args) -> int:
         f"{float(orbit.speed):.6g} rad/s ({orbit.samples_per_revolution:.1f} samples/rev); "
         f"preset {args.preset}, fitting {', '.join(fit)}"
     )
+    if args.compare:
+        return _compare(args, orbit, guess, given, fit, run, path)
     result = _checked(
         identify, orbit, guess, fit, window_revolutions=args.window_revolutions,
         max_steps=args.max_steps,
@@ -526,6 +528,59 @@ def _identify(args) -> int:
         print(f"  wrote {written}")
     if not bool(result.success):
         print(f"rotorjax identify: error: the fit is not a success: {result.reason}",
+              file=sys.stderr)  # fmt: skip
+        return 1
+    return 0
+
+
+# The laws `rotorjax identify --compare` knows by name: (class, keyword arguments).
+COMPARE_LAWS = {
+    "linear": ("HardContact", {}),
+    "hertz": ("HertzContact", {"exponent": 1.5}),
+}
+
+
+def _compare_laws(text: str) -> dict:
+    from . import _contact
+
+    names = [s.strip() for s in text.split(",") if s.strip()]
+    unknown = [n for n in names if n not in COMPARE_LAWS]
+    if len(names) < 2 or unknown or len(set(names)) != len(names):
+        raise UserError(
+            f"--compare takes two or more distinct laws of {', '.join(COMPARE_LAWS)}, got {text!r}"
+        )
+    return {n: getattr(_contact, COMPARE_LAWS[n][0])(**COMPARE_LAWS[n][1]) for n in names}
+
+
+def _compare(args, orbit, guess, given, fit, run, path) -> int:
+    """`identify --compare`: fit each named law, print the table, write RUN/compare.json;
+    exit 1 when no law fitted."""
+    from . import compare_contact_laws
+
+    laws = _compare_laws(args.compare)
+    comparison = _checked(
+        compare_contact_laws, orbit, guess, laws=laws, fit=fit,
+        window_revolutions=args.window_revolutions, max_steps=args.max_steps,
+    )  # fmt: skip
+    print(comparison)
+    run.mkdir(parents=True, exist_ok=True)
+    record = _record(
+        run, args, guess, given, orbit=str(path), speed=float(orbit.speed), fit=list(fit),
+        window_revolutions=args.window_revolutions, max_steps=args.max_steps,
+        compare=list(laws),
+    )  # fmt: skip
+    table = comparison.to_dict()
+    for row in table["laws"].values():
+        for key in ("rms", "log_likelihood", "aic", "bic"):
+            row[key] = _finite(row[key])
+        for group in ("values", "stderr"):
+            row[group] = {n: _finite(v) for n, v in row[group].items()}
+    values = run / "compare.json"
+    values.write_text(json.dumps(table, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    for written in (record, values):
+        print(f"  wrote {written}")
+    if not comparison.success:
+        print(f"rotorjax identify: error: no law fitted the record: {comparison.reason}",
               file=sys.stderr)  # fmt: skip
         return 1
     return 0
@@ -722,6 +777,10 @@ def _parsers(sub) -> None:
     ident.add_argument("--fit", default="kc,mu", help="fields to fit (default: %(default)s)")
     ident.add_argument("--window-revolutions", type=_positive_float, default=0.5, metavar="W",
                        help="revolutions per shooting window (default: %(default)s)")  # fmt: skip
+    ident.add_argument("--compare", default=None, metavar="LAWS",
+                       help="fit each contact law named (comma-separated, of "
+                       f"{', '.join(COMPARE_LAWS)}) and rank them by BIC; writes "
+                       "RUN/compare.json instead of fit.json")  # fmt: skip
     _add_out(ident, "rotorjax-fit")
     ident.set_defaults(run=_identify)
 

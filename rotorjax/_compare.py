@@ -40,6 +40,9 @@ class ContactLawComparison:
     - `fits`: dict name -> `Fit`.
     - `ranking`: the law names, best (lowest BIC) first; failed fits last.
     - `best`: the best-ranked law's name.
+    - `success`: whether the best-ranked law's fit is a success (failed fits rank last, so
+      False means no law fitted); `reason`: each law's outcome; `check()` raises
+      `RuntimeError` with it when not a success.
 
     `print(comparison)` shows the table; `to_dict()` gives it as plain Python values:
     per law the fitted values and standard errors, rms misfit (delta), log-likelihood,
@@ -56,6 +59,16 @@ class ContactLawComparison:
 
         self.ranking = sorted(self.fits, key=key)
         self.best = self.ranking[0]
+        self.success = bool(self.fits[self.best].success)
+        self.reason = "; ".join(
+            f"{name}: {'success' if bool(fit.success) else fit.reason}" for name, fit in self.fits.items()
+        )
+
+    def check(self) -> "ContactLawComparison":
+        """Raise `RuntimeError` with the reason when no law fitted; else self."""
+        if not self.success:
+            raise RuntimeError(f"compare_contact_laws: no law fitted the record: {self.reason}")
+        return self
 
     def to_dict(self) -> dict:
         laws = {}
@@ -71,7 +84,8 @@ class ContactLawComparison:
                 "success": bool(fit.success),
                 "reason": fit.reason,
             }
-        return {"best": self.best, "ranking": list(self.ranking), "laws": laws}
+        return {"best": self.best, "ranking": list(self.ranking), "success": self.success,
+                "laws": laws}  # fmt: skip
 
     def __str__(self) -> str:
         best_bic = self.fits[self.best].bic

@@ -377,3 +377,28 @@ def test_out_that_is_a_file_is_exit_2(tmp_path, capsys):
     argv = ["simulate", "--preset", "sym3", "--speed-ratio", "1.5", "--out", str(out)]
     assert _cli.main(argv) == 2
     assert "--out" in capsys.readouterr().err
+
+
+def test_identify_compare_rejects_unknown_law(orbit_csv, tmp_path, capsys):
+    path, speed = orbit_csv
+    argv = ["identify", str(path), "--preset", "sym1", "--set", "c=4820", "--speed", repr(speed),
+            "--compare", "linear,cubic", "--out", str(tmp_path)]  # fmt: skip
+    assert _cli.main(argv) == 2
+    assert "--compare takes two or more distinct laws of linear, hertz" in capsys.readouterr().err
+
+
+def test_identify_compare_writes_the_table(orbit_csv, tmp_path, capsys):
+    """Both laws fail at a step budget of 1 (exit 1), and compare.json holds both, ranked,
+    in standard JSON."""
+    path, speed = orbit_csv
+    argv = ["identify", str(path), "--preset", "sym1", "--set", "c=4820", "--speed", repr(speed),
+            "--compare", "linear,hertz", "--max-steps", "1", "--out", str(tmp_path)]  # fmt: skip
+    assert _cli.main(argv) == 1
+    captured = capsys.readouterr()
+    assert "best:" in captured.out
+    assert captured.err.strip().startswith("rotorjax identify: error: no law fitted the record")
+    (run,) = tmp_path.iterdir()
+    table = json.loads((run / "compare.json").read_text())
+    assert set(table["laws"]) == {"linear", "hertz"} and table["success"] is False
+    assert all(row["success"] is False and row["reason"] for row in table["laws"].values())
+    assert json.loads((run / "params.json").read_text())["settings"]["compare"] == ["linear", "hertz"]
