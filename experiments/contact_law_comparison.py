@@ -85,7 +85,7 @@ def overlay(args, label, laws, control, values, title, **kw):
             response_type(p, delta) if ok else "failed" for p, ok in zip(poincare, success)
         ]
         x = np.repeat(np.asarray(values), poincare.shape[1])
-        ax.plot(x, poincare[..., 0].ravel() / delta, ",", color=colour, alpha=0.8)
+        ax.plot(x, poincare[..., 0].ravel() / delta, ".", ms=2, color=colour, alpha=0.7)
         ax.plot([], [], ".", color=colour, label=name)
     ax.set_xlabel(control)
     ax.set_ylabel("u_x / δ at the Poincaré section")
