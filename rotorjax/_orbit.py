@@ -15,8 +15,8 @@ import numpy as np
 
 from ._contact import AbstractHardLaw, HardContact
 from ._custom_types import Scalar, Taus
-from ._params import RotorParams
 from ._misc import check_int, resolve_speed
+from ._params import RotorParams
 from ._solve import TWO_PI, simulate
 
 # A record shorter than this many revolutions holds too little of the orbit to fit to.

@@ -96,7 +96,7 @@ def test_smoothed_law_converges_to_hard_law(name):
     errors = []
     for w in (1e-2, 1e-3, 1e-4, 1e-5):
         smooth = rj.SmoothContact(width=w, law=law)
-        diff = jax.vmap(lambda s: _force(smooth, kc, s))(jnp.asarray(states.T)) - hard
+        diff = jax.vmap(lambda s, smooth=smooth: _force(smooth, kc, s))(jnp.asarray(states.T)) - hard
         errors.append(float(jnp.max(jnp.abs(diff))) / scale)
     # The penetration blend's error is O(w) (3 w delta / 16 at contact); the sign and clip
     # blends agree exactly once their zones hold no sample.
