@@ -41,6 +41,11 @@ class AbstractContact(eqx.Module):
         r = jnp.sqrt(jnp.where(positive, r2, 1.0))
         return jnp.where(positive, self.interference(r - delta, delta) / r, 0.0)
 
+    def valid(self):
+        """Whether the law's own parameters are in range, as a traceable boolean (checked
+        inside every solve, so that a traced bad value fails the solve); True here."""
+        return jnp.asarray(True)
+
     def force(self, ux: Scalar, uy: Scalar, kc: Scalar, mu: Scalar, delta: Scalar):
         """Contact force on the rotor `(F_Cx, F_Cy)` (N), Eqs. (8)-(9).
 
@@ -97,3 +102,8 @@ class SmoothContact(AbstractContact):
         s = jnp.clip((gap + h) / (2.0 * h), 0.0, 1.0)
         blend = 2.0 * h * s**3 * (1.0 - 0.5 * s)
         return jnp.where(s >= 1.0, gap, blend)
+
+    def valid(self):
+        """The half-width `width` is in (0, 1) (traceable)."""
+        w = jnp.asarray(self.width)
+        return jnp.all((w > 0.0) & (w < 1.0))

@@ -86,7 +86,7 @@ from ._custom_types import Array, BoolScalar, Float
 from ._misc import check_int, check_real
 from ._orbit import Orbit
 from ._params import RotorParams
-from ._solve import default_solver
+from ._solve import default_solver, divergence_event
 from ._vector_field import VectorField
 
 # Fields identified in log space (positive by the model's bounds); kxy can take any sign.
@@ -355,6 +355,7 @@ class _Problem(eqx.Module):
             saveat=diffrax.SaveAt(ts=taus),
             stepsize_controller=diffrax.PIDController(rtol=self.rtol, atol=self.atol),
             adjoint=diffrax.ForwardMode(), max_steps=self.max_steps, throw=False,
+            event=divergence_event(params),
         )  # fmt: skip
         ok = sol.result == diffrax.RESULTS.successful
         return sol.ys / delta, (sol.ys, ok)

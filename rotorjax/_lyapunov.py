@@ -42,19 +42,21 @@ from ._misc import (
     resolve_max_steps,
     resolve_speed,
 )
-from ._solve import _flow, _solve, default_solver
+from ._solve import _flow, _solve, check_initial_state, default_solver
 
 # Failure codes of an exponent estimate; `LyapunovExponent.reason` turns them into words.
 _REASONS = (
     "success",
     (
         "the transient's solve failed (step budget of max_steps per revolution exhausted, "
-        "integrator failure or divergence): raise max_steps or loosen rtol/atol"
+        "integrator failure, divergence beyond max(100 delta, 10 |static deflection|), or "
+        "invalid traced parameter values): raise max_steps or loosen rtol/atol"
     ),
     (
         "a revolution of the tangent propagation failed (step budget of max_steps per "
-        "revolution exhausted, integrator failure, divergence, or a tangent vector that "
-        "collapsed to zero): raise max_steps or loosen rtol/atol"
+        "revolution exhausted, integrator failure, divergence beyond max(100 delta, "
+        "10 |static deflection|), invalid traced parameter values, or a tangent vector "
+        "that collapsed to zero): raise max_steps or loosen rtol/atol"
     ),
 )
 # Batches of the per-revolution log growth for the standard error by batch means.
@@ -170,6 +172,7 @@ def _run(caller, params, speed_ratio, speed, revolutions, transient, x0, contact
     max_steps = resolve_max_steps(caller, max_steps)
     check_tolerances(caller, rtol, atol)
     state = resolve_initial_state(params, x0, contact, caller)
+    check_initial_state(params, state, caller)
     solver = default_solver() if solver is None else solver
     exponents, growth, final_state, code = _exponents_jit(
         params, n, state, contact, solver, jnp.asarray(rtol), jnp.asarray(atol),

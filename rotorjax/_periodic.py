@@ -41,7 +41,7 @@ from ._misc import (
     resolve_speed,
 )
 from ._params import RotorParams
-from ._solve import TWO_PI, _controller, _flow, default_solver, simulate
+from ._solve import TWO_PI, _controller, _flow, default_solver, divergence_event, simulate
 from ._vector_field import VectorField
 
 # Failure codes of a periodic-orbit search; `PeriodicOrbit.reason` turns them into words.
@@ -53,7 +53,9 @@ _REASONS = (
     ),
     (
         "an integration of the map failed (step budget of max_steps per revolution "
-        "exhausted, integrator failure or divergence): raise max_steps or loosen rtol/atol"
+        "exhausted, integrator failure, divergence beyond the bound max(100 delta, "
+        "10 |static deflection|), or invalid traced parameter values): raise max_steps or "
+        "loosen rtol/atol"
     ),
     "the simulation behind the default guess failed: pass guess= explicitly",
 )
@@ -89,6 +91,7 @@ def _orbit_points(
         saveat=diffrax.SaveAt(ts=taus),
         stepsize_controller=_controller(rtol, atol, refine, revolutions),
         max_steps=max_steps * revolutions, throw=False,
+        event=divergence_event(params, params.delta),
     )  # fmt: skip
     ys = sol.ys / params.delta
     r = jnp.hypot(ys[:-1, 0], ys[:-1, 2])

@@ -10,8 +10,32 @@ revolutions saving only its end point. The kept leg forces the step-size control
 land exactly on every $\tau = 2\pi k$ (diffrax's `ClipStepSizeController(step_ts=...)`), so
 the Poincaré points are step end points, never an interpolation across a contact kink;
 the waveform samples in between come from the solver's dense output.
+
+**Divergence bound.** A solve stops and fails (`success=False`, result code 4) as soon as
+the deflection leaves
+
+$$|u| = \sqrt{u_x^2 + u_y^2} > \max(100\,\delta,\ 10\,|u_s|),$$
+
+where $u_s$ is the static deflection of the linear support under gravity
+(`RotorParams.static_deflection`; taken as 0 where it is undefined). The stator holds a
+rubbing rotor within a few clearances (a penetration of one clearance already needs a
+contact force $k_c\delta$, far above the imbalance force $m e n^2$ of every case of the
+paper), and a rotor off the stator moves about its static deflection, so a state 100
+clearances out, or ten times the static sag where gravity alone puts the rotor far from
+the centre, is no response of the model but a numerical blow-up (too loose tolerances)
+or a unit slip (metres given for clearances). The test is a boolean diffrax `Event`
+checked after every step (`divergence_event`); `simulate`, `sweep`, `periodic_orbit`,
+`lyapunov` and `identify` all integrate with it. An initial state beyond
+$\max(10\,\delta, 10\,|u_s|)$ draws a warning (`check_initial_state`).
+
+**Parameter values checked in the computation.** Concrete parameter values are checked
+when a `RotorParams` is made (a `ValueError`); traced ones (under `jit`, `vmap`, `grad`)
+are checked inside the solve (`invalid_inputs`): a non-finite value anywhere, m or
+delta <= 0, a negative kxx, kyy, c, e, kc or mu, or a contact law's own parameter out of
+range make the result fail with result code 5, NaN data.
 """
 
+import dataclasses
 import math
 import warnings
 from typing import Literal
@@ -42,7 +66,85 @@ _REASONS = (
     "(raise max_steps, or loosen rtol/atol)",
     "the integrator failed (step size underflow or another diffrax failure)",
     "the state became non-finite (the solution diverged)",
+    "the solution diverged: the deflection |u| exceeded the divergence bound "
+    "max(100 delta, 10 |static deflection|) (loose tolerances, or a unit slip in x0 or the "
+    "parameters)",
+    "invalid input values inside jit/vmap/grad: m and delta must be > 0; kxx, kyy, c, e, kc "
+    "and mu >= 0; every value (parameters, speed, x0, tolerances) finite; the contact law's "
+    "own parameters in range (SmoothContact width in (0, 1))",
 )
+DIVERGED = 4
+INVALID = 5
+DIVERGENCE_CLEARANCES = 100.0
+"""The divergence bound in clearances: |u| > max(100 delta, 10 |static deflection|)."""
+DIVERGENCE_STATIC = 10.0
+"""The divergence bound's multiple of the linear static deflection's magnitude."""
+
+
+def _reason(code: int, bound: float) -> str:
+    """The words for result `code`; the divergence bound's value (m) for code 4."""
+    if code == DIVERGED:
+        return f"{_REASONS[code]}; here the bound is {float(bound):.4g} m"
+    return _REASONS[code]
+
+
+def divergence_bound(params: RotorParams) -> Scalar:
+    r"""The divergence bound (m): $\max(100\,\delta, 10\,|u_s|)$, $u_s$ the linear static
+    deflection (0 where undefined, e.g. kxx = 0). Traceable, batchable."""
+    ux, uy = params.static_deflection
+    static = jnp.hypot(ux, uy)
+    static = jnp.where(jnp.isfinite(static), static, 0.0)
+    return jnp.maximum(DIVERGENCE_CLEARANCES * params.delta, DIVERGENCE_STATIC * static)
+
+
+class _Beyond(eqx.Module):
+    """diffrax event condition: the deflection is beyond `bound` (m)."""
+
+    bound: Scalar
+
+    def __call__(self, t, y, args, **kwargs):
+        return y[0] * y[0] + y[2] * y[2] > self.bound * self.bound
+
+
+def divergence_event(params: RotorParams, scale=1.0) -> diffrax.Event:
+    """A boolean diffrax `Event` that stops a solve once |u| > `divergence_bound(params)`;
+    `scale`: the unit of the integrated state in metres (1, or delta for scaled states)."""
+    return diffrax.Event(_Beyond(divergence_bound(params) / scale))
+
+
+def invalid_inputs(params: RotorParams, contact: AbstractContact, *values) -> BoolScalar:
+    """True where a (traced) input is out of the model's range: see the module docstring.
+    `values`: further arrays that must be finite (speed, x0, tolerances)."""
+    finite = [jnp.all(jnp.isfinite(jnp.asarray(getattr(params, f.name)))) for f in dataclasses.fields(params)]
+    finite += [jnp.all(jnp.isfinite(jnp.asarray(v))) for v in values]
+    bad = ~jnp.all(jnp.stack(finite))
+    bad = bad | (params.m <= 0) | (params.delta <= 0)
+    for name in ("kxx", "kyy", "c", "e", "kc", "mu"):
+        bad = bad | (getattr(params, name) < 0)
+    return bad | ~contact.valid()
+
+
+def check_initial_state(params: RotorParams, x0: State, caller: str) -> None:
+    """Warn (eagerly) when a concrete initial state lies far outside the clearance, beyond
+    max(10 delta, 10 |static deflection|): most likely a unit slip."""
+    x = _concrete(x0)
+    if x is None:
+        return
+    delta = _concrete(params.delta)
+    bound = _concrete(divergence_bound(params) / DIVERGENCE_CLEARANCES * 10.0)
+    if delta is None or bound is None:
+        return
+    r = np.hypot(x[..., 0], x[..., 2])
+    if np.any(r > bound):
+        warnings.warn(
+            f"rotorjax.{caller}: the initial deflection |u| = {float(np.max(r)):.3g} m is "
+            f"{float(np.max(r) / np.max(delta)):.3g} clearances (delta = {float(np.max(delta)):.3g} "
+            "m), far outside the clearance: x0 is in metres, (ux, ux', uy, uy') with primes "
+            "d/dtau; was it given in clearances, millimetres, or as a speed in m/s? A state "
+            "beyond the divergence bound max(100 delta, 10 |static deflection|) fails at once.",
+            RuntimeWarning,
+            stacklevel=3,
+        )
 
 
 class Response(eqx.Module):
@@ -113,9 +215,9 @@ class Response(eqx.Module):
     def reason(self) -> str | list[str]:
         """Why the solve failed, in words ("success" when it did not)."""
         codes = np.asarray(self.result)
-        if codes.ndim == 0:
-            return _REASONS[int(codes)]
-        return [_REASONS[int(c)] for c in codes.ravel()]
+        bounds = np.broadcast_to(np.asarray(divergence_bound(self.params)), codes.shape)
+        words = [_reason(int(c), b) for c, b in zip(codes.ravel(), bounds.ravel())]
+        return words[0] if codes.ndim == 0 else words
 
     def check(self) -> "Response":
         """Raise `RuntimeError` with the reason if the solve failed; else return self."""
@@ -137,7 +239,8 @@ def default_solver() -> diffrax.AbstractAdaptiveSolver:
 def _result_code(sol: diffrax.Solution) -> IntScalar:
     ok = sol.result == diffrax.RESULTS.successful
     steps = sol.result == diffrax.RESULTS.max_steps_reached
-    return jnp.where(ok, 0, jnp.where(steps, 1, 2))
+    diverged = sol.result == diffrax.RESULTS.event_occurred
+    return jnp.where(ok, 0, jnp.where(steps, 1, jnp.where(diverged, DIVERGED, 2)))
 
 
 def _solve(
@@ -173,6 +276,7 @@ def _solve(
             term, solver, 0.0, TWO_PI * skip, None, y,
             saveat=diffrax.SaveAt(t1=True), stepsize_controller=pid,
             max_steps=max_steps * skip, throw=False, adjoint=adjoint,
+            event=divergence_event(params),
         )  # fmt: skip
         y = sol.ys[-1]
         steps = steps + sol.stats["num_steps"]
@@ -186,12 +290,17 @@ def _solve(
         saveat=diffrax.SaveAt(ts=taus),
         stepsize_controller=diffrax.ClipStepSizeController(pid, step_ts=ends),
         max_steps=max_steps * keep, throw=False, adjoint=adjoint,
+        event=divergence_event(params),
     )  # fmt: skip
     steps = steps + sol.stats["num_steps"]
     rejected = rejected + sol.stats["num_rejected_steps"]
     code = jnp.where(code == 0, _result_code(sol), code)
     ys = sol.ys
     code = jnp.where((code == 0) & ~jnp.all(jnp.isfinite(ys)), 3, code)
+    start = jnp.asarray(x0, dtype=jnp.float64)
+    beyond = jnp.hypot(start[0], start[2]) > divergence_bound(params)
+    code = jnp.where(beyond, DIVERGED, code)
+    code = jnp.where(invalid_inputs(params, contact, speed, x0, rtol, atol), INVALID, code)
     success = code == 0
     ys = jnp.where(success, ys, jnp.nan)
     return Response(
@@ -244,9 +353,12 @@ def _flow(
         saveat=diffrax.SaveAt(t1=True),
         stepsize_controller=_controller(rtol, atol, refine, revolutions),
         max_steps=max_steps * revolutions, throw=False, adjoint=diffrax.ForwardMode(),
+        event=divergence_event(params, params.delta),
     )  # fmt: skip
     end = sol.ys[-1] / params.delta
     ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(end))
+    beyond = jnp.hypot(z[0], z[2]) * params.delta > divergence_bound(params)
+    ok = ok & ~beyond & ~invalid_inputs(params, contact, speed, z, rtol, atol)
     return end, ok
 
 
@@ -303,6 +415,7 @@ def simulate(
     check_tolerances(caller, rtol, atol)
     n = resolve_speed(params, speed_ratio, speed, caller)
     state = resolve_initial_state(params, x0, contact, caller)
+    check_initial_state(params, state, caller)
     solver = default_solver() if solver is None else solver
     response = _solve_jit(
         params, n, state, contact, solver, jnp.asarray(rtol), jnp.asarray(atol),

@@ -48,7 +48,7 @@ from ._misc import (
     static_state,
 )
 from ._params import RotorParams
-from ._solve import _REASONS, _solve
+from ._solve import _reason, _solve, check_initial_state, divergence_bound
 from ._store import SweepStore
 from ._tsit5 import UnrolledTsit5
 
@@ -104,7 +104,8 @@ class Sweep(eqx.Module):
     @property
     def reason(self) -> list[str]:
         """Why each member failed, in words ("success" for those that did not)."""
-        return [_REASONS[int(c)] for c in np.asarray(self.result)]
+        bounds = np.asarray(divergence_bound(self.params))
+        return [_reason(int(c), b) for c, b in zip(np.asarray(self.result), bounds)]
 
     def check(self) -> "Sweep":
         """Raise `RuntimeError` naming the failed members and the first reason if any
@@ -414,6 +415,7 @@ def sweep(
     members = _member_params(params, name, values)
     speeds = _member_speeds(members, name, values, speed_ratio, speed)
     x0s = _initial_states(members, x0, contact)
+    check_initial_state(members, x0s, caller)
 
     definition = {
         "control": name,
