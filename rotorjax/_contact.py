@@ -15,7 +15,9 @@ its gradient are finite everywhere, including $r = 0$.
 import abc
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
+import numpy as np
 
 from ._custom_types import Scalar
 
@@ -88,14 +90,19 @@ class SmoothContact(AbstractContact):
     width: float | Scalar = 0.01
 
     def __check_init__(self):
+        if isinstance(self.width, jax.core.Tracer):
+            return  # traced: checked inside the solve (`valid`)
+        allowed = "SmoothContact: width (relative to delta) must be a real number in (0, 1)"
+        if isinstance(self.width, (str, bytes, bool)):
+            raise TypeError(f"{allowed}, got {self.width!r}")
         try:
-            w = float(self.width)
-        except Exception:  # traced width: unchecked
-            return
-        if not 0.0 < w < 1.0:
-            raise ValueError(
-                f"SmoothContact: width (relative to delta) must be in (0, 1), got {w}"
-            )
+            w = np.asarray(self.width, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise TypeError(f"{allowed}, got {self.width!r}") from None
+        if w.ndim != 0:
+            raise ValueError(f"{allowed} (one number), got {self.width!r}")
+        if not 0.0 < float(w) < 1.0:
+            raise ValueError(f"{allowed}, got {float(w)}")
 
     def interference(self, gap: Scalar, delta: Scalar) -> Scalar:
         h = self.width * delta

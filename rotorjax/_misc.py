@@ -66,6 +66,10 @@ def check_real(caller: str, name: str, value, low: float, high: float = math.inf
 
 def check_tolerance(caller: str, name: str, value, upper: float = math.inf) -> None:
     """A tolerance must be finite and in (0, `upper`); traced values pass unchecked."""
+    if isinstance(value, (str, bytes, bool)) or (
+        _concrete(value) is None and not hasattr(value, "dtype")
+    ):
+        raise TypeError(f"{caller}: {name} must be a real number in (0, {upper:g}), got {value!r}")
     v = _concrete(value)
     if v is None:
         return
@@ -184,7 +188,17 @@ def resolve_initial_state(params: RotorParams, x0, contact: AbstractContact, cal
     equilibrium with contact, `rotorjax.equilibrium_state`) or a finite state of shape
     (4,)."""
     if x0 is None:
-        return static_state(params)
+        state = static_state(params)
+        u = _concrete(state)
+        if u is not None and not np.all(np.isfinite(u)):
+            raise ValueError(
+                f"{caller}: the default start, the static deflection of the linear support "
+                "K u = (0, -m g), is undefined: the stiffness matrix [[kxx, kxy], [kxy, kyy]] "
+                f"is singular (kxx={_concrete(params.kxx)}, kyy={_concrete(params.kyy)}, "
+                f"kxy={_concrete(params.kxy)}); pass x0 (a state [ux, ux', uy, uy'] in "
+                "metres), or x0='equilibrium' where the stator holds the rotor"
+            )
+        return state
     if isinstance(x0, str):
         if x0 != "equilibrium":
             raise ValueError(
@@ -192,12 +206,13 @@ def resolve_initial_state(params: RotorParams, x0, contact: AbstractContact, cal
                 f"got {x0!r}"
             )
         return equilibrium_state(params, contact)
-    x0 = jnp.asarray(x0, dtype=jnp.float64)
-    if x0.shape[-1:] != (4,):
+    if np.shape(x0) != (4,):
         raise ValueError(
             f"{caller}: x0 must be a state [ux, ux', uy, uy'] of shape (4,), got shape "
-            f"{x0.shape}"
+            f"{np.shape(x0)} (one state per call; for many states use rotorjax.sweep, "
+            "which takes one per member, or jax.vmap)"
         )
+    x0 = jnp.asarray(x0, dtype=jnp.float64)
     check_finite(caller, "x0", x0)
     return x0
 

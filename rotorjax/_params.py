@@ -14,6 +14,21 @@ def _as_float(x):
     return jnp.asarray(x, dtype=jnp.float64)
 
 
+def _field(name: str):
+    """A float64 field whose converter names `name` when the value is not numeric."""
+
+    def convert(x):
+        if isinstance(x, (str, bytes)) or (
+            not isinstance(x, jax.core.Tracer) and np.asarray(x).dtype.kind not in "biuf"
+        ):
+            raise TypeError(
+                f"RotorParams: {name} must be a real number (or an array of them), got {x!r}"
+            )
+        return _as_float(x)
+
+    return convert
+
+
 def _concrete(x) -> np.ndarray | None:
     """The value of ``x`` as numpy, or None when ``x`` is traced (inside jit/vmap/grad)."""
     if isinstance(x, jax.core.Tracer):
@@ -69,16 +84,16 @@ class RotorParams(eqx.Module):
     unchecked.
     """
 
-    m: Scalar = eqx.field(converter=_as_float)
-    kxx: Scalar = eqx.field(converter=_as_float)
-    kyy: Scalar = eqx.field(converter=_as_float)
-    kxy: Scalar = eqx.field(converter=_as_float)
-    c: Scalar = eqx.field(converter=_as_float)
-    e: Scalar = eqx.field(converter=_as_float)
-    delta: Scalar = eqx.field(converter=_as_float)
-    mu: Scalar = eqx.field(converter=_as_float)
-    kc: Scalar = eqx.field(converter=_as_float)
-    g: Scalar = eqx.field(converter=_as_float, default=9.81)
+    m: Scalar = eqx.field(converter=_field("m"))
+    kxx: Scalar = eqx.field(converter=_field("kxx"))
+    kyy: Scalar = eqx.field(converter=_field("kyy"))
+    kxy: Scalar = eqx.field(converter=_field("kxy"))
+    c: Scalar = eqx.field(converter=_field("c"))
+    e: Scalar = eqx.field(converter=_field("e"))
+    delta: Scalar = eqx.field(converter=_field("delta"))
+    mu: Scalar = eqx.field(converter=_field("mu"))
+    kc: Scalar = eqx.field(converter=_field("kc"))
+    g: Scalar = eqx.field(converter=_field("g"), default=9.81)
 
     def __check_init__(self):
         values = {}

@@ -15,12 +15,20 @@ from the file. A chunk is written to a temporary file and moved into place with
 `os.replace` (atomic on POSIX and Windows), the `.npz` first and its `.json` record last;
 a chunk counts as done only when its record exists and the checksum of the `.npz` matches
 it, so a crash mid-write leaves a chunk that is detected and recomputed, never trusted.
+
+Before a sweep computes anything, the folder is checked: writable (`os.access` and a probe
+file) and with room for the chunks (`shutil.disk_usage` against `estimate_bytes`); a
+refusal raises `OSError` naming the folder. Files get the process's default permissions
+(0666 less the umask). A write that still fails later (disk filled meanwhile) is not fatal:
+`sweep` warns, keeps the computed results and every chunk already written, and a rerun
+resumes from there.
 """
 
 import hashlib
 import io
 import json
 import os
+import shutil
 import tempfile
 import warnings
 import zipfile
@@ -42,6 +50,7 @@ def definition_hash(definition: dict) -> str:
 def _atomic_write(path: Path, data: bytes) -> None:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; use the default mode
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
@@ -51,6 +60,44 @@ def _atomic_write(path: Path, data: bytes) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def estimate_bytes(members: int, keep: int, chunks: int) -> int:
+    """A generous estimate of a store's size: the arrays of every member (the keep
+    Poincaré points, the final state and four scalars, 8 bytes each) twice over, plus 16
+    KiB of npz and record overhead per chunk."""
+    return 2 * members * 8 * (4 * keep + 4 + 4) + 16384 * (chunks + 1)
+
+
+def check_writable(path, needed: int) -> None:
+    """Raise `OSError` naming `path` unless a file can be written in the folder `path`
+    (created if absent) and its file system has `needed` bytes free."""
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        if not os.access(path, os.W_OK | os.X_OK):
+            raise PermissionError("no write permission")
+        fd, probe = tempfile.mkstemp(dir=path, prefix=".probe.", suffix=".tmp")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as error:
+        raise OSError(
+            f"rotorjax.sweep: cannot write the store folder {path} ({error}); nothing was "
+            "computed. Choose a writable folder (or fix its permissions)."
+        ) from None
+    free = shutil.disk_usage(path).free
+    if free < needed:
+        raise OSError(
+            f"rotorjax.sweep: the store folder {path} has {free} bytes free, and the sweep's "
+            f"chunks need about {needed}; nothing was computed. Free space or choose another "
+            "folder."
+        )
 
 
 def _differences(old: dict, new: dict, prefix: str = "") -> list[str]:

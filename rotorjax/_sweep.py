@@ -24,6 +24,7 @@ all hosts see, so that a resumed run on any host finds it).
 import dataclasses
 import os
 import re
+import warnings
 from typing import Literal
 
 import diffrax
@@ -49,7 +50,7 @@ from ._misc import (
 )
 from ._params import RotorParams
 from ._solve import _reason, _solve, check_initial_state, divergence_bound
-from ._store import SweepStore
+from ._store import SweepStore, check_writable, estimate_bytes
 from ._tsit5 import UnrolledTsit5
 
 _DEFAULT_CHUNK = 256
@@ -194,7 +195,14 @@ def _initial_states(members: RotorParams, x0, contact: AbstractContact) -> np.nd
     """Initial state of each member, shape (B, 4)."""
     batch = np.shape(members.m)[0]
     if x0 is None:
-        return np.asarray(jax.vmap(static_state)(members))
+        states = np.asarray(jax.vmap(static_state)(members))
+        if not np.all(np.isfinite(states)):
+            raise ValueError(
+                "sweep: the default start, the static deflection of the linear support, is "
+                f"undefined for {int((~np.isfinite(states).all(axis=1)).sum())} members (a "
+                "singular stiffness matrix [[kxx, kxy], [kxy, kyy]], e.g. kxx = 0); pass x0"
+            )
+        return states
     if isinstance(x0, str):
         if x0 != "equilibrium":
             raise ValueError(
@@ -437,6 +445,9 @@ def sweep(
     # Every process reads the store, so that all agree on which chunks to compute (each
     # chunk is a computation all of them join); process 0 alone writes.
     writer = store is not None and jax.process_index() == 0
+    if writer:
+        chunks = -(-(values.size // (2 if mode == "follow" else 1)) // chunk_size)
+        check_writable(store, estimate_bytes(values.size, keep, chunks))
     if store is not None:
         store = SweepStore(store, definition, create=writer)
     devices = list(jax.devices() if devices is None else devices)
@@ -474,6 +485,22 @@ def _read(store, writer, index, shapes):
     return None if store is None else store.read(index, shapes)
 
 
+def _write(store, index: int, arrays: dict) -> bool:
+    """Write chunk `index`; on failure warn (the sweep goes on, unstored) and return False."""
+    try:
+        store.write(index, arrays)
+    except OSError as error:
+        warnings.warn(
+            f"rotorjax.sweep: writing chunk {index} to the store {store.path} failed ({error}); "
+            "the sweep goes on without storing and returns its results; the chunks already "
+            "written stay stored, and rerunning the same sweep resumes from them.",
+            RuntimeWarning,
+            stacklevel=4,
+        )
+        return False
+    return True
+
+
 def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, devices,
                      progress, name) -> dict:  # fmt: skip
     contact, solver, rtol, atol, revolutions, keep, max_steps = static
@@ -498,8 +525,7 @@ def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, de
                 out = _independent_chunk(*inputs, contact, solver, rtol, atol, revolutions, keep,
                                          max_steps, mesh)  # fmt: skip
                 arrays = {k: _to_numpy(v)[: hi - lo] for k, v in out.items()}
-                if writer:
-                    store.write(index, arrays)
+                writer = writer and _write(store, index, arrays)
             chunks.append(arrays)
             bar.update(hi - lo)
     return {k: np.concatenate([c[k] for c in chunks]) for k in _MEMBER_ARRAYS}
@@ -531,8 +557,7 @@ def _run_follow(members, speeds, x0s, static, chunk_size, store, writer, devices
                                        max_steps, mesh)  # fmt: skip
                 arrays = {k: _to_numpy(v)[:, : hi - lo] for k, v in out.items()}
                 arrays["next_state"] = _follow_carry(arrays, state)
-                if writer:
-                    store.write(index, arrays)
+                writer = writer and _write(store, index, arrays)
             state = arrays["next_state"]
             chunks.append(arrays)
             bar.update(2 * (hi - lo))
