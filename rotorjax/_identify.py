@@ -330,6 +330,14 @@ def _equation_error_estimate(
     return {name: estimate[name] for name in wanted}
 
 
+# A window's solve fails on step budget, integrator failure or divergence beyond the bound.
+_SOLVE_FAILED = (
+    "a window's solve failed (step budget of max_steps, integrator failure, or divergence: "
+    "the deflection left the bound max(100 delta, 10 |static deflection|), e.g. a record in "
+    "the wrong unit)"
+)
+
+
 class _Problem(eqx.Module):
     """The multiple-shooting residual of one record; traced pieces are fields."""
 
@@ -477,7 +485,7 @@ def _levenberg_marquardt(ev: _Evaluations, x, box, max_iterations, ftol):
     """
     r, jac, ok = ev.residual_and_jacobian(x)
     if not ok:
-        return x, r, jac, False, "the solve failed at the starting point", 0
+        return x, r, jac, False, _SOLVE_FAILED + " at the starting point", 0
     loss = 0.5 * float(r @ r)
     ev.record(x, loss)
     lam, nu = 1e-3, 2.0
@@ -505,7 +513,7 @@ def _levenberg_marquardt(ev: _Evaluations, x, box, max_iterations, ftol):
             ev.record(x, loss)
             r, jac, ok = ev.residual_and_jacobian(x)
             if not ok:
-                return x, r, jac, False, "the solve failed during the fit", iteration
+                return x, r, jac, False, _SOLVE_FAILED + " during the fit", iteration
             lam *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
             nu = 2.0
             if small:
@@ -525,7 +533,7 @@ def _optax_descent(optimizer, ev: _Evaluations, x, box, max_iterations, ftol):
     r, jac, ok = ev.residual_and_jacobian(x)
     best = (0.5 * float(r @ r), x, r, jac)
     if not ok:
-        return x, r, jac, False, "the solve failed at the starting point", 0
+        return x, r, jac, False, _SOLVE_FAILED + " at the starting point", 0
     ev.record(x, best[0])
     previous = best[0]
     for iteration in range(1, max_iterations + 1):
@@ -534,7 +542,7 @@ def _optax_descent(optimizer, ev: _Evaluations, x, box, max_iterations, ftol):
         x = _project(np.asarray(optax.apply_updates(jnp.asarray(x), updates)), box)
         r, jac, ok = ev.residual_and_jacobian(x)
         if not ok:
-            return (*best[1:], False, "the solve failed during the fit", iteration)
+            return (*best[1:], False, _SOLVE_FAILED + " during the fit", iteration)
         loss = 0.5 * float(r @ r)
         ev.record(x, loss)
         if loss < best[0]:

@@ -115,3 +115,200 @@ def test_identify_record_beyond_bound_fails():
     fit = _quiet(rj.identify, wrong, P, ("kc",), anneal=(), max_iterations=3, reseeds=0,
                  start="guess")  # fmt: skip
     assert not bool(fit.success)
+    assert BOUND in fit.reason
+
+
+# ---------------------------------------------------------------- traced inputs (item 3)
+
+
+def _traced(field, value):
+    f = jax.jit(lambda v: rj.simulate(dc.replace(P, **{field: v}), 1.54, revolutions=3, keep=1))
+    return f(value)
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [("kc", -8e8), ("mu", -0.1), ("c", -4820.0), ("delta", -D), ("m", 0.0), ("e", -1e-6),
+     ("kxx", -1.0), ("kyy", float("nan"))],
+)  # fmt: skip
+def test_traced_invalid_value_fails(field, value):
+    r = _traced(field, value)
+    assert not bool(r.success)
+    assert int(r.result) == 5
+    assert "invalid input values" in r.reason
+    assert np.all(np.isnan(np.asarray(r.poincare)))
+
+
+def test_traced_valid_value_matches_eager():
+    r = _traced("kc", float(P.kc))
+    e = rj.simulate(P, 1.54, revolutions=3, keep=1)
+    assert bool(r.success)
+    np.testing.assert_allclose(np.asarray(r.poincare), np.asarray(e.poincare), rtol=0, atol=1e-12)
+
+
+def test_eager_invalid_value_still_raises():
+    with pytest.raises(ValueError, match="kc"):
+        dc.replace(P, kc=-8e8)
+
+
+def test_traced_nan_speed_and_width_fail():
+    f = jax.jit(lambda n: rj.simulate(P, speed=n, revolutions=2, keep=1))
+    assert int(f(jnp.nan).result) == 5
+    g = jax.jit(lambda w: rj.simulate(P, 1.54, revolutions=2, keep=1,
+                                      contact=rj.SmoothContact(width=w)))  # fmt: skip
+    assert int(g(1.5).result) == 5
+    assert bool(g(0.01).success)
+
+
+def test_vmap_member_with_bad_value_fails_alone():
+    kcs = jnp.array([float(P.kc), -8e8])
+    r = jax.vmap(lambda kc: rj.simulate(dc.replace(P, kc=kc), 1.54, revolutions=3, keep=1))(kcs)
+    assert list(np.asarray(r.success)) == [True, False]
+    assert list(np.asarray(r.result)) == [0, 5]
+
+
+def test_grad_through_invalid_value_is_nan_not_plausible():
+    def loss(mu):
+        r = rj.simulate(dc.replace(P, mu=mu), 1.54, revolutions=2, keep=1)
+        return jnp.sum(r.poincare[:, 0]) / P.delta
+
+    assert np.isnan(float(jax.jit(loss)(-0.1)))
+
+
+# ---------------------------------------------------------------- store writes (item 5)
+
+
+def _small_sweep(store, **kwargs):
+    return rj.sweep(P, "speed_ratio", np.linspace(1.5, 1.56, 4), revolutions=4, keep=2,
+                    chunk_size=2, store=store, progress=False, **kwargs)  # fmt: skip
+
+
+def _no_compute(monkeypatch):
+    def refuse(*args, **kwargs):
+        raise AssertionError("computed before the store was checked")
+
+    monkeypatch.setattr(_sweep, "_independent_chunk", refuse)
+    monkeypatch.setattr(_sweep, "_follow_chunk", refuse)
+
+
+def test_unwritable_store_raises_before_compute(tmp_path, monkeypatch):
+    # Tests run as root, for whom chmod 0o500 does not stop writes: emulate the refusal
+    # with os.access reporting no write permission (what it reports for a user).
+    folder = tmp_path / "store"
+    folder.mkdir()
+    os.chmod(folder, 0o500)
+    real = os.access
+    monkeypatch.setattr(os, "access", lambda p, mode, **k: False if str(p) == str(folder)
+                        else real(p, mode, **k))  # fmt: skip
+    _no_compute(monkeypatch)
+    with pytest.raises(OSError, match="cannot write the store folder"):
+        _small_sweep(folder)
+
+
+def test_probe_write_failure_raises_before_compute(tmp_path, monkeypatch):
+    # A folder os.access calls writable but where creating a file fails (read-only mount).
+    def fail(*args, **kwargs):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(_store.tempfile, "mkstemp", fail)
+    _no_compute(monkeypatch)
+    with pytest.raises(OSError, match="nothing was computed"):
+        _small_sweep(tmp_path / "store")
+
+
+def test_full_disk_raises_before_compute(tmp_path, monkeypatch):
+    usage = type("usage", (), {"total": 10**9, "used": 10**9 - 100, "free": 100})
+    monkeypatch.setattr(_store.shutil, "disk_usage", lambda p: usage)
+    _no_compute(monkeypatch)
+    with pytest.raises(OSError, match="100 bytes free"):
+        _small_sweep(tmp_path / "store")
+
+
+def test_write_failure_mid_sweep_returns_result_and_resumes(tmp_path, monkeypatch):
+    folder = tmp_path / "store"
+    reference = _small_sweep(None)
+    real = _store.SweepStore.write
+
+    def write(self, index, arrays):
+        if index == 1:
+            raise OSError(28, "No space left on device")
+        return real(self, index, arrays)
+
+    monkeypatch.setattr(_store.SweepStore, "write", write)
+    with pytest.warns(RuntimeWarning, match="writing chunk 1 .* failed"):
+        first = _small_sweep(folder)
+    np.testing.assert_array_equal(np.asarray(first.poincare), np.asarray(reference.poincare))
+    assert (folder / "chunk-000000.json").exists()
+    assert not (folder / "chunk-000001.json").exists()
+    monkeypatch.setattr(_store.SweepStore, "write", real)
+    # The rerun reads chunk 0 and computes chunk 1 only.
+    calls = []
+    chunk = _sweep._independent_chunk
+    monkeypatch.setattr(_sweep, "_independent_chunk", lambda *a: calls.append(1) or chunk(*a))
+    second = _small_sweep(folder)
+    assert len(calls) == 1
+    np.testing.assert_array_equal(np.asarray(second.poincare), np.asarray(reference.poincare))
+    assert (folder / "chunk-000001.json").exists()
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o077])
+def test_store_files_follow_umask(tmp_path, umask):
+    old = os.umask(umask)
+    try:
+        _small_sweep(tmp_path / "store")
+    finally:
+        os.umask(old)
+    files = [p for p in (tmp_path / "store").iterdir() if p.is_file()]
+    assert len(files) == 5  # sweep.json, two chunks of .npz + .json
+    for p in files:
+        assert p.stat().st_mode & 0o777 == 0o666 & ~umask, p.name
+
+
+# ---------------------------------------------------------------- inputs (item 6)
+
+
+@pytest.mark.parametrize("shape", [(4, 4), (2, 4), (3,)])
+def test_x0_must_be_one_state(shape):
+    with pytest.raises(ValueError, match=r"x0 must be a state .* of shape \(4,\)"):
+        rj.simulate(P, 1.54, revolutions=2, keep=1, x0=np.zeros(shape))
+    with pytest.raises(ValueError, match=r"x0 must be a state .* of shape \(4,\)"):
+        rj.lyapunov(P, 1.54, revolutions=2, transient=1, x0=np.zeros(shape))
+
+
+def test_sweep_takes_one_state_per_member_explicitly():
+    with pytest.raises(ValueError, match=r"one per value, shape \(4, 4\)"):
+        rj.sweep(P, "speed_ratio", [1.5, 1.52, 1.54, 1.56], revolutions=2, keep=1,
+                 x0=np.zeros((2, 4)), progress=False)  # fmt: skip
+
+
+def test_singular_support_default_start_is_refused():
+    with pytest.warns(UserWarning, match="not positive definite"):
+        soft = dc.replace(P, kxx=0.0)
+    with pytest.raises(ValueError, match="static deflection .* undefined.*pass x0"):
+        rj.simulate(soft, speed=500.0, revolutions=2, keep=1)
+    with pytest.raises(ValueError, match="undefined.*pass x0"):
+        rj.sweep(soft, "speed", [500.0], revolutions=2, keep=1, progress=False)
+    # With x0 it runs.
+    assert bool(rj.simulate(soft, speed=500.0, revolutions=2, keep=1, x0=[0, 0, 0, 0]).success)
+
+
+def test_rotorparams_non_numeric_names_field():
+    values = {f: float(getattr(P, f)) for f in rj._misc.PARAM_FIELDS}
+    with pytest.raises(TypeError, match="RotorParams: m must be a real number"):
+        rj.RotorParams(**{**values, "m": "abc"})
+    with pytest.raises(TypeError, match="RotorParams: kc must be a real number"):
+        rj.RotorParams(**{**values, "kc": None})
+
+
+@pytest.mark.parametrize("width, error", [("0.1", TypeError), ([-1, 5], ValueError),
+                                          (1.5, ValueError), (0.0, ValueError)])  # fmt: skip
+def test_smooth_contact_width_checked(width, error):
+    with pytest.raises(error, match=r"width .* in \(0, 1\)"):
+        rj.SmoothContact(width=width)
+
+
+def test_rtol_string_is_type_error():
+    with pytest.raises(TypeError, match="rtol must be a real number"):
+        rj.simulate(P, 1.54, revolutions=2, keep=1, rtol="1e-9")
+    with pytest.raises(TypeError, match="atol must be a real number"):
+        rj.simulate(P, 1.54, revolutions=2, keep=1, atol="1e-13")
