@@ -66,12 +66,16 @@ _REASONS = (
     "(raise max_steps, or loosen rtol/atol)",
     "the integrator failed (step size underflow or another diffrax failure)",
     "the state became non-finite (the solution diverged)",
-    "the solution diverged: the deflection |u| exceeded the divergence bound "
-    "max(100 delta, 10 |static deflection|) (loose tolerances, or a unit slip in x0 or the "
-    "parameters)",
-    "invalid input values inside jit/vmap/grad: m and delta must be > 0; kxx, kyy, c, e, kc "
-    "and mu >= 0; every value (parameters, speed, x0, tolerances) finite; the contact law's "
-    "own parameters in range (SmoothContact width in (0, 1))",
+    (
+        "the solution diverged: the deflection |u| exceeded the divergence bound "
+        "max(100 delta, 10 |static deflection|) (loose tolerances, or a unit slip in x0 or "
+        "the parameters)"
+    ),
+    (
+        "invalid input values inside jit/vmap/grad: m and delta must be > 0; kxx, kyy, c, e, "
+        "kc and mu >= 0; every value (parameters, speed, x0, tolerances) finite; the contact "
+        "law's own parameters in range (SmoothContact width in (0, 1))"
+    ),
 )
 DIVERGED = 4
 INVALID = 5
@@ -115,7 +119,8 @@ def divergence_event(params: RotorParams, scale=1.0) -> diffrax.Event:
 def invalid_inputs(params: RotorParams, contact: AbstractContact, *values) -> BoolScalar:
     """True where a (traced) input is out of the model's range: see the module docstring.
     `values`: further arrays that must be finite (speed, x0, tolerances)."""
-    finite = [jnp.all(jnp.isfinite(jnp.asarray(getattr(params, f.name)))) for f in dataclasses.fields(params)]
+    fields = [getattr(params, f.name) for f in dataclasses.fields(params)]
+    finite = [jnp.all(jnp.isfinite(jnp.asarray(v))) for v in fields]
     finite += [jnp.all(jnp.isfinite(jnp.asarray(v))) for v in values]
     bad = ~jnp.all(jnp.stack(finite))
     bad = bad | (params.m <= 0) | (params.delta <= 0)
