@@ -307,7 +307,8 @@ def _solve(
     code = jnp.where(beyond, DIVERGED, code)
     code = jnp.where(invalid_inputs(params, contact, speed, x0, rtol, atol), INVALID, code)
     success = code == 0
-    ys = jnp.where(success, ys, jnp.nan)
+    # NaN on failure, in value and (through the product) in every derivative.
+    ys = ys * jnp.where(success, 1.0, jnp.nan)
     return Response(
         params=params,
         contact=contact,

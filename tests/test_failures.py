@@ -173,6 +173,8 @@ def test_grad_through_invalid_value_is_nan_not_plausible():
         return jnp.sum(r.poincare[:, 0]) / P.delta
 
     assert np.isnan(float(jax.jit(loss)(-0.1)))
+    assert np.isnan(float(jax.grad(loss)(-0.1)))
+    assert np.isfinite(float(jax.grad(loss)(float(P.mu))))
 
 
 # ---------------------------------------------------------------- store writes (item 5)
