@@ -167,9 +167,11 @@ class Response(eqx.Module):
       ($k = $ `revolutions - keep, ..., revolutions - 1`), shape `(keep, 4)`; each is a step end
       point of the integrator.
     - `final_state`: the state at $\\tau = 2\\pi\\,$`revolutions`, where a continuation starts.
-    - `success`, `result`: whether the solve succeeded, and a code that `reason` explains.
-      A failed solve's `waveform`, `poincare` and `final_state` are NaN, never a truncated
-      orbit.
+    - `success`, `result`: whether the solve succeeded, and a code that `reason` explains
+      (1 step budget, 2 integrator failure, 3 non-finite state, 4 divergence beyond
+      $\max(100\delta, 10|u_s|)$, 5 invalid traced inputs; see the module docstring).
+      A failed solve's `waveform`, `poincare` and `final_state` are NaN (their derivatives
+      too), never a truncated orbit.
     - `num_steps`, `num_rejected`: integrator steps taken (accepted and rejected) and
       rejected.
     - `samples_per_revolution`: waveform samples per revolution.
@@ -407,8 +409,10 @@ def simulate(
       transient leg gets `max_steps * (revolutions - keep)`, the kept one `max_steps * keep`.
     - `adjoint`: diffrax adjoint; `diffrax.ForwardMode()` for forward-mode derivatives.
 
-    **Returns:** a `Response`. A failed solve (step budget exhausted, divergence) has
-    `success=False`, a `reason`, and NaN data; a warning is issued when called eagerly.
+    **Returns:** a `Response`. A failed solve (step budget exhausted, divergence beyond
+    $|u| > \max(100\delta, 10|u_s|)$, invalid traced parameter values) has
+    `success=False`, a `reason`, and NaN data; a warning is issued when called eagerly. An
+    initial state beyond $\max(10\delta, 10|u_s|)$ warns (a likely unit slip).
 
     Jitted once per (revolutions, keep, samples_per_revolution, solver, contact type); parameter
     values, speed and x0 are traced, so new values do not recompile.
