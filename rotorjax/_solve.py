@@ -169,7 +169,7 @@ class Response(eqx.Module):
     - `final_state`: the state at $\\tau = 2\\pi\\,$`revolutions`, where a continuation starts.
     - `success`, `result`: whether the solve succeeded, and a code that `reason` explains
       (1 step budget, 2 integrator failure, 3 non-finite state, 4 divergence beyond
-      $\max(100\delta, 10|u_s|)$, 5 invalid traced inputs; see the module docstring).
+      $\\max(100\\delta, 10|u_s|)$, 5 invalid traced inputs; see the module docstring).
       A failed solve's `waveform`, `poincare` and `final_state` are NaN (their derivatives
       too), never a truncated orbit.
     - `num_steps`, `num_rejected`: integrator steps taken (accepted and rejected) and
