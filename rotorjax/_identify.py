@@ -82,6 +82,7 @@ import numpy as np
 import optax
 
 from ._contact import AbstractContact, SmoothContact
+from ._controller import switching_controller
 from ._custom_types import Array, BoolScalar, Float
 from ._misc import check_int, check_real
 from ._orbit import Orbit
@@ -187,6 +188,13 @@ class Fit(eqx.Module):
             f"{'success: ' if bool(self.success) else 'NOT a success: '}{self.reason}"
         )
         return "\n".join(lines)
+
+    def to_xarray(self):
+        """This result as a labelled `xarray.Dataset`: named dimensions, coordinates,
+        units, the parameters as attributes (see `rotorjax.save`, which writes it)."""
+        from ._io import to_xarray
+
+        return to_xarray(self)
 
 
 def _check_fit(fit, guess: RotorParams) -> tuple[str, ...]:
@@ -357,11 +365,13 @@ class _Problem(eqx.Module):
         """One window from scaled initial state `z` (state / delta): states / delta."""
         params = _build_params(theta, self.guess, self.fit)
         delta = self.guess.delta
+        field = VectorField(params, contact, self.speed)
+        pid = diffrax.PIDController(rtol=self.rtol, atol=self.atol)
         sol = diffrax.diffeqsolve(
-            diffrax.ODETerm(VectorField(params, contact, self.speed)),
+            diffrax.ODETerm(field),
             self.solver, taus[0], taus[-1], None, z * delta,
             saveat=diffrax.SaveAt(ts=taus),
-            stepsize_controller=diffrax.PIDController(rtol=self.rtol, atol=self.atol),
+            stepsize_controller=switching_controller(pid, field),
             adjoint=diffrax.ForwardMode(), max_steps=self.max_steps, throw=False,
             event=divergence_event(params),
         )  # fmt: skip

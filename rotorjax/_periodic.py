@@ -89,7 +89,7 @@ def _orbit_points(
     sol = diffrax.diffeqsolve(
         term, solver, 0.0, TWO_PI * revolutions, None, z * params.delta,
         saveat=diffrax.SaveAt(ts=taus),
-        stepsize_controller=_controller(rtol, atol, refine, revolutions),
+        stepsize_controller=_controller(rtol, atol, refine, revolutions, term.vector_field),
         max_steps=max_steps * revolutions, throw=False,
         event=divergence_event(params, params.delta),
     )  # fmt: skip
@@ -230,6 +230,13 @@ class PeriodicOrbit(eqx.Module):
                 f"{np.asarray(self.residual)} of the clearance)"
             )
         return self
+
+    def to_xarray(self):
+        """This result as a labelled `xarray.Dataset`: named dimensions, coordinates,
+        units, the parameters as attributes (see `rotorjax.save`, which writes it)."""
+        from ._io import to_xarray
+
+        return to_xarray(self)
 
 
 def _sorted_eigvals(m) -> np.ndarray:

@@ -11,7 +11,7 @@ land exactly on every $\tau = 2\pi k$ (diffrax's `ClipStepSizeController(step_ts
 the Poincaré points are step end points, never an interpolation across a contact kink;
 the waveform samples in between come from the solver's dense output.
 
-**Divergence bound.** A solve stops and fails (`success=False`, result code 4) as soon as
+**Divergence bound.** A solve stops and fails (`success=False`, result code 5) as soon as
 the deflection leaves
 
 $$|u| = \sqrt{u_x^2 + u_y^2} > \max(100\,\delta,\ 10\,|u_s|),$$
@@ -32,7 +32,7 @@ $\max(10\,\delta, 10\,|u_s|)$ draws a warning (`check_initial_state`).
 when a `RotorParams` is made (a `ValueError`); traced ones (under `jit`, `vmap`, `grad`)
 are checked inside the solve (`invalid_inputs`): a non-finite value anywhere, m or
 delta <= 0, a negative kxx, kyy, c, e, kc or mu, or a contact law's own parameter out of
-range make the result fail with result code 5, NaN data.
+range make the result fail with result code 6, NaN data.
 """
 
 import dataclasses
@@ -46,10 +46,12 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._contact import AbstractContact, HardContact
+from ._controller import switching_controller
 from ._custom_types import BoolScalar, IntScalar, Poincare, Scalar, State, Taus, Waveform
 from ._misc import (
     check_int,
     check_tolerances,
+    equilibrium_solve,
     resolve_initial_state,
     resolve_max_steps,
     resolve_speed,
@@ -66,6 +68,8 @@ _REASONS = (
     "(raise max_steps, or loosen rtol/atol)",
     "the integrator failed (step size underflow or another diffrax failure)",
     "the state became non-finite (the solution diverged)",
+    "no static equilibrium found for x0='equilibrium' (Newton's method on the static force "
+    "balance did not converge); check kxx, kyy, kxy, or pass x0 explicitly",
     (
         "the solution diverged: the deflection |u| exceeded the divergence bound "
         "max(100 delta, 10 |static deflection|) (loose tolerances, or a unit slip in x0 or "
@@ -77,8 +81,9 @@ _REASONS = (
         "law's own parameters in range (SmoothContact width in (0, 1))"
     ),
 )
-DIVERGED = 4
-INVALID = 5
+NO_EQUILIBRIUM = 4
+DIVERGED = 5
+INVALID = 6
 DIVERGENCE_CLEARANCES = 100.0
 """The divergence bound in clearances: |u| > max(100 delta, 10 |static deflection|)."""
 DIVERGENCE_STATIC = 10.0
@@ -86,7 +91,7 @@ DIVERGENCE_STATIC = 10.0
 
 
 def _reason(code: int, bound: float) -> str:
-    """The words for result `code`; the divergence bound's value (m) for code 4."""
+    """The words for result `code`; the divergence bound's value (m) for code 5."""
     if code == DIVERGED:
         return f"{_REASONS[code]}; here the bound is {float(bound):.4g} m"
     return _REASONS[code]
@@ -168,13 +173,16 @@ class Response(eqx.Module):
       point of the integrator.
     - `final_state`: the state at $\\tau = 2\\pi\\,$`revolutions`, where a continuation starts.
     - `success`, `result`: whether the solve succeeded, and a code that `reason` explains
-      (1 step budget, 2 integrator failure, 3 non-finite state, 4 divergence beyond
-      $\\max(100\\delta, 10|u_s|)$, 5 invalid traced inputs; see the module docstring).
+      (1 step budget, 2 integrator failure, 3 non-finite state, 4 no equilibrium, 5 divergence beyond
+      $\\max(100\\delta, 10|u_s|)$, 6 invalid traced inputs; see the module docstring).
       A failed solve's `waveform`, `poincare` and `final_state` are NaN (their derivatives
       too), never a truncated orbit.
     - `num_steps`, `num_rejected`: integrator steps taken (accepted and rejected) and
       rejected.
     - `samples_per_revolution`: waveform samples per revolution.
+    - `solver`, `rtol`, `atol`, `max_steps`: the integrator settings `simulate` ran with
+      (its repr, tolerances, step budget per revolution), recorded for the result files;
+      None for a solve run under a transformation with traced tolerances.
     """
 
     params: RotorParams
@@ -189,6 +197,10 @@ class Response(eqx.Module):
     num_steps: IntScalar
     num_rejected: IntScalar
     samples_per_revolution: int = eqx.field(static=True)
+    solver: str | None = eqx.field(static=True, default=None)
+    rtol: float | None = eqx.field(static=True, default=None)
+    atol: float | None = eqx.field(static=True, default=None)
+    max_steps: int | None = eqx.field(static=True, default=None)
 
     @property
     def speed_ratio(self) -> Scalar:
@@ -237,6 +249,13 @@ class Response(eqx.Module):
             raise RuntimeError(f"rotorjax: the solve failed: {reasons}")
         return self
 
+    def to_xarray(self):
+        """This result as a labelled `xarray.Dataset`: named dimensions, coordinates,
+        units, the parameters as attributes (see `rotorjax.save`, which writes it)."""
+        from ._io import to_xarray
+
+        return to_xarray(self)
+
 
 def default_solver() -> diffrax.AbstractAdaptiveSolver:
     """Tsit5 with the plain bounded stage loop (cheaper per step than the checkpointed)."""
@@ -264,15 +283,19 @@ def _solve(
     max_steps: int,
     adjoint: diffrax.AbstractAdjoint,
     fast_forcing: bool = False,
+    switching: bool = True,
 ) -> Response:
     """The traceable solve behind `simulate` (and every sweep member). Not jitted itself.
 
     `max_steps` is the step budget per revolution: each leg gets it times its revolutions.
 
     `fast_forcing` selects `VectorField`'s shared-reduction sin/cos of the imbalance forcing
-    (sweeps; |tau| < 1.6e6) instead of XLA's; both are accurate to about an ulp."""
+    (sweeps; |tau| < 1.6e6) instead of XLA's; both are accurate to about an ulp.
+    `switching`: keep steps off the contact law's kink (`rotorjax._controller`), which
+    derivatives need; derivative-free sweeps turn it off (it costs them time per step)."""
     term = diffrax.ODETerm(VectorField(params, contact, speed, fast_forcing=fast_forcing))
     pid = diffrax.PIDController(rtol=rtol, atol=atol)
+    pid = switching_controller(pid, term.vector_field) if switching else pid
     skip = revolutions - keep
     steps = jnp.asarray(0)
     rejected = jnp.asarray(0)
@@ -330,10 +353,12 @@ def _solve(
 _solve_jit = eqx.filter_jit(_solve)
 
 
-def _controller(rtol, atol, refine, revolutions: int):
+def _controller(rtol, atol, refine, revolutions: int, field=None):
     """The step-size controller: PID, made to step to the times `refine` (grazing windows,
-    see `_grazing_windows`) when given."""
+    see `_grazing_windows`) when given, and kept off the contact kink for `field` (a
+    `VectorField`; `rotorjax._controller`) when given."""
     pid = diffrax.PIDController(rtol=rtol, atol=atol)
+    pid = pid if field is None else switching_controller(pid, field)
     ends = TWO_PI * jnp.arange(1, revolutions + 1, dtype=jnp.float64)
     step_ts = ends if refine is None else jnp.concatenate([ends, refine])
     return diffrax.ClipStepSizeController(pid, step_ts=step_ts)
@@ -359,7 +384,7 @@ def _flow(
     sol = diffrax.diffeqsolve(
         term, solver, 0.0, TWO_PI * revolutions, None, z * params.delta,
         saveat=diffrax.SaveAt(t1=True),
-        stepsize_controller=_controller(rtol, atol, refine, revolutions),
+        stepsize_controller=_controller(rtol, atol, refine, revolutions, term.vector_field),
         max_steps=max_steps * revolutions, throw=False, adjoint=diffrax.ForwardMode(),
         event=divergence_event(params, params.delta),
     )  # fmt: skip
@@ -368,6 +393,20 @@ def _flow(
     beyond = jnp.hypot(z[0], z[2]) * params.delta > divergence_bound(params)
     ok = ok & ~beyond & ~invalid_inputs(params, contact, speed, z, rtol, atol)
     return end, ok
+
+
+def _without_equilibrium(response: Response, found) -> Response:
+    """`response` marked failed (code 4, NaN data) where no equilibrium was `found`."""
+
+    def nan(a):
+        return jnp.where(found, a, jnp.nan)
+
+    return eqx.tree_at(
+        lambda r: (r.waveform, r.poincare, r.final_state, r.success, r.result),
+        response,
+        (nan(response.waveform), nan(response.poincare), nan(response.final_state),
+         response.success & found, jnp.where(found, response.result, 4)),
+    )  # fmt: skip
 
 
 def simulate(
@@ -401,7 +440,8 @@ def simulate(
     - `samples_per_revolution`: waveform samples per kept revolution.
     - `x0`: initial state $(u_x, u_x', u_y, u_y')$ (m, primes $d/d\tau$); None for the
       paper's static deflection with zero velocity; "equilibrium" for the static
-      equilibrium including contact (`equilibrium_state`).
+      equilibrium including contact (`equilibrium_state`); where none is found the
+      `Response` reports it (`success=False`, a `reason`, NaN data), it does not raise.
     - `contact`: `HardContact()` (the paper's law) or `SmoothContact(width)`.
     - `solver`: a diffrax adaptive solver; default `Tsit5(scan_kind="bounded")`.
     - `rtol`, `atol`: tolerances of the PID step-size controller (atol in metres).
@@ -424,13 +464,25 @@ def simulate(
     max_steps = resolve_max_steps(caller, max_steps)
     check_tolerances(caller, rtol, atol)
     n = resolve_speed(params, speed_ratio, speed, caller)
-    state = resolve_initial_state(params, x0, contact, caller)
+    found = True
+    if isinstance(x0, str) and x0 == "equilibrium":
+        # A failed equilibrium is a numerical failure: reported in the Response, not raised.
+        u, found, _ = equilibrium_solve(params, contact)
+        state = jnp.where(found, jnp.stack([u[0], 0.0, u[1], 0.0]), 0.0)
+    else:
+        state = resolve_initial_state(params, x0, contact, caller)
     check_initial_state(params, state, caller)
     solver = default_solver() if solver is None else solver
     response = _solve_jit(
         params, n, state, contact, solver, jnp.asarray(rtol), jnp.asarray(atol),
         revolutions, keep, samples_per_revolution, max_steps, adjoint,
     )  # fmt: skip
+    if found is not True:
+        response = _without_equilibrium(response, found)
+    tolerances = _concrete(rtol), _concrete(atol)
+    if all(t is not None and t.ndim == 0 for t in tolerances):
+        response = dataclasses.replace(response, solver=repr(solver), rtol=float(tolerances[0]),
+                                       atol=float(tolerances[1]), max_steps=max_steps)  # fmt: skip
     ok = _concrete(response.success)
     if ok is not None and not np.all(ok):
         warnings.warn(

@@ -16,6 +16,15 @@ from the file. A chunk is written to a temporary file and moved into place with
 a chunk counts as done only when its record exists and the checksum of the `.npz` matches
 it, so a crash mid-write leaves a chunk that is detected and recomputed, never trusted.
 
+Why not zarr (measured by `benchmarks/files.py`, numbers in docs/benchmarks.md): the npz
+store writes a chunk, with its SHA-256, an fsync and the atomic rename, faster than zarr
+v3 writes one with none of them, in 2 files per chunk against 12; a flipped byte in a
+chunk is caught by the npz store's checksum, while zarr returns the altered numbers
+silently unless every array carries a `Crc32cCodec`; and zarr's multi-file writes are not
+atomic, so resuming would still need a record written last. Finished sweeps are kept as
+netCDF (`rotorjax.save`), where labelled, self-describing files matter; the store stays the
+fast, checksummed scratch space of a running sweep.
+
 Before a sweep computes anything, the folder is checked: writable (`os.access` and a probe
 file) and with room for the chunks (`shutil.disk_usage` against `estimate_bytes`); a
 refusal raises `OSError` naming the folder. Files get the process's default permissions

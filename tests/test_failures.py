@@ -31,7 +31,7 @@ def _quiet(f, *args, **kwargs):
 
 def _assert_diverged(response):
     assert not bool(response.success)
-    assert int(response.result) == 4
+    assert int(response.result) == 5
     assert BOUND in response.reason
     assert np.all(np.isnan(np.asarray(response.poincare)))
 
@@ -82,7 +82,7 @@ def test_sweep_member_diverges_alone():
     s = _quiet(rj.sweep, P, "speed_ratio", [1.54, 1.54], revolutions=20, keep=4, x0=x0,
                progress=False)  # fmt: skip
     assert list(np.asarray(s.success)) == [False, True]
-    assert int(s.result[0]) == 4 and BOUND in s.reason[0]
+    assert int(s.result[0]) == 5 and BOUND in s.reason[0]
     assert np.all(np.isnan(np.asarray(s.poincare[0])))
     assert np.all(np.isfinite(np.asarray(s.poincare[1])))
 
@@ -134,7 +134,7 @@ def _traced(field, value):
 def test_traced_invalid_value_fails(field, value):
     r = _traced(field, value)
     assert not bool(r.success)
-    assert int(r.result) == 5
+    assert int(r.result) == 6
     assert "invalid input values" in r.reason
     assert np.all(np.isnan(np.asarray(r.poincare)))
 
@@ -153,10 +153,10 @@ def test_eager_invalid_value_still_raises():
 
 def test_traced_nan_speed_and_width_fail():
     f = jax.jit(lambda n: rj.simulate(P, speed=n, revolutions=2, keep=1))
-    assert int(f(jnp.nan).result) == 5
+    assert int(f(jnp.nan).result) == 6
     g = jax.jit(lambda w: rj.simulate(P, 1.54, revolutions=2, keep=1,
                                       contact=rj.SmoothContact(width=w)))  # fmt: skip
-    assert int(g(1.5).result) == 5
+    assert int(g(1.5).result) == 6
     assert bool(g(0.01).success)
 
 
@@ -164,7 +164,7 @@ def test_vmap_member_with_bad_value_fails_alone():
     kcs = jnp.array([float(P.kc), -8e8])
     r = jax.vmap(lambda kc: rj.simulate(dc.replace(P, kc=kc), 1.54, revolutions=3, keep=1))(kcs)
     assert list(np.asarray(r.success)) == [True, False]
-    assert list(np.asarray(r.result)) == [0, 5]
+    assert list(np.asarray(r.result)) == [0, 6]
 
 
 def test_grad_through_invalid_value_is_nan_not_plausible():
