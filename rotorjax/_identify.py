@@ -93,7 +93,7 @@ from ._custom_types import Array, BoolScalar, Float
 from ._misc import check_int, check_real
 from ._orbit import Orbit
 from ._params import RotorParams
-from ._solve import default_solver
+from ._solve import default_solver, divergence_event
 from ._vector_field import VectorField
 
 # Fields identified in log space (positive by the model's bounds); kxy can take any sign.
@@ -399,6 +399,14 @@ def _equation_error_estimate(
     return {name: estimate[name] for name in wanted}
 
 
+# A window's solve fails on step budget, integrator failure or divergence beyond the bound.
+_SOLVE_FAILED = (
+    "a window's solve failed (step budget of max_steps, integrator failure, or divergence: "
+    "the deflection left the bound max(100 delta, 10 |static deflection|), e.g. a record in "
+    "the wrong unit)"
+)
+
+
 class _Problem(eqx.Module):
     """The multiple-shooting residual of one record; traced pieces are fields."""
 
@@ -427,6 +435,7 @@ class _Problem(eqx.Module):
             saveat=diffrax.SaveAt(ts=taus),
             stepsize_controller=switching_controller(pid, field),
             adjoint=diffrax.ForwardMode(), max_steps=self.max_steps, throw=False,
+            event=divergence_event(params),
         )  # fmt: skip
         ok = sol.result == diffrax.RESULTS.successful
         return sol.ys / delta, (sol.ys, ok)
@@ -548,7 +557,7 @@ def _levenberg_marquardt(ev: _Evaluations, x, box, max_iterations, ftol):
     """
     r, jac, ok = ev.residual_and_jacobian(x)
     if not ok:
-        return x, r, jac, False, "the solve failed at the starting point", 0
+        return x, r, jac, False, _SOLVE_FAILED + " at the starting point", 0
     loss = 0.5 * float(r @ r)
     ev.record(x, loss)
     lam, nu = 1e-3, 2.0
@@ -576,7 +585,7 @@ def _levenberg_marquardt(ev: _Evaluations, x, box, max_iterations, ftol):
             ev.record(x, loss)
             r, jac, ok = ev.residual_and_jacobian(x)
             if not ok:
-                return x, r, jac, False, "the solve failed during the fit", iteration
+                return x, r, jac, False, _SOLVE_FAILED + " during the fit", iteration
             lam *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
             nu = 2.0
             if small:
@@ -596,7 +605,7 @@ def _optax_descent(optimizer, ev: _Evaluations, x, box, max_iterations, ftol):
     r, jac, ok = ev.residual_and_jacobian(x)
     best = (0.5 * float(r @ r), x, r, jac)
     if not ok:
-        return x, r, jac, False, "the solve failed at the starting point", 0
+        return x, r, jac, False, _SOLVE_FAILED + " at the starting point", 0
     ev.record(x, best[0])
     previous = best[0]
     for iteration in range(1, max_iterations + 1):
@@ -605,7 +614,7 @@ def _optax_descent(optimizer, ev: _Evaluations, x, box, max_iterations, ftol):
         x = _project(np.asarray(optax.apply_updates(jnp.asarray(x), updates)), box)
         r, jac, ok = ev.residual_and_jacobian(x)
         if not ok:
-            return (*best[1:], False, "the solve failed during the fit", iteration)
+            return (*best[1:], False, _SOLVE_FAILED + " during the fit", iteration)
         loss = 0.5 * float(r @ r)
         ev.record(x, loss)
         if loss < best[0]:

@@ -68,6 +68,12 @@ class AbstractContact(eqx.Module):
         """
         return None
 
+    def valid(self):
+        """Whether the law's own parameters are in range, as a traceable boolean, checked
+        inside every solve so that a traced bad value fails the solve (result code) rather
+        than giving plausible data; True here."""
+        return jnp.asarray(True)
+
 
 def gap(ux: Scalar, uy: Scalar, delta: Scalar) -> Scalar:
     r"""$r - \delta$ with a finite gradient at $r = 0$ (where it is far from zero)."""
@@ -93,6 +99,13 @@ class AbstractHardLaw(AbstractContact):
 
     def interference(self, gap: Scalar, delta: Scalar) -> Scalar:
         return jnp.where(gap > 0, gap, 0.0)
+
+    def valid(self):
+        """`alpha` >= 0 (when damped) and the friction law's parameters in range."""
+        ok = self.friction.valid()
+        if self.alpha is not None:
+            ok = ok & jnp.all(jnp.asarray(self.alpha) >= 0.0)
+        return ok
 
     def force(self, ux, uy, kc, mu, delta, *, vx=None, vy=None, speed=None):
         return self.regularised_force(ux, uy, kc, mu, delta, vx, vy, speed, Exact())

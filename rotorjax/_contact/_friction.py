@@ -39,6 +39,9 @@ class AbstractFriction(eqx.Module):
         r"""$\sigma$ at the state (positions m, velocities m/s, $r$ m, speed rad/s), or
         `None` for the paper's fixed direction ($\sigma = 1$, no arithmetic)."""
 
+    def valid(self):
+        """Whether the law's parameters are in range (traceable); True here."""
+        return jnp.asarray(True)
 
 class Coulomb(AbstractFriction):
     """The paper's Coulomb friction (Eq. 4): always in the negative tangential direction."""
@@ -69,6 +72,10 @@ class SlipFriction(AbstractFriction):
             return
         if not radius > 0:
             raise ValueError(f"SlipFriction: radius must be > 0 (m), got {radius}")
+
+    def valid(self):
+        """`radius` > 0 (traceable)."""
+        return jnp.all(jnp.asarray(self.radius) > 0.0)
 
     def surface_velocity(self, ux, uy, vx, vy, r, speed) -> Scalar:
         """$v_s$ (m/s)."""

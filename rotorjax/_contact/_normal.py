@@ -101,6 +101,10 @@ class HertzContact(AbstractHardLaw):
         if not e >= 1.0:
             raise ValueError(f"HertzContact: exponent must be >= 1, got {e}")
 
+    def valid(self):
+        """`exponent` >= 1 and the damping and friction parameters in range (traceable)."""
+        return super().valid() & jnp.all(jnp.asarray(self.exponent) >= 1.0)
+
     def profile(self, p: Scalar) -> Scalar:
         # p ** e with finite derivatives in p and e at p = 0 (the "double where").
         inside = p > 0

@@ -1,6 +1,10 @@
 r"""`SmoothContact`: the $C^2$ form of any hard law, for gradient-based identification."""
 
 
+import jax
+import jax.numpy as jnp
+import numpy as np
+
 from .._custom_types import Scalar
 from ._base import AbstractContact, AbstractHardLaw
 from ._normal import HardContact
@@ -35,17 +39,28 @@ class SmoothContact(AbstractContact):
                 "SmoothContact: law must be a hard law (HardContact(...) or HertzContact(...)), "
                 f"got {type(self.law).__name__}"
             )
+        if isinstance(self.width, jax.core.Tracer):
+            return  # traced: checked inside the solve (`valid`)
+        allowed = "SmoothContact: width (relative to delta) must be a real number in (0, 1)"
+        if isinstance(self.width, (str, bytes, bool)):
+            raise TypeError(f"{allowed}, got {self.width!r}")
         try:
-            w = float(self.width)
-        except Exception:  # traced width: unchecked
-            return
-        if not 0.0 < w < 1.0:
-            raise ValueError(
-                f"SmoothContact: width (relative to delta) must be in (0, 1), got {w}"
-            )
+            w = np.asarray(self.width, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise TypeError(f"{allowed}, got {self.width!r}") from None
+        if w.ndim != 0:
+            raise ValueError(f"{allowed} (one number), got {self.width!r}")
+        if not 0.0 < float(w) < 1.0:
+            raise ValueError(f"{allowed}, got {float(w)}")
 
     def interference(self, gap: Scalar, delta: Scalar) -> Scalar:
         return ramp(gap, self.width * delta)
+
+    def valid(self):
+        """The half-width `width` in (0, 1) and the regularised law's parameters in range
+        (traceable)."""
+        w = jnp.asarray(self.width)
+        return jnp.all((w > 0.0) & (w < 1.0)) & self.law.valid()
 
     def force(self, ux, uy, kc, mu, delta, *, vx=None, vy=None, speed=None):
         return self.law.regularised_force(ux, uy, kc, mu, delta, vx, vy, speed,
