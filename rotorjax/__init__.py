@@ -15,8 +15,14 @@ if not jax.config.read("jax_enable_x64"):  # pragma: no cover - defensive
 from . import presets as presets
 from ._analysis import classify as classify
 from ._analysis import poincare_period as poincare_period
+from ._compare import ContactLawComparison as ContactLawComparison
+from ._compare import compare_contact_laws as compare_contact_laws
 from ._contact import AbstractContact as AbstractContact
+from ._contact import AbstractFriction as AbstractFriction
+from ._contact import Coulomb as Coulomb
 from ._contact import HardContact as HardContact
+from ._contact import HertzContact as HertzContact
+from ._contact import SlipFriction as SlipFriction
 from ._contact import SmoothContact as SmoothContact
 from ._continuation import Branch as Branch
 from ._continuation import BranchEvent as BranchEvent
@@ -25,6 +31,8 @@ from ._gravity import gravity_forcing as gravity_forcing
 from ._gravity import gravity_threshold as gravity_threshold
 from ._identify import Fit as Fit
 from ._identify import identify as identify
+from ._io import load as load
+from ._io import save as save
 from ._lyapunov import LyapunovExponent as LyapunovExponent
 from ._lyapunov import LyapunovSpectrum as LyapunovSpectrum
 from ._lyapunov import lyapunov as lyapunov

@@ -35,6 +35,7 @@ tangent vector carried through `keep` one-revolution solves), vmapped the same w
 import dataclasses
 import os
 import re
+import warnings
 from typing import Literal
 
 import diffrax
@@ -63,8 +64,9 @@ from ._misc import (
 )
 from ._params import RotorParams
 from ._solve import _REASONS as _SOLVE_REASONS
-from ._solve import _solve
-from ._store import SweepStore
+from ._solve import _reason, _solve, check_initial_state, divergence_bound
+from ._spectrum import _full_amplitude
+from ._store import SweepStore, check_writable, estimate_bytes
 from ._tsit5 import UnrolledTsit5
 
 _DEFAULT_CHUNK = 256
@@ -115,6 +117,12 @@ class Sweep(eqx.Module):
       - keep, tolerance_revolutions=...)`), its batch-means standard error and its tolerance
       error; None otherwise.
     - `revolutions`, `mode`: as passed to `sweep`.
+    - `order`, `spectrum`: with `sweep(..., spectra=True)`, the full-spectrum orders
+      (ascending, < 0 backward whirl), shape `(bins,)`, and each member's whirl amplitude
+      (m) at them over its kept revolutions, shape `(B, bins)` (NaN for failed members);
+      otherwise None.
+    - `solver`, `rtol`, `atol`, `max_steps`: the integrator settings of every member (the
+      solver's repr, tolerances, step budget per revolution).
     """
 
     name: str | tuple[str, ...] = eqx.field(static=True)
@@ -134,6 +142,12 @@ class Sweep(eqx.Module):
     lyapunov: Float[Array, " batch"] | None = None
     lyapunov_stderr: Float[Array, " batch"] | None = None
     lyapunov_tolerance_error: Float[Array, " batch"] | None = None
+    order: Float[Array, " bins"] | None = None
+    spectrum: Float[Array, "batch bins"] | None = None
+    solver: str | None = eqx.field(static=True, default=None)
+    rtol: float | None = eqx.field(static=True, default=None)
+    atol: float | None = eqx.field(static=True, default=None)
+    max_steps: int | None = eqx.field(static=True, default=None)
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -149,7 +163,11 @@ class Sweep(eqx.Module):
     def reason(self) -> list[str]:
         """Why each member failed, in words ("success" for those that did not), in the
         members' order (row-major for a grid)."""
-        return [_REASONS[int(c)] for c in np.asarray(self.result).ravel()]
+        bounds = np.broadcast_to(np.asarray(divergence_bound(self.params)), self.shape).ravel()
+        return [
+            _reason(int(c), b) if c < len(_SOLVE_REASONS) else _REASONS[int(c)]
+            for c, b in zip(np.asarray(self.result).ravel(), bounds)
+        ]
 
     @property
     def classification(self) -> np.ndarray:
@@ -179,6 +197,13 @@ class Sweep(eqx.Module):
                 f"({self._describe_member(first)}): {self.reason[first]}"
             )
         return self
+
+    def to_xarray(self):
+        """This result as a labelled `xarray.Dataset`: named dimensions, coordinates,
+        units, the parameters as attributes (see `rotorjax.save`, which writes it)."""
+        from ._io import to_xarray
+
+        return to_xarray(self)
 
 
 def use_cpu_cores(count: int | None = None) -> int:
@@ -267,7 +292,14 @@ def _initial_states(members: RotorParams, x0, contact: AbstractContact) -> np.nd
     """Initial state of each member, shape (B, 4)."""
     batch = np.shape(members.m)[0]
     if x0 is None:
-        return np.asarray(jax.vmap(static_state)(members))
+        states = np.asarray(jax.vmap(static_state)(members))
+        if not np.all(np.isfinite(states)):
+            raise ValueError(
+                "sweep: the default start, the static deflection of the linear support, is "
+                f"undefined for {int((~np.isfinite(states).all(axis=1)).sum())} members (a "
+                "singular stiffness matrix [[kxx, kxy], [kxy, kyy]], e.g. kxx = 0); pass x0"
+            )
+        return states
     if isinstance(x0, str):
         if x0 != "equilibrium":
             raise ValueError(
@@ -339,8 +371,8 @@ def _max_radius(p, n, x, contact, solver, rtol, atol, max_steps):
     return jnp.max(jnp.hypot(response.waveform[:, 0], response.waveform[:, 2]))
 
 
-def _member_outputs(response, p, n, contact, solver, rtol, atol, max_steps) -> dict:
-    return dict(
+def _member_outputs(response, p, n, contact, solver, rtol, atol, max_steps, spectra) -> dict:
+    out = dict(
         poincare=response.poincare,
         final_state=response.final_state,
         success=response.success,
@@ -350,6 +382,10 @@ def _member_outputs(response, p, n, contact, solver, rtol, atol, max_steps) -> d
         max_radius=_max_radius(p, n, response.final_state, contact, solver, rtol, atol,
                                max_steps),  # fmt: skip
     )
+    if spectra:
+        # The full spectrum, not the waveform, is kept: O(members x frequencies) memory.
+        out["spectrum"] = _full_amplitude(response)[1]
+    return out
 
 
 def _shard_members(local, mesh):
@@ -363,15 +399,16 @@ def _shard_members(local, mesh):
 
 @eqx.filter_jit
 def _independent_chunk(params, speeds, x0s, contact, solver, rtol, atol, revolutions, keep,
-                       max_steps, mesh):  # fmt: skip
+                       max_steps, mesh, spectra=0):  # fmt: skip
     # ForwardMode runs diffrax's plain while loops: a sweep is never reverse-differentiated,
     # so the checkpointing of RecursiveCheckpointAdjoint's loop would be pure overhead.
     # switching=False: the control that keeps steps off the hard law's kink is for
     # derivatives; in a vmapped member it costs more time per step than the steps it saves.
     def member(p, n, x):
-        response = _solve(p, n, x, contact, solver, rtol, atol, revolutions, keep, 1, max_steps,
-                          diffrax.ForwardMode(), fast_forcing=True, switching=False)  # fmt: skip
-        return _member_outputs(response, p, n, contact, solver, rtol, atol, max_steps)
+        response = _solve(p, n, x, contact, solver, rtol, atol, revolutions, keep,
+                          max(spectra, 1), max_steps, diffrax.ForwardMode(),
+                          fast_forcing=True, switching=False)  # fmt: skip
+        return _member_outputs(response, p, n, contact, solver, rtol, atol, max_steps, spectra)
 
     return _shard_members(jax.vmap(member), mesh)(params, speeds, x0s)
 
@@ -410,17 +447,17 @@ def _lyapunov_chunk(params, speeds, x0s, contact, solver, rtol, atol, revolution
 
 @eqx.filter_jit
 def _follow_chunk(params, speeds, starts, contact, solver, rtol, atol, revolutions, keep,
-                  max_steps, mesh):  # fmt: skip
+                  max_steps, mesh, spectra=0):  # fmt: skip
     def branch(p, n, start):
         def member(x, pn):
-            response = _solve(pn[0], pn[1], x, contact, solver, rtol, atol, revolutions, keep, 1,
-                              max_steps, diffrax.ForwardMode(), fast_forcing=True,
-                              switching=False)  # fmt: skip
+            response = _solve(pn[0], pn[1], x, contact, solver, rtol, atol, revolutions, keep,
+                              max(spectra, 1), max_steps, diffrax.ForwardMode(),
+                              fast_forcing=True, switching=False)  # fmt: skip
             # A failed member hands on the state it started from, so that the rest of the
             # branch goes on from the last good attractor instead of from NaN.
             x_next = jnp.where(response.success, response.final_state, x)
             return x_next, _member_outputs(response, pn[0], pn[1], contact, solver, rtol, atol,
-                                           max_steps)  # fmt: skip
+                                           max_steps, spectra)  # fmt: skip
 
         return jax.lax.scan(member, start, (p, n))
 
@@ -456,6 +493,8 @@ def sweep(
     progress: bool = True,
     lyapunov: bool = False,
     tolerance_revolutions: int = 0,
+    spectra: bool = False,
+    samples_per_revolution: int | None = None,
 ) -> Sweep:
     r"""Solve Eqs. (12)-(13) for every value of one control parameter, or every point of a
     grid of two; keep the Poincaré return points (the data of a bifurcation diagram,
@@ -507,6 +546,13 @@ def sweep(
       Independent mode only. Costs are in `benchmarks/regime_map.py`'s output.
     - `tolerance_revolutions`: with `lyapunov`, revolutions of `lyapunov`'s tolerance check
       per member (default 0: none; the check roughly adds 3.5 times its revolutions' cost).
+    - `spectra`: also keep each member's full spectrum of its kept revolutions
+      (`rotorjax.full_spectrum`, Hann window) in `Sweep.spectrum`, with the orders in
+      `Sweep.order`: the data of a cascade plot (`rotorjax.plot.cascade_figure`). Memory
+      O(members x `keep` x `samples_per_revolution`) floats; the waveforms are not kept.
+    - `samples_per_revolution`: waveform samples per kept revolution behind the spectra
+      (default 32: orders up to 16), only with `spectra=True`. The Poincaré points are
+      the same step end points either way.
 
     **Returns:** a `Sweep`. Failed members (step budget exhausted, divergence) have
     `success=False` and NaN Poincaré points; the other members are unaffected.
@@ -523,6 +569,12 @@ def sweep(
     """
     caller = "sweep"
     names, values, grid = _controls(caller, name, values, mode)
+    if not isinstance(spectra, bool):
+        raise TypeError(f"{caller}: spectra must be True or False, got {spectra!r}")
+    if samples_per_revolution is not None and not spectra:
+        raise ValueError(f"{caller}: samples_per_revolution is used only with spectra=True")
+    spectra = check_int(caller, "samples_per_revolution", 32 if samples_per_revolution is None
+                        else samples_per_revolution, 2) if spectra else 0  # fmt: skip
     if mode not in ("independent", "follow"):
         raise ValueError(f"{caller}: mode must be 'independent' or 'follow', got {mode!r}")
     if not isinstance(lyapunov, bool):
@@ -565,6 +617,7 @@ def sweep(
     speeds = _member_speeds(members, names, flat, speed_ratio, speed)
     x0s = _initial_states(members, x0.reshape(-1, 4) if _is_state_grid(x0, shape) else x0,
                           contact)  # fmt: skip
+    check_initial_state(members, x0s, caller)
 
     definition = {
         "control": list(names) if grid else names[0],
@@ -585,13 +638,18 @@ def sweep(
     }
     if lyapunov:
         definition["lyapunov"] = {"tolerance_revolutions": tolerance_revolutions}
+    if spectra:  # only then, so that stores of sweeps without spectra keep their hash
+        definition["spectra_samples_per_revolution"] = spectra
     # Every process reads the store, so that all agree on which chunks to compute (each
     # chunk is a computation all of them join); process 0 alone writes.
     writer = store is not None and jax.process_index() == 0
+    if writer:
+        chunks = -(-(speeds.size // (2 if mode == "follow" else 1)) // chunk_size)
+        check_writable(store, estimate_bytes(speeds.size, keep, chunks))
     if store is not None:
         store = SweepStore(store, definition, create=writer)
     devices = list(jax.devices() if devices is None else devices)
-    static = (contact, solver, float(rtol), float(atol), revolutions, keep, max_steps)
+    static = (contact, solver, float(rtol), float(atol), revolutions, keep, max_steps, spectra)
     label = "/".join(names) if grid else names[0]
 
     if mode == "independent":
@@ -617,8 +675,12 @@ def sweep(
         direction=shaped(direction),
         revolutions=revolutions,
         mode=mode,
+        solver=repr(solver), rtol=rtol, atol=atol, max_steps=max_steps,
+        # The orders of `full_spectrum` (ascending from -Nyquist), one set for all members.
+        order=jnp.asarray(np.sort(np.fft.fftfreq(keep * spectra, 1.0 / spectra)))
+        if spectra else None,
         **{k: shaped(v) for k, v in arrays.items()},
-    )
+    )  # fmt: skip
 
 
 def _is_state_grid(x0, shape) -> bool:
@@ -664,24 +726,47 @@ def _controls(caller: str, name, values, mode: str):
     return (name,), values, False
 
 
-def _chunk_shapes(members: int, keep: int, lead=(), exponents: bool = False) -> dict:
+def _chunk_shapes(members: int, keep: int, lead=(), exponents: bool = False,
+                  spectra: int = 0) -> dict:  # fmt: skip
     lead = tuple(lead) + (members,)
     shapes = dict(poincare=lead + (keep, 4), final_state=lead + (4,), success=lead,
                   result=lead, num_steps=lead, num_rejected=lead, max_radius=lead)  # fmt: skip
     if exponents:
         shapes.update({k: lead for k in _EXPONENT_ARRAYS})
+    if spectra:
+        shapes["spectrum"] = lead + (keep * spectra,)
     return shapes
+
+
+def _member_arrays(spectra: int) -> tuple[str, ...]:
+    return _MEMBER_ARRAYS + (("spectrum",) if spectra else ())
 
 
 def _read(store, writer, index, shapes):
     return None if store is None else store.read(index, shapes)
 
 
+def _write(store, index: int, arrays: dict) -> bool:
+    """Write chunk `index`; on failure warn (the sweep goes on, unstored) and return False."""
+    try:
+        store.write(index, arrays)
+    except OSError as error:
+        warnings.warn(
+            f"rotorjax.sweep: writing chunk {index} to the store {store.path} failed ({error}); "
+            "the sweep goes on without storing and returns its results; the chunks already "
+            "written stay stored, and rerunning the same sweep resumes from them.",
+            RuntimeWarning,
+            stacklevel=4,
+        )
+        return False
+    return True
+
+
 def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, devices,
                      progress, name, exponents=None) -> dict:  # fmt: skip
     """Chunks of independent members; `exponents`: None (plain solves) or the
     tolerance-check revolutions of members with Lyapunov exponents."""
-    contact, solver, rtol, atol, revolutions, keep, max_steps = static
+    contact, solver, rtol, atol, revolutions, keep, max_steps, spectra = static
     batch = speeds.size
     n_devices = len(devices)
     mesh = Mesh(np.array(devices), ("batch",)) if n_devices > 1 else None
@@ -695,7 +780,8 @@ def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, de
     with _progress(batch, progress, name) as bar:
         for index, lo in enumerate(range(0, batch, chunk_size)):
             hi = min(lo + chunk_size, batch)
-            shapes = _chunk_shapes(hi - lo, keep, exponents=exponents is not None)
+            shapes = _chunk_shapes(hi - lo, keep, exponents=exponents is not None,
+                                   spectra=spectra)  # fmt: skip
             arrays = _read(store, writer, index, shapes)
             if arrays is None:
                 take = np.minimum(np.arange(lo, lo + width), hi - 1)
@@ -703,13 +789,12 @@ def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, de
                                 P("batch"))  # fmt: skip
                 if exponents is None:
                     out = _independent_chunk(*inputs, contact, solver, rtol, atol, revolutions,
-                                             keep, max_steps, mesh)  # fmt: skip
+                                             keep, max_steps, mesh, spectra)  # fmt: skip
                 else:
                     out = _lyapunov_chunk(*inputs, contact, solver, rtol, atol, revolutions,
                                           keep, max_steps, exponents, mesh)  # fmt: skip
                 arrays = {k: _to_numpy(v)[: hi - lo] for k, v in out.items()}
-                if writer:
-                    store.write(index, arrays)
+                writer = writer and _write(store, index, arrays)
             chunks.append(arrays)
             bar.update(hi - lo)
     return {k: np.concatenate([c[k] for c in chunks]) for k in shapes}
@@ -717,7 +802,7 @@ def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, de
 
 def _run_follow(members, speeds, x0s, static, chunk_size, store, writer, devices, progress,
                 name) -> dict:  # fmt: skip
-    contact, solver, rtol, atol, revolutions, keep, max_steps = static
+    contact, solver, rtol, atol, revolutions, keep, max_steps, spectra = static
     half = speeds.size // 2
     # Branch axis first: (2, half) for upward and downward continuation.
     branch_params = jax.tree.map(lambda a: np.asarray(a).reshape(2, half), members)
@@ -730,7 +815,7 @@ def _run_follow(members, speeds, x0s, static, chunk_size, store, writer, devices
     with _progress(2 * half, progress, name) as bar:
         for index, lo in enumerate(range(0, half, chunk_size)):
             hi = min(lo + chunk_size, half)
-            shapes = _chunk_shapes(hi - lo, keep, lead=(2,))
+            shapes = _chunk_shapes(hi - lo, keep, lead=(2,), spectra=spectra)
             shapes["next_state"] = (2, 4)
             arrays = _read(store, writer, index, shapes)
             if arrays is None:
@@ -738,11 +823,10 @@ def _run_follow(members, speeds, x0s, static, chunk_size, store, writer, devices
                 inputs = _shard((_tree_take(branch_params, (slice(None), take)),
                                  branch_speeds[:, take], state), mesh, P("batch"))  # fmt: skip
                 _, out = _follow_chunk(*inputs, contact, solver, rtol, atol, revolutions, keep,
-                                       max_steps, mesh)  # fmt: skip
+                                       max_steps, mesh, spectra)  # fmt: skip
                 arrays = {k: _to_numpy(v)[:, : hi - lo] for k, v in out.items()}
                 arrays["next_state"] = _follow_carry(arrays, state)
-                if writer:
-                    store.write(index, arrays)
+                writer = writer and _write(store, index, arrays)
             state = arrays["next_state"]
             chunks.append(arrays)
             bar.update(2 * (hi - lo))
@@ -750,7 +834,7 @@ def _run_follow(members, speeds, x0s, static, chunk_size, store, writer, devices
         k: np.concatenate([c[k] for c in chunks], axis=1).reshape(
             (2 * half,) + chunks[0][k].shape[2:]
         )
-        for k in _MEMBER_ARRAYS
+        for k in _member_arrays(spectra)
     }
 
 

@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+import xarray as xr
 
 import rotorjax
 from rotorjax import _cli, presets
@@ -12,15 +13,27 @@ from rotorjax import _cli, presets
 def test_demo_writes_the_fig4_period2_data_and_figure(tmp_path, capsys):
     assert _cli.main(["demo", "--revolutions", "200", "--keep", "8", "--out", str(tmp_path)]) == 0
     printed = capsys.readouterr().out
-    data = np.load(tmp_path / "fig04_period2.npz", allow_pickle=False)
+    data = xr.open_dataset(tmp_path / "fig04_period2.nc")
     assert (tmp_path / "fig04_period2.png").stat().st_size > 10_000
-    assert str(tmp_path / "fig04_period2.npz") in printed
-    poincare = data["poincare"] / float(data["delta"])
+    assert str(tmp_path / "fig04_period2.nc") in printed
+    poincare = data["poincare"].values / float(data.attrs["params.delta"])
     assert poincare.shape == (8, 4) and data["waveform"].shape == (8 * 128, 4)
     # Period 2: the return points alternate between two distinct states.
     assert np.max(np.abs(poincare[2:] - poincare[:-2])) < 1e-3
     assert np.min(np.abs(poincare[1:] - poincare[:-1]).max(axis=1)) > 0.1
-    np.testing.assert_allclose(data["t"] * float(data["speed"]), data["tau"], rtol=1e-14)
+    np.testing.assert_allclose(data["time"] * float(data["speed"]), data["tau"], rtol=1e-14)
+    data.close()
+    # `rotorjax plot` redraws the saved response: its four panels and its orbit.
+    assert _cli.main(["plot", str(tmp_path / "fig04_period2.nc")]) == 0
+    for name in ("response", "orbit"):
+        assert (tmp_path / f"fig04_period2_{name}.png").stat().st_size > 10_000
+
+
+def test_plot_refuses_a_file_it_cannot_read(tmp_path, capsys):
+    junk = tmp_path / "junk.nc"
+    junk.write_bytes(b"not netCDF")
+    assert _cli.main(["plot", str(junk)]) == 2
+    assert "not a readable netCDF file" in capsys.readouterr().err
 
 
 # ------------------------------------------------------------------------------------------
@@ -254,10 +267,10 @@ def test_simulate_runs_differing_only_in_c_e_or_g_get_distinct_folders(tmp_path,
                               "sym1_c4820_e4e-05_ratio1.54", "sym1_c4820_g0_ratio1.54"])  # fmt: skip
     for folder in folders:
         record = json.loads((tmp_path / folder / "params.json").read_text())
-        data = np.load(tmp_path / folder / "response.npz")
+        response = rotorjax.load(tmp_path / folder / "response.nc")
         for name in ("c", "e", "g"):
-            assert float(data[name]) == record["params"][name]
-        assert data["waveform"].shape == (2 * 16, 4)
+            assert float(getattr(response.params, name)) == record["params"][name]
+        assert response.waveform.shape == (2 * 16, 4)
     assert (
         json.loads((tmp_path / "sym1_c4820_g0_ratio1.54" / "params.json").read_text())["params"][
             "g"
@@ -314,19 +327,19 @@ def test_sweep_of_a_required_value_needs_no_placeholder_fig18(tmp_path, capsys):
     assert run.name == "asym1_kxy-per-kyy_0_0.5_2_ratio2"  # speed ratio 2 by default
     record = json.loads((run / "params.json").read_text())
     assert record["settings"]["speed_ratio"] == 2.0 and record["settings"]["x0"] == "centred"
-    data = np.load(run / "sweep.npz")
-    np.testing.assert_allclose(data["values"], [0.0, 0.5])
+    data = rotorjax.load(run / "sweep.nc")
+    np.testing.assert_allclose(data.values, [0.0, 0.5])
 
 
 def test_sweep_with_failed_members_is_exit_1_and_flags_them(tmp_path, capsys):
     argv = ["--preset", "sym3", "--param", "speed_ratio", "--max-steps", "1"]
     assert _sweep(tmp_path, *argv) == 1
     err = capsys.readouterr().err.strip().splitlines()  # after the progress bar
-    assert err[-1] == "rotorjax sweep: error: 2 of 2 members failed (flagged in sweep.npz: success)"
+    assert err[-1] == "rotorjax sweep: error: 2 of 2 members failed (flagged in sweep.nc: success)"
     assert "Traceback" not in "".join(err)
     (run,) = tmp_path.iterdir()
-    data = np.load(run / "sweep.npz")
-    assert not np.any(data["success"]) and np.all(np.isnan(data["poincare"]))
+    data = rotorjax.load(run / "sweep.nc")
+    assert not np.any(data.success) and np.all(np.isnan(data.poincare))
 
 
 @pytest.fixture(scope="module")
@@ -377,3 +390,28 @@ def test_out_that_is_a_file_is_exit_2(tmp_path, capsys):
     argv = ["simulate", "--preset", "sym3", "--speed-ratio", "1.5", "--out", str(out)]
     assert _cli.main(argv) == 2
     assert "--out" in capsys.readouterr().err
+
+
+def test_identify_compare_rejects_unknown_law(orbit_csv, tmp_path, capsys):
+    path, speed = orbit_csv
+    argv = ["identify", str(path), "--preset", "sym1", "--set", "c=4820", "--speed", repr(speed),
+            "--compare", "linear,cubic", "--out", str(tmp_path)]  # fmt: skip
+    assert _cli.main(argv) == 2
+    assert "--compare takes two or more distinct laws of linear, hertz" in capsys.readouterr().err
+
+
+def test_identify_compare_writes_the_table(orbit_csv, tmp_path, capsys):
+    """Both laws fail at a step budget of 1 (exit 1), and compare.json holds both, ranked,
+    in standard JSON."""
+    path, speed = orbit_csv
+    argv = ["identify", str(path), "--preset", "sym1", "--set", "c=4820", "--speed", repr(speed),
+            "--compare", "linear,hertz", "--max-steps", "1", "--out", str(tmp_path)]  # fmt: skip
+    assert _cli.main(argv) == 1
+    captured = capsys.readouterr()
+    assert "best:" in captured.out
+    assert captured.err.strip().startswith("rotorjax identify: error: no law fitted the record")
+    (run,) = tmp_path.iterdir()
+    table = json.loads((run / "compare.json").read_text())
+    assert set(table["laws"]) == {"linear", "hertz"} and table["success"] is False
+    assert all(row["success"] is False and row["reason"] for row in table["laws"].values())
+    assert json.loads((run / "params.json").read_text())["settings"]["compare"] == ["linear", "hertz"]
