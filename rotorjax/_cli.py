@@ -662,6 +662,7 @@ def _map(args) -> int:
     import numpy as np
 
     _agg()
+    from ._io import save
     from .plot import regime_map
 
     xs, ys = np.linspace(x0_, x1, xn), np.linspace(y0, y1, yn)
@@ -676,13 +677,7 @@ def _map(args) -> int:
     record = _record(run, args, params, given, x=[xname, x0_, x1, xn], y=[yname, y0, y1, yn],
                      chunk_size=args.chunk_size, **speed, **settings)  # fmt: skip
     labels = result.classification
-    data = run / "map.npz"
-    np.savez(data, x_name=np.array(xname), y_name=np.array(yname), x=xs, y=ys,
-             classification=np.asarray(labels, dtype=str),
-             lyapunov=np.asarray(result.lyapunov), lyapunov_stderr=np.asarray(result.lyapunov_stderr),
-             poincare=np.asarray(result.poincare), success=np.asarray(result.success),
-             max_radius=np.asarray(result.max_radius), delta=np.asarray(result.params.delta),
-             columns=np.array(COLUMNS))  # fmt: skip
+    data = save(result, run / "map.nc")  # `rotorjax plot RUN/map.nc` redraws the maps
     figure = run / "regime_map.png"
     regime_map(result).savefig(figure, dpi=120)
     failed = int((~np.asarray(result.success)).sum())
@@ -876,12 +871,12 @@ def _parsers(sub) -> None:
     regimes = sub.add_parser(
         "map", help="regime map: every member of a two-parameter grid classified",
         description="A two-parameter grid of members, each with its largest Lyapunov "
-        "exponent; writes RUN/map.npz (classification, exponents, Poincaré points), "
+        "exponent; writes RUN/map.nc (classification, exponents, Poincaré points; `rotorjax plot` redraws it), "
         "RUN/regime_map.png and RUN/params.json; resumable (RUN/store).",
         epilog=_epilog(
             "rotorjax map --preset asym2 --x speed_ratio:1:3:200 --y kxx/kyy:0.05:1:200 --out DIR",
             more=", the two axes",
-            what=" (some members failed; they are flagged in map.npz)",
+            what=" (some members failed; they are flagged in map.nc)",
         ),
         formatter_class=_formatter,
     )  # fmt: skip

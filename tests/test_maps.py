@@ -220,9 +220,9 @@ def test_cli_map_writes_data_and_figure(tmp_path, capsys):
             "--y", "c:4000:4820:2", "--revolutions", "6", "--keep", "3", "--out", str(tmp_path)]
     assert main(argv) == 0
     (run,) = tmp_path.iterdir()
-    with np.load(run / "map.npz") as data:
-        assert data["classification"].shape == (2, 2) and data["lyapunov"].shape == (2, 2)
-        assert data["classification"][0, 0] == "no contact"
+    stored = rj.load(run / "map.nc")
+    assert stored.classification.shape == (2, 2) and np.shape(stored.lyapunov) == (2, 2)
+    assert stored.classification[0, 0] == "no contact"
     assert (run / "regime_map.png").stat().st_size > 5_000
     assert main(argv[:5] + ["--x", "c:1:2:2", "--y", "c:1:2:2", "--out", str(tmp_path)]) == 2
     assert main(argv[:5] + ["--x", "speed_ratio:1:2", "--y", "c:1:2:2"]) == 2
