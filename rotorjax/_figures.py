@@ -324,8 +324,10 @@ def redraw(result, *, delta: float | None = None) -> dict:
     """The figures that fit a result, by name: what `rotorjax plot FILE` draws.
 
     - `Response`: `"response"` (the four panels) and `"orbit"`;
-    - `Sweep`: `"bifurcation_ux"`, `"bifurcation_uy"`, and `"cascade"` and
-      `"cascade_map"` when it kept spectra;
+    - `Sweep`: a two-parameter grid: `"regime_map"` (`plot.regime_map`: the verdicts,
+      and the exponents when it has them); one control: `"bifurcation_ux"`,
+      `"bifurcation_uy"`, and `"cascade"` and `"cascade_map"` when it kept spectra;
+    - `Basins`: `"basins"` (`plot.basin_figure`);
     - `Branch`: `"branches"`; `Fit`: `"orbit"` (measured and fitted);
     - `Orbit` (measured): `"orbit"`, given `delta`;
     - `PeriodicOrbit`: `"orbit"`, the orbit integrated over one period from its fixed
@@ -340,14 +342,25 @@ def redraw(result, *, delta: float | None = None) -> dict:
     """
     from ._contact import HardContact
     from ._continuation import Branch
+    from ._maps import Basins
     from ._orbit import Orbit
     from ._periodic import PeriodicOrbit
     from ._solve import Response, simulate
     from ._sweep import Sweep
-    from .plot import bifurcation_figure, branches_figure, response_figure
+    from .plot import (
+        basin_figure,
+        bifurcation_figure,
+        branches_figure,
+        regime_map,
+        response_figure,
+    )
 
     if isinstance(result, Response):
         return {"response": response_figure(result), "orbit": orbit_figure(result)}
+    if isinstance(result, Basins):
+        return {"basins": basin_figure(result)}
+    if isinstance(result, Sweep) and isinstance(result.name, tuple):
+        return {"regime_map": regime_map(result)}
     if isinstance(result, Sweep):
         out = {f"bifurcation_{c}": bifurcation_figure(result, coordinate=c) for c in ("ux", "uy")}
         if getattr(result, "spectrum", None) is not None:

@@ -89,6 +89,12 @@ class Layout:
     - `derived`: a function of the result giving extra coordinates
       `{name: (dims, values, attrs)}` (time in s, revolution numbers); they are for the
       reader and are not read back.
+    - `members`: a function of the result giving the dimension names that stand for
+      `"member"` in `dims` (a grid sweep's two control axes); default `("member",)`.
+    - `axes`: a function of the result giving, for a field that holds a tuple of 1-D
+      arrays (a grid sweep's `values`), the names of the coordinates that hold them
+      (`{field: (names, attrs of each)}`); other tuples of arrays are variables
+      `<field>.<i>`.
     """
 
     dims: dict = dataclasses.field(default_factory=dict)
@@ -96,6 +102,8 @@ class Layout:
     long_names: dict = dataclasses.field(default_factory=dict)
     coords: tuple = ()
     derived: Callable | None = None
+    members: Callable | None = None
+    axes: Callable | None = None
 
 
 _LAYOUTS: dict[str, tuple[type, Layout]] = {}
@@ -160,11 +168,17 @@ def _kind(value) -> str:
         return "module"
     if isinstance(value, tuple) and value and all(isinstance(v, eqx.Module) for v in value):
         return "modules"
+    if isinstance(value, tuple) and value and all(_is_array(v) for v in value):
+        return "arrays"
     return "json"
 
 
-def _dims_for(name: str, ndim: int, layout: Layout) -> tuple[str, ...]:
+def _dims_for(name: str, ndim: int, layout: Layout, members=("member",)) -> tuple[str, ...]:
     named = tuple(layout.dims.get(name, ()))
+    # "member" stands for the result's member axes (two for a grid sweep).
+    expanded = tuple(d for n in named for d in (members if n == "member" else (n,)))
+    if name in layout.dims and len(expanded) == ndim:
+        return expanded
     if len(named) >= ndim:
         return named[len(named) - ndim :]
     lead = ndim - len(named)
@@ -189,21 +203,27 @@ def _encode(result) -> tuple[dict, dict, dict, dict]:
     import xarray as xr  # noqa: F401  (fail early with a clear ImportError)
 
     cls, layout = _layout(type(result).__name__)
+    members = tuple(layout.members(result)) if layout.members else ("member",)
+    axes = layout.axes(result) if layout.axes else {}
     variables, coords, attrs, nested, kinds = {}, {}, {}, {}, {}
     for field in dataclasses.fields(result):
         name, value = field.name, getattr(result, field.name)
         kind = _kind(value)
         kinds[name] = kind
         if kind == "params":
-            _encode_params(name, value, variables, attrs, layout)
+            _encode_params(name, value, variables, attrs, layout, members)
         elif kind == "contact":
             attrs[f"{name}.type"] = type(value).__name__
             for f in dataclasses.fields(value):
                 attrs[f"{name}.{f.name}"] = _json(getattr(value, f.name))
+        elif kind == "arrays":
+            _encode_arrays(name, value, axes.get(name), variables, coords, attrs, layout)
         elif kind == "array":
             a = np.asarray(value)
-            dims = _dims_for(name, a.ndim, layout)
+            dims = _dims_for(name, a.ndim, layout, members)
             var_attrs = {}
+            if not isinstance(value, jax.Array):
+                var_attrs["rotorjax.numpy"] = 1  # a NumPy array comes back as one
             if name in layout.units:
                 var_attrs["units"] = layout.units[name]
             if name in layout.long_names:
@@ -252,7 +272,38 @@ def _rename_clashing_dims(variables: dict, coords: dict) -> None:
             table[name] = (dims, values, var_attrs)
 
 
-def _encode_params(name, params: RotorParams, variables, attrs, layout: Layout) -> None:
+def _encode_arrays(name, arrays, axes, variables, coords, attrs, layout: Layout) -> None:
+    """A tuple of arrays: as the coordinates `axes` names (a grid sweep's control axes),
+    or as variables `<name>.<i>` with the dimensions `layout.dims[name]` (`{i}` replaced
+    by the index)."""
+    if axes is not None:
+        keys, each = axes
+        for key, a, extra in zip(keys, arrays, each, strict=True):
+            coords[key] = ((key,), np.asarray(a), dict(extra))
+    else:
+        keys = []
+        for i, a in enumerate(arrays):
+            a = np.asarray(a)
+            key = f"{name}.{i}"
+            template = tuple(layout.dims.get(name, ()))
+            dims = tuple(d.format(i=i) for d in template)
+            if len(dims) != a.ndim:
+                dims = tuple(f"{name}_{i}_{j}" for j in range(a.ndim))
+            var_attrs = {"units": layout.units[name]} if name in layout.units else {}
+            if name in layout.long_names:
+                var_attrs["long_name"] = f"{layout.long_names[name]} ({i})"
+            variables[key] = (dims, a, var_attrs)
+            keys.append(key)
+    for key, a in zip(keys, arrays, strict=True):
+        table = coords if key in coords else variables
+        dims, values, var_attrs = table[key]
+        if not isinstance(a, jax.Array):
+            var_attrs["rotorjax.numpy"] = 1
+    attrs[f"{name}.arrays"] = _json(list(keys))
+
+
+def _encode_params(name, params: RotorParams, variables, attrs, layout: Layout,
+                   members=("member",)) -> None:
     shape = np.shape(params.m)
     attrs[f"{name}.shape"] = _json(list(shape))
     for field in dataclasses.fields(params):
@@ -261,7 +312,7 @@ def _encode_params(name, params: RotorParams, variables, attrs, layout: Layout) 
         if a.ndim == 0 or np.all(flat == flat[0]):
             attrs[f"{name}.{field.name}"] = float(flat[0]) if flat.size else float("nan")
         else:
-            dims = _dims_for(name, a.ndim, layout)
+            dims = _dims_for(name, a.ndim, layout, members)
             variables[f"{name}.{field.name}"] = (dims, a, {
                 "units": PARAM_UNITS.get(field.name, ""),
                 "long_name": PARAM_NAMES.get(field.name, field.name)})  # fmt: skip
@@ -406,6 +457,9 @@ def _read(path: Path, group: str | None):
             values[name] = _decode_contact(name, attrs, path)
         elif kind == "array":
             values[name] = _decode_array(ds[name])
+        elif kind == "arrays":
+            keys = _unjson(str(attrs[f"{name}.arrays"]))
+            values[name] = tuple(_decode_array(ds[key]) for key in keys)
         elif kind == "module":
             values[name] = _read(path, name if group is None else f"{group}/{name}")
         elif kind.startswith("modules:"):
@@ -426,6 +480,8 @@ def _decode_array(var):
     a = var.values
     if var.attrs.get("rotorjax.complex") or var.encoding.get("rotorjax.complex"):
         a = a[..., 0] + 1j * a[..., 1]
+    if var.attrs.get("rotorjax.numpy"):
+        return np.asarray(a)
     return jnp.asarray(a)
 
 
@@ -481,16 +537,60 @@ def _response_coords(response) -> dict:
     }
 
 
+_SWEEP_FIELDS = ("name", "values", "params", "speed", "direction", "poincare", "final_state",
+                 "success", "result", "num_steps", "num_rejected", "revolutions", "mode",
+                 "max_radius", "lyapunov", "lyapunov_stderr", "lyapunov_tolerance_error",
+                 "order", "spectrum", "solver", "rtol", "atol", "max_steps", "revolution",
+                 "component", "classification")  # fmt: skip
+
+
+def _axis_name(control: str) -> str:
+    """The dimension of a grid sweep's control axis: the control's name, netCDF-safe
+    (`"kxx/kyy"` -> `"kxx_over_kyy"`: a `/` separates groups), and `<name>_axis` where that
+    would clash with a variable of the sweep (`"speed"`)."""
+    safe = control.replace("/", "_over_")
+    return f"{safe}_axis" if safe in _SWEEP_FIELDS else safe
+
+
+def _sweep_members(sweep) -> tuple[str, ...]:
+    """A grid sweep's member dimensions are its control axes; a 1-D sweep's is `member`;
+    a sweep reshaped otherwise (the grid of a `Basins`) has `member_0, member_1, ...`."""
+    if isinstance(sweep.name, tuple):
+        return tuple(_axis_name(n) for n in sweep.name)
+    ndim = np.ndim(sweep.success)
+    return ("member",) if ndim == 1 else tuple(f"member_{i}" for i in range(ndim))
+
+
+def _control_units(control: str) -> str:
+    if control == "speed":
+        return "rad/s"
+    return PARAM_UNITS.get(control, "1")  # speed_ratio and the stiffness ratios: 1
+
+
+def _sweep_axes(sweep) -> dict:
+    if not isinstance(sweep.name, tuple):
+        return {}
+    keys = tuple(_axis_name(n) for n in sweep.name)
+    each = tuple({"long_name": f"control {n} (axis {i} of the grid)", "units": _control_units(n)}
+                 for i, n in enumerate(sweep.name))  # fmt: skip
+    return {"values": (keys, each)}
+
+
 def _sweep_coords(sweep) -> dict:
     keep = np.shape(sweep.poincare)[-2]
     revolutions = _total_revolutions(sweep)
-    out = {
-        "speed_ratio": (("member",), np.asarray(sweep.speed_ratio),
-                        {"long_name": "speed ratio n / omega_bar", "units": "1"}),
-    }  # fmt: skip
+    members = _sweep_members(sweep)
+    out = {}
+    if "speed_ratio" not in members:  # else that axis is the speed ratio already
+        out["speed_ratio"] = (members, np.asarray(sweep.speed_ratio),
+                              {"long_name": "speed ratio n / omega_bar", "units": "1"})  # fmt: skip
     if revolutions is not None:
         out["revolution"] = (("revolution",), revolutions - keep + np.arange(keep),
                              _REVOLUTION_ATTRS)  # fmt: skip
+    if sweep.lyapunov is not None or isinstance(sweep.name, tuple):
+        out["classification"] = (members, np.asarray(sweep.classification, dtype=str), {
+            "long_name": "verdict of each member (rotorjax.classify's defaults): P<k>, "
+            "quasiperiodic, chaotic, unresolved, no contact, failed"})  # fmt: skip
     return out
 
 
@@ -516,6 +616,7 @@ def _ensure_registered() -> None:
     _BUILT_IN.append(True)
     from ._continuation import Branch, BranchEvent
     from ._identify import Fit
+    from ._maps import Basins
     from ._orbit import Orbit
     from ._periodic import PeriodicOrbit
     from ._solve import Response
@@ -544,16 +645,39 @@ def _ensure_registered() -> None:
               "final_state": ("member", "component"),
               "success": ("member",), "result": ("member",), "num_steps": ("member",),
               "num_rejected": ("member",), "params": ("member",),
+              "max_radius": ("member",), "lyapunov": ("member",),
+              "lyapunov_stderr": ("member",), "lyapunov_tolerance_error": ("member",),
               "order": ("order",), "spectrum": ("member", "order")},
         units={"speed": "rad/s", "poincare": "m", "final_state": "m", "direction": "1",
-               "order": "1", "spectrum": "m", "num_steps": "1", "num_rejected": "1"},
+               "order": "1", "spectrum": "m", "num_steps": "1", "num_rejected": "1",
+               "max_radius": "m", "lyapunov": "1/revolution",
+               "lyapunov_stderr": "1/revolution", "lyapunov_tolerance_error": "1/revolution"},
         long_names={"values": "control value of each member", "speed": "shaft speed n",
                     "direction": "0 independent, +1 upward, -1 downward continuation",
                     "poincare": "Poincare return points, state at tau = 2 pi k",
                     "order": "frequency / shaft speed (< 0: backward whirl)",
-                    "spectrum": "full-spectrum whirl amplitude of ux + i uy"},
+                    "spectrum": "full-spectrum whirl amplitude of ux + i uy",
+                    "max_radius": "largest r over one revolution after the end",
+                    "lyapunov": "largest Lyapunov exponent of the once-per-revolution map",
+                    "lyapunov_stderr": "standard error of the exponent by batch means",
+                    "lyapunov_tolerance_error": "estimated tolerance error of the exponent"},
         coords=("values", "speed", "direction", "order"),
         derived=_sweep_coords,
+        members=_sweep_members,
+        axes=_sweep_axes,
+    )  # fmt: skip
+    register(
+        Basins,
+        dims={"ux": ("ux",), "uy": ("uy",), "velocity": ("velocity_component",),
+              "labels": ("ux", "uy"), "attractors": ("attractor_{i}_point", "component")},
+        units={"ux": "m", "uy": "m", "velocity": "m", "labels": "1", "attractors": "m"},
+        long_names={"ux": "initial ux of the grid", "uy": "initial uy of the grid",
+                    "velocity": "initial (ux', uy') of every member (d/dtau)",
+                    "labels": "attractor of each member (-1 aperiodic, -2 failed)",
+                    "attractors": "Poincare set of attractor"},
+        coords=("ux", "uy"),
+        derived=lambda basins: {"velocity_component": (
+            ("velocity_component",), np.array(["ux'", "uy'"]), {})},
     )  # fmt: skip
     register(
         PeriodicOrbit,
@@ -630,12 +754,15 @@ def _register_lyapunov() -> None:
         return
     register(
         LyapunovExponent,
-        dims={**_scalars("exponent", "stderr", "rtol", "atol", "success", "result"),
+        dims={**_scalars("exponent", "stderr", "tolerance_error", "rtol", "atol", "success",
+                         "result"),
               "final_state": ("component",)},
         units={"exponent": "1/revolution", "stderr": "1/revolution", "atol": "m",
-               "rtol": "1", "final_state": "m"},
+               "rtol": "1", "final_state": "m", "tolerance_error": "1/revolution"},
         long_names={"exponent": "largest Lyapunov exponent of the once-per-revolution map",
                     "stderr": "standard error by batch means",
+                    "tolerance_error": "estimated error from the integrator's tolerances "
+                    "(tangent map at rtol/100 beside it, same trajectory)",
                     "final_state": "state after the last revolution"},
     )  # fmt: skip
 
