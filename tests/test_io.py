@@ -141,12 +141,128 @@ def test_fit_and_orbit_round_trip(fit, tmp_path):
 
 
 def test_lyapunov_result_round_trip(tmp_path):
-    exponent = rj.lyapunov(presets.symmetric(1, c=4820.0), RATIO, revolutions=12, transient=4)
+    exponent = rj.lyapunov(presets.symmetric(1, c=4820.0), RATIO, revolutions=12, transient=4,
+                           tolerance_revolutions=2)  # fmt: skip
+    assert np.isfinite(float(exponent.tolerance_error))  # the tolerance check ran
     loaded, path = round_trip(exponent, tmp_path)
     assert float(loaded) == float(exponent)
+    assert loaded.uncertainty == exponent.uncertainty and loaded.tolerance_revolutions == 2
     with xr.open_dataset(path) as ds:
         assert ds.exponent.attrs["units"] == "1/revolution"
+        assert ds.tolerance_error.attrs["units"] == "1/revolution"
         assert ds.attrs["revolutions"] == 12 and ds.attrs["transient"] == 4
+        assert ds.attrs["tolerance_revolutions"] == 2
+
+
+@pytest.fixture(scope="module")
+def grid():
+    """A 2 x 2 grid (speed ratio x kxx/kyy) with exponents: too short for physics, long
+    enough that every field (exponents, stderr, tolerance error, max radius) is a number."""
+    return rj.sweep(presets.symmetric(1, c=4820.0), {"speed_ratio": [1.3, 1.54],
+                    "kxx/kyy": [0.8, 1.0]}, revolutions=6, keep=3, lyapunov=True,
+                    tolerance_revolutions=1, progress=False)  # fmt: skip
+
+
+def _regime_map_data(sweep):
+    from matplotlib.collections import QuadMesh
+
+    from rotorjax.plot import regime_map
+
+    fig = regime_map(sweep)
+    data = []
+    for ax in fig.axes:
+        for mesh in (c for c in ax.collections if isinstance(c, QuadMesh)):
+            data.append((np.asarray(mesh.get_array()), np.asarray(mesh.get_coordinates())))
+        data.append(([t.get_text() for t in ax.texts], ax.get_xlabel(), ax.get_ylabel()))
+    return data
+
+
+def test_grid_sweep_round_trip_draws_the_same_regime_map(grid, tmp_path):
+    assert grid.shape == (2, 2) and np.all(np.isfinite(np.asarray(grid.lyapunov_tolerance_error)))
+    loaded, path = round_trip(grid, tmp_path, "grid.nc")
+    assert loaded.name == ("speed_ratio", "kxx/kyy") and isinstance(loaded.values, tuple)
+    np.testing.assert_array_equal(loaded.classification, grid.classification)
+    with xr.open_dataset(path) as ds:  # the members' axes are the controls, named and valued
+        assert ds.poincare.dims == ("speed_ratio", "kxx_over_kyy", "revolution", "component")
+        assert ds.lyapunov.dims == ("speed_ratio", "kxx_over_kyy")
+        assert ds.lyapunov.attrs["units"] == "1/revolution" and ds.max_radius.attrs["units"] == "m"
+        np.testing.assert_array_equal(ds.speed_ratio.values, [1.3, 1.54])
+        np.testing.assert_array_equal(ds.kxx_over_kyy.values, [0.8, 1.0])
+        assert ds["params.kxx"].dims == ("speed_ratio", "kxx_over_kyy")
+        assert ds.classification.values.tolist() == grid.classification.tolist()
+    a, b = _regime_map_data(grid), _regime_map_data(loaded)
+    assert len(a) == len(b) >= 4  # two panels: verdicts and exponents
+    for x, y in zip(a, b, strict=True):
+        if isinstance(x[0], np.ndarray):
+            np.testing.assert_array_equal(x[0], y[0])
+            np.testing.assert_array_equal(x[1], y[1])
+        else:
+            assert x == y
+
+
+def test_sweep_with_exponents_round_trip(tmp_path):
+    sweep = rj.sweep(presets.symmetric(1, c=4820.0), "speed_ratio", [1.3, 1.54], revolutions=6,
+                     keep=3, lyapunov=True, progress=False)  # fmt: skip
+    assert sweep.lyapunov_tolerance_error is None or sweep.lyapunov_tolerance_error.shape == (2,)
+    loaded, path = round_trip(sweep, tmp_path)
+    np.testing.assert_array_equal(loaded.classification, sweep.classification)
+    with xr.open_dataset(path) as ds:
+        assert ds.lyapunov.dims == ds.max_radius.dims == ("member",)
+        assert ds.classification.dims == ("member",)
+    # Without exponents the fields are absent, and come back absent.
+    plain = rj.sweep(presets.symmetric(1, c=4820.0), "speed_ratio", [1.3], revolutions=4,
+                     keep=2, progress=False)  # fmt: skip
+    loaded, _ = round_trip(plain, tmp_path, "plain.nc")
+    assert loaded.lyapunov is None and loaded.lyapunov_stderr is None
+
+
+@pytest.fixture(scope="module")
+def basin_map():
+    # A loose period tolerance, so that 6 revolutions already give attractors to store.
+    p = presets.symmetric(1, c=4820.0)
+    d = float(p.delta)
+    return rj.basins(p, RATIO, ux=[0.0, 0.5 * d], uy=[-0.5 * d, 0.0, 0.5 * d], revolutions=6,
+                     keep=4, tol=0.5, max_period=2)  # fmt: skip
+
+
+def test_basins_round_trip_and_redraw(basin_map, tmp_path):
+    import matplotlib.pyplot as plt
+
+    from rotorjax._cli import main
+
+    assert basin_map.attractors  # the tuple of Poincare sets is exercised
+    loaded, path = round_trip(basin_map, tmp_path, "basins.nc")
+    for a, b in zip(basin_map.attractors, loaded.attractors, strict=True):
+        assert type(a) is type(b)  # NumPy arrays come back as NumPy arrays
+    assert loaded.fractions() == basin_map.fractions()
+    with xr.open_dataset(path) as ds:
+        assert ds.labels.dims == ("ux", "uy")
+        assert ds["attractors.0"].dims[-1] == "component"
+    with xr.open_dataset(path, group="sweep") as ds:
+        assert ds.attrs["rotorjax.type"] == "Sweep"
+    figures = [rj.plot.basin_figure(b) for b in (basin_map, loaded)]
+    meshes = [np.asarray(f.axes[0].collections[0].get_array()) for f in figures]
+    np.testing.assert_array_equal(*meshes)
+    assert main(["plot", str(path), "--dpi", "40"]) == 0
+    assert (tmp_path / "basins_basins.png").stat().st_size > 1000
+    plt.close("all")
+
+
+def test_plot_redraws_the_map_of_rotorjax_map(tmp_path):
+    """`rotorjax map ... --out DIR` then `rotorjax plot DIR/RUN/map.nc` draws the map."""
+    import matplotlib.pyplot as plt
+
+    from rotorjax._cli import main
+
+    argv = ["map", "--preset", "sym1", "--set", "c=4820", "--x", "speed_ratio:1.3:1.54:2",
+            "--y", "kxx/kyy:0.8:1:2", "--revolutions", "6", "--keep", "3", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    (run,) = tmp_path.iterdir()
+    loaded = rj.load(run / "map.nc")
+    assert loaded.name == ("speed_ratio", "kxx/kyy") and loaded.shape == (2, 2)
+    assert main(["plot", str(run / "map.nc"), "--dpi", "40"]) == 0
+    assert (run / "map_regime_map.png").stat().st_size > 5_000
+    plt.close("all")
 
 
 def test_sweep_with_spectra_round_trip(tmp_path):
