@@ -541,7 +541,8 @@ def _add_plot_command(sub) -> None:
         "plot", help="redraw a saved result file (.nc) as PNG figures",
         description="Redraw the figures of a result file written by rotorjax.save or by "
         "demo, simulate, sweep or identify: a response's four panels and orbit, a sweep's "
-        "bifurcation diagrams (and cascade, with --spectra), a fit's orbits, a branch.",
+        "bifurcation diagrams (and cascade, with --spectra), a regime map (rotorjax map's "
+        "map.nc), basins, a fit's orbits, a branch.",
         epilog=_epilog("rotorjax plot runs/RUN/sweep.nc", what=" (unreadable file)",
                        run_folder=False),
         formatter_class=_formatter,

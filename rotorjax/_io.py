@@ -12,6 +12,13 @@ by what it holds:
 
 - arrays: a variable of the same name, with the dimensions that the type's layout names
   (`register`); extra leading axes (a batch of responses) get the dimension `member`.
+  A two-parameter grid sweep's members have two dimensions named after its controls
+  (`speed_ratio`, `kxx_over_kyy`: a `/` would name a group), whose coordinates are the
+  control values (`Sweep.values`; the tuple `Sweep.name` is the attribute `name`), and
+  its verdicts are the coordinate `classification`. NumPy arrays (a `Basins`' grid) come
+  back as NumPy arrays, JAX arrays as JAX arrays;
+- tuples of arrays (a `Basins`' attractors): variables `<field>.<i>`, listed in the
+  attribute `<field>.arrays`;
   Complex arrays get a trailing dimension `re_im` (netCDF has no complex type), booleans
   are stored as bytes and restored as booleans (xarray's convention);
 - `RotorParams`: one attribute per field (`params.kc = 1e7`, units in
@@ -20,8 +27,8 @@ by what it holds:
 - a contact law: its class name (`contact.type = "SmoothContact"`) and fields;
 - strings and numbers: attributes of their own type; tuples, dicts, None, booleans:
   attributes holding JSON (netCDF has no type for them);
-- nested results (the events and children of a `Branch`): groups of the file
-  (`events/0`, `children/1`, ...), each laid out the same way.
+- nested results (the events and children of a `Branch`, the sweep of a `Basins`):
+  groups of the file (`events/0`, `children/1`, `sweep`, ...), each laid out the same way.
 
 The attribute `rotorjax.fields` lists every field with how it was stored; `load` reads
 exactly those back and constructs the result with them. Loading never unpickles and never
