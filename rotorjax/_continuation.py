@@ -108,6 +108,8 @@ class Branch(eqx.Module):
       kept and valid; no orbit found at the start leaves no points). `reason` says why it
       failed ("success" when it did not); `termination`: why the continuation stopped, in
       words, either way.
+    - `contact`: the contact law the orbits solve (`continuation`'s `contact`);
+      `HardContact()` for a branch read from a file written before branches recorded it.
     """
 
     values: Float[Array, " N"]
@@ -125,6 +127,7 @@ class Branch(eqx.Module):
     name: str = eqx.field(static=True)
     period: int = eqx.field(static=True)
     termination: str = eqx.field(static=True)
+    contact: AbstractContact = HardContact()
 
     @property
     def reason(self) -> str:
@@ -423,6 +426,7 @@ def _branch(tracer, points, events, children, termination, reached, base_params,
         name=tracer.setup.name,
         period=tracer.setup.period,
         termination=termination,
+        contact=tracer.setup.contact,
     )
 
 
@@ -446,6 +450,7 @@ def _failed(tracer: _Tracer, params, speed, reason: str) -> Branch:
         name=tracer.setup.name,
         period=period,
         termination=reason,
+        contact=tracer.setup.contact,
     )
 
 

@@ -329,7 +329,7 @@ def redraw(result, *, delta: float | None = None) -> dict:
     - `Branch`: `"branches"`; `Fit`: `"orbit"` (measured and fitted);
     - `Orbit` (measured): `"orbit"`, given `delta`;
     - `PeriodicOrbit`: `"orbit"`, the orbit integrated over one period from its fixed
-      point (a short solve).
+      point with its own contact law (a short solve).
 
     **Arguments:** `result`: a rotorjax result, e.g. from `rotorjax.load`; `delta`: the
     clearance (m) for a measured `Orbit`.
@@ -338,7 +338,6 @@ def redraw(result, *, delta: float | None = None) -> dict:
 
     **Raises:** `TypeError` for a result with no figure.
     """
-    from ._contact import HardContact
     from ._continuation import Branch
     from ._orbit import Orbit
     from ._periodic import PeriodicOrbit
@@ -361,9 +360,10 @@ def redraw(result, *, delta: float | None = None) -> dict:
     if isinstance(result, PeriodicOrbit):
         result.check()
         k = result.period
-        # A PeriodicOrbit keeps no contact law; the paper's is assumed.
+        # With the orbit's own contact law (the paper's for a file from before orbits
+        # recorded one: PeriodicOrbit's default).
         response = simulate(result.params, speed=result.speed, x0=result.state,
-                            revolutions=k, keep=k, contact=HardContact())  # fmt: skip
+                            revolutions=k, keep=k, contact=result.contact)  # fmt: skip
         return {"orbit": orbit_figure(response)}
     if hasattr(result, "measured") and hasattr(result, "model"):
         return {"orbit": orbit_figure(result)}

@@ -17,7 +17,12 @@ by what it holds:
 - `RotorParams`: one attribute per field (`params.kc = 1e7`, units in
   `parameter_units`); for a batch of members the fields that differ between members are
   variables along `member`, the rest attributes;
-- a contact law: its class name (`contact.type = "SmoothContact"`) and fields;
+- a contact law, and the equinox modules nested in it (a smoothed law's hard `law`, a
+  friction law): a block of attributes per module, its class name, how each field is
+  stored and the fields, a nested module as a block of its own
+  (`contact.type = "SmoothContact"`, `contact.width = 0.05`,
+  `contact.law.type = "HertzContact"`, `contact.law.friction.radius = 0.02`; see
+  `_encode_law`);
 - strings and numbers: attributes of their own type; tuples, dicts, None, booleans:
   attributes holding JSON (netCDF has no type for them);
 - nested results (the events and children of a `Branch`): groups of the file
@@ -26,7 +31,9 @@ by what it holds:
 The attribute `rotorjax.fields` lists every field with how it was stored; `load` reads
 exactly those back and constructs the result with them. Loading never unpickles and never
 runs code from the file: types are looked up by name among the registered result types
-and the subclasses of `AbstractContact`, values are numbers, strings and JSON.
+and the already imported subclasses of `AbstractContact`, `AbstractFriction` and
+`AbstractRegularisation` (nothing is imported by name), values are numbers, strings and
+JSON.
 
 **Why netCDF4-python (engine "netcdf4") and not h5netcdf.** xarray writes netCDF-4
 through either; the files are the same format (HDF5 underneath) and each reads the
@@ -57,7 +64,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._contact import AbstractContact
+from ._contact import AbstractContact, AbstractFriction
+from ._contact._regularise import AbstractRegularisation
 from ._params import RotorParams
 
 ENGINE = "netcdf4"
@@ -110,11 +118,20 @@ def register(cls: type, **layout) -> None:
     _LAYOUTS[cls.__name__] = (cls, Layout(**layout))
 
 
-def _contact_types() -> dict[str, type]:
-    found, todo = {}, [AbstractContact]
+def _module_types() -> dict[str, type]:
+    """The equinox modules a file may name inside a contact law, by class name: every
+    subclass (at any depth) of `AbstractContact`, `AbstractFriction` and
+    `AbstractRegularisation` that has been imported. Nothing else is ever constructed from a
+    file; a name two such classes share is refused (`None` marks it)."""
+    found, todo = {}, [AbstractContact, AbstractFriction, AbstractRegularisation]
+    seen = set()
     while todo:
         for sub in todo.pop().__subclasses__():
-            found[sub.__name__] = sub
+            if sub in seen:
+                continue
+            seen.add(sub)
+            name = sub.__name__
+            found[name] = sub if found.get(name, sub) is sub else None
             todo.append(sub)
     return found
 
@@ -197,9 +214,7 @@ def _encode(result) -> tuple[dict, dict, dict, dict]:
         if kind == "params":
             _encode_params(name, value, variables, attrs, layout)
         elif kind == "contact":
-            attrs[f"{name}.type"] = type(value).__name__
-            for f in dataclasses.fields(value):
-                attrs[f"{name}.{f.name}"] = _json(getattr(value, f.name))
+            _encode_law(name, value, attrs)
         elif kind == "array":
             a = np.asarray(value)
             dims = _dims_for(name, a.ndim, layout)
@@ -441,21 +456,123 @@ def _decode_params(name: str, ds) -> RotorParams:
     return RotorParams(**fields)
 
 
-def _decode_contact(name: str, attrs, path) -> AbstractContact:
-    type_name = str(attrs[f"{name}.type"])
-    types = _contact_types()
-    if type_name not in types:
-        raise ValueError(
-            f"rotorjax.load: {path} uses the contact law {type_name!r}, unknown to this "
-            f"rotorjax (known: {', '.join(sorted(types))})"
+# ----------------------------------------------------------------------------------------
+# Contact laws: equinox modules nested in a result, e.g.
+# SmoothContact(width, law=HertzContact(exponent, alpha, friction=SlipFriction(radius))).
+#
+# Each module is a flat block of attributes under its field's name: `<prefix>.type` (the
+# class name), `<prefix>.fields` (JSON: field -> how it is stored) and one entry per field,
+# a nested module being the block `<prefix>.<field>.*`:
+#
+#   contact.type = "SmoothContact"          contact.width = 0.05
+#   contact.law.type = "HertzContact"       contact.law.exponent = 1.5
+#   contact.law.alpha = 0.3                 contact.law.friction.type = "SlipFriction"
+#   contact.law.friction.radius = 0.02
+#
+# Python numbers and strings are attributes of their own type ("float", "int", "str");
+# arrays (a fitted parameter, a batch's broadcast field) JSON with their dtype and shape
+# ("array": jax, "ndarray": numpy); None, booleans and tuples JSON ("json"). A file from
+# before the `.fields` entry (flat laws, every field JSON) reads as before.
+
+_LAW_META = ("type", "fields")
+
+
+def _encode_law(prefix: str, module, attrs: dict) -> None:
+    cls = type(module)
+    if _module_types().get(cls.__name__) is not cls:
+        raise TypeError(
+            f"rotorjax.save: cannot save the contact-law module {cls.__module__}."
+            f"{cls.__qualname__}: a file names a law by its class name, which must be a "
+            "subclass of AbstractContact, AbstractFriction or AbstractRegularisation and "
+            "unique among them"
         )
-    cls = types[type_name]
+    attrs[f"{prefix}.type"] = cls.__name__
+    kinds = {}
+    for f in (f for f in dataclasses.fields(module) if f.init):
+        if f.name in _LAW_META:
+            raise TypeError(f"rotorjax.save: a law field may not be named {f.name!r}")
+        key, value = f"{prefix}.{f.name}", getattr(module, f.name)
+        if isinstance(value, eqx.Module):
+            kinds[f.name] = "module"
+            _encode_law(key, value, attrs)
+        elif isinstance(value, (jax.Array, np.ndarray, np.generic)):
+            a = np.asarray(value)
+            data = (np.stack([a.real, a.imag], axis=-1) if np.iscomplexobj(a) else a).tolist()
+            kinds[f.name] = "array" if isinstance(value, jax.Array) else (
+                "ndarray" if isinstance(value, np.ndarray) else "numpy_scalar")
+            attrs[key] = json.dumps({"dtype": a.dtype.str, "shape": list(a.shape), "data": data})
+        elif isinstance(value, str):
+            kinds[f.name] = "str"
+            attrs[key] = value
+        elif isinstance(value, (int, float)) and not isinstance(value, bool):
+            kinds[f.name] = type(value).__name__ if type(value) in (int, float) else "json"
+            attrs[key] = value if kinds[f.name] != "json" else _json(value)
+        else:
+            kinds[f.name] = "json"
+            attrs[key] = _json(value)
+    attrs[f"{prefix}.fields"] = json.dumps(kinds)
+
+
+def _law_array(text: str, kind: str):
+    spec = json.loads(text)
+    dtype = np.dtype(spec["dtype"])
+    if dtype.kind == "c":
+        parts = np.asarray(spec["data"], dtype=np.zeros((), dtype).real.dtype)
+        a = (parts[..., 0] + 1j * parts[..., 1]).astype(dtype)
+    else:
+        a = np.asarray(spec["data"], dtype=dtype)
+    a = a.reshape(spec["shape"])
+    if kind == "array":
+        return jnp.asarray(a)
+    return a if kind == "ndarray" else a[()]
+
+
+def _decode_contact(name: str, attrs, path) -> AbstractContact:
+    law = _decode_law(name, attrs, path)
+    if not isinstance(law, AbstractContact):
+        raise ValueError(f"rotorjax.load: {path}: {name} is a {type(law).__name__}, not a contact law")
+    return law
+
+
+def _decode_law(prefix: str, attrs, path):
+    type_name = str(attrs[f"{prefix}.type"])
+    types = _module_types()
+    cls = types.get(type_name)
+    if cls is None:
+        known = ", ".join(sorted(k for k, v in types.items() if v is not None))
+        raise ValueError(
+            f"rotorjax.load: {path} uses the contact law {type_name!r}"
+            f"{' (a name two classes share)' if type_name in types else ''}, unknown to "
+            f"this rotorjax (known: {known})"
+        )
+    names = {f.name for f in dataclasses.fields(cls) if f.init}
+    if f"{prefix}.fields" in attrs:
+        kinds = json.loads(str(attrs[f"{prefix}.fields"]))
+    else:  # a file from before nested laws: every field present is JSON
+        kinds = {n: "json" for n in names if f"{prefix}.{n}" in attrs}
+    unknown = sorted(set(kinds) - names)
+    if unknown:
+        raise ValueError(
+            f"rotorjax.load: {path}: the law {type_name} has no field(s) {unknown} "
+            "(a file from a different rotorjax?)"
+        )
     kwargs = {}
-    for f in dataclasses.fields(cls):
-        key = f"{name}.{f.name}"
-        if key in attrs:
-            value = _unjson(str(attrs[key]))
-            kwargs[f.name] = value
+    for field, kind in kinds.items():
+        key = f"{prefix}.{field}"
+        if kind == "module":
+            kwargs[field] = _decode_law(key, attrs, path)
+        elif kind in ("array", "ndarray", "numpy_scalar"):
+            kwargs[field] = _law_array(str(attrs[key]), kind)
+        elif kind == "str":
+            kwargs[field] = str(attrs[key])
+        elif kind == "int":
+            kwargs[field] = int(attrs[key])
+        elif kind == "float":
+            kwargs[field] = float(attrs[key])
+        elif kind == "json":
+            kwargs[field] = _unjson(str(attrs[key]))
+        else:
+            raise ValueError(f"rotorjax.load: {path}: {key} is stored as unknown kind {kind!r}")
     return cls(**kwargs)
 
 

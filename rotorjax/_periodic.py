@@ -186,6 +186,9 @@ class PeriodicOrbit(eqx.Module):
       a code that `reason` explains. A failed orbit's `state`, `monodromy` and
       `multipliers` are NaN.
     - `num_newton_steps`: Newton iterations taken.
+    - `contact`: the contact law the orbit is a solution for (`periodic_orbit`'s
+      `contact`); `HardContact()`, the paper's, for an orbit read from a file written
+      before orbits recorded their law.
     """
 
     params: RotorParams
@@ -200,6 +203,7 @@ class PeriodicOrbit(eqx.Module):
     result: IntScalar
     num_newton_steps: IntScalar
     period: int = eqx.field(static=True)
+    contact: AbstractContact = HardContact()
 
     @property
     def stable(self) -> BoolScalar:
@@ -371,6 +375,7 @@ def _make_orbit(
         result=jnp.asarray(code),
         num_newton_steps=jnp.asarray(iterations),
         period=setup.period,
+        contact=setup.contact,
     )
 
 
