@@ -6,6 +6,7 @@ compared leaf by leaf on the result's pytree, whose structure includes the stati
 and the contact law's type.
 """
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -35,11 +36,98 @@ def assert_same(a, b):
         assert np.array_equal(x, y, equal_nan=True)
 
 
+def assert_same_law(a, b):
+    """Field by field, nested modules included: the same class, and each value of the same
+    Python type (a float stays a float, a jax array a jax array) and exactly equal."""
+    assert type(a) is type(b)
+    for field in dataclasses.fields(a):
+        x, y = getattr(a, field.name), getattr(b, field.name)
+        if isinstance(x, eqx.Module):
+            assert_same_law(x, y)
+            continue
+        assert type(x) is type(y), field.name
+        if x is None:
+            continue
+        x, y = np.asarray(x), np.asarray(y)
+        assert x.dtype == y.dtype and x.shape == y.shape, field.name
+        assert np.array_equal(x, y, equal_nan=True), field.name
+    assert bool(a == b)
+
+
 def round_trip(result, tmp_path, name="result.nc"):
     path = rj.save(result, tmp_path / name)
     loaded = rj.load(path)
     assert_same(result, loaded)
+    if hasattr(result, "contact"):
+        assert_same_law(result.contact, loaded.contact)
     return loaded, path
+
+
+# Every law of the family: both normal laws, damped or not, with either friction law, and
+# the smoothed form of each (tests/test_contact_laws.py checks their forces).
+HARD_LAWS = {
+    "hard": rj.HardContact(),
+    "hertz": rj.HertzContact(exponent=1.3),
+    "damped": rj.HardContact(alpha=0.4),
+    "damped_hertz": rj.HertzContact(alpha=0.4),
+    "slip": rj.HardContact(friction=rj.SlipFriction(radius=0.02)),
+    "damped_hertz_slip": rj.HertzContact(exponent=1.5, alpha=0.4,
+                                         friction=rj.SlipFriction(radius=0.02)),
+}  # fmt: skip
+LAWS = {**HARD_LAWS,
+        **{f"smooth_{k}": rj.SmoothContact(width=0.05, law=v) for k, v in HARD_LAWS.items()}}
+
+
+@pytest.mark.parametrize("name", list(LAWS))
+def test_response_round_trip_with_every_contact_law(name, tmp_path):
+    """Each law comes back field by field (nested law and friction included), and
+    `rotorjax plot` redraws the file."""
+    import matplotlib.pyplot as plt
+
+    from rotorjax._cli import main
+
+    law = LAWS[name]
+    response = rj.simulate(presets.symmetric(1, c=4820.0), RATIO, revolutions=3, keep=1,
+                           samples_per_revolution=8, contact=law)  # fmt: skip
+    assert bool(response.success)
+    loaded, path = round_trip(response, tmp_path, f"{name}.nc")
+    assert_same_law(law, loaded.contact)
+    with xr.open_dataset(path) as ds:  # readable without rotorjax
+        assert ds.attrs["contact.type"] == type(law).__name__
+        if isinstance(law, rj.SmoothContact):
+            assert ds.attrs["contact.law.type"] == type(law.law).__name__
+            assert ds.attrs["contact.width"] == 0.05
+        inner = getattr(law, "law", law)
+        prefix = "contact.law" if inner is not law else "contact"
+        assert ds.attrs[f"{prefix}.friction.type"] == type(inner.friction).__name__
+        if isinstance(inner.friction, rj.SlipFriction):
+            assert ds.attrs[f"{prefix}.friction.radius"] == 0.02
+    assert main(["plot", str(path), "--dpi", "40"]) == 0
+    for figure in ("response", "orbit"):
+        assert (tmp_path / f"{name}_{figure}.png").stat().st_size > 1000
+    plt.close("all")
+
+
+def test_contact_law_arrays_and_legacy_files(tmp_path):
+    """Law fields that are arrays (a fitted parameter, a batch's broadcast field) keep their
+    dtype, shape and array type; a file written before nested laws (flat fields, all JSON,
+    no `.fields` entry) still loads."""
+    import jax.numpy as jnp
+
+    batch = jax.vmap(lambda n: rj.simulate(
+        presets.symmetric(1, c=4820.0), speed=n, revolutions=2, keep=1, samples_per_revolution=8,
+        contact=rj.SmoothContact(jnp.asarray(0.05), rj.HertzContact(alpha=jnp.asarray(0.4)))),
+    )(jnp.array([500.0, 560.0]))  # fmt: skip
+    assert np.shape(batch.contact.law.alpha) == (2,)
+    round_trip(batch, tmp_path, "batch.nc")
+    legacy = rj._io.to_xarray(rj.simulate(presets.symmetric(1, c=4820.0), RATIO, revolutions=3,
+                                          keep=1, samples_per_revolution=8,
+                                          contact=rj.SmoothContact(width=0.05)))  # fmt: skip
+    for key in [k for k in legacy.attrs if k.startswith("contact.")]:
+        del legacy.attrs[key]
+    legacy.attrs.update({"contact.type": "SmoothContact", "contact.width": "0.05"})
+    legacy.to_netcdf(tmp_path / "legacy.nc")
+    assert_same_law(rj.load(tmp_path / "legacy.nc").contact, rj.SmoothContact(width=0.05))
 
 
 @pytest.fixture(scope="module")
@@ -109,14 +197,39 @@ def branch():
     return start, branch
 
 
-def test_periodic_orbit_and_branch_round_trip(branch, tmp_path):
+PERIODIC_LAW = rj.SmoothContact(width=0.05, law=rj.HardContact(friction=rj.SlipFriction(0.02)))
+
+
+@pytest.fixture(scope="module")
+def law_orbit(branch):
+    """The same orbit with a non-default law (Newton from the hard law's fixed point)."""
+    start, _ = branch
+    return rj.periodic_orbit(start.params, RATIO, guess=start.state, contact=PERIODIC_LAW).check()
+
+
+def test_periodic_orbit_and_branch_round_trip(branch, law_orbit, tmp_path):
     orbit, branch = branch
+    assert_same_law(orbit.contact, rj.HardContact())
+    assert_same_law(law_orbit.contact, PERIODIC_LAW)  # periodic_orbit records its law
     round_trip(orbit, tmp_path, "orbit.nc")
+    loaded, path = round_trip(law_orbit, tmp_path, "law_orbit.nc")
+    with xr.open_dataset(path) as ds:
+        assert ds.attrs["contact.law.friction.type"] == "SlipFriction"
+    # A file from before orbits recorded their law reads as the paper's law.
+    legacy = rj._io.to_xarray(law_orbit)
+    for key in [k for k in legacy.attrs if k.startswith("contact.")]:
+        del legacy.attrs[key]
+    fields = json.loads(legacy.attrs["rotorjax.fields"])
+    del fields["contact"]
+    legacy.attrs["rotorjax.fields"] = json.dumps(fields)
+    legacy.to_netcdf(tmp_path / "legacy.nc")
+    assert_same_law(rj.load(tmp_path / "legacy.nc").contact, rj.HardContact())
     # Multipliers are complex when a pair is (netCDF has no complex type: re_im axis).
     spiral = eqx.tree_at(lambda o: o.multipliers, orbit, orbit.multipliers * (1 + 0.5j))
     loaded, _ = round_trip(spiral, tmp_path, "spiral.nc")
     assert np.iscomplexobj(np.asarray(loaded.multipliers))
     assert branch.events and branch.children  # nested results are exercised
+    assert_same_law(branch.contact, rj.HardContact())
     loaded, path = round_trip(branch, tmp_path, "branch.nc")
     # The events and children are groups of the file, each a dataset of its own.
     event = xr.open_dataset(path, group="events/0")
@@ -129,14 +242,19 @@ def test_periodic_orbit_and_branch_round_trip(branch, tmp_path):
 def fit():
     params = presets.symmetric(1, c=4820.0)
     orbit = rj.synthetic_orbit(params, RATIO, revolutions=54, keep=4, samples_per_revolution=16)
-    return orbit, rj.identify(orbit, params, ("kc",), max_iterations=3, reseeds=0,
-                              anneal=(0.05,))  # fmt: skip
+    # A non-default law with a fitted law parameter: Fit.contact holds jax arrays.
+    law = rj.HertzContact(exponent=1.2, alpha=0.3, friction=rj.SlipFriction(radius=0.02))
+    return orbit, rj.identify(orbit, params, ("kc", "contact.alpha"), contact=law,
+                              max_iterations=3, reseeds=0, anneal=(0.05,))  # fmt: skip
 
 
 def test_fit_and_orbit_round_trip(fit, tmp_path):
     orbit, fit = fit
+    assert isinstance(fit.contact, rj.HertzContact) and fit.contact.exponent == 1.2
+    assert isinstance(fit.contact.friction, rj.SlipFriction)
     loaded, _ = round_trip(fit, tmp_path, "fit.nc")
     assert loaded.stderr.keys() == fit.stderr.keys()
+    assert loaded.value("contact.alpha") == fit.value("contact.alpha")
     round_trip(orbit, tmp_path, "orbit.nc")
 
 
@@ -196,6 +314,21 @@ def test_load_refuses_what_it_cannot_trust(response, tmp_path):
     ds.to_netcdf(tmp_path / "law.nc")
     with pytest.raises(ValueError, match="unknown to this rotorjax"):
         rj.load(tmp_path / "law.nc")
+    # A nested module is looked up the same way: a name no known law or friction class has
+    # is refused, never imported.
+    nested = rj._io.to_xarray(response)
+    nested.attrs["contact.law.friction.type"] = "subprocess.Popen"
+    nested.to_netcdf(tmp_path / "friction.nc")
+    with pytest.raises(ValueError, match="'subprocess.Popen', unknown to this rotorjax"):
+        rj.load(tmp_path / "friction.nc")
+
+    class Stranger(eqx.Module):  # no known base: a file could not name it back
+        radius: float = 0.01
+
+    odd = eqx.tree_at(lambda r: r.contact.law.friction, response, Stranger())
+    with pytest.raises(TypeError, match="cannot save the contact-law module"):
+        rj.save(odd, tmp_path / "odd.nc")
+    assert not (tmp_path / "odd.nc").exists()
     ds = rj._io.to_xarray(response)
     ds.attrs["rotorjax.type"] = "Popen"
     ds.to_netcdf(tmp_path / "type.nc")
@@ -217,7 +350,7 @@ def test_importing_rotorjax_imports_no_file_format():
     assert out.stdout.strip() == "[]"
 
 
-def test_every_loaded_result_redraws(response, small_sweep, branch, fit, tmp_path):
+def test_every_loaded_result_redraws(response, small_sweep, branch, fit, law_orbit, tmp_path):
     """`rotorjax plot FILE` draws, from the file, the figures that fit each result."""
     import matplotlib.pyplot as plt
 
@@ -226,10 +359,11 @@ def test_every_loaded_result_redraws(response, small_sweep, branch, fit, tmp_pat
     orbit, branch = branch
     measured, fit = fit
     expected = {"response": ["response", "orbit"], "sweep": ["bifurcation_ux", "bifurcation_uy"],
-                "branch": ["branches"], "periodic": ["orbit"], "fit": ["orbit"],
-                "measured": ["orbit"]}  # fmt: skip
+                "branch": ["branches"], "periodic": ["orbit"], "law_periodic": ["orbit"],
+                "fit": ["orbit"], "measured": ["orbit"]}  # fmt: skip
     results = {"response": response, "sweep": small_sweep, "branch": branch,
-               "periodic": orbit, "fit": fit, "measured": measured}  # fmt: skip
+               "periodic": orbit, "law_periodic": law_orbit, "fit": fit,
+               "measured": measured}  # fmt: skip
     for stem, result in results.items():
         path = rj.save(result, tmp_path / f"{stem}.nc")
         extra = ["--delta", repr(float(fit.params.delta))] if stem == "measured" else []
@@ -239,3 +373,27 @@ def test_every_loaded_result_redraws(response, small_sweep, branch, fit, tmp_pat
         plt.close("all")
     # A measured orbit has no clearance of its own: the command says so.
     assert main(["plot", str(tmp_path / "measured.nc")]) == 2
+
+
+def test_loaded_periodic_orbit_redraws_with_its_own_law(law_orbit, tmp_path):
+    """The redrawn orbit is integrated with the law in the file: it equals the orbit
+    simulated with that law and differs from the paper's law's from the same state."""
+    import matplotlib.pyplot as plt
+
+    from rotorjax._figures import orbit_figure, redraw
+
+    loaded = rj.load(rj.save(law_orbit, tmp_path / "orbit.nc"))
+
+    def lines(fig):
+        return [np.column_stack([ln.get_xdata(), ln.get_ydata()]) for ln in fig.axes[0].lines]
+
+    drawn = lines(redraw(loaded)["orbit"])
+    for law, same in ((PERIODIC_LAW, True), (rj.HardContact(), False)):
+        expected = lines(orbit_figure(rj.simulate(law_orbit.params, speed=law_orbit.speed,
+                                                  x0=law_orbit.state, revolutions=1, keep=1,
+                                                  contact=law)))  # fmt: skip
+        assert len(drawn) == len(expected) > 0
+        equal = all(a.shape == b.shape and np.array_equal(a, b, equal_nan=True)
+                    for a, b in zip(drawn, expected, strict=True))  # fmt: skip
+        assert equal is same
+    plt.close("all")
