@@ -498,8 +498,10 @@ def _encode_law(prefix: str, module, attrs: dict) -> None:
         elif isinstance(value, (jax.Array, np.ndarray, np.generic)):
             a = np.asarray(value)
             data = (np.stack([a.real, a.imag], axis=-1) if np.iscomplexobj(a) else a).tolist()
-            kinds[f.name] = "array" if isinstance(value, jax.Array) else (
-                "ndarray" if isinstance(value, np.ndarray) else "numpy_scalar")
+            if isinstance(value, jax.Array):
+                kinds[f.name] = "array"
+            else:
+                kinds[f.name] = "ndarray" if isinstance(value, np.ndarray) else "numpy_scalar"
             attrs[key] = json.dumps({"dtype": a.dtype.str, "shape": list(a.shape), "data": data})
         elif isinstance(value, str):
             kinds[f.name] = "str"
@@ -530,7 +532,9 @@ def _law_array(text: str, kind: str):
 def _decode_contact(name: str, attrs, path) -> AbstractContact:
     law = _decode_law(name, attrs, path)
     if not isinstance(law, AbstractContact):
-        raise ValueError(f"rotorjax.load: {path}: {name} is a {type(law).__name__}, not a contact law")
+        raise TypeError(
+            f"rotorjax.load: {path}: {name} is a {type(law).__name__}, not a contact law"
+        )
     return law
 
 

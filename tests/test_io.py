@@ -74,8 +74,10 @@ HARD_LAWS = {
     "damped_hertz_slip": rj.HertzContact(exponent=1.5, alpha=0.4,
                                          friction=rj.SlipFriction(radius=0.02)),
 }  # fmt: skip
-LAWS = {**HARD_LAWS,
-        **{f"smooth_{k}": rj.SmoothContact(width=0.05, law=v) for k, v in HARD_LAWS.items()}}
+LAWS = {
+    **HARD_LAWS,
+    **{f"smooth_{k}": rj.SmoothContact(width=0.05, law=v) for k, v in HARD_LAWS.items()},
+}
 
 
 @pytest.mark.parametrize("name", list(LAWS))
