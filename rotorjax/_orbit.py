@@ -9,15 +9,26 @@ $\tau = n t$ is the imbalance phase of the scaled equations (12)-(13).
 import math
 from pathlib import Path
 
+import diffrax
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
 from ._contact import HardContact
 from ._custom_types import Scalar, Taus
+from ._misc import check_int, check_real, resolve_speed, static_state
 from ._params import RotorParams
-from ._misc import check_int, resolve_speed
-from ._solve import TWO_PI, simulate
+from ._probes import (
+    SPEED_TOLERANCE,
+    check_probes,
+    keyphasor_reference,
+    probes_to_xy,
+    resample_uniform,
+    unit_scale,
+    xy_to_probes,
+)
+from ._solve import TWO_PI, default_solver, simulate
+from ._vector_field import VectorField
 
 # A record shorter than this many revolutions holds too little of the orbit to fit to.
 MIN_REVOLUTIONS = 2.0
@@ -80,7 +91,7 @@ class Orbit(eqx.Module):
             raise ValueError(
                 f"Orbit: sampling must be uniform (intervals within {SAMPLING_TOLERANCE:g} of "
                 f"their median {step:.6g} s), got a relative deviation of {jitter:.3g}; "
-                "resample the record first"
+                "resample it (from_csv/from_arrays(..., resample=True))"
             )
         revolutions = float(speed) * (t[-1] - t[0]) / TWO_PI
         if revolutions < MIN_REVOLUTIONS:
@@ -106,55 +117,165 @@ class Orbit(eqx.Module):
         return float(TWO_PI / (self.speed * (self.t[1] - self.t[0])))
 
     @classmethod
-    def from_csv(cls, path, *, speed) -> "Orbit":
-        """Read an orbit from a CSV file with a header line naming columns `t,x,y`.
+    def from_csv(
+        cls, path, *, time="t", probes=None, units="m", keyphasor=None, speed=None,
+        resample=False,
+    ) -> "Orbit":  # fmt: skip
+        """Read an orbit from a CSV file of probe signals.
 
-        Other columns are ignored; the order of columns is free; a column name may appear
-        only once. The file is UTF-8 (a leading byte-order mark is allowed). Units: s and m.
+        The first line that is not a comment (lines starting with `#`, instrument metadata,
+        are skipped, as are blank lines) names the columns; the order of columns is free,
+        names are matched without regard to case, and a name may appear only once. Other
+        columns are ignored. The file is UTF-8 (a leading byte-order mark is allowed).
 
         **Arguments:**
 
         - `path`: the CSV file.
-        - `speed`: shaft speed $n$ (rad/s).
+        - `time`, `probes`, `units`, `keyphasor`, `speed`, `resample`: as for
+          `Orbit.from_arrays`. The defaults read today's format: columns `t`, `x`, `y` in
+          s and m, `speed=` given.
 
         **Returns:** the `Orbit`.
         """
         path = Path(path)
+        caller = f"Orbit.from_csv: {path}"
         try:
             # utf-8-sig: a byte-order mark (as spreadsheet programs write) is not part of
             # the first column's name.
             text = path.read_bytes().decode("utf-8-sig")
         except UnicodeDecodeError as err:
             raise ValueError(
-                f"Orbit.from_csv: {path}: not UTF-8 text (byte 0x{err.object[err.start]:02x} "
+                f"{caller}: not UTF-8 text (byte 0x{err.object[err.start]:02x} "
                 f"at offset {err.start}: {err.reason}); save the file as UTF-8 (or ASCII)"
             ) from None
-        lines = text.splitlines()
+        lines = [
+            line for line in text.splitlines()
+            if line.strip() and not line.lstrip().startswith("#")
+        ]  # fmt: skip
         header = lines[0] if lines else ""
         names = [h.strip().strip('"').lower() for h in header.split(",")]
-        missing = [c for c in ("t", "x", "y") if c not in names]
+        probes = check_probes(caller, probes)
+        wanted = [str(time).lower(), *(name.lower() for name in probes)]
+        if keyphasor is not None:
+            wanted.append(str(keyphasor).lower())
+        missing = [c for c in wanted if c not in names]
         if missing:
             raise ValueError(
-                f"Orbit.from_csv: {path}: the header line must name the columns t, x, y; "
+                f"{caller}: the header line must name the columns {', '.join(wanted)}; "
                 f"missing {missing} in {header.strip()!r}"
             )
         repeated = sorted({name for name in names if names.count(name) > 1 and name})
         if repeated:
             raise ValueError(
-                f"Orbit.from_csv: {path}: the header names column(s) {', '.join(map(repr, repeated))} "
+                f"{caller}: the header names column(s) {', '.join(map(repr, repeated))} "
                 f"more than once ({header.strip()!r}); which one is meant is ambiguous"
             )
         try:
             data = np.loadtxt(lines[1:], delimiter=",", ndmin=2, dtype=np.float64)
         except ValueError as err:
-            raise ValueError(f"Orbit.from_csv: {path}: cannot read numbers: {err}") from None
+            raise ValueError(f"{caller}: cannot read numbers: {err}") from None
         if data.shape[1] != len(names):
             raise ValueError(
-                f"Orbit.from_csv: {path}: {data.shape[1]} columns of data but "
-                f"{len(names)} in the header"
+                f"{caller}: {data.shape[1]} columns of data but {len(names)} in the header"
             )
-        cols = {name: data[:, names.index(name)] for name in ("t", "x", "y")}
-        return cls(cols["t"], cols["x"], cols["y"], speed)
+        columns = {name: data[:, names.index(name)] for name in wanted}
+        return cls._from_columns(
+            caller, columns, time=str(time).lower(),
+            probes={name.lower(): angle for name, angle in probes.items()}, units=units,
+            keyphasor=None if keyphasor is None else str(keyphasor).lower(), speed=speed,
+            resample=resample,
+        )  # fmt: skip
+
+    @classmethod
+    def from_arrays(
+        cls, data, *, time="t", probes=None, units="m", keyphasor=None, speed=None,
+        resample=False,
+    ) -> "Orbit":  # fmt: skip
+        """An orbit from probe signals already in memory (the columns of a record).
+
+        **Arguments:**
+
+        - `data`: a mapping column name -> 1-D array (a dict, an `np.load` archive, a
+          pandas DataFrame, ...).
+        - `time`: the name of the time column (s).
+        - `probes`: mapping column name -> probe angle in degrees, counter-clockwise from
+          $+x$ (x horizontal, y up, gravity along $-y$); each probe reads the displacement
+          component along the unit vector toward it. Exactly two non-parallel probes, at
+          any angles (`rotorjax._probes`: the 2x2 system solved). Default: columns `x`,
+          `y` on the axes (`{"x": 0, "y": 90}`).
+        - `units`: the displacement columns' unit: `"m"`, `"mm"`, `"um"` or `"mil"`.
+        - `keyphasor`: the name of a column that is nonzero on the samples of a
+          once-per-revolution pulse. The speed comes from its rising edges (a record
+          whose speed varies by more than `SPEED_TOLERANCE`, 1 % of a revolution, is
+          refused, saying by how much), and time is re-referenced so that the first pulse
+          is t = 0; samples before it are kept with negative times.
+        - `speed`: the shaft speed (rad/s): required without `keyphasor`; with it,
+          optional and checked against the pulses' speed.
+        - `resample`: interpolate a non-uniformly sampled record (cubic, four neighbours)
+          onto a uniform grid of its median interval; without it such a record is refused.
+
+        The probes' zero is taken as the stator centre; a known offset is subtracted
+        beforehand, an unknown one fitted with `identify(..., fit=(..., "probe_offset"))`.
+
+        **Returns:** the `Orbit`.
+        """
+        if not hasattr(data, "__getitem__"):
+            raise TypeError(
+                f"Orbit.from_arrays: data must be a mapping column name -> array, got "
+                f"{type(data).__name__}"
+            )
+        caller = "Orbit.from_arrays"
+        probes = check_probes(caller, probes)
+        wanted = [time, *probes, *([] if keyphasor is None else [keyphasor])]
+        columns = {}
+        for name in wanted:
+            try:
+                columns[name] = np.asarray(data[name], dtype=np.float64)
+            except (KeyError, IndexError, ValueError):
+                raise ValueError(f"{caller}: data has no column {name!r}") from None
+        return cls._from_columns(
+            caller, columns, time=time, probes=probes, units=units, keyphasor=keyphasor,
+            speed=speed, resample=resample,
+        )  # fmt: skip
+
+    @classmethod
+    def _from_columns(cls, caller, columns, *, time, probes, units, keyphasor, speed, resample):
+        scale = unit_scale(caller, units)
+        if not isinstance(resample, bool):
+            raise TypeError(f"{caller}: resample must be True or False, got {resample!r}")
+        for name, column in columns.items():
+            if column.ndim != 1 or column.size != columns[time].size:
+                raise ValueError(
+                    f"{caller}: column {name!r} must be one-dimensional and as long as "
+                    f"{time!r} ({columns[time].size}), got shape {column.shape}"
+                )
+            if not np.all(np.isfinite(column)):
+                bad = int(np.flatnonzero(~np.isfinite(column))[0])
+                raise ValueError(f"{caller}: column {name!r} is not finite at sample {bad}")
+        t = columns[time]
+        if t.size >= 2 and not np.all(np.diff(t) > 0):
+            bad = int(np.flatnonzero(np.diff(t) <= 0)[0])
+            raise ValueError(
+                f"{caller}: {time} must be strictly increasing; {time}[{bad + 1}] = "
+                f"{t[bad + 1]} <= {time}[{bad}] = {t[bad]}"
+            )
+        x, y = probes_to_xy(probes, [columns[name] * scale for name in probes])
+        if keyphasor is not None:
+            t0, pulse_speed = keyphasor_reference(caller, t, columns[keyphasor])
+            if speed is not None:
+                check_real(caller, "speed", speed, 0.0)
+                if abs(float(speed) / pulse_speed - 1) > SPEED_TOLERANCE:
+                    raise ValueError(
+                        f"{caller}: speed={float(speed):.6g} rad/s disagrees with the "
+                        f"keyphasor's {pulse_speed:.6g} rad/s by "
+                        f"{100 * abs(float(speed) / pulse_speed - 1):.3g} %; omit speed="
+                    )
+            speed, t = pulse_speed, t - t0
+        elif speed is None:
+            raise ValueError(f"{caller}: pass speed= (rad/s) or a keyphasor= column")
+        if resample and t.size >= 4:
+            t, (x, y) = resample_uniform(t, [x, y])
+        return cls(t, x, y, speed)
 
     @classmethod
     def from_npz(cls, path, *, speed=None) -> "Orbit":
@@ -257,3 +378,86 @@ def synthetic_orbit(
     x = ux + sigma * rng.standard_normal(ux.shape)
     y = uy + sigma * rng.standard_normal(uy.shape)
     return Orbit(tau / n, x, y, n)
+
+
+def synthetic_probe_record(
+    params: RotorParams,
+    speed_ratio=None,
+    *,
+    speed=None,
+    revolutions: int = 300,
+    keep: float = 10.0,
+    rate: float = 20000.0,
+    probes=None,
+    units: str = "um",
+    offset=(0.0, 0.0),
+    imbalance_phase: float = 0.0,
+    start: float = 0.37,
+    noise: float = 0.0,
+    pulse_samples: int = 3,
+    clock: float = 12.5,
+    seed: int = 0,
+    rtol: float = 1e-11,
+    atol: float = 1e-15,
+) -> dict:
+    r"""A synthetic raw probe record, as a data-acquisition system writes it.
+
+    Simulates Eqs. (12)-(13) with the paper's hard law (`HardContact`, tight tolerances)
+    with the imbalance force at `imbalance_phase` (rad) at every keyphasor pulse
+    ($\tau = 2\pi k$), from the static deflection, for `revolutions - keep` revolutions of
+    transient, then records `keep` revolutions starting `start` of a revolution after a
+    pulse (mid-revolution), sampled at `rate` Hz (not a whole number of samples a
+    revolution, in general). Each probe (`probes`, name -> angle in degrees, default
+    `{"a": 45, "b": 135}`) reads $(x + o_x)\cos\theta + (y + o_y)\sin\theta$ plus Gaussian
+    noise of standard deviation `noise * delta`, in `units`; $o$ = `offset` (m) is the
+    stator centre in the probes' frame. The keyphasor column `kp` is 1 on the
+    `pulse_samples` samples from each pulse on, 0 elsewhere; the time column `t` is the
+    acquisition clock, `clock` s at the first sample.
+
+    **Returns:** a dict of columns `t`, the probe names, `kp` (what `Orbit.from_arrays`
+    reads with `probes=`, `units=`, `keyphasor="kp"`; `write_csv` writes it).
+    """
+    caller = "synthetic_probe_record"
+    revolutions = check_int(caller, "revolutions", revolutions, 1)
+    keep = check_real(caller, "keep", keep, 0.0, revolutions)
+    rate = check_real(caller, "rate", rate, 0.0)
+    probes = check_probes(caller, {"a": 45.0, "b": 135.0} if probes is None else probes)
+    scale = unit_scale(caller, units)
+    check_real(caller, "start", start, -1e-12, 1.0)
+    check_int(caller, "pulse_samples", pulse_samples, 1)
+    if isinstance(noise, bool) or not (isinstance(noise, (int, float)) and noise >= 0):
+        raise ValueError(f"{caller}: noise must be a fraction of delta >= 0, got {noise!r}")
+    n = float(resolve_speed(params, speed_ratio, speed, caller=caller))
+    transient = revolutions - keep
+    tau0 = TWO_PI * (math.floor(transient) + start)
+    count = int(keep * TWO_PI / n * rate)
+    t_rec = tau0 / n + np.arange(count) / rate
+    tau = n * t_rec
+    field = VectorField(params, HardContact(), jnp.asarray(n), jnp.asarray(float(imbalance_phase)))
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(field), default_solver(), 0.0, float(tau[-1]), None,
+        static_state(params),
+        saveat=diffrax.SaveAt(ts=jnp.asarray(tau)),
+        stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol),
+        max_steps=4000 * (revolutions + 1), throw=False,
+    )  # fmt: skip
+    if sol.result != diffrax.RESULTS.successful:
+        raise RuntimeError(f"{caller}: the simulation failed: {sol.result}")
+    ys = np.asarray(sol.ys)
+    x, y = ys[:, 0] + float(offset[0]), ys[:, 2] + float(offset[1])
+    rng = np.random.default_rng(seed)
+    sigma = noise * float(params.delta)
+    columns = {"t": clock + t_rec - t_rec[0]}
+    for name, s in zip(probes, xy_to_probes(probes, x, y)):
+        columns[name] = (s + sigma * rng.standard_normal(s.shape)) / scale
+    since_pulse = np.mod(tau, TWO_PI) / n
+    columns["kp"] = (since_pulse < pulse_samples / rate).astype(np.float64)
+    return columns
+
+
+def write_csv(path, columns: dict, *, comments=()) -> None:
+    """Write a dict of columns as CSV with a header line, after `# ` comment lines."""
+    names = list(columns)
+    table = np.stack([np.asarray(columns[k], dtype=np.float64) for k in names], axis=1)
+    header = "".join(f"# {line}\n" for line in comments) + ",".join(names)
+    np.savetxt(Path(path), table, delimiter=",", header=header, comments="", fmt="%.12g")

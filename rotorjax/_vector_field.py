@@ -20,17 +20,28 @@ from ._contact import AbstractContact
 from ._custom_types import Scalar, State
 from ._params import RotorParams
 
-
 # Cody-Waite split of pi/2 (fdlibm's pio2_1, pio2_2, pio2_3): k * _PIO2_1 is exact for
 # |k| < 2**20, so the reduction below is exact to double rounding for |x| < 1.6e6.
 _PIO2_1 = 1.57079632673412561417e00
 _PIO2_2 = 6.07710050630396597660e-11
 _PIO2_3 = 2.02226624871116645580e-21
 # Minimax coefficients of sin and cos on [-pi/4, pi/4] (fdlibm's __kernel_sin/cos).
-_S = (-1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04,
-      2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10)
-_C = (4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05,
-      -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11)
+_S = (
+    -1.66666666666666324348e-01,
+    8.33333333332248946124e-03,
+    -1.98412698298579493134e-04,
+    2.75573137070700676789e-06,
+    -2.50507602534068634195e-08,
+    1.58969099521155010221e-10,
+)
+_C = (
+    4.16666666666666019037e-02,
+    -1.38888888888741095749e-03,
+    2.48015872894767294178e-05,
+    -2.75573143513906633035e-07,
+    2.08757232129817482790e-09,
+    -1.13596475577881948265e-11,
+)
 FORCING_RANGE = 1.6e6
 """|tau| below which `sincos` is accurate to about an ulp (2 pi x 250 000 revolutions)."""
 
@@ -75,6 +86,9 @@ class VectorField(eqx.Module):
     - `params`: the `RotorParams`.
     - `contact`: the contact law giving $F_{Cx}, F_{Cy}$ (Eqs. 8-9).
     - `speed`: the shaft speed $n$ (rad/s).
+    - `imbalance_phase`: the direction $\varphi$ (rad) of the imbalance force at
+      $\tau = 0$ (a keyphasor pulse): the forcing is $e(\cos(\tau+\varphi),
+      \sin(\tau+\varphi))$; default 0, the paper's (exactly: $\tau + 0 = \tau$).
     - `fast_forcing`: evaluate $\sin\tau, \cos\tau$ with `sincos` (one shared range
       reduction, ~6x cheaper than XLA's pair on a CPU, valid for $|\tau| < 1.6\cdot10^6$);
       sweeps use it.
@@ -85,23 +99,21 @@ class VectorField(eqx.Module):
     params: RotorParams
     contact: AbstractContact
     speed: Scalar
+    imbalance_phase: Scalar = 0.0
     fast_forcing: bool = eqx.field(static=True, default=False)
 
     def __call__(self, tau: Scalar, x: State, args=None) -> State:
         p = self.params
+        phase = tau + self.imbalance_phase
         ux, vx, uy, vy = x[0], x[1], x[2], x[3]
         inv_mn2 = 1.0 / (p.m * self.speed**2)
         damping = p.c / (p.m * self.speed)
         fx, fy = self.contact.force(ux, uy, p.kc, p.mu, p.delta)
         if self.fast_forcing:
-            sin_tau, cos_tau = sincos(tau)
+            sin_tau, cos_tau = sincos(phase)
         else:
-            sin_tau, cos_tau = jnp.sin(tau), jnp.cos(tau)
-        ax = (
-            -damping * vx
-            + (fx - p.kxx * ux - p.kxy * uy) * inv_mn2
-            + p.e * cos_tau
-        )
+            sin_tau, cos_tau = jnp.sin(phase), jnp.cos(phase)
+        ax = -damping * vx + (fx - p.kxx * ux - p.kxy * uy) * inv_mn2 + p.e * cos_tau
         ay = (
             -damping * vy
             + (fy - p.kxy * ux - p.kyy * uy) * inv_mn2
@@ -117,22 +129,25 @@ class DimensionalVectorField(eqx.Module):
     State $(u_x, \dot u_x, u_y, \dot u_y)$ in m and m/s. Used to check the scaled form; the
     solvers integrate `VectorField`.
 
-    **Arguments:** as `VectorField`.
+    **Arguments:** as `VectorField` (`imbalance_phase` the direction at t = 0).
     """
 
     params: RotorParams
     contact: AbstractContact
     speed: Scalar
+    imbalance_phase: Scalar = 0.0
 
     def __call__(self, t: Scalar, x: State, args=None) -> State:
         p = self.params
         n = self.speed
         ux, vx, uy, vy = x[0], x[1], x[2], x[3]
         fx, fy = self.contact.force(ux, uy, p.kc, p.mu, p.delta)
-        ax = (fx - p.c * vx - p.kxx * ux - p.kxy * uy) / p.m + p.e * n**2 * jnp.cos(n * t)
+        ax = (fx - p.c * vx - p.kxx * ux - p.kxy * uy) / p.m + p.e * n**2 * jnp.cos(
+            n * t + self.imbalance_phase
+        )
         ay = (
             (fy - p.c * vy - p.kxy * ux - p.kyy * uy) / p.m
-            + p.e * n**2 * jnp.sin(n * t)
+            + p.e * n**2 * jnp.sin(n * t + self.imbalance_phase)
             - p.g
         )
         return jnp.stack([vx, ax, vy, ay])

@@ -1,0 +1,131 @@
+"""Real probe records: geometry, units, keyphasor, comments, resampling (closed forms), and
+identification through them with nuisance parameters (imbalance phase, probe offset)."""
+
+import math
+
+import numpy as np
+import pytest
+
+import rotorjax as rj
+from rotorjax._orbit import write_csv
+
+RATE = 20000.0
+
+
+def _closed_form_record(angles=(30.0, 110.0), units="um", revolutions=6.3, hz=47.0, phase0=0.4):
+    """x, y an ellipse at the shaft frequency; probe readings and a keyphasor in closed form."""
+    n = 2 * math.pi * hz
+    t = 3.0 + np.arange(int(revolutions * RATE / hz)) / RATE
+    # First pulse at t_p = 3.0 + phase0 / hz (mid-record start), then every 1 / hz.
+    t_p = 3.0 + phase0 / hz
+    x = 40e-6 * np.cos(n * (t - t_p)) + 5e-6
+    y = 25e-6 * np.sin(n * (t - t_p)) - 3e-6
+    scale = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "mil": 25.4e-6}[units]
+    a, b = np.radians(angles)
+    cols = {
+        "time_s": t,
+        "pa": (x * np.cos(a) + y * np.sin(a)) / scale,
+        "pb": (x * np.cos(b) + y * np.sin(b)) / scale,
+        "kp": (np.mod(t - t_p, 1 / hz) < 2 / RATE).astype(float),
+    }
+    return cols, {"n": n, "t_p": t_p, "x": x, "y": y, "t": t, "angles": angles, "scale": scale}
+
+
+@pytest.mark.parametrize("units", ["m", "mm", "um", "mil"])
+@pytest.mark.parametrize("angles", [(0.0, 90.0), (45.0, 135.0), (30.0, 110.0), (-20.0, 200.0)])
+def test_geometry_units_keyphasor_against_closed_form(units, angles):
+    cols, ref = _closed_form_record(angles, units)
+    orbit = rj.Orbit.from_arrays(
+        cols, time="time_s", probes={"pa": angles[0], "pb": angles[1]}, units=units,
+        keyphasor="kp",
+    )  # fmt: skip
+    # Speed from the pulses: the edge quantisation (1/20 kHz) dithers over 6 pulses.
+    assert float(orbit.speed) == pytest.approx(ref["n"], rel=2e-4)
+    # Time re-referenced to the first pulse; samples before it kept with negative t.
+    np.testing.assert_allclose(np.asarray(orbit.t), ref["t"] - ref["t_p"], atol=0.3 / RATE)
+    assert float(orbit.t[0]) < 0
+    np.testing.assert_allclose(np.asarray(orbit.x), ref["x"], atol=1e-15 + 1e-12 * 40e-6)
+    np.testing.assert_allclose(np.asarray(orbit.y), ref["y"], atol=1e-15 + 1e-12 * 40e-6)
+    # Not a whole number of samples a revolution.
+    assert orbit.samples_per_revolution == pytest.approx(RATE / 47.0, rel=2e-4)
+
+
+def test_csv_with_comments_probes_and_keyphasor(tmp_path):
+    cols, ref = _closed_form_record()
+    path = tmp_path / "rec.csv"
+    write_csv(path, cols, comments=["instrument: ADRE", "probes: pa 30 deg, pb 110 deg"])
+    assert path.read_text().startswith("# instrument")
+    orbit = rj.Orbit.from_csv(
+        path, time="time_s", probes={"pa": 30, "pb": 110}, units="um", keyphasor="kp"
+    )
+    np.testing.assert_allclose(np.asarray(orbit.x), ref["x"], atol=1e-17)
+    np.testing.assert_allclose(np.asarray(orbit.y), ref["y"], atol=1e-17)
+    # Today's format keeps working.
+    plain = tmp_path / "plain.csv"
+    rj.Orbit(orbit.t, orbit.x, orbit.y, orbit.speed).to_csv(plain)
+    again = rj.Orbit.from_csv(plain, speed=float(orbit.speed))
+    np.testing.assert_array_equal(np.asarray(again.x), np.asarray(orbit.x))
+
+
+def test_speed_argument_checked_against_the_keyphasor():
+    cols, ref = _closed_form_record()
+    kw = {"time": "time_s", "probes": {"pa": 30, "pb": 110}, "units": "um", "keyphasor": "kp"}
+    rj.Orbit.from_arrays(cols, speed=ref["n"] * 1.001, **kw)
+    with pytest.raises(ValueError, match="disagrees with the keyphasor"):
+        rj.Orbit.from_arrays(cols, speed=ref["n"] * 1.05, **kw)
+    with pytest.raises(ValueError, match="pass speed="):
+        rj.Orbit.from_arrays(cols, time="time_s", probes={"pa": 30, "pb": 110})
+
+
+def test_varying_speed_is_refused_saying_by_how_much():
+    cols, _ref = _closed_form_record(revolutions=8)
+    t = cols["time_s"]
+    # A 5 % speed ramp over the record: pulses at the phase of a ramped shaft.
+    hz = 47.0 * (1 + 0.05 * (t - t[0]) / (t[-1] - t[0]))
+    phase = np.cumsum(hz) / RATE
+    cols["kp"] = (np.mod(phase, 1.0) < 2 * hz / RATE).astype(float)
+    with pytest.raises(ValueError, match=r"speed varies .* % of the mean"):
+        rj.Orbit.from_arrays(
+            cols, time="time_s", probes={"pa": 30, "pb": 110}, units="um", keyphasor="kp"
+        )
+
+
+def test_nonuniform_sampling_needs_resample():
+    cols, ref = _closed_form_record()
+    rng = np.random.default_rng(1)
+    t = cols["time_s"] + rng.uniform(-0.2, 0.2, cols["time_s"].size) / RATE
+    n = ref["n"]
+    a, b = np.radians(ref["angles"])
+    x = 40e-6 * np.cos(n * (t - ref["t_p"])) + 5e-6
+    y = 25e-6 * np.sin(n * (t - ref["t_p"])) - 3e-6
+    cols = dict(cols, time_s=t, pa=(x * np.cos(a) + y * np.sin(a)) / 1e-6,
+                pb=(x * np.cos(b) + y * np.sin(b)) / 1e-6)  # fmt: skip
+    kw = {"time": "time_s", "probes": {"pa": 30, "pb": 110}, "units": "um", "keyphasor": "kp"}
+    with pytest.raises(ValueError, match="resample=True"):
+        rj.Orbit.from_arrays(cols, **kw)
+    orbit = rj.Orbit.from_arrays(cols, resample=True, **kw)
+    tt = np.asarray(orbit.t) + ref["t_p"] + (float(orbit.t[0]) * 0)
+    # The resampled signal against the closed form at the new (uniform) times.
+    t_abs = np.asarray(orbit.t) - np.asarray(orbit.t)[0] + t[0]
+    expected = 40e-6 * np.cos(n * (t_abs - ref["t_p"])) + 5e-6
+    np.testing.assert_allclose(np.asarray(orbit.x), expected, atol=1e-9)
+    assert np.ptp(np.diff(tt)) < 1e-9 / RATE
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, match",
+    [
+        ({"probes": {"pa": 30, "pb": 32}}, ValueError, "from parallel"),
+        ({"probes": {"pa": 30, "pb": 210}}, ValueError, "from parallel"),
+        ({"probes": {"pa": 30}}, ValueError, "exactly two"),
+        ({"probes": "pa:30"}, TypeError, "mapping"),
+        ({"probes": {"pa": 30, "pb": 110}, "units": "inch"}, ValueError, "units must be one of"),
+        ({"probes": {"pa": 30, "pc": 110}}, ValueError, "no column 'pc'"),
+        ({"probes": {"pa": 30, "pb": 110}, "keyphasor": "pa"}, ValueError, "rising edge"),
+    ],
+)
+def test_reader_rejects_bad_arguments(kwargs, error, match):
+    cols, _ = _closed_form_record()
+    cols["pa"] = cols["pa"] * 0 + 1.0 if kwargs.get("keyphasor") == "pa" else cols["pa"]
+    with pytest.raises(error, match=match):
+        rj.Orbit.from_arrays(cols, time="time_s", speed=300.0, **kwargs)
