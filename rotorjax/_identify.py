@@ -80,6 +80,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import optax
+from tqdm.auto import tqdm
 
 from ._contact import AbstractContact, SmoothContact
 from ._custom_types import Array, BoolScalar, Float
@@ -111,6 +112,32 @@ MAX_RELATIVE_STDERR = 0.5
 SEARCH_RANGE = 1e3
 # Order of the differences the noise level is estimated from (`_noise_level`).
 NOISE_DIFFERENCE_ORDER = 6
+# Nuisance parameters `fit=` may name beside RotorParams fields: the direction of the
+# imbalance force at the keyphasor pulse (rad, one unknown) and the stator centre's
+# position in the probes' frame (m, two unknowns).
+NUISANCE = ("imbalance_phase", "probe_offset")
+# A nuisance is not determined by the data when its standard error exceeds this (rad, or
+# delta for the probe offset).
+MAX_NUISANCE_STDERR = 1.0
+# The probe offset's search box (in delta): the stator centre within a clearance of the
+# probes' zero. The imbalance phase is unbounded (reported wrapped to (-pi, pi]).
+OFFSET_RANGE = 1.0
+# The global start's default bounds (`_candidates`): a factor either way of the guess for
+# kc and for the other log-space fields; mu within [MU_BOUNDS]; kxy, g within this many
+# scales; the phase over the whole circle; the offset within this fraction of delta.
+KC_FACTOR = 10.0
+LOG_FACTOR = 3.0
+MU_BOUNDS = (0.01, 1.0)
+LINEAR_SPAN = 0.5
+OFFSET_SPAN = 0.2
+# The equation-error estimate takes the nuisances from the bumps whose radius stays below
+# (1 - FREE_MARGIN) delta (no contact, whatever the offset's error), when there are at
+# least MIN_FREE_BUMPS of them.
+FREE_MARGIN = 0.1
+MIN_FREE_BUMPS = 8
+# Two polished minima are the same when their fitted values agree to this (relative; rad;
+# delta for the offset).
+DISTINCT = 1e-3
 
 
 class Fit(eqx.Module):
@@ -121,10 +148,20 @@ class Fit(eqx.Module):
     - `params`: the identified `RotorParams` (fitted fields replaced, the rest as guessed).
     - `start`: the `RotorParams` the optimiser started from (the guess, with kc and mu
       from the equation-error estimate when `identify(start="equation_error")`).
-    - `fit`: names of the fitted fields.
-    - `stderr`: standard error of each fitted field (its units), a dict name -> scalar;
-      `inf` where the data do not determine it.
-    - `covariance`: covariance of the fitted fields, in the order of `fit`.
+    - `fit`: names of the fitted fields (RotorParams fields and nuisances).
+    - `labels`: the names of the fitted unknowns in the order of `covariance`: the fitted
+      RotorParams fields, then `imbalance_phase`, `probe_offset_x`, `probe_offset_y`.
+    - `stderr`: standard error of each fitted field (its units), a dict name -> scalar
+      (`probe_offset`: a pair, m); `inf` where the data do not determine it.
+    - `covariance`: covariance of the fitted unknowns, in the order of `labels`;
+      `correlation`: the same normalised to unit diagonal.
+    - `imbalance_phase`: the direction (rad, in (-pi, pi]) of the imbalance force at the
+      keyphasor pulse, fitted or as given; `probe_offset`: the stator centre's position
+      in the probes' frame (m), fitted or as given, shape `(2,)`.
+    - `minima`: the distinct local minima the polished starts ended in, best first, each a
+      dict of the fitted values (`probe_offset` as a pair) with `loss` ($\\frac12\\|r\\|^2$),
+      `rms` (delta) and `converged`; one entry for a single start.
+    - `speed`: the record's shaft speed (rad/s).
     - `success`: whether the optimiser converged, every solve succeeded, the covariance is
       finite, and the fit is plausible (module docstring, "Plausibility"): every fitted
       field determined, the misfit at the noise level, no field on the search box, no
@@ -136,7 +173,8 @@ class Fit(eqx.Module):
       `revolution_history`: the revolutions integrated until then.
     - `rms`: root-mean-square misfit of the fitted samples, in units of delta.
     - `t`: the fitted sample times (s); `measured`, `model`: $(x, y)$ (m) measured and
-      simulated at `t`, shape `(samples, 2)`; `window_states`: the fitted initial state
+      simulated at `t`, shape `(samples, 2)`, both in the probes' frame (the model plus
+      `probe_offset`); `window_states`: the fitted initial state
       of each window, shape `(windows, 4)` ($u_x, u_x', u_y, u_y'$, primes $d/d\\tau$).
     - `widths`: the smoothing widths of the stages; `iterations`: optimiser steps taken;
       `simulated_revolutions`: revolutions integrated in all (Jacobian evaluations
@@ -147,6 +185,11 @@ class Fit(eqx.Module):
     start: RotorParams
     stderr: dict
     covariance: Float[Array, "p p"]
+    correlation: Float[Array, "p p"]
+    imbalance_phase: Float[Array, ""]
+    probe_offset: Float[Array, " 2"]
+    minima: tuple
+    speed: Float[Array, ""]
     success: BoolScalar
     loss_history: Float[Array, " steps"]
     value_history: Float[Array, "steps p"]
@@ -158,6 +201,7 @@ class Fit(eqx.Module):
     model: Float[Array, "samples 2"]
     window_states: Float[Array, "windows 4"]
     fit: tuple[str, ...] = eqx.field(static=True)
+    labels: tuple[str, ...] = eqx.field(static=True)
     reason: str = eqx.field(static=True)
     widths: tuple[float, ...] = eqx.field(static=True)
     iterations: int = eqx.field(static=True)
@@ -174,12 +218,23 @@ class Fit(eqx.Module):
         """The fitted values with standard errors, one line each."""
         lines = []
         for name in self.fit:
+            if name == "imbalance_phase":
+                value, err = float(self.imbalance_phase), float(self.stderr[name])
+                lines.append(f"{name} = {value:.6g} +/- {err:.2g} rad")
+                continue
+            if name == "probe_offset":
+                o, err = np.asarray(self.probe_offset) * 1e6, np.asarray(self.stderr[name]) * 1e6
+                lines.append(
+                    f"{name} = ({o[0]:.4g} +/- {err[0]:.2g}, {o[1]:.4g} +/- {err[1]:.2g}) um"
+                )
+                continue
             value = float(getattr(self.params, name))
             err = float(self.stderr[name])
             rel = abs(err / value) * 100 if value != 0 else math.inf
             lines.append(f"{name:>4} = {value:.6g} +/- {err:.2g}  ({rel:.2g} %)")
-        started = ", ".join(f"{name} = {float(getattr(self.start, name)):.6g}" for name in self.fit)
-        lines.append(f"started from {started}")
+        rotor = [name for name in self.fit if name not in NUISANCE]
+        started = ", ".join(f"{name} = {float(getattr(self.start, name)):.6g}" for name in rotor)
+        lines.append(f"started from {started}; {len(self.minima)} distinct minima found")
         lines.append(
             f"rms misfit {self.rms:.3g} delta (noise estimated {self.noise:.2g}), "
             f"{self.iterations} iterations, {self.simulated_revolutions:.0f} simulated "
@@ -193,12 +248,14 @@ def _check_fit(fit, guess: RotorParams) -> tuple[str, ...]:
     if isinstance(fit, str):
         fit = tuple(s.strip() for s in fit.split(",") if s.strip())
     fit = tuple(fit)
-    allowed = _LOG_FIELDS + _LINEAR_FIELDS
+    allowed = _LOG_FIELDS + _LINEAR_FIELDS + NUISANCE
     if not fit:
         raise ValueError("identify: fit must name at least one RotorParams field")
     for name in fit:
         if name not in allowed:
-            raise ValueError(f"identify: fit names RotorParams fields {allowed}; got {name!r}")
+            raise ValueError(
+                f"identify: fit names RotorParams fields or nuisances {allowed}; got {name!r}"
+            )
         if name in _LOG_FIELDS and not float(getattr(guess, name)) > 0:
             raise ValueError(
                 f"identify: the guess of {name} must be > 0 (it is fitted in log space), got "
@@ -215,10 +272,35 @@ def _linear_scale(guess: RotorParams, name: str) -> float:
     return 1.0  # g in m/s^2
 
 
+def _labels(fit: tuple[str, ...]) -> tuple[str, ...]:
+    """The scaled unknowns' names: the RotorParams fields in `fit` order, then the phase
+    and the two offset components (`Fit.labels`)."""
+    labels = [name for name in fit if name not in NUISANCE]
+    if "imbalance_phase" in fit:
+        labels.append("imbalance_phase")
+    if "probe_offset" in fit:
+        labels += ["probe_offset_x", "probe_offset_y"]
+    return tuple(labels)
+
+
+def _nuisance(theta, fit, phase0, offset0):
+    """(phase in rad, offset in delta) from the scaled unknowns: phase0 + theta and
+    offset0 + theta (offset0 in delta), or the given values where not fitted."""
+    labels = _labels(fit)
+    phase = phase0
+    if "imbalance_phase" in fit:
+        phase = phase0 + theta[labels.index("imbalance_phase")]
+    offset = jnp.asarray(offset0)
+    if "probe_offset" in fit:
+        i = labels.index("probe_offset_x")
+        offset = offset + theta[i : i + 2]
+    return phase, offset
+
+
 def _build_params(theta, guess: RotorParams, fit: tuple[str, ...]) -> RotorParams:
     """Parameters from the scaled unknowns: log(value/guess), or (value-guess)/scale."""
     values = {}
-    for i, name in enumerate(fit):
+    for i, name in enumerate(name for name in fit if name not in NUISANCE):
         g = getattr(guess, name)
         if name in _LOG_FIELDS:
             values[name] = g * jnp.exp(theta[i])
@@ -228,7 +310,8 @@ def _build_params(theta, guess: RotorParams, fit: tuple[str, ...]) -> RotorParam
 
 
 def _initial_velocity(tau: np.ndarray, u: np.ndarray, index: int, half: int = 3) -> float:
-    """du/dtau at a sample from a local cubic fit (robust to probe noise)."""
+    """du/dtau at a sample from a local cubic fit over +-`half` samples (robust to probe
+    noise)."""
     lo, hi = max(0, index - half), min(u.size, index + half + 1)
     if hi - lo < 5:
         lo, hi = max(0, hi - 5), min(u.size, lo + 5)
@@ -258,34 +341,58 @@ def _upsample(tau: np.ndarray, u: np.ndarray, factor: int) -> tuple[np.ndarray, 
 
 
 def _equation_error_estimate(
-    orbit: Orbit, guess: RotorParams, fit: tuple[str, ...], half_width: int = 4, factor: int = 8
-) -> dict:
-    r"""Closed-form estimate of kc and mu from the equation error of Eqs. (12)-(13).
+    orbit: Orbit, guess: RotorParams, fit: tuple[str, ...], half_width: int | None = None, factor: int = 8,
+    *, imbalance_phase: float = 0.0, probe_offset=(0.0, 0.0), passes: int = 3,
+) -> dict:  # fmt: skip
+    r"""Closed-form estimate of kc, mu (and the imbalance phase, the probe offset) from the
+    equation error of Eqs. (12)-(13).
 
     Given the measured displacements, the equations of motion are linear in
     $a = k_c/(m n^2)$ and $b = \mu k_c/(m n^2)$ (Eqs. 8-9 with the hard law's $p$). The
     accelerations are not differentiated from the data: each equation is multiplied by a
     smooth bump $\psi$ of `half_width` samples (a test function vanishing with its
-    derivative at its ends) and integrated, so that $\int\psi u'' = \int\psi'' u$ and
+    derivative at its ends; default a sixteenth of a revolution, at least 4 samples) and
+    integrated, so that $\int\psi u'' = \int\psi'' u$ and
     $\int\psi u' = -\int\psi' u$ (the weak form). The integrals run on the record
     interpolated `factor` times finer (a contact episode spans only a few samples). One
     bump per sample whose support holds contact gives two rows of a linear least-squares
     problem in $(a, b)$; the rest of the rotor is taken from `guess`.
 
-    **Returns:** `{"kc": ..., "mu": ...}` restricted to the fitted ones, or `{}` when the
-    record holds no contact or the estimate is not physical ($k_c, \mu \le 0$).
+    With `"imbalance_phase"` fitted, the forcing $e\cos(\tau+\varphi)$,
+    $e\sin(\tau+\varphi)$ is linear in $(e\cos\varphi, e\sin\varphi)$; with
+    `"probe_offset"` fitted, the displacement is $u = u_{measured} - o$ and the support
+    terms are linear in $o$. Both are estimated first, from the bumps that stay clear of
+    the stator by `FREE_MARGIN` (there the equations hold no contact term at all, so no
+    error in kc or in the radii reaches them; `passes` passes, each classifying the bumps
+    with the last offset), and kept at their given values when fewer than
+    `MIN_FREE_BUMPS` are clear (a full annular rub). kc and mu then come from the bumps
+    holding contact with the nuisances fixed.
+
+    **Noise.** The penetration $r - \delta$ is computed from the measured radii: probe
+    noise of standard deviation $\sigma$ makes $E[(r + \epsilon - \delta)^+]$ exceed the true
+    penetration when $\sigma$ is comparable to it (stiff contact, small penetrations), so
+    $k_c$ comes out low (errors in the variables; 65 % low at 2 % noise on a near-full
+    annular rub). The estimate is then only one start among the global search's
+    candidates (`identify(start="global")`), never trusted alone.
+
+    **Returns:** the estimates of the fitted ones among kc, mu, imbalance_phase (rad),
+    probe_offset (m, a pair), or `{}` when the record holds no contact (and no nuisance is
+    fitted) or the estimate is not physical ($k_c, \mu \le 0$).
     """
     wanted = [name for name in ("kc", "mu") if name in fit]
-    if not wanted:
+    nuisance = [name for name in NUISANCE if name in fit]
+    if not wanted and not nuisance:
         return {}
     tau = np.asarray(orbit.tau)
     n = float(orbit.speed)
+    if half_width is None:
+        # A sixteenth of a revolution (4 samples at 64 a revolution): narrower bumps at
+        # finer sampling would amplify the probe noise through psi''.
+        half_width = max(4, round(orbit.samples_per_revolution / 16))
     names = ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "g", "kc", "mu")
     m, kxx, kyy, kxy, c, e, delta, g, kc, mu = (float(getattr(guess, f)) for f in names)
-    t_fine, x = _upsample(tau, np.asarray(orbit.x), factor)
-    _, y = _upsample(tau, np.asarray(orbit.y), factor)
-    r = np.hypot(x, y)
-    phi = np.where(r > delta, (r - delta) / np.where(r > 0, r, 1.0), 0.0)
+    t_fine, x_meas = _upsample(tau, np.asarray(orbit.x), factor)
+    _, y_meas = _upsample(tau, np.asarray(orbit.y), factor)
     mn2, damping = m * n * n, c / (m * n)
     points = half_width * factor
     s = np.arange(-points, points + 1) / points
@@ -298,36 +405,90 @@ def _equation_error_estimate(
     w[0] = w[-1] = h / 2
     centres = np.arange(points, t_fine.size - points, factor)
     window = centres[:, None] + np.arange(-points, points + 1)[None, :]
-    X, Y, T, P = x[window], y[window], t_fine[window], phi[window]
-    touching = np.any(P > 0, axis=1)
-    if not np.any(touching):
-        return {}
-    X, Y, T, P = X[touching], Y[touching], T[touching], P[touching]
+    phase, offset = float(imbalance_phase), np.array(probe_offset, dtype=np.float64)
 
     def weak(f):
-        return np.sum(w * f, axis=1)
+        return np.sum(w * f, axis=-1)
 
-    known_x = weak((ddpsi - damping * dpsi) * X + psi * ((kxx * X + kxy * Y) / mn2 - e * np.cos(T)))
-    known_y = weak(
-        (ddpsi - damping * dpsi) * Y + psi * ((kxy * X + kyy * Y) / mn2 - e * np.sin(T) + g / n**2)
-    )
-    # Contact terms: a * (-phi u_x, -phi u_y) + b * (phi u_y, -phi u_x).
-    a_col = np.concatenate([weak(-psi * P * X), weak(-psi * P * Y)])
-    b_col = np.concatenate([weak(psi * P * Y), weak(-psi * P * X)])
-    rhs = np.concatenate([known_x, known_y])
-    if wanted == ["kc", "mu"]:
-        (a, b), *_ = np.linalg.lstsq(np.stack([a_col, b_col], axis=1), rhs, rcond=None)
-    elif wanted == ["kc"]:
-        col = a_col + mu * b_col
-        a = float(col @ rhs / (col @ col))
-        b = mu * a
-    else:
-        a = kc / mn2
-        b = float(b_col @ (rhs - a * a_col) / (b_col @ b_col))
-    estimate = {"kc": a * mn2, "mu": b / a if a != 0 else math.nan}
-    if not all(math.isfinite(v) and v > 0 for v in estimate.values()):
-        return {}
-    return {name: estimate[name] for name in wanted}
+    def equations(offset, rows):
+        """Known parts and unknown columns of the x and y rows of the bumps `rows`."""
+        x, y = x_meas - offset[0], y_meas - offset[1]
+        r = np.hypot(x, y)
+        phi = np.where(r > delta, (r - delta) / np.where(r > 0, r, 1.0), 0.0)
+        X, Y, T, P = (v[window][rows] for v in (x, y, t_fine, phi))
+        lin = ddpsi - damping * dpsi
+        zero = 0 * X
+        known = np.concatenate(
+            [
+                weak(lin * X + psi * (kxx * X + kxy * Y) / mn2),
+                weak(lin * Y + psi * ((kxy * X + kyy * Y) / mn2 + g / n**2)),
+            ]
+        )
+        columns = {
+            "a": (weak(psi * P * X), weak(psi * P * Y)),
+            "b": (-weak(psi * P * Y), weak(psi * P * X)),
+            "p": (weak(-psi * np.cos(T)), weak(-psi * np.sin(T))),
+            "q": (weak(psi * np.sin(T)), weak(-psi * np.cos(T))),
+            "ox": (-weak(lin + psi * kxx / mn2 + zero), -weak(psi * kxy / mn2 + zero)),
+            "oy": (-weak(psi * kxy / mn2 + zero), -weak(lin + psi * kyy / mn2 + zero)),
+        }
+        return known, {k: np.concatenate(v) for k, v in columns.items()}
+
+    def radius_max(offset):
+        r = np.hypot(x_meas - offset[0], y_meas - offset[1])
+        return r[window].max(axis=1)
+
+    out = {}
+    # 1. The nuisances from the bumps clear of the stator by FREE_MARGIN delta: there the
+    # equations are linear in them exactly, whatever kc and mu.
+    if nuisance:
+        for _ in range(passes):
+            free = radius_max(offset) < (1 - FREE_MARGIN) * delta
+            if free.sum() < MIN_FREE_BUMPS:
+                break
+            known, col = equations(offset, free)
+            unknown = {}
+            if "imbalance_phase" in fit:
+                unknown["p"], unknown["q"] = col["p"], col["q"]
+            else:
+                known = known + e * (math.cos(phase) * col["p"] + math.sin(phase) * col["q"])
+            if "probe_offset" in fit:
+                # Increments of the offset: the known terms use the last pass's.
+                unknown["ox"], unknown["oy"] = col["ox"], col["oy"]
+            matrix = np.stack(list(unknown.values()), axis=1)
+            solution, *_ = np.linalg.lstsq(matrix, -known, rcond=None)
+            values = dict(zip(unknown, solution))
+            if "imbalance_phase" in fit:
+                phase = math.atan2(values["q"], values["p"])
+            if "probe_offset" not in fit:
+                break
+            offset = offset + np.array([values["ox"], values["oy"]])
+        if "imbalance_phase" in fit:
+            out["imbalance_phase"] = phase
+        if "probe_offset" in fit:
+            out["probe_offset"] = tuple(float(o) for o in offset)
+    # 2. kc and mu from the bumps holding contact, the nuisances as estimated.
+    if wanted:
+        touching = radius_max(offset) > delta
+        if not np.any(touching):
+            return {}
+        known, col = equations(offset, touching)
+        known = known + e * (math.cos(phase) * col["p"] + math.sin(phase) * col["q"])
+        if wanted == ["kc", "mu"]:
+            (a, b), *_ = np.linalg.lstsq(np.stack([col["a"], col["b"]], 1), -known, rcond=None)
+        elif wanted == ["kc"]:
+            c_kc = col["a"] + mu * col["b"]
+            a = float(-c_kc @ known / (c_kc @ c_kc))
+            b = mu * a
+        else:
+            a = kc / mn2
+            rest = known + a * col["a"]
+            b = float(-col["b"] @ rest / (col["b"] @ col["b"]))
+        estimate = {"kc": a * mn2, "mu": b / a if a != 0 else math.nan}
+        if not all(math.isfinite(v) and v > 0 for v in estimate.values()):
+            return {}
+        out.update({name: estimate[name] for name in wanted})
+    return out
 
 
 class _Problem(eqx.Module):
@@ -344,13 +505,18 @@ class _Problem(eqx.Module):
     fit: tuple[str, ...] = eqx.field(static=True)
     solver: diffrax.AbstractAdaptiveSolver = eqx.field(static=True)
     max_steps: int = eqx.field(static=True)
+    # The imbalance phase (rad) and the probe offset (in delta): the start, or the given
+    # values where not fitted.
+    phase0: Float[Array, ""] = 0.0
+    offset0: Float[Array, " 2"] = (0.0, 0.0)
 
     def window(self, theta, z, taus, contact):
         """One window from scaled initial state `z` (state / delta): states / delta."""
         params = _build_params(theta, self.guess, self.fit)
+        phase, _ = _nuisance(theta, self.fit, self.phase0, self.offset0)
         delta = self.guess.delta
         sol = diffrax.diffeqsolve(
-            diffrax.ODETerm(VectorField(params, contact, self.speed)),
+            diffrax.ODETerm(VectorField(params, contact, self.speed, phase)),
             self.solver, taus[0], taus[-1], None, z * delta,
             saveat=diffrax.SaveAt(ts=taus),
             stepsize_controller=diffrax.PIDController(rtol=self.rtol, atol=self.atol),
@@ -359,36 +525,44 @@ class _Problem(eqx.Module):
         ok = sol.result == diffrax.RESULTS.successful
         return sol.ys / delta, (sol.ys, ok)
 
-    def residual_parts(self, ys, z):
-        """Data rows (windows, points, 2) and join rows (windows - 1, 4) from window states."""
-        data = (ys[..., ::2] - self.data) * self.mask[..., None]
+    def residual_parts(self, ys, z, theta):
+        """Data rows (windows, points, 2) and join rows (windows - 1, 4) from window states:
+        the model against the measured displacements less the probe offset."""
+        _, offset = _nuisance(theta, self.fit, self.phase0, self.offset0)
+        data = (ys[..., ::2] - (self.data - offset)) * self.mask[..., None]
         joins = (ys[:-1, -1, :] - z[1:]) * self.join_weight
         return data, joins
 
     def residual(self, x, contact):
-        p = len(self.fit)
+        p = len(_labels(self.fit))
         theta, z = x[:p], x[p:].reshape(-1, 4)
         ys, (_, ok) = jax.vmap(self.window, in_axes=(None, 0, 0, None))(
             theta, z, self.taus, contact
         )
-        data, joins = self.residual_parts(ys, z)
+        data, joins = self.residual_parts(ys, z, theta)
         r = jnp.concatenate([data.ravel(), joins.ravel()])
         return jnp.where(jnp.all(ok), r, jnp.nan), jnp.all(ok)
 
     def residual_and_jacobian(self, x, contact):
-        p = len(self.fit)
+        labels = _labels(self.fit)
+        p = len(labels)
         theta, z = x[:p], x[p:].reshape(-1, 4)
         jac = jax.jacfwd(self.window, argnums=(0, 1), has_aux=True)
         (j_theta, j_z), (states, ok) = jax.vmap(jac, in_axes=(None, 0, 0, None))(
             theta, z, self.taus, contact
         )
         ys = states / self.guess.delta
-        data, joins = self.residual_parts(ys, z)
+        data, joins = self.residual_parts(ys, z, theta)
         r = jnp.concatenate([data.ravel(), joins.ravel()])
         w = self.windows
         eye = jnp.eye(w)
-        # Data rows: a window's samples see theta and their own window's state only.
-        jd_theta = j_theta[..., ::2, :] * self.mask[..., None, None]
+        # Data rows: a window's samples see theta and their own window's state only; the
+        # probe offset (scaled: in delta) enters them with unit derivative.
+        j_theta_xy = j_theta[..., ::2, :]
+        if "probe_offset" in self.fit:
+            i = labels.index("probe_offset_x")
+            j_theta_xy = j_theta_xy + jnp.zeros((2, p)).at[0, i].set(1.0).at[1, i + 1].set(1.0)
+        jd_theta = j_theta_xy * self.mask[..., None, None]
         jd_z = j_z[..., ::2, :] * self.mask[..., None, None]
         rows = jd_theta.shape[1] * 2
         jd = jnp.concatenate(
@@ -432,6 +606,7 @@ class _Evaluations:
     def __init__(self, problem: _Problem, window_revs: float, guess: RotorParams, fit):
         self.problem, self.window_revs, self.guess, self.fit = problem, window_revs, guess, fit
         self.contact = None
+        self.stage, self.bar = "", None
         self.revolutions = 0.0
         self.loss_history: list[float] = []
         self.value_history: list[np.ndarray] = []
@@ -444,20 +619,43 @@ class _Evaluations:
 
     def residual_and_jacobian(self, x):
         r, jac, ok = _residual_and_jacobian(self.problem, jnp.asarray(x), self.contact)
-        self.revolutions += self.window_revs * (1 + len(self.fit) + 4)  # with the tangents
+        self.revolutions += self.window_revs * (1 + len(_labels(self.fit)) + 4)  # tangents
         return np.asarray(r), np.asarray(jac), bool(ok)
 
     def record(self, x, loss):
-        params = _build_params(jnp.asarray(x[: len(self.fit)]), self.guess, self.fit)
+        p = len(_labels(self.fit))
         self.loss_history.append(loss)
-        self.value_history.append(np.array([float(getattr(params, name)) for name in self.fit]))
+        self.value_history.append(_values(x[:p], self.guess, self.fit, self.problem))
         self.revolution_history.append(self.revolutions)
+        if self.bar is not None:
+            self.bar.update(1)
+            self.bar.set_postfix_str(f"{self.stage}, loss {loss:.4g}", refresh=False)
+
+
+def _values(theta, guess, fit, problem) -> np.ndarray:
+    """The fitted unknowns in their units (the order of `_labels`): field values, the
+    phase (rad), the offset (m)."""
+    theta = jnp.asarray(theta)
+    params = _build_params(theta, guess, fit)
+    phase, offset = _nuisance(theta, fit, problem.phase0, problem.offset0)
+    out = [float(getattr(params, name)) for name in fit if name not in NUISANCE]
+    if "imbalance_phase" in fit:
+        out.append(float(phase))
+    if "probe_offset" in fit:
+        out += list(np.asarray(offset) * float(guess.delta))
+    return np.array(out)
 
 
 def _search_box(fit, guess) -> np.ndarray:
-    """Half-width of the search box of each scaled unknown (`SEARCH_RANGE`)."""
+    """Half-width of the search box of each scaled unknown (`SEARCH_RANGE`; the phase
+    unbounded, the offset `OFFSET_RANGE`)."""
+    box = {"imbalance_phase": math.inf, "probe_offset_x": OFFSET_RANGE}
+    box["probe_offset_y"] = OFFSET_RANGE
     return np.array(
-        [math.log(SEARCH_RANGE) if name in _LOG_FIELDS else SEARCH_RANGE for name in fit]
+        [
+            box.get(name, math.log(SEARCH_RANGE) if name in _LOG_FIELDS else SEARCH_RANGE)
+            for name in _labels(fit)
+        ]
     )
 
 
@@ -567,8 +765,9 @@ def _reseed(x, r, p, windows, n_data, join_weight, factor=3.0):
 
 
 def _shooting_problem(
-    orbit, guess, fit, *, window_revolutions, join_weight, rtol, atol, solver, max_steps
-):
+    orbit, guess, fit, *, window_revolutions, join_weight, rtol, atol, solver, max_steps,
+    imbalance_phase=0.0, probe_offset=(0.0, 0.0),
+):  # fmt: skip
     """The multiple-shooting problem of a record: windows, data, starting window states.
 
     Returns (problem, z0, index, mask, window_revs): the `_Problem`, the starting scaled
@@ -591,21 +790,28 @@ def _shooting_problem(
     mask[:-1, -1] = 0.0  # the shared end sample belongs to the next window
     data = np.stack([x_meas[index], y_meas[index]], axis=-1) / delta
     z0 = np.zeros((windows, 4))
+    # The cubic fit spans about 1/16 of a revolution (3 samples at 64 a revolution): at
+    # finer sampling a fixed number of samples would amplify the probe noise.
+    half = max(3, round(orbit.samples_per_revolution / 32))
     for j in range(windows):
         k = index[j, 0]
         z0[j] = [
             x_meas[k],
-            _initial_velocity(tau, x_meas, k),
+            _initial_velocity(tau, x_meas, k, half),
             y_meas[k],
-            _initial_velocity(tau, y_meas, k),
+            _initial_velocity(tau, y_meas, k, half),
         ]
     z0 /= delta
+    offset0 = np.asarray(probe_offset, dtype=np.float64) / delta
+    z0[:, 0] -= offset0[0]
+    z0[:, 2] -= offset0[1]
     problem = _Problem(
         guess=guess, speed=orbit.speed, taus=jnp.asarray(tau[index]), data=jnp.asarray(data),
         mask=jnp.asarray(mask), join_weight=jnp.asarray(float(join_weight)),
         rtol=jnp.asarray(float(rtol)), atol=jnp.asarray(float(atol)), fit=fit,
         solver=default_solver() if solver is None else solver,
         max_steps=int(max_steps * math.ceil(window_revolutions)),
+        phase0=jnp.asarray(float(imbalance_phase)), offset0=jnp.asarray(offset0),
     )  # fmt: skip
     window_revs = windows * per_window / orbit.samples_per_revolution
     return problem, z0, index, mask, window_revs
@@ -656,7 +862,8 @@ def _covariance(r, jac, x, fit, guess, n_data, n_rows):
     fields' block of the full inverse (marginal over the window states), carried from the
     scaled unknowns to the fields by the chain rule. Non-finite residuals give NaN.
     """
-    p = len(fit)
+    labels = _labels(fit)
+    p = len(labels)
     if not (np.all(np.isfinite(r)) and np.all(np.isfinite(jac))):
         return np.full((p, p), np.nan), math.nan
     r_data = r[:n_rows]
@@ -666,13 +873,17 @@ def _covariance(r, jac, x, fit, guess, n_data, n_rows):
     except np.linalg.LinAlgError:
         cov_theta = np.full((p, p), np.inf)
     params = _build_params(jnp.asarray(x[:p]), guess, fit)
-    # d value / d theta: the value for log-space fields, the scale for linear ones.
+    # d value / d theta: the value for log-space fields, the scale for linear ones, 1 for
+    # the phase (rad), delta for the offset (m).
     scale = np.array(
         [
-            float(getattr(params, name)) if name in _LOG_FIELDS else _linear_scale(guess, name)
-            for name in fit
+            float(getattr(params, name)) if name in _LOG_FIELDS
+            else 1.0 if name == "imbalance_phase"
+            else float(guess.delta) if name.startswith("probe_offset")
+            else _linear_scale(guess, name)
+            for name in labels
         ]
-    )
+    )  # fmt: skip
     return cov_theta * scale[:, None] * scale[None, :], float(np.sqrt(r_data @ r_data / n_data))
 
 
@@ -694,7 +905,17 @@ def _noise_level(orbit: Orbit, delta: float) -> float:
 def _implausibilities(fit, params, stderr, rms, noise, x, box, window_rms) -> list[str]:
     """Why a converged fit cannot be right (module docstring, "Plausibility"); [] if none."""
     problems = []
-    for name in fit:
+    for name in NUISANCE:
+        if name not in fit:
+            continue
+        unit = 1.0 if name == "imbalance_phase" else float(params.delta)
+        worst = float(np.max(np.asarray(stderr[name]))) / unit
+        if not worst <= MAX_NUISANCE_STDERR:
+            problems.append(
+                f"{name} is not determined by the data: standard error {worst:.2g} "
+                f"{'rad' if unit == 1.0 else 'delta'} > {MAX_NUISANCE_STDERR:g}"
+            )
+    for name in (name for name in fit if name not in NUISANCE):
         value, err = float(getattr(params, name)), float(stderr[name])
         ref = abs(value) if name in _LOG_FIELDS else max(abs(value), _linear_scale(params, name))
         if not err <= MAX_RELATIVE_STDERR * ref:
@@ -710,8 +931,17 @@ def _implausibilities(fit, params, stderr, rms, noise, x, box, window_rms) -> li
             f"delta) and > {MISFIT_FLOOR:g} delta; the model cannot reproduce the record "
             "(check delta, the speed, the known parameters and the keyphasor alignment)"
         )
-    at_bound = [name for name, v, b in zip(fit, x[: box.size], box) if abs(v) >= b * (1 - 1e-9)]
+    labels = _labels(fit)
+    at_bound = [
+        name for name, v, b in zip(labels, x[: box.size], box) if abs(v) >= b * (1 - 1e-9)
+    ]  # fmt: skip
     for name in at_bound:
+        if name.startswith("probe_offset"):
+            problems.append(
+                f"{name} ended on a bound of the search ({OFFSET_RANGE:g} delta from the "
+                "probes' zero): the stator centre cannot be that far from it"
+            )
+            continue
         span = f"a factor {SEARCH_RANGE:g}" if name in _LOG_FIELDS else f"{SEARCH_RANGE:g} scales"
         problems.append(
             f"{name} = {float(getattr(params, name)):.4g} ended on a bound of the search "
@@ -748,8 +978,10 @@ def _validate(orbit, guess, fit, contact, anneal, window_revolutions, join_weigh
         check_real("identify", "anneal widths", w, 0.0, 1.0)
     check_real("identify", "window_revolutions", window_revolutions, 0.0)
     check_real("identify", "join_weight", join_weight, 0.0)
-    if start not in ("equation_error", "guess"):
-        raise ValueError(f"identify: start must be 'equation_error' or 'guess', got {start!r}")
+    if start not in ("global", "equation_error", "guess"):
+        raise ValueError(
+            f"identify: start must be 'global', 'equation_error' or 'guess', got {start!r}"
+        )
     if optimizer is not None and not isinstance(optimizer, optax.GradientTransformation):
         raise TypeError(
             "identify: optimizer must be None (Levenberg-Marquardt) or an "
@@ -768,89 +1000,201 @@ def _validate(orbit, guess, fit, contact, anneal, window_revolutions, join_weigh
     return fit
 
 
-def identify(
-    orbit: Orbit,
-    guess: RotorParams,
-    fit: Sequence[str] | str = ("kc", "mu"),
-    *,
-    contact: AbstractContact = SmoothContact(width=0.002),
-    anneal: Sequence[float] = (0.05, 0.01),
-    window_revolutions: float = 0.5,
-    join_weight: float = 10.0,
-    start: str = "equation_error",
-    optimizer: optax.GradientTransformation | None = None,
-    max_iterations: int = 100,
-    reseeds: int = 3,
-    ftol: float = 1e-8,
-    rtol: float = 1e-8,
-    atol: float = 1e-13,
-    max_steps: int = 4000,
-    solver: diffrax.AbstractAdaptiveSolver | None = None,
-) -> Fit:
-    r"""Identify rotor parameters from a measured orbit by multiple shooting.
+def _check_global(fit, guess, bounds, starts, polish, imbalance_phase, probe_offset, progress):
+    """The checked arguments of the global start and the nuisances' given values."""
+    check_int("identify", "starts", starts, 0)
+    check_int("identify", "polish", polish, 1)
+    if not isinstance(progress, bool):
+        raise TypeError(f"identify: progress must be True or False, got {progress!r}")
+    phase = check_real("identify", "imbalance_phase", imbalance_phase, -math.inf)
+    offset = np.asarray(probe_offset, dtype=np.float64)
+    if offset.shape != (2,) or not np.all(np.isfinite(offset)):
+        raise ValueError(
+            f"identify: probe_offset must be a finite (x, y) pair (m), got {probe_offset!r}"
+        )
+    bounds = {} if bounds is None else dict(bounds)
+    for name, pair in bounds.items():
+        if name not in fit:
+            raise ValueError(f"identify: bounds names {name!r}, which is not fitted ({fit})")
+        lo, hi = (float(v) for v in pair)
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ValueError(
+                f"identify: bounds of {name} must be finite with low < high, got {pair}"
+            )
+        if name in _LOG_FIELDS and not lo > 0:
+            raise ValueError(f"identify: bounds of {name} must be > 0 (log space), got {pair}")
+        bounds[name] = (lo, hi)
+    return bounds, phase, offset
 
-    Minimises the misfit between the measured probe signals and Eqs. (12)-(13) integrated
-    over windows of `window_revolutions` revolutions, each from a free initial state, plus
-    the state mismatch at the windows' joins (see the module docstring). The steps: the
-    stages (`anneal` widths, then `contact`), each optimised from the last's end
-    (`_fit_stage`), then the covariance at the optimum (`_covariance`), the plausibility
-    checks (`_implausibilities`) and the `Fit`.
 
-    **Arguments:**
+def _halton(count: int, dim: int) -> np.ndarray:
+    """The first `count` points (after the origin) of the Halton sequence in [0, 1)^dim."""
+    primes = [2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53, 59, 61, 67, 71]
+    out = np.zeros((count, dim))
+    for d in range(dim):
+        base = primes[d % len(primes)]
+        for i in range(count):
+            f, k, v = 1.0, i + 1, 0.0
+            while k > 0:
+                f /= base
+                v += f * (k % base)
+                k //= base
+            out[i, d] = v
+    return out
 
-    - `orbit`: the measured `Orbit` (keyphasor-aligned time; its speed is the shaft's).
-    - `guess`: `RotorParams` holding the known values and the starting guess of the fitted
-      ones (> 0 for all but `kxy` and `g`, which are fitted in log space).
-    - `fit`: names of the `RotorParams` fields to fit, e.g. `("kc", "mu")` (default),
-      `("kc", "mu", "c")`, or a comma-separated string.
-    - `contact`: the smoothed contact law of the final stage (a small `SmoothContact`
-      width approaches the hard law of the paper).
-    - `anneal`: smoothing widths (relative to delta) of the stages before the final one;
-      those not wider than `contact`'s width are skipped. `()` fits at `contact` only.
-      The wide stages matter even from the equation-error start: at coarse sampling
-      (a contact episode of one or two samples) that estimate can be 20 % off, and the
-      final law alone then settles in a local minimum.
-    - `window_revolutions`: revolutions per shooting window (a few; shorter for strongly
-      chaotic records).
-    - `join_weight`: weight of the join mismatch relative to one sample's misfit.
-    - `start`: `"equation_error"` (default) starts kc and mu (those fitted) from the
-      closed-form equation-error estimate of the record (weak form of Eqs. 12-13, linear
-      in kc and kc mu), falling back to `guess` where the record gives none;
-      `"guess"` starts every fitted field from `guess`.
-    - `optimizer`: None for Levenberg-Marquardt on the residuals; or an optax
-      transformation (e.g. `optax.adam(1e-2)`) run on $\frac12\|r\|^2$.
-    - `max_iterations`: optimiser steps per stage (integer >= 1); `reseeds`: restarts of
-      stuck windows per stage (integer >= 0); `ftol`: relative decrease of the loss
-      below which the final stage has converged (the earlier ones stop at
-      `max(ftol, 1e-3)`).
-    - `rtol`, `atol`: integrator tolerances (atol in metres); `max_steps`: the
-      integrator's step budget per revolution (a window of k revolutions, rounded up,
-      gets `max_steps * k`); `solver`: diffrax solver, default Tsit5.
 
-    **Returns:** a `Fit`; `success=False` with a `reason` when the optimiser did not
-    converge, a solve failed, or the fit is implausible. Bad arguments raise `ValueError`
-    or `TypeError` before any work.
+def _candidates(fit, guess, bounds, starts, phase0, offset0, estimate, orbit) -> np.ndarray:
+    r"""The global start's candidate unknowns (scaled, the order of `_labels`), shape
+    `(candidates, p)`: the guess (zeros), the equation-error estimate when there is one,
+    then `starts` Halton points over the bounds (log-spaced for log-space fields).
+
+    The nuisances enter the equations of motion linearly but for the contact indicator, so
+    for the guess and each Halton point of the RotorParams fields they are taken from the
+    equation-error estimate given those fields (`_equation_error_estimate` with only the
+    nuisances fitted), not drawn; they are drawn only when no RotorParams field is fitted.
+
+    Default bounds: kc within a factor `KC_FACTOR` of the guess, mu within `MU_BOUNDS`,
+    other log-space fields a factor `LOG_FACTOR`, kxy and g `LINEAR_SPAN` scales, the phase
+    the whole circle, the offset `OFFSET_SPAN` delta from the given one.
     """
-    start_time = time.perf_counter()
-    fit = _validate(orbit, guess, fit, contact, anneal, window_revolutions, join_weight, start,
-                    optimizer, max_iterations, reseeds, ftol, rtol, atol, max_steps, solver)  # fmt: skip
-    stages, widths = _stages(contact, anneal)
-    if start == "equation_error":
-        # The unknowns are scaled by the start (log(value / start)), so it takes the
-        # guess's place; the fields not fitted are the guess's either way.
-        guess = dataclasses.replace(guess, **_equation_error_estimate(orbit, guess, fit))
-    problem, z0, index, mask, window_revs = _shooting_problem(
-        orbit, guess, fit, window_revolutions=window_revolutions, join_weight=join_weight,
-        rtol=rtol, atol=atol, solver=solver, max_steps=max_steps,
-    )  # fmt: skip
-    windows, n_rows, n_data = index.shape[0], problem.data.size, int(mask.sum()) * 2
-    box = _search_box(fit, guess)
-    ev = _Evaluations(problem, window_revs, guess, fit)
+    labels = _labels(fit)
+    delta = float(guess.delta)
+    low, high = np.zeros(len(labels)), np.zeros(len(labels))
+    for i, name in enumerate(labels):
+        key = "probe_offset" if name.startswith("probe_offset") else name
+        if name in _LOG_FIELDS:
+            g = float(getattr(guess, name))
+            default = {"kc": (g / KC_FACTOR, g * KC_FACTOR), "mu": MU_BOUNDS}
+            lo, hi = bounds.get(key, default.get(name, (g / LOG_FACTOR, g * LOG_FACTOR)))
+            low[i], high[i] = math.log(lo / g), math.log(hi / g)
+        elif name == "imbalance_phase":
+            lo, hi = bounds.get(key, (phase0 - math.pi, phase0 + math.pi))
+            low[i], high[i] = lo - phase0, hi - phase0
+        elif key == "probe_offset":
+            o = offset0[0 if name.endswith("x") else 1]
+            lo, hi = bounds.get(key, (o - OFFSET_SPAN * delta, o + OFFSET_SPAN * delta))
+            low[i], high[i] = (lo - o) / delta, (hi - o) / delta
+        else:
+            g, scale = float(getattr(guess, name)), _linear_scale(guess, name)
+            lo, hi = bounds.get(key, (g - LINEAR_SPAN * scale, g + LINEAR_SPAN * scale))
+            low[i], high[i] = (lo - g) / scale, (hi - g) / scale
+    rows = [np.zeros(len(labels))]
+    if estimate:
+        rows.append(_scaled(estimate, fit, guess, phase0, offset0))
+    rows += list(low + (high - low) * _halton(starts, len(labels)))
+    rows = np.array(rows)
+    nuisance = tuple(name for name in NUISANCE if name in fit)
+    rotor = len(labels) - len(nuisance) - ("probe_offset" in fit)
+    if nuisance and rotor:
+        for k in [0, *range(2 if estimate else 1, len(rows))]:
+            params = _build_params(jnp.asarray(rows[k]), guess, fit)
+            given = _equation_error_estimate(
+                orbit, params, nuisance, imbalance_phase=phase0, probe_offset=offset0
+            )
+            rows[k, rotor:] = _scaled(given, fit, guess, phase0, offset0)[rotor:]
+    return rows
 
-    x = np.concatenate([np.zeros(len(fit)), z0.ravel()])
+
+def _scaled(values: dict, fit, guess, phase0, offset0) -> np.ndarray:
+    """Scaled unknowns of given values (missing ones at the start)."""
+    theta = []
+    for name in _labels(fit):
+        if name == "imbalance_phase":
+            theta.append(values.get(name, phase0) - phase0)
+        elif name.startswith("probe_offset"):
+            k = 0 if name.endswith("x") else 1
+            theta.append((values.get("probe_offset", offset0)[k] - offset0[k]) / float(guess.delta))
+        elif name in values:
+            g = float(getattr(guess, name))
+            theta.append(
+                math.log(values[name] / g) if name in _LOG_FIELDS
+                else (values[name] - g) / _linear_scale(guess, name)
+            )  # fmt: skip
+        else:
+            theta.append(0.0)
+    return np.array(theta)
+
+
+def _start_states(problem, z0, theta) -> np.ndarray:
+    """Window states from the data, with the candidate's probe offset taken off."""
+    p = theta.size
+    _, offset = _nuisance(jnp.asarray(theta), problem.fit, problem.phase0, problem.offset0)
+    z = z0.copy()
+    shift = np.asarray(offset) - np.asarray(problem.offset0)
+    z[:, 0] -= shift[0]
+    z[:, 2] -= shift[1]
+    return np.concatenate([theta[:p], z.ravel()])
+
+
+def _screen_loss(problem, x, contact):
+    r"""One candidate's data misfit $\frac12\|r_{data}\|^2$ after one damped Gauss-Newton
+    step on each window's own initial state (the parameters held).
+
+    The window states start from the data, their velocities from local fits of noisy
+    samples; integrated over a window, that velocity error alone gives a misfit that can
+    hide the parameters' effect. One step on the 4 states of each window (a 4x4 system,
+    forward-mode tangents) removes most of it, so the loss ranks the parameters, not the
+    luck of the starting velocities.
+    """
+    p = len(_labels(problem.fit))
+    theta, z = x[:p], x[p:].reshape(-1, 4)
+
+    def data_rows(z_j, taus, data, mask):
+        ys, (_, ok) = problem.window(theta, z_j, taus, contact)
+        _, offset = _nuisance(theta, problem.fit, problem.phase0, problem.offset0)
+        return ((ys[:, ::2] - (data - offset)) * mask[:, None]).ravel(), ok
+
+    def refine(z_j, taus, data, mask):
+        jac, (r, ok) = jax.jacfwd(
+            lambda zz: (data_rows(zz, taus, data, mask)[0], data_rows(zz, taus, data, mask)),
+            has_aux=True,
+        )(z_j)
+        a = jac.T @ jac
+        step = -jnp.linalg.solve(a + 1e-6 * jnp.trace(a) * jnp.eye(4), jac.T @ r)
+        r_new, ok_new = data_rows(z_j + step, taus, data, mask)
+        good = ok & ok_new & jnp.all(jnp.isfinite(r_new))
+        best = jnp.where(jnp.sum(r_new**2) < jnp.sum(r**2), jnp.sum(r_new**2), jnp.sum(r**2))
+        return jnp.where(good, 0.5 * best, jnp.inf)
+
+    losses = jax.vmap(refine)(z, problem.taus, problem.data, problem.mask)
+    return jnp.sum(losses)
+
+
+@eqx.filter_jit
+def _screen_losses(problem, xs, contact):
+    """`_screen_loss` of many candidates in one `vmap` (inf where a solve fails)."""
+    losses = jax.vmap(_screen_loss, in_axes=(None, 0, None))(problem, xs, contact)
+    return jnp.where(jnp.isfinite(losses), losses, jnp.inf)
+
+
+def _global_starts(ev, z0, candidates, contact, polish, box) -> tuple[list, np.ndarray]:
+    """The `polish` best distinct candidates by `_screen_loss` (window states from the
+    data, one Gauss-Newton step each), screened in one vmap at the final stage's law.
+    Returns (starts x, screened losses)."""
+    xs = np.stack([_start_states(ev.problem, z0, c) for c in candidates])
+    losses = np.asarray(_screen_losses(ev.problem, jnp.asarray(xs), contact))
+    ev.revolutions += ev.window_revs * len(candidates) * (1 + 4 + 1)  # with the tangents
+    span = np.where(np.isfinite(box), 2 * box, 2 * math.pi)
+    chosen = []
+    for k in np.argsort(losses, kind="stable"):
+        if not np.isfinite(losses[k]):
+            break
+        if all(np.max(np.abs(candidates[k] - candidates[j]) / span) > 0.02 for j in chosen):
+            chosen.append(int(k))
+        if len(chosen) == polish:
+            break
+    if not chosen:  # every candidate failed: polish the guess, to report the failure
+        chosen = [0]
+    return [xs[k] for k in chosen], losses
+
+
+def _polish(ev, x, stages, *, optimizer, box, max_iterations, ftol, reseeds, windows, n_rows):
+    """The stages from one start, each optimised from the last's end (`_fit_stage`).
+    Returns (x, r, J, converged, message, iterations)."""
     iterations = 0
     for number, stage in enumerate(stages):
         ev.contact = stage
+        ev.stage = f"stage {number + 1}/{len(stages)}"
         # A wide stage only has to bring the fit into the final law's basin.
         tol = ftol if number == len(stages) - 1 else max(ftol, STAGE_FTOL)
         x, r, jac, converged, message, its = _fit_stage(
@@ -860,14 +1204,206 @@ def identify(
         iterations += its
         if not np.all(np.isfinite(r)):
             break
+    return x, r, jac, converged, message, iterations
 
-    params = _build_params(jnp.asarray(x[: len(fit)]), guess, fit)
+
+def _minima(runs, fit, guess, problem, n_data) -> tuple:
+    """The distinct local minima of the polished runs, best first (`Fit.minima`)."""
+    labels, delta = _labels(fit), float(guess.delta)
+    scale = np.array(
+        [
+            1.0 if name == "imbalance_phase" else delta if name.startswith("probe_offset")
+            else None for name in labels
+        ], dtype=object,
+    )  # fmt: skip
+    found = []
+    for run in sorted(runs, key=lambda run: run["loss"]):
+        values = _values(run["x"][: len(labels)], guess, fit, problem)
+        if "imbalance_phase" in fit:
+            i = labels.index("imbalance_phase")
+            values[i] = math.remainder(values[i], 2 * math.pi)
+
+        def same(other, values=values):
+            for v, w, sc in zip(values, other, scale):
+                d = abs(math.remainder(v - w, 2 * math.pi)) if sc == 1.0 else abs(v - w)
+                ref = sc if sc is not None else max(abs(v), abs(w), 1e-300)
+                if d > DISTINCT * ref:
+                    return False
+            return True
+
+        if any(same(f[0]) for f in found):
+            continue
+        found.append((values, run))
+    out = []
+    for values, run in found:
+        entry = {}
+        for name in fit:
+            if name == "probe_offset":
+                i = labels.index("probe_offset_x")
+                entry[name] = (float(values[i]), float(values[i + 1]))
+            else:
+                entry[name] = float(values[labels.index(name)])
+        r = run["r"]
+        rms = (
+            float(np.sqrt(np.sum(r[: problem.data.size] ** 2) / n_data))
+            if np.all(np.isfinite(r))
+            else math.nan
+        )
+        entry.update(loss=run["loss"], rms=rms, converged=bool(run["converged"]))
+        out.append(entry)
+    return tuple(out)
+
+
+def identify(
+    orbit: Orbit,
+    guess: RotorParams,
+    fit: Sequence[str] | str = ("kc", "mu"),
+    *,
+    contact: AbstractContact = SmoothContact(width=0.002),
+    anneal: Sequence[float] = (0.05, 0.01),
+    window_revolutions: float = 0.5,
+    join_weight: float = 10.0,
+    start: str = "global",
+    bounds: dict | None = None,
+    starts: int = 32,
+    polish: int = 3,
+    imbalance_phase: float = 0.0,
+    probe_offset=(0.0, 0.0),
+    optimizer: optax.GradientTransformation | None = None,
+    max_iterations: int = 100,
+    reseeds: int = 3,
+    ftol: float = 1e-8,
+    rtol: float = 1e-8,
+    atol: float = 1e-13,
+    max_steps: int = 4000,
+    solver: diffrax.AbstractAdaptiveSolver | None = None,
+    progress: bool = True,
+) -> Fit:
+    r"""Identify rotor parameters from a measured orbit by multiple shooting.
+
+    Minimises the misfit between the measured probe signals and Eqs. (12)-(13) integrated
+    over windows of `window_revolutions` revolutions, each from a free initial state, plus
+    the state mismatch at the windows' joins (see the module docstring). The steps: the
+    candidate starts (`_candidates`, screened in one vmap by `_global_starts`), each of
+    the best few polished through the stages (`anneal` widths, then `contact`;
+    `_polish`, `_fit_stage`), then the covariance at the best optimum (`_covariance`), the
+    plausibility checks (`_implausibilities`) and the `Fit`.
+
+    **Arguments:**
+
+    - `orbit`: the measured `Orbit` (keyphasor-aligned time; its speed is the shaft's).
+    - `guess`: `RotorParams` holding the known values and the starting guess of the fitted
+      ones (> 0 for all but `kxy` and `g`, which are fitted in log space).
+    - `fit`: names of the `RotorParams` fields to fit, e.g. `("kc", "mu")` (default),
+      `("kc", "mu", "c")`, or a comma-separated string; beside them the nuisances
+      `"imbalance_phase"` (rad: the direction of the imbalance force at the keyphasor
+      pulse) and `"probe_offset"` (the stator centre's (x, y) in the probes' frame, m:
+      two unknowns subtracted from the measured x, y inside the residual).
+    - `contact`: the smoothed contact law of the final stage (a small `SmoothContact`
+      width approaches the hard law of the paper).
+    - `anneal`: smoothing widths (relative to delta) of the stages before the final one;
+      those not wider than `contact`'s width are skipped. `()` fits at `contact` only.
+    - `window_revolutions`: revolutions per shooting window (a few; shorter for strongly
+      chaotic records).
+    - `join_weight`: weight of the join mismatch relative to one sample's misfit.
+    - `start`: `"global"` (default): the guess, the equation-error estimate (weak form of
+      Eqs. 12-13, linear in kc, kc mu, e cos phase, e sin phase, the offset) and `starts`
+      Halton points over `bounds` are screened by their multiple-shooting loss in one
+      vmap (window states from the data, the widest stage's law), and the `polish` best
+      distinct ones are polished; the lowest polished loss wins and every distinct
+      minimum is reported (`Fit.minima`). `"equation_error"`: one start, the estimate
+      (falling back to the guess where the record gives none); `"guess"`: one start, the
+      guess.
+    - `bounds`: the global start's search region, name -> (low, high) in the field's
+      units (`probe_offset`: one pair for both components, m); defaults in
+      `_candidates` (kc a factor 10 either way of the guess, mu in [0.01, 1], the phase
+      the whole circle, the offset 0.2 delta). `starts`: Halton points (>= 0);
+      `polish`: starts polished (>= 1).
+    - `imbalance_phase`, `probe_offset`: the known values (rad; m), or the start where
+      fitted.
+    - `optimizer`: None for Levenberg-Marquardt on the residuals; or an optax
+      transformation (e.g. `optax.adam(1e-2)`, `optax.lbfgs()`) run on $\frac12\|r\|^2$.
+    - `max_iterations`: optimiser steps per stage (integer >= 1); `reseeds`: restarts of
+      stuck windows per stage (integer >= 0); `ftol`: relative decrease of the loss
+      below which the final stage has converged (the earlier ones stop at
+      `max(ftol, 1e-3)`).
+    - `rtol`, `atol`: integrator tolerances (atol in metres); `max_steps`: the
+      integrator's step budget per revolution (a window of k revolutions, rounded up,
+      gets `max_steps * k`); `solver`: diffrax solver, default Tsit5.
+    - `progress`: a tqdm progress bar (stage, steps, loss) on stderr; False for none.
+
+    **Returns:** a `Fit`; `success=False` with a `reason` when the optimiser did not
+    converge, a solve failed, or the fit is implausible. Bad arguments raise `ValueError`
+    or `TypeError` before any work.
+    """
+    start_time = time.perf_counter()
+    fit = _validate(orbit, guess, fit, contact, anneal, window_revolutions, join_weight, start,
+                    optimizer, max_iterations, reseeds, ftol, rtol, atol, max_steps, solver)  # fmt: skip
+    bounds, phase0, offset0 = _check_global(
+        fit, guess, bounds, starts, polish, imbalance_phase, probe_offset, progress
+    )
+    stages, widths = _stages(contact, anneal)
+    labels = _labels(fit)
+    p = len(labels)
+    problem, z0, index, mask, window_revs = _shooting_problem(
+        orbit, guess, fit, window_revolutions=window_revolutions, join_weight=join_weight,
+        rtol=rtol, atol=atol, solver=solver, max_steps=max_steps, imbalance_phase=phase0,
+        probe_offset=offset0,
+    )  # fmt: skip
+    windows, n_rows, n_data = index.shape[0], problem.data.size, int(mask.sum()) * 2
+    box = _search_box(fit, guess)
+    screen = _Evaluations(problem, window_revs, guess, fit)
+    estimate = {}
+    if start in ("global", "equation_error"):
+        estimate = _equation_error_estimate(
+            orbit, guess, fit, imbalance_phase=phase0, probe_offset=offset0
+        )
+    if start == "global":
+        candidates = _candidates(fit, guess, bounds, starts, phase0, offset0, estimate, orbit)
+        xs, _ = _global_starts(screen, z0, candidates, stages[-1], polish, box)
+    elif start == "equation_error":
+        xs = [_start_states(problem, z0, _scaled(estimate, fit, guess, phase0, offset0))]
+    else:
+        xs = [_start_states(problem, z0, np.zeros(p))]
+    xs = [_project(x, box) for x in xs]
+
+    runs = []
+    with tqdm(desc="identify", unit="step", disable=not progress, leave=False) as bar:
+        for k, x in enumerate(xs):
+            ev = _Evaluations(problem, window_revs, guess, fit)
+            ev.bar = bar
+            bar.set_description(f"identify, start {k + 1}/{len(xs)}")
+            out = _polish(
+                ev, x, stages, optimizer=optimizer, box=box, max_iterations=max_iterations,
+                ftol=ftol, reseeds=reseeds, windows=windows, n_rows=n_rows,
+            )  # fmt: skip
+            r = out[1]
+            loss = 0.5 * float(r @ r) if np.all(np.isfinite(r)) else math.inf
+            runs.append(dict(zip(("x", "r", "jac", "converged", "message", "iterations"), out),
+                             loss=loss, ev=ev, start=x))  # fmt: skip
+    best = min(runs, key=lambda run: (not run["converged"], run["loss"]))
+    x, r, jac, converged, message = (best[k] for k in ("x", "r", "jac", "converged", "message"))
+    ev = best["ev"]
+    total_revolutions = screen.revolutions + sum(run["ev"].revolutions for run in runs)
+    iterations = sum(run["iterations"] for run in runs)
+
+    params = _build_params(jnp.asarray(x[:p]), guess, fit)
+    start_params = _build_params(jnp.asarray(best["start"][:p]), guess, fit)
     covariance, rms = _covariance(r, jac, x, fit, guess, n_data, n_rows)
     variances = np.diag(covariance)
-    stderr = {
-        name: jnp.asarray(math.sqrt(v) if np.isfinite(v) and v >= 0 else math.inf)
-        for name, v in zip(fit, variances)
-    }
+    errors = np.array([math.sqrt(v) if np.isfinite(v) and v >= 0 else math.inf for v in variances])
+    stderr = {}
+    for name in fit:
+        if name == "probe_offset":
+            i = labels.index("probe_offset_x")
+            stderr[name] = jnp.asarray(errors[i : i + 2])
+        else:
+            stderr[name] = jnp.asarray(errors[labels.index(name)])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        correlation = covariance / np.outer(errors, errors)
+    phase, offset = _nuisance(jnp.asarray(x[:p]), fit, problem.phase0, problem.offset0)
+    phase = math.remainder(float(phase), 2 * math.pi)
+    offset = np.asarray(offset) * float(guess.delta)
     finite = bool(np.all(np.isfinite(r)))
     noise = _noise_level(orbit, float(guess.delta))
     problems = [] if converged and finite else [message if not converged else "a solve failed"]
@@ -876,23 +1412,27 @@ def identify(
     elif finite:
         window_rms = np.sqrt(np.mean(r[:n_rows].reshape(windows, -1) ** 2, axis=1))
         problems += _implausibilities(fit, params, stderr, rms, noise, x, box, window_rms)
+    ev.revolutions = total_revolutions
     return _fit_record(
-        orbit, problem, ev, x, index, mask, params=params, start=guess, fit=fit,
-        stderr=stderr, covariance=jnp.asarray(covariance), problems=problems, message=message, rms=rms,
-        noise=noise, widths=tuple(widths), iterations=iterations, finite=finite,
-        wall_time=time.perf_counter() - start_time,
+        orbit, problem, ev, x, index, mask, params=params, start=start_params, fit=fit,
+        labels=labels, stderr=stderr, covariance=jnp.asarray(covariance),
+        correlation=jnp.asarray(correlation), imbalance_phase=jnp.asarray(phase),
+        probe_offset=jnp.asarray(offset), minima=_minima(runs, fit, guess, problem, n_data),
+        problems=problems, message=message, rms=rms, noise=noise, widths=tuple(widths),
+        iterations=iterations, finite=finite, wall_time=time.perf_counter() - start_time,
     )  # fmt: skip
 
 
 def _fit_record(orbit, problem, ev, x, index, mask, *, problems, message, finite, **fields) -> Fit:
-    """The `Fit`: the fitted model at the samples, the histories, success and reason."""
-    p = len(fields["fit"])
+    """The `Fit`: the fitted model at the samples (in the probes' frame), the histories,
+    success and reason."""
+    p = len(fields["labels"])
     model = np.full((index.shape[0], index.shape[1], 2), np.nan)
     if finite:
         ys = jax.vmap(problem.window, in_axes=(None, 0, 0, None))(
             jnp.asarray(x[:p]), jnp.asarray(x[p:].reshape(-1, 4)), problem.taus, ev.contact
         )[1][0]
-        model = np.asarray(ys)[..., ::2]
+        model = np.asarray(ys)[..., ::2] + np.asarray(fields["probe_offset"])
     keep = mask.astype(bool)
     tau = np.asarray(orbit.tau)
     x_meas, y_meas = np.asarray(orbit.x), np.asarray(orbit.y)
@@ -907,5 +1447,6 @@ def _fit_record(orbit, problem, ev, x, index, mask, *, problems, message, finite
         model=jnp.asarray(model[keep]),
         window_states=jnp.asarray(x[p:].reshape(-1, 4) * float(problem.guess.delta)),
         simulated_revolutions=ev.revolutions,
+        speed=orbit.speed,
         **fields,
     )

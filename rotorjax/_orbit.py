@@ -15,7 +15,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._contact import HardContact
-from ._custom_types import Scalar, Taus
+from ._custom_types import Array, Float, Scalar, Taus
 from ._misc import check_int, check_real, resolve_speed, static_state
 from ._params import RotorParams
 from ._probes import (
@@ -110,6 +110,29 @@ class Orbit(eqx.Module):
     def revolutions(self) -> float:
         """Number of shaft revolutions the record spans."""
         return float(self.speed * (self.t[-1] - self.t[0]) / TWO_PI)
+
+    @property
+    def poincare(self) -> Float[Array, "k 2"]:
+        """The Poincaré section at the keyphasor times: $(x, y)$ (m) at $t = 2\\pi k/n$
+        (the pulses, t = 0 being one) inside the record, interpolated (cubic, four
+        neighbouring samples), shape `(pulses, 2)`."""
+        t = np.asarray(self.t)
+        n = float(self.speed)
+        k = np.arange(math.ceil(n * t[0] / TWO_PI - 1e-12), math.floor(n * t[-1] / TWO_PI) + 1)
+        times = TWO_PI * k / n
+        step = t[1] - t[0]
+        i = np.clip(np.floor((times - t[0]) / step).astype(int) - 1, 0, t.size - 4)
+        columns = []
+        for u in (np.asarray(self.x), np.asarray(self.y)):
+            value = np.zeros(times.size)
+            for j in range(4):
+                w = np.ones(times.size)
+                for m in range(4):
+                    if m != j:
+                        w *= (times - t[i + m]) / (t[i + j] - t[i + m])
+                value += w * u[i + j]
+            columns.append(value)
+        return jnp.asarray(np.stack(columns, axis=-1))
 
     @property
     def samples_per_revolution(self) -> float:

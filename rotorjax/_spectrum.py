@@ -14,6 +14,11 @@ corrected for the window's coherent gain, so a line on a bin reads its true ampl
 `window="rectangular"` is exact (no leakage at all) for a periodic response whose period
 divides `keep`. The mean (the static offset under gravity) is removed before windowing,
 so it does not leak into the low subharmonics, and is reported as the 0-order line.
+
+**Measured orbits.** Both functions accept an `Orbit` (a probe record) as well: its
+samples per revolution need not be whole and its span need not be a whole number of
+revolutions, so the lines fall between bins in general; the Hann window keeps their
+leakage local (a line reads within about 15 % of its amplitude, -1.4 dB at worst).
 """
 
 from typing import Literal
@@ -23,6 +28,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
+from ._orbit import Orbit
 from ._solve import Response
 
 
@@ -89,6 +95,16 @@ def _windowed_fft(signal, window: str, one_sided: bool):
     return coefficients / jnp.sum(w), mean[..., 0]
 
 
+def _signals(record, caller: str):
+    """(ux, uy, samples per revolution) of a `Response` or an `Orbit`."""
+    if isinstance(record, Orbit):
+        return record.x, record.y, record.samples_per_revolution
+    if not isinstance(record, Response):
+        raise TypeError(f"{caller}: pass a Response or an Orbit, got {type(record).__name__}")
+    _check(record, caller)
+    return record.ux, record.uy, record.samples_per_revolution
+
+
 def _check(response: Response, caller: str) -> None:
     if response.waveform.shape[-2] < 2:
         raise ValueError(f"{caller}: the response needs at least 2 waveform samples")
@@ -97,21 +113,24 @@ def _check(response: Response, caller: str) -> None:
         raise ValueError(f"{caller}: the response is from a failed solve ({response.reason})")
 
 
-def spectrum(response: Response, *, window: Literal["hann", "rectangular"] = "hann") -> Spectrum:
+def spectrum(
+    response: Response | Orbit, *, window: Literal["hann", "rectangular"] = "hann"
+) -> Spectrum:
     """Amplitude spectra of $u_x$ and $u_y$ over the kept revolutions (Figs. 3-13 (c)).
 
     **Arguments:**
 
-    - `response`: a successful `Response` (batched ones give batched spectra).
+    - `response`: a successful `Response` (batched ones give batched spectra), or a
+      measured `Orbit`.
     - `window`: "hann" (default) or "rectangular"; see the module notes on resolution.
 
     **Returns:** a `Spectrum`.
     """
-    _check(response, "spectrum")
-    n = response.waveform.shape[-2]
-    order = jnp.asarray(np.fft.rfftfreq(n, d=1.0 / response.samples_per_revolution))
+    ux, uy, per_revolution = _signals(response, "spectrum")
+    n = ux.shape[-1]
+    order = jnp.asarray(np.fft.rfftfreq(n, d=1.0 / per_revolution))
     amplitudes = []
-    for signal in (response.ux, response.uy):
+    for signal in (ux, uy):
         coefficients, mean = _windowed_fft(signal, window, one_sided=True)
         # One-sided: a real cosine's energy is split between +-nu, hence the factor 2.
         amplitude = 2.0 * jnp.abs(coefficients)
@@ -122,7 +141,7 @@ def spectrum(response: Response, *, window: Literal["hann", "rectangular"] = "ha
 
 
 def full_spectrum(
-    response: Response, *, window: Literal["hann", "rectangular"] = "hann"
+    response: Response | Orbit, *, window: Literal["hann", "rectangular"] = "hann"
 ) -> FullSpectrum:
     r"""Full spectrum of the orbit: forward and backward whirl, from $u_x + i u_y$.
 
@@ -131,16 +150,16 @@ def full_spectrum(
 
     **Arguments:**
 
-    - `response`: a successful `Response`.
+    - `response`: a successful `Response`, or a measured `Orbit`.
     - `window`: "hann" (default) or "rectangular".
 
     **Returns:** a `FullSpectrum`, orders ascending from $-$Nyquist to Nyquist.
     """
-    _check(response, "full_spectrum")
-    n = response.waveform.shape[-2]
-    z = response.ux + 1j * response.uy
+    ux, uy, per_revolution = _signals(response, "full_spectrum")
+    n = ux.shape[-1]
+    z = ux + 1j * uy
     coefficients, mean = _windowed_fft(z, window, one_sided=False)
     amplitude = jnp.abs(coefficients).at[..., 0].set(jnp.abs(mean))
-    order = np.fft.fftfreq(n, d=1.0 / response.samples_per_revolution)
+    order = np.fft.fftfreq(n, d=1.0 / per_revolution)
     index = np.argsort(order, kind="stable")
     return FullSpectrum(order=jnp.asarray(order[index]), amplitude=amplitude[..., index])

@@ -8,6 +8,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ._gravity import gravity_forcing, gravity_threshold
+from ._orbit import Orbit
 from ._params import RotorParams
 from ._solve import Response
 from ._spectrum import full_spectrum, spectrum
@@ -23,8 +24,13 @@ def response_figure(
     full: bool = False,
     classification: str | None = None,
     revolutions: int | None = 24,
+    clearance: float | None = None,
 ):
-    """The paper's four panels for one `Response`.
+    """The paper's four panels for one `Response`, or for a measured `Orbit`.
+
+    An `Orbit` is drawn the same way (its waveform, orbit, spectrum and its Poincaré
+    section at the keyphasor times, `Orbit.poincare`); the clearance circle is drawn only
+    when `clearance=` (m) is given, and `revolutions` counts from the record's end.
 
     (a) waveform of r/delta (or ux/delta, uy/delta) over the kept revolutions with the
     contact threshold r/delta = 1; (b) orbit uy/delta against ux/delta with the clearance
@@ -44,6 +50,9 @@ def response_figure(
 
     **Returns:** the matplotlib `Figure`.
     """
+    if isinstance(response, Orbit):
+        return _orbit_figure(response, coordinate, max_order, full, classification,
+                             revolutions, clearance)  # fmt: skip
     response.check()
     if np.ndim(response.success) != 0:
         raise ValueError("response_figure: pass one Response, not a batch")
@@ -64,35 +73,67 @@ def response_figure(
     time = np.asarray(response.tau[shown]) / (2 * np.pi)
     ux = np.asarray(response.ux[shown]) / delta
     uy = np.asarray(response.uy[shown]) / delta
-    wave = {"r": np.hypot(ux, uy), "ux": ux, "uy": uy}[coordinate]
     px = np.asarray(response.poincare[:, 0]) / delta
     py = np.asarray(response.poincare[:, 2]) / delta
+    ratio = float(response.speed_ratio)
+    title = f"n / ω̄ = {ratio:.4g}, ζ = {float(response.params.zeta):.4g}"
+    return _four_panels(response, time, ux, uy, px, py, coordinate, max_order, full,
+                        classification, title, 1.0, "δ")  # fmt: skip
+
+
+def _orbit_figure(orbit, coordinate, max_order, full, classification, revolutions, clearance):
+    if coordinate not in ("r", "ux", "uy"):
+        raise ValueError(
+            f"response_figure: coordinate must be 'r', 'ux' or 'uy', got {coordinate!r}"
+        )
+    scale = float(clearance) if clearance is not None else 1e-6
+    shown = slice(None)
+    if revolutions is not None:
+        shown = slice(-round(revolutions * orbit.samples_per_revolution), None)
+    time = np.asarray(orbit.tau[shown]) / (2 * np.pi)
+    ux = np.asarray(orbit.x[shown]) / scale
+    uy = np.asarray(orbit.y[shown]) / scale
+    poincare = np.asarray(orbit.poincare) / scale
+    title = f"measured orbit, n = {float(orbit.speed):.6g} rad/s"
+    return _four_panels(orbit, time, ux, uy, poincare[:, 0], poincare[:, 1], coordinate,
+                        max_order, full, classification, title,
+                        1.0 if clearance is not None else None,
+                        "δ" if clearance is not None else "μm")  # fmt: skip
+
+
+def _four_panels(record, time, ux, uy, px, py, coordinate, max_order, full, classification,
+                 title, circle, unit):  # fmt: skip
+    """The four panels; `circle`: radius of the clearance circle (None: none), `unit`
+    the displacement unit of the labels ("δ" for ratios to the clearance)."""
+    wave = {"r": np.hypot(ux, uy), "ux": ux, "uy": uy}[coordinate]
+    over = " / δ" if unit == "δ" else f" ({unit})"
 
     fig, axes = plt.subplots(2, 2, figsize=(10, 8), layout="constrained")
     ax = axes[0, 0]
     ax.plot(time, wave, lw=0.8)
-    if coordinate == "r":
+    if coordinate == "r" and circle is not None:
         ax.axhline(1.0, ls="--", color="k", lw=0.8, label="contact, r/δ = 1")
         ax.legend(loc="lower right", fontsize="small")
     ax.set_xlabel("shaft revolutions, nt / 2π (–)")
-    ax.set_ylabel({"r": "r / δ (–)", "ux": "u_x / δ (–)", "uy": "u_y / δ (–)"}[coordinate])
+    ax.set_ylabel({"r": "r", "ux": "u_x", "uy": "u_y"}[coordinate] + over)
     ax.set_title("(a) waveform")
 
     ax = axes[0, 1]
     theta = np.linspace(0, 2 * np.pi, 400)
-    ax.plot(np.cos(theta), np.sin(theta), color="k", lw=1.5, label="clearance")
+    if circle is not None:
+        ax.plot(np.cos(theta), np.sin(theta), color="k", lw=1.5, label="clearance")
     ax.plot(ux, uy, lw=0.6, label="orbit")
     ax.plot(px, py, "o", color="C3", ms=4, label="Poincaré points")
     ax.set_aspect("equal")
-    ax.set_xlabel("u_x / δ (–)")
-    ax.set_ylabel("u_y / δ (–)")
+    ax.set_xlabel("u_x" + over)
+    ax.set_ylabel("u_y" + over)
     ax.set_title("(b) orbit")
     ax.legend(loc="upper right", fontsize="small")
 
     ax = axes[1, 0]
     peak = 0.0
     if full:
-        s = full_spectrum(response)
+        s = full_spectrum(record)
         order = np.asarray(s.order)
         amplitude = np.asarray(s.amplitude) * _MICRONS
         sel = (order != 0) & (np.abs(order) <= max_order)
@@ -103,7 +144,7 @@ def response_figure(
         ax.set_title("(c) full spectrum")
         peak = amplitude[sel].max(initial=0.0)
     else:
-        s = spectrum(response)
+        s = spectrum(record)
         order = np.asarray(s.order)
         sel = (order > 0) & (order <= max_order)
         for values, label in ((s.ux, "u_x"), (s.uy, "u_y")):
@@ -120,12 +161,10 @@ def response_figure(
 
     ax = axes[1, 1]
     ax.plot(px, py, ".", color="C3", ms=3)
-    ax.set_xlabel("u_x / δ (–)")
-    ax.set_ylabel("u_y / δ (–)")
+    ax.set_xlabel("u_x" + over)
+    ax.set_ylabel("u_y" + over)
     ax.set_title("(d) Poincaré section")
 
-    ratio = float(response.speed_ratio)
-    title = f"n / ω̄ = {ratio:.4g}, ζ = {float(response.params.zeta):.4g}"
     if classification is not None:
         title += f": {classification}"
     fig.suptitle(title)
@@ -312,4 +351,73 @@ def bifurcation_figure(sweep, *, coordinate: str = "ux", ax=None, markersize: fl
     ax.set_xlabel(_CONTROL_LABELS.get(sweep.name, sweep.name))
     ax.set_ylabel(f"{'u_x' if column == 0 else 'u_y'} / δ (Poincaré return points)")
     ax.set_title(f"bifurcation diagram, last {keep} of {sweep.revolutions} revolutions")
+    return fig
+
+
+def fit_figure(fit, *, revolutions: float | None = None):
+    """A `Fit` against its record: measured and fitted orbits, waveforms and residuals.
+
+    (a) the orbit in the stator's frame (measured less the fitted or given probe offset,
+    and the fitted model) with the clearance circle; (b) the waveforms $x/\\delta$,
+    $y/\\delta$ measured and fitted against shaft revolutions; (c) the residuals
+    (measured - model) / delta of both probes' directions, with the rms misfit and the
+    estimated probe noise; the title holds the fitted values and standard errors.
+
+    **Arguments:**
+
+    - `fit`: a `rotorjax.Fit` (a failed fit is drawn too; its title says so).
+    - `revolutions`: the last revolutions panels (b) and (c) draw (None: all).
+
+    **Returns:** the matplotlib `Figure`.
+    """
+    delta = float(fit.params.delta)
+    offset = np.asarray(fit.probe_offset)
+    measured = (np.asarray(fit.measured) - offset) / delta
+    model = (np.asarray(fit.model) - offset) / delta
+    t = np.asarray(fit.t)
+    speed = float(fit.speed)
+    rev = t * speed / (2 * np.pi)
+    shown = slice(None) if revolutions is None else rev >= rev[-1] - revolutions
+    fig = plt.figure(figsize=(13, 6), layout="constrained")
+    grid = fig.add_gridspec(2, 2, width_ratios=(1, 1.6))
+    ax = fig.add_subplot(grid[:, 0])
+    theta = np.linspace(0, 2 * np.pi, 400)
+    ax.plot(np.cos(theta), np.sin(theta), color="k", lw=1.2, label="clearance")
+    ax.plot(measured[:, 0], measured[:, 1], ".", ms=2, color="C0", label="measured")
+    ax.plot(model[:, 0], model[:, 1], lw=0.7, color="C3", label="fitted model")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x / δ (stator frame)")
+    ax.set_ylabel("y / δ")
+    ax.set_title("(a) orbit")
+    ax.legend(loc="upper right", fontsize="small")
+    ax = fig.add_subplot(grid[0, 1])
+    for k, name in enumerate("xy"):
+        ax.plot(rev[shown], measured[shown, k], ".", ms=2, color=f"C{k}", label=f"{name} measured")
+        ax.plot(rev[shown], model[shown, k], lw=0.7, color=f"C{k + 2}", label=f"{name} fitted")
+    ax.set_ylabel("displacement / δ")
+    ax.set_title("(b) waveforms")
+    ax.legend(loc="upper right", fontsize="x-small", ncol=2)
+    ax = fig.add_subplot(grid[1, 1], sharex=ax)
+    residual = measured - model
+    for k, name in enumerate("xy"):
+        ax.plot(rev[shown], residual[shown, k], ".", ms=2, color=f"C{k}", label=name)
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.set_xlabel("shaft revolutions, nt / 2π")
+    ax.set_ylabel("(measured - model) / δ")
+    ax.set_title(f"(c) residuals: rms {fit.rms:.3g} δ, probe noise estimated {fit.noise:.2g} δ")
+    ax.legend(loc="upper right", fontsize="x-small")
+    parts = []
+    for name in fit.fit:
+        err = np.asarray(fit.stderr[name])
+        if name == "imbalance_phase":
+            parts.append(f"phase = {float(fit.imbalance_phase):.4g} ± {float(err):.2g} rad")
+        elif name == "probe_offset":
+            o = offset * 1e6
+            parts.append(
+                f"offset = ({o[0]:.3g}, {o[1]:.3g}) ± ({err[0] * 1e6:.2g}, {err[1] * 1e6:.2g}) μm"
+            )
+        else:
+            parts.append(f"{name} = {float(getattr(fit.params, name)):.4g} ± {float(err):.2g}")
+    verdict = "" if bool(fit.success) else "NOT a success: "
+    fig.suptitle(verdict + ", ".join(parts), fontsize="small")
     return fig
