@@ -25,6 +25,19 @@ and mu = 0.1) and each probe noise level this prints:
 
 `--adam` adds optax's Adam (learning rate 1e-2) on the same loss, stages and start.
 
+`--optimisers` prints instead the optimiser comparison (issue 11), per case at 1 % noise
+and `--keep` revolutions, every optimiser from the same equation-error start through the
+same stages: the hand-written Levenberg-Marquardt on the block-structured Jacobian (the
+default: `len(fit) + 4` forward tangents per window), optax Adam (1e-2), optax L-BFGS
+with its zoom line search (`optax.lbfgs()`, gradients J^T r), and optimistix's
+Levenberg-Marquardt and Gauss-Newton on the same residual function (their Jacobian is
+dense forward mode over every unknown: `len(fit) + 4 * windows` tangents; revolutions
+counted as steps x (1 + unknowns) x the record's). Columns: errors of kc and mu,
+simulated revolutions, wall time, success.
+
+The default run's `LM` row is `identify` as a user calls it: the global start (candidates
+screened in one vmap) and Levenberg-Marquardt polish; DE runs on the same loss.
+
     PYTHONPATH=. python benchmarks/identify.py [--cases ps1,asym2,asym1] [--noise 0,0.01]
         [--no-de] [--adam] [--markdown docs/benchmarks.md]
 
@@ -121,12 +134,74 @@ def main():
     parser.add_argument("--de-budget", type=float, default=12.0,
                         help="DE revolutions at most, as a multiple of the LM's")  # fmt: skip
     parser.add_argument("--adam", action="store_true")
+    parser.add_argument("--optimisers", action="store_true")
+    parser.add_argument("--keep", type=int, default=40)
     parser.add_argument("--markdown", metavar="PATH", default=None,
                         help="also write the output as this script's section of PATH "
                         "(docs/benchmarks.md)")  # fmt: skip
     args = parser.parse_args()
-    with recorded(args.markdown, "identify"):
-        _benchmark(args)
+    with recorded(args.markdown, "identify" if not args.optimisers else "identify-optimisers"):
+        _optimisers(args) if args.optimisers else _benchmark(args)
+
+
+def _optimistix_fit(orbit, start, solver):
+    """optimistix least squares through the same stages from the equation-error start."""
+    import optimistix as optx
+
+    fit = ("kc", "mu")
+    t0 = time.perf_counter()
+    problem, z0, *_, window_revs = _identify._shooting_problem(
+        orbit, start, fit, window_revolutions=0.5, join_weight=10.0, rtol=1e-8, atol=1e-13,
+        solver=None, max_steps=4000,
+    )  # fmt: skip
+    x = jnp.asarray(np.concatenate([np.zeros(2), z0.ravel()]))
+    revolutions, ok = 0.0, True
+    for width in (0.05, 0.01, 0.002):
+        contact = rj.SmoothContact(width=jnp.asarray(width))
+
+        def fn(x, args, contact=contact):
+            return problem.residual(x, contact)[0]
+
+        sol = optx.least_squares(fn, solver, x, max_steps=100, throw=False)
+        x = sol.value
+        steps = int(sol.stats["num_steps"])
+        revolutions += steps * (1 + x.size) * window_revs
+        ok = ok and sol.result == optx.RESULTS.successful
+    p = _identify._build_params(x[:2], start, fit)
+    return p, revolutions, time.perf_counter() - t0, ok
+
+
+def _optimisers(args):
+    import optax
+    import optimistix as optx
+
+    print("optimiser comparison: same start (equation error), stages 0.05 -> 0.01 -> 0.002, "
+          f"1 % noise, {args.keep} revolutions at 64 samples")  # fmt: skip
+    for name in args.cases.split(","):
+        title, make, ratio = CASES[name]
+        params = make()
+        orbit = rj.synthetic_orbit(params, ratio, revolutions=300 + args.keep, keep=args.keep,
+                                   samples_per_revolution=64, noise=0.01)  # fmt: skip
+        guess = dataclasses.replace(params, kc=2 * params.kc, mu=0.1)
+        print(f"\n{title}")
+        runs = {
+            "LM (rotorjax, block Jacobian)": {},
+            "optax adam(1e-2)": {"optimizer": optax.adam(1e-2), "max_iterations": 300},
+            "optax lbfgs (zoom line search)": {"optimizer": optax.lbfgs()},
+        }
+        for label, kw in runs.items():
+            fit = rj.identify(orbit, guess, start="equation_error", progress=False, **kw)
+            row(label, errors(params, fit.params.kc, fit.params.mu), fit.simulated_revolutions,
+                fit.wall_time, note="" if bool(fit.success) else "  NOT a success")  # fmt: skip
+        start = _identify._equation_error_estimate(orbit, guess, ("kc", "mu"))
+        start = dataclasses.replace(guess, **start)
+        for label, solver in (
+            ("optimistix LevenbergMarquardt", optx.LevenbergMarquardt(rtol=1e-8, atol=1e-8)),
+            ("optimistix GaussNewton", optx.GaussNewton(rtol=1e-8, atol=1e-8)),
+        ):
+            p, revolutions, seconds, ok = _optimistix_fit(orbit, start, solver)
+            row(label, errors(params, p.kc, p.mu), revolutions, seconds,
+                note="" if ok else "  not converged")  # fmt: skip
 
 
 def _benchmark(args):
@@ -143,8 +218,9 @@ def _benchmark(args):
             tolerance = (0.005, 0.005) if noise == 0 else (0.02, 0.05)
             print(f" noise {noise:g} delta (acceptance: kc {100 * tolerance[0]:g} %, "
                   f"mu {100 * tolerance[1]:g} %)")  # fmt: skip
-            fit = rj.identify(orbit, guess)
-            start = fit.start
+            fit = rj.identify(orbit, guess, progress=False)
+            ee = _identify._equation_error_estimate(orbit, guess, ("kc", "mu"))
+            start = dataclasses.replace(guess, **ee)
             row("equation error (start)", errors(params, start.kc, start.mu), 0, None)
             err = errors(params, fit.params.kc, fit.params.mu)
             z = [
@@ -154,7 +230,7 @@ def _benchmark(args):
             ok = abs(err[0]) <= tolerance[0] and abs(err[1]) <= tolerance[1]
             if noise > 0:  # the truth within about 3 reported standard errors
                 ok = ok and max(abs(v) for v in z) <= 3.5
-            row("LM", err, fit.simulated_revolutions, fit.wall_time, z,
+            row("global start + LM", err, fit.simulated_revolutions, fit.wall_time, z,
                 "" if bool(fit.success) else f"  NOT a success: {fit.reason}")  # fmt: skip
             lm_errs = [errors(params, *v) for v in np.asarray(fit.value_history)]
             lm_revs = list(np.asarray(fit.revolution_history))
@@ -166,7 +242,8 @@ def _benchmark(args):
             if args.adam:
                 import optax
 
-                adam = rj.identify(orbit, guess, optimizer=optax.adam(1e-2), max_iterations=300)
+                adam = rj.identify(orbit, guess, optimizer=optax.adam(1e-2), max_iterations=300,
+                                   progress=False)  # fmt: skip
                 row("Adam", errors(params, adam.params.kc, adam.params.mu),
                     adam.simulated_revolutions, adam.wall_time)  # fmt: skip
                 a_errs = [errors(params, *v) for v in np.asarray(adam.value_history)]

@@ -33,6 +33,7 @@ from ._misc import equilibrium_state as equilibrium_state
 from ._misc import static_state as static_state
 from ._orbit import Orbit as Orbit
 from ._orbit import synthetic_orbit as synthetic_orbit
+from ._orbit import synthetic_probe_record as synthetic_probe_record
 from ._params import RotorParams as RotorParams
 from ._periodic import PeriodicOrbit as PeriodicOrbit
 from ._periodic import periodic_orbit as periodic_orbit

@@ -725,9 +725,10 @@ def _optax_descent(optimizer, ev: _Evaluations, x, box, max_iterations, ftol):
         return x, r, jac, False, "the solve failed at the starting point", 0
     ev.record(x, best[0])
     previous = best[0]
+    update = _optax_update(optimizer, ev)
     for iteration in range(1, max_iterations + 1):
         grad = jnp.asarray(jac.T @ r)
-        updates, state = optimizer.update(grad, state, jnp.asarray(x))
+        updates, state = update(grad, state, jnp.asarray(x), jnp.asarray(0.5 * float(r @ r)))
         x = _project(np.asarray(optax.apply_updates(jnp.asarray(x), updates)), box)
         r, jac, ok = ev.residual_and_jacobian(x)
         if not ok:
@@ -740,6 +741,47 @@ def _optax_descent(optimizer, ev: _Evaluations, x, box, max_iterations, ftol):
             return (*best[1:], True, "converged", iteration)
         previous = loss
     return (*best[1:], False, f"no convergence in {max_iterations} iterations", max_iterations)
+
+
+def _optax_update(optimizer, ev: _Evaluations):
+    """`optimizer.update` as (grad, state, x, loss) -> (updates, state).
+
+    Transformations that take extra arguments (`optax.lbfgs` and its zoom line search:
+    `value`, `grad`, `value_fn`) get them, the loss function being the same multiple-
+    shooting $\\frac12\\|r\\|^2$ at the stage's law, jitted once per stage; the line
+    search's evaluations are counted in the simulated revolutions."""
+    if not isinstance(optimizer, optax.GradientTransformationExtraArgs):
+        return lambda grad, state, x, loss: optimizer.update(grad, state, x)
+    problem, contact = ev.problem, ev.contact
+
+    # Reverse mode through the line search's value_and_grad: the gradient J^T r from the
+    # forward-mode Jacobian (the windows are integrated with diffrax.ForwardMode).
+    @jax.custom_vjp
+    def value_fn(x):
+        r, _ = problem.residual(x, contact)
+        return 0.5 * jnp.sum(r**2)
+
+    def value_fwd(x):
+        r, jac, _ = problem.residual_and_jacobian(x, contact)
+        return 0.5 * jnp.sum(r**2), jac.T @ r
+
+    value_fn.defvjp(value_fwd, lambda gradient, g: (g * gradient,))
+
+    @jax.jit
+    def step(grad, state, x, loss):
+        return optimizer.update(grad, state, x, value=loss, grad=grad, value_fn=value_fn)
+
+    def update(grad, state, x, loss):
+        updates, state = step(grad, state, x, loss)
+        try:
+            steps = int(optax.tree_utils.tree_get(state, "num_linesearch_steps"))
+        except (KeyError, ValueError, TypeError):
+            steps = 0
+        # Each line-search step evaluates the loss and its gradient (forward tangents).
+        ev.revolutions += ev.window_revs * (1 + len(_labels(ev.fit)) + 4) * steps
+        return updates, state
+
+    return update
 
 
 def _reseed(x, r, p, windows, n_data, join_weight, factor=3.0):

@@ -129,3 +129,62 @@ def test_reader_rejects_bad_arguments(kwargs, error, match):
     cols["pa"] = cols["pa"] * 0 + 1.0 if kwargs.get("keyphasor") == "pa" else cols["pa"]
     with pytest.raises(error, match=match):
         rj.Orbit.from_arrays(cols, time="time_s", speed=300.0, **kwargs)
+
+
+# --- identification through the real format -------------------------------------------
+
+FIT = ("kc", "mu", "e", "imbalance_phase", "probe_offset")
+
+
+def test_fits_a_raw_probe_record_with_nuisances(tmp_path):
+    """PS1's period-2 rub (Fig. 4) written as a data-acquisition system would: probes at
+    30 and 100 degrees (not orthogonal), um, a keyphasor column, 20 kHz (223.5 samples a
+    revolution), starting mid-revolution, the stator centre (3, -2) um off the probes'
+    zero, 1 % noise, an imbalance phase of 0.8 rad; read through `Orbit.from_csv` and
+    fitted from kc off by 2 and mu = 0.1."""
+    params = rj.presets.symmetric(1, c=4820.0)
+    probes = {"a_um": 30.0, "b_um": 100.0}
+    offset, phase = (3e-6, -2e-6), 0.8
+    cols = synthetic_probe_record(
+        params, 1.54, revolutions=206, keep=6, probes=probes, units="um", offset=offset,
+        imbalance_phase=phase, start=0.37, noise=0.01, seed=2,
+    )  # fmt: skip
+    path = tmp_path / "probe.csv"
+    write_csv(path, cols, comments=["rig: PS1", "probes a 30 deg, b 100 deg, um"])
+    orbit = rj.Orbit.from_csv(path, time="t", probes=probes, units="um", keyphasor="kp")
+    guess = dataclasses.replace(params, kc=2 * params.kc, mu=0.1)
+    fit = rj.identify(orbit, guess, fit=FIT, progress=False)
+    assert bool(fit.success), fit.reason
+    print(fit.summary())
+    assert float(fit.params.kc) == pytest.approx(float(params.kc), rel=0.03)
+    assert float(fit.params.mu) == pytest.approx(float(params.mu), rel=0.05)
+    assert abs(float(fit.imbalance_phase) - phase) < 3 * float(fit.stderr["imbalance_phase"])
+    err = np.asarray(fit.stderr["probe_offset"])
+    assert np.all(np.abs(np.asarray(fit.probe_offset) - offset) < 3 * err)
+    # Reported: every fitted unknown with its standard error, and the correlations.
+    assert fit.labels == ("kc", "mu", "e", "imbalance_phase", "probe_offset_x", "probe_offset_y")
+    corr = np.asarray(fit.correlation)
+    np.testing.assert_allclose(np.diag(corr), 1.0, rtol=1e-12)
+    np.testing.assert_allclose(corr, corr.T, atol=1e-12)
+    assert fit.minima and fit.minima[0]["loss"] == min(m["loss"] for m in fit.minima)
+    assert isinstance(fit.params, rj.RotorParams)
+
+
+def test_near_full_annular_rub_from_a_poor_guess():
+    """An asymmetric rotor (Table A2 set 1, kxy = kyy/4, twice the eccentricity) at
+    n = 1.5 omega_bar: rubbing on more than half the samples, 2 % probe noise; from kc off
+    by a factor 2 and mu = 0.1 the global start finds the optimum."""
+    base = rj.presets.asymmetric(1, kxy=2.5e5)
+    params = dataclasses.replace(base, e=2 * base.e)
+    orbit = rj.synthetic_orbit(
+        params, 1.5, revolutions=208, keep=8, samples_per_revolution=64, noise=0.02, seed=3
+    )
+    assert np.mean(np.hypot(orbit.x, orbit.y) > float(params.delta)) > 0.5
+    guess = dataclasses.replace(params, kc=2 * params.kc, mu=0.1)
+    fit = rj.identify(orbit, guess, progress=False)
+    assert bool(fit.success), fit.reason
+    # Measured: kc +0.13 %, mu +0.17 % (standard errors 0.4 %); the truth within 3 sigma.
+    for name in ("kc", "mu"):
+        value, err = float(getattr(fit.params, name)), float(fit.stderr[name])
+        assert abs(value - float(getattr(params, name))) < 3 * err, name
+    assert float(fit.params.kc) == pytest.approx(float(params.kc), rel=0.03)
