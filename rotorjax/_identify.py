@@ -83,6 +83,7 @@ import optax
 from tqdm.auto import tqdm
 
 from ._contact import AbstractContact, SmoothContact
+from ._controller import switching_controller
 from ._custom_types import Array, BoolScalar, Float
 from ._misc import check_int, check_real
 from ._orbit import Orbit
@@ -515,11 +516,13 @@ class _Problem(eqx.Module):
         params = _build_params(theta, self.guess, self.fit)
         phase, _ = _nuisance(theta, self.fit, self.phase0, self.offset0)
         delta = self.guess.delta
+        field = VectorField(params, contact, self.speed, phase)
+        pid = diffrax.PIDController(rtol=self.rtol, atol=self.atol)
         sol = diffrax.diffeqsolve(
-            diffrax.ODETerm(VectorField(params, contact, self.speed, phase)),
+            diffrax.ODETerm(field),
             self.solver, taus[0], taus[-1], None, z * delta,
             saveat=diffrax.SaveAt(ts=taus),
-            stepsize_controller=diffrax.PIDController(rtol=self.rtol, atol=self.atol),
+            stepsize_controller=switching_controller(pid, field),
             adjoint=diffrax.ForwardMode(), max_steps=self.max_steps, throw=False,
         )  # fmt: skip
         ok = sol.result == diffrax.RESULTS.successful

@@ -41,13 +41,11 @@ def test_members_are_the_simulate_solve():
     for i, ratio in enumerate(values):
         r = rotorjax.simulate(PARAMS, ratio, revolutions=REVOLUTIONS, keep=KEEP,
                               solver=rotorjax.UnrolledTsit5())
-        # The same solve; batched and scalar XLA kernels differ in the last bit now and
-        # then, and the adaptive step sequence carries that on at the integration-error
-        # level, not more: measured 2.1e-7 delta (Poincare points), 2.7e-7 delta (final
-        # state) and 3.3 % in steps; bounds 1e-6 delta and 5 %.
-        np.testing.assert_allclose(s.poincare[i], r.poincare, rtol=0, atol=1e-6 * DELTA)
-        np.testing.assert_allclose(s.final_state[i], r.final_state, rtol=0, atol=1e-6 * DELTA)
-        assert abs(int(s.num_steps[i]) - int(r.num_steps)) < 0.05 * int(r.num_steps)
+        # The same solve but for the step-size control at the contact kink, which sweeps
+        # leave out (it serves derivatives; simulate keeps steps off r = delta): the two
+        # agree at the integration-error level, not more.
+        np.testing.assert_allclose(s.poincare[i], r.poincare, rtol=0, atol=1e-5 * DELTA)
+        np.testing.assert_allclose(s.final_state[i], r.final_state, rtol=0, atol=1e-5 * DELTA)
         np.testing.assert_allclose(s.speed[i], ratio * PARAMS.omega_bar, rtol=1e-15)
 
 
@@ -124,13 +122,15 @@ def test_follow_mode_continues_from_the_previous_member():
     unrolled = rotorjax.UnrolledTsit5()
     first_up = rotorjax.simulate(PARAMS, 1.3, revolutions=REVOLUTIONS, keep=KEEP, solver=unrolled)
     np.testing.assert_allclose(s.poincare[0], first_up.poincare, **tol)
-    second_up = rotorjax.simulate(PARAMS, 1.54, revolutions=REVOLUTIONS, keep=KEEP, x0=s.final_state[0],
-                                  solver=unrolled)
+    second_up = rotorjax.simulate(PARAMS, 1.54, revolutions=REVOLUTIONS, keep=KEEP,
+                                  x0=s.final_state[0], solver=unrolled)  # fmt: skip
     np.testing.assert_allclose(s.poincare[1], second_up.poincare, **tol)
-    first_down = rotorjax.simulate(PARAMS, 1.54, revolutions=REVOLUTIONS, keep=KEEP, solver=unrolled)
+    first_down = rotorjax.simulate(
+        PARAMS, 1.54, revolutions=REVOLUTIONS, keep=KEEP, solver=unrolled
+    )
     np.testing.assert_allclose(s.poincare[2], first_down.poincare, **tol)
-    second_down = rotorjax.simulate(PARAMS, 1.3, revolutions=REVOLUTIONS, keep=KEEP, x0=s.final_state[2],
-                                   solver=unrolled)
+    second_down = rotorjax.simulate(PARAMS, 1.3, revolutions=REVOLUTIONS, keep=KEEP,
+                                    x0=s.final_state[2], solver=unrolled)  # fmt: skip
     np.testing.assert_allclose(s.poincare[3], second_down.poincare, **tol)
 
     fig = bifurcation_figure(s, coordinate="uy")
@@ -202,10 +202,11 @@ def test_cli_sweep_writes_data_figure_and_store(tmp_path, capsys):
             "1.54", "--num", "2", "--revolutions", str(REVOLUTIONS), "--keep", str(KEEP), "--out",
             str(tmp_path)]  # fmt: skip
     assert main(argv) == 0
-    data = np.load(tmp_path / "sweep.npz", allow_pickle=False)
+    run = tmp_path / "sym4_speed_ratio_1.3_1.54_2"
+    data = np.load(run / "sweep.npz", allow_pickle=False)
     assert data["poincare"].shape == (2, KEEP, 4) and bool(np.all(data["success"]))
-    assert (tmp_path / "bifurcation_ux.png").stat().st_size > 0
-    assert (tmp_path / "store" / "chunk-000000.json").exists()
-    argv[argv.index("--num") + 1] = "3"
-    assert main(argv) == 2  # a different sweep into the same store is refused, cleanly
+    assert (run / "bifurcation_ux.png").stat().st_size > 0
+    assert (run / "store" / "chunk-000000.json").exists()
+    argv += ["--keep", str(KEEP - 1)]  # a different sweep into the same store: refused, cleanly
+    assert main(argv) == 2
     assert "holds a different sweep" in capsys.readouterr().err
