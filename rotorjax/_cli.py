@@ -430,19 +430,63 @@ def _sweep(args) -> int:
     return 0
 
 
-def _read_orbit(path: Path, speed):
+def _read_orbit(path: Path, speed, record=None):
+    """The orbit file: .npz (t, x, y), or a CSV read with the probe-record options
+    (`record`: time, probes, units, keyphasor, resample; default today's t,x,y in m)."""
     from . import Orbit
 
+    record = record or {}
     if not path.is_file():
         raise UserError(f"no such orbit file {str(path)!r}")
     try:
         if path.suffix == ".npz":
             return Orbit.from_npz(path, speed=speed)
-        if speed is None:
-            raise UserError("--speed or --speed-ratio is required for a CSV orbit")
-        return Orbit.from_csv(path, speed=speed)
+        if speed is None and record.get("keyphasor") is None:
+            raise UserError(
+                "--speed or --speed-ratio (or a --keyphasor column) is required for a CSV orbit"
+            )
+        return Orbit.from_csv(path, speed=speed, **record)
     except (OSError, ValueError, TypeError, KeyError) as error:
         raise UserError(f"cannot read the orbit {str(path)!r}: {error}") from None
+
+
+def _probes(text: str) -> dict:
+    """`--probes a_um:45,b_um:135` -> {"a_um": 45.0, "b_um": 135.0}."""
+    probes = {}
+    for item in (part.strip() for part in text.split(",") if part.strip()):
+        name, sep, angle = item.rpartition(":")
+        try:
+            if not sep or not name:
+                raise ValueError
+            probes[name.strip()] = float(angle)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected COLUMN:DEGREES[,COLUMN:DEGREES], got {item!r} in {text!r}"
+            ) from None
+    return probes
+
+
+def _add_probe_options(parser) -> None:
+    """The probe-record options of `identify` (Orbit.from_csv's arguments)."""
+    parser.add_argument("--time", default="t", metavar="COLUMN",
+                        help="the time column, s (default: %(default)s)")  # fmt: skip
+    parser.add_argument("--probes", type=_probes, default=None, metavar="COL:DEG,COL:DEG",
+                        help="two probe columns and their angles in degrees CCW from +x, "
+                        "e.g. a_um:45,b_um:135 (default: columns x, y on the axes)")  # fmt: skip
+    parser.add_argument("--units", default="m", choices=("m", "mm", "um", "mil"),
+                        help="unit of the displacement columns (default: %(default)s)")  # fmt: skip
+    parser.add_argument("--keyphasor", default=None, metavar="COLUMN",
+                        help="once-per-revolution pulse column: speed and t = 0 from its "
+                        "rising edges (then --speed is optional)")  # fmt: skip
+    parser.add_argument("--resample", action="store_true",
+                        help="resample a non-uniformly sampled record")  # fmt: skip
+
+
+def _record_options(args) -> dict:
+    return {
+        "time": args.time, "probes": args.probes, "units": args.units,
+        "keyphasor": args.keyphasor, "resample": args.resample,
+    }  # fmt: skip
 
 
 def _finite(value):
@@ -451,43 +495,30 @@ def _finite(value):
     return value if math.isfinite(value) else None
 
 
-def _fit_figure(result, orbit):
-    import matplotlib.pyplot as plt
+def _fit_values(result) -> dict:
+    """The fitted values for fit.json: RotorParams fields, the phase (rad), the offset (m)."""
+    values = {}
+    for name in result.fit:
+        if name == "imbalance_phase":
+            values[name] = _finite(result.imbalance_phase)
+        elif name == "probe_offset":
+            values[name] = _finite_all(result.probe_offset)
+        else:
+            values[name] = _finite(getattr(result.params, name))
+    return values
+
+
+def _finite_all(value):
     import numpy as np
 
-    delta = float(result.params.delta)
-    measured = np.asarray(result.measured) / delta
-    model = np.asarray(result.model) / delta
-    fig, axes = plt.subplots(1, 2, figsize=(11, 5), layout="constrained")
-    theta = np.linspace(0, 2 * np.pi, 400)
-    ax = axes[0]
-    ax.plot(np.cos(theta), np.sin(theta), color="k", lw=1.2, label="clearance")
-    ax.plot(measured[:, 0], measured[:, 1], ".", ms=2, color="C0", label="measured")
-    ax.plot(model[:, 0], model[:, 1], lw=0.7, color="C3", label="fitted model")
-    ax.set_aspect("equal")
-    ax.set_xlabel("x / δ")
-    ax.set_ylabel("y / δ")
-    ax.set_title("orbit")
-    ax.legend(loc="upper right", fontsize="small")
-    ax = axes[1]
-    revolutions = np.asarray(result.t) * float(orbit.speed) / (2 * np.pi)
-    ax.plot(revolutions, np.hypot(*measured.T), ".", ms=2, color="C0", label="measured")
-    ax.plot(revolutions, np.hypot(*model.T), lw=0.7, color="C3", label="fitted model")
-    ax.axhline(1.0, ls="--", color="k", lw=0.8)
-    ax.set_xlabel("shaft revolutions, nt / 2π")
-    ax.set_ylabel("r / δ")
-    text = ", ".join(
-        f"{n} = {float(getattr(result.params, n)):.4g} ± {float(result.stderr[n]):.2g}"
-        for n in result.fit
-    )
-    ax.set_title(text, fontsize="small")
-    ax.legend(loc="lower right", fontsize="small")
-    return fig
+    value = np.asarray(value)
+    return _finite(value) if value.ndim == 0 else [_finite(v) for v in value]
 
 
 def _identify(args) -> int:
     _agg()
     from . import identify
+    from .plot import fit_figure
 
     path = Path(args.orbit)
     guess, given = _rotor(args)
@@ -498,7 +529,7 @@ def _identify(args) -> int:
     parts = [path.stem, "fit-" + "-".join(fit), *_speed_part(_speed(args))]
     run = Path(args.out) / _run_name(args.preset, given, *parts)
     _check_out(run)
-    orbit = _read_orbit(path, speed.get("speed"))
+    orbit = _read_orbit(path, speed.get("speed"), _record_options(args))
     print(
         f"rotorjax identify: {path.name}, {orbit.revolutions:.1f} revolutions at "
         f"{float(orbit.speed):.6g} rad/s ({orbit.samples_per_revolution:.1f} samples/rev); "
@@ -517,11 +548,11 @@ def _identify(args) -> int:
     values = run / "fit.json"
     values.write_text(json.dumps({
         "success": bool(result.success), "reason": str(result.reason),
-        "values": {n: _finite(getattr(result.params, n)) for n in result.fit},
-        "stderr": {n: _finite(result.stderr[n]) for n in result.fit},
+        "values": _fit_values(result),
+        "stderr": {n: _finite_all(result.stderr[n]) for n in result.fit},
     }, indent=2, allow_nan=False) + "\n", encoding="utf-8")  # fmt: skip
     figure = run / "fit.png"
-    _fit_figure(result, orbit).savefig(figure, dpi=120)
+    fit_figure(result).savefig(figure, dpi=120)
     for written in (record, values, figure):
         print(f"  wrote {written}")
     if not bool(result.success):
@@ -717,11 +748,14 @@ def _parsers(sub) -> None:
                        what=" (the fit is not a success)"),
         formatter_class=_formatter,
     )  # fmt: skip
-    ident.add_argument("orbit", help="CSV with a header t,x,y (s, m), or .npz with t, x, y")
+    ident.add_argument("orbit", help="CSV with a header line naming its columns (default "
+                       "t,x,y in s and m; see --probes, --units, --keyphasor; '#' lines "
+                       "skipped), or .npz with t, x, y")  # fmt: skip
     _add_rotor(ident, speed_help=" of the guess (a CSV needs a speed; an npz may hold it)")
     ident.add_argument("--fit", default="kc,mu", help="fields to fit (default: %(default)s)")
     ident.add_argument("--window-revolutions", type=_positive_float, default=0.5, metavar="W",
                        help="revolutions per shooting window (default: %(default)s)")  # fmt: skip
+    _add_probe_options(ident)
     _add_out(ident, "rotorjax-fit")
     ident.set_defaults(run=_identify)
 

@@ -1,13 +1,14 @@
 """Real probe records: geometry, units, keyphasor, comments, resampling (closed forms), and
 identification through them with nuisance parameters (imbalance phase, probe offset)."""
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
 import rotorjax as rj
-from rotorjax._orbit import write_csv
+from rotorjax._orbit import synthetic_probe_record, write_csv
 
 RATE = 20000.0
 
@@ -188,3 +189,45 @@ def test_near_full_annular_rub_from_a_poor_guess():
         value, err = float(getattr(fit.params, name)), float(fit.stderr[name])
         assert abs(value - float(getattr(params, name))) < 3 * err, name
     assert float(fit.params.kc) == pytest.approx(float(params.kc), rel=0.03)
+
+
+def test_spectrum_and_poincare_of_a_measured_orbit():
+    """An Orbit's spectra and Poincaré section against the closed form: x = A cos(nt) + B,
+    y = C sin(2nt) over whole revolutions at a whole number of samples (lines on bins)."""
+    n, spr, revs = 300.0, 50, 8
+    t = np.arange(spr * revs) * 2 * np.pi / (n * spr) - 0.013
+    x = 40e-6 * np.cos(n * t) + 5e-6
+    y = 10e-6 * np.sin(2 * n * t)
+    orbit = rj.Orbit(t, x, y, n)
+    s = rj.spectrum(orbit, window="rectangular")
+    order = np.asarray(s.order)
+    assert float(s.ux[np.argmin(abs(order - 1))]) == pytest.approx(40e-6, rel=1e-9)
+    assert float(s.ux[0]) == pytest.approx(5e-6, rel=1e-9)
+    assert float(s.uy[np.argmin(abs(order - 2))]) == pytest.approx(10e-6, rel=1e-9)
+    full = rj.full_spectrum(orbit, window="rectangular")
+    fo, fa = np.asarray(full.order), np.asarray(full.amplitude)
+    # cos = (e^{i} + e^{-i}) / 2: 20 um forward and backward at order 1.
+    assert fa[np.argmin(abs(fo - 1))] == pytest.approx(20e-6, rel=1e-9)
+    assert fa[np.argmin(abs(fo + 1))] == pytest.approx(20e-6, rel=1e-9)
+    # Poincaré points at the keyphasor times t = 2 pi k / n: (A + B, 0).
+    points = np.asarray(orbit.poincare)
+    assert points.shape == (revs, 2)  # t in [-0.013, 0.154] s: pulses k = 0 .. 7 inside
+    np.testing.assert_allclose(points[:, 0], 45e-6, atol=1e-9)
+    np.testing.assert_allclose(points[:, 1], 0.0, atol=1e-9)
+
+
+def test_cli_reads_probe_records(tmp_path):
+    from rotorjax import _cli
+
+    assert _cli._probes("a_um:45,b_um:135") == {"a_um": 45.0, "b_um": 135.0}
+    with pytest.raises(Exception, match="COLUMN:DEGREES"):
+        _cli._probes("a_um=45")
+    cols, ref = _closed_form_record()
+    path = tmp_path / "rec.csv"
+    write_csv(path, cols, comments=["a comment"])
+    record = {"time": "time_s", "probes": {"pa": 30.0, "pb": 110.0}, "units": "um",
+              "keyphasor": "kp", "resample": False}  # fmt: skip
+    orbit = _cli._read_orbit(path, None, record)
+    np.testing.assert_allclose(np.asarray(orbit.x), ref["x"], atol=1e-17)
+    with pytest.raises(_cli.UserError, match="keyphasor"):
+        _cli._read_orbit(path, None, dict(record, keyphasor=None))
