@@ -106,7 +106,7 @@ def _four_panels(record, time, ux, uy, px, py, coordinate, max_order, full, clas
     """The four panels; `circle`: radius of the clearance circle (None: none), `unit`
     the displacement unit of the labels ("δ" for ratios to the clearance)."""
     wave = {"r": np.hypot(ux, uy), "ux": ux, "uy": uy}[coordinate]
-    over = " / δ" if unit == "δ" else f" ({unit})"
+    over = " / δ (–)" if unit == "δ" else f" ({unit})"
 
     fig, axes = plt.subplots(2, 2, figsize=(10, 8), layout="constrained")
     ax = axes[0, 0]

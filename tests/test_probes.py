@@ -169,6 +169,12 @@ def test_fits_a_raw_probe_record_with_nuisances(tmp_path):
     np.testing.assert_allclose(corr, corr.T, atol=1e-12)
     assert fit.minima and fit.minima[0]["loss"] == min(m["loss"] for m in fit.minima)
     assert isinstance(fit.params, rj.RotorParams)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    fig = rj.plot.fit_figure(fit)
+    assert len(fig.axes) == 3
+    fig.savefig(tmp_path / "fit.png")
 
 
 def test_near_full_annular_rub_from_a_poor_guess():
@@ -231,3 +237,18 @@ def test_cli_reads_probe_records(tmp_path):
     np.testing.assert_allclose(np.asarray(orbit.x), ref["x"], atol=1e-17)
     with pytest.raises(_cli.UserError, match="keyphasor"):
         _cli._read_orbit(path, None, dict(record, keyphasor=None))
+
+
+def test_figures_accept_an_orbit_and_a_fit(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    cols, _ = _closed_form_record()
+    orbit = rj.Orbit.from_arrays(
+        cols, time="time_s", probes={"pa": 30, "pb": 110}, units="um", keyphasor="kp"
+    )
+    fig = rj.plot.response_figure(orbit, revolutions=None)
+    assert len(fig.axes) == 4
+    # The Poincaré panel holds one point a keyphasor pulse.
+    assert sum(len(line.get_xdata()) for line in fig.axes[3].get_lines()) == len(orbit.poincare)
+    fig.savefig(tmp_path / "orbit.png")
