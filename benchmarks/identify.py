@@ -39,7 +39,7 @@ The default run's `LM` row is `identify` as a user calls it: the global start (c
 screened in one vmap) and Levenberg-Marquardt polish; DE runs on the same loss.
 
     PYTHONPATH=. python benchmarks/identify.py [--cases ps1,asym2,asym1] [--noise 0,0.01]
-        [--no-de] [--adam] [--markdown docs/benchmarks.md]
+        [--keep 40] [--no-de] [--adam] [--optimisers] [--markdown docs/benchmarks.md]
 
 Timings include compilation and are noisy on a shared machine.
 """
@@ -213,8 +213,9 @@ def _benchmark(args):
         guess = dataclasses.replace(params, kc=2 * params.kc, mu=0.1)
         for noise in (float(v) for v in args.noise.split(",")):
             orbit = rj.synthetic_orbit(
-                params, ratio, revolutions=340, keep=40, samples_per_revolution=64, noise=noise
-            )
+                params, ratio, revolutions=300 + args.keep, keep=args.keep,
+                samples_per_revolution=64, noise=noise,
+            )  # fmt: skip
             tolerance = (0.005, 0.005) if noise == 0 else (0.02, 0.05)
             print(f" noise {noise:g} delta (acceptance: kc {100 * tolerance[0]:g} %, "
                   f"mu {100 * tolerance[1]:g} %)")  # fmt: skip

@@ -40,7 +40,24 @@ $n = 2\bar\omega_n$ (Fig. 13, 40 revolutions at 64 samples) this is what makes t
 work: started from kc off by a factor 2 and mu = 0.1, runs of windows settle in local
 minima and kc comes out high; from the estimate (kc within about 1 % at 64 samples a
 revolution) it converges to the truth (`benchmarks/identify.py`). The estimate is biased when a contact episode spans only a sample
-or two, so the annealing stages are kept.
+or two, so the annealing stages are kept. It is also biased low by probe noise comparable
+to the penetrations (errors in the variables, `_equation_error_estimate`), so it is not
+trusted alone:
+
+**Global start** (`start="global"`, the default). Candidates: the user's guess, the
+equation-error estimate, and `starts` Halton points over declared `bounds` (log-spaced for
+log-space fields), the nuisances of each from the contact-free equation error given its
+RotorParams values. All are scored in one `vmap` (`_screen_losses`): each window from the
+data, its state refined by one damped Gauss-Newton step (4 forward tangents), the data
+misfit at the final stage's law. The `polish` best distinct ones go through the stages
+with Levenberg-Marquardt; the lowest converged loss wins and the distinct minima found are
+reported (`Fit.minima`).
+
+**Nuisances.** `"imbalance_phase"` rotates the forcing (`VectorField(imbalance_phase=)`,
+the direction at the keyphasor pulse); `"probe_offset"` is subtracted from the measured
+$(x, y)$ inside the residual (its Jacobian columns are the data mask). Both are linear
+unknowns (rad; delta), reported in `Fit.imbalance_phase`, `Fit.probe_offset` with
+standard errors and in `Fit.correlation`.
 
 **Uncertainty.** At the optimum, $\mathrm{cov} = s^2 (J^T J)^{-1}$ with
 $s^2 = \|r_{data}\|^2/(N_{data} - N_{unknowns})$; the parameters' block of the full inverse
