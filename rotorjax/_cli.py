@@ -537,7 +537,7 @@ def _identify(args) -> int:
     )
     result = _checked(
         identify, orbit, guess, fit, window_revolutions=args.window_revolutions,
-        max_steps=args.max_steps,
+        max_steps=args.max_steps, progress=sys.stderr.isatty(),  # stderr: errors only
     )  # fmt: skip
     print(result.summary())
     run.mkdir(parents=True, exist_ok=True)
