@@ -164,8 +164,8 @@ class Fit(eqx.Module):
     **Fields:**
 
     - `params`: the identified `RotorParams` (fitted fields replaced, the rest as guessed).
-    - `start`: the `RotorParams` the optimiser started from (the guess, with kc and mu
-      from the equation-error estimate when `identify(start="equation_error")`).
+    - `start`: the `RotorParams` the winning optimisation started from (a global-start
+      candidate, the equation-error estimate, or the guess).
     - `fit`: names of the fitted fields (RotorParams fields and nuisances).
     - `labels`: the names of the fitted unknowns in the order of `covariance`: the fitted
       RotorParams fields, then `imbalance_phase`, `probe_offset_x`, `probe_offset_y`.
