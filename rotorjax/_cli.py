@@ -8,6 +8,9 @@ RUN names the preset, every parameter set differently from the preset, the speed
 for a sweep the control and its range), and `OUT/RUN/params.json` records the full
 parameter set and every setting (feed it back with `--params` to repeat the run).
 
+Each command writes its result as a netCDF file (`rotorjax.load` reads it back, plain
+xarray opens it) next to its figures; `rotorjax plot FILE` redraws them.
+
 Exit codes: 0 success; 1 a numerical failure (a solve failed, sweep members failed, a fit
 that is not a success); 2 bad input (an argument, a parameter, a missing or unreadable
 file), reported in one line on stderr before any output folder is created.
@@ -21,7 +24,6 @@ import sys
 import time
 from pathlib import Path
 
-COLUMNS = ("ux", "ux_prime", "uy", "uy_prime")
 X0_CHOICES = ("static", "equilibrium", "centred")
 
 
@@ -250,23 +252,6 @@ def _agg():
     matplotlib.use("Agg")
 
 
-def _write_response(path: Path, response, **extra) -> None:
-    """A `Response`'s steady state as npz: sample times (tau, and t in s), the waveform and
-    Poincaré states (columns ux, ux', uy, uy'; primes d/dtau), the speed, and `extra`."""
-    import numpy as np
-
-    np.savez(
-        path,
-        tau=np.asarray(response.tau),
-        t=np.asarray(response.t),
-        waveform=np.asarray(response.waveform),
-        poincare=np.asarray(response.poincare),
-        speed=float(response.speed),
-        columns=np.array(COLUMNS),
-        **extra,
-    )
-
-
 # ----------------------------------------------------------------------------------------
 # Subcommands: each one function, its parser in `_parsers`
 
@@ -275,7 +260,7 @@ def _demo(args) -> int:
     _agg()
     import numpy as np
 
-    from . import presets, simulate
+    from . import presets, save, simulate
     from .plot import response_figure
 
     out = Path(args.out)
@@ -293,8 +278,8 @@ def _demo(args) -> int:
         return 1
     elapsed = time.perf_counter() - start
     out.mkdir(parents=True, exist_ok=True)
-    data = out / "fig04_period2.npz"
-    _write_response(data, response, delta=float(params.delta))
+    data = out / "fig04_period2.nc"
+    save(response, data, attrs={"case": "Varney & Green (2015) Fig. 4, period 2"})
     figure = out / "fig04_period2.png"
     response_figure(response).savefig(figure, dpi=120)
     print(
@@ -310,8 +295,7 @@ def _demo(args) -> int:
 
 def _simulate(args) -> int:
     _agg()
-    from . import classify, poincare_period, simulate
-    from ._misc import PARAM_FIELDS
+    from . import classify, poincare_period, save, simulate
     from .plot import response_figure
 
     params, given = _rotor(args)
@@ -331,14 +315,9 @@ def _simulate(args) -> int:
     verdict = classify(response)
     run.mkdir(parents=True, exist_ok=True)
     record = _record(run, args, params, given, **speed, x0=args.x0, **settings)
-    data = run / "response.npz"
-    _write_response(
-        data, response,
-        speed_ratio=float(response.speed_ratio),
-        period=poincare_period(response.poincare, params.delta),
-        classification=verdict,
-        **{name: float(getattr(params, name)) for name in PARAM_FIELDS},
-    )  # fmt: skip
+    data = run / "response.nc"
+    period = int(poincare_period(response.poincare, params.delta))
+    save(response, data, attrs={"classification": verdict, "period": period})
     figure = run / "response.png"
     response_figure(response, classification=verdict).savefig(figure, dpi=120)
     print(
@@ -381,7 +360,8 @@ def _sweep(args) -> int:
     import numpy as np
 
     _agg()
-    from .plot import bifurcation_figure
+    from . import save
+    from .plot import bifurcation_figure, cascade_figure
 
     values = np.linspace(args.start, args.stop, args.num)
     settings = {"revolutions": args.revolutions, "keep": args.keep, "max_steps": args.max_steps}
@@ -394,33 +374,26 @@ def _sweep(args) -> int:
     start = time.perf_counter()
     result = _checked(
         sweeps.sweep, params, args.param, values, mode=args.mode, x0=_x0(args),
-        chunk_size=args.chunk_size, store=run / "store", **speed, **settings,
+        chunk_size=args.chunk_size, store=run / "store", spectra=args.spectra, **speed,
+        **settings,
     )  # fmt: skip
     elapsed = time.perf_counter() - start
     record = _record(
         run, args, params, given, control=args.param, values=values.tolist(), mode=args.mode,
-        x0=args.x0, chunk_size=args.chunk_size, **speed, **settings,
+        x0=args.x0, chunk_size=args.chunk_size, spectra=args.spectra, **speed, **settings,
     )  # fmt: skip
-    data = run / "sweep.npz"
-    np.savez(
-        data,
-        name=np.array(args.param),
-        values=np.asarray(result.values),
-        direction=np.asarray(result.direction),
-        speed=np.asarray(result.speed),
-        poincare=np.asarray(result.poincare),
-        final_state=np.asarray(result.final_state),
-        success=np.asarray(result.success),
-        num_steps=np.asarray(result.num_steps),
-        delta=np.asarray(result.params.delta),
-        columns=np.array(COLUMNS),
-    )
+    data = run / "sweep.nc"
+    save(result, data)
     figure = run / f"bifurcation_{args.coordinate}.png"
     bifurcation_figure(result, coordinate=args.coordinate).savefig(figure, dpi=150)
+    written = [record, data, figure]
+    if args.spectra:
+        written.append(run / "cascade.png")
+        cascade_figure(result, style="map").savefig(written[-1], dpi=150)
     failed = int((~np.asarray(result.success)).sum())
     print(f"  {result.values.size} members in {elapsed:.1f} s (compilation included); "
           f"{failed} failed")  # fmt: skip
-    for path in (record, data, figure):
+    for path in written:
         print(f"  wrote {path}")
     print(f"  chunks in {run / 'store'} (rerun to resume)")
     if failed:
@@ -535,6 +508,8 @@ def _identify(args) -> int:
         f"{float(orbit.speed):.6g} rad/s ({orbit.samples_per_revolution:.1f} samples/rev); "
         f"preset {args.preset}, fitting {', '.join(fit)}"
     )
+    if args.compare:
+        return _compare(args, orbit, guess, given, fit, run, path)
     result = _checked(
         identify, orbit, guess, fit, window_revolutions=args.window_revolutions,
         max_steps=args.max_steps, progress=sys.stderr.isatty(),  # stderr: errors only
@@ -553,10 +528,113 @@ def _identify(args) -> int:
     }, indent=2, allow_nan=False) + "\n", encoding="utf-8")  # fmt: skip
     figure = run / "fit.png"
     fit_figure(result).savefig(figure, dpi=120)
-    for written in (record, values, figure):
+    from ._io import save
+
+    data = save(result, run / "fit.nc")  # `rotorjax plot RUN/fit.nc` redraws the orbits
+    for written in (record, values, data, figure):
         print(f"  wrote {written}")
     if not bool(result.success):
         print(f"rotorjax identify: error: the fit is not a success: {result.reason}",
+              file=sys.stderr)  # fmt: skip
+        return 1
+    return 0
+
+
+def _plot(args) -> int:
+    """`rotorjax plot FILE`: redraw a result file written by `rotorjax.save` (or by any
+    command here) as PNGs next to it, or in --out."""
+    _agg()
+    import matplotlib.pyplot as plt
+
+    from ._figures import redraw
+    from ._io import load
+
+    path = Path(args.file)
+    try:
+        result = load(path)
+        figures = redraw(result, delta=args.delta)
+    except (FileNotFoundError, TypeError, ValueError) as error:
+        raise UserError(str(error)) from None
+    out = Path(args.out) if args.out else path.parent
+    _check_out(out)
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"rotorjax plot: {path} holds a {type(result).__name__}")
+    for name, figure in figures.items():
+        target = out / f"{path.stem}_{name}.png"
+        figure.savefig(target, dpi=args.dpi)
+        plt.close(figure)
+        print(f"  wrote {target}")
+    return 0
+
+
+def _add_plot_command(sub) -> None:
+    plot = sub.add_parser(
+        "plot", help="redraw a saved result file (.nc) as PNG figures",
+        description="Redraw the figures of a result file written by rotorjax.save or by "
+        "demo, simulate, sweep or identify: a response's four panels and orbit, a sweep's "
+        "bifurcation diagrams (and cascade, with --spectra), a fit's orbits, a branch.",
+        epilog=_epilog("rotorjax plot runs/RUN/sweep.nc", what=" (unreadable file)",
+                       run_folder=False),
+        formatter_class=_formatter,
+    )  # fmt: skip
+    plot.add_argument("file", help="a result file (.nc)")
+    plot.add_argument("--out", default=None, metavar="DIR",
+                      help="output folder (default: the file's)")  # fmt: skip
+    plot.add_argument("--delta", type=_positive_float, default=None,
+                      help="clearance (m), for a measured orbit file")  # fmt: skip
+    plot.add_argument("--dpi", type=_positive_int, default=120,
+                      help="resolution (default: %(default)s)")  # fmt: skip
+    plot.set_defaults(run=_plot)
+
+
+# The laws `rotorjax identify --compare` knows by name: (class, keyword arguments).
+COMPARE_LAWS = {
+    "linear": ("HardContact", {}),
+    "hertz": ("HertzContact", {"exponent": 1.5}),
+}
+
+
+def _compare_laws(text: str) -> dict:
+    from . import _contact
+
+    names = [s.strip() for s in text.split(",") if s.strip()]
+    unknown = [n for n in names if n not in COMPARE_LAWS]
+    if len(names) < 2 or unknown or len(set(names)) != len(names):
+        raise UserError(
+            f"--compare takes two or more distinct laws of {', '.join(COMPARE_LAWS)}, got {text!r}"
+        )
+    return {n: getattr(_contact, COMPARE_LAWS[n][0])(**COMPARE_LAWS[n][1]) for n in names}
+
+
+def _compare(args, orbit, guess, given, fit, run, path) -> int:
+    """`identify --compare`: fit each named law, print the table, write RUN/compare.json;
+    exit 1 when no law fitted."""
+    from . import compare_contact_laws
+
+    laws = _compare_laws(args.compare)
+    comparison = _checked(
+        compare_contact_laws, orbit, guess, laws=laws, fit=fit,
+        window_revolutions=args.window_revolutions, max_steps=args.max_steps,
+    )  # fmt: skip
+    print(comparison)
+    run.mkdir(parents=True, exist_ok=True)
+    record = _record(
+        run, args, guess, given, orbit=str(path), speed=float(orbit.speed), fit=list(fit),
+        window_revolutions=args.window_revolutions, max_steps=args.max_steps,
+        compare=list(laws),
+    )  # fmt: skip
+    table = comparison.to_dict()
+    for row in table["laws"].values():
+        for key in ("rms", "log_likelihood", "aic", "bic"):
+            row[key] = _finite(row[key])
+        for group in ("values", "stderr"):
+            row[group] = {n: _finite(v) for n, v in row[group].items()}
+    values = run / "compare.json"
+    values.write_text(json.dumps(table, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    for written in (record, values):
+        print(f"  wrote {written}")
+    if not comparison.success:
+        print(f"rotorjax identify: error: no law fitted the record: {comparison.reason}",
               file=sys.stderr)  # fmt: skip
         return 1
     return 0
@@ -672,7 +750,7 @@ def _parsers(sub) -> None:
     demo = sub.add_parser(
         "demo", help="simulate the paper's Fig. 4 case and write data + PNG",
         description="Simulate Varney & Green (2015) Fig. 4 (symmetric set 1, c = 4820 N s/m, "
-        "n = 1.54 omega_n) and write OUT/fig04_period2.npz and .png.",
+        "n = 1.54 omega_n) and write OUT/fig04_period2.nc (the result) and .png.",
         epilog=_epilog("rotorjax demo --out demo-out", what=" (the solve failed)",
                        run_folder=False),
         formatter_class=_formatter,
@@ -683,9 +761,10 @@ def _parsers(sub) -> None:
     demo.set_defaults(run=_demo)
 
     simulate = sub.add_parser(
-        "simulate", help="simulate a preset, write data (npz) + four-panel PNG, classify",
-        description="Simulate one rotor at one speed; write RUN/response.npz (the kept "
-        "waveform and Poincaré points), RUN/response.png and RUN/params.json.",
+        "simulate", help="simulate a preset, write the result (.nc) + four-panel PNG, classify",
+        description="Simulate one rotor at one speed; write RUN/response.nc (the Response: "
+        "kept waveform, Poincaré points, parameters, units; rotorjax.load reads it), "
+        "RUN/response.png and RUN/params.json.",
         epilog=_epilog("rotorjax simulate --preset sym1 --set c=4820 --speed-ratio 1.54 "
                        "--out runs", what=" (the solve failed)"),
         formatter_class=_formatter,
@@ -709,7 +788,7 @@ def _parsers(sub) -> None:
             "rotorjax sweep --preset sym1 --set zeta=0.44 --param speed_ratio --from 1.3 "
             "--to 1.6 --num 100",
             more=", the control, its range and the number of values",
-            what=" (some members failed; they are flagged in sweep.npz)",
+            what=" (some members failed; they are flagged in sweep.nc)",
         ),
         formatter_class=_formatter,
     )  # fmt: skip
@@ -735,6 +814,11 @@ def _parsers(sub) -> None:
                        help="members per chunk")  # fmt: skip
     sweep.add_argument("--coordinate", choices=("ux", "uy"), default="ux",
                        help="coordinate drawn (default: %(default)s)")  # fmt: skip
+    sweep.add_argument(
+        "--spectra",
+        action="store_true",
+        help="keep each member's full spectrum; draw the cascade (cascade.png)",
+    )
     _add_out(sweep, "rotorjax-sweep")
     sweep.set_defaults(run=_sweep)
 
@@ -742,7 +826,8 @@ def _parsers(sub) -> None:
         "identify", help="fit contact stiffness, friction (or other fields) to a measured orbit",
         description="Fit rotor parameters to a measured orbit by multiple shooting; the "
         "preset with --set/--params is the known rotor and the starting guess. Writes "
-        "RUN/fit.json (values, standard errors, success, reason), RUN/fit.png, RUN/params.json.",
+        "RUN/fit.json (values, standard errors, success, reason), RUN/fit.nc (the Fit), "
+        "RUN/fit.png, RUN/params.json.",
         epilog=_epilog("rotorjax identify orbit.csv --preset sym1 --set c=4820 --speed 562.3 "
                        "--fit kc,mu", more=", the orbit file's name and the fitted fields",
                        what=" (the fit is not a success)"),
@@ -755,6 +840,10 @@ def _parsers(sub) -> None:
     ident.add_argument("--fit", default="kc,mu", help="fields to fit (default: %(default)s)")
     ident.add_argument("--window-revolutions", type=_positive_float, default=0.5, metavar="W",
                        help="revolutions per shooting window (default: %(default)s)")  # fmt: skip
+    ident.add_argument("--compare", default=None, metavar="LAWS",
+                       help="fit each contact law named (comma-separated, of "
+                       f"{', '.join(COMPARE_LAWS)}) and rank them by BIC; writes "
+                       "RUN/compare.json instead of fit.json")  # fmt: skip
     _add_probe_options(ident)
     _add_out(ident, "rotorjax-fit")
     ident.set_defaults(run=_identify)
@@ -771,6 +860,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"rotorjax {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     _parsers(sub)
+    _add_plot_command(sub)
     return parser
 
 

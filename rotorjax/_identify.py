@@ -99,7 +99,13 @@ import numpy as np
 import optax
 from tqdm.auto import tqdm
 
-from ._contact import AbstractContact, SmoothContact
+from ._contact import (
+    AbstractContact,
+    AbstractHardLaw,
+    SmoothContact,
+    law_parameters,
+    replace_law_parameters,
+)
 from ._controller import switching_controller
 from ._custom_types import Array, BoolScalar, Float
 from ._misc import check_int, check_real
@@ -194,6 +200,16 @@ class Fit(eqx.Module):
       simulated at `t`, shape `(samples, 2)`, both in the probes' frame (the model plus
       `probe_offset`); `window_states`: the fitted initial state
       of each window, shape `(windows, 4)` ($u_x, u_x', u_y, u_y'$, primes $d/d\\tau$).
+    - `contact`: the final stage's contact law with its fitted parameters (`"contact.*"`
+      names in `fit`); `value(name)` reads a fitted value of either kind.
+    - `log_likelihood`, `aic`, `bic`: the maximised Gaussian log-likelihood of the data
+      rows and Akaike's and Schwarz's criteria (`_information`): the probe samples are
+      taken as independent Gaussian errors of one unknown variance $\\sigma^2$ (estimated
+      as $\\hat\\sigma^2 = \\mathrm{RSS}/N$, residuals in metres, $N$ = 2 x fitted samples),
+      $\\ln L = -\\frac N2(\\ln 2\\pi\\hat\\sigma^2 + 1)$; the free parameters are
+      $k$ = `len(fit)` + 4 per window (its initial state) + 1 ($\\sigma$); AIC =
+      $2k - 2\\ln L$, BIC = $k\\ln N - 2\\ln L$. Fits of one record with the same `fit`
+      and windows differ in $k$ only by their law's fitted parameters.
     - `widths`: the smoothing widths of the stages; `iterations`: optimiser steps taken;
       `simulated_revolutions`: revolutions integrated in all (Jacobian evaluations
       included, each carrying its tangents); `wall_time`: seconds, compilation included.
@@ -218,6 +234,10 @@ class Fit(eqx.Module):
     measured: Float[Array, "samples 2"]
     model: Float[Array, "samples 2"]
     window_states: Float[Array, "windows 4"]
+    contact: AbstractContact
+    log_likelihood: float
+    aic: float
+    bic: float
     fit: tuple[str, ...] = eqx.field(static=True)
     labels: tuple[str, ...] = eqx.field(static=True)
     reason: str = eqx.field(static=True)
@@ -231,6 +251,10 @@ class Fit(eqx.Module):
         if not bool(self.success):
             raise RuntimeError(f"identify: the fit is not a success: {self.reason}")
         return self
+
+    def value(self, name: str) -> float:
+        """A fitted value: a `RotorParams` field or a `"contact.*"` law parameter."""
+        return _value(self.params, self.contact, name)
 
     def summary(self) -> str:
         """The fitted values with standard errors, one line each."""
@@ -246,42 +270,82 @@ class Fit(eqx.Module):
                     f"{name} = ({o[0]:.4g} +/- {err[0]:.2g}, {o[1]:.4g} +/- {err[1]:.2g}) um"
                 )
                 continue
-            value = float(getattr(self.params, name))
+            value = self.value(name)
             err = float(self.stderr[name])
             rel = abs(err / value) * 100 if value != 0 else math.inf
             lines.append(f"{name:>4} = {value:.6g} +/- {err:.2g}  ({rel:.2g} %)")
-        rotor = [name for name in self.fit if name not in NUISANCE]
+        rotor = [name for name in self.fit if name not in NUISANCE and "." not in name]
         started = ", ".join(f"{name} = {float(getattr(self.start, name)):.6g}" for name in rotor)
         lines.append(f"started from {started}; {len(self.minima)} distinct minima found")
         lines.append(
             f"rms misfit {self.rms:.3g} delta (noise estimated {self.noise:.2g}), "
             f"{self.iterations} iterations, {self.simulated_revolutions:.0f} simulated "
-            f"revolutions, {self.wall_time:.1f} s; "
+            f"revolutions, {self.wall_time:.1f} s; AIC {self.aic:.6g}, BIC {self.bic:.6g}; "
             f"{'success: ' if bool(self.success) else 'NOT a success: '}{self.reason}"
         )
         return "\n".join(lines)
 
+    def to_xarray(self):
+        """This result as a labelled `xarray.Dataset`: named dimensions, coordinates,
+        units, the parameters as attributes (see `rotorjax.save`, which writes it)."""
+        from ._io import to_xarray
 
-def _check_fit(fit, guess: RotorParams) -> tuple[str, ...]:
+        return to_xarray(self)
+
+
+def _check_fit(fit, guess: RotorParams, contact: AbstractContact) -> tuple[str, ...]:
     if isinstance(fit, str):
         fit = tuple(s.strip() for s in fit.split(",") if s.strip())
     fit = tuple(fit)
-    allowed = _LOG_FIELDS + _LINEAR_FIELDS + NUISANCE
+    law = law_parameters(contact)
+    allowed = _LOG_FIELDS + _LINEAR_FIELDS + tuple(law) + NUISANCE
     if not fit:
         raise ValueError("identify: fit must name at least one RotorParams field")
     for name in fit:
         if name not in allowed:
+            hint = (
+                " (a contact law's parameter is fitted from its value in `contact`: give "
+                "e.g. contact=HardContact(alpha=0.1) to fit contact.alpha)"
+                if name.startswith("contact.") else ""
+            )  # fmt: skip
             raise ValueError(
-                f"identify: fit names RotorParams fields or nuisances {allowed}; got {name!r}"
+                f"identify: fit names RotorParams fields, the law's parameters or the "
+                f"nuisances {allowed}; got {name!r}{hint}"
             )
-        if name in _LOG_FIELDS and not float(getattr(guess, name)) > 0:
+        if name in NUISANCE:
+            continue
+        start = float(law[name]) if name in law else float(getattr(guess, name))
+        if _is_log(name) and not start > 0:
             raise ValueError(
                 f"identify: the guess of {name} must be > 0 (it is fitted in log space), got "
-                f"{float(getattr(guess, name))}"
+                f"{start}"
             )
     if len(set(fit)) != len(fit):
         raise ValueError(f"identify: fit names a field twice: {fit}")
     return fit
+
+
+def _is_log(name: str) -> bool:
+    """Whether a fitted name is fitted in log space (the contact law's all are)."""
+    return name in _LOG_FIELDS or name.startswith("contact.")
+
+
+def _value(params: RotorParams, contact: AbstractContact, name: str) -> float:
+    """The value of a fitted name: a `RotorParams` field or a law parameter."""
+    if name.startswith("contact."):
+        return float(law_parameters(contact)[name])
+    return float(getattr(params, name))
+
+
+def _build_contact(theta, contact: AbstractContact, fit: tuple[str, ...]) -> AbstractContact:
+    """The law with its fitted parameters (`"contact.*"` names) from the scaled unknowns,
+    log(value / value in `contact`); `contact` itself when none is fitted."""
+    start = law_parameters(contact)
+    rotor = [name for name in fit if name not in NUISANCE]  # the order of `_labels`
+    values = {
+        name: start[name] * jnp.exp(theta[i]) for i, name in enumerate(rotor) if name in start
+    }
+    return replace_law_parameters(contact, values) if values else contact
 
 
 def _linear_scale(guess: RotorParams, name: str) -> float:
@@ -319,6 +383,8 @@ def _build_params(theta, guess: RotorParams, fit: tuple[str, ...]) -> RotorParam
     """Parameters from the scaled unknowns: log(value/guess), or (value-guess)/scale."""
     values = {}
     for i, name in enumerate(name for name in fit if name not in NUISANCE):
+        if name.startswith("contact."):
+            continue  # `_build_contact`
         g = getattr(guess, name)
         if name in _LOG_FIELDS:
             values[name] = g * jnp.exp(theta[i])
@@ -359,8 +425,9 @@ def _upsample(tau: np.ndarray, u: np.ndarray, factor: int) -> tuple[np.ndarray, 
 
 
 def _equation_error_estimate(
-    orbit: Orbit, guess: RotorParams, fit: tuple[str, ...], half_width: int | None = None, factor: int = 8,
-    *, imbalance_phase: float = 0.0, probe_offset=(0.0, 0.0), passes: int = 3,
+    orbit: Orbit, guess: RotorParams, fit: tuple[str, ...], half_width: int | None = None,
+    factor: int = 8, exponent: float = 1.0, *, imbalance_phase: float = 0.0,
+    probe_offset=(0.0, 0.0), passes: int = 3,
 ) -> dict:  # fmt: skip
     r"""Closed-form estimate of kc, mu (and the imbalance phase, the probe offset) from the
     equation error of Eqs. (12)-(13).
@@ -374,7 +441,9 @@ def _equation_error_estimate(
     $\int\psi u' = -\int\psi' u$ (the weak form). The integrals run on the record
     interpolated `factor` times finer (a contact episode spans only a few samples). One
     bump per sample whose support holds contact gives two rows of a linear least-squares
-    problem in $(a, b)$; the rest of the rotor is taken from `guess`.
+    problem in $(a, b)$; the rest of the rotor is taken from `guess`. For a power law
+    (`HertzContact`, known `exponent` $e$) the contact terms carry $(r-\delta)_+^e/r$ and
+    the problem stays linear in $k_c$ (N/m$^e$) and $\mu k_c$; damping is neglected.
 
     With `"imbalance_phase"` fitted, the forcing $e\cos(\tau+\varphi)$,
     $e\sin(\tau+\varphi)$ is linear in $(e\cos\varphi, e\sin\varphi)$; with
@@ -432,7 +501,9 @@ def _equation_error_estimate(
         """Known parts and unknown columns of the x and y rows of the bumps `rows`."""
         x, y = x_meas - offset[0], y_meas - offset[1]
         r = np.hypot(x, y)
-        phi = np.where(r > delta, (r - delta) / np.where(r > 0, r, 1.0), 0.0)
+        phi = np.where(
+            r > delta, np.maximum(r - delta, 0.0) ** exponent / np.where(r > 0, r, 1.0), 0.0
+        )
         X, Y, T, P = (v[window][rows] for v in (x, y, t_fine, phi))
         lin = ddpsi - damping * dpsi
         zero = 0 * X
@@ -531,6 +602,7 @@ class _Problem(eqx.Module):
     def window(self, theta, z, taus, contact):
         """One window from scaled initial state `z` (state / delta): states / delta."""
         params = _build_params(theta, self.guess, self.fit)
+        contact = _build_contact(theta, contact, self.fit)
         phase, _ = _nuisance(theta, self.fit, self.phase0, self.offset0)
         delta = self.guess.delta
         field = VectorField(params, contact, self.speed, phase)
@@ -645,20 +717,21 @@ class _Evaluations:
     def record(self, x, loss):
         p = len(_labels(self.fit))
         self.loss_history.append(loss)
-        self.value_history.append(_values(x[:p], self.guess, self.fit, self.problem))
+        self.value_history.append(_values(x[:p], self.guess, self.fit, self.problem, self.contact))
         self.revolution_history.append(self.revolutions)
         if self.bar is not None:
             self.bar.update(1)
             self.bar.set_postfix_str(f"{self.stage}, loss {loss:.4g}", refresh=False)
 
 
-def _values(theta, guess, fit, problem) -> np.ndarray:
+def _values(theta, guess, fit, problem, contact) -> np.ndarray:
     """The fitted unknowns in their units (the order of `_labels`): field values, the
     phase (rad), the offset (m)."""
     theta = jnp.asarray(theta)
     params = _build_params(theta, guess, fit)
+    contact = _build_contact(theta, contact, fit)
     phase, offset = _nuisance(theta, fit, problem.phase0, problem.offset0)
-    out = [float(getattr(params, name)) for name in fit if name not in NUISANCE]
+    out = [_value(params, contact, name) for name in fit if name not in NUISANCE]
     if "imbalance_phase" in fit:
         out.append(float(phase))
     if "probe_offset" in fit:
@@ -673,7 +746,7 @@ def _search_box(fit, guess) -> np.ndarray:
     box["probe_offset_y"] = OFFSET_RANGE
     return np.array(
         [
-            box.get(name, math.log(SEARCH_RANGE) if name in _LOG_FIELDS else SEARCH_RANGE)
+            box.get(name, math.log(SEARCH_RANGE) if _is_log(name) else SEARCH_RANGE)
             for name in _labels(fit)
         ]
     )
@@ -881,12 +954,14 @@ def _shooting_problem(
 
 def _stages(contact: AbstractContact, anneal) -> tuple[list[AbstractContact], list[float]]:
     """The contact law of each stage and its width (0 for the hard law): the `anneal`
-    widths wider than the final law's, then the final law."""
+    widths wider than the final law's, then the final law. Every stage smooths the same
+    hard law (`contact` itself, or the law `SmoothContact` wraps) by `SmoothContact`."""
     final_width = getattr(contact, "width", None)
+    hard = contact.law if isinstance(contact, SmoothContact) else contact
     widths = [float(w) for w in anneal if final_width is None or float(w) > float(final_width)]
-    stages: list[AbstractContact] = [SmoothContact(width=jnp.asarray(w)) for w in widths]
+    stages: list[AbstractContact] = [SmoothContact(jnp.asarray(w), hard) for w in widths]
     if isinstance(contact, SmoothContact):
-        stages.append(SmoothContact(width=jnp.asarray(float(contact.width))))
+        stages.append(SmoothContact(jnp.asarray(float(contact.width)), hard))
         widths.append(float(contact.width))
     else:
         stages.append(contact)
@@ -917,7 +992,7 @@ def _fit_stage(ev, x, *, optimizer, box, max_iterations, ftol, reseeds, windows,
     return x, r, jac, converged, message, iterations
 
 
-def _covariance(r, jac, x, fit, guess, n_data, n_rows):
+def _covariance(r, jac, x, fit, guess, n_data, n_rows, contact):
     r"""Covariance of the fitted fields, their standard errors, and the rms misfit.
 
     $\mathrm{cov} = s^2 (J^T J)^{-1}$, $s^2 = \|r_{data}\|^2/(N_{data} - N_{unknowns})$, the
@@ -935,11 +1010,12 @@ def _covariance(r, jac, x, fit, guess, n_data, n_rows):
     except np.linalg.LinAlgError:
         cov_theta = np.full((p, p), np.inf)
     params = _build_params(jnp.asarray(x[:p]), guess, fit)
+    contact = _build_contact(jnp.asarray(x[:p]), contact, fit)
     # d value / d theta: the value for log-space fields, the scale for linear ones, 1 for
     # the phase (rad), delta for the offset (m).
     scale = np.array(
         [
-            float(getattr(params, name)) if name in _LOG_FIELDS
+            _value(params, contact, name) if _is_log(name)
             else 1.0 if name == "imbalance_phase"
             else float(guess.delta) if name.startswith("probe_offset")
             else _linear_scale(guess, name)
@@ -964,7 +1040,8 @@ def _noise_level(orbit: Orbit, delta: float) -> float:
     return float(1.4826 * np.median(np.abs(diffs)) / norm / delta)
 
 
-def _implausibilities(fit, params, stderr, rms, noise, x, box, window_rms) -> list[str]:
+def _implausibilities(fit, params, stderr, rms, noise, x, box, window_rms,
+                      contact) -> list[str]:  # fmt: skip
     """Why a converged fit cannot be right (module docstring, "Plausibility"); [] if none."""
     problems = []
     for name in NUISANCE:
@@ -978,8 +1055,8 @@ def _implausibilities(fit, params, stderr, rms, noise, x, box, window_rms) -> li
                 f"{'rad' if unit == 1.0 else 'delta'} > {MAX_NUISANCE_STDERR:g}"
             )
     for name in (name for name in fit if name not in NUISANCE):
-        value, err = float(getattr(params, name)), float(stderr[name])
-        ref = abs(value) if name in _LOG_FIELDS else max(abs(value), _linear_scale(params, name))
+        value, err = _value(params, contact, name), float(stderr[name])
+        ref = abs(value) if _is_log(name) else max(abs(value), _linear_scale(params, name))
         if not err <= MAX_RELATIVE_STDERR * ref:
             problems.append(
                 f"{name} is not determined by the data: {name} = {value:.4g} +/- {err:.2g} "
@@ -1004,9 +1081,9 @@ def _implausibilities(fit, params, stderr, rms, noise, x, box, window_rms) -> li
                 "probes' zero): the stator centre cannot be that far from it"
             )
             continue
-        span = f"a factor {SEARCH_RANGE:g}" if name in _LOG_FIELDS else f"{SEARCH_RANGE:g} scales"
+        span = f"a factor {SEARCH_RANGE:g}" if _is_log(name) else f"{SEARCH_RANGE:g} scales"
         problems.append(
-            f"{name} = {float(getattr(params, name)):.4g} ended on a bound of the search "
+            f"{name} = {_value(params, contact, name):.4g} ended on a bound of the search "
             f"({span} from its start): the data push it beyond any plausible value"
         )
     median = float(np.median(window_rms))
@@ -1028,12 +1105,12 @@ def _validate(orbit, guess, fit, contact, anneal, window_revolutions, join_weigh
         raise TypeError(f"identify: orbit must be a rotorjax.Orbit, got {type(orbit).__name__}")
     if not isinstance(guess, RotorParams):
         raise TypeError(f"identify: guess must be RotorParams, got {type(guess).__name__}")
-    fit = _check_fit(fit, guess)
-    if not isinstance(contact, AbstractContact):
+    if not isinstance(contact, (SmoothContact, AbstractHardLaw)):
         raise TypeError(
-            "identify: contact must be a contact law (SmoothContact(width) or HardContact()), "
-            f"got {contact!r}"
+            "identify: contact must be a contact law (SmoothContact(width, law), or a hard "
+            f"law: HardContact(...), HertzContact(...)), got {contact!r}"
         )
+    fit = _check_fit(fit, guess, contact)
     if isinstance(anneal, (str, bytes)) or not isinstance(anneal, Sequence):
         raise TypeError(f"identify: anneal must be a sequence of widths in (0, 1), got {anneal!r}")
     for w in anneal:
@@ -1083,7 +1160,7 @@ def _check_global(fit, guess, bounds, starts, polish, imbalance_phase, probe_off
             raise ValueError(
                 f"identify: bounds of {name} must be finite with low < high, got {pair}"
             )
-        if name in _LOG_FIELDS and not lo > 0:
+        if _is_log(name) and not lo > 0:
             raise ValueError(f"identify: bounds of {name} must be > 0 (log space), got {pair}")
         bounds[name] = (lo, hi)
     return bounds, phase, offset
@@ -1105,7 +1182,7 @@ def _halton(count: int, dim: int) -> np.ndarray:
     return out
 
 
-def _candidates(fit, guess, bounds, starts, phase0, offset0, estimate, orbit) -> np.ndarray:
+def _candidates(fit, guess, bounds, starts, phase0, offset0, estimate, orbit, law) -> np.ndarray:
     r"""The global start's candidate unknowns (scaled, the order of `_labels`), shape
     `(candidates, p)`: the guess (zeros), the equation-error estimate when there is one,
     then `starts` Halton points over the bounds (log-spaced for log-space fields).
@@ -1124,8 +1201,8 @@ def _candidates(fit, guess, bounds, starts, phase0, offset0, estimate, orbit) ->
     low, high = np.zeros(len(labels)), np.zeros(len(labels))
     for i, name in enumerate(labels):
         key = "probe_offset" if name.startswith("probe_offset") else name
-        if name in _LOG_FIELDS:
-            g = float(getattr(guess, name))
+        if _is_log(name):
+            g = float(law[name]) if name in law else float(getattr(guess, name))
             default = {"kc": (g / KC_FACTOR, g * KC_FACTOR), "mu": MU_BOUNDS}
             lo, hi = bounds.get(key, default.get(name, (g / LOG_FACTOR, g * LOG_FACTOR)))
             low[i], high[i] = math.log(lo / g), math.log(hi / g)
@@ -1269,7 +1346,7 @@ def _polish(ev, x, stages, *, optimizer, box, max_iterations, ftol, reseeds, win
     return x, r, jac, converged, message, iterations
 
 
-def _minima(runs, fit, guess, problem, n_data) -> tuple:
+def _minima(runs, fit, guess, problem, n_data, contact) -> tuple:
     """The distinct local minima of the polished runs, best first (`Fit.minima`)."""
     labels, delta = _labels(fit), float(guess.delta)
     scale = np.array(
@@ -1280,7 +1357,7 @@ def _minima(runs, fit, guess, problem, n_data) -> tuple:
     )  # fmt: skip
     found = []
     for run in sorted(runs, key=lambda run: run["loss"]):
-        values = _values(run["x"][: len(labels)], guess, fit, problem)
+        values = _values(run["x"][: len(labels)], guess, fit, problem, contact)
         if "imbalance_phase" in fit:
             i = labels.index("imbalance_phase")
             values[i] = math.remainder(values[i], 2 * math.pi)
@@ -1418,10 +1495,13 @@ def identify(
     estimate = {}
     if start in ("global", "equation_error"):
         estimate = _equation_error_estimate(
-            orbit, guess, fit, imbalance_phase=phase0, probe_offset=offset0
-        )
+            orbit, guess, fit, exponent=_exponent(contact), imbalance_phase=phase0,
+            probe_offset=offset0,
+        )  # fmt: skip
     if start == "global":
-        candidates = _candidates(fit, guess, bounds, starts, phase0, offset0, estimate, orbit)
+        candidates = _candidates(
+            fit, guess, bounds, starts, phase0, offset0, estimate, orbit, law_parameters(contact)
+        )
         xs, _ = _global_starts(screen, z0, candidates, stages[-1], polish, box)
     elif start == "equation_error":
         xs = [_start_states(problem, z0, _scaled(estimate, fit, guess, phase0, offset0))]
@@ -1451,7 +1531,8 @@ def identify(
 
     params = _build_params(jnp.asarray(x[:p]), guess, fit)
     start_params = _build_params(jnp.asarray(best["start"][:p]), guess, fit)
-    covariance, rms = _covariance(r, jac, x, fit, guess, n_data, n_rows)
+    covariance, rms = _covariance(r, jac, x, fit, guess, n_data, n_rows, ev.contact)
+    fitted_contact = _build_contact(jnp.asarray(x[:p]), ev.contact, fit)
     variances = np.diag(covariance)
     errors = np.array([math.sqrt(v) if np.isfinite(v) and v >= 0 else math.inf for v in variances])
     stderr = {}
@@ -1473,16 +1554,40 @@ def identify(
         problems.append("the covariance is singular: the data do not determine every fitted field")
     elif finite:
         window_rms = np.sqrt(np.mean(r[:n_rows].reshape(windows, -1) ** 2, axis=1))
-        problems += _implausibilities(fit, params, stderr, rms, noise, x, box, window_rms)
+        problems += _implausibilities(fit, params, stderr, rms, noise, x, box, window_rms,
+                                      fitted_contact)  # fmt: skip
     ev.revolutions = total_revolutions
     return _fit_record(
         orbit, problem, ev, x, index, mask, params=params, start=start_params, fit=fit,
         labels=labels, stderr=stderr, covariance=jnp.asarray(covariance),
         correlation=jnp.asarray(correlation), imbalance_phase=jnp.asarray(phase),
-        probe_offset=jnp.asarray(offset), minima=_minima(runs, fit, guess, problem, n_data),
+        probe_offset=jnp.asarray(offset),
+        minima=_minima(runs, fit, guess, problem, n_data, ev.contact), contact=fitted_contact,
+        **_information(rms, n_data, p, windows, float(guess.delta)),
         problems=problems, message=message, rms=rms, noise=noise, widths=tuple(widths),
         iterations=iterations, finite=finite, wall_time=time.perf_counter() - start_time,
     )  # fmt: skip
+
+
+def _exponent(contact: AbstractContact) -> float:
+    """The normal law's exponent (1 for the paper's linear law)."""
+    law = contact.law if isinstance(contact, SmoothContact) else contact
+    return float(getattr(law, "exponent", 1.0))
+
+
+def _information(rms: float, n_data: int, n_fit: int, windows: int, delta: float) -> dict:
+    r"""Gaussian log-likelihood, AIC and BIC of a fit (`Fit`'s docstring): $N$ = `n_data`
+    residuals of rms `rms` (in delta), $k$ = `n_fit` + 4 `windows` + 1 free parameters."""
+    if not (math.isfinite(rms) and rms > 0):
+        return {"log_likelihood": math.nan, "aic": math.nan, "bic": math.nan}
+    sigma2 = (rms * delta) ** 2
+    log_likelihood = -0.5 * n_data * (math.log(2 * math.pi * sigma2) + 1.0)
+    k = n_fit + 4 * windows + 1
+    return {
+        "log_likelihood": log_likelihood,
+        "aic": 2 * k - 2 * log_likelihood,
+        "bic": k * math.log(n_data) - 2 * log_likelihood,
+    }
 
 
 def _fit_record(orbit, problem, ev, x, index, mask, *, problems, message, finite, **fields) -> Fit:

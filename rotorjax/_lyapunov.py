@@ -111,6 +111,13 @@ class LyapunovExponent(eqx.Module):
     def __float__(self) -> float:
         return float(np.asarray(self.exponent))
 
+    def to_xarray(self):
+        """This result as a labelled `xarray.Dataset`: named dimensions, coordinates,
+        units, the parameters as attributes (see `rotorjax.save`, which writes it)."""
+        from ._io import to_xarray
+
+        return to_xarray(self)
+
 
 class LyapunovSpectrum(eqx.Module):
     r"""All four Lyapunov exponents of the once-per-revolution map.

@@ -156,10 +156,21 @@ def full_spectrum(
     **Returns:** a `FullSpectrum`, orders ascending from $-$Nyquist to Nyquist.
     """
     ux, uy, per_revolution = _signals(response, "full_spectrum")
+    order, amplitude = _full_amplitude_of(ux, uy, per_revolution, window)
+    return FullSpectrum(order=jnp.asarray(order), amplitude=amplitude)
+
+
+def _full_amplitude(response: Response, window: str = "hann"):
+    """`(order, amplitude)` of the full spectrum, unchecked and traceable (the orders are
+    static): what `full_spectrum` returns, and what a sweep keeps per member."""
+    return _full_amplitude_of(response.ux, response.uy, response.samples_per_revolution, window)
+
+
+def _full_amplitude_of(ux, uy, per_revolution, window: str = "hann"):
     n = ux.shape[-1]
     z = ux + 1j * uy
     coefficients, mean = _windowed_fft(z, window, one_sided=False)
     amplitude = jnp.abs(coefficients).at[..., 0].set(jnp.abs(mean))
     order = np.fft.fftfreq(n, d=1.0 / per_revolution)
     index = np.argsort(order, kind="stable")
-    return FullSpectrum(order=jnp.asarray(order[index]), amplitude=amplitude[..., index])
+    return order[index], amplitude[..., index]

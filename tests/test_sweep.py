@@ -203,10 +203,13 @@ def test_cli_sweep_writes_data_figure_and_store(tmp_path, capsys):
             str(tmp_path)]  # fmt: skip
     assert main(argv) == 0
     run = tmp_path / "sym4_speed_ratio_1.3_1.54_2"
-    data = np.load(run / "sweep.npz", allow_pickle=False)
-    assert data["poincare"].shape == (2, KEEP, 4) and bool(np.all(data["success"]))
+    data = rotorjax.load(run / "sweep.nc")
+    assert data.poincare.shape == (2, KEEP, 4) and bool(np.all(data.success))
     assert (run / "bifurcation_ux.png").stat().st_size > 0
     assert (run / "store" / "chunk-000000.json").exists()
+    # `rotorjax plot` redraws the diagram from the file.
+    assert main(["plot", str(run / "sweep.nc"), "--out", str(tmp_path / "redrawn")]) == 0
+    assert (tmp_path / "redrawn" / "sweep_bifurcation_ux.png").stat().st_size > 0
     argv += ["--keep", str(KEEP - 1)]  # a different sweep into the same store: refused, cleanly
     assert main(argv) == 2
     assert "holds a different sweep" in capsys.readouterr().err
