@@ -163,6 +163,6 @@ def compare_contact_laws(
         names = tuple(f for f in fit if not f.startswith("contact.") or f in own)
         fits[name] = identify(
             orbit, _start(guess, law), names, contact=contact, start="equation_error",
-            **identify_kwargs,
+            **{"progress": False, **identify_kwargs},
         )  # fmt: skip
     return ContactLawComparison(fits)
