@@ -1,0 +1,254 @@
+"""Real probe records: geometry, units, keyphasor, comments, resampling (closed forms), and
+identification through them with nuisance parameters (imbalance phase, probe offset)."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+import rotorjax as rj
+from rotorjax._orbit import synthetic_probe_record, write_csv
+
+RATE = 20000.0
+
+
+def _closed_form_record(angles=(30.0, 110.0), units="um", revolutions=6.3, hz=47.0, phase0=0.4):
+    """x, y an ellipse at the shaft frequency; probe readings and a keyphasor in closed form."""
+    n = 2 * math.pi * hz
+    t = 3.0 + np.arange(int(revolutions * RATE / hz)) / RATE
+    # First pulse at t_p = 3.0 + phase0 / hz (mid-record start), then every 1 / hz.
+    t_p = 3.0 + phase0 / hz
+    x = 40e-6 * np.cos(n * (t - t_p)) + 5e-6
+    y = 25e-6 * np.sin(n * (t - t_p)) - 3e-6
+    scale = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "mil": 25.4e-6}[units]
+    a, b = np.radians(angles)
+    cols = {
+        "time_s": t,
+        "pa": (x * np.cos(a) + y * np.sin(a)) / scale,
+        "pb": (x * np.cos(b) + y * np.sin(b)) / scale,
+        "kp": (np.mod(t - t_p, 1 / hz) < 2 / RATE).astype(float),
+    }
+    return cols, {"n": n, "t_p": t_p, "x": x, "y": y, "t": t, "angles": angles, "scale": scale}
+
+
+@pytest.mark.parametrize("units", ["m", "mm", "um", "mil"])
+@pytest.mark.parametrize("angles", [(0.0, 90.0), (45.0, 135.0), (30.0, 110.0), (-20.0, 200.0)])
+def test_geometry_units_keyphasor_against_closed_form(units, angles):
+    cols, ref = _closed_form_record(angles, units)
+    orbit = rj.Orbit.from_arrays(
+        cols, time="time_s", probes={"pa": angles[0], "pb": angles[1]}, units=units,
+        keyphasor="kp",
+    )  # fmt: skip
+    # Speed from the pulses: the edge quantisation (1/20 kHz) dithers over 6 pulses.
+    assert float(orbit.speed) == pytest.approx(ref["n"], rel=2e-4)
+    # Time re-referenced to the first pulse; samples before it kept with negative t.
+    np.testing.assert_allclose(np.asarray(orbit.t), ref["t"] - ref["t_p"], atol=0.3 / RATE)
+    assert float(orbit.t[0]) < 0
+    np.testing.assert_allclose(np.asarray(orbit.x), ref["x"], atol=1e-15 + 1e-12 * 40e-6)
+    np.testing.assert_allclose(np.asarray(orbit.y), ref["y"], atol=1e-15 + 1e-12 * 40e-6)
+    # Not a whole number of samples a revolution.
+    assert orbit.samples_per_revolution == pytest.approx(RATE / 47.0, rel=2e-4)
+
+
+def test_csv_with_comments_probes_and_keyphasor(tmp_path):
+    cols, ref = _closed_form_record()
+    path = tmp_path / "rec.csv"
+    write_csv(path, cols, comments=["instrument: ADRE", "probes: pa 30 deg, pb 110 deg"])
+    assert path.read_text().startswith("# instrument")
+    orbit = rj.Orbit.from_csv(
+        path, time="time_s", probes={"pa": 30, "pb": 110}, units="um", keyphasor="kp"
+    )
+    np.testing.assert_allclose(np.asarray(orbit.x), ref["x"], atol=1e-17)
+    np.testing.assert_allclose(np.asarray(orbit.y), ref["y"], atol=1e-17)
+    # Today's format keeps working.
+    plain = tmp_path / "plain.csv"
+    rj.Orbit(orbit.t, orbit.x, orbit.y, orbit.speed).to_csv(plain)
+    again = rj.Orbit.from_csv(plain, speed=float(orbit.speed))
+    np.testing.assert_array_equal(np.asarray(again.x), np.asarray(orbit.x))
+
+
+def test_speed_argument_checked_against_the_keyphasor():
+    cols, ref = _closed_form_record()
+    kw = {"time": "time_s", "probes": {"pa": 30, "pb": 110}, "units": "um", "keyphasor": "kp"}
+    rj.Orbit.from_arrays(cols, speed=ref["n"] * 1.001, **kw)
+    with pytest.raises(ValueError, match="disagrees with the keyphasor"):
+        rj.Orbit.from_arrays(cols, speed=ref["n"] * 1.05, **kw)
+    with pytest.raises(ValueError, match="pass speed="):
+        rj.Orbit.from_arrays(cols, time="time_s", probes={"pa": 30, "pb": 110})
+
+
+def test_varying_speed_is_refused_saying_by_how_much():
+    cols, _ref = _closed_form_record(revolutions=8)
+    t = cols["time_s"]
+    # A 5 % speed ramp over the record: pulses at the phase of a ramped shaft.
+    hz = 47.0 * (1 + 0.05 * (t - t[0]) / (t[-1] - t[0]))
+    phase = np.cumsum(hz) / RATE
+    cols["kp"] = (np.mod(phase, 1.0) < 2 * hz / RATE).astype(float)
+    with pytest.raises(ValueError, match=r"speed varies .* % of the mean"):
+        rj.Orbit.from_arrays(
+            cols, time="time_s", probes={"pa": 30, "pb": 110}, units="um", keyphasor="kp"
+        )
+
+
+def test_nonuniform_sampling_needs_resample():
+    cols, ref = _closed_form_record()
+    rng = np.random.default_rng(1)
+    t = cols["time_s"] + rng.uniform(-0.2, 0.2, cols["time_s"].size) / RATE
+    n = ref["n"]
+    a, b = np.radians(ref["angles"])
+    x = 40e-6 * np.cos(n * (t - ref["t_p"])) + 5e-6
+    y = 25e-6 * np.sin(n * (t - ref["t_p"])) - 3e-6
+    cols = dict(cols, time_s=t, pa=(x * np.cos(a) + y * np.sin(a)) / 1e-6,
+                pb=(x * np.cos(b) + y * np.sin(b)) / 1e-6)  # fmt: skip
+    kw = {"time": "time_s", "probes": {"pa": 30, "pb": 110}, "units": "um", "keyphasor": "kp"}
+    with pytest.raises(ValueError, match="resample=True"):
+        rj.Orbit.from_arrays(cols, **kw)
+    orbit = rj.Orbit.from_arrays(cols, resample=True, **kw)
+    tt = np.asarray(orbit.t) + ref["t_p"] + (float(orbit.t[0]) * 0)
+    # The resampled signal against the closed form at the new (uniform) times.
+    t_abs = np.asarray(orbit.t) - np.asarray(orbit.t)[0] + t[0]
+    expected = 40e-6 * np.cos(n * (t_abs - ref["t_p"])) + 5e-6
+    np.testing.assert_allclose(np.asarray(orbit.x), expected, atol=1e-9)
+    assert np.ptp(np.diff(tt)) < 1e-9 / RATE
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, match",
+    [
+        ({"probes": {"pa": 30, "pb": 32}}, ValueError, "from parallel"),
+        ({"probes": {"pa": 30, "pb": 210}}, ValueError, "from parallel"),
+        ({"probes": {"pa": 30}}, ValueError, "exactly two"),
+        ({"probes": "pa:30"}, TypeError, "mapping"),
+        ({"probes": {"pa": 30, "pb": 110}, "units": "inch"}, ValueError, "units must be one of"),
+        ({"probes": {"pa": 30, "pc": 110}}, ValueError, "no column 'pc'"),
+        ({"probes": {"pa": 30, "pb": 110}, "keyphasor": "pa"}, ValueError, "rising edge"),
+    ],
+)
+def test_reader_rejects_bad_arguments(kwargs, error, match):
+    cols, _ = _closed_form_record()
+    cols["pa"] = cols["pa"] * 0 + 1.0 if kwargs.get("keyphasor") == "pa" else cols["pa"]
+    with pytest.raises(error, match=match):
+        rj.Orbit.from_arrays(cols, time="time_s", speed=300.0, **kwargs)
+
+
+# --- identification through the real format -------------------------------------------
+
+FIT = ("kc", "mu", "e", "imbalance_phase", "probe_offset")
+
+
+def test_fits_a_raw_probe_record_with_nuisances(tmp_path):
+    """PS1's period-2 rub (Fig. 4) written as a data-acquisition system would: probes at
+    30 and 100 degrees (not orthogonal), um, a keyphasor column, 20 kHz (223.5 samples a
+    revolution), starting mid-revolution, the stator centre (3, -2) um off the probes'
+    zero, 1 % noise, an imbalance phase of 0.8 rad; read through `Orbit.from_csv` and
+    fitted from kc off by 2 and mu = 0.1."""
+    params = rj.presets.symmetric(1, c=4820.0)
+    probes = {"a_um": 30.0, "b_um": 100.0}
+    offset, phase = (3e-6, -2e-6), 0.8
+    cols = synthetic_probe_record(
+        params, 1.54, revolutions=206, keep=6, probes=probes, units="um", offset=offset,
+        imbalance_phase=phase, start=0.37, noise=0.01, seed=2,
+    )  # fmt: skip
+    path = tmp_path / "probe.csv"
+    write_csv(path, cols, comments=["rig: PS1", "probes a 30 deg, b 100 deg, um"])
+    orbit = rj.Orbit.from_csv(path, time="t", probes=probes, units="um", keyphasor="kp")
+    guess = dataclasses.replace(params, kc=2 * params.kc, mu=0.1)
+    fit = rj.identify(orbit, guess, fit=FIT, progress=False)
+    assert bool(fit.success), fit.reason
+    print(fit.summary())
+    assert float(fit.params.kc) == pytest.approx(float(params.kc), rel=0.03)
+    assert float(fit.params.mu) == pytest.approx(float(params.mu), rel=0.05)
+    assert abs(float(fit.imbalance_phase) - phase) < 3 * float(fit.stderr["imbalance_phase"])
+    err = np.asarray(fit.stderr["probe_offset"])
+    assert np.all(np.abs(np.asarray(fit.probe_offset) - offset) < 3 * err)
+    # Reported: every fitted unknown with its standard error, and the correlations.
+    assert fit.labels == ("kc", "mu", "e", "imbalance_phase", "probe_offset_x", "probe_offset_y")
+    corr = np.asarray(fit.correlation)
+    np.testing.assert_allclose(np.diag(corr), 1.0, rtol=1e-12)
+    np.testing.assert_allclose(corr, corr.T, atol=1e-12)
+    assert fit.minima and fit.minima[0]["loss"] == min(m["loss"] for m in fit.minima)
+    assert isinstance(fit.params, rj.RotorParams)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    fig = rj.plot.fit_figure(fit)
+    assert len(fig.axes) == 3
+    fig.savefig(tmp_path / "fit.png")
+
+
+def test_near_full_annular_rub_from_a_poor_guess():
+    """An asymmetric rotor (Table A2 set 1, kxy = kyy/4, twice the eccentricity) at
+    n = 1.5 omega_bar: rubbing on more than half the samples, 2 % probe noise; from kc off
+    by a factor 2 and mu = 0.1 the global start finds the optimum."""
+    base = rj.presets.asymmetric(1, kxy=2.5e5)
+    params = dataclasses.replace(base, e=2 * base.e)
+    orbit = rj.synthetic_orbit(
+        params, 1.5, revolutions=208, keep=8, samples_per_revolution=64, noise=0.02, seed=3
+    )
+    assert np.mean(np.hypot(orbit.x, orbit.y) > float(params.delta)) > 0.5
+    guess = dataclasses.replace(params, kc=2 * params.kc, mu=0.1)
+    fit = rj.identify(orbit, guess, progress=False)
+    assert bool(fit.success), fit.reason
+    # Measured: kc +0.13 %, mu +0.17 % (standard errors 0.4 %); the truth within 3 sigma.
+    for name in ("kc", "mu"):
+        value, err = float(getattr(fit.params, name)), float(fit.stderr[name])
+        assert abs(value - float(getattr(params, name))) < 3 * err, name
+    assert float(fit.params.kc) == pytest.approx(float(params.kc), rel=0.03)
+
+
+def test_spectrum_and_poincare_of_a_measured_orbit():
+    """An Orbit's spectra and Poincaré section against the closed form: x = A cos(nt) + B,
+    y = C sin(2nt) over whole revolutions at a whole number of samples (lines on bins)."""
+    n, spr, revs = 300.0, 50, 8
+    t = np.arange(spr * revs) * 2 * np.pi / (n * spr) - 0.013
+    x = 40e-6 * np.cos(n * t) + 5e-6
+    y = 10e-6 * np.sin(2 * n * t)
+    orbit = rj.Orbit(t, x, y, n)
+    s = rj.spectrum(orbit, window="rectangular")
+    order = np.asarray(s.order)
+    assert float(s.ux[np.argmin(abs(order - 1))]) == pytest.approx(40e-6, rel=1e-9)
+    assert float(s.ux[0]) == pytest.approx(5e-6, rel=1e-9)
+    assert float(s.uy[np.argmin(abs(order - 2))]) == pytest.approx(10e-6, rel=1e-9)
+    full = rj.full_spectrum(orbit, window="rectangular")
+    fo, fa = np.asarray(full.order), np.asarray(full.amplitude)
+    # cos = (e^{i} + e^{-i}) / 2: 20 um forward and backward at order 1.
+    assert fa[np.argmin(abs(fo - 1))] == pytest.approx(20e-6, rel=1e-9)
+    assert fa[np.argmin(abs(fo + 1))] == pytest.approx(20e-6, rel=1e-9)
+    # Poincaré points at the keyphasor times t = 2 pi k / n: (A + B, 0).
+    points = np.asarray(orbit.poincare)
+    assert points.shape == (revs, 2)  # t in [-0.013, 0.154] s: pulses k = 0 .. 7 inside
+    np.testing.assert_allclose(points[:, 0], 45e-6, atol=1e-9)
+    np.testing.assert_allclose(points[:, 1], 0.0, atol=1e-9)
+
+
+def test_cli_reads_probe_records(tmp_path):
+    from rotorjax import _cli
+
+    assert _cli._probes("a_um:45,b_um:135") == {"a_um": 45.0, "b_um": 135.0}
+    with pytest.raises(Exception, match="COLUMN:DEGREES"):
+        _cli._probes("a_um=45")
+    cols, ref = _closed_form_record()
+    path = tmp_path / "rec.csv"
+    write_csv(path, cols, comments=["a comment"])
+    record = {"time": "time_s", "probes": {"pa": 30.0, "pb": 110.0}, "units": "um",
+              "keyphasor": "kp", "resample": False}  # fmt: skip
+    orbit = _cli._read_orbit(path, None, record)
+    np.testing.assert_allclose(np.asarray(orbit.x), ref["x"], atol=1e-17)
+    with pytest.raises(_cli.UserError, match="keyphasor"):
+        _cli._read_orbit(path, None, dict(record, keyphasor=None))
+
+
+def test_figures_accept_an_orbit_and_a_fit(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    cols, _ = _closed_form_record()
+    orbit = rj.Orbit.from_arrays(
+        cols, time="time_s", probes={"pa": 30, "pb": 110}, units="um", keyphasor="kp"
+    )
+    fig = rj.plot.response_figure(orbit, revolutions=None)
+    assert len(fig.axes) == 4
+    # The Poincaré panel holds one point a keyphasor pulse.
+    assert sum(len(line.get_xdata()) for line in fig.axes[3].get_lines()) == len(orbit.poincare)
+    fig.savefig(tmp_path / "orbit.png")
