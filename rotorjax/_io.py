@@ -318,14 +318,15 @@ def _encode_arrays(name, arrays, axes, variables, coords, attrs, layout: Layout)
             keys.append(key)
     for key, a in zip(keys, arrays, strict=True):
         table = coords if key in coords else variables
-        dims, values, var_attrs = table[key]
+        var_attrs = table[key][2]
         if not isinstance(a, jax.Array):
             var_attrs["rotorjax.numpy"] = 1
     attrs[f"{name}.arrays"] = _json(list(keys))
 
 
-def _encode_params(name, params: RotorParams, variables, attrs, layout: Layout,
-                   members=("member",)) -> None:
+def _encode_params(
+    name, params: RotorParams, variables, attrs, layout: Layout, members=("member",)
+) -> None:
     shape = np.shape(params.m)
     attrs[f"{name}.shape"] = _json(list(shape))
     for field in dataclasses.fields(params):

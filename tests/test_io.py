@@ -375,7 +375,7 @@ def test_plot_redraws_the_map_of_rotorjax_map(tmp_path):
     from rotorjax._cli import main
 
     argv = ["map", "--preset", "sym1", "--set", "c=4820", "--x", "speed_ratio:1.3:1.54:2",
-            "--y", "kxx/kyy:0.8:1:2", "--revolutions", "6", "--keep", "3", "--out", str(tmp_path)]
+            "--y", "kxx/kyy:0.8:1:2", "--revolutions", "6", "--keep", "3", "--out", str(tmp_path)]  # fmt: skip
     assert main(argv) == 0
     (run,) = tmp_path.iterdir()
     loaded = rj.load(run / "map.nc")
