@@ -48,10 +48,9 @@ class SmoothContact(AbstractContact):
             w = np.asarray(self.width, dtype=np.float64)
         except (TypeError, ValueError):
             raise TypeError(f"{allowed}, got {self.width!r}") from None
-        if w.ndim != 0:
-            raise ValueError(f"{allowed} (one number), got {self.width!r}")
-        if not 0.0 < float(w) < 1.0:
-            raise ValueError(f"{allowed}, got {float(w)}")
+        # An array of widths is a batch of laws (a vmapped result's contact): each in range.
+        if not np.all((w > 0.0) & (w < 1.0)):
+            raise ValueError(f"{allowed}, got {self.width!r}")
 
     def interference(self, gap: Scalar, delta: Scalar) -> Scalar:
         return ramp(gap, self.width * delta)
