@@ -70,7 +70,11 @@ nav:
       - Asymmetry: notebooks/04_asymmetry.md
       - Identification: notebooks/05_identification.md
       - Periodic orbits: notebooks/06_periodic_orbits.md
-  - Gallery: gallery.md
+      - A probe record: notebooks/07_probe_record.md
+      - Contact laws: notebooks/08_contact_laws.md
+  - Gallery:
+      - Figures: gallery.md
+      - Regime maps: gallery/regime_maps.md
   - The paper's cases: paper_comparison.md
   - Benchmarks: benchmarks.md
   - Changelog: changelog.md
