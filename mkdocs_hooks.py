@@ -1,10 +1,13 @@
 """mkdocs hooks: pages made at build time from files outside docs/.
 
 - `notebooks/*.ipynb` become `notebooks/<name>.md`: markdown cells as they are, code
-  cells as Python blocks, stored outputs (text and PNG) after them. Nothing is executed:
-  the notebooks are stored without outputs and run by the test suite, so the pages show
-  the code a reader runs. Reading the JSON directly keeps the build offline and fast,
-  with no notebook converter to install.
+  cells as Python blocks, outputs (text and PNG) after them. Nothing is executed here:
+  the notebooks are stored without outputs (the test suite runs them at small sizes) and
+  `experiments/execute_notebooks.py` keeps executed copies in `docs/notebooks_executed/`.
+  A page is rendered from the executed copy when its code cells are the notebook's own,
+  with a line saying when and at which sizes it ran; otherwise from the notebook's cells,
+  marked not executed. Reading the JSON directly keeps the build offline and fast, with
+  no notebook converter to install.
 - `CHANGELOG.md` becomes `changelog.md`.
 - `benchmarks.md`, when `benchmarks/` has not generated one yet, is a short page saying
   how to generate it.
@@ -22,11 +25,41 @@ def _text(lines) -> str:
     return "".join(lines) if isinstance(lines, list) else str(lines)
 
 
+def code_cells(notebook: dict) -> list[str]:
+    """The sources of a notebook's non-empty code cells."""
+    return [
+        _text(c.get("source", "")) for c in notebook.get("cells", [])
+        if c.get("cell_type") == "code" and _text(c.get("source", "")).strip()
+    ]  # fmt: skip
+
+
+def executed_copy(path: Path) -> dict | None:
+    """The executed copy of notebook `path` in `docs/notebooks_executed/`, when there is
+    one and its code cells are the notebook's own; else None."""
+    copy = ROOT / "docs" / "notebooks_executed" / path.name
+    if not copy.exists():
+        return None
+    executed = json.loads(copy.read_text())
+    return executed if code_cells(executed) == code_cells(json.loads(path.read_text())) else None
+
+
 def notebook_markdown(path: Path) -> str:
-    notebook = json.loads(path.read_text())
-    parts = [
-        f"<!-- rendered from notebooks/{path.name} by mkdocs_hooks.py; not executed -->\n",
-    ]
+    notebook = executed_copy(path)
+    if notebook is None:
+        notebook = json.loads(path.read_text())
+        header = (f"<!-- rendered from notebooks/{path.name} by mkdocs_hooks.py -->\n\n"
+                  "*This page shows the notebook's code without outputs: it has not been "
+                  "executed since it last changed (`python experiments/execute_notebooks.py`)."
+                  "*\n")  # fmt: skip
+    else:
+        run = notebook.get("metadata", {}).get("rotorjax", {})
+        header = (f"<!-- rendered from docs/notebooks_executed/{path.name} by mkdocs_hooks.py "
+                  "-->\n\n"
+                  f"*Executed on {run.get('executed', '?')} with rotorjax "
+                  f"{run.get('rotorjax_version', '?')} at {run.get('sizes', '?')} sizes, in "
+                  f"{run.get('seconds', '?')} s on {run.get('cpu_count', '?')} CPU cores, by "
+                  "`experiments/execute_notebooks.py`.*\n")  # fmt: skip
+    parts = [header]
     for cell in notebook.get("cells", []):
         source = _text(cell.get("source", ""))
         if cell.get("cell_type") == "markdown":

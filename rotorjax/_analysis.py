@@ -21,6 +21,7 @@ $1.5\times10^{-3}\delta$ after 40. So keep `max_period` no larger than the quest
 """
 
 import math
+import warnings
 
 import numpy as np
 
@@ -165,8 +166,8 @@ def classify(
     resolution: float = RESOLUTION,
     tolerance_revolutions: int = 100,
 ) -> str:
-    r"""Classify a steady-state response: `"P<k>"`, `"quasiperiodic"`, `"chaotic"` or
-    `"unresolved"`.
+    r"""Classify a steady-state response: `"P<k>"`, `"quasiperiodic"`, `"chaotic"`,
+    `"unresolved"` or `"failed"`.
 
     The Poincaré points decide periodicity (`poincare_period`); an aperiodic response is
     then told apart by the largest Lyapunov exponent of the once-per-revolution map
@@ -195,10 +196,9 @@ def classify(
     - `tolerance_revolutions`: the revolutions of `lyapunov`'s tolerance check (0: none,
       the uncertainty is then the standard error alone).
 
-    **Returns:** the verdict string.
-
-    **Raises:** `RuntimeError` when a solve failed (the simulation's or the exponent's;
-    their `check()`).
+    **Returns:** the verdict string; `"failed"` when a solve failed (the simulation's or
+    the exponent's), with a `RuntimeWarning` giving the result's `reason`, as
+    `Sweep.classification` marks a failed member. Bad arguments raise before any work.
     """
     caller = "classify"
     exponent_revolutions = check_int(caller, "exponent_revolutions", exponent_revolutions)
@@ -230,7 +230,10 @@ def classify(
             x0=x0, contact=HardContact() if contact is None else contact,
             samples_per_revolution=1,
         )  # fmt: skip
-    response.check()
+    if not bool(response.success):
+        warnings.warn(f"rotorjax.classify: the simulation failed: {response.reason}",
+                      RuntimeWarning, stacklevel=2)  # fmt: skip
+        return "failed"
     period = poincare_period(
         response.poincare, response.params.delta, tol=tol, max_period=max_period
     )
@@ -241,7 +244,11 @@ def classify(
             transient=0, tolerance_revolutions=tolerance_revolutions,
             x0=response.final_state, contact=response.contact if contact is None else contact,
         )  # fmt: skip
-        exponent = float(estimate.check())
+        if not bool(estimate.success):
+            warnings.warn(f"rotorjax.classify: the Lyapunov exponent failed: {estimate.reason}",
+                          RuntimeWarning, stacklevel=2)  # fmt: skip
+            return "failed"
+        exponent = float(estimate)
         uncertainty = estimate.uncertainty
     return verdict(period, exponent, uncertainty, exponent_tol=exponent_tol,
                    confidence=confidence, resolution=resolution)  # fmt: skip

@@ -80,18 +80,29 @@ def _hermite(s, g0, g1, m0, m1):
     return p, dp
 
 
-def _first_crossing(g0, g1, m0, m1, hidden: bool):
-    """Whether g changes side (g > 0 against g <= 0) within the step, and the fraction
-    s in [0, 1] of the step where it first does: a sign change bracketed on `_SAMPLES`
-    samples of the Hermite cubic (only the end points when `hidden` is False), located by a
-    secant in the bracket and a few Newton steps kept inside it."""
-    side0 = g0 > 0
+def _samples(g0, g1, m0, m1, hidden: bool):
+    """The Hermite cubic at `_SAMPLES` points of (0, 1] (the end point alone when `hidden`
+    is False), their positions, and which of them lie on the other side from g0."""
     # Elementwise only (no gathers): cheap under a sweep's vmap. The cubic is g0 at s = 0
     # and g1 at s = 1 exactly.
     samples = _SAMPLES if hidden else 1
     s = jnp.arange(1, samples + 1, dtype=g0.dtype) / samples
     p, _ = _hermite(s, g0, g1, m0, m1)
-    changed = (p > 0) != side0
+    return s, (p > 0) != (g0 > 0)
+
+
+def _crossed(g0, g1, m0, m1, hidden: bool):
+    """Whether g changes side (g > 0 against g <= 0) within the step."""
+    return jnp.any(_samples(g0, g1, m0, m1, hidden)[1])
+
+
+def _first_crossing(g0, g1, m0, m1, hidden: bool):
+    """Whether g changes side (g > 0 against g <= 0) within the step, and the fraction
+    s in [0, 1] of the step where it first does: a sign change bracketed on `_SAMPLES`
+    samples of the Hermite cubic (only the end points when `hidden` is False), located by a
+    secant in the bracket and a few Newton steps kept inside it."""
+    samples = _SAMPLES if hidden else 1
+    s, changed = _samples(g0, g1, m0, m1, hidden)
     crossed = jnp.any(changed)
     hi = jnp.min(jnp.where(changed, s, 1.0))
     lo = hi - 1.0 / samples
@@ -165,9 +176,33 @@ class SwitchingController(diffrax.AbstractAdaptiveStepSizeController):
         h = jax.lax.stop_gradient(t1 - t0)
         g0, dg0 = jax.lax.stop_gradient(self.switching(y0))
         g1, dg1 = jax.lax.stop_gradient(self.switching(y1_candidate))
+        wanted = jax.lax.stop_gradient(next_t1 - next_t0)
+        crossed = _crossed(g0, g1, h * dg0, h * dg1, self.hidden)
+        # Most steps see no crossing and are not part of one: they take the wrapped
+        # controller's decision at the cost of the sign test alone (under `vmap` the
+        # `cond` becomes a `select` and both branches run).
+        busy = crossed | (phase != _NORMAL) | (rejections != 0)
+
+        def plain(_):
+            t1_next = jnp.where(keep, next_t0 + wanted, next_t1)
+            return keep, next_t0, t1_next, (new_inner, phase, wanted, probe, rejections)
+
+        def crossing(_):
+            return self._crossing(
+                t0, h, g0, g1, dg0, dg1, wanted, keep, next_t0, next_t1, inner, new_inner,
+                phase, saved, probe, rejections,
+            )  # fmt: skip
+
+        keep, next_t0, next_t1, state = jax.lax.cond(busy, crossing, plain, None)
+        next_t1 = jax.lax.stop_gradient(next_t1)
+        return keep, next_t0, next_t1, made_jump, state, result
+
+    def _crossing(self, t0, h, g0, g1, dg0, dg1, wanted, keep, next_t0, next_t1, inner, new_inner,
+                  phase, saved, probe, rejections):  # fmt: skip
+        """`adapt_step_size` for a step that crosses the switching surface or belongs to a
+        crossing's sequence (landing, probe, sliver)."""
         crossed, s = _first_crossing(g0, g1, h * dg0, h * dg1, self.hidden)
         distance = s * h
-        wanted = jax.lax.stop_gradient(next_t1 - next_t0)
         # The step size to come back to after the crossing, fixed when it is first seen.
         saved = jnp.where((rejections == 0) & (phase == _NORMAL), wanted, saved)
         sliver = self.sliver * saved
@@ -217,7 +252,7 @@ class SwitchingController(diffrax.AbstractAdaptiveStepSizeController):
             new_inner,
         )
         state = (new_inner, new_phase, saved, probe, new_rejections)
-        return keep, next_t0, next_t1, made_jump, state, result
+        return keep, next_t0, next_t1, state
 
 
 def switching_controller(

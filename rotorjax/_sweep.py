@@ -64,7 +64,7 @@ from ._misc import (
 )
 from ._params import RotorParams
 from ._solve import _REASONS as _SOLVE_REASONS
-from ._solve import _reason, _solve, check_initial_state, divergence_bound
+from ._solve import NO_EQUILIBRIUM, _reason, _solve, check_initial_state, divergence_bound
 from ._spectrum import _full_amplitude
 from ._store import SweepStore, check_writable, estimate_bytes
 from ._tsit5 import UnrolledTsit5
@@ -123,6 +123,8 @@ class Sweep(eqx.Module):
       otherwise None.
     - `solver`, `rtol`, `atol`, `max_steps`: the integrator settings of every member (the
       solver's repr, tolerances, step budget per revolution).
+    - `contact`: the contact law every member was integrated with (the `contact` passed to
+      `sweep`); saved with the sweep by `rotorjax.save`.
     """
 
     name: str | tuple[str, ...] = eqx.field(static=True)
@@ -148,6 +150,7 @@ class Sweep(eqx.Module):
     rtol: float | None = eqx.field(static=True, default=None)
     atol: float | None = eqx.field(static=True, default=None)
     max_steps: int | None = eqx.field(static=True, default=None)
+    contact: AbstractContact | None = None
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -288,8 +291,10 @@ def _member_speeds(members: RotorParams, names, values, speed_ratio, speed) -> n
     return speeds
 
 
-def _initial_states(members: RotorParams, x0, contact: AbstractContact) -> np.ndarray:
-    """Initial state of each member, shape (B, 4)."""
+def _initial_states(members: RotorParams, x0, contact: AbstractContact):
+    """Initial state of each member, shape (B, 4), and which members have one (False only
+    for `x0="equilibrium"` where no equilibrium was found: those start from the static
+    deflection, and are reported failed with code 4 after the run)."""
     batch = np.shape(members.m)[0]
     if x0 is None:
         states = np.asarray(jax.vmap(static_state)(members))
@@ -299,7 +304,7 @@ def _initial_states(members: RotorParams, x0, contact: AbstractContact) -> np.nd
                 f"undefined for {int((~np.isfinite(states).all(axis=1)).sum())} members (a "
                 "singular stiffness matrix [[kxx, kxy], [kxy, kyy]], e.g. kxx = 0); pass x0"
             )
-        return states
+        return states, np.ones(batch, bool)
     if isinstance(x0, str):
         if x0 != "equilibrium":
             raise ValueError(
@@ -307,14 +312,15 @@ def _initial_states(members: RotorParams, x0, contact: AbstractContact) -> np.nd
             )
         u, ok, _ = jax.vmap(equilibrium_solve, in_axes=(0, None))(members, contact)
         ok = np.asarray(ok)
-        if not np.all(ok):
-            raise RuntimeError(
-                f"rotorjax.sweep: no static equilibrium found for {int((~ok).sum())} members "
-                f"(first #{int(np.argmin(ok))}); pass x0 explicitly"
-            )
         u = np.asarray(u)
         zero = np.zeros(batch)
-        return np.stack([u[:, 0], zero, u[:, 1], zero], axis=-1)
+        states = np.stack([u[:, 0], zero, u[:, 1], zero], axis=-1)
+        # A member with no equilibrium runs from the static deflection (a valid start, so
+        # the batch compiles and runs as one) and is marked failed afterwards.
+        fallback = np.asarray(jax.vmap(static_state)(members))
+        fallback = np.where(np.isfinite(fallback), fallback, 0.0)
+        return np.where(ok[:, None] & np.all(np.isfinite(states), axis=1)[:, None], states,
+                        fallback), ok & np.all(np.isfinite(states), axis=1)  # fmt: skip
     x0 = np.asarray(x0, dtype=np.float64)
     if x0.shape not in ((4,), (batch, 4)):
         raise ValueError(
@@ -323,7 +329,27 @@ def _initial_states(members: RotorParams, x0, contact: AbstractContact) -> np.nd
         )
     if not np.all(np.isfinite(x0)):
         raise ValueError("sweep: x0 must be finite")
-    return np.array(np.broadcast_to(x0, (batch, 4)))
+    return np.array(np.broadcast_to(x0, (batch, 4))), np.ones(batch, bool)
+
+
+def _without_start(arrays: dict, started: np.ndarray) -> dict:
+    """`arrays` with the members that had no initial state (`x0="equilibrium"` where none
+    was found) marked failed with code 4 and their data NaN, as `simulate` does."""
+    if np.all(started):
+        return arrays
+    out = dict(arrays)
+    for key, value in arrays.items():
+        value = np.asarray(value)
+        mask = started.reshape(started.shape + (1,) * (value.ndim - 1))
+        if key == "success":
+            out[key] = value & started
+        elif key == "result":
+            out[key] = np.where(started, value, NO_EQUILIBRIUM).astype(value.dtype)
+        elif key in ("num_steps", "num_rejected"):
+            out[key] = value
+        elif np.issubdtype(value.dtype, np.floating):
+            out[key] = np.where(mask, value, np.nan)
+    return out
 
 
 def _describe(module) -> dict:
@@ -615,7 +641,7 @@ def sweep(
         shape = values.shape
     members = _member_params(params, names, flat)
     speeds = _member_speeds(members, names, flat, speed_ratio, speed)
-    x0s = _initial_states(members, x0.reshape(-1, 4) if _is_state_grid(x0, shape) else x0,
+    x0s, started = _initial_states(members, x0.reshape(-1, 4) if _is_state_grid(x0, shape) else x0,
                           contact)  # fmt: skip
     check_initial_state(members, x0s, caller)
 
@@ -662,6 +688,9 @@ def sweep(
                              devices, progress, label)  # fmt: skip
         half = values.size // 2
         direction = np.concatenate([np.ones(half, np.int32), -np.ones(half, np.int32)])
+        # Each branch starts from its first member's state: no start, no branch.
+        started = np.repeat(started.reshape(2, half)[:, :1], half, axis=1).ravel()
+    arrays = _without_start(arrays, started)
 
     def shaped(a):
         a = np.asarray(a)
@@ -675,7 +704,7 @@ def sweep(
         direction=shaped(direction),
         revolutions=revolutions,
         mode=mode,
-        solver=repr(solver), rtol=rtol, atol=atol, max_steps=max_steps,
+        solver=repr(solver), rtol=rtol, atol=atol, max_steps=max_steps, contact=contact,
         # The orders of `full_spectrum` (ascending from -Nyquist), one set for all members.
         order=jnp.asarray(np.sort(np.fft.fftfreq(keep * spectra, 1.0 / spectra)))
         if spectra else None,

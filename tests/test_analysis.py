@@ -124,6 +124,16 @@ def test_verdict_logic():
     assert codes.tolist() == ["P1", "no contact", "chaotic", "failed", "failed"]
 
 
+def test_classify_reports_a_failed_solve():
+    """A failed simulation is classified "failed" (as a failed sweep member is), with a
+    warning giving its reason; not raised, and not a verdict drawn from NaN points."""
+    response = rotorjax.simulate(presets.symmetric(1, c=4820.0), 1.54, revolutions=4, keep=2,
+                                 samples_per_revolution=1, max_steps=5)  # fmt: skip
+    assert not bool(response.success)
+    with pytest.warns(RuntimeWarning, match="max_steps"):
+        assert rotorjax.classify(response) == "failed"
+
+
 def test_classify_rejects_wrong_input():
     with pytest.raises(TypeError, match="Response or RotorParams"):
         rotorjax.classify(np.zeros(4))

@@ -1,6 +1,7 @@
 """compare_contact_laws (issue 12): on records generated with each law (hard form, 1 %
-probe noise) it ranks the generating law first and recovers its kc within 3 % and mu
-within 5 %; the table prints and converts to a dict; identify fits a law's own parameter."""
+probe noise: the linear, the Hertzian and the damped linear law) it ranks the generating
+law first and recovers its kc within 3 % and mu within 5 % (and the damping alpha); the
+table prints and converts to a dict; identify fits a law's own parameter."""
 
 import dataclasses
 import math
@@ -90,6 +91,34 @@ def test_identify_fits_a_law_parameter(records):
     assert err < 0.01
     assert fit.value("mu") == pytest.approx(float(PARAMS.mu), rel=0.05)
     assert fit.contact.law.exponent == pytest.approx(fit.value("contact.exponent"))
+
+
+@pytest.mark.slow
+def test_fits_and_ranks_a_damped_law():
+    """A record generated with the Hunt-Crossley damped linear law (alpha = 2 s/m, hard
+    form, 1 % noise): compared with the undamped law, the damped one ranks first, and its
+    fit recovers alpha (fitted from the law's 0.5 through `contact.alpha`) with kc and mu.
+    Measured: alpha 1.998 +/- 0.044, kc -0.4 %, mu -0.1 %; the undamped law's misfit 0.0155
+    delta against the noise's 0.01, its BIC 1.1e3 higher."""
+    alpha = 2.0
+    orbit = rj.synthetic_orbit(PARAMS, 1.54, revolutions=210, keep=10, samples_per_revolution=64,
+                               noise=0.01, seed=3, contact=rj.HardContact(alpha=alpha))  # fmt: skip
+    guess = dataclasses.replace(PARAMS, mu=PARAMS.mu * 0 + 0.1)
+    laws = {"linear": rj.HardContact(), "linear-damped": rj.HardContact(alpha=0.5)}
+    comparison = rj.compare_contact_laws(orbit, guess, laws=laws, fit=("kc", "mu", "contact.alpha"))
+    print(comparison)
+    assert comparison.best == "linear-damped", str(comparison)
+    fit = comparison.fits["linear-damped"]
+    assert bool(fit.success), fit.reason
+    err = float(fit.stderr["contact.alpha"])
+    assert err < 0.05 * alpha
+    assert fit.value("contact.alpha") == pytest.approx(alpha, abs=3 * err)
+    assert fit.value("kc") == pytest.approx(float(PARAMS.kc), rel=0.03)
+    assert fit.value("mu") == pytest.approx(float(PARAMS.mu), rel=0.05)
+    assert 0.009 < fit.rms < 0.011
+    # The undamped law has no alpha to fit, and cannot reach the noise level.
+    assert "contact.alpha" not in comparison.fits["linear"].stderr
+    assert comparison.fits["linear"].rms > 1.2 * fit.rms
 
 
 def test_bad_arguments(records):

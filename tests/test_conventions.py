@@ -198,3 +198,26 @@ def test_simulate_reports_a_missing_equilibrium():
     # Where there is one, the same call succeeds and starts there.
     ok = rj.simulate(LINEAR, RATIO, revolutions=1, keep=1, x0="equilibrium")
     np.testing.assert_allclose(ok.check().waveform[0], rj.equilibrium_state(LINEAR), rtol=1e-14)
+
+
+def test_sweep_reports_members_without_an_equilibrium():
+    """sweep(x0="equilibrium") reports a member with no equilibrium as failed (code 4, NaN
+    data), as simulate does, and runs the others from theirs."""
+    params = presets.symmetric(3, kc=0.0)
+    with pytest.warns(UserWarning, match="positive definite"):
+        # kyy = 0: nothing holds the rotor up against gravity.
+        result = rj.sweep(params, "kyy", [0.0, float(params.kyy)], speed=500.0, revolutions=2,
+                          keep=1, x0="equilibrium", progress=False)  # fmt: skip
+    np.testing.assert_array_equal(result.success, [False, True])
+    np.testing.assert_array_equal(result.result, [4, 0])
+    assert "no static equilibrium" in result.reason[0] and result.reason[1] == "success"
+    assert np.all(np.isnan(np.asarray(result.poincare[0])))
+    assert np.all(np.isnan(np.asarray(result.final_state[0])))
+    assert result.classification[0] == "failed"
+    # The member that has one starts from it: the same state as simulate from there.
+    alone = rj.simulate(params, speed=500.0, revolutions=2, keep=1, x0="equilibrium",
+                        solver=rj.UnrolledTsit5())  # fmt: skip
+    np.testing.assert_allclose(result.final_state[1], alone.final_state, rtol=1e-9,
+                               atol=1e-9 * float(params.delta))  # fmt: skip
+    with pytest.raises(RuntimeError, match="first #0"):
+        result.check()

@@ -168,6 +168,9 @@ def test_sweep_round_trip_draws_the_same_bifurcation_figure(small_sweep, tmp_pat
     # Members differ in kxy: it is a variable along `member`, the rest are attributes.
     ds = small_sweep.to_xarray()
     assert ds["params.kxy"].dims == ("member",) and "params.kxx" in ds.attrs
+    # The contact law the members were integrated with is part of the file.
+    assert ds.attrs["contact.type"] == "HardContact"
+    assert isinstance(loaded.contact, rj.HardContact)
     lines = []
     for sweep in (small_sweep, loaded):
         fig = bifurcation_figure(sweep)
@@ -193,7 +196,10 @@ def branch():
     # a short branch with one event and one switched-onto child.
     params = presets.symmetric(1, zeta=0.48)
     start = rj.periodic_orbit(params, RATIO).check()
-    c = lambda zeta: 2 * zeta * float(params.m) * float(params.omega_bar)
+
+    def c(zeta):
+        return 2 * zeta * float(params.m) * float(params.omega_bar)
+
     branch = rj.continuation(params, "c", c(0.48), c(0.46), speed_ratio=RATIO,
                              guess=start.state, max_points=6)  # fmt: skip
     return start, branch

@@ -6,7 +6,9 @@ import nbformat
 import pytest
 from nbclient import NotebookClient
 
-NOTEBOOKS = sorted((Path(__file__).parent.parent / "notebooks").glob("*.ipynb"))
+ROOT = Path(__file__).parent.parent
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
+EXECUTED = ROOT / "docs" / "notebooks_executed"
 
 
 def test_notebooks_are_stored_without_outputs():
@@ -16,6 +18,36 @@ def test_notebooks_are_stored_without_outputs():
         for cell in nb.cells:
             if cell.cell_type == "code":
                 assert not cell.outputs and cell.execution_count is None, path.name
+
+
+def test_executed_copies_are_current():
+    """The documentation renders each notebook from its executed copy
+    (`experiments/execute_notebooks.py`): every notebook has one, with the notebook's own
+    code cells (re-run the script after changing a notebook), every code cell executed in
+    order, and figures among the outputs."""
+    import sys
+
+    sys.path.insert(0, str(ROOT))
+    from mkdocs_hooks import code_cells, executed_copy
+
+    for path in NOTEBOOKS:
+        copy = EXECUTED / path.name
+        assert copy.exists(), f"{path.name} has no executed copy in docs/notebooks_executed/"
+        assert executed_copy(path) is not None, (
+            f"docs/notebooks_executed/{path.name} is stale: its code cells differ from "
+            f"notebooks/{path.name}"
+        )
+        executed = nbformat.read(copy, as_version=4)
+        assert code_cells(executed) == code_cells(nbformat.read(path, as_version=4))
+        counts = [c.execution_count for c in executed.cells
+                  if c.cell_type == "code" and c.source.strip()]  # fmt: skip
+        assert counts == list(range(1, len(counts) + 1)), (path.name, counts)
+        images = [o for c in executed.cells if c.cell_type == "code" for o in c.outputs
+                  if "image/png" in o.get("data", {})]  # fmt: skip
+        assert images, f"{path.name}: the executed copy shows no figure"
+        assert not any(o.get("output_type") == "error" for c in executed.cells
+                       if c.cell_type == "code" for o in c.outputs), path.name  # fmt: skip
+        assert executed.metadata["rotorjax"]["sizes"] in ("full", "fast (ROTORJAX_FAST=1)")
 
 
 @pytest.mark.slow

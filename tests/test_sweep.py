@@ -111,27 +111,25 @@ def test_failed_member_is_flagged_and_does_not_poison_others():
 
 
 def test_follow_mode_continues_from_the_previous_member():
-    values = [1.3, 1.54]
+    values = [1.48, 1.54]
     s = _sweep(values, mode="follow", chunk_size=1)
-    np.testing.assert_array_equal(s.values, [1.3, 1.54, 1.54, 1.3])
+    np.testing.assert_array_equal(s.values, [1.48, 1.54, 1.54, 1.48])
     np.testing.assert_array_equal(s.direction, [1, 1, -1, -1])
     assert bool(np.all(s.success))
-    # Measured: 4.0e-6 delta for the second upward member (its start is the first member's
-    # end, which carries the batched-kernel rounding on), 2e-7 delta for the others.
-    tol = dict(rtol=0, atol=1e-5 * DELTA)
-    unrolled = rotorjax.UnrolledTsit5()
-    first_up = rotorjax.simulate(PARAMS, 1.3, revolutions=REVOLUTIONS, keep=KEEP, solver=unrolled)
-    np.testing.assert_allclose(s.poincare[0], first_up.poincare, **tol)
-    second_up = rotorjax.simulate(PARAMS, 1.54, revolutions=REVOLUTIONS, keep=KEEP,
-                                  x0=s.final_state[0], solver=unrolled)  # fmt: skip
-    np.testing.assert_allclose(s.poincare[1], second_up.poincare, **tol)
-    first_down = rotorjax.simulate(
-        PARAMS, 1.54, revolutions=REVOLUTIONS, keep=KEEP, solver=unrolled
-    )
-    np.testing.assert_allclose(s.poincare[2], first_down.poincare, **tol)
-    second_down = rotorjax.simulate(PARAMS, 1.3, revolutions=REVOLUTIONS, keep=KEEP,
-                                    x0=s.final_state[2], solver=unrolled)  # fmt: skip
-    np.testing.assert_allclose(s.poincare[3], second_down.poincare, **tol)
+    # Each branch's first member starts from the default state, each later one from the
+    # previous member's end: the same as an independent member started there (same
+    # kernel, same step control; measured: identical), and unlike one started from the
+    # default state (measured: 7e-4 and 1.3e-2 delta apart). (From n = 1.3 to 1.54 the
+    # 12-revolution transient amplifies a 1e-15 change of the start to 1.6e-6 delta, too
+    # sensitive to compare kernels by; hence these values.)
+    starts = [None, s.final_state[0], None, s.final_state[2]]
+    for member, (value, start) in enumerate(zip(s.values, starts, strict=True)):
+        alone = _sweep([float(value)], x0=start)
+        np.testing.assert_allclose(s.poincare[member], alone.poincare[0], rtol=0,
+                                   atol=1e-10 * DELTA)  # fmt: skip
+        if start is not None:
+            default = _sweep([float(value)])
+            assert np.max(np.abs(s.poincare[member] - default.poincare[0])) > 1e-4 * DELTA
 
     fig = bifurcation_figure(s, coordinate="uy")
     assert {"upward", "downward"} <= set(fig.axes[0].get_legend_handles_labels()[1])
