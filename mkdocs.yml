@@ -75,6 +75,7 @@ nav:
   - Gallery:
       - Figures: gallery.md
       - Regime maps: gallery/regime_maps.md
+      - Contact laws: gallery/contact_laws.md
   - The paper's cases: paper_comparison.md
   - Benchmarks: benchmarks.md
   - Changelog: changelog.md

@@ -6,7 +6,8 @@
   `experiments/execute_notebooks.py` keeps executed copies in `docs/notebooks_executed/`.
   A page is rendered from the executed copy when its code cells are the notebook's own,
   with a line saying when and at which sizes it ran; otherwise from the notebook's cells,
-  marked not executed. Reading the JSON directly keeps the build offline and fast, with
+  marked not executed. Standard-error output (progress bars, warnings) is left out.
+  Reading the JSON directly keeps the build offline and fast, with
   no notebook converter to install.
 - `CHANGELOG.md` becomes `changelog.md`.
 - `benchmarks.md`, when `benchmarks/` has not generated one yet, is a short page saying
@@ -67,6 +68,8 @@ def notebook_markdown(path: Path) -> str:
         elif cell.get("cell_type") == "code" and source.strip():
             parts.append(f"```python\n{source}\n```")
             for output in cell.get("outputs", []):
+                if output.get("output_type") == "stream" and output.get("name") == "stderr":
+                    continue  # progress bars and the kernel's warnings: not part of the page
                 data = output.get("data", {})
                 if "image/png" in data:
                     parts.append(f"![output](data:image/png;base64,{_text(data['image/png'])})")

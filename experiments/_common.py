@@ -130,8 +130,8 @@ def orbit_grid(args, names: list[str], shape: tuple[int, int], title, filename: 
         ax.plot(r.poincare[:, 0] / d, r.poincare[:, 2] / d, ".", color="C3", ms=3)
         ax.set_title(title(name, summary), fontsize="small")
         ax.set_aspect("equal")
-        ax.set_xlabel("u_x / δ")
-        ax.set_ylabel("u_y / δ")
+        ax.set_xlabel(r"$u_x/\delta$")
+        ax.set_ylabel(r"$u_y/\delta$")
     fig.savefig(args.out / filename, dpi=110)
     plt.close(fig)
     return summaries

@@ -52,8 +52,8 @@ def main(argv=None):
     d = float(case.params.delta)
     fig, ax = plt.subplots(figsize=(6, 5), layout="constrained")
     ax.plot(more.poincare[:, 0] / d, more.poincare[:, 2] / d, ".", ms=1.5, color="C3")
-    ax.set_xlabel("u_x / δ")
-    ax.set_ylabel("u_y / δ")
+    ax.set_xlabel(r"$u_x/\delta$")
+    ax.set_ylabel(r"$u_y/\delta$")
     ax.set_title(
         f"Fig. 17: chaotic attractor, kxy = 2 kyy ({more.poincare.shape[0]} return points)"
     )

@@ -81,19 +81,27 @@ def _hermite(s, g0, g1, m0, m1):
 
 
 def _samples(g0, g1, m0, m1, hidden: bool):
-    """The Hermite cubic at `_SAMPLES` points of (0, 1] (the end point alone when `hidden`
-    is False), their positions, and which of them lie on the other side from g0."""
-    # Elementwise only (no gathers): cheap under a sweep's vmap. The cubic is g0 at s = 0
-    # and g1 at s = 1 exactly.
+    """The first of `_SAMPLES` points of (0, 1] (the end point alone when `hidden` is
+    False) at which the Hermite cubic lies on the other side from g0, or 1.0; and whether
+    there is one."""
+    # Scalars written out (no arrays, reductions or gathers): XLA fuses them into one
+    # kernel, cheap per step and under a sweep's vmap. The cubic is g1 at s = 1 exactly.
     samples = _SAMPLES if hidden else 1
-    s = jnp.arange(1, samples + 1, dtype=g0.dtype) / samples
-    p, _ = _hermite(s, g0, g1, m0, m1)
-    return s, (p > 0) != (g0 > 0)
+    side0 = g0 > 0
+    crossed = jnp.zeros((), bool) if jnp.ndim(g0) == 0 else jnp.zeros(jnp.shape(g0), bool)
+    first = jnp.ones_like(g0)
+    for i in range(samples, 0, -1):  # from the end, so that the first sample wins
+        s = i / samples
+        p = g1 if i == samples else _hermite(s, g0, g1, m0, m1)[0]
+        changed = (p > 0) != side0
+        crossed = crossed | changed
+        first = jnp.where(changed, s, first)
+    return first, crossed
 
 
 def _crossed(g0, g1, m0, m1, hidden: bool):
     """Whether g changes side (g > 0 against g <= 0) within the step."""
-    return jnp.any(_samples(g0, g1, m0, m1, hidden)[1])
+    return _samples(g0, g1, m0, m1, hidden)[1]
 
 
 def _first_crossing(g0, g1, m0, m1, hidden: bool):
@@ -102,9 +110,7 @@ def _first_crossing(g0, g1, m0, m1, hidden: bool):
     samples of the Hermite cubic (only the end points when `hidden` is False), located by a
     secant in the bracket and a few Newton steps kept inside it."""
     samples = _SAMPLES if hidden else 1
-    s, changed = _samples(g0, g1, m0, m1, hidden)
-    crossed = jnp.any(changed)
-    hi = jnp.min(jnp.where(changed, s, 1.0))
+    hi, crossed = _samples(g0, g1, m0, m1, hidden)
     lo = hi - 1.0 / samples
     p_lo, _ = _hermite(lo, g0, g1, m0, m1)
     p_hi, _ = _hermite(hi, g0, g1, m0, m1)

@@ -126,16 +126,16 @@ def _four_panels(record, time, ux, uy, px, py, coordinate, max_order, full, clas
     """The four panels; `circle`: radius of the clearance circle (None: none), `unit`
     the displacement unit of the labels ("δ" for ratios to the clearance)."""
     wave = {"r": np.hypot(ux, uy), "ux": ux, "uy": uy}[coordinate]
-    over = " / δ (–)" if unit == "δ" else f" ({unit})"
+    over = r"$/\delta$ (–)" if unit == "δ" else f" ({unit})"
 
     fig, axes = plt.subplots(2, 2, figsize=(10, 8), layout="constrained")
     ax = axes[0, 0]
     ax.plot(time, wave, lw=0.8)
     if coordinate == "r" and circle is not None:
-        ax.axhline(1.0, ls="--", color="k", lw=0.8, label="contact, r/δ = 1")
+        ax.axhline(1.0, ls="--", color="k", lw=0.8, label=r"contact, $r/\delta = 1$")
         ax.legend(loc="lower right", fontsize="small")
-    ax.set_xlabel("shaft revolutions, nt / 2π (–)")
-    ax.set_ylabel({"r": "r", "ux": "u_x", "uy": "u_y"}[coordinate] + over)
+    ax.set_xlabel(r"shaft revolutions, $nt/2\pi$ (–)")
+    ax.set_ylabel({"r": "$r$", "ux": "$u_x$", "uy": "$u_y$"}[coordinate] + over)
     ax.set_title("(a) waveform")
 
     ax = axes[0, 1]
@@ -145,8 +145,8 @@ def _four_panels(record, time, ux, uy, px, py, coordinate, max_order, full, clas
     ax.plot(ux, uy, lw=0.6, label="orbit")
     ax.plot(px, py, "o", color="C3", ms=4, label="Poincaré points")
     ax.set_aspect("equal")
-    ax.set_xlabel("u_x" + over)
-    ax.set_ylabel("u_y" + over)
+    ax.set_xlabel("$u_x$" + over)
+    ax.set_ylabel("$u_y$" + over)
     ax.set_title("(b) orbit")
     ax.legend(loc="upper right", fontsize="small")
 
@@ -181,8 +181,8 @@ def _four_panels(record, time, ux, uy, px, py, coordinate, max_order, full, clas
 
     ax = axes[1, 1]
     ax.plot(px, py, ".", color="C3", ms=3)
-    ax.set_xlabel("u_x" + over)
-    ax.set_ylabel("u_y" + over)
+    ax.set_xlabel("$u_x$" + over)
+    ax.set_ylabel("$u_y$" + over)
     ax.set_title("(d) Poincaré section")
 
     if classification is not None:
@@ -514,8 +514,8 @@ def basin_figure(basins, *, ax=None):
     ax.plot(np.cos(theta), np.sin(theta), "k--", lw=0.8)
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small",
               frameon=False)  # fmt: skip
-    ax.set_xlabel("initial u_x / δ")
-    ax.set_ylabel("initial u_y / δ")
+    ax.set_xlabel(r"initial $u_x/\delta$")
+    ax.set_ylabel(r"initial $u_y/\delta$")
     ax.set_aspect("equal")
     speed = float(np.asarray(basins.sweep.speed_ratio).ravel()[0])
     ax.set_title(f"basins of attraction, n / ω̄ = {speed:.4g} (dots: Poincaré points)")

@@ -256,6 +256,7 @@ def _simulate(tmp_path, *extra):
     return _cli.main(argv)
 
 
+@pytest.mark.slow
 def test_simulate_runs_differing_only_in_c_e_or_g_get_distinct_folders(tmp_path, capsys):
     runs = [("c=4820",), ("c=4821",), ("c=4820", "e=4e-5"), ("c=4820", "g=0")]
     for settings in runs:
@@ -370,6 +371,7 @@ def test_identify_unreadable_orbit_is_exit_2(content, tmp_path, capsys):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_identify_failed_fit_is_exit_1_with_its_record(orbit_csv, tmp_path, capsys):
     path, speed = orbit_csv
     argv = ["identify", str(path), "--preset", "sym1", "--set", "c=4820", "--speed", repr(speed),

@@ -39,6 +39,7 @@ def branch():
     )  # fmt: skip
 
 
+@pytest.mark.slow
 def test_period_doubling_between_sweep_p1_and_p2(branch):
     sweep = _brute_force_poincare([0.48, 0.46])
     spread = np.ptp(sweep, axis=1).max(axis=1)
@@ -220,6 +221,7 @@ def test_from_055_grazing_of_a_second_contact(from_055):
     assert len(peaks) == 2 and abs(peaks[0] - 1.0) < 1e-4 and peaks[1] > 1.04
 
 
+@pytest.mark.slow
 def test_neimark_sacker_matches_torus_onset_in_simulation():
     """PS3: the P1 orbit loses stability to a complex pair between n = 2.225 and 2.25
     omega_n (Fig. 7 at 2.25 is quasiperiodic). Against simulation: just below the event a

@@ -152,7 +152,10 @@ BUDGET_CALLS = {
 }
 
 
-@pytest.mark.parametrize("caller", list(BUDGET_CALLS))
+@pytest.mark.parametrize("caller", [
+    pytest.param(c, marks=pytest.mark.slow) if c in ("lyapunov", "sweep") else c
+    for c in BUDGET_CALLS
+])  # fmt: skip
 def test_max_steps_is_a_budget_per_revolution(caller):
     """Half the steps a revolution needs fails; 1.35 times them succeeds, although that
     budget is far below what all the revolutions together need (a total budget would fail)."""

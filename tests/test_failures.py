@@ -167,6 +167,7 @@ def test_vmap_member_with_bad_value_fails_alone():
     assert list(np.asarray(r.result)) == [0, 6]
 
 
+@pytest.mark.slow
 def test_grad_through_invalid_value_is_nan_not_plausible():
     def loss(mu):
         r = rj.simulate(dc.replace(P, mu=mu), 1.54, revolutions=2, keep=1)

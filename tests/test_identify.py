@@ -139,6 +139,7 @@ def test_noise_level_estimated_from_the_record(ps1):
         assert _identify._noise_level(noisy, delta) == pytest.approx(0.01, rel=0.25)
 
 
+@pytest.mark.slow
 def test_wrong_clearance_is_not_a_success(ps1):
     """Issue 15 item 2: the record simulated with delta, fitted with delta 10 % too large.
     The model's contact starts beyond most of the measured rub, kc runs away (to 2e30 +/-
@@ -244,6 +245,7 @@ def test_cli_identify_prints_fit_and_writes_figure(ps1, tmp_path, capsys):
     assert run.name == f"sym1_c4820_mu0.1_kc1.6e+09_orbit_fit-kc-mu_speed{float(orbit.speed)!r}"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("noise", [0.0, 0.01])
 def test_identifies_chaotic_record_of_40_revolutions(noise):
     """Fig. 13's chaotic case at full size (40 revolutions, 64 a revolution), from kc off

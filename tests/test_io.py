@@ -215,6 +215,7 @@ def law_orbit(branch):
     return rj.periodic_orbit(start.params, RATIO, guess=start.state, contact=PERIODIC_LAW).check()
 
 
+@pytest.mark.slow
 def test_periodic_orbit_and_branch_round_trip(branch, law_orbit, tmp_path):
     orbit, branch = branch
     assert_same_law(orbit.contact, rj.HardContact())
@@ -256,6 +257,7 @@ def fit():
                               max_iterations=3, reseeds=0, anneal=(0.05,))  # fmt: skip
 
 
+@pytest.mark.slow
 def test_fit_and_orbit_round_trip(fit, tmp_path):
     orbit, fit = fit
     assert isinstance(fit.contact, rj.HertzContact) and fit.contact.exponent == 1.2
@@ -303,6 +305,7 @@ def _regime_map_data(sweep):
     return data
 
 
+@pytest.mark.slow
 def test_grid_sweep_round_trip_draws_the_same_regime_map(grid, tmp_path):
     assert grid.shape == (2, 2) and np.all(np.isfinite(np.asarray(grid.lyapunov_tolerance_error)))
     loaded, path = round_trip(grid, tmp_path, "grid.nc")

@@ -177,6 +177,7 @@ def test_exponent_and_stderr_of_symmetric_linear_rotor():
     assert float(result) == pytest.approx(growth.mean(), abs=1e-8)  # measured 4e-10
 
 
+@pytest.mark.slow
 def test_lyapunov_reports_failed_solve():
     # About 60 steps a revolution are needed: a budget of 5 per revolution fails.
     params = LINEAR["symmetric"]

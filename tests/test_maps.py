@@ -28,6 +28,7 @@ def grid():
                     keep=KEEP, lyapunov=True, progress=False, **TOLERANCES)  # fmt: skip
 
 
+@pytest.mark.slow
 def test_sweep_exponents_equal_lyapunov_member_by_member(grid):
     """16 members: each `Sweep.lyapunov` against `rotorjax.lyapunov` on that member (its own
     solver, Tsit5; the sweep's is UnrolledTsit5), within 0.005 per revolution; the

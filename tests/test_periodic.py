@@ -23,6 +23,7 @@ def fig4():
     return rj.presets.symmetric(1, c=4820.0)
 
 
+@pytest.mark.slow
 def test_fig3_p1_matches_long_simulation(fig3):
     orbit = rj.periodic_orbit(fig3, RATIO, period=1).check()
     # An independent route to the same orbit: integrate long enough for the transient to

@@ -1,5 +1,7 @@
 """Figures render under Agg and carry the paper's artists; the simulate CLI writes its files."""
 
+import re
+
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
@@ -48,6 +50,9 @@ def test_response_figure_has_the_four_panels(period2, full):
         assert sum(len(line.get_xdata()) for line in _lines(section)) == 8
         for ax in axes:
             assert "(" in ax.get_xlabel() and "(" in ax.get_ylabel()  # units
+            for label in (ax.get_xlabel(), ax.get_ylabel()):
+                # Subscripts typeset with mathtext ($u_x$), never a literal underscore.
+                assert "_" not in re.sub(r"\$[^$]*\$", "", label), label
         assert "P2" in fig._suptitle.get_text()
         fig.canvas.draw()
     finally:
@@ -167,6 +172,7 @@ def ps1_speed_sweep():
                           progress=False)  # fmt: skip
 
 
+@pytest.mark.slow
 def test_sweep_spectra_are_the_full_spectra_of_the_members(ps1_speed_sweep):
     """Keeping spectra changes no Poincaré point (the extra waveform samples are dense
     output, not steps), and a member's spectrum is `full_spectrum` of the same solve run

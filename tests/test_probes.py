@@ -177,6 +177,7 @@ def test_fits_a_raw_probe_record_with_nuisances(tmp_path):
     fig.savefig(tmp_path / "fit.png")
 
 
+@pytest.mark.slow
 def test_near_full_annular_rub_from_a_poor_guess():
     """An asymmetric rotor (Table A2 set 1, kxy = kyy/4, twice the eccentricity) at
     n = 1.5 omega_bar: rubbing on more than half the samples, 2 % probe noise; from kc off

@@ -135,6 +135,7 @@ def test_follow_mode_continues_from_the_previous_member():
     assert {"upward", "downward"} <= set(fig.axes[0].get_legend_handles_labels()[1])
 
 
+@pytest.mark.slow
 def test_two_devices_equal_one_device(tmp_path):
     # P1 and P2 members (Figs. 3-4), whose transients do not amplify round-off much.
     values = [1.3, 1.36, 1.42, 1.48, 1.54]

@@ -39,6 +39,7 @@ def uninterrupted():
     return _sweep()
 
 
+@pytest.mark.slow
 def test_killed_sweep_resumes_to_the_same_arrays(tmp_path, uninterrupted):
     store = tmp_path / "store"
     # The child writes chunk 0, then stalls inside the next write; we SIGKILL it there,
