@@ -17,8 +17,6 @@
 import json
 from pathlib import Path
 
-from mkdocs.structure.files import File
-
 ROOT = Path(__file__).resolve().parent
 
 
@@ -93,6 +91,10 @@ tables of the sweep and single-trajectory runs are in the README's section *Spee
 
 
 def on_files(files, config):
+    # Imported here, so that the rendering helpers above import without mkdocs (the test
+    # suite checks the executed copies with them, from the [test] extra alone).
+    from mkdocs.structure.files import File
+
     for path in sorted((ROOT / "notebooks").glob("*.ipynb")):
         files.append(File.generated(config, f"notebooks/{path.stem}.md",
                                     content=notebook_markdown(path)))  # fmt: skip

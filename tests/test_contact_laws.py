@@ -137,6 +137,7 @@ def test_damped_impact_loses_the_hunt_crossley_energy(exponent):
     assert 1.6 < large / small < 2.4, (small, large)
 
 
+@pytest.mark.slow
 def test_friction_laws_coincide_where_surface_speed_dominates():
     """PS1 period 2 (Fig. 4) whirls forward: the whirl's tangential velocity at the contact
     point is positive, so v_s = R n + (u_x u_y' - u_y u_x')/r > 0 for any journal radius and

@@ -203,6 +203,7 @@ def test_simulate_reports_a_missing_equilibrium():
     np.testing.assert_allclose(ok.check().waveform[0], rj.equilibrium_state(LINEAR), rtol=1e-14)
 
 
+@pytest.mark.slow
 def test_sweep_reports_members_without_an_equilibrium():
     """sweep(x0="equilibrium") reports a member with no equilibrium as failed (code 4, NaN
     data), as simulate does, and runs the others from theirs."""

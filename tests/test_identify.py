@@ -112,6 +112,7 @@ def test_identify_rejects_bad_argument_types(ps1, kwargs, error, match):
         rj.identify(orbit, params, **kwargs)
 
 
+@pytest.mark.slow
 def test_max_steps_is_a_budget_per_revolution(ps1):
     """max_steps=1 a revolution cannot integrate a half-revolution window: the fit fails,
     reported (not raised), and check() raises with that reason."""
@@ -272,6 +273,7 @@ def test_identifies_chaotic_record_of_40_revolutions(noise):
             assert abs(value - true) <= 3.5 * float(fit.stderr[name])
 
 
+@pytest.mark.slow
 def test_a_record_it_cannot_fit_is_not_reported_as_success(ps1):
     """A probe glitch (a 0.3 delta step in x over half a revolution) leaves a few windows
     far worse fitted than the rest: the fit must say so instead of claiming success."""

@@ -329,6 +329,7 @@ def test_grid_sweep_round_trip_draws_the_same_regime_map(grid, tmp_path):
             assert x == y
 
 
+@pytest.mark.slow
 def test_sweep_with_exponents_round_trip(tmp_path):
     sweep = rj.sweep(presets.symmetric(1, c=4820.0), "speed_ratio", [1.3, 1.54], revolutions=6,
                      keep=3, lyapunov=True, progress=False)  # fmt: skip

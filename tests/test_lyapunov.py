@@ -197,6 +197,7 @@ def test_lyapunov_reports_failed_solve():
     assert np.isnan(float(result)) and np.isnan(float(result.stderr))
 
 
+@pytest.mark.slow
 def test_tolerance_error_bounds_the_change_at_tighter_tolerance():
     """On the Fig. 3 period-1 orbit (stable, so runs at two tolerances stay on the same
     orbit): the difference of two separate runs at rtol 1e-9 and 1e-11 over the same

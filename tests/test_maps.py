@@ -230,6 +230,7 @@ def test_cli_map_writes_data_and_figure(tmp_path, capsys):
     assert "different controls" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_failed_member_with_exponents_is_flagged():
     """A step budget too small for the transient: the member fails with lyapunov's reason,
     NaN data and the 'failed' verdict; never a number."""

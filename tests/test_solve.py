@@ -222,6 +222,7 @@ def test_hard_contact_gradients_finite():
     assert all(np.isfinite(float(g)) and float(g) != 0.0 for g in grad)
 
 
+@pytest.mark.slow
 def test_smooth_contact_converges_to_hard_contact():
     # Period-2 case of Fig. 4: the attractor's Poincare points under SmoothContact(w)
     # approach those of HardContact as w -> 0, roughly linearly in w.
