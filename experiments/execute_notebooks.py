@@ -12,6 +12,7 @@ fails when an executed copy no longer matches its notebook.
     python experiments/execute_notebooks.py                 # every notebook, full size
     python experiments/execute_notebooks.py 04_asymmetry    # one (a name or a prefix)
     python experiments/execute_notebooks.py --fast          # the test sizes (ROTORJAX_FAST=1)
+    python experiments/execute_notebooks.py --out DIR       # the copies elsewhere
 
 A notebook that fails or runs past `--timeout` seconds in one cell is reported and its
 previous executed copy is kept; the script then exits with status 1.
@@ -39,11 +40,13 @@ def code_cells(notebook) -> list[str]:
     return [c.source for c in notebook.cells if c.cell_type == "code" and c.source.strip()]
 
 
-def execute(path: Path, fast: bool, timeout: float) -> tuple[bool, float, str]:
+def execute(path: Path, fast: bool, timeout: float, out: Path = EXECUTED
+            ) -> tuple[bool, float, str]:  # fmt: skip
     """Run one notebook; write its executed copy. Returns (ok, seconds, message)."""
     import rotorjax
 
     notebook = nbformat.read(path, as_version=4)
+    saved = {k: os.environ.get(k) for k in ("MPLBACKEND", "ROTORJAX_FAST")}
     os.environ.pop("MPLBACKEND", None)  # the kernel's inline backend shows the figures
     if fast:
         os.environ["ROTORJAX_FAST"] = "1"
@@ -56,6 +59,12 @@ def execute(path: Path, fast: bool, timeout: float) -> tuple[bool, float, str]:
         client.execute()
     except (CellExecutionError, CellTimeoutError) as error:
         return False, time.perf_counter() - start, str(error).splitlines()[0][:200]
+    finally:  # the kernel inherited them; this process keeps its own
+        for key, value in saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
     seconds = time.perf_counter() - start
     notebook.metadata["rotorjax"] = {
         "executed": datetime.date.today().isoformat(),
@@ -64,18 +73,20 @@ def execute(path: Path, fast: bool, timeout: float) -> tuple[bool, float, str]:
         "seconds": round(seconds, 1),
         "cpu_count": os.cpu_count(),
     }
-    EXECUTED.mkdir(parents=True, exist_ok=True)
-    target = EXECUTED / path.name
+    out.mkdir(parents=True, exist_ok=True)
+    target = out / path.name
     partial = target.with_suffix(".ipynb.partial")
     nbformat.write(notebook, partial)
     partial.replace(target)  # atomic: an interrupted run keeps the previous copy
-    return True, seconds, f"wrote {target.relative_to(ROOT)}"
+    return True, seconds, f"wrote {target}"
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("names", nargs="*", help="notebooks to run (name or prefix); default all")
     parser.add_argument("--fast", action="store_true", help="the test sizes (ROTORJAX_FAST=1)")
+    parser.add_argument("--out", type=Path, default=EXECUTED,
+                        help="folder of the executed copies (default docs/notebooks_executed)")
     parser.add_argument("--timeout", type=float, default=3600.0,
                         help="seconds one cell may run (default 3600)")  # fmt: skip
     args = parser.parse_args(argv)
@@ -90,7 +101,7 @@ def main(argv=None) -> int:
         paths = chosen
     failed = 0
     for path in paths:
-        ok, seconds, message = execute(path, args.fast, args.timeout)
+        ok, seconds, message = execute(path, args.fast, args.timeout, args.out)
         failed += not ok
         print(f"{path.stem}: {'ok' if ok else 'FAILED'} in {seconds:.0f} s: {message}",
               flush=True)  # fmt: skip

@@ -16,7 +16,10 @@ import rotorjax
 
 ROOT = Path(__file__).parent.parent
 EXPERIMENTS = ROOT / "experiments"
-SCRIPTS = sorted(p for p in EXPERIMENTS.glob("*.py") if not p.name.startswith("_"))
+# execute_notebooks.py is the documentation's notebook runner, not an experiment: it is
+# tested with the notebooks (tests/test_notebooks.py).
+SCRIPTS = sorted(p for p in EXPERIMENTS.glob("*.py")
+                 if not p.name.startswith("_") and p.stem != "execute_notebooks")  # fmt: skip
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 

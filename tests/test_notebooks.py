@@ -67,3 +67,34 @@ def test_notebook_executes(path, monkeypatch, tmp_path):
         if cell.cell_type == "code" and cell.source.strip()
     ]  # fmt: skip
     assert counts == list(range(1, len(counts) + 1)), (path.name, counts)
+
+
+def _runner():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "execute_notebooks", ROOT / "experiments" / "execute_notebooks.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_notebook_runner_refuses_an_unknown_name(capsys):
+    assert _runner().main(["no_such_notebook"]) == 2
+    assert "no notebook named no_such_notebook" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_notebook_runner_writes_an_executed_copy(tmp_path):
+    """experiments/execute_notebooks.py, as the docs use it, at the test sizes and into a
+    temporary folder: the copy has the notebook's cells, their outputs and its record."""
+    runner = _runner()
+    assert runner.main(["01_quickstart", "--fast", "--out", str(tmp_path), "--timeout", "600"]) == 0
+    copy = nbformat.read(tmp_path / "01_quickstart.ipynb", as_version=4)
+    source = nbformat.read(ROOT / "notebooks" / "01_quickstart.ipynb", as_version=4)
+    assert runner.code_cells(copy) == runner.code_cells(source)
+    assert any("image/png" in o.get("data", {}) for c in copy.cells if c.cell_type == "code"
+               for o in c.outputs)  # fmt: skip
+    assert copy.metadata["rotorjax"]["sizes"] == "fast (ROTORJAX_FAST=1)"
+    assert not list(tmp_path.glob("*.partial"))
