@@ -34,12 +34,6 @@ SOURCE = ROOT / "notebooks"
 EXECUTED = ROOT / "docs" / "notebooks_executed"
 
 
-def code_cells(notebook) -> list[str]:
-    """The sources of a notebook's non-empty code cells: what an executed copy must share
-    with its notebook to stand for it."""
-    return [c.source for c in notebook.cells if c.cell_type == "code" and c.source.strip()]
-
-
 def execute(path: Path, fast: bool, timeout: float, out: Path = EXECUTED
             ) -> tuple[bool, float, str]:  # fmt: skip
     """Run one notebook; write its executed copy. Returns (ok, seconds, message)."""

@@ -88,7 +88,7 @@ def _samples(g0, g1, m0, m1, hidden: bool):
     # kernel, cheap per step and under a sweep's vmap. The cubic is g1 at s = 1 exactly.
     samples = _SAMPLES if hidden else 1
     side0 = g0 > 0
-    crossed = jnp.zeros((), bool) if jnp.ndim(g0) == 0 else jnp.zeros(jnp.shape(g0), bool)
+    crossed = jnp.zeros(jnp.shape(g0), bool)
     first = jnp.ones_like(g0)
     for i in range(samples, 0, -1):  # from the end, so that the first sample wins
         s = i / samples

@@ -319,8 +319,8 @@ def _initial_states(members: RotorParams, x0, contact: AbstractContact):
         # the batch compiles and runs as one) and is marked failed afterwards.
         fallback = np.asarray(jax.vmap(static_state)(members))
         fallback = np.where(np.isfinite(fallback), fallback, 0.0)
-        return np.where(ok[:, None] & np.all(np.isfinite(states), axis=1)[:, None], states,
-                        fallback), ok & np.all(np.isfinite(states), axis=1)  # fmt: skip
+        found = ok & np.all(np.isfinite(states), axis=1)
+        return np.where(found[:, None], states, fallback), found
     x0 = np.asarray(x0, dtype=np.float64)
     if x0.shape not in ((4,), (batch, 4)):
         raise ValueError(
@@ -345,9 +345,7 @@ def _without_start(arrays: dict, started: np.ndarray) -> dict:
             out[key] = value & started
         elif key == "result":
             out[key] = np.where(started, value, NO_EQUILIBRIUM).astype(value.dtype)
-        elif key in ("num_steps", "num_rejected"):
-            out[key] = value
-        elif np.issubdtype(value.dtype, np.floating):
+        elif np.issubdtype(value.dtype, np.floating):  # step counts are kept as they are
             out[key] = np.where(mask, value, np.nan)
     return out
 
@@ -641,8 +639,9 @@ def sweep(
         shape = values.shape
     members = _member_params(params, names, flat)
     speeds = _member_speeds(members, names, flat, speed_ratio, speed)
-    x0s, started = _initial_states(members, x0.reshape(-1, 4) if _is_state_grid(x0, shape) else x0,
-                          contact)  # fmt: skip
+    x0s, started = _initial_states(
+        members, x0.reshape(-1, 4) if _is_state_grid(x0, shape) else x0, contact
+    )
     check_initial_state(members, x0s, caller)
 
     definition = {

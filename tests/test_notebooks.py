@@ -28,7 +28,7 @@ def test_executed_copies_are_current():
     import sys
 
     sys.path.insert(0, str(ROOT))
-    from mkdocs_hooks import code_cells, executed_copy
+    from mkdocs_hooks import executed_copy
 
     for path in NOTEBOOKS:
         copy = EXECUTED / path.name
@@ -38,7 +38,6 @@ def test_executed_copies_are_current():
             f"notebooks/{path.name}"
         )
         executed = nbformat.read(copy, as_version=4)
-        assert code_cells(executed) == code_cells(nbformat.read(path, as_version=4))
         counts = [c.execution_count for c in executed.cells
                   if c.cell_type == "code" and c.source.strip()]  # fmt: skip
         assert counts == list(range(1, len(counts) + 1)), (path.name, counts)
@@ -89,11 +88,16 @@ def test_notebook_runner_refuses_an_unknown_name(capsys):
 def test_notebook_runner_writes_an_executed_copy(tmp_path):
     """experiments/execute_notebooks.py, as the docs use it, at the test sizes and into a
     temporary folder: the copy has the notebook's cells, their outputs and its record."""
+    import sys
+
+    sys.path.insert(0, str(ROOT))
+    from mkdocs_hooks import code_cells
+
     runner = _runner()
     assert runner.main(["01_quickstart", "--fast", "--out", str(tmp_path), "--timeout", "600"]) == 0
     copy = nbformat.read(tmp_path / "01_quickstart.ipynb", as_version=4)
     source = nbformat.read(ROOT / "notebooks" / "01_quickstart.ipynb", as_version=4)
-    assert runner.code_cells(copy) == runner.code_cells(source)
+    assert code_cells(copy) == code_cells(source)
     assert any("image/png" in o.get("data", {}) for c in copy.cells if c.cell_type == "code"
                for o in c.outputs)  # fmt: skip
     assert copy.metadata["rotorjax"]["sizes"] == "fast (ROTORJAX_FAST=1)"
