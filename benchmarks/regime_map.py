@@ -13,6 +13,10 @@ revolutions), the ratio exponents / plain, and the extrapolated wall time of the
 against the 15-minute target (and the 3x target on the exponents' cost).
 
     python benchmarks/regime_map.py --n1 16 --n2 16 --revolutions 200 --transient 100
+    python benchmarks/regime_map.py ... --markdown docs/benchmarks.md   # also write its section
+
+`--balance off` runs the sweeps without their cost ordering (`sweep(balance=False)`), to
+measure what it buys; the default is the sweep's own (on for 1024 members or more).
 """
 
 import argparse
@@ -26,6 +30,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import numpy as np  # noqa: E402
 
 import rotorjax  # noqa: E402
+from _report import recorded  # noqa: E402
 
 FULL = dict(n1=200, n2=200, revolutions=1000, transient=500)
 
@@ -43,7 +48,16 @@ def main(argv=None) -> int:
                         "compiles this width")
     parser.add_argument("--numba-members", type=int, default=8,
                         help="members the numba loop integrates (its cost is per member)")
+    parser.add_argument("--balance", choices=("auto", "on", "off"), default="auto",
+                        help="the sweeps' cost ordering (default: the sweep's own choice)")
+    parser.add_argument("--markdown", metavar="PATH", default=None,
+                        help="also write this run's output as its section of PATH")
     args = parser.parse_args(argv)
+    with recorded(args.markdown, "regime_map", argv):
+        return _run(args)
+
+
+def _run(args) -> int:
     try:
         rotorjax.use_cpu_cores()
     except RuntimeError:
@@ -66,14 +80,21 @@ def main(argv=None) -> int:
           f"devices, {os.cpu_count()} cores, load average {load:.1f} at start")  # fmt: skip
 
     chunk = min(args.chunk_size, members)
+    balance = {"auto": None, "on": True, "off": False}[args.balance]
+    # What the sweep decides for these sizes (see `sweep`'s `balance`).
+    balanced = (members >= 1024 and members >= 4 * chunk) if balance is None else balance
+    print(f"  cost ordering (balance): {'on' if balanced else 'off'}")
 
     def timed(**kwargs):
         kwargs = dict(revolutions=R, keep=keep, chunk_size=chunk, progress=False) | kwargs
         start = time.perf_counter()
-        # Warm-up (compilation + one chunk of the same width), not timed.
+        # Warm-up (compilation, the cost ordering's short solve's too, + one chunk of the
+        # same width), not timed.
         rotorjax.sweep(params, {"speed_ratio": speeds[:1],
-                                "kxx/kyy": np.linspace(0.05, 1.0, chunk)}, **kwargs)  # fmt: skip
+                                "kxx/kyy": np.linspace(0.05, 1.0, chunk)}, balance=balanced,
+                       **kwargs)  # fmt: skip
         first = time.perf_counter() - start
+        kwargs["balance"] = balance
         start = time.perf_counter()
         result = rotorjax.sweep(params, controls, **kwargs)
         return result, time.perf_counter() - start, first

@@ -65,65 +65,56 @@ _NEWTON_ITERATIONS = 3
 _NORMAL, _LANDED_FAR, _LANDED_CLOSE, _SLIVER, _PROBE = range(5)
 
 
-def _hermite(s, g0, g1, m0, m1):
-    """Cubic Hermite interpolant on [0, 1] of end values g0, g1 and slopes m0, m1 (per unit
-    s), and its derivative."""
-    s2 = s * s
-    s3 = s2 * s
-    p = (
-        (2 * s3 - 3 * s2 + 1) * g0
-        + (s3 - 2 * s2 + s) * m0
-        + (3 * s2 - 2 * s3) * g1
-        + (s3 - s2) * m1
-    )
-    dp = (6 * s2 - 6 * s) * (g0 - g1) + (3 * s2 - 4 * s + 1) * m0 + (3 * s2 - 2 * s) * m1
-    return p, dp
+def _cubic(g0, g1, m0, m1):
+    """The cubic Hermite interpolant on [0, 1] of end values g0, g1 and slopes m0, m1 (per
+    unit s), as its coefficients in powers of s: evaluated by Horner's rule (`_hermite`),
+    three multiply-adds a sample, the cost of the sign test at every step."""
+    return g0, m0, 3.0 * (g1 - g0) - 2.0 * m0 - m1, 2.0 * (g0 - g1) + m0 + m1
 
 
-def _samples(g0, g1, m0, m1, hidden: bool):
+def _hermite(s, cubic):
+    """The cubic (`_cubic`'s coefficients) and its derivative at s."""
+    a, b, c, d = cubic
+    return a + s * (b + s * (c + s * d)), b + s * (2.0 * c + 3.0 * s * d)
+
+
+def _samples(g0, g1, cubic, hidden: bool):
     """The first of `_SAMPLES` points of (0, 1] (the end point alone when `hidden` is
     False) at which the Hermite cubic lies on the other side from g0, or 1.0; and whether
     there is one."""
-    # Scalars written out (no arrays, reductions or gathers): XLA fuses them into one
-    # kernel, cheap per step and under a sweep's vmap. The cubic is g1 at s = 1 exactly.
+    # One array of the samples and two reductions: under a sweep's vmap XLA then computes
+    # the test once per step; written out as scalars, it was fused into, and recomputed
+    # in, each of the controller's outputs (1.35x the cost of a vmapped solve's step).
+    # The cubic is g1 at s = 1 exactly.
     samples = _SAMPLES if hidden else 1
-    side0 = g0 > 0
-    crossed = jnp.zeros(jnp.shape(g0), bool)
-    first = jnp.ones_like(g0)
-    for i in range(samples, 0, -1):  # from the end, so that the first sample wins
-        s = i / samples
-        p = g1 if i == samples else _hermite(s, g0, g1, m0, m1)[0]
-        changed = (p > 0) != side0
-        crossed = crossed | changed
-        first = jnp.where(changed, s, first)
+    a, b, c, d = (jnp.asarray(x)[..., None] for x in cubic)
+    s = jnp.arange(1, samples + 1, dtype=jnp.float64) / samples
+    p = jnp.concatenate([a + s[:-1] * (b + s[:-1] * (c + s[:-1] * d)),
+                         jnp.asarray(g1)[..., None]], axis=-1)  # fmt: skip
+    changed = (p > 0) != (jnp.asarray(g0) > 0)[..., None]
+    crossed = jnp.any(changed, axis=-1)
+    first = jnp.where(crossed, s[jnp.argmax(changed, axis=-1)], 1.0)
     return first, crossed
 
 
-def _crossed(g0, g1, m0, m1, hidden: bool):
-    """Whether g changes side (g > 0 against g <= 0) within the step."""
-    return _samples(g0, g1, m0, m1, hidden)[1]
-
-
-def _first_crossing(g0, g1, m0, m1, hidden: bool):
-    """Whether g changes side (g > 0 against g <= 0) within the step, and the fraction
-    s in [0, 1] of the step where it first does: a sign change bracketed on `_SAMPLES`
-    samples of the Hermite cubic (only the end points when `hidden` is False), located by a
-    secant in the bracket and a few Newton steps kept inside it."""
+def _first_crossing(cubic, hi, hidden: bool):
+    """The fraction s in [0, 1] of the step where the Hermite cubic first changes side:
+    in the bracket ending at `hi`, the first sample on the other side (`_samples`), by a
+    secant and a few Newton steps kept inside it."""
     samples = _SAMPLES if hidden else 1
-    hi, crossed = _samples(g0, g1, m0, m1, hidden)
     lo = hi - 1.0 / samples
-    p_lo, _ = _hermite(lo, g0, g1, m0, m1)
-    p_hi, _ = _hermite(hi, g0, g1, m0, m1)
+    p_lo, _ = _hermite(lo, cubic)
+    p_hi, _ = _hermite(hi, cubic)
     denominator = p_lo - p_hi
     frac = jnp.where(denominator != 0, p_lo / jnp.where(denominator != 0, denominator, 1.0), 0.5)
     root = lo + jnp.clip(frac, 0.0, 1.0) * (hi - lo)
     for _ in range(_NEWTON_ITERATIONS):
-        value, slope = _hermite(root, g0, g1, m0, m1)
+        value, slope = _hermite(root, cubic)
         step = jnp.where(slope != 0, value / jnp.where(slope != 0, slope, 1.0), 0.0)
         candidate = root - step
         ok = jnp.isfinite(candidate) & (candidate >= lo) & (candidate <= hi)
         root = jnp.where(ok, candidate, root)
-    return crossed, root
+    return root
 
 
 class SwitchingController(diffrax.AbstractAdaptiveStepSizeController):
@@ -183,7 +174,8 @@ class SwitchingController(diffrax.AbstractAdaptiveStepSizeController):
         g0, dg0 = jax.lax.stop_gradient(self.switching(y0))
         g1, dg1 = jax.lax.stop_gradient(self.switching(y1_candidate))
         wanted = jax.lax.stop_gradient(next_t1 - next_t0)
-        crossed = _crossed(g0, g1, h * dg0, h * dg1, self.hidden)
+        cubic = _cubic(g0, g1, h * dg0, h * dg1)
+        first, crossed = _samples(g0, g1, cubic, self.hidden)
         # Most steps see no crossing and are not part of one: they take the wrapped
         # controller's decision at the cost of the sign test alone (under `vmap` the
         # `cond` becomes a `select` and both branches run).
@@ -195,19 +187,20 @@ class SwitchingController(diffrax.AbstractAdaptiveStepSizeController):
 
         def crossing(_):
             return self._crossing(
-                t0, h, g0, g1, dg0, dg1, wanted, keep, next_t0, next_t1, inner, new_inner,
-                phase, saved, probe, rejections,
+                t0, h, g0, g1, dg0, dg1, cubic, first, crossed, wanted, keep, next_t0,
+                next_t1, inner, new_inner, phase, saved, probe, rejections,
             )  # fmt: skip
 
         keep, next_t0, next_t1, state = jax.lax.cond(busy, crossing, plain, None)
         next_t1 = jax.lax.stop_gradient(next_t1)
         return keep, next_t0, next_t1, made_jump, state, result
 
-    def _crossing(self, t0, h, g0, g1, dg0, dg1, wanted, keep, next_t0, next_t1, inner, new_inner,
-                  phase, saved, probe, rejections):  # fmt: skip
+    def _crossing(self, t0, h, g0, g1, dg0, dg1, cubic, first, crossed, wanted, keep, next_t0,
+                  next_t1, inner, new_inner, phase, saved, probe, rejections):  # fmt: skip
         """`adapt_step_size` for a step that crosses the switching surface or belongs to a
-        crossing's sequence (landing, probe, sliver)."""
-        crossed, s = _first_crossing(g0, g1, h * dg0, h * dg1, self.hidden)
+        crossing's sequence (landing, probe, sliver); `cubic`, `first`, `crossed`: the
+        step's Hermite cubic of g and its sign test (`_samples`)."""
+        s = _first_crossing(cubic, first, self.hidden)
         distance = s * h
         # The step size to come back to after the crossing, fixed when it is first seen.
         saved = jnp.where((rejections == 0) & (phase == _NORMAL), wanted, saved)

@@ -42,6 +42,7 @@ from typing import Literal
 
 import diffrax
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -269,6 +270,21 @@ def _result_code(sol: diffrax.Solution) -> IntScalar:
     return jnp.where(ok, 0, jnp.where(steps, 1, jnp.where(diverged, DIVERGED, 2)))
 
 
+def _transient(params, term, solver, controller, x0, skip: int, max_steps: int, adjoint):
+    """The transient leg: `skip` revolutions from `x0` saving only the end. Returns the
+    end state, steps taken and rejected, and the failure code (0 when `skip` is 0)."""
+    y = jnp.asarray(x0, dtype=jnp.float64)
+    if skip == 0:
+        return y, jnp.asarray(0), jnp.asarray(0), jnp.asarray(0)
+    sol = diffrax.diffeqsolve(
+        term, solver, 0.0, TWO_PI * skip, None, y, saveat=diffrax.SaveAt(t1=True),
+        stepsize_controller=controller, max_steps=max_steps * skip, throw=False,
+        adjoint=adjoint, event=divergence_event(params),
+    )  # fmt: skip
+    return (sol.ys[-1], sol.stats["num_steps"], sol.stats["num_rejected_steps"],
+            _result_code(sol))  # fmt: skip
+
+
 def _solve(
     params: RotorParams,
     speed: Scalar,
@@ -297,21 +313,8 @@ def _solve(
     pid = diffrax.PIDController(rtol=rtol, atol=atol)
     pid = switching_controller(pid, term.vector_field) if switching else pid
     skip = revolutions - keep
-    steps = jnp.asarray(0)
-    rejected = jnp.asarray(0)
-    code = jnp.asarray(0)
-    y = jnp.asarray(x0, dtype=jnp.float64)
-    if skip > 0:
-        sol = diffrax.diffeqsolve(
-            term, solver, 0.0, TWO_PI * skip, None, y,
-            saveat=diffrax.SaveAt(t1=True), stepsize_controller=pid,
-            max_steps=max_steps * skip, throw=False, adjoint=adjoint,
-            event=divergence_event(params),
-        )  # fmt: skip
-        y = sol.ys[-1]
-        steps = steps + sol.stats["num_steps"]
-        rejected = rejected + sol.stats["num_rejected_steps"]
-        code = _result_code(sol)
+    y, steps, rejected, code = _transient(params, term, solver, pid, x0, skip, max_steps,
+                                          adjoint)  # fmt: skip
     n_samples = keep * samples_per_revolution
     taus = TWO_PI * (skip + jnp.arange(n_samples + 1) / samples_per_revolution)
     ends = TWO_PI * (skip + jnp.arange(keep + 1, dtype=jnp.float64))
@@ -325,7 +328,15 @@ def _solve(
     steps = steps + sol.stats["num_steps"]
     rejected = rejected + sol.stats["num_rejected_steps"]
     code = jnp.where(code == 0, _result_code(sol), code)
-    ys = sol.ys
+    return _response(params, contact, speed, x0, rtol, atol, taus, sol.ys, code, steps,
+                     rejected, samples_per_revolution)  # fmt: skip
+
+
+def _response(params, contact, speed, x0, rtol, atol, taus, ys, code, steps, rejected,
+              samples_per_revolution) -> Response:  # fmt: skip
+    """The `Response` of a solve whose kept leg sampled `ys` at `taus` (the last sample at
+    the end), with the failure checks every solve shares: a non-finite state, a start
+    beyond the divergence bound, invalid traced inputs; NaN data on failure."""
     code = jnp.where((code == 0) & ~jnp.all(jnp.isfinite(ys)), 3, code)
     start = jnp.asarray(x0, dtype=jnp.float64)
     beyond = jnp.hypot(start[0], start[2]) > divergence_bound(params)
@@ -348,6 +359,72 @@ def _solve(
         num_rejected=rejected,
         samples_per_revolution=samples_per_revolution,
     )
+
+
+def _solve_by_revolution(
+    params: RotorParams,
+    speed: Scalar,
+    x0: State,
+    contact: AbstractContact,
+    solver: diffrax.AbstractAdaptiveSolver,
+    rtol,
+    atol,
+    revolutions: int,
+    keep: int,
+    samples_per_revolution: int,
+    max_steps: int,
+) -> Response:
+    """`_solve` for vmapped members (sweeps): the same transient leg, then the kept leg as
+    a `lax.scan` of one-revolution solves, each from the state the last one ended at.
+
+    Why: under `jax.vmap` a while loop whose members stop at different steps runs its
+    body on all of them and selects, every step, the new or the old value of its whole
+    carry, so a kept leg saving `keep * samples_per_revolution` samples copies that buffer
+    at every step (its cost grew with `keep`). Here each solve saves at most one
+    revolution's samples and the scan stacks them. Every revolution's end is a step end,
+    as with `_solve`'s clipped steps; each solve picks its first step afresh (diffrax's
+    initial step selection, two evaluations of the vector field). Derivative-free: plain
+    PID control (no switching), `diffrax.ForwardMode()`, the fast forcing.
+
+    `max_steps` is the step budget per revolution: the transient leg gets it times its
+    revolutions, every kept revolution it once. A revolution that fails ends the solve:
+    the later revolutions take no steps (their interval is empty) and the result is
+    failed, its data NaN."""
+    term = diffrax.ODETerm(VectorField(params, contact, speed, fast_forcing=True))
+    pid = diffrax.PIDController(rtol=rtol, atol=atol)
+    event = divergence_event(params)
+    adjoint = diffrax.ForwardMode()
+    skip = revolutions - keep
+    y, steps, rejected, code = _transient(params, term, solver, pid, x0, skip, max_steps,
+                                          adjoint)  # fmt: skip
+    # Sample offsets within a revolution, the last at its end.
+    offsets = TWO_PI * jnp.arange(1, samples_per_revolution + 1) / samples_per_revolution
+
+    def revolution(carry, k):
+        y, code, steps, rejected = carry
+        t0 = TWO_PI * (skip + k)
+        # After a failure every later interval is empty: no steps, the state kept.
+        span = jnp.where(code == 0, 1.0, 0.0)
+        saveat = (diffrax.SaveAt(t1=True) if samples_per_revolution == 1
+                  else diffrax.SaveAt(ts=t0 + span * offsets))  # fmt: skip
+        sol = diffrax.diffeqsolve(
+            term, solver, t0, t0 + span * TWO_PI, None, y, saveat=saveat,
+            stepsize_controller=pid, max_steps=max_steps, throw=False, adjoint=adjoint,
+            event=event,
+        )  # fmt: skip
+        code = jnp.where(code == 0, _result_code(sol), code)
+        carry = (sol.ys[-1], code, steps + sol.stats["num_steps"],
+                 rejected + sol.stats["num_rejected_steps"])  # fmt: skip
+        # This revolution's samples: its start, then all but its end.
+        return carry, jnp.concatenate([y[None], sol.ys[:-1]])
+
+    (y, code, steps, rejected), samples = jax.lax.scan(
+        revolution, (y, code, steps, rejected), jnp.arange(keep, dtype=jnp.float64)
+    )
+    ys = jnp.concatenate([samples.reshape(-1, 4), y[None]])
+    taus = TWO_PI * (skip + jnp.arange(keep * samples_per_revolution + 1) / samples_per_revolution)
+    return _response(params, contact, speed, x0, rtol, atol, taus, ys, code, steps, rejected,
+                     samples_per_revolution)  # fmt: skip
 
 
 _solve_jit = eqx.filter_jit(_solve)
@@ -375,24 +452,30 @@ def _flow(
     revolutions: int,
     max_steps: int,
     refine=None,
+    every_revolution: bool = False,
+    fast_forcing: bool = False,
 ):
     """$P^k(z\\delta)/\\delta$ for k = `revolutions`, from $\\tau = 0$: the k-fold
     once-per-revolution map in clearance units (Floquet analysis, Lyapunov exponents), and
     whether the solve succeeded. Forward-mode differentiable. `max_steps`: the step budget
-    per revolution. `refine`: extra times (in [0, 2πk]) the integrator must step to."""
-    term = diffrax.ODETerm(VectorField(params, contact, speed))
+    per revolution. `refine`: extra times (in [0, 2πk]) the integrator must step to.
+    `every_revolution`: return $P^j(z\\delta)/\\delta$ for j = 1..k, shape (k, 4), instead
+    (each a step end: the controller lands on every revolution). `fast_forcing`: as for
+    `_solve`."""
+    term = diffrax.ODETerm(VectorField(params, contact, speed, fast_forcing=fast_forcing))
+    ends = TWO_PI * jnp.arange(1, revolutions + 1, dtype=jnp.float64)
     sol = diffrax.diffeqsolve(
         term, solver, 0.0, TWO_PI * revolutions, None, z * params.delta,
-        saveat=diffrax.SaveAt(t1=True),
+        saveat=diffrax.SaveAt(ts=ends) if every_revolution else diffrax.SaveAt(t1=True),
         stepsize_controller=_controller(rtol, atol, refine, revolutions, term.vector_field),
         max_steps=max_steps * revolutions, throw=False, adjoint=diffrax.ForwardMode(),
         event=divergence_event(params, params.delta),
     )  # fmt: skip
-    end = sol.ys[-1] / params.delta
-    ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(end))
+    out = sol.ys / params.delta
+    ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(out))
     beyond = jnp.hypot(z[0], z[2]) * params.delta > divergence_bound(params)
     ok = ok & ~beyond & ~invalid_inputs(params, contact, speed, z, rtol, atol)
-    return end, ok
+    return (out if every_revolution else out[-1]), ok
 
 
 def _without_equilibrium(response: Response, found) -> Response:

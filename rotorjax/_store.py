@@ -175,13 +175,13 @@ class SweepStore:
             self.path.mkdir(parents=True, exist_ok=True)
             _atomic_write(target, json.dumps(header, indent=1, allow_nan=False).encode())
 
-    def _files(self, index: int) -> tuple[Path, Path]:
-        stem = f"chunk-{index:06d}"
+    def _files(self, index: int | str) -> tuple[Path, Path]:
+        stem = f"chunk-{index:06d}" if isinstance(index, int) else index
         return self.path / f"{stem}.npz", self.path / f"{stem}.json"
 
-    def write(self, index: int, arrays: dict[str, np.ndarray]) -> None:
-        """Write chunk `index` atomically: the arrays first, then the record with their
-        checksum."""
+    def write(self, index: int | str, arrays: dict[str, np.ndarray]) -> None:
+        """Write chunk `index` (or the sweep's other record `index`, a name such as
+        "order") atomically: the arrays first, then the record with their checksum."""
         data_path, record_path = self._files(index)
         buffer = io.BytesIO()
         np.savez(buffer, **{k: np.asarray(v) for k, v in arrays.items()})
@@ -190,8 +190,9 @@ class SweepStore:
         record = {"hash": self.hash, "index": index, "sha256": hashlib.sha256(data).hexdigest()}
         _atomic_write(record_path, json.dumps(record).encode())
 
-    def read(self, index: int, shapes: dict[str, tuple]) -> dict[str, np.ndarray] | None:
-        """Chunk `index` if it is complete and intact, else None.
+    def read(self, index: int | str, shapes: dict[str, tuple]) -> dict[str, np.ndarray] | None:
+        """Chunk `index` (or the record named `index`) if it is complete and intact, else
+        None.
 
         A chunk with a missing record, a checksum mismatch, an unreadable file or arrays of
         the wrong names or shapes is reported (a warning) and treated as not done.

@@ -1,9 +1,11 @@
 r"""Parameter sweeps and bifurcation data: many solves of Eqs. (12)-(13) at once.
 
-A sweep member is the solve behind `simulate` (`rotorjax._solve._solve`) with one
-waveform sample per revolution, so its Poincaré points are the same step end points that
-`simulate` returns; the members of a chunk are one `jax.vmap` of that solve, and the chunk
-is split across devices with `jax.shard_map`.
+A sweep member is the solve behind `simulate` with its kept leg cut into one solve per
+revolution (`rotorjax._solve._solve_by_revolution`: under `vmap` a long kept leg would copy
+its whole sample buffer at every step), so its Poincaré points are step end points as
+`simulate`'s are; the members of a chunk are one `jax.vmap` of that solve, and the chunk is
+split across devices with `jax.shard_map`. Large sweeps order their members by cost first
+(`balance`), so that a chunk does not run its cheap members at the cost of its dearest.
 
 **Using every core of a CPU.** JAX gives a CPU one device unless told otherwise, and one
 device runs on one core. Set
@@ -50,7 +52,7 @@ from ._analysis import classify_members
 from ._contact import AbstractContact, HardContact
 from ._custom_types import Array, Bool, Float, Int
 from ._lyapunov import _REASONS as _LYAPUNOV_REASONS
-from ._lyapunov import _exponents
+from ._lyapunov import _exponents, block_length
 from ._misc import (
     PARAM_FIELDS,
     apply_control,
@@ -64,13 +66,25 @@ from ._misc import (
 )
 from ._params import RotorParams
 from ._solve import _REASONS as _SOLVE_REASONS
-from ._solve import NO_EQUILIBRIUM, _reason, _solve, check_initial_state, divergence_bound
+from ._solve import (
+    NO_EQUILIBRIUM,
+    _reason,
+    _solve,
+    _solve_by_revolution,
+    check_initial_state,
+    divergence_bound,
+)
 from ._spectrum import _full_amplitude
 from ._store import SweepStore, check_writable, estimate_bytes
 from ._tsit5 import UnrolledTsit5
 
 _DEFAULT_CHUNK = 256
 _LANES = 8
+# Cost ordering (`sweep(balance=...)`): revolutions of the short solve that measures each
+# member's cost, and the members and chunks a sweep needs before the default turns it on.
+_BALANCE_REVOLUTIONS = 20
+_BALANCE_MIN_MEMBERS = 1024
+_BALANCE_MIN_CHUNKS = 4
 # Stored per member; `poincare` and `final_state` also carry the keep and state axes.
 _MEMBER_ARRAYS = ("poincare", "final_state", "success", "result", "num_steps", "num_rejected",
                   "max_radius")  # fmt: skip
@@ -429,9 +443,8 @@ def _independent_chunk(params, speeds, x0s, contact, solver, rtol, atol, revolut
     # switching=False: the control that keeps steps off the hard law's kink is for
     # derivatives; in a vmapped member it costs more time per step than the steps it saves.
     def member(p, n, x):
-        response = _solve(p, n, x, contact, solver, rtol, atol, revolutions, keep,
-                          max(spectra, 1), max_steps, diffrax.ForwardMode(),
-                          fast_forcing=True, switching=False)  # fmt: skip
+        response = _solve_by_revolution(p, n, x, contact, solver, rtol, atol, revolutions,
+                                        keep, max(spectra, 1), max_steps)  # fmt: skip
         return _member_outputs(response, p, n, contact, solver, rtol, atol, max_steps, spectra)
 
     return _shard_members(jax.vmap(member), mesh)(params, speeds, x0s)
@@ -439,14 +452,15 @@ def _independent_chunk(params, speeds, x0s, contact, solver, rtol, atol, revolut
 
 @eqx.filter_jit
 def _lyapunov_chunk(params, speeds, x0s, contact, solver, rtol, atol, revolutions, keep,
-                    max_steps, tolerance_revolutions, mesh):  # fmt: skip
+                    max_steps, tolerance_revolutions, mesh, block=1):  # fmt: skip
     """Members with exponents: `rotorjax.lyapunov`'s computation (`_exponents`, one tangent
     vector), vmapped; its states at the start of every revolution of the window are the
     Poincaré points."""
 
     def member(p, n, x):
         out = _exponents(p, n, x, contact, solver, rtol, atol, revolutions - keep, keep,
-                         max_steps, 1, tolerance_revolutions, diffrax.ForwardMode())  # fmt: skip
+                         max_steps, 1, tolerance_revolutions, diffrax.ForwardMode(),
+                         block)  # fmt: skip
         code = out["code"]
         success = code == 0
         nan = jnp.asarray(jnp.nan)
@@ -474,9 +488,9 @@ def _follow_chunk(params, speeds, starts, contact, solver, rtol, atol, revolutio
                   max_steps, mesh, spectra=0):  # fmt: skip
     def branch(p, n, start):
         def member(x, pn):
-            response = _solve(pn[0], pn[1], x, contact, solver, rtol, atol, revolutions, keep,
-                              max(spectra, 1), max_steps, diffrax.ForwardMode(),
-                              fast_forcing=True, switching=False)  # fmt: skip
+            response = _solve_by_revolution(pn[0], pn[1], x, contact, solver, rtol, atol,
+                                            revolutions, keep, max(spectra, 1),
+                                            max_steps)  # fmt: skip
             # A failed member hands on the state it started from, so that the rest of the
             # branch goes on from the last good attractor instead of from NaN.
             x_next = jnp.where(response.success, response.final_state, x)
@@ -519,6 +533,7 @@ def sweep(
     tolerance_revolutions: int = 0,
     spectra: bool = False,
     samples_per_revolution: int | None = None,
+    balance: bool | None = None,
 ) -> Sweep:
     r"""Solve Eqs. (12)-(13) for every value of one control parameter, or every point of a
     grid of two; keep the Poincaré return points (the data of a bifurcation diagram,
@@ -577,14 +592,24 @@ def sweep(
     - `samples_per_revolution`: waveform samples per kept revolution behind the spectra
       (default 32: orders up to 16), only with `spectra=True`. The Poincaré points are
       the same step end points either way.
+    - `balance`: run the members in the order of their cost, so that each chunk holds
+      members of similar cost (a chunk is one `vmap`, which steps until its slowest
+      member is done): a short solve of 20 revolutions first counts every member's steps
+      (a second compilation, and 20 / `revolutions` more work), the members are sorted by
+      them, and the results come back in the members' own order. Default (None): on for
+      an independent sweep of at least 1024 members and 4 chunks. The store keeps the
+      order (`order.npz`), so a resumed sweep places its chunks. Results equal an
+      unbalanced sweep's to the integration error (chunk neighbours round differently in
+      the last bit).
 
     **Returns:** a `Sweep`. Failed members (step budget exhausted, divergence) have
     `success=False` and NaN Poincaré points; the other members are unaffected.
     `Sweep.classification` gives each member's verdict.
 
     A member is the solve of `simulate(member_params, speed=member_speed, x0=...,
-    revolutions=..., keep=..., solver=UnrolledTsit5())` (`rotorjax._solve._solve`), with the
-    forcing's sin/cos from `VectorField(fast_forcing=True)`. Batched and scalar XLA kernels round
+    revolutions=..., keep=..., solver=UnrolledTsit5())`, with the forcing's sin/cos from
+    `VectorField(fast_forcing=True)`, plain PID control (no switching) and its kept leg
+    solved one revolution at a time (`rotorjax._solve._solve_by_revolution`). Batched and scalar XLA kernels round
     differently now and then in the last bit; adaptive step-size decisions carry such a
     bit on, so results agree to the integration error (1e-7 to 2e-6 of the clearance on the
     Fig. 4 case at rtol 1e-9, as the README states), not bit for bit; the same holds between
@@ -661,8 +686,17 @@ def sweep(
         "max_steps": max_steps,
         "chunk_size": chunk_size,
     }
+    if balance is not None and not isinstance(balance, bool):
+        raise TypeError(f"{caller}: balance must be True, False or None, got {balance!r}")
+    if balance and mode != "independent":
+        raise ValueError(f"{caller}: balance=True needs mode='independent'")
+    if balance is None:
+        balance = (mode == "independent" and speeds.size >= _BALANCE_MIN_MEMBERS
+                   and speeds.size >= _BALANCE_MIN_CHUNKS * chunk_size)  # fmt: skip
     if lyapunov:
         definition["lyapunov"] = {"tolerance_revolutions": tolerance_revolutions}
+    if balance:  # only then, so that stores of unbalanced sweeps keep their hash
+        definition["balance"] = {"revolutions": min(_BALANCE_REVOLUTIONS, revolutions)}
     if spectra:  # only then, so that stores of sweeps without spectra keep their hash
         definition["spectra_samples_per_revolution"] = spectra
     # Every process reads the store, so that all agree on which chunks to compute (each
@@ -680,7 +714,7 @@ def sweep(
     if mode == "independent":
         exponents = tolerance_revolutions if lyapunov else None
         arrays = _run_independent(members, speeds, x0s, static, chunk_size, store, writer,
-                                  devices, progress, label, exponents)  # fmt: skip
+                                  devices, progress, label, exponents, balance)  # fmt: skip
         direction = np.zeros(speeds.shape, dtype=np.int32)
     else:
         arrays = _run_follow(members, speeds, x0s, static, chunk_size, store, writer,
@@ -791,9 +825,10 @@ def _write(store, index: int, arrays: dict) -> bool:
 
 
 def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, devices,
-                     progress, name, exponents=None) -> dict:  # fmt: skip
+                     progress, name, exponents=None, balance=False) -> dict:  # fmt: skip
     """Chunks of independent members; `exponents`: None (plain solves) or the
-    tolerance-check revolutions of members with Lyapunov exponents."""
+    tolerance-check revolutions of members with Lyapunov exponents; `balance`: run the
+    members in the order of their cost (`_cost_order`), results returned in theirs."""
     contact, solver, rtol, atol, revolutions, keep, max_steps, spectra = static
     batch = speeds.size
     n_devices = len(devices)
@@ -804,6 +839,37 @@ def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, de
     # differently in the last bit, which adaptive stepping would carry on).
     quantum = _LANES * n_devices
     width = -(-min(chunk_size, batch) // quantum) * quantum
+
+    def chunk(lo, hi, run):
+        take = np.minimum(np.arange(lo, lo + width), hi - 1)
+        inputs = _shard((_tree_take(members, take), speeds[take], x0s[take]), mesh,
+                        P("batch"))  # fmt: skip
+        return {k: _to_numpy(v)[: hi - lo] for k, v in run(*inputs).items()}
+
+    order = None
+    if balance:
+        order = _read(store, writer, "order", {"order": (batch,)})
+        order = None if order is None else order["order"]
+        if order is None:
+            if store is not None and any(store.path.glob("chunk-*.json")):
+                raise ValueError(
+                    f"rotorjax.sweep: store {store.path} holds chunks but its member order "
+                    "(order.npz) is missing or unreadable, so they cannot be placed; use a "
+                    "new store folder, or delete this one to start over"
+                )
+            order = _cost_order(chunk, batch, width, static, mesh)
+            writer = writer and _write(store, "order", {"order": order})
+        members, speeds, x0s = _tree_take(members, order), speeds[order], x0s[order]
+    # One block length for every member (the most damped one's), so one compilation.
+    block = block_length(keep, 1, members, speeds)
+
+    def run(*inputs):
+        if exponents is None:
+            return _independent_chunk(*inputs, contact, solver, rtol, atol, revolutions,
+                                      keep, max_steps, mesh, spectra)  # fmt: skip
+        return _lyapunov_chunk(*inputs, contact, solver, rtol, atol, revolutions, keep,
+                               max_steps, exponents, mesh, block)  # fmt: skip
+
     chunks = []
     with _progress(batch, progress, name) as bar:
         for index, lo in enumerate(range(0, batch, chunk_size)):
@@ -812,20 +878,39 @@ def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, de
                                    spectra=spectra)  # fmt: skip
             arrays = _read(store, writer, index, shapes)
             if arrays is None:
-                take = np.minimum(np.arange(lo, lo + width), hi - 1)
-                inputs = _shard((_tree_take(members, take), speeds[take], x0s[take]), mesh,
-                                P("batch"))  # fmt: skip
-                if exponents is None:
-                    out = _independent_chunk(*inputs, contact, solver, rtol, atol, revolutions,
-                                             keep, max_steps, mesh, spectra)  # fmt: skip
-                else:
-                    out = _lyapunov_chunk(*inputs, contact, solver, rtol, atol, revolutions,
-                                          keep, max_steps, exponents, mesh)  # fmt: skip
-                arrays = {k: _to_numpy(v)[: hi - lo] for k, v in out.items()}
+                arrays = chunk(lo, min(lo + chunk_size, batch), run)
                 writer = writer and _write(store, index, arrays)
             chunks.append(arrays)
             bar.update(hi - lo)
-    return {k: np.concatenate([c[k] for c in chunks]) for k in shapes}
+    out = {k: np.concatenate([c[k] for c in chunks]) for k in shapes}
+    if order is not None:
+        inverse = np.empty_like(order)
+        inverse[order] = np.arange(batch)
+        out = {k: v[inverse] for k, v in out.items()}
+    return out
+
+
+def _cost_order(chunk, batch: int, width: int, static, mesh) -> np.ndarray:
+    """The members ordered by their cost: integrator steps over a short plain solve of
+    `_BALANCE_REVOLUTIONS` revolutions from their starts (stable order among equals).
+
+    Why: the members of a chunk are one `vmap`, whose loop steps until its slowest
+    member is done; a chunk mixing a member off the stator with a chaotic rub runs the
+    first at the second's cost. A member's step count over its first revolutions predicts
+    its count over the rest (correlation 0.97 between the first 20 and revolutions
+    500-1000 on a 32 x 32 map of asymmetric set 2), so chunks of neighbours in this order
+    hold members of similar cost. The short solve is a second compilation and about
+    `_BALANCE_REVOLUTIONS / revolutions` of the sweep's work."""
+    contact, solver, rtol, atol, revolutions, keep, max_steps, spectra = static
+    short = min(_BALANCE_REVOLUTIONS, revolutions)
+
+    def run(*inputs):
+        return _independent_chunk(*inputs, contact, solver, rtol, atol, short, 1, max_steps,
+                                  mesh)  # fmt: skip
+
+    steps = np.concatenate([chunk(lo, min(lo + width, batch), run)["num_steps"]
+                            for lo in range(0, batch, width)])  # fmt: skip
+    return np.argsort(steps, kind="stable")
 
 
 def _run_follow(members, speeds, x0s, static, chunk_size, store, writer, devices, progress,

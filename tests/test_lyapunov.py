@@ -84,6 +84,25 @@ def test_exponents_of_damped_linear_rotor(name):
     assert np.sum(spectrum) == pytest.approx(4 * zeta_rate, rel=1e-8)
 
 
+def test_exponent_of_heavily_damped_slow_rotor_does_not_underflow():
+    """zeta = 0.9 at n = 0.05 omega_n: the vector shrinks by about e^-113 a revolution, so
+    `lyapunov` renormalises it every revolution (`block_length`; a block of 10 would
+    underflow past e^-708 and fail); the exponent is log of the largest |eigenvalue| of
+    the closed-form monodromy matrix."""
+    params = presets.symmetric(1, zeta=0.9, delta=1.0)
+    ratio = 0.05
+    eigenvalues, vectors = np.linalg.eig(_linear_monodromy(params, ratio))
+    exact = float(np.max(np.log(np.abs(eigenvalues))))
+    assert exact < -50
+    revolutions = 30
+    result = rotorjax.lyapunov(params, ratio, revolutions=revolutions, transient=0,
+                               tolerance_revolutions=0).check()  # fmt: skip
+    # As for the linear rotors above: a finite average is off by at most the condition
+    # number of the eigenvector basis.
+    bound = 2 * np.log(np.linalg.cond(vectors)) / revolutions
+    assert abs(float(result) - exact) < bound
+
+
 def test_tangent_map_matches_finite_differences_in_contact():
     """At a point of the chaotic attractor of Fig. 10 (the revolution includes contacts),
     the JVP through the solve agrees with central differences of the map."""
@@ -113,6 +132,11 @@ def test_exponent_of_period1_case_is_its_floquet_multiplier():
     ))
     assert largest < -0.3
     assert largest == pytest.approx(floquet, abs=0.02)
+    # The one vector's blocks of 10 revolutions against the spectrum's solve per
+    # revolution, on an orbit that amplifies nothing: the same growth to rounding.
+    spectrum = rotorjax.lyapunov_spectrum(params, SPEED_RATIO, revolutions=REVOLUTIONS,
+                                          transient=0, x0=fixed_point)  # fmt: skip
+    assert largest == pytest.approx(float(spectrum.exponents[0]), rel=1e-8)
 
 
 @pytest.mark.slow
@@ -128,10 +152,13 @@ def test_exponents_of_chaotic_case():
     assert spectrum[0] > 0.05
     assert np.all(spectrum[1:] < 0)
     assert np.sum(spectrum) == pytest.approx(trace, rel=1e-6)
-    largest = float(
-        rotorjax.lyapunov(params, SPEED_RATIO, revolutions=REVOLUTIONS, transient=0, x0=x0)
-    )
-    assert largest == pytest.approx(spectrum[0], rel=1e-6)
+    result = rotorjax.lyapunov(params, SPEED_RATIO, revolutions=REVOLUTIONS, transient=0, x0=x0)
+    # `lyapunov` carries its one vector through solves of 10 revolutions, the spectrum
+    # through one solve per revolution: their step sequences differ at the integration
+    # error, which the chaotic orbit amplifies, so the two estimates agree within the
+    # estimate's own uncertainty, not to the last digits (measured 5.7e-6 apart, stderr
+    # 0.036; at the period-1 orbit below, where nothing is amplified, 3e-11 relative).
+    assert float(result) == pytest.approx(spectrum[0], abs=float(result.stderr))
 
 
 def test_lyapunov_rejects_bad_input():

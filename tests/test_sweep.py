@@ -80,6 +80,8 @@ def test_stiffness_ratio_controls_and_speed_holding():
         (dict(name="c", values=[-1.0], speed_ratio=1.5), ValueError, "damping c must be >= 0"),
         (dict(values=[-1.0]), ValueError, "speeds must be finite and > 0"),
         (dict(x0=np.zeros(3)), ValueError, "x0 must be a state"),
+        (dict(balance="yes"), TypeError, "balance must be True, False or None"),
+        (dict(balance=True, mode="follow"), ValueError, "balance=True needs mode='independent'"),
     ],
 )
 def test_bad_input(kwargs, error, match):

@@ -144,3 +144,34 @@ def test_follow_sweep_resumes_from_the_stored_state(tmp_path):
     (store / "chunk-000001.npz").unlink()
     _assert_same(run(store), full)
     _assert_same(run(), full)
+
+
+def test_balanced_sweep_orders_by_cost_and_resumes(tmp_path):
+    """`balance=True`: the members run in the order of their step counts over a short
+    solve (kept in the store), the results come back in the members' own order, equal to
+    an unbalanced sweep's, and a store with a lost chunk resumes to the same arrays."""
+    base = presets.symmetric(1, c=4820.0)
+    # 0.5 and 0.6: off the stator (cheap); 1.3-1.54: rubbing (more steps per revolution).
+    values = [1.54, 0.5, 1.3, 0.6, 1.45, 1.5, 0.55, 1.4]
+    settings = dict(revolutions=6, keep=2, chunk_size=2, progress=False)
+    plain = rotorjax.sweep(base, "speed_ratio", values, balance=False, **settings)
+    store = tmp_path / "balanced"
+    balanced = rotorjax.sweep(base, "speed_ratio", values, balance=True, store=store, **settings)
+    np.testing.assert_array_equal(balanced.values, plain.values)
+    delta = float(base.delta)
+    # Other chunk neighbours round differently in the last bit: integration error.
+    np.testing.assert_allclose(np.asarray(balanced.poincare), np.asarray(plain.poincare),
+                               rtol=0, atol=1e-6 * delta)  # fmt: skip
+    with np.load(store / "order.npz") as npz:
+        order = npz["order"]
+    assert sorted(order.tolist()) == list(range(len(values)))
+    # The three members off the stator take the fewest steps: they run first.
+    assert set(np.asarray(values)[order[:3]]) == {0.5, 0.55, 0.6}
+    # Lose a chunk: the resumed sweep recomputes it and places every member as before.
+    (store / "chunk-000001.json").unlink()
+    resumed = rotorjax.sweep(base, "speed_ratio", values, balance=True, store=store, **settings)
+    _assert_same(resumed, balanced)
+    # A store whose order is lost cannot place its chunks: refused, not mixed up.
+    (store / "order.json").unlink()
+    with pytest.raises(ValueError, match="member order"):
+        rotorjax.sweep(base, "speed_ratio", values, balance=True, store=store, **settings)
