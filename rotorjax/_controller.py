@@ -84,7 +84,7 @@ def _samples(g0, g1, cubic, hidden: bool):
     there is one."""
     # One array of the samples and two reductions: under a sweep's vmap XLA then computes
     # the test once per step; written out as scalars, it was fused into, and recomputed
-    # in, each of the controller's outputs (1.35x the cost of a vmapped solve's step).
+    # in, each of the controller's outputs.
     # The cubic is g1 at s = 1 exactly.
     samples = _SAMPLES if hidden else 1
     a, b, c, d = (jnp.asarray(x)[..., None] for x in cubic)

@@ -405,8 +405,10 @@ def _solve_by_revolution(
         t0 = TWO_PI * (skip + k)
         # After a failure every later interval is empty: no steps, the state kept.
         span = jnp.where(code == 0, 1.0, 0.0)
+        # The samples inside the revolution, then its end: the end is the step's own end
+        # point (not the dense output there), so that keeping samples changes no step.
         saveat = (diffrax.SaveAt(t1=True) if samples_per_revolution == 1
-                  else diffrax.SaveAt(ts=t0 + span * offsets))  # fmt: skip
+                  else diffrax.SaveAt(ts=t0 + span * offsets[:-1], t1=True))  # fmt: skip
         sol = diffrax.diffeqsolve(
             term, solver, t0, t0 + span * TWO_PI, None, y, saveat=saveat,
             stepsize_controller=pid, max_steps=max_steps, throw=False, adjoint=adjoint,

@@ -609,8 +609,8 @@ def sweep(
     A member is the solve of `simulate(member_params, speed=member_speed, x0=...,
     revolutions=..., keep=..., solver=UnrolledTsit5())`, with the forcing's sin/cos from
     `VectorField(fast_forcing=True)`, plain PID control (no switching) and its kept leg
-    solved one revolution at a time (`rotorjax._solve._solve_by_revolution`). Batched and scalar XLA kernels round
-    differently now and then in the last bit; adaptive step-size decisions carry such a
+    solved one revolution at a time (`rotorjax._solve._solve_by_revolution`). Batched and
+    scalar XLA kernels round differently now and then in the last bit; adaptive step-size decisions carry such a
     bit on, so results agree to the integration error (1e-7 to 2e-6 of the clearance on the
     Fig. 4 case at rtol 1e-9, as the README states), not bit for bit; the same holds between
     runs on different numbers of devices. With `solver=diffrax.Tsit5(scan_kind="bounded")`
@@ -897,9 +897,9 @@ def _cost_order(chunk, batch: int, width: int, static, mesh) -> np.ndarray:
     Why: the members of a chunk are one `vmap`, whose loop steps until its slowest
     member is done; a chunk mixing a member off the stator with a chaotic rub runs the
     first at the second's cost. A member's step count over its first revolutions predicts
-    its count over the rest (correlation 0.97 between the first 20 and revolutions
-    500-1000 on a 32 x 32 map of asymmetric set 2), so chunks of neighbours in this order
-    hold members of similar cost. The short solve is a second compilation and about
+    its count over the rest closely (checked on a map of asymmetric set 2 against
+    revolutions 500-1000), so chunks of neighbours in this order hold members of similar
+    cost; `benchmarks/regime_map.py --balance off` measures what it buys. The short solve is a second compilation and about
     `_BALANCE_REVOLUTIONS / revolutions` of the sweep's work."""
     contact, solver, rtol, atol, revolutions, keep, max_steps, spectra = static
     short = min(_BALANCE_REVOLUTIONS, revolutions)

@@ -146,6 +146,7 @@ def test_follow_sweep_resumes_from_the_stored_state(tmp_path):
     _assert_same(run(), full)
 
 
+@pytest.mark.slow
 def test_balanced_sweep_orders_by_cost_and_resumes(tmp_path):
     """`balance=True`: the members run in the order of their step counts over a short
     solve (kept in the store), the results come back in the members' own order, equal to
