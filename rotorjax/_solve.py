@@ -384,7 +384,10 @@ def _solve_by_revolution(
     revolution's samples and the scan stacks them. Every revolution's end is a step end,
     as with `_solve`'s clipped steps; each solve picks its first step afresh (diffrax's
     initial step selection, two evaluations of the vector field). Derivative-free: plain
-    PID control (no switching), `diffrax.ForwardMode()`, the fast forcing.
+    PID control (no switching: the control that keeps steps off the hard law's kink is for
+    derivatives, and vmapped it costs more per step than the steps it saves),
+    `diffrax.ForwardMode()` (plain while loops; a sweep is never reverse-differentiated),
+    the fast forcing.
 
     `max_steps` is the step budget per revolution: the transient leg gets it times its
     revolutions, every kept revolution it once. A revolution that fails ends the solve:

@@ -403,7 +403,10 @@ def _to_numpy(a) -> np.ndarray:
 
 def _max_radius(p, n, x, contact, solver, rtol, atol, max_steps):
     """The largest radius (m) over one revolution from `x` (at a whole revolution, so the
-    forcing's phase is 0), sampled `_RADIUS_SAMPLES` times; NaN if that solve fails."""
+    forcing's phase is 0), sampled `_RADIUS_SAMPLES` times; NaN if that solve fails.
+    (`_solve`, not `_solve_by_revolution`: one revolution has no long buffer to avoid, and
+    the latter with 64 samples and no transient sets off an XLA simplifier warning under
+    `shard_map`.)"""
     response = _solve(p, n, x, contact, solver, rtol, atol, 1, 1, _RADIUS_SAMPLES, max_steps,
                       diffrax.ForwardMode(), fast_forcing=True, switching=False)  # fmt: skip
     return jnp.max(jnp.hypot(response.waveform[:, 0], response.waveform[:, 2]))
@@ -438,10 +441,7 @@ def _shard_members(local, mesh):
 @eqx.filter_jit
 def _independent_chunk(params, speeds, x0s, contact, solver, rtol, atol, revolutions, keep,
                        max_steps, mesh, spectra=0):  # fmt: skip
-    # ForwardMode runs diffrax's plain while loops: a sweep is never reverse-differentiated,
-    # so the checkpointing of RecursiveCheckpointAdjoint's loop would be pure overhead.
-    # switching=False: the control that keeps steps off the hard law's kink is for
-    # derivatives; in a vmapped member it costs more time per step than the steps it saves.
+    # `_solve_by_revolution` chooses the derivative-free settings a sweep member needs.
     def member(p, n, x):
         response = _solve_by_revolution(p, n, x, contact, solver, rtol, atol, revolutions,
                                         keep, max(spectra, 1), max_steps)  # fmt: skip
@@ -861,7 +861,7 @@ def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, de
             writer = writer and _write(store, "order", {"order": order})
         members, speeds, x0s = _tree_take(members, order), speeds[order], x0s[order]
     # One block length for every member (the most damped one's), so one compilation.
-    block = block_length(keep, 1, members, speeds)
+    block = None if exponents is None else block_length(keep, 1, members, speeds)
 
     def run(*inputs):
         if exponents is None:
@@ -878,7 +878,7 @@ def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, de
                                    spectra=spectra)  # fmt: skip
             arrays = _read(store, writer, index, shapes)
             if arrays is None:
-                arrays = chunk(lo, min(lo + chunk_size, batch), run)
+                arrays = chunk(lo, hi, run)
                 writer = writer and _write(store, index, arrays)
             chunks.append(arrays)
             bar.update(hi - lo)
