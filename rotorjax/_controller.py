@@ -47,6 +47,11 @@ converge slowly; after `max_rejections` consecutive rejections for one crossing 
 controller accepts the PID controller's decision (the tangent is then first-order
 accurate there, as without this controller). The wrapper composes inside
 `diffrax.ClipStepSizeController`, which `rotorjax` uses to land on whole revolutions.
+**Solves that are not differentiated** (sweeps without exponents, the transients before
+them) use `LandingController` instead: a rejected step across the surface is tried again
+ending just before the crossing, which cuts the PID controller's rejections there at the
+cost of two evaluations of $g$ a step; steps may still straddle the kink, which only a
+derivative would notice.
 """
 
 from collections.abc import Callable
@@ -117,7 +122,28 @@ def _first_crossing(cubic, hi, hidden: bool):
     return root
 
 
-class SwitchingController(diffrax.AbstractAdaptiveStepSizeController):
+class _Wrapping(diffrax.AbstractAdaptiveStepSizeController):
+    """A controller that wraps another and takes its tolerances and norm (abstract)."""
+
+    controller: eqx.AbstractVar[diffrax.AbstractAdaptiveStepSizeController]
+
+    @property
+    def rtol(self):
+        return self.controller.rtol
+
+    @property
+    def atol(self):
+        return self.controller.atol
+
+    @property
+    def norm(self):  # pyright: ignore[reportIncompatibleMethodOverride]
+        return self.controller.norm
+
+    def wrap(self, direction):
+        return eqx.tree_at(lambda c: c.controller, self, self.controller.wrap(direction))
+
+
+class SwitchingController(_Wrapping):
     """Wraps an adaptive step-size controller so that no step straddles the zero set of a
     switching function except slivers (see the module notes).
 
@@ -141,21 +167,6 @@ class SwitchingController(diffrax.AbstractAdaptiveStepSizeController):
     stray: float = eqx.field(static=True, default=200.0)
     max_rejections: int = eqx.field(static=True, default=12)
     hidden: bool = eqx.field(static=True, default=True)
-
-    @property
-    def rtol(self):
-        return self.controller.rtol
-
-    @property
-    def atol(self):
-        return self.controller.atol
-
-    @property
-    def norm(self):  # pyright: ignore[reportIncompatibleMethodOverride]
-        return self.controller.norm
-
-    def wrap(self, direction):
-        return eqx.tree_at(lambda c: c.controller, self, self.controller.wrap(direction))
 
     def init(self, terms, t0, t1, y0, dt0, args, func, error_order):
         t1, inner = self.controller.init(terms, t0, t1, y0, dt0, args, func, error_order)
@@ -252,6 +263,65 @@ class SwitchingController(diffrax.AbstractAdaptiveStepSizeController):
         )
         state = (new_inner, new_phase, saved, probe, new_rejections)
         return keep, next_t0, next_t1, state
+
+
+class LandingController(_Wrapping):
+    """Wraps an adaptive step-size controller for derivative-free solves (sweeps): a step
+    rejected with the switching function's sign changed across it is tried again ending
+    just *before* the crossing (the secant root of $g$ between the step's end points,
+    less the fraction `before` of it) instead of at the wrapped controller's shorter
+    proposal; the next step then starts at the crossing.
+
+    Why: a Runge-Kutta step across the hard law's kink has a large error estimate (the
+    solution's third derivative jumps there), and the PID controller meets it by shrinking
+    and retrying, several rejections per crossing. Landing next to the crossing takes
+    about one. The solution keeps the wrapped controller's error control on every
+    accepted step (a step across the kink is still accepted when its error estimate
+    allows); unlike `SwitchingController`, steps may straddle the kink, so derivatives
+    through such a solve keep the first-order error described in the module notes: it is
+    for solves that are not differentiated. Its test is two evaluations of $g$ and a few
+    selects a step, with no branch (under `vmap` a branch's both sides run).
+
+    **Arguments:**
+
+    - `controller`: the controller wrapped (a `diffrax.PIDController`).
+    - `switching`: state -> $(g, dg/d\\tau)$, e.g. `VectorField.switching` (only $g$ is
+      used).
+    - `before`: how far before the secant root the retried step ends, as a fraction of the
+      distance to it.
+    """
+
+    controller: diffrax.AbstractAdaptiveStepSizeController
+    switching: Callable
+    before: float = eqx.field(static=True, default=1e-3)
+
+    def init(self, terms, t0, t1, y0, dt0, args, func, error_order):
+        return self.controller.init(terms, t0, t1, y0, dt0, args, func, error_order)
+
+    def adapt_step_size(self, t0, t1, y0, y1_candidate, args, y_error, error_order,
+                        controller_state):  # fmt: skip
+        keep, next_t0, next_t1, made_jump, state, result = self.controller.adapt_step_size(
+            t0, t1, y0, y1_candidate, args, y_error, error_order, controller_state
+        )
+        g0 = jax.lax.stop_gradient(self.switching(y0)[0])
+        g1 = jax.lax.stop_gradient(self.switching(y1_candidate)[0])
+        crossed = (g0 > 0) != (g1 > 0)
+        denominator = jnp.where(crossed, g0 - g1, 1.0)
+        root = jnp.clip(g0 / denominator, 0.0, 1.0)
+        target = t0 + jax.lax.stop_gradient(t1 - t0) * root * (1.0 - self.before)
+        land = ~keep & crossed & (target > t0)
+        next_t1 = jax.lax.stop_gradient(jnp.where(land, target, next_t1))
+        return keep, next_t0, next_t1, made_jump, state, result
+
+
+def landing_controller(
+    controller: diffrax.AbstractAdaptiveStepSizeController, field
+) -> diffrax.AbstractAdaptiveStepSizeController:
+    """`controller` wrapped in a `LandingController` watching `field.switching` (a
+    `VectorField`), or `controller` itself when the contact law is smooth."""
+    if field.switching(jnp.zeros(4)) is None:
+        return controller
+    return LandingController(controller, field.switching)
 
 
 def switching_controller(

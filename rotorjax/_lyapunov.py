@@ -20,12 +20,13 @@ with a force jumping at contact, would need one.)
 
 Exponents are per revolution (natural log of the growth factor per $2\pi$ of $\tau$); divide
 by $2\pi/n$ for per second. The tangent vectors are renormalised (Gram-Schmidt by QR) every
-revolution, the standard Benettin et al. procedure. A single vector (`lyapunov`) is carried
-through blocks of up to 10 revolutions, one solve each that lands on and saves every
-revolution's end (`block_length`, `_tangent_blocks`): the growth per revolution is the same,
-the map being linear in the vector, and only its renormalisation waits for the block's end.
-The forcing's sin/cos are the sweeps' fast ones (`VectorField(fast_forcing=True)`), so
-`lyapunov` and `sweep(..., lyapunov=True)` are one computation (revolutions <= 250 000).
+revolution, the standard Benettin et al. procedure: a `lax.scan` of one-revolution solves
+from $\tau = 0$ (`_one_revolution`), which under a sweep's `vmap` costs about half of what
+one solve over several revolutions landing on each of their ends did. The transient before
+them is one solve that is not differentiated, with the sweeps' cheaper step control at the
+kink (`rotorjax._controller.LandingController`). The forcing's sin/cos are the
+sweeps' fast ones (`VectorField(fast_forcing=True)`), so `lyapunov` and
+`sweep(..., lyapunov=True)` are one computation (revolutions <= 250 000).
 
 **A check that holds for any trajectory.** The contact force does not depend on velocity,
 so the divergence of Eqs. (12)-(13) is $-2c/(mn)$ everywhere and the four exponents always
@@ -51,7 +52,6 @@ from ._misc import (
     resolve_max_steps,
     resolve_speed,
 )
-from ._params import _concrete
 from ._solve import _flow, _solve, check_initial_state, default_solver
 
 # Failure codes of an exponent estimate; `LyapunovExponent.reason` turns them into words.
@@ -75,10 +75,6 @@ _REASONS = (
 )
 # Batches of the per-revolution log growth for the standard error by batch means.
 _BATCHES = 10
-# The tangent propagation of one vector: at most this many revolutions per solve, and at
-# most this much mean log decay (2K pi c/(mn), twice the bound's) in a block.
-_BLOCK = 10
-_BLOCK_DECAY = 150.0
 # The tolerance check integrates again at the tolerances divided by this, with this many
 # times the step budget per revolution (a fifth-order method needs 100**(1/5) = 2.5 times
 # the steps).
@@ -218,34 +214,11 @@ def _one_revolution(params, speed, contact, solver, rtol, atol, max_steps):
     return step
 
 
-def block_length(window: int, n_vectors: int, params, speed) -> int:
-    """Revolutions of one solve in the tangent propagation (`_tangent_window`): the largest
-    divisor of `window` up to `_BLOCK`, for one tangent vector, kept short enough that the
-    vector cannot underflow within a block; 1 for several vectors (re-orthonormalised every
-    revolution, as the smaller exponents need) or parameters only known when traced.
-
-    The bound: the exponents sum to $-4\\pi c/(mn)$ per revolution, so the largest is at
-    least their mean $-\\pi c/(mn)$; a block of $K$ revolutions with $2K\\pi c/(mn) \\le$
-    `_BLOCK_DECAY` shrinks the vector by no more than about $e^{-150}$."""
-    if n_vectors != 1:
-        return 1
-    c, m, n = (_concrete(a) for a in (params.c, params.m, speed))
-    if c is None or m is None or n is None:
-        return 1
-    decay = float(np.max(np.pi * c / (m * n)))
-    longest = _BLOCK if decay <= 0 else int(min(_BLOCK, _BLOCK_DECAY / (2.0 * decay)))
-    return max(k for k in range(1, max(longest, 1) + 1) if window % k == 0)
-
-
 def _tangent_window(params, speed, x, contact, solver, rtol, atol, window, max_steps,
-                    n_vectors, block: int = 1):  # fmt: skip
-    """`window` revolutions of the state and `n_vectors` tangent vectors from `x`:
-    `(state at the end, ok, log growth (window, n_vectors), state at the start of every
-    revolution (window, 4))`. `block` > 1 (one vector, `block_length`): see
-    `_tangent_blocks`."""
-    if block > 1:
-        return _tangent_blocks(params, speed, x, contact, solver, rtol, atol, window,
-                               max_steps, block)  # fmt: skip
+                    n_vectors):  # fmt: skip
+    """`window` revolutions of the state and `n_vectors` tangent vectors from `x`, one
+    solve and one renormalisation a revolution: `(state at the end, ok, log growth
+    (window, n_vectors), state at the start of every revolution (window, 4))`."""
     step = _one_revolution(params, speed, contact, solver, rtol, atol, max_steps)
 
     def revolution(carry, _):
@@ -269,37 +242,6 @@ def _tangent_window(params, speed, x, contact, solver, rtol, atol, window, max_s
     carry = (x, basis, jnp.asarray(True))
     (x, _, ok), (growth, states) = jax.lax.scan(revolution, carry, None, length=window)
     return x, ok, growth, states
-
-
-def _tangent_blocks(params, speed, x, contact, solver, rtol, atol, window, max_steps, block):
-    """`_tangent_window` for one tangent vector, `block` revolutions per solve: each solve
-    lands on and saves every revolution's end, and the jvp through it gives the vector's
-    image at each of them, so the log growth per revolution is the same as with a solve and
-    a renormalisation per revolution (the map is linear in the vector; only the
-    renormalisation moves to the block's end). Fewer, longer solves: under a sweep's vmap a
-    solve's loop runs until its slowest member is done, and the members' step counts
-    even out over a block."""
-
-    def flow(z):
-        ends, ok = _flow(z / params.delta, params, speed, contact, solver, rtol, atol, block,
-                         max_steps, every_revolution=True, fast_forcing=True)  # fmt: skip
-        return ends * params.delta, ok
-
-    def one_block(carry, _):
-        x, v, ok = carry
-        ends, images, block_ok = jax.jvp(flow, (x,), (v,), has_aux=True)
-        norms = jnp.linalg.norm(images, axis=1)  # against |v| = 1 at the block's start
-        log_norms = jnp.log(norms)
-        growth = log_norms - jnp.concatenate([jnp.zeros(1), log_norms[:-1]])
-        ok = ok & block_ok & jnp.all(jnp.isfinite(growth))
-        starts = jnp.concatenate([x[None], ends[:-1]])
-        return (ends[-1], images[-1] / norms[-1], ok), (growth, starts)
-
-    e1 = jnp.eye(4, 1, dtype=jnp.float64)[:, 0]
-    (x, _, ok), (growth, states) = jax.lax.scan(
-        one_block, (x, e1, jnp.asarray(True)), None, length=window // block
-    )
-    return x, ok, growth.reshape(window, 1), states.reshape(window, 4)
 
 
 def _tolerance_check(params, speed, x, contact, solver, rtol, atol, window, max_steps):
@@ -346,26 +288,26 @@ def _batch_means(growth, batches: int = _BATCHES):
 def _exponents(
     params, speed, x0, contact, solver, rtol, atol, transient: int, window: int,
     max_steps: int, n_vectors: int, tolerance_revolutions: int = 0,
-    adjoint=diffrax.RecursiveCheckpointAdjoint(), block: int = 1,
+    adjoint=diffrax.RecursiveCheckpointAdjoint(),
 ):  # fmt: skip
     """Traceable core (a sweep member vmaps it): a dict of the exponents `(n_vectors,)`,
     the log growth per revolution `(window, n_vectors)`, the batch-means standard error and
     the tolerance error of the first exponent, the state at the start of every revolution
     of the window `(window, 4)` (Poincaré points), the final state and the failure code
-    (as in `_REASONS`). `block`: revolutions per solve of the tangent propagation
-    (`block_length`)."""
+    (as in `_REASONS`). The transient is not differentiated: its steps only retry next to
+    the hard law's kink (`LandingController`), the window's are kept off it."""
     code = jnp.asarray(0)
     x = x0
     if transient > 0:
         response = _solve(
             params, speed, x0, contact, solver, rtol, atol, transient, 1, 1,
-            max_steps, adjoint, fast_forcing=True,
+            max_steps, adjoint, fast_forcing=True, control="landing",
         )  # fmt: skip
         code = jnp.where(response.success, 0, 1)
         x = jnp.where(response.success, response.final_state, x0)
     start = x
     x, ok, growth, states = _tangent_window(
-        params, speed, start, contact, solver, rtol, atol, window, max_steps, n_vectors, block
+        params, speed, start, contact, solver, rtol, atol, window, max_steps, n_vectors
     )
     code = jnp.where((code == 0) & ~ok, 2, code)
     tolerance_error = jnp.asarray(jnp.nan)
@@ -409,7 +351,6 @@ def _run(caller, params, speed_ratio, speed, revolutions, transient, x0, contact
     out = _exponents_jit(
         params, n, state, contact, solver, jnp.asarray(rtol), jnp.asarray(atol),
         transient, window, max_steps, n_vectors, tolerance_revolutions,
-        block=block_length(window, n_vectors, params, n),
     )  # fmt: skip
     return out, (revolutions, transient, tolerance_revolutions)
 

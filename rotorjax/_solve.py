@@ -47,7 +47,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._contact import AbstractContact, HardContact
-from ._controller import switching_controller
+from ._controller import landing_controller, switching_controller
 from ._custom_types import BoolScalar, IntScalar, Poincare, Scalar, State, Taus, Waveform
 from ._misc import (
     check_int,
@@ -270,14 +270,31 @@ def _result_code(sol: diffrax.Solution) -> IntScalar:
     return jnp.where(ok, 0, jnp.where(steps, 1, jnp.where(diverged, DIVERGED, 2)))
 
 
+def _times(t0, t1):
+    """A solve's start and end times, opaque to XLA (`optimization_barrier`): under `vmap`,
+    with a controller wrapping the PID controller (`rotorjax._controller`), times that
+    XLA saw as constants made every step of the compiled loop about 1.5 times as costly
+    (measured on sweep members; the cause inside XLA was not pinned down)."""
+    return jax.lax.optimization_barrier((jnp.asarray(t0, dtype=jnp.float64),
+                                         jnp.asarray(t1, dtype=jnp.float64)))  # fmt: skip
+
+
+def _pid(rtol, atol, control: str, field):
+    """The PID controller wrapped for `control` ("switching", "landing"; see `_solve`)."""
+    pid = diffrax.PIDController(rtol=rtol, atol=atol)
+    wrap = {"switching": switching_controller, "landing": landing_controller}[control]
+    return wrap(pid, field)
+
+
 def _transient(params, term, solver, controller, x0, skip: int, max_steps: int, adjoint):
     """The transient leg: `skip` revolutions from `x0` saving only the end. Returns the
     end state, steps taken and rejected, and the failure code (0 when `skip` is 0)."""
     y = jnp.asarray(x0, dtype=jnp.float64)
     if skip == 0:
         return y, jnp.asarray(0), jnp.asarray(0), jnp.asarray(0)
+    t0, t1 = _times(0.0, TWO_PI * skip)
     sol = diffrax.diffeqsolve(
-        term, solver, 0.0, TWO_PI * skip, None, y, saveat=diffrax.SaveAt(t1=True),
+        term, solver, t0, t1, None, y, saveat=diffrax.SaveAt(t1=True),
         stepsize_controller=controller, max_steps=max_steps * skip, throw=False,
         adjoint=adjoint, event=divergence_event(params),
     )  # fmt: skip
@@ -299,7 +316,7 @@ def _solve(
     max_steps: int,
     adjoint: diffrax.AbstractAdjoint,
     fast_forcing: bool = False,
-    switching: bool = True,
+    control: Literal["switching", "landing"] = "switching",
 ) -> Response:
     """The traceable solve behind `simulate` (and every sweep member). Not jitted itself.
 
@@ -307,19 +324,22 @@ def _solve(
 
     `fast_forcing` selects `VectorField`'s shared-reduction sin/cos of the imbalance forcing
     (sweeps; |tau| < 1.6e6) instead of XLA's; both are accurate to about an ulp.
-    `switching`: keep steps off the contact law's kink (`rotorjax._controller`), which
-    derivatives need; derivative-free sweeps turn it off (it costs them time per step)."""
+    `control`: "switching" keeps steps off the contact law's kink, which derivatives need;
+    "landing" only retries a rejected step across it to end next to the crossing, for
+    solves that are not differentiated (both in `rotorjax._controller`).
+
+    The leg's start and end times are opaque to XLA (`_times`)."""
     term = diffrax.ODETerm(VectorField(params, contact, speed, fast_forcing=fast_forcing))
-    pid = diffrax.PIDController(rtol=rtol, atol=atol)
-    pid = switching_controller(pid, term.vector_field) if switching else pid
+    pid = _pid(rtol, atol, control, term.vector_field)
     skip = revolutions - keep
     y, steps, rejected, code = _transient(params, term, solver, pid, x0, skip, max_steps,
                                           adjoint)  # fmt: skip
     n_samples = keep * samples_per_revolution
     taus = TWO_PI * (skip + jnp.arange(n_samples + 1) / samples_per_revolution)
     ends = TWO_PI * (skip + jnp.arange(keep + 1, dtype=jnp.float64))
+    t0, t1 = _times(ends[0], ends[-1])
     sol = diffrax.diffeqsolve(
-        term, solver, ends[0], ends[-1], None, y,
+        term, solver, t0, t1, None, y,
         saveat=diffrax.SaveAt(ts=taus),
         stepsize_controller=diffrax.ClipStepSizeController(pid, step_ts=ends),
         max_steps=max_steps * keep, throw=False, adjoint=adjoint,
@@ -383,10 +403,10 @@ def _solve_by_revolution(
     at every step (its cost grew with `keep`). Here each solve saves at most one
     revolution's samples and the scan stacks them. Every revolution's end is a step end,
     as with `_solve`'s clipped steps; each solve picks its first step afresh (diffrax's
-    initial step selection, two evaluations of the vector field). Derivative-free: plain
-    PID control (no switching: the control that keeps steps off the hard law's kink is for
-    derivatives, and vmapped it costs more per step than the steps it saves),
-    `diffrax.ForwardMode()` (plain while loops; a sweep is never reverse-differentiated),
+    initial step selection, two evaluations of the vector field). Derivative-free: the
+    PID control with `LandingController` (a rejected step across the hard law's kink is
+    retried ending next to it; keeping steps off the kink is for derivatives, and vmapped
+    it costs more per step than the steps it saves), `diffrax.ForwardMode()` (plain while loops; a sweep is never reverse-differentiated),
     the fast forcing.
 
     `max_steps` is the step budget per revolution: the transient leg gets it times its
@@ -394,7 +414,7 @@ def _solve_by_revolution(
     the later revolutions take no steps (their interval is empty) and the result is
     failed, its data NaN."""
     term = diffrax.ODETerm(VectorField(params, contact, speed, fast_forcing=True))
-    pid = diffrax.PIDController(rtol=rtol, atol=atol)
+    pid = _pid(rtol, atol, "landing", term.vector_field)
     event = divergence_event(params)
     adjoint = diffrax.ForwardMode()
     skip = revolutions - keep
@@ -457,30 +477,36 @@ def _flow(
     revolutions: int,
     max_steps: int,
     refine=None,
-    every_revolution: bool = False,
     fast_forcing: bool = False,
 ):
     """$P^k(z\\delta)/\\delta$ for k = `revolutions`, from $\\tau = 0$: the k-fold
     once-per-revolution map in clearance units (Floquet analysis, Lyapunov exponents), and
     whether the solve succeeded. Forward-mode differentiable. `max_steps`: the step budget
     per revolution. `refine`: extra times (in [0, 2πk]) the integrator must step to.
-    `every_revolution`: return $P^j(z\\delta)/\\delta$ for j = 1..k, shape (k, 4), instead
-    (each a step end: the controller lands on every revolution). `fast_forcing`: as for
-    `_solve`."""
+    `fast_forcing`: as for `_solve`.
+
+    The steps land on every revolution's end (`ClipStepSizeController`) only where there is
+    more than one revolution or a `refine`: one revolution ends where the solve does
+    (under `vmap` the clipping controller made each step of a one-revolution solve about
+    1.5 times as costly). The times are opaque to XLA (`_times`)."""
     term = diffrax.ODETerm(VectorField(params, contact, speed, fast_forcing=fast_forcing))
     ends = TWO_PI * jnp.arange(1, revolutions + 1, dtype=jnp.float64)
+    t0, t1 = _times(0.0, ends[-1])
+    if revolutions > 1 or refine is not None:
+        controller = _controller(rtol, atol, refine, revolutions, term.vector_field)
+    else:
+        controller = switching_controller(diffrax.PIDController(rtol=rtol, atol=atol),
+                                          term.vector_field)  # fmt: skip
     sol = diffrax.diffeqsolve(
-        term, solver, 0.0, TWO_PI * revolutions, None, z * params.delta,
-        saveat=diffrax.SaveAt(ts=ends) if every_revolution else diffrax.SaveAt(t1=True),
-        stepsize_controller=_controller(rtol, atol, refine, revolutions, term.vector_field),
-        max_steps=max_steps * revolutions, throw=False, adjoint=diffrax.ForwardMode(),
-        event=divergence_event(params, params.delta),
+        term, solver, t0, t1, None, z * params.delta, saveat=diffrax.SaveAt(t1=True),
+        stepsize_controller=controller, max_steps=max_steps * revolutions, throw=False,
+        adjoint=diffrax.ForwardMode(), event=divergence_event(params),
     )  # fmt: skip
-    out = sol.ys / params.delta
+    out = sol.ys[-1] / params.delta
     ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(out))
     beyond = jnp.hypot(z[0], z[2]) * params.delta > divergence_bound(params)
     ok = ok & ~beyond & ~invalid_inputs(params, contact, speed, z, rtol, atol)
-    return (out if every_revolution else out[-1]), ok
+    return out, ok
 
 
 def _without_equilibrium(response: Response, found) -> Response:

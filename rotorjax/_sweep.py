@@ -52,7 +52,7 @@ from ._analysis import classify_members
 from ._contact import AbstractContact, HardContact
 from ._custom_types import Array, Bool, Float, Int
 from ._lyapunov import _REASONS as _LYAPUNOV_REASONS
-from ._lyapunov import _exponents, block_length
+from ._lyapunov import _exponents
 from ._misc import (
     PARAM_FIELDS,
     apply_control,
@@ -408,7 +408,7 @@ def _max_radius(p, n, x, contact, solver, rtol, atol, max_steps):
     the latter with 64 samples and no transient sets off an XLA simplifier warning under
     `shard_map`.)"""
     response = _solve(p, n, x, contact, solver, rtol, atol, 1, 1, _RADIUS_SAMPLES, max_steps,
-                      diffrax.ForwardMode(), fast_forcing=True, switching=False)  # fmt: skip
+                      diffrax.ForwardMode(), fast_forcing=True, control="landing")  # fmt: skip
     return jnp.max(jnp.hypot(response.waveform[:, 0], response.waveform[:, 2]))
 
 
@@ -452,15 +452,14 @@ def _independent_chunk(params, speeds, x0s, contact, solver, rtol, atol, revolut
 
 @eqx.filter_jit
 def _lyapunov_chunk(params, speeds, x0s, contact, solver, rtol, atol, revolutions, keep,
-                    max_steps, tolerance_revolutions, mesh, block=1):  # fmt: skip
+                    max_steps, tolerance_revolutions, mesh):  # fmt: skip
     """Members with exponents: `rotorjax.lyapunov`'s computation (`_exponents`, one tangent
     vector), vmapped; its states at the start of every revolution of the window are the
     Poincaré points."""
 
     def member(p, n, x):
         out = _exponents(p, n, x, contact, solver, rtol, atol, revolutions - keep, keep,
-                         max_steps, 1, tolerance_revolutions, diffrax.ForwardMode(),
-                         block)  # fmt: skip
+                         max_steps, 1, tolerance_revolutions, diffrax.ForwardMode())
         code = out["code"]
         success = code == 0
         nan = jnp.asarray(jnp.nan)
@@ -860,15 +859,13 @@ def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, de
             order = _cost_order(chunk, batch, width, static, mesh)
             writer = writer and _write(store, "order", {"order": order})
         members, speeds, x0s = _tree_take(members, order), speeds[order], x0s[order]
-    # One block length for every member (the most damped one's), so one compilation.
-    block = None if exponents is None else block_length(keep, 1, members, speeds)
 
     def run(*inputs):
         if exponents is None:
             return _independent_chunk(*inputs, contact, solver, rtol, atol, revolutions,
                                       keep, max_steps, mesh, spectra)  # fmt: skip
         return _lyapunov_chunk(*inputs, contact, solver, rtol, atol, revolutions, keep,
-                               max_steps, exponents, mesh, block)  # fmt: skip
+                               max_steps, exponents, mesh)  # fmt: skip
 
     chunks = []
     with _progress(batch, progress, name) as bar:

@@ -86,7 +86,7 @@ def test_exponents_of_damped_linear_rotor(name):
 
 def test_exponent_of_heavily_damped_slow_rotor_does_not_underflow():
     """zeta = 0.9 at n = 0.05 omega_n: the vector shrinks by about e^-113 a revolution, so
-    `lyapunov` renormalises it every revolution (`block_length`; a block of 10 would
+    it must be renormalised every revolution (ten revolutions unrenormalised would
     underflow past e^-708 and fail); the exponent is log of the largest |eigenvalue| of
     the closed-form monodromy matrix."""
     params = presets.symmetric(1, zeta=0.9, delta=1.0)
@@ -132,8 +132,9 @@ def test_exponent_of_period1_case_is_its_floquet_multiplier():
     ))
     assert largest < -0.3
     assert largest == pytest.approx(floquet, abs=0.02)
-    # The one vector's blocks of 10 revolutions against the spectrum's solve per
-    # revolution, on an orbit that amplifies nothing: the same growth to rounding.
+    # The one vector against the first of the spectrum's four (QR keeps the first column
+    # the normalised image of the first vector), on an orbit that amplifies nothing: the
+    # same growth to rounding.
     spectrum = rotorjax.lyapunov_spectrum(params, SPEED_RATIO, revolutions=REVOLUTIONS,
                                           transient=0, x0=fixed_point)  # fmt: skip
     assert largest == pytest.approx(float(spectrum.exponents[0]), rel=1e-8)

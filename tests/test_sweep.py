@@ -41,9 +41,10 @@ def test_members_are_the_simulate_solve():
     for i, ratio in enumerate(values):
         r = rotorjax.simulate(PARAMS, ratio, revolutions=REVOLUTIONS, keep=KEEP,
                               solver=rotorjax.UnrolledTsit5())
-        # The same solve but for the step-size control at the contact kink, which sweeps
-        # leave out (it serves derivatives; simulate keeps steps off r = delta): the two
-        # agree at the integration-error level, not more.
+        # The same solve but for the step-size control at the contact kink: simulate keeps
+        # steps off r = delta (derivatives need it), a sweep only retries a rejected step
+        # to end next to the crossing (`LandingController`): the two agree at the
+        # integration-error level, not more.
         np.testing.assert_allclose(s.poincare[i], r.poincare, rtol=0, atol=1e-5 * DELTA)
         np.testing.assert_allclose(s.final_state[i], r.final_state, rtol=0, atol=1e-5 * DELTA)
         np.testing.assert_allclose(s.speed[i], ratio * PARAMS.omega_bar, rtol=1e-15)

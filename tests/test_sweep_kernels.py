@@ -69,3 +69,30 @@ def test_unrolled_solve_and_forward_derivative_match_tsit5():
     d_ours = jax.jacfwd(poincare)(0.25, rotorjax.UnrolledTsit5())
     d_ref = jax.jacfwd(poincare)(0.25, diffrax.Tsit5())
     np.testing.assert_allclose(d_ours, d_ref, rtol=1e-5, atol=1e-8)
+
+
+def test_landing_controller_saves_steps_at_the_plain_controllers_accuracy():
+    """The sweeps' step control at the kink (`LandingController`) against the plain PID
+    controller on the rubbing P2 orbit of Fig. 4 (PS1, c = 4820, n = 1.54 omega_n), 30
+    revolutions from the static deflection: fewer steps, and an end state as close to
+    the rtol 1e-13 solution (its accepted steps pass the same error test)."""
+    from rotorjax._controller import landing_controller
+
+    term, p = _term()
+    y0 = jnp.asarray(rotorjax.static_state(p))
+    t1 = 2 * np.pi * 30
+
+    def solve(controller):
+        sol = diffrax.diffeqsolve(term, rotorjax.UnrolledTsit5(), 0.0, t1, None, y0,
+                                  stepsize_controller=controller, max_steps=200_000)  # fmt: skip
+        return np.asarray(sol.ys[-1]), int(sol.stats["num_steps"])
+
+    exact, _ = solve(diffrax.PIDController(rtol=1e-13, atol=1e-17))
+    pid = diffrax.PIDController(rtol=1e-9, atol=1e-13)
+    plain, plain_steps = solve(pid)
+    landing, landing_steps = solve(landing_controller(pid, term.vector_field))
+    plain_error = np.abs(plain - exact).max() / float(p.delta)
+    landing_error = np.abs(landing - exact).max() / float(p.delta)
+    # Measured: 6449 against 4339 steps, errors 1.3e-7 and 1.6e-8 delta.
+    assert landing_steps < 0.8 * plain_steps
+    assert landing_error < 2 * plain_error
