@@ -607,11 +607,13 @@ def sweep(
 
     A member is the solve of `simulate(member_params, speed=member_speed, x0=...,
     revolutions=..., keep=..., solver=UnrolledTsit5())`, with the forcing's sin/cos from
-    `VectorField(fast_forcing=True)`, plain PID control (no switching) and its kept leg
+    `VectorField(fast_forcing=True)`, the PID control with a rejected step across the hard
+    law's kink retried to end next to the crossing (`rotorjax._controller.LandingController`;
+    `simulate` keeps its steps off the kink instead, as derivatives need) and its kept leg
     solved one revolution at a time (`rotorjax._solve._solve_by_revolution`). Batched and
     scalar XLA kernels round differently now and then in the last bit; adaptive step-size decisions carry such a
-    bit on, so results agree to the integration error (1e-7 to 2e-6 of the clearance on the
-    Fig. 4 case at rtol 1e-9, as the README states), not bit for bit; the same holds between
+    bit on, so results agree to the integration error (the README gives what was measured
+    on the Fig. 4 case), not bit for bit; the same holds between
     runs on different numbers of devices. With `solver=diffrax.Tsit5(scan_kind="bounded")`
     the device count changes no bit (at a higher cost per step).
     """
