@@ -274,7 +274,10 @@ def _times(t0, t1):
     """A solve's start and end times, opaque to XLA (`optimization_barrier`): under `vmap`,
     with a controller wrapping the PID controller (`rotorjax._controller`), times that
     XLA saw as constants made every step of the compiled loop about 1.5 times as costly
-    (measured on sweep members; the cause inside XLA was not pinned down)."""
+    (measured on sweep members; the cause inside XLA was not pinned down). Only for the
+    switching controller: the PID controller alone, or with `LandingController`, costs the
+    same either way, and opaque times let XLA round the step arithmetic of two programs
+    (a sweep with and without waveform samples) differently in the last bit."""
     return jax.lax.optimization_barrier((jnp.asarray(t0, dtype=jnp.float64),
                                          jnp.asarray(t1, dtype=jnp.float64)))  # fmt: skip
 
@@ -286,13 +289,15 @@ def _pid(rtol, atol, control: str, field):
     return wrap(pid, field)
 
 
-def _transient(params, term, solver, controller, x0, skip: int, max_steps: int, adjoint):
+def _transient(params, term, solver, controller, x0, skip: int, max_steps: int, adjoint,
+               opaque: bool = False):  # fmt: skip
     """The transient leg: `skip` revolutions from `x0` saving only the end. Returns the
-    end state, steps taken and rejected, and the failure code (0 when `skip` is 0)."""
+    end state, steps taken and rejected, and the failure code (0 when `skip` is 0).
+    `opaque`: times opaque to XLA (`_times`), for the switching controller."""
     y = jnp.asarray(x0, dtype=jnp.float64)
     if skip == 0:
         return y, jnp.asarray(0), jnp.asarray(0), jnp.asarray(0)
-    t0, t1 = _times(0.0, TWO_PI * skip)
+    t0, t1 = _times(0.0, TWO_PI * skip) if opaque else (0.0, TWO_PI * skip)
     sol = diffrax.diffeqsolve(
         term, solver, t0, t1, None, y, saveat=diffrax.SaveAt(t1=True),
         stepsize_controller=controller, max_steps=max_steps * skip, throw=False,
@@ -328,16 +333,17 @@ def _solve(
     "landing" only retries a rejected step across it to end next to the crossing, for
     solves that are not differentiated (both in `rotorjax._controller`).
 
-    The leg's start and end times are opaque to XLA (`_times`)."""
+    With "switching", the legs' start and end times are opaque to XLA (`_times`)."""
     term = diffrax.ODETerm(VectorField(params, contact, speed, fast_forcing=fast_forcing))
     pid = _pid(rtol, atol, control, term.vector_field)
     skip = revolutions - keep
+    opaque = control == "switching"
     y, steps, rejected, code = _transient(params, term, solver, pid, x0, skip, max_steps,
-                                          adjoint)  # fmt: skip
+                                          adjoint, opaque)  # fmt: skip
     n_samples = keep * samples_per_revolution
     taus = TWO_PI * (skip + jnp.arange(n_samples + 1) / samples_per_revolution)
     ends = TWO_PI * (skip + jnp.arange(keep + 1, dtype=jnp.float64))
-    t0, t1 = _times(ends[0], ends[-1])
+    t0, t1 = _times(ends[0], ends[-1]) if opaque else (ends[0], ends[-1])
     sol = diffrax.diffeqsolve(
         term, solver, t0, t1, None, y,
         saveat=diffrax.SaveAt(ts=taus),
@@ -429,7 +435,7 @@ def _solve_by_revolution(
         # After a failure every later interval is empty: no steps, the state kept.
         span = jnp.where(code == 0, 1.0, 0.0)
         # The samples inside the revolution, then its end: the end is the step's own end
-        # point (not the dense output there), so that keeping samples changes no step.
+        # point (not the dense output there), so that keeping samples adds no step.
         saveat = (diffrax.SaveAt(t1=True) if samples_per_revolution == 1
                   else diffrax.SaveAt(ts=t0 + span * offsets[:-1], t1=True))  # fmt: skip
         sol = diffrax.diffeqsolve(

@@ -59,8 +59,13 @@ def _compare(out, single, exponents, bound):
         assert np.all(data["success"])
         delta = float(np.asarray(single.params.delta).ravel()[0])
         # The same members on other devices round differently in the last bit now and then
-        # (the sweep docstring), which adaptive steps carry on: to integration error.
-        assert np.abs(data["poincare"] - np.asarray(single.poincare)).max() < bound * delta
+        # (the sweep docstring), which adaptive steps carry on: to integration error. With
+        # exponents, on the contracting members: where the exponent is positive such a bit
+        # grows without bound, and no two integrations agree pointwise.
+        apart = np.abs(data["poincare"] - np.asarray(single.poincare)).max(axis=(-2, -1))
+        if exponents:
+            apart = apart[np.asarray(single.lyapunov) < 0]
+        assert apart.max() < bound * delta
         if exponents:
             np.testing.assert_allclose(data["lyapunov"], np.asarray(single.lyapunov), rtol=0,
                                        atol=1e-3)  # fmt: skip
@@ -70,7 +75,8 @@ def _compare(out, single, exponents, bound):
 def test_map_across_two_processes_equals_one_process(tmp_path):
     store = tmp_path / "store"
     _wait(_launch(tmp_path, store, tmp_path / "map.npz", "map"))
-    # Measured: Poincaré points within 1e-6 delta (bound), exponents within 1e-3 (bound).
+    # Measured: the 9 contracting members' Poincaré points within 6.8e-8 delta (bound
+    # 1e-6), exponents within 1e-3 (bound).
     _compare(tmp_path / "map.npz", run("map"), exponents=True, bound=1e-6)
     assert sorted(p.name for p in store.iterdir()) == [
         "chunk-000000.json", "chunk-000000.npz", "sweep.json"]

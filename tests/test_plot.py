@@ -174,14 +174,22 @@ def ps1_speed_sweep():
 
 @pytest.mark.slow
 def test_sweep_spectra_are_the_full_spectra_of_the_members(ps1_speed_sweep):
-    """Keeping spectra changes no Poincaré point (the extra waveform samples are dense
-    output, not steps), and a member's spectrum is `full_spectrum` of the same solve run
-    through `simulate` (to the sweep/simulate agreement, 1e-7 to 2e-6 delta)."""
+    """Keeping spectra changes the Poincaré points of the periodic members by no more than
+    rounding carried on by the steps (the extra waveform samples are dense output, not
+    steps), and a member's spectrum is `full_spectrum` of the same solve run through
+    `simulate` (to the sweep/simulate agreement)."""
     sweep = ps1_speed_sweep
     plain = rotorjax.sweep(presets.symmetric(1, c=4820.0), "speed_ratio",
                            np.linspace(1.3, 1.8, 6), revolutions=150, keep=16,
                            progress=False)  # fmt: skip
-    np.testing.assert_array_equal(sweep.poincare, plain.poincare)
+    # The two programs round the kink control's arithmetic differently in the last bit
+    # now and then; on the members without a period (n = 1.7, 1.8) that bit grows
+    # without bound. Measured on the periodic ones: at most 3.9e-8 delta; bound 1e-6.
+    delta = float(plain.params.delta[0])
+    periodic = rotorjax.poincare_period(plain.poincare, np.asarray(plain.params.delta)) > 0
+    assert periodic.sum() == 4
+    apart = np.abs(np.asarray(sweep.poincare - plain.poincare)).max(axis=(1, 2))
+    assert apart[periodic].max() < 1e-6 * delta
     assert plain.spectrum is None and sweep.spectrum.shape == (6, 16 * 32)
     response = rotorjax.simulate(presets.symmetric(1, c=4820.0), float(sweep.values[2]),
                                  revolutions=150, keep=16, samples_per_revolution=32,
