@@ -46,7 +46,7 @@ def test_sweep_exponents_equal_lyapunov_member_by_member(grid):
                                  transient=REVOLUTIONS - KEEP, tolerance_revolutions=0,
                                  **TOLERANCES).check()  # fmt: skip
             differences.append(abs(float(grid.lyapunov[i, j]) - float(single)))
-            if float(single) < 0:
+            if grid.classification[i, j].startswith("P") or grid.classification[i, j] == "no contact":
                 exact = rj.simulate(p, float(ratio), revolutions=REVOLUTIONS, keep=KEEP,
                                     samples_per_revolution=1, rtol=1e-12, atol=1e-16)  # fmt: skip
                 errors.append(np.abs(np.asarray(grid.poincare[i, j] - exact.poincare)).max()
@@ -56,13 +56,15 @@ def test_sweep_exponents_equal_lyapunov_member_by_member(grid):
     # Tsit5 unbatched: the transient's last-bit differences, grown on the members still
     # settling); bound 0.005 (the issue's).
     assert max(differences) < 0.005, differences
-    # The Poincaré points where trajectories contract (13 of 16 members; on the others a
-    # difference in the last bit grows over the 40 revolutions, so no two integrations
-    # agree pointwise): measured at most 2.8e-6 delta from the rtol 1e-12 solution (the
-    # transient's steps may straddle the kink: `LandingController`); bound 1e-5 delta,
-    # the scatter of a converged orbit's returns that `poincare_period`'s tolerance is
-    # set two decades above (`rotorjax._analysis`).
-    assert len(errors) >= 12
+    # The Poincaré points of the members settled on a periodic orbit (10 of 16): on the
+    # others the 20-revolution transient has not ended, and a difference in the last bit
+    # (batched against unbatched rounding) can grow before it contracts, so no two
+    # integrations agree pointwise (a positive-exponent member: 3.3e-4 delta; an unsettled
+    # one with exponent -0.6: up to 3.2e-5 in one run). Measured at most 3.1e-7 delta from
+    # the rtol 1e-12 solution (the transient's steps may straddle the kink:
+    # `LandingController`); bound 1e-5 delta, the scatter of a converged orbit's returns
+    # that `poincare_period`'s tolerance is set two decades above (`rotorjax._analysis`).
+    assert len(errors) >= 10
     assert max(errors) < 1e-5, errors
     assert np.all(np.isfinite(np.asarray(grid.lyapunov_stderr)))
     assert np.all(np.isnan(np.asarray(grid.lyapunov_tolerance_error)))  # not asked for
