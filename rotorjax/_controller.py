@@ -314,22 +314,23 @@ class LandingController(_Wrapping):
         return keep, next_t0, next_t1, made_jump, state, result
 
 
+def _watching(wrapper, controller, field):
+    """`controller` wrapped in `wrapper` watching `field.switching` (a `VectorField`), or
+    `controller` itself when the contact law is smooth (its `switching` is None)."""
+    if field.switching(jnp.zeros(4)) is None:
+        return controller
+    return wrapper(controller, field.switching)
+
+
 def landing_controller(
     controller: diffrax.AbstractAdaptiveStepSizeController, field
 ) -> diffrax.AbstractAdaptiveStepSizeController:
-    """`controller` wrapped in a `LandingController` watching `field.switching` (a
-    `VectorField`), or `controller` itself when the contact law is smooth."""
-    if field.switching(jnp.zeros(4)) is None:
-        return controller
-    return LandingController(controller, field.switching)
+    """`controller` wrapped in a `LandingController` for `field` (`_watching`)."""
+    return _watching(LandingController, controller, field)
 
 
 def switching_controller(
     controller: diffrax.AbstractAdaptiveStepSizeController, field
 ) -> diffrax.AbstractAdaptiveStepSizeController:
-    """`controller` wrapped in a `SwitchingController` watching `field.switching` (a
-    `VectorField`), or `controller` itself when the contact law is smooth (its
-    `switching` is None)."""
-    if field.switching(jnp.zeros(4)) is None:
-        return controller
-    return SwitchingController(controller, field.switching)
+    """`controller` wrapped in a `SwitchingController` for `field` (`_watching`)."""
+    return _watching(SwitchingController, controller, field)

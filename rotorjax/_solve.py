@@ -271,13 +271,13 @@ def _result_code(sol: diffrax.Solution) -> IntScalar:
 
 
 def _times(t0, t1):
-    """A solve's start and end times, opaque to XLA (`optimization_barrier`): under `vmap`,
-    with a controller wrapping the PID controller (`rotorjax._controller`), times that
-    XLA saw as constants made every step of the compiled loop about 1.5 times as costly
-    (measured on sweep members; the cause inside XLA was not pinned down). Only for the
-    switching controller: the PID controller alone, or with `LandingController`, costs the
-    same either way, and opaque times let XLA round the step arithmetic of two programs
-    (a sweep with and without waveform samples) differently in the last bit."""
+    """A solve's start and end times, opaque to XLA (`optimization_barrier`), for solves
+    with `SwitchingController`: under `vmap`, times that XLA saw as constants made every
+    step of its compiled loop about 1.5 times as costly (measured on sweep members; the
+    cause inside XLA was not pinned down). The PID controller alone, or with
+    `LandingController`, costs the same either way, and keeps constant times: opaque ones
+    let XLA round the step arithmetic of two programs (a sweep with and without waveform
+    samples) differently in the last bit."""
     return jax.lax.optimization_barrier((jnp.asarray(t0, dtype=jnp.float64),
                                          jnp.asarray(t1, dtype=jnp.float64)))  # fmt: skip
 
@@ -412,8 +412,8 @@ def _solve_by_revolution(
     initial step selection, two evaluations of the vector field). Derivative-free: the
     PID control with `LandingController` (a rejected step across the hard law's kink is
     retried ending next to it; keeping steps off the kink is for derivatives, and vmapped
-    it costs more per step than the steps it saves), `diffrax.ForwardMode()` (plain while loops; a sweep is never reverse-differentiated),
-    the fast forcing.
+    it costs more per step than the steps it saves), `diffrax.ForwardMode()` (plain while
+    loops; a sweep is never reverse-differentiated), the fast forcing.
 
     `max_steps` is the step budget per revolution: the transient leg gets it times its
     revolutions, every kept revolution it once. A revolution that fails ends the solve:
@@ -465,8 +465,8 @@ def _controller(rtol, atol, refine, revolutions: int, field=None):
     """The step-size controller: PID, made to step to the times `refine` (grazing windows,
     see `_grazing_windows`) when given, and kept off the contact kink for `field` (a
     `VectorField`; `rotorjax._controller`) when given."""
-    pid = diffrax.PIDController(rtol=rtol, atol=atol)
-    pid = pid if field is None else switching_controller(pid, field)
+    pid = (diffrax.PIDController(rtol=rtol, atol=atol) if field is None
+           else _pid(rtol, atol, "switching", field))  # fmt: skip
     ends = TWO_PI * jnp.arange(1, revolutions + 1, dtype=jnp.float64)
     step_ts = ends if refine is None else jnp.concatenate([ends, refine])
     return diffrax.ClipStepSizeController(pid, step_ts=step_ts)
@@ -501,8 +501,7 @@ def _flow(
     if revolutions > 1 or refine is not None:
         controller = _controller(rtol, atol, refine, revolutions, term.vector_field)
     else:
-        controller = switching_controller(diffrax.PIDController(rtol=rtol, atol=atol),
-                                          term.vector_field)  # fmt: skip
+        controller = _pid(rtol, atol, "switching", term.vector_field)
     sol = diffrax.diffeqsolve(
         term, solver, t0, t1, None, z * params.delta, saveat=diffrax.SaveAt(t1=True),
         stepsize_controller=controller, max_steps=max_steps * revolutions, throw=False,
