@@ -22,8 +22,13 @@ so that a short contact hidden inside one step is seen too) is rejected and repl
    $b_6 \approx 2.3$, but its state strays from the step's end point by about
    $10^{-3} L^3$ m for a step of length $L$ near contact (measured on Fig. 4); the margin
    is `stray` $L^3 |g'''/g'|$ in time ($g'''$ from the Hermite cubic), at least a quarter
-   sliver. A margin above a quarter sliver is closed by a short probe step (rejected; its
-   estimate of the crossing is precise) and a second, short landing;
+   sliver and at most the fraction `widest` (0.1) of the distance to the crossing. A
+   margin above a quarter sliver is closed by a short probe step (rejected; its estimate
+   of the crossing is precise) and a second, shorter landing. (The cubic's $g'''$ spans
+   the kink, where $g'''$ jumps, and overstates the straying; the margin is then often
+   the cap, and each landing and probe cuts the distance by the cap's factor, so a tight
+   cap saves landings. The stages' actual straying stays far inside it:
+   `benchmarks/hard_derivatives.py` prints it.);
 2. a *sliver*: a step of `sliver` times the step size the PID controller wanted (default
    $10^{-7}$) that straddles the crossing; its tangent error is of the order of its length;
 3. a step of the size the PID controller wanted, starting just *past* the crossing.
@@ -159,6 +164,8 @@ class SwitchingController(_Wrapping):
       controller decides alone.
     - `hidden`: also look for a sign change inside a step (a short contact whose entry and
       exit fall in one step), on the Hermite cubic of $g, g'$.
+    - `widest`: the largest landing margin, as a fraction of the distance to the
+      crossing (see the module notes).
     """
 
     controller: diffrax.AbstractAdaptiveStepSizeController
@@ -167,6 +174,7 @@ class SwitchingController(_Wrapping):
     stray: float = eqx.field(static=True, default=200.0)
     max_rejections: int = eqx.field(static=True, default=12)
     hidden: bool = eqx.field(static=True, default=True)
+    widest: float = eqx.field(static=True, default=0.1)
 
     def init(self, terms, t0, t1, y0, dt0, args, func, error_order):
         t1, inner = self.controller.init(terms, t0, t1, y0, dt0, args, func, error_order)
@@ -223,14 +231,14 @@ class SwitchingController(_Wrapping):
         # before it, by a margin that the step's stages at c = 1 cannot cross: they stray
         # from its end point by ~ L^3 g'''  for a step of length L (Tsit5's sixth stage),
         # so the margin is `stray * L^3 |g''' / g'|` (g''' of the Hermite cubic), at least a
-        # quarter sliver and at most half the distance. A margin above a quarter sliver is
+        # quarter sliver and at most `widest` of the distance. A margin above a quarter sliver is
         # closed by a probe step (rejected, from close by, so precise) and another landing.
         at_crossing = distance <= 0.5 * sliver
         third = 6.0 * jnp.abs(2.0 * (g0 - g1) + h * (dg0 + dg1)) / h**3
         rate = jnp.maximum(jnp.abs(dg0), jnp.abs(dg1))
         stray = self.stray * distance**3 * third / jnp.where(rate > 0, rate, 1.0)
-        stray = jnp.where(rate > 0, stray, 0.5 * distance)
-        margin = jnp.clip(stray, 0.25 * sliver, 0.5 * distance)
+        stray = jnp.where(rate > 0, stray, self.widest * distance)
+        margin = jnp.clip(stray, 0.25 * sliver, self.widest * distance)
         close = margin <= 0.25 * sliver
         target = jnp.where(at_crossing, distance + 0.5 * sliver, distance - margin)
         target_phase = jnp.where(at_crossing, _SLIVER, jnp.where(close, _LANDED_CLOSE, _LANDED_FAR))

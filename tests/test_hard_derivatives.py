@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 import rotorjax as rj
+from _steps import Log, Recording, stage_gaps
 
 PARAMS = rj.presets.symmetric(1, c=4820.0)  # Fig. 4: period 2 at n = 1.54 omega_n
 DELTA = float(PARAMS.delta)
@@ -94,3 +95,40 @@ def test_contact_laws_declare_their_kink():
     grad = jax.grad(lambda u: hard.switching(u[0], u[1], DELTA))(jnp.zeros(2))
     assert np.all(np.isfinite(np.asarray(grad)))
     assert rj.SmoothContact(width=0.01).switching(3e-5, 4e-5, DELTA) is None
+
+
+@pytest.mark.parametrize("control", ["switching", "landing"])
+def test_no_step_but_the_slivers_has_stages_across_the_kink(control):
+    """Every accepted step of the derivatives' step control longer than a sliver (1e-7 of
+    the step size the PID controller wanted; here: of the longest step) has all of Tsit5's
+    stages on one side of r = delta: the landings' margins (`widest` among them) keep the
+    stages at c = 1 off the kink. 5 revolutions of the Fig. 4 case. The sweeps'
+    `LandingController`, which lets steps straddle the kink, is the check's control: there
+    the same count finds straddling steps."""
+    from rotorjax._controller import landing_controller, switching_controller
+
+    field = rj.VectorField(PARAMS, rj.HardContact(), 1.54 * float(PARAMS.omega_bar))
+    wrap = {"switching": switching_controller, "landing": landing_controller}[control]
+    recording = Recording(wrap(diffrax.PIDController(rtol=1e-9, atol=1e-13), field), Log())
+    x0 = np.asarray(rj.simulate(PARAMS, 1.54, revolutions=100, keep=1).final_state)
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(field), diffrax.Tsit5(), 0.0, 10 * np.pi, None, jnp.asarray(x0),
+        stepsize_controller=recording, max_steps=20_000,
+    )  # fmt: skip
+    assert sol.result == diffrax.RESULTS.successful
+    steps = [(float(t0), float(t1), y0) for t0, t1, y0, accepted, _ in recording.log.entries
+             if accepted]  # fmt: skip
+    sliver = 1e-7 * max(t1 - t0 for t0, t1, _ in steps)
+    straddling, short = 0, 0
+    for t0, t1, y0 in steps:
+        sides = stage_gaps(field, DELTA, t0, t1, y0) > 0
+        if not np.all(sides == sides[0]):
+            if t1 - t0 <= sliver:
+                short += 1
+            else:
+                straddling += 1
+    if control == "switching":
+        assert short >= 10  # the orbit enters and leaves contact every revolution
+        assert straddling == 0
+    else:
+        assert straddling >= 10
