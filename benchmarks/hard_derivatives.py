@@ -33,7 +33,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 # The step recorder lives with the tests (benchmarks may import tests, never the reverse).
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from _report import recorded  # noqa: E402
-from _steps import Log, Recording, stage_gaps  # noqa: E402
+from _steps import recorded_steps, stage_gaps  # noqa: E402
 
 P = rj.presets.symmetric(1, c=4820.0)
 D = float(P.delta)
@@ -69,19 +69,18 @@ def central_difference(name, revolutions, h=1e-6):
 
 def landings(widest, revolutions=5):
     """Steps, rejections, and the largest straying/gap ratio over the landing steps."""
-    from rotorjax._controller import SwitchingController
+    from rotorjax._controller import _LANDED_CLOSE, _LANDED_FAR, SwitchingController
 
     field = rj.VectorField(P, rj.HardContact(), 1.54 * float(P.omega_bar))
-    pid = diffrax.PIDController(rtol=1e-9, atol=1e-13)
-    recording = Recording(SwitchingController(pid, field.switching, widest=widest), Log())
+    controller = SwitchingController(diffrax.PIDController(rtol=1e-9, atol=1e-13),
+                                     field.switching, widest=widest)  # fmt: skip
     x0 = rj.simulate(P, 1.54, revolutions=100, keep=1).final_state
-    diffrax.diffeqsolve(diffrax.ODETerm(field), diffrax.Tsit5(), 0.0, 2 * np.pi * revolutions,
-                        None, x0, stepsize_controller=recording, max_steps=20_000)  # fmt: skip
+    entries = recorded_steps(field, controller, x0, 2 * np.pi * revolutions)
     worst, steps, rejected = 0.0, 0, 0
-    for t0, t1, y0, accepted, state in recording.log.entries:
+    for t0, t1, y0, accepted, state in entries:
         steps += 1
         rejected += int(not accepted)
-        if not accepted or int(np.asarray(state[1])) not in (1, 2):  # _LANDED_FAR, _CLOSE
+        if not accepted or int(np.asarray(state[1])) not in (_LANDED_FAR, _LANDED_CLOSE):
             continue
         g = stage_gaps(field, D, float(t0), float(t1), y0)
         worst = max(worst, abs(g[-2] - g[-1]) / abs(g[-1]))

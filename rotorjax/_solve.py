@@ -270,14 +270,16 @@ def _result_code(sol: diffrax.Solution) -> IntScalar:
     return jnp.where(ok, 0, jnp.where(steps, 1, jnp.where(diverged, DIVERGED, 2)))
 
 
-def _times(t0, t1):
-    """A solve's start and end times, opaque to XLA (`optimization_barrier`), for solves
-    with `SwitchingController`: under `vmap`, times that XLA saw as constants made every
-    step of its compiled loop about 1.5 times as costly (measured on sweep members; the
-    cause inside XLA was not pinned down). The PID controller alone, or with
-    `LandingController`, costs the same either way, and keeps constant times: opaque ones
-    let XLA round the step arithmetic of two programs (a sweep with and without waveform
-    samples) differently in the last bit."""
+def _times(t0, t1, opaque: bool = True):
+    """A solve's start and end times, opaque to XLA (`optimization_barrier`) when `opaque`,
+    for solves with `SwitchingController`: under `vmap`, times that XLA saw as constants
+    made every step of its compiled loop about 1.5 times as costly (measured on sweep
+    members; the cause inside XLA was not pinned down). The PID controller alone, or with
+    `LandingController`, costs the same either way, and keeps constant times
+    (`opaque=False`: the times as given): opaque ones let XLA round the step arithmetic of
+    two programs (a sweep with and without waveform samples) differently in the last bit."""
+    if not opaque:
+        return t0, t1
     return jax.lax.optimization_barrier((jnp.asarray(t0, dtype=jnp.float64),
                                          jnp.asarray(t1, dtype=jnp.float64)))  # fmt: skip
 
@@ -297,7 +299,7 @@ def _transient(params, term, solver, controller, x0, skip: int, max_steps: int, 
     y = jnp.asarray(x0, dtype=jnp.float64)
     if skip == 0:
         return y, jnp.asarray(0), jnp.asarray(0), jnp.asarray(0)
-    t0, t1 = _times(0.0, TWO_PI * skip) if opaque else (0.0, TWO_PI * skip)
+    t0, t1 = _times(0.0, TWO_PI * skip, opaque)
     sol = diffrax.diffeqsolve(
         term, solver, t0, t1, None, y, saveat=diffrax.SaveAt(t1=True),
         stepsize_controller=controller, max_steps=max_steps * skip, throw=False,
@@ -343,7 +345,7 @@ def _solve(
     n_samples = keep * samples_per_revolution
     taus = TWO_PI * (skip + jnp.arange(n_samples + 1) / samples_per_revolution)
     ends = TWO_PI * (skip + jnp.arange(keep + 1, dtype=jnp.float64))
-    t0, t1 = _times(ends[0], ends[-1]) if opaque else (ends[0], ends[-1])
+    t0, t1 = _times(ends[0], ends[-1], opaque)
     sol = diffrax.diffeqsolve(
         term, solver, t0, t1, None, y,
         saveat=diffrax.SaveAt(ts=taus),

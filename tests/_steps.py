@@ -2,7 +2,7 @@
 (`rotorjax._controller`) and for benchmarks/hard_derivatives.py.
 
 `Recording` passes a step-size controller through and writes every step it decides on to a
-`Log`; `stage_gaps` recomputes the seven stage states of a Tsit5 step from diffrax's
+`Log`; `recorded_steps` runs a Tsit5 solve of a vector field with it; `stage_gaps` recomputes the seven stage states of a Tsit5 step from diffrax's
 tableau (independently of the solver that took it) and returns the contact gap
 g = r - delta at each.
 """
@@ -62,3 +62,14 @@ def stage_gaps(field, delta: float, t0: float, t1: float, y0) -> np.ndarray:
         states.append(y)
         ks.append(np.asarray(field(t0 + c * h, jnp.asarray(y))))
     return np.array([np.hypot(y[0], y[2]) - delta for y in states])
+
+
+def recorded_steps(field, controller, x0, span: float) -> list:
+    """Every step of a `diffrax.Tsit5` solve of `field` over [0, span] from `x0` with the
+    step-size `controller`, as `Recording` writes them; the solve must succeed."""
+    recording = Recording(controller, Log())
+    sol = diffrax.diffeqsolve(diffrax.ODETerm(field), diffrax.Tsit5(), 0.0, span, None,
+                              jnp.asarray(x0), stepsize_controller=recording,
+                              max_steps=20_000)  # fmt: skip
+    assert sol.result == diffrax.RESULTS.successful
+    return recording.log.entries

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import rotorjax as rj
-from _steps import Log, Recording, stage_gaps
+from _steps import recorded_steps, stage_gaps
 
 PARAMS = rj.presets.symmetric(1, c=4820.0)  # Fig. 4: period 2 at n = 1.54 omega_n
 DELTA = float(PARAMS.delta)
@@ -109,14 +109,10 @@ def test_no_step_but_the_slivers_has_stages_across_the_kink(control):
 
     field = rj.VectorField(PARAMS, rj.HardContact(), 1.54 * float(PARAMS.omega_bar))
     wrap = {"switching": switching_controller, "landing": landing_controller}[control]
-    recording = Recording(wrap(diffrax.PIDController(rtol=1e-9, atol=1e-13), field), Log())
-    x0 = np.asarray(rj.simulate(PARAMS, 1.54, revolutions=100, keep=1).final_state)
-    sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(field), diffrax.Tsit5(), 0.0, 10 * np.pi, None, jnp.asarray(x0),
-        stepsize_controller=recording, max_steps=20_000,
-    )  # fmt: skip
-    assert sol.result == diffrax.RESULTS.successful
-    steps = [(float(t0), float(t1), y0) for t0, t1, y0, accepted, _ in recording.log.entries
+    x0 = rj.simulate(PARAMS, 1.54, revolutions=100, keep=1).final_state
+    controller = wrap(diffrax.PIDController(rtol=1e-9, atol=1e-13), field)
+    steps = [(float(t0), float(t1), y0)
+             for t0, t1, y0, accepted, _ in recorded_steps(field, controller, x0, 10 * np.pi)
              if accepted]  # fmt: skip
     sliver = 1e-7 * max(t1 - t0 for t0, t1, _ in steps)
     straddling, short = 0, 0

@@ -46,7 +46,8 @@ def test_sweep_exponents_equal_lyapunov_member_by_member(grid):
                                  transient=REVOLUTIONS - KEEP, tolerance_revolutions=0,
                                  **TOLERANCES).check()  # fmt: skip
             differences.append(abs(float(grid.lyapunov[i, j]) - float(single)))
-            if grid.classification[i, j].startswith("P") or grid.classification[i, j] == "no contact":
+            label = grid.classification[i, j]
+            if label.startswith("P") or label == "no contact":
                 exact = rj.simulate(p, float(ratio), revolutions=REVOLUTIONS, keep=KEEP,
                                     samples_per_revolution=1, rtol=1e-12, atol=1e-16)  # fmt: skip
                 errors.append(np.abs(np.asarray(grid.poincare[i, j] - exact.poincare)).max()
