@@ -6,6 +6,14 @@ against a sampled simulation, and basins where continuation finds two coexisting
 import matplotlib
 import numpy as np
 import pytest
+from _oracle import (
+    least_period,
+    linear_exponent,
+    linear_monodromy,
+    row,
+    scipy_poincare,
+    static_state,
+)
 
 import rotorjax as rj
 
@@ -55,8 +63,26 @@ def test_sweep_exponents_equal_lyapunov_member_by_member(grid):
     print("largest exponent difference", max(differences), "Poincaré error", max(errors))
     # Measured: largest difference 3.8e-5 per revolution (UnrolledTsit5 batched against
     # Tsit5 unbatched: the transient's last-bit differences, grown on the members still
-    # settling); bound 0.005 (the issue's).
-    assert max(differences) < 0.005, differences
+    # settling; 3.4e-5 in another run); bound 2e-4, five times that.
+    assert max(differences) < 2e-4, differences
+    # An exponent not computed by `_lyapunov`: on the members without contact (n = 0.5)
+    # the tangent map of a revolution is the linear monodromy M of `_oracle`, so the
+    # window's estimate from the first basis vector e1 is log|M^W e1| / W exactly.
+    # Measured at most 8.7e-8 apart (the tangent solve's integration error); bound 1e-6.
+    # That finite-window value is within log cond(V) / W (0.041, V: M's eigenvectors) of
+    # the exponent log max|eig M| (measured 0.011 to 0.039 off), which is -pi c / (m n)
+    # for the symmetric rotor (measured 5e-14 apart; bound 1e-12).
+    for j, c in enumerate(DAMPINGS):
+        p = rj.presets.symmetric(1, c=float(c))
+        n = float(p.speed(float(RATIOS[0])))
+        monodromy = linear_monodromy(p, n)
+        image = np.linalg.matrix_power(monodromy, KEEP) @ np.eye(4)[:, 0]
+        window = np.log(np.linalg.norm(image)) / KEEP
+        assert abs(float(grid.lyapunov[0, j]) - window) < 1e-6
+        exponent = linear_exponent(p, n)
+        assert abs(exponent + np.pi * c / (float(p.m) * n)) < 1e-12
+        condition = np.linalg.cond(np.linalg.eig(monodromy)[1])
+        assert abs(window - exponent) <= np.log(condition) / KEEP
     # The Poincaré points of the members settled on a periodic orbit (10 of 16): on the
     # others the 20-revolution transient has not ended, and a difference in the last bit
     # (batched against unbatched rounding) can grow before it contracts, so no two
@@ -72,16 +98,20 @@ def test_sweep_exponents_equal_lyapunov_member_by_member(grid):
 
 
 def test_grid_rows_are_one_control_sweeps(grid):
-    """Row i of the grid is the one-control sweep over c at speed_ratio = RATIOS[i], to
-    integration error (other chunk neighbours round differently in the last bit; measured
-    2.8e-3 per revolution, the bound of the member-by-member test)."""
+    """Row i of the grid is the one-control sweep over c at speed_ratio = RATIOS[i]: the same
+    members in other chunks, equal to the last bits."""
     base = rj.presets.symmetric(1, c=4820.0)
-    row = rj.sweep(base, "c", DAMPINGS, speed_ratio=float(RATIOS[3]), revolutions=REVOLUTIONS,
-                   keep=KEEP, lyapunov=True, progress=False, **TOLERANCES)  # fmt: skip
-    np.testing.assert_allclose(np.asarray(row.lyapunov), np.asarray(grid.lyapunov[3]),
-                               rtol=0, atol=0.005)  # fmt: skip
+    controls = dict(speed_ratio=float(RATIOS[3]), revolutions=REVOLUTIONS, keep=KEEP)
+    one = rj.sweep(base, "c", DAMPINGS, lyapunov=True, progress=False, **controls, **TOLERANCES)
+    # Measured 4.4e-12 per revolution and 2.7e-13 delta apart (other chunk neighbours
+    # round differently in the last bit, which the rubbing transient amplifies); bounds
+    # 1e-10 and 1e-11 delta, about 25 and 35 times that. (Before the switching control,
+    # 2.8e-3 per revolution.) The points themselves against the oracle:
+    # test_classification_and_no_contact.
+    lyapunov = np.asarray(grid.lyapunov[3])
+    np.testing.assert_allclose(np.asarray(one.lyapunov), lyapunov, rtol=0, atol=1e-10)
     delta = float(base.delta)
-    assert np.abs(np.asarray(row.poincare - grid.poincare[3])).max() < 2e-3 * delta
+    assert np.abs(np.asarray(one.poincare - grid.poincare[3])).max() < 1e-11 * delta
 
 
 def test_classification_and_no_contact(grid):
@@ -96,16 +126,32 @@ def test_classification_and_no_contact(grid):
     assert sampled < float(p.delta)
     np.testing.assert_allclose(float(grid.max_radius[0, 0]), sampled, rtol=1e-3)
     assert list(labels[0]) == ["no contact"] * 4
-    # The periodic members' labels are their Poincaré periods; the aperiodic ones are read
-    # by the exponent interval (`verdict`, tested in test_analysis).
-    periods = rj.poincare_period(grid.poincare, float(p.delta))
-    for index, k in np.ndenumerate(periods):
-        if k >= 1 and index[0] > 0:
-            assert labels[index] == f"P{k}"
-        elif k == 0:
-            assert labels[index] in ("quasiperiodic", "chaotic", "unresolved")
-    assert set(labels.ravel()) <= {f"P{k}" for k in range(1, 11)} | {
-        "quasiperiodic", "chaotic", "unresolved", "no contact"}
+    # The labels pinned: the regimes of Figs. 3, 10, 5 and 4 at n = 1.54, as this window
+    # sees them: Fig. 3's P1 has not settled within 20 revolutions (its transient is still
+    # contracting at 0.54 a revolution), Fig. 10 is chaotic, its exponent 0.08 +- 0.24
+    # unresolved; Fig. 5 is P3, Fig. 4 P2.
+    assert list(labels[3]) == ["unresolved", "unresolved", "P3", "P2"]
+    # Every member's label against `_oracle.least_period` of its Poincaré points at the
+    # classification's tolerance (1e-3 delta): P<k> for a least period k (no contact for
+    # the n = 0.5 row, period 1), a non-periodic verdict for none.
+    delta = float(p.delta)
+    for index, label in np.ndenumerate(labels):
+        k = least_period(np.asarray(grid.poincare[index]), delta, 1e-3, KEEP // 2)
+        if index[0] == 0:
+            assert k == 1
+        elif k is None:
+            assert label in ("quasiperiodic", "chaotic", "unresolved"), (index, label)
+        else:
+            assert label == f"P{k}", (index, label, k)
+    # Figs. 5 and 4 integrated by the oracle (SciPy's RK45, 40 revolutions from the static
+    # deflection): periods 3 and 2 too, the Poincaré points measured 9.7e-7 delta from the
+    # sweep's (the transient amplifies the two integrations' differences); bound 1e-5.
+    for j, period in ((2, 3), (3, 2)):
+        q = rj.presets.symmetric(1, c=float(DAMPINGS[j]))
+        n = float(q.speed(float(RATIOS[3])))
+        points, _ = scipy_poincare(row(q, n), static_state(q), REVOLUTIONS, KEEP)
+        assert least_period(points, delta, 1e-3, KEEP // 2) == period
+        assert np.abs(points - np.asarray(grid.poincare[3, j])).max() < 1e-5 * delta
     other = rj.classify_sweep(grid, resolution=1e-9)  # no interval is that narrow
     assert "quasiperiodic" not in set(other.ravel())
     codes = rj._maps.regime_codes(labels)
@@ -227,12 +273,23 @@ def test_basins_bad_input():
 def test_cli_map_writes_data_and_figure(tmp_path, capsys):
     from rotorjax._cli import main
 
-    argv = ["map", "--preset", "sym1", "--set", "c=4820", "--x", "speed_ratio:0.5:1.54:2",
-            "--y", "c:4000:4820:2", "--revolutions", "6", "--keep", "3", "--out", str(tmp_path)]
+    argv = "map --preset sym1 --set c=4820 --x speed_ratio:0.5:1.54:2 --y c:4000:4820:2"
+    argv = argv.split() + ["--revolutions", "6", "--keep", "3", "--out", str(tmp_path)]
     assert main(argv) == 0
     (run,) = tmp_path.iterdir()
     stored = rj.load(run / "map.nc")
-    assert stored.classification.shape == (2, 2) and np.shape(stored.lyapunov) == (2, 2)
+    # The data are the API's sweep with the same arguments: equal to the last bits
+    # (measured: identical); the labels equal.
+    controls = {"speed_ratio": np.linspace(0.5, 1.54, 2), "c": np.linspace(4000.0, 4820.0, 2)}
+    base = rj.presets.symmetric(1, c=4820.0)
+    api = rj.sweep(base, controls, revolutions=6, keep=3, lyapunov=True, progress=False)
+    assert stored.name == api.name and stored.shape == (2, 2)
+    for name in ("poincare", "lyapunov", "lyapunov_stderr", "max_radius"):
+        np.testing.assert_allclose(
+            np.asarray(getattr(stored, name)), np.asarray(getattr(api, name)), rtol=1e-12, atol=0
+        )
+    np.testing.assert_array_equal(np.asarray(stored.params.c), np.asarray(api.params.c))
+    assert stored.classification.tolist() == api.classification.tolist()
     assert stored.classification[0, 0] == "no contact"
     assert (run / "regime_map.png").stat().st_size > 5_000
     assert main(argv[:5] + ["--x", "c:1:2:2", "--y", "c:1:2:2", "--out", str(tmp_path)]) == 2
