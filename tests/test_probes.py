@@ -92,25 +92,46 @@ def test_varying_speed_is_refused_saying_by_how_much():
 
 
 def test_nonuniform_sampling_needs_resample():
-    cols, ref = _closed_form_record()
+    """A jittered clock: refused without resample=True; with it, the uniform grid spans the
+    record from its first sample, re-referenced to the closed-form pulse times, and x and y
+    are the closed form there."""
+    # 30 revolutions: the fitted pulse line's quantisation error averages down to a few
+    # hundredths of a sampling interval (0.16 over 6 revolutions).
+    cols, ref = _closed_form_record(revolutions=30.3)
     rng = np.random.default_rng(1)
     t = cols["time_s"] + rng.uniform(-0.2, 0.2, cols["time_s"].size) / RATE
-    n = ref["n"]
+    n, t_p = ref["n"], ref["t_p"]
     a, b = np.radians(ref["angles"])
-    x = 40e-6 * np.cos(n * (t - ref["t_p"])) + 5e-6
-    y = 25e-6 * np.sin(n * (t - ref["t_p"])) - 3e-6
-    cols = dict(cols, time_s=t, pa=(x * np.cos(a) + y * np.sin(a)) / 1e-6,
-                pb=(x * np.cos(b) + y * np.sin(b)) / 1e-6)  # fmt: skip
+    x = 40e-6 * np.cos(n * (t - t_p)) + 5e-6
+    y = 25e-6 * np.sin(n * (t - t_p)) - 3e-6
+    cols = dict(
+        cols,
+        time_s=t,
+        pa=(x * np.cos(a) + y * np.sin(a)) / 1e-6,
+        pb=(x * np.cos(b) + y * np.sin(b)) / 1e-6,
+        kp=(np.mod(t - t_p, 2 * np.pi / n) < 2 / RATE).astype(float),  # pulses at t_p + k T
+    )
     kw = {"time": "time_s", "probes": {"pa": 30, "pb": 110}, "units": "um", "keyphasor": "kp"}
     with pytest.raises(ValueError, match="resample=True"):
         rj.Orbit.from_arrays(cols, **kw)
     orbit = rj.Orbit.from_arrays(cols, resample=True, **kw)
-    tt = np.asarray(orbit.t) + ref["t_p"] + (float(orbit.t[0]) * 0)
-    # The resampled signal against the closed form at the new (uniform) times.
-    t_abs = np.asarray(orbit.t) - np.asarray(orbit.t)[0] + t[0]
-    expected = 40e-6 * np.cos(n * (t_abs - ref["t_p"])) + 5e-6
-    np.testing.assert_allclose(np.asarray(orbit.x), expected, atol=1e-9)
-    assert np.ptp(np.diff(tt)) < 1e-9 / RATE
+    # The time: a uniform grid of the median interval from the first sample, with t = 0 at
+    # the first pulse. Measured 0.033 of a sampling interval from t - t_p (the pulse line
+    # fitted to 30 edges, each quantised to a sample); bound 0.1 (dating an edge at its
+    # sample instead of the interval's middle moves it by 0.5).
+    step = np.median(np.diff(t))
+    grid = t[0] + step * np.arange(orbit.t.size)
+    assert grid[-1] <= t[-1] < grid[-1] + step
+    np.testing.assert_allclose(np.asarray(orbit.t), grid - t_p, rtol=0, atol=0.1 / RATE)
+    assert float(orbit.speed) == pytest.approx(n, rel=2e-5)  # measured 4.7e-6
+    # x and y against the closed form at the grid's times: measured 9.0e-14 m (cubic
+    # interpolation at 425 samples a revolution); bound 1e-12 m.
+    np.testing.assert_allclose(
+        np.asarray(orbit.x), 40e-6 * np.cos(n * (grid - t_p)) + 5e-6, rtol=0, atol=1e-12
+    )
+    np.testing.assert_allclose(
+        np.asarray(orbit.y), 25e-6 * np.sin(n * (grid - t_p)) - 3e-6, rtol=0, atol=1e-12
+    )
 
 
 @pytest.mark.parametrize(
