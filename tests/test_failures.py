@@ -87,17 +87,27 @@ def test_sweep_member_diverges_alone():
     assert np.all(np.isfinite(np.asarray(s.poincare[1])))
 
 
-def test_lyapunov_divergent_fails():
-    out = _quiet(rj.lyapunov, P, 1.54, revolutions=12, transient=4, x0=[2 * D, 0, 0, 0])
+def _assert_lyapunov_diverged(out, code, leg):
+    """The failure of `leg` (code `code` of `_lyapunov._REASONS`): no number anywhere."""
     assert not bool(out.success)
-    assert BOUND in out.reason
+    assert int(out.result) == code and out.reason.startswith(leg) and BOUND in out.reason
+    assert np.isnan(float(out)) and np.isnan(float(out.stderr))
+    assert np.all(np.isnan(np.asarray(out.final_state)))
+    with pytest.raises(RuntimeError, match=leg):
+        out.check()
+
+
+def test_lyapunov_divergent_fails():
+    with pytest.warns(RuntimeWarning, match="the transient's solve failed"):
+        out = rj.lyapunov(P, 1.54, revolutions=12, transient=4, x0=[2 * D, 0, 0, 0])
+    _assert_lyapunov_diverged(out, 1, "the transient's solve failed")
 
 
 def test_lyapunov_divergence_in_tangent_leg_fails():
     # No transient: the divergence happens in the per-revolution maps (`_flow`).
-    out = _quiet(rj.lyapunov, P, 1.54, revolutions=6, transient=0, x0=[2 * D, 0, 0, 0])
-    assert not bool(out.success)
-    assert BOUND in out.reason
+    with pytest.warns(RuntimeWarning, match="a revolution of the tangent propagation failed"):
+        out = rj.lyapunov(P, 1.54, revolutions=6, transient=0, x0=[2 * D, 0, 0, 0])
+    _assert_lyapunov_diverged(out, 2, "a revolution of the tangent propagation failed")
 
 
 def test_periodic_orbit_divergent_guess_fails():
