@@ -333,11 +333,18 @@ def test_grid_sweep_round_trip_draws_the_same_regime_map(grid, tmp_path):
 def test_sweep_with_exponents_round_trip(tmp_path):
     sweep = rj.sweep(presets.symmetric(1, c=4820.0), "speed_ratio", [1.3, 1.54], revolutions=6,
                      keep=3, lyapunov=True, progress=False)  # fmt: skip
-    assert sweep.lyapunov_tolerance_error is None or sweep.lyapunov_tolerance_error.shape == (2,)
+    # All three exponent fields present: the exponents and their errors finite, the
+    # tolerance error NaN (no tolerance check was asked for); each comes back equal.
+    assert np.all(np.isfinite(np.asarray(sweep.lyapunov)))
+    assert np.all(np.isfinite(np.asarray(sweep.lyapunov_stderr)))
+    assert np.all(np.isnan(np.asarray(sweep.lyapunov_tolerance_error)))
     loaded, path = round_trip(sweep, tmp_path)
+    for name in ("lyapunov", "lyapunov_stderr", "lyapunov_tolerance_error"):
+        assert np.shape(getattr(loaded, name)) == (2,), name
     np.testing.assert_array_equal(loaded.classification, sweep.classification)
     with xr.open_dataset(path) as ds:
         assert ds.lyapunov.dims == ds.max_radius.dims == ("member",)
+        assert ds.lyapunov_stderr.dims == ds.lyapunov_tolerance_error.dims == ("member",)
         assert ds.classification.dims == ("member",)
     # Without exponents the fields are absent, and come back absent.
     plain = rj.sweep(presets.symmetric(1, c=4820.0), "speed_ratio", [1.3], revolutions=4,
@@ -478,11 +485,26 @@ def test_importing_rotorjax_imports_no_file_format():
     assert out.stdout.strip() == "[]"
 
 
-def test_every_loaded_result_redraws(response, small_sweep, branch, fit, law_orbit, tmp_path):
-    """`rotorjax plot FILE` draws, from the file, the figures that fit each result."""
+def _artist_data(figure):
+    """The data of every line, collection and image of a figure's axes, in drawing order."""
+    data = []
+    for axes in figure.axes:
+        data += [np.asarray(line.get_xydata()) for line in axes.get_lines()]
+        data += [np.asarray(c.get_offsets()) for c in axes.collections]
+        data += [np.asarray(image.get_array()) for image in axes.get_images()]
+    return data
+
+
+def test_every_loaded_result_redraws(
+    response, small_sweep, branch, fit, law_orbit, tmp_path, monkeypatch
+):
+    """`rotorjax plot FILE` draws, from the file, the figures that fit each result, with
+    the data the API draws from the result itself."""
+    import matplotlib.figure
     import matplotlib.pyplot as plt
 
     from rotorjax._cli import main
+    from rotorjax._figures import redraw
 
     orbit, branch = branch
     measured, fit = fit
@@ -492,12 +514,30 @@ def test_every_loaded_result_redraws(response, small_sweep, branch, fit, law_orb
     results = {"response": response, "sweep": small_sweep, "branch": branch,
                "periodic": orbit, "law_periodic": law_orbit, "fit": fit,
                "measured": measured}  # fmt: skip
+    # What the command draws, caught as it saves each figure.
+    drawn = {}
+    save = matplotlib.figure.Figure.savefig
+
+    def catch(figure, target, **kwargs):
+        drawn[Path(target).stem] = _artist_data(figure)
+        return save(figure, target, **kwargs)
+
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", catch)
     for stem, result in results.items():
         path = rj.save(result, tmp_path / f"{stem}.nc")
-        extra = ["--delta", repr(float(fit.params.delta))] if stem == "measured" else []
+        delta = float(fit.params.delta) if stem == "measured" else None
+        extra = ["--delta", repr(delta)] if stem == "measured" else []
         assert main(["plot", str(path), "--dpi", "40", *extra]) == 0
-        for name in expected[stem]:
+        # The figures from the file hold the data that the API draws from the result in
+        # memory (`_figures.redraw`, plotting functions of `rotorjax.plot`): equal.
+        figures = redraw(result, delta=delta)
+        assert sorted(figures) == sorted(expected[stem])
+        for name, figure in figures.items():
             assert (tmp_path / f"{stem}_{name}.png").stat().st_size > 1000
+            ours, theirs = drawn[f"{stem}_{name}"], _artist_data(figure)
+            assert len(ours) == len(theirs) > 0, (stem, name)
+            for a, b in zip(ours, theirs):
+                np.testing.assert_array_equal(a, b, err_msg=f"{stem} {name}")
         plt.close("all")
     # A measured orbit has no clearance of its own: the command says so.
     assert main(["plot", str(tmp_path / "measured.nc")]) == 2

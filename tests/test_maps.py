@@ -278,8 +278,8 @@ def test_cli_map_writes_data_and_figure(tmp_path, capsys):
     assert main(argv) == 0
     (run,) = tmp_path.iterdir()
     stored = rj.load(run / "map.nc")
-    # The data are the API's sweep with the same arguments: equal to the last bits
-    # (measured: identical); the labels equal.
+    # The data are the API's sweep with the same arguments, to 1e-12 relative; the labels
+    # equal.
     controls = {"speed_ratio": np.linspace(0.5, 1.54, 2), "c": np.linspace(4000.0, 4820.0, 2)}
     base = rj.presets.symmetric(1, c=4820.0)
     api = rj.sweep(base, controls, revolutions=6, keep=3, lyapunov=True, progress=False)

@@ -207,6 +207,15 @@ def test_cli_sweep_writes_data_figure_and_store(tmp_path, capsys):
     run = tmp_path / "sym4_speed_ratio_1.3_1.54_2"
     data = rotorjax.load(run / "sweep.nc")
     assert data.poincare.shape == (2, KEEP, 4) and bool(np.all(data.success))
+    # The data are the API's sweep with the same arguments, to 1e-12 relative.
+    values = np.linspace(1.3, 1.54, 2)
+    settings = dict(revolutions=REVOLUTIONS, keep=KEEP, progress=False)
+    api = rotorjax.sweep(presets.symmetric(4), "speed_ratio", values, **settings)
+    assert data.name == api.name
+    for name in ("speed_ratio", "poincare", "max_radius"):
+        np.testing.assert_allclose(
+            np.asarray(getattr(data, name)), np.asarray(getattr(api, name)), rtol=1e-12, atol=0
+        )
     assert (run / "bifurcation_ux.png").stat().st_size > 0
     assert (run / "store" / "chunk-000000.json").exists()
     # `rotorjax plot` redraws the diagram from the file.
