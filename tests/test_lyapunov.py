@@ -5,7 +5,7 @@ import diffrax
 import jax
 import numpy as np
 import pytest
-from _oracle import linear_monodromy
+from _oracle import linear_monodromy, map_jacobian, row
 
 import rotorjax
 from rotorjax import presets
@@ -121,17 +121,34 @@ def test_tangent_map_matches_finite_differences_in_contact():
 
 @pytest.mark.slow
 def test_exponent_of_period1_case_is_its_floquet_multiplier():
-    """Fig. 3 (PS1, c = 3943.6): a clearly negative exponent, equal to log of the largest
-    |eigenvalue| of the map's Jacobian at the period-1 point."""
+    """Fig. 3 (PS1, c = 3943.6) from its period-1 point (`periodic_orbit`): a clearly
+    negative exponent, against the Jacobian of the oracle's once-per-revolution map
+    (central differences of SciPy's DOP853), which every revolution applies there."""
     params = presets.symmetric(1, c=3943.6)
-    fixed_point = _on_attractor(params)
-    multipliers = np.linalg.eigvals(np.asarray(jax.jacfwd(_map(params, SPEED_RATIO))(fixed_point)))
-    floquet = np.log(np.max(np.abs(multipliers)))
-    largest = float(rotorjax.lyapunov(
+    orbit = rotorjax.periodic_orbit(params, SPEED_RATIO, period=1).check()
+    fixed_point = np.asarray(orbit.state)
+    delta = float(params.delta)
+    n = float(params.speed(SPEED_RATIO))
+    jacobian = map_jacobian(row(params, n), fixed_point, [1e-5 * delta] * 4)
+    multipliers = np.linalg.eigvals(jacobian)
+    # Measured 3.2e-8 from the shooting's multipliers (the differences' truncation and
+    # the tolerances); bound 3e-7.
+    shooting = np.sort(np.abs(np.asarray(orbit.multipliers)))
+    np.testing.assert_allclose(np.sort(np.abs(multipliers)), shooting, rtol=0, atol=3e-7)
+    estimate = rotorjax.lyapunov(
         params, SPEED_RATIO, revolutions=REVOLUTIONS, transient=0, x0=fixed_point
-    ))
+    )
+    largest = float(estimate)
     assert largest < -0.3
-    assert largest == pytest.approx(floquet, abs=0.02)
+    # The estimate is the growth of the first basis vector e1 over the window, exactly
+    # log|J^W e1| / W: measured 4.1e-8 apart; bound 5e-7. It tends to the Floquet exponent
+    # log max|eig J| as W grows: they are 0.0095 apart at W = 100, within the bound
+    # log cond(V) / W = 0.027 (V: J's eigenvectors).
+    window = np.linalg.matrix_power(jacobian, REVOLUTIONS) @ np.eye(4)[:, 0]
+    assert largest == pytest.approx(np.log(np.linalg.norm(window)) / REVOLUTIONS, abs=5e-7)
+    floquet = np.log(np.max(np.abs(multipliers)))
+    condition = np.linalg.cond(np.linalg.eig(jacobian)[1])
+    assert abs(largest - floquet) <= np.log(condition) / REVOLUTIONS
     # The one vector against the first of the spectrum's four (QR keeps the first column
     # the normalised image of the first vector), on an orbit that amplifies nothing: the
     # same growth to rounding.

@@ -76,7 +76,7 @@ def test_probe_records_are_the_closed_form_steady_state(rotor, generator):
     flipped = _probe_readings(_oracle.linear_steady_state(rotor, n, tau, -PHASE))
     amplitude = np.abs(expected["a"]).max()
     for name in PROBES:
-        # Measured 3.4e-12 (rotorjax) and 8.5e-14 (oracle) of the reading's amplitude: the
+        # Measured 3.4e-12 (rotorjax) and 7.2e-14 (oracle) of the reading's amplitude: the
         # transient decays exp(-4.5) a revolution, so after 10 what is left is integration
         # error; bound 1e-10. A flipped phase is 0.45 amplitudes away.
         assert np.abs(record[name] - expected[name]).max() < 1e-10 * amplitude
@@ -107,7 +107,7 @@ def test_oracle_probe_record_equals_rotorjax_with_contact(rotor):
     np.testing.assert_array_equal(record["kp"], reference["kp"])
     delta_um = float(rotor.delta) / 1e-6
     for name in PROBES:
-        # Measured 1.5e-8 delta apart (rotorjax's record steps across the kink at rtol
+        # Measured 1.7e-8 delta apart (rotorjax's record steps across the kink at rtol
         # 1e-11; the oracle locates it); bound 1e-7 delta, against readings of about 1 delta.
         assert np.abs(record[name] - reference[name]).max() < 1e-7 * delta_um
     kw = dict(time="t", probes=PROBES, units="um", keyphasor="kp")

@@ -6,7 +6,7 @@ import diffrax
 import jax
 import numpy as np
 import pytest
-from _oracle import linear_monodromy
+from _oracle import integrate, linear_monodromy, row, static_state
 
 import rotorjax as rj
 
@@ -41,10 +41,16 @@ def test_fig3_p1_matches_long_simulation(fig3):
     assert bool(orbit.stable)
     # det M = exp(trace of the linearised field over a period): contact adds no trace, so
     # det M = exp(-2 * 2 pi c / (m n)) whatever the orbit.
+    # Measured 5.0e-11 relative (the tangent solve's error); bound 1e-9.
     n = float(fig3.speed(RATIO))
     expected = np.exp(-2 * 2 * np.pi * float(fig3.c) / (float(fig3.m) * n))
-    np.testing.assert_allclose(np.linalg.det(np.asarray(orbit.monodromy)), expected, rtol=1e-3)
+    np.testing.assert_allclose(np.linalg.det(np.asarray(orbit.monodromy)), expected, rtol=1e-9)
     assert float(orbit.max_radius) > 1.0  # Fig. 3 rubs
+    # The oracle's long integration (SciPy's DOP853, every contact located; 60
+    # revolutions from the static deflection): measured 2.4e-9 delta from the fixed point,
+    # the same at revolutions 44 to 100; bound 1e-8 delta.
+    oracle = integrate(row(fig3, n), static_state(fig3), [2 * np.pi * 60])[-1]
+    np.testing.assert_allclose(np.asarray(orbit.state) / delta, oracle / delta, rtol=0, atol=1e-8)
 
 
 def test_fig4_p2_stable_p1_unstable(fig4):
