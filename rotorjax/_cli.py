@@ -511,20 +511,27 @@ def _identify(args) -> int:
     if args.compare:
         return _compare(args, orbit, guess, given, fit, run, path)
     result = _checked(
-        identify, orbit, guess, fit, window_revolutions=args.window_revolutions,
-        max_steps=args.max_steps, progress=sys.stderr.isatty(),  # stderr: errors only
+        identify, orbit, guess, fit, method=args.method,
+        window_revolutions=args.window_revolutions, max_steps=args.max_steps,
+        progress=sys.stderr.isatty(),  # stderr: errors only
     )  # fmt: skip
     print(result.summary())
     run.mkdir(parents=True, exist_ok=True)
     record = _record(
         run, args, guess, given, orbit=str(path), speed=float(orbit.speed), fit=list(fit),
         window_revolutions=args.window_revolutions, max_steps=args.max_steps,
+        method=args.method,
     )  # fmt: skip
     values = run / "fit.json"
     values.write_text(json.dumps({
         "success": bool(result.success), "reason": str(result.reason),
         "values": _fit_values(result),
         "stderr": {n: _finite_all(result.stderr[n]) for n in result.fit},
+        "intervals": {n: [_finite(v) for v in result.interval(n)]
+                      for n in result.fit if n not in ("imbalance_phase", "probe_offset")},
+        "method": result.method, "period": result.period,
+        "misfit_ratio": _finite(result.misfit_ratio),
+        "misfit_threshold": _finite(result.misfit_threshold),
     }, indent=2, allow_nan=False) + "\n", encoding="utf-8")  # fmt: skip
     figure = run / "fit.png"
     fit_figure(result).savefig(figure, dpi=120)
@@ -614,7 +621,7 @@ def _compare(args, orbit, guess, given, fit, run, path) -> int:
 
     laws = _compare_laws(args.compare)
     comparison = _checked(
-        compare_contact_laws, orbit, guess, laws=laws, fit=fit,
+        compare_contact_laws, orbit, guess, laws=laws, fit=fit, method=args.method,
         window_revolutions=args.window_revolutions, max_steps=args.max_steps,
     )  # fmt: skip
     print(comparison)
@@ -622,11 +629,11 @@ def _compare(args, orbit, guess, given, fit, run, path) -> int:
     record = _record(
         run, args, guess, given, orbit=str(path), speed=float(orbit.speed), fit=list(fit),
         window_revolutions=args.window_revolutions, max_steps=args.max_steps,
-        compare=list(laws),
+        compare=list(laws), method=args.method,
     )  # fmt: skip
     table = comparison.to_dict()
     for row in table["laws"].values():
-        for key in ("rms", "log_likelihood", "aic", "bic"):
+        for key in ("rms", "misfit_ratio", "misfit_threshold", "log_likelihood", "aic", "bic"):
             row[key] = _finite(row[key])
         for group in ("values", "stderr"):
             row[group] = {n: _finite(v) for n, v in row[group].items()}
@@ -929,7 +936,8 @@ def _parsers(sub) -> None:
 
     ident = sub.add_parser(
         "identify", help="fit contact stiffness, friction (or other fields) to a measured orbit",
-        description="Fit rotor parameters to a measured orbit by multiple shooting; the "
+        description="Fit rotor parameters to a measured orbit (the periodic orbit to a periodic "
+        "record, multiple shooting otherwise); the "
         "preset with --set/--params is the known rotor and the starting guess. Writes "
         "RUN/fit.json (values, standard errors, success, reason), RUN/fit.nc (the Fit), "
         "RUN/fit.png, RUN/params.json.",
@@ -943,6 +951,9 @@ def _parsers(sub) -> None:
                        "skipped), or .npz with t, x, y")  # fmt: skip
     _add_rotor(ident, speed_help=" of the guess (a CSV needs a speed; an npz may hold it)")
     ident.add_argument("--fit", default="kc,mu", help="fields to fit (default: %(default)s)")
+    ident.add_argument("--method", choices=("auto", "periodic", "shooting"), default="auto",
+                       help="steady-state fit of the periodic orbit, multiple shooting, or "
+                       "auto: steady-state for a periodic record (default: %(default)s)")
     ident.add_argument("--window-revolutions", type=_positive_float, default=0.5, metavar="W",
                        help="revolutions per shooting window (default: %(default)s)")  # fmt: skip
     ident.add_argument("--compare", default=None, metavar="LAWS",

@@ -10,11 +10,26 @@ own (`"contact.*"` names), so for them the ranking is that of the misfit; a law 
 extra fitted parameter must lower the misfit by more than $\frac12\ln N$ per parameter in
 log-likelihood to rank above one without it.
 
-$k_c$ has different units under different laws (N/m$^e$), so each law starts from its
-own equation-error estimate (`_identify._equation_error_estimate`, linear in $k_c$ and
-$\mu k_c$ for a known exponent), never from the guess's kc; where the record gives no
-estimate, from the guess's kc carried to the law by matching the force at a penetration
-of 0.1 delta.
+$k_c$ has different units under different laws (N/m$^e$), so no law's search depends on
+the guess's magnitude. Each law is fitted twice over:
+
+1. from its own start: its equation-error estimate (`_identify._equation_error_estimate`,
+   linear in $k_c$ and $\mu k_c$ for a known exponent) and, with a periodic record, the
+   global start around it; where the record gives no estimate, the guess's kc carried to
+   the law by matching the force at a penetration of 0.1 delta;
+2. from the orbit each other law fitted: $k_c$ chosen so that the law's force equals the
+   other law's at the rms penetration of that law's fitted orbit, $\mu$ the other's;
+
+and keeps the better of its fits (the lower misfit). So a law cannot lose the comparison
+to a local minimum that another law's fit shows a way out of.
+
+Every law is fitted by the same method (`identify`'s `method`; `"auto"` picks
+steady-state fitting for a periodic record and multiple shooting otherwise, for all laws
+alike), so that their information criteria count the same unknowns.
+
+A law whose fit is inconsistent with the noise (`Fit.misfit_ratio` above
+`Fit.misfit_threshold`) or failed is marked and never `best`: when no law is consistent,
+`best` is None and the reason says so.
 """
 
 import dataclasses
@@ -22,11 +37,14 @@ import math
 from collections.abc import Mapping, Sequence
 
 import jax.numpy as jnp
+import numpy as np
 
 from ._contact import AbstractHardLaw, HardContact, HertzContact, SmoothContact, law_parameters
 from ._identify import Fit, identify
 from ._orbit import Orbit
 from ._params import RotorParams
+from ._steady import record_period
+from ._verdict import noise_level
 
 # The penetration (in delta) at which a fallback start matches the guess's linear force.
 MATCH_PENETRATION = 0.1
@@ -38,34 +56,44 @@ class ContactLawComparison:
     **Attributes:**
 
     - `fits`: dict name -> `Fit`.
-    - `ranking`: the law names, best (lowest BIC) first; failed fits last.
-    - `best`: the best-ranked law's name.
-    - `success`: whether the best-ranked law's fit is a success (failed fits rank last, so
-      False means no law fitted); `reason`: each law's outcome; `check()` raises
-      `RuntimeError` with it when not a success.
+    - `ranking`: the law names, consistent fits first, each group by BIC (lowest first).
+    - `consistent`: dict name -> whether the law's fit has a misfit consistent with the
+      noise (`Fit.misfit_ratio` <= `Fit.misfit_threshold`).
+    - `best`: the best-ranked consistent law's name, or None when no law is consistent.
+    - `success`: whether there is a `best`; `reason`: each law's outcome (and why there is
+      no best); `check()` raises `RuntimeError` with it when not a success.
 
     `print(comparison)` shows the table; `to_dict()` gives it as plain Python values:
-    per law the fitted values and standard errors, rms misfit (delta), log-likelihood,
-    AIC, BIC, success and reason.
+    per law the fitted values and standard errors, rms misfit (delta), misfit ratio and
+    threshold, log-likelihood, AIC, BIC, consistent, success and reason.
     """
 
     def __init__(self, fits: Mapping[str, Fit]):
         self.fits = dict(fits)
+        self.consistent = {name: _consistent(fit) for name, fit in self.fits.items()}
 
         def key(name):
-            fit = self.fits[name]
-            bic = fit.bic if math.isfinite(fit.bic) else math.inf
-            return (not bool(fit.success), bic)
+            bic = self.fits[name].bic
+            return (not self.consistent[name], bic if math.isfinite(bic) else math.inf)
 
         self.ranking = sorted(self.fits, key=key)
-        self.best = self.ranking[0]
-        self.success = bool(self.fits[self.best].success)
-        self.reason = "; ".join(
-            f"{name}: {'success' if bool(fit.success) else fit.reason}" for name, fit in self.fits.items()
-        )
+        self.best = self.ranking[0] if self.consistent[self.ranking[0]] else None
+        self.success = self.best is not None
+        outcomes = [
+            f"{name}: {'success' if bool(fit.success) else fit.reason}"
+            for name, fit in self.fits.items()
+        ]
+        if self.best is None:
+            outcomes.insert(
+                0,
+                "no law fits the record to within its noise (every misfit ratio above its "
+                "threshold, or every fit failed): the record holds something none of these "
+                "laws describes, or a fixed parameter is wrong",
+            )
+        self.reason = "; ".join(outcomes)
 
     def check(self) -> "ContactLawComparison":
-        """Raise `RuntimeError` with the reason when no law fitted; else self."""
+        """Raise `RuntimeError` with the reason when no law is consistent; else self."""
         if not self.success:
             raise RuntimeError(f"compare_contact_laws: no law fitted the record: {self.reason}")
         return self
@@ -78,32 +106,51 @@ class ContactLawComparison:
                 "values": {f: fit.value(f) for f in fit.fit},
                 "stderr": {f: float(fit.stderr[f]) for f in fit.fit},
                 "rms": float(fit.rms),
+                "misfit_ratio": float(fit.misfit_ratio),
+                "misfit_threshold": float(fit.misfit_threshold),
                 "log_likelihood": float(fit.log_likelihood),
                 "aic": float(fit.aic),
                 "bic": float(fit.bic),
+                "consistent": self.consistent[name],
                 "success": bool(fit.success),
                 "reason": fit.reason,
             }
-        return {"best": self.best, "ranking": list(self.ranking), "success": self.success,
-                "laws": laws}  # fmt: skip
+        return {
+            "best": self.best,
+            "ranking": list(self.ranking),
+            "success": self.success,
+            "reason": self.reason,
+            "laws": laws,
+        }
 
     def __str__(self) -> str:
-        best_bic = self.fits[self.best].bic
-        lines = [f"{'law':<14}{'rms/delta':>11}{'log L':>14}{'AIC':>14}{'BIC':>14}{'dBIC':>10}  fitted"]
+        finite = [self.fits[n].bic for n in self.ranking if math.isfinite(self.fits[n].bic)]
+        best_bic = self.fits[self.best].bic if self.best is not None else min(finite, default=0.0)
+        lines = [
+            f"{'law':<14}{'rms/delta':>11}{'ratio':>8}{'log L':>14}{'AIC':>14}{'BIC':>14}"
+            f"{'dBIC':>10}  fitted"
+        ]
         for name in self.ranking:
             fit = self.fits[name]
             values = ", ".join(
                 f"{f} = {fit.value(f):.5g} +/- {float(fit.stderr[f]):.2g}" for f in fit.fit
             )
-            flag = "" if bool(fit.success) else "  NOT a success"
+            flag = "" if self.consistent[name] else "  INCONSISTENT with the noise"
+            flag += "" if bool(fit.success) or not self.consistent[name] else "  NOT a success"
             lines.append(
-                f"{name:<14}{fit.rms:>11.3g}{fit.log_likelihood:>14.6g}{fit.aic:>14.6g}"
-                f"{fit.bic:>14.6g}{fit.bic - best_bic:>10.3g}  {values}{flag}"
+                f"{name:<14}{fit.rms:>11.3g}{fit.misfit_ratio:>8.3g}{fit.log_likelihood:>14.6g}"
+                f"{fit.aic:>14.6g}{fit.bic:>14.6g}{fit.bic - best_bic:>10.3g}  {values}{flag}"
             )
-        lines.append(f"best: {self.best}")
+        lines.append(f"best: {self.best}" if self.best else f"best: None ({self.reason})")
         return "\n".join(lines)
 
     __repr__ = __str__
+
+
+def _consistent(fit: Fit) -> bool:
+    """A fit whose misfit is within its threshold (a failed solve's is infinite)."""
+    ratio, threshold = float(fit.misfit_ratio), float(fit.misfit_threshold)
+    return math.isfinite(ratio) and ratio <= threshold
 
 
 def _start(guess: RotorParams, law: AbstractHardLaw) -> RotorParams:
@@ -111,6 +158,31 @@ def _start(guess: RotorParams, law: AbstractHardLaw) -> RotorParams:
     exponent = float(getattr(law, "exponent", 1.0))
     penetration = MATCH_PENETRATION * float(guess.delta)
     return dataclasses.replace(guess, kc=guess.kc * jnp.asarray(penetration ** (1.0 - exponent)))
+
+
+def _matched(other: Fit, other_law: AbstractHardLaw, law: AbstractHardLaw, guess) -> RotorParams:
+    """A start for `law` from another law's fit: kc giving the same force at the rms
+    penetration of that fit's orbit (or 0.1 delta without contact), mu and the other
+    fitted fields as that fit found them."""
+    delta = float(other.params.delta)
+    model = np.asarray(other.model) - np.asarray(other.probe_offset)
+    depth = np.hypot(model[:, 0], model[:, 1]) - delta
+    depth = depth[np.isfinite(depth) & (depth > 0)]
+    d = float(np.sqrt(np.mean(depth**2))) if depth.size else MATCH_PENETRATION * delta
+    e_other = float(getattr(other_law, "exponent", 1.0))
+    e_law = float(getattr(law, "exponent", 1.0))
+    kc = float(other.params.kc) * d ** (e_other - e_law)
+    values = {f: getattr(other.params, f) for f in other.fit if f in _ROTOR_FIELDS and f != "kc"}
+    return dataclasses.replace(guess, **values, kc=jnp.asarray(kc))
+
+
+_ROTOR_FIELDS = tuple(f.name for f in dataclasses.fields(RotorParams))
+
+
+def _loss(fit: Fit) -> float:
+    """The data misfit of a fit (inf where it failed), for choosing between starts."""
+    rms = float(fit.rms)
+    return rms if math.isfinite(rms) else math.inf
 
 
 def compare_contact_laws(
@@ -134,16 +206,20 @@ def compare_contact_laws(
       fitted only in the laws that have the parameter (e.g. `"contact.alpha"` in the
       damped ones, from the law's `alpha`); the others are fitted without it and carry
       one free parameter fewer.
-    - `width`: the final stage's smoothing width (`SmoothContact(width, law)`), or None to
-      end on the hard law itself.
-    - `identify_kwargs`: passed to `identify` (`anneal`, `window_revolutions`, ...).
+    - `width`: the final smoothing width of a multiple-shooting fit
+      (`SmoothContact(width, law)`), or None to end on the hard law itself (steady-state
+      fits integrate the hard law whatever the width).
+    - `identify_kwargs`: passed to `identify` (`method`, `anneal`, `window_revolutions`,
+      ...); `start` is chosen here.
 
     **Returns:** a `ContactLawComparison`.
     """
     if laws is None:
         laws = {"linear": HardContact(), "hertz": HertzContact()}
     if not isinstance(laws, Mapping) or not laws:
-        raise TypeError(f"compare_contact_laws: laws must be a non-empty dict name -> law, got {laws!r}")
+        raise TypeError(
+            f"compare_contact_laws: laws must be a non-empty dict name -> law, got {laws!r}"
+        )
     for name, law in laws.items():
         if not isinstance(law, AbstractHardLaw):
             raise TypeError(
@@ -153,16 +229,48 @@ def compare_contact_laws(
     if width is not None and not (isinstance(width, (int, float)) and 0 < width < 1):
         raise ValueError(f"compare_contact_laws: width must be in (0, 1) or None, got {width!r}")
     if "start" in identify_kwargs:
-        raise TypeError("compare_contact_laws: every law starts from its own equation-error estimate")
+        raise TypeError(
+            "compare_contact_laws: every law starts from its own estimate and from the "
+            "other laws' fitted orbits; start is not an argument here"
+        )
     if isinstance(fit, str):
         fit = tuple(s.strip() for s in fit.split(",") if s.strip())
-    fits = {}
+    kwargs = {"progress": False, **identify_kwargs}
+    method = kwargs.pop("method", "auto")
+    if method == "auto" and isinstance(orbit, Orbit):
+        delta = float(guess.delta)
+        method = (
+            "periodic" if record_period(orbit, delta, noise_level(orbit, delta)) else "shooting"
+        )
+    # The steady-state search is cheap enough to start each law globally around its
+    # estimate; multiple shooting starts from the estimate alone.
+    own_start = "global" if method == "periodic" else "equation_error"
+    setups = {}
     for name, law in laws.items():
         contact = law if width is None else SmoothContact(width, law)
         own = law_parameters(law)
         names = tuple(f for f in fit if not f.startswith("contact.") or f in own)
-        fits[name] = identify(
-            orbit, _start(guess, law), names, contact=contact, start="equation_error",
-            **{"progress": False, **identify_kwargs},
+        setups[name] = (law, contact, names)
+    fits = {
+        name: identify(
+            orbit,
+            _start(guess, law),
+            names,
+            contact=contact,
+            start=own_start,
+            method=method,
+            **kwargs,
         )  # fmt: skip
+        for name, (law, contact, names) in setups.items()
+    }
+    first = dict(fits)
+    for name, (law, contact, names) in setups.items():
+        for other, (other_law, _, _) in setups.items():
+            if other == name or not math.isfinite(_loss(first[other])):
+                continue
+            start = _matched(first[other], other_law, law, guess)
+            candidate = identify(orbit, start, names, contact=contact, start="guess",
+                                 method=method, **kwargs)  # fmt: skip
+            if _loss(candidate) < _loss(fits[name]):
+                fits[name] = candidate
     return ContactLawComparison(fits)

@@ -2,7 +2,22 @@ r"""Identification of rotor parameters (contact stiffness, friction, ...) from a
 
 The question answered: "my machine rubs; what are $k_c$ and $\mu$?" Given an `Orbit` (two
 probes, keyphasor-aligned time) and the known rest of the rotor, find the parameters whose
-simulated orbit matches the record, with standard errors.
+simulated orbit matches the record, with uncertainties, and say whether the match is as
+good as the record's noise allows.
+
+**Two methods.** A machine at constant speed on a periodic attractor writes a periodic
+record. For it `identify` fits the model's periodic orbit to the whole record
+(`method="periodic"`, `_steady`): the fixed point of the $k$-revolution map, differentiated
+by the implicit function theorem, no state free but the one the parameters determine.
+Any record (chaotic, quasiperiodic, a transient) can be fitted by multiple shooting
+(`method="shooting"`, below), whose free window states follow a trajectory the model cannot
+predict for long. `method="auto"` (the default) fits a periodic record steadily and shoots
+when the record is not periodic, or when the periodic fit stays inconsistent with the
+noise after a widened search; with both fits it keeps the one whose parameters give the
+lower misfit over the whole record (the shooting fit's evaluated by the periodic orbit,
+no window state free) and says which. (It does not shoot a periodic record whose steady
+fit is consistent with the noise: nothing is left for the window states to explain, and
+shooting costs several times the steady fit.)
 
 **Multiple shooting.** The record is split into windows of a few revolutions. Each window is
 integrated (Eqs. 12-13, all windows at once with `vmap`) from its own initial state, which
@@ -63,33 +78,47 @@ standard errors and in `Fit.correlation`.
 $s^2 = \|r_{data}\|^2/(N_{data} - N_{unknowns})$; the parameters' block of the full inverse
 is taken, which marginalises over the window states.
 
-**Plausibility.** A converged optimiser is not yet a right answer: a wrong clearance, speed
-or known parameter makes the optimiser settle on whatever compromise fits best: a guess
-with delta 10 % too large sends kc toward infinity with a standard error larger still, a
-speed 2 % off gives a kc far from the truth with a misfit far above the noise, even on
-noise-free data (issue 15; `tests/test_identify.py`). `identify` therefore reports `success=False`, with the numbers in `Fit.reason`, when
+**Uncertainty that holds in flat valleys.** Where a parameter is weakly determined (a
+near-full annular rub, whose penetrations are small next to the probe noise, determines
+$k_c$ only loosely), a Gauss-Newton standard error describes the curvature at the optimum
+and nothing beyond it. The steady-state fit therefore traces the profile likelihood of
+each fitted field (`_profiles`): the field held at values stepping out from the optimum,
+the others re-optimised, until the profiled $\Delta\chi^2$ passes the 0.99 quantile of
+$\chi^2_1$; `Fit.interval(name, level)` reads the interval off it (Wilks' theorem), and
+an end the data do not bound is reported as unbounded. Multiple-shooting fits, whose
+re-optimisation would carry every window state, give Wald intervals from the standard
+errors.
 
-- a fitted field's standard error exceeds `MAX_RELATIVE_STDERR` (50 %) of its value: the
-  data do not determine it;
-- the rms misfit exceeds both `MISFIT_FACTOR` (3) times the probe noise estimated from the
-  record itself and `MISFIT_FLOOR` (1e-3 delta, the final smoothed law's own bias): the
-  model cannot reproduce the record, so some input is wrong. The noise estimate uses
-  differences of neighbouring samples: the sixth difference of white noise of standard
-  deviation $\sigma$ has standard deviation $\sigma\sqrt{\binom{12}{6}}$, while that of a
-  smooth orbit sampled $N$ times a revolution shrinks like $(2\pi h/N)^6$ for its $h$-th
-  harmonic; the median absolute value (scaled by 1.4826, robust to the few samples of a
-  rub) gives $\sigma$. What the orbit itself contributes biases it high, which only makes
-  the check more lenient; on noise-free records it lies far below `MISFIT_FLOOR`;
+**The verdict.** A converged optimiser is not yet a right answer: a wrong clearance, speed
+or known parameter makes the optimiser settle on whatever compromise fits best. The misfit
+is tested against the probe noise estimated from the record itself (`_verdict`: the
+ratio rms misfit / noise against the 99.9 % quantile of its distribution for a right
+model, which allows for the noise estimator's own scatter and for the degrees of freedom
+the fit absorbs); a fit above it is not a success, and the reason says what the misfit
+suggests (a local minimum, a wrong fixed parameter, a wrong law) from where it sits.
+`identify` also reports `success=False`, with the numbers in `Fit.reason`, when
+
+- a fitted field is not determined by the data: its standard error exceeds
+  `MAX_RELATIVE_STDERR` (50 %) of its value, or its profile-likelihood interval is
+  unbounded or wider than that standard error would make it;
 - a fitted field ends on the search box (`SEARCH_RANGE`: a factor 1000 from its start;
   the optimiser's steps are projected onto it, so a runaway field stops there);
-- a few windows are fitted far worse than the rest (`STUCK_FACTOR`): a local minimum, or a
-  fault in the record there.
+- a few shooting windows are fitted far worse than the rest (`STUCK_FACTOR`): a local
+  minimum, or a fault in the record there;
+- the fitted periodic orbit is unstable: no machine runs on it.
+
+**Search until consistent, then stop.** When the best steady-state minimum is
+inconsistent with the noise, the search is widened once before anything is reported:
+`WIDE_STARTS` times the starts, and $k_c$ over `WIDE_DECADES` decades either way of the
+guess and of the law's own equation-error estimate (whatever the guess's magnitude, the
+law's units included). The distinct minima found are reported (`Fit.minima`).
 """
 
 import dataclasses
 import math
 import time
 from collections.abc import Sequence
+from statistics import NormalDist
 
 import diffrax
 import equinox as eqx
@@ -104,7 +133,6 @@ from ._contact import (
     AbstractHardLaw,
     SmoothContact,
     law_parameters,
-    replace_law_parameters,
 )
 from ._controller import switching_controller
 from ._custom_types import Array, BoolScalar, Float
@@ -112,11 +140,33 @@ from ._misc import check_int, check_real
 from ._orbit import Orbit
 from ._params import RotorParams
 from ._solve import default_solver, divergence_event
+from ._steady import (
+    PERIOD_LONGEST,
+    STEADY_FLOOR,
+    SteadyEvaluations,
+    record_period,
+    steady_problem,
+)
+from ._unknowns import (
+    NUISANCE,
+    OFFSET_RANGE,
+    SEARCH_RANGE,
+    _build_contact,
+    _build_params,
+    _check_fit,
+    _is_log,
+    _labels,
+    _linear_scale,
+    _nuisance,
+    _project,
+    _scaled,
+    _search_box,
+    _value,
+    _values,
+)
 from ._vector_field import VectorField
+from ._verdict import SIGNIFICANCE, diagnosis, misfit_ratio, misfit_threshold, noise_level
 
-# Fields identified in log space (positive by the model's bounds); kxy can take any sign.
-_LOG_FIELDS = ("m", "kxx", "kyy", "c", "e", "delta", "mu", "kc")
-_LINEAR_FIELDS = ("kxy", "g")
 # Relative loss decrease at which a stage before the final one stops.
 STAGE_FTOL = 1e-3
 # Misfit the model itself may leave on exact data (in delta): 2.5x the largest bias of the
@@ -125,27 +175,12 @@ MISFIT_FLOOR = 1e-3
 # A window is reported as not fitted when its rms misfit exceeds both this many times the
 # median window's and MISFIT_FLOOR.
 STUCK_FACTOR = 10.0
-# A fit is implausible when its rms misfit exceeds both this many times the probe noise
-# estimated from the record (`_noise_level`) and MISFIT_FLOOR: a model or input error.
-MISFIT_FACTOR = 3.0
 # A fitted field whose standard error exceeds this fraction of its value is not determined
 # by the data (its 95 % interval spans more than a factor e either way).
 MAX_RELATIVE_STDERR = 0.5
-# The search box: log-space fields stay within this factor of their start, kxy and g within
-# this many scales (sqrt(kxx kyy), 1 m/s^2) of it. A fit that ends on the box is not a success.
-SEARCH_RANGE = 1e3
-# Order of the differences the noise level is estimated from (`_noise_level`).
-NOISE_DIFFERENCE_ORDER = 6
-# Nuisance parameters `fit=` may name beside RotorParams fields: the direction of the
-# imbalance force at the keyphasor pulse (rad, one unknown) and the stator centre's
-# position in the probes' frame (m, two unknowns).
-NUISANCE = ("imbalance_phase", "probe_offset")
 # A nuisance is not determined by the data when its standard error exceeds this (rad, or
 # delta for the probe offset).
 MAX_NUISANCE_STDERR = 1.0
-# The probe offset's search box (in delta): the stator centre within a clearance of the
-# probes' zero. The imbalance phase is unbounded (reported wrapped to (-pi, pi]).
-OFFSET_RANGE = 1.0
 # The global start's default bounds (`_candidates`): a factor either way of the guess for
 # kc and for the other log-space fields; mu within [MU_BOUNDS]; kxy, g within this many
 # scales; the phase over the whole circle; the offset within this fraction of delta.
@@ -187,9 +222,10 @@ class Fit(eqx.Module):
       `rms` (delta) and `converged`; one entry for a single start.
     - `speed`: the record's shaft speed (rad/s).
     - `success`: whether the optimiser converged, every solve succeeded, the covariance is
-      finite, and the fit is plausible (module docstring, "Plausibility"): every fitted
-      field determined, the misfit at the noise level, no field on the search box, no
-      window fitted far worse than the rest. `reason` says why not, with the numbers.
+      finite, and the fit passes the verdict (module docstring, "The verdict"): the
+      misfit consistent with the noise, every fitted field determined, no field on the
+      search box, no window fitted far worse than the rest. `reason` says why not, with
+      the numbers and what the misfit suggests.
     - `noise`: the probe noise standard deviation estimated from the record (in delta),
       the level the misfit is judged against.
     - `loss_history`: $\\frac12\\|r\\|^2$ after each accepted step, over all stages;
@@ -207,9 +243,21 @@ class Fit(eqx.Module):
       taken as independent Gaussian errors of one unknown variance $\\sigma^2$ (estimated
       as $\\hat\\sigma^2 = \\mathrm{RSS}/N$, residuals in metres, $N$ = 2 x fitted samples),
       $\\ln L = -\\frac N2(\\ln 2\\pi\\hat\\sigma^2 + 1)$; the free parameters are
-      $k$ = `len(fit)` + 4 per window (its initial state) + 1 ($\\sigma$); AIC =
+      $k$ = `len(fit)` (+ 4 per window, its initial state, for multiple shooting) + 1
+      ($\\sigma$); AIC =
       $2k - 2\\ln L$, BIC = $k\\ln N - 2\\ln L$. Fits of one record with the same `fit`
       and windows differ in $k$ only by their law's fitted parameters.
+    - `method`: `"periodic"` (steady-state fit of the model's periodic orbit) or
+      `"shooting"` (multiple shooting); `period`: the record's period k in revolutions
+      (0 for a shooting fit). For a periodic fit `window_states` holds the one fixed
+      point (1, 4), and the information criteria count no window state.
+    - `misfit_ratio`: $\\sqrt{\\mathrm{RSS}/(N - k)}$ / `noise`, $k$ the free unknowns
+      (`_verdict`); `misfit_threshold`: the ratio above which the fit is not a success,
+      the 99.9 % quantile of the ratio for a right model (allowing for the model's own
+      floor on a noise-free record).
+    - `intervals`: name -> the 95 % profile-likelihood interval of each fitted field a
+      steady-state fit consistent with the noise traced; `profiles`: the traced profiles
+      (name -> `value`, `dchi2`); `interval(name, level)` gives any level.
     - `widths`: the smoothing widths of the stages; `iterations`: optimiser steps taken;
       `simulated_revolutions`: revolutions integrated in all (Jacobian evaluations
       included, each carrying its tangents); `wall_time`: seconds, compilation included.
@@ -238,6 +286,10 @@ class Fit(eqx.Module):
     log_likelihood: float
     aic: float
     bic: float
+    misfit_ratio: float
+    misfit_threshold: float
+    intervals: dict
+    profiles: dict
     fit: tuple[str, ...] = eqx.field(static=True)
     labels: tuple[str, ...] = eqx.field(static=True)
     reason: str = eqx.field(static=True)
@@ -245,6 +297,8 @@ class Fit(eqx.Module):
     iterations: int = eqx.field(static=True)
     simulated_revolutions: float = eqx.field(static=True)
     wall_time: float = eqx.field(static=True)
+    method: str = eqx.field(static=True, default="shooting")
+    period: int = eqx.field(static=True, default=0)
 
     def check(self) -> "Fit":
         """Raise `RuntimeError` with the reason when the fit is not a success; else self."""
@@ -256,8 +310,41 @@ class Fit(eqx.Module):
         """A fitted value: a `RotorParams` field or a `"contact.*"` law parameter."""
         return _value(self.params, self.contact, name)
 
+    def interval(self, name: str, level: float = 0.95) -> tuple[float, float]:
+        r"""A `level` confidence interval of a fitted field (its units).
+
+        From the profile likelihood where the fit traced one (the steady-state fit's
+        RotorParams fields and law parameters: the values where the profiled
+        $\Delta\chi^2$ crosses the $\chi^2_1$ quantile, which holds in flat and curved
+        valleys alike; levels up to 0.99); otherwise the Wald interval from the standard
+        error ($\pm z$ standard errors, in log space for the log-space fields). An end the
+        data do not bound is 0 (a log-space field), -inf or inf.
+        """
+        if name not in self.fit or name in NUISANCE:
+            raise ValueError(
+                f"Fit.interval: name must be a fitted RotorParams field or law parameter "
+                f"{tuple(n for n in self.fit if n not in NUISANCE)}, got {name!r}"
+            )
+        level = float(level)
+        if not 0.0 < level < 1.0:
+            raise ValueError(f"Fit.interval: level must be in (0, 1), got {level}")
+        profile = self.profiles.get(name)
+        if profile is not None:
+            if level > PROFILE_LEVEL:
+                raise ValueError(
+                    f"Fit.interval: the profile of {name} was traced to level "
+                    f"{PROFILE_LEVEL:g}; level must be <= {PROFILE_LEVEL:g}, got {level}"
+                )
+            return _interval_from_profile(profile, level)
+        value, err = self.value(name), float(self.stderr[name])
+        z = NormalDist().inv_cdf(0.5 + 0.5 * level)
+        if _is_log(name):
+            return value * math.exp(-z * err / value), value * math.exp(z * err / value)
+        return value - z * err, value + z * err
+
     def summary(self) -> str:
-        """The fitted values with standard errors, one line each."""
+        """The fitted values with standard errors and 95 % intervals, one line each; the
+        method, the misfit against the noise and the verdict."""
         lines = []
         for name in self.fit:
             if name == "imbalance_phase":
@@ -273,10 +360,22 @@ class Fit(eqx.Module):
             value = self.value(name)
             err = float(self.stderr[name])
             rel = abs(err / value) * 100 if value != 0 else math.inf
-            lines.append(f"{name:>4} = {value:.6g} +/- {err:.2g}  ({rel:.2g} %)")
+            low, high = self.interval(name)
+            how = "profile likelihood" if name in self.profiles else "Wald"
+            lines.append(
+                f"{name:>4} = {value:.6g} +/- {err:.2g}  ({rel:.2g} %); 95 % interval "
+                f"[{low:.6g}, {high:.6g}] ({how})"
+            )
         rotor = [name for name in self.fit if name not in NUISANCE and "." not in name]
         started = ", ".join(f"{name} = {float(getattr(self.start, name)):.6g}" for name in rotor)
         lines.append(f"started from {started}; {len(self.minima)} distinct minima found")
+        fitted = f"periodic orbit, period {self.period}" if self.method == "periodic" else (
+            "multiple shooting"
+        )
+        lines.append(
+            f"method: {fitted}; misfit ratio (rms misfit / noise) {self.misfit_ratio:.4g}, "
+            f"threshold {self.misfit_threshold:.4g} (significance {SIGNIFICANCE:g})"
+        )
         lines.append(
             f"rms misfit {self.rms:.3g} delta (noise estimated {self.noise:.2g}), "
             f"{self.iterations} iterations, {self.simulated_revolutions:.0f} simulated "
@@ -293,104 +392,20 @@ class Fit(eqx.Module):
         return to_xarray(self)
 
 
-def _check_fit(fit, guess: RotorParams, contact: AbstractContact) -> tuple[str, ...]:
-    if isinstance(fit, str):
-        fit = tuple(s.strip() for s in fit.split(",") if s.strip())
-    fit = tuple(fit)
-    law = law_parameters(contact)
-    allowed = _LOG_FIELDS + _LINEAR_FIELDS + tuple(law) + NUISANCE
-    if not fit:
-        raise ValueError("identify: fit must name at least one RotorParams field")
-    for name in fit:
-        if name not in allowed:
-            hint = (
-                " (a contact law's parameter is fitted from its value in `contact`: give "
-                "e.g. contact=HardContact(alpha=0.1) to fit contact.alpha)"
-                if name.startswith("contact.") else ""
-            )  # fmt: skip
-            raise ValueError(
-                f"identify: fit names RotorParams fields, the law's parameters or the "
-                f"nuisances {allowed}; got {name!r}{hint}"
-            )
-        if name in NUISANCE:
-            continue
-        start = float(law[name]) if name in law else float(getattr(guess, name))
-        if _is_log(name) and not start > 0:
-            raise ValueError(
-                f"identify: the guess of {name} must be > 0 (it is fitted in log space), got "
-                f"{start}"
-            )
-    if len(set(fit)) != len(fit):
-        raise ValueError(f"identify: fit names a field twice: {fit}")
-    return fit
 
 
-def _is_log(name: str) -> bool:
-    """Whether a fitted name is fitted in log space (the contact law's all are)."""
-    return name in _LOG_FIELDS or name.startswith("contact.")
 
 
-def _value(params: RotorParams, contact: AbstractContact, name: str) -> float:
-    """The value of a fitted name: a `RotorParams` field or a law parameter."""
-    if name.startswith("contact."):
-        return float(law_parameters(contact)[name])
-    return float(getattr(params, name))
 
 
-def _build_contact(theta, contact: AbstractContact, fit: tuple[str, ...]) -> AbstractContact:
-    """The law with its fitted parameters (`"contact.*"` names) from the scaled unknowns,
-    log(value / value in `contact`); `contact` itself when none is fitted."""
-    start = law_parameters(contact)
-    rotor = [name for name in fit if name not in NUISANCE]  # the order of `_labels`
-    values = {
-        name: start[name] * jnp.exp(theta[i]) for i, name in enumerate(rotor) if name in start
-    }
-    return replace_law_parameters(contact, values) if values else contact
 
 
-def _linear_scale(guess: RotorParams, name: str) -> float:
-    if name == "kxy":
-        return float(jnp.sqrt(guess.kxx * guess.kyy))
-    return 1.0  # g in m/s^2
 
 
-def _labels(fit: tuple[str, ...]) -> tuple[str, ...]:
-    """The scaled unknowns' names: the RotorParams fields in `fit` order, then the phase
-    and the two offset components (`Fit.labels`)."""
-    labels = [name for name in fit if name not in NUISANCE]
-    if "imbalance_phase" in fit:
-        labels.append("imbalance_phase")
-    if "probe_offset" in fit:
-        labels += ["probe_offset_x", "probe_offset_y"]
-    return tuple(labels)
 
 
-def _nuisance(theta, fit, phase0, offset0):
-    """(phase in rad, offset in delta) from the scaled unknowns: phase0 + theta and
-    offset0 + theta (offset0 in delta), or the given values where not fitted."""
-    labels = _labels(fit)
-    phase = phase0
-    if "imbalance_phase" in fit:
-        phase = phase0 + theta[labels.index("imbalance_phase")]
-    offset = jnp.asarray(offset0)
-    if "probe_offset" in fit:
-        i = labels.index("probe_offset_x")
-        offset = offset + theta[i : i + 2]
-    return phase, offset
 
 
-def _build_params(theta, guess: RotorParams, fit: tuple[str, ...]) -> RotorParams:
-    """Parameters from the scaled unknowns: log(value/guess), or (value-guess)/scale."""
-    values = {}
-    for i, name in enumerate(name for name in fit if name not in NUISANCE):
-        if name.startswith("contact."):
-            continue  # `_build_contact`
-        g = getattr(guess, name)
-        if name in _LOG_FIELDS:
-            values[name] = g * jnp.exp(theta[i])
-        else:
-            values[name] = g + _linear_scale(guess, name) * theta[i]
-    return dataclasses.replace(guess, **values)
 
 
 def _initial_velocity(tau: np.ndarray, u: np.ndarray, index: int, half: int = 3) -> float:
@@ -733,39 +748,10 @@ class _Evaluations:
             self.bar.set_postfix_str(f"{self.stage}, loss {loss:.4g}", refresh=False)
 
 
-def _values(theta, guess, fit, problem, contact) -> np.ndarray:
-    """The fitted unknowns in their units (the order of `_labels`): field values, the
-    phase (rad), the offset (m)."""
-    theta = jnp.asarray(theta)
-    params = _build_params(theta, guess, fit)
-    contact = _build_contact(theta, contact, fit)
-    phase, offset = _nuisance(theta, fit, problem.phase0, problem.offset0)
-    out = [_value(params, contact, name) for name in fit if name not in NUISANCE]
-    if "imbalance_phase" in fit:
-        out.append(float(phase))
-    if "probe_offset" in fit:
-        out += list(np.asarray(offset) * float(guess.delta))
-    return np.array(out)
 
 
-def _search_box(fit, guess) -> np.ndarray:
-    """Half-width of the search box of each scaled unknown (`SEARCH_RANGE`; the phase
-    unbounded, the offset `OFFSET_RANGE`)."""
-    box = {"imbalance_phase": math.inf, "probe_offset_x": OFFSET_RANGE}
-    box["probe_offset_y"] = OFFSET_RANGE
-    return np.array(
-        [
-            box.get(name, math.log(SEARCH_RANGE) if _is_log(name) else SEARCH_RANGE)
-            for name in _labels(fit)
-        ]
-    )
 
 
-def _project(x, box):
-    """x with its first len(box) entries (the scaled fitted fields) clipped to the box."""
-    x = np.array(x, dtype=np.float64)
-    x[: box.size] = np.clip(x[: box.size], -box, box)
-    return x
 
 
 def _levenberg_marquardt(ev: _Evaluations, x, box, max_iterations, ftol):
@@ -908,6 +894,19 @@ def _reseed(x, r, p, windows, n_data, join_weight, factor=3.0):
     return np.concatenate([x[:p], z.ravel()]), reseeded
 
 
+def _windows(orbit: Orbit, window_revolutions: float) -> tuple[int, int]:
+    """Samples a shooting window and the number of windows; a record too short for two
+    windows raises `ValueError`."""
+    per_window = max(2, int(round(window_revolutions * orbit.samples_per_revolution)))
+    windows = (np.asarray(orbit.tau).size - 1) // per_window
+    if windows < 2:
+        raise ValueError(
+            f"identify: the record ({orbit.revolutions:.3g} revolutions) must hold at least "
+            f"two windows of window_revolutions={window_revolutions}"
+        )
+    return per_window, windows
+
+
 def _shooting_problem(
     orbit, guess, fit, *, window_revolutions, join_weight, rtol, atol, solver, max_steps,
     imbalance_phase=0.0, probe_offset=(0.0, 0.0),
@@ -922,13 +921,7 @@ def _shooting_problem(
     tau = np.asarray(orbit.tau)
     x_meas, y_meas = np.asarray(orbit.x), np.asarray(orbit.y)
     delta = float(guess.delta)
-    per_window = max(2, int(round(window_revolutions * orbit.samples_per_revolution)))
-    windows = (tau.size - 1) // per_window
-    if windows < 2:
-        raise ValueError(
-            f"identify: the record ({orbit.revolutions:.3g} revolutions) must hold at least "
-            f"two windows of window_revolutions={window_revolutions}"
-        )
+    per_window, windows = _windows(orbit, window_revolutions)
     index = per_window * np.arange(windows)[:, None] + np.arange(per_window + 1)[None, :]
     mask = np.ones(index.shape)
     mask[:-1, -1] = 0.0  # the shared end sample belongs to the next window
@@ -1034,24 +1027,11 @@ def _covariance(r, jac, x, fit, guess, n_data, n_rows, contact):
     return cov_theta * scale[:, None] * scale[None, :], float(np.sqrt(r_data @ r_data / n_data))
 
 
-def _noise_level(orbit: Orbit, delta: float) -> float:
-    """Probe noise standard deviation (in delta) estimated from the record alone.
-
-    The `NOISE_DIFFERENCE_ORDER`-th difference of white noise of standard deviation sigma
-    has standard deviation sigma sqrt(binomial(2k, k)); a smooth orbit's is smaller by
-    $(2\\pi h / N)^k$ for its h-th harmonic at N samples a revolution. The median absolute
-    normalised difference over both probes, times 1.4826 (the Gaussian's ratio of standard
-    deviation to median absolute value), is robust to the few samples around a rub.
-    """
-    k = NOISE_DIFFERENCE_ORDER
-    norm = math.sqrt(math.comb(2 * k, k))
-    diffs = np.concatenate([np.diff(np.asarray(u), n=k) for u in (orbit.x, orbit.y)])
-    return float(1.4826 * np.median(np.abs(diffs)) / norm / delta)
-
-
-def _implausibilities(fit, params, stderr, rms, noise, x, box, window_rms,
-                      contact) -> list[str]:  # fmt: skip
-    """Why a converged fit cannot be right (module docstring, "Plausibility"); [] if none."""
+def _implausibilities(fit, params, stderr, intervals, x, box, window_rms, contact) -> list[str]:
+    """Why a converged fit cannot be right (module docstring, "Plausibility"); [] if none.
+    A field with a profile-likelihood interval (`intervals`, 95 %) is judged by it: not
+    determined when it is unbounded or spans more than the factor a relative standard
+    error of `MAX_RELATIVE_STDERR` would give."""
     problems = []
     for name in NUISANCE:
         if name not in fit:
@@ -1063,22 +1043,30 @@ def _implausibilities(fit, params, stderr, rms, noise, x, box, window_rms,
                 f"{name} is not determined by the data: standard error {worst:.2g} "
                 f"{'rad' if unit == 1.0 else 'delta'} > {MAX_NUISANCE_STDERR:g}"
             )
+    z = NormalDist().inv_cdf(0.975)
     for name in (name for name in fit if name not in NUISANCE):
         value, err = _value(params, contact, name), float(stderr[name])
         ref = abs(value) if _is_log(name) else max(abs(value), _linear_scale(params, name))
+        if name in intervals:
+            low, high = intervals[name]
+            wide = (
+                not (low > 0 and math.isfinite(high)) or high / low > math.exp(2 * z * MAX_RELATIVE_STDERR)
+                if _is_log(name)
+                else not (high - low <= 2 * z * MAX_RELATIVE_STDERR * ref)
+            )
+            if wide:
+                problems.append(
+                    f"{name} is not determined by the data: {name} = {value:.4g}, its 95 % "
+                    f"profile-likelihood interval [{low:.4g}, {high:.4g}] spans more than "
+                    f"a relative standard error of {MAX_RELATIVE_STDERR:g} would"
+                )
+            continue
         if not err <= MAX_RELATIVE_STDERR * ref:
             problems.append(
                 f"{name} is not determined by the data: {name} = {value:.4g} +/- {err:.2g} "
                 f"(relative standard error {err / ref if ref > 0 else math.inf:.2g} > "
                 f"{MAX_RELATIVE_STDERR:g})"
             )
-    if rms > max(MISFIT_FACTOR * noise, MISFIT_FLOOR):
-        problems.append(
-            f"the misfit is far above the noise: rms misfit {rms:.3g} delta > "
-            f"{MISFIT_FACTOR:g} x the probe noise estimated from the record ({noise:.2g} "
-            f"delta) and > {MISFIT_FLOOR:g} delta; the model cannot reproduce the record "
-            "(check delta, the speed, the known parameters and the keyphasor alignment)"
-        )
     labels = _labels(fit)
     at_bound = [
         name for name, v, b in zip(labels, x[: box.size], box) if abs(v) >= b * (1 - 1e-9)
@@ -1095,6 +1083,8 @@ def _implausibilities(fit, params, stderr, rms, noise, x, box, window_rms,
             f"{name} = {_value(params, contact, name):.4g} ended on a bound of the search "
             f"({span} from its start): the data push it beyond any plausible value"
         )
+    if window_rms is None:
+        return problems
     median = float(np.median(window_rms))
     bad = window_rms > max(STUCK_FACTOR * median, MISFIT_FLOOR)
     if np.any(bad):
@@ -1243,24 +1233,6 @@ def _candidates(fit, guess, bounds, starts, phase0, offset0, estimate, orbit, la
     return rows
 
 
-def _scaled(values: dict, fit, guess, phase0, offset0) -> np.ndarray:
-    """Scaled unknowns of given values (missing ones at the start)."""
-    theta = []
-    for name in _labels(fit):
-        if name == "imbalance_phase":
-            theta.append(values.get(name, phase0) - phase0)
-        elif name.startswith("probe_offset"):
-            k = 0 if name.endswith("x") else 1
-            theta.append((values.get("probe_offset", offset0)[k] - offset0[k]) / float(guess.delta))
-        elif name in values:
-            g = float(getattr(guess, name))
-            theta.append(
-                math.log(values[name] / g) if name in _LOG_FIELDS
-                else (values[name] - g) / _linear_scale(guess, name)
-            )  # fmt: skip
-        else:
-            theta.append(0.0)
-    return np.array(theta)
 
 
 def _start_states(problem, z0, theta) -> np.ndarray:
@@ -1355,7 +1327,7 @@ def _polish(ev, x, stages, *, optimizer, box, max_iterations, ftol, reseeds, win
     return x, r, jac, converged, message, iterations
 
 
-def _minima(runs, fit, guess, problem, n_data, contact) -> tuple:
+def _minima(runs, fit, guess, problem, n_data, contact, n_rows=None) -> tuple:
     """The distinct local minima of the polished runs, best first (`Fit.minima`)."""
     labels, delta = _labels(fit), float(guess.delta)
     scale = np.array(
@@ -1393,7 +1365,7 @@ def _minima(runs, fit, guess, problem, n_data, contact) -> tuple:
                 entry[name] = float(values[labels.index(name)])
         r = run["r"]
         rms = (
-            float(np.sqrt(np.sum(r[: problem.data.size] ** 2) / n_data))
+            float(np.sqrt(np.sum(r[: n_rows or problem.data.size] ** 2) / n_data))
             if np.all(np.isfinite(r))
             else math.nan
         )
@@ -1402,11 +1374,59 @@ def _minima(runs, fit, guess, problem, n_data, contact) -> tuple:
     return tuple(out)
 
 
+# The methods `identify` can use.
+METHODS = ("auto", "periodic", "shooting")
+# Profile-likelihood intervals: each side is traced until the profiled chi^2 rises by the
+# 0.99 quantile of chi^2 with one degree of freedom (so `Fit.interval` serves levels up to
+# 0.99), in at most PROFILE_STEPS re-optimisations a side, the first PROFILE_FIRST
+# standard errors out, each next step PROFILE_GROWTH times the last.
+PROFILE_LEVEL = 0.99
+PROFILE_STEPS = 10
+PROFILE_FIRST = 1.0
+PROFILE_GROWTH = 1.8
+PROFILE_ITERATIONS = 10
+PROFILE_FTOL = 1e-6
+# The steady-state screen's relative tolerance (candidates are ranked, not fitted).
+SCREEN_RTOL = 1e-6
+# A widened search (a fit inconsistent with the noise): this many times the starts, kc
+# over WIDE_DECADES decades either way of the guess and of the equation-error estimate.
+WIDE_STARTS = 4
+WIDE_DECADES = 3.0
+
+
+@dataclasses.dataclass(frozen=True)
+class _Run:
+    """The settings every stage of one `identify` call shares (its checked arguments), the
+    law, the equation-error estimate and the progress bar."""
+
+    contact: AbstractContact
+    estimate: dict
+    bar: object
+    bounds: dict
+    starts: int
+    polish: int
+    start: str
+    phase0: float
+    offset0: np.ndarray
+    rtol: float
+    atol: float
+    solver: diffrax.AbstractAdaptiveSolver
+    max_steps: int
+    max_iterations: int
+    ftol: float
+    anneal: Sequence[float]
+    window_revolutions: float
+    join_weight: float
+    optimizer: optax.GradientTransformation | None
+    reseeds: int
+
+
 def identify(
     orbit: Orbit,
     guess: RotorParams,
     fit: Sequence[str] | str = ("kc", "mu"),
     *,
+    method: str = "auto",
     contact: AbstractContact = SmoothContact(width=0.002),
     anneal: Sequence[float] = (0.05, 0.01),
     window_revolutions: float = 0.5,
@@ -1427,15 +1447,25 @@ def identify(
     solver: diffrax.AbstractAdaptiveSolver | None = None,
     progress: bool = True,
 ) -> Fit:
-    r"""Identify rotor parameters from a measured orbit by multiple shooting.
+    r"""Identify rotor parameters from a measured orbit: steady-state fitting of a
+    periodic record, multiple shooting of any record.
 
-    Minimises the misfit between the measured probe signals and Eqs. (12)-(13) integrated
-    over windows of `window_revolutions` revolutions, each from a free initial state, plus
-    the state mismatch at the windows' joins (see the module docstring). The steps: the
-    candidate starts (`_candidates`, screened in one vmap by `_global_starts`), each of
-    the best few polished through the stages (`anneal` widths, then `contact`;
-    `_polish`, `_fit_stage`), then the covariance at the best optimum (`_covariance`), the
-    plausibility checks (`_implausibilities`) and the `Fit`.
+    The stages, in order:
+
+    1. the arguments checked (`_validate`), the record's noise (`_verdict.noise_level`)
+       and period (`_steady.record_period`);
+    2. `method="periodic"`, or `"auto"` on a periodic record: the model's periodic orbit
+       fitted to the whole record (`_fit_steady`: global start, Levenberg-Marquardt
+       through the fixed point, profile-likelihood intervals), the search widened once
+       when its best minimum is inconsistent with the noise;
+    3. `method="shooting"`, or `"auto"` on a record that is not periodic or whose
+       periodic fit stays inconsistent with the noise: multiple shooting
+       (`_fit_shooting`, module docstring); under `"auto"` the fit with the lower
+       full-record misfit is kept (the shooting fit's parameters evaluated by the
+       steady-state model over the whole record, no window state free), and the reason
+       says which;
+    4. the verdict (`_finish`): covariance and intervals, the statistical test of the
+       misfit against the noise (`_verdict`), the plausibility checks, the `Fit`.
 
     **Arguments:**
 
@@ -1443,25 +1473,31 @@ def identify(
     - `guess`: `RotorParams` holding the known values and the starting guess of the fitted
       ones (> 0 for all but `kxy` and `g`, which are fitted in log space).
     - `fit`: names of the `RotorParams` fields to fit, e.g. `("kc", "mu")` (default),
-      `("kc", "mu", "c")`, or a comma-separated string; beside them the nuisances
+      `("kc", "mu", "delta")`, or a comma-separated string; beside them the nuisances
       `"imbalance_phase"` (rad: the direction of the imbalance force at the keyphasor
       pulse) and `"probe_offset"` (the stator centre's (x, y) in the probes' frame, m:
       two unknowns subtracted from the measured x, y inside the residual).
-    - `contact`: the smoothed contact law of the final stage (a small `SmoothContact`
-      width approaches the hard law of the paper).
-    - `anneal`: smoothing widths (relative to delta) of the stages before the final one;
-      those not wider than `contact`'s width are skipped. `()` fits at `contact` only.
+    - `method`: `"auto"` (default: steady-state on a periodic record, multiple shooting
+      otherwise or when the steady-state fit is inconsistent with the noise),
+      `"periodic"` (steady-state only; a record that does not repeat is refused) or
+      `"shooting"` (multiple shooting only).
+    - `contact`: the contact law. Multiple shooting ends on it (a small `SmoothContact`
+      width approaches the hard law of the paper); the steady-state fit integrates its
+      hard law (the law a `SmoothContact` wraps) with steps landed on the kink.
+    - `anneal`: smoothing widths (relative to delta) of the multiple-shooting stages
+      before the final one; those not wider than `contact`'s width are skipped. `()` fits
+      at `contact` only.
     - `window_revolutions`: revolutions per shooting window (a few; shorter for strongly
       chaotic records).
     - `join_weight`: weight of the join mismatch relative to one sample's misfit.
     - `start`: `"global"` (default): the guess, the equation-error estimate (weak form of
       Eqs. 12-13, linear in kc, kc mu, e cos phase, e sin phase, the offset) and `starts`
-      Halton points over `bounds` are screened by their multiple-shooting loss in one
-      vmap (window states from the data, the widest stage's law), and the `polish` best
-      distinct ones are polished; the lowest polished loss wins and every distinct
-      minimum is reported (`Fit.minima`). `"equation_error"`: one start, the estimate
-      (falling back to the guess where the record gives none); `"guess"`: one start, the
-      guess.
+      Halton points over `bounds` are screened by their loss (multiple shooting: in one
+      vmap, window states from the data; steady-state: the periodic orbit's misfit), and
+      the `polish` best distinct ones are polished; the lowest polished loss wins and
+      every distinct minimum is reported (`Fit.minima`). `"equation_error"`: one start,
+      the estimate (falling back to the guess where the record gives none); `"guess"`:
+      one start, the guess.
     - `bounds`: the global start's search region, name -> (low, high) in the field's
       units (`probe_offset`: one pair for both components, m); defaults in
       `_candidates` (kc a factor 10 either way of the guess, mu in [0.01, 1], the phase
@@ -1470,7 +1506,8 @@ def identify(
     - `imbalance_phase`, `probe_offset`: the known values (rad; m), or the start where
       fitted.
     - `optimizer`: None for Levenberg-Marquardt on the residuals; or an optax
-      transformation (e.g. `optax.adam(1e-2)`, `optax.lbfgs()`) run on $\frac12\|r\|^2$.
+      transformation (e.g. `optax.adam(1e-2)`, `optax.lbfgs()`) run on $\frac12\|r\|^2$
+      (multiple shooting only: with one, `"auto"` shoots).
     - `max_iterations`: optimiser steps per stage (integer >= 1); `reseeds`: restarts of
       stuck windows per stage (integer >= 0); `ftol`: relative decrease of the loss
       below which the final stage has converged (the earlier ones stop at
@@ -1481,32 +1518,415 @@ def identify(
     - `progress`: a tqdm progress bar (stage, steps, loss) on stderr; False for none.
 
     **Returns:** a `Fit`; `success=False` with a `reason` when the optimiser did not
-    converge, a solve failed, or the fit is implausible. Bad arguments raise `ValueError`
-    or `TypeError` before any work.
+    converge, a solve failed, the misfit is inconsistent with the noise (`Fit.misfit_ratio`
+    above `Fit.misfit_threshold`), or the fit is implausible. Bad arguments raise
+    `ValueError` or `TypeError` before any work.
     """
     start_time = time.perf_counter()
-    fit = _validate(orbit, guess, fit, contact, anneal, window_revolutions, join_weight, start,
-                    optimizer, max_iterations, reseeds, ftol, rtol, atol, max_steps, solver)  # fmt: skip
+    fit = _validate(
+        orbit,
+        guess,
+        fit,
+        contact,
+        anneal,
+        window_revolutions,
+        join_weight,
+        start,
+        optimizer,
+        max_iterations,
+        reseeds,
+        ftol,
+        rtol,
+        atol,
+        max_steps,
+        solver,
+    )
+    if not isinstance(method, str) or method not in METHODS:
+        raise ValueError(f"identify: method must be one of {METHODS}, got {method!r}")
+    if method == "periodic" and optimizer is not None:
+        raise ValueError(
+            "identify: method='periodic' uses Levenberg-Marquardt; optimizer "
+            "is for method='shooting'"
+        )
     bounds, phase0, offset0 = _check_global(
         fit, guess, bounds, starts, polish, imbalance_phase, probe_offset, progress
     )
+    if method != "periodic":
+        _windows(orbit, window_revolutions)
+    delta = float(guess.delta)
+    noise = noise_level(orbit, delta)
+    period = record_period(orbit, delta, noise) if method != "shooting" else 0
+    if method == "periodic" and not period:
+        raise ValueError(
+            f"identify: method='periodic' needs a record that repeats after at most "
+            f"{PERIOD_LONGEST} revolutions to within its noise ({noise:.2g} delta); this one "
+            "does not (chaotic, quasiperiodic, a long period or a transient): use "
+            "method='shooting' or 'auto'"
+        )
+    solver = default_solver() if solver is None else solver
+    estimate = {}
+    if start in ("global", "equation_error"):
+        estimate = _equation_error_estimate(
+            orbit,
+            guess,
+            fit,
+            exponent=_exponent(contact),
+            imbalance_phase=phase0,
+            probe_offset=offset0,
+        )
+    with tqdm(desc="identify", unit="step", disable=not progress, leave=False) as bar:
+        run = _Run(
+            contact=contact,
+            estimate=estimate,
+            bar=bar,
+            bounds=bounds,
+            starts=starts,
+            polish=polish,
+            start=start,
+            phase0=phase0,
+            offset0=offset0,
+            rtol=rtol,
+            atol=atol,
+            solver=solver,
+            max_steps=max_steps,
+            max_iterations=max_iterations,
+            ftol=ftol,
+            anneal=anneal,
+            window_revolutions=window_revolutions,
+            join_weight=join_weight,
+            optimizer=optimizer,
+            reseeds=reseeds,
+        )
+        steady = shooting = None
+        if period and optimizer is None:
+            steady = _fit_steady(orbit, guess, fit, period, run)
+            if not _consistent(steady, orbit, noise) and start == "global":
+                steady = _better(steady, _fit_steady(orbit, guess, fit, period, run, wide=True))
+        if method == "shooting" or (
+            method == "auto" and (steady is None or not _consistent(steady, orbit, noise))
+        ):
+            shooting = _fit_shooting(orbit, guess, fit, run)
+    outcome, note = _choose(steady, shooting, orbit, guess, fit, period, run)
+    if outcome["method"] == "periodic" and _consistent(outcome, orbit, noise):
+        # Intervals only where they mean something: a fit consistent with the noise.
+        outcome["profiles"], more = outcome["trace"]()
+        outcome["revolutions"] += more
+    return _finish(orbit, guess, fit, outcome, noise, note, time.perf_counter() - start_time)
+
+
+def _consistent(outcome: dict, orbit: Orbit, noise: float) -> bool:
+    """Whether an outcome converged with a misfit consistent with the noise."""
+    verdict = _misfit_verdict(outcome, orbit, noise)
+    return bool(outcome["converged"]) and verdict["ratio"] <= verdict["threshold"]
+
+
+def _better(a: dict, b: dict) -> dict:
+    """The outcome with the lower data misfit (converged ones first)."""
+    return min((a, b), key=lambda o: (not o["converged"], o["rss"]))
+
+
+def _choose(steady, shooting, orbit, guess, fit, period, run):
+    """The outcome kept, and a note saying which and why (`"auto"` with both)."""
+    if steady is None:
+        return shooting, ""
+    if shooting is None:
+        return steady, ""
+    # The shooting fit's parameters over the whole record, no window state free.
+    rss = _steady_rss(orbit, guess, fit, period, shooting["x"], run)
+    if rss < steady["rss"] and shooting["converged"]:
+        return shooting, (
+            f"multiple shooting kept: its parameters' full-record rms misfit "
+            f"{math.sqrt(rss / steady['n_residuals']):.3g} delta is below the periodic fit's "
+            f"{math.sqrt(steady['rss'] / steady['n_residuals']):.3g}"
+        )
+    return steady, (
+        f"periodic fit kept: its full-record rms misfit "
+        f"{math.sqrt(steady['rss'] / steady['n_residuals']):.3g} delta is below that of the "
+        f"multiple-shooting fit's parameters ({math.sqrt(rss / steady['n_residuals']):.3g})"
+    )
+
+
+def _steady_rss(orbit, guess, fit, period, theta, run) -> float:
+    """The steady-state model's residual sum of squares at scaled unknowns `theta`."""
+    problem, index, data, z0 = _steady_setup(orbit, guess, fit, period, run)
+    ev = SteadyEvaluations(problem, index, data, _hard(run.contact), z0, theta)
+    r, ok = ev.residual(np.asarray(theta))
+    return float(r @ r) if ok else math.inf
+
+
+def _hard(contact: AbstractContact) -> AbstractContact:
+    """The hard law of `contact` (the law a `SmoothContact` wraps)."""
+    return contact.law if isinstance(contact, SmoothContact) else contact
+
+
+def _steady_setup(orbit, guess, fit, period, run):
+    return steady_problem(
+        orbit,
+        guess,
+        fit,
+        period,
+        rtol=run.rtol,
+        atol=run.atol,
+        solver=run.solver,
+        max_steps=run.max_steps,
+        phase0=run.phase0,
+        offset0=run.offset0,
+    )
+
+
+def _steady_candidates(
+    fit, guess, estimate, orbit, contact, *, wide, bounds, starts, phase0, offset0, start
+) -> np.ndarray:
+    """The steady-state fit's starts (scaled unknowns), as `_candidates`; `wide`: kc over
+    `WIDE_DECADES` decades either way of the guess and of the estimate, `WIDE_STARTS`
+    times the Halton points."""
+    p = len(_labels(fit))
+    if start == "guess":
+        return np.zeros((1, p))
+    if start == "equation_error":
+        return _scaled(estimate, fit, guess, phase0, offset0)[None, :]
+    law = law_parameters(contact)
+    if wide and "kc" in fit and "kc" not in bounds:
+        anchors = [float(guess.kc)] + ([float(estimate["kc"])] if "kc" in estimate else [])
+        span = 10.0**WIDE_DECADES
+        bounds = {**bounds, "kc": (min(anchors) / span, max(anchors) * span)}
+    count = starts * (WIDE_STARTS if wide else 1)
+    return _candidates(fit, guess, bounds, count, phase0, offset0, estimate, orbit, law)
+
+
+def _fit_steady(orbit, guess, fit, period, run, wide=False) -> dict:
+    """The steady-state fit (`_steady`): the candidates screened by the periodic orbit's
+    misfit (Newton from the record's state), the `polish` best distinct ones polished by
+    Levenberg-Marquardt, profile-likelihood intervals at the best. Returns the outcome."""
+    contact, estimate, bar = run.contact, run.estimate, run.bar
+    bounds, starts, polish, start = run.bounds, run.starts, run.polish, run.start
+    phase0, offset0, max_iterations, ftol = run.phase0, run.offset0, run.max_iterations, run.ftol
+    problem, index, data, z0 = _steady_setup(orbit, guess, fit, period, run)
+    law = _hard(contact)
+    box = _search_box(fit, guess)
+    candidates = _steady_candidates(
+        fit,
+        guess,
+        estimate,
+        orbit,
+        contact,
+        wide=wide,
+        bounds=bounds,
+        starts=starts,
+        phase0=phase0,
+        offset0=offset0,
+        start=start,
+    )
+    candidates = np.array([_project(c, box) for c in candidates])
+    screened, revolutions = [], 0.0
+    # Ranking needs no tight solve: the same kernel at a looser tolerance (traced).
+    rough = eqx.tree_at(lambda q: q.rtol, problem, jnp.maximum(problem.rtol, SCREEN_RTOL))
+    for c in candidates:
+        ev = SteadyEvaluations(rough, index, data, law, z0, c)
+        screened.append(ev.screen(c))
+        revolutions += ev.revolutions
+    chosen = _distinct_best(candidates, np.array(screened), box, polish)
+    runs = []
+    for k in chosen:
+        ev = SteadyEvaluations(problem, index, data, law, z0, candidates[k])
+        ev.bar, ev.stage = bar, f"periodic fit, start {len(runs) + 1}/{len(chosen)}"
+        out = _levenberg_marquardt(ev, candidates[k], box, max_iterations, ftol)
+        x, r, jac, converged, message, its = out
+        loss = 0.5 * float(r @ r) if np.all(np.isfinite(r)) else math.inf
+        runs.append(
+            dict(
+                x=x,
+                r=r,
+                jac=jac,
+                converged=converged,
+                message=message,
+                iterations=its,
+                loss=loss,
+                ev=ev,
+                start=candidates[k],
+            )
+        )
+    best = min(runs, key=lambda run: (not run["converged"], run["loss"]))
+    ev = best["ev"]
+    x, r, jac = best["x"], best["r"], best["jac"]
+    finite = bool(np.all(np.isfinite(r)))
+    n = r.size
+    covariance, rms = _covariance(r, jac, x, fit, guess, n, n, law)
+    params = _build_params(jnp.asarray(x), guess, fit)
+    fitted_law = _build_contact(jnp.asarray(x), law, fit)
+    phase, offset = _nuisance(jnp.asarray(x), fit, problem.phase0, problem.offset0)
+    delta = float(guess.delta)
+    model_xy = np.full((data.shape[0], 2), np.nan)
+    monodromy = np.full((4, 4), np.nan)
+    z_star = np.full(4, np.nan)
+    if finite:
+        _, _, _, z_star, monodromy = ev.evaluate(x)
+        model_xy = (r.reshape(-1, 2) + data - np.asarray(offset)) * delta
+    problems = []
+    if finite and best["converged"]:
+        multipliers = np.abs(np.linalg.eigvals(monodromy))
+        if np.max(multipliers) >= 1.0:
+            problems.append(
+                f"the fitted periodic orbit is unstable (largest Floquet multiplier "
+                f"{np.max(multipliers):.3g}): a machine cannot run on it; a local minimum"
+            )
+    total = revolutions + sum(run["ev"].revolutions for run in runs)
+    values = [_values(v[: len(box)], guess, fit, problem, law) for v in ev.value_history]
+    return dict(
+        method="periodic",
+        period=period,
+        x=x,
+        phase=float(phase),
+        offset=np.asarray(offset) * delta,
+        rss=float(r @ r) if finite else math.inf,
+        n_residuals=n,
+        unknowns=len(box),
+        converged=bool(best["converged"]),
+        message=best["message"],
+        finite=finite,
+        params=params,
+        start=_build_params(jnp.asarray(best["start"]), guess, fit),
+        contact=fitted_law,
+        covariance=covariance,
+        rms=rms,
+        residual=r.reshape(-1, 2) if finite else None,
+        radius=np.hypot(model_xy[:, 0], model_xy[:, 1]) / delta,
+        t=np.asarray(orbit.t),
+        measured=np.stack([np.asarray(orbit.x), np.asarray(orbit.y)], -1),
+        model=model_xy + np.asarray(offset) * delta,
+        window_states=z_star[None, :] * delta,
+        minima=_minima(runs, fit, guess, problem, n, law, n),
+        problems=problems,
+        profiles={},
+        loss_history=ev.loss_history,
+        value_history=values,
+        revolution_history=ev.revolution_history,
+        iterations=sum(r_["iterations"] for r_ in runs),
+        revolutions=total,
+        widths=(0.0,),
+        window_rms=None,
+        trace=lambda: _profiles(problem, index, data, law, ev.z, x, r, jac, fit, guess, box),
+    )
+
+
+def _distinct_best(candidates, losses, box, count) -> list[int]:
+    """The indices of the `count` lowest finite losses among candidates that differ by 2 %
+    of the search span (the lowest one when none is finite)."""
+    span = np.where(np.isfinite(box), 2 * box, 2 * math.pi)
+    chosen = []
+    for k in np.argsort(losses, kind="stable"):
+        if not np.isfinite(losses[k]):
+            break
+        if all(np.max(np.abs(candidates[k] - candidates[j]) / span) > 0.02 for j in chosen):
+            chosen.append(int(k))
+        if len(chosen) == count:
+            break
+    return chosen or [0]
+
+
+def _chi2_quantile(level: float) -> float:
+    """The `level` quantile of chi^2 with one degree of freedom."""
+    z = NormalDist().inv_cdf(0.5 + 0.5 * level)
+    return z * z
+
+
+def _profiles(problem, index, data, law, z, x, r, jac, fit, guess, box):
+    r"""Profile likelihoods of the fitted RotorParams fields and law parameters.
+
+    For each, the unknown is held at values stepping out from the optimum on either side
+    and the others re-optimised (Levenberg-Marquardt, warm-started); the profiled
+    $\Delta\chi^2 = (\mathrm{RSS} - \mathrm{RSS}_{min})/s^2$, $s^2 = \mathrm{RSS}_{min}/(N-p)$,
+    is recorded until it passes the `PROFILE_LEVEL` quantile of $\chi^2_1$ or the search
+    box ends. Returns ({name: {"value": [...], "dchi2": [...]}} in the field's units,
+    sorted by value; revolutions integrated)."""
+    labels = _labels(fit)
+    p = len(labels)
+    rss = float(r @ r)
+    s2 = rss / max(r.size - p, 1)
+    try:
+        se = np.sqrt(np.maximum(np.diag(np.linalg.inv(jac.T @ jac)) * s2, 1e-12))
+    except np.linalg.LinAlgError:
+        se = np.full(p, 0.1)
+    target = _chi2_quantile(PROFILE_LEVEL)
+    out, revolutions = {}, 0.0
+    for i, name in enumerate(labels):
+        if name in NUISANCE or name.startswith("probe_offset"):
+            continue
+        free = np.array([j for j in range(p) if j != i], dtype=int)
+        points = [(float(x[i]), 0.0)]
+        for side in (1.0, -1.0):
+            h, held, warm, zz = PROFILE_FIRST * se[i], float(x[i]), x[free], z
+            for _ in range(PROFILE_STEPS):
+                held = held + side * h
+                if abs(held) > box[i]:
+                    break
+                template = np.array(x, dtype=np.float64)
+                template[i] = held
+                ev = SteadyEvaluations(problem, index, data, law, zz, template, free)
+                if free.size:
+                    warm, r_i, _, _, _, _ = _levenberg_marquardt(
+                        ev, warm, box[free], PROFILE_ITERATIONS, PROFILE_FTOL
+                    )
+                    ok = bool(np.all(np.isfinite(r_i)))
+                else:
+                    r_i, ok = ev.residual(np.zeros(0))
+                revolutions += ev.revolutions
+                if not ok:
+                    break
+                dchi2 = max((float(r_i @ r_i) - rss) / s2, 0.0)
+                points.append((held, dchi2))
+                if dchi2 > target:
+                    break
+                zz, h = ev.z, h * PROFILE_GROWTH
+        points.sort()
+        values = []
+        for held, _ in points:
+            theta = np.array(x, dtype=np.float64)
+            theta[i] = held
+            values.append(float(_values(theta, guess, fit, problem, law)[i]))
+        out[name] = {
+            "value": values,
+            "dchi2": [d for _, d in points],
+            "bounded": [points[0][1] > target, points[-1][1] > target],
+        }
+    return out, revolutions
+
+
+def _fit_shooting(orbit, guess, fit, run) -> dict:
+    """Multiple shooting (module docstring): the candidate starts (`_candidates`, screened
+    in one vmap by `_global_starts`), each of the best few polished through the stages
+    (`anneal` widths, then `contact`; `_polish`, `_fit_stage`), the covariance at the
+    best optimum (`_covariance`). Returns the outcome."""
+    contact, estimate, bar, anneal = run.contact, run.estimate, run.bar, run.anneal
+    bounds, starts, polish, start = run.bounds, run.starts, run.polish, run.start
+    phase0, offset0, rtol, atol = run.phase0, run.offset0, run.rtol, run.atol
+    solver, max_steps, max_iterations, ftol = (
+        run.solver,
+        run.max_steps,
+        run.max_iterations,
+        run.ftol,
+    )
+    window_revolutions, join_weight = run.window_revolutions, run.join_weight
+    optimizer, reseeds = run.optimizer, run.reseeds
     stages, widths = _stages(contact, anneal)
     labels = _labels(fit)
     p = len(labels)
     problem, z0, index, mask, window_revs = _shooting_problem(
-        orbit, guess, fit, window_revolutions=window_revolutions, join_weight=join_weight,
-        rtol=rtol, atol=atol, solver=solver, max_steps=max_steps, imbalance_phase=phase0,
+        orbit,
+        guess,
+        fit,
+        window_revolutions=window_revolutions,
+        join_weight=join_weight,
+        rtol=rtol,
+        atol=atol,
+        solver=solver,
+        max_steps=max_steps,
+        imbalance_phase=phase0,
         probe_offset=offset0,
-    )  # fmt: skip
+    )
     windows, n_rows, n_data = index.shape[0], problem.data.size, int(mask.sum()) * 2
     box = _search_box(fit, guess)
     screen = _Evaluations(problem, window_revs, guess, fit)
-    estimate = {}
-    if start in ("global", "equation_error"):
-        estimate = _equation_error_estimate(
-            orbit, guess, fit, exponent=_exponent(contact), imbalance_phase=phase0,
-            probe_offset=offset0,
-        )  # fmt: skip
     if start == "global":
         candidates = _candidates(
             fit, guess, bounds, starts, phase0, offset0, estimate, orbit, law_parameters(contact)
@@ -1517,31 +1937,138 @@ def identify(
     else:
         xs = [_start_states(problem, z0, np.zeros(p))]
     xs = [_project(x, box) for x in xs]
-
     runs = []
-    with tqdm(desc="identify", unit="step", disable=not progress, leave=False) as bar:
-        for k, x in enumerate(xs):
-            ev = _Evaluations(problem, window_revs, guess, fit)
-            ev.bar = bar
-            bar.set_description(f"identify, start {k + 1}/{len(xs)}")
-            out = _polish(
-                ev, x, stages, optimizer=optimizer, box=box, max_iterations=max_iterations,
-                ftol=ftol, reseeds=reseeds, windows=windows, n_rows=n_rows,
-            )  # fmt: skip
-            r = out[1]
-            loss = 0.5 * float(r @ r) if np.all(np.isfinite(r)) else math.inf
-            runs.append(dict(zip(("x", "r", "jac", "converged", "message", "iterations"), out),
-                             loss=loss, ev=ev, start=x))  # fmt: skip
+    for k, x in enumerate(xs):
+        ev = _Evaluations(problem, window_revs, guess, fit)
+        ev.bar = bar
+        bar.set_description(f"identify (shooting), start {k + 1}/{len(xs)}")
+        out = _polish(
+            ev,
+            x,
+            stages,
+            optimizer=optimizer,
+            box=box,
+            max_iterations=max_iterations,
+            ftol=ftol,
+            reseeds=reseeds,
+            windows=windows,
+            n_rows=n_rows,
+        )
+        r = out[1]
+        loss = 0.5 * float(r @ r) if np.all(np.isfinite(r)) else math.inf
+        runs.append(
+            dict(
+                zip(("x", "r", "jac", "converged", "message", "iterations"), out),
+                loss=loss,
+                ev=ev,
+                start=x,
+            )
+        )
     best = min(runs, key=lambda run: (not run["converged"], run["loss"]))
-    x, r, jac, converged, message = (best[k] for k in ("x", "r", "jac", "converged", "message"))
+    x, r, jac = best["x"], best["r"], best["jac"]
     ev = best["ev"]
-    total_revolutions = screen.revolutions + sum(run["ev"].revolutions for run in runs)
-    iterations = sum(run["iterations"] for run in runs)
-
-    params = _build_params(jnp.asarray(x[:p]), guess, fit)
-    start_params = _build_params(jnp.asarray(best["start"][:p]), guess, fit)
+    finite = bool(np.all(np.isfinite(r)))
     covariance, rms = _covariance(r, jac, x, fit, guess, n_data, n_rows, ev.contact)
+    params = _build_params(jnp.asarray(x[:p]), guess, fit)
     fitted_contact = _build_contact(jnp.asarray(x[:p]), ev.contact, fit)
+    phase, offset = _nuisance(jnp.asarray(x[:p]), fit, problem.phase0, problem.offset0)
+    offset = np.asarray(offset) * float(guess.delta)
+    keep = mask.astype(bool)
+    delta = float(guess.delta)
+    model = np.full((index.shape[0], index.shape[1], 2), np.nan)
+    if finite:
+        ys = jax.vmap(problem.window, in_axes=(None, 0, 0, None))(
+            jnp.asarray(x[:p]), jnp.asarray(x[p:].reshape(-1, 4)), problem.taus, ev.contact
+        )[1][0]
+        model = np.asarray(ys)[..., ::2]
+    tau = np.asarray(orbit.tau)
+    x_meas, y_meas = np.asarray(orbit.x), np.asarray(orbit.y)
+    measured = np.stack([x_meas[index][keep], y_meas[index][keep]], axis=-1)
+    model = model[keep]
+    residual = (r[:n_rows].reshape(index.shape[0], index.shape[1], 2)[keep]) if finite else None
+    window_rms = np.sqrt(np.mean(r[:n_rows].reshape(windows, -1) ** 2, axis=1)) if finite else None
+    rss = float(r[:n_rows] @ r[:n_rows]) if finite else math.inf
+    return dict(
+        method="shooting",
+        period=0,
+        x=x[:p],
+        phase=float(phase),
+        offset=offset,
+        rss=rss,
+        n_residuals=n_data,
+        unknowns=p + 4 * windows,
+        converged=bool(best["converged"]),
+        message=best["message"],
+        finite=finite,
+        params=params,
+        start=_build_params(jnp.asarray(best["start"][:p]), guess, fit),
+        contact=fitted_contact,
+        covariance=covariance,
+        rms=rms,
+        residual=residual,
+        radius=np.hypot(model[:, 0], model[:, 1]),
+        t=tau[index][keep] / float(orbit.speed),
+        measured=measured,
+        model=model * delta + offset,
+        window_states=x[p:].reshape(-1, 4) * delta,
+        minima=_minima(runs, fit, guess, problem, n_data, ev.contact),
+        problems=[],
+        profiles={},
+        loss_history=ev.loss_history,
+        value_history=ev.value_history,
+        revolution_history=ev.revolution_history,
+        iterations=sum(run["iterations"] for run in runs),
+        revolutions=screen.revolutions + sum(run["ev"].revolutions for run in runs),
+        widths=tuple(widths),
+        window_rms=window_rms,
+    )
+
+
+def _misfit_verdict(outcome: dict, orbit: Orbit, noise: float) -> dict:
+    """The misfit ratio and its threshold (`_verdict`), the model's floor allowed for:
+    the threshold is $T^*\\sqrt{1 + (floor/\\hat\\sigma)^2}$, so that on a noise-free
+    record the misfit is judged against the model's own error."""
+    floor = STEADY_FLOOR if outcome["method"] == "periodic" else MISFIT_FLOOR
+    if outcome["widths"][-1] == 0.0 and outcome["method"] == "shooting":
+        floor = STEADY_FLOOR
+    n, k = outcome["n_residuals"], outcome["unknowns"]
+    ratio = misfit_ratio(outcome["rss"], n, k, noise) if math.isfinite(outcome["rss"]) else math.inf
+    base = misfit_threshold(np.asarray(orbit.t).size, n, k)
+    threshold = base * math.sqrt(1.0 + (floor / noise) ** 2) if noise > 0 else math.inf
+    return {"ratio": ratio, "threshold": threshold, "base": base}
+
+
+def _interval_from_profile(profile: dict, level: float) -> tuple[float, float]:
+    """The `level` interval of a traced profile: where $\\Delta\\chi^2$ crosses the
+    $\\chi^2_1$ quantile, interpolated linearly in $\\sqrt{\\Delta\\chi^2}$; an end the trace
+    did not reach is unbounded (0 or -inf below, inf above)."""
+    values = np.asarray(profile["value"], dtype=np.float64)
+    dchi2 = np.asarray(profile["dchi2"], dtype=np.float64)
+    q = math.sqrt(_chi2_quantile(level))
+    root = np.sqrt(dchi2)
+    best = int(np.argmin(dchi2))
+    ends = []
+    for step in (-1, 1):
+        end = None
+        j = best
+        while 0 <= j + step < values.size:
+            a, b = j, j + step
+            if root[b] >= q:
+                w = (q - root[a]) / (root[b] - root[a]) if root[b] > root[a] else 1.0
+                end = float(values[a] + w * (values[b] - values[a]))
+                break
+            j = b
+        ends.append(end)
+    low = ends[0] if ends[0] is not None else (0.0 if values[best] > 0 else -math.inf)
+    high = ends[1] if ends[1] is not None else math.inf
+    return low, high
+
+
+def _finish(orbit, guess, fit, outcome, noise, note, wall_time) -> Fit:
+    """The verdict and the `Fit`: standard errors, correlation, intervals, the misfit
+    test (`_verdict`), the plausibility checks, the information criteria."""
+    labels = _labels(fit)
+    covariance = outcome["covariance"]
     variances = np.diag(covariance)
     errors = np.array([math.sqrt(v) if np.isfinite(v) and v >= 0 else math.inf for v in variances])
     stderr = {}
@@ -1553,29 +2080,89 @@ def identify(
             stderr[name] = jnp.asarray(errors[labels.index(name)])
     with np.errstate(invalid="ignore", divide="ignore"):
         correlation = covariance / np.outer(errors, errors)
-    phase, offset = _nuisance(jnp.asarray(x[:p]), fit, problem.phase0, problem.offset0)
-    phase = math.remainder(float(phase), 2 * math.pi)
-    offset = np.asarray(offset) * float(guess.delta)
-    finite = bool(np.all(np.isfinite(r)))
-    noise = _noise_level(orbit, float(guess.delta))
-    problems = [] if converged and finite else [message if not converged else "a solve failed"]
+    x = outcome["x"]
+    params, contact = outcome["params"], outcome["contact"]
+    verdict = _misfit_verdict(outcome, orbit, noise)
+    finite, converged = outcome["finite"], outcome["converged"]
+    intervals = {}
+    for name in fit:
+        if name in NUISANCE:
+            continue
+        profile = outcome["profiles"].get(name)
+        if profile is not None:
+            intervals[name] = _interval_from_profile(profile, 0.95)
+    problems = (
+        [] if converged and finite else [outcome["message"] if not converged else "a solve failed"]
+    )
     if finite and converged and not np.all(np.isfinite(covariance) & (variances >= 0)):
         problems.append("the covariance is singular: the data do not determine every fitted field")
     elif finite:
-        window_rms = np.sqrt(np.mean(r[:n_rows].reshape(windows, -1) ** 2, axis=1))
-        problems += _implausibilities(fit, params, stderr, rms, noise, x, box, window_rms,
-                                      fitted_contact)  # fmt: skip
-    ev.revolutions = total_revolutions
-    return _fit_record(
-        orbit, problem, ev, x, index, mask, params=params, start=start_params, fit=fit,
-        labels=labels, stderr=stderr, covariance=jnp.asarray(covariance),
-        correlation=jnp.asarray(correlation), imbalance_phase=jnp.asarray(phase),
-        probe_offset=jnp.asarray(offset),
-        minima=_minima(runs, fit, guess, problem, n_data, ev.contact), contact=fitted_contact,
-        **_information(rms, n_data, p, windows, float(guess.delta)),
-        problems=problems, message=message, rms=rms, noise=noise, widths=tuple(widths),
-        iterations=iterations, finite=finite, wall_time=time.perf_counter() - start_time,
-    )  # fmt: skip
+        problems += outcome["problems"]
+        problems += _implausibilities(
+            fit,
+            params,
+            stderr,
+            intervals,
+            x,
+            _search_box(fit, guess),
+            outcome["window_rms"],
+            contact,
+        )
+    if finite and verdict["ratio"] > verdict["threshold"]:
+        hint = diagnosis(
+            outcome["residual"],
+            outcome["radius"],
+            float(guess.delta),
+            noise,
+            verdict["base"],
+            len(outcome["minima"]),
+        )
+        problems.append(
+            f"the misfit is inconsistent with the noise: rms misfit / noise = "
+            f"{verdict['ratio']:.3g} > {verdict['threshold']:.3g} (the {1 - SIGNIFICANCE:.1%} "
+            f"quantile of its distribution for a right model; noise estimated "
+            f"{noise:.2g} delta); this suggests {hint}"
+        )
+    message = outcome["message"] + (f"; {note}" if note else "")
+    phase_value = math.remainder(float(outcome["phase"]), 2 * math.pi)
+    return Fit(
+        params=params,
+        start=outcome["start"],
+        stderr=stderr,
+        covariance=jnp.asarray(covariance),
+        correlation=jnp.asarray(correlation),
+        imbalance_phase=jnp.asarray(phase_value),
+        probe_offset=jnp.asarray(outcome["offset"]),
+        minima=outcome["minima"],
+        speed=orbit.speed,
+        success=jnp.asarray(not problems),
+        loss_history=jnp.asarray(outcome["loss_history"]),
+        value_history=jnp.asarray(np.array(outcome["value_history"]).reshape(-1, len(labels))),
+        revolution_history=jnp.asarray(outcome["revolution_history"]),
+        rms=outcome["rms"],
+        noise=noise,
+        t=jnp.asarray(outcome["t"]),
+        measured=jnp.asarray(outcome["measured"]),
+        model=jnp.asarray(outcome["model"]),
+        window_states=jnp.asarray(outcome["window_states"]),
+        contact=contact,
+        misfit_ratio=verdict["ratio"],
+        misfit_threshold=verdict["threshold"],
+        intervals={k: tuple(v) for k, v in intervals.items()},
+        profiles=outcome["profiles"],
+        **_information(
+            outcome["rss"], outcome["n_residuals"], outcome["unknowns"], float(guess.delta)
+        ),
+        fit=fit,
+        labels=labels,
+        reason="; ".join(problems + ([note] if note else [])) if problems else message,
+        widths=outcome["widths"],
+        iterations=outcome["iterations"],
+        simulated_revolutions=outcome["revolutions"],
+        wall_time=wall_time,
+        method=outcome["method"],
+        period=outcome["period"],
+    )
 
 
 def _exponent(contact: AbstractContact) -> float:
@@ -1584,45 +2171,16 @@ def _exponent(contact: AbstractContact) -> float:
     return float(getattr(law, "exponent", 1.0))
 
 
-def _information(rms: float, n_data: int, n_fit: int, windows: int, delta: float) -> dict:
+def _information(rss: float, n_data: int, unknowns: int, delta: float) -> dict:
     r"""Gaussian log-likelihood, AIC and BIC of a fit (`Fit`'s docstring): $N$ = `n_data`
-    residuals of rms `rms` (in delta), $k$ = `n_fit` + 4 `windows` + 1 free parameters."""
-    if not (math.isfinite(rms) and rms > 0):
+    residuals of sum of squares `rss` (delta^2), $k$ = `unknowns` + 1 free parameters."""
+    if not (math.isfinite(rss) and rss > 0):
         return {"log_likelihood": math.nan, "aic": math.nan, "bic": math.nan}
-    sigma2 = (rms * delta) ** 2
+    sigma2 = rss / n_data * delta**2
     log_likelihood = -0.5 * n_data * (math.log(2 * math.pi * sigma2) + 1.0)
-    k = n_fit + 4 * windows + 1
+    k = unknowns + 1
     return {
         "log_likelihood": log_likelihood,
         "aic": 2 * k - 2 * log_likelihood,
         "bic": k * math.log(n_data) - 2 * log_likelihood,
     }
-
-
-def _fit_record(orbit, problem, ev, x, index, mask, *, problems, message, finite, **fields) -> Fit:
-    """The `Fit`: the fitted model at the samples (in the probes' frame), the histories,
-    success and reason."""
-    p = len(fields["labels"])
-    model = np.full((index.shape[0], index.shape[1], 2), np.nan)
-    if finite:
-        ys = jax.vmap(problem.window, in_axes=(None, 0, 0, None))(
-            jnp.asarray(x[:p]), jnp.asarray(x[p:].reshape(-1, 4)), problem.taus, ev.contact
-        )[1][0]
-        model = np.asarray(ys)[..., ::2] + np.asarray(fields["probe_offset"])
-    keep = mask.astype(bool)
-    tau = np.asarray(orbit.tau)
-    x_meas, y_meas = np.asarray(orbit.x), np.asarray(orbit.y)
-    return Fit(
-        success=jnp.asarray(not problems),
-        reason="; ".join(problems) if problems else message,
-        loss_history=jnp.asarray(ev.loss_history),
-        value_history=jnp.asarray(np.array(ev.value_history).reshape(-1, p)),
-        revolution_history=jnp.asarray(ev.revolution_history),
-        t=jnp.asarray(tau[index][keep] / float(orbit.speed)),
-        measured=jnp.asarray(np.stack([x_meas[index][keep], y_meas[index][keep]], axis=-1)),
-        model=jnp.asarray(model[keep]),
-        window_states=jnp.asarray(x[p:].reshape(-1, 4) * float(problem.guess.delta)),
-        simulated_revolutions=ev.revolutions,
-        speed=orbit.speed,
-        **fields,
-    )

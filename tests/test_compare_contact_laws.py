@@ -62,11 +62,13 @@ def test_table_and_information_criteria(comparisons, records):
     for name, row in table["laws"].items():
         fit = comparison.fits[name]
         assert set(row["values"]) == {"kc", "mu"} and set(row["stderr"]) == {"kc", "mu"}
-        # Gaussian log-likelihood at sigma^2 = RSS / N, k = 2 + 4 windows + 1.
+        # Gaussian log-likelihood at sigma^2 = RSS / N; k = 2 + 1 for a steady-state fit,
+        # 2 + 4 windows + 1 for multiple shooting (the window states are free).
         n = fit.measured.size
         sigma2 = (fit.rms * DELTA) ** 2
         assert row["log_likelihood"] == pytest.approx(-0.5 * n * (math.log(2 * math.pi * sigma2) + 1))
-        k = 2 + 4 * fit.window_states.shape[0] + 1
+        windows = fit.window_states.shape[0] if fit.method == "shooting" else 0
+        k = 2 + 4 * windows + 1
         assert row["aic"] == pytest.approx(2 * k - 2 * row["log_likelihood"])
         assert row["bic"] == pytest.approx(k * math.log(n) - 2 * row["log_likelihood"])
     text = str(comparison)

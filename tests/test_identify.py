@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import rotorjax as rj
-from rotorjax import _identify, presets
+from rotorjax import _identify, _verdict, presets
 from rotorjax._solve import default_solver
 
 
@@ -131,13 +131,13 @@ def test_noise_level_estimated_from_the_record(ps1):
     the misfit floor on a noise-free record."""
     params, orbit = ps1
     delta = float(params.delta)
-    assert _identify._noise_level(orbit, delta) < 1e-2 * _identify.MISFIT_FLOOR
+    assert _verdict.noise_level(orbit, delta) < 1e-2 * _identify.MISFIT_FLOOR
     for seed in (0, 1):
         noisy = rj.synthetic_orbit(
             params, 1.54, revolutions=210, keep=10, samples_per_revolution=32, noise=0.01,
             seed=seed,
         )  # fmt: skip
-        assert _identify._noise_level(noisy, delta) == pytest.approx(0.01, rel=0.25)
+        assert _verdict.noise_level(noisy, delta) == pytest.approx(0.01, rel=0.25)
 
 
 @pytest.mark.slow
@@ -149,8 +149,8 @@ def test_wrong_clearance_is_not_a_success(ps1):
     params, orbit = ps1
     fit = rj.identify(orbit, dataclasses.replace(params, delta=1.1 * params.delta))
     assert not bool(fit.success)
-    assert "misfit is far above the noise" in fit.reason
-    assert "kc" in fit.reason
+    assert "misfit is inconsistent with the noise" in fit.reason
+    assert fit.misfit_ratio > fit.misfit_threshold
     with pytest.raises(RuntimeError, match="misfit"):
         fit.check()
 
@@ -164,7 +164,8 @@ def test_wrong_speed_is_not_a_success(ps1, factor):
     wrong = rj.Orbit(orbit.t, orbit.x, orbit.y, factor * orbit.speed)
     fit = rj.identify(wrong, params)
     assert not bool(fit.success)
-    assert "misfit is far above the noise" in fit.reason
+    assert "misfit is inconsistent with the noise" in fit.reason
+    assert fit.misfit_ratio > fit.misfit_threshold
     assert fit.rms > 100 * fit.noise
 
 

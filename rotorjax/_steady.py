@@ -1,0 +1,343 @@
+r"""Steady-state fitting of a periodic record: the model's periodic orbit against the whole
+record.
+
+A record of a machine running at constant speed on a period-$k$ attractor repeats every
+$k$ revolutions. Its model is the fixed point $z^*(\theta)$ of the $k$-revolution
+stroboscopic map, $P^k(z^*, \theta) = z^*$ (`periodic_orbit`'s problem), and the orbit
+from it: the residual of every sample $i$ is the model's $(u_x, u_y)$ at the sample's
+phase $\tau_i \bmod 2\pi k$ less the measured one (less the probe offset), in units of
+delta. Unlike multiple shooting no window state is free, so the probe noise is averaged
+over the whole record instead of being fitted by hundreds of window states, and no
+velocity is taken from noisy data.
+
+**Alignment.** The record's time is keyphasor-aligned ($\tau = 0$ at a pulse), so the
+fixed point is the state at the pulses $\tau \equiv 0 \pmod{2\pi k}$. Newton's method
+starts from the record's own state there: a cubic fitted, over every repetition, to the
+samples within a few samples' phase of those pulses gives the displacements and their
+rates; each evaluation after the first starts from the last accepted fixed point.
+
+**Derivatives.** One forward-mode solve over the $k$ revolutions from $z$ with $4 + p$
+tangents gives the orbit at the sample phases, $P^k(z)$, and their Jacobians in $z$ and
+the $p$ scaled unknowns $\theta$. Newton's iteration on $G(z) = P^k(z) - z$ uses
+$\partial G/\partial z = M - I$ ($M$ the monodromy matrix); at its solution the implicit
+function theorem gives $dz^*/d\theta = -(M - I)^{-1}\,\partial P^k/\partial\theta$ and the
+residuals' Jacobian $\partial u/\partial\theta + \partial u/\partial z\; dz^*/d\theta$.
+Newton's iterations are never differentiated.
+
+**The law.** The orbit is integrated with the hard law the fit names (the law inside a
+`SmoothContact`), stepping to the contact law's kink with the switching step control
+(`_controller`), so that its derivatives are exact away from grazing; no smoothing width
+biases a record whose penetrations are small next to any width.
+
+**Period.** `record_period` finds the least $k$ for which the record repeats to within its
+noise: the rms difference between each sample and the record $2\pi k$ later (linearly
+interpolated) against $\sqrt 2$ times the noise.
+"""
+
+import math
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ._controller import switching_controller
+from ._custom_types import Array, Float, Scalar
+from ._params import RotorParams
+from ._solve import TWO_PI, divergence_event, invalid_inputs
+from ._unknowns import _build_contact, _build_params, _labels, _nuisance
+from ._vector_field import VectorField
+
+# The longest period a record is tested for (`record_period`).
+PERIOD_LONGEST = 8
+# A record repeats after k revolutions when the rms difference of samples 2 pi k apart is
+# within this factor of sqrt(2) times the estimated noise, plus PERIOD_FLOOR (in delta).
+PERIOD_FACTOR = 1.5
+PERIOD_FLOOR = 1e-4
+# Newton's method on P^k(z) - z: its tolerance (max |G| in delta), iterations at most, and
+# the longest step (in delta).
+NEWTON_TOL = 1e-9
+# Newton's method has also converged when its residual stops halving below this (in delta).
+NEWTON_FLOOR = 1e-6
+NEWTON_STEPS = 30
+NEWTON_STEP = 0.5
+# What the steady-state model itself may leave on exact data (in delta): Newton's
+# tolerance and the integrator's error, far below any probe noise.
+STEADY_FLOOR = 1e-5
+
+
+def record_period(orbit, delta: float, noise: float, longest: int = PERIOD_LONGEST) -> int:
+    """The least k <= `longest` after which the record repeats to within its noise
+    (module docstring), or 0 when it does not (chaotic, quasiperiodic, a long period or
+    a transient). `noise`: the record's noise estimate (delta). At least two repetitions
+    of k revolutions are needed."""
+    tau = np.asarray(orbit.tau)
+    u = np.stack([np.asarray(orbit.x), np.asarray(orbit.y)]) / delta
+    span = tau[-1] - tau[0]
+    limit = PERIOD_FACTOR * math.sqrt(2.0) * noise + PERIOD_FLOOR
+    for k in range(1, longest + 1):
+        if span < 2 * TWO_PI * k:
+            break
+        inside = tau + TWO_PI * k <= tau[-1] + 1e-9 * span
+        later = tau[inside] + TWO_PI * k
+        diff = np.stack([np.interp(later, tau, v) for v in u]) - u[:, inside]
+        if math.sqrt(float(np.mean(diff * diff))) <= limit:
+            return k
+    return 0
+
+
+class _SteadyProblem(eqx.Module):
+    """The periodic orbit of the k-revolution map at the record's sample phases."""
+
+    guess: RotorParams
+    speed: Scalar
+    phases: Float[Array, " phases"]
+    rtol: Scalar
+    atol: Scalar
+    phase0: Scalar
+    offset0: Float[Array, " 2"]
+    fit: tuple[str, ...] = eqx.field(static=True)
+    solver: diffrax.AbstractAdaptiveSolver = eqx.field(static=True)
+    max_steps: int = eqx.field(static=True)
+    period: int = eqx.field(static=True)
+
+    def orbit(self, theta, z, contact):
+        """States (scaled by delta) at the sample phases and at $2\\pi k$, from scaled
+        state `z` at $\\tau = 0$; and whether the solve succeeded."""
+        params = _build_params(theta, self.guess, self.fit)
+        contact = _build_contact(theta, contact, self.fit)
+        phase, _ = _nuisance(theta, self.fit, self.phase0, self.offset0)
+        field = VectorField(params, contact, self.speed, phase)
+        end = TWO_PI * self.period
+        delta = self.guess.delta
+        pid = diffrax.PIDController(rtol=self.rtol, atol=self.atol)
+        sol = diffrax.diffeqsolve(
+            diffrax.ODETerm(field),
+            self.solver,
+            0.0,
+            end,
+            None,
+            z * delta,
+            saveat=diffrax.SaveAt(ts=jnp.append(self.phases, end)),
+            stepsize_controller=switching_controller(pid, field),
+            adjoint=diffrax.ForwardMode(),
+            max_steps=self.max_steps * self.period,
+            throw=False,
+            event=divergence_event(params),
+        )
+        ys = sol.ys / delta
+        ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(ys))
+        ok = ok & ~invalid_inputs(params, contact, self.speed, z)
+        return ys, ok
+
+
+@eqx.filter_jit
+def _linearise(problem: _SteadyProblem, theta, z, contact):
+    """The orbit from `z` and its Jacobians in theta and z (forward mode, 4 + p
+    tangents): (ys, d ys/d theta, d ys/d z, ok); the last row is $P^k(z)$."""
+
+    def orbit(theta, z):
+        ys, ok = problem.orbit(theta, z, contact)
+        return ys, (ys, ok)
+
+    (j_theta, j_z), (ys, ok) = jax.jacfwd(orbit, argnums=(0, 1), has_aux=True)(theta, z)
+    ok = ok & jnp.all(jnp.isfinite(j_theta)) & jnp.all(jnp.isfinite(j_z))
+    return ys, j_theta, j_z, ok
+
+
+def steady_problem(orbit, guess, fit, period, *, rtol, atol, solver, max_steps, phase0, offset0):
+    """The steady-state problem of a record: the `_SteadyProblem`, each sample's phase
+    index, the data (samples, 2) in delta, and the start state (scaled) from the data."""
+    tau = np.asarray(orbit.tau)
+    end = TWO_PI * period
+    phase = np.mod(tau, end)
+    # Samples on a pulse read 0, not end - ulp.
+    phase = np.where(end - phase < 1e-12 * end, 0.0, phase)
+    phases, index = np.unique(np.round(phase, 12), return_inverse=True)
+    delta = float(guess.delta)
+    data = np.stack([np.asarray(orbit.x), np.asarray(orbit.y)], axis=-1) / delta
+    problem = _SteadyProblem(
+        guess=guess,
+        speed=orbit.speed,
+        phases=jnp.asarray(phases),
+        rtol=jnp.asarray(float(rtol)),
+        atol=jnp.asarray(float(atol)),
+        phase0=jnp.asarray(float(phase0)),
+        offset0=jnp.asarray(np.asarray(offset0, dtype=np.float64) / delta),
+        fit=fit,
+        solver=solver,
+        max_steps=int(max_steps),
+        period=int(period),
+    )
+    return problem, index, data, _start_state(tau, data, end) - _offset_state(offset0, delta)
+
+
+def _offset_state(offset, delta):
+    o = np.asarray(offset, dtype=np.float64) / delta
+    return np.array([o[0], 0.0, o[1], 0.0])
+
+
+def _start_state(tau, data, end, half: int = 3) -> np.ndarray:
+    """The record's state (scaled) at the pulses $\\tau \\equiv 0 \\pmod{end}$: a cubic in
+    the phase through every sample within `half` sampling intervals of a pulse."""
+    h = float(np.median(np.diff(tau)))
+    wrapped = np.mod(tau + 0.5 * end, end) - 0.5 * end
+    near = np.abs(wrapped) <= (half + 0.5) * h
+    state = []
+    for k in range(2):
+        coef = np.polyfit(wrapped[near], data[near, k], 3)
+        state += [coef[-1], coef[-2]]
+    return np.array(state)
+
+
+class SteadyEvaluations:
+    """The residuals of one steady-state fit: each evaluation solves for the fixed point
+    (warm-started from the last accepted one) and returns the residuals and their
+    Jacobian by the implicit function theorem (module docstring).
+
+    `free`: the indices of the scaled unknowns being optimised (all but those a profile
+    holds); `template`: the full unknowns, the held ones at their values. The same
+    interface as the multiple-shooting evaluations: `residual`, `residual_and_jacobian`,
+    `record`; `revolutions` integrated so far."""
+
+    def __init__(self, problem, index, data, contact, z0, template, free=None):
+        self.problem, self.index, self.data, self.contact = problem, index, data, contact
+        self.template = np.asarray(template, dtype=np.float64)
+        self.free = np.arange(self.template.size) if free is None else np.asarray(free)
+        self.z = np.asarray(z0, dtype=np.float64)
+        # The accepted point's unknowns and dz*/dtheta there: a Newton start predicted to
+        # first order for the next evaluation.
+        self.accepted, self.dz = None, None
+        self.p = len(_labels(problem.fit))
+        offsets = np.zeros((2, self.p))
+        labels = _labels(problem.fit)
+        if "probe_offset_x" in labels:
+            i = labels.index("probe_offset_x")
+            offsets[0, i] = offsets[1, i + 1] = 1.0
+        self.offset_columns = offsets
+        self.revolutions = 0.0
+        self.cache: dict = {}
+        self.loss_history: list[float] = []
+        self.value_history: list[np.ndarray] = []
+        self.revolution_history: list[float] = []
+        self.bar, self.stage = None, ""
+
+    def theta(self, x) -> np.ndarray:
+        theta = self.template.copy()
+        theta[self.free] = x
+        return theta
+
+    def solve(self, theta, z):
+        """Newton's method for the fixed point from `z`: (z*, ys, d ys/d theta,
+        d ys/d z) at it, or None when it fails."""
+        problem, contact = self.problem, self.contact
+        theta_j = jnp.asarray(theta)
+        eye = np.eye(4)
+        last = math.inf
+        for _ in range(NEWTON_STEPS + 1):
+            out = _linearise(problem, theta_j, jnp.asarray(z), contact)
+            self.revolutions += problem.period * (5 + self.p)
+            ys, j_theta, j_z, ok = (np.asarray(a) for a in out)
+            if not bool(ok):
+                return None
+            g = ys[-1] - z
+            residual = float(np.max(np.abs(g)))
+            # Converged; or stalled at the map's own accuracy (a law whose force is not
+            # twice differentiable at the kink, Hertz's, moves the discretised map by
+            # about the tolerance from one start to the next).
+            if residual <= NEWTON_TOL or (residual <= NEWTON_FLOOR and residual > 0.5 * last):
+                return z, ys, j_theta, j_z
+            last = residual
+            try:
+                step = -np.linalg.solve(j_z[-1] - eye, g)
+            except np.linalg.LinAlgError:
+                return None
+            size = float(np.max(np.abs(step)))
+            if size > NEWTON_STEP:
+                step *= NEWTON_STEP / size
+            z = z + step
+        return None
+
+    def evaluate(self, x):
+        """(r, J over the free unknowns, ok, z*, monodromy) at free unknowns `x`."""
+        key = np.asarray(x, dtype=np.float64).tobytes()
+        if key in self.cache:
+            return self.cache[key][:5]
+        theta = self.theta(np.asarray(x, dtype=np.float64))
+        z = self.z
+        if self.accepted is not None:
+            z = z + self.dz @ (theta - self.accepted)
+        solved = self.solve(theta, z)
+        if solved is None and self.accepted is not None:
+            solved = self.solve(theta, self.z)
+        if solved is None:
+            n = self.data.size
+            out = (
+                np.full(n, np.nan),
+                np.full((n, self.free.size), np.nan),
+                False,
+                None,
+                None,
+                None,
+                None,
+            )
+        else:
+            z, ys, j_theta, j_z = solved
+            monodromy = j_z[-1]
+            try:
+                dz = -np.linalg.solve(monodromy - np.eye(4), j_theta[-1])
+            except np.linalg.LinAlgError:
+                dz = np.full((4, self.p), np.nan)
+            j_orbit = j_theta[:-1] + np.einsum("nab,bp->nap", j_z[:-1], dz)
+            _, offset = _nuisance(
+                jnp.asarray(theta), self.problem.fit, self.problem.phase0, self.problem.offset0
+            )
+            model = ys[:-1][self.index][:, ::2]
+            r = (model - (self.data - np.asarray(offset))).ravel()
+            jac = (j_orbit[self.index][:, ::2, :] + self.offset_columns).reshape(r.size, -1)
+            ok = bool(np.all(np.isfinite(jac)))
+            out = (r, jac[:, self.free], ok, z, monodromy, theta, dz)
+        self.cache = {key: out}
+        return out[:5]
+
+    def screen(self, x) -> float:
+        """The loss $\\frac12\\|r\\|^2$ of a candidate after one Newton step from the
+        start state (inf where a solve fails): enough to rank candidates, at two solves."""
+        theta = jnp.asarray(self.theta(np.asarray(x, dtype=np.float64)))
+        z = self.z
+        for attempt in range(2):
+            out = _linearise(self.problem, theta, jnp.asarray(z), self.contact)
+            self.revolutions += self.problem.period * (5 + self.p)
+            ys, _, j_z, ok = (np.asarray(a) for a in out)
+            if not bool(ok):
+                return math.inf
+            if attempt == 0:
+                try:
+                    z = z - np.linalg.solve(j_z[-1] - np.eye(4), ys[-1] - z)
+                except np.linalg.LinAlgError:
+                    return math.inf
+        _, offset = _nuisance(theta, self.problem.fit, self.problem.phase0, self.problem.offset0)
+        r = ys[:-1][self.index][:, ::2] - (self.data - np.asarray(offset))
+        return 0.5 * float(np.sum(r * r))
+
+    def residual(self, x):
+        r, _, ok, _, _ = self.evaluate(x)
+        return r, ok
+
+    def residual_and_jacobian(self, x):
+        r, jac, ok, _, _ = self.evaluate(x)
+        return r, jac, ok
+
+    def record(self, x, loss):
+        """An accepted step: the next evaluations start Newton from its fixed point."""
+        _, _, ok, z, _ = self.evaluate(x)
+        if ok:
+            _, _, _, _, _, theta, dz = self.cache[np.asarray(x, dtype=np.float64).tobytes()]
+            self.z, self.accepted, self.dz = z, theta, dz
+        self.loss_history.append(loss)
+        self.value_history.append(self.theta(np.asarray(x)))
+        self.revolution_history.append(self.revolutions)
+        if self.bar is not None:
+            self.bar.update(1)
+            self.bar.set_postfix_str(f"{self.stage}, loss {loss:.4g}", refresh=False)
