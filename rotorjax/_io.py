@@ -73,7 +73,7 @@ import numpy as np
 
 from ._contact import AbstractContact, AbstractFriction
 from ._contact._regularise import AbstractRegularisation
-from ._params import RotorParams
+from ._params import ParameterError, RotorParams
 
 ENGINE = "netcdf4"
 FORMAT = "rotorjax-result"
@@ -399,6 +399,11 @@ def save(result, path, *, attrs: dict | None = None) -> Path:
     **Returns:** the path written.
     """
     path = Path(path)
+    if not path.parent.is_dir():
+        raise FileNotFoundError(
+            f"rotorjax.save: the folder {path.parent} does not exist (nothing written to "
+            f"{path}); create it first"
+        )
     extra = {}
     for key, value in (attrs or {}).items():
         if not isinstance(value, (str, int, float)) or isinstance(value, bool):
@@ -434,14 +439,18 @@ def load(path):
     """Read a result written by `save`.
 
     The result type and every field are rebuilt from the file's variables and attributes:
-    nothing is unpickled or executed.
+    nothing is unpickled or executed. Every entry is checked as it is read (present, of its
+    recorded kind, a valid value; a parameter shape that agrees with the data in the file),
+    so a damaged or modified file is refused before anything is built from it.
 
     **Arguments:** `path`: a file written by `rotorjax.save` (or the CLI).
 
     **Returns:** the result (`Response`, `Sweep`, ...), equal to the saved one field by
     field.
 
-    **Raises:** `ValueError` for a file that is not a rotorjax result file.
+    **Raises:** `FileNotFoundError` for a missing file; `ValueError` for a file that is not
+    a rotorjax result file, or one with a missing or invalid entry (the message names the
+    file and the entry).
     """
     path = Path(path)
     if not path.is_file():
@@ -457,46 +466,165 @@ def open_dataset(path, group: str | None = None):
         return ds.load()
 
 
+class FileError(ValueError):
+    """A result file that `load` refuses; the message names the file and the entry."""
+
+
+class _Entry:
+    """Context of reading one entry (attribute, variable or group) of a file: any error
+    inside becomes a `FileError` naming the file and the entry ("the attribute params.kc
+    is missing"); a `FileError` from a nested entry passes unchanged."""
+
+    def __init__(self, path, key: str, what: str = "attribute"):
+        self.path, self.key, self.what = path, key, what
+
+    def __enter__(self):
+        return self
+
+    def fail(self, problem: str) -> FileError:
+        return FileError(
+            f"rotorjax.load: {self.path}: the {self.what} {self.key} {problem} (a damaged or "
+            "modified file?)"
+        )
+
+    def __exit__(self, kind, error, trace):
+        if error is None or isinstance(error, FileError) or not isinstance(error, Exception):
+            return False
+        if isinstance(error, KeyError):
+            raise self.fail("is missing") from None
+        raise self.fail(f"is invalid ({type(error).__name__}: {error})") from None
+
+
+def _attr(attrs, path, key: str):
+    """The attribute `key`, a `FileError` naming it when it is missing."""
+    if key not in attrs:
+        raise _Entry(path, key).fail("is missing")
+    return attrs[key]
+
+
+def _text(attrs, path, key: str) -> str:
+    value = _attr(attrs, path, key)
+    if not isinstance(value, str):
+        raise _Entry(path, key).fail(f"must be text, got {value!r}")
+    return value
+
+
+def _number(attrs, path, key: str, kind: type = float):
+    """The attribute `key` as a float or an int (an int only from an integral value)."""
+    value = _attr(attrs, path, key)
+    if isinstance(value, str | bytes | bool) or np.ndim(value) != 0:
+        raise _Entry(path, key).fail(f"must be one {kind.__name__}, got {value!r}")
+    with _Entry(path, key):
+        number = float(value)
+        if kind is int:
+            if number != int(number) or isinstance(value, float | np.floating):
+                raise ValueError(f"not an integer: {value!r}")
+            return int(value)
+        return number
+
+
+def _json_attr(attrs, path, key: str, kind: type, tuples: bool = True):
+    """The JSON attribute `key`, which must decode to a `kind` (dict, list, ...)."""
+    with _Entry(path, key):
+        value = _unjson(_text(attrs, path, key), tuples=tuples)
+    if not isinstance(value, kind):
+        raise _Entry(path, key).fail(f"must hold a JSON {kind.__name__}, got {value!r}")
+    return value
+
+
+def _required(field: dataclasses.Field) -> bool:
+    """Whether a result's constructor needs `field` (it has no default)."""
+    no_factory = field.default_factory is dataclasses.MISSING
+    return field.init and field.default is dataclasses.MISSING and no_factory
+
+
+_KINDS = ("params", "contact", "array", "arrays", "module", "str", "int", "float", "json")
+
+
+def _field_kinds(attrs, path, cls) -> dict[str, str]:
+    """`rotorjax.fields`: field -> how it is stored; every field `cls` needs is listed,
+    every kind known."""
+    key = "rotorjax.fields"
+    kinds = _json_attr(attrs, path, key, dict)
+    for name, kind in kinds.items():
+        known = isinstance(kind, str) and (kind in _KINDS or kind.startswith("modules:"))
+        if not known:
+            raise _Entry(path, key).fail(f"stores {name} as an unknown kind {kind!r}")
+    missing = [f.name for f in dataclasses.fields(cls) if _required(f) and f.name not in kinds]
+    if missing:
+        raise _Entry(path, key).fail(f"does not list the field(s) {missing} of a {cls.__name__}")
+    return kinds
+
+
+def _header(attrs, path) -> None:
+    """Check a file's root: its format, and a version this rotorjax reads."""
+    if attrs.get("rotorjax.format") != FORMAT:
+        raise ValueError(
+            f"rotorjax.load: {path} is not a rotorjax result file (its attribute "
+            f"rotorjax.format is {attrs.get('rotorjax.format', 'missing')!r}, not {FORMAT!r})"
+        )
+    version = _number(attrs, path, "rotorjax.format_version", int)
+    if version > FORMAT_VERSION:
+        raise ValueError(
+            f"rotorjax.load: {path} has format version {version}, newer than this rotorjax "
+            f"reads ({FORMAT_VERSION}); upgrade rotorjax"
+        )
+
+
 def _read(path: Path, group: str | None):
     try:
         ds = open_dataset(path, group)
     except (OSError, ValueError) as error:
+        if group is not None:
+            raise _Entry(path, group, "group").fail(f"cannot be read ({error})") from None
         raise ValueError(f"rotorjax.load: {path} is not a readable netCDF file ({error})") from None
     attrs = ds.attrs
-    if group is None and attrs.get("rotorjax.format") != FORMAT:
-        raise ValueError(f"rotorjax.load: {path} is not a rotorjax result file")
-    if group is None and int(attrs.get("rotorjax.format_version", -1)) > FORMAT_VERSION:
-        raise ValueError(
-            f"rotorjax.load: {path} has format version {attrs['rotorjax.format_version']}, "
-            f"newer than this rotorjax reads ({FORMAT_VERSION}); upgrade rotorjax"
-        )
-    cls, _ = _layout(str(attrs["rotorjax.type"]))
-    kinds = json.loads(attrs["rotorjax.fields"])
+    if group is None:
+        _header(attrs, path)
+    type_name = _text(attrs, path, "rotorjax.type")
+    with _Entry(path, "rotorjax.type"):
+        cls, _ = _layout(type_name)
     values = {}
-    for name, kind in kinds.items():
-        if kind == "params":
-            values[name] = _decode_params(name, ds)
-        elif kind == "contact":
-            values[name] = _decode_contact(name, attrs, path)
-        elif kind == "array":
-            values[name] = _decode_array(ds[name])
-        elif kind == "arrays":
-            keys = _unjson(str(attrs[f"{name}.arrays"]))
-            values[name] = tuple(_decode_array(ds[key]) for key in keys)
-        elif kind == "module":
-            values[name] = _read(path, name if group is None else f"{group}/{name}")
-        elif kind.startswith("modules:"):
-            count = int(kind.split(":")[1])
-            sub = name if group is None else f"{group}/{name}"
-            values[name] = tuple(_read(path, f"{sub}/{i}") for i in range(count))
-        elif kind == "str":
-            values[name] = str(attrs[name])
-        elif kind in ("int", "float"):
-            values[name] = int(attrs[name]) if kind == "int" else float(attrs[name])
-        else:
-            values[name] = _unjson(str(attrs[name]))
+    for name, kind in _field_kinds(attrs, path, cls).items():
+        values[name] = _read_field(path, group, ds, name, kind)
     fields = {f.name for f in dataclasses.fields(cls) if f.init}
-    return cls(**{k: v for k, v in values.items() if k in fields})
+    with _Entry(path, f"{group + ' ' if group else ''}rotorjax.fields", "result of"):
+        return cls(**{k: v for k, v in values.items() if k in fields})
+
+
+def _read_field(path: Path, group: str | None, ds, name: str, kind: str):
+    """The field `name` of the result in `ds` (a file's root or its `group`), stored as
+    `kind`."""
+    attrs = ds.attrs
+    sub = name if group is None else f"{group}/{name}"
+    if kind == "params":
+        return _decode_params(name, ds, path)
+    if kind == "contact":
+        return _decode_contact(name, attrs, path)
+    if kind == "array":
+        return _variable(ds, path, name)
+    if kind == "arrays":
+        keys = _json_attr(attrs, path, f"{name}.arrays", tuple)
+        return tuple(_variable(ds, path, str(key)) for key in keys)
+    if kind == "module":
+        return _read(path, sub)
+    if kind.startswith("modules:"):
+        with _Entry(path, "rotorjax.fields"):
+            count = int(kind.split(":")[1])
+        return tuple(_read(path, f"{sub}/{i}") for i in range(count))
+    if kind == "str":
+        return _text(attrs, path, name)
+    if kind in ("int", "float"):
+        return _number(attrs, path, name, int if kind == "int" else float)
+    with _Entry(path, name):
+        return _unjson(_text(attrs, path, name))
+
+
+def _variable(ds, path, name: str):
+    if name not in ds.variables:
+        raise _Entry(path, name, "variable").fail("is missing")
+    with _Entry(path, name, "variable"):
+        return _decode_array(ds[name])
 
 
 def _decode_array(var):
@@ -508,16 +636,40 @@ def _decode_array(var):
     return jnp.asarray(a)
 
 
-def _decode_params(name: str, ds) -> RotorParams:
-    shape = tuple(_unjson(str(ds.attrs[f"{name}.shape"])))
+def _params_shape(name: str, ds, path) -> tuple[int, ...]:
+    """`<name>.shape`: non-negative integers that agree with the data in the file: no shape,
+    the shape of a parameter stored as a variable, or that of the result's `success` (one
+    parameter set per member). Checked before any array of that shape is made."""
+    key = f"{name}.shape"
+    shape = _json_attr(ds.attrs, path, key, tuple)
+    if not all(isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in shape):
+        raise _Entry(path, key).fail(f"must be a list of integers >= 0, got {list(shape)}")
+    stored = {tuple(ds[k].shape) for k in ds.variables if k.startswith(f"{name}.")}
+    if "success" in ds.variables:
+        stored.add(tuple(ds["success"].shape))
+    if shape and shape not in stored:
+        found = ", ".join(str(list(s)) for s in sorted(stored)) or "none"
+        raise _Entry(path, key).fail(
+            f"is {list(shape)}, which agrees with no data in the file (member shapes {found})"
+        )
+    return shape
+
+
+def _decode_params(name: str, ds, path) -> RotorParams:
+    shape = _params_shape(name, ds, path)
     fields = {}
     for field in dataclasses.fields(RotorParams):
         key = f"{name}.{field.name}"
         if key in ds.variables:
-            fields[field.name] = np.asarray(ds[key].values, dtype=np.float64)
+            with _Entry(path, key, "variable"):
+                fields[field.name] = np.asarray(ds[key].values, dtype=np.float64)
         else:
-            fields[field.name] = np.full(shape, float(ds.attrs[key]))
-    return RotorParams(**fields)
+            fields[field.name] = np.full(shape, _number(ds.attrs, path, key))
+    try:
+        return RotorParams(**fields)
+    except ParameterError as error:
+        where = "variable" if f"{name}.{error.name}" in ds.variables else "attribute"
+        raise _Entry(path, f"{name}.{error.name}", where).fail(f"is invalid ({error})") from None
 
 
 # ----------------------------------------------------------------------------------------
@@ -582,12 +734,14 @@ def _encode_law(prefix: str, module, attrs: dict) -> None:
 def _law_array(text: str, kind: str):
     spec = json.loads(text)
     dtype = np.dtype(spec["dtype"])
+    if dtype.kind not in "biufc":
+        raise ValueError(f"dtype {dtype} is not numeric")
     if dtype.kind == "c":
         parts = np.asarray(spec["data"], dtype=np.zeros((), dtype).real.dtype)
         a = (parts[..., 0] + 1j * parts[..., 1]).astype(dtype)
     else:
         a = np.asarray(spec["data"], dtype=dtype)
-    a = a.reshape(spec["shape"])
+    a = a.reshape(spec["shape"])  # the data's own size: a shape that disagrees fails here
     if kind == "array":
         return jnp.asarray(a)
     return a if kind == "ndarray" else a[()]
@@ -596,52 +750,71 @@ def _law_array(text: str, kind: str):
 def _decode_contact(name: str, attrs, path) -> AbstractContact:
     law = _decode_law(name, attrs, path)
     if not isinstance(law, AbstractContact):
-        raise TypeError(
-            f"rotorjax.load: {path}: {name} is a {type(law).__name__}, not a contact law"
+        raise _Entry(path, f"{name}.type").fail(
+            f"names {type(law).__name__}, which is not a contact law"
         )
     return law
 
 
+def _law_kinds(prefix: str, attrs, path, names) -> dict:
+    """`<prefix>.fields` of a law block: field -> how it is stored. A file from before
+    nested laws has no such entry (every field JSON) and no nested block either: a block
+    with nested entries but no `.fields` has lost it."""
+    key = f"{prefix}.fields"
+    if key in attrs:
+        kinds = _json_attr(attrs, path, key, dict)
+    else:
+        block = [k[len(prefix) + 1 :] for k in attrs if k.startswith(f"{prefix}.")]
+        nested = sorted(f"{prefix}.{k}" for k in block if "." in k)
+        if nested:
+            raise _Entry(path, key).fail(f"is missing (the file has the entries {nested})")
+        kinds = {n: "json" for n in names if f"{prefix}.{n}" in attrs}
+    unknown = sorted(set(kinds) - names)
+    if unknown:
+        raise _Entry(path, key).fail(
+            f"lists field(s) {unknown} that the law {prefix}.type = {attrs[prefix + '.type']!r} "
+            "has not"
+        )
+    return kinds
+
+
 def _decode_law(prefix: str, attrs, path):
-    type_name = str(attrs[f"{prefix}.type"])
+    type_key = f"{prefix}.type"
+    type_name = _text(attrs, path, type_key)
     types = _module_types()
     cls = types.get(type_name)
     if cls is None:
         known = ", ".join(sorted(k for k, v in types.items() if v is not None))
-        raise ValueError(
-            f"rotorjax.load: {path} uses the contact law {type_name!r}"
+        raise _Entry(path, type_key).fail(
+            f"names the law {type_name!r}"
             f"{' (a name two classes share)' if type_name in types else ''}, unknown to "
             f"this rotorjax (known: {known})"
         )
     names = {f.name for f in dataclasses.fields(cls) if f.init}
-    if f"{prefix}.fields" in attrs:
-        kinds = json.loads(str(attrs[f"{prefix}.fields"]))
-    else:  # a file from before nested laws: every field present is JSON
-        kinds = {n: "json" for n in names if f"{prefix}.{n}" in attrs}
-    unknown = sorted(set(kinds) - names)
-    if unknown:
-        raise ValueError(
-            f"rotorjax.load: {path}: the law {type_name} has no field(s) {unknown} "
-            "(a file from a different rotorjax?)"
-        )
     kwargs = {}
-    for field, kind in kinds.items():
+    for field, kind in _law_kinds(prefix, attrs, path, names).items():
         key = f"{prefix}.{field}"
         if kind == "module":
             kwargs[field] = _decode_law(key, attrs, path)
         elif kind in ("array", "ndarray", "numpy_scalar"):
-            kwargs[field] = _law_array(str(attrs[key]), kind)
+            with _Entry(path, key):
+                kwargs[field] = _law_array(_text(attrs, path, key), kind)
         elif kind == "str":
-            kwargs[field] = str(attrs[key])
-        elif kind == "int":
-            kwargs[field] = int(attrs[key])
-        elif kind == "float":
-            kwargs[field] = float(attrs[key])
+            kwargs[field] = _text(attrs, path, key)
+        elif kind in ("int", "float"):
+            kwargs[field] = _number(attrs, path, key, int if kind == "int" else float)
         elif kind == "json":
-            kwargs[field] = _unjson(str(attrs[key]))
+            with _Entry(path, key):
+                kwargs[field] = _unjson(_text(attrs, path, key))
         else:
-            raise ValueError(f"rotorjax.load: {path}: {key} is stored as unknown kind {kind!r}")
-    return cls(**kwargs)
+            raise _Entry(path, f"{prefix}.fields").fail(f"stores {field} as unknown kind {kind!r}")
+    try:
+        return cls(**kwargs)
+    except Exception as error:
+        # The law's own check names its field: name the entry that holds it.
+        named = [f for f in kwargs if f in str(error)]
+        key = f"{prefix}.{named[0]}" if named else type_key
+        raise _Entry(path, key).fail(f"is invalid ({type(error).__name__}: {error})") from None
 
 
 # ----------------------------------------------------------------------------------------

@@ -39,6 +39,15 @@ def _concrete(x) -> np.ndarray | None:
         return None
 
 
+class ParameterError(ValueError):
+    """A parameter value out of range; `name` is the field (for messages that name where
+    the value came from, e.g. the attribute of a result file)."""
+
+    def __init__(self, name: str, message: str):
+        super().__init__(message)
+        self.name = name
+
+
 # name -> (lower bound, bound is strict, what the bound means to a user)
 _BOUNDS = {
     "m": (0.0, True, "rotor mass m must be > 0 kg"),
@@ -102,14 +111,14 @@ class RotorParams(eqx.Module):
             if value is None:
                 continue
             if not np.all(np.isfinite(value)):
-                raise ValueError(f"RotorParams: {name} must be finite, got {value}")
+                raise ParameterError(name, f"RotorParams: {name} must be finite, got {value}")
             values[name] = value
         for name, (lower, strict, meaning) in _BOUNDS.items():
             if name not in values:
                 continue
             bad = values[name] <= lower if strict else values[name] < lower
             if np.any(bad):
-                raise ValueError(f"RotorParams: {meaning}, got {name}={values[name]}")
+                raise ParameterError(name, f"RotorParams: {meaning}, got {name}={values[name]}")
         if all(k in values for k in ("kxx", "kyy", "kxy")):
             kxx, kyy, kxy = values["kxx"], values["kyy"], values["kxy"]
             if np.any((kxx <= 0) | (kyy <= 0) | (kxx * kyy - kxy**2 <= 0)):

@@ -460,7 +460,7 @@ def test_load_refuses_what_it_cannot_trust(response, tmp_path):
     ds = rj._io.to_xarray(response)
     ds.attrs["rotorjax.type"] = "Popen"
     ds.to_netcdf(tmp_path / "type.nc")
-    with pytest.raises(TypeError, match="not a result type"):
+    with pytest.raises(ValueError, match="not a result type"):
         rj.load(tmp_path / "type.nc")
     with pytest.raises(ValueError, match="overwrite"):
         rj.save(response, tmp_path / "clash.nc", attrs={"params.kc": 1.0})
