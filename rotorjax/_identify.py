@@ -296,6 +296,10 @@ class Fit(eqx.Module):
 def _check_fit(fit, guess: RotorParams, contact: AbstractContact) -> tuple[str, ...]:
     if isinstance(fit, str):
         fit = tuple(s.strip() for s in fit.split(",") if s.strip())
+    if not isinstance(fit, Sequence) or not all(isinstance(name, str) for name in fit):
+        raise TypeError(
+            f"identify: fit must be a sequence of names, e.g. ('kc', 'mu'), got {fit!r}"
+        )
     fit = tuple(fit)
     law = law_parameters(contact)
     allowed = _LOG_FIELDS + _LINEAR_FIELDS + tuple(law) + NUISANCE

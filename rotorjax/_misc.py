@@ -12,6 +12,7 @@ import dataclasses
 import math
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
@@ -115,6 +116,11 @@ def resolve_speed(params: RotorParams, speed_ratio, speed, caller: str) -> Scala
     `speed` (rad/s), validated (finite, > 0) when concrete."""
     check_speed_choice(caller, speed_ratio, speed)
     name, value = ("speed_ratio", speed_ratio) if speed is None else ("speed", speed)
+    if np.ndim(value) != 0:
+        raise ValueError(
+            f"{caller}: {name} must be one number, got shape {np.shape(value)}; for many "
+            "speeds use rotorjax.sweep(params, 'speed_ratio', values, ...)"
+        )
     check_positive(caller, name, value)
     value = jnp.asarray(value, dtype=jnp.float64)
     return params.omega_bar * value if speed is None else value
@@ -211,6 +217,11 @@ def resolve_initial_state(params: RotorParams, x0, contact: AbstractContact, cal
             f"{caller}: x0 must be a state [ux, ux', uy, uy'] of shape (4,), got shape "
             f"{np.shape(x0)} (one state per call; for many states use rotorjax.sweep, "
             "which takes one per member, or jax.vmap)"
+        )
+    if not isinstance(x0, jax.Array) and _concrete(x0) is None:
+        raise TypeError(
+            f"{caller}: x0 must be a state [ux, ux', uy, uy'] of real numbers (m, primes "
+            f"d/dtau), got {x0!r}"
         )
     x0 = jnp.asarray(x0, dtype=jnp.float64)
     check_finite(caller, "x0", x0)

@@ -193,6 +193,8 @@ class Orbit(eqx.Module):
                 f"{caller}: the header names column(s) {', '.join(map(repr, repeated))} "
                 f"more than once ({header.strip()!r}); which one is meant is ambiguous"
             )
+        if len(lines) < 2:
+            raise ValueError(f"{caller}: no data rows below the header {header.strip()!r}")
         try:
             data = np.loadtxt(lines[1:], delimiter=",", ndmin=2, dtype=np.float64)
         except ValueError as err:

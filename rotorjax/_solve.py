@@ -78,8 +78,9 @@ _REASONS = (
     ),
     (
         "invalid input values inside jit/vmap/grad: m and delta must be > 0; kxx, kyy, c, e, "
-        "kc and mu >= 0; every value (parameters, speed, x0, tolerances) finite; the contact "
-        "law's own parameters in range (SmoothContact width in (0, 1))"
+        "kc and mu >= 0; speed > 0; rtol in (0, 1) and atol > 0; every value (parameters, "
+        "speed, x0, tolerances) finite; the contact law's own parameters in range "
+        "(SmoothContact width in (0, 1))"
     ),
 )
 NO_EQUILIBRIUM = 4
@@ -91,11 +92,36 @@ DIVERGENCE_STATIC = 10.0
 """The divergence bound's multiple of the linear static deflection's magnitude."""
 
 
-def _reason(code: int, bound: float) -> str:
-    """The words for result `code`; the divergence bound's value (m) for code 5."""
-    if code == DIVERGED:
+def _reason(code: int, bound: float | None, culprits: str = "") -> str:
+    """The words for result `code`; the divergence bound's value (m) for code 5 (None:
+    not known, the bound being traced); for code 6 the `culprits`, the inputs found out of
+    range (empty where none can be named: the traced tolerances are not recorded)."""
+    if code == DIVERGED and bound is not None:
         return f"{_REASONS[code]}; here the bound is {float(bound):.4g} m"
+    if code == INVALID and culprits:
+        return f"{_REASONS[code]}; here {culprits}"
     return _REASONS[code]
+
+
+def _culprits(params: RotorParams, contact: AbstractContact, speed) -> str:
+    """The inputs of a result that are out of range, as ``"speed = 0"``; empty where they
+    cannot be read (traced) or are in range."""
+    values = {f.name: _concrete(getattr(params, f.name)) for f in dataclasses.fields(params)}
+    values["speed"] = _concrete(speed)
+    if any(v is None for v in values.values()):
+        return ""
+    strict = {"m", "delta", "speed"}
+    bad = [
+        f"{name} = {v.ravel()[0] if v.size == 1 else v}"
+        for name, v in values.items()
+        if not np.all(np.isfinite(v))
+        or (name in strict and np.any(v <= 0))
+        or (name in ("kxx", "kyy", "c", "e", "kc", "mu") and np.any(v < 0))
+    ]
+    valid = _concrete(contact.valid())
+    if valid is not None and not np.all(valid):
+        bad.append(f"the contact law {contact!r}")
+    return ", ".join(bad)
 
 
 def divergence_bound(params: RotorParams) -> Scalar:
@@ -122,17 +148,39 @@ def divergence_event(params: RotorParams, scale=1.0) -> diffrax.Event:
     return diffrax.Event(_Beyond(divergence_bound(params) / scale))
 
 
-def invalid_inputs(params: RotorParams, contact: AbstractContact, *values) -> BoolScalar:
+def invalid_inputs(
+    params: RotorParams, contact: AbstractContact, speed, x0, rtol, atol
+) -> BoolScalar:
     """True where a (traced) input is out of the model's range: see the module docstring.
-    `values`: further arrays that must be finite (speed, x0, tolerances)."""
+    `speed` must be > 0, `rtol` in (0, 1), `atol` > 0, and they and `x0` finite."""
     fields = [getattr(params, f.name) for f in dataclasses.fields(params)]
     finite = [jnp.all(jnp.isfinite(jnp.asarray(v))) for v in fields]
-    finite += [jnp.all(jnp.isfinite(jnp.asarray(v))) for v in values]
+    finite += [jnp.all(jnp.isfinite(jnp.asarray(v))) for v in (speed, x0, rtol, atol)]
     bad = ~jnp.all(jnp.stack(finite))
     bad = bad | (params.m <= 0) | (params.delta <= 0)
     for name in ("kxx", "kyy", "c", "e", "kc", "mu"):
         bad = bad | (getattr(params, name) < 0)
+    # A zero speed never reaches the end time; a zero rtol passes every step untested.
+    bad = bad | jnp.any(jnp.asarray(speed) <= 0)
+    bad = bad | jnp.any(jnp.asarray(rtol) <= 0) | jnp.any(jnp.asarray(rtol) >= 1)
+    bad = bad | jnp.any(jnp.asarray(atol) <= 0)
     return bad | ~contact.valid()
+
+
+def nan_unless(ok: BoolScalar, data, inputs):
+    """`data` where `ok`, NaN where not, in value and in every derivative with respect to
+    `inputs` (a pytree; its inexact arrays are the ones differentiated).
+
+    A product `data * where(ok, 1, nan)` alone poisons the cotangent that reaches `data`,
+    but the reverse pass of a solve that stopped early drops it (the steps after the stop
+    carry no cotangent back), so `jax.grad` of a failed solve came out 0.0. Each input is
+    therefore also tied to the output by a term that is zero in value and derivative on
+    success and NaN in both on failure: forward and reverse mode alike see NaN."""
+    leaves = jax.tree_util.tree_leaves(eqx.filter(inputs, eqx.is_inexact_array))
+    # 0 in value for every finite input, with derivative 0 in each (an infinite one is
+    # invalid and fails the solve anyway).
+    zero = sum(jnp.sum(jnp.where(jnp.isfinite(x), x, 0.0) * 0.0) for x in leaves)
+    return data * jnp.where(ok, 1.0, jnp.nan) + jnp.where(ok, 0.0, jnp.nan) * zero
 
 
 def check_initial_state(params: RotorParams, x0: State, caller: str) -> None:
@@ -235,8 +283,14 @@ class Response(eqx.Module):
     def reason(self) -> str | list[str]:
         """Why the solve failed, in words ("success" when it did not)."""
         codes = np.asarray(self.result)
-        bounds = np.broadcast_to(np.asarray(divergence_bound(self.params)), codes.shape)
-        words = [_reason(int(c), b) for c, b in zip(codes.ravel(), bounds.ravel())]
+        # The bound is traced when the result is (eager `jax.grad` with respect to delta).
+        bound = _concrete(divergence_bound(self.params))
+        bounds = np.broadcast_to(np.nan if bound is None else bound, codes.shape)
+        culprits = _culprits(self.params, self.contact, self.speed) if codes.ndim == 0 else ""
+        words = [
+            _reason(int(c), None if np.isnan(b) else b, culprits)
+            for c, b in zip(codes.ravel(), bounds.ravel())
+        ]
         return words[0] if codes.ndim == 0 else words
 
     def check(self) -> "Response":
@@ -371,8 +425,7 @@ def _response(params, contact, speed, x0, rtol, atol, taus, ys, code, steps, rej
     code = jnp.where(beyond, DIVERGED, code)
     code = jnp.where(invalid_inputs(params, contact, speed, x0, rtol, atol), INVALID, code)
     success = code == 0
-    # NaN on failure, in value and (through the product) in every derivative.
-    ys = ys * jnp.where(success, 1.0, jnp.nan)
+    ys = nan_unless(success, ys, (params, contact, speed, x0, rtol, atol))
     return Response(
         params=params,
         contact=contact,
@@ -520,7 +573,7 @@ def _without_equilibrium(response: Response, found) -> Response:
     """`response` marked failed (code 4, NaN data) where no equilibrium was `found`."""
 
     def nan(a):
-        return jnp.where(found, a, jnp.nan)
+        return nan_unless(found, a, (response.params, response.contact, response.speed))
 
     return eqx.tree_at(
         lambda r: (r.waveform, r.poincare, r.final_state, r.success, r.result),

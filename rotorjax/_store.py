@@ -3,8 +3,10 @@ r"""On-disk store of a sweep, written chunk by chunk so that an interrupted swee
 Layout of a store folder:
 
 - `sweep.json`: the sweep's full definition (base parameters, control name and values,
-  speed, revolutions, initial state, contact law, solver, tolerances, chunk size) and its
-  SHA-256 `hash`.
+  speed, revolutions, initial state, contact law, solver, tolerances, chunk size, and the
+  code that computes it: the rotorjax version, a hash of its arithmetic's sources, the
+  versions of JAX and diffrax) and its SHA-256 `hash`. A store whose definition differs
+  in anything, the code included, is refused: chunks from two versions never mix.
 - `chunk-000000.npz`, ...: the results of one chunk of members, plain numeric arrays.
 - `chunk-000000.json`, ...: the definition hash, the chunk index and the SHA-256 of the
   `.npz` file's bytes.
@@ -157,12 +159,16 @@ class SweepStore:
                     f"version {_VERSION}; use a new store folder"
                 )
             if existing.get("hash") != self.hash:
-                changes = _differences(existing.get("definition", {}), definition)
+                old = existing.get("definition", {})
+                changes = _differences(old, definition)
                 listing = "; ".join(changes[:6]) + ("; ..." if len(changes) > 6 else "")
+                what = "a different sweep"
+                if old.get("code") != definition.get("code") and "code" in definition:
+                    what = "chunks computed by other code (another rotorjax or its dependencies)"
                 raise ValueError(
-                    f"rotorjax.sweep: store {self.path} holds a different sweep, refusing to "
-                    f"mix results ({listing or 'definitions differ'}). Use a new store "
-                    "folder, or delete this one to start over."
+                    f"rotorjax.sweep: store {self.path} holds {what}, refusing to mix results "
+                    f"({listing or 'definitions differ'}). To start afresh, delete the folder "
+                    f"{self.path} or pass a new store path."
                 )
         elif create:
             if self.path.exists() and any(

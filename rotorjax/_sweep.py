@@ -35,9 +35,11 @@ tangent vector carried through `keep` one-revolution solves), vmapped the same w
 """
 
 import dataclasses
+import hashlib
 import os
 import re
 import warnings
+from pathlib import Path
 from typing import Literal
 
 import diffrax
@@ -686,6 +688,7 @@ def sweep(
         "atol": float(atol),
         "max_steps": max_steps,
         "chunk_size": chunk_size,
+        "code": code_fingerprint(),
     }
     if balance is not None and not isinstance(balance, bool):
         raise TypeError(f"{caller}: balance must be True, False or None, got {balance!r}")
@@ -744,6 +747,50 @@ def sweep(
         if spectra else None,
         **{k: shaped(v) for k, v in arrays.items()},
     )  # fmt: skip
+
+
+# The modules whose code decides a member's numbers: the solve and its step control, the
+# solvers, the vector field and contact laws, the parameters and initial states, the
+# exponents and spectra, and this batch runner. A store's chunks are only comparable when
+# all were computed by the same code: a fix in any of them (a changed step rule, a
+# different rounding of the forcing) changes results in the last bits or beyond, while
+# the version number may not have moved (an editable install, a development checkout).
+_ARITHMETIC = (
+    "_solve.py",
+    "_controller.py",
+    "_tsit5.py",
+    "_vector_field.py",
+    "_contact",
+    "_params.py",
+    "_misc.py",
+    "_lyapunov.py",
+    "_spectrum.py",
+    "_sweep.py",
+)
+
+
+def code_fingerprint() -> dict:
+    """What a sweep store records of the code that computed its chunks: the rotorjax
+    version, the SHA-256 of the sources of `_ARITHMETIC`, and the versions of JAX, jaxlib,
+    diffrax and equinox (whose compiled kernels and solvers round too)."""
+    from importlib import metadata
+
+    import rotorjax
+
+    here = Path(__file__).parent
+    digest = hashlib.sha256()
+    for name in _ARITHMETIC:
+        files = sorted((here / name).rglob("*.py")) if (here / name).is_dir() else [here / name]
+        for file in files:
+            digest.update(file.relative_to(here).as_posix().encode() + b"\0")
+            digest.update(file.read_bytes())
+    versions = {}
+    for package in ("jax", "jaxlib", "diffrax", "equinox"):
+        try:
+            versions[package] = metadata.version(package)
+        except metadata.PackageNotFoundError:
+            versions[package] = None
+    return {"rotorjax": rotorjax.__version__, "source": digest.hexdigest(), **versions}
 
 
 def _is_state_grid(x0, shape) -> bool:

@@ -1,12 +1,15 @@
-"""Issue 15: no wrong number without a flag.
+"""Issues 15 and 24: no wrong number without a flag.
 
 Divergence beyond the documented bound, traced invalid inputs, store writes and the input
-checks of item 6, each reproduced through the public API."""
+checks of item 6 (issue 15); derivatives of failed solves, raw messages and stores written
+by another version (issue 24); each reproduced through the public API."""
 
 import dataclasses as dc
+import json
 import os
 import warnings
 
+import diffrax
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -315,3 +318,109 @@ def test_rtol_string_is_type_error():
         rj.simulate(P, 1.54, revolutions=2, keep=1, rtol="1e-9")
     with pytest.raises(TypeError, match="atol must be a real number"):
         rj.simulate(P, 1.54, revolutions=2, keep=1, atol="1e-13")
+
+
+# ------------------------------------------- issue 24: derivatives, messages, store version
+
+K = {"revolutions": 10, "keep": 2}
+
+
+def _loose_kc(kc, adjoint=diffrax.RecursiveCheckpointAdjoint()):
+    """The first Poincaré coordinate of a solve that diverges (rtol 0.5), against kc."""
+    return rj.simulate(dc.replace(P, kc=kc), 1.54, rtol=0.5, adjoint=adjoint, **K).poincare[0, 0]
+
+
+def test_reverse_mode_derivative_of_a_failed_solve_is_nan():
+    # Was 0.0: the NaN that replaced the data carried no cotangent back through the solve.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        assert np.isnan(float(_loose_kc(8e8)))
+        assert np.isnan(float(jax.grad(_loose_kc)(8e8)))
+        assert np.isnan(float(jax.jit(jax.grad(_loose_kc))(8e8)))
+
+        def loss(kc):  # a least-squares misfit against some measured points
+            r = rj.simulate(dc.replace(P, kc=kc), 1.54, rtol=0.5, **K)
+            return jnp.sum((r.poincare / P.delta - 0.5) ** 2)
+
+        assert np.isnan(float(jax.grad(loss)(8e8)))
+
+
+def test_forward_mode_derivative_of_a_failed_solve_is_nan():
+    forward = diffrax.ForwardMode()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        assert np.isnan(float(jax.jacfwd(lambda k: _loose_kc(k, forward))(8e8)))
+
+
+def test_reverse_mode_derivative_of_a_successful_solve_is_unchanged():
+    # The NaN terms vanish on success: the gradient still matches central differences.
+    contact = rj.SmoothContact(width=0.01)
+
+    def out(kc):
+        settings = {"contact": contact, "rtol": 1e-12, "atol": 1e-16}
+        r = rj.simulate(dc.replace(P, kc=kc), 1.54, revolutions=3, keep=2, **settings)
+        return jnp.sum(r.poincare[:, 0]) / P.delta
+
+    kc, h = float(P.kc), 1e-3 * float(P.kc)
+    grad = float(jax.grad(out)(kc))
+    central = (float(out(kc + h)) - float(out(kc - h))) / (2 * h)
+    assert np.isfinite(grad) and grad == pytest.approx(central, rel=1e-5)
+
+
+@pytest.mark.parametrize("field", ["delta", "m"])
+def test_eager_grad_of_a_failed_solve_in_m_or_delta_warns_not_raises(field):
+    # The failure warning's reason read the divergence bound, traced in m and delta.
+    def first(v):
+        return rj.simulate(dc.replace(P, **{field: v}), 1.54, max_steps=5, **K).poincare[0, 0]
+
+    with pytest.warns(RuntimeWarning, match="max_steps"):
+        assert np.isnan(float(jax.grad(first)(float(getattr(P, field)))))
+
+
+def test_traced_zero_rtol_and_zero_speed_are_invalid_inputs():
+    # Were success=True (rtol 0) and "raise max_steps" (speed 0).
+    r = jax.jit(lambda t: rj.simulate(P, 1.54, rtol=t, revolutions=2, keep=1))(0.0)
+    assert int(r.result) == 6 and not bool(r.success) and "rtol in (0, 1)" in r.reason
+    r = jax.jit(lambda n: rj.simulate(P, speed=n, revolutions=2, keep=1))(0.0)
+    assert int(r.result) == 6 and "here speed = 0.0" in r.reason
+    assert np.all(np.isnan(np.asarray(r.poincare)))
+
+
+def test_many_speeds_point_to_sweep():
+    with pytest.raises(ValueError, match=r"speed_ratio must be one number.*rotorjax\.sweep"):
+        rj.simulate(P, speed_ratio=np.array([1.5, 1.6]), revolutions=2, keep=1)
+    with pytest.raises(ValueError, match=r"speed must be one number.*rotorjax\.sweep"):
+        rj.simulate(P, speed=[500.0, 600.0], revolutions=2, keep=1)
+
+
+def test_x0_of_strings_is_refused_by_name():
+    with pytest.raises(TypeError, match=r"x0 must be a state .* real numbers.*'a'"):
+        rj.simulate(P, 1.54, revolutions=2, keep=1, x0=["a", "b", "c", "d"])
+
+
+def test_identify_fit_that_is_not_names_is_refused_by_name():
+    t = np.linspace(0.0, 0.1, 64)
+    orbit = rj.Orbit(t=t, x=1e-5 * np.cos(500 * t), y=1e-5 * np.sin(500 * t), speed=500.0)
+    with pytest.raises(TypeError, match=r"identify: fit must be .* names.*got 42"):
+        rj.identify(orbit, P, fit=42)
+
+
+def test_header_only_csv_says_it_has_no_data(tmp_path):
+    path = tmp_path / "orbit.csv"
+    path.write_text("t,x,y\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ValueError, match="no data rows below the header"):
+            rj.Orbit.from_csv(path, speed=500.0)
+
+
+def test_store_written_by_another_version_is_refused(tmp_path, monkeypatch):
+    store = tmp_path / "store"
+    _small_sweep(store)
+    recorded = json.loads((store / "sweep.json").read_text())["definition"]["code"]
+    assert recorded["rotorjax"] == rj.__version__ and len(recorded["source"]) == 64
+    _no_compute(monkeypatch)
+    monkeypatch.setattr(rj, "__version__", "99.0")
+    words = r"code\.rotorjax: store has '.*', this sweep has '99\.0'.*delete the folder .*store"
+    with pytest.raises(ValueError, match=words + ".* or pass a new store path"):
+        _small_sweep(store)
