@@ -5,8 +5,11 @@ Every subcommand but `demo` takes the same rotor description (`--preset`, `--set
 integration names as the library (`--revolutions`, `--keep`, `--samples-per-revolution`,
 `--max-steps`, per revolution). Each run writes into its own run folder `OUT/RUN/`, where
 RUN names the preset, every parameter set differently from the preset, the speed (and
-for a sweep the control and its range), and `OUT/RUN/params.json` records the full
-parameter set and every setting (feed it back with `--params` to repeat the run).
+for a sweep the control and its range); `OUT/RUN/params.json` records the full parameter
+set and every setting, `OUT/RUN/run.json` every argument (`--params OUT/RUN/run.json`
+repeats the run exactly; options given beside it override the record). A run folder
+that already holds results is refused (exit 2) unless `--force` is given, which replaces
+them; the output folder is checked (created, written, removed again) before any work.
 
 Each command writes its result as a netCDF file (`rotorjax.load` reads it back, plain
 xarray opens it) next to its figures; `rotorjax plot FILE` redraws them.
@@ -20,7 +23,9 @@ import argparse
 import json
 import math
 import os
+import shutil
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -32,7 +37,13 @@ class UserError(Exception):
 
 
 class _Parser(argparse.ArgumentParser):
-    """An argparse parser whose errors are one line (no usage block), exit code 2."""
+    """An argparse parser whose errors are one line (no usage block), exit code 2. Options
+    are never abbreviated, so that a run record (`--params run.json`) knows exactly which
+    options a command line gives."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
 
     def error(self, message):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
@@ -80,18 +91,35 @@ def _number(name: str, value) -> float:
     return number
 
 
+PARAMS_BYTES = 1 << 20
+"""The most `--params` reads: a parameter file or a run record is a few kB."""
+
+RUN_FORMAT = "rotorjax-run"
+"""The `format` of a run record, RUN/run.json."""
+
+
+def _read_json(path: str, flag: str = "--params"):
+    """The JSON in `path`, read up to `PARAMS_BYTES` (a device or a huge file is refused,
+    not read without bound)."""
+    try:
+        with open(path, "rb") as file:
+            raw = file.read(PARAMS_BYTES + 1)
+    except FileNotFoundError:
+        raise UserError(f"{flag}: no such file {path!r}") from None
+    except OSError as error:
+        raise UserError(f"{flag}: cannot read {path!r}: {error.strerror or error}") from None
+    if len(raw) > PARAMS_BYTES:
+        raise UserError(f"{flag}: {path!r} is larger than {PARAMS_BYTES} bytes, not a JSON record")
+    try:
+        return json.loads(raw.decode("utf-8-sig"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise UserError(f"{flag}: {path!r} is not valid JSON ({error})") from None
+
+
 def _read_params_file(path: str) -> dict[str, float]:
     """``--params FILE``: a JSON object of parameter values ({"c": 4820, "kc": 8e8}), or a
     run's params.json (its "params" object)."""
-    try:
-        with open(path, encoding="utf-8-sig") as file:
-            data = json.load(file)
-    except FileNotFoundError:
-        raise UserError(f"--params: no such file {path!r}") from None
-    except OSError as error:
-        raise UserError(f"--params: cannot read {path!r}: {error.strerror or error}") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as error:
-        raise UserError(f"--params: {path!r} is not valid JSON ({error})") from None
+    data = _read_json(path)
     if isinstance(data, dict) and isinstance(data.get("params"), dict):
         data = data["params"]  # a run record written by this command line
     if not isinstance(data, dict):
@@ -185,19 +213,58 @@ def _run_name(preset: str, given: dict, *parts: str, skip=()) -> str:
 
 
 def _check_out(path: Path) -> None:
-    """Refuse an output folder that cannot be created or written, before any work."""
-    if path.exists() and not path.is_dir():
-        raise UserError(f"--out: {str(path)!r} exists and is not a folder")
-    parent = path
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
-        raise UserError(f"--out: cannot write in {str(parent)!r}")
+    """Refuse an output folder that cannot be created or written, before any work: the
+    folders are made, a file written in the last, and all of it removed again (a refused
+    run leaves nothing behind)."""
+    made = []
+    try:
+        if path.exists() and not path.is_dir():
+            raise UserError(f"--out: {str(path)!r} exists and is not a folder")
+        missing = [path, *path.parents]
+        missing = missing[: next(i for i, p in enumerate(missing) if p.exists())]
+        for folder in reversed(missing):
+            folder.mkdir()
+            made.append(folder)
+        descriptor, probe = tempfile.mkstemp(dir=path, prefix=".rotorjax-probe.")
+        os.close(descriptor)
+        os.unlink(probe)
+    except OSError as error:
+        raise UserError(
+            f"--out: cannot create or write the folder {str(path)!r} "
+            f"({error.strerror or error}); nothing was computed"
+        ) from None
+    finally:
+        for folder in reversed(made):
+            folder.rmdir()
+
+
+def _prepare(folder: Path, args, outputs: tuple[str, ...], store: bool = False) -> None:
+    """Check the output `folder` before any work, and claim it: where it holds the
+    `outputs` of an earlier run, refuse unless --force, which removes them (and the sweep
+    store, with `store`, so that the run starts afresh). A store alone is an interrupted
+    sweep: left for the sweep to resume (it refuses one of a different definition)."""
+    _check_out(folder)
+    found = [name for name in outputs if (folder / name).exists()]
+    if found and not args.force:
+        raise UserError(
+            f"{str(folder)!r} already holds the results of a run ({', '.join(found)}); pass "
+            "--force to replace them, or choose another --out"
+        )
+    if args.force:
+        for name in found:
+            (folder / name).unlink()
+        if store and (folder / "store").is_dir():
+            shutil.rmtree(folder / "store")
+
+
+# What each run folder holds, beside the run records.
+RECORDS = ("run.json", "params.json")
 
 
 def _record(run: Path, args, params, given, **settings) -> Path:
-    """Write ``run/params.json``: the command, the preset, the user's overrides, the full
-    parameter set and every setting."""
+    """Write ``run/params.json`` (the command, the preset, the user's overrides, the full
+    parameter set and every setting) and ``run/run.json`` (every argument of the run, for
+    `--params run/run.json` to repeat it)."""
     from . import __version__
     from ._misc import PARAM_FIELDS
 
@@ -211,9 +278,102 @@ def _record(run: Path, args, params, given, **settings) -> Path:
         "zeta": float(params.zeta),
         "settings": settings,
     }
+    arguments = {k: v for k, v in vars(args).items() if k not in _NOT_RECORDED}
+    run_record = {
+        "format": RUN_FORMAT,
+        "rotorjax": __version__,
+        "command": args.command,
+        "argv": list(args.argv),
+        "overrides": given,
+        "arguments": arguments,
+    }
+    (run / "run.json").write_text(json.dumps(run_record, indent=2) + "\n", encoding="utf-8")
     path = run / "params.json"
     path.write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
     return path
+
+
+# Arguments a run record leaves out: where the results go, whether to replace them, and
+# the rotor sources, which it holds resolved (its `overrides`).
+_NOT_RECORDED = ("run", "argv", "command", "out", "force", "params", "set")
+
+
+def _run_record(argv: list[str]):
+    """`(path, record)` of the run record that `--params` names in `argv` (a run.json, or
+    a params.json beside one), or None where `--params` names a parameter file."""
+    path = None
+    for i, token in enumerate(argv):
+        if token == "--params" and i + 1 < len(argv):
+            path = argv[i + 1]
+        elif token.startswith("--params="):
+            path = token.partition("=")[2]
+    if path is None:
+        return None
+    data = _read_json(path)
+    if isinstance(data, dict) and data.get("format") != RUN_FORMAT and "argv" in data:
+        beside = Path(path).with_name("run.json")
+        data = _read_json(str(beside)) if beside.is_file() else data
+        path = str(beside) if beside.is_file() else path
+    if not (isinstance(data, dict) and data.get("format") == RUN_FORMAT):
+        return None
+    arguments, overrides = data.get("arguments"), data.get("overrides")
+    if not (isinstance(arguments, dict) and isinstance(overrides, dict)):
+        raise UserError(f"--params: {path!r} is a run record without its arguments")
+    return path, data
+
+
+def _repeat(parser, argv: list[str], path: str, record: dict):
+    """The arguments of `argv` that repeats the run of `record`: what `argv` gives, and the
+    record's value of every other argument (its parameters as --set)."""
+    command = argv[0]
+    if record.get("command") != command:
+        raise UserError(f"--params: {path!r} records a {record.get('command')} run, not {command}")
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    sub = sub.choices[command]
+    given = _given(sub, argv[1:])
+    # What the record supplies need not be given: check what is required after merging.
+    required = [a for a in sub._actions if a.required]
+    groups = [g for g in sub._mutually_exclusive_groups if g.required]
+    for action in required:
+        action.required = False
+        if not action.option_strings:
+            action.nargs, action.default = "?", None
+    for group in groups:
+        group.required = False
+    args = parser.parse_args(argv)
+    given |= {a.dest for a in sub._actions if not a.option_strings and getattr(args, a.dest, None)}
+    exclusive = {a.dest: g for g in sub._mutually_exclusive_groups for a in g._group_actions}
+    taken = {exclusive[d] for d in given if d in exclusive}
+    for dest, value in record["arguments"].items():
+        if dest in given or exclusive.get(dest) in taken or not hasattr(args, dest):
+            continue
+        setattr(args, dest, value)
+    try:
+        settings = [(name, _number(name, v)) for name, v in record["overrides"].items()]
+    except argparse.ArgumentTypeError as error:
+        raise UserError(f"--params: {error} in {path!r}") from None
+    args.set, args.params = settings + (args.set or []), None
+    for action in required:
+        if getattr(args, action.dest) is None:
+            name = "/".join(action.option_strings) or action.dest
+            raise UserError(f"the argument {name} is required")
+    for group in groups:
+        if all(getattr(args, a.dest) is None for a in group._group_actions):
+            names = " ".join(a.option_strings[0] for a in group._group_actions)
+            raise UserError(f"one of the arguments {names} is required")
+    return args
+
+
+def _given(parser, tokens: list[str]) -> set[str]:
+    """The destinations of the options that `tokens` give (exact option strings, or
+    ``--option=value``; abbreviations are off)."""
+    strings = {s: a.dest for a in parser._actions for s in a.option_strings}
+    given = set()
+    for token in tokens:
+        name = token.partition("=")[0] if token.startswith("--") else token
+        if name in strings:
+            given.add(strings[name])
+    return given
 
 
 def _speed(args) -> dict:
@@ -246,6 +406,20 @@ def _checked(function, *args, **kwargs):
         raise UserError(str(error)) from None
 
 
+def _stored(run: Path, function, *args, **kwargs):
+    """`_checked` for a sweep whose store is RUN/store: a store it refuses (a different
+    sweep, another rotorjax) is bad input that --force clears."""
+    try:
+        return _checked(function, *args, **kwargs)
+    except UserError as error:
+        if f"store {run / 'store'}" in str(error):
+            raise UserError(f"{error} (--force starts this run afresh)") from None
+        raise
+
+
+SWEEP_OUTPUTS = RECORDS + ("sweep.nc", "bifurcation_ux.png", "bifurcation_uy.png", "cascade.png")
+
+
 def _agg():
     import matplotlib
 
@@ -264,7 +438,7 @@ def _demo(args) -> int:
     from .plot import response_figure
 
     out = Path(args.out)
-    _check_out(out)
+    _prepare(out, args, ("fig04_period2.nc", "fig04_period2.png"))
     params = presets.symmetric(1, c=4820.0)
     print(
         "rotorjax demo: Varney & Green (2015) Fig. 4, symmetric parameter set 1, "
@@ -301,7 +475,7 @@ def _simulate(args) -> int:
     params, given = _rotor(args)
     speed = _speed(args)
     run = Path(args.out) / _run_name(args.preset, given, *_speed_part(speed))
-    _check_out(run)
+    _prepare(run, args, RECORDS + ("response.nc", "response.png"))
     settings = {
         "revolutions": args.revolutions, "keep": args.keep,
         "samples_per_revolution": args.samples_per_revolution, "max_steps": args.max_steps,
@@ -349,7 +523,7 @@ def _sweep(args) -> int:
     params, given = _rotor(args, extra={varied: 1.0} if varied in ("c", "kxy") else None)
     parts = [args.param, _fmt(args.start), _fmt(args.stop), str(args.num), *_speed_part(speed)]
     run = Path(args.out) / _run_name(args.preset, given, *parts, skip=conflicts)
-    _check_out(run)
+    _prepare(run, args, SWEEP_OUTPUTS, store=True)
 
     if "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
         try:
@@ -372,8 +546,8 @@ def _sweep(args) -> int:
         f"revolutions keeping {args.keep}, mode {args.mode}; {len(jax.devices())} device(s)"
     )
     start = time.perf_counter()
-    result = _checked(
-        sweeps.sweep, params, args.param, values, mode=args.mode, x0=_x0(args),
+    result = _stored(
+        run, sweeps.sweep, params, args.param, values, mode=args.mode, x0=_x0(args),
         chunk_size=args.chunk_size, store=run / "store", spectra=args.spectra, **speed,
         **settings,
     )  # fmt: skip
@@ -501,7 +675,7 @@ def _identify(args) -> int:
     fit = tuple(s.strip() for s in args.fit.split(",") if s.strip())
     parts = [path.stem, "fit-" + "-".join(fit), *_speed_part(_speed(args))]
     run = Path(args.out) / _run_name(args.preset, given, *parts)
-    _check_out(run)
+    _prepare(run, args, RECORDS + ("fit.json", "fit.nc", "fit.png", "compare.json"))
     orbit = _read_orbit(path, speed.get("speed"), _record_options(args))
     print(
         f"rotorjax identify: {path.name}, {orbit.revolutions:.1f} revolutions at "
@@ -550,17 +724,19 @@ def _plot(args) -> int:
     from ._io import load
 
     path = Path(args.file)
+    out = Path(args.out) if args.out else path.parent
+    _check_out(out)
     try:
         result = load(path)
         figures = redraw(result, delta=args.delta)
     except (FileNotFoundError, TypeError, ValueError) as error:
         raise UserError(str(error)) from None
-    out = Path(args.out) if args.out else path.parent
-    _check_out(out)
+    targets = {name: f"{path.stem}_{name}.png" for name in figures}
+    _prepare(out, args, tuple(targets.values()))
     out.mkdir(parents=True, exist_ok=True)
     print(f"rotorjax plot: {path} holds a {type(result).__name__}")
     for name, figure in figures.items():
-        target = out / f"{path.stem}_{name}.png"
+        target = out / targets[name]
         figure.savefig(target, dpi=args.dpi)
         plt.close(figure)
         print(f"  wrote {target}")
@@ -585,6 +761,7 @@ def _add_plot_command(sub) -> None:
                       help="clearance (m), for a measured orbit file")  # fmt: skip
     plot.add_argument("--dpi", type=_positive_int, default=120,
                       help="resolution (default: %(default)s)")  # fmt: skip
+    _add_force(plot, "figures drawn earlier from the same file")
     plot.set_defaults(run=_plot)
 
 
@@ -685,7 +862,7 @@ def _map(args) -> int:
     parts = ["map", xname, _fmt(x0_), _fmt(x1), str(xn), yname, _fmt(y0), _fmt(y1), str(yn),
              *_speed_part(speed)]  # fmt: skip
     run = Path(args.out) / _run_name(args.preset, given, *parts, skip=set(varied))
-    _check_out(run)
+    _prepare(run, args, RECORDS + ("map.nc", "regime_map.png"), store=True)
     if "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
         try:
             sweeps.use_cpu_cores()
@@ -703,7 +880,7 @@ def _map(args) -> int:
           f"{y0:g}..{y1:g} ({yn}), {args.revolutions} revolutions, exponents over the last "
           f"{args.keep}")  # fmt: skip
     start = time.perf_counter()
-    result = _checked(sweeps.sweep, params, {xname: xs, yname: ys}, lyapunov=True,
+    result = _stored(run, sweeps.sweep, params, {xname: xs, yname: ys}, lyapunov=True,
                       chunk_size=args.chunk_size, store=run / "store", **speed, **settings)  # fmt: skip
     elapsed = time.perf_counter() - start
     record = _record(run, args, params, given, x=[xname, x0_, x1, xn], y=[yname, y0, y1, yn],
@@ -763,7 +940,8 @@ def _add_rotor(parser, *, preset_default=None, speed_required=False, speed_help=
     )  # fmt: skip
     parser.add_argument(
         "--params", metavar="FILE", help="JSON object of parameter values, e.g. "
-        '{"c": 4820, "kc": 8e8}, or a run\'s params.json'
+        '{"c": 4820, "kc": 8e8}; or a run\'s run.json (or params.json), which repeats the run: '
+        "its parameters and every setting, the options given beside it overriding them"
     )  # fmt: skip
     group = parser.add_mutually_exclusive_group(required=speed_required)
     group.add_argument(
@@ -790,6 +968,13 @@ def _add_out(parser, default):
         metavar="DIR",
         help="parent folder of the run folder DIR/RUN (default: %(default)s)",
     )
+    _add_force(parser, "the results of an earlier run in DIR/RUN")
+
+
+def _add_force(parser, what: str):
+    parser.add_argument(
+        "--force", action="store_true", help=f"replace {what} (refused without --force)"
+    )
 
 
 def _add_integration(parser, revolutions, keep):
@@ -812,7 +997,8 @@ def _add_x0(parser):
 RUN_FOLDER = (
     "Output: the run folder DIR/RUN, RUN naming the preset, each parameter set differently "
     "from it, and the speed{more}; DIR/RUN/params.json holds the full parameter set and "
-    "every setting (repeat the run with --params DIR/RUN/params.json)."
+    "every setting, DIR/RUN/run.json every argument (repeat the run with --params "
+    "DIR/RUN/run.json). A run folder that holds results is refused unless --force."
 )
 CODES = "Exit codes: 0 success, 1 a numerical failure{what}, 2 bad input or a missing file."
 
@@ -838,6 +1024,7 @@ def _parsers(sub) -> None:
     )  # fmt: skip
     demo.add_argument("--out", default="rotorjax-out", metavar="DIR",
                       help="output folder (default: %(default)s)")  # fmt: skip
+    _add_force(demo, "the files of an earlier demo in DIR")
     _add_integration(demo, 500, 40)
     demo.set_defaults(run=_demo)
 
@@ -972,10 +1159,15 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     """Run the command line on `argv` (default `sys.argv[1:]`); returns the exit code."""
     argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser()
     try:
-        args = build_parser().parse_args(argv)
+        record = _run_record(argv) if argv and not argv[0].startswith("-") else None
+        args = parser.parse_args(argv) if record is None else _repeat(parser, argv, *record)
     except SystemExit as stop:  # argparse: --help, --version (0) or a usage error (2)
         return stop.code if isinstance(stop.code, int) else 2
+    except UserError as error:
+        print(f"rotorjax {argv[0]}: error: {error}", file=sys.stderr)
+        return 2
     args.argv = argv
     try:
         return args.run(args)

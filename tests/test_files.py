@@ -215,3 +215,15 @@ def test_save_into_a_missing_folder_says_so(tmp_path):
         rj.save(_response(), target)
     assert str(target.parent) in str(error.value)
     assert not (tmp_path / "missing").exists()
+
+
+def test_plot_replaces_earlier_figures_only_with_force(saved, tmp_path, capsys):
+    argv = ["plot", str(saved["single"]), "--out", str(tmp_path / "figures"), "--dpi", "20"]
+    assert _cli.main(argv) == 0
+    figures = sorted((tmp_path / "figures").iterdir())
+    assert figures and all(p.name.startswith("single_") for p in figures)
+    capsys.readouterr()
+    assert _cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "--force" in err, err
+    assert _cli.main([*argv, "--force"]) == 0

@@ -212,6 +212,11 @@ def test_cli_sweep_writes_data_figure_and_store(tmp_path, capsys):
     # `rotorjax plot` redraws the diagram from the file.
     assert main(["plot", str(run / "sweep.nc"), "--out", str(tmp_path / "redrawn")]) == 0
     assert (tmp_path / "redrawn" / "sweep_bifurcation_ux.png").stat().st_size > 0
-    argv += ["--keep", str(KEEP - 1)]  # a different sweep into the same store: refused, cleanly
+    argv += ["--keep", str(KEEP - 1)]  # a different sweep into the same folder: refused, cleanly
     assert main(argv) == 2
-    assert "holds a different sweep" in capsys.readouterr().err
+    assert "already holds the results of a run" in capsys.readouterr().err
+    for name in ("run.json", "params.json", "sweep.nc", "bifurcation_ux.png"):
+        (run / name).unlink()  # the store alone, of the other sweep: refused by the store
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "holds a different sweep" in err and "--force starts this run afresh" in err
