@@ -173,8 +173,8 @@ def nan_unless(ok: BoolScalar, data, inputs):
 
     A product `data * where(ok, 1, nan)` alone poisons the cotangent that reaches `data`,
     but the reverse pass of a solve that stopped early drops it (the steps after the stop
-    carry no cotangent back), so `jax.grad` of a failed solve came out 0.0. Each input is
-    therefore also tied to the output by a term that is zero in value and derivative on
+    carry no cotangent back), which would leave a reverse-mode derivative of 0. Each input
+    is therefore also tied to the output by a term that is zero in value and derivative on
     success and NaN in both on failure: forward and reverse mode alike see NaN."""
     leaves = jax.tree_util.tree_leaves(eqx.filter(inputs, eqx.is_inexact_array))
     # 0 in value for every finite input, with derivative 0 in each (an infinite one is
