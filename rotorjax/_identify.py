@@ -392,22 +392,6 @@ class Fit(eqx.Module):
         return to_xarray(self)
 
 
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
 def _initial_velocity(tau: np.ndarray, u: np.ndarray, index: int, half: int = 3) -> float:
     """du/dtau at a sample from a local cubic fit over +-`half` samples (robust to probe
     noise)."""
@@ -746,12 +730,6 @@ class _Evaluations:
         if self.bar is not None:
             self.bar.update(1)
             self.bar.set_postfix_str(f"{self.stage}, loss {loss:.4g}", refresh=False)
-
-
-
-
-
-
 
 
 def _levenberg_marquardt(ev: _Evaluations, x, box, max_iterations, ftol):
@@ -1231,8 +1209,6 @@ def _candidates(fit, guess, bounds, starts, phase0, offset0, estimate, orbit, la
             )
             rows[k, rotor:] = _scaled(given, fit, guess, phase0, offset0)[rotor:]
     return rows
-
-
 
 
 def _start_states(problem, z0, theta) -> np.ndarray:
