@@ -128,7 +128,7 @@ class _SteadyProblem(eqx.Module):
         )
         ys = sol.ys / delta
         ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(ys))
-        ok = ok & ~invalid_inputs(params, contact, self.speed, z)
+        ok = ok & ~invalid_inputs(params, contact, self.speed, z, self.rtol, self.atol)
         return ys, ok
 
 
