@@ -1,5 +1,6 @@
 """`rotorjax demo`, the README's main job: the Fig. 4 case as data and a figure."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -400,6 +401,36 @@ def test_identify_compare_rejects_unknown_law(orbit_csv, tmp_path, capsys):
             "--compare", "linear,cubic", "--out", str(tmp_path)]  # fmt: skip
     assert _cli.main(argv) == 2
     assert "--compare takes two or more distinct laws of linear, hertz" in capsys.readouterr().err
+
+
+def test_identify_compare_ranks_the_generating_law(tmp_path, capsys):
+    """The success path of `identify --compare`: a Hertzian record from the independent
+    oracle (10 revolutions at 32 samples, 1 % noise) written as CSV; the CLI ranks the
+    Hertzian law first, consistent with the noise, kc within 2 % of the truth, and
+    compare.json says the same in standard JSON (exit 0)."""
+    import _oracle
+
+    params = presets.symmetric(1, c=4820.0)
+    kc = 8e8 * (0.1 * float(params.delta)) ** -0.5
+    truth = dataclasses.replace(params, kc=params.kc * 0 + kc)
+    t, x, y, speed = _oracle.orbit_record(
+        truth, 1.54 * float(params.omega_bar), revolutions=50, keep=10,
+        samples_per_revolution=32, noise=0.01, seed=5, exponent=1.5,
+    )  # fmt: skip
+    path = tmp_path / "hertz.csv"
+    rotorjax.Orbit(t, x, y, speed).to_csv(path)
+    argv = ["identify", str(path), "--preset", "sym1", "--set", "c=4820", "--set", "mu=0.1",
+            "--speed", repr(float(speed)), "--compare", "linear,hertz",
+            "--out", str(tmp_path / "out")]  # fmt: skip
+    assert _cli.main(argv) == 0
+    assert "best: hertz" in capsys.readouterr().out
+    (run,) = (tmp_path / "out").iterdir()
+    table = json.loads((run / "compare.json").read_text())
+    assert table["best"] == "hertz" and table["ranking"] == ["hertz", "linear"]
+    row = table["laws"]["hertz"]
+    assert row["consistent"] and row["misfit_ratio"] <= row["misfit_threshold"]
+    assert row["values"]["kc"] == pytest.approx(kc, rel=0.02)
+    assert table["laws"]["linear"]["bic"] > row["bic"]
 
 
 def test_identify_compare_writes_the_table(orbit_csv, tmp_path, capsys):

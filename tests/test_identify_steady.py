@@ -248,11 +248,10 @@ def test_identification_quality_in_the_default_run():
       ranked Hertzian, consistent with the noise, the linear law behind it;
     - the verdict: the same record's guess with delta 10 % low is flagged (the
       steady-state fit alone, for time: `method="periodic"`);
-    - the nuisances: a raw probe record (probes at 30 and 100 degrees, 20 kHz, starting
-      mid-revolution, the stator centre (3, -2) um off, imbalance phase 0.8 rad, 1 %
-      noise) gives back the phase and the offset within 3 standard errors, each standard
-      error itself small (0.02 rad, 0.1 um; measured 0.0005 rad and 0.03 um), and kc, mu
-      and e within 2 %.
+
+    The recovery of the imbalance phase and the probe offset from an oracle probe record
+    is `tests/test_probes.py::test_fits_a_raw_probe_record_with_nuisances`, in the default
+    run too.
     """
     delta = float(PS1.delta)
     kc = 8e8 * (0.1 * delta) ** -0.5
@@ -265,32 +264,3 @@ def test_identification_quality_in_the_default_run():
     flagged = rj.identify(orbit, wrong, contact=rj.HertzContact(), method="periodic",
                           progress=False)  # fmt: skip
     assert not bool(flagged.success) and flagged.misfit_ratio > flagged.misfit_threshold
-
-    probes = {"a_um": 30.0, "b_um": 100.0}
-    offset, phase = (3e-6, -2e-6), 0.8
-    columns = _oracle.probe_record(
-        PS1,
-        1.54 * float(PS1.omega_bar),
-        revolutions=46,
-        keep=6,
-        probes=probes,
-        units="um",
-        offset=offset,
-        imbalance_phase=phase,
-        start=0.37,
-        noise=0.01,
-        seed=2,
-    )
-    record = rj.Orbit.from_arrays(columns, time="t", probes=probes, units="um", keyphasor="kp")
-    guess = dataclasses.replace(PS1, kc=2 * PS1.kc, mu=0.1)
-    fit = rj.identify(
-        record, guess, fit=("kc", "mu", "e", "imbalance_phase", "probe_offset"), progress=False
-    )
-    assert bool(fit.success), fit.reason
-    err = float(fit.stderr["imbalance_phase"])
-    assert err < 0.02 and abs(float(fit.imbalance_phase) - phase) < 3 * err
-    err = np.asarray(fit.stderr["probe_offset"])
-    assert np.all(err < 1e-7)
-    assert np.all(np.abs(np.asarray(fit.probe_offset) - offset) < 3 * err)
-    for name in ("kc", "mu", "e"):
-        assert fit.value(name) == pytest.approx(float(getattr(PS1, name)), rel=0.02)

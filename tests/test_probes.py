@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import rotorjax as rj
-from rotorjax._orbit import synthetic_probe_record, write_csv
+from rotorjax._orbit import write_csv
 
 RATE = 20000.0
 
@@ -159,17 +159,23 @@ FIT = ("kc", "mu", "e", "imbalance_phase", "probe_offset")
 
 
 def test_fits_a_raw_probe_record_with_nuisances(tmp_path):
-    """PS1's period-2 rub (Fig. 4) written as a data-acquisition system would: probes at
-    30 and 100 degrees (not orthogonal), um, a keyphasor column, 20 kHz (223.5 samples a
-    revolution), starting mid-revolution, the stator centre (3, -2) um off the probes'
-    zero, 1 % noise, an imbalance phase of 0.8 rad; read through `Orbit.from_csv` and
-    fitted from kc off by 2 and mu = 0.1."""
+    """PS1's period-2 rub (Fig. 4) written as a data-acquisition system would, by the
+    independent oracle (`_oracle.probe_record`: SciPy's DOP853 on the paper's equations,
+    the imbalance force at 0.8 rad at each pulse): probes at 30 and 100 degrees (not
+    orthogonal), um, a keyphasor column, 20 kHz (223.5 samples a revolution), starting
+    mid-revolution, the stator centre (3, -2) um off the probes' zero, 1 % noise; read
+    through `Orbit.from_csv` and fitted from kc off by 2 and mu = 0.1. Each fitted value
+    within 3 of its standard errors, each standard error capped (the phase 0.01 rad, the
+    offset 0.1 um, kc, mu and e 2 %; measured 0.0005 rad, 0.03 um, 0.9 %, 0.3 %, 0.4 %), so
+    a wrong convention cannot hide behind a large error bar."""
+    import _oracle
+
     params = rj.presets.symmetric(1, c=4820.0)
     probes = {"a_um": 30.0, "b_um": 100.0}
     offset, phase = (3e-6, -2e-6), 0.8
-    cols = synthetic_probe_record(
-        params, 1.54, revolutions=206, keep=6, probes=probes, units="um", offset=offset,
-        imbalance_phase=phase, start=0.37, noise=0.01, seed=2,
+    cols = _oracle.probe_record(
+        params, 1.54 * float(params.omega_bar), revolutions=46, keep=6, probes=probes,
+        units="um", offset=offset, imbalance_phase=phase, start=0.37, noise=0.01, seed=2,
     )  # fmt: skip
     path = tmp_path / "probe.csv"
     write_csv(path, cols, comments=["rig: PS1", "probes a 30 deg, b 100 deg, um"])
@@ -178,10 +184,13 @@ def test_fits_a_raw_probe_record_with_nuisances(tmp_path):
     fit = rj.identify(orbit, guess, fit=FIT, progress=False)
     assert bool(fit.success), fit.reason
     print(fit.summary())
-    assert float(fit.params.kc) == pytest.approx(float(params.kc), rel=0.03)
-    assert float(fit.params.mu) == pytest.approx(float(params.mu), rel=0.05)
-    assert abs(float(fit.imbalance_phase) - phase) < 3 * float(fit.stderr["imbalance_phase"])
+    for name in ("kc", "mu", "e"):
+        value, err, true = fit.value(name), float(fit.stderr[name]), float(getattr(params, name))
+        assert err < 0.02 * true and abs(value - true) < 3 * err, name
+    err = float(fit.stderr["imbalance_phase"])
+    assert err < 0.01 and abs(float(fit.imbalance_phase) - phase) < 3 * err
     err = np.asarray(fit.stderr["probe_offset"])
+    assert np.all(err < 1e-7)
     assert np.all(np.abs(np.asarray(fit.probe_offset) - offset) < 3 * err)
     # Reported: every fitted unknown with its standard error, and the correlations.
     assert fit.labels == ("kc", "mu", "e", "imbalance_phase", "probe_offset_x", "probe_offset_y")
@@ -212,10 +221,14 @@ def test_near_full_annular_rub_from_a_poor_guess():
     guess = dataclasses.replace(params, kc=2 * params.kc, mu=0.1)
     fit = rj.identify(orbit, guess, progress=False)
     assert bool(fit.success), fit.reason
-    # Measured: kc +0.13 %, mu +0.17 % (standard errors 0.4 %); the truth within 3 sigma.
+    # The truth within 3 standard errors, each capped at 1 % (measured 0.4 % or less) so
+    # that a large error bar cannot pass a wrong value; kc's 95 % interval holds it.
     for name in ("kc", "mu"):
         value, err = float(getattr(fit.params, name)), float(fit.stderr[name])
-        assert abs(value - float(getattr(params, name))) < 3 * err, name
+        true = float(getattr(params, name))
+        assert err < 0.01 * true and abs(value - true) < 3 * err, name
+    low, high = fit.interval("kc")
+    assert low < float(params.kc) < high
     assert float(fit.params.kc) == pytest.approx(float(params.kc), rel=0.03)
 
 
