@@ -740,7 +740,7 @@ def _levenberg_marquardt(ev: _Evaluations, x, box, max_iterations, ftol):
     """
     r, jac, ok = ev.residual_and_jacobian(x)
     if not ok:
-        return x, r, jac, False, _SOLVE_FAILED + " at the starting point", 0
+        return x, r, jac, False, getattr(ev, "failure", _SOLVE_FAILED) + " at the starting point", 0
     loss = 0.5 * float(r @ r)
     ev.record(x, loss)
     lam, nu = 1e-3, 2.0
@@ -768,7 +768,7 @@ def _levenberg_marquardt(ev: _Evaluations, x, box, max_iterations, ftol):
             ev.record(x, loss)
             r, jac, ok = ev.residual_and_jacobian(x)
             if not ok:
-                return x, r, jac, False, _SOLVE_FAILED + " during the fit", iteration
+                return x, r, jac, False, getattr(ev, "failure", _SOLVE_FAILED) + " during the fit", iteration
             lam *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
             nu = 2.0
             if small:
@@ -1607,6 +1607,8 @@ def _choose(steady, shooting, orbit, guess, fit, period, run):
         return shooting, ""
     if shooting is None:
         return steady, ""
+    if not math.isfinite(steady["rss"]) and math.isfinite(shooting["rss"]):
+        return shooting, "multiple shooting kept: the periodic fit failed"
     # The shooting fit's parameters over the whole record, no window state free.
     rss = _steady_rss(orbit, guess, fit, period, shooting["x"], run)
     if rss < steady["rss"] and shooting["converged"]:
@@ -1679,7 +1681,7 @@ def _fit_steady(orbit, guess, fit, period, run, wide=False) -> dict:
     phase0, offset0, max_iterations, ftol = run.phase0, run.offset0, run.max_iterations, run.ftol
     problem, index, data, z0 = _steady_setup(orbit, guess, fit, period, run)
     law = _hard(contact)
-    box = _search_box(fit, guess)
+    box = _search_box(fit, guess, estimate)
     candidates = _steady_candidates(
         fit,
         guess,
@@ -1744,7 +1746,7 @@ def _fit_steady(orbit, guess, fit, period, run, wide=False) -> dict:
         if np.max(multipliers) >= 1.0:
             problems.append(
                 f"the fitted periodic orbit is unstable (largest Floquet multiplier "
-                f"{np.max(multipliers):.3g}): a machine cannot run on it; a local minimum"
+                f"{np.max(multipliers):.6g}): a machine cannot run on it; a local minimum"
             )
     total = revolutions + sum(run["ev"].revolutions for run in runs)
     values = [_values(v[: len(box)], guess, fit, problem, law) for v in ev.value_history]
@@ -1781,6 +1783,7 @@ def _fit_steady(orbit, guess, fit, period, run, wide=False) -> dict:
         revolutions=total,
         widths=(0.0,),
         window_rms=None,
+        box=box,
         trace=lambda: _profiles(problem, index, data, law, ev.z, x, r, jac, fit, guess, box),
     )
 
@@ -1901,7 +1904,7 @@ def _fit_shooting(orbit, guess, fit, run) -> dict:
         probe_offset=offset0,
     )
     windows, n_rows, n_data = index.shape[0], problem.data.size, int(mask.sum()) * 2
-    box = _search_box(fit, guess)
+    box = _search_box(fit, guess, estimate)
     screen = _Evaluations(problem, window_revs, guess, fit)
     if start == "global":
         candidates = _candidates(
@@ -1997,6 +2000,7 @@ def _fit_shooting(orbit, guess, fit, run) -> dict:
         revolutions=screen.revolutions + sum(run["ev"].revolutions for run in runs),
         widths=tuple(widths),
         window_rms=window_rms,
+        box=box,
     )
 
 
@@ -2080,7 +2084,7 @@ def _finish(orbit, guess, fit, outcome, noise, note, wall_time) -> Fit:
             stderr,
             intervals,
             x,
-            _search_box(fit, guess),
+            outcome["box"],
             outcome["window_rms"],
             contact,
         )

@@ -62,6 +62,9 @@ NEWTON_TOL = 1e-9
 NEWTON_FLOOR = 1e-6
 NEWTON_STEPS = 30
 NEWTON_STEP = 0.5
+# Applications of the k-revolution map that settle a start onto the stable orbit when
+# Newton's method found an unstable one.
+SETTLE = 20
 # What the steady-state model itself may leave on exact data (in delta): Newton's
 # tolerance and the integrator's error, far below any probe noise.
 STEADY_FLOOR = 1e-5
@@ -217,6 +220,11 @@ class SteadyEvaluations:
             offsets[0, i] = offsets[1, i + 1] = 1.0
         self.offset_columns = offsets
         self.revolutions = 0.0
+        self.failure = (
+            "the periodic orbit was not found (Newton's method did not converge, the orbit "
+            "near the record's state is unstable even after settling, or a solve failed: "
+            "step budget of max_steps, divergence)"
+        )
         self.cache: dict = {}
         self.loss_history: list[float] = []
         self.value_history: list[np.ndarray] = []
@@ -229,6 +237,38 @@ class SteadyEvaluations:
         return theta
 
     def solve(self, theta, z):
+        """The stable fixed point near `z`: (z*, ys, d ys/d theta, d ys/d z) at it, or None.
+
+        Newton's method from `z`; when it ends on an unstable orbit (a Floquet multiplier
+        outside the unit circle: a period-doubled attractor's parent orbit, say), the map
+        is iterated `SETTLE` times from `z`, as the machine itself would settle, and
+        Newton's method is run again from there. An orbit still unstable is no model of a
+        record (None)."""
+        start = z
+        for attempt in range(2):
+            solved = self._newton(theta, z)
+            if solved is None:
+                return None
+            if np.max(np.abs(np.linalg.eigvals(solved[3][-1]))) < 1.0:
+                return solved
+            if attempt == 0:
+                z = self._settle(theta, start)
+                if z is None:
+                    return None
+        return None
+
+    def _settle(self, theta, z):
+        """`z` after `SETTLE` applications of the k-revolution map (None on a failure)."""
+        theta_j = jnp.asarray(theta)
+        for _ in range(SETTLE):
+            ys, _, _, ok = _linearise(self.problem, theta_j, jnp.asarray(z), self.contact)
+            self.revolutions += self.problem.period * (5 + self.p)
+            if not bool(ok):
+                return None
+            z = np.asarray(ys)[-1]
+        return z
+
+    def _newton(self, theta, z):
         """Newton's method for the fixed point from `z`: (z*, ys, d ys/d theta,
         d ys/d z) at it, or None when it fails."""
         problem, contact = self.problem, self.contact

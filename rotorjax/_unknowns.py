@@ -153,17 +153,25 @@ def _values(theta, guess, fit, problem, contact) -> np.ndarray:
     return np.array(out)
 
 
-def _search_box(fit, guess) -> np.ndarray:
+def _search_box(fit, guess, estimate=None) -> np.ndarray:
     """Half-width of the search box of each scaled unknown (`SEARCH_RANGE`; the phase
-    unbounded, the offset `OFFSET_RANGE`)."""
+    unbounded, the offset `OFFSET_RANGE`). A field with an equation-error `estimate`
+    (a dict) has its box widened to reach `SEARCH_RANGE` beyond the estimate too, so that
+    a guess of the wrong magnitude (a linear law's kc for a Hertzian fit) does not box
+    the fit out of the values the record itself points to."""
     box = {"imbalance_phase": math.inf, "probe_offset_x": OFFSET_RANGE}
     box["probe_offset_y"] = OFFSET_RANGE
-    return np.array(
-        [
-            box.get(name, math.log(SEARCH_RANGE) if _is_log(name) else SEARCH_RANGE)
-            for name in _labels(fit)
-        ]
-    )
+    estimate = estimate or {}
+    out = []
+    for name in _labels(fit):
+        half = box.get(name, math.log(SEARCH_RANGE) if _is_log(name) else SEARCH_RANGE)
+        value = estimate.get(name)
+        if _is_log(name) and name in _LOG_FIELDS and isinstance(value, (int, float)):
+            start = float(getattr(guess, name))
+            if value > 0 and start > 0:
+                half += abs(math.log(value / start))
+        out.append(half)
+    return np.array(out)
 
 
 def _project(x, box):

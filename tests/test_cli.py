@@ -403,6 +403,7 @@ def test_identify_compare_rejects_unknown_law(orbit_csv, tmp_path, capsys):
     assert "--compare takes two or more distinct laws of linear, hertz" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_identify_compare_ranks_the_generating_law(tmp_path, capsys):
     """The success path of `identify --compare`: a Hertzian record from the independent
     oracle (10 revolutions at 32 samples, 1 % noise) written as CSV; the CLI ranks the
