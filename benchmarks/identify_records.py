@@ -56,6 +56,7 @@ CASES = {
     "ps1": (PS1, 1.54, 1.0),
     "full": (_full_rub(), 1.2, 1.0),
     "hertz": (dataclasses.replace(PS1, kc=PS1.kc * 0 + HERTZ_KC), 1.54, 1.5),
+    "stiff": (dataclasses.replace(PS1, kc=PS1.kc * 0 + 10 * HERTZ_KC), 1.54, 1.5),
 }
 
 
@@ -71,6 +72,9 @@ KINDS = {
     "near-full rub, 2 %": ("full", 0.02, _poor, {}, False, None),
     "Hertz, from a linear-magnitude guess": (
         "hertz", 0.01, lambda p: dataclasses.replace(p, kc=p.kc * 0 + 8e8, mu=p.mu * 0 + 0.1),
+        {"contact": rj.HertzContact()}, False, None),
+    "stiff Hertz (10x), linear-magnitude guess": (
+        "stiff", 0.01, lambda p: dataclasses.replace(p, kc=p.kc * 0 + 8e8, mu=p.mu * 0 + 0.1),
         {"contact": rj.HertzContact()}, False, None),
     "delta -10 %, fitted": ("ps1", 0.01, lambda p: _poor(p, delta=0.9 * p.delta),
                             {"fit": ("kc", "mu", "delta")}, False, None),
@@ -170,18 +174,21 @@ def _benchmark(args):
         f"false alarms: {flagged} of {len(clean)} fits of right inputs flagged by the misfit "
         f"test (largest ratio / threshold {worst:.3f})"
     )
-    if "hertz" in trajectories:
+    guess = dataclasses.replace(PS1, mu=PS1.mu * 0 + 0.1)
+    for case in ("hertz", "stiff"):
+        if case not in trajectories:
+            continue
         ranked, seconds = 0, []
-        guess = dataclasses.replace(PS1, mu=PS1.mu * 0 + 0.1)
         for seed in range(args.seeds):
-            orbit = _noisy(trajectories["hertz"], 0.01, float(PS1.delta), seed)
+            orbit = _noisy(trajectories[case], 0.01, float(PS1.delta), seed)
             t = time.perf_counter()
             comparison = rj.compare_contact_laws(orbit, guess)
             seconds.append(time.perf_counter() - t)
             ranked += comparison.best == "hertz"
         print(
-            f"compare_contact_laws on the Hertzian records: Hertz ranked best in {ranked} of "
-            f"{args.seeds} ({statistics.median(seconds):.1f} s median)"
+            f"compare_contact_laws on the {case} Hertzian records: Hertz ranked best in "
+            f"{ranked} of {args.seeds} ({statistics.median(seconds):.1f} s median, "
+            f"{max(seconds):.1f} s largest)"
         )
 
 

@@ -65,6 +65,10 @@ NEWTON_STEP = 0.5
 # Applications of the k-revolution map that settle a start onto the stable orbit when
 # Newton's method found an unstable one.
 SETTLE = 20
+# The screen settles a candidate's start by SCREEN_SETTLE applications of the map when its
+# first Newton step is longer than SCREEN_STEP (in delta).
+SCREEN_SETTLE = 5
+SCREEN_STEP = 0.05
 # What the steady-state model itself may leave on exact data (in delta): Newton's
 # tolerance and the integrator's error, far below any probe noise.
 STEADY_FLOOR = 1e-5
@@ -247,25 +251,25 @@ class SteadyEvaluations:
         start = z
         for attempt in range(2):
             solved = self._newton(theta, z)
-            if solved is None:
-                return None
-            if np.max(np.abs(np.linalg.eigvals(solved[3][-1]))) < 1.0:
+            if solved is not None and np.max(np.abs(np.linalg.eigvals(solved[3][-1]))) < 1.0:
                 return solved
             if attempt == 0:
+                # Newton's method diverged or found an unstable orbit: a start near the
+                # contact boundary (a record's noisy state at the pulses) can leave the
+                # orbit's basin of Newton convergence, never the attractor's.
                 z = self._settle(theta, start)
                 if z is None:
                     return None
         return None
 
-    def _settle(self, theta, z):
-        """`z` after `SETTLE` applications of the k-revolution map (None on a failure)."""
-        theta_j = jnp.asarray(theta)
-        for _ in range(SETTLE):
-            ys, _, _, ok = _linearise(self.problem, theta_j, jnp.asarray(z), self.contact)
-            self.revolutions += self.problem.period * (5 + self.p)
-            if not bool(ok):
+    def _settle(self, theta, z, times=None):
+        """`z` after `times` (default `SETTLE`) applications of the k-revolution map (None
+        on a failure)."""
+        for _ in range(SETTLE if times is None else times):
+            ys, _ = self._map(theta, z)
+            if ys is None:
                 return None
-            z = np.asarray(ys)[-1]
+            z = ys[-1]
         return z
 
     def _newton(self, theta, z):
@@ -288,6 +292,8 @@ class SteadyEvaluations:
             # about the tolerance from one start to the next).
             if residual <= NEWTON_TOL or (residual <= NEWTON_FLOOR and residual > 0.5 * last):
                 return z, ys, j_theta, j_z
+            if residual > last and math.isfinite(last):
+                return None  # diverging: leave it to the settled start
             last = residual
             try:
                 step = -np.linalg.solve(j_z[-1] - eye, g)
@@ -343,23 +349,41 @@ class SteadyEvaluations:
 
     def screen(self, x) -> float:
         """The loss $\\frac12\\|r\\|^2$ of a candidate after one Newton step from the
-        start state (inf where a solve fails): enough to rank candidates, at two solves."""
+        start state (inf where a solve fails): enough to rank candidates, at two solves.
+        A start the linearisation does not reach (a first step longer than `SCREEN_STEP`)
+        is settled by `SCREEN_SETTLE` applications of the map first."""
         theta = jnp.asarray(self.theta(np.asarray(x, dtype=np.float64)))
+
+        def newton_step(z):
+            ys, j_z = self._map(theta, z)
+            if ys is None:
+                return None
+            try:
+                return -np.linalg.solve(j_z - np.eye(4), ys[-1] - z)
+            except np.linalg.LinAlgError:
+                return None
+
         z = self.z
-        for attempt in range(2):
-            out = _linearise(self.problem, theta, jnp.asarray(z), self.contact)
-            self.revolutions += self.problem.period * (5 + self.p)
-            ys, _, j_z, ok = (np.asarray(a) for a in out)
-            if not bool(ok):
-                return math.inf
-            if attempt == 0:
-                try:
-                    z = z - np.linalg.solve(j_z[-1] - np.eye(4), ys[-1] - z)
-                except np.linalg.LinAlgError:
-                    return math.inf
+        step = newton_step(z)
+        if step is not None and np.max(np.abs(step)) > SCREEN_STEP:
+            z = self._settle(theta, z, SCREEN_SETTLE)
+            step = None if z is None else newton_step(z)
+        if step is None:
+            return math.inf
+        ys, _ = self._map(theta, z + step)
+        if ys is None:
+            return math.inf
         _, offset = _nuisance(theta, self.problem.fit, self.problem.phase0, self.problem.offset0)
         r = ys[:-1][self.index][:, ::2] - (self.data - np.asarray(offset))
         return 0.5 * float(np.sum(r * r))
+
+    def _map(self, theta, z):
+        """The orbit from `z` (its last row $P^k(z)$) and the monodromy there, or
+        (None, None) when the solve fails."""
+        out = _linearise(self.problem, jnp.asarray(theta), jnp.asarray(z), self.contact)
+        self.revolutions += self.problem.period * (5 + self.p)
+        ys, _, j_z, ok = (np.asarray(a) for a in out)
+        return (ys, j_z[-1]) if bool(ok) else (None, None)
 
     def residual(self, x):
         r, _, ok, _, _ = self.evaluate(x)

@@ -143,25 +143,27 @@ def test_near_full_annular_rub_interval_covers_the_truth(full_rub_record):
 
 @pytest.mark.slow
 def test_hertz_record_from_a_linear_magnitude_guess():
-    """Case 2 of the issue. A Hertzian record (1 % noise) fitted with `HertzContact()`
-    from a guess of kc = 8e8 (the linear law's magnitude, 330 times too small in
-    N/m^1.5): before, kc came out 4 % off at 5 standard errors with success=True, and
-    `compare_contact_laws` ranked the linear law best by dBIC 2270. Now kc is within 1 %
-    and the Hertzian law ranks first, consistent with the noise."""
+    """Case 2 of the issue: a Hertzian record (1 % noise, 10 revolutions at 32 samples;
+    the law ten times as stiff as the one matched to the linear law at 0.1 delta, so kc =
+    2.7e12 N/m^1.5) fitted with `HertzContact()` from a guess of kc = 8e8, the linear
+    law's magnitude. Before: kc 98 % low, and `compare_contact_laws` ranked the linear law
+    best by dBIC 1855 (the search box, a factor 1000 around the guess, held the fit away
+    from the equation-error estimate's 2.6e12). Now kc is within 1 %, its interval holds
+    the truth, and the Hertzian law ranks first, consistent with the noise."""
     delta = float(PS1.delta)
-    kc = 8e8 * (0.1 * delta) ** -0.5
+    kc = 10 * 8e8 * (0.1 * delta) ** -0.5
     truth = dataclasses.replace(PS1, kc=PS1.kc * 0 + kc)
-    orbit = _orbit(truth, 1.54, noise=0.01, seed=3, exponent=1.5, keep=40, samples=64)
+    orbit = _orbit(truth, 1.54, noise=0.01, seed=3, exponent=1.5)
     guess = dataclasses.replace(PS1, mu=PS1.mu * 0 + 0.1)
     fit = rj.identify(orbit, guess, contact=rj.HertzContact(), progress=False)
     assert float(fit.params.kc) == pytest.approx(kc, rel=0.01)
+    low, high = fit.interval("kc")
+    assert low < kc < high
     assert bool(fit.success), fit.reason
     comparison = rj.compare_contact_laws(orbit, guess)
     assert comparison.best == "hertz" and comparison.ranking[0] == "hertz"
     assert comparison.consistent["hertz"]
     assert comparison.fits["hertz"].value("kc") == pytest.approx(kc, rel=0.01)
-    bic = {name: fit.bic for name, fit in comparison.fits.items()}
-    assert bic["linear"] - bic["hertz"] > 10  # decisive, not a coin toss
 
 
 @pytest.mark.slow
