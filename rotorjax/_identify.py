@@ -1738,7 +1738,7 @@ def _fit_steady(orbit, guess, fit, period, run, wide=False) -> dict:
     monodromy = np.full((4, 4), np.nan)
     z_star = np.full(4, np.nan)
     if finite:
-        _, _, _, z_star, monodromy = ev.evaluate(x)
+        z_star, monodromy = ev.z, ev.monodromy  # at the last accepted point, the optimum
         model_xy = (r.reshape(-1, 2) + data - np.asarray(offset)) * delta
     problems = []
     if finite and best["converged"]:

@@ -215,7 +215,7 @@ class SteadyEvaluations:
         self.z = np.asarray(z0, dtype=np.float64)
         # The accepted point's unknowns and dz*/dtheta there: a Newton start predicted to
         # first order for the next evaluation.
-        self.accepted, self.dz = None, None
+        self.accepted, self.dz, self.monodromy = None, None, None
         self.p = len(_labels(problem.fit))
         offsets = np.zeros((2, self.p))
         labels = _labels(problem.fit)
@@ -397,8 +397,8 @@ class SteadyEvaluations:
         """An accepted step: the next evaluations start Newton from its fixed point."""
         _, _, ok, z, _ = self.evaluate(x)
         if ok:
-            _, _, _, _, _, theta, dz = self.cache[np.asarray(x, dtype=np.float64).tobytes()]
-            self.z, self.accepted, self.dz = z, theta, dz
+            _, _, _, _, monodromy, theta, dz = self.cache[np.asarray(x, dtype=np.float64).tobytes()]
+            self.z, self.accepted, self.dz, self.monodromy = z, theta, dz, monodromy
         self.loss_history.append(loss)
         self.value_history.append(self.theta(np.asarray(x)))
         self.revolution_history.append(self.revolutions)
