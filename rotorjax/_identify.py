@@ -1362,6 +1362,7 @@ PROFILE_FIRST = 1.0
 PROFILE_GROWTH = 1.8
 PROFILE_ITERATIONS = 10
 PROFILE_FTOL = 1e-6
+PROFILE_RETRIES = 3
 # The steady-state screen's relative tolerance (candidates are ranked, not fitted).
 SCREEN_RTOL = 1e-6
 # A widened search (a fit inconsistent with the noise): this many times the starts, kc
@@ -1833,25 +1834,35 @@ def _profiles(problem, index, data, law, z, x, r, jac, fit, guess, box):
             continue
         free = np.array([j for j in range(p) if j != i], dtype=int)
         points = [(float(x[i]), 0.0)]
+        failed = {}
         for side in (1.0, -1.0):
             h, held, warm, zz = PROFILE_FIRST * se[i], float(x[i]), x[free], z
-            for _ in range(PROFILE_STEPS):
-                held = held + side * h
-                if abs(held) > box[i]:
+            retries, failed[side] = 0, False
+            for _ in range(PROFILE_STEPS + PROFILE_RETRIES):
+                trial = held + side * h
+                if abs(trial) > box[i]:
                     break
                 template = np.array(x, dtype=np.float64)
-                template[i] = held
+                template[i] = trial
                 ev = SteadyEvaluations(problem, index, data, law, zz, template, free)
                 if free.size:
-                    warm, r_i, _, _, _, _ = _levenberg_marquardt(
+                    moved, r_i, _, _, _, _ = _levenberg_marquardt(
                         ev, warm, box[free], PROFILE_ITERATIONS, PROFILE_FTOL
                     )
                     ok = bool(np.all(np.isfinite(r_i)))
                 else:
-                    r_i, ok = ev.residual(np.zeros(0))
+                    moved, (r_i, ok) = warm, ev.residual(np.zeros(0))
                 revolutions += ev.revolutions
                 if not ok:
-                    break
+                    # A re-optimisation that failed (the orbit lost from a far start) is
+                    # tried again closer; a side that keeps failing is extrapolated.
+                    retries += 1
+                    if retries > PROFILE_RETRIES:
+                        failed[side] = True
+                        break
+                    h /= 2
+                    continue
+                held, warm = trial, moved
                 dchi2 = max((float(r_i @ r_i) - rss) / s2, 0.0)
                 points.append((held, dchi2))
                 if dchi2 > target:
@@ -1867,6 +1878,7 @@ def _profiles(problem, index, data, law, z, x, r, jac, fit, guess, box):
             "value": values,
             "dchi2": [d for _, d in points],
             "bounded": [points[0][1] > target, points[-1][1] > target],
+            "failed": [failed[-1.0], failed[1.0]],
         }
     return out, revolutions
 
@@ -2021,7 +2033,9 @@ def _misfit_verdict(outcome: dict, orbit: Orbit, noise: float) -> dict:
 def _interval_from_profile(profile: dict, level: float) -> tuple[float, float]:
     """The `level` interval of a traced profile: where $\\Delta\\chi^2$ crosses the
     $\\chi^2_1$ quantile, interpolated linearly in $\\sqrt{\\Delta\\chi^2}$; an end the trace
-    did not reach is unbounded (0 or -inf below, inf above)."""
+    did not reach is unbounded (0 or -inf below, inf above), unless the trace stopped on
+    failed re-optimisations: then its farthest point is extrapolated linearly in
+    $\\sqrt{\\Delta\\chi^2}$."""
     values = np.asarray(profile["value"], dtype=np.float64)
     dchi2 = np.asarray(profile["dchi2"], dtype=np.float64)
     q = math.sqrt(_chi2_quantile(level))
@@ -2038,6 +2052,12 @@ def _interval_from_profile(profile: dict, level: float) -> tuple[float, float]:
                 end = float(values[a] + w * (values[b] - values[a]))
                 break
             j = b
+        if end is None and profile.get("failed", [False, False])[(step + 1) // 2]:
+            # The trace stopped on failed re-optimisations: extrapolate its farthest point
+            # linearly in sqrt(dchi2), as a quadratic valley would continue.
+            far = 0 if step < 0 else values.size - 1
+            if far != best and root[far] > 0:
+                end = float(values[best] + (values[far] - values[best]) * q / root[far])
         ends.append(end)
     low = ends[0] if ends[0] is not None else (0.0 if values[best] > 0 else -math.inf)
     high = ends[1] if ends[1] is not None else math.inf
