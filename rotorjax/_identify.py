@@ -1270,17 +1270,8 @@ def _global_starts(ev, z0, candidates, contact, polish, box) -> tuple[list, np.n
     xs = np.stack([_start_states(ev.problem, z0, c) for c in candidates])
     losses = np.asarray(_screen_losses(ev.problem, jnp.asarray(xs), contact))
     ev.revolutions += ev.window_revs * len(candidates) * (1 + 4 + 1)  # with the tangents
-    span = np.where(np.isfinite(box), 2 * box, 2 * math.pi)
-    chosen = []
-    for k in np.argsort(losses, kind="stable"):
-        if not np.isfinite(losses[k]):
-            break
-        if all(np.max(np.abs(candidates[k] - candidates[j]) / span) > 0.02 for j in chosen):
-            chosen.append(int(k))
-        if len(chosen) == polish:
-            break
-    if not chosen:  # every candidate failed: polish the guess, to report the failure
-        chosen = [0]
+    # Every candidate failed: the guess is polished, to report the failure.
+    chosen = _distinct_best(candidates, losses, box, polish)
     return [xs[k] for k in chosen], losses
 
 
