@@ -236,8 +236,10 @@ class Fit(eqx.Module):
       simulated at `t`, shape `(samples, 2)`, both in the probes' frame (the model plus
       `probe_offset`); `window_states`: the fitted initial state
       of each window, shape `(windows, 4)` ($u_x, u_x', u_y, u_y'$, primes $d/d\\tau$).
-    - `contact`: the final stage's contact law with its fitted parameters (`"contact.*"`
-      names in `fit`); `value(name)` reads a fitted value of either kind.
+    - `contact`: the `contact` argument with its fitted parameters (`"contact.*"` names in
+      `fit`), the same structure as passed (a periodic fit evaluates the hard law a
+      `SmoothContact` wraps, and returns it wrapped); `value(name)` reads a fitted value of
+      either kind.
     - `log_likelihood`, `aic`, `bic`: the maximised Gaussian log-likelihood of the data
       rows and Akaike's and Schwarz's criteria (`_information`): the probe samples are
       taken as independent Gaussian errors of one unknown variance $\\sigma^2$ (estimated
@@ -1629,6 +1631,14 @@ def _hard(contact: AbstractContact) -> AbstractContact:
     return contact.law if isinstance(contact, SmoothContact) else contact
 
 
+def _rewrap(contact: AbstractContact, law: AbstractContact) -> AbstractContact:
+    """`contact` with its hard law replaced by `law` (the fitted one): the same structure as
+    the argument the user passed."""
+    if isinstance(contact, SmoothContact):
+        return SmoothContact(contact.width, law)
+    return law
+
+
 def _steady_setup(orbit, guess, fit, period, run):
     return steady_problem(
         orbit,
@@ -1756,7 +1766,7 @@ def _fit_steady(orbit, guess, fit, period, run, wide=False) -> dict:
         finite=finite,
         params=params,
         start=_build_params(jnp.asarray(best["start"]), guess, fit),
-        contact=fitted_law,
+        contact=_rewrap(contact, fitted_law),
         covariance=covariance,
         rms=rms,
         residual=r.reshape(-1, 2) if finite else None,
