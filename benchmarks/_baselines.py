@@ -61,22 +61,31 @@ C2, C3, C4, C5 = 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0
 A21 = 1.0 / 5.0
 A31, A32 = 3.0 / 40.0, 9.0 / 40.0
 A41, A42, A43 = 44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0
-A51, A52, A53, A54 = (19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0,
-                      -212.0 / 729.0)
-A61, A62, A63, A64, A65 = (9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0,
-                           49.0 / 176.0, -5103.0 / 18656.0)
+A51, A52, A53, A54 = (19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0)
+A61, A62, A63, A64, A65 = (
+    9017.0 / 3168.0,
+    -355.0 / 33.0,
+    46732.0 / 5247.0,
+    49.0 / 176.0,
+    -5103.0 / 18656.0,
+)
 # 5th-order weights (also row 7 of the tableau: FSAL).
-B1, B3, B4, B5, B6 = (35.0 / 384.0, 500.0 / 1113.0, 125.0 / 192.0,
-                      -2187.0 / 6784.0, 11.0 / 84.0)
+B1, B3, B4, B5, B6 = (35.0 / 384.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0)
 # Error weights: 5th-order minus embedded 4th-order weights.
-E1, E3, E4, E5, E6, E7 = (71.0 / 57600.0, -71.0 / 16695.0, 71.0 / 1920.0,
-                          -17253.0 / 339200.0, 22.0 / 525.0, -1.0 / 40.0)
+E1, E3, E4, E5, E6, E7 = (
+    71.0 / 57600.0,
+    -71.0 / 16695.0,
+    71.0 / 1920.0,
+    -17253.0 / 339200.0,
+    22.0 / 525.0,
+    -1.0 / 40.0,
+)
 
 # Hairer's DOPRI5 step-size controller constants.
 SAFETY = 0.9
-FAC_MIN = 0.2    # smallest allowed h_new / h
-FAC_MAX = 10.0   # largest allowed h_new / h
-BETA = 0.04      # PI (Lund stabilisation) exponent
+FAC_MIN = 0.2  # smallest allowed h_new / h
+FAC_MAX = 10.0  # largest allowed h_new / h
+BETA = 0.04  # PI (Lund stabilisation) exponent
 EXPO1 = 0.2 - 0.75 * BETA
 MAX_STEPS = 100_000_000
 
@@ -85,10 +94,20 @@ MAX_STEPS = 100_000_000
 def _coefficients(p):
     """Per-parameter-set constants of the tau-form equations."""
     m, kxx, kyy, kxy, c, e, delta, mu, kc, g, n = (
-        p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10])
+        p[0],
+        p[1],
+        p[2],
+        p[3],
+        p[4],
+        p[5],
+        p[6],
+        p[7],
+        p[8],
+        p[9],
+        p[10],
+    )
     mn2 = m * n * n
-    return (c / (m * n), kxx / mn2, kyy / mn2, kxy / mn2, kc / mn2,
-            e, delta, mu, g / (n * n))
+    return (c / (m * n), kxx / mn2, kyy / mn2, kxy / mn2, kc / mn2, e, delta, mu, g / (n * n))
 
 
 @numba.njit(cache=False, fastmath=False)
@@ -99,11 +118,9 @@ def _f(tau, x, cf, out):
     r = math.sqrt(ux * ux + uy * uy)
     fc = wc * (r - delta) / r if r > delta else 0.0
     out[0] = vx
-    out[1] = (-damp * vx - wxx * ux - wxy * uy - fc * (ux - mu * uy)
-              + e * math.cos(tau))
+    out[1] = -damp * vx - wxx * ux - wxy * uy - fc * (ux - mu * uy) + e * math.cos(tau)
     out[2] = vy
-    out[3] = (-damp * vy - wyy * uy - wxy * ux - fc * (uy + mu * ux)
-              + e * math.sin(tau) - grav)
+    out[3] = -damp * vy - wyy * uy - wxy * ux - fc * (uy + mu * ux) + e * math.sin(tau) - grav
 
 
 @numba.njit(cache=False, fastmath=False)
@@ -166,7 +183,7 @@ def _dopri5_core(p, x0, revolutions, keep, rtol, atol, out):
     rejected_last = False
     n_acc = 0
     n_rej = 0
-    rev = 1                      # index of the next boundary tau = 2 pi rev
+    rev = 1  # index of the next boundary tau = 2 pi rev
     t_next = TWO_PI * rev
     while rev <= revolutions:
         if n_acc + n_rej >= MAX_STEPS:
@@ -185,31 +202,29 @@ def _dopri5_core(p, x0, revolutions, keep, rtol, atol, out):
             ytmp[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
         _f(tau + C4 * h, ytmp, cf, k4)
         for i in range(4):
-            ytmp[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i]
-                                  + A54 * k4[i])
+            ytmp[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
         _f(tau + C5 * h, ytmp, cf, k5)
         for i in range(4):
-            ytmp[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i]
-                                  + A64 * k4[i] + A65 * k5[i])
+            ytmp[i] = y[i] + h * (
+                A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]
+            )
         _f(tau + h, ytmp, cf, k6)
         for i in range(4):
-            ynew[i] = y[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i]
-                                  + B5 * k5[i] + B6 * k6[i])
+            ynew[i] = y[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i])
         t_end = t_next if clipped else tau + h
         _f(t_end, ynew, cf, k7)
 
         err = 0.0
         for i in range(4):
-            ei = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i]
-                      + E6 * k6[i] + E7 * k7[i])
+            ei = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])
             sk = atol + rtol * max(abs(y[i]), abs(ynew[i]))
             err += (ei / sk) ** 2
         err = math.sqrt(err / 4.0)
 
-        fac11 = err ** EXPO1
+        fac11 = err**EXPO1
         if err <= 1.0:
             # Accepted: PI controller (Hairer's DOPRI5).
-            fac = fac11 / facold ** BETA
+            fac = fac11 / facold**BETA
             fac = max(1.0 / FAC_MAX, min(1.0 / FAC_MIN, fac / SAFETY))
             h_new = h / fac
             if rejected_last:
@@ -238,8 +253,7 @@ def _dopri5_core(p, x0, revolutions, keep, rtol, atol, out):
 def _dopri5_sweep_loop(P, X0, revolutions, keep, rtol, atol, out, n_acc, n_rej):
     """Sequential loop over parameter rows (one thread)."""
     for b in range(P.shape[0]):
-        n_acc[b], n_rej[b] = _dopri5_core(P[b], X0[b], revolutions, keep, rtol,
-                                          atol, out[b])
+        n_acc[b], n_rej[b] = _dopri5_core(P[b], X0[b], revolutions, keep, rtol, atol, out[b])
 
 
 def numba_dopri5_poincare(p, x0, revolutions, keep, rtol=1e-9, atol=1e-13):
@@ -275,7 +289,12 @@ def numba_dopri5_poincare(p, x0, revolutions, keep, rtol=1e-9, atol=1e-13):
     """
     poincare, n_acc, n_rej = numba_dopri5_sweep(
         np.asarray(p, dtype=np.float64)[None, :],
-        np.asarray(x0, dtype=np.float64)[None, :], revolutions, keep, rtol, atol)
+        np.asarray(x0, dtype=np.float64)[None, :],
+        revolutions,
+        keep,
+        rtol,
+        atol,
+    )
     return poincare[0], int(n_acc[0]), int(n_rej[0])
 
 
@@ -302,15 +321,15 @@ def numba_dopri5_sweep(P, X0, revolutions, keep, rtol=1e-9, atol=1e-13):
     P = np.ascontiguousarray(P, dtype=np.float64)
     if P.ndim != 2 or P.shape[1] != N_PARAMS:
         raise ValueError(f"P must have shape (B, {N_PARAMS})")
-    X0 = np.ascontiguousarray(
-        np.broadcast_to(np.asarray(X0, dtype=np.float64), (P.shape[0], 4)))
+    X0 = np.ascontiguousarray(np.broadcast_to(np.asarray(X0, dtype=np.float64), (P.shape[0], 4)))
     if not 1 <= keep <= revolutions:
         raise ValueError("need 1 <= keep <= revolutions")
     out = np.empty((P.shape[0], keep, 4))
     n_acc = np.zeros(P.shape[0], dtype=np.int64)
     n_rej = np.zeros(P.shape[0], dtype=np.int64)
-    _dopri5_sweep_loop(P, X0, int(revolutions), int(keep), float(rtol), float(atol),
-                       out, n_acc, n_rej)
+    _dopri5_sweep_loop(
+        P, X0, int(revolutions), int(keep), float(rtol), float(atol), out, n_acc, n_rej
+    )
     return out, n_acc, n_rej
 
 
@@ -323,8 +342,7 @@ def _self_check():
     """Period-2 case of the paper's Fig. 4 (symmetric parameter set 1)."""
     m, k = 15.0, 2e6
     # Table A1 lists kc/k = 20; kc = 400 k (omega_c / omega_n = 20) is used here.
-    p = np.array([m, k, k, 0.0, 4820.0, 5e-5, 9e-5, 0.25, 400.0 * k, 9.81,
-                  1.54 * math.sqrt(k / m)])
+    p = np.array([m, k, k, 0.0, 4820.0, 5e-5, 9e-5, 0.25, 400.0 * k, 9.81, 1.54 * math.sqrt(k / m)])
     delta = p[6]
     x0 = np.array([0.0, 0.0, -m * p[9] / k, 0.0])
     revolutions, keep = 300, 8
@@ -334,9 +352,11 @@ def _self_check():
     t0 = time.perf_counter()
     pn, n_acc, n_rej = numba_dopri5_poincare(p, x0, revolutions, keep)
     t_nb = time.perf_counter() - t0
-    print(f"numba DOPRI5, {revolutions} rev: {t_nb * 1e3:.1f} ms, "
-          f"{n_acc / revolutions:.1f} accepted + {n_rej / revolutions:.2f} rejected "
-          f"steps/rev")
+    print(
+        f"numba DOPRI5, {revolutions} rev: {t_nb * 1e3:.1f} ms, "
+        f"{n_acc / revolutions:.1f} accepted + {n_rej / revolutions:.2f} rejected "
+        f"steps/rev"
+    )
     print("  Poincare [ux, ux', uy, uy'] / delta:")
     print(pn / delta)
 
@@ -346,28 +366,31 @@ def _self_check():
         ps, nfev = scipy_poincare(p, x0, revolutions, keep, method=method)
         t_sp = time.perf_counter() - t0
         ref[method] = ps
-        print(f"scipy {method}, {revolutions} rev: {t_sp:.2f} s, "
-              f"{nfev / revolutions:.1f} rhs evals/rev")
+        print(
+            f"scipy {method}, {revolutions} rev: {t_sp:.2f} s, "
+            f"{nfev / revolutions:.1f} rhs evals/rev"
+        )
         print(ps / delta)
-        print(f"  max |numba - scipy {method}| / delta = "
-              f"{np.max(np.abs(pn - ps)) / delta:.2e}")
-    print(f"max |RK45 - DOP853| / delta = "
-          f"{np.max(np.abs(ref['RK45'] - ref['DOP853'])) / delta:.2e}")
+        print(f"  max |numba - scipy {method}| / delta = {np.max(np.abs(pn - ps)) / delta:.2e}")
+    print(
+        f"max |RK45 - DOP853| / delta = {np.max(np.abs(ref['RK45'] - ref['DOP853'])) / delta:.2e}"
+    )
 
     # Period 2: points two revolutions apart agree, neighbours do not.
     pos = pn[:, [0, 2]] / delta
     same = np.max(np.abs(pos[2:] - pos[:-2]))
     apart = np.min(np.linalg.norm(pos[1:] - pos[:-1], axis=1))
     period2 = same < 1e-6 and apart > 1e-3
-    print(f"period-2 check: max |x_k+2 - x_k|/delta = {same:.1e}, "
-          f"min |x_k+1 - x_k|/delta = {apart:.3f} -> "
-          f"{'period 2' if period2 else 'NOT period 2'}")
+    print(
+        f"period-2 check: max |x_k+2 - x_k|/delta = {same:.1e}, "
+        f"min |x_k+1 - x_k|/delta = {apart:.3f} -> "
+        f"{'period 2' if period2 else 'NOT period 2'}"
+    )
 
     t0 = time.perf_counter()
     _, n_acc, n_rej = numba_dopri5_poincare(p, x0, 1500, 1)
     t_long = time.perf_counter() - t0
-    print(f"numba DOPRI5, 1500 rev: {t_long:.3f} s "
-          f"({n_acc} accepted, {n_rej} rejected steps)")
+    print(f"numba DOPRI5, 1500 rev: {t_long:.3f} s ({n_acc} accepted, {n_rej} rejected steps)")
 
 
 if __name__ == "__main__":

@@ -54,15 +54,20 @@ def _synthetic_sweep():
     values = np.linspace(1.3, 1.8, MEMBERS)
     params = rj.RotorParams(**{f: np.full(MEMBERS, float(getattr(base, f))) for f in PARAM_FIELDS})
     return rj.Sweep(
-        name="speed_ratio", values=jnp.asarray(values), params=params,
+        name="speed_ratio",
+        values=jnp.asarray(values),
+        params=params,
         speed=jnp.asarray(values * float(base.omega_bar)),
         direction=jnp.zeros(MEMBERS, jnp.int32),
         poincare=jnp.asarray(rng.standard_normal((MEMBERS, KEEP, 4)) * 1e-4),
         final_state=jnp.asarray(rng.standard_normal((MEMBERS, 4)) * 1e-4),
-        success=jnp.ones(MEMBERS, bool), result=jnp.zeros(MEMBERS, jnp.int64),
-        num_steps=jnp.full(MEMBERS, 9000), num_rejected=jnp.full(MEMBERS, 3000),
-        revolutions=500, mode="independent",
-    )  # fmt: skip
+        success=jnp.ones(MEMBERS, bool),
+        result=jnp.zeros(MEMBERS, jnp.int64),
+        num_steps=jnp.full(MEMBERS, 9000),
+        num_rejected=jnp.full(MEMBERS, 3000),
+        revolutions=500,
+        mode="independent",
+    )
 
 
 def result_files(root: Path) -> None:
@@ -72,8 +77,10 @@ def result_files(root: Path) -> None:
 
     ds = to_xarray(_synthetic_sweep())
     size = sum(v.nbytes for v in ds.variables.values()) / 1e6
-    print(f"result file: a Sweep of {MEMBERS} members x {KEEP} Poincaré points "
-          f"({size:.1f} MB of arrays), best of {REPEATS}")  # fmt: skip
+    print(
+        f"result file: a Sweep of {MEMBERS} members x {KEEP} Poincaré points "
+        f"({size:.1f} MB of arrays), best of {REPEATS}"
+    )
     engines = []
     for engine, module in (("netcdf4", "netCDF4"), ("h5netcdf", "h5netcdf")):
         try:
@@ -102,10 +109,14 @@ def result_files(root: Path) -> None:
 
 def _chunk_arrays():
     rng = np.random.default_rng(1)
-    return {"poincare": rng.standard_normal((CHUNK, KEEP, 4)),
-            "final_state": rng.standard_normal((CHUNK, 4)), "success": np.ones(CHUNK, bool),
-            "result": np.zeros(CHUNK, np.int64), "num_steps": np.full(CHUNK, 9000),
-            "num_rejected": np.full(CHUNK, 3000)}  # fmt: skip
+    return {
+        "poincare": rng.standard_normal((CHUNK, KEEP, 4)),
+        "final_state": rng.standard_normal((CHUNK, 4)),
+        "success": np.ones(CHUNK, bool),
+        "result": np.zeros(CHUNK, np.int64),
+        "num_steps": np.full(CHUNK, 9000),
+        "num_rejected": np.full(CHUNK, 3000),
+    }
 
 
 def _flip_a_byte(path: Path) -> None:
@@ -134,8 +145,10 @@ def sweep_store(root: Path) -> None:
         warnings.simplefilter("ignore")
         caught = store.read(3, shapes) is None
     files = sum(1 for p in (root / "npz").iterdir() if p.is_file())
-    print(f"  npz + sha256 + fsync + atomic rename: write {write * 1e3:6.1f} ms, read "
-          f"{read * 1e3:6.1f} ms per chunk, {files} files, flipped byte caught = {caught}")
+    print(
+        f"  npz + sha256 + fsync + atomic rename: write {write * 1e3:6.1f} ms, read "
+        f"{read * 1e3:6.1f} ms per chunk, {files} files, flipped byte caught = {caught}"
+    )
     try:
         import zarr
         from zarr.codecs import Crc32cCodec
@@ -150,16 +163,24 @@ def sweep_store(root: Path) -> None:
             sub = group.create_group(f"chunk-{i:06d}")
             for name, value in arrays.items():
                 codecs = [Crc32cCodec()] if compressors else None
-                array = sub.create_array(name, shape=value.shape, dtype=value.dtype,
-                                         chunks=value.shape, compressors=codecs)  # fmt: skip
+                array = sub.create_array(
+                    name,
+                    shape=value.shape,
+                    dtype=value.dtype,
+                    chunks=value.shape,
+                    compressors=codecs,
+                )
                 array[...] = value
         write = (time.perf_counter() - start) / CHUNKS
         start = time.perf_counter()
         for i in range(CHUNKS):
             {name: group[f"chunk-{i:06d}"][name][...] for name in arrays}
         read = (time.perf_counter() - start) / CHUNKS
-        data = next(p for p in (folder / "chunk-000003" / "poincare").rglob("*")
-                    if p.is_file() and p.name != "zarr.json")  # fmt: skip
+        data = next(
+            p
+            for p in (folder / "chunk-000003" / "poincare").rglob("*")
+            if p.is_file() and p.name != "zarr.json"
+        )
         _flip_a_byte(data)
         try:
             group["chunk-000003"]["poincare"][...]  # altered numbers, returned silently
@@ -167,14 +188,20 @@ def sweep_store(root: Path) -> None:
         except ValueError:  # the checksum codec's mismatch
             caught = True
         files = sum(1 for p in folder.rglob("*") if p.is_file())
-        print(f"  {label:36s}: write {write * 1e3:6.1f} ms, read {read * 1e3:6.1f} ms per "
-              f"chunk, {files} files, flipped byte caught = {caught} (no fsync, not atomic)")
+        print(
+            f"  {label:36s}: write {write * 1e3:6.1f} ms, read {read * 1e3:6.1f} ms per "
+            f"chunk, {files} files, flipped byte caught = {caught} (no fsync, not atomic)"
+        )
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--markdown", metavar="PATH", default=None,
-                        help="also write this benchmark's section of PATH")  # fmt: skip
+    parser.add_argument(
+        "--markdown",
+        metavar="PATH",
+        default=None,
+        help="also write this benchmark's section of PATH",
+    )
     args = parser.parse_args(argv)
     root = Path(tempfile.mkdtemp(prefix="rotorjax-files-"))
     try:

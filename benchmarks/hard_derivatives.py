@@ -72,8 +72,9 @@ def landings(widest, revolutions=5):
     from rotorjax._controller import _LANDED_CLOSE, _LANDED_FAR, SwitchingController
 
     field = rj.VectorField(P, rj.HardContact(), 1.54 * float(P.omega_bar))
-    controller = SwitchingController(diffrax.PIDController(rtol=1e-9, atol=1e-13),
-                                     field.switching, widest=widest)  # fmt: skip
+    controller = SwitchingController(
+        diffrax.PIDController(rtol=1e-9, atol=1e-13), field.switching, widest=widest
+    )
     x0 = rj.simulate(P, 1.54, revolutions=100, keep=1).final_state
     entries = recorded_steps(field, controller, x0, 2 * np.pi * revolutions)
     worst, steps, rejected = 0.0, 0, 0
@@ -93,8 +94,12 @@ def main(argv=None) -> int:
     ap.add_argument("--rtols", type=float, nargs="+", default=[1e-7, 1e-9, 1e-11])
     ap.add_argument("--params", nargs="+", default=["mu", "kc"])
     ap.add_argument("--widest", type=float, nargs="+", default=[0.5, 0.1])
-    ap.add_argument("--markdown", metavar="PATH", default=None,
-                    help="also write the output as this script's section of PATH")
+    ap.add_argument(
+        "--markdown",
+        metavar="PATH",
+        default=None,
+        help="also write the output as this script's section of PATH",
+    )
     args = ap.parse_args(argv)
     with recorded(args.markdown, "hard_derivatives", argv):
         return _run(args)
@@ -104,8 +109,10 @@ def _run(args) -> int:
     print("landings of the switching control, Fig. 4 case, 5 revolutions, rtol 1e-9:")
     for widest in args.widest:
         steps, rejected, worst = landings(widest)
-        print(f"  widest {widest}: {steps} steps ({rejected} rejected); largest straying of "
-              f"the c = 1 stages over the gap left, on the landing steps: {worst:.3f}")  # fmt: skip
+        print(
+            f"  widest {widest}: {steps} steps ({rejected} rejected); largest straying of "
+            f"the c = 1 stages over the gap left, on the landing steps: {worst:.3f}"
+        )
     for revolutions in args.revolutions:
         for name in args.params:
             cd = float(central_difference(name, revolutions))

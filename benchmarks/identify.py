@@ -60,12 +60,18 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _report import recorded  # noqa: E402
 
 CASES = {
-    "ps1": ("PS1 c = 4820, n = 1.54 omega_n, period 2 (Fig. 4)",
-            lambda: presets.symmetric(1, c=4820.0), 1.54),
+    "ps1": (
+        "PS1 c = 4820, n = 1.54 omega_n, period 2 (Fig. 4)",
+        lambda: presets.symmetric(1, c=4820.0),
+        1.54,
+    ),
     "asym2": ("asym PS2, n = 2 omega_bar, chaotic (Fig. 13)", lambda: presets.asymmetric(2), 2.0),
-    "asym1": ("asym PS1, kxy = kyy/2, n = 2 omega_bar, period 5 (Fig. 16c)",
-              lambda: presets.asymmetric(1, kxy=0.5e6), 2.0),
-}  # fmt: skip
+    "asym1": (
+        "asym PS1, kxy = kyy/2, n = 2 omega_bar, period 5 (Fig. 16c)",
+        lambda: presets.asymmetric(1, kxy=0.5e6),
+        2.0,
+    ),
+}
 
 
 def errors(params, kc, mu):
@@ -86,8 +92,10 @@ def row(label, err, revolutions, seconds, z=None, note=""):
     zs = f"  z: kc {z[0]:+6.2f} mu {z[1]:+6.2f}" if z is not None else " " * 25
     rev = f"{revolutions:9.0f} rev" if revolutions is not None else " " * 13
     sec = f"{seconds:6.1f} s" if seconds is not None else " " * 8
-    print(f"  {label:<26} kc {100 * err[0]:+9.4f} %  mu {100 * err[1]:+9.4f} %{zs}  {rev}  {sec}"
-          f"{note}")  # fmt: skip
+    print(
+        f"  {label:<26} kc {100 * err[0]:+9.4f} %  mu {100 * err[1]:+9.4f} %{zs}  {rev}  {sec}"
+        f"{note}"
+    )
 
 
 def differential_evolution(params, problem, window_revs, start, z, budget, seed=0):
@@ -118,9 +126,16 @@ def differential_evolution(params, problem, window_revs, start, z, budget, seed=
     t0 = time.perf_counter()
     bound = np.log(2.0)
     result = de(
-        loss, [(-bound, bound)] * 2, x0=np.zeros(2), seed=seed, tol=1e-10, atol=0,
-        maxiter=100000, polish=False, callback=stop,
-    )  # fmt: skip
+        loss,
+        [(-bound, bound)] * 2,
+        x0=np.zeros(2),
+        seed=seed,
+        tol=1e-10,
+        atol=0,
+        maxiter=100000,
+        polish=False,
+        callback=stop,
+    )
     seconds = time.perf_counter() - t0
     p = _identify._build_params(jnp.asarray(result.x), start, fit)
     return errors(params, p.kc, p.mu), track_err, track_rev, revs[0], seconds
@@ -131,14 +146,21 @@ def main():
     parser.add_argument("--cases", default="ps1,asym2,asym1")
     parser.add_argument("--noise", default="0,0.01")
     parser.add_argument("--no-de", action="store_true")
-    parser.add_argument("--de-budget", type=float, default=12.0,
-                        help="DE revolutions at most, as a multiple of the LM's")  # fmt: skip
+    parser.add_argument(
+        "--de-budget",
+        type=float,
+        default=12.0,
+        help="DE revolutions at most, as a multiple of the LM's",
+    )
     parser.add_argument("--adam", action="store_true")
     parser.add_argument("--optimisers", action="store_true")
     parser.add_argument("--keep", type=int, default=40)
-    parser.add_argument("--markdown", metavar="PATH", default=None,
-                        help="also write the output as this script's section of PATH "
-                        "(docs/benchmarks.md)")  # fmt: skip
+    parser.add_argument(
+        "--markdown",
+        metavar="PATH",
+        default=None,
+        help="also write the output as this script's section of PATH (docs/benchmarks.md)",
+    )
     args = parser.parse_args()
     with recorded(args.markdown, "identify" if not args.optimisers else "identify-optimisers"):
         _optimisers(args) if args.optimisers else _benchmark(args)
@@ -151,9 +173,16 @@ def _optimistix_fit(orbit, start, solver):
     fit = ("kc", "mu")
     t0 = time.perf_counter()
     problem, z0, *_, window_revs = _identify._shooting_problem(
-        orbit, start, fit, window_revolutions=0.5, join_weight=10.0, rtol=1e-8, atol=1e-13,
-        solver=None, max_steps=4000,
-    )  # fmt: skip
+        orbit,
+        start,
+        fit,
+        window_revolutions=0.5,
+        join_weight=10.0,
+        rtol=1e-8,
+        atol=1e-13,
+        solver=None,
+        max_steps=4000,
+    )
     x = jnp.asarray(np.concatenate([np.zeros(2), z0.ravel()]))
     revolutions, ok = 0.0, True
     for width in (0.05, 0.01, 0.002):
@@ -175,13 +204,21 @@ def _optimisers(args):
     import optax
     import optimistix as optx
 
-    print("optimiser comparison: same start (equation error), stages 0.05 -> 0.01 -> 0.002, "
-          f"1 % noise, {args.keep} revolutions at 64 samples")  # fmt: skip
+    print(
+        "optimiser comparison: same start (equation error), stages 0.05 -> 0.01 -> 0.002, "
+        f"1 % noise, {args.keep} revolutions at 64 samples"
+    )
     for name in args.cases.split(","):
         title, make, ratio = CASES[name]
         params = make()
-        orbit = rj.synthetic_orbit(params, ratio, revolutions=300 + args.keep, keep=args.keep,
-                                   samples_per_revolution=64, noise=0.01)  # fmt: skip
+        orbit = rj.synthetic_orbit(
+            params,
+            ratio,
+            revolutions=300 + args.keep,
+            keep=args.keep,
+            samples_per_revolution=64,
+            noise=0.01,
+        )
         guess = dataclasses.replace(params, kc=2 * params.kc, mu=0.1)
         print(f"\n{title}")
         runs = {
@@ -191,8 +228,13 @@ def _optimisers(args):
         }
         for label, kw in runs.items():
             fit = rj.identify(orbit, guess, start="equation_error", progress=False, **kw)
-            row(label, errors(params, fit.params.kc, fit.params.mu), fit.simulated_revolutions,
-                fit.wall_time, note="" if bool(fit.success) else "  NOT a success")  # fmt: skip
+            row(
+                label,
+                errors(params, fit.params.kc, fit.params.mu),
+                fit.simulated_revolutions,
+                fit.wall_time,
+                note="" if bool(fit.success) else "  NOT a success",
+            )
         start = _identify._equation_error_estimate(orbit, guess, ("kc", "mu"))
         start = dataclasses.replace(guess, **start)
         for label, solver in (
@@ -200,8 +242,13 @@ def _optimisers(args):
             ("optimistix GaussNewton", optx.GaussNewton(rtol=1e-8, atol=1e-8)),
         ):
             p, revolutions, seconds, ok = _optimistix_fit(orbit, start, solver)
-            row(label, errors(params, p.kc, p.mu), revolutions, seconds,
-                note="" if ok else "  not converged")  # fmt: skip
+            row(
+                label,
+                errors(params, p.kc, p.mu),
+                revolutions,
+                seconds,
+                note="" if ok else "  not converged",
+            )
 
 
 def _benchmark(args):
@@ -213,12 +260,18 @@ def _benchmark(args):
         guess = dataclasses.replace(params, kc=2 * params.kc, mu=0.1)
         for noise in (float(v) for v in args.noise.split(",")):
             orbit = rj.synthetic_orbit(
-                params, ratio, revolutions=300 + args.keep, keep=args.keep,
-                samples_per_revolution=64, noise=noise,
-            )  # fmt: skip
+                params,
+                ratio,
+                revolutions=300 + args.keep,
+                keep=args.keep,
+                samples_per_revolution=64,
+                noise=noise,
+            )
             tolerance = (0.005, 0.005) if noise == 0 else (0.02, 0.05)
-            print(f" noise {noise:g} delta (acceptance: kc {100 * tolerance[0]:g} %, "
-                  f"mu {100 * tolerance[1]:g} %)")  # fmt: skip
+            print(
+                f" noise {noise:g} delta (acceptance: kc {100 * tolerance[0]:g} %, "
+                f"mu {100 * tolerance[1]:g} %)"
+            )
             fit = rj.identify(orbit, guess, progress=False)
             ee = _identify._equation_error_estimate(orbit, guess, ("kc", "mu"))
             start = dataclasses.replace(guess, **ee)
@@ -231,8 +284,14 @@ def _benchmark(args):
             ok = abs(err[0]) <= tolerance[0] and abs(err[1]) <= tolerance[1]
             if noise > 0:  # the truth within about 3 reported standard errors
                 ok = ok and max(abs(v) for v in z) <= 3.5
-            row("global start + LM", err, fit.simulated_revolutions, fit.wall_time, z,
-                "" if bool(fit.success) else f"  NOT a success: {fit.reason}")  # fmt: skip
+            row(
+                "global start + LM",
+                err,
+                fit.simulated_revolutions,
+                fit.wall_time,
+                z,
+                "" if bool(fit.success) else f"  NOT a success: {fit.reason}",
+            )
             lm_errs = [errors(params, *v) for v in np.asarray(fit.value_history)]
             lm_revs = list(np.asarray(fit.revolution_history))
             # LM's final accuracy, as a level the others are asked to reach.
@@ -243,23 +302,37 @@ def _benchmark(args):
             if args.adam:
                 import optax
 
-                adam = rj.identify(orbit, guess, optimizer=optax.adam(1e-2), max_iterations=300,
-                                   progress=False)  # fmt: skip
-                row("Adam", errors(params, adam.params.kc, adam.params.mu),
-                    adam.simulated_revolutions, adam.wall_time)  # fmt: skip
+                adam = rj.identify(
+                    orbit, guess, optimizer=optax.adam(1e-2), max_iterations=300, progress=False
+                )
+                row(
+                    "Adam",
+                    errors(params, adam.params.kc, adam.params.mu),
+                    adam.simulated_revolutions,
+                    adam.wall_time,
+                )
                 a_errs = [errors(params, *v) for v in np.asarray(adam.value_history)]
                 a_revs = list(np.asarray(adam.revolution_history))
                 reached["Adam"] = {k: first_reached(a_errs, a_revs, v) for k, v in levels.items()}
                 totals["Adam"] = adam.simulated_revolutions
             if not args.no_de:
                 problem, z_data, _, _, window_revs = _identify._shooting_problem(
-                    orbit, start, ("kc", "mu"), window_revolutions=0.5, join_weight=10.0,
-                    rtol=1e-8, atol=1e-13, solver=None, max_steps=4000,
-                )  # fmt: skip
+                    orbit,
+                    start,
+                    ("kc", "mu"),
+                    window_revolutions=0.5,
+                    join_weight=10.0,
+                    rtol=1e-8,
+                    atol=1e-13,
+                    solver=None,
+                    max_steps=4000,
+                )
                 budget = args.de_budget * fit.simulated_revolutions
                 z_fit = np.asarray(fit.window_states) / float(params.delta)
-                for label, states in (("DE, states from data", z_data),
-                                      ("DE, states from LM fit", z_fit)):  # fmt: skip
+                for label, states in (
+                    ("DE, states from data", z_data),
+                    ("DE, states from LM fit", z_fit),
+                ):
                     de_err, errs, revs, total, seconds = differential_evolution(
                         params, problem, window_revs, start, states, budget
                     )
@@ -280,17 +353,24 @@ def _benchmark(args):
                     hit = hits[level]
                     text = f"{hit:.0f}" if hit is not None else f">{totals[method]:.0f}"
                     if method != "LM" and lm:
-                        ratio_text = f"{hit / lm:.1f}x" if hit is not None else (
-                            f">{totals[method] / lm:.1f}x")  # fmt: skip
+                        ratio_text = (
+                            f"{hit / lm:.1f}x"
+                            if hit is not None
+                            else (f">{totals[method] / lm:.1f}x")
+                        )
                         text += f" ({ratio_text} LM)"
                     parts.append(f"{method} {text}")
-                print(f"    revolutions to kc {100 * value[0]:.3g} %, mu {100 * value[1]:.3g} %: "
-                      + "; ".join(parts))  # fmt: skip
+                print(
+                    f"    revolutions to kc {100 * value[0]:.3g} %, mu {100 * value[1]:.3g} %: "
+                    + "; ".join(parts)
+                )
             summary.append((name, noise, ok, fit.wall_time))
     print("\nacceptance (accuracy, under a minute):")
     for name, noise, ok, seconds in summary:
-        print(f"  {name:<6} noise {noise:<5g} {'pass' if ok and seconds < 60 else 'FAIL'}"
-              f"  ({seconds:.1f} s)")  # fmt: skip
+        print(
+            f"  {name:<6} noise {noise:<5g} {'pass' if ok and seconds < 60 else 'FAIL'}"
+            f"  ({seconds:.1f} s)"
+        )
 
 
 if __name__ == "__main__":

@@ -67,22 +67,44 @@ def _poor(params, **values):
 # Kinds: (case, noise, guess(truth), identify kwargs, a wrong input?, orbit transform).
 KINDS = {
     "PS1 period 2, 1 %": ("ps1", 0.01, _poor, {}, False, None),
-    "near-full rub, 2 %, from the truth": ("full", 0.02, lambda p: p, {"start": "guess"}, False,
-                                           None),
+    "near-full rub, 2 %, from the truth": (
+        "full",
+        0.02,
+        lambda p: p,
+        {"start": "guess"},
+        False,
+        None,
+    ),
     "near-full rub, 2 %": ("full", 0.02, _poor, {}, False, None),
     "Hertz, from a linear-magnitude guess": (
-        "hertz", 0.01, lambda p: dataclasses.replace(p, kc=p.kc * 0 + 8e8, mu=p.mu * 0 + 0.1),
-        {"contact": rj.HertzContact()}, False, None),
+        "hertz",
+        0.01,
+        lambda p: dataclasses.replace(p, kc=p.kc * 0 + 8e8, mu=p.mu * 0 + 0.1),
+        {"contact": rj.HertzContact()},
+        False,
+        None,
+    ),
     "stiff Hertz (10x), linear-magnitude guess": (
-        "stiff", 0.01, lambda p: dataclasses.replace(p, kc=p.kc * 0 + 8e8, mu=p.mu * 0 + 0.1),
-        {"contact": rj.HertzContact()}, False, None),
-    "delta -10 %, fitted": ("ps1", 0.01, lambda p: _poor(p, delta=0.9 * p.delta),
-                            {"fit": ("kc", "mu", "delta")}, False, None),
+        "stiff",
+        0.01,
+        lambda p: dataclasses.replace(p, kc=p.kc * 0 + 8e8, mu=p.mu * 0 + 0.1),
+        {"contact": rj.HertzContact()},
+        False,
+        None,
+    ),
+    "delta -10 %, fitted": (
+        "ps1",
+        0.01,
+        lambda p: _poor(p, delta=0.9 * p.delta),
+        {"fit": ("kc", "mu", "delta")},
+        False,
+        None,
+    ),
     "delta -10 %": ("ps1", 0.01, lambda p: _poor(p, delta=0.9 * p.delta), {}, True, None),
     "delta +10 %": ("ps1", 0.01, lambda p: _poor(p, delta=1.1 * p.delta), {}, True, None),
     "speed +2 %": ("ps1", 0.01, _poor, {}, True, 1.02),
     "speed -2 %": ("ps1", 0.01, _poor, {}, True, 0.98),
-}  # fmt: skip
+}
 
 
 def _trajectory(case):
@@ -135,8 +157,12 @@ def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--seeds", type=int, default=4)
     parser.add_argument("--kinds", default=None, help="comma-separated kind numbers (1-based)")
-    parser.add_argument("--markdown", metavar="PATH", default=None,
-                        help="also write the output as this script's section of PATH")  # fmt: skip
+    parser.add_argument(
+        "--markdown",
+        metavar="PATH",
+        default=None,
+        help="also write the output as this script's section of PATH",
+    )
     args = parser.parse_args()
     with recorded(args.markdown, "identify-records"):
         _benchmark(args)

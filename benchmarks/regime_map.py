@@ -41,17 +41,36 @@ def main(argv=None) -> int:
     parser.add_argument("--n2", type=int, default=16, help="kxx/kyy values (default %(default)s)")
     parser.add_argument("--revolutions", type=int, default=200)
     parser.add_argument("--transient", type=int, default=100)
-    parser.add_argument("--tolerance-revolutions", type=int, default=0,
-                        help="lyapunov's tolerance check per member (default 0)")
-    parser.add_argument("--chunk-size", type=int, default=64,
-                        help="members per chunk (default %(default)s); the untimed warm-up "
-                        "compiles this width")
-    parser.add_argument("--numba-members", type=int, default=8,
-                        help="members the numba loop integrates (its cost is per member)")
-    parser.add_argument("--balance", choices=("auto", "on", "off"), default="auto",
-                        help="the sweeps' cost ordering (default: the sweep's own choice)")
-    parser.add_argument("--markdown", metavar="PATH", default=None,
-                        help="also write this run's output as its section of PATH")
+    parser.add_argument(
+        "--tolerance-revolutions",
+        type=int,
+        default=0,
+        help="lyapunov's tolerance check per member (default 0)",
+    )
+    parser.add_argument(
+        "--chunk-size",
+        type=int,
+        default=64,
+        help="members per chunk (default %(default)s); the untimed warm-up compiles this width",
+    )
+    parser.add_argument(
+        "--numba-members",
+        type=int,
+        default=8,
+        help="members the numba loop integrates (its cost is per member)",
+    )
+    parser.add_argument(
+        "--balance",
+        choices=("auto", "on", "off"),
+        default="auto",
+        help="the sweeps' cost ordering (default: the sweep's own choice)",
+    )
+    parser.add_argument(
+        "--markdown",
+        metavar="PATH",
+        default=None,
+        help="also write this run's output as its section of PATH",
+    )
     args = parser.parse_args(argv)
     with recorded(args.markdown, "regime_map", argv):
         return _run(args)
@@ -72,12 +91,16 @@ def _run(args) -> int:
     ratios = np.linspace(0.05, 1.0, n2)
     controls = {"speed_ratio": speeds, "kxx/kyy": ratios}
     members = n1 * n2
-    print(f"regime map benchmark: asymmetric set 2, {n1} x {n2} members (n/ω̄ 1..3 x "
-          f"kxx/kyy 0.05..1), {R} revolutions ({T} transient, {keep} kept/averaged), "
-          "rtol 1e-9, atol 1e-13")  # fmt: skip
+    print(
+        f"regime map benchmark: asymmetric set 2, {n1} x {n2} members (n/ω̄ 1..3 x "
+        f"kxx/kyy 0.05..1), {R} revolutions ({T} transient, {keep} kept/averaged), "
+        "rtol 1e-9, atol 1e-13"
+    )
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    print(f"  jax {jax.__version__}, {len(jax.devices())} x {jax.devices()[0].platform} "
-          f"devices, {os.cpu_count()} cores, load average {load:.1f} at start")  # fmt: skip
+    print(
+        f"  jax {jax.__version__}, {len(jax.devices())} x {jax.devices()[0].platform} "
+        f"devices, {os.cpu_count()} cores, load average {load:.1f} at start"
+    )
 
     chunk = min(args.chunk_size, members)
     balance = {"auto": None, "on": True, "off": False}[args.balance]
@@ -90,9 +113,12 @@ def _run(args) -> int:
         start = time.perf_counter()
         # Warm-up (compilation, the cost ordering's short solve's too, + one chunk of the
         # same width), not timed.
-        rotorjax.sweep(params, {"speed_ratio": speeds[:1],
-                                "kxx/kyy": np.linspace(0.05, 1.0, chunk)}, balance=balanced,
-                       **kwargs)  # fmt: skip
+        rotorjax.sweep(
+            params,
+            {"speed_ratio": speeds[:1], "kxx/kyy": np.linspace(0.05, 1.0, chunk)},
+            balance=balanced,
+            **kwargs,
+        )
         first = time.perf_counter() - start
         kwargs["balance"] = balance
         start = time.perf_counter()
@@ -113,8 +139,11 @@ def _run(args) -> int:
         p, _ = rotorjax._misc.apply_control(params, None, "kxx/kyy", q)
         rows.append([float(getattr(p, f)) for f in fields] + [s * float(p.omega_bar)])
     P = np.array(rows)
-    x0 = np.asarray(jax.vmap(rotorjax.static_state)(rotorjax.RotorParams(
-        **{f: P[:, k] for k, f in enumerate(fields)})))  # fmt: skip
+    x0 = np.asarray(
+        jax.vmap(rotorjax.static_state)(
+            rotorjax.RotorParams(**{f: P[:, k] for k, f in enumerate(fields)})
+        )
+    )
     numba_dopri5_sweep(P[:1], x0[:1], 2, 1)  # compile
     start = time.perf_counter()
     numba_dopri5_sweep(P, x0, R, keep)
@@ -130,14 +159,22 @@ def _run(args) -> int:
 
     print(f"\n  {'':38s} {'wall (s)':>9s} {'µs / member-rev':>16s}  ok")
     print(f"  {'rotorjax.sweep (plain)':38s} {t_plain:9.1f} {us_plain:16.2f}  {ok_plain}/{members}")
-    print(f"  {'rotorjax.sweep(lyapunov=True)':38s} {t_exp:9.1f} {us_exp:16.2f}  {ok_exp}/{members}")
-    print(f"  {'numba DOPRI5 loop, 1 core (plain)':38s} {t_numba:9.1f} {us_numba:16.2f}  "
-          f"({len(pick)} members)")  # fmt: skip
-    print(f"  untimed warm-up (compilation + one chunk): plain {c_plain:.1f} s, with exponents "
-          f"{c_exp:.1f} s")  # fmt: skip
+    print(
+        f"  {'rotorjax.sweep(lyapunov=True)':38s} {t_exp:9.1f} {us_exp:16.2f}  {ok_exp}/{members}"
+    )
+    print(
+        f"  {'numba DOPRI5 loop, 1 core (plain)':38s} {t_numba:9.1f} {us_numba:16.2f}  "
+        f"({len(pick)} members)"
+    )
+    print(
+        f"  untimed warm-up (compilation + one chunk): plain {c_plain:.1f} s, with exponents "
+        f"{c_exp:.1f} s"
+    )
     print(f"  exponents / plain: {t_exp / t_plain:.2f} x (target <= 3)")
-    print(f"  rotorjax plain / numba per member-revolution: {us_plain / us_numba:.2f} x; "
-          f"with exponents / numba plain: {us_exp / us_numba:.2f} x")  # fmt: skip
+    print(
+        f"  rotorjax plain / numba per member-revolution: {us_plain / us_numba:.2f} x; "
+        f"with exponents / numba plain: {us_exp / us_numba:.2f} x"
+    )
     print("  classification: " + ", ".join(f"{k} {c}" for k, c in zip(kinds, counts)))
     full = FULL["n1"] * FULL["n2"] * FULL["revolutions"]
     measured = members * R
@@ -145,14 +182,20 @@ def _run(args) -> int:
         print(f"\n  full map measured: {t_exp / 60:.1f} min with exponents (target < 15)")
     else:
         scale = full / measured
-        print(f"\n  EXTRAPOLATED (not measured) to the full {FULL['n1']} x {FULL['n2']} map, "
-              f"{FULL['revolutions']} revolutions ({FULL['transient']} transient): x{scale:.0f} "
-              "the member-revolutions of this run")  # fmt: skip
-        print(f"    with exponents: {t_exp * scale / 60:.1f} min (target < 15), "
-              f"plain: {t_plain * scale / 60:.1f} min, numba loop on one core: "
-              f"{us_numba * full / 1e6 / 60:.1f} min")  # fmt: skip
-        print("    (linear in members x revolutions; the transient/window split of this run is "
-              f"{T}/{keep}, the full map's 500/500; on a machine under the load above)")
+        print(
+            f"\n  EXTRAPOLATED (not measured) to the full {FULL['n1']} x {FULL['n2']} map, "
+            f"{FULL['revolutions']} revolutions ({FULL['transient']} transient): x{scale:.0f} "
+            "the member-revolutions of this run"
+        )
+        print(
+            f"    with exponents: {t_exp * scale / 60:.1f} min (target < 15), "
+            f"plain: {t_plain * scale / 60:.1f} min, numba loop on one core: "
+            f"{us_numba * full / 1e6 / 60:.1f} min"
+        )
+        print(
+            "    (linear in members x revolutions; the transient/window split of this run is "
+            f"{T}/{keep}, the full map's 500/500; on a machine under the load above)"
+        )
     return 0
 
 

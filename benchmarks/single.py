@@ -36,9 +36,12 @@ def main(argv=None) -> int:
     parser.add_argument("--keep", type=int, default=40)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--scipy-revolutions", type=int, default=36)
-    parser.add_argument("--markdown", metavar="PATH", default=None,
-                        help="also write the output as this script's section of PATH "
-                        "(docs/benchmarks.md)")  # fmt: skip
+    parser.add_argument(
+        "--markdown",
+        metavar="PATH",
+        default=None,
+        help="also write the output as this script's section of PATH (docs/benchmarks.md)",
+    )
     args = parser.parse_args(argv)
     with recorded(args.markdown, "single", argv):
         return _benchmark(args)
@@ -55,9 +58,11 @@ def _benchmark(args) -> int:
     row = [float(getattr(params, f)) for f in fields]
     p = np.array(row + [ratio * float(params.omega_bar)])
     x0 = np.asarray(rotorjax.static_state(params))
-    print(f"rotorjax single-trajectory benchmark: Fig. 4 case, n = {ratio} omega_n, {N} "
-          f"revolutions, keep {K}, rtol 1e-9, atol 1e-13; jax {jax.__version__} on "
-          f"{jax.devices()[0].platform}; best of {args.repeats}")  # fmt: skip
+    print(
+        f"rotorjax single-trajectory benchmark: Fig. 4 case, n = {ratio} omega_n, {N} "
+        f"revolutions, keep {K}, rtol 1e-9, atol 1e-13; jax {jax.__version__} on "
+        f"{jax.devices()[0].platform}; best of {args.repeats}"
+    )
 
     def run(solver=None):
         response = rotorjax.simulate(params, ratio, revolutions=N, keep=K, solver=solver)
@@ -88,13 +93,18 @@ def _benchmark(args) -> int:
 
     tj, tn = min(t_jax), min(t_nb)
     steps = int(response.num_steps)
-    print(f"\n  rotorjax.simulate : {tj:8.3f} s  ({steps / N:.0f} steps/rev, "
-          f"{tj / steps * 1e6:.3f} us/step; compile {max(first - tj, 0):.1f} s)")  # fmt: skip
+    print(
+        f"\n  rotorjax.simulate : {tj:8.3f} s  ({steps / N:.0f} steps/rev, "
+        f"{tj / steps * 1e6:.3f} us/step; compile {max(first - tj, 0):.1f} s)"
+    )
     print(f"  simulate(solver=UnrolledTsit5()): {min(t_unrolled):.3f} s (forward-only solver)")
-    print(f"  numba DOPRI5      : {tn:8.3f} s  ({(nb_acc + nb_rej) / N:.0f} steps/rev, "
-          f"{tn / (nb_acc + nb_rej) * 1e6:.3f} us/step)")  # fmt: skip
-    print(f"  scipy RK45        : {t_sp:8.1f} s  (scaled from {args.scipy_revolutions} "
-          "revolutions)")
+    print(
+        f"  numba DOPRI5      : {tn:8.3f} s  ({(nb_acc + nb_rej) / N:.0f} steps/rev, "
+        f"{tn / (nb_acc + nb_rej) * 1e6:.3f} us/step)"
+    )
+    print(
+        f"  scipy RK45        : {t_sp:8.1f} s  (scaled from {args.scipy_revolutions} revolutions)"
+    )
     print(f"\n  rotorjax / scipy RK45 : {t_sp / tj:8.1f} x faster")
     print(f"  rotorjax / numba      : {tn / tj:8.2f} x (above 1: rotorjax faster)")
     jx = np.asarray(response.poincare)[-4:, [0, 2]] / delta

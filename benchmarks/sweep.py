@@ -67,9 +67,12 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--scipy-members", type=int, default=2)
     parser.add_argument("--scipy-revolutions", type=int, default=20)
-    parser.add_argument("--markdown", metavar="PATH", default=None,
-                        help="also write the output as this script's section of PATH "
-                        "(docs/benchmarks.md)")  # fmt: skip
+    parser.add_argument(
+        "--markdown",
+        metavar="PATH",
+        default=None,
+        help="also write the output as this script's section of PATH (docs/benchmarks.md)",
+    )
     args = parser.parse_args(argv)
     with recorded(args.markdown, "sweep", argv):
         return _benchmark(args)
@@ -88,14 +91,25 @@ def _benchmark(args) -> int:
     P = np.array([row + [r * omega_n] for r in ratios])
     x0 = np.asarray(rotorjax.static_state(params))
 
-    print(f"rotorjax sweep benchmark: Fig. 4 case, B = {B} speeds in [1.3, 1.8] omega_n, "
-          f"N = {N} revolutions, keep {K}, rtol 1e-9, atol 1e-13")  # fmt: skip
-    print(f"  jax {jax.__version__}, devices: {len(jax.devices())} x {jax.devices()[0].platform}, "
-          f"{os.cpu_count()} cores; best of {args.repeats}")  # fmt: skip
+    print(
+        f"rotorjax sweep benchmark: Fig. 4 case, B = {B} speeds in [1.3, 1.8] omega_n, "
+        f"N = {N} revolutions, keep {K}, rtol 1e-9, atol 1e-13"
+    )
+    print(
+        f"  jax {jax.__version__}, devices: {len(jax.devices())} x {jax.devices()[0].platform}, "
+        f"{os.cpu_count()} cores; best of {args.repeats}"
+    )
 
     def run_rotorjax():
-        return rotorjax.sweep(params, "speed_ratio", ratios, revolutions=N, keep=K,
-                              chunk_size=args.chunk_size, progress=False)  # fmt: skip
+        return rotorjax.sweep(
+            params,
+            "speed_ratio",
+            ratios,
+            revolutions=N,
+            keep=K,
+            chunk_size=args.chunk_size,
+            progress=False,
+        )
 
     start = time.perf_counter()
     run_rotorjax()  # compile
@@ -129,32 +143,49 @@ def _benchmark(args) -> int:
     nb_rate = B * N / t_nb
 
     print(f"\n  {'':34s} {'traj-rev/s':>12s} {'us/member-step':>15s} {'steps/rev':>10s}")
-    print(f"  {'rotorjax.sweep':34s} {jax_rate:12.0f} {t_jax / jax_steps * 1e6:15.3f} "
-          f"{jax_steps / (B * N):10.1f}")  # fmt: skip
-    print(f"  {'numba DOPRI5 loop (1 core)':34s} {nb_rate:12.0f} {t_nb / nb_steps * 1e6:15.3f} "
-          f"{nb_steps / (B * N):10.1f}")  # fmt: skip
+    print(
+        f"  {'rotorjax.sweep':34s} {jax_rate:12.0f} {t_jax / jax_steps * 1e6:15.3f} "
+        f"{jax_steps / (B * N):10.1f}"
+    )
+    print(
+        f"  {'numba DOPRI5 loop (1 core)':34s} {nb_rate:12.0f} {t_nb / nb_steps * 1e6:15.3f} "
+        f"{nb_steps / (B * N):10.1f}"
+    )
     print(f"  {'scipy solve_ivp RK45 (scaled)':34s} {sp_rate:12.1f}")
-    print(f"\n  rotorjax: {t_jax:.3f} s per sweep (best of {args.repeats}: "
-          f"{', '.join(f'{t:.3f}' for t in jax_times)}; CPU time {min(jax_cpu):.3f} s), "
-          f"compile {compile_time:.1f} s")  # fmt: skip
-    print(f"  numba:    {t_nb:.3f} s ({', '.join(f'{t:.3f}' for t in nb_times)}; CPU time "
-          f"{min(nb_cpu):.3f} s)")  # fmt: skip
-    print(f"  scipy:    {t_sp:.2f} s for {args.scipy_members} members x "
-          f"{args.scipy_revolutions} revolutions")  # fmt: skip
+    print(
+        f"\n  rotorjax: {t_jax:.3f} s per sweep (best of {args.repeats}: "
+        f"{', '.join(f'{t:.3f}' for t in jax_times)}; CPU time {min(jax_cpu):.3f} s), "
+        f"compile {compile_time:.1f} s"
+    )
+    print(
+        f"  numba:    {t_nb:.3f} s ({', '.join(f'{t:.3f}' for t in nb_times)}; CPU time "
+        f"{min(nb_cpu):.3f} s)"
+    )
+    print(
+        f"  scipy:    {t_sp:.2f} s for {args.scipy_members} members x "
+        f"{args.scipy_revolutions} revolutions"
+    )
     print(f"\n  rotorjax / scipy RK45 : {jax_rate / sp_rate:8.1f} x")
     print(f"  rotorjax / numba loop : {jax_rate / nb_rate:8.2f} x   (wall time)")
-    print(f"  CPU time, numba / rotorjax (all cores): {min(nb_cpu) / min(jax_cpu):5.2f} x   "
-          "(work per core; wall-time gain on an idle machine is this x min(cores, devices))")
+    print(
+        f"  CPU time, numba / rotorjax (all cores): {min(nb_cpu) / min(jax_cpu):5.2f} x   "
+        "(work per core; wall-time gain on an idle machine is this x min(cores, devices))"
+    )
 
     # Agreement on periodic members: their attractor does not depend on the integrator.
     jax_points = np.asarray(sweep.poincare)[:, :, [0, 2]] / delta
     nb_xy = nb_points[:, :, [0, 2]] / delta
-    periodic = [i for i in range(B) if _period(nb_xy[i]) is not None
-                and _period(nb_xy[i]) == _period(jax_points[i])]  # fmt: skip
+    periodic = [
+        i
+        for i in range(B)
+        if _period(nb_xy[i]) is not None and _period(nb_xy[i]) == _period(jax_points[i])
+    ]
     if periodic:
         worst = max(np.max(np.abs(jax_points[i] - nb_xy[i])) for i in periodic)
-        print(f"\n  periodic members (period <= 8 in both): {len(periodic)} of {B}; "
-              f"max |rotorjax - numba| of their Poincaré points = {worst:.2e} delta")  # fmt: skip
+        print(
+            f"\n  periodic members (period <= 8 in both): {len(periodic)} of {B}; "
+            f"max |rotorjax - numba| of their Poincaré points = {worst:.2e} delta"
+        )
     else:
         print("\n  no periodic members to compare (increase --revolutions)")
     return 0

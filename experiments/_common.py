@@ -51,15 +51,22 @@ def run_case(case: rj.presets.PaperCase, fast: bool, *, samples_per_revolution: 
     start = time.perf_counter()
     revolutions = min(case.revolutions, size["revolutions"])
     response = rj.simulate(
-        case.params, case.speed_ratio, revolutions=revolutions, keep=size["keep"],
-        samples_per_revolution=samples_per_revolution, x0=case.x0,
-    ).check()  # fmt: skip
+        case.params,
+        case.speed_ratio,
+        revolutions=revolutions,
+        keep=size["keep"],
+        samples_per_revolution=samples_per_revolution,
+        x0=case.x0,
+    ).check()
     period = rj.poincare_period(response.poincare, case.params.delta)
     estimate = rj.lyapunov(
-        case.params, speed=response.speed, revolutions=size["exponent_revolutions"],
-        transient=0, x0=response.final_state,
+        case.params,
+        speed=response.speed,
+        revolutions=size["exponent_revolutions"],
+        transient=0,
+        x0=response.final_state,
         tolerance_revolutions=min(100, size["exponent_revolutions"]),
-    ).check()  # fmt: skip
+    ).check()
     exponent = float(estimate)
     verdict = rj._analysis.verdict(period, exponent, estimate.uncertainty)
     r_over_delta = np.asarray(response.r) / float(case.params.delta)
@@ -174,12 +181,15 @@ def run_sweep(args, label: str, params, name: str, values, *, coordinate="ux", t
     start = time.perf_counter()
     size = sweep_sizes(args.fast, len(values))
     result = rj.sweep(
-        params, name, values, revolutions=size["revolutions"], keep=size["keep"],
-        store=args.out / (
-            f"store_{label}_{values[0]:g}-{values[-1]:g}x{len(values)}_{size['revolutions']}rev"
-        ),
+        params,
+        name,
+        values,
+        revolutions=size["revolutions"],
+        keep=size["keep"],
+        store=args.out
+        / (f"store_{label}_{values[0]:g}-{values[-1]:g}x{len(values)}_{size['revolutions']}rev"),
         **kw,
-    )  # fmt: skip
+    )
     seconds = time.perf_counter() - start
     np.savez(
         args.out / f"{label}.npz",

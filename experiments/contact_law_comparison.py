@@ -25,15 +25,25 @@ from _common import parse_args, sweep_sizes
 import rotorjax as rj
 
 SEQUENCE = {  # the PS1 damping sequence at n = 1.54 omega_bar: figure -> c (N s/m)
-    "fig3": 3943.6, "fig4": 4820.0, "fig5": 4381.8, "fig6": 4321.5, "fig10": 4309.5,
-}  # fmt: skip
+    "fig3": 3943.6,
+    "fig4": 4820.0,
+    "fig5": 4381.8,
+    "fig6": 4321.5,
+    "fig10": 4309.5,
+}
 SPEED_RATIO = 1.54
 
 
 def typical_penetration(params, speed_ratio, revolutions, x0=None) -> float:
     """Median penetration r - delta (m) over the contact samples of the linear law's orbit."""
-    response = rj.simulate(params, speed_ratio, revolutions=revolutions, keep=min(20, revolutions),
-                           samples_per_revolution=256, x0=x0).check()  # fmt: skip
+    response = rj.simulate(
+        params,
+        speed_ratio,
+        revolutions=revolutions,
+        keep=min(20, revolutions),
+        samples_per_revolution=256,
+        x0=x0,
+    ).check()
     r = np.asarray(response.r)
     g = r[r > float(params.delta)] - float(params.delta)
     if g.size == 0:
@@ -58,10 +68,13 @@ def run_cases(args, laws, size):
         row = {"case": figure, "c": c}
         for name, (law, params) in laws.items():
             response = rj.simulate(
-                dataclasses.replace(params, c=params.c * 0 + c), SPEED_RATIO,
-                revolutions=size["revolutions"], keep=size["keep"], samples_per_revolution=64,
+                dataclasses.replace(params, c=params.c * 0 + c),
+                SPEED_RATIO,
+                revolutions=size["revolutions"],
+                keep=size["keep"],
+                samples_per_revolution=64,
                 contact=law,
-            ).check()  # fmt: skip
+            ).check()
             row[name] = response_type(response.poincare, float(params.delta))
             row[f"{name} max r/delta"] = float(np.max(np.asarray(response.r)) / float(params.delta))
         rows.append(row)
@@ -74,12 +87,25 @@ def overlay(args, label, laws, control, values, title, **kw):
     fig, ax = plt.subplots(figsize=(8, 4.5), layout="constrained")
     types = {}
     for (name, (law, params)), colour in zip(laws.items(), ("k", "C3")):
-        result = rj.sweep(params, control, values, revolutions=size["revolutions"],
-                          keep=size["keep"], contact=law, progress=False, **kw)  # fmt: skip
+        result = rj.sweep(
+            params,
+            control,
+            values,
+            revolutions=size["revolutions"],
+            keep=size["keep"],
+            contact=law,
+            progress=False,
+            **kw,
+        )
         poincare = np.asarray(result.poincare)
         success = np.asarray(result.success)
-        np.savez(args.out / f"{label}_{name}.npz", values=np.asarray(values), poincare=poincare,
-                 success=success, num_steps=np.asarray(result.num_steps))  # fmt: skip
+        np.savez(
+            args.out / f"{label}_{name}.npz",
+            values=np.asarray(values),
+            poincare=poincare,
+            success=success,
+            num_steps=np.asarray(result.num_steps),
+        )
         delta = float(params.delta)
         types[name] = [
             response_type(p, delta) if ok else "failed" for p, ok in zip(poincare, success)
@@ -117,17 +143,26 @@ def main(argv=None):
     report += [
         f"PS1 at n = {SPEED_RATIO} ω̄: Hertzian kc = {float(ps1_hertz.kc):.4g} N/m^1.5, "
         f"matched to kc = {float(ps1.kc):.4g} N/m at g0 = {g0 / float(ps1.delta):.4g} δ "
-        "(Fig. 4's median penetration).", "",
-    ]  # fmt: skip
+        "(Fig. 4's median penetration).",
+        "",
+    ]
     rows = run_cases(args, laws, size)
     report += ["## The damping sequence (Figs. 3-6, 10)", ""]
-    report += table(rows, ["case", "c", "linear", "hertz", "linear max r/delta", "hertz max r/delta"])
+    report += table(
+        rows, ["case", "c", "linear", "hertz", "linear max r/delta", "hertz max r/delta"]
+    )
     agree = sum(r["linear"] == r["hertz"] for r in rows)
     report += ["", f"Same response type in {agree} of {len(rows)} cases.", ""]
     c_values = np.linspace(4250.0, 4900.0, 8 if args.fast else 200)
-    types = overlay(args, "damping_overlay", laws, "c", c_values,
-                    f"PS1, n = {SPEED_RATIO} ω̄: linear (black) and Hertzian (red)",
-                    speed_ratio=SPEED_RATIO)  # fmt: skip
+    types = overlay(
+        args,
+        "damping_overlay",
+        laws,
+        "c",
+        c_values,
+        f"PS1, n = {SPEED_RATIO} ω̄: linear (black) and Hertzian (red)",
+        speed_ratio=SPEED_RATIO,
+    )
     report += _diagram_summary("c (N s/m)", c_values, types)
 
     # Fig. 19, matched at the symmetric end's typical penetration.
@@ -136,13 +171,20 @@ def main(argv=None):
     hertz, asym_hertz = matched(asym, g0)
     laws = {"linear": (rj.HardContact(), asym), "hertz": (hertz, asym_hertz)}
     ratios = np.linspace(0.05, 1.0, 8 if args.fast else 200)
-    types = overlay(args, "fig19_overlay", laws, "kxx/kyy", ratios,
-                    "Fig. 19, asymmetric set 2, n = 2 ω̄: linear (black) and Hertzian (red)",
-                    speed_ratio=2.0)  # fmt: skip
+    types = overlay(
+        args,
+        "fig19_overlay",
+        laws,
+        "kxx/kyy",
+        ratios,
+        "Fig. 19, asymmetric set 2, n = 2 ω̄: linear (black) and Hertzian (red)",
+        speed_ratio=2.0,
+    )
     report += [
         f"Asymmetric set 2 at n = 2 ω̄: matched at g0 = {g0 / float(asym.delta):.4g} δ "
-        f"(kxx/kyy = 1), Hertzian kc = {float(asym_hertz.kc):.4g} N/m^1.5.", "",
-    ]  # fmt: skip
+        f"(kxx/kyy = 1), Hertzian kc = {float(asym_hertz.kc):.4g} N/m^1.5.",
+        "",
+    ]
     report += _diagram_summary("kxx/kyy", ratios, types)
     (args.out / "contact_laws.md").write_text("\n".join(report) + "\n")
     print("\n".join(report))
@@ -150,7 +192,9 @@ def main(argv=None):
 
 
 def _diagram_summary(control, values, types) -> list[str]:
-    rows = [{control: float(v), "linear": a, "hertz": b} for v, a, b in zip(values, *types.values())]
+    rows = [
+        {control: float(v), "linear": a, "hertz": b} for v, a, b in zip(values, *types.values())
+    ]
     shown = rows if len(rows) <= 16 else rows[:: max(1, len(rows) // 16)]
     agree = sum(r["linear"] == r["hertz"] for r in rows)
     lines = [f"## Bifurcation diagram in {control}", ""]

@@ -34,8 +34,9 @@ SOURCE = ROOT / "notebooks"
 EXECUTED = ROOT / "docs" / "notebooks_executed"
 
 
-def execute(path: Path, fast: bool, timeout: float, out: Path = EXECUTED
-            ) -> tuple[bool, float, str]:  # fmt: skip
+def execute(
+    path: Path, fast: bool, timeout: float, out: Path = EXECUTED
+) -> tuple[bool, float, str]:
     """Run one notebook; write its executed copy. Returns (ok, seconds, message)."""
     import rotorjax
 
@@ -46,8 +47,12 @@ def execute(path: Path, fast: bool, timeout: float, out: Path = EXECUTED
         os.environ["ROTORJAX_FAST"] = "1"
     else:
         os.environ.pop("ROTORJAX_FAST", None)
-    client = NotebookClient(notebook, timeout=timeout, kernel_name="python3",
-                            resources={"metadata": {"path": str(SOURCE)}})  # fmt: skip
+    client = NotebookClient(
+        notebook,
+        timeout=timeout,
+        kernel_name="python3",
+        resources={"metadata": {"path": str(SOURCE)}},
+    )
     start = time.perf_counter()
     try:
         client.execute()
@@ -79,26 +84,33 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("names", nargs="*", help="notebooks to run (name or prefix); default all")
     parser.add_argument("--fast", action="store_true", help="the test sizes (ROTORJAX_FAST=1)")
-    parser.add_argument("--out", type=Path, default=EXECUTED,
-                        help="folder of the executed copies (default docs/notebooks_executed)")
-    parser.add_argument("--timeout", type=float, default=3600.0,
-                        help="seconds one cell may run (default 3600)")  # fmt: skip
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=EXECUTED,
+        help="folder of the executed copies (default docs/notebooks_executed)",
+    )
+    parser.add_argument(
+        "--timeout", type=float, default=3600.0, help="seconds one cell may run (default 3600)"
+    )
     args = parser.parse_args(argv)
     paths = sorted(SOURCE.glob("*.ipynb"))
     if args.names:
         chosen = [p for p in paths if any(p.stem.startswith(n) for n in args.names)]
         unknown = [n for n in args.names if not any(p.stem.startswith(n) for p in paths)]
         if unknown:
-            print(f"execute_notebooks: error: no notebook named {', '.join(unknown)}; have "
-                  f"{', '.join(p.stem for p in paths)}", file=sys.stderr)  # fmt: skip
+            print(
+                f"execute_notebooks: error: no notebook named {', '.join(unknown)}; have "
+                f"{', '.join(p.stem for p in paths)}",
+                file=sys.stderr,
+            )
             return 2
         paths = chosen
     failed = 0
     for path in paths:
         ok, seconds, message = execute(path, args.fast, args.timeout, args.out)
         failed += not ok
-        print(f"{path.stem}: {'ok' if ok else 'FAILED'} in {seconds:.0f} s: {message}",
-              flush=True)  # fmt: skip
+        print(f"{path.stem}: {'ok' if ok else 'FAILED'} in {seconds:.0f} s: {message}", flush=True)
     return 1 if failed else 0
 
 

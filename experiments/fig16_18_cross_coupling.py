@@ -44,11 +44,13 @@ def main(argv=None):
     case = cases["fig16f"]
     size = sizes(args.fast)
     more = rj.simulate(
-        case.params, case.speed_ratio,
+        case.params,
+        case.speed_ratio,
         revolutions=size["revolutions"] + (200 if args.fast else 3000),
-        keep=200 if args.fast else 3000, samples_per_revolution=1,
+        keep=200 if args.fast else 3000,
+        samples_per_revolution=1,
         x0=attractor["response"].final_state,
-    ).check()  # fmt: skip
+    ).check()
     d = float(case.params.delta)
     fig, ax = plt.subplots(figsize=(6, 5), layout="constrained")
     ax.plot(more.poincare[:, 0] / d, more.poincare[:, 2] / d, ".", ms=1.5, color="C3")
@@ -68,9 +70,15 @@ def main(argv=None):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # the upper range is not positive definite
         run_sweep(
-            args, "fig18", params, "kxy/kyy", ratios, speed_ratio=2.0,
-            x0=initial_states(params, ratios), title="Fig. 18: asymmetric set 1, n = 2 ω̄",
-        )  # fmt: skip
+            args,
+            "fig18",
+            params,
+            "kxy/kyy",
+            ratios,
+            speed_ratio=2.0,
+            x0=initial_states(params, ratios),
+            title="Fig. 18: asymmetric set 1, n = 2 ω̄",
+        )
     print(f"wrote Figs. 16-18 to {args.out}")
 
 

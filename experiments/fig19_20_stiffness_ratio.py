@@ -23,11 +23,25 @@ def main(argv=None):
     args = parse_args(__file__, __doc__, argv)
     params = rj.presets.asymmetric(2)
     ratios = np.linspace(0.05, 1.0, 8 if args.fast else 400)
-    run_sweep(args, "fig19", params, "kxx/kyy", ratios, speed_ratio=2.0,
-              title="Fig. 19: asymmetric set 2, n = 2 ω̄")  # fmt: skip
+    run_sweep(
+        args,
+        "fig19",
+        params,
+        "kxx/kyy",
+        ratios,
+        speed_ratio=2.0,
+        title="Fig. 19: asymmetric set 2, n = 2 ω̄",
+    )
     for label, (lo, hi) in ZOOMS.items():
-        run_sweep(args, label, params, "kxx/kyy", np.linspace(lo, hi, 8 if args.fast else 300),
-                  speed_ratio=2.0, title=f"Fig. {label[3:]}: kxx/kyy in [{lo}, {hi}]")  # fmt: skip
+        run_sweep(
+            args,
+            label,
+            params,
+            "kxx/kyy",
+            np.linspace(lo, hi, 8 if args.fast else 300),
+            speed_ratio=2.0,
+            title=f"Fig. {label[3:]}: kxx/kyy in [{lo}, {hi}]",
+        )
     print(f"wrote Figs. 19-20 to {args.out}")
 
 

@@ -13,9 +13,14 @@ def main(argv=None):
     speeds = np.linspace(0.5, 4.0, 8 if args.fast else 400)
     for i, panel in ((3, "a"), (4, "b")):
         run_sweep(
-            args, f"fig21_22{panel}", rj.presets.asymmetric(i), "speed_ratio", speeds,
-            coordinate=("ux", "uy"), title=f"Figs. 21{panel}/22{panel}: asymmetric set {i}",
-        )  # fmt: skip
+            args,
+            f"fig21_22{panel}",
+            rj.presets.asymmetric(i),
+            "speed_ratio",
+            speeds,
+            coordinate=("ux", "uy"),
+            title=f"Figs. 21{panel}/22{panel}: asymmetric set {i}",
+        )
     print(f"wrote Figs. 21-22 to {args.out}")
 
 

@@ -27,9 +27,15 @@ def main(argv=None):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
         result = run_sweep(
-            args, "fig18", params, "kxy/kyy", ratios, speed_ratio=2.0,
-            x0=initial_states(params, ratios), title="asymmetric set 1, n = 2 ω̄",
-        )  # fmt: skip
+            args,
+            "fig18",
+            params,
+            "kxy/kyy",
+            ratios,
+            speed_ratio=2.0,
+            x0=initial_states(params, ratios),
+            title="asymmetric set 1, n = 2 ω̄",
+        )
     fig = rj.plot.bifurcation_figure(result, coordinate="ux", markersize=0.5)
     fig.set_size_inches(7, 4)
     fig.savefig(gallery / "fig18_bifurcation.png", dpi=70)

@@ -60,12 +60,18 @@ def main(argv=None):
         summary["reference"] = float("nan")
         if case.paper_response == "quasiperiodic":
             # The same exponent at rtol 1e-12 / atol 1e-16 (the check of the default).
-            summary["reference"] = float(rj.lyapunov(
-                case.params, speed=summary["response"].speed,
-                revolutions=size["exponent_revolutions"], transient=0,
-                x0=summary["response"].final_state, tolerance_revolutions=0, rtol=1e-12,
-                atol=1e-16,
-            ).check())  # fmt: skip
+            summary["reference"] = float(
+                rj.lyapunov(
+                    case.params,
+                    speed=summary["response"].speed,
+                    revolutions=size["exponent_revolutions"],
+                    transient=0,
+                    x0=summary["response"].final_state,
+                    tolerance_revolutions=0,
+                    rtol=1e-12,
+                    atol=1e-16,
+                ).check()
+            )
         rows.append(summary)
         print(
             f"{case.figure:7s} paper {case.paper_response or '-':14s} "
@@ -77,10 +83,17 @@ def main(argv=None):
 
     literal = rj.presets.symmetric(1, c=4820.0, literal_kc=True)
     literal_period = rj.poincare_period(
-        rj.simulate(literal, 1.54, revolutions=size["revolutions"], keep=size["keep"],
-                    samples_per_revolution=1).check().poincare,
+        rj.simulate(
+            literal,
+            1.54,
+            revolutions=size["revolutions"],
+            keep=size["keep"],
+            samples_per_revolution=1,
+        )
+        .check()
+        .poincare,
         literal.delta,
-    )  # fmt: skip
+    )
     threshold = float(rj.gravity_threshold(rj.presets.symmetric(2, c=4685.2), ratio=0.1))
 
     lines = [

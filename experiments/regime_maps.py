@@ -49,39 +49,77 @@ def main(argv=None):
     gallery.mkdir(parents=True, exist_ok=True)
     n = 6 if args.fast else 40
     revolutions, keep = (60, 30) if args.fast else (400, 200)
-    options = dict(revolutions=revolutions, keep=keep, lyapunov=True, progress=not args.fast,
-                   store=args.out / "store-asym2")  # fmt: skip
+    options = dict(
+        revolutions=revolutions,
+        keep=keep,
+        lyapunov=True,
+        progress=not args.fast,
+        store=args.out / "store-asym2",
+    )
 
-    asym2 = rj.sweep(rj.presets.asymmetric(2),
-                     {"speed_ratio": np.linspace(1.0, 3.0, n), "kxx/kyy": np.linspace(0.05, 1.0, n)},
-                     **options)  # fmt: skip
-    _save(args, gallery, "regime_asym2_speed_kxx", asym2,
-          "asymmetric set 2: speed x stiffness ratio")  # fmt: skip
+    asym2 = rj.sweep(
+        rj.presets.asymmetric(2),
+        {"speed_ratio": np.linspace(1.0, 3.0, n), "kxx/kyy": np.linspace(0.05, 1.0, n)},
+        **options,
+    )
+    _save(
+        args, gallery, "regime_asym2_speed_kxx", asym2, "asymmetric set 2: speed x stiffness ratio"
+    )
 
     options["store"] = args.out / "store-ps1"
     ps1 = rj.presets.symmetric(1, c=4820.0)
     zeta_c = float(ps1.c) / float(ps1.zeta)  # c per unit zeta
-    ps1_map = rj.sweep(ps1, {"speed_ratio": np.linspace(1.2, 1.8, n),
-                             "c": zeta_c * np.linspace(0.3, 0.6, n)}, **options)  # fmt: skip
-    _save(args, gallery, "regime_ps1_speed_damping", ps1_map,
-          "symmetric set 1: speed x damping (Figs. 3-6, 10 at n = 1.54, c 3944-4820)")  # fmt: skip
+    ps1_map = rj.sweep(
+        ps1,
+        {"speed_ratio": np.linspace(1.2, 1.8, n), "c": zeta_c * np.linspace(0.3, 0.6, n)},
+        **options,
+    )
+    _save(
+        args,
+        gallery,
+        "regime_ps1_speed_damping",
+        ps1_map,
+        "symmetric set 1: speed x damping (Figs. 3-6, 10 at n = 1.54, c 3944-4820)",
+    )
 
     p = rj.presets.symmetric(1, zeta=0.52)
     axis = np.linspace(-0.9, 0.9, 4 if args.fast else 24) * float(p.delta)
-    b = rj.basins(p, 1.54, ux=axis, uy=axis, revolutions=100 if args.fast else 400,
-                  keep=8, progress=not args.fast)  # fmt: skip
+    b = rj.basins(
+        p,
+        1.54,
+        ux=axis,
+        uy=axis,
+        revolutions=100 if args.fast else 400,
+        keep=8,
+        progress=not args.fast,
+    )
     fig = rj.plot.basin_figure(b)
     fig.savefig(gallery / "basins_ps1.png", dpi=70, bbox_inches="tight")
     plt.close(fig)
 
-    lines = ["# Regime maps", "", f"{n} x {n} members, {revolutions} revolutions "
-             f"({revolutions - keep} transient).", ""]  # fmt: skip
+    lines = [
+        "# Regime maps",
+        "",
+        f"{n} x {n} members, {revolutions} revolutions ({revolutions - keep} transient).",
+        "",
+    ]
     lines += _summary("asymmetric set 2, n/ω̄ 1-3 x kxx/kyy 0.05-1", asym2)
     lines += _summary("symmetric set 1, n/ω̄ 1.2-1.8 x ζ 0.3-0.6", ps1_map)
-    lines += ["## basins, PS1, n = 1.54 ω̄, ζ = 0.52", "", "| attractor | period | share |",
-              "|---|---|---|"]  # fmt: skip
-    lines += [f"| {label} | {k} | {share:.2f} |" for label, (k, share) in enumerate(
-        zip(b.attractor_period, [b.fractions().get(i, 0.0) for i in range(len(b.attractor_period))]))]  # fmt: skip
+    lines += [
+        "## basins, PS1, n = 1.54 ω̄, ζ = 0.52",
+        "",
+        "| attractor | period | share |",
+        "|---|---|---|",
+    ]
+    lines += [
+        f"| {label} | {k} | {share:.2f} |"
+        for label, (k, share) in enumerate(
+            zip(
+                b.attractor_period,
+                [b.fractions().get(i, 0.0) for i in range(len(b.attractor_period))],
+            )
+        )
+    ]
     (args.out / "regime_maps.md").write_text("\n".join(lines) + "\n")
     if not args.fast:
         (gallery / "regime_maps.md").write_text("\n".join(lines) + "\n")

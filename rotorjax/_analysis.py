@@ -89,9 +89,17 @@ def poincare_period(poincare, delta, *, tol: float = PERIOD_TOL, max_period: int
     return int(period) if period.ndim == 0 else period
 
 
-def verdict_codes(period, exponent, uncertainty=0.0, *, success=True, contact=True,
-                  exponent_tol: float = EXPONENT_TOL, confidence: float = CONFIDENCE,
-                  resolution: float = RESOLUTION) -> np.ndarray:
+def verdict_codes(
+    period,
+    exponent,
+    uncertainty=0.0,
+    *,
+    success=True,
+    contact=True,
+    exponent_tol: float = EXPONENT_TOL,
+    confidence: float = CONFIDENCE,
+    resolution: float = RESOLUTION,
+) -> np.ndarray:
     """The verdicts of `verdict` for arrays (broadcast together), as strings (an object
     array): the per-member classification of a sweep. `success` False gives `"failed"`;
     a period-1 member with `contact` False gives `"no contact"`; a NaN uncertainty counts
@@ -102,8 +110,9 @@ def verdict_codes(period, exponent, uncertainty=0.0, *, success=True, contact=Tr
     uncertainty = np.where(np.isnan(uncertainty), 0.0, uncertainty)
     success = np.asarray(success, dtype=bool)
     contact = np.asarray(contact, dtype=bool)
-    shape = np.broadcast_shapes(period.shape, exponent.shape, uncertainty.shape,
-                                success.shape, contact.shape)  # fmt: skip
+    shape = np.broadcast_shapes(
+        period.shape, exponent.shape, uncertainty.shape, success.shape, contact.shape
+    )
     period, exponent, uncertainty, success, contact = (
         np.broadcast_to(a, shape) for a in (period, exponent, uncertainty, success, contact)
     )
@@ -120,9 +129,15 @@ def verdict_codes(period, exponent, uncertainty=0.0, *, success=True, contact=Tr
     return out
 
 
-def verdict(period: int, exponent: float | None, uncertainty: float = 0.0, *,
-            exponent_tol: float = EXPONENT_TOL, confidence: float = CONFIDENCE,
-            resolution: float = RESOLUTION) -> str:  # fmt: skip
+def verdict(
+    period: int,
+    exponent: float | None,
+    uncertainty: float = 0.0,
+    *,
+    exponent_tol: float = EXPONENT_TOL,
+    confidence: float = CONFIDENCE,
+    resolution: float = RESOLUTION,
+) -> str:
     r"""The classification from a period (0: none), the largest exponent $\lambda$ (per
     revolution) and its uncertainty $\sigma$ (`LyapunovExponent.uncertainty`: the
     batch-means standard error and the tolerance error combined).
@@ -145,8 +160,16 @@ def verdict(period: int, exponent: float | None, uncertainty: float = 0.0, *,
         return f"P{period}"
     if exponent is None or not math.isfinite(exponent):
         raise ValueError("verdict: an aperiodic response needs a finite exponent")
-    return str(verdict_codes(period, exponent, uncertainty, exponent_tol=exponent_tol,
-                             confidence=confidence, resolution=resolution)[()])  # fmt: skip
+    return str(
+        verdict_codes(
+            period,
+            exponent,
+            uncertainty,
+            exponent_tol=exponent_tol,
+            confidence=confidence,
+            resolution=resolution,
+        )[()]
+    )
 
 
 def classify(
@@ -226,13 +249,21 @@ def classify(
         check_int(caller, "max_period", max_period, 1, max(kept // 2, 1))
     if isinstance(response_or_params, RotorParams):
         response = simulate(
-            response_or_params, speed_ratio, speed=speed, revolutions=revolutions, keep=keep,
-            x0=x0, contact=HardContact() if contact is None else contact,
+            response_or_params,
+            speed_ratio,
+            speed=speed,
+            revolutions=revolutions,
+            keep=keep,
+            x0=x0,
+            contact=HardContact() if contact is None else contact,
             samples_per_revolution=1,
-        )  # fmt: skip
+        )
     if not bool(response.success):
-        warnings.warn(f"rotorjax.classify: the simulation failed: {response.reason}",
-                      RuntimeWarning, stacklevel=2)  # fmt: skip
+        warnings.warn(
+            f"rotorjax.classify: the simulation failed: {response.reason}",
+            RuntimeWarning,
+            stacklevel=2,
+        )
         return "failed"
     period = poincare_period(
         response.poincare, response.params.delta, tol=tol, max_period=max_period
@@ -240,18 +271,31 @@ def classify(
     exponent, uncertainty = None, 0.0
     if period == 0:
         estimate = lyapunov(
-            response.params, speed=response.speed, revolutions=exponent_revolutions,
-            transient=0, tolerance_revolutions=tolerance_revolutions,
-            x0=response.final_state, contact=response.contact if contact is None else contact,
-        )  # fmt: skip
+            response.params,
+            speed=response.speed,
+            revolutions=exponent_revolutions,
+            transient=0,
+            tolerance_revolutions=tolerance_revolutions,
+            x0=response.final_state,
+            contact=response.contact if contact is None else contact,
+        )
         if not bool(estimate.success):
-            warnings.warn(f"rotorjax.classify: the Lyapunov exponent failed: {estimate.reason}",
-                          RuntimeWarning, stacklevel=2)  # fmt: skip
+            warnings.warn(
+                f"rotorjax.classify: the Lyapunov exponent failed: {estimate.reason}",
+                RuntimeWarning,
+                stacklevel=2,
+            )
             return "failed"
         exponent = float(estimate)
         uncertainty = estimate.uncertainty
-    return verdict(period, exponent, uncertainty, exponent_tol=exponent_tol,
-                   confidence=confidence, resolution=resolution)  # fmt: skip
+    return verdict(
+        period,
+        exponent,
+        uncertainty,
+        exponent_tol=exponent_tol,
+        confidence=confidence,
+        resolution=resolution,
+    )
 
 
 def classify_members(
@@ -284,6 +328,13 @@ def classify_members(
     else:
         exponent = np.asarray(sweep.lyapunov)
         uncertainty = combined_uncertainty(sweep.lyapunov_stderr, sweep.lyapunov_tolerance_error)
-    return verdict_codes(period, exponent, uncertainty, success=success, contact=contact,
-                         exponent_tol=exponent_tol, confidence=confidence,
-                         resolution=resolution)  # fmt: skip
+    return verdict_codes(
+        period,
+        exponent,
+        uncertainty,
+        success=success,
+        contact=contact,
+        exponent_tol=exponent_tol,
+        confidence=confidence,
+        resolution=resolution,
+    )

@@ -477,9 +477,11 @@ def _simulate(args) -> int:
     run = Path(args.out) / _run_name(args.preset, given, *_speed_part(speed))
     _prepare(run, args, RECORDS + ("response.nc", "response.png"))
     settings = {
-        "revolutions": args.revolutions, "keep": args.keep,
-        "samples_per_revolution": args.samples_per_revolution, "max_steps": args.max_steps,
-    }  # fmt: skip
+        "revolutions": args.revolutions,
+        "keep": args.keep,
+        "samples_per_revolution": args.samples_per_revolution,
+        "max_steps": args.max_steps,
+    }
     start = time.perf_counter()
     response = _checked(simulate, params, **speed, x0=_x0(args), **settings)
     elapsed = time.perf_counter() - start
@@ -547,15 +549,34 @@ def _sweep(args) -> int:
     )
     start = time.perf_counter()
     result = _stored(
-        run, sweeps.sweep, params, args.param, values, mode=args.mode, x0=_x0(args),
-        chunk_size=args.chunk_size, store=run / "store", spectra=args.spectra, **speed,
+        run,
+        sweeps.sweep,
+        params,
+        args.param,
+        values,
+        mode=args.mode,
+        x0=_x0(args),
+        chunk_size=args.chunk_size,
+        store=run / "store",
+        spectra=args.spectra,
+        **speed,
         **settings,
-    )  # fmt: skip
+    )
     elapsed = time.perf_counter() - start
     record = _record(
-        run, args, params, given, control=args.param, values=values.tolist(), mode=args.mode,
-        x0=args.x0, chunk_size=args.chunk_size, spectra=args.spectra, **speed, **settings,
-    )  # fmt: skip
+        run,
+        args,
+        params,
+        given,
+        control=args.param,
+        values=values.tolist(),
+        mode=args.mode,
+        x0=args.x0,
+        chunk_size=args.chunk_size,
+        spectra=args.spectra,
+        **speed,
+        **settings,
+    )
     data = run / "sweep.nc"
     save(result, data)
     figure = run / f"bifurcation_{args.coordinate}.png"
@@ -565,14 +586,18 @@ def _sweep(args) -> int:
         written.append(run / "cascade.png")
         cascade_figure(result, style="map").savefig(written[-1], dpi=150)
     failed = int((~np.asarray(result.success)).sum())
-    print(f"  {result.values.size} members in {elapsed:.1f} s (compilation included); "
-          f"{failed} failed")  # fmt: skip
+    print(
+        f"  {result.values.size} members in {elapsed:.1f} s (compilation included); {failed} failed"
+    )
     for path in written:
         print(f"  wrote {path}")
     print(f"  chunks in {run / 'store'} (rerun to resume)")
     if failed:
-        print(f"rotorjax sweep: error: {failed} of {result.values.size} members failed "
-              f"(flagged in {data.name}: success)", file=sys.stderr)  # fmt: skip
+        print(
+            f"rotorjax sweep: error: {failed} of {result.values.size} members failed "
+            f"(flagged in {data.name}: success)",
+            file=sys.stderr,
+        )
         return 1
     return 0
 
@@ -615,25 +640,43 @@ def _probes(text: str) -> dict:
 
 def _add_probe_options(parser) -> None:
     """The probe-record options of `identify` (Orbit.from_csv's arguments)."""
-    parser.add_argument("--time", default="t", metavar="COLUMN",
-                        help="the time column, s (default: %(default)s)")  # fmt: skip
-    parser.add_argument("--probes", type=_probes, default=None, metavar="COL:DEG,COL:DEG",
-                        help="two probe columns and their angles in degrees CCW from +x, "
-                        "e.g. a_um:45,b_um:135 (default: columns x, y on the axes)")  # fmt: skip
-    parser.add_argument("--units", default="m", choices=("m", "mm", "um", "mil"),
-                        help="unit of the displacement columns (default: %(default)s)")  # fmt: skip
-    parser.add_argument("--keyphasor", default=None, metavar="COLUMN",
-                        help="once-per-revolution pulse column: speed and t = 0 from its "
-                        "rising edges (then --speed is optional)")  # fmt: skip
-    parser.add_argument("--resample", action="store_true",
-                        help="resample a non-uniformly sampled record")  # fmt: skip
+    parser.add_argument(
+        "--time", default="t", metavar="COLUMN", help="the time column, s (default: %(default)s)"
+    )
+    parser.add_argument(
+        "--probes",
+        type=_probes,
+        default=None,
+        metavar="COL:DEG,COL:DEG",
+        help="two probe columns and their angles in degrees CCW from +x, "
+        "e.g. a_um:45,b_um:135 (default: columns x, y on the axes)",
+    )
+    parser.add_argument(
+        "--units",
+        default="m",
+        choices=("m", "mm", "um", "mil"),
+        help="unit of the displacement columns (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--keyphasor",
+        default=None,
+        metavar="COLUMN",
+        help="once-per-revolution pulse column: speed and t = 0 from its "
+        "rising edges (then --speed is optional)",
+    )
+    parser.add_argument(
+        "--resample", action="store_true", help="resample a non-uniformly sampled record"
+    )
 
 
 def _record_options(args) -> dict:
     return {
-        "time": args.time, "probes": args.probes, "units": args.units,
-        "keyphasor": args.keyphasor, "resample": args.resample,
-    }  # fmt: skip
+        "time": args.time,
+        "probes": args.probes,
+        "units": args.units,
+        "keyphasor": args.keyphasor,
+        "resample": args.resample,
+    }
 
 
 def _finite(value):
@@ -685,28 +728,53 @@ def _identify(args) -> int:
     if args.compare:
         return _compare(args, orbit, guess, given, fit, run, path)
     result = _checked(
-        identify, orbit, guess, fit, method=args.method,
-        window_revolutions=args.window_revolutions, max_steps=args.max_steps,
+        identify,
+        orbit,
+        guess,
+        fit,
+        method=args.method,
+        window_revolutions=args.window_revolutions,
+        max_steps=args.max_steps,
         progress=sys.stderr.isatty(),  # stderr: errors only
-    )  # fmt: skip
+    )
     print(result.summary())
     run.mkdir(parents=True, exist_ok=True)
     record = _record(
-        run, args, guess, given, orbit=str(path), speed=float(orbit.speed), fit=list(fit),
-        window_revolutions=args.window_revolutions, max_steps=args.max_steps,
+        run,
+        args,
+        guess,
+        given,
+        orbit=str(path),
+        speed=float(orbit.speed),
+        fit=list(fit),
+        window_revolutions=args.window_revolutions,
+        max_steps=args.max_steps,
         method=args.method,
-    )  # fmt: skip
+    )
     values = run / "fit.json"
-    values.write_text(json.dumps({
-        "success": bool(result.success), "reason": str(result.reason),
-        "values": _fit_values(result),
-        "stderr": {n: _finite_all(result.stderr[n]) for n in result.fit},
-        "intervals": {n: [_finite(v) for v in result.interval(n)]
-                      for n in result.fit if n not in ("imbalance_phase", "probe_offset")},
-        "method": result.method, "period": result.period,
-        "misfit_ratio": _finite(result.misfit_ratio),
-        "misfit_threshold": _finite(result.misfit_threshold),
-    }, indent=2, allow_nan=False) + "\n", encoding="utf-8")  # fmt: skip
+    values.write_text(
+        json.dumps(
+            {
+                "success": bool(result.success),
+                "reason": str(result.reason),
+                "values": _fit_values(result),
+                "stderr": {n: _finite_all(result.stderr[n]) for n in result.fit},
+                "intervals": {
+                    n: [_finite(v) for v in result.interval(n)]
+                    for n in result.fit
+                    if n not in ("imbalance_phase", "probe_offset")
+                },
+                "method": result.method,
+                "period": result.period,
+                "misfit_ratio": _finite(result.misfit_ratio),
+                "misfit_threshold": _finite(result.misfit_threshold),
+            },
+            indent=2,
+            allow_nan=False,
+        )
+        + "\n",
+        encoding="utf-8",
+    )
     figure = run / "fit.png"
     fit_figure(result).savefig(figure, dpi=120)
     from ._io import save
@@ -715,8 +783,9 @@ def _identify(args) -> int:
     for written in (record, values, data, figure):
         print(f"  wrote {written}")
     if not bool(result.success):
-        print(f"rotorjax identify: error: the fit is not a success: {result.reason}",
-              file=sys.stderr)  # fmt: skip
+        print(
+            f"rotorjax identify: error: the fit is not a success: {result.reason}", file=sys.stderr
+        )
         return 1
     return 0
 
@@ -752,22 +821,30 @@ def _plot(args) -> int:
 
 def _add_plot_command(sub) -> None:
     plot = sub.add_parser(
-        "plot", help="redraw a saved result file (.nc) as PNG figures",
+        "plot",
+        help="redraw a saved result file (.nc) as PNG figures",
         description="Redraw the figures of a result file written by rotorjax.save or by "
         "demo, simulate, sweep or identify: a response's four panels and orbit, a sweep's "
         "bifurcation diagrams (and cascade, with --spectra), a regime map (rotorjax map's "
         "map.nc), basins, a fit's orbits, a branch.",
-        epilog=_epilog("rotorjax plot runs/RUN/sweep.nc", what=" (unreadable file)",
-                       run_folder=False),
+        epilog=_epilog(
+            "rotorjax plot runs/RUN/sweep.nc", what=" (unreadable file)", run_folder=False
+        ),
         formatter_class=_formatter,
-    )  # fmt: skip
+    )
     plot.add_argument("file", help="a result file (.nc)")
-    plot.add_argument("--out", default=None, metavar="DIR",
-                      help="output folder (default: the file's)")  # fmt: skip
-    plot.add_argument("--delta", type=_positive_float, default=None,
-                      help="clearance (m), for a measured orbit file")  # fmt: skip
-    plot.add_argument("--dpi", type=_positive_int, default=120,
-                      help="resolution (default: %(default)s)")  # fmt: skip
+    plot.add_argument(
+        "--out", default=None, metavar="DIR", help="output folder (default: the file's)"
+    )
+    plot.add_argument(
+        "--delta",
+        type=_positive_float,
+        default=None,
+        help="clearance (m), for a measured orbit file",
+    )
+    plot.add_argument(
+        "--dpi", type=_positive_int, default=120, help="resolution (default: %(default)s)"
+    )
     _add_force(plot, "figures drawn earlier from the same file")
     plot.set_defaults(run=_plot)
 
@@ -798,16 +875,30 @@ def _compare(args, orbit, guess, given, fit, run, path) -> int:
 
     laws = _compare_laws(args.compare)
     comparison = _checked(
-        compare_contact_laws, orbit, guess, laws=laws, fit=fit, method=args.method,
-        window_revolutions=args.window_revolutions, max_steps=args.max_steps,
-    )  # fmt: skip
+        compare_contact_laws,
+        orbit,
+        guess,
+        laws=laws,
+        fit=fit,
+        method=args.method,
+        window_revolutions=args.window_revolutions,
+        max_steps=args.max_steps,
+    )
     print(comparison)
     run.mkdir(parents=True, exist_ok=True)
     record = _record(
-        run, args, guess, given, orbit=str(path), speed=float(orbit.speed), fit=list(fit),
-        window_revolutions=args.window_revolutions, max_steps=args.max_steps,
-        compare=list(laws), method=args.method,
-    )  # fmt: skip
+        run,
+        args,
+        guess,
+        given,
+        orbit=str(path),
+        speed=float(orbit.speed),
+        fit=list(fit),
+        window_revolutions=args.window_revolutions,
+        max_steps=args.max_steps,
+        compare=list(laws),
+        method=args.method,
+    )
     table = comparison.to_dict()
     for row in table["laws"].values():
         for key in ("rms", "misfit_ratio", "misfit_threshold", "log_likelihood", "aic", "bic"):
@@ -819,8 +910,10 @@ def _compare(args, orbit, guess, given, fit, run, path) -> int:
     for written in (record, values):
         print(f"  wrote {written}")
     if not comparison.success:
-        print(f"rotorjax identify: error: no law fitted the record: {comparison.reason}",
-              file=sys.stderr)  # fmt: skip
+        print(
+            f"rotorjax identify: error: no law fitted the record: {comparison.reason}",
+            file=sys.stderr,
+        )
         return 1
     return 0
 
@@ -838,11 +931,15 @@ def _axis(text: str) -> tuple[str, float, float, int]:
         raise argparse.ArgumentTypeError(f"expected CONTROL:FROM:TO:NUM, got {text!r}")
     name, start, stop, num = parts
     if name not in CONTROLS:
-        raise argparse.ArgumentTypeError(f"CONTROL must be one of {', '.join(CONTROLS)}, got {name!r}")
+        raise argparse.ArgumentTypeError(
+            f"CONTROL must be one of {', '.join(CONTROLS)}, got {name!r}"
+        )
     try:
         start, stop, num = float(start), float(stop), int(num)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"FROM and TO must be numbers, NUM an integer: {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"FROM and TO must be numbers, NUM an integer: {text!r}"
+        ) from None
     if not (math.isfinite(start) and math.isfinite(stop)) or num < 1:
         raise argparse.ArgumentTypeError(f"FROM, TO finite and NUM >= 1: {text!r}")
     return name, start, stop, num
@@ -866,8 +963,18 @@ def _map(args) -> int:
     if args.keep >= args.revolutions:
         raise UserError(f"--keep must be < --revolutions ({args.revolutions}), got {args.keep}")
     params, given = _rotor(args, extra={v: 1.0 for v in varied if v in ("c", "kxy")})
-    parts = ["map", xname, _fmt(x0_), _fmt(x1), str(xn), yname, _fmt(y0), _fmt(y1), str(yn),
-             *_speed_part(speed)]  # fmt: skip
+    parts = [
+        "map",
+        xname,
+        _fmt(x0_),
+        _fmt(x1),
+        str(xn),
+        yname,
+        _fmt(y0),
+        _fmt(y1),
+        str(yn),
+        *_speed_part(speed),
+    ]
     run = Path(args.out) / _run_name(args.preset, given, *parts, skip=set(varied))
     _prepare(run, args, RECORDS + ("map.nc", "regime_map.png"), store=True)
     if "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
@@ -883,28 +990,53 @@ def _map(args) -> int:
 
     xs, ys = np.linspace(x0_, x1, xn), np.linspace(y0, y1, yn)
     settings = {"revolutions": args.revolutions, "keep": args.keep, "max_steps": args.max_steps}
-    print(f"rotorjax map: preset {args.preset}, {xname} {x0_:g}..{x1:g} ({xn}) x {yname} "
-          f"{y0:g}..{y1:g} ({yn}), {args.revolutions} revolutions, exponents over the last "
-          f"{args.keep}")  # fmt: skip
+    print(
+        f"rotorjax map: preset {args.preset}, {xname} {x0_:g}..{x1:g} ({xn}) x {yname} "
+        f"{y0:g}..{y1:g} ({yn}), {args.revolutions} revolutions, exponents over the last "
+        f"{args.keep}"
+    )
     start = time.perf_counter()
-    result = _stored(run, sweeps.sweep, params, {xname: xs, yname: ys}, lyapunov=True,
-                      chunk_size=args.chunk_size, store=run / "store", **speed, **settings)  # fmt: skip
+    result = _stored(
+        run,
+        sweeps.sweep,
+        params,
+        {xname: xs, yname: ys},
+        lyapunov=True,
+        chunk_size=args.chunk_size,
+        store=run / "store",
+        **speed,
+        **settings,
+    )
     elapsed = time.perf_counter() - start
-    record = _record(run, args, params, given, x=[xname, x0_, x1, xn], y=[yname, y0, y1, yn],
-                     chunk_size=args.chunk_size, **speed, **settings)  # fmt: skip
+    record = _record(
+        run,
+        args,
+        params,
+        given,
+        x=[xname, x0_, x1, xn],
+        y=[yname, y0, y1, yn],
+        chunk_size=args.chunk_size,
+        **speed,
+        **settings,
+    )
     labels = result.classification
     data = save(result, run / "map.nc")  # `rotorjax plot RUN/map.nc` redraws the maps
     figure = run / "regime_map.png"
     regime_map(result).savefig(figure, dpi=120)
     failed = int((~np.asarray(result.success)).sum())
     kinds, counts = np.unique(labels, return_counts=True)
-    print(f"  {xn * yn} members in {elapsed:.1f} s (compilation included); {failed} failed; "
-          + ", ".join(f"{k} {c}" for k, c in zip(kinds, counts)))  # fmt: skip
+    print(
+        f"  {xn * yn} members in {elapsed:.1f} s (compilation included); {failed} failed; "
+        + ", ".join(f"{k} {c}" for k, c in zip(kinds, counts))
+    )
     for path in (record, data, figure):
         print(f"  wrote {path}")
     if failed:
-        print(f"rotorjax map: error: {failed} of {xn * yn} members failed (flagged in "
-              f"{data.name}: success)", file=sys.stderr)  # fmt: skip
+        print(
+            f"rotorjax map: error: {failed} of {xn * yn} members failed (flagged in "
+            f"{data.name}: success)",
+            file=sys.stderr,
+        )
         return 1
     return 0
 
@@ -934,22 +1066,30 @@ def _add_rotor(parser, *, preset_default=None, speed_required=False, speed_help=
     from . import presets
 
     parser.add_argument(
-        "--preset", choices=presets.NAMES, default=preset_default,
-        required=preset_default is None, metavar="NAME",
+        "--preset",
+        choices=presets.NAMES,
+        default=preset_default,
+        required=preset_default is None,
+        metavar="NAME",
         help=f"parameter set of the paper's Appendix A: {', '.join(presets.NAMES)}"
         + (" (default: %(default)s)" if preset_default else "")
         + "; sym1 and sym2 need c or zeta, asym1 needs kxy",
-    )  # fmt: skip
+    )
     parser.add_argument(
-        "--set", action="append", type=_setting, metavar="NAME=VALUE",
+        "--set",
+        action="append",
+        type=_setting,
+        metavar="NAME=VALUE",
         help="override one parameter (SI units), repeatable: any RotorParams field "
         "(m, kxx, kyy, kxy, c, e, delta, mu, kc, g) or zeta (sets c); applied after --params",
-    )  # fmt: skip
+    )
     parser.add_argument(
-        "--params", metavar="FILE", help="JSON object of parameter values, e.g. "
+        "--params",
+        metavar="FILE",
+        help="JSON object of parameter values, e.g. "
         '{"c": 4820, "kc": 8e8}; or a run\'s run.json (or params.json), which repeats the run: '
-        "its parameters and every setting, the options given beside it overriding them"
-    )  # fmt: skip
+        "its parameters and every setting, the options given beside it overriding them",
+    )
     group = parser.add_mutually_exclusive_group(required=speed_required)
     group.add_argument(
         "--speed-ratio",
@@ -957,8 +1097,9 @@ def _add_rotor(parser, *, preset_default=None, speed_required=False, speed_help=
         metavar="N",
         help=f"shaft speed as n / omega_bar{speed_help}",
     )
-    group.add_argument("--speed", type=_positive_float, metavar="RAD_S",
-                       help="shaft speed n in rad/s")  # fmt: skip
+    group.add_argument(
+        "--speed", type=_positive_float, metavar="RAD_S", help="shaft speed n in rad/s"
+    )
     parser.add_argument(
         "--max-steps",
         type=_positive_int,
@@ -985,10 +1126,20 @@ def _add_force(parser, what: str):
 
 
 def _add_integration(parser, revolutions, keep):
-    parser.add_argument("--revolutions", type=_positive_int, default=revolutions, metavar="N",
-                        help="revolutions integrated in all (default: %(default)s)")  # fmt: skip
-    parser.add_argument("--keep", type=_positive_int, default=keep, metavar="N",
-                        help="last revolutions kept (default: %(default)s)")  # fmt: skip
+    parser.add_argument(
+        "--revolutions",
+        type=_positive_int,
+        default=revolutions,
+        metavar="N",
+        help="revolutions integrated in all (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--keep",
+        type=_positive_int,
+        default=keep,
+        metavar="N",
+        help="last revolutions kept (default: %(default)s)",
+    )
 
 
 def _add_x0(parser):
@@ -1022,39 +1173,50 @@ def _epilog(*examples: str, more: str = "", what: str = "", run_folder: bool = T
 
 def _parsers(sub) -> None:
     demo = sub.add_parser(
-        "demo", help="simulate the paper's Fig. 4 case and write data + PNG",
+        "demo",
+        help="simulate the paper's Fig. 4 case and write data + PNG",
         description="Simulate Varney & Green (2015) Fig. 4 (symmetric set 1, c = 4820 N s/m, "
         "n = 1.54 omega_n) and write OUT/fig04_period2.nc (the result) and .png.",
-        epilog=_epilog("rotorjax demo --out demo-out", what=" (the solve failed)",
-                       run_folder=False),
+        epilog=_epilog(
+            "rotorjax demo --out demo-out", what=" (the solve failed)", run_folder=False
+        ),
         formatter_class=_formatter,
-    )  # fmt: skip
-    demo.add_argument("--out", default="rotorjax-out", metavar="DIR",
-                      help="output folder (default: %(default)s)")  # fmt: skip
+    )
+    demo.add_argument(
+        "--out", default="rotorjax-out", metavar="DIR", help="output folder (default: %(default)s)"
+    )
     _add_force(demo, "the files of an earlier demo in DIR")
     _add_integration(demo, 500, 40)
     demo.set_defaults(run=_demo)
 
     simulate = sub.add_parser(
-        "simulate", help="simulate a preset, write the result (.nc) + four-panel PNG, classify",
+        "simulate",
+        help="simulate a preset, write the result (.nc) + four-panel PNG, classify",
         description="Simulate one rotor at one speed; write RUN/response.nc (the Response: "
         "kept waveform, Poincaré points, parameters, units; rotorjax.load reads it), "
         "RUN/response.png and RUN/params.json.",
-        epilog=_epilog("rotorjax simulate --preset sym1 --set c=4820 --speed-ratio 1.54 "
-                       "--out runs", what=" (the solve failed)"),
+        epilog=_epilog(
+            "rotorjax simulate --preset sym1 --set c=4820 --speed-ratio 1.54 --out runs",
+            what=" (the solve failed)",
+        ),
         formatter_class=_formatter,
-    )  # fmt: skip
+    )
     _add_rotor(simulate, speed_required=True)
     _add_integration(simulate, 1500, 96)
-    simulate.add_argument("--samples-per-revolution", type=_positive_int, default=128,
-                          metavar="N", help="waveform samples per kept revolution "
-                          "(default: %(default)s)")  # fmt: skip
+    simulate.add_argument(
+        "--samples-per-revolution",
+        type=_positive_int,
+        default=128,
+        metavar="N",
+        help="waveform samples per kept revolution (default: %(default)s)",
+    )
     _add_x0(simulate)
     _add_out(simulate, "rotorjax-out")
     simulate.set_defaults(run=_simulate)
 
     sweep = sub.add_parser(
-        "sweep", help="bifurcation diagram: Poincaré points against a parameter",
+        "sweep",
+        help="bifurcation diagram: Poincaré points against a parameter",
         description="Poincaré points of one member per value of a control parameter; "
         "resumable (the store RUN/store keeps finished chunks).",
         epilog=_epilog(
@@ -1066,29 +1228,45 @@ def _parsers(sub) -> None:
             what=" (some members failed; they are flagged in sweep.nc)",
         ),
         formatter_class=_formatter,
-    )  # fmt: skip
-    _add_rotor(sweep, preset_default="asym2",
-               speed_help=" of each member when the control is not the speed (default: 2, "
-               "Figs. 18-20)")  # fmt: skip
+    )
+    _add_rotor(
+        sweep,
+        preset_default="asym2",
+        speed_help=" of each member when the control is not the speed (default: 2, Figs. 18-20)",
+    )
     from ._misc import CONTROLS
 
-    sweep.add_argument("--param", default="kxx/kyy", choices=CONTROLS, metavar="CONTROL",
-                       help="the control: speed_ratio, speed, a RotorParams field, kxx/kyy or "
-                       "kxy/kyy (default: %(default)s); a required preset value it varies "
-                       "need not be given")  # fmt: skip
+    sweep.add_argument(
+        "--param",
+        default="kxx/kyy",
+        choices=CONTROLS,
+        metavar="CONTROL",
+        help="the control: speed_ratio, speed, a RotorParams field, kxx/kyy or "
+        "kxy/kyy (default: %(default)s); a required preset value it varies "
+        "need not be given",
+    )
     sweep.add_argument("--from", dest="start", type=float, required=True, help="first value")
     sweep.add_argument("--to", dest="stop", type=float, required=True, help="last value")
-    sweep.add_argument("--num", type=_positive_int, default=200,
-                       help="number of values (default: %(default)s)")  # fmt: skip
+    sweep.add_argument(
+        "--num", type=_positive_int, default=200, help="number of values (default: %(default)s)"
+    )
     _add_integration(sweep, 500, 100)
     _add_x0(sweep)
-    sweep.add_argument("--mode", choices=("independent", "follow"), default="independent",
-                       help="independent members, or follow each from the previous "
-                       "(default: %(default)s)")  # fmt: skip
-    sweep.add_argument("--chunk-size", type=_positive_int, default=None, metavar="N",
-                       help="members per chunk")  # fmt: skip
-    sweep.add_argument("--coordinate", choices=("ux", "uy"), default="ux",
-                       help="coordinate drawn (default: %(default)s)")  # fmt: skip
+    sweep.add_argument(
+        "--mode",
+        choices=("independent", "follow"),
+        default="independent",
+        help="independent members, or follow each from the previous (default: %(default)s)",
+    )
+    sweep.add_argument(
+        "--chunk-size", type=_positive_int, default=None, metavar="N", help="members per chunk"
+    )
+    sweep.add_argument(
+        "--coordinate",
+        choices=("ux", "uy"),
+        default="ux",
+        help="coordinate drawn (default: %(default)s)",
+    )
     sweep.add_argument(
         "--spectra",
         action="store_true",
@@ -1098,7 +1276,8 @@ def _parsers(sub) -> None:
     sweep.set_defaults(run=_sweep)
 
     regimes = sub.add_parser(
-        "map", help="regime map: every member of a two-parameter grid classified",
+        "map",
+        help="regime map: every member of a two-parameter grid classified",
         description="A two-parameter grid of members, each with its largest Lyapunov "
         "exponent; writes RUN/map.nc (classification, exponents, Poincaré points; `rotorjax plot` redraws it), "
         "RUN/regime_map.png and RUN/params.json; resumable (RUN/store).",
@@ -1108,45 +1287,76 @@ def _parsers(sub) -> None:
             what=" (some members failed; they are flagged in map.nc)",
         ),
         formatter_class=_formatter,
-    )  # fmt: skip
-    _add_rotor(regimes, preset_default="asym2",
-               speed_help=" when neither axis is the speed (default: 2)")  # fmt: skip
-    regimes.add_argument("--x", type=_axis, required=True, metavar="CONTROL:FROM:TO:NUM",
-                         help="horizontal axis, e.g. speed_ratio:1:3:200")  # fmt: skip
-    regimes.add_argument("--y", type=_axis, required=True, metavar="CONTROL:FROM:TO:NUM",
-                         help="vertical axis, e.g. kxx/kyy:0.05:1:200")  # fmt: skip
+    )
+    _add_rotor(
+        regimes, preset_default="asym2", speed_help=" when neither axis is the speed (default: 2)"
+    )
+    regimes.add_argument(
+        "--x",
+        type=_axis,
+        required=True,
+        metavar="CONTROL:FROM:TO:NUM",
+        help="horizontal axis, e.g. speed_ratio:1:3:200",
+    )
+    regimes.add_argument(
+        "--y",
+        type=_axis,
+        required=True,
+        metavar="CONTROL:FROM:TO:NUM",
+        help="vertical axis, e.g. kxx/kyy:0.05:1:200",
+    )
     _add_integration(regimes, 1000, 500)
-    regimes.add_argument("--chunk-size", type=_positive_int, default=None, metavar="N",
-                         help="members per chunk")  # fmt: skip
+    regimes.add_argument(
+        "--chunk-size", type=_positive_int, default=None, metavar="N", help="members per chunk"
+    )
     _add_out(regimes, "rotorjax-map")
     regimes.set_defaults(run=_map)
 
     ident = sub.add_parser(
-        "identify", help="fit contact stiffness, friction (or other fields) to a measured orbit",
+        "identify",
+        help="fit contact stiffness, friction (or other fields) to a measured orbit",
         description="Fit rotor parameters to a measured orbit (the periodic orbit to a periodic "
         "record, multiple shooting otherwise); the "
         "preset with --set/--params is the known rotor and the starting guess. Writes "
         "RUN/fit.json (values, standard errors, success, reason), RUN/fit.nc (the Fit), "
         "RUN/fit.png, RUN/params.json.",
-        epilog=_epilog("rotorjax identify orbit.csv --preset sym1 --set c=4820 --speed 562.3 "
-                       "--fit kc,mu", more=", the orbit file's name and the fitted fields",
-                       what=" (the fit is not a success)"),
+        epilog=_epilog(
+            "rotorjax identify orbit.csv --preset sym1 --set c=4820 --speed 562.3 --fit kc,mu",
+            more=", the orbit file's name and the fitted fields",
+            what=" (the fit is not a success)",
+        ),
         formatter_class=_formatter,
-    )  # fmt: skip
-    ident.add_argument("orbit", help="CSV with a header line naming its columns (default "
-                       "t,x,y in s and m; see --probes, --units, --keyphasor; '#' lines "
-                       "skipped), or .npz with t, x, y")  # fmt: skip
+    )
+    ident.add_argument(
+        "orbit",
+        help="CSV with a header line naming its columns (default "
+        "t,x,y in s and m; see --probes, --units, --keyphasor; '#' lines "
+        "skipped), or .npz with t, x, y",
+    )
     _add_rotor(ident, speed_help=" of the guess (a CSV needs a speed; an npz may hold it)")
     ident.add_argument("--fit", default="kc,mu", help="fields to fit (default: %(default)s)")
-    ident.add_argument("--method", choices=("auto", "periodic", "shooting"), default="auto",
-                       help="steady-state fit of the periodic orbit, multiple shooting, or "
-                       "auto: steady-state for a periodic record (default: %(default)s)")
-    ident.add_argument("--window-revolutions", type=_positive_float, default=0.5, metavar="W",
-                       help="revolutions per shooting window (default: %(default)s)")  # fmt: skip
-    ident.add_argument("--compare", default=None, metavar="LAWS",
-                       help="fit each contact law named (comma-separated, of "
-                       f"{', '.join(COMPARE_LAWS)}) and rank them by BIC; writes "
-                       "RUN/compare.json instead of fit.json")  # fmt: skip
+    ident.add_argument(
+        "--method",
+        choices=("auto", "periodic", "shooting"),
+        default="auto",
+        help="steady-state fit of the periodic orbit, multiple shooting, or "
+        "auto: steady-state for a periodic record (default: %(default)s)",
+    )
+    ident.add_argument(
+        "--window-revolutions",
+        type=_positive_float,
+        default=0.5,
+        metavar="W",
+        help="revolutions per shooting window (default: %(default)s)",
+    )
+    ident.add_argument(
+        "--compare",
+        default=None,
+        metavar="LAWS",
+        help="fit each contact law named (comma-separated, of "
+        f"{', '.join(COMPARE_LAWS)}) and rank them by BIC; writes "
+        "RUN/compare.json instead of fit.json",
+    )
     _add_probe_options(ident)
     _add_out(ident, "rotorjax-fit")
     ident.set_defaults(run=_identify)
@@ -1156,10 +1366,12 @@ def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
     parser = _Parser(
-        prog="rotorjax", description=__doc__, formatter_class=_formatter,
+        prog="rotorjax",
+        description=__doc__,
+        formatter_class=_formatter,
         epilog="example:\n  rotorjax simulate --preset sym1 --set c=4820 --speed-ratio 1.54\n"
         "  rotorjax COMMAND --help   (each command's options and an example)",
-    )  # fmt: skip
+    )
     parser.add_argument("--version", action="version", version=f"rotorjax {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     _parsers(sub)

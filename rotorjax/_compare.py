@@ -260,7 +260,7 @@ def compare_contact_laws(
             start=own_start,
             method=method,
             **kwargs,
-        )  # fmt: skip
+        )
         for name, (law, contact, names) in setups.items()
     }
     first = dict(fits)
@@ -269,8 +269,9 @@ def compare_contact_laws(
             if other == name or not math.isfinite(_loss(first[other])):
                 continue
             start = _matched(first[other], other_law, law, guess)
-            candidate = identify(orbit, start, names, contact=contact, start="guess",
-                                 method=method, **kwargs)  # fmt: skip
+            candidate = identify(
+                orbit, start, names, contact=contact, start="guess", method=method, **kwargs
+            )
             if _loss(candidate) < _loss(fits[name]):
                 fits[name] = candidate
     return ContactLawComparison(fits)

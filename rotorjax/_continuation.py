@@ -460,8 +460,10 @@ def _switch(tracer: _Tracer, event: _Point, epsilon: float):
     doubled_map = dataclasses.replace(parent, period=2 * parent.period, windows=None)
     doubled = _Tracer(
         doubled_map.with_windows(np.tile(event.radius, 2)),
-        tracer.scale, tracer.tol, tracer.max_corrector,
-    )  # fmt: skip
+        tracer.scale,
+        tracer.tol,
+        tracer.max_corrector,
+    )
     mu, vecs = np.linalg.eig(event.monodromy)
     v = np.real(vecs[:, np.argmin(np.abs(mu + 1.0))])
     normal = np.concatenate([v, [0.0]])
@@ -597,9 +599,16 @@ def continuation(
         raise ValueError(f"{caller}: start and stop must differ, got {start}")
     solver = default_solver() if solver is None else solver
     setup = _MapSetup(
-        params, base_speed, contact, solver, jnp.asarray(rtol), jnp.asarray(atol), name, period,
+        params,
+        base_speed,
+        contact,
+        solver,
+        jnp.asarray(rtol),
+        jnp.asarray(atol),
+        name,
+        period,
         max_steps,
-    )  # fmt: skip
+    )
     scale = abs(start) if start != 0 else abs(stop - start)
     tracer = _Tracer(setup, scale, tol, max_corrector_steps)
 
@@ -607,20 +616,30 @@ def continuation(
     if guess is None:
         guess = _settled_guess(p0, n0, period, contact, settle)
         if guess is None:
-            return _failed(tracer, params, base_speed, (
-                f"the simulation for the default guess at {name} = {start} failed; pass "
-                "guess= explicitly"
-            ))  # fmt: skip
+            return _failed(
+                tracer,
+                params,
+                base_speed,
+                (
+                    f"the simulation for the default guess at {name} = {start} failed; pass "
+                    "guess= explicitly"
+                ),
+            )
     z = np.asarray(guess, dtype=np.float64) / float(p0.delta)
     if z.shape != (4,) or not np.all(np.isfinite(z)):
         raise ValueError(f"{caller}: guess must be a finite state of shape (4,), got {guess!r}")
     y0 = np.concatenate([z, [start / scale]])
     result = tracer.correct(y0, np.eye(5)[4])
     if result is None:
-        return _failed(tracer, params, base_speed, (
-            f"no period-{period} orbit found at {name} = {start} from the guess; pass guess= "
-            "(a Poincaré point of a simulation near the orbit), or raise max_steps"
-        ))  # fmt: skip
+        return _failed(
+            tracer,
+            params,
+            base_speed,
+            (
+                f"no period-{period} orbit found at {name} = {start} from the guess; pass guess= "
+                "(a Poincaré point of a simulation near the orbit), or raise max_steps"
+            ),
+        )
     direction = np.zeros(5)
     direction[4] = np.sign(stop - start)
     first = tracer.point(*result[:3], direction, result[3])
@@ -629,18 +648,34 @@ def continuation(
         # Near grazing, polish on the map with the orbit's shallow contacts resolved.
         result = tracer.correct(first.y, np.eye(5)[4])
         if result is None:
-            return _failed(tracer, params, base_speed, (
-                f"the period-{period} orbit at {name} = {start} was lost when its shallow "
-                "contacts were resolved; start a little further from grazing"
-            ))  # fmt: skip
+            return _failed(
+                tracer,
+                params,
+                base_speed,
+                (
+                    f"the period-{period} orbit at {name} = {start} was lost when its shallow "
+                    "contacts were resolved; start a little further from grazing"
+                ),
+            )
         first = tracer.point(*result[:3], direction, result[3])
     lo, hi = min(start, stop), max(start, stop)
-    return _continue(tracer, first, lo, hi, step, min_step, max_step, max_points, switch,
-                     params, base_speed)  # fmt: skip
+    return _continue(
+        tracer, first, lo, hi, step, min_step, max_step, max_points, switch, params, base_speed
+    )
 
 
 def _continue(
-    tracer, first, lo, hi, step, min_step, max_step, max_points, switch, params, speed,
+    tracer,
+    first,
+    lo,
+    hi,
+    step,
+    min_step,
+    max_step,
+    max_points,
+    switch,
+    params,
+    speed,
     origin=None,
 ):
     points, events, termination, reached = _trace(
@@ -659,7 +694,19 @@ def _continue(
                 continue
             doubled, start_point, origin = entered
             children.append(
-                _continue(doubled, start_point, lo, hi, step, min_step, max_step, max_points,
-                          switch - 1, params, speed, origin)
-            )  # fmt: skip
+                _continue(
+                    doubled,
+                    start_point,
+                    lo,
+                    hi,
+                    step,
+                    min_step,
+                    max_step,
+                    max_points,
+                    switch - 1,
+                    params,
+                    speed,
+                    origin,
+                )
+            )
     return _branch(tracer, points, events, children, termination, reached, params, speed)

@@ -99,8 +99,9 @@ def _samples(g0, g1, cubic, hidden: bool):
     samples = _SAMPLES if hidden else 1
     a, b, c, d = (jnp.asarray(x)[..., None] for x in cubic)
     s = jnp.arange(1, samples + 1, dtype=jnp.float64) / samples
-    p = jnp.concatenate([a + s[:-1] * (b + s[:-1] * (c + s[:-1] * d)),
-                         jnp.asarray(g1)[..., None]], axis=-1)  # fmt: skip
+    p = jnp.concatenate(
+        [a + s[:-1] * (b + s[:-1] * (c + s[:-1] * d)), jnp.asarray(g1)[..., None]], axis=-1
+    )
     changed = (p > 0) != (jnp.asarray(g0) > 0)[..., None]
     crossed = jnp.any(changed, axis=-1)
     first = jnp.where(crossed, s[jnp.argmax(changed, axis=-1)], 1.0)
@@ -198,8 +199,9 @@ class SwitchingController(_Wrapping):
         dt = jnp.asarray(t1 - t0)
         return t1, (inner, jnp.asarray(_NORMAL), dt, dt, jnp.asarray(0))
 
-    def adapt_step_size(self, t0, t1, y0, y1_candidate, args, y_error, error_order,
-                        controller_state):  # fmt: skip
+    def adapt_step_size(
+        self, t0, t1, y0, y1_candidate, args, y_error, error_order, controller_state
+    ):
         inner, phase, saved, probe, rejections = controller_state
         keep, next_t0, next_t1, made_jump, new_inner, result = self.controller.adapt_step_size(
             t0, t1, y0, y1_candidate, args, y_error, error_order, inner
@@ -223,16 +225,53 @@ class SwitchingController(_Wrapping):
 
         def crossing(_):
             return self._crossing(
-                t0, h, g0, g1, dg0, dg1, cubic, first, crossed, wanted, keep, next_t0,
-                next_t1, inner, new_inner, phase, saved, probe, rejections,
-            )  # fmt: skip
+                t0,
+                h,
+                g0,
+                g1,
+                dg0,
+                dg1,
+                cubic,
+                first,
+                crossed,
+                wanted,
+                keep,
+                next_t0,
+                next_t1,
+                inner,
+                new_inner,
+                phase,
+                saved,
+                probe,
+                rejections,
+            )
 
         keep, next_t0, next_t1, state = jax.lax.cond(busy, crossing, plain, None)
         next_t1 = jax.lax.stop_gradient(next_t1)
         return keep, next_t0, next_t1, made_jump, state, result
 
-    def _crossing(self, t0, h, g0, g1, dg0, dg1, cubic, first, crossed, wanted, keep, next_t0,
-                  next_t1, inner, new_inner, phase, saved, probe, rejections):  # fmt: skip
+    def _crossing(
+        self,
+        t0,
+        h,
+        g0,
+        g1,
+        dg0,
+        dg1,
+        cubic,
+        first,
+        crossed,
+        wanted,
+        keep,
+        next_t0,
+        next_t1,
+        inner,
+        new_inner,
+        phase,
+        saved,
+        probe,
+        rejections,
+    ):
         """`adapt_step_size` for a step that crosses the switching surface or belongs to a
         crossing's sequence (landing, probe, sliver); `cubic`, `first`, `crossed`: the
         step's Hermite cubic of g and its sign test (`_samples`)."""
@@ -323,8 +362,9 @@ class LandingController(_Wrapping):
     def init(self, terms, t0, t1, y0, dt0, args, func, error_order):
         return self.controller.init(terms, t0, t1, y0, dt0, args, func, error_order)
 
-    def adapt_step_size(self, t0, t1, y0, y1_candidate, args, y_error, error_order,
-                        controller_state):  # fmt: skip
+    def adapt_step_size(
+        self, t0, t1, y0, y1_candidate, args, y_error, error_order, controller_state
+    ):
         keep, next_t0, next_t1, made_jump, state, result = self.controller.adapt_step_size(
             t0, t1, y0, y1_candidate, args, y_error, error_order, controller_state
         )

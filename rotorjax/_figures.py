@@ -148,8 +148,15 @@ def cascade_figure(
         speed_edges = np.interp(edges, ys, speeds) if ys.size > 1 else speeds[[0, 0]]
         x = frequency_in(frequency_unit, order_edges[None, :], speed_edges[:, None])
         yy = np.broadcast_to(edges[:, None], x.shape)
-        mesh = ax.pcolormesh(x, yy, logs[members], shading="flat", cmap="viridis",
-                             vmin=math.log10(floor), vmax=math.log10(peak))  # fmt: skip
+        mesh = ax.pcolormesh(
+            x,
+            yy,
+            logs[members],
+            shading="flat",
+            cmap="viridis",
+            vmin=math.log10(floor),
+            vmax=math.log10(peak),
+        )
         fig.colorbar(mesh, ax=ax, label=r"$\log_{10}$ whirl amplitude (μm)")
     else:
         ys = y[members]
@@ -164,9 +171,16 @@ def cascade_figure(
             ax.fill_between(x, base, trace, color="white", zorder=z, lw=0)
             ax.plot(x, trace, color="C0", lw=0.7, zorder=z)
         unit = {"ratio": "", "rad/s": " rad/s", "rpm": " rpm"}[speed_unit]
-        ax.text(0.99, 0.01, f"trace height: {decades:g} decades of amplitude = "
-                f"{2.5 * spacing:.3g}{unit} of speed axis",
-                transform=ax.transAxes, ha="right", va="bottom", fontsize="small")  # fmt: skip
+        ax.text(
+            0.99,
+            0.01,
+            f"trace height: {decades:g} decades of amplitude = "
+            f"{2.5 * spacing:.3g}{unit} of speed axis",
+            transform=ax.transAxes,
+            ha="right",
+            va="bottom",
+            fontsize="small",
+        )
     low, top = y[members].min(), y[members].max()
     per_speed = top / speed[members][np.argmax(y[members])]  # axis units per rad/s
     for nu in orders:
@@ -178,8 +192,15 @@ def cascade_figure(
             line_y = np.array([0.0, top])
             xs = frequency_in(frequency_unit, nu, line_y / per_speed)
         ax.plot(xs, line_y, ls="--", lw=0.8, color="C3", zorder=10)
-        ax.annotate(f"{nu:g}×", (xs[-1], top), textcoords="offset points", xytext=(0, 3),
-                    ha="center", fontsize="small", color="C3")  # fmt: skip
+        ax.annotate(
+            f"{nu:g}×",
+            (xs[-1], top),
+            textcoords="offset points",
+            xytext=(0, 3),
+            ha="center",
+            fontsize="small",
+            color="C3",
+        )
     ax.set_ylim(low - 0.05 * (top - low + 1e-12), None)
     ax.axvline(0.0, color="k", lw=0.5)
     ax.set_xlabel(frequency_label(frequency_unit))
@@ -266,14 +287,35 @@ def orbit_figure(
         if contact:
             arc_x, arc_y, rubbing = _contact_arcs(x, y)
             if np.any(rubbing):
-                ax.plot(x[rubbing], y[rubbing], "o", ms=2.5, color="C3",
-                        label="in contact" if i == 0 else None)  # fmt: skip
-                ax.plot(1.04 * arc_x, 1.04 * arc_y, lw=4.0, color="C3", alpha=0.6,
-                        solid_capstyle="butt", label="rubbed arc" if i == 0 else None)  # fmt: skip
+                ax.plot(
+                    x[rubbing],
+                    y[rubbing],
+                    "o",
+                    ms=2.5,
+                    color="C3",
+                    label="in contact" if i == 0 else None,
+                )
+                ax.plot(
+                    1.04 * arc_x,
+                    1.04 * arc_y,
+                    lw=4.0,
+                    color="C3",
+                    alpha=0.6,
+                    solid_capstyle="butt",
+                    label="rubbed arc" if i == 0 else None,
+                )
         if keyphasor and (speed is not None or dots is not None):
             kx, ky = _keyphasor_points(t, x, y, speed) if dots is None else dots.T
-            ax.plot(kx, ky, "o", color="k", mfc=colour, ms=6, zorder=5,
-                    label="keyphasor" if i == 0 else None)  # fmt: skip
+            ax.plot(
+                kx,
+                ky,
+                "o",
+                color="k",
+                mfc=colour,
+                ms=6,
+                zorder=5,
+                label="keyphasor" if i == 0 else None,
+            )
     ax.set_aspect("equal")
     ax.set_xlabel(LABELS["ux"])
     ax.set_ylabel(LABELS["uy"])
@@ -296,22 +338,28 @@ def _orbit_traces(result, delta, caller):
         t, speed = np.asarray(result.t), float(result.speed)
         # The keyphasor fires at tau = 2 pi k: the Poincaré points, step ends of the solve.
         dots = np.asarray(result.poincare)[:, [0, 2]] / d
-        return [("orbit", t, np.asarray(result.ux) / d, np.asarray(result.uy) / d, speed, "-",
-                 dots)]  # fmt: skip
+        return [
+            ("orbit", t, np.asarray(result.ux) / d, np.asarray(result.uy) / d, speed, "-", dots)
+        ]
     if isinstance(result, Orbit):
         if delta is None:
             raise ValueError(f"{caller}: a measured Orbit needs delta= (the clearance, m)")
         d, t, speed = float(delta), np.asarray(result.t), float(result.speed)
-        return [("measured", t, np.asarray(result.x) / d, np.asarray(result.y) / d, speed, "-",
-                 None)]  # fmt: skip
+        return [
+            ("measured", t, np.asarray(result.x) / d, np.asarray(result.y) / d, speed, "-", None)
+        ]
     if hasattr(result, "measured") and hasattr(result, "model"):  # a Fit
         d = float(result.params.delta) if delta is None else float(delta)
         t = np.asarray(result.t)
         speed = _fit_speed(result)
         measured, model = np.asarray(result.measured) / d, np.asarray(result.model) / d
-        return [("measured", t, measured[:, 0], measured[:, 1], speed, ".", None),
-                ("fitted model", t, model[:, 0], model[:, 1], speed, "-", None)]  # fmt: skip
-    raise TypeError(f"{caller}: expected a Response, an Orbit or a Fit, got {type(result).__name__}")
+        return [
+            ("measured", t, measured[:, 0], measured[:, 1], speed, ".", None),
+            ("fitted model", t, model[:, 0], model[:, 1], speed, "-", None),
+        ]
+    raise TypeError(
+        f"{caller}: expected a Response, an Orbit or a Fit, got {type(result).__name__}"
+    )
 
 
 def _fit_speed(fit) -> float | None:
@@ -375,10 +423,15 @@ def redraw(result, *, delta: float | None = None) -> dict:
         k = result.period
         # With the orbit's own contact law (the paper's for a file from before orbits
         # recorded one: PeriodicOrbit's default).
-        response = simulate(result.params, speed=result.speed, x0=result.state,
-                            revolutions=k, keep=k, contact=result.contact)  # fmt: skip
+        response = simulate(
+            result.params,
+            speed=result.speed,
+            x0=result.state,
+            revolutions=k,
+            keep=k,
+            contact=result.contact,
+        )
         return {"orbit": orbit_figure(response)}
     if hasattr(result, "measured") and hasattr(result, "model"):
         return {"orbit": orbit_figure(result)}
     raise TypeError(f"rotorjax plot: no figure for a {type(result).__name__}")
-

@@ -371,8 +371,10 @@ class Fit(eqx.Module):
         rotor = [name for name in self.fit if name not in NUISANCE and "." not in name]
         started = ", ".join(f"{name} = {float(getattr(self.start, name)):.6g}" for name in rotor)
         lines.append(f"started from {started}; {len(self.minima)} distinct minima found")
-        fitted = f"periodic orbit, period {self.period}" if self.method == "periodic" else (
-            "multiple shooting"
+        fitted = (
+            f"periodic orbit, period {self.period}"
+            if self.method == "periodic"
+            else ("multiple shooting")
         )
         lines.append(
             f"method: {fitted}; misfit ratio (rms misfit / noise) {self.misfit_ratio:.4g}, "
@@ -426,10 +428,17 @@ def _upsample(tau: np.ndarray, u: np.ndarray, factor: int) -> tuple[np.ndarray, 
 
 
 def _equation_error_estimate(
-    orbit: Orbit, guess: RotorParams, fit: tuple[str, ...], half_width: int | None = None,
-    factor: int = 8, exponent: float = 1.0, *, imbalance_phase: float = 0.0,
-    probe_offset=(0.0, 0.0), passes: int = 3,
-) -> dict:  # fmt: skip
+    orbit: Orbit,
+    guess: RotorParams,
+    fit: tuple[str, ...],
+    half_width: int | None = None,
+    factor: int = 8,
+    exponent: float = 1.0,
+    *,
+    imbalance_phase: float = 0.0,
+    probe_offset=(0.0, 0.0),
+    passes: int = 3,
+) -> dict:
     r"""Closed-form estimate of kc, mu (and the imbalance phase, the probe offset) from the
     equation error of Eqs. (12)-(13).
 
@@ -618,12 +627,18 @@ class _Problem(eqx.Module):
         pid = diffrax.PIDController(rtol=self.rtol, atol=self.atol)
         sol = diffrax.diffeqsolve(
             diffrax.ODETerm(field),
-            self.solver, taus[0], taus[-1], None, z * delta,
+            self.solver,
+            taus[0],
+            taus[-1],
+            None,
+            z * delta,
             saveat=diffrax.SaveAt(ts=taus),
             stepsize_controller=switching_controller(pid, field),
-            adjoint=diffrax.ForwardMode(), max_steps=self.max_steps, throw=False,
+            adjoint=diffrax.ForwardMode(),
+            max_steps=self.max_steps,
+            throw=False,
             event=divergence_event(params),
-        )  # fmt: skip
+        )
         ok = sol.result == diffrax.RESULTS.successful
         return sol.ys / delta, (sol.ys, ok)
 
@@ -770,7 +785,14 @@ def _levenberg_marquardt(ev: _Evaluations, x, box, max_iterations, ftol):
             ev.record(x, loss)
             r, jac, ok = ev.residual_and_jacobian(x)
             if not ok:
-                return x, r, jac, False, getattr(ev, "failure", _SOLVE_FAILED) + " during the fit", iteration
+                return (
+                    x,
+                    r,
+                    jac,
+                    False,
+                    getattr(ev, "failure", _SOLVE_FAILED) + " during the fit",
+                    iteration,
+                )
             lam *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
             nu = 2.0
             if small:
@@ -888,9 +910,19 @@ def _windows(orbit: Orbit, window_revolutions: float) -> tuple[int, int]:
 
 
 def _shooting_problem(
-    orbit, guess, fit, *, window_revolutions, join_weight, rtol, atol, solver, max_steps,
-    imbalance_phase=0.0, probe_offset=(0.0, 0.0),
-):  # fmt: skip
+    orbit,
+    guess,
+    fit,
+    *,
+    window_revolutions,
+    join_weight,
+    rtol,
+    atol,
+    solver,
+    max_steps,
+    imbalance_phase=0.0,
+    probe_offset=(0.0, 0.0),
+):
     """The multiple-shooting problem of a record: windows, data, starting window states.
 
     Returns (problem, z0, index, mask, window_revs): the `_Problem`, the starting scaled
@@ -923,13 +955,20 @@ def _shooting_problem(
     z0[:, 0] -= offset0[0]
     z0[:, 2] -= offset0[1]
     problem = _Problem(
-        guess=guess, speed=orbit.speed, taus=jnp.asarray(tau[index]), data=jnp.asarray(data),
-        mask=jnp.asarray(mask), join_weight=jnp.asarray(float(join_weight)),
-        rtol=jnp.asarray(float(rtol)), atol=jnp.asarray(float(atol)), fit=fit,
+        guess=guess,
+        speed=orbit.speed,
+        taus=jnp.asarray(tau[index]),
+        data=jnp.asarray(data),
+        mask=jnp.asarray(mask),
+        join_weight=jnp.asarray(float(join_weight)),
+        rtol=jnp.asarray(float(rtol)),
+        atol=jnp.asarray(float(atol)),
+        fit=fit,
         solver=default_solver() if solver is None else solver,
         max_steps=int(max_steps * math.ceil(window_revolutions)),
-        phase0=jnp.asarray(float(imbalance_phase)), offset0=jnp.asarray(offset0),
-    )  # fmt: skip
+        phase0=jnp.asarray(float(imbalance_phase)),
+        offset0=jnp.asarray(offset0),
+    )
     window_revs = windows * per_window / orbit.samples_per_revolution
     return problem, z0, index, mask, window_revs
 
@@ -997,13 +1036,16 @@ def _covariance(r, jac, x, fit, guess, n_data, n_rows, contact):
     # the phase (rad), delta for the offset (m).
     scale = np.array(
         [
-            _value(params, contact, name) if _is_log(name)
-            else 1.0 if name == "imbalance_phase"
-            else float(guess.delta) if name.startswith("probe_offset")
+            _value(params, contact, name)
+            if _is_log(name)
+            else 1.0
+            if name == "imbalance_phase"
+            else float(guess.delta)
+            if name.startswith("probe_offset")
             else _linear_scale(guess, name)
             for name in labels
         ]
-    )  # fmt: skip
+    )
     return cov_theta * scale[:, None] * scale[None, :], float(np.sqrt(r_data @ r_data / n_data))
 
 
@@ -1030,7 +1072,8 @@ def _implausibilities(fit, params, stderr, intervals, x, box, window_rms, contac
         if name in intervals:
             low, high = intervals[name]
             wide = (
-                not (low > 0 and math.isfinite(high)) or high / low > math.exp(2 * z * MAX_RELATIVE_STDERR)
+                not (low > 0 and math.isfinite(high))
+                or high / low > math.exp(2 * z * MAX_RELATIVE_STDERR)
                 if _is_log(name)
                 else not (high - low <= 2 * z * MAX_RELATIVE_STDERR * ref)
             )
@@ -1048,9 +1091,7 @@ def _implausibilities(fit, params, stderr, intervals, x, box, window_rms, contac
                 f"{MAX_RELATIVE_STDERR:g})"
             )
     labels = _labels(fit)
-    at_bound = [
-        name for name, v, b in zip(labels, x[: box.size], box) if abs(v) >= b * (1 - 1e-9)
-    ]  # fmt: skip
+    at_bound = [name for name, v, b in zip(labels, x[: box.size], box) if abs(v) >= b * (1 - 1e-9)]
     for name in at_bound:
         if name.startswith("probe_offset"):
             problems.append(
@@ -1077,8 +1118,24 @@ def _implausibilities(fit, params, stderr, intervals, x, box, window_rms, contac
     return problems
 
 
-def _validate(orbit, guess, fit, contact, anneal, window_revolutions, join_weight, start,
-              optimizer, max_iterations, reseeds, ftol, rtol, atol, max_steps, solver):  # fmt: skip
+def _validate(
+    orbit,
+    guess,
+    fit,
+    contact,
+    anneal,
+    window_revolutions,
+    join_weight,
+    start,
+    optimizer,
+    max_iterations,
+    reseeds,
+    ftol,
+    rtol,
+    atol,
+    max_steps,
+    solver,
+):
     """The checked arguments of `identify` (fit names, windows, stage widths, optimiser)."""
     if not isinstance(orbit, Orbit):
         raise TypeError(f"identify: orbit must be a rotorjax.Orbit, got {type(orbit).__name__}")
@@ -1287,9 +1344,16 @@ def _polish(ev, x, stages, *, optimizer, box, max_iterations, ftol, reseeds, win
         # A wide stage only has to bring the fit into the final law's basin.
         tol = ftol if number == len(stages) - 1 else max(ftol, STAGE_FTOL)
         x, r, jac, converged, message, its = _fit_stage(
-            ev, x, optimizer=optimizer, box=box, max_iterations=max_iterations, ftol=tol,
-            reseeds=reseeds, windows=windows, n_rows=n_rows,
-        )  # fmt: skip
+            ev,
+            x,
+            optimizer=optimizer,
+            box=box,
+            max_iterations=max_iterations,
+            ftol=tol,
+            reseeds=reseeds,
+            windows=windows,
+            n_rows=n_rows,
+        )
         iterations += its
         if not np.all(np.isfinite(r)):
             break
@@ -1301,10 +1365,11 @@ def _minima(runs, fit, guess, problem, n_data, contact, n_rows=None) -> tuple:
     labels, delta = _labels(fit), float(guess.delta)
     scale = np.array(
         [
-            1.0 if name == "imbalance_phase" else delta if name.startswith("probe_offset")
-            else None for name in labels
-        ], dtype=object,
-    )  # fmt: skip
+            1.0 if name == "imbalance_phase" else delta if name.startswith("probe_offset") else None
+            for name in labels
+        ],
+        dtype=object,
+    )
     found = []
     for run in sorted(runs, key=lambda run: run["loss"]):
         values = _values(run["x"][: len(labels)], guess, fit, problem, contact)

@@ -82,16 +82,29 @@ STATE = ("ux", "ux'", "uy", "uy'")
 """Labels of the state coordinate: displacements (m) and their derivatives d/dtau (m)."""
 
 PARAM_UNITS = {
-    "m": "kg", "kxx": "N/m", "kyy": "N/m", "kxy": "N/m", "c": "N s/m", "e": "m",
-    "delta": "m", "mu": "1", "kc": "N/m", "g": "m/s^2",
-}  # fmt: skip
+    "m": "kg",
+    "kxx": "N/m",
+    "kyy": "N/m",
+    "kxy": "N/m",
+    "c": "N s/m",
+    "e": "m",
+    "delta": "m",
+    "mu": "1",
+    "kc": "N/m",
+    "g": "m/s^2",
+}
 PARAM_NAMES = {
-    "m": "rotor mass", "kxx": "direct support stiffness in x",
-    "kyy": "direct support stiffness in y", "kxy": "cross-coupling support stiffness",
-    "c": "viscous damping", "e": "mass eccentricity", "delta": "radial clearance",
-    "mu": "Coulomb friction coefficient", "kc": "contact stiffness",
+    "m": "rotor mass",
+    "kxx": "direct support stiffness in x",
+    "kyy": "direct support stiffness in y",
+    "kxy": "cross-coupling support stiffness",
+    "c": "viscous damping",
+    "e": "mass eccentricity",
+    "delta": "radial clearance",
+    "mu": "Coulomb friction coefficient",
+    "kc": "contact stiffness",
     "g": "gravitational acceleration (in -y)",
-}  # fmt: skip
+}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -274,8 +287,14 @@ def _encode(result) -> tuple[dict, dict, dict, dict]:
         for cname, spec in layout.derived(result).items():
             coords.setdefault(cname, spec)
     if any("component" in spec[0] for spec in list(variables.values()) + list(coords.values())):
-        coords.setdefault("component", (("component",), np.array(STATE), {
-            "long_name": "state component: displacements and their d/dtau", "units": "m"}))
+        coords.setdefault(
+            "component",
+            (
+                ("component",),
+                np.array(STATE),
+                {"long_name": "state component: displacements and their d/dtau", "units": "m"},
+            ),
+        )
     _rename_clashing_dims(variables, coords)
     attrs["rotorjax.type"] = cls.__name__
     attrs["rotorjax.fields"] = json.dumps(kinds)
@@ -286,8 +305,12 @@ def _rename_clashing_dims(variables: dict, coords: dict) -> None:
     """A batch of responses has `tau` of shape (member, tau): a variable may share its
     name with one of its dimensions only when it is that dimension's 1-D index, so the
     dimension becomes `<name>_index` in every variable."""
-    clashes = {name for table in (variables, coords) for name, (dims, _, _) in table.items()
-               if name in dims and len(dims) > 1}  # fmt: skip
+    clashes = {
+        name
+        for table in (variables, coords)
+        for name, (dims, _, _) in table.items()
+        if name in dims and len(dims) > 1
+    }
     for table in (variables, coords):
         for name, (dims, values, var_attrs) in list(table.items()):
             dims = tuple(f"{d}_index" if d in clashes else d for d in dims)
@@ -336,9 +359,14 @@ def _encode_params(
             attrs[f"{name}.{field.name}"] = float(flat[0]) if flat.size else float("nan")
         else:
             dims = _dims_for(name, a.ndim, layout, members)
-            variables[f"{name}.{field.name}"] = (dims, a, {
-                "units": PARAM_UNITS.get(field.name, ""),
-                "long_name": PARAM_NAMES.get(field.name, field.name)})  # fmt: skip
+            variables[f"{name}.{field.name}"] = (
+                dims,
+                a,
+                {
+                    "units": PARAM_UNITS.get(field.name, ""),
+                    "long_name": PARAM_NAMES.get(field.name, field.name),
+                },
+            )
     attrs.setdefault("parameter_units", ", ".join(f"{k}: {v}" for k, v in PARAM_UNITS.items()))
 
 
@@ -821,8 +849,7 @@ def _decode_law(prefix: str, attrs, path):
 # The layouts of the result types.
 
 _TAU = "tau: shaft angle n t (rad)"
-_REVOLUTION_ATTRS = {"long_name": "shaft revolution k (the state at tau = 2 pi k)",
-                     "units": "1"}  # fmt: skip
+_REVOLUTION_ATTRS = {"long_name": "shaft revolution k (the state at tau = 2 pi k)", "units": "1"}
 
 
 def _response_coords(response) -> dict:
@@ -833,17 +860,43 @@ def _response_coords(response) -> dict:
     dims = ("tau",) if tau.ndim == 1 else _dims_for("tau", tau.ndim, _LAYOUTS["Response"][1])
     return {
         # The Response's own t (jax's division), so that the coordinate equals response.t.
-        "time": (dims, np.asarray(response.tau / jnp.asarray(speed)[..., None]),
-                 {"long_name": "time t = tau / n", "units": "s"}),
+        "time": (
+            dims,
+            np.asarray(response.tau / jnp.asarray(speed)[..., None]),
+            {"long_name": "time t = tau / n", "units": "s"},
+        ),
         "revolution": (("revolution",), first + np.arange(keep), _REVOLUTION_ATTRS),
     }
 
 
-_SWEEP_FIELDS = ("name", "values", "params", "speed", "direction", "poincare", "final_state",
-                 "success", "result", "num_steps", "num_rejected", "revolutions", "mode",
-                 "max_radius", "lyapunov", "lyapunov_stderr", "lyapunov_tolerance_error",
-                 "order", "spectrum", "solver", "rtol", "atol", "max_steps", "revolution",
-                 "component", "classification")  # fmt: skip
+_SWEEP_FIELDS = (
+    "name",
+    "values",
+    "params",
+    "speed",
+    "direction",
+    "poincare",
+    "final_state",
+    "success",
+    "result",
+    "num_steps",
+    "num_rejected",
+    "revolutions",
+    "mode",
+    "max_radius",
+    "lyapunov",
+    "lyapunov_stderr",
+    "lyapunov_tolerance_error",
+    "order",
+    "spectrum",
+    "solver",
+    "rtol",
+    "atol",
+    "max_steps",
+    "revolution",
+    "component",
+    "classification",
+)
 
 
 def _axis_name(control: str) -> str:
@@ -873,8 +926,10 @@ def _sweep_axes(sweep) -> dict:
     if not isinstance(sweep.name, tuple):
         return {}
     keys = tuple(_axis_name(n) for n in sweep.name)
-    each = tuple({"long_name": f"control {n} (axis {i} of the grid)", "units": _control_units(n)}
-                 for i, n in enumerate(sweep.name))  # fmt: skip
+    each = tuple(
+        {"long_name": f"control {n} (axis {i} of the grid)", "units": _control_units(n)}
+        for i, n in enumerate(sweep.name)
+    )
     return {"values": (keys, each)}
 
 
@@ -884,15 +939,26 @@ def _sweep_coords(sweep) -> dict:
     members = _sweep_members(sweep)
     out = {}
     if "speed_ratio" not in members:  # else that axis is the speed ratio already
-        out["speed_ratio"] = (members, np.asarray(sweep.speed_ratio),
-                              {"long_name": "speed ratio n / omega_bar", "units": "1"})  # fmt: skip
+        out["speed_ratio"] = (
+            members,
+            np.asarray(sweep.speed_ratio),
+            {"long_name": "speed ratio n / omega_bar", "units": "1"},
+        )
     if revolutions is not None:
-        out["revolution"] = (("revolution",), revolutions - keep + np.arange(keep),
-                             _REVOLUTION_ATTRS)  # fmt: skip
+        out["revolution"] = (
+            ("revolution",),
+            revolutions - keep + np.arange(keep),
+            _REVOLUTION_ATTRS,
+        )
     if sweep.lyapunov is not None or isinstance(sweep.name, tuple):
-        out["classification"] = (members, np.asarray(sweep.classification, dtype=str), {
-            "long_name": "verdict of each member (rotorjax.classify's defaults): P<k>, "
-            "quasiperiodic, chaotic, unresolved, no contact, failed"})  # fmt: skip
+        out["classification"] = (
+            members,
+            np.asarray(sweep.classification, dtype=str),
+            {
+                "long_name": "verdict of each member (rotorjax.classify's defaults): P<k>, "
+                "quasiperiodic, chaotic, unresolved, no contact, failed"
+            },
+        )
     return out
 
 
@@ -927,125 +993,223 @@ def _ensure_registered() -> None:
 
     register(
         Response,
-        dims={**_scalars("params", "speed", "success", "result", "num_steps", "num_rejected"),
-              "tau": ("tau",), "waveform": ("tau", "component"),
-              "poincare": ("revolution", "component"), "final_state": ("component",)},
-        units={"tau": "rad", "waveform": "m", "poincare": "m", "final_state": "m",
-               "speed": "rad/s", "num_steps": "1", "num_rejected": "1"},
-        long_names={"tau": _TAU, "waveform": "state (ux, ux', uy, uy') over the kept "
-                    "revolutions; primes are d/dtau", "poincare": "state at tau = 2 pi k",
-                    "final_state": "state at the end of the last revolution",
-                    "speed": "shaft speed n", "success": "the solve succeeded",
-                    "result": "failure code (0: success)"},
+        dims={
+            **_scalars("params", "speed", "success", "result", "num_steps", "num_rejected"),
+            "tau": ("tau",),
+            "waveform": ("tau", "component"),
+            "poincare": ("revolution", "component"),
+            "final_state": ("component",),
+        },
+        units={
+            "tau": "rad",
+            "waveform": "m",
+            "poincare": "m",
+            "final_state": "m",
+            "speed": "rad/s",
+            "num_steps": "1",
+            "num_rejected": "1",
+        },
+        long_names={
+            "tau": _TAU,
+            "waveform": "state (ux, ux', uy, uy') over the kept revolutions; primes are d/dtau",
+            "poincare": "state at tau = 2 pi k",
+            "final_state": "state at the end of the last revolution",
+            "speed": "shaft speed n",
+            "success": "the solve succeeded",
+            "result": "failure code (0: success)",
+        },
         coords=("tau",),
         derived=_response_coords,
-    )  # fmt: skip
+    )
     register(
         Sweep,
-        dims={"values": ("member",), "speed": ("member",), "direction": ("member",),
-              "poincare": ("member", "revolution", "component"),
-              "final_state": ("member", "component"),
-              "success": ("member",), "result": ("member",), "num_steps": ("member",),
-              "num_rejected": ("member",), "params": ("member",),
-              "max_radius": ("member",), "lyapunov": ("member",),
-              "lyapunov_stderr": ("member",), "lyapunov_tolerance_error": ("member",),
-              "order": ("order",), "spectrum": ("member", "order")},
-        units={"speed": "rad/s", "poincare": "m", "final_state": "m", "direction": "1",
-               "order": "1", "spectrum": "m", "num_steps": "1", "num_rejected": "1",
-               "max_radius": "m", "lyapunov": "1/revolution",
-               "lyapunov_stderr": "1/revolution", "lyapunov_tolerance_error": "1/revolution"},
-        long_names={"values": "control value of each member", "speed": "shaft speed n",
-                    "direction": "0 independent, +1 upward, -1 downward continuation",
-                    "poincare": "Poincare return points, state at tau = 2 pi k",
-                    "order": "frequency / shaft speed (< 0: backward whirl)",
-                    "spectrum": "full-spectrum whirl amplitude of ux + i uy",
-                    "max_radius": "largest r over one revolution after the end",
-                    "lyapunov": "largest Lyapunov exponent of the once-per-revolution map",
-                    "lyapunov_stderr": "standard error of the exponent by batch means",
-                    "lyapunov_tolerance_error": "estimated tolerance error of the exponent"},
+        dims={
+            "values": ("member",),
+            "speed": ("member",),
+            "direction": ("member",),
+            "poincare": ("member", "revolution", "component"),
+            "final_state": ("member", "component"),
+            "success": ("member",),
+            "result": ("member",),
+            "num_steps": ("member",),
+            "num_rejected": ("member",),
+            "params": ("member",),
+            "max_radius": ("member",),
+            "lyapunov": ("member",),
+            "lyapunov_stderr": ("member",),
+            "lyapunov_tolerance_error": ("member",),
+            "order": ("order",),
+            "spectrum": ("member", "order"),
+        },
+        units={
+            "speed": "rad/s",
+            "poincare": "m",
+            "final_state": "m",
+            "direction": "1",
+            "order": "1",
+            "spectrum": "m",
+            "num_steps": "1",
+            "num_rejected": "1",
+            "max_radius": "m",
+            "lyapunov": "1/revolution",
+            "lyapunov_stderr": "1/revolution",
+            "lyapunov_tolerance_error": "1/revolution",
+        },
+        long_names={
+            "values": "control value of each member",
+            "speed": "shaft speed n",
+            "direction": "0 independent, +1 upward, -1 downward continuation",
+            "poincare": "Poincare return points, state at tau = 2 pi k",
+            "order": "frequency / shaft speed (< 0: backward whirl)",
+            "spectrum": "full-spectrum whirl amplitude of ux + i uy",
+            "max_radius": "largest r over one revolution after the end",
+            "lyapunov": "largest Lyapunov exponent of the once-per-revolution map",
+            "lyapunov_stderr": "standard error of the exponent by batch means",
+            "lyapunov_tolerance_error": "estimated tolerance error of the exponent",
+        },
         coords=("values", "speed", "direction", "order"),
         derived=_sweep_coords,
         members=_sweep_members,
         axes=_sweep_axes,
-    )  # fmt: skip
+    )
     register(
         Basins,
-        dims={"ux": ("ux",), "uy": ("uy",), "velocity": ("velocity_component",),
-              "labels": ("ux", "uy"), "attractors": ("attractor_{i}_point", "component")},
+        dims={
+            "ux": ("ux",),
+            "uy": ("uy",),
+            "velocity": ("velocity_component",),
+            "labels": ("ux", "uy"),
+            "attractors": ("attractor_{i}_point", "component"),
+        },
         units={"ux": "m", "uy": "m", "velocity": "m", "labels": "1", "attractors": "m"},
-        long_names={"ux": "initial ux of the grid", "uy": "initial uy of the grid",
-                    "velocity": "initial (ux', uy') of every member (d/dtau)",
-                    "labels": "attractor of each member (-1 aperiodic, -2 failed)",
-                    "attractors": "Poincare set of attractor"},
+        long_names={
+            "ux": "initial ux of the grid",
+            "uy": "initial uy of the grid",
+            "velocity": "initial (ux', uy') of every member (d/dtau)",
+            "labels": "attractor of each member (-1 aperiodic, -2 failed)",
+            "attractors": "Poincare set of attractor",
+        },
         coords=("ux", "uy"),
-        derived=lambda basins: {"velocity_component": (
-            ("velocity_component",), np.array(["ux'", "uy'"]), {})},
-    )  # fmt: skip
+        derived=lambda basins: {
+            "velocity_component": (("velocity_component",), np.array(["ux'", "uy'"]), {})
+        },
+    )
     register(
         PeriodicOrbit,
-        dims={**_scalars("params", "speed", "max_radius", "residual", "success", "result",
-                         "num_newton_steps"),
-              "state": ("component",), "poincare": ("revolution", "component"),
-              "monodromy": ("component", "component_in"), "multipliers": ("multiplier",)},
-        units={"state": "m", "poincare": "m", "speed": "rad/s", "monodromy": "1",
-               "multipliers": "1", "max_radius": "1", "residual": "1"},
-        long_names={"state": "fixed point of the period-fold map, state at tau = 0",
-                    "monodromy": "d P^k / d x at the fixed point",
-                    "multipliers": "Floquet multipliers", "max_radius": "max r / delta",
-                    "residual": "max |P^k(x) - x| / delta"},
-    )  # fmt: skip
+        dims={
+            **_scalars(
+                "params", "speed", "max_radius", "residual", "success", "result", "num_newton_steps"
+            ),
+            "state": ("component",),
+            "poincare": ("revolution", "component"),
+            "monodromy": ("component", "component_in"),
+            "multipliers": ("multiplier",),
+        },
+        units={
+            "state": "m",
+            "poincare": "m",
+            "speed": "rad/s",
+            "monodromy": "1",
+            "multipliers": "1",
+            "max_radius": "1",
+            "residual": "1",
+        },
+        long_names={
+            "state": "fixed point of the period-fold map, state at tau = 0",
+            "monodromy": "d P^k / d x at the fixed point",
+            "multipliers": "Floquet multipliers",
+            "max_radius": "max r / delta",
+            "residual": "max |P^k(x) - x| / delta",
+        },
+    )
     register(
         BranchEvent,
-        dims={**_scalars("value", "max_radius"), "state": ("component",),
-              "multipliers": ("multiplier",)},
+        dims={
+            **_scalars("value", "max_radius"),
+            "state": ("component",),
+            "multipliers": ("multiplier",),
+        },
         units={"state": "m", "multipliers": "1", "max_radius": "1"},
-    )  # fmt: skip
+    )
     register(
         Branch,
-        dims={**_scalars("params", "speed", "success", "result"),
-              "values": ("point",), "states": ("point", "component"),
-              "poincare": ("point", "revolution", "component"),
-              "multipliers": ("point", "multiplier"),
-              "stable": ("point",), "max_radius": ("point",), "contacts": ("point",)},
-        units={"states": "m", "poincare": "m", "multipliers": "1", "max_radius": "1",
-               "contacts": "1", "speed": "rad/s"},
-        long_names={"values": "control value along the branch (arclength order)",
-                    "max_radius": "max r / delta over the orbit",
-                    "contacts": "contact episodes per orbit"},
+        dims={
+            **_scalars("params", "speed", "success", "result"),
+            "values": ("point",),
+            "states": ("point", "component"),
+            "poincare": ("point", "revolution", "component"),
+            "multipliers": ("point", "multiplier"),
+            "stable": ("point",),
+            "max_radius": ("point",),
+            "contacts": ("point",),
+        },
+        units={
+            "states": "m",
+            "poincare": "m",
+            "multipliers": "1",
+            "max_radius": "1",
+            "contacts": "1",
+            "speed": "rad/s",
+        },
+        long_names={
+            "values": "control value along the branch (arclength order)",
+            "max_radius": "max r / delta over the orbit",
+            "contacts": "contact episodes per orbit",
+        },
         coords=("values",),
-    )  # fmt: skip
+    )
     register(
         Fit,
-        dims={**_scalars("params", "start", "success", "result"),
-              "covariance": ("fitted", "fitted_"), "loss_history": ("step",),
-              "value_history": ("step", "fitted"), "revolution_history": ("step",),
-              "t": ("sample",), "measured": ("sample", "probe"), "model": ("sample", "probe"),
-              "window_states": ("window", "component")},
-        units={"t": "s", "measured": "m", "model": "m", "window_states": "m",
-               "revolution_history": "1"},
-        long_names={"t": "fitted sample times", "measured": "measured (x, y)",
-                    "model": "simulated (x, y) of the fitted model",
-                    "loss_history": "half the squared residual norm after each step"},
+        dims={
+            **_scalars("params", "start", "success", "result"),
+            "covariance": ("fitted", "fitted_"),
+            "loss_history": ("step",),
+            "value_history": ("step", "fitted"),
+            "revolution_history": ("step",),
+            "t": ("sample",),
+            "measured": ("sample", "probe"),
+            "model": ("sample", "probe"),
+            "window_states": ("window", "component"),
+        },
+        units={
+            "t": "s",
+            "measured": "m",
+            "model": "m",
+            "window_states": "m",
+            "revolution_history": "1",
+        },
+        long_names={
+            "t": "fitted sample times",
+            "measured": "measured (x, y)",
+            "model": "simulated (x, y) of the fitted model",
+            "loss_history": "half the squared residual norm after each step",
+        },
         coords=("t",),
-    )  # fmt: skip
+    )
     register(
         Orbit,
         dims={"t": ("time",), "x": ("time",), "y": ("time",), "speed": ()},
         units={"t": "s", "x": "m", "y": "m", "speed": "rad/s"},
-        long_names={"t": "time (keyphasor-aligned)", "x": "probe x", "y": "probe y",
-                    "speed": "shaft speed n"},
+        long_names={
+            "t": "time (keyphasor-aligned)",
+            "x": "probe x",
+            "y": "probe y",
+            "speed": "shaft speed n",
+        },
         coords=("t",),
-    )  # fmt: skip
+    )
     register(
         Spectrum,
         dims={"order": ("order",), "ux": ("order",), "uy": ("order",)},
-        units={"order": "1", "ux": "m", "uy": "m"}, coords=("order",),
-    )  # fmt: skip
+        units={"order": "1", "ux": "m", "uy": "m"},
+        coords=("order",),
+    )
     register(
         FullSpectrum,
         dims={"order": ("order",), "amplitude": ("order",)},
-        units={"order": "1", "amplitude": "m"}, coords=("order",),
-    )  # fmt: skip
+        units={"order": "1", "amplitude": "m"},
+        coords=("order",),
+    )
     _register_lyapunov()
 
 
@@ -1056,15 +1220,25 @@ def _register_lyapunov() -> None:
         return
     register(
         LyapunovExponent,
-        dims={**_scalars("exponent", "stderr", "tolerance_error", "rtol", "atol", "success",
-                         "result"),
-              "final_state": ("component",)},
-        units={"exponent": "1/revolution", "stderr": "1/revolution", "atol": "m",
-               "rtol": "1", "final_state": "m", "tolerance_error": "1/revolution"},
-        long_names={"exponent": "largest Lyapunov exponent of the once-per-revolution map",
-                    "stderr": "standard error by batch means",
-                    "tolerance_error": "estimated error from the integrator's tolerances "
-                    "(tangent map at rtol/100 beside it, same trajectory)",
-                    "final_state": "state after the last revolution"},
-    )  # fmt: skip
-
+        dims={
+            **_scalars(
+                "exponent", "stderr", "tolerance_error", "rtol", "atol", "success", "result"
+            ),
+            "final_state": ("component",),
+        },
+        units={
+            "exponent": "1/revolution",
+            "stderr": "1/revolution",
+            "atol": "m",
+            "rtol": "1",
+            "final_state": "m",
+            "tolerance_error": "1/revolution",
+        },
+        long_names={
+            "exponent": "largest Lyapunov exponent of the once-per-revolution map",
+            "stderr": "standard error by batch means",
+            "tolerance_error": "estimated error from the integrator's tolerances "
+            "(tangent map at rtol/100 beside it, same trajectory)",
+            "final_state": "state after the last revolution",
+        },
+    )

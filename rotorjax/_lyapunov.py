@@ -207,15 +207,24 @@ def _one_revolution(params, speed, contact, solver, rtol, atol, max_steps):
     """The once-per-revolution map in metres, and whether its solve succeeded."""
 
     def step(x):
-        end, ok = _flow(x / params.delta, params, speed, contact, solver, rtol, atol, 1,
-                        max_steps, fast_forcing=True)  # fmt: skip
+        end, ok = _flow(
+            x / params.delta,
+            params,
+            speed,
+            contact,
+            solver,
+            rtol,
+            atol,
+            1,
+            max_steps,
+            fast_forcing=True,
+        )
         return end * params.delta, ok
 
     return step
 
 
-def _tangent_window(params, speed, x, contact, solver, rtol, atol, window, max_steps,
-                    n_vectors):  # fmt: skip
+def _tangent_window(params, speed, x, contact, solver, rtol, atol, window, max_steps, n_vectors):
     """`window` revolutions of the state and `n_vectors` tangent vectors from `x`, one
     solve and one renormalisation a revolution: `(state at the end, ok, log growth
     (window, n_vectors), state at the start of every revolution (window, 4))`."""
@@ -223,13 +232,12 @@ def _tangent_window(params, speed, x, contact, solver, rtol, atol, window, max_s
 
     def revolution(carry, _):
         x, basis, ok = carry
+
         # jvp per tangent vector; vmap keeps the primal solve unbatched (computed once).
         def tangent(v):
             return jax.jvp(step, (x,), (v,), has_aux=True)
 
-        x_next, image, step_ok = jax.vmap(tangent, in_axes=1, out_axes=(None, 1, None))(
-            basis
-        )
+        x_next, image, step_ok = jax.vmap(tangent, in_axes=1, out_axes=(None, 1, None))(basis)
         q, r = jnp.linalg.qr(image)
         diag = jnp.diagonal(r)
         # Fix QR's sign freedom so that the basis evolves continuously.
@@ -254,8 +262,9 @@ def _tolerance_check(params, speed, x, contact, solver, rtol, atol, window, max_
     the error of the tangent map itself (the bias of the discrete adaptive map's
     derivative) from the trajectory's own finite-time fluctuations."""
     loose = _one_revolution(params, speed, contact, solver, rtol, atol, max_steps)
-    tight = _one_revolution(params, speed, contact, solver, rtol / _TIGHTER, atol / _TIGHTER,
-                            max_steps)  # fmt: skip
+    tight = _one_revolution(
+        params, speed, contact, solver, rtol / _TIGHTER, atol / _TIGHTER, max_steps
+    )
 
     def revolution(carry, _):
         x, v_loose, v_tight, ok = carry
@@ -286,10 +295,20 @@ def _batch_means(growth, batches: int = _BATCHES):
 
 
 def _exponents(
-    params, speed, x0, contact, solver, rtol, atol, transient: int, window: int,
-    max_steps: int, n_vectors: int, tolerance_revolutions: int = 0,
+    params,
+    speed,
+    x0,
+    contact,
+    solver,
+    rtol,
+    atol,
+    transient: int,
+    window: int,
+    max_steps: int,
+    n_vectors: int,
+    tolerance_revolutions: int = 0,
     adjoint=diffrax.RecursiveCheckpointAdjoint(),
-):  # fmt: skip
+):
     """Traceable core (a sweep member vmaps it): a dict of the exponents `(n_vectors,)`,
     the log growth per revolution `(window, n_vectors)`, the batch-means standard error and
     the tolerance error of the first exponent, the state at the start of every revolution
@@ -300,9 +319,21 @@ def _exponents(
     x = x0
     if transient > 0:
         response = _solve(
-            params, speed, x0, contact, solver, rtol, atol, transient, 1, 1,
-            max_steps, adjoint, fast_forcing=True, control="landing",
-        )  # fmt: skip
+            params,
+            speed,
+            x0,
+            contact,
+            solver,
+            rtol,
+            atol,
+            transient,
+            1,
+            1,
+            max_steps,
+            adjoint,
+            fast_forcing=True,
+            control="landing",
+        )
         code = jnp.where(response.success, 0, 1)
         x = jnp.where(response.success, response.final_state, x0)
     start = x
@@ -314,7 +345,14 @@ def _exponents(
     if tolerance_revolutions > 0:
         # The tighter run takes about 100**(1/5) = 2.5 times the steps: 3 times the budget.
         difference, tight_ok = _tolerance_check(
-            params, speed, start, contact, solver, rtol, atol, tolerance_revolutions,
+            params,
+            speed,
+            start,
+            contact,
+            solver,
+            rtol,
+            atol,
+            tolerance_revolutions,
             _TIGHT_BUDGET * max_steps,
         )
         tolerance_error = jnp.where(tight_ok, jnp.abs(difference), jnp.nan)
@@ -333,8 +371,22 @@ def _exponents(
 _exponents_jit = eqx.filter_jit(_exponents)
 
 
-def _run(caller, params, speed_ratio, speed, revolutions, transient, x0, contact, solver,
-         rtol, atol, max_steps, n_vectors, tolerance_revolutions=0):  # fmt: skip
+def _run(
+    caller,
+    params,
+    speed_ratio,
+    speed,
+    revolutions,
+    transient,
+    x0,
+    contact,
+    solver,
+    rtol,
+    atol,
+    max_steps,
+    n_vectors,
+    tolerance_revolutions=0,
+):
     n = resolve_speed(params, speed_ratio, speed, caller)
     # The forcing's fast sin/cos (`VectorField(fast_forcing=True)`) hold for |tau| < 1.6e6.
     revolutions = check_int(caller, "revolutions", revolutions, 1, 250_000)
@@ -349,9 +401,19 @@ def _run(caller, params, speed_ratio, speed, revolutions, transient, x0, contact
     solver = default_solver() if solver is None else solver
     window = revolutions - transient
     out = _exponents_jit(
-        params, n, state, contact, solver, jnp.asarray(rtol), jnp.asarray(atol),
-        transient, window, max_steps, n_vectors, tolerance_revolutions,
-    )  # fmt: skip
+        params,
+        n,
+        state,
+        contact,
+        solver,
+        jnp.asarray(rtol),
+        jnp.asarray(atol),
+        transient,
+        window,
+        max_steps,
+        n_vectors,
+        tolerance_revolutions,
+    )
     return out, (revolutions, transient, tolerance_revolutions)
 
 
@@ -421,9 +483,21 @@ def lyapunov(
         if revolutions > transient >= 0:  # a window shorter than the check shortens it
             tolerance_revolutions = min(tolerance_revolutions, revolutions - transient)
     out, (revolutions, transient, tolerance_revolutions) = _run(
-        caller, params, speed_ratio, speed, revolutions, transient, x0, contact, solver,
-        rtol, atol, max_steps, 1, tolerance_revolutions,
-    )  # fmt: skip
+        caller,
+        params,
+        speed_ratio,
+        speed,
+        revolutions,
+        transient,
+        x0,
+        contact,
+        solver,
+        rtol,
+        atol,
+        max_steps,
+        1,
+        tolerance_revolutions,
+    )
     code = int(out["code"])
     success = code == 0
     if not success:
@@ -474,10 +548,25 @@ def lyapunov_spectrum(
     """
     caller = "lyapunov_spectrum"
     out, (revolutions, transient, _) = _run(
-        caller, params, speed_ratio, speed, revolutions, transient, x0, contact, solver,
-        rtol, atol, max_steps, 4,
-    )  # fmt: skip
-    code, exponents, final_state = int(out["code"]), np.asarray(out["exponents"]), out["final_state"]
+        caller,
+        params,
+        speed_ratio,
+        speed,
+        revolutions,
+        transient,
+        x0,
+        contact,
+        solver,
+        rtol,
+        atol,
+        max_steps,
+        4,
+    )
+    code, exponents, final_state = (
+        int(out["code"]),
+        np.asarray(out["exponents"]),
+        out["final_state"],
+    )
     success = code == 0
     if not success:
         warnings.warn(f"rotorjax.{caller}: {_REASONS[code]}", RuntimeWarning, stacklevel=2)

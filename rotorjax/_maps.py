@@ -70,8 +70,14 @@ def classify_sweep(
     if not isinstance(result, Sweep):
         raise TypeError(f"classify_sweep: pass a Sweep, got {type(result).__name__}")
     check_tolerance("classify_sweep", "tol", tol, 1.0)
-    return classify_members(result, tol=tol, max_period=max_period, exponent_tol=exponent_tol,
-                            confidence=confidence, resolution=resolution)  # fmt: skip
+    return classify_members(
+        result,
+        tol=tol,
+        max_period=max_period,
+        exponent_tol=exponent_tol,
+        confidence=confidence,
+        resolution=resolution,
+    )
 
 
 def regime_codes(classification) -> np.ndarray:
@@ -259,10 +265,22 @@ def basins(
     else:
         control, value = "speed", float(speed)
     members = sweep(
-        params, control, np.full(states.shape[0], value), revolutions=revolutions, keep=keep,
-        x0=states, contact=contact, solver=solver, rtol=rtol, atol=atol, max_steps=max_steps,
-        chunk_size=chunk_size, store=store, devices=devices, progress=progress,
-    )  # fmt: skip
+        params,
+        control,
+        np.full(states.shape[0], value),
+        revolutions=revolutions,
+        keep=keep,
+        x0=states,
+        contact=contact,
+        solver=solver,
+        rtol=rtol,
+        atol=atol,
+        max_steps=max_steps,
+        chunk_size=chunk_size,
+        store=store,
+        devices=devices,
+        progress=progress,
+    )
     success = np.asarray(members.success)
     delta = float(params.delta)
     periods = poincare_period(members.poincare, delta, tol=tol, max_period=max_period)
@@ -281,10 +299,19 @@ def basins(
         params=jax.tree.map(grid, members.params),
         **{
             f: grid(getattr(members, f))
-            for f in ("speed", "direction", "poincare", "final_state", "success", "result",
-                      "num_steps", "num_rejected", "max_radius")
+            for f in (
+                "speed",
+                "direction",
+                "poincare",
+                "final_state",
+                "success",
+                "result",
+                "num_steps",
+                "num_rejected",
+                "max_radius",
+            )
         },
-    )  # fmt: skip
+    )
     return Basins(
         ux=ux,
         uy=uy,

@@ -141,9 +141,16 @@ class Orbit(eqx.Module):
 
     @classmethod
     def from_csv(
-        cls, path, *, time="t", probes=None, units="m", keyphasor=None, speed=None,
+        cls,
+        path,
+        *,
+        time="t",
+        probes=None,
+        units="m",
+        keyphasor=None,
+        speed=None,
         resample=False,
-    ) -> "Orbit":  # fmt: skip
+    ) -> "Orbit":
         """Read an orbit from a CSV file of probe signals.
 
         The first line that is not a comment (lines starting with `#`, instrument metadata,
@@ -172,9 +179,8 @@ class Orbit(eqx.Module):
                 f"at offset {err.start}: {err.reason}); save the file as UTF-8 (or ASCII)"
             ) from None
         lines = [
-            line for line in text.splitlines()
-            if line.strip() and not line.lstrip().startswith("#")
-        ]  # fmt: skip
+            line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")
+        ]
         header = lines[0] if lines else ""
         names = [h.strip().strip('"').lower() for h in header.split(",")]
         probes = check_probes(caller, probes)
@@ -205,17 +211,28 @@ class Orbit(eqx.Module):
             )
         columns = {name: data[:, names.index(name)] for name in wanted}
         return cls._from_columns(
-            caller, columns, time=str(time).lower(),
-            probes={name.lower(): angle for name, angle in probes.items()}, units=units,
-            keyphasor=None if keyphasor is None else str(keyphasor).lower(), speed=speed,
+            caller,
+            columns,
+            time=str(time).lower(),
+            probes={name.lower(): angle for name, angle in probes.items()},
+            units=units,
+            keyphasor=None if keyphasor is None else str(keyphasor).lower(),
+            speed=speed,
             resample=resample,
-        )  # fmt: skip
+        )
 
     @classmethod
     def from_arrays(
-        cls, data, *, time="t", probes=None, units="m", keyphasor=None, speed=None,
+        cls,
+        data,
+        *,
+        time="t",
+        probes=None,
+        units="m",
+        keyphasor=None,
+        speed=None,
         resample=False,
-    ) -> "Orbit":  # fmt: skip
+    ) -> "Orbit":
         """An orbit from probe signals already in memory (the columns of a record).
 
         **Arguments:**
@@ -259,9 +276,15 @@ class Orbit(eqx.Module):
             except (KeyError, IndexError, ValueError):
                 raise ValueError(f"{caller}: data has no column {name!r}") from None
         return cls._from_columns(
-            caller, columns, time=time, probes=probes, units=units, keyphasor=keyphasor,
-            speed=speed, resample=resample,
-        )  # fmt: skip
+            caller,
+            columns,
+            time=time,
+            probes=probes,
+            units=units,
+            keyphasor=keyphasor,
+            speed=speed,
+            resample=resample,
+        )
 
     @classmethod
     def _from_columns(cls, caller, columns, *, time, probes, units, keyphasor, speed, resample):
@@ -407,9 +430,16 @@ def synthetic_orbit(
     resolve_speed(params, speed_ratio, speed, caller=caller)
     transient = revolutions - keep
     response = simulate(
-        params, speed_ratio, speed=speed, revolutions=revolutions, keep=keep,
-        samples_per_revolution=samples_per_revolution, contact=contact, rtol=rtol, atol=atol,
-    )  # fmt: skip
+        params,
+        speed_ratio,
+        speed=speed,
+        revolutions=revolutions,
+        keep=keep,
+        samples_per_revolution=samples_per_revolution,
+        contact=contact,
+        rtol=rtol,
+        atol=atol,
+    )
     response.check()
     n = float(response.speed)
     tau = np.asarray(response.tau) - TWO_PI * transient
@@ -476,12 +506,17 @@ def synthetic_probe_record(
     tau = n * t_rec
     field = VectorField(params, HardContact(), jnp.asarray(n), jnp.asarray(float(imbalance_phase)))
     sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(field), default_solver(), 0.0, float(tau[-1]), None,
+        diffrax.ODETerm(field),
+        default_solver(),
+        0.0,
+        float(tau[-1]),
+        None,
         static_state(params),
         saveat=diffrax.SaveAt(ts=jnp.asarray(tau)),
         stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol),
-        max_steps=4000 * (revolutions + 1), throw=False,
-    )  # fmt: skip
+        max_steps=4000 * (revolutions + 1),
+        throw=False,
+    )
     if sol.result != diffrax.RESULTS.successful:
         raise RuntimeError(f"{caller}: the simulation failed: {sol.result}")
     ys = np.asarray(sol.ys)

@@ -87,12 +87,18 @@ def _orbit_points(
     n = _SAMPLES_PER_REVOLUTION * revolutions
     taus = TWO_PI * jnp.arange(n + 1) / _SAMPLES_PER_REVOLUTION
     sol = diffrax.diffeqsolve(
-        term, solver, 0.0, TWO_PI * revolutions, None, z * params.delta,
+        term,
+        solver,
+        0.0,
+        TWO_PI * revolutions,
+        None,
+        z * params.delta,
         saveat=diffrax.SaveAt(ts=taus),
         stepsize_controller=_controller(rtol, atol, refine, revolutions, term.vector_field),
-        max_steps=max_steps * revolutions, throw=False,
+        max_steps=max_steps * revolutions,
+        throw=False,
         event=divergence_event(params, params.delta),
-    )  # fmt: skip
+    )
     ys = sol.ys / params.delta
     r = jnp.hypot(ys[:-1, 0], ys[:-1, 2])
     i = jnp.argmax(r)
@@ -272,11 +278,18 @@ def _linearised_map(
 _orbit_points_jit = eqx.filter_jit(
     lambda z, value, params, speed, name, contact, solver, rtol, atol, period, max_steps, refine: (
         _orbit_points(
-            z, *apply_control(params, speed, name, value), contact, solver, rtol, atol,
-            period, max_steps, refine,
+            z,
+            *apply_control(params, speed, name, value),
+            contact,
+            solver,
+            rtol,
+            atol,
+            period,
+            max_steps,
+            refine,
         )
     )
-)  # fmt: skip
+)
 
 
 class _MapSetup(eqx.Module):
@@ -297,9 +310,18 @@ class _MapSetup(eqx.Module):
         value = jnp.asarray(0.0 if value is None else value, dtype=jnp.float64)
         windows = _no_windows(self.period) if self.windows is None else self.windows
         return (
-            value, self.params, self.speed, self.name, self.contact, self.solver,
-            self.rtol, self.atol, self.period, self.max_steps, windows,
-        )  # fmt: skip
+            value,
+            self.params,
+            self.speed,
+            self.name,
+            self.contact,
+            self.solver,
+            self.rtol,
+            self.atol,
+            self.period,
+            self.max_steps,
+            windows,
+        )
 
     def with_windows(self, r=None) -> "_MapSetup":
         """This map with grazing windows placed from an orbit's r/delta samples `r` (over
@@ -352,9 +374,7 @@ def _newton(setup: _MapSetup, z, value, tol: float, max_iterations: int):
     return z, jz + np.eye(4), residual, False, iteration
 
 
-def _make_orbit(
-    setup: _MapSetup, z, value, monodromy, residual, converged, iterations, code=None
-):
+def _make_orbit(setup: _MapSetup, z, value, monodromy, residual, converged, iterations, code=None):
     params, speed = setup.at(value)
     points, peak, _, ok = setup.points(z, value) if converged else (None, np.nan, None, False)
     success = bool(converged and ok)
@@ -406,9 +426,13 @@ def _settled_guess(
     failed."""
     longest = 12
     response = simulate(
-        params, speed=speed, revolutions=revolutions + 2 * longest, keep=2 * longest + 1,
-        samples_per_revolution=2, contact=contact,
-    )  # fmt: skip
+        params,
+        speed=speed,
+        revolutions=revolutions + 2 * longest,
+        keep=2 * longest + 1,
+        samples_per_revolution=2,
+        contact=contact,
+    )
     points = np.asarray(response.poincare)
     if not np.all(np.isfinite(points)):
         return None
@@ -499,8 +523,6 @@ def periodic_orbit(
         if ok:
             setup = setup.with_windows(r)
         if setup.windows is not None:
-            z, monodromy, residual, converged, more = _newton(
-                setup, z, None, tol, max_newton_steps
-            )
+            z, monodromy, residual, converged, more = _newton(setup, z, None, tol, max_newton_steps)
             iterations += more
     return _make_orbit(setup, z, None, monodromy, residual, converged, iterations)

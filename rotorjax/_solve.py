@@ -334,8 +334,9 @@ def _times(t0, t1, opaque: bool = True):
     two programs (a sweep with and without waveform samples) differently in the last bit."""
     if not opaque:
         return t0, t1
-    return jax.lax.optimization_barrier((jnp.asarray(t0, dtype=jnp.float64),
-                                         jnp.asarray(t1, dtype=jnp.float64)))  # fmt: skip
+    return jax.lax.optimization_barrier(
+        (jnp.asarray(t0, dtype=jnp.float64), jnp.asarray(t1, dtype=jnp.float64))
+    )
 
 
 def _pid(rtol, atol, control: str, field):
@@ -345,8 +346,9 @@ def _pid(rtol, atol, control: str, field):
     return wrap(pid, field)
 
 
-def _transient(params, term, solver, controller, x0, skip: int, max_steps: int, adjoint,
-               opaque: bool = False):  # fmt: skip
+def _transient(
+    params, term, solver, controller, x0, skip: int, max_steps: int, adjoint, opaque: bool = False
+):
     """The transient leg: `skip` revolutions from `x0` saving only the end. Returns the
     end state, steps taken and rejected, and the failure code (0 when `skip` is 0).
     `opaque`: times opaque to XLA (`_times`), for the switching controller."""
@@ -355,12 +357,20 @@ def _transient(params, term, solver, controller, x0, skip: int, max_steps: int, 
         return y, jnp.asarray(0), jnp.asarray(0), jnp.asarray(0)
     t0, t1 = _times(0.0, TWO_PI * skip, opaque)
     sol = diffrax.diffeqsolve(
-        term, solver, t0, t1, None, y, saveat=diffrax.SaveAt(t1=True),
-        stepsize_controller=controller, max_steps=max_steps * skip, throw=False,
-        adjoint=adjoint, event=divergence_event(params),
-    )  # fmt: skip
-    return (sol.ys[-1], sol.stats["num_steps"], sol.stats["num_rejected_steps"],
-            _result_code(sol))  # fmt: skip
+        term,
+        solver,
+        t0,
+        t1,
+        None,
+        y,
+        saveat=diffrax.SaveAt(t1=True),
+        stepsize_controller=controller,
+        max_steps=max_steps * skip,
+        throw=False,
+        adjoint=adjoint,
+        event=divergence_event(params),
+    )
+    return (sol.ys[-1], sol.stats["num_steps"], sol.stats["num_rejected_steps"], _result_code(sol))
 
 
 def _solve(
@@ -394,28 +404,49 @@ def _solve(
     pid = _pid(rtol, atol, control, term.vector_field)
     skip = revolutions - keep
     opaque = control == "switching"
-    y, steps, rejected, code = _transient(params, term, solver, pid, x0, skip, max_steps,
-                                          adjoint, opaque)  # fmt: skip
+    y, steps, rejected, code = _transient(
+        params, term, solver, pid, x0, skip, max_steps, adjoint, opaque
+    )
     n_samples = keep * samples_per_revolution
     taus = TWO_PI * (skip + jnp.arange(n_samples + 1) / samples_per_revolution)
     ends = TWO_PI * (skip + jnp.arange(keep + 1, dtype=jnp.float64))
     t0, t1 = _times(ends[0], ends[-1], opaque)
     sol = diffrax.diffeqsolve(
-        term, solver, t0, t1, None, y,
+        term,
+        solver,
+        t0,
+        t1,
+        None,
+        y,
         saveat=diffrax.SaveAt(ts=taus),
         stepsize_controller=diffrax.ClipStepSizeController(pid, step_ts=ends),
-        max_steps=max_steps * keep, throw=False, adjoint=adjoint,
+        max_steps=max_steps * keep,
+        throw=False,
+        adjoint=adjoint,
         event=divergence_event(params),
-    )  # fmt: skip
+    )
     steps = steps + sol.stats["num_steps"]
     rejected = rejected + sol.stats["num_rejected_steps"]
     code = jnp.where(code == 0, _result_code(sol), code)
-    return _response(params, contact, speed, x0, rtol, atol, taus, sol.ys, code, steps,
-                     rejected, samples_per_revolution)  # fmt: skip
+    return _response(
+        params,
+        contact,
+        speed,
+        x0,
+        rtol,
+        atol,
+        taus,
+        sol.ys,
+        code,
+        steps,
+        rejected,
+        samples_per_revolution,
+    )
 
 
-def _response(params, contact, speed, x0, rtol, atol, taus, ys, code, steps, rejected,
-              samples_per_revolution) -> Response:  # fmt: skip
+def _response(
+    params, contact, speed, x0, rtol, atol, taus, ys, code, steps, rejected, samples_per_revolution
+) -> Response:
     """The `Response` of a solve whose kept leg sampled `ys` at `taus` (the last sample at
     the end), with the failure checks every solve shares: a non-finite state, a start
     beyond the divergence bound, invalid traced inputs; NaN data on failure."""
@@ -479,8 +510,7 @@ def _solve_by_revolution(
     event = divergence_event(params)
     adjoint = diffrax.ForwardMode()
     skip = revolutions - keep
-    y, steps, rejected, code = _transient(params, term, solver, pid, x0, skip, max_steps,
-                                          adjoint)  # fmt: skip
+    y, steps, rejected, code = _transient(params, term, solver, pid, x0, skip, max_steps, adjoint)
     # Sample offsets within a revolution, the last at its end.
     offsets = TWO_PI * jnp.arange(1, samples_per_revolution + 1) / samples_per_revolution
 
@@ -491,16 +521,32 @@ def _solve_by_revolution(
         span = jnp.where(code == 0, 1.0, 0.0)
         # The samples inside the revolution, then its end: the end is the step's own end
         # point (not the dense output there), so that keeping samples adds no step.
-        saveat = (diffrax.SaveAt(t1=True) if samples_per_revolution == 1
-                  else diffrax.SaveAt(ts=t0 + span * offsets[:-1], t1=True))  # fmt: skip
+        saveat = (
+            diffrax.SaveAt(t1=True)
+            if samples_per_revolution == 1
+            else diffrax.SaveAt(ts=t0 + span * offsets[:-1], t1=True)
+        )
         sol = diffrax.diffeqsolve(
-            term, solver, t0, t0 + span * TWO_PI, None, y, saveat=saveat,
-            stepsize_controller=pid, max_steps=max_steps, throw=False, adjoint=adjoint,
+            term,
+            solver,
+            t0,
+            t0 + span * TWO_PI,
+            None,
+            y,
+            saveat=saveat,
+            stepsize_controller=pid,
+            max_steps=max_steps,
+            throw=False,
+            adjoint=adjoint,
             event=event,
-        )  # fmt: skip
+        )
         code = jnp.where(code == 0, _result_code(sol), code)
-        carry = (sol.ys[-1], code, steps + sol.stats["num_steps"],
-                 rejected + sol.stats["num_rejected_steps"])  # fmt: skip
+        carry = (
+            sol.ys[-1],
+            code,
+            steps + sol.stats["num_steps"],
+            rejected + sol.stats["num_rejected_steps"],
+        )
         # This revolution's samples: its start, then all but its end.
         return carry, jnp.concatenate([y[None], sol.ys[:-1]])
 
@@ -509,8 +555,20 @@ def _solve_by_revolution(
     )
     ys = jnp.concatenate([samples.reshape(-1, 4), y[None]])
     taus = TWO_PI * (skip + jnp.arange(keep * samples_per_revolution + 1) / samples_per_revolution)
-    return _response(params, contact, speed, x0, rtol, atol, taus, ys, code, steps, rejected,
-                     samples_per_revolution)  # fmt: skip
+    return _response(
+        params,
+        contact,
+        speed,
+        x0,
+        rtol,
+        atol,
+        taus,
+        ys,
+        code,
+        steps,
+        rejected,
+        samples_per_revolution,
+    )
 
 
 _solve_jit = eqx.filter_jit(_solve)
@@ -520,8 +578,11 @@ def _controller(rtol, atol, refine, revolutions: int, field=None):
     """The step-size controller: PID, made to step to the times `refine` (grazing windows,
     see `_grazing_windows`) when given, and kept off the contact kink for `field` (a
     `VectorField`; `rotorjax._controller`) when given."""
-    pid = (diffrax.PIDController(rtol=rtol, atol=atol) if field is None
-           else _pid(rtol, atol, "switching", field))  # fmt: skip
+    pid = (
+        diffrax.PIDController(rtol=rtol, atol=atol)
+        if field is None
+        else _pid(rtol, atol, "switching", field)
+    )
     ends = TWO_PI * jnp.arange(1, revolutions + 1, dtype=jnp.float64)
     step_ts = ends if refine is None else jnp.concatenate([ends, refine])
     return diffrax.ClipStepSizeController(pid, step_ts=step_ts)
@@ -558,10 +619,19 @@ def _flow(
     else:
         controller = _pid(rtol, atol, "switching", term.vector_field)
     sol = diffrax.diffeqsolve(
-        term, solver, t0, t1, None, z * params.delta, saveat=diffrax.SaveAt(t1=True),
-        stepsize_controller=controller, max_steps=max_steps * revolutions, throw=False,
-        adjoint=diffrax.ForwardMode(), event=divergence_event(params),
-    )  # fmt: skip
+        term,
+        solver,
+        t0,
+        t1,
+        None,
+        z * params.delta,
+        saveat=diffrax.SaveAt(t1=True),
+        stepsize_controller=controller,
+        max_steps=max_steps * revolutions,
+        throw=False,
+        adjoint=diffrax.ForwardMode(),
+        event=divergence_event(params),
+    )
     out = sol.ys[-1] / params.delta
     ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(out))
     beyond = jnp.hypot(z[0], z[2]) * params.delta > divergence_bound(params)
@@ -578,9 +648,14 @@ def _without_equilibrium(response: Response, found) -> Response:
     return eqx.tree_at(
         lambda r: (r.waveform, r.poincare, r.final_state, r.success, r.result),
         response,
-        (nan(response.waveform), nan(response.poincare), nan(response.final_state),
-         response.success & found, jnp.where(found, response.result, 4)),
-    )  # fmt: skip
+        (
+            nan(response.waveform),
+            nan(response.poincare),
+            nan(response.final_state),
+            response.success & found,
+            jnp.where(found, response.result, 4),
+        ),
+    )
 
 
 def simulate(
@@ -648,15 +723,30 @@ def simulate(
     check_initial_state(params, state, caller)
     solver = default_solver() if solver is None else solver
     response = _solve_jit(
-        params, n, state, contact, solver, jnp.asarray(rtol), jnp.asarray(atol),
-        revolutions, keep, samples_per_revolution, max_steps, adjoint,
-    )  # fmt: skip
+        params,
+        n,
+        state,
+        contact,
+        solver,
+        jnp.asarray(rtol),
+        jnp.asarray(atol),
+        revolutions,
+        keep,
+        samples_per_revolution,
+        max_steps,
+        adjoint,
+    )
     if found is not True:
         response = _without_equilibrium(response, found)
     tolerances = _concrete(rtol), _concrete(atol)
     if all(t is not None and t.ndim == 0 for t in tolerances):
-        response = dataclasses.replace(response, solver=repr(solver), rtol=float(tolerances[0]),
-                                       atol=float(tolerances[1]), max_steps=max_steps)  # fmt: skip
+        response = dataclasses.replace(
+            response,
+            solver=repr(solver),
+            rtol=float(tolerances[0]),
+            atol=float(tolerances[1]),
+            max_steps=max_steps,
+        )
     ok = _concrete(response.success)
     if ok is not None and not np.all(ok):
         warnings.warn(

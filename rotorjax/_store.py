@@ -118,8 +118,9 @@ def _differences(old: dict, new: dict, prefix: str = "") -> list[str]:
         if isinstance(a, dict) and isinstance(b, dict):
             out += _differences(a, b, f"{prefix}{key}.")
         elif a != b:
-            shown_a, shown_b = (repr(v) if len(repr(v)) < 60 else repr(v)[:57] + "..."
-                                for v in (a, b))  # fmt: skip
+            shown_a, shown_b = (
+                repr(v) if len(repr(v)) < 60 else repr(v)[:57] + "..." for v in (a, b)
+            )
             out.append(f"{prefix}{key}: store has {shown_a}, this sweep has {shown_b}")
     return out
 
@@ -142,8 +143,12 @@ class SweepStore:
         self.path = Path(path)
         self.definition = definition
         self.hash = definition_hash(definition)
-        header = {"format": _FORMAT, "version": _VERSION, "hash": self.hash,
-                  "definition": definition}  # fmt: skip
+        header = {
+            "format": _FORMAT,
+            "version": _VERSION,
+            "hash": self.hash,
+            "definition": definition,
+        }
         target = self.path / _DEFINITION
         if target.exists():
             try:
@@ -171,9 +176,7 @@ class SweepStore:
                     f"{self.path} or pass a new store path."
                 )
         elif create:
-            if self.path.exists() and any(
-                not p.name.startswith(".") for p in self.path.iterdir()
-            ):
+            if self.path.exists() and any(not p.name.startswith(".") for p in self.path.iterdir()):
                 raise ValueError(
                     f"rotorjax.sweep: store folder {self.path} exists, is not empty and has "
                     f"no {_DEFINITION}; refusing to write into it"

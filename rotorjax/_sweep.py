@@ -88,8 +88,15 @@ _BALANCE_REVOLUTIONS = 20
 _BALANCE_MIN_MEMBERS = 1024
 _BALANCE_MIN_CHUNKS = 4
 # Stored per member; `poincare` and `final_state` also carry the keep and state axes.
-_MEMBER_ARRAYS = ("poincare", "final_state", "success", "result", "num_steps", "num_rejected",
-                  "max_radius")  # fmt: skip
+_MEMBER_ARRAYS = (
+    "poincare",
+    "final_state",
+    "success",
+    "result",
+    "num_steps",
+    "num_rejected",
+    "max_radius",
+)
 _EXPONENT_ARRAYS = ("lyapunov", "lyapunov_stderr", "lyapunov_tolerance_error")
 # Waveform samples of the extra revolution after the end that measures the largest radius.
 _RADIUS_SAMPLES = 64
@@ -291,9 +298,7 @@ def _member_speeds(members: RotorParams, names, values, speed_ratio, speed) -> n
     if speed_names:
         i = speed_names[0]
         if speed_ratio is not None or speed is not None:
-            raise TypeError(
-                f"sweep: a control is {names[i]!r}; do not pass speed_ratio or speed"
-            )
+            raise TypeError(f"sweep: a control is {names[i]!r}; do not pass speed_ratio or speed")
         column = values[:, i]
         speeds = column * omega_bar if names[i] == "speed_ratio" else column.copy()
     else:
@@ -409,8 +414,22 @@ def _max_radius(p, n, x, contact, solver, rtol, atol, max_steps):
     (`_solve`, not `_solve_by_revolution`: one revolution has no long buffer to avoid, and
     the latter with 64 samples and no transient sets off an XLA simplifier warning under
     `shard_map`.)"""
-    response = _solve(p, n, x, contact, solver, rtol, atol, 1, 1, _RADIUS_SAMPLES, max_steps,
-                      diffrax.ForwardMode(), fast_forcing=True, control="landing")  # fmt: skip
+    response = _solve(
+        p,
+        n,
+        x,
+        contact,
+        solver,
+        rtol,
+        atol,
+        1,
+        1,
+        _RADIUS_SAMPLES,
+        max_steps,
+        diffrax.ForwardMode(),
+        fast_forcing=True,
+        control="landing",
+    )
     return jnp.max(jnp.hypot(response.waveform[:, 0], response.waveform[:, 2]))
 
 
@@ -422,8 +441,7 @@ def _member_outputs(response, p, n, contact, solver, rtol, atol, max_steps, spec
         result=response.result,
         num_steps=response.num_steps,
         num_rejected=response.num_rejected,
-        max_radius=_max_radius(p, n, response.final_state, contact, solver, rtol, atol,
-                               max_steps),  # fmt: skip
+        max_radius=_max_radius(p, n, response.final_state, contact, solver, rtol, atol, max_steps),
     )
     if spectra:
         # The full spectrum, not the waveform, is kept: O(members x frequencies) memory.
@@ -436,32 +454,60 @@ def _shard_members(local, mesh):
         return local
     # check_vma=False: diffrax's loops mix per-member and replicated values in the
     # branches of a cond, which the varying-axis checker rejects.
-    return jax.shard_map(local, mesh=mesh, in_specs=P("batch"), out_specs=P("batch"),
-                         check_vma=False)  # fmt: skip
+    return jax.shard_map(
+        local, mesh=mesh, in_specs=P("batch"), out_specs=P("batch"), check_vma=False
+    )
 
 
 @eqx.filter_jit
-def _independent_chunk(params, speeds, x0s, contact, solver, rtol, atol, revolutions, keep,
-                       max_steps, mesh, spectra=0):  # fmt: skip
+def _independent_chunk(
+    params, speeds, x0s, contact, solver, rtol, atol, revolutions, keep, max_steps, mesh, spectra=0
+):
     # `_solve_by_revolution` chooses the derivative-free settings a sweep member needs.
     def member(p, n, x):
-        response = _solve_by_revolution(p, n, x, contact, solver, rtol, atol, revolutions,
-                                        keep, max(spectra, 1), max_steps)  # fmt: skip
+        response = _solve_by_revolution(
+            p, n, x, contact, solver, rtol, atol, revolutions, keep, max(spectra, 1), max_steps
+        )
         return _member_outputs(response, p, n, contact, solver, rtol, atol, max_steps, spectra)
 
     return _shard_members(jax.vmap(member), mesh)(params, speeds, x0s)
 
 
 @eqx.filter_jit
-def _lyapunov_chunk(params, speeds, x0s, contact, solver, rtol, atol, revolutions, keep,
-                    max_steps, tolerance_revolutions, mesh):  # fmt: skip
+def _lyapunov_chunk(
+    params,
+    speeds,
+    x0s,
+    contact,
+    solver,
+    rtol,
+    atol,
+    revolutions,
+    keep,
+    max_steps,
+    tolerance_revolutions,
+    mesh,
+):
     """Members with exponents: `rotorjax.lyapunov`'s computation (`_exponents`, one tangent
     vector), vmapped; its states at the start of every revolution of the window are the
     Poincaré points."""
 
     def member(p, n, x):
-        out = _exponents(p, n, x, contact, solver, rtol, atol, revolutions - keep, keep,
-                         max_steps, 1, tolerance_revolutions, diffrax.ForwardMode())
+        out = _exponents(
+            p,
+            n,
+            x,
+            contact,
+            solver,
+            rtol,
+            atol,
+            revolutions - keep,
+            keep,
+            max_steps,
+            1,
+            tolerance_revolutions,
+            diffrax.ForwardMode(),
+        )
         code = out["code"]
         success = code == 0
         nan = jnp.asarray(jnp.nan)
@@ -474,8 +520,10 @@ def _lyapunov_chunk(params, speeds, x0s, contact, solver, rtol, atol, revolution
             num_steps=jnp.asarray(-1),
             num_rejected=jnp.asarray(-1),
             max_radius=jnp.where(
-                success, _max_radius(p, n, out["final_state"], contact, solver, rtol, atol,
-                                     max_steps), nan),  # fmt: skip
+                success,
+                _max_radius(p, n, out["final_state"], contact, solver, rtol, atol, max_steps),
+                nan,
+            ),
             lyapunov=jnp.where(success, out["exponents"][0], nan),
             lyapunov_stderr=jnp.where(success, out["stderr"], nan),
             lyapunov_tolerance_error=jnp.where(success, out["tolerance_error"], nan),
@@ -485,18 +533,41 @@ def _lyapunov_chunk(params, speeds, x0s, contact, solver, rtol, atol, revolution
 
 
 @eqx.filter_jit
-def _follow_chunk(params, speeds, starts, contact, solver, rtol, atol, revolutions, keep,
-                  max_steps, mesh, spectra=0):  # fmt: skip
+def _follow_chunk(
+    params,
+    speeds,
+    starts,
+    contact,
+    solver,
+    rtol,
+    atol,
+    revolutions,
+    keep,
+    max_steps,
+    mesh,
+    spectra=0,
+):
     def branch(p, n, start):
         def member(x, pn):
-            response = _solve_by_revolution(pn[0], pn[1], x, contact, solver, rtol, atol,
-                                            revolutions, keep, max(spectra, 1),
-                                            max_steps)  # fmt: skip
+            response = _solve_by_revolution(
+                pn[0],
+                pn[1],
+                x,
+                contact,
+                solver,
+                rtol,
+                atol,
+                revolutions,
+                keep,
+                max(spectra, 1),
+                max_steps,
+            )
             # A failed member hands on the state it started from, so that the rest of the
             # branch goes on from the last good attractor instead of from NaN.
             x_next = jnp.where(response.success, response.final_state, x)
-            return x_next, _member_outputs(response, pn[0], pn[1], contact, solver, rtol, atol,
-                                           max_steps, spectra)  # fmt: skip
+            return x_next, _member_outputs(
+                response, pn[0], pn[1], contact, solver, rtol, atol, max_steps, spectra
+            )
 
         return jax.lax.scan(member, start, (p, n))
 
@@ -506,8 +577,9 @@ def _follow_chunk(params, speeds, starts, contact, solver, rtol, atol, revolutio
 def _progress(total: int, enabled: bool, name: str):
     from tqdm.auto import tqdm
 
-    return tqdm(total=total, unit="member", desc=f"sweep {name}", disable=not enabled,
-                smoothing=0.1)  # fmt: skip
+    return tqdm(
+        total=total, unit="member", desc=f"sweep {name}", disable=not enabled, smoothing=0.1
+    )
 
 
 def sweep(
@@ -625,8 +697,16 @@ def sweep(
         raise TypeError(f"{caller}: spectra must be True or False, got {spectra!r}")
     if samples_per_revolution is not None and not spectra:
         raise ValueError(f"{caller}: samples_per_revolution is used only with spectra=True")
-    spectra = check_int(caller, "samples_per_revolution", 32 if samples_per_revolution is None
-                        else samples_per_revolution, 2) if spectra else 0  # fmt: skip
+    spectra = (
+        check_int(
+            caller,
+            "samples_per_revolution",
+            32 if samples_per_revolution is None else samples_per_revolution,
+            2,
+        )
+        if spectra
+        else 0
+    )
     if mode not in ("independent", "follow"):
         raise ValueError(f"{caller}: mode must be 'independent' or 'follow', got {mode!r}")
     if not isinstance(lyapunov, bool):
@@ -636,8 +716,9 @@ def sweep(
     # The forcing's fast sin/cos are accurate for |tau| < 1.6e6.
     revolutions = check_int(caller, "revolutions", revolutions, 1, 250_000)
     keep = check_int(caller, "keep", keep, 1, revolutions)
-    tolerance_revolutions = check_int(caller, "tolerance_revolutions", tolerance_revolutions, 0,
-                                      keep)  # fmt: skip
+    tolerance_revolutions = check_int(
+        caller, "tolerance_revolutions", tolerance_revolutions, 0, keep
+    )
     if lyapunov and keep == revolutions:
         raise ValueError(
             f"{caller}: with lyapunov=True keep must be < revolutions (the transient's "
@@ -695,8 +776,11 @@ def sweep(
     if balance and mode != "independent":
         raise ValueError(f"{caller}: balance=True needs mode='independent'")
     if balance is None:
-        balance = (mode == "independent" and speeds.size >= _BALANCE_MIN_MEMBERS
-                   and speeds.size >= _BALANCE_MIN_CHUNKS * chunk_size)  # fmt: skip
+        balance = (
+            mode == "independent"
+            and speeds.size >= _BALANCE_MIN_MEMBERS
+            and speeds.size >= _BALANCE_MIN_CHUNKS * chunk_size
+        )
     if lyapunov:
         definition["lyapunov"] = {"tolerance_revolutions": tolerance_revolutions}
     if balance:  # only then, so that stores of unbalanced sweeps keep their hash
@@ -717,12 +801,25 @@ def sweep(
 
     if mode == "independent":
         exponents = tolerance_revolutions if lyapunov else None
-        arrays = _run_independent(members, speeds, x0s, static, chunk_size, store, writer,
-                                  devices, progress, label, exponents, balance)  # fmt: skip
+        arrays = _run_independent(
+            members,
+            speeds,
+            x0s,
+            static,
+            chunk_size,
+            store,
+            writer,
+            devices,
+            progress,
+            label,
+            exponents,
+            balance,
+        )
         direction = np.zeros(speeds.shape, dtype=np.int32)
     else:
-        arrays = _run_follow(members, speeds, x0s, static, chunk_size, store, writer,
-                             devices, progress, label)  # fmt: skip
+        arrays = _run_follow(
+            members, speeds, x0s, static, chunk_size, store, writer, devices, progress, label
+        )
         half = values.size // 2
         direction = np.concatenate([np.ones(half, np.int32), -np.ones(half, np.int32)])
         # Each branch starts from its first member's state: no start, no branch.
@@ -741,12 +838,17 @@ def sweep(
         direction=shaped(direction),
         revolutions=revolutions,
         mode=mode,
-        solver=repr(solver), rtol=rtol, atol=atol, max_steps=max_steps, contact=contact,
+        solver=repr(solver),
+        rtol=rtol,
+        atol=atol,
+        max_steps=max_steps,
+        contact=contact,
         # The orders of `full_spectrum` (ascending from -Nyquist), one set for all members.
         order=jnp.asarray(np.sort(np.fft.fftfreq(keep * spectra, 1.0 / spectra)))
-        if spectra else None,
+        if spectra
+        else None,
         **{k: shaped(v) for k, v in arrays.items()},
-    )  # fmt: skip
+    )
 
 
 # The modules whose code decides a member's numbers: the solve and its step control, the
@@ -794,8 +896,12 @@ def code_fingerprint() -> dict:
 
 
 def _is_state_grid(x0, shape) -> bool:
-    return (x0 is not None and not isinstance(x0, str) and len(shape) > 1
-            and np.shape(x0) == tuple(shape) + (4,))  # fmt: skip
+    return (
+        x0 is not None
+        and not isinstance(x0, str)
+        and len(shape) > 1
+        and np.shape(x0) == tuple(shape) + (4,)
+    )
 
 
 def _controls(caller: str, name, values, mode: str):
@@ -836,11 +942,19 @@ def _controls(caller: str, name, values, mode: str):
     return (name,), values, False
 
 
-def _chunk_shapes(members: int, keep: int, lead=(), exponents: bool = False,
-                  spectra: int = 0) -> dict:  # fmt: skip
+def _chunk_shapes(
+    members: int, keep: int, lead=(), exponents: bool = False, spectra: int = 0
+) -> dict:
     lead = tuple(lead) + (members,)
-    shapes = dict(poincare=lead + (keep, 4), final_state=lead + (4,), success=lead,
-                  result=lead, num_steps=lead, num_rejected=lead, max_radius=lead)  # fmt: skip
+    shapes = dict(
+        poincare=lead + (keep, 4),
+        final_state=lead + (4,),
+        success=lead,
+        result=lead,
+        num_steps=lead,
+        num_rejected=lead,
+        max_radius=lead,
+    )
     if exponents:
         shapes.update({k: lead for k in _EXPONENT_ARRAYS})
     if spectra:
@@ -872,8 +986,20 @@ def _write(store, index: int, arrays: dict) -> bool:
     return True
 
 
-def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, devices,
-                     progress, name, exponents=None, balance=False) -> dict:  # fmt: skip
+def _run_independent(
+    members,
+    speeds,
+    x0s,
+    static,
+    chunk_size,
+    store,
+    writer,
+    devices,
+    progress,
+    name,
+    exponents=None,
+    balance=False,
+) -> dict:
     """Chunks of independent members; `exponents`: None (plain solves) or the
     tolerance-check revolutions of members with Lyapunov exponents; `balance`: run the
     members in the order of their cost (`_cost_order`), results returned in theirs."""
@@ -890,8 +1016,7 @@ def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, de
 
     def chunk(lo, hi, run):
         take = np.minimum(np.arange(lo, lo + width), hi - 1)
-        inputs = _shard((_tree_take(members, take), speeds[take], x0s[take]), mesh,
-                        P("batch"))  # fmt: skip
+        inputs = _shard((_tree_take(members, take), speeds[take], x0s[take]), mesh, P("batch"))
         return {k: _to_numpy(v)[: hi - lo] for k, v in run(*inputs).items()}
 
     order = None
@@ -911,17 +1036,18 @@ def _run_independent(members, speeds, x0s, static, chunk_size, store, writer, de
 
     def run(*inputs):
         if exponents is None:
-            return _independent_chunk(*inputs, contact, solver, rtol, atol, revolutions,
-                                      keep, max_steps, mesh, spectra)  # fmt: skip
-        return _lyapunov_chunk(*inputs, contact, solver, rtol, atol, revolutions, keep,
-                               max_steps, exponents, mesh)  # fmt: skip
+            return _independent_chunk(
+                *inputs, contact, solver, rtol, atol, revolutions, keep, max_steps, mesh, spectra
+            )
+        return _lyapunov_chunk(
+            *inputs, contact, solver, rtol, atol, revolutions, keep, max_steps, exponents, mesh
+        )
 
     chunks = []
     with _progress(batch, progress, name) as bar:
         for index, lo in enumerate(range(0, batch, chunk_size)):
             hi = min(lo + chunk_size, batch)
-            shapes = _chunk_shapes(hi - lo, keep, exponents=exponents is not None,
-                                   spectra=spectra)  # fmt: skip
+            shapes = _chunk_shapes(hi - lo, keep, exponents=exponents is not None, spectra=spectra)
             arrays = _read(store, writer, index, shapes)
             if arrays is None:
                 arrays = chunk(lo, hi, run)
@@ -951,16 +1077,17 @@ def _cost_order(chunk, batch: int, width: int, static, mesh) -> np.ndarray:
     short = min(_BALANCE_REVOLUTIONS, revolutions)
 
     def run(*inputs):
-        return _independent_chunk(*inputs, contact, solver, rtol, atol, short, 1, max_steps,
-                                  mesh)  # fmt: skip
+        return _independent_chunk(*inputs, contact, solver, rtol, atol, short, 1, max_steps, mesh)
 
-    steps = np.concatenate([chunk(lo, min(lo + width, batch), run)["num_steps"]
-                            for lo in range(0, batch, width)])  # fmt: skip
+    steps = np.concatenate(
+        [chunk(lo, min(lo + width, batch), run)["num_steps"] for lo in range(0, batch, width)]
+    )
     return np.argsort(steps, kind="stable")
 
 
-def _run_follow(members, speeds, x0s, static, chunk_size, store, writer, devices, progress,
-                name) -> dict:  # fmt: skip
+def _run_follow(
+    members, speeds, x0s, static, chunk_size, store, writer, devices, progress, name
+) -> dict:
     contact, solver, rtol, atol, revolutions, keep, max_steps, spectra = static
     half = speeds.size // 2
     # Branch axis first: (2, half) for upward and downward continuation.
@@ -979,10 +1106,23 @@ def _run_follow(members, speeds, x0s, static, chunk_size, store, writer, devices
             arrays = _read(store, writer, index, shapes)
             if arrays is None:
                 take = np.minimum(np.arange(lo, lo + width), hi - 1)
-                inputs = _shard((_tree_take(branch_params, (slice(None), take)),
-                                 branch_speeds[:, take], state), mesh, P("batch"))  # fmt: skip
-                _, out = _follow_chunk(*inputs, contact, solver, rtol, atol, revolutions, keep,
-                                       max_steps, mesh, spectra)  # fmt: skip
+                inputs = _shard(
+                    (_tree_take(branch_params, (slice(None), take)), branch_speeds[:, take], state),
+                    mesh,
+                    P("batch"),
+                )
+                _, out = _follow_chunk(
+                    *inputs,
+                    contact,
+                    solver,
+                    rtol,
+                    atol,
+                    revolutions,
+                    keep,
+                    max_steps,
+                    mesh,
+                    spectra,
+                )
                 arrays = {k: _to_numpy(v)[:, : hi - lo] for k, v in out.items()}
                 arrays["next_state"] = _follow_carry(arrays, state)
                 writer = writer and _write(store, index, arrays)

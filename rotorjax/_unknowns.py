@@ -51,8 +51,9 @@ def _check_fit(fit, guess: RotorParams, contact: AbstractContact) -> tuple[str, 
             hint = (
                 " (a contact law's parameter is fitted from its value in `contact`: give "
                 "e.g. contact=HardContact(alpha=0.1) to fit contact.alpha)"
-                if name.startswith("contact.") else ""
-            )  # fmt: skip
+                if name.startswith("contact.")
+                else ""
+            )
             raise ValueError(
                 f"identify: fit names RotorParams fields, the law's parameters or the "
                 f"nuisances {allowed}; got {name!r}{hint}"
@@ -193,9 +194,10 @@ def _scaled(values: dict, fit, guess, phase0, offset0) -> np.ndarray:
         elif name in values:
             g = float(getattr(guess, name))
             theta.append(
-                math.log(values[name] / g) if name in _LOG_FIELDS
+                math.log(values[name] / g)
+                if name in _LOG_FIELDS
                 else (values[name] - g) / _linear_scale(guess, name)
-            )  # fmt: skip
+            )
         else:
             theta.append(0.0)
     return np.array(theta)

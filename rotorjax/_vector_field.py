@@ -131,6 +131,7 @@ class VectorField(eqx.Module):
         r"""The contact law's switching function along the state, $(g, g')$ with
         $g' = dg/d\tau = \partial_{u_x} g\, u_x' + \partial_{u_y} g\, u_y'$; `None` for
         a smooth law (see `AbstractContact.switching`)."""
+
         def g(ux, uy):
             return self.contact.switching(ux, uy, self.params.delta)
 

@@ -71,8 +71,9 @@ def response_figure(
     **Returns:** the matplotlib `Figure`.
     """
     if isinstance(response, Orbit):
-        return _orbit_figure(response, coordinate, max_order, full, classification,
-                             revolutions, clearance)  # fmt: skip
+        return _orbit_figure(
+            response, coordinate, max_order, full, classification, revolutions, clearance
+        )
     response.check()
     if np.ndim(response.success) != 0:
         raise ValueError("response_figure: pass one Response, not a batch")
@@ -97,8 +98,9 @@ def response_figure(
     py = np.asarray(response.poincare[:, 2]) / delta
     ratio = float(response.speed_ratio)
     title = rf"$n/\bar\omega_n$ = {ratio:.4g}, $\zeta$ = {float(response.params.zeta):.4g}"
-    return _four_panels(response, time, ux, uy, px, py, coordinate, max_order, full,
-                        classification, title, 1.0, "δ")  # fmt: skip
+    return _four_panels(
+        response, time, ux, uy, px, py, coordinate, max_order, full, classification, title, 1.0, "δ"
+    )
 
 
 def _orbit_figure(orbit, coordinate, max_order, full, classification, revolutions, clearance):
@@ -115,14 +117,26 @@ def _orbit_figure(orbit, coordinate, max_order, full, classification, revolution
     uy = np.asarray(orbit.y[shown]) / scale
     poincare = np.asarray(orbit.poincare) / scale
     title = f"measured orbit, n = {float(orbit.speed):.6g} rad/s"
-    return _four_panels(orbit, time, ux, uy, poincare[:, 0], poincare[:, 1], coordinate,
-                        max_order, full, classification, title,
-                        1.0 if clearance is not None else None,
-                        "δ" if clearance is not None else "μm")  # fmt: skip
+    return _four_panels(
+        orbit,
+        time,
+        ux,
+        uy,
+        poincare[:, 0],
+        poincare[:, 1],
+        coordinate,
+        max_order,
+        full,
+        classification,
+        title,
+        1.0 if clearance is not None else None,
+        "δ" if clearance is not None else "μm",
+    )
 
 
-def _four_panels(record, time, ux, uy, px, py, coordinate, max_order, full, classification,
-                 title, circle, unit):  # fmt: skip
+def _four_panels(
+    record, time, ux, uy, px, py, coordinate, max_order, full, classification, title, circle, unit
+):
     """The four panels; `circle`: radius of the clearance circle (None: none), `unit`
     the displacement unit of the labels ("δ" for ratios to the clearance)."""
     wave = {"r": np.hypot(ux, uy), "ux": ux, "uy": uy}[coordinate]
@@ -225,10 +239,14 @@ def gravity_figure(
     fig, ax = plt.subplots(figsize=(6, 4), layout="constrained")
     ax.semilogy(speed_ratios, imbalance, label="imbalance, ε")
     ax.semilogy(speed_ratios, gravity, label="gravity, g / n²")
-    ax.semilogy(speed_ratios, ratio * imbalance, ls=":", color="C0", lw=0.8,
-                label=f"{ratio:g} ε")  # fmt: skip
-    ax.axvline(threshold, ls="--", color="k", lw=0.8,
-               label=rf"threshold $n/\bar\omega_n$ = {threshold:.3g}")  # fmt: skip
+    ax.semilogy(speed_ratios, ratio * imbalance, ls=":", color="C0", lw=0.8, label=f"{ratio:g} ε")
+    ax.axvline(
+        threshold,
+        ls="--",
+        color="k",
+        lw=0.8,
+        label=rf"threshold $n/\bar\omega_n$ = {threshold:.3g}",
+    )
     ax.set_xlabel(r"shaft speed ratio $n/\bar\omega_n$ (–)")
     ax.set_ylabel("forcing amplitude in Eq. (13) (m)")
     ax.set_title(f"Influence of gravity, ε = {float(params.e):.3g} m")
@@ -301,8 +319,15 @@ def branches_figure(branches, sweep=None, *, coordinate: str = "ux", ax=None):
         for event in branch.events:
             state = np.asarray(event.state)[index] / delta
             label = event.kind.replace("_", " ")
-            ax.plot(float(event.value), state, markers[event.kind], color="k", mfc="none",
-                    ms=7, label=None if label in labelled else label)  # fmt: skip
+            ax.plot(
+                float(event.value),
+                state,
+                markers[event.kind],
+                color="k",
+                mfc="none",
+                ms=7,
+                label=None if label in labelled else label,
+            )
             labelled.add(label)
         for child in branch.children:
             draw(child, colour_index + 1)
@@ -372,13 +397,27 @@ def bifurcation_figure(
         groups = [(direction > 0, "C0", "upward"), (direction < 0, "C1", "downward")]
     for select, color, label in groups:
         good = select & ok
-        ax.plot(np.repeat(values[good], keep), points[good].ravel(), ".", color=color,
-                ms=markersize, ls="none", label=label)  # fmt: skip
+        ax.plot(
+            np.repeat(values[good], keep),
+            points[good].ravel(),
+            ".",
+            color=color,
+            ms=markersize,
+            ls="none",
+            label=label,
+        )
     failed = ~ok
     if np.any(failed):
-        ax.plot(values[failed], np.full(failed.sum(), 0.02), "x", color="C3", ms=5,
-                transform=ax.get_xaxis_transform(), ls="none",
-                label=f"failed ({int(failed.sum())})")  # fmt: skip
+        ax.plot(
+            values[failed],
+            np.full(failed.sum(), 0.02),
+            "x",
+            color="C3",
+            ms=5,
+            transform=ax.get_xaxis_transform(),
+            ls="none",
+            label=f"failed ({int(failed.sum())})",
+        )
     if ax.get_legend_handles_labels()[0]:
         ax.legend(loc="best", fontsize="small", markerscale=4)
     ax.set_xlabel(xlabel)
@@ -429,15 +468,18 @@ def regime_map(sweep, *, classification=None, axes=None):
     from ._maps import REGIMES, regime_codes
 
     if not isinstance(sweep.name, tuple) or len(sweep.shape) != 2:
-        raise ValueError("regime_map: the sweep must be a two-parameter grid "
-                         "(sweep(params, {a: v1, b: v2}, ...))")  # fmt: skip
+        raise ValueError(
+            "regime_map: the sweep must be a two-parameter grid "
+            "(sweep(params, {a: v1, b: v2}, ...))"
+        )
     labels = sweep.classification if classification is None else np.asarray(classification)
     codes = regime_codes(labels)
     exponents = sweep.lyapunov is not None
     if axes is None:
         count = 2 if exponents else 1
-        fig, axes = plt.subplots(1, count, figsize=(6.5 * count, 5), layout="constrained",
-                                 squeeze=False)  # fmt: skip
+        fig, axes = plt.subplots(
+            1, count, figsize=(6.5 * count, 5), layout="constrained", squeeze=False
+        )
         axes = list(axes[0])
     else:
         axes = list(np.atleast_1d(axes))
@@ -451,8 +493,11 @@ def regime_map(sweep, *, classification=None, axes=None):
     present = sorted(set(codes.ravel().tolist()))
     ax.legend(
         handles=[Patch(facecolor=colours[i], edgecolor="0.5", label=REGIMES[i]) for i in present],
-        loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small", frameon=False,
-    )  # fmt: skip
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+        fontsize="small",
+        frameon=False,
+    )
     xname, yname = sweep.name
     for a in axes:
         a.set_xlabel(_CONTROL_LABELS.get(xname, xname))
@@ -463,9 +508,13 @@ def regime_map(sweep, *, classification=None, axes=None):
         finite = values[np.isfinite(values)]
         span = max(float(np.abs(finite).max()) if finite.size else 1.0, 1e-3)
         mesh = axes[1].pcolormesh(
-            _edges(x), _edges(y), values.T, cmap="RdBu_r",
-            norm=TwoSlopeNorm(vcenter=0.0, vmin=-span, vmax=span), edgecolors="none",
-        )  # fmt: skip
+            _edges(x),
+            _edges(y),
+            values.T,
+            cmap="RdBu_r",
+            norm=TwoSlopeNorm(vcenter=0.0, vmin=-span, vmax=span),
+            edgecolors="none",
+        )
         fig.colorbar(mesh, ax=axes[1], label="largest Lyapunov exponent (1/revolution)")
         axes[1].set_title("largest Lyapunov exponent (NaN: failed, blank)")
     return fig
@@ -498,22 +547,45 @@ def basin_figure(basins, *, ax=None):
     colours = ["#000000", "#d9d9d9"] + palette  # FAILED, APERIODIC, attractors 0..
     cmap = ListedColormap(colours)
     norm = BoundaryNorm(np.arange(FAILED, count + 1) - 0.5, len(colours))
-    ax.pcolormesh(_edges(basins.ux / delta), _edges(basins.uy / delta), labels.T, cmap=cmap,
-                  norm=norm, edgecolors="none")  # fmt: skip
+    ax.pcolormesh(
+        _edges(basins.ux / delta),
+        _edges(basins.uy / delta),
+        labels.T,
+        cmap=cmap,
+        norm=norm,
+        edgecolors="none",
+    )
     handles = []
     for i, (points, k) in enumerate(zip(basins.attractors, basins.attractor_period)):
         share = float(np.mean(labels == i))
-        ax.plot(points[:, 0] / delta, points[:, 2] / delta, "o", mfc=palette[i], mec="k",
-                ms=7, ls="none")  # fmt: skip
-        handles.append(Patch(facecolor=palette[i], edgecolor="0.5",
-                             label=f"attractor {i}: P{k} ({100 * share:.0f}%)"))  # fmt: skip
+        ax.plot(
+            points[:, 0] / delta,
+            points[:, 2] / delta,
+            "o",
+            mfc=palette[i],
+            mec="k",
+            ms=7,
+            ls="none",
+        )
+        handles.append(
+            Patch(
+                facecolor=palette[i],
+                edgecolor="0.5",
+                label=f"attractor {i}: P{k} ({100 * share:.0f}%)",
+            )
+        )
     for value, text, colour in ((APERIODIC, "aperiodic", colours[1]), (FAILED, "failed", "k")):
         if np.any(labels == value):
             handles.append(Patch(facecolor=colour, edgecolor="0.5", label=text))
     theta = np.linspace(0, 2 * np.pi, 200)
     ax.plot(np.cos(theta), np.sin(theta), "k--", lw=0.8)
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small",
-              frameon=False)  # fmt: skip
+    ax.legend(
+        handles=handles,
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+        fontsize="small",
+        frameon=False,
+    )
     ax.set_xlabel(r"initial $u_x/\delta$")
     ax.set_ylabel(r"initial $u_y/\delta$")
     ax.set_aspect("equal")

@@ -168,41 +168,84 @@ def paper_cases() -> dict[str, PaperCase]:
     import warnings
 
     s1, s2 = symmetric(1, c=1.0), symmetric(2, c=4685.2)
-    # fmt: off
     cases = [
         # figure, the paper's caption in short, parameters, n / omega_bar, paper's verdict
-        ("fig3", "Period-1 response, PS1, c = 3943.6 (zeta = 0.36)",
-         replace(s1, c=3943.6), 1.54, "P1"),
-        ("fig4", "Period-2 response, PS1, c = 4820.0 (zeta = 0.44)",
-         replace(s1, c=4820.0), 1.54, "P2"),
-        ("fig5", "Period-3 response, PS1, c = 4381.8 (zeta = 0.4)",
-         replace(s1, c=4381.8), 1.54, "P3"),
-        ("fig6", "Period-12 response, PS1, c = 4321.5 (zeta = 0.3945)",
-         replace(s1, c=4321.5), 1.54, "P12"),
+        (
+            "fig3",
+            "Period-1 response, PS1, c = 3943.6 (zeta = 0.36)",
+            replace(s1, c=3943.6),
+            1.54,
+            "P1",
+        ),
+        (
+            "fig4",
+            "Period-2 response, PS1, c = 4820.0 (zeta = 0.44)",
+            replace(s1, c=4820.0),
+            1.54,
+            "P2",
+        ),
+        (
+            "fig5",
+            "Period-3 response, PS1, c = 4381.8 (zeta = 0.4)",
+            replace(s1, c=4381.8),
+            1.54,
+            "P3",
+        ),
+        (
+            "fig6",
+            "Period-12 response, PS1, c = 4321.5 (zeta = 0.3945)",
+            replace(s1, c=4321.5),
+            1.54,
+            "P12",
+        ),
         ("fig7", "Quasiperiodic response, PS3", symmetric(3), 2.25, "quasiperiodic"),
         ("fig8", "Quasiperiodic response, PS3", symmetric(3), 2.41, "quasiperiodic"),
-        ("fig9a", "Quasiperiodic response, PS6, sqrt(kc/k) = 32.34",
-         symmetric(6), 2.5, "quasiperiodic"),
-        ("fig9b", "Quasiperiodic response, PS6, sqrt(kc/k) = 66.67",
-         symmetric(6, kc=66.67**2 * 2.0e6), 2.5, "quasiperiodic"),
-        ("fig10", "Chaotic response, PS1, c = 4309.5 (zeta = 0.3934)",
-         replace(s1, c=4309.5), 1.54, "chaotic"),
+        (
+            "fig9a",
+            "Quasiperiodic response, PS6, sqrt(kc/k) = 32.34",
+            symmetric(6),
+            2.5,
+            "quasiperiodic",
+        ),
+        (
+            "fig9b",
+            "Quasiperiodic response, PS6, sqrt(kc/k) = 66.67",
+            symmetric(6, kc=66.67**2 * 2.0e6),
+            2.5,
+            "quasiperiodic",
+        ),
+        (
+            "fig10",
+            "Chaotic response, PS1, c = 4309.5 (zeta = 0.3934)",
+            replace(s1, c=4309.5),
+            1.54,
+            "chaotic",
+        ),
         ("fig11", "Chaotic response, PS4", symmetric(4), 1.545, "chaotic"),
         ("fig12", "Chaotic response, PS3", symmetric(3), 1.34, "chaotic"),
         ("fig13", "Chaotic response, asymmetric PS2", asymmetric(2), 2.0, "chaotic"),
         ("fig15a", "PS2, c = 4685.2, with gravity", s2, 1.5, ""),
-        ("fig15b", "PS2, c = 4685.2, without gravity: no contact",
-         replace(s2, g=0.0), 1.5, "no contact"),
+        (
+            "fig15b",
+            "PS2, c = 4685.2, without gravity: no contact",
+            replace(s2, g=0.0),
+            1.5,
+            "no contact",
+        ),
         ("fig15c", "PS2, c = 4685.2, with gravity", s2, 2.5, "P7"),
-        ("fig15d", "PS2, c = 4685.2, without gravity: fully contacting synchronous",
-         replace(s2, g=0.0), 2.5, "P1"),
+        (
+            "fig15d",
+            "PS2, c = 4685.2, without gravity: fully contacting synchronous",
+            replace(s2, g=0.0),
+            2.5,
+            "P1",
+        ),
         ("fig15e", "PS2, c = 4685.2, with gravity", s2, 3.5, "quasiperiodic"),
         ("fig15f", "PS2, c = 4685.2, without gravity", replace(s2, g=0.0), 3.5, "quasiperiodic"),
         ("fig16a", "Asymmetric PS1, kxy = 0", asymmetric(1, kxy=0.0), 2.0, "P1"),
         ("fig16b", "Asymmetric PS1, kxy = kyy/4", asymmetric(1, kxy=0.25e6), 2.0, "P1"),
         ("fig16c", "Asymmetric PS1, kxy = kyy/2", asymmetric(1, kxy=0.5e6), 2.0, "P5"),
     ]
-    # fmt: on
     out = {f: PaperCase(f, d, p, s, t) for f, d, p, s, t in cases}
     with warnings.catch_warnings():  # these supports are knowingly not positive definite
         warnings.simplefilter("ignore", UserWarning)
@@ -212,7 +255,11 @@ def paper_cases() -> dict[str, PaperCase]:
             ("fig16f", 2.0, "chaotic"),
         ):
             out[figure] = PaperCase(
-                figure, f"Asymmetric PS1, kxy = {ratio:g} kyy (support not positive definite)",
-                asymmetric(1, kxy=ratio * 1.0e6), 2.0, kind, x0=_CENTRED,
-            )  # fmt: skip
+                figure,
+                f"Asymmetric PS1, kxy = {ratio:g} kyy (support not positive definite)",
+                asymmetric(1, kxy=ratio * 1.0e6),
+                2.0,
+                kind,
+                x0=_CENTRED,
+            )
     return out

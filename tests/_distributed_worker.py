@@ -17,8 +17,9 @@ jax.config.update("jax_cpu_collectives_implementation", "gloo")
 process, port, store, out, kind = sys.argv[1:6]
 pause = float(sys.argv[6]) if len(sys.argv) > 6 else 0.0
 process = int(process)
-jax.distributed.initialize(coordinator_address=f"localhost:{port}", num_processes=2,
-                           process_id=process)  # fmt: skip
+jax.distributed.initialize(
+    coordinator_address=f"localhost:{port}", num_processes=2, process_id=process
+)
 
 import numpy as np  # noqa: E402
 

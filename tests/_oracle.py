@@ -104,8 +104,16 @@ def scipy_poincare(p, x0, revolutions, keep, rtol=1e-9, atol=1e-13, method="RK45
     for k in range(revolutions):
         if k >= revolutions - keep:
             poincare[k - (revolutions - keep)] = x
-        sol = solve_ivp(rhs, (TWO_PI * k, TWO_PI * (k + 1)), x, method=method,
-                        rtol=rtol, atol=atol, args=(p,), first_step=first_step)  # fmt: skip
+        sol = solve_ivp(
+            rhs,
+            (TWO_PI * k, TWO_PI * (k + 1)),
+            x,
+            method=method,
+            rtol=rtol,
+            atol=atol,
+            args=(p,),
+            first_step=first_step,
+        )
         if not sol.success:
             raise RuntimeError(f"solve_ivp failed in revolution {k}: {sol.message}")
         nfev += sol.nfev
@@ -341,18 +349,26 @@ def scipy_poincare_dimensional(params, n, revolutions, rtol=1e-11, atol=1e-15):
         ux, vx, uy, vy = s
         r = math.hypot(ux, uy)
         h = kc * (r - delta) / r if r > delta else 0.0
-        ax = (m * e * n**2 * math.cos(n * t) - c * vx - kxx * ux - kxy * uy
-              - h * (ux - mu * uy)) / m  # fmt: skip
-        ay = (m * e * n**2 * math.sin(n * t) - m * g - c * vy - kyy * uy - kxy * ux
-              - h * (uy + mu * ux)) / m  # fmt: skip
+        ax = (
+            m * e * n**2 * math.cos(n * t) - c * vx - kxx * ux - kxy * uy - h * (ux - mu * uy)
+        ) / m
+        ay = (
+            m * e * n**2 * math.sin(n * t)
+            - m * g
+            - c * vy
+            - kyy * uy
+            - kxy * ux
+            - h * (uy + mu * ux)
+        ) / m
         return [vx, ax, vy, ay]
 
     state = static_state(params)
     period = 2 * math.pi / n
     points = [state]
     for k in range(revolutions):
-        sol = solve_ivp(field, (k * period, (k + 1) * period), state, method="DOP853",
-                        rtol=rtol, atol=atol)  # fmt: skip
+        sol = solve_ivp(
+            field, (k * period, (k + 1) * period), state, method="DOP853", rtol=rtol, atol=atol
+        )
         if not sol.success:
             raise RuntimeError(f"solve_ivp failed in revolution {k}: {sol.message}")
         state = sol.y[:, -1]

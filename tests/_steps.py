@@ -68,8 +68,15 @@ def recorded_steps(field, controller, x0, span: float) -> list:
     """Every step of a `diffrax.Tsit5` solve of `field` over [0, span] from `x0` with the
     step-size `controller`, as `Recording` writes them; the solve must succeed."""
     recording = Recording(controller, Log())
-    sol = diffrax.diffeqsolve(diffrax.ODETerm(field), diffrax.Tsit5(), 0.0, span, None,
-                              jnp.asarray(x0), stepsize_controller=recording,
-                              max_steps=20_000)  # fmt: skip
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(field),
+        diffrax.Tsit5(),
+        0.0,
+        span,
+        None,
+        jnp.asarray(x0),
+        stepsize_controller=recording,
+        max_steps=20_000,
+    )
     assert sol.result == diffrax.RESULTS.successful
     return recording.log.entries

@@ -22,10 +22,11 @@ def paper_responses():
     converges slowly), stacked into one batched Response (simulate compiles once: the
     parameter values are traced)."""
     responses = [
-        rotorjax.simulate(presets.symmetric(1, c=c), 1.54, revolutions=1500, keep=KEEP,
-                          samples_per_revolution=8).check()
+        rotorjax.simulate(
+            presets.symmetric(1, c=c), 1.54, revolutions=1500, keep=KEEP, samples_per_revolution=8
+        ).check()
         for c in PAPER_CASES
-    ]  # fmt: skip
+    ]
     return jax.tree.map(lambda *x: jnp.stack(x), *responses)
 
 
@@ -59,9 +60,10 @@ def test_spectrum_lines_of_paper_cases(paper_responses):
         # Sub-harmonics of another period k, away from this response's lines (and their
         # Hann main lobe, +-1 bin = 1/48 order).
         others = [
-            at(case, nu) for nu in (1 / 5, 2 / 5, 3 / 5, 4 / 5)
+            at(case, nu)
+            for nu in (1 / 5, 2 / 5, 3 / 5, 4 / 5)
             if min(abs(nu - j / k) for j in range(0, 2 * k + 1)) > 1.5 / KEEP
-        ]  # fmt: skip
+        ]
         # Every line is there, and stands at least two decades above the floor between
         # lines (for P12 that floor is its transient, still decaying after 1500 revolutions).
         assert min(lines) > 1e-4 * synchronous, (k, lines)
@@ -118,17 +120,27 @@ def test_verdict_logic():
     assert verdict(0, 0.05, 0.015) == "unresolved"
     with pytest.raises(ValueError):
         verdict(0, None)
-    codes = verdict_codes([1, 1, 0, 0, 2], [-1.0, -1.0, 0.2, np.nan, -0.1], 0.0,
-                          success=[True, True, True, True, False],
-                          contact=[True, False, True, True, True])  # fmt: skip
+    codes = verdict_codes(
+        [1, 1, 0, 0, 2],
+        [-1.0, -1.0, 0.2, np.nan, -0.1],
+        0.0,
+        success=[True, True, True, True, False],
+        contact=[True, False, True, True, True],
+    )
     assert codes.tolist() == ["P1", "no contact", "chaotic", "failed", "failed"]
 
 
 def test_classify_reports_a_failed_solve():
     """A failed simulation is classified "failed" (as a failed sweep member is), with a
     warning giving its reason; not raised, and not a verdict drawn from NaN points."""
-    response = rotorjax.simulate(presets.symmetric(1, c=4820.0), 1.54, revolutions=4, keep=2,
-                                 samples_per_revolution=1, max_steps=5)  # fmt: skip
+    response = rotorjax.simulate(
+        presets.symmetric(1, c=4820.0),
+        1.54,
+        revolutions=4,
+        keep=2,
+        samples_per_revolution=1,
+        max_steps=5,
+    )
     assert not bool(response.success)
     with pytest.warns(RuntimeWarning, match="max_steps"):
         assert rotorjax.classify(response) == "failed"

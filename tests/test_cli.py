@@ -224,8 +224,21 @@ def test_overrides_params_file_then_set(tmp_path):
 
     path = tmp_path / "p.json"
     path.write_text('{"c": 4000, "kc": 8e8, "e": 4e-5}')
-    argv = ["simulate", "--preset", "sym1", "--speed-ratio", "1.5", "--params", str(path),
-            "--set", "zeta=0.44", "--set", "e=6e-5", "--set", "e=7e-5"]  # fmt: skip
+    argv = [
+        "simulate",
+        "--preset",
+        "sym1",
+        "--speed-ratio",
+        "1.5",
+        "--params",
+        str(path),
+        "--set",
+        "zeta=0.44",
+        "--set",
+        "e=6e-5",
+        "--set",
+        "e=7e-5",
+    ]
     params, given = _rotor(build_parser().parse_args(argv))
     assert given == {"zeta": 0.44, "kc": 8e8, "e": 7e-5}  # zeta replaced the file's c
     expected = presets.symmetric(1, zeta=0.44, kc=8e8, e=7e-5)
@@ -252,8 +265,22 @@ def test_run_names_encode_every_parameter_that_differs_from_the_preset():
 
 
 def _simulate(tmp_path, *extra):
-    argv = ["simulate", "--preset", "sym1", "--speed-ratio", "1.54", "--revolutions", "20",
-            "--keep", "2", "--samples-per-revolution", "16", "--out", str(tmp_path), *extra]  # fmt: skip
+    argv = [
+        "simulate",
+        "--preset",
+        "sym1",
+        "--speed-ratio",
+        "1.54",
+        "--revolutions",
+        "20",
+        "--keep",
+        "2",
+        "--samples-per-revolution",
+        "16",
+        "--out",
+        str(tmp_path),
+        *extra,
+    ]
     return _cli.main(argv)
 
 
@@ -265,8 +292,14 @@ def test_simulate_runs_differing_only_in_c_e_or_g_get_distinct_folders(tmp_path,
         assert _simulate(tmp_path, *argv) == 0
     capsys.readouterr()
     folders = sorted(p.name for p in tmp_path.iterdir())
-    assert folders == sorted(["sym1_c4820_ratio1.54", "sym1_c4821_ratio1.54",
-                              "sym1_c4820_e4e-05_ratio1.54", "sym1_c4820_g0_ratio1.54"])  # fmt: skip
+    assert folders == sorted(
+        [
+            "sym1_c4820_ratio1.54",
+            "sym1_c4821_ratio1.54",
+            "sym1_c4820_e4e-05_ratio1.54",
+            "sym1_c4820_g0_ratio1.54",
+        ]
+    )
     for folder in folders:
         record = json.loads((tmp_path / folder / "params.json").read_text())
         response = rotorjax.load(tmp_path / folder / "response.nc")
@@ -302,28 +335,53 @@ def test_simulate_numerical_failure_is_exit_1(tmp_path, capsys):
 
 
 def _sweep(out, *extra):
-    argv = ["sweep", "--from", "1.5", "--to", "1.54", "--num", "2", "--revolutions", "6",
-            "--keep", "2", "--out", str(out), *extra]  # fmt: skip
+    argv = [
+        "sweep",
+        "--from",
+        "1.5",
+        "--to",
+        "1.54",
+        "--num",
+        "2",
+        "--revolutions",
+        "6",
+        "--keep",
+        "2",
+        "--out",
+        str(out),
+        *extra,
+    ]
     return _cli.main(argv)
 
 
 def test_sweeps_differing_only_in_c_or_zeta_get_distinct_folders(tmp_path, capsys):
     for setting in ("c=4820", "c=4821", "zeta=0.44"):
-        assert _sweep(tmp_path, "--preset", "sym1", "--param", "speed_ratio",
-                      "--set", setting) == 0  # fmt: skip
+        assert _sweep(tmp_path, "--preset", "sym1", "--param", "speed_ratio", "--set", setting) == 0
     capsys.readouterr()
     names = sorted(p.name for p in tmp_path.iterdir())
     assert names == [f"sym1_{s}_speed_ratio_1.5_1.54_2" for s in ("c4820", "c4821", "zeta0.44")]
-    c = {name: json.loads((tmp_path / name / "params.json").read_text())["params"]["c"]
-         for name in names}  # fmt: skip
+    c = {
+        name: json.loads((tmp_path / name / "params.json").read_text())["params"]["c"]
+        for name in names
+    }
     assert c[names[0]] == 4820.0 and c[names[1]] == 4821.0
     assert c[names[2]] == pytest.approx(float(presets.symmetric(1, zeta=0.44).c), rel=1e-15)
 
 
 def test_sweep_of_a_required_value_needs_no_placeholder_fig18(tmp_path, capsys):
     """Fig. 18's control kxy/kyy on asym1, whose kxy the table leaves to the text."""
-    argv = ["--preset", "asym1", "--param", "kxy/kyy", "--x0", "centred", "--from", "0",
-            "--to", "0.5"]  # fmt: skip
+    argv = [
+        "--preset",
+        "asym1",
+        "--param",
+        "kxy/kyy",
+        "--x0",
+        "centred",
+        "--from",
+        "0",
+        "--to",
+        "0.5",
+    ]
     assert _sweep(tmp_path, *argv) == 0
     (run,) = tmp_path.iterdir()
     assert run.name == "asym1_kxy-per-kyy_0_0.5_2_ratio2"  # speed ratio 2 by default
@@ -375,8 +433,20 @@ def test_identify_unreadable_orbit_is_exit_2(content, tmp_path, capsys):
 @pytest.mark.slow
 def test_identify_failed_fit_is_exit_1_with_its_record(orbit_csv, tmp_path, capsys):
     path, speed = orbit_csv
-    argv = ["identify", str(path), "--preset", "sym1", "--set", "c=4820", "--speed", repr(speed),
-            "--max-steps", "1", "--out", str(tmp_path)]  # fmt: skip
+    argv = [
+        "identify",
+        str(path),
+        "--preset",
+        "sym1",
+        "--set",
+        "c=4820",
+        "--speed",
+        repr(speed),
+        "--max-steps",
+        "1",
+        "--out",
+        str(tmp_path),
+    ]
     assert _cli.main(argv) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("rotorjax identify: error: the fit is not a success")
@@ -397,8 +467,20 @@ def test_out_that_is_a_file_is_exit_2(tmp_path, capsys):
 
 def test_identify_compare_rejects_unknown_law(orbit_csv, tmp_path, capsys):
     path, speed = orbit_csv
-    argv = ["identify", str(path), "--preset", "sym1", "--set", "c=4820", "--speed", repr(speed),
-            "--compare", "linear,cubic", "--out", str(tmp_path)]  # fmt: skip
+    argv = [
+        "identify",
+        str(path),
+        "--preset",
+        "sym1",
+        "--set",
+        "c=4820",
+        "--speed",
+        repr(speed),
+        "--compare",
+        "linear,cubic",
+        "--out",
+        str(tmp_path),
+    ]
     assert _cli.main(argv) == 2
     assert "--compare takes two or more distinct laws of linear, hertz" in capsys.readouterr().err
 
@@ -415,14 +497,33 @@ def test_identify_compare_ranks_the_generating_law(tmp_path, capsys):
     kc = 8e8 * (0.1 * float(params.delta)) ** -0.5
     truth = dataclasses.replace(params, kc=params.kc * 0 + kc)
     t, x, y, speed = _oracle.orbit_record(
-        truth, 1.54 * float(params.omega_bar), revolutions=50, keep=10,
-        samples_per_revolution=32, noise=0.01, seed=5, exponent=1.5,
-    )  # fmt: skip
+        truth,
+        1.54 * float(params.omega_bar),
+        revolutions=50,
+        keep=10,
+        samples_per_revolution=32,
+        noise=0.01,
+        seed=5,
+        exponent=1.5,
+    )
     path = tmp_path / "hertz.csv"
     rotorjax.Orbit(t, x, y, speed).to_csv(path)
-    argv = ["identify", str(path), "--preset", "sym1", "--set", "c=4820", "--set", "mu=0.1",
-            "--speed", repr(float(speed)), "--compare", "linear,hertz",
-            "--out", str(tmp_path / "out")]  # fmt: skip
+    argv = [
+        "identify",
+        str(path),
+        "--preset",
+        "sym1",
+        "--set",
+        "c=4820",
+        "--set",
+        "mu=0.1",
+        "--speed",
+        repr(float(speed)),
+        "--compare",
+        "linear,hertz",
+        "--out",
+        str(tmp_path / "out"),
+    ]
     assert _cli.main(argv) == 0
     assert "best: hertz" in capsys.readouterr().out
     (run,) = (tmp_path / "out").iterdir()
@@ -438,8 +539,22 @@ def test_identify_compare_writes_the_table(orbit_csv, tmp_path, capsys):
     """Both laws fail at a step budget of 1 (exit 1), and compare.json holds both, ranked,
     in standard JSON."""
     path, speed = orbit_csv
-    argv = ["identify", str(path), "--preset", "sym1", "--set", "c=4820", "--speed", repr(speed),
-            "--compare", "linear,hertz", "--max-steps", "1", "--out", str(tmp_path)]  # fmt: skip
+    argv = [
+        "identify",
+        str(path),
+        "--preset",
+        "sym1",
+        "--set",
+        "c=4820",
+        "--speed",
+        repr(speed),
+        "--compare",
+        "linear,hertz",
+        "--max-steps",
+        "1",
+        "--out",
+        str(tmp_path),
+    ]
     assert _cli.main(argv) == 1
     captured = capsys.readouterr()
     assert "best:" in captured.out
@@ -448,4 +563,7 @@ def test_identify_compare_writes_the_table(orbit_csv, tmp_path, capsys):
     table = json.loads((run / "compare.json").read_text())
     assert set(table["laws"]) == {"linear", "hertz"} and table["success"] is False
     assert all(row["success"] is False and row["reason"] for row in table["laws"].values())
-    assert json.loads((run / "params.json").read_text())["settings"]["compare"] == ["linear", "hertz"]
+    assert json.loads((run / "params.json").read_text())["settings"]["compare"] == [
+        "linear",
+        "hertz",
+    ]

@@ -24,9 +24,15 @@ def records():
     for name, law in LAWS.items():
         truth = dataclasses.replace(PARAMS, kc=PARAMS.kc * 0 + KC[name])
         out[name] = rj.synthetic_orbit(
-            truth, 1.54, revolutions=210, keep=10, samples_per_revolution=64, noise=0.01,
-            seed=3, contact=law,
-        )  # fmt: skip
+            truth,
+            1.54,
+            revolutions=210,
+            keep=10,
+            samples_per_revolution=64,
+            noise=0.01,
+            seed=3,
+            contact=law,
+        )
     return out
 
 
@@ -34,7 +40,9 @@ def records():
 def comparisons(records):
     # The guess: the linear law's kc off by a factor 2 (only a fallback start) and mu = 0.1.
     guess = dataclasses.replace(PARAMS, kc=2 * PARAMS.kc, mu=PARAMS.mu * 0 + 0.1)
-    return {name: rj.compare_contact_laws(orbit, guess, laws=LAWS) for name, orbit in records.items()}
+    return {
+        name: rj.compare_contact_laws(orbit, guess, laws=LAWS) for name, orbit in records.items()
+    }
 
 
 @pytest.mark.slow
@@ -66,7 +74,9 @@ def test_table_and_information_criteria(comparisons, records):
         # 2 + 4 windows + 1 for multiple shooting (the window states are free).
         n = fit.measured.size
         sigma2 = (fit.rms * DELTA) ** 2
-        assert row["log_likelihood"] == pytest.approx(-0.5 * n * (math.log(2 * math.pi * sigma2) + 1))
+        assert row["log_likelihood"] == pytest.approx(
+            -0.5 * n * (math.log(2 * math.pi * sigma2) + 1)
+        )
         windows = fit.window_states.shape[0] if fit.method == "shooting" else 0
         k = 2 + 4 * windows + 1
         assert row["aic"] == pytest.approx(2 * k - 2 * row["log_likelihood"])
@@ -84,9 +94,11 @@ def test_identify_fits_a_law_parameter(records):
     truth = dataclasses.replace(PARAMS, kc=PARAMS.kc * 0 + KC["hertz"])
     guess = dataclasses.replace(truth, mu=PARAMS.mu * 0 + 0.2)
     fit = rj.identify(
-        records["hertz"], guess, ("mu", "contact.exponent"),
+        records["hertz"],
+        guess,
+        ("mu", "contact.exponent"),
         contact=rj.SmoothContact(0.002, rj.HertzContact(exponent=1.45)),
-    )  # fmt: skip
+    )
     assert bool(fit.success), fit.reason
     err = float(fit.stderr["contact.exponent"])
     assert fit.value("contact.exponent") == pytest.approx(1.5, abs=max(3 * err, 1e-3))
@@ -103,8 +115,16 @@ def test_fits_and_ranks_a_damped_law():
     Measured: alpha 1.998 +/- 0.044, kc -0.4 %, mu -0.1 %; the undamped law's misfit 0.0155
     delta against the noise's 0.01, its BIC 1.1e3 higher."""
     alpha = 2.0
-    orbit = rj.synthetic_orbit(PARAMS, 1.54, revolutions=210, keep=10, samples_per_revolution=64,
-                               noise=0.01, seed=3, contact=rj.HardContact(alpha=alpha))  # fmt: skip
+    orbit = rj.synthetic_orbit(
+        PARAMS,
+        1.54,
+        revolutions=210,
+        keep=10,
+        samples_per_revolution=64,
+        noise=0.01,
+        seed=3,
+        contact=rj.HardContact(alpha=alpha),
+    )
     guess = dataclasses.replace(PARAMS, mu=PARAMS.mu * 0 + 0.1)
     laws = {"linear": rj.HardContact(), "linear-damped": rj.HardContact(alpha=0.5)}
     comparison = rj.compare_contact_laws(orbit, guess, laws=laws, fit=("kc", "mu", "contact.alpha"))

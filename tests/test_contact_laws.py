@@ -79,7 +79,9 @@ def test_damped_force_is_never_adhesive_and_slip_reverses_friction():
     # Without velocities (a static balance) every law is the undamped, forward-slipping one.
     for law, kc in HARD_LAWS.values():
         static = jnp.stack(law.force(0.7e-4, -0.8e-4, kc, MU, DELTA))
-        expected = _closed_form(getattr(law, "exponent", 1.0), None, None, kc, (0.7e-4, -0.8e-4, 0, 0))
+        expected = _closed_form(
+            getattr(law, "exponent", 1.0), None, None, kc, (0.7e-4, -0.8e-4, 0, 0)
+        )
         np.testing.assert_allclose(static, expected, rtol=1e-13)
 
 
@@ -96,7 +98,9 @@ def test_smoothed_law_converges_to_hard_law(name):
     errors = []
     for w in (1e-2, 1e-3, 1e-4, 1e-5):
         smooth = rj.SmoothContact(width=w, law=law)
-        diff = jax.vmap(lambda s, smooth=smooth: _force(smooth, kc, s))(jnp.asarray(states.T)) - hard
+        diff = (
+            jax.vmap(lambda s, smooth=smooth: _force(smooth, kc, s))(jnp.asarray(states.T)) - hard
+        )
         errors.append(float(jnp.max(jnp.abs(diff))) / scale)
     # The penetration blend's error is O(w) (3 w delta / 16 at contact); the sign and clip
     # blends agree exactly once their zones hold no sample.
@@ -116,15 +120,22 @@ def test_damped_impact_loses_the_hunt_crossley_energy(exponent):
         law = rj.HertzContact(exponent=exponent, alpha=alpha_v / v)
 
         def field(t, y, args):
-            fx, _ = law.force(y[0], jnp.zeros(()), kc, 0.0, DELTA, vx=y[1], vy=jnp.zeros(()), speed=N)
+            fx, _ = law.force(
+                y[0], jnp.zeros(()), kc, 0.0, DELTA, vx=y[1], vy=jnp.zeros(()), speed=N
+            )
             return jnp.stack([y[1], fx / m])
 
         contact_time = 4 * np.pi * np.sqrt(m / KC)
         sol = diffrax.diffeqsolve(
-            diffrax.ODETerm(field), diffrax.Tsit5(), 0.0, contact_time, 1e-7,
+            diffrax.ODETerm(field),
+            diffrax.Tsit5(),
+            0.0,
+            contact_time,
+            1e-7,
             jnp.array([DELTA, v]),
-            stepsize_controller=diffrax.PIDController(rtol=1e-12, atol=1e-16), max_steps=100000,
-        )  # fmt: skip
+            stepsize_controller=diffrax.PIDController(rtol=1e-12, atol=1e-16),
+            max_steps=100000,
+        )
         x_out, v_out = (float(u) for u in sol.ys[-1])
         assert x_out < DELTA and v_out < 0  # the impact is over
         lost = 0.5 * m * (v**2 - v_out**2)
@@ -146,7 +157,9 @@ def test_friction_laws_coincide_where_surface_speed_dominates():
     params = presets.symmetric(1, c=4820.0)
     kwargs = dict(revolutions=30, keep=10, samples_per_revolution=32)
     paper = rj.simulate(params, 1.54, contact=rj.HardContact(), **kwargs)
-    slip = rj.simulate(params, 1.54, contact=rj.HardContact(friction=rj.SlipFriction(1e-6)), **kwargs)
+    slip = rj.simulate(
+        params, 1.54, contact=rj.HardContact(friction=rj.SlipFriction(1e-6)), **kwargs
+    )
     damped = rj.simulate(params, 1.54, contact=rj.HardContact(alpha=0.5), **kwargs)
     for resp in (paper, slip, damped):
         resp.check()
@@ -191,7 +204,9 @@ def test_gradients_through_smoothed_laws(name, state):
     def f(z):  # z: the inputs relative to their scales
         x = z * scales
         contact = rj._contact.replace_law_parameters(law, dict(zip(names, x[6:])))
-        return _force(contact, x[4], x[:4], mu=x[5]) / (kc * DELTA ** getattr(law.law, "exponent", 1.0))
+        return _force(contact, x[4], x[:4], mu=x[5]) / (
+            kc * DELTA ** getattr(law.law, "exponent", 1.0)
+        )
 
     z0 = jnp.asarray(x0 / scales)
     forward = np.asarray(jax.jacfwd(f)(z0))
@@ -214,7 +229,11 @@ def test_switching_declarations():
     gap = 5e-5 - DELTA
     for law in (rj.HardContact(), rj.HardContact(alpha=0.5), HARD_LAWS["linear-slip"][0]):
         assert float(law.switching(3e-5, 4e-5, DELTA)) == pytest.approx(gap, rel=1e-15)
-    for law in (rj.HertzContact(), rj.HertzContact(alpha=0.5), rj.SmoothContact(0.01, rj.HardContact())):
+    for law in (
+        rj.HertzContact(),
+        rj.HertzContact(alpha=0.5),
+        rj.SmoothContact(0.01, rj.HardContact()),
+    ):
         assert law.switching(3e-5, 4e-5, DELTA) is None
     # The Hertzian force's Jacobian is continuous at r = delta: its slope there is 0.
     law = rj.HertzContact()

@@ -18,8 +18,15 @@ def _c(zeta):
 def _brute_force_sweep(zetas, revolutions=300, keep=4):
     """Long simulations over c from the static deflection: a sweep of c."""
     base = rj.presets.symmetric(1, zeta=0.5)
-    sweep = rj.sweep(base, "c", [_c(z) for z in zetas], speed_ratio=RATIO, revolutions=revolutions,
-                     keep=keep, progress=False)  # fmt: skip
+    sweep = rj.sweep(
+        base,
+        "c",
+        [_c(z) for z in zetas],
+        speed_ratio=RATIO,
+        revolutions=revolutions,
+        keep=keep,
+        progress=False,
+    )
     assert np.all(np.asarray(sweep.success))
     return sweep
 
@@ -34,9 +41,13 @@ def _brute_force_poincare(zetas, revolutions=300, keep=4):
 def branch():
     start = rj.periodic_orbit(rj.presets.symmetric(1, zeta=0.48), RATIO).check()
     return rj.continuation(
-        rj.presets.symmetric(1, zeta=0.48), "c", _c(0.48), _c(0.46), speed_ratio=RATIO,
+        rj.presets.symmetric(1, zeta=0.48),
+        "c",
+        _c(0.48),
+        _c(0.46),
+        speed_ratio=RATIO,
         guess=start.state,
-    )  # fmt: skip
+    )
 
 
 @pytest.mark.slow
@@ -151,8 +162,16 @@ def test_from_055_period_doubling_matches_sweep(from_055):
 def _settle_from(zetas, states, revolutions=600):
     """Last Poincaré point of simulations at `zetas` from `states` (m), scaled."""
     base = rj.presets.symmetric(1, zeta=0.5)
-    sweep = rj.sweep(base, "c", [_c(z) for z in zetas], speed_ratio=RATIO, revolutions=revolutions,
-                     keep=2, x0=np.asarray(states), progress=False)  # fmt: skip
+    sweep = rj.sweep(
+        base,
+        "c",
+        [_c(z) for z in zetas],
+        speed_ratio=RATIO,
+        revolutions=revolutions,
+        keep=2,
+        x0=np.asarray(states),
+        progress=False,
+    )
     assert np.all(np.asarray(sweep.success))
     points = np.asarray(sweep.poincare) / float(base.delta)
     assert np.all(np.abs(points[:, 0] - points[:, 1]).max(axis=1) < 1e-5)  # settled on P1
@@ -214,8 +233,16 @@ def test_from_055_grazing_of_a_second_contact(from_055):
     # grazing orbit has a second maximum of r at the clearance.
     g = grazings[0]
     p = rj.presets.symmetric(1, c=float(g.value))
-    one = rj.simulate(p, RATIO, revolutions=1, keep=1, samples_per_revolution=8192, x0=g.state,
-                      rtol=1e-12, atol=1e-18)  # fmt: skip
+    one = rj.simulate(
+        p,
+        RATIO,
+        revolutions=1,
+        keep=1,
+        samples_per_revolution=8192,
+        x0=g.state,
+        rtol=1e-12,
+        atol=1e-18,
+    )
     r = np.asarray(one.r) / float(p.delta)
     peaks = np.sort(r[(r > np.roll(r, 1)) & (r > np.roll(r, -1))])
     assert len(peaks) == 2 and abs(peaks[0] - 1.0) < 1e-4 and peaks[1] > 1.04
@@ -247,8 +274,9 @@ def test_neimark_sacker_matches_torus_onset_in_simulation():
         k = int(np.argmax(np.abs(eigenvalues)))
         mode = np.linalg.inv(vectors)[k]  # the critical mode's left eigenvector
         kick = orbit.state + 1e-3 * delta * jnp.asarray(np.real(vectors[:, k]))
-        response = rj.simulate(p, onset + offset, revolutions=3000, keep=300, x0=kick,
-                               samples_per_revolution=2)  # fmt: skip
+        response = rj.simulate(
+            p, onset + offset, revolutions=3000, keep=300, x0=kick, samples_per_revolution=2
+        )
         w = ((np.asarray(response.poincare) - np.asarray(orbit.state)) / delta) @ mode
         radii.append(np.abs(w))
         if offset > 0:
@@ -274,8 +302,16 @@ def test_from_055_grazing_fold_orbits_are_orbits_of_a_resolved_integration(from_
     for event in (branch.events_of("grazing")[0], low_fold):
         p = rj.presets.symmetric(1, c=float(event.value))
         x = np.asarray(event.state)
-        sol = solve_ivp(rhs, [0.0, 2 * np.pi], x, method="DOP853", rtol=1e-12, atol=1e-20,
-                        max_step=2 * np.pi / 20000, args=(row(p, p.speed(RATIO)),))  # fmt: skip
+        sol = solve_ivp(
+            rhs,
+            [0.0, 2 * np.pi],
+            x,
+            method="DOP853",
+            rtol=1e-12,
+            atol=1e-20,
+            max_step=2 * np.pi / 20000,
+            args=(row(p, p.speed(RATIO)),),
+        )
         assert sol.success
         assert np.abs(sol.y[:, -1] - x).max() / float(p.delta) < 2e-8
 

@@ -132,30 +132,44 @@ def _quiet(call):
 # (call, revolutions whose steps the budget must cover, steps needed per revolution).
 BUDGET_CALLS = {
     "simulate": (
-        lambda k: rj.simulate(LINEAR, RATIO, revolutions=10, keep=2, max_steps=k), 10, STEPS
+        lambda k: rj.simulate(LINEAR, RATIO, revolutions=10, keep=2, max_steps=k),
+        10,
+        STEPS,
     ),
     "sweep": (
         lambda k: rj.sweep(
-            LINEAR, "c", [4820.0], speed_ratio=RATIO, revolutions=10, keep=2, max_steps=k,
+            LINEAR,
+            "c",
+            [4820.0],
+            speed_ratio=RATIO,
+            revolutions=10,
+            keep=2,
+            max_steps=k,
             progress=False,
         ),
         10,
         STEPS,
     ),
     "lyapunov": (
-        lambda k: rj.lyapunov(LINEAR, RATIO, revolutions=10, transient=5, max_steps=k), 10, STEPS
+        lambda k: rj.lyapunov(LINEAR, RATIO, revolutions=10, transient=5, max_steps=k),
+        10,
+        STEPS,
     ),
     "periodic_orbit": (
         lambda k: rj.periodic_orbit(LINEAR, RATIO, period=3, guess=np.zeros(4), max_steps=k),
-        3, TIGHT_STEPS,
+        3,
+        TIGHT_STEPS,
     ),
 }
 
 
-@pytest.mark.parametrize("caller", [
-    pytest.param(c, marks=pytest.mark.slow) if c in ("lyapunov", "sweep") else c
-    for c in BUDGET_CALLS
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "caller",
+    [
+        pytest.param(c, marks=pytest.mark.slow) if c in ("lyapunov", "sweep") else c
+        for c in BUDGET_CALLS
+    ],
+)
 def test_max_steps_is_a_budget_per_revolution(caller):
     """Half the steps a revolution needs fails; 1.35 times them succeeds, although that
     budget is far below what all the revolutions together need (a total budget would fail)."""
@@ -172,17 +186,31 @@ def test_max_steps_is_a_budget_per_revolution(caller):
 def test_sweep_check_names_the_failed_members():
     # Steps per revolution grow at low speed (more natural oscillations per revolution):
     # with 1.35x what n = 1.54 omega needs, n = 0.3 omega runs out.
-    result = _quiet(lambda: rj.sweep(
-        LINEAR, "speed_ratio", [RATIO, 0.3, RATIO], revolutions=10, keep=2,
-        max_steps=int(1.35 * STEPS), progress=False,
-    ))  # fmt: skip
+    result = _quiet(
+        lambda: rj.sweep(
+            LINEAR,
+            "speed_ratio",
+            [RATIO, 0.3, RATIO],
+            revolutions=10,
+            keep=2,
+            max_steps=int(1.35 * STEPS),
+            progress=False,
+        )
+    )
     np.testing.assert_array_equal(result.success, [True, False, True])
     assert result.reason[0] == "success" and "max_steps" in result.reason[1]
     first = r"1 of 3 sweep members failed, first #1 \(speed_ratio = 0.3\)"
     with pytest.raises(RuntimeError, match=first):
         result.check()
-    good = rj.sweep(LINEAR, "speed_ratio", [RATIO], revolutions=10, keep=2,
-                    max_steps=int(1.35 * STEPS), progress=False)  # fmt: skip
+    good = rj.sweep(
+        LINEAR,
+        "speed_ratio",
+        [RATIO],
+        revolutions=10,
+        keep=2,
+        max_steps=int(1.35 * STEPS),
+        progress=False,
+    )
     assert good.check() is good
 
 
@@ -210,8 +238,16 @@ def test_sweep_reports_members_without_an_equilibrium():
     params = presets.symmetric(3, kc=0.0)
     with pytest.warns(UserWarning, match="positive definite"):
         # kyy = 0: nothing holds the rotor up against gravity.
-        result = rj.sweep(params, "kyy", [0.0, float(params.kyy)], speed=500.0, revolutions=2,
-                          keep=1, x0="equilibrium", progress=False)  # fmt: skip
+        result = rj.sweep(
+            params,
+            "kyy",
+            [0.0, float(params.kyy)],
+            speed=500.0,
+            revolutions=2,
+            keep=1,
+            x0="equilibrium",
+            progress=False,
+        )
     np.testing.assert_array_equal(result.success, [False, True])
     np.testing.assert_array_equal(result.result, [4, 0])
     assert "no static equilibrium" in result.reason[0] and result.reason[1] == "success"
@@ -219,9 +255,11 @@ def test_sweep_reports_members_without_an_equilibrium():
     assert np.all(np.isnan(np.asarray(result.final_state[0])))
     assert result.classification[0] == "failed"
     # The member that has one starts from it: the same state as simulate from there.
-    alone = rj.simulate(params, speed=500.0, revolutions=2, keep=1, x0="equilibrium",
-                        solver=rj.UnrolledTsit5())  # fmt: skip
-    np.testing.assert_allclose(result.final_state[1], alone.final_state, rtol=1e-9,
-                               atol=1e-9 * float(params.delta))  # fmt: skip
+    alone = rj.simulate(
+        params, speed=500.0, revolutions=2, keep=1, x0="equilibrium", solver=rj.UnrolledTsit5()
+    )
+    np.testing.assert_allclose(
+        result.final_state[1], alone.final_state, rtol=1e-9, atol=1e-9 * float(params.delta)
+    )
     with pytest.raises(RuntimeError, match="first #0"):
         result.check()

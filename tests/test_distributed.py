@@ -32,11 +32,24 @@ def _launch(tmp_path, store, out, kind, pause=None):
     env["PYTHONPATH"] = os.pathsep.join([str(HERE.parent), str(HERE), env.get("PYTHONPATH", "")])
     procs = []
     for process in (0, 1):
-        args = [sys.executable, str(HERE / "_distributed_worker.py"), str(process), str(port),
-                str(store), str(out), kind] + ([] if pause is None else [str(pause)])  # fmt: skip
+        args = [
+            sys.executable,
+            str(HERE / "_distributed_worker.py"),
+            str(process),
+            str(port),
+            str(store),
+            str(out),
+            kind,
+        ] + ([] if pause is None else [str(pause)])
         log = open(tmp_path / f"{kind}-{process}-{time.monotonic_ns()}.log", "w")
-        procs.append((subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT,
-                                       start_new_session=True), log))  # fmt: skip
+        procs.append(
+            (
+                subprocess.Popen(
+                    args, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
+                ),
+                log,
+            )
+        )
     return procs
 
 
@@ -50,8 +63,9 @@ def _wait(procs):
             log.close()
     for proc, log in procs:
         if proc.returncode != 0:
-            pytest.fail(f"a worker failed (exit {proc.returncode}):\n"
-                        + Path(log.name).read_text()[-3000:])  # fmt: skip
+            pytest.fail(
+                f"a worker failed (exit {proc.returncode}):\n" + Path(log.name).read_text()[-3000:]
+            )
 
 
 def _compare(out, single, exponents, bound):
@@ -67,8 +81,9 @@ def _compare(out, single, exponents, bound):
             apart = apart[np.asarray(single.lyapunov) < 0]
         assert apart.max() < bound * delta
         if exponents:
-            np.testing.assert_allclose(data["lyapunov"], np.asarray(single.lyapunov), rtol=0,
-                                       atol=1e-3)  # fmt: skip
+            np.testing.assert_allclose(
+                data["lyapunov"], np.asarray(single.lyapunov), rtol=0, atol=1e-3
+            )
 
 
 @pytest.mark.slow
@@ -79,7 +94,10 @@ def test_map_across_two_processes_equals_one_process(tmp_path):
     # 1e-6), exponents within 1e-3 (bound).
     _compare(tmp_path / "map.npz", run("map"), exponents=True, bound=1e-6)
     assert sorted(p.name for p in store.iterdir()) == [
-        "chunk-000000.json", "chunk-000000.npz", "sweep.json"]
+        "chunk-000000.json",
+        "chunk-000000.npz",
+        "sweep.json",
+    ]
 
 
 @pytest.mark.slow

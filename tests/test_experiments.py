@@ -18,8 +18,11 @@ ROOT = Path(__file__).parent.parent
 EXPERIMENTS = ROOT / "experiments"
 # execute_notebooks.py is the documentation's notebook runner, not an experiment: it is
 # tested with the notebooks (tests/test_notebooks.py).
-SCRIPTS = sorted(p for p in EXPERIMENTS.glob("*.py")
-                 if not p.name.startswith("_") and p.stem != "execute_notebooks")  # fmt: skip
+SCRIPTS = sorted(
+    p
+    for p in EXPERIMENTS.glob("*.py")
+    if not p.name.startswith("_") and p.stem != "execute_notebooks"
+)
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
@@ -39,9 +42,11 @@ def _check_npz(path):
 def _check_summary(path):
     record = json.loads(path.read_text())
     verdict, period = record["rotorjax"], record["period"]
-    assert (verdict == f"P{period}") if period > 0 else verdict in (
-        "chaotic", "quasiperiodic", "unresolved"
-    ), (path.name, verdict, period)  # fmt: skip
+    assert (
+        (verdict == f"P{period}")
+        if period > 0
+        else verdict in ("chaotic", "quasiperiodic", "unresolved")
+    ), (path.name, verdict, period)
     assert np.isfinite(record["exponent"]) and record["max_r_over_delta"] > 0, path.name
     if verdict == "chaotic":
         assert record["exponent"] > 0, (path.name, record["exponent"])
@@ -53,8 +58,13 @@ def _check_summary(path):
 
 
 def _tracked_changes():
-    status = subprocess.run(["git", "status", "--porcelain", "--", "docs", "experiments"],
-                            cwd=ROOT, capture_output=True, text=True, check=False)  # fmt: skip
+    status = subprocess.run(
+        ["git", "status", "--porcelain", "--", "docs", "experiments"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     return status.stdout if status.returncode == 0 else None
 
 
@@ -67,10 +77,11 @@ def test_experiment_runs_fast(script, tmp_path, monkeypatch):
     runpy.run_path(str(script), run_name="__main__")
     # The sweep stores' chunk files are the sweep's own business (tests/test_sweep_store.py).
     written = sorted(
-        p for p in tmp_path.rglob("*")
+        p
+        for p in tmp_path.rglob("*")
         if p.is_file()
         and not any(d.startswith("store") for d in p.relative_to(tmp_path).parts[:-1])
-    )  # fmt: skip
+    )
     assert any(p.suffix in (".png", ".md") for p in written), [p.name for p in written]
     for path in written:
         if path.suffix == ".png":

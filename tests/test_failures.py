@@ -82,8 +82,9 @@ def test_good_case_not_flagged():
 
 def test_sweep_member_diverges_alone():
     x0 = np.array([[2 * D, 0, 0, 0], list(np.asarray(rj._misc.static_state(P)))])
-    s = _quiet(rj.sweep, P, "speed_ratio", [1.54, 1.54], revolutions=20, keep=4, x0=x0,
-               progress=False)  # fmt: skip
+    s = _quiet(
+        rj.sweep, P, "speed_ratio", [1.54, 1.54], revolutions=20, keep=4, x0=x0, progress=False
+    )
     assert list(np.asarray(s.success)) == [False, True]
     assert int(s.result[0]) == 5 and BOUND in s.reason[0]
     assert np.all(np.isnan(np.asarray(s.poincare[0])))
@@ -115,8 +116,7 @@ def test_lyapunov_divergence_in_tangent_leg_fails():
 
 def test_periodic_orbit_divergent_guess_fails():
     # A guess 1 cm out (111 clearances): metres where clearances were meant.
-    orbit = _quiet(rj.periodic_orbit, P, 1.54, period=1, guess=[0.01, 0, 0, 0],
-                   max_newton_steps=3)  # fmt: skip
+    orbit = _quiet(rj.periodic_orbit, P, 1.54, period=1, guess=[0.01, 0, 0, 0], max_newton_steps=3)
     assert not bool(orbit.success)
     assert int(orbit.result) == 2 and BOUND in orbit.reason
 
@@ -125,8 +125,9 @@ def test_identify_record_beyond_bound_fails():
     # A record in millimetres typed as metres: every window starts beyond the bound.
     orbit = rj.synthetic_orbit(P, 1.54, revolutions=30, keep=3, samples_per_revolution=32)
     wrong = dc.replace(orbit, x=orbit.x * 1e3, y=orbit.y * 1e3)
-    fit = _quiet(rj.identify, wrong, P, ("kc",), anneal=(), max_iterations=3, reseeds=0,
-                 start="guess")  # fmt: skip
+    fit = _quiet(
+        rj.identify, wrong, P, ("kc",), anneal=(), max_iterations=3, reseeds=0, start="guess"
+    )
     assert not bool(fit.success)
     assert BOUND in fit.reason
 
@@ -141,9 +142,17 @@ def _traced(field, value):
 
 @pytest.mark.parametrize(
     "field, value",
-    [("kc", -8e8), ("mu", -0.1), ("c", -4820.0), ("delta", -D), ("m", 0.0), ("e", -1e-6),
-     ("kxx", -1.0), ("kyy", float("nan"))],
-)  # fmt: skip
+    [
+        ("kc", -8e8),
+        ("mu", -0.1),
+        ("c", -4820.0),
+        ("delta", -D),
+        ("m", 0.0),
+        ("e", -1e-6),
+        ("kxx", -1.0),
+        ("kyy", float("nan")),
+    ],
+)
 def test_traced_invalid_value_fails(field, value):
     r = _traced(field, value)
     assert not bool(r.success)
@@ -167,8 +176,9 @@ def test_eager_invalid_value_still_raises():
 def test_traced_nan_speed_and_width_fail():
     f = jax.jit(lambda n: rj.simulate(P, speed=n, revolutions=2, keep=1))
     assert int(f(jnp.nan).result) == 6
-    g = jax.jit(lambda w: rj.simulate(P, 1.54, revolutions=2, keep=1,
-                                      contact=rj.SmoothContact(width=w)))  # fmt: skip
+    g = jax.jit(
+        lambda w: rj.simulate(P, 1.54, revolutions=2, keep=1, contact=rj.SmoothContact(width=w))
+    )
     assert int(g(1.5).result) == 6
     assert bool(g(0.01).success)
 
@@ -195,8 +205,17 @@ def test_grad_through_invalid_value_is_nan_not_plausible():
 
 
 def _small_sweep(store, **kwargs):
-    return rj.sweep(P, "speed_ratio", np.linspace(1.5, 1.56, 4), revolutions=4, keep=2,
-                    chunk_size=2, store=store, progress=False, **kwargs)  # fmt: skip
+    return rj.sweep(
+        P,
+        "speed_ratio",
+        np.linspace(1.5, 1.56, 4),
+        revolutions=4,
+        keep=2,
+        chunk_size=2,
+        store=store,
+        progress=False,
+        **kwargs,
+    )
 
 
 def _no_compute(monkeypatch):
@@ -214,8 +233,9 @@ def test_unwritable_store_raises_before_compute(tmp_path, monkeypatch):
     folder.mkdir()
     os.chmod(folder, 0o500)
     real = os.access
-    monkeypatch.setattr(os, "access", lambda p, mode, **k: False if str(p) == str(folder)
-                        else real(p, mode, **k))  # fmt: skip
+    monkeypatch.setattr(
+        os, "access", lambda p, mode, **k: False if str(p) == str(folder) else real(p, mode, **k)
+    )
     _no_compute(monkeypatch)
     with pytest.raises(OSError, match="cannot write the store folder"):
         _small_sweep(folder)
@@ -293,8 +313,15 @@ def test_x0_must_be_one_state(shape):
 
 def test_sweep_takes_one_state_per_member_explicitly():
     with pytest.raises(ValueError, match=r"one per value, shape \(4, 4\)"):
-        rj.sweep(P, "speed_ratio", [1.5, 1.52, 1.54, 1.56], revolutions=2, keep=1,
-                 x0=np.zeros((2, 4)), progress=False)  # fmt: skip
+        rj.sweep(
+            P,
+            "speed_ratio",
+            [1.5, 1.52, 1.54, 1.56],
+            revolutions=2,
+            keep=1,
+            x0=np.zeros((2, 4)),
+            progress=False,
+        )
 
 
 def test_singular_support_default_start_is_refused():
@@ -316,8 +343,10 @@ def test_rotorparams_non_numeric_names_field():
         rj.RotorParams(**{**values, "kc": None})
 
 
-@pytest.mark.parametrize("width, error", [("0.1", TypeError), ([-1, 5], ValueError),
-                                          (1.5, ValueError), (0.0, ValueError)])  # fmt: skip
+@pytest.mark.parametrize(
+    "width, error",
+    [("0.1", TypeError), ([-1, 5], ValueError), (1.5, ValueError), (0.0, ValueError)],
+)
 def test_smooth_contact_width_checked(width, error):
     with pytest.raises(error, match=r"width .* in \(0, 1\)"):
         rj.SmoothContact(width=width)

@@ -29,8 +29,16 @@ def _objectives(theta, adjoint, rtol=1e-9, atol=1e-13):
     """sum(P[:, 0] + P[:, 2]) / delta over the first 5 and all 20 revolutions, as functions
     of (mu, log kc) offsets."""
     p = dataclasses.replace(PARAMS, mu=PARAMS.mu + theta[0], kc=PARAMS.kc * (1.0 + theta[1]))
-    r = rj.simulate(p, 1.54, revolutions=REVOLUTIONS, keep=REVOLUTIONS, samples_per_revolution=1,
-                    rtol=rtol, atol=atol, adjoint=adjoint)  # fmt: skip
+    r = rj.simulate(
+        p,
+        1.54,
+        revolutions=REVOLUTIONS,
+        keep=REVOLUTIONS,
+        samples_per_revolution=1,
+        rtol=rtol,
+        atol=atol,
+        adjoint=adjoint,
+    )
     per_revolution = (r.poincare[:, 0] + r.poincare[:, 2]) / DELTA
     return jnp.stack([jnp.sum(per_revolution[:5]), jnp.sum(per_revolution)])
 
@@ -111,9 +119,11 @@ def test_no_step_but_the_slivers_has_stages_across_the_kink(control):
     wrap = {"switching": switching_controller, "landing": landing_controller}[control]
     x0 = rj.simulate(PARAMS, 1.54, revolutions=100, keep=1).final_state
     controller = wrap(diffrax.PIDController(rtol=1e-9, atol=1e-13), field)
-    steps = [(float(t0), float(t1), y0)
-             for t0, t1, y0, accepted, _ in recorded_steps(field, controller, x0, 10 * np.pi)
-             if accepted]  # fmt: skip
+    steps = [
+        (float(t0), float(t1), y0)
+        for t0, t1, y0, accepted, _ in recorded_steps(field, controller, x0, 10 * np.pi)
+        if accepted
+    ]
     sliver = 1e-7 * max(t1 - t0 for t0, t1, _ in steps)
     straddling, short = 0, 0
     for t0, t1, y0 in steps:

@@ -27,10 +27,18 @@ def _problem(params, orbit, windows=3, per_window=16):
     mask = np.ones(index.shape)
     mask[:-1, -1] = 0.0
     return _identify._Problem(
-        guess=params, speed=orbit.speed, taus=jnp.asarray(tau[index]), data=jnp.asarray(data),
-        mask=jnp.asarray(mask), join_weight=jnp.asarray(10.0), rtol=jnp.asarray(1e-12),
-        atol=jnp.asarray(1e-17), fit=("kc", "mu", "c"), solver=default_solver(), max_steps=20000,
-    )  # fmt: skip
+        guess=params,
+        speed=orbit.speed,
+        taus=jnp.asarray(tau[index]),
+        data=jnp.asarray(data),
+        mask=jnp.asarray(mask),
+        join_weight=jnp.asarray(10.0),
+        rtol=jnp.asarray(1e-12),
+        atol=jnp.asarray(1e-17),
+        fit=("kc", "mu", "c"),
+        solver=default_solver(),
+        max_steps=20000,
+    )
 
 
 def test_jacobian_matches_finite_differences(ps1):
@@ -134,9 +142,14 @@ def test_noise_level_estimated_from_the_record(ps1):
     assert _verdict.noise_level(orbit, delta) < 1e-2 * _identify.MISFIT_FLOOR
     for seed in (0, 1):
         noisy = rj.synthetic_orbit(
-            params, 1.54, revolutions=210, keep=10, samples_per_revolution=32, noise=0.01,
+            params,
+            1.54,
+            revolutions=210,
+            keep=10,
+            samples_per_revolution=32,
+            noise=0.01,
             seed=seed,
-        )  # fmt: skip
+        )
         assert _verdict.noise_level(noisy, delta) == pytest.approx(0.01, rel=0.25)
 
 
@@ -226,10 +239,23 @@ def test_cli_identify_prints_fit_and_writes_figure(ps1, tmp_path, capsys):
     path = tmp_path / "orbit.csv"
     orbit.to_csv(path)
     code = main(
-        ["identify", str(path), "--preset", "sym1", "--set", "c=4820", "--speed",
-         repr(float(orbit.speed)), "--set", f"kc={2 * float(params.kc)!r}", "--set", "mu=0.1",
-         "--out", str(tmp_path / "fits")]
-    )  # fmt: skip
+        [
+            "identify",
+            str(path),
+            "--preset",
+            "sym1",
+            "--set",
+            "c=4820",
+            "--speed",
+            repr(float(orbit.speed)),
+            "--set",
+            f"kc={2 * float(params.kc)!r}",
+            "--set",
+            "mu=0.1",
+            "--out",
+            str(tmp_path / "fits"),
+        ]
+    )
     (run,) = (tmp_path / "fits").iterdir()
     figure = run / "fit.png"
     out = capsys.readouterr().out

@@ -199,8 +199,7 @@ def test_ps1_period_two_at_one_percent_noise(ps1_record):
     """No regression: Fig. 4's period-2 rub at 1 % noise from kc off by 2 and mu = 0.1,
     kc within 1 %, mu within 1 %, the truth inside both 95 % intervals; the profile and
     Wald intervals of this well-determined fit agree (the valley is quadratic here)."""
-    fit = rj.identify(ps1_record, dataclasses.replace(PS1, kc=2 * PS1.kc, mu=0.1),
-                      progress=False)  # fmt: skip
+    fit = rj.identify(ps1_record, dataclasses.replace(PS1, kc=2 * PS1.kc, mu=0.1), progress=False)
     assert bool(fit.success), fit.reason
     assert fit.method == "periodic" and fit.period == 2
     for name in ("kc", "mu"):
@@ -263,6 +262,7 @@ def test_identification_quality_in_the_default_run():
     assert comparison.ranking == ["hertz", "linear"] and comparison.best == "hertz"
     assert comparison.fits["hertz"].value("kc") == pytest.approx(kc, rel=0.02)
     wrong = dataclasses.replace(truth, delta=0.9 * truth.delta)
-    flagged = rj.identify(orbit, wrong, contact=rj.HertzContact(), method="periodic",
-                          progress=False)  # fmt: skip
+    flagged = rj.identify(
+        orbit, wrong, contact=rj.HertzContact(), method="periodic", progress=False
+    )
     assert not bool(flagged.success) and flagged.misfit_ratio > flagged.misfit_threshold

@@ -71,9 +71,10 @@ HARD_LAWS = {
     "damped": rj.HardContact(alpha=0.4),
     "damped_hertz": rj.HertzContact(alpha=0.4),
     "slip": rj.HardContact(friction=rj.SlipFriction(radius=0.02)),
-    "damped_hertz_slip": rj.HertzContact(exponent=1.5, alpha=0.4,
-                                         friction=rj.SlipFriction(radius=0.02)),
-}  # fmt: skip
+    "damped_hertz_slip": rj.HertzContact(
+        exponent=1.5, alpha=0.4, friction=rj.SlipFriction(radius=0.02)
+    ),
+}
 LAWS = {
     **HARD_LAWS,
     **{f"smooth_{k}": rj.SmoothContact(width=0.05, law=v) for k, v in HARD_LAWS.items()},
@@ -89,8 +90,14 @@ def test_response_round_trip_with_every_contact_law(name, tmp_path):
     from rotorjax._cli import main
 
     law = LAWS[name]
-    response = rj.simulate(presets.symmetric(1, c=4820.0), RATIO, revolutions=3, keep=1,
-                           samples_per_revolution=8, contact=law)  # fmt: skip
+    response = rj.simulate(
+        presets.symmetric(1, c=4820.0),
+        RATIO,
+        revolutions=3,
+        keep=1,
+        samples_per_revolution=8,
+        contact=law,
+    )
     assert bool(response.success)
     loaded, path = round_trip(response, tmp_path, f"{name}.nc")
     assert_same_law(law, loaded.contact)
@@ -116,15 +123,28 @@ def test_contact_law_arrays_and_legacy_files(tmp_path):
     no `.fields` entry) still loads."""
     import jax.numpy as jnp
 
-    batch = jax.vmap(lambda n: rj.simulate(
-        presets.symmetric(1, c=4820.0), speed=n, revolutions=2, keep=1, samples_per_revolution=8,
-        contact=rj.SmoothContact(jnp.asarray(0.05), rj.HertzContact(alpha=jnp.asarray(0.4)))),
-    )(jnp.array([500.0, 560.0]))  # fmt: skip
+    batch = jax.vmap(
+        lambda n: rj.simulate(
+            presets.symmetric(1, c=4820.0),
+            speed=n,
+            revolutions=2,
+            keep=1,
+            samples_per_revolution=8,
+            contact=rj.SmoothContact(jnp.asarray(0.05), rj.HertzContact(alpha=jnp.asarray(0.4))),
+        ),
+    )(jnp.array([500.0, 560.0]))
     assert np.shape(batch.contact.law.alpha) == (2,)
     round_trip(batch, tmp_path, "batch.nc")
-    legacy = rj._io.to_xarray(rj.simulate(presets.symmetric(1, c=4820.0), RATIO, revolutions=3,
-                                          keep=1, samples_per_revolution=8,
-                                          contact=rj.SmoothContact(width=0.05)))  # fmt: skip
+    legacy = rj._io.to_xarray(
+        rj.simulate(
+            presets.symmetric(1, c=4820.0),
+            RATIO,
+            revolutions=3,
+            keep=1,
+            samples_per_revolution=8,
+            contact=rj.SmoothContact(width=0.05),
+        )
+    )
     for key in [k for k in legacy.attrs if k.startswith("contact.")]:
         del legacy.attrs[key]
     legacy.attrs.update({"contact.type": "SmoothContact", "contact.width": "0.05"})
@@ -135,14 +155,27 @@ def test_contact_law_arrays_and_legacy_files(tmp_path):
 @pytest.fixture(scope="module")
 def response():
     # A smoothed contact law, so that the law's type and its field both have to come back.
-    return rj.simulate(presets.symmetric(1, c=4820.0), RATIO, revolutions=40, keep=8,
-                       samples_per_revolution=16, contact=rj.SmoothContact(width=0.05))  # fmt: skip
+    return rj.simulate(
+        presets.symmetric(1, c=4820.0),
+        RATIO,
+        revolutions=40,
+        keep=8,
+        samples_per_revolution=16,
+        contact=rj.SmoothContact(width=0.05),
+    )
 
 
 @pytest.fixture(scope="module")
 def small_sweep():
-    return rj.sweep(presets.symmetric(1, c=4820.0), "kxy/kyy", [0.0, 0.1, 0.2],
-                    speed_ratio=RATIO, revolutions=8, keep=2, progress=False)  # fmt: skip
+    return rj.sweep(
+        presets.symmetric(1, c=4820.0),
+        "kxy/kyy",
+        [0.0, 0.1, 0.2],
+        speed_ratio=RATIO,
+        revolutions=8,
+        keep=2,
+        progress=False,
+    )
 
 
 def test_response_round_trip(response, tmp_path):
@@ -153,8 +186,9 @@ def test_response_round_trip(response, tmp_path):
 def test_batch_of_responses_round_trip(tmp_path):
     """A `jax.vmap` of simulate stacks every field along `member`."""
     params = presets.symmetric(1, c=4820.0)
-    batch = jax.vmap(lambda n: rj.simulate(params, speed=n, revolutions=20, keep=4,
-                                           samples_per_revolution=8))(jax.numpy.array([500.0, 560.0]))
+    batch = jax.vmap(
+        lambda n: rj.simulate(params, speed=n, revolutions=20, keep=4, samples_per_revolution=8)
+    )(jax.numpy.array([500.0, 560.0]))
     _, path = round_trip(batch, tmp_path)
     with xr.open_dataset(path) as ds:
         assert ds.waveform.dims == ("member", "tau_index", "component")
@@ -183,8 +217,15 @@ def test_sweep_round_trip_draws_the_same_bifurcation_figure(small_sweep, tmp_pat
 
 def test_failed_member_round_trip(tmp_path):
     """NaN Poincaré points and failure codes of a failed member come back as they were."""
-    sweep = rj.sweep(presets.symmetric(1, c=4820.0), "speed_ratio", [1.3, 1.54], revolutions=8,
-                     keep=2, max_steps=50, progress=False)  # fmt: skip
+    sweep = rj.sweep(
+        presets.symmetric(1, c=4820.0),
+        "speed_ratio",
+        [1.3, 1.54],
+        revolutions=8,
+        keep=2,
+        max_steps=50,
+        progress=False,
+    )
     assert not np.any(np.asarray(sweep.success))
     loaded, _ = round_trip(sweep, tmp_path)
     assert np.all(np.isnan(np.asarray(loaded.poincare)))
@@ -200,8 +241,9 @@ def branch():
     def c(zeta):
         return 2 * zeta * float(params.m) * float(params.omega_bar)
 
-    branch = rj.continuation(params, "c", c(0.48), c(0.46), speed_ratio=RATIO,
-                             guess=start.state, max_points=6)  # fmt: skip
+    branch = rj.continuation(
+        params, "c", c(0.48), c(0.46), speed_ratio=RATIO, guess=start.state, max_points=6
+    )
     return start, branch
 
 
@@ -253,8 +295,15 @@ def fit():
     orbit = rj.synthetic_orbit(params, RATIO, revolutions=54, keep=4, samples_per_revolution=16)
     # A non-default law with a fitted law parameter: Fit.contact holds jax arrays.
     law = rj.HertzContact(exponent=1.2, alpha=0.3, friction=rj.SlipFriction(radius=0.02))
-    return orbit, rj.identify(orbit, params, ("kc", "contact.alpha"), contact=law,
-                              max_iterations=3, reseeds=0, anneal=(0.05,))  # fmt: skip
+    return orbit, rj.identify(
+        orbit,
+        params,
+        ("kc", "contact.alpha"),
+        contact=law,
+        max_iterations=3,
+        reseeds=0,
+        anneal=(0.05,),
+    )
 
 
 @pytest.mark.slow
@@ -269,8 +318,9 @@ def test_fit_and_orbit_round_trip(fit, tmp_path):
 
 
 def test_lyapunov_result_round_trip(tmp_path):
-    exponent = rj.lyapunov(presets.symmetric(1, c=4820.0), RATIO, revolutions=12, transient=4,
-                           tolerance_revolutions=2)  # fmt: skip
+    exponent = rj.lyapunov(
+        presets.symmetric(1, c=4820.0), RATIO, revolutions=12, transient=4, tolerance_revolutions=2
+    )
     assert np.isfinite(float(exponent.tolerance_error))  # the tolerance check ran
     loaded, path = round_trip(exponent, tmp_path)
     assert float(loaded) == float(exponent)
@@ -286,9 +336,15 @@ def test_lyapunov_result_round_trip(tmp_path):
 def grid():
     """A 2 x 2 grid (speed ratio x kxx/kyy) with exponents: too short for physics, long
     enough that every field (exponents, stderr, tolerance error, max radius) is a number."""
-    return rj.sweep(presets.symmetric(1, c=4820.0), {"speed_ratio": [1.3, 1.54],
-                    "kxx/kyy": [0.8, 1.0]}, revolutions=6, keep=3, lyapunov=True,
-                    tolerance_revolutions=1, progress=False)  # fmt: skip
+    return rj.sweep(
+        presets.symmetric(1, c=4820.0),
+        {"speed_ratio": [1.3, 1.54], "kxx/kyy": [0.8, 1.0]},
+        revolutions=6,
+        keep=3,
+        lyapunov=True,
+        tolerance_revolutions=1,
+        progress=False,
+    )
 
 
 def _regime_map_data(sweep):
@@ -331,8 +387,15 @@ def test_grid_sweep_round_trip_draws_the_same_regime_map(grid, tmp_path):
 
 @pytest.mark.slow
 def test_sweep_with_exponents_round_trip(tmp_path):
-    sweep = rj.sweep(presets.symmetric(1, c=4820.0), "speed_ratio", [1.3, 1.54], revolutions=6,
-                     keep=3, lyapunov=True, progress=False)  # fmt: skip
+    sweep = rj.sweep(
+        presets.symmetric(1, c=4820.0),
+        "speed_ratio",
+        [1.3, 1.54],
+        revolutions=6,
+        keep=3,
+        lyapunov=True,
+        progress=False,
+    )
     # All three exponent fields present: the exponents and their errors finite, the
     # tolerance error NaN (no tolerance check was asked for); each comes back equal.
     assert np.all(np.isfinite(np.asarray(sweep.lyapunov)))
@@ -347,8 +410,9 @@ def test_sweep_with_exponents_round_trip(tmp_path):
         assert ds.lyapunov_stderr.dims == ds.lyapunov_tolerance_error.dims == ("member",)
         assert ds.classification.dims == ("member",)
     # Without exponents the fields are absent, and come back absent.
-    plain = rj.sweep(presets.symmetric(1, c=4820.0), "speed_ratio", [1.3], revolutions=4,
-                     keep=2, progress=False)  # fmt: skip
+    plain = rj.sweep(
+        presets.symmetric(1, c=4820.0), "speed_ratio", [1.3], revolutions=4, keep=2, progress=False
+    )
     loaded, _ = round_trip(plain, tmp_path, "plain.nc")
     assert loaded.lyapunov is None and loaded.lyapunov_stderr is None
 
@@ -358,8 +422,16 @@ def basin_map():
     # A loose period tolerance, so that 6 revolutions already give attractors to store.
     p = presets.symmetric(1, c=4820.0)
     d = float(p.delta)
-    return rj.basins(p, RATIO, ux=[0.0, 0.5 * d], uy=[-0.5 * d, 0.0, 0.5 * d], revolutions=6,
-                     keep=4, tol=0.5, max_period=2)  # fmt: skip
+    return rj.basins(
+        p,
+        RATIO,
+        ux=[0.0, 0.5 * d],
+        uy=[-0.5 * d, 0.0, 0.5 * d],
+        revolutions=6,
+        keep=4,
+        tol=0.5,
+        max_period=2,
+    )
 
 
 def test_basins_round_trip_and_redraw(basin_map, tmp_path):
@@ -391,8 +463,23 @@ def test_plot_redraws_the_map_of_rotorjax_map(tmp_path):
 
     from rotorjax._cli import main
 
-    argv = ["map", "--preset", "sym1", "--set", "c=4820", "--x", "speed_ratio:1.3:1.54:2",
-            "--y", "kxx/kyy:0.8:1:2", "--revolutions", "6", "--keep", "3", "--out", str(tmp_path)]  # fmt: skip
+    argv = [
+        "map",
+        "--preset",
+        "sym1",
+        "--set",
+        "c=4820",
+        "--x",
+        "speed_ratio:1.3:1.54:2",
+        "--y",
+        "kxx/kyy:0.8:1:2",
+        "--revolutions",
+        "6",
+        "--keep",
+        "3",
+        "--out",
+        str(tmp_path),
+    ]
     assert main(argv) == 0
     (run,) = tmp_path.iterdir()
     loaded = rj.load(run / "map.nc")
@@ -403,8 +490,16 @@ def test_plot_redraws_the_map_of_rotorjax_map(tmp_path):
 
 
 def test_sweep_with_spectra_round_trip(tmp_path):
-    sweep = rj.sweep(presets.symmetric(1, c=4820.0), "speed_ratio", [1.3, 1.54], revolutions=8,
-                     keep=2, spectra=True, samples_per_revolution=8, progress=False)  # fmt: skip
+    sweep = rj.sweep(
+        presets.symmetric(1, c=4820.0),
+        "speed_ratio",
+        [1.3, 1.54],
+        revolutions=8,
+        keep=2,
+        spectra=True,
+        samples_per_revolution=8,
+        progress=False,
+    )
     _, path = round_trip(sweep, tmp_path)
     with xr.open_dataset(path) as ds:
         assert ds.spectrum.dims == ("member", "order") and ds.order.attrs["units"] == "1"
@@ -477,11 +572,14 @@ def test_load_refuses_what_it_cannot_trust(response, tmp_path):
 
 
 def test_importing_rotorjax_imports_no_file_format():
-    code = ("import sys, rotorjax; "
-            "print(sorted(m for m in ('xarray', 'netCDF4', 'matplotlib') if m in sys.modules))")
+    code = (
+        "import sys, rotorjax; "
+        "print(sorted(m for m in ('xarray', 'netCDF4', 'matplotlib') if m in sys.modules))"
+    )
     env = {"PYTHONPATH": str(ROOT), "JAX_PLATFORMS": "cpu", "PATH": ""}
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                         env=env)  # fmt: skip
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env
+    )
     assert out.stdout.strip() == "[]"
 
 
@@ -508,12 +606,24 @@ def test_every_loaded_result_redraws(
 
     orbit, branch = branch
     measured, fit = fit
-    expected = {"response": ["response", "orbit"], "sweep": ["bifurcation_ux", "bifurcation_uy"],
-                "branch": ["branches"], "periodic": ["orbit"], "law_periodic": ["orbit"],
-                "fit": ["orbit"], "measured": ["orbit"]}  # fmt: skip
-    results = {"response": response, "sweep": small_sweep, "branch": branch,
-               "periodic": orbit, "law_periodic": law_orbit, "fit": fit,
-               "measured": measured}  # fmt: skip
+    expected = {
+        "response": ["response", "orbit"],
+        "sweep": ["bifurcation_ux", "bifurcation_uy"],
+        "branch": ["branches"],
+        "periodic": ["orbit"],
+        "law_periodic": ["orbit"],
+        "fit": ["orbit"],
+        "measured": ["orbit"],
+    }
+    results = {
+        "response": response,
+        "sweep": small_sweep,
+        "branch": branch,
+        "periodic": orbit,
+        "law_periodic": law_orbit,
+        "fit": fit,
+        "measured": measured,
+    }
     # What the command draws, caught as it saves each figure.
     drawn = {}
     save = matplotlib.figure.Figure.savefig
@@ -557,11 +667,22 @@ def test_loaded_periodic_orbit_redraws_with_its_own_law(law_orbit, tmp_path):
 
     drawn = lines(redraw(loaded)["orbit"])
     for law, same in ((PERIODIC_LAW, True), (rj.HardContact(), False)):
-        expected = lines(orbit_figure(rj.simulate(law_orbit.params, speed=law_orbit.speed,
-                                                  x0=law_orbit.state, revolutions=1, keep=1,
-                                                  contact=law)))  # fmt: skip
+        expected = lines(
+            orbit_figure(
+                rj.simulate(
+                    law_orbit.params,
+                    speed=law_orbit.speed,
+                    x0=law_orbit.state,
+                    revolutions=1,
+                    keep=1,
+                    contact=law,
+                )
+            )
+        )
         assert len(drawn) == len(expected) > 0
-        equal = all(a.shape == b.shape and np.array_equal(a, b, equal_nan=True)
-                    for a, b in zip(drawn, expected, strict=True))  # fmt: skip
+        equal = all(
+            a.shape == b.shape and np.array_equal(a, b, equal_nan=True)
+            for a, b in zip(drawn, expected, strict=True)
+        )
         assert equal is same
     plt.close("all")

@@ -28,9 +28,16 @@ def _map(params, speed_ratio, rtol=1e-9, atol=1e-13):
 
     def step(x):
         response = rotorjax.simulate(
-            params, speed_ratio, revolutions=1, keep=1, samples_per_revolution=1, x0=x, rtol=rtol,
-            atol=atol, adjoint=diffrax.ForwardMode(),
-        )  # fmt: skip
+            params,
+            speed_ratio,
+            revolutions=1,
+            keep=1,
+            samples_per_revolution=1,
+            x0=x,
+            rtol=rtol,
+            atol=atol,
+            adjoint=diffrax.ForwardMode(),
+        )
         return response.final_state
 
     return jax.jit(step)
@@ -95,8 +102,9 @@ def test_exponent_of_heavily_damped_slow_rotor_does_not_underflow():
     exact = float(np.max(np.log(np.abs(eigenvalues))))
     assert exact < -50
     revolutions = 30
-    result = rotorjax.lyapunov(params, ratio, revolutions=revolutions, transient=0,
-                               tolerance_revolutions=0).check()  # fmt: skip
+    result = rotorjax.lyapunov(
+        params, ratio, revolutions=revolutions, transient=0, tolerance_revolutions=0
+    ).check()
     # As for the linear rotors above: a finite average is off by at most the condition
     # number of the eigenvector basis.
     bound = 2 * np.log(np.linalg.cond(vectors)) / revolutions
@@ -152,8 +160,9 @@ def test_exponent_of_period1_case_is_its_floquet_multiplier():
     # The one vector against the first of the spectrum's four (QR keeps the first column
     # the normalised image of the first vector), on an orbit that amplifies nothing: the
     # same growth to rounding.
-    spectrum = rotorjax.lyapunov_spectrum(params, SPEED_RATIO, revolutions=REVOLUTIONS,
-                                          transient=0, x0=fixed_point)  # fmt: skip
+    spectrum = rotorjax.lyapunov_spectrum(
+        params, SPEED_RATIO, revolutions=REVOLUTIONS, transient=0, x0=fixed_point
+    )
     assert largest == pytest.approx(float(spectrum.exponents[0]), rel=1e-8)
 
 
@@ -163,9 +172,11 @@ def test_exponents_of_chaotic_case():
     -4 pi c / (m n) (the divergence of Eqs. 12-13, contact included)."""
     params = presets.symmetric(1, c=4309.5)
     x0 = _on_attractor(params)
-    spectrum = np.asarray(rotorjax.lyapunov_spectrum(
-        params, SPEED_RATIO, revolutions=REVOLUTIONS, transient=0, x0=x0
-    ).check())
+    spectrum = np.asarray(
+        rotorjax.lyapunov_spectrum(
+            params, SPEED_RATIO, revolutions=REVOLUTIONS, transient=0, x0=x0
+        ).check()
+    )
     trace = -4 * np.pi * float(params.c) / (float(params.m) * float(params.speed(SPEED_RATIO)))
     assert spectrum[0] > 0.05
     assert np.all(spectrum[1:] < 0)
@@ -251,15 +262,25 @@ def test_tolerance_error_bounds_the_change_at_tighter_tolerance():
     params = presets.symmetric(1, c=3943.6)
     x0 = _on_attractor(params)
     window = 30
-    default = rotorjax.lyapunov(params, SPEED_RATIO, revolutions=window, transient=0, x0=x0,
-                                tolerance_revolutions=window).check()  # fmt: skip
-    tight = rotorjax.lyapunov(params, SPEED_RATIO, revolutions=window, transient=0, x0=x0,
-                              tolerance_revolutions=0, rtol=1e-11, atol=1e-15).check()  # fmt: skip
+    default = rotorjax.lyapunov(
+        params, SPEED_RATIO, revolutions=window, transient=0, x0=x0, tolerance_revolutions=window
+    ).check()
+    tight = rotorjax.lyapunov(
+        params,
+        SPEED_RATIO,
+        revolutions=window,
+        transient=0,
+        x0=x0,
+        tolerance_revolutions=0,
+        rtol=1e-11,
+        atol=1e-15,
+    ).check()
     assert np.isnan(float(tight.tolerance_error))
     error = float(default.tolerance_error)
     assert np.isfinite(error)
     assert abs(float(default) - float(tight)) <= 3 * error + 1e-4
     assert default.uncertainty >= max(error, float(default.stderr))
-    linear = rotorjax.lyapunov(LINEAR["symmetric"], SPEED_RATIO, revolutions=20, transient=0,
-                               tolerance_revolutions=20).check()  # fmt: skip
+    linear = rotorjax.lyapunov(
+        LINEAR["symmetric"], SPEED_RATIO, revolutions=20, transient=0, tolerance_revolutions=20
+    ).check()
     assert float(linear.tolerance_error) < 1e-6

@@ -32,8 +32,15 @@ TOLERANCES = {}
 @pytest.fixture(scope="module")
 def grid():
     base = rj.presets.symmetric(1, c=4820.0)
-    return rj.sweep(base, {"speed_ratio": RATIOS, "c": DAMPINGS}, revolutions=REVOLUTIONS,
-                    keep=KEEP, lyapunov=True, progress=False, **TOLERANCES)  # fmt: skip
+    return rj.sweep(
+        base,
+        {"speed_ratio": RATIOS, "c": DAMPINGS},
+        revolutions=REVOLUTIONS,
+        keep=KEEP,
+        lyapunov=True,
+        progress=False,
+        **TOLERANCES,
+    )
 
 
 @pytest.mark.slow
@@ -50,16 +57,29 @@ def test_sweep_exponents_equal_lyapunov_member_by_member(grid):
     for i, ratio in enumerate(RATIOS):
         for j, c in enumerate(DAMPINGS):
             p = rj.presets.symmetric(1, c=float(c))
-            single = rj.lyapunov(p, float(ratio), revolutions=REVOLUTIONS,
-                                 transient=REVOLUTIONS - KEEP, tolerance_revolutions=0,
-                                 **TOLERANCES).check()  # fmt: skip
+            single = rj.lyapunov(
+                p,
+                float(ratio),
+                revolutions=REVOLUTIONS,
+                transient=REVOLUTIONS - KEEP,
+                tolerance_revolutions=0,
+                **TOLERANCES,
+            ).check()
             differences.append(abs(float(grid.lyapunov[i, j]) - float(single)))
             label = grid.classification[i, j]
             if label.startswith("P") or label == "no contact":
-                exact = rj.simulate(p, float(ratio), revolutions=REVOLUTIONS, keep=KEEP,
-                                    samples_per_revolution=1, rtol=1e-12, atol=1e-16)  # fmt: skip
-                errors.append(np.abs(np.asarray(grid.poincare[i, j] - exact.poincare)).max()
-                              / float(p.delta))  # fmt: skip
+                exact = rj.simulate(
+                    p,
+                    float(ratio),
+                    revolutions=REVOLUTIONS,
+                    keep=KEEP,
+                    samples_per_revolution=1,
+                    rtol=1e-12,
+                    atol=1e-16,
+                )
+                errors.append(
+                    np.abs(np.asarray(grid.poincare[i, j] - exact.poincare)).max() / float(p.delta)
+                )
     print("largest exponent difference", max(differences), "Poincaré error", max(errors))
     # Measured: largest difference 3.8e-5 per revolution (UnrolledTsit5 batched against
     # Tsit5 unbatched: the transient's last-bit differences, grown on the members still
@@ -120,8 +140,14 @@ def test_classification_and_no_contact(grid):
     # n = 0.5: the linear response stays inside the clearance: sampled over one revolution
     # by simulate, its largest radius agrees with the sweep's and is below delta.
     p = rj.presets.symmetric(1, c=float(DAMPINGS[0]))
-    response = rj.simulate(p, float(RATIOS[0]), revolutions=REVOLUTIONS + 1, keep=1,
-                           samples_per_revolution=512, **TOLERANCES)  # fmt: skip
+    response = rj.simulate(
+        p,
+        float(RATIOS[0]),
+        revolutions=REVOLUTIONS + 1,
+        keep=1,
+        samples_per_revolution=512,
+        **TOLERANCES,
+    )
     sampled = float(np.max(np.asarray(response.r)))
     assert sampled < float(p.delta)
     np.testing.assert_allclose(float(grid.max_radius[0, 0]), sampled, rtol=1e-3)
@@ -164,21 +190,37 @@ def test_regime_map_figure(grid):
     legend = {t.get_text() for t in fig.axes[0].get_legend().get_texts()}
     assert "no contact" in legend and len(legend) >= 2
     with pytest.raises(ValueError, match="two-parameter"):
-        rj.plot.regime_map(rj.sweep(rj.presets.symmetric(1, c=4820.0), "speed_ratio", [0.6],
-                                    revolutions=2, keep=1, progress=False))  # fmt: skip
+        rj.plot.regime_map(
+            rj.sweep(
+                rj.presets.symmetric(1, c=4820.0),
+                "speed_ratio",
+                [0.6],
+                revolutions=2,
+                keep=1,
+                progress=False,
+            )
+        )
 
 
 def test_grid_store_resumes(tmp_path, grid):
     base = rj.presets.symmetric(1, c=4820.0)
-    kwargs = dict(revolutions=REVOLUTIONS, keep=KEEP, lyapunov=True, progress=False,
-                  chunk_size=8, store=tmp_path / "store", **TOLERANCES)  # fmt: skip
+    kwargs = dict(
+        revolutions=REVOLUTIONS,
+        keep=KEEP,
+        lyapunov=True,
+        progress=False,
+        chunk_size=8,
+        store=tmp_path / "store",
+        **TOLERANCES,
+    )
     controls = {"speed_ratio": RATIOS, "c": DAMPINGS}
     first = rj.sweep(base, controls, **kwargs)
     (tmp_path / "store" / "chunk-000001.json").unlink()  # as if killed before chunk 1
     resumed = rj.sweep(base, controls, **kwargs)
     for name in ("poincare", "lyapunov", "lyapunov_stderr", "max_radius"):
-        np.testing.assert_array_equal(np.asarray(getattr(first, name)),
-                                      np.asarray(getattr(resumed, name)))  # fmt: skip
+        np.testing.assert_array_equal(
+            np.asarray(getattr(first, name)), np.asarray(getattr(resumed, name))
+        )
     assert (tmp_path / "store" / "chunk-000001.json").exists()
     with pytest.raises(ValueError, match="different sweep"):
         rj.sweep(base, {"speed_ratio": RATIOS, "c": DAMPINGS[::-1]}, **kwargs)
@@ -302,8 +344,16 @@ def test_failed_member_with_exponents_is_flagged():
     """A step budget too small for the transient: the member fails with lyapunov's reason,
     NaN data and the 'failed' verdict; never a number."""
     base = rj.presets.symmetric(1, c=4820.0)
-    s = rj.sweep(base, "speed_ratio", [1.54], revolutions=3, keep=1, lyapunov=True,
-                 max_steps=1, progress=False)  # fmt: skip
+    s = rj.sweep(
+        base,
+        "speed_ratio",
+        [1.54],
+        revolutions=3,
+        keep=1,
+        lyapunov=True,
+        max_steps=1,
+        progress=False,
+    )
     assert not bool(s.success[0]) and s.reason[0].startswith("the transient's solve failed")
     assert np.isnan(float(s.lyapunov[0])) and np.all(np.isnan(np.asarray(s.poincare)))
     assert s.classification.tolist() == ["failed"]

@@ -38,14 +38,24 @@ def test_executed_copies_are_current():
             f"notebooks/{path.name}"
         )
         executed = nbformat.read(copy, as_version=4)
-        counts = [c.execution_count for c in executed.cells
-                  if c.cell_type == "code" and c.source.strip()]  # fmt: skip
+        counts = [
+            c.execution_count for c in executed.cells if c.cell_type == "code" and c.source.strip()
+        ]
         assert counts == list(range(1, len(counts) + 1)), (path.name, counts)
-        images = [o for c in executed.cells if c.cell_type == "code" for o in c.outputs
-                  if "image/png" in o.get("data", {})]  # fmt: skip
+        images = [
+            o
+            for c in executed.cells
+            if c.cell_type == "code"
+            for o in c.outputs
+            if "image/png" in o.get("data", {})
+        ]
         assert images, f"{path.name}: the executed copy shows no figure"
-        assert not any(o.get("output_type") == "error" for c in executed.cells
-                       if c.cell_type == "code" for o in c.outputs), path.name  # fmt: skip
+        assert not any(
+            o.get("output_type") == "error"
+            for c in executed.cells
+            if c.cell_type == "code"
+            for o in c.outputs
+        ), path.name
         assert executed.metadata["rotorjax"]["sizes"] in ("full", "fast (ROTORJAX_FAST=1)")
 
 
@@ -62,9 +72,10 @@ def test_notebook_executes(path, monkeypatch, tmp_path):
     client.execute()
     # And every non-empty code cell ran (none skipped), in order.
     counts = [
-        cell.execution_count for cell in nb.cells
+        cell.execution_count
+        for cell in nb.cells
         if cell.cell_type == "code" and cell.source.strip()
-    ]  # fmt: skip
+    ]
     assert counts == list(range(1, len(counts) + 1)), (path.name, counts)
 
 
@@ -98,7 +109,11 @@ def test_notebook_runner_writes_an_executed_copy(tmp_path):
     copy = nbformat.read(tmp_path / "01_quickstart.ipynb", as_version=4)
     source = nbformat.read(ROOT / "notebooks" / "01_quickstart.ipynb", as_version=4)
     assert code_cells(copy) == code_cells(source)
-    assert any("image/png" in o.get("data", {}) for c in copy.cells if c.cell_type == "code"
-               for o in c.outputs)  # fmt: skip
+    assert any(
+        "image/png" in o.get("data", {})
+        for c in copy.cells
+        if c.cell_type == "code"
+        for o in c.outputs
+    )
     assert copy.metadata["rotorjax"]["sizes"] == "fast (ROTORJAX_FAST=1)"
     assert not list(tmp_path.glob("*.partial"))

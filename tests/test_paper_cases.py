@@ -55,7 +55,12 @@ def test_fig4_case_matches_independent_scipy_integration(rtol, atol, agree):
     revolutions = 40
     reference = scipy_poincare_dimensional(p, n, revolutions)
     r = rj.simulate(
-        p, 1.54, revolutions=revolutions, keep=revolutions, samples_per_revolution=1, rtol=rtol,
+        p,
+        1.54,
+        revolutions=revolutions,
+        keep=revolutions,
+        samples_per_revolution=1,
+        rtol=rtol,
         atol=atol,
     ).check()
     ours = np.asarray(r.poincare)  # states at 2 pi k, k = 0..39

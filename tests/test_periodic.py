@@ -1,7 +1,6 @@
 """Periodic orbits by shooting: against long simulations, the paper's figure cases, a
 closed-form monodromy and finite differences."""
 
-
 import diffrax
 import jax
 import numpy as np
@@ -134,19 +133,29 @@ def test_monodromy_matches_finite_differences():
 
     def step(z):  # the once-per-revolution map in units of delta
         response = rj.simulate(
-            params, RATIO, revolutions=1, keep=1, samples_per_revolution=1, x0=z * delta,
-            contact=contact, rtol=1e-12, atol=1e-18, max_steps=20000,
+            params,
+            RATIO,
+            revolutions=1,
+            keep=1,
+            samples_per_revolution=1,
+            x0=z * delta,
+            contact=contact,
+            rtol=1e-12,
+            atol=1e-18,
+            max_steps=20000,
             adjoint=diffrax.ForwardMode(),
-        )  # fmt: skip
+        )
         return response.final_state / delta
 
     step = jax.jit(step)
     eps = 1e-5
     fd = np.stack(
-        [(np.asarray(step(z + eps * e)) - np.asarray(step(z - eps * e))) / (2 * eps)
-         for e in np.eye(4)],
+        [
+            (np.asarray(step(z + eps * e)) - np.asarray(step(z - eps * e))) / (2 * eps)
+            for e in np.eye(4)
+        ],
         axis=1,
-    )  # fmt: skip
+    )
     ad = np.asarray(jax.jit(jax.jacfwd(step))(z))
     np.testing.assert_allclose(ad, fd, rtol=0, atol=1e-5 * np.abs(fd).max())
 

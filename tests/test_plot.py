@@ -36,8 +36,7 @@ def test_response_figure_has_the_four_panels(period2, full):
         assert any(np.allclose(line.get_ydata(), 1.0) for line in _lines(waveform))
         # (b) the clearance circle (radius 1 in units of delta) and the 8 Poincaré points.
         assert any(
-            np.allclose(np.hypot(line.get_xdata(), line.get_ydata()), 1.0)
-            for line in _lines(orbit)
+            np.allclose(np.hypot(line.get_xdata(), line.get_ydata()), 1.0) for line in _lines(orbit)
         )
         points = [line for line in _lines(orbit) if line.get_marker() == "o"]
         assert [len(line.get_xdata()) for line in points] == [8]
@@ -84,9 +83,22 @@ def test_gravity_figure_marks_the_threshold():
 
 def test_cli_simulate_writes_data_and_figure(tmp_path, capsys):
     code = main(
-        ["simulate", "--preset", "sym1", "--set", "c=3943.6", "--speed-ratio", "1.54",
-         "--revolutions", "300", "--keep", "8", "--out", str(tmp_path)]
-    )  # fmt: skip
+        [
+            "simulate",
+            "--preset",
+            "sym1",
+            "--set",
+            "c=3943.6",
+            "--speed-ratio",
+            "1.54",
+            "--revolutions",
+            "300",
+            "--keep",
+            "8",
+            "--out",
+            str(tmp_path),
+        ]
+    )
     assert code == 0
     out = capsys.readouterr().out
     assert ": P1" in out
@@ -167,9 +179,15 @@ def test_orbit_figure_of_a_measured_orbit_needs_the_clearance():
 @pytest.fixture(scope="module")
 def ps1_speed_sweep():
     """PS1 at c = 4820 N s/m (Fig. 4's damping), n / omega_bar 1.3-1.8, with spectra."""
-    return rotorjax.sweep(presets.symmetric(1, c=4820.0), "speed_ratio",
-                          np.linspace(1.3, 1.8, 6), revolutions=150, keep=16, spectra=True,
-                          progress=False)  # fmt: skip
+    return rotorjax.sweep(
+        presets.symmetric(1, c=4820.0),
+        "speed_ratio",
+        np.linspace(1.3, 1.8, 6),
+        revolutions=150,
+        keep=16,
+        spectra=True,
+        progress=False,
+    )
 
 
 @pytest.mark.slow
@@ -179,9 +197,14 @@ def test_sweep_spectra_are_the_full_spectra_of_the_members(ps1_speed_sweep):
     steps), and a member's spectrum is `full_spectrum` of the same solve run through
     `simulate` (to the sweep/simulate agreement)."""
     sweep = ps1_speed_sweep
-    plain = rotorjax.sweep(presets.symmetric(1, c=4820.0), "speed_ratio",
-                           np.linspace(1.3, 1.8, 6), revolutions=150, keep=16,
-                           progress=False)  # fmt: skip
+    plain = rotorjax.sweep(
+        presets.symmetric(1, c=4820.0),
+        "speed_ratio",
+        np.linspace(1.3, 1.8, 6),
+        revolutions=150,
+        keep=16,
+        progress=False,
+    )
     # The two programs round the kink control's arithmetic differently in the last bit
     # now and then; on the members without a period (n = 1.7, 1.8) that bit grows
     # without bound. Measured on the periodic ones: at most 3.9e-8 delta; bound 1e-6.
@@ -191,16 +214,28 @@ def test_sweep_spectra_are_the_full_spectra_of_the_members(ps1_speed_sweep):
     apart = np.abs(np.asarray(sweep.poincare - plain.poincare)).max(axis=(1, 2))
     assert apart[periodic].max() < 1e-6 * delta
     assert plain.spectrum is None and sweep.spectrum.shape == (6, 16 * 32)
-    response = rotorjax.simulate(presets.symmetric(1, c=4820.0), float(sweep.values[2]),
-                                 revolutions=150, keep=16, samples_per_revolution=32,
-                                 solver=rotorjax.UnrolledTsit5())  # fmt: skip
+    response = rotorjax.simulate(
+        presets.symmetric(1, c=4820.0),
+        float(sweep.values[2]),
+        revolutions=150,
+        keep=16,
+        samples_per_revolution=32,
+        solver=rotorjax.UnrolledTsit5(),
+    )
     full = rotorjax.full_spectrum(response)
     np.testing.assert_array_equal(full.order, sweep.order)
     delta = float(response.params.delta)
     assert np.max(np.abs(np.asarray(full.amplitude) - np.asarray(sweep.spectrum[2]))) < 2e-6 * delta
     with pytest.raises(ValueError, match="only with spectra=True"):
-        rotorjax.sweep(presets.symmetric(1, c=4820.0), "speed_ratio", [1.5], revolutions=2,
-                       keep=1, samples_per_revolution=16, progress=False)  # fmt: skip
+        rotorjax.sweep(
+            presets.symmetric(1, c=4820.0),
+            "speed_ratio",
+            [1.5],
+            revolutions=2,
+            keep=1,
+            samples_per_revolution=16,
+            progress=False,
+        )
 
 
 def test_cascade_shows_the_half_order_line_where_the_sweep_is_period_2(ps1_speed_sweep):

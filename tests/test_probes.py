@@ -37,9 +37,12 @@ def _closed_form_record(angles=(30.0, 110.0), units="um", revolutions=6.3, hz=47
 def test_geometry_units_keyphasor_against_closed_form(units, angles):
     cols, ref = _closed_form_record(angles, units)
     orbit = rj.Orbit.from_arrays(
-        cols, time="time_s", probes={"pa": angles[0], "pb": angles[1]}, units=units,
+        cols,
+        time="time_s",
+        probes={"pa": angles[0], "pb": angles[1]},
+        units=units,
         keyphasor="kp",
-    )  # fmt: skip
+    )
     # Speed from the pulses: the edge quantisation (1/20 kHz) dithers over 6 pulses.
     assert float(orbit.speed) == pytest.approx(ref["n"], rel=2e-4)
     # Time re-referenced to the first pulse; samples before it kept with negative t.
@@ -174,9 +177,18 @@ def test_fits_a_raw_probe_record_with_nuisances(tmp_path):
     probes = {"a_um": 30.0, "b_um": 100.0}
     offset, phase = (3e-6, -2e-6), 0.8
     cols = _oracle.probe_record(
-        params, 1.54 * float(params.omega_bar), revolutions=46, keep=6, probes=probes,
-        units="um", offset=offset, imbalance_phase=phase, start=0.37, noise=0.01, seed=2,
-    )  # fmt: skip
+        params,
+        1.54 * float(params.omega_bar),
+        revolutions=46,
+        keep=6,
+        probes=probes,
+        units="um",
+        offset=offset,
+        imbalance_phase=phase,
+        start=0.37,
+        noise=0.01,
+        seed=2,
+    )
     path = tmp_path / "probe.csv"
     write_csv(path, cols, comments=["rig: PS1", "probes a 30 deg, b 100 deg, um"])
     orbit = rj.Orbit.from_csv(path, time="t", probes=probes, units="um", keyphasor="kp")
@@ -266,8 +278,13 @@ def test_cli_reads_probe_records(tmp_path):
     cols, ref = _closed_form_record()
     path = tmp_path / "rec.csv"
     write_csv(path, cols, comments=["a comment"])
-    record = {"time": "time_s", "probes": {"pa": 30.0, "pb": 110.0}, "units": "um",
-              "keyphasor": "kp", "resample": False}  # fmt: skip
+    record = {
+        "time": "time_s",
+        "probes": {"pa": 30.0, "pb": 110.0},
+        "units": "um",
+        "keyphasor": "kp",
+        "resample": False,
+    }
     orbit = _cli._read_orbit(path, None, record)
     np.testing.assert_allclose(np.asarray(orbit.x), ref["x"], atol=1e-17)
     with pytest.raises(_cli.UserError, match="keyphasor"):

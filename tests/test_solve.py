@@ -39,18 +39,25 @@ def test_no_contact_matches_closed_form_linear_response(kxy):
     scale = np.max(np.abs(expected), axis=0)
     np.testing.assert_allclose(np.asarray(response.waveform) / scale, expected / scale, atol=1e-8)
     np.testing.assert_allclose(
-        np.asarray(response.poincare), expected[:: response.samples_per_revolution], rtol=1e-8,
+        np.asarray(response.poincare),
+        expected[:: response.samples_per_revolution],
+        rtol=1e-8,
         atol=1e-8 * scale.max(),
-    )  # fmt: skip
+    )
 
 
 def _solve_field(field, t0, t1, y0, ts):
     sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(field), diffrax.Dopri8(), t0, t1, None, y0,
+        diffrax.ODETerm(field),
+        diffrax.Dopri8(),
+        t0,
+        t1,
+        None,
+        y0,
         saveat=diffrax.SaveAt(ts=ts),
         stepsize_controller=diffrax.PIDController(rtol=1e-12, atol=1e-16),
         max_steps=200_000,
-    )  # fmt: skip
+    )
     return sol.ys
 
 
@@ -195,9 +202,15 @@ def _poincare_loss(kc, mu, contact, revolutions=12):
     p = presets.symmetric(1, c=4820.0)
     p = dataclasses.replace(p, kc=kc, mu=mu)
     r = rj.simulate(
-        p, 1.54, revolutions=revolutions, keep=3, samples_per_revolution=1, contact=contact,
-        rtol=1e-11, atol=1e-16,
-    )  # fmt: skip
+        p,
+        1.54,
+        revolutions=revolutions,
+        keep=3,
+        samples_per_revolution=1,
+        contact=contact,
+        rtol=1e-11,
+        atol=1e-16,
+    )
     return jnp.sum(r.poincare[:, 0::2] / p.delta)
 
 
@@ -231,7 +244,11 @@ def test_smooth_contact_converges_to_hard_contact():
     errors = []
     for w in (0.04, 0.01, 0.0025):
         smooth = rj.simulate(
-            p, 1.54, revolutions=200, keep=2, samples_per_revolution=1,
+            p,
+            1.54,
+            revolutions=200,
+            keep=2,
+            samples_per_revolution=1,
             contact=rj.SmoothContact(width=w),
         )
         errors.append(float(jnp.max(jnp.abs(smooth.poincare - hard.poincare)) / p.delta))

@@ -39,8 +39,9 @@ SOLVERS = {
 
 
 def output(values, solver, adjoint=REVERSE):
-    params = eqx.tree_at(lambda p: [getattr(p, n) for n in NAMES], PARAMS,
-                         [values[n] for n in NAMES])  # fmt: skip
+    params = eqx.tree_at(
+        lambda p: [getattr(p, n) for n in NAMES], PARAMS, [values[n] for n in NAMES]
+    )
     response = rotorjax.simulate(
         params,
         1.54,

@@ -39,8 +39,9 @@ def test_members_are_the_simulate_solve():
     assert s.poincare.shape == (2, KEEP, 4) and s.success.shape == (2,)
     assert bool(np.all(s.success))
     for i, ratio in enumerate(values):
-        r = rotorjax.simulate(PARAMS, ratio, revolutions=REVOLUTIONS, keep=KEEP,
-                              solver=rotorjax.UnrolledTsit5())
+        r = rotorjax.simulate(
+            PARAMS, ratio, revolutions=REVOLUTIONS, keep=KEEP, solver=rotorjax.UnrolledTsit5()
+        )
         # The same solve but for the step-size control at the contact kink: simulate keeps
         # steps off r = delta (derivatives need it), a sweep only retries a rejected step
         # to end next to the crossing (`LandingController`): the two agree at the
@@ -52,8 +53,9 @@ def test_members_are_the_simulate_solve():
 
 def test_stiffness_ratio_controls_and_speed_holding():
     values = np.array([0.25, 0.5])
-    held_ratio = rotorjax.sweep(PARAMS, "kxx/kyy", values, speed_ratio=1.5, revolutions=1,
-                                keep=1, progress=False)  # fmt: skip
+    held_ratio = rotorjax.sweep(
+        PARAMS, "kxx/kyy", values, speed_ratio=1.5, revolutions=1, keep=1, progress=False
+    )
     np.testing.assert_array_equal(held_ratio.params.kxx, values * float(PARAMS.kyy))
     np.testing.assert_array_equal(held_ratio.params.kyy, float(PARAMS.kyy))
     # speed_ratio holds n / omega_bar of each member: n changes with kxx.
@@ -61,8 +63,9 @@ def test_stiffness_ratio_controls_and_speed_holding():
     omega_bar = 0.5 * (np.sqrt(values * kyy / m) + np.sqrt(kyy / m))
     np.testing.assert_allclose(held_ratio.speed, 1.5 * omega_bar, rtol=1e-14)
     np.testing.assert_allclose(held_ratio.speed_ratio, 1.5, rtol=1e-14)
-    held_speed = rotorjax.sweep(PARAMS, "kxy/kyy", values, speed=500.0, revolutions=1, keep=1,
-                                progress=False)  # fmt: skip
+    held_speed = rotorjax.sweep(
+        PARAMS, "kxy/kyy", values, speed=500.0, revolutions=1, keep=1, progress=False
+    )
     np.testing.assert_array_equal(held_speed.params.kxy, values * float(PARAMS.kyy))
     np.testing.assert_array_equal(held_speed.speed, 500.0)
 
@@ -97,8 +100,15 @@ def test_failed_member_is_flagged_and_does_not_poison_others():
     # budget of 3x what the paper's imbalance needs, that member runs out of steps.
     e = float(PARAMS.e)
     # (max_steps is per revolution: 3x the steps of the paper's imbalance over 4 revolutions.)
-    budget = 3 * int(rotorjax.sweep(PARAMS, "e", [e], speed_ratio=1.54, revolutions=4, keep=1,
-                                    progress=False).num_steps[0]) // 4  # fmt: skip
+    budget = (
+        3
+        * int(
+            rotorjax.sweep(
+                PARAMS, "e", [e], speed_ratio=1.54, revolutions=4, keep=1, progress=False
+            ).num_steps[0]
+        )
+        // 4
+    )
     common = dict(speed_ratio=1.54, revolutions=4, keep=1, max_steps=budget, progress=False)
     bad = rotorjax.sweep(PARAMS, "e", [e, 20 * e], **common)
     good = rotorjax.sweep(PARAMS, "e", [e, 1.2 * e], **common)
@@ -128,8 +138,9 @@ def test_follow_mode_continues_from_the_previous_member():
     starts = [None, s.final_state[0], None, s.final_state[2]]
     for member, (value, start) in enumerate(zip(s.values, starts, strict=True)):
         alone = _sweep([float(value)], x0=start)
-        np.testing.assert_allclose(s.poincare[member], alone.poincare[0], rtol=0,
-                                   atol=1e-10 * DELTA)  # fmt: skip
+        np.testing.assert_allclose(
+            s.poincare[member], alone.poincare[0], rtol=0, atol=1e-10 * DELTA
+        )
         if start is not None:
             default = _sweep([float(value)])
             assert np.max(np.abs(s.poincare[member] - default.poincare[0])) > 1e-4 * DELTA
@@ -157,8 +168,12 @@ def test_two_devices_equal_one_device(tmp_path):
         np.savez({str(tmp_path / "two.npz")!r}, **out)
         """
     )
-    env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2",
-               PYTHONPATH=str(ROOT), JAX_PLATFORMS="cpu")  # fmt: skip
+    env = dict(
+        os.environ,
+        XLA_FLAGS="--xla_force_host_platform_device_count=2",
+        PYTHONPATH=str(ROOT),
+        JAX_PLATFORMS="cpu",
+    )
     subprocess.run([sys.executable, "-c", script], env=env, check=True, timeout=300)
     two = np.load(tmp_path / "two.npz")
     one_device = dict(chunk_size=4, devices=jax.devices()[:1])
@@ -200,9 +215,25 @@ def test_use_cpu_cores_sets_the_device_count_before_jax_starts():
 def test_cli_sweep_writes_data_figure_and_store(tmp_path, capsys):
     from rotorjax._cli import main
 
-    argv = ["sweep", "--preset", "sym4", "--param", "speed_ratio", "--from", "1.3", "--to",
-            "1.54", "--num", "2", "--revolutions", str(REVOLUTIONS), "--keep", str(KEEP), "--out",
-            str(tmp_path)]  # fmt: skip
+    argv = [
+        "sweep",
+        "--preset",
+        "sym4",
+        "--param",
+        "speed_ratio",
+        "--from",
+        "1.3",
+        "--to",
+        "1.54",
+        "--num",
+        "2",
+        "--revolutions",
+        str(REVOLUTIONS),
+        "--keep",
+        str(KEEP),
+        "--out",
+        str(tmp_path),
+    ]
     assert main(argv) == 0
     run = tmp_path / "sym4_speed_ratio_1.3_1.54_2"
     data = rotorjax.load(run / "sweep.nc")

@@ -14,11 +14,13 @@ from rotorjax._vector_field import FORCING_RANGE, VectorField, sincos
 
 def test_sincos_matches_libm_to_an_ulp():
     rng = np.random.default_rng(0)
-    x = np.concatenate([
-        np.linspace(-20.0, 20.0, 40001),
-        np.pi / 4 * np.arange(-64, 65),  # quadrant boundaries
-        rng.uniform(-FORCING_RANGE, FORCING_RANGE, 40000),
-    ])  # fmt: skip
+    x = np.concatenate(
+        [
+            np.linspace(-20.0, 20.0, 40001),
+            np.pi / 4 * np.arange(-64, 65),  # quadrant boundaries
+            rng.uniform(-FORCING_RANGE, FORCING_RANGE, 40000),
+        ]
+    )
     s, c = jax.jit(sincos)(jnp.asarray(x))
     # Absolute error: both are in [-1, 1], and an ulp of 1 is 2.2e-16.
     assert np.max(np.abs(np.asarray(s) - np.sin(x))) <= 2.3e-16
@@ -40,13 +42,16 @@ def test_once_returns_its_input_bit_for_bit():
     from rotorjax._controller import _once
 
     rng = np.random.default_rng(3)
-    x = np.concatenate([rng.normal(size=200) * 10.0 ** rng.integers(-300, 300, 200),
-                        [0.0, -0.0, np.inf, -np.inf, 5e-324, -5e-324, np.nan, 1.0]])  # fmt: skip
+    x = np.concatenate(
+        [
+            rng.normal(size=200) * 10.0 ** rng.integers(-300, 300, 200),
+            [0.0, -0.0, np.inf, -np.inf, 5e-324, -5e-324, np.nan, 1.0],
+        ]
+    )
     flags = rng.random(64) < 0.5
 
     def in_loop(v):
-        return jax.lax.while_loop(lambda c: c[0] < 1, lambda c: (c[0] + 1, _once(c[1])),
-                                  (0, v))[1]  # fmt: skip
+        return jax.lax.while_loop(lambda c: c[0] < 1, lambda c: (c[0] + 1, _once(c[1])), (0, v))[1]
 
     for f in (jax.jit(_once), jax.jit(jax.vmap(_once)), jax.jit(jax.vmap(in_loop))):
         got = np.asarray(f(jnp.asarray(x)))
@@ -80,12 +85,27 @@ def test_unrolled_solve_and_forward_derivative_match_tsit5():
     p = presets.symmetric(1, c=4820.0)
 
     def poincare(mu, solver):
-        q = rotorjax.RotorParams(**{**{f: getattr(p, f) for f in ("m", "kxx", "kyy", "kxy",
-                                   "c", "e", "delta", "kc", "g")}, "mu": mu})  # fmt: skip
-        r = rotorjax.simulate(q, 1.54, revolutions=4, keep=2, samples_per_revolution=1,
-                              solver=solver, contact=rotorjax.SmoothContact(0.05), rtol=1e-11,
-                              atol=1e-16,
-                              adjoint=diffrax.ForwardMode())  # fmt: skip
+        q = rotorjax.RotorParams(
+            **{
+                **{
+                    f: getattr(p, f)
+                    for f in ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "kc", "g")
+                },
+                "mu": mu,
+            }
+        )
+        r = rotorjax.simulate(
+            q,
+            1.54,
+            revolutions=4,
+            keep=2,
+            samples_per_revolution=1,
+            solver=solver,
+            contact=rotorjax.SmoothContact(0.05),
+            rtol=1e-11,
+            atol=1e-16,
+            adjoint=diffrax.ForwardMode(),
+        )
         return r.poincare[:, 0::2] / q.delta
 
     ours = poincare(0.25, rotorjax.UnrolledTsit5())
@@ -108,8 +128,16 @@ def test_landing_controller_saves_steps_at_the_plain_controllers_accuracy():
     t1 = 2 * np.pi * 30
 
     def solve(controller):
-        sol = diffrax.diffeqsolve(term, rotorjax.UnrolledTsit5(), 0.0, t1, None, y0,
-                                  stepsize_controller=controller, max_steps=200_000)  # fmt: skip
+        sol = diffrax.diffeqsolve(
+            term,
+            rotorjax.UnrolledTsit5(),
+            0.0,
+            t1,
+            None,
+            y0,
+            stepsize_controller=controller,
+            max_steps=200_000,
+        )
         return np.asarray(sol.ys[-1]), int(sol.stats["num_steps"])
 
     exact, _ = solve(diffrax.PIDController(rtol=1e-13, atol=1e-17))

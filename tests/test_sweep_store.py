@@ -25,8 +25,9 @@ SETTINGS = dict(revolutions=8, keep=2, chunk_size=1, progress=False)
 
 def _sweep(store=None, **overrides):
     settings = dict(SETTINGS, **overrides)
-    return rotorjax.sweep(presets.symmetric(1, c=4820.0), "speed_ratio", VALUES, store=store,
-                          **settings)  # fmt: skip
+    return rotorjax.sweep(
+        presets.symmetric(1, c=4820.0), "speed_ratio", VALUES, store=store, **settings
+    )
 
 
 def _assert_same(a, b):
@@ -90,8 +91,9 @@ def test_a_different_sweep_is_refused(tmp_path, uninterrupted):
     with pytest.raises(ValueError, match=r"different sweep.*revolutions: store has 8"):
         _sweep(store, revolutions=9)
     with pytest.raises(ValueError, match="different sweep"):
-        rotorjax.sweep(presets.symmetric(1, c=4000.0), "speed_ratio", VALUES, store=store,
-                       **SETTINGS)  # fmt: skip
+        rotorjax.sweep(
+            presets.symmetric(1, c=4000.0), "speed_ratio", VALUES, store=store, **SETTINGS
+        )
     stranger = tmp_path / "not-a-store"
     stranger.mkdir()
     (stranger / "notes.txt").write_text("mine")
@@ -134,8 +136,14 @@ def test_follow_sweep_resumes_from_the_stored_state(tmp_path):
     store = tmp_path / "store"
 
     def run(store=None):
-        return rotorjax.sweep(presets.symmetric(1, c=4820.0), "speed_ratio", VALUES[:2],
-                              mode="follow", store=store, **SETTINGS)  # fmt: skip
+        return rotorjax.sweep(
+            presets.symmetric(1, c=4820.0),
+            "speed_ratio",
+            VALUES[:2],
+            mode="follow",
+            store=store,
+            **SETTINGS,
+        )
 
     full = run(store)
     # Lose the second chunk, as if the run had died after the first: the resumed run must
@@ -161,8 +169,9 @@ def test_balanced_sweep_orders_by_cost_and_resumes(tmp_path):
     np.testing.assert_array_equal(balanced.values, plain.values)
     delta = float(base.delta)
     # Other chunk neighbours round differently in the last bit: integration error.
-    np.testing.assert_allclose(np.asarray(balanced.poincare), np.asarray(plain.poincare),
-                               rtol=0, atol=1e-6 * delta)  # fmt: skip
+    np.testing.assert_allclose(
+        np.asarray(balanced.poincare), np.asarray(plain.poincare), rtol=0, atol=1e-6 * delta
+    )
     with np.load(store / "order.npz") as npz:
         order = npz["order"]
     assert sorted(order.tolist()) == list(range(len(values)))

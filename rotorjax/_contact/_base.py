@@ -110,8 +110,7 @@ class AbstractHardLaw(AbstractContact):
     def force(self, ux, uy, kc, mu, delta, *, vx=None, vy=None, speed=None):
         return self.regularised_force(ux, uy, kc, mu, delta, vx, vy, speed, Exact())
 
-    def regularised_force(self, ux, uy, kc, mu, delta, vx, vy, speed,
-                          reg: AbstractRegularisation):  # fmt: skip
+    def regularised_force(self, ux, uy, kc, mu, delta, vx, vy, speed, reg: AbstractRegularisation):
         """The force with the clips and signs evaluated by `reg` (exact or blended)."""
         r2 = ux * ux + uy * uy
         positive = r2 > 0

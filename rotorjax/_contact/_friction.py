@@ -43,6 +43,7 @@ class AbstractFriction(eqx.Module):
         """Whether the law's parameters are in range (traceable); True here."""
         return jnp.asarray(True)
 
+
 class Coulomb(AbstractFriction):
     """The paper's Coulomb friction (Eq. 4): always in the negative tangential direction."""
 

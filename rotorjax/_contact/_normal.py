@@ -118,5 +118,3 @@ def matched_hertz(kc_linear: Scalar, penetration: Scalar, exponent: float = 1.5,
     **Returns:** `(law, kc)` with kc in N/m^exponent.
     """
     return HertzContact(exponent=exponent, **kwargs), kc_linear * penetration ** (1.0 - exponent)
-
-

@@ -1,6 +1,5 @@
 r"""`SmoothContact`: the $C^2$ form of any hard law, for gradient-based identification."""
 
-
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -62,7 +61,4 @@ class SmoothContact(AbstractContact):
         return jnp.all((w > 0.0) & (w < 1.0)) & self.law.valid()
 
     def force(self, ux, uy, kc, mu, delta, *, vx=None, vy=None, speed=None):
-        return self.law.regularised_force(ux, uy, kc, mu, delta, vx, vy, speed,
-                                          Blend(self.width))  # fmt: skip
-
-
+        return self.law.regularised_force(ux, uy, kc, mu, delta, vx, vy, speed, Blend(self.width))
