@@ -220,7 +220,8 @@ def test_version_and_help(capsys):
 
 
 def test_overrides_params_file_then_set(tmp_path):
-    from rotorjax._cli import _rotor, build_parser
+    from rotorjax._cli import build_parser
+    from rotorjax._cli._rotor import rotor as _rotor
 
     path = tmp_path / "p.json"
     path.write_text('{"c": 4000, "kc": 8e8, "e": 4e-5}')
@@ -247,7 +248,7 @@ def test_overrides_params_file_then_set(tmp_path):
 
 
 def test_run_names_encode_every_parameter_that_differs_from_the_preset():
-    from rotorjax._cli import _run_name
+    from rotorjax._cli._runs import run_name as _run_name
 
     assert _run_name("sym3", {}, "ratio1.5") == "sym3_ratio1.5"
     assert _run_name("sym3", {"c": 1341.6}, "ratio1.5") == "sym3_ratio1.5"  # the preset's own

@@ -270,11 +270,12 @@ def test_spectrum_and_poincare_of_a_measured_orbit():
 
 
 def test_cli_reads_probe_records(tmp_path):
-    from rotorjax import _cli
+    from rotorjax._cli import UserError
+    from rotorjax._cli._identify import probe_columns, read_orbit
 
-    assert _cli._probes("a_um:45,b_um:135") == {"a_um": 45.0, "b_um": 135.0}
+    assert probe_columns("a_um:45,b_um:135") == {"a_um": 45.0, "b_um": 135.0}
     with pytest.raises(Exception, match="COLUMN:DEGREES"):
-        _cli._probes("a_um=45")
+        probe_columns("a_um=45")
     cols, ref = _closed_form_record()
     path = tmp_path / "rec.csv"
     write_csv(path, cols, comments=["a comment"])
@@ -285,10 +286,10 @@ def test_cli_reads_probe_records(tmp_path):
         "keyphasor": "kp",
         "resample": False,
     }
-    orbit = _cli._read_orbit(path, None, record)
+    orbit = read_orbit(path, None, record)
     np.testing.assert_allclose(np.asarray(orbit.x), ref["x"], atol=1e-17)
-    with pytest.raises(_cli.UserError, match="keyphasor"):
-        _cli._read_orbit(path, None, dict(record, keyphasor=None))
+    with pytest.raises(UserError, match="keyphasor"):
+        read_orbit(path, None, dict(record, keyphasor=None))
 
 
 def test_figures_accept_an_orbit_and_a_fit(tmp_path):

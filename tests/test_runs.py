@@ -9,6 +9,7 @@ import pytest
 
 import rotorjax
 from rotorjax import _cli
+from rotorjax._cli import _runs
 
 BASE = [
     "simulate",
@@ -117,7 +118,7 @@ def test_options_beside_a_run_record_override_it(tmp_path, no_compute):
             }
         )
     )
-    args = _cli._repeat(
+    args = _runs.repeat(
         _cli.build_parser(),
         ["simulate", "--params", str(run / "run.json"), "--keep", "4", "--speed", "300"],
         str(run / "run.json"),
@@ -158,8 +159,8 @@ def test_every_command_refuses_a_folder_with_results(
     monkeypatch.chdir(tmp_path)
     _orbit_file(tmp_path / "ORBIT")
     folders = []
-    check = _cli._check_out
-    monkeypatch.setattr(_cli, "_check_out", lambda path: (folders.append(path), check(path)))
+    check = _runs.check_out
+    monkeypatch.setattr(_runs, "check_out", lambda path: (folders.append(path), check(path)))
     argv = [*COMMANDS[command], "--out", str(tmp_path / "out")]
     with pytest.raises(_Computed):  # the folder is free: the command computes
         _cli.main(argv)

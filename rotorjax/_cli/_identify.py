@@ -1,0 +1,264 @@
+"""`rotorjax identify`: fit rotor parameters to a measured orbit (a CSV probe record or an
+npz of t, x, y); the preset with --set/--params is the known rotor and the guess."""
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from ._args import (
+    UserError,
+    add_out,
+    add_rotor,
+    epilog,
+    formatter,
+    given_speed,
+    positive_float,
+)
+from ._compare import COMPARE_LAWS, compare
+from ._rotor import rotor
+from ._runs import (
+    RECORDS,
+    Run,
+    checked,
+    finite,
+    finite_all,
+    prepare,
+    run_name,
+    speed_parts,
+    use_agg,
+    write_records,
+)
+
+OUTPUTS = RECORDS + ("fit.json", "fit.nc", "fit.png", "compare.json")
+
+
+# ----------------------------------------------------------------------------------------
+# The orbit file
+
+
+def probe_columns(text: str) -> dict:
+    """`--probes a_um:45,b_um:135` -> {"a_um": 45.0, "b_um": 135.0}."""
+    probes = {}
+    for item in (part.strip() for part in text.split(",") if part.strip()):
+        name, sep, angle = item.rpartition(":")
+        try:
+            if not sep or not name:
+                raise ValueError
+            probes[name.strip()] = float(angle)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected COLUMN:DEGREES[,COLUMN:DEGREES], got {item!r} in {text!r}"
+            ) from None
+    return probes
+
+
+def add_probe_options(parser) -> None:
+    """The probe-record options of `identify` (Orbit.from_csv's arguments)."""
+    parser.add_argument(
+        "--time", default="t", metavar="COLUMN", help="the time column, s (default: %(default)s)"
+    )
+    parser.add_argument(
+        "--probes",
+        type=probe_columns,
+        default=None,
+        metavar="COL:DEG,COL:DEG",
+        help="two probe columns and their angles in degrees CCW from +x, "
+        "e.g. a_um:45,b_um:135 (default: columns x, y on the axes)",
+    )
+    parser.add_argument(
+        "--units",
+        default="m",
+        choices=("m", "mm", "um", "mil"),
+        help="unit of the displacement columns (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--keyphasor",
+        default=None,
+        metavar="COLUMN",
+        help="once-per-revolution pulse column: speed and t = 0 from its "
+        "rising edges (then --speed is optional)",
+    )
+    parser.add_argument(
+        "--resample", action="store_true", help="resample a non-uniformly sampled record"
+    )
+
+
+def record_options(args) -> dict:
+    """Orbit.from_csv's probe-record arguments from the options of `add_probe_options`."""
+    return {
+        "time": args.time,
+        "probes": args.probes,
+        "units": args.units,
+        "keyphasor": args.keyphasor,
+        "resample": args.resample,
+    }
+
+
+def read_orbit(path: Path, speed, record=None):
+    """The orbit file: .npz (t, x, y), or a CSV read with the probe-record options
+    (`record`: time, probes, units, keyphasor, resample; default today's t,x,y in m)."""
+    from .. import Orbit
+
+    record = record or {}
+    if not path.is_file():
+        raise UserError(f"no such orbit file {str(path)!r}")
+    try:
+        if path.suffix == ".npz":
+            return Orbit.from_npz(path, speed=speed)
+        if speed is None and record.get("keyphasor") is None:
+            raise UserError(
+                "--speed or --speed-ratio (or a --keyphasor column) is required for a CSV orbit"
+            )
+        return Orbit.from_csv(path, speed=speed, **record)
+    except (OSError, ValueError, TypeError, KeyError) as error:
+        raise UserError(f"cannot read the orbit {str(path)!r}: {error}") from None
+
+
+# ----------------------------------------------------------------------------------------
+# The command
+
+
+def add_parser(sub) -> None:
+    ident = sub.add_parser(
+        "identify",
+        help="fit contact stiffness, friction (or other fields) to a measured orbit",
+        description="Fit rotor parameters to a measured orbit (the periodic orbit to a periodic "
+        "record, multiple shooting otherwise); the "
+        "preset with --set/--params is the known rotor and the starting guess. Writes "
+        "RUN/fit.json (values, standard errors, success, reason), RUN/fit.nc (the Fit), "
+        "RUN/fit.png, RUN/params.json.",
+        epilog=epilog(
+            "rotorjax identify orbit.csv --preset sym1 --set c=4820 --speed 562.3 --fit kc,mu",
+            more=", the orbit file's name and the fitted fields",
+            what=" (the fit is not a success)",
+        ),
+        formatter_class=formatter,
+    )
+    ident.add_argument(
+        "orbit",
+        help="CSV with a header line naming its columns (default "
+        "t,x,y in s and m; see --probes, --units, --keyphasor; '#' lines "
+        "skipped), or .npz with t, x, y",
+    )
+    add_rotor(ident, speed_help=" of the guess (a CSV needs a speed; an npz may hold it)")
+    ident.add_argument("--fit", default="kc,mu", help="fields to fit (default: %(default)s)")
+    ident.add_argument(
+        "--method",
+        choices=("auto", "periodic", "shooting"),
+        default="auto",
+        help="steady-state fit of the periodic orbit, multiple shooting, or "
+        "auto: steady-state for a periodic record (default: %(default)s)",
+    )
+    ident.add_argument(
+        "--window-revolutions",
+        type=positive_float,
+        default=0.5,
+        metavar="W",
+        help="revolutions per shooting window (default: %(default)s)",
+    )
+    ident.add_argument(
+        "--compare",
+        default=None,
+        metavar="LAWS",
+        help="fit each contact law named (comma-separated, of "
+        f"{', '.join(COMPARE_LAWS)}) and rank them by BIC; writes "
+        "RUN/compare.json instead of fit.json",
+    )
+    add_probe_options(ident)
+    add_out(ident, "rotorjax-fit")
+    ident.set_defaults(run=run)
+
+
+def run(args) -> int:
+    """Read the orbit, fit (or compare laws, with --compare), write RUN/fit.json, fit.nc,
+    fit.png and the run records; exit 1 where the fit is not a success."""
+    use_agg()
+    from .. import identify, save
+    from ..plot import fit_figure
+
+    path = Path(args.orbit)
+    guess, given = rotor(args)
+    speed = given_speed(args)
+    if "speed_ratio" in speed:
+        speed = {"speed": args.speed_ratio * float(guess.omega_bar)}
+    fit = tuple(s.strip() for s in args.fit.split(",") if s.strip())
+    parts = [path.stem, "fit-" + "-".join(fit), *speed_parts(given_speed(args))]
+    folder = Path(args.out) / run_name(args.preset, given, *parts)
+    prepare(folder, args, OUTPUTS)
+    orbit = read_orbit(path, speed.get("speed"), record_options(args))
+    print(
+        f"rotorjax identify: {path.name}, {orbit.revolutions:.1f} revolutions at "
+        f"{float(orbit.speed):.6g} rad/s ({orbit.samples_per_revolution:.1f} samples/rev); "
+        f"preset {args.preset}, fitting {', '.join(fit)}"
+    )
+    if args.compare:
+        return compare(Run(args, guess, given, folder), path, orbit, fit)
+    result = checked(
+        identify,
+        orbit,
+        guess,
+        fit,
+        method=args.method,
+        window_revolutions=args.window_revolutions,
+        max_steps=args.max_steps,
+        progress=sys.stderr.isatty(),  # stderr: errors only
+    )
+    print(result.summary())
+    folder.mkdir(parents=True, exist_ok=True)
+    record = write_records(
+        Run(args, guess, given, folder),
+        orbit=str(path),
+        speed=float(orbit.speed),
+        fit=list(fit),
+        window_revolutions=args.window_revolutions,
+        max_steps=args.max_steps,
+        method=args.method,
+    )
+    values = _write_fit(folder / "fit.json", result)
+    figure = folder / "fit.png"
+    fit_figure(result).savefig(figure, dpi=120)
+    data = save(result, folder / "fit.nc")  # `rotorjax plot RUN/fit.nc` redraws the orbits
+    for written in (record, values, data, figure):
+        print(f"  wrote {written}")
+    if not bool(result.success):
+        print(
+            f"rotorjax identify: error: the fit is not a success: {result.reason}", file=sys.stderr
+        )
+        return 1
+    return 0
+
+
+def _fit_values(result) -> dict:
+    """The fitted values for fit.json: RotorParams fields, the phase (rad), the offset (m)."""
+    values = {}
+    for name in result.fit:
+        if name == "imbalance_phase":
+            values[name] = finite(result.imbalance_phase)
+        elif name == "probe_offset":
+            values[name] = finite_all(result.probe_offset)
+        else:
+            values[name] = finite(getattr(result.params, name))
+    return values
+
+
+def _write_fit(path: Path, result) -> Path:
+    """Write fit.json: success, reason, the values, their standard errors and intervals,
+    the method, the period and the misfit against its threshold (JSON without NaN)."""
+    table = {
+        "success": bool(result.success),
+        "reason": str(result.reason),
+        "values": _fit_values(result),
+        "stderr": {n: finite_all(result.stderr[n]) for n in result.fit},
+        "intervals": {
+            n: [finite(v) for v in result.interval(n)]
+            for n in result.fit
+            if n not in ("imbalance_phase", "probe_offset")
+        },
+        "method": result.method,
+        "period": result.period,
+        "misfit_ratio": finite(result.misfit_ratio),
+        "misfit_threshold": finite(result.misfit_threshold),
+    }
+    path.write_text(json.dumps(table, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    return path

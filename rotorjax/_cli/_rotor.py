@@ -1,0 +1,95 @@
+"""The rotor of a run: `--preset`, then `--params FILE`, then each `--set NAME=VALUE`."""
+
+import argparse
+import json
+
+from ._args import UserError, number, parameter_names
+
+PARAMS_BYTES = 1 << 20
+"""The most `--params` reads: a parameter file or a run record is a few kB."""
+
+
+def read_json(path: str, flag: str = "--params"):
+    """The JSON in `path`, read up to `PARAMS_BYTES` (a device or a huge file is refused,
+    not read without bound)."""
+    try:
+        with open(path, "rb") as file:
+            raw = file.read(PARAMS_BYTES + 1)
+    except FileNotFoundError:
+        raise UserError(f"{flag}: no such file {path!r}") from None
+    except OSError as error:
+        raise UserError(f"{flag}: cannot read {path!r}: {error.strerror or error}") from None
+    if len(raw) > PARAMS_BYTES:
+        raise UserError(f"{flag}: {path!r} is larger than {PARAMS_BYTES} bytes, not a JSON record")
+    try:
+        return json.loads(raw.decode("utf-8-sig"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise UserError(f"{flag}: {path!r} is not valid JSON ({error})") from None
+
+
+def read_params_file(path: str) -> dict[str, float]:
+    """``--params FILE``: a JSON object of parameter values ({"c": 4820, "kc": 8e8}), or a
+    run's params.json (its "params" object)."""
+    data = read_json(path)
+    if isinstance(data, dict) and isinstance(data.get("params"), dict):
+        data = data["params"]  # a run record written by this command line
+    if not isinstance(data, dict):
+        raise UserError(f"--params: {path!r} must hold a JSON object of NAME: VALUE")
+    unknown = sorted(set(data) - set(parameter_names()))
+    if unknown:
+        raise UserError(
+            f"--params: unknown parameter(s) {', '.join(map(repr, unknown))} in {path!r}; "
+            f"allowed: {', '.join(parameter_names())}"
+        )
+    try:
+        return {name: number(name, value) for name, value in data.items()}
+    except argparse.ArgumentTypeError as error:
+        raise UserError(f"--params: {error} in {path!r}") from None
+
+
+def overrides(args) -> dict[str, float]:
+    """The parameter values the user gave: the --params file, then each --set (later wins;
+    c and zeta replace each other)."""
+    given = {}
+    sources = [read_params_file(args.params).items()] if args.params else []
+    sources.append(args.set or [])
+    for items in sources:
+        for name, value in items:
+            if name in ("c", "zeta"):
+                given.pop("zeta" if name == "c" else "c", None)
+            given[name] = value
+    return given
+
+
+def rotor(args, extra=None):
+    """(RotorParams, the user's overrides) from --preset, --params and --set; `extra` are
+    placeholders for a preset's required value that a sweep varies anyway."""
+    from .. import presets
+
+    given = overrides(args)
+    required = presets.REQUIRED.get(args.preset, ())
+    if required and not set(required) & (set(given) | set(extra or {})):
+        flags = " or ".join(f"--set {name}=VALUE" for name in required)
+        try:
+            presets.by_name(args.preset)
+        except TypeError as error:
+            reason = str(error).partition(": ")[2]
+        else:  # pragma: no cover - REQUIRED and the tables disagree
+            reason = ""
+        raise UserError(f"preset {args.preset} needs {flags}: {reason}")
+    try:
+        params = presets.by_name(args.preset, **{**(extra or {}), **given})
+    except (TypeError, ValueError) as error:
+        raise UserError(f"preset {args.preset}: {error}") from None
+    return params, given
+
+
+def preset_value(preset: str, name: str):
+    """The preset's own value of `name`, or None where the preset has none."""
+    from .. import presets
+
+    required = presets.REQUIRED.get(preset, ())
+    if name == "zeta" or name in required:
+        return None
+    placeholder = {required[0]: 1.0} if required else {}  # only the required value unset
+    return float(getattr(presets.by_name(preset, **placeholder), name))
