@@ -26,6 +26,7 @@ import warnings
 import numpy as np
 
 from ._contact import AbstractContact, HardContact
+from ._deprecate import renamed
 from ._lyapunov import combined_uncertainty, lyapunov
 from ._misc import check_int, check_positive, check_speed_choice, check_tolerance
 from ._params import RotorParams
@@ -39,10 +40,13 @@ CONFIDENCE = 3.0
 RESOLUTION = 0.05
 
 
-def poincare_period(poincare, delta, *, tol: float = PERIOD_TOL, max_period: int | None = None):
+@renamed(tol="period_tol")
+def poincare_period(
+    poincare, delta, *, period_tol: float = PERIOD_TOL, max_period: int | None = None
+):
     r"""The least period $k$ of a sequence of Poincaré points, or 0 when none.
 
-    $k$ is the least integer with $\|P_{i+k} - P_i\| < $ `tol` $\cdot\,\delta$ for every
+    $k$ is the least integer with $\|P_{i+k} - P_i\| < $ `period_tol` $\cdot\,\delta$ for every
     pair of kept points (Section 3.1.1: a period-$k$ response has $k$ distinct return
     points). See the module notes for how the default tolerance was chosen.
 
@@ -51,7 +55,7 @@ def poincare_period(poincare, delta, *, tol: float = PERIOD_TOL, max_period: int
     - `poincare`: Poincaré points, shape `(..., keep, 4)` (states; `Response.poincare`) or
       `(..., keep, 2)` (reduced section $(u_x, u_y)$), in m.
     - `delta`: the clearance (m), scalar or broadcastable to the batch shape.
-    - `tol`: the tolerance relative to `delta`, in (0, 1).
+    - `period_tol`: the tolerance relative to `delta`, in (0, 1).
     - `max_period`: the largest period tried, at most `keep // 2` (the default) so that
       every point of the cycle is seen to return at least once.
 
@@ -66,8 +70,10 @@ def poincare_period(poincare, delta, *, tol: float = PERIOD_TOL, max_period: int
             f"got {points.shape}"
         )
     keep = points.shape[-2]
-    if not 0.0 < tol < 1.0:
-        raise ValueError(f"poincare_period: tol (relative to delta) must be in (0, 1), got {tol}")
+    if not 0.0 < period_tol < 1.0:
+        raise ValueError(
+            f"poincare_period: period_tol (relative to delta) must be in (0, 1), got {period_tol}"
+        )
     if max_period is None:
         max_period = keep // 2
     if not 1 <= max_period <= keep // 2:
@@ -79,7 +85,7 @@ def poincare_period(poincare, delta, *, tol: float = PERIOD_TOL, max_period: int
     if np.any(~(delta > 0)):
         raise ValueError(f"poincare_period: delta must be > 0 m, got {delta}")
     batch = points.shape[:-2]
-    limit = tol * np.broadcast_to(delta, batch)
+    limit = period_tol * np.broadcast_to(delta, batch)
     period = np.zeros(batch, dtype=int)
     for k in range(max_period, 0, -1):
         distance = np.linalg.norm(points[..., k:, :] - points[..., :-k, :], axis=-1)
@@ -172,6 +178,7 @@ def verdict(
     )
 
 
+@renamed(tol="period_tol")
 def classify(
     response_or_params: Response | RotorParams,
     speed_ratio=None,
@@ -182,7 +189,7 @@ def classify(
     exponent_revolutions: int = 500,
     x0=None,
     contact: AbstractContact | None = None,
-    tol: float = PERIOD_TOL,
+    period_tol: float = PERIOD_TOL,
     max_period: int | None = None,
     exponent_tol: float = EXPONENT_TOL,
     confidence: float = CONFIDENCE,
@@ -214,7 +221,7 @@ def classify(
       (continued from the response's final state, no transient).
     - `contact`: the contact law; default the `Response`'s own, or `HardContact()` for
       `RotorParams`.
-    - `tol`, `max_period`: as for `poincare_period`; `exponent_tol`, `confidence`,
+    - `period_tol`, `max_period`: as for `poincare_period`; `exponent_tol`, `confidence`,
       `resolution`: as for `verdict`.
     - `tolerance_revolutions`: the revolutions of `lyapunov`'s tolerance check (0: none,
       the uncertainty is then the standard error alone).
@@ -225,7 +232,7 @@ def classify(
     """
     caller = "classify"
     exponent_revolutions = check_int(caller, "exponent_revolutions", exponent_revolutions)
-    check_tolerance(caller, "tol", tol, 1.0)
+    check_tolerance(caller, "period_tol", period_tol, 1.0)
     check_positive(caller, "exponent_tol", exponent_tol)
     check_positive(caller, "confidence", confidence)
     check_positive(caller, "resolution", resolution)
@@ -266,7 +273,7 @@ def classify(
         )
         return "failed"
     period = poincare_period(
-        response.poincare, response.params.delta, tol=tol, max_period=max_period
+        response.poincare, response.params.delta, period_tol=period_tol, max_period=max_period
     )
     exponent, uncertainty = None, 0.0
     if period == 0:
@@ -301,7 +308,7 @@ def classify(
 def classify_members(
     sweep,
     *,
-    tol: float = PERIOD_TOL,
+    period_tol: float = PERIOD_TOL,
     max_period: int | None = None,
     exponent_tol: float = EXPONENT_TOL,
     confidence: float = CONFIDENCE,
@@ -316,7 +323,9 @@ def classify_members(
     delta = np.asarray(sweep.params.delta)
     keep = np.shape(sweep.poincare)[-2]
     if keep >= 2:
-        period = poincare_period(sweep.poincare, delta, tol=tol, max_period=max_period)
+        period = poincare_period(
+            sweep.poincare, delta, period_tol=period_tol, max_period=max_period
+        )
     else:
         period = np.zeros(success.shape, dtype=int)
     period = np.where(success, period, 0)

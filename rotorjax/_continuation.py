@@ -45,6 +45,7 @@ from jaxtyping import Array, Bool, Complex, Float, Int
 
 from ._contact import AbstractContact, HardContact
 from ._custom_types import BoolScalar, Scalar, State
+from ._deprecate import renamed
 from ._misc import (
     apply_control,
     check_control,
@@ -494,6 +495,7 @@ def _validate_value(name, value, params, speed, what):
     apply_control(params, speed, name, v)  # RotorParams validates the value
 
 
+@renamed(guess="x0", tol="newton_tol")
 def continuation(
     params: RotorParams,
     name: str,
@@ -503,12 +505,12 @@ def continuation(
     speed_ratio=None,
     speed=None,
     period: int = 1,
-    guess: State | None = None,
+    x0: State | None = None,
     contact: AbstractContact = HardContact(),
     solver: diffrax.AbstractAdaptiveSolver | None = None,
     rtol=1e-11,
     atol=1e-17,
-    tol=1e-8,
+    newton_tol=1e-8,
     step: float = 0.02,
     min_step: float = 1e-6,
     max_step: float = 0.1,
@@ -535,9 +537,9 @@ def continuation(
     - `speed_ratio` or `speed`: the shaft speed, unless it is the control. Varying a support
       stiffness keeps the speed in rad/s.
     - `period`: k of the branch.
-    - `guess`: a state (m) near the orbit at `start`; None: from a simulation of `settle`
+    - `x0`: a state (m) near the orbit at `start`; None: from a simulation of `settle`
       revolutions.
-    - `contact`, `solver`, `rtol`, `atol`, `tol`, `max_steps`: as for `periodic_orbit`.
+    - `contact`, `solver`, `rtol`, `atol`, `newton_tol`, `max_steps`: as for `periodic_orbit`.
     - `step`, `min_step`, `max_step`: arclength step sizes in the scaled unknowns
       ($x/\delta$, $\lambda/|\lambda_\text{start}|$).
       Folds next to grazing points are sharp: rounding the one in the example below takes
@@ -579,7 +581,7 @@ def continuation(
     settle = check_int(caller, "settle", settle)
     max_steps = resolve_max_steps(caller, max_steps)
     check_tolerances(caller, rtol, atol)
-    check_tolerance(caller, "tol", tol, 1.0)
+    check_tolerance(caller, "newton_tol", newton_tol, 1.0)
     if not 0 < min_step <= step <= max_step:
         raise ValueError(
             f"{caller}: need 0 < min_step <= step <= max_step, got {min_step}, {step}, {max_step}"
@@ -610,24 +612,24 @@ def continuation(
         max_steps,
     )
     scale = abs(start) if start != 0 else abs(stop - start)
-    tracer = _Tracer(setup, scale, tol, max_corrector_steps)
+    tracer = _Tracer(setup, scale, newton_tol, max_corrector_steps)
 
     p0, n0 = setup.at(start)
-    if guess is None:
-        guess = _settled_guess(p0, n0, period, contact, settle)
-        if guess is None:
+    if x0 is None:
+        x0 = _settled_guess(p0, n0, period, contact, settle)
+        if x0 is None:
             return _failed(
                 tracer,
                 params,
                 base_speed,
                 (
-                    f"the simulation for the default guess at {name} = {start} failed; pass "
-                    "guess= explicitly"
+                    f"the simulation for the default start at {name} = {start} failed; pass "
+                    "x0= explicitly"
                 ),
             )
-    z = np.asarray(guess, dtype=np.float64) / float(p0.delta)
+    z = np.asarray(x0, dtype=np.float64) / float(p0.delta)
     if z.shape != (4,) or not np.all(np.isfinite(z)):
-        raise ValueError(f"{caller}: guess must be a finite state of shape (4,), got {guess!r}")
+        raise ValueError(f"{caller}: x0 must be a finite state of shape (4,), got {x0!r}")
     y0 = np.concatenate([z, [start / scale]])
     result = tracer.correct(y0, np.eye(5)[4])
     if result is None:
@@ -636,7 +638,7 @@ def continuation(
             params,
             base_speed,
             (
-                f"no period-{period} orbit found at {name} = {start} from the guess; pass guess= "
+                f"no period-{period} orbit found at {name} = {start} from x0; pass x0= "
                 "(a Poincaré point of a simulation near the orbit), or raise max_steps"
             ),
         )

@@ -32,6 +32,7 @@ from ._analysis import (
     poincare_period,
 )
 from ._contact import AbstractContact, HardContact
+from ._deprecate import renamed
 from ._misc import check_int, check_speed_choice, check_tolerance
 from ._params import RotorParams
 from ._sweep import Sweep, sweep
@@ -55,10 +56,11 @@ FAILED = -2
 MATCH_TOL = 1e-2
 
 
+@renamed(tol="period_tol")
 def classify_sweep(
     result: Sweep,
     *,
-    tol: float = PERIOD_TOL,
+    period_tol: float = PERIOD_TOL,
     max_period: int | None = None,
     exponent_tol: float = EXPONENT_TOL,
     confidence: float = CONFIDENCE,
@@ -69,10 +71,10 @@ def classify_sweep(
     `rotorjax.classify` and `rotorjax.poincare_period`."""
     if not isinstance(result, Sweep):
         raise TypeError(f"classify_sweep: pass a Sweep, got {type(result).__name__}")
-    check_tolerance("classify_sweep", "tol", tol, 1.0)
+    check_tolerance("classify_sweep", "period_tol", period_tol, 1.0)
     return classify_members(
         result,
-        tol=tol,
+        period_tol=period_tol,
         max_period=max_period,
         exponent_tol=exponent_tol,
         confidence=confidence,
@@ -186,6 +188,7 @@ def label_attractors(poincare, period, delta: float, match_tol: float = MATCH_TO
     return labels.reshape(shape), tuple(sets), tuple(set_periods)
 
 
+@renamed(tol="period_tol")
 def basins(
     params: RotorParams,
     speed_ratio=None,
@@ -196,7 +199,7 @@ def basins(
     velocity=(0.0, 0.0),
     revolutions: int = 500,
     keep: int = 32,
-    tol: float = PERIOD_TOL,
+    period_tol: float = PERIOD_TOL,
     max_period: int | None = None,
     match_tol: float = MATCH_TOL,
     contact: AbstractContact = HardContact(),
@@ -207,7 +210,7 @@ def basins(
     chunk_size: int | None = None,
     store=None,
     devices=None,
-    progress: bool = False,
+    progress: bool = True,
 ) -> Basins:
     r"""Basins of attraction of the periodic attractors over a grid of initial
     displacements.
@@ -226,7 +229,7 @@ def basins(
     - `ux`, `uy`: 1-D arrays of initial displacements (m).
     - `velocity`: the initial $(u_x', u_y')$ (m; primes $d/d\tau$), default at rest.
     - `revolutions`, `keep`: as for `sweep`; `keep` >= 2 `max_period`.
-    - `tol`, `max_period`: as for `poincare_period`; `match_tol`: the set-distance
+    - `period_tol`, `max_period`: as for `poincare_period`; `match_tol`: the set-distance
       tolerance relative to $\delta$ (default $10^{-2}$, ten times the period tolerance:
       members still converging onto the same orbit differ by more than its return scatter).
     - `contact`, `solver`, `rtol`, `atol`, `max_steps`, `chunk_size`, `store`, `devices`,
@@ -249,7 +252,7 @@ def basins(
         raise ValueError(f"{caller}: velocity must be (ux', uy'), two finite numbers")
     revolutions = check_int(caller, "revolutions", revolutions)
     keep = check_int(caller, "keep", keep, 2, revolutions)
-    check_tolerance(caller, "tol", tol, 1.0)
+    check_tolerance(caller, "period_tol", period_tol, 1.0)
     check_tolerance(caller, "match_tol", match_tol, 1.0)
     if max_period is not None:
         check_int(caller, "max_period", max_period, 1, keep // 2)
@@ -283,7 +286,7 @@ def basins(
     )
     success = np.asarray(members.success)
     delta = float(params.delta)
-    periods = poincare_period(members.poincare, delta, tol=tol, max_period=max_period)
+    periods = poincare_period(members.poincare, delta, period_tol=period_tol, max_period=max_period)
     periods = np.where(success, periods, -1)
     labels, sets, set_periods = label_attractors(
         members.poincare, periods, delta, match_tol=match_tol

@@ -7,6 +7,7 @@ $\tau = n t$ is the imbalance phase of the scaled equations (12)-(13).
 """
 
 import math
+import warnings
 from pathlib import Path
 
 import diffrax
@@ -16,6 +17,7 @@ import numpy as np
 
 from ._contact import AbstractHardLaw, HardContact
 from ._custom_types import Array, Float, Scalar, Taus
+from ._deprecate import renamed
 from ._misc import check_int, check_real, resolve_speed, static_state
 from ._params import RotorParams
 from ._probes import (
@@ -451,19 +453,20 @@ def synthetic_orbit(
     return Orbit(tau / n, x, y, n)
 
 
+@renamed(start="start_fraction")
 def synthetic_probe_record(
     params: RotorParams,
     speed_ratio=None,
     *,
     speed=None,
     revolutions: int = 300,
-    keep: float = 10.0,
+    keep: int = 10,
     rate: float = 20000.0,
     probes=None,
     units: str = "um",
     offset=(0.0, 0.0),
     imbalance_phase: float = 0.0,
-    start: float = 0.37,
+    start_fraction: float = 0.37,
     noise: float = 0.0,
     pulse_samples: int = 3,
     clock: float = 12.5,
@@ -476,7 +479,7 @@ def synthetic_probe_record(
     Simulates Eqs. (12)-(13) with the paper's hard law (`HardContact`, tight tolerances)
     with the imbalance force at `imbalance_phase` (rad) at every keyphasor pulse
     ($\tau = 2\pi k$), from the static deflection, for `revolutions - keep` revolutions of
-    transient, then records `keep` revolutions starting `start` of a revolution after a
+    transient, then records `keep` revolutions starting `start_fraction` of a revolution after a
     pulse (mid-revolution), sampled at `rate` Hz (not a whole number of samples a
     revolution, in general). Each probe (`probes`, name -> angle in degrees, default
     `{"a": 45, "b": 135}`) reads $(x + o_x)\cos\theta + (y + o_y)\sin\theta$ plus Gaussian
@@ -490,17 +493,26 @@ def synthetic_probe_record(
     """
     caller = "synthetic_probe_record"
     revolutions = check_int(caller, "revolutions", revolutions, 1)
-    keep = check_real(caller, "keep", keep, 0.0, revolutions)
+    if isinstance(keep, float) and not isinstance(keep, bool):
+        if not keep.is_integer():
+            raise ValueError(f"{caller}: keep must be a whole number of revolutions, got {keep}")
+        warnings.warn(
+            f"{caller}: keep is an int (revolutions); pass {int(keep)}, not {keep}",
+            DeprecationWarning,
+            stacklevel=3,  # the caller of the @renamed wrapper
+        )
+        keep = int(keep)
+    keep = check_int(caller, "keep", keep, 1, revolutions - 1)
     rate = check_real(caller, "rate", rate, 0.0)
     probes = check_probes(caller, {"a": 45.0, "b": 135.0} if probes is None else probes)
     scale = unit_scale(caller, units)
-    check_real(caller, "start", start, -1e-12, 1.0)
+    check_real(caller, "start_fraction", start_fraction, -1e-12, 1.0)
     check_int(caller, "pulse_samples", pulse_samples, 1)
     if isinstance(noise, bool) or not (isinstance(noise, (int, float)) and noise >= 0):
         raise ValueError(f"{caller}: noise must be a fraction of delta >= 0, got {noise!r}")
     n = float(resolve_speed(params, speed_ratio, speed, caller=caller))
     transient = revolutions - keep
-    tau0 = TWO_PI * (math.floor(transient) + start)
+    tau0 = TWO_PI * (math.floor(transient) + start_fraction)
     count = int(keep * TWO_PI / n * rate)
     t_rec = tau0 / n + np.arange(count) / rate
     tau = n * t_rec

@@ -32,6 +32,7 @@ from jaxtyping import Array, Complex, Float
 
 from ._contact import AbstractContact, HardContact
 from ._custom_types import BoolScalar, IntScalar, Scalar, State
+from ._deprecate import renamed
 from ._misc import (
     apply_control,
     check_int,
@@ -442,18 +443,19 @@ def _settled_guess(
     return jnp.asarray(points[-1])
 
 
+@renamed(guess="x0", tol="newton_tol")
 def periodic_orbit(
     params: RotorParams,
     speed_ratio=None,
     *,
     speed=None,
     period: int = 1,
-    guess: State | None = None,
+    x0: State | None = None,
     contact: AbstractContact = HardContact(),
     solver: diffrax.AbstractAdaptiveSolver | None = None,
     rtol=1e-11,
     atol=1e-17,
-    tol=1e-8,
+    newton_tol=1e-8,
     max_steps: int | None = None,
     max_newton_steps: int = 40,
     settle: int = 300,
@@ -472,14 +474,14 @@ def periodic_orbit(
     - `params`: the `RotorParams`.
     - `speed_ratio`: shaft speed as $n/\bar\omega_n$; or `speed`: $n$ in rad/s. Exactly one.
     - `period`: k, the revolutions after which the orbit repeats (1 for synchronous P1).
-    - `guess`: a state $(u_x, u_x', u_y, u_y')$ (m, primes $d/d\tau$) at $\tau = 0$ to start
+    - `x0`: a state $(u_x, u_x', u_y, u_y')$ (m, primes $d/d\tau$) at $\tau = 0$ to start
       Newton's method from, e.g. a `Response.poincare` point. None: from a simulation of
       `settle` revolutions from the static deflection (`_settled_guess`).
     - `contact`: the contact law.
     - `solver`: a diffrax adaptive solver; default `Tsit5`.
     - `rtol`, `atol`: integrator tolerances (atol in m). Tighter than `simulate`'s defaults:
       the map's accuracy bounds how small the residual can get.
-    - `tol`: Newton's tolerance on the residual $\max|P^k(x) - x|/\delta$.
+    - `newton_tol`: Newton's tolerance on the residual $\max|P^k(x) - x|/\delta$.
     - `max_steps`: the integrator's step budget per revolution (default 4000).
     - `max_newton_steps`: Newton iterations at most.
     - `settle`: revolutions of the simulation behind the default guess.
@@ -496,26 +498,25 @@ def periodic_orbit(
     settle = check_int(caller, "settle", settle)
     max_steps = resolve_max_steps(caller, max_steps)
     check_tolerances(caller, rtol, atol)
-    check_tolerance(caller, "tol", tol, 1.0)
+    check_tolerance(caller, "newton_tol", newton_tol, 1.0)
     n = resolve_speed(params, speed_ratio, speed, caller)
-    if guess is not None:
-        guess = jnp.asarray(guess, dtype=jnp.float64)
-        if guess.shape != (4,) or not np.all(np.isfinite(np.asarray(guess))):
+    if x0 is not None:
+        x0 = jnp.asarray(x0, dtype=jnp.float64)
+        if x0.shape != (4,) or not np.all(np.isfinite(np.asarray(x0))):
             raise ValueError(
-                f"{caller}: guess must be a finite state [ux, ux', uy, uy'] of shape (4,), "
-                f"got {guess!r}"
+                f"{caller}: x0 must be a finite state [ux, ux', uy, uy'] of shape (4,), got {x0!r}"
             )
     solver = default_solver() if solver is None else solver
     setup = _MapSetup(
         params, n, contact, solver, jnp.asarray(rtol), jnp.asarray(atol), None, period, max_steps
     )
-    if guess is None:
-        guess = _settled_guess(params, n, period, contact, settle)
-        if guess is None:
+    if x0 is None:
+        x0 = _settled_guess(params, n, period, contact, settle)
+        if x0 is None:
             nan = np.full(4, np.nan)
             return _make_orbit(setup, nan, None, np.full((4, 4), np.nan), np.nan, False, 0, 3)
     z, monodromy, residual, converged, iterations = _newton(
-        setup, np.asarray(guess) / float(params.delta), None, tol, max_newton_steps
+        setup, np.asarray(x0) / float(params.delta), None, newton_tol, max_newton_steps
     )
     if converged:
         # Near grazing, polish on the map with the orbit's shallow contacts resolved.
@@ -523,6 +524,8 @@ def periodic_orbit(
         if ok:
             setup = setup.with_windows(r)
         if setup.windows is not None:
-            z, monodromy, residual, converged, more = _newton(setup, z, None, tol, max_newton_steps)
+            z, monodromy, residual, converged, more = _newton(
+                setup, z, None, newton_tol, max_newton_steps
+            )
             iterations += more
     return _make_orbit(setup, z, None, monodromy, residual, converged, iterations)

@@ -282,13 +282,13 @@ def probe_record(
     speed,
     *,
     revolutions=300,
-    keep=10.0,
+    keep=10,
     rate=20000.0,
     probes=None,
     units="um",
     offset=(0.0, 0.0),
     imbalance_phase=0.0,
-    start=0.37,
+    start_fraction=0.37,
     noise=0.0,
     pulse_samples=3,
     clock=12.5,
@@ -301,7 +301,7 @@ def probe_record(
 
     The rotor (normal force kc (r - delta)^exponent) with the imbalance force at
     ``imbalance_phase`` at every keyphasor pulse (tau = 2 pi k), from the static deflection;
-    recorded for ``keep`` revolutions from ``start`` of a revolution after the pulse that
+    recorded for ``keep`` revolutions from ``start_fraction`` of a revolution after the pulse that
     ends ``floor(revolutions - keep)`` revolutions, at ``rate`` Hz. Each probe (name ->
     angle in degrees from +x, counter-clockwise; default {"a": 45, "b": 135}) reads
     (x + o_x) cos(angle) + (y + o_y) sin(angle), o = ``offset`` (m), plus Gaussian noise of
@@ -314,7 +314,7 @@ def probe_record(
     """
     probes = {"a": 45.0, "b": 135.0} if probes is None else dict(probes)
     p = row(params, speed)
-    tau0 = TWO_PI * (math.floor(revolutions - keep) + start)
+    tau0 = TWO_PI * (math.floor(revolutions - keep) + start_fraction)
     t_record = tau0 / speed + np.arange(int(keep * TWO_PI / speed * rate)) / rate
     tau = speed * t_record
     states = integrate(p, static_state(params), tau, imbalance_phase, exponent, rtol, atol)

@@ -98,8 +98,8 @@ def test_poincare_period_rejects_bad_input():
     points = np.zeros((10, 4))
     with pytest.raises(ValueError, match="max_period"):
         rotorjax.poincare_period(points, 1e-4, max_period=6)
-    with pytest.raises(ValueError, match="tol"):
-        rotorjax.poincare_period(points, 1e-4, tol=0.0)
+    with pytest.raises(ValueError, match="period_tol"):
+        rotorjax.poincare_period(points, 1e-4, period_tol=0.0)
     with pytest.raises(ValueError, match="delta"):
         rotorjax.poincare_period(points, -1.0)
     with pytest.raises(ValueError, match="shape"):

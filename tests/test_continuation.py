@@ -46,7 +46,7 @@ def branch():
         _c(0.48),
         _c(0.46),
         speed_ratio=RATIO,
-        guess=start.state,
+        x0=start.state,
     )
 
 
@@ -86,7 +86,7 @@ def test_branch_points_are_fixed_points(branch):
     """Every point of the branch is an orbit: a plain shooting solve at its value agrees."""
     i = len(branch.values) // 2
     p = dataclasses.replace(branch.params, c=branch.values[i])
-    orbit = rj.periodic_orbit(p, RATIO, guess=branch.states[i]).check()
+    orbit = rj.periodic_orbit(p, RATIO, x0=branch.states[i]).check()
     delta = float(p.delta)
     np.testing.assert_allclose(
         np.asarray(orbit.state) / delta, np.asarray(branch.states[i]) / delta, atol=1e-6
@@ -269,7 +269,7 @@ def test_neimark_sacker_matches_torus_onset_in_simulation():
     delta = float(p.delta)
     radii = []
     for offset in (-0.0015, 0.001, 0.004):
-        orbit = rj.periodic_orbit(p, onset + offset, guess=ns.state).check()
+        orbit = rj.periodic_orbit(p, onset + offset, x0=ns.state).check()
         eigenvalues, vectors = np.linalg.eig(np.asarray(orbit.monodromy))
         k = int(np.argmax(np.abs(eigenvalues)))
         mode = np.linalg.inv(vectors)[k]  # the critical mode's left eigenvector
@@ -344,7 +344,7 @@ def test_branch_success_reason_and_check():
     needs at these tolerances finds no orbit at all (reported in the Branch, not raised);
     300 succeeds, although 3 revolutions need 666."""
     p = rj.presets.symmetric(1, c=4820.0, delta=1.0)
-    common = dict(speed_ratio=RATIO, guess=jnp.zeros(4), period=3, switch=0)
+    common = dict(speed_ratio=RATIO, x0=jnp.zeros(4), period=3, switch=0)
     with pytest.warns(RuntimeWarning, match="no period-3 orbit"):
         lost = rj.continuation(p, "c", 4820.0, 4900.0, max_steps=111, **common)
     assert not bool(lost.success) and lost.values.shape == (0,) and lost.states.shape == (0, 4)

@@ -26,8 +26,8 @@ TIGHT_STEPS = 222
 RETIRED = {"periods", "samples_per_period", "samples_per_rev", "n_periods", "exponent_periods"}
 
 
-def _public_callables():
-    for module in (rj, rotorjax.plot):
+def public_callables():
+    for module in (rj, rotorjax.plot, presets):
         for name in dir(module):
             obj = getattr(module, name)
             if name.startswith("_") or not callable(obj) or inspect.ismodule(obj):
@@ -42,7 +42,7 @@ def _public_callables():
 def test_public_signatures_use_only_the_vocabulary():
     checked = 0
     offending = []
-    for qualname, obj in _public_callables():
+    for qualname, obj in public_callables():
         try:
             signature = inspect.signature(obj)
         except (TypeError, ValueError):  # builtins without a signature
@@ -156,7 +156,7 @@ BUDGET_CALLS = {
         STEPS,
     ),
     "periodic_orbit": (
-        lambda k: rj.periodic_orbit(LINEAR, RATIO, period=3, guess=np.zeros(4), max_steps=k),
+        lambda k: rj.periodic_orbit(LINEAR, RATIO, period=3, x0=np.zeros(4), max_steps=k),
         3,
         TIGHT_STEPS,
     ),

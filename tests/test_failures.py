@@ -116,7 +116,7 @@ def test_lyapunov_divergence_in_tangent_leg_fails():
 
 def test_periodic_orbit_divergent_guess_fails():
     # A guess 1 cm out (111 clearances): metres where clearances were meant.
-    orbit = _quiet(rj.periodic_orbit, P, 1.54, period=1, guess=[0.01, 0, 0, 0], max_newton_steps=3)
+    orbit = _quiet(rj.periodic_orbit, P, 1.54, period=1, x0=[0.01, 0, 0, 0], max_newton_steps=3)
     assert not bool(orbit.success)
     assert int(orbit.result) == 2 and BOUND in orbit.reason
 

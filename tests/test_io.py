@@ -242,7 +242,7 @@ def branch():
         return 2 * zeta * float(params.m) * float(params.omega_bar)
 
     branch = rj.continuation(
-        params, "c", c(0.48), c(0.46), speed_ratio=RATIO, guess=start.state, max_points=6
+        params, "c", c(0.48), c(0.46), speed_ratio=RATIO, x0=start.state, max_points=6
     )
     return start, branch
 
@@ -254,7 +254,7 @@ PERIODIC_LAW = rj.SmoothContact(width=0.05, law=rj.HardContact(friction=rj.SlipF
 def law_orbit(branch):
     """The same orbit with a non-default law (Newton from the hard law's fixed point)."""
     start, _ = branch
-    return rj.periodic_orbit(start.params, RATIO, guess=start.state, contact=PERIODIC_LAW).check()
+    return rj.periodic_orbit(start.params, RATIO, x0=start.state, contact=PERIODIC_LAW).check()
 
 
 @pytest.mark.slow
@@ -429,7 +429,7 @@ def basin_map():
         uy=[-0.5 * d, 0.0, 0.5 * d],
         revolutions=6,
         keep=4,
-        tol=0.5,
+        period_tol=0.5,
         max_period=2,
     )
 

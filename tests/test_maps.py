@@ -269,7 +269,7 @@ def test_basins_find_both_coexisting_orbits(coexisting):
     assert set(fractions) == {0, 1} and min(fractions.values()) >= 1 / 16
     orbits = []
     for points in b.attractors:
-        orbit = rj.periodic_orbit(p, 1.54, period=1, guess=points[0]).check()
+        orbit = rj.periodic_orbit(p, 1.54, period=1, x0=points[0]).check()
         orbits.append(orbit)
         # Measured: the 300-revolution attractor points lie within 2e-6 delta of the Newton
         # solutions; bound 1e-4 delta. Both are stable (multipliers inside the unit circle).

@@ -66,7 +66,9 @@ def test_probe_records_are_the_closed_form_steady_state(rotor, generator):
     record's tau (the first sample `START` of a revolution after a pulse), and the
     keyphasor column is on at the pulses tau = 2 pi k."""
     n = float(rotor.speed(RATIO))
-    options = dict(revolutions=12, keep=2.0, probes=PROBES, imbalance_phase=PHASE, start=START)
+    options = dict(
+        revolutions=12, keep=2, probes=PROBES, imbalance_phase=PHASE, start_fraction=START
+    )
     if generator == "rotorjax":
         record = synthetic_probe_record(rotor, RATIO, **options)
     else:
@@ -93,7 +95,7 @@ def test_oracle_probe_record_equals_rotorjax_with_contact(rotor):
     `Orbit.from_arrays`."""
     options = dict(
         revolutions=40,
-        keep=2.5,
+        keep=3,
         probes=PROBES,
         imbalance_phase=PHASE,
         offset=(3e-6, -2e-6),

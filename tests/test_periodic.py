@@ -175,8 +175,8 @@ def test_unstable_orbit_is_not_what_simulation_finds(fig4):
 def test_bad_input(fig3):
     with pytest.raises(ValueError, match="period"):
         rj.periodic_orbit(fig3, RATIO, period=0)
-    with pytest.raises(ValueError, match="guess"):
-        rj.periodic_orbit(fig3, RATIO, guess=[0.0, 0.0])
+    with pytest.raises(ValueError, match="x0"):
+        rj.periodic_orbit(fig3, RATIO, x0=[0.0, 0.0])
     with pytest.raises(ValueError, match="rtol"):
         rj.periodic_orbit(fig3, RATIO, rtol=2.0)
     with pytest.raises(TypeError, match="exactly one"):
@@ -185,7 +185,7 @@ def test_bad_input(fig3):
 
 def test_failure_is_reported(fig3):
     # Far too few Newton iterations from a poor guess: reported as failed, data NaN.
-    orbit = rj.periodic_orbit(fig3, RATIO, guess=[0.0, 0.0, 0.0, 0.0], max_newton_steps=1)
+    orbit = rj.periodic_orbit(fig3, RATIO, x0=[0.0, 0.0, 0.0, 0.0], max_newton_steps=1)
     assert not bool(orbit.success)
     assert np.all(np.isnan(np.asarray(orbit.state)))
     with pytest.raises(RuntimeError, match="no periodic orbit"):
@@ -195,7 +195,7 @@ def test_failure_is_reported(fig3):
 
 def test_failed_integration_is_reported(fig3):
     # A step budget of 20 per revolution (the map needs a few hundred): code 2, data NaN.
-    orbit = rj.periodic_orbit(fig3, RATIO, guess=[0.0, 0.0, 0.0, 0.0], max_steps=20)
+    orbit = rj.periodic_orbit(fig3, RATIO, x0=[0.0, 0.0, 0.0, 0.0], max_steps=20)
     assert not bool(orbit.success) and int(orbit.result) == 2
     assert "integration of the map failed" in orbit.reason
     assert np.all(np.isnan(np.asarray(orbit.multipliers)))

@@ -185,7 +185,7 @@ def test_fits_a_raw_probe_record_with_nuisances(tmp_path):
         units="um",
         offset=offset,
         imbalance_phase=phase,
-        start=0.37,
+        start_fraction=0.37,
         noise=0.01,
         seed=2,
     )
