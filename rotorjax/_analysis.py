@@ -2,22 +2,22 @@ r"""Reading a response: period of the Poincaré points, and the periodic / quasi
 chaotic verdict (Section 3.1).
 
 **The period tolerance.** Two Poincaré points are "the same" when their states differ by
-less than `tol` $\cdot\,\delta$ in the Euclidean norm of $(u_x, u_x', u_y, u_y')$ (all in m;
-primes are $d/d\tau$, so velocities are on the displacement scale). The default
-$10^{-3}$ sits two decades from what was measured on the paper's PS1 cases at
-$n = 1.54\,\omega_n$ (Figs. 3-6, 10) at the paper's tolerances (rtol $10^{-9}$, atol
-$10^{-13}$ m), both ways:
+less than `period_tol` $\cdot\,\delta$ in the Euclidean norm of $(u_x, u_x', u_y, u_y')$
+(all in m; primes are $d/d\tau$, so velocities are on the displacement scale). The default
+$10^{-3}$ has to sit between two scales, with decades of margin on either side at the
+paper's integrator tolerances:
 
-- below it: the scatter of returns of a converged orbit, $\approx 10^{-5}\delta$ for P1, P2
-  and P3 (each contact kink costs the Runge-Kutta step its order), and the undecayed
-  transient of the slowly converging P12 after 1500 revolutions, $2\times10^{-4}\delta$
-  (its leading exponent is only $-0.034$ per revolution);
-- above it: the closest distinct points of a real orbit, $8\times10^{-2}\delta$ (P12 compared
-  six revolutions apart), and the chaotic case's near-returns, $\geq 0.3\,\delta$.
+- above the scatter of the returns of a converged orbit (each contact kink costs the
+  Runge-Kutta step its order, so the returns scatter far more than rtol), and above the
+  undecayed transient of a slowly converging long period (Fig. 6's P12 contracts slowly);
+- below the distance between the closest distinct points of a real orbit, and below a
+  chaotic response's near-returns.
 
-A quasiperiodic orbit whose rotation number is near a rational $p/q$ nearly returns after
-$q$ revolutions: Fig. 7's (PS3, $n = 2.25\,\omega_n$) comes back within
-$1.5\times10^{-3}\delta$ after 40. So keep `max_period` no larger than the question needs.
+`tests/test_analysis.py` checks the periods and verdicts of the paper's PS1 cases at
+$n = 1.54\,\omega_n$ (Figs. 3-6, 10) with the default. A quasiperiodic orbit whose
+rotation number is near a rational $p/q$ nearly returns after $q$ revolutions (Fig. 7's,
+PS3 at $n = 2.25\,\omega_n$, after 40), so keep `max_period` no larger than the question
+needs.
 """
 
 import math
@@ -209,8 +209,8 @@ def classify(
     The defaults: `exponent_tol` = 0.01 per revolution (the floor of a 500-revolution
     window's initial-vector bias), `confidence` = 3 standard errors, `resolution` = 0.05
     per revolution (narrower than the contraction of the slowest periodic paper case,
-    Fig. 6's P12 at -0.03, plus its own uncertainty). The chaotic Fig. 10 case (PS1,
-    c = 4309.5 N s/m) has about +0.13.
+    Fig. 6's P12, plus its own uncertainty, so that such an orbit is never read as a
+    torus).
 
     **Arguments:**
 

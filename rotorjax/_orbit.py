@@ -453,7 +453,7 @@ def synthetic_orbit(
     return Orbit(tau / n, x, y, n)
 
 
-@renamed(start="start_fraction")
+@renamed(start="start_fraction", offset="probe_offset")
 def synthetic_probe_record(
     params: RotorParams,
     speed_ratio=None,
@@ -464,7 +464,7 @@ def synthetic_probe_record(
     rate: float = 20000.0,
     probes=None,
     units: str = "um",
-    offset=(0.0, 0.0),
+    probe_offset=(0.0, 0.0),
     imbalance_phase: float = 0.0,
     start_fraction: float = 0.37,
     noise: float = 0.0,
@@ -483,7 +483,7 @@ def synthetic_probe_record(
     pulse (mid-revolution), sampled at `rate` Hz (not a whole number of samples a
     revolution, in general). Each probe (`probes`, name -> angle in degrees, default
     `{"a": 45, "b": 135}`) reads $(x + o_x)\cos\theta + (y + o_y)\sin\theta$ plus Gaussian
-    noise of standard deviation `noise * delta`, in `units`; $o$ = `offset` (m) is the
+    noise of standard deviation `noise * delta`, in `units`; $o$ = `probe_offset` (m) is the
     stator centre in the probes' frame. The keyphasor column `kp` is 1 on the
     `pulse_samples` samples from each pulse on, 0 elsewhere; the time column `t` is the
     acquisition clock, `clock` s at the first sample.
@@ -532,7 +532,7 @@ def synthetic_probe_record(
     if sol.result != diffrax.RESULTS.successful:
         raise RuntimeError(f"{caller}: the simulation failed: {sol.result}")
     ys = np.asarray(sol.ys)
-    x, y = ys[:, 0] + float(offset[0]), ys[:, 2] + float(offset[1])
+    x, y = ys[:, 0] + float(probe_offset[0]), ys[:, 2] + float(probe_offset[1])
     rng = np.random.default_rng(seed)
     sigma = noise * float(params.delta)
     columns = {"t": clock + t_rec - t_rec[0]}

@@ -18,7 +18,8 @@ so it does not leak into the low subharmonics, and is reported as the 0-order li
 **Measured orbits.** Both functions accept an `Orbit` (a probe record) as well: its
 samples per revolution need not be whole and its span need not be a whole number of
 revolutions, so the lines fall between bins in general; the Hann window keeps their
-leakage local (a line reads within about 15 % of its amplitude, -1.4 dB at worst).
+leakage local, and its scalloping loss (1.42 dB for a line midway between two bins) bounds
+how low a line between bins reads.
 """
 
 from typing import Literal

@@ -457,7 +457,7 @@ def regime_map(sweep, *, classification=None, axes=None):
     - `sweep`: a two-parameter `rotorjax.Sweep` (`sweep(params, {a: v1, b: v2}, ...)`); the
       first control is the horizontal axis.
     - `classification`: the verdicts to draw (default `sweep.classification`; e.g.
-      `rotorjax.classify_sweep(sweep, tol=...)` for other tolerances).
+      `rotorjax.classify_sweep(sweep, period_tol=...)` for other tolerances).
     - `axes`: one or two matplotlib `Axes` to draw into; default a new figure.
 
     **Returns:** the matplotlib `Figure`.

@@ -17,7 +17,6 @@ states PS6's value ("$\sqrt{k_c/k} = 32.34$"). We use kc = (row value)$^2$ k; th
 All values SI: m (kg), stiffness (N/m), c (N s/m), e and delta (m).
 """
 
-from dataclasses import replace
 from typing import NamedTuple
 
 from ._params import RotorParams
@@ -163,103 +162,95 @@ class PaperCase(NamedTuple):
 _CENTRED = (0.0, 0.0, 0.0, 0.0)
 
 
+# The response cases of section 3: figure panel, the paper's caption in short, the preset
+# (`by_name`) and its overrides, n / omega_bar, the paper's verdict.
+_CASES = (
+    ("fig3", "Period-1 response, PS1, c = 3943.6 (zeta = 0.36)", "sym1", {"c": 3943.6}, 1.54, "P1"),
+    ("fig4", "Period-2 response, PS1, c = 4820.0 (zeta = 0.44)", "sym1", {"c": 4820.0}, 1.54, "P2"),
+    ("fig5", "Period-3 response, PS1, c = 4381.8 (zeta = 0.4)", "sym1", {"c": 4381.8}, 1.54, "P3"),
+    (
+        "fig6",
+        "Period-12 response, PS1, c = 4321.5 (zeta = 0.3945)",
+        "sym1",
+        {"c": 4321.5},
+        1.54,
+        "P12",
+    ),
+    ("fig7", "Quasiperiodic response, PS3", "sym3", {}, 2.25, "quasiperiodic"),
+    ("fig8", "Quasiperiodic response, PS3", "sym3", {}, 2.41, "quasiperiodic"),
+    ("fig9a", "Quasiperiodic response, PS6, sqrt(kc/k) = 32.34", "sym6", {}, 2.5, "quasiperiodic"),
+    (
+        "fig9b",
+        "Quasiperiodic response, PS6, sqrt(kc/k) = 66.67",
+        "sym6",
+        {"kc": 66.67**2 * 2.0e6},
+        2.5,
+        "quasiperiodic",
+    ),
+    (
+        "fig10",
+        "Chaotic response, PS1, c = 4309.5 (zeta = 0.3934)",
+        "sym1",
+        {"c": 4309.5},
+        1.54,
+        "chaotic",
+    ),
+    ("fig11", "Chaotic response, PS4", "sym4", {}, 1.545, "chaotic"),
+    ("fig12", "Chaotic response, PS3", "sym3", {}, 1.34, "chaotic"),
+    ("fig13", "Chaotic response, asymmetric PS2", "asym2", {}, 2.0, "chaotic"),
+    ("fig15a", "PS2, c = 4685.2, with gravity", "sym2", {"c": 4685.2}, 1.5, ""),
+    (
+        "fig15b",
+        "PS2, c = 4685.2, without gravity: no contact",
+        "sym2",
+        {"c": 4685.2, "g": 0.0},
+        1.5,
+        "no contact",
+    ),
+    ("fig15c", "PS2, c = 4685.2, with gravity", "sym2", {"c": 4685.2}, 2.5, "P7"),
+    (
+        "fig15d",
+        "PS2, c = 4685.2, without gravity: fully contacting synchronous",
+        "sym2",
+        {"c": 4685.2, "g": 0.0},
+        2.5,
+        "P1",
+    ),
+    ("fig15e", "PS2, c = 4685.2, with gravity", "sym2", {"c": 4685.2}, 3.5, "quasiperiodic"),
+    (
+        "fig15f",
+        "PS2, c = 4685.2, without gravity",
+        "sym2",
+        {"c": 4685.2, "g": 0.0},
+        3.5,
+        "quasiperiodic",
+    ),
+    ("fig16a", "Asymmetric PS1, kxy = 0", "asym1", {"kxy": 0.0}, 2.0, "P1"),
+    ("fig16b", "Asymmetric PS1, kxy = kyy/4", "asym1", {"kxy": 0.25e6}, 2.0, "P1"),
+    ("fig16c", "Asymmetric PS1, kxy = kyy/2", "asym1", {"kxy": 0.5e6}, 2.0, "P5"),
+)
+# Asymmetric set 1 with kxy = ratio * kyy beyond positive definiteness: figure panel,
+# kxy / kyy, the paper's verdict; these start from the centred rotor (`_CENTRED`).
+_CENTRED_CASES = (("fig16d", 0.8, "quasiperiodic"), ("fig16e", 1.0, ""), ("fig16f", 2.0, "chaotic"))
+
+
 def paper_cases() -> dict[str, PaperCase]:
     """The response cases of Figs. 3-13, 15 and 16, keyed by figure panel."""
     import warnings
 
-    s1, s2 = symmetric(1, c=1.0), symmetric(2, c=4685.2)
-    cases = [
-        # figure, the paper's caption in short, parameters, n / omega_bar, paper's verdict
-        (
-            "fig3",
-            "Period-1 response, PS1, c = 3943.6 (zeta = 0.36)",
-            replace(s1, c=3943.6),
-            1.54,
-            "P1",
-        ),
-        (
-            "fig4",
-            "Period-2 response, PS1, c = 4820.0 (zeta = 0.44)",
-            replace(s1, c=4820.0),
-            1.54,
-            "P2",
-        ),
-        (
-            "fig5",
-            "Period-3 response, PS1, c = 4381.8 (zeta = 0.4)",
-            replace(s1, c=4381.8),
-            1.54,
-            "P3",
-        ),
-        (
-            "fig6",
-            "Period-12 response, PS1, c = 4321.5 (zeta = 0.3945)",
-            replace(s1, c=4321.5),
-            1.54,
-            "P12",
-        ),
-        ("fig7", "Quasiperiodic response, PS3", symmetric(3), 2.25, "quasiperiodic"),
-        ("fig8", "Quasiperiodic response, PS3", symmetric(3), 2.41, "quasiperiodic"),
-        (
-            "fig9a",
-            "Quasiperiodic response, PS6, sqrt(kc/k) = 32.34",
-            symmetric(6),
-            2.5,
-            "quasiperiodic",
-        ),
-        (
-            "fig9b",
-            "Quasiperiodic response, PS6, sqrt(kc/k) = 66.67",
-            symmetric(6, kc=66.67**2 * 2.0e6),
-            2.5,
-            "quasiperiodic",
-        ),
-        (
-            "fig10",
-            "Chaotic response, PS1, c = 4309.5 (zeta = 0.3934)",
-            replace(s1, c=4309.5),
-            1.54,
-            "chaotic",
-        ),
-        ("fig11", "Chaotic response, PS4", symmetric(4), 1.545, "chaotic"),
-        ("fig12", "Chaotic response, PS3", symmetric(3), 1.34, "chaotic"),
-        ("fig13", "Chaotic response, asymmetric PS2", asymmetric(2), 2.0, "chaotic"),
-        ("fig15a", "PS2, c = 4685.2, with gravity", s2, 1.5, ""),
-        (
-            "fig15b",
-            "PS2, c = 4685.2, without gravity: no contact",
-            replace(s2, g=0.0),
-            1.5,
-            "no contact",
-        ),
-        ("fig15c", "PS2, c = 4685.2, with gravity", s2, 2.5, "P7"),
-        (
-            "fig15d",
-            "PS2, c = 4685.2, without gravity: fully contacting synchronous",
-            replace(s2, g=0.0),
-            2.5,
-            "P1",
-        ),
-        ("fig15e", "PS2, c = 4685.2, with gravity", s2, 3.5, "quasiperiodic"),
-        ("fig15f", "PS2, c = 4685.2, without gravity", replace(s2, g=0.0), 3.5, "quasiperiodic"),
-        ("fig16a", "Asymmetric PS1, kxy = 0", asymmetric(1, kxy=0.0), 2.0, "P1"),
-        ("fig16b", "Asymmetric PS1, kxy = kyy/4", asymmetric(1, kxy=0.25e6), 2.0, "P1"),
-        ("fig16c", "Asymmetric PS1, kxy = kyy/2", asymmetric(1, kxy=0.5e6), 2.0, "P5"),
-    ]
-    out = {f: PaperCase(f, d, p, s, t) for f, d, p, s, t in cases}
+    out = {
+        figure: PaperCase(figure, caption, by_name(preset, **overrides), ratio, verdict)
+        for figure, caption, preset, overrides, ratio, verdict in _CASES
+    }
     with warnings.catch_warnings():  # these supports are knowingly not positive definite
         warnings.simplefilter("ignore", UserWarning)
-        for figure, ratio, kind in (
-            ("fig16d", 0.8, "quasiperiodic"),
-            ("fig16e", 1.0, ""),
-            ("fig16f", 2.0, "chaotic"),
-        ):
+        for figure, ratio, verdict in _CENTRED_CASES:
             out[figure] = PaperCase(
                 figure,
                 f"Asymmetric PS1, kxy = {ratio:g} kyy (support not positive definite)",
                 asymmetric(1, kxy=ratio * 1.0e6),
                 2.0,
-                kind,
+                verdict,
                 x0=_CENTRED,
             )
     return out

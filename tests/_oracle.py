@@ -286,7 +286,7 @@ def probe_record(
     rate=20000.0,
     probes=None,
     units="um",
-    offset=(0.0, 0.0),
+    probe_offset=(0.0, 0.0),
     imbalance_phase=0.0,
     start_fraction=0.37,
     noise=0.0,
@@ -304,7 +304,7 @@ def probe_record(
     recorded for ``keep`` revolutions from ``start_fraction`` of a revolution after the pulse that
     ends ``floor(revolutions - keep)`` revolutions, at ``rate`` Hz. Each probe (name ->
     angle in degrees from +x, counter-clockwise; default {"a": 45, "b": 135}) reads
-    (x + o_x) cos(angle) + (y + o_y) sin(angle), o = ``offset`` (m), plus Gaussian noise of
+    (x + o_x) cos(angle) + (y + o_y) sin(angle), o = ``probe_offset`` (m), plus Gaussian noise of
     standard deviation ``noise * delta``, in ``units``. The keyphasor ``kp`` is 1 on the
     samples less than ``pulse_samples / rate`` s after a pulse; the time ``t`` starts at
     ``clock`` s.
@@ -318,7 +318,7 @@ def probe_record(
     t_record = tau0 / speed + np.arange(int(keep * TWO_PI / speed * rate)) / rate
     tau = speed * t_record
     states = integrate(p, static_state(params), tau, imbalance_phase, exponent, rtol, atol)
-    x, y = states[:, 0] + offset[0], states[:, 2] + offset[1]
+    x, y = states[:, 0] + probe_offset[0], states[:, 2] + probe_offset[1]
     rng = np.random.default_rng(seed)
     columns = {"t": clock + t_record - t_record[0]}
     for name, angle in probes.items():

@@ -16,8 +16,8 @@ import pytest  # noqa: E402
 
 
 def pytest_xdist_auto_num_workers(config):
-    """`-n auto` (pyproject's addopts): one worker per core, at most 4; each worker
-    compiles its own programs and holds about 1.3 GB."""
+    """`-n auto` (pyproject's addopts): one worker per core, at most 4, because each
+    worker compiles and holds its own XLA programs."""
     return max(1, min(os.cpu_count() or 1, 4))
 
 
@@ -25,8 +25,8 @@ def pytest_xdist_auto_num_workers(config):
 def _release_compiled_code():
     """Drop JAX's compiled executables after each test module: one worker process runs
     many modules, and keeping every module's XLA programs (hundreds of vmapped solves)
-    alive grows it by gigabytes (a one-process run crashed in XLA compilation at 80 % of
-    the suite); each module compiles what it needs anyway."""
+    alive would grow its memory without bound; each module compiles what it needs
+    anyway."""
     yield
     jax.clear_caches()
     gc.collect()

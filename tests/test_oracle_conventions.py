@@ -98,7 +98,7 @@ def test_oracle_probe_record_equals_rotorjax_with_contact(rotor):
         keep=3,
         probes=PROBES,
         imbalance_phase=PHASE,
-        offset=(3e-6, -2e-6),
+        probe_offset=(3e-6, -2e-6),
         noise=0.01,
         seed=3,
     )

@@ -183,7 +183,7 @@ def test_fits_a_raw_probe_record_with_nuisances(tmp_path):
         keep=6,
         probes=probes,
         units="um",
-        offset=offset,
+        probe_offset=offset,
         imbalance_phase=phase,
         start_fraction=0.37,
         noise=0.01,

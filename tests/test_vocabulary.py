@@ -311,7 +311,6 @@ VOCABULARY = {
             "synthetic_probe_record": ("um", "it writes a record as a probe system does, in um")
         },
     ),
-    "offset": Arg("the stator centre (x, y) in the probes' frame (m)", None, (0.0, 0.0)),
     "start_fraction": Arg(
         "the fraction of a revolution after a keyphasor pulse at which a record begins",
         "float",
@@ -391,7 +390,7 @@ RENAMES = {
     "classify": {"tol": "period_tol"},
     "classify_sweep": {"tol": "period_tol"},
     "basins": {"tol": "period_tol"},
-    "synthetic_probe_record": {"start": "start_fraction"},
+    "synthetic_probe_record": {"start": "start_fraction", "offset": "probe_offset"},
     "identify": {"start": "search"},
 }
 OLD_NAME_KEPT = {
@@ -607,6 +606,19 @@ def test_an_old_name_warns_and_reaches_the_new_one(function, args, kwargs, error
             function(*args, **kwargs)
 
 
+def test_both_names_at_once_are_refused():
+    """Every wrapper knows its renames: the old and the new name together are a
+    `TypeError` naming the new one, before the function runs."""
+    functions = {obj.__qualname__: obj for _, obj in _entry_points()}
+    checked = 0
+    for where, renames in _wrappers().items():
+        for old, new in renames.items():
+            with pytest.raises(TypeError, match=f"give {new} only"):
+                functions[where](**{old: None, new: None})
+            checked += 1
+    assert checked >= 10
+
+
 def test_an_old_name_works():
     """The old name gives the new name's result; both at once is refused."""
     # Period-2 points: tolerances either side of their 0.5 delta spacing.
@@ -628,3 +640,15 @@ def test_keep_of_a_probe_record_is_a_whole_number_of_revolutions():
         rj.synthetic_probe_record(P, 1.54, revolutions=12, keep="2")
     with pytest.raises(ValueError, match="keep"):
         rj.synthetic_probe_record(P, 1.54, revolutions=12, keep=12)
+
+
+def test_a_whole_float_keep_still_works_with_a_warning():
+    record = dict(revolutions=3, rate=2000.0)
+    with pytest.warns(DeprecationWarning, match="keep is an int"):
+        old = rj.synthetic_probe_record(P, 1.54, keep=2.0, **record)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        new = rj.synthetic_probe_record(P, 1.54, keep=2, **record)
+    assert list(old) == list(new)
+    for name in new:
+        np.testing.assert_array_equal(old[name], new[name])

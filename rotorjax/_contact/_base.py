@@ -14,7 +14,7 @@ $F_N = 0$ in a neighbourhood of the centred rotor, so $F_N/r$ and its gradient a
 everywhere, including $r = 0$.
 
 **The force interface.** `force(ux, uy, kc, mu, delta, *, vx=None, vy=None, speed=None)`:
-positions (m) as before, and the rotor's velocity $(\dot u_x, \dot u_y)$ (m/s, physical
+the positions (m), and the rotor's velocity $(\dot u_x, \dot u_y)$ (m/s, physical
 time) and the shaft speed $n$ (rad/s), which damping and `SlipFriction` need. Laws that
 use neither (the paper's) never touch them, so their arithmetic is that of Eqs. (8)-(9)
 alone. Without velocities (a static force balance) the rate is 0 and the contact point
