@@ -493,7 +493,7 @@ def synthetic_probe_record(
     """
     caller = "synthetic_probe_record"
     revolutions = check_int(caller, "revolutions", revolutions, 1)
-    if isinstance(keep, float) and not isinstance(keep, bool):
+    if isinstance(keep, float):
         if not keep.is_integer():
             raise ValueError(f"{caller}: keep must be a whole number of revolutions, got {keep}")
         warnings.warn(

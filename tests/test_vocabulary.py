@@ -176,8 +176,8 @@ VOCABULARY = {
         "int",
         VARIES,
         why="each entry point's default is what its analysis needs settled (classify's "
-        "1500: the slowest paper case's transient); simulate and sweep ask for it; figures "
-        "take None (all) or their own window",
+        "1500: the paper's own run length); simulate and sweep ask for it; figures take "
+        "None (all) or their own window",
     ),
     "keep": Arg(
         "the revolutions kept at the end of a run, one Poincaré point each",
