@@ -796,7 +796,7 @@ def _plot(args) -> int:
     _agg()
     import matplotlib.pyplot as plt
 
-    from ._figures import redraw
+    from .plot import redraw
     from ._io import load
 
     path = Path(args.file)

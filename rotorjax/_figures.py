@@ -1,4 +1,5 @@
-r"""The figures rotordynamicists read: the cascade of a speed sweep and the orbit plot.
+r"""The figures rotordynamicists read: the cascade of a speed sweep, the orbit plot, and
+Fig. 14 (gravity against imbalance).
 
 Re-exported by `rotorjax.plot`. Axis units are chosen per figure: frequency in orders of
 the shaft speed (`"order"`), Hz or cycles per minute (`"cpm"`); shaft speed as
@@ -7,9 +8,13 @@ draws the same from a result in memory and from one read back by `rotorjax.load`
 """
 
 import math
+from typing import NamedTuple
 
 import matplotlib.pyplot as plt
 import numpy as np
+
+from ._gravity import gravity_forcing, gravity_threshold
+from ._params import RotorParams
 
 FREQUENCY_UNITS = ("order", "Hz", "cpm")
 SPEED_UNITS = ("ratio", "rad/s", "rpm")
@@ -102,6 +107,26 @@ def cascade_figure(
     **Returns:** the matplotlib `Figure`.
     """
     caller = "cascade_figure"
+    _check_cascade(caller, sweep, style, frequency_unit, speed_unit, max_order, decades)
+    cascade = _cascade_data(caller, sweep, speed_unit, max_order, decades)
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(8, 6), layout="constrained")
+    else:
+        fig = ax.figure
+    if style == "map":
+        _cascade_map(fig, ax, cascade, frequency_unit)
+    else:
+        _cascade_waterfall(ax, cascade, frequency_unit, speed_unit, decades)
+    _order_guides(ax, cascade, orders, max_order, frequency_unit)
+    ax.axvline(0.0, color="k", lw=0.5)
+    ax.set_xlabel(frequency_label(frequency_unit))
+    ax.set_ylabel(speed_label(speed_unit))
+    kept = np.shape(sweep.poincare)[-2]
+    ax.set_title(f"cascade: full spectrum of the last {kept} revolutions")
+    return fig
+
+
+def _check_cascade(caller, sweep, style, frequency_unit, speed_unit, max_order, decades):
     if style not in ("waterfall", "map"):
         raise ValueError(f"{caller}: style must be 'waterfall' or 'map', got {style!r}")
     _check_unit(caller, "frequency_unit", frequency_unit, FREQUENCY_UNITS)
@@ -112,6 +137,22 @@ def cascade_figure(
         )
     if not max_order > 0 or not decades > 0:
         raise ValueError(f"{caller}: max_order and decades must be > 0")
+
+
+class _Cascade(NamedTuple):
+    """What a cascade draws: the orders shown, each member's log amplitude (μm) clipped
+    at `floor`, the speeds (rad/s) and their axis values `y`, and the members drawn."""
+
+    order: np.ndarray
+    logs: np.ndarray
+    speed: np.ndarray
+    y: np.ndarray
+    members: np.ndarray
+    floor: float
+    peak: float
+
+
+def _cascade_data(caller, sweep, speed_unit, max_order, decades) -> _Cascade:
     order = np.asarray(sweep.order)
     amplitude = np.asarray(sweep.spectrum) * _MICRONS
     ok = np.asarray(sweep.success)
@@ -128,61 +169,66 @@ def cascade_figure(
     peak = float(np.max(amplitude[members]))
     floor = peak * 10.0 ** (-decades)
     logs = np.log10(np.clip(amplitude, floor, None))
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(8, 6), layout="constrained")
-    else:
-        fig = ax.figure
+    return _Cascade(order, logs, speed, y, members, floor, peak)
 
-    if style == "map":
-        # Quadrilateral cells: x edges per member (Hz and cpm scale with speed), y edges
-        # half-way between neighbouring speeds.
-        ys = y[members]
-        if ys.size == 1:
-            edges = np.array([ys[0] * 0.99, ys[0] * 1.01])
-        else:
-            mid = 0.5 * (ys[1:] + ys[:-1])
-            edges = np.concatenate([[2 * ys[0] - mid[0]], mid, [2 * ys[-1] - mid[-1]]])
-        d = np.diff(order).min(initial=1.0) if order.size > 1 else 1.0
-        order_edges = np.concatenate([order - 0.5 * d, [order[-1] + 0.5 * d]])
-        speeds = speed[members]
-        speed_edges = np.interp(edges, ys, speeds) if ys.size > 1 else speeds[[0, 0]]
-        x = frequency_in(frequency_unit, order_edges[None, :], speed_edges[:, None])
-        yy = np.broadcast_to(edges[:, None], x.shape)
-        mesh = ax.pcolormesh(
-            x,
-            yy,
-            logs[members],
-            shading="flat",
-            cmap="viridis",
-            vmin=math.log10(floor),
-            vmax=math.log10(peak),
-        )
-        fig.colorbar(mesh, ax=ax, label=r"$\log_{10}$ whirl amplitude (μm)")
+
+def _cascade_map(fig, ax, c: _Cascade, frequency_unit) -> None:
+    # Quadrilateral cells: x edges per member (Hz and cpm scale with speed), y edges
+    # half-way between neighbouring speeds.
+    ys = c.y[c.members]
+    if ys.size == 1:
+        edges = np.array([ys[0] * 0.99, ys[0] * 1.01])
     else:
-        ys = y[members]
-        spacing = np.min(np.diff(ys)) if ys.size > 1 else 1.0
-        height = 2.5 * spacing / decades  # a trace rises `decades` x this over its floor
-        for rank, m in enumerate(members):
-            x = frequency_in(frequency_unit, order, speed[m])
-            base = y[m]
-            trace = base + height * (logs[m] - math.log10(floor))
-            # Front (low speed) traces hide what rises behind them, as on a cascade plot.
-            z = 3.0 - rank / (2.0 * members.size)
-            ax.fill_between(x, base, trace, color="white", zorder=z, lw=0)
-            ax.plot(x, trace, color="C0", lw=0.7, zorder=z)
-        unit = {"ratio": "", "rad/s": " rad/s", "rpm": " rpm"}[speed_unit]
-        ax.text(
-            0.99,
-            0.01,
-            f"trace height: {decades:g} decades of amplitude = "
-            f"{2.5 * spacing:.3g}{unit} of speed axis",
-            transform=ax.transAxes,
-            ha="right",
-            va="bottom",
-            fontsize="small",
-        )
-    low, top = y[members].min(), y[members].max()
-    per_speed = top / speed[members][np.argmax(y[members])]  # axis units per rad/s
+        mid = 0.5 * (ys[1:] + ys[:-1])
+        edges = np.concatenate([[2 * ys[0] - mid[0]], mid, [2 * ys[-1] - mid[-1]]])
+    order = c.order
+    d = np.diff(order).min(initial=1.0) if order.size > 1 else 1.0
+    order_edges = np.concatenate([order - 0.5 * d, [order[-1] + 0.5 * d]])
+    speeds = c.speed[c.members]
+    speed_edges = np.interp(edges, ys, speeds) if ys.size > 1 else speeds[[0, 0]]
+    x = frequency_in(frequency_unit, order_edges[None, :], speed_edges[:, None])
+    yy = np.broadcast_to(edges[:, None], x.shape)
+    mesh = ax.pcolormesh(
+        x,
+        yy,
+        c.logs[c.members],
+        shading="flat",
+        cmap="viridis",
+        vmin=math.log10(c.floor),
+        vmax=math.log10(c.peak),
+    )
+    fig.colorbar(mesh, ax=ax, label=r"$\log_{10}$ whirl amplitude (μm)")
+
+
+def _cascade_waterfall(ax, c: _Cascade, frequency_unit, speed_unit, decades) -> None:
+    ys = c.y[c.members]
+    spacing = np.min(np.diff(ys)) if ys.size > 1 else 1.0
+    height = 2.5 * spacing / decades  # a trace rises `decades` x this over its floor
+    for rank, m in enumerate(c.members):
+        x = frequency_in(frequency_unit, c.order, c.speed[m])
+        base = c.y[m]
+        trace = base + height * (c.logs[m] - math.log10(c.floor))
+        # Front (low speed) traces hide what rises behind them, as on a cascade plot.
+        z = 3.0 - rank / (2.0 * c.members.size)
+        ax.fill_between(x, base, trace, color="white", zorder=z, lw=0)
+        ax.plot(x, trace, color="C0", lw=0.7, zorder=z)
+    unit = {"ratio": "", "rad/s": " rad/s", "rpm": " rpm"}[speed_unit]
+    ax.text(
+        0.99,
+        0.01,
+        f"trace height: {decades:g} decades of amplitude = {2.5 * spacing:.3g}{unit} of speed axis",
+        transform=ax.transAxes,
+        ha="right",
+        va="bottom",
+        fontsize="small",
+    )
+
+
+def _order_guides(ax, c: _Cascade, orders, max_order, frequency_unit) -> None:
+    """Dashed guides at the whirl `orders`: vertical lines in orders, rays from the origin
+    in Hz or cpm; the speed axis starts just below the lowest member."""
+    low, top = c.y[c.members].min(), c.y[c.members].max()
+    per_speed = top / c.speed[c.members][np.argmax(c.y[c.members])]  # axis units per rad/s
     for nu in orders:
         if abs(nu) > max_order:
             continue
@@ -202,12 +248,6 @@ def cascade_figure(
             color="C3",
         )
     ax.set_ylim(low - 0.05 * (top - low + 1e-12), None)
-    ax.axvline(0.0, color="k", lw=0.5)
-    ax.set_xlabel(frequency_label(frequency_unit))
-    ax.set_ylabel(speed_label(speed_unit))
-    kept = np.shape(sweep.poincare)[-2]
-    ax.set_title(f"cascade: full spectrum of the last {kept} revolutions")
-    return fig
 
 
 def _keyphasor_points(t, x, y, speed):
@@ -368,70 +408,50 @@ def _fit_speed(fit) -> float | None:
     return None if speed is None else float(speed)
 
 
-def redraw(result, *, delta: float | None = None) -> dict:
-    """The figures that fit a result, by name: what `rotorjax plot FILE` draws.
+def gravity_figure(
+    params: RotorParams,
+    speed_ratios=None,
+    *,
+    ratio: float = 0.1,
+):
+    r"""Fig. 14: the gravity and imbalance terms of Eq. (13) against shaft speed.
 
-    - `Response`: `"response"` (the four panels) and `"orbit"`;
-    - `Sweep`: a two-parameter grid: `"regime_map"` (`plot.regime_map`: the verdicts,
-      and the exponents when it has them); one control: `"bifurcation_ux"`,
-      `"bifurcation_uy"`, and `"cascade"` and `"cascade_map"` when it kept spectra;
-    - `Basins`: `"basins"` (`plot.basin_figure`);
-    - `Branch`: `"branches"`; `Fit`: `"orbit"` (measured and fitted);
-    - `Orbit` (measured): `"orbit"`, given `delta`;
-    - `PeriodicOrbit`: `"orbit"`, the orbit integrated over one period from its fixed
-      point with its own contact law (a short solve).
+    Plots the imbalance amplitude $\epsilon$ and the gravity term $g/n^2$ (m) on a log scale
+    against $n/\bar\omega_n$, with the threshold above which gravity is below `ratio`
+    times imbalance (`gravity_threshold`).
 
-    **Arguments:** `result`: a rotorjax result, e.g. from `rotorjax.load`; `delta`: the
-    clearance (m) for a measured `Orbit`.
+    **Arguments:**
 
-    **Returns:** a dict name -> matplotlib `Figure`.
+    - `params`: the `RotorParams` (uses `e`, `g` and $\bar\omega_n$).
+    - `speed_ratios`: the speed ratios plotted; default 200 points from 0.5 to 6 or past
+      the threshold.
+    - `ratio`: the gravity-to-imbalance ratio that sets the threshold (0.1: the paper's
+      "an order of magnitude").
 
-    **Raises:** `TypeError` for a result with no figure.
+    **Returns:** the matplotlib `Figure`.
     """
-    from ._continuation import Branch
-    from ._maps import Basins
-    from ._orbit import Orbit
-    from ._periodic import PeriodicOrbit
-    from ._solve import Response, simulate
-    from ._sweep import Sweep
-    from .plot import (
-        basin_figure,
-        bifurcation_figure,
-        branches_figure,
-        regime_map,
-        response_figure,
-    )
+    threshold = float(gravity_threshold(params, ratio))
+    if speed_ratios is None:
+        speed_ratios = np.linspace(0.5, max(6.0, 1.5 * threshold), 200)
+    speed_ratios = np.asarray(speed_ratios, dtype=np.float64)
+    if speed_ratios.ndim != 1 or speed_ratios.size < 2 or np.any(~(speed_ratios > 0)):
+        raise ValueError("gravity_figure: speed_ratios must be a 1-D array of values > 0")
+    gravity = np.asarray(gravity_forcing(params, speed_ratios))
+    imbalance = np.full_like(speed_ratios, float(params.e))
 
-    if isinstance(result, Response):
-        return {"response": response_figure(result), "orbit": orbit_figure(result)}
-    if isinstance(result, Basins):
-        return {"basins": basin_figure(result)}
-    if isinstance(result, Sweep) and isinstance(result.name, tuple):
-        return {"regime_map": regime_map(result)}
-    if isinstance(result, Sweep):
-        out = {f"bifurcation_{c}": bifurcation_figure(result, coordinate=c) for c in ("ux", "uy")}
-        if getattr(result, "spectrum", None) is not None:
-            out["cascade"] = cascade_figure(result)
-            out["cascade_map"] = cascade_figure(result, style="map")
-        return out
-    if isinstance(result, Branch):
-        return {"branches": branches_figure(result)}
-    if isinstance(result, Orbit):
-        return {"orbit": orbit_figure(result, delta=delta)}
-    if isinstance(result, PeriodicOrbit):
-        result.check()
-        k = result.period
-        # With the orbit's own contact law (the paper's for a file from before orbits
-        # recorded one: PeriodicOrbit's default).
-        response = simulate(
-            result.params,
-            speed=result.speed,
-            x0=result.state,
-            revolutions=k,
-            keep=k,
-            contact=result.contact,
-        )
-        return {"orbit": orbit_figure(response)}
-    if hasattr(result, "measured") and hasattr(result, "model"):
-        return {"orbit": orbit_figure(result)}
-    raise TypeError(f"rotorjax plot: no figure for a {type(result).__name__}")
+    fig, ax = plt.subplots(figsize=(6, 4), layout="constrained")
+    ax.semilogy(speed_ratios, imbalance, label="imbalance, ε")
+    ax.semilogy(speed_ratios, gravity, label="gravity, g / n²")
+    ax.semilogy(speed_ratios, ratio * imbalance, ls=":", color="C0", lw=0.8, label=f"{ratio:g} ε")
+    ax.axvline(
+        threshold,
+        ls="--",
+        color="k",
+        lw=0.8,
+        label=rf"threshold $n/\bar\omega_n$ = {threshold:.3g}",
+    )
+    ax.set_xlabel(r"shaft speed ratio $n/\bar\omega_n$ (–)")
+    ax.set_ylabel("forcing amplitude in Eq. (13) (m)")
+    ax.set_title(f"Influence of gravity, ε = {float(params.e):.3g} m")
+    ax.legend(fontsize="small")
+    return fig

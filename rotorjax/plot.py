@@ -5,6 +5,9 @@ Every function returns a matplotlib `Figure`; saving it is the caller's choice. 
 matplotlib's backend as you like before calling (the CLI uses Agg).
 """
 
+import dataclasses
+from typing import NamedTuple
+
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -12,14 +15,12 @@ from ._figures import (
     LABELS,
     SPEED_UNITS,
     cascade_figure,
+    gravity_figure,
     orbit_figure,
-    redraw,
     speed_in,
     speed_label,
 )
-from ._gravity import gravity_forcing, gravity_threshold
 from ._orbit import Orbit
-from ._params import RotorParams
 from ._solve import Response
 from ._spectrum import full_spectrum, spectrum
 
@@ -98,9 +99,8 @@ def response_figure(
     py = np.asarray(response.poincare[:, 2]) / delta
     ratio = float(response.speed_ratio)
     title = rf"$n/\bar\omega_n$ = {ratio:.4g}, $\zeta$ = {float(response.params.zeta):.4g}"
-    return _four_panels(
-        response, time, ux, uy, px, py, coordinate, max_order, full, classification, title, 1.0, "δ"
-    )
+    panels = _Panels(coordinate, max_order, full, classification, title, circle=1.0, unit="δ")
+    return _four_panels(response, _Traces(time, ux, uy, px, py), panels)
 
 
 def _orbit_figure(orbit, coordinate, max_order, full, classification, revolutions, clearance):
@@ -117,28 +117,52 @@ def _orbit_figure(orbit, coordinate, max_order, full, classification, revolution
     uy = np.asarray(orbit.y[shown]) / scale
     poincare = np.asarray(orbit.poincare) / scale
     title = f"measured orbit, n = {float(orbit.speed):.6g} rad/s"
-    return _four_panels(
-        orbit,
-        time,
-        ux,
-        uy,
-        poincare[:, 0],
-        poincare[:, 1],
+    panels = _Panels(
         coordinate,
         max_order,
         full,
         classification,
         title,
-        1.0 if clearance is not None else None,
-        "δ" if clearance is not None else "μm",
+        circle=1.0 if clearance is not None else None,
+        unit="δ" if clearance is not None else "μm",
     )
+    traces = _Traces(time, ux, uy, poincare[:, 0], poincare[:, 1])
+    return _four_panels(orbit, traces, panels)
 
 
-def _four_panels(
-    record, time, ux, uy, px, py, coordinate, max_order, full, classification, title, circle, unit
-):
-    """The four panels; `circle`: radius of the clearance circle (None: none), `unit`
-    the displacement unit of the labels ("δ" for ratios to the clearance)."""
+@dataclasses.dataclass(frozen=True)
+class _Panels:
+    """How `response_figure` draws its four panels: the waveform's `coordinate`, the
+    spectrum's `max_order` and `full`ness, the `classification` and `title`; `circle` the
+    radius of the clearance circle (None: none), `unit` the displacement unit of the
+    labels ("δ" for ratios to the clearance)."""
+
+    coordinate: str
+    max_order: float
+    full: bool
+    classification: str | None
+    title: str
+    circle: float | None
+    unit: str
+
+
+class _Traces(NamedTuple):
+    """The drawn samples: revolutions `time`, displacements `ux`, `uy` and the Poincaré
+    points `px`, `py`, in the labels' unit."""
+
+    time: np.ndarray
+    ux: np.ndarray
+    uy: np.ndarray
+    px: np.ndarray
+    py: np.ndarray
+
+
+def _four_panels(record, traces: _Traces, panels: _Panels):
+    """The four panels of `record` (a `Response` or an `Orbit`)."""
+    time, ux, uy, px, py = traces
+    coordinate, max_order, full = panels.coordinate, panels.max_order, panels.full
+    circle, unit, title = panels.circle, panels.unit, panels.title
+    classification = panels.classification
     wave = {"r": np.hypot(ux, uy), "ux": ux, "uy": uy}[coordinate]
     over = r"$/\delta$ (–)" if unit == "δ" else f" ({unit})"
 
@@ -202,55 +226,6 @@ def _four_panels(
     if classification is not None:
         title += f": {classification}"
     fig.suptitle(title)
-    return fig
-
-
-def gravity_figure(
-    params: RotorParams,
-    speed_ratios=None,
-    *,
-    ratio: float = 0.1,
-):
-    r"""Fig. 14: the gravity and imbalance terms of Eq. (13) against shaft speed.
-
-    Plots the imbalance amplitude $\epsilon$ and the gravity term $g/n^2$ (m) on a log scale
-    against $n/\bar\omega_n$, with the threshold above which gravity is below `ratio`
-    times imbalance (`gravity_threshold`).
-
-    **Arguments:**
-
-    - `params`: the `RotorParams` (uses `e`, `g` and $\bar\omega_n$).
-    - `speed_ratios`: the speed ratios plotted; default 200 points from 0.5 to 6 or past
-      the threshold.
-    - `ratio`: the gravity-to-imbalance ratio that sets the threshold (0.1: the paper's
-      "an order of magnitude").
-
-    **Returns:** the matplotlib `Figure`.
-    """
-    threshold = float(gravity_threshold(params, ratio))
-    if speed_ratios is None:
-        speed_ratios = np.linspace(0.5, max(6.0, 1.5 * threshold), 200)
-    speed_ratios = np.asarray(speed_ratios, dtype=np.float64)
-    if speed_ratios.ndim != 1 or speed_ratios.size < 2 or np.any(~(speed_ratios > 0)):
-        raise ValueError("gravity_figure: speed_ratios must be a 1-D array of values > 0")
-    gravity = np.asarray(gravity_forcing(params, speed_ratios))
-    imbalance = np.full_like(speed_ratios, float(params.e))
-
-    fig, ax = plt.subplots(figsize=(6, 4), layout="constrained")
-    ax.semilogy(speed_ratios, imbalance, label="imbalance, ε")
-    ax.semilogy(speed_ratios, gravity, label="gravity, g / n²")
-    ax.semilogy(speed_ratios, ratio * imbalance, ls=":", color="C0", lw=0.8, label=f"{ratio:g} ε")
-    ax.axvline(
-        threshold,
-        ls="--",
-        color="k",
-        lw=0.8,
-        label=rf"threshold $n/\bar\omega_n$ = {threshold:.3g}",
-    )
-    ax.set_xlabel(r"shaft speed ratio $n/\bar\omega_n$ (–)")
-    ax.set_ylabel("forcing amplitude in Eq. (13) (m)")
-    ax.set_title(f"Influence of gravity, ε = {float(params.e):.3g} m")
-    ax.legend(fontsize="small")
     return fig
 
 
@@ -661,3 +636,65 @@ def fit_figure(fit, *, revolutions: float | None = None):
     verdict = "" if bool(fit.success) else "NOT a success: "
     fig.suptitle(verdict + ", ".join(parts), fontsize="small")
     return fig
+
+
+def redraw(result, *, delta: float | None = None) -> dict:
+    """The figures that fit a result, by name: what `rotorjax plot FILE` draws.
+
+    - `Response`: `"response"` (the four panels) and `"orbit"`;
+    - `Sweep`: a two-parameter grid: `"regime_map"` (`plot.regime_map`: the verdicts,
+      and the exponents when it has them); one control: `"bifurcation_ux"`,
+      `"bifurcation_uy"`, and `"cascade"` and `"cascade_map"` when it kept spectra;
+    - `Basins`: `"basins"` (`plot.basin_figure`);
+    - `Branch`: `"branches"`; `Fit`: `"orbit"` (measured and fitted);
+    - `Orbit` (measured): `"orbit"`, given `delta`;
+    - `PeriodicOrbit`: `"orbit"`, the orbit integrated over one period from its fixed
+      point with its own contact law (a short solve).
+
+    **Arguments:** `result`: a rotorjax result, e.g. from `rotorjax.load`; `delta`: the
+    clearance (m) for a measured `Orbit`.
+
+    **Returns:** a dict name -> matplotlib `Figure`.
+
+    **Raises:** `TypeError` for a result with no figure.
+    """
+    from ._continuation import Branch
+    from ._maps import Basins
+    from ._orbit import Orbit
+    from ._periodic import PeriodicOrbit
+    from ._solve import Response, simulate
+    from ._sweep import Sweep
+
+    if isinstance(result, Response):
+        return {"response": response_figure(result), "orbit": orbit_figure(result)}
+    if isinstance(result, Basins):
+        return {"basins": basin_figure(result)}
+    if isinstance(result, Sweep) and isinstance(result.name, tuple):
+        return {"regime_map": regime_map(result)}
+    if isinstance(result, Sweep):
+        out = {f"bifurcation_{c}": bifurcation_figure(result, coordinate=c) for c in ("ux", "uy")}
+        if getattr(result, "spectrum", None) is not None:
+            out["cascade"] = cascade_figure(result)
+            out["cascade_map"] = cascade_figure(result, style="map")
+        return out
+    if isinstance(result, Branch):
+        return {"branches": branches_figure(result)}
+    if isinstance(result, Orbit):
+        return {"orbit": orbit_figure(result, delta=delta)}
+    if isinstance(result, PeriodicOrbit):
+        result.check()
+        k = result.period
+        # With the orbit's own contact law (the paper's for a file from before orbits
+        # recorded one: PeriodicOrbit's default).
+        response = simulate(
+            result.params,
+            speed=result.speed,
+            x0=result.state,
+            revolutions=k,
+            keep=k,
+            contact=result.contact,
+        )
+        return {"orbit": orbit_figure(response)}
+    if hasattr(result, "measured") and hasattr(result, "model"):
+        return {"orbit": orbit_figure(result)}
+    raise TypeError(f"rotorjax plot: no figure for a {type(result).__name__}")

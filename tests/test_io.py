@@ -602,7 +602,7 @@ def test_every_loaded_result_redraws(
     import matplotlib.pyplot as plt
 
     from rotorjax._cli import main
-    from rotorjax._figures import redraw
+    from rotorjax.plot import redraw
 
     orbit, branch = branch
     measured, fit = fit
@@ -639,7 +639,7 @@ def test_every_loaded_result_redraws(
         extra = ["--delta", repr(delta)] if stem == "measured" else []
         assert main(["plot", str(path), "--dpi", "40", *extra]) == 0
         # The figures from the file hold the data that the API draws from the result in
-        # memory (`_figures.redraw`, plotting functions of `rotorjax.plot`): equal.
+        # memory (`plot.redraw`, plotting functions of `rotorjax.plot`): equal.
         figures = redraw(result, delta=delta)
         assert sorted(figures) == sorted(expected[stem])
         for name, figure in figures.items():
@@ -658,7 +658,8 @@ def test_loaded_periodic_orbit_redraws_with_its_own_law(law_orbit, tmp_path):
     simulated with that law and differs from the paper's law's from the same state."""
     import matplotlib.pyplot as plt
 
-    from rotorjax._figures import orbit_figure, redraw
+    from rotorjax._figures import orbit_figure
+    from rotorjax.plot import redraw
 
     loaded = rj.load(rj.save(law_orbit, tmp_path / "orbit.nc"))
 
