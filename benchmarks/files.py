@@ -47,7 +47,7 @@ def _synthetic_sweep():
     import jax.numpy as jnp
 
     import rotorjax as rj
-    from rotorjax._misc import PARAM_FIELDS
+    from rotorjax._controls import PARAM_FIELDS
 
     rng = np.random.default_rng(0)
     base = rj.presets.symmetric(1, c=4820.0)

@@ -41,9 +41,9 @@ from ._maps import REGIMES as REGIMES
 from ._maps import Basins as Basins
 from ._maps import basins as basins
 from ._maps import classify_sweep as classify_sweep
-from ._misc import CONTROLS as CONTROLS
-from ._misc import equilibrium_state as equilibrium_state
-from ._misc import static_state as static_state
+from ._controls import CONTROLS as CONTROLS
+from ._statics import equilibrium_state as equilibrium_state
+from ._statics import static_state as static_state
 from ._orbit import Orbit as Orbit
 from ._orbit import synthetic_orbit as synthetic_orbit
 from ._orbit import synthetic_probe_record as synthetic_probe_record
@@ -63,7 +63,10 @@ from ._tsit5 import UnrolledTsit5 as UnrolledTsit5
 from ._vector_field import DimensionalVectorField as DimensionalVectorField
 from ._vector_field import VectorField as VectorField
 
-__version__ = "0.1.0"
+from ._misc import VERSION
+
+__version__ = VERSION
+del VERSION
 
 
 def __getattr__(name):

@@ -58,7 +58,7 @@ def _formatter(prog):
 
 
 def _parameter_names() -> tuple[str, ...]:
-    from ._misc import PARAM_FIELDS
+    from ._controls import PARAM_FIELDS
 
     return PARAM_FIELDS + ("zeta",)
 
@@ -266,7 +266,7 @@ def _record(run: Path, args, params, given, **settings) -> Path:
     parameter set and every setting) and ``run/run.json`` (every argument of the run, for
     `--params run/run.json` to repeat it)."""
     from . import __version__
-    from ._misc import PARAM_FIELDS
+    from ._controls import PARAM_FIELDS
 
     record = {
         "rotorjax": __version__,
@@ -508,7 +508,7 @@ def _simulate(args) -> int:
 
 def _sweep(args) -> int:
     from . import _sweep as sweeps
-    from ._misc import RATIOS
+    from ._controls import RATIOS
 
     varied = RATIOS.get(args.param, (args.param,))[0]
     varies_speed = args.param in ("speed_ratio", "speed")
@@ -924,7 +924,7 @@ def _compare(args, orbit, guess, given, fit, run, path) -> int:
 
 def _axis(text: str) -> tuple[str, float, float, int]:
     """``CONTROL:FROM:TO:NUM`` of `rotorjax map`'s --x and --y."""
-    from ._misc import CONTROLS
+    from ._controls import CONTROLS
 
     parts = text.split(":")
     if len(parts) != 4:
@@ -948,7 +948,7 @@ def _axis(text: str) -> tuple[str, float, float, int]:
 def _map(args) -> int:
     """`rotorjax map`: a two-parameter sweep with exponents, its regime map and data."""
     from . import _sweep as sweeps
-    from ._misc import RATIOS
+    from ._controls import RATIOS
 
     (xname, x0_, x1, xn), (yname, y0, y1, yn) = args.x, args.y
     if xname == yname:
@@ -1234,7 +1234,7 @@ def _parsers(sub) -> None:
         preset_default="asym2",
         speed_help=" of each member when the control is not the speed (default: 2, Figs. 18-20)",
     )
-    from ._misc import CONTROLS
+    from ._controls import CONTROLS
 
     sweep.add_argument(
         "--param",

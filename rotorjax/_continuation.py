@@ -44,16 +44,11 @@ import numpy as np
 from jaxtyping import Array, Bool, Complex, Float, Int
 
 from ._contact import AbstractContact, HardContact
+from ._controls import apply_control, check_control
 from ._custom_types import BoolScalar, Scalar, State
-from ._misc import (
-    apply_control,
-    check_control,
-    check_int,
-    check_tolerance,
-    check_tolerances,
-    resolve_max_steps,
-    resolve_speed,
-)
+from ._dataset import AbstractSavable
+from ._layout import Layout, register, scalars
+from ._misc import check_int, check_tolerance, check_tolerances, resolve_max_steps, resolve_speed
 from ._params import RotorParams
 from ._periodic import (
     _contact_episodes,
@@ -61,12 +56,13 @@ from ._periodic import (
     _settled_guess,
     _sorted_eigvals,
 )
+from ._results import AbstractResult
 from ._solve import default_solver
 
 EVENT_KINDS = ("fold", "period_doubling", "neimark_sacker", "grazing")
 
 
-class BranchEvent(eqx.Module):
+class BranchEvent(AbstractSavable):
     """A bifurcation or grazing point located on a `Branch`.
 
     **Fields:**
@@ -87,7 +83,20 @@ class BranchEvent(eqx.Module):
     period: int = eqx.field(static=True)
 
 
-class Branch(eqx.Module):
+register(
+    BranchEvent,
+    Layout(
+        dims={
+            **scalars("value", "max_radius"),
+            "state": ("component",),
+            "multipliers": ("multiplier",),
+        },
+        units={"state": "m", "multipliers": "1", "max_radius": "1"},
+    ),
+)
+
+
+class Branch(AbstractResult, AbstractSavable):
     """A continued branch of period-`period` orbits.
 
     **Fields:**
@@ -129,18 +138,13 @@ class Branch(eqx.Module):
     termination: str = eqx.field(static=True)
     contact: AbstractContact = HardContact()
 
+    failure = "the continuation stopped short"
+
     @property
     def reason(self) -> str:
         """Why the continuation stopped short of the range, in words ("success" when it
         did not)."""
         return "success" if bool(np.asarray(self.success)) else self.termination
-
-    def check(self) -> "Branch":
-        """Raise `RuntimeError` with the reason if the branch stopped short; else return
-        self."""
-        if not bool(np.asarray(self.success)):
-            raise RuntimeError(f"rotorjax: the continuation stopped short: {self.reason}")
-        return self
 
     def events_of(self, kind: str) -> tuple[BranchEvent, ...]:
         """The events of one `kind`."""
@@ -148,12 +152,36 @@ class Branch(eqx.Module):
             raise ValueError(f"Branch.events_of: kind must be one of {EVENT_KINDS}, got {kind!r}")
         return tuple(e for e in self.events if e.kind == kind)
 
-    def to_xarray(self):
-        """This result as a labelled `xarray.Dataset`: named dimensions, coordinates,
-        units, the parameters as attributes (see `rotorjax.save`, which writes it)."""
-        from ._io import to_xarray
 
-        return to_xarray(self)
+register(
+    Branch,
+    Layout(
+        dims={
+            **scalars("params", "speed", "success"),
+            "values": ("point",),
+            "states": ("point", "component"),
+            "poincare": ("point", "revolution", "component"),
+            "multipliers": ("point", "multiplier"),
+            "stable": ("point",),
+            "max_radius": ("point",),
+            "contacts": ("point",),
+        },
+        units={
+            "states": "m",
+            "poincare": "m",
+            "multipliers": "1",
+            "max_radius": "1",
+            "contacts": "1",
+            "speed": "rad/s",
+        },
+        long_names={
+            "values": "control value along the branch (arclength order)",
+            "max_radius": "max r / delta over the orbit",
+            "contacts": "contact episodes per orbit",
+        },
+        coords=("values",),
+    ),
+)
 
 
 class _Point(NamedTuple):

@@ -136,6 +136,8 @@ from ._contact import (
 )
 from ._controller import switching_controller
 from ._custom_types import Array, BoolScalar, Float
+from ._dataset import AbstractSavable
+from ._layout import Layout, register, scalars
 from ._misc import check_int, check_real
 from ._orbit import Orbit
 from ._params import RotorParams
@@ -199,7 +201,7 @@ MIN_FREE_BUMPS = 8
 DISTINCT = 1e-3
 
 
-class Fit(eqx.Module):
+class Fit(AbstractSavable):
     """The result of `identify`.
 
     **Fields:**
@@ -388,12 +390,37 @@ class Fit(eqx.Module):
         )
         return "\n".join(lines)
 
-    def to_xarray(self):
-        """This result as a labelled `xarray.Dataset`: named dimensions, coordinates,
-        units, the parameters as attributes (see `rotorjax.save`, which writes it)."""
-        from ._io import to_xarray
 
-        return to_xarray(self)
+register(
+    Fit,
+    Layout(
+        dims={
+            **scalars("params", "start", "success"),
+            "covariance": ("fitted", "fitted_"),
+            "loss_history": ("step",),
+            "value_history": ("step", "fitted"),
+            "revolution_history": ("step",),
+            "t": ("sample",),
+            "measured": ("sample", "probe"),
+            "model": ("sample", "probe"),
+            "window_states": ("window", "component"),
+        },
+        units={
+            "t": "s",
+            "measured": "m",
+            "model": "m",
+            "window_states": "m",
+            "revolution_history": "1",
+        },
+        long_names={
+            "t": "fitted sample times",
+            "measured": "measured (x, y)",
+            "model": "simulated (x, y) of the fitted model",
+            "loss_history": "half the squared residual norm after each step",
+        },
+        coords=("t",),
+    ),
+)
 
 
 def _initial_velocity(tau: np.ndarray, u: np.ndarray, index: int, half: int = 3) -> float:

@@ -45,6 +45,8 @@ from jaxtyping import Array, Float
 
 from ._contact import AbstractContact, HardContact
 from ._custom_types import BoolScalar, IntScalar, Scalar, State
+from ._dataset import AbstractSavable
+from ._layout import Layout, register, scalars
 from ._misc import (
     check_int,
     check_tolerances,
@@ -52,27 +54,9 @@ from ._misc import (
     resolve_max_steps,
     resolve_speed,
 )
+from ._results import RESULTS, AbstractCodedResult, message
 from ._solve import _flow, _solve, check_initial_state, default_solver
 
-# Failure codes of an exponent estimate; `LyapunovExponent.reason` turns them into words.
-_REASONS = (
-    "success",
-    (
-        "the transient's solve failed (step budget of max_steps per revolution exhausted, "
-        "integrator failure, divergence beyond max(100 delta, 10 |static deflection|), or "
-        "invalid traced parameter values): raise max_steps or loosen rtol/atol"
-    ),
-    (
-        "a revolution of the tangent propagation failed (step budget of max_steps per "
-        "revolution exhausted, integrator failure, divergence beyond max(100 delta, "
-        "10 |static deflection|), invalid traced parameter values, or a tangent vector "
-        "that collapsed to zero): raise max_steps or loosen rtol/atol"
-    ),
-    (
-        "the tolerance check (the exponent again at rtol/100, atol/100) failed: raise "
-        "max_steps, or pass tolerance_revolutions=0 to skip the check"
-    ),
-)
 # Batches of the per-revolution log growth for the standard error by batch means.
 _BATCHES = 10
 # The tolerance check integrates again at the tolerances divided by this, with this many
@@ -82,7 +66,16 @@ _TIGHTER = 100.0
 _TIGHT_BUDGET = 3
 
 
-class LyapunovExponent(eqx.Module):
+# The outcomes of an exponent estimate, in the order of their codes (`result`).
+EXPONENT_OUTCOMES = (
+    RESULTS.successful,
+    RESULTS.transient_failed,
+    RESULTS.tangent_failed,
+    RESULTS.tolerance_check_failed,
+)
+
+
+class LyapunovExponent(AbstractCodedResult, AbstractSavable):
     r"""The largest Lyapunov exponent of the once-per-revolution map, with its uncertainty.
 
     `float(result)` is the exponent, so the result reads as a number where one is expected.
@@ -131,26 +124,37 @@ class LyapunovExponent(eqx.Module):
         (a missing term counts as 0); NaN on failure."""
         return float(combined_uncertainty(self.stderr, self.tolerance_error))
 
-    @property
-    def reason(self) -> str:
-        """Why the estimate failed, in words ("success" when it did not)."""
-        return _REASONS[int(np.asarray(self.result))]
-
-    def check(self) -> "LyapunovExponent":
-        """Raise `RuntimeError` with the reason if the estimate failed; else return self."""
-        if not bool(np.asarray(self.success)):
-            raise RuntimeError(f"rotorjax: the Lyapunov exponent failed: {self.reason}")
-        return self
+    outcomes = EXPONENT_OUTCOMES
+    failure = "the Lyapunov exponent failed"
 
     def __float__(self) -> float:
         return float(np.asarray(self.exponent))
 
-    def to_xarray(self):
-        """This result as a labelled `xarray.Dataset`: named dimensions, coordinates,
-        units, the parameters as attributes (see `rotorjax.save`, which writes it)."""
-        from ._io import to_xarray
 
-        return to_xarray(self)
+register(
+    LyapunovExponent,
+    Layout(
+        dims={
+            **scalars("exponent", "stderr", "tolerance_error", "rtol", "atol", "success", "result"),
+            "final_state": ("component",),
+        },
+        units={
+            "exponent": "1/revolution",
+            "stderr": "1/revolution",
+            "atol": "m",
+            "rtol": "1",
+            "final_state": "m",
+            "tolerance_error": "1/revolution",
+        },
+        long_names={
+            "exponent": "largest Lyapunov exponent of the once-per-revolution map",
+            "stderr": "standard error by batch means",
+            "tolerance_error": "estimated error from the integrator's tolerances "
+            "(tangent map at rtol/100 beside it, same trajectory)",
+            "final_state": "state after the last revolution",
+        },
+    ),
+)
 
 
 def combined_uncertainty(stderr, tolerance_error):
@@ -163,7 +167,7 @@ def combined_uncertainty(stderr, tolerance_error):
     return np.where(both, np.nan, total)
 
 
-class LyapunovSpectrum(eqx.Module):
+class LyapunovSpectrum(AbstractCodedResult, AbstractSavable):
     r"""All four Lyapunov exponents of the once-per-revolution map.
 
     `np.asarray(result)` is the array of exponents, so the result reads as one where an
@@ -188,19 +192,28 @@ class LyapunovSpectrum(eqx.Module):
     revolutions: int = eqx.field(static=True)
     transient: int = eqx.field(static=True)
 
-    @property
-    def reason(self) -> str:
-        """Why the estimate failed, in words ("success" when it did not)."""
-        return _REASONS[int(np.asarray(self.result))]
-
-    def check(self) -> "LyapunovSpectrum":
-        """Raise `RuntimeError` with the reason if the estimate failed; else return self."""
-        if not bool(np.asarray(self.success)):
-            raise RuntimeError(f"rotorjax: the Lyapunov spectrum failed: {self.reason}")
-        return self
+    outcomes = EXPONENT_OUTCOMES
+    failure = "the Lyapunov spectrum failed"
 
     def __array__(self, dtype=None, copy=None):
         return np.asarray(self.exponents, dtype=dtype)
+
+
+register(
+    LyapunovSpectrum,
+    Layout(
+        dims={
+            **scalars("rtol", "atol", "success", "result"),
+            "exponents": ("exponent",),
+            "final_state": ("component",),
+        },
+        units={"exponents": "1/revolution", "atol": "m", "rtol": "1", "final_state": "m"},
+        long_names={
+            "exponents": "Lyapunov exponents of the once-per-revolution map, decreasing",
+            "final_state": "state after the last revolution",
+        },
+    ),
+)
 
 
 def _one_revolution(params, speed, contact, solver, rtol, atol, max_steps):
@@ -313,7 +326,7 @@ def _exponents(
     the log growth per revolution `(window, n_vectors)`, the batch-means standard error and
     the tolerance error of the first exponent, the state at the start of every revolution
     of the window `(window, 4)` (Poincaré points), the final state and the failure code
-    (as in `_REASONS`). The transient is not differentiated: its steps only retry next to
+    (as in `EXPONENT_OUTCOMES`). The transient is not differentiated: its steps only retry next to
     the hard law's kink (`LandingController`), the window's are kept off it."""
     code = jnp.asarray(0)
     x = x0
@@ -334,13 +347,13 @@ def _exponents(
             fast_forcing=True,
             control="landing",
         )
-        code = jnp.where(response.success, 0, 1)
+        code = jnp.where(response.success, 0, LyapunovExponent.code(RESULTS.transient_failed))
         x = jnp.where(response.success, response.final_state, x0)
     start = x
     x, ok, growth, states = _tangent_window(
         params, speed, start, contact, solver, rtol, atol, window, max_steps, n_vectors
     )
-    code = jnp.where((code == 0) & ~ok, 2, code)
+    code = jnp.where((code == 0) & ~ok, LyapunovExponent.code(RESULTS.tangent_failed), code)
     tolerance_error = jnp.asarray(jnp.nan)
     if tolerance_revolutions > 0:
         # The tighter run takes about 100**(1/5) = 2.5 times the steps: 3 times the budget.
@@ -356,7 +369,8 @@ def _exponents(
             _TIGHT_BUDGET * max_steps,
         )
         tolerance_error = jnp.where(tight_ok, jnp.abs(difference), jnp.nan)
-        code = jnp.where((code == 0) & ~tight_ok, 3, code)
+        failed = LyapunovExponent.code(RESULTS.tolerance_check_failed)
+        code = jnp.where((code == 0) & ~tight_ok, failed, code)
     return dict(
         exponents=jnp.mean(growth, axis=0),
         growth=growth,
@@ -501,7 +515,9 @@ def lyapunov(
     code = int(out["code"])
     success = code == 0
     if not success:
-        warnings.warn(f"rotorjax.{caller}: {_REASONS[code]}", RuntimeWarning, stacklevel=2)
+        warnings.warn(
+            f"rotorjax.{caller}: {message(EXPONENT_OUTCOMES[code])}", RuntimeWarning, stacklevel=2
+        )
     nan = jnp.asarray(float("nan"))
     return LyapunovExponent(
         exponent=jnp.where(success, out["exponents"][0], nan),
@@ -569,7 +585,9 @@ def lyapunov_spectrum(
     )
     success = code == 0
     if not success:
-        warnings.warn(f"rotorjax.{caller}: {_REASONS[code]}", RuntimeWarning, stacklevel=2)
+        warnings.warn(
+            f"rotorjax.{caller}: {message(EXPONENT_OUTCOMES[code])}", RuntimeWarning, stacklevel=2
+        )
     return LyapunovSpectrum(
         exponents=jnp.asarray(np.sort(exponents)[::-1] if success else np.full(4, np.nan)),
         rtol=jnp.asarray(rtol, dtype=jnp.float64),

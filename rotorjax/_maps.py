@@ -18,7 +18,6 @@ any cyclic order, depending on where the member entered it).
 
 import dataclasses
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -32,8 +31,11 @@ from ._analysis import (
     poincare_period,
 )
 from ._contact import AbstractContact, HardContact
+from ._dataset import AbstractSavable
+from ._layout import Layout, register
 from ._misc import check_int, check_speed_choice, check_tolerance
 from ._params import RotorParams
+from ._results import AbstractResult
 from ._sweep import Sweep, sweep
 
 # Regime categories of a map, in the order of their integer codes (`regime_codes`).
@@ -96,7 +98,7 @@ def regime_codes(classification) -> np.ndarray:
     return codes
 
 
-class Basins(eqx.Module):
+class Basins(AbstractResult, AbstractSavable):
     r"""Basins of attraction on a grid of initial states.
 
     **Fields:**
@@ -123,7 +125,9 @@ class Basins(eqx.Module):
     attractors: tuple
     attractor_period: tuple
     sweep: Sweep
-    success: bool
+    success: np.bool_
+
+    failure = "a member's solve failed"
 
     @property
     def reason(self) -> str:
@@ -133,18 +137,38 @@ class Basins(eqx.Module):
         reasons = [r for r in self.sweep.reason if r != "success"]
         return f"{len(reasons)} members failed, the first: {reasons[0]}"
 
-    def check(self) -> "Basins":
-        """Raise `RuntimeError` with the reason if a member failed; else return self."""
-        if not self.success:
-            raise RuntimeError(f"rotorjax: basins: {self.reason}")
-        return self
-
     def fractions(self) -> dict:
         """The fraction of the grid in each basin, by label (the `APERIODIC` and `FAILED`
         labels included when present)."""
         labels = np.asarray(self.labels)
         values, counts = np.unique(labels, return_counts=True)
         return {int(v): float(c) / labels.size for v, c in zip(values, counts)}
+
+
+register(
+    Basins,
+    Layout(
+        dims={
+            "ux": ("ux",),
+            "uy": ("uy",),
+            "velocity": ("velocity_component",),
+            "labels": ("ux", "uy"),
+            "attractors": ("attractor_{i}_point", "component"),
+        },
+        units={"ux": "m", "uy": "m", "velocity": "m", "labels": "1", "attractors": "m"},
+        long_names={
+            "ux": "initial ux of the grid",
+            "uy": "initial uy of the grid",
+            "velocity": "initial (ux', uy') of every member (d/dtau)",
+            "labels": "attractor of each member (-1 aperiodic, -2 failed)",
+            "attractors": "Poincare set of attractor",
+        },
+        coords=("ux", "uy"),
+        derived=lambda basins: {
+            "velocity_component": (("velocity_component",), np.array(["ux'", "uy'"]), {})
+        },
+    ),
+)
 
 
 def _set_distance(a: np.ndarray, b: np.ndarray) -> float:
@@ -320,5 +344,5 @@ def basins(
         attractors=sets,
         attractor_period=set_periods,
         sweep=shaped,
-        success=bool(np.all(success)),
+        success=np.all(success),
     )

@@ -1,37 +1,26 @@
-r"""Shared machinery of the entry points: argument validation, speed and initial-state
-resolution, the list of `RotorParams` fields and the control table.
+r"""Shared machinery of the entry points (private helpers only): argument validation,
+speed and initial-state resolution.
 
-This is the ground floor above the parameters and contact laws (it imports only
-`_params`, `_contact` and `_custom_types`), so that `simulate`, `sweep`, `periodic_orbit`,
+It sits with the model, above the parameters and contact laws (it imports `_params`,
+`_contact`, `_custom_types` and `_statics`), so that `simulate`, `sweep`, `periodic_orbit`,
 `continuation`, `lyapunov`, `classify` and the command line check their arguments and name
 their controls the same way. Every refusal names the caller, the argument, the allowed
 range and the value received: ``"sweep: keep must be an integer in [1, 500], got 600"``.
 """
 
-import dataclasses
 import math
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-import optimistix as optx
 
-from ._contact import AbstractContact, HardContact
+from ._contact import AbstractContact
 from ._custom_types import Scalar, State
 from ._params import RotorParams, _concrete
+from ._statics import equilibrium_state, static_state
 
-PARAM_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(RotorParams))
-"""The `RotorParams` fields in declaration order (read from the dataclass)."""
-
-RATIOS: dict[str, tuple[str, str]] = {"kxx/kyy": ("kxx", "kyy"), "kxy/kyy": ("kxy", "kyy")}
-"""Ratio controls: name -> (field varied, field it is a ratio to, held fixed)."""
-
-CONTROLS: tuple[str, ...] = ("speed_ratio", "speed") + PARAM_FIELDS + tuple(RATIOS)
-r"""Parameter names a sweep or a branch can vary: the speed (as `speed_ratio`,
-$n/\bar\omega_n$, or `speed` in rad/s), any `RotorParams` field, or a stiffness ratio
-(`"kxx/kyy"` varies $k_{xx}$ = value $\cdot k_{yy}$ with $k_{yy}$ fixed, Figs. 19-20;
-`"kxy/kyy"` varies $k_{xy}$, Fig. 18)."""
+VERSION = "0.1.0"
+"""The package's version (`rotorjax.__version__`), recorded in every result file."""
 
 SPEED_ERROR = "give exactly one of speed_ratio (n / omega_bar) and speed (rad/s)"
 
@@ -126,69 +115,6 @@ def resolve_speed(params: RotorParams, speed_ratio, speed, caller: str) -> Scala
     return params.omega_bar * value if speed is None else value
 
 
-def static_state(params: RotorParams) -> State:
-    """The paper's initial condition: static deflection of the linear support under
-    gravity (the stator ignored), zero velocity. Traceable."""
-    ux, uy = params.static_deflection
-    zero = jnp.zeros_like(ux)
-    return jnp.stack([ux, zero, uy, zero])
-
-
-def _equilibrium_residual(u_scaled, args):
-    params, contact = args
-    u = u_scaled * params.delta
-    fx, fy = contact.force(u[0], u[1], params.kc, params.mu, params.delta)
-    rx = -(params.kxx * u[0] + params.kxy * u[1]) + fx
-    ry = -(params.kxy * u[0] + params.kyy * u[1]) + fy - params.m * params.g
-    # Scale forces by the support force at one clearance so that tolerances are relative.
-    scale = (jnp.abs(params.kxx) + jnp.abs(params.kyy) + params.kc) * params.delta
-    return jnp.stack([rx, ry]) / scale
-
-
-@eqx.filter_jit
-def equilibrium_solve(params: RotorParams, contact: AbstractContact):
-    """Newton's method on the static force balance: (u (m), ok, relative residual).
-    Traceable (sweeps vmap it)."""
-    ux, uy = params.static_deflection
-    guess = jnp.stack([ux, uy]) / params.delta
-    guess = jnp.where(jnp.all(jnp.isfinite(guess)), guess, jnp.zeros(2))
-    sol = optx.root_find(
-        _equilibrium_residual,
-        optx.Newton(rtol=1e-12, atol=1e-14),
-        guess,
-        args=(params, contact),
-        max_steps=100,
-        throw=False,
-    )
-    residual = jnp.max(jnp.abs(_equilibrium_residual(sol.value, (params, contact))))
-    ok = (sol.result == optx.RESULTS.successful) & (residual < 1e-9)
-    return sol.value * params.delta, ok, residual
-
-
-def equilibrium_state(params: RotorParams, contact: AbstractContact = HardContact()) -> State:
-    r"""Static equilibrium of the rotor under gravity, the stator contact included.
-
-    Solves $K u = F_C(u) - m g\,\hat y$ (Eqs. 10-11 with $\ddot u = \dot u = 0$ and no
-    imbalance) by Newton's method from the static deflection of the linear support.
-
-    **Arguments:**
-
-    - `params`: the `RotorParams`; `contact`: the contact law (default `HardContact()`).
-
-    **Returns:** the state $(u_x, 0, u_y, 0)$.
-
-    **Raises:** `RuntimeError` when Newton's method finds no equilibrium.
-    """
-    u, ok, residual = equilibrium_solve(params, contact)
-    if not bool(ok):
-        raise RuntimeError(
-            "rotorjax: no static equilibrium found (Newton's method on the static "
-            f"force balance did not converge; relative residual {float(residual):.3g}). "
-            "Check the support stiffnesses kxx, kyy, kxy, or pass x0 explicitly."
-        )
-    return jnp.stack([u[0], 0.0, u[1], 0.0])
-
-
 def resolve_initial_state(params: RotorParams, x0, contact: AbstractContact, caller: str) -> State:
     """The initial state for `x0`: None (static deflection), "equilibrium" (the static
     equilibrium with contact, `rotorjax.equilibrium_state`) or a finite state of shape
@@ -226,33 +152,3 @@ def resolve_initial_state(params: RotorParams, x0, contact: AbstractContact, cal
     x0 = jnp.asarray(x0, dtype=jnp.float64)
     check_finite(caller, "x0", x0)
     return x0
-
-
-def check_control(caller: str, name) -> str:
-    """`name` must be one of `CONTROLS`."""
-    if name not in CONTROLS:
-        raise ValueError(f"{caller}: name must be one of {', '.join(CONTROLS)}; got {name!r}")
-    return name
-
-
-def apply_control(params: RotorParams, speed, name: str | None, value):
-    """(params, speed) with the control `name` set to `value`; traceable and batchable
-    (`value` may be an array, then the varied field is too).
-
-    `"speed_ratio"` sets $n = $ value $\\cdot\\,\\bar\\omega_n$ of `params`; `"speed"` sets
-    $n$ (rad/s); a field replaces that field; a ratio `"a/b"` sets a = value $\\cdot$ b.
-    Varying a parameter leaves `speed` (rad/s) as given; a caller holding the speed ratio
-    fixed recomputes it from the new parameters' $\\bar\\omega_n$. `RotorParams` validates
-    concrete values, naming the field."""
-    if name is None:
-        return params, speed
-    if name == "speed_ratio":
-        return params, params.omega_bar * value
-    if name == "speed":
-        return params, jnp.asarray(value, dtype=jnp.float64)
-    if name in RATIOS:
-        varied, fixed = RATIOS[name]
-        return dataclasses.replace(params, **{varied: value * getattr(params, fixed)}), speed
-    if name in PARAM_FIELDS:
-        return dataclasses.replace(params, **{name: value}), speed
-    raise ValueError(f"apply_control: name must be one of {', '.join(CONTROLS)}; got {name!r}")

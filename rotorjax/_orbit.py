@@ -16,7 +16,9 @@ import numpy as np
 
 from ._contact import AbstractHardLaw, HardContact
 from ._custom_types import Array, Float, Scalar, Taus
-from ._misc import check_int, check_real, resolve_speed, static_state
+from ._dataset import AbstractSavable
+from ._layout import Layout, register
+from ._misc import check_int, check_real, resolve_speed
 from ._params import RotorParams
 from ._probes import (
     SPEED_TOLERANCE,
@@ -28,6 +30,7 @@ from ._probes import (
     xy_to_probes,
 )
 from ._solve import TWO_PI, default_solver, simulate
+from ._statics import static_state
 from ._vector_field import VectorField
 
 # A record shorter than this many revolutions holds too little of the orbit to fit to.
@@ -40,7 +43,7 @@ def _as_float(x):
     return jnp.asarray(x, dtype=jnp.float64)
 
 
-class Orbit(eqx.Module):
+class Orbit(AbstractSavable):
     """A measured orbit: two orthogonal proximity probes at a constant shaft speed.
 
     **Fields:**
@@ -359,12 +362,21 @@ class Orbit(eqx.Module):
         table = np.stack([np.asarray(self.t), np.asarray(self.x), np.asarray(self.y)], axis=1)
         np.savetxt(Path(path), table, delimiter=",", header="t,x,y", comments="", fmt="%.17g")
 
-    def to_xarray(self):
-        """This result as a labelled `xarray.Dataset`: named dimensions, coordinates,
-        units, the parameters as attributes (see `rotorjax.save`, which writes it)."""
-        from ._io import to_xarray
 
-        return to_xarray(self)
+register(
+    Orbit,
+    Layout(
+        dims={"t": ("time",), "x": ("time",), "y": ("time",), "speed": ()},
+        units={"t": "s", "x": "m", "y": "m", "speed": "rad/s"},
+        long_names={
+            "t": "time (keyphasor-aligned)",
+            "x": "probe x",
+            "y": "probe y",
+            "speed": "shaft speed n",
+        },
+        coords=("t",),
+    ),
+)
 
 
 def synthetic_orbit(

@@ -31,34 +31,15 @@ import numpy as np
 from jaxtyping import Array, Complex, Float
 
 from ._contact import AbstractContact, HardContact
+from ._controls import apply_control
 from ._custom_types import BoolScalar, IntScalar, Scalar, State
-from ._misc import (
-    apply_control,
-    check_int,
-    check_tolerance,
-    check_tolerances,
-    resolve_max_steps,
-    resolve_speed,
-)
+from ._dataset import AbstractSavable
+from ._layout import Layout, register, scalars
+from ._misc import check_int, check_tolerance, check_tolerances, resolve_max_steps, resolve_speed
 from ._params import RotorParams
+from ._results import RESULTS, AbstractCodedResult
 from ._solve import TWO_PI, _controller, _flow, default_solver, divergence_event, simulate
 from ._vector_field import VectorField
-
-# Failure codes of a periodic-orbit search; `PeriodicOrbit.reason` turns them into words.
-_REASONS = (
-    "success",
-    (
-        "Newton's method on P^k(x) - x did not converge within max_newton_steps (or met a "
-        "singular Jacobian); try another guess, e.g. a Poincaré point of a simulation"
-    ),
-    (
-        "an integration of the map failed (step budget of max_steps per revolution "
-        "exhausted, integrator failure, divergence beyond the bound max(100 delta, "
-        "10 |static deflection|), or invalid traced parameter values): raise max_steps or "
-        "loosen rtol/atol"
-    ),
-    "the simulation behind the default guess failed: pass guess= explicitly",
-)
 
 Monodromy = Float[Array, "4 4"]
 Multipliers = Complex[Array, "4"]
@@ -175,7 +156,7 @@ def _grazing_windows(r: np.ndarray, period: int):
     return jnp.asarray(grid)
 
 
-class PeriodicOrbit(eqx.Module):
+class PeriodicOrbit(AbstractCodedResult, AbstractSavable):
     r"""A periodic orbit of the rotor: a fixed point of the `period`-fold stroboscopic map.
 
     **Fields:**
@@ -224,29 +205,48 @@ class PeriodicOrbit(eqx.Module):
         r"""$n / \bar\omega_n$."""
         return self.speed / self.params.omega_bar
 
-    @property
-    def reason(self) -> str | list[str]:
-        """Why the search failed, in words ("success" when it did not)."""
-        codes = np.asarray(self.result)
-        if codes.ndim == 0:
-            return _REASONS[int(codes)]
-        return [_REASONS[int(c)] for c in codes.ravel()]
+    outcomes = (
+        RESULTS.successful,
+        RESULTS.newton_failed,
+        RESULTS.map_failed,
+        RESULTS.guess_failed,
+    )
+    failure = "no periodic orbit found"
 
-    def check(self) -> "PeriodicOrbit":
-        """Raise `RuntimeError` with the reason if the search failed; else return self."""
-        if not bool(np.all(np.asarray(self.success))):
-            raise RuntimeError(
-                f"rotorjax: no periodic orbit found: {self.reason} (residual "
-                f"{np.asarray(self.residual)} of the clearance)"
-            )
-        return self
+    def detail(self) -> str:
+        return f" (residual {np.asarray(self.residual)} of the clearance)"
 
-    def to_xarray(self):
-        """This result as a labelled `xarray.Dataset`: named dimensions, coordinates,
-        units, the parameters as attributes (see `rotorjax.save`, which writes it)."""
-        from ._io import to_xarray
 
-        return to_xarray(self)
+register(
+    PeriodicOrbit,
+    Layout(
+        dims={
+            **scalars(
+                "params", "speed", "max_radius", "residual", "success", "result", "num_newton_steps"
+            ),
+            "state": ("component",),
+            "poincare": ("revolution", "component"),
+            "monodromy": ("component", "component_in"),
+            "multipliers": ("multiplier",),
+        },
+        units={
+            "state": "m",
+            "poincare": "m",
+            "speed": "rad/s",
+            "monodromy": "1",
+            "multipliers": "1",
+            "max_radius": "1",
+            "residual": "1",
+        },
+        long_names={
+            "state": "fixed point of the period-fold map, state at tau = 0",
+            "monodromy": "d P^k / d x at the fixed point",
+            "multipliers": "Floquet multipliers",
+            "max_radius": "max r / delta",
+            "residual": "max |P^k(x) - x| / delta",
+        },
+    ),
+)
 
 
 def _sorted_eigvals(m) -> np.ndarray:
@@ -380,7 +380,8 @@ def _make_orbit(setup: _MapSetup, z, value, monodromy, residual, converged, iter
     success = bool(converged and ok)
     integrated = bool(np.isfinite(residual)) and (ok or not converged)
     if code is None:
-        code = 0 if success else (1 if integrated else 2)
+        outcome = RESULTS.newton_failed if integrated else RESULTS.map_failed
+        code = PeriodicOrbit.code(RESULTS.successful if success else outcome)
     nan4 = np.full(4, np.nan)
     delta = float(params.delta)
     return PeriodicOrbit(
@@ -513,7 +514,8 @@ def periodic_orbit(
         guess = _settled_guess(params, n, period, contact, settle)
         if guess is None:
             nan = np.full(4, np.nan)
-            return _make_orbit(setup, nan, None, np.full((4, 4), np.nan), np.nan, False, 0, 3)
+            failed = PeriodicOrbit.code(RESULTS.guess_failed)
+            return _make_orbit(setup, nan, None, np.full((4, 4), np.nan), np.nan, False, 0, failed)
     z, monodromy, residual, converged, iterations = _newton(
         setup, np.asarray(guess) / float(params.delta), None, tol, max_newton_steps
     )

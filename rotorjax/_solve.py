@@ -49,58 +49,45 @@ import numpy as np
 from ._contact import AbstractContact, HardContact
 from ._controller import landing_controller, switching_controller
 from ._custom_types import BoolScalar, IntScalar, Poincare, Scalar, State, Taus, Waveform
+from ._dataset import AbstractSavable
+from ._layout import REVOLUTION_ATTRS, Layout, dims_for, layout_of, register, scalars
 from ._misc import (
     check_int,
     check_tolerances,
-    equilibrium_solve,
     resolve_initial_state,
     resolve_max_steps,
     resolve_speed,
 )
 from ._params import RotorParams, _concrete
+from ._results import RESULTS, AbstractCodedResult, message
+from ._statics import equilibrium_solve
 from ._vector_field import VectorField
 
 TWO_PI = 2.0 * math.pi
 
-# Failure codes of a solve; `Response.reason` turns them into words.
-_REASONS = (
-    "success",
-    "max_steps reached: the step budget ran out before the last revolution "
-    "(raise max_steps, or loosen rtol/atol)",
-    "the integrator failed (step size underflow or another diffrax failure)",
-    "the state became non-finite (the solution diverged)",
-    "no static equilibrium found for x0='equilibrium' (Newton's method on the static force "
-    "balance did not converge); check kxx, kyy, kxy, or pass x0 explicitly",
-    (
-        "the solution diverged: the deflection |u| exceeded the divergence bound "
-        "max(100 delta, 10 |static deflection|) (loose tolerances, or a unit slip in x0 or "
-        "the parameters)"
-    ),
-    (
-        "invalid input values inside jit/vmap/grad: m and delta must be > 0; kxx, kyy, c, e, "
-        "kc and mu >= 0; speed > 0; rtol in (0, 1) and atol > 0; every value (parameters, "
-        "speed, x0, tolerances) finite; the contact law's own parameters in range "
-        "(SmoothContact width in (0, 1))"
-    ),
-)
-NO_EQUILIBRIUM = 4
-DIVERGED = 5
-INVALID = 6
 DIVERGENCE_CLEARANCES = 100.0
 """The divergence bound in clearances: |u| > max(100 delta, 10 |static deflection|)."""
 DIVERGENCE_STATIC = 10.0
 """The divergence bound's multiple of the linear static deflection's magnitude."""
 
 
-def _reason(code: int, bound: float | None, culprits: str = "") -> str:
-    """The words for result `code`; the divergence bound's value (m) for code 5 (None:
-    not known, the bound being traced); for code 6 the `culprits`, the inputs found out of
-    range (empty where none can be named: the traced tolerances are not recorded)."""
-    if code == DIVERGED and bound is not None:
-        return f"{_REASONS[code]}; here the bound is {float(bound):.4g} m"
-    if code == INVALID and culprits:
-        return f"{_REASONS[code]}; here {culprits}"
-    return _REASONS[code]
+def solve_reasons(result, codes: np.ndarray, culprits: str = "") -> list[str]:
+    """The words for the flat solve `codes` of `result` (a `Response` or `Sweep`, whose
+    `outcomes` name them): a divergence names the bound's value (m) unless it is traced
+    (eager `jax.grad` with respect to delta); invalid inputs name the `culprits`, the inputs
+    found out of range (empty where none can be named: traced tolerances are not kept)."""
+    bound = _concrete(divergence_bound(result.params))
+    bounds = np.broadcast_to(np.nan if bound is None else bound, np.shape(result.success))
+    words = []
+    for c, b in zip(codes, bounds.ravel()):
+        outcome = result.outcomes[int(c)]
+        text = message(outcome)
+        if outcome is RESULTS.diverged and not np.isnan(b):
+            text = f"{text}; here the bound is {float(b):.4g} m"
+        elif outcome is RESULTS.invalid_inputs and culprits:
+            text = f"{text}; here {culprits}"
+        words.append(text)
+    return words
 
 
 def _culprits(params: RotorParams, contact: AbstractContact, speed) -> str:
@@ -206,7 +193,7 @@ def check_initial_state(params: RotorParams, x0: State, caller: str) -> None:
         )
 
 
-class Response(eqx.Module):
+class Response(AbstractCodedResult, AbstractSavable):
     """The steady-state response of one simulation.
 
     **Fields:**
@@ -279,37 +266,73 @@ class Response(eqx.Module):
         """$(\\dot u_x, \\dot u_y)$ in m/s at `tau`, shape `(samples, 2)`."""
         return self.waveform[..., 1::2] * self.speed[..., None, None]
 
-    @property
-    def reason(self) -> str | list[str]:
-        """Why the solve failed, in words ("success" when it did not)."""
-        codes = np.asarray(self.result)
-        # The bound is traced when the result is (eager `jax.grad` with respect to delta).
-        bound = _concrete(divergence_bound(self.params))
-        bounds = np.broadcast_to(np.nan if bound is None else bound, codes.shape)
-        culprits = _culprits(self.params, self.contact, self.speed) if codes.ndim == 0 else ""
-        words = [
-            _reason(int(c), None if np.isnan(b) else b, culprits)
-            for c, b in zip(codes.ravel(), bounds.ravel())
-        ]
-        return words[0] if codes.ndim == 0 else words
+    outcomes = (
+        RESULTS.successful,
+        RESULTS.max_steps_reached,
+        RESULTS.integrator_failed,
+        RESULTS.nonfinite,
+        RESULTS.no_equilibrium,
+        RESULTS.diverged,
+        RESULTS.invalid_inputs,
+    )
+    failure = "the solve failed"
 
-    def check(self) -> "Response":
-        """Raise `RuntimeError` with the reason if the solve failed; else return self."""
-        ok = np.asarray(self.success)
-        if not np.all(ok):
-            reasons = self.reason
-            if isinstance(reasons, list):
-                bad = [i for i, s in enumerate(ok.ravel()) if not s]
-                reasons = f"{len(bad)} members failed, first #{bad[0]}: {reasons[bad[0]]}"
-            raise RuntimeError(f"rotorjax: the solve failed: {reasons}")
-        return self
+    def describe(self, codes: np.ndarray) -> list[str]:
+        """The words for `codes`, with the divergence bound's value and, for an unbatched
+        result, the inputs found out of range."""
+        culprits = _culprits(self.params, self.contact, self.speed) if codes.size == 1 else ""
+        return solve_reasons(self, codes, culprits)
 
-    def to_xarray(self):
-        """This result as a labelled `xarray.Dataset`: named dimensions, coordinates,
-        units, the parameters as attributes (see `rotorjax.save`, which writes it)."""
-        from ._io import to_xarray
 
-        return to_xarray(self)
+def _response_coords(response) -> dict:
+    tau = np.asarray(response.tau)
+    speed = np.asarray(response.speed)
+    keep = np.shape(response.poincare)[-2]
+    first = round(float(tau.ravel()[0]) / (2 * math.pi)) if tau.size else 0
+    dims = ("tau",) if tau.ndim == 1 else dims_for("tau", tau.ndim, layout_of(Response))
+    return {
+        # The Response's own t (jax's division), so that the coordinate equals response.t.
+        "time": (
+            dims,
+            np.asarray(response.tau / jnp.asarray(speed)[..., None]),
+            {"long_name": "time t = tau / n", "units": "s"},
+        ),
+        "revolution": (("revolution",), first + np.arange(keep), REVOLUTION_ATTRS),
+    }
+
+
+register(
+    Response,
+    Layout(
+        dims={
+            **scalars("params", "speed", "success", "result", "num_steps", "num_rejected"),
+            "tau": ("tau",),
+            "waveform": ("tau", "component"),
+            "poincare": ("revolution", "component"),
+            "final_state": ("component",),
+        },
+        units={
+            "tau": "rad",
+            "waveform": "m",
+            "poincare": "m",
+            "final_state": "m",
+            "speed": "rad/s",
+            "num_steps": "1",
+            "num_rejected": "1",
+        },
+        long_names={
+            "tau": "tau: shaft angle n t (rad)",
+            "waveform": "state (ux, ux', uy, uy') over the kept revolutions; primes are d/dtau",
+            "poincare": "state at tau = 2 pi k",
+            "final_state": "state at the end of the last revolution",
+            "speed": "shaft speed n",
+            "success": "the solve succeeded",
+            "result": "failure code (0: success)",
+        },
+        coords=("tau",),
+        derived=_response_coords,
+    ),
+)
 
 
 def default_solver() -> diffrax.AbstractAdaptiveSolver:
@@ -321,7 +344,16 @@ def _result_code(sol: diffrax.Solution) -> IntScalar:
     ok = sol.result == diffrax.RESULTS.successful
     steps = sol.result == diffrax.RESULTS.max_steps_reached
     diverged = sol.result == diffrax.RESULTS.event_occurred
-    return jnp.where(ok, 0, jnp.where(steps, 1, jnp.where(diverged, DIVERGED, 2)))
+    code = Response.code
+    return jnp.where(
+        ok,
+        code(RESULTS.successful),
+        jnp.where(
+            steps,
+            code(RESULTS.max_steps_reached),
+            jnp.where(diverged, code(RESULTS.diverged), code(RESULTS.integrator_failed)),
+        ),
+    )
 
 
 def _times(t0, t1, opaque: bool = True):
@@ -450,11 +482,14 @@ def _response(
     """The `Response` of a solve whose kept leg sampled `ys` at `taus` (the last sample at
     the end), with the failure checks every solve shares: a non-finite state, a start
     beyond the divergence bound, invalid traced inputs; NaN data on failure."""
-    code = jnp.where((code == 0) & ~jnp.all(jnp.isfinite(ys)), 3, code)
+    code = jnp.where(
+        (code == 0) & ~jnp.all(jnp.isfinite(ys)), Response.code(RESULTS.nonfinite), code
+    )
     start = jnp.asarray(x0, dtype=jnp.float64)
     beyond = jnp.hypot(start[0], start[2]) > divergence_bound(params)
-    code = jnp.where(beyond, DIVERGED, code)
-    code = jnp.where(invalid_inputs(params, contact, speed, x0, rtol, atol), INVALID, code)
+    code = jnp.where(beyond, Response.code(RESULTS.diverged), code)
+    invalid = invalid_inputs(params, contact, speed, x0, rtol, atol)
+    code = jnp.where(invalid, Response.code(RESULTS.invalid_inputs), code)
     success = code == 0
     ys = nan_unless(success, ys, (params, contact, speed, x0, rtol, atol))
     return Response(
@@ -653,7 +688,7 @@ def _without_equilibrium(response: Response, found) -> Response:
             nan(response.poincare),
             nan(response.final_state),
             response.success & found,
-            jnp.where(found, response.result, 4),
+            jnp.where(found, response.result, Response.code(RESULTS.no_equilibrium)),
         ),
     )
 

@@ -23,16 +23,17 @@ leakage local (a line reads within about 15 % of its amplitude, -1.4 dB at worst
 
 from typing import Literal
 
-import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
+from ._dataset import AbstractSavable
+from ._layout import Layout, register
 from ._orbit import Orbit
 from ._solve import Response
 
 
-class Spectrum(eqx.Module):
+class Spectrum(AbstractSavable):
     """One-sided amplitude spectra of $u_x$ and $u_y$.
 
     **Fields:**
@@ -47,7 +48,17 @@ class Spectrum(eqx.Module):
     uy: Float[Array, "... bins"]
 
 
-class FullSpectrum(eqx.Module):
+register(
+    Spectrum,
+    Layout(
+        dims={"order": ("order",), "ux": ("order",), "uy": ("order",)},
+        units={"order": "1", "ux": "m", "uy": "m"},
+        coords=("order",),
+    ),
+)
+
+
+class FullSpectrum(AbstractSavable):
     r"""Full spectrum of the orbit $z = u_x + i u_y$.
 
     A term $a\,e^{i\nu\tau}$ of $z$ is a circular whirl of radius $a$ at $\nu$ orders: forward
@@ -75,6 +86,16 @@ class FullSpectrum(eqx.Module):
         """`(order, amplitude)` of the backward whirl components, as positive orders."""
         sel = np.asarray(self.order) < 0
         return -self.order[sel][::-1], self.amplitude[..., sel][..., ::-1]
+
+
+register(
+    FullSpectrum,
+    Layout(
+        dims={"order": ("order",), "amplitude": ("order",)},
+        units={"order": "1", "amplitude": "m"},
+        coords=("order",),
+    ),
+)
 
 
 def _window(n: int, window: str) -> np.ndarray:

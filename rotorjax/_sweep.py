@@ -52,31 +52,23 @@ from jax.sharding import PartitionSpec as P
 
 from ._analysis import classify_members
 from ._contact import AbstractContact, HardContact
+from ._controls import PARAM_FIELDS, apply_control, check_control
 from ._custom_types import Array, Bool, Float, Int
-from ._lyapunov import _REASONS as _LYAPUNOV_REASONS
-from ._lyapunov import _exponents
-from ._misc import (
-    PARAM_FIELDS,
-    apply_control,
-    check_control,
-    check_int,
-    check_speed_choice,
-    check_tolerances,
-    equilibrium_solve,
-    resolve_max_steps,
-    static_state,
-)
+from ._dataset import AbstractSavable
+from ._layout import PARAM_UNITS, REVOLUTION_ATTRS, Layout, register
+from ._lyapunov import EXPONENT_OUTCOMES, _exponents
+from ._misc import check_int, check_speed_choice, check_tolerances, resolve_max_steps
 from ._params import RotorParams
-from ._solve import _REASONS as _SOLVE_REASONS
+from ._results import RESULTS, AbstractCodedResult, recode
 from ._solve import (
-    NO_EQUILIBRIUM,
-    _reason,
+    Response,
     _solve,
     _solve_by_revolution,
     check_initial_state,
-    divergence_bound,
+    solve_reasons,
 )
 from ._spectrum import _full_amplitude
+from ._statics import equilibrium_solve, static_state
 from ._store import SweepStore, check_writable, estimate_bytes
 from ._tsit5 import UnrolledTsit5
 
@@ -100,12 +92,9 @@ _MEMBER_ARRAYS = (
 _EXPONENT_ARRAYS = ("lyapunov", "lyapunov_stderr", "lyapunov_tolerance_error")
 # Waveform samples of the extra revolution after the end that measures the largest radius.
 _RADIUS_SAMPLES = 64
-# A member's failure codes: a solve's (0-3), then an exponent's (lyapunov=True), shifted.
-_REASONS = _SOLVE_REASONS + _LYAPUNOV_REASONS[1:]
-_LYAPUNOV_CODE_OFFSET = len(_SOLVE_REASONS) - 1
 
 
-class Sweep(eqx.Module):
+class Sweep(AbstractCodedResult, AbstractSavable):
     r"""The Poincaré return points of every member of a sweep (and, with `lyapunov=True`,
     the largest Lyapunov exponent of each).
 
@@ -185,15 +174,13 @@ class Sweep(eqx.Module):
         r"""$n / \bar\omega_n$ of each member."""
         return self.speed / self.params.omega_bar
 
-    @property
-    def reason(self) -> list[str]:
-        """Why each member failed, in words ("success" for those that did not), in the
-        members' order (row-major for a grid)."""
-        bounds = np.broadcast_to(np.asarray(divergence_bound(self.params)), self.shape).ravel()
-        return [
-            _reason(int(c), b) if c < len(_SOLVE_REASONS) else _REASONS[int(c)]
-            for c, b in zip(np.asarray(self.result).ravel(), bounds)
-        ]
+    # A member's outcomes: a solve's, then (lyapunov=True) an exponent's failures.
+    outcomes = Response.outcomes + EXPONENT_OUTCOMES[1:]
+    members = "sweep members"
+
+    def describe(self, codes: np.ndarray) -> list[str]:
+        """The words for each member's code, with the divergence bound's value."""
+        return solve_reasons(self, codes)
 
     @property
     def classification(self) -> np.ndarray:
@@ -203,33 +190,139 @@ class Sweep(eqx.Module):
         exponents (`lyapunov=False`) an aperiodic member is `"unresolved"`."""
         return classify_members(self)
 
-    def _describe_member(self, flat: int) -> str:
+    def label(self, member: int) -> str:
+        """The control's value(s) of flat `member`, as " (c = 1e+04)"."""
         if isinstance(self.name, tuple):
-            index = np.unravel_index(flat, self.shape)
-            return ", ".join(
+            index = np.unravel_index(member, self.shape)
+            values = ", ".join(
                 f"{n} = {float(v[i]):g}" for n, v, i in zip(self.name, self.values, index)
             )
-        return f"{self.name} = {float(np.asarray(self.values)[flat]):g}"
+        else:
+            values = f"{self.name} = {float(np.asarray(self.values)[member]):g}"
+        return f" ({values})"
 
-    def check(self) -> "Sweep":
-        """Raise `RuntimeError` naming the failed members and the first reason if any
-        member failed; else return self."""
-        ok = np.asarray(self.success).ravel()
-        if not np.all(ok):
-            bad = np.flatnonzero(~ok)
-            first = int(bad[0])
-            raise RuntimeError(
-                f"rotorjax: {bad.size} of {ok.size} sweep members failed, first #{first} "
-                f"({self._describe_member(first)}): {self.reason[first]}"
-            )
-        return self
 
-    def to_xarray(self):
-        """This result as a labelled `xarray.Dataset`: named dimensions, coordinates,
-        units, the parameters as attributes (see `rotorjax.save`, which writes it)."""
-        from ._io import to_xarray
+# Names a grid's control axis must not take: the sweep's fields and derived coordinates.
+_TAKEN = ("revolution", "component", "classification")
 
-        return to_xarray(self)
+
+def _axis_name(control: str) -> str:
+    """The dimension of a grid sweep's control axis: the control's name, netCDF-safe
+    (`"kxx/kyy"` -> `"kxx_over_kyy"`: a `/` separates groups), and `<name>_axis` where that
+    would clash with a variable of the sweep (`"speed"`)."""
+    safe = control.replace("/", "_over_")
+    taken = {f.name for f in dataclasses.fields(Sweep)}.union(_TAKEN)
+    return f"{safe}_axis" if safe in taken else safe
+
+
+def _sweep_members(sweep) -> tuple[str, ...]:
+    """A grid sweep's member dimensions are its control axes; a 1-D sweep's is `member`;
+    a sweep reshaped otherwise (the grid of a `Basins`) has `member_0, member_1, ...`."""
+    if isinstance(sweep.name, tuple):
+        return tuple(_axis_name(n) for n in sweep.name)
+    ndim = np.ndim(sweep.success)
+    return ("member",) if ndim == 1 else tuple(f"member_{i}" for i in range(ndim))
+
+
+def _control_units(control: str) -> str:
+    if control == "speed":
+        return "rad/s"
+    return PARAM_UNITS.get(control, "1")  # speed_ratio and the stiffness ratios: 1
+
+
+def _sweep_axes(sweep) -> dict:
+    if not isinstance(sweep.name, tuple):
+        return {}
+    keys = tuple(_axis_name(n) for n in sweep.name)
+    each = tuple(
+        {"long_name": f"control {n} (axis {i} of the grid)", "units": _control_units(n)}
+        for i, n in enumerate(sweep.name)
+    )
+    return {"values": (keys, each)}
+
+
+def _sweep_coords(sweep) -> dict:
+    keep = np.shape(sweep.poincare)[-2]
+    revolutions = sweep.revolutions if isinstance(sweep.revolutions, int) else None
+    members = _sweep_members(sweep)
+    out = {}
+    if "speed_ratio" not in members:  # else that axis is the speed ratio already
+        out["speed_ratio"] = (
+            members,
+            np.asarray(sweep.speed_ratio),
+            {"long_name": "speed ratio n / omega_bar", "units": "1"},
+        )
+    if revolutions is not None:
+        out["revolution"] = (
+            ("revolution",),
+            revolutions - keep + np.arange(keep),
+            REVOLUTION_ATTRS,
+        )
+    if sweep.lyapunov is not None or isinstance(sweep.name, tuple):
+        out["classification"] = (
+            members,
+            np.asarray(sweep.classification, dtype=str),
+            {
+                "long_name": "verdict of each member (rotorjax.classify's defaults): P<k>, "
+                "quasiperiodic, chaotic, unresolved, no contact, failed"
+            },
+        )
+    return out
+
+
+register(
+    Sweep,
+    Layout(
+        dims={
+            "values": ("member",),
+            "speed": ("member",),
+            "direction": ("member",),
+            "poincare": ("member", "revolution", "component"),
+            "final_state": ("member", "component"),
+            "success": ("member",),
+            "result": ("member",),
+            "num_steps": ("member",),
+            "num_rejected": ("member",),
+            "params": ("member",),
+            "max_radius": ("member",),
+            "lyapunov": ("member",),
+            "lyapunov_stderr": ("member",),
+            "lyapunov_tolerance_error": ("member",),
+            "order": ("order",),
+            "spectrum": ("member", "order"),
+        },
+        units={
+            "speed": "rad/s",
+            "poincare": "m",
+            "final_state": "m",
+            "direction": "1",
+            "order": "1",
+            "spectrum": "m",
+            "num_steps": "1",
+            "num_rejected": "1",
+            "max_radius": "m",
+            "lyapunov": "1/revolution",
+            "lyapunov_stderr": "1/revolution",
+            "lyapunov_tolerance_error": "1/revolution",
+        },
+        long_names={
+            "values": "control value of each member",
+            "speed": "shaft speed n",
+            "direction": "0 independent, +1 upward, -1 downward continuation",
+            "poincare": "Poincare return points, state at tau = 2 pi k",
+            "order": "frequency / shaft speed (< 0: backward whirl)",
+            "spectrum": "full-spectrum whirl amplitude of ux + i uy",
+            "max_radius": "largest r over one revolution after the end",
+            "lyapunov": "largest Lyapunov exponent of the once-per-revolution map",
+            "lyapunov_stderr": "standard error of the exponent by batch means",
+            "lyapunov_tolerance_error": "estimated tolerance error of the exponent",
+        },
+        coords=("values", "speed", "direction", "order"),
+        derived=_sweep_coords,
+        members=_sweep_members,
+        axes=_sweep_axes,
+    ),
+)
 
 
 def use_cpu_cores(count: int | None = None) -> int:
@@ -365,7 +458,8 @@ def _without_start(arrays: dict, started: np.ndarray) -> dict:
         if key == "success":
             out[key] = value & started
         elif key == "result":
-            out[key] = np.where(started, value, NO_EQUILIBRIUM).astype(value.dtype)
+            failed = Sweep.code(RESULTS.no_equilibrium)
+            out[key] = np.where(started, value, failed).astype(value.dtype)
         elif np.issubdtype(value.dtype, np.floating):  # step counts are kept as they are
             out[key] = np.where(mask, value, np.nan)
     return out
@@ -516,7 +610,7 @@ def _lyapunov_chunk(
             poincare=jnp.where(success, out["poincare"], nan),
             final_state=final,
             success=success,
-            result=jnp.where(success, 0, code + _LYAPUNOV_CODE_OFFSET),
+            result=recode(code, EXPONENT_OUTCOMES, Sweep.outcomes),
             num_steps=jnp.asarray(-1),
             num_rejected=jnp.asarray(-1),
             max_radius=jnp.where(
@@ -865,6 +959,9 @@ _ARITHMETIC = (
     "_contact",
     "_params.py",
     "_misc.py",
+    "_statics.py",
+    "_controls.py",
+    "_results.py",
     "_lyapunov.py",
     "_spectrum.py",
     "_sweep.py",

@@ -81,7 +81,7 @@ def test_good_case_not_flagged():
 
 
 def test_sweep_member_diverges_alone():
-    x0 = np.array([[2 * D, 0, 0, 0], list(np.asarray(rj._misc.static_state(P)))])
+    x0 = np.array([[2 * D, 0, 0, 0], list(np.asarray(rj._statics.static_state(P)))])
     s = _quiet(
         rj.sweep, P, "speed_ratio", [1.54, 1.54], revolutions=20, keep=4, x0=x0, progress=False
     )
@@ -336,7 +336,7 @@ def test_singular_support_default_start_is_refused():
 
 
 def test_rotorparams_non_numeric_names_field():
-    values = {f: float(getattr(P, f)) for f in rj._misc.PARAM_FIELDS}
+    values = {f: float(getattr(P, f)) for f in rj._controls.PARAM_FIELDS}
     with pytest.raises(TypeError, match="RotorParams: m must be a real number"):
         rj.RotorParams(**{**values, "m": "abc"})
     with pytest.raises(TypeError, match="RotorParams: kc must be a real number"):
