@@ -1,0 +1,235 @@
+"""The package's import graph: no cycles, no import from a lower layer into a higher one,
+and no module importing another module's private (underscore) name.
+
+Every module of `rotorjax` is read with `ast` (nothing is imported), and every import
+counts, those inside functions included. A module belongs to the layer of its top-level
+name under `rotorjax` (`_identify` and everything under `rotorjax/_identify/` is one
+layer; the package `rotorjax` itself is `__init__`); a module no layer names fails.
+"""
+
+import ast
+from collections import defaultdict
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent / "rotorjax"
+
+# Bottom up; a module imports only from its own layer or lower ones. `_misc` sits with the
+# model: its validation and initial-state helpers read `RotorParams` and the contact laws.
+# `_dataset` builds the labelled dataset of any result (it encodes parameters and laws),
+# below every result module so that their shared `to_xarray` needs no upward import.
+LAYERS = (
+    ("ground", ("_results", "_layout", "_custom_types", "_deprecate")),
+    (
+        "model",
+        (
+            "_params",
+            "_contact",
+            "_vector_field",
+            "_gravity",
+            "presets",
+            "_statics",
+            "_controls",
+            "_misc",
+            "_dataset",
+        ),
+    ),
+    ("integration", ("_settings", "_integrate", "_controller", "_tsit5", "_solve")),
+    (
+        "analysis and batch",
+        (
+            "_spectrum",
+            "_lyapunov",
+            "_analysis",
+            "_periodic",
+            "_continuation",
+            "_orbit",
+            "_probes",
+            "_sweep",
+            "_store",
+            "_maps",
+        ),
+    ),
+    ("identification", ("_identify", "_compare", "_steady", "_verdict", "_unknowns")),
+    ("files and figures", ("_io", "plot", "_figures")),
+    ("entry points", ("_cli", "__init__")),
+)
+
+# Imports that break the rules today in files other helpers of the "one house" issue own;
+# this list only shrinks. `_sweep` reads `rotorjax.__version__` for a store's code
+# definition (a test patches that attribute, so it is read from the package at run time).
+ALLOWED_UPWARD = {("rotorjax._sweep", "rotorjax")}
+
+# `from .x import _name` across modules, in files this test's author may not edit; each
+# entry is (importing module, imported module, name). Give the shared thing a public name
+# in its private module and delete its entry.
+ALLOWED_PRIVATE = {
+    # identification (helper 1)
+    *(
+        ("rotorjax._identify", "rotorjax._unknowns", name)
+        for name in (
+            "_build_contact",
+            "_build_params",
+            "_check_fit",
+            "_is_log",
+            "_labels",
+            "_linear_scale",
+            "_nuisance",
+            "_project",
+            "_scaled",
+            "_search_box",
+            "_value",
+            "_values",
+        )
+    ),
+    *(
+        ("rotorjax._steady", "rotorjax._unknowns", name)
+        for name in ("_build_contact", "_build_params", "_labels", "_nuisance")
+    ),
+    # integration and analysis functions (helper 3)
+    ("rotorjax._continuation", "rotorjax._periodic", "_MapSetup"),
+    ("rotorjax._continuation", "rotorjax._periodic", "_contact_episodes"),
+    ("rotorjax._continuation", "rotorjax._periodic", "_settled_guess"),
+    ("rotorjax._continuation", "rotorjax._periodic", "_sorted_eigvals"),
+    ("rotorjax._lyapunov", "rotorjax._solve", "_flow"),
+    ("rotorjax._lyapunov", "rotorjax._solve", "_solve"),
+    ("rotorjax._periodic", "rotorjax._solve", "_controller"),
+    ("rotorjax._periodic", "rotorjax._solve", "_flow"),
+    ("rotorjax._sweep", "rotorjax._lyapunov", "_exponents"),
+    ("rotorjax._sweep", "rotorjax._solve", "_solve"),
+    ("rotorjax._sweep", "rotorjax._solve", "_solve_by_revolution"),
+    # the parameters and the spectrum (helper 5)
+    ("rotorjax._gravity", "rotorjax._params", "_concrete"),
+    ("rotorjax._misc", "rotorjax._params", "_concrete"),
+    ("rotorjax._solve", "rotorjax._params", "_concrete"),
+    ("rotorjax._sweep", "rotorjax._spectrum", "_full_amplitude"),
+}
+
+
+def _modules() -> dict[str, Path]:
+    """Dotted module name -> file, for every module of the package."""
+    out = {}
+    for path in sorted(ROOT.rglob("*.py")):
+        parts = path.relative_to(ROOT.parent).with_suffix("").parts
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        out[".".join(parts)] = path
+    return out
+
+
+MODULES = _modules()
+
+
+def _package(module: str) -> str:
+    """The package a module's relative imports start from."""
+    return module if MODULES[module].name == "__init__.py" else module.rsplit(".", 1)[0]
+
+
+def _imports(module: str) -> list[tuple[str, str | None]]:
+    """(imported module, imported name or None) for every import of `module` inside the
+    package, at any depth of the file."""
+    tree = ast.parse(MODULES[module].read_text(), filename=str(MODULES[module]))
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found += [(a.name, None) for a in node.names if a.name.split(".")[0] == "rotorjax"]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = _package(module).split(".")
+                base = base[: len(base) - (node.level - 1)]
+                if node.module:
+                    base += node.module.split(".")
+                base = ".".join(base)
+            elif (node.module or "").split(".")[0] == "rotorjax":
+                base = node.module
+            else:
+                continue
+            for alias in node.names:
+                sub = f"{base}.{alias.name}"
+                found.append((sub, None) if sub in MODULES else (base, alias.name))
+    return [(target, name) for target, name in found if target in MODULES]
+
+
+GRAPH = {m: sorted({t for t, _ in _imports(m) if t != m}) for m in MODULES}
+
+
+def _top(module: str) -> str:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else "__init__"
+
+
+def _layer(module: str) -> int | None:
+    top = _top(module)
+    for index, (_, names) in enumerate(LAYERS):
+        if top in names:
+            return index
+    return None
+
+
+def test_every_module_has_a_layer():
+    missing = sorted(m for m in MODULES if _layer(m) is None)
+    assert not missing, f"modules in no layer of tests/test_layers.py: {missing}"
+
+
+def test_no_import_reaches_up_a_layer():
+    upward = []
+    for module, targets in GRAPH.items():
+        for target in targets:
+            low, high = _layer(module), _layer(target)
+            if None in (low, high) or high <= low or (module, target) in ALLOWED_UPWARD:
+                continue
+            upward.append(f"{module} ({LAYERS[low][0]}) imports {target} ({LAYERS[high][0]})")
+    assert not upward, "imports into a higher layer:\n" + "\n".join(upward)
+
+
+def _cycle() -> list[str] | None:
+    """One import cycle (the modules in order, the first repeated), or None."""
+    edges = {m: [t for t in ts if (m, t) not in ALLOWED_UPWARD] for m, ts in GRAPH.items()}
+    state, stack = defaultdict(int), []
+
+    def visit(node):
+        state[node], stack[len(stack) :] = 1, [node]
+        for nxt in edges[node]:
+            if state[nxt] == 1:
+                return stack[stack.index(nxt) :] + [nxt]
+            if state[nxt] == 0:
+                found = visit(nxt)
+                if found:
+                    return found
+        state[node] = 2
+        stack.pop()
+        return None
+
+    for start in sorted(edges):
+        if state[start] == 0:
+            stack.clear()
+            found = visit(start)
+            if found:
+                return found
+    return None
+
+
+def test_no_import_cycle():
+    cycle = _cycle()
+    assert cycle is None, "import cycle: " + " -> ".join(cycle)
+
+
+def test_no_private_name_crosses_modules():
+    crossing = sorted(
+        (module, target, name)
+        for module in MODULES
+        for target, name in _imports(module)
+        if name and name.startswith("_") and not name.startswith("__") and target != module
+    )
+    unexpected = [c for c in crossing if c not in ALLOWED_PRIVATE]
+    assert not unexpected, "private names imported from another module:\n" + "\n".join(
+        f"{m} imports {n} from {t}" for m, t, n in unexpected
+    )
+    stale = sorted(ALLOWED_PRIVATE - set(crossing))
+    assert not stale, f"ALLOWED_PRIVATE lists imports that are gone; delete them: {stale}"
+
+
+@pytest.mark.parametrize("module", ["rotorjax._results", "rotorjax._layout"])
+def test_ground_modules_import_nothing_of_the_package(module):
+    assert GRAPH[module] == []
