@@ -97,7 +97,7 @@ def add_parser(sub) -> None:
 def _speed_and_varied(args) -> tuple[dict, list[str]]:
     """The speed each member runs at (none where an axis is the speed) and the parameters
     the two axes vary."""
-    from .._misc import RATIOS
+    from .._controls import RATIOS
 
     (xname, *_), (yname, *_) = args.x, args.y
     if xname == yname:

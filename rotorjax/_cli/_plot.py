@@ -43,7 +43,7 @@ def run(args) -> int:
     import matplotlib.pyplot as plt
 
     from .. import load
-    from .._figures import redraw
+    from ..plot import redraw
 
     path = Path(args.file)
     out = Path(args.out) if args.out else path.parent

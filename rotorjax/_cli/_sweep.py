@@ -99,7 +99,7 @@ def add_parser(sub) -> None:
 def _speed_and_varied(args) -> tuple[dict, str, set[str]]:
     """The speed each member runs at (none where the control is the speed), the parameter
     the control varies, and those the user must not also set (c and zeta for c)."""
-    from .._misc import RATIOS
+    from .._controls import RATIOS
 
     varied = RATIOS.get(args.param, (args.param,))[0]
     varies_speed = args.param in ("speed_ratio", "speed")
