@@ -322,6 +322,10 @@ VOCABULARY = {
     "keyphasor": Arg("the keyphasor column's name (None: t = 0 is a pulse)", None, None),
     "resample": Arg("resample a record to a whole number of samples a revolution", None, False),
     "data": Arg("a mapping of column name -> array", None),
+    # --- outcomes (the result types' shared hooks, rotorjax._results) ---
+    "outcome": Arg("an outcome, a member of the RESULTS enumeration", "RESULTS"),
+    "codes": Arg("stored result codes, one per member (indices into `outcomes`)", None),
+    "member": Arg("a batched result's member, by its flat (row-major) index", "int"),
     # --- files ---
     "path": Arg("a file path", None),
     "result": Arg("a result (`Response`, `Sweep`, `Fit`, ...)", None),
