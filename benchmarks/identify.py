@@ -54,7 +54,8 @@ import jax.numpy as jnp
 import numpy as np
 
 import rotorjax as rj
-from rotorjax import _identify, presets
+from rotorjax import presets
+from rotorjax._identify import _api as _identify
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _report import recorded  # noqa: E402

@@ -15,8 +15,6 @@ if not jax.config.read("jax_enable_x64"):  # pragma: no cover - defensive
 from . import presets as presets
 from ._analysis import classify as classify
 from ._analysis import poincare_period as poincare_period
-from ._compare import ContactLawComparison as ContactLawComparison
-from ._compare import compare_contact_laws as compare_contact_laws
 from ._contact import AbstractContact as AbstractContact
 from ._contact import AbstractFriction as AbstractFriction
 from ._contact import Coulomb as Coulomb
@@ -29,6 +27,8 @@ from ._continuation import BranchEvent as BranchEvent
 from ._continuation import continuation as continuation
 from ._gravity import gravity_forcing as gravity_forcing
 from ._gravity import gravity_threshold as gravity_threshold
+from ._identify import ContactLawComparison as ContactLawComparison
+from ._identify import compare_contact_laws as compare_contact_laws
 from ._identify import Fit as Fit
 from ._identify import identify as identify
 from ._io import load as load

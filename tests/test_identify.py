@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 import rotorjax as rj
-from rotorjax import _identify, _verdict, presets
+from rotorjax import presets
+from rotorjax._identify import _api as _identify
+from rotorjax._identify import _verdict
 from rotorjax._solve import default_solver
 
 

@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 
 import rotorjax as rj
-from rotorjax import _steady, _verdict, presets
+from rotorjax import presets
+from rotorjax._identify import _steady, _verdict
 from rotorjax._solve import default_solver
 
 import _oracle

@@ -128,18 +128,18 @@ import numpy as np
 import optax
 from tqdm.auto import tqdm
 
-from ._contact import (
+from .._contact import (
     AbstractContact,
     AbstractHardLaw,
     SmoothContact,
     law_parameters,
 )
-from ._controller import switching_controller
-from ._custom_types import Array, BoolScalar, Float
-from ._misc import check_int, check_real
-from ._orbit import Orbit
-from ._params import RotorParams
-from ._solve import default_solver, divergence_event
+from .._controller import switching_controller
+from .._custom_types import Array, BoolScalar, Float
+from .._misc import check_int, check_real
+from .._orbit import Orbit
+from .._params import RotorParams
+from .._solve import default_solver, divergence_event
 from ._steady import (
     PERIOD_LONGEST,
     STEADY_FLOOR,
@@ -164,7 +164,7 @@ from ._unknowns import (
     _value,
     _values,
 )
-from ._vector_field import VectorField
+from .._vector_field import VectorField
 from ._verdict import SIGNIFICANCE, diagnosis, misfit_ratio, misfit_threshold, noise_level
 
 # Relative loss decrease at which a stage before the final one stops.
@@ -391,7 +391,7 @@ class Fit(eqx.Module):
     def to_xarray(self):
         """This result as a labelled `xarray.Dataset`: named dimensions, coordinates,
         units, the parameters as attributes (see `rotorjax.save`, which writes it)."""
-        from ._io import to_xarray
+        from .._io import to_xarray
 
         return to_xarray(self)
 

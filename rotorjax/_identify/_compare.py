@@ -39,10 +39,10 @@ from collections.abc import Mapping, Sequence
 import jax.numpy as jnp
 import numpy as np
 
-from ._contact import AbstractHardLaw, HardContact, HertzContact, SmoothContact, law_parameters
-from ._identify import Fit, identify
-from ._orbit import Orbit
-from ._params import RotorParams
+from .._contact import AbstractHardLaw, HardContact, HertzContact, SmoothContact, law_parameters
+from ._api import Fit, identify
+from .._orbit import Orbit
+from .._params import RotorParams
 from ._steady import record_period
 from ._verdict import noise_level
 

@@ -42,12 +42,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._controller import switching_controller
-from ._custom_types import Array, Float, Scalar
-from ._params import RotorParams
-from ._solve import TWO_PI, divergence_event, invalid_inputs
+from .._controller import switching_controller
+from .._custom_types import Array, Float, Scalar
+from .._params import RotorParams
+from .._solve import TWO_PI, divergence_event, invalid_inputs
 from ._unknowns import _build_contact, _build_params, _labels, _nuisance
-from ._vector_field import VectorField
+from .._vector_field import VectorField
 
 # The longest period a record is tested for (`record_period`).
 PERIOD_LONGEST = 8
