@@ -48,6 +48,7 @@ import argparse
 import dataclasses
 import sys
 import time
+import types
 from pathlib import Path
 
 import jax.numpy as jnp
@@ -55,7 +56,11 @@ import numpy as np
 
 import rotorjax as rj
 from rotorjax import presets
-from rotorjax._identify import _api as _identify
+
+# The DE and optimistix baselines minimise `identify`'s own multiple-shooting residual at
+# fixed window states, which no public function gives: they alone read the private
+# problem (`_shooting`). Everything else here goes through `rotorjax.identify` and `Fit`.
+from rotorjax._identify import _shooting
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _report import recorded  # noqa: E402
@@ -73,6 +78,44 @@ CASES = {
         2.0,
     ),
 }
+
+
+# `identify`'s default multiple-shooting settings, for the baselines' problem.
+SHOOTING = types.SimpleNamespace(
+    window_revolutions=0.5,
+    join_weight=10.0,
+    rtol=1e-8,
+    atol=1e-13,
+    solver=None,
+    max_steps=4000,  # identify's default step budget per revolution
+    phase0=0.0,
+    offset0=(0.0, 0.0),
+)
+
+
+def equation_error_start(orbit, guess):
+    """The closed-form equation-error estimate `identify` starts from: `Fit.start` of a
+    fit told to start there (`start="equation_error"`; the guess where the record gives
+    no estimate), stopped after its first step."""
+    fit = rj.identify(
+        orbit,
+        guess,
+        method="shooting",
+        start="equation_error",
+        anneal=(),
+        max_iterations=1,
+        reseeds=0,
+        progress=False,
+    )
+    return fit.start
+
+
+def _scaled_params(theta, start):
+    """kc and mu at log(value / start) = `theta`, the baselines' unknowns."""
+    theta = jnp.asarray(theta)
+    return dataclasses.replace(
+        start, kc=start.kc * jnp.exp(theta[0]), mu=start.mu * jnp.exp(theta[1])
+    )
 
 
 def errors(params, kc, mu):
@@ -103,7 +146,6 @@ def differential_evolution(params, problem, window_revs, start, z, budget, seed=
     """DE over log(kc/start), log(mu/start) with the window states z held fixed."""
     from scipy.optimize import differential_evolution as de
 
-    fit = ("kc", "mu")
     contact = rj.SmoothContact(width=jnp.asarray(0.002))
     revs = [0.0]
     best = [np.inf, None]
@@ -111,12 +153,12 @@ def differential_evolution(params, problem, window_revs, start, z, budget, seed=
 
     def loss(theta):
         x = jnp.asarray(np.concatenate([theta, np.asarray(z).ravel()]))
-        r, ok = _identify._residual(problem, x, contact)
+        r, ok = _shooting.shooting_residual(problem, x, contact)
         revs[0] += window_revs
         value = 0.5 * float(np.asarray(r) @ np.asarray(r)) if bool(ok) else 1e30
         if value < best[0]:
             best[0], best[1] = value, np.array(theta)
-            p = _identify._build_params(jnp.asarray(theta), start, fit)
+            p = _scaled_params(theta, start)
             track_err.append(errors(params, p.kc, p.mu))
             track_rev.append(revs[0])
         return value
@@ -138,7 +180,7 @@ def differential_evolution(params, problem, window_revs, start, z, budget, seed=
         callback=stop,
     )
     seconds = time.perf_counter() - t0
-    p = _identify._build_params(jnp.asarray(result.x), start, fit)
+    p = _scaled_params(result.x, start)
     return errors(params, p.kc, p.mu), track_err, track_rev, revs[0], seconds
 
 
@@ -173,17 +215,7 @@ def _optimistix_fit(orbit, start, solver):
 
     fit = ("kc", "mu")
     t0 = time.perf_counter()
-    problem, z0, *_, window_revs = _identify._shooting_problem(
-        orbit,
-        start,
-        fit,
-        window_revolutions=0.5,
-        join_weight=10.0,
-        rtol=1e-8,
-        atol=1e-13,
-        solver=None,
-        max_steps=4000,
-    )
+    problem, z0, *_, window_revs = _shooting.shooting_problem(orbit, start, fit, SHOOTING)
     x = jnp.asarray(np.concatenate([np.zeros(2), z0.ravel()]))
     revolutions, ok = 0.0, True
     for width in (0.05, 0.01, 0.002):
@@ -197,7 +229,7 @@ def _optimistix_fit(orbit, start, solver):
         steps = int(sol.stats["num_steps"])
         revolutions += steps * (1 + x.size) * window_revs
         ok = ok and sol.result == optx.RESULTS.successful
-    p = _identify._build_params(x[:2], start, fit)
+    p = _scaled_params(x[:2], start)
     return p, revolutions, time.perf_counter() - t0, ok
 
 
@@ -236,8 +268,7 @@ def _optimisers(args):
                 fit.wall_time,
                 note="" if bool(fit.success) else "  NOT a success",
             )
-        start = _identify._equation_error_estimate(orbit, guess, ("kc", "mu"))
-        start = dataclasses.replace(guess, **start)
+        start = equation_error_start(orbit, guess)
         for label, solver in (
             ("optimistix LevenbergMarquardt", optx.LevenbergMarquardt(rtol=1e-8, atol=1e-8)),
             ("optimistix GaussNewton", optx.GaussNewton(rtol=1e-8, atol=1e-8)),
@@ -274,8 +305,7 @@ def _benchmark(args):
                 f"mu {100 * tolerance[1]:g} %)"
             )
             fit = rj.identify(orbit, guess, progress=False)
-            ee = _identify._equation_error_estimate(orbit, guess, ("kc", "mu"))
-            start = dataclasses.replace(guess, **ee)
+            start = equation_error_start(orbit, guess)
             row("equation error (start)", errors(params, start.kc, start.mu), 0, None)
             err = errors(params, fit.params.kc, fit.params.mu)
             z = [
@@ -317,16 +347,8 @@ def _benchmark(args):
                 reached["Adam"] = {k: first_reached(a_errs, a_revs, v) for k, v in levels.items()}
                 totals["Adam"] = adam.simulated_revolutions
             if not args.no_de:
-                problem, z_data, _, _, window_revs = _identify._shooting_problem(
-                    orbit,
-                    start,
-                    ("kc", "mu"),
-                    window_revolutions=0.5,
-                    join_weight=10.0,
-                    rtol=1e-8,
-                    atol=1e-13,
-                    solver=None,
-                    max_steps=4000,
+                problem, z_data, _, _, window_revs = _shooting.shooting_problem(
+                    orbit, start, ("kc", "mu"), SHOOTING
                 )
                 budget = args.de_budget * fit.simulated_revolutions
                 z_fit = np.asarray(fit.window_states) / float(params.delta)

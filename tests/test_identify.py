@@ -9,8 +9,7 @@ import pytest
 
 import rotorjax as rj
 from rotorjax import presets
-from rotorjax._identify import _api as _identify
-from rotorjax._identify import _verdict
+from rotorjax._identify import _estimate, _shooting, _verdict
 from rotorjax._solve import default_solver
 
 
@@ -28,7 +27,7 @@ def _problem(params, orbit, windows=3, per_window=16):
     data = np.stack([np.asarray(orbit.x)[index], np.asarray(orbit.y)[index]], -1) / delta
     mask = np.ones(index.shape)
     mask[:-1, -1] = 0.0
-    return _identify._Problem(
+    return _shooting.ShootingProblem(
         guess=params,
         speed=orbit.speed,
         taus=jnp.asarray(tau[index]),
@@ -51,15 +50,15 @@ def test_jacobian_matches_finite_differences(ps1):
     contact = rj.SmoothContact(width=jnp.asarray(0.05))
     rng = np.random.default_rng(0)
     x = np.concatenate([[0.1, -0.2, 0.05], rng.normal(0, 0.5, 12)])
-    _, jac, ok = _identify._residual_and_jacobian(problem, jnp.asarray(x), contact)
+    _, jac, ok = _shooting.shooting_residual_and_jacobian(problem, jnp.asarray(x), contact)
     assert bool(ok)
     jac = np.asarray(jac)
     h = 1e-6
     for k in [0, 1, 2, 3, 6, 9, 14]:
         e = np.zeros_like(x)
         e[k] = h
-        plus = np.asarray(_identify._residual(problem, jnp.asarray(x + e), contact)[0])
-        minus = np.asarray(_identify._residual(problem, jnp.asarray(x - e), contact)[0])
+        plus = np.asarray(_shooting.shooting_residual(problem, jnp.asarray(x + e), contact)[0])
+        minus = np.asarray(_shooting.shooting_residual(problem, jnp.asarray(x - e), contact)[0])
         fd = (plus - minus) / (2 * h)
         np.testing.assert_allclose(jac[:, k], fd, atol=1e-5 * np.max(np.abs(fd)) + 1e-9)
 
@@ -141,7 +140,7 @@ def test_noise_level_estimated_from_the_record(ps1):
     the misfit floor on a noise-free record."""
     params, orbit = ps1
     delta = float(params.delta)
-    assert _verdict.noise_level(orbit, delta) < 1e-2 * _identify.MISFIT_FLOOR
+    assert _verdict.noise_level(orbit, delta) < 1e-2 * _verdict.MISFIT_FLOOR
     for seed in (0, 1):
         noisy = rj.synthetic_orbit(
             params,
@@ -203,7 +202,7 @@ def test_upsample_is_exact_for_cubics():
     reproduces any cubic, the end intervals (one-sided stencils) included."""
     tau = np.linspace(0.3, 2.0, 11)
     cubic = np.polynomial.Polynomial([0.2, -1.0, 0.7, 0.4])
-    fine_tau, fine = _identify._upsample(tau, cubic(tau), 5)
+    fine_tau, fine = _estimate.upsample(tau, cubic(tau), 5)
     assert fine_tau.size == 5 * (tau.size - 1) + 1
     np.testing.assert_allclose(fine_tau[::5], tau)
     np.testing.assert_allclose(fine, cubic(fine_tau), rtol=1e-12, atol=1e-12)
@@ -213,18 +212,18 @@ def test_equation_error_estimate_against_the_true_values(chaotic):
     """The closed-form weak-form estimate from the hard-law record lands near the values
     that generated it; fitting only one of kc, mu uses the other's known value."""
     params, orbit = chaotic
-    both = _identify._equation_error_estimate(orbit, params, ("kc", "mu"))
+    both = _estimate.equation_error_estimate(orbit, params, ("kc", "mu"))
     assert both["kc"] == pytest.approx(float(params.kc), rel=0.01)
     assert both["mu"] == pytest.approx(float(params.mu), rel=0.01)
-    kc_only = _identify._equation_error_estimate(orbit, params, ("kc", "c"))
+    kc_only = _estimate.equation_error_estimate(orbit, params, ("kc", "c"))
     assert set(kc_only) == {"kc"}
     assert kc_only["kc"] == pytest.approx(float(params.kc), rel=0.01)
-    mu_only = _identify._equation_error_estimate(orbit, params, ("mu",))
+    mu_only = _estimate.equation_error_estimate(orbit, params, ("mu",))
     assert mu_only["mu"] == pytest.approx(float(params.mu), rel=0.01)
     # A record that never touches the stator says nothing about the contact.
     free = rj.synthetic_orbit(params, 0.5, revolutions=54, keep=4, samples_per_revolution=32)
     assert np.max(np.hypot(free.x, free.y)) < float(params.delta)
-    assert _identify._equation_error_estimate(free, params, ("kc", "mu")) == {}
+    assert _estimate.equation_error_estimate(free, params, ("kc", "mu")) == {}
 
 
 def test_identify_rejects_bad_start(ps1):

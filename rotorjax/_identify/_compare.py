@@ -13,7 +13,7 @@ log-likelihood to rank above one without it.
 $k_c$ has different units under different laws (N/m$^e$), so no law's search depends on
 the guess's magnitude. Each law is fitted twice over:
 
-1. from its own start: its equation-error estimate (`_identify._equation_error_estimate`,
+1. from its own start: its equation-error estimate (`_estimate.equation_error_estimate`,
    linear in $k_c$ and $\mu k_c$ for a known exponent) and, with a periodic record, the
    global start around it; where the record gives no estimate, the guess's kc carried to
    the law by matching the force at a penetration of 0.1 delta;
@@ -40,7 +40,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._contact import AbstractHardLaw, HardContact, HertzContact, SmoothContact, law_parameters
-from ._api import Fit, identify
+from ._api import identify
+from ._fit import Fit
 from .._orbit import Orbit
 from .._params import RotorParams
 from ._steady import record_period
@@ -244,7 +245,7 @@ def compare_contact_laws(
         )
     # The steady-state search is cheap enough to start each law globally around its
     # estimate; multiple shooting starts from the estimate alone.
-    own_start = "global" if method == "periodic" else "equation_error"
+    own_search = "global" if method == "periodic" else "equation_error"
     setups = {}
     for name, law in laws.items():
         contact = law if width is None else SmoothContact(width, law)
@@ -257,7 +258,7 @@ def compare_contact_laws(
             _start(guess, law),
             names,
             contact=contact,
-            start=own_start,
+            start=own_search,
             method=method,
             **kwargs,
         )

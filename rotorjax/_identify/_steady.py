@@ -35,6 +35,7 @@ interpolated) against $\sqrt 2$ times the noise.
 """
 
 import math
+from typing import NamedTuple
 
 import diffrax
 import equinox as eqx
@@ -46,7 +47,7 @@ from .._controller import switching_controller
 from .._custom_types import Array, Float, Scalar
 from .._params import RotorParams
 from .._solve import TWO_PI, divergence_event, invalid_inputs
-from ._unknowns import _build_contact, _build_params, _labels, _nuisance
+from ._unknowns import build_contact, build_params, unknown_labels, nuisance_values
 from .._vector_field import VectorField
 
 # The longest period a record is tested for (`record_period`).
@@ -112,9 +113,9 @@ class _SteadyProblem(eqx.Module):
     def orbit(self, theta, z, contact):
         """States (scaled by delta) at the sample phases and at $2\\pi k$, from scaled
         state `z` at $\\tau = 0$; and whether the solve succeeded."""
-        params = _build_params(theta, self.guess, self.fit)
-        contact = _build_contact(theta, contact, self.fit)
-        phase, _ = _nuisance(theta, self.fit, self.phase0, self.offset0)
+        params = build_params(theta, self.guess, self.fit)
+        contact = build_contact(theta, contact, self.fit)
+        phase, _ = nuisance_values(theta, self.fit, self.phase0, self.offset0)
         field = VectorField(params, contact, self.speed, phase)
         end = TWO_PI * self.period
         delta = self.guess.delta
@@ -153,7 +154,18 @@ def _linearise(problem: _SteadyProblem, theta, z, contact):
     return ys, j_theta, j_z, ok
 
 
-def steady_problem(orbit, guess, fit, period, *, rtol, atol, solver, max_steps, phase0, offset0):
+class SteadySetup(NamedTuple):
+    """The steady-state problem of a record (`steady_problem`)."""
+
+    problem: "_SteadyProblem"
+    index: np.ndarray  # each sample's phase index
+    data: np.ndarray  # (samples, 2), in delta
+    z0: np.ndarray  # the start state (scaled) from the data
+
+
+def steady_problem(
+    orbit, guess, fit, period, *, rtol, atol, solver, max_steps, phase0, offset0
+) -> SteadySetup:
     """The steady-state problem of a record: the `_SteadyProblem`, each sample's phase
     index, the data (samples, 2) in delta, and the start state (scaled) from the data."""
     tau = np.asarray(orbit.tau)
@@ -177,7 +189,8 @@ def steady_problem(orbit, guess, fit, period, *, rtol, atol, solver, max_steps, 
         max_steps=int(max_steps),
         period=int(period),
     )
-    return problem, index, data, _start_state(tau, data, end) - _offset_state(offset0, delta)
+    z0 = _start_state(tau, data, end) - _offset_state(offset0, delta)
+    return SteadySetup(problem, index, data, z0)
 
 
 def _offset_state(offset, delta):
@@ -206,9 +219,10 @@ class SteadyEvaluations:
     `free`: the indices of the scaled unknowns being optimised (all but those a profile
     holds); `template`: the full unknowns, the held ones at their values. The same
     interface as the multiple-shooting evaluations: `residual`, `residual_and_jacobian`,
-    `record`; `revolutions` integrated so far."""
+    `record`; `revolutions` integrated so far. `progress`: None, or a (tqdm bar, stage
+    label) pair that each accepted step updates."""
 
-    def __init__(self, problem, index, data, contact, z0, template, free=None):
+    def __init__(self, problem, index, data, contact, z0, template, free=None, *, progress=None):
         self.problem, self.index, self.data, self.contact = problem, index, data, contact
         self.template = np.asarray(template, dtype=np.float64)
         self.free = np.arange(self.template.size) if free is None else np.asarray(free)
@@ -216,9 +230,9 @@ class SteadyEvaluations:
         # The accepted point's unknowns and dz*/dtheta there: a Newton start predicted to
         # first order for the next evaluation.
         self.accepted, self.dz, self.monodromy = None, None, None
-        self.p = len(_labels(problem.fit))
+        self.p = len(unknown_labels(problem.fit))
         offsets = np.zeros((2, self.p))
-        labels = _labels(problem.fit)
+        labels = unknown_labels(problem.fit)
         if "probe_offset_x" in labels:
             i = labels.index("probe_offset_x")
             offsets[0, i] = offsets[1, i + 1] = 1.0
@@ -233,7 +247,7 @@ class SteadyEvaluations:
         self.loss_history: list[float] = []
         self.value_history: list[np.ndarray] = []
         self.revolution_history: list[float] = []
-        self.bar, self.stage = None, ""
+        self.bar, self.stage = progress if progress is not None else (None, "")
 
     def theta(self, x) -> np.ndarray:
         theta = self.template.copy()
@@ -336,7 +350,7 @@ class SteadyEvaluations:
             except np.linalg.LinAlgError:
                 dz = np.full((4, self.p), np.nan)
             j_orbit = j_theta[:-1] + np.einsum("nab,bp->nap", j_z[:-1], dz)
-            _, offset = _nuisance(
+            _, offset = nuisance_values(
                 jnp.asarray(theta), self.problem.fit, self.problem.phase0, self.problem.offset0
             )
             model = ys[:-1][self.index][:, ::2]
@@ -373,7 +387,9 @@ class SteadyEvaluations:
         ys, _ = self._map(theta, z + step)
         if ys is None:
             return math.inf
-        _, offset = _nuisance(theta, self.problem.fit, self.problem.phase0, self.problem.offset0)
+        _, offset = nuisance_values(
+            theta, self.problem.fit, self.problem.phase0, self.problem.offset0
+        )
         r = ys[:-1][self.index][:, ::2] - (self.data - np.asarray(offset))
         return 0.5 * float(np.sum(r * r))
 

@@ -4,7 +4,7 @@ search box.
 `identify` works on scaled unknowns $\theta$: log(value / start) for the fields that are
 positive by the model's bounds (and every contact-law parameter), (value - start) / scale
 for `kxy` (scale $\sqrt{k_{xx}k_{yy}}$) and `g` (1 m/s$^2$), the imbalance phase's
-increment in rad and the probe offset's in delta. Their order is that of `_labels`: the
+increment in rad and the probe offset's in delta. Their order is that of `unknown_labels`: the
 fitted RotorParams fields and law parameters in `fit` order, then the phase and the two
 offset components.
 """
@@ -34,7 +34,7 @@ NUISANCE = ("imbalance_phase", "probe_offset")
 OFFSET_RANGE = 1.0
 
 
-def _check_fit(fit, guess: RotorParams, contact: AbstractContact) -> tuple[str, ...]:
+def check_fit(fit, guess: RotorParams, contact: AbstractContact) -> tuple[str, ...]:
     if isinstance(fit, str):
         fit = tuple(s.strip() for s in fit.split(",") if s.strip())
     if not isinstance(fit, Sequence) or not all(isinstance(name, str) for name in fit):
@@ -61,7 +61,7 @@ def _check_fit(fit, guess: RotorParams, contact: AbstractContact) -> tuple[str, 
         if name in NUISANCE:
             continue
         start = float(law[name]) if name in law else float(getattr(guess, name))
-        if _is_log(name) and not start > 0:
+        if is_log(name) and not start > 0:
             raise ValueError(
                 f"identify: the guess of {name} must be > 0 (it is fitted in log space), got "
                 f"{start}"
@@ -71,36 +71,36 @@ def _check_fit(fit, guess: RotorParams, contact: AbstractContact) -> tuple[str, 
     return fit
 
 
-def _is_log(name: str) -> bool:
+def is_log(name: str) -> bool:
     """Whether a fitted name is fitted in log space (the contact law's all are)."""
     return name in _LOG_FIELDS or name.startswith("contact.")
 
 
-def _value(params: RotorParams, contact: AbstractContact, name: str) -> float:
+def fitted_value(params: RotorParams, contact: AbstractContact, name: str) -> float:
     """The value of a fitted name: a `RotorParams` field or a law parameter."""
     if name.startswith("contact."):
         return float(law_parameters(contact)[name])
     return float(getattr(params, name))
 
 
-def _build_contact(theta, contact: AbstractContact, fit: tuple[str, ...]) -> AbstractContact:
+def build_contact(theta, contact: AbstractContact, fit: tuple[str, ...]) -> AbstractContact:
     """The law with its fitted parameters (`"contact.*"` names) from the scaled unknowns,
     log(value / value in `contact`); `contact` itself when none is fitted."""
     start = law_parameters(contact)
-    rotor = [name for name in fit if name not in NUISANCE]  # the order of `_labels`
+    rotor = [name for name in fit if name not in NUISANCE]  # the order of `unknown_labels`
     values = {
         name: start[name] * jnp.exp(theta[i]) for i, name in enumerate(rotor) if name in start
     }
     return replace_law_parameters(contact, values) if values else contact
 
 
-def _linear_scale(guess: RotorParams, name: str) -> float:
+def linear_scale(guess: RotorParams, name: str) -> float:
     if name == "kxy":
         return float(jnp.sqrt(guess.kxx * guess.kyy))
     return 1.0  # g in m/s^2
 
 
-def _labels(fit: tuple[str, ...]) -> tuple[str, ...]:
+def unknown_labels(fit: tuple[str, ...]) -> tuple[str, ...]:
     """The scaled unknowns' names: the RotorParams fields in `fit` order, then the phase
     and the two offset components (`Fit.labels`)."""
     labels = [name for name in fit if name not in NUISANCE]
@@ -111,10 +111,10 @@ def _labels(fit: tuple[str, ...]) -> tuple[str, ...]:
     return tuple(labels)
 
 
-def _nuisance(theta, fit, phase0, offset0):
+def nuisance_values(theta, fit, phase0, offset0):
     """(phase in rad, offset in delta) from the scaled unknowns: phase0 + theta and
     offset0 + theta (offset0 in delta), or the given values where not fitted."""
-    labels = _labels(fit)
+    labels = unknown_labels(fit)
     phase = phase0
     if "imbalance_phase" in fit:
         phase = phase0 + theta[labels.index("imbalance_phase")]
@@ -125,28 +125,28 @@ def _nuisance(theta, fit, phase0, offset0):
     return phase, offset
 
 
-def _build_params(theta, guess: RotorParams, fit: tuple[str, ...]) -> RotorParams:
+def build_params(theta, guess: RotorParams, fit: tuple[str, ...]) -> RotorParams:
     """Parameters from the scaled unknowns: log(value/guess), or (value-guess)/scale."""
     values = {}
     for i, name in enumerate(name for name in fit if name not in NUISANCE):
         if name.startswith("contact."):
-            continue  # `_build_contact`
+            continue  # `build_contact`
         g = getattr(guess, name)
         if name in _LOG_FIELDS:
             values[name] = g * jnp.exp(theta[i])
         else:
-            values[name] = g + _linear_scale(guess, name) * theta[i]
+            values[name] = g + linear_scale(guess, name) * theta[i]
     return dataclasses.replace(guess, **values)
 
 
-def _values(theta, guess, fit, problem, contact) -> np.ndarray:
-    """The fitted unknowns in their units (the order of `_labels`): field values, the
+def fitted_values(theta, guess, fit, problem, contact) -> np.ndarray:
+    """The fitted unknowns in their units (the order of `unknown_labels`): field values, the
     phase (rad), the offset (m)."""
     theta = jnp.asarray(theta)
-    params = _build_params(theta, guess, fit)
-    contact = _build_contact(theta, contact, fit)
-    phase, offset = _nuisance(theta, fit, problem.phase0, problem.offset0)
-    out = [_value(params, contact, name) for name in fit if name not in NUISANCE]
+    params = build_params(theta, guess, fit)
+    contact = build_contact(theta, contact, fit)
+    phase, offset = nuisance_values(theta, fit, problem.phase0, problem.offset0)
+    out = [fitted_value(params, contact, name) for name in fit if name not in NUISANCE]
     if "imbalance_phase" in fit:
         out.append(float(phase))
     if "probe_offset" in fit:
@@ -154,7 +154,7 @@ def _values(theta, guess, fit, problem, contact) -> np.ndarray:
     return np.array(out)
 
 
-def _search_box(fit, guess, estimate=None) -> np.ndarray:
+def search_box(fit, guess, estimate=None) -> np.ndarray:
     """Half-width of the search box of each scaled unknown (`SEARCH_RANGE`; the phase
     unbounded, the offset `OFFSET_RANGE`). A field with an equation-error `estimate`
     (a dict) has its box widened to reach `SEARCH_RANGE` beyond the estimate too, so that
@@ -164,10 +164,10 @@ def _search_box(fit, guess, estimate=None) -> np.ndarray:
     box["probe_offset_y"] = OFFSET_RANGE
     estimate = estimate or {}
     out = []
-    for name in _labels(fit):
-        half = box.get(name, math.log(SEARCH_RANGE) if _is_log(name) else SEARCH_RANGE)
+    for name in unknown_labels(fit):
+        half = box.get(name, math.log(SEARCH_RANGE) if is_log(name) else SEARCH_RANGE)
         value = estimate.get(name)
-        if _is_log(name) and name in _LOG_FIELDS and isinstance(value, (int, float)):
+        if is_log(name) and name in _LOG_FIELDS and isinstance(value, (int, float)):
             start = float(getattr(guess, name))
             if value > 0 and start > 0:
                 half += abs(math.log(value / start))
@@ -175,17 +175,17 @@ def _search_box(fit, guess, estimate=None) -> np.ndarray:
     return np.array(out)
 
 
-def _project(x, box):
+def project(x, box):
     """x with its first len(box) entries (the scaled fitted fields) clipped to the box."""
     x = np.array(x, dtype=np.float64)
     x[: box.size] = np.clip(x[: box.size], -box, box)
     return x
 
 
-def _scaled(values: dict, fit, guess, phase0, offset0) -> np.ndarray:
+def scaled(values: dict, fit, guess, phase0, offset0) -> np.ndarray:
     """Scaled unknowns of given values (missing ones at the start)."""
     theta = []
-    for name in _labels(fit):
+    for name in unknown_labels(fit):
         if name == "imbalance_phase":
             theta.append(values.get(name, phase0) - phase0)
         elif name.startswith("probe_offset"):
@@ -196,7 +196,7 @@ def _scaled(values: dict, fit, guess, phase0, offset0) -> np.ndarray:
             theta.append(
                 math.log(values[name] / g)
                 if name in _LOG_FIELDS
-                else (values[name] - g) / _linear_scale(guess, name)
+                else (values[name] - g) / linear_scale(guess, name)
             )
         else:
             theta.append(0.0)

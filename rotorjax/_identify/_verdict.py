@@ -21,7 +21,7 @@ $\chi^2$ scatter, and the scatter of $\hat\sigma$, an estimator of modest effici
 differences of neighbouring samples are correlated with one another and with the
 residuals (they are the same noise). Both are allowed for by taking the null
 distribution of $\log T$ from a Monte Carlo of white noise of the record's own length
-through the same estimator (`null_distribution`: 256 records, seeded, so the threshold
+through the same estimator (`null_distribution`: `NULL_RECORDS` records, seeded, so the threshold
 is a reproducible number), normal in $\log T$ to a good approximation; the residuals'
 $\chi^2$ scatter with $N - k$ degrees of freedom instead of $N$ is added to its
 variance. The fit is flagged when
@@ -31,9 +31,9 @@ $$T > T^* = \exp\left(m + z_{1-\alpha}\, s\right),$$
 $m$, $s$ the null mean and standard deviation of $\log T$, at significance
 $\alpha$ = `SIGNIFICANCE` (a fit of a right model is flagged with probability
 $\alpha$; the rate measured on clean fits of the project's own records is in
-`docs/identification.md`). On a record of 40 revolutions at 64 samples $T^*$ is about
-1.1: a misfit 10 % above the noise is already far beyond chance, where the old rule of
-thumb (three times the noise) let fits 60 standard errors wrong pass.
+`docs/identification.md`). $T^*$ is close to 1 on a record of a few thousand samples: a
+misfit a little above the noise is already beyond chance, which a rule of thumb such as
+"three times the noise" would pass.
 
 A noise-free record has $\hat\sigma$ near zero; the model's own error (the integrator's,
 a smoothed law's bias) is then what the misfit measures, so a fit is flagged only when
@@ -42,13 +42,44 @@ its rms misfit also exceeds the model's floor (`floor` of `verdict`).
 The test assumes white probe noise. Noise correlated between neighbouring samples (a
 record resampled by interpolation, an anti-aliasing filter near the sampling rate) makes
 $\hat\sigma$ underestimate the noise and the test flag fits that are right.
+
+**Uncertainty.** At the optimum, $\mathrm{cov} = s^2 (J^T J)^{-1}$ with
+$s^2 = \|r_{data}\|^2/(N_{data} - N_{unknowns})$; the parameters' block of the full inverse
+is taken, which marginalises over the window states (`fit_covariance`).
+
+**Plausibility.** A converged optimiser is not yet a right answer: a wrong clearance,
+speed or known parameter makes the optimiser settle on whatever compromise fits best.
+Beside the misfit test, a fit is not a success (`implausibilities`) when
+
+- a fitted field is not determined by the data: its standard error exceeds
+  `MAX_RELATIVE_STDERR` of its value, or its profile-likelihood interval is unbounded or
+  wider than that standard error would make it;
+- a fitted field ends on the search box (`SEARCH_RANGE`: a factor from its start; the
+  optimiser's steps are projected onto it, so a runaway field stops there);
+- a few shooting windows are fitted far worse than the rest (`STUCK_FACTOR`): a local
+  minimum, or a fault in the record there;
+- the fitted periodic orbit is unstable: no machine runs on it.
 """
 
 import functools
 import math
 from statistics import NormalDist
 
+import jax.numpy as jnp
 import numpy as np
+
+from ._steady import STEADY_FLOOR
+from ._unknowns import (
+    NUISANCE,
+    OFFSET_RANGE,
+    SEARCH_RANGE,
+    build_contact,
+    build_params,
+    fitted_value,
+    is_log,
+    linear_scale,
+    unknown_labels,
+)
 
 # Order of the differences the noise level is estimated from (`noise_level`).
 NOISE_DIFFERENCE_ORDER = 6
@@ -56,6 +87,18 @@ NOISE_DIFFERENCE_ORDER = 6
 SIGNIFICANCE = 1e-3
 # White-noise records simulated for the null distribution of the misfit ratio.
 NULL_RECORDS = 256
+# Misfit the model itself may leave on exact data (in delta): 2.5x the largest bias of the
+# final smoothed law, 3 w delta / 16 at w = 0.002, so that a noise-free fit is never flagged.
+MISFIT_FLOOR = 1e-3
+# A window is reported as not fitted when its rms misfit exceeds both this many times the
+# median window's and MISFIT_FLOOR.
+STUCK_FACTOR = 10.0
+# A fitted field whose standard error exceeds this fraction of its value is not determined
+# by the data (its 95 % interval spans more than a factor e either way).
+MAX_RELATIVE_STDERR = 0.5
+# A nuisance is not determined by the data when its standard error exceeds this (rad, or
+# delta for the probe offset).
+MAX_NUISANCE_STDERR = 1.0
 
 
 def _difference_sigma(u: np.ndarray) -> float:
@@ -148,3 +191,143 @@ def diagnosis(
     if minima > 1:
         hints.append(f"the search ended in {minima} distinct minima: a local minimum is possible")
     return "; ".join(hints)
+
+
+def fit_covariance(r, jac, x, fit, guess, n_data, n_rows, contact):
+    r"""Covariance of the fitted fields, their standard errors, and the rms misfit.
+
+    $\mathrm{cov} = s^2 (J^T J)^{-1}$, $s^2 = \|r_{data}\|^2/(N_{data} - N_{unknowns})$, the
+    fields' block of the full inverse (marginal over the window states), carried from the
+    scaled unknowns to the fields by the chain rule. Non-finite residuals give NaN.
+    """
+    labels = unknown_labels(fit)
+    p = len(labels)
+    if not (np.all(np.isfinite(r)) and np.all(np.isfinite(jac))):
+        return np.full((p, p), np.nan), math.nan
+    r_data = r[:n_rows]
+    s2 = float(r_data @ r_data) / max(n_data - x.size, 1)
+    try:
+        cov_theta = s2 * np.linalg.inv(jac.T @ jac)[:p, :p]
+    except np.linalg.LinAlgError:
+        cov_theta = np.full((p, p), np.inf)
+    params = build_params(jnp.asarray(x[:p]), guess, fit)
+    contact = build_contact(jnp.asarray(x[:p]), contact, fit)
+    # d value / d theta: the value for log-space fields, the scale for linear ones, 1 for
+    # the phase (rad), delta for the offset (m).
+    scale = np.array(
+        [
+            fitted_value(params, contact, name)
+            if is_log(name)
+            else 1.0
+            if name == "imbalance_phase"
+            else float(guess.delta)
+            if name.startswith("probe_offset")
+            else linear_scale(guess, name)
+            for name in labels
+        ]
+    )
+    return cov_theta * scale[:, None] * scale[None, :], float(np.sqrt(r_data @ r_data / n_data))
+
+
+def implausibilities(fit, params, stderr, intervals, x, box, window_rms, contact) -> list[str]:
+    """Why a converged fit cannot be right (module docstring, "Plausibility"); [] if none.
+    A field with a profile-likelihood interval (`intervals`, 95 %) is judged by it: not
+    determined when it is unbounded or spans more than the factor a relative standard
+    error of `MAX_RELATIVE_STDERR` would give."""
+    problems = []
+    for name in NUISANCE:
+        if name not in fit:
+            continue
+        unit = 1.0 if name == "imbalance_phase" else float(params.delta)
+        worst = float(np.max(np.asarray(stderr[name]))) / unit
+        if not worst <= MAX_NUISANCE_STDERR:
+            problems.append(
+                f"{name} is not determined by the data: standard error {worst:.2g} "
+                f"{'rad' if unit == 1.0 else 'delta'} > {MAX_NUISANCE_STDERR:g}"
+            )
+    z = NormalDist().inv_cdf(0.975)
+    for name in (name for name in fit if name not in NUISANCE):
+        value, err = fitted_value(params, contact, name), float(stderr[name])
+        ref = abs(value) if is_log(name) else max(abs(value), linear_scale(params, name))
+        if name in intervals:
+            low, high = intervals[name]
+            wide = (
+                not (low > 0 and math.isfinite(high))
+                or high / low > math.exp(2 * z * MAX_RELATIVE_STDERR)
+                if is_log(name)
+                else not (high - low <= 2 * z * MAX_RELATIVE_STDERR * ref)
+            )
+            if wide:
+                problems.append(
+                    f"{name} is not determined by the data: {name} = {value:.4g}, its 95 % "
+                    f"profile-likelihood interval [{low:.4g}, {high:.4g}] spans more than "
+                    f"a relative standard error of {MAX_RELATIVE_STDERR:g} would"
+                )
+            continue
+        if not err <= MAX_RELATIVE_STDERR * ref:
+            problems.append(
+                f"{name} is not determined by the data: {name} = {value:.4g} +/- {err:.2g} "
+                f"(relative standard error {err / ref if ref > 0 else math.inf:.2g} > "
+                f"{MAX_RELATIVE_STDERR:g})"
+            )
+    labels = unknown_labels(fit)
+    at_bound = [name for name, v, b in zip(labels, x[: box.size], box) if abs(v) >= b * (1 - 1e-9)]
+    for name in at_bound:
+        if name.startswith("probe_offset"):
+            problems.append(
+                f"{name} ended on a bound of the search ({OFFSET_RANGE:g} delta from the "
+                "probes' zero): the stator centre cannot be that far from it"
+            )
+            continue
+        span = f"a factor {SEARCH_RANGE:g}" if is_log(name) else f"{SEARCH_RANGE:g} scales"
+        problems.append(
+            f"{name} = {fitted_value(params, contact, name):.4g} ended on a bound of the search "
+            f"({span} from its start): the data push it beyond any plausible value"
+        )
+    if window_rms is None:
+        return problems
+    median = float(np.median(window_rms))
+    bad = window_rms > max(STUCK_FACTOR * median, MISFIT_FLOOR)
+    if np.any(bad):
+        problems.append(
+            f"{int(bad.sum())} of {window_rms.size} windows are not fitted (rms misfit up "
+            f"to {window_rms.max():.2g} delta against a median of {median:.2g}): a local "
+            f"minimum or a fault in the record there (windows {np.flatnonzero(bad)[:8].tolist()}); "
+            "try start='equation_error', more reseeds, or check the data"
+        )
+    return problems
+
+
+def misfit_verdict(outcome, orbit, noise: float) -> dict:
+    """The misfit ratio and its threshold (`_verdict`), the model's floor allowed for:
+    the threshold is $T^*\\sqrt{1 + (floor/\\hat\\sigma)^2}$, so that on a noise-free
+    record the misfit is judged against the model's own error."""
+    floor = STEADY_FLOOR if outcome.method == "periodic" else MISFIT_FLOOR
+    if outcome.widths[-1] == 0.0 and outcome.method == "shooting":
+        floor = STEADY_FLOOR
+    n, k = outcome.n_residuals, outcome.unknowns
+    ratio = misfit_ratio(outcome.rss, n, k, noise) if math.isfinite(outcome.rss) else math.inf
+    base = misfit_threshold(np.asarray(orbit.t).size, n, k)
+    threshold = base * math.sqrt(1.0 + (floor / noise) ** 2) if noise > 0 else math.inf
+    return {"ratio": ratio, "threshold": threshold, "base": base}
+
+
+def consistent(outcome, orbit, noise: float) -> bool:
+    """Whether an outcome converged with a misfit consistent with the noise."""
+    verdict = misfit_verdict(outcome, orbit, noise)
+    return bool(outcome.converged) and verdict["ratio"] <= verdict["threshold"]
+
+
+def information_criteria(rss: float, n_data: int, unknowns: int, delta: float) -> dict:
+    r"""Gaussian log-likelihood, AIC and BIC of a fit (`Fit`'s docstring): $N$ = `n_data`
+    residuals of sum of squares `rss` (delta^2), $k$ = `unknowns` + 1 free parameters."""
+    if not (math.isfinite(rss) and rss > 0):
+        return {"log_likelihood": math.nan, "aic": math.nan, "bic": math.nan}
+    sigma2 = rss / n_data * delta**2
+    log_likelihood = -0.5 * n_data * (math.log(2 * math.pi * sigma2) + 1.0)
+    k = unknowns + 1
+    return {
+        "log_likelihood": log_likelihood,
+        "aic": 2 * k - 2 * log_likelihood,
+        "bic": k * math.log(n_data) - 2 * log_likelihood,
+    }

@@ -1,0 +1,212 @@
+"""`Fit`, the result of `identify`: the fitted values with their uncertainties, the
+misfit against the noise and the verdict."""
+
+import math
+from statistics import NormalDist
+
+import equinox as eqx
+import numpy as np
+
+from .._contact import AbstractContact
+from .._custom_types import Array, BoolScalar, Float
+from .._params import RotorParams
+from ._profiles import PROFILE_LEVEL, interval_from_profile
+from ._unknowns import NUISANCE, fitted_value, is_log
+from ._verdict import SIGNIFICANCE
+
+
+class Fit(eqx.Module):
+    """The result of `identify`.
+
+    **Fields:**
+
+    - `params`: the identified `RotorParams` (fitted fields replaced, the rest as guessed).
+    - `start`: the `RotorParams` the winning optimisation started from (a global-search
+      candidate, the equation-error estimate, or the guess).
+    - `fit`: names of the fitted fields (RotorParams fields and nuisances).
+    - `labels`: the names of the fitted unknowns in the order of `covariance`: the fitted
+      RotorParams fields, then `imbalance_phase`, `probe_offset_x`, `probe_offset_y`.
+    - `stderr`: standard error of each fitted field (its units), a dict name -> scalar
+      (`probe_offset`: a pair, m); `inf` where the data do not determine it.
+    - `covariance`: covariance of the fitted unknowns, in the order of `labels`;
+      `correlation`: the same normalised to unit diagonal.
+    - `imbalance_phase`: the direction (rad, in (-pi, pi]) of the imbalance force at the
+      keyphasor pulse, fitted or as given; `probe_offset`: the stator centre's position
+      in the probes' frame (m), fitted or as given, shape `(2,)`.
+    - `minima`: the distinct local minima the polished starts ended in, best first, each a
+      dict of the fitted values (`probe_offset` as a pair) with `loss` ($\\frac12\\|r\\|^2$),
+      `rms` (delta) and `converged`; one entry for a single start.
+    - `speed`: the record's shaft speed (rad/s).
+    - `success`: whether the optimiser converged, every solve succeeded, the covariance is
+      finite, and the fit passes the verdict (`_verdict`, "Plausibility"): the
+      misfit consistent with the noise, every fitted field determined, no field on the
+      search box, no window fitted far worse than the rest. `reason` says why not, with
+      the numbers and what the misfit suggests.
+    - `noise`: the probe noise standard deviation estimated from the record (in delta),
+      the level the misfit is judged against.
+    - `loss_history`: $\\frac12\\|r\\|^2$ after each accepted step, over all stages;
+      `value_history`: the fitted fields there (their units), shape `(steps, len(fit))`;
+      `revolution_history`: the revolutions integrated until then.
+    - `rms`: root-mean-square misfit of the fitted samples, in units of delta.
+    - `t`: the fitted sample times (s); `measured`, `model`: $(x, y)$ (m) measured and
+      simulated at `t`, shape `(samples, 2)`, both in the probes' frame (the model plus
+      `probe_offset`); `window_states`: the fitted initial state
+      of each window, shape `(windows, 4)` ($u_x, u_x', u_y, u_y'$, primes $d/d\\tau$).
+    - `contact`: the `contact` argument with its fitted parameters (`"contact.*"` names in
+      `fit`), the same structure as passed (a periodic fit evaluates the hard law a
+      `SmoothContact` wraps, and returns it wrapped); `value(name)` reads a fitted value of
+      either kind.
+    - `log_likelihood`, `aic`, `bic`: the maximised Gaussian log-likelihood of the data
+      rows and Akaike's and Schwarz's criteria (`information_criteria`): the probe samples are
+      taken as independent Gaussian errors of one unknown variance $\\sigma^2$ (estimated
+      as $\\hat\\sigma^2 = \\mathrm{RSS}/N$, residuals in metres, $N$ = 2 x fitted samples),
+      $\\ln L = -\\frac N2(\\ln 2\\pi\\hat\\sigma^2 + 1)$; the free parameters are
+      $k$ = `len(fit)` (+ 4 per window, its initial state, for multiple shooting) + 1
+      ($\\sigma$); AIC =
+      $2k - 2\\ln L$, BIC = $k\\ln N - 2\\ln L$. Fits of one record with the same `fit`
+      and windows differ in $k$ only by their law's fitted parameters.
+    - `method`: `"periodic"` (steady-state fit of the model's periodic orbit) or
+      `"shooting"` (multiple shooting); `period`: the record's period k in revolutions
+      (0 for a shooting fit). For a periodic fit `window_states` holds the one fixed
+      point (1, 4), and the information criteria count no window state.
+    - `misfit_ratio`: $\\sqrt{\\mathrm{RSS}/(N - k)}$ / `noise`, $k$ the free unknowns
+      (`_verdict`); `misfit_threshold`: the ratio above which the fit is not a success,
+      the 99.9 % quantile of the ratio for a right model (allowing for the model's own
+      floor on a noise-free record).
+    - `intervals`: name -> the 95 % profile-likelihood interval of each fitted field a
+      steady-state fit consistent with the noise traced; `profiles`: the traced profiles
+      (name -> `value`, `dchi2`); `interval(name, level)` gives any level.
+    - `widths`: the smoothing widths of the stages; `iterations`: optimiser steps taken;
+      `simulated_revolutions`: revolutions integrated in all (Jacobian evaluations
+      included, each carrying its tangents); `wall_time`: seconds, compilation included.
+    """
+
+    params: RotorParams
+    start: RotorParams
+    stderr: dict
+    covariance: Float[Array, "p p"]
+    correlation: Float[Array, "p p"]
+    imbalance_phase: Float[Array, ""]
+    probe_offset: Float[Array, " 2"]
+    minima: tuple
+    speed: Float[Array, ""]
+    success: BoolScalar
+    loss_history: Float[Array, " steps"]
+    value_history: Float[Array, "steps p"]
+    revolution_history: Float[Array, " steps"]
+    rms: float
+    noise: float
+    t: Float[Array, " samples"]
+    measured: Float[Array, "samples 2"]
+    model: Float[Array, "samples 2"]
+    window_states: Float[Array, "windows 4"]
+    contact: AbstractContact
+    log_likelihood: float
+    aic: float
+    bic: float
+    misfit_ratio: float
+    misfit_threshold: float
+    intervals: dict
+    profiles: dict
+    fit: tuple[str, ...] = eqx.field(static=True)
+    labels: tuple[str, ...] = eqx.field(static=True)
+    reason: str = eqx.field(static=True)
+    widths: tuple[float, ...] = eqx.field(static=True)
+    iterations: int = eqx.field(static=True)
+    simulated_revolutions: float = eqx.field(static=True)
+    wall_time: float = eqx.field(static=True)
+    method: str = eqx.field(static=True, default="shooting")
+    period: int = eqx.field(static=True, default=0)
+
+    def check(self) -> "Fit":
+        """Raise `RuntimeError` with the reason when the fit is not a success; else self."""
+        if not bool(self.success):
+            raise RuntimeError(f"identify: the fit is not a success: {self.reason}")
+        return self
+
+    def value(self, name: str) -> float:
+        """A fitted value: a `RotorParams` field or a `"contact.*"` law parameter."""
+        return fitted_value(self.params, self.contact, name)
+
+    def interval(self, name: str, level: float = 0.95) -> tuple[float, float]:
+        r"""A `level` confidence interval of a fitted field (its units).
+
+        From the profile likelihood where the fit traced one (the steady-state fit's
+        RotorParams fields and law parameters: the values where the profiled
+        $\Delta\chi^2$ crosses the $\chi^2_1$ quantile, which holds in flat and curved
+        valleys alike; levels up to 0.99); otherwise the Wald interval from the standard
+        error ($\pm z$ standard errors, in log space for the log-space fields). An end the
+        data do not bound is 0 (a log-space field), -inf or inf.
+        """
+        if name not in self.fit or name in NUISANCE:
+            raise ValueError(
+                f"Fit.interval: name must be a fitted RotorParams field or law parameter "
+                f"{tuple(n for n in self.fit if n not in NUISANCE)}, got {name!r}"
+            )
+        level = float(level)
+        if not 0.0 < level < 1.0:
+            raise ValueError(f"Fit.interval: level must be in (0, 1), got {level}")
+        profile = self.profiles.get(name)
+        if profile is not None:
+            if level > PROFILE_LEVEL:
+                raise ValueError(
+                    f"Fit.interval: the profile of {name} was traced to level "
+                    f"{PROFILE_LEVEL:g}; level must be <= {PROFILE_LEVEL:g}, got {level}"
+                )
+            return interval_from_profile(profile, level)
+        value, err = self.value(name), float(self.stderr[name])
+        z = NormalDist().inv_cdf(0.5 + 0.5 * level)
+        if is_log(name):
+            return value * math.exp(-z * err / value), value * math.exp(z * err / value)
+        return value - z * err, value + z * err
+
+    def summary(self) -> str:
+        """The fitted values with standard errors and 95 % intervals, one line each; the
+        method, the misfit against the noise and the verdict."""
+        lines = []
+        for name in self.fit:
+            if name == "imbalance_phase":
+                value, err = float(self.imbalance_phase), float(self.stderr[name])
+                lines.append(f"{name} = {value:.6g} +/- {err:.2g} rad")
+                continue
+            if name == "probe_offset":
+                o, err = np.asarray(self.probe_offset) * 1e6, np.asarray(self.stderr[name]) * 1e6
+                lines.append(
+                    f"{name} = ({o[0]:.4g} +/- {err[0]:.2g}, {o[1]:.4g} +/- {err[1]:.2g}) um"
+                )
+                continue
+            value = self.value(name)
+            err = float(self.stderr[name])
+            rel = abs(err / value) * 100 if value != 0 else math.inf
+            low, high = self.interval(name)
+            how = "profile likelihood" if name in self.profiles else "Wald"
+            lines.append(
+                f"{name:>4} = {value:.6g} +/- {err:.2g}  ({rel:.2g} %); 95 % interval "
+                f"[{low:.6g}, {high:.6g}] ({how})"
+            )
+        rotor = [name for name in self.fit if name not in NUISANCE and "." not in name]
+        started = ", ".join(f"{name} = {float(getattr(self.start, name)):.6g}" for name in rotor)
+        lines.append(f"started from {started}; {len(self.minima)} distinct minima found")
+        fitted = (
+            f"periodic orbit, period {self.period}"
+            if self.method == "periodic"
+            else ("multiple shooting")
+        )
+        lines.append(
+            f"method: {fitted}; misfit ratio (rms misfit / noise) {self.misfit_ratio:.4g}, "
+            f"threshold {self.misfit_threshold:.4g} (significance {SIGNIFICANCE:g})"
+        )
+        lines.append(
+            f"rms misfit {self.rms:.3g} delta (noise estimated {self.noise:.2g}), "
+            f"{self.iterations} iterations, {self.simulated_revolutions:.0f} simulated "
+            f"revolutions, {self.wall_time:.1f} s; AIC {self.aic:.6g}, BIC {self.bic:.6g}; "
+            f"{'success: ' if bool(self.success) else 'NOT a success: '}{self.reason}"
+        )
+        return "\n".join(lines)
+
+    def to_xarray(self):
+        """This result as a labelled `xarray.Dataset`: named dimensions, coordinates,
+        units, the parameters as attributes (see `rotorjax.save`, which writes it)."""
+        from .._io import to_xarray
+
+        return to_xarray(self)

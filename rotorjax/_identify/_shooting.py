@@ -1,0 +1,369 @@
+r"""Multiple shooting of a record: the windows, their residuals and Jacobian.
+
+The record is split into windows of a few revolutions. Each window is integrated
+(Eqs. 12-13, all windows at once with `vmap`) from its own initial state, which is a free
+variable: displacements start from the data, velocities (not measured) from a local
+polynomial fit of the data. The residual vector holds the misfit at every sample,
+$(u_{model} - u_{measured})/\delta$, and the mismatch at every join between windows (end
+state of window $j$ minus start state of window $j+1$, over $\delta$, times a weight).
+A single long trajectory would not do for chaotic data: its sensitivity to parameters
+grows like $e^{\lambda t}$ with the largest Lyapunov exponent $\lambda > 0$, and so do its
+gradients; within a window of a few revolutions the growth is modest.
+
+**Derivatives.** Residuals are differentiated through diffrax and the smoothed contact law
+(`SmoothContact`; the hard law's kink would make the Jacobian discontinuous). Each window
+depends only on the parameters and its own initial state, so its Jacobian takes
+`len(fit) + 4` forward-mode tangents (`diffrax.ForwardMode`), whatever the number of windows.
+The hard law may still be the final stage (`contact=HardContact()`, `anneal=()` from a close
+start): its forward-mode derivative exists away from grazing, and on noise-free records it
+removes the small bias of the smoothed law in kc, at more iterations than the smoothed law
+needs from the same start; with probe noise that bias is far below the standard errors.
+
+**Stages.** The smoothing width is annealed toward the hard law over a few stages
+(`annealing_stages`), each warm-started from the last: a wide law lets the gradient see
+contacts that a trajectory narrowly misses.
+"""
+
+import math
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .._contact import AbstractContact, SmoothContact
+from .._controller import switching_controller
+from .._custom_types import Array, Float
+from .._orbit import Orbit
+from .._params import RotorParams
+from .._solve import default_solver, divergence_event
+from .._vector_field import VectorField
+from ._unknowns import build_contact, build_params, fitted_values, nuisance_values, unknown_labels
+
+# A window's solve fails on step budget, integrator failure or divergence beyond the bound.
+SOLVE_FAILED = (
+    "a window's solve failed (step budget of max_steps, integrator failure, or divergence: "
+    "the deflection left the bound max(100 delta, 10 |static deflection|), e.g. a record in "
+    "the wrong unit)"
+)
+
+
+def _initial_velocity(tau: np.ndarray, u: np.ndarray, index: int, half: int = 3) -> float:
+    """du/dtau at a sample from a local cubic fit over +-`half` samples (robust to probe
+    noise)."""
+    lo, hi = max(0, index - half), min(u.size, index + half + 1)
+    if hi - lo < 5:
+        lo, hi = max(0, hi - 5), min(u.size, lo + 5)
+    coef = np.polyfit(tau[lo:hi] - tau[index], u[lo:hi], 3)
+    return float(coef[-2])
+
+
+class ShootingProblem(eqx.Module):
+    """The multiple-shooting residual of one record; traced pieces are fields."""
+
+    guess: RotorParams
+    speed: Float[Array, ""]
+    taus: Float[Array, "windows points"]
+    data: Float[Array, "windows points 2"]
+    mask: Float[Array, "windows points"]
+    join_weight: Float[Array, ""]
+    rtol: Float[Array, ""]
+    atol: Float[Array, ""]
+    fit: tuple[str, ...] = eqx.field(static=True)
+    solver: diffrax.AbstractAdaptiveSolver = eqx.field(static=True)
+    max_steps: int = eqx.field(static=True)
+    # The imbalance phase (rad) and the probe offset (in delta): the start, or the given
+    # values where not fitted.
+    phase0: Float[Array, ""] = 0.0
+    offset0: Float[Array, " 2"] = (0.0, 0.0)
+
+    def window(self, theta, z, taus, contact):
+        """One window from scaled initial state `z` (state / delta): states / delta."""
+        params = build_params(theta, self.guess, self.fit)
+        contact = build_contact(theta, contact, self.fit)
+        phase, _ = nuisance_values(theta, self.fit, self.phase0, self.offset0)
+        delta = self.guess.delta
+        field = VectorField(params, contact, self.speed, phase)
+        pid = diffrax.PIDController(rtol=self.rtol, atol=self.atol)
+        sol = diffrax.diffeqsolve(
+            diffrax.ODETerm(field),
+            self.solver,
+            taus[0],
+            taus[-1],
+            None,
+            z * delta,
+            saveat=diffrax.SaveAt(ts=taus),
+            stepsize_controller=switching_controller(pid, field),
+            adjoint=diffrax.ForwardMode(),
+            max_steps=self.max_steps,
+            throw=False,
+            event=divergence_event(params),
+        )
+        ok = sol.result == diffrax.RESULTS.successful
+        return sol.ys / delta, (sol.ys, ok)
+
+    def residual_parts(self, ys, z, theta):
+        """Data rows (windows, points, 2) and join rows (windows - 1, 4) from window states:
+        the model against the measured displacements less the probe offset."""
+        _, offset = nuisance_values(theta, self.fit, self.phase0, self.offset0)
+        data = (ys[..., ::2] - (self.data - offset)) * self.mask[..., None]
+        joins = (ys[:-1, -1, :] - z[1:]) * self.join_weight
+        return data, joins
+
+    def residual(self, x, contact):
+        p = len(unknown_labels(self.fit))
+        theta, z = x[:p], x[p:].reshape(-1, 4)
+        ys, (_, ok) = jax.vmap(self.window, in_axes=(None, 0, 0, None))(
+            theta, z, self.taus, contact
+        )
+        data, joins = self.residual_parts(ys, z, theta)
+        r = jnp.concatenate([data.ravel(), joins.ravel()])
+        return jnp.where(jnp.all(ok), r, jnp.nan), jnp.all(ok)
+
+    def residual_and_jacobian(self, x, contact):
+        labels = unknown_labels(self.fit)
+        p = len(labels)
+        theta, z = x[:p], x[p:].reshape(-1, 4)
+        jac = jax.jacfwd(self.window, argnums=(0, 1), has_aux=True)
+        (j_theta, j_z), (states, ok) = jax.vmap(jac, in_axes=(None, 0, 0, None))(
+            theta, z, self.taus, contact
+        )
+        ys = states / self.guess.delta
+        data, joins = self.residual_parts(ys, z, theta)
+        r = jnp.concatenate([data.ravel(), joins.ravel()])
+        w = self.windows
+        eye = jnp.eye(w)
+        # Data rows: a window's samples see theta and their own window's state only; the
+        # probe offset (scaled: in delta) enters them with unit derivative.
+        j_theta_xy = j_theta[..., ::2, :]
+        if "probe_offset" in self.fit:
+            i = labels.index("probe_offset_x")
+            j_theta_xy = j_theta_xy + jnp.zeros((2, p)).at[0, i].set(1.0).at[1, i + 1].set(1.0)
+        jd_theta = j_theta_xy * self.mask[..., None, None]
+        jd_z = j_z[..., ::2, :] * self.mask[..., None, None]
+        rows = jd_theta.shape[1] * 2
+        jd = jnp.concatenate(
+            [
+                jd_theta.reshape(w * rows, p),
+                jnp.einsum("jrk,jl->jrlk", jd_z.reshape(w, rows, 4), eye).reshape(w * rows, w * 4),
+            ],
+            axis=1,
+        )
+        # Join rows: end of window j (theta, z_j) minus start of window j + 1.
+        je_theta = j_theta[:-1, -1] * self.join_weight
+        je_z = j_z[:-1, -1] * self.join_weight
+        shift = jnp.eye(w)[:-1]
+        blocks = jnp.einsum("jab,jl->jalb", je_z, shift) - self.join_weight * jnp.einsum(
+            "ab,jl->jalb", jnp.eye(4), jnp.eye(w, k=1)[:-1]
+        )
+        jj = jnp.concatenate([je_theta.reshape(-1, p), blocks.reshape((w - 1) * 4, w * 4)], axis=1)
+        jacobian = jnp.concatenate([jd, jj], axis=0)
+        ok = jnp.all(ok) & jnp.all(jnp.isfinite(jacobian))
+        return jnp.where(ok, r, jnp.nan), jacobian, ok
+
+    @property
+    def windows(self) -> int:
+        return self.taus.shape[0]
+
+
+@eqx.filter_jit
+def shooting_residual(problem, x, contact):
+    return problem.residual(x, contact)
+
+
+@eqx.filter_jit
+def shooting_residual_and_jacobian(problem, x, contact):
+    return problem.residual_and_jacobian(x, contact)
+
+
+class Tally:
+    """What one start's fit has integrated and accepted, over all its stages: the
+    revolutions, the history of accepted steps, and the progress bar they update."""
+
+    def __init__(self, bar=None):
+        self.bar = bar
+        self.revolutions = 0.0
+        self.loss_history: list[float] = []
+        self.value_history: list[np.ndarray] = []
+        self.revolution_history: list[float] = []
+
+    def charge(self, revolutions: float) -> None:
+        """Count `revolutions` more integrated."""
+        self.revolutions += revolutions
+
+    def accept(self, loss: float, values: np.ndarray, stage: str) -> None:
+        """An accepted step: its loss and fitted values, and the revolutions until then."""
+        self.loss_history.append(loss)
+        self.value_history.append(values)
+        self.revolution_history.append(self.revolutions)
+        if self.bar is not None:
+            self.bar.update(1)
+            self.bar.set_postfix_str(f"{stage}, loss {loss:.4g}", refresh=False)
+
+
+class ShootingEvaluations:
+    """The residual evaluations of one stage of a fit: the problem at the stage's contact
+    law, counted in the `Tally` the stages of one start share (`at` gives the next
+    stage's evaluations, with the same tally)."""
+
+    failure = SOLVE_FAILED
+
+    def __init__(
+        self,
+        problem: ShootingProblem,
+        window_revs: float,
+        contact: AbstractContact | None = None,
+        stage: str = "",
+        tally: Tally | None = None,
+    ):
+        self.problem, self.window_revs = problem, window_revs
+        self.contact, self.stage = contact, stage
+        self.tally = Tally() if tally is None else tally
+        self.tangents = 1 + len(unknown_labels(problem.fit)) + 4
+
+    def at(self, contact: AbstractContact, stage: str) -> "ShootingEvaluations":
+        """The evaluations of the same problem at another stage's law, the tally shared."""
+        return ShootingEvaluations(self.problem, self.window_revs, contact, stage, self.tally)
+
+    @property
+    def revolutions(self) -> float:
+        return self.tally.revolutions
+
+    @property
+    def loss_history(self) -> list[float]:
+        return self.tally.loss_history
+
+    @property
+    def value_history(self) -> list[np.ndarray]:
+        return self.tally.value_history
+
+    @property
+    def revolution_history(self) -> list[float]:
+        return self.tally.revolution_history
+
+    def charge(self, revolutions: float) -> None:
+        """Count `revolutions` more integrated (a screen, a line search)."""
+        self.tally.charge(revolutions)
+
+    def residual(self, x):
+        r, ok = shooting_residual(self.problem, jnp.asarray(x), self.contact)
+        self.tally.charge(self.window_revs)
+        return np.asarray(r), bool(ok)
+
+    def residual_and_jacobian(self, x):
+        r, jac, ok = shooting_residual_and_jacobian(self.problem, jnp.asarray(x), self.contact)
+        self.tally.charge(self.window_revs * self.tangents)
+        return np.asarray(r), np.asarray(jac), bool(ok)
+
+    def record(self, x, loss):
+        p = len(unknown_labels(self.problem.fit))
+        problem = self.problem
+        values = fitted_values(x[:p], problem.guess, problem.fit, problem, self.contact)
+        self.tally.accept(loss, values, self.stage)
+
+
+def reseed(x, r, p, windows, n_data, join_weight, factor=3.0):
+    """Restart windows stuck in a local minimum from their predecessor's end state.
+
+    A window whose misfit is `factor` times the median window's has usually missed or
+    gained a contact event that the smoothed law gives no gradient to undo. When its
+    predecessor fits, that predecessor's end state (recovered from the join residual) is a
+    start on the measured trajectory.
+
+    Returns (x, whether any window was restarted).
+    """
+    misfit = np.sqrt(np.mean(r[:n_data].reshape(windows, -1) ** 2, axis=1))
+    stuck = misfit > factor * np.median(misfit)
+    z = x[p:].reshape(windows, 4).copy()
+    ends = r[n_data:].reshape(windows - 1, 4) / join_weight + z[1:]
+    reseeded = False
+    for j in range(1, windows):
+        if stuck[j] and not stuck[j - 1]:
+            z[j] = ends[j - 1]
+            reseeded = True
+    return np.concatenate([x[:p], z.ravel()]), reseeded
+
+
+def shooting_windows(orbit: Orbit, window_revolutions: float) -> tuple[int, int]:
+    """Samples a shooting window and the number of windows; a record too short for two
+    windows raises `ValueError`."""
+    per_window = max(2, int(round(window_revolutions * orbit.samples_per_revolution)))
+    windows = (np.asarray(orbit.tau).size - 1) // per_window
+    if windows < 2:
+        raise ValueError(
+            f"identify: the record ({orbit.revolutions:.3g} revolutions) must hold at least "
+            f"two windows of window_revolutions={window_revolutions}"
+        )
+    return per_window, windows
+
+
+def shooting_problem(orbit, guess, fit, run):
+    """The multiple-shooting problem of a record: windows, data, starting window states.
+
+    `run`: a `Run`, or anything with the fields read here (`window_revolutions`,
+    `join_weight`, `rtol`, `atol`, `solver`, `max_steps`, `phase0`, `offset0`).
+
+    Returns (problem, z0, index, mask, window_revs): the `ShootingProblem`, the starting
+    scaled states (windows, 4), the sample index of each window point, the data mask, and
+    the revolutions one residual evaluation integrates.
+    """
+    # Windows of a whole number of samples, sharing their end samples.
+    tau = np.asarray(orbit.tau)
+    x_meas, y_meas = np.asarray(orbit.x), np.asarray(orbit.y)
+    delta = float(guess.delta)
+    per_window, windows = shooting_windows(orbit, run.window_revolutions)
+    index = per_window * np.arange(windows)[:, None] + np.arange(per_window + 1)[None, :]
+    mask = np.ones(index.shape)
+    mask[:-1, -1] = 0.0  # the shared end sample belongs to the next window
+    data = np.stack([x_meas[index], y_meas[index]], axis=-1) / delta
+    z0 = np.zeros((windows, 4))
+    # The cubic fit spans about 1/16 of a revolution (3 samples at 64 a revolution): at
+    # finer sampling a fixed number of samples would amplify the probe noise.
+    half = max(3, round(orbit.samples_per_revolution / 32))
+    for j in range(windows):
+        k = index[j, 0]
+        z0[j] = [
+            x_meas[k],
+            _initial_velocity(tau, x_meas, k, half),
+            y_meas[k],
+            _initial_velocity(tau, y_meas, k, half),
+        ]
+    z0 /= delta
+    offset0 = np.asarray(run.offset0, dtype=np.float64) / delta
+    z0[:, 0] -= offset0[0]
+    z0[:, 2] -= offset0[1]
+    problem = ShootingProblem(
+        guess=guess,
+        speed=orbit.speed,
+        taus=jnp.asarray(tau[index]),
+        data=jnp.asarray(data),
+        mask=jnp.asarray(mask),
+        join_weight=jnp.asarray(float(run.join_weight)),
+        rtol=jnp.asarray(float(run.rtol)),
+        atol=jnp.asarray(float(run.atol)),
+        fit=fit,
+        solver=default_solver() if run.solver is None else run.solver,
+        max_steps=int(run.max_steps * math.ceil(run.window_revolutions)),
+        phase0=jnp.asarray(float(run.phase0)),
+        offset0=jnp.asarray(offset0),
+    )
+    window_revs = windows * per_window / orbit.samples_per_revolution
+    return problem, z0, index, mask, window_revs
+
+
+def annealing_stages(contact: AbstractContact, anneal) -> tuple[list[AbstractContact], list[float]]:
+    """The contact law of each stage and its width (0 for the hard law): the `anneal`
+    widths wider than the final law's, then the final law. Every stage smooths the same
+    hard law (`contact` itself, or the law `SmoothContact` wraps) by `SmoothContact`."""
+    final_width = getattr(contact, "width", None)
+    hard = contact.law if isinstance(contact, SmoothContact) else contact
+    widths = [float(w) for w in anneal if final_width is None or float(w) > float(final_width)]
+    stages: list[AbstractContact] = [SmoothContact(jnp.asarray(w), hard) for w in widths]
+    if isinstance(contact, SmoothContact):
+        stages.append(SmoothContact(jnp.asarray(float(contact.width)), hard))
+        widths.append(float(contact.width))
+    else:
+        stages.append(contact)
+        widths.append(0.0)
+    return stages, widths
