@@ -95,13 +95,13 @@ SHOOTING = types.SimpleNamespace(
 
 def equation_error_start(orbit, guess):
     """The closed-form equation-error estimate `identify` starts from: `Fit.start` of a
-    fit told to start there (`start="equation_error"`; the guess where the record gives
+    fit told to start there (`search="equation_error"`; the guess where the record gives
     no estimate), stopped after its first step."""
     fit = rj.identify(
         orbit,
         guess,
         method="shooting",
-        start="equation_error",
+        search="equation_error",
         anneal=(),
         max_iterations=1,
         reseeds=0,
@@ -260,7 +260,7 @@ def _optimisers(args):
             "optax lbfgs (zoom line search)": {"optimizer": optax.lbfgs()},
         }
         for label, kw in runs.items():
-            fit = rj.identify(orbit, guess, start="equation_error", progress=False, **kw)
+            fit = rj.identify(orbit, guess, search="equation_error", progress=False, **kw)
             row(
                 label,
                 errors(params, fit.params.kc, fit.params.mu),

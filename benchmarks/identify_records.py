@@ -6,7 +6,7 @@ the paper's equations, the hard law, tight tolerances; never the model `identify
 40 revolutions at 64 samples a revolution after a 40-revolution transient. One noise-free
 trajectory is integrated per physical case and each seed adds its own Gaussian probe
 noise. For each kind and each seed `rotorjax.identify` runs as a user calls it (defaults:
-`method="auto"`, the global start) from the guess the kind names; the row reports
+`method="auto"`, the global search) from the guess the kind names; the row reports
 
 - `kc err`, `mu err`: the median and largest relative errors over the seeds (`-` where the
   kind is a wrong input that must be flagged, not fitted);
@@ -71,7 +71,7 @@ KINDS = {
         "full",
         0.02,
         lambda p: p,
-        {"start": "guess"},
+        {"search": "guess"},
         False,
         None,
     ),

@@ -126,7 +126,7 @@ def test_identify_record_beyond_bound_fails():
     orbit = rj.synthetic_orbit(P, 1.54, revolutions=30, keep=3, samples_per_revolution=32)
     wrong = dc.replace(orbit, x=orbit.x * 1e3, y=orbit.y * 1e3)
     fit = _quiet(
-        rj.identify, wrong, P, ("kc",), anneal=(), max_iterations=3, reseeds=0, start="guess"
+        rj.identify, wrong, P, ("kc",), anneal=(), max_iterations=3, reseeds=0, search="guess"
     )
     assert not bool(fit.success)
     assert BOUND in fit.reason

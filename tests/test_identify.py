@@ -228,8 +228,8 @@ def test_equation_error_estimate_against_the_true_values(chaotic):
 
 def test_identify_rejects_bad_start(ps1):
     params, orbit = ps1
-    with pytest.raises(ValueError, match="start must be"):
-        rj.identify(orbit, params, start="truth")
+    with pytest.raises(ValueError, match="search must be"):
+        rj.identify(orbit, params, search="truth")
 
 
 def test_cli_identify_prints_fit_and_writes_figure(ps1, tmp_path, capsys):

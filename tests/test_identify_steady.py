@@ -125,7 +125,7 @@ def test_near_full_annular_rub_interval_covers_the_truth(full_rub_record):
     params, orbit = full_rub_record
     delta = float(params.delta)
     for start in ("guess", "global"):
-        fit = rj.identify(orbit, params, start=start, progress=False)
+        fit = rj.identify(orbit, params, search=start, progress=False)
         assert fit.method == "periodic" and fit.period == 1
         low, high = fit.interval("kc")
         assert low < float(params.kc) < high, (start, low, high)

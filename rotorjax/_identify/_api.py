@@ -45,7 +45,8 @@ import optax
 from tqdm.auto import tqdm
 
 from .._contact import AbstractContact, AbstractHardLaw, SmoothContact
-from .._misc import check_int, check_real
+from .._deprecate import renamed
+from .._misc import check_int, check_real, resolve_max_steps
 from .._orbit import Orbit
 from .._params import RotorParams
 from .._solve import default_solver
@@ -72,6 +73,7 @@ METHODS = ("auto", "periodic", "shooting")
 SEARCHES = ("global", "equation_error", "guess")
 
 
+@renamed(start="search")
 def identify(
     orbit: Orbit,
     guess: RotorParams,
@@ -82,7 +84,7 @@ def identify(
     anneal: Sequence[float] = (0.05, 0.01),
     window_revolutions: float = 0.5,
     join_weight: float = 10.0,
-    start: str = "global",
+    search: str = "global",
     bounds: dict | None = None,
     starts: int = 32,
     polish: int = 3,
@@ -94,7 +96,7 @@ def identify(
     ftol: float = 1e-8,
     rtol: float = 1e-8,
     atol: float = 1e-13,
-    max_steps: int = 4000,
+    max_steps: int | None = None,
     solver: diffrax.AbstractAdaptiveSolver | None = None,
     progress: bool = True,
 ) -> Fit:
@@ -141,7 +143,7 @@ def identify(
     - `window_revolutions`: revolutions per shooting window (a few; shorter for strongly
       chaotic records).
     - `join_weight`: weight of the join mismatch relative to one sample's misfit.
-    - `start`: where the fit starts. `"global"` (default): the guess, the
+    - `search`: where the fit starts. `"global"` (default): the guess, the
       equation-error estimate (weak form of Eqs. 12-13, linear in kc, kc mu, e cos phase,
       e sin phase, the offset) and `starts` Halton points over `bounds` are screened by
       their loss (multiple shooting: in one vmap, window states from the data;
@@ -165,8 +167,9 @@ def identify(
       below which the final stage has converged (the earlier ones stop at
       `max(ftol, 1e-3)`).
     - `rtol`, `atol`: integrator tolerances (atol in metres); `max_steps`: the
-      integrator's step budget per revolution (a window of k revolutions, rounded up, gets
-      `max_steps * k`); `solver`: diffrax solver, default Tsit5.
+      integrator's step budget per revolution, None for the package's default
+      (`DEFAULT_MAX_STEPS`; a window of k revolutions, rounded up, gets `max_steps * k`);
+      `solver`: diffrax solver, default Tsit5.
     - `progress`: a tqdm progress bar (stage, steps, loss) on stderr; False for none.
 
     **Returns:** a `Fit`; `success=False` with a `reason` when the optimiser did not
@@ -180,7 +183,7 @@ def identify(
         bounds=bounds,
         starts=starts,
         polish=polish,
-        search=start,
+        search=search,
         phase0=imbalance_phase,
         offset0=probe_offset,
         rtol=rtol,
@@ -246,7 +249,7 @@ def _check_arguments(orbit, guess, fit, run: Run) -> tuple[str, ...]:
     check_real("identify", "join_weight", run.join_weight, 0.0)
     if run.search not in SEARCHES:
         raise ValueError(
-            f"identify: start must be 'global', 'equation_error' or 'guess', got {run.search!r}"
+            f"identify: search must be 'global', 'equation_error' or 'guess', got {run.search!r}"
         )
     optimizer = run.optimizer
     if optimizer is not None and not isinstance(optimizer, optax.GradientTransformation):
@@ -262,7 +265,7 @@ def _check_integration(run: Run) -> None:
     """The checked optimiser budget, tolerances and solver."""
     check_int("identify", "max_iterations", run.max_iterations, 1)
     check_int("identify", "reseeds", run.reseeds, 0)
-    check_int("identify", "max_steps", run.max_steps, 1)
+    resolve_max_steps("identify", run.max_steps)
     check_real("identify", "ftol", run.ftol, 0.0, 1.0)
     check_real("identify", "rtol", run.rtol, 0.0, 1.0)
     check_real("identify", "atol", run.atol, 0.0)
@@ -304,6 +307,7 @@ def _check_search(fit, run: Run) -> Run:
         phase0=phase,
         offset0=offset,
         solver=default_solver() if run.solver is None else run.solver,
+        max_steps=resolve_max_steps("identify", run.max_steps),
     )
 
 
@@ -324,7 +328,7 @@ def _noise_and_period(orbit, guess, run: Run) -> tuple[float, int]:
 
 
 def _estimate(orbit, guess, fit, run: Run) -> dict:
-    """The equation-error estimate the search starts from (`{}` for `start="guess"`)."""
+    """The equation-error estimate the search starts from (`{}` for `search="guess"`)."""
     if run.search not in ("global", "equation_error"):
         return {}
     return equation_error_estimate(

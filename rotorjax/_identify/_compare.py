@@ -211,7 +211,7 @@ def compare_contact_laws(
       (`SmoothContact(width, law)`), or None to end on the hard law itself (steady-state
       fits integrate the hard law whatever the width).
     - `identify_kwargs`: passed to `identify` (`method`, `anneal`, `window_revolutions`,
-      ...); `start` is chosen here.
+      ...); `search` is chosen here.
 
     **Returns:** a `ContactLawComparison`.
     """
@@ -229,10 +229,10 @@ def compare_contact_laws(
             )
     if width is not None and not (isinstance(width, (int, float)) and 0 < width < 1):
         raise ValueError(f"compare_contact_laws: width must be in (0, 1) or None, got {width!r}")
-    if "start" in identify_kwargs:
+    if "search" in identify_kwargs or "start" in identify_kwargs:
         raise TypeError(
             "compare_contact_laws: every law starts from its own estimate and from the "
-            "other laws' fitted orbits; start is not an argument here"
+            "other laws' fitted orbits; search (start) is not an argument here"
         )
     if isinstance(fit, str):
         fit = tuple(s.strip() for s in fit.split(",") if s.strip())
@@ -258,7 +258,7 @@ def compare_contact_laws(
             _start(guess, law),
             names,
             contact=contact,
-            start=own_search,
+            search=own_search,
             method=method,
             **kwargs,
         )
@@ -271,7 +271,7 @@ def compare_contact_laws(
                 continue
             start = _matched(first[other], other_law, law, guess)
             candidate = identify(
-                orbit, start, names, contact=contact, start="guess", method=method, **kwargs
+                orbit, start, names, contact=contact, search="guess", method=method, **kwargs
             )
             if _loss(candidate) < _loss(fits[name]):
                 fits[name] = candidate

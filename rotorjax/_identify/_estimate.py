@@ -217,7 +217,7 @@ def equation_error_estimate(
     penetration when $\sigma$ is comparable to it (stiff contact, small penetrations), so
     $k_c$ comes out low (errors in the variables, worst on a near-full annular rub). The
     estimate is then only one start among the global search's candidates
-    (`identify(start="global")`), never trusted alone.
+    (`identify(search="global")`), never trusted alone.
 
     **Returns:** the estimates of the fitted ones among kc, mu, imbalance_phase (rad),
     probe_offset (m, a pair), or `{}` when the record holds no contact (and no nuisance is

@@ -1,6 +1,6 @@
 r"""Where the fits start: candidates, their screening, the distinct minima found.
 
-**Global search** (`identify(start="global")`, the default). Candidates: the user's
+**Global search** (`identify(search="global")`, the default). Candidates: the user's
 guess, the equation-error estimate, and `starts` Halton points over declared `bounds`
 (log-spaced for log-space fields), the nuisances of each from the contact-free equation
 error given its RotorParams values. Multiple shooting scores them all in one `vmap`

@@ -293,7 +293,7 @@ def implausibilities(fit, params, stderr, intervals, x, box, window_rms, contact
             f"{int(bad.sum())} of {window_rms.size} windows are not fitted (rms misfit up "
             f"to {window_rms.max():.2g} delta against a median of {median:.2g}): a local "
             f"minimum or a fault in the record there (windows {np.flatnonzero(bad)[:8].tolist()}); "
-            "try start='equation_error', more reseeds, or check the data"
+            "try search='equation_error', more reseeds, or check the data"
         )
     return problems
 
