@@ -17,7 +17,7 @@ the noise after a widened search; with both fits it keeps the one whose paramete
 the lower misfit over the whole record (the shooting fit's evaluated by the periodic
 orbit, no window state free) and says which. (It does not shoot a periodic record whose
 steady fit is consistent with the noise: nothing is left for the window states to
-explain, and shooting costs several times the steady fit.)
+explain, and shooting would fit every window state besides.)
 
 **Nuisances.** `"imbalance_phase"` rotates the forcing (`VectorField(imbalance_phase=)`,
 the direction at the keyphasor pulse); `"probe_offset"` is subtracted from the measured
