@@ -13,7 +13,7 @@ log-likelihood to rank above one without it.
 $k_c$ has different units under different laws (N/m$^e$), so no law's search depends on
 the guess's magnitude. Each law is fitted twice over:
 
-1. from its own start: its equation-error estimate (`_identify._equation_error_estimate`,
+1. from its own start: its equation-error estimate (`_estimate.equation_error_estimate`,
    linear in $k_c$ and $\mu k_c$ for a known exponent) and, with a periodic record, the
    global start around it; where the record gives no estimate, the guess's kc carried to
    the law by matching the force at a penetration of 0.1 delta;
@@ -39,10 +39,12 @@ from collections.abc import Mapping, Sequence
 import jax.numpy as jnp
 import numpy as np
 
-from ._contact import AbstractHardLaw, HardContact, HertzContact, SmoothContact, law_parameters
-from ._identify import Fit, identify
-from ._orbit import Orbit
-from ._params import RotorParams
+from .._contact import AbstractHardLaw, HardContact, HertzContact, SmoothContact, law_parameters
+from .._results import AbstractResult
+from ._api import identify
+from ._fit import Fit
+from .._orbit import Orbit
+from .._params import RotorParams
 from ._steady import record_period
 from ._verdict import noise_level
 
@@ -50,7 +52,7 @@ from ._verdict import noise_level
 MATCH_PENETRATION = 0.1
 
 
-class ContactLawComparison:
+class ContactLawComparison(AbstractResult):
     """The result of `compare_contact_laws`: one `Fit` per law, ranked by BIC.
 
     **Attributes:**
@@ -67,6 +69,15 @@ class ContactLawComparison:
     per law the fitted values and standard errors, rms misfit (delta), misfit ratio and
     threshold, log-likelihood, AIC, BIC, consistent, success and reason.
     """
+
+    fits: dict
+    consistent: dict
+    ranking: list
+    best: str | None
+    success: bool
+    reason: str
+
+    failure = "no law fitted the record"
 
     def __init__(self, fits: Mapping[str, Fit]):
         self.fits = dict(fits)
@@ -91,12 +102,6 @@ class ContactLawComparison:
                 "laws describes, or a fixed parameter is wrong",
             )
         self.reason = "; ".join(outcomes)
-
-    def check(self) -> "ContactLawComparison":
-        """Raise `RuntimeError` with the reason when no law is consistent; else self."""
-        if not self.success:
-            raise RuntimeError(f"compare_contact_laws: no law fitted the record: {self.reason}")
-        return self
 
     def to_dict(self) -> dict:
         laws = {}
@@ -210,7 +215,7 @@ def compare_contact_laws(
       (`SmoothContact(width, law)`), or None to end on the hard law itself (steady-state
       fits integrate the hard law whatever the width).
     - `identify_kwargs`: passed to `identify` (`method`, `anneal`, `window_revolutions`,
-      ...); `start` is chosen here.
+      ...); `search` is chosen here.
 
     **Returns:** a `ContactLawComparison`.
     """
@@ -228,10 +233,10 @@ def compare_contact_laws(
             )
     if width is not None and not (isinstance(width, (int, float)) and 0 < width < 1):
         raise ValueError(f"compare_contact_laws: width must be in (0, 1) or None, got {width!r}")
-    if "start" in identify_kwargs:
+    if "search" in identify_kwargs or "start" in identify_kwargs:
         raise TypeError(
             "compare_contact_laws: every law starts from its own estimate and from the "
-            "other laws' fitted orbits; start is not an argument here"
+            "other laws' fitted orbits; search (start) is not an argument here"
         )
     if isinstance(fit, str):
         fit = tuple(s.strip() for s in fit.split(",") if s.strip())
@@ -244,7 +249,7 @@ def compare_contact_laws(
         )
     # The steady-state search is cheap enough to start each law globally around its
     # estimate; multiple shooting starts from the estimate alone.
-    own_start = "global" if method == "periodic" else "equation_error"
+    own_search = "global" if method == "periodic" else "equation_error"
     setups = {}
     for name, law in laws.items():
         contact = law if width is None else SmoothContact(width, law)
@@ -257,7 +262,7 @@ def compare_contact_laws(
             _start(guess, law),
             names,
             contact=contact,
-            start=own_start,
+            search=own_search,
             method=method,
             **kwargs,
         )
@@ -270,7 +275,7 @@ def compare_contact_laws(
                 continue
             start = _matched(first[other], other_law, law, guess)
             candidate = identify(
-                orbit, start, names, contact=contact, start="guess", method=method, **kwargs
+                orbit, start, names, contact=contact, search="guess", method=method, **kwargs
             )
             if _loss(candidate) < _loss(fits[name]):
                 fits[name] = candidate

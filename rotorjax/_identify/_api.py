@@ -1,0 +1,478 @@
+r"""Identification of rotor parameters (contact stiffness, friction, ...) from a measured orbit.
+
+The question answered: "my machine rubs; what are $k_c$ and $\mu$?" Given an `Orbit` (two
+probes, keyphasor-aligned time) and the known rest of the rotor, find the parameters whose
+simulated orbit matches the record, with uncertainties, and say whether the match is as
+good as the record's noise allows.
+
+**Two methods.** A machine at constant speed on a periodic attractor writes a periodic
+record. For it `identify` fits the model's periodic orbit to the whole record
+(`method="periodic"`, `_steady`): the fixed point of the $k$-revolution map, differentiated
+by the implicit function theorem, no state free but the one the parameters determine.
+Any record (chaotic, quasiperiodic, a transient) can be fitted by multiple shooting
+(`method="shooting"`, `_shooting`), whose free window states follow a trajectory the model
+cannot predict for long. `method="auto"` (the default) fits a periodic record steadily and
+shoots when the record is not periodic, or when the periodic fit stays inconsistent with
+the noise after a widened search; with both fits it keeps the one whose parameters give
+the lower misfit over the whole record (the shooting fit's evaluated by the periodic
+orbit, no window state free) and says which. (It does not shoot a periodic record whose
+steady fit is consistent with the noise: nothing is left for the window states to
+explain, and shooting would fit every window state besides.)
+
+**Nuisances.** `"imbalance_phase"` rotates the forcing (`VectorField(imbalance_phase=)`,
+the direction at the keyphasor pulse); `"probe_offset"` is subtracted from the measured
+$(x, y)$ inside the residual (its Jacobian columns are the data mask). Both are linear
+unknowns (rad; delta), reported in `Fit.imbalance_phase`, `Fit.probe_offset` with
+standard errors and in `Fit.correlation`.
+
+**The stages**, each a module of this package: the unknowns and their scaling
+(`_unknowns`); the equation-error start (`_estimate`); the candidates and their screening
+(`_starts`); the two methods' problems (`_steady`, `_shooting`) and fits (`_methods`); the
+optimisers (`_optimise`); the profile likelihoods (`_profiles`); the statistical verdict
+and the plausibility checks (`_verdict`); the result (`_fit`). `identify` below runs them
+in order: validate, estimate, the periodic fit, the shooting fit, choose, finish.
+"""
+
+import dataclasses
+import math
+import time
+from collections.abc import Sequence
+
+import diffrax
+import jax.numpy as jnp
+import numpy as np
+import optax
+from tqdm.auto import tqdm
+
+from .._contact import AbstractContact, AbstractHardLaw, SmoothContact
+from .._deprecate import renamed
+from .._misc import check_int, check_real, resolve_max_steps
+from .._orbit import Orbit
+from .._params import RotorParams
+from .._solve import default_solver
+from ._estimate import contact_exponent, equation_error_estimate
+from ._fit import Fit
+from ._methods import better, choose, fit_periodic, fit_shooting
+from ._profiles import interval_from_profile
+from ._run import Outcome, Run
+from ._shooting import shooting_windows
+from ._steady import PERIOD_LONGEST, record_period
+from ._unknowns import NUISANCE, check_fit, is_log, unknown_labels
+from ._verdict import (
+    SIGNIFICANCE,
+    consistent,
+    diagnosis,
+    implausibilities,
+    information_criteria,
+    misfit_verdict,
+    noise_level,
+)
+
+# The methods `identify` can use, and its search strategies.
+METHODS = ("auto", "periodic", "shooting")
+SEARCHES = ("global", "equation_error", "guess")
+
+
+@renamed(start="search")
+def identify(
+    orbit: Orbit,
+    guess: RotorParams,
+    fit: Sequence[str] | str = ("kc", "mu"),
+    *,
+    method: str = "auto",
+    contact: AbstractContact = SmoothContact(width=0.002),
+    anneal: Sequence[float] = (0.05, 0.01),
+    window_revolutions: float = 0.5,
+    join_weight: float = 10.0,
+    search: str = "global",
+    bounds: dict | None = None,
+    starts: int = 32,
+    polish: int = 3,
+    imbalance_phase: float = 0.0,
+    probe_offset=(0.0, 0.0),
+    optimizer: optax.GradientTransformation | None = None,
+    max_iterations: int = 100,
+    reseeds: int = 3,
+    ftol: float = 1e-8,
+    rtol: float = 1e-8,
+    atol: float = 1e-13,
+    max_steps: int | None = None,
+    solver: diffrax.AbstractAdaptiveSolver | None = None,
+    progress: bool = True,
+) -> Fit:
+    r"""Identify rotor parameters from a measured orbit: steady-state fitting of a
+    periodic record, multiple shooting of any record.
+
+    The stages, in order:
+
+    1. the arguments checked (`_validated`), the record's noise (`_verdict.noise_level`)
+       and period (`_steady.record_period`), the equation-error estimate (`_estimate`);
+    2. `method="periodic"`, or `"auto"` on a periodic record: the model's periodic orbit
+       fitted to the whole record (`fit_periodic`: global search, Levenberg-Marquardt
+       through the fixed point, profile-likelihood intervals), the search widened once
+       when its best minimum is inconsistent with the noise;
+    3. `method="shooting"`, or `"auto"` on a record that is not periodic or whose
+       periodic fit stays inconsistent with the noise: multiple shooting
+       (`fit_shooting`, `_shooting`); under `"auto"` the fit with the lower
+       full-record misfit is kept (the shooting fit's parameters evaluated by the
+       steady-state model over the whole record, no window state free), and the reason
+       says which (`choose`);
+    4. the verdict (`_finish`): covariance and intervals, the statistical test of the
+       misfit against the noise (`_verdict`), the plausibility checks, the `Fit`.
+
+    **Arguments:**
+
+    - `orbit`: the measured `Orbit` (keyphasor-aligned time; its speed is the shaft's).
+    - `guess`: `RotorParams` holding the known values and the starting guess of the fitted
+      ones (> 0 for all but `kxy` and `g`, which are fitted in log space).
+    - `fit`: names of the `RotorParams` fields to fit, e.g. `("kc", "mu")` (default),
+      `("kc", "mu", "delta")`, or a comma-separated string; beside them the nuisances
+      `"imbalance_phase"` (rad: the direction of the imbalance force at the keyphasor
+      pulse) and `"probe_offset"` (the stator centre's (x, y) in the probes' frame, m:
+      two unknowns subtracted from the measured x, y inside the residual).
+    - `method`: `"auto"` (default: steady-state on a periodic record, multiple shooting
+      otherwise or when the steady-state fit is inconsistent with the noise),
+      `"periodic"` (steady-state only; a record that does not repeat is refused) or
+      `"shooting"` (multiple shooting only).
+    - `contact`: the contact law. Multiple shooting ends on it (a small `SmoothContact`
+      width approaches the hard law of the paper); the steady-state fit integrates its
+      hard law (the law a `SmoothContact` wraps) with steps landed on the kink.
+    - `anneal`: smoothing widths (relative to delta) of the multiple-shooting stages
+      before the final one; those not wider than `contact`'s width are skipped. `()` fits
+      at `contact` only.
+    - `window_revolutions`: revolutions per shooting window (a few; shorter for strongly
+      chaotic records).
+    - `join_weight`: weight of the join mismatch relative to one sample's misfit.
+    - `search`: where the fit starts. `"global"` (default): the guess, the
+      equation-error estimate (weak form of Eqs. 12-13, linear in kc, kc mu, e cos phase,
+      e sin phase, the offset) and `starts` Halton points over `bounds` are screened by
+      their loss (multiple shooting: in one vmap, window states from the data;
+      steady-state: the periodic orbit's misfit), and the `polish` best distinct ones are
+      polished; the lowest polished loss wins and every distinct minimum is reported
+      (`Fit.minima`). `"equation_error"`: one start,
+      the estimate (falling back to the guess where the record gives none); `"guess"`:
+      one start, the guess.
+    - `bounds`: the global search's region, name -> (low, high) in the field's
+      units (`probe_offset`: one pair for both components, m); defaults in
+      `global_candidates` (kc a factor 10 either way of the guess, mu in [0.01, 1], the
+      phase the whole circle, the offset 0.2 delta). `starts`: Halton points (>= 0);
+      `polish`: starts polished (>= 1).
+    - `imbalance_phase`, `probe_offset`: the known values (rad; m), or the start where
+      fitted.
+    - `optimizer`: None for Levenberg-Marquardt on the residuals; or an optax
+      transformation (e.g. `optax.adam(1e-2)`, `optax.lbfgs()`) run on $\frac12\|r\|^2$
+      (multiple shooting only: with one, `"auto"` shoots).
+    - `max_iterations`: optimiser steps per stage (integer >= 1); `reseeds`: restarts of
+      stuck windows per stage (integer >= 0); `ftol`: relative decrease of the loss
+      below which the final stage has converged (the earlier ones stop at
+      `max(ftol, 1e-3)`).
+    - `rtol`, `atol`: integrator tolerances (atol in metres); `max_steps`: the
+      integrator's step budget per revolution, None for the package's default
+      (`DEFAULT_MAX_STEPS`; a window of k revolutions, rounded up, gets `max_steps * k`);
+      `solver`: diffrax solver, default Tsit5.
+    - `progress`: a tqdm progress bar (stage, steps, loss) on stderr; False for none.
+
+    **Returns:** a `Fit`; `success=False` with a `reason` when the optimiser did not
+    converge, a solve failed, the misfit is inconsistent with the noise (`Fit.misfit_ratio`
+    above `Fit.misfit_threshold`), or the fit is implausible. Bad arguments raise
+    `ValueError` or `TypeError` before any work.
+    """
+    start_time = time.perf_counter()
+    run = Run(
+        contact=contact,
+        bounds=bounds,
+        starts=starts,
+        polish=polish,
+        search=search,
+        phase0=imbalance_phase,
+        offset0=probe_offset,
+        rtol=rtol,
+        atol=atol,
+        solver=solver,
+        max_steps=max_steps,
+        max_iterations=max_iterations,
+        ftol=ftol,
+        anneal=anneal,
+        window_revolutions=window_revolutions,
+        join_weight=join_weight,
+        optimizer=optimizer,
+        reseeds=reseeds,
+        method=method,
+        progress=progress,
+    )
+    fit, run = _validated(orbit, guess, fit, run)
+    noise, period = _noise_and_period(orbit, guess, run)
+    run = dataclasses.replace(run, estimate=_estimate(orbit, guess, fit, run))
+    with tqdm(desc="identify", unit="step", disable=not progress, leave=False) as bar:
+        steady, shooting = _fit_methods(orbit, guess, fit, period, noise, run, bar)
+    outcome, note = choose(steady, shooting, orbit, guess, fit, period, run)
+    outcome = _with_profiles(outcome, orbit, noise)
+    return _finish(orbit, guess, fit, outcome, noise, note, time.perf_counter() - start_time)
+
+
+def _validated(orbit, guess, fit, run: Run) -> tuple[tuple[str, ...], Run]:
+    """The checked arguments of `identify`: the fit names, and `run` with its solver,
+    step budget, bounds and nuisances resolved. Bad arguments raise before any work."""
+    fit = _check_arguments(orbit, guess, fit, run)
+    method = run.method
+    if not isinstance(method, str) or method not in METHODS:
+        raise ValueError(f"identify: method must be one of {METHODS}, got {method!r}")
+    if method == "periodic" and run.optimizer is not None:
+        raise ValueError(
+            "identify: method='periodic' uses Levenberg-Marquardt; optimizer "
+            "is for method='shooting'"
+        )
+    run = _check_search(fit, run)
+    if method != "periodic":
+        shooting_windows(orbit, run.window_revolutions)
+    return fit, run
+
+
+def _check_arguments(orbit, guess, fit, run: Run) -> tuple[str, ...]:
+    """The checked record, guess, law, fit names, stage widths, windows and optimiser."""
+    if not isinstance(orbit, Orbit):
+        raise TypeError(f"identify: orbit must be a rotorjax.Orbit, got {type(orbit).__name__}")
+    if not isinstance(guess, RotorParams):
+        raise TypeError(f"identify: guess must be RotorParams, got {type(guess).__name__}")
+    contact, anneal = run.contact, run.anneal
+    if not isinstance(contact, (SmoothContact, AbstractHardLaw)):
+        raise TypeError(
+            "identify: contact must be a contact law (SmoothContact(width, law), or a hard "
+            f"law: HardContact(...), HertzContact(...)), got {contact!r}"
+        )
+    fit = check_fit(fit, guess, contact)
+    if isinstance(anneal, (str, bytes)) or not isinstance(anneal, Sequence):
+        raise TypeError(f"identify: anneal must be a sequence of widths in (0, 1), got {anneal!r}")
+    for w in anneal:
+        check_real("identify", "anneal widths", w, 0.0, 1.0)
+    check_real("identify", "window_revolutions", run.window_revolutions, 0.0)
+    check_real("identify", "join_weight", run.join_weight, 0.0)
+    if run.search not in SEARCHES:
+        raise ValueError(
+            f"identify: search must be 'global', 'equation_error' or 'guess', got {run.search!r}"
+        )
+    optimizer = run.optimizer
+    if optimizer is not None and not isinstance(optimizer, optax.GradientTransformation):
+        raise TypeError(
+            "identify: optimizer must be None (Levenberg-Marquardt) or an "
+            f"optax.GradientTransformation such as optax.adam(1e-2), got {optimizer!r}"
+        )
+    _check_integration(run)
+    return fit
+
+
+def _check_integration(run: Run) -> None:
+    """The checked optimiser budget, tolerances and solver."""
+    check_int("identify", "max_iterations", run.max_iterations, 1)
+    check_int("identify", "reseeds", run.reseeds, 0)
+    resolve_max_steps("identify", run.max_steps)
+    check_real("identify", "ftol", run.ftol, 0.0, 1.0)
+    check_real("identify", "rtol", run.rtol, 0.0, 1.0)
+    check_real("identify", "atol", run.atol, 0.0)
+    solver = run.solver
+    if solver is not None and not isinstance(solver, diffrax.AbstractAdaptiveSolver):
+        raise TypeError(
+            f"identify: solver must be None (Tsit5) or a diffrax adaptive solver, got {solver!r}"
+        )
+
+
+def _check_search(fit, run: Run) -> Run:
+    """`run` with the global search's checked arguments and the nuisances' given values,
+    the solver and step budget resolved."""
+    check_int("identify", "starts", run.starts, 0)
+    check_int("identify", "polish", run.polish, 1)
+    if not isinstance(run.progress, bool):
+        raise TypeError(f"identify: progress must be True or False, got {run.progress!r}")
+    phase = check_real("identify", "imbalance_phase", run.phase0, -math.inf)
+    offset = np.asarray(run.offset0, dtype=np.float64)
+    if offset.shape != (2,) or not np.all(np.isfinite(offset)):
+        raise ValueError(
+            f"identify: probe_offset must be a finite (x, y) pair (m), got {run.offset0!r}"
+        )
+    bounds = {} if run.bounds is None else dict(run.bounds)
+    for name, pair in bounds.items():
+        if name not in fit:
+            raise ValueError(f"identify: bounds names {name!r}, which is not fitted ({fit})")
+        lo, hi = (float(v) for v in pair)
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ValueError(
+                f"identify: bounds of {name} must be finite with low < high, got {pair}"
+            )
+        if is_log(name) and not lo > 0:
+            raise ValueError(f"identify: bounds of {name} must be > 0 (log space), got {pair}")
+        bounds[name] = (lo, hi)
+    return dataclasses.replace(
+        run,
+        bounds=bounds,
+        phase0=phase,
+        offset0=offset,
+        solver=default_solver() if run.solver is None else run.solver,
+        max_steps=resolve_max_steps("identify", run.max_steps),
+    )
+
+
+def _noise_and_period(orbit, guess, run: Run) -> tuple[float, int]:
+    """The record's noise (delta) and period (revolutions; 0 when it does not repeat or
+    is to be shot); `method="periodic"` on a record that does not repeat raises."""
+    delta = float(guess.delta)
+    noise = noise_level(orbit, delta)
+    period = record_period(orbit, delta, noise) if run.method != "shooting" else 0
+    if run.method == "periodic" and not period:
+        raise ValueError(
+            f"identify: method='periodic' needs a record that repeats after at most "
+            f"{PERIOD_LONGEST} revolutions to within its noise ({noise:.2g} delta); this one "
+            "does not (chaotic, quasiperiodic, a long period or a transient): use "
+            "method='shooting' or 'auto'"
+        )
+    return noise, period
+
+
+def _estimate(orbit, guess, fit, run: Run) -> dict:
+    """The equation-error estimate the search starts from (`{}` for `search="guess"`)."""
+    if run.search not in ("global", "equation_error"):
+        return {}
+    return equation_error_estimate(
+        orbit,
+        guess,
+        fit,
+        exponent=contact_exponent(run.contact),
+        imbalance_phase=run.phase0,
+        probe_offset=run.offset0,
+    )
+
+
+def _fit_methods(orbit, guess, fit, period, noise, run: Run, bar):
+    """The periodic fit (a periodic record, Levenberg-Marquardt), widened once when
+    inconsistent with the noise; then multiple shooting where asked for or needed.
+    Returns (periodic outcome or None, shooting outcome or None)."""
+    run = dataclasses.replace(run, bar=bar)
+    steady = shooting = None
+    if period and run.optimizer is None:
+        steady = fit_periodic(orbit, guess, fit, period, run)
+        if not consistent(steady, orbit, noise) and run.search == "global":
+            steady = better(steady, fit_periodic(orbit, guess, fit, period, run, wide=True))
+    if run.method == "shooting" or (
+        run.method == "auto" and (steady is None or not consistent(steady, orbit, noise))
+    ):
+        shooting = fit_shooting(orbit, guess, fit, run)
+    return steady, shooting
+
+
+def _with_profiles(outcome: Outcome, orbit, noise: float) -> Outcome:
+    """The outcome with its profile likelihoods traced: only for a periodic fit
+    consistent with the noise, where intervals mean something."""
+    if outcome.method != "periodic" or not consistent(outcome, orbit, noise):
+        return outcome
+    profiles, more = outcome.trace()
+    return dataclasses.replace(outcome, profiles=profiles, revolutions=outcome.revolutions + more)
+
+
+def _standard_errors(fit, labels, covariance):
+    """The standard error of each fitted name (`probe_offset`: a pair; inf where the
+    variance is not finite and non-negative), as a dict, and the correlation matrix."""
+    variances = np.diag(covariance)
+    errors = np.array([math.sqrt(v) if np.isfinite(v) and v >= 0 else math.inf for v in variances])
+    stderr = {}
+    for name in fit:
+        if name == "probe_offset":
+            i = labels.index("probe_offset_x")
+            stderr[name] = jnp.asarray(errors[i : i + 2])
+        else:
+            stderr[name] = jnp.asarray(errors[labels.index(name)])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        correlation = covariance / np.outer(errors, errors)
+    return stderr, correlation
+
+
+def _problems(outcome: Outcome, fit, stderr, intervals, verdict, noise, delta) -> list[str]:
+    """Why the fit is not a success ([] when it is): the optimiser, the solves, the
+    covariance, the method's own reasons, the plausibility checks and the misfit test."""
+    finite, converged, covariance = outcome.finite, outcome.converged, outcome.covariance
+    problems = (
+        [] if converged and finite else [outcome.message if not converged else "a solve failed"]
+    )
+    variances = np.diag(covariance)
+    if finite and converged and not np.all(np.isfinite(covariance) & (variances >= 0)):
+        problems.append("the covariance is singular: the data do not determine every fitted field")
+    elif finite:
+        problems += outcome.problems
+        problems += implausibilities(
+            fit,
+            outcome.params,
+            stderr,
+            intervals,
+            outcome.x,
+            outcome.box,
+            outcome.window_rms,
+            outcome.contact,
+        )
+    if finite and verdict["ratio"] > verdict["threshold"]:
+        hint = diagnosis(
+            outcome.residual,
+            outcome.radius,
+            delta,
+            noise,
+            verdict["base"],
+            len(outcome.minima),
+        )
+        problems.append(
+            f"the misfit is inconsistent with the noise: rms misfit / noise = "
+            f"{verdict['ratio']:.3g} > {verdict['threshold']:.3g} (the {1 - SIGNIFICANCE:.1%} "
+            f"quantile of its distribution for a right model; noise estimated "
+            f"{noise:.2g} delta); this suggests {hint}"
+        )
+    return problems
+
+
+def _finish(orbit, guess, fit, outcome: Outcome, noise, note, wall_time) -> Fit:
+    """The verdict and the `Fit`: standard errors, correlation, intervals, the misfit
+    test (`_verdict`), the plausibility checks, the information criteria."""
+    labels = unknown_labels(fit)
+    stderr, correlation = _standard_errors(fit, labels, outcome.covariance)
+    verdict = misfit_verdict(outcome, orbit, noise)
+    intervals = {
+        name: interval_from_profile(outcome.profiles[name], 0.95)
+        for name in fit
+        if name not in NUISANCE and name in outcome.profiles
+    }
+    problems = _problems(outcome, fit, stderr, intervals, verdict, noise, float(guess.delta))
+    message = outcome.message + (f"; {note}" if note else "")
+    values = np.array(outcome.value_history).reshape(-1, len(labels))
+    return Fit(
+        params=outcome.params,
+        start=outcome.start,
+        stderr=stderr,
+        covariance=jnp.asarray(outcome.covariance),
+        correlation=jnp.asarray(correlation),
+        imbalance_phase=jnp.asarray(math.remainder(float(outcome.phase), 2 * math.pi)),
+        probe_offset=jnp.asarray(outcome.offset),
+        minima=outcome.minima,
+        speed=orbit.speed,
+        success=jnp.asarray(not problems),
+        loss_history=jnp.asarray(outcome.loss_history),
+        value_history=jnp.asarray(values),
+        revolution_history=jnp.asarray(outcome.revolution_history),
+        rms=outcome.rms,
+        noise=noise,
+        t=jnp.asarray(outcome.t),
+        measured=jnp.asarray(outcome.measured),
+        model=jnp.asarray(outcome.model),
+        window_states=jnp.asarray(outcome.window_states),
+        contact=outcome.contact,
+        misfit_ratio=verdict["ratio"],
+        misfit_threshold=verdict["threshold"],
+        intervals={k: tuple(v) for k, v in intervals.items()},
+        profiles=outcome.profiles,
+        **information_criteria(
+            outcome.rss, outcome.n_residuals, outcome.unknowns, float(guess.delta)
+        ),
+        fit=fit,
+        labels=labels,
+        reason="; ".join(problems + ([note] if note else [])) if problems else message,
+        widths=outcome.widths,
+        iterations=outcome.iterations,
+        simulated_revolutions=outcome.revolutions,
+        wall_time=wall_time,
+        method=outcome.method,
+        period=outcome.period,
+    )
