@@ -65,28 +65,6 @@ ALLOWED_UPWARD = {("rotorjax._sweep", "rotorjax")}
 # entry is (importing module, imported module, name). Give the shared thing a public name
 # in its private module and delete its entry.
 ALLOWED_PRIVATE = {
-    # identification (helper 1)
-    *(
-        ("rotorjax._identify", "rotorjax._unknowns", name)
-        for name in (
-            "_build_contact",
-            "_build_params",
-            "_check_fit",
-            "_is_log",
-            "_labels",
-            "_linear_scale",
-            "_nuisance",
-            "_project",
-            "_scaled",
-            "_search_box",
-            "_value",
-            "_values",
-        )
-    ),
-    *(
-        ("rotorjax._steady", "rotorjax._unknowns", name)
-        for name in ("_build_contact", "_build_params", "_labels", "_nuisance")
-    ),
     # integration and analysis functions (helper 3)
     ("rotorjax._continuation", "rotorjax._periodic", "_MapSetup"),
     ("rotorjax._continuation", "rotorjax._periodic", "_contact_episodes"),

@@ -201,7 +201,6 @@ VOCABULARY = {
         "the integrator's step budget per revolution (None: 4000)",
         "int",
         None,
-        others={"identify": (4000, "a shooting window's budget is max_steps * revolutions")},
     ),
     "adjoint": Arg(
         "the diffrax adjoint for reverse-mode gradients",
@@ -401,9 +400,6 @@ OLD_NAME_KEPT = {
     "guess": "identify and compare_contact_laws keep it: there it is a parameter set",
     "start": "continuation keeps it: the start of a range, its one meaning",
 }
-# Renames another branch makes (the identify package); until it lands the old name is
-# accepted at that entry point, and then the rename is checked like the others.
-PENDING = {("identify", "start"): "search"}
 
 RESULT_TYPES = (
     rj.Basins,
@@ -489,12 +485,6 @@ def _problems(obj, parameter) -> list[str]:
     return problems
 
 
-def _pending(obj, name: str) -> bool:
-    """An old name another branch renames, while its new name has not landed."""
-    new = PENDING.get((obj.__qualname__, name))
-    return new is not None and new not in inspect.signature(obj).parameters
-
-
 def _signatures():
     for qualname, obj in _entry_points():
         parameters = inspect.signature(obj).parameters.values()
@@ -506,8 +496,6 @@ def test_every_public_argument_is_in_the_table():
     for qualname, obj, parameters in _signatures():
         for parameter in parameters:
             checked += 1
-            if _pending(obj, parameter.name):
-                continue
             offending += [f"{qualname}({parameter.name}): {p}" for p in _problems(obj, parameter)]
     assert checked > 300  # the walk reached the package's signatures
     assert offending == []
@@ -517,7 +505,6 @@ def test_the_table_is_well_formed():
     """Each row has a meaning; an entry point's own default and a default that varies
     carry their reason; every row and exception names an argument that exists."""
     used = {p.name for _, _, ps in _signatures() for p in ps}
-    used |= set(PENDING.values())
     for name, row in {**VOCABULARY, **{k[1]: v for k, v in OVERLOADED.items()}}.items():
         assert row.meaning, name
         assert row.default is not VARIES or row.why, f"{name}: a varying default needs why"
@@ -556,8 +543,6 @@ def test_renames_match_the_decorators():
     for where, renames in RENAMES.items():
         landed = wrappers.get(where, {})
         for old, new in renames.items():
-            if PENDING.get((where, old)) == new and old not in landed:
-                continue
             assert landed.get(old) == new, f"{where}: {old} -> {new} is not @renamed"
     for where, renames in wrappers.items():
         assert renames.items() <= RENAMES.get(where, {}).items(), f"{where}: add {renames}"
