@@ -61,7 +61,7 @@ from ._periodic import (
     _settled_guess,
     _sorted_eigvals,
 )
-from ._solve import default_solver
+from ._settings import Integration, default_solver
 
 EVENT_KINDS = ("fold", "period_doubling", "neimark_sacker", "grazing")
 
@@ -597,18 +597,14 @@ def continuation(
     start, stop = float(start), float(stop)
     if start == stop:
         raise ValueError(f"{caller}: start and stop must differ, got {start}")
-    solver = default_solver() if solver is None else solver
-    setup = _MapSetup(
-        params,
-        base_speed,
+    settings = Integration(
         contact,
-        solver,
+        default_solver() if solver is None else solver,
         jnp.asarray(rtol),
         jnp.asarray(atol),
-        name,
-        period,
         max_steps,
     )
+    setup = _MapSetup(params, base_speed, settings, name, period)
     scale = abs(start) if start != 0 else abs(stop - start)
     tracer = _Tracer(setup, scale, tol, max_corrector_steps)
 
@@ -658,29 +654,26 @@ def continuation(
                 ),
             )
         first = tracer.point(*result[:3], direction, result[3])
-    lo, hi = min(start, stop), max(start, stop)
-    return _continue(
-        tracer, first, lo, hi, step, min_step, max_step, max_points, switch, params, base_speed
-    )
+    bounds = _Range(min(start, stop), max(start, stop), step, min_step, max_step, max_points)
+    return _continue(tracer, first, bounds, switch, (params, base_speed))
 
 
-def _continue(
-    tracer,
-    first,
-    lo,
-    hi,
-    step,
-    min_step,
-    max_step,
-    max_points,
-    switch,
-    params,
-    speed,
-    origin=None,
-):
-    points, events, termination, reached = _trace(
-        tracer, first, lo, hi, step, min_step, max_step, max_points
-    )
+class _Range(NamedTuple):
+    """Where and how finely a branch is traced: the control's interval [lo, hi] and the
+    arclength steps (`continuation`'s `step`, `min_step`, `max_step`, `max_points`)."""
+
+    lo: float
+    hi: float
+    step: float
+    min_step: float
+    max_step: float
+    max_points: int
+
+
+def _continue(tracer, first, bounds: _Range, switch: int, base: tuple, origin=None):
+    """The branch from `first` over `bounds`, with `switch` levels of period-doubled
+    branches below it; `base`: the base (params, speed) the branch records."""
+    points, events, termination, reached = _trace(tracer, first, *bounds)
     if origin is not None:
         points = [origin] + points
         events = [(i + 1, kind, e) for i, kind, e in events]
@@ -689,24 +682,9 @@ def _continue(
         for _, kind, e in events:
             if kind != "period_doubling":
                 continue
-            entered = _switch(tracer, e, step)
+            entered = _switch(tracer, e, bounds.step)
             if entered is None:
                 continue
             doubled, start_point, origin = entered
-            children.append(
-                _continue(
-                    doubled,
-                    start_point,
-                    lo,
-                    hi,
-                    step,
-                    min_step,
-                    max_step,
-                    max_points,
-                    switch - 1,
-                    params,
-                    speed,
-                    origin,
-                )
-            )
-    return _branch(tracer, points, events, children, termination, reached, params, speed)
+            children.append(_continue(doubled, start_point, bounds, switch - 1, base, origin))
+    return _branch(tracer, points, events, children, termination, reached, *base)

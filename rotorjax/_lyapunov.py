@@ -34,7 +34,9 @@ sum to $-4\pi c/(m n) = -8\pi\zeta\bar\omega_n/n$ per revolution. For the non-co
 linear rotor each exponent is $-2\pi\zeta\bar\omega_n/n$ (underdamped).
 """
 
+import dataclasses
 import warnings
+from typing import NamedTuple
 
 import diffrax
 import equinox as eqx
@@ -45,14 +47,9 @@ from jaxtyping import Array, Float
 
 from ._contact import AbstractContact, HardContact
 from ._custom_types import BoolScalar, IntScalar, Scalar, State
-from ._misc import (
-    check_int,
-    check_tolerances,
-    resolve_initial_state,
-    resolve_max_steps,
-    resolve_speed,
-)
-from ._solve import _flow, _solve, check_initial_state, default_solver
+from ._misc import check_int, resolve_initial_state, resolve_speed
+from ._settings import Integration, integration
+from ._solve import Window, _flow, _solve, check_initial_state
 
 # Failure codes of an exponent estimate; `LyapunovExponent.reason` turns them into words.
 _REASONS = (
@@ -203,32 +200,21 @@ class LyapunovSpectrum(eqx.Module):
         return np.asarray(self.exponents, dtype=dtype)
 
 
-def _one_revolution(params, speed, contact, solver, rtol, atol, max_steps):
+def _one_revolution(params, speed, settings: Integration):
     """The once-per-revolution map in metres, and whether its solve succeeded."""
 
     def step(x):
-        end, ok = _flow(
-            x / params.delta,
-            params,
-            speed,
-            contact,
-            solver,
-            rtol,
-            atol,
-            1,
-            max_steps,
-            fast_forcing=True,
-        )
+        end, ok = _flow(x / params.delta, params, speed, settings, 1)
         return end * params.delta, ok
 
     return step
 
 
-def _tangent_window(params, speed, x, contact, solver, rtol, atol, window, max_steps, n_vectors):
+def _tangent_window(params, speed, x, settings: Integration, window: int, n_vectors: int):
     """`window` revolutions of the state and `n_vectors` tangent vectors from `x`, one
     solve and one renormalisation a revolution: `(state at the end, ok, log growth
     (window, n_vectors), state at the start of every revolution (window, 4))`."""
-    step = _one_revolution(params, speed, contact, solver, rtol, atol, max_steps)
+    step = _one_revolution(params, speed, settings)
 
     def revolution(carry, _):
         x, basis, ok = carry
@@ -252,7 +238,7 @@ def _tangent_window(params, speed, x, contact, solver, rtol, atol, window, max_s
     return x, ok, growth, states
 
 
-def _tolerance_check(params, speed, x, contact, solver, rtol, atol, window, max_steps):
+def _tolerance_check(params, speed, x, settings: Integration, window: int):
     """Mean over `window` revolutions of the difference in log growth per revolution between
     the tangent map at rtol/100, atol/100 and at rtol, atol, both along the same trajectory
     (the one at rtol, atol) with their own unit tangent vectors; and whether every solve
@@ -261,10 +247,11 @@ def _tolerance_check(params, speed, x, contact, solver, rtol, atol, window, max_
     Along one trajectory the two growths fluctuate together, so their difference isolates
     the error of the tangent map itself (the bias of the discrete adaptive map's
     derivative) from the trajectory's own finite-time fluctuations."""
-    loose = _one_revolution(params, speed, contact, solver, rtol, atol, max_steps)
-    tight = _one_revolution(
-        params, speed, contact, solver, rtol / _TIGHTER, atol / _TIGHTER, max_steps
+    loose = _one_revolution(params, speed, settings)
+    tighter = dataclasses.replace(
+        settings, rtol=settings.rtol / _TIGHTER, atol=settings.atol / _TIGHTER
     )
+    tight = _one_revolution(params, speed, tighter)
 
     def revolution(carry, _):
         x, v_loose, v_tight, ok = carry
@@ -294,66 +281,44 @@ def _batch_means(growth, batches: int = _BATCHES):
     return jnp.std(means, ddof=1) / jnp.sqrt(batches)
 
 
-def _exponents(
-    params,
-    speed,
-    x0,
-    contact,
-    solver,
-    rtol,
-    atol,
-    transient: int,
-    window: int,
-    max_steps: int,
-    n_vectors: int,
-    tolerance_revolutions: int = 0,
-    adjoint=diffrax.RecursiveCheckpointAdjoint(),
-):
+class Plan(NamedTuple):
+    """What an exponent estimate integrates (static): `transient` revolutions, then a
+    `window` of tangent propagation with `n_vectors` vectors, and a tolerance check over
+    `tolerance_revolutions` of them (0: none)."""
+
+    transient: int
+    window: int
+    n_vectors: int
+    tolerance_revolutions: int = 0
+
+
+def _exponents(params, speed, x0, settings: Integration, plan: Plan):
     """Traceable core (a sweep member vmaps it): a dict of the exponents `(n_vectors,)`,
     the log growth per revolution `(window, n_vectors)`, the batch-means standard error and
     the tolerance error of the first exponent, the state at the start of every revolution
     of the window `(window, 4)` (Poincaré points), the final state and the failure code
     (as in `_REASONS`). The transient is not differentiated: its steps only retry next to
-    the hard law's kink (`LandingController`), the window's are kept off it."""
+    the hard law's kink (`LandingController`), the window's are kept off it. Every solve
+    uses the fast forcing; `settings.adjoint` is the transient's."""
+    settings = dataclasses.replace(settings, fast_forcing=True)
     code = jnp.asarray(0)
     x = x0
-    if transient > 0:
-        response = _solve(
-            params,
-            speed,
-            x0,
-            contact,
-            solver,
-            rtol,
-            atol,
-            transient,
-            1,
-            1,
-            max_steps,
-            adjoint,
-            fast_forcing=True,
-            control="landing",
-        )
+    if plan.transient > 0:
+        landing = dataclasses.replace(settings, control="landing")
+        response = _solve(params, speed, x0, landing, Window(plan.transient, 1, 1))
         code = jnp.where(response.success, 0, 1)
         x = jnp.where(response.success, response.final_state, x0)
     start = x
     x, ok, growth, states = _tangent_window(
-        params, speed, start, contact, solver, rtol, atol, window, max_steps, n_vectors
+        params, speed, start, settings, plan.window, plan.n_vectors
     )
     code = jnp.where((code == 0) & ~ok, 2, code)
     tolerance_error = jnp.asarray(jnp.nan)
-    if tolerance_revolutions > 0:
+    if plan.tolerance_revolutions > 0:
         # The tighter run takes about 100**(1/5) = 2.5 times the steps: 3 times the budget.
+        budget = dataclasses.replace(settings, max_steps=_TIGHT_BUDGET * settings.max_steps)
         difference, tight_ok = _tolerance_check(
-            params,
-            speed,
-            start,
-            contact,
-            solver,
-            rtol,
-            atol,
-            tolerance_revolutions,
-            _TIGHT_BUDGET * max_steps,
+            params, speed, start, budget, plan.tolerance_revolutions
         )
         tolerance_error = jnp.where(tight_ok, jnp.abs(difference), jnp.nan)
         code = jnp.where((code == 0) & ~tight_ok, 3, code)
@@ -371,49 +336,25 @@ def _exponents(
 _exponents_jit = eqx.filter_jit(_exponents)
 
 
-def _run(
-    caller,
-    params,
-    speed_ratio,
-    speed,
-    revolutions,
-    transient,
-    x0,
-    contact,
-    solver,
-    rtol,
-    atol,
-    max_steps,
-    n_vectors,
-    tolerance_revolutions=0,
-):
-    n = resolve_speed(params, speed_ratio, speed, caller)
+def _run(caller, params, speeds: tuple, counts: tuple, x0, options: dict):
+    """Checks and the jitted estimate behind `lyapunov` and `lyapunov_spectrum`: `speeds`
+    (speed_ratio, speed), `counts` (revolutions, transient, n_vectors,
+    tolerance_revolutions), `options` the integration's (`contact`, `solver`, `rtol`,
+    `atol`, `max_steps`). Returns the estimate's dict and the checked counts."""
+    revolutions, transient, n_vectors, tolerance_revolutions = counts
+    n = resolve_speed(params, *speeds, caller)
     # The forcing's fast sin/cos (`VectorField(fast_forcing=True)`) hold for |tau| < 1.6e6.
     revolutions = check_int(caller, "revolutions", revolutions, 1, 250_000)
     transient = check_int(caller, "transient", transient, 0, revolutions - 1)
     tolerance_revolutions = check_int(
         caller, "tolerance_revolutions", tolerance_revolutions, 0, revolutions - transient
     )
-    max_steps = resolve_max_steps(caller, max_steps)
-    check_tolerances(caller, rtol, atol)
-    state = resolve_initial_state(params, x0, contact, caller)
+    settings = integration(caller, adjoint=diffrax.RecursiveCheckpointAdjoint(), **options)
+    state = resolve_initial_state(params, x0, settings.contact, caller)
     check_initial_state(params, state, caller)
-    solver = default_solver() if solver is None else solver
     window = revolutions - transient
-    out = _exponents_jit(
-        params,
-        n,
-        state,
-        contact,
-        solver,
-        jnp.asarray(rtol),
-        jnp.asarray(atol),
-        transient,
-        window,
-        max_steps,
-        n_vectors,
-        tolerance_revolutions,
-    )
+    plan = Plan(transient, window, n_vectors, tolerance_revolutions)
+    out = _exponents_jit(params, n, state, settings, plan)
     return out, (revolutions, transient, tolerance_revolutions)
 
 
@@ -482,21 +423,14 @@ def lyapunov(
     if all(isinstance(v, int) and not isinstance(v, bool) for v in ints):
         if revolutions > transient >= 0:  # a window shorter than the check shortens it
             tolerance_revolutions = min(tolerance_revolutions, revolutions - transient)
+    options = dict(contact=contact, solver=solver, rtol=rtol, atol=atol, max_steps=max_steps)
     out, (revolutions, transient, tolerance_revolutions) = _run(
         caller,
         params,
-        speed_ratio,
-        speed,
-        revolutions,
-        transient,
+        (speed_ratio, speed),
+        (revolutions, transient, 1, tolerance_revolutions),
         x0,
-        contact,
-        solver,
-        rtol,
-        atol,
-        max_steps,
-        1,
-        tolerance_revolutions,
+        options,
     )
     code = int(out["code"])
     success = code == 0
@@ -547,20 +481,9 @@ def lyapunov_spectrum(
     **Raises:** `ValueError`/`TypeError` for bad arguments, before any integration.
     """
     caller = "lyapunov_spectrum"
+    options = dict(contact=contact, solver=solver, rtol=rtol, atol=atol, max_steps=max_steps)
     out, (revolutions, transient, _) = _run(
-        caller,
-        params,
-        speed_ratio,
-        speed,
-        revolutions,
-        transient,
-        x0,
-        contact,
-        solver,
-        rtol,
-        atol,
-        max_steps,
-        4,
+        caller, params, (speed_ratio, speed), (revolutions, transient, 4, 0), x0, options
     )
     code, exponents, final_state = (
         int(out["code"]),

@@ -41,8 +41,10 @@ from ._misc import (
     resolve_speed,
 )
 from ._params import RotorParams
-from ._solve import TWO_PI, _controller, _flow, default_solver, divergence_event, simulate
-from ._vector_field import VectorField
+from ._integrate import Span, integrate
+from ._settings import Integration, default_solver
+from ._solve import TWO_PI, _flow, simulate
+from ._vector_field import RotorModel
 
 # Failure codes of a periodic-orbit search; `PeriodicOrbit.reason` turns them into words.
 _REASONS = (
@@ -71,33 +73,30 @@ def _orbit_points(
     z: State,
     params: RotorParams,
     speed: Scalar,
-    contact: AbstractContact,
-    solver: diffrax.AbstractAdaptiveSolver,
-    rtol,
-    atol,
+    settings: Integration,
     revolutions: int,
-    max_steps: int,
     refine=None,
 ):
     """The orbit's Poincaré points $P^j(z)$, j = 0..k-1 (scaled), its largest radial
     excursion $\\max r/\\delta$ over the k revolutions (sampled, refined by a parabola through
     the largest sample and its neighbours), and the samples of $r/\\delta$ (256 per
     revolution, from $\\tau = 0$)."""
-    term = diffrax.ODETerm(VectorField(params, contact, speed))
     n = _SAMPLES_PER_REVOLUTION * revolutions
     taus = TWO_PI * jnp.arange(n + 1) / _SAMPLES_PER_REVOLUTION
-    sol = diffrax.diffeqsolve(
-        term,
-        solver,
-        0.0,
-        TWO_PI * revolutions,
-        None,
+    ends = TWO_PI * jnp.arange(1, revolutions + 1, dtype=jnp.float64)
+    step_ts = ends if refine is None else jnp.concatenate([ends, refine])
+    settings = dataclasses.replace(
+        settings, control="switching", adjoint=diffrax.RecursiveCheckpointAdjoint()
+    )
+    sol, _ = integrate(
+        RotorModel(params),
+        settings,
+        speed,
         z * params.delta,
-        saveat=diffrax.SaveAt(ts=taus),
-        stepsize_controller=_controller(rtol, atol, refine, revolutions, term.vector_field),
-        max_steps=max_steps * revolutions,
-        throw=False,
-        event=divergence_event(params, params.delta),
+        Span(0.0, TWO_PI * revolutions, revolutions),
+        diffrax.SaveAt(ts=taus),
+        step_ts,
+        scale=params.delta,
     )
     ys = sol.ys / params.delta
     r = jnp.hypot(ys[:-1, 0], ys[:-1, 2])
@@ -255,9 +254,7 @@ def _sorted_eigvals(m) -> np.ndarray:
 
 
 @eqx.filter_jit
-def _linearised_map(
-    z, value, params, speed, name, contact, solver, rtol, atol, period, max_steps, refine
-):
+def _linearised_map(z, value, params, speed, name, settings: Integration, period, refine):
     r"""$G = P^k(z) - z$ at control value `value`, its Jacobians $\partial G/\partial z$ and
     $\partial G/\partial$`value` by forward-mode autodiff, and whether the solve succeeded.
 
@@ -266,7 +263,7 @@ def _linearised_map(
 
     def residual(z, value):
         p, n = apply_control(params, speed, name, value)
-        end, ok = _flow(z, p, n, contact, solver, rtol, atol, period, max_steps, refine)
+        end, ok = _flow(z, p, n, settings, period, refine)
         g = end - z
         return g, (g, ok)
 
@@ -275,21 +272,11 @@ def _linearised_map(
     return g, jac_z, jac_value, ok
 
 
-_orbit_points_jit = eqx.filter_jit(
-    lambda z, value, params, speed, name, contact, solver, rtol, atol, period, max_steps, refine: (
-        _orbit_points(
-            z,
-            *apply_control(params, speed, name, value),
-            contact,
-            solver,
-            rtol,
-            atol,
-            period,
-            max_steps,
-            refine,
-        )
-    )
-)
+@eqx.filter_jit
+def _orbit_points_jit(z, value, params, speed, name, settings: Integration, period, refine):
+    """`_orbit_points` at control value `value`."""
+    p, n = apply_control(params, speed, name, value)
+    return _orbit_points(z, p, n, settings, period, refine)
 
 
 class _MapSetup(eqx.Module):
@@ -297,31 +284,19 @@ class _MapSetup(eqx.Module):
 
     params: RotorParams
     speed: Scalar
-    contact: AbstractContact
-    solver: diffrax.AbstractAdaptiveSolver
-    rtol: Scalar
-    atol: Scalar
+    settings: Integration
     name: str | None = eqx.field(static=True)
     period: int = eqx.field(static=True)
-    max_steps: int = eqx.field(static=True)
     windows: Float[Array, " w"] | None = None
+
+    @property
+    def contact(self) -> AbstractContact:
+        return self.settings.contact
 
     def _args(self, value):
         value = jnp.asarray(0.0 if value is None else value, dtype=jnp.float64)
         windows = _no_windows(self.period) if self.windows is None else self.windows
-        return (
-            value,
-            self.params,
-            self.speed,
-            self.name,
-            self.contact,
-            self.solver,
-            self.rtol,
-            self.atol,
-            self.period,
-            self.max_steps,
-            windows,
-        )
+        return (value, self.params, self.speed, self.name, self.settings, self.period, windows)
 
     def with_windows(self, r=None) -> "_MapSetup":
         """This map with grazing windows placed from an orbit's r/delta samples `r` (over
@@ -505,10 +480,14 @@ def periodic_orbit(
                 f"{caller}: guess must be a finite state [ux, ux', uy, uy'] of shape (4,), "
                 f"got {guess!r}"
             )
-    solver = default_solver() if solver is None else solver
-    setup = _MapSetup(
-        params, n, contact, solver, jnp.asarray(rtol), jnp.asarray(atol), None, period, max_steps
+    settings = Integration(
+        contact,
+        default_solver() if solver is None else solver,
+        jnp.asarray(rtol),
+        jnp.asarray(atol),
+        max_steps,
     )
+    setup = _MapSetup(params, n, settings, None, period)
     if guess is None:
         guess = _settled_guess(params, n, period, contact, settle)
         if guess is None:

@@ -38,7 +38,7 @@ range make the result fail with result code 6, NaN data.
 import dataclasses
 import math
 import warnings
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import diffrax
 import equinox as eqx
@@ -47,18 +47,18 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._contact import AbstractContact, HardContact
-from ._controller import landing_controller, switching_controller
 from ._custom_types import BoolScalar, IntScalar, Poincare, Scalar, State, Taus, Waveform
-from ._misc import (
-    check_int,
-    check_tolerances,
-    equilibrium_solve,
-    resolve_initial_state,
-    resolve_max_steps,
-    resolve_speed,
-)
+from ._integrate import Span, integrate, model_divergence_event
+from ._misc import check_int, equilibrium_solve, resolve_initial_state, resolve_speed
 from ._params import RotorParams, _concrete
-from ._vector_field import VectorField
+from ._settings import Integration, integration
+from ._settings import default_solver as default_solver
+from ._vector_field import (
+    DIVERGENCE_CLEARANCES,
+    DIVERGENCE_STATIC as DIVERGENCE_STATIC,
+    RotorModel,
+    divergence_bound,
+)
 
 TWO_PI = 2.0 * math.pi
 
@@ -86,10 +86,6 @@ _REASONS = (
 NO_EQUILIBRIUM = 4
 DIVERGED = 5
 INVALID = 6
-DIVERGENCE_CLEARANCES = 100.0
-"""The divergence bound in clearances: |u| > max(100 delta, 10 |static deflection|)."""
-DIVERGENCE_STATIC = 10.0
-"""The divergence bound's multiple of the linear static deflection's magnitude."""
 
 
 def _reason(code: int, bound: float | None, culprits: str = "") -> str:
@@ -124,28 +120,10 @@ def _culprits(params: RotorParams, contact: AbstractContact, speed) -> str:
     return ", ".join(bad)
 
 
-def divergence_bound(params: RotorParams) -> Scalar:
-    r"""The divergence bound (m): $\max(100\,\delta, 10\,|u_s|)$, $u_s$ the linear static
-    deflection (0 where undefined, e.g. kxx = 0). Traceable, batchable."""
-    ux, uy = params.static_deflection
-    static = jnp.hypot(ux, uy)
-    static = jnp.where(jnp.isfinite(static), static, 0.0)
-    return jnp.maximum(DIVERGENCE_CLEARANCES * params.delta, DIVERGENCE_STATIC * static)
-
-
-class _Beyond(eqx.Module):
-    """diffrax event condition: the deflection is beyond `bound` (m)."""
-
-    bound: Scalar
-
-    def __call__(self, t, y, args, **kwargs):
-        return y[0] * y[0] + y[2] * y[2] > self.bound * self.bound
-
-
 def divergence_event(params: RotorParams, scale=1.0) -> diffrax.Event:
     """A boolean diffrax `Event` that stops a solve once |u| > `divergence_bound(params)`;
     `scale`: the unit of the integrated state in metres (1, or delta for scaled states)."""
-    return diffrax.Event(_Beyond(divergence_bound(params) / scale))
+    return model_divergence_event(RotorModel(params), scale)
 
 
 def invalid_inputs(
@@ -312,145 +290,81 @@ class Response(eqx.Module):
         return to_xarray(self)
 
 
-def default_solver() -> diffrax.AbstractAdaptiveSolver:
-    """Tsit5 with the plain bounded stage loop (cheaper per step than the checkpointed)."""
-    return diffrax.Tsit5(scan_kind="bounded")
+class Window(NamedTuple):
+    """What a solve keeps: `revolutions` integrated in all, the last `keep` of them
+    sampled `samples_per_revolution` times each (static)."""
+
+    revolutions: int
+    keep: int
+    samples_per_revolution: int
 
 
-def _result_code(sol: diffrax.Solution) -> IntScalar:
-    ok = sol.result == diffrax.RESULTS.successful
-    steps = sol.result == diffrax.RESULTS.max_steps_reached
-    diverged = sol.result == diffrax.RESULTS.event_occurred
-    return jnp.where(ok, 0, jnp.where(steps, 1, jnp.where(diverged, DIVERGED, 2)))
+class _Stats(NamedTuple):
+    """A solve's failure code and its steps taken (accepted and rejected) and rejected."""
+
+    code: IntScalar
+    steps: IntScalar
+    rejected: IntScalar
+
+    def after(self, sol: diffrax.Solution, code: IntScalar) -> "_Stats":
+        """These stats followed by those of `sol` (result `code`): the first failure
+        stands."""
+        return _Stats(
+            jnp.where(self.code == 0, code, self.code),
+            self.steps + sol.stats["num_steps"],
+            self.rejected + sol.stats["num_rejected_steps"],
+        )
 
 
-def _times(t0, t1, opaque: bool = True):
-    """A solve's start and end times, opaque to XLA (`optimization_barrier`) when `opaque`,
-    for solves with `SwitchingController`: under `vmap`, times that XLA saw as constants
-    made every step of its compiled loop about 1.5 times as costly (measured on sweep
-    members; the cause inside XLA was not pinned down). The PID controller alone, or with
-    `LandingController`, costs the same either way, and keeps constant times
-    (`opaque=False`: the times as given): opaque ones let XLA round the step arithmetic of
-    two programs (a sweep with and without waveform samples) differently in the last bit."""
-    if not opaque:
-        return t0, t1
-    return jax.lax.optimization_barrier(
-        (jnp.asarray(t0, dtype=jnp.float64), jnp.asarray(t1, dtype=jnp.float64))
-    )
-
-
-def _pid(rtol, atol, control: str, field):
-    """The PID controller wrapped for `control` ("switching", "landing"; see `_solve`)."""
-    pid = diffrax.PIDController(rtol=rtol, atol=atol)
-    wrap = {"switching": switching_controller, "landing": landing_controller}[control]
-    return wrap(pid, field)
-
-
-def _transient(
-    params, term, solver, controller, x0, skip: int, max_steps: int, adjoint, opaque: bool = False
-):
+def _transient(model, settings: Integration, speed, x0, skip: int, opaque: bool = False):
     """The transient leg: `skip` revolutions from `x0` saving only the end. Returns the
-    end state, steps taken and rejected, and the failure code (0 when `skip` is 0).
-    `opaque`: times opaque to XLA (`_times`), for the switching controller."""
+    end state and the `_Stats` (all 0 when `skip` is 0). `opaque`: times opaque to XLA
+    (`opaque_times`), for the switching controller."""
     y = jnp.asarray(x0, dtype=jnp.float64)
+    zero = jnp.asarray(0)
     if skip == 0:
-        return y, jnp.asarray(0), jnp.asarray(0), jnp.asarray(0)
-    t0, t1 = _times(0.0, TWO_PI * skip, opaque)
-    sol = diffrax.diffeqsolve(
-        term,
-        solver,
-        t0,
-        t1,
-        None,
-        y,
-        saveat=diffrax.SaveAt(t1=True),
-        stepsize_controller=controller,
-        max_steps=max_steps * skip,
-        throw=False,
-        adjoint=adjoint,
-        event=divergence_event(params),
-    )
-    return (sol.ys[-1], sol.stats["num_steps"], sol.stats["num_rejected_steps"], _result_code(sol))
+        return y, _Stats(zero, zero, zero)
+    sol, code = integrate(model, settings, speed, y, Span(0.0, TWO_PI * skip, skip, opaque))
+    return sol.ys[-1], _Stats(zero, zero, zero).after(sol, code)
 
 
-def _solve(
-    params: RotorParams,
-    speed: Scalar,
-    x0: State,
-    contact: AbstractContact,
-    solver: diffrax.AbstractAdaptiveSolver,
-    rtol,
-    atol,
-    revolutions: int,
-    keep: int,
-    samples_per_revolution: int,
-    max_steps: int,
-    adjoint: diffrax.AbstractAdjoint,
-    fast_forcing: bool = False,
-    control: Literal["switching", "landing"] = "switching",
-) -> Response:
+def _solve(params: RotorParams, speed: Scalar, x0: State, settings: Integration, window: Window):
     """The traceable solve behind `simulate` (and every sweep member). Not jitted itself.
 
-    `max_steps` is the step budget per revolution: each leg gets it times its revolutions.
-
-    `fast_forcing` selects `VectorField`'s shared-reduction sin/cos of the imbalance forcing
-    (sweeps; |tau| < 1.6e6) instead of XLA's; both are accurate to about an ulp.
-    `control`: "switching" keeps steps off the contact law's kink, which derivatives need;
-    "landing" only retries a rejected step across it to end next to the crossing, for
-    solves that are not differentiated (both in `rotorjax._controller`).
-
-    With "switching", the legs' start and end times are opaque to XLA (`_times`)."""
-    term = diffrax.ODETerm(VectorField(params, contact, speed, fast_forcing=fast_forcing))
-    pid = _pid(rtol, atol, control, term.vector_field)
-    skip = revolutions - keep
-    opaque = control == "switching"
-    y, steps, rejected, code = _transient(
-        params, term, solver, pid, x0, skip, max_steps, adjoint, opaque
-    )
-    n_samples = keep * samples_per_revolution
-    taus = TWO_PI * (skip + jnp.arange(n_samples + 1) / samples_per_revolution)
-    ends = TWO_PI * (skip + jnp.arange(keep + 1, dtype=jnp.float64))
-    t0, t1 = _times(ends[0], ends[-1], opaque)
-    sol = diffrax.diffeqsolve(
-        term,
-        solver,
-        t0,
-        t1,
-        None,
-        y,
-        saveat=diffrax.SaveAt(ts=taus),
-        stepsize_controller=diffrax.ClipStepSizeController(pid, step_ts=ends),
-        max_steps=max_steps * keep,
-        throw=False,
-        adjoint=adjoint,
-        event=divergence_event(params),
-    )
-    steps = steps + sol.stats["num_steps"]
-    rejected = rejected + sol.stats["num_rejected_steps"]
-    code = jnp.where(code == 0, _result_code(sol), code)
-    return _response(
-        params,
-        contact,
-        speed,
-        x0,
-        rtol,
-        atol,
-        taus,
-        sol.ys,
-        code,
-        steps,
-        rejected,
-        samples_per_revolution,
-    )
+    `settings.max_steps` is the step budget per revolution: each leg gets it times its
+    revolutions. `settings.control`: "switching" keeps steps off the contact law's kink,
+    which derivatives need; "landing" only retries a rejected step across it to end next
+    to the crossing, for solves that are not differentiated (both in
+    `rotorjax._controller`). With "switching", the legs' start and end times are opaque
+    to XLA (`opaque_times`)."""
+    model = RotorModel(params)
+    skip = window.revolutions - window.keep
+    opaque = settings.control == "switching"
+    y, stats = _transient(model, settings, speed, x0, skip, opaque)
+    taus = _sample_times(window)
+    ends = TWO_PI * (skip + jnp.arange(window.keep + 1, dtype=jnp.float64))
+    span = Span(ends[0], ends[-1], window.keep, opaque)
+    sol, code = integrate(model, settings, speed, y, span, diffrax.SaveAt(ts=taus), ends)
+    return _response(params, speed, x0, settings, window, sol.ys, stats.after(sol, code))
 
 
-def _response(
-    params, contact, speed, x0, rtol, atol, taus, ys, code, steps, rejected, samples_per_revolution
-) -> Response:
-    """The `Response` of a solve whose kept leg sampled `ys` at `taus` (the last sample at
-    the end), with the failure checks every solve shares: a non-finite state, a start
-    beyond the divergence bound, invalid traced inputs; NaN data on failure."""
-    code = jnp.where((code == 0) & ~jnp.all(jnp.isfinite(ys)), 3, code)
+def _sample_times(window: Window):
+    """The kept leg's sample times in tau: `window.samples_per_revolution` a revolution
+    from the end of the transient, and the end."""
+    skip = window.revolutions - window.keep
+    n_samples = window.keep * window.samples_per_revolution
+    return TWO_PI * (skip + jnp.arange(n_samples + 1) / window.samples_per_revolution)
+
+
+def _response(params, speed, x0, settings: Integration, window: Window, ys, stats) -> Response:
+    """The `Response` of a solve whose kept leg sampled `ys` at `_sample_times(window)`
+    (the last sample at the end; `stats` its `_Stats`), with the failure checks every solve
+    shares: a non-finite state, a start beyond the divergence bound, invalid traced
+    inputs; NaN data on failure."""
+    contact, rtol, atol = settings.contact, settings.rtol, settings.atol
+    samples_per_revolution = window.samples_per_revolution
+    taus = _sample_times(window)
+    code = jnp.where((stats.code == 0) & ~jnp.all(jnp.isfinite(ys)), 3, stats.code)
     start = jnp.asarray(x0, dtype=jnp.float64)
     beyond = jnp.hypot(start[0], start[2]) > divergence_bound(params)
     code = jnp.where(beyond, DIVERGED, code)
@@ -467,24 +381,22 @@ def _response(
         final_state=ys[-1],
         success=success,
         result=code,
-        num_steps=steps,
-        num_rejected=rejected,
+        num_steps=stats.steps,
+        num_rejected=stats.rejected,
         samples_per_revolution=samples_per_revolution,
     )
 
 
+def member_settings(settings: Integration) -> Integration:
+    """The derivative-free settings of a vmapped member (sweeps): `LandingController`,
+    `diffrax.ForwardMode()`, the fast forcing (see `_solve_by_revolution`)."""
+    return dataclasses.replace(
+        settings, control="landing", fast_forcing=True, adjoint=diffrax.ForwardMode()
+    )
+
+
 def _solve_by_revolution(
-    params: RotorParams,
-    speed: Scalar,
-    x0: State,
-    contact: AbstractContact,
-    solver: diffrax.AbstractAdaptiveSolver,
-    rtol,
-    atol,
-    revolutions: int,
-    keep: int,
-    samples_per_revolution: int,
-    max_steps: int,
+    params: RotorParams, speed: Scalar, x0: State, settings: Integration, window: Window
 ) -> Response:
     """`_solve` for vmapped members (sweeps): the same transient leg, then the kept leg as
     a `lax.scan` of one-revolution solves, each from the state the last one ended at.
@@ -495,148 +407,82 @@ def _solve_by_revolution(
     at every step (its cost grew with `keep`). Here each solve saves at most one
     revolution's samples and the scan stacks them. Every revolution's end is a step end,
     as with `_solve`'s clipped steps; each solve picks its first step afresh (diffrax's
-    initial step selection, two evaluations of the vector field). Derivative-free: the
-    PID control with `LandingController` (a rejected step across the hard law's kink is
-    retried ending next to it; keeping steps off the kink is for derivatives, and vmapped
-    it costs more per step than the steps it saves), `diffrax.ForwardMode()` (plain while
-    loops; a sweep is never reverse-differentiated), the fast forcing.
+    initial step selection, two evaluations of the vector field). Derivative-free
+    (`member_settings`): the PID control with `LandingController` (a rejected step across
+    the hard law's kink is retried ending next to it; keeping steps off the kink is for
+    derivatives, and vmapped it costs more per step than the steps it saves),
+    `diffrax.ForwardMode()` (plain while loops; a sweep is never reverse-differentiated),
+    the fast forcing.
 
-    `max_steps` is the step budget per revolution: the transient leg gets it times its
-    revolutions, every kept revolution it once. A revolution that fails ends the solve:
-    the later revolutions take no steps (their interval is empty) and the result is
-    failed, its data NaN."""
-    term = diffrax.ODETerm(VectorField(params, contact, speed, fast_forcing=True))
-    pid = _pid(rtol, atol, "landing", term.vector_field)
-    event = divergence_event(params)
-    adjoint = diffrax.ForwardMode()
-    skip = revolutions - keep
-    y, steps, rejected, code = _transient(params, term, solver, pid, x0, skip, max_steps, adjoint)
+    `settings.max_steps` is the step budget per revolution: the transient leg gets it
+    times its revolutions, every kept revolution it once. A revolution that fails ends
+    the solve: the later revolutions take no steps (their interval is empty) and the
+    result is failed, its data NaN."""
+    model = RotorModel(params)
+    settings = member_settings(settings)
+    skip = window.revolutions - window.keep
+    per_revolution = window.samples_per_revolution
+    y, stats = _transient(model, settings, speed, x0, skip)
     # Sample offsets within a revolution, the last at its end.
-    offsets = TWO_PI * jnp.arange(1, samples_per_revolution + 1) / samples_per_revolution
+    offsets = TWO_PI * jnp.arange(1, per_revolution + 1) / per_revolution
 
     def revolution(carry, k):
-        y, code, steps, rejected = carry
+        y, stats = carry
         t0 = TWO_PI * (skip + k)
         # After a failure every later interval is empty: no steps, the state kept.
-        span = jnp.where(code == 0, 1.0, 0.0)
+        span = jnp.where(stats.code == 0, 1.0, 0.0)
         # The samples inside the revolution, then its end: the end is the step's own end
         # point (not the dense output there), so that keeping samples adds no step.
         saveat = (
             diffrax.SaveAt(t1=True)
-            if samples_per_revolution == 1
+            if per_revolution == 1
             else diffrax.SaveAt(ts=t0 + span * offsets[:-1], t1=True)
         )
-        sol = diffrax.diffeqsolve(
-            term,
-            solver,
-            t0,
-            t0 + span * TWO_PI,
-            None,
-            y,
-            saveat=saveat,
-            stepsize_controller=pid,
-            max_steps=max_steps,
-            throw=False,
-            adjoint=adjoint,
-            event=event,
-        )
-        code = jnp.where(code == 0, _result_code(sol), code)
-        carry = (
-            sol.ys[-1],
-            code,
-            steps + sol.stats["num_steps"],
-            rejected + sol.stats["num_rejected_steps"],
-        )
+        sol, code = integrate(model, settings, speed, y, Span(t0, t0 + span * TWO_PI), saveat)
         # This revolution's samples: its start, then all but its end.
-        return carry, jnp.concatenate([y[None], sol.ys[:-1]])
+        return (sol.ys[-1], stats.after(sol, code)), jnp.concatenate([y[None], sol.ys[:-1]])
 
-    (y, code, steps, rejected), samples = jax.lax.scan(
-        revolution, (y, code, steps, rejected), jnp.arange(keep, dtype=jnp.float64)
+    (y, stats), samples = jax.lax.scan(
+        revolution, (y, stats), jnp.arange(window.keep, dtype=jnp.float64)
     )
     ys = jnp.concatenate([samples.reshape(-1, 4), y[None]])
-    taus = TWO_PI * (skip + jnp.arange(keep * samples_per_revolution + 1) / samples_per_revolution)
-    return _response(
-        params,
-        contact,
-        speed,
-        x0,
-        rtol,
-        atol,
-        taus,
-        ys,
-        code,
-        steps,
-        rejected,
-        samples_per_revolution,
-    )
+    return _response(params, speed, x0, settings, window, ys, stats)
 
 
 _solve_jit = eqx.filter_jit(_solve)
-
-
-def _controller(rtol, atol, refine, revolutions: int, field=None):
-    """The step-size controller: PID, made to step to the times `refine` (grazing windows,
-    see `_grazing_windows`) when given, and kept off the contact kink for `field` (a
-    `VectorField`; `rotorjax._controller`) when given."""
-    pid = (
-        diffrax.PIDController(rtol=rtol, atol=atol)
-        if field is None
-        else _pid(rtol, atol, "switching", field)
-    )
-    ends = TWO_PI * jnp.arange(1, revolutions + 1, dtype=jnp.float64)
-    step_ts = ends if refine is None else jnp.concatenate([ends, refine])
-    return diffrax.ClipStepSizeController(pid, step_ts=step_ts)
 
 
 def _flow(
     z: State,
     params: RotorParams,
     speed: Scalar,
-    contact: AbstractContact,
-    solver: diffrax.AbstractAdaptiveSolver,
-    rtol,
-    atol,
+    settings: Integration,
     revolutions: int,
-    max_steps: int,
     refine=None,
-    fast_forcing: bool = False,
 ):
     """$P^k(z\\delta)/\\delta$ for k = `revolutions`, from $\\tau = 0$: the k-fold
     once-per-revolution map in clearance units (Floquet analysis, Lyapunov exponents), and
-    whether the solve succeeded. Forward-mode differentiable. `max_steps`: the step budget
-    per revolution. `refine`: extra times (in [0, 2πk]) the integrator must step to.
-    `fast_forcing`: as for `_solve`.
+    whether the solve succeeded. Forward-mode differentiable: the steps are kept off the
+    contact kink (`SwitchingController`), the adjoint is `diffrax.ForwardMode()`.
+    `settings.max_steps`: the step budget per revolution. `refine`: extra times (in
+    [0, 2πk]) the integrator must step to.
 
     The steps land on every revolution's end (`ClipStepSizeController`) only where there is
     more than one revolution or a `refine`: one revolution ends where the solve does
-    (under `vmap` the clipping controller made each step of a one-revolution solve about
-    1.5 times as costly). The times are opaque to XLA (`_times`)."""
-    term = diffrax.ODETerm(VectorField(params, contact, speed, fast_forcing=fast_forcing))
+    (under `vmap` the clipping controller made each step of a one-revolution solve
+    costlier). The times are opaque to XLA (`opaque_times`)."""
+    settings = dataclasses.replace(settings, control="switching", adjoint=diffrax.ForwardMode())
     ends = TWO_PI * jnp.arange(1, revolutions + 1, dtype=jnp.float64)
-    t0, t1 = _times(0.0, ends[-1])
+    step_ts = None
     if revolutions > 1 or refine is not None:
-        controller = _controller(rtol, atol, refine, revolutions, term.vector_field)
-    else:
-        controller = _pid(rtol, atol, "switching", term.vector_field)
-    sol = diffrax.diffeqsolve(
-        term,
-        solver,
-        t0,
-        t1,
-        None,
-        z * params.delta,
-        saveat=diffrax.SaveAt(t1=True),
-        stepsize_controller=controller,
-        max_steps=max_steps * revolutions,
-        throw=False,
-        adjoint=diffrax.ForwardMode(),
-        event=divergence_event(params),
-    )
+        step_ts = ends if refine is None else jnp.concatenate([ends, refine])
+    span = Span(0.0, ends[-1], revolutions, opaque=True)
+    sol, _ = integrate(RotorModel(params), settings, speed, z * params.delta, span, step_ts=step_ts)
     out = sol.ys[-1] / params.delta
     ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(out))
     beyond = jnp.hypot(z[0], z[2]) * params.delta > divergence_bound(params)
-    ok = ok & ~beyond & ~invalid_inputs(params, contact, speed, z, rtol, atol)
-    return out, ok
+    bad = invalid_inputs(params, settings.contact, speed, z, settings.rtol, settings.atol)
+    return out, ok & ~beyond & ~bad
 
 
 def _without_equilibrium(response: Response, found) -> Response:
@@ -710,8 +556,15 @@ def simulate(
     revolutions = check_int(caller, "revolutions", revolutions)
     keep = check_int(caller, "keep", keep, 1, revolutions)
     samples_per_revolution = check_int(caller, "samples_per_revolution", samples_per_revolution)
-    max_steps = resolve_max_steps(caller, max_steps)
-    check_tolerances(caller, rtol, atol)
+    settings = integration(
+        caller,
+        contact=contact,
+        solver=solver,
+        rtol=rtol,
+        atol=atol,
+        max_steps=max_steps,
+        adjoint=adjoint,
+    )
     n = resolve_speed(params, speed_ratio, speed, caller)
     found = True
     if isinstance(x0, str) and x0 == "equilibrium":
@@ -721,31 +574,18 @@ def simulate(
     else:
         state = resolve_initial_state(params, x0, contact, caller)
     check_initial_state(params, state, caller)
-    solver = default_solver() if solver is None else solver
-    response = _solve_jit(
-        params,
-        n,
-        state,
-        contact,
-        solver,
-        jnp.asarray(rtol),
-        jnp.asarray(atol),
-        revolutions,
-        keep,
-        samples_per_revolution,
-        max_steps,
-        adjoint,
-    )
+    window = Window(revolutions, keep, samples_per_revolution)
+    response = _solve_jit(params, n, state, settings, window)
     if found is not True:
         response = _without_equilibrium(response, found)
     tolerances = _concrete(rtol), _concrete(atol)
     if all(t is not None and t.ndim == 0 for t in tolerances):
         response = dataclasses.replace(
             response,
-            solver=repr(solver),
+            solver=repr(settings.solver),
             rtol=float(tolerances[0]),
             atol=float(tolerances[1]),
-            max_steps=max_steps,
+            max_steps=settings.max_steps,
         )
     ok = _concrete(response.success)
     if ok is not None and not np.all(ok):

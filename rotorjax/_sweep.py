@@ -40,7 +40,7 @@ import os
 import re
 import warnings
 from pathlib import Path
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import diffrax
 import equinox as eqx
@@ -54,16 +54,14 @@ from ._analysis import classify_members
 from ._contact import AbstractContact, HardContact
 from ._custom_types import Array, Bool, Float, Int
 from ._lyapunov import _REASONS as _LYAPUNOV_REASONS
-from ._lyapunov import _exponents
+from ._lyapunov import Plan, _exponents
 from ._misc import (
     PARAM_FIELDS,
     apply_control,
     check_control,
     check_int,
     check_speed_choice,
-    check_tolerances,
     equilibrium_solve,
-    resolve_max_steps,
     static_state,
 )
 from ._params import RotorParams
@@ -71,11 +69,14 @@ from ._solve import _REASONS as _SOLVE_REASONS
 from ._solve import (
     NO_EQUILIBRIUM,
     _reason,
+    Window,
     _solve,
     _solve_by_revolution,
     check_initial_state,
     divergence_bound,
+    member_settings,
 )
+from ._settings import Integration, integration
 from ._spectrum import _full_amplitude
 from ._store import SweepStore, check_writable, estimate_bytes
 from ._tsit5 import UnrolledTsit5
@@ -408,32 +409,36 @@ def _to_numpy(a) -> np.ndarray:
     return np.asarray(multihost_utils.process_allgather(a, tiled=True))
 
 
-def _max_radius(p, n, x, contact, solver, rtol, atol, max_steps):
+class Members(NamedTuple):
+    """A sweep's static settings, the same for every member: the integration (its
+    tolerances Python floats, so compile-time constants of the chunk kernels), the
+    revolutions integrated and kept, and the waveform samples per revolution behind the
+    spectra (0: no spectra)."""
+
+    settings: Integration
+    revolutions: int
+    keep: int
+    spectra: int = 0
+
+    def window(self, revolutions=None, keep=None) -> Window:
+        """The members' `Window` (`revolutions`, `keep`: another length, for the cost
+        ordering's short solve)."""
+        revolutions = self.revolutions if revolutions is None else revolutions
+        keep = self.keep if keep is None else keep
+        return Window(revolutions, keep, max(self.spectra, 1))
+
+
+def _max_radius(p, n, x, settings: Integration):
     """The largest radius (m) over one revolution from `x` (at a whole revolution, so the
     forcing's phase is 0), sampled `_RADIUS_SAMPLES` times; NaN if that solve fails.
     (`_solve`, not `_solve_by_revolution`: one revolution has no long buffer to avoid, and
     the latter with 64 samples and no transient sets off an XLA simplifier warning under
     `shard_map`.)"""
-    response = _solve(
-        p,
-        n,
-        x,
-        contact,
-        solver,
-        rtol,
-        atol,
-        1,
-        1,
-        _RADIUS_SAMPLES,
-        max_steps,
-        diffrax.ForwardMode(),
-        fast_forcing=True,
-        control="landing",
-    )
+    response = _solve(p, n, x, member_settings(settings), Window(1, 1, _RADIUS_SAMPLES))
     return jnp.max(jnp.hypot(response.waveform[:, 0], response.waveform[:, 2]))
 
 
-def _member_outputs(response, p, n, contact, solver, rtol, atol, max_steps, spectra) -> dict:
+def _member_outputs(response, p, n, members: Members) -> dict:
     out = dict(
         poincare=response.poincare,
         final_state=response.final_state,
@@ -441,9 +446,9 @@ def _member_outputs(response, p, n, contact, solver, rtol, atol, max_steps, spec
         result=response.result,
         num_steps=response.num_steps,
         num_rejected=response.num_rejected,
-        max_radius=_max_radius(p, n, response.final_state, contact, solver, rtol, atol, max_steps),
+        max_radius=_max_radius(p, n, response.final_state, members.settings),
     )
-    if spectra:
+    if members.spectra:
         # The full spectrum, not the waveform, is kept: O(members x frequencies) memory.
         out["spectrum"] = _full_amplitude(response)[1]
     return out
@@ -460,54 +465,26 @@ def _shard_members(local, mesh):
 
 
 @eqx.filter_jit
-def _independent_chunk(
-    params, speeds, x0s, contact, solver, rtol, atol, revolutions, keep, max_steps, mesh, spectra=0
-):
+def _independent_chunk(params, speeds, x0s, members: Members, mesh):
     # `_solve_by_revolution` chooses the derivative-free settings a sweep member needs.
     def member(p, n, x):
-        response = _solve_by_revolution(
-            p, n, x, contact, solver, rtol, atol, revolutions, keep, max(spectra, 1), max_steps
-        )
-        return _member_outputs(response, p, n, contact, solver, rtol, atol, max_steps, spectra)
+        response = _solve_by_revolution(p, n, x, members.settings, members.window())
+        return _member_outputs(response, p, n, members)
 
     return _shard_members(jax.vmap(member), mesh)(params, speeds, x0s)
 
 
 @eqx.filter_jit
-def _lyapunov_chunk(
-    params,
-    speeds,
-    x0s,
-    contact,
-    solver,
-    rtol,
-    atol,
-    revolutions,
-    keep,
-    max_steps,
-    tolerance_revolutions,
-    mesh,
-):
+def _lyapunov_chunk(params, speeds, x0s, members: Members, tolerance_revolutions: int, mesh):
     """Members with exponents: `rotorjax.lyapunov`'s computation (`_exponents`, one tangent
     vector), vmapped; its states at the start of every revolution of the window are the
     Poincaré points."""
+    settings = dataclasses.replace(members.settings, adjoint=diffrax.ForwardMode())
+    transient = members.revolutions - members.keep
+    plan = Plan(transient, members.keep, 1, tolerance_revolutions)
 
     def member(p, n, x):
-        out = _exponents(
-            p,
-            n,
-            x,
-            contact,
-            solver,
-            rtol,
-            atol,
-            revolutions - keep,
-            keep,
-            max_steps,
-            1,
-            tolerance_revolutions,
-            diffrax.ForwardMode(),
-        )
+        out = _exponents(p, n, x, settings, plan)
         code = out["code"]
         success = code == 0
         nan = jnp.asarray(jnp.nan)
@@ -520,9 +497,7 @@ def _lyapunov_chunk(
             num_steps=jnp.asarray(-1),
             num_rejected=jnp.asarray(-1),
             max_radius=jnp.where(
-                success,
-                _max_radius(p, n, out["final_state"], contact, solver, rtol, atol, max_steps),
-                nan,
+                success, _max_radius(p, n, out["final_state"], members.settings), nan
             ),
             lyapunov=jnp.where(success, out["exponents"][0], nan),
             lyapunov_stderr=jnp.where(success, out["stderr"], nan),
@@ -533,41 +508,14 @@ def _lyapunov_chunk(
 
 
 @eqx.filter_jit
-def _follow_chunk(
-    params,
-    speeds,
-    starts,
-    contact,
-    solver,
-    rtol,
-    atol,
-    revolutions,
-    keep,
-    max_steps,
-    mesh,
-    spectra=0,
-):
+def _follow_chunk(params, speeds, starts, members: Members, mesh):
     def branch(p, n, start):
         def member(x, pn):
-            response = _solve_by_revolution(
-                pn[0],
-                pn[1],
-                x,
-                contact,
-                solver,
-                rtol,
-                atol,
-                revolutions,
-                keep,
-                max(spectra, 1),
-                max_steps,
-            )
+            response = _solve_by_revolution(pn[0], pn[1], x, members.settings, members.window())
             # A failed member hands on the state it started from, so that the rest of the
             # branch goes on from the last good attractor instead of from NaN.
             x_next = jnp.where(response.success, response.final_state, x)
-            return x_next, _member_outputs(
-                response, pn[0], pn[1], contact, solver, rtol, atol, max_steps, spectra
-            )
+            return x_next, _member_outputs(response, pn[0], pn[1], members)
 
         return jax.lax.scan(member, start, (p, n))
 
@@ -693,6 +641,84 @@ def sweep(
     """
     caller = "sweep"
     names, values, grid = _controls(caller, name, values, mode)
+    counts = (revolutions, keep, tolerance_revolutions)
+    revolutions, keep, tolerance_revolutions, spectra = _checked_counts(
+        caller, mode, counts, lyapunov, spectra, samples_per_revolution
+    )
+    settings = integration(
+        caller,
+        contact=contact,
+        solver=UnrolledTsit5() if solver is None else solver,
+        rtol=rtol,
+        atol=atol,
+        max_steps=max_steps,
+        traced=False,
+    )
+    static = Members(settings, revolutions, keep, spectra)
+    default_chunk = _DEFAULT_CHUNK if mode == "independent" else 16
+    chunk_size = check_int(
+        caller, "chunk_size", default_chunk if chunk_size is None else chunk_size
+    )
+    if jnp.ndim(params.m) != 0:
+        raise ValueError("sweep: params must be one parameter set (scalar fields), not a batch")
+    values, shape, (members, speeds, x0s, started) = _members(
+        caller, params, (names, values, grid), mode, (speed_ratio, speed), x0, contact
+    )
+    definition = _definition(
+        params, (names, values, grid), (speed_ratio, speed), mode, x0, static, chunk_size
+    )
+    balance = _balance(caller, balance, mode, speeds.size, chunk_size)
+    if lyapunov:
+        definition["lyapunov"] = {"tolerance_revolutions": tolerance_revolutions}
+    if balance:  # only then, so that stores of unbalanced sweeps keep their hash
+        definition["balance"] = {"revolutions": min(_BALANCE_REVOLUTIONS, revolutions)}
+    if spectra:  # only then, so that stores of sweeps without spectra keep their hash
+        definition["spectra_samples_per_revolution"] = spectra
+    store, writer = _open_store(store, definition, speeds.size, static, chunk_size)
+    devices = list(jax.devices() if devices is None else devices)
+    label = "/".join(names) if grid else names[0]
+    execution = _Execution(chunk_size, store, writer, devices, progress, label)
+    if mode == "independent":
+        exponents = tolerance_revolutions if lyapunov else None
+        arrays = _run_independent(members, speeds, x0s, static, execution, exponents, balance)
+        direction = np.zeros(speeds.shape, dtype=np.int32)
+    else:
+        arrays = _run_follow(members, speeds, x0s, static, execution)
+        half = values.size // 2
+        direction = np.concatenate([np.ones(half, np.int32), -np.ones(half, np.int32)])
+        # Each branch starts from its first member's state: no start, no branch.
+        started = np.repeat(started.reshape(2, half)[:, :1], half, axis=1).ravel()
+    arrays = _without_start(arrays, started)
+
+    def shaped(a):
+        a = np.asarray(a)
+        return jnp.asarray(a.reshape(shape + a.shape[1:]))
+
+    return Sweep(
+        name=tuple(names) if grid else names[0],
+        values=tuple(jnp.asarray(v) for v in values) if grid else jnp.asarray(values),
+        params=jax.tree.map(shaped, members),
+        speed=shaped(speeds),
+        direction=shaped(direction),
+        revolutions=revolutions,
+        mode=mode,
+        solver=repr(settings.solver),
+        rtol=settings.rtol,
+        atol=settings.atol,
+        max_steps=settings.max_steps,
+        contact=contact,
+        # The orders of `full_spectrum` (ascending from -Nyquist), one set for all members.
+        order=jnp.asarray(np.sort(np.fft.fftfreq(keep * spectra, 1.0 / spectra)))
+        if spectra
+        else None,
+        **{k: shaped(v) for k, v in arrays.items()},
+    )
+
+
+def _checked_counts(caller, mode, counts, lyapunov, spectra, samples_per_revolution):
+    """`sweep`'s mode and counts checked: (revolutions, keep, tolerance_revolutions,
+    spectra), `spectra` the waveform samples per revolution behind the spectra (0: none)."""
+    revolutions, keep, tolerance_revolutions = counts
     if not isinstance(spectra, bool):
         raise TypeError(f"{caller}: spectra must be True or False, got {spectra!r}")
     if samples_per_revolution is not None and not spectra:
@@ -724,20 +750,18 @@ def sweep(
             f"{caller}: with lyapunov=True keep must be < revolutions (the transient's "
             f"revolutions - keep are integrated first), got keep = revolutions = {keep}"
         )
-    max_steps = resolve_max_steps(caller, max_steps)
-    check_tolerances(caller, rtol, atol)
-    rtol, atol = float(rtol), float(atol)
-    default_chunk = _DEFAULT_CHUNK if mode == "independent" else 16
-    chunk_size = check_int(
-        caller, "chunk_size", default_chunk if chunk_size is None else chunk_size
-    )
-    if jnp.ndim(params.m) != 0:
-        raise ValueError("sweep: params must be one parameter set (scalar fields), not a batch")
+    return revolutions, keep, tolerance_revolutions, spectra
+
+
+def _members(caller, params, controls, mode, choice, x0, contact):
+    """The flat members of a sweep: the control values (in follow mode both branches,
+    ascending then descending), the result shape, and the members' (params, speeds,
+    initial states, whether each has a start)."""
+    names, values, grid = controls
     if mode == "follow":
         if x0 is not None and not isinstance(x0, str) and np.ndim(x0) != 1:
             raise ValueError("sweep: in follow mode x0 is one state, shape (4,)")
         values = np.concatenate([np.sort(values), np.sort(values)[::-1]])
-    solver = UnrolledTsit5() if solver is None else solver
     # Flat members: (B, len(names)) columns of control values.
     if grid:
         mesh_values = np.meshgrid(*values, indexing="ij")
@@ -747,30 +771,41 @@ def sweep(
         flat = values[:, None]
         shape = values.shape
     members = _member_params(params, names, flat)
-    speeds = _member_speeds(members, names, flat, speed_ratio, speed)
+    speeds = _member_speeds(members, names, flat, *choice)
     x0s, started = _initial_states(
         members, x0.reshape(-1, 4) if _is_state_grid(x0, shape) else x0, contact
     )
     check_initial_state(members, x0s, caller)
+    return values, shape, (members, speeds, x0s, started)
 
-    definition = {
+
+def _definition(params, controls, choice, mode, x0, static: Members, chunk_size) -> dict:
+    """What a sweep store records of the sweep it holds (a store of another is refused)."""
+    names, values, grid = controls
+    speed_ratio, speed = choice
+    settings = static.settings
+    return {
         "control": list(names) if grid else names[0],
         "values": [v.tolist() for v in values] if grid else values.tolist(),
         "params": {f: float(getattr(params, f)) for f in PARAM_FIELDS},
         "speed_ratio": None if speed_ratio is None else float(speed_ratio),
         "speed": None if speed is None else float(speed),
-        "revolutions": revolutions,
-        "keep": keep,
+        "revolutions": static.revolutions,
+        "keep": static.keep,
         "mode": mode,
         "x0": x0 if x0 is None or isinstance(x0, str) else np.asarray(x0, float).tolist(),
-        "contact": _describe(contact),
-        "solver": repr(solver),
-        "rtol": float(rtol),
-        "atol": float(atol),
-        "max_steps": max_steps,
+        "contact": _describe(settings.contact),
+        "solver": repr(settings.solver),
+        "rtol": float(settings.rtol),
+        "atol": float(settings.atol),
+        "max_steps": settings.max_steps,
         "chunk_size": chunk_size,
         "code": code_fingerprint(),
     }
+
+
+def _balance(caller, balance, mode, members: int, chunk_size: int) -> bool:
+    """Whether to run the members in the order of their cost (`sweep(balance=...)`)."""
     if balance is not None and not isinstance(balance, bool):
         raise TypeError(f"{caller}: balance must be True, False or None, got {balance!r}")
     if balance and mode != "independent":
@@ -778,77 +813,25 @@ def sweep(
     if balance is None:
         balance = (
             mode == "independent"
-            and speeds.size >= _BALANCE_MIN_MEMBERS
-            and speeds.size >= _BALANCE_MIN_CHUNKS * chunk_size
+            and members >= _BALANCE_MIN_MEMBERS
+            and members >= _BALANCE_MIN_CHUNKS * chunk_size
         )
-    if lyapunov:
-        definition["lyapunov"] = {"tolerance_revolutions": tolerance_revolutions}
-    if balance:  # only then, so that stores of unbalanced sweeps keep their hash
-        definition["balance"] = {"revolutions": min(_BALANCE_REVOLUTIONS, revolutions)}
-    if spectra:  # only then, so that stores of sweeps without spectra keep their hash
-        definition["spectra_samples_per_revolution"] = spectra
-    # Every process reads the store, so that all agree on which chunks to compute (each
-    # chunk is a computation all of them join); process 0 alone writes.
+    return balance
+
+
+def _open_store(store, definition: dict, members: int, static: Members, chunk_size: int):
+    """The sweep's store (None: none) and whether this process writes it. Every process
+    reads the store, so that all agree on which chunks to compute (each chunk is a
+    computation all of them join); process 0 alone writes. `members`: all members (in
+    follow mode both branches')."""
     writer = store is not None and jax.process_index() == 0
     if writer:
-        chunks = -(-(speeds.size // (2 if mode == "follow" else 1)) // chunk_size)
-        check_writable(store, estimate_bytes(speeds.size, keep, chunks))
+        per_branch = members // (2 if definition["mode"] == "follow" else 1)
+        chunks = -(-per_branch // chunk_size)
+        check_writable(store, estimate_bytes(members, static.keep, chunks))
     if store is not None:
         store = SweepStore(store, definition, create=writer)
-    devices = list(jax.devices() if devices is None else devices)
-    static = (contact, solver, float(rtol), float(atol), revolutions, keep, max_steps, spectra)
-    label = "/".join(names) if grid else names[0]
-
-    if mode == "independent":
-        exponents = tolerance_revolutions if lyapunov else None
-        arrays = _run_independent(
-            members,
-            speeds,
-            x0s,
-            static,
-            chunk_size,
-            store,
-            writer,
-            devices,
-            progress,
-            label,
-            exponents,
-            balance,
-        )
-        direction = np.zeros(speeds.shape, dtype=np.int32)
-    else:
-        arrays = _run_follow(
-            members, speeds, x0s, static, chunk_size, store, writer, devices, progress, label
-        )
-        half = values.size // 2
-        direction = np.concatenate([np.ones(half, np.int32), -np.ones(half, np.int32)])
-        # Each branch starts from its first member's state: no start, no branch.
-        started = np.repeat(started.reshape(2, half)[:, :1], half, axis=1).ravel()
-    arrays = _without_start(arrays, started)
-
-    def shaped(a):
-        a = np.asarray(a)
-        return jnp.asarray(a.reshape(shape + a.shape[1:]))
-
-    return Sweep(
-        name=tuple(names) if grid else names[0],
-        values=tuple(jnp.asarray(v) for v in values) if grid else jnp.asarray(values),
-        params=jax.tree.map(shaped, members),
-        speed=shaped(speeds),
-        direction=shaped(direction),
-        revolutions=revolutions,
-        mode=mode,
-        solver=repr(solver),
-        rtol=rtol,
-        atol=atol,
-        max_steps=max_steps,
-        contact=contact,
-        # The orders of `full_spectrum` (ascending from -Nyquist), one set for all members.
-        order=jnp.asarray(np.sort(np.fft.fftfreq(keep * spectra, 1.0 / spectra)))
-        if spectra
-        else None,
-        **{k: shaped(v) for k, v in arrays.items()},
-    )
+    return store, writer
 
 
 # The modules whose code decides a member's numbers: the solve and its step control, the
@@ -858,6 +841,8 @@ def sweep(
 # different rounding of the forcing) changes results in the last bits or beyond, while
 # the version number may not have moved (an editable install, a development checkout).
 _ARITHMETIC = (
+    "_settings.py",
+    "_integrate.py",
     "_solve.py",
     "_controller.py",
     "_tsit5.py",
@@ -986,24 +971,27 @@ def _write(store, index: int, arrays: dict) -> bool:
     return True
 
 
+@dataclasses.dataclass(frozen=True)
+class _Execution:
+    """How a sweep's chunks are run: members per chunk, the store (None: none) and
+    whether this process writes it, the devices, the progress bar and its label."""
+
+    chunk_size: int
+    store: SweepStore | None
+    writer: bool
+    devices: list
+    progress: bool
+    label: str
+
+
 def _run_independent(
-    members,
-    speeds,
-    x0s,
-    static,
-    chunk_size,
-    store,
-    writer,
-    devices,
-    progress,
-    name,
-    exponents=None,
-    balance=False,
+    members, speeds, x0s, static: Members, execution: _Execution, exponents=None, balance=False
 ) -> dict:
     """Chunks of independent members; `exponents`: None (plain solves) or the
     tolerance-check revolutions of members with Lyapunov exponents; `balance`: run the
     members in the order of their cost (`_cost_order`), results returned in theirs."""
-    contact, solver, rtol, atol, revolutions, keep, max_steps, spectra = static
+    chunk_size, store, writer = execution.chunk_size, execution.store, execution.writer
+    devices, keep, spectra = execution.devices, static.keep, static.spectra
     batch = speeds.size
     n_devices = len(devices)
     mesh = Mesh(np.array(devices), ("batch",)) if n_devices > 1 else None
@@ -1036,15 +1024,11 @@ def _run_independent(
 
     def run(*inputs):
         if exponents is None:
-            return _independent_chunk(
-                *inputs, contact, solver, rtol, atol, revolutions, keep, max_steps, mesh, spectra
-            )
-        return _lyapunov_chunk(
-            *inputs, contact, solver, rtol, atol, revolutions, keep, max_steps, exponents, mesh
-        )
+            return _independent_chunk(*inputs, static, mesh)
+        return _lyapunov_chunk(*inputs, static, exponents, mesh)
 
     chunks = []
-    with _progress(batch, progress, name) as bar:
+    with _progress(batch, execution.progress, execution.label) as bar:
         for index, lo in enumerate(range(0, batch, chunk_size)):
             hi = min(lo + chunk_size, batch)
             shapes = _chunk_shapes(hi - lo, keep, exponents=exponents is not None, spectra=spectra)
@@ -1062,7 +1046,7 @@ def _run_independent(
     return out
 
 
-def _cost_order(chunk, batch: int, width: int, static, mesh) -> np.ndarray:
+def _cost_order(chunk, batch: int, width: int, static: Members, mesh) -> np.ndarray:
     """The members ordered by their cost: integrator steps over a short plain solve of
     `_BALANCE_REVOLUTIONS` revolutions from their starts (stable order among equals).
 
@@ -1073,11 +1057,10 @@ def _cost_order(chunk, batch: int, width: int, static, mesh) -> np.ndarray:
     revolutions 500-1000), so chunks of neighbours in this order hold members of similar
     cost; `benchmarks/regime_map.py --balance off` measures what it buys. The short solve is a second compilation and about
     `_BALANCE_REVOLUTIONS / revolutions` of the sweep's work."""
-    contact, solver, rtol, atol, revolutions, keep, max_steps, spectra = static
-    short = min(_BALANCE_REVOLUTIONS, revolutions)
+    short = Members(static.settings, min(_BALANCE_REVOLUTIONS, static.revolutions), 1)
 
     def run(*inputs):
-        return _independent_chunk(*inputs, contact, solver, rtol, atol, short, 1, max_steps, mesh)
+        return _independent_chunk(*inputs, short, mesh)
 
     steps = np.concatenate(
         [chunk(lo, min(lo + width, batch), run)["num_steps"] for lo in range(0, batch, width)]
@@ -1085,10 +1068,11 @@ def _cost_order(chunk, batch: int, width: int, static, mesh) -> np.ndarray:
     return np.argsort(steps, kind="stable")
 
 
-def _run_follow(
-    members, speeds, x0s, static, chunk_size, store, writer, devices, progress, name
-) -> dict:
-    contact, solver, rtol, atol, revolutions, keep, max_steps, spectra = static
+def _run_follow(members, speeds, x0s, static: Members, execution: _Execution) -> dict:
+    """The two branches of a follow-mode sweep (upward, downward), chunk after chunk, each
+    chunk starting from the state the last one handed on."""
+    chunk_size, store, writer = execution.chunk_size, execution.store, execution.writer
+    devices, keep, spectra = execution.devices, static.keep, static.spectra
     half = speeds.size // 2
     # Branch axis first: (2, half) for upward and downward continuation.
     branch_params = jax.tree.map(lambda a: np.asarray(a).reshape(2, half), members)
@@ -1098,7 +1082,7 @@ def _run_follow(
     mesh = Mesh(np.array(local[:2]), ("batch",)) if len(local) >= 2 else None
     width = min(chunk_size, half)
     chunks = []
-    with _progress(2 * half, progress, name) as bar:
+    with _progress(2 * half, execution.progress, execution.label) as bar:
         for index, lo in enumerate(range(0, half, chunk_size)):
             hi = min(lo + chunk_size, half)
             shapes = _chunk_shapes(hi - lo, keep, lead=(2,), spectra=spectra)
@@ -1111,18 +1095,7 @@ def _run_follow(
                     mesh,
                     P("batch"),
                 )
-                _, out = _follow_chunk(
-                    *inputs,
-                    contact,
-                    solver,
-                    rtol,
-                    atol,
-                    revolutions,
-                    keep,
-                    max_steps,
-                    mesh,
-                    spectra,
-                )
+                _, out = _follow_chunk(*inputs, static, mesh)
                 arrays = {k: _to_numpy(v)[:, : hi - lo] for k, v in out.items()}
                 arrays["next_state"] = _follow_carry(arrays, state)
                 writer = writer and _write(store, index, arrays)

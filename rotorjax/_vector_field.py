@@ -12,6 +12,8 @@ Eqs. (10)-(11) by dividing by $m n^2$; `DimensionalVectorField` (Eqs. 10-11 in $
 so that tests can check that the two agree.
 """
 
+import abc
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -19,6 +21,7 @@ import numpy as np
 
 from ._contact import AbstractContact
 from ._custom_types import Scalar, State
+from ._misc import static_state
 from ._params import RotorParams
 
 # Cody-Waite split of pi/2 (fdlibm's pio2_1, pio2_2, pio2_3): k * _PIO2_1 is exact for
@@ -168,3 +171,69 @@ class DimensionalVectorField(eqx.Module):
             - p.g
         )
         return jnp.stack([vx, ax, vy, ay])
+
+
+DIVERGENCE_CLEARANCES = 100.0
+"""The divergence bound in clearances: |u| > max(100 delta, 10 |static deflection|)."""
+DIVERGENCE_STATIC = 10.0
+"""The divergence bound's multiple of the linear static deflection's magnitude."""
+
+
+def divergence_bound(params: RotorParams) -> Scalar:
+    r"""The divergence bound (m): $\max(100\,\delta, 10\,|u_s|)$, $u_s$ the linear static
+    deflection (0 where undefined, e.g. kxx = 0). Traceable, batchable."""
+    ux, uy = params.static_deflection
+    static = jnp.hypot(ux, uy)
+    static = jnp.where(jnp.isfinite(static), static, 0.0)
+    return jnp.maximum(DIVERGENCE_CLEARANCES * params.delta, DIVERGENCE_STATIC * static)
+
+
+class AbstractModel(eqx.Module):
+    """What `rotorjax._integrate.integrate` integrates: a rotor model in $\tau = n t$.
+
+    A model supplies its vector field for a contact law and a speed, the size of its
+    state, its default start (the static deflection), the divergence bound of its rub
+    node and the output map from its state to the four columns $(u_x, u_x', u_y, u_y')$ at
+    the rub node that the analyses read. `RotorModel` (the paper's two-degree-of-freedom
+    rotor) is the first; a finite-element rotor with a rub at one node is another."""
+
+    state_size: eqx.AbstractClassVar[int]
+
+    @abc.abstractmethod
+    def vector_field(self, contact: AbstractContact, speed: Scalar, fast_forcing: bool):
+        """The right-hand side `f(tau, x, args)` in $\tau = n t$, with a `switching(x)`
+        method (the contact law's switching function at the rub node, or None)."""
+
+    @abc.abstractmethod
+    def initial_state(self):
+        """The default start: the static deflection under gravity, zero velocity."""
+
+    @abc.abstractmethod
+    def divergence_bound(self) -> Scalar:
+        """The radius (m) at the rub node beyond which a solve has diverged."""
+
+    @abc.abstractmethod
+    def output(self, states) -> State:
+        """The rub node's $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`)."""
+
+
+class RotorModel(AbstractModel):
+    """The paper's rotor (Eqs. (12)-(13)) as an `AbstractModel`: `RotorParams` and the
+    imbalance phase (rad) at $\tau = 0$. Its state is the output: the rub node is the
+    disc."""
+
+    params: RotorParams
+    imbalance_phase: Scalar = 0.0
+    state_size = 4
+
+    def vector_field(self, contact, speed, fast_forcing=False) -> VectorField:
+        return VectorField(self.params, contact, speed, self.imbalance_phase, fast_forcing)
+
+    def initial_state(self) -> State:
+        return static_state(self.params)
+
+    def divergence_bound(self) -> Scalar:
+        return divergence_bound(self.params)
+
+    def output(self, states) -> State:
+        return states
