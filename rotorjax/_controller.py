@@ -60,6 +60,7 @@ derivative would notice.
 """
 
 from collections.abc import Callable
+from typing import NamedTuple
 
 import diffrax
 import equinox as eqx
@@ -143,6 +144,35 @@ def _once(x):
     return jnp.max(jnp.stack([x, jnp.full_like(x, -jnp.inf)]), axis=0)
 
 
+class _Step(NamedTuple):
+    """A step as `SwitchingController` sees it: start `t0`, length `h`, the switching
+    function and its rate at both ends, their Hermite `cubic`, the sign test's first
+    sample past a crossing and whether one was seen, and the step size the wrapped
+    controller wants next."""
+
+    t0: object
+    h: object
+    g0: object
+    g1: object
+    dg0: object
+    dg1: object
+    cubic: object
+    first: object
+    crossed: object
+    wanted: object
+
+
+class _Proposal(NamedTuple):
+    """The wrapped controller's decision on a step: accept it, the next step's ends, and
+    its state before and after."""
+
+    keep: object
+    next_t0: object
+    next_t1: object
+    inner: object
+    new_inner: object
+
+
 class _Wrapping(diffrax.AbstractAdaptiveStepSizeController):
     """A controller that wraps another and takes its tolerances and norm (abstract)."""
 
@@ -224,57 +254,23 @@ class SwitchingController(_Wrapping):
             return keep, next_t0, t1_next, (new_inner, phase, wanted, probe, rejections)
 
         def crossing(_):
-            return self._crossing(
-                t0,
-                h,
-                g0,
-                g1,
-                dg0,
-                dg1,
-                cubic,
-                first,
-                crossed,
-                wanted,
-                keep,
-                next_t0,
-                next_t1,
-                inner,
-                new_inner,
-                phase,
-                saved,
-                probe,
-                rejections,
-            )
+            step = _Step(t0, h, g0, g1, dg0, dg1, cubic, first, crossed, wanted)
+            proposal = _Proposal(keep, next_t0, next_t1, inner, new_inner)
+            return self._crossing(step, proposal, (phase, saved, probe, rejections))
 
         keep, next_t0, next_t1, state = jax.lax.cond(busy, crossing, plain, None)
         next_t1 = jax.lax.stop_gradient(next_t1)
         return keep, next_t0, next_t1, made_jump, state, result
 
-    def _crossing(
-        self,
-        t0,
-        h,
-        g0,
-        g1,
-        dg0,
-        dg1,
-        cubic,
-        first,
-        crossed,
-        wanted,
-        keep,
-        next_t0,
-        next_t1,
-        inner,
-        new_inner,
-        phase,
-        saved,
-        probe,
-        rejections,
-    ):
+    def _crossing(self, step: "_Step", proposal: "_Proposal", sequence: tuple):
         """`adapt_step_size` for a step that crosses the switching surface or belongs to a
-        crossing's sequence (landing, probe, sliver); `cubic`, `first`, `crossed`: the
-        step's Hermite cubic of g and its sign test (`_samples`)."""
+        crossing's sequence (landing, probe, sliver): `step` the step's switching values,
+        its Hermite cubic of g and sign test (`_samples`); `proposal` the wrapped
+        controller's decision; `sequence` the crossing's (phase, saved step size, probe
+        length, rejections)."""
+        t0, h, g0, g1, dg0, dg1, cubic, first, crossed, wanted = step
+        keep, next_t0, next_t1, inner, new_inner = proposal
+        phase, saved, probe, rejections = sequence
         s = _first_crossing(cubic, first, self.hidden)
         distance = s * h
         # The step size to come back to after the crossing, fixed when it is first seen.

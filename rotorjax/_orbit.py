@@ -7,6 +7,7 @@ $\tau = n t$ is the imbalance phase of the scaled equations (12)-(13).
 """
 
 import math
+import warnings
 from pathlib import Path
 
 import diffrax
@@ -27,8 +28,13 @@ from ._probes import (
     unit_scale,
     xy_to_probes,
 )
-from ._solve import TWO_PI, default_solver, simulate
-from ._vector_field import VectorField
+from ._integrate import Span, integrate
+from ._settings import Integration, default_solver
+from ._solve import TWO_PI, simulate
+from ._vector_field import RotorModel
+
+# The adjoint of the probe record's solve (never differentiated; diffrax's default).
+_RECORD_ADJOINT = diffrax.RecursiveCheckpointAdjoint()
 
 # A record shorter than this many revolutions holds too little of the orbit to fit to.
 MIN_REVOLUTIONS = 2.0
@@ -486,7 +492,9 @@ def synthetic_probe_record(
     acquisition clock, `clock` s at the first sample.
 
     **Returns:** a dict of columns `t`, the probe names, `kp` (what `Orbit.from_arrays`
-    reads with `probes=`, `units=`, `keyphasor="kp"`; `write_csv` writes it).
+    reads with `probes=`, `units=`, `keyphasor="kp"`; `write_csv` writes it). A failed
+    simulation (step budget, divergence) is reported as every solve's is: NaN probe
+    columns and a `RuntimeWarning` saying why.
     """
     caller = "synthetic_probe_record"
     revolutions = check_int(caller, "revolutions", revolutions, 1)
@@ -504,22 +512,23 @@ def synthetic_probe_record(
     count = int(keep * TWO_PI / n * rate)
     t_rec = tau0 / n + np.arange(count) / rate
     tau = n * t_rec
-    field = VectorField(params, HardContact(), jnp.asarray(n), jnp.asarray(float(imbalance_phase)))
-    sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(field),
-        default_solver(),
-        0.0,
-        float(tau[-1]),
-        None,
-        static_state(params),
-        saveat=diffrax.SaveAt(ts=jnp.asarray(tau)),
-        stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol),
-        max_steps=4000 * (revolutions + 1),
-        throw=False,
+    model = RotorModel(params, jnp.asarray(float(imbalance_phase)))
+    # The plain PID control at the tight tolerances; the step budget covers every revolution.
+    settings = Integration(
+        HardContact(), default_solver(), rtol, atol, 4000, "pid", adjoint=_RECORD_ADJOINT
     )
-    if sol.result != diffrax.RESULTS.successful:
-        raise RuntimeError(f"{caller}: the simulation failed: {sol.result}")
-    ys = np.asarray(sol.ys)
+    span = Span(0.0, float(tau[-1]), revolutions + 1)
+    saveat = diffrax.SaveAt(ts=jnp.asarray(tau))
+    sol, code = integrate(model, settings, jnp.asarray(n), static_state(params), span, saveat)
+    if int(code) != 0:
+        # Reported like every solve's failure: NaN data and a warning, not an exception.
+        warnings.warn(
+            f"rotorjax.{caller}: the simulation failed ({sol.result}); the probe columns are "
+            "NaN: loosen rtol/atol, or check the parameters and the speed",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+    ys = np.asarray(sol.ys) if int(code) == 0 else np.full((tau.size, 4), np.nan)
     x, y = ys[:, 0] + float(offset[0]), ys[:, 2] + float(offset[1])
     rng = np.random.default_rng(seed)
     sigma = noise * float(params.delta)
