@@ -50,8 +50,6 @@ from ._misc import (
     check_control,
     check_int,
     check_tolerance,
-    check_tolerances,
-    resolve_max_steps,
     resolve_speed,
 )
 from ._params import RotorParams
@@ -61,7 +59,7 @@ from ._periodic import (
     _settled_guess,
     _sorted_eigvals,
 )
-from ._settings import Integration, default_solver
+from ._settings import integration
 
 EVENT_KINDS = ("fold", "period_doubling", "neimark_sacker", "grazing")
 
@@ -577,8 +575,8 @@ def continuation(
     max_corrector_steps = check_int(caller, "max_corrector_steps", max_corrector_steps)
     switch = check_int(caller, "switch", switch, 0)
     settle = check_int(caller, "settle", settle)
-    max_steps = resolve_max_steps(caller, max_steps)
-    check_tolerances(caller, rtol, atol)
+    options = dict(contact=contact, solver=solver, max_steps=max_steps)
+    settings = integration(caller, rtol=rtol, atol=atol, **options)
     check_tolerance(caller, "tol", tol, 1.0)
     if not 0 < min_step <= step <= max_step:
         raise ValueError(
@@ -597,13 +595,6 @@ def continuation(
     start, stop = float(start), float(stop)
     if start == stop:
         raise ValueError(f"{caller}: start and stop must differ, got {start}")
-    settings = Integration(
-        contact,
-        default_solver() if solver is None else solver,
-        jnp.asarray(rtol),
-        jnp.asarray(atol),
-        max_steps,
-    )
     setup = _MapSetup(params, base_speed, settings, name, period)
     scale = abs(start) if start != 0 else abs(stop - start)
     tracer = _Tracer(setup, scale, tol, max_corrector_steps)

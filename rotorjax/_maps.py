@@ -186,6 +186,41 @@ def label_attractors(poincare, period, delta: float, match_tol: float = MATCH_TO
     return labels.reshape(shape), tuple(sets), tuple(set_periods)
 
 
+def _grid_states(ux, uy, velocity) -> np.ndarray:
+    """The initial states of a basin map, (ux.size * uy.size, 4), row-major over (ux, uy),
+    all with the same `velocity` (ux', uy')."""
+    grid_ux, grid_uy = np.meshgrid(ux, uy, indexing="ij")
+    return np.stack(
+        [grid_ux, np.full_like(grid_ux, velocity[0]), grid_uy, np.full_like(grid_ux, velocity[1])],
+        axis=-1,
+    ).reshape(-1, 4)
+
+
+def _on_grid(members, shape):
+    """The sweep of a basin map's members with every member array reshaped to `shape`."""
+
+    def grid(a):
+        a = np.asarray(a)
+        return jnp.asarray(a.reshape(shape + a.shape[1:]))
+
+    fields = (
+        "speed",
+        "direction",
+        "poincare",
+        "final_state",
+        "success",
+        "result",
+        "num_steps",
+        "num_rejected",
+        "max_radius",
+    )
+    return dataclasses.replace(
+        members,
+        params=jax.tree.map(grid, members.params),
+        **{f: grid(getattr(members, f)) for f in fields},
+    )
+
+
 def basins(
     params: RotorParams,
     speed_ratio=None,
@@ -254,11 +289,7 @@ def basins(
     if max_period is not None:
         check_int(caller, "max_period", max_period, 1, keep // 2)
 
-    grid_ux, grid_uy = np.meshgrid(ux, uy, indexing="ij")
-    states = np.stack(
-        [grid_ux, np.full_like(grid_ux, velocity[0]), grid_uy, np.full_like(grid_ux, velocity[1])],
-        axis=-1,
-    ).reshape(-1, 4)
+    states = _grid_states(ux, uy, velocity)
     # One member per initial state: a sweep over a dummy index of the speed (all equal).
     if speed is None:
         control, value = "speed_ratio", float(speed_ratio)
@@ -289,29 +320,7 @@ def basins(
         members.poincare, periods, delta, match_tol=match_tol
     )
     shape = (ux.size, uy.size)
-
-    def grid(a):
-        a = np.asarray(a)
-        return jnp.asarray(a.reshape(shape + a.shape[1:]))
-
-    shaped = dataclasses.replace(
-        members,
-        params=jax.tree.map(grid, members.params),
-        **{
-            f: grid(getattr(members, f))
-            for f in (
-                "speed",
-                "direction",
-                "poincare",
-                "final_state",
-                "success",
-                "result",
-                "num_steps",
-                "num_rejected",
-                "max_radius",
-            )
-        },
-    )
+    shaped = _on_grid(members, shape)
     return Basins(
         ux=ux,
         uy=uy,

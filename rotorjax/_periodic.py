@@ -36,13 +36,11 @@ from ._misc import (
     apply_control,
     check_int,
     check_tolerance,
-    check_tolerances,
-    resolve_max_steps,
     resolve_speed,
 )
 from ._params import RotorParams
 from ._integrate import Span, integrate
-from ._settings import Integration, default_solver
+from ._settings import Integration, integration
 from ._solve import TWO_PI, _flow, simulate
 from ._vector_field import RotorModel
 
@@ -469,8 +467,8 @@ def periodic_orbit(
     period = check_int(caller, "period", period)
     max_newton_steps = check_int(caller, "max_newton_steps", max_newton_steps)
     settle = check_int(caller, "settle", settle)
-    max_steps = resolve_max_steps(caller, max_steps)
-    check_tolerances(caller, rtol, atol)
+    options = dict(contact=contact, solver=solver, max_steps=max_steps)
+    settings = integration(caller, rtol=rtol, atol=atol, **options)
     check_tolerance(caller, "tol", tol, 1.0)
     n = resolve_speed(params, speed_ratio, speed, caller)
     if guess is not None:
@@ -480,13 +478,6 @@ def periodic_orbit(
                 f"{caller}: guess must be a finite state [ux, ux', uy, uy'] of shape (4,), "
                 f"got {guess!r}"
             )
-    settings = Integration(
-        contact,
-        default_solver() if solver is None else solver,
-        jnp.asarray(rtol),
-        jnp.asarray(atol),
-        max_steps,
-    )
     setup = _MapSetup(params, n, settings, None, period)
     if guess is None:
         guess = _settled_guess(params, n, period, contact, settle)

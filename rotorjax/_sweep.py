@@ -35,19 +35,14 @@ tangent vector carried through `keep` one-revolution solves), vmapped the same w
 """
 
 import dataclasses
-import hashlib
-import os
-import re
-import warnings
-from pathlib import Path
-from typing import Literal, NamedTuple
+from typing import Literal
 
 import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jax.sharding import Mesh, NamedSharding
+from jax.sharding import Mesh
 from jax.sharding import PartitionSpec as P
 
 from ._analysis import classify_members
@@ -55,50 +50,45 @@ from ._contact import AbstractContact, HardContact
 from ._custom_types import Array, Bool, Float, Int
 from ._lyapunov import _REASONS as _LYAPUNOV_REASONS
 from ._lyapunov import Plan, _exponents
-from ._misc import (
-    PARAM_FIELDS,
-    apply_control,
-    check_control,
-    check_int,
-    check_speed_choice,
-    equilibrium_solve,
-    static_state,
+from ._members import (
+    BALANCE_REVOLUTIONS,
+    Members,
+    checked_counts,
+    chunk_shapes,
+    controls,
+    follow_carry,
+    member_arrays,
+    open_store,
+    progress_bar,
+    read_chunk,
+    shard,
+    sweep_definition,
+    sweep_members,
+    to_numpy,
+    tree_take,
+    use_balance,
+    without_start,
+    write_chunk,
 )
+from ._members import use_cpu_cores as use_cpu_cores
+from ._misc import check_int
 from ._params import RotorParams
 from ._solve import _REASONS as _SOLVE_REASONS
 from ._solve import (
-    NO_EQUILIBRIUM,
-    _reason,
     Window,
+    _reason,
     _solve,
     _solve_by_revolution,
-    check_initial_state,
     divergence_bound,
     member_settings,
 )
 from ._settings import Integration, integration
 from ._spectrum import _full_amplitude
-from ._store import SweepStore, check_writable, estimate_bytes
+from ._store import SweepStore
 from ._tsit5 import UnrolledTsit5
 
 _DEFAULT_CHUNK = 256
 _LANES = 8
-# Cost ordering (`sweep(balance=...)`): revolutions of the short solve that measures each
-# member's cost, and the members and chunks a sweep needs before the default turns it on.
-_BALANCE_REVOLUTIONS = 20
-_BALANCE_MIN_MEMBERS = 1024
-_BALANCE_MIN_CHUNKS = 4
-# Stored per member; `poincare` and `final_state` also carry the keep and state axes.
-_MEMBER_ARRAYS = (
-    "poincare",
-    "final_state",
-    "success",
-    "result",
-    "num_steps",
-    "num_rejected",
-    "max_radius",
-)
-_EXPONENT_ARRAYS = ("lyapunov", "lyapunov_stderr", "lyapunov_tolerance_error")
 # Waveform samples of the extra revolution after the end that measures the largest radius.
 _RADIUS_SAMPLES = 64
 # A member's failure codes: a solve's (0-3), then an exponent's (lyapunov=True), shifted.
@@ -233,201 +223,6 @@ class Sweep(eqx.Module):
         return to_xarray(self)
 
 
-def use_cpu_cores(count: int | None = None) -> int:
-    """Give JAX one CPU device per core, so that a sweep on a CPU runs on every core.
-
-    Sets JAX's `jax_num_cpu_devices` option to `count` (on a jax too old to have it, the
-    environment variable `XLA_FLAGS=--xla_force_host_platform_device_count=count`). It
-    must run before JAX's first computation (importing rotorjax is fine, computing is
-    not); setting the variable in the shell does the same.
-
-    **Arguments:**
-
-    - `count`: devices wanted; default `os.cpu_count()`.
-
-    **Returns:** the number of CPU devices JAX will have.
-
-    **Raises:** `RuntimeError` when JAX has already started with a different count.
-    """
-    if count is None:
-        count = os.cpu_count() or 1
-    else:
-        count = check_int("use_cpu_cores", "count", count)
-    if hasattr(jax.config, "jax_num_cpu_devices"):
-        try:
-            jax.config.update("jax_num_cpu_devices", count)
-        except RuntimeError:  # JAX's backends are already initialised
-            have = len(jax.devices("cpu"))
-            if have != count:
-                raise RuntimeError(
-                    f"rotorjax.use_cpu_cores: JAX already runs with {have} CPU device(s); "
-                    "call this before the first JAX computation"
-                ) from None
-            return have
-        return count
-    # Older jax: the XLA flag, read when the CPU backend starts.
-    flags = os.environ.get("XLA_FLAGS", "")
-    match = re.search(r"--xla_force_host_platform_device_count=(\d+)", flags)
-    if match:
-        flags = flags.replace(match.group(0), "")
-    os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={count}".strip()
-    return count
-
-
-def _member_params(params: RotorParams, names, values) -> RotorParams:
-    """Every member's parameters: `params` with each control in `names` set to its column
-    of `values` (shape (B,) for one control, (B, len(names)) for several)."""
-    names = (names,) if isinstance(names, str) else tuple(names)
-    values = np.asarray(values).reshape(-1, len(names))
-    batched = RotorParams(
-        **{f: np.full(values.shape[0], float(getattr(params, f))) for f in PARAM_FIELDS}
-    )
-    for i, name in enumerate(names):
-        if name not in ("speed_ratio", "speed"):
-            # RotorParams validates every member, naming the parameter.
-            batched, _ = apply_control(batched, None, name, values[:, i])
-    return batched
-
-
-def _member_speeds(members: RotorParams, names, values, speed_ratio, speed) -> np.ndarray:
-    names = (names,) if isinstance(names, str) else tuple(names)
-    values = np.asarray(values).reshape(-1, len(names))
-    omega_bar = np.asarray(members.omega_bar)
-    speed_names = [i for i, name in enumerate(names) if name in ("speed_ratio", "speed")]
-    if len(speed_names) > 1:
-        raise ValueError("sweep: at most one of the controls may be the speed")
-    if speed_names:
-        i = speed_names[0]
-        if speed_ratio is not None or speed is not None:
-            raise TypeError(f"sweep: a control is {names[i]!r}; do not pass speed_ratio or speed")
-        column = values[:, i]
-        speeds = column * omega_bar if names[i] == "speed_ratio" else column.copy()
-    else:
-        check_speed_choice("sweep", speed_ratio, speed)
-        if speed is None:
-            speeds = float(speed_ratio) * omega_bar
-        else:
-            speeds = np.full(values.shape[0], float(speed))
-    if not np.all(np.isfinite(speeds) & (speeds > 0)):
-        raise ValueError(f"sweep: shaft speeds must be finite and > 0, got {speeds}")
-    return speeds
-
-
-def _initial_states(members: RotorParams, x0, contact: AbstractContact):
-    """Initial state of each member, shape (B, 4), and which members have one (False only
-    for `x0="equilibrium"` where no equilibrium was found: those start from the static
-    deflection, and are reported failed with code 4 after the run)."""
-    batch = np.shape(members.m)[0]
-    if x0 is None:
-        states = np.asarray(jax.vmap(static_state)(members))
-        if not np.all(np.isfinite(states)):
-            raise ValueError(
-                "sweep: the default start, the static deflection of the linear support, is "
-                f"undefined for {int((~np.isfinite(states).all(axis=1)).sum())} members (a "
-                "singular stiffness matrix [[kxx, kxy], [kxy, kyy]], e.g. kxx = 0); pass x0"
-            )
-        return states, np.ones(batch, bool)
-    if isinstance(x0, str):
-        if x0 != "equilibrium":
-            raise ValueError(
-                f"sweep: x0 must be None, 'equilibrium' or states [ux, ux', uy, uy'], got {x0!r}"
-            )
-        u, ok, _ = jax.vmap(equilibrium_solve, in_axes=(0, None))(members, contact)
-        ok = np.asarray(ok)
-        u = np.asarray(u)
-        zero = np.zeros(batch)
-        states = np.stack([u[:, 0], zero, u[:, 1], zero], axis=-1)
-        # A member with no equilibrium runs from the static deflection (a valid start, so
-        # the batch compiles and runs as one) and is marked failed afterwards.
-        fallback = np.asarray(jax.vmap(static_state)(members))
-        fallback = np.where(np.isfinite(fallback), fallback, 0.0)
-        found = ok & np.all(np.isfinite(states), axis=1)
-        return np.where(found[:, None], states, fallback), found
-    x0 = np.asarray(x0, dtype=np.float64)
-    if x0.shape not in ((4,), (batch, 4)):
-        raise ValueError(
-            f"sweep: x0 must be a state of shape (4,) or one per value, shape ({batch}, 4); "
-            f"got shape {x0.shape}"
-        )
-    if not np.all(np.isfinite(x0)):
-        raise ValueError("sweep: x0 must be finite")
-    return np.array(np.broadcast_to(x0, (batch, 4))), np.ones(batch, bool)
-
-
-def _without_start(arrays: dict, started: np.ndarray) -> dict:
-    """`arrays` with the members that had no initial state (`x0="equilibrium"` where none
-    was found) marked failed with code 4 and their data NaN, as `simulate` does."""
-    if np.all(started):
-        return arrays
-    out = dict(arrays)
-    for key, value in arrays.items():
-        value = np.asarray(value)
-        mask = started.reshape(started.shape + (1,) * (value.ndim - 1))
-        if key == "success":
-            out[key] = value & started
-        elif key == "result":
-            out[key] = np.where(started, value, NO_EQUILIBRIUM).astype(value.dtype)
-        elif np.issubdtype(value.dtype, np.floating):  # step counts are kept as they are
-            out[key] = np.where(mask, value, np.nan)
-    return out
-
-
-def _describe(module) -> dict:
-    out = {"type": type(module).__name__}
-    for f in dataclasses.fields(module):
-        value = getattr(module, f.name)
-        try:
-            out[f.name] = float(value)
-        except (TypeError, ValueError):
-            out[f.name] = repr(value)
-    return out
-
-
-def _tree_take(tree, index):
-    return jax.tree.map(lambda a: a[index], tree)
-
-
-def _shard(tree, mesh: Mesh | None, spec: P):
-    """Place numpy inputs on the mesh (works with several processes, each supplying its
-    addressable shards)."""
-    if mesh is None:
-        return tree
-    sharding = NamedSharding(mesh, spec)
-
-    def place(a):
-        a = np.asarray(a)
-        return jax.make_array_from_callback(a.shape, sharding, lambda index: a[index])
-
-    return jax.tree.map(place, tree)
-
-
-def _to_numpy(a) -> np.ndarray:
-    if getattr(a, "is_fully_addressable", True):
-        return np.asarray(a)
-    from jax.experimental import multihost_utils
-
-    return np.asarray(multihost_utils.process_allgather(a, tiled=True))
-
-
-class Members(NamedTuple):
-    """A sweep's static settings, the same for every member: the integration (its
-    tolerances Python floats, so compile-time constants of the chunk kernels), the
-    revolutions integrated and kept, and the waveform samples per revolution behind the
-    spectra (0: no spectra)."""
-
-    settings: Integration
-    revolutions: int
-    keep: int
-    spectra: int = 0
-
-    def window(self, revolutions=None, keep=None) -> Window:
-        """The members' `Window` (`revolutions`, `keep`: another length, for the cost
-        ordering's short solve)."""
-        revolutions = self.revolutions if revolutions is None else revolutions
-        keep = self.keep if keep is None else keep
-        return Window(revolutions, keep, max(self.spectra, 1))
-
-
 def _max_radius(p, n, x, settings: Integration):
     """The largest radius (m) over one revolution from `x` (at a whole revolution, so the
     forcing's phase is 0), sampled `_RADIUS_SAMPLES` times; NaN if that solve fails.
@@ -520,14 +315,6 @@ def _follow_chunk(params, speeds, starts, members: Members, mesh):
         return jax.lax.scan(member, start, (p, n))
 
     return _shard_members(jax.vmap(branch), mesh)(params, speeds, starts)
-
-
-def _progress(total: int, enabled: bool, name: str):
-    from tqdm.auto import tqdm
-
-    return tqdm(
-        total=total, unit="member", desc=f"sweep {name}", disable=not enabled, smoothing=0.1
-    )
 
 
 def sweep(
@@ -640,9 +427,9 @@ def sweep(
     the device count changes no bit (at a higher cost per step).
     """
     caller = "sweep"
-    names, values, grid = _controls(caller, name, values, mode)
+    names, values, grid = controls(caller, name, values, mode)
     counts = (revolutions, keep, tolerance_revolutions)
-    revolutions, keep, tolerance_revolutions, spectra = _checked_counts(
+    revolutions, keep, tolerance_revolutions, spectra = checked_counts(
         caller, mode, counts, lyapunov, spectra, samples_per_revolution
     )
     settings = integration(
@@ -661,20 +448,20 @@ def sweep(
     )
     if jnp.ndim(params.m) != 0:
         raise ValueError("sweep: params must be one parameter set (scalar fields), not a batch")
-    values, shape, (members, speeds, x0s, started) = _members(
+    values, shape, (members, speeds, x0s, started) = sweep_members(
         caller, params, (names, values, grid), mode, (speed_ratio, speed), x0, contact
     )
-    definition = _definition(
+    definition = sweep_definition(
         params, (names, values, grid), (speed_ratio, speed), mode, x0, static, chunk_size
     )
-    balance = _balance(caller, balance, mode, speeds.size, chunk_size)
+    balance = use_balance(caller, balance, mode, speeds.size, chunk_size)
     if lyapunov:
         definition["lyapunov"] = {"tolerance_revolutions": tolerance_revolutions}
     if balance:  # only then, so that stores of unbalanced sweeps keep their hash
-        definition["balance"] = {"revolutions": min(_BALANCE_REVOLUTIONS, revolutions)}
+        definition["balance"] = {"revolutions": min(BALANCE_REVOLUTIONS, revolutions)}
     if spectra:  # only then, so that stores of sweeps without spectra keep their hash
         definition["spectra_samples_per_revolution"] = spectra
-    store, writer = _open_store(store, definition, speeds.size, static, chunk_size)
+    store, writer = open_store(store, definition, speeds.size, static, chunk_size)
     devices = list(jax.devices() if devices is None else devices)
     label = "/".join(names) if grid else names[0]
     execution = _Execution(chunk_size, store, writer, devices, progress, label)
@@ -688,7 +475,7 @@ def sweep(
         direction = np.concatenate([np.ones(half, np.int32), -np.ones(half, np.int32)])
         # Each branch starts from its first member's state: no start, no branch.
         started = np.repeat(started.reshape(2, half)[:, :1], half, axis=1).ravel()
-    arrays = _without_start(arrays, started)
+    arrays = without_start(arrays, started)
 
     def shaped(a):
         a = np.asarray(a)
@@ -713,262 +500,6 @@ def sweep(
         else None,
         **{k: shaped(v) for k, v in arrays.items()},
     )
-
-
-def _checked_counts(caller, mode, counts, lyapunov, spectra, samples_per_revolution):
-    """`sweep`'s mode and counts checked: (revolutions, keep, tolerance_revolutions,
-    spectra), `spectra` the waveform samples per revolution behind the spectra (0: none)."""
-    revolutions, keep, tolerance_revolutions = counts
-    if not isinstance(spectra, bool):
-        raise TypeError(f"{caller}: spectra must be True or False, got {spectra!r}")
-    if samples_per_revolution is not None and not spectra:
-        raise ValueError(f"{caller}: samples_per_revolution is used only with spectra=True")
-    spectra = (
-        check_int(
-            caller,
-            "samples_per_revolution",
-            32 if samples_per_revolution is None else samples_per_revolution,
-            2,
-        )
-        if spectra
-        else 0
-    )
-    if mode not in ("independent", "follow"):
-        raise ValueError(f"{caller}: mode must be 'independent' or 'follow', got {mode!r}")
-    if not isinstance(lyapunov, bool):
-        raise TypeError(f"{caller}: lyapunov must be True or False, got {lyapunov!r}")
-    if lyapunov and mode != "independent":
-        raise ValueError(f"{caller}: lyapunov=True needs mode='independent'")
-    # The forcing's fast sin/cos are accurate for |tau| < 1.6e6.
-    revolutions = check_int(caller, "revolutions", revolutions, 1, 250_000)
-    keep = check_int(caller, "keep", keep, 1, revolutions)
-    tolerance_revolutions = check_int(
-        caller, "tolerance_revolutions", tolerance_revolutions, 0, keep
-    )
-    if lyapunov and keep == revolutions:
-        raise ValueError(
-            f"{caller}: with lyapunov=True keep must be < revolutions (the transient's "
-            f"revolutions - keep are integrated first), got keep = revolutions = {keep}"
-        )
-    return revolutions, keep, tolerance_revolutions, spectra
-
-
-def _members(caller, params, controls, mode, choice, x0, contact):
-    """The flat members of a sweep: the control values (in follow mode both branches,
-    ascending then descending), the result shape, and the members' (params, speeds,
-    initial states, whether each has a start)."""
-    names, values, grid = controls
-    if mode == "follow":
-        if x0 is not None and not isinstance(x0, str) and np.ndim(x0) != 1:
-            raise ValueError("sweep: in follow mode x0 is one state, shape (4,)")
-        values = np.concatenate([np.sort(values), np.sort(values)[::-1]])
-    # Flat members: (B, len(names)) columns of control values.
-    if grid:
-        mesh_values = np.meshgrid(*values, indexing="ij")
-        flat = np.stack([v.ravel() for v in mesh_values], axis=-1)
-        shape = mesh_values[0].shape
-    else:
-        flat = values[:, None]
-        shape = values.shape
-    members = _member_params(params, names, flat)
-    speeds = _member_speeds(members, names, flat, *choice)
-    x0s, started = _initial_states(
-        members, x0.reshape(-1, 4) if _is_state_grid(x0, shape) else x0, contact
-    )
-    check_initial_state(members, x0s, caller)
-    return values, shape, (members, speeds, x0s, started)
-
-
-def _definition(params, controls, choice, mode, x0, static: Members, chunk_size) -> dict:
-    """What a sweep store records of the sweep it holds (a store of another is refused)."""
-    names, values, grid = controls
-    speed_ratio, speed = choice
-    settings = static.settings
-    return {
-        "control": list(names) if grid else names[0],
-        "values": [v.tolist() for v in values] if grid else values.tolist(),
-        "params": {f: float(getattr(params, f)) for f in PARAM_FIELDS},
-        "speed_ratio": None if speed_ratio is None else float(speed_ratio),
-        "speed": None if speed is None else float(speed),
-        "revolutions": static.revolutions,
-        "keep": static.keep,
-        "mode": mode,
-        "x0": x0 if x0 is None or isinstance(x0, str) else np.asarray(x0, float).tolist(),
-        "contact": _describe(settings.contact),
-        "solver": repr(settings.solver),
-        "rtol": float(settings.rtol),
-        "atol": float(settings.atol),
-        "max_steps": settings.max_steps,
-        "chunk_size": chunk_size,
-        "code": code_fingerprint(),
-    }
-
-
-def _balance(caller, balance, mode, members: int, chunk_size: int) -> bool:
-    """Whether to run the members in the order of their cost (`sweep(balance=...)`)."""
-    if balance is not None and not isinstance(balance, bool):
-        raise TypeError(f"{caller}: balance must be True, False or None, got {balance!r}")
-    if balance and mode != "independent":
-        raise ValueError(f"{caller}: balance=True needs mode='independent'")
-    if balance is None:
-        balance = (
-            mode == "independent"
-            and members >= _BALANCE_MIN_MEMBERS
-            and members >= _BALANCE_MIN_CHUNKS * chunk_size
-        )
-    return balance
-
-
-def _open_store(store, definition: dict, members: int, static: Members, chunk_size: int):
-    """The sweep's store (None: none) and whether this process writes it. Every process
-    reads the store, so that all agree on which chunks to compute (each chunk is a
-    computation all of them join); process 0 alone writes. `members`: all members (in
-    follow mode both branches')."""
-    writer = store is not None and jax.process_index() == 0
-    if writer:
-        per_branch = members // (2 if definition["mode"] == "follow" else 1)
-        chunks = -(-per_branch // chunk_size)
-        check_writable(store, estimate_bytes(members, static.keep, chunks))
-    if store is not None:
-        store = SweepStore(store, definition, create=writer)
-    return store, writer
-
-
-# The modules whose code decides a member's numbers: the solve and its step control, the
-# solvers, the vector field and contact laws, the parameters and initial states, the
-# exponents and spectra, and this batch runner. A store's chunks are only comparable when
-# all were computed by the same code: a fix in any of them (a changed step rule, a
-# different rounding of the forcing) changes results in the last bits or beyond, while
-# the version number may not have moved (an editable install, a development checkout).
-_ARITHMETIC = (
-    "_settings.py",
-    "_integrate.py",
-    "_solve.py",
-    "_controller.py",
-    "_tsit5.py",
-    "_vector_field.py",
-    "_contact",
-    "_params.py",
-    "_misc.py",
-    "_lyapunov.py",
-    "_spectrum.py",
-    "_sweep.py",
-)
-
-
-def code_fingerprint() -> dict:
-    """What a sweep store records of the code that computed its chunks: the rotorjax
-    version, the SHA-256 of the sources of `_ARITHMETIC`, and the versions of JAX, jaxlib,
-    diffrax and equinox (whose compiled kernels and solvers round too)."""
-    from importlib import metadata
-
-    import rotorjax
-
-    here = Path(__file__).parent
-    digest = hashlib.sha256()
-    for name in _ARITHMETIC:
-        files = sorted((here / name).rglob("*.py")) if (here / name).is_dir() else [here / name]
-        for file in files:
-            digest.update(file.relative_to(here).as_posix().encode() + b"\0")
-            digest.update(file.read_bytes())
-    versions = {}
-    for package in ("jax", "jaxlib", "diffrax", "equinox"):
-        try:
-            versions[package] = metadata.version(package)
-        except metadata.PackageNotFoundError:
-            versions[package] = None
-    return {"rotorjax": rotorjax.__version__, "source": digest.hexdigest(), **versions}
-
-
-def _is_state_grid(x0, shape) -> bool:
-    return (
-        x0 is not None
-        and not isinstance(x0, str)
-        and len(shape) > 1
-        and np.shape(x0) == tuple(shape) + (4,)
-    )
-
-
-def _controls(caller: str, name, values, mode: str):
-    """`(names, values, grid)`: the controls as a tuple, their values (one 1-D array, or a
-    tuple of two for a grid) and whether it is a grid; validated."""
-
-    def axis(control, v):
-        v = np.asarray(v, dtype=np.float64)
-        if v.ndim != 1 or v.size == 0 or not np.all(np.isfinite(v)):
-            raise ValueError(
-                f"{caller}: the values of {control!r} must be a non-empty 1-D array of finite "
-                f"numbers, got {v}"
-            )
-        return v
-
-    if isinstance(name, dict):
-        if values is not None:
-            raise TypeError(f"{caller}: a grid's values are the dict's; pass no values")
-        if len(name) != 2:
-            raise ValueError(
-                f"{caller}: a grid takes two controls, e.g. {{'speed_ratio': v1, 'kxx/kyy': "
-                f"v2}}; got {len(name)}"
-            )
-        if mode != "independent":
-            raise ValueError(f"{caller}: a two-parameter grid needs mode='independent'")
-        names = tuple(name)
-        for n in names:
-            check_control(caller, n)
-        return names, tuple(axis(n, v) for n, v in name.items()), True
-    check_control(caller, name)
-    if values is None:
-        raise TypeError(f"{caller}: give the control's values")
-    values = np.asarray(values, dtype=np.float64)
-    if values.ndim != 1 or values.size == 0 or not np.all(np.isfinite(values)):
-        raise ValueError(
-            f"sweep: values must be a non-empty 1-D array of finite numbers, got {values}"
-        )
-    return (name,), values, False
-
-
-def _chunk_shapes(
-    members: int, keep: int, lead=(), exponents: bool = False, spectra: int = 0
-) -> dict:
-    lead = tuple(lead) + (members,)
-    shapes = dict(
-        poincare=lead + (keep, 4),
-        final_state=lead + (4,),
-        success=lead,
-        result=lead,
-        num_steps=lead,
-        num_rejected=lead,
-        max_radius=lead,
-    )
-    if exponents:
-        shapes.update({k: lead for k in _EXPONENT_ARRAYS})
-    if spectra:
-        shapes["spectrum"] = lead + (keep * spectra,)
-    return shapes
-
-
-def _member_arrays(spectra: int) -> tuple[str, ...]:
-    return _MEMBER_ARRAYS + (("spectrum",) if spectra else ())
-
-
-def _read(store, writer, index, shapes):
-    return None if store is None else store.read(index, shapes)
-
-
-def _write(store, index: int, arrays: dict) -> bool:
-    """Write chunk `index`; on failure warn (the sweep goes on, unstored) and return False."""
-    try:
-        store.write(index, arrays)
-    except OSError as error:
-        warnings.warn(
-            f"rotorjax.sweep: writing chunk {index} to the store {store.path} failed ({error}); "
-            "the sweep goes on without storing and returns its results; the chunks already "
-            "written stay stored, and rerunning the same sweep resumes from them.",
-            RuntimeWarning,
-            stacklevel=4,
-        )
-        return False
-    return True
 
 
 @dataclasses.dataclass(frozen=True)
@@ -1004,12 +535,12 @@ def _run_independent(
 
     def chunk(lo, hi, run):
         take = np.minimum(np.arange(lo, lo + width), hi - 1)
-        inputs = _shard((_tree_take(members, take), speeds[take], x0s[take]), mesh, P("batch"))
-        return {k: _to_numpy(v)[: hi - lo] for k, v in run(*inputs).items()}
+        inputs = shard((tree_take(members, take), speeds[take], x0s[take]), mesh, P("batch"))
+        return {k: to_numpy(v)[: hi - lo] for k, v in run(*inputs).items()}
 
     order = None
     if balance:
-        order = _read(store, writer, "order", {"order": (batch,)})
+        order = read_chunk(store, writer, "order", {"order": (batch,)})
         order = None if order is None else order["order"]
         if order is None:
             if store is not None and any(store.path.glob("chunk-*.json")):
@@ -1019,8 +550,8 @@ def _run_independent(
                     "new store folder, or delete this one to start over"
                 )
             order = _cost_order(chunk, batch, width, static, mesh)
-            writer = writer and _write(store, "order", {"order": order})
-        members, speeds, x0s = _tree_take(members, order), speeds[order], x0s[order]
+            writer = writer and write_chunk(store, "order", {"order": order})
+        members, speeds, x0s = tree_take(members, order), speeds[order], x0s[order]
 
     def run(*inputs):
         if exponents is None:
@@ -1028,14 +559,14 @@ def _run_independent(
         return _lyapunov_chunk(*inputs, static, exponents, mesh)
 
     chunks = []
-    with _progress(batch, execution.progress, execution.label) as bar:
+    with progress_bar(batch, execution.progress, execution.label) as bar:
         for index, lo in enumerate(range(0, batch, chunk_size)):
             hi = min(lo + chunk_size, batch)
-            shapes = _chunk_shapes(hi - lo, keep, exponents=exponents is not None, spectra=spectra)
-            arrays = _read(store, writer, index, shapes)
+            shapes = chunk_shapes(hi - lo, keep, exponents=exponents is not None, spectra=spectra)
+            arrays = read_chunk(store, writer, index, shapes)
             if arrays is None:
                 arrays = chunk(lo, hi, run)
-                writer = writer and _write(store, index, arrays)
+                writer = writer and write_chunk(store, index, arrays)
             chunks.append(arrays)
             bar.update(hi - lo)
     out = {k: np.concatenate([c[k] for c in chunks]) for k in shapes}
@@ -1048,7 +579,7 @@ def _run_independent(
 
 def _cost_order(chunk, batch: int, width: int, static: Members, mesh) -> np.ndarray:
     """The members ordered by their cost: integrator steps over a short plain solve of
-    `_BALANCE_REVOLUTIONS` revolutions from their starts (stable order among equals).
+    `BALANCE_REVOLUTIONS` revolutions from their starts (stable order among equals).
 
     Why: the members of a chunk are one `vmap`, whose loop steps until its slowest
     member is done; a chunk mixing a member off the stator with a chaotic rub runs the
@@ -1056,8 +587,8 @@ def _cost_order(chunk, batch: int, width: int, static: Members, mesh) -> np.ndar
     its count over the rest closely (checked on a map of asymmetric set 2 against
     revolutions 500-1000), so chunks of neighbours in this order hold members of similar
     cost; `benchmarks/regime_map.py --balance off` measures what it buys. The short solve is a second compilation and about
-    `_BALANCE_REVOLUTIONS / revolutions` of the sweep's work."""
-    short = Members(static.settings, min(_BALANCE_REVOLUTIONS, static.revolutions), 1)
+    `BALANCE_REVOLUTIONS / revolutions` of the sweep's work."""
+    short = Members(static.settings, min(BALANCE_REVOLUTIONS, static.revolutions), 1)
 
     def run(*inputs):
         return _independent_chunk(*inputs, short, mesh)
@@ -1082,23 +613,23 @@ def _run_follow(members, speeds, x0s, static: Members, execution: _Execution) ->
     mesh = Mesh(np.array(local[:2]), ("batch",)) if len(local) >= 2 else None
     width = min(chunk_size, half)
     chunks = []
-    with _progress(2 * half, execution.progress, execution.label) as bar:
+    with progress_bar(2 * half, execution.progress, execution.label) as bar:
         for index, lo in enumerate(range(0, half, chunk_size)):
             hi = min(lo + chunk_size, half)
-            shapes = _chunk_shapes(hi - lo, keep, lead=(2,), spectra=spectra)
+            shapes = chunk_shapes(hi - lo, keep, lead=(2,), spectra=spectra)
             shapes["next_state"] = (2, 4)
-            arrays = _read(store, writer, index, shapes)
+            arrays = read_chunk(store, writer, index, shapes)
             if arrays is None:
                 take = np.minimum(np.arange(lo, lo + width), hi - 1)
-                inputs = _shard(
-                    (_tree_take(branch_params, (slice(None), take)), branch_speeds[:, take], state),
+                inputs = shard(
+                    (tree_take(branch_params, (slice(None), take)), branch_speeds[:, take], state),
                     mesh,
                     P("batch"),
                 )
                 _, out = _follow_chunk(*inputs, static, mesh)
-                arrays = {k: _to_numpy(v)[:, : hi - lo] for k, v in out.items()}
-                arrays["next_state"] = _follow_carry(arrays, state)
-                writer = writer and _write(store, index, arrays)
+                arrays = {k: to_numpy(v)[:, : hi - lo] for k, v in out.items()}
+                arrays["next_state"] = follow_carry(arrays, state)
+                writer = writer and write_chunk(store, index, arrays)
             state = arrays["next_state"]
             chunks.append(arrays)
             bar.update(2 * (hi - lo))
@@ -1106,15 +637,5 @@ def _run_follow(members, speeds, x0s, static: Members, execution: _Execution) ->
         k: np.concatenate([c[k] for c in chunks], axis=1).reshape(
             (2 * half,) + chunks[0][k].shape[2:]
         )
-        for k in _member_arrays(spectra)
+        for k in member_arrays(spectra)
     }
-
-
-def _follow_carry(arrays: dict, start: np.ndarray) -> np.ndarray:
-    """The state the member after a chunk starts from (the last successful member's final
-    state on each branch, else the chunk's start)."""
-    carry = np.array(start)
-    for j in range(arrays["success"].shape[1]):
-        ok = arrays["success"][:, j]
-        carry = np.where(ok[:, None], arrays["final_state"][:, j], carry)
-    return carry
