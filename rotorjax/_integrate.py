@@ -63,8 +63,8 @@ def result_code(sol: diffrax.Solution) -> IntScalar:
 def opaque_times(t0, t1, opaque: bool = True):
     """A solve's start and end times, opaque to XLA (`optimization_barrier`) when `opaque`,
     for solves with `SwitchingController`: under `vmap`, times that XLA saw as constants
-    made every step of its compiled loop costlier (measured on sweep members in
-    docs/benchmarks.md; the cause inside XLA was not pinned down). The PID controller
+    made every step of its compiled loop costlier (sweep members; the cause inside XLA
+    is not known). The PID controller
     alone, or with `LandingController`, costs the same either way, and keeps constant times
     (`opaque=False`: the times as given): opaque ones let XLA round the step arithmetic of
     two programs (a sweep with and without waveform samples) differently in the last bit."""

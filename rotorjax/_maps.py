@@ -32,6 +32,7 @@ from ._analysis import (
     poincare_period,
 )
 from ._contact import AbstractContact, HardContact
+from ._members import MEMBER_ARRAYS
 from ._misc import check_int, check_speed_choice, check_tolerance
 from ._params import RotorParams
 from ._sweep import Sweep, sweep
@@ -203,17 +204,7 @@ def _on_grid(members, shape):
         a = np.asarray(a)
         return jnp.asarray(a.reshape(shape + a.shape[1:]))
 
-    fields = (
-        "speed",
-        "direction",
-        "poincare",
-        "final_state",
-        "success",
-        "result",
-        "num_steps",
-        "num_rejected",
-        "max_radius",
-    )
+    fields = ("speed", "direction") + MEMBER_ARRAYS
     return dataclasses.replace(
         members,
         params=jax.tree.map(grid, members.params),
