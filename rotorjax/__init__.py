@@ -22,8 +22,8 @@ from ._contact import HardContact as HardContact
 from ._contact import HertzContact as HertzContact
 from ._contact import SlipFriction as SlipFriction
 from ._contact import SmoothContact as SmoothContact
-from ._continuation import Branch as Branch
-from ._continuation import BranchEvent as BranchEvent
+from ._branch import Branch as Branch
+from ._branch import BranchEvent as BranchEvent
 from ._continuation import continuation as continuation
 from ._gravity import gravity_forcing as gravity_forcing
 from ._gravity import gravity_threshold as gravity_threshold
@@ -56,7 +56,7 @@ from ._spectrum import FullSpectrum as FullSpectrum
 from ._spectrum import Spectrum as Spectrum
 from ._spectrum import full_spectrum as full_spectrum
 from ._spectrum import spectrum as spectrum
-from ._sweep import Sweep as Sweep
+from ._sweep_result import Sweep as Sweep
 from ._sweep import sweep as sweep
 from ._sweep import use_cpu_cores as use_cpu_cores
 from ._tsit5 import UnrolledTsit5 as UnrolledTsit5

@@ -38,151 +38,23 @@ import warnings
 from typing import NamedTuple
 
 import diffrax
-import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
-from jaxtyping import Array, Bool, Complex, Float, Int
 
 from ._contact import AbstractContact, HardContact
 from ._controls import apply_control, check_control
-from ._custom_types import BoolScalar, Scalar, State
+from ._custom_types import State
 from ._deprecate import renamed
-from ._dataset import AbstractSavable
-from ._layout import Layout, register, scalars
-from ._misc import check_int, check_tolerance, check_tolerances, resolve_max_steps, resolve_speed
+from ._misc import check_int, check_tolerance, resolve_speed
 from ._params import RotorParams
 from ._periodic import (
-    _contact_episodes,
-    _MapSetup,
-    _settled_guess,
-    _sorted_eigvals,
+    contact_episodes,
+    MapSetup,
+    settled_state,
+    sorted_eigvals,
 )
-from ._results import AbstractResult
-from ._solve import default_solver
-
-EVENT_KINDS = ("fold", "period_doubling", "neimark_sacker", "grazing")
-
-
-class BranchEvent(AbstractSavable):
-    """A bifurcation or grazing point located on a `Branch`.
-
-    **Fields:**
-
-    - `kind`: "fold", "period_doubling", "neimark_sacker" or "grazing".
-    - `value`: the control parameter's value there.
-    - `state`: the orbit's state at $\\tau = 0$ (m), shape (4,).
-    - `multipliers`: its Floquet multipliers (complex, (4,)).
-    - `max_radius`: its largest excursion $\\max r/\\delta$.
-    - `period`: the period of the branch it lies on.
-    """
-
-    value: Scalar
-    state: State
-    multipliers: Complex[Array, "4"]
-    max_radius: Scalar
-    kind: str = eqx.field(static=True)
-    period: int = eqx.field(static=True)
-
-
-register(
-    BranchEvent,
-    Layout(
-        dims={
-            **scalars("value", "max_radius"),
-            "state": ("component",),
-            "multipliers": ("multiplier",),
-        },
-        units={"state": "m", "multipliers": "1", "max_radius": "1"},
-    ),
-)
-
-
-class Branch(AbstractResult, AbstractSavable):
-    """A continued branch of period-`period` orbits.
-
-    **Fields:**
-
-    - `name`: the control parameter (a name `rotorjax.CONTROLS` lists); `values`: its value
-      at each of the N points, in arclength order (event points included).
-    - `states`: the orbit's state at $\\tau = 0$ (m), (N, 4); `poincare`: all its Poincaré
-      points, (N, period, 4).
-    - `multipliers`: Floquet multipliers, (N, 4), by decreasing modulus; `stable`: (N,).
-    - `max_radius`: $\\max r/\\delta$ over each orbit, (N,); `contacts`: its number of
-      separate contact episodes, (N,) (a grazing event changes it).
-    - `events`: the located `BranchEvent`s, in arclength order.
-    - `children`: branches switched onto at period-doubling points (period 2k), in the order
-      of their events.
-    - `params`, `speed`: the base parameters; the control overrides one of them.
-    - `success`: the branch was followed to the end of the requested range (a failed
-      corrector or `max_points` exhausted before it is a failure; the points found are
-      kept and valid; no orbit found at the start leaves no points). `reason` says why it
-      failed ("success" when it did not); `termination`: why the continuation stopped, in
-      words, either way.
-    - `contact`: the contact law the orbits solve (`continuation`'s `contact`);
-      `HardContact()` for a branch read from a file written before branches recorded it.
-    """
-
-    values: Float[Array, " N"]
-    states: Float[Array, "N 4"]
-    poincare: Float[Array, "N period 4"]
-    multipliers: Complex[Array, "N 4"]
-    stable: Bool[Array, " N"]
-    max_radius: Float[Array, " N"]
-    contacts: Int[Array, " N"]
-    events: tuple[BranchEvent, ...]
-    children: tuple["Branch", ...]
-    params: RotorParams
-    speed: Scalar
-    success: BoolScalar
-    name: str = eqx.field(static=True)
-    period: int = eqx.field(static=True)
-    termination: str = eqx.field(static=True)
-    contact: AbstractContact = HardContact()
-
-    failure = "the continuation stopped short"
-
-    @property
-    def reason(self) -> str:
-        """Why the continuation stopped short of the range, in words ("success" when it
-        did not)."""
-        return "success" if bool(np.asarray(self.success)) else self.termination
-
-    def events_of(self, kind: str) -> tuple[BranchEvent, ...]:
-        """The events of one `kind`."""
-        if kind not in EVENT_KINDS:
-            raise ValueError(f"Branch.events_of: kind must be one of {EVENT_KINDS}, got {kind!r}")
-        return tuple(e for e in self.events if e.kind == kind)
-
-
-register(
-    Branch,
-    Layout(
-        dims={
-            **scalars("params", "speed", "success"),
-            "values": ("point",),
-            "states": ("point", "component"),
-            "poincare": ("point", "revolution", "component"),
-            "multipliers": ("point", "multiplier"),
-            "stable": ("point",),
-            "max_radius": ("point",),
-            "contacts": ("point",),
-        },
-        units={
-            "states": "m",
-            "poincare": "m",
-            "multipliers": "1",
-            "max_radius": "1",
-            "contacts": "1",
-            "speed": "rad/s",
-        },
-        long_names={
-            "values": "control value along the branch (arclength order)",
-            "max_radius": "max r / delta over the orbit",
-            "contacts": "contact episodes per orbit",
-        },
-        coords=("values",),
-    ),
-)
+from ._branch import EVENT_KINDS, Branch, BranchEvent
+from ._settings import integration
 
 
 class _Point(NamedTuple):
@@ -231,7 +103,7 @@ class _Tracer:
     """Continues one branch. Python control flow around the compiled kernels of
     `_periodic`: each corrector iteration is one kernel call."""
 
-    def __init__(self, setup: _MapSetup, scale: float, tol: float, max_corrector: int):
+    def __init__(self, setup: MapSetup, scale: float, tol: float, max_corrector: int):
         self.setup = setup
         self.scale = scale
         self.tol = tol
@@ -294,8 +166,8 @@ class _Tracer:
         points, peak, r, ok = self.setup.points(y[:4], y[4] * self.scale)
         if not ok:
             peak = np.nan
-        episodes = _contact_episodes(r) if ok else -1
-        return _Point(y, t, m, _sorted_eigvals(m), points, peak, r, episodes, iterations)
+        episodes = contact_episodes(r) if ok else -1
+        return _Point(y, t, m, sorted_eigvals(m), points, peak, r, episodes, iterations)
 
     def locate(self, a: _Point, b: _Point, kind: str, max_iterations: int = 24):
         """The point between accepted points `a` and `b` where test function `kind`
@@ -607,8 +479,8 @@ def continuation(
     max_corrector_steps = check_int(caller, "max_corrector_steps", max_corrector_steps)
     switch = check_int(caller, "switch", switch, 0)
     settle = check_int(caller, "settle", settle)
-    max_steps = resolve_max_steps(caller, max_steps)
-    check_tolerances(caller, rtol, atol)
+    options = dict(contact=contact, solver=solver, max_steps=max_steps)
+    settings = integration(caller, rtol=rtol, atol=atol, **options)
     check_tolerance(caller, "newton_tol", newton_tol, 1.0)
     if not 0 < min_step <= step <= max_step:
         raise ValueError(
@@ -627,24 +499,13 @@ def continuation(
     start, stop = float(start), float(stop)
     if start == stop:
         raise ValueError(f"{caller}: start and stop must differ, got {start}")
-    solver = default_solver() if solver is None else solver
-    setup = _MapSetup(
-        params,
-        base_speed,
-        contact,
-        solver,
-        jnp.asarray(rtol),
-        jnp.asarray(atol),
-        name,
-        period,
-        max_steps,
-    )
+    setup = MapSetup(params, base_speed, settings, name, period)
     scale = abs(start) if start != 0 else abs(stop - start)
     tracer = _Tracer(setup, scale, newton_tol, max_corrector_steps)
 
     p0, n0 = setup.at(start)
     if x0 is None:
-        x0 = _settled_guess(p0, n0, period, contact, settle)
+        x0 = settled_state(p0, n0, period, contact, settle)
         if x0 is None:
             return _failed(
                 tracer,
@@ -688,29 +549,26 @@ def continuation(
                 ),
             )
         first = tracer.point(*result[:3], direction, result[3])
-    lo, hi = min(start, stop), max(start, stop)
-    return _continue(
-        tracer, first, lo, hi, step, min_step, max_step, max_points, switch, params, base_speed
-    )
+    bounds = _Range(min(start, stop), max(start, stop), step, min_step, max_step, max_points)
+    return _continue(tracer, first, bounds, switch, (params, base_speed))
 
 
-def _continue(
-    tracer,
-    first,
-    lo,
-    hi,
-    step,
-    min_step,
-    max_step,
-    max_points,
-    switch,
-    params,
-    speed,
-    origin=None,
-):
-    points, events, termination, reached = _trace(
-        tracer, first, lo, hi, step, min_step, max_step, max_points
-    )
+class _Range(NamedTuple):
+    """Where and how finely a branch is traced: the control's interval [lo, hi] and the
+    arclength steps (`continuation`'s `step`, `min_step`, `max_step`, `max_points`)."""
+
+    lo: float
+    hi: float
+    step: float
+    min_step: float
+    max_step: float
+    max_points: int
+
+
+def _continue(tracer, first, bounds: _Range, switch: int, base: tuple, origin=None):
+    """The branch from `first` over `bounds`, with `switch` levels of period-doubled
+    branches below it; `base`: the base (params, speed) the branch records."""
+    points, events, termination, reached = _trace(tracer, first, *bounds)
     if origin is not None:
         points = [origin] + points
         events = [(i + 1, kind, e) for i, kind, e in events]
@@ -719,24 +577,9 @@ def _continue(
         for _, kind, e in events:
             if kind != "period_doubling":
                 continue
-            entered = _switch(tracer, e, step)
+            entered = _switch(tracer, e, bounds.step)
             if entered is None:
                 continue
             doubled, start_point, origin = entered
-            children.append(
-                _continue(
-                    doubled,
-                    start_point,
-                    lo,
-                    hi,
-                    step,
-                    min_step,
-                    max_step,
-                    max_points,
-                    switch - 1,
-                    params,
-                    speed,
-                    origin,
-                )
-            )
-    return _branch(tracer, points, events, children, termination, reached, params, speed)
+            children.append(_continue(doubled, start_point, bounds, switch - 1, base, origin))
+    return _branch(tracer, points, events, children, termination, reached, *base)

@@ -10,7 +10,7 @@ $n/\omega_n \approx 3$; Fig. 15 supports this by simulation.
 import jax.numpy as jnp
 import numpy as np
 
-from ._params import RotorParams, _concrete
+from ._params import RotorParams, concrete_value
 
 
 def gravity_forcing(params: RotorParams, speed_ratio):
@@ -39,10 +39,10 @@ def gravity_threshold(params: RotorParams, ratio: float = 0.1):
     **Raises:** `ValueError` when `ratio` <= 0, or `e` = 0 with gravity on (gravity then
     dominates at every speed).
     """
-    r = _concrete(ratio)
+    r = concrete_value(ratio)
     if r is not None and not (np.all(np.isfinite(r)) and np.all(r > 0)):
         raise ValueError(f"gravity_threshold: ratio must be finite and > 0, got {ratio}")
-    e, g = _concrete(params.e), _concrete(params.g)
+    e, g = concrete_value(params.e), concrete_value(params.g)
     if e is not None and g is not None and np.any((e == 0) & (g != 0)):
         raise ValueError(
             "gravity_threshold: params.e must be > 0 m: with no imbalance, gravity "

@@ -16,7 +16,7 @@ import numpy as np
 
 from ._contact import AbstractContact
 from ._custom_types import Scalar, State
-from ._params import RotorParams, _concrete
+from ._params import RotorParams, concrete_value
 from ._statics import equilibrium_state, static_state
 
 VERSION = "0.1.0"
@@ -57,10 +57,10 @@ def check_real(caller: str, name: str, value, low: float, high: float = math.inf
 def check_tolerance(caller: str, name: str, value, upper: float = math.inf) -> None:
     """A tolerance must be finite and in (0, `upper`); traced values pass unchecked."""
     if isinstance(value, (str, bytes, bool)) or (
-        _concrete(value) is None and not hasattr(value, "dtype")
+        concrete_value(value) is None and not hasattr(value, "dtype")
     ):
         raise TypeError(f"{caller}: {name} must be a real number in (0, {upper:g}), got {value!r}")
-    v = _concrete(value)
+    v = concrete_value(value)
     if v is None:
         return
     if not (np.all(np.isfinite(v)) and np.all(v > 0) and np.all(v < upper)):
@@ -75,14 +75,14 @@ def check_tolerances(caller: str, rtol, atol) -> None:
 
 def check_positive(caller: str, name: str, value) -> None:
     """A finite value > 0 (every element of an array); traced values pass unchecked."""
-    v = _concrete(value)
+    v = concrete_value(value)
     if v is not None and not (np.all(np.isfinite(v)) and np.all(v > 0)):
         raise ValueError(f"{caller}: {name} must be finite and > 0, got {value}")
 
 
 def check_finite(caller: str, name: str, value) -> None:
     """A finite value (every element of an array); traced values pass unchecked."""
-    v = _concrete(value)
+    v = concrete_value(value)
     if v is not None and not np.all(np.isfinite(v)):
         raise ValueError(f"{caller}: {name} must be finite, got {value}")
 
@@ -121,13 +121,13 @@ def resolve_initial_state(params: RotorParams, x0, contact: AbstractContact, cal
     (4,)."""
     if x0 is None:
         state = static_state(params)
-        u = _concrete(state)
+        u = concrete_value(state)
         if u is not None and not np.all(np.isfinite(u)):
             raise ValueError(
                 f"{caller}: the default start, the static deflection of the linear support "
                 "K u = (0, -m g), is undefined: the stiffness matrix [[kxx, kxy], [kxy, kyy]] "
-                f"is singular (kxx={_concrete(params.kxx)}, kyy={_concrete(params.kyy)}, "
-                f"kxy={_concrete(params.kxy)}); pass x0 (a state [ux, ux', uy, uy'] in "
+                f"is singular (kxx={concrete_value(params.kxx)}, kyy={concrete_value(params.kyy)}, "
+                f"kxy={concrete_value(params.kxy)}); pass x0 (a state [ux, ux', uy, uy'] in "
                 "metres), or x0='equilibrium' where the stator holds the rotor"
             )
         return state
@@ -144,7 +144,7 @@ def resolve_initial_state(params: RotorParams, x0, contact: AbstractContact, cal
             f"{np.shape(x0)} (one state per call; for many states use rotorjax.sweep, "
             "which takes one per member, or jax.vmap)"
         )
-    if not isinstance(x0, jax.Array) and _concrete(x0) is None:
+    if not isinstance(x0, jax.Array) and concrete_value(x0) is None:
         raise TypeError(
             f"{caller}: x0 must be a state [ux, ux', uy, uy'] of real numbers (m, primes "
             f"d/dtau), got {x0!r}"

@@ -29,7 +29,7 @@ def _field(name: str):
     return convert
 
 
-def _concrete(x) -> np.ndarray | None:
+def concrete_value(x) -> np.ndarray | None:
     """The value of ``x`` as numpy, or None when ``x`` is traced (inside jit/vmap/grad)."""
     if isinstance(x, jax.core.Tracer):
         return None
@@ -107,7 +107,7 @@ class RotorParams(eqx.Module):
     def __check_init__(self):
         values = {}
         for name in ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "mu", "kc", "g"):
-            value = _concrete(getattr(self, name))
+            value = concrete_value(getattr(self, name))
             if value is None:
                 continue
             if not np.all(np.isfinite(value)):

@@ -33,14 +33,16 @@ from jaxtyping import Array, Complex, Float
 from ._contact import AbstractContact, HardContact
 from ._controls import apply_control
 from ._custom_types import BoolScalar, IntScalar, Scalar, State
-from ._deprecate import renamed
 from ._dataset import AbstractSavable
+from ._deprecate import renamed
+from ._integrate import Span, integrate
 from ._layout import Layout, register, scalars
-from ._misc import check_int, check_tolerance, check_tolerances, resolve_max_steps, resolve_speed
+from ._misc import check_int, check_tolerance, resolve_speed
 from ._params import RotorParams
 from ._results import RESULTS, AbstractCodedResult
-from ._solve import TWO_PI, _controller, _flow, default_solver, divergence_event, simulate
-from ._vector_field import VectorField
+from ._settings import Integration, integration
+from ._solve import TWO_PI, flow_map, simulate
+from ._vector_field import RotorModel
 
 Monodromy = Float[Array, "4 4"]
 Multipliers = Complex[Array, "4"]
@@ -53,33 +55,30 @@ def _orbit_points(
     z: State,
     params: RotorParams,
     speed: Scalar,
-    contact: AbstractContact,
-    solver: diffrax.AbstractAdaptiveSolver,
-    rtol,
-    atol,
+    settings: Integration,
     revolutions: int,
-    max_steps: int,
     refine=None,
 ):
     """The orbit's Poincaré points $P^j(z)$, j = 0..k-1 (scaled), its largest radial
     excursion $\\max r/\\delta$ over the k revolutions (sampled, refined by a parabola through
     the largest sample and its neighbours), and the samples of $r/\\delta$ (256 per
     revolution, from $\\tau = 0$)."""
-    term = diffrax.ODETerm(VectorField(params, contact, speed))
     n = _SAMPLES_PER_REVOLUTION * revolutions
     taus = TWO_PI * jnp.arange(n + 1) / _SAMPLES_PER_REVOLUTION
-    sol = diffrax.diffeqsolve(
-        term,
-        solver,
-        0.0,
-        TWO_PI * revolutions,
-        None,
+    ends = TWO_PI * jnp.arange(1, revolutions + 1, dtype=jnp.float64)
+    step_ts = ends if refine is None else jnp.concatenate([ends, refine])
+    settings = dataclasses.replace(
+        settings, control="switching", adjoint=diffrax.RecursiveCheckpointAdjoint()
+    )
+    sol, _ = integrate(
+        RotorModel(params),
+        settings,
+        speed,
         z * params.delta,
-        saveat=diffrax.SaveAt(ts=taus),
-        stepsize_controller=_controller(rtol, atol, refine, revolutions, term.vector_field),
-        max_steps=max_steps * revolutions,
-        throw=False,
-        event=divergence_event(params, params.delta),
+        Span(0.0, TWO_PI * revolutions, revolutions),
+        diffrax.SaveAt(ts=taus),
+        step_ts,
+        scale=params.delta,
     )
     ys = sol.ys / params.delta
     r = jnp.hypot(ys[:-1, 0], ys[:-1, 2])
@@ -130,7 +129,7 @@ def _extrema(r: np.ndarray):
     return tau % (TWO_PI * n / _SAMPLES_PER_REVOLUTION), value, is_max[i]
 
 
-def _contact_episodes(r: np.ndarray) -> int:
+def contact_episodes(r: np.ndarray) -> int:
     """The number of separate contact episodes ($r > \\delta$) of the periodic samples `r`
     (r/delta): maxima above the clearance less minima above it."""
     _, value, is_max = _extrema(r)
@@ -250,15 +249,13 @@ register(
 )
 
 
-def _sorted_eigvals(m) -> np.ndarray:
+def sorted_eigvals(m) -> np.ndarray:
     mu = np.linalg.eigvals(np.asarray(m))
     return mu[np.argsort(-np.abs(mu), kind="stable")]
 
 
 @eqx.filter_jit
-def _linearised_map(
-    z, value, params, speed, name, contact, solver, rtol, atol, period, max_steps, refine
-):
+def _linearised_map(z, value, params, speed, name, settings: Integration, period, refine):
     r"""$G = P^k(z) - z$ at control value `value`, its Jacobians $\partial G/\partial z$ and
     $\partial G/\partial$`value` by forward-mode autodiff, and whether the solve succeeded.
 
@@ -267,7 +264,7 @@ def _linearised_map(
 
     def residual(z, value):
         p, n = apply_control(params, speed, name, value)
-        end, ok = _flow(z, p, n, contact, solver, rtol, atol, period, max_steps, refine)
+        end, ok = flow_map(z, p, n, settings, period, refine)
         g = end - z
         return g, (g, ok)
 
@@ -276,55 +273,33 @@ def _linearised_map(
     return g, jac_z, jac_value, ok
 
 
-_orbit_points_jit = eqx.filter_jit(
-    lambda z, value, params, speed, name, contact, solver, rtol, atol, period, max_steps, refine: (
-        _orbit_points(
-            z,
-            *apply_control(params, speed, name, value),
-            contact,
-            solver,
-            rtol,
-            atol,
-            period,
-            max_steps,
-            refine,
-        )
-    )
-)
+@eqx.filter_jit
+def _orbit_points_jit(z, value, params, speed, name, settings: Integration, period, refine):
+    """`_orbit_points` at control value `value`."""
+    p, n = apply_control(params, speed, name, value)
+    return _orbit_points(z, p, n, settings, period, refine)
 
 
-class _MapSetup(eqx.Module):
+class MapSetup(eqx.Module):
     """Everything that fixes the stroboscopic map but the state and the control value."""
 
     params: RotorParams
     speed: Scalar
-    contact: AbstractContact
-    solver: diffrax.AbstractAdaptiveSolver
-    rtol: Scalar
-    atol: Scalar
+    settings: Integration
     name: str | None = eqx.field(static=True)
     period: int = eqx.field(static=True)
-    max_steps: int = eqx.field(static=True)
     windows: Float[Array, " w"] | None = None
+
+    @property
+    def contact(self) -> AbstractContact:
+        return self.settings.contact
 
     def _args(self, value):
         value = jnp.asarray(0.0 if value is None else value, dtype=jnp.float64)
         windows = _no_windows(self.period) if self.windows is None else self.windows
-        return (
-            value,
-            self.params,
-            self.speed,
-            self.name,
-            self.contact,
-            self.solver,
-            self.rtol,
-            self.atol,
-            self.period,
-            self.max_steps,
-            windows,
-        )
+        return (value, self.params, self.speed, self.name, self.settings, self.period, windows)
 
-    def with_windows(self, r=None) -> "_MapSetup":
+    def with_windows(self, r=None) -> "MapSetup":
         """This map with grazing windows placed from an orbit's r/delta samples `r` (over
         `period` revolutions); None: none."""
         windows = None if r is None else _grazing_windows(np.asarray(r), self.period)
@@ -348,7 +323,7 @@ class _MapSetup(eqx.Module):
         return apply_control(self.params, self.speed, self.name, jnp.asarray(value))
 
 
-def _newton(setup: _MapSetup, z, value, tol: float, max_iterations: int):
+def _newton(setup: MapSetup, z, value, tol: float, max_iterations: int):
     """Newton's method on $P^k(z) - z = 0$ at fixed control value.
 
     **Returns:** (z, monodromy, residual, converged, iterations), numpy."""
@@ -375,7 +350,7 @@ def _newton(setup: _MapSetup, z, value, tol: float, max_iterations: int):
     return z, jz + np.eye(4), residual, False, iteration
 
 
-def _make_orbit(setup: _MapSetup, z, value, monodromy, residual, converged, iterations, code=None):
+def _make_orbit(setup: MapSetup, z, value, monodromy, residual, converged, iterations, code=None):
     params, speed = setup.at(value)
     points, peak, _, ok = setup.points(z, value) if converged else (None, np.nan, None, False)
     success = bool(converged and ok)
@@ -392,7 +367,7 @@ def _make_orbit(setup: _MapSetup, z, value, monodromy, residual, converged, iter
         poincare=jnp.asarray(points * delta if success else np.full((setup.period, 4), np.nan)),
         monodromy=jnp.asarray(monodromy if success else np.full((4, 4), np.nan)),
         multipliers=jnp.asarray(
-            _sorted_eigvals(monodromy) if success else nan4.astype(np.complex128)
+            sorted_eigvals(monodromy) if success else nan4.astype(np.complex128)
         ),
         max_radius=jnp.asarray(peak if success else np.nan),
         residual=jnp.asarray(residual),
@@ -412,7 +387,7 @@ def _detect_period(points: np.ndarray, tol: float, longest: int) -> int | None:
     return None
 
 
-def _settled_guess(
+def settled_state(
     params: RotorParams,
     speed: Scalar,
     period: int,
@@ -477,7 +452,7 @@ def periodic_orbit(
     - `period`: k, the revolutions after which the orbit repeats (1 for synchronous P1).
     - `x0`: a state $(u_x, u_x', u_y, u_y')$ (m, primes $d/d\tau$) at $\tau = 0$ to start
       Newton's method from, e.g. a `Response.poincare` point. None: from a simulation of
-      `settle` revolutions from the static deflection (`_settled_guess`).
+      `settle` revolutions from the static deflection (`settled_state`).
     - `contact`: the contact law.
     - `solver`: a diffrax adaptive solver; default `Tsit5`.
     - `rtol`, `atol`: integrator tolerances (atol in m). Tighter than `simulate`'s defaults:
@@ -497,8 +472,8 @@ def periodic_orbit(
     period = check_int(caller, "period", period)
     max_newton_steps = check_int(caller, "max_newton_steps", max_newton_steps)
     settle = check_int(caller, "settle", settle)
-    max_steps = resolve_max_steps(caller, max_steps)
-    check_tolerances(caller, rtol, atol)
+    options = dict(contact=contact, solver=solver, max_steps=max_steps)
+    settings = integration(caller, rtol=rtol, atol=atol, **options)
     check_tolerance(caller, "newton_tol", newton_tol, 1.0)
     n = resolve_speed(params, speed_ratio, speed, caller)
     if x0 is not None:
@@ -507,12 +482,9 @@ def periodic_orbit(
             raise ValueError(
                 f"{caller}: x0 must be a finite state [ux, ux', uy, uy'] of shape (4,), got {x0!r}"
             )
-    solver = default_solver() if solver is None else solver
-    setup = _MapSetup(
-        params, n, contact, solver, jnp.asarray(rtol), jnp.asarray(atol), None, period, max_steps
-    )
+    setup = MapSetup(params, n, settings, None, period)
     if x0 is None:
-        x0 = _settled_guess(params, n, period, contact, settle)
+        x0 = settled_state(params, n, period, contact, settle)
         if x0 is None:
             nan = np.full(4, np.nan)
             failed = PeriodicOrbit.code(RESULTS.guess_failed)

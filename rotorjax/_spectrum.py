@@ -182,7 +182,7 @@ def full_spectrum(
     return FullSpectrum(order=jnp.asarray(order), amplitude=amplitude)
 
 
-def _full_amplitude(response: Response, window: str = "hann"):
+def full_amplitude(response: Response, window: str = "hann"):
     """`(order, amplitude)` of the full spectrum, unchecked and traceable (the orders are
     static): what `full_spectrum` returns, and what a sweep keeps per member."""
     return _full_amplitude_of(response.ux, response.uy, response.samples_per_revolution, window)

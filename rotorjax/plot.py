@@ -658,7 +658,7 @@ def redraw(result, *, delta: float | None = None) -> dict:
 
     **Raises:** `TypeError` for a result with no figure.
     """
-    from ._continuation import Branch
+    from ._branch import Branch
     from ._maps import Basins
     from ._orbit import Orbit
     from ._periodic import PeriodicOrbit

@@ -108,7 +108,7 @@ def test_lyapunov_divergent_fails():
 
 
 def test_lyapunov_divergence_in_tangent_leg_fails():
-    # No transient: the divergence happens in the per-revolution maps (`_flow`).
+    # No transient: the divergence happens in the per-revolution maps (`flow_map`).
     with pytest.warns(RuntimeWarning, match="a revolution of the tangent propagation failed"):
         out = rj.lyapunov(P, 1.54, revolutions=6, transient=0, x0=[2 * D, 0, 0, 0])
     _assert_lyapunov_diverged(out, 2, "a revolution of the tangent propagation failed")
@@ -459,7 +459,7 @@ def test_store_written_by_another_version_is_refused(tmp_path, monkeypatch):
     recorded = json.loads((store / "sweep.json").read_text())["definition"]["code"]
     assert recorded["rotorjax"] == rj.__version__ and len(recorded["source"]) == 64
     _no_compute(monkeypatch)
-    monkeypatch.setattr(rj, "__version__", "99.0")
+    monkeypatch.setattr(rj._misc, "VERSION", "99.0")
     words = r"code\.rotorjax: store has '.*', this sweep has '99\.0'.*delete the folder .*store"
     with pytest.raises(ValueError, match=words + ".* or pass a new store path"):
         _small_sweep(store)

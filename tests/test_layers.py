@@ -44,45 +44,24 @@ LAYERS = (
             "_analysis",
             "_periodic",
             "_continuation",
+            "_branch",
             "_orbit",
             "_probes",
             "_sweep",
+            "_sweep_result",
+            "_members",
             "_store",
             "_maps",
         ),
     ),
-    ("identification", ("_identify", "_compare", "_steady", "_verdict", "_unknowns")),
+    ("identification", ("_identify",)),
     ("files and figures", ("_io", "plot", "_figures")),
     ("entry points", ("_cli", "__init__")),
 )
 
-# Imports that break the rules today in files other helpers of the "one house" issue own;
-# this list only shrinks. `_sweep` reads `rotorjax.__version__` for a store's code
-# definition (a test patches that attribute, so it is read from the package at run time).
-ALLOWED_UPWARD = {("rotorjax._sweep", "rotorjax")}
-
-# `from .x import _name` across modules, in files this test's author may not edit; each
-# entry is (importing module, imported module, name). Give the shared thing a public name
-# in its private module and delete its entry.
-ALLOWED_PRIVATE = {
-    # integration and analysis functions (helper 3)
-    ("rotorjax._continuation", "rotorjax._periodic", "_MapSetup"),
-    ("rotorjax._continuation", "rotorjax._periodic", "_contact_episodes"),
-    ("rotorjax._continuation", "rotorjax._periodic", "_settled_guess"),
-    ("rotorjax._continuation", "rotorjax._periodic", "_sorted_eigvals"),
-    ("rotorjax._lyapunov", "rotorjax._solve", "_flow"),
-    ("rotorjax._lyapunov", "rotorjax._solve", "_solve"),
-    ("rotorjax._periodic", "rotorjax._solve", "_controller"),
-    ("rotorjax._periodic", "rotorjax._solve", "_flow"),
-    ("rotorjax._sweep", "rotorjax._lyapunov", "_exponents"),
-    ("rotorjax._sweep", "rotorjax._solve", "_solve"),
-    ("rotorjax._sweep", "rotorjax._solve", "_solve_by_revolution"),
-    # the parameters and the spectrum (helper 5)
-    ("rotorjax._gravity", "rotorjax._params", "_concrete"),
-    ("rotorjax._misc", "rotorjax._params", "_concrete"),
-    ("rotorjax._solve", "rotorjax._params", "_concrete"),
-    ("rotorjax._sweep", "rotorjax._spectrum", "_full_amplitude"),
-}
+# No exceptions: every import points down or sideways, and no private name crosses modules.
+ALLOWED_UPWARD: set = set()
+ALLOWED_PRIVATE: set = set()
 
 
 def _modules() -> dict[str, Path]:
