@@ -455,20 +455,15 @@ def continuation(
     is issued); a branch that stops short of `stop` keeps the points it found.
 
     For example, PS1 at $n = 1.54\bar\omega_n$ continued in `c` from $\zeta = 0.55$ down to
-    0.44: the orbit a simulation settles on at 0.55 touches the stator once per revolution.
-    At $\zeta \approx 0.500215$ a second maximum of $r$ reaches the clearance (grazing)
-    and the branch folds there too, at $\zeta = 0.5002142$: on the two-contact side a
-    multiplier rises as the square root of the penetration, from 0.12 to +1 within a
-    few $10^{-6}$ in $\zeta$ (about as finely as the grazing point is located from the
-    sampled orbit, so the two events may be listed in either order). It returns unstable,
-    with two contacts per revolution, up to a smooth fold at $\zeta = 0.54289$, and comes
-    down again as the stable two-contact orbit a simulation settles on below
-    $\zeta = 0.535$; that one period-doubles at $\zeta \approx 0.4701$ (the sweep: P1 at
-    0.48, P2 at 0.46), where the doubled branch is entered. (The multipliers of this
-    rubbing orbit scatter by about $10^{-3}$ between nearby $\zeta$, which places the
-    crossing of $-1$ only to about $10^{-4}$ in $\zeta$; hence four digits.) The two stable
-    P1 orbits coexist for $0.50021 < \zeta < 0.54289$ (simulations followed up and down in
-    $\zeta$ jump between them there).
+    0.44: the orbit a simulation settles on at 0.55 touches the stator once per revolution;
+    where a second maximum of $r$ reaches the clearance the branch grazes and folds (on the
+    two-contact side a multiplier rises as the square root of the penetration, so the two
+    events lie close together and may be listed in either order); it returns unstable,
+    with two contacts per revolution, to a smooth fold, and comes down again as the stable
+    two-contact orbit a simulation settles on, which period-doubles, where the doubled
+    branch is entered. Between the two folds the two stable P1 orbits coexist
+    (simulations followed up and down in $\zeta$ jump between them there).
+    `tests/test_continuation.py` locates these events.
 
     **Raises:** `ValueError`/`TypeError` for a bad argument, before any integration.
     """

@@ -44,9 +44,9 @@ JSON.
 
 **Why netCDF4-python (engine "netcdf4") and not h5netcdf.** xarray writes netCDF-4
 through either; the files are the same format (HDF5 underneath) and each reads the
-other's (`benchmarks/files.py` checks both ways). netCDF4-python wrote and read a
-sweep-sized result several times faster than h5netcdf in every run measured
-(the numbers are in that benchmark's section of docs/benchmarks.md). It is the binding of
+other's (`benchmarks/files.py` checks both ways). netCDF4-python writes and reads a
+sweep-sized result faster than h5netcdf (the numbers are in that benchmark's section of
+docs/benchmarks.md). It is the binding of
 Unidata's reference netCDF-C library, which every netCDF tool (ncdump, Panoply, MATLAB's
 ncread) is built on, and xarray's default engine, so `xarray.open_dataset(path)` with no
 arguments reads these files through the library that wrote them. Its wheels (Linux,

@@ -94,7 +94,7 @@ class VectorField(eqx.Module):
       $\tau = 0$ (a keyphasor pulse): the forcing is $e(\cos(\tau+\varphi),
       \sin(\tau+\varphi))$; default 0, the paper's (exactly: $\tau + 0 = \tau$).
     - `fast_forcing`: evaluate $\sin\tau, \cos\tau$ with `sincos` (one shared range
-      reduction, ~6x cheaper than XLA's pair on a CPU, valid for $|\tau| < 1.6\cdot10^6$);
+      reduction, cheaper than XLA's pair on a CPU, valid for $|\tau| < 1.6\cdot10^6$);
       sweeps use it.
 
     Called as `field(tau, x, args)` (diffrax's `ODETerm` convention; `args` is unused).

@@ -32,13 +32,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._integrate import Span, integrate
+from .._settings import Integration
+from .._vector_field import RotorModel
 from .._contact import AbstractContact, SmoothContact
-from .._controller import switching_controller
 from .._custom_types import Array, Float
 from .._orbit import Orbit
 from .._params import RotorParams
-from .._solve import default_solver, divergence_event
-from .._vector_field import VectorField
+from .._solve import default_solver
 from ._unknowns import build_contact, build_params, fitted_values, nuisance_values, unknown_labels
 
 # A window's solve fails on step budget, integrator failure or divergence beyond the bound.
@@ -84,23 +85,16 @@ class ShootingProblem(eqx.Module):
         contact = build_contact(theta, contact, self.fit)
         phase, _ = nuisance_values(theta, self.fit, self.phase0, self.offset0)
         delta = self.guess.delta
-        field = VectorField(params, contact, self.speed, phase)
-        pid = diffrax.PIDController(rtol=self.rtol, atol=self.atol)
-        sol = diffrax.diffeqsolve(
-            diffrax.ODETerm(field),
-            self.solver,
-            taus[0],
-            taus[-1],
-            None,
+        settings = Integration(contact, self.solver, self.rtol, self.atol, self.max_steps)
+        sol, code = integrate(
+            RotorModel(params, phase),
+            settings,
+            self.speed,
             z * delta,
-            saveat=diffrax.SaveAt(ts=taus),
-            stepsize_controller=switching_controller(pid, field),
-            adjoint=diffrax.ForwardMode(),
-            max_steps=self.max_steps,
-            throw=False,
-            event=divergence_event(params),
+            Span(taus[0], taus[-1]),
+            diffrax.SaveAt(ts=taus),
         )
-        ok = sol.result == diffrax.RESULTS.successful
+        ok = code == 0
         return sol.ys / delta, (sol.ys, ok)
 
     def residual_parts(self, ys, z, theta):

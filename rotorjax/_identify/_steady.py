@@ -43,12 +43,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._controller import switching_controller
+from .._integrate import Span, integrate
+from .._settings import Integration
+from .._vector_field import RotorModel
 from .._custom_types import Array, Float, Scalar
 from .._params import RotorParams
-from .._solve import TWO_PI, divergence_event, invalid_inputs
+from .._solve import TWO_PI, invalid_inputs
 from ._unknowns import build_contact, build_params, unknown_labels, nuisance_values
-from .._vector_field import VectorField
 
 # The longest period a record is tested for (`record_period`).
 PERIOD_LONGEST = 8
@@ -116,26 +117,19 @@ class _SteadyProblem(eqx.Module):
         params = build_params(theta, self.guess, self.fit)
         contact = build_contact(theta, contact, self.fit)
         phase, _ = nuisance_values(theta, self.fit, self.phase0, self.offset0)
-        field = VectorField(params, contact, self.speed, phase)
         end = TWO_PI * self.period
         delta = self.guess.delta
-        pid = diffrax.PIDController(rtol=self.rtol, atol=self.atol)
-        sol = diffrax.diffeqsolve(
-            diffrax.ODETerm(field),
-            self.solver,
-            0.0,
-            end,
-            None,
+        settings = Integration(contact, self.solver, self.rtol, self.atol, self.max_steps)
+        sol, code = integrate(
+            RotorModel(params, phase),
+            settings,
+            self.speed,
             z * delta,
-            saveat=diffrax.SaveAt(ts=jnp.append(self.phases, end)),
-            stepsize_controller=switching_controller(pid, field),
-            adjoint=diffrax.ForwardMode(),
-            max_steps=self.max_steps * self.period,
-            throw=False,
-            event=divergence_event(params),
+            Span(0.0, end, self.period),
+            diffrax.SaveAt(ts=jnp.append(self.phases, end)),
         )
         ys = sol.ys / delta
-        ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(ys))
+        ok = (code == 0) & jnp.all(jnp.isfinite(ys))
         ok = ok & ~invalid_inputs(params, contact, self.speed, z, self.rtol, self.atol)
         return ys, ok
 
