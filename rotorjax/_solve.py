@@ -24,7 +24,8 @@ paper), and a rotor off the stator moves about its static deflection, so a state
 clearances out, or ten times the static sag where gravity alone puts the rotor far from
 the centre, is no response of the model but a numerical blow-up (too loose tolerances)
 or a unit slip (metres given for clearances). The test is a boolean diffrax `Event`
-checked after every step (`divergence_event`); `simulate`, `sweep`, `periodic_orbit`,
+checked after every step (`_integrate.model_divergence_event`, which `integrate` adds to
+every solve); `simulate`, `sweep`, `periodic_orbit`,
 `lyapunov` and `identify` all integrate with it. An initial state beyond
 $\max(10\,\delta, 10\,|u_s|)$ draws a warning (`check_initial_state`).
 
@@ -49,7 +50,7 @@ import numpy as np
 from ._contact import AbstractContact, HardContact
 from ._custom_types import BoolScalar, IntScalar, Poincare, Scalar, State, Taus, Waveform
 from ._dataset import AbstractSavable
-from ._integrate import SOLVE_OUTCOMES, Span, integrate, model_divergence_event
+from ._integrate import SOLVE_OUTCOMES, Span, integrate
 from ._layout import REVOLUTION_ATTRS, Layout, dims_for, layout_of, register, scalars
 from ._misc import check_int, resolve_initial_state, resolve_speed
 from ._params import RotorParams, concrete_value
@@ -105,12 +106,6 @@ def _culprits(params: RotorParams, contact: AbstractContact, speed) -> str:
     if valid is not None and not np.all(valid):
         bad.append(f"the contact law {contact!r}")
     return ", ".join(bad)
-
-
-def divergence_event(params: RotorParams, scale=1.0) -> diffrax.Event:
-    """A boolean diffrax `Event` that stops a solve once |u| > `divergence_bound(params)`;
-    `scale`: the unit of the integrated state in metres (1, or delta for scaled states)."""
-    return model_divergence_event(RotorModel(params), scale)
 
 
 def invalid_inputs(
