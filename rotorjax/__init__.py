@@ -25,6 +25,7 @@ from ._contact import SmoothContact as SmoothContact
 from ._branch import Branch as Branch
 from ._branch import BranchEvent as BranchEvent
 from ._continuation import continuation as continuation
+from ._fe import FERotor as FERotor
 from ._gravity import gravity_forcing as gravity_forcing
 from ._gravity import gravity_threshold as gravity_threshold
 from ._identify import ContactLawComparison as ContactLawComparison

@@ -52,18 +52,21 @@ class Span(NamedTuple):
 
 
 class _Beyond(eqx.Module):
-    """diffrax event condition: the deflection is beyond `bound` (m)."""
+    """diffrax event condition: the rub node's deflection (the model's output) is beyond
+    `bound` (m)."""
 
     bound: Scalar
+    model: AbstractModel
 
     def __call__(self, t, y, args, **kwargs):
-        return y[0] * y[0] + y[2] * y[2] > self.bound * self.bound
+        u = self.model.output(y)
+        return u[0] * u[0] + u[2] * u[2] > self.bound * self.bound
 
 
 def model_divergence_event(model: AbstractModel, scale=1.0) -> diffrax.Event:
     """A boolean diffrax `Event` that stops a solve once the rub node's deflection exceeds
     `model.divergence_bound()`; `scale`: the unit of the integrated state in metres."""
-    return diffrax.Event(_Beyond(model.divergence_bound() / scale))
+    return diffrax.Event(_Beyond(model.divergence_bound() / scale, model))
 
 
 def result_code(sol: diffrax.Solution) -> IntScalar:

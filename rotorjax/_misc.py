@@ -152,3 +152,31 @@ def resolve_initial_state(params: RotorParams, x0, contact: AbstractContact, cal
     x0 = jnp.asarray(x0, dtype=jnp.float64)
     check_finite(caller, "x0", x0)
     return x0
+
+
+def resolve_model_state(model, x0, caller: str) -> State:
+    """The initial state of a rotor model other than the paper's (an `AbstractModel`, e.g.
+    an `FERotor`): None for its default start (`model.initial_state()`, the static
+    deflection), or a finite state of shape (`model.state_size`,)."""
+    size = model.state_size
+    if x0 is None:
+        state = model.initial_state()
+        if concrete_value(state) is not None and not np.all(np.isfinite(concrete_value(state))):
+            raise ValueError(
+                f"{caller}: the default start, the static deflection K q = f_g, is undefined: "
+                f"the stiffness matrix K is singular; pass x0 (a state (q, q') of shape ({size},))"
+            )
+        return state
+    if isinstance(x0, str):
+        raise ValueError(
+            f"{caller}: x0 must be None or a state (q, q') of shape ({size},) for a "
+            f"{type(model).__name__}, got {x0!r} (x0='equilibrium' is not yet available for it)"
+        )
+    if np.shape(x0) != (size,):
+        raise ValueError(
+            f"{caller}: x0 must be a state (q, q') of shape ({size},) (metres and radians, "
+            f"primes d/dtau), got shape {np.shape(x0)}"
+        )
+    x0 = jnp.asarray(x0, dtype=jnp.float64)
+    check_finite(caller, "x0", x0)
+    return x0

@@ -51,7 +51,7 @@ from ._custom_types import BoolScalar, IntScalar, Poincare, Scalar, State, Taus,
 from ._dataset import AbstractSavable
 from ._integrate import SOLVE_OUTCOMES, Span, integrate, model_divergence_event
 from ._layout import REVOLUTION_ATTRS, Layout, dims_for, layout_of, register, scalars
-from ._misc import check_int, resolve_initial_state, resolve_speed
+from ._misc import check_int, resolve_initial_state, resolve_model_state, resolve_speed
 from ._params import RotorParams, concrete_value
 from ._results import RESULTS, AbstractCodedResult, message
 from ._settings import Integration, integration
@@ -60,7 +60,9 @@ from ._statics import equilibrium_solve
 from ._vector_field import (
     DIVERGENCE_CLEARANCES,
     DIVERGENCE_STATIC as DIVERGENCE_STATIC,
+    AbstractModel,
     RotorModel,
+    as_model,
     divergence_bound,
 )
 
@@ -72,7 +74,7 @@ def solve_reasons(result, codes: np.ndarray, culprits: str = "") -> list[str]:
     `outcomes` name them): a divergence names the bound's value (m) unless it is traced
     (eager `jax.grad` with respect to delta); invalid inputs name the `culprits`, the inputs
     found out of range (empty where none can be named: traced tolerances are not kept)."""
-    bound = concrete_value(divergence_bound(result.params))
+    bound = concrete_value(as_model(result.params).divergence_bound())
     bounds = np.broadcast_to(np.nan if bound is None else bound, np.shape(result.success))
     words = []
     for c, b in zip(codes, bounds.ravel()):
@@ -118,13 +120,15 @@ def invalid_inputs(
 ) -> BoolScalar:
     """True where a (traced) input is out of the model's range: see the module docstring.
     `speed` must be > 0, `rtol` in (0, 1), `atol` > 0, and they and `x0` finite."""
-    fields = [getattr(params, f.name) for f in dataclasses.fields(params)]
+    fields = jax.tree_util.tree_leaves(params)
     finite = [jnp.all(jnp.isfinite(jnp.asarray(v))) for v in fields]
     finite += [jnp.all(jnp.isfinite(jnp.asarray(v))) for v in (speed, x0, rtol, atol)]
     bad = ~jnp.all(jnp.stack(finite))
-    bad = bad | (params.m <= 0) | (params.delta <= 0)
+    # The fields a model has of these names (an FERotor: delta, kc, mu).
+    for name in ("m", "delta"):
+        bad = bad | (getattr(params, name, 1.0) <= 0)
     for name in ("kxx", "kyy", "c", "e", "kc", "mu"):
-        bad = bad | (getattr(params, name) < 0)
+        bad = bad | (getattr(params, name, 0.0) < 0)
     # A zero speed never reaches the end time; a zero rtol passes every step untested.
     bad = bad | jnp.any(jnp.asarray(speed) <= 0)
     bad = bad | jnp.any(jnp.asarray(rtol) <= 0) | jnp.any(jnp.asarray(rtol) >= 1)
@@ -155,10 +159,11 @@ def check_initial_state(params: RotorParams, x0: State, caller: str) -> None:
     if x is None:
         return
     delta = concrete_value(params.delta)
-    bound = concrete_value(divergence_bound(params) / DIVERGENCE_CLEARANCES * 10.0)
+    bound = concrete_value(as_model(params).divergence_bound() / DIVERGENCE_CLEARANCES * 10.0)
     if delta is None or bound is None:
         return
-    r = np.hypot(x[..., 0], x[..., 2])
+    u = np.asarray(as_model(params).output(x))
+    r = np.hypot(u[..., 0], u[..., 2])
     if np.any(r > bound):
         warnings.warn(
             f"rotorjax.{caller}: the initial deflection |u| = {float(np.max(r)):.3g} m is "
@@ -353,8 +358,8 @@ def solve_window(
     which derivatives need; "landing" only retries a rejected step across it to end next
     to the crossing, for solves that are not differentiated (both in
     `rotorjax._controller`). With "switching", the legs' start and end times are opaque
-    to XLA (`opaque_times`)."""
-    model = RotorModel(params)
+    to XLA (`opaque_times`). `params`: `RotorParams` or a model (`AbstractModel`)."""
+    model = as_model(params)
     skip = window.revolutions - window.keep
     opaque = settings.control == "switching"
     y, stats = _transient(model, settings, speed, x0, skip, opaque)
@@ -384,20 +389,23 @@ def _response(params, speed, x0, settings: Integration, window: Window, ys, stat
     code = jnp.where(
         (stats.code == 0) & ~jnp.all(jnp.isfinite(ys)), Response.code(RESULTS.nonfinite), stats.code
     )
-    start = jnp.asarray(x0, dtype=jnp.float64)
-    beyond = jnp.hypot(start[0], start[2]) > divergence_bound(params)
+    model = as_model(params)
+    start = model.output(jnp.asarray(x0, dtype=jnp.float64))
+    beyond = jnp.hypot(start[0], start[2]) > model.divergence_bound()
     code = jnp.where(beyond, Response.code(RESULTS.diverged), code)
     invalid = invalid_inputs(params, contact, speed, x0, rtol, atol)
     code = jnp.where(invalid, Response.code(RESULTS.invalid_inputs), code)
     success = code == 0
     ys = nan_unless(success, ys, (params, contact, speed, x0, rtol, atol))
+    # The rub node's columns; the last sample is the whole state, where a solve continues.
+    out = model.output(ys)
     return Response(
         params=params,
         contact=contact,
         speed=jnp.asarray(speed, dtype=jnp.float64),
         tau=taus[:-1],
-        waveform=ys[:-1],
-        poincare=ys[:-1:samples_per_revolution],
+        waveform=out[:-1],
+        poincare=out[:-1:samples_per_revolution],
         final_state=ys[-1],
         success=success,
         result=code,
@@ -525,7 +533,7 @@ def _without_equilibrium(response: Response, found) -> Response:
 
 
 def simulate(
-    params: RotorParams,
+    params: RotorParams | AbstractModel,
     speed_ratio=None,
     *,
     speed=None,
@@ -547,7 +555,8 @@ def simulate(
 
     **Arguments:**
 
-    - `params`: the `RotorParams`.
+    - `params`: the `RotorParams`, or an `FERotor` (the `Response` then holds its rub
+      node's columns, and `final_state` its whole state $(q, q')$).
     - `speed_ratio`: shaft speed as $n/\bar\omega_n$; or `speed`: $n$ in rad/s. Exactly one.
     - `revolutions`: revolutions to integrate in all (the paper uses 500, or 1500 at low
       damping); `keep`: the last revolutions to return, 1 <= keep <= revolutions (the
@@ -587,7 +596,9 @@ def simulate(
     )
     n = resolve_speed(params, speed_ratio, speed, caller)
     found = True
-    if isinstance(x0, str) and x0 == "equilibrium":
+    if isinstance(params, AbstractModel):
+        state = resolve_model_state(params, x0, caller)
+    elif isinstance(x0, str) and x0 == "equilibrium":
         # A failed equilibrium is a numerical failure: reported in the Response, not raised.
         u, found, _ = equilibrium_solve(params, contact)
         state = jnp.where(found, jnp.stack([u[0], 0.0, u[1], 0.0]), 0.0)

@@ -237,3 +237,9 @@ class RotorModel(AbstractModel):
 
     def output(self, states) -> State:
         return states
+
+
+def as_model(params) -> AbstractModel:
+    """`params` as the model `integrate` takes: a model itself, or the paper's rotor
+    (`RotorModel`) for `RotorParams`."""
+    return params if isinstance(params, AbstractModel) else RotorModel(params)

@@ -27,6 +27,7 @@ LAYERS = (
             "_params",
             "_contact",
             "_vector_field",
+            "_fe",
             "_gravity",
             "presets",
             "_statics",

@@ -75,7 +75,26 @@ VOCABULARY = {
     ),
     "mu": Arg("Coulomb friction coefficient", "float"),
     "kc": Arg("contact stiffness (N/m)", "float"),
-    "g": Arg("gravitational acceleration (m/s^2)", "float", 9.81),
+    "g": Arg(
+        "gravitational acceleration (m/s^2)",
+        "float",
+        9.81,
+        others={
+            "FERotor": (
+                0.0,
+                "a rotor given by its matrices need not lie with y vertical (a vertical "
+                "machine, a model whose static load is already in it): its gravity is opt-in",
+            )
+        },
+    ),
+    # --- the finite-element rotor ---
+    "M": Arg("an FE rotor's mass matrix (kg, kg m^2), DOFs (x, y, alpha, beta) a node", None),
+    "K": Arg("an FE rotor's stiffness matrix (N/m, N m/rad)", None),
+    "C": Arg("an FE rotor's damping matrix (N s/m; None: none)", None, None),
+    "G": Arg("an FE rotor's gyroscopic matrix, times the speed (None: none)", None, None),
+    "rub_node": Arg("the node of an FE rotor whose x, y meet the stator", "int"),
+    "imbalance": Arg("an FE rotor's unbalance {node: (m_e (kg m), phase (rad))}", "dict", None),
+    "states": Arg("states of a model, shape (..., state_size)", None),
     "i": Arg("the parameter-set number of Table A1 / A2", "int"),
     "literal_kc": Arg(
         "take Table A1's kc as printed rather than as the figures need", "bool", False
@@ -98,6 +117,7 @@ VOCABULARY = {
             ),
             "VectorField": (REQUIRED, "a vector field is built for one given law"),
             "DimensionalVectorField": (REQUIRED, "a vector field is built for one given law"),
+            "FERotor.vector_field": (REQUIRED, "a vector field is built for one given law"),
         },
     ),
     "law": Arg("the hard law a `SmoothContact` smooths", "AbstractHardLaw", rj.HardContact()),
