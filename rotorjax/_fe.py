@@ -19,7 +19,11 @@ Time: as for the paper's rotor, $\tau = n t$ and primes $d/d\tau$ (`VectorField`
 by $n^2$, the state $z = (q, q')$ obeys
 
 $$q'' = M^{-1}\Big[\frac{f_g + f_c - K q}{n^2} - \Big(\frac{C}{n} + G\Big) q'
-        + m_e\text{-terms}(\tau)\Big].$$
+        + \sum_{\text{imbalance}} m_e \big(\cos(\tau + \varphi), \sin(\tau + \varphi)\big)
+        \Big],$$
+
+the unbalance entering at its node's $x, y$ rows; $M^{-1}$ is formed once per solve
+(from the Cholesky factor of $M$), outside the integrator's loop.
 
 The output map (`FERotor.output`) gives the rub node's $(u_x, u_x', u_y, u_y')$, the four
 columns that `Response` keeps and every analysis reads.
@@ -260,7 +264,17 @@ class FERotor(AbstractModel):
         speed `speed` (rad/s); `fast_forcing`: `sincos` for the unbalance."""
         chol = jnp.linalg.cholesky(self.M)
         inverse = jax.scipy.linalg.cho_solve((chol, True), jnp.eye(self.M.shape[0]))
-        return _FEField(self, contact, jnp.asarray(speed, dtype=jnp.float64), inverse, fast_forcing)
+        cos_load, sin_load = self._unbalance()
+        return _FEField(
+            self,
+            contact,
+            jnp.asarray(speed, dtype=jnp.float64),
+            inverse,
+            self.gravity_force(),
+            cos_load,
+            sin_load,
+            fast_forcing,
+        )
 
     def initial_state(self):
         """The static deflection under gravity, $K q = f_g$, with zero velocity."""
@@ -282,13 +296,17 @@ class FERotor(AbstractModel):
 
 
 class _FEField(eqx.Module):
-    """The FE rotor's right-hand side for one contact law and speed (`FERotor.vector_field`),
-    with the switching function at the rub node."""
+    r"""The FE rotor's right-hand side for one contact law and speed (`FERotor.vector_field`),
+    with the switching function at the rub node; `inverse_mass`, `gravity` ($f_g$) and the
+    unbalance's coefficients of $\cos\tau$, $\sin\tau$ (over $n^2$) are formed once."""
 
     rotor: FERotor
     contact: AbstractContact
     speed: Scalar
     inverse_mass: Matrix
+    gravity: Float[Array, " dofs"]
+    cos_load: Float[Array, " dofs"]
+    sin_load: Float[Array, " dofs"]
     fast_forcing: bool = eqx.field(static=True, default=False)
 
     def __call__(self, tau, z, args=None):
@@ -300,13 +318,13 @@ class _FEField(eqx.Module):
             ux, uy, rotor.kc, rotor.mu, rotor.delta, vx=n * vx, vy=n * vy, speed=n
         )
         x, y = rotor._dof(rotor.rub_node, 0), rotor._dof(rotor.rub_node, 1)
-        static = (rotor.gravity_force() - rotor.K @ q).at[x].add(fx).at[y].add(fy)
+        static = (self.gravity - rotor.K @ q).at[x].add(fx).at[y].add(fy)
         if self.fast_forcing:
             sin_tau, cos_tau = sincos(tau)
         else:
             sin_tau, cos_tau = jnp.sin(tau), jnp.cos(tau)
-        a, b = rotor._unbalance()
-        load = static / n**2 - (rotor.C / n + rotor.G) @ v + a * cos_tau + b * sin_tau
+        unbalance = self.cos_load * cos_tau + self.sin_load * sin_tau
+        load = static / n**2 - (rotor.C / n + rotor.G) @ v + unbalance
         return jnp.concatenate([v, self.inverse_mass @ load])
 
     def switching(self, z):

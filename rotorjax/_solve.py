@@ -190,7 +190,9 @@ class Response(AbstractCodedResult, AbstractSavable):
     - `poincare`: the state at $\\tau = 2\\pi k$ for the last `keep` revolutions
       ($k = $ `revolutions - keep, ..., revolutions - 1`), shape `(keep, 4)`; each is a step end
       point of the integrator.
-    - `final_state`: the state at $\\tau = 2\\pi\\,$`revolutions`, where a continuation starts.
+    - `final_state`: the state at $\\tau = 2\\pi\\,$`revolutions`, where a continuation starts
+      (for an `FERotor`, its whole state $(q, q')$; `tau`, `waveform` and `poincare` hold its
+      rub node's $(u_x, u_x', u_y, u_y')$).
     - `success`, `result`: whether the solve succeeded, and a code that `reason` explains
       (1 step budget, 2 integrator failure, 3 non-finite state, 4 no equilibrium, 5 divergence beyond
       $\\max(100\\delta, 10|u_s|)$, 6 invalid traced inputs; see the module docstring).
