@@ -568,6 +568,7 @@ def simulate(
       paper's static deflection with zero velocity; "equilibrium" for the static
       equilibrium including contact (`equilibrium_state`); where none is found the
       `Response` reports it (`success=False`, a `reason`, NaN data), it does not raise.
+      For an `FERotor`: None (its static deflection) or its whole state $(q, q')$.
     - `contact`: `HardContact()` (the paper's law) or `SmoothContact(width)`.
     - `solver`: a diffrax adaptive solver; default `Tsit5(scan_kind="bounded")`.
     - `rtol`, `atol`: tolerances of the PID step-size controller (atol in metres).

@@ -59,7 +59,7 @@ PAPER_TOLERANCES = (
 
 VOCABULARY = {
     # --- the model ---
-    "params": Arg("the rotor's `RotorParams`", "RotorParams"),
+    "params": Arg("the rotor's `RotorParams` (simulate: or an `FERotor`)", "RotorParams"),
     "m": Arg("rotor mass (kg)", "float"),
     "kxx": Arg("support stiffness along x (N/m)", "float"),
     "kyy": Arg("support stiffness along y (N/m)", "float"),
