@@ -29,6 +29,8 @@ The output map (`FERotor.output`) gives the rub node's $(u_x, u_x', u_y, u_y')$,
 columns that `Response` keeps and every analysis reads.
 """
 
+import copy
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -94,6 +96,19 @@ def _check_scalar(name: str, value, strict: bool) -> Scalar:
     return a
 
 
+def _check_node(name: str, node, nodes: int) -> int:
+    """`node` as a node index in [0, `nodes` - 1], or a `ParameterError` naming `name`."""
+    if isinstance(node, bool) or not isinstance(node, (int, np.integer)):
+        raise ParameterError(name, f"FERotor: {name} must be an integer, got {node!r}")
+    if not 0 <= node < nodes:
+        raise ParameterError(
+            name,
+            f"FERotor: {name} must be in [0, {nodes - 1}] (the rotor has {nodes} nodes), "
+            f"got {node}",
+        )
+    return int(node)
+
+
 def _imbalance_arrays(imbalance, nodes: int):
     """`{node: (m_e, phase)}` as (nodes tuple, m_e array, phase array), checked."""
     if not isinstance(imbalance, dict):
@@ -142,6 +157,8 @@ class FERotor(AbstractModel):
     - `imbalance`: `{node: (m_e, phase)}`, the unbalance at each node (kg m) and its
       direction at $\tau = 0$ (rad); default none.
     - `g`: gravitational acceleration (m/s^2) along $-y$; default 0 (no gravity).
+    - `probe_node`: the node whose $(u_x, u_x', u_y, u_y')$ the analyses read (`output`);
+      default None, the rub node. `observed_at(node)` gives a copy observed elsewhere.
 
     Speeds: `speed_ratio` is relative to `omega_bar`, the lowest undamped natural frequency
     of the non-rotating rotor without contact.
@@ -164,6 +181,7 @@ class FERotor(AbstractModel):
     g: Scalar
     rub_node: int = eqx.field(static=True)
     imbalance_nodes: tuple = eqx.field(static=True)
+    probe_node: int | None = eqx.field(static=True)
 
     def __init__(
         self,
@@ -178,6 +196,7 @@ class FERotor(AbstractModel):
         mu,
         imbalance: dict | None = None,
         g: float = 0.0,
+        probe_node: int | None = None,
     ):
         self.M = _matrix("M", M)
         dofs = self.M.shape[0]
@@ -195,17 +214,10 @@ class FERotor(AbstractModel):
             _check_symmetric(name, getattr(self, name))
         _check_positive_definite("M", self.M)
         nodes = 1 if dofs == 2 else dofs // 4
-        if isinstance(rub_node, bool) or not isinstance(rub_node, (int, np.integer)):
-            raise ParameterError(
-                "rub_node", f"FERotor: rub_node must be an integer, got {rub_node!r}"
-            )
-        if not 0 <= rub_node < nodes:
-            raise ParameterError(
-                "rub_node",
-                f"FERotor: rub_node must be in [0, {nodes - 1}] (the rotor has {nodes} nodes), "
-                f"got {rub_node}",
-            )
-        self.rub_node = int(rub_node)
+        self.rub_node = int(_check_node("rub_node", rub_node, nodes))
+        self.probe_node = (
+            None if probe_node is None else _check_node("probe_node", probe_node, nodes)
+        )
         self.delta = _check_scalar("delta", delta, strict=True)
         self.kc = _check_scalar("kc", kc, strict=False)
         self.mu = _check_scalar("mu", mu, strict=False)
@@ -283,16 +295,41 @@ class FERotor(AbstractModel):
 
     def divergence_bound(self) -> Scalar:
         r"""$\max(100\,\delta, 10\,|u_s|)$ (m), $u_s$ the rub node's static deflection."""
-        out = self.output(self.initial_state())
+        out = self.rub_output(self.initial_state())
         static = jnp.hypot(out[0], out[2])
         static = jnp.where(jnp.isfinite(static), static, 0.0)
         return jnp.maximum(DIVERGENCE_CLEARANCES * self.delta, DIVERGENCE_STATIC * static)
 
-    def output(self, states) -> State:
-        """The rub node's $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`)."""
+    @property
+    def nodes(self) -> int:
+        """The number of nodes."""
+        return self.M.shape[0] // self.dofs_per_node
+
+    def observed_at(self, node: int) -> "FERotor":
+        """This rotor observed at `node` (a bearing probe's node, say): the same model, whose
+        `output` (what a `Response`'s `waveform` and `poincare` hold and the analyses read)
+        is `node`'s $(u_x, u_x', u_y, u_y')$. The rub stays at `rub_node`."""
+        node = _check_node("node", node, self.nodes)
+        observed = copy.copy(self)
+        # A static field: the same model (the same leaves), another output map.
+        object.__setattr__(observed, "probe_node", node)
+        return observed
+
+    def node_output(self, states, node: int) -> State:
+        """Node `node`'s $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`)."""
         dofs = self.M.shape[0]
-        x, y = self._dof(self.rub_node, 0), self._dof(self.rub_node, 1)
+        x, y = self._dof(node, 0), self._dof(node, 1)
         return states[..., jnp.array([x, dofs + x, y, dofs + y])]
+
+    def output(self, states) -> State:
+        """The observed node's (`probe_node`, by default the rub node's)
+        $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`)."""
+        node = self.rub_node if self.probe_node is None else self.probe_node
+        return self.node_output(states, node)
+
+    def rub_output(self, states) -> State:
+        """The rub node's $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`)."""
+        return self.node_output(states, self.rub_node)
 
 
 class _FEField(eqx.Module):
@@ -313,7 +350,7 @@ class _FEField(eqx.Module):
         rotor, n = self.rotor, self.speed
         dofs = rotor.M.shape[0]
         q, v = z[:dofs], z[dofs:]
-        ux, vx, uy, vy = rotor.output(z)
+        ux, vx, uy, vy = rotor.rub_output(z)
         fx, fy = self.contact.force(
             ux, uy, rotor.kc, rotor.mu, rotor.delta, vx=n * vx, vy=n * vy, speed=n
         )
@@ -333,7 +370,7 @@ class _FEField(eqx.Module):
         rotor = self.rotor
         if self.contact.switching(jnp.zeros(()), jnp.zeros(()), rotor.delta) is None:
             return None
-        ux, vx, uy, vy = rotor.output(z)
+        ux, vx, uy, vy = rotor.rub_output(z)
 
         def g(ux, uy):
             return self.contact.switching(ux, uy, rotor.delta)

@@ -157,7 +157,7 @@ def check_initial_state(params: RotorParams, x0: State, caller: str) -> None:
     bound = concrete_value(as_model(params).divergence_bound() / DIVERGENCE_CLEARANCES * 10.0)
     if delta is None or bound is None:
         return
-    u = np.asarray(as_model(params).output(x))
+    u = np.asarray(as_model(params).rub_output(x))
     r = np.hypot(u[..., 0], u[..., 2])
     if np.any(r > bound):
         warnings.warn(
@@ -387,7 +387,7 @@ def _response(params, speed, x0, settings: Integration, window: Window, ys, stat
         (stats.code == 0) & ~jnp.all(jnp.isfinite(ys)), Response.code(RESULTS.nonfinite), stats.code
     )
     model = as_model(params)
-    start = model.output(jnp.asarray(x0, dtype=jnp.float64))
+    start = model.rub_output(jnp.asarray(x0, dtype=jnp.float64))
     beyond = jnp.hypot(start[0], start[2]) > model.divergence_bound()
     code = jnp.where(beyond, Response.code(RESULTS.diverged), code)
     invalid = invalid_inputs(params, contact, speed, x0, rtol, atol)

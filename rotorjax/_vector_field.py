@@ -214,7 +214,15 @@ class AbstractModel(eqx.Module):
 
     @abc.abstractmethod
     def output(self, states) -> State:
-        """The rub node's $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`)."""
+        """The observed node's $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`): the
+        four columns a `Response` keeps and the analyses read (the rub node unless the
+        model observes another)."""
+
+    def rub_output(self, states) -> State:
+        """The rub node's $(u_x, u_x', u_y, u_y')$ of `states`: what the divergence bound
+        is checked against. The observed node's (`output`) unless a model observes
+        another node than the rub node."""
+        return self.output(states)
 
 
 class RotorModel(AbstractModel):

@@ -243,3 +243,26 @@ def test_singular_stiffness_needs_a_start():
     rotor = rj.FERotor(**{**_good(), "K": np.zeros((2, 2))})
     with pytest.raises(ValueError, match="K is singular; pass x0"):
         rj.simulate(rotor, speed=100.0, revolutions=2, keep=1)
+
+
+def test_a_rotor_observed_at_another_node_reads_that_nodes_columns():
+    """`observed_at(node)` changes only what is read: the whole state is the same, and its
+    Poincare points are that node's columns of the state at tau = 2 pi k (from a second,
+    shorter solve that ends there)."""
+    M, K, C, G = _beam_rotor_matrices()
+    rotor = rj.FERotor(
+        M, K, C, G, rub_node=1, delta=2e-5, kc=1e6, mu=0.1, imbalance={1: (2e-4, 0.0)}
+    )
+    speed = 0.8 * float(rotor.omega_bar)
+    kw = dict(speed=speed, rtol=1e-10, atol=1e-14)
+    probe = 3
+    seen = rj.simulate(rotor.observed_at(probe), revolutions=12, keep=2, **kw)
+    rub = rj.simulate(rotor, revolutions=12, keep=2, **kw)
+    shorter = rj.simulate(rotor, revolutions=11, keep=1, **kw)
+    assert seen.success and rub.success and shorter.success
+    np.testing.assert_array_equal(seen.final_state, rub.final_state)
+    assert not np.allclose(seen.poincare, rub.poincare)
+    expected = rotor.node_output(shorter.final_state, probe)
+    np.testing.assert_allclose(seen.poincare[-1], expected, rtol=0, atol=1e-6 * 2e-5)
+    with pytest.raises(ValueError, match=r"node must be in \[0, 3\]"):
+        rotor.observed_at(4)

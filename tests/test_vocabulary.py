@@ -95,6 +95,12 @@ VOCABULARY = {
     "rub_node": Arg("the node of an FE rotor whose x, y meet the stator", "int"),
     "imbalance": Arg("an FE rotor's unbalance {node: (m_e (kg m), phase (rad))}", "dict", None),
     "states": Arg("states of a model, shape (..., state_size)", None),
+    "probe_node": Arg(
+        "the node of an FE rotor whose (u_x, u_x', u_y, u_y') the analyses read (None: the rub node)",
+        "int | None",
+        None,
+    ),
+    "node": Arg("a node of an FE rotor, in [0, nodes - 1]", "int"),
     "i": Arg("the parameter-set number of Table A1 / A2", "int"),
     "literal_kc": Arg(
         "take Table A1's kc as printed rather than as the figures need", "bool", False
