@@ -10,7 +10,7 @@ from ._custom_types import BoolScalar, Scalar, State
 from ._dataset import AbstractSavable
 from ._layout import Layout, register, scalars
 from ._params import RotorParams
-from ._results import AbstractResult
+from ._results import RESULTS, AbstractResult, code
 
 
 EVENT_KINDS = ("fold", "period_doubling", "neimark_sacker", "grazing")
@@ -70,7 +70,9 @@ class Branch(AbstractResult, AbstractSavable):
       corrector or `max_points` exhausted before it is a failure; the points found are
       kept and valid; no orbit found at the start leaves no points). `reason` says why it
       failed ("success" when it did not); `termination`: why the continuation stopped, in
-      words, either way.
+      words, either way; `result`: the code of its outcome, a `RESULTS` member in the order
+      of `Branch.outcomes` (-1: not recorded, a branch read from a file written before
+      branches recorded it).
     - `contact`: the contact law the orbits solve (`continuation`'s `contact`);
       `HardContact()` for a branch read from a file written before branches recorded it.
     """
@@ -91,8 +93,21 @@ class Branch(AbstractResult, AbstractSavable):
     period: int = eqx.field(static=True)
     termination: str = eqx.field(static=True)
     contact: AbstractContact = HardContact()
+    result: int = eqx.field(static=True, default=-1)
 
     failure = "the continuation stopped short"
+    outcomes = (
+        RESULTS.successful,
+        RESULTS.max_points_reached,
+        RESULTS.corrector_failed,
+        RESULTS.boundary_failed,
+        RESULTS.no_start_orbit,
+    )
+
+    @classmethod
+    def code(cls, outcome) -> int:
+        """The code this type stores for `outcome`, a `RESULTS` member."""
+        return code(cls.outcomes, outcome)
 
     @property
     def reason(self) -> str:

@@ -54,6 +54,7 @@ from ._periodic import (
     sorted_eigvals,
 )
 from ._branch import EVENT_KINDS, Branch, BranchEvent
+from ._results import RESULTS
 from ._settings import integration
 
 
@@ -238,13 +239,13 @@ def _event(tracer: _Tracer, p: _Point, kind: str) -> BranchEvent:
 def _trace(tracer: _Tracer, first: _Point, lo, hi, step, min_step, max_step, max_points):
     """Follow the branch from `first` along its tangent until the value leaves [lo, hi] (the
     last point is then solved at the boundary), the step size underflows, or `max_points`
-    are taken. Returns (points, events as (index, kind, point), termination, whether the
-    end of the range was reached)."""
+    are taken. Returns (points, events as (index, kind, point), termination in words, its
+    `RESULTS` member: successful when the end of the range was reached)."""
     points = [first]
     events = []
-    reached = False
     h = step
     termination = f"max_points={max_points} reached"
+    outcome = RESULTS.max_points_reached
     while len(points) < max_points:
         a = points[-1]
         result = tracer.correct(a.y + h * a.tangent, a.tangent)
@@ -257,6 +258,7 @@ def _trace(tracer: _Tracer, first: _Point, lo, hi, step, min_step, max_step, max
                     f"the corrector failed at {tracer.setup.name} = {tracer.value(a.y):.6g} "
                     f"with the step size below min_step={min_step}"
                 )
+                outcome = RESULTS.corrector_failed
                 break
             continue
         y, jz, jv, its = result
@@ -272,6 +274,7 @@ def _trace(tracer: _Tracer, first: _Point, lo, hi, step, min_step, max_step, max
             result = tracer.correct(a.y + s * a.tangent, e4)
             if result is None:
                 termination = f"the corrector failed at the boundary {boundary:.6g}"
+                outcome = RESULTS.boundary_failed
                 break
             y, jz, jv, its = result
             b = tracer.point(y, jz, jv, a.tangent, its)
@@ -298,16 +301,16 @@ def _trace(tracer: _Tracer, first: _Point, lo, hi, step, min_step, max_step, max
             tracer.setup = tracer.setup.with_windows(b.radius)
         if outside:
             termination = f"reached {tracer.setup.name} = {tracer.value(b.y):.6g}"
-            reached = True
+            outcome = RESULTS.successful
             break
         if its <= 2:
             h = min(1.5 * h, max_step)
         elif its >= 5:
             h = max(0.6 * h, min_step)
-    return points, events, termination, reached
+    return points, events, termination, outcome
 
 
-def _branch(tracer, points, events, children, termination, reached, base_params, base_speed):
+def _branch(tracer, points, events, children, termination, outcome, base_params, base_speed):
     values = np.array([tracer.value(p.y) for p in points])
     deltas = np.array([float(tracer.setup.at(v)[0].delta) for v in values])
     mus = np.stack([p.multipliers for p in points])
@@ -323,11 +326,12 @@ def _branch(tracer, points, events, children, termination, reached, base_params,
         children=tuple(children),
         params=base_params,
         speed=jnp.asarray(base_speed),
-        success=jnp.asarray(reached),
+        success=jnp.asarray(outcome is RESULTS.successful),
         name=tracer.setup.name,
         period=tracer.setup.period,
         termination=termination,
         contact=tracer.setup.contact,
+        result=Branch.code(outcome),
     )
 
 
@@ -352,6 +356,7 @@ def _failed(tracer: _Tracer, params, speed, reason: str) -> Branch:
         period=period,
         termination=reason,
         contact=tracer.setup.contact,
+        result=Branch.code(RESULTS.no_start_orbit),
     )
 
 
@@ -563,7 +568,7 @@ class _Range(NamedTuple):
 def _continue(tracer, first, bounds: _Range, switch: int, base: tuple, origin=None):
     """The branch from `first` over `bounds`, with `switch` levels of period-doubled
     branches below it; `base`: the base (params, speed) the branch records."""
-    points, events, termination, reached = _trace(tracer, first, *bounds)
+    points, events, termination, outcome = _trace(tracer, first, *bounds)
     if origin is not None:
         points = [origin] + points
         events = [(i + 1, kind, e) for i, kind, e in events]
@@ -577,4 +582,4 @@ def _continue(tracer, first, bounds: _Range, switch: int, base: tuple, origin=No
                 continue
             doubled, start_point, origin = entered
             children.append(_continue(doubled, start_point, bounds, switch - 1, base, origin))
-    return _branch(tracer, points, events, children, termination, reached, *base)
+    return _branch(tracer, points, events, children, termination, outcome, *base)

@@ -75,6 +75,20 @@ class RESULTS(eqx.Enumeration):
         "traced parameter values): raise max_steps or loosen rtol/atol"
     )
     guess_failed = "the simulation behind the default initial state failed: pass x0= explicitly"
+    # A continuation (`Branch`); its `termination` says where, in words.
+    max_points_reached = "max_points reached before the end of the range"
+    corrector_failed = "the corrector failed with the step size below min_step"
+    boundary_failed = "the corrector failed on the range's boundary"
+    no_start_orbit = "no periodic orbit to start the branch from"
+    # A fit (`Fit`); its `reason` holds the verdict's words.
+    fit_not_converged = "the optimiser did not converge"
+    fit_solve_failed = "a solve of the model failed during the fit"
+    fit_undetermined = "the covariance is singular: the data do not determine every fitted field"
+    fit_implausible = (
+        "the fit is implausible (an unstable fitted orbit, a value on its search box's edge, "
+        "or an interval the data do not bound)"
+    )
+    misfit_above_noise = "the misfit is inconsistent with the noise"
 
 
 def message(outcome) -> str:

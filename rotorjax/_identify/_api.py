@@ -49,6 +49,7 @@ from .._deprecate import renamed
 from .._misc import check_int, check_real, resolve_max_steps
 from .._orbit import Orbit
 from .._params import RotorParams
+from .._results import RESULTS
 from .._solve import default_solver
 from ._estimate import contact_exponent, equation_error_estimate
 from ._fit import Fit
@@ -384,19 +385,21 @@ def _standard_errors(fit, labels, covariance):
     return stderr, correlation
 
 
-def _problems(outcome: Outcome, fit, stderr, intervals, verdict, noise, delta) -> list[str]:
-    """Why the fit is not a success ([] when it is): the optimiser, the solves, the
-    covariance, the method's own reasons, the plausibility checks and the misfit test."""
+def _problems(outcome: Outcome, fit, stderr, intervals, verdict, noise, delta) -> list:
+    """Why the fit is not a success ([] when it is), as (`RESULTS` member, words) pairs in
+    the order checked: the optimiser, the solves, the covariance, the method's own reasons,
+    the plausibility checks and the misfit test."""
     finite, converged, covariance = outcome.finite, outcome.converged, outcome.covariance
-    problems = (
-        [] if converged and finite else [outcome.message if not converged else "a solve failed"]
-    )
+    problems = []
+    if not converged:
+        problems.append((RESULTS.fit_not_converged, outcome.message))
+    elif not finite:
+        problems.append((RESULTS.fit_solve_failed, "a solve failed"))
     variances = np.diag(covariance)
     if finite and converged and not np.all(np.isfinite(covariance) & (variances >= 0)):
-        problems.append("the covariance is singular: the data do not determine every fitted field")
+        problems.append((RESULTS.fit_undetermined, RESULTS[RESULTS.fit_undetermined]))
     elif finite:
-        problems += outcome.problems
-        problems += implausibilities(
+        plausibility = outcome.problems + implausibilities(
             fit,
             outcome.params,
             stderr,
@@ -406,6 +409,7 @@ def _problems(outcome: Outcome, fit, stderr, intervals, verdict, noise, delta) -
             outcome.window_rms,
             outcome.contact,
         )
+        problems += [(RESULTS.fit_implausible, text) for text in plausibility]
     if finite and verdict["ratio"] > verdict["threshold"]:
         hint = diagnosis(
             outcome.residual,
@@ -416,10 +420,13 @@ def _problems(outcome: Outcome, fit, stderr, intervals, verdict, noise, delta) -
             len(outcome.minima),
         )
         problems.append(
-            f"the misfit is inconsistent with the noise: rms misfit / noise = "
-            f"{verdict['ratio']:.3g} > {verdict['threshold']:.3g} (the {1 - SIGNIFICANCE:.1%} "
-            f"quantile of its distribution for a right model; noise estimated "
-            f"{noise:.2g} delta); this suggests {hint}"
+            (
+                RESULTS.misfit_above_noise,
+                f"the misfit is inconsistent with the noise: rms misfit / noise = "
+                f"{verdict['ratio']:.3g} > {verdict['threshold']:.3g} (the "
+                f"{1 - SIGNIFICANCE:.1%} quantile of its distribution for a right model; noise "
+                f"estimated {noise:.2g} delta); this suggests {hint}",
+            )
         )
     return problems
 
@@ -435,7 +442,9 @@ def _finish(orbit, guess, fit, outcome: Outcome, noise, note, wall_time) -> Fit:
         for name in fit
         if name not in NUISANCE and name in outcome.profiles
     }
-    problems = _problems(outcome, fit, stderr, intervals, verdict, noise, float(guess.delta))
+    found = _problems(outcome, fit, stderr, intervals, verdict, noise, float(guess.delta))
+    problems = [text for _, text in found]
+    first = found[0][0] if found else RESULTS.successful
     message = outcome.message + (f"; {note}" if note else "")
     values = np.array(outcome.value_history).reshape(-1, len(labels))
     return Fit(
@@ -475,4 +484,5 @@ def _finish(orbit, guess, fit, outcome: Outcome, noise, note, wall_time) -> Fit:
         wall_time=wall_time,
         method=outcome.method,
         period=outcome.period,
+        result=Fit.code(first),
     )

@@ -12,7 +12,7 @@ from .._custom_types import Array, BoolScalar, Float
 from .._dataset import AbstractSavable
 from .._layout import Layout, register, scalars
 from .._params import RotorParams
-from .._results import AbstractResult
+from .._results import RESULTS, AbstractResult, code
 from ._profiles import PROFILE_LEVEL, interval_from_profile
 from ._unknowns import NUISANCE, fitted_value, is_log
 from ._verdict import SIGNIFICANCE
@@ -44,7 +44,9 @@ class Fit(AbstractResult, AbstractSavable):
       finite, and the fit passes the verdict (`_verdict`, "Plausibility"): the
       misfit consistent with the noise, every fitted field determined, no field on the
       search box, no window fitted far worse than the rest. `reason` says why not, with
-      the numbers and what the misfit suggests.
+      the numbers and what the misfit suggests; `result`: the code of the first failed
+      check, a `RESULTS` member in the order of `Fit.outcomes` (0: success; -1: not
+      recorded, a fit read from a file written before fits recorded it).
     - `noise`: the probe noise standard deviation estimated from the record (in delta),
       the level the misfit is judged against.
     - `loss_history`: $\\frac12\\|r\\|^2$ after each accepted step, over all stages;
@@ -120,8 +122,22 @@ class Fit(AbstractResult, AbstractSavable):
     wall_time: float = eqx.field(static=True)
     method: str = eqx.field(static=True, default="shooting")
     period: int = eqx.field(static=True, default=0)
+    result: int = eqx.field(static=True, default=-1)
 
     failure = "the fit is not a success"
+    outcomes = (
+        RESULTS.successful,
+        RESULTS.fit_not_converged,
+        RESULTS.fit_solve_failed,
+        RESULTS.fit_undetermined,
+        RESULTS.fit_implausible,
+        RESULTS.misfit_above_noise,
+    )
+
+    @classmethod
+    def code(cls, outcome) -> int:
+        """The code this type stores for `outcome`, a `RESULTS` member."""
+        return code(cls.outcomes, outcome)
 
     def value(self, name: str) -> float:
         """A fitted value: a `RotorParams` field or a `"contact.*"` law parameter."""
