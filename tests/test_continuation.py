@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import rotorjax as rj
+from rotorjax._results import RESULTS
 
 RATIO = 1.54
 
@@ -363,3 +364,21 @@ def test_branch_success_reason_and_check():
     assert len(short.values) == 2 and float(short.values[-1]) < 9000.0
     with pytest.raises(RuntimeError, match="stopped short: max_points=2 reached"):
         short.check()
+
+
+def test_branch_result_codes_name_why_it_stopped(tmp_path):
+    """`Branch.result` is the code of its outcome in `Branch.outcomes`: the three stops of
+    the branch above (no orbit at the start, the end of the range, max_points), and the
+    code survives a file."""
+    p = rj.presets.symmetric(1, c=4820.0, delta=1.0)
+    common = dict(speed_ratio=RATIO, x0=jnp.zeros(4), period=3, switch=0)
+    with pytest.warns(RuntimeWarning, match="no period-3 orbit"):
+        lost = rj.continuation(p, "c", 4820.0, 4900.0, max_steps=111, **common)
+    branch = rj.continuation(p, "c", 4820.0, 4900.0, max_steps=300, **common)
+    short = rj.continuation(p, "c", 4820.0, 9000.0, max_steps=300, max_points=2, **common)
+    outcomes = [rj.Branch.outcomes[b.result] for b in (lost, branch, short)]
+    assert outcomes[0] is RESULTS.no_start_orbit
+    assert outcomes[1] is RESULTS.successful
+    assert outcomes[2] is RESULTS.max_points_reached
+    rj.save(short, tmp_path / "short.nc")
+    assert rj.load(tmp_path / "short.nc").result == short.result

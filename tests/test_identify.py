@@ -10,6 +10,7 @@ import pytest
 import rotorjax as rj
 from rotorjax import presets
 from rotorjax._identify import _estimate, _shooting, _verdict
+from rotorjax._results import RESULTS
 from rotorjax._solve import default_solver
 
 
@@ -313,3 +314,16 @@ def test_a_record_it_cannot_fit_is_not_reported_as_success(ps1):
     fit = rj.identify(faulty, dataclasses.replace(params, kc=2 * params.kc, mu=0.1))
     assert not bool(fit.success)
     assert "not fitted" in fit.reason
+
+
+def test_fit_result_code_is_its_first_failed_check(ps1):
+    """`Fit.result` is the code, in `Fit.outcomes`, of the first check the fit failed: 0
+    for a fit of the right model; for the record fitted at a 2 % wrong speed (the optimiser
+    converges, every solve succeeds), the misfit test, whose words open the reason."""
+    params, orbit = ps1
+    right = rj.identify(orbit, params, progress=False)
+    assert bool(right.success) and rj.Fit.outcomes[right.result] is RESULTS.successful
+    wrong = rj.identify(rj.Orbit(orbit.t, orbit.x, orbit.y, 1.02 * orbit.speed), params)
+    assert not bool(wrong.success)
+    assert rj.Fit.outcomes[wrong.result] is RESULTS.misfit_above_noise
+    assert wrong.reason.startswith("the misfit is inconsistent with the noise")
