@@ -10,7 +10,7 @@ from ._custom_types import BoolScalar, Scalar, State
 from ._dataset import AbstractSavable
 from ._layout import Layout, register, scalars
 from ._params import RotorParams
-from ._results import RESULTS, AbstractResult, code
+from ._results import RESULTS, AbstractResult
 
 
 EVENT_KINDS = ("fold", "period_doubling", "neimark_sacker", "grazing")
@@ -103,11 +103,6 @@ class Branch(AbstractResult, AbstractSavable):
         RESULTS.boundary_failed,
         RESULTS.no_start_orbit,
     )
-
-    @classmethod
-    def code(cls, outcome) -> int:
-        """The code this type stores for `outcome`, a `RESULTS` member."""
-        return code(cls.outcomes, outcome)
 
     @property
     def reason(self) -> str:

@@ -126,6 +126,14 @@ class AbstractResult(eqx.Module):
 
     failure: ClassVar[str] = "failed"
     members: ClassVar[str] = "members"
+    # The `RESULTS` members this type can end in; a stored code indexes this table.
+    outcomes: ClassVar[tuple] = (RESULTS.successful,)
+
+    @classmethod
+    def code(cls, outcome) -> int:
+        """The code this type stores for `outcome`, a `RESULTS` member (its index in
+        `outcomes`)."""
+        return code(cls.outcomes, outcome)
 
     def label(self, member: int) -> str:
         """How `check()` names a failed flat `member` after its number (e.g. the control's
@@ -160,13 +168,6 @@ class AbstractCodedResult(AbstractResult):
     members, and `reason` is their words."""
 
     result: eqx.AbstractVar[Any]
-
-    outcomes: ClassVar[tuple] = (RESULTS.successful,)
-
-    @classmethod
-    def code(cls, outcome) -> int:
-        """The code this type stores for `outcome`, a `RESULTS` member."""
-        return code(cls.outcomes, outcome)
 
     def describe(self, codes: np.ndarray) -> list[str]:
         """The words for flat `codes`, one per member (a subclass adds what it knows, e.g.

@@ -12,7 +12,7 @@ from .._custom_types import Array, BoolScalar, Float
 from .._dataset import AbstractSavable
 from .._layout import Layout, register, scalars
 from .._params import RotorParams
-from .._results import RESULTS, AbstractResult, code
+from .._results import RESULTS, AbstractResult
 from ._profiles import PROFILE_LEVEL, interval_from_profile
 from ._unknowns import NUISANCE, fitted_value, is_log
 from ._verdict import SIGNIFICANCE
@@ -133,11 +133,6 @@ class Fit(AbstractResult, AbstractSavable):
         RESULTS.fit_implausible,
         RESULTS.misfit_above_noise,
     )
-
-    @classmethod
-    def code(cls, outcome) -> int:
-        """The code this type stores for `outcome`, a `RESULTS` member."""
-        return code(cls.outcomes, outcome)
 
     def value(self, name: str) -> float:
         """A fitted value: a `RotorParams` field or a `"contact.*"` law parameter."""
