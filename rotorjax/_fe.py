@@ -331,6 +331,90 @@ class FERotor(AbstractModel):
         """The rub node's $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`)."""
         return self.node_output(states, self.rub_node)
 
+    @classmethod
+    def from_ross(
+        cls,
+        rotor,
+        speed=None,
+        *,
+        rub_node: int,
+        delta,
+        kc,
+        mu,
+        imbalance: dict | None = None,
+        g: float = 0.0,
+        probe_node: int | None = None,
+    ) -> "FERotor":
+        r"""The lateral `FERotor` of a ROSS rotor (`ross.Rotor`, ROSS 2.3: `pip install
+        rotorjax[ross]`), with a rub at `rub_node`.
+
+        ROSS's matrices (`Rotor.M`, `K`, `C`, `G`) are taken as they are, in ROSS's sign
+        convention, which is `FERotor`'s, keeping each node's $(x, y, \alpha, \beta)$ and
+        dropping its axial and torsional DOFs (refused where the matrices couple them to the
+        lateral ones). Node $k$ of the FERotor is ROSS's node $k$.
+
+        **Arguments:**
+
+        - `rotor`: the `ross.Rotor`.
+        - `speed`: the shaft speed (rad/s) at which speed-dependent bearings are evaluated
+          (their stiffness, damping and mass at that frequency, as ROSS's
+          `run_modal(speed)` does); the FERotor then holds those values at every speed.
+          None: the bearings' only value, where none depends on speed (otherwise a
+          `ValueError` naming `speed`).
+        - `rub_node`, `delta`, `kc`, `mu`, `imbalance`, `g`, `probe_node`: as `FERotor`.
+
+        **Returns:** the `FERotor`. Without ROSS, an `ImportError` saying `pip install
+        rotorjax[ross]`.
+        """
+        from ._fe_ross import ross_matrices
+
+        matrices = ross_matrices(rotor, speed)
+        return cls(
+            **matrices,
+            rub_node=rub_node,
+            delta=delta,
+            kc=kc,
+            mu=mu,
+            imbalance=imbalance,
+            g=g,
+            probe_node=probe_node,
+        )
+
+    def natural_frequencies(self, speed) -> np.ndarray:
+        r"""The damped natural frequencies (rad/s) without contact at shaft speed `speed`
+        (rad/s), ascending: $\operatorname{Im}\lambda > 0$ of the eigenvalues of
+        $M \ddot q + (C + \Omega G)\dot q + K q = 0$, ROSS's `run_modal` `wd`
+        (`rotorjax._fe_modal`: overdamped and rigid-body modes are left out). NumPy, not
+        differentiable."""
+        from ._fe_modal import modal_analysis
+
+        return modal_analysis(self.M, self.K, self.C, self.G, speed, self.dofs_per_node)[0]
+
+    def mode_shapes(self, speed, modes: int | None = None):
+        r"""The `modes` lowest modes (None: all) without contact at shaft speed `speed`
+        (rad/s), ascending in damped natural frequency.
+
+        **Returns:** a `ModeShapes` (`rotorjax._fe_modal`): `frequencies` (rad/s),
+        `damping_ratios`, `log_decrements`, `shapes` (complex, (modes, nodes, DOFs a
+        node), the largest translation of each 1) and `forward` (whether each whirls
+        forward)."""
+        from ._fe_modal import modal_analysis
+
+        return modal_analysis(self.M, self.K, self.C, self.G, speed, self.dofs_per_node, modes)
+
+    def critical_speeds(self, speeds, modes: int | None = None) -> np.ndarray:
+        r"""The critical speeds (rad/s) in the range of `speeds` (rad/s, increasing):
+        where one of the `modes` lowest damped natural frequencies (None: every one found
+        at all of `speeds`) equals the shaft speed, the 1x line of a Campbell diagram,
+        bracketed by `speeds` and solved to 1e-12 relative. Ascending."""
+        from ._fe_modal import check_speeds, critical_speeds
+
+        speeds = check_speeds("critical_speeds", speeds)
+        if modes is None:
+            modes = min(self.natural_frequencies(n).size for n in speeds)
+        self.mode_shapes(speeds[0], modes)  # checks `modes`
+        return critical_speeds(self.natural_frequencies, speeds, modes)
+
 
 class _FEField(eqx.Module):
     r"""The FE rotor's right-hand side for one contact law and speed (`FERotor.vector_field`),

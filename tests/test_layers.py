@@ -28,6 +28,8 @@ LAYERS = (
             "_contact",
             "_vector_field",
             "_fe",
+            "_fe_modal",
+            "_fe_ross",
             "_gravity",
             "presets",
             "_statics",
@@ -56,7 +58,7 @@ LAYERS = (
         ),
     ),
     ("identification", ("_identify",)),
-    ("files and figures", ("_io", "plot", "_figures")),
+    ("files and figures", ("_io", "plot", "_figures", "_fe_figures")),
     ("entry points", ("_cli", "__init__")),
 )
 

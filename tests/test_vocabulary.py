@@ -84,7 +84,8 @@ VOCABULARY = {
                 0.0,
                 "a rotor given by its matrices need not lie with y vertical (a vertical "
                 "machine, a model whose static load is already in it): its gravity is opt-in",
-            )
+            ),
+            "FERotor.from_ross": (0.0, "the FERotor's own default, which it builds"),
         },
     ),
     # --- the finite-element rotor ---
@@ -101,6 +102,8 @@ VOCABULARY = {
         None,
     ),
     "node": Arg("a node of an FE rotor, in [0, nodes - 1]", "int"),
+    "rotor": Arg("a rotor model: a `ross.Rotor` (from_ross), an `FERotor` (figures)", None),
+    "modes": Arg("how many of the lowest modes (None: all)", "int | None", None),
     "i": Arg("the parameter-set number of Table A1 / A2", "int"),
     "literal_kc": Arg(
         "take Table A1's kc as printed rather than as the figures need", "bool", False
@@ -177,9 +180,11 @@ VOCABULARY = {
         "the shaft speed n (rad/s)",
         "Float | float",
         VARIES,
-        why="None where `speed_ratio` may be given instead (an Orbit: from the keyphasor); "
-        "required where the speed is the only input (vector fields, friction laws, speed_in)",
+        why="None where `speed_ratio` may be given instead (an Orbit: from the keyphasor), "
+        "or where FERotor.from_ross takes the bearings' only value; required where the "
+        "speed is the only input (vector fields, friction laws, speed_in, modal analysis)",
     ),
+    "speeds": Arg("shaft speeds n (rad/s), increasing (a Campbell diagram's axis)", None),
     "speed_ratios": Arg("the speed ratios a figure spans (None: a default range)", None, None),
     "omega_bar": Arg("the natural frequency omega_bar_n (rad/s) a speed is scaled by", None),
     "unit": Arg("a speed unit: 'ratio', 'rad/s' or 'rpm'", "str"),
