@@ -71,6 +71,15 @@ def frequency_label(unit: str, signed: bool = True) -> str:
     }[unit]
 
 
+def cell_edges(values):
+    """Cell edges around 1-D centres (for pcolormesh)."""
+    v = np.asarray(values, dtype=np.float64)
+    if v.size == 1:
+        return np.array([v[0] - 0.5, v[0] + 0.5])
+    middle = (v[1:] + v[:-1]) / 2
+    return np.concatenate([[2 * v[0] - middle[0]], middle, [2 * v[-1] - middle[-1]]])
+
+
 def cascade_figure(
     sweep,
     *,

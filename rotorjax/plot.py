@@ -1,5 +1,6 @@
 """Figures of a response, in the layout of the paper's Figs. 3-13, and Fig. 14; bifurcation
-diagrams and branches; the cascade of a speed sweep and the orbit plot (`rotorjax._figures`).
+diagrams and branches; the cascade of a speed sweep and the orbit plot (`rotorjax._figures`);
+an FE rotor's Campbell diagram and mode shapes (`rotorjax._fe_figures`).
 
 Every function returns a matplotlib `Figure`; saving it is the caller's choice. Import
 matplotlib's backend as you like before calling (the CLI uses Agg).
@@ -11,10 +12,12 @@ from typing import NamedTuple
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ._fe_figures import campbell, mode_shape_figure
 from ._figures import (
     LABELS,
     SPEED_UNITS,
     cascade_figure,
+    cell_edges as _cell_edges,
     gravity_figure,
     orbit_figure,
     speed_in,
@@ -27,8 +30,10 @@ from ._spectrum import full_spectrum, spectrum
 __all__ = [
     "bifurcation_figure",
     "branches_figure",
+    "campbell",
     "cascade_figure",
     "gravity_figure",
+    "mode_shape_figure",
     "orbit_figure",
     "redraw",
     "response_figure",
@@ -412,15 +417,6 @@ def _regime_colours():
     return periods + ["#7f7f7f", "#1f4fbf", "#d62728", "#d9d9d9", "#ffffff", "#000000"]
 
 
-def _edges(values):
-    """Cell edges around 1-D centres (for pcolormesh)."""
-    v = np.asarray(values, dtype=np.float64)
-    if v.size == 1:
-        return np.array([v[0] - 0.5, v[0] + 0.5])
-    middle = (v[1:] + v[:-1]) / 2
-    return np.concatenate([[2 * v[0] - middle[0]], middle, [2 * v[-1] - middle[-1]]])
-
-
 def regime_map(sweep, *, classification=None, axes=None):
     """A regime map of a two-parameter sweep: each member's verdict as a categorical
     colour (periods 1-8 each a colour, longer periods, quasiperiodic, chaotic, unresolved,
@@ -464,7 +460,7 @@ def regime_map(sweep, *, classification=None, axes=None):
     cmap = ListedColormap(colours)
     norm = BoundaryNorm(np.arange(len(REGIMES) + 1) - 0.5, len(REGIMES))
     ax = axes[0]
-    ax.pcolormesh(_edges(x), _edges(y), codes.T, cmap=cmap, norm=norm, edgecolors="none")
+    ax.pcolormesh(_cell_edges(x), _cell_edges(y), codes.T, cmap=cmap, norm=norm, edgecolors="none")
     present = sorted(set(codes.ravel().tolist()))
     ax.legend(
         handles=[Patch(facecolor=colours[i], edgecolor="0.5", label=REGIMES[i]) for i in present],
@@ -483,8 +479,8 @@ def regime_map(sweep, *, classification=None, axes=None):
         finite = values[np.isfinite(values)]
         span = max(float(np.abs(finite).max()) if finite.size else 1.0, 1e-3)
         mesh = axes[1].pcolormesh(
-            _edges(x),
-            _edges(y),
+            _cell_edges(x),
+            _cell_edges(y),
             values.T,
             cmap="RdBu_r",
             norm=TwoSlopeNorm(vcenter=0.0, vmin=-span, vmax=span),
@@ -523,8 +519,8 @@ def basin_figure(basins, *, ax=None):
     cmap = ListedColormap(colours)
     norm = BoundaryNorm(np.arange(FAILED, count + 1) - 0.5, len(colours))
     ax.pcolormesh(
-        _edges(basins.ux / delta),
-        _edges(basins.uy / delta),
+        _cell_edges(basins.ux / delta),
+        _cell_edges(basins.uy / delta),
         labels.T,
         cmap=cmap,
         norm=norm,

@@ -103,7 +103,14 @@ VOCABULARY = {
     ),
     "node": Arg("a node of an FE rotor, in [0, nodes - 1]", "int"),
     "rotor": Arg("a rotor model: a `ross.Rotor` (from_ross), an `FERotor` (figures)", None),
-    "modes": Arg("how many of the lowest modes (None: all)", "int | None", None),
+    "modes": Arg(
+        "how many of the lowest modes (None: all)",
+        "int | None",
+        None,
+        others={
+            "mode_shape_figure": (4, "one panel a mode: every mode of a large model is unreadable")
+        },
+    ),
     "i": Arg("the parameter-set number of Table A1 / A2", "int"),
     "literal_kc": Arg(
         "take Table A1's kc as printed rather than as the figures need", "bool", False
