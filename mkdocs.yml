@@ -56,6 +56,7 @@ nav:
   - Getting started: getting_started.md
   - Capabilities:
       - Simulate: simulate.md
+      - A flexible rotor: flexible_rotor.md
       - Analysis: analysis.md
       - Sweeps and cascades: sweeps.md
       - Periodic orbits: periodic_orbits.md
