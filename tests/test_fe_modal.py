@@ -52,38 +52,33 @@ def test_overdamped_direction_is_left_out():
 E, RHO, DIAMETER, SPAN = 2.1e11, 7810.0, 0.05, 1.2  # Pa, kg/m^3, m, m
 
 
+def _hermite_element(L: float, EI: float, rho_area: float):
+    """The Euler-Bernoulli element (w1, w1', w2, w2') from its cubic Hermite shape
+    functions, integrated by 4-point Gauss quadrature (exact for their degree-6 products):
+    stiffness int EI N''^T N'' dz, mass int rho A N^T N dz."""
+    points, weights = np.polynomial.legendre.leggauss(4)
+    k, m = np.zeros((4, 4)), np.zeros((4, 4))
+    for xi, w in zip((points + 1) / 2, weights / 2):
+        shape = np.array(
+            [
+                1 - 3 * xi**2 + 2 * xi**3,
+                L * (xi - 2 * xi**2 + xi**3),
+                3 * xi**2 - 2 * xi**3,
+                L * (xi**3 - xi**2),
+            ]
+        )
+        curvature = np.array([-6 + 12 * xi, L * (-4 + 6 * xi), 6 - 12 * xi, L * (6 * xi - 2)])
+        k += w * L * EI * np.outer(curvature, curvature) / L**4
+        m += w * L * rho_area * np.outer(shape, shape)
+    return k, m
+
+
 def _pinned_beam(elements: int):
     """M, K of a uniform beam of `elements` Euler-Bernoulli elements in both planes (DOFs
     x, y, alpha, beta a node; in the x-z plane the slope is beta, in y-z it is -alpha),
     pinned at both ends by translational springs far stiffer than the beam."""
-    L = SPAN / elements
     area, EI = np.pi * DIAMETER**2 / 4, E * np.pi * DIAMETER**4 / 64
-    k = (
-        EI
-        / L**3
-        * np.array(
-            [
-                [12, 6 * L, -12, 6 * L],
-                [6 * L, 4 * L**2, -6 * L, 2 * L**2],
-                [-12, -6 * L, 12, -6 * L],
-                [6 * L, 2 * L**2, -6 * L, 4 * L**2],
-            ]
-        )
-    )
-    m = (
-        RHO
-        * area
-        * L
-        / 420
-        * np.array(
-            [
-                [156, 22 * L, 54, -13 * L],
-                [22 * L, 4 * L**2, 13 * L, -3 * L**2],
-                [54, 13 * L, 156, -22 * L],
-                [-13 * L, -3 * L**2, -22 * L, 4 * L**2],
-            ]
-        )
-    )
+    k, m = _hermite_element(SPAN / elements, EI, RHO * area)
     n = 4 * (elements + 1)
     M, K = np.zeros((n, n)), np.zeros((n, n))
     sign = np.array([1.0, -1.0, 1.0, -1.0])

@@ -45,7 +45,8 @@ def test_natural_frequencies_of_rotor_example_are_ross_run_modal(speed):
     assert theirs.size >= modes
     # ROSS's list has axial/torsional modes among the lateral ones (774 rad/s): left out.
     assert np.any((others > theirs[0]) & (others < theirs[modes - 1]))
-    np.testing.assert_allclose(ours[:modes], theirs[:modes], rtol=1e-6)  # measured 0.4e-12 to 2e-12
+    # Measured 0.4e-12 to 2e-12: the two eigensolvers' last digits.
+    np.testing.assert_allclose(ours[:modes], theirs[:modes], rtol=1e-6)
 
 
 def _ross_lateral_whirl(rotor, speed):
