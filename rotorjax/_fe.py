@@ -388,7 +388,8 @@ class FERotor(AbstractModel):
         differentiable."""
         from ._fe_modal import modal_analysis
 
-        return modal_analysis(self.M, self.K, self.C, self.G, speed, self.dofs_per_node)[0]
+        modes = modal_analysis(self.M, self.K, self.C, self.G, speed, self.dofs_per_node)
+        return modes.frequencies
 
     def mode_shapes(self, speed, modes: int | None = None):
         r"""The `modes` lowest modes (None: all) without contact at shaft speed `speed`

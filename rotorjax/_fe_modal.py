@@ -109,7 +109,7 @@ def modal_analysis(M, K, C, G, speed, dofs_per_node: int, modes=None) -> ModeSha
 
     **Returns:** a `ModeShapes`.
     """
-    speed = check_speed("natural_frequencies", speed)
+    speed = check_speed("FERotor modal analysis", speed)
     M, K, C, G = (_concrete(n, a) for n, a in zip("MKCG", (M, K, C, G)))
     dofs = M.shape[0]
     lower = -np.linalg.solve(M, np.hstack([K, C + speed * G]))

@@ -42,13 +42,16 @@ def _bearing_speed(rotor, speed):
     """The speed (rad/s) at which to evaluate the bearings: `speed`, or 0 where every
     bearing has one value (`speed` None); a `ParameterError` otherwise."""
     if speed is not None:
-        value = float(np.asarray(speed, dtype=np.float64))
-        if np.ndim(speed) != 0 or not np.isfinite(value):
+        try:
+            value = np.asarray(speed, dtype=np.float64)
+        except (TypeError, ValueError):
+            value = np.array(np.nan)
+        if value.ndim != 0 or not np.isfinite(value):
             raise ParameterError(
                 "speed",
                 f"FERotor.from_ross: speed must be one finite number (rad/s), got {speed!r}",
             )
-        return value
+        return float(value)
     varying = [
         getattr(b, "tag", str(i))
         for i, b in enumerate(rotor.bearing_elements)

@@ -162,5 +162,7 @@ def test_from_ross_refuses_what_it_cannot_convert():
         rj.FERotor.from_ross({}, **RUB)
     with pytest.raises(ValueError, match="speed must be one finite number"):
         rj.FERotor.from_ross(ross.rotor_example(), float("nan"), **RUB)
+    with pytest.raises(ValueError, match="speed must be one finite number"):
+        rj.FERotor.from_ross(ross.rotor_example(), "fast", **RUB)
     with pytest.raises(ValueError, match=r"rub_node must be in \[0, 6\]"):
         rj.FERotor.from_ross(ross.rotor_example(), **{**RUB, "rub_node": 7})
