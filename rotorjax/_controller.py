@@ -376,9 +376,10 @@ class LandingController(_Wrapping):
 
 
 def _watching(wrapper, controller, field):
-    """`controller` wrapped in `wrapper` watching `field.switching` (a `VectorField`), or
-    `controller` itself when the contact law is smooth (its `switching` is None)."""
-    if field.switching(jnp.zeros(4)) is None:
+    """`controller` wrapped in `wrapper` watching `field.switching` (a model's vector field,
+    of any state size), or `controller` itself when the contact law `field.contact` is
+    smooth (its `switching` is None)."""
+    if field.contact.switching(jnp.zeros(()), jnp.zeros(()), jnp.ones(())) is None:
         return controller
     return wrapper(controller, field.switching)
 

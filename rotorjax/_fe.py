@@ -27,6 +27,21 @@ the unbalance entering at its node's $x, y$ rows; $M^{-1}$ is formed once per so
 
 The output map (`FERotor.output`) gives the rub node's $(u_x, u_x', u_y, u_y')$, the four
 columns that `Response` keeps and every analysis reads.
+
+**Modal reduction** (`modes=k`): $q = T\eta$ with the basis $T$ (dofs x r) of the k lowest
+undamped modes of the non-rotating rotor ($K\varphi = \omega^2 M\varphi$, mass-normalised)
+and a static correction: the static deflections $K^{-1}e_j$ under unit loads at the $x, y$
+DOFs of the rub node, the observed node, the `probe_nodes` and the unbalanced nodes, and
+the gravity shape $K^{-1}M e_y$, each made $M$-orthogonal to the kept modes (and so
+$K$-orthogonal too), orthonormalised in the $M$ inner product (dependent ones dropped) and
+rotated to diagonalise their block of $T^T K T$ (residual pseudo-modes, Craig-Bampton-like).
+The reduced rotor integrates $(\eta, \eta')$ with $T^T M T$, $T^T K T$, $T^T C T$,
+$T^T G T$ and the loads $T^T f$ in the equation above (full order is $T = I$: one code
+path); a node's $(u_x, u_y)$ is its two rows of $T$ times $\eta$. The static deflection
+under gravity, the contact force at the rub node and the unbalance loads are exact in the
+span; so is the quasi-static response at the corrected nodes. The basis is computed once, at
+construction, from the concrete M and K, and held fixed (a leaf: derivatives with respect to
+`kc`, `mu`, `delta`, ... pass through the reduced model as through the full one).
 """
 
 import copy
@@ -140,6 +155,48 @@ def _imbalance_arrays(imbalance, nodes: int):
     return tuple(keys), stack(masses), stack(phases)
 
 
+def _check_modes(modes, dofs: int) -> int | None:
+    """`modes` as None or an integer in [1, `dofs`], or a `ParameterError`."""
+    if modes is None:
+        return None
+    if (
+        isinstance(modes, bool)
+        or not isinstance(modes, (int, np.integer))
+        or not (1 <= modes <= dofs)
+    ):
+        raise ParameterError(
+            "modes",
+            f"FERotor: modes must be None (full order) or an integer in [1, {dofs}] (the "
+            f"rotor's DOFs), got {modes!r}",
+        )
+    return int(modes)
+
+
+def _reduction_basis(M, K, modes: int, loaded_dofs, extra_loads) -> np.ndarray:
+    """The basis T (dofs x r) of the `modes` lowest mass-normalised modes of (K, M) and the
+    static correction for unit loads at `loaded_dofs` and the load vectors `extra_loads`
+    (module docstring), in NumPy."""
+    chol = np.linalg.cholesky(M)
+    a = np.linalg.solve(chol, np.linalg.solve(chol, K).T)
+    _, vectors = np.linalg.eigh(0.5 * (a + a.T))
+    kept = np.linalg.solve(chol.T, vectors[:, :modes])
+    loads = np.zeros((M.shape[0], len(loaded_dofs)))
+    loads[list(loaded_dofs), np.arange(len(loaded_dofs))] = 1.0
+    loads = np.concatenate([loads, np.reshape(extra_loads, (M.shape[0], -1))], axis=1)
+    static = np.linalg.solve(K, loads)
+    size = np.einsum("ij,ij->j", static, M @ static)
+    static = static - kept @ (kept.T @ (M @ static))
+    # Orthonormal in M; directions the kept modes already span (to 1e-6) are dropped.
+    gram = static.T @ M @ static
+    weight, rotation = np.linalg.eigh(0.5 * (gram + gram.T))
+    keep = weight > 1e-12 * np.max(size)
+    residual = static @ rotation[:, keep] / np.sqrt(weight[keep])
+    # Diagonalise the residual block of T^T K T (K-orthogonal to the kept modes already).
+    stiffness = residual.T @ K @ residual
+    _, rotation = np.linalg.eigh(0.5 * (stiffness + stiffness.T))
+    return np.concatenate([kept, residual @ rotation], axis=1)
+
+
 class FERotor(AbstractModel):
     r"""A finite-element rotor with a rub at one node (module docstring: the equations).
 
@@ -159,13 +216,21 @@ class FERotor(AbstractModel):
     - `g`: gravitational acceleration (m/s^2) along $-y$; default 0 (no gravity).
     - `probe_node`: the node whose $(u_x, u_x', u_y, u_y')$ the analyses read (`output`);
       default None, the rub node. `observed_at(node)` gives a copy observed elsewhere.
+    - `modes`: None (default) for full order, or the number k in [1, dofs] of the lowest
+      undamped modes a reduced model keeps, with the static correction (module docstring);
+      its state is then $(\eta, \eta')$, of length `state_size`, and `full_state` maps it
+      back to $(q, q')$.
+    - `probe_nodes`: nodes (besides the rub and probe nodes) whose $x, y$ a reduced model
+      keeps in its static correction, e.g. the bearing probes' nodes that `observed_at` will
+      read; default none. `observed_at` keeps the basis (the same model): at a node outside
+      the corrected set its output is the modal reconstruction.
 
     Speeds: `speed_ratio` is relative to `omega_bar`, the lowest undamped natural frequency
     of the non-rotating rotor without contact.
 
     **Analyses that accept it so far:** `simulate` only (its `Response` holds the rub
-    node's $(u_x, u_x', u_y, u_y')$; its `final_state` is the whole state $(q, q')$, from
-    which a later `simulate(..., x0=...)` continues). `x0="equilibrium"`, sweeps,
+    node's $(u_x, u_x', u_y, u_y')$; its `final_state` is the integrated state, $(q, q')$ or
+    a reduced model's $(\eta, \eta')$, from which a later `simulate(..., x0=...)` continues). `x0="equilibrium"`, sweeps,
     Lyapunov exponents, periodic orbits, identification, files and figures do not yet.
     """
 
@@ -179,9 +244,12 @@ class FERotor(AbstractModel):
     imbalance_mass: Float[Array, " unbalances"]
     imbalance_phase: Float[Array, " unbalances"]
     g: Scalar
+    basis: Matrix | None
     rub_node: int = eqx.field(static=True)
     imbalance_nodes: tuple = eqx.field(static=True)
     probe_node: int | None = eqx.field(static=True)
+    modes: int | None = eqx.field(static=True)
+    probe_nodes: tuple = eqx.field(static=True)
 
     def __init__(
         self,
@@ -197,6 +265,8 @@ class FERotor(AbstractModel):
         imbalance: dict | None = None,
         g: float = 0.0,
         probe_node: int | None = None,
+        modes: int | None = None,
+        probe_nodes: tuple = (),
     ):
         self.M = _matrix("M", M)
         dofs = self.M.shape[0]
@@ -225,6 +295,31 @@ class FERotor(AbstractModel):
         self.imbalance_nodes, self.imbalance_mass, self.imbalance_phase = _imbalance_arrays(
             {} if imbalance is None else imbalance, nodes
         )
+        if not isinstance(probe_nodes, (tuple, list)):
+            raise ParameterError(
+                "probe_nodes", f"FERotor: probe_nodes must be a tuple of nodes, got {probe_nodes!r}"
+            )
+        self.probe_nodes = tuple(_check_node("probe_nodes", k, nodes) for k in probe_nodes)
+        self.modes = _check_modes(modes, dofs)
+        self.basis = None if self.modes is None else self._basis()
+
+    def _basis(self):
+        """The reduction basis (module docstring) from the concrete M and K."""
+        M, K = concrete_value(self.M), concrete_value(self.K)
+        if M is None or K is None:
+            raise ParameterError("modes", "FERotor: modes needs concrete M and K (not traced)")
+        corrected = {self.rub_node, *self.probe_nodes, *self.imbalance_nodes}
+        if self.probe_node is not None:
+            corrected.add(self.probe_node)
+        loaded = [self._dof(k, d) for k in sorted(corrected) for d in (0, 1)]
+        try:
+            return jnp.asarray(
+                _reduction_basis(M, K, self.modes, loaded, M @ np.asarray(self._translations(1)))
+            )
+        except np.linalg.LinAlgError as error:
+            raise ParameterError(
+                "modes", f"FERotor: modes needs a nonsingular K for the static correction ({error})"
+            ) from None
 
     @property
     def dofs_per_node(self) -> int:
@@ -232,9 +327,40 @@ class FERotor(AbstractModel):
         return 2 if self.M.shape[0] == 2 else 4
 
     @property
+    def coordinates(self) -> int:
+        """The number of integrated coordinates: the DOFs, or the reduced basis's size."""
+        return self.M.shape[0] if self.basis is None else self.basis.shape[1]
+
+    @property
     def state_size(self) -> int:
-        """The length of the state $(q, q')$: twice the DOFs."""
-        return 2 * self.M.shape[0]
+        r"""The length of the integrated state: $(q, q')$, twice the DOFs, or $(\eta,
+        \eta')$ of a reduced model."""
+        return 2 * self.coordinates
+
+    def _project(self, a):
+        """A matrix (or, with `a` 1-D, a load) in the integrated coordinates: $T^T a T$ and
+        $T^T f$, or `a` itself at full order."""
+        if self.basis is None:
+            return a
+        return self.basis.T @ a if a.ndim == 1 else self.basis.T @ a @ self.basis
+
+    def _rows(self, node: int):
+        """The (2, `coordinates`) map from the integrated coordinates to `node`'s $(u_x,
+        u_y)$: two rows of the identity, or of the basis."""
+        x, y = self._dof(node, 0), self._dof(node, 1)
+        if self.basis is None:
+            return jnp.asarray(np.eye(self.M.shape[0])[[x, y]])
+        return self.basis[jnp.array([x, y])]
+
+    def full_state(self, states):
+        r"""The whole state $(q, q')$ (..., 2 dofs) of integrated `states` (..., `state_size`):
+        $(T\eta, T\eta')$ for a reduced model, `states` itself at full order."""
+        if self.basis is None:
+            return states
+        n = self.coordinates
+        return jnp.concatenate(
+            [states[..., :n] @ self.basis.T, states[..., n:] @ self.basis.T], axis=-1
+        )
 
     def _dof(self, node: int, direction: int) -> int:
         return self.dofs_per_node * node + direction
@@ -273,24 +399,29 @@ class FERotor(AbstractModel):
 
     def vector_field(self, contact: AbstractContact, speed, fast_forcing: bool = False):
         """The right-hand side in $\\tau = n t$ (module docstring) for `contact` at shaft
-        speed `speed` (rad/s); `fast_forcing`: `sincos` for the unbalance."""
-        chol = jnp.linalg.cholesky(self.M)
-        inverse = jax.scipy.linalg.cho_solve((chol, True), jnp.eye(self.M.shape[0]))
+        speed `speed` (rad/s), in the integrated coordinates (full or reduced);
+        `fast_forcing`: `sincos` for the unbalance."""
+        mass = self._project(self.M)
+        chol = jnp.linalg.cholesky(mass)
         cos_load, sin_load = self._unbalance()
+        projected = _Projected(
+            inverse_mass=jax.scipy.linalg.cho_solve((chol, True), jnp.eye(mass.shape[0])),
+            stiffness=self._project(self.K),
+            damping=self._project(self.C),
+            gyroscopic=self._project(self.G),
+            gravity=self._project(self.gravity_force()),
+            cos_load=self._project(cos_load),
+            sin_load=self._project(sin_load),
+            rub_rows=self._rows(self.rub_node),
+        )
         return _FEField(
-            self,
-            contact,
-            jnp.asarray(speed, dtype=jnp.float64),
-            inverse,
-            self.gravity_force(),
-            cos_load,
-            sin_load,
-            fast_forcing,
+            self, contact, jnp.asarray(speed, dtype=jnp.float64), projected, fast_forcing
         )
 
     def initial_state(self):
-        """The static deflection under gravity, $K q = f_g$, with zero velocity."""
-        q = jnp.linalg.solve(self.K, self.gravity_force())
+        """The static deflection under gravity, $K q = f_g$ (in the integrated coordinates),
+        with zero velocity."""
+        q = jnp.linalg.solve(self._project(self.K), self._project(self.gravity_force()))
         return jnp.concatenate([q, jnp.zeros_like(q)])
 
     def divergence_bound(self) -> Scalar:
@@ -317,9 +448,10 @@ class FERotor(AbstractModel):
 
     def node_output(self, states, node: int) -> State:
         """Node `node`'s $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`)."""
-        dofs = self.M.shape[0]
-        x, y = self._dof(node, 0), self._dof(node, 1)
-        return states[..., jnp.array([x, dofs + x, y, dofs + y])]
+        n = self.coordinates
+        rows = self._rows(node)
+        u, v = states[..., :n] @ rows.T, states[..., n:] @ rows.T
+        return jnp.stack([u[..., 0], v[..., 0], u[..., 1], v[..., 1]], axis=-1)
 
     def output(self, states) -> State:
         """The observed node's (`probe_node`, by default the rub node's)
@@ -332,37 +464,48 @@ class FERotor(AbstractModel):
         return self.node_output(states, self.rub_node)
 
 
+class _Projected(eqx.Module):
+    """The FE rotor's matrices and loads in the integrated coordinates, formed once per
+    solve (`FERotor.vector_field`): $M^{-1}$, K, C, G, $f_g$, the unbalance's coefficients
+    of $\\cos\\tau$, $\\sin\\tau$ (over $n^2$) and the rub node's two rows (coordinates to
+    $(u_x, u_y)$)."""
+
+    inverse_mass: Matrix
+    stiffness: Matrix
+    damping: Matrix
+    gyroscopic: Matrix
+    gravity: Float[Array, " coordinates"]
+    cos_load: Float[Array, " coordinates"]
+    sin_load: Float[Array, " coordinates"]
+    rub_rows: Float[Array, "2 coordinates"]
+
+
 class _FEField(eqx.Module):
     r"""The FE rotor's right-hand side for one contact law and speed (`FERotor.vector_field`),
-    with the switching function at the rub node; `inverse_mass`, `gravity` ($f_g$) and the
-    unbalance's coefficients of $\cos\tau$, $\sin\tau$ (over $n^2$) are formed once."""
+    full order or reduced (`_Projected`), with the switching function at the rub node."""
 
     rotor: FERotor
     contact: AbstractContact
     speed: Scalar
-    inverse_mass: Matrix
-    gravity: Float[Array, " dofs"]
-    cos_load: Float[Array, " dofs"]
-    sin_load: Float[Array, " dofs"]
+    projected: _Projected
     fast_forcing: bool = eqx.field(static=True, default=False)
 
     def __call__(self, tau, z, args=None):
-        rotor, n = self.rotor, self.speed
-        dofs = rotor.M.shape[0]
-        q, v = z[:dofs], z[dofs:]
+        rotor, n, p = self.rotor, self.speed, self.projected
+        size = rotor.coordinates
+        q, v = z[:size], z[size:]
         ux, vx, uy, vy = rotor.rub_output(z)
         fx, fy = self.contact.force(
             ux, uy, rotor.kc, rotor.mu, rotor.delta, vx=n * vx, vy=n * vy, speed=n
         )
-        x, y = rotor._dof(rotor.rub_node, 0), rotor._dof(rotor.rub_node, 1)
-        static = (self.gravity - rotor.K @ q).at[x].add(fx).at[y].add(fy)
+        static = p.gravity - p.stiffness @ q + p.rub_rows.T @ jnp.stack([fx, fy])
         if self.fast_forcing:
             sin_tau, cos_tau = sincos(tau)
         else:
             sin_tau, cos_tau = jnp.sin(tau), jnp.cos(tau)
-        unbalance = self.cos_load * cos_tau + self.sin_load * sin_tau
-        load = static / n**2 - (rotor.C / n + rotor.G) @ v + unbalance
-        return jnp.concatenate([v, self.inverse_mass @ load])
+        unbalance = p.cos_load * cos_tau + p.sin_load * sin_tau
+        load = static / n**2 - (p.damping / n + p.gyroscopic) @ v + unbalance
+        return jnp.concatenate([v, p.inverse_mass @ load])
 
     def switching(self, z):
         r"""The contact law's switching function at the rub node and its $\tau$-derivative,

@@ -6,6 +6,7 @@ import functools
 
 import _fe_oracle as oracle
 import numpy as np
+import pytest
 from test_fe import _beam_rotor_matrices
 
 import rotorjax as rj
@@ -83,3 +84,71 @@ def test_rub_response_of_a_beam_rotor_matches_the_independent_integrator():
     _, frictionless, _ = _oracle(mu=0.0)
     difference = np.max(np.abs(oracle.node_columns(reference, frictionless, OTHER_NODE) - expected))
     assert difference > 1e-3 * DELTA
+
+
+# --- modal reduction ----------------------------------------------------------------------
+def _waveform_error(reduced, full):
+    """The largest difference of two responses' rub-node columns, in clearances."""
+    return np.max(np.abs(np.asarray(reduced.waveform) - np.asarray(full.waveform))) / DELTA
+
+
+def test_reduced_basis_is_mass_orthonormal_and_keeps_the_static_deflection_exact():
+    """The basis is M-orthonormal, its first k columns are the k lowest modes (K phi = w^2 M
+    phi), and the static deflection under gravity (in the span) is the full model's."""
+    M, K, _, _ = _matrices()
+    full = _rotor(g=9.81)
+    reduced = _rotor(g=9.81, modes=4)
+    T = np.asarray(reduced.basis)
+    np.testing.assert_allclose(T.T @ M @ T, np.eye(T.shape[1]), rtol=0, atol=1e-10)
+    w2 = np.linalg.eigvals(np.linalg.solve(M, K)).real
+    np.testing.assert_allclose(np.diag(T.T @ K @ T)[:4], np.sort(w2)[:4], rtol=1e-9)
+    # rub node x, y; the unbalanced node 3's x, y (node 1 is both); gravity's shape.
+    assert reduced.state_size == 2 * (4 + 5)
+    static = np.asarray(reduced.full_state(reduced.initial_state()))
+    np.testing.assert_allclose(static, full.initial_state(), rtol=0, atol=1e-12 * DELTA)
+    assert float(reduced.divergence_bound()) == pytest.approx(float(full.divergence_bound()))
+    # A node outside the corrected set is the modal reconstruction there; in the set
+    # (probe_nodes), the static deflection is exact.
+    kept = _rotor(g=9.81, modes=4, probe_nodes=(2,))
+    state = kept.initial_state()
+    np.testing.assert_allclose(
+        kept.observed_at(2).output(state), full.node_output(full.initial_state(), 2), atol=1e-12
+    )
+
+
+@pytest.mark.parametrize(
+    "modes", [0, 21, 2.5, True, "4"], ids=["zero", "above", "float", "bool", "str"]
+)
+def test_modes_out_of_range_is_refused_naming_it(modes):
+    with pytest.raises(
+        ValueError, match=r"modes must be None \(full order\) or an integer in \[1, 20\]"
+    ):
+        _rotor(modes=modes)
+
+
+def test_probe_nodes_must_be_nodes():
+    with pytest.raises(ValueError, match=r"probe_nodes must be in \[0, 4\]"):
+        _rotor(modes=4, probe_nodes=(5,))
+    with pytest.raises(ValueError, match="probe_nodes must be a tuple"):
+        _rotor(modes=4, probe_nodes=2)
+
+
+def test_a_reduced_rotor_matches_full_order_within_its_bound():
+    """Eight modes and the static correction against full order, both through `simulate`
+    on the rubbing beam rotor; the state is (eta, eta'), mapped back by `full_state`."""
+    full = _simulate(_rotor())
+    reduced_rotor = _rotor(modes=8)
+    reduced = _simulate(reduced_rotor)
+    assert reduced.final_state.shape == (2 * reduced_rotor.coordinates,)
+    assert _waveform_error(reduced, full) < 5e-3  # measured 1.0e-3 delta
+    whole = np.asarray(reduced_rotor.full_state(reduced.final_state))
+    assert whole.shape == np.asarray(full.final_state).shape
+
+
+@pytest.mark.slow
+def test_reduction_error_decreases_with_the_modes_kept_and_vanishes_with_all():
+    full = _simulate(_rotor())
+    errors = [_waveform_error(_simulate(_rotor(modes=k)), full) for k in (2, 4, 8)]
+    assert errors[0] > errors[1] > errors[2]  # measured 0.13, 0.020, 1.0e-3 delta
+    # All the modes: the full model in other coordinates, to the integration's accuracy.
+    assert _waveform_error(_simulate(_rotor(modes=20)), full) < 1e-6  # measured 8e-11

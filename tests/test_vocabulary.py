@@ -101,6 +101,16 @@ VOCABULARY = {
         None,
     ),
     "node": Arg("a node of an FE rotor, in [0, nodes - 1]", "int"),
+    "modes": Arg(
+        "the lowest undamped modes a reduced FE rotor keeps, in [1, dofs] (None: full order)",
+        "int | None",
+        None,
+    ),
+    "probe_nodes": Arg(
+        "nodes of an FE rotor whose x, y a reduced model keeps in its static correction",
+        "tuple",
+        (),
+    ),
     "i": Arg("the parameter-set number of Table A1 / A2", "int"),
     "literal_kc": Arg(
         "take Table A1's kc as printed rather than as the figures need", "bool", False
