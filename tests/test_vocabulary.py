@@ -104,12 +104,18 @@ VOCABULARY = {
     "node": Arg("a node of an FE rotor, in [0, nodes - 1]", "int"),
     "rotor": Arg("a rotor model: a `ross.Rotor` (from_ross), an `FERotor` (figures)", None),
     "modes": Arg(
-        "how many of the lowest modes (None: all)",
+        "how many of the lowest modes: those a reduced FE rotor keeps, those an analysis "
+        "reports (None: all, full order)",
         "int | None",
         None,
         others={
             "mode_shape_figure": (4, "one panel a mode: every mode of a large model is unreadable")
         },
+    ),
+    "probe_nodes": Arg(
+        "nodes of an FE rotor whose x, y a reduced model keeps in its static correction",
+        "tuple",
+        (),
     ),
     "i": Arg("the parameter-set number of Table A1 / A2", "int"),
     "literal_kc": Arg(
