@@ -3,7 +3,8 @@ r"""Periodic orbits of the forced rotor as fixed points of the stroboscopic map.
 The imbalance forcing of Eqs. (12)-(13) is $2\pi$-periodic in $\tau = n t$, so the
 once-per-revolution (stroboscopic, Poincaré) map $P: x(2\pi j) \mapsto x(2\pi (j+1))$ does not
 depend on $j$. A period-$k$ orbit is a fixed point of $P^k$, and because the forcing fixes the
-period no phase condition is needed: Newton's method on $P^k(x) - x = 0$ in the four states.
+period no phase condition is needed: Newton's method on $P^k(x) - x = 0$ in the model's whole
+state (the four states of the paper's rotor; $(q, q')$, `state_size` of them, of an `FERotor`).
 
 The Jacobian $\partial P^k/\partial x$ — the monodromy matrix, whose eigenvalues are the
 Floquet multipliers — is computed by forward-mode automatic differentiation through the
@@ -42,10 +43,10 @@ from ._params import RotorParams
 from ._results import RESULTS, AbstractCodedResult
 from ._settings import Integration, integration
 from ._solve import TWO_PI, flow_map, simulate
-from ._vector_field import RotorModel
+from ._vector_field import AbstractModel, as_model
 
-Monodromy = Float[Array, "4 4"]
-Multipliers = Complex[Array, "4"]
+Monodromy = Float[Array, "size size"]
+Multipliers = Complex[Array, " size"]
 
 # Waveform samples per revolution used for the orbit's largest excursion (grazing test).
 _SAMPLES_PER_REVOLUTION = 256
@@ -70,8 +71,9 @@ def _orbit_points(
     settings = dataclasses.replace(
         settings, control="switching", adjoint=diffrax.RecursiveCheckpointAdjoint()
     )
+    model = as_model(params)
     sol, _ = integrate(
-        RotorModel(params),
+        model,
         settings,
         speed,
         z * params.delta,
@@ -81,7 +83,8 @@ def _orbit_points(
         scale=params.delta,
     )
     ys = sol.ys / params.delta
-    r = jnp.hypot(ys[:-1, 0], ys[:-1, 2])
+    rub = model.rub_output(ys[:-1])
+    r = jnp.hypot(rub[:, 0], rub[:, 2])
     i = jnp.argmax(r)
     r0, r1, r2 = r[(i - 1) % n], r[i], r[(i + 1) % n]
     curvature = r0 - 2.0 * r1 + r2
@@ -161,16 +164,20 @@ class PeriodicOrbit(AbstractCodedResult, AbstractSavable):
 
     **Fields:**
 
-    - `params`, `speed`: the `RotorParams` and shaft speed $n$ (rad/s).
+    - `params`, `speed`: the `RotorParams` (or `FERotor`) and shaft speed $n$ (rad/s).
     - `state`: the fixed point $x^* = P^k(x^*)$, the state at $\tau = 0$ (mod $2\pi$), shape
-      `(4,)`, in the units of `simulate` (m, primes $d/d\tau$).
-    - `poincare`: the orbit's Poincaré points $P^j(x^*)$, j = 0..period-1, shape
-      `(period, 4)`.
+      `(s,)`, in the units of `simulate` (m, primes $d/d\tau$); s = 4 for `RotorParams`,
+      the whole state $(q, q')$ of s = `state_size` for an `FERotor` (a start that
+      `simulate(..., x0=state)` continues from).
+    - `poincare`: the orbit's Poincaré points $P^j(x^*)$, j = 0..period-1, whole states,
+      shape `(period, s)`; for an `FERotor`, `params.output(poincare)` gives the observed
+      node's $(u_x, u_x', u_y, u_y')$ (`Response.poincare`'s columns).
     - `period`: k, the number of revolutions after which the orbit repeats.
-    - `monodromy`: $\partial P^k/\partial x$ at $x^*$ (4, 4), by forward-mode autodiff.
-    - `multipliers`: the Floquet multipliers, eigenvalues of `monodromy` (complex, (4,)),
+    - `monodromy`: $\partial P^k/\partial x$ at $x^*$ (s, s), by forward-mode autodiff.
+    - `multipliers`: the Floquet multipliers, eigenvalues of `monodromy` (complex, (s,)),
       sorted by decreasing modulus.
-    - `max_radius`: the orbit's largest excursion $\max r/\delta$; above 1 the orbit rubs.
+    - `max_radius`: the orbit's largest excursion $\max r/\delta$ at the rub node; above 1
+      the orbit rubs.
     - `residual`: $\max|P^k(x^*) - x^*|/\delta$.
     - `success`, `result`: Newton's method converged and every integration succeeded, and
       a code that `reason` explains. A failed orbit's `state`, `monodromy` and
@@ -328,13 +335,14 @@ def _newton(setup: MapSetup, z, value, tol: float, max_iterations: int):
 
     **Returns:** (z, monodromy, residual, converged, iterations), numpy."""
     z = np.asarray(z, dtype=np.float64)
+    eye = np.eye(z.size)
     for iteration in range(max_iterations + 1):
         g, jz, _, ok = setup.linearise(z, value)
         if not ok:
-            return z, np.full((4, 4), np.nan), np.nan, False, iteration
+            return z, np.full_like(eye, np.nan), np.nan, False, iteration
         residual = float(np.max(np.abs(g)))
         if residual <= tol:
-            return z, jz + np.eye(4), residual, True, iteration
+            return z, jz + eye, residual, True, iteration
         if iteration == max_iterations:
             break
         try:
@@ -347,7 +355,7 @@ def _newton(setup: MapSetup, z, value, tol: float, max_iterations: int):
         if dz_norm > 0.5:
             dz *= 0.5 / dz_norm
         z = z + dz
-    return z, jz + np.eye(4), residual, False, iteration
+    return z, jz + eye, residual, False, iteration
 
 
 def _make_orbit(setup: MapSetup, z, value, monodromy, residual, converged, iterations, code=None):
@@ -358,17 +366,16 @@ def _make_orbit(setup: MapSetup, z, value, monodromy, residual, converged, itera
     if code is None:
         outcome = RESULTS.newton_failed if integrated else RESULTS.map_failed
         code = PeriodicOrbit.code(RESULTS.successful if success else outcome)
-    nan4 = np.full(4, np.nan)
+    size = as_model(params).state_size
+    nan = np.full(size, np.nan)
     delta = float(params.delta)
     return PeriodicOrbit(
         params=params,
         speed=jnp.asarray(speed),
-        state=jnp.asarray(z * delta if success else nan4),
-        poincare=jnp.asarray(points * delta if success else np.full((setup.period, 4), np.nan)),
-        monodromy=jnp.asarray(monodromy if success else np.full((4, 4), np.nan)),
-        multipliers=jnp.asarray(
-            sorted_eigvals(monodromy) if success else nan4.astype(np.complex128)
-        ),
+        state=jnp.asarray(z * delta if success else nan),
+        poincare=jnp.asarray(points * delta if success else np.full((setup.period, size), np.nan)),
+        monodromy=jnp.asarray(monodromy if success else np.full((size, size), np.nan)),
+        multipliers=jnp.asarray(sorted_eigvals(monodromy) if success else nan.astype(complex)),
         max_radius=jnp.asarray(peak if success else np.nan),
         residual=jnp.asarray(residual),
         success=jnp.asarray(success),
@@ -399,8 +406,10 @@ def settled_state(
     The simulation settles on an attractor. If its period q is a multiple of `period` (a
     period-doubled attractor next to the sought orbit, say) the guess is the mean of the q/k
     points $x_{-1}, x_{-1-k}, \\dots$ — the centre of the doubled orbit, near the orbit it
-    doubled from; otherwise the last Poincaré point. State in m; None when the simulation
-    failed."""
+    doubled from; otherwise the last Poincaré point. For a model other than the paper's
+    rotor (an `FERotor`), whose `Response.poincare` holds only the observed node's columns,
+    the guess is the simulation's whole final state (a Poincaré point too). State in m;
+    None when the simulation failed."""
     longest = 12
     response = simulate(
         params,
@@ -413,10 +422,22 @@ def settled_state(
     points = np.asarray(response.poincare)
     if not np.all(np.isfinite(points)):
         return None
+    if isinstance(params, AbstractModel):
+        return response.final_state
     q = _detect_period(points / float(params.delta), 1e-5, longest)
     if q is not None and q % period == 0:
         return jnp.asarray(points[-1::-period][: q // period].mean(axis=0))
     return jnp.asarray(points[-1])
+
+
+def check_model(caller: str, params) -> AbstractModel:
+    """`params` as a model (`as_model`): `RotorParams` or an `FERotor`; `TypeError`
+    otherwise."""
+    if not isinstance(params, (RotorParams, AbstractModel)):
+        raise TypeError(
+            f"{caller}: params must be RotorParams or an FERotor, got {type(params).__name__}"
+        )
+    return as_model(params)
 
 
 @renamed(guess="x0", tol="newton_tol")
@@ -447,11 +468,13 @@ def periodic_orbit(
 
     **Arguments:**
 
-    - `params`: the `RotorParams`.
+    - `params`: the `RotorParams`, or an `FERotor` (the shooting problem, the monodromy and
+      the multipliers then have its whole state's size, `state_size`).
     - `speed_ratio`: shaft speed as $n/\bar\omega_n$; or `speed`: $n$ in rad/s. Exactly one.
     - `period`: k, the revolutions after which the orbit repeats (1 for synchronous P1).
     - `x0`: a state $(u_x, u_x', u_y, u_y')$ (m, primes $d/d\tau$) at $\tau = 0$ to start
-      Newton's method from, e.g. a `Response.poincare` point. None: from a simulation of
+      Newton's method from, e.g. a `Response.poincare` point; for an `FERotor` its whole
+      state $(q, q')$, e.g. a `Response.final_state`. None: from a simulation of
       `settle` revolutions from the static deflection (`settled_state`).
     - `contact`: the contact law.
     - `solver`: a diffrax adaptive solver; default `Tsit5`.
@@ -469,6 +492,7 @@ def periodic_orbit(
     **Raises:** `ValueError`/`TypeError` for bad arguments, before any integration.
     """
     caller = "periodic_orbit"
+    size = check_model(caller, params).state_size
     period = check_int(caller, "period", period)
     max_newton_steps = check_int(caller, "max_newton_steps", max_newton_steps)
     settle = check_int(caller, "settle", settle)
@@ -478,17 +502,20 @@ def periodic_orbit(
     n = resolve_speed(params, speed_ratio, speed, caller)
     if x0 is not None:
         x0 = jnp.asarray(x0, dtype=jnp.float64)
-        if x0.shape != (4,) or not np.all(np.isfinite(np.asarray(x0))):
+        if x0.shape != (size,) or not np.all(np.isfinite(np.asarray(x0))):
+            what = "[ux, ux', uy, uy']" if size == 4 else "(q, q')"
             raise ValueError(
-                f"{caller}: x0 must be a finite state [ux, ux', uy, uy'] of shape (4,), got {x0!r}"
+                f"{caller}: x0 must be a finite state {what} of shape ({size},), got {x0!r}"
             )
     setup = MapSetup(params, n, settings, None, period)
     if x0 is None:
         x0 = settled_state(params, n, period, contact, settle)
         if x0 is None:
-            nan = np.full(4, np.nan)
+            nan = np.full(size, np.nan)
             failed = PeriodicOrbit.code(RESULTS.guess_failed)
-            return _make_orbit(setup, nan, None, np.full((4, 4), np.nan), np.nan, False, 0, failed)
+            return _make_orbit(
+                setup, nan, None, np.full((size, size), np.nan), np.nan, False, 0, failed
+            )
     z, monodromy, residual, converged, iterations = _newton(
         setup, np.asarray(x0) / float(params.delta), None, newton_tol, max_newton_steps
     )

@@ -64,7 +64,6 @@ from ._vector_field import (
     AbstractModel,
     RotorModel,
     as_model,
-    divergence_bound,
 )
 
 TWO_PI = 2.0 * math.pi
@@ -495,17 +494,20 @@ def flow_map(
     The steps land on every revolution's end (`ClipStepSizeController`) only where there is
     more than one revolution or a `refine`: one revolution ends where the solve does
     (under `vmap` the clipping controller made each step of a one-revolution solve
-    costlier). The times are opaque to XLA (`opaque_times`)."""
+    costlier). The times are opaque to XLA (`opaque_times`). `params`: `RotorParams` or a
+    model (`AbstractModel`, e.g. an `FERotor`; `z` its whole state)."""
     settings = dataclasses.replace(settings, control="switching", adjoint=diffrax.ForwardMode())
     ends = TWO_PI * jnp.arange(1, revolutions + 1, dtype=jnp.float64)
     step_ts = None
     if revolutions > 1 or refine is not None:
         step_ts = ends if refine is None else jnp.concatenate([ends, refine])
     span = Span(0.0, ends[-1], revolutions, opaque=True)
-    sol, _ = integrate(RotorModel(params), settings, speed, z * params.delta, span, step_ts=step_ts)
+    model = as_model(params)
+    sol, _ = integrate(model, settings, speed, z * params.delta, span, step_ts=step_ts)
     out = sol.ys[-1] / params.delta
     ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(out))
-    beyond = jnp.hypot(z[0], z[2]) * params.delta > divergence_bound(params)
+    rub = model.rub_output(z)
+    beyond = jnp.hypot(rub[0], rub[2]) * params.delta > model.divergence_bound()
     bad = invalid_inputs(params, settings.contact, speed, z, settings.rtol, settings.atol)
     return out, ok & ~beyond & ~bad
 
