@@ -23,15 +23,16 @@ class BranchEvent(AbstractSavable):
 
     - `kind`: "fold", "period_doubling", "neimark_sacker" or "grazing".
     - `value`: the control parameter's value there.
-    - `state`: the orbit's state at $\\tau = 0$ (m), shape (4,).
-    - `multipliers`: its Floquet multipliers (complex, (4,)).
+    - `state`: the orbit's state at $\\tau = 0$ (m), shape (s,): s = 4 for `RotorParams`,
+      the whole state $(q, q')$ (`state_size`) for an `FERotor`.
+    - `multipliers`: its Floquet multipliers (complex, (s,)).
     - `max_radius`: its largest excursion $\\max r/\\delta$.
     - `period`: the period of the branch it lies on.
     """
 
     value: Scalar
     state: State
-    multipliers: Complex[Array, "4"]
+    multipliers: Complex[Array, " s"]
     max_radius: Scalar
     kind: str = eqx.field(static=True)
     period: int = eqx.field(static=True)
@@ -57,9 +58,9 @@ class Branch(AbstractResult, AbstractSavable):
 
     - `name`: the control parameter (a name `rotorjax.CONTROLS` lists); `values`: its value
       at each of the N points, in arclength order (event points included).
-    - `states`: the orbit's state at $\\tau = 0$ (m), (N, 4); `poincare`: all its Poincaré
-      points, (N, period, 4).
-    - `multipliers`: Floquet multipliers, (N, 4), by decreasing modulus; `stable`: (N,).
+    - `states`: the orbit's state at $\\tau = 0$ (m), (N, s) (s as for `BranchEvent`: the
+      whole state of an `FERotor`); `poincare`: all its Poincaré points, (N, period, s).
+    - `multipliers`: Floquet multipliers, (N, s), by decreasing modulus; `stable`: (N,).
     - `max_radius`: $\\max r/\\delta$ over each orbit, (N,); `contacts`: its number of
       separate contact episodes, (N,) (a grazing event changes it).
     - `events`: the located `BranchEvent`s, in arclength order.
@@ -76,9 +77,9 @@ class Branch(AbstractResult, AbstractSavable):
     """
 
     values: Float[Array, " N"]
-    states: Float[Array, "N 4"]
-    poincare: Float[Array, "N period 4"]
-    multipliers: Complex[Array, "N 4"]
+    states: Float[Array, "N s"]
+    poincare: Float[Array, "N period s"]
+    multipliers: Complex[Array, "N s"]
     stable: Bool[Array, " N"]
     max_radius: Float[Array, " N"]
     contacts: Int[Array, " N"]

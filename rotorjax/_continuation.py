@@ -49,12 +49,14 @@ from ._misc import check_int, check_tolerance, resolve_speed
 from ._params import RotorParams
 from ._periodic import (
     contact_episodes,
+    check_model,
     MapSetup,
     settled_state,
     sorted_eigvals,
 )
 from ._branch import EVENT_KINDS, Branch, BranchEvent
 from ._settings import integration
+from ._vector_field import AbstractModel, as_model
 
 
 class _Point(NamedTuple):
@@ -71,6 +73,11 @@ class _Point(NamedTuple):
     iterations: int
 
 
+def _value_axis(length: int) -> np.ndarray:
+    """The unit vector along the control value, the last of `length` unknowns (z, value)."""
+    return np.eye(length)[-1]
+
+
 def _null_vector(jz, jv_scaled):
     a = np.concatenate([jz, jv_scaled[:, None]], axis=1)
     t = np.linalg.svd(a)[2][-1]
@@ -78,9 +85,10 @@ def _null_vector(jz, jv_scaled):
 
 
 def _test_functions(p: "_Point") -> dict:
-    eye = np.eye(4)
+    size = len(p.multipliers)
+    eye = np.eye(size)
     mu = p.multipliers
-    pairs = [mu[i] * mu[j] - 1.0 for i in range(4) for j in range(i + 1, 4)]
+    pairs = [mu[i] * mu[j] - 1.0 for i in range(size) for j in range(i + 1, size)]
     return {
         "fold": float(np.linalg.det(p.monodromy - eye)),
         "period_doubling": float(np.linalg.det(p.monodromy + eye)),
@@ -110,10 +118,10 @@ class _Tracer:
         self.max_corrector = max_corrector
 
     def value(self, y) -> float:
-        return float(y[4] * self.scale)
+        return float(y[-1] * self.scale)
 
     def linearise(self, y):
-        g, jz, jv, ok = self.setup.linearise(y[:4], y[4] * self.scale)
+        g, jz, jv, ok = self.setup.linearise(y[:-1], y[-1] * self.scale)
         return g, jz, jv * self.scale, ok
 
     def correct(self, y_pred, normal, offset=0.0):
@@ -162,8 +170,8 @@ class _Tracer:
         t = _null_vector(jz, jv)
         if t @ tangent_hint < 0:
             t = -t
-        m = jz + np.eye(4)
-        points, peak, r, ok = self.setup.points(y[:4], y[4] * self.scale)
+        m = jz + np.eye(len(jz))
+        points, peak, r, ok = self.setup.points(y[:-1], y[-1] * self.scale)
         if not ok:
             peak = np.nan
         episodes = contact_episodes(r) if ok else -1
@@ -227,7 +235,7 @@ def _event(tracer: _Tracer, p: _Point, kind: str) -> BranchEvent:
     delta = float(tracer.setup.at(tracer.value(p.y))[0].delta)
     return BranchEvent(
         value=jnp.asarray(tracer.value(p.y)),
-        state=jnp.asarray(p.y[:4] * delta),
+        state=jnp.asarray(p.y[:-1] * delta),
         multipliers=jnp.asarray(p.multipliers),
         max_radius=jnp.asarray(p.max_radius),
         kind=kind,
@@ -267,9 +275,8 @@ def _trace(tracer: _Tracer, first: _Point, lo, hi, step, min_step, max_step, max
             boundary = lo if value < lo else hi
             # Land exactly on the boundary: predict there along a's tangent and hold the
             # value fixed in the corrector.
-            s = (boundary / tracer.scale - a.y[4]) / a.tangent[4]
-            e4 = np.eye(5)[4]
-            result = tracer.correct(a.y + s * a.tangent, e4)
+            s = (boundary / tracer.scale - a.y[-1]) / a.tangent[-1]
+            result = tracer.correct(a.y + s * a.tangent, _value_axis(len(a.y)))
             if result is None:
                 termination = f"the corrector failed at the boundary {boundary:.6g}"
                 break
@@ -313,7 +320,7 @@ def _branch(tracer, points, events, children, termination, reached, base_params,
     mus = np.stack([p.multipliers for p in points])
     return Branch(
         values=jnp.asarray(values),
-        states=jnp.asarray(np.stack([p.y[:4] for p in points]) * deltas[:, None]),
+        states=jnp.asarray(np.stack([p.y[:-1] for p in points]) * deltas[:, None]),
         poincare=jnp.asarray(np.stack([p.points for p in points]) * deltas[:, None, None]),
         multipliers=jnp.asarray(mus),
         stable=jnp.asarray(np.max(np.abs(mus), axis=1) < 1.0),
@@ -335,11 +342,12 @@ def _failed(tracer: _Tracer, params, speed, reason: str) -> Branch:
     """The empty `Branch` of a continuation that found no orbit to start from."""
     warnings.warn(f"rotorjax.continuation: {reason}", RuntimeWarning, stacklevel=3)
     period = tracer.setup.period
+    size = as_model(params).state_size
     return Branch(
         values=jnp.zeros(0),
-        states=jnp.zeros((0, 4)),
-        poincare=jnp.zeros((0, period, 4)),
-        multipliers=jnp.zeros((0, 4), dtype=jnp.complex128),
+        states=jnp.zeros((0, size)),
+        poincare=jnp.zeros((0, period, size)),
+        multipliers=jnp.zeros((0, size), dtype=jnp.complex128),
         stable=jnp.zeros(0, dtype=bool),
         max_radius=jnp.zeros(0),
         contacts=jnp.zeros(0, dtype=int),
@@ -429,7 +437,8 @@ def continuation(
 
     **Arguments:**
 
-    - `params`: the base `RotorParams`.
+    - `params`: the base `RotorParams`, or an `FERotor` (continued in `"speed"` or
+      `"speed_ratio"` only; its states and multipliers have its whole state's size).
     - `name`: the control: a `RotorParams` field ("c", "kc", "mu", ...), "speed_ratio",
       "speed" (rad/s), "kxx/kyy" (kxx varied, kyy fixed) or "kxy/kyy".
     - `start`, `stop`: the control's range; the branch starts at `start` and ends at `stop`
@@ -437,8 +446,8 @@ def continuation(
     - `speed_ratio` or `speed`: the shaft speed, unless it is the control. Varying a support
       stiffness keeps the speed in rad/s.
     - `period`: k of the branch.
-    - `x0`: a state (m) near the orbit at `start`; None: from a simulation of `settle`
-      revolutions.
+    - `x0`: a state (m) near the orbit at `start` (an `FERotor`'s whole state $(q, q')$);
+      None: from a simulation of `settle` revolutions.
     - `contact`, `solver`, `rtol`, `atol`, `newton_tol`, `max_steps`: as for `periodic_orbit`.
     - `step`, `min_step`, `max_step`: arclength step sizes in the scaled unknowns
       ($x/\delta$, $\lambda/|\lambda_\text{start}|$).
@@ -469,6 +478,13 @@ def continuation(
     """
     caller = "continuation"
     check_control(caller, name)
+    size = check_model(caller, params).state_size
+    if isinstance(params, AbstractModel) and name not in ("speed", "speed_ratio"):
+        raise ValueError(
+            f"{caller}: for an {type(params).__name__} the control name must be 'speed' or "
+            f"'speed_ratio' (a continuation in the rotor's fields is not yet supported), got "
+            f"{name!r}"
+        )
     period = check_int(caller, "period", period)
     max_points = check_int(caller, "max_points", max_points, 2)
     max_corrector_steps = check_int(caller, "max_corrector_steps", max_corrector_steps)
@@ -512,10 +528,10 @@ def continuation(
                 ),
             )
     z = np.asarray(x0, dtype=np.float64) / float(p0.delta)
-    if z.shape != (4,) or not np.all(np.isfinite(z)):
-        raise ValueError(f"{caller}: x0 must be a finite state of shape (4,), got {x0!r}")
+    if z.shape != (size,) or not np.all(np.isfinite(z)):
+        raise ValueError(f"{caller}: x0 must be a finite state of shape ({size},), got {x0!r}")
     y0 = np.concatenate([z, [start / scale]])
-    result = tracer.correct(y0, np.eye(5)[4])
+    result = tracer.correct(y0, _value_axis(size + 1))
     if result is None:
         return _failed(
             tracer,
@@ -526,13 +542,12 @@ def continuation(
                 "(a Poincaré point of a simulation near the orbit), or raise max_steps"
             ),
         )
-    direction = np.zeros(5)
-    direction[4] = np.sign(stop - start)
+    direction = _value_axis(size + 1) * np.sign(stop - start)
     first = tracer.point(*result[:3], direction, result[3])
     tracer.setup = tracer.setup.with_windows(first.radius)
     if tracer.setup.windows is not None:
         # Near grazing, polish on the map with the orbit's shallow contacts resolved.
-        result = tracer.correct(first.y, np.eye(5)[4])
+        result = tracer.correct(first.y, _value_axis(size + 1))
         if result is None:
             return _failed(
                 tracer,

@@ -123,3 +123,31 @@ def test_bad_start_for_an_fe_rotor_names_the_whole_state():
         rj.periodic_orbit(rotor, speed=SPEED, x0=np.zeros(4))
     with pytest.raises(TypeError, match="params must be RotorParams or an FERotor"):
         rj.periodic_orbit({"m": 1.0}, speed=SPEED)
+
+
+def test_continuation_in_speed_of_a_rubbing_beam_rotor_meets_periodic_orbit():
+    """A short branch of the rubbing P1 orbit over speed: at its points the orbit and the
+    multipliers are those `periodic_orbit` finds from its own settled simulation."""
+    delta = 2e-5
+    rotor = _beam_rotor(delta=delta)
+    branch = rj.continuation(
+        rotor, "speed", SPEED, SPEED + 6.0, settle=60, step=0.01, max_step=0.01, **TOLERANCES
+    )
+    assert bool(branch.success), branch.termination
+    values = np.asarray(branch.values)
+    assert len(values) >= 3 and values[-1] == pytest.approx(SPEED + 6.0, abs=1e-9)
+    assert branch.states.shape == (len(values), rotor.state_size)
+    assert branch.multipliers.shape == (len(values), rotor.state_size)
+    assert np.all(np.asarray(branch.max_radius) > 1.0)  # it rubs all along
+    i = len(values) // 2  # a point inside the range, between the corrector's landings
+    orbit = rj.periodic_orbit(rotor, speed=values[i], settle=60, **TOLERANCES).check()
+    np.testing.assert_allclose(branch.states[i], orbit.state, rtol=0, atol=1e-7 * delta)
+    assert _matched(branch.multipliers[i], orbit.multipliers) < 1e-6
+
+
+def test_continuation_of_an_fe_rotor_in_a_field_is_refused():
+    rotor = _beam_rotor(delta=1e-4)
+    with pytest.raises(ValueError, match="FERotor the control name must be 'speed' or"):
+        rj.continuation(rotor, "kc", 1e6, 2e6, speed=SPEED)
+    with pytest.raises(ValueError, match=r"x0 must be a finite state of shape \(24,\)"):
+        rj.continuation(rotor, "speed", SPEED, SPEED + 1.0, x0=np.zeros(4))
