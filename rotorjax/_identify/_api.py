@@ -45,6 +45,7 @@ import optax
 from tqdm.auto import tqdm
 
 from .._contact import AbstractContact, AbstractHardLaw, SmoothContact
+from .._fe import FERotor
 from .._deprecate import renamed
 from .._misc import check_int, check_real, resolve_max_steps
 from .._orbit import Orbit
@@ -99,6 +100,7 @@ def identify(
     max_steps: int | None = None,
     solver: diffrax.AbstractAdaptiveSolver | None = None,
     progress: bool = True,
+    node: int | None = None,
 ) -> Fit:
     r"""Identify rotor parameters from a measured orbit: steady-state fitting of a
     periodic record, multiple shooting of any record.
@@ -124,7 +126,8 @@ def identify(
 
     - `orbit`: the measured `Orbit` (keyphasor-aligned time; its speed is the shaft's).
     - `guess`: `RotorParams` holding the known values and the starting guess of the fitted
-      ones (> 0 for all but `kxy` and `g`, which are fitted in log space).
+      ones (> 0 for all but `kxy` and `g`, which are fitted in log space); or an `FERotor`
+      (see `node`), of which `kc`, `mu`, `delta` and the law's parameters can be fitted.
     - `fit`: names of the `RotorParams` fields to fit, e.g. `("kc", "mu")` (default),
       `("kc", "mu", "delta")`, or a comma-separated string; beside them the nuisances
       `"imbalance_phase"` (rad: the direction of the imbalance force at the keyphasor
@@ -171,6 +174,16 @@ def identify(
       (`DEFAULT_MAX_STEPS`; a window of k revolutions, rounded up, gets `max_steps * k`);
       `solver`: diffrax solver, default Tsit5.
     - `progress`: a tqdm progress bar (stage, steps, loss) on stderr; False for none.
+    - `node`: for an `FERotor`, the node the record was taken at (a bearing probe's, in
+      [0, nodes - 1]); None: the rub node. The model's $(u_x, u_y)$ at that node
+      (`FERotor.observed_at(node)`) is compared with the record. An `FERotor` is fitted by
+      the periodic method only (`method="auto"` or `"periodic"`, a periodic record, no
+      `optimizer`): multiple shooting needs window states, which a record of one node
+      does not give; nor does it give the equation-error estimate (of the two-DOF rotor's
+      equations), so the search starts from the guess and the Halton points (`"global"`),
+      or the guess alone; Newton's method starts from a simulation at the guess. The
+      nuisances `imbalance_phase` and `probe_offset` are not fitted for it. `RotorParams`
+      has one node, the disc: `node` must be None.
 
     **Returns:** a `Fit`; `success=False` with a `reason` when the optimiser did not
     converge, a solve failed, the misfit is inconsistent with the noise (`Fit.misfit_ratio`
@@ -178,6 +191,7 @@ def identify(
     `ValueError` or `TypeError` before any work.
     """
     start_time = time.perf_counter()
+    guess = _observed(guess, node)
     run = Run(
         contact=contact,
         bounds=bounds,
@@ -232,8 +246,10 @@ def _check_arguments(orbit, guess, fit, run: Run) -> tuple[str, ...]:
     """The checked record, guess, law, fit names, stage widths, windows and optimiser."""
     if not isinstance(orbit, Orbit):
         raise TypeError(f"identify: orbit must be a rotorjax.Orbit, got {type(orbit).__name__}")
-    if not isinstance(guess, RotorParams):
-        raise TypeError(f"identify: guess must be RotorParams, got {type(guess).__name__}")
+    if not isinstance(guess, (RotorParams, FERotor)):
+        raise TypeError(
+            f"identify: guess must be RotorParams or an FERotor, got {type(guess).__name__}"
+        )
     contact, anneal = run.contact, run.anneal
     if not isinstance(contact, (SmoothContact, AbstractHardLaw)):
         raise TypeError(
@@ -241,6 +257,8 @@ def _check_arguments(orbit, guess, fit, run: Run) -> tuple[str, ...]:
             f"law: HardContact(...), HertzContact(...)), got {contact!r}"
         )
     fit = check_fit(fit, guess, contact)
+    if isinstance(guess, FERotor):
+        _check_fe_fit(fit, run)
     if isinstance(anneal, (str, bytes)) or not isinstance(anneal, Sequence):
         raise TypeError(f"identify: anneal must be a sequence of widths in (0, 1), got {anneal!r}")
     for w in anneal:
@@ -259,6 +277,35 @@ def _check_arguments(orbit, guess, fit, run: Run) -> tuple[str, ...]:
         )
     _check_integration(run)
     return fit
+
+
+def _observed(guess, node):
+    """The guess observed at the record's `node`: an `FERotor` at `node` (None: its rub
+    node); `RotorParams`, which has one node, as it is (`node` must be None)."""
+    if not isinstance(guess, FERotor):
+        if node is not None:
+            raise ValueError(
+                f"identify: node is for an FERotor (the node of its record); RotorParams has "
+                f"one node, the disc: give node=None, got node={node!r}"
+            )
+        return guess
+    return guess.observed_at(guess.rub_node if node is None else node)
+
+
+def _check_fe_fit(fit, run: Run) -> None:
+    """What an `FERotor` supports (`identify`'s `node`): the periodic method (its fields
+    are checked by `check_fit`)."""
+    if run.method == "shooting" or run.optimizer is not None:
+        raise ValueError(
+            "identify: an FERotor is fitted by the periodic method only (method='auto' or "
+            "'periodic', optimizer=None): multiple shooting needs window states that a record "
+            f"of one node does not give; got method={run.method!r}, optimizer={run.optimizer!r}"
+        )
+    if run.phase0 != 0:
+        raise ValueError(
+            "identify: for an FERotor the imbalance phases are its own (FERotor(imbalance=)); "
+            f"imbalance_phase must be 0, got {run.phase0!r}"
+        )
 
 
 def _check_integration(run: Run) -> None:
@@ -317,20 +364,25 @@ def _noise_and_period(orbit, guess, run: Run) -> tuple[float, int]:
     delta = float(guess.delta)
     noise = noise_level(orbit, delta)
     period = record_period(orbit, delta, noise) if run.method != "shooting" else 0
-    if run.method == "periodic" and not period:
+    if (run.method == "periodic" or isinstance(guess, FERotor)) and not period:
         raise ValueError(
             f"identify: method='periodic' needs a record that repeats after at most "
             f"{PERIOD_LONGEST} revolutions to within its noise ({noise:.2g} delta); this one "
             "does not (chaotic, quasiperiodic, a long period or a transient): use "
             "method='shooting' or 'auto'"
+            + (
+                " (an FERotor is fitted by the periodic method only)"
+                if isinstance(guess, FERotor)
+                else ""
+            )
         )
     return noise, period
 
 
 def _estimate(orbit, guess, fit, run: Run) -> dict:
     """The equation-error estimate the search starts from (`{}` for `search="guess"`)."""
-    if run.search not in ("global", "equation_error"):
-        return {}
+    if run.search not in ("global", "equation_error") or isinstance(guess, FERotor):
+        return {}  # an FERotor: the estimate is of the two-DOF rotor's equations
     return equation_error_estimate(
         orbit,
         guess,
@@ -346,6 +398,8 @@ def _fit_methods(orbit, guess, fit, period, noise, run: Run, bar):
     inconsistent with the noise; then multiple shooting where asked for or needed.
     Returns (periodic outcome or None, shooting outcome or None)."""
     run = dataclasses.replace(run, bar=bar)
+    if isinstance(guess, FERotor):
+        run = dataclasses.replace(run, method="periodic")  # the one method it supports
     steady = shooting = None
     if period and run.optimizer is None:
         steady = fit_periodic(orbit, guess, fit, period, run)

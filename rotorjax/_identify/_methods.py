@@ -76,6 +76,7 @@ def _steady_setup(orbit, guess, fit, period, run):
         max_steps=run.max_steps,
         phase0=run.phase0,
         offset0=run.offset0,
+        contact=hard_law(run.contact),
     )
 
 
@@ -145,7 +146,7 @@ def _periodic_outcome(orbit, setup: SteadySetup, box, runs, revolutions, run) ->
     phase, offset = nuisance_values(jnp.asarray(x), fit, problem.phase0, problem.offset0)
     delta = float(guess.delta)
     model_xy = np.full((data.shape[0], 2), np.nan)
-    z_star = np.full(4, np.nan)
+    z_star = np.full(np.size(setup.z0), np.nan)
     problems = []
     if finite:
         z_star = ev.z  # at the last accepted point, the optimum

@@ -45,9 +45,11 @@ import numpy as np
 
 from .._integrate import Span, integrate
 from .._settings import Integration
-from .._vector_field import RotorModel
+from .._vector_field import AbstractModel, RotorModel
 from .._custom_types import Array, Float, Scalar
 from .._params import RotorParams
+from .._contact import HardContact
+from .._periodic import settled_state
 from .._solve import TWO_PI, invalid_inputs
 from ._unknowns import build_contact, build_params, unknown_labels, nuisance_values
 
@@ -74,6 +76,9 @@ SCREEN_STEP = 0.05
 # What the steady-state model itself may leave on exact data (in delta): Newton's
 # tolerance and the integrator's error, far below any probe noise.
 STEADY_FLOOR = 1e-5
+# Revolutions of the simulation at the guess behind the Newton start of a model whose record
+# does not hold its whole state (an FERotor observed at one node).
+FE_SETTLE = 100
 
 
 def record_period(orbit, delta: float, noise: float, longest: int = PERIOD_LONGEST) -> int:
@@ -99,7 +104,7 @@ def record_period(orbit, delta: float, noise: float, longest: int = PERIOD_LONGE
 class _SteadyProblem(eqx.Module):
     """The periodic orbit of the k-revolution map at the record's sample phases."""
 
-    guess: RotorParams
+    guess: RotorParams | AbstractModel
     speed: Scalar
     phases: Float[Array, " phases"]
     rtol: Scalar
@@ -110,6 +115,8 @@ class _SteadyProblem(eqx.Module):
     solver: diffrax.AbstractAdaptiveSolver = eqx.field(static=True)
     max_steps: int = eqx.field(static=True)
     period: int = eqx.field(static=True)
+    # The state's indices of the observed (x, y): (0, 2) for `RotorParams`.
+    columns: tuple[int, int] = eqx.field(static=True, default=(0, 2))
 
     def orbit(self, theta, z, contact):
         """States (scaled by delta) at the sample phases and at $2\\pi k$, from scaled
@@ -120,8 +127,9 @@ class _SteadyProblem(eqx.Module):
         end = TWO_PI * self.period
         delta = self.guess.delta
         settings = Integration(contact, self.solver, self.rtol, self.atol, self.max_steps)
+        model = RotorModel(params, phase) if isinstance(params, RotorParams) else params
         sol, code = integrate(
-            RotorModel(params, phase),
+            model,
             settings,
             self.speed,
             z * delta,
@@ -136,8 +144,9 @@ class _SteadyProblem(eqx.Module):
 
 @eqx.filter_jit
 def _linearise(problem: _SteadyProblem, theta, z, contact):
-    """The orbit from `z` and its Jacobians in theta and z (forward mode, 4 + p
-    tangents): (ys, d ys/d theta, d ys/d z, ok); the last row is $P^k(z)$."""
+    """The orbit from `z` and its Jacobians in theta and z (forward mode, s + p
+    tangents, s the state's size): (ys, d ys/d theta, d ys/d z, ok); the last row is
+    $P^k(z)$."""
 
     def orbit(theta, z):
         ys, ok = problem.orbit(theta, z, contact)
@@ -158,10 +167,13 @@ class SteadySetup(NamedTuple):
 
 
 def steady_problem(
-    orbit, guess, fit, period, *, rtol, atol, solver, max_steps, phase0, offset0
+    orbit, guess, fit, period, *, rtol, atol, solver, max_steps, phase0, offset0, contact=None
 ) -> SteadySetup:
     """The steady-state problem of a record: the `_SteadyProblem`, each sample's phase
-    index, the data (samples, 2) in delta, and the start state (scaled) from the data."""
+    index, the data (samples, 2) in delta, and the start state (scaled) from the data; for
+    a model observed at one node of many (an `FERotor`), whose record does not give the
+    whole state, from a simulation at the guess with the hard law `contact` (default
+    `HardContact()`; `FE_SETTLE` revolutions, `periodic_orbit`'s `settled_state`)."""
     tau = np.asarray(orbit.tau)
     end = TWO_PI * period
     phase = np.mod(tau, end)
@@ -182,9 +194,25 @@ def steady_problem(
         solver=solver,
         max_steps=int(max_steps),
         period=int(period),
+        columns=_observed_columns(guess),
     )
-    z0 = _start_state(tau, data, end) - _offset_state(offset0, delta)
+    if isinstance(guess, RotorParams):
+        z0 = _start_state(tau, data, end) - _offset_state(offset0, delta)
+    else:
+        law = HardContact() if contact is None else contact
+        settled = settled_state(guess, orbit.speed, int(period), law, FE_SETTLE)
+        z0 = np.full(guess.state_size, np.nan) if settled is None else np.asarray(settled) / delta
     return SteadySetup(problem, index, data, z0)
+
+
+def _observed_columns(guess) -> tuple[int, int]:
+    """The indices in the whole state of the observed $u_x, u_y$: those whose columns
+    `guess.output` reads (0 and 2 for `RotorParams`)."""
+    if isinstance(guess, RotorParams):
+        return (0, 2)
+    size = guess.state_size
+    index = np.asarray(guess.output(np.arange(size)))
+    return (int(index[0]), int(index[2]))
 
 
 def _offset_state(offset, delta):
@@ -285,7 +313,7 @@ class SteadyEvaluations:
         d ys/d z) at it, or None when it fails."""
         problem, contact = self.problem, self.contact
         theta_j = jnp.asarray(theta)
-        eye = np.eye(4)
+        eye = np.eye(z.size)
         last = math.inf
         for _ in range(NEWTON_STEPS + 1):
             out = _linearise(problem, theta_j, jnp.asarray(z), contact)
@@ -340,16 +368,17 @@ class SteadyEvaluations:
             z, ys, j_theta, j_z = solved
             monodromy = j_z[-1]
             try:
-                dz = -np.linalg.solve(monodromy - np.eye(4), j_theta[-1])
+                dz = -np.linalg.solve(monodromy - np.eye(z.size), j_theta[-1])
             except np.linalg.LinAlgError:
-                dz = np.full((4, self.p), np.nan)
+                dz = np.full((z.size, self.p), np.nan)
             j_orbit = j_theta[:-1] + np.einsum("nab,bp->nap", j_z[:-1], dz)
             _, offset = nuisance_values(
                 jnp.asarray(theta), self.problem.fit, self.problem.phase0, self.problem.offset0
             )
-            model = ys[:-1][self.index][:, ::2]
+            columns = list(self.problem.columns)
+            model = ys[:-1][self.index][:, columns]
             r = (model - (self.data - np.asarray(offset))).ravel()
-            jac = (j_orbit[self.index][:, ::2, :] + self.offset_columns).reshape(r.size, -1)
+            jac = (j_orbit[self.index][:, columns, :] + self.offset_columns).reshape(r.size, -1)
             ok = bool(np.all(np.isfinite(jac)))
             out = (r, jac[:, self.free], ok, z, monodromy, theta, dz)
         self.cache = {key: out}
@@ -367,7 +396,7 @@ class SteadyEvaluations:
             if ys is None:
                 return None
             try:
-                return -np.linalg.solve(j_z - np.eye(4), ys[-1] - z)
+                return -np.linalg.solve(j_z - np.eye(z.size), ys[-1] - z)
             except np.linalg.LinAlgError:
                 return None
 
@@ -384,7 +413,7 @@ class SteadyEvaluations:
         _, offset = nuisance_values(
             theta, self.problem.fit, self.problem.phase0, self.problem.offset0
         )
-        r = ys[:-1][self.index][:, ::2] - (self.data - np.asarray(offset))
+        r = ys[:-1][self.index][:, list(self.problem.columns)] - (self.data - np.asarray(offset))
         return 0.5 * float(np.sum(r * r))
 
     def _map(self, theta, z):

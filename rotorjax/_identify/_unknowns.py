@@ -13,6 +13,7 @@ import dataclasses
 import math
 from collections.abc import Sequence
 
+import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
@@ -25,6 +26,8 @@ _LINEAR_FIELDS = ("kxy", "g")
 # The search box: log-space fields stay within this factor of their start, kxy and g within
 # this many scales (sqrt(kxx kyy), 1 m/s^2) of it. A fit that ends on the box is not a success.
 SEARCH_RANGE = 1e3
+# The fields `fit=` may name of a model other than RotorParams (an FERotor): the contact's.
+MODEL_FIELDS = ("kc", "mu", "delta")
 # Nuisance parameters `fit=` may name beside RotorParams fields: the direction of the
 # imbalance force at the keyphasor pulse (rad, one unknown) and the stator centre's
 # position in the probes' frame (m, two unknowns).
@@ -44,6 +47,9 @@ def check_fit(fit, guess: RotorParams, contact: AbstractContact) -> tuple[str, .
     fit = tuple(fit)
     law = law_parameters(contact)
     allowed = _LOG_FIELDS + _LINEAR_FIELDS + tuple(law) + NUISANCE
+    if not isinstance(guess, RotorParams):
+        # A model (an FERotor): its contact fields and the law's; no nuisance.
+        allowed = MODEL_FIELDS + tuple(law)
     if not fit:
         raise ValueError("identify: fit must name at least one RotorParams field")
     for name in fit:
@@ -54,10 +60,12 @@ def check_fit(fit, guess: RotorParams, contact: AbstractContact) -> tuple[str, .
                 if name.startswith("contact.")
                 else ""
             )
-            raise ValueError(
-                f"identify: fit names RotorParams fields, the law's parameters or the "
-                f"nuisances {allowed}; got {name!r}{hint}"
+            what = (
+                "RotorParams fields, the law's parameters or the nuisances"
+                if isinstance(guess, RotorParams)
+                else f"for an {type(guess).__name__} its fields or the law's parameters"
             )
+            raise ValueError(f"identify: fit names {what} {allowed}; got {name!r}{hint}")
         if name in NUISANCE:
             continue
         start = float(law[name]) if name in law else float(getattr(guess, name))
@@ -136,7 +144,11 @@ def build_params(theta, guess: RotorParams, fit: tuple[str, ...]) -> RotorParams
             values[name] = g * jnp.exp(theta[i])
         else:
             values[name] = g + linear_scale(guess, name) * theta[i]
-    return dataclasses.replace(guess, **values)
+    if isinstance(guess, RotorParams):
+        return dataclasses.replace(guess, **values)
+    # A model (an FERotor): its fitted fields are leaves, replaced as such.
+    names = tuple(values)
+    return eqx.tree_at(lambda p: [getattr(p, n) for n in names], guess, [values[n] for n in names])
 
 
 def fitted_values(theta, guess, fit, problem, contact) -> np.ndarray:
