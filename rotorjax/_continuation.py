@@ -394,6 +394,19 @@ def _switch(tracer: _Tracer, event: _Point, epsilon: float):
     return None
 
 
+def _state_size(params, name: str) -> int:
+    """The state size of `params` (`RotorParams` or an `FERotor`, `check_model`), whose
+    control `name` must be the speed for a model other than the paper's rotor."""
+    size = check_model("continuation", params).state_size
+    if isinstance(params, AbstractModel) and name not in ("speed", "speed_ratio"):
+        raise ValueError(
+            f"continuation: for an {type(params).__name__} the control name must be 'speed' "
+            f"or 'speed_ratio' (a continuation in the rotor's fields is not yet supported), "
+            f"got {name!r}"
+        )
+    return size
+
+
 def _validate_value(name, value, params, speed, what):
     v = float(value)
     if not math.isfinite(v):
@@ -405,7 +418,7 @@ def _validate_value(name, value, params, speed, what):
 
 @renamed(guess="x0", tol="newton_tol")
 def continuation(
-    params: RotorParams,
+    params: RotorParams | AbstractModel,
     name: str,
     start,
     stop,
@@ -478,13 +491,7 @@ def continuation(
     """
     caller = "continuation"
     check_control(caller, name)
-    size = check_model(caller, params).state_size
-    if isinstance(params, AbstractModel) and name not in ("speed", "speed_ratio"):
-        raise ValueError(
-            f"{caller}: for an {type(params).__name__} the control name must be 'speed' or "
-            f"'speed_ratio' (a continuation in the rotor's fields is not yet supported), got "
-            f"{name!r}"
-        )
+    size = _state_size(params, name)
     period = check_int(caller, "period", period)
     max_points = check_int(caller, "max_points", max_points, 2)
     max_corrector_steps = check_int(caller, "max_corrector_steps", max_corrector_steps)

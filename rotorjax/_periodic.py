@@ -442,7 +442,7 @@ def check_model(caller: str, params) -> AbstractModel:
 
 @renamed(guess="x0", tol="newton_tol")
 def periodic_orbit(
-    params: RotorParams,
+    params: RotorParams | AbstractModel,
     speed_ratio=None,
     *,
     speed=None,

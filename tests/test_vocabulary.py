@@ -59,7 +59,10 @@ PAPER_TOLERANCES = (
 
 VOCABULARY = {
     # --- the model ---
-    "params": Arg("the rotor's `RotorParams` (simulate: or an `FERotor`)", "RotorParams"),
+    "params": Arg(
+        "the rotor's `RotorParams` (simulate, periodic_orbit, continuation: or an `FERotor`)",
+        "RotorParams",
+    ),
     "m": Arg("rotor mass (kg)", "float"),
     "kxx": Arg("support stiffness along x (N/m)", "float"),
     "kyy": Arg("support stiffness along y (N/m)", "float"),
@@ -100,7 +103,11 @@ VOCABULARY = {
         "int | None",
         None,
     ),
-    "node": Arg("a node of an FE rotor, in [0, nodes - 1]", "int"),
+    "node": Arg(
+        "a node of an FE rotor, in [0, nodes - 1]",
+        "int",
+        others={"identify": (None, "the node of the record; None: the rub node")},
+    ),
     "i": Arg("the parameter-set number of Table A1 / A2", "int"),
     "literal_kc": Arg(
         "take Table A1's kc as printed rather than as the figures need", "bool", False
@@ -298,7 +305,9 @@ VOCABULARY = {
     # --- records and identification ---
     "orbit": Arg("a measured `Orbit`", "Orbit"),
     "guess": Arg(
-        "`RotorParams`: the known values and the fitted ones' starting guess", "RotorParams"
+        "`RotorParams` (identify: or an `FERotor`): the known values and the fitted ones' "
+        "starting guess",
+        "RotorParams",
     ),
     "fit": Arg(
         "the names of the RotorParams fields to fit (and nuisances)", "Sequence", ("kc", "mu")

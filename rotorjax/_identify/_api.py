@@ -77,7 +77,7 @@ SEARCHES = ("global", "equation_error", "guess")
 @renamed(start="search")
 def identify(
     orbit: Orbit,
-    guess: RotorParams,
+    guess: RotorParams | FERotor,
     fit: Sequence[str] | str = ("kc", "mu"),
     *,
     method: str = "auto",

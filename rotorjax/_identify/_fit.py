@@ -23,7 +23,9 @@ class Fit(AbstractResult, AbstractSavable):
 
     **Fields:**
 
-    - `params`: the identified `RotorParams` (fitted fields replaced, the rest as guessed).
+    - `params`: the identified `RotorParams` (fitted fields replaced, the rest as guessed);
+      for an `FERotor` guess, that rotor observed at the record's node (`identify`'s
+      `node`), its fitted fields replaced.
     - `start`: the `RotorParams` the winning optimisation started from (a global-search
       candidate, the equation-error estimate, or the guess).
     - `fit`: names of the fitted fields (RotorParams fields and nuisances).

@@ -1,0 +1,205 @@
+"""Identification on the finite-element rotor (`identify(orbit, rotor, node=k)`): records
+simulated at known kc, mu, observed at a bearing probe or at the rub node, fitted back; the
+derivatives the fit uses against central differences; and the refusals of what an FE rotor
+does not support."""
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from test_fe_periodic import SPEED, _beam_rotor
+
+import rotorjax as rj
+from rotorjax._identify import _steady
+from rotorjax._settings import default_solver
+
+DELTA = 2e-5  # m: the three-node rotor rubs at its disc (node 1) at SPEED
+PROBE = 0  # a bearing node
+KC, MU = 1e6, 0.1  # the truth (`_beam_rotor`'s)
+NOISE = 0.01  # probe noise, in delta
+TOLERANCES = dict(rtol=1e-10, atol=1e-15)
+
+
+@pytest.fixture(scope="module")
+def truth():
+    return _beam_rotor(DELTA)
+
+
+def _record(rotor, node, noise: float, seed: int = 0) -> rj.Orbit:
+    """Four revolutions (32 samples each) of the settled response at `node`, keyphasor-
+    aligned ($\\tau = 0$ at the pulses), with Gaussian noise of `noise` delta on x and y."""
+    response = rj.simulate(
+        rotor.observed_at(node),
+        speed=SPEED,
+        revolutions=80,
+        keep=4,
+        samples_per_revolution=32,
+        rtol=1e-11,
+        atol=1e-16,
+    ).check()
+    w = np.asarray(response.waveform)
+    rng = np.random.default_rng(seed)
+    x, y = (w[:, k] + noise * DELTA * rng.standard_normal(len(w)) for k in (0, 2))
+    return rj.Orbit(np.asarray(response.t), x, y, SPEED)
+
+
+def _guess(rotor):
+    """The rotor with kc 50 % high and mu twice the truth."""
+    return eqx.tree_at(lambda r: (r.kc, r.mu), rotor, (jnp.asarray(1.5 * KC), jnp.asarray(2 * MU)))
+
+
+@pytest.fixture(scope="module")
+def probe_records(truth):
+    return _record(truth, PROBE, 0.0), _record(truth, PROBE, NOISE, seed=3)
+
+
+def test_a_bearing_probe_record_is_fitted_back(truth, probe_records):
+    """At the probe (not the rub node): the exact record gives back kc and mu to the
+    shooting's accuracy, the noisy one within its 95 % intervals, which hold the truth."""
+    exact, noisy = probe_records
+    fits = [
+        rj.identify(record, _guess(truth), node=PROBE, search="guess", progress=False, **TOLERANCES)
+        for record in (exact, noisy)
+    ]
+    for fit in fits:
+        assert bool(fit.success), fit.reason
+        assert fit.method == "periodic" and fit.period == 1
+        assert fit.params.probe_node == PROBE
+    fit = fits[0]
+    assert float(fit.params.kc) == pytest.approx(KC, rel=1e-6)
+    assert float(fit.params.mu) == pytest.approx(MU, rel=1e-6)
+    fit = fits[1]
+    for name, value, start in (("kc", KC, 1.5 * KC), ("mu", MU, 2 * MU)):
+        low, high = fit.interval(name)
+        assert low < value < high, (name, low, high)
+        # The interval is informative: the record rules out the guess.
+        assert not low < start < high, (name, low, high)
+    assert fit.misfit_ratio < fit.misfit_threshold
+    # The model's columns are the probe node's, fitted to the noise.
+    assert np.asarray(fit.model).shape == (len(noisy.t), 2)
+    assert float(fit.rms) == pytest.approx(NOISE, rel=0.3)
+
+
+def test_a_rub_node_record_is_fitted_back_with_node_none(truth):
+    record = _record(truth, truth.rub_node, NOISE, seed=5)
+    fit = rj.identify(record, _guess(truth), search="guess", progress=False, **TOLERANCES)
+    assert bool(fit.success), fit.reason
+    assert fit.params.probe_node == truth.rub_node
+    for name, value in (("kc", KC), ("mu", MU)):
+        low, high = fit.interval(name)
+        assert low < value < high, (name, low, high)
+
+
+def test_steady_jacobian_of_an_fe_rotor_is_the_implicit_function_theorem(truth, probe_records):
+    """The steady-state problem at the probe: (1) the forward-mode Jacobian of the orbit at
+    the sample phases in (log kc, log mu) and in the start state against central
+    differences; (2) the residuals' Jacobian through the fixed point (implicit function
+    theorem) against central differences of the residuals, each with its own Newton
+    solve."""
+    exact, _ = probe_records
+    fit = ("kc", "mu")
+    guess = _guess(truth).observed_at(PROBE)
+    problem, index, data, z0 = _steady.steady_problem(
+        exact,
+        guess,
+        fit,
+        1,
+        solver=default_solver(),
+        max_steps=4000,
+        phase0=0.0,
+        offset0=(0.0, 0.0),
+        **TOLERANCES,
+    )
+    law = rj.HardContact()
+    theta = jnp.array([0.1, -0.2])
+    z = jnp.asarray(z0)
+
+    def orbit(theta, z):
+        return problem.orbit(theta, z, law)[0]
+
+    j_theta, j_z = jax.jacfwd(orbit, argnums=(0, 1))(theta, z)
+    assert j_z.shape == (len(problem.phases) + 1, truth.state_size, truth.state_size)
+    h = 1e-5
+    for k in range(2):
+        e = jnp.zeros(2).at[k].set(h)
+        fd = (orbit(theta + e, z) - orbit(theta - e, z)) / (2 * h)
+        np.testing.assert_allclose(j_theta[..., k], fd, atol=1e-6 * float(jnp.max(jnp.abs(fd))))
+    direction = jnp.asarray(np.random.default_rng(0).standard_normal(truth.state_size))
+    fd = (orbit(theta, z + h * direction) - orbit(theta, z - h * direction)) / (2 * h)
+    np.testing.assert_allclose(j_z @ direction, fd, atol=1e-6 * float(jnp.max(jnp.abs(fd))))
+
+    x = np.array([0.1, -0.2])
+    ev = _steady.SteadyEvaluations(problem, index, data, law, z0, x)
+    r, jac, ok = ev.residual_and_jacobian(x)
+    assert ok and jac.shape == (r.size, 2)
+    step = 1e-6
+    for k in range(2):
+        e = np.zeros(2)
+        e[k] = step
+        plus = _steady.SteadyEvaluations(problem, index, data, law, z0, x)
+        minus = _steady.SteadyEvaluations(problem, index, data, law, z0, x)
+        fd = (plus.residual(x + e)[0] - minus.residual(x - e)[0]) / (2 * step)
+        np.testing.assert_allclose(jac[:, k], fd, atol=1e-5 * np.max(np.abs(fd)))
+
+
+def test_fe_rotor_map_derivatives_forward_and_reverse(truth):
+    """The map the fit differentiates, one revolution of the rubbing FE rotor from a
+    state, in kc, mu and the start: forward mode (`diffrax.ForwardMode`) and reverse mode
+    (`RecursiveCheckpointAdjoint`) against central differences."""
+    start = rj.simulate(truth, speed=SPEED, revolutions=40, keep=1).check().final_state
+
+    def end(values, x0, adjoint):
+        rotor = eqx.tree_at(lambda r: (r.kc, r.mu), truth, (values[0], values[1]))
+        response = rj.simulate(
+            rotor,
+            speed=SPEED,
+            x0=x0,
+            revolutions=1,
+            keep=1,
+            samples_per_revolution=4,
+            adjoint=adjoint,
+            **TOLERANCES,
+        )
+        return rotor.rub_output(response.final_state) / DELTA
+
+    values = jnp.array([KC, MU])
+    forward = jax.jacfwd(end, argnums=(0, 1))(values, start, diffrax.ForwardMode())
+    reverse = jax.jacrev(end, argnums=(0, 1))(values, start, diffrax.RecursiveCheckpointAdjoint())
+    adjoint = diffrax.RecursiveCheckpointAdjoint()
+    steps = (1e-3 * KC, 1e-4)
+    for k in range(2):
+        e = jnp.zeros(2).at[k].set(steps[k])
+        fd = (end(values + e, start, adjoint) - end(values - e, start, adjoint)) / (2 * steps[k])
+        scale = float(jnp.max(jnp.abs(fd)))
+        assert scale > 0
+        for jac in forward, reverse:
+            np.testing.assert_allclose(jac[0][:, k], fd, atol=1e-5 * scale)
+    direction = jnp.zeros(truth.state_size).at[4].set(DELTA)  # the disc's x
+    fd = end(values, start + 1e-3 * direction, adjoint) - end(
+        values, start - 1e-3 * direction, adjoint
+    )
+    fd = fd / 2e-3
+    for jac in forward, reverse:
+        np.testing.assert_allclose(jac[1] @ direction, fd, atol=1e-5 * float(jnp.max(jnp.abs(fd))))
+
+
+def test_what_an_fe_rotor_does_not_support_is_refused(truth, probe_records):
+    exact, _ = probe_records
+    guess = _guess(truth)
+    options = dict(progress=False)
+    with pytest.raises(ValueError, match="FERotor is fitted by the periodic method only"):
+        rj.identify(exact, guess, node=PROBE, method="shooting", **options)
+    with pytest.raises(ValueError, match=r"for an FERotor its fields.*got 'kxx'"):
+        rj.identify(exact, guess, ("kc", "kxx"), node=PROBE, **options)
+    with pytest.raises(ValueError, match=r"for an FERotor its fields.*got 'probe_offset'"):
+        rj.identify(exact, guess, ("kc", "probe_offset"), node=PROBE, **options)
+    with pytest.raises(ValueError, match="imbalance_phase must be 0"):
+        rj.identify(exact, guess, node=PROBE, imbalance_phase=0.3, **options)
+    with pytest.raises(ValueError, match=r"node must be in \[0, 2\]"):
+        rj.identify(exact, guess, node=3, **options)
+    with pytest.raises(ValueError, match="node is for an FERotor.*RotorParams has one node"):
+        rj.identify(exact, rj.presets.symmetric(1, c=3943.6), node=0, **options)
+    with pytest.raises(TypeError, match="guess must be RotorParams or an FERotor"):
+        rj.identify(exact, {"kc": 1e6}, **options)
