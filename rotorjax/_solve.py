@@ -64,6 +64,7 @@ from ._vector_field import (
     AbstractModel,
     RotorModel,
     as_model,
+    divergence_bound as divergence_bound,
 )
 
 TWO_PI = 2.0 * math.pi
