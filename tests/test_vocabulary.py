@@ -59,7 +59,10 @@ PAPER_TOLERANCES = (
 
 VOCABULARY = {
     # --- the model ---
-    "params": Arg("the rotor's `RotorParams` (simulate: or an `FERotor`)", "RotorParams"),
+    "params": Arg(
+        "the rotor's `RotorParams` (simulate, periodic_orbit, continuation: or an `FERotor`)",
+        "RotorParams",
+    ),
     "m": Arg("rotor mass (kg)", "float"),
     "kxx": Arg("support stiffness along x (N/m)", "float"),
     "kyy": Arg("support stiffness along y (N/m)", "float"),
@@ -101,7 +104,11 @@ VOCABULARY = {
         "int | None",
         None,
     ),
-    "node": Arg("a node of an FE rotor, in [0, nodes - 1]", "int"),
+    "node": Arg(
+        "a node of an FE rotor, in [0, nodes - 1]",
+        "int",
+        others={"identify": (None, "the node of the record; None: the rub node")},
+    ),
     "rotor": Arg("a rotor model: a `ross.Rotor` (from_ross), an `FERotor` (figures)", None),
     "modes": Arg(
         "how many of the lowest modes: those a reduced FE rotor keeps, those an analysis "
@@ -316,7 +323,9 @@ VOCABULARY = {
     # --- records and identification ---
     "orbit": Arg("a measured `Orbit`", "Orbit"),
     "guess": Arg(
-        "`RotorParams`: the known values and the fitted ones' starting guess", "RotorParams"
+        "`RotorParams` (identify: or an `FERotor`): the known values and the fitted ones' "
+        "starting guess",
+        "RotorParams",
     ),
     "fit": Arg(
         "the names of the RotorParams fields to fit (and nuisances)", "Sequence", ("kc", "mu")
