@@ -56,6 +56,7 @@ nav:
   - Getting started: getting_started.md
   - Capabilities:
       - Simulate: simulate.md
+      - "Flexible rotor: modal reduction": flexible_rotor_reduction.md
       - Analysis: analysis.md
       - Sweeps and cascades: sweeps.md
       - Periodic orbits: periodic_orbits.md

@@ -186,10 +186,11 @@ def _reduction_basis(M, K, modes: int, loaded_dofs, extra_loads) -> np.ndarray:
     static = np.linalg.solve(K, loads)
     size = np.einsum("ij,ij->j", static, M @ static)
     static = static - kept @ (kept.T @ (M @ static))
-    # Orthonormal in M; directions the kept modes already span (to 1e-6) are dropped.
+    # Orthonormal in M; directions the kept modes already span (to 1e-10 in M-norm, the
+    # projection's rounding) are dropped.
     gram = static.T @ M @ static
     weight, rotation = np.linalg.eigh(0.5 * (gram + gram.T))
-    keep = weight > 1e-12 * np.max(size)
+    keep = weight > 1e-20 * np.max(size)
     residual = static @ rotation[:, keep] / np.sqrt(weight[keep])
     # Diagonalise the residual block of T^T K T (K-orthogonal to the kept modes already).
     stiffness = residual.T @ K @ residual
