@@ -152,3 +152,40 @@ def test_reduction_error_decreases_with_the_modes_kept_and_vanishes_with_all():
     assert errors[0] > errors[1] > errors[2]  # measured 0.13, 0.020, 1.0e-3 delta
     # All the modes: the full model in other coordinates, to the integration's accuracy.
     assert _waveform_error(_simulate(_rotor(modes=20)), full) < 1e-6  # measured 8e-11
+
+
+@pytest.mark.slow
+def test_a_reduced_rotor_is_differentiable_in_kc_forward_and_reverse():
+    """d/dkc of a reduced rubbing rotor's state after 3 revolutions (a weighted sum of it),
+    forward and reverse mode, against central differences of the solve."""
+    import diffrax
+    import equinox as eqx
+    import jax
+    import jax.numpy as jnp
+
+    base = _rotor(modes=4)
+    weights = jnp.asarray(np.random.default_rng(0).standard_normal(base.state_size))
+
+    def end(kc, adjoint):
+        rotor = eqx.tree_at(lambda r: r.kc, base, kc)
+        response = rj.simulate(
+            rotor,
+            speed=_speed(),
+            revolutions=3,
+            keep=1,
+            samples_per_revolution=1,
+            rtol=1e-11,
+            atol=1e-16,
+            max_steps=20000,
+            adjoint=adjoint,
+        )
+        return jnp.dot(weights, response.final_state) / DELTA
+
+    kc, h = RUB["kc"], 1e-5 * RUB["kc"]
+    forward = jax.jacfwd(lambda k: end(k, diffrax.ForwardMode()))(kc)
+    reverse = jax.grad(lambda k: end(k, diffrax.RecursiveCheckpointAdjoint()))(kc)
+    central = (end(kc + h, diffrax.ForwardMode()) - end(kc - h, diffrax.ForwardMode())) / (2 * h)
+    # Measured: forward 1.1e-3 and reverse 1.0e-3 relative from the central difference (the
+    # solves' own error in it), 9e-5 from each other.
+    np.testing.assert_allclose(forward, central, rtol=3e-3)
+    np.testing.assert_allclose(reverse, central, rtol=3e-3)
