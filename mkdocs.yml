@@ -57,6 +57,7 @@ nav:
   - Capabilities:
       - Simulate: simulate.md
       - A flexible rotor: flexible_rotor.md
+      - "Flexible rotor: modal reduction": flexible_rotor_reduction.md
       - Analysis: analysis.md
       - Sweeps and cascades: sweeps.md
       - Periodic orbits: periodic_orbits.md
