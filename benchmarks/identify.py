@@ -48,7 +48,6 @@ import argparse
 import dataclasses
 import sys
 import time
-import types
 from pathlib import Path
 
 import jax.numpy as jnp
@@ -56,11 +55,6 @@ import numpy as np
 
 import rotorjax as rj
 from rotorjax import presets
-
-# The DE and optimistix baselines minimise `identify`'s own multiple-shooting residual at
-# fixed window states, which no public function gives: they alone read the private
-# problem (`_shooting`). Everything else here goes through `rotorjax.identify` and `Fit`.
-from rotorjax._identify import _shooting
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _report import recorded  # noqa: E402
@@ -78,19 +72,6 @@ CASES = {
         2.0,
     ),
 }
-
-
-# `identify`'s default multiple-shooting settings, for the baselines' problem.
-SHOOTING = types.SimpleNamespace(
-    window_revolutions=0.5,
-    join_weight=10.0,
-    rtol=1e-8,
-    atol=1e-13,
-    solver=None,
-    max_steps=4000,  # identify's default step budget per revolution
-    phase0=0.0,
-    offset0=(0.0, 0.0),
-)
 
 
 def equation_error_start(orbit, guess):
@@ -153,7 +134,7 @@ def differential_evolution(params, problem, window_revs, start, z, budget, seed=
 
     def loss(theta):
         x = jnp.asarray(np.concatenate([theta, np.asarray(z).ravel()]))
-        r, ok = _shooting.shooting_residual(problem, x, contact)
+        r, ok = problem.residual(x, contact)
         revs[0] += window_revs
         value = 0.5 * float(np.asarray(r) @ np.asarray(r)) if bool(ok) else 1e30
         if value < best[0]:
@@ -215,8 +196,10 @@ def _optimistix_fit(orbit, start, solver):
 
     fit = ("kc", "mu")
     t0 = time.perf_counter()
-    problem, z0, *_, window_revs = _shooting.shooting_problem(orbit, start, fit, SHOOTING)
-    x = jnp.asarray(np.concatenate([np.zeros(2), z0.ravel()]))
+    # `identify`'s own multiple-shooting residual, with its default settings.
+    problem = rj.multiple_shooting(orbit, start, fit)
+    window_revs = problem.window_revolutions
+    x = problem.x0
     revolutions, ok = 0.0, True
     for width in (0.05, 0.01, 0.002):
         contact = rj.SmoothContact(width=jnp.asarray(width))
@@ -347,15 +330,19 @@ def _benchmark(args):
                 reached["Adam"] = {k: first_reached(a_errs, a_revs, v) for k, v in levels.items()}
                 totals["Adam"] = adam.simulated_revolutions
             if not args.no_de:
-                problem, z_data, _, _, window_revs = _shooting.shooting_problem(
-                    orbit, start, ("kc", "mu"), SHOOTING
-                )
+                # The DE baselines minimise `identify`'s residual at fixed window states.
+                problem = rj.multiple_shooting(orbit, start, ("kc", "mu"))
+                window_revs = problem.window_revolutions
+                z_data = np.asarray(problem.x0[2:]).reshape(-1, 4)
                 budget = args.de_budget * fit.simulated_revolutions
                 z_fit = np.asarray(fit.window_states) / float(params.delta)
-                for label, states in (
-                    ("DE, states from data", z_data),
-                    ("DE, states from LM fit", z_fit),
-                ):
+                runs = [("DE, states from data", z_data)]
+                # A periodic (steady-state) fit has one orbit state, not one a window.
+                if z_fit.shape == z_data.shape:
+                    runs.append(("DE, states from LM fit", z_fit))
+                else:
+                    print(f"  (DE from the LM fit's states: not run, the fit is {fit.method})")
+                for label, states in runs:
                     de_err, errs, revs, total, seconds = differential_evolution(
                         params, problem, window_revs, start, states, budget
                     )

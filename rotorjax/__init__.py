@@ -32,6 +32,8 @@ from ._identify import ContactLawComparison as ContactLawComparison
 from ._identify import compare_contact_laws as compare_contact_laws
 from ._identify import Fit as Fit
 from ._identify import identify as identify
+from ._identify import MultipleShooting as MultipleShooting
+from ._identify import multiple_shooting as multiple_shooting
 from ._io import load as load
 from ._io import save as save
 from ._lyapunov import LyapunovExponent as LyapunovExponent

@@ -139,6 +139,15 @@ VOCABULARY = {
                 "multiple shooting differentiates the windows' end states: its gradients "
                 "need a smooth law, and a width of 0.002 delta is close to the hard law",
             ),
+            "multiple_shooting": (
+                rj.SmoothContact(0.002),
+                "identify's multiple-shooting residual, with identify's default law",
+            ),
+            "MultipleShooting.residual": (None, "None: the law the problem was made with"),
+            "MultipleShooting.residual_and_jacobian": (
+                None,
+                "None: the law the problem was made with",
+            ),
             "classify": (
                 None,
                 "None: the Response's own law (a Response carries the law it was simulated "
@@ -461,6 +470,7 @@ RESULT_TYPES = (
     rj.ContactLawComparison,
     rj.Fit,
     rj.FullSpectrum,
+    rj.MultipleShooting,
     rj.LyapunovExponent,
     rj.LyapunovSpectrum,
     rj.Orbit,

@@ -57,7 +57,7 @@ from ._fit import Fit
 from ._methods import better, choose, fit_periodic, fit_shooting
 from ._profiles import interval_from_profile
 from ._run import Outcome, Run
-from ._shooting import shooting_windows
+from ._shooting import MultipleShooting, shooting_problem, shooting_windows
 from ._steady import PERIOD_LONGEST, record_period
 from ._unknowns import NUISANCE, check_fit, is_log, unknown_labels
 from ._verdict import (
@@ -223,6 +223,63 @@ def identify(
     outcome, note = choose(steady, shooting, orbit, guess, fit, period, run)
     outcome = _with_profiles(outcome, orbit, noise)
     return _finish(orbit, guess, fit, outcome, noise, note, time.perf_counter() - start_time)
+
+
+def multiple_shooting(
+    orbit: Orbit,
+    guess: RotorParams,
+    fit: Sequence[str] | str = ("kc", "mu"),
+    *,
+    contact: AbstractContact = SmoothContact(width=0.002),
+    window_revolutions: float = 0.5,
+    join_weight: float = 10.0,
+    imbalance_phase: float = 0.0,
+    probe_offset=(0.0, 0.0),
+    rtol: float = 1e-8,
+    atol: float = 1e-13,
+    max_steps: int | None = None,
+    solver: diffrax.AbstractAdaptiveSolver | None = None,
+) -> MultipleShooting:
+    """The multiple-shooting residual `identify` minimises (`method="shooting"`), for an
+    optimiser of one's own: SciPy's `least_squares`, optimistix, a derivative-free search.
+
+    **Arguments:** as `identify`'s of the same names: the record `orbit`, the `guess`
+    (`RotorParams`: multiple shooting needs the disc's whole state, which a record of an
+    `FERotor`'s node does not give), the fitted names `fit` (nuisances included), the
+    law `contact` the residual uses by default, the windows (`window_revolutions`,
+    `join_weight`), the nuisances' given values, and the integration settings.
+
+    **Returns:** a `MultipleShooting`: `residual(x)` gives (r, ok), `residual_and_jacobian`
+    also the Jacobian, `params(x)` the parameters at `x`, `x0` the start. Bad arguments
+    raise `ValueError` or `TypeError`, as in `identify`.
+    """
+    run = Run(
+        contact=contact,
+        bounds=None,
+        starts=0,
+        polish=1,
+        search="guess",
+        phase0=imbalance_phase,
+        offset0=probe_offset,
+        rtol=rtol,
+        atol=atol,
+        solver=solver,
+        max_steps=max_steps,
+        max_iterations=1,
+        ftol=1e-8,
+        anneal=(),
+        window_revolutions=window_revolutions,
+        join_weight=join_weight,
+        optimizer=None,
+        reseeds=0,
+        method="shooting",
+        progress=False,
+    )
+    fit, run = _validated(orbit, guess, fit, run)
+    problem, z0, _, _, window_revs = shooting_problem(orbit, guess, fit, run)
+    labels = unknown_labels(fit)
+    x0 = jnp.concatenate([jnp.zeros(len(labels)), jnp.asarray(z0).ravel()])
+    return MultipleShooting(problem, x0, contact, labels, float(window_revs))
 
 
 def _validated(orbit, guess, fit, run: Run) -> tuple[tuple[str, ...], Run]:

@@ -361,3 +361,50 @@ def annealing_stages(contact: AbstractContact, anneal) -> tuple[list[AbstractCon
         stages.append(contact)
         widths.append(0.0)
     return stages, widths
+
+
+class MultipleShooting(eqx.Module):
+    r"""`identify`'s multiple-shooting residual of one record (`multiple_shooting`), for an
+    optimiser of one's own (SciPy's `least_squares`, optimistix, a derivative-free search).
+
+    The unknowns `x` are the scaled fitted fields (`labels`: log(value / guess) for the
+    positive fields, the nuisances as offsets from their given values) followed by each
+    shooting window's starting state $(u_x, u_x', u_y, u_y')/\delta$ (windows, 4),
+    flattened. The residual is the windows' data rows (model minus measured displacement,
+    in delta) and their join rows (each window's end state minus the next one's start,
+    times `join_weight`).
+
+    **Fields:** `x0`: the start (the guess, window states from the data); `labels`: the
+    fitted unknowns' names; `window_revolutions`: the revolutions one residual evaluation
+    integrates (all windows together); `contact`: the law the residual uses by default.
+
+    Derivatives: forward mode (`residual_and_jacobian`, `jax.jacfwd`, `jax.jvp`); reverse
+    mode through the windows' adaptive solves is refused by JAX with a `ValueError`.
+    """
+
+    problem: ShootingProblem
+    x0: Float[Array, " unknowns"]
+    contact: AbstractContact
+    labels: tuple[str, ...] = eqx.field(static=True)
+    window_revolutions: float = eqx.field(static=True)
+
+    @property
+    def windows(self) -> int:
+        """The number of shooting windows."""
+        return self.problem.windows
+
+    def residual(self, x, contact: AbstractContact | None = None):
+        """(r, ok): the residual vector at unknowns `x` (NaN where a window's solve
+        failed) and whether every solve succeeded; `contact`: None for `self.contact`."""
+        return shooting_residual(self.problem, jnp.asarray(x), contact or self.contact)
+
+    def residual_and_jacobian(self, x, contact: AbstractContact | None = None):
+        """(r, J, ok): the residual, its Jacobian in `x` (forward mode, block-structured
+        over the windows), and whether every solve succeeded."""
+        return shooting_residual_and_jacobian(self.problem, jnp.asarray(x), contact or self.contact)
+
+    def params(self, x):
+        """The `RotorParams` at unknowns `x` (the fitted fields set, the others the guess's)."""
+        return build_params(
+            jnp.asarray(x)[: len(self.labels)], self.problem.guess, self.problem.fit
+        )
