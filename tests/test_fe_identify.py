@@ -82,6 +82,7 @@ def test_a_bearing_probe_record_is_fitted_back(truth, probe_records):
     assert float(fit.rms) == pytest.approx(NOISE, rel=0.3)
 
 
+@pytest.mark.slow
 def test_a_rub_node_record_is_fitted_back_with_node_none(truth):
     record = _record(truth, truth.rub_node, NOISE, seed=5)
     fit = rj.identify(record, _guess(truth), search="guess", progress=False, **TOLERANCES)
@@ -92,6 +93,7 @@ def test_a_rub_node_record_is_fitted_back_with_node_none(truth):
         assert low < value < high, (name, low, high)
 
 
+@pytest.mark.slow
 def test_steady_jacobian_of_an_fe_rotor_is_the_implicit_function_theorem(truth, probe_records):
     """The steady-state problem at the probe: (1) the forward-mode Jacobian of the orbit at
     the sample phases in (log kc, log mu) and in the start state against central
@@ -144,6 +146,7 @@ def test_steady_jacobian_of_an_fe_rotor_is_the_implicit_function_theorem(truth, 
         np.testing.assert_allclose(jac[:, k], fd, atol=1e-5 * np.max(np.abs(fd)))
 
 
+@pytest.mark.slow
 def test_fe_rotor_map_derivatives_forward_and_reverse(truth):
     """The map the fit differentiates, one revolution of the rubbing FE rotor from a
     state, in kc, mu and the start: forward mode (`diffrax.ForwardMode`) and reverse mode

@@ -98,6 +98,7 @@ def test_non_contacting_beam_rotor_orbit_is_the_linear_unbalance_response():
     assert np.all(np.diff(moduli) <= 1e-12) and bool(orbit.stable)
 
 
+@pytest.mark.slow
 def test_rubbing_beam_rotor_orbit_is_a_fixed_point_of_simulate():
     """A rubbing P1 orbit from the default start (a settled simulation): one revolution of
     `simulate` from its state returns to it, and its multipliers lie inside the unit
@@ -125,6 +126,7 @@ def test_bad_start_for_an_fe_rotor_names_the_whole_state():
         rj.periodic_orbit({"m": 1.0}, speed=SPEED)
 
 
+@pytest.mark.slow
 def test_continuation_in_speed_of_a_rubbing_beam_rotor_meets_periodic_orbit():
     """A short branch of the rubbing P1 orbit over speed: at its points the orbit and the
     multipliers are those `periodic_orbit` finds from its own settled simulation."""
