@@ -48,7 +48,17 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._contact import AbstractContact, HardContact
-from ._custom_types import BoolScalar, IntScalar, Poincare, Scalar, State, Taus, Waveform
+from ._custom_types import (
+    Array,
+    BoolScalar,
+    Float,
+    IntScalar,
+    Poincare,
+    Scalar,
+    State,
+    Taus,
+    Waveform,
+)
 from ._dataset import AbstractSavable
 from ._integrate import SOLVE_OUTCOMES, Span, integrate
 from ._layout import REVOLUTION_ATTRS, Layout, dims_for, layout_of, register, scalars
@@ -199,6 +209,10 @@ class Response(AbstractCodedResult, AbstractSavable):
     - `solver`, `rtol`, `atol`, `max_steps`: the integrator settings `simulate` ran with
       (its repr, tolerances, step budget per revolution), recorded for the result files;
       None for a solve run under a transformation with traced tolerances.
+    - `states`: for a model whose state is more than the observed node's four columns (an
+      `FERotor`), its whole state at `tau`, shape `(keep * samples_per_revolution,
+      state_size)`, from which `at(node)` reads any node; None for `RotorParams` (whose
+      state is the waveform).
     """
 
     params: RotorParams
@@ -217,11 +231,36 @@ class Response(AbstractCodedResult, AbstractSavable):
     rtol: float | None = eqx.field(static=True, default=None)
     atol: float | None = eqx.field(static=True, default=None)
     max_steps: int | None = eqx.field(static=True, default=None)
+    states: Float[Array, "tau state"] | None = None
 
     @property
     def speed_ratio(self) -> Scalar:
         r"""$n / \bar\omega_n$."""
         return self.speed / self.params.omega_bar
+
+    def at(self, node: int) -> "Response":
+        """This response observed at `node`: the same solve, whose `waveform` and `poincare`
+        hold `node`'s $(u_x, u_x', u_y, u_y')$ and whose `params` is the model observed
+        there (`FERotor.observed_at`); what `simulate(rotor.observed_at(node), ...)` gives.
+
+        **Arguments:** `node`: a node of the rotor, in [0, nodes - 1].
+
+        **Returns:** a `Response`. `TypeError` for a response of `RotorParams`, which has
+        one node (the disc), or of a model without nodes."""
+        if self.states is None or not hasattr(self.params, "observed_at"):
+            raise TypeError(
+                f"Response.at: only a response of a model with nodes (an FERotor) can be "
+                f"observed at another node; this one is of {type(self.params).__name__}, "
+                "whose one node (the disc) is the waveform already"
+            )
+        model = self.params.observed_at(node)
+        out = model.output(self.states)
+        return dataclasses.replace(
+            self,
+            params=model,
+            waveform=out,
+            poincare=out[..., :: self.samples_per_revolution, :],
+        )
 
     @property
     def t(self) -> Taus:
@@ -282,12 +321,14 @@ register(
             "waveform": ("tau", "component"),
             "poincare": ("revolution", "component"),
             "final_state": ("component",),
+            "states": ("tau", "state"),
         },
         units={
             "tau": "rad",
             "waveform": "m",
             "poincare": "m",
             "final_state": "m",
+            "states": "m",
             "speed": "rad/s",
             "num_steps": "1",
             "num_rejected": "1",
@@ -297,6 +338,7 @@ register(
             "waveform": "state (ux, ux', uy, uy') over the kept revolutions; primes are d/dtau",
             "poincare": "state at tau = 2 pi k",
             "final_state": "state at the end of the last revolution",
+            "states": "the model's whole state (q, q') at tau (an FERotor's); primes are d/dtau",
             "speed": "shaft speed n",
             "success": "the solve succeeded",
             "result": "failure code (0: success)",
@@ -394,8 +436,12 @@ def _response(params, speed, x0, settings: Integration, window: Window, ys, stat
     code = jnp.where(invalid, Response.code(RESULTS.invalid_inputs), code)
     success = code == 0
     ys = nan_unless(success, ys, (params, contact, speed, x0, rtol, atol))
-    # The rub node's columns; the last sample is the whole state, where a solve continues.
+    # The observed node's columns; the last sample is the whole state, where a solve
+    # continues. A model with more than those four keeps its whole trajectory (`states`,
+    # for `Response.at`): keep * samples_per_revolution * state_size floats, which a sweep
+    # member drops (it returns only the Poincare points and the final state).
     out = model.output(ys)
+    states = None if isinstance(model, RotorModel) else ys[:-1]
     return Response(
         params=params,
         contact=contact,
@@ -409,6 +455,7 @@ def _response(params, speed, x0, settings: Integration, window: Window, ys, stat
         num_steps=stats.steps,
         num_rejected=stats.rejected,
         samples_per_revolution=samples_per_revolution,
+        states=states,
     )
 
 
