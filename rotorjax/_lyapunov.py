@@ -49,10 +49,11 @@ from ._contact import AbstractContact, HardContact
 from ._custom_types import BoolScalar, IntScalar, Scalar, State
 from ._dataset import AbstractSavable
 from ._layout import Layout, register, scalars
-from ._misc import check_int, resolve_initial_state, resolve_speed
+from ._misc import check_int, resolve_initial_state, resolve_model_state, resolve_speed
 from ._results import RESULTS, AbstractCodedResult, message
 from ._settings import Integration, integration
 from ._solve import Window, flow_map, solve_window, check_initial_state
+from ._vector_field import AbstractModel
 
 # Batches of the per-revolution log growth for the standard error by batch means.
 _BATCHES = 10
@@ -245,7 +246,7 @@ def _tangent_window(params, speed, x, settings: Integration, window: int, n_vect
         ok = ok & step_ok & jnp.all(jnp.isfinite(growth))
         return (x_next, q, ok), (growth, x)
 
-    basis = jnp.eye(4, n_vectors, dtype=jnp.float64)
+    basis = jnp.eye(x.shape[0], n_vectors, dtype=jnp.float64)
     carry = (x, basis, jnp.asarray(True))
     (x, _, ok), (growth, states) = jax.lax.scan(revolution, carry, None, length=window)
     return x, ok, growth, states
@@ -276,7 +277,7 @@ def _tolerance_check(params, speed, x, settings: Integration, window: int):
         ok = ok & ok_loose & ok_tight & jnp.isfinite(difference)
         return (x_next, image_loose / norm_loose, image_tight / norm_tight, ok), difference
 
-    e1 = jnp.eye(4, 1, dtype=jnp.float64)[:, 0]
+    e1 = jnp.eye(x.shape[0], 1, dtype=jnp.float64)[:, 0]
     (_, _, _, ok), difference = jax.lax.scan(
         revolution, (x, e1, e1, jnp.asarray(True)), None, length=window
     )
@@ -364,7 +365,10 @@ def _run(caller, params, speeds: tuple, counts: tuple, x0, options: dict):
         caller, "tolerance_revolutions", tolerance_revolutions, 0, revolutions - transient
     )
     settings = integration(caller, adjoint=diffrax.RecursiveCheckpointAdjoint(), **options)
-    state = resolve_initial_state(params, x0, settings.contact, caller)
+    if isinstance(params, AbstractModel):
+        state = resolve_model_state(params, x0, caller)
+    else:
+        state = resolve_initial_state(params, x0, settings.contact, caller)
     check_initial_state(params, state, caller)
     window = revolutions - transient
     plan = Plan(transient, window, n_vectors, tolerance_revolutions)
@@ -496,10 +500,12 @@ def lyapunov_spectrum(
 
     **Raises:** `ValueError`/`TypeError` for bad arguments, before any integration.
     """
+    # For an FERotor (a model): as many vectors as its state has components.
+    size = getattr(params, "state_size", 4)
     caller = "lyapunov_spectrum"
     options = dict(contact=contact, solver=solver, rtol=rtol, atol=atol, max_steps=max_steps)
     out, (revolutions, transient, _) = _run(
-        caller, params, (speed_ratio, speed), (revolutions, transient, 4, 0), x0, options
+        caller, params, (speed_ratio, speed), (revolutions, transient, size, 0), x0, options
     )
     code, exponents, final_state = (
         int(out["code"]),
@@ -512,7 +518,7 @@ def lyapunov_spectrum(
             f"rotorjax.{caller}: {message(EXPONENT_OUTCOMES[code])}", RuntimeWarning, stacklevel=2
         )
     return LyapunovSpectrum(
-        exponents=jnp.asarray(np.sort(exponents)[::-1] if success else np.full(4, np.nan)),
+        exponents=jnp.asarray(np.sort(exponents)[::-1] if success else np.full(size, np.nan)),
         rtol=jnp.asarray(rtol, dtype=jnp.float64),
         atol=jnp.asarray(atol, dtype=jnp.float64),
         final_state=jnp.where(success, final_state, jnp.nan),

@@ -15,6 +15,7 @@ import warnings
 from pathlib import Path
 from typing import NamedTuple
 
+import equinox as eqx
 import jax
 import numpy as np
 from jax.sharding import Mesh, NamedSharding
@@ -68,11 +69,53 @@ class Members(NamedTuple):
         return Window(revolutions, keep, max(self.spectra, 1))
 
 
+def model_controls(model) -> tuple[str, ...]:
+    """The fields a sweep of a model other than `RotorParams` (an `FERotor`) can vary: its
+    scalar leaves (delta, kc, mu, g), read from the model."""
+    return tuple(
+        f.name
+        for f in dataclasses.fields(model)
+        if not f.metadata.get("static") and np.ndim(getattr(model, f.name)) == 0
+    )
+
+
+def _model_members(model, names, values):
+    """`member_params` for a model (an `FERotor`): every leaf broadcast to the members (a
+    view: a chunk takes its members' copies), each control's leaf set to its column of
+    `values`, checked as the model's constructor checks it (delta > 0; the others >= 0)."""
+    allowed = model_controls(model)
+    kind = type(model).__name__
+    batched = jax.tree.map(
+        lambda a: np.broadcast_to(np.asarray(a), (values.shape[0],) + np.shape(a)), model
+    )
+    for i, name in enumerate(names):
+        if name in ("speed_ratio", "speed"):
+            continue
+        if name not in allowed:
+            raise ValueError(
+                f"sweep: an {kind} sweeps speed_ratio, speed or one of its scalar fields "
+                f"{', '.join(allowed)}; got {name!r}"
+            )
+        column = values[:, i]
+        strict = name == "delta"
+        if not np.all(np.isfinite(column) & ((column > 0) if strict else (column >= 0))):
+            bound = "> 0" if strict else ">= 0"
+            raise ValueError(
+                f"sweep: the values of {name!r} must be finite and {bound} for an {kind}, "
+                f"got {column}"
+            )
+        batched = eqx.tree_at(lambda m: getattr(m, name), batched, column.astype(np.float64))
+    return batched
+
+
 def member_params(params: RotorParams, names, values) -> RotorParams:
     """Every member's parameters: `params` with each control in `names` set to its column
-    of `values` (shape (B,) for one control, (B, len(names)) for several)."""
+    of `values` (shape (B,) for one control, (B, len(names)) for several); for a model
+    (an `FERotor`), the model batched so (`_model_members`)."""
     names = (names,) if isinstance(names, str) else tuple(names)
     values = np.asarray(values).reshape(-1, len(names))
+    if not isinstance(params, RotorParams):
+        return _model_members(params, names, values)
     batched = RotorParams(
         **{f: np.full(values.shape[0], float(getattr(params, f))) for f in PARAM_FIELDS}
     )
@@ -86,7 +129,10 @@ def member_params(params: RotorParams, names, values) -> RotorParams:
 def member_speeds(members: RotorParams, names, values, speed_ratio, speed) -> np.ndarray:
     names = (names,) if isinstance(names, str) else tuple(names)
     values = np.asarray(values).reshape(-1, len(names))
-    omega_bar = np.asarray(members.omega_bar)
+    if isinstance(members, RotorParams):
+        omega_bar = np.asarray(members.omega_bar)
+    else:
+        omega_bar = np.asarray(jax.vmap(lambda model: model.omega_bar)(members))
     speed_names = [i for i, name in enumerate(names) if name in ("speed_ratio", "speed")]
     if len(speed_names) > 1:
         raise ValueError("sweep: at most one of the controls may be the speed")
@@ -107,10 +153,12 @@ def member_speeds(members: RotorParams, names, values, speed_ratio, speed) -> np
     return speeds
 
 
-def initial_states(members: RotorParams, x0, contact: AbstractContact):
+def initial_states(members: RotorParams, x0, contact: AbstractContact, size: int = 4):
     """Initial state of each member, shape (B, 4), and which members have one (False only
     for `x0="equilibrium"` where no equilibrium was found: those start from the static
     deflection, and are reported failed with code 4 after the run)."""
+    if not isinstance(members, RotorParams):
+        return _model_states(members, x0, size)
     batch = np.shape(members.m)[0]
     if x0 is None:
         states = np.asarray(jax.vmap(static_state)(members))
@@ -146,6 +194,35 @@ def initial_states(members: RotorParams, x0, contact: AbstractContact):
     if not np.all(np.isfinite(x0)):
         raise ValueError("sweep: x0 must be finite")
     return np.array(np.broadcast_to(x0, (batch, 4))), np.ones(batch, bool)
+
+
+def _model_states(members, x0, size: int):
+    """`initial_states` for a model (an `FERotor`, batched, of state size `size`): its static
+    deflection, or `x0` of shape (`size`,) or one per member."""
+    batch = np.shape(members.delta)[0]
+    kind = type(members).__name__
+    if x0 is None:
+        states = np.asarray(jax.vmap(lambda model: model.initial_state())(members))
+        if not np.all(np.isfinite(states)):
+            raise ValueError(
+                f"sweep: the default start of an {kind}, the static deflection K q = f_g, is "
+                f"undefined (K is singular); pass x0, a state (q, q') of shape ({size},)"
+            )
+        return states, np.ones(batch, bool)
+    if isinstance(x0, str):
+        raise ValueError(
+            f"sweep: x0 must be None or a state (q, q') for an {kind}, got {x0!r} "
+            "(x0='equilibrium' is available for RotorParams only)"
+        )
+    x0 = np.asarray(x0, dtype=np.float64)
+    if x0.shape not in ((size,), (batch, size)):
+        raise ValueError(
+            f"sweep: x0 must be a state (q, q') of shape ({size},) or one per value, shape "
+            f"({batch}, {size}), for this {kind}; got shape {x0.shape}"
+        )
+    if not np.all(np.isfinite(x0)):
+        raise ValueError("sweep: x0 must be finite")
+    return np.array(np.broadcast_to(x0, (batch, size))), np.ones(batch, bool)
 
 
 def without_start(arrays: dict, started: np.ndarray) -> dict:
@@ -224,7 +301,7 @@ def sweep_members(caller, params, controls, mode, choice, x0, contact):
     names, values, grid = controls
     if mode == "follow":
         if x0 is not None and not isinstance(x0, str) and np.ndim(x0) != 1:
-            raise ValueError("sweep: in follow mode x0 is one state, shape (4,)")
+            raise ValueError("sweep: in follow mode x0 is one state, shape (state size,)")
         values = np.concatenate([np.sort(values), np.sort(values)[::-1]])
     # Flat members: (B, len(names)) columns of control values.
     if grid:
@@ -236,10 +313,12 @@ def sweep_members(caller, params, controls, mode, choice, x0, contact):
         shape = values.shape
     members = member_params(params, names, flat)
     speeds = member_speeds(members, names, flat, *choice)
+    size = getattr(params, "state_size", 4)
     x0s, started = initial_states(
-        members, x0.reshape(-1, 4) if is_state_grid(x0, shape) else x0, contact
+        members, x0.reshape(-1, size) if is_state_grid(x0, shape, size) else x0, contact, size
     )
-    check_initial_state(members, x0s, caller)
+    # A model's warning reads the base model's bound (a batched model's is not formed).
+    check_initial_state(members if isinstance(params, RotorParams) else params, x0s, caller)
     return values, shape, (members, speeds, x0s, started)
 
 
@@ -251,7 +330,7 @@ def sweep_definition(params, controls, choice, mode, x0, static: Members, chunk_
     return {
         "control": list(names) if grid else names[0],
         "values": [v.tolist() for v in values] if grid else values.tolist(),
-        "params": {f: float(getattr(params, f)) for f in PARAM_FIELDS},
+        "params": describe_model(params),
         "speed_ratio": None if speed_ratio is None else float(speed_ratio),
         "speed": None if speed is None else float(speed),
         "revolutions": static.revolutions,
@@ -266,6 +345,25 @@ def sweep_definition(params, controls, choice, mode, x0, static: Members, chunk_
         "chunk_size": chunk_size,
         "code": code_fingerprint(),
     }
+
+
+def describe_model(params) -> dict:
+    """What a sweep store records of the base model: `RotorParams`' fields; for another
+    model (an `FERotor`) its type, its scalar fields, the SHA-256 of its arrays' bytes and
+    its static fields (rub node, probe node, imbalance nodes)."""
+    if isinstance(params, RotorParams):
+        return {f: float(getattr(params, f)) for f in PARAM_FIELDS}
+    out = {"type": type(params).__name__}
+    for f in dataclasses.fields(params):
+        value = getattr(params, f.name)
+        if f.metadata.get("static"):
+            out[f.name] = repr(value)
+        elif np.ndim(value) == 0:
+            out[f.name] = float(value)
+        else:
+            a = np.ascontiguousarray(np.asarray(value, dtype=np.float64))
+            out[f.name] = {"shape": list(a.shape), "sha256": hashlib.sha256(a).hexdigest()}
+    return out
 
 
 def use_balance(caller, balance, mode, members: int, chunk_size: int) -> bool:
@@ -319,6 +417,7 @@ ARITHMETIC = (
     "_results.py",
     "_lyapunov.py",
     "_spectrum.py",
+    "_fe.py",
     "_sweep.py",
     "_members.py",
 )
@@ -347,12 +446,12 @@ def code_fingerprint() -> dict:
     return {"rotorjax": _misc.VERSION, "source": digest.hexdigest(), **versions}
 
 
-def is_state_grid(x0, shape) -> bool:
+def is_state_grid(x0, shape, size: int = 4) -> bool:
     return (
         x0 is not None
         and not isinstance(x0, str)
         and len(shape) > 1
-        and np.shape(x0) == tuple(shape) + (4,)
+        and np.shape(x0) == tuple(shape) + (size,)
     )
 
 
@@ -395,12 +494,13 @@ def controls(caller: str, name, values, mode: str):
 
 
 def chunk_shapes(
-    members: int, keep: int, lead=(), exponents: bool = False, spectra: int = 0
+    members: int, keep: int, lead=(), exponents: bool = False, spectra: int = 0, size: int = 4
 ) -> dict:
+    """The arrays of a chunk of `members` and their shapes; `size`: the model's state size."""
     lead = tuple(lead) + (members,)
     shapes = dict(
         poincare=lead + (keep, 4),
-        final_state=lead + (4,),
+        final_state=lead + (size,),
         success=lead,
         result=lead,
         num_steps=lead,

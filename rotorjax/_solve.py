@@ -74,7 +74,6 @@ from ._vector_field import (
     AbstractModel,
     RotorModel,
     as_model,
-    divergence_bound,
 )
 
 TWO_PI = 2.0 * math.pi
@@ -490,7 +489,7 @@ def solve_by_revolution(
     times its revolutions, every kept revolution it once. A revolution that fails ends
     the solve: the later revolutions take no steps (their interval is empty) and the
     result is failed, its data NaN."""
-    model = RotorModel(params)
+    model = as_model(params)
     settings = member_settings(settings)
     skip = window.revolutions - window.keep
     per_revolution = window.samples_per_revolution
@@ -517,7 +516,7 @@ def solve_by_revolution(
     (y, stats), samples = jax.lax.scan(
         revolution, (y, stats), jnp.arange(window.keep, dtype=jnp.float64)
     )
-    ys = jnp.concatenate([samples.reshape(-1, 4), y[None]])
+    ys = jnp.concatenate([samples.reshape(-1, model.state_size), y[None]])
     return _response(params, speed, x0, settings, window, ys, stats)
 
 
@@ -549,10 +548,12 @@ def flow_map(
     if revolutions > 1 or refine is not None:
         step_ts = ends if refine is None else jnp.concatenate([ends, refine])
     span = Span(0.0, ends[-1], revolutions, opaque=True)
-    sol, _ = integrate(RotorModel(params), settings, speed, z * params.delta, span, step_ts=step_ts)
+    model = as_model(params)
+    sol, _ = integrate(model, settings, speed, z * params.delta, span, step_ts=step_ts)
     out = sol.ys[-1] / params.delta
     ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(out))
-    beyond = jnp.hypot(z[0], z[2]) * params.delta > divergence_bound(params)
+    rub = model.rub_output(z)
+    beyond = jnp.hypot(rub[0], rub[2]) * params.delta > model.divergence_bound()
     bad = invalid_inputs(params, settings.contact, speed, z, settings.rtol, settings.atol)
     return out, ok & ~beyond & ~bad
 

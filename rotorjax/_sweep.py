@@ -71,6 +71,7 @@ from ._members import use_cpu_cores as use_cpu_cores
 from ._misc import check_int
 from ._params import RotorParams
 from ._results import recode
+from ._vector_field import as_model
 from ._solve import (
     Window,
     solve_window,
@@ -96,7 +97,10 @@ def _max_radius(p, n, x, settings: Integration):
     the latter with 64 samples and no transient sets off an XLA simplifier warning under
     `shard_map`.)"""
     response = solve_window(p, n, x, member_settings(settings), Window(1, 1, _RADIUS_SAMPLES))
-    return jnp.max(jnp.hypot(response.waveform[:, 0], response.waveform[:, 2]))
+    # At the rub node (the stator's), whichever node the model observes.
+    states = response.waveform if response.states is None else response.states
+    rub = as_model(p).rub_output(states)
+    return jnp.max(jnp.hypot(rub[:, 0], rub[:, 2]))
 
 
 def _member_outputs(response, p, n, members: Members) -> dict:
@@ -215,11 +219,14 @@ def sweep(
 
     **Arguments:**
 
-    - `params`: the base `RotorParams`; every member equals it but for the control.
+    - `params`: the base `RotorParams`, or an `FERotor` (or another model): every member
+      equals it but for the control; the Poincare points are the model's observed node's
+      (`FERotor.observed_at(node)` sweeps a bearing probe), `final_state` its whole state.
     - `name`: the control: `"speed_ratio"` ($n/\bar\omega_n$), `"speed"` ($n$, rad/s), any
       `RotorParams` field (`"kxy"`, `"c"`, `"mu"`, `"kc"`, ...), or one of the paper's
       ratios `"kxx/kyy"` ($k_{xx}$ = value $\cdot k_{yy}$, $k_{yy}$ fixed; Figs. 19-20) and
-      `"kxy/kyy"` ($k_{xy}$ = value $\cdot k_{yy}$; Fig. 18).
+      `"kxy/kyy"` ($k_{xy}$ = value $\cdot k_{yy}$; Fig. 18). For an `FERotor`: the speed or
+      one of its scalar fields (`"delta"`, `"kc"`, `"mu"`, `"g"`).
     - `values`: the control values, a 1-D array.
     - **Two-parameter grids**: `name` a dict of two controls and their 1-D values,
       `sweep(params, {"speed_ratio": v1, "kxx/kyy": v2}, ...)` with no `values`: the outer
@@ -238,7 +245,9 @@ def sweep(
       hysteresis show. `x0` is the first member's start on each branch. A failed member
       hands its own start state on to the next one.
     - `x0`: None (each member's static deflection, as `simulate`), `"equilibrium"`, a state
-      of shape `(4,)`, or (independent mode) one state per value, shape `(B, 4)`.
+      of shape `(4,)`, or (independent mode) one state per value, shape `(B, 4)`; for an
+      `FERotor` its whole state, shape `(state_size,)` or `(B, state_size)` (no
+      `"equilibrium"` yet).
     - `contact`, `rtol`, `atol`, `max_steps`: as in `simulate` (`max_steps` is the step
       budget per revolution of each member).
     - `solver`: default `UnrolledTsit5()`, Tsit5 with its stages written out, cheaper per
@@ -312,8 +321,13 @@ def sweep(
     chunk_size = check_int(
         caller, "chunk_size", default_chunk if chunk_size is None else chunk_size
     )
-    if jnp.ndim(params.m) != 0:
+    if jnp.ndim(params.delta) != 0:
         raise ValueError("sweep: params must be one parameter set (scalar fields), not a batch")
+    if lyapunov and not isinstance(params, RotorParams):
+        raise TypeError(
+            f"sweep: lyapunov=True is available for RotorParams only, not yet for an "
+            f"{type(params).__name__}; sweep it without exponents, or call rotorjax.lyapunov"
+        )
     values, shape, (members, speeds, x0s, started) = sweep_members(
         caller, params, (names, values, grid), mode, (speed_ratio, speed), x0, contact
     )
@@ -428,7 +442,9 @@ def _run_independent(
     with progress_bar(batch, execution.progress, execution.label) as bar:
         for index, lo in enumerate(range(0, batch, chunk_size)):
             hi = min(lo + chunk_size, batch)
-            shapes = chunk_shapes(hi - lo, keep, exponents=exponents is not None, spectra=spectra)
+            shapes = chunk_shapes(
+                hi - lo, keep, exponents=exponents is not None, spectra=spectra, size=x0s.shape[-1]
+            )
             arrays = read_chunk(store, writer, index, shapes)
             if arrays is None:
                 arrays = chunk(lo, hi, run)
@@ -472,9 +488,11 @@ def _run_follow(members, speeds, x0s, static: Members, execution: _Execution) ->
     devices, keep, spectra = execution.devices, static.keep, static.spectra
     half = speeds.size // 2
     # Branch axis first: (2, half) for upward and downward continuation.
-    branch_params = jax.tree.map(lambda a: np.asarray(a).reshape(2, half), members)
+    branch_params = jax.tree.map(
+        lambda a: np.asarray(a).reshape((2, half) + np.shape(a)[1:]), members
+    )
     branch_speeds = speeds.reshape(2, half)
-    state = x0s.reshape(2, half, 4)[:, 0]
+    state = x0s.reshape(2, half, -1)[:, 0]
     local = [d for d in devices if d.process_index == jax.process_index()]
     mesh = Mesh(np.array(local[:2]), ("batch",)) if len(local) >= 2 else None
     width = min(chunk_size, half)
@@ -482,8 +500,8 @@ def _run_follow(members, speeds, x0s, static: Members, execution: _Execution) ->
     with progress_bar(2 * half, execution.progress, execution.label) as bar:
         for index, lo in enumerate(range(0, half, chunk_size)):
             hi = min(lo + chunk_size, half)
-            shapes = chunk_shapes(hi - lo, keep, lead=(2,), spectra=spectra)
-            shapes["next_state"] = (2, 4)
+            shapes = chunk_shapes(hi - lo, keep, lead=(2,), spectra=spectra, size=state.shape[-1])
+            shapes["next_state"] = (2, state.shape[-1])
             arrays = read_chunk(store, writer, index, shapes)
             if arrays is None:
                 take = np.minimum(np.arange(lo, lo + width), hi - 1)

@@ -4,6 +4,8 @@ failures) and its file layout (`rotorjax.save` writes it, `rotorjax.load` reads 
 import dataclasses
 
 import equinox as eqx
+import jax
+import jax.numpy as jnp
 import numpy as np
 
 from ._analysis import classify_members
@@ -95,7 +97,14 @@ class Sweep(AbstractCodedResult, AbstractSavable):
     @property
     def speed_ratio(self) -> Float[Array, " batch"]:
         r"""$n / \bar\omega_n$ of each member."""
-        return self.speed / self.params.omega_bar
+        if isinstance(self.params, RotorParams):
+            return self.speed / self.params.omega_bar
+        # A batched model (an FERotor): its reference frequency member by member.
+        members = jax.tree.map(
+            lambda a: jnp.reshape(a, (-1,) + jnp.shape(a)[self.speed.ndim :]), self.params
+        )
+        omega_bar = jax.vmap(lambda model: model.omega_bar)(members)
+        return self.speed / jnp.reshape(omega_bar, self.speed.shape)
 
     # A member's outcomes: a solve's, then (lyapunov=True) an exponent's failures.
     outcomes = Response.outcomes + EXPONENT_OUTCOMES[1:]

@@ -36,9 +36,8 @@ def _matrices():
 
 def _rotor(**changes):
     M, K, C, G = _matrices()
-    options = dict(
-        rub_node=1, delta=DELTA, kc=KC, mu=MU, imbalance={1: (M_E, 0.0)}, g=9.81, **changes
-    )
+    options = dict(rub_node=1, delta=DELTA, kc=KC, mu=MU, imbalance={1: (M_E, 0.0)}, g=9.81)
+    options.update(changes)
     return rj.FERotor(M=M, K=K, C=C, G=G, **options)
 
 
@@ -73,3 +72,119 @@ def test_response_at_refuses_the_paper_rotor():
     r = rj.simulate(p, speed_ratio=1.5, revolutions=2, keep=1, samples_per_revolution=4)
     with pytest.raises(TypeError, match="Response.at: only a response of a model with nodes"):
         r.at(0)
+
+
+def _independent(rotor, **options):
+    """`simulate` with a sweep member's settings (its solver and tolerances)."""
+    return rj.simulate(rotor, solver=rj.UnrolledTsit5(), **SHORT_SWEEP, **options).check()
+
+
+# The rub of this rotor is sensitive to small differences (chaotic at 1.5): the sweep's and
+# simulate's step control differ at the kink, so the two agree to the integration error
+# amplified over the revolutions. Tight tolerances and few revolutions keep that below
+# 1e-5 delta (measured at 8 revolutions: 1.5e-9 delta at 1.2, 4e-6 delta at 1.5).
+SHORT_SWEEP = dict(revolutions=6, keep=2, rtol=1e-11, atol=1e-15)
+
+
+def _check_member(s, i, reference):
+    # The same solve but for the step-size control at the contact kink (a sweep's
+    # LandingController, simulate's SwitchingController): they agree to the integration
+    # error, not bit for bit (as tests/test_sweep.py's paper-rotor members).
+    np.testing.assert_allclose(s.poincare[i], reference.poincare, rtol=0, atol=1e-5 * DELTA)
+    np.testing.assert_allclose(s.final_state[i], reference.final_state, rtol=0, atol=1e-5 * DELTA)
+
+
+@pytest.fixture(scope="module")
+def speed_sweep():
+    # Observed at the bearing: the Poincare points are node 0's, the rub stays at node 1.
+    return rj.sweep(
+        ROTOR.observed_at(0), "speed_ratio", [1.2, 1.5], progress=False, **SHORT_SWEEP
+    ).check()
+
+
+def test_speed_sweep_members_are_simulate_solves(speed_sweep):
+    s = speed_sweep
+    assert s.poincare.shape == (2, 2, 4) and s.final_state.shape == (2, ROTOR.state_size)
+    omega_bar = float(ROTOR.omega_bar)
+    for i, ratio in enumerate([1.2, 1.5]):
+        _check_member(s, i, _independent(ROTOR.observed_at(0), speed_ratio=ratio))
+        np.testing.assert_allclose(s.speed[i], ratio * omega_bar, rtol=1e-15)
+    np.testing.assert_allclose(s.speed_ratio, [1.2, 1.5], rtol=1e-14)
+    # The largest radius is the rub node's: this case rubs at 1.5 (a verdict, not "no contact").
+    assert float(s.max_radius[1]) > DELTA
+
+
+def test_scalar_field_sweep_members_are_simulate_solves():
+    values = [4e8, 8e8]
+    s = rj.sweep(ROTOR, "kc", values, speed_ratio=1.2, progress=False, **SHORT_SWEEP).check()
+    np.testing.assert_array_equal(s.params.kc, values)
+    np.testing.assert_array_equal(s.params.M[1], ROTOR.M)
+    for i, kc in enumerate(values):
+        _check_member(s, i, _independent(_rotor(kc=kc), speed_ratio=1.2))
+
+
+def test_follow_sweep_carries_the_whole_state():
+    values = [1.2, 1.5]
+    s = rj.sweep(ROTOR, "speed_ratio", values, mode="follow", progress=False, **SHORT_SWEEP).check()
+    # Upward: the second member starts from the first's whole final state.
+    first = _independent(ROTOR, speed_ratio=1.2)
+    second = _independent(ROTOR, speed_ratio=1.5, x0=first.final_state)
+    _check_member(s, 0, first)
+    _check_member(s, 1, second)
+
+
+@pytest.mark.parametrize(
+    "name, values, kwargs, match",
+    [
+        ("kxx", [1e6], dict(speed_ratio=1.5), "sweeps speed_ratio, speed or one of its scalar"),
+        ("delta", [-1e-5], dict(speed_ratio=1.5), "'delta' must be finite and > 0"),
+        ("speed_ratio", [1.5], dict(x0=np.zeros(4)), r"shape \(16,\)"),
+        ("speed_ratio", [1.5], dict(x0="equilibrium"), "available for RotorParams only"),
+        ("speed_ratio", [1.5], dict(lyapunov=True), "lyapunov=True is available for RotorParams"),
+    ],
+)
+def test_sweep_refusals_name_the_fe_rotor(name, values, kwargs, match):
+    with pytest.raises((TypeError, ValueError), match=match):
+        rj.sweep(ROTOR, name, values, revolutions=2, keep=1, progress=False, **kwargs)
+
+
+def test_one_node_fe_rotor_exponent_is_the_paper_rotors():
+    p = presets.symmetric(1, c=4820.0)
+    m = float(p.m)
+    k = np.array([[float(p.kxx), float(p.kxy)], [float(p.kxy), float(p.kyy)]])
+    jeffcott = rj.FERotor(
+        M=m * np.eye(2),
+        K=k,
+        C=float(p.c) * np.eye(2),
+        rub_node=0,
+        delta=p.delta,
+        kc=p.kc,
+        mu=p.mu,
+        imbalance={0: (m * float(p.e), 0.0)},
+        g=float(p.g),
+    )
+    options = dict(speed_ratio=1.54, revolutions=10, transient=4)
+    reference = rj.lyapunov(p, **options).check()
+    fe = rj.lyapunov(jeffcott, **options).check()
+    # The same equations and state (u_x, u_x', u_y, u_y'): the same exponent to the
+    # integration's accuracy.
+    np.testing.assert_allclose(float(fe), float(reference), rtol=0, atol=1e-6)
+
+
+def test_linear_multi_node_exponent_is_the_monodromy_matrix_growth():
+    scipy_linalg = pytest.importorskip("scipy.linalg")
+    # Far from the stator and without gravity: linear. The tangent map of a revolution is
+    # the monodromy matrix Phi = D expm(A 2 pi / n) D^-1 (D: velocities d/dtau = qdot / n),
+    # so the estimate over N revolutions from e_1 is (1/N) log |Phi^N e_1|.
+    rotor = _rotor(delta=1.0, g=0.0)
+    ratio, revolutions = 1.5, 12
+    estimate = rj.lyapunov(rotor, speed_ratio=ratio, revolutions=revolutions, transient=0)
+    M, K, C, G = _matrices()
+    n = ratio * float(rotor.omega_bar)
+    inverse = np.linalg.inv(M)
+    A = np.block([[np.zeros((8, 8)), np.eye(8)], [-inverse @ K, -inverse @ (C + n * G)]])
+    D = np.diag([1.0] * 8 + [1.0 / n] * 8)
+    phi = D @ scipy_linalg.expm(A * 2 * np.pi / n) @ np.linalg.inv(D)
+    v = np.linalg.matrix_power(phi, revolutions)[:, 0]
+    expected = np.log(np.linalg.norm(v)) / revolutions
+    np.testing.assert_allclose(float(estimate.check()), expected, rtol=0, atol=1e-6)
