@@ -89,6 +89,13 @@ def encode(result) -> tuple[dict, dict, dict, dict]:
         name, value = field.name, getattr(result, field.name)
         kind = _kind(value)
         kinds[name] = kind
+        if name == "params" and kind == "module":
+            # A model other than the paper's rotor (an FERotor): not yet a file layout.
+            raise TypeError(
+                f"rotorjax.save / to_xarray: a {cls.__name__} of an {type(value).__name__} "
+                "cannot be saved yet; files hold results of RotorParams only (save the "
+                "arrays you need, e.g. np.savez(path, poincare=result.poincare))"
+            )
         if kind == "params":
             _encode_params(name, value, variables, attrs, layout, members)
         elif kind == "contact":

@@ -97,8 +97,9 @@ def response_figure(
     uy = np.asarray(response.uy[shown]) / delta
     px = np.asarray(response.poincare[:, 0]) / delta
     py = np.asarray(response.poincare[:, 2]) / delta
-    ratio = float(response.speed_ratio)
-    title = rf"$n/\bar\omega_n$ = {ratio:.4g}, $\zeta$ = {float(response.params.zeta):.4g}"
+    ratio, zeta = float(response.speed_ratio), getattr(response.params, "zeta", None)
+    zeta = "" if zeta is None else rf", $\zeta$ = {float(zeta):.4g}"  # none for an FERotor
+    title = rf"$n/\bar\omega_n$ = {ratio:.4g}{zeta}"
     panels = _Panels(coordinate, max_order, full, classification, title, circle=1.0, unit="δ")
     return _four_panels(response, _Traces(time, ux, uy, px, py), panels)
 
@@ -684,8 +685,7 @@ def redraw(result, *, delta: float | None = None) -> dict:
     if isinstance(result, PeriodicOrbit):
         result.check()
         k = result.period
-        # With the orbit's own contact law (the paper's for a file from before orbits
-        # recorded one: PeriodicOrbit's default).
+        # With the orbit's own contact law (an old file's: PeriodicOrbit's default).
         response = simulate(
             result.params,
             speed=result.speed,

@@ -188,3 +188,28 @@ def test_linear_multi_node_exponent_is_the_monodromy_matrix_growth():
     v = np.linalg.matrix_power(phi, revolutions)[:, 0]
     expected = np.log(np.linalg.norm(v)) / revolutions
     np.testing.assert_allclose(float(estimate.check()), expected, rtol=0, atol=1e-6)
+
+
+def test_files_refuse_fe_results_clearly(response, speed_sweep, tmp_path):
+    for result in (response, speed_sweep):
+        with pytest.raises(TypeError, match="of an FERotor cannot be saved yet"):
+            rj.save(result, tmp_path / "fe.nc")
+        with pytest.raises(TypeError, match="of an FERotor cannot be saved yet"):
+            result.to_xarray()
+    assert not (tmp_path / "fe.nc").exists()
+
+
+def test_figures_of_fe_results(response, speed_sweep):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from rotorjax.plot import bifurcation_figure, response_figure
+
+    # The bifurcation diagram draws the observed node's (here the bearing's) points.
+    figure = bifurcation_figure(speed_sweep)
+    drawn = figure.axes[0].lines[0].get_ydata()
+    expected = np.asarray(speed_sweep.poincare[..., 0]).ravel() / DELTA
+    np.testing.assert_array_equal(drawn, expected)
+    # The four panels of a response, from its waveform and Poincare points.
+    figure = response_figure(response)
+    assert len(figure.axes) >= 4
