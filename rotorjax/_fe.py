@@ -36,9 +36,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._contact import AbstractContact
+from ._contact import AbstractContact, HardContact
 from ._custom_types import Array, Float, Scalar, State
 from ._params import ParameterError, concrete_value
+from ._statics import condensed_equilibrium_solve
 from ._vector_field import DIVERGENCE_CLEARANCES, DIVERGENCE_STATIC, AbstractModel, sincos
 
 Matrix = Float[Array, "dofs dofs"]
@@ -165,8 +166,8 @@ class FERotor(AbstractModel):
 
     **Analyses that accept it so far:** `simulate` only (its `Response` holds the rub
     node's $(u_x, u_x', u_y, u_y')$; its `final_state` is the whole state $(q, q')$, from
-    which a later `simulate(..., x0=...)` continues). `x0="equilibrium"`, sweeps,
-    Lyapunov exponents, periodic orbits, identification, files and figures do not yet.
+    which a later `simulate(..., x0=...)` continues), `x0="equilibrium"`, `Response.at`,
+    `sweep` (speed and the scalar fields), `lyapunov`, figures. Files do not yet.
     """
 
     M: Matrix
@@ -330,6 +331,12 @@ class FERotor(AbstractModel):
     def rub_output(self, states) -> State:
         """The rub node's $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`)."""
         return self.node_output(states, self.rub_node)
+
+    def equilibrium_solve(self, contact: AbstractContact = HardContact()):
+        """The static equilibrium with contact $K q = f_g + f_c$ at the rub node
+        (`x0="equilibrium"`), by static condensation onto the rub node's $(x, y)$ and
+        Newton's method: (the state $(q, 0)$, found, the residual in clearances)."""
+        return condensed_equilibrium_solve(self, contact)
 
 
 class _FEField(eqx.Module):

@@ -158,7 +158,7 @@ def initial_states(members: RotorParams, x0, contact: AbstractContact, size: int
     for `x0="equilibrium"` where no equilibrium was found: those start from the static
     deflection, and are reported failed with code 4 after the run)."""
     if not isinstance(members, RotorParams):
-        return _model_states(members, x0, size)
+        return _model_states(members, x0, size, contact)
     batch = np.shape(members.m)[0]
     if x0 is None:
         states = np.asarray(jax.vmap(static_state)(members))
@@ -196,9 +196,11 @@ def initial_states(members: RotorParams, x0, contact: AbstractContact, size: int
     return np.array(np.broadcast_to(x0, (batch, 4))), np.ones(batch, bool)
 
 
-def _model_states(members, x0, size: int):
+def _model_states(members, x0, size: int, contact: AbstractContact):
     """`initial_states` for a model (an `FERotor`, batched, of state size `size`): its static
-    deflection, or `x0` of shape (`size`,) or one per member."""
+    deflection, its equilibrium with contact (`"equilibrium"`: a member without one starts
+    from its static deflection and is marked failed), or `x0` of shape (`size`,) or one per
+    member."""
     batch = np.shape(members.delta)[0]
     kind = type(members).__name__
     if x0 is None:
@@ -210,10 +212,15 @@ def _model_states(members, x0, size: int):
             )
         return states, np.ones(batch, bool)
     if isinstance(x0, str):
-        raise ValueError(
-            f"sweep: x0 must be None or a state (q, q') for an {kind}, got {x0!r} "
-            "(x0='equilibrium' is available for RotorParams only)"
-        )
+        if x0 != "equilibrium":
+            raise ValueError(
+                f"sweep: x0 must be None, 'equilibrium' or a state (q, q') for an {kind}, "
+                f"got {x0!r}"
+            )
+        q, ok, _ = jax.vmap(lambda model: model.equilibrium_solve(contact))(members)
+        q, fallback = np.asarray(q), _model_states(members, None, size, contact)[0]
+        found = np.asarray(ok) & np.all(np.isfinite(q), axis=1)
+        return np.where(found[:, None], q, fallback), found
     x0 = np.asarray(x0, dtype=np.float64)
     if x0.shape not in ((size,), (batch, size)):
         raise ValueError(

@@ -170,7 +170,8 @@ def resolve_model_state(model, x0, caller: str) -> State:
     if isinstance(x0, str):
         raise ValueError(
             f"{caller}: x0 must be None or a state (q, q') of shape ({size},) for a "
-            f"{type(model).__name__}, got {x0!r} (x0='equilibrium' is not yet available for it)"
+            f"{type(model).__name__}, got {x0!r} (x0='equilibrium' is available for it in "
+            "simulate and sweep, not here)"
         )
     if np.shape(x0) != (size,):
         raise ValueError(

@@ -564,6 +564,8 @@ def _without_equilibrium(response: Response, found) -> Response:
     def nan(a):
         return nan_unless(found, a, (response.params, response.contact, response.speed))
 
+    if response.states is not None:
+        response = eqx.tree_at(lambda r: r.states, response, nan(response.states))
     return eqx.tree_at(
         lambda r: (r.waveform, r.poincare, r.final_state, r.success, r.result),
         response,
@@ -611,7 +613,8 @@ def simulate(
       paper's static deflection with zero velocity; "equilibrium" for the static
       equilibrium including contact (`equilibrium_state`); where none is found the
       `Response` reports it (`success=False`, a `reason`, NaN data), it does not raise.
-      For an `FERotor`: None (its static deflection) or its whole state $(q, q')$.
+      For an `FERotor`: None (its static deflection), "equilibrium" (`K q = f_g + f_c`
+      with the contact at the rub node) or its whole state $(q, q')$.
     - `contact`: `HardContact()` (the paper's law) or `SmoothContact(width)`.
     - `solver`: a diffrax adaptive solver; default `Tsit5(scan_kind="bounded")`.
     - `rtol`, `atol`: tolerances of the PID step-size controller (atol in metres).
@@ -642,7 +645,11 @@ def simulate(
     )
     n = resolve_speed(params, speed_ratio, speed, caller)
     found = True
-    if isinstance(params, AbstractModel):
+    if isinstance(params, AbstractModel) and isinstance(x0, str) and x0 == "equilibrium":
+        # The model's own (an FERotor's condensed solve); a failure is reported, as below.
+        q, found, _ = params.equilibrium_solve(contact)
+        state = jnp.where(found, q, 0.0)
+    elif isinstance(params, AbstractModel):
         state = resolve_model_state(params, x0, caller)
     elif isinstance(x0, str) and x0 == "equilibrium":
         # A failed equilibrium is a numerical failure: reported in the Response, not raised.

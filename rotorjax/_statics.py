@@ -75,3 +75,48 @@ def equilibrium_state(params: RotorParams, contact: AbstractContact = HardContac
             "Check the support stiffnesses kxx, kyy, kxy, or pass x0 explicitly."
         )
     return jnp.stack([u[0], 0.0, u[1], 0.0])
+
+
+def _condensed_residual(u_scaled, args):
+    """The rub node's static balance after condensing the other DOFs out, in clearances:
+    $u - u_s - F f_c(u)$, $u_s$ the rub node's linear static deflection and $F$ its 2x2
+    compliance block."""
+    rotor, contact, static, compliance = args
+    u = u_scaled * rotor.delta
+    fx, fy = contact.force(u[0], u[1], rotor.kc, rotor.mu, rotor.delta)
+    return (u - static - compliance @ jnp.stack([fx, fy])) / rotor.delta
+
+
+@eqx.filter_jit
+def condensed_equilibrium_solve(rotor, contact: AbstractContact):
+    r"""The static equilibrium with contact of a linear rotor with a rub at one node (an
+    `FERotor`): $K q = f_g + P f_c(P^T q)$, $P$ placing the rub node's $(x, y)$ force.
+
+    Static condensation: $q = K^{-1}(f_g + P f_c)$, so the rub displacement $u = P^T q$
+    solves the two equations $u = u_s + F f_c(u)$ with $u_s = P^T K^{-1} f_g$ and the
+    compliance $F = P^T K^{-1} P$; Newton's method (optimistix) from $u_s$, then $q$ from
+    $u$. Returns (the state $(q, 0)$, ok, the residual in clearances). Traceable."""
+    dofs = rotor.K.shape[0]
+    x = rotor.dofs_per_node * rotor.rub_node
+    place = jnp.zeros((dofs, 2)).at[x, 0].set(1.0).at[x + 1, 1].set(1.0)
+    gravity = rotor.gravity_force()
+    deflection = jnp.linalg.solve(rotor.K, jnp.concatenate([gravity[:, None], place], axis=1))
+    static, compliance = deflection[:, 0] @ place, place.T @ deflection[:, 1:]
+    args = (rotor, contact, static, compliance)
+    sol = optx.root_find(
+        _condensed_residual,
+        # In clearances: the contact's stiffness over the rotor's (kc F, hundreds) amplifies
+        # rounding in the step, so the step test of the force-scaled solve above (1e-12)
+        # would not be met; Newton's last step is far below this one anyway.
+        optx.Newton(rtol=1e-10, atol=1e-12),
+        static / rotor.delta,
+        args=args,
+        max_steps=100,
+        throw=False,
+    )
+    residual = jnp.max(jnp.abs(_condensed_residual(sol.value, args)))
+    ok = (sol.result == optx.RESULTS.successful) & (residual < 1e-9)
+    u = sol.value * rotor.delta
+    fx, fy = contact.force(u[0], u[1], rotor.kc, rotor.mu, rotor.delta)
+    q = deflection[:, 0] + deflection[:, 1:] @ jnp.stack([fx, fy])
+    return jnp.concatenate([q, jnp.zeros_like(q)]), ok, residual

@@ -19,7 +19,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._contact import AbstractContact
+from ._contact import AbstractContact, HardContact
 from ._custom_types import Scalar, State
 from ._statics import static_state
 from ._params import RotorParams
@@ -217,6 +217,14 @@ class AbstractModel(eqx.Module):
         """The observed node's $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`): the
         four columns a `Response` keeps and the analyses read (the rub node unless the
         model observes another)."""
+
+    def equilibrium_solve(self, contact: AbstractContact = HardContact()):
+        """The static equilibrium with contact, `x0="equilibrium"`: (the state, whether it
+        was found, the residual). A model that has none refuses it (`TypeError`)."""
+        raise TypeError(
+            f"x0='equilibrium' is not available for a {type(self).__name__} (RotorParams and "
+            "FERotor have it); pass x0, a state of the model"
+        )
 
     def rub_output(self, states) -> State:
         """The rub node's $(u_x, u_x', u_y, u_y')$ of `states`: what the divergence bound

@@ -230,7 +230,7 @@ def test_multi_node_rub_node_range():
     "x0, match",
     [
         (np.zeros(8), r"x0 must be a state \(q, q'\) of shape \(4,\).*got shape \(8,\)"),
-        ("equilibrium", "not yet available"),
+        ("rest", "got 'rest'"),
         (np.array([np.nan, 0.0, 0.0, 0.0]), "x0 must be finite"),
     ],
 )

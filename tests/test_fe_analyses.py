@@ -2,6 +2,8 @@
 `lyapunov`, files and figures, each against a second formulation (independent solves, the
 paper's two-DOF rotor, the closed-form linear exponent)."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -76,7 +78,7 @@ def test_response_at_refuses_the_paper_rotor():
 
 def _independent(rotor, **options):
     """`simulate` with a sweep member's settings (its solver and tolerances)."""
-    return rj.simulate(rotor, solver=rj.UnrolledTsit5(), **SHORT_SWEEP, **options).check()
+    return rj.simulate(rotor, solver=rj.UnrolledTsit5(), **{**SHORT_SWEEP, **options}).check()
 
 
 # The rub of this rotor is sensitive to small differences (chaotic at 1.5): the sweep's and
@@ -139,7 +141,7 @@ def test_follow_sweep_carries_the_whole_state():
         ("kxx", [1e6], dict(speed_ratio=1.5), "sweeps speed_ratio, speed or one of its scalar"),
         ("delta", [-1e-5], dict(speed_ratio=1.5), "'delta' must be finite and > 0"),
         ("speed_ratio", [1.5], dict(x0=np.zeros(4)), r"shape \(16,\)"),
-        ("speed_ratio", [1.5], dict(x0="equilibrium"), "available for RotorParams only"),
+        ("speed_ratio", [1.5], dict(x0="rest"), "x0 must be None, 'equilibrium' or a state"),
         ("speed_ratio", [1.5], dict(lyapunov=True), "lyapunov=True is available for RotorParams"),
     ],
 )
@@ -213,3 +215,45 @@ def test_figures_of_fe_results(response, speed_sweep):
     # The four panels of a response, from its waveform and Poincare points.
     figure = response_figure(response)
     assert len(figure.axes) >= 4
+
+
+def test_one_node_fe_equilibrium_is_the_paper_rotors():
+    p = dataclasses.replace(presets.symmetric(1, c=4820.0), g=20.0)  # heavy: it touches
+    m = float(p.m)
+    k = np.array([[float(p.kxx), float(p.kxy)], [float(p.kxy), float(p.kyy)]])
+    fe = rj.FERotor(M=m * np.eye(2), K=k, rub_node=0, delta=p.delta, kc=p.kc, mu=p.mu, g=float(p.g))
+    reference = np.asarray(rj.equilibrium_state(p))
+    state, found, _ = fe.equilibrium_solve(rj.HardContact())
+    assert bool(found) and np.hypot(reference[0], reference[2]) > DELTA
+    np.testing.assert_allclose(fe.output(state), reference, rtol=1e-12, atol=1e-12 * DELTA)
+
+
+def test_fe_equilibrium_balances_the_forces_and_holds_under_simulate():
+    rotor = _rotor(g=30.0, imbalance={})
+    state, found, _ = rotor.equilibrium_solve(rj.HardContact())
+    assert bool(found)
+    q = np.asarray(state[:8])
+    ux, _, uy, _ = np.asarray(rotor.rub_output(state))
+    assert np.hypot(ux, uy) > DELTA  # the stator carries part of the weight
+    # K q = f_g + f_c at the rub node (x, y rows 4, 5), f_c the contact law's force.
+    fx, fy = rj.HardContact().force(ux, uy, KC, MU, DELTA)
+    M = _matrices()[0]
+    force = -30.0 * M @ np.array([0, 1, 0, 0, 0, 1, 0, 0.0])
+    force[4] += float(fx)
+    force[5] += float(fy)
+    K = _matrices()[1]
+    np.testing.assert_allclose(K @ q, force, rtol=0, atol=1e-9 * np.max(np.abs(force)))
+    # An equilibrium of the equations of motion: the solve from it stays there, to the
+    # integration's error (rtol 1e-9 of the deflection a step; measured 2e-8 delta after
+    # two revolutions), while the linear static deflection is far from it.
+    r = rj.simulate(rotor, speed_ratio=1.5, revolutions=2, keep=1, x0="equilibrium").check()
+    np.testing.assert_allclose(r.final_state, state, rtol=0, atol=1e-7 * DELTA)
+    assert np.max(np.abs(np.asarray(rotor.initial_state() - state))) > 1e-2 * DELTA
+
+
+def test_sweep_from_the_equilibrium_is_simulate_from_it():
+    rotor = _rotor(g=30.0)
+    options = dict(revolutions=2, keep=1, rtol=1e-11, atol=1e-15, x0="equilibrium")
+    s = rj.sweep(rotor, "mu", [0.1, 0.25], speed_ratio=1.2, progress=False, **options).check()
+    for i, mu in enumerate([0.1, 0.25]):
+        _check_member(s, i, _independent(_rotor(g=30.0, mu=mu), speed_ratio=1.2, **options))
