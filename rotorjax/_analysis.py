@@ -30,6 +30,7 @@ from ._deprecate import renamed
 from ._lyapunov import combined_uncertainty, lyapunov
 from ._misc import check_int, check_positive, check_speed_choice, check_tolerance
 from ._params import RotorParams
+from ._vector_field import AbstractModel
 from ._solve import Response, simulate
 
 PERIOD_TOL = 1e-3
@@ -215,7 +216,7 @@ def classify(
     **Arguments:**
 
     - `response_or_params`: a `Response` from `simulate` (its `keep` Poincaré points are
-      used), or `RotorParams`, which are simulated first with `revolutions`, `keep`, `x0`,
+      used), or `RotorParams` or an `FERotor`, which are simulated first with `revolutions`, `keep`, `x0`,
       `contact` and `speed_ratio` or `speed`.
     - `exponent_revolutions`: revolutions over which the exponent is averaged when needed
       (continued from the response's final state, no transient).
@@ -243,18 +244,18 @@ def classify(
         if np.ndim(response.success) != 0:
             raise ValueError(f"{caller}: pass one Response, not a batch (vmap over classify)")
         kept = response.poincare.shape[-2]
-    elif isinstance(response_or_params, RotorParams):
+    elif isinstance(response_or_params, (RotorParams, AbstractModel)):
         revolutions = check_int(caller, "revolutions", revolutions)
         kept = check_int(caller, "keep", keep, 1, revolutions)
         check_speed_choice(caller, speed_ratio, speed)
     else:
         raise TypeError(
-            f"{caller}: response_or_params must be a Response or RotorParams, got "
+            f"{caller}: response_or_params must be a Response, RotorParams or an FERotor, got "
             f"{type(response_or_params).__name__}"
         )
     if max_period is not None:
         check_int(caller, "max_period", max_period, 1, max(kept // 2, 1))
-    if isinstance(response_or_params, RotorParams):
+    if isinstance(response_or_params, (RotorParams, AbstractModel)):
         response = simulate(
             response_or_params,
             speed_ratio,

@@ -257,3 +257,22 @@ def test_sweep_from_the_equilibrium_is_simulate_from_it():
     s = rj.sweep(rotor, "mu", [0.1, 0.25], speed_ratio=1.2, progress=False, **options).check()
     for i, mu in enumerate([0.1, 0.25]):
         _check_member(s, i, _independent(_rotor(g=30.0, mu=mu), speed_ratio=1.2, **options))
+
+
+def test_classify_an_fe_rotor_as_its_jeffcott_rotor():
+    p = presets.symmetric(1, c=4820.0)
+    m = float(p.m)
+    jeffcott = rj.FERotor(
+        M=m * np.eye(2),
+        K=np.diag([float(p.kxx), float(p.kyy)]),
+        C=float(p.c) * np.eye(2),
+        rub_node=0,
+        delta=p.delta,
+        kc=p.kc,
+        mu=p.mu,
+        imbalance={0: (m * float(p.e), 0.0)},
+        g=float(p.g),
+    )
+    options = dict(speed_ratio=1.54, revolutions=300, keep=16)
+    # Fig. 4's case: period 2 after the transient, the same verdict from both formulations.
+    assert rj.classify(jeffcott, **options) == rj.classify(p, **options) == "P2"
