@@ -90,12 +90,9 @@ def encode(result) -> tuple[dict, dict, dict, dict]:
         kind = _kind(value)
         kinds[name] = kind
         if name == "params" and kind == "module":
-            # A model other than the paper's rotor (an FERotor): not yet a file layout.
-            raise TypeError(
-                f"rotorjax.save / to_xarray: a {cls.__name__} of an {type(value).__name__} "
-                "cannot be saved yet; files hold results of RotorParams only (save the "
-                "arrays you need, e.g. np.savez(path, poincare=result.poincare))"
-            )
+            kind = kinds[name] = "model"  # a model other than the paper's rotor (an FERotor)
+            _encode_model(name, value, variables, attrs)
+            continue
         if kind == "params":
             _encode_params(name, value, variables, attrs, layout, members)
         elif kind == "contact":
@@ -105,6 +102,11 @@ def encode(result) -> tuple[dict, dict, dict, dict]:
         elif kind == "array":
             a = np.asarray(value)
             dims = dims_for(name, a.ndim, layout, members)
+            # A model's whole state (an FERotor's final_state) is no (ux, ux', uy, uy').
+            dims = tuple(
+                "state" if d == "component" and n != len(STATE) else d
+                for d, n in zip(dims, a.shape, strict=True)
+            )
             var_attrs = {}
             if not isinstance(value, jax.Array):
                 var_attrs["rotorjax.numpy"] = 1  # a NumPy array comes back as one
@@ -217,6 +219,21 @@ def _encode_params(
                 },
             )
     attrs.setdefault("parameter_units", ", ".join(f"{k}: {v}" for k, v in PARAM_UNITS.items()))
+
+
+def _encode_model(name, model, variables, attrs) -> None:
+    """A model (an `FERotor`, maybe batched over members): `<name>.type`, each static field
+    as a JSON attribute `<name>.<field>`, each array field as the variable `<name>.<field>`
+    with dimensions of its own (`<name>_<field>_<i>`), bit for bit."""
+    attrs[f"{name}.type"] = type(model).__name__
+    for field in dataclasses.fields(model):
+        value = getattr(model, field.name)
+        if field.metadata.get("static"):
+            attrs[f"{name}.{field.name}"] = json_text(value)
+        else:
+            a = np.asarray(value, dtype=np.float64)
+            dims = tuple(f"{name}_{field.name}_{i}" for i in range(a.ndim))
+            variables[f"{name}.{field.name}"] = (dims, a, {})
 
 
 def dataset(variables, coords, attrs):

@@ -66,6 +66,7 @@ import dataclasses
 import json
 from pathlib import Path
 
+import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
@@ -80,6 +81,7 @@ from ._dataset import (
 )
 from ._dataset import to_xarray as to_xarray
 from ._layout import type_named
+from ._fe import FERotor
 from ._params import ParameterError, RotorParams
 
 ENGINE = "netcdf4"
@@ -252,7 +254,7 @@ def _required(field: dataclasses.Field) -> bool:
     return field.init and field.default is dataclasses.MISSING and no_factory
 
 
-_KINDS = ("params", "contact", "array", "arrays", "module", "str", "int", "float", "json")
+_KINDS = ("params", "model", "contact", "array", "arrays", "module", "str", "int", "float", "json")
 
 
 def _field_kinds(attrs, path, cls) -> dict[str, str]:
@@ -313,6 +315,8 @@ def _read_field(path: Path, group: str | None, ds, name: str, kind: str):
     sub = name if group is None else f"{group}/{name}"
     if kind == "params":
         return _decode_params(name, ds, path)
+    if kind == "model":
+        return _decode_model(name, ds, path)
     if kind == "contact":
         return _decode_contact(name, attrs, path)
     if kind == "array":
@@ -384,6 +388,46 @@ def _decode_params(name: str, ds, path) -> RotorParams:
     except ParameterError as error:
         where = "variable" if f"{name}.{error.name}" in ds.variables else "attribute"
         raise _Entry(path, f"{name}.{error.name}", where).fail(f"is invalid ({error})") from None
+
+
+def _decode_model(name: str, ds, path) -> FERotor:
+    """An `FERotor` written by `_dataset._encode_model`, rebuilt by its constructor (which
+    checks it; vmapped over the members of a sweep's batch)."""
+    kind = _text(ds.attrs, path, f"{name}.type")
+    if kind != "FERotor":
+        raise _Entry(path, f"{name}.type").fail(f"names {kind!r}; a file holds an FERotor")
+    static, leaves = {}, {}
+    for field in dataclasses.fields(FERotor):
+        key = f"{name}.{field.name}"
+        if field.metadata.get("static"):
+            with _Entry(path, key):
+                static[field.name] = _unjson(_text(ds.attrs, path, key))
+        else:
+            leaves[field.name] = jnp.asarray(_variable(ds, path, key), dtype=jnp.float64)
+    nodes = tuple(static["imbalance_nodes"] or ())
+    lead = leaves["M"].ndim - 2  # a sweep's member axes
+
+    def build(a):
+        imbalance = {
+            node: (a["imbalance_mass"][k], a["imbalance_phase"][k]) for k, node in enumerate(nodes)
+        }
+        matrices = {k: a[k] for k in ("M", "K", "C", "G")}
+        scalars = {k: a[k] for k in ("delta", "kc", "mu", "g")}
+        options = dict(rub_node=static["rub_node"], probe_node=static["probe_node"])
+        return FERotor(**matrices, **scalars, imbalance=imbalance, **options)
+
+    shape = leaves["M"].shape[:lead]
+    try:
+        # Each member checked by the constructor; a batch takes the stored leaves as they are.
+        models = [build({k: v[index] for k, v in leaves.items()}) for index in np.ndindex(shape)]
+    except ParameterError as error:
+        raise _Entry(path, f"{name}.{error.name}", "variable").fail(
+            f"is invalid ({error})"
+        ) from None
+    if not lead:
+        return models[0]
+    names = list(leaves)
+    return eqx.tree_at(lambda m: [getattr(m, k) for k in names], models[0], list(leaves.values()))
 
 
 # ----------------------------------------------------------------------------------------

@@ -192,13 +192,27 @@ def test_linear_multi_node_exponent_is_the_monodromy_matrix_growth():
     np.testing.assert_allclose(float(estimate.check()), expected, rtol=0, atol=1e-6)
 
 
-def test_files_refuse_fe_results_clearly(response, speed_sweep, tmp_path):
-    for result in (response, speed_sweep):
-        with pytest.raises(TypeError, match="of an FERotor cannot be saved yet"):
-            rj.save(result, tmp_path / "fe.nc")
-        with pytest.raises(TypeError, match="of an FERotor cannot be saved yet"):
-            result.to_xarray()
-    assert not (tmp_path / "fe.nc").exists()
+def _assert_same_result(loaded, result):
+    import jax
+
+    assert type(loaded) is type(result)
+    assert jax.tree.structure(loaded) == jax.tree.structure(result)
+    for a, b in zip(jax.tree.leaves(loaded), jax.tree.leaves(result), strict=True):
+        assert np.shape(a) == np.shape(b) and np.asarray(a).dtype == np.asarray(b).dtype
+        np.testing.assert_array_equal(a, b)
+
+
+def test_fe_results_round_trip_through_files(response, speed_sweep, tmp_path):
+    pytest.importorskip("netCDF4")
+    for result in (response, response.at(0), speed_sweep):
+        path = rj.save(result, tmp_path / "fe.nc")
+        loaded = rj.load(path)
+        # The FERotor itself: matrices, rub node, probe node, imbalance, every field.
+        _assert_same_result(loaded, result)
+        assert loaded.params.probe_node == result.params.probe_node
+        assert loaded.params.imbalance_nodes == (1,)
+    # And the loaded response still answers at(node).
+    np.testing.assert_array_equal(rj.load(tmp_path / "fe.nc").speed_ratio, speed_sweep.speed_ratio)
 
 
 def test_figures_of_fe_results(response, speed_sweep):
