@@ -167,7 +167,8 @@ class FERotor(AbstractModel):
     **Analyses that accept it so far:** `simulate` only (its `Response` holds the rub
     node's $(u_x, u_x', u_y, u_y')$; its `final_state` is the whole state $(q, q')$, from
     which a later `simulate(..., x0=...)` continues), `x0="equilibrium"`, `Response.at`,
-    `sweep` (speed and the scalar fields), `lyapunov`, figures. Files do not yet.
+    `sweep` (speed and the scalar fields), `lyapunov`, `classify`, `save`/`load` and the
+    figures of a `Response` or `Sweep`.
     """
 
     M: Matrix

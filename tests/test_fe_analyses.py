@@ -150,13 +150,12 @@ def test_sweep_refusals_name_the_fe_rotor(name, values, kwargs, match):
         rj.sweep(ROTOR, name, values, revolutions=2, keep=1, progress=False, **kwargs)
 
 
-def test_one_node_fe_rotor_exponent_is_the_paper_rotors():
-    p = presets.symmetric(1, c=4820.0)
+def _jeffcott(p):
+    """The one-node FERotor (2x2 matrices) of `RotorParams` `p`."""
     m = float(p.m)
-    k = np.array([[float(p.kxx), float(p.kxy)], [float(p.kxy), float(p.kyy)]])
-    jeffcott = rj.FERotor(
+    return rj.FERotor(
         M=m * np.eye(2),
-        K=k,
+        K=np.array([[float(p.kxx), float(p.kxy)], [float(p.kxy), float(p.kyy)]]),
         C=float(p.c) * np.eye(2),
         rub_node=0,
         delta=p.delta,
@@ -165,6 +164,11 @@ def test_one_node_fe_rotor_exponent_is_the_paper_rotors():
         imbalance={0: (m * float(p.e), 0.0)},
         g=float(p.g),
     )
+
+
+def test_one_node_fe_rotor_exponent_is_the_paper_rotors():
+    p = presets.symmetric(1, c=4820.0)
+    jeffcott = _jeffcott(p)
     options = dict(speed_ratio=1.54, revolutions=10, transient=4)
     reference = rj.lyapunov(p, **options).check()
     fe = rj.lyapunov(jeffcott, **options).check()
@@ -275,18 +279,7 @@ def test_sweep_from_the_equilibrium_is_simulate_from_it():
 
 def test_classify_an_fe_rotor_as_its_jeffcott_rotor():
     p = presets.symmetric(1, c=4820.0)
-    m = float(p.m)
-    jeffcott = rj.FERotor(
-        M=m * np.eye(2),
-        K=np.diag([float(p.kxx), float(p.kyy)]),
-        C=float(p.c) * np.eye(2),
-        rub_node=0,
-        delta=p.delta,
-        kc=p.kc,
-        mu=p.mu,
-        imbalance={0: (m * float(p.e), 0.0)},
-        g=float(p.g),
-    )
+    jeffcott = _jeffcott(p)
     options = dict(speed_ratio=1.54, revolutions=300, keep=16)
     # Fig. 4's case: period 2 after the transient, the same verdict from both formulations.
     assert rj.classify(jeffcott, **options) == rj.classify(p, **options) == "P2"
