@@ -164,7 +164,7 @@ class FERotor(AbstractModel):
     Speeds: `speed_ratio` is relative to `omega_bar`, the lowest undamped natural frequency
     of the non-rotating rotor without contact.
 
-    **Analyses that accept it so far:** `simulate` only (its `Response` holds the rub
+    **Analyses that accept it:** `simulate` (its `Response` holds the observed
     node's $(u_x, u_x', u_y, u_y')$; its `final_state` is the whole state $(q, q')$, from
     which a later `simulate(..., x0=...)` continues), `x0="equilibrium"`, `Response.at`,
     `sweep` (speed and the scalar fields), `lyapunov`, `classify`, `save`/`load` and the
