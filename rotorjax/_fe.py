@@ -51,9 +51,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._contact import AbstractContact
+from ._contact import AbstractContact, HardContact
 from ._custom_types import Array, Float, Scalar, State
 from ._params import ParameterError, concrete_value
+from ._statics import condensed_equilibrium_solve
 from ._vector_field import DIVERGENCE_CLEARANCES, DIVERGENCE_STATIC, AbstractModel, sincos
 
 Matrix = Float[Array, "dofs dofs"]
@@ -229,10 +230,12 @@ class FERotor(AbstractModel):
     Speeds: `speed_ratio` is relative to `omega_bar`, the lowest undamped natural frequency
     of the non-rotating rotor without contact.
 
-    **Analyses that accept it so far:** `simulate` only (its `Response` holds the rub
-    node's $(u_x, u_x', u_y, u_y')$; its `final_state` is the integrated state, $(q, q')$ or
-    a reduced model's $(\eta, \eta')$, from which a later `simulate(..., x0=...)` continues). `x0="equilibrium"`, sweeps,
-    Lyapunov exponents, periodic orbits, identification, files and figures do not yet.
+    **Analyses that accept it:** `simulate` (its `Response` holds the observed node's
+    $(u_x, u_x', u_y, u_y')$; its `final_state` is the integrated state, $(q, q')$ or a
+    reduced model's $(\eta, \eta')$, from which a later `simulate(..., x0=...)`
+    continues), `x0="equilibrium"`, `Response.at`, `sweep` (speed and the scalar fields),
+    `lyapunov`, `classify`, `periodic_orbit`, `continuation` (in speed), `identify` (the
+    periodic method, `node=`), `save`/`load` and the figures of a `Response` or `Sweep`.
     """
 
     M: Matrix
@@ -553,6 +556,20 @@ class FERotor(AbstractModel):
             modes = min(self.natural_frequencies(n).size for n in speeds)
         self.mode_shapes(speeds[0], modes)  # checks `modes`
         return critical_speeds(self.natural_frequencies, speeds, modes)
+
+    def equilibrium_solve(self, contact: AbstractContact = HardContact()):
+        """The static equilibrium with contact $K q = f_g + f_c$ at the rub node
+        (`x0="equilibrium"`), by static condensation onto the rub node's $(x, y)$ and
+        Newton's method: (the state, found, the residual in clearances). The state is
+        $(q, 0)$, or for a reduced model $(\eta, 0)$ with $\eta = T^T M q$: the
+        equilibrium lies in the span of the static correction (gravity's and the rub
+        node's load shapes), so the projection is exact."""
+        state, ok, residual = condensed_equilibrium_solve(self, contact)
+        if self.basis is not None:
+            q = state[: self.M.shape[0]]
+            eta = self.basis.T @ (self.M @ q)
+            state = jnp.concatenate([eta, jnp.zeros_like(eta)])
+        return state, ok, residual
 
 
 class _Projected(eqx.Module):

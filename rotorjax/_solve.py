@@ -48,7 +48,17 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._contact import AbstractContact, HardContact
-from ._custom_types import BoolScalar, IntScalar, Poincare, Scalar, State, Taus, Waveform
+from ._custom_types import (
+    Array,
+    BoolScalar,
+    Float,
+    IntScalar,
+    Poincare,
+    Scalar,
+    State,
+    Taus,
+    Waveform,
+)
 from ._dataset import AbstractSavable
 from ._integrate import SOLVE_OUTCOMES, Span, integrate
 from ._layout import REVOLUTION_ATTRS, Layout, dims_for, layout_of, register, scalars
@@ -199,6 +209,10 @@ class Response(AbstractCodedResult, AbstractSavable):
     - `solver`, `rtol`, `atol`, `max_steps`: the integrator settings `simulate` ran with
       (its repr, tolerances, step budget per revolution), recorded for the result files;
       None for a solve run under a transformation with traced tolerances.
+    - `states`: for a model whose state is more than the observed node's four columns (an
+      `FERotor`), its whole state at `tau`, shape `(keep * samples_per_revolution,
+      state_size)`, from which `at(node)` reads any node; None for `RotorParams` (whose
+      state is the waveform).
     """
 
     params: RotorParams
@@ -217,11 +231,36 @@ class Response(AbstractCodedResult, AbstractSavable):
     rtol: float | None = eqx.field(static=True, default=None)
     atol: float | None = eqx.field(static=True, default=None)
     max_steps: int | None = eqx.field(static=True, default=None)
+    states: Float[Array, "tau state"] | None = None
 
     @property
     def speed_ratio(self) -> Scalar:
         r"""$n / \bar\omega_n$."""
         return self.speed / self.params.omega_bar
+
+    def at(self, node: int) -> "Response":
+        """This response observed at `node`: the same solve, whose `waveform` and `poincare`
+        hold `node`'s $(u_x, u_x', u_y, u_y')$ and whose `params` is the model observed
+        there (`FERotor.observed_at`); what `simulate(rotor.observed_at(node), ...)` gives.
+
+        **Arguments:** `node`: a node of the rotor, in [0, nodes - 1].
+
+        **Returns:** a `Response`. `TypeError` for a response of `RotorParams`, which has
+        one node (the disc), or of a model without nodes."""
+        if self.states is None or not hasattr(self.params, "observed_at"):
+            raise TypeError(
+                f"Response.at: only a response of a model with nodes (an FERotor) can be "
+                f"observed at another node; this one is of {type(self.params).__name__}, "
+                "whose one node (the disc) is the waveform already"
+            )
+        model = self.params.observed_at(node)
+        out = model.output(self.states)
+        return dataclasses.replace(
+            self,
+            params=model,
+            waveform=out,
+            poincare=out[..., :: self.samples_per_revolution, :],
+        )
 
     @property
     def t(self) -> Taus:
@@ -282,12 +321,14 @@ register(
             "waveform": ("tau", "component"),
             "poincare": ("revolution", "component"),
             "final_state": ("component",),
+            "states": ("tau", "state"),
         },
         units={
             "tau": "rad",
             "waveform": "m",
             "poincare": "m",
             "final_state": "m",
+            "states": "m",
             "speed": "rad/s",
             "num_steps": "1",
             "num_rejected": "1",
@@ -297,6 +338,7 @@ register(
             "waveform": "state (ux, ux', uy, uy') over the kept revolutions; primes are d/dtau",
             "poincare": "state at tau = 2 pi k",
             "final_state": "state at the end of the last revolution",
+            "states": "the model's whole state (q, q') at tau (an FERotor's); primes are d/dtau",
             "speed": "shaft speed n",
             "success": "the solve succeeded",
             "result": "failure code (0: success)",
@@ -394,8 +436,12 @@ def _response(params, speed, x0, settings: Integration, window: Window, ys, stat
     code = jnp.where(invalid, Response.code(RESULTS.invalid_inputs), code)
     success = code == 0
     ys = nan_unless(success, ys, (params, contact, speed, x0, rtol, atol))
-    # The rub node's columns; the last sample is the whole state, where a solve continues.
+    # The observed node's columns; the last sample is the whole state, where a solve
+    # continues. A model with more than those four keeps its whole trajectory (`states`,
+    # for `Response.at`): keep * samples_per_revolution * state_size floats, which a sweep
+    # member drops (it returns only the Poincare points and the final state).
     out = model.output(ys)
+    states = None if isinstance(model, RotorModel) else ys[:-1]
     return Response(
         params=params,
         contact=contact,
@@ -409,6 +455,7 @@ def _response(params, speed, x0, settings: Integration, window: Window, ys, stat
         num_steps=stats.steps,
         num_rejected=stats.rejected,
         samples_per_revolution=samples_per_revolution,
+        states=states,
     )
 
 
@@ -443,7 +490,7 @@ def solve_by_revolution(
     times its revolutions, every kept revolution it once. A revolution that fails ends
     the solve: the later revolutions take no steps (their interval is empty) and the
     result is failed, its data NaN."""
-    model = RotorModel(params)
+    model = as_model(params)
     settings = member_settings(settings)
     skip = window.revolutions - window.keep
     per_revolution = window.samples_per_revolution
@@ -470,7 +517,7 @@ def solve_by_revolution(
     (y, stats), samples = jax.lax.scan(
         revolution, (y, stats), jnp.arange(window.keep, dtype=jnp.float64)
     )
-    ys = jnp.concatenate([samples.reshape(-1, 4), y[None]])
+    ys = jnp.concatenate([samples.reshape(-1, model.state_size), y[None]])
     return _response(params, speed, x0, settings, window, ys, stats)
 
 
@@ -519,6 +566,8 @@ def _without_equilibrium(response: Response, found) -> Response:
     def nan(a):
         return nan_unless(found, a, (response.params, response.contact, response.speed))
 
+    if response.states is not None:
+        response = eqx.tree_at(lambda r: r.states, response, nan(response.states))
     return eqx.tree_at(
         lambda r: (r.waveform, r.poincare, r.final_state, r.success, r.result),
         response,
@@ -566,7 +615,8 @@ def simulate(
       paper's static deflection with zero velocity; "equilibrium" for the static
       equilibrium including contact (`equilibrium_state`); where none is found the
       `Response` reports it (`success=False`, a `reason`, NaN data), it does not raise.
-      For an `FERotor`: None (its static deflection) or its whole state $(q, q')$.
+      For an `FERotor`: None (its static deflection), "equilibrium" (`K q = f_g + f_c`
+      with the contact at the rub node) or its whole state $(q, q')$.
     - `contact`: `HardContact()` (the paper's law) or `SmoothContact(width)`.
     - `solver`: a diffrax adaptive solver; default `Tsit5(scan_kind="bounded")`.
     - `rtol`, `atol`: tolerances of the PID step-size controller (atol in metres).
@@ -597,7 +647,11 @@ def simulate(
     )
     n = resolve_speed(params, speed_ratio, speed, caller)
     found = True
-    if isinstance(params, AbstractModel):
+    if isinstance(params, AbstractModel) and isinstance(x0, str) and x0 == "equilibrium":
+        # The model's own (an FERotor's condensed solve); a failure is reported, as below.
+        q, found, _ = params.equilibrium_solve(contact)
+        state = jnp.where(found, q, 0.0)
+    elif isinstance(params, AbstractModel):
         state = resolve_model_state(params, x0, caller)
     elif isinstance(x0, str) and x0 == "equilibrium":
         # A failed equilibrium is a numerical failure: reported in the Response, not raised.
