@@ -363,7 +363,7 @@ def describe_model(params) -> dict:
     out = {"type": type(params).__name__}
     for f in dataclasses.fields(params):
         value = getattr(params, f.name)
-        if f.metadata.get("static"):
+        if f.metadata.get("static") or value is None:
             out[f.name] = repr(value)
         elif np.ndim(value) == 0:
             out[f.name] = float(value)

@@ -283,3 +283,22 @@ def test_classify_an_fe_rotor_as_its_jeffcott_rotor():
     options = dict(speed_ratio=1.54, revolutions=300, keep=16)
     # Fig. 4's case: period 2 after the transient, the same verdict from both formulations.
     assert rj.classify(jeffcott, **options) == rj.classify(p, **options) == "P2"
+
+
+def test_a_reduced_rotor_round_trips_and_starts_from_the_full_equilibrium(tmp_path):
+    """A reduced model (modes=2, a probe node kept) keeps its reduction through a file
+    (modes, probe_nodes and the basis, bit for bit); its x0="equilibrium" is the full-order
+    equilibrium's projection, which the static correction holds exactly: the rub node's
+    displacement at the start is the full model's."""
+    pytest.importorskip("netCDF4")
+    reduced = _rotor(modes=2, probe_nodes=(0,))
+    result = rj.simulate(reduced, speed_ratio=1.5, **SHORT).check()
+    loaded = rj.load(rj.save(result, tmp_path / "reduced.nc"))
+    assert loaded.params.modes == 2 and loaded.params.probe_nodes == (0,)
+    _assert_same_result(loaded, result)
+    state, found, _ = reduced.equilibrium_solve(rj.HardContact())
+    full, found_full, _ = ROTOR.equilibrium_solve(rj.HardContact())
+    assert bool(found) and bool(found_full)
+    np.testing.assert_allclose(
+        np.asarray(reduced.rub_output(state)), np.asarray(ROTOR.rub_output(full)), atol=1e-9 * DELTA
+    )
