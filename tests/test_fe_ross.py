@@ -166,3 +166,87 @@ def test_from_ross_refuses_what_it_cannot_convert():
         rj.FERotor.from_ross(ross.rotor_example(), "fast", **RUB)
     with pytest.raises(ValueError, match=r"rub_node must be in \[0, 6\]"):
         rj.FERotor.from_ross(ross.rotor_example(), **{**RUB, "rub_node": 7})
+
+
+# ROSS's rub tutorial (`Rotor.run_rubbing`'s example): rotor_example_with_damping, the rub at
+# shaft element 12 (its left node, 12, a disk), the unbalance at the disk node 12, 1200 rpm.
+# Friction and contact damping are off: mu = 0, where ROSS's friction direction does not
+# matter, and rotorjax's contact law is the radial force kc (r - delta) that ROSS computes.
+TUTORIAL = dict(distance=7.95e-5, contact_stiffness=1.1e6, unbalance=5e-4, phase=-np.pi / 2)
+TUTORIAL_SPEED = 1200 * 2 * np.pi / 60
+TUTORIAL_REVOLUTIONS, TUTORIAL_KEEP, TUTORIAL_SAMPLES = 10, 2, 100
+
+
+def _ross_rub(rotor, dt):
+    """ROSS's Newmark answer at step `dt` (s): the rub node's (x, y) at rotorjax's sample
+    times t = tau / n of the last `TUTORIAL_KEEP` revolutions, from rest at t = 0."""
+    period = 2 * np.pi / TUTORIAL_SPEED
+    t = np.arange(0.0, TUTORIAL_REVOLUTIONS * period - 0.5 * dt, dt)
+    disks = [d.n for d in rotor.disk_elements]
+    result = rotor.run_rubbing(
+        n=12,
+        distance=TUTORIAL["distance"],
+        contact_stiffness=TUTORIAL["contact_stiffness"],
+        contact_damping=0.0,
+        friction_coeff=0.0,
+        node=disks,
+        unbalance_magnitude=[TUTORIAL["unbalance"], 0.0],
+        unbalance_phase=[TUTORIAL["phase"], 0.0],
+        speed=TUTORIAL_SPEED,
+        t=t,
+    )
+    skip = TUTORIAL_REVOLUTIONS - TUTORIAL_KEEP
+    samples = period * (skip + np.arange(TUTORIAL_KEEP * TUTORIAL_SAMPLES) / TUTORIAL_SAMPLES)
+    index = np.rint(samples / dt).astype(int)
+    assert np.allclose(t[index], samples, rtol=0, atol=1e-9 * dt)
+    x = rotor.number_dof * 12
+    return result.yout[index][:, [x, x + 1]]
+
+
+def _rotorjax_rub(rotor, modes):
+    fe = rj.FERotor.from_ross(
+        rotor,
+        TUTORIAL_SPEED,
+        rub_node=12,
+        delta=TUTORIAL["distance"],
+        kc=TUTORIAL["contact_stiffness"],
+        mu=0.0,
+        imbalance={12: (TUTORIAL["unbalance"], TUTORIAL["phase"])},
+        modes=modes,
+    )
+    response = rj.simulate(
+        fe,
+        speed=TUTORIAL_SPEED,
+        revolutions=TUTORIAL_REVOLUTIONS,
+        keep=TUTORIAL_KEEP,
+        samples_per_revolution=TUTORIAL_SAMPLES,
+        x0=np.zeros(fe.state_size),
+        rtol=1e-10,
+        atol=1e-15,
+    )
+    assert response.success
+    return np.asarray(response.waveform)[:, [0, 2]]
+
+
+@pytest.mark.slow
+def test_rub_response_is_rosss_run_rubbing_as_its_newmark_step_is_refined():
+    """ROSS's fixed-step Newmark scheme takes the contact force from the previous step, so
+    its error falls as dt (first order). Its answers at dt = 1e-4 s and 5e-5 s are compared
+    with rotorjax's (16 modes with static correction, tight tolerances, whose own error is
+    far below ROSS's: docs/flexible_rotor.md) on the rub node's x, y over revolutions 9-10
+    from rest. ROSS must approach rotorjax as dt is halved, at ROSS's first-order rate, and
+    rotorjax's distance from ROSS's finer answer must be what ROSS's own refinement says
+    that answer's error is (its change on halving dt, for a first-order scheme): a
+    different physics (unbalance phase, rotation sense, force) would not shrink with dt."""
+    rotor = ross.rotor_example_with_damping()
+    ours = _rotorjax_rub(rotor, modes=16)
+    coarse, fine = (_ross_rub(rotor, dt) for dt in (1e-4, 5e-5))
+
+    def distance(a, b):
+        return float(np.max(np.hypot(*(a - b).T))) / TUTORIAL["distance"]
+
+    e_coarse, e_fine, change = distance(coarse, ours), distance(fine, ours), distance(coarse, fine)
+    # First order: halving dt halves the error; measured 1.73 (not yet asymptotic).
+    assert 1.4 < e_coarse / e_fine < 2.6
+    # ROSS's error at dt = 5e-5 estimated by its own change on halving dt.
+    assert e_fine < 1.5 * change
