@@ -11,10 +11,10 @@ point's tangential slip, -mu F_N (-sin(phi), cos(phi)) for a shaft turning at Om
    between its friction force and the tangential one, and its radial share.
 2. The orbit: ROSS's rub tutorial (benchmarks/fe.py's case) with friction coefficient 0.3,
    `run_rubbing` at dt, against rotorjax (16 modes, tight tolerances) with mu = 0.3; the
-   same difference at mu = 0 is ROSS's own step error at that dt, so the excess is what
-   its friction direction makes.
+   same difference at mu = 0 is ROSS's own step error at that dt; the excess comes with
+   friction (its direction, and ROSS's step error with friction on, not separated here).
 
-    PYTHONPATH=$PWD /work/venv-ross/bin/python experiments/fe_ross_friction.py [--dt 5e-5]
+    PYTHONPATH=$PWD /work/venv-ross/bin/python experiments/fe_ross_friction.py [--dt 5e-5] [--fast] [--out DIR]
 """
 
 import argparse
@@ -30,7 +30,7 @@ import numpy as np  # noqa: E402
 MU = 0.3
 
 
-def directions(ross_rotor) -> None:
+def directions(ross_rotor) -> list[str]:
     from ross.faults.rubbing import Rubbing
 
     import fe  # benchmarks/fe.py: the case
@@ -41,6 +41,7 @@ def directions(ross_rotor) -> None:
         f"1. Friction direction at |u| = 1.5 delta, |velocity| << Omega r, Omega = {fe.SPEED:.1f} rad/s"
     )
     print(f"   {'phi (deg)':>9s} {'angle to tangential (deg)':>26s} {'radial share':>13s}")
+    rows = ["| phi (deg) | angle to tangential (deg) | radial share |", "|---|---|---|"]
     for degrees in range(0, 360, 45):
         phi = math.radians(degrees)
         y = np.zeros(12)
@@ -54,13 +55,16 @@ def directions(ross_rotor) -> None:
         tangential = -np.array([-math.sin(phi), math.cos(phi)])
         cosine = friction @ tangential / np.linalg.norm(friction)
         radial = abs(friction @ np.array([math.cos(phi), math.sin(phi)]))
-        print(
-            f"   {degrees:9d} {math.degrees(math.acos(np.clip(cosine, -1, 1))):26.1f} "
-            f"{radial / np.linalg.norm(friction):13.2f}"
+        angle, share = (
+            math.degrees(math.acos(np.clip(cosine, -1, 1))),
+            radial / np.linalg.norm(friction),
         )
+        print(f"   {degrees:9d} {angle:26.1f} {share:13.2f}")
+        rows.append(f"| {degrees} | {angle:.1f} | {share:.2f} |")
+    return rows
 
 
-def orbits(ross_rotor, dt) -> None:
+def orbits(ross_rotor, dt) -> list[str]:
     import jax.numpy as jnp
 
     import fe  # benchmarks/fe.py: the case
@@ -124,19 +128,31 @@ def orbits(ross_rotor, dt) -> None:
         f"   max |u| / delta, mu = {MU}: rotorjax {radius(ours1).max():.3f}, "
         f"ROSS {radius(theirs1).max():.3f}"
     )
+    return [
+        f"| orbits, revolutions {fe.REVOLUTIONS - 1}-{fe.REVOLUTIONS}, ROSS dt = {dt:g} s | max distance / delta |",
+        "|---|---|",
+        f"| ROSS vs rotorjax, mu = 0 | {distance(theirs0, ours0):.3f} |",
+        f"| ROSS vs rotorjax, mu = {MU} | {distance(theirs1, ours1):.3f} |",
+        f"| rotorjax mu = {MU} vs mu = 0 | {distance(ours1, ours0):.3f} |",
+        f"| ROSS mu = {MU} vs mu = 0 | {distance(theirs1, theirs0):.3f} |",
+    ]
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--dt", type=float, default=5e-5)
+    parser.add_argument("--fast", action="store_true", help="ROSS at dt = 1e-4 s")
+    parser.add_argument("--out", type=Path, default=None, help="also write the tables here")
     args = parser.parse_args(argv)
     import ross
 
     ross_rotor = ross.rotor_example_with_damping()
-    directions(ross_rotor)
-    orbits(ross_rotor, args.dt)
+    rows = directions(ross_rotor) + [""] + orbits(ross_rotor, 1e-4 if args.fast else args.dt)
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "fe_ross_friction.md").write_text("\n".join(rows) + "\n")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    main()

@@ -23,6 +23,8 @@ SCRIPTS = sorted(
     for p in EXPERIMENTS.glob("*.py")
     if not p.name.startswith("_") and p.stem != "execute_notebooks"
 )
+# Experiments comparing with ROSS (the `[ross]` extra): skipped without it.
+NEEDS_ROSS = {"fe_ross_friction"}
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
@@ -71,6 +73,8 @@ def _tracked_changes():
 @pytest.mark.slow
 @pytest.mark.parametrize("script", SCRIPTS, ids=[p.stem for p in SCRIPTS])
 def test_experiment_runs_fast(script, tmp_path, monkeypatch):
+    if script.stem in NEEDS_ROSS:
+        pytest.importorskip("ross")
     before = _tracked_changes()
     monkeypatch.syspath_prepend(str(EXPERIMENTS))
     monkeypatch.setattr(sys, "argv", [str(script), "--fast", "--out", str(tmp_path)])
