@@ -17,12 +17,12 @@ from a reference solution, in units of the clearance delta.
 - The reference: rotorjax at rtol 1e-11, atol 1e-16 with `--reference-modes` modes (full
   order where 0): the explicit full-order solve is too slow for a default run here.
 - The sweep: 64 speeds (0.8 to 1.6 times 1200 rpm) of the 12-mode rotor, `jax.vmap` of
-  `simulate` over speed (`rotorjax.sweep` takes `RotorParams` only on this branch), against
+  `simulate` over speed, against
   `rotorjax.sweep` of the two-DOF model (benchmarks/sweep.py's Fig. 4 case) over as many
   speeds and revolutions: wall time per member-revolution, after compilation.
 
-    PYTHONPATH=$PWD /work/venv-ross/bin/python benchmarks/fe.py
-    PYTHONPATH=$PWD /work/venv-ross/bin/python benchmarks/fe.py --markdown docs/benchmarks.md
+    python benchmarks/fe.py
+    python benchmarks/fe.py --markdown docs/benchmarks.md
 
 Needs ROSS (the `[ross]` extra).
 """

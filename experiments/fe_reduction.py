@@ -12,8 +12,8 @@ clearance set to `CLEARANCE_FRACTION` of the linear unbalance response there (so
   first `SOLVER_REVOLUTIONS` revolutions: steps, wall time, and the difference from
   full-order Tsit5.
 
-Run: `python experiments/fe_reduction.py [--fast] [--out DIR]` (with ROSS:
-`/work/venv-ross/bin/python ...`, `PYTHONPATH` at the repository root). Prints markdown tables
+Run: `python experiments/fe_reduction.py [--fast] [--out DIR]` (in an environment
+with the `[ross]` extra for ROSS's two examples). Prints markdown tables
 (docs/flexible_rotor_reduction.md) and writes them to DIR/fe_reduction.md when `--out` is
 given; `--fast`: the beam rotor only, 3 revolutions, 4 and 8 modes (a smoke test).
 """

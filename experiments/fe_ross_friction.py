@@ -14,7 +14,7 @@ point's tangential slip, -mu F_N (-sin(phi), cos(phi)) for a shaft turning at Om
    same difference at mu = 0 is ROSS's own step error at that dt; the excess comes with
    friction (its direction, and ROSS's step error with friction on, not separated here).
 
-    PYTHONPATH=$PWD /work/venv-ross/bin/python experiments/fe_ross_friction.py [--dt 5e-5] [--fast] [--out DIR]
+    python experiments/fe_ross_friction.py [--dt 5e-5] [--fast] [--out DIR]
 """
 
 import argparse
