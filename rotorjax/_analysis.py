@@ -250,7 +250,7 @@ def classify(
         check_speed_choice(caller, speed_ratio, speed)
     else:
         raise TypeError(
-            f"{caller}: response_or_params must be a Response, RotorParams or an FERotor, got "
+            f"{caller}: response_or_params must be a Response or RotorParams (or an FERotor), got "
             f"{type(response_or_params).__name__}"
         )
     if max_period is not None:

@@ -262,9 +262,11 @@ def test_fe_equilibrium_balances_the_forces_and_holds_under_simulate():
     K = _matrices()[1]
     np.testing.assert_allclose(K @ q, force, rtol=0, atol=1e-9 * np.max(np.abs(force)))
     # An equilibrium of the equations of motion: the solve from it stays there, to the
-    # integration's error (rtol 1e-9 of the deflection a step; measured 2e-8 delta after
-    # two revolutions), while the linear static deflection is far from it.
-    r = rj.simulate(rotor, speed_ratio=1.5, revolutions=2, keep=1, x0="equilibrium").check()
+    # integration's error (here rtol 1e-12, so that the integration's drift is far below
+    # the bound), while the linear static deflection is far from it.
+    r = rj.simulate(
+        rotor, speed_ratio=1.5, revolutions=2, keep=1, x0="equilibrium", rtol=1e-12, atol=1e-17
+    ).check()
     np.testing.assert_allclose(r.final_state, state, rtol=0, atol=1e-7 * DELTA)
     assert np.max(np.abs(np.asarray(rotor.initial_state() - state))) > 1e-2 * DELTA
 
