@@ -19,6 +19,7 @@ from ._contact._regularise import AbstractRegularisation
 from ._layout import PARAM_NAMES, PARAM_UNITS, STATE, Layout, dims_for, layout_of
 from ._misc import VERSION
 from ._params import RotorParams
+from ._vector_field import AbstractModel
 
 FORMAT = "rotorjax-result"
 FORMAT_VERSION = 1
@@ -89,8 +90,10 @@ def encode(result) -> tuple[dict, dict, dict, dict]:
         name, value = field.name, getattr(result, field.name)
         kind = _kind(value)
         kinds[name] = kind
-        if name == "params" and kind == "module":
-            kind = kinds[name] = "model"  # a model other than the paper's rotor (an FERotor)
+        if isinstance(value, AbstractModel):
+            # A model other than the paper's rotor (an FERotor): a result's `params`, or a
+            # fit's `start`.
+            kind = kinds[name] = "model"
             _encode_model(name, value, variables, attrs)
             continue
         if kind == "params":

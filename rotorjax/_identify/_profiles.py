@@ -48,7 +48,7 @@ def trace_profiles(setup: SteadySetup, law, z, best: Optimised, fit, guess, box)
     and the others re-optimised (Levenberg-Marquardt, warm-started); the profiled
     $\Delta\chi^2 = (\mathrm{RSS} - \mathrm{RSS}_{min})/s^2$, $s^2 = \mathrm{RSS}_{min}/(N-p)$,
     is recorded until it passes the `PROFILE_LEVEL` quantile of $\chi^2_1$ or the search
-    box ends. Returns ({name: {"value": [...], "dchi2": [...]}} in the field's units,
+    box ends. Returns ({name: {"value": (...), "dchi2": (...)}} in the field's units,
     sorted by value; revolutions integrated)."""
     problem, index, data = setup.problem, setup.index, setup.data
     x, r, jac = best.x, best.r, best.jac
@@ -107,11 +107,12 @@ def trace_profiles(setup: SteadySetup, law, z, best: Optimised, fit, guess, box)
             theta = np.array(x, dtype=np.float64)
             theta[i] = held
             values.append(float(fitted_values(theta, guess, fit, problem, law)[i]))
+        # Tuples, as a file gives them back (`rotorjax.load` reads JSON lists as tuples).
         out[name] = {
-            "value": values,
-            "dchi2": [d for _, d in points],
-            "bounded": [points[0][1] > target, points[-1][1] > target],
-            "failed": [failed[-1.0], failed[1.0]],
+            "value": tuple(values),
+            "dchi2": tuple(d for _, d in points),
+            "bounded": (points[0][1] > target, points[-1][1] > target),
+            "failed": (failed[-1.0], failed[1.0]),
         }
     return out, revolutions
 
