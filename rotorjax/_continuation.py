@@ -45,6 +45,7 @@ from ._contact import AbstractContact, HardContact
 from ._controls import apply_control, check_control
 from ._custom_types import State
 from ._deprecate import renamed
+from ._members import model_controls
 from ._misc import check_int, check_tolerance, resolve_speed
 from ._params import RotorParams
 from ._periodic import (
@@ -401,14 +402,16 @@ def _switch(tracer: _Tracer, event: _Point, epsilon: float):
 
 def _state_size(params, name: str) -> int:
     """The state size of `params` (`RotorParams` or an `FERotor`, `check_model`), whose
-    control `name` must be the speed for a model other than the paper's rotor."""
+    control `name` must be the speed or one of its scalar fields (`model_controls`) for a
+    model other than the paper's rotor."""
     size = check_model("continuation", params).state_size
-    if isinstance(params, AbstractModel) and name not in ("speed", "speed_ratio"):
-        raise ValueError(
-            f"continuation: for an {type(params).__name__} the control name must be 'speed' "
-            f"or 'speed_ratio' (a continuation in the rotor's fields is not yet supported), "
-            f"got {name!r}"
-        )
+    if isinstance(params, AbstractModel):
+        allowed = ("speed", "speed_ratio") + model_controls(params)
+        if name not in allowed:
+            raise ValueError(
+                f"continuation: an {type(params).__name__} is continued in one of "
+                f"{', '.join(allowed)}; got {name!r}"
+            )
     return size
 
 
@@ -418,6 +421,15 @@ def _validate_value(name, value, params, speed, what):
         raise ValueError(f"continuation: {what} must be finite, got {value}")
     if name in ("speed", "speed_ratio") and v <= 0:
         raise ValueError(f"continuation: {what} ({name}) must be > 0, got {v}")
+    if isinstance(params, AbstractModel) and name not in ("speed", "speed_ratio"):
+        # A model's scalar field, checked as its constructor checks it.
+        strict = name == "delta"
+        if not (v > 0 if strict else v >= 0):
+            bound = "> 0" if strict else ">= 0"
+            raise ValueError(
+                f"continuation: {what} ({name}) must be {bound} for an "
+                f"{type(params).__name__}, got {v}"
+            )
     apply_control(params, speed, name, v)  # RotorParams validates the value
 
 
@@ -455,8 +467,9 @@ def continuation(
 
     **Arguments:**
 
-    - `params`: the base `RotorParams`, or an `FERotor` (continued in `"speed"` or
-      `"speed_ratio"` only; its states and multipliers have its whole state's size).
+    - `params`: the base `RotorParams`, or an `FERotor` (continued in `"speed"`,
+      `"speed_ratio"` or one of its scalar fields `"delta"`, `"kc"`, `"mu"`, `"g"`; its
+      states and multipliers have its whole state's size).
     - `name`: the control: a `RotorParams` field ("c", "kc", "mu", ...), "speed_ratio",
       "speed" (rad/s), "kxx/kyy" (kxx varied, kyy fixed) or "kxy/kyy".
     - `start`, `stop`: the control's range; the branch starts at `start` and ends at `stop`

@@ -6,6 +6,7 @@ from the dataclass) and the stiffness ratios; `apply_control` sets one.
 
 import dataclasses
 
+import equinox as eqx
 import jax.numpy as jnp
 
 from ._params import RotorParams
@@ -36,6 +37,7 @@ def apply_control(params: RotorParams, speed, name: str | None, value):
 
     `"speed_ratio"` sets $n = $ value $\\cdot\\,\\bar\\omega_n$ of `params`; `"speed"` sets
     $n$ (rad/s); a field replaces that field; a ratio `"a/b"` sets a = value $\\cdot$ b.
+    For a model (an `FERotor`) `name` is one of its scalar fields (delta, kc, mu, g).
     Varying a parameter leaves `speed` (rad/s) as given; a caller holding the speed ratio
     fixed recomputes it from the new parameters' $\\bar\\omega_n$. `RotorParams` validates
     concrete values, naming the field."""
@@ -45,6 +47,11 @@ def apply_control(params: RotorParams, speed, name: str | None, value):
         return params, params.omega_bar * value
     if name == "speed":
         return params, jnp.asarray(value, dtype=jnp.float64)
+    if not isinstance(params, RotorParams):
+        # A model (an `FERotor`): one of its scalar fields, set as a leaf; its caller
+        # checks the name and a concrete value.
+        value = jnp.asarray(value, dtype=jnp.float64)
+        return eqx.tree_at(lambda m: getattr(m, name), params, value), speed
     if name in RATIOS:
         varied, fixed = RATIOS[name]
         return dataclasses.replace(params, **{varied: value * getattr(params, fixed)}), speed

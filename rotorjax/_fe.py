@@ -234,8 +234,9 @@ class FERotor(AbstractModel):
     $(u_x, u_x', u_y, u_y')$; its `final_state` is the integrated state, $(q, q')$ or a
     reduced model's $(\eta, \eta')$, from which a later `simulate(..., x0=...)`
     continues), `x0="equilibrium"`, `Response.at`, `sweep` (speed and the scalar fields),
-    `lyapunov`, `classify`, `periodic_orbit`, `continuation` (in speed), `identify` (the
-    periodic method, `node=`), `save`/`load` and the figures of a `Response` or `Sweep`.
+    `lyapunov`, `classify`, `periodic_orbit`, `continuation` (in speed and the scalar
+    fields), `identify` (the periodic method, `node=`), `save`/`load` and the figures of a
+    `Response` or `Sweep`.
     """
 
     M: Matrix

@@ -147,9 +147,40 @@ def test_continuation_in_speed_of_a_rubbing_beam_rotor_meets_periodic_orbit():
     assert _matched(branch.multipliers[i], orbit.multipliers) < 1e-6
 
 
-def test_continuation_of_an_fe_rotor_in_a_field_is_refused():
+def test_continuation_of_an_fe_rotor_in_a_field_it_does_not_have_is_refused():
     rotor = _beam_rotor(delta=1e-4)
-    with pytest.raises(ValueError, match="FERotor the control name must be 'speed' or"):
-        rj.continuation(rotor, "kc", 1e6, 2e6, speed=SPEED)
+    with pytest.raises(ValueError, match=r"continued in one of speed, speed_ratio, .*got 'c'"):
+        rj.continuation(rotor, "c", 1.0, 2.0, speed=SPEED)
+    with pytest.raises(ValueError, match=r"start \(delta\) must be > 0 for an FERotor"):
+        rj.continuation(rotor, "delta", 0.0, 1e-5, speed=SPEED)
     with pytest.raises(ValueError, match=r"x0 must be a finite state of shape \(24,\)"):
         rj.continuation(rotor, "speed", SPEED, SPEED + 1.0, x0=np.zeros(4))
+
+
+@pytest.mark.slow
+def test_fe_continuation_in_a_scalar_field_is_periodic_orbit_at_its_points():
+    """A branch of the rubbing P1 orbit continued in the clearance delta (the state's scale
+    changes along it): at each of its points the state is the fixed point that
+    `periodic_orbit` finds independently for the rotor with that delta, started from the
+    base orbit (off the point, so that Newton's method has work to do); so are the
+    multipliers."""
+    import equinox as eqx
+    import jax.numpy as jnp
+
+    delta = 2e-5
+    rotor = _beam_rotor(delta)
+    start = rj.simulate(rotor, speed=SPEED, revolutions=40, keep=1).check().final_state
+    base = rj.periodic_orbit(rotor, speed=SPEED, x0=start, **TOLERANCES).check()
+    branch = rj.continuation(
+        rotor, "delta", delta, 1.1 * delta, speed=SPEED, x0=base.state, max_points=3, **TOLERANCES
+    )
+    assert branch.name == "delta" and branch.states.shape == (3, rotor.state_size)
+    values = np.asarray(branch.values)
+    assert values[-1] > delta  # it moved along the range
+    for i in (1, 2):
+        at = eqx.tree_at(lambda r: r.delta, rotor, jnp.asarray(values[i]))
+        orbit = rj.periodic_orbit(at, speed=SPEED, x0=base.state, **TOLERANCES).check()
+        assert int(orbit.num_newton_steps) > 0
+        np.testing.assert_allclose(branch.states[i], orbit.state, rtol=0, atol=1e-7 * values[i])
+        assert _matched(branch.multipliers[i], orbit.multipliers) < 1e-6
+        assert float(branch.max_radius[i]) == pytest.approx(float(orbit.max_radius), abs=1e-7)
