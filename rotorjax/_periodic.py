@@ -62,8 +62,10 @@ def _orbit_points(
 ):
     """The orbit's Poincaré points $P^j(z)$, j = 0..k-1 (scaled), its largest radial
     excursion $\\max r/\\delta$ over the k revolutions (sampled, refined by a parabola through
-    the largest sample and its neighbours), and the samples of $r/\\delta$ (256 per
-    revolution, from $\\tau = 0$)."""
+    the largest sample and its neighbours), the samples of $r/\\delta$ (256 per
+    revolution, from $\\tau = 0$), whether the solve succeeded, and whether it diverged:
+    the rub node's deflection beyond `model.divergence_bound()` (m) at the start or during
+    the k revolutions (the integrated state is in m, so the divergence event's scale is 1)."""
     n = _SAMPLES_PER_REVOLUTION * revolutions
     taus = TWO_PI * jnp.arange(n + 1) / _SAMPLES_PER_REVOLUTION
     ends = TWO_PI * jnp.arange(1, revolutions + 1, dtype=jnp.float64)
@@ -80,7 +82,6 @@ def _orbit_points(
         Span(0.0, TWO_PI * revolutions, revolutions),
         diffrax.SaveAt(ts=taus),
         step_ts,
-        scale=params.delta,
     )
     ys = sol.ys / params.delta
     rub = model.rub_output(ys[:-1])
@@ -91,7 +92,10 @@ def _orbit_points(
     safe = jnp.where(curvature < 0, curvature, -1.0)
     peak = jnp.where(curvature < 0, r1 - 0.125 * (r2 - r0) ** 2 / safe, r1)
     ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(ys))
-    return ys[:-1:_SAMPLES_PER_REVOLUTION], peak, r, ok
+    start = model.rub_output(z * params.delta)
+    beyond = jnp.hypot(start[0], start[2]) > model.divergence_bound()
+    diverged = (sol.result == diffrax.RESULTS.event_occurred) | beyond
+    return ys[:-1:_SAMPLES_PER_REVOLUTION], peak, r, ok & ~beyond, diverged
 
 
 # Grazing windows. Where the orbit's radius has an extremum close to the clearance, a contact
@@ -217,6 +221,7 @@ class PeriodicOrbit(AbstractCodedResult, AbstractSavable):
         RESULTS.newton_failed,
         RESULTS.map_failed,
         RESULTS.guess_failed,
+        RESULTS.diverged,
     )
     failure = "no periodic orbit found"
 
@@ -320,8 +325,13 @@ class MapSetup(eqx.Module):
     def points(self, z, value=None):
         """(Poincaré points (period, 4) scaled, max r/delta, r/delta samples, ok) as
         numpy."""
-        pts, peak, r, ok = _orbit_points_jit(jnp.asarray(z), *self._args(value))
+        pts, peak, r, ok, _ = _orbit_points_jit(jnp.asarray(z), *self._args(value))
         return np.asarray(pts), float(peak), np.asarray(r), bool(ok)
+
+    def diverged(self, z, value=None) -> bool:
+        """Whether the orbit from `z` (scaled) leaves the divergence bound within `period`
+        revolutions (or starts beyond it)."""
+        return bool(_orbit_points_jit(jnp.asarray(z), *self._args(value))[4])
 
     def at(self, value):
         """(params, speed) at control value `value`."""
@@ -365,6 +375,8 @@ def _make_orbit(setup: MapSetup, z, value, monodromy, residual, converged, itera
     integrated = bool(np.isfinite(residual)) and (ok or not converged)
     if code is None:
         outcome = RESULTS.newton_failed if integrated else RESULTS.map_failed
+        if not integrated and np.all(np.isfinite(z)) and setup.diverged(z, value):
+            outcome = RESULTS.diverged  # the map failed because the orbit left the bound
         code = PeriodicOrbit.code(RESULTS.successful if success else outcome)
     size = as_model(params).state_size
     nan = np.full(size, np.nan)

@@ -158,6 +158,25 @@ def test_continuation_of_an_fe_rotor_in_a_field_it_does_not_have_is_refused():
 
 
 @pytest.mark.slow
+def test_an_orbit_beyond_the_divergence_bound_is_reported_as_diverged():
+    """A clearance so small that the unbalance response (about 1e-5 m) lies far beyond the
+    divergence bound (100 delta = 1e-6 m): `simulate` from the same start stops at the
+    bound and says so; `periodic_orbit` fails at its first map evaluation with the same
+    reason (the map's integration left the bound), NaN data, no Newton step taken."""
+    rotor = _beam_rotor(delta=1e-8)
+    x0 = rotor.initial_state()
+    response = rj.simulate(rotor, speed=SPEED, revolutions=1, keep=1, x0=x0, **TOLERANCES)
+    assert not bool(response.success) and "diverged" in response.reason
+    orbit = rj.periodic_orbit(rotor, speed=SPEED, x0=x0, **TOLERANCES)
+    assert not bool(orbit.success)
+    assert orbit.reason.startswith("the solution diverged"), orbit.reason
+    assert int(orbit.num_newton_steps) == 0
+    assert np.all(np.isnan(np.asarray(orbit.state)))
+    with pytest.raises(RuntimeError, match="divergence bound"):
+        orbit.check()
+
+
+@pytest.mark.slow
 def test_fe_continuation_in_a_scalar_field_is_periodic_orbit_at_its_points():
     """A branch of the rubbing P1 orbit continued in the clearance delta (the state's scale
     changes along it): at each of its points the state is the fixed point that
