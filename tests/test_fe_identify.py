@@ -206,3 +206,35 @@ def test_what_an_fe_rotor_does_not_support_is_refused(truth, probe_records):
         rj.identify(exact, rj.presets.symmetric(1, c=3943.6), node=0, **options)
     with pytest.raises(TypeError, match="guess must be RotorParams or an FERotor"):
         rj.identify(exact, {"kc": 1e6}, **options)
+
+
+@pytest.mark.slow
+def test_fe_equilibrium_derivatives_forward_and_reverse():
+    """`FERotor.equilibrium_solve` (the condensed Newton solve with contact, optimistix's
+    implicit adjoint) differentiated in kc, mu, delta and g: forward and reverse mode
+    against central differences of the solve itself. The clearance is half the static
+    deflection, so that the stator carries part of the weight and each field acts."""
+    heavy = _beam_rotor(1e-2, g=9.81)  # a clearance it does not reach: the static deflection
+    delta = 0.5 * abs(float(heavy.rub_output(heavy.initial_state())[2]))
+    rotor = _beam_rotor(delta, g=9.81)
+    state, found, _ = rotor.equilibrium_solve(rj.HardContact())
+    ux, _, uy, _ = np.asarray(rotor.rub_output(state))
+    assert bool(found) and np.hypot(ux, uy) > delta  # in contact
+
+    @jax.jit
+    def equilibrium(theta):
+        fields = (jnp.asarray(v) for v in (theta[0], theta[1], theta[2], theta[3]))
+        r = eqx.tree_at(lambda r: (r.kc, r.mu, r.delta, r.g), rotor, tuple(fields))
+        return r.equilibrium_solve(rj.HardContact())[0][: rotor.M.shape[0]]
+
+    theta = jnp.array([KC, MU, delta, 9.81])
+    forward = np.asarray(jax.jit(jax.jacfwd(equilibrium))(theta))
+    reverse = np.asarray(jax.jit(jax.jacrev(equilibrium))(theta))
+    for i, name in enumerate(("kc", "mu", "delta", "g")):
+        h = 1e-4 * float(theta[i])
+        step = jnp.zeros(4).at[i].set(h)
+        central = np.asarray(equilibrium(theta + step) - equilibrium(theta - step)) / (2 * h)
+        scale = np.max(np.abs(central))
+        assert scale > 0, name
+        np.testing.assert_allclose(forward[:, i], central, rtol=0, atol=1e-6 * scale, err_msg=name)
+        np.testing.assert_allclose(reverse[:, i], central, rtol=0, atol=1e-6 * scale, err_msg=name)
