@@ -4,10 +4,11 @@ and the tree's structure, which holds the `FERotor`'s static fields: rub node, p
 imbalance nodes, modes, probe nodes), for a full-order and a reduced three-node rotor."""
 
 import equinox as eqx
-import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from test_fe_analyses import _assert_same_result
+from test_fe_identify import _record
 from test_fe_periodic import M_E, PHASE, SPEED, _beam_rotor
 
 import rotorjax as rj
@@ -16,14 +17,6 @@ pytest.importorskip("netCDF4")
 
 DELTA = 2e-5  # m: the three-node rotor rubs at its disc (node 1) at SPEED
 TOLERANCES = dict(rtol=1e-10, atol=1e-15)
-
-
-def _assert_same_result(loaded, result):
-    assert type(loaded) is type(result)
-    assert jax.tree.structure(loaded) == jax.tree.structure(result)
-    for a, b in zip(jax.tree.leaves(loaded), jax.tree.leaves(result), strict=True):
-        assert np.shape(a) == np.shape(b) and np.asarray(a).dtype == np.asarray(b).dtype
-        np.testing.assert_array_equal(a, b)
 
 
 def _round_trip(result, path):
@@ -80,17 +73,7 @@ def test_fe_fit_round_trips(tmp_path):
     """A fit at the bearing probe: its `params` and its `start` (both `FERotor`s) and the
     rest of the fit, bit for bit."""
     truth = _beam_rotor(DELTA)
-    response = rj.simulate(
-        truth.observed_at(0),
-        speed=SPEED,
-        revolutions=40,
-        keep=3,
-        samples_per_revolution=32,
-        rtol=1e-11,
-        atol=1e-16,
-    ).check()
-    w = np.asarray(response.waveform)
-    record = rj.Orbit(np.asarray(response.t), w[:, 0], w[:, 2], SPEED)
+    record = _record(truth, 0, noise=0.0)
     guess = eqx.tree_at(lambda r: (r.kc, r.mu), truth, (jnp.asarray(1.2e6), jnp.asarray(0.15)))
     fit = rj.identify(record, guess, node=0, search="guess", progress=False, **TOLERANCES)
     assert bool(fit.success), fit.reason
