@@ -1,7 +1,7 @@
 """The `rotorjax` command line: `rotorjax demo`, and one subcommand per task.
 
 Every subcommand but `demo` takes the same rotor description (`--preset`, `--set NAME=VALUE`,
-`--params FILE`), the same speed choice (`--speed-ratio` xor `--speed`) and the same
+`--params FILE`; or an FE rotor, `--rotor FILE` with `--rub-node`, `--modes`, ...), the same speed choice (`--speed-ratio` xor `--speed`) and the same
 integration names as the library (`--revolutions`, `--keep`, `--samples-per-revolution`,
 `--max-steps`, per revolution). Each run writes into its own run folder `OUT/RUN/`, where
 RUN names the preset, every parameter set differently from the preset, the speed (and
@@ -60,6 +60,8 @@ def main(argv=None) -> int:
         print(f"rotorjax {argv[0]}: error: {error}", file=sys.stderr)
         return 2
     args.argv = argv
+    if getattr(args, "preset", "") is None and getattr(args, "rotor", None) is None:
+        args.preset = getattr(args, "preset_default", None)  # sweep's and map's asym2
     try:
         return args.run(args)
     except UserError as error:

@@ -8,6 +8,9 @@ import textwrap
 
 X0_CHOICES = ("static", "equilibrium", "centred")
 
+FE_ONLY = ("rub_node", "probe_node", "modes", "imbalance")
+"""The destinations of the options that describe an FE rotor (`--rotor FILE`) only."""
+
 
 class UserError(Exception):
     """Bad input: reported as ``rotorjax CMD: error: MESSAGE``, exit code 2."""
@@ -41,6 +44,17 @@ def parameter_names() -> tuple[str, ...]:
     return PARAM_FIELDS + ("zeta",)
 
 
+def fe_parameter_names() -> tuple[str, ...]:
+    """The names `--set` and `--params` accept for an FE rotor (`--rotor`): the FERotor's
+    scalar fields (delta, kc, mu, g), read from the class."""
+    import dataclasses
+
+    from .. import FERotor
+    from .._custom_types import Scalar
+
+    return tuple(f.name for f in dataclasses.fields(FERotor) if f.type is Scalar)
+
+
 def number(name: str, value) -> float:
     """A finite float for parameter `name`; `argparse.ArgumentTypeError` otherwise."""
     if isinstance(value, bool):
@@ -55,18 +69,49 @@ def number(name: str, value) -> float:
 
 
 def setting(text: str) -> tuple[str, float]:
-    """An argparse type: ``NAME=VALUE`` with NAME a RotorParams field (or zeta), VALUE a
-    finite number."""
+    """An argparse type: ``NAME=VALUE`` with NAME a RotorParams field (or zeta) or an FE
+    rotor's scalar field, VALUE a finite number (which rotor takes NAME is checked when
+    the rotor is built)."""
     name, sep, value = text.partition("=")
     name = name.strip()
-    names = parameter_names()
+    names, fe = parameter_names(), fe_parameter_names()
     if not sep:
         raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
-    if name not in names:
+    if name not in names + fe:
         raise argparse.ArgumentTypeError(
-            f"unknown parameter {name!r} in {text!r}; one of {', '.join(names)}"
+            f"unknown parameter {name!r} in {text!r}; one of {', '.join(names)} "
+            f"(an FE rotor, --rotor: {', '.join(fe)})"
         )
     return name, number(name, value)
+
+
+def node(text: str) -> int:
+    """An argparse type: a node index, an integer >= 0 (its range is the rotor's)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a node index, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a node index >= 0, got {value}")
+    return value
+
+
+def unbalance(text: str) -> tuple[int, float, float]:
+    """An argparse type: ``NODE:M_E[:PHASE]``, an FE rotor's unbalance at NODE, m_e in
+    kg m and its phase in rad (default 0)."""
+    parts = text.split(":")
+    if len(parts) not in (2, 3):
+        raise argparse.ArgumentTypeError(f"expected NODE:M_E[:PHASE] (kg m, rad), got {text!r}")
+    where = node(parts[0])
+    mass = number("M_E", parts[1])
+    phase = number("PHASE", parts[2]) if len(parts) == 3 else 0.0
+    return where, mass, phase
+
+
+def short_number(value: float) -> str:
+    """A number for a folder name: short where ``%g`` round-trips, exact otherwise."""
+    text = f"{value:g}"
+    return text if float(text) == value else repr(float(value))
 
 
 def positive_int(text: str) -> int:
@@ -93,27 +138,37 @@ def positive_float(text: str) -> float:
 # The common options
 
 
-def add_rotor(parser, *, preset_default=None, speed_required=False, speed_help=""):
-    """The options every subcommand but demo shares: rotor, speed, output, step budget."""
+def add_rotor(parser, *, preset_default=None, speed_required=False, speed_help="", probe_node=True):
+    """The options every subcommand but demo shares: rotor (a preset, or an FE rotor file
+    with its options; `probe_node`: with --probe-node), speed, output, step budget."""
     from .. import presets
 
-    parser.add_argument(
+    sources = parser.add_mutually_exclusive_group(required=preset_default is None)
+    sources.add_argument(
         "--preset",
         choices=presets.NAMES,
-        default=preset_default,
-        required=preset_default is None,
+        default=None,
         metavar="NAME",
         help=f"parameter set of the paper's Appendix A: {', '.join(presets.NAMES)}"
-        + (" (default: %(default)s)" if preset_default else "")
+        + (f" (default: {preset_default})" if preset_default else "")
         + "; sym1 and sym2 need c or zeta, asym1 needs kxy",
     )
+    sources.add_argument(
+        "--rotor",
+        metavar="FILE",
+        help="an FE rotor instead of a preset: an .npz of M, K (and C, G), SI units, 4 DOFs "
+        "a node (x, y, alpha, beta), or a ROSS rotor .toml (Rotor.save; needs the [ross] "
+        "extra); with --rub-node and --set delta=, kc=, mu=",
+    )
+    parser.set_defaults(preset_default=preset_default, rotor_sha256=None)
     parser.add_argument(
         "--set",
         action="append",
         type=setting,
         metavar="NAME=VALUE",
         help="override one parameter (SI units), repeatable: any RotorParams field "
-        "(m, kxx, kyy, kxy, c, e, delta, mu, kc, g) or zeta (sets c); applied after --params",
+        "(m, kxx, kyy, kxy, c, e, delta, mu, kc, g) or zeta (sets c); with --rotor an FE "
+        "rotor's scalar field (delta, kc, mu, g); applied after --params",
     )
     parser.add_argument(
         "--params",
@@ -138,6 +193,36 @@ def add_rotor(parser, *, preset_default=None, speed_required=False, speed_help="
         default=4000,
         metavar="N",
         help="integrator step budget per revolution (default: %(default)s)",
+    )
+    add_fe(parser, probe_node)
+
+
+def add_fe(parser, probe_node: bool = True):
+    """The options of an FE rotor (`--rotor FILE`): its rub node, observed node, modes and
+    unbalance, the FERotor's arguments of the same names."""
+    fe = parser.add_argument_group("an FE rotor (with --rotor)")
+    fe.add_argument(
+        "--rub-node", type=node, metavar="K", help="the node whose x, y meet the stator"
+    )
+    if probe_node:
+        fe.add_argument(
+            "--probe-node",
+            type=node,
+            metavar="K",
+            help="the node whose (u_x, u_x', u_y, u_y') the result holds (default: the rub node)",
+        )
+    fe.add_argument(
+        "--modes",
+        type=positive_int,
+        metavar="K",
+        help="keep the K lowest modes and the static correction (default: full order)",
+    )
+    fe.add_argument(
+        "--imbalance",
+        action="append",
+        type=unbalance,
+        metavar="NODE:M_E[:PHASE]",
+        help="an unbalance m_e (kg m) at NODE, its phase in rad (default 0); repeatable",
     )
 
 
@@ -218,6 +303,7 @@ def given_speed(args) -> dict:
     return {} if args.speed_ratio is None else {"speed_ratio": args.speed_ratio}
 
 
-def initial_state(args):
-    """The library's `x0` for ``--x0``."""
-    return {"static": None, "equilibrium": "equilibrium", "centred": [0.0, 0.0, 0.0, 0.0]}[args.x0]
+def initial_state(args, params=None):
+    """The library's `x0` for ``--x0`` (centred: a zero state of `params`'s size)."""
+    size = 4 if params is None else int(getattr(params, "state_size", 4))
+    return {"static": None, "equilibrium": "equilibrium", "centred": [0.0] * size}[args.x0]

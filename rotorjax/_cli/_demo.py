@@ -1,10 +1,11 @@
 """`rotorjax demo`: the paper's Fig. 4 case (period 2) as data and a figure."""
 
+import argparse
 import sys
 import time
 from pathlib import Path
 
-from ._args import add_force, add_integration, epilog, formatter
+from ._args import UserError, add_force, add_integration, epilog, formatter
 from ._runs import checked, prepare, use_agg
 
 OUTPUTS = ("fig04_period2.nc", "fig04_period2.png")
@@ -24,12 +25,18 @@ def add_parser(sub) -> None:
     )
     add_force(demo, "the files of an earlier demo in DIR")
     add_integration(demo, 500, 40)
+    demo.add_argument("--rotor", help=argparse.SUPPRESS)  # refused: the demo is a preset's
     demo.set_defaults(run=run)
 
 
 def run(args) -> int:
     """Simulate symmetric set 1 at c = 4820 N s/m, n = 1.54 omega_n; write OUT/fig04_period2.nc
     and .png and print the last Poincaré points."""
+    if args.rotor is not None:
+        raise UserError(
+            "--rotor: demo is the paper's Fig. 4 case; simulate an FE rotor with "
+            "rotorjax simulate --rotor FILE"
+        )
     use_agg()
     import numpy as np
 

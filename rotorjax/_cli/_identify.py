@@ -13,6 +13,7 @@ from ._args import (
     epilog,
     formatter,
     given_speed,
+    node,
     positive_float,
 )
 from ._compare import COMPARE_LAWS, compare
@@ -23,8 +24,8 @@ from ._runs import (
     checked,
     finite,
     finite_all,
+    folder_name,
     prepare,
-    run_name,
     speed_parts,
     use_agg,
     write_records,
@@ -130,6 +131,8 @@ def add_parser(sub) -> None:
         "RUN/fit.png, RUN/params.json.",
         epilog=epilog(
             "rotorjax identify orbit.csv --preset sym1 --set c=4820 --speed 562.3 --fit kc,mu",
+            "rotorjax identify bearing.csv --rotor rotor.npz --rub-node 1 --set delta=1e-4 "
+            "--set kc=1e7 --set mu=0.1 --node 0 --speed 300 --fit kc,mu",
             more=", the orbit file's name and the fitted fields",
             what=" (the fit is not a success)",
         ),
@@ -141,7 +144,19 @@ def add_parser(sub) -> None:
         "t,x,y in s and m; see --probes, --units, --keyphasor; '#' lines "
         "skipped), or .npz with t, x, y",
     )
-    add_rotor(ident, speed_help=" of the guess (a CSV needs a speed; an npz may hold it)")
+    add_rotor(
+        ident,
+        speed_help=" of the guess (a CSV needs a speed; an npz may hold it)",
+        probe_node=False,
+    )
+    ident.add_argument(
+        "--node",
+        type=node,
+        default=None,
+        metavar="K",
+        help="an FE rotor's node the record was taken at, a bearing probe's say (default: "
+        "the rub node); an FE rotor is fitted by the periodic method only",
+    )
     ident.add_argument("--fit", default="kc,mu", help="fields to fit (default: %(default)s)")
     ident.add_argument(
         "--method",
@@ -178,19 +193,30 @@ def run(args) -> int:
     from ..plot import fit_figure
 
     path = Path(args.orbit)
+    if args.compare and args.rotor is not None:
+        raise UserError("--compare: the contact laws are compared on a preset only, not --rotor")
     guess, given = rotor(args)
+    if args.node is not None and args.rotor is not None:
+        from .._params import ParameterError
+
+        try:
+            guess.observed_at(args.node)
+        except ParameterError as error:
+            raise UserError(f"--node: {error}") from None
     speed = given_speed(args)
     if "speed_ratio" in speed:
         speed = {"speed": args.speed_ratio * float(guess.omega_bar)}
     fit = tuple(s.strip() for s in args.fit.split(",") if s.strip())
     parts = [path.stem, "fit-" + "-".join(fit), *speed_parts(given_speed(args))]
-    folder = Path(args.out) / run_name(args.preset, given, *parts)
+    if args.node is not None:
+        parts.insert(1, f"node{args.node}")
+    folder = Path(args.out) / folder_name(args, given, *parts)
     prepare(folder, args, OUTPUTS)
     orbit = read_orbit(path, speed.get("speed"), record_options(args))
     print(
         f"rotorjax identify: {path.name}, {orbit.revolutions:.1f} revolutions at "
         f"{float(orbit.speed):.6g} rad/s ({orbit.samples_per_revolution:.1f} samples/rev); "
-        f"preset {args.preset}, fitting {', '.join(fit)}"
+        f"{source(args)}, fitting {', '.join(fit)}"
     )
     if args.compare:
         return compare(Run(args, guess, given, folder), path, orbit, fit)
@@ -203,6 +229,7 @@ def run(args) -> int:
         window_revolutions=args.window_revolutions,
         max_steps=args.max_steps,
         progress=sys.stderr.isatty(),  # stderr: errors only
+        node=args.node,
     )
     print(result.summary())
     folder.mkdir(parents=True, exist_ok=True)
@@ -214,6 +241,7 @@ def run(args) -> int:
         window_revolutions=args.window_revolutions,
         max_steps=args.max_steps,
         method=args.method,
+        node=args.node,
     )
     values = _write_fit(folder / "fit.json", result)
     figure = folder / "fit.png"
@@ -227,6 +255,11 @@ def run(args) -> int:
         )
         return 1
     return 0
+
+
+def source(args) -> str:
+    """The rotor of a run, in words: its preset, or its FE rotor file."""
+    return f"preset {args.preset}" if args.rotor is None else f"rotor {args.rotor}"
 
 
 def _fit_values(result) -> dict:

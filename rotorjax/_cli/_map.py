@@ -21,8 +21,8 @@ from ._runs import (
     RECORDS,
     Run,
     failed_members,
+    folder_name,
     prepare,
-    run_name,
     short_number,
     speed_parts,
     stored,
@@ -117,11 +117,16 @@ def _speed_and_varied(args) -> tuple[dict, list[str]]:
 def run(args) -> int:
     """Sweep the grid with exponents; write RUN/map.nc, RUN/regime_map.png and the run
     records; exit 1 where members failed."""
+    if args.rotor is not None:
+        raise UserError(
+            "--rotor: map takes a preset only: its Lyapunov exponents are not computed for an "
+            "FE rotor (rotorjax sweep --rotor FILE sweeps one)"
+        )
     speed, varied = _speed_and_varied(args)
     (xname, x0, x1, xn), (yname, y0, y1, yn) = args.x, args.y
     params, given = rotor(args, extra={v: 1.0 for v in varied if v in ("c", "kxy")})
     parts = ["map", *_axis_parts(args.x), *_axis_parts(args.y), *speed_parts(speed)]
-    folder = Path(args.out) / run_name(args.preset, given, *parts, skip=set(varied))
+    folder = Path(args.out) / folder_name(args, given, *parts, skip=set(varied))
     prepare(folder, args, OUTPUTS, store=True)
     use_every_core()
     import numpy as np

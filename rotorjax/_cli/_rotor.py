@@ -1,9 +1,11 @@
-"""The rotor of a run: `--preset`, then `--params FILE`, then each `--set NAME=VALUE`."""
+"""The rotor of a run: `--preset` (or an FE rotor, `--rotor FILE`), then `--params FILE`,
+then each `--set NAME=VALUE`."""
 
 import argparse
 import json
 
-from ._args import UserError, number, parameter_names
+from ._args import FE_ONLY, UserError, fe_parameter_names, number, parameter_names
+from ._fe import fe_rotor
 
 PARAMS_BYTES = 1 << 20
 """The most `--params` reads: a parameter file or a run record is a few kB."""
@@ -35,11 +37,13 @@ def read_params_file(path: str) -> dict[str, float]:
         data = data["params"]  # a run record written by this command line
     if not isinstance(data, dict):
         raise UserError(f"--params: {path!r} must hold a JSON object of NAME: VALUE")
-    unknown = sorted(set(data) - set(parameter_names()))
+    names = parameter_names() + fe_parameter_names()
+    unknown = sorted(set(data) - set(names))
     if unknown:
         raise UserError(
             f"--params: unknown parameter(s) {', '.join(map(repr, unknown))} in {path!r}; "
-            f"allowed: {', '.join(parameter_names())}"
+            f"allowed: {', '.join(parameter_names())} (an FE rotor, --rotor: "
+            f"{', '.join(fe_parameter_names())})"
         )
     try:
         return {name: number(name, value) for name, value in data.items()}
@@ -62,11 +66,18 @@ def overrides(args) -> dict[str, float]:
 
 
 def rotor(args, extra=None):
-    """(RotorParams, the user's overrides) from --preset, --params and --set; `extra` are
-    placeholders for a preset's required value that a sweep varies anyway."""
+    """(RotorParams or FERotor, the user's overrides) from --preset (or --rotor and its
+    options), --params and --set; `extra` are placeholders for a required value that a
+    sweep varies anyway."""
     from .. import presets
 
     given = overrides(args)
+    if args.rotor is not None:
+        return fe_rotor(args, {**(extra or {}), **given}), given
+    fe = [name for name in FE_ONLY if getattr(args, name, None) is not None]
+    if fe:
+        flags = ", ".join("--" + name.replace("_", "-") for name in fe)
+        raise UserError(f"{flags}: for an FE rotor (--rotor FILE), not a preset")
     required = presets.REQUIRED.get(args.preset, ())
     if required and not set(required) & (set(given) | set(extra or {})):
         flags = " or ".join(f"--set {name}=VALUE" for name in required)

@@ -17,7 +17,15 @@ import tempfile
 import warnings
 from pathlib import Path
 
-from ._args import UserError, number, parameter_names
+from . import _fe
+from ._args import (
+    FE_ONLY,
+    UserError,
+    fe_parameter_names,
+    number,
+    parameter_names,
+    short_number,
+)
 from ._rotor import preset_value, read_json
 
 RUN_FORMAT = "rotorjax-run"
@@ -28,17 +36,11 @@ RECORDS = ("run.json", "params.json")
 
 # Arguments a run record leaves out: where the results go, whether to replace them, and
 # the rotor sources, which it holds resolved (its `overrides`).
-NOT_RECORDED = ("run", "argv", "command", "out", "force", "params", "set")
+NOT_RECORDED = ("run", "argv", "command", "out", "force", "params", "set", "preset_default")
 
 
 # ----------------------------------------------------------------------------------------
 # Run folders
-
-
-def short_number(value: float) -> str:
-    """A number for a folder name: short where ``%g`` round-trips, exact otherwise."""
-    text = f"{value:g}"
-    return text if float(text) == value else repr(float(value))
 
 
 def speed_parts(speed: dict) -> list[str]:
@@ -58,7 +60,26 @@ def run_name(preset: str, given: dict, *parts: str, skip=()) -> str:
         for name, value in sorted(given.items(), key=lambda item: names.index(item[0]))
         if name not in skip and value != preset_value(preset, name)
     ]
-    name = "_".join([preset, *diffs, *parts]).replace("/", "-per-")
+    return _joined([preset, *diffs, *parts])
+
+
+def folder_name(args, given: dict, *parts: str, skip=()) -> str:
+    """The run folder's name: `run_name` of the preset, or for an FE rotor (--rotor) its
+    file's stem and options (`_fe.label`), every scalar given in the FERotor's field order,
+    then `parts`."""
+    if args.rotor is None:
+        return run_name(args.preset, given, *parts, skip=skip)
+    names = fe_parameter_names()
+    diffs = [
+        f"{name}{short_number(given[name])}" for name in names if name in given and name not in skip
+    ]
+    return _joined([_fe.label(args), *diffs, *parts])
+
+
+def _joined(parts: list[str]) -> str:
+    """The parts of a run name joined by ``_``, without a path separator, and shortened
+    past 120 characters (with a digest of the whole)."""
+    name = "_".join(parts).replace("/", "-per-")
     if len(name) > 120:  # keep file-system limits; params.json holds the values
         digest = hashlib.sha256(name.encode()).hexdigest()[:12]
         name = f"{name[:100]}_{digest}"
@@ -139,10 +160,15 @@ def write_records(run: Run, **settings) -> Path:
         "argv": list(args.argv),
         "preset": args.preset,
         "overrides": run.given,
-        "params": {name: float(getattr(run.params, name)) for name in PARAM_FIELDS},
-        "zeta": float(run.params.zeta),
-        "settings": settings,
     }
+    if args.rotor is None:
+        record["params"] = {name: float(getattr(run.params, name)) for name in PARAM_FIELDS}
+        record["zeta"] = float(run.params.zeta)
+    else:
+        record["rotor"] = _fe.describe(args, run.params)
+        names = fe_parameter_names()
+        record["params"] = {name: float(getattr(run.params, name)) for name in names}
+    record["settings"] = settings
     arguments = {k: v for k, v in vars(args).items() if k not in NOT_RECORDED}
     run_record = {
         "format": RUN_FORMAT,
@@ -218,8 +244,13 @@ def repeat(parser, argv: list[str], path: str, record: dict):
     given |= {a.dest for a in sub._actions if not a.option_strings and getattr(args, a.dest, None)}
     exclusive = {a.dest: g for g in sub._mutually_exclusive_groups for a in g._group_actions}
     taken = {exclusive[d] for d in given if d in exclusive}
+    # A preset given beside an FE rotor's record leaves the record's FE options out; a
+    # rotor file given beside it is taken as it is now (not checked against the record).
+    skip = (set(FE_ONLY) if "preset" in given else set()) | (
+        {"rotor_sha256"} if "rotor" in given or "preset" in given else set()
+    )
     for dest, value in record["arguments"].items():
-        if dest in given or exclusive.get(dest) in taken or not hasattr(args, dest):
+        if dest in given or dest in skip or exclusive.get(dest) in taken or not hasattr(args, dest):
             continue
         setattr(args, dest, value)
     try:

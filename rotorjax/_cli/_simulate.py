@@ -16,7 +16,16 @@ from ._args import (
     positive_int,
 )
 from ._rotor import rotor
-from ._runs import RECORDS, Run, checked, prepare, run_name, speed_parts, use_agg, write_records
+from ._runs import (
+    RECORDS,
+    Run,
+    checked,
+    folder_name,
+    prepare,
+    speed_parts,
+    use_agg,
+    write_records,
+)
 
 OUTPUTS = RECORDS + ("response.nc", "response.png")
 
@@ -24,12 +33,14 @@ OUTPUTS = RECORDS + ("response.nc", "response.png")
 def add_parser(sub) -> None:
     simulate = sub.add_parser(
         "simulate",
-        help="simulate a preset, write the result (.nc) + four-panel PNG, classify",
+        help="simulate a preset or an FE rotor, write the result (.nc) + four-panel PNG, classify",
         description="Simulate one rotor at one speed; write RUN/response.nc (the Response: "
         "kept waveform, Poincaré points, parameters, units; rotorjax.load reads it), "
         "RUN/response.png and RUN/params.json.",
         epilog=epilog(
             "rotorjax simulate --preset sym1 --set c=4820 --speed-ratio 1.54 --out runs",
+            "rotorjax simulate --rotor rotor.npz --rub-node 1 --set delta=1e-4 --set kc=1e7 "
+            "--set mu=0.1 --imbalance 1:2e-4 --speed-ratio 1.5 --out runs",
             what=" (the solve failed)",
         ),
         formatter_class=formatter,
@@ -56,7 +67,7 @@ def run(args) -> int:
 
     params, given = rotor(args)
     speed = given_speed(args)
-    folder = Path(args.out) / run_name(args.preset, given, *speed_parts(speed))
+    folder = Path(args.out) / folder_name(args, given, *speed_parts(speed))
     prepare(folder, args, OUTPUTS)
     settings = {
         "revolutions": args.revolutions,
@@ -65,7 +76,7 @@ def run(args) -> int:
         "max_steps": args.max_steps,
     }
     start = time.perf_counter()
-    response = checked(simulate, params, **speed, x0=initial_state(args), **settings)
+    response = checked(simulate, params, **speed, x0=initial_state(args, params), **settings)
     elapsed = time.perf_counter() - start
     if not bool(response.success):
         print(f"rotorjax simulate: error: the solve failed: {response.reason}", file=sys.stderr)
@@ -78,10 +89,14 @@ def run(args) -> int:
     save(response, data, attrs={"classification": verdict, "period": period})
     figure = folder / "response.png"
     response_figure(response, classification=verdict).savefig(figure, dpi=120)
-    print(
-        f"rotorjax simulate: {args.preset}, n = {float(response.speed_ratio):.6g} omega_bar, "
-        f"zeta = {float(params.zeta):.4g}: {verdict}"
+    what = (
+        f"{args.preset}, n = {float(response.speed_ratio):.6g} omega_bar, "
+        f"zeta = {float(params.zeta):.4g}"
+        if args.rotor is None
+        else f"{args.rotor} ({params.nodes} nodes, rub at node {params.rub_node}), "
+        f"n = {float(response.speed_ratio):.6g} omega_bar"
     )
+    print(f"rotorjax simulate: {what}: {verdict}")
     print(f"  integrated {args.revolutions} revolutions in {elapsed:.2f} s (compilation included)")
     for path in (record, data, figure):
         print(f"  wrote {path}")

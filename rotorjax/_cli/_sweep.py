@@ -7,6 +7,7 @@ from pathlib import Path
 from ._args import (
     UserError,
     add_chunk_size,
+    fe_parameter_names,
     add_integration,
     add_out,
     add_rotor,
@@ -22,8 +23,8 @@ from ._runs import (
     RECORDS,
     Run,
     failed_members,
+    folder_name,
     prepare,
-    run_name,
     short_number,
     speed_parts,
     stored,
@@ -48,6 +49,8 @@ def add_parser(sub) -> None:
             "--x0 centred --out runs   (Fig. 18)",
             "rotorjax sweep --preset sym1 --set zeta=0.44 --param speed_ratio --from 1.3 "
             "--to 1.6 --num 100",
+            "rotorjax sweep --rotor rotor.npz --rub-node 1 --set delta=1e-4 --set kc=1e7 "
+            "--set mu=0.1 --imbalance 1:2e-4 --param speed_ratio --from 1.2 --to 1.8",
             more=", the control, its range and the number of values",
             what=" (some members failed; they are flagged in sweep.nc)",
         ),
@@ -64,8 +67,8 @@ def add_parser(sub) -> None:
         choices=CONTROLS,
         metavar="CONTROL",
         help="the control: speed_ratio, speed, a RotorParams field, kxx/kyy or "
-        "kxy/kyy (default: %(default)s); a required preset value it varies "
-        "need not be given",
+        "kxy/kyy (default: %(default)s; an FE rotor: speed_ratio, speed, delta, kc, mu, g); "
+        "a required value it varies need not be given",
     )
     sweep.add_argument("--from", dest="start", type=float, required=True, help="first value")
     sweep.add_argument("--to", dest="stop", type=float, required=True, help="last value")
@@ -103,6 +106,11 @@ def _speed_and_varied(args) -> tuple[dict, str, set[str]]:
 
     varied = RATIOS.get(args.param, (args.param,))[0]
     varies_speed = args.param in ("speed_ratio", "speed")
+    allowed = ("speed_ratio", "speed") + fe_parameter_names()
+    if args.rotor is not None and args.param not in allowed:
+        raise UserError(
+            f"--param: an FE rotor sweeps one of {', '.join(allowed)}, got {args.param!r}"
+        )
     speed = given_speed(args)
     if varies_speed and speed:
         raise UserError(f"--param {args.param} varies the speed: leave out --speed/--speed-ratio")
@@ -120,7 +128,8 @@ def run(args) -> int:
     """Sweep the control over its values; write RUN/sweep.nc, the bifurcation diagram (and
     the cascade, with --spectra) and the run records; exit 1 where members failed."""
     speed, varied, conflicts = _speed_and_varied(args)
-    params, given = rotor(args, extra={varied: 1.0} if varied in ("c", "kxy") else None)
+    required = ("delta", "kc", "mu") if args.rotor is not None else ("c", "kxy")
+    params, given = rotor(args, extra={varied: 1.0} if varied in required else None)
     parts = [
         args.param,
         short_number(args.start),
@@ -128,7 +137,7 @@ def run(args) -> int:
         str(args.num),
         *speed_parts(speed),
     ]
-    folder = Path(args.out) / run_name(args.preset, given, *parts, skip=conflicts)
+    folder = Path(args.out) / folder_name(args, given, *parts, skip=conflicts)
     prepare(folder, args, OUTPUTS, store=True)
     use_every_core()
     import jax
@@ -140,8 +149,9 @@ def run(args) -> int:
     values = np.linspace(args.start, args.stop, args.num)
     settings = {"revolutions": args.revolutions, "keep": args.keep, "max_steps": args.max_steps}
     held = ", ".join(f"{k} = {v:g}" for k, v in speed.items())
+    source = f"preset {args.preset}" if args.rotor is None else f"rotor {args.rotor}"
     print(
-        f"rotorjax sweep: preset {args.preset}, {args.param} from {args.start:g} to "
+        f"rotorjax sweep: {source}, {args.param} from {args.start:g} to "
         f"{args.stop:g} ({args.num} values{', ' + held if held else ''}), {args.revolutions} "
         f"revolutions keeping {args.keep}, mode {args.mode}; {len(jax.devices())} device(s)"
     )
@@ -153,7 +163,7 @@ def run(args) -> int:
         args.param,
         values,
         mode=args.mode,
-        x0=initial_state(args),
+        x0=initial_state(args, params),
         chunk_size=args.chunk_size,
         store=folder / "store",
         spectra=args.spectra,

@@ -1,0 +1,291 @@
+"""The command line on a finite-element rotor (`--rotor FILE`): what `simulate` writes is
+`rotorjax.simulate` of the same `FERotor`, bit for bit; its run record repeats it and
+refuses a rotor file that has changed; bad input is one line on stderr, exit 2, naming
+the parameter, before any output folder exists; a ROSS rotor file round-trips."""
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import rotorjax as rj
+from rotorjax import _cli
+
+# A three-node rotor assembled here: bearing nodes 0 and 2 on support springs, joined by
+# the shaft's springs to a disk node 1 that rubs; DOFs (x, y, alpha, beta) per node.
+BEARING_MASS, DISK_MASS = 5.0, 15.0  # kg
+SUPPORT_K, SHAFT_K = 4.0e6, 4.0e6  # N/m
+TILT_J, TILT_K, POLAR = 0.05, 2.0e4, 0.1  # kg m^2, N m/rad, kg m^2 (the disk's)
+DELTA, KC, MU, M_E = 9e-5, 8e8, 0.25, 7.5e-4  # m, N/m, -, kg m
+
+
+def _matrices():
+    masses = [BEARING_MASS, DISK_MASS, BEARING_MASS]
+    M = np.diag([v for m in masses for v in (m, m, TILT_J, TILT_J)])
+    K = np.zeros((12, 12))
+    for d in (0, 1):  # x, y: ground - node 0 - node 1 - node 2 - ground
+        a, b, c = d, 4 + d, 8 + d
+        K[a, a] = K[c, c] = SUPPORT_K + SHAFT_K
+        K[b, b] = 2 * SHAFT_K
+        K[a, b] = K[b, a] = K[b, c] = K[c, b] = -SHAFT_K
+    for d in (2, 3, 6, 7, 10, 11):
+        K[d, d] = TILT_K
+    C = 2e-4 * K + 20.0 * M
+    G = np.zeros((12, 12))
+    G[6, 7], G[7, 6] = POLAR, -POLAR
+    return M, K, C, G
+
+
+ROTOR = dict(rub_node=1, delta=DELTA, kc=KC, mu=MU, imbalance={1: (M_E, 0.0)})
+SETTINGS = dict(revolutions=6, keep=2, samples_per_revolution=8)
+FE_ARGS = [
+    "--rub-node",
+    "1",
+    "--set",
+    f"delta={DELTA!r}",
+    "--set",
+    f"kc={KC!r}",
+    "--set",
+    f"mu={MU!r}",
+    "--imbalance",
+    f"1:{M_E!r}",
+]
+RUN = "rotor3_rub1_imb1m0.00075p0_delta9e-05_kc8e+08_mu0.25_ratio1.5"
+
+
+@pytest.fixture
+def rotor_file(tmp_path):
+    M, K, C, G = _matrices()
+    path = tmp_path / "rotor3.npz"
+    np.savez(path, M=M, K=K, C=C, G=G)
+    return path
+
+
+def _simulate_argv(path, out, *extra):
+    return [
+        "simulate",
+        "--rotor",
+        str(path),
+        *FE_ARGS,
+        "--speed-ratio",
+        "1.5",
+        "--revolutions",
+        str(SETTINGS["revolutions"]),
+        "--keep",
+        str(SETTINGS["keep"]),
+        "--samples-per-revolution",
+        str(SETTINGS["samples_per_revolution"]),
+        "--out",
+        str(out),
+        *extra,
+    ]
+
+
+def _assert_same_response(loaded, reference):
+    for name in ("waveform", "poincare", "final_state", "tau", "speed"):
+        np.testing.assert_array_equal(getattr(loaded, name), getattr(reference, name), name)
+
+
+@pytest.mark.slow  # an FE rotor's first compilation
+def test_simulate_writes_the_librarys_response_and_its_record_repeats_it(
+    rotor_file, tmp_path, capsys
+):
+    assert _cli.main(_simulate_argv(rotor_file, tmp_path / "out")) == 0
+    run = tmp_path / "out" / RUN
+    assert {p.name for p in run.iterdir()} == {
+        "run.json",
+        "params.json",
+        "response.nc",
+        "response.png",
+    }
+    loaded = rj.load(run / "response.nc")
+    M, K, C, G = _matrices()
+    rotor = rj.FERotor(M=M, K=K, C=C, G=G, **ROTOR)
+    reference = rj.simulate(rotor, speed_ratio=1.5, **SETTINGS).check()
+    assert np.max(np.hypot(reference.waveform[:, 0], reference.waveform[:, 2])) > 0.5 * DELTA
+    _assert_same_response(loaded, reference)
+    assert isinstance(loaded.params, rj.FERotor) and loaded.params.rub_node == 1
+    np.testing.assert_array_equal(loaded.params.K, K)
+    record = json.loads((run / "params.json").read_text())
+    assert record["params"] == {"delta": DELTA, "kc": KC, "mu": MU, "g": 0.0}
+    assert record["rotor"]["file"] == str(rotor_file.resolve())
+    assert record["rotor"]["nodes"] == 3 and record["rotor"]["imbalance"] == [[1, M_E, 0.0]]
+    # Repeated from its run record, from another working folder: the same bits.
+    again = tmp_path / "again"
+    assert _cli.main(["simulate", "--params", str(run / "run.json"), "--out", str(again)]) == 0
+    _assert_same_response(rj.load(again / RUN / "response.nc"), reference)
+    # `rotorjax plot` redraws the FE response.
+    assert _cli.main(["plot", str(run / "response.nc")]) == 0
+    assert (run / "response_response.png").stat().st_size > 10_000
+    capsys.readouterr()
+    # A rotor file changed since the run is refused in a repeat, before any work.
+    np.savez(rotor_file, M=M, K=1.01 * K, C=C, G=G)
+    third = tmp_path / "third"
+    assert _cli.main(["simulate", "--params", str(run / "run.json"), "--out", str(third)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "has changed since the run recorded it" in err[0], err
+    assert not third.exists()
+
+
+def _one_line_exit_2(argv, capsys, out, *words):
+    assert _cli.main([*argv, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"rotorjax {argv[0]}: error: "), err
+    assert "Traceback" not in err and all(w in lines[0] for w in words), err
+    assert not out.exists()
+
+
+def _base(path, command="simulate", fe=FE_ARGS):
+    return [command, "--rotor", str(path), *fe, "--speed-ratio", "1.5"]
+
+
+def _without(argv, flag):
+    """`argv` without the option `flag` and its value."""
+    i = argv.index(flag)
+    return argv[:i] + argv[i + 2 :]
+
+
+def _drop(argv, value):
+    """`argv` without the option whose value is `value`."""
+    i = argv.index(value)
+    return argv[: i - 1] + argv[i + 1 :]
+
+
+MATRIX_MISUSES = {
+    "M not 4 N": (dict(M=np.eye(3), K=np.eye(3)), ("--rotor", "M must be (4 N, 4 N)")),
+    "K of another shape": (dict(M=np.eye(8), K=np.eye(4)), ("--rotor", "K must be shape")),
+    "K not symmetric": (
+        dict(M=np.eye(4), K=np.eye(4) + np.triu(np.ones((4, 4)), 1)),
+        ("--rotor", "K must be symmetric"),
+    ),
+    "M missing": (dict(K=np.eye(4)), ("--rotor", "lacks M")),
+    "an unknown array": (dict(M=np.eye(4), K=np.eye(4), m=np.eye(4)), ("--rotor", "'m'")),
+}
+
+
+@pytest.mark.parametrize("arrays, words", MATRIX_MISUSES.values(), ids=MATRIX_MISUSES.keys())
+def test_a_bad_rotor_file_is_one_line_exit_2(arrays, words, tmp_path, capsys):
+    path = tmp_path / "bad.npz"
+    np.savez(path, **arrays)
+    fe = ["--rub-node", "0", "--set", "delta=1e-4", "--set", "kc=1e7", "--set", "mu=0.1"]
+    _one_line_exit_2(_base(path, fe=fe), capsys, tmp_path / "out", *words)
+
+
+def _misuses(path):
+    base = _base(path)
+    return {
+        "missing file": (_base(path.with_name("missing.npz")), ("--rotor", "no such file")),
+        "not an npz": (_base(path.with_suffix(".csv")), ("--rotor", "must be an .npz")),
+        "rub node out of range": (
+            [*_without(base, "--rub-node"), "--rub-node", "5"],
+            ("--rub-node", "rub_node must be in [0, 2]"),
+        ),
+        "probe node out of range": (
+            [*base, "--probe-node", "3"],
+            ("--probe-node", "probe_node must be in [0, 2]"),
+        ),
+        "imbalance node out of range": (
+            [*base, "--imbalance", "7:1e-4"],
+            ("--imbalance", "must be in [0, 2]"),
+        ),
+        "imbalance given twice": ([*base, "--imbalance", "1:1e-4"], ("--imbalance", "twice")),
+        "imbalance without a mass": (
+            [*_without(base, "--imbalance"), "--imbalance", "1"],
+            ("--imbalance", "NODE:M_E[:PHASE]"),
+        ),
+        "too many modes": ([*base, "--modes", "13"], ("--modes", "[1, 12]")),
+        "no rub node": (_without(base, "--rub-node"), ("--rub-node K",)),
+        "no clearance": (_drop(base, f"delta={DELTA!r}"), ("--set delta=VALUE",)),
+        "a RotorParams-only name": (
+            [*base, "--set", "e=1e-5"],
+            ("'e'", "not a field of an FE rotor", "delta, kc, mu, g"),
+        ),
+        "an unknown name": ([*base, "--set", "stiffness=1"], ("unknown parameter 'stiffness'",)),
+        "preset and rotor": ([*base, "--preset", "sym3"], ("--preset", "--rotor")),
+        "an FE option with a preset": (
+            ["simulate", "--preset", "sym3", "--speed-ratio", "1.5", "--rub-node", "0"],
+            ("--rub-node", "FE rotor"),
+        ),
+        "a sweep of a RotorParams field": (
+            [*_base(path, "sweep")[:-2], "--param", "kxx", "--from", "1", "--to", "2"],
+            ("--param", "kxx"),
+        ),
+        "a map": (
+            [*_base(path, "map")[:-2], "--x", "speed_ratio:1:2:2", "--y", "kc:1e7:2e7:2"],
+            ("--rotor", "map takes a preset only"),
+        ),
+        "the demo": (["demo", "--rotor", str(path)], ("--rotor", "demo")),
+        "identify by multiple shooting": (
+            [
+                "identify",
+                str(path.with_name("orbit.csv")),
+                *_base(path)[1:-2],
+                "--speed",
+                "300",
+                "--method",
+                "shooting",
+            ],
+            ("periodic method only",),
+        ),
+        "identify at a node out of range": (
+            [
+                "identify",
+                str(path.with_name("orbit.csv")),
+                *_base(path)[1:-2],
+                "--speed",
+                "300",
+                "--node",
+                "4",
+            ],
+            ("--node", "node must be in [0, 2]"),
+        ),
+    }
+
+
+MISUSE_IDS = list(_misuses(Path("x.npz")))
+
+
+@pytest.mark.parametrize("case", MISUSE_IDS)
+def test_misuse_is_one_line_exit_2_naming_the_parameter(case, rotor_file, tmp_path, capsys):
+    t = np.arange(256) * (2 * np.pi / 300 / 64)  # a circular orbit, 4 revolutions at 300 rad/s
+    rows = "".join(
+        f"{a:.17g},{1e-5 * np.cos(300 * a):.17g},{1e-5 * np.sin(300 * a):.17g}\n" for a in t
+    )
+    (tmp_path / "orbit.csv").write_text("t,x,y\n" + rows)
+    argv, words = _misuses(rotor_file)[case]
+    _one_line_exit_2(argv, capsys, tmp_path / "out", *words)
+
+
+def test_a_ross_file_without_ross_names_the_extra(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "ross", None)  # `import ross` fails, as without the extra
+    path = tmp_path / "rotor.toml"
+    path.write_text("[parameters]\n")
+    _one_line_exit_2(_base(path), capsys, tmp_path / "out", "--rotor", "pip install rotorjax[ross]")
+
+
+@pytest.mark.slow
+def test_a_ross_rotor_file_round_trips(tmp_path, capsys):
+    """ROSS's `rotor_example` saved by ROSS (`Rotor.save`, .toml): the command line's
+    response is `simulate` of `FERotor.from_ross` of ROSS's own rotor, bit for bit."""
+    ross = pytest.importorskip("ross")
+    rotor = ross.rotor_example()
+    path = tmp_path / "example.toml"
+    rotor.save(path)
+    fe = ["--rub-node", "3", "--set", "delta=2e-5", "--set", "kc=1e7", "--set", "mu=0.1"]
+    argv = [*_base(path, fe=fe), "--modes", "4", "--imbalance", "3:2e-4"]
+    argv += ["--revolutions", "4", "--keep", "2", "--samples-per-revolution", "8"]
+    assert _cli.main([*argv, "--out", str(tmp_path / "out")]) == 0
+    (run,) = (tmp_path / "out").iterdir()
+    assert run.name == "example_rub3_modes4_imb3m0.0002p0_delta2e-05_kc1e+07_mu0.1_ratio1.5"
+    options = dict(rub_node=3, delta=2e-5, kc=1e7, mu=0.1, modes=4, imbalance={3: (2e-4, 0.0)})
+    reference = rj.simulate(
+        rj.FERotor.from_ross(rotor, **options),
+        speed_ratio=1.5,
+        revolutions=4,
+        keep=2,
+        samples_per_revolution=8,
+    ).check()
+    _assert_same_response(rj.load(run / "response.nc"), reference)
