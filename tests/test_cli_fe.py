@@ -289,3 +289,67 @@ def test_a_ross_rotor_file_round_trips(tmp_path, capsys):
         samples_per_revolution=8,
     ).check()
     _assert_same_response(rj.load(run / "response.nc"), reference)
+
+
+@pytest.mark.slow  # an FE sweep's compilation
+def test_sweep_of_a_contact_scalar_is_the_librarys_sweep(rotor_file, tmp_path, capsys):
+    """`sweep --param kc` of an FE rotor whose kc is not given (the sweep varies it):
+    sweep.nc holds `rotorjax.sweep`'s members, bit for bit."""
+    argv = ["sweep", "--rotor", str(rotor_file), *_drop(FE_ARGS, f"kc={KC!r}")]
+    argv += ["--param", "kc", "--from", "4e8", "--to", "8e8", "--num", "2"]
+    argv += ["--speed-ratio", "1.2", "--revolutions", "6", "--keep", "2"]
+    assert _cli.main([*argv, "--out", str(tmp_path / "out")]) == 0
+    (run,) = (tmp_path / "out").iterdir()
+    assert run.name == "rotor3_rub1_imb1m0.00075p0_delta9e-05_mu0.25_kc_4e+08_8e+08_2_ratio1.2"
+    loaded = rj.load(run / "sweep.nc")
+    M, K, C, G = _matrices()
+    reference = rj.sweep(
+        rj.FERotor(M=M, K=K, C=C, G=G, **ROTOR),
+        "kc",
+        np.linspace(4e8, 8e8, 2),
+        speed_ratio=1.2,
+        revolutions=6,
+        keep=2,
+        progress=False,
+    ).check()
+    np.testing.assert_array_equal(loaded.params.kc, [4e8, 8e8])
+    for name in ("poincare", "final_state", "speed", "success"):
+        np.testing.assert_array_equal(getattr(loaded, name), getattr(reference, name), name)
+    assert (run / "bifurcation_ux.png").stat().st_size > 10_000
+
+
+@pytest.mark.slow  # an FE rotor's periodic fit
+def test_identify_fits_a_bearing_probe_record_of_an_fe_rotor(tmp_path, capsys):
+    """A record of tests/test_fe_periodic.py's beam rotor at its bearing node 0, simulated
+    at kc = 1e6 N/m, mu = 0.1 and written as CSV: `identify --node 0` from kc 50 % high
+    and mu twice the truth gives them back (fit.json)."""
+    from test_fe import _beam_rotor_matrices
+    from test_fe_periodic import M_E as MASS
+    from test_fe_periodic import PHASE, SPEED
+
+    M, K, C, G = _beam_rotor_matrices(nodes=3, disk_node=1)
+    np.savez(tmp_path / "beam.npz", M=M, K=K, C=C, G=G)
+    truth = rj.FERotor(
+        M, K, C, G, rub_node=1, delta=2e-5, kc=1e6, mu=0.1, imbalance={1: (MASS, PHASE)}
+    )
+    response = rj.simulate(
+        truth.observed_at(0),
+        speed=SPEED,
+        revolutions=80,
+        keep=4,
+        samples_per_revolution=32,
+        rtol=1e-11,
+        atol=1e-16,
+    ).check()
+    w = np.asarray(response.waveform)
+    rj.Orbit(np.asarray(response.t), w[:, 0], w[:, 2], SPEED).to_csv(tmp_path / "bearing.csv")
+    argv = ["identify", str(tmp_path / "bearing.csv"), "--rotor", str(tmp_path / "beam.npz")]
+    argv += ["--rub-node", "1", "--set", "delta=2e-5", "--set", "kc=1.5e6", "--set", "mu=0.2"]
+    argv += ["--imbalance", f"1:{MASS!r}:{PHASE!r}", "--node", "0", "--speed", repr(SPEED)]
+    assert _cli.main([*argv, "--out", str(tmp_path / "out")]) == 0
+    (run,) = (tmp_path / "out").iterdir()
+    assert run.name.startswith("beam_rub1_imb1m0.0002p0.7_delta2e-05_kc1.5e+06_mu0.2_bearing")
+    fit = json.loads((run / "fit.json").read_text())
+    assert fit["success"] and fit["method"] == "periodic" and fit["period"] == 1
+    assert fit["values"]["kc"] == pytest.approx(1e6, rel=1e-4)
+    assert fit["values"]["mu"] == pytest.approx(0.1, rel=1e-4)

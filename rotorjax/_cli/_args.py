@@ -85,15 +85,20 @@ def setting(text: str) -> tuple[str, float]:
     return name, number(name, value)
 
 
-def node(text: str) -> int:
-    """An argparse type: a node index, an integer >= 0 (its range is the rotor's)."""
+def integer(text: str, lowest: int, what: str = "an integer") -> int:
+    """`text` as an integer >= `lowest`; `argparse.ArgumentTypeError` naming `what`."""
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a node index, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a node index >= 0, got {value}")
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+    if value < lowest:
+        raise argparse.ArgumentTypeError(f"expected {what} >= {lowest}, got {value}")
     return value
+
+
+def node(text: str) -> int:
+    """An argparse type: a node index, an integer >= 0 (its range is the rotor's)."""
+    return integer(text, 0, "a node index")
 
 
 def unbalance(text: str) -> tuple[int, float, float]:
@@ -115,13 +120,7 @@ def short_number(value: float) -> str:
 
 
 def positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value}")
-    return value
+    return integer(text, 1)
 
 
 def positive_float(text: str) -> float:
