@@ -127,6 +127,35 @@ def test_simulate_writes_the_librarys_response_and_its_record_repeats_it(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "has changed since the run recorded it" in err[0], err
     assert not third.exists()
+    # Given beside the record, the file is taken as it is now.
+    argv = ["simulate", "--params", str(run / "run.json"), "--rotor", str(rotor_file)]
+    assert _cli.main([*argv, "--out", str(third)]) == 0
+    changed = rj.load(third / RUN / "response.nc")
+    np.testing.assert_array_equal(changed.params.K, 1.01 * K)
+    assert not np.array_equal(changed.waveform, reference.waveform)
+
+
+def test_a_repeat_refuses_a_rotor_file_other_than_the_recorded_one(rotor_file, tmp_path, capsys):
+    """A run record naming the file with another SHA-256: exit 2 before any work."""
+    record = {
+        "format": "rotorjax-run",
+        "command": "simulate",
+        "overrides": {"delta": DELTA, "kc": KC, "mu": MU},
+        "arguments": {
+            "rotor": str(rotor_file),
+            "rotor_sha256": "0" * 64,
+            "rub_node": 1,
+            "speed_ratio": 1.5,
+            "revolutions": 6,
+            "keep": 2,
+        },
+    }
+    path = tmp_path / "run.json"
+    path.write_text(json.dumps(record))
+    argv = ["simulate", "--params", str(path)]
+    _one_line_exit_2(
+        argv, capsys, tmp_path / "out", "--rotor", "has changed", "recorded 000000000000"
+    )
 
 
 def _one_line_exit_2(argv, capsys, out, *words):
@@ -353,3 +382,4 @@ def test_identify_fits_a_bearing_probe_record_of_an_fe_rotor(tmp_path, capsys):
     assert fit["success"] and fit["method"] == "periodic" and fit["period"] == 1
     assert fit["values"]["kc"] == pytest.approx(1e6, rel=1e-4)
     assert fit["values"]["mu"] == pytest.approx(0.1, rel=1e-4)
+    assert (run / "fit.png").stat().st_size > 10_000

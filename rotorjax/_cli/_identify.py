@@ -246,9 +246,15 @@ def run(args) -> int:
     values = _write_fit(folder / "fit.json", result)
     figure = folder / "fit.png"
     fit_figure(result).savefig(figure, dpi=120)
-    data = save(result, folder / "fit.nc")  # `rotorjax plot RUN/fit.nc` redraws the orbits
-    for written in (record, values, data, figure):
-        print(f"  wrote {written}")
+    written = [record, values, figure]
+    try:
+        written.insert(2, save(result, folder / "fit.nc"))  # `rotorjax plot` redraws it
+    except TypeError as error:
+        if args.rotor is None:
+            raise
+        print(f"  fit.nc not written: {error}")  # the result files hold no FE rotor's Fit
+    for path in written:
+        print(f"  wrote {path}")
     if not bool(result.success):
         print(
             f"rotorjax identify: error: the fit is not a success: {result.reason}", file=sys.stderr
