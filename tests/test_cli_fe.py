@@ -353,25 +353,13 @@ def test_identify_fits_a_bearing_probe_record_of_an_fe_rotor(tmp_path, capsys):
     at kc = 1e6 N/m, mu = 0.1 and written as CSV: `identify --node 0` from kc 50 % high
     and mu twice the truth gives them back (fit.json)."""
     from test_fe import _beam_rotor_matrices
+    from test_fe_identify import _record
     from test_fe_periodic import M_E as MASS
-    from test_fe_periodic import PHASE, SPEED
+    from test_fe_periodic import PHASE, SPEED, _beam_rotor
 
-    M, K, C, G = _beam_rotor_matrices(nodes=3, disk_node=1)
+    M, K, C, G = _beam_rotor_matrices(nodes=3, disk_node=1)  # _beam_rotor's
     np.savez(tmp_path / "beam.npz", M=M, K=K, C=C, G=G)
-    truth = rj.FERotor(
-        M, K, C, G, rub_node=1, delta=2e-5, kc=1e6, mu=0.1, imbalance={1: (MASS, PHASE)}
-    )
-    response = rj.simulate(
-        truth.observed_at(0),
-        speed=SPEED,
-        revolutions=80,
-        keep=4,
-        samples_per_revolution=32,
-        rtol=1e-11,
-        atol=1e-16,
-    ).check()
-    w = np.asarray(response.waveform)
-    rj.Orbit(np.asarray(response.t), w[:, 0], w[:, 2], SPEED).to_csv(tmp_path / "bearing.csv")
+    _record(_beam_rotor(2e-5), 0, 0.0).to_csv(tmp_path / "bearing.csv")
     argv = ["identify", str(tmp_path / "bearing.csv"), "--rotor", str(tmp_path / "beam.npz")]
     argv += ["--rub-node", "1", "--set", "delta=2e-5", "--set", "kc=1.5e6", "--set", "mu=0.2"]
     argv += ["--imbalance", f"1:{MASS!r}:{PHASE!r}", "--node", "0", "--speed", repr(SPEED)]
