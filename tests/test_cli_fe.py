@@ -371,3 +371,6 @@ def test_identify_fits_a_bearing_probe_record_of_an_fe_rotor(tmp_path, capsys):
     assert fit["values"]["kc"] == pytest.approx(1e6, rel=1e-4)
     assert fit["values"]["mu"] == pytest.approx(0.1, rel=1e-4)
     assert (run / "fit.png").stat().st_size > 10_000
+    saved = rj.load(run / "fit.nc")  # the Fit, its FE rotor's start and params included
+    assert float(saved.params.kc) == fit["values"]["kc"]
+    assert isinstance(saved.start, rj.FERotor) and saved.start.rub_node == 1

@@ -246,13 +246,7 @@ def run(args) -> int:
     values = _write_fit(folder / "fit.json", result)
     figure = folder / "fit.png"
     fit_figure(result).savefig(figure, dpi=120)
-    written = [record, values, figure]
-    try:
-        written.insert(2, save(result, folder / "fit.nc"))  # `rotorjax plot` redraws it
-    except TypeError as error:
-        if args.rotor is None:
-            raise
-        print(f"  fit.nc not written: {error}")  # the result files hold no FE rotor's Fit
+    written = [record, values, save(result, folder / "fit.nc"), figure]  # `plot` redraws it
     for path in written:
         print(f"  wrote {path}")
     if not bool(result.success):
