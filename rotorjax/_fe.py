@@ -612,7 +612,9 @@ class _FEField(eqx.Module):
         else:
             sin_tau, cos_tau = jnp.sin(tau), jnp.cos(tau)
         unbalance = p.cos_load * cos_tau + p.sin_load * sin_tau
-        load = static / n**2 - (p.damping / n + p.gyroscopic) @ v + unbalance
+        # Matrix times vector before the speed scales it: under `vmap` over speeds the
+        # matrices stay shared, so each product is one product over the batch.
+        load = static / n**2 - (p.damping @ v) / n - p.gyroscopic @ v + unbalance
         return jnp.concatenate([v, p.inverse_mass @ load])
 
     def switching(self, z):

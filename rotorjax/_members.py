@@ -586,6 +586,37 @@ def use_cpu_cores(count: int | None = None) -> int:
     return count
 
 
+def refuse_traced(caller: str, params, values) -> None:
+    """A clear `TypeError` when `params` or `values` are traced (`jax.grad`, `jax.jvp`,
+    `jax.jit` of a sweep): a sweep runs its chunks from the host (stores, devices,
+    progress), so it is not a differentiable path."""
+    leaves = jax.tree.leaves((params, values))
+    if any(isinstance(leaf, jax.core.Tracer) for leaf in leaves):
+        raise TypeError(
+            f"{caller}: a sweep is not differentiable or jittable (it runs its chunks from the "
+            "host, with its store and devices); differentiate rotorjax.simulate, or "
+            "jax.vmap of it over the members, instead"
+        )
+
+
+def shared_leaves(members):
+    """`(varying, shared)`: a batch of members split into the leaves that differ between
+    members (leading member axis kept) and those every member has alike (the member axis
+    dropped), so that a chunk vmaps over the first only (`eqx.combine` joins them). A
+    model's matrices, equal in every member of a sweep of its speed or a scalar field,
+    are then one matrix in the batch, not one per member. `RotorParams` members stay whole
+    (`shared` None): their leaves are scalars."""
+    if isinstance(members, RotorParams):
+        return members, None
+
+    def varies(a):
+        a = np.asarray(a)
+        return a.ndim == 0 or a.shape[0] < 2 or not bool(np.all(a == a[:1]))
+
+    varying, shared = eqx.partition(members, jax.tree.map(varies, members))
+    return varying, jax.tree.map(lambda a: np.asarray(a)[0], shared)
+
+
 def tree_take(tree, index):
     return jax.tree.map(lambda a: a[index], tree)
 

@@ -58,8 +58,10 @@ from ._members import (
     open_store,
     progress_bar,
     read_chunk,
+    refuse_traced,
     shard,
     sweep_definition,
+    shared_leaves,
     sweep_members,
     to_numpy,
     tree_take,
@@ -120,27 +122,49 @@ def _member_outputs(response, p, n, members: Members) -> dict:
 
 
 def _shard_members(local, mesh):
+    """`local(shared, *batched)` over the mesh: `shared` (the leaves every member has
+    alike, `shared_leaves`) replicated, the rest split along the members."""
     if mesh is None:
         return local
     # check_vma=False: diffrax's loops mix per-member and replicated values in the
     # branches of a cond, which the varying-axis checker rejects.
     return jax.shard_map(
-        local, mesh=mesh, in_specs=P("batch"), out_specs=P("batch"), check_vma=False
+        local,
+        mesh=mesh,
+        in_specs=(P(), P("batch"), P("batch"), P("batch")),
+        out_specs=P("batch"),
+        check_vma=False,
     )
 
 
+def _vmapped(member):
+    """`member(p, n, x)` vmapped over the members' own leaves, speeds and starts, with the
+    leaves they share (`shared`, None for none) broadcast: the shared matrices of a model
+    stay one matrix, so that its matrix-vector products are one product over the batch."""
+
+    def local(shared, params, speeds, x0s):
+        def one(p, n, x):
+            return member(p if shared is None else eqx.combine(p, shared), n, x)
+
+        return jax.vmap(one)(params, speeds, x0s)
+
+    return local
+
+
 @eqx.filter_jit
-def _independent_chunk(params, speeds, x0s, members: Members, mesh):
+def _independent_chunk(shared, params, speeds, x0s, members: Members, mesh):
     # `solve_by_revolution` chooses the derivative-free settings a sweep member needs.
     def member(p, n, x):
         response = solve_by_revolution(p, n, x, members.settings, members.window())
         return _member_outputs(response, p, n, members)
 
-    return _shard_members(jax.vmap(member), mesh)(params, speeds, x0s)
+    return _shard_members(_vmapped(member), mesh)(shared, params, speeds, x0s)
 
 
 @eqx.filter_jit
-def _lyapunov_chunk(params, speeds, x0s, members: Members, tolerance_revolutions: int, mesh):
+def _lyapunov_chunk(
+    shared, params, speeds, x0s, members: Members, tolerance_revolutions: int, mesh
+):
     """Members with exponents: `rotorjax.lyapunov`'s computation (`estimate_exponents`, one tangent
     vector), vmapped; its states at the start of every revolution of the window are the
     Poincaré points."""
@@ -155,7 +179,8 @@ def _lyapunov_chunk(params, speeds, x0s, members: Members, tolerance_revolutions
         nan = jnp.asarray(jnp.nan)
         final = jnp.where(success, out["final_state"], nan)
         return dict(
-            poincare=jnp.where(success, out["poincare"], nan),
+            # The observed node's (u_x, u_x', u_y, u_y') of the whole states (a model's).
+            poincare=jnp.where(success, as_model(p).output(out["poincare"]), nan),
             final_state=final,
             success=success,
             result=recode(code, EXPONENT_OUTCOMES, Sweep.outcomes),
@@ -169,22 +194,26 @@ def _lyapunov_chunk(params, speeds, x0s, members: Members, tolerance_revolutions
             lyapunov_tolerance_error=jnp.where(success, out["tolerance_error"], nan),
         )
 
-    return _shard_members(jax.vmap(member), mesh)(params, speeds, x0s)
+    return _shard_members(_vmapped(member), mesh)(shared, params, speeds, x0s)
 
 
 @eqx.filter_jit
-def _follow_chunk(params, speeds, starts, members: Members, mesh):
-    def branch(p, n, start):
-        def member(x, pn):
-            response = solve_by_revolution(pn[0], pn[1], x, members.settings, members.window())
-            # A failed member hands on the state it started from, so that the rest of the
-            # branch goes on from the last good attractor instead of from NaN.
-            x_next = jnp.where(response.success, response.final_state, x)
-            return x_next, _member_outputs(response, pn[0], pn[1], members)
+def _follow_chunk(shared, params, speeds, starts, members: Members, mesh):
+    def local(shared, params, speeds, starts):
+        def branch(p, n, start):
+            def member(x, pn):
+                pm = pn[0] if shared is None else eqx.combine(pn[0], shared)
+                response = solve_by_revolution(pm, pn[1], x, members.settings, members.window())
+                # A failed member hands on the state it started from, so that the rest of
+                # the branch goes on from the last good attractor instead of from NaN.
+                x_next = jnp.where(response.success, response.final_state, x)
+                return x_next, _member_outputs(response, pm, pn[1], members)
 
-        return jax.lax.scan(member, start, (p, n))
+            return jax.lax.scan(member, start, (p, n))
 
-    return _shard_members(jax.vmap(branch), mesh)(params, speeds, starts)
+        return jax.vmap(branch)(params, speeds, starts)
+
+    return _shard_members(local, mesh)(shared, params, speeds, starts)
 
 
 def sweep(
@@ -264,8 +293,9 @@ def sweep(
     - `lyapunov`: also compute each member's largest Lyapunov exponent over the `keep`
       kept revolutions, by the tangent propagation of `rotorjax.lyapunov` vmapped over the
       members (`Sweep.lyapunov`, its standard error and tolerance error); the Poincaré
-      points are then the states the tangent propagation passes at every revolution.
-      Independent mode only. Costs are in `benchmarks/regime_map.py`'s output.
+      points are then the states the tangent propagation passes at every revolution (a
+      model's observed node's, for an `FERotor`, whose tangent vector has its state's
+      size). Independent mode only. Costs are in `benchmarks/regime_map.py`'s output.
     - `tolerance_revolutions`: with `lyapunov`, revolutions of `lyapunov`'s tolerance check
       per member (default 0: none; the check roughly adds 3.5 times its revolutions' cost).
     - `spectra`: also keep each member's full spectrum of its kept revolutions
@@ -285,6 +315,14 @@ def sweep(
       unbalanced sweep's to the integration error (chunk neighbours round differently in
       the last bit).
 
+    A model's leaves that every member has alike (an `FERotor`'s matrices and basis, in a
+    sweep of its speed or a scalar field) enter the members' `vmap` once, not once per
+    member, so that its matrix-vector products are one product over the members.
+
+    A sweep is not differentiable (its chunks run from the host): traced `params` or values
+    (`jax.grad`, `jax.jvp`, `jax.jit`) are refused with a `TypeError`; differentiate
+    `simulate`, or `jax.vmap` of it.
+
     **Returns:** a `Sweep`. Failed members (step budget exhausted, divergence) have
     `success=False` and NaN Poincaré points; the other members are unaffected.
     `Sweep.classification` gives each member's verdict.
@@ -302,6 +340,8 @@ def sweep(
     the device count changes no bit (at a higher cost per step).
     """
     caller = "sweep"
+    grid_values = name if isinstance(name, dict) else None
+    refuse_traced(caller, params, (values, grid_values, speed_ratio, speed, x0))
     names, values, grid = controls(caller, name, values, mode)
     counts = (revolutions, keep, tolerance_revolutions)
     revolutions, keep, tolerance_revolutions, spectra = checked_counts(
@@ -323,11 +363,6 @@ def sweep(
     )
     if jnp.ndim(params.delta) != 0:
         raise ValueError("sweep: params must be one parameter set (scalar fields), not a batch")
-    if lyapunov and not isinstance(params, RotorParams):
-        raise TypeError(
-            f"sweep: lyapunov=True is available for RotorParams only, not yet for an "
-            f"{type(params).__name__}; sweep it without exponents, or call rotorjax.lyapunov"
-        )
     values, shape, (members, speeds, x0s, started) = sweep_members(
         caller, params, (names, values, grid), mode, (speed_ratio, speed), x0, contact
     )
@@ -404,6 +439,7 @@ def _run_independent(
     chunk_size, store, writer = execution.chunk_size, execution.store, execution.writer
     devices, keep, spectra = execution.devices, static.keep, static.spectra
     batch = speeds.size
+    members, shared = shared_leaves(members)
     n_devices = len(devices)
     mesh = Mesh(np.array(devices), ("batch",)) if n_devices > 1 else None
     # Every chunk is padded to the same width, so that one compilation serves the whole
@@ -416,7 +452,9 @@ def _run_independent(
     def chunk(lo, hi, run):
         take = np.minimum(np.arange(lo, lo + width), hi - 1)
         inputs = shard((tree_take(members, take), speeds[take], x0s[take]), mesh, P("batch"))
-        return {k: to_numpy(v)[: hi - lo] for k, v in run(*inputs).items()}
+        return {
+            k: to_numpy(v)[: hi - lo] for k, v in run(shard(shared, mesh, P()), *inputs).items()
+        }
 
     order = None
     if balance:
@@ -487,6 +525,7 @@ def _run_follow(members, speeds, x0s, static: Members, execution: _Execution) ->
     chunk_size, store, writer = execution.chunk_size, execution.store, execution.writer
     devices, keep, spectra = execution.devices, static.keep, static.spectra
     half = speeds.size // 2
+    members, shared = shared_leaves(members)
     # Branch axis first: (2, half) for upward and downward continuation.
     branch_params = jax.tree.map(
         lambda a: np.asarray(a).reshape((2, half) + np.shape(a)[1:]), members
@@ -510,7 +549,7 @@ def _run_follow(members, speeds, x0s, static: Members, execution: _Execution) ->
                     mesh,
                     P("batch"),
                 )
-                _, out = _follow_chunk(*inputs, static, mesh)
+                _, out = _follow_chunk(shard(shared, mesh, P()), *inputs, static, mesh)
                 arrays = {k: to_numpy(v)[:, : hi - lo] for k, v in out.items()}
                 arrays["next_state"] = follow_carry(arrays, state)
                 writer = writer and write_chunk(store, index, arrays)
