@@ -16,12 +16,14 @@ from a reference solution, in units of the clearance delta.
   and run time (the second call, after jit) are printed separately.
 - The reference: rotorjax at rtol 1e-11, atol 1e-16 with `--reference-modes` modes (full
   order where 0): the explicit full-order solve is too slow for a default run here.
-- The sweep: 64 speeds (0.8 to 1.6 times 1200 rpm) of the 12-mode rotor, `jax.vmap` of
-  `simulate` over speed, against
-  `rotorjax.sweep` of the two-DOF model (benchmarks/sweep.py's Fig. 4 case) over as many
-  speeds and revolutions: wall time per member-revolution, after compilation.
+- The sweep: `rotorjax.sweep` of the 12-mode rotor over 64 speeds (0.8 to 1.6 times 1200
+  rpm, from rest), against `rotorjax.sweep` of the two-DOF model (benchmarks/sweep.py's
+  Fig. 4 case) over as many speeds and revolutions, both at the sweep's default rtol 1e-9,
+  atol 1e-13: wall time per member-revolution after compilation, steps per revolution and
+  time per member-step (`--sweep-only`: this part alone).
 
     python benchmarks/fe.py
+    python benchmarks/fe.py --sweep-only
     python benchmarks/fe.py --markdown docs/benchmarks.md
 
 Needs ROSS (the `[ross]` extra).
@@ -29,6 +31,7 @@ Needs ROSS (the `[ross]` extra).
 
 import argparse
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -59,6 +62,7 @@ def main(argv=None) -> int:
     parser.add_argument("--atol", type=float, default=1e-11)
     parser.add_argument("--members", type=int, default=64)
     parser.add_argument("--sweep-revolutions", type=int, default=10)
+    parser.add_argument("--sweep-only", action="store_true", help="only the sweep section")
     parser.add_argument("--markdown", metavar="PATH", default=None)
     args = parser.parse_args(argv)
     with recorded(args.markdown, "fe", argv):
@@ -166,48 +170,45 @@ def _trajectories(args, ross_rotor):
         print(f"    {name:28s} {wall / t:8.1f} x  ({verdict}: {e:.2e} vs {err:.2e} delta)")
 
 
+def _sweep_cost(label, model, control, values, revolutions, x0=None):
+    """Run `rotorjax.sweep` twice (compile, then run) and print its cost; returns the cost
+    per member-revolution (us)."""
+
+    def run():
+        out = rotorjax.sweep(
+            model, control, values, revolutions=revolutions, keep=1, x0=x0, progress=False
+        )
+        return out.num_steps, out.success
+
+    _, first = _timed(run)
+    (steps, ok), wall = _timed(run)
+    members = len(values)
+    steps = float(np.sum(steps))
+    per = wall / (members * revolutions) * 1e6
+    print(
+        f"  {label:34s} {wall:7.2f} s run, compile {max(first - wall, 0):5.1f} s, "
+        f"{per:8.1f} us per member-revolution ({int(np.sum(np.asarray(ok)))}/{members} "
+        f"succeeded), {steps / (members * revolutions):4.0f} steps/rev, "
+        f"{wall / steps * 1e6:6.2f} us per member-step"
+    )
+    return per
+
+
 def _sweep(args, ross_rotor):
     B, N = args.members, args.sweep_revolutions
     fe = _rotor(ross_rotor, 12)
-    speeds = jnp.linspace(0.8, 1.6, B) * SPEED
-
-    @jax.jit
-    def fe_sweep(speeds):
-        def one(speed):
-            response = _simulate(fe, 1e-9, 1e-13, speed=speed, revolutions=N, keep=1)
-            return response.num_steps, response.success
-
-        return jax.vmap(one)(speeds)
-
-    _, first = _timed(lambda: fe_sweep(speeds))
-    (steps_fe, ok), t_fe = _timed(lambda: fe_sweep(speeds))
+    print(
+        f"\nSweep: rotorjax.sweep, {B} speeds x {N} revolutions, rtol 1e-9, atol 1e-13 (its "
+        f"defaults; run after jit, compile separately); the 12-mode FERotor over 0.8-1.6 x "
+        f"1200 rpm from rest ({fe.state_size} states), the two-DOF model "
+        f"(benchmarks/sweep.py's Fig. 4 case) over speed_ratio 1.3-1.8"
+    )
+    speeds = np.linspace(0.8, 1.6, B) * SPEED
+    per_fe = _sweep_cost("12-mode FERotor", fe, "speed", speeds, N, np.zeros(fe.state_size))
     params = presets.symmetric(1, c=4820.0)
-    ratios = np.linspace(1.3, 1.8, B)
-
-    def two_dof():
-        sweep = rotorjax.sweep(params, "speed_ratio", ratios, revolutions=N, keep=1, progress=False)
-        return sweep.num_steps
-
-    _, first_2 = _timed(two_dof)
-    steps_2, t_2 = _timed(two_dof)
-    steps_fe, steps_2 = float(np.sum(steps_fe)), float(np.sum(steps_2))
-    per_fe, per_2 = t_fe / (B * N) * 1e6, t_2 / (B * N) * 1e6
-    print(
-        f"\nSweep: {B} speeds x {N} revolutions, rtol 1e-9, atol 1e-13 (run after jit; "
-        f"compile separately)"
-    )
-    print(
-        f"  12-mode FERotor (jax.vmap of simulate): {t_fe:7.2f} s run, compile "
-        f"{max(first - t_fe, 0):.1f} s, {per_fe:8.1f} us per member-revolution "
-        f"({int(np.sum(np.asarray(ok)))}/{B} succeeded), {steps_fe / (B * N):.0f} steps/rev, "
-        f"{t_fe / steps_fe * 1e6:.2f} us per member-step"
-    )
-    print(
-        f"  two-DOF RotorParams (rotorjax.sweep):   {t_2:7.2f} s run, compile "
-        f"{max(first_2 - t_2, 0):.1f} s, {per_2:8.1f} us per member-revolution, "
-        f"{steps_2 / (B * N):.0f} steps/rev, {t_2 / steps_2 * 1e6:.2f} us per member-step"
-    )
+    per_2 = _sweep_cost("two-DOF RotorParams", params, "speed_ratio", np.linspace(1.3, 1.8, B), N)
     print(f"  ratio FERotor / two-DOF per member-revolution: {per_fe / per_2:.1f} (target <= 3)")
+    print(f"  load average at the end of the sweeps: {os.getloadavg()[0]:.1f}")
 
 
 def _benchmark(args) -> int:
@@ -218,7 +219,8 @@ def _benchmark(args) -> int:
         return 1
     print(f"jax {jax.__version__} on {jax.devices()[0].platform}, {len(jax.devices())} device(s)")
     ross_rotor = ross.rotor_example_with_damping()
-    _trajectories(args, ross_rotor)
+    if not args.sweep_only:
+        _trajectories(args, ross_rotor)
     _sweep(args, ross_rotor)
     return 0
 
