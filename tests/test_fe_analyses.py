@@ -142,7 +142,6 @@ def test_follow_sweep_carries_the_whole_state():
         ("delta", [-1e-5], dict(speed_ratio=1.5), "'delta' must be finite and > 0"),
         ("speed_ratio", [1.5], dict(x0=np.zeros(4)), r"shape \(16,\)"),
         ("speed_ratio", [1.5], dict(x0="rest"), "x0 must be None, 'equilibrium' or a state"),
-        ("speed_ratio", [1.5], dict(lyapunov=True), "lyapunov=True is available for RotorParams"),
     ],
 )
 def test_sweep_refusals_name_the_fe_rotor(name, values, kwargs, match):
@@ -304,3 +303,68 @@ def test_a_reduced_rotor_round_trips_and_starts_from_the_full_equilibrium(tmp_pa
     np.testing.assert_allclose(
         np.asarray(reduced.rub_output(state)), np.asarray(ROTOR.rub_output(full)), atol=1e-9 * DELTA
     )
+
+
+@pytest.mark.slow
+def test_fe_sweep_exponents_equal_lyapunov_member_by_member():
+    # lyapunov=True on an FERotor: each member's exponent and final state against
+    # `rotorjax.lyapunov` on that member, and its Poincare points (the observed node's)
+    # against `simulate`'s, with the same solver (UnrolledTsit5) and tolerances: the same
+    # computation batched, apart in the rounding that the rubbing (chaotic at these
+    # speeds) transient amplifies.
+    ratios = np.array([1.2, 1.5])
+    options = dict(rtol=1e-9, atol=1e-13)
+    s = rj.sweep(
+        ROTOR,
+        "speed_ratio",
+        ratios,
+        revolutions=6,
+        keep=3,
+        lyapunov=True,
+        progress=False,
+        **options,
+    ).check()
+    assert s.poincare.shape == (2, 3, 4) and s.final_state.shape == (2, ROTOR.state_size)
+    exponents, finals, points = [], [], []
+    for i, ratio in enumerate(ratios):
+        single = rj.lyapunov(
+            ROTOR,
+            speed_ratio=float(ratio),
+            revolutions=6,
+            transient=3,
+            solver=rj.UnrolledTsit5(),
+            **options,
+        ).check()
+        exponents.append(abs(float(s.lyapunov[i]) - float(single)))
+        final = ROTOR.output(np.asarray(single.final_state))
+        finals.append(np.abs(np.asarray(ROTOR.output(s.final_state[i])) - final).max())
+        # The observed node's Poincare points of the kept revolutions, as simulate's (the
+        # convention tests/test_maps.py checks for RotorParams).
+        reference = rj.simulate(
+            ROTOR, float(ratio), revolutions=6, keep=3, samples_per_revolution=1, **options
+        ).check()
+        points.append(np.abs(np.asarray(s.poincare[i] - reference.poincare)).max())
+    # Measured: exponents 5.5e-10 and 2.8e-7 per revolution apart, final states 5.5e-10 and
+    # 4.8e-8 delta (the second member is chaotic).
+    assert max(exponents) < 1e-5 and max(finals) < 1e-5 * DELTA
+    # simulate steps off the kink (the sweep lands on it): the same points to the
+    # integration error on a contracting member (measured 1.9e-7 delta), as
+    # tests/test_maps.py compares them; a chaotic member's differ more (1.2e-5 delta).
+    contracting = np.asarray(s.lyapunov) < 0
+    assert contracting.any()
+    assert np.max(np.array(points)[contracting]) < 1e-5 * DELTA
+
+
+def test_fe_sweep_refuses_derivatives_clearly():
+    import jax
+
+    def radius(kc):
+        import equinox as eqx
+
+        rotor = eqx.tree_at(lambda r: r.kc, ROTOR, kc)
+        s = rj.sweep(rotor, "speed_ratio", [1.5], revolutions=2, keep=1, progress=False)
+        return s.poincare.sum()
+
+    for transform in (jax.grad, lambda f: lambda x: jax.jvp(f, (x,), (1.0,))[1]):
+        with pytest.raises(TypeError, match="sweep: a sweep is not differentiable"):
+            transform(radius)(KC)
