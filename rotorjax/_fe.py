@@ -28,6 +28,12 @@ the unbalance entering at its node's $x, y$ rows; $M^{-1}$ is formed once per so
 The output map (`FERotor.output`) gives the rub node's $(u_x, u_x', u_y, u_y')$, the four
 columns that `Response` keeps and every analysis reads.
 
+**The stator** (`rotorjax._fe_stator`): the clearance circle is centred at `stator_offset`
+plus, for a flexible stator (a mass on springs and dampers in $x$ and $y$), its
+displacement; the contact law acts on the rub node's displacement and velocity relative to
+that centre (`FERotor.contact_output`), and a flexible stator's four states follow the
+rotor's in the integrated state.
+
 **Modal reduction** (`modes=k`): $q = T\eta$ with the basis $T$ (dofs x r) of the k lowest
 undamped modes of the non-rotating rotor ($K\varphi = \omega^2 M\varphi$, mass-normalised)
 and a static correction: the static deflections $K^{-1}e_j$ under unit loads at the $x, y$
@@ -53,6 +59,7 @@ import numpy as np
 
 from ._contact import AbstractContact, HardContact
 from ._custom_types import Array, Float, Scalar, State
+from ._fe_stator import check_offset, check_stator, stator_rates
 from ._params import ParameterError, concrete_value
 from ._statics import condensed_equilibrium_solve
 from ._vector_field import DIVERGENCE_CLEARANCES, DIVERGENCE_STATIC, AbstractModel, sincos
@@ -226,6 +233,14 @@ class FERotor(AbstractModel):
       keeps in its static correction, e.g. the bearing probes' nodes that `observed_at` will
       read; default none. `observed_at` keeps the basis (the same model): at a node outside
       the corrected set its output is the modal reconstruction.
+    - `stator_offset`: the stator's centre $(o_x, o_y)$ (m) at rest, the centre of the
+      clearance circle; default (0, 0) (`rotorjax._fe_stator`: the contact acts on the rub
+      node's displacement relative to the stator's centre, `contact_output`).
+    - `stator_mass` (kg, > 0), `stator_kx`, `stator_ky` (N/m, > 0), `stator_cx`,
+      `stator_cy` (N s/m, >= 0, default 0): a flexible stator on springs and dampers to the
+      ground, without gravity, pushed by $-f_c$; its $(u_{sx}, u_{sx}', u_{sy}, u_{sy}')$
+      follow the rotor's in the state (physical, also with `modes`), read by
+      `stator_output`. None (default): a rigid stator.
 
     Speeds: `speed_ratio` is relative to `omega_bar`, the lowest undamped natural frequency
     of the non-rotating rotor without contact.
@@ -249,6 +264,12 @@ class FERotor(AbstractModel):
     imbalance_phase: Float[Array, " unbalances"]
     g: Scalar
     basis: Matrix | None
+    stator_offset: Float[Array, "2"]
+    stator_mass: Scalar | None
+    stator_kx: Scalar | None
+    stator_ky: Scalar | None
+    stator_cx: Scalar | None
+    stator_cy: Scalar | None
     rub_node: int = eqx.field(static=True)
     imbalance_nodes: tuple = eqx.field(static=True)
     probe_node: int | None = eqx.field(static=True)
@@ -271,6 +292,12 @@ class FERotor(AbstractModel):
         probe_node: int | None = None,
         modes: int | None = None,
         probe_nodes: tuple = (),
+        stator_offset=(0.0, 0.0),
+        stator_mass=None,
+        stator_kx=None,
+        stator_ky=None,
+        stator_cx=None,
+        stator_cy=None,
     ):
         self.M = _matrix("M", M)
         dofs = self.M.shape[0]
@@ -306,6 +333,10 @@ class FERotor(AbstractModel):
         self.probe_nodes = tuple(_check_node("probe_nodes", k, nodes) for k in probe_nodes)
         self.modes = _check_modes(modes, dofs)
         self.basis = None if self.modes is None else self._basis()
+        self.stator_offset = check_offset(stator_offset)
+        stator = check_stator(stator_mass, stator_kx, stator_ky, stator_cx, stator_cy)
+        for name, value in stator.items():
+            setattr(self, name, value)
 
     def _basis(self):
         """The reduction basis (module docstring) from the concrete M and K."""
@@ -338,8 +369,9 @@ class FERotor(AbstractModel):
     @property
     def state_size(self) -> int:
         r"""The length of the integrated state: $(q, q')$, twice the DOFs, or $(\eta,
-        \eta')$ of a reduced model."""
-        return 2 * self.coordinates
+        \eta')$ of a reduced model; a flexible stator's four states
+        $(u_{sx}, u_{sx}', u_{sy}, u_{sy}')$ follow (`rotorjax._fe_stator`)."""
+        return 2 * self.coordinates + (0 if self.stator_mass is None else 4)
 
     def _project(self, a):
         """A matrix (or, with `a` 1-D, a load) in the integrated coordinates: $T^T a T$ and
@@ -358,13 +390,13 @@ class FERotor(AbstractModel):
 
     def full_state(self, states):
         r"""The whole state $(q, q')$ (..., 2 dofs) of integrated `states` (..., `state_size`):
-        $(T\eta, T\eta')$ for a reduced model, `states` itself at full order."""
+        $(T\eta, T\eta')$ for a reduced model, `states` itself at full order; a flexible
+        stator's four states follow unchanged (the full-order model's state)."""
         if self.basis is None:
             return states
         n = self.coordinates
-        return jnp.concatenate(
-            [states[..., :n] @ self.basis.T, states[..., n:] @ self.basis.T], axis=-1
-        )
+        parts = [states[..., :n] @ self.basis.T, states[..., n : 2 * n] @ self.basis.T]
+        return jnp.concatenate([*parts, states[..., 2 * n :]], axis=-1)
 
     def _dof(self, node: int, direction: int) -> int:
         return self.dofs_per_node * node + direction
@@ -424,13 +456,15 @@ class FERotor(AbstractModel):
 
     def initial_state(self):
         """The static deflection under gravity, $K q = f_g$ (in the integrated coordinates),
-        with zero velocity."""
+        with zero velocity; a flexible stator at rest."""
         q = jnp.linalg.solve(self._project(self.K), self._project(self.gravity_force()))
-        return jnp.concatenate([q, jnp.zeros_like(q)])
+        stator = jnp.zeros(0 if self.stator_mass is None else 4)
+        return jnp.concatenate([q, jnp.zeros_like(q), stator])
 
     def divergence_bound(self) -> Scalar:
-        r"""$\max(100\,\delta, 10\,|u_s|)$ (m), $u_s$ the rub node's static deflection."""
-        out = self.rub_output(self.initial_state())
+        r"""$\max(100\,\delta, 10\,|w_s|)$ (m), $w_s$ the rub node's static deflection
+        relative to the stator's centre (`contact_output`)."""
+        out = self.contact_output(self.initial_state())
         static = jnp.hypot(out[0], out[2])
         static = jnp.where(jnp.isfinite(static), static, 0.0)
         return jnp.maximum(DIVERGENCE_CLEARANCES * self.delta, DIVERGENCE_STATIC * static)
@@ -454,7 +488,7 @@ class FERotor(AbstractModel):
         """Node `node`'s $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`)."""
         n = self.coordinates
         rows = self._rows(node)
-        u, v = states[..., :n] @ rows.T, states[..., n:] @ rows.T
+        u, v = states[..., :n] @ rows.T, states[..., n : 2 * n] @ rows.T
         return jnp.stack([u[..., 0], v[..., 0], u[..., 1], v[..., 1]], axis=-1)
 
     def output(self, states) -> State:
@@ -466,6 +500,25 @@ class FERotor(AbstractModel):
     def rub_output(self, states) -> State:
         """The rub node's $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`)."""
         return self.node_output(states, self.rub_node)
+
+    def stator_output(self, states) -> State:
+        r"""The stator's $(u_{sx}, u_{sx}', u_{sy}, u_{sy}')$ (m, primes $d/d\tau$) of
+        `states` (..., `state_size`), from its rest position (the offset not included):
+        the flexible stator's four states, zeros for a rigid stator."""
+        states = jnp.asarray(states)
+        if self.stator_mass is None:
+            return jnp.zeros(states.shape[:-1] + (4,), states.dtype)
+        return states[..., 2 * self.coordinates :]
+
+    def contact_output(self, states) -> State:
+        r"""The rub node's $(w_x, w_x', w_y, w_y')$ relative to the stator's centre, of
+        `states` (..., `state_size`): $w = u_{rub} - u_s - o$, $w' = u_{rub}' - u_s'$
+        (`rotorjax._fe_stator`), what the contact law acts on."""
+        out = self.rub_output(states)
+        if self.stator_mass is not None:
+            out = out - self.stator_output(states)
+        ox, oy = self.stator_offset[0], self.stator_offset[1]
+        return out - jnp.stack([ox, jnp.zeros_like(ox), oy, jnp.zeros_like(oy)])
 
     @classmethod
     def from_ross(
@@ -482,6 +535,12 @@ class FERotor(AbstractModel):
         probe_node: int | None = None,
         modes: int | None = None,
         probe_nodes: tuple = (),
+        stator_offset=(0.0, 0.0),
+        stator_mass=None,
+        stator_kx=None,
+        stator_ky=None,
+        stator_cx=None,
+        stator_cy=None,
     ) -> "FERotor":
         r"""The lateral `FERotor` of a ROSS rotor (`ross.Rotor`, ROSS 2.3: `pip install
         rotorjax[ross]`), with a rub at `rub_node`.
@@ -500,7 +559,9 @@ class FERotor(AbstractModel):
           None: the bearings' only value, where none depends on speed (otherwise a
           `ValueError` naming `speed`).
         - `rub_node`, `delta`, `kc`, `mu`, `imbalance`, `g`, `probe_node`, `modes`,
-          `probe_nodes`: as `FERotor` (`modes=k`: the reduced model of its k lowest modes).
+          `probe_nodes`, `stator_offset`, `stator_mass`, `stator_kx`, `stator_ky`,
+          `stator_cx`, `stator_cy`: as `FERotor` (`modes=k`: the reduced model of its k
+          lowest modes).
 
         **Returns:** the `FERotor`. Without ROSS, an `ImportError` saying `pip install
         rotorjax[ross]`.
@@ -519,6 +580,12 @@ class FERotor(AbstractModel):
             probe_node=probe_node,
             modes=modes,
             probe_nodes=probe_nodes,
+            stator_offset=stator_offset,
+            stator_mass=stator_mass,
+            stator_kx=stator_kx,
+            stator_ky=stator_ky,
+            stator_cx=stator_cx,
+            stator_cy=stator_cy,
         )
 
     def natural_frequencies(self, speed) -> np.ndarray:
@@ -565,10 +632,11 @@ class FERotor(AbstractModel):
         equilibrium lies in the span of the static correction (gravity's and the rub
         node's load shapes), so the projection is exact."""
         state, ok, residual = condensed_equilibrium_solve(self, contact)
+        dofs = self.M.shape[0]
         if self.basis is not None:
-            q = state[: self.M.shape[0]]
+            q = state[:dofs]
             eta = self.basis.T @ (self.M @ q)
-            state = jnp.concatenate([eta, jnp.zeros_like(eta)])
+            state = jnp.concatenate([eta, jnp.zeros_like(eta), state[2 * dofs :]])
         return state, ok, residual
 
 
@@ -601,8 +669,8 @@ class _FEField(eqx.Module):
     def __call__(self, tau, z, args=None):
         rotor, n, p = self.rotor, self.speed, self.projected
         size = rotor.coordinates
-        q, v = z[:size], z[size:]
-        ux, vx, uy, vy = rotor.rub_output(z)
+        q, v = z[:size], z[size : 2 * size]
+        ux, vx, uy, vy = rotor.contact_output(z)
         fx, fy = self.contact.force(
             ux, uy, rotor.kc, rotor.mu, rotor.delta, vx=n * vx, vy=n * vy, speed=n
         )
@@ -613,7 +681,10 @@ class _FEField(eqx.Module):
             sin_tau, cos_tau = jnp.sin(tau), jnp.cos(tau)
         unbalance = p.cos_load * cos_tau + p.sin_load * sin_tau
         load = static / n**2 - (p.damping / n + p.gyroscopic) @ v + unbalance
-        return jnp.concatenate([v, p.inverse_mass @ load])
+        rates = [v, p.inverse_mass @ load]
+        if rotor.stator_mass is not None:
+            rates.append(stator_rates(rotor, z[2 * size :], jnp.stack([fx, fy]), n))
+        return jnp.concatenate(rates)
 
     def switching(self, z):
         r"""The contact law's switching function at the rub node and its $\tau$-derivative,
@@ -621,7 +692,7 @@ class _FEField(eqx.Module):
         rotor = self.rotor
         if self.contact.switching(jnp.zeros(()), jnp.zeros(()), rotor.delta) is None:
             return None
-        ux, vx, uy, vy = rotor.rub_output(z)
+        ux, vx, uy, vy = rotor.contact_output(z)
 
         def g(ux, uy):
             return self.contact.switching(ux, uy, rotor.delta)

@@ -59,7 +59,7 @@ class _Beyond(eqx.Module):
     model: AbstractModel
 
     def __call__(self, t, y, args, **kwargs):
-        u = self.model.rub_output(y)
+        u = self.model.contact_output(y)
         return u[0] * u[0] + u[2] * u[2] > self.bound * self.bound
 
 

@@ -71,11 +71,13 @@ class Members(NamedTuple):
 
 def model_controls(model) -> tuple[str, ...]:
     """The fields a sweep of a model other than `RotorParams` (an `FERotor`) can vary: its
-    scalar leaves (delta, kc, mu, g), read from the model."""
+    scalar leaves (delta, kc, mu, g; a flexible stator's), read from the model."""
     return tuple(
         f.name
         for f in dataclasses.fields(model)
-        if not f.metadata.get("static") and np.ndim(getattr(model, f.name)) == 0
+        if not f.metadata.get("static")
+        and getattr(model, f.name) is not None
+        and np.ndim(getattr(model, f.name)) == 0
     )
 
 
@@ -97,7 +99,7 @@ def _model_members(model, names, values):
                 f"{', '.join(allowed)}; got {name!r}"
             )
         column = values[:, i]
-        strict = name == "delta"
+        strict = name in ("delta", "stator_mass", "stator_kx", "stator_ky")
         if not np.all(np.isfinite(column) & ((column > 0) if strict else (column >= 0))):
             bound = "> 0" if strict else ">= 0"
             raise ValueError(

@@ -83,7 +83,7 @@ def _orbit_points(
         scale=params.delta,
     )
     ys = sol.ys / params.delta
-    rub = model.rub_output(ys[:-1])
+    rub = model.contact_output(ys[:-1])
     r = jnp.hypot(rub[:, 0], rub[:, 2])
     i = jnp.argmax(r)
     r0, r1, r2 = r[(i - 1) % n], r[i], r[(i + 1) % n]

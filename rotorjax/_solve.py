@@ -167,7 +167,7 @@ def check_initial_state(params: RotorParams, x0: State, caller: str) -> None:
     bound = concrete_value(as_model(params).divergence_bound() / DIVERGENCE_CLEARANCES * 10.0)
     if delta is None or bound is None:
         return
-    u = np.asarray(as_model(params).rub_output(x))
+    u = np.asarray(as_model(params).contact_output(x))
     r = np.hypot(u[..., 0], u[..., 2])
     if np.any(r > bound):
         warnings.warn(
@@ -429,7 +429,7 @@ def _response(params, speed, x0, settings: Integration, window: Window, ys, stat
         (stats.code == 0) & ~jnp.all(jnp.isfinite(ys)), Response.code(RESULTS.nonfinite), stats.code
     )
     model = as_model(params)
-    start = model.rub_output(jnp.asarray(x0, dtype=jnp.float64))
+    start = model.contact_output(jnp.asarray(x0, dtype=jnp.float64))
     beyond = jnp.hypot(start[0], start[2]) > model.divergence_bound()
     code = jnp.where(beyond, Response.code(RESULTS.diverged), code)
     invalid = invalid_inputs(params, contact, speed, x0, rtol, atol)
@@ -554,7 +554,7 @@ def flow_map(
     sol, _ = integrate(model, settings, speed, z * params.delta, span, step_ts=step_ts)
     out = sol.ys[-1] / params.delta
     ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(out))
-    rub = model.rub_output(z)
+    rub = model.contact_output(z)
     beyond = jnp.hypot(rub[0], rub[2]) * params.delta > model.divergence_bound()
     bad = invalid_inputs(params, settings.contact, speed, z, settings.rtol, settings.atol)
     return out, ok & ~beyond & ~bad

@@ -11,6 +11,7 @@ import optimistix as optx
 
 from ._contact import AbstractContact, HardContact
 from ._custom_types import State
+from ._fe_stator import stator_compliance
 from ._params import RotorParams
 
 
@@ -90,18 +91,25 @@ def _condensed_residual(u_scaled, args):
 @eqx.filter_jit
 def condensed_equilibrium_solve(rotor, contact: AbstractContact):
     r"""The static equilibrium with contact of a linear rotor with a rub at one node (an
-    `FERotor`): $K q = f_g + P f_c(P^T q)$, $P$ placing the rub node's $(x, y)$ force.
+    `FERotor`): $K q = f_g + P f_c(w)$ with $w = P^T q - u_s - o$ the rub displacement
+    relative to the stator's centre, $P$ placing the rub node's $(x, y)$ force, $o$ the
+    stator's offset and $u_s$ a flexible stator's displacement, $k_s u_s = -f_c$ (zero for
+    a rigid stator).
 
-    Static condensation: $q = K^{-1}(f_g + P f_c)$, so the rub displacement $u = P^T q$
-    solves the two equations $u = u_s + F f_c(u)$ with $u_s = P^T K^{-1} f_g$ and the
-    compliance $F = P^T K^{-1} P$; Newton's method (optimistix) from $u_s$, then $q$ from
-    $u$. Returns (the state $(q, 0)$, ok, the residual in clearances). Traceable."""
+    Static condensation: $q = K^{-1}(f_g + P f_c)$ and $u_s = -k_s^{-1} f_c$, so $w$ solves
+    the two equations $w = w_s + F f_c(w)$ with $w_s = P^T K^{-1} f_g - o$ and the compliance
+    $F = P^T K^{-1} P + k_s^{-1}$ (`stator_compliance`); Newton's method (optimistix) from
+    $w_s$, then $q$ and $u_s$ from $w$. Returns (the state $(q, 0)$, with a flexible
+    stator's $(u_{sx}, 0, u_{sy}, 0)$ after it, ok, the residual in clearances).
+    Traceable."""
+
     dofs = rotor.K.shape[0]
     x = rotor.dofs_per_node * rotor.rub_node
     place = jnp.zeros((dofs, 2)).at[x, 0].set(1.0).at[x + 1, 1].set(1.0)
     gravity = rotor.gravity_force()
     deflection = jnp.linalg.solve(rotor.K, jnp.concatenate([gravity[:, None], place], axis=1))
-    static, compliance = deflection[:, 0] @ place, place.T @ deflection[:, 1:]
+    static = deflection[:, 0] @ place - rotor.stator_offset
+    compliance = place.T @ deflection[:, 1:] + stator_compliance(rotor)
     args = (rotor, contact, static, compliance)
     sol = optx.root_find(
         _condensed_residual,
@@ -119,4 +127,8 @@ def condensed_equilibrium_solve(rotor, contact: AbstractContact):
     u = sol.value * rotor.delta
     fx, fy = contact.force(u[0], u[1], rotor.kc, rotor.mu, rotor.delta)
     q = deflection[:, 0] + deflection[:, 1:] @ jnp.stack([fx, fy])
-    return jnp.concatenate([q, jnp.zeros_like(q)]), ok, residual
+    state = [q, jnp.zeros_like(q)]
+    if rotor.stator_mass is not None:
+        sx, sy = -fx / rotor.stator_kx, -fy / rotor.stator_ky
+        state.append(jnp.stack([sx, jnp.zeros_like(sx), sy, jnp.zeros_like(sy)]))
+    return jnp.concatenate(state), ok, residual

@@ -99,7 +99,7 @@ def _max_radius(p, n, x, settings: Integration):
     response = solve_window(p, n, x, member_settings(settings), Window(1, 1, _RADIUS_SAMPLES))
     # At the rub node (the stator's), whichever node the model observes.
     states = response.waveform if response.states is None else response.states
-    rub = as_model(p).rub_output(states)
+    rub = as_model(p).contact_output(states)
     return jnp.max(jnp.hypot(rub[:, 0], rub[:, 2]))
 
 

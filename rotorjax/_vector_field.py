@@ -232,6 +232,13 @@ class AbstractModel(eqx.Module):
         another node than the rub node."""
         return self.output(states)
 
+    def contact_output(self, states) -> State:
+        """The rub node's $(u_x, u_x', u_y, u_y')$ relative to the stator's centre, of
+        `states`: what the contact law acts on, and what the divergence bound and the
+        analyses that measure contact or penetration read. The rub node's own
+        (`rub_output`) unless the model's stator is offset or moves (an `FERotor`'s)."""
+        return self.rub_output(states)
+
 
 class RotorModel(AbstractModel):
     """The paper's rotor (Eqs. (12)-(13)) as an `AbstractModel`: `RotorParams` and the

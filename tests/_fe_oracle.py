@@ -16,7 +16,14 @@ integrates the untransformed system, not rotorjax's scaled form in tau = n t::
       F_N = kc (r - delta) if r > delta else 0,
       F_x = (F_N / r) (mu u_y - u_x),   F_y = (F_N / r) (-u_y - mu u_x)
 
-  (the friction opposes the counter-clockwise surface velocity of a shaft turning at n > 0).
+  (the friction opposes the counter-clockwise surface velocity of a shaft turning at n > 0);
+- the stator: its centre at rest is offset by o = (o_x, o_y) (m), and a flexible stator is a
+  mass m_s on springs k_sx, k_sy and dampers c_sx, c_sy to the ground, without gravity,
+
+      m_s s'' + c_s s' + k_s s = -f_c   (per direction),
+
+  so that the law above acts on u = (rub node's x, y) - s - o; the stator's state
+  (s_x, s_x_dot, s_y, s_y_dot) follows (q, q_dot) in the oracle's state.
 
 Every crossing of the clearance r = delta, where the force's slope jumps, is located by
 ``solve_ivp``'s event and the integration restarted there; every requested time is an
@@ -40,7 +47,23 @@ class Rotor:
 
     ``imbalance``: {node: (m_e (kg m), phase (rad))}; ``speed``: n (rad/s)."""
 
-    def __init__(self, M, K, C, G, *, rub_node, delta, kc, mu, imbalance, g, speed):
+    def __init__(
+        self,
+        M,
+        K,
+        C,
+        G,
+        *,
+        rub_node,
+        delta,
+        kc,
+        mu,
+        imbalance,
+        g,
+        speed,
+        offset=(0, 0),
+        stator=None,
+    ):
         self.M, self.K = np.asarray(M, float), np.asarray(K, float)
         dofs = self.M.shape[0]
         self.C = np.zeros((dofs, dofs)) if C is None else np.asarray(C, float)
@@ -63,10 +86,25 @@ class Rotor:
         self.inverse_mass = np.linalg.inv(self.M)
         self.damping = self.C + self.n * self.G
         self.dofs = dofs
+        self.offset = np.asarray(offset, float)
+        # stator: None (rigid) or dict(mass=, kx=, ky=, cx=, cy=).
+        self.stator = None if stator is None else {k: float(v) for k, v in stator.items()}
 
-    def contact(self, q):
-        """The contact force's (F_x, F_y) (N) at the rub node."""
-        ux, uy = q[self.rub[0]], q[self.rub[1]]
+    def relative(self, z):
+        """The rub node's displacement and velocity relative to the stator's centre:
+        (u_x, u_y, v_x, v_y), m and m/s."""
+        d = self.dofs
+        u = np.array([z[self.rub[0]], z[self.rub[1]]]) - self.offset
+        v = np.array([z[d + self.rub[0]], z[d + self.rub[1]]])
+        if self.stator is not None:
+            s = z[2 * d :]
+            u = u - np.array([s[0], s[2]])
+            v = v - np.array([s[1], s[3]])
+        return u[0], u[1], v[0], v[1]
+
+    def contact(self, z):
+        """The contact force's (F_x, F_y) (N) on the rotor at the rub node."""
+        ux, uy, _, _ = self.relative(z)
         r = math.hypot(ux, uy)
         if r <= self.delta:
             return 0.0, 0.0
@@ -75,23 +113,30 @@ class Rotor:
 
     def rhs(self, t, z):
         """d(q, q_dot)/dt."""
-        q, v = z[: self.dofs], z[self.dofs :]
+        q, v = z[: self.dofs], z[self.dofs : 2 * self.dofs]
         force = self.weight - self.K @ q - self.damping @ v
         force += self.n**2 * (self.a * math.cos(self.n * t) + self.b * math.sin(self.n * t))
-        fx, fy = self.contact(q)
+        fx, fy = self.contact(z)
         force[self.rub[0]] += fx
         force[self.rub[1]] += fy
-        return np.concatenate([v, self.inverse_mass @ force])
+        rates = [v, self.inverse_mass @ force]
+        if self.stator is not None:
+            st, (sx, vx, sy, vy) = self.stator, z[2 * self.dofs :]
+            ax = (-fx - st["kx"] * sx - st["cx"] * vx) / st["mass"]
+            ay = (-fy - st["ky"] * sy - st["cy"] * vy) / st["mass"]
+            rates.append(np.array([vx, ax, vy, ay]))
+        return np.concatenate(rates)
 
     def gap(self, t, z):
-        """r - delta at the rub node (m): the event function."""
-        return math.hypot(z[self.rub[0]], z[self.rub[1]]) - self.delta
+        """r - delta at the rub node, relative to the stator's centre (m): the event."""
+        ux, uy, _, _ = self.relative(z)
+        return math.hypot(ux, uy) - self.delta
 
 
 def static_state(rotor: Rotor):
     """K q = f_g, zero velocity: the default start (the stator ignored)."""
     q = np.linalg.solve(rotor.K, rotor.weight)
-    return np.concatenate([q, np.zeros_like(q)])
+    return np.concatenate([q, np.zeros_like(q), np.zeros(0 if rotor.stator is None else 4)])
 
 
 def _advance(rotor: Rotor, z, start, stop, rtol, atol, method, crossings):
@@ -99,8 +144,8 @@ def _advance(rotor: Rotor, z, start, stop, rtol, atol, method, crossings):
     clearance (appended to ``crossings``)."""
     while start < stop:
         r = rotor.gap(start, z) + rotor.delta
-        q, v = z[: rotor.dofs], z[rotor.dofs :]
-        radial = q[rotor.rub[0]] * v[rotor.rub[0]] + q[rotor.rub[1]] * v[rotor.rub[1]]
+        ux, uy, vx, vy = rotor.relative(z)
+        radial = ux * vx + uy * vy
         # Watch for the crossing out of the side the state is on, or leaving it (the radial
         # velocity's sign) when it sits on the clearance.
         outside = r > rotor.delta if abs(r - rotor.delta) > 1e-8 * rotor.delta else radial > 0
@@ -134,6 +179,8 @@ def integrate(rotor: Rotor, z0, t, rtol=1e-12, atol=None, method="DOP853"):
     """
     if atol is None:
         atol = np.concatenate([np.full(rotor.dofs, 1e-9), np.full(rotor.dofs, rotor.n * 1e-9)])
+        if rotor.stator is not None:
+            atol = np.concatenate([atol, [1e-9, rotor.n * 1e-9, 1e-9, rotor.n * 1e-9]])
         atol = atol * rotor.delta
     z, start = np.asarray(z0, dtype=np.float64), 0.0
     states, crossings = [], []
@@ -150,6 +197,12 @@ def node_columns(rotor: Rotor, states, node):
     d = rotor.dofs
     s = np.asarray(states)
     return np.stack([s[:, x], s[:, d + x] / rotor.n, s[:, y], s[:, d + y] / rotor.n], axis=-1)
+
+
+def stator_columns(rotor: Rotor, states):
+    """The stator's (s_x, s_x', s_y, s_y') of whole states, primes d/dtau = (1/n) d/dt."""
+    s = np.asarray(states)[:, 2 * rotor.dofs :]
+    return np.stack([s[:, 0], s[:, 1] / rotor.n, s[:, 2], s[:, 3] / rotor.n], axis=-1)
 
 
 def tau_samples(revolutions, keep, samples_per_revolution):

@@ -28,6 +28,7 @@ LAYERS = (
             "_contact",
             "_vector_field",
             "_fe",
+            "_fe_stator",
             "_fe_modal",
             "_fe_ross",
             "_gravity",
