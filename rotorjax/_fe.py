@@ -625,7 +625,7 @@ class FERotor(AbstractModel):
         return critical_speeds(self.natural_frequencies, speeds, modes)
 
     def equilibrium_solve(self, contact: AbstractContact = HardContact()):
-        """The static equilibrium with contact $K q = f_g + f_c$ at the rub node
+        r"""The static equilibrium with contact $K q = f_g + f_c$ at the rub node
         (`x0="equilibrium"`), by static condensation onto the rub node's $(x, y)$ and
         Newton's method: (the state, found, the residual in clearances). The state is
         $(q, 0)$, or for a reduced model $(\eta, 0)$ with $\eta = T^T M q$: the

@@ -82,6 +82,7 @@ from ._dataset import (
 from ._dataset import to_xarray as to_xarray
 from ._layout import type_named
 from ._fe import FERotor
+from ._fe_stator import STATOR_FIELDS
 from ._params import ParameterError, RotorParams
 
 ENGINE = "netcdf4"
@@ -390,6 +391,11 @@ def _decode_params(name: str, ds, path) -> RotorParams:
         raise _Entry(path, f"{name}.{error.name}", where).fail(f"is invalid ({error})") from None
 
 
+_OPTIONAL_MODEL_FIELDS = ("basis", "stator_offset", *STATOR_FIELDS)
+"""An `FERotor`'s array fields a file may lack: None (a full-order model's basis, a rigid
+stator's fields) or newer than the file (the stator's offset: (0, 0))."""
+
+
 def _decode_model(name: str, ds, path) -> FERotor:
     """An `FERotor` written by `_dataset._encode_model`, rebuilt by its constructor (which
     checks it; vmapped over the members of a sweep's batch)."""
@@ -402,7 +408,7 @@ def _decode_model(name: str, ds, path) -> FERotor:
         if field.metadata.get("static"):
             with _Entry(path, key):
                 static[field.name] = _unjson(_text(ds.attrs, path, key))
-        elif field.name != "basis" or key in ds.variables:
+        elif field.name not in _OPTIONAL_MODEL_FIELDS or key in ds.variables:
             # A reduced model's basis: rebuilt by the constructor from M and K, then the
             # stored one put in place (bit for bit, batched as written).
             leaves[field.name] = jnp.asarray(_variable(ds, path, key), dtype=jnp.float64)
@@ -415,6 +421,8 @@ def _decode_model(name: str, ds, path) -> FERotor:
         }
         matrices = {k: a[k] for k in ("M", "K", "C", "G")}
         scalars = {k: a[k] for k in ("delta", "kc", "mu", "g")}
+        # The stator's fields (absent from older files and for a rigid stator: defaults).
+        scalars.update({k: a[k] for k in ("stator_offset", *STATOR_FIELDS) if k in a})
         options = dict(
             rub_node=static["rub_node"],
             probe_node=static["probe_node"],
