@@ -166,3 +166,124 @@ def test_equilibrium_against_an_offset_stator_is_the_closed_form(stator):
     rates = np.asarray(rotor.vector_field(rj.HardContact(), 90.0)(0.0, state))
     scale = K1 * np.linalg.norm(u) / (M1 * 90.0**2)  # the spring's acceleration term
     assert np.max(np.abs(rates)) < 1e-10 * scale
+
+
+def _stator(k, mass=0.1, zeta=0.5):
+    """A stator of stiffness `k` in x and y and damping ratio `zeta` on its own."""
+    c = 2.0 * zeta * np.sqrt(k * mass)
+    return dict(stator_mass=mass, stator_kx=k, stator_ky=k, stator_cx=c, stator_cy=c)
+
+
+@pytest.mark.slow
+def test_a_stiff_light_stator_approaches_the_rigid_one():
+    """The stator's deflection is f_c / k_s, a fraction kc/k_s of the penetration's force
+    scale: the response differs from the rigid stator's by O(kc/k_s) of the clearance, and
+    ten times stiffer is ten times closer (first order)."""
+    rigid = np.asarray(_run(_jeffcott()).waveform)
+    differences = []
+    for ratio in (100.0, 1000.0):  # k_s / kc
+        response = _run(_jeffcott(**_stator(ratio * J_KC)), max_steps=100000)
+        differences.append(np.max(np.abs(np.asarray(response.waveform) - rigid)))
+        assert differences[-1] < 10.0 / ratio * J_DELTA
+    assert differences[0] > 1e-3 / 100.0 * J_DELTA  # the stator's compliance shows
+    np.testing.assert_allclose(differences[0] / differences[1], 10.0, rtol=0.2)
+
+
+def test_without_contact_the_stator_stays_at_rest():
+    wide = dict(delta=100 * J_DELTA)
+    rigid = _run(_jeffcott(**wide))
+    flexible = _jeffcott(**wide, **_stator(1e6))
+    response = _run(flexible)
+    np.testing.assert_array_equal(np.asarray(flexible.stator_output(response.states)), 0.0)
+    # The rotor's unbalance response, to the integrator's accuracy.
+    error = np.max(np.abs(np.asarray(response.waveform) - np.asarray(rigid.waveform)))
+    assert error < 1e-8 * np.max(np.abs(np.asarray(rigid.waveform)))
+
+
+@pytest.mark.parametrize(
+    "change, name",
+    [
+        (dict(stator_offset=(0.0, 0.0, 0.0)), "stator_offset"),
+        (dict(stator_offset=(np.nan, 0.0)), "stator_offset"),
+        (dict(stator_mass=-1.0, stator_kx=1.0, stator_ky=1.0), "stator_mass"),
+        (dict(stator_mass=0.0, stator_kx=1.0, stator_ky=1.0), "stator_mass"),
+        (dict(stator_mass=1.0, stator_kx=0.0, stator_ky=1.0), "stator_kx"),
+        (dict(stator_mass=1.0, stator_kx=1.0), "stator_ky"),
+        (dict(stator_mass=1.0, stator_kx=1.0, stator_ky=1.0, stator_cy=-1.0), "stator_cy"),
+        (dict(stator_kx=1.0), "stator_mass"),
+    ],
+)
+def test_bad_stator_input_names_the_parameter(change, name):
+    with pytest.raises(ValueError, match=name) as error:
+        _jeffcott(**change)
+    assert error.value.name == name
+
+
+@pytest.mark.slow
+def test_a_stator_round_trips_through_files(tmp_path):
+    pytest.importorskip("netCDF4")
+    import jax
+    import xarray as xr
+
+    rotor = _jeffcott(stator_offset=(0.2 * J_DELTA, 0.1 * J_DELTA), **_stator(1e6))
+    result = _run(rotor, revolutions=2, keep=1)
+    loaded = rj.load(rj.save(result, tmp_path / "stator.nc"))
+    assert jax.tree.structure(loaded) == jax.tree.structure(result)
+    for a, b in zip(jax.tree.leaves(loaded), jax.tree.leaves(result), strict=True):
+        np.testing.assert_array_equal(a, b)
+    # A file written before the stator (no stator_offset) loads with a centred stator.
+    plain = _run(_jeffcott(), revolutions=2, keep=1)
+    path = rj.save(plain, tmp_path / "plain.nc")
+    with xr.open_dataset(path) as ds:
+        names = [k for k in ds.variables if k.endswith(".stator_offset")]
+        assert names
+        old = ds.drop_vars(names).load()
+    old.to_netcdf(tmp_path / "old.nc")
+    again = rj.load(tmp_path / "old.nc")
+    np.testing.assert_array_equal(np.asarray(again.params.stator_offset), 0.0)
+    np.testing.assert_array_equal(np.asarray(again.waveform), np.asarray(plain.waveform))
+
+
+@pytest.mark.slow
+def test_derivatives_in_offset_and_stator_stiffness_match_central_differences():
+    import diffrax
+    import equinox as eqx
+    import jax
+    import jax.numpy as jnp
+
+    base = _jeffcott(stator_offset=(0.2 * J_DELTA, -0.1 * J_DELTA), **_stator(1e6))
+    weights = jnp.asarray(np.random.default_rng(1).standard_normal(base.state_size))
+
+    def end(values, adjoint):
+        offset_x, kx = values[0] * J_DELTA, values[1] * 1e6
+        rotor = eqx.tree_at(
+            lambda r: (r.stator_offset, r.stator_kx),
+            base,
+            (base.stator_offset.at[0].set(offset_x), kx),
+        )
+        response = rj.simulate(
+            rotor,
+            **{**J_OPTIONS, "revolutions": 4, "keep": 1},
+            rtol=1e-11,
+            atol=1e-15,
+            adjoint=adjoint,
+        )
+        return jnp.dot(weights, response.final_state) / J_DELTA
+
+    values = jnp.array([0.2, 1.0])
+    forward = jax.jacfwd(lambda v: end(v, diffrax.ForwardMode()))(values)
+    reverse = jax.grad(lambda v: end(v, diffrax.RecursiveCheckpointAdjoint()))(values)
+    h = 1e-5
+    central = np.array(
+        [
+            (
+                end(values + h * e, diffrax.ForwardMode())
+                - end(values - h * e, diffrax.ForwardMode())
+            )
+            / (2 * h)
+            for e in np.eye(2)
+        ]
+    )
+    assert np.all(np.abs(central) > 1e-3)  # both matter
+    np.testing.assert_allclose(forward, central, rtol=3e-3)
+    np.testing.assert_allclose(reverse, central, rtol=3e-3)
