@@ -134,6 +134,11 @@ def invalid_inputs(
         bad = bad | (getattr(params, name, 1.0) <= 0)
     for name in ("kxx", "kyy", "c", "e", "kc", "mu"):
         bad = bad | (getattr(params, name, 0.0) < 0)
+    # A flexible stator's (an FERotor's; None where the stator is rigid).
+    for name in ("stator_mass", "stator_kx", "stator_ky", "stator_cx", "stator_cy"):
+        value = getattr(params, name, None)
+        if value is not None:
+            bad = bad | ((value < 0) if name in ("stator_cx", "stator_cy") else (value <= 0))
     # A zero speed never reaches the end time; a zero rtol passes every step untested.
     bad = bad | jnp.any(jnp.asarray(speed) <= 0)
     bad = bad | jnp.any(jnp.asarray(rtol) <= 0) | jnp.any(jnp.asarray(rtol) >= 1)

@@ -287,3 +287,20 @@ def test_derivatives_in_offset_and_stator_stiffness_match_central_differences():
     assert np.all(np.abs(central) > 1e-3)  # both matter
     np.testing.assert_allclose(forward, central, rtol=3e-3)
     np.testing.assert_allclose(reverse, central, rtol=3e-3)
+
+
+@pytest.mark.slow
+def test_a_sweep_over_the_stator_stiffness_is_simulate_solves():
+    base = _jeffcott(stator_offset=(0.2 * J_DELTA, 0.0), **_stator(1e6))
+    options = dict(speed=90.0, revolutions=6, keep=2, rtol=1e-11, atol=1e-15)
+    values = [5e5, 2e6]
+    s = rj.sweep(base, "stator_kx", values, progress=False, **options).check()
+    np.testing.assert_array_equal(s.params.stator_kx, values)
+    for i, k in enumerate(values):
+        rotor = _jeffcott(stator_offset=(0.2 * J_DELTA, 0.0), **{**_stator(1e6), "stator_kx": k})
+        reference = rj.simulate(rotor, solver=rj.UnrolledTsit5(), **options).check()
+        # The same solve but for the step control at the contact kink (test_fe_analyses).
+        np.testing.assert_allclose(s.poincare[i], reference.poincare, rtol=0, atol=1e-5 * J_DELTA)
+    assert not np.allclose(s.poincare[0], s.poincare[1], rtol=0, atol=1e-3 * J_DELTA)
+    with pytest.raises(ValueError, match="stator_mass"):
+        rj.sweep(base, "stator_mass", [0.0, 1.0], progress=False, **options)

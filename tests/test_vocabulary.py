@@ -124,6 +124,18 @@ VOCABULARY = {
         "tuple",
         (),
     ),
+    "stator_offset": Arg(
+        "an FE rotor's stator centre (o_x, o_y) at rest (m), the clearance circle's centre",
+        None,
+        (0.0, 0.0),
+    ),
+    "stator_mass": Arg(
+        "an FE rotor's flexible stator's mass (kg; None: a rigid stator)", None, None
+    ),
+    "stator_kx": Arg("an FE rotor's flexible stator's stiffness in x (N/m)", None, None),
+    "stator_ky": Arg("an FE rotor's flexible stator's stiffness in y (N/m)", None, None),
+    "stator_cx": Arg("an FE rotor's flexible stator's damping in x (N s/m; None: 0)", None, None),
+    "stator_cy": Arg("an FE rotor's flexible stator's damping in y (N s/m; None: 0)", None, None),
     "i": Arg("the parameter-set number of Table A1 / A2", "int"),
     "literal_kc": Arg(
         "take Table A1's kc as printed rather than as the figures need", "bool", False
