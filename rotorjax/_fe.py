@@ -59,7 +59,7 @@ import numpy as np
 
 from ._contact import AbstractContact, HardContact
 from ._custom_types import Array, Float, Scalar, State
-from ._fe_stator import check_offset, check_stator, stator_rates
+from ._fe_stator import check_offset, check_scalar, check_stator, stator_rates
 from ._params import ParameterError, concrete_value
 from ._statics import condensed_equilibrium_solve
 from ._vector_field import DIVERGENCE_CLEARANCES, DIVERGENCE_STATIC, AbstractModel, sincos
@@ -108,17 +108,6 @@ def _check_positive_definite(name: str, a: Matrix) -> None:
         )
 
 
-def _check_scalar(name: str, value, strict: bool) -> Scalar:
-    a = jnp.asarray(value, dtype=jnp.float64)
-    if a.ndim != 0:
-        raise ParameterError(name, f"FERotor: {name} must be one number, got shape {a.shape}")
-    v = concrete_value(a)
-    bound = "> 0" if strict else ">= 0"
-    if v is not None and not (np.isfinite(v) and (v > 0 if strict else v >= 0)):
-        raise ParameterError(name, f"FERotor: {name} must be finite and {bound}, got {float(v)}")
-    return a
-
-
 def _check_node(name: str, node, nodes: int) -> int:
     """`node` as a node index in [0, `nodes` - 1], or a `ParameterError` naming `name`."""
     if isinstance(node, bool) or not isinstance(node, (int, np.integer)):
@@ -157,7 +146,7 @@ def _imbalance_arrays(imbalance, nodes: int):
                 "imbalance", f"FERotor: imbalance[{node}] must be (m_e, phase), got {value!r}"
             )
         keys.append(int(node))
-        masses.append(_check_scalar(f"imbalance[{node}] m_e", value[0], strict=False))
+        masses.append(check_scalar(f"imbalance[{node}] m_e", value[0], strict=False))
         phases.append(jnp.asarray(value[1], dtype=jnp.float64))
     stack = jnp.stack if keys else (lambda _: jnp.zeros(0))
     return tuple(keys), stack(masses), stack(phases)
@@ -319,10 +308,10 @@ class FERotor(AbstractModel):
         self.probe_node = (
             None if probe_node is None else _check_node("probe_node", probe_node, nodes)
         )
-        self.delta = _check_scalar("delta", delta, strict=True)
-        self.kc = _check_scalar("kc", kc, strict=False)
-        self.mu = _check_scalar("mu", mu, strict=False)
-        self.g = _check_scalar("g", g, strict=False)
+        self.delta = check_scalar("delta", delta, strict=True)
+        self.kc = check_scalar("kc", kc, strict=False)
+        self.mu = check_scalar("mu", mu, strict=False)
+        self.g = check_scalar("g", g, strict=False)
         self.imbalance_nodes, self.imbalance_mass, self.imbalance_phase = _imbalance_arrays(
             {} if imbalance is None else imbalance, nodes
         )

@@ -46,7 +46,9 @@ def check_offset(value):
     return a
 
 
-def _positive(name: str, value, strict: bool) -> Scalar:
+def check_scalar(name: str, value, strict: bool) -> Scalar:
+    """`value` as a float64 scalar, finite and > 0 (`strict`) or >= 0 where concrete, or a
+    `ParameterError` naming `name`."""
     a = jnp.asarray(value, dtype=jnp.float64)
     if a.ndim != 0:
         raise ParameterError(name, f"FERotor: {name} must be one number, got shape {a.shape}")
@@ -76,11 +78,11 @@ def check_stator(mass, kx, ky, cx, cy) -> dict:
             raise ParameterError(
                 name, f"FERotor: a flexible stator needs {name} (N/m, > 0), got None"
             )
-    out = {"stator_mass": _positive("stator_mass", mass, strict=True)}
+    out = {"stator_mass": check_scalar("stator_mass", mass, strict=True)}
     for name in ("stator_kx", "stator_ky"):
-        out[name] = _positive(name, given[name], strict=True)
+        out[name] = check_scalar(name, given[name], strict=True)
     for name in ("stator_cx", "stator_cy"):
-        out[name] = _positive(name, 0.0 if given[name] is None else given[name], strict=False)
+        out[name] = check_scalar(name, 0.0 if given[name] is None else given[name], strict=False)
     return out
 
 

@@ -6,22 +6,22 @@ import functools
 import _fe_oracle as oracle
 import numpy as np
 import pytest
-from test_fe_reduce import DELTA, DISK_NODE, RUB, SAMPLES, _matrices
+from test_fe_reduce import (
+    DELTA,
+    DISK_NODE,
+    REVOLUTIONS,
+    RUB,
+    SAMPLES,
+    _matrices,
+    _rotor,
+    _simulate,
+    _speed,
+)
 
 import rotorjax as rj
 
 OFFSET = (0.3 * DELTA, -0.2 * DELTA)  # m
 STATOR = dict(stator_mass=2.0, stator_kx=4e7, stator_ky=6e7, stator_cx=2e3, stator_cy=1e3)
-REVOLUTIONS = 4
-
-
-def _rotor(**change):
-    return rj.FERotor(*_matrices(), **{**RUB, **change})
-
-
-@functools.cache
-def _speed():
-    return 1.0 * float(_rotor().omega_bar)
 
 
 def _oracle_stator(change):
@@ -40,20 +40,6 @@ def _oracle(offset=(0.0, 0.0), stator=False):
     tau = oracle.tau_samples(REVOLUTIONS, REVOLUTIONS, SAMPLES)
     states, crossings = oracle.integrate(rotor, oracle.static_state(rotor), tau / _speed())
     return rotor, states, crossings
-
-
-def _simulate(model, **options):
-    return rj.simulate(
-        model,
-        speed=_speed(),
-        revolutions=REVOLUTIONS,
-        keep=REVOLUTIONS,
-        samples_per_revolution=SAMPLES,
-        rtol=1e-10,
-        atol=1e-15,
-        max_steps=40000,
-        **options,
-    ).check()
 
 
 @pytest.mark.slow
