@@ -373,6 +373,22 @@ def orbit_figure(
     return fig
 
 
+def stator_centre(response):
+    """The stator's centre (m) at each sample of a `Response` whose model observes its rub
+    node, as (x, y) arrays of the waveform's length: the rub node's displacement minus the
+    contact's (`contact_output`): an `FERotor`'s offset plus its flexible stator's motion.
+    (0, 0) for the paper's rotor and where the response keeps no states."""
+    model, states = response.params, getattr(response, "states", None)
+    zero = np.zeros(np.shape(response.waveform)[:-1])
+    observed = getattr(model, "probe_node", None)
+    if states is None or not hasattr(model, "contact_output"):
+        return zero, zero
+    if observed is not None and observed != model.rub_node:
+        return zero, zero
+    centre = np.asarray(model.rub_output(states)) - np.asarray(model.contact_output(states))
+    return centre[:, 0], centre[:, 2]
+
+
 def _orbit_traces(result, delta, caller):
     """`(label, t, x/delta, y/delta, speed, style, keyphasor points or None)` for each
     orbit the result holds."""
@@ -385,11 +401,15 @@ def _orbit_traces(result, delta, caller):
             raise ValueError(f"{caller}: pass one Response, not a batch")
         d = float(result.params.delta) if delta is None else float(delta)
         t, speed = np.asarray(result.t), float(result.speed)
-        # The keyphasor fires at tau = 2 pi k: the Poincaré points, step ends of the solve.
-        dots = np.asarray(result.poincare)[:, [0, 2]] / d
-        return [
-            ("orbit", t, np.asarray(result.ux) / d, np.asarray(result.uy) / d, speed, "-", dots)
-        ]
+        # Relative to the stator's centre (an FE rotor's offset or flexible stator).
+        cx, cy = stator_centre(result)
+        ux, uy = (np.asarray(result.ux) - cx) / d, (np.asarray(result.uy) - cy) / d
+        # The keyphasor fires at tau = 2 pi k: the Poincaré points, step ends of the solve
+        # and every revolution's first sample.
+        keyed = slice(None, None, result.samples_per_revolution)
+        dots = np.asarray(result.poincare)[:, [0, 2]]
+        dots = (dots - np.stack([cx[keyed], cy[keyed]], axis=-1)[: len(dots)]) / d
+        return [("orbit", t, ux, uy, speed, "-", dots)]
     if isinstance(result, Orbit):
         if delta is None:
             raise ValueError(f"{caller}: a measured Orbit needs delta= (the clearance, m)")

@@ -23,6 +23,7 @@ from ._figures import (
     speed_in,
     speed_label,
 )
+from ._figures import stator_centre as _stator_centre
 from ._orbit import Orbit
 from ._solve import Response
 from ._spectrum import full_spectrum, spectrum
@@ -98,10 +99,13 @@ def response_figure(
     if revolutions is not None:
         shown = slice(-revolutions * response.samples_per_revolution, None)
     time = np.asarray(response.tau[shown]) / (2 * np.pi)
-    ux = np.asarray(response.ux[shown]) / delta
-    uy = np.asarray(response.uy[shown]) / delta
-    px = np.asarray(response.poincare[:, 0]) / delta
-    py = np.asarray(response.poincare[:, 2]) / delta
+    # Relative to the stator's centre (an FE rotor's offset or flexible stator).
+    cx, cy = _stator_centre(response)
+    ux = (np.asarray(response.ux) - cx)[shown] / delta
+    uy = (np.asarray(response.uy) - cy)[shown] / delta
+    keyed = slice(None, None, response.samples_per_revolution)
+    px = (np.asarray(response.poincare[:, 0]) - cx[keyed][: len(response.poincare)]) / delta
+    py = (np.asarray(response.poincare[:, 2]) - cy[keyed][: len(response.poincare)]) / delta
     ratio, zeta = float(response.speed_ratio), getattr(response.params, "zeta", None)
     zeta = "" if zeta is None else rf", $\zeta$ = {float(zeta):.4g}"  # none for an FERotor
     title = rf"$n/\bar\omega_n$ = {ratio:.4g}{zeta}"

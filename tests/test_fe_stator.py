@@ -65,12 +65,12 @@ def test_flexible_stator_rub_matches_the_independent_integrator():
     assert rotor.state_size == 2 * rotor.M.shape[0] + 4
     response = _simulate(rotor)
     expected = oracle.node_columns(reference, states, DISK_NODE)
-    assert np.max(np.abs(np.asarray(response.waveform) - expected)) < 1e-5 * DELTA  # 4e-11
+    assert np.max(np.abs(np.asarray(response.waveform) - expected)) < 1e-5 * DELTA  # 5e-11
     # The stator's motion, from the whole trajectory.
     moved = oracle.stator_columns(reference, states)
     stator = np.asarray(rotor.stator_output(response.states))
     assert np.max(np.abs(moved)) > 1e-2 * DELTA  # it moves
-    assert np.max(np.abs(stator - moved)) < 1e-5 * DELTA  # measured 2e-10 delta
+    assert np.max(np.abs(stator - moved)) < 1e-5 * DELTA  # measured 3e-10 delta
     # A rigid stator's response is far from it.
     _, rigid, _ = _oracle(offset=OFFSET)
     difference = np.max(np.abs(oracle.node_columns(reference, rigid, DISK_NODE) - expected))
@@ -290,3 +290,28 @@ def test_a_sweep_over_the_stator_stiffness_is_simulate_solves():
     assert not np.allclose(s.poincare[0], s.poincare[1], rtol=0, atol=1e-3 * J_DELTA)
     with pytest.raises(ValueError, match="stator_mass"):
         rj.sweep(base, "stator_mass", [0.0, 1.0], progress=False, **options)
+
+
+def test_figures_draw_the_orbit_relative_to_the_stator_centre():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    offset = np.array([0.4 * J_DELTA, -0.3 * J_DELTA])
+    response = _run(_jeffcott(stator_offset=offset))
+    # Poincare points are every revolution's first sample (what the figures shift by).
+    spr = response.samples_per_revolution
+    np.testing.assert_array_equal(response.poincare, response.waveform[::spr])
+    fig = rj.plot.orbit_figure(response)
+    line = fig.axes[0].get_lines()[1]  # after the clearance circle
+    np.testing.assert_allclose(line.get_xdata(), (response.ux - offset[0]) / J_DELTA, rtol=1e-14)
+    np.testing.assert_allclose(line.get_ydata(), (response.uy - offset[1]) / J_DELTA, rtol=1e-14)
+    plt.close(fig)
+    fig = rj.plot.response_figure(response, revolutions=None)
+    orbits = [
+        ln for ax in fig.axes for ln in ax.get_lines() if len(ln.get_xdata()) == len(response.ux)
+    ]
+    expected = (response.ux - offset[0]) / J_DELTA
+    assert any(np.allclose(ln.get_xdata(), expected, rtol=1e-14, atol=0) for ln in orbits)
+    plt.close(fig)
