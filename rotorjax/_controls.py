@@ -23,10 +23,11 @@ $n/\bar\omega_n$, or `speed` in rad/s), any `RotorParams` field, or a stiffness 
 `"kxy/kyy"` varies $k_{xy}$, Fig. 18)."""
 
 
-def check_control(caller: str, name) -> str:
-    """`name` must be one of `CONTROLS`."""
-    if name not in CONTROLS:
-        raise ValueError(f"{caller}: name must be one of {', '.join(CONTROLS)}; got {name!r}")
+def check_control(caller: str, name, extra: tuple = ()) -> str:
+    """`name` must be one of `CONTROLS` or of `extra` (a model's own scalar fields)."""
+    if name not in CONTROLS + tuple(extra):
+        known = ", ".join(dict.fromkeys(CONTROLS + tuple(extra)))
+        raise ValueError(f"{caller}: name must be one of {known}; got {name!r}")
     return name
 
 

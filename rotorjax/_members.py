@@ -464,9 +464,10 @@ def is_state_grid(x0, shape, size: int = 4) -> bool:
     )
 
 
-def controls(caller: str, name, values, mode: str):
+def controls(caller: str, name, values, mode: str, extra: tuple = ()):
     """`(names, values, grid)`: the controls as a tuple, their values (one 1-D array, or a
-    tuple of two for a grid) and whether it is a grid; validated."""
+    tuple of two for a grid) and whether it is a grid; validated (`extra`: a model's own
+    scalar fields, `model_controls`, besides `CONTROLS`)."""
 
     def axis(control, v):
         v = np.asarray(v, dtype=np.float64)
@@ -489,9 +490,9 @@ def controls(caller: str, name, values, mode: str):
             raise ValueError(f"{caller}: a two-parameter grid needs mode='independent'")
         names = tuple(name)
         for n in names:
-            check_control(caller, n)
+            check_control(caller, n, extra)
         return names, tuple(axis(n, v) for n, v in name.items()), True
-    check_control(caller, name)
+    check_control(caller, name, extra)
     if values is None:
         raise TypeError(f"{caller}: give the control's values")
     values = np.asarray(values, dtype=np.float64)

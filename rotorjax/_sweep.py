@@ -54,6 +54,7 @@ from ._members import (
     chunk_shapes,
     controls,
     follow_carry,
+    model_controls,
     member_arrays,
     open_store,
     progress_bar,
@@ -71,7 +72,7 @@ from ._members import use_cpu_cores as use_cpu_cores
 from ._misc import check_int
 from ._params import RotorParams
 from ._results import recode
-from ._vector_field import as_model
+from ._vector_field import AbstractModel, as_model
 from ._solve import (
     Window,
     solve_window,
@@ -226,7 +227,8 @@ def sweep(
       `RotorParams` field (`"kxy"`, `"c"`, `"mu"`, `"kc"`, ...), or one of the paper's
       ratios `"kxx/kyy"` ($k_{xx}$ = value $\cdot k_{yy}$, $k_{yy}$ fixed; Figs. 19-20) and
       `"kxy/kyy"` ($k_{xy}$ = value $\cdot k_{yy}$; Fig. 18). For an `FERotor`: the speed or
-      one of its scalar fields (`"delta"`, `"kc"`, `"mu"`, `"g"`).
+      one of its scalar fields (`"delta"`, `"kc"`, `"mu"`, `"g"`, a flexible stator's
+      `"stator_mass"`, `"stator_kx"`, ...).
     - `values`: the control values, a 1-D array.
     - **Two-parameter grids**: `name` a dict of two controls and their 1-D values,
       `sweep(params, {"speed_ratio": v1, "kxx/kyy": v2}, ...)` with no `values`: the outer
@@ -302,7 +304,8 @@ def sweep(
     the device count changes no bit (at a higher cost per step).
     """
     caller = "sweep"
-    names, values, grid = controls(caller, name, values, mode)
+    extra = model_controls(params) if isinstance(params, AbstractModel) else ()
+    names, values, grid = controls(caller, name, values, mode, extra)
     counts = (revolutions, keep, tolerance_revolutions)
     revolutions, keep, tolerance_revolutions, spectra = checked_counts(
         caller, mode, counts, lyapunov, spectra, samples_per_revolution
