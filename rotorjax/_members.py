@@ -71,11 +71,13 @@ class Members(NamedTuple):
 
 def model_controls(model) -> tuple[str, ...]:
     """The fields a sweep of a model other than `RotorParams` (an `FERotor`) can vary: its
-    scalar leaves (delta, kc, mu, g), read from the model."""
+    scalar leaves (delta, kc, mu, g; a flexible stator's), read from the model."""
     return tuple(
         f.name
         for f in dataclasses.fields(model)
-        if not f.metadata.get("static") and np.ndim(getattr(model, f.name)) == 0
+        if not f.metadata.get("static")
+        and getattr(model, f.name) is not None
+        and np.ndim(getattr(model, f.name)) == 0
     )
 
 
@@ -97,7 +99,7 @@ def _model_members(model, names, values):
                 f"{', '.join(allowed)}; got {name!r}"
             )
         column = values[:, i]
-        strict = name == "delta"
+        strict = name in ("delta", "stator_mass", "stator_kx", "stator_ky")
         if not np.all(np.isfinite(column) & ((column > 0) if strict else (column >= 0))):
             bound = "> 0" if strict else ">= 0"
             raise ValueError(
@@ -462,9 +464,10 @@ def is_state_grid(x0, shape, size: int = 4) -> bool:
     )
 
 
-def controls(caller: str, name, values, mode: str):
+def controls(caller: str, name, values, mode: str, extra: tuple = ()):
     """`(names, values, grid)`: the controls as a tuple, their values (one 1-D array, or a
-    tuple of two for a grid) and whether it is a grid; validated."""
+    tuple of two for a grid) and whether it is a grid; validated (`extra`: a model's own
+    scalar fields, `model_controls`, besides `CONTROLS`)."""
 
     def axis(control, v):
         v = np.asarray(v, dtype=np.float64)
@@ -487,9 +490,9 @@ def controls(caller: str, name, values, mode: str):
             raise ValueError(f"{caller}: a two-parameter grid needs mode='independent'")
         names = tuple(name)
         for n in names:
-            check_control(caller, n)
+            check_control(caller, n, extra)
         return names, tuple(axis(n, v) for n, v in name.items()), True
-    check_control(caller, name)
+    check_control(caller, name, extra)
     if values is None:
         raise TypeError(f"{caller}: give the control's values")
     values = np.asarray(values, dtype=np.float64)
