@@ -11,13 +11,25 @@ pair a mode. Each mode is reported once, by its eigenvalue with $\operatorname{I
 its damped natural frequency $\omega_d = \operatorname{Im}\lambda$ (rad/s), its damping
 ratio $\zeta = -\operatorname{Re}\lambda / |\lambda|$, its logarithmic decrement
 $2\pi\zeta/\sqrt{1 - \zeta^2}$, and its shape, the displacement half of the eigenvector.
-Modes come in ascending $\omega_d$. This is ROSS's `Rotor.run_modal` convention (its `wd`,
-`damping_ratio`, `log_dec`), so the two compare like for like.
+Modes come in ascending $\omega_d$, the order of ROSS's `Rotor.run_modal` (its `Rotor._index`
+sorts by $\operatorname{Im}\lambda$, then $|\lambda|$; its `wd`, `damping_ratio`, `log_dec`),
+so the two compare like for like.
 
-Left out: real eigenvalues (overdamped motion, which does not oscillate, and ROSS puts
-after the oscillating modes) and rigid-body modes, $|\lambda|$ below `RIGID_BODY` times the
-largest $|\lambda|$ (a free rotor's zero eigenvalues, which rounding may give a tiny
-imaginary part).
+Left out:
+
+- overdamped modes, which do not oscillate: real eigenvalues, and those with
+  $-\operatorname{Re}\lambda \ge$ `OVERDAMPED` $\operatorname{Im}\lambda$, i.e.
+  $\zeta \ge (1 + 1/\mathtt{OVERDAMPED}^2)^{-1/2}$. Damping at a node (a damped bearing, a
+  damper) makes a pair of real eigenvalues, and at $\Omega \neq 0$ the gyroscopic
+  coupling of $x$ and $y$ turns each such pair into a complex one with a tiny
+  $\operatorname{Im}\lambda$, growing with $\Omega$: a motion that turns by
+  $1/\mathtt{OVERDAMPED}$ rad or less while it decays by $e$. Kept, such a pair would be the
+  lowest "frequency" of the rotor and give a spurious critical speed near 0. ROSS's
+  `run_modal` keeps them (first, in its `wd` order); its synchronous analysis
+  (`Rotor._eigen(synchronous=True)`) drops them with the same test and threshold, 1000,
+  which is followed here;
+- rigid-body modes, $|\lambda|$ below `RIGID_BODY` times the largest $|\lambda|$ (a free
+  rotor's zero eigenvalues, which rounding may give a tiny imaginary part).
 
 Whirl: at a node, $x = \operatorname{Re}(X e^{i\omega_d t})$, $y =
 \operatorname{Re}(Y e^{i\omega_d t})$ turns from $x$ towards $y$ (the direction of the
@@ -41,8 +53,14 @@ RIGID_BODY = 1e-6
 """$|\\lambda|$ below this times the largest $|\\lambda|$: a rigid-body mode, left out."""
 PURE_TILT = 1e-12
 """A mode whose translations are below this times its largest rotation is a pure tilt."""
+OVERDAMPED = 1000.0
+r"""A mode with $-\operatorname{Re}\lambda \ge$ this times $\operatorname{Im}\lambda$ is
+overdamped, left out (ROSS's synchronous-analysis threshold)."""
 CRITICAL_RTOL = 1e-12
 """The relative width of the bracket at which a critical speed's root solve stops."""
+CRITICAL_JUMP = 1e-6
+"""A refined bracket whose residual stays above this times the speed holds a jump (a mode
+entering or leaving the underdamped set), not a critical speed."""
 
 
 class ModeShapes(NamedTuple):
@@ -116,7 +134,8 @@ def modal_analysis(M, K, C, G, speed, dofs_per_node: int, modes=None) -> ModeSha
     A = np.block([[np.zeros((dofs, dofs)), np.eye(dofs)], [lower]])
     values, vectors = np.linalg.eig(A)
     scale = np.max(np.abs(values)) if values.size else 0.0
-    keep = (values.imag > 0) & (np.abs(values) > RIGID_BODY * scale)
+    oscillating = (values.imag > 0) & (-values.real < OVERDAMPED * values.imag)
+    keep = oscillating & (np.abs(values) > RIGID_BODY * scale)
     values, vectors = values[keep], vectors[:dofs, keep]
     order = np.argsort(values.imag, kind="stable")
     values, vectors = values[order], vectors[:, order]
@@ -181,7 +200,11 @@ def critical_speeds(frequencies_at, speeds, modes: int) -> np.ndarray:
     The $k$-th lowest frequency is a continuous function of $\Omega$ (where branches cross,
     the sorted ones touch), so each root is bracketed by the grid `speeds`, where
     $\omega_k - \Omega$ changes sign, and refined by the Illinois method to
-    `CRITICAL_RTOL` of the speed.
+    `CRITICAL_RTOL` of the speed. Where a mode enters or leaves the underdamped set (the
+    module docstring's `OVERDAMPED`), $\omega_k$ jumps; a sign change there is no root: a
+    refined bracket whose $|\omega_k - \Omega|$ stays above `CRITICAL_JUMP` times the speed
+    is dropped. These are the crossings of $\omega_d$ with the 1x line, ROSS's
+    `run_critical_speed(...).wd()` (it also solves $\omega_n = \Omega$, its `wn()`).
 
     **Arguments:**
 
@@ -197,7 +220,9 @@ def critical_speeds(frequencies_at, speeds, modes: int) -> np.ndarray:
     for i, k in zip(*np.nonzero(gap[:-1] * gap[1:] <= 0)):
         if gap[i, k] == 0 and i > 0:
             continue  # a grid point on the line: counted once, from the interval before it
-        roots.append(_illinois(lambda n: frequencies_at(n)[k] - n, s[i], s[i + 1]))
+        root = _illinois(lambda n: frequencies_at(n)[k] - n, s[i], s[i + 1])
+        if abs(frequencies_at(root)[k] - root) <= CRITICAL_JUMP * max(abs(root), s[i + 1]):
+            roots.append(root)
     return np.unique(np.asarray(roots, dtype=np.float64))
 
 

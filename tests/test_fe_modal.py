@@ -191,6 +191,43 @@ def test_rigid_disk_critical_speeds():
     np.testing.assert_allclose(_disk_rotor().critical_speeds(speeds), DISK_CRITICAL, rtol=1e-10)
 
 
+def _first_order_modes(rotor, speed):
+    """numpy.linalg.eig of z' = A z, z = (q, q'), written here: the eigenvalues with
+    Im > 0 and their damping ratios -Re / |lambda|."""
+    M, K, C, G = (np.asarray(a) for a in (rotor.M, rotor.K, rotor.C, rotor.G))
+    n = M.shape[0]
+    Minv = np.linalg.inv(M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ (C + speed * G)]])
+    values = np.linalg.eigvals(A)
+    values = values[values.imag > 0]
+    return values.imag, -values.real / np.abs(values)
+
+
+def test_gyroscopically_coupled_overdamped_tilt_is_left_out():
+    """A damper on the disk's tilt far above critical: at rest its roots are real; turning,
+    the gyroscopic coupling gives them Im lambda / -Re lambda = Ip speed / c, tiny, not an
+    oscillation. The rotor's natural frequencies are the underdamped modes of the
+    first-order form alone (its damping ratios split into far below 1 and within 1e-6 of
+    1), ascending; the only critical speed is the translation's, sqrt(k/m), with no
+    spurious one near 0 where the tilt roots' Im lambda rises from 0."""
+    d = DISK
+    c_tilt = 1e5 * d["Ip"] * 1e3  # Ip speed / c <= 1e-5 up to 1000 rad/s
+    rotor = _disk_rotor()
+    rotor = rj.FERotor(rotor.M, rotor.K, np.diag([1.0, 1.0, c_tilt, c_tilt]), rotor.G, **RUB)
+    for speed in (0.0, 1.0, 500.0):
+        wd, zeta = _first_order_modes(rotor, speed)
+        assert np.all((zeta < 0.5) | (zeta > 1 - 1e-6))
+        if speed > 0:
+            assert np.sum(zeta > 1 - 1e-6) >= 2  # the coupled overdamped tilt roots
+        found = rotor.natural_frequencies(speed)
+        np.testing.assert_allclose(found, np.sort(wd[zeta < 0.5]), rtol=1e-12)
+        assert found.size == 2 and np.all(np.diff(found) >= 0)
+    critical = rotor.critical_speeds(np.linspace(0.0, 1000.0, 41))
+    np.testing.assert_allclose(
+        critical, [np.sqrt(d["k"] / d["m"] - (0.5 / d["m"]) ** 2)], rtol=1e-8
+    )
+
+
 def _beam_rotor():
     M, K, C, G = _beam_rotor_matrices()
     return rj.FERotor(M, K, C, G, rub_node=1, delta=1e-4, kc=1e7, mu=0.1)
