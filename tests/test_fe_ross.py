@@ -49,6 +49,52 @@ def test_natural_frequencies_of_rotor_example_are_ross_run_modal(speed):
     np.testing.assert_allclose(ours[:modes], theirs[:modes], rtol=1e-6)
 
 
+def _ross_underdamped_lateral_wd(rotor, speed):
+    """ROSS's `run_modal` `wd` of its lateral modes, less those ROSS's own synchronous
+    analysis (`Rotor._eigen(synchronous=True)`) drops as overdamped: |Re lambda / Im
+    lambda| >= 1000, tested on ROSS's eigenvalues."""
+    modal = rotor.run_modal(speed, num_modes=2 * rotor.ndof, sparse=False)
+    lateral = np.array([shape.mode_type == "Lateral" for shape in modal.shapes])
+    evalues = np.asarray(modal.evalues)[: lateral.size]
+    wd = np.asarray(modal.wd)[: lateral.size]
+    oscillating = (evalues.imag > 0) & (np.abs(evalues.real / evalues.imag) < 1000)
+    return wd[lateral & oscillating], wd[lateral & ~oscillating]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("speed", [0.0, 500.0])
+def test_natural_frequencies_of_the_damped_rotor_example_are_ross_run_modal(speed):
+    """rotor_example_with_damping: its damped bearings make high modes overdamped, and
+    turning, gyroscopic coupling gives them a tiny wd, which ROSS's run_modal lists first.
+    natural_frequencies is ROSS's wd of its underdamped lateral modes, ascending."""
+    rotor = ross.rotor_example_with_damping()
+    fe = rj.FERotor.from_ross(rotor, **RUB)
+    ours = fe.natural_frequencies(speed)
+    theirs, overdamped = _ross_underdamped_lateral_wd(rotor, speed)
+    if speed > 0:
+        assert overdamped.size > 0 and overdamped.min() < 0.1 * theirs.min()
+    assert ours.size == theirs.size and np.all(np.diff(ours) >= 0)
+    np.testing.assert_allclose(ours, np.sort(theirs), rtol=1e-6)
+
+
+@pytest.mark.slow
+def test_critical_speeds_of_the_damped_rotor_example_by_a_dense_scan():
+    """The critical speeds from 0 to 1200 rad/s, each bracketed by a sign change of
+    natural_frequencies(speed)[k] - speed on a grid 4 times as dense as the solve's, less
+    the intervals where the count of underdamped modes changes (a mode entering: a jump)."""
+    fe = rj.FERotor.from_ross(ross.rotor_example_with_damping(), **RUB)
+    modes = 8
+    critical = fe.critical_speeds(np.linspace(0.0, 1200.0, 41), modes)
+    scan = np.linspace(0.0, 1200.0, 161)
+    gap = np.stack([fe.natural_frequencies(n)[:modes] for n in scan]) - scan[:, None]
+    count = np.array([fe.natural_frequencies(n).size for n in scan])
+    i, _ = np.nonzero((gap[:-1] * gap[1:] < 0) & (count[:-1] == count[1:])[:, None])
+    assert np.any(count[:-1] != count[1:])  # the rotor has such a jump in the range
+    assert critical.size == i.size and critical.size >= 4 and critical.min() > 100.0
+    brackets = np.sort(i)
+    assert np.all((scan[brackets] <= critical) & (critical <= scan[brackets + 1]))
+
+
 def _ross_lateral_whirl(rotor, speed):
     """ROSS's whirl direction ("Forward", "Backward" or "Mixed") of its lateral modes."""
     modal = rotor.run_modal(speed, num_modes=2 * rotor.ndof, sparse=False)
