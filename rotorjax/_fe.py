@@ -526,8 +526,9 @@ class FERotor(AbstractModel):
         r"""The damped natural frequencies (rad/s) without contact at shaft speed `speed`
         (rad/s), ascending: $\operatorname{Im}\lambda > 0$ of the eigenvalues of
         $M \ddot q + (C + \Omega G)\dot q + K q = 0$, ROSS's `run_modal` `wd`
-        (`rotorjax._fe_modal`: overdamped and rigid-body modes are left out). NumPy, not
-        differentiable."""
+        of the underdamped modes (`rotorjax._fe_modal`: overdamped modes, $-\operatorname{Re}
+        \lambda \ge$ `OVERDAMPED` $\operatorname{Im}\lambda$, and rigid-body modes are left
+        out). NumPy, not differentiable."""
         from ._fe_modal import modal_analysis
 
         modes = modal_analysis(self.M, self.K, self.C, self.G, speed, self.dofs_per_node)
