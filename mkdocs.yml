@@ -74,10 +74,12 @@ nav:
       - Periodic orbits: notebooks/06_periodic_orbits.md
       - A probe record: notebooks/07_probe_record.md
       - Contact laws: notebooks/08_contact_laws.md
+      - A flexible rotor: notebooks/09_flexible_rotor.md
   - Gallery:
       - Figures: gallery.md
       - Regime maps: gallery/regime_maps.md
       - Contact laws: gallery/contact_laws.md
+      - Flexible rotor: gallery/flexible_rotor.md
   - The paper's cases: paper_comparison.md
   - Benchmarks: benchmarks.md
   - Changelog: changelog.md

@@ -24,7 +24,7 @@ SCRIPTS = sorted(
     if not p.name.startswith("_") and p.stem != "execute_notebooks"
 )
 # Experiments comparing with ROSS (the `[ross]` extra): skipped without it.
-NEEDS_ROSS = {"fe_ross_friction"}
+NEEDS_ROSS = {"fe_ross_friction", "fe_flexible_rotor"}
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 

@@ -9,6 +9,8 @@ from nbclient import NotebookClient
 ROOT = Path(__file__).parent.parent
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 EXECUTED = ROOT / "docs" / "notebooks_executed"
+# Notebooks that need ROSS (the `[ross]` extra): skipped without it.
+NEEDS_ROSS = {"09_flexible_rotor"}
 
 
 def test_notebooks_are_stored_without_outputs():
@@ -62,6 +64,8 @@ def test_executed_copies_are_current():
 @pytest.mark.slow
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_executes(path, monkeypatch, tmp_path):
+    if path.stem in NEEDS_ROSS:
+        pytest.importorskip("ross", reason=f"{path.name} needs ROSS (the [ross] extra)")
     monkeypatch.setenv("ROTORJAX_FAST", "1")
     monkeypatch.setenv("MPLBACKEND", "Agg")
     nb = nbformat.read(path, as_version=4)
