@@ -28,7 +28,7 @@ import rotorjax as rj
 
 BEARING_DAMPING = 1e3  # N s/m, each bearing, x and y
 RUB_NODE, UNBALANCED_NODE, PROBE_NODE = 3, 2, 0
-DELTA, KC, MU = 1e-4, 1e7, 0.1  # m, N/m, -
+DELTA, KC, MU = 1e-4, 2e6, 0.1  # m, N/m, -
 UNBALANCE = 1e-3  # kg m
 MODES = 12
 FIT_SPEED = 100.0  # rad/s: a periodic (P1) rub, just above the first critical speed
@@ -62,8 +62,8 @@ def fe_rotor(ross, kc=KC, mu=MU, modes=MODES):
 
 def sizes(fast: bool) -> dict:
     if fast:
-        return dict(speeds=4, revolutions=20, keep=4, record=20, samples=16)
-    return dict(speeds=12, revolutions=80, keep=10, record=60, samples=32)
+        return dict(speeds=4, revolutions=20, keep=4, record=60, samples=16)
+    return dict(speeds=9, revolutions=60, keep=10, record=60, samples=32)
 
 
 def bearing_record(rotor, size) -> rj.Orbit:
