@@ -28,7 +28,7 @@ import rotorjax as rj
 
 BEARING_DAMPING = 1e3  # N s/m, each bearing, x and y
 RUB_NODE, UNBALANCED_NODE, PROBE_NODE = 3, 2, 0
-DELTA, KC, MU = 1e-4, 2e6, 0.1  # m, N/m, -
+DELTA, KC, MU = 1e-4, 1e7, 0.1  # m, N/m, -
 UNBALANCE = 1e-3  # kg m
 MODES = 12
 FIT_SPEED = 100.0  # rad/s: a periodic (P1) rub, just above the first critical speed
@@ -62,8 +62,8 @@ def fe_rotor(ross, kc=KC, mu=MU, modes=MODES):
 
 def sizes(fast: bool) -> dict:
     if fast:
-        return dict(speeds=4, revolutions=20, keep=4, record=60, samples=16)
-    return dict(speeds=9, revolutions=60, keep=10, record=60, samples=32)
+        return dict(speeds=4, revolutions=20, keep=4, record=60, samples=16, iterations=6)
+    return dict(speeds=9, revolutions=60, keep=10, record=60, samples=32, iterations=100)
 
 
 def bearing_record(rotor, size) -> rj.Orbit:
@@ -74,8 +74,9 @@ def bearing_record(rotor, size) -> rj.Orbit:
         revolutions=size["record"],
         keep=4,
         samples_per_revolution=size["samples"],
-        rtol=1e-10,
-        atol=1e-15,
+        rtol=1e-9,
+        atol=1e-14,
+        max_steps=100_000,
     ).check()
     w = np.asarray(response.waveform)
     rng = np.random.default_rng(1)
@@ -159,7 +160,14 @@ def main(argv=None):
 
     record = bearing_record(rotor, size)
     guess = fe_rotor(ross, kc=1.3 * KC, mu=0.5 * MU)
-    fit = rj.identify(record, guess, fit=("kc", "mu"), node=PROBE_NODE, search="guess")
+    fit = rj.identify(
+        record,
+        guess,
+        fit=("kc", "mu"),
+        node=PROBE_NODE,
+        search="guess",
+        max_iterations=size["iterations"],
+    )
     save(rj.plot.fit_figure(fit), "flexible_rotor_fit.png", places, 60)
     lines += [
         "",
