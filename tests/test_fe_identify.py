@@ -9,7 +9,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from test_fe_periodic import SPEED, _beam_rotor
+from test_fe_periodic import M_E, PHASE, SPEED, _beam_rotor
 
 import rotorjax as rj
 from rotorjax._identify import _steady
@@ -80,6 +80,32 @@ def test_a_bearing_probe_record_is_fitted_back(truth, probe_records):
     # The model's columns are the probe node's, fitted to the noise.
     assert np.asarray(fit.model).shape == (len(noisy.t), 2)
     assert float(fit.rms) == pytest.approx(NOISE, rel=0.3)
+
+
+@pytest.mark.slow
+def test_a_reduced_model_is_fitted_back_at_a_bearing_probe(truth):
+    """A reduced model (`modes`), whose node's (x, y) combine its coordinates: its exact
+    bearing-probe record gives back kc and mu to the shooting's accuracy."""
+    reduced = rj.FERotor(
+        truth.M,
+        truth.K,
+        truth.C,
+        truth.G,
+        rub_node=truth.rub_node,
+        delta=truth.delta,
+        kc=KC,
+        mu=MU,
+        imbalance={1: (M_E, PHASE)},
+        modes=2,
+        probe_nodes=(PROBE,),
+    )
+    record = _record(reduced, PROBE, 0.0)
+    fit = rj.identify(
+        record, _guess(reduced), node=PROBE, search="guess", progress=False, **TOLERANCES
+    )
+    assert bool(fit.success), fit.reason
+    assert float(fit.params.kc) == pytest.approx(KC, rel=1e-6)
+    assert float(fit.params.mu) == pytest.approx(MU, rel=1e-6)
 
 
 @pytest.mark.slow

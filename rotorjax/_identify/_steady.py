@@ -115,8 +115,10 @@ class _SteadyProblem(eqx.Module):
     solver: diffrax.AbstractAdaptiveSolver = eqx.field(static=True)
     max_steps: int = eqx.field(static=True)
     period: int = eqx.field(static=True)
-    # The state's indices of the observed (x, y): (0, 2) for `RotorParams`.
-    columns: tuple[int, int] = eqx.field(static=True, default=(0, 2))
+    # The observed (x, y) as rows of a linear map of the whole state (2, state size): the
+    # state's components 0 and 2 for `RotorParams`, an FERotor's node's (x, y), which a
+    # reduced model (`modes`) reads as a combination of its coordinates.
+    observe: Float[Array, "2 state"]
 
     def orbit(self, theta, z, contact):
         """States (scaled by delta) at the sample phases and at $2\\pi k$, from scaled
@@ -194,7 +196,7 @@ def steady_problem(
         solver=solver,
         max_steps=int(max_steps),
         period=int(period),
-        columns=_observed_columns(guess),
+        observe=jnp.asarray(_observation_matrix(guess)),
     )
     if isinstance(guess, RotorParams):
         z0 = _start_state(tau, data, end) - _offset_state(offset0, delta)
@@ -205,14 +207,15 @@ def steady_problem(
     return SteadySetup(problem, index, data, z0)
 
 
-def _observed_columns(guess) -> tuple[int, int]:
-    """The indices in the whole state of the observed $u_x, u_y$: those whose columns
-    `guess.output` reads (0 and 2 for `RotorParams`)."""
+def _observation_matrix(guess) -> np.ndarray:
+    """The observed $(u_x, u_y) = H s$ of a whole state $s$: $H$ (2, state size), the
+    rows of `guess.output`'s components 0 and 2 (the state's components 0 and 2 for
+    `RotorParams`); `output` is linear in the state."""
     if isinstance(guess, RotorParams):
-        return (0, 2)
+        return np.eye(4)[[0, 2]]
     size = guess.state_size
-    index = np.asarray(guess.output(np.arange(size)))
-    return (int(index[0]), int(index[2]))
+    unit = np.asarray(guess.output(np.eye(size))) - np.asarray(guess.output(np.zeros(size)))
+    return unit[:, [0, 2]].T
 
 
 def _offset_state(offset, delta):
@@ -375,10 +378,11 @@ class SteadyEvaluations:
             _, offset = nuisance_values(
                 jnp.asarray(theta), self.problem.fit, self.problem.phase0, self.problem.offset0
             )
-            columns = list(self.problem.columns)
-            model = ys[:-1][self.index][:, columns]
+            observe = np.asarray(self.problem.observe)
+            model = ys[:-1][self.index] @ observe.T
             r = (model - (self.data - np.asarray(offset))).ravel()
-            jac = (j_orbit[self.index][:, columns, :] + self.offset_columns).reshape(r.size, -1)
+            observed = np.einsum("ba,nap->nbp", observe, j_orbit[self.index])
+            jac = (observed + self.offset_columns).reshape(r.size, -1)
             ok = bool(np.all(np.isfinite(jac)))
             out = (r, jac[:, self.free], ok, z, monodromy, theta, dz)
         self.cache = {key: out}
@@ -413,7 +417,8 @@ class SteadyEvaluations:
         _, offset = nuisance_values(
             theta, self.problem.fit, self.problem.phase0, self.problem.offset0
         )
-        r = ys[:-1][self.index][:, list(self.problem.columns)] - (self.data - np.asarray(offset))
+        observed = ys[:-1][self.index] @ np.asarray(self.problem.observe).T
+        r = observed - (self.data - np.asarray(offset))
         return 0.5 * float(np.sum(r * r))
 
     def _map(self, theta, z):
