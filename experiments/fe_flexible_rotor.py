@@ -62,7 +62,7 @@ def fe_rotor(ross, kc=KC, mu=MU, modes=MODES):
 
 def sizes(fast: bool) -> dict:
     if fast:
-        return dict(speeds=4, revolutions=20, keep=4, record=60, samples=16, iterations=6)
+        return dict(speeds=4, revolutions=20, keep=4, record=60, samples=16, iterations=20)
     return dict(speeds=9, revolutions=60, keep=10, record=60, samples=32, iterations=100)
 
 
