@@ -517,7 +517,9 @@ def _owner(qualname: str):
 
 def _entry_points():
     """(qualname, callable) for every public callable rotorjax defines, each once."""
-    seen = set()
+    # The objects are kept (not only their ids): a bound classmethod is made anew by each
+    # attribute access, and a freed one's id can be reused by the next, skipping it.
+    seen = {}
     for qualname, obj in public_callables():
         owner = _owner(qualname)
         if not _ours(obj) or id(obj) in seen:
@@ -526,7 +528,7 @@ def _entry_points():
             continue
         if owner is not None and _foreign_interface(owner, qualname.rsplit(".", 1)[1]):
             continue
-        seen.add(id(obj))
+        seen[id(obj)] = obj
         yield qualname, obj
 
 
