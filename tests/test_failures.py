@@ -17,6 +17,7 @@ import pytest
 
 import rotorjax as rj
 from rotorjax import _store, _sweep
+from rotorjax._results import RESULTS
 
 P = rj.presets.symmetric(1, c=4820.0)
 D = float(P.delta)
@@ -118,7 +119,11 @@ def test_periodic_orbit_divergent_guess_fails():
     # A guess 1 cm out (111 clearances): metres where clearances were meant.
     orbit = _quiet(rj.periodic_orbit, P, 1.54, period=1, x0=[0.01, 0, 0, 0], max_newton_steps=3)
     assert not bool(orbit.success)
-    assert int(orbit.result) == 2 and BOUND in orbit.reason
+    # The map's integration left the bound: the divergence outcome, not a generic failure.
+    assert orbit.outcomes[int(orbit.result)] is RESULTS.diverged
+    assert orbit.reason.startswith("the solution diverged"), orbit.reason
+    with pytest.raises(RuntimeError, match="divergence bound"):
+        orbit.check()
 
 
 def test_identify_record_beyond_bound_fails():
