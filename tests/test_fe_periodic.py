@@ -193,7 +193,9 @@ def test_fe_continuation_in_a_scalar_field_is_periodic_orbit_at_its_points():
     branch = rj.continuation(
         rotor, "delta", delta, 1.1 * delta, speed=SPEED, x0=base.state, max_points=3, **TOLERANCES
     )
-    assert branch.name == "delta" and branch.states.shape == (3, rotor.state_size)
+    # max_points regular points, and the located events among them in order of the control.
+    assert branch.name == "delta"
+    assert branch.states.shape == (3 + len(branch.events), rotor.state_size)
     values = np.asarray(branch.values)
     assert values[-1] > delta  # it moved along the range
     for i in (1, 2):
