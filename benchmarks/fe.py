@@ -170,9 +170,11 @@ def _trajectories(args, ross_rotor):
         print(f"    {name:28s} {wall / t:8.1f} x  ({verdict}: {e:.2e} vs {err:.2e} delta)")
 
 
-def _sweep_cost(label, model, control, values, revolutions, x0=None):
-    """Run `rotorjax.sweep` twice (compile, then run) and print its cost; returns the cost
-    per member-revolution (us)."""
+def _sweep_cost(label, model, control, values, revolutions, x0=None, repeats=3):
+    """Run `rotorjax.sweep` once to compile, then `repeats` times, and print its cost (the
+    fastest run: a 64-member sweep of the two-DOF model takes a few hundredths of a second,
+    where one run's timing noise is large); returns (us per member-revolution, steps per
+    member-revolution)."""
 
     def run():
         out = rotorjax.sweep(
@@ -181,17 +183,22 @@ def _sweep_cost(label, model, control, values, revolutions, x0=None):
         return out.num_steps, out.success
 
     _, first = _timed(run)
-    (steps, ok), wall = _timed(run)
+    walls = []
+    for _ in range(repeats):
+        (steps, ok), wall = _timed(run)
+        walls.append(wall)
+    wall = min(walls)
     members = len(values)
     steps = float(np.sum(steps))
     per = wall / (members * revolutions) * 1e6
     print(
-        f"  {label:34s} {wall:7.2f} s run, compile {max(first - wall, 0):5.1f} s, "
-        f"{per:8.1f} us per member-revolution ({int(np.sum(np.asarray(ok)))}/{members} "
-        f"succeeded), {steps / (members * revolutions):4.0f} steps/rev, "
-        f"{wall / steps * 1e6:6.2f} us per member-step"
+        f"  {label:34s} {wall:7.2f} s run (fastest of {repeats}), compile "
+        f"{max(first - wall, 0):5.1f} s, {per:8.1f} us per member-revolution "
+        f"({int(np.sum(np.asarray(ok)))}/{members} succeeded), "
+        f"{steps / (members * revolutions):4.0f} steps/rev, {wall / steps * 1e6:6.2f} us per "
+        "member-step"
     )
-    return per
+    return per, steps / (members * revolutions)
 
 
 def _sweep(args, ross_rotor):
@@ -204,10 +211,18 @@ def _sweep(args, ross_rotor):
         f"(benchmarks/sweep.py's Fig. 4 case) over speed_ratio 1.3-1.8"
     )
     speeds = np.linspace(0.8, 1.6, B) * SPEED
-    per_fe = _sweep_cost("12-mode FERotor", fe, "speed", speeds, N, np.zeros(fe.state_size))
+    per_fe, steps_fe = _sweep_cost(
+        "12-mode FERotor", fe, "speed", speeds, N, np.zeros(fe.state_size)
+    )
     params = presets.symmetric(1, c=4820.0)
-    per_2 = _sweep_cost("two-DOF RotorParams", params, "speed_ratio", np.linspace(1.3, 1.8, B), N)
-    print(f"  ratio FERotor / two-DOF per member-revolution: {per_fe / per_2:.1f} (target <= 3)")
+    per_2, steps_2 = _sweep_cost(
+        "two-DOF RotorParams", params, "speed_ratio", np.linspace(1.3, 1.8, B), N
+    )
+    print(
+        f"  ratio FERotor / two-DOF per member-revolution: {per_fe / per_2:.1f} (target <= 3): "
+        f"{steps_fe / steps_2:.2f} x the steps times {per_fe / steps_fe / (per_2 / steps_2):.1f} x "
+        "the cost per step"
+    )
     print(f"  load average at the end of the sweeps: {os.getloadavg()[0]:.1f}")
 
 

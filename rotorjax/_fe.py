@@ -22,8 +22,10 @@ $$q'' = M^{-1}\Big[\frac{f_g + f_c - K q}{n^2} - \Big(\frac{C}{n} + G\Big) q'
         + \sum_{\text{imbalance}} m_e \big(\cos(\tau + \varphi), \sin(\tau + \varphi)\big)
         \Big],$$
 
-the unbalance entering at its node's $x, y$ rows; $M^{-1}$ is formed once per solve
-(from the Cholesky factor of $M$), outside the integrator's loop.
+the unbalance entering at its node's $x, y$ rows. $M^{-1}[K \;\; C \;\; G]$ and $M^{-1}$
+times the loads are formed once per solve (from the Cholesky factor of $M$), outside the
+integrator's loop; each evaluation applies the first to $(q/n^2, q'/n, q')$ as one matrix
+product.
 
 The output map (`FERotor.output`) gives the rub node's $(u_x, u_x', u_y, u_y')$, the four
 columns that `Response` keeps and every analysis reads.
@@ -429,16 +431,19 @@ class FERotor(AbstractModel):
         `fast_forcing`: `sincos` for the unbalance."""
         mass = self._project(self.M)
         chol = jnp.linalg.cholesky(mass)
+
+        def solve(a):
+            return jax.scipy.linalg.cho_solve((chol, True), a)
+
         cos_load, sin_load = self._unbalance()
+        matrices = [self._project(a) for a in (self.K, self.C, self.G)]
         projected = _Projected(
-            inverse_mass=jax.scipy.linalg.cho_solve((chol, True), jnp.eye(mass.shape[0])),
-            stiffness=self._project(self.K),
-            damping=self._project(self.C),
-            gyroscopic=self._project(self.G),
-            gravity=self._project(self.gravity_force()),
-            cos_load=self._project(cos_load),
-            sin_load=self._project(sin_load),
+            operator=solve(jnp.concatenate(matrices, axis=1)),
+            gravity=solve(self._project(self.gravity_force())),
+            cos_load=solve(self._project(cos_load)),
+            sin_load=solve(self._project(sin_load)),
             rub_rows=self._rows(self.rub_node),
+            rub_load=solve(self._rows(self.rub_node).T),
         )
         return _FEField(
             self, contact, jnp.asarray(speed, dtype=jnp.float64), projected, fast_forcing
@@ -632,19 +637,21 @@ class FERotor(AbstractModel):
 
 
 class _Projected(eqx.Module):
-    """The FE rotor's matrices and loads in the integrated coordinates, formed once per
-    solve (`FERotor.vector_field`): $M^{-1}$, K, C, G, $f_g$, the unbalance's coefficients
-    of $\\cos\\tau$, $\\sin\\tau$ (over $n^2$) and the rub node's two rows (coordinates to
-    $(u_x, u_y)$)."""
+    r"""The FE rotor's matrices and loads in the integrated coordinates, premultiplied by
+    $M^{-1}$ and formed once per solve (`FERotor.vector_field`): the operator
+    $M^{-1}[K \;\; C \;\; G]$ (coordinates x 3 coordinates), which the field applies to
+    $(q/n^2, q'/n, q')$ in one matrix product (under `vmap` over speeds one product over the
+    batch: most of a step's cost for a reduced rotor is its matrix products), $M^{-1} f_g$,
+    the unbalance's coefficients of $\cos\tau$, $\sin\tau$ (over $n^2$), the rub node's two
+    rows (coordinates to $(u_x, u_y)$) and $M^{-1}$ times their transpose (the contact
+    force's load)."""
 
-    inverse_mass: Matrix
-    stiffness: Matrix
-    damping: Matrix
-    gyroscopic: Matrix
+    operator: Float[Array, "coordinates 3*coordinates"]
     gravity: Float[Array, " coordinates"]
     cos_load: Float[Array, " coordinates"]
     sin_load: Float[Array, " coordinates"]
     rub_rows: Float[Array, "2 coordinates"]
+    rub_load: Float[Array, "coordinates 2"]
 
 
 class _FEField(eqx.Module):
@@ -665,16 +672,14 @@ class _FEField(eqx.Module):
         fx, fy = self.contact.force(
             ux, uy, rotor.kc, rotor.mu, rotor.delta, vx=n * vx, vy=n * vy, speed=n
         )
-        static = p.gravity - p.stiffness @ q + p.rub_rows.T @ jnp.stack([fx, fy])
+        static = p.gravity + p.rub_load[:, 0] * fx + p.rub_load[:, 1] * fy
         if self.fast_forcing:
             sin_tau, cos_tau = sincos(tau)
         else:
             sin_tau, cos_tau = jnp.sin(tau), jnp.cos(tau)
         unbalance = p.cos_load * cos_tau + p.sin_load * sin_tau
-        # Matrix times vector before the speed scales it: under `vmap` over speeds the
-        # matrices stay shared, so each product is one product over the batch.
-        load = static / n**2 - (p.damping @ v) / n - p.gyroscopic @ v + unbalance
-        rates = [v, p.inverse_mass @ load]
+        linear = p.operator @ jnp.concatenate([q / n**2, v / n, v])
+        rates = [v, static / n**2 - linear + unbalance]
         if rotor.stator_mass is not None:
             rates.append(stator_rates(rotor, z[2 * size :], jnp.stack([fx, fy]), n))
         return jnp.concatenate(rates)
