@@ -106,6 +106,7 @@ def test_bad_input():
         rj.continuation(p, "speed_ratio", 1.5, 1.6, speed_ratio=RATIO)
 
 
+@pytest.mark.slow
 def test_branches_figure(branch):
     import matplotlib
 

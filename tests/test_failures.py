@@ -396,6 +396,7 @@ def test_forward_mode_derivative_of_a_failed_solve_is_nan():
         assert np.isnan(float(jax.jacfwd(lambda k: _loose_kc(k, forward))(8e8)))
 
 
+@pytest.mark.slow
 def test_reverse_mode_derivative_of_a_successful_solve_is_unchanged():
     # The NaN terms vanish on success: the gradient still matches central differences.
     contact = rj.SmoothContact(width=0.01)
@@ -411,7 +412,7 @@ def test_reverse_mode_derivative_of_a_successful_solve_is_unchanged():
     assert np.isfinite(grad) and grad == pytest.approx(central, rel=1e-5)
 
 
-@pytest.mark.parametrize("field", ["delta", "m"])
+@pytest.mark.parametrize("field", ["delta", pytest.param("m", marks=pytest.mark.slow)])
 def test_eager_grad_of_a_failed_solve_in_m_or_delta_warns_not_raises(field):
     # The failure warning's reason read the divergence bound, traced in m and delta.
     def first(v):

@@ -116,6 +116,7 @@ def test_speed_sweep_members_are_simulate_solves(speed_sweep):
     assert float(s.max_radius[1]) > DELTA
 
 
+@pytest.mark.slow
 def test_scalar_field_sweep_members_are_simulate_solves():
     values = [4e8, 8e8]
     s = rj.sweep(ROTOR, "kc", values, speed_ratio=1.2, progress=False, **SHORT_SWEEP).check()
@@ -125,6 +126,7 @@ def test_scalar_field_sweep_members_are_simulate_solves():
         _check_member(s, i, _independent(_rotor(kc=kc), speed_ratio=1.2))
 
 
+@pytest.mark.slow
 def test_follow_sweep_carries_the_whole_state():
     values = [1.2, 1.5]
     s = rj.sweep(ROTOR, "speed_ratio", values, mode="follow", progress=False, **SHORT_SWEEP).check()
@@ -165,6 +167,7 @@ def _jeffcott(p):
     )
 
 
+@pytest.mark.slow
 def test_one_node_fe_rotor_exponent_is_the_paper_rotors():
     p = presets.symmetric(1, c=4820.0)
     jeffcott = _jeffcott(p)
@@ -270,6 +273,7 @@ def test_fe_equilibrium_balances_the_forces_and_holds_under_simulate():
     assert np.max(np.abs(np.asarray(rotor.initial_state() - state))) > 1e-2 * DELTA
 
 
+@pytest.mark.slow
 def test_sweep_from_the_equilibrium_is_simulate_from_it():
     rotor = _rotor(g=30.0)
     options = dict(revolutions=2, keep=1, rtol=1e-11, atol=1e-15, x0="equilibrium")
@@ -278,6 +282,7 @@ def test_sweep_from_the_equilibrium_is_simulate_from_it():
         _check_member(s, i, _independent(_rotor(g=30.0, mu=mu), speed_ratio=1.2, **options))
 
 
+@pytest.mark.slow
 def test_classify_an_fe_rotor_as_its_jeffcott_rotor():
     p = presets.symmetric(1, c=4820.0)
     jeffcott = _jeffcott(p)

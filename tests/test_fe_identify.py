@@ -55,6 +55,7 @@ def probe_records(truth):
     return _record(truth, PROBE, 0.0), _record(truth, PROBE, NOISE, seed=3)
 
 
+@pytest.mark.slow
 def test_a_bearing_probe_record_is_fitted_back(truth, probe_records):
     """At the probe (not the rub node): the exact record gives back kc and mu to the
     shooting's accuracy, the noisy one within its 95 % intervals, which hold the truth."""

@@ -41,6 +41,7 @@ def _matched(a, b) -> float:
     return float(distance[rows, cols].max())
 
 
+@pytest.mark.slow
 def test_one_node_fe_rotor_has_the_jeffcott_rotors_orbit_and_multipliers():
     """The 2x2 FERotor of `RotorParams` (Fig. 3's rubbing P1 at 1.54 omega_n): the same
     fixed point (its state is (x, y, x', y'), the paper's (x, x', y, y') reordered, which

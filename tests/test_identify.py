@@ -170,7 +170,7 @@ def test_wrong_clearance_is_not_a_success(ps1):
         fit.check()
 
 
-@pytest.mark.parametrize("factor", [1.02, 0.98])
+@pytest.mark.parametrize("factor", [1.02, pytest.param(0.98, marks=pytest.mark.slow)])
 def test_wrong_speed_is_not_a_success(ps1, factor):
     """Issue 15 item 2: the same noise-free record with its speed 2 % off (before this
     check: success with kc 25 times too small, rms misfit 0.25 delta). The misfit stands

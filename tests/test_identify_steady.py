@@ -242,6 +242,7 @@ def test_method_choice():
         rj.identify(orbit, params, method="steady", progress=False)
 
 
+@pytest.mark.slow
 def test_identification_quality_in_the_default_run():
     """What a regression in identification would break, small enough for the default run,
     on oracle records:

@@ -215,6 +215,7 @@ def test_sweep_round_trip_draws_the_same_bifurcation_figure(small_sweep, tmp_pat
         np.testing.assert_array_equal(ya, yb)
 
 
+@pytest.mark.slow
 def test_failed_member_round_trip(tmp_path):
     """NaN Poincaré points and failure codes of a failed member come back as they were."""
     sweep = rj.sweep(
@@ -457,6 +458,7 @@ def test_basins_round_trip_and_redraw(basin_map, tmp_path):
     plt.close("all")
 
 
+@pytest.mark.slow
 def test_plot_redraws_the_map_of_rotorjax_map(tmp_path):
     """`rotorjax map ... --out DIR` then `rotorjax plot DIR/RUN/map.nc` draws the map."""
     import matplotlib.pyplot as plt

@@ -21,6 +21,7 @@ def ps1():
     return params, orbit
 
 
+@pytest.mark.slow
 def test_scipy_least_squares_on_the_residual_finds_the_true_parameters(ps1):
     """From kc 30 % high and mu = 0.12, two stages (smoothing 0.05 then 0.002, as
     `identify` anneals) of SciPy's trust-region least squares on the residual and its

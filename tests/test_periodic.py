@@ -52,6 +52,7 @@ def test_fig3_p1_matches_long_simulation(fig3):
     np.testing.assert_allclose(np.asarray(orbit.state) / delta, oracle / delta, rtol=0, atol=1e-8)
 
 
+@pytest.mark.slow
 def test_fig4_p2_stable_p1_unstable(fig4):
     p2 = rj.periodic_orbit(fig4, RATIO, period=2).check()
     assert bool(p2.stable)

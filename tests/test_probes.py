@@ -161,6 +161,7 @@ def test_reader_rejects_bad_arguments(kwargs, error, match):
 FIT = ("kc", "mu", "e", "imbalance_phase", "probe_offset")
 
 
+@pytest.mark.slow
 def test_fits_a_raw_probe_record_with_nuisances(tmp_path):
     """PS1's period-2 rub (Fig. 4) written as a data-acquisition system would, by the
     independent oracle (`_oracle.probe_record`: SciPy's DOP853 on the paper's equations,

@@ -58,6 +58,7 @@ def no_compute(monkeypatch):
     monkeypatch.setattr(rotorjax._sweep, "sweep", refuse)
 
 
+@pytest.mark.slow
 def test_second_run_into_the_same_folder_is_refused_and_force_replaces(tmp_path, capsys):
     out = str(tmp_path)
     assert _cli.main([*BASE, "--revolutions", "10", "--keep", "2", "--out", out]) == 0
