@@ -265,3 +265,22 @@ def test_fe_equilibrium_derivatives_forward_and_reverse():
         assert scale > 0, name
         np.testing.assert_allclose(forward[:, i], central, rtol=0, atol=1e-6 * scale, err_msg=name)
         np.testing.assert_allclose(reverse[:, i], central, rtol=0, atol=1e-6 * scale, err_msg=name)
+
+
+@pytest.mark.slow
+def test_compare_contact_laws_ranks_the_linear_law_best_at_a_bearing_probe(truth, probe_records):
+    """`compare_contact_laws` takes an FERotor (its starts are the guess carried to each
+    law's units, an FE rotor having no equation-error estimate): on the noisy bearing-probe
+    record of the linear law, the linear law ranks first with kc and mu within its
+    intervals, and the Hertzian law, which cannot reproduce the record, does worse."""
+    _, noisy = probe_records
+    comparison = rj.compare_contact_laws(
+        noisy, _guess(truth), node=PROBE, method="periodic", **TOLERANCES
+    )
+    assert comparison.best == "linear", comparison.reason
+    fit = comparison.fits["linear"]
+    assert fit.params.probe_node == PROBE
+    for name, value in (("kc", KC), ("mu", MU)):
+        low, high = fit.interval(name)
+        assert low < value < high, (name, low, high)
+    assert float(comparison.fits["hertz"].bic) > float(fit.bic)

@@ -36,10 +36,12 @@ import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 
+import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
 from .._contact import AbstractHardLaw, HardContact, HertzContact, SmoothContact, law_parameters
+from .._fe import FERotor
 from .._results import AbstractResult
 from ._api import identify
 from ._fit import Fit
@@ -158,27 +160,42 @@ def _consistent(fit: Fit) -> bool:
     return math.isfinite(ratio) and ratio <= threshold
 
 
-def _start(guess: RotorParams, law: AbstractHardLaw) -> RotorParams:
+def _replaced(model, **values):
+    """`model` (`RotorParams` or an `FERotor`) with the scalar fields `values` replaced."""
+    names = tuple(values)
+    return eqx.tree_at(
+        lambda m: tuple(getattr(m, f) for f in names),
+        model,
+        tuple(jnp.asarray(values[f], dtype=jnp.float64) for f in names),
+    )
+
+
+def _start(guess, law: AbstractHardLaw):
     """The guess with kc carried to the law's units (the fallback start)."""
     exponent = float(getattr(law, "exponent", 1.0))
     penetration = MATCH_PENETRATION * float(guess.delta)
-    return dataclasses.replace(guess, kc=guess.kc * jnp.asarray(penetration ** (1.0 - exponent)))
+    return _replaced(guess, kc=guess.kc * penetration ** (1.0 - exponent))
 
 
-def _matched(other: Fit, other_law: AbstractHardLaw, law: AbstractHardLaw, guess) -> RotorParams:
+def _matched(other: Fit, other_law: AbstractHardLaw, law: AbstractHardLaw, guess):
     """A start for `law` from another law's fit: kc giving the same force at the rms
     penetration of that fit's orbit (or 0.1 delta without contact), mu and the other
-    fitted fields as that fit found them."""
+    fitted fields as that fit found them. For an `FERotor` fitted at another node than
+    its rub node the fitted orbit is not the rub node's: 0.1 delta then."""
     delta = float(other.params.delta)
+    params = other.params
+    at_rub = not isinstance(params, FERotor) or params.probe_node in (None, params.rub_node)
     model = np.asarray(other.model) - np.asarray(other.probe_offset)
-    depth = np.hypot(model[:, 0], model[:, 1]) - delta
+    if isinstance(params, FERotor):
+        model = model - np.asarray(params.stator_offset)
+    depth = np.hypot(model[:, 0], model[:, 1]) - delta if at_rub else np.zeros(0)
     depth = depth[np.isfinite(depth) & (depth > 0)]
     d = float(np.sqrt(np.mean(depth**2))) if depth.size else MATCH_PENETRATION * delta
     e_other = float(getattr(other_law, "exponent", 1.0))
     e_law = float(getattr(law, "exponent", 1.0))
     kc = float(other.params.kc) * d ** (e_other - e_law)
     values = {f: getattr(other.params, f) for f in other.fit if f in _ROTOR_FIELDS and f != "kc"}
-    return dataclasses.replace(guess, **values, kc=jnp.asarray(kc))
+    return _replaced(guess, **values, kc=kc)
 
 
 _ROTOR_FIELDS = tuple(f.name for f in dataclasses.fields(RotorParams))
@@ -192,7 +209,7 @@ def _loss(fit: Fit) -> float:
 
 def compare_contact_laws(
     orbit: Orbit,
-    guess: RotorParams,
+    guess: RotorParams | FERotor,
     laws: Mapping[str, AbstractHardLaw] | None = None,
     fit: Sequence[str] | str = ("kc", "mu"),
     *,
@@ -204,7 +221,9 @@ def compare_contact_laws(
     **Arguments:**
 
     - `orbit`, `guess`: as `identify` (the guess's kc is the linear law's, N/m; it is used
-      only where a law's equation-error estimate fails).
+      only where a law's equation-error estimate fails, and always for an `FERotor`, which
+      has none). An `FERotor`'s record taken at another node than the rub node is fitted
+      with `node=` in `identify_kwargs`.
     - `laws`: dict name -> hard law, default
       `{"linear": HardContact(), "hertz": HertzContact()}`.
     - `fit`: as `identify`, the same for every law, except that a `"contact.*"` name is
