@@ -247,6 +247,14 @@ def _misuses(path):
             ("--rotor", "map takes a preset only"),
         ),
         "the demo": (["demo", "--rotor", str(path)], ("--rotor", "demo")),
+        "a stator offset of one number": (
+            [*base, "--stator-offset", "1e-5"],
+            ("--stator-offset", "expected OX,OY"),
+        ),
+        "a stator offset with a preset": (
+            ["simulate", "--preset", "sym3", "--speed-ratio", "1.5", "--stator-offset", "0,0"],
+            ("--stator-offset", "FE rotor"),
+        ),
         "identify by multiple shooting": (
             [
                 "identify",
@@ -374,3 +382,27 @@ def test_identify_fits_a_bearing_probe_record_of_an_fe_rotor(tmp_path, capsys):
     saved = rj.load(run / "fit.nc")  # the Fit, its FE rotor's start and params included
     assert float(saved.params.kc) == fit["values"]["kc"]
     assert isinstance(saved.start, rj.FERotor) and saved.start.rub_node == 1
+
+
+@pytest.mark.slow  # a flexible stator's first compilation
+def test_an_offset_flexible_stator_is_the_librarys_rotor(rotor_file, tmp_path, capsys):
+    """`--stator-offset OX,OY` and a flexible stator through `--set stator_*=`: the
+    response is `rotorjax.simulate` of the FERotor with those arguments, bit for bit, and
+    the run record holds them; half a stator's springs is refused in one line."""
+    stator = dict(stator_mass=10.0, stator_kx=5e9, stator_ky=4e9, stator_cx=1e3, stator_cy=2e3)
+    sets = [a for name, v in stator.items() for a in ("--set", f"{name}={v!r}")]
+    argv = [*_simulate_argv(rotor_file, tmp_path / "out"), "--stator-offset", "1e-5,-2e-5", *sets]
+    assert _cli.main(argv) == 0
+    (run,) = (tmp_path / "out").iterdir()
+    M, K, C, G = _matrices()
+    rotor = rj.FERotor(M=M, K=K, C=C, G=G, **ROTOR, stator_offset=(1e-5, -2e-5), **stator)
+    reference = rj.simulate(rotor, speed_ratio=1.5, **SETTINGS).check()
+    loaded = rj.load(run / "response.nc")
+    _assert_same_response(loaded, reference)
+    np.testing.assert_array_equal(loaded.params.stator_offset, [1e-5, -2e-5])
+    record = json.loads((run / "params.json").read_text())
+    assert record["rotor"]["stator_offset"] == [1e-5, -2e-5]
+    assert {k: record["params"][k] for k in stator} == stator
+    capsys.readouterr()
+    half = [*_simulate_argv(rotor_file, tmp_path / "half"), "--set", "stator_mass=10.0"]
+    _one_line_exit_2(half, capsys, tmp_path / "half", "--set", "stator_kx")

@@ -8,7 +8,7 @@ import textwrap
 
 X0_CHOICES = ("static", "equilibrium", "centred")
 
-FE_ONLY = ("rub_node", "probe_node", "modes", "imbalance")
+FE_ONLY = ("rub_node", "probe_node", "modes", "imbalance", "stator_offset")
 """The destinations of the options that describe an FE rotor (`--rotor FILE`) only."""
 
 
@@ -46,13 +46,14 @@ def parameter_names() -> tuple[str, ...]:
 
 def fe_parameter_names() -> tuple[str, ...]:
     """The names `--set` and `--params` accept for an FE rotor (`--rotor`): the FERotor's
-    scalar fields (delta, kc, mu, g), read from the class."""
+    scalar fields (delta, kc, mu, g and a flexible stator's stator_mass, stator_kx,
+    stator_ky, stator_cx, stator_cy), read from the class."""
     import dataclasses
 
     from .. import FERotor
     from .._custom_types import Scalar
 
-    return tuple(f.name for f in dataclasses.fields(FERotor) if f.type is Scalar)
+    return tuple(f.name for f in dataclasses.fields(FERotor) if f.type in (Scalar, Scalar | None))
 
 
 def number(name: str, value) -> float:
@@ -111,6 +112,14 @@ def unbalance(text: str) -> tuple[int, float, float]:
     mass = number("M_E", parts[1])
     phase = number("PHASE", parts[2]) if len(parts) == 3 else 0.0
     return where, mass, phase
+
+
+def offset(text: str) -> tuple[float, float]:
+    """An argparse type: ``OX,OY``, the stator centre's offset in m."""
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError(f"expected OX,OY (m), got {text!r}")
+    return number("OX", parts[0]), number("OY", parts[1])
 
 
 def short_number(value: float) -> str:
@@ -222,6 +231,13 @@ def add_fe(parser, probe_node: bool = True):
         type=unbalance,
         metavar="NODE:M_E[:PHASE]",
         help="an unbalance m_e (kg m) at NODE, its phase in rad (default 0); repeatable",
+    )
+    fe.add_argument(
+        "--stator-offset",
+        type=offset,
+        metavar="OX,OY",
+        help="the stator centre's offset from the rotor's axis in m (default 0,0); a "
+        "flexible stator: --set stator_mass=, stator_kx=, stator_ky= (stator_cx=, stator_cy=)",
     )
 
 

@@ -20,6 +20,7 @@ FLAGS = {
     "rub_node": "--rub-node",
     "probe_node": "--probe-node",
     "modes": "--modes",
+    "stator_offset": "--stator-offset",
     "imbalance": "--imbalance",
     "speed": "--speed",
     **{name: "--rotor" for name in MATRICES},
@@ -101,6 +102,11 @@ def options(args, given: dict) -> dict:
         "probe_node": getattr(args, "probe_node", None),
         "modes": args.modes,
         "imbalance": imbalance,
+        **(
+            {}
+            if getattr(args, "stator_offset", None) is None
+            else {"stator_offset": tuple(args.stator_offset)}
+        ),
         **given,
     }
 
@@ -152,6 +158,8 @@ def label(args) -> str:
         parts.append(f"modes{args.modes}")
     for where, mass, phase in sorted(tuple(item) for item in args.imbalance or ()):
         parts.append(f"imb{where}m{short_number(mass)}p{short_number(phase)}")
+    if getattr(args, "stator_offset", None) is not None:
+        parts.append("offset" + "_".join(short_number(v) for v in args.stator_offset))
     return "_".join(parts)
 
 
@@ -167,5 +175,6 @@ def describe(args, rotor) -> dict:
         "probe_node": rotor.probe_node,
         "modes": rotor.modes,
         "imbalance": [list(item) for item in sorted(tuple(i) for i in args.imbalance or ())],
+        "stator_offset": [float(v) for v in rotor.stator_offset],
         "omega_bar": float(rotor.omega_bar),
     }
