@@ -355,6 +355,7 @@ def _sweep(out, *extra):
     return _cli.main(argv)
 
 
+@pytest.mark.slow
 def test_sweeps_differing_only_in_c_or_zeta_get_distinct_folders(tmp_path, capsys):
     for setting in ("c=4820", "c=4821", "zeta=0.44"):
         assert _sweep(tmp_path, "--preset", "sym1", "--param", "speed_ratio", "--set", setting) == 0

@@ -340,6 +340,7 @@ def test_first_contact_grazing_matches_closed_form():
     assert contacts[0] == 0 and contacts[-1] == 1
 
 
+@pytest.mark.slow
 def test_branch_success_reason_and_check():
     """On the contact-free rotor (clearance 1 m) the P1 orbit exists for every c. Traced
     as a period-3 branch, `max_steps` is per revolution: half the ~222 steps a revolution

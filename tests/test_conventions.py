@@ -183,6 +183,7 @@ def test_max_steps_is_a_budget_per_revolution(caller):
     assert call(enough).check().success.all()
 
 
+@pytest.mark.slow
 def test_sweep_check_names_the_failed_members():
     # Steps per revolution grow at low speed (more natural oscillations per revolution):
     # with 1.35x what n = 1.54 omega needs, n = 0.3 omega runs out.

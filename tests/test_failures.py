@@ -374,6 +374,7 @@ def _loose_kc(kc, adjoint=diffrax.RecursiveCheckpointAdjoint()):
     return rj.simulate(dc.replace(P, kc=kc), 1.54, rtol=0.5, adjoint=adjoint, **K).poincare[0, 0]
 
 
+@pytest.mark.slow
 def test_reverse_mode_derivative_of_a_failed_solve_is_nan():
     # Was 0.0: the NaN that replaced the data carried no cotangent back through the solve.
     with warnings.catch_warnings():

@@ -245,6 +245,7 @@ def test_singular_stiffness_needs_a_start():
         rj.simulate(rotor, speed=100.0, revolutions=2, keep=1)
 
 
+@pytest.mark.slow
 def test_a_rotor_observed_at_another_node_reads_that_nodes_columns():
     """`observed_at(node)` changes only what is read: the whole state is the same, and its
     Poincare points are that node's columns of the state at tau = 2 pi k (from a second,

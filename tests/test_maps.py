@@ -312,6 +312,7 @@ def test_basins_bad_input():
         rj.basins(p, 1.54, ux=[0.0], uy=[0.0], keep=1)
 
 
+@pytest.mark.slow
 def test_cli_map_writes_data_and_figure(tmp_path, capsys):
     from rotorjax._cli import main
 

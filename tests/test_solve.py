@@ -230,6 +230,7 @@ def test_gradients_through_simulate_match_finite_differences():
         assert abs(fd) > 0  # the loss really depends on the parameter
 
 
+@pytest.mark.slow
 def test_hard_contact_gradients_finite():
     grad = jax.grad(_poincare_loss, argnums=(0, 1))(8e8, 0.25, rj.HardContact(), revolutions=6)
     assert all(np.isfinite(float(g)) and float(g) != 0.0 for g in grad)
