@@ -442,7 +442,6 @@ class FERotor(AbstractModel):
             gravity=solve(self._project(self.gravity_force())),
             cos_load=solve(self._project(cos_load)),
             sin_load=solve(self._project(sin_load)),
-            rub_rows=self._rows(self.rub_node),
             rub_load=solve(self._rows(self.rub_node).T),
         )
         return _FEField(
@@ -641,16 +640,15 @@ class _Projected(eqx.Module):
     $M^{-1}$ and formed once per solve (`FERotor.vector_field`): the operator
     $M^{-1}[K \;\; C \;\; G]$ (coordinates x 3 coordinates), which the field applies to
     $(q/n^2, q'/n, q')$ in one matrix product (under `vmap` over speeds one product over the
-    batch: most of a step's cost for a reduced rotor is its matrix products), $M^{-1} f_g$,
-    the unbalance's coefficients of $\cos\tau$, $\sin\tau$ (over $n^2$), the rub node's two
-    rows (coordinates to $(u_x, u_y)$) and $M^{-1}$ times their transpose (the contact
-    force's load)."""
+    batch, and fewer kernels in a step, which on the CPU set its cost), $M^{-1} f_g$,
+    the unbalance's coefficients of $\cos\tau$, $\sin\tau$ (over $n^2$), and $M^{-1}$
+    times the transpose of the rub node's two rows (the contact force's load; the rows
+    themselves, coordinates to $(u_x, u_y)$, are `FERotor.contact_output`'s)."""
 
     operator: Float[Array, "coordinates 3*coordinates"]
     gravity: Float[Array, " coordinates"]
     cos_load: Float[Array, " coordinates"]
     sin_load: Float[Array, " coordinates"]
-    rub_rows: Float[Array, "2 coordinates"]
     rub_load: Float[Array, "coordinates 2"]
 
 

@@ -182,8 +182,8 @@ def _matched(other: Fit, other_law: AbstractHardLaw, law: AbstractHardLaw, guess
     penetration of that fit's orbit (or 0.1 delta without contact), mu and the other
     fitted fields as that fit found them. For an `FERotor` fitted at another node than
     its rub node the fitted orbit is not the rub node's: 0.1 delta then."""
-    delta = float(other.params.delta)
     params = other.params
+    delta = float(params.delta)
     at_rub = not isinstance(params, FERotor) or params.probe_node in (None, params.rub_node)
     model = np.asarray(other.model) - np.asarray(other.probe_offset)
     if isinstance(params, FERotor):
@@ -193,8 +193,8 @@ def _matched(other: Fit, other_law: AbstractHardLaw, law: AbstractHardLaw, guess
     d = float(np.sqrt(np.mean(depth**2))) if depth.size else MATCH_PENETRATION * delta
     e_other = float(getattr(other_law, "exponent", 1.0))
     e_law = float(getattr(law, "exponent", 1.0))
-    kc = float(other.params.kc) * d ** (e_other - e_law)
-    values = {f: getattr(other.params, f) for f in other.fit if f in _ROTOR_FIELDS and f != "kc"}
+    kc = float(params.kc) * d ** (e_other - e_law)
+    values = {f: getattr(params, f) for f in other.fit if f in _ROTOR_FIELDS and f != "kc"}
     return _replaced(guess, **values, kc=kc)
 
 
