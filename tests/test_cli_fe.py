@@ -242,9 +242,13 @@ def _misuses(path):
             [*_base(path, "sweep")[:-2], "--param", "kxx", "--from", "1", "--to", "2"],
             ("--param", "kxx"),
         ),
-        "a map": (
-            [*_base(path, "map")[:-2], "--x", "speed_ratio:1:2:2", "--y", "kc:1e7:2e7:2"],
-            ("--rotor", "map takes a preset only"),
+        "a map of a RotorParams field": (
+            [*_base(path, "map")[:-2], "--x", "speed_ratio:1:2:2", "--y", "kxx:1e7:2e7:2"],
+            ("--y", "an FE rotor's map varies two of", "got 'kxx'"),
+        ),
+        "a preset's map of a flexible stator": (
+            ["map", "--preset", "sym3", "--x", "speed_ratio:1:2:2", "--y", "stator_kx:1:2:2"],
+            ("--y", "stator_kx is a control of an FE rotor"),
         ),
         "the demo": (["demo", "--rotor", str(path)], ("--rotor", "demo")),
         "a stator offset of one number": (
@@ -355,6 +359,34 @@ def test_sweep_of_a_contact_scalar_is_the_librarys_sweep(rotor_file, tmp_path, c
     assert (run / "bifurcation_ux.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow  # an FE sweep's compilation with its tangent equations
+def test_map_of_an_fe_rotor_is_the_librarys_sweep_with_exponents(rotor_file, tmp_path, capsys):
+    """`map --rotor` over speed and kc (kc not given: the map varies it): map.nc holds
+    `rotorjax.sweep(..., lyapunov=True)`'s members, exponents and regimes, bit for bit."""
+    argv = ["map", "--rotor", str(rotor_file), *_drop(FE_ARGS, f"kc={KC!r}")]
+    argv += ["--x", "speed_ratio:1.2:1.6:2", "--y", "kc:4e8:8e8:2"]
+    argv += ["--revolutions", "12", "--keep", "6"]
+    assert _cli.main([*argv, "--out", str(tmp_path / "out")]) == 0
+    (run,) = (tmp_path / "out").iterdir()
+    assert run.name == (
+        "rotor3_rub1_imb1m0.00075p0_delta9e-05_mu0.25_map_speed_ratio_1.2_1.6_2_kc_4e+08_8e+08_2"
+    )
+    loaded = rj.load(run / "map.nc")
+    M, K, C, G = _matrices()
+    reference = rj.sweep(
+        rj.FERotor(M=M, K=K, C=C, G=G, **ROTOR),
+        {"speed_ratio": np.linspace(1.2, 1.6, 2), "kc": np.linspace(4e8, 8e8, 2)},
+        lyapunov=True,
+        revolutions=12,
+        keep=6,
+        progress=False,
+    ).check()
+    for name in ("poincare", "final_state", "speed", "success", "lyapunov", "classification"):
+        np.testing.assert_array_equal(getattr(loaded, name), getattr(reference, name), name)
+    assert np.all(np.isfinite(loaded.lyapunov))
+    assert (run / "regime_map.png").stat().st_size > 10_000
+
+
 @pytest.mark.slow  # an FE rotor's periodic fit
 def test_identify_fits_a_bearing_probe_record_of_an_fe_rotor(tmp_path, capsys):
     """A record of tests/test_fe_periodic.py's beam rotor at its bearing node 0, simulated
@@ -382,6 +414,51 @@ def test_identify_fits_a_bearing_probe_record_of_an_fe_rotor(tmp_path, capsys):
     saved = rj.load(run / "fit.nc")  # the Fit, its FE rotor's start and params included
     assert float(saved.params.kc) == fit["values"]["kc"]
     assert isinstance(saved.start, rj.FERotor) and saved.start.rub_node == 1
+
+
+@pytest.mark.slow  # two laws' periodic fits of an FE rotor, each from two starts
+def test_identify_compare_of_an_fe_rotor_is_the_librarys_comparison(tmp_path, capsys):
+    """`identify --compare linear,hertz --rotor FILE --node 0` on the 1 %-noise record of
+    the beam rotor's bearing node, simulated with the linear law: compare.json holds
+    `rotorjax.compare_contact_laws` of the same record and rotor (values, BICs, ranking),
+    the linear law's kc and mu within 3 standard errors of the truth. The penetration is
+    a few % of delta, over which both laws fit the record to its noise, so their BICs
+    nearly tie: the table says so and neither law is ruled out."""
+    from test_fe import _beam_rotor_matrices
+    from test_fe_identify import _guess, _record
+    from test_fe_periodic import M_E as MASS
+    from test_fe_periodic import PHASE, SPEED, _beam_rotor
+
+    M, K, C, G = _beam_rotor_matrices(nodes=3, disk_node=1)  # _beam_rotor's
+    np.savez(tmp_path / "beam.npz", M=M, K=K, C=C, G=G)
+    record = _record(_beam_rotor(2e-5), 0, 0.01, seed=3)
+    record.to_csv(tmp_path / "bearing.csv")
+    argv = ["identify", str(tmp_path / "bearing.csv"), "--rotor", str(tmp_path / "beam.npz")]
+    argv += ["--rub-node", "1", "--set", "delta=2e-5", "--set", "kc=1.5e6", "--set", "mu=0.2"]
+    argv += ["--imbalance", f"1:{MASS!r}:{PHASE!r}", "--node", "0", "--speed", repr(SPEED)]
+    argv += ["--compare", "linear,hertz", "--method", "periodic"]
+    assert _cli.main([*argv, "--out", str(tmp_path / "out")]) == 0
+    (run,) = (tmp_path / "out").iterdir()
+    table = json.loads((run / "compare.json").read_text())
+    assert json.loads((run / "params.json").read_text())["settings"]["node"] == 0
+    reference = rj.compare_contact_laws(
+        rj.Orbit.from_csv(tmp_path / "bearing.csv", speed=SPEED),
+        _guess(_beam_rotor(2e-5)),
+        node=0,
+        method="periodic",
+    ).to_dict()
+    assert table["ranking"] == reference["ranking"] and table["best"] == reference["best"]
+    for law, row in table["laws"].items():
+        expected = reference["laws"][law]
+        for key in ("bic", "misfit_ratio"):
+            assert row[key] == pytest.approx(expected[key], rel=1e-9), (law, key)
+        for name in ("kc", "mu"):
+            assert row["values"][name] == pytest.approx(expected["values"][name], rel=1e-9)
+        assert row["consistent"]
+    linear = table["laws"]["linear"]
+    for name, truth in (("kc", 1e6), ("mu", 0.1)):
+        assert abs(linear["values"][name] - truth) < 3 * linear["stderr"][name], (name, linear)
+    assert abs(table["laws"]["hertz"]["bic"] - linear["bic"]) < 2.0  # "not worth a mention"
 
 
 @pytest.mark.slow  # a flexible stator's first compilation

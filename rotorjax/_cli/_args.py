@@ -56,6 +56,12 @@ def fe_parameter_names() -> tuple[str, ...]:
     return tuple(f.name for f in dataclasses.fields(FERotor) if f.type in (Scalar, Scalar | None))
 
 
+def fe_controls() -> tuple[str, ...]:
+    """The controls a sweep or a map of an FE rotor (`--rotor`) varies: the speed
+    (speed_ratio, speed) and the FERotor's scalar fields (`fe_parameter_names`)."""
+    return ("speed_ratio", "speed") + fe_parameter_names()
+
+
 def number(name: str, value) -> float:
     """A finite float for parameter `name`; `argparse.ArgumentTypeError` otherwise."""
     if isinstance(value, bool):

@@ -31,7 +31,8 @@ def compare_laws(text: str) -> dict:
 def compare(run: Run, path: Path, orbit, fit: tuple[str, ...]) -> int:
     """Fit each named law to the `orbit` read from `path`, print the table, write
     RUN/compare.json and the run records; exit 1 when no law fitted. `run.params` is the
-    known rotor and the guess."""
+    known rotor and the guess (a preset's, or an FE rotor's, whose record was taken at
+    `--node`)."""
     from .. import compare_contact_laws
 
     args = run.args
@@ -45,6 +46,7 @@ def compare(run: Run, path: Path, orbit, fit: tuple[str, ...]) -> int:
         method=args.method,
         window_revolutions=args.window_revolutions,
         max_steps=args.max_steps,
+        node=args.node,
     )
     print(comparison)
     run.folder.mkdir(parents=True, exist_ok=True)
@@ -57,6 +59,7 @@ def compare(run: Run, path: Path, orbit, fit: tuple[str, ...]) -> int:
         max_steps=args.max_steps,
         compare=list(laws),
         method=args.method,
+        node=args.node,
     )
     table = comparison.to_dict()
     for row in table["laws"].values():

@@ -17,7 +17,7 @@ from ._args import (
     positive_float,
 )
 from ._compare import COMPARE_LAWS, compare
-from ._rotor import rotor
+from ._rotor import rotor, source
 from ._runs import (
     RECORDS,
     Run,
@@ -193,8 +193,6 @@ def run(args) -> int:
     from ..plot import fit_figure
 
     path = Path(args.orbit)
-    if args.compare and args.rotor is not None:
-        raise UserError("--compare: the contact laws are compared on a preset only, not --rotor")
     guess, given = rotor(args)
     if args.node is not None and args.rotor is not None:
         from .._params import ParameterError
@@ -255,11 +253,6 @@ def run(args) -> int:
         )
         return 1
     return 0
-
-
-def source(args) -> str:
-    """The rotor of a run, in words: its preset, or its FE rotor file."""
-    return f"preset {args.preset}" if args.rotor is None else f"rotor {args.rotor}"
 
 
 def _fit_values(result) -> dict:

@@ -13,10 +13,11 @@ from ._args import (
     add_out,
     add_rotor,
     epilog,
+    fe_controls,
     formatter,
     given_speed,
 )
-from ._rotor import rotor
+from ._rotor import rotor, source
 from ._runs import (
     RECORDS,
     Run,
@@ -35,17 +36,18 @@ OUTPUTS = RECORDS + ("map.nc", "regime_map.png")
 
 
 def axis(text: str) -> tuple[str, float, float, int]:
-    """``CONTROL:FROM:TO:NUM`` of `rotorjax map`'s --x and --y."""
+    """``CONTROL:FROM:TO:NUM`` of `rotorjax map`'s --x and --y: a control of a preset
+    (`rotorjax.CONTROLS`) or of an FE rotor (`fe_controls`; which one the rotor takes is
+    checked with the rotor)."""
     from .. import CONTROLS
 
     parts = text.split(":")
     if len(parts) != 4:
         raise argparse.ArgumentTypeError(f"expected CONTROL:FROM:TO:NUM, got {text!r}")
     name, start, stop, num = parts
-    if name not in CONTROLS:
-        raise argparse.ArgumentTypeError(
-            f"CONTROL must be one of {', '.join(CONTROLS)}, got {name!r}"
-        )
+    known = tuple(dict.fromkeys(CONTROLS + fe_controls()))
+    if name not in known:
+        raise argparse.ArgumentTypeError(f"CONTROL must be one of {', '.join(known)}, got {name!r}")
     try:
         start, stop, num = float(start), float(stop), int(num)
     except ValueError:
@@ -97,11 +99,21 @@ def add_parser(sub) -> None:
 def _speed_and_varied(args) -> tuple[dict, list[str]]:
     """The speed each member runs at (none where an axis is the speed) and the parameters
     the two axes vary."""
-    from .._controls import RATIOS
+    from .._controls import CONTROLS, RATIOS
 
     (xname, *_), (yname, *_) = args.x, args.y
     if xname == yname:
         raise UserError("--x and --y must be different controls")
+    for flag, name in (("--x", xname), ("--y", yname)):
+        if args.rotor is not None and name not in fe_controls():
+            raise UserError(
+                f"{flag}: an FE rotor's map varies two of {', '.join(fe_controls())}, got {name!r}"
+            )
+        if args.rotor is None and name not in CONTROLS:
+            raise UserError(
+                f"{flag}: {name} is a control of an FE rotor (--rotor FILE); a preset's map "
+                f"varies two of {', '.join(CONTROLS)}"
+            )
     speed = given_speed(args)
     varies_speed = {xname, yname} & {"speed_ratio", "speed"}
     if varies_speed and speed:
@@ -117,14 +129,10 @@ def _speed_and_varied(args) -> tuple[dict, list[str]]:
 def run(args) -> int:
     """Sweep the grid with exponents; write RUN/map.nc, RUN/regime_map.png and the run
     records; exit 1 where members failed."""
-    if args.rotor is not None:
-        raise UserError(
-            "--rotor: map takes a preset only: its Lyapunov exponents are not computed for an "
-            "FE rotor (rotorjax sweep --rotor FILE sweeps one)"
-        )
     speed, varied = _speed_and_varied(args)
     (xname, x0, x1, xn), (yname, y0, y1, yn) = args.x, args.y
-    params, given = rotor(args, extra={v: 1.0 for v in varied if v in ("c", "kxy")})
+    required = ("delta", "kc", "mu") if args.rotor is not None else ("c", "kxy")
+    params, given = rotor(args, extra={v: 1.0 for v in varied if v in required})
     parts = ["map", *_axis_parts(args.x), *_axis_parts(args.y), *speed_parts(speed)]
     folder = Path(args.out) / folder_name(args, given, *parts, skip=set(varied))
     prepare(folder, args, OUTPUTS, store=True)
@@ -138,7 +146,7 @@ def run(args) -> int:
     xs, ys = np.linspace(x0, x1, xn), np.linspace(y0, y1, yn)
     settings = {"revolutions": args.revolutions, "keep": args.keep, "max_steps": args.max_steps}
     print(
-        f"rotorjax map: preset {args.preset}, {xname} {x0:g}..{x1:g} ({xn}) x {yname} "
+        f"rotorjax map: {source(args)}, {xname} {x0:g}..{x1:g} ({xn}) x {yname} "
         f"{y0:g}..{y1:g} ({yn}), {args.revolutions} revolutions, exponents over the last "
         f"{args.keep}"
     )

@@ -95,6 +95,11 @@ def rotor(args, extra=None):
     return params, given
 
 
+def source(args) -> str:
+    """The rotor of a run, in words: its preset, or its FE rotor file."""
+    return f"preset {args.preset}" if args.rotor is None else f"rotor {args.rotor}"
+
+
 def preset_value(preset: str, name: str):
     """The preset's own value of `name`, or None where the preset has none."""
     from .. import presets

@@ -7,18 +7,18 @@ from pathlib import Path
 from ._args import (
     UserError,
     add_chunk_size,
-    fe_parameter_names,
     add_integration,
     add_out,
     add_rotor,
     add_x0,
     epilog,
+    fe_controls,
     formatter,
     given_speed,
     initial_state,
     positive_int,
 )
-from ._rotor import overrides, rotor
+from ._rotor import overrides, rotor, source
 from ._runs import (
     RECORDS,
     Run,
@@ -106,7 +106,7 @@ def _speed_and_varied(args) -> tuple[dict, str, set[str]]:
 
     varied = RATIOS.get(args.param, (args.param,))[0]
     varies_speed = args.param in ("speed_ratio", "speed")
-    allowed = ("speed_ratio", "speed") + fe_parameter_names()
+    allowed = fe_controls()
     if args.rotor is not None and args.param not in allowed:
         raise UserError(
             f"--param: an FE rotor sweeps one of {', '.join(allowed)}, got {args.param!r}"
@@ -149,9 +149,8 @@ def run(args) -> int:
     values = np.linspace(args.start, args.stop, args.num)
     settings = {"revolutions": args.revolutions, "keep": args.keep, "max_steps": args.max_steps}
     held = ", ".join(f"{k} = {v:g}" for k, v in speed.items())
-    source = f"preset {args.preset}" if args.rotor is None else f"rotor {args.rotor}"
     print(
-        f"rotorjax sweep: {source}, {args.param} from {args.start:g} to "
+        f"rotorjax sweep: {source(args)}, {args.param} from {args.start:g} to "
         f"{args.stop:g} ({args.num} values{', ' + held if held else ''}), {args.revolutions} "
         f"revolutions keeping {args.keep}, mode {args.mode}; {len(jax.devices())} device(s)"
     )
