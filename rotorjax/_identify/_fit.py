@@ -10,6 +10,7 @@ import numpy as np
 from .._contact import AbstractContact
 from .._custom_types import Array, BoolScalar, Float
 from .._dataset import AbstractSavable
+from .._fe import FERotor
 from .._layout import Layout, register, scalars
 from .._params import RotorParams
 from .._results import RESULTS, AbstractResult
@@ -26,8 +27,9 @@ class Fit(AbstractResult, AbstractSavable):
     - `params`: the identified `RotorParams` (fitted fields replaced, the rest as guessed);
       for an `FERotor` guess, that rotor observed at the record's node (`identify`'s
       `node`), its fitted fields replaced.
-    - `start`: the `RotorParams` the winning optimisation started from (a global-search
-      candidate, the equation-error estimate, or the guess).
+    - `start`: the model the winning optimisation started from (a global-search
+      candidate, the equation-error estimate, or the guess): `RotorParams`, or the
+      `FERotor` guess with its starting values.
     - `fit`: names of the fitted fields (RotorParams fields and nuisances).
     - `labels`: the names of the fitted unknowns in the order of `covariance`: the fitted
       RotorParams fields, then `imbalance_phase`, `probe_offset_x`, `probe_offset_y`.
@@ -88,8 +90,8 @@ class Fit(AbstractResult, AbstractSavable):
       included, each carrying its tangents); `wall_time`: seconds, compilation included.
     """
 
-    params: RotorParams
-    start: RotorParams
+    params: RotorParams | FERotor
+    start: RotorParams | FERotor
     stderr: dict
     covariance: Float[Array, "p p"]
     correlation: Float[Array, "p p"]
