@@ -268,19 +268,40 @@ def test_fe_equilibrium_derivatives_forward_and_reverse():
 
 
 @pytest.mark.slow
-def test_compare_contact_laws_ranks_the_linear_law_best_at_a_bearing_probe(truth, probe_records):
+def test_compare_contact_laws_on_a_full_annular_rub_sees_one_force(truth, probe_records):
     """`compare_contact_laws` takes an FERotor (its starts are the guess carried to each
-    law's units, an FE rotor having no equation-error estimate): on the noisy bearing-probe
-    record of the linear law, the linear law ranks first with kc and mu within its
-    intervals, and the Hertzian law, which cannot reproduce the record, does worse."""
+    law's units, an FE rotor having no equation-error estimate). The beam rotor is
+    axisymmetric and its rub at SPEED is a synchronous full annular rub: the rub node's
+    orbit is a circle, its penetration d constant, so a record shows the contact force at
+    that one penetration and nothing of the law's shape. On the noisy bearing-probe record
+    of the linear law both laws fit to the noise with the same likelihood (BICs within 2),
+    the linear fit's intervals hold kc and mu, and the two fitted laws give one force at
+    the rub node's penetration of the fitted orbit: kc_hertz d^1.5 = kc_linear d."""
     _, noisy = probe_records
     comparison = rj.compare_contact_laws(
         noisy, _guess(truth), node=PROBE, method="periodic", **TOLERANCES
     )
-    assert comparison.best == "linear", comparison.reason
-    fit = comparison.fits["linear"]
-    assert fit.params.probe_node == PROBE
+    linear, hertz = comparison.fits["linear"], comparison.fits["hertz"]
+    assert comparison.success and all(comparison.consistent.values()), comparison.reason
+    assert abs(float(hertz.bic) - float(linear.bic)) < 2.0
+    assert linear.params.probe_node == PROBE
     for name, value in (("kc", KC), ("mu", MU)):
-        low, high = fit.interval(name)
+        low, high = linear.interval(name)
         assert low < value < high, (name, low, high)
-    assert float(comparison.fits["hertz"].bic) > float(fit.bic)
+    at_rub = rj.simulate(
+        linear.params.observed_at(truth.rub_node),
+        speed=SPEED,
+        revolutions=80,
+        keep=2,
+        samples_per_revolution=32,
+        **TOLERANCES,
+    ).check()
+    w = np.asarray(at_rub.waveform)
+    radius = np.hypot(w[:, 0], w[:, 2])
+    assert np.ptp(radius) < 1e-3 * DELTA  # a circle: one penetration
+    d = float(np.mean(radius)) - DELTA
+    assert d > 0
+    force_linear = float(linear.params.kc) * d
+    force_hertz = float(hertz.params.kc) * d**1.5
+    assert force_hertz == pytest.approx(force_linear, rel=1e-3)
+    assert float(hertz.params.mu) == pytest.approx(float(linear.params.mu), rel=1e-3)
