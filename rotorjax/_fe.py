@@ -241,7 +241,7 @@ class FERotor(AbstractModel):
     reduced model's $(\eta, \eta')$, from which a later `simulate(..., x0=...)`
     continues), `x0="equilibrium"`, `Response.at`, `sweep` (speed and the scalar fields),
     `lyapunov`, `classify`, `periodic_orbit`, `continuation` (in speed and the scalar
-    fields), `identify` (the periodic method, `node=`), `save`/`load` and the figures of a
+    fields), `identify` (both methods, `node=`), `save`/`load` and the figures of a
     `Response` or `Sweep`.
     """
 

@@ -255,18 +255,6 @@ def _misuses(path):
             ["simulate", "--preset", "sym3", "--speed-ratio", "1.5", "--stator-offset", "0,0"],
             ("--stator-offset", "FE rotor"),
         ),
-        "identify by multiple shooting": (
-            [
-                "identify",
-                str(path.with_name("orbit.csv")),
-                *_base(path)[1:-2],
-                "--speed",
-                "300",
-                "--method",
-                "shooting",
-            ],
-            ("periodic method only",),
-        ),
         "identify at a node out of range": (
             [
                 "identify",

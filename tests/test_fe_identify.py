@@ -1,14 +1,19 @@
 """Identification on the finite-element rotor (`identify(orbit, rotor, node=k)`): records
-simulated at known kc, mu, observed at a bearing probe or at the rub node, fitted back; the
-derivatives the fit uses against central differences; and the refusals of what an FE rotor
-does not support."""
+simulated at known kc, mu, observed at a bearing probe or at the rub node, fitted back by
+the periodic method and by multiple shooting (a transient record, which does not repeat);
+the one-node rotor shot as the Jeffcott rotor it is; the derivatives the fit uses against
+central differences; and the refusals of what an FE rotor does not support."""
+
+import dataclasses
 
 import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+import optax
 import pytest
+from test_fe import _jeffcott
 from test_fe_periodic import M_E, PHASE, SPEED, _beam_rotor
 
 import rotorjax as rj
@@ -27,14 +32,15 @@ def truth():
     return _beam_rotor(DELTA)
 
 
-def _record(rotor, node, noise: float, seed: int = 0) -> rj.Orbit:
-    """Four revolutions (32 samples each) of the settled response at `node`, keyphasor-
-    aligned ($\\tau = 0$ at the pulses), with Gaussian noise of `noise` delta on x and y."""
+def _record(rotor, node, noise: float, seed: int = 0, revolutions=80, keep=4) -> rj.Orbit:
+    """The last `keep` of `revolutions` revolutions (32 samples each) from rest at `node`
+    (by default four of the settled response), keyphasor-aligned ($\\tau = 0$ at the
+    pulses), with Gaussian noise of `noise` delta on x and y."""
     response = rj.simulate(
         rotor.observed_at(node),
         speed=SPEED,
-        revolutions=80,
-        keep=4,
+        revolutions=revolutions,
+        keep=keep,
         samples_per_revolution=32,
         rtol=1e-11,
         atol=1e-16,
@@ -48,6 +54,18 @@ def _record(rotor, node, noise: float, seed: int = 0) -> rj.Orbit:
 def _guess(rotor):
     """The rotor with kc 50 % high and mu twice the truth."""
     return eqx.tree_at(lambda r: (r.kc, r.mu), rotor, (jnp.asarray(1.5 * KC), jnp.asarray(2 * MU)))
+
+
+def _check_fitted_back(exact, noisy, rel: float) -> None:
+    """The fit of the exact record gives back kc and mu to `rel`; the 95 % intervals of
+    the noisy record's hold them and rule out the guess (`_guess`)."""
+    assert float(exact.params.kc) == pytest.approx(KC, rel=rel)
+    assert float(exact.params.mu) == pytest.approx(MU, rel=rel)
+    for name, value, start in (("kc", KC, 1.5 * KC), ("mu", MU, 2 * MU)):
+        low, high = noisy.interval(name)
+        assert low < value < high, (name, low, high)
+        # The interval is informative: the record rules out the guess.
+        assert not low < start < high, (name, low, high)
 
 
 @pytest.fixture(scope="module")
@@ -68,26 +86,18 @@ def test_a_bearing_probe_record_is_fitted_back(truth, probe_records):
         assert bool(fit.success), fit.reason
         assert fit.method == "periodic" and fit.period == 1
         assert fit.params.probe_node == PROBE
-    fit = fits[0]
-    assert float(fit.params.kc) == pytest.approx(KC, rel=1e-6)
-    assert float(fit.params.mu) == pytest.approx(MU, rel=1e-6)
+    _check_fitted_back(*fits, rel=1e-6)
     fit = fits[1]
-    for name, value, start in (("kc", KC, 1.5 * KC), ("mu", MU, 2 * MU)):
-        low, high = fit.interval(name)
-        assert low < value < high, (name, low, high)
-        # The interval is informative: the record rules out the guess.
-        assert not low < start < high, (name, low, high)
     assert fit.misfit_ratio < fit.misfit_threshold
     # The model's columns are the probe node's, fitted to the noise.
     assert np.asarray(fit.model).shape == (len(noisy.t), 2)
     assert float(fit.rms) == pytest.approx(NOISE, rel=0.3)
 
 
-@pytest.mark.slow
-def test_a_reduced_model_is_fitted_back_at_a_bearing_probe(truth):
-    """A reduced model (`modes`), whose node's (x, y) combine its coordinates: its exact
-    bearing-probe record gives back kc and mu to the shooting's accuracy."""
-    reduced = rj.FERotor(
+def _reduced(truth, probe_nodes=()):
+    """The rotor reduced to two modes (`modes=2`) with the static correction at its rub
+    and unbalance node and at `probe_nodes`."""
+    return rj.FERotor(
         truth.M,
         truth.K,
         truth.C,
@@ -98,8 +108,15 @@ def test_a_reduced_model_is_fitted_back_at_a_bearing_probe(truth):
         mu=MU,
         imbalance={1: (M_E, PHASE)},
         modes=2,
-        probe_nodes=(PROBE,),
+        probe_nodes=probe_nodes,
     )
+
+
+@pytest.mark.slow
+def test_a_reduced_model_is_fitted_back_at_a_bearing_probe(truth):
+    """A reduced model (`modes`), whose node's (x, y) combine its coordinates: its exact
+    bearing-probe record gives back kc and mu to the shooting's accuracy."""
+    reduced = _reduced(truth, probe_nodes=(PROBE,))
     record = _record(reduced, PROBE, 0.0)
     fit = rj.identify(
         record, _guess(reduced), node=PROBE, search="guess", progress=False, **TOLERANCES
@@ -219,8 +236,8 @@ def test_what_an_fe_rotor_does_not_support_is_refused(truth, probe_records):
     exact, _ = probe_records
     guess = _guess(truth)
     options = dict(progress=False)
-    with pytest.raises(ValueError, match="FERotor is fitted by the periodic method only"):
-        rj.identify(exact, guess, node=PROBE, method="shooting", **options)
+    with pytest.raises(ValueError, match=r"FERotor is fitted by Levenberg-Marquardt.*optimizer="):
+        rj.identify(exact, guess, node=PROBE, method="shooting", optimizer=optax.adam(1e-2))
     with pytest.raises(ValueError, match=r"for an FERotor its fields.*got 'kxx'"):
         rj.identify(exact, guess, ("kc", "kxx"), node=PROBE, **options)
     with pytest.raises(ValueError, match=r"for an FERotor its fields.*got 'probe_offset'"):
@@ -284,3 +301,105 @@ def test_compare_contact_laws_ranks_the_linear_law_best_at_a_bearing_probe(truth
         low, high = fit.interval(name)
         assert low < value < high, (name, low, high)
     assert float(comparison.fits["hertz"].bic) > float(fit.bic)
+
+
+def _transient(rotor, node, revolutions: int, noise: float, seed: int = 0) -> rj.Orbit:
+    """The first `revolutions` revolutions from rest (the static state: the rub starting,
+    a record that does not repeat) at `node`, with noise of `noise` delta (`_record`)."""
+    return _record(rotor, node, noise, seed, revolutions=revolutions, keep=revolutions)
+
+
+SHOOTING = dict(window_revolutions=1.0, anneal=(), search="guess", progress=False, **TOLERANCES)
+
+
+@pytest.mark.slow
+def test_a_one_node_fe_rotor_is_shot_as_its_jeffcott_rotor():
+    """The one-node FERotor of `RotorParams` (its state (x, y, x', y'), the disc's whole
+    state, which the record gives): multiple shooting of the same noisy record fits the
+    same kc and mu, with the same standard errors, as the RotorParams fit (another
+    formulation of the same residual: the join rows permuted)."""
+    p = rj.presets.symmetric(1, c=4820.0)
+    orbit = rj.synthetic_orbit(
+        p, 1.54, revolutions=104, keep=3, samples_per_revolution=32, noise=0.01, seed=1
+    )
+    guess = dataclasses.replace(p, kc=1.3 * p.kc, mu=0.12)
+    options = dict(method="shooting", search="guess", progress=False, anneal=(), ftol=1e-12)
+    reference = rj.identify(orbit, guess, **options)
+    fit = rj.identify(orbit, _jeffcott(guess, extra_dofs=False), **options)
+    for f in (reference, fit):
+        assert bool(f.success), f.reason
+        assert f.method == "shooting"
+    assert np.asarray(fit.window_states).shape == np.asarray(reference.window_states).shape
+    for name in ("kc", "mu"):
+        value = float(getattr(reference.params, name))
+        assert float(getattr(fit.params, name)) == pytest.approx(value, rel=1e-5), name
+        error = float(reference.stderr[name])
+        assert float(fit.stderr[name]) == pytest.approx(error, rel=1e-3), name
+    assert float(fit.rms) == pytest.approx(float(reference.rms), rel=1e-6)
+
+
+@pytest.mark.slow
+def test_a_reduced_rotors_transient_at_the_rub_node_is_shot_back(truth):
+    """A reduced model (`modes`): three revolutions from rest at the rub node, which do not
+    repeat, so that `method="auto"` shoots; from kc 50 % high and mu twice the truth the
+    exact record gives back kc and mu."""
+    reduced = _reduced(truth)
+    record = _transient(reduced, truth.rub_node, 3, 0.0)
+    fit = rj.identify(record, _guess(reduced), **SHOOTING)
+    assert bool(fit.success), fit.reason
+    assert fit.method == "shooting" and fit.period == 0
+    assert np.asarray(fit.window_states).shape == (2, reduced.state_size)
+    assert float(fit.params.kc) == pytest.approx(KC, rel=1e-4)
+    assert float(fit.params.mu) == pytest.approx(MU, rel=1e-4)
+
+
+@pytest.mark.slow
+def test_a_transient_at_a_bearing_probe_is_shot_back(truth):
+    """Five revolutions from rest at the bearing probe (not the rub node; the record does
+    not repeat): multiple shooting (`method="auto"`) from kc 50 % high and mu twice the
+    truth gives back kc and mu on the exact record, and holds them inside the 95 %
+    intervals of the noisy one, which rule out the guess."""
+    exact, noisy = (_transient(truth, PROBE, 5, noise, seed=3) for noise in (0.0, NOISE))
+    fits = [rj.identify(record, _guess(truth), node=PROBE, **SHOOTING) for record in (exact, noisy)]
+    for fit in fits:
+        assert bool(fit.success), fit.reason
+        assert fit.method == "shooting" and fit.period == 0
+        assert fit.params.probe_node == PROBE
+        assert np.asarray(fit.window_states).shape == (4, truth.state_size)
+    _check_fitted_back(*fits, rel=1e-3)
+    assert float(fits[1].rms) == pytest.approx(NOISE, rel=0.3)
+
+
+def test_one_node_fe_shooting_residual_is_the_jeffcott_rotors():
+    """`multiple_shooting` of an FERotor (the problem `identify(method="shooting")` fits):
+    for the one-node rotor of `RotorParams`, whose state is the disc's (x, y, x', y'), the
+    start, the residual and its block Jacobian (the observation map's data rows, the join
+    rows over the whole state) are the RotorParams problem's with the state components
+    permuted, to the integration's accuracy."""
+    p = rj.presets.symmetric(1, c=4820.0)
+    orbit = rj.synthetic_orbit(p, 1.54, revolutions=10, keep=3, samples_per_revolution=32)
+    guess = dataclasses.replace(p, kc=1.2 * p.kc, mu=0.15)
+    options = dict(window_revolutions=1.0, rtol=1e-12, atol=1e-17)
+    reference = rj.multiple_shooting(orbit, guess, **options)
+    problem = rj.multiple_shooting(orbit, _jeffcott(guess, extra_dofs=False), **options)
+    perm = np.array([0, 2, 1, 3])  # the FE state (x, y, x', y') of the disc's (x, x', y, y')
+    windows = reference.windows
+    assert problem.windows == windows and problem.labels == reference.labels
+    z = np.asarray(reference.x0)[2:].reshape(windows, 4)
+    np.testing.assert_allclose(
+        np.asarray(problem.x0)[2:].reshape(windows, 4), z[:, perm], atol=1e-12
+    )
+    x = np.asarray(reference.x0) + np.random.default_rng(0).normal(0, 0.02, reference.x0.shape)
+    x_fe = np.concatenate([x[:2], x[2:].reshape(windows, 4)[:, perm].ravel()])
+    contact = rj.SmoothContact(width=0.05)
+    r_ref, j_ref, ok_ref = (np.asarray(a) for a in reference.residual_and_jacobian(x, contact))
+    r, j, ok = (np.asarray(a) for a in problem.residual_and_jacobian(x_fe, contact))
+    assert ok_ref and ok
+    n_data = reference.problem.data.size
+    rows = np.concatenate(
+        [np.arange(n_data), n_data + (4 * np.arange(windows - 1)[:, None] + perm).ravel()]
+    )
+    columns = np.concatenate([[0, 1], 2 + (4 * np.arange(windows)[:, None] + perm).ravel()])
+    assert r.shape == r_ref.shape and j.shape == j_ref.shape
+    np.testing.assert_allclose(r, r_ref[rows], atol=1e-8 * np.max(np.abs(r_ref)))
+    np.testing.assert_allclose(j, j_ref[rows][:, columns], atol=1e-6 * np.max(np.abs(j_ref)))

@@ -155,7 +155,7 @@ def add_parser(sub) -> None:
         default=None,
         metavar="K",
         help="an FE rotor's node the record was taken at, a bearing probe's say (default: "
-        "the rub node); an FE rotor is fitted by the periodic method only",
+        "the rub node); an FE rotor is fitted by either --method",
     )
     ident.add_argument("--fit", default="kc,mu", help="fields to fit (default: %(default)s)")
     ident.add_argument(

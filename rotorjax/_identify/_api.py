@@ -165,7 +165,7 @@ def identify(
       fitted.
     - `optimizer`: None for Levenberg-Marquardt on the residuals; or an optax
       transformation (e.g. `optax.adam(1e-2)`, `optax.lbfgs()`) run on $\frac12\|r\|^2$
-      (multiple shooting only: with one, `"auto"` shoots).
+      (multiple shooting only: with one, `"auto"` shoots; not for an `FERotor`).
     - `max_iterations`: optimiser steps per stage (integer >= 1); `reseeds`: restarts of
       stuck windows per stage (integer >= 0); `ftol`: relative decrease of the loss
       below which the final stage has converged (the earlier ones stop at
@@ -178,12 +178,14 @@ def identify(
     - `node`: for an `FERotor`, the node the record was taken at (a bearing probe's, in
       [0, nodes - 1]); None: the rub node. The model's $(u_x, u_y)$ at that node
       (`FERotor.observed_at(node)`) is compared with the record. An `FERotor` is fitted by
-      the periodic method only (`method="auto"` or `"periodic"`, a periodic record, no
-      `optimizer`): multiple shooting needs window states, which a record of one node
-      does not give; nor does it give the equation-error estimate (of the two-DOF rotor's
-      equations), so the search starts from the guess and the Halton points (`"global"`),
-      or the guess alone; Newton's method starts from a simulation at the guess. The
-      nuisances `imbalance_phase` and `probe_offset` are not fitted for it. `RotorParams`
+      either method: the periodic one's Newton start is a simulation at the guess;
+      multiple shooting's window states, of which the record gives the node's only, start
+      from the guess's trajectory corrected to the record at each window's start, their
+      hidden part refined at the guess (`_shooting`). The record gives no equation-error
+      estimate (of the two-DOF rotor's equations), so the search starts from the guess and
+      the Halton points (`"global"`), or the guess alone. The nuisances
+      `imbalance_phase` and `probe_offset` are not fitted for it, nor is an `optimizer`
+      taken. `RotorParams`
       has one node, the disc: `node` must be None.
 
     **Returns:** a `Fit`; `success=False` with a `reason` when the optimiser did not
@@ -227,7 +229,7 @@ def identify(
 
 def multiple_shooting(
     orbit: Orbit,
-    guess: RotorParams,
+    guess: RotorParams | FERotor,
     fit: Sequence[str] | str = ("kc", "mu"),
     *,
     contact: AbstractContact = SmoothContact(width=0.002),
@@ -244,10 +246,11 @@ def multiple_shooting(
     optimiser of one's own: SciPy's `least_squares`, optimistix, a derivative-free search.
 
     **Arguments:** as `identify`'s of the same names: the record `orbit`, the `guess`
-    (`RotorParams`: multiple shooting needs the disc's whole state, which a record of an
-    `FERotor`'s node does not give), the fitted names `fit` (nuisances included), the
-    law `contact` the residual uses by default, the windows (`window_revolutions`,
-    `join_weight`), the nuisances' given values, and the integration settings.
+    (`RotorParams`, or an `FERotor` observed at the record's node: `observed_at(node)`,
+    whose window states start as `identify`'s do, `_shooting`), the fitted names `fit`
+    (nuisances included), the law `contact` the residual uses by default, the windows
+    (`window_revolutions`, `join_weight`), the nuisances' given values, and the
+    integration settings.
 
     **Returns:** a `MultipleShooting`: `residual(x)` gives (r, ok), `residual_and_jacobian`
     also the Jacobian, `params(x)` the parameters at `x`, `x0` the start. Bad arguments
@@ -351,13 +354,13 @@ def _observed(guess, node):
 
 
 def _check_fe_fit(fit, run: Run) -> None:
-    """What an `FERotor` supports (`identify`'s `node`): the periodic method (its fields
-    are checked by `check_fit`)."""
-    if run.method == "shooting" or run.optimizer is not None:
+    """What an `FERotor` supports (`identify`'s `node`; its fields are checked by
+    `check_fit`): both methods by Levenberg-Marquardt, its own imbalance phases."""
+    if run.optimizer is not None:
         raise ValueError(
-            "identify: an FERotor is fitted by the periodic method only (method='auto' or "
-            "'periodic', optimizer=None): multiple shooting needs window states that a record "
-            f"of one node does not give; got method={run.method!r}, optimizer={run.optimizer!r}"
+            "identify: an FERotor is fitted by Levenberg-Marquardt (optimizer=None): an optax "
+            "optimizer on its window states is not supported; got "
+            f"optimizer={run.optimizer!r}"
         )
     if run.phase0 != 0:
         raise ValueError(
@@ -422,17 +425,12 @@ def _noise_and_period(orbit, guess, run: Run) -> tuple[float, int]:
     delta = float(guess.delta)
     noise = noise_level(orbit, delta)
     period = record_period(orbit, delta, noise) if run.method != "shooting" else 0
-    if (run.method == "periodic" or isinstance(guess, FERotor)) and not period:
+    if run.method == "periodic" and not period:
         raise ValueError(
             f"identify: method='periodic' needs a record that repeats after at most "
             f"{PERIOD_LONGEST} revolutions to within its noise ({noise:.2g} delta); this one "
             "does not (chaotic, quasiperiodic, a long period or a transient): use "
             "method='shooting' or 'auto'"
-            + (
-                " (an FERotor is fitted by the periodic method only)"
-                if isinstance(guess, FERotor)
-                else ""
-            )
         )
     return noise, period
 
@@ -456,8 +454,6 @@ def _fit_methods(orbit, guess, fit, period, noise, run: Run, bar):
     inconsistent with the noise; then multiple shooting where asked for or needed.
     Returns (periodic outcome or None, shooting outcome or None)."""
     run = dataclasses.replace(run, bar=bar)
-    if isinstance(guess, FERotor):
-        run = dataclasses.replace(run, method="periodic")  # the one method it supports
     steady = shooting = None
     if period and run.optimizer is None:
         steady = fit_periodic(orbit, guess, fit, period, run)

@@ -58,7 +58,8 @@ class Fit(AbstractResult, AbstractSavable):
     - `t`: the fitted sample times (s); `measured`, `model`: $(x, y)$ (m) measured and
       simulated at `t`, shape `(samples, 2)`, both in the probes' frame (the model plus
       `probe_offset`); `window_states`: the fitted initial state
-      of each window, shape `(windows, 4)` ($u_x, u_x', u_y, u_y'$, primes $d/d\\tau$).
+      of each window, shape `(windows, 4)` ($u_x, u_x', u_y, u_y'$, primes $d/d\\tau$);
+      for an `FERotor` its whole integrated state, `(windows, state_size)`.
     - `contact`: the `contact` argument with its fitted parameters (`"contact.*"` names in
       `fit`), the same structure as passed (a periodic fit evaluates the hard law a
       `SmoothContact` wraps, and returns it wrapped); `value(name)` reads a fitted value of
@@ -68,14 +69,15 @@ class Fit(AbstractResult, AbstractSavable):
       taken as independent Gaussian errors of one unknown variance $\\sigma^2$ (estimated
       as $\\hat\\sigma^2 = \\mathrm{RSS}/N$, residuals in metres, $N$ = 2 x fitted samples),
       $\\ln L = -\\frac N2(\\ln 2\\pi\\hat\\sigma^2 + 1)$; the free parameters are
-      $k$ = `len(fit)` (+ 4 per window, its initial state, for multiple shooting) + 1
+      $k$ = `len(fit)` (+ the state size per window, its initial state, for multiple
+      shooting: 4, or an `FERotor`'s `state_size`) + 1
       ($\\sigma$); AIC =
       $2k - 2\\ln L$, BIC = $k\\ln N - 2\\ln L$. Fits of one record with the same `fit`
       and windows differ in $k$ only by their law's fitted parameters.
     - `method`: `"periodic"` (steady-state fit of the model's periodic orbit) or
       `"shooting"` (multiple shooting); `period`: the record's period k in revolutions
       (0 for a shooting fit). For a periodic fit `window_states` holds the one fixed
-      point (1, 4), and the information criteria count no window state.
+      point (1, state size), and the information criteria count no window state.
     - `misfit_ratio`: $\\sqrt{\\mathrm{RSS}/(N - k)}$ / `noise`, $k$ the free unknowns
       (`_verdict`); `misfit_threshold`: the ratio above which the fit is not a success,
       the 99.9 % quantile of the ratio for a right model (allowing for the model's own

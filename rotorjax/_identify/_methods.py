@@ -219,9 +219,12 @@ def _shooting_model(problem, x, contact, shape) -> np.ndarray:
         return np.full((*shape, 2), np.nan)
     p = len(unknown_labels(problem.fit))
     ys = jax.vmap(problem.window, in_axes=(None, 0, 0, None))(
-        jnp.asarray(x[:p]), jnp.asarray(x[p:].reshape(-1, 4)), problem.taus, contact
+        jnp.asarray(x[:p]),
+        jnp.asarray(x[p:].reshape(-1, problem.state_size)),
+        problem.taus,
+        contact,
     )[1][0]
-    return np.asarray(ys)[..., ::2]
+    return np.asarray(problem.observed(ys))
 
 
 def _shooting_outcome(orbit, shot, runs, revolutions, widths, box) -> Outcome:
@@ -253,7 +256,7 @@ def _shooting_outcome(orbit, shot, runs, revolutions, widths, box) -> Outcome:
         offset=offset,
         rss=float(data_rows @ data_rows) if finite else math.inf,
         n_residuals=n_data,
-        unknowns=p + 4 * windows,
+        unknowns=p + problem.state_size * windows,
         converged=bool(best["converged"]),
         message=best["message"],
         finite=finite,
@@ -267,7 +270,7 @@ def _shooting_outcome(orbit, shot, runs, revolutions, widths, box) -> Outcome:
         t=tau[index][keep] / float(orbit.speed),
         measured=np.stack([x_meas[index][keep], y_meas[index][keep]], axis=-1),
         model=model * delta + offset,
-        window_states=x[p:].reshape(-1, 4) * delta,
+        window_states=x[p:].reshape(-1, problem.state_size) * delta,
         minima=distinct_minima(runs, fit, guess, problem, n_data, contact),
         problems=[],
         loss_history=ev.loss_history,

@@ -4,8 +4,10 @@ The record is split into windows of a few revolutions. Each window is integrated
 (Eqs. 12-13, all windows at once with `vmap`) from its own initial state, which is a free
 variable: displacements start from the data, velocities (not measured) from a local
 polynomial fit of the data. The residual vector holds the misfit at every sample,
-$(u_{model} - u_{measured})/\delta$, and the mismatch at every join between windows (end
-state of window $j$ minus start state of window $j+1$, over $\delta$, times a weight).
+$(H s_{model} - u_{measured})/\delta$ ($H$ the observed $(u_x, u_y)$ of the state $s$:
+its components 0 and 2 for `RotorParams`), and the mismatch at every join between windows
+(the whole end state of window $j$ minus the start state of window $j+1$, over $\delta$,
+times a weight).
 A single long trajectory would not do for chaotic data: its sensitivity to parameters
 grows like $e^{\lambda t}$ with the largest Lyapunov exponent $\lambda > 0$, and so do its
 gradients; within a window of a few revolutions the growth is modest.
@@ -13,17 +15,38 @@ gradients; within a window of a few revolutions the growth is modest.
 **Derivatives.** Residuals are differentiated through diffrax and the smoothed contact law
 (`SmoothContact`; the hard law's kink would make the Jacobian discontinuous). Each window
 depends only on the parameters and its own initial state, so its Jacobian takes
-`len(fit) + 4` forward-mode tangents (`diffrax.ForwardMode`), whatever the number of windows.
+`len(fit)` + the state's size forward-mode tangents (`diffrax.ForwardMode`), whatever the
+number of windows.
 The hard law may still be the final stage (`contact=HardContact()`, `anneal=()` from a close
 start): its forward-mode derivative exists away from grazing, and on noise-free records it
 removes the small bias of the smoothed law in kc, at more iterations than the smoothed law
 needs from the same start; with probe noise that bias is far below the standard errors.
+
+**A model observed at one node of many** (an `FERotor`, `identify(node=)`). A window's
+state is the model's whole state (`state_size` entries); the record gives only the node's
+$m = (u_x, u_x', u_y, u_y')$, $m = H_4 s$. The window states start from the guess's own
+trajectory corrected to the record (`tracked_states`): window 0 from the static state,
+each later one from the end of the one before integrated at the guess, each start moved by
+the least-norm change $H_4^+(m - H_4 s)$ that gives the node its measured state, as an
+observer would. The hidden part (the null space of $H_4$) is then refined with the
+parameters held at the guess (`refined_states`: `FE_REFINE` Levenberg-Marquardt steps on
+the data and join rows), the node's own state kept as measured: refining it too at the
+guess's wrong parameters fits the windows to the wrong model, and for the one-node rotor
+(whose node state is its whole state) started the joint fit in another minimum. The first
+window's hidden state is seen by the record only through its weak effect on that window's
+samples and end state (the heavily damped modes of the other nodes' slopes); unanchored
+it drifts in those directions until a solve fails, so it is pulled toward its start by
+anchor rows of weight `ANCHOR_WEIGHT` (`ShootingProblem.anchor`), at the price of a small
+bias (measured on the exact record of five revolutions at a bearing probe of a three-node
+rotor: 1.3e-5 relative in kc, 1.2e-4 in mu; with 1 % probe noise the standard errors are
+1.4 % and 6.6 %).
 
 **Stages.** The smoothing width is annealed toward the hard law over a few stages
 (`annealing_stages`), each warm-started from the last: a wide law lets the gradient see
 contacts that a trajectory narrowly misses.
 """
 
+import dataclasses
 import math
 
 import diffrax
@@ -40,8 +63,17 @@ from .._custom_types import Array, Float
 from .._orbit import Orbit
 from .._params import RotorParams
 from .._solve import default_solver
+from ._steady import _observation_matrix
 from ._unknowns import build_contact, build_params, fitted_values, nuisance_values, unknown_labels
 
+# Levenberg-Marquardt steps on the window states alone, the parameters at the guess, that
+# refine the start of a model observed at one node (`refined_states`).
+FE_REFINE = 5
+# The weight of the first window's hidden state's pull toward its start (per delta, next to
+# one sample's misfit in delta): the record bounds it only through its weak effect on the
+# first window's samples and end state, and unanchored it drifts along the directions the
+# record does not see until a solve fails.
+ANCHOR_WEIGHT = 1e-4
 # A window's solve fails on step budget, integrator failure or divergence beyond the bound.
 SOLVE_FAILED = (
     "a window's solve failed (step budget of max_steps, integrator failure, or divergence: "
@@ -78,6 +110,30 @@ class ShootingProblem(eqx.Module):
     # values where not fitted.
     phase0: Float[Array, ""] = 0.0
     offset0: Float[Array, " 2"] = (0.0, 0.0)
+    # The observed (x, y) as rows of a linear map of the whole state (2, state size):
+    # components 0 and 2 for `RotorParams`, an FERotor's observed node's (x, y).
+    observe: Float[Array, "2 state"] = ((1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0))
+    # A model observed at one node of many: the anchor rows of the first window's hidden
+    # state, `ANCHOR_WEIGHT` times its components outside the node's output map (hidden,
+    # state), and the start they pull toward (`tracked_states`); None for `RotorParams`.
+    anchor: Float[Array, "hidden state"] | None = None
+    anchor_state: Float[Array, " state"] | None = None
+
+    @property
+    def state_size(self) -> int:
+        """The length of a window's state: 4 for `RotorParams`, an FERotor's `state_size`."""
+        return np.shape(self.observe)[1]
+
+    def observed(self, a, trailing: int = 0):
+        """The observed $(u_x, u_y)$ of states `a` whose state axis is the one before the
+        `trailing` last: the components 0 and 2 for `RotorParams` (selected), $H a$
+        otherwise."""
+        if isinstance(self.guess, RotorParams):
+            return a[(..., slice(None, None, 2)) + (slice(None),) * trailing]
+        axis = a.ndim - 1 - trailing
+        return jnp.moveaxis(
+            jnp.tensordot(jnp.asarray(self.observe), jnp.moveaxis(a, axis, 0), axes=1), 0, axis
+        )
 
     def window(self, theta, z, taus, contact):
         """One window from scaled initial state `z` (state / delta): states / delta."""
@@ -86,8 +142,9 @@ class ShootingProblem(eqx.Module):
         phase, _ = nuisance_values(theta, self.fit, self.phase0, self.offset0)
         delta = self.guess.delta
         settings = Integration(contact, self.solver, self.rtol, self.atol, self.max_steps)
+        model = RotorModel(params, phase) if isinstance(params, RotorParams) else params
         sol, code = integrate(
-            RotorModel(params, phase),
+            model,
             settings,
             self.speed,
             z * delta,
@@ -98,49 +155,56 @@ class ShootingProblem(eqx.Module):
         return sol.ys / delta, (sol.ys, ok)
 
     def residual_parts(self, ys, z, theta):
-        """Data rows (windows, points, 2) and join rows (windows - 1, 4) from window states:
-        the model against the measured displacements less the probe offset."""
+        """Data rows (windows, points, 2) and join rows (windows - 1, state size) from
+        window states: the model's observed (x, y) against the measured displacements less
+        the probe offset."""
         _, offset = nuisance_values(theta, self.fit, self.phase0, self.offset0)
-        data = (ys[..., ::2] - (self.data - offset)) * self.mask[..., None]
+        data = (self.observed(ys) - (self.data - offset)) * self.mask[..., None]
         joins = (ys[:-1, -1, :] - z[1:]) * self.join_weight
         return data, joins
 
     def residual(self, x, contact):
         p = len(unknown_labels(self.fit))
-        theta, z = x[:p], x[p:].reshape(-1, 4)
+        theta, z = x[:p], x[p:].reshape(-1, self.state_size)
         ys, (_, ok) = jax.vmap(self.window, in_axes=(None, 0, 0, None))(
             theta, z, self.taus, contact
         )
         data, joins = self.residual_parts(ys, z, theta)
-        r = jnp.concatenate([data.ravel(), joins.ravel()])
+        r = jnp.concatenate([data.ravel(), joins.ravel(), *self.anchor_rows(z)])
         return jnp.where(jnp.all(ok), r, jnp.nan), jnp.all(ok)
+
+    def anchor_rows(self, z) -> list:
+        """The first window's anchor rows (`anchor`), as a list of none or one array."""
+        if self.anchor is None:
+            return []
+        return [self.anchor @ (z[0] - self.anchor_state)]
 
     def residual_and_jacobian(self, x, contact):
         labels = unknown_labels(self.fit)
-        p = len(labels)
-        theta, z = x[:p], x[p:].reshape(-1, 4)
+        p, s = len(labels), self.state_size
+        theta, z = x[:p], x[p:].reshape(-1, s)
         jac = jax.jacfwd(self.window, argnums=(0, 1), has_aux=True)
         (j_theta, j_z), (states, ok) = jax.vmap(jac, in_axes=(None, 0, 0, None))(
             theta, z, self.taus, contact
         )
         ys = states / self.guess.delta
         data, joins = self.residual_parts(ys, z, theta)
-        r = jnp.concatenate([data.ravel(), joins.ravel()])
+        r = jnp.concatenate([data.ravel(), joins.ravel(), *self.anchor_rows(z)])
         w = self.windows
         eye = jnp.eye(w)
         # Data rows: a window's samples see theta and their own window's state only; the
         # probe offset (scaled: in delta) enters them with unit derivative.
-        j_theta_xy = j_theta[..., ::2, :]
+        j_theta_xy = self.observed(j_theta, trailing=1)
         if "probe_offset" in self.fit:
             i = labels.index("probe_offset_x")
             j_theta_xy = j_theta_xy + jnp.zeros((2, p)).at[0, i].set(1.0).at[1, i + 1].set(1.0)
         jd_theta = j_theta_xy * self.mask[..., None, None]
-        jd_z = j_z[..., ::2, :] * self.mask[..., None, None]
+        jd_z = self.observed(j_z, trailing=1) * self.mask[..., None, None]
         rows = jd_theta.shape[1] * 2
         jd = jnp.concatenate(
             [
                 jd_theta.reshape(w * rows, p),
-                jnp.einsum("jrk,jl->jrlk", jd_z.reshape(w, rows, 4), eye).reshape(w * rows, w * 4),
+                jnp.einsum("jrk,jl->jrlk", jd_z.reshape(w, rows, s), eye).reshape(w * rows, w * s),
             ],
             axis=1,
         )
@@ -149,10 +213,17 @@ class ShootingProblem(eqx.Module):
         je_z = j_z[:-1, -1] * self.join_weight
         shift = jnp.eye(w)[:-1]
         blocks = jnp.einsum("jab,jl->jalb", je_z, shift) - self.join_weight * jnp.einsum(
-            "ab,jl->jalb", jnp.eye(4), jnp.eye(w, k=1)[:-1]
+            "ab,jl->jalb", jnp.eye(s), jnp.eye(w, k=1)[:-1]
         )
-        jj = jnp.concatenate([je_theta.reshape(-1, p), blocks.reshape((w - 1) * 4, w * 4)], axis=1)
-        jacobian = jnp.concatenate([jd, jj], axis=0)
+        jj = jnp.concatenate([je_theta.reshape(-1, p), blocks.reshape((w - 1) * s, w * s)], axis=1)
+        parts = [jd, jj]
+        if self.anchor is not None:
+            # Anchor rows: the first window's hidden state, nothing else.
+            k = self.anchor.shape[0]
+            parts.append(
+                jnp.concatenate([jnp.zeros((k, p)), self.anchor, jnp.zeros((k, (w - 1) * s))], 1)
+            )
+        jacobian = jnp.concatenate(parts, axis=0)
         ok = jnp.all(ok) & jnp.all(jnp.isfinite(jacobian))
         return jnp.where(ok, r, jnp.nan), jacobian, ok
 
@@ -214,7 +285,7 @@ class ShootingEvaluations:
         self.problem, self.window_revs = problem, window_revs
         self.contact, self.stage = contact, stage
         self.tally = Tally() if tally is None else tally
-        self.tangents = 1 + len(unknown_labels(problem.fit)) + 4
+        self.tangents = 1 + len(unknown_labels(problem.fit)) + problem.state_size
 
     def at(self, contact: AbstractContact, stage: str) -> "ShootingEvaluations":
         """The evaluations of the same problem at another stage's law, the tally shared."""
@@ -269,8 +340,8 @@ def reseed(x, r, p, windows, n_data, join_weight, factor=3.0):
     """
     misfit = np.sqrt(np.mean(r[:n_data].reshape(windows, -1) ** 2, axis=1))
     stuck = misfit > factor * np.median(misfit)
-    z = x[p:].reshape(windows, 4).copy()
-    ends = r[n_data:].reshape(windows - 1, 4) / join_weight + z[1:]
+    z = x[p:].reshape(windows, -1).copy()
+    ends = r[n_data:].reshape(windows - 1, z.shape[1]) / join_weight + z[1:]
     reseeded = False
     for j in range(1, windows):
         if stuck[j] and not stuck[j - 1]:
@@ -299,8 +370,8 @@ def shooting_problem(orbit, guess, fit, run):
     `join_weight`, `rtol`, `atol`, `solver`, `max_steps`, `phase0`, `offset0`).
 
     Returns (problem, z0, index, mask, window_revs): the `ShootingProblem`, the starting
-    scaled states (windows, 4), the sample index of each window point, the data mask, and
-    the revolutions one residual evaluation integrates.
+    scaled states (windows, state size), the sample index of each window point, the data
+    mask, and the revolutions one residual evaluation integrates.
     """
     # Windows of a whole number of samples, sharing their end samples.
     tau = np.asarray(orbit.tau)
@@ -311,22 +382,22 @@ def shooting_problem(orbit, guess, fit, run):
     mask = np.ones(index.shape)
     mask[:-1, -1] = 0.0  # the shared end sample belongs to the next window
     data = np.stack([x_meas[index], y_meas[index]], axis=-1) / delta
-    z0 = np.zeros((windows, 4))
+    measured = np.zeros((windows, 4))
     # The cubic fit spans about 1/16 of a revolution (3 samples at 64 a revolution): at
     # finer sampling a fixed number of samples would amplify the probe noise.
     half = max(3, round(orbit.samples_per_revolution / 32))
     for j in range(windows):
         k = index[j, 0]
-        z0[j] = [
+        measured[j] = [
             x_meas[k],
             _initial_velocity(tau, x_meas, k, half),
             y_meas[k],
             _initial_velocity(tau, y_meas, k, half),
         ]
-    z0 /= delta
+    measured /= delta
     offset0 = np.asarray(run.offset0, dtype=np.float64) / delta
-    z0[:, 0] -= offset0[0]
-    z0[:, 2] -= offset0[1]
+    measured[:, 0] -= offset0[0]
+    measured[:, 2] -= offset0[1]
     problem = ShootingProblem(
         guess=guess,
         speed=orbit.speed,
@@ -341,9 +412,107 @@ def shooting_problem(orbit, guess, fit, run):
         max_steps=int(run.max_steps * math.ceil(run.window_revolutions)),
         phase0=jnp.asarray(float(run.phase0)),
         offset0=jnp.asarray(offset0),
+        observe=jnp.asarray(_observation_matrix(guess)),
     )
     window_revs = windows * per_window / orbit.samples_per_revolution
+    if isinstance(guess, RotorParams):
+        z0 = measured  # the disc's whole state
+    else:
+        law = annealing_stages(run.contact, run.anneal)[0][0]
+        z0 = tracked_states(problem, measured, law)
+        hidden = _hidden_basis(guess)
+        if hidden.shape[1]:
+            problem = dataclasses.replace(
+                problem,
+                anchor=jnp.asarray(ANCHOR_WEIGHT * hidden.T),
+                anchor_state=jnp.asarray(z0[0]),
+            )
+        z0 = refined_states(problem, z0, law, FE_REFINE)
     return problem, z0, index, mask, window_revs
+
+
+def _output_matrix(guess) -> np.ndarray:
+    """The observed node's $(u_x, u_x', u_y, u_y') = H s$ of a whole state $s$: $H$ (4,
+    state size); `output` is linear in the state."""
+    size = guess.state_size
+    unit = np.asarray(guess.output(np.eye(size))) - np.asarray(guess.output(np.zeros(size)))
+    return unit.T
+
+
+def _hidden_basis(guess) -> np.ndarray:
+    """An orthonormal basis (state, hidden) of the states the observed node's $(u_x, u_x',
+    u_y, u_y')$ does not see: the null space of its output map."""
+    _, sv, vt = np.linalg.svd(_output_matrix(guess))
+    return vt[int(np.sum(sv > 1e-12 * sv[0])) :].T
+
+
+def tracked_states(problem: ShootingProblem, measured, contact) -> np.ndarray:
+    r"""Window states (scaled) of a model observed at one node, whose record does not give
+    the hidden states: the guess's trajectory corrected at each window's start to the
+    measured node state.
+
+    Window 0 starts from `initial_state()` (the static deflection); each later one from the
+    end of the one before, integrated at the guess with `contact`. Each start $s$ is
+    corrected by the least-norm change that gives the node the `measured` $(u_x, u_x',
+    u_y, u_y')/\delta$ (windows, 4): $s + H^+(m - H s)$, $H$ the node's output map. The
+    hidden states so follow the model driven by the record, as an observer's would.
+    """
+    guess = problem.guess
+    out = _output_matrix(guess)
+    pinv = np.linalg.pinv(out)
+    theta = jnp.zeros(len(unknown_labels(problem.fit)))
+    window = eqx.filter_jit(problem.window)
+    z = np.asarray(guess.initial_state()) / float(guess.delta)
+    states = []
+    for j in range(problem.windows):
+        z = z + pinv @ (measured[j] - out @ z)
+        states.append(z)
+        if j + 1 < problem.windows:
+            ys, (_, ok) = window(theta, jnp.asarray(z), problem.taus[j], contact)
+            end = np.asarray(ys[-1])
+            z = end if bool(ok) and np.all(np.isfinite(end)) else z
+    return np.stack(states)
+
+
+def refined_states(problem: ShootingProblem, z0, contact, iterations: int) -> np.ndarray:
+    r"""Window states whose hidden part is refined with the parameters held at the guess:
+    `iterations` Levenberg-Marquardt steps on the whole residual (data and join rows) in
+    the components of each window's state that the observed node's $(u_x, u_x', u_y,
+    u_y')$ does not see (the null space of its output map $H$), each step accepted where
+    it lowers $\|r\|^2$. The node's own state stays the measured one: at the guess's wrong
+    parameters, moving it too would fit the windows to the wrong model and may start the
+    joint fit in another minimum. A model whose node state is its whole state (the
+    Jeffcott rotor's one node) keeps `z0`."""
+    hidden = _hidden_basis(problem.guess)
+    if hidden.shape[1] == 0 or iterations == 0:
+        return np.asarray(z0)
+    p = len(unknown_labels(problem.fit))
+    windows = problem.windows
+    z0 = np.asarray(z0, dtype=np.float64)
+
+    def evaluate(w):
+        z = z0 + w @ hidden.T
+        x = jnp.asarray(np.concatenate([np.zeros(p), z.ravel()]))
+        r, jac, ok = shooting_residual_and_jacobian(problem, x, contact)
+        jac = np.asarray(jac)[:, p:].reshape(-1, windows, hidden.shape[0]) @ hidden
+        return np.asarray(r), jac.reshape(jac.shape[0], -1), bool(ok)
+
+    w = np.zeros((windows, hidden.shape[1]))
+    r, jac, ok = evaluate(w)
+    if not ok:
+        return z0
+    loss, damping = float(r @ r), 1e-3
+    for _ in range(iterations):
+        a, g = jac.T @ jac, jac.T @ r
+        step = -np.linalg.solve(a + damping * np.diag(np.diag(a) + 1e-12), g)
+        trial = w + step.reshape(w.shape)
+        r_new, jac_new, ok = evaluate(trial)
+        if ok and float(r_new @ r_new) < loss:
+            w, r, jac, loss = trial, r_new, jac_new, float(r_new @ r_new)
+            damping = max(damping / 10, 1e-9)
+        else:
+            damping *= 10
+    return z0 + w @ hidden.T
 
 
 def annealing_stages(contact: AbstractContact, anneal) -> tuple[list[AbstractContact], list[float]]:
@@ -370,9 +539,11 @@ class MultipleShooting(eqx.Module):
     The unknowns `x` are the scaled fitted fields (`labels`: log(value / guess) for the
     positive fields, the nuisances as offsets from their given values) followed by each
     shooting window's starting state $(u_x, u_x', u_y, u_y')/\delta$ (windows, 4),
-    flattened. The residual is the windows' data rows (model minus measured displacement,
-    in delta) and their join rows (each window's end state minus the next one's start,
-    times `join_weight`).
+    flattened; for an `FERotor` its whole state over delta (windows, `state_size`). The
+    residual is the windows' data rows (model minus measured displacement, in delta) and
+    their join rows (each window's end state minus the next one's start, times
+    `join_weight`), and for an `FERotor` observed at one node of many the first window's
+    anchor rows (module docstring).
 
     **Fields:** `x0`: the start (the guess, window states from the data); `labels`: the
     fitted unknowns' names; `window_revolutions`: the revolutions one residual evaluation

@@ -171,12 +171,12 @@ def _screen_loss(problem, x, contact):
     luck of the starting velocities.
     """
     p = len(unknown_labels(problem.fit))
-    theta, z = x[:p], x[p:].reshape(-1, 4)
+    theta, z = x[:p], x[p:].reshape(-1, problem.state_size)
 
     def data_rows(z_j, taus, data, mask):
         ys, (_, ok) = problem.window(theta, z_j, taus, contact)
         _, offset = nuisance_values(theta, problem.fit, problem.phase0, problem.offset0)
-        return ((ys[:, ::2] - (data - offset)) * mask[:, None]).ravel(), ok
+        return ((problem.observed(ys) - (data - offset)) * mask[:, None]).ravel(), ok
 
     def refine(z_j, taus, data, mask):
         jac, (r, ok) = jax.jacfwd(
@@ -184,7 +184,7 @@ def _screen_loss(problem, x, contact):
             has_aux=True,
         )(z_j)
         a = jac.T @ jac
-        step = -jnp.linalg.solve(a + 1e-6 * jnp.trace(a) * jnp.eye(4), jac.T @ r)
+        step = -jnp.linalg.solve(a + 1e-6 * jnp.trace(a) * jnp.eye(z_j.size), jac.T @ r)
         r_new, ok_new = data_rows(z_j + step, taus, data, mask)
         good = ok & ok_new & jnp.all(jnp.isfinite(r_new))
         best = jnp.where(jnp.sum(r_new**2) < jnp.sum(r**2), jnp.sum(r_new**2), jnp.sum(r**2))
@@ -207,7 +207,8 @@ def global_starts(ev, z0, candidates, contact, polish, box) -> tuple[list, np.nd
     Returns (starts x, screened losses)."""
     xs = np.stack([start_states(ev.problem, z0, c) for c in candidates])
     losses = np.asarray(_screen_losses(ev.problem, jnp.asarray(xs), contact))
-    ev.charge(ev.window_revs * len(candidates) * (1 + 4 + 1))  # with the tangents
+    # With the tangents: one per state.
+    ev.charge(ev.window_revs * len(candidates) * (1 + ev.problem.state_size + 1))
     # Every candidate failed: the guess is polished, to report the failure.
     chosen = distinct_best(candidates, losses, box, polish)
     return [xs[k] for k in chosen], losses
