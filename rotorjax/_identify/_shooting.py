@@ -63,7 +63,7 @@ from .._custom_types import Array, Float
 from .._orbit import Orbit
 from .._params import RotorParams
 from .._solve import default_solver
-from ._steady import _observation_matrix
+from ._steady import observation_matrix
 from ._unknowns import build_contact, build_params, fitted_values, nuisance_values, unknown_labels
 
 # Levenberg-Marquardt steps on the window states alone, the parameters at the guess, that
@@ -412,7 +412,7 @@ def shooting_problem(orbit, guess, fit, run):
         max_steps=int(run.max_steps * math.ceil(run.window_revolutions)),
         phase0=jnp.asarray(float(run.phase0)),
         offset0=jnp.asarray(offset0),
-        observe=jnp.asarray(_observation_matrix(guess)),
+        observe=jnp.asarray(observation_matrix(guess)),
     )
     window_revs = windows * per_window / orbit.samples_per_revolution
     if isinstance(guess, RotorParams):

@@ -196,7 +196,7 @@ def steady_problem(
         solver=solver,
         max_steps=int(max_steps),
         period=int(period),
-        observe=jnp.asarray(_observation_matrix(guess)),
+        observe=jnp.asarray(observation_matrix(guess)),
     )
     if isinstance(guess, RotorParams):
         z0 = _start_state(tau, data, end) - _offset_state(offset0, delta)
@@ -207,7 +207,7 @@ def steady_problem(
     return SteadySetup(problem, index, data, z0)
 
 
-def _observation_matrix(guess) -> np.ndarray:
+def observation_matrix(guess) -> np.ndarray:
     """The observed $(u_x, u_y) = H s$ of a whole state $s$: $H$ (2, state size), the
     rows of `guess.output`'s components 0 and 2 (the state's components 0 and 2 for
     `RotorParams`); `output` is linear in the state."""
