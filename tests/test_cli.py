@@ -370,6 +370,7 @@ def test_sweeps_differing_only_in_c_or_zeta_get_distinct_folders(tmp_path, capsy
     assert c[names[2]] == pytest.approx(float(presets.symmetric(1, zeta=0.44).c), rel=1e-15)
 
 
+@pytest.mark.slow
 def test_sweep_of_a_required_value_needs_no_placeholder_fig18(tmp_path, capsys):
     """Fig. 18's control kxy/kyy on asym1, whose kxy the table leaves to the text."""
     argv = [
@@ -393,6 +394,7 @@ def test_sweep_of_a_required_value_needs_no_placeholder_fig18(tmp_path, capsys):
     np.testing.assert_allclose(data.values, [0.0, 0.5])
 
 
+@pytest.mark.slow
 def test_sweep_with_failed_members_is_exit_1_and_flags_them(tmp_path, capsys):
     argv = ["--preset", "sym3", "--param", "speed_ratio", "--max-steps", "1"]
     assert _sweep(tmp_path, *argv) == 1
@@ -537,6 +539,7 @@ def test_identify_compare_ranks_the_generating_law(tmp_path, capsys):
     assert table["laws"]["linear"]["bic"] > row["bic"]
 
 
+@pytest.mark.slow
 def test_identify_compare_writes_the_table(orbit_csv, tmp_path, capsys):
     """Both laws fail at a step budget of 1 (exit 1), and compare.json holds both, ranked,
     in standard JSON."""

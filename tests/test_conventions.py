@@ -166,7 +166,7 @@ BUDGET_CALLS = {
 @pytest.mark.parametrize(
     "caller",
     [
-        pytest.param(c, marks=pytest.mark.slow) if c in ("lyapunov", "sweep") else c
+        pytest.param(c, marks=pytest.mark.slow) if c in ("lyapunov", "sweep", "periodic_orbit") else c
         for c in BUDGET_CALLS
     ],
 )
@@ -215,6 +215,7 @@ def test_sweep_check_names_the_failed_members():
     assert good.check() is good
 
 
+@pytest.mark.slow
 def test_simulate_reports_a_missing_equilibrium():
     # No support, no stator stiffness: nothing holds the rotor up against gravity.
     with pytest.warns(UserWarning, match="positive definite"):

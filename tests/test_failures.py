@@ -126,6 +126,7 @@ def test_periodic_orbit_divergent_guess_fails():
         orbit.check()
 
 
+@pytest.mark.slow
 def test_identify_record_beyond_bound_fails():
     # A record in millimetres typed as metres: every window starts beyond the bound.
     orbit = rj.synthetic_orbit(P, 1.54, revolutions=30, keep=3, samples_per_revolution=32)
@@ -166,6 +167,7 @@ def test_traced_invalid_value_fails(field, value):
     assert np.all(np.isnan(np.asarray(r.poincare)))
 
 
+@pytest.mark.slow
 def test_traced_valid_value_matches_eager():
     r = _traced("kc", float(P.kc))
     e = rj.simulate(P, 1.54, revolutions=3, keep=1)
@@ -178,6 +180,7 @@ def test_eager_invalid_value_still_raises():
         dc.replace(P, kc=-8e8)
 
 
+@pytest.mark.slow
 def test_traced_nan_speed_and_width_fail():
     f = jax.jit(lambda n: rj.simulate(P, speed=n, revolutions=2, keep=1))
     assert int(f(jnp.nan).result) == 6
@@ -265,6 +268,7 @@ def test_full_disk_raises_before_compute(tmp_path, monkeypatch):
         _small_sweep(tmp_path / "store")
 
 
+@pytest.mark.slow
 def test_write_failure_mid_sweep_returns_result_and_resumes(tmp_path, monkeypatch):
     folder = tmp_path / "store"
     reference = _small_sweep(None)
@@ -329,6 +333,7 @@ def test_sweep_takes_one_state_per_member_explicitly():
         )
 
 
+@pytest.mark.slow
 def test_singular_support_default_start_is_refused():
     with pytest.warns(UserWarning, match="not positive definite"):
         soft = dc.replace(P, kxx=0.0)
@@ -390,6 +395,7 @@ def test_reverse_mode_derivative_of_a_failed_solve_is_nan():
         assert np.isnan(float(jax.grad(loss)(8e8)))
 
 
+@pytest.mark.slow
 def test_forward_mode_derivative_of_a_failed_solve_is_nan():
     forward = diffrax.ForwardMode()
     with warnings.catch_warnings():
@@ -413,7 +419,8 @@ def test_reverse_mode_derivative_of_a_successful_solve_is_unchanged():
     assert np.isfinite(grad) and grad == pytest.approx(central, rel=1e-5)
 
 
-@pytest.mark.parametrize("field", ["delta", pytest.param("m", marks=pytest.mark.slow)])
+@pytest.mark.slow
+@pytest.mark.parametrize("field", ["delta", "m"])
 def test_eager_grad_of_a_failed_solve_in_m_or_delta_warns_not_raises(field):
     # The failure warning's reason read the divergence bound, traced in m and delta.
     def first(v):
@@ -423,6 +430,7 @@ def test_eager_grad_of_a_failed_solve_in_m_or_delta_warns_not_raises(field):
         assert np.isnan(float(jax.grad(first)(float(getattr(P, field)))))
 
 
+@pytest.mark.slow
 def test_traced_zero_rtol_and_zero_speed_are_invalid_inputs():
     # Were success=True (rtol 0) and "raise max_steps" (speed 0).
     r = jax.jit(lambda t: rj.simulate(P, 1.54, rtol=t, revolutions=2, keep=1))(0.0)

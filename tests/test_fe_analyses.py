@@ -291,6 +291,7 @@ def test_classify_an_fe_rotor_as_its_jeffcott_rotor():
     assert rj.classify(jeffcott, **options) == rj.classify(p, **options) == "P2"
 
 
+@pytest.mark.slow
 def test_a_reduced_rotor_round_trips_and_starts_from_the_full_equilibrium(tmp_path):
     """A reduced model (modes=2, a probe node kept) keeps its reduction through a file
     (modes, probe_nodes and the basis, bit for bit); its x0="equilibrium" is the full-order

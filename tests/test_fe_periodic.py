@@ -67,6 +67,7 @@ def test_one_node_fe_rotor_has_the_jeffcott_rotors_orbit_and_multipliers():
     assert bool(orbit.stable) == bool(reference.stable)
 
 
+@pytest.mark.slow
 def test_non_contacting_beam_rotor_orbit_is_the_linear_unbalance_response():
     """Off the stator the P1 orbit is the linear steady state: the state at tau = 0 is the
     static deflection plus Re(Q), (Re(i Q) the velocity per radian), Q the closed-form

@@ -105,7 +105,8 @@ def test_contact_laws_declare_their_kink():
     assert rj.SmoothContact(width=0.01).switching(3e-5, 4e-5, DELTA) is None
 
 
-@pytest.mark.parametrize("control", ["switching", pytest.param("landing", marks=pytest.mark.slow)])
+@pytest.mark.slow
+@pytest.mark.parametrize("control", ["switching", "landing"])
 def test_no_step_but_the_slivers_has_stages_across_the_kink(control):
     """Every accepted step of the derivatives' step control longer than a sliver (1e-7 of
     the step size the PID controller wanted; here: of the longest step) has all of Tsit5's

@@ -170,7 +170,8 @@ def test_wrong_clearance_is_not_a_success(ps1):
         fit.check()
 
 
-@pytest.mark.parametrize("factor", [1.02, pytest.param(0.98, marks=pytest.mark.slow)])
+@pytest.mark.slow
+@pytest.mark.parametrize("factor", [1.02, 0.98])
 def test_wrong_speed_is_not_a_success(ps1, factor):
     """Issue 15 item 2: the same noise-free record with its speed 2 % off (before this
     check: success with kc 25 times too small, rms misfit 0.25 delta). The misfit stands
@@ -316,6 +317,7 @@ def test_a_record_it_cannot_fit_is_not_reported_as_success(ps1):
     assert "not fitted" in fit.reason
 
 
+@pytest.mark.slow
 def test_fit_result_code_is_its_first_failed_check(ps1):
     """`Fit.result` is the code, in `Fit.outcomes`, of the first check the fit failed: 0
     for a fit of the right model; for the record fitted at a 2 % wrong speed (the optimiser

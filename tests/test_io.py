@@ -318,6 +318,7 @@ def test_fit_and_orbit_round_trip(fit, tmp_path):
     round_trip(orbit, tmp_path, "orbit.nc")
 
 
+@pytest.mark.slow
 def test_lyapunov_result_round_trip(tmp_path):
     exponent = rj.lyapunov(
         presets.symmetric(1, c=4820.0), RATIO, revolutions=12, transient=4, tolerance_revolutions=2
@@ -491,6 +492,7 @@ def test_plot_redraws_the_map_of_rotorjax_map(tmp_path):
     plt.close("all")
 
 
+@pytest.mark.slow
 def test_sweep_with_spectra_round_trip(tmp_path):
     sweep = rj.sweep(
         presets.symmetric(1, c=4820.0),

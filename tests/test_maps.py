@@ -184,6 +184,7 @@ def test_classification_and_no_contact(grid):
     assert codes[0, 0] == rj.REGIMES.index("no contact")
 
 
+@pytest.mark.slow
 def test_regime_map_figure(grid):
     fig = rj.plot.regime_map(grid)
     assert len(fig.axes) == 3  # regimes, exponents, colour bar

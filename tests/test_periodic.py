@@ -76,6 +76,7 @@ def test_fig4_p2_stable_p1_unstable(fig4):
     assert np.all(z >= points.min(axis=0) - 0.05) and np.all(z <= points.max(axis=0) + 0.05)
 
 
+@pytest.mark.slow
 def test_monodromy_closed_form_without_contact():
     # A large clearance: the orbit never touches the stator and the map is affine.
     params = rj.presets.asymmetric(2, delta=1e-2)

@@ -51,6 +51,7 @@ def test_members_are_the_simulate_solve():
         np.testing.assert_allclose(s.speed[i], ratio * PARAMS.omega_bar, rtol=1e-15)
 
 
+@pytest.mark.slow
 def test_stiffness_ratio_controls_and_speed_holding():
     values = np.array([0.25, 0.5])
     held_ratio = rotorjax.sweep(
@@ -95,6 +96,7 @@ def test_bad_input(kwargs, error, match):
         rotorjax.sweep(PARAMS, call.pop("name"), call.pop("values"), **call)
 
 
+@pytest.mark.slow
 def test_failed_member_is_flagged_and_does_not_poison_others():
     # An imbalance of 11 clearances drives hard rub that needs ~6x the steps: with a
     # budget of 3x what the paper's imbalance needs, that member runs out of steps.
@@ -123,6 +125,7 @@ def test_failed_member_is_flagged_and_does_not_poison_others():
     assert "failed (1)" in labels
 
 
+@pytest.mark.slow
 def test_follow_mode_continues_from_the_previous_member():
     values = [1.48, 1.54]
     s = _sweep(values, mode="follow", chunk_size=1)

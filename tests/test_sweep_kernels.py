@@ -81,6 +81,7 @@ def test_unrolled_step_is_diffrax_tsit5(first_step):
     np.testing.assert_allclose(interp.evaluate(t1), ours[0], rtol=0, atol=1e-15 * scale)
 
 
+@pytest.mark.slow
 def test_unrolled_solve_and_forward_derivative_match_tsit5():
     p = presets.symmetric(1, c=4820.0)
 

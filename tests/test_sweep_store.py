@@ -132,6 +132,7 @@ def test_store_is_read_without_unpickling(tmp_path):
         assert store.read(1, {"poincare": (2, 2, 3)}) is None
 
 
+@pytest.mark.slow
 def test_follow_sweep_resumes_from_the_stored_state(tmp_path):
     store = tmp_path / "store"
 
