@@ -166,7 +166,9 @@ BUDGET_CALLS = {
 @pytest.mark.parametrize(
     "caller",
     [
-        pytest.param(c, marks=pytest.mark.slow) if c in ("lyapunov", "sweep", "periodic_orbit") else c
+        pytest.param(c, marks=pytest.mark.slow)
+        if c in ("lyapunov", "sweep", "periodic_orbit")
+        else c
         for c in BUDGET_CALLS
     ],
 )
