@@ -17,7 +17,7 @@ from ._args import (
     formatter,
     given_speed,
 )
-from ._rotor import rotor, source
+from ._rotor import placeholders, rotor, source
 from ._runs import (
     RECORDS,
     Run,
@@ -131,8 +131,7 @@ def run(args) -> int:
     records; exit 1 where members failed."""
     speed, varied = _speed_and_varied(args)
     (xname, x0, x1, xn), (yname, y0, y1, yn) = args.x, args.y
-    required = ("delta", "kc", "mu") if args.rotor is not None else ("c", "kxy")
-    params, given = rotor(args, extra={v: 1.0 for v in varied if v in required})
+    params, given = rotor(args, extra=placeholders(args, varied))
     parts = ["map", *_axis_parts(args.x), *_axis_parts(args.y), *speed_parts(speed)]
     folder = Path(args.out) / folder_name(args, given, *parts, skip=set(varied))
     prepare(folder, args, OUTPUTS, store=True)

@@ -95,6 +95,14 @@ def rotor(args, extra=None):
     return params, given
 
 
+def placeholders(args, varied) -> dict[str, float]:
+    """Placeholders for the values a sweep or map varies that its rotor requires (an FE
+    rotor's delta, kc, mu; a preset's c, kxy), so that they need not be given (`rotor`'s
+    `extra`)."""
+    required = ("delta", "kc", "mu") if args.rotor is not None else ("c", "kxy")
+    return {v: 1.0 for v in varied if v in required}
+
+
 def source(args) -> str:
     """The rotor of a run, in words: its preset, or its FE rotor file."""
     return f"preset {args.preset}" if args.rotor is None else f"rotor {args.rotor}"

@@ -18,7 +18,7 @@ from ._args import (
     initial_state,
     positive_int,
 )
-from ._rotor import overrides, rotor, source
+from ._rotor import overrides, placeholders, rotor, source
 from ._runs import (
     RECORDS,
     Run,
@@ -128,8 +128,7 @@ def run(args) -> int:
     """Sweep the control over its values; write RUN/sweep.nc, the bifurcation diagram (and
     the cascade, with --spectra) and the run records; exit 1 where members failed."""
     speed, varied, conflicts = _speed_and_varied(args)
-    required = ("delta", "kc", "mu") if args.rotor is not None else ("c", "kxy")
-    params, given = rotor(args, extra={varied: 1.0} if varied in required else None)
+    params, given = rotor(args, extra=placeholders(args, [varied]))
     parts = [
         args.param,
         short_number(args.start),

@@ -185,8 +185,8 @@ def _fit_stage(ev, x, run, box, ftol) -> Optimised:
         iterations += its
         if not np.all(np.isfinite(r)):
             break
-        joins = r[: n_rows + (windows - 1) * problem.state_size]  # no anchor rows
-        x, reseeded = reseed(x, joins, p, windows, n_rows, float(problem.join_weight))
+        unanchored = r[: n_rows + (windows - 1) * problem.state_size]  # data and join rows
+        x, reseeded = reseed(x, unanchored, p, windows, n_rows, float(problem.join_weight))
         if not reseeded:
             break
     return Optimised(x, r, jac, converged, message, iterations)

@@ -63,7 +63,7 @@ from .._custom_types import Array, Float
 from .._orbit import Orbit
 from .._params import RotorParams
 from .._solve import default_solver
-from ._steady import observation_matrix
+from ._steady import observation_matrix, output_matrix
 from ._unknowns import build_contact, build_params, fitted_values, nuisance_values, unknown_labels
 
 # Levenberg-Marquardt steps on the window states alone, the parameters at the guess, that
@@ -431,18 +431,10 @@ def shooting_problem(orbit, guess, fit, run):
     return problem, z0, index, mask, window_revs
 
 
-def _output_matrix(guess) -> np.ndarray:
-    """The observed node's $(u_x, u_x', u_y, u_y') = H s$ of a whole state $s$: $H$ (4,
-    state size); `output` is linear in the state."""
-    size = guess.state_size
-    unit = np.asarray(guess.output(np.eye(size))) - np.asarray(guess.output(np.zeros(size)))
-    return unit.T
-
-
 def _hidden_basis(guess) -> np.ndarray:
     """An orthonormal basis (state, hidden) of the states the observed node's $(u_x, u_x',
     u_y, u_y')$ does not see: the null space of its output map."""
-    _, sv, vt = np.linalg.svd(_output_matrix(guess))
+    _, sv, vt = np.linalg.svd(output_matrix(guess))
     return vt[int(np.sum(sv > 1e-12 * sv[0])) :].T
 
 
@@ -458,7 +450,7 @@ def tracked_states(problem: ShootingProblem, measured, contact) -> np.ndarray:
     hidden states so follow the model driven by the record, as an observer's would.
     """
     guess = problem.guess
-    out = _output_matrix(guess)
+    out = output_matrix(guess)
     pinv = np.linalg.pinv(out)
     theta = jnp.zeros(len(unknown_labels(problem.fit)))
     window = eqx.filter_jit(problem.window)

@@ -207,15 +207,21 @@ def steady_problem(
     return SteadySetup(problem, index, data, z0)
 
 
+def output_matrix(guess) -> np.ndarray:
+    """The observed node's $(u_x, u_x', u_y, u_y') = H_4 s$ of a whole state $s$ of an
+    `FERotor`: $H_4$ (4, state size); `output` is linear in the state."""
+    size = guess.state_size
+    unit = np.asarray(guess.output(np.eye(size))) - np.asarray(guess.output(np.zeros(size)))
+    return unit.T
+
+
 def observation_matrix(guess) -> np.ndarray:
     """The observed $(u_x, u_y) = H s$ of a whole state $s$: $H$ (2, state size), the
     rows of `guess.output`'s components 0 and 2 (the state's components 0 and 2 for
-    `RotorParams`); `output` is linear in the state."""
+    `RotorParams`)."""
     if isinstance(guess, RotorParams):
         return np.eye(4)[[0, 2]]
-    size = guess.state_size
-    unit = np.asarray(guess.output(np.eye(size))) - np.asarray(guess.output(np.zeros(size)))
-    return unit[:, [0, 2]].T
+    return output_matrix(guess)[[0, 2]]
 
 
 def _offset_state(offset, delta):
