@@ -61,7 +61,7 @@ import numpy as np
 
 from ._contact import AbstractContact, HardContact
 from ._custom_types import Array, Float, Scalar, State
-from ._fe_stator import check_offset, check_scalar, check_stator, stator_rates
+from ._fe_stator import as_real, check_offset, check_scalar, check_stator, stator_rates
 from ._params import ParameterError, concrete_value
 from ._statics import condensed_equilibrium_solve
 from ._vector_field import DIVERGENCE_CLEARANCES, DIVERGENCE_STATIC, AbstractModel, sincos
@@ -72,10 +72,12 @@ _SYMMETRY_RTOL = 1e-10
 
 
 def _matrix(name: str, value, shape=None) -> Matrix:
-    """`value` as a finite float64 square matrix (of `shape` when given)."""
-    a = jnp.asarray(value, dtype=jnp.float64)
-    if a.ndim != 2 or a.shape[0] != a.shape[1] or (shape is not None and a.shape != shape):
-        want = f"shape {shape}" if shape is not None else "a square matrix"
+    """`value` as a finite float64 square matrix (of `shape` when given, else at least
+    2x2)."""
+    a = as_real(name, value, "a real matrix")
+    square = a.ndim == 2 and a.shape[0] == a.shape[1]
+    if not square or (shape is not None and a.shape != shape) or a.size == 0:
+        want = f"shape {shape}" if shape is not None else "a square matrix, at least (2, 2)"
         raise ParameterError(name, f"FERotor: {name} must be {want}, got shape {a.shape}")
     v = concrete_value(a)
     if v is not None and not np.all(np.isfinite(v)):
@@ -83,17 +85,20 @@ def _matrix(name: str, value, shape=None) -> Matrix:
     return a
 
 
-def _check_symmetric(name: str, a: Matrix) -> None:
+def _check_symmetric(name: str, a: Matrix, sign: float = 1.0) -> None:
+    """`a` symmetric (`sign` 1) or skew-symmetric (`sign` -1) to `_SYMMETRY_RTOL` of its
+    largest entry, where concrete; else a `ParameterError` naming `name`."""
     v = concrete_value(a)
     if v is None:
         return
     scale = max(float(np.max(np.abs(v))), np.finfo(float).tiny)
-    asymmetry = float(np.max(np.abs(v - v.T)))
+    asymmetry = float(np.max(np.abs(v - sign * v.T)))
     if asymmetry > _SYMMETRY_RTOL * scale:
+        kind, op = ("symmetric", "-") if sign > 0 else ("skew-symmetric", "+")
         raise ParameterError(
             name,
-            f"FERotor: {name} must be symmetric (|{name} - {name}^T| <= {_SYMMETRY_RTOL:g} "
-            f"max|{name}|), got an asymmetry of {asymmetry:.3g} against max|{name}| = {scale:.3g}",
+            f"FERotor: {name} must be {kind} (|{name} {op} {name}^T| <= {_SYMMETRY_RTOL:g} "
+            f"max|{name}|), got {asymmetry:.3g} against max|{name}| = {scale:.3g}",
         )
 
 
@@ -108,6 +113,23 @@ def _check_positive_definite(name: str, a: Matrix) -> None:
             f"FERotor: {name} must be positive definite (every eigenvalue > 0), got a lowest "
             f"eigenvalue of {lowest:.3g}",
         )
+
+
+RIGID_BODY_TOL = 1e-12
+"""A generalized eigenvalue of (K, M) at most this times the largest is a rigid-body mode
+(zero up to rounding): `FERotor.check_reference_frequency` refuses it."""
+
+
+def _generalized_range(M, K):
+    r"""The smallest and largest eigenvalues of $K v = \lambda M v$ (NumPy), or
+    (None, None) for traced matrices."""
+    M, K = concrete_value(M), concrete_value(K)
+    if M is None or K is None:
+        return None, None
+    chol = np.linalg.cholesky(M)
+    a = np.linalg.solve(chol, np.linalg.solve(chol, K).T)
+    values = np.linalg.eigvalsh(0.5 * (a + a.T))
+    return float(values[0]), max(float(np.max(np.abs(values))), np.finfo(float).tiny)
 
 
 def _check_node(name: str, node, nodes: int) -> int:
@@ -143,13 +165,28 @@ def _imbalance_arrays(imbalance, nodes: int):
                 f"FERotor: imbalance's node must be in [0, {nodes - 1}] (the rotor has {nodes} "
                 f"nodes), got {node}",
             )
-        if np.shape(value) != (2,):
+        # The pair's length, not np.shape: its entries may be traced (jax.grad with respect
+        # to a mass or phase), which NumPy cannot read.
+        pair = isinstance(value, (tuple, list)) and len(value) == 2
+        if not (pair or getattr(value, "shape", None) == (2,)):
             raise ParameterError(
                 "imbalance", f"FERotor: imbalance[{node}] must be (m_e, phase), got {value!r}"
             )
         keys.append(int(node))
-        masses.append(check_scalar(f"imbalance[{node}] m_e", value[0], strict=False))
-        phases.append(jnp.asarray(value[1], dtype=jnp.float64))
+        mass = f"imbalance[{node}] m_e (kg m)"
+        phase = f"imbalance[{node}] phase (rad)"
+        try:
+            masses.append(check_scalar(mass, value[0], strict=False))
+            phases.append(as_real(phase, value[1], "one real number"))
+        except ParameterError as error:  # named by the argument, as the CLI's flag is
+            raise ParameterError("imbalance", str(error)) from None
+        if phases[-1].ndim != 0:
+            raise ParameterError(
+                "imbalance", f"FERotor: {phase} must be one number, got shape {phases[-1].shape}"
+            )
+        v = concrete_value(phases[-1])
+        if v is not None and not np.isfinite(v):
+            raise ParameterError("imbalance", f"FERotor: {phase} must be finite, got {float(v)}")
     stack = jnp.stack if keys else (lambda _: jnp.zeros(0))
     return tuple(keys), stack(masses), stack(phases)
 
@@ -205,14 +242,17 @@ class FERotor(AbstractModel):
     - `M`, `K`: the mass (kg, kg m^2) and stiffness (N/m, N m/rad) matrices, symmetric, of
       shape (4 N, 4 N) for N nodes in the DOF order $(x, y, \alpha, \beta)$ per node, or
       (2, 2) for one node with $(x, y)$ only (the Jeffcott rotor); M positive definite.
+      A K that is not positive definite (a free-free rotor) is taken for modal analysis;
+      a speed ratio refuses it (`check_reference_frequency`).
     - `C`: the damping matrix (N s/m), same shape; None for none.
-    - `G`: the gyroscopic matrix, skew-symmetric, multiplied by the speed $n$ (rad/s);
-      None for none.
+    - `G`: the gyroscopic matrix, skew-symmetric (refused otherwise), multiplied by the
+      speed $n$ (rad/s); None for none.
     - `rub_node`: the node whose $x, y$ meet the stator, in [0, N - 1].
     - `delta`: the radial clearance (m) at the rub node; `kc`: the contact stiffness
       (N/m); `mu`: the friction coefficient (as `RotorParams`).
-    - `imbalance`: `{node: (m_e, phase)}`, the unbalance at each node (kg m) and its
-      direction at $\tau = 0$ (rad); default none.
+    - `imbalance`: `{node: (m_e, phase)}`, the unbalance at each node (kg m, >= 0) and its
+      direction at $\tau = 0$ (rad, finite); default none. Both may be traced: a
+      function that builds the rotor from them is differentiable in them.
     - `g`: gravitational acceleration (m/s^2) along $-y$; default 0 (no gravity).
     - `probe_node`: the node whose $(u_x, u_x', u_y, u_y')$ the analyses read (`output`);
       default None, the rub node. `observed_at(node)` gives a copy observed elsewhere.
@@ -305,6 +345,7 @@ class FERotor(AbstractModel):
         self.G = zero if G is None else _matrix("G", G, self.M.shape)
         for name in ("M", "K"):
             _check_symmetric(name, getattr(self, name))
+        _check_symmetric("G", self.G, sign=-1.0)
         _check_positive_definite("M", self.M)
         nodes = 1 if dofs == 2 else dofs // 4
         self.rub_node = int(_check_node("rub_node", rub_node, nodes))
@@ -414,6 +455,39 @@ class FERotor(AbstractModel):
     def gravity_force(self):
         """$f_g = -g M e_y$ (N): the weight of every mass along $-y$."""
         return -self.g * (self.M @ self._translations(1))
+
+    def check_reference_frequency(self, caller: str) -> None:
+        r"""Refuse a K that is not positive definite (`ParameterError` naming `K`): the
+        lowest eigenvalue $\lambda$ of $K v = \lambda M v$ at most `RIGID_BODY_TOL` times
+        the largest (a free-free rotor: a rigid-body mode the supports do not hold) or
+        negative. `omega_bar`, the reference of `speed_ratio`, is then undefined, and so is
+        a stable static deflection. Its modal analysis (`natural_frequencies`,
+        `mode_shapes`) takes it, and `simulate(..., speed=..., x0=...)` integrates a rotor
+        that only the stator holds. Traced K passes."""
+        lowest, highest = _generalized_range(self.M, self.K)
+        if lowest is None or lowest > RIGID_BODY_TOL * highest:
+            return
+        raise ParameterError(
+            "K",
+            f"{caller}: K must be positive definite (the supports must hold every rigid-body "
+            f"mode): the smallest eigenvalue of K v = lambda M v is {lowest:.3g} 1/s^2, "
+            f"{lowest / highest:.3g} of the largest (a free-free or unsupported rotor, or a "
+            "negative stiffness), so omega_bar (the reference of speed_ratio) and the static "
+            "deflection are undefined; give speed (rad/s) and x0 to integrate a rotor that "
+            "only the stator holds; natural_frequencies and mode_shapes take it as it is",
+        )
+
+    @property
+    def invalid_inputs_message(self) -> str:
+        """An `FERotor`'s ranges (`AbstractModel.invalid_inputs_message`)."""
+        return (
+            "invalid input values inside jit/vmap/grad: an FERotor's delta must be > 0; kc, "
+            "mu and g >= 0; a flexible stator's stator_mass, stator_kx, stator_ky > 0 and "
+            "stator_cx, stator_cy >= 0; speed > 0 (speed_ratio times omega_bar, which needs "
+            "K positive definite); rtol in (0, 1) and atol > 0; every value (M, K, C, G, the "
+            "imbalance masses and phases, stator_offset, speed, x0, tolerances) finite; the "
+            "contact law's own parameters in range (SmoothContact width in (0, 1))"
+        )
 
     @property
     def omega_bar(self) -> Scalar:
@@ -616,6 +690,8 @@ class FERotor(AbstractModel):
         speeds = check_speeds("critical_speeds", speeds)
         if modes is None:
             modes = min(self.natural_frequencies(n).size for n in speeds)
+            if modes == 0:  # no oscillating mode (a rigid free body): no critical speed
+                return np.zeros(0)
         self.mode_shapes(speeds[0], modes)  # checks `modes`
         return critical_speeds(self.natural_frequencies, speeds, modes)
 

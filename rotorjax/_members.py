@@ -30,6 +30,7 @@ from ._params import RotorParams
 from ._settings import Integration
 from ._results import RESULTS
 from ._solve import Response, Window, check_initial_state
+from ._vector_field import as_model
 from ._store import SweepStore, check_writable, estimate_bytes
 
 # Cost ordering (`sweep(balance=...)`): revolutions of the short solve that measures each
@@ -128,8 +129,13 @@ def member_params(params: RotorParams, names, values) -> RotorParams:
     return batched
 
 
-def member_speeds(members: RotorParams, names, values, speed_ratio, speed) -> np.ndarray:
+def member_speeds(members: RotorParams, names, values, speed_ratio, speed, base=None) -> np.ndarray:
+    """The members' shaft speeds (rad/s) from the speed control among `names` or from
+    `speed_ratio`/`speed`; `base`, the unbatched model they were made from, is asked
+    whether its `omega_bar` is defined where a speed ratio needs it."""
     names = (names,) if isinstance(names, str) else tuple(names)
+    if base is not None and ("speed_ratio" in names or speed_ratio is not None):
+        as_model(base).check_reference_frequency("sweep")
     values = np.asarray(values).reshape(-1, len(names))
     if isinstance(members, RotorParams):
         omega_bar = np.asarray(members.omega_bar)
@@ -321,7 +327,7 @@ def sweep_members(caller, params, controls, mode, choice, x0, contact):
         flat = values[:, None]
         shape = values.shape
     members = member_params(params, names, flat)
-    speeds = member_speeds(members, names, flat, *choice)
+    speeds = member_speeds(members, names, flat, *choice, base=params)
     size = getattr(params, "state_size", 4)
     x0s, started = initial_states(
         members, x0.reshape(-1, size) if is_state_grid(x0, shape, size) else x0, contact, size

@@ -18,6 +18,7 @@ from ._contact import AbstractContact
 from ._custom_types import Scalar, State
 from ._params import RotorParams, concrete_value
 from ._statics import equilibrium_state, static_state
+from ._vector_field import as_model
 
 VERSION = "0.1.0"
 """The package's version (`rotorjax.__version__`), recorded in every result file."""
@@ -104,6 +105,8 @@ def resolve_speed(params: RotorParams, speed_ratio, speed, caller: str) -> Scala
     r"""Shaft speed $n$ (rad/s) from exactly one of `speed_ratio` ($n/\bar\omega_n$) and
     `speed` (rad/s), validated (finite, > 0) when concrete."""
     check_speed_choice(caller, speed_ratio, speed)
+    if speed is None:
+        as_model(params).check_reference_frequency(caller)
     name, value = ("speed_ratio", speed_ratio) if speed is None else ("speed", speed)
     if np.ndim(value) != 0:
         raise ValueError(

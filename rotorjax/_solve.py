@@ -93,8 +93,9 @@ def solve_reasons(result, codes: np.ndarray, culprits: str = "") -> list[str]:
         text = message(outcome)
         if outcome is RESULTS.diverged and not np.isnan(b):
             text = f"{text}; here the bound is {float(b):.4g} m"
-        elif outcome is RESULTS.invalid_inputs and culprits:
-            text = f"{text}; here {culprits}"
+        elif outcome is RESULTS.invalid_inputs:
+            text = as_model(result.params).invalid_inputs_message
+            text = f"{text}; here {culprits}" if culprits else text
         words.append(text)
     return words
 
@@ -102,7 +103,11 @@ def solve_reasons(result, codes: np.ndarray, culprits: str = "") -> list[str]:
 def _culprits(params: RotorParams, contact: AbstractContact, speed) -> str:
     """The inputs of a result that are out of range, as ``"speed = 0"``; empty where they
     cannot be read (traced) or are in range."""
-    values = {f.name: concrete_value(getattr(params, f.name)) for f in dataclasses.fields(params)}
+    values = {
+        f.name: concrete_value(getattr(params, f.name))
+        for f in dataclasses.fields(params)
+        if getattr(params, f.name) is not None and not f.metadata.get("static", False)
+    }
     values["speed"] = concrete_value(speed)
     if any(v is None for v in values.values()):
         return ""

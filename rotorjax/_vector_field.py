@@ -23,6 +23,7 @@ from ._contact import AbstractContact, HardContact
 from ._custom_types import Scalar, State
 from ._statics import static_state
 from ._params import RotorParams
+from ._results import RESULTS, message
 
 # Cody-Waite split of pi/2 (fdlibm's pio2_1, pio2_2, pio2_3): k * _PIO2_1 is exact for
 # |k| < 2**20, so the reduction below is exact to double rounding for |x| < 1.6e6.
@@ -217,6 +218,19 @@ class AbstractModel(eqx.Module):
         """The observed node's $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`): the
         four columns a `Response` keeps and the analyses read (the rub node unless the
         model observes another)."""
+
+    def check_reference_frequency(self, caller: str) -> None:
+        """Refuse (a `ParameterError` naming the field and why) a model whose `omega_bar`,
+        the reference of `speed_ratio`, is undefined for concrete values that the model
+        holds because other analyses take them (an `FERotor`'s free-free K, which modal
+        analysis reads). The entry points that resolve a `speed_ratio` call it before any
+        work; traced values pass."""
+
+    @property
+    def invalid_inputs_message(self) -> str:
+        """What a solve's failure for out-of-range traced inputs (`RESULTS.invalid_inputs`)
+        means for this model: the ranges of its own fields."""
+        return message(RESULTS.invalid_inputs)
 
     def equilibrium_solve(self, contact: AbstractContact = HardContact()):
         """The static equilibrium with contact, `x0="equilibrium"`: (the state, whether it

@@ -191,6 +191,14 @@ MATRIX_MISUSES = {
         ("--rotor", "K must be symmetric"),
     ),
     "M missing": (dict(K=np.eye(4)), ("--rotor", "lacks M")),
+    "K free-free (singular)": (
+        dict(M=np.eye(4), K=np.diag([1.0, 1.0, 0.0, 1.0])),
+        ("--rotor", "K must be positive definite", "rigid-body mode"),
+    ),
+    "K indefinite": (
+        dict(M=np.eye(4), K=np.diag([1.0, -1.0, 1.0, 1.0])),
+        ("--rotor", "K must be positive definite", "smallest eigenvalue"),
+    ),
     "an unknown array": (dict(M=np.eye(4), K=np.eye(4), m=np.eye(4)), ("--rotor", "'m'")),
 }
 
@@ -221,6 +229,14 @@ def _misuses(path):
             ("--imbalance", "must be in [0, 2]"),
         ),
         "imbalance given twice": ([*base, "--imbalance", "1:1e-4"], ("--imbalance", "twice")),
+        "imbalance of a negative mass": (
+            [*_without(base, "--imbalance"), "--imbalance", "1:-1e-4"],
+            ("--imbalance", "imbalance[1] m_e (kg m) must be finite and >= 0"),
+        ),
+        "imbalance of a non-finite phase": (
+            [*_without(base, "--imbalance"), "--imbalance", "1:1e-4:nan"],
+            ("--imbalance", "PHASE must be finite"),
+        ),
         "imbalance without a mass": (
             [*_without(base, "--imbalance"), "--imbalance", "1"],
             ("--imbalance", "NODE:M_E[:PHASE]"),

@@ -104,6 +104,7 @@ VOCABULARY = {
         "int | None",
         None,
     ),
+    "caller": Arg("the entry point a refusal names, e.g. 'simulate'", "str"),
     "node": Arg(
         "a node of an FE rotor, in [0, nodes - 1]",
         "int",

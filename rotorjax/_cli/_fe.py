@@ -139,6 +139,8 @@ def fe_rotor(args, given: dict):
             rotor = FERotor(**read_npz(path, raw), **kwargs)
         else:  # speed-dependent bearings are evaluated at --speed
             rotor = FERotor.from_ross(read_ross(path), args.speed, **kwargs)
+        # Every command that takes a rotor file integrates it from its static deflection.
+        rotor.check_reference_frequency("FERotor")
     except ParameterError as error:
         flag = FLAGS.get(error.name, "--set")
         raise UserError(f"{flag}: {error}") from None
