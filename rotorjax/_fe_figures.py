@@ -45,6 +45,11 @@ def campbell(rotor: FERotor, speeds, *, modes: int | None = None, ax=None):
     speeds = np.asarray(speeds, dtype=np.float64)
     if modes is None:
         modes = min(rotor.natural_frequencies(n).size for n in speeds)
+    if modes == 0:
+        raise ValueError(
+            "campbell: the rotor has no oscillating mode at every one of the speeds (every "
+            "mode rigid-body or overdamped somewhere): nothing to draw"
+        )
     found = [rotor.mode_shapes(n, modes) for n in speeds]
     frequencies = np.stack([m.frequencies for m in found])
     forward = np.stack([m.forward for m in found])
@@ -69,7 +74,7 @@ def campbell(rotor: FERotor, speeds, *, modes: int | None = None, ax=None):
     return fig
 
 
-def mode_shape_figure(rotor: FERotor, speed, *, modes: int = 4):
+def mode_shape_figure(rotor: FERotor, speed, *, modes: int | None = 4):
     r"""The `modes` lowest mode shapes at shaft speed `speed` (rad/s), one panel each:
     the $x$ and $y$ displacements along the nodes at the instant the largest translation
     peaks, $\operatorname{Re}$ of the shape scaled so that translation is 1
@@ -80,12 +85,18 @@ def mode_shape_figure(rotor: FERotor, speed, *, modes: int = 4):
 
     - `rotor`: the `FERotor`.
     - `speed`: the shaft speed (rad/s).
-    - `modes`: how many of the lowest modes to draw.
+    - `modes`: how many of the lowest modes to draw; None for every oscillating mode.
 
     **Returns:** the matplotlib `Figure`.
     """
     _check_rotor("mode_shape_figure", rotor)
     found = rotor.mode_shapes(speed, modes)
+    modes = found.frequencies.size
+    if modes == 0:
+        raise ValueError(
+            f"mode_shape_figure: the rotor has no oscillating mode at speed {float(speed):g} "
+            "rad/s (every mode rigid-body or overdamped): nothing to draw"
+        )
     nodes = np.arange(rotor.nodes)
     fig, axes = plt.subplots(
         modes, 1, figsize=(7, 1.8 * modes + 0.6), sharex=True, squeeze=False, layout="constrained"

@@ -164,8 +164,8 @@ def modal_analysis(M, K, C, G, speed, dofs_per_node: int, modes=None) -> ModeSha
 def _normalise(shapes: np.ndarray) -> np.ndarray:
     """Each shape divided by its translation ($x$ or $y$) of largest modulus, or, for a
     mode without translation (`PURE_TILT`), by its rotation of largest modulus."""
-    count, _, per_node = shapes.shape
-    flat = shapes.reshape(count, -1)
+    count, nodes, per_node = shapes.shape
+    flat = shapes.reshape(count, nodes * per_node)  # count may be 0: no oscillating mode
     translation = np.arange(flat.shape[1]) % per_node < 2
     size = np.abs(flat) * np.where(_pure_tilt(shapes)[:, None], 1.0, translation)
     pivot = flat[np.arange(count), np.argmax(size, axis=-1)]

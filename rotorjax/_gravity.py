@@ -37,8 +37,16 @@ def gravity_threshold(params: RotorParams, ratio: float = 0.1):
     **Returns:** the speed ratio (0 when `g` = 0).
 
     **Raises:** `ValueError` when `ratio` <= 0, or `e` = 0 with gravity on (gravity then
-    dominates at every speed).
+    dominates at every speed); `TypeError` for `params` other than `RotorParams` (an
+    `FERotor` has no one eccentricity to compare with).
     """
+    if not isinstance(params, RotorParams):
+        raise TypeError(
+            "gravity_threshold: params must be RotorParams, the two-DOF rotor whose imbalance "
+            f"is one eccentricity e (m), got {type(params).__name__}; an FERotor's unbalance "
+            "masses sit at its nodes: compare its weight (gravity_force()) with each node's "
+            "m_e n^2 instead"
+        )
     r = concrete_value(ratio)
     if r is not None and not (np.all(np.isfinite(r)) and np.all(r > 0)):
         raise ValueError(f"gravity_threshold: ratio must be finite and > 0, got {ratio}")

@@ -288,9 +288,19 @@ def basins(
     **Returns:** a `Basins`. Failed members are labelled `FAILED` and `success` is False
     (`check()` raises); aperiodic members are labelled `APERIODIC`.
 
-    **Raises:** `ValueError`/`TypeError` for bad arguments, before any integration.
+    **Raises:** `ValueError`/`TypeError` for bad arguments, before any integration; a
+    `TypeError` for `params` other than `RotorParams` (an `FERotor`'s state is
+    $(q, q')$, not one node's $(u_x, u_x', u_y, u_y')$: sweep it from states of its own,
+    `sweep(rotor, "speed", ..., x0=states)`).
     """
     caller = "basins"
+    if not isinstance(params, RotorParams):
+        raise TypeError(
+            "basins: params must be RotorParams, whose state is the grid's (ux, ux', uy, uy'), "
+            f"got {type(params).__name__}; an FERotor's state is (q, q') over all its DOFs: "
+            "run rotorjax.sweep(rotor, 'speed', speeds, x0=states) from states of its own and "
+            "rotorjax.poincare_period on their Poincare points"
+        )
     check_speed_choice(caller, speed_ratio, speed)
     ux = np.asarray(ux, dtype=np.float64)
     uy = np.asarray(uy, dtype=np.float64)

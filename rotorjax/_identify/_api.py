@@ -39,6 +39,7 @@ import time
 from collections.abc import Sequence
 
 import diffrax
+import jax
 import jax.numpy as jnp
 import numpy as np
 import optax
@@ -194,6 +195,7 @@ def identify(
     `ValueError` or `TypeError` before any work.
     """
     start_time = time.perf_counter()
+    _refuse_traced((orbit, guess, imbalance_phase, probe_offset, bounds))
     guess = _observed(guess, node)
     run = Run(
         contact=contact,
@@ -340,14 +342,31 @@ def _check_arguments(orbit, guess, fit, run: Run) -> tuple[str, ...]:
     return fit
 
 
+def _refuse_traced(inputs) -> None:
+    """A `TypeError` when any of `inputs` is traced (`jax.jit`, `jax.grad`, `jax.vmap` of a
+    function that calls `identify`): a fit runs its optimiser, search and verdict from the
+    host, so it is neither jittable nor differentiable."""
+    if any(isinstance(leaf, jax.core.Tracer) for leaf in jax.tree.leaves(inputs)):
+        raise TypeError(
+            "identify: a fit is not jittable or differentiable (it runs its search, optimiser "
+            "and verdict from the host); call it outside jax.jit, jax.grad and jax.vmap, and "
+            "differentiate rotorjax.simulate or rotorjax.periodic_orbit instead"
+        )
+
+
 def _observed(guess, node):
     """The guess observed at the record's `node`: an `FERotor` at `node` (None: its rub
     node); `RotorParams`, which has one node, as it is (`node` must be None)."""
+    if not isinstance(guess, (RotorParams, FERotor)):
+        raise TypeError(
+            f"identify: guess must be RotorParams or an FERotor, got {type(guess).__name__}"
+        )
     if not isinstance(guess, FERotor):
         if node is not None:
             raise ValueError(
-                f"identify: node is for an FERotor (the node of its record); RotorParams has "
-                f"one node, the disc: give node=None, got node={node!r}"
+                "identify: node is for an FERotor guess (the node its record was taken at); "
+                "RotorParams has one node, the disc, whose record the orbit is: give "
+                f"node=None, got node={node!r}"
             )
         return guess
     return guess.observed_at(guess.rub_node if node is None else node)

@@ -51,7 +51,7 @@ def check_fit(fit, guess: RotorParams, contact: AbstractContact) -> tuple[str, .
         # A model (an FERotor): its contact fields and the law's; no nuisance.
         allowed = MODEL_FIELDS + tuple(law)
     if not fit:
-        raise ValueError("identify: fit must name at least one RotorParams field")
+        raise ValueError(f"identify: fit must name at least one of {allowed}, got {fit!r}")
     for name in fit:
         if name not in allowed:
             hint = (
