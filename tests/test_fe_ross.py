@@ -183,6 +183,21 @@ def test_friswell_example_5_9_5_damped(speed):
     np.testing.assert_array_equal(np.round(wn / (2 * np.pi), 2), wn_book)
 
 
+def test_a_free_free_ross_rotor_has_its_flexible_modes_and_refuses_a_speed_ratio():
+    """A ROSS shaft with a disk and no bearings: its flexible lateral modes are ROSS's
+    non-zero ones (the rigid-body modes left out); a simulation at a speed ratio, whose
+    omega_bar is undefined, is refused naming K."""
+    shaft = [ross.ShaftElement(L=0.25, material=steel, n=i, idl=0, odl=0.05) for i in range(4)]
+    disk = ross.DiskElement.from_geometry(n=2, material=steel, width=0.07, i_d=0.05, o_d=0.28)
+    rotor = ross.Rotor(shaft, [disk], [])
+    fe = rj.FERotor.from_ross(rotor, **{**RUB, "rub_node": 2})
+    theirs, _ = _ross_lateral_wd(rotor, 0.0)
+    theirs = np.sort(theirs[theirs > 1e-6 * np.max(theirs)])
+    np.testing.assert_allclose(fe.natural_frequencies(0.0)[:6], theirs[:6], rtol=1e-6)
+    with pytest.raises(ValueError, match="simulate: K must be positive definite"):
+        rj.simulate(fe, 0.5, revolutions=2, keep=1)
+
+
 def test_speed_dependent_bearings_need_a_speed():
     """A bearing whose coefficients depend on frequency: evaluated at `speed`, as ROSS's
     own K(speed); refused without one."""
