@@ -126,10 +126,11 @@ def _generalized_range(M, K):
     M, K = concrete_value(M), concrete_value(K)
     if M is None or K is None:
         return None, None
+    # Batched matrices (a stack of rotors) too: the range over all of them.
     chol = np.linalg.cholesky(M)
-    a = np.linalg.solve(chol, np.linalg.solve(chol, K).T)
-    values = np.linalg.eigvalsh(0.5 * (a + a.T))
-    return float(values[0]), max(float(np.max(np.abs(values))), np.finfo(float).tiny)
+    a = np.linalg.solve(chol, np.swapaxes(np.linalg.solve(chol, K), -1, -2))
+    values = np.linalg.eigvalsh(0.5 * (a + np.swapaxes(a, -1, -2)))
+    return float(np.min(values)), max(float(np.max(np.abs(values))), np.finfo(float).tiny)
 
 
 def _check_node(name: str, node, nodes: int) -> int:
