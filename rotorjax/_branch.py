@@ -131,6 +131,7 @@ register(
             "max_radius": ("point",),
             "contacts": ("point",),
         },
+        states=("states",),
         units={
             "states": "m",
             "poincare": "m",

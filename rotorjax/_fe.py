@@ -197,6 +197,35 @@ def _reduction_basis(M, K, modes: int, loaded_dofs, extra_loads) -> np.ndarray:
     return np.concatenate([kept, residual @ rotation], axis=1)
 
 
+BASIS_TOLERANCE = 1e-8
+"""How far a given reduction basis may be from an M-orthonormal basis of the span that M, K
+and `modes` give (`FERotor.with_basis`): in the M-norm of each column, which is 1."""
+
+
+def _basis_mismatch(M, computed, given) -> str | None:
+    """What makes `given` other than `computed` up to an orthogonal change of coordinates
+    (signs, rotations of repeated modes), or None. Both are (dofs, r)."""
+    if not np.all(np.isfinite(given)):
+        return "has non-finite entries"
+    # Both Gram matrices are the identity up to the rounding of the basis's construction.
+    gram = given.T @ M @ given
+    orthonormality = float(np.max(np.abs(gram - computed.T @ M @ computed)))
+    if not orthonormality <= BASIS_TOLERANCE:
+        return (
+            f"is not orthonormal in M (max |T^T M T - I| = {orthonormality:.3g}, > "
+            f"{BASIS_TOLERANCE:g}): scaled, zeroed or not a basis of modes"
+        )
+    # The part of each column outside the computed span, in the M-norm.
+    outside = given - computed @ np.linalg.solve(computed.T @ M @ computed, computed.T @ M @ given)
+    distance = float(np.sqrt(np.max(np.einsum("ij,ij->j", outside, M @ outside))))
+    if not distance <= BASIS_TOLERANCE:
+        return (
+            f"spans other shapes than the {computed.shape[1]} that M, K and modes give (a "
+            f"column {distance:.3g} outside their span in the M-norm, > {BASIS_TOLERANCE:g})"
+        )
+    return None
+
+
 class FERotor(AbstractModel):
     r"""A finite-element rotor with a rub at one node (module docstring: the equations).
 
@@ -348,6 +377,37 @@ class FERotor(AbstractModel):
                 "modes", f"FERotor: modes needs a nonsingular K for the static correction ({error})"
             ) from None
 
+    def with_basis(self, basis) -> "FERotor":
+        """This reduced rotor with `basis` in place of the one it computed from its M and K
+        (a file's basis, kept bit for bit), after checking that `basis` is that basis up to
+        the conventions an eigensolver is free in: the modes' signs and the rotation of
+        repeated modes (a basis of the same span, orthonormal in M).
+
+        **Arguments:** `basis`: a (dofs, r) matrix, r the computed basis's columns.
+
+        **Returns:** the rotor with `basis`. **Raises:** `ParameterError` ("basis") for a
+        full-order rotor, a basis of another shape, a non-finite one, or one that is not
+        an M-orthonormal basis of the computed span (to `BASIS_TOLERANCE`)."""
+        if self.basis is None:
+            raise ParameterError(
+                "basis", "FERotor: a full-order rotor (modes None) has no reduction basis"
+            )
+        stored = jnp.asarray(basis, dtype=jnp.float64)
+        if stored.shape != self.basis.shape:
+            raise ParameterError(
+                "basis",
+                f"FERotor: the basis must have shape {self.basis.shape} (M's rows, and the "
+                f"{self.modes} modes with their static correction), got {stored.shape}",
+            )
+        mismatch = _basis_mismatch(
+            np.asarray(self.M, dtype=np.float64),
+            np.asarray(self.basis, dtype=np.float64),
+            np.asarray(stored, dtype=np.float64),
+        )
+        if mismatch is not None:
+            raise ParameterError("basis", f"FERotor: the basis {mismatch}")
+        return eqx.tree_at(lambda r: r.basis, self, stored)
+
     @property
     def dofs_per_node(self) -> int:
         """4, or 2 for a one-node rotor given as 2x2 matrices."""
@@ -355,8 +415,9 @@ class FERotor(AbstractModel):
 
     @property
     def coordinates(self) -> int:
-        """The number of integrated coordinates: the DOFs, or the reduced basis's size."""
-        return self.M.shape[0] if self.basis is None else self.basis.shape[1]
+        """The number of integrated coordinates: the DOFs, or the reduced basis's size (of
+        each member of a batch of rotors, whose leaves have leading member axes)."""
+        return self.M.shape[-1] if self.basis is None else self.basis.shape[-1]
 
     @property
     def state_size(self) -> int:

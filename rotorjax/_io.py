@@ -80,10 +80,11 @@ from ._dataset import (
     module_types,
 )
 from ._dataset import to_xarray as to_xarray
-from ._layout import type_named
+from ._layout import layout_of, type_named
 from ._fe import FERotor
 from ._fe_stator import STATOR_FIELDS
 from ._params import ParameterError, RotorParams
+from ._vector_field import as_model
 
 ENGINE = "netcdf4"
 
@@ -304,6 +305,7 @@ def _read(path: Path, group: str | None):
     values = {}
     for name, kind in _field_kinds(attrs, path, cls).items():
         values[name] = _read_field(path, group, ds, name, kind)
+    _check_states(path, layout_of(cls), values)
     fields = {f.name for f in dataclasses.fields(cls) if f.init}
     with _Entry(path, f"{group + ' ' if group else ''}rotorjax.fields", "result of"):
         return cls(**{k: v for k, v in values.items() if k in fields})
@@ -398,7 +400,9 @@ stator's fields) or newer than the file (the stator's offset: (0, 0))."""
 
 def _decode_model(name: str, ds, path) -> FERotor:
     """An `FERotor` written by `_dataset._encode_model`, rebuilt by its constructor (which
-    checks it; vmapped over the members of a sweep's batch)."""
+    checks it; vmapped over the members of a sweep's batch), every entry checked against the
+    others: the node lists against the unbalance masses, each leaf's shape against its
+    member's, the member axes against the result's, a basis against M, K and `modes`."""
     kind = _text(ds.attrs, path, f"{name}.type")
     if kind != "FERotor":
         raise _Entry(path, f"{name}.type").fail(f"names {kind!r}; a file holds an FERotor")
@@ -409,9 +413,8 @@ def _decode_model(name: str, ds, path) -> FERotor:
             with _Entry(path, key):
                 static[field.name] = _unjson(_text(ds.attrs, path, key))
         elif field.name not in _OPTIONAL_MODEL_FIELDS or key in ds.variables:
-            # A reduced model's basis: rebuilt by the constructor from M and K, then the
-            # stored one put in place (bit for bit, batched as written).
             leaves[field.name] = jnp.asarray(_variable(ds, path, key), dtype=jnp.float64)
+    _check_model_entries(name, ds, path, static, leaves)
     nodes = tuple(static["imbalance_nodes"] or ())
     lead = leaves["M"].ndim - 2  # a sweep's member axes
 
@@ -429,7 +432,10 @@ def _decode_model(name: str, ds, path) -> FERotor:
             modes=static.get("modes"),
             probe_nodes=tuple(static.get("probe_nodes") or ()),
         )
-        return FERotor(**matrices, **scalars, imbalance=imbalance, **options)
+        model = FERotor(**matrices, **scalars, imbalance=imbalance, **options)
+        # A reduced model's basis: computed by the constructor from M and K, the stored one
+        # put in place (bit for bit) once it is checked to be that basis.
+        return model.with_basis(a["basis"]) if "basis" in a else model
 
     shape = leaves["M"].shape[:lead]
     try:
@@ -439,10 +445,75 @@ def _decode_model(name: str, ds, path) -> FERotor:
         raise _Entry(path, f"{name}.{error.name}", "variable").fail(
             f"is invalid ({error})"
         ) from None
+    _check_model_shapes(name, path, models[0], static, leaves, shape)
     names = list(leaves)
-    if not lead and "basis" not in leaves:
+    if not lead:
         return models[0]
     return eqx.tree_at(lambda m: [getattr(m, k) for k in names], models[0], list(leaves.values()))
+
+
+def _check_model_entries(name: str, ds, path, static: dict, leaves: dict) -> None:
+    """What the constructor cannot see in a file's model: a basis stored for a full-order
+    model or missing from a reduced one, node lists that do not match the unbalance masses,
+    member axes that are not the result's."""
+    modes, key = static.get("modes"), f"{name}.modes"
+    if modes is None and "basis" in leaves:
+        raise _Entry(path, key).fail(f"is null (full order), but the file holds {name}.basis")
+    if modes is not None and "basis" not in leaves:
+        raise _Entry(path, key).fail(f"is {modes!r} (reduced), but the file holds no {name}.basis")
+    nodes = static.get("imbalance_nodes")
+    key = f"{name}.imbalance_nodes"
+    if not isinstance(nodes, tuple | type(None)):
+        raise _Entry(path, key).fail(f"must be a list of nodes, got {nodes!r}")
+    for field in ("imbalance_mass", "imbalance_phase"):
+        count = leaves[field].shape[-1] if leaves[field].ndim else None
+        if count != len(nodes or ()):
+            raise _Entry(path, key).fail(
+                f"lists {len(nodes or ())} node(s), but the variable {name}.{field} holds "
+                f"{count} unbalance(s) per member"
+            )
+    lead = leaves["M"].shape[:-2]
+    members = tuple(ds["success"].shape) if "success" in ds.variables else None
+    if lead and members is not None and lead != members:
+        raise _Entry(path, f"{name}.M", "variable").fail(
+            f"has member axes {list(lead)}, but the result's members are {list(members)}"
+        )
+
+
+def _check_model_shapes(name: str, path, model: FERotor, static: dict, leaves: dict, lead):
+    """Each stored leaf of the shape of the rebuilt member's (after the member axes `lead`),
+    and the static fields as the constructor reads them (sorted nodes, no duplicates)."""
+    for field, value in leaves.items():
+        want = tuple(lead) + tuple(np.shape(getattr(model, field)))
+        if tuple(value.shape) != want:
+            raise _Entry(path, f"{name}.{field}", "variable").fail(
+                f"has shape {list(value.shape)}, but the model's other entries give "
+                f"{list(want)} (member axes {list(lead)})"
+            )
+    for field, value in static.items():
+        rebuilt = getattr(model, field)
+        if (tuple(value) if isinstance(value, tuple | list) else value) != rebuilt:
+            raise _Entry(path, f"{name}.{field}").fail(
+                f"is {value!r}, which the model reads as {rebuilt!r} (unsorted or repeated?)"
+            )
+
+
+def _check_states(path, layout, values: dict) -> None:
+    """The fields that hold the model's whole state (`Layout.states`) as wide as the state
+    of the result's `params` (its matrices, basis and stator fields)."""
+    if not layout.states or "params" not in values:
+        return
+    size = as_model(values["params"]).state_size
+    for field in layout.states:
+        value = values.get(field)
+        if value is None:
+            continue
+        width = np.shape(value)[-1] if np.ndim(value) else None
+        if width != size:
+            raise _Entry(path, field, "variable").fail(
+                f"holds states of {width} entries, but the model in params has a state of "
+                f"{size} (from its stored matrices, modes, basis and stator fields)"
+            )
 
 
 # ----------------------------------------------------------------------------------------

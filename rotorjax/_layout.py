@@ -59,6 +59,9 @@ class Layout:
       arrays (a grid sweep's `values`), the names of the coordinates that hold them
       (`{field: (names, attrs of each)}`); other tuples of arrays are variables
       `<field>.<i>`.
+    - `states`: fields whose last axis is the model's whole integrated state, as long as
+      the `state_size` of the result's `params` (an `FERotor`'s $(q, q')$ and stator
+      states); `load` checks their width against the model it reads.
     """
 
     dims: dict = dataclasses.field(default_factory=dict)
@@ -68,6 +71,7 @@ class Layout:
     derived: Callable | None = None
     members: Callable | None = None
     axes: Callable | None = None
+    states: tuple = ()
 
 
 _TYPES: dict[str, type] = {}

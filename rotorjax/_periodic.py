@@ -241,6 +241,7 @@ register(
             "monodromy": ("component", "component_in"),
             "multipliers": ("multiplier",),
         },
+        states=("state",),
         units={
             "state": "m",
             "poincare": "m",

@@ -328,6 +328,7 @@ register(
             "final_state": ("component",),
             "states": ("tau", "state"),
         },
+        states=("final_state", "states"),
         units={
             "tau": "rad",
             "waveform": "m",

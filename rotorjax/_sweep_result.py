@@ -223,6 +223,7 @@ register(
             "order": ("order",),
             "spectrum": ("member", "order"),
         },
+        states=("final_state",),
         units={
             "speed": "rad/s",
             "poincare": "m",

@@ -235,6 +235,7 @@ register(
             "model": ("sample", "probe"),
             "window_states": ("window", "component"),
         },
+        states=("window_states",),
         units={
             "t": "s",
             "measured": "m",
