@@ -186,11 +186,11 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    """Read the orbit, fit (or compare laws, with --compare), write RUN/fit.json, fit.nc,
-    fit.png and the run records; exit 1 where the fit is not a success."""
+    """Read the orbit, fit (or compare laws, with --compare), write RUN/fit.nc and the run
+    records as soon as the fit returns, then fit.json, the summary and fit.png; exit 1
+    where the fit is not a success or a step after it failed (fit.nc is kept)."""
     use_agg()
     from .. import identify, save
-    from ..plot import fit_figure
 
     path = Path(args.orbit)
     guess, given = rotor(args)
@@ -229,30 +229,62 @@ def run(args) -> int:
         progress=sys.stderr.isatty(),  # stderr: errors only
         node=args.node,
     )
-    print(result.summary())
     folder.mkdir(parents=True, exist_ok=True)
-    record = write_records(
-        Run(args, guess, given, folder),
-        orbit=str(path),
-        speed=float(orbit.speed),
-        fit=list(fit),
-        window_revolutions=args.window_revolutions,
-        max_steps=args.max_steps,
-        method=args.method,
-        node=args.node,
+    # The fit first, as the library returned it: every later step reads it, and a step that
+    # fails (an interval, the figure) must not lose minutes of fitting.
+    written = [save(result, folder / "fit.nc")]  # `plot` redraws it
+    written.append(
+        write_records(
+            Run(args, guess, given, folder),
+            orbit=str(path),
+            speed=float(orbit.speed),
+            fit=list(fit),
+            window_revolutions=args.window_revolutions,
+            max_steps=args.max_steps,
+            method=args.method,
+            node=args.node,
+        )
     )
-    values = _write_fit(folder / "fit.json", result)
-    figure = folder / "fit.png"
-    fit_figure(result).savefig(figure, dpi=120)
-    written = [record, values, save(result, folder / "fit.nc"), figure]  # `plot` redraws it
+    failed = _after_fit(folder, result, written)
     for path in written:
         print(f"  wrote {path}")
+    if failed:
+        print(
+            f"rotorjax identify: error: {'; '.join(failed)}, after the fit (kept in "
+            f"{folder / 'fit.nc'})",
+            file=sys.stderr,
+        )
+        return 1
     if not bool(result.success):
         print(
             f"rotorjax identify: error: the fit is not a success: {result.reason}", file=sys.stderr
         )
         return 1
     return 0
+
+
+def _after_fit(folder: Path, result, written: list) -> list[str]:
+    """The steps that follow a saved fit: fit.json, the printed summary, fit.png, each
+    tried whatever the others do; what each writes joins `written`. Returns what failed,
+    in words (empty when nothing did)."""
+    from ..plot import fit_figure
+
+    def figure():
+        fit_figure(result).savefig(folder / "fit.png", dpi=120)
+        return folder / "fit.png"
+
+    steps = {
+        "fit.json": lambda: written.append(_write_fit(folder / "fit.json", result)),
+        "the summary": lambda: print(result.summary()),
+        "fit.png": lambda: written.append(figure()),
+    }
+    failed = []
+    for what, step in steps.items():
+        try:
+            step()
+        except Exception as error:  # the fit is saved: report the step, keep the rest
+            failed.append(f"writing {what} failed ({type(error).__name__}: {error})")
+    return failed
 
 
 def _fit_values(result) -> dict:

@@ -173,7 +173,7 @@ class Fit(AbstractResult, AbstractSavable):
         value, err = self.value(name), float(self.stderr[name])
         z = NormalDist().inv_cdf(0.5 + 0.5 * level)
         if is_log(name):
-            return value * math.exp(-z * err / value), value * math.exp(z * err / value)
+            return value * _exp(-z * err / value), value * _exp(z * err / value)
         return value - z * err, value + z * err
 
     def summary(self) -> str:
@@ -219,6 +219,15 @@ class Fit(AbstractResult, AbstractSavable):
             f"{'success: ' if bool(self.success) else 'NOT a success: '}{self.reason}"
         )
         return "\n".join(lines)
+
+
+def _exp(x: float) -> float:
+    """`math.exp`, inf where it overflows: a log-space interval's end the data do not
+    bound (a standard error many times the value)."""
+    try:
+        return math.exp(x)
+    except OverflowError:
+        return math.inf
 
 
 register(
