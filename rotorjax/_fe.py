@@ -53,6 +53,7 @@ construction, from the concrete M and K, and held fixed (a leaf: derivatives wit
 """
 
 import copy
+import os
 
 import equinox as eqx
 import jax
@@ -607,7 +608,10 @@ class FERotor(AbstractModel):
 
         **Arguments:**
 
-        - `rotor`: the `ross.Rotor`.
+        - `rotor`: the `ross.Rotor`, or the path of a ROSS rotor file (`.toml`, what
+          `Rotor.save` writes; read by `ross.Rotor.load` once checked to be TOML with the
+          `[parameters]` table: a `ValueError` naming the file and what it lacks or what
+          ROSS's reader refused otherwise, `FileNotFoundError` for no such file).
         - `speed`: the shaft speed (rad/s) at which speed-dependent bearings are evaluated
           (their stiffness, damping and mass at that frequency, as ROSS's
           `run_modal(speed)` does); the FERotor then holds those values at every speed.
@@ -621,8 +625,10 @@ class FERotor(AbstractModel):
         **Returns:** the `FERotor`. Without ROSS, an `ImportError` saying `pip install
         rotorjax[ross]`.
         """
-        from ._fe_ross import ross_matrices
+        from ._fe_ross import ross_matrices, ross_rotor
 
+        if isinstance(rotor, str | os.PathLike):
+            rotor = ross_rotor(rotor)
         matrices = ross_matrices(rotor, speed)
         return cls(
             **matrices,

@@ -14,8 +14,13 @@ The lateral DOFs $(x, y, \alpha, \beta)$ of every node are kept; the axial $z$ a
 torsional $\theta$ are dropped, which is exact only where the matrices do not couple them to
 the lateral ones, and `ross_matrices` checks that they do not.
 
-ROSS is imported inside `ross_matrices` only: rotorjax runs without it.
+ROSS is imported inside `ross_matrices` and `ross_rotor` only: rotorjax runs without it.
 """
+
+import json
+import os
+import tomllib
+from pathlib import Path
 
 import numpy as np
 
@@ -36,6 +41,60 @@ def _import_ross():
     except ImportError as error:
         raise ImportError(_MISSING) from error
     return ross
+
+
+def ross_rotor(path):
+    """The `ross.Rotor` of a ROSS rotor file (`.toml`, what `Rotor.save` writes, or ROSS's
+    `.json`), read by `ross.Rotor.load` once the file is checked to be one: TOML (JSON) with the
+    `[parameters]` table that `Rotor.save` writes (checks that need no ROSS); what ROSS's
+    reader then refuses (an element's missing entry) is a `ValueError` naming the file.
+
+    **Arguments:** `path`: the file (str or path).
+
+    **Returns:** the `ross.Rotor`. **Raises:** `FileNotFoundError` for no such file; a
+    `ValueError` naming the file and what is missing or unreadable; an `ImportError`
+    saying `pip install rotorjax[ross]` without ROSS."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"FERotor.from_ross: no ROSS rotor file {path}")
+    where = f"FERotor.from_ross: {path}"
+    kind = "JSON" if path.suffix.lower() == ".json" else "TOML"  # as ROSS's reader decides
+    try:
+        text = path.read_text(encoding="utf-8")
+        data = json.loads(text) if kind == "JSON" else tomllib.loads(text)
+    except (UnicodeDecodeError, ValueError) as error:  # TOMLDecodeError is a ValueError
+        raise ValueError(f"{where} is not a ROSS rotor file (not {kind}: {error})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{where} is not a ROSS rotor file (not a table of elements)")
+    if not isinstance(data.get("parameters"), dict):
+        tables = [key for key, value in data.items() if isinstance(value, dict)]
+        raise ValueError(
+            f"{where} lacks the table [parameters] that ROSS's Rotor.save writes (and "
+            f"Rotor.load reads first); its tables are {', '.join(map(repr, tables)) or 'none'}"
+        )
+    ross = _import_ross()
+    try:
+        return ross.Rotor.load(os.fspath(path))
+    except Exception as error:  # ROSS's reader raises what its toml and element code raise
+        raise ValueError(
+            f"{where}: ROSS cannot build the rotor ({_refusal(error, data)})"
+        ) from None
+
+
+def _refusal(error: Exception, data: dict) -> str:
+    """What ROSS's `Rotor.load` refused, in words. Its reader looks an element's class up
+    by the table's name and, failing that (a `KeyError`, also for an element's missing
+    entry), in the `rossxl` package, whose absence then hides the first error."""
+    first = error
+    while first.__context__ is not None and not isinstance(first, KeyError):
+        first = first.__context__
+    if not isinstance(first, KeyError):
+        return f"{type(error).__name__}: {error}"
+    key = first.args[0] if first.args else None
+    kinds = {name.split("_")[0] for name, value in data.items() if isinstance(value, dict)}
+    if key in kinds:
+        return f"the element type {key!r} (a table [{key}_<tag>]) is unknown to ROSS"
+    return f"an element lacks the entry {key!r}"
 
 
 def _bearing_speed(rotor, speed):

@@ -110,7 +110,9 @@ def save(result, path, *, attrs: dict | None = None) -> Path:
     **Arguments:**
 
     - `result`: a rotorjax result (see `to_xarray`).
-    - `path`: the file; `.nc` is the usual suffix. An existing file is replaced.
+    - `path`: the file; `.nc` is the usual suffix. An existing file is replaced; a folder
+      is not (`IsADirectoryError` naming it), nor a path in a missing folder
+      (`FileNotFoundError`).
     - `attrs`: extra global attributes for the reader (strings or numbers, e.g. a
       classification or the command that made the file); `load` does not read them.
 
@@ -121,6 +123,11 @@ def save(result, path, *, attrs: dict | None = None) -> Path:
         raise FileNotFoundError(
             f"rotorjax.save: the folder {path.parent} does not exist (nothing written to "
             f"{path}); create it first"
+        )
+    if path.is_dir():
+        raise IsADirectoryError(
+            f"rotorjax.save: {path} is a folder, not a file name (nothing written); give "
+            f"the file to write, e.g. {path / 'result.nc'}"
         )
     extra = {}
     for key, value in (attrs or {}).items():

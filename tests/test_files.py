@@ -227,3 +227,12 @@ def test_plot_replaces_earlier_figures_only_with_force(saved, tmp_path, capsys):
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "--force" in err, err
     assert _cli.main([*argv, "--force"]) == 0
+
+
+def test_save_onto_a_folder_names_it(tmp_path):
+    target = tmp_path / "runs"
+    target.mkdir()
+    with pytest.raises(IsADirectoryError, match="is a folder") as error:
+        rj.save(_response(), target)
+    assert str(target) in str(error.value)
+    assert target.is_dir() and not any(target.iterdir())

@@ -109,7 +109,16 @@ VOCABULARY = {
         "int",
         others={"identify": (None, "the node of the record; None: the rub node")},
     ),
-    "rotor": Arg("a rotor model: a `ross.Rotor` (from_ross), an `FERotor` (figures)", None),
+    "rotor": Arg(
+        "a rotor model: a `ross.Rotor` or a ROSS rotor file's path (from_ross), an `FERotor` "
+        "(figures)",
+        None,
+    ),
+    "basis": Arg(
+        "a reduced FE rotor's basis (dofs x r), the one its M, K and modes give up to signs "
+        "and rotations of repeated modes (with_basis: a file's)",
+        None,
+    ),
     "modes": Arg(
         "how many of the lowest modes: those a reduced FE rotor keeps, those an analysis "
         "reports (None: all, full order)",

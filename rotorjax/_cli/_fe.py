@@ -62,17 +62,18 @@ def read_npz(path: str, raw: bytes) -> dict:
 
 
 def read_ross(path: str):
-    """The `ross.Rotor` that `ross.Rotor.load` reads from `path`."""
+    """The `ross.Rotor` that `ross.Rotor.load` reads from `path` (`_fe_ross.ross_rotor`,
+    which checks the file first)."""
+    from .._fe_ross import ross_rotor
+
     try:
-        import ross
+        return ross_rotor(path)
     except ImportError:
         raise UserError(
             f"--rotor: {path!r} is a ROSS rotor file; reading it needs ROSS: "
             "pip install rotorjax[ross]"
         ) from None
-    try:
-        return ross.Rotor.load(path)
-    except Exception as error:  # ROSS's reader raises what its toml and element code raise
+    except (OSError, ValueError) as error:
         raise UserError(f"--rotor: cannot read the ROSS rotor {path!r} ({error})") from None
 
 
