@@ -34,7 +34,7 @@ def _beam(**kwargs):
 
 def _response(rotor, members=None):
     """A `Response` of `rotor` built from its fields: one, or a batch of `members` whose kc
-    differ (a sweep's layout: every leaf along `member`)."""
+    differ (every leaf along `member`, as a sweep stores its rotor)."""
     lead = () if members is None else (members,)
     if members is not None:
         rotor = jax.tree.map(lambda a: jnp.broadcast_to(a, lead + a.shape), rotor)
@@ -69,6 +69,26 @@ def _with(rotor, **leaves):
     return eqx.tree_at(lambda r: [getattr(r, k) for k in names], rotor, list(leaves.values()))
 
 
+def _sweep(rotor, members=3):
+    """A kc sweep of `rotor` built from its fields: `members` members."""
+    batch = _response(rotor, members)
+    return rj.Sweep(
+        name="kc",
+        values=batch.params.kc,
+        params=batch.params,
+        speed=batch.speed,
+        direction=jnp.zeros(members, jnp.int32),
+        poincare=batch.poincare,
+        final_state=batch.final_state,
+        success=batch.success,
+        result=batch.result,
+        num_steps=batch.num_steps,
+        num_rejected=batch.num_rejected,
+        revolutions=3,
+        mode="independent",
+    )
+
+
 @pytest.fixture(scope="module")
 def saved(tmp_path_factory):
     folder = tmp_path_factory.mktemp("fe_files")
@@ -77,7 +97,8 @@ def saved(tmp_path_factory):
         "full": _response(one_node),
         "reduced": _response(_beam(modes=2, probe_nodes=(0,))),
         "stator": _response(rj.FERotor(M1, K1, 1e-4 * K1, **ONE_NODE, **STATOR)),
-        "sweep": _response(one_node, members=3),
+        "batch": _response(one_node, members=3),
+        "sweep": _sweep(one_node),
     }
     return {name: rj.save(result, folder / f"{name}.nc") for name, result in results.items()}
 
@@ -89,7 +110,8 @@ def test_intact_fe_files_load_as_saved(saved):
     )
     np.testing.assert_array_equal(reduced.basis, _beam(modes=2, probe_nodes=(0,)).basis)
     assert rj.load(saved["stator"]).params.state_size == 12
-    np.testing.assert_array_equal(rj.load(saved["sweep"]).params.kc, np.linspace(1e6, 3e6, 3))
+    for name in ("batch", "sweep"):
+        np.testing.assert_array_equal(rj.load(saved[name]).params.kc, np.linspace(1e6, 3e6, 3))
 
 
 def _edited(source, tmp_path, attrs=None, variables=None):
@@ -159,6 +181,18 @@ DAMAGES = {
         {},
         {"params.kc": (("five",), np.linspace(1e6, 3e6, 5))},
         "params.kc",
+    ),
+    "batch kc with 5 members for 3": (
+        "batch",
+        {},
+        {"params.kc": (("five",), np.linspace(1e6, 3e6, 5))},
+        "params.kc",
+    ),
+    "sweep final states of the wrong width": (
+        "sweep",
+        {},
+        {"final_state": (("member", "s"), np.zeros((3, 6)))},
+        "final_state",
     ),
     "sweep M with 5 members for 3": (
         "sweep",
