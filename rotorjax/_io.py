@@ -174,8 +174,10 @@ def load(path):
     field.
 
     **Raises:** `FileNotFoundError` for a missing file; `ValueError` for a file that is not
-    a rotorjax result file, or one with a missing or invalid entry (the message names the
-    file and the entry).
+    a rotorjax result file, and its subclass `FileError` for one with a missing or invalid
+    entry, or entries that contradict each other (an `FERotor`'s basis that its M, K and
+    modes do not give, states wider than its state): the message names the file and the
+    entry.
     """
     path = Path(path)
     if not path.is_file():
