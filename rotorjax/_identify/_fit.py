@@ -173,7 +173,7 @@ class Fit(AbstractResult, AbstractSavable):
         value, err = self.value(name), float(self.stderr[name])
         z = NormalDist().inv_cdf(0.5 + 0.5 * level)
         if is_log(name):
-            return value * math.exp(-z * err / value), value * math.exp(z * err / value)
+            return value * _exp(-z * err / value), value * _exp(z * err / value)
         return value - z * err, value + z * err
 
     def summary(self) -> str:
@@ -221,6 +221,15 @@ class Fit(AbstractResult, AbstractSavable):
         return "\n".join(lines)
 
 
+def _exp(x: float) -> float:
+    """`math.exp`, inf where it overflows: a log-space interval's end the data do not
+    bound (a standard error many times the value)."""
+    try:
+        return math.exp(x)
+    except OverflowError:
+        return math.inf
+
+
 register(
     Fit,
     Layout(
@@ -235,6 +244,7 @@ register(
             "model": ("sample", "probe"),
             "window_states": ("window", "component"),
         },
+        states=("window_states",),
         units={
             "t": "s",
             "measured": "m",
