@@ -166,7 +166,7 @@ def _cascade_data(caller, sweep, speed_unit, max_order, decades) -> _Cascade:
     amplitude = np.asarray(sweep.spectrum) * _MICRONS
     ok = np.asarray(sweep.success)
     speed = np.asarray(sweep.speed)
-    y = speed_in(speed_unit, speed, sweep.params.omega_bar)
+    y = speed_in(speed_unit, speed, sweep.omega_bar)
     shown = (np.abs(order) <= max_order) & (order != 0)
     order, amplitude = order[shown], amplitude[:, shown]
     direction = np.asarray(sweep.direction)

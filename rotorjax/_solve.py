@@ -75,6 +75,7 @@ from ._vector_field import (
     RotorModel,
     as_model,
     divergence_bound as divergence_bound,
+    each_member,
 )
 
 TWO_PI = 2.0 * math.pi
@@ -85,8 +86,9 @@ def solve_reasons(result, codes: np.ndarray, culprits: str = "") -> list[str]:
     `outcomes` name them): a divergence names the bound's value (m) unless it is traced
     (eager `jax.grad` with respect to delta); invalid inputs name the `culprits`, the inputs
     found out of range (empty where none can be named: traced tolerances are not kept)."""
-    bound = concrete_value(as_model(result.params).divergence_bound())
-    bounds = np.broadcast_to(np.nan if bound is None else bound, np.shape(result.success))
+    shape = np.shape(result.success)
+    bound = concrete_value(each_member(result.params, shape, lambda m: m.divergence_bound()))
+    bounds = np.broadcast_to(np.nan if bound is None else bound, shape)
     words = []
     for c, b in zip(codes, bounds.ravel()):
         outcome = result.outcomes[int(c)]

@@ -4,8 +4,6 @@ failures) and its file layout (`rotorjax.save` writes it, `rotorjax.load` reads 
 import dataclasses
 
 import equinox as eqx
-import jax
-import jax.numpy as jnp
 import numpy as np
 
 from ._analysis import classify_members
@@ -17,6 +15,7 @@ from ._lyapunov import EXPONENT_OUTCOMES
 from ._params import RotorParams
 from ._results import AbstractCodedResult
 from ._solve import Response, solve_reasons
+from ._vector_field import AbstractModel, each_member
 
 
 class Sweep(AbstractCodedResult, AbstractSavable):
@@ -34,7 +33,8 @@ class Sweep(AbstractCodedResult, AbstractSavable):
     - `name`: the control parameter, or the two of a grid (a tuple); `values`: its value for
       each member, shape `(B,)`, or for a grid the two axes' values (a tuple of 1-D arrays;
       member `[i, j]` has `values[0][i]`, `values[1][j]`).
-    - `params`: the `RotorParams` of each member (every field of shape `shape`).
+    - `params`: the `RotorParams` or model (an `FERotor`) of each member, every leaf
+      batched along the leading `shape` axes (`omega_bar` asks each member's model).
     - `speed`: shaft speed $n$ of each member (rad/s).
     - `direction`: `0` for independent members, `+1` upward, `-1` downward continuation.
     - `poincare`: states at $\tau = 2\pi k$, $k = $ `revolutions - keep, ..., revolutions - 1`,
@@ -66,7 +66,7 @@ class Sweep(AbstractCodedResult, AbstractSavable):
 
     name: str | tuple[str, ...] = eqx.field(static=True)
     values: Float[Array, " batch"] | tuple
-    params: RotorParams
+    params: RotorParams | AbstractModel
     speed: Float[Array, " batch"]
     direction: Int[Array, " batch"]
     poincare: Float[Array, "batch keep 4"]
@@ -95,16 +95,15 @@ class Sweep(AbstractCodedResult, AbstractSavable):
         return tuple(np.shape(self.success))
 
     @property
+    def omega_bar(self) -> Float[Array, " batch"]:
+        r"""The reference frequency $\bar\omega_n$ (rad/s) of each member's model, shape
+        `shape` (a varied stiffness or mass moves it)."""
+        return each_member(self.params, self.shape, lambda model: model.omega_bar)
+
+    @property
     def speed_ratio(self) -> Float[Array, " batch"]:
         r"""$n / \bar\omega_n$ of each member."""
-        if isinstance(self.params, RotorParams):
-            return self.speed / self.params.omega_bar
-        # A batched model (an FERotor): its reference frequency member by member.
-        members = jax.tree.map(
-            lambda a: jnp.reshape(a, (-1,) + jnp.shape(a)[self.speed.ndim :]), self.params
-        )
-        omega_bar = jax.vmap(lambda model: model.omega_bar)(members)
-        return self.speed / jnp.reshape(omega_bar, self.speed.shape)
+        return self.speed / self.omega_bar
 
     # A member's outcomes: a solve's, then (lyapunov=True) an exponent's failures.
     outcomes = Response.outcomes + EXPONENT_OUTCOMES[1:]

@@ -212,6 +212,11 @@ class AbstractModel(eqx.Module):
     def divergence_bound(self) -> Scalar:
         """The radius (m) at the rub node beyond which a solve has diverged."""
 
+    @property
+    @abc.abstractmethod
+    def omega_bar(self) -> Scalar:
+        r"""The reference frequency $\bar\omega_n$ (rad/s) of `speed_ratio` $= n/\bar\omega_n$."""
+
     @abc.abstractmethod
     def output(self, states) -> State:
         """The observed node's $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`): the
@@ -258,6 +263,10 @@ class RotorModel(AbstractModel):
     def divergence_bound(self) -> Scalar:
         return divergence_bound(self.params)
 
+    @property
+    def omega_bar(self) -> Scalar:
+        return self.params.omega_bar
+
     def output(self, states) -> State:
         return states
 
@@ -266,3 +275,15 @@ def as_model(params) -> AbstractModel:
     """`params` as the model `integrate` takes: a model itself, or the paper's rotor
     (`RotorModel`) for `RotorParams`."""
     return params if isinstance(params, AbstractModel) else RotorModel(params)
+
+
+def each_member(params, shape: tuple[int, ...], quantity):
+    """`quantity(model)` of each member's model, shape `shape`: `params` is a model or
+    `RotorParams` batched along the leading `shape` axes of every leaf (a sweep's or a
+    batched response's `params`), each member's model is `as_model` of its slice. Asks
+    each member rather than the batch, since a model's quantity need not broadcast (an
+    `FERotor`'s `omega_bar` is an eigenvalue of its matrices)."""
+    size = int(np.prod(shape, dtype=int))
+    flat = jax.tree.map(lambda a: jnp.reshape(a, (size,) + jnp.shape(a)[len(shape) :]), params)
+    values = jax.vmap(lambda member: quantity(as_model(member)))(flat)
+    return jnp.reshape(values, shape)

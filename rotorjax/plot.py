@@ -366,7 +366,7 @@ def bifurcation_figure(
                 "bifurcation_figure: speed_unit ('ratio', 'rad/s' or 'rpm') is for sweeps of "
                 f"the speed; got {speed_unit!r} for a sweep of {sweep.name!r}"
             )
-        values = speed_in(speed_unit, sweep.speed, sweep.params.omega_bar)
+        values = speed_in(speed_unit, sweep.speed, sweep.omega_bar)
         xlabel = speed_label(speed_unit)
     delta = np.asarray(sweep.params.delta)
     points = np.asarray(sweep.poincare[..., column]) / delta[:, None]
