@@ -81,23 +81,33 @@ def model_controls(model) -> tuple[str, ...]:
     )
 
 
+def check_sweep_control(caller: str, name, params) -> None:
+    """`name` must be a control a sweep of `params` varies: one of `CONTROLS` for
+    `RotorParams`; for a model (an `FERotor`) speed_ratio, speed or one of its scalar
+    fields (`model_controls`), which the refusal lists."""
+    if isinstance(params, RotorParams):
+        check_control(caller, name)
+        return
+    allowed = model_controls(params)
+    if name not in ("speed_ratio", "speed") + allowed:
+        raise ValueError(
+            f"{caller}: an {type(params).__name__} sweeps speed_ratio, speed or one of its "
+            f"scalar fields {', '.join(allowed)}; got {name!r}"
+        )
+
+
 def _model_members(model, names, values):
     """`member_params` for a model (an `FERotor`): every leaf broadcast to the members (a
     view: a chunk takes its members' copies), each control's leaf set to its column of
     `values`, checked as the model's constructor checks it (delta > 0; the others >= 0)."""
-    allowed = model_controls(model)
     kind = type(model).__name__
     batched = jax.tree.map(
         lambda a: np.broadcast_to(np.asarray(a), (values.shape[0],) + np.shape(a)), model
     )
     for i, name in enumerate(names):
+        check_sweep_control("sweep", name, model)
         if name in ("speed_ratio", "speed"):
             continue
-        if name not in allowed:
-            raise ValueError(
-                f"sweep: an {kind} sweeps speed_ratio, speed or one of its scalar fields "
-                f"{', '.join(allowed)}; got {name!r}"
-            )
         column = values[:, i]
         strict = name in ("delta", "stator_mass", "stator_kx", "stator_ky")
         if not np.all(np.isfinite(column) & ((column > 0) if strict else (column >= 0))):
@@ -464,10 +474,10 @@ def is_state_grid(x0, shape, size: int = 4) -> bool:
     )
 
 
-def controls(caller: str, name, values, mode: str, extra: tuple = ()):
+def controls(caller: str, name, values, mode: str, params):
     """`(names, values, grid)`: the controls as a tuple, their values (one 1-D array, or a
-    tuple of two for a grid) and whether it is a grid; validated (`extra`: a model's own
-    scalar fields, `model_controls`, besides `CONTROLS`)."""
+    tuple of two for a grid) and whether it is a grid; validated (each a control of
+    `params`, `check_sweep_control`)."""
 
     def axis(control, v):
         v = np.asarray(v, dtype=np.float64)
@@ -490,9 +500,9 @@ def controls(caller: str, name, values, mode: str, extra: tuple = ()):
             raise ValueError(f"{caller}: a two-parameter grid needs mode='independent'")
         names = tuple(name)
         for n in names:
-            check_control(caller, n, extra)
+            check_sweep_control(caller, n, params)
         return names, tuple(axis(n, v) for n, v in name.items()), True
-    check_control(caller, name, extra)
+    check_sweep_control(caller, name, params)
     if values is None:
         raise TypeError(f"{caller}: give the control's values")
     values = np.asarray(values, dtype=np.float64)

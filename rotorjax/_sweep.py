@@ -54,7 +54,6 @@ from ._members import (
     chunk_shapes,
     controls,
     follow_carry,
-    model_controls,
     member_arrays,
     open_store,
     progress_bar,
@@ -74,7 +73,7 @@ from ._members import use_cpu_cores as use_cpu_cores
 from ._misc import check_int
 from ._params import RotorParams
 from ._results import recode
-from ._vector_field import AbstractModel, as_model
+from ._vector_field import as_model
 from ._solve import (
     Window,
     solve_window,
@@ -344,8 +343,7 @@ def sweep(
     caller = "sweep"
     grid_values = name if isinstance(name, dict) else None
     refuse_traced(caller, params, (values, grid_values, speed_ratio, speed, x0))
-    extra = model_controls(params) if isinstance(params, AbstractModel) else ()
-    names, values, grid = controls(caller, name, values, mode, extra)
+    names, values, grid = controls(caller, name, values, mode, params)
     counts = (revolutions, keep, tolerance_revolutions)
     revolutions, keep, tolerance_revolutions, spectra = checked_counts(
         caller, mode, counts, lyapunov, spectra, samples_per_revolution
