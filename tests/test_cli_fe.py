@@ -471,3 +471,81 @@ def test_an_offset_flexible_stator_is_the_librarys_rotor(rotor_file, tmp_path, c
     capsys.readouterr()
     half = [*_simulate_argv(rotor_file, tmp_path / "half"), "--set", "stator_mass=10.0"]
     _one_line_exit_2(half, capsys, tmp_path / "half", "--set", "stator_kx")
+
+
+# The one-node rotor of issue #34 (omega_bar = sqrt(1e5) rad/s), for the sweeps below.
+ONE_NODE = dict(M=np.diag([10.0, 10.0, 0.1, 0.1]), K=np.diag([1e6, 1e6, 1e4, 1e4]))
+ONE_NODE_ARGS = ["--rub-node", "0", "--set", "delta=1e-4", "--set", "kc=1e7", "--set", "mu=0.1"]
+ONE_NODE_ARGS += ["--imbalance", "0:1e-3"]
+ONE_NODE_ROTOR = dict(rub_node=0, delta=1e-4, kc=1e7, mu=0.1, imbalance={0: (1e-3, 0.0)})
+SHORT_SWEEP = ["--revolutions", "4", "--keep", "2"]
+
+
+@pytest.fixture(scope="module")
+def one_node_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("one") / "one.npz"
+    np.savez(path, C=1e-4 * ONE_NODE["K"], **ONE_NODE)
+    return path
+
+
+@pytest.fixture(scope="module")
+def speed_sweep_with_spectra(one_node_file):
+    """`sweep --rotor ... --param speed --spectra`: its exit code, output and run folder."""
+    out = one_node_file.parent / "out"
+    argv = ["sweep", "--rotor", str(one_node_file), *ONE_NODE_ARGS, "--param", "speed"]
+    argv += ["--from", "150", "--to", "200", "--num", "2", *SHORT_SWEEP, "--spectra"]
+    code = _cli.main([*argv, "--out", str(out)])
+    (run,) = out.iterdir()
+    return code, run
+
+
+def test_sweep_of_an_fe_rotor_draws_its_cascade(speed_sweep_with_spectra, capsys):
+    code, run = speed_sweep_with_spectra
+    assert code == 0
+    loaded = rj.load(run / "sweep.nc")
+    np.testing.assert_allclose(loaded.speed_ratio, np.array([150.0, 200.0]) / 1e5**0.5, rtol=1e-14)
+    for name in ("sweep.nc", "bifurcation_ux.png", "cascade.png"):
+        assert (run / name).stat().st_size > 1000, name
+
+
+def test_plot_redraws_an_fe_sweeps_file(speed_sweep_with_spectra, tmp_path, capsys):
+    _, run = speed_sweep_with_spectra
+    capsys.readouterr()
+    assert _cli.main(["plot", str(run / "sweep.nc"), "--out", str(tmp_path)]) == 0
+    assert capsys.readouterr().err == ""
+    drawn = {p.name for p in tmp_path.iterdir()}
+    assert drawn == {f"sweep_{n}.png" for n in ("bifurcation_ux", "bifurcation_uy", "cascade")} | {
+        "sweep_cascade_map.png"
+    }
+
+
+def test_sweep_of_a_flexible_stators_stiffness_is_the_librarys_sweep(one_node_file, tmp_path):
+    """`--param stator_kx` (docs/cli.md; the stator's other fields given, stator_kx not:
+    the sweep varies it): sweep.nc holds `rotorjax.sweep`'s members, bit for bit."""
+    stator = dict(stator_mass=1.0, stator_ky=1e8, stator_cx=10.0, stator_cy=10.0)
+    sets = [a for name, v in stator.items() for a in ("--set", f"{name}={v!r}")]
+    argv = ["sweep", "--rotor", str(one_node_file), *ONE_NODE_ARGS, *sets]
+    argv += ["--param", "stator_kx", "--from", "1e8", "--to", "2e8", "--num", "2"]
+    argv += ["--speed", "150", *SHORT_SWEEP]
+    assert _cli.main([*argv, "--out", str(tmp_path / "out")]) == 0
+    (run,) = (tmp_path / "out").iterdir()
+    loaded = rj.load(run / "sweep.nc")
+    rotor = rj.FERotor(
+        **ONE_NODE, C=1e-4 * ONE_NODE["K"], **ONE_NODE_ROTOR, stator_kx=1.0, **stator
+    )
+    reference = rj.sweep(
+        rotor, "stator_kx", [1e8, 2e8], speed=150.0, revolutions=4, keep=2, progress=False
+    ).check()
+    np.testing.assert_array_equal(loaded.params.stator_kx, [1e8, 2e8])
+    for name in ("poincare", "final_state", "speed", "success"):
+        np.testing.assert_array_equal(getattr(loaded, name), getattr(reference, name), name)
+
+
+def test_a_stator_field_sweep_without_a_flexible_stator_is_one_line_exit_2(
+    one_node_file, tmp_path, capsys
+):
+    argv = ["sweep", "--rotor", str(one_node_file), *ONE_NODE_ARGS, "--param", "stator_kx"]
+    argv += ["--from", "1e8", "--to", "2e8", "--num", "2", "--speed", "150"]
+    _one_line_exit_2(argv, capsys, tmp_path / "out", "--param", "delta, kc, mu, g", "stator_kx")
+    preset = ["sweep", "--preset", "sym1", "--param", "stator_kx", "--from", "1", "--to", "2"]
+    _one_line_exit_2(preset, capsys, tmp_path / "out", "--param", "control of an FE rotor")

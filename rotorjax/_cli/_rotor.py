@@ -98,8 +98,10 @@ def rotor(args, extra=None):
 def placeholders(args, varied) -> dict[str, float]:
     """Placeholders for the values a sweep or map varies that its rotor requires (an FE
     rotor's delta, kc, mu; a preset's c, kxy), so that they need not be given (`rotor`'s
-    `extra`)."""
+    `extra`); with a flexible stator (a stator field given), its swept field too."""
     required = ("delta", "kc", "mu") if args.rotor is not None else ("c", "kxy")
+    if args.rotor is not None and any(name.startswith("stator_") for name in overrides(args)):
+        required += tuple(n for n in fe_parameter_names() if n.startswith("stator_"))
     return {v: 1.0 for v in varied if v in required}
 
 

@@ -18,6 +18,7 @@ from ._args import (
     initial_state,
     positive_int,
 )
+from .._members import check_sweep_control
 from ._rotor import overrides, placeholders, rotor, source
 from ._runs import (
     RECORDS,
@@ -64,11 +65,11 @@ def add_parser(sub) -> None:
     sweep.add_argument(
         "--param",
         default="kxx/kyy",
-        choices=CONTROLS,
+        choices=tuple(dict.fromkeys(CONTROLS + fe_controls())),
         metavar="CONTROL",
         help="the control: speed_ratio, speed, a RotorParams field, kxx/kyy or "
-        "kxy/kyy (default: %(default)s; an FE rotor: speed_ratio, speed, delta, kc, mu, g); "
-        "a required value it varies need not be given",
+        f"kxy/kyy (default: %(default)s; an FE rotor: {', '.join(fe_controls())}, the "
+        "stator's with a flexible stator); a required value it varies need not be given",
     )
     sweep.add_argument("--from", dest="start", type=float, required=True, help="first value")
     sweep.add_argument("--to", dest="stop", type=float, required=True, help="last value")
@@ -106,10 +107,17 @@ def _speed_and_varied(args) -> tuple[dict, str, set[str]]:
 
     varied = RATIOS.get(args.param, (args.param,))[0]
     varies_speed = args.param in ("speed_ratio", "speed")
+    from .._controls import CONTROLS
+
     allowed = fe_controls()
     if args.rotor is not None and args.param not in allowed:
         raise UserError(
             f"--param: an FE rotor sweeps one of {', '.join(allowed)}, got {args.param!r}"
+        )
+    if args.rotor is None and args.param not in CONTROLS:
+        raise UserError(
+            f"--param: {args.param} is a control of an FE rotor (--rotor FILE); a preset's "
+            f"sweep varies one of {', '.join(CONTROLS)}"
         )
     speed = given_speed(args)
     if varies_speed and speed:
@@ -129,6 +137,10 @@ def run(args) -> int:
     the cascade, with --spectra) and the run records; exit 1 where members failed."""
     speed, varied, conflicts = _speed_and_varied(args)
     params, given = rotor(args, extra=placeholders(args, [varied]))
+    try:  # a stator field of a rotor without a flexible stator: before any output exists
+        check_sweep_control("--param", args.param, params)
+    except ValueError as error:
+        raise UserError(str(error)) from None
     parts = [
         args.param,
         short_number(args.start),
