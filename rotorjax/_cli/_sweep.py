@@ -103,12 +103,10 @@ def add_parser(sub) -> None:
 def _speed_and_varied(args) -> tuple[dict, str, set[str]]:
     """The speed each member runs at (none where the control is the speed), the parameter
     the control varies, and those the user must not also set (c and zeta for c)."""
-    from .._controls import RATIOS
+    from .._controls import CONTROLS, RATIOS
 
     varied = RATIOS.get(args.param, (args.param,))[0]
     varies_speed = args.param in ("speed_ratio", "speed")
-    from .._controls import CONTROLS
-
     allowed = fe_controls()
     if args.rotor is not None and args.param not in allowed:
         raise UserError(
