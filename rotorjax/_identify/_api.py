@@ -27,8 +27,8 @@ standard errors and in `Fit.correlation`.
 
 **The stages**, each a module of this package: the unknowns and their scaling
 (`_unknowns`); the equation-error start (`_estimate`); the candidates and their screening
-(`_starts`); the two methods' problems (`_steady`, `_shooting`) and fits (`_methods`); the
-optimisers (`_optimise`); the profile likelihoods (`_profiles`); the statistical verdict
+(`_starts`); what a record must hold to be searched at all (`_record`); the two
+methods' problems (`_steady`, `_shooting`) and fits (`_methods`); the optimisers (`_optimise`); the profile likelihoods (`_profiles`); the statistical verdict
 and the plausibility checks (`_verdict`); the result (`_fit`). `identify` below runs them
 in order: validate, estimate, the periodic fit, the shooting fit, choose, finish.
 """
@@ -56,6 +56,7 @@ from ._estimate import contact_exponent, equation_error_estimate
 from ._fit import Fit
 from ._methods import better, choose, fit_periodic, fit_shooting
 from ._profiles import interval_from_profile
+from ._record import check_record, period_note
 from ._run import Outcome, Run
 from ._shooting import MultipleShooting, shooting_problem, shooting_windows
 from ._steady import PERIOD_LONGEST, record_period
@@ -191,7 +192,10 @@ def identify(
     **Returns:** a `Fit`; `success=False` with a `reason` when the optimiser did not
     converge, a solve failed, the misfit is inconsistent with the noise (`Fit.misfit_ratio`
     above `Fit.misfit_threshold`), or the fit is implausible. Bad arguments raise
-    `ValueError` or `TypeError` before any work.
+    `ValueError` or `TypeError` before any work, as does a record no search can fit
+    (`_record`): a probe that reads no motion, fewer than `MIN_SAMPLES_PER_REVOLUTION`
+    (16) samples a revolution, and for `method="periodic"` a record that does not repeat
+    within its length (two periods are compared).
     """
     start_time = time.perf_counter()
     guess = _observed(guess, node)
@@ -289,6 +293,7 @@ def _validated(orbit, guess, fit, run: Run) -> tuple[tuple[str, ...], Run]:
     """The checked arguments of `identify`: the fit names, and `run` with its solver,
     step budget, bounds and nuisances resolved. Bad arguments raise before any work."""
     fit = _check_arguments(orbit, guess, fit, run)
+    check_record(orbit, float(guess.delta))
     method = run.method
     if not isinstance(method, str) or method not in METHODS:
         raise ValueError(f"identify: method must be one of {METHODS}, got {method!r}")
@@ -429,8 +434,8 @@ def _noise_and_period(orbit, guess, run: Run) -> tuple[float, int]:
         raise ValueError(
             f"identify: method='periodic' needs a record that repeats after at most "
             f"{PERIOD_LONGEST} revolutions to within its noise ({noise:.2g} delta); this one "
-            "does not (chaotic, quasiperiodic, a long period or a transient): use "
-            "method='shooting' or 'auto'"
+            f"does not (chaotic, quasiperiodic, a long period or a transient)"
+            f"{period_note(orbit, PERIOD_LONGEST)}: use method='shooting' or 'auto'"
         )
     return noise, period
 

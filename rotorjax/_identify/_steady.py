@@ -31,7 +31,11 @@ biases a record whose penetrations are small next to any width.
 
 **Period.** `record_period` finds the least $k$ for which the record repeats to within its
 noise: the rms difference between each sample and the record $2\pi k$ later (linearly
-interpolated) against $\sqrt 2$ times the noise.
+interpolated) against what a repeating record leaves, $\sqrt 2$ times the noise and the
+interpolation's error in quadrature. That error, $s(1-s)h^2u''/2$ at a fraction $s$ of a
+sampling interval $h$, is estimated from the record's second differences; it is what a
+low-noise record not sampled a whole number of times a revolution differs by (about
+2e-3 of the orbit's radius at 30 samples a revolution), far above its noise.
 """
 
 import math
@@ -56,7 +60,9 @@ from ._unknowns import build_contact, build_params, unknown_labels, nuisance_val
 # The longest period a record is tested for (`record_period`).
 PERIOD_LONGEST = 8
 # A record repeats after k revolutions when the rms difference of samples 2 pi k apart is
-# within this factor of sqrt(2) times the estimated noise, plus PERIOD_FLOOR (in delta).
+# within this factor of what a repeating record leaves (sqrt(2) times the estimated noise
+# and the linear interpolation's estimated error, in quadrature), plus PERIOD_FLOOR (in
+# delta).
 PERIOD_FACTOR = 1.5
 PERIOD_FLOOR = 1e-4
 # Newton's method on P^k(z) - z: its tolerance (max |G| in delta), iterations at most, and
@@ -82,23 +88,38 @@ FE_SETTLE = 100
 
 
 def record_period(orbit, delta: float, noise: float, longest: int = PERIOD_LONGEST) -> int:
-    """The least k <= `longest` after which the record repeats to within its noise
-    (module docstring), or 0 when it does not (chaotic, quasiperiodic, a long period or
-    a transient). `noise`: the record's noise estimate (delta). At least two repetitions
-    of k revolutions are needed."""
+    """The least k <= `longest` after which the record repeats to within its noise and the
+    interpolation's error (module docstring), or 0 when it does not (chaotic,
+    quasiperiodic, a long period or a transient). `noise`: the record's noise estimate
+    (delta). At least two repetitions of k revolutions are needed."""
     tau = np.asarray(orbit.tau)
     u = np.stack([np.asarray(orbit.x), np.asarray(orbit.y)]) / delta
     span = tau[-1] - tau[0]
-    limit = PERIOD_FACTOR * math.sqrt(2.0) * noise + PERIOD_FLOOR
+    step = tau[1] - tau[0]
     for k in range(1, longest + 1):
         if span < 2 * TWO_PI * k:
             break
         inside = tau + TWO_PI * k <= tau[-1] + 1e-9 * span
         later = tau[inside] + TWO_PI * k
         diff = np.stack([np.interp(later, tau, v) for v in u]) - u[:, inside]
-        if math.sqrt(float(np.mean(diff * diff))) <= limit:
+        # A repeating record's difference is the noise of both samples (sqrt 2 sigma at
+        # most, the interpolated one's less) and the interpolation's error.
+        expected = math.sqrt(2.0 * noise * noise + _interpolation_error(u, tau, later, step) ** 2)
+        if math.sqrt(float(np.mean(diff * diff))) <= PERIOD_FACTOR * expected + PERIOD_FLOOR:
             return k
     return 0
+
+
+def _interpolation_error(u, tau, times, step) -> float:
+    r"""The rms error of linear interpolation of the samples `u` (rows) at `times`: at a
+    fraction $s$ of the interval its leading term is $s(1 - s)\,h^2 u''/2$, $h^2 u''$
+    estimated by the mean of the second differences at the interval's two ends (the
+    samples' noise enters it at most sigma/8). Zero where the times fall on samples."""
+    j = np.clip(np.floor((times - tau[0]) / step + 1e-9).astype(int), 1, tau.size - 3)
+    s = np.clip((times - tau[j]) / step, 0.0, 1.0)
+    curvature = (u[:, j + 2] - u[:, j + 1] - u[:, j] + u[:, j - 1]) / 2
+    error = s * (1 - s) / 2 * curvature
+    return math.sqrt(float(np.mean(error * error)))
 
 
 class _SteadyProblem(eqx.Module):
