@@ -434,6 +434,32 @@ def test_identify_unreadable_orbit_is_exit_2(content, tmp_path, capsys):
     assert not out.exists()
 
 
+@pytest.mark.parametrize(
+    "record, match",
+    [
+        ("zeros", "the record is constant (peak to peak 0 m in x and 0 m in y"),
+        ("coarse", "the record has 8 samples a revolution; at least 16 are needed"),
+    ],
+)
+def test_identify_refuses_a_record_it_cannot_fit_exit_2(record, match, tmp_path, capsys):
+    """A record no search can fit (all zero; 8 samples a revolution) is refused before the
+    search: one line on stderr, exit 2, no output folder."""
+    speed = 562.3
+    t = np.arange(20 * 8) * (2 * np.pi / speed / 8)
+    if record == "zeros":
+        x = y = np.zeros(t.size)
+    else:
+        x, y = 5e-5 * np.cos(speed * t), 5e-5 * np.sin(speed * t)
+    path = tmp_path / "orbit.csv"
+    rotorjax.Orbit(t, x, y, speed).to_csv(path)
+    out = tmp_path / "out"
+    argv = ["identify", str(path), "--preset", "sym1", "--set", "c=4820", "--speed", "562.3"]
+    assert _cli.main([*argv, "--probes", "x:45,y:135", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("rotorjax identify: error:") and match in err[0]
+    assert not out.exists()
+
+
 @pytest.mark.slow
 def test_identify_failed_fit_is_exit_1_with_its_record(orbit_csv, tmp_path, capsys):
     path, speed = orbit_csv

@@ -28,8 +28,9 @@ standard errors and in `Fit.correlation`.
 **The stages**, each a module of this package: the unknowns and their scaling
 (`_unknowns`); the equation-error start (`_estimate`); the candidates and their screening
 (`_starts`); what a record must hold to be searched at all (`_record`); the two
-methods' problems (`_steady`, `_shooting`) and fits (`_methods`); the optimisers (`_optimise`); the profile likelihoods (`_profiles`); the statistical verdict
-and the plausibility checks (`_verdict`); the result (`_fit`). `identify` below runs them
+methods' problems (`_steady`, `_shooting`) and fits (`_methods`); the optimisers
+(`_optimise`); the profile likelihoods (`_profiles`); the statistical verdict and the
+plausibility checks (`_verdict`); the result (`_fit`). `identify` below runs them
 in order: validate, estimate, the periodic fit, the shooting fit, choose, finish.
 """
 
