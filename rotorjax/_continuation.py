@@ -46,7 +46,7 @@ from ._controls import apply_control, check_control
 from ._custom_types import State
 from ._deprecate import renamed
 from ._members import model_controls
-from ._misc import check_int, check_tolerance, resolve_speed
+from ._misc import check_int, check_tolerance, check_tolerances, resolve_speed
 from ._params import RotorParams
 from ._periodic import (
     contact_episodes,
@@ -479,7 +479,8 @@ def continuation(
     - `period`: k of the branch.
     - `x0`: a state (m) near the orbit at `start` (an `FERotor`'s whole state $(q, q')$);
       None: from a simulation of `settle` revolutions.
-    - `contact`, `solver`, `rtol`, `atol`, `newton_tol`, `max_steps`: as for `periodic_orbit`.
+    - `contact`, `solver`, `rtol`, `atol`, `newton_tol`, `max_steps`: as for `periodic_orbit`
+      (None: the larger of the defaults at `start` and at `stop`).
     - `step`, `min_step`, `max_step`: arclength step sizes in the scaled unknowns
       ($x/\delta$, $\lambda/|\lambda_\text{start}|$).
       Folds next to grazing points are sharp: rounding the one in the example below takes
@@ -515,8 +516,7 @@ def continuation(
     max_corrector_steps = check_int(caller, "max_corrector_steps", max_corrector_steps)
     switch = check_int(caller, "switch", switch, 0)
     settle = check_int(caller, "settle", settle)
-    options = dict(contact=contact, solver=solver, max_steps=max_steps)
-    settings = integration(caller, rtol=rtol, atol=atol, **options)
+    check_tolerances(caller, rtol, atol)
     check_tolerance(caller, "newton_tol", newton_tol, 1.0)
     if not 0 < min_step <= step <= max_step:
         raise ValueError(
@@ -535,6 +535,12 @@ def continuation(
     start, stop = float(start), float(stop)
     if start == stop:
         raise ValueError(f"{caller}: start and stop must differ, got {start}")
+    if max_steps is None:
+        # The larger of the two ends' budgets (each grows with the speed's inverse, kc, ...).
+        ends = (apply_control(params, base_speed, name, jnp.asarray(v)) for v in (start, stop))
+        max_steps = max(as_model(p).default_max_steps(n) for p, n in ends)
+    options = dict(contact=contact, solver=solver, max_steps=max_steps)
+    settings = integration(caller, rtol=rtol, atol=atol, **options)
     setup = MapSetup(params, base_speed, settings, name, period)
     scale = abs(start) if start != 0 else abs(stop - start)
     tracer = _Tracer(setup, scale, newton_tol, max_corrector_steps)

@@ -53,6 +53,7 @@ construction, from the concrete M and K, and held fixed (a leaf: derivatives wit
 """
 
 import copy
+import math
 
 import equinox as eqx
 import jax
@@ -62,6 +63,7 @@ import numpy as np
 from ._contact import AbstractContact, HardContact
 from ._custom_types import Array, Float, Scalar, State
 from ._fe_stator import check_offset, check_scalar, check_stator, stator_rates
+from ._misc import DEFAULT_MAX_STEPS
 from ._params import ParameterError, concrete_value
 from ._statics import condensed_equilibrium_solve
 from ._vector_field import DIVERGENCE_CLEARANCES, DIVERGENCE_STATIC, AbstractModel, sincos
@@ -69,6 +71,9 @@ from ._vector_field import DIVERGENCE_CLEARANCES, DIVERGENCE_STATIC, AbstractMod
 Matrix = Float[Array, "dofs dofs"]
 
 _SYMMETRY_RTOL = 1e-10
+STEPS_PER_PERIOD = 40
+"""The default step budget (`FERotor.default_max_steps`) per period of the model's fastest
+linear motion: twice the most an explicit solver was measured to take (docs/flexible_rotor.md)."""
 
 
 def _matrix(name: str, value, shape=None) -> Matrix:
@@ -425,6 +430,67 @@ class FERotor(AbstractModel):
         a = jax.scipy.linalg.solve_triangular(chol, a.T, lower=True)
         return jnp.sqrt(jnp.linalg.eigvalsh(0.5 * (a + a.T))[0])
 
+    def default_max_steps(self, speeds) -> int:
+        r"""The step budget per revolution that `max_steps=None` means at the shaft speeds
+        `speeds` (rad/s, a number or an array): $\max(4000, \lceil 40\,\rho/n \rceil)$,
+        $\rho$ the largest eigenvalue magnitude (rad/s) of the linear model in contact
+        (`linear_rate`) and $n$ the speed, the largest over the lowest and the highest of
+        `speeds`: 40 steps a period of the fastest linear motion, $\rho/n$ periods a
+        revolution, which a full-order model's high bending modes make many (an explicit
+        solver's stability or accuracy sets its step there; docs/flexible_rotor.md). 4000
+        where the speeds or the matrices are traced."""
+        speeds = concrete_value(speeds)
+        if speeds is None:
+            return DEFAULT_MAX_STEPS
+        speeds = speeds[np.isfinite(speeds) & (speeds > 0)]
+        if speeds.size == 0:
+            return DEFAULT_MAX_STEPS
+        ends = sorted({float(np.min(speeds)), float(np.max(speeds))})
+        rates = [self.linear_rate(n) for n in ends]
+        if any(r is None for r in rates):
+            return DEFAULT_MAX_STEPS
+        ratio = max(r / n for r, n in zip(rates, ends))
+        return max(DEFAULT_MAX_STEPS, math.ceil(STEPS_PER_PERIOD * ratio))
+
+    def linear_rate(self, speed) -> float | None:
+        r"""The largest eigenvalue magnitude $\rho$ (rad/s, in physical time) of the
+        integrated model, linearised with the stator in contact, at shaft speed `speed`
+        (rad/s): of $\dot z = A z$ for $M\ddot q + (C + nG)\dot q + (K + k_c B^T B) q = 0$,
+        $B$ the rub node's $(x, y)$ rows relative to the stator (whose mass, springs and
+        dampers join the system where it is flexible), in the integrated coordinates
+        (a reduced model's are fewer and slower). The fastest rate an explicit solver's step
+        must resolve; None where a matrix or parameter is traced. NumPy."""
+        values = [concrete_value(a) for a in (self.M, self.K, self.C, self.G, self.kc)]
+        if any(v is None for v in values):
+            return None
+        M, K, C, G, kc = values
+        if self.basis is not None:
+            T = np.asarray(self.basis)
+            M, K, C, G = (T.T @ a @ T for a in (M, K, C, G))
+        C = C + speed * G
+        rows = np.asarray(self._rows(self.rub_node))
+        if self.stator_mass is not None:
+            stator = [
+                concrete_value(getattr(self, f"stator_{name}"))
+                for name in ("mass", "kx", "ky", "cx", "cy")
+            ]
+            if any(v is None for v in stator):
+                return None
+            mass, kx, ky, cx, cy = stator
+            M = _block_diagonal(M, mass * np.eye(2))
+            K = _block_diagonal(K, np.diag([kx, ky]))
+            C = _block_diagonal(C, np.diag([cx, cy]))
+            rows = np.concatenate([rows, -np.eye(2)], axis=1)
+        K = K + kc * rows.T @ rows
+        size = M.shape[0]
+        A = np.block(
+            [
+                [np.zeros((size, size)), np.eye(size)],
+                [-np.linalg.solve(M, K), -np.linalg.solve(M, C)],
+            ]
+        )
+        return float(np.max(np.abs(np.linalg.eigvals(A))))
+
     def vector_field(self, contact: AbstractContact, speed, fast_forcing: bool = False):
         """The right-hand side in $\\tau = n t$ (module docstring) for `contact` at shaft
         speed `speed` (rad/s), in the integrated coordinates (full or reduced);
@@ -633,6 +699,13 @@ class FERotor(AbstractModel):
             eta = self.basis.T @ (self.M @ q)
             state = jnp.concatenate([eta, jnp.zeros_like(eta), state[2 * dofs :]])
         return state, ok, residual
+
+
+def _block_diagonal(a, b):
+    out = np.zeros((a.shape[0] + b.shape[0], a.shape[1] + b.shape[1]))
+    out[: a.shape[0], : a.shape[1]] = a
+    out[a.shape[0] :, a.shape[1] :] = b
+    return out
 
 
 class _Projected(eqx.Module):

@@ -364,7 +364,9 @@ def _run(caller, params, speeds: tuple, counts: tuple, x0, options: dict):
     tolerance_revolutions = check_int(
         caller, "tolerance_revolutions", tolerance_revolutions, 0, revolutions - transient
     )
-    settings = integration(caller, adjoint=diffrax.RecursiveCheckpointAdjoint(), **options)
+    settings = integration(
+        caller, adjoint=diffrax.RecursiveCheckpointAdjoint(), model=params, speeds=n, **options
+    )
     if isinstance(params, AbstractModel):
         state = resolve_model_state(params, x0, caller)
     else:
@@ -427,8 +429,9 @@ def lyapunov(
       `revolutions - transient` (0: no check, `tolerance_error` NaN).
     - `x0`: initial state as for `simulate` (None: the paper's static deflection).
     - `contact`, `solver`, `rtol`, `atol`: as for `simulate`.
-    - `max_steps`: the integrator's step budget per revolution (default 4000); the
-      tolerance check, at tolerances 100 times tighter, gets 3 times it.
+    - `max_steps`: the integrator's step budget per revolution (None: `simulate`'s
+      default, 4000 or a stiff `FERotor`'s more); the tolerance check, at tolerances 100
+      times tighter, gets 3 times it.
 
     **Returns:** a `LyapunovExponent` (`float(...)` of it is the exponent, 1/revolution).
     A failed solve gives `success=False`, a `reason` and a NaN exponent (and a warning),

@@ -31,6 +31,7 @@ from ._settings import Integration
 from ._results import RESULTS
 from ._solve import Response, Window, check_initial_state
 from ._store import SweepStore, check_writable, estimate_bytes
+from ._vector_field import as_model
 
 # Cost ordering (`sweep(balance=...)`): revolutions of the short solve that measures each
 # member's cost, and the members and chunks a sweep needs before the default turns it on.
@@ -329,6 +330,22 @@ def sweep_members(caller, params, controls, mode, choice, x0, contact):
     # A model's warning reads the base model's bound (a batched model's is not formed).
     check_initial_state(members if isinstance(params, RotorParams) else params, x0s, caller)
     return values, shape, (members, speeds, x0s, started)
+
+
+def members_max_steps(members, speeds) -> int:
+    """The default step budget per revolution of a sweep (`max_steps=None`): the largest
+    of its members' `AbstractModel.default_max_steps` over all of `speeds`, asked of the
+    members where a varied leaf (kc, a stator's stiffness, ...) is lowest or highest, the
+    extremes that bound a budget monotone in each."""
+    leaves = [np.asarray(a) for a in jax.tree_util.tree_leaves(members)]
+    rows = {0}
+    for a in leaves:
+        if a.ndim == 1 and a.size == speeds.size and np.ptp(a) > 0:
+            rows.update((int(np.argmin(a)), int(np.argmax(a))))
+    return max(
+        as_model(jax.tree.map(lambda a, i=i: a[i], members)).default_max_steps(speeds)
+        for i in sorted(rows)
+    )
 
 
 def sweep_definition(params, controls, choice, mode, x0, static: Members, chunk_size) -> dict:

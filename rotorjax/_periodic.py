@@ -493,7 +493,8 @@ def periodic_orbit(
     - `rtol`, `atol`: integrator tolerances (atol in m). Tighter than `simulate`'s defaults:
       the map's accuracy bounds how small the residual can get.
     - `newton_tol`: Newton's tolerance on the residual $\max|P^k(x) - x|/\delta$.
-    - `max_steps`: the integrator's step budget per revolution (default 4000).
+    - `max_steps`: the integrator's step budget per revolution (None: `simulate`'s
+      default, 4000 or a stiff `FERotor`'s more).
     - `max_newton_steps`: Newton iterations at most.
     - `settle`: revolutions of the simulation behind the default guess.
 
@@ -509,9 +510,9 @@ def periodic_orbit(
     max_newton_steps = check_int(caller, "max_newton_steps", max_newton_steps)
     settle = check_int(caller, "settle", settle)
     options = dict(contact=contact, solver=solver, max_steps=max_steps)
-    settings = integration(caller, rtol=rtol, atol=atol, **options)
-    check_tolerance(caller, "newton_tol", newton_tol, 1.0)
     n = resolve_speed(params, speed_ratio, speed, caller)
+    settings = integration(caller, rtol=rtol, atol=atol, model=params, speeds=n, **options)
+    check_tolerance(caller, "newton_tol", newton_tol, 1.0)
     if x0 is not None:
         x0 = jnp.asarray(x0, dtype=jnp.float64)
         if x0.shape != (size,) or not np.all(np.isfinite(np.asarray(x0))):

@@ -20,6 +20,7 @@ import jax.numpy as jnp
 
 from ._contact import AbstractContact, HardContact
 from ._misc import check_tolerances, resolve_max_steps
+from ._vector_field import as_model
 
 Control = Literal["switching", "landing", "pid"]
 CONTROLS = ("switching", "landing", "pid")
@@ -73,15 +74,21 @@ def integration(
     rtol=1e-9,
     atol=1e-13,
     max_steps: int | None = None,
+    model=None,
+    speeds=None,
     traced: bool = True,
     **options,
 ) -> Integration:
     """The `Integration` of a public function's arguments, checked before work starts:
     tolerances in range (`check_tolerances`; traced ones pass), the step budget per
-    revolution (None: the default), the solver (None: `default_solver()`). `traced`: the
+    revolution (None: the default of `model`, a model or `RotorParams`, at the shaft
+    `speeds`, `AbstractModel.default_max_steps`: 4000 unless the model is stiffer; 4000
+    without a model), the solver (None: `default_solver()`). `traced`: the
     tolerances as arrays (new values do not recompile), else as Python floats (static
     under `eqx.filter_jit`). `options`: `control`, `fast_forcing`, `adjoint`
     (`Integration`'s fields)."""
+    if max_steps is None and model is not None:
+        max_steps = as_model(model).default_max_steps(speeds)
     max_steps = resolve_max_steps(caller, max_steps)
     check_tolerances(caller, rtol, atol)
     convert = jnp.asarray if traced else float

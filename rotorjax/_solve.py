@@ -625,8 +625,10 @@ def simulate(
     - `contact`: `HardContact()` (the paper's law) or `SmoothContact(width)`.
     - `solver`: a diffrax adaptive solver; default `Tsit5(scan_kind="bounded")`.
     - `rtol`, `atol`: tolerances of the PID step-size controller (atol in metres).
-    - `max_steps`: the integrator's step budget per revolution (default 4000); the
-      transient leg gets `max_steps * (revolutions - keep)`, the kept one `max_steps * keep`.
+    - `max_steps`: the integrator's step budget per revolution; the transient leg gets
+      `max_steps * (revolutions - keep)`, the kept one `max_steps * keep`. None (default):
+      4000 for `RotorParams`; for an `FERotor`, scaled from its highest natural frequency
+      against the speed where that needs more (`FERotor.default_max_steps`).
     - `adjoint`: diffrax adjoint; `diffrax.ForwardMode()` for forward-mode derivatives.
 
     **Returns:** a `Response`. A failed solve (step budget exhausted, divergence beyond
@@ -641,6 +643,7 @@ def simulate(
     revolutions = check_int(caller, "revolutions", revolutions)
     keep = check_int(caller, "keep", keep, 1, revolutions)
     samples_per_revolution = check_int(caller, "samples_per_revolution", samples_per_revolution)
+    n = resolve_speed(params, speed_ratio, speed, caller)
     settings = integration(
         caller,
         contact=contact,
@@ -648,9 +651,10 @@ def simulate(
         rtol=rtol,
         atol=atol,
         max_steps=max_steps,
+        model=params,
+        speeds=n,
         adjoint=adjoint,
     )
-    n = resolve_speed(params, speed_ratio, speed, caller)
     found = True
     if isinstance(params, AbstractModel) and isinstance(x0, str) and x0 == "equilibrium":
         # The model's own (an FERotor's condensed solve); a failure is reported, as below.

@@ -63,6 +63,7 @@ from ._members import (
     shard,
     sweep_definition,
     shared_leaves,
+    members_max_steps,
     sweep_members,
     to_numpy,
     tree_take,
@@ -71,7 +72,7 @@ from ._members import (
     write_chunk,
 )
 from ._members import use_cpu_cores as use_cpu_cores
-from ._misc import check_int
+from ._misc import check_int, check_tolerances
 from ._params import RotorParams
 from ._results import recode
 from ._vector_field import AbstractModel, as_model
@@ -280,7 +281,8 @@ def sweep(
       `FERotor` its whole state, shape `(state_size,)` or `(B, state_size)` (no
       `"equilibrium"` yet).
     - `contact`, `rtol`, `atol`, `max_steps`: as in `simulate` (`max_steps` is the step
-      budget per revolution of each member).
+      budget per revolution of each member; None: the largest of the members' defaults,
+      4000 or a stiff `FERotor`'s more at the sweep's lowest speed).
     - `solver`: default `UnrolledTsit5()`, Tsit5 with its stages written out, cheaper per
       step than `diffrax.Tsit5`'s stage loop (see `rotorjax.UnrolledTsit5`; the costs are
       in `benchmarks/sweep.py`'s output and docs/benchmarks.md).
@@ -350,16 +352,9 @@ def sweep(
     revolutions, keep, tolerance_revolutions, spectra = checked_counts(
         caller, mode, counts, lyapunov, spectra, samples_per_revolution
     )
-    settings = integration(
-        caller,
-        contact=contact,
-        solver=UnrolledTsit5() if solver is None else solver,
-        rtol=rtol,
-        atol=atol,
-        max_steps=max_steps,
-        traced=False,
-    )
-    static = Members(settings, revolutions, keep, spectra)
+    check_tolerances(caller, rtol, atol)
+    if max_steps is not None:
+        check_int(caller, "max_steps", max_steps)
     default_chunk = _DEFAULT_CHUNK if mode == "independent" else 16
     chunk_size = check_int(
         caller, "chunk_size", default_chunk if chunk_size is None else chunk_size
@@ -369,6 +364,16 @@ def sweep(
     values, shape, (members, speeds, x0s, started) = sweep_members(
         caller, params, (names, values, grid), mode, (speed_ratio, speed), x0, contact
     )
+    settings = integration(
+        caller,
+        contact=contact,
+        solver=UnrolledTsit5() if solver is None else solver,
+        rtol=rtol,
+        atol=atol,
+        max_steps=members_max_steps(members, speeds) if max_steps is None else max_steps,
+        traced=False,
+    )
+    static = Members(settings, revolutions, keep, spectra)
     definition = sweep_definition(
         params, (names, values, grid), (speed_ratio, speed), mode, x0, static, chunk_size
     )

@@ -21,6 +21,7 @@ import numpy as np
 
 from ._contact import AbstractContact, HardContact
 from ._custom_types import Scalar, State
+from ._misc import DEFAULT_MAX_STEPS
 from ._statics import static_state
 from ._params import RotorParams
 
@@ -225,6 +226,13 @@ class AbstractModel(eqx.Module):
             f"x0='equilibrium' is not available for a {type(self).__name__} (RotorParams and "
             "FERotor have it); pass x0, a state of the model"
         )
+
+    def default_max_steps(self, speeds) -> int:
+        """The step budget per revolution that `max_steps=None` means for solves of this
+        model at the shaft speeds `speeds` (rad/s, a number or an array of them):
+        `DEFAULT_MAX_STEPS`, unless the model is stiff enough to need more (an
+        `FERotor`'s, scaled from its highest natural frequency)."""
+        return DEFAULT_MAX_STEPS
 
     def rub_output(self, states) -> State:
         """The rub node's $(u_x, u_x', u_y, u_y')$ of `states`: what the divergence bound

@@ -71,9 +71,9 @@ DISK = dict(mass=12.0, polar=0.12, diametral=0.07)  # kg, kg m^2
 BEARING_K, BEARING_C = 2.0e6, 800.0  # N/m, N s/m, at the end nodes
 
 
-def _beam_plane():
-    """The Euler-Bernoulli element in one plane, DOFs (w1, w1', w2, w2'): (stiffness, mass)."""
-    L = LENGTH
+def _beam_plane(L: float = LENGTH):
+    """The Euler-Bernoulli element of length `L` (m) in one plane, DOFs (w1, w1', w2, w2'):
+    (stiffness, mass)."""
     area = np.pi * DIAMETER**2 / 4
     EI = E * np.pi * DIAMETER**4 / 64
     k = (
@@ -105,14 +105,15 @@ def _beam_plane():
     return k, m
 
 
-def _beam_rotor_matrices(nodes: int = 4, disk_node: int = 1):
-    """M, K, C, G of a shaft of `nodes - 1` elements, DOFs (x, y, alpha, beta) a node, a
+def _beam_rotor_matrices(nodes: int = 4, disk_node: int = 1, length: float = LENGTH):
+    """M, K, C, G of a shaft of `nodes - 1` elements of `length` (m), DOFs (x, y, alpha,
+    beta) a node, a
     disc at `disk_node` (off the middle, so that it tilts and its gyroscopic moment acts)
     and isotropic damped bearings at the ends. In the x-z plane the slope is beta, in the
     y-z plane it is -alpha."""
     n = 4 * nodes
     M, K, C, G = (np.zeros((n, n)) for _ in range(4))
-    k_e, m_e = _beam_plane()
+    k_e, m_e = _beam_plane(length)
     for e in range(nodes - 1):
         a, b = 4 * e, 4 * (e + 1)
         xz = [a + 0, a + 3, b + 0, b + 3]  # (x, beta)
@@ -188,6 +189,60 @@ def test_unbalance_response_of_a_beam_rotor_is_the_linear_steady_state():
     Q0 = _unbalance_response(M, K, C, 0 * G, speed, node, m_e, phase)
     assert np.max(np.abs(Q0[[x, y]] - Q[[x, y]])) > 1e3 * error
     assert response.final_state.shape == (2 * M.shape[0],)
+
+
+# --- a stiff full-order rotor at the default step budget ---------------------------------
+STIFF_SPEED, STIFF_NODE, STIFF_UNBALANCE = 200.0, 2, 2e-4  # rad/s, the rub node, kg m
+
+
+def _stiff_rotor_arguments():
+    """The beam rotor of 0.1 m elements at full order, 32 states: its highest natural
+    frequency, about 1400 times the speed, sets an explicit solver's step, more than 4000 a
+    revolution. The clearance is 0.7 of the rub node's linear unbalance response, so it
+    rubs."""
+    M, K, C, G = _beam_rotor_matrices(nodes=4, disk_node=1, length=0.1)
+    Q = _unbalance_response(M, K, C, G, STIFF_SPEED, 1, STIFF_UNBALANCE, 0.0)
+    delta = 0.7 * float(np.abs(Q[4 * STIFF_NODE]))
+    return (M, K, C, G), dict(
+        rub_node=STIFF_NODE, delta=delta, kc=1e7, mu=0.1, imbalance={1: (STIFF_UNBALANCE, 0.0)}
+    )
+
+
+@pytest.fixture(scope="module")
+def stiff_response():
+    matrices, rub = _stiff_rotor_arguments()
+    rotor = rj.FERotor(*matrices, **rub)
+    # At every default: no max_steps, the paper's tolerances.
+    response = rj.simulate(
+        rotor, speed=STIFF_SPEED, revolutions=2, keep=1, samples_per_revolution=8
+    )
+    return rotor, response
+
+
+def test_a_stiff_full_order_rotor_runs_at_the_default_step_budget(stiff_response):
+    rotor, response = stiff_response
+    response.check()
+    # It needs more steps than the two-DOF rotor's 4000 a revolution: the budget is the
+    # model's, scaled from its highest natural frequency.
+    assert int(response.num_steps) > 4000 * 2
+    assert response.max_steps == rotor.default_max_steps(STIFF_SPEED) > 4000
+    frequencies = rotor.natural_frequencies(STIFF_SPEED)
+    assert rotor.linear_rate(STIFF_SPEED) >= frequencies.max()
+
+
+def test_a_stiff_full_order_rotor_at_defaults_is_the_oracle_orbit(stiff_response):
+    import _fe_oracle
+
+    rotor, response = stiff_response
+    matrices, rub = _stiff_rotor_arguments()
+    oracle = _fe_oracle.Rotor(*matrices, g=0.0, speed=STIFF_SPEED, **rub)
+    times = np.asarray(response.tau) / STIFF_SPEED
+    states, crossings = _fe_oracle.integrate(oracle, _fe_oracle.static_state(oracle), times)
+    assert crossings.size > 0  # it rubs
+    expected = _fe_oracle.node_columns(oracle, states, STIFF_NODE)
+    delta = rub["delta"]
+    error = np.max(np.abs(np.asarray(response.waveform) - expected)[:, ::2])
+    assert error < 1e-8 * delta  # measured 3.7e-11 delta
 
 
 # --- bad input ----------------------------------------------------------------------------

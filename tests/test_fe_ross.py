@@ -296,3 +296,19 @@ def test_rub_response_is_rosss_run_rubbing_as_its_newmark_step_is_refined():
     assert 1.4 < e_coarse / e_fine < 2.6
     # ROSS's error at dt = 5e-5 estimated by its own change on halving dt.
     assert e_fine < 1.5 * change
+
+
+@pytest.mark.slow
+def test_rotor_example_at_full_order_runs_at_the_default_step_budget():
+    """ROSS's rotor_example at full order (28 DOFs) at 100 rad/s: its highest natural
+    frequency, 520 times the speed, needs more than 4000 steps a revolution; the default
+    budget is the model's (`FERotor.default_max_steps`), and the orbit is the one of a
+    generous explicit budget (the same steps: the budget only bounds them)."""
+    fe = rj.FERotor.from_ross(ross.rotor_example(), **RUB, imbalance={2: (1e-4, 0.0)})
+    options = dict(speed=100.0, revolutions=4, keep=1, samples_per_revolution=16)
+    response = rj.simulate(fe, **options)
+    response.check()
+    assert int(response.num_steps) > 4000 * 4
+    assert response.max_steps == fe.default_max_steps(100.0) > 4000
+    generous = rj.simulate(fe, **options, max_steps=100_000)
+    np.testing.assert_array_equal(response.waveform, generous.waveform)

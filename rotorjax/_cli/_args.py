@@ -204,9 +204,10 @@ def add_rotor(parser, *, preset_default=None, speed_required=False, speed_help="
     parser.add_argument(
         "--max-steps",
         type=positive_int,
-        default=4000,
+        default=None,
         metavar="N",
-        help="integrator step budget per revolution (default: %(default)s)",
+        help="integrator step budget per revolution (default: the library's, 4000, or "
+        "more for an FE rotor whose highest natural frequency needs it)",
     )
     add_fe(parser, probe_node)
 

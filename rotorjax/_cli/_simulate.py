@@ -81,6 +81,7 @@ def run(args) -> int:
     if not bool(response.success):
         print(f"rotorjax simulate: error: the solve failed: {response.reason}", file=sys.stderr)
         return 1
+    settings["max_steps"] = response.max_steps  # the budget the solve ran with
     verdict = classify(response)
     folder.mkdir(parents=True, exist_ok=True)
     record = write_records(Run(args, params, given, folder), **speed, x0=args.x0, **settings)

@@ -169,6 +169,7 @@ def run(args) -> int:
         **settings,
     )
     elapsed = time.perf_counter() - start
+    settings["max_steps"] = result.max_steps  # the budget the members ran with
     record = write_records(
         Run(args, params, given, folder),
         control=args.param,

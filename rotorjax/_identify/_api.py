@@ -52,6 +52,7 @@ from .._orbit import Orbit
 from .._params import RotorParams
 from .._results import RESULTS
 from .._solve import default_solver
+from .._vector_field import as_model
 from ._estimate import contact_exponent, equation_error_estimate
 from ._fit import Fit
 from ._methods import better, choose, fit_periodic, fit_shooting
@@ -171,8 +172,9 @@ def identify(
       below which the final stage has converged (the earlier ones stop at
       `max(ftol, 1e-3)`).
     - `rtol`, `atol`: integrator tolerances (atol in metres); `max_steps`: the
-      integrator's step budget per revolution, None for the package's default
-      (`DEFAULT_MAX_STEPS`; a window of k revolutions, rounded up, gets `max_steps * k`);
+      integrator's step budget per revolution, None for the guess's default at the
+      record's speed (as `simulate`'s: 4000, more for a stiff `FERotor`); a window of k
+      revolutions, rounded up, gets `max_steps * k`;
       `solver`: diffrax solver, default Tsit5.
     - `progress`: a tqdm progress bar (stage, steps, loss) on stderr; False for none.
     - `node`: for an `FERotor`, the node the record was taken at (a bearing probe's, in
@@ -297,7 +299,7 @@ def _validated(orbit, guess, fit, run: Run) -> tuple[tuple[str, ...], Run]:
             "identify: method='periodic' uses Levenberg-Marquardt; optimizer "
             "is for method='shooting'"
         )
-    run = _check_search(fit, run)
+    run = _check_search(fit, run, as_model(guess).default_max_steps(orbit.speed))
     if method != "periodic":
         shooting_windows(orbit, run.window_revolutions)
     return fit, run
@@ -384,9 +386,10 @@ def _check_integration(run: Run) -> None:
         )
 
 
-def _check_search(fit, run: Run) -> Run:
+def _check_search(fit, run: Run, default_max_steps: int) -> Run:
     """`run` with the global search's checked arguments and the nuisances' given values,
-    the solver and step budget resolved."""
+    the solver and step budget resolved (`default_max_steps`, the guess's at the record's
+    speed, where `run.max_steps` is None)."""
     check_int("identify", "starts", run.starts, 0)
     check_int("identify", "polish", run.polish, 1)
     if not isinstance(run.progress, bool):
@@ -415,7 +418,9 @@ def _check_search(fit, run: Run) -> Run:
         phase0=phase,
         offset0=offset,
         solver=default_solver() if run.solver is None else run.solver,
-        max_steps=resolve_max_steps("identify", run.max_steps),
+        max_steps=resolve_max_steps(
+            "identify", default_max_steps if run.max_steps is None else run.max_steps
+        ),
     )
 
 
