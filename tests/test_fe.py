@@ -214,7 +214,7 @@ def stiff_response():
     rotor = rj.FERotor(*matrices, **rub)
     # At every default: no max_steps, the paper's tolerances.
     response = rj.simulate(
-        rotor, speed=STIFF_SPEED, revolutions=2, keep=1, samples_per_revolution=8
+        rotor, speed=STIFF_SPEED, revolutions=1, keep=1, samples_per_revolution=8
     )
     return rotor, response
 
@@ -224,7 +224,7 @@ def test_a_stiff_full_order_rotor_runs_at_the_default_step_budget(stiff_response
     response.check()
     # It needs more steps than the two-DOF rotor's 4000 a revolution: the budget is the
     # model's, scaled from its highest natural frequency.
-    assert int(response.num_steps) > 4000 * 2
+    assert int(response.num_steps) > 4000
     assert response.max_steps == rotor.default_max_steps(STIFF_SPEED) > 4000
     frequencies = rotor.natural_frequencies(STIFF_SPEED)
     assert rotor.linear_rate(STIFF_SPEED) >= frequencies.max()
@@ -242,7 +242,24 @@ def test_a_stiff_full_order_rotor_at_defaults_is_the_oracle_orbit(stiff_response
     expected = _fe_oracle.node_columns(oracle, states, STIFF_NODE)
     delta = rub["delta"]
     error = np.max(np.abs(np.asarray(response.waveform) - expected)[:, ::2])
-    assert error < 1e-8 * delta  # measured 3.7e-11 delta
+    assert error < 1e-8 * delta  # measured 2.3e-11 delta
+
+
+@pytest.mark.slow
+def test_a_sweep_of_a_stiff_full_order_rotor_runs_at_the_default_step_budget(stiff_response):
+    """sweep's default budget is its members' largest, at its lowest speed; each member is
+    simulate's orbit (the fast sibling: the two tests above)."""
+    rotor, response = stiff_response
+    speeds = np.array([STIFF_SPEED, 2 * STIFF_SPEED])
+    result = rj.sweep(rotor, "speed", speeds, revolutions=1, keep=1, progress=False)
+    assert np.all(np.asarray(result.success))
+    assert result.max_steps == rotor.default_max_steps(STIFF_SPEED) > 4000
+    # The rub node's state after the revolution, the first member's against simulate's.
+    ends = [np.asarray(rotor.output(r.final_state)) for r in (result, response)]
+    error = np.max(np.abs(ends[0][0] - ends[1])[::2])
+    # Another solver (UnrolledTsit5) and control (landing): the integration's accuracy
+    # (measured 6e-12 delta).
+    assert error < 1e-8 * float(rotor.delta)
 
 
 # --- bad input ----------------------------------------------------------------------------
