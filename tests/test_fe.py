@@ -262,6 +262,18 @@ def test_a_sweep_of_a_stiff_full_order_rotor_runs_at_the_default_step_budget(sti
     assert error < 1e-8 * float(rotor.delta)
 
 
+@pytest.mark.slow
+def test_lyapunov_of_a_stiff_full_order_rotor_runs_at_the_default_step_budget(stiff_response):
+    """lyapunov's default budget is the model's too (at 4000 its solve ran out of steps),
+    and bounds the steps only: a budget twice as large gives the same exponent."""
+    rotor, _ = stiff_response
+    options = dict(speed=STIFF_SPEED, revolutions=2, transient=1, tolerance_revolutions=0)
+    exponent = rj.lyapunov(rotor, **options)
+    exponent.check()
+    generous = rj.lyapunov(rotor, **options, max_steps=2 * rotor.default_max_steps(STIFF_SPEED))
+    assert float(exponent) == float(generous)
+
+
 # --- bad input ----------------------------------------------------------------------------
 def _good():
     return dict(M=np.eye(2), K=np.eye(2) * 1e6, rub_node=0, delta=1e-4, kc=1e7, mu=0.1)
