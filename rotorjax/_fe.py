@@ -64,10 +64,16 @@ import numpy as np
 from ._contact import AbstractContact, HardContact
 from ._custom_types import Array, Float, Scalar, State
 from ._fe_stator import as_real, check_offset, check_scalar, check_stator, stator_rates
-from ._misc import DEFAULT_MAX_STEPS
+
 from ._params import ParameterError, concrete_value
 from ._statics import condensed_equilibrium_solve
-from ._vector_field import DIVERGENCE_CLEARANCES, DIVERGENCE_STATIC, AbstractModel, sincos
+from ._vector_field import (
+    DEFAULT_MAX_STEPS,
+    DIVERGENCE_CLEARANCES,
+    DIVERGENCE_STATIC,
+    AbstractModel,
+    sincos,
+)
 
 Matrix = Float[Array, "dofs dofs"]
 

@@ -18,16 +18,12 @@ from ._contact import AbstractContact
 from ._custom_types import Scalar, State
 from ._params import RotorParams, concrete_value
 from ._statics import equilibrium_state, static_state
-from ._vector_field import as_model
+from ._vector_field import DEFAULT_MAX_STEPS, as_model
 
 VERSION = "0.1.0"
 """The package's version (`rotorjax.__version__`), recorded in every result file."""
 
 SPEED_ERROR = "give exactly one of speed_ratio (n / omega_bar) and speed (rad/s)"
-
-DEFAULT_MAX_STEPS = 4000
-"""The integrator's default step budget per revolution (a leg of k revolutions gets k
-times as many)."""
 
 
 def check_int(caller: str, name: str, value, minimum: int = 1, maximum: int | None = None) -> int:

@@ -21,10 +21,13 @@ import numpy as np
 
 from ._contact import AbstractContact, HardContact
 from ._custom_types import Scalar, State
-from ._misc import DEFAULT_MAX_STEPS
 from ._statics import static_state
 from ._params import RotorParams
 from ._results import RESULTS, message
+
+DEFAULT_MAX_STEPS = 4000
+"""The integrator's default step budget per revolution (a leg of k revolutions gets k
+times as many): every model's unless it needs more (`AbstractModel.default_max_steps`)."""
 
 # Cody-Waite split of pi/2 (fdlibm's pio2_1, pio2_2, pio2_3): k * _PIO2_1 is exact for
 # |k| < 2**20, so the reduction below is exact to double rounding for |x| < 1.6e6.
