@@ -464,6 +464,49 @@ class FERotor(AbstractModel):
         return jnp.maximum(DIVERGENCE_CLEARANCES * self.delta, DIVERGENCE_STATIC * static)
 
     @property
+    def member_count(self) -> int | None:
+        # One rotor's M is a matrix; a stack of them (`stack`) has a leading member axis.
+        return None if jnp.ndim(self.M) == 2 else int(jnp.shape(self.M)[0])
+
+    @classmethod
+    def stack(cls, rotors) -> "FERotor":
+        r"""The `FERotor`s `rotors`, one per member of a sweep of the speed, as one batched
+        `FERotor` (every array with a leading member axis): `rotorjax.sweep(stack,
+        "speed", speeds)` runs member i as `simulate(rotors[i], speed=speeds[i])`. For
+        bearings that depend on speed: `FERotor.stack([FERotor.from_ross(rotor, speed=n,
+        ...) for n in speeds])`.
+
+        **Arguments:**
+
+        - `rotors`: a non-empty sequence of `FERotor`s of the same size, rub node, probe
+          node, unbalance nodes, reduction and stator (rigid or flexible); their matrices
+          and scalars may differ.
+
+        **Returns:** the batched `FERotor` (`member_count` = `len(rotors)`). A
+        `ValueError` naming `rotors` where they cannot be stacked.
+        """
+        rotors = list(rotors)
+        if not rotors or not all(isinstance(r, cls) for r in rotors):
+            raise ValueError(
+                f"FERotor.stack: rotors must be a non-empty sequence of {cls.__name__}s"
+            )
+        if any(r.member_count is not None for r in rotors):
+            raise ValueError("FERotor.stack: rotors must be single rotors, not stacks")
+        first = jax.tree.structure(rotors[0])
+        shapes = [jnp.shape(a) for a in jax.tree.leaves(rotors[0])]
+        for i, r in enumerate(rotors[1:], 1):
+            same = jax.tree.structure(r) == first and shapes == [
+                jnp.shape(a) for a in jax.tree.leaves(r)
+            ]
+            if not same:
+                raise ValueError(
+                    f"FERotor.stack: rotors[{i}] differs from rotors[0] in its size, nodes "
+                    "(rub, probe, unbalance), modes or stator; only the values of the "
+                    "matrices and scalars may differ"
+                )
+        return jax.tree.map(lambda *a: jnp.stack(a), *rotors)
+
+    @property
     def nodes(self) -> int:
         """The number of nodes."""
         return self.M.shape[0] // self.dofs_per_node

@@ -31,6 +31,7 @@ from ._settings import Integration
 from ._results import RESULTS
 from ._solve import Response, Window, check_initial_state
 from ._store import SweepStore, check_writable, estimate_bytes
+from ._vector_field import as_model
 
 # Cost ordering (`sweep(balance=...)`): revolutions of the short solve that measures each
 # member's cost, and the members and chunks a sweep needs before the default turns it on.
@@ -88,6 +89,12 @@ def check_sweep_control(caller: str, name, params) -> None:
     if isinstance(params, RotorParams):
         check_control(caller, name)
         return
+    count = as_model(params).member_count
+    if count is not None and name != "speed":
+        raise ValueError(
+            f"{caller}: a stacked {type(params).__name__} ({count} members, one model each) "
+            f"sweeps 'speed' only, one value per member; got {name!r}"
+        )
     allowed = model_controls(params)
     if name not in ("speed_ratio", "speed") + allowed:
         raise ValueError(
@@ -101,6 +108,8 @@ def _model_members(model, names, values):
     view: a chunk takes its members' copies), each control's leaf set to its column of
     `values`, checked as the model's constructor checks it (delta > 0; the others >= 0)."""
     kind = type(model).__name__
+    if as_model(model).member_count is not None:
+        return _stacked_members(model, names, values)
     batched = jax.tree.map(
         lambda a: np.broadcast_to(np.asarray(a), (values.shape[0],) + np.shape(a)), model
     )
@@ -118,6 +127,23 @@ def _model_members(model, names, values):
             )
         batched = eqx.tree_at(lambda m: getattr(m, name), batched, column.astype(np.float64))
     return batched
+
+
+def _stacked_members(model, names, values):
+    """The members of a model already batched, one model per member (`FERotor.stack`):
+    the model itself, whose members run at the values of the one control, the speed."""
+    count = as_model(model).member_count
+    if tuple(names) != ("speed",):
+        raise ValueError(
+            f"sweep: a stacked {type(model).__name__} ({count} members, one model each) "
+            f"sweeps 'speed' only, one value per member; got {', '.join(map(repr, names))}"
+        )
+    if values.shape[0] != count:
+        raise ValueError(
+            f"sweep: a stacked {type(model).__name__} has {count} members but {values.shape[0]} "
+            "values of 'speed' were given; give one speed per member"
+        )
+    return jax.tree.map(np.asarray, model)
 
 
 def member_params(params: RotorParams, names, values) -> RotorParams:
@@ -318,6 +344,12 @@ def sweep_members(caller, params, controls, mode, choice, x0, contact):
     ascending then descending), the result shape, and the members' (params, speeds,
     initial states, whether each has a start)."""
     names, values, grid = controls
+    stacked = as_model(params).member_count is not None
+    if stacked and mode != "independent":
+        raise ValueError(
+            "sweep: a stacked model (one model per member) needs mode='independent'; follow "
+            "mode reorders the values"
+        )
     if mode == "follow":
         if x0 is not None and not isinstance(x0, str) and np.ndim(x0) != 1:
             raise ValueError("sweep: in follow mode x0 is one state, shape (state size,)")
@@ -336,8 +368,10 @@ def sweep_members(caller, params, controls, mode, choice, x0, contact):
     x0s, started = initial_states(
         members, x0.reshape(-1, size) if is_state_grid(x0, shape, size) else x0, contact, size
     )
-    # A model's warning reads the base model's bound (a batched model's is not formed).
-    check_initial_state(members if isinstance(params, RotorParams) else params, x0s, caller)
+    # A model's warning reads the base model's bound (a batched model's is not formed);
+    # a stack's, its first member's: the clearance is a scale, not a verdict.
+    base = tree_take(params, 0) if stacked else params
+    check_initial_state(members if isinstance(params, RotorParams) else base, x0s, caller)
     return values, shape, (members, speeds, x0s, started)
 
 

@@ -362,7 +362,7 @@ def sweep(
     chunk_size = check_int(
         caller, "chunk_size", default_chunk if chunk_size is None else chunk_size
     )
-    if jnp.ndim(params.delta) != 0:
+    if as_model(params).member_count is None and jnp.ndim(params.delta) != 0:
         raise ValueError("sweep: params must be one parameter set (scalar fields), not a batch")
     values, shape, (members, speeds, x0s, started) = sweep_members(
         caller, params, (names, values, grid), mode, (speed_ratio, speed), x0, contact

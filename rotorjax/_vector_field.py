@@ -223,6 +223,13 @@ class AbstractModel(eqx.Module):
         four columns a `Response` keeps and the analyses read (the rub node unless the
         model observes another)."""
 
+    @property
+    def member_count(self) -> int | None:
+        """None for one model; for a batch of models stacked along a leading member axis
+        (`FERotor.stack`, one model per member of a sweep of the speed), the number of
+        members."""
+        return None
+
     def equilibrium_solve(self, contact: AbstractContact = HardContact()):
         """The static equilibrium with contact, `x0="equilibrium"`: (the state, whether it
         was found, the residual). A model that has none refuses it (`TypeError`)."""
