@@ -38,6 +38,16 @@ def _import_ross():
     return ross
 
 
+def speed_dependent_bearings(rotor) -> list[str]:
+    """The tags of a ROSS rotor's bearings whose coefficients depend on speed (given at
+    more than one frequency); empty where none does."""
+    return [
+        str(getattr(b, "tag", i))
+        for i, b in enumerate(rotor.bearing_elements)
+        if getattr(b, "frequency", None) is not None and np.size(b.frequency) > 1
+    ]
+
+
 def _bearing_speed(rotor, speed):
     """The speed (rad/s) at which to evaluate the bearings: `speed`, or 0 where every
     bearing has one value (`speed` None); a `ParameterError` otherwise."""
@@ -52,11 +62,7 @@ def _bearing_speed(rotor, speed):
                 f"FERotor.from_ross: speed must be one finite number (rad/s), got {speed!r}",
             )
         return float(value)
-    varying = [
-        getattr(b, "tag", str(i))
-        for i, b in enumerate(rotor.bearing_elements)
-        if getattr(b, "frequency", None) is not None and np.size(b.frequency) > 1
-    ]
+    varying = speed_dependent_bearings(rotor)
     if varying:
         raise ParameterError(
             "speed",

@@ -549,3 +549,62 @@ def test_a_stator_field_sweep_without_a_flexible_stator_is_one_line_exit_2(
     _one_line_exit_2(argv, capsys, tmp_path / "out", "--param", "delta, kc, mu, g", "stator_kx")
     preset = ["sweep", "--preset", "sym1", "--param", "stator_kx", "--from", "1", "--to", "2"]
     _one_line_exit_2(preset, capsys, tmp_path / "out", "--param", "control of an FE rotor")
+
+
+def _speed_dependent_ross_file(tmp_path):
+    """A two-element ROSS shaft on two bearings whose stiffness and damping depend on speed
+    (ROSS interpolates them between the frequencies 0 and 1000 rad/s), saved as .toml."""
+    ross = pytest.importorskip("ross")
+    steel = ross.materials.steel
+    shaft = [ross.ShaftElement(L=0.25, material=steel, n=i, idl=0, odl=0.05) for i in range(2)]
+    disk = [ross.DiskElement.from_geometry(n=1, material=steel, width=0.05, i_d=0.05, o_d=0.2)]
+    bearings = [
+        ross.BearingElement(n=n, kxx=[1e6, 2e6], cxx=[1e3, 2e3], frequency=[0.0, 1000.0])
+        for n in (0, 2)
+    ]
+    rotor = ross.Rotor(shaft, disk, bearings)
+    path = tmp_path / "machine.toml"
+    rotor.save(path)
+    return ross.Rotor.load(path), path
+
+
+ROSS_FE = ["--rub-node", "1", "--set", "delta=1e-4", "--set", "kc=1e7", "--set", "mu=0.1"]
+ROSS_OPTIONS = dict(rub_node=1, delta=1e-4, kc=1e7, mu=0.1, imbalance={1: (2e-4, 0.0)})
+ROSS_SHORT = dict(revolutions=4, keep=2)
+
+
+@pytest.mark.slow  # an FE sweep's compilation (55 s; tests/test_fe_stacked_sweep.py: the library's)
+def test_a_speed_sweep_of_speed_dependent_bearings_gives_each_member_its_own(tmp_path, capsys):
+    """`sweep --param speed` of a ROSS rotor whose bearings depend on speed (was: "give
+    speed=", exit 2): member i's bearings are ROSS's at its speed n_i; sweep.nc holds
+    `rotorjax.sweep` of `FERotor.stack` of `from_ross(rotor, n_i)` bit for bit, and each
+    member is `simulate(from_ross(rotor, n_i), speed=n_i)` to the integration error."""
+    rotor, path = _speed_dependent_ross_file(tmp_path)
+    speeds = [200.0, 800.0]
+    argv = ["sweep", "--rotor", str(path), *ROSS_FE, "--imbalance", "1:2e-4"]
+    argv += ["--param", "speed", "--from", "200", "--to", "800", "--num", "2"]
+    argv += ["--revolutions", "4", "--keep", "2", "--out", str(tmp_path / "out")]
+    assert _cli.main(argv) == 0
+    (run,) = (tmp_path / "out").iterdir()
+    loaded = rj.load(run / "sweep.nc")
+    rotors = [rj.FERotor.from_ross(rotor, n, **ROSS_OPTIONS) for n in speeds]
+    assert rotors[0].K[0, 0] != rotors[1].K[0, 0]  # the bearings do depend on speed
+    reference = rj.sweep(rj.FERotor.stack(rotors), "speed", speeds, progress=False, **ROSS_SHORT)
+    for name in ("poincare", "final_state", "speed"):
+        np.testing.assert_array_equal(getattr(loaded, name), getattr(reference, name), name)
+    for i, (fe, n) in enumerate(zip(rotors, speeds)):
+        np.testing.assert_array_equal(loaded.params.K[i], fe.K)
+        one = rj.simulate(fe, speed=n, solver=rj.UnrolledTsit5(), **ROSS_SHORT).check()
+        # A sweep's and simulate's step control differ at the contact kink only.
+        np.testing.assert_allclose(loaded.poincare[i], one.poincare, rtol=0, atol=1e-9)
+    record = json.loads((run / "params.json").read_text())
+    omega_bar = [float(fe.omega_bar) for fe in rotors]
+    np.testing.assert_allclose(record["rotor"]["omega_bar"], omega_bar, rtol=1e-12)
+
+
+def test_a_speed_ratio_sweep_of_speed_dependent_bearings_is_refused(tmp_path, capsys):
+    _, path = _speed_dependent_ross_file(tmp_path)
+    argv = ["sweep", "--rotor", str(path), *ROSS_FE]
+    argv += ["--param", "speed_ratio", "--from", "1", "--to", "2", "--num", "2"]
+    words = ("--param speed_ratio", "depend on speed", "omega_bar", "--param speed")
+    _one_line_exit_2(argv, capsys, tmp_path / "out", *words)

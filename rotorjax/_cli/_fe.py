@@ -111,10 +111,12 @@ def options(args, given: dict) -> dict:
     }
 
 
-def fe_rotor(args, given: dict):
+def fe_rotor(args, given: dict, speeds=None):
     """The `FERotor` of `--rotor FILE` with the FE options and the scalars `given` (SI);
     sets ``args.rotor_sha256`` to the file's SHA-256, refusing a file that differs from
-    the one a repeated run's record names."""
+    the one a repeated run's record names. `speeds`: the member speeds (rad/s) of a sweep
+    of the speed; a ROSS rotor whose bearings depend on speed is then the stack of its
+    FERotors at those speeds (`FERotor.stack`), each member's bearings at its own speed."""
     from .. import FERotor
     from .._params import ParameterError
 
@@ -137,8 +139,8 @@ def fe_rotor(args, given: dict):
     try:
         if suffix == ".npz":
             rotor = FERotor(**read_npz(path, raw), **kwargs)
-        else:  # speed-dependent bearings are evaluated at --speed
-            rotor = FERotor.from_ross(read_ross(path), args.speed, **kwargs)
+        else:
+            rotor = _from_ross(args, read_ross(path), speeds, kwargs)
     except ParameterError as error:
         flag = FLAGS.get(error.name, "--set")
         raise UserError(f"{flag}: {error}") from None
@@ -147,6 +149,24 @@ def fe_rotor(args, given: dict):
     # The record holds the file's absolute path, so that a repeat from elsewhere finds it.
     args.rotor, args.rotor_sha256 = str(Path(path).resolve()), digest
     return rotor
+
+
+def _from_ross(args, ross_rotor, speeds, kwargs):
+    """The FERotor of a ROSS rotor: its speed-dependent bearings evaluated at --speed, or,
+    in a sweep of the speed (`speeds`), one FERotor per member at its own speed."""
+    from .. import FERotor
+    from .._fe_ross import speed_dependent_bearings
+
+    varying = speed_dependent_bearings(ross_rotor)
+    if varying and getattr(args, "param", None) == "speed_ratio":
+        raise UserError(
+            f"--param speed_ratio: the bearings {', '.join(varying)} of {args.rotor!r} depend "
+            "on speed, so omega_bar, the reference of speed_ratio, does too; sweep --param "
+            "speed (rad/s) instead"
+        )
+    if varying and speeds is not None:
+        return FERotor.stack([FERotor.from_ross(ross_rotor, float(n), **kwargs) for n in speeds])
+    return FERotor.from_ross(ross_rotor, args.speed, **kwargs)
 
 
 def label(args) -> str:
@@ -163,9 +183,29 @@ def label(args) -> str:
     return "_".join(parts)
 
 
+def one_member(rotor):
+    """`rotor`, or a stack's first member (its sizes, nodes and CLI-given scalars are every
+    member's)."""
+    if rotor.member_count is None:
+        return rotor
+    import jax
+
+    return jax.tree.map(lambda a: a[0], rotor)
+
+
 def describe(args, rotor) -> dict:
     """The FE rotor's entry of params.json: its file, the file's SHA-256, its size, its
     options and its reference speed."""
+    import jax
+
+    stacked = rotor.member_count is not None
+    # A stack (bearings that depend on speed): each member's reference speed.
+    omega_bar = (
+        [float(w) for w in jax.vmap(lambda member: member.omega_bar)(rotor)]
+        if stacked
+        else float(rotor.omega_bar)
+    )
+    rotor = one_member(rotor)
     return {
         "file": args.rotor,
         "sha256": args.rotor_sha256,
@@ -176,5 +216,5 @@ def describe(args, rotor) -> dict:
         "modes": rotor.modes,
         "imbalance": [list(item) for item in sorted(tuple(i) for i in args.imbalance or ())],
         "stator_offset": [float(v) for v in rotor.stator_offset],
-        "omega_bar": float(rotor.omega_bar),
+        "omega_bar": omega_bar,
     }

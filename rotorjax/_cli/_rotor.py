@@ -65,15 +65,16 @@ def overrides(args) -> dict[str, float]:
     return given
 
 
-def rotor(args, extra=None):
+def rotor(args, extra=None, speeds=None):
     """(RotorParams or FERotor, the user's overrides) from --preset (or --rotor and its
     options), --params and --set; `extra` are placeholders for a required value that a
-    sweep varies anyway."""
+    sweep varies anyway; `speeds`: a sweep's member speeds, where the control is the speed
+    (an FE rotor whose bearings depend on speed is then one model per member)."""
     from .. import presets
 
     given = overrides(args)
     if args.rotor is not None:
-        return fe_rotor(args, {**(extra or {}), **given}), given
+        return fe_rotor(args, {**(extra or {}), **given}, speeds), given
     fe = [name for name in FE_ONLY if getattr(args, name, None) is not None]
     if fe:
         flags = ", ".join("--" + name.replace("_", "-") for name in fe)

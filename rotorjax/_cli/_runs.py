@@ -166,8 +166,10 @@ def write_records(run: Run, **settings) -> Path:
         record["zeta"] = float(run.params.zeta)
     else:
         record["rotor"] = _fe.describe(args, run.params)
-        # The scalars the rotor has (a rigid stator's stator_* are None, left out).
-        values = {name: getattr(run.params, name) for name in fe_parameter_names()}
+        # The scalars the rotor has (a rigid stator's stator_* are None, left out); a
+        # stack's (bearings that depend on speed) are every member's alike.
+        rotor = _fe.one_member(run.params)
+        values = {name: getattr(rotor, name) for name in fe_parameter_names()}
         record["params"] = {k: float(v) for k, v in values.items() if v is not None}
     record["settings"] = settings
     arguments = {k: v for k, v in vars(args).items() if k not in NOT_RECORDED}

@@ -133,8 +133,12 @@ def _speed_and_varied(args) -> tuple[dict, str, set[str]]:
 def run(args) -> int:
     """Sweep the control over its values; write RUN/sweep.nc, the bifurcation diagram (and
     the cascade, with --spectra) and the run records; exit 1 where members failed."""
+    import numpy as np
+
     speed, varied, conflicts = _speed_and_varied(args)
-    params, given = rotor(args, extra=placeholders(args, [varied]))
+    values = np.linspace(args.start, args.stop, args.num)
+    speeds = values if args.param == "speed" else None
+    params, given = rotor(args, extra=placeholders(args, [varied]), speeds=speeds)
     try:  # a stator field of a rotor without a flexible stator: before any output exists
         check_sweep_control("--param", args.param, params)
     except ValueError as error:
@@ -150,12 +154,10 @@ def run(args) -> int:
     prepare(folder, args, OUTPUTS, store=True)
     use_every_core()
     import jax
-    import numpy as np
 
     use_agg()
     from .. import sweep
 
-    values = np.linspace(args.start, args.stop, args.num)
     settings = {"revolutions": args.revolutions, "keep": args.keep, "max_steps": args.max_steps}
     held = ", ".join(f"{k} = {v:g}" for k, v in speed.items())
     print(
