@@ -239,7 +239,8 @@ class FERotor(AbstractModel):
     **Analyses that accept it:** `simulate` (its `Response` holds the observed node's
     $(u_x, u_x', u_y, u_y')$; its `final_state` is the integrated state, $(q, q')$ or a
     reduced model's $(\eta, \eta')$, from which a later `simulate(..., x0=...)`
-    continues), `x0="equilibrium"`, `Response.at`, `sweep` (speed and the scalar fields),
+    continues), `x0="equilibrium"`, `Response.at`, `sweep` (speed and the scalar fields;
+    the speed of a `stack` of rotors, one per member),
     `lyapunov`, `classify`, `periodic_orbit`, `continuation` (in speed and the scalar
     fields), `identify` (both methods, `node=`), `save`/`load` and the figures of a
     `Response` or `Sweep`.

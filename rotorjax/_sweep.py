@@ -251,6 +251,8 @@ def sweep(
     - `params`: the base `RotorParams`, or an `FERotor` (or another model): every member
       equals it but for the control; the Poincare points are the model's observed node's
       (`FERotor.observed_at(node)` sweeps a bearing probe), `final_state` its whole state.
+      Or a stack of models, one per member (`FERotor.stack`: bearings that depend on
+      speed), swept over `"speed"` with one value per member.
     - `name`: the control: `"speed_ratio"` ($n/\bar\omega_n$), `"speed"` ($n$, rad/s), any
       `RotorParams` field (`"kxy"`, `"c"`, `"mu"`, `"kc"`, ...), or one of the paper's
       ratios `"kxx/kyy"` ($k_{xx}$ = value $\cdot k_{yy}$, $k_{yy}$ fixed; Figs. 19-20) and

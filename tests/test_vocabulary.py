@@ -124,6 +124,11 @@ VOCABULARY = {
         "tuple",
         (),
     ),
+    "rotors": Arg(
+        "FE rotors alike but for their values, one per member of a sweep of the speed "
+        "(FERotor.stack)",
+        None,
+    ),
     "stator_offset": Arg(
         "an FE rotor's stator centre (o_x, o_y) at rest (m), the clearance circle's centre",
         None,
