@@ -152,3 +152,50 @@ def test_bad_arguments(records):
         rj.identify(orbit, PARAMS, ("kc", "contact.alpha"), contact=rj.HardContact())
     with pytest.raises(TypeError, match="hard law"):
         rj.synthetic_orbit(PARAMS, 1.54, contact=rj.SmoothContact())
+
+
+# A short, cheap record where the two laws are told apart in the default suite: at c = 6000
+# the rotor settles within 60 revolutions on a rubbing period-1 orbit whose penetration
+# varies along the arc of contact, so kc g and kc g^1.5 give different orbits; at 0.3 %
+# noise the generating law's BIC is lower by about 60.
+SMALL = presets.symmetric(1, c=6000.0)
+SMALL_KC = {"linear": float(SMALL.kc), "hertz": float(SMALL.kc) * (0.1 * DELTA) ** -0.5}
+
+
+@pytest.fixture(scope="module")
+def small_comparisons():
+    guess = dataclasses.replace(SMALL, kc=2 * SMALL.kc, mu=SMALL.mu * 0 + 0.1)
+    out = {}
+    for name, law in LAWS.items():
+        truth = dataclasses.replace(SMALL, kc=SMALL.kc * 0 + SMALL_KC[name])
+        orbit = rj.synthetic_orbit(
+            truth,
+            1.54,
+            revolutions=60,
+            keep=3,
+            samples_per_revolution=32,
+            noise=0.003,
+            seed=3,
+            contact=law,
+        )
+        out[name] = rj.compare_contact_laws(
+            orbit, guess, laws=LAWS, method="periodic", starts=8, polish=1
+        )
+    return out
+
+
+@pytest.mark.parametrize("generating", list(LAWS))
+def test_a_short_record_ranks_the_generating_law_first(small_comparisons, generating):
+    """The fast sibling of `test_ranks_the_generating_law_first_and_recovers_it`: on a
+    3-revolution record of each law, the comparison ranks that law first by more than 10 in
+    BIC (strong evidence; measured 56 and 63), and its fit holds kc within 3 standard
+    errors of the truth and mu within 5 %."""
+    comparison = small_comparisons[generating]
+    other = next(name for name in LAWS if name != generating)
+    assert comparison.ranking == [generating, other], str(comparison)
+    assert comparison.best == generating, str(comparison)
+    fits = comparison.fits
+    assert fits[other].bic - fits[generating].bic > 10.0, str(comparison)
+    fit = fits[generating]
+    assert abs(fit.value("kc") - SMALL_KC[generating]) < 3 * float(fit.stderr["kc"])
+    assert fit.value("mu") == pytest.approx(float(SMALL.mu), rel=0.05)
