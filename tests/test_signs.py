@@ -250,7 +250,7 @@ FE_BASE = dict(
     C=FE_C,
     G=FE_G,
     **FE_RUB,
-    imbalance={0: (2e-4, 0.4), 1: (1e-4, 2.0)},
+    imbalance={0: (6e-4, 0.4), 1: (3e-4, 2.0)},
     g=9.81,
     offset=(0.3 * FE_DELTA, -0.2 * FE_DELTA),
 )
@@ -329,8 +329,8 @@ FE_EFFECTS = {
     "damping C (cross-coupled)": dict(C=None),
     "gyroscopic n G": dict(G=None),
     "gravity along -y on every mass": dict(g=0.0),
-    "imbalance at node 0 (phase 0.4)": dict(imbalance={1: (1e-4, 2.0)}),
-    "imbalance at node 1 (phase 2.0)": dict(imbalance={0: (2e-4, 0.4)}),
+    "imbalance at node 0 (phase 0.4)": dict(imbalance={1: (3e-4, 2.0)}),
+    "imbalance at node 1 (phase 2.0)": dict(imbalance={0: (6e-4, 0.4)}),
     "contact normal force at the rub node (node 1)": dict(kc=0.0),
     "Coulomb friction at the rub node": dict(mu=0.0),
     "stator offset (centre of the clearance circle)": dict(offset=(0.0, 0.0)),
@@ -406,3 +406,40 @@ def test_one_node_fe_fields_are_the_independent_integrators(case):
     for change in (dict(kc=0.0), dict(imbalance={}), dict(g=0.0)):
         got_without, expected_without = _fe_fields({**settings, **change}, states, FE_TAUS)
         _assert_term(got - got_without, expected - expected_without, f"{case}: {change}")
+
+
+def test_fe_static_start_is_the_weight_along_minus_y():
+    """`FERotor.initial_state` (the default start of `simulate`) solves K q = -g M e_y: the
+    oracle's `static_state`, and the rub node sags (u_y < 0)."""
+    model, reference = _fe_models(FE_BASE)
+    start = np.asarray(model.initial_state())
+    expected = _fe_oracle.static_state(reference)
+    np.testing.assert_allclose(start, expected, rtol=1e-12, atol=1e-15 * FE_DELTA)
+    assert start[reference.rub[1]] < 0
+
+
+@pytest.fixture(scope="module")
+def fe_response():
+    """Two revolutions of the two-node rotor (rub at node 1, offset stator) from rest."""
+    model, _ = _fe_models(FE_BASE)
+    return rj.simulate(
+        model, speed=FE_SPEED, revolutions=2, keep=2, samples_per_revolution=8, rtol=1e-10
+    )
+
+
+def test_fe_simulate_is_the_independent_integrators(fe_response):
+    """`simulate` of the FE rotor from its static deflection over two revolutions: the rub
+    node's columns (the `Response`'s, d/dtau) against the oracle's DOP853 in physical time,
+    and it rubs."""
+    model, reference = _fe_models(FE_BASE)
+    tau = _fe_oracle.tau_samples(2, 2, 8)
+    states, crossings = _fe_oracle.integrate(
+        reference, _fe_oracle.static_state(reference), tau / FE_SPEED
+    )
+    expected = _fe_oracle.node_columns(reference, states, FE_RUB["rub_node"])
+    got = np.asarray(fe_response.check().waveform)
+    error = np.abs(got - expected).max() / FE_DELTA
+    # rtol 1e-10 over two revolutions with six contact crossings: measured 1.4e-9 delta;
+    # bound 1e-6 delta (a start sagging the wrong way is off by its sag, ~0.5 delta).
+    assert error < 1e-6, error
+    assert len(crossings) > 0
