@@ -478,6 +478,12 @@ class FERotor(AbstractModel):
         object.__setattr__(observed, "probe_node", node)
         return observed
 
+    @property
+    def observes_rub(self) -> bool:
+        """Whether the observed node (`probe_node`) is the rub node: then the observed
+        radius over `delta` says where the rotor is in contact."""
+        return self.probe_node is None or self.probe_node == self.rub_node
+
     def node_output(self, states, node: int) -> State:
         """Node `node`'s $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`)."""
         n = self.coordinates

@@ -132,6 +132,11 @@ class RotorParams(eqx.Module):
                 )
 
     @property
+    def observes_rub(self) -> bool:
+        """Whether the observed output is the rub's (the disc: always, one node)."""
+        return True
+
+    @property
     def omega_xx(self) -> Scalar:
         r"""$\omega_{xx} = \sqrt{k_{xx}/m}$ (rad/s), Eqs. (12)-(13)."""
         return jnp.sqrt(self.kxx / self.m)

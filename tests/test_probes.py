@@ -306,3 +306,23 @@ def test_figures_accept_an_orbit_and_a_fit(tmp_path):
     # The Poincaré panel holds one point a keyphasor pulse.
     assert sum(len(line.get_xdata()) for line in fig.axes[3].get_lines()) == len(orbit.poincare)
     fig.savefig(tmp_path / "orbit.png")
+
+
+def test_misread_probe_angles_fail_without_shooting(tmp_path):
+    """Issue 34 item 10: an `Orbit.to_csv` record (x, y at 0 and 90 degrees) read as probes
+    at 45 and 135 degrees turns the orbit 45 degrees against gravity and the keyphasor.
+    The record still repeats, so `"auto"` fits it steadily; the fit misses the orbit out
+    of contact too, where no contact parameter acts, so the global multiple-shooting
+    search (before: 70 % of a 371 s run) is not run and the reason names the probe angles."""
+    params = rj.presets.symmetric(1, c=4820.0)
+    record = rj.synthetic_orbit(
+        params, 1.54, revolutions=46, keep=6, samples_per_revolution=32, noise=0.01, seed=1
+    )
+    path = tmp_path / "orbit.csv"
+    record.to_csv(path)
+    misread = rj.Orbit.from_csv(path, probes={"x": 45.0, "y": 135.0}, speed=record.speed)
+    fit = rj.identify(misread, params, search="guess", max_iterations=20, progress=False)
+    assert not bool(fit.success)
+    assert fit.method == "periodic" and fit.period > 0
+    assert "multiple shooting not run" in fit.reason and "probe angles" in fit.reason
+    assert fit.misfit_ratio > fit.misfit_threshold

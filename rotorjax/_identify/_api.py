@@ -66,6 +66,7 @@ from ._verdict import (
     SIGNIFICANCE,
     consistent,
     diagnosis,
+    free_flight_verdict,
     implausibilities,
     information_criteria,
     misfit_verdict,
@@ -117,7 +118,9 @@ def identify(
        through the fixed point, profile-likelihood intervals), the search widened once
        when its best minimum is inconsistent with the noise;
     3. `method="shooting"`, or `"auto"` on a record that is not periodic or whose
-       periodic fit stays inconsistent with the noise: multiple shooting
+       periodic fit stays inconsistent with the noise (but not where it misses the
+       record out of contact too, `_free_flight_note`: a wrong fixed input, which the
+       reason names): multiple shooting
        (`fit_shooting`, `_shooting`); under `"auto"` the fit with the lower
        full-record misfit is kept (the shooting fit's parameters evaluated by the
        steady-state model over the whole record, no window state free), and the reason
@@ -226,8 +229,9 @@ def identify(
     noise, period = _noise_and_period(orbit, guess, run)
     run = dataclasses.replace(run, estimate=_estimate(orbit, guess, fit, run))
     with tqdm(desc="identify", unit="step", disable=not progress, leave=False) as bar:
-        steady, shooting = _fit_methods(orbit, guess, fit, period, noise, run, bar)
+        steady, shooting, skipped = _fit_methods(orbit, guess, fit, period, noise, run, bar)
     outcome, note = choose(steady, shooting, orbit, guess, fit, period, run)
+    note = "; ".join(n for n in (note, skipped) if n)
     outcome = _with_profiles(outcome, orbit, noise)
     return _finish(orbit, guess, fit, outcome, noise, note, time.perf_counter() - start_time)
 
@@ -457,8 +461,10 @@ def _estimate(orbit, guess, fit, run: Run) -> dict:
 
 def _fit_methods(orbit, guess, fit, period, noise, run: Run, bar):
     """The periodic fit (a periodic record, Levenberg-Marquardt), widened once when
-    inconsistent with the noise; then multiple shooting where asked for or needed.
-    Returns (periodic outcome or None, shooting outcome or None)."""
+    inconsistent with the noise; then multiple shooting where asked for or needed, not
+    under `"auto"` where the periodic fit misses the record out of contact
+    (`_free_flight_note`). Returns (periodic outcome or None, shooting outcome or None,
+    the note saying why shooting was not run, or '')."""
     run = dataclasses.replace(run, bar=bar)
     steady = shooting = None
     if period and run.optimizer is None:
@@ -468,8 +474,34 @@ def _fit_methods(orbit, guess, fit, period, noise, run: Run, bar):
     if run.method == "shooting" or (
         run.method == "auto" and (steady is None or not consistent(steady, orbit, noise))
     ):
+        hopeless = _free_flight_note(steady, orbit, guess, noise) if run.method == "auto" else ""
+        if hopeless:
+            return steady, None, hopeless
         shooting = fit_shooting(orbit, guess, fit, run)
-    return steady, shooting
+    return steady, shooting, ""
+
+
+def _free_flight_note(steady, orbit, guess, noise: float) -> str:
+    """Why `"auto"` does not shoot a periodic record whose periodic fit misses it out of
+    contact too ('' when it shoots): there the equations of motion hold no contact
+    parameter, so the misfit is a wrong fixed input, which window states cannot mend (the
+    shooting fit's parameters would be judged by the periodic orbit over the whole record,
+    `choose`). The test is `free_flight_verdict` at `SIGNIFICANCE`; it reads the observed
+    radius as the rub's, so it is taken only where the record is of the rub node."""
+    if steady is None or not guess.observes_rub:
+        return ""
+    verdict = free_flight_verdict(steady, orbit, noise)
+    if verdict is None or not verdict["ratio"] > verdict["threshold"]:
+        return ""
+    return (
+        f"multiple shooting not run: the record repeats (period {steady.period}) and the "
+        f"periodic fit misses it out of contact too (rms {verdict['rms']:.3g} delta over "
+        f"{verdict['samples']} samples clear of the stator, misfit / noise "
+        f"{verdict['ratio']:.3g} > {verdict['threshold']:.3g}), where no contact parameter "
+        "acts: a wrong fixed input, likely the probe angles (the orbit turned against "
+        "gravity and the keyphasor), the units, the speed, the imbalance phase (fit "
+        "imbalance_phase) or delta"
+    )
 
 
 def _with_profiles(outcome: Outcome, orbit, noise: float) -> Outcome:
