@@ -312,8 +312,9 @@ def test_misread_probe_angles_fail_without_shooting(tmp_path):
     """Issue 34 item 10: an `Orbit.to_csv` record (x, y at 0 and 90 degrees) read as probes
     at 45 and 135 degrees turns the orbit 45 degrees against gravity and the keyphasor.
     The record still repeats, so `"auto"` fits it steadily; the fit misses the orbit out
-    of contact too, where no contact parameter acts, so the global multiple-shooting
-    search (before: 70 % of a 371 s run) is not run and the reason names the probe angles."""
+    of contact with any state (the free-flight test), where no contact parameter acts, so the
+    multiple-shooting search (before: 70 % of a 371 s run; with `search="global"` the
+    widened search too) is not run and the reason names the probe angles."""
     params = rj.presets.symmetric(1, c=4820.0)
     record = rj.synthetic_orbit(
         params, 1.54, revolutions=46, keep=6, samples_per_revolution=32, noise=0.01, seed=1
@@ -324,5 +325,6 @@ def test_misread_probe_angles_fail_without_shooting(tmp_path):
     fit = rj.identify(misread, params, search="guess", max_iterations=20, progress=False)
     assert not bool(fit.success)
     assert fit.method == "periodic" and fit.period > 0
-    assert "multiple shooting not run" in fit.reason and "probe angles" in fit.reason
+    assert "multiple shooting not run" in fit.reason
+    assert "probe angles" in fit.reason and "out of contact" in fit.reason
     assert fit.misfit_ratio > fit.misfit_threshold

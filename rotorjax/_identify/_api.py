@@ -55,6 +55,7 @@ from .._results import RESULTS
 from .._solve import default_solver
 from ._estimate import contact_exponent, equation_error_estimate
 from ._fit import Fit
+from ._free_flight import free_flight_verdict
 from ._methods import better, choose, fit_periodic, fit_shooting
 from ._profiles import interval_from_profile
 from ._record import check_record, period_note
@@ -62,17 +63,19 @@ from ._run import Outcome, Run
 from ._shooting import MultipleShooting, shooting_problem, shooting_windows
 from ._steady import PERIOD_LONGEST, record_period
 from ._unknowns import NUISANCE, check_fit, is_log, unknown_labels
+
 from ._verdict import (
     SIGNIFICANCE,
     consistent,
     diagnosis,
-    free_flight_verdict,
     implausibilities,
     information_criteria,
     misfit_verdict,
     noise_level,
 )
 
+# The fields of the contact law (with its own, `contact.*`): the free flight holds none.
+CONTACT_FIELDS = ("kc", "mu")
 # The methods `identify` can use, and its search strategies.
 METHODS = ("auto", "periodic", "shooting")
 SEARCHES = ("global", "equation_error", "guess")
@@ -118,9 +121,9 @@ def identify(
        through the fixed point, profile-likelihood intervals), the search widened once
        when its best minimum is inconsistent with the noise;
     3. `method="shooting"`, or `"auto"` on a record that is not periodic or whose
-       periodic fit stays inconsistent with the noise (but not where it misses the
-       record out of contact too, `_free_flight_note`: a wrong fixed input, which the
-       reason names): multiple shooting
+       periodic fit stays inconsistent with the noise (but not where the rotor cannot
+       follow the record out of contact with any state, `_free_flight`: a wrong fixed
+       input, which the reason names): multiple shooting
        (`fit_shooting`, `_shooting`); under `"auto"` the fit with the lower
        full-record misfit is kept (the shooting fit's parameters evaluated by the
        steady-state model over the whole record, no window state free), and the reason
@@ -461,46 +464,54 @@ def _estimate(orbit, guess, fit, run: Run) -> dict:
 
 def _fit_methods(orbit, guess, fit, period, noise, run: Run, bar):
     """The periodic fit (a periodic record, Levenberg-Marquardt), widened once when
-    inconsistent with the noise; then multiple shooting where asked for or needed, not
-    under `"auto"` where the periodic fit misses the record out of contact
-    (`_free_flight_note`). Returns (periodic outcome or None, shooting outcome or None,
-    the note saying why shooting was not run, or '')."""
+    inconsistent with the noise; then multiple shooting where asked for or needed. Under
+    `"auto"`, a periodic fit inconsistent with the noise whose rotor cannot follow the
+    record out of contact either (`free_flight_verdict`) ends the search: where only the
+    contact law's parameters are fitted, which the free flight does not hold, before the
+    widened search; otherwise before the shooting. Returns (periodic outcome or None,
+    shooting outcome or None, the note saying why the search ended early, or '')."""
     run = dataclasses.replace(run, bar=bar)
     steady = shooting = None
+    auto = run.method == "auto"
     if period and run.optimizer is None:
         steady = fit_periodic(orbit, guess, fit, period, run)
+        if auto and all(name in CONTACT_FIELDS or name.startswith("contact.") for name in fit):
+            widened = "the widened search and " if run.search == "global" else ""
+            note = _free_flight_note(steady, orbit, noise, widened + "multiple shooting")
+            if note:
+                return steady, None, note
         if not consistent(steady, orbit, noise) and run.search == "global":
             steady = better(steady, fit_periodic(orbit, guess, fit, period, run, wide=True))
+        if auto:
+            note = _free_flight_note(steady, orbit, noise, "multiple shooting")
+            if note:
+                return steady, None, note
     if run.method == "shooting" or (
-        run.method == "auto" and (steady is None or not consistent(steady, orbit, noise))
+        auto and (steady is None or not consistent(steady, orbit, noise))
     ):
-        hopeless = _free_flight_note(steady, orbit, guess, noise) if run.method == "auto" else ""
-        if hopeless:
-            return steady, None, hopeless
         shooting = fit_shooting(orbit, guess, fit, run)
     return steady, shooting, ""
 
 
-def _free_flight_note(steady, orbit, guess, noise: float) -> str:
-    """Why `"auto"` does not shoot a periodic record whose periodic fit misses it out of
-    contact too ('' when it shoots): there the equations of motion hold no contact
-    parameter, so the misfit is a wrong fixed input, which window states cannot mend (the
-    shooting fit's parameters would be judged by the periodic orbit over the whole record,
-    `choose`). The test is `free_flight_verdict` at `SIGNIFICANCE`; it reads the observed
-    radius as the rub's, so it is taken only where the record is of the rub node."""
-    if steady is None or not guess.observes_rub:
+def _free_flight_note(steady: Outcome, orbit, noise: float, skipped: str) -> str:
+    """Why the search ends at the periodic fit `steady` ('' where it goes on): the fit is
+    inconsistent with the noise and its rotor cannot follow the record's arcs clear of the
+    stator with any state (`free_flight_verdict`: no contact parameter, no window state
+    mends that); `skipped` names what is not run."""
+    if consistent(steady, orbit, noise):
         return ""
-    verdict = free_flight_verdict(steady, orbit, noise)
+    verdict = free_flight_verdict(orbit, steady.params, steady.phase, steady.offset, noise)
     if verdict is None or not verdict["ratio"] > verdict["threshold"]:
         return ""
     return (
-        f"multiple shooting not run: the record repeats (period {steady.period}) and the "
-        f"periodic fit misses it out of contact too (rms {verdict['rms']:.3g} delta over "
-        f"{verdict['samples']} samples clear of the stator, misfit / noise "
-        f"{verdict['ratio']:.3g} > {verdict['threshold']:.3g}), where no contact parameter "
-        "acts: a wrong fixed input, likely the probe angles (the orbit turned against "
-        "gravity and the keyphasor), the units, the speed, the imbalance phase (fit "
-        "imbalance_phase) or delta"
+        f"{skipped} not run: the record repeats (period {steady.period}) but the "
+        f"rotor cannot follow it out of contact, with any state: on its {verdict['arcs']} "
+        f"arcs clear of the stator ({verdict['samples']} samples) the free motion's best "
+        f"rms misfit is {verdict['rms']:.3g} delta, misfit / noise {verdict['ratio']:.3g} > "
+        f"{verdict['threshold']:.3g} (the {1 - SIGNIFICANCE:.1%} quantile for a right "
+        "model), and there no contact parameter acts: a wrong fixed input, likely the probe "
+        "angles (a record turned against gravity and the keyphasor), the units, the speed, "
+        "the imbalance phase (fit imbalance_phase) or the rotor's own parameters"
     )
 
 

@@ -87,8 +87,6 @@ NOISE_DIFFERENCE_ORDER = 6
 SIGNIFICANCE = 1e-3
 # White-noise records simulated for the null distribution of the misfit ratio.
 NULL_RECORDS = 256
-# Fewer samples out of contact than this do not test the free flight (`free_flight_verdict`).
-MIN_FREE_SAMPLES = 16
 # Misfit the model itself may leave on exact data (in delta): 2.5x the largest bias of the
 # final smoothed law, 3 w delta / 16 at w = 0.002, so that a noise-free fit is never flagged.
 MISFIT_FLOOR = 1e-3
@@ -317,38 +315,6 @@ def misfit_verdict(outcome, orbit, noise: float) -> dict:
     floor = _floor(outcome)
     threshold = base * math.sqrt(1.0 + (floor / noise) ** 2) if noise > 0 else math.inf
     return {"ratio": ratio, "threshold": threshold, "base": base}
-
-
-def free_flight_verdict(outcome, orbit, noise: float) -> dict | None:
-    r"""The misfit test (`misfit_verdict`) restricted to the samples where the fitted orbit
-    is out of contact (radius at most delta), where the equations of motion hold none of
-    the contact law's parameters: `ratio`, `threshold` (at `SIGNIFICANCE`), `rms` (delta)
-    and `samples`. None where the fit has no finite residuals or fewer than
-    `MIN_FREE_SAMPLES` samples are out of contact (a full annular rub).
-
-    The statistic is the whole fit's, $T$ of the $2m$ residuals of the $m$ free samples
-    with the fit's $k$ unknowns charged to them (which only makes the test more lenient),
-    against $T^*$ for $2m$ residuals and the model's floor: for a right model the free
-    samples' residuals are the probe noise, so it is flagged with probability at most
-    $lpha$ = `SIGNIFICANCE`."""
-    if outcome.residual is None or not math.isfinite(outcome.rss):
-        return None
-    free = np.asarray(outcome.radius) <= 1.0
-    samples = int(free.sum())
-    if samples < MIN_FREE_SAMPLES:
-        return None
-    residual = np.asarray(outcome.residual)[free]
-    rss = float(np.sum(residual * residual))
-    n, k = 2 * samples, min(outcome.unknowns, 2 * samples - 1)
-    base = misfit_threshold(np.asarray(orbit.t).size, n, k)
-    floor = _floor(outcome)
-    threshold = base * math.sqrt(1.0 + (floor / noise) ** 2) if noise > 0 else math.inf
-    return {
-        "ratio": misfit_ratio(rss, n, k, noise),
-        "threshold": threshold,
-        "rms": math.sqrt(rss / n),
-        "samples": samples,
-    }
 
 
 def consistent(outcome, orbit, noise: float) -> bool:
