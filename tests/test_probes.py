@@ -308,20 +308,52 @@ def test_figures_accept_an_orbit_and_a_fit(tmp_path):
     fig.savefig(tmp_path / "orbit.png")
 
 
-def test_misread_probe_angles_fail_without_shooting(tmp_path):
+@pytest.fixture(scope="module")
+def sym1_records():
+    """`sym1` (c = 4820) at 1.54 omega_bar, period 2, 6 revolutions at 32 samples: exact
+    and at 1 % noise."""
+    params = rj.presets.symmetric(1, c=4820.0)
+    options = dict(revolutions=46, keep=6, samples_per_revolution=32, seed=1)
+    exact = rj.synthetic_orbit(params, 1.54, noise=0.0, **options)
+    noisy = rj.synthetic_orbit(params, 1.54, noise=0.01, **options)
+    return params, exact, noisy
+
+
+def _read_at(orbit, angles, path):
+    """`orbit` written by `to_csv` and read back as probes at `angles` (degrees)."""
+    orbit.to_csv(path)
+    return rj.Orbit.from_csv(path, probes=dict(zip("xy", angles)), speed=orbit.speed)
+
+
+def test_free_flight_test_against_the_integrator(sym1_records, tmp_path):
+    """The free-flight test's closed form (each arc clear of the stator: the matrix
+    exponential of the free rotor's linear field from a free state, plus its steady
+    response to the imbalance and gravity) against the integrated record: an exact record
+    is followed to 1e-9 delta; at 1 % noise the record passes the test, and read at probe
+    angles 45 degrees off it fails it."""
+    from rotorjax._identify._free_flight import free_flight_verdict
+    from rotorjax._identify._verdict import noise_level
+
+    params, exact, noisy = sym1_records
+    delta = float(params.delta)
+    verdict = free_flight_verdict(exact, params, 0.0, (0.0, 0.0), noise_level(exact, delta))
+    assert verdict["arcs"] >= 4 and verdict["rms"] < 1e-9
+    right = free_flight_verdict(noisy, params, 0.0, (0.0, 0.0), noise_level(noisy, delta))
+    assert right["ratio"] < right["threshold"]
+    misread = _read_at(noisy, (45.0, 135.0), tmp_path / "orbit.csv")
+    wrong = free_flight_verdict(misread, params, 0.0, (0.0, 0.0), noise_level(misread, delta))
+    assert wrong["ratio"] > wrong["threshold"]
+
+
+def test_misread_probe_angles_fail_without_shooting(sym1_records, tmp_path):
     """Issue 34 item 10: an `Orbit.to_csv` record (x, y at 0 and 90 degrees) read as probes
     at 45 and 135 degrees turns the orbit 45 degrees against gravity and the keyphasor.
     The record still repeats, so `"auto"` fits it steadily; the fit misses the orbit out
     of contact with any state (the free-flight test), where no contact parameter acts, so the
     multiple-shooting search (before: 70 % of a 371 s run; with `search="global"` the
     widened search too) is not run and the reason names the probe angles."""
-    params = rj.presets.symmetric(1, c=4820.0)
-    record = rj.synthetic_orbit(
-        params, 1.54, revolutions=46, keep=6, samples_per_revolution=32, noise=0.01, seed=1
-    )
-    path = tmp_path / "orbit.csv"
-    record.to_csv(path)
-    misread = rj.Orbit.from_csv(path, probes={"x": 45.0, "y": 135.0}, speed=record.speed)
+    params, _, record = sym1_records
+    misread = _read_at(record, (45.0, 135.0), tmp_path / "orbit.csv")
     fit = rj.identify(misread, params, search="guess", max_iterations=20, progress=False)
     assert not bool(fit.success)
     assert fit.method == "periodic" and fit.period > 0

@@ -17,7 +17,9 @@ the noise after a widened search; with both fits it keeps the one whose paramete
 the lower misfit over the whole record (the shooting fit's evaluated by the periodic
 orbit, no window state free) and says which. (It does not shoot a periodic record whose
 steady fit is consistent with the noise: nothing is left for the window states to
-explain, and shooting would fit every window state besides.)
+explain, and shooting would fit every window state besides; nor one whose rotor cannot
+follow the record's arcs clear of the stator with any state, `_free_flight`: no window
+state mends a wrong fixed input.)
 
 **Nuisances.** `"imbalance_phase"` rotates the forcing (`VectorField(imbalance_phase=)`,
 the direction at the keyphasor pulse); `"probe_offset"` is subtracted from the measured
