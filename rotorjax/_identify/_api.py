@@ -17,7 +17,9 @@ the noise after a widened search; with both fits it keeps the one whose paramete
 the lower misfit over the whole record (the shooting fit's evaluated by the periodic
 orbit, no window state free) and says which. (It does not shoot a periodic record whose
 steady fit is consistent with the noise: nothing is left for the window states to
-explain, and shooting would fit every window state besides.)
+explain, and shooting would fit every window state besides; nor one whose rotor cannot
+follow the record's arcs clear of the stator with any state, `_free_flight`: no window
+state mends a wrong fixed input.)
 
 **Nuisances.** `"imbalance_phase"` rotates the forcing (`VectorField(imbalance_phase=)`,
 the direction at the keyphasor pulse); `"probe_offset"` is subtracted from the measured
@@ -57,6 +59,7 @@ from .._solve import default_solver
 from .._vector_field import as_model
 from ._estimate import contact_exponent, equation_error_estimate
 from ._fit import Fit
+from ._free_flight import free_flight_verdict
 from ._methods import better, choose, fit_periodic, fit_shooting
 from ._profiles import interval_from_profile
 from ._record import check_record, period_note
@@ -64,6 +67,7 @@ from ._run import Outcome, Run
 from ._shooting import MultipleShooting, shooting_problem, shooting_windows
 from ._steady import PERIOD_LONGEST, record_period
 from ._unknowns import NUISANCE, check_fit, is_log, unknown_labels
+
 from ._verdict import (
     SIGNIFICANCE,
     consistent,
@@ -74,6 +78,8 @@ from ._verdict import (
     noise_level,
 )
 
+# The fields of the contact law (with its own, `contact.*`): the free flight holds none.
+CONTACT_FIELDS = ("kc", "mu")
 # The methods `identify` can use, and its search strategies.
 METHODS = ("auto", "periodic", "shooting")
 SEARCHES = ("global", "equation_error", "guess")
@@ -119,7 +125,9 @@ def identify(
        through the fixed point, profile-likelihood intervals), the search widened once
        when its best minimum is inconsistent with the noise;
     3. `method="shooting"`, or `"auto"` on a record that is not periodic or whose
-       periodic fit stays inconsistent with the noise: multiple shooting
+       periodic fit stays inconsistent with the noise (but not where the rotor cannot
+       follow the record out of contact with any state, `_free_flight`: a wrong fixed
+       input, which the reason names): multiple shooting
        (`fit_shooting`, `_shooting`); under `"auto"` the fit with the lower
        full-record misfit is kept (the shooting fit's parameters evaluated by the
        steady-state model over the whole record, no window state free), and the reason
@@ -230,8 +238,9 @@ def identify(
     noise, period = _noise_and_period(orbit, guess, run)
     run = dataclasses.replace(run, estimate=_estimate(orbit, guess, fit, run))
     with tqdm(desc="identify", unit="step", disable=not progress, leave=False) as bar:
-        steady, shooting = _fit_methods(orbit, guess, fit, period, noise, run, bar)
+        steady, shooting, skipped = _fit_methods(orbit, guess, fit, period, noise, run, bar)
     outcome, note = choose(steady, shooting, orbit, guess, fit, period, run)
+    note = "; ".join(n for n in (note, skipped) if n)
     outcome = _with_profiles(outcome, orbit, noise)
     return _finish(orbit, guess, fit, outcome, noise, note, time.perf_counter() - start_time)
 
@@ -481,19 +490,55 @@ def _estimate(orbit, guess, fit, run: Run) -> dict:
 
 def _fit_methods(orbit, guess, fit, period, noise, run: Run, bar):
     """The periodic fit (a periodic record, Levenberg-Marquardt), widened once when
-    inconsistent with the noise; then multiple shooting where asked for or needed.
-    Returns (periodic outcome or None, shooting outcome or None)."""
+    inconsistent with the noise; then multiple shooting where asked for or needed. Under
+    `"auto"`, a periodic fit inconsistent with the noise whose rotor cannot follow the
+    record out of contact either (`free_flight_verdict`) ends the search: where only the
+    contact law's parameters are fitted, which the free flight does not hold, before the
+    widened search; otherwise before the shooting. Returns (periodic outcome or None,
+    shooting outcome or None, the note saying why the search ended early, or '')."""
     run = dataclasses.replace(run, bar=bar)
     steady = shooting = None
+    auto = run.method == "auto"
     if period and run.optimizer is None:
         steady = fit_periodic(orbit, guess, fit, period, run)
+        if auto and all(name in CONTACT_FIELDS or name.startswith("contact.") for name in fit):
+            widened = "the widened search and " if run.search == "global" else ""
+            note = _free_flight_note(steady, orbit, noise, widened + "multiple shooting")
+            if note:
+                return steady, None, note
         if not consistent(steady, orbit, noise) and run.search == "global":
             steady = better(steady, fit_periodic(orbit, guess, fit, period, run, wide=True))
+        if auto:
+            note = _free_flight_note(steady, orbit, noise, "multiple shooting")
+            if note:
+                return steady, None, note
     if run.method == "shooting" or (
-        run.method == "auto" and (steady is None or not consistent(steady, orbit, noise))
+        auto and (steady is None or not consistent(steady, orbit, noise))
     ):
         shooting = fit_shooting(orbit, guess, fit, run)
-    return steady, shooting
+    return steady, shooting, ""
+
+
+def _free_flight_note(steady: Outcome, orbit, noise: float, skipped: str) -> str:
+    """Why the search ends at the periodic fit `steady` ('' where it goes on): the fit is
+    inconsistent with the noise and its rotor cannot follow the record's arcs clear of the
+    stator with any state (`free_flight_verdict`: no contact parameter, no window state
+    mends that); `skipped` names what is not run."""
+    if consistent(steady, orbit, noise):
+        return ""
+    verdict = free_flight_verdict(orbit, steady.params, steady.phase, steady.offset, noise)
+    if verdict is None or not verdict["ratio"] > verdict["threshold"]:
+        return ""
+    return (
+        f"{skipped} not run: the record repeats (period {steady.period}) but the "
+        f"rotor cannot follow it out of contact, with any state: on its {verdict['arcs']} "
+        f"arcs clear of the stator ({verdict['samples']} samples) the free motion's best "
+        f"rms misfit is {verdict['rms']:.3g} delta, misfit / noise {verdict['ratio']:.3g} > "
+        f"{verdict['threshold']:.3g} (the {1 - SIGNIFICANCE:.1%} quantile for a right "
+        "model), and there no contact parameter acts: a wrong fixed input, likely the probe "
+        "angles (a record turned against gravity and the keyphasor), the units, the speed, "
+        "the imbalance phase (fit imbalance_phase) or the rotor's own parameters"
+    )
 
 
 def _with_profiles(outcome: Outcome, orbit, noise: float) -> Outcome:

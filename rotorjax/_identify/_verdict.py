@@ -298,16 +298,21 @@ def implausibilities(fit, params, stderr, intervals, x, box, window_rms, contact
     return problems
 
 
+def _floor(outcome) -> float:
+    """The misfit the method's model leaves on exact data (delta)."""
+    if outcome.method == "periodic" or outcome.widths[-1] == 0.0:
+        return STEADY_FLOOR
+    return MISFIT_FLOOR
+
+
 def misfit_verdict(outcome, orbit, noise: float) -> dict:
     """The misfit ratio and its threshold (`_verdict`), the model's floor allowed for:
     the threshold is $T^*\\sqrt{1 + (floor/\\hat\\sigma)^2}$, so that on a noise-free
     record the misfit is judged against the model's own error."""
-    floor = STEADY_FLOOR if outcome.method == "periodic" else MISFIT_FLOOR
-    if outcome.widths[-1] == 0.0 and outcome.method == "shooting":
-        floor = STEADY_FLOOR
     n, k = outcome.n_residuals, outcome.unknowns
     ratio = misfit_ratio(outcome.rss, n, k, noise) if math.isfinite(outcome.rss) else math.inf
     base = misfit_threshold(np.asarray(orbit.t).size, n, k)
+    floor = _floor(outcome)
     threshold = base * math.sqrt(1.0 + (floor / noise) ** 2) if noise > 0 else math.inf
     return {"ratio": ratio, "threshold": threshold, "base": base}
 
