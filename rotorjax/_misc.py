@@ -165,6 +165,9 @@ def resolve_model_state(model, x0, caller: str) -> State:
                 f"{caller}: the default start, the static deflection K q = f_g, is undefined: "
                 f"the stiffness matrix K is singular; pass x0 (a state (q, q') of shape ({size},))"
             )
+        # A K that the supports do not make positive definite has no stable static
+        # deflection either (an indefinite K solves K q = f_g, to a point it falls from).
+        model.check_reference_frequency(caller)
         return state
     if isinstance(x0, str):
         raise ValueError(

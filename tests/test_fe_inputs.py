@@ -188,6 +188,18 @@ def test_a_k_that_is_not_positive_definite_is_refused_for_a_speed_ratio(stiffnes
         assert error.value.name == "K"
 
 
+def test_an_indefinite_k_has_no_default_start():
+    """At a speed in rad/s (no omega_bar needed) the default start, the static deflection,
+    is refused for an indefinite K, which solves K q = f_g to an unstable point (before:
+    simulated from it, diverged); with x0 given the rotor is integrated."""
+    stiffness, value = UNSUPPORTED["indefinite"]
+    rotor = rj.FERotor(M, stiffness, **RUB, imbalance={0: (M_E, 0.0)})
+    words = f"simulate: K must be positive definite .* is {value}.*static deflection"
+    with pytest.raises(ValueError, match=words) as error:
+        rj.simulate(rotor, speed=SPEED, revolutions=2, keep=1)
+    assert error.value.name == "K"
+
+
 def test_a_failed_fe_solve_names_the_fe_fields_not_the_two_dof_ones(linear_end):
     """A traced-style invalid value (delta < 0 set past the constructor, as jit or grad
     would carry it): the Response's reason is the FERotor's ranges. Same settings as
