@@ -43,7 +43,7 @@ from ._params import RotorParams
 from ._results import RESULTS, AbstractCodedResult
 from ._settings import Integration, integration
 from ._solve import TWO_PI, flow_map, simulate
-from ._vector_field import AbstractModel, as_model
+from ._vector_field import AbstractModel, as_model, each_omega_bar
 
 Monodromy = Float[Array, "size size"]
 Multipliers = Complex[Array, " size"]
@@ -213,8 +213,9 @@ class PeriodicOrbit(AbstractCodedResult, AbstractSavable):
 
     @property
     def speed_ratio(self) -> Scalar:
-        r"""$n / \bar\omega_n$."""
-        return self.speed / self.params.omega_bar
+        r"""$n / \bar\omega_n$, each member's against its own model's $\bar\omega_n$ when
+        the result is batched (`jax.vmap`)."""
+        return self.speed / each_omega_bar(self.params, jnp.shape(self.speed))
 
     outcomes = (
         RESULTS.successful,

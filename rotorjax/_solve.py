@@ -76,6 +76,7 @@ from ._vector_field import (
     as_model,
     divergence_bound as divergence_bound,
     each_member,
+    each_omega_bar,
 )
 
 TWO_PI = 2.0 * math.pi
@@ -247,8 +248,9 @@ class Response(AbstractCodedResult, AbstractSavable):
 
     @property
     def speed_ratio(self) -> Scalar:
-        r"""$n / \bar\omega_n$."""
-        return self.speed / self.params.omega_bar
+        r"""$n / \bar\omega_n$, each member's against its own model's $\bar\omega_n$ when
+        the result is batched (`jax.vmap`)."""
+        return self.speed / each_omega_bar(self.params, jnp.shape(self.speed))
 
     def at(self, node: int) -> "Response":
         """This response observed at `node`: the same solve, whose `waveform` and `poincare`

@@ -15,7 +15,7 @@ from ._lyapunov import EXPONENT_OUTCOMES
 from ._params import RotorParams
 from ._results import AbstractCodedResult
 from ._solve import Response, solve_reasons
-from ._vector_field import AbstractModel, each_member
+from ._vector_field import AbstractModel, each_omega_bar
 
 
 class Sweep(AbstractCodedResult, AbstractSavable):
@@ -98,7 +98,7 @@ class Sweep(AbstractCodedResult, AbstractSavable):
     def omega_bar(self) -> Float[Array, " batch"]:
         r"""The reference frequency $\bar\omega_n$ (rad/s) of each member's model, shape
         `shape` (a varied stiffness or mass moves it)."""
-        return each_member(self.params, self.shape, lambda model: model.omega_bar)
+        return each_omega_bar(self.params, self.shape)
 
     @property
     def speed_ratio(self) -> Float[Array, " batch"]:

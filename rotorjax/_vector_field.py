@@ -319,3 +319,10 @@ def each_member(params, shape: tuple[int, ...], quantity):
     flat = jax.tree.map(lambda a: jnp.reshape(a, (size,) + jnp.shape(a)[len(shape) :]), params)
     values = jax.vmap(lambda member: quantity(as_model(member)))(flat)
     return jnp.reshape(values, shape)
+
+
+def each_omega_bar(params, shape: tuple[int, ...]):
+    r"""The reference frequency $\bar\omega_n$ (rad/s) of each member's model, shape
+    `shape` (`each_member` of `omega_bar`): what a batched result's `speed_ratio` divides
+    by."""
+    return each_member(params, shape, lambda model: model.omega_bar)

@@ -6,6 +6,8 @@ divergence bound of 100 clearances (no gravity, so no static deflection)."""
 
 import math
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
@@ -36,6 +38,16 @@ def test_a_swept_fe_rotor_reports_each_members_failure(swept):
     assert swept.reason[1].endswith(f"here the bound is {100 * DELTA:.4g} m")
     with pytest.raises(RuntimeError, match=r"1 of 2 sweep members failed, first #1 \(speed = 316"):
         swept.check()
+
+
+def test_a_batched_fe_response_reports_each_members_speed_ratio():
+    """`jax.vmap` of `simulate` over the speed gives a Response batched like a sweep's: its
+    speed ratio is each member's speed over its own omega_bar (it raised a TypeError from
+    the batch's eigenvalues)."""
+    responses = jax.vmap(lambda n: rj.simulate(ROTOR, speed=n, revolutions=1, keep=1))(
+        jnp.asarray(SPEEDS)
+    )
+    np.testing.assert_allclose(responses.speed_ratio, np.array(SPEEDS) / OMEGA_BAR, rtol=1e-14)
 
 
 def test_a_delta_sweep_names_each_members_own_bound():
