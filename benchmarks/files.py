@@ -4,7 +4,7 @@
    Poincaré points, laid out by `rotorjax._io.to_xarray`) written and read through
    xarray's two netCDF-4 engines, netCDF4-python and h5netcdf; each engine reads the
    other's file.
-2. The sweep store (`rotorjax._store.SweepStore`, npz chunks with a SHA-256 record, fsync
+2. The sweep store (`rotorjax._batch._store.SweepStore`, npz chunks with a SHA-256 record, fsync
    and atomic rename) against zarr v3 (one group per chunk, with and without a CRC32C
    checksum codec): time to write and read a chunk of 256 members x 100 points, files
    per chunk, and whether a flipped byte in a chunk is caught.
@@ -47,7 +47,7 @@ def _synthetic_sweep():
     import jax.numpy as jnp
 
     import rotorjax as rj
-    from rotorjax._controls import PARAM_FIELDS
+    from rotorjax._model._controls import PARAM_FIELDS
 
     rng = np.random.default_rng(0)
     base = rj.presets.symmetric(1, c=4820.0)
@@ -126,7 +126,7 @@ def _flip_a_byte(path: Path) -> None:
 
 
 def sweep_store(root: Path) -> None:
-    from rotorjax._store import SweepStore
+    from rotorjax._batch._store import SweepStore
 
     arrays = _chunk_arrays()
     shapes = {k: v.shape for k, v in arrays.items()}

@@ -6,7 +6,7 @@ theta = mu and kc (relative: d/dlog kc), in forward mode (`jax.jvp`, `ForwardMod
 reverse mode (`jax.grad`, `RecursiveCheckpointAdjoint`), against central differences of the
 solve at rtol 1e-12 / atol 1e-16.
 
-First, the landings of the switching step control (`rotorjax._controller.SwitchingController`)
+First, the landings of the switching step control (`rotorjax._integrate._controller.SwitchingController`)
 on the same case, for its default landing cap `widest` and the former 0.5 side by side:
 steps and rejections over 5 revolutions, and over the landing steps the largest ratio of the
 straying of the stages at c = 1 (|g(stage) - g(end)|, stages recomputed from Tsit5's
@@ -69,7 +69,7 @@ def central_difference(name, revolutions, h=1e-6):
 
 def landings(widest, revolutions=5):
     """Steps, rejections, and the largest straying/gap ratio over the landing steps."""
-    from rotorjax._controller import _LANDED_CLOSE, _LANDED_FAR, SwitchingController
+    from rotorjax._integrate._controller import _LANDED_CLOSE, _LANDED_FAR, SwitchingController
 
     field = rj.VectorField(P, rj.HardContact(), 1.54 * float(P.omega_bar))
     controller = SwitchingController(

@@ -68,7 +68,7 @@ def run_case(case: rj.presets.PaperCase, fast: bool, *, samples_per_revolution: 
         tolerance_revolutions=min(100, size["exponent_revolutions"]),
     ).check()
     exponent = float(estimate)
-    verdict = rj._analysis.verdict(period, exponent, estimate.uncertainty)
+    verdict = rj._analysis._classify.verdict(period, exponent, estimate.uncertainty)
     r_over_delta = np.asarray(response.r) / float(case.params.delta)
     return dict(
         figure=case.figure,

@@ -34,7 +34,7 @@ def _why(summary: dict) -> str:
             "than a torus."
         )
     if ours == "unresolved":
-        width = rj._analysis.EXPONENT_TOL + rj._analysis.CONFIDENCE * summary["uncertainty"]
+        width = rj._analysis._classify.EXPONENT_TOL + rj._analysis._classify.CONFIDENCE * summary["uncertainty"]
         if exponent + width < 0:
             return (
                 f"no period up to {points.shape[0] // 2} revolutions, yet the largest exponent "
@@ -44,7 +44,7 @@ def _why(summary: dict) -> str:
         return (
             f"no period up to {points.shape[0] // 2} revolutions; the exponent "
             f"{exponent:+.3f} ± {width:.3f} per revolution holds 0 but the interval is wider "
-            f"than the {rj._analysis.RESOLUTION} resolution: average over more revolutions."
+            f"than the {rj._analysis._classify.RESOLUTION} resolution: average over more revolutions."
         )
     if ours == "quasiperiodic" and paper.startswith("P"):
         return f"no period found; exponent {exponent:+.3f} per revolution, consistent with a torus."
@@ -107,9 +107,9 @@ def main(argv=None):
         "further revolutions, with its uncertainty σ (batch-means standard error and the "
         "tolerance error from 100 revolutions at rtol/100 combined). Verdict: Pk when the "
         "return points repeat after k revolutions (within 1e-3 δ); otherwise, with the "
-        f"interval λ ± w, w = {rj._analysis.EXPONENT_TOL} + {rj._analysis.CONFIDENCE:g} σ: "
+        f"interval λ ± w, w = {rj._analysis._classify.EXPONENT_TOL} + {rj._analysis._classify.CONFIDENCE:g} σ: "
         "chaotic when λ − w > 0, quasiperiodic when the interval holds 0 and w ≤ "
-        f"{rj._analysis.RESOLUTION}, unresolved otherwise. For the paper's quasiperiodic "
+        f"{rj._analysis._classify.RESOLUTION}, unresolved otherwise. For the paper's quasiperiodic "
         "cases the same exponent at rtol 1e-12 / atol 1e-16 m is given too.",
         "",
         "| case | paper's caption | n/ω̄ | paper | rotorjax | largest exponent λ ± σ (1/rev) "

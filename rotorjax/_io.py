@@ -70,8 +70,8 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from ._contact import AbstractContact
-from ._dataset import (
+from ._model._contact import AbstractContact
+from ._model._dataset import (
     FORMAT,
     FORMAT_VERSION,
     dataset,
@@ -79,12 +79,12 @@ from ._dataset import (
     file_attrs,
     module_types,
 )
-from ._dataset import to_xarray as to_xarray
+from ._model._dataset import to_xarray as to_xarray
 from ._layout import layout_of, type_named
-from ._fe import FERotor
-from ._fe_stator import STATOR_FIELDS
-from ._params import ParameterError, RotorParams
-from ._vector_field import as_model
+from ._model._fe._rotor import FERotor
+from ._model._fe._stator import STATOR_FIELDS
+from ._model._params import ParameterError, RotorParams
+from ._model._rigid import as_model
 
 ENGINE = "netcdf4"
 

@@ -19,7 +19,7 @@ All values SI: m (kg), stiffness (N/m), c (N s/m), e and delta (m).
 
 from typing import NamedTuple
 
-from ._params import RotorParams
+from ._model._params import RotorParams
 
 # Table A1: (m, k, c or None when given in the text, e, delta, mu, sqrt(kc/k)).
 _TABLE_A1 = {

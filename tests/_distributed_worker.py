@@ -23,7 +23,7 @@ jax.distributed.initialize(
 
 import numpy as np  # noqa: E402
 
-from rotorjax import _store  # noqa: E402
+from rotorjax._batch import _store  # noqa: E402
 
 assert jax.process_count() == 2 and len(jax.devices()) == 2
 write = _store.SweepStore.write

@@ -297,7 +297,7 @@ def probe_record(
     rtol=1e-12,
     atol=1e-17,
 ):
-    """A raw probe record as `rotorjax._orbit.synthetic_probe_record` writes it.
+    """A raw probe record as `rotorjax._analysis._orbit.synthetic_probe_record` writes it.
 
     The rotor (normal force kc (r - delta)^exponent) with the imbalance force at
     ``imbalance_phase`` at every keyphasor pulse (tau = 2 pi k), from the static deflection;

@@ -1,5 +1,5 @@
 """Step-by-step records of an adaptive solve, for the tests of the kink-aware step control
-(`rotorjax._controller`) and for benchmarks/hard_derivatives.py.
+(`rotorjax._integrate._controller`) and for benchmarks/hard_derivatives.py.
 
 `Recording` passes a step-size controller through and writes every step it decides on to a
 `Log`; `recorded_steps` runs a Tsit5 solve of a vector field with it; `stage_gaps` recomputes the seven stage states of a Tsit5 step from diffrax's

@@ -9,7 +9,7 @@ import pytest
 
 import rotorjax
 from rotorjax import presets
-from rotorjax._analysis import verdict, verdict_codes
+from rotorjax._analysis._classify import verdict, verdict_codes
 
 # PS1 at n = 1.54 omega_n: the paper's Figs. 3, 4, 5, 6 and 10.
 PAPER_CASES = {3943.6: 1, 4820.0: 2, 4381.8: 3, 4321.5: 12, 4309.5: 0}

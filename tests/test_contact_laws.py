@@ -196,14 +196,14 @@ def test_gradients_through_smoothed_laws(name, state):
     state, kc, mu and the law's own parameters, against central differences."""
     law = rj.SmoothContact(width=SMOOTH_WIDTH, law=GRADIENT_LAWS[name])
     kc = KC_HERTZ if "hertz" in name else KC
-    names = list(rj._contact.law_parameters(law))
-    base = rj._contact.law_parameters(law)
+    names = list(rj._model._contact.law_parameters(law))
+    base = rj._model._contact.law_parameters(law)
     scales = np.array([DELTA, DELTA, 0.01, 0.01, kc, MU] + [float(base[k]) for k in names])
     x0 = np.array([*state, kc, MU] + [float(base[k]) for k in names])
 
     def f(z):  # z: the inputs relative to their scales
         x = z * scales
-        contact = rj._contact.replace_law_parameters(law, dict(zip(names, x[6:])))
+        contact = rj._model._contact.replace_law_parameters(law, dict(zip(names, x[6:])))
         return _force(contact, x[4], x[:4], mu=x[5]) / (
             kc * DELTA ** getattr(law.law, "exponent", 1.0)
         )

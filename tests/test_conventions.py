@@ -5,7 +5,6 @@ entry point, failures reported in the result (`success`, `reason`, `check()`), a
 
 import ast
 import inspect
-import pathlib
 import warnings
 
 import numpy as np
@@ -14,6 +13,8 @@ import pytest
 import rotorjax as rj
 import rotorjax.plot
 from rotorjax import presets
+
+import test_layers
 
 RATIO = 1.54
 # Clearance of 1 m: the rotor never touches the stator, so every revolution costs the
@@ -57,47 +58,40 @@ def test_public_signatures_use_only_the_vocabulary():
     assert "exponent_revolutions" in inspect.signature(rj.classify).parameters
 
 
-def _package_imports(path: pathlib.Path) -> set[str]:
-    """The rotorjax modules `path` imports (relative or absolute), by module name."""
-    found = set()
-    tree = ast.parse(path.read_text())
+def _package_imports(module: str) -> set[str]:
+    """The rotorjax modules that `module` (dotted, e.g. "rotorjax._analysis._periodic")
+    imports, relative or absolute, by dotted module name."""
+    modules = test_layers.MODULES
     # A result's `to_xarray()` hands itself to the file layer `_io` at call time; `_io`
     # imports every result type (`Sweep` too) and sits above the numerics (LAYOUT), so that
     # one call-time reference is not a dependency of the numerics and is not followed.
+    tree = ast.parse(modules[module].read_text())
     delegations = {
         id(inner)
         for node in ast.walk(tree)
         if isinstance(node, ast.FunctionDef) and node.name == "to_xarray"
         for inner in ast.walk(node)
-        if isinstance(inner, ast.ImportFrom) and inner.module == "_io"
+        if isinstance(inner, ast.ImportFrom)
     }
-    for node in ast.walk(tree):
-        if id(node) in delegations:
-            continue
-        if isinstance(node, ast.ImportFrom):
-            if node.level == 1 and node.module:
-                found.add(node.module)
-            elif node.level == 1:
-                found.update(alias.name for alias in node.names)
-            elif node.module and node.module.startswith("rotorjax."):
-                found.add(node.module.split(".")[1])
-        elif isinstance(node, ast.Import):
-            found.update(a.name.split(".")[1] for a in node.names if a.name.startswith("rotorjax."))
-    return found
+    return {
+        target
+        for target, _ in test_layers.imports_of(module, skip=delegations)
+        if target != module
+    }
 
 
 def test_periodic_does_not_depend_on_sweep():
     """Neither `_periodic` nor any module it imports, directly or not, imports `_sweep`."""
-    package = pathlib.Path(rj.__file__).parent
-    seen, todo = set(), ["_periodic"]
+    seen, todo = set(), ["rotorjax._analysis._periodic"]
     while todo:
         module = todo.pop()
-        if module in seen or not (package / f"{module}.py").exists():
+        if module in seen:
             continue
         seen.add(module)
-        todo += sorted(_package_imports(package / f"{module}.py"))
-    assert "_solve" in seen and "_misc" in seen  # the walk follows imports
-    assert "_sweep" not in seen
+        todo += sorted(_package_imports(module))
+    # the walk follows imports
+    assert "rotorjax._integrate._solve" in seen and "rotorjax._model._misc" in seen
+    assert "rotorjax._batch._sweep" not in seen
 
 
 SPEED_CALLS = {
@@ -119,7 +113,7 @@ SPEED_CALLS = {
 def test_speed_ratio_xor_speed_error_is_the_same_everywhere(caller, speeds):
     with pytest.raises(TypeError) as error:
         SPEED_CALLS[caller](**speeds)
-    assert str(error.value) == f"{caller}: {rj._misc.SPEED_ERROR}"
+    assert str(error.value) == f"{caller}: {rj._model._misc.SPEED_ERROR}"
 
 
 def _quiet(call):

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import rotorjax as rj
-from rotorjax import _store, _sweep
+from rotorjax._batch import _store, _sweep
 from rotorjax._results import RESULTS
 
 P = rj.presets.symmetric(1, c=4820.0)
@@ -44,10 +44,10 @@ def test_bound_value():
     # Independent of the code: 100 clearances dominates PS1's static sag m g / k.
     sag = float(P.m * P.g / P.kyy)
     assert 10 * sag < 100 * D
-    assert float(rj._solve.divergence_bound(P)) == pytest.approx(100 * D, rel=1e-15)
+    assert float(rj._integrate._solve.divergence_bound(P)) == pytest.approx(100 * D, rel=1e-15)
     # A soft support: the static term dominates.
     soft = dc.replace(P, kxx=P.kxx * 1e-3, kyy=P.kyy * 1e-3)
-    assert float(rj._solve.divergence_bound(soft)) == pytest.approx(10 * sag * 1e3, rel=1e-12)
+    assert float(rj._integrate._solve.divergence_bound(soft)) == pytest.approx(10 * sag * 1e3, rel=1e-12)
 
 
 def test_divergent_start_two_clearances_fails():
@@ -82,7 +82,7 @@ def test_good_case_not_flagged():
 
 
 def test_sweep_member_diverges_alone():
-    x0 = np.array([[2 * D, 0, 0, 0], list(np.asarray(rj._statics.static_state(P)))])
+    x0 = np.array([[2 * D, 0, 0, 0], list(np.asarray(rj._model._statics.static_state(P)))])
     s = _quiet(
         rj.sweep, P, "speed_ratio", [1.54, 1.54], revolutions=20, keep=4, x0=x0, progress=False
     )
@@ -346,7 +346,7 @@ def test_singular_support_default_start_is_refused():
 
 
 def test_rotorparams_non_numeric_names_field():
-    values = {f: float(getattr(P, f)) for f in rj._controls.PARAM_FIELDS}
+    values = {f: float(getattr(P, f)) for f in rj._model._controls.PARAM_FIELDS}
     with pytest.raises(TypeError, match="RotorParams: m must be a real number"):
         rj.RotorParams(**{**values, "m": "abc"})
     with pytest.raises(TypeError, match="RotorParams: kc must be a real number"):
@@ -474,7 +474,7 @@ def test_store_written_by_another_version_is_refused(tmp_path, monkeypatch):
     recorded = json.loads((store / "sweep.json").read_text())["definition"]["code"]
     assert recorded["rotorjax"] == rj.__version__ and len(recorded["source"]) == 64
     _no_compute(monkeypatch)
-    monkeypatch.setattr(rj._misc, "VERSION", "99.0")
+    monkeypatch.setattr(rj._model._misc, "VERSION", "99.0")
     words = r"code\.rotorjax: store has '.*', this sweep has '99\.0'.*delete the folder .*store"
     with pytest.raises(ValueError, match=words + ".* or pass a new store path"):
         _small_sweep(store)

@@ -203,7 +203,7 @@ DAMAGES = {
     "flexible stator fields dropped": (
         "stator",
         {},
-        {f"params.{k}": None for k in rj._fe_stator.STATOR_FIELDS},
+        {f"params.{k}": None for k in rj._model._fe._stator.STATOR_FIELDS},
         "final_state",
     ),
 }

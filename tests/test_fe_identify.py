@@ -18,7 +18,7 @@ from test_fe_periodic import M_E, PHASE, SPEED, _beam_rotor
 
 import rotorjax as rj
 from rotorjax._identify import _steady
-from rotorjax._settings import default_solver
+from rotorjax._integrate._settings import default_solver
 
 DELTA = 2e-5  # m: the three-node rotor rubs at its disc (node 1) at SPEED
 PROBE = 0  # a bearing node

@@ -1,4 +1,4 @@
-"""An FE rotor's stator: its centre offset and a flexible stator (`rotorjax._fe_stator`),
+"""An FE rotor's stator: its centre offset and a flexible stator (`rotorjax._model._fe._stator`),
 against the independent integrator `tests/_fe_oracle.py`, closed forms and limits."""
 
 import functools

@@ -61,7 +61,7 @@ def saved(tmp_path_factory):
     batch_params = jax.tree.map(lambda v: jnp.full((3,), v), P)
     batch_params = rj.RotorParams(
         **{
-            **{f: getattr(batch_params, f) for f in rj._controls.PARAM_FIELDS},
+            **{f: getattr(batch_params, f) for f in rj._model._controls.PARAM_FIELDS},
             "kc": jnp.array([7e8, 8e8, 9e8]),
         }
     )

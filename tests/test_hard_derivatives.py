@@ -1,7 +1,7 @@
 """Derivatives through the solve with the hard contact law, against central differences.
 
 The hard law's force is continuous at r = delta but its Jacobian jumps there; without the
-switching step-size control (`rotorjax._controller`) steps straddling the kink made the
+switching step-size control (`rotorjax._integrate._controller`) steps straddling the kink made the
 derivatives first-order accurate in the step size: 11 % off for d/dmu over 5 revolutions
 at the default tolerance (benchmarks/hard_derivatives.py).
 """
@@ -114,7 +114,7 @@ def test_no_step_but_the_slivers_has_stages_across_the_kink(control):
     stages at c = 1 off the kink. 5 revolutions of the Fig. 4 case. The sweeps'
     `LandingController`, which lets steps straddle the kink, is the check's control: there
     the same count finds straddling steps."""
-    from rotorjax._controller import landing_controller, switching_controller
+    from rotorjax._integrate._controller import landing_controller, switching_controller
 
     field = rj.VectorField(PARAMS, rj.HardContact(), 1.54 * float(PARAMS.omega_bar))
     wrap = {"switching": switching_controller, "landing": landing_controller}[control]

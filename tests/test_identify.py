@@ -11,7 +11,7 @@ import rotorjax as rj
 from rotorjax import presets
 from rotorjax._identify import _estimate, _shooting, _verdict
 from rotorjax._results import RESULTS
-from rotorjax._solve import default_solver
+from rotorjax._integrate._solve import default_solver
 
 
 @pytest.fixture(scope="module")

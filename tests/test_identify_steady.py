@@ -19,7 +19,7 @@ import pytest
 import rotorjax as rj
 from rotorjax import presets
 from rotorjax._identify import _steady, _verdict
-from rotorjax._solve import default_solver
+from rotorjax._integrate._solve import default_solver
 
 import _oracle
 

@@ -3,7 +3,7 @@ and no module importing another module's private (underscore) name.
 
 Every module of `rotorjax` is read with `ast` (nothing is imported), and every import
 counts, those inside functions included. A module belongs to the layer of its top-level
-name under `rotorjax` (`_identify` and everything under `rotorjax/_identify/` is one
+name under `rotorjax` (the folder `_model` and everything under `rotorjax/_model/` is one
 layer; the package `rotorjax` itself is `__init__`); a module no layer names fails.
 """
 
@@ -15,51 +15,17 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent / "rotorjax"
 
-# Bottom up; a module imports only from its own layer or lower ones. `_misc` sits with the
-# model: its validation and initial-state helpers read `RotorParams` and the contact laws.
-# `_dataset` builds the labelled dataset of any result (it encodes parameters and laws),
-# below every result module so that their shared `to_xarray` needs no upward import.
+# Bottom up; a module imports only from its own layer or lower ones. The layers are the
+# package's folders: `_model` holds the parameters, vector fields, contact laws, the FE rotor,
+# the statics and the shared validation (`_misc`) and labelled-dataset (`_dataset`) helpers
+# that every result's `to_xarray` reads; `presets` is the model layer's public module.
 LAYERS = (
     ("ground", ("_results", "_layout", "_custom_types", "_deprecate")),
-    (
-        "model",
-        (
-            "_params",
-            "_contact",
-            "_vector_field",
-            "_fe",
-            "_fe_stator",
-            "_fe_modal",
-            "_fe_ross",
-            "_gravity",
-            "presets",
-            "_statics",
-            "_controls",
-            "_misc",
-            "_dataset",
-        ),
-    ),
-    ("integration", ("_settings", "_integrate", "_controller", "_tsit5", "_solve")),
-    (
-        "analysis and batch",
-        (
-            "_spectrum",
-            "_lyapunov",
-            "_analysis",
-            "_periodic",
-            "_continuation",
-            "_branch",
-            "_orbit",
-            "_probes",
-            "_sweep",
-            "_sweep_result",
-            "_members",
-            "_store",
-            "_maps",
-        ),
-    ),
+    ("model", ("_model", "presets")),
+    ("integration", ("_integrate",)),
+    ("analysis and batch", ("_analysis", "_batch")),
     ("identification", ("_identify",)),
-    ("files and figures", ("_io", "plot", "_figures", "_fe_figures")),
+    ("files and figures", ("_io", "plot")),
     ("entry points", ("_cli", "__init__")),
 )
 
@@ -87,12 +53,14 @@ def _package(module: str) -> str:
     return module if MODULES[module].name == "__init__.py" else module.rsplit(".", 1)[0]
 
 
-def _imports(module: str) -> list[tuple[str, str | None]]:
+def imports_of(module: str, skip=frozenset()) -> list[tuple[str, str | None]]:
     """(imported module, imported name or None) for every import of `module` inside the
-    package, at any depth of the file."""
+    package, at any depth of the file, but the import nodes whose `id` is in `skip`."""
     tree = ast.parse(MODULES[module].read_text(), filename=str(MODULES[module]))
     found = []
     for node in ast.walk(tree):
+        if id(node) in skip:
+            continue
         if isinstance(node, ast.Import):
             found += [(a.name, None) for a in node.names if a.name.split(".")[0] == "rotorjax"]
         elif isinstance(node, ast.ImportFrom):
@@ -112,7 +80,7 @@ def _imports(module: str) -> list[tuple[str, str | None]]:
     return [(target, name) for target, name in found if target in MODULES]
 
 
-GRAPH = {m: sorted({t for t, _ in _imports(m) if t != m}) for m in MODULES}
+GRAPH = {m: sorted({t for t, _ in imports_of(m) if t != m}) for m in MODULES}
 
 
 def _top(module: str) -> str:
@@ -180,7 +148,7 @@ def test_no_private_name_crosses_modules():
     crossing = sorted(
         (module, target, name)
         for module in MODULES
-        for target, name in _imports(module)
+        for target, name in imports_of(module)
         if name and name.startswith("_") and not name.startswith("__") and target != module
     )
     unexpected = [c for c in crossing if c not in ALLOWED_PRIVATE]

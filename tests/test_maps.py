@@ -110,7 +110,7 @@ def test_sweep_exponents_equal_lyapunov_member_by_member(grid):
     # one with exponent -0.6: up to 3.2e-5 in one run). Measured at most 3.1e-7 delta from
     # the rtol 1e-12 solution (the transient's steps may straddle the kink:
     # `LandingController`); bound 1e-5 delta, the scatter of a converged orbit's returns
-    # that `poincare_period`'s tolerance is set two decades above (`rotorjax._analysis`).
+    # that `poincare_period`'s tolerance is set two decades above (`rotorjax._analysis._classify`).
     assert len(errors) >= 10
     assert max(errors) < 1e-5, errors
     assert np.all(np.isfinite(np.asarray(grid.lyapunov_stderr)))
@@ -180,7 +180,7 @@ def test_classification_and_no_contact(grid):
         assert np.abs(points - np.asarray(grid.poincare[3, j])).max() < 1e-5 * delta
     other = rj.classify_sweep(grid, resolution=1e-9)  # no interval is that narrow
     assert "quasiperiodic" not in set(other.ravel())
-    codes = rj._maps.regime_codes(labels)
+    codes = rj._batch._maps.regime_codes(labels)
     assert codes[0, 0] == rj.REGIMES.index("no contact")
 
 
@@ -292,8 +292,8 @@ def test_label_attractors_is_cyclic_and_tolerant():
     b = np.concatenate([cycle[::-1], cycle[::-1]])[None] + 1e-4  # other phase, near
     c = np.concatenate([cycle, cycle])[None] + 0.2  # another P2
     points = np.concatenate([a, b, c, a])
-    labels, sets, periods = rj._maps.label_attractors(points, np.array([2, 2, 2, 0]), delta)
-    assert labels.tolist() == [0, 0, 1, rj._maps.APERIODIC] and periods == (2, 2)
+    labels, sets, periods = rj._batch._maps.label_attractors(points, np.array([2, 2, 2, 0]), delta)
+    assert labels.tolist() == [0, 0, 1, rj._batch._maps.APERIODIC] and periods == (2, 2)
 
 
 def test_basin_figure(coexisting):

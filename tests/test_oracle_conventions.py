@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 import rotorjax as rj
-from rotorjax._contact import matched_hertz
-from rotorjax._orbit import synthetic_probe_record
+from rotorjax._model._contact import matched_hertz
+from rotorjax._analysis._orbit import synthetic_probe_record
 
 RATIO = 0.5  # below contact: the linear closed form holds
 PHASE = 0.9  # neither 0 nor pi, so a sign flip moves the orbit

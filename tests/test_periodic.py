@@ -208,7 +208,7 @@ def test_failed_integration_is_reported(fig3):
 def test_contact_episodes_of_synthetic_radii():
     """Counted from extrema refined between samples: a shallow episode whose peak falls
     between samples, a permanent rub, and separate episodes are each counted."""
-    from rotorjax._periodic import contact_episodes
+    from rotorjax._analysis._periodic import contact_episodes
 
     tau = np.arange(256) * 2 * np.pi / 256
     peak = 2 * np.pi * 100.5 / 256  # midway between two samples

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import rotorjax as rj
-from rotorjax._orbit import write_csv
+from rotorjax._analysis._orbit import write_csv
 
 RATE = 20000.0
 

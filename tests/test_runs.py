@@ -55,7 +55,7 @@ def no_compute(monkeypatch):
 
     for name in ("simulate", "sweep", "identify", "compare_contact_laws"):
         monkeypatch.setattr(rotorjax, name, refuse)
-    monkeypatch.setattr(rotorjax._sweep, "sweep", refuse)
+    monkeypatch.setattr(rotorjax._batch._sweep, "sweep", refuse)
 
 
 @pytest.mark.slow

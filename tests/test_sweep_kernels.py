@@ -9,7 +9,7 @@ import pytest
 
 import rotorjax
 from rotorjax import presets
-from rotorjax._vector_field import FORCING_RANGE, VectorField, sincos
+from rotorjax._model._rigid import FORCING_RANGE, VectorField, sincos
 
 
 def test_sincos_matches_libm_to_an_ulp():
@@ -39,7 +39,7 @@ def test_once_returns_its_input_bit_for_bit():
     # `_once` only moves a fusion boundary: every float (signed zeros, infinities,
     # subnormals, NaN) and every boolean comes back unchanged, jitted, vmapped and inside
     # a `while_loop` body as in the controller.
-    from rotorjax._controller import _once
+    from rotorjax._integrate._controller import _once
 
     rng = np.random.default_rng(3)
     x = np.concatenate(
@@ -122,7 +122,7 @@ def test_landing_controller_saves_steps_at_the_plain_controllers_accuracy():
     controller on the rubbing P2 orbit of Fig. 4 (PS1, c = 4820, n = 1.54 omega_n), 30
     revolutions from the static deflection: fewer steps, and an end state as close to
     the rtol 1e-13 solution (its accepted steps pass the same error test)."""
-    from rotorjax._controller import landing_controller
+    from rotorjax._integrate._controller import landing_controller
 
     term, p = _term()
     y0 = jnp.asarray(rotorjax.static_state(p))

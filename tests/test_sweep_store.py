@@ -16,7 +16,7 @@ import pytest
 
 import rotorjax
 from rotorjax import presets
-from rotorjax._store import SweepStore
+from rotorjax._batch._store import SweepStore
 
 ROOT = Path(__file__).resolve().parents[1]
 VALUES = [1.3, 1.54, 1.8]
@@ -48,7 +48,8 @@ def test_killed_sweep_resumes_to_the_same_arrays(tmp_path, uninterrupted):
     script = textwrap.dedent(
         f"""
         import time, rotorjax
-        from rotorjax import presets, _store
+        from rotorjax import presets
+        from rotorjax._batch import _store
         write = _store.SweepStore.write
         def slow_write(self, index, arrays):
             write(self, index, arrays)

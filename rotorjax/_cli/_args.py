@@ -39,7 +39,7 @@ def formatter(prog):
 
 def parameter_names() -> tuple[str, ...]:
     """The names `--set` and `--params` accept: every RotorParams field, and zeta."""
-    from .._controls import PARAM_FIELDS
+    from .._model._controls import PARAM_FIELDS
 
     return PARAM_FIELDS + ("zeta",)
 

@@ -64,7 +64,7 @@ def read_npz(path: str, raw: bytes) -> dict:
 def read_ross(path: str):
     """The `ross.Rotor` that `ross.Rotor.load` reads from `path` (`_fe_ross.ross_rotor`,
     which checks the file first)."""
-    from .._fe_ross import ross_rotor
+    from .._model._fe._ross import ross_rotor
 
     try:
         return ross_rotor(path)
@@ -119,7 +119,7 @@ def fe_rotor(args, given: dict, speeds=None):
     of the speed; a ROSS rotor whose bearings depend on speed is then the stack of its
     FERotors at those speeds (`FERotor.stack`), each member's bearings at its own speed."""
     from .. import FERotor
-    from .._params import ParameterError
+    from .._model._params import ParameterError
 
     path = args.rotor
     suffix = Path(path).suffix.lower()
@@ -158,7 +158,7 @@ def _from_ross(args, ross_rotor, speeds, kwargs):
     """The FERotor of a ROSS rotor: its speed-dependent bearings evaluated at --speed, or,
     in a sweep of the speed (`speeds`), one FERotor per member at its own speed."""
     from .. import FERotor
-    from .._fe_ross import speed_dependent_bearings
+    from .._model._fe._ross import speed_dependent_bearings
 
     varying = speed_dependent_bearings(ross_rotor)
     if varying and getattr(args, "param", None) == "speed_ratio":

@@ -195,7 +195,7 @@ def run(args) -> int:
     path = Path(args.orbit)
     guess, given = rotor(args)
     if args.node is not None and args.rotor is not None:
-        from .._params import ParameterError
+        from .._model._params import ParameterError
 
         try:
             guess.observed_at(args.node)

@@ -99,7 +99,7 @@ def add_parser(sub) -> None:
 def _speed_and_varied(args) -> tuple[dict, list[str]]:
     """The speed each member runs at (none where an axis is the speed) and the parameters
     the two axes vary."""
-    from .._controls import CONTROLS, RATIOS
+    from .._model._controls import CONTROLS, RATIOS
 
     (xname, *_), (yname, *_) = args.x, args.y
     if xname == yname:

@@ -151,7 +151,7 @@ def write_records(run: Run, **settings) -> Path:
     parameter set and every setting) and ``RUN/run.json`` (every argument of the run, for
     `--params RUN/run.json` to repeat it); returns the path of params.json."""
     from .. import __version__
-    from .._controls import PARAM_FIELDS
+    from .._model._controls import PARAM_FIELDS
 
     args = run.args
     record = {

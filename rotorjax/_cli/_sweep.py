@@ -18,7 +18,7 @@ from ._args import (
     initial_state,
     positive_int,
 )
-from .._members import check_sweep_control
+from .._batch._members import check_sweep_control
 from ._rotor import overrides, placeholders, rotor, source
 from ._runs import (
     RECORDS,
@@ -103,7 +103,7 @@ def add_parser(sub) -> None:
 def _speed_and_varied(args) -> tuple[dict, str, set[str]]:
     """The speed each member runs at (none where the control is the speed), the parameter
     the control varies, and those the user must not also set (c and zeta for c)."""
-    from .._controls import CONTROLS, RATIOS
+    from .._model._controls import CONTROLS, RATIOS
 
     varied = RATIOS.get(args.param, (args.param,))[0]
     varies_speed = args.param in ("speed_ratio", "speed")

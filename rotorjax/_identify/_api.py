@@ -48,15 +48,15 @@ import numpy as np
 import optax
 from tqdm.auto import tqdm
 
-from .._contact import AbstractContact, AbstractHardLaw, SmoothContact
-from .._fe import FERotor
+from .._model._contact import AbstractContact, AbstractHardLaw, SmoothContact
+from .._model._fe._rotor import FERotor
 from .._deprecate import renamed
-from .._misc import check_int, check_real, resolve_max_steps
-from .._orbit import Orbit
-from .._params import RotorParams
+from .._model._misc import check_int, check_real, resolve_max_steps
+from .._analysis._orbit import Orbit
+from .._model._params import RotorParams
 from .._results import RESULTS
-from .._solve import default_solver
-from .._vector_field import as_model
+from .._integrate._solve import default_solver
+from .._model._rigid import as_model
 from ._estimate import contact_exponent, equation_error_estimate
 from ._fit import Fit
 from ._free_flight import free_flight_verdict

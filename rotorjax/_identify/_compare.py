@@ -40,13 +40,13 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .._contact import AbstractHardLaw, HardContact, HertzContact, SmoothContact, law_parameters
-from .._fe import FERotor
+from .._model._contact import AbstractHardLaw, HardContact, HertzContact, SmoothContact, law_parameters
+from .._model._fe._rotor import FERotor
 from .._results import AbstractResult
 from ._api import identify
 from ._fit import Fit
-from .._orbit import Orbit
-from .._params import RotorParams
+from .._analysis._orbit import Orbit
+from .._model._params import RotorParams
 from ._steady import record_period
 from ._verdict import noise_level
 

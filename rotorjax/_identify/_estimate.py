@@ -15,9 +15,9 @@ import math
 
 import numpy as np
 
-from .._contact import AbstractContact, SmoothContact
-from .._orbit import Orbit
-from .._params import RotorParams
+from .._model._contact import AbstractContact, SmoothContact
+from .._analysis._orbit import Orbit
+from .._model._params import RotorParams
 from ._unknowns import NUISANCE
 
 # The equation-error estimate takes the nuisances from the bumps whose radius stays below

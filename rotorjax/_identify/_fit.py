@@ -7,12 +7,12 @@ from statistics import NormalDist
 import equinox as eqx
 import numpy as np
 
-from .._contact import AbstractContact
+from .._model._contact import AbstractContact
 from .._custom_types import Array, BoolScalar, Float
-from .._dataset import AbstractSavable
-from .._fe import FERotor
+from .._model._dataset import AbstractSavable
+from .._model._fe._rotor import FERotor
 from .._layout import Layout, register, scalars
-from .._params import RotorParams
+from .._model._params import RotorParams
 from .._results import RESULTS, AbstractResult
 from ._profiles import PROFILE_LEVEL, interval_from_profile
 from ._unknowns import NUISANCE, fitted_value, is_log

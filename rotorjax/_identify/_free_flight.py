@@ -31,9 +31,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._contact import HardContact
-from .._params import RotorParams
-from .._vector_field import RotorModel
+from .._model._contact import HardContact
+from .._model._params import RotorParams
+from .._model._rigid import RotorModel
 from ._estimate import FREE_MARGIN
 from ._verdict import MISFIT_FLOOR, misfit_ratio, misfit_threshold
 

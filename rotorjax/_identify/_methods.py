@@ -22,7 +22,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._contact import AbstractContact, SmoothContact
+from .._model._contact import AbstractContact, SmoothContact
 from ._optimise import Optimised, levenberg_marquardt, polish_stages
 from ._profiles import trace_profiles
 from ._run import Outcome, Run

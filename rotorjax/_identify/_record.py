@@ -34,8 +34,8 @@ import math
 
 import numpy as np
 
-from .._orbit import SAMPLING_TOLERANCE, Orbit
-from .._solve import TWO_PI
+from .._analysis._orbit import SAMPLING_TOLERANCE, Orbit
+from .._integrate._solve import TWO_PI
 
 # A probe whose peak-to-peak reading is below this fraction of delta reads no motion.
 STILL = 1e-6

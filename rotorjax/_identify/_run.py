@@ -9,8 +9,8 @@ import diffrax
 import numpy as np
 import optax
 
-from .._contact import AbstractContact
-from .._params import RotorParams
+from .._model._contact import AbstractContact
+from .._model._params import RotorParams
 
 
 @dataclasses.dataclass(frozen=True)

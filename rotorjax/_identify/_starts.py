@@ -23,7 +23,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._contact import law_parameters
+from .._model._contact import law_parameters
 from ._estimate import equation_error_estimate
 from ._unknowns import (
     NUISANCE,

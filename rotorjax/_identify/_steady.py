@@ -47,14 +47,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._integrate import Span, integrate
-from .._settings import Integration
-from .._vector_field import AbstractModel, RotorModel
+from .._integrate._diffeqsolve import Span, integrate
+from .._integrate._settings import Integration
+from .._model._rigid import AbstractModel, RotorModel
 from .._custom_types import Array, Float, Scalar
-from .._params import RotorParams
-from .._contact import HardContact
-from .._periodic import settled_state
-from .._solve import TWO_PI, invalid_inputs
+from .._model._params import RotorParams
+from .._model._contact import HardContact
+from .._analysis._periodic import settled_state
+from .._integrate._solve import TWO_PI, invalid_inputs
 from ._unknowns import build_contact, build_params, unknown_labels, nuisance_values
 
 # The longest period a record is tested for (`record_period`).

@@ -17,8 +17,8 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .._contact import AbstractContact, law_parameters, replace_law_parameters
-from .._params import RotorParams
+from .._model._contact import AbstractContact, law_parameters, replace_law_parameters
+from .._model._params import RotorParams
 
 # Fields identified in log space (positive by the model's bounds); kxy can take any sign.
 _LOG_FIELDS = ("m", "kxx", "kyy", "c", "e", "delta", "mu", "kc")

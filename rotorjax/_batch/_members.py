@@ -1,0 +1,729 @@
+"""A sweep's members and definition: what `rotorjax.sweep` checks and builds before its
+chunks run, and the helpers its chunk runners share.
+
+The controls and their values, each member's parameters, speed and start, the argument
+checks, the definition a sweep store records (with the fingerprint of the code that
+computes a member's numbers), the store's chunk reads and writes, and the host-side
+handling of member batches (take, shard, gather).
+"""
+
+import dataclasses
+import hashlib
+import os
+import re
+import warnings
+from pathlib import Path
+from typing import NamedTuple
+
+import equinox as eqx
+import jax
+import numpy as np
+from jax.sharding import Mesh, NamedSharding
+from jax.sharding import PartitionSpec as P
+
+from .._model._contact import AbstractContact
+from .._model._controls import PARAM_FIELDS, apply_control, check_control
+from .._model import _misc
+from .._model._misc import check_int, check_speed_choice
+from .._model._statics import equilibrium_solve, static_state
+from .._model._params import RotorParams
+from .._integrate._settings import Integration
+from .._results import RESULTS
+from .._integrate._solve import Response, Window, check_initial_state
+from .._model._rigid import as_model
+from ._store import SweepStore, check_writable, estimate_bytes
+
+# Cost ordering (`sweep(balance=...)`): revolutions of the short solve that measures each
+# member's cost, and the members and chunks a sweep needs before the default turns it on.
+BALANCE_REVOLUTIONS = 20
+_BALANCE_MIN_MEMBERS = 1024
+_BALANCE_MIN_CHUNKS = 4
+# Stored per member; `poincare` and `final_state` also carry the keep and state axes.
+MEMBER_ARRAYS = (
+    "poincare",
+    "final_state",
+    "success",
+    "result",
+    "num_steps",
+    "num_rejected",
+    "max_radius",
+)
+EXPONENT_ARRAYS = ("lyapunov", "lyapunov_stderr", "lyapunov_tolerance_error")
+
+
+class Members(NamedTuple):
+    """A sweep's static settings, the same for every member: the integration (its
+    tolerances Python floats, so compile-time constants of the chunk kernels), the
+    revolutions integrated and kept, and the waveform samples per revolution behind the
+    spectra (0: no spectra)."""
+
+    settings: Integration
+    revolutions: int
+    keep: int
+    spectra: int = 0
+
+    def window(self, revolutions=None, keep=None) -> Window:
+        """The members' `Window` (`revolutions`, `keep`: another length, for the cost
+        ordering's short solve)."""
+        revolutions = self.revolutions if revolutions is None else revolutions
+        keep = self.keep if keep is None else keep
+        return Window(revolutions, keep, max(self.spectra, 1))
+
+
+def model_controls(model) -> tuple[str, ...]:
+    """The fields a sweep of a model other than `RotorParams` (an `FERotor`) can vary: its
+    scalar leaves (delta, kc, mu, g; a flexible stator's), read from the model."""
+    return tuple(
+        f.name
+        for f in dataclasses.fields(model)
+        if not f.metadata.get("static")
+        and getattr(model, f.name) is not None
+        and np.ndim(getattr(model, f.name)) == 0
+    )
+
+
+def check_sweep_control(caller: str, name, params) -> None:
+    """`name` must be a control a sweep of `params` varies: one of `CONTROLS` for
+    `RotorParams`; for a model (an `FERotor`) speed_ratio, speed or one of its scalar
+    fields (`model_controls`), which the refusal lists."""
+    if isinstance(params, RotorParams):
+        check_control(caller, name)
+        return
+    count = as_model(params).member_count
+    if count is not None and name != "speed":
+        raise ValueError(
+            f"{caller}: a stacked {type(params).__name__} ({count} members, one model each) "
+            f"sweeps 'speed' only, one value per member; got {name!r}"
+        )
+    allowed = model_controls(params)
+    if name not in ("speed_ratio", "speed") + allowed:
+        raise ValueError(
+            f"{caller}: an {type(params).__name__} sweeps speed_ratio, speed or one of its "
+            f"scalar fields {', '.join(allowed)}; got {name!r}"
+        )
+
+
+def _model_members(model, names, values):
+    """`member_params` for a model (an `FERotor`): every leaf broadcast to the members (a
+    view: a chunk takes its members' copies), each control's leaf set to its column of
+    `values`, checked as the model's constructor checks it (delta > 0; the others >= 0)."""
+    kind = type(model).__name__
+    if as_model(model).member_count is not None:
+        return _stacked_members(model, names, values)
+    batched = jax.tree.map(
+        lambda a: np.broadcast_to(np.asarray(a), (values.shape[0],) + np.shape(a)), model
+    )
+    for i, name in enumerate(names):
+        check_sweep_control("sweep", name, model)
+        if name in ("speed_ratio", "speed"):
+            continue
+        column = values[:, i]
+        strict = name in ("delta", "stator_mass", "stator_kx", "stator_ky")
+        if not np.all(np.isfinite(column) & ((column > 0) if strict else (column >= 0))):
+            bound = "> 0" if strict else ">= 0"
+            raise ValueError(
+                f"sweep: the values of {name!r} must be finite and {bound} for an {kind}, "
+                f"got {column}"
+            )
+        batched = eqx.tree_at(lambda m: getattr(m, name), batched, column.astype(np.float64))
+    return batched
+
+
+def _stacked_members(model, names, values):
+    """The members of a model already batched, one model per member (`FERotor.stack`):
+    the model itself, whose members run at the values of the one control, the speed."""
+    count = as_model(model).member_count
+    if tuple(names) != ("speed",):
+        raise ValueError(
+            f"sweep: a stacked {type(model).__name__} ({count} members, one model each) "
+            f"sweeps 'speed' only, one value per member; got {', '.join(map(repr, names))}"
+        )
+    if values.shape[0] != count:
+        raise ValueError(
+            f"sweep: a stacked {type(model).__name__} has {count} members but {values.shape[0]} "
+            "values of 'speed' were given; give one speed per member"
+        )
+    return jax.tree.map(np.asarray, model)
+
+
+def member_params(params: RotorParams, names, values) -> RotorParams:
+    """Every member's parameters: `params` with each control in `names` set to its column
+    of `values` (shape (B,) for one control, (B, len(names)) for several); for a model
+    (an `FERotor`), the model batched so (`_model_members`)."""
+    names = (names,) if isinstance(names, str) else tuple(names)
+    values = np.asarray(values).reshape(-1, len(names))
+    if not isinstance(params, RotorParams):
+        return _model_members(params, names, values)
+    batched = RotorParams(
+        **{f: np.full(values.shape[0], float(getattr(params, f))) for f in PARAM_FIELDS}
+    )
+    for i, name in enumerate(names):
+        if name not in ("speed_ratio", "speed"):
+            # RotorParams validates every member, naming the parameter.
+            batched, _ = apply_control(batched, None, name, values[:, i])
+    return batched
+
+
+def member_speeds(members: RotorParams, names, values, speed_ratio, speed, base=None) -> np.ndarray:
+    """The members' shaft speeds (rad/s) from the speed control among `names` or from
+    `speed_ratio`/`speed`; `base`, the unbatched model they were made from, is asked
+    whether its `omega_bar` is defined where a speed ratio needs it."""
+    names = (names,) if isinstance(names, str) else tuple(names)
+    if base is not None and ("speed_ratio" in names or speed_ratio is not None):
+        as_model(base).check_reference_frequency("sweep")
+    values = np.asarray(values).reshape(-1, len(names))
+    if isinstance(members, RotorParams):
+        omega_bar = np.asarray(members.omega_bar)
+    else:
+        omega_bar = np.asarray(jax.vmap(lambda model: model.omega_bar)(members))
+    speed_names = [i for i, name in enumerate(names) if name in ("speed_ratio", "speed")]
+    if len(speed_names) > 1:
+        raise ValueError("sweep: at most one of the controls may be the speed")
+    if speed_names:
+        i = speed_names[0]
+        if speed_ratio is not None or speed is not None:
+            raise TypeError(f"sweep: a control is {names[i]!r}; do not pass speed_ratio or speed")
+        column = values[:, i]
+        speeds = column * omega_bar if names[i] == "speed_ratio" else column.copy()
+    else:
+        check_speed_choice("sweep", speed_ratio, speed)
+        if speed is None:
+            speeds = float(speed_ratio) * omega_bar
+        else:
+            speeds = np.full(values.shape[0], float(speed))
+    if not np.all(np.isfinite(speeds) & (speeds > 0)):
+        raise ValueError(f"sweep: shaft speeds must be finite and > 0, got {speeds}")
+    return speeds
+
+
+def initial_states(members: RotorParams, x0, contact: AbstractContact, size: int = 4):
+    """Initial state of each member, shape (B, 4), and which members have one (False only
+    for `x0="equilibrium"` where no equilibrium was found: those start from the static
+    deflection, and are reported failed with code 4 after the run)."""
+    if not isinstance(members, RotorParams):
+        return _model_states(members, x0, size, contact)
+    batch = np.shape(members.m)[0]
+    if x0 is None:
+        states = np.asarray(jax.vmap(static_state)(members))
+        if not np.all(np.isfinite(states)):
+            raise ValueError(
+                "sweep: the default start, the static deflection of the linear support, is "
+                f"undefined for {int((~np.isfinite(states).all(axis=1)).sum())} members (a "
+                "singular stiffness matrix [[kxx, kxy], [kxy, kyy]], e.g. kxx = 0); pass x0"
+            )
+        return states, np.ones(batch, bool)
+    if isinstance(x0, str):
+        if x0 != "equilibrium":
+            raise ValueError(
+                f"sweep: x0 must be None, 'equilibrium' or states [ux, ux', uy, uy'], got {x0!r}"
+            )
+        u, ok, _ = jax.vmap(equilibrium_solve, in_axes=(0, None))(members, contact)
+        ok = np.asarray(ok)
+        u = np.asarray(u)
+        zero = np.zeros(batch)
+        states = np.stack([u[:, 0], zero, u[:, 1], zero], axis=-1)
+        # A member with no equilibrium runs from the static deflection (a valid start, so
+        # the batch compiles and runs as one) and is marked failed afterwards.
+        fallback = np.asarray(jax.vmap(static_state)(members))
+        fallback = np.where(np.isfinite(fallback), fallback, 0.0)
+        found = ok & np.all(np.isfinite(states), axis=1)
+        return np.where(found[:, None], states, fallback), found
+    x0 = np.asarray(x0, dtype=np.float64)
+    if x0.shape not in ((4,), (batch, 4)):
+        raise ValueError(
+            f"sweep: x0 must be a state of shape (4,) or one per value, shape ({batch}, 4); "
+            f"got shape {x0.shape}"
+        )
+    if not np.all(np.isfinite(x0)):
+        raise ValueError("sweep: x0 must be finite")
+    return np.array(np.broadcast_to(x0, (batch, 4))), np.ones(batch, bool)
+
+
+def _model_states(members, x0, size: int, contact: AbstractContact):
+    """`initial_states` for a model (an `FERotor`, batched, of state size `size`): its static
+    deflection, its equilibrium with contact (`"equilibrium"`: a member without one starts
+    from its static deflection and is marked failed), or `x0` of shape (`size`,) or one per
+    member."""
+    batch = np.shape(members.delta)[0]
+    kind = type(members).__name__
+    if x0 is None:
+        states = np.asarray(jax.vmap(lambda model: model.initial_state())(members))
+        if not np.all(np.isfinite(states)):
+            raise ValueError(
+                f"sweep: the default start of an {kind}, the static deflection K q = f_g, is "
+                f"undefined (K is singular); pass x0, a state (q, q') of shape ({size},)"
+            )
+        return states, np.ones(batch, bool)
+    if isinstance(x0, str):
+        if x0 != "equilibrium":
+            raise ValueError(
+                f"sweep: x0 must be None, 'equilibrium' or a state (q, q') for an {kind}, "
+                f"got {x0!r}"
+            )
+        q, ok, _ = jax.vmap(lambda model: model.equilibrium_solve(contact))(members)
+        q, fallback = np.asarray(q), _model_states(members, None, size, contact)[0]
+        found = np.asarray(ok) & np.all(np.isfinite(q), axis=1)
+        return np.where(found[:, None], q, fallback), found
+    x0 = np.asarray(x0, dtype=np.float64)
+    if x0.shape not in ((size,), (batch, size)):
+        raise ValueError(
+            f"sweep: x0 must be a state (q, q') of shape ({size},) or one per value, shape "
+            f"({batch}, {size}), for this {kind}; got shape {x0.shape}"
+        )
+    if not np.all(np.isfinite(x0)):
+        raise ValueError("sweep: x0 must be finite")
+    return np.array(np.broadcast_to(x0, (batch, size))), np.ones(batch, bool)
+
+
+def without_start(arrays: dict, started: np.ndarray) -> dict:
+    """`arrays` with the members that had no initial state (`x0="equilibrium"` where none
+    was found) marked failed with code 4 and their data NaN, as `simulate` does."""
+    if np.all(started):
+        return arrays
+    out = dict(arrays)
+    for key, value in arrays.items():
+        value = np.asarray(value)
+        mask = started.reshape(started.shape + (1,) * (value.ndim - 1))
+        if key == "success":
+            out[key] = value & started
+        elif key == "result":
+            out[key] = np.where(started, value, Response.code(RESULTS.no_equilibrium)).astype(
+                value.dtype
+            )
+        elif np.issubdtype(value.dtype, np.floating):  # step counts are kept as they are
+            out[key] = np.where(mask, value, np.nan)
+    return out
+
+
+def describe(module) -> dict:
+    out = {"type": type(module).__name__}
+    for f in dataclasses.fields(module):
+        value = getattr(module, f.name)
+        try:
+            out[f.name] = float(value)
+        except (TypeError, ValueError):
+            out[f.name] = repr(value)
+    return out
+
+
+def checked_counts(caller, mode, counts, lyapunov, spectra, samples_per_revolution):
+    """`sweep`'s mode and counts checked: (revolutions, keep, tolerance_revolutions,
+    spectra), `spectra` the waveform samples per revolution behind the spectra (0: none)."""
+    revolutions, keep, tolerance_revolutions = counts
+    if not isinstance(spectra, bool):
+        raise TypeError(f"{caller}: spectra must be True or False, got {spectra!r}")
+    if samples_per_revolution is not None and not spectra:
+        raise ValueError(f"{caller}: samples_per_revolution is used only with spectra=True")
+    spectra = (
+        check_int(
+            caller,
+            "samples_per_revolution",
+            32 if samples_per_revolution is None else samples_per_revolution,
+            2,
+        )
+        if spectra
+        else 0
+    )
+    if mode not in ("independent", "follow"):
+        raise ValueError(f"{caller}: mode must be 'independent' or 'follow', got {mode!r}")
+    if not isinstance(lyapunov, bool):
+        raise TypeError(f"{caller}: lyapunov must be True or False, got {lyapunov!r}")
+    if lyapunov and mode != "independent":
+        raise ValueError(f"{caller}: lyapunov=True needs mode='independent'")
+    # The forcing's fast sin/cos are accurate for |tau| < 1.6e6.
+    revolutions = check_int(caller, "revolutions", revolutions, 1, 250_000)
+    keep = check_int(caller, "keep", keep, 1, revolutions)
+    tolerance_revolutions = check_int(
+        caller, "tolerance_revolutions", tolerance_revolutions, 0, keep
+    )
+    if lyapunov and keep == revolutions:
+        raise ValueError(
+            f"{caller}: with lyapunov=True keep must be < revolutions (the transient's "
+            f"revolutions - keep are integrated first), got keep = revolutions = {keep}"
+        )
+    return revolutions, keep, tolerance_revolutions, spectra
+
+
+def sweep_members(caller, params, controls, mode, choice, x0, contact):
+    """The flat members of a sweep: the control values (in follow mode both branches,
+    ascending then descending), the result shape, and the members' (params, speeds,
+    initial states, whether each has a start)."""
+    names, values, grid = controls
+    stacked = as_model(params).member_count is not None
+    if stacked and mode != "independent":
+        raise ValueError(
+            "sweep: a stacked model (one model per member) needs mode='independent'; follow "
+            "mode reorders the values"
+        )
+    if mode == "follow":
+        if x0 is not None and not isinstance(x0, str) and np.ndim(x0) != 1:
+            raise ValueError("sweep: in follow mode x0 is one state, shape (state size,)")
+        values = np.concatenate([np.sort(values), np.sort(values)[::-1]])
+    # Flat members: (B, len(names)) columns of control values.
+    if grid:
+        mesh_values = np.meshgrid(*values, indexing="ij")
+        flat = np.stack([v.ravel() for v in mesh_values], axis=-1)
+        shape = mesh_values[0].shape
+    else:
+        flat = values[:, None]
+        shape = values.shape
+    members = member_params(params, names, flat)
+    speeds = member_speeds(members, names, flat, *choice, base=params)
+    size = getattr(params, "state_size", 4)
+    x0s, started = initial_states(
+        members, x0.reshape(-1, size) if is_state_grid(x0, shape, size) else x0, contact, size
+    )
+    # A model's warning reads the base model's bound (a batched model's is not formed);
+    # a stack's, its first member's: the clearance is a scale, not a verdict.
+    base = tree_take(params, 0) if stacked else params
+    check_initial_state(members if isinstance(params, RotorParams) else base, x0s, caller)
+    return values, shape, (members, speeds, x0s, started)
+
+
+def members_max_steps(members, speeds) -> int:
+    """The default step budget per revolution of a sweep (`max_steps=None`): the largest
+    of its members' `AbstractModel.default_max_steps` over all of `speeds`, asked of the
+    members where a varied leaf (kc, a stator's stiffness, ...) is lowest or highest, the
+    extremes that bound a budget monotone in each."""
+    leaves = [np.asarray(a) for a in jax.tree_util.tree_leaves(members)]
+    rows = {0}
+    for a in leaves:
+        if a.ndim == 1 and a.size == speeds.size and np.ptp(a) > 0:
+            rows.update((int(np.argmin(a)), int(np.argmax(a))))
+    return max(
+        as_model(jax.tree.map(lambda a, i=i: a[i], members)).default_max_steps(speeds)
+        for i in sorted(rows)
+    )
+
+
+def sweep_definition(params, controls, choice, mode, x0, static: Members, chunk_size) -> dict:
+    """What a sweep store records of the sweep it holds (a store of another is refused)."""
+    names, values, grid = controls
+    speed_ratio, speed = choice
+    settings = static.settings
+    return {
+        "control": list(names) if grid else names[0],
+        "values": [v.tolist() for v in values] if grid else values.tolist(),
+        "params": describe_model(params),
+        "speed_ratio": None if speed_ratio is None else float(speed_ratio),
+        "speed": None if speed is None else float(speed),
+        "revolutions": static.revolutions,
+        "keep": static.keep,
+        "mode": mode,
+        "x0": x0 if x0 is None or isinstance(x0, str) else np.asarray(x0, float).tolist(),
+        "contact": describe(settings.contact),
+        "solver": repr(settings.solver),
+        "rtol": float(settings.rtol),
+        "atol": float(settings.atol),
+        "max_steps": settings.max_steps,
+        "chunk_size": chunk_size,
+        "code": code_fingerprint(),
+    }
+
+
+def describe_model(params) -> dict:
+    """What a sweep store records of the base model: `RotorParams`' fields; for another
+    model (an `FERotor`) its type, its scalar fields, the SHA-256 of its arrays' bytes and
+    its static fields (rub node, probe node, imbalance nodes)."""
+    if isinstance(params, RotorParams):
+        return {f: float(getattr(params, f)) for f in PARAM_FIELDS}
+    out = {"type": type(params).__name__}
+    for f in dataclasses.fields(params):
+        value = getattr(params, f.name)
+        if f.metadata.get("static") or value is None:
+            out[f.name] = repr(value)
+        elif np.ndim(value) == 0:
+            out[f.name] = float(value)
+        else:
+            a = np.ascontiguousarray(np.asarray(value, dtype=np.float64))
+            out[f.name] = {"shape": list(a.shape), "sha256": hashlib.sha256(a).hexdigest()}
+    return out
+
+
+def use_balance(caller, balance, mode, members: int, chunk_size: int) -> bool:
+    """Whether to run the members in the order of their cost (`sweep(balance=...)`)."""
+    if balance is not None and not isinstance(balance, bool):
+        raise TypeError(f"{caller}: balance must be True, False or None, got {balance!r}")
+    if balance and mode != "independent":
+        raise ValueError(f"{caller}: balance=True needs mode='independent'")
+    if balance is None:
+        balance = (
+            mode == "independent"
+            and members >= _BALANCE_MIN_MEMBERS
+            and members >= _BALANCE_MIN_CHUNKS * chunk_size
+        )
+    return balance
+
+
+def open_store(store, definition: dict, members: int, static: Members, chunk_size: int):
+    """The sweep's store (None: none) and whether this process writes it. Every process
+    reads the store, so that all agree on which chunks to compute (each chunk is a
+    computation all of them join); process 0 alone writes. `members`: all members (in
+    follow mode both branches')."""
+    writer = store is not None and jax.process_index() == 0
+    if writer:
+        per_branch = members // (2 if definition["mode"] == "follow" else 1)
+        chunks = -(-per_branch // chunk_size)
+        check_writable(store, estimate_bytes(members, static.keep, chunks))
+    if store is not None:
+        store = SweepStore(store, definition, create=writer)
+    return store, writer
+
+
+# The modules whose code decides a member's numbers: the solve and its step control, the
+# solvers, the vector field and contact laws, the parameters and initial states, the
+# exponents and spectra, and this batch runner. A store's chunks are only comparable when
+# all were computed by the same code: a fix in any of them (a changed step rule, a
+# different rounding of the forcing) changes results in the last bits or beyond, while
+# the version number may not have moved (an editable install, a development checkout).
+ARITHMETIC = (
+    "_settings.py",
+    "_integrate.py",
+    "_solve.py",
+    "_controller.py",
+    "_tsit5.py",
+    "_vector_field.py",
+    "_contact",
+    "_params.py",
+    "_misc.py",
+    "_statics.py",
+    "_controls.py",
+    "_results.py",
+    "_lyapunov.py",
+    "_spectrum.py",
+    "_fe.py",
+    "_sweep.py",
+    "_members.py",
+)
+
+
+def code_fingerprint() -> dict:
+    """What a sweep store records of the code that computed its chunks: the rotorjax
+    version, the SHA-256 of the sources of `ARITHMETIC`, and the versions of JAX, jaxlib,
+    diffrax and equinox (whose compiled kernels and solvers round too)."""
+    from importlib import metadata
+
+    here = Path(__file__).parent
+    digest = hashlib.sha256()
+    for name in ARITHMETIC:
+        files = sorted((here / name).rglob("*.py")) if (here / name).is_dir() else [here / name]
+        for file in files:
+            digest.update(file.relative_to(here).as_posix().encode() + b"\0")
+            digest.update(file.read_bytes())
+    versions = {}
+    for package in ("jax", "jaxlib", "diffrax", "equinox"):
+        try:
+            versions[package] = metadata.version(package)
+        except metadata.PackageNotFoundError:
+            versions[package] = None
+    # Read at call time (a test stands in another version by patching it).
+    return {"rotorjax": _misc.VERSION, "source": digest.hexdigest(), **versions}
+
+
+def is_state_grid(x0, shape, size: int = 4) -> bool:
+    return (
+        x0 is not None
+        and not isinstance(x0, str)
+        and len(shape) > 1
+        and np.shape(x0) == tuple(shape) + (size,)
+    )
+
+
+def controls(caller: str, name, values, mode: str, params):
+    """`(names, values, grid)`: the controls as a tuple, their values (one 1-D array, or a
+    tuple of two for a grid) and whether it is a grid; validated (each a control of
+    `params`, `check_sweep_control`)."""
+
+    def axis(control, v):
+        v = np.asarray(v, dtype=np.float64)
+        if v.ndim != 1 or v.size == 0 or not np.all(np.isfinite(v)):
+            raise ValueError(
+                f"{caller}: the values of {control!r} must be a non-empty 1-D array of finite "
+                f"numbers, got {v}"
+            )
+        return v
+
+    if isinstance(name, dict):
+        if values is not None:
+            raise TypeError(f"{caller}: a grid's values are the dict's; pass no values")
+        if len(name) != 2:
+            raise ValueError(
+                f"{caller}: a grid takes two controls, e.g. {{'speed_ratio': v1, 'kxx/kyy': "
+                f"v2}}; got {len(name)}"
+            )
+        if mode != "independent":
+            raise ValueError(f"{caller}: a two-parameter grid needs mode='independent'")
+        names = tuple(name)
+        for n in names:
+            check_sweep_control(caller, n, params)
+        return names, tuple(axis(n, v) for n, v in name.items()), True
+    check_sweep_control(caller, name, params)
+    if values is None:
+        raise TypeError(f"{caller}: give the control's values")
+    values = np.asarray(values, dtype=np.float64)
+    if values.ndim != 1 or values.size == 0 or not np.all(np.isfinite(values)):
+        raise ValueError(
+            f"sweep: values must be a non-empty 1-D array of finite numbers, got {values}"
+        )
+    return (name,), values, False
+
+
+def chunk_shapes(
+    members: int, keep: int, lead=(), exponents: bool = False, spectra: int = 0, size: int = 4
+) -> dict:
+    """The arrays of a chunk of `members` and their shapes; `size`: the model's state size."""
+    lead = tuple(lead) + (members,)
+    shapes = dict(
+        poincare=lead + (keep, 4),
+        final_state=lead + (size,),
+        success=lead,
+        result=lead,
+        num_steps=lead,
+        num_rejected=lead,
+        max_radius=lead,
+    )
+    if exponents:
+        shapes.update({k: lead for k in EXPONENT_ARRAYS})
+    if spectra:
+        shapes["spectrum"] = lead + (keep * spectra,)
+    return shapes
+
+
+def member_arrays(spectra: int) -> tuple[str, ...]:
+    return MEMBER_ARRAYS + (("spectrum",) if spectra else ())
+
+
+def read_chunk(store, writer, index, shapes):
+    return None if store is None else store.read(index, shapes)
+
+
+def write_chunk(store, index: int, arrays: dict) -> bool:
+    """Write chunk `index`; on failure warn (the sweep goes on, unstored) and return False."""
+    try:
+        store.write(index, arrays)
+    except OSError as error:
+        warnings.warn(
+            f"rotorjax.sweep: writing chunk {index} to the store {store.path} failed ({error}); "
+            "the sweep goes on without storing and returns its results; the chunks already "
+            "written stay stored, and rerunning the same sweep resumes from them.",
+            RuntimeWarning,
+            stacklevel=4,
+        )
+        return False
+    return True
+
+
+def use_cpu_cores(count: int | None = None) -> int:
+    """Give JAX one CPU device per core, so that a sweep on a CPU runs on every core.
+
+    Sets JAX's `jax_num_cpu_devices` option to `count` (on a jax too old to have it, the
+    environment variable `XLA_FLAGS=--xla_force_host_platform_device_count=count`). It
+    must run before JAX's first computation (importing rotorjax is fine, computing is
+    not); setting the variable in the shell does the same.
+
+    **Arguments:**
+
+    - `count`: devices wanted; default `os.cpu_count()`.
+
+    **Returns:** the number of CPU devices JAX will have.
+
+    **Raises:** `RuntimeError` when JAX has already started with a different count.
+    """
+    if count is None:
+        count = os.cpu_count() or 1
+    else:
+        count = check_int("use_cpu_cores", "count", count)
+    if hasattr(jax.config, "jax_num_cpu_devices"):
+        try:
+            jax.config.update("jax_num_cpu_devices", count)
+        except RuntimeError:  # JAX's backends are already initialised
+            have = len(jax.devices("cpu"))
+            if have != count:
+                raise RuntimeError(
+                    f"rotorjax.use_cpu_cores: JAX already runs with {have} CPU device(s); "
+                    "call this before the first JAX computation"
+                ) from None
+            return have
+        return count
+    # Older jax: the XLA flag, read when the CPU backend starts.
+    flags = os.environ.get("XLA_FLAGS", "")
+    match = re.search(r"--xla_force_host_platform_device_count=(\d+)", flags)
+    if match:
+        flags = flags.replace(match.group(0), "")
+    os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={count}".strip()
+    return count
+
+
+def refuse_traced(caller: str, params, values) -> None:
+    """A clear `TypeError` when `params` or `values` are traced (`jax.grad`, `jax.jvp`,
+    `jax.jit` of a sweep): a sweep runs its chunks from the host (stores, devices,
+    progress), so it is not a differentiable path."""
+    leaves = jax.tree.leaves((params, values))
+    if any(isinstance(leaf, jax.core.Tracer) for leaf in leaves):
+        raise TypeError(
+            f"{caller}: a sweep is not differentiable or jittable (it runs its chunks from the "
+            "host, with its store and devices); differentiate rotorjax.simulate, or "
+            "jax.vmap of it over the members, instead"
+        )
+
+
+def shared_leaves(members):
+    """`(varying, shared)`: a batch of members split into the leaves that differ between
+    members (leading member axis kept) and those every member has alike (the member axis
+    dropped), so that a chunk vmaps over the first only (`eqx.combine` joins them). A
+    model's matrices, equal in every member of a sweep of its speed or a scalar field,
+    are then one matrix in the batch, not one per member. `RotorParams` members stay whole
+    (`shared` None): their leaves are scalars."""
+    if isinstance(members, RotorParams):
+        return members, None
+
+    def varies(a):
+        a = np.asarray(a)
+        return a.ndim == 0 or a.shape[0] < 2 or not bool(np.all(a == a[:1]))
+
+    varying, shared = eqx.partition(members, jax.tree.map(varies, members))
+    return varying, jax.tree.map(lambda a: np.asarray(a)[0], shared)
+
+
+def tree_take(tree, index):
+    return jax.tree.map(lambda a: a[index], tree)
+
+
+def shard(tree, mesh: Mesh | None, spec: P):
+    """Place numpy inputs on the mesh (works with several processes, each supplying its
+    addressable shards)."""
+    if mesh is None:
+        return tree
+    sharding = NamedSharding(mesh, spec)
+
+    def place(a):
+        a = np.asarray(a)
+        return jax.make_array_from_callback(a.shape, sharding, lambda index: a[index])
+
+    return jax.tree.map(place, tree)
+
+
+def to_numpy(a) -> np.ndarray:
+    if getattr(a, "is_fully_addressable", True):
+        return np.asarray(a)
+    from jax.experimental import multihost_utils
+
+    return np.asarray(multihost_utils.process_allgather(a, tiled=True))
+
+
+def progress_bar(total: int, enabled: bool, name: str):
+    from tqdm.auto import tqdm
+
+    return tqdm(
+        total=total, unit="member", desc=f"sweep {name}", disable=not enabled, smoothing=0.1
+    )
+
+
+def follow_carry(arrays: dict, start: np.ndarray) -> np.ndarray:
+    """The state the member after a chunk starts from (the last successful member's final
+    state on each branch, else the chunk's start)."""
+    carry = np.array(start)
+    for j in range(arrays["success"].shape[1]):
+        ok = arrays["success"][:, j]
+        carry = np.where(ok[:, None], arrays["final_state"][:, j], carry)
+    return carry

@@ -1,0 +1,969 @@
+r"""A finite-element rotor with a rub at one node: the linear lateral dynamics
+
+$$M \ddot q + (C + n G)\,\dot q + K q = f_u(t) + f_g + f_c(q, \dot q)$$
+
+of any rotor, as an `AbstractModel` (`rotorjax._vector_field`) that `simulate` integrates.
+
+Degrees of freedom: 4 per node, in the order $(x, y, \alpha, \beta)$ (ROSS's order without the
+axial and torsional ones), node $k$ at rows $4k, \dots, 4k+3$. A one-node rotor may instead
+be given 2x2 matrices: only $(x, y)$, the Jeffcott rotor (`RotorParams`) as a special case.
+
+Forces: the unbalance $m_e n^2 (\cos(nt + \varphi), \sin(nt + \varphi))$ at each node of
+`imbalance` (`m_e` in kg m, $\varphi$ in rad); gravity $-g$ along $y$ on the whole mass,
+$f_g = -g M e_y$ ($e_y$ one at every $y$ DOF: a rigid unit translation, so lumped and
+consistent mass matrices alike give the weight); the contact law's force (`rotorjax._contact`)
+at the rub node's $x, y$ with the clearance `delta`, stiffness `kc` and friction `mu`, the
+same names and units as `RotorParams`.
+
+Time: as for the paper's rotor, $\tau = n t$ and primes $d/d\tau$ (`VectorField`); dividing
+by $n^2$, the state $z = (q, q')$ obeys
+
+$$q'' = M^{-1}\Big[\frac{f_g + f_c - K q}{n^2} - \Big(\frac{C}{n} + G\Big) q'
+        + \sum_{\text{imbalance}} m_e \big(\cos(\tau + \varphi), \sin(\tau + \varphi)\big)
+        \Big],$$
+
+the unbalance entering at its node's $x, y$ rows. $M^{-1}[K \;\; C \;\; G]$ and $M^{-1}$
+times the loads are formed once per solve (from the Cholesky factor of $M$), outside the
+integrator's loop; each evaluation applies the first to $(q/n^2, q'/n, q')$ as one matrix
+product.
+
+The output map (`FERotor.output`) gives the rub node's $(u_x, u_x', u_y, u_y')$, the four
+columns that `Response` keeps and every analysis reads.
+
+**The stator** (`rotorjax._fe_stator`): the clearance circle is centred at `stator_offset`
+plus, for a flexible stator (a mass on springs and dampers in $x$ and $y$), its
+displacement; the contact law acts on the rub node's displacement and velocity relative to
+that centre (`FERotor.contact_output`), and a flexible stator's four states follow the
+rotor's in the integrated state.
+
+**Modal reduction** (`modes=k`): $q = T\eta$ with the basis $T$ (dofs x r) of the k lowest
+undamped modes of the non-rotating rotor ($K\varphi = \omega^2 M\varphi$, mass-normalised)
+and a static correction: the static deflections $K^{-1}e_j$ under unit loads at the $x, y$
+DOFs of the rub node, the observed node, the `probe_nodes` and the unbalanced nodes, and
+the gravity shape $K^{-1}M e_y$, each made $M$-orthogonal to the kept modes (and so
+$K$-orthogonal too), orthonormalised in the $M$ inner product (dependent ones dropped) and
+rotated to diagonalise their block of $T^T K T$ (residual pseudo-modes, Craig-Bampton-like).
+The reduced rotor integrates $(\eta, \eta')$ with $T^T M T$, $T^T K T$, $T^T C T$,
+$T^T G T$ and the loads $T^T f$ in the equation above (full order is $T = I$: one code
+path); a node's $(u_x, u_y)$ is its two rows of $T$ times $\eta$. The static deflection
+under gravity, the contact force at the rub node and the unbalance loads are exact in the
+span; so is the quasi-static response at the corrected nodes. The basis is computed once, at
+construction, from the concrete M and K, and held fixed (a leaf: derivatives with respect to
+`kc`, `mu`, `delta`, ... pass through the reduced model as through the full one).
+"""
+
+import copy
+import math
+import os
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .._contact import AbstractContact, HardContact
+from ..._custom_types import Array, Float, Scalar, State
+from ._stator import as_real, check_offset, check_scalar, check_stator, stator_rates
+
+from .._params import ParameterError, concrete_value
+from .._statics import condensed_equilibrium_solve
+from .._rigid import (
+    DEFAULT_MAX_STEPS,
+    DIVERGENCE_CLEARANCES,
+    DIVERGENCE_STATIC,
+    AbstractModel,
+    sincos,
+)
+
+Matrix = Float[Array, "dofs dofs"]
+
+_SYMMETRY_RTOL = 1e-10
+STEPS_PER_PERIOD = 40
+"""The default step budget (`FERotor.default_max_steps`) per period of the model's fastest
+linear motion: twice the most an explicit solver was measured to take (docs/flexible_rotor.md)."""
+
+
+def _matrix(name: str, value, shape=None) -> Matrix:
+    """`value` as a finite float64 square matrix (of `shape` when given, else at least
+    2x2)."""
+    a = as_real(name, value, "a real matrix")
+    square = a.ndim == 2 and a.shape[0] == a.shape[1]
+    if not square or (shape is not None and a.shape != shape) or a.size == 0:
+        want = f"shape {shape}" if shape is not None else "a square matrix, at least (2, 2)"
+        raise ParameterError(name, f"FERotor: {name} must be {want}, got shape {a.shape}")
+    v = concrete_value(a)
+    if v is not None and not np.all(np.isfinite(v)):
+        raise ParameterError(name, f"FERotor: {name} must be finite, got non-finite entries")
+    return a
+
+
+def _check_symmetric(name: str, a: Matrix, sign: float = 1.0) -> None:
+    """`a` symmetric (`sign` 1) or skew-symmetric (`sign` -1) to `_SYMMETRY_RTOL` of its
+    largest entry, where concrete; else a `ParameterError` naming `name`."""
+    v = concrete_value(a)
+    if v is None:
+        return
+    scale = max(float(np.max(np.abs(v))), np.finfo(float).tiny)
+    asymmetry = float(np.max(np.abs(v - sign * v.T)))
+    if asymmetry > _SYMMETRY_RTOL * scale:
+        kind, op = ("symmetric", "-") if sign > 0 else ("skew-symmetric", "+")
+        raise ParameterError(
+            name,
+            f"FERotor: {name} must be {kind} (|{name} {op} {name}^T| <= {_SYMMETRY_RTOL:g} "
+            f"max|{name}|), got {asymmetry:.3g} against max|{name}| = {scale:.3g}",
+        )
+
+
+def _check_positive_definite(name: str, a: Matrix) -> None:
+    v = concrete_value(a)
+    if v is None:
+        return
+    lowest = float(np.min(np.linalg.eigvalsh(v)))
+    if not lowest > 0:
+        raise ParameterError(
+            name,
+            f"FERotor: {name} must be positive definite (every eigenvalue > 0), got a lowest "
+            f"eigenvalue of {lowest:.3g}",
+        )
+
+
+RIGID_BODY_TOL = 1e-12
+"""A generalized eigenvalue of (K, M) at most this times the largest is a rigid-body mode
+(zero up to rounding): `FERotor.check_reference_frequency` refuses it."""
+
+
+def _generalized_range(M, K):
+    r"""The smallest and largest eigenvalues of $K v = \lambda M v$ (NumPy), or
+    (None, None) for traced matrices."""
+    M, K = concrete_value(M), concrete_value(K)
+    if M is None or K is None:
+        return None, None
+    # Batched matrices (a stack of rotors) too: the range over all of them.
+    chol = np.linalg.cholesky(M)
+    a = np.linalg.solve(chol, np.swapaxes(np.linalg.solve(chol, K), -1, -2))
+    values = np.linalg.eigvalsh(0.5 * (a + np.swapaxes(a, -1, -2)))
+    return float(np.min(values)), max(float(np.max(np.abs(values))), np.finfo(float).tiny)
+
+
+def _check_node(name: str, node, nodes: int) -> int:
+    """`node` as a node index in [0, `nodes` - 1], or a `ParameterError` naming `name`."""
+    if isinstance(node, bool) or not isinstance(node, (int, np.integer)):
+        raise ParameterError(name, f"FERotor: {name} must be an integer, got {node!r}")
+    if not 0 <= node < nodes:
+        raise ParameterError(
+            name,
+            f"FERotor: {name} must be in [0, {nodes - 1}] (the rotor has {nodes} nodes), "
+            f"got {node}",
+        )
+    return int(node)
+
+
+def _imbalance_arrays(imbalance, nodes: int):
+    """`{node: (m_e, phase)}` as (nodes tuple, m_e array, phase array), checked."""
+    if not isinstance(imbalance, dict):
+        raise ParameterError(
+            "imbalance",
+            f"FERotor: imbalance must be a dict {{node: (m_e, phase)}} (kg m, rad), got "
+            f"{type(imbalance).__name__}",
+        )
+    keys, masses, phases = [], [], []
+    for node, value in sorted(imbalance.items()):
+        if isinstance(node, bool) or not isinstance(node, (int, np.integer)):
+            raise ParameterError(
+                "imbalance", f"FERotor: imbalance's nodes must be integers, got {node!r}"
+            )
+        if not 0 <= node < nodes:
+            raise ParameterError(
+                "imbalance",
+                f"FERotor: imbalance's node must be in [0, {nodes - 1}] (the rotor has {nodes} "
+                f"nodes), got {node}",
+            )
+        # The pair's length, not np.shape: its entries may be traced (jax.grad with respect
+        # to a mass or phase), which NumPy cannot read.
+        pair = isinstance(value, (tuple, list)) and len(value) == 2
+        if not (pair or getattr(value, "shape", None) == (2,)):
+            raise ParameterError(
+                "imbalance", f"FERotor: imbalance[{node}] must be (m_e, phase), got {value!r}"
+            )
+        keys.append(int(node))
+        mass = f"imbalance[{node}] m_e (kg m)"
+        phase = f"imbalance[{node}] phase (rad)"
+        try:
+            masses.append(check_scalar(mass, value[0], strict=False))
+            phases.append(as_real(phase, value[1], "one real number"))
+        except ParameterError as error:  # named by the argument, as the CLI's flag is
+            raise ParameterError("imbalance", str(error)) from None
+        if phases[-1].ndim != 0:
+            raise ParameterError(
+                "imbalance", f"FERotor: {phase} must be one number, got shape {phases[-1].shape}"
+            )
+        v = concrete_value(phases[-1])
+        if v is not None and not np.isfinite(v):
+            raise ParameterError("imbalance", f"FERotor: {phase} must be finite, got {float(v)}")
+    stack = jnp.stack if keys else (lambda _: jnp.zeros(0))
+    return tuple(keys), stack(masses), stack(phases)
+
+
+def _check_modes(modes, dofs: int) -> int | None:
+    """`modes` as None or an integer in [1, `dofs`], or a `ParameterError`."""
+    if modes is None:
+        return None
+    if (
+        isinstance(modes, bool)
+        or not isinstance(modes, (int, np.integer))
+        or not (1 <= modes <= dofs)
+    ):
+        raise ParameterError(
+            "modes",
+            f"FERotor: modes must be None (full order) or an integer in [1, {dofs}] (the "
+            f"rotor's DOFs), got {modes!r}",
+        )
+    return int(modes)
+
+
+def _reduction_basis(M, K, modes: int, loaded_dofs, extra_loads) -> np.ndarray:
+    """The basis T (dofs x r) of the `modes` lowest mass-normalised modes of (K, M) and the
+    static correction for unit loads at `loaded_dofs` and the load vectors `extra_loads`
+    (module docstring), in NumPy."""
+    chol = np.linalg.cholesky(M)
+    a = np.linalg.solve(chol, np.linalg.solve(chol, K).T)
+    _, vectors = np.linalg.eigh(0.5 * (a + a.T))
+    kept = np.linalg.solve(chol.T, vectors[:, :modes])
+    loads = np.zeros((M.shape[0], len(loaded_dofs)))
+    loads[list(loaded_dofs), np.arange(len(loaded_dofs))] = 1.0
+    loads = np.concatenate([loads, np.reshape(extra_loads, (M.shape[0], -1))], axis=1)
+    static = np.linalg.solve(K, loads)
+    size = np.einsum("ij,ij->j", static, M @ static)
+    static = static - kept @ (kept.T @ (M @ static))
+    # Orthonormal in M; directions the kept modes already span (to 1e-10 in M-norm, the
+    # projection's rounding) are dropped.
+    gram = static.T @ M @ static
+    weight, rotation = np.linalg.eigh(0.5 * (gram + gram.T))
+    keep = weight > 1e-20 * np.max(size)
+    residual = static @ rotation[:, keep] / np.sqrt(weight[keep])
+    # Diagonalise the residual block of T^T K T (K-orthogonal to the kept modes already).
+    stiffness = residual.T @ K @ residual
+    _, rotation = np.linalg.eigh(0.5 * (stiffness + stiffness.T))
+    return np.concatenate([kept, residual @ rotation], axis=1)
+
+
+BASIS_TOLERANCE = 1e-8
+"""How far a given reduction basis may be from an M-orthonormal basis of the span that M, K
+and `modes` give (`FERotor.with_basis`): in the M-norm of each column, which is 1."""
+
+
+def _basis_mismatch(M, computed, given) -> str | None:
+    """What makes `given` other than `computed` up to an orthogonal change of coordinates
+    (signs, rotations of repeated modes), or None. Both are (dofs, r)."""
+    if not np.all(np.isfinite(given)):
+        return "has non-finite entries"
+    # Both Gram matrices are the identity up to the rounding of the basis's construction.
+    gram = given.T @ M @ given
+    orthonormality = float(np.max(np.abs(gram - computed.T @ M @ computed)))
+    if not orthonormality <= BASIS_TOLERANCE:
+        return (
+            f"is not orthonormal in M (max |T^T M T - I| = {orthonormality:.3g}, > "
+            f"{BASIS_TOLERANCE:g}): scaled, zeroed or not a basis of modes"
+        )
+    # The part of each column outside the computed span, in the M-norm.
+    outside = given - computed @ np.linalg.solve(computed.T @ M @ computed, computed.T @ M @ given)
+    distance = float(np.sqrt(np.max(np.einsum("ij,ij->j", outside, M @ outside))))
+    if not distance <= BASIS_TOLERANCE:
+        return (
+            f"spans other shapes than the {computed.shape[1]} that M, K and modes give (a "
+            f"column {distance:.3g} outside their span in the M-norm, > {BASIS_TOLERANCE:g})"
+        )
+    return None
+
+
+class FERotor(AbstractModel):
+    r"""A finite-element rotor with a rub at one node (module docstring: the equations).
+
+    **Arguments:**
+
+    - `M`, `K`: the mass (kg, kg m^2) and stiffness (N/m, N m/rad) matrices, symmetric, of
+      shape (4 N, 4 N) for N nodes in the DOF order $(x, y, \alpha, \beta)$ per node, or
+      (2, 2) for one node with $(x, y)$ only (the Jeffcott rotor); M positive definite.
+      A K that is not positive definite (a free-free rotor) is taken for modal analysis;
+      a speed ratio refuses it (`check_reference_frequency`).
+    - `C`: the damping matrix (N s/m), same shape; None for none.
+    - `G`: the gyroscopic matrix, skew-symmetric (refused otherwise), multiplied by the
+      speed $n$ (rad/s); None for none.
+    - `rub_node`: the node whose $x, y$ meet the stator, in [0, N - 1].
+    - `delta`: the radial clearance (m) at the rub node; `kc`: the contact stiffness
+      (N/m); `mu`: the friction coefficient (as `RotorParams`).
+    - `imbalance`: `{node: (m_e, phase)}`, the unbalance at each node (kg m, >= 0) and its
+      direction at $\tau = 0$ (rad, finite); default none. Both may be traced: a
+      function that builds the rotor from them is differentiable in them.
+    - `g`: gravitational acceleration (m/s^2) along $-y$; default 0 (no gravity).
+    - `probe_node`: the node whose $(u_x, u_x', u_y, u_y')$ the analyses read (`output`);
+      default None, the rub node. `observed_at(node)` gives a copy observed elsewhere.
+    - `modes`: None (default) for full order, or the number k in [1, dofs] of the lowest
+      undamped modes a reduced model keeps, with the static correction (module docstring);
+      its state is then $(\eta, \eta')$, of length `state_size`, and `full_state` maps it
+      back to $(q, q')$.
+    - `probe_nodes`: nodes (besides the rub and probe nodes) whose $x, y$ a reduced model
+      keeps in its static correction, e.g. the bearing probes' nodes that `observed_at` will
+      read; default none. `observed_at` keeps the basis (the same model): at a node outside
+      the corrected set its output is the modal reconstruction.
+    - `stator_offset`: the stator's centre $(o_x, o_y)$ (m) at rest, the centre of the
+      clearance circle; default (0, 0) (`rotorjax._fe_stator`: the contact acts on the rub
+      node's displacement relative to the stator's centre, `contact_output`).
+    - `stator_mass` (kg, > 0), `stator_kx`, `stator_ky` (N/m, > 0), `stator_cx`,
+      `stator_cy` (N s/m, >= 0, default 0): a flexible stator on springs and dampers to the
+      ground, without gravity, pushed by $-f_c$; its $(u_{sx}, u_{sx}', u_{sy}, u_{sy}')$
+      follow the rotor's in the state (physical, also with `modes`), read by
+      `stator_output`. None (default): a rigid stator.
+
+    Speeds: `speed_ratio` is relative to `omega_bar`, the lowest undamped natural frequency
+    of the non-rotating rotor without contact.
+
+    **Analyses that accept it:** `simulate` (its `Response` holds the observed node's
+    $(u_x, u_x', u_y, u_y')$; its `final_state` is the integrated state, $(q, q')$ or a
+    reduced model's $(\eta, \eta')$, from which a later `simulate(..., x0=...)`
+    continues), `x0="equilibrium"`, `Response.at`, `sweep` (speed and the scalar fields;
+    the speed of a `stack` of rotors, one per member),
+    `lyapunov`, `classify`, `periodic_orbit`, `continuation` (in speed and the scalar
+    fields), `identify` (both methods, `node=`), `save`/`load` and the figures of a
+    `Response` or `Sweep`.
+    """
+
+    M: Matrix
+    K: Matrix
+    C: Matrix
+    G: Matrix
+    delta: Scalar
+    kc: Scalar
+    mu: Scalar
+    imbalance_mass: Float[Array, " unbalances"]
+    imbalance_phase: Float[Array, " unbalances"]
+    g: Scalar
+    basis: Matrix | None
+    stator_offset: Float[Array, "2"]
+    stator_mass: Scalar | None
+    stator_kx: Scalar | None
+    stator_ky: Scalar | None
+    stator_cx: Scalar | None
+    stator_cy: Scalar | None
+    rub_node: int = eqx.field(static=True)
+    imbalance_nodes: tuple = eqx.field(static=True)
+    probe_node: int | None = eqx.field(static=True)
+    modes: int | None = eqx.field(static=True)
+    probe_nodes: tuple = eqx.field(static=True)
+
+    def __init__(
+        self,
+        M,
+        K,
+        C=None,
+        G=None,
+        *,
+        rub_node: int,
+        delta,
+        kc,
+        mu,
+        imbalance: dict | None = None,
+        g: float = 0.0,
+        probe_node: int | None = None,
+        modes: int | None = None,
+        probe_nodes: tuple = (),
+        stator_offset=(0.0, 0.0),
+        stator_mass=None,
+        stator_kx=None,
+        stator_ky=None,
+        stator_cx=None,
+        stator_cy=None,
+    ):
+        self.M = _matrix("M", M)
+        dofs = self.M.shape[0]
+        if dofs != 2 and dofs % 4 != 0:
+            raise ParameterError(
+                "M",
+                f"FERotor: M must be (4 N, 4 N) for N nodes with DOFs (x, y, alpha, beta), or "
+                f"(2, 2) for one node with (x, y), got shape {self.M.shape}",
+            )
+        self.K = _matrix("K", K, self.M.shape)
+        zero = jnp.zeros_like(self.M)
+        self.C = zero if C is None else _matrix("C", C, self.M.shape)
+        self.G = zero if G is None else _matrix("G", G, self.M.shape)
+        for name in ("M", "K"):
+            _check_symmetric(name, getattr(self, name))
+        _check_symmetric("G", self.G, sign=-1.0)
+        _check_positive_definite("M", self.M)
+        nodes = 1 if dofs == 2 else dofs // 4
+        self.rub_node = int(_check_node("rub_node", rub_node, nodes))
+        self.probe_node = (
+            None if probe_node is None else _check_node("probe_node", probe_node, nodes)
+        )
+        self.delta = check_scalar("delta", delta, strict=True)
+        self.kc = check_scalar("kc", kc, strict=False)
+        self.mu = check_scalar("mu", mu, strict=False)
+        self.g = check_scalar("g", g, strict=False)
+        self.imbalance_nodes, self.imbalance_mass, self.imbalance_phase = _imbalance_arrays(
+            {} if imbalance is None else imbalance, nodes
+        )
+        if not isinstance(probe_nodes, (tuple, list)):
+            raise ParameterError(
+                "probe_nodes", f"FERotor: probe_nodes must be a tuple of nodes, got {probe_nodes!r}"
+            )
+        self.probe_nodes = tuple(_check_node("probe_nodes", k, nodes) for k in probe_nodes)
+        self.modes = _check_modes(modes, dofs)
+        self.basis = None if self.modes is None else self._basis()
+        self.stator_offset = check_offset(stator_offset)
+        stator = check_stator(stator_mass, stator_kx, stator_ky, stator_cx, stator_cy)
+        for name, value in stator.items():
+            setattr(self, name, value)
+
+    def _basis(self):
+        """The reduction basis (module docstring) from the concrete M and K."""
+        M, K = concrete_value(self.M), concrete_value(self.K)
+        if M is None or K is None:
+            raise ParameterError("modes", "FERotor: modes needs concrete M and K (not traced)")
+        corrected = {self.rub_node, *self.probe_nodes, *self.imbalance_nodes}
+        if self.probe_node is not None:
+            corrected.add(self.probe_node)
+        loaded = [self._dof(k, d) for k in sorted(corrected) for d in (0, 1)]
+        try:
+            return jnp.asarray(
+                _reduction_basis(M, K, self.modes, loaded, M @ np.asarray(self._translations(1)))
+            )
+        except np.linalg.LinAlgError as error:
+            raise ParameterError(
+                "modes", f"FERotor: modes needs a nonsingular K for the static correction ({error})"
+            ) from None
+
+    def with_basis(self, basis) -> "FERotor":
+        """This reduced rotor with `basis` in place of the one it computed from its M and K
+        (a file's basis, kept bit for bit), after checking that `basis` is that basis up to
+        the conventions an eigensolver is free in: the modes' signs and the rotation of
+        repeated modes (a basis of the same span, orthonormal in M).
+
+        **Arguments:** `basis`: a (dofs, r) matrix, r the computed basis's columns.
+
+        **Returns:** the rotor with `basis`. **Raises:** `ParameterError` ("basis") for a
+        full-order rotor, a basis of another shape, a non-finite one, or one that is not
+        an M-orthonormal basis of the computed span (to `BASIS_TOLERANCE`)."""
+        if self.basis is None:
+            raise ParameterError(
+                "basis", "FERotor: a full-order rotor (modes None) has no reduction basis"
+            )
+        stored = jnp.asarray(basis, dtype=jnp.float64)
+        if stored.shape != self.basis.shape:
+            raise ParameterError(
+                "basis",
+                f"FERotor: the basis must have shape {self.basis.shape} (M's rows, and the "
+                f"{self.modes} modes with their static correction), got {stored.shape}",
+            )
+        mismatch = _basis_mismatch(
+            np.asarray(self.M, dtype=np.float64),
+            np.asarray(self.basis, dtype=np.float64),
+            np.asarray(stored, dtype=np.float64),
+        )
+        if mismatch is not None:
+            raise ParameterError("basis", f"FERotor: the basis {mismatch}")
+        return eqx.tree_at(lambda r: r.basis, self, stored)
+
+    @property
+    def dofs_per_node(self) -> int:
+        """4, or 2 for a one-node rotor given as 2x2 matrices."""
+        return 2 if self.M.shape[0] == 2 else 4
+
+    @property
+    def coordinates(self) -> int:
+        """The number of integrated coordinates: the DOFs, or the reduced basis's size (of
+        each member of a batch of rotors, whose leaves have leading member axes)."""
+        return self.M.shape[-1] if self.basis is None else self.basis.shape[-1]
+
+    @property
+    def state_size(self) -> int:
+        r"""The length of the integrated state: $(q, q')$, twice the DOFs, or $(\eta,
+        \eta')$ of a reduced model; a flexible stator's four states
+        $(u_{sx}, u_{sx}', u_{sy}, u_{sy}')$ follow (`rotorjax._fe_stator`)."""
+        return 2 * self.coordinates + (0 if self.stator_mass is None else 4)
+
+    def _project(self, a):
+        """A matrix (or, with `a` 1-D, a load) in the integrated coordinates: $T^T a T$ and
+        $T^T f$, or `a` itself at full order."""
+        if self.basis is None:
+            return a
+        return self.basis.T @ a if a.ndim == 1 else self.basis.T @ a @ self.basis
+
+    def _rows(self, node: int):
+        """The (2, `coordinates`) map from the integrated coordinates to `node`'s $(u_x,
+        u_y)$: two rows of the identity, or of the basis."""
+        x, y = self._dof(node, 0), self._dof(node, 1)
+        if self.basis is None:
+            return jnp.asarray(np.eye(self.M.shape[0])[[x, y]])
+        return self.basis[jnp.array([x, y])]
+
+    def full_state(self, states):
+        r"""The whole state $(q, q')$ (..., 2 dofs) of integrated `states` (..., `state_size`):
+        $(T\eta, T\eta')$ for a reduced model, `states` itself at full order; a flexible
+        stator's four states follow unchanged (the full-order model's state)."""
+        if self.basis is None:
+            return states
+        n = self.coordinates
+        parts = [states[..., :n] @ self.basis.T, states[..., n : 2 * n] @ self.basis.T]
+        return jnp.concatenate([*parts, states[..., 2 * n :]], axis=-1)
+
+    def _dof(self, node: int, direction: int) -> int:
+        return self.dofs_per_node * node + direction
+
+    def _translations(self, direction: int):
+        """A vector with 1 at every node's `direction` DOF (0: x, 1: y)."""
+        e = np.zeros(self.M.shape[0])
+        e[direction :: self.dofs_per_node] = 1.0
+        return jnp.asarray(e)
+
+    def _unbalance(self):
+        """The unbalance force over $n^2$ as (a, b): the coefficients of cos tau, sin tau."""
+        a = jnp.zeros(self.M.shape[0])
+        b = jnp.zeros(self.M.shape[0])
+        for k, node in enumerate(self.imbalance_nodes):
+            m_e, phase = self.imbalance_mass[k], self.imbalance_phase[k]
+            x, y = self._dof(node, 0), self._dof(node, 1)
+            # m_e (cos(tau + phase), sin(tau + phase)) expanded in cos tau, sin tau.
+            a = a.at[x].add(m_e * jnp.cos(phase)).at[y].add(m_e * jnp.sin(phase))
+            b = b.at[x].add(-m_e * jnp.sin(phase)).at[y].add(m_e * jnp.cos(phase))
+        return a, b
+
+    def gravity_force(self):
+        """$f_g = -g M e_y$ (N): the weight of every mass along $-y$."""
+        return -self.g * (self.M @ self._translations(1))
+
+    def check_reference_frequency(self, caller: str) -> None:
+        r"""Refuse a K that is not positive definite (`ParameterError` naming `K`): the
+        lowest eigenvalue $\lambda$ of $K v = \lambda M v$ at most `RIGID_BODY_TOL` times
+        the largest (a free-free rotor: a rigid-body mode the supports do not hold) or
+        negative. `omega_bar`, the reference of `speed_ratio`, is then undefined, and so is
+        a stable static deflection. Its modal analysis (`natural_frequencies`,
+        `mode_shapes`) takes it, and `simulate(..., speed=..., x0=...)` integrates a rotor
+        that only the stator holds. Traced K passes."""
+        lowest, highest = _generalized_range(self.M, self.K)
+        if lowest is None or lowest > RIGID_BODY_TOL * highest:
+            return
+        raise ParameterError(
+            "K",
+            f"{caller}: K must be positive definite (the supports must hold every rigid-body "
+            f"mode): the smallest eigenvalue of K v = lambda M v is {lowest:.3g} 1/s^2, "
+            f"{lowest / highest:.3g} of the largest (a free-free or unsupported rotor, or a "
+            "negative stiffness), so omega_bar (the reference of speed_ratio) and the static "
+            "deflection are undefined; give speed (rad/s) and x0 to integrate a rotor that "
+            "only the stator holds; natural_frequencies and mode_shapes take it as it is",
+        )
+
+    @property
+    def invalid_inputs_message(self) -> str:
+        """An `FERotor`'s ranges (`AbstractModel.invalid_inputs_message`)."""
+        return (
+            "invalid input values inside jit/vmap/grad: an FERotor's delta must be > 0; kc, "
+            "mu and g >= 0; a flexible stator's stator_mass, stator_kx, stator_ky > 0 and "
+            "stator_cx, stator_cy >= 0; speed > 0 (speed_ratio times omega_bar, which needs "
+            "K positive definite); rtol in (0, 1) and atol > 0; every value (M, K, C, G, the "
+            "imbalance masses and phases, stator_offset, speed, x0, tolerances) finite; the "
+            "contact law's own parameters in range (SmoothContact width in (0, 1))"
+        )
+
+    @property
+    def omega_bar(self) -> Scalar:
+        """The lowest undamped natural frequency (rad/s) of the non-rotating rotor without
+        contact, $\\sqrt{\\lambda_{min}}$ of $K v = \\lambda M v$: the reference of
+        `speed_ratio`."""
+        chol = jnp.linalg.cholesky(self.M)
+        a = jax.scipy.linalg.solve_triangular(chol, self.K, lower=True)
+        a = jax.scipy.linalg.solve_triangular(chol, a.T, lower=True)
+        return jnp.sqrt(jnp.linalg.eigvalsh(0.5 * (a + a.T))[0])
+
+    def default_max_steps(self, speeds) -> int:
+        r"""The step budget per revolution that `max_steps=None` means at the shaft speeds
+        `speeds` (rad/s, a number or an array): $\max(4000, \lceil 40\,\rho/n \rceil)$,
+        $\rho$ the largest eigenvalue magnitude (rad/s) of the linear model in contact
+        (`linear_rate`) and $n$ the speed, the largest over the lowest and the highest of
+        `speeds`: 40 steps a period of the fastest linear motion, $\rho/n$ periods a
+        revolution, which a full-order model's high bending modes make many (an explicit
+        solver's stability or accuracy sets its step there; docs/flexible_rotor.md). 4000
+        where the speeds or the matrices are traced."""
+        speeds = concrete_value(speeds)
+        if speeds is None:
+            return DEFAULT_MAX_STEPS
+        speeds = speeds[np.isfinite(speeds) & (speeds > 0)]
+        if speeds.size == 0:
+            return DEFAULT_MAX_STEPS
+        ends = sorted({float(np.min(speeds)), float(np.max(speeds))})
+        rates = [self.linear_rate(n) for n in ends]
+        if any(r is None for r in rates):
+            return DEFAULT_MAX_STEPS
+        ratio = max(r / n for r, n in zip(rates, ends))
+        return max(DEFAULT_MAX_STEPS, math.ceil(STEPS_PER_PERIOD * ratio))
+
+    def linear_rate(self, speed) -> float | None:
+        r"""The largest eigenvalue magnitude $\rho$ (rad/s, in physical time) of the
+        integrated model, linearised with the stator in contact, at shaft speed `speed`
+        (rad/s): of $\dot z = A z$ for $M\ddot q + (C + nG)\dot q + (K + k_c B^T B) q = 0$,
+        $B$ the rub node's $(x, y)$ rows relative to the stator (whose mass, springs and
+        dampers join the system where it is flexible), in the integrated coordinates
+        (a reduced model's are fewer and slower). The fastest rate an explicit solver's step
+        must resolve; None where a matrix or parameter is traced. NumPy."""
+        values = [concrete_value(a) for a in (self.M, self.K, self.C, self.G, self.kc)]
+        if any(v is None for v in values):
+            return None
+        M, K, C, G, kc = values
+        if self.basis is not None:
+            T = np.asarray(self.basis)
+            M, K, C, G = (T.T @ a @ T for a in (M, K, C, G))
+        C = C + speed * G
+        rows = np.asarray(self._rows(self.rub_node))
+        if self.stator_mass is not None:
+            stator = [
+                concrete_value(getattr(self, f"stator_{name}"))
+                for name in ("mass", "kx", "ky", "cx", "cy")
+            ]
+            if any(v is None for v in stator):
+                return None
+            mass, kx, ky, cx, cy = stator
+            M = _block_diagonal(M, mass * np.eye(2))
+            K = _block_diagonal(K, np.diag([kx, ky]))
+            C = _block_diagonal(C, np.diag([cx, cy]))
+            rows = np.concatenate([rows, -np.eye(2)], axis=1)
+        K = K + kc * rows.T @ rows
+        size = M.shape[0]
+        A = np.block(
+            [
+                [np.zeros((size, size)), np.eye(size)],
+                [-np.linalg.solve(M, K), -np.linalg.solve(M, C)],
+            ]
+        )
+        return float(np.max(np.abs(np.linalg.eigvals(A))))
+
+    def vector_field(self, contact: AbstractContact, speed, fast_forcing: bool = False):
+        """The right-hand side in $\\tau = n t$ (module docstring) for `contact` at shaft
+        speed `speed` (rad/s), in the integrated coordinates (full or reduced);
+        `fast_forcing`: `sincos` for the unbalance."""
+        mass = self._project(self.M)
+        chol = jnp.linalg.cholesky(mass)
+
+        def solve(a):
+            return jax.scipy.linalg.cho_solve((chol, True), a)
+
+        cos_load, sin_load = self._unbalance()
+        matrices = [self._project(a) for a in (self.K, self.C, self.G)]
+        projected = _Projected(
+            operator=solve(jnp.concatenate(matrices, axis=1)),
+            gravity=solve(self._project(self.gravity_force())),
+            cos_load=solve(self._project(cos_load)),
+            sin_load=solve(self._project(sin_load)),
+            rub_load=solve(self._rows(self.rub_node).T),
+        )
+        return _FEField(
+            self, contact, jnp.asarray(speed, dtype=jnp.float64), projected, fast_forcing
+        )
+
+    def initial_state(self):
+        """The static deflection under gravity, $K q = f_g$ (in the integrated coordinates),
+        with zero velocity; a flexible stator at rest."""
+        q = jnp.linalg.solve(self._project(self.K), self._project(self.gravity_force()))
+        stator = jnp.zeros(0 if self.stator_mass is None else 4)
+        return jnp.concatenate([q, jnp.zeros_like(q), stator])
+
+    def divergence_bound(self) -> Scalar:
+        r"""$\max(100\,\delta, 10\,|w_s|)$ (m), $w_s$ the rub node's static deflection
+        relative to the stator's centre (`contact_output`)."""
+        out = self.contact_output(self.initial_state())
+        static = jnp.hypot(out[0], out[2])
+        static = jnp.where(jnp.isfinite(static), static, 0.0)
+        return jnp.maximum(DIVERGENCE_CLEARANCES * self.delta, DIVERGENCE_STATIC * static)
+
+    @property
+    def member_count(self) -> int | None:
+        # One rotor's M is a matrix; a stack of them (`stack`) has a leading member axis.
+        return None if jnp.ndim(self.M) == 2 else int(jnp.shape(self.M)[0])
+
+    @classmethod
+    def stack(cls, rotors) -> "FERotor":
+        r"""The `FERotor`s `rotors`, one per member of a sweep of the speed, as one batched
+        `FERotor` (every array with a leading member axis): `rotorjax.sweep(stack,
+        "speed", speeds)` runs member i as `simulate(rotors[i], speed=speeds[i])`. For
+        bearings that depend on speed: `FERotor.stack([FERotor.from_ross(rotor, speed=n,
+        ...) for n in speeds])`.
+
+        **Arguments:**
+
+        - `rotors`: a non-empty sequence of `FERotor`s of the same size, rub node, probe
+          node, unbalance nodes, reduction and stator (rigid or flexible); their matrices
+          and scalars may differ.
+
+        **Returns:** the batched `FERotor` (`member_count` = `len(rotors)`). A
+        `ValueError` naming `rotors` where they cannot be stacked.
+        """
+        rotors = list(rotors)
+        if not rotors or not all(isinstance(r, cls) for r in rotors):
+            raise ValueError(
+                f"FERotor.stack: rotors must be a non-empty sequence of {cls.__name__}s"
+            )
+        if any(r.member_count is not None for r in rotors):
+            raise ValueError("FERotor.stack: rotors must be single rotors, not stacks")
+        first = jax.tree.structure(rotors[0])
+        shapes = [jnp.shape(a) for a in jax.tree.leaves(rotors[0])]
+        for i, r in enumerate(rotors[1:], 1):
+            same = jax.tree.structure(r) == first and shapes == [
+                jnp.shape(a) for a in jax.tree.leaves(r)
+            ]
+            if not same:
+                raise ValueError(
+                    f"FERotor.stack: rotors[{i}] differs from rotors[0] in its size, nodes "
+                    "(rub, probe, unbalance), modes or stator; only the values of the "
+                    "matrices and scalars may differ"
+                )
+        return jax.tree.map(lambda *a: jnp.stack(a), *rotors)
+
+    @property
+    def nodes(self) -> int:
+        """The number of nodes."""
+        return self.M.shape[0] // self.dofs_per_node
+
+    def observed_at(self, node: int) -> "FERotor":
+        """This rotor observed at `node` (a bearing probe's node, say): the same model, whose
+        `output` (what a `Response`'s `waveform` and `poincare` hold and the analyses read)
+        is `node`'s $(u_x, u_x', u_y, u_y')$. The rub stays at `rub_node`."""
+        node = _check_node("node", node, self.nodes)
+        observed = copy.copy(self)
+        # A static field: the same model (the same leaves), another output map.
+        object.__setattr__(observed, "probe_node", node)
+        return observed
+
+    @property
+    def observes_rub(self) -> bool:
+        """Whether the observed node (`probe_node`) is the rub node: then the observed
+        radius over `delta` says where the rotor is in contact."""
+        return self.probe_node is None or self.probe_node == self.rub_node
+
+    def node_output(self, states, node: int) -> State:
+        """Node `node`'s $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`)."""
+        n = self.coordinates
+        rows = self._rows(node)
+        u, v = states[..., :n] @ rows.T, states[..., n : 2 * n] @ rows.T
+        return jnp.stack([u[..., 0], v[..., 0], u[..., 1], v[..., 1]], axis=-1)
+
+    def output(self, states) -> State:
+        """The observed node's (`probe_node`, by default the rub node's)
+        $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`)."""
+        node = self.rub_node if self.probe_node is None else self.probe_node
+        return self.node_output(states, node)
+
+    def rub_output(self, states) -> State:
+        """The rub node's $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`)."""
+        return self.node_output(states, self.rub_node)
+
+    def stator_output(self, states) -> State:
+        r"""The stator's $(u_{sx}, u_{sx}', u_{sy}, u_{sy}')$ (m, primes $d/d\tau$) of
+        `states` (..., `state_size`), from its rest position (the offset not included):
+        the flexible stator's four states, zeros for a rigid stator."""
+        states = jnp.asarray(states)
+        if self.stator_mass is None:
+            return jnp.zeros(states.shape[:-1] + (4,), states.dtype)
+        return states[..., 2 * self.coordinates :]
+
+    def contact_output(self, states) -> State:
+        r"""The rub node's $(w_x, w_x', w_y, w_y')$ relative to the stator's centre, of
+        `states` (..., `state_size`): $w = u_{rub} - u_s - o$, $w' = u_{rub}' - u_s'$
+        (`rotorjax._fe_stator`), what the contact law acts on."""
+        out = self.rub_output(states)
+        if self.stator_mass is not None:
+            out = out - self.stator_output(states)
+        ox, oy = self.stator_offset[0], self.stator_offset[1]
+        return out - jnp.stack([ox, jnp.zeros_like(ox), oy, jnp.zeros_like(oy)])
+
+    @classmethod
+    def from_ross(
+        cls,
+        rotor,
+        speed=None,
+        *,
+        rub_node: int,
+        delta,
+        kc,
+        mu,
+        imbalance: dict | None = None,
+        g: float = 0.0,
+        probe_node: int | None = None,
+        modes: int | None = None,
+        probe_nodes: tuple = (),
+        stator_offset=(0.0, 0.0),
+        stator_mass=None,
+        stator_kx=None,
+        stator_ky=None,
+        stator_cx=None,
+        stator_cy=None,
+    ) -> "FERotor":
+        r"""The lateral `FERotor` of a ROSS rotor (`ross.Rotor`, ROSS 2.3: `pip install
+        rotorjax[ross]`), with a rub at `rub_node`.
+
+        ROSS's matrices (`Rotor.M`, `K`, `C`, `G`) are taken as they are, in ROSS's sign
+        convention, which is `FERotor`'s, keeping each node's $(x, y, \alpha, \beta)$ and
+        dropping its axial and torsional DOFs (refused where the matrices couple them to the
+        lateral ones). Node $k$ of the FERotor is ROSS's node $k$.
+
+        **Arguments:**
+
+        - `rotor`: the `ross.Rotor`, or the path of a ROSS rotor file (`.toml`, what
+          `Rotor.save` writes; read by `ross.Rotor.load` once checked to be TOML with the
+          `[parameters]` table: a `ValueError` naming the file and what it lacks or what
+          ROSS's reader refused otherwise, `FileNotFoundError` for no such file).
+        - `speed`: the shaft speed (rad/s) at which speed-dependent bearings are evaluated
+          (their stiffness, damping and mass at that frequency, as ROSS's
+          `run_modal(speed)` does); the FERotor then holds those values at every speed.
+          None: the bearings' only value, where none depends on speed (otherwise a
+          `ValueError` naming `speed`).
+        - `rub_node`, `delta`, `kc`, `mu`, `imbalance`, `g`, `probe_node`, `modes`,
+          `probe_nodes`, `stator_offset`, `stator_mass`, `stator_kx`, `stator_ky`,
+          `stator_cx`, `stator_cy`: as `FERotor` (`modes=k`: the reduced model of its k
+          lowest modes).
+
+        **Returns:** the `FERotor`. Without ROSS, an `ImportError` saying `pip install
+        rotorjax[ross]`.
+        """
+        from ._ross import ross_matrices, ross_rotor
+
+        if isinstance(rotor, str | os.PathLike):
+            rotor = ross_rotor(rotor)
+        matrices = ross_matrices(rotor, speed)
+        return cls(
+            **matrices,
+            rub_node=rub_node,
+            delta=delta,
+            kc=kc,
+            mu=mu,
+            imbalance=imbalance,
+            g=g,
+            probe_node=probe_node,
+            modes=modes,
+            probe_nodes=probe_nodes,
+            stator_offset=stator_offset,
+            stator_mass=stator_mass,
+            stator_kx=stator_kx,
+            stator_ky=stator_ky,
+            stator_cx=stator_cx,
+            stator_cy=stator_cy,
+        )
+
+    def natural_frequencies(self, speed) -> np.ndarray:
+        r"""The damped natural frequencies (rad/s) without contact at shaft speed `speed`
+        (rad/s), ascending: $\operatorname{Im}\lambda > 0$ of the eigenvalues of
+        $M \ddot q + (C + \Omega G)\dot q + K q = 0$, ROSS's `run_modal` `wd`
+        of the underdamped modes (`rotorjax._fe_modal`: overdamped modes, $-\operatorname{Re}
+        \lambda \ge$ `OVERDAMPED` $\operatorname{Im}\lambda$, and rigid-body modes are left
+        out). NumPy, not differentiable."""
+        from ._modal import modal_analysis
+
+        modes = modal_analysis(self.M, self.K, self.C, self.G, speed, self.dofs_per_node)
+        return modes.frequencies
+
+    def mode_shapes(self, speed, modes: int | None = None):
+        r"""The `modes` lowest modes (None: all) without contact at shaft speed `speed`
+        (rad/s), ascending in damped natural frequency.
+
+        **Returns:** a `ModeShapes` (`rotorjax._fe_modal`): `frequencies` (rad/s),
+        `damping_ratios`, `log_decrements`, `shapes` (complex, (modes, nodes, DOFs a
+        node), the largest translation of each 1) and `forward` (whether each whirls
+        forward)."""
+        from ._modal import modal_analysis
+
+        return modal_analysis(self.M, self.K, self.C, self.G, speed, self.dofs_per_node, modes)
+
+    def critical_speeds(self, speeds, modes: int | None = None) -> np.ndarray:
+        r"""The critical speeds (rad/s) in the range of `speeds` (rad/s, increasing):
+        where one of the `modes` lowest damped natural frequencies (None: every one found
+        at all of `speeds`) equals the shaft speed, the 1x line of a Campbell diagram,
+        bracketed by `speeds` and solved to 1e-12 relative. Ascending."""
+        from ._modal import check_speeds, critical_speeds
+
+        speeds = check_speeds("critical_speeds", speeds)
+        if modes is None:
+            modes = min(self.natural_frequencies(n).size for n in speeds)
+            if modes == 0:  # no oscillating mode (a rigid free body): no critical speed
+                return np.zeros(0)
+        self.mode_shapes(speeds[0], modes)  # checks `modes`
+        return critical_speeds(self.natural_frequencies, speeds, modes)
+
+    def equilibrium_solve(self, contact: AbstractContact = HardContact()):
+        r"""The static equilibrium with contact $K q = f_g + f_c$ at the rub node
+        (`x0="equilibrium"`), by static condensation onto the rub node's $(x, y)$ and
+        Newton's method: (the state, found, the residual in clearances). The state is
+        $(q, 0)$, or for a reduced model $(\eta, 0)$ with $\eta = T^T M q$: the
+        equilibrium lies in the span of the static correction (gravity's and the rub
+        node's load shapes), so the projection is exact."""
+        state, ok, residual = condensed_equilibrium_solve(self, contact)
+        dofs = self.M.shape[0]
+        if self.basis is not None:
+            q = state[:dofs]
+            eta = self.basis.T @ (self.M @ q)
+            state = jnp.concatenate([eta, jnp.zeros_like(eta), state[2 * dofs :]])
+        return state, ok, residual
+
+
+def _block_diagonal(a, b):
+    out = np.zeros((a.shape[0] + b.shape[0], a.shape[1] + b.shape[1]))
+    out[: a.shape[0], : a.shape[1]] = a
+    out[a.shape[0] :, a.shape[1] :] = b
+    return out
+
+
+class _Projected(eqx.Module):
+    r"""The FE rotor's matrices and loads in the integrated coordinates, premultiplied by
+    $M^{-1}$ and formed once per solve (`FERotor.vector_field`): the operator
+    $M^{-1}[K \;\; C \;\; G]$ (coordinates x 3 coordinates), which the field applies to
+    $(q/n^2, q'/n, q')$ in one matrix product (under `vmap` over speeds one product over the
+    batch, and fewer kernels in a step, which on the CPU set its cost), $M^{-1} f_g$,
+    the unbalance's coefficients of $\cos\tau$, $\sin\tau$ (over $n^2$), and $M^{-1}$
+    times the transpose of the rub node's two rows (the contact force's load; the rows
+    themselves, coordinates to $(u_x, u_y)$, are `FERotor.contact_output`'s)."""
+
+    operator: Float[Array, "coordinates 3*coordinates"]
+    gravity: Float[Array, " coordinates"]
+    cos_load: Float[Array, " coordinates"]
+    sin_load: Float[Array, " coordinates"]
+    rub_load: Float[Array, "coordinates 2"]
+
+
+class _FEField(eqx.Module):
+    r"""The FE rotor's right-hand side for one contact law and speed (`FERotor.vector_field`),
+    full order or reduced (`_Projected`), with the switching function at the rub node."""
+
+    rotor: FERotor
+    contact: AbstractContact
+    speed: Scalar
+    projected: _Projected
+    fast_forcing: bool = eqx.field(static=True, default=False)
+
+    def __call__(self, tau, z, args=None):
+        rotor, n, p = self.rotor, self.speed, self.projected
+        size = rotor.coordinates
+        q, v = z[:size], z[size : 2 * size]
+        ux, vx, uy, vy = rotor.contact_output(z)
+        fx, fy = self.contact.force(
+            ux, uy, rotor.kc, rotor.mu, rotor.delta, vx=n * vx, vy=n * vy, speed=n
+        )
+        static = p.gravity + p.rub_load[:, 0] * fx + p.rub_load[:, 1] * fy
+        if self.fast_forcing:
+            sin_tau, cos_tau = sincos(tau)
+        else:
+            sin_tau, cos_tau = jnp.sin(tau), jnp.cos(tau)
+        unbalance = p.cos_load * cos_tau + p.sin_load * sin_tau
+        linear = p.operator @ jnp.concatenate([q / n**2, v / n, v])
+        rates = [v, static / n**2 - linear + unbalance]
+        if rotor.stator_mass is not None:
+            rates.append(stator_rates(rotor, z[2 * size :], jnp.stack([fx, fy]), n))
+        return jnp.concatenate(rates)
+
+    def switching(self, z):
+        r"""The contact law's switching function at the rub node and its $\tau$-derivative,
+        or None for a smooth law (`VectorField.switching`)."""
+        rotor = self.rotor
+        if self.contact.switching(jnp.zeros(()), jnp.zeros(()), rotor.delta) is None:
+            return None
+        ux, vx, uy, vy = rotor.contact_output(z)
+
+        def g(ux, uy):
+            return self.contact.switching(ux, uy, rotor.delta)
+
+        return jax.jvp(g, (ux, uy), (vx, vy))
