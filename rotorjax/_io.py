@@ -70,6 +70,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
+from ._layout import layout_of, type_named
 from ._model._contact import AbstractContact
 from ._model._dataset import (
     FORMAT,
@@ -80,7 +81,6 @@ from ._model._dataset import (
     module_types,
 )
 from ._model._dataset import to_xarray as to_xarray
-from ._layout import layout_of, type_named
 from ._model._fe._rotor import FERotor
 from ._model._fe._stator import STATOR_FIELDS
 from ._model._params import ParameterError, RotorParams

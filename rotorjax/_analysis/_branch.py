@@ -5,13 +5,12 @@ import equinox as eqx
 import numpy as np
 from jaxtyping import Array, Bool, Complex, Float, Int
 
-from .._model._contact import AbstractContact, HardContact
 from .._custom_types import BoolScalar, Scalar, State
-from .._model._dataset import AbstractSavable
 from .._layout import Layout, register, scalars
+from .._model._contact import AbstractContact, HardContact
+from .._model._dataset import AbstractSavable
 from .._model._params import RotorParams
 from .._results import RESULTS, AbstractResult
-
 
 EVENT_KINDS = ("fold", "period_doubling", "neimark_sacker", "grazing")
 

@@ -25,13 +25,13 @@ import warnings
 
 import numpy as np
 
-from .._model._contact import AbstractContact, HardContact
 from .._deprecate import renamed
-from ._lyapunov import combined_uncertainty, lyapunov
+from .._integrate._solve import Response, simulate
+from .._model._contact import AbstractContact, HardContact
+from .._model._interface import AbstractModel
 from .._model._misc import check_int, check_positive, check_speed_choice, check_tolerance
 from .._model._params import RotorParams
-from .._model._rigid import AbstractModel
-from .._integrate._solve import Response, simulate
+from ._lyapunov import combined_uncertainty, lyapunov
 
 PERIOD_TOL = 1e-3
 # The exponent's verdict (see `verdict`): resolution floor of a 500-revolution window,

@@ -41,24 +41,25 @@ import diffrax
 import jax.numpy as jnp
 import numpy as np
 
-from .._model._contact import AbstractContact, HardContact
-from .._model._controls import apply_control, check_control
+from .._batch._members import model_controls
 from .._custom_types import State
 from .._deprecate import renamed
-from .._batch._members import model_controls
+from .._integrate._settings import integration
+from .._model._contact import AbstractContact, HardContact
+from .._model._controls import apply_control, check_control
+from .._model._interface import AbstractModel
 from .._model._misc import check_int, check_tolerance, check_tolerances, resolve_speed
 from .._model._params import RotorParams
+from .._model._rigid import as_model
+from .._results import RESULTS
+from ._branch import EVENT_KINDS, Branch, BranchEvent
 from ._periodic import (
-    contact_episodes,
-    check_model,
     MapSetup,
+    check_model,
+    contact_episodes,
     settled_state,
     sorted_eigvals,
 )
-from ._branch import EVENT_KINDS, Branch, BranchEvent
-from .._results import RESULTS
-from .._integrate._settings import integration
-from .._model._rigid import AbstractModel, as_model
 
 
 class _Point(NamedTuple):

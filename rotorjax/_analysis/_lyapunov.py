@@ -45,15 +45,15 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from .._model._contact import AbstractContact, HardContact
 from .._custom_types import BoolScalar, IntScalar, Scalar, State
-from .._model._dataset import AbstractSavable
+from .._integrate._settings import Integration, integration
+from .._integrate._solve import Window, check_initial_state, flow_map, solve_window
 from .._layout import Layout, register, scalars
+from .._model._contact import AbstractContact, HardContact
+from .._model._dataset import AbstractSavable
+from .._model._interface import AbstractModel
 from .._model._misc import check_int, resolve_initial_state, resolve_model_state, resolve_speed
 from .._results import RESULTS, AbstractCodedResult, message
-from .._integrate._settings import Integration, integration
-from .._integrate._solve import Window, flow_map, solve_window, check_initial_state
-from .._model._rigid import AbstractModel
 
 # Batches of the per-revolution log growth for the standard error by batch means.
 _BATCHES = 10

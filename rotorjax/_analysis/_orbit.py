@@ -15,13 +15,18 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .._model._contact import AbstractHardLaw, HardContact
 from .._custom_types import Array, Float, Scalar, Taus
 from .._deprecate import renamed
-from .._model._dataset import AbstractSavable
+from .._integrate._diffeqsolve import Span, integrate
+from .._integrate._settings import Integration, default_solver
+from .._integrate._solve import TWO_PI, simulate
 from .._layout import Layout, register
+from .._model._contact import AbstractHardLaw, HardContact
+from .._model._dataset import AbstractSavable
 from .._model._misc import check_int, check_real, resolve_speed
 from .._model._params import RotorParams
+from .._model._rigid import RotorModel
+from .._model._statics import static_state
 from ._probes import (
     SPEED_TOLERANCE,
     check_probes,
@@ -31,11 +36,6 @@ from ._probes import (
     unit_scale,
     xy_to_probes,
 )
-from .._integrate._diffeqsolve import Span, integrate
-from .._integrate._settings import Integration, default_solver
-from .._integrate._solve import TWO_PI, simulate
-from .._model._statics import static_state
-from .._model._rigid import RotorModel
 
 # The adjoint of the probe record's solve (never differentiated; diffrax's default).
 _RECORD_ADJOINT = diffrax.RecursiveCheckpointAdjoint()

@@ -31,19 +31,20 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Complex, Float
 
-from .._model._contact import AbstractContact, HardContact
-from .._model._controls import apply_control
 from .._custom_types import BoolScalar, IntScalar, Scalar, State
-from .._model._dataset import AbstractSavable
 from .._deprecate import renamed
 from .._integrate._diffeqsolve import Span, integrate
-from .._layout import Layout, register, scalars
-from .._model._misc import check_int, check_tolerance, resolve_speed
-from .._model._params import RotorParams
-from .._results import RESULTS, AbstractCodedResult
 from .._integrate._settings import Integration, integration
 from .._integrate._solve import TWO_PI, flow_map, simulate
-from .._model._rigid import AbstractModel, as_model, each_omega_bar
+from .._layout import Layout, register, scalars
+from .._model._contact import AbstractContact, HardContact
+from .._model._controls import apply_control
+from .._model._dataset import AbstractSavable
+from .._model._interface import AbstractModel
+from .._model._misc import check_int, check_tolerance, resolve_speed
+from .._model._params import RotorParams
+from .._model._rigid import as_model, each_omega_bar
+from .._results import RESULTS, AbstractCodedResult
 
 Monodromy = Float[Array, "size size"]
 Multipliers = Complex[Array, " size"]

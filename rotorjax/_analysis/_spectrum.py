@@ -28,10 +28,10 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from .._model._dataset import AbstractSavable
-from .._layout import Layout, register
-from ._orbit import Orbit
 from .._integrate._solve import Response
+from .._layout import Layout, register
+from .._model._dataset import AbstractSavable
+from ._orbit import Orbit
 
 
 class Spectrum(AbstractSavable):

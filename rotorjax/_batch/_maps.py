@@ -30,14 +30,14 @@ from .._analysis._classify import (
     classify_members,
     poincare_period,
 )
-from .._model._contact import AbstractContact, HardContact
 from .._deprecate import renamed
-from .._model._dataset import AbstractSavable
 from .._layout import Layout, register
-from ._members import MEMBER_ARRAYS
+from .._model._contact import AbstractContact, HardContact
+from .._model._dataset import AbstractSavable
 from .._model._misc import check_int, check_speed_choice, check_tolerance
 from .._model._params import RotorParams
 from .._results import AbstractResult
+from ._members import MEMBER_ARRAYS
 from ._sweep import Sweep, sweep
 
 # Regime categories of a map, in the order of their integer codes (`regime_codes`).

@@ -21,16 +21,16 @@ import numpy as np
 from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
+from .._integrate._settings import Integration
+from .._integrate._solve import Response, Window, check_initial_state
+from .._model import _misc
 from .._model._contact import AbstractContact
 from .._model._controls import PARAM_FIELDS, apply_control, check_control
-from .._model import _misc
 from .._model._misc import check_int, check_speed_choice
-from .._model._statics import equilibrium_solve, static_state
 from .._model._params import RotorParams
-from .._integrate._settings import Integration
-from .._results import RESULTS
-from .._integrate._solve import Response, Window, check_initial_state
 from .._model._rigid import as_model
+from .._model._statics import equilibrium_solve, static_state
+from .._results import RESULTS
 from ._store import SweepStore, check_writable, estimate_bytes
 
 # Cost ordering (`sweep(balance=...)`): revolutions of the short solve that measures each
@@ -470,30 +470,21 @@ def open_store(store, definition: dict, members: int, static: Members, chunk_siz
     return store, writer
 
 
-# The modules whose code decides a member's numbers: the solve and its step control, the
-# solvers, the vector field and contact laws, the parameters and initial states, the
-# exponents and spectra, and this batch runner. A store's chunks are only comparable when
-# all were computed by the same code: a fix in any of them (a changed step rule, a
-# different rounding of the forcing) changes results in the last bits or beyond, while
-# the version number may not have moved (an editable install, a development checkout).
+# The code that decides a member's numbers, relative to the package: the integration layer
+# (the solve, its step control, the solvers), the model layer (vector fields, elements,
+# contact laws, parameters, initial states), the exponents and spectra, and this batch
+# runner. A store's chunks are only comparable when all were computed by the same code: a
+# fix in any of them (a changed step rule, a different rounding of the forcing) changes
+# results in the last bits or beyond, while the version number may not have moved (an
+# editable install, a development checkout).
 ARITHMETIC = (
-    "_settings.py",
-    "_integrate.py",
-    "_solve.py",
-    "_controller.py",
-    "_tsit5.py",
-    "_vector_field.py",
-    "_contact",
-    "_params.py",
-    "_misc.py",
-    "_statics.py",
-    "_controls.py",
+    "_integrate",
+    "_model",
     "_results.py",
-    "_lyapunov.py",
-    "_spectrum.py",
-    "_fe.py",
-    "_sweep.py",
-    "_members.py",
+    "_analysis/_lyapunov.py",
+    "_analysis/_spectrum.py",
+    "_batch/_sweep.py",
+    "_batch/_members.py",
 )
 
 
@@ -503,7 +494,7 @@ def code_fingerprint() -> dict:
     diffrax and equinox (whose compiled kernels and solvers round too)."""
     from importlib import metadata
 
-    here = Path(__file__).parent
+    here = Path(__file__).parent.parent
     digest = hashlib.sha256()
     for name in ARITHMETIC:
         files = sorted((here / name).rglob("*.py")) if (here / name).is_dir() else [here / name]

@@ -7,15 +7,16 @@ import equinox as eqx
 import numpy as np
 
 from .._analysis._classify import classify_members
-from .._model._contact import AbstractContact
-from .._custom_types import Array, Bool, Float, Int
-from .._model._dataset import AbstractSavable
-from .._layout import PARAM_UNITS, REVOLUTION_ATTRS, Layout, register
 from .._analysis._lyapunov import EXPONENT_OUTCOMES
-from .._model._params import RotorParams
-from .._results import AbstractCodedResult
+from .._custom_types import Array, Bool, Float, Int
 from .._integrate._solve import Response, solve_reasons
-from .._model._rigid import AbstractModel, each_omega_bar
+from .._layout import PARAM_UNITS, REVOLUTION_ATTRS, Layout, register
+from .._model._contact import AbstractContact
+from .._model._dataset import AbstractSavable
+from .._model._interface import AbstractModel
+from .._model._params import RotorParams
+from .._model._rigid import each_omega_bar
+from .._results import AbstractCodedResult
 
 
 class Sweep(AbstractCodedResult, AbstractSavable):

@@ -45,8 +45,21 @@ import numpy as np
 from jax.sharding import Mesh
 from jax.sharding import PartitionSpec as P
 
-from .._model._contact import AbstractContact, HardContact
 from .._analysis._lyapunov import EXPONENT_OUTCOMES, Plan, estimate_exponents
+from .._analysis._spectrum import full_amplitude
+from .._integrate._settings import Integration, integration
+from .._integrate._solve import (
+    Window,
+    member_settings,
+    solve_by_revolution,
+    solve_window,
+)
+from .._integrate._tsit5 import UnrolledTsit5
+from .._model._contact import AbstractContact, HardContact
+from .._model._misc import check_int, check_tolerances
+from .._model._params import RotorParams
+from .._model._rigid import as_model
+from .._results import recode
 from ._members import (
     BALANCE_REVOLUTIONS,
     Members,
@@ -55,14 +68,14 @@ from ._members import (
     controls,
     follow_carry,
     member_arrays,
+    members_max_steps,
     open_store,
     progress_bar,
     read_chunk,
     refuse_traced,
     shard,
-    sweep_definition,
     shared_leaves,
-    members_max_steps,
+    sweep_definition,
     sweep_members,
     to_numpy,
     tree_take,
@@ -71,21 +84,8 @@ from ._members import (
     write_chunk,
 )
 from ._members import use_cpu_cores as use_cpu_cores
-from .._model._misc import check_int, check_tolerances
-from .._model._params import RotorParams
-from .._results import recode
-from .._model._rigid import as_model
-from .._integrate._solve import (
-    Window,
-    solve_window,
-    solve_by_revolution,
-    member_settings,
-)
-from .._integrate._settings import Integration, integration
-from .._analysis._spectrum import full_amplitude
-from ._store import SweepStore
 from ._result import Sweep as Sweep
-from .._integrate._tsit5 import UnrolledTsit5
+from ._store import SweepStore
 
 _DEFAULT_CHUNK = 256
 _LANES = 8

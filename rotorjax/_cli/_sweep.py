@@ -4,6 +4,7 @@ resumable through the store RUN/store."""
 import time
 from pathlib import Path
 
+from .._batch._members import check_sweep_control
 from ._args import (
     UserError,
     add_chunk_size,
@@ -18,7 +19,6 @@ from ._args import (
     initial_state,
     positive_int,
 )
-from .._batch._members import check_sweep_control
 from ._rotor import overrides, placeholders, rotor, source
 from ._runs import (
     RECORDS,

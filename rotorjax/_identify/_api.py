@@ -48,15 +48,15 @@ import numpy as np
 import optax
 from tqdm.auto import tqdm
 
+from .._analysis._orbit import Orbit
+from .._deprecate import renamed
+from .._integrate._solve import default_solver
 from .._model._contact import AbstractContact, AbstractHardLaw, SmoothContact
 from .._model._fe._rotor import FERotor
-from .._deprecate import renamed
 from .._model._misc import check_int, check_real, resolve_max_steps
-from .._analysis._orbit import Orbit
 from .._model._params import RotorParams
-from .._results import RESULTS
-from .._integrate._solve import default_solver
 from .._model._rigid import as_model
+from .._results import RESULTS
 from ._estimate import contact_exponent, equation_error_estimate
 from ._fit import Fit
 from ._free_flight import free_flight_verdict
@@ -67,7 +67,6 @@ from ._run import Outcome, Run
 from ._shooting import MultipleShooting, shooting_problem, shooting_windows
 from ._steady import PERIOD_LONGEST, record_period
 from ._unknowns import NUISANCE, check_fit, is_log, unknown_labels
-
 from ._verdict import (
     SIGNIFICANCE,
     consistent,

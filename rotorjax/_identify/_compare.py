@@ -40,13 +40,19 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .._model._contact import AbstractHardLaw, HardContact, HertzContact, SmoothContact, law_parameters
+from .._analysis._orbit import Orbit
+from .._model._contact import (
+    AbstractHardLaw,
+    HardContact,
+    HertzContact,
+    SmoothContact,
+    law_parameters,
+)
 from .._model._fe._rotor import FERotor
+from .._model._params import RotorParams
 from .._results import AbstractResult
 from ._api import identify
 from ._fit import Fit
-from .._analysis._orbit import Orbit
-from .._model._params import RotorParams
 from ._steady import record_period
 from ._verdict import noise_level
 

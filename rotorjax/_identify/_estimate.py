@@ -15,8 +15,8 @@ import math
 
 import numpy as np
 
-from .._model._contact import AbstractContact, SmoothContact
 from .._analysis._orbit import Orbit
+from .._model._contact import AbstractContact, SmoothContact
 from .._model._params import RotorParams
 from ._unknowns import NUISANCE
 

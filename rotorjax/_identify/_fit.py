@@ -7,11 +7,11 @@ from statistics import NormalDist
 import equinox as eqx
 import numpy as np
 
-from .._model._contact import AbstractContact
 from .._custom_types import Array, BoolScalar, Float
+from .._layout import Layout, register, scalars
+from .._model._contact import AbstractContact
 from .._model._dataset import AbstractSavable
 from .._model._fe._rotor import FERotor
-from .._layout import Layout, register, scalars
 from .._model._params import RotorParams
 from .._results import RESULTS, AbstractResult
 from ._profiles import PROFILE_LEVEL, interval_from_profile

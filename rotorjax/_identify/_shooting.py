@@ -55,14 +55,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._analysis._orbit import Orbit
+from .._custom_types import Array, Float
 from .._integrate._diffeqsolve import Span, integrate
 from .._integrate._settings import Integration
-from .._model._rigid import RotorModel
-from .._model._contact import AbstractContact, SmoothContact
-from .._custom_types import Array, Float
-from .._analysis._orbit import Orbit
-from .._model._params import RotorParams
 from .._integrate._solve import default_solver
+from .._model._contact import AbstractContact, SmoothContact
+from .._model._params import RotorParams
+from .._model._rigid import RotorModel
 from ._steady import observation_matrix, output_matrix
 from ._unknowns import build_contact, build_params, fitted_values, nuisance_values, unknown_labels
 

@@ -47,15 +47,16 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._analysis._periodic import settled_state
+from .._custom_types import Array, Float, Scalar
 from .._integrate._diffeqsolve import Span, integrate
 from .._integrate._settings import Integration
-from .._model._rigid import AbstractModel, RotorModel
-from .._custom_types import Array, Float, Scalar
-from .._model._params import RotorParams
-from .._model._contact import HardContact
-from .._analysis._periodic import settled_state
 from .._integrate._solve import TWO_PI, invalid_inputs
-from ._unknowns import build_contact, build_params, unknown_labels, nuisance_values
+from .._model._contact import HardContact
+from .._model._interface import AbstractModel
+from .._model._params import RotorParams
+from .._model._rigid import RotorModel
+from ._unknowns import build_contact, build_params, nuisance_values, unknown_labels
 
 # The longest period a record is tested for (`record_period`).
 PERIOD_LONGEST = 8

@@ -18,11 +18,11 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from ._controller import landing_controller, switching_controller
 from .._custom_types import IntScalar, Scalar
+from .._model._interface import AbstractModel
 from .._results import RESULTS, code
+from ._controller import landing_controller, switching_controller
 from ._settings import Integration
-from .._model._rigid import AbstractModel
 
 TWO_PI = 2.0 * math.pi
 SOLVE_OUTCOMES = (

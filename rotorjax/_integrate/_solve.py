@@ -47,7 +47,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._model._contact import AbstractContact, HardContact
 from .._custom_types import (
     Array,
     BoolScalar,
@@ -59,25 +58,20 @@ from .._custom_types import (
     Taus,
     Waveform,
 )
-from .._model._dataset import AbstractSavable
-from ._diffeqsolve import SOLVE_OUTCOMES, Span, integrate
 from .._layout import REVOLUTION_ATTRS, Layout, dims_for, layout_of, register, scalars
+from .._model._contact import AbstractContact, HardContact
+from .._model._dataset import AbstractSavable
+from .._model._interface import AbstractModel
 from .._model._misc import check_int, resolve_initial_state, resolve_model_state, resolve_speed
 from .._model._params import RotorParams, concrete_value
+from .._model._rigid import DIVERGENCE_CLEARANCES, RotorModel, as_model, each_member, each_omega_bar
+from .._model._rigid import DIVERGENCE_STATIC as DIVERGENCE_STATIC
+from .._model._rigid import divergence_bound as divergence_bound
+from .._model._statics import equilibrium_solve
 from .._results import RESULTS, AbstractCodedResult, message
+from ._diffeqsolve import SOLVE_OUTCOMES, Span, integrate
 from ._settings import Integration, integration
 from ._settings import default_solver as default_solver
-from .._model._statics import equilibrium_solve
-from .._model._rigid import (
-    DIVERGENCE_CLEARANCES,
-    DIVERGENCE_STATIC as DIVERGENCE_STATIC,
-    AbstractModel,
-    RotorModel,
-    as_model,
-    divergence_bound as divergence_bound,
-    each_member,
-    each_omega_bar,
-)
 
 TWO_PI = 2.0 * math.pi
 

@@ -14,12 +14,12 @@ import equinox as eqx
 import jax
 import numpy as np
 
+from .._layout import PARAM_NAMES, PARAM_UNITS, STATE, Layout, dims_for, layout_of
 from ._contact import AbstractContact, AbstractFriction
 from ._contact._regularise import AbstractRegularisation
-from .._layout import PARAM_NAMES, PARAM_UNITS, STATE, Layout, dims_for, layout_of
+from ._interface import AbstractModel
 from ._misc import VERSION
 from ._params import RotorParams
-from ._rigid import AbstractModel
 
 FORMAT = "rotorjax-result"
 FORMAT_VERSION = 1

@@ -14,11 +14,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._contact import AbstractContact
 from .._custom_types import Scalar, State
+from ._contact import AbstractContact
+from ._interface import DEFAULT_MAX_STEPS
 from ._params import RotorParams, concrete_value
+from ._rigid import as_model
 from ._statics import equilibrium_state, static_state
-from ._rigid import DEFAULT_MAX_STEPS, as_model
 
 VERSION = "0.1.0"
 """The package's version (`rotorjax.__version__`), recorded in every result file."""

@@ -49,7 +49,7 @@ class ParameterError(ValueError):
 
 
 # name -> (lower bound, bound is strict, what the bound means to a user)
-_BOUNDS = {
+BOUNDS = {
     "m": (0.0, True, "rotor mass m must be > 0 kg"),
     "delta": (0.0, True, "radial clearance delta must be > 0 m"),
     "kxx": (0.0, False, "direct support stiffness kxx must be >= 0 N/m"),
@@ -113,7 +113,7 @@ class RotorParams(eqx.Module):
             if not np.all(np.isfinite(value)):
                 raise ParameterError(name, f"RotorParams: {name} must be finite, got {value}")
             values[name] = value
-        for name, (lower, strict, meaning) in _BOUNDS.items():
+        for name, (lower, strict, meaning) in BOUNDS.items():
             if name not in values:
                 continue
             bad = values[name] <= lower if strict else values[name] < lower

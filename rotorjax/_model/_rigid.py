@@ -12,22 +12,20 @@ Eqs. (10)-(11) by dividing by $m n^2$; `DimensionalVectorField` (Eqs. 10-11 in $
 so that tests can check that the two agree.
 """
 
-import abc
+import dataclasses
+import math
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._contact import AbstractContact, HardContact
 from .._custom_types import Scalar, State
+from ._contact import AbstractContact
+from ._interface import AbstractModel, Parameter
+from ._controls import PARAM_FIELDS, RATIOS
+from ._params import BOUNDS, RotorParams, concrete_value
 from ._statics import static_state
-from ._params import RotorParams
-from .._results import RESULTS, message
-
-DEFAULT_MAX_STEPS = 4000
-"""The integrator's default step budget per revolution (a leg of k revolutions gets k
-times as many): every model's unless it needs more (`AbstractModel.default_max_steps`)."""
 
 # Cody-Waite split of pi/2 (fdlibm's pio2_1, pio2_2, pio2_3): k * _PIO2_1 is exact for
 # |k| < 2**20, so the reduction below is exact to double rounding for |x| < 1.6e6.
@@ -193,90 +191,6 @@ def divergence_bound(params: RotorParams) -> Scalar:
     return jnp.maximum(DIVERGENCE_CLEARANCES * params.delta, DIVERGENCE_STATIC * static)
 
 
-class AbstractModel(eqx.Module):
-    """What `rotorjax._integrate.integrate` integrates: a rotor model in $\tau = n t$.
-
-    A model supplies its vector field for a contact law and a speed, the size of its
-    state, its default start (the static deflection), the divergence bound of its rub
-    node and the output map from its state to the four columns $(u_x, u_x', u_y, u_y')$ at
-    the rub node that the analyses read. `RotorModel` (the paper's two-degree-of-freedom
-    rotor) is the first; a finite-element rotor with a rub at one node is another."""
-
-    state_size: eqx.AbstractClassVar[int]
-
-    @abc.abstractmethod
-    def vector_field(self, contact: AbstractContact, speed: Scalar, fast_forcing: bool):
-        """The right-hand side `f(tau, x, args)` in $\tau = n t$, with a `switching(x)`
-        method (the contact law's switching function at the rub node, or None)."""
-
-    @abc.abstractmethod
-    def initial_state(self):
-        """The default start: the static deflection under gravity, zero velocity."""
-
-    @abc.abstractmethod
-    def divergence_bound(self) -> Scalar:
-        """The radius (m) at the rub node beyond which a solve has diverged."""
-
-    @property
-    @abc.abstractmethod
-    def omega_bar(self) -> Scalar:
-        r"""The reference frequency $\bar\omega_n$ (rad/s) of `speed_ratio` $= n/\bar\omega_n$."""
-
-    @abc.abstractmethod
-    def output(self, states) -> State:
-        """The observed node's $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`): the
-        four columns a `Response` keeps and the analyses read (the rub node unless the
-        model observes another)."""
-
-    def check_reference_frequency(self, caller: str) -> None:
-        """Refuse (a `ParameterError` naming the field and why) a model whose `omega_bar`,
-        the reference of `speed_ratio`, is undefined for concrete values that the model
-        holds because other analyses take them (an `FERotor`'s free-free K, which modal
-        analysis reads). The entry points that resolve a `speed_ratio` call it before any
-        work; traced values pass."""
-
-    @property
-    def invalid_inputs_message(self) -> str:
-        """What a solve's failure for out-of-range traced inputs (`RESULTS.invalid_inputs`)
-        means for this model: the ranges of its own fields."""
-        return message(RESULTS.invalid_inputs)
-
-    @property
-    def member_count(self) -> int | None:
-        """None for one model; for a batch of models stacked along a leading member axis
-        (`FERotor.stack`, one model per member of a sweep of the speed), the number of
-        members."""
-        return None
-
-    def equilibrium_solve(self, contact: AbstractContact = HardContact()):
-        """The static equilibrium with contact, `x0="equilibrium"`: (the state, whether it
-        was found, the residual). A model that has none refuses it (`TypeError`)."""
-        raise TypeError(
-            f"x0='equilibrium' is not available for a {type(self).__name__} (RotorParams and "
-            "FERotor have it); pass x0, a state of the model"
-        )
-
-    def default_max_steps(self, speeds) -> int:
-        """The step budget per revolution that `max_steps=None` means for solves of this
-        model at the shaft speeds `speeds` (rad/s, a number or an array of them):
-        `DEFAULT_MAX_STEPS`, unless the model is stiff enough to need more (an
-        `FERotor`'s, scaled from its highest natural frequency)."""
-        return DEFAULT_MAX_STEPS
-
-    def rub_output(self, states) -> State:
-        """The rub node's $(u_x, u_x', u_y, u_y')$ of `states`: what the divergence bound
-        is checked against. The observed node's (`output`) unless a model observes
-        another node than the rub node."""
-        return self.output(states)
-
-    def contact_output(self, states) -> State:
-        """The rub node's $(u_x, u_x', u_y, u_y')$ relative to the stator's centre, of
-        `states`: what the contact law acts on, and what the divergence bound and the
-        analyses that measure contact or penetration read. The rub node's own
-        (`rub_output`) unless the model's stator is offset or moves (an `FERotor`'s)."""
-        return self.rub_output(states)
-
-
 class RotorModel(AbstractModel):
     """The paper's rotor (Eqs. (12)-(13)) as an `AbstractModel`: `RotorParams` and the
     imbalance phase (rad) at $\tau = 0$. Its state is the output: the rub node is the
@@ -301,6 +215,66 @@ class RotorModel(AbstractModel):
 
     def output(self, states) -> State:
         return states
+
+    @property
+    def public(self) -> RotorParams:
+        return self.params
+
+    @property
+    def parameters(self) -> dict[str, Parameter]:
+        # Every RotorParams field, with its range (RotorParams validates the same bounds);
+        # kxy (either sign) and g are fitted as increments over a scale, the rest in log space.
+        kxx, kyy = concrete_value(self.params.kxx), concrete_value(self.params.kyy)
+        kxy_scale = 1.0
+        if kxx is not None and kyy is not None and np.ndim(kxx) == 0:
+            kxy_scale = float(np.sqrt(kxx * kyy))
+        out = {}
+        for name in PARAM_FIELDS:
+            unit = _UNITS[name]
+            if name in ("kxy", "g"):
+                scale = kxy_scale if name == "kxy" else 1.0
+                out[name] = Parameter(name, -math.inf, unit=unit, log=False, scale=scale)
+            else:
+                low, strict, _ = BOUNDS[name]
+                out[name] = Parameter(name, low, strict, unit=unit)
+        return out
+
+    def parameter(self, name: str) -> Scalar:
+        if name not in PARAM_FIELDS:
+            raise self.unknown_parameter("parameter", name)
+        return getattr(self.params, name)
+
+    def with_parameters(self, values) -> "RotorModel":
+        unknown = [name for name in values if name not in PARAM_FIELDS]
+        if unknown:
+            raise self.unknown_parameter("with_parameters", unknown[0])
+        # RotorParams validates concrete values, naming the field.
+        return dataclasses.replace(self, params=dataclasses.replace(self.params, **values))
+
+    @property
+    def controls(self) -> tuple[str, ...]:
+        return super().controls + tuple(RATIOS)
+
+    def with_control(self, name: str, value) -> "RotorModel":
+        if name in RATIOS:
+            varied, fixed = RATIOS[name]
+            return self.with_parameters({varied: value * getattr(self.params, fixed)})
+        return self.with_parameters({name: value})
+
+
+# The SI unit of each RotorParams field, for messages.
+_UNITS = {
+    "m": "kg",
+    "kxx": "N/m",
+    "kyy": "N/m",
+    "kxy": "N/m",
+    "c": "N s/m",
+    "e": "m",
+    "delta": "m",
+    "mu": "",
+    "kc": "N/m",
+    "g": "m/s^2",
+}
 
 
 def as_model(params) -> AbstractModel:

@@ -9,8 +9,8 @@ import equinox as eqx
 import jax.numpy as jnp
 import optimistix as optx
 
-from ._contact import AbstractContact, HardContact
 from .._custom_types import State
+from ._contact import AbstractContact, HardContact
 from ._fe._stator import stator_compliance
 from ._params import RotorParams
 

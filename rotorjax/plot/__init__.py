@@ -12,21 +12,21 @@ from typing import NamedTuple
 import matplotlib.pyplot as plt
 import numpy as np
 
+from .._analysis._orbit import Orbit
+from .._analysis._spectrum import full_spectrum, spectrum
+from .._integrate._solve import Response
 from ._fe import campbell, mode_shape_figure
 from ._figures import (
     LABELS,
     SPEED_UNITS,
     cascade_figure,
-    cell_edges as _cell_edges,
     gravity_figure,
     orbit_figure,
     speed_in,
     speed_label,
 )
+from ._figures import cell_edges as _cell_edges
 from ._figures import stator_centre as _stator_centre
-from .._analysis._orbit import Orbit
-from .._integrate._solve import Response
-from .._analysis._spectrum import full_spectrum, spectrum
 
 __all__ = [
     "bifurcation_figure",
@@ -660,11 +660,11 @@ def redraw(result, *, delta: float | None = None) -> dict:
     **Raises:** `TypeError` for a result with no figure.
     """
     from .._analysis._branch import Branch
-    from .._batch._maps import Basins
     from .._analysis._orbit import Orbit
     from .._analysis._periodic import PeriodicOrbit
-    from .._integrate._solve import Response, simulate
+    from .._batch._maps import Basins
     from .._batch._sweep import Sweep
+    from .._integrate._solve import Response, simulate
 
     if isinstance(result, Response):
         return {"response": response_figure(result), "orbit": orbit_figure(result)}

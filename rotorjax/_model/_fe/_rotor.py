@@ -61,19 +61,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._contact import AbstractContact, HardContact
 from ..._custom_types import Array, Float, Scalar, State
-from ._stator import as_real, check_offset, check_scalar, check_stator, stator_rates
-
+from .._contact import AbstractContact, HardContact
+from .._interface import Parameter, DEFAULT_MAX_STEPS, AbstractModel
 from .._params import ParameterError, concrete_value
+from .._rigid import DIVERGENCE_CLEARANCES, DIVERGENCE_STATIC, sincos
 from .._statics import condensed_equilibrium_solve
-from .._rigid import (
-    DEFAULT_MAX_STEPS,
-    DIVERGENCE_CLEARANCES,
-    DIVERGENCE_STATIC,
-    AbstractModel,
-    sincos,
-)
+from ._stator import as_real, check_offset, check_scalar, check_stator, stator_rates
 
 Matrix = Float[Array, "dofs dofs"]
 
@@ -715,6 +709,40 @@ class FERotor(AbstractModel):
                     "matrices and scalars may differ"
                 )
         return jax.tree.map(lambda *a: jnp.stack(a), *rotors)
+
+    @property
+    def parameters(self) -> dict[str, Parameter]:
+        # The scalar leaves: the rub's (fitted by identify), gravity and a flexible stator's.
+        out = {
+            "delta": Parameter("delta", 0.0, True, unit="m"),
+            "kc": Parameter("kc", unit="N/m"),
+            "mu": Parameter("mu"),
+            "g": Parameter("g", unit="m/s^2", fit=False),
+        }
+        if self.stator_mass is not None:
+            out["stator_mass"] = Parameter("stator_mass", 0.0, True, unit="kg", fit=False)
+            for name in ("stator_kx", "stator_ky"):
+                out[name] = Parameter(name, 0.0, True, unit="N/m", fit=False)
+            for name in ("stator_cx", "stator_cy"):
+                out[name] = Parameter(name, unit="N s/m", fit=False)
+        return out
+
+    def parameter(self, name: str) -> Scalar:
+        if name not in self.parameters:
+            raise self.unknown_parameter("parameter", name)
+        return getattr(self, name)
+
+    def with_parameters(self, values) -> "FERotor":
+        parameters = self.parameters
+        for name, value in values.items():
+            if name not in parameters:
+                raise self.unknown_parameter("with_parameters", name)
+            parameters[name].check("FERotor", value)
+        names = tuple(values)
+        if not names:
+            return self
+        new = [jnp.asarray(values[n], dtype=jnp.float64) for n in names]
+        return eqx.tree_at(lambda r: [getattr(r, n) for n in names], self, new)
 
     @property
     def nodes(self) -> int:
