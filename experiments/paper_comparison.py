@@ -34,7 +34,10 @@ def _why(summary: dict) -> str:
             "than a torus."
         )
     if ours == "unresolved":
-        width = rj._analysis._classify.EXPONENT_TOL + rj._analysis._classify.CONFIDENCE * summary["uncertainty"]
+        width = (
+            rj._analysis._classify.EXPONENT_TOL
+            + rj._analysis._classify.CONFIDENCE * summary["uncertainty"]
+        )
         if exponent + width < 0:
             return (
                 f"no period up to {points.shape[0] // 2} revolutions, yet the largest exponent "

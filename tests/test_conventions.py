@@ -74,9 +74,7 @@ def _package_imports(module: str) -> set[str]:
         if isinstance(inner, ast.ImportFrom)
     }
     return {
-        target
-        for target, _ in test_layers.imports_of(module, skip=delegations)
-        if target != module
+        target for target, _ in test_layers.imports_of(module, skip=delegations) if target != module
     }
 
 

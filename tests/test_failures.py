@@ -47,7 +47,9 @@ def test_bound_value():
     assert float(rj._integrate._solve.divergence_bound(P)) == pytest.approx(100 * D, rel=1e-15)
     # A soft support: the static term dominates.
     soft = dc.replace(P, kxx=P.kxx * 1e-3, kyy=P.kyy * 1e-3)
-    assert float(rj._integrate._solve.divergence_bound(soft)) == pytest.approx(10 * sag * 1e3, rel=1e-12)
+    assert float(rj._integrate._solve.divergence_bound(soft)) == pytest.approx(
+        10 * sag * 1e3, rel=1e-12
+    )
 
 
 def test_divergent_start_two_clearances_fails():
