@@ -259,25 +259,19 @@ def _json_attr(attrs, path, key: str, kind: type, tuples: bool = True):
     return value
 
 
-def _required(field: dataclasses.Field) -> bool:
-    """Whether a result's constructor needs `field` (it has no default)."""
-    no_factory = field.default_factory is dataclasses.MISSING
-    return field.init and field.default is dataclasses.MISSING and no_factory
-
-
 _KINDS = ("params", "model", "contact", "array", "arrays", "module", "str", "int", "float", "json")
 
 
 def _field_kinds(attrs, path, cls) -> dict[str, str]:
-    """`rotorjax.fields`: field -> how it is stored; every field `cls` needs is listed,
-    every kind known."""
+    """`rotorjax.fields`: field -> how it is stored; every field of `cls` is listed (`save`
+    writes them all, defaults included), every kind known."""
     key = "rotorjax.fields"
     kinds = _json_attr(attrs, path, key, dict)
     for name, kind in kinds.items():
         known = isinstance(kind, str) and (kind in _KINDS or kind.startswith("modules:"))
         if not known:
             raise _Entry(path, key).fail(f"stores {name} as an unknown kind {kind!r}")
-    missing = [f.name for f in dataclasses.fields(cls) if _required(f) and f.name not in kinds]
+    missing = [f.name for f in dataclasses.fields(cls) if f.init and f.name not in kinds]
     if missing:
         raise _Entry(path, key).fail(f"does not list the field(s) {missing} of a {cls.__name__}")
     return kinds
@@ -402,9 +396,9 @@ def _decode_params(name: str, ds, path) -> RotorParams:
         raise _Entry(path, f"{name}.{error.name}", where).fail(f"is invalid ({error})") from None
 
 
-_OPTIONAL_MODEL_FIELDS = ("basis", "stator_offset", *STATOR_FIELDS)
-"""An `FERotor`'s array fields a file may lack: None (a full-order model's basis, a rigid
-stator's fields) or newer than the file (the stator's offset: (0, 0))."""
+_OPTIONAL_MODEL_FIELDS = ("basis", *STATOR_FIELDS)
+"""An `FERotor`'s array fields a file may lack: those that are None (a full-order model's
+basis, a rigid stator's fields), which `save` does not write."""
 
 
 def _decode_model(name: str, ds, path) -> FERotor:
@@ -433,8 +427,9 @@ def _decode_model(name: str, ds, path) -> FERotor:
         }
         matrices = {k: a[k] for k in ("M", "K", "C", "G")}
         scalars = {k: a[k] for k in ("delta", "kc", "mu", "g")}
-        # The stator's fields (absent from older files and for a rigid stator: defaults).
-        scalars.update({k: a[k] for k in ("stator_offset", *STATOR_FIELDS) if k in a})
+        scalars["stator_offset"] = a["stator_offset"]
+        # A rigid stator's fields are None, not in the file: the constructor's defaults.
+        scalars.update({k: a[k] for k in STATOR_FIELDS if k in a})
         options = dict(
             rub_node=static["rub_node"],
             probe_node=static["probe_node"],
@@ -570,18 +565,10 @@ def _decode_contact(name: str, attrs, path) -> AbstractContact:
 
 
 def _law_kinds(prefix: str, attrs, path, names) -> dict:
-    """`<prefix>.fields` of a law block: field -> how it is stored. A file from before
-    nested laws has no such entry (every field JSON) and no nested block either: a block
-    with nested entries but no `.fields` has lost it."""
+    """`<prefix>.fields` of a law block (`save` writes it for every law): field -> how it
+    is stored."""
     key = f"{prefix}.fields"
-    if key in attrs:
-        kinds = _json_attr(attrs, path, key, dict)
-    else:
-        block = [k[len(prefix) + 1 :] for k in attrs if k.startswith(f"{prefix}.")]
-        nested = sorted(f"{prefix}.{k}" for k in block if "." in k)
-        if nested:
-            raise _Entry(path, key).fail(f"is missing (the file has the entries {nested})")
-        kinds = {n: "json" for n in names if f"{prefix}.{n}" in attrs}
+    kinds = _json_attr(attrs, path, key, dict)
     unknown = sorted(set(kinds) - names)
     if unknown:
         raise _Entry(path, key).fail(

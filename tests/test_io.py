@@ -117,10 +117,10 @@ def test_response_round_trip_with_every_contact_law(name, tmp_path):
     plt.close("all")
 
 
-def test_contact_law_arrays_and_legacy_files(tmp_path):
+def test_contact_law_arrays_and_a_law_without_its_fields_entry(tmp_path):
     """Law fields that are arrays (a fitted parameter, a batch's broadcast field) keep their
-    dtype, shape and array type; a file written before nested laws (flat fields, all JSON,
-    no `.fields` entry) still loads."""
+    dtype, shape and array type; a law block without its `.fields` entry (which `save`
+    always writes) is refused, naming the entry."""
     import jax.numpy as jnp
 
     batch = jax.vmap(
@@ -135,7 +135,7 @@ def test_contact_law_arrays_and_legacy_files(tmp_path):
     )(jnp.array([500.0, 560.0]))
     assert np.shape(batch.contact.law.alpha) == (2,)
     round_trip(batch, tmp_path, "batch.nc")
-    legacy = rj._io.to_xarray(
+    flat = rj._io.to_xarray(
         rj.simulate(
             presets.symmetric(1, c=4820.0),
             RATIO,
@@ -145,11 +145,12 @@ def test_contact_law_arrays_and_legacy_files(tmp_path):
             contact=rj.SmoothContact(width=0.05),
         )
     )
-    for key in [k for k in legacy.attrs if k.startswith("contact.")]:
-        del legacy.attrs[key]
-    legacy.attrs.update({"contact.type": "SmoothContact", "contact.width": "0.05"})
-    legacy.to_netcdf(tmp_path / "legacy.nc")
-    assert_same_law(rj.load(tmp_path / "legacy.nc").contact, rj.SmoothContact(width=0.05))
+    for key in [k for k in flat.attrs if k.startswith("contact.")]:
+        del flat.attrs[key]
+    flat.attrs.update({"contact.type": "SmoothContact", "contact.width": "0.05"})
+    flat.to_netcdf(tmp_path / "flat.nc")
+    with pytest.raises(rj._io.FileError, match="attribute contact.fields is missing"):
+        rj.load(tmp_path / "flat.nc")
 
 
 @pytest.fixture(scope="module")
@@ -267,15 +268,17 @@ def test_periodic_orbit_and_branch_round_trip(branch, law_orbit, tmp_path):
     loaded, path = round_trip(law_orbit, tmp_path, "law_orbit.nc")
     with xr.open_dataset(path) as ds:
         assert ds.attrs["contact.law.friction.type"] == "SlipFriction"
-    # A file from before orbits recorded their law reads as the paper's law.
-    legacy = rj._io.to_xarray(law_orbit)
-    for key in [k for k in legacy.attrs if k.startswith("contact.")]:
-        del legacy.attrs[key]
-    fields = json.loads(legacy.attrs["rotorjax.fields"])
+    # A file whose field list lacks the law (`save` lists every field) is refused, not read
+    # with the constructor's default law.
+    lawless = rj._io.to_xarray(law_orbit)
+    for key in [k for k in lawless.attrs if k.startswith("contact.")]:
+        del lawless.attrs[key]
+    fields = json.loads(lawless.attrs["rotorjax.fields"])
     del fields["contact"]
-    legacy.attrs["rotorjax.fields"] = json.dumps(fields)
-    legacy.to_netcdf(tmp_path / "legacy.nc")
-    assert_same_law(rj.load(tmp_path / "legacy.nc").contact, rj.HardContact())
+    lawless.attrs["rotorjax.fields"] = json.dumps(fields)
+    lawless.to_netcdf(tmp_path / "lawless.nc")
+    with pytest.raises(rj._io.FileError, match=r"does not list the field\(s\) \['contact'\]"):
+        rj.load(tmp_path / "lawless.nc")
     # Multipliers are complex when a pair is (netCDF has no complex type: re_im axis).
     spiral = eqx.tree_at(lambda o: o.multipliers, orbit, orbit.multipliers * (1 + 0.5j))
     loaded, _ = round_trip(spiral, tmp_path, "spiral.nc")

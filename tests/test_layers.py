@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parent.parent / "rotorjax"
 # the statics and the shared validation (`_misc`) and labelled-dataset (`_dataset`) helpers
 # that every result's `to_xarray` reads; `presets` is the model layer's public module.
 LAYERS = (
-    ("ground", ("_results", "_layout", "_custom_types", "_deprecate")),
+    ("ground", ("_results", "_layout", "_custom_types")),
     ("model", ("_model", "presets")),
     ("integration", ("_integrate",)),
     ("analysis and batch", ("_analysis", "_batch")),

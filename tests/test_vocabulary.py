@@ -15,7 +15,6 @@ of (diffrax's solver, tuple's `index`) speak that library's vocabulary and are l
 
 import dataclasses
 import inspect
-import warnings
 
 import diffrax
 import numpy as np
@@ -473,23 +472,6 @@ OVERLOADED = {
     ),
 }
 
-# Renamed arguments (`rotorjax._deprecate.renamed`, CHANGELOG "Renamed"): entry point ->
-# {old: new}. An old name that is still a table row (with another meaning) says why.
-RENAMES = {
-    "periodic_orbit": {"guess": "x0", "tol": "newton_tol"},
-    "continuation": {"guess": "x0", "tol": "newton_tol"},
-    "poincare_period": {"tol": "period_tol"},
-    "classify": {"tol": "period_tol"},
-    "classify_sweep": {"tol": "period_tol"},
-    "basins": {"tol": "period_tol"},
-    "synthetic_probe_record": {"start": "start_fraction", "offset": "probe_offset"},
-    "identify": {"start": "search"},
-}
-OLD_NAME_KEPT = {
-    "guess": "identify and compare_contact_laws keep it: there it is a parameter set",
-    "start": "continuation keeps it: the start of a range, its one meaning",
-}
-
 RESULT_TYPES = (
     rj.Basins,
     rj.Branch,
@@ -615,32 +597,6 @@ def test_retired_names_stay_out():
         if p.name in RETIRED
     ]
     assert found == []
-    for renames in RENAMES.values():
-        assert not set(renames) & RETIRED
-
-
-def _wrappers():
-    """Every `@renamed` public function: its `__qualname__` -> {old: new}."""
-    return {
-        obj.__qualname__: obj.__renamed__
-        for _, obj in _entry_points()
-        if getattr(obj, "__renamed__", None) is not None
-    }
-
-
-def test_renames_match_the_decorators():
-    """RENAMES is what the `@renamed` decorators do; each new name is a row, each old
-    one is not (unless it keeps another meaning elsewhere, with the reason)."""
-    wrappers = _wrappers()
-    for where, renames in RENAMES.items():
-        landed = wrappers.get(where, {})
-        for old, new in renames.items():
-            assert landed.get(old) == new, f"{where}: {old} -> {new} is not @renamed"
-    for where, renames in wrappers.items():
-        assert renames.items() <= RENAMES.get(where, {}).items(), f"{where}: add {renames}"
-        for old, new in renames.items():
-            assert new in VOCABULARY, f"{where}: {new} is not in the table"
-            assert old not in VOCABULARY or old in OLD_NAME_KEPT, f"{where}: {old} is a row"
 
 
 P = presets.symmetric(1, c=4820.0)
@@ -661,57 +617,37 @@ SWEEP = rj.Sweep(
     revolutions=8,
     mode="independent",
 )
-# A call per rename that passes the old name with a value the new name's check refuses:
-# the refusal naming the new name shows the value arrived there, before any integration.
+# Each keyword renamed before the first release, passed under its old name (the last
+# keyword): Python's own `TypeError`, as no release ever had the old names.
 OLD_NAME_CALLS = [
-    (rj.periodic_orbit, (P, 1.54), {"guess": [0.0, 0.0]}, ValueError, "x0"),
-    (rj.periodic_orbit, (P, 1.54), {"tol": 2.0}, ValueError, "newton_tol"),
-    (rj.continuation, CONTINUATION, {"speed_ratio": 1.54, "tol": 2.0}, ValueError, "newton_tol"),
-    (rj.continuation, CONTINUATION, {"speed_ratio": 1.54, "guess": [0.0]}, ValueError, "x0"),
-    (rj.poincare_period, (np.zeros((4, 4)), 1e-4), {"tol": 0.0}, ValueError, "period_tol"),
-    (rj.classify, (P, 1.54), {"tol": 2.0}, ValueError, "period_tol"),
-    (rj.classify_sweep, (SWEEP,), {"tol": 2.0}, ValueError, "period_tol"),
-    (rj.basins, (P, 1.54), {"ux": [0.0], "uy": [0.0], "tol": 2.0}, ValueError, "period_tol"),
-    (rj.synthetic_probe_record, (P, 1.54), {"start": 2.0}, ValueError, "start_fraction"),
+    (rj.periodic_orbit, (P, 1.54), {"guess": [0.0, 0.0]}),
+    (rj.periodic_orbit, (P, 1.54), {"tol": 2.0}),
+    (rj.continuation, CONTINUATION, {"speed_ratio": 1.54, "tol": 2.0}),
+    (rj.continuation, CONTINUATION, {"speed_ratio": 1.54, "guess": [0.0]}),
+    (rj.poincare_period, (np.zeros((4, 4)), 1e-4), {"tol": 0.0}),
+    (rj.classify, (P, 1.54), {"tol": 2.0}),
+    (rj.classify_sweep, (SWEEP,), {"tol": 2.0}),
+    (rj.basins, (P, 1.54), {"ux": [0.0], "uy": [0.0], "tol": 2.0}),
+    (rj.synthetic_probe_record, (P, 1.54), {"start": 2.0}),
+    (rj.synthetic_probe_record, (P, 1.54), {"offset": (0.0, 0.0)}),
 ]
 
 
 @pytest.mark.parametrize(
-    "function, args, kwargs, error, new",
+    "function, args, kwargs",
     OLD_NAME_CALLS,
-    ids=[f"{f.__name__}-{next(iter(k))}" for f, _, k, _, _ in OLD_NAME_CALLS],
+    ids=[f"{f.__name__}-{list(k)[-1]}" for f, _, k in OLD_NAME_CALLS],
 )
-def test_an_old_name_warns_and_reaches_the_new_one(function, args, kwargs, error, new):
-    with pytest.warns(DeprecationWarning, match=f"renamed {new}"):
-        with pytest.raises(error, match=new):
-            function(*args, **kwargs)
+def test_an_old_name_is_an_unexpected_keyword(function, args, kwargs):
+    with pytest.raises(TypeError, match=f"unexpected keyword argument '{list(kwargs)[-1]}'"):
+        function(*args, **kwargs)
 
 
-def test_both_names_at_once_are_refused():
-    """Every wrapper knows its renames: the old and the new name together are a
-    `TypeError` naming the new one, before the function runs."""
-    functions = {obj.__qualname__: obj for _, obj in _entry_points()}
-    checked = 0
-    for where, renames in _wrappers().items():
-        for old, new in renames.items():
-            with pytest.raises(TypeError, match=f"give {new} only"):
-                functions[where](**{old: None, new: None})
-            checked += 1
-    assert checked >= 10
-
-
-def test_an_old_name_works():
-    """The old name gives the new name's result; both at once is refused."""
+def test_period_tol_is_the_tolerance_that_finds_the_period():
     # Period-2 points: tolerances either side of their 0.5 delta spacing.
     points = np.tile([[0.0, 0, 0, 0], [5e-5, 0, 0, 0]], (4, 1))
-    with pytest.warns(DeprecationWarning, match="period_tol"):
-        assert rj.poincare_period(points, 1e-4, tol=0.1) == 2
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        assert rj.poincare_period(points, 1e-4, period_tol=0.1) == 2
-        assert rj.poincare_period(points, 1e-4, period_tol=0.9) == 1
-    with pytest.raises(TypeError, match="give period_tol only"):
-        rj.poincare_period(points, 1e-4, tol=0.1, period_tol=0.1)
+    assert rj.poincare_period(points, 1e-4, period_tol=0.1) == 2
+    assert rj.poincare_period(points, 1e-4, period_tol=0.9) == 1
 
 
 def test_keep_of_a_probe_record_is_a_whole_number_of_revolutions():
@@ -723,13 +659,6 @@ def test_keep_of_a_probe_record_is_a_whole_number_of_revolutions():
         rj.synthetic_probe_record(P, 1.54, revolutions=12, keep=12)
 
 
-def test_a_whole_float_keep_still_works_with_a_warning():
-    record = dict(revolutions=3, rate=2000.0)
-    with pytest.warns(DeprecationWarning, match="keep is an int"):
-        old = rj.synthetic_probe_record(P, 1.54, keep=2.0, **record)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        new = rj.synthetic_probe_record(P, 1.54, keep=2, **record)
-    assert list(old) == list(new)
-    for name in new:
-        np.testing.assert_array_equal(old[name], new[name])
+def test_a_whole_float_keep_of_a_probe_record_is_refused():
+    with pytest.raises(TypeError, match="keep must be an integer"):
+        rj.synthetic_probe_record(P, 1.54, revolutions=3, keep=2.0, rate=2000.0)

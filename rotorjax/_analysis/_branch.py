@@ -71,10 +71,8 @@ class Branch(AbstractResult, AbstractSavable):
       kept and valid; no orbit found at the start leaves no points). `reason` says why it
       failed ("success" when it did not); `termination`: why the continuation stopped, in
       words, either way; `result`: the code of its outcome, a `RESULTS` member in the order
-      of `Branch.outcomes` (-1: not recorded, a branch read from a file written before
-      branches recorded it).
-    - `contact`: the contact law the orbits solve (`continuation`'s `contact`);
-      `HardContact()` for a branch read from a file written before branches recorded it.
+      of `Branch.outcomes` (-1: not recorded).
+    - `contact`: the contact law the orbits solve (`continuation`'s `contact`).
     """
 
     values: Float[Array, " N"]

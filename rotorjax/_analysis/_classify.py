@@ -25,7 +25,6 @@ import warnings
 
 import numpy as np
 
-from .._deprecate import renamed
 from .._integrate._solve import Response, simulate
 from .._model._contact import AbstractContact, HardContact
 from .._model._interface import AbstractModel
@@ -41,7 +40,6 @@ CONFIDENCE = 3.0
 RESOLUTION = 0.05
 
 
-@renamed(tol="period_tol")
 def poincare_period(
     poincare, delta, *, period_tol: float = PERIOD_TOL, max_period: int | None = None
 ):
@@ -179,7 +177,6 @@ def verdict(
     )
 
 
-@renamed(tol="period_tol")
 def classify(
     response_or_params: Response | RotorParams,
     speed_ratio=None,

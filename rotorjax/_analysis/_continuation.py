@@ -43,7 +43,6 @@ import numpy as np
 
 from .._batch._members import model_controls
 from .._custom_types import State
-from .._deprecate import renamed
 from .._integrate._settings import integration
 from .._model._contact import AbstractContact, HardContact
 from .._model._controls import apply_control, check_control
@@ -434,7 +433,6 @@ def _validate_value(name, value, params, speed, what):
     apply_control(params, speed, name, v)  # RotorParams validates the value
 
 
-@renamed(guess="x0", tol="newton_tol")
 def continuation(
     params: RotorParams | AbstractModel,
     name: str,

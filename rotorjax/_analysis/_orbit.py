@@ -16,7 +16,6 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._custom_types import Array, Float, Scalar, Taus
-from .._deprecate import renamed
 from .._integrate._diffeqsolve import Span, integrate
 from .._integrate._settings import Integration, default_solver
 from .._integrate._solve import TWO_PI, simulate
@@ -470,7 +469,6 @@ def synthetic_orbit(
     return Orbit(tau / n, x, y, n)
 
 
-@renamed(start="start_fraction", offset="probe_offset")
 def synthetic_probe_record(
     params: RotorParams,
     speed_ratio=None,
@@ -512,15 +510,8 @@ def synthetic_probe_record(
     """
     caller = "synthetic_probe_record"
     revolutions = check_int(caller, "revolutions", revolutions, 1)
-    if isinstance(keep, float):
-        if not keep.is_integer():
-            raise ValueError(f"{caller}: keep must be a whole number of revolutions, got {keep}")
-        warnings.warn(
-            f"{caller}: keep is an int (revolutions); pass {int(keep)}, not {keep}",
-            DeprecationWarning,
-            stacklevel=3,  # the caller of the @renamed wrapper
-        )
-        keep = int(keep)
+    if isinstance(keep, float) and not keep.is_integer():
+        raise ValueError(f"{caller}: keep must be a whole number of revolutions, got {keep}")
     keep = check_int(caller, "keep", keep, 1, revolutions - 1)
     rate = check_real(caller, "rate", rate, 0.0)
     probes = check_probes(caller, {"a": 45.0, "b": 135.0} if probes is None else probes)

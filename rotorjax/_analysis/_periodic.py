@@ -32,7 +32,6 @@ import numpy as np
 from jaxtyping import Array, Complex, Float
 
 from .._custom_types import BoolScalar, IntScalar, Scalar, State
-from .._deprecate import renamed
 from .._integrate._diffeqsolve import Span, integrate
 from .._integrate._settings import Integration, integration
 from .._integrate._solve import TWO_PI, flow_map, simulate
@@ -189,8 +188,7 @@ class PeriodicOrbit(AbstractCodedResult, AbstractSavable):
       `multipliers` are NaN.
     - `num_newton_steps`: Newton iterations taken.
     - `contact`: the contact law the orbit is a solution for (`periodic_orbit`'s
-      `contact`); `HardContact()`, the paper's, for an orbit read from a file written
-      before orbits recorded their law.
+      `contact`).
     """
 
     params: RotorParams
@@ -455,7 +453,6 @@ def check_model(caller: str, params) -> AbstractModel:
     return as_model(params)
 
 
-@renamed(guess="x0", tol="newton_tol")
 def periodic_orbit(
     params: RotorParams | AbstractModel,
     speed_ratio=None,

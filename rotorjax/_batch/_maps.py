@@ -30,7 +30,6 @@ from .._analysis._classify import (
     classify_members,
     poincare_period,
 )
-from .._deprecate import renamed
 from .._layout import Layout, register
 from .._model._contact import AbstractContact, HardContact
 from .._model._dataset import AbstractSavable
@@ -59,7 +58,6 @@ FAILED = -2
 MATCH_TOL = 1e-2
 
 
-@renamed(tol="period_tol")
 def classify_sweep(
     result: Sweep,
     *,
@@ -238,7 +236,6 @@ def _on_grid(members, shape):
     )
 
 
-@renamed(tol="period_tol")
 def basins(
     params: RotorParams,
     speed_ratio=None,

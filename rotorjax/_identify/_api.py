@@ -84,7 +84,6 @@ METHODS = ("auto", "periodic", "shooting")
 SEARCHES = ("global", "equation_error", "guess")
 
 
-@renamed(start="search")
 def identify(
     orbit: Orbit,
     guess: RotorParams | FERotor,

@@ -50,7 +50,7 @@ class Fit(AbstractResult, AbstractSavable):
       search box, no window fitted far worse than the rest. `reason` says why not, with
       the numbers and what the misfit suggests; `result`: the code of the first failed
       check, a `RESULTS` member in the order of `Fit.outcomes` (0: success; -1: not
-      recorded, a fit read from a file written before fits recorded it).
+      recorded).
     - `noise`: the probe noise standard deviation estimated from the record (in delta),
       the level the misfit is judged against.
     - `loss_history`: $\\frac12\\|r\\|^2$ after each accepted step, over all stages;

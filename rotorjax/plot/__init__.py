@@ -685,7 +685,7 @@ def redraw(result, *, delta: float | None = None) -> dict:
     if isinstance(result, PeriodicOrbit):
         result.check()
         k = result.period
-        # With the orbit's own contact law (an old file's: PeriodicOrbit's default).
+        # With the orbit's own contact law, which its period and state belong to.
         response = simulate(
             result.params,
             speed=result.speed,
