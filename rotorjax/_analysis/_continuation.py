@@ -481,9 +481,8 @@ def continuation(
     - `contact`, `solver`, `rtol`, `atol`, `newton_tol`, `max_steps`: as for `periodic_orbit`
       (None: the larger of the defaults at `start` and at `stop`).
     - `step`, `min_step`, `max_step`: arclength step sizes in the scaled unknowns
-      ($x/\delta$, $\lambda/|\lambda_\text{start}|$).
-      Folds next to grazing points are sharp: rounding the one in the example below takes
-      steps of ~5e-6.
+      ($x/\delta$, $\lambda/|\lambda_\text{start}|$); a fold next to a grazing point
+      may need a small `min_step` (docs/periodic_orbits.md).
     - `max_points`: points per branch at most; `max_corrector_steps`: Newton iterations per
       corrector.
     - `switch`: levels of period-doubling branch switching (0: none; 1: the doubled branches
@@ -493,17 +492,6 @@ def continuation(
     found at `start` (Newton's method from the guess fails, or the simulation behind the
     default guess does) it has no points, `success=False` and a `reason` (and a warning
     is issued); a branch that stops short of `stop` keeps the points it found.
-
-    For example, PS1 at $n = 1.54\bar\omega_n$ continued in `c` from $\zeta = 0.55$ down to
-    0.44: the orbit a simulation settles on at 0.55 touches the stator once per revolution;
-    where a second maximum of $r$ reaches the clearance the branch grazes and folds (on the
-    two-contact side a multiplier rises as the square root of the penetration, so the two
-    events lie close together and may be listed in either order); it returns unstable,
-    with two contacts per revolution, to a smooth fold, and comes down again as the stable
-    two-contact orbit a simulation settles on, which period-doubles, where the doubled
-    branch is entered. Between the two folds the two stable P1 orbits coexist
-    (simulations followed up and down in $\zeta$ jump between them there).
-    `tests/test_continuation.py` locates these events.
 
     **Raises:** `ValueError`/`TypeError` for a bad argument, before any integration.
     """

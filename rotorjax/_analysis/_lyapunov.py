@@ -396,26 +396,14 @@ def lyapunov(
     r"""Largest Lyapunov exponent of the once-per-revolution map, per revolution, with its
     standard error and an estimate of its tolerance error.
 
-    Integrates `transient` revolutions from `x0` (discarded), then propagates one tangent
-    vector with the flow for the remaining `revolutions - transient` revolutions by
-    forward-mode differentiation through the solve, renormalising it every revolution; the
-    exponent is the mean log growth. The hard contact force is continuous at $r = \delta$
-    (both $k_c(r-\delta)$ and its friction vanish there), so the tangent flow is well
-    defined; see the module notes.
-
-    Negative for a periodic attractor (it is $\ln|\rho|/k$ per revolution for the leading
-    Floquet multiplier $\rho$ of a period-$k$ orbit), zero for a quasiperiodic one, positive
-    for chaos. The finite-window estimate converges like $1/N$ for a window of $N$
-    revolutions.
-
-    **The tolerance check.** Over the first `tolerance_revolutions` revolutions of the
-    window, each revolution's tangent map is computed again at rtol/100 and atol/100 from
-    the same state, with its own tangent vector; `tolerance_error` is the absolute mean
-    difference of the two log growths per revolution. Cost: those revolutions once more at
-    the window's tolerance and once at the tighter one, which with a fifth-order method
-    takes about $100^{1/5} \approx 2.5$ times the steps; the default (100 revolutions of a
-    500-revolution window) adds about 0.7 times the window's cost.
-    `tolerance_revolutions=0` skips it.
+    Integrates `transient` revolutions from `x0` (discarded), then carries one tangent
+    vector through the remaining `revolutions - transient` revolutions (forward-mode
+    differentiation through the solve, renormalised every revolution); the exponent is
+    the mean log growth, $\ln|\rho|/k$ per revolution for the leading Floquet multiplier
+    $\rho$ of a period-$k$ orbit, zero for a quasiperiodic one, positive for chaos. The
+    tolerance check repeats its first `tolerance_revolutions` revolutions' tangent maps at
+    rtol/100 and atol/100; `tolerance_error` is the absolute mean difference of the two
+    log growths per revolution. Derivation and costs: docs/analysis.md.
 
     **Arguments:**
 

@@ -244,105 +244,52 @@ def sweep(
     balance: bool | None = None,
 ) -> Sweep:
     r"""Solve Eqs. (12)-(13) for every value of one control parameter, or every point of a
-    grid of two; keep the Poincaré return points (the data of a bifurcation diagram,
-    Figs. 18-22) and, on request, each member's largest Lyapunov exponent (regime maps).
+    grid of two, keeping the Poincaré points (the data of Figs. 18-22) and, on request,
+    each member's largest Lyapunov exponent and full spectrum.
 
     **Arguments:**
 
-    - `params`: the base `RotorParams`, or an `FERotor` (or another model): every member
-      equals it but for the control; the Poincare points are the model's observed node's
-      (`FERotor.observed_at(node)` sweeps a bearing probe), `final_state` its whole state.
-      Or a stack of models, one per member (`FERotor.stack`: bearings that depend on
-      speed), swept over `"speed"` with one value per member.
-    - `name`: the control: `"speed_ratio"` ($n/\bar\omega_n$), `"speed"` ($n$, rad/s), any
-      `RotorParams` field (`"kxy"`, `"c"`, `"mu"`, `"kc"`, ...), or one of the paper's
-      ratios `"kxx/kyy"` ($k_{xx}$ = value $\cdot k_{yy}$, $k_{yy}$ fixed; Figs. 19-20) and
-      `"kxy/kyy"` ($k_{xy}$ = value $\cdot k_{yy}$; Fig. 18). For an `FERotor`: the speed or
-      one of its scalar fields (`"delta"`, `"kc"`, `"mu"`, `"g"`, a flexible stator's
-      `"stator_mass"`, `"stator_kx"`, ...).
+    - `params`: the base `RotorParams` or model (an `FERotor`; `FERotor.observed_at(node)`
+      sweeps a bearing probe): every member equals it but for the control. Or a stack of
+      models, one per member (`FERotor.stack`), swept over `"speed"`.
+    - `name`: the control: `"speed_ratio"` ($n/\bar\omega_n$), `"speed"` ($n$, rad/s), a
+      scalar parameter (`"kxy"`, `"c"`, `"mu"`, `"kc"`; an `FERotor`'s `"delta"`, `"g"`,
+      `"stator_mass"`, ...), or a ratio: `"kxx/kyy"` ($k_{xx}$ = value $\cdot k_{yy}$,
+      Figs. 19-20) or `"kxy/kyy"` (Fig. 18). Or a dict of two controls and their 1-D
+      values (no `values`): the grid, member `[i, j]` at `v1[i]`, `v2[j]`; at most one of
+      them the speed; independent mode only.
     - `values`: the control values, a 1-D array.
-    - **Two-parameter grids**: `name` a dict of two controls and their 1-D values,
-      `sweep(params, {"speed_ratio": v1, "kxx/kyy": v2}, ...)` with no `values`: the outer
-      product, member `[i, j]` at `v1[i]`, `v2[j]`; results keep the grid shape
-      `(n1, n2, ...)`. Any two different controls, at most one of them the speed;
-      independent mode only. Chunking, the store and the devices work on the row-major
-      flattened members as for one control.
-    - `speed_ratio` or `speed`: when the control is not the speed, exactly one of them sets
-      the shaft speed. **`speed_ratio` holds $n/\bar\omega_n$ of each member**, so when a
-      stiffness varies $\bar\omega_n$ and hence $n$ (rad/s) vary with it; **`speed` holds
-      $n$ in rad/s** the same for every member.
-    - `revolutions`, `keep`: revolutions integrated and Poincaré points kept, as in `simulate`.
-    - `mode`: `"independent"`, each member from `x0`; or `"follow"`, sequential
-      continuation: each member starts from the previous member's final state, run upward
-      (values ascending) and downward (descending), so that coexisting attractors and
-      hysteresis show. `x0` is the first member's start on each branch. A failed member
-      hands its own start state on to the next one.
-    - `x0`: None (each member's static deflection, as `simulate`), `"equilibrium"`, a state
-      of shape `(4,)`, or (independent mode) one state per value, shape `(B, 4)`; for an
-      `FERotor` its whole state, shape `(state_size,)` or `(B, state_size)` (no
-      `"equilibrium"` yet).
-    - `contact`, `rtol`, `atol`, `max_steps`: as in `simulate` (`max_steps` is the step
-      budget per revolution of each member; None: the largest of the members' defaults,
-      4000 or a stiff `FERotor`'s more at the sweep's lowest speed).
-    - `solver`: default `UnrolledTsit5()`, Tsit5 with its stages written out, cheaper per
-      step than `diffrax.Tsit5`'s stage loop (see `rotorjax.UnrolledTsit5`; the costs are
-      in `benchmarks/sweep.py`'s output and docs/benchmarks.md).
-    - `chunk_size`: members solved per chunk (default 256); memory is
-      O(`chunk_size` x `keep`). In follow mode, continuation steps per chunk (default 16).
-    - `store`: a folder; each finished chunk is written there with the sweep's definition,
-      and calling the same sweep again resumes from the first missing chunk. A store of a
-      different sweep is refused (`ValueError`); corrupt chunks are recomputed.
-    - `devices`: the devices to spread members over; default all of `jax.devices()`.
-      Follow mode uses at most two (one per direction).
-    - `progress`: show a progress bar (members done, members per second).
-    - `lyapunov`: also compute each member's largest Lyapunov exponent over the `keep`
-      kept revolutions, by the tangent propagation of `rotorjax.lyapunov` vmapped over the
-      members (`Sweep.lyapunov`, its standard error and tolerance error); the Poincaré
-      points are then the states the tangent propagation passes at every revolution (a
-      model's observed node's, for an `FERotor`, whose tangent vector has its state's
-      size). Independent mode only. Costs are in `benchmarks/regime_map.py`'s output.
-    - `tolerance_revolutions`: with `lyapunov`, revolutions of `lyapunov`'s tolerance check
-      per member (default 0: none; the check roughly adds 3.5 times its revolutions' cost).
-    - `spectra`: also keep each member's full spectrum of its kept revolutions
-      (`rotorjax.full_spectrum`, Hann window) in `Sweep.spectrum`, with the orders in
-      `Sweep.order`: the data of a cascade plot (`rotorjax.plot.cascade_figure`). Memory
-      O(members x `keep` x `samples_per_revolution`) floats; the waveforms are not kept.
-    - `samples_per_revolution`: waveform samples per kept revolution behind the spectra
-      (default 32: orders up to 16), only with `spectra=True`. The Poincaré points are
-      the same step end points either way.
-    - `balance`: run the members in the order of their cost, so that each chunk holds
-      members of similar cost (a chunk is one `vmap`, which steps until its slowest
-      member is done): a short solve of 20 revolutions first counts every member's steps
-      (a second compilation, and 20 / `revolutions` more work), the members are sorted by
-      them, and the results come back in the members' own order. Default (None): on for
-      an independent sweep of at least 1024 members and 4 chunks. The store keeps the
-      order (`order.npz`), so a resumed sweep places its chunks. Results equal an
-      unbalanced sweep's to the integration error (chunk neighbours round differently in
-      the last bit).
+    - `speed_ratio` or `speed`: exactly one when the control is not the speed:
+      `speed_ratio` is each member's $n/\bar\omega_n$ (its $n$ follows a varied stiffness),
+      `speed` one $n$ (rad/s) for every member.
+    - `revolutions`, `keep`, `contact`, `rtol`, `atol`: as in `simulate`; `max_steps`: the
+      step budget per revolution of each member (None: the largest member default).
+    - `mode`: `"independent"` (each member from `x0`) or `"follow"` (each member from the
+      previous one's final state, run upward and downward through the values).
+    - `x0`: None (the static deflection), `"equilibrium"` (a `RotorParams`), a state, or
+      (independent mode) one state per member, shape `(B, state_size)`.
+    - `solver`: default `UnrolledTsit5()`.
+    - `chunk_size`: members per chunk (default 256; memory O(`chunk_size` x `keep`)); in
+      follow mode, continuation steps per chunk (default 16).
+    - `store`: a folder keeping each finished chunk; the same call again resumes there.
+    - `devices`: the devices to spread members over (default `jax.devices()`; follow mode
+      uses at most two); `progress`: show a progress bar.
+    - `lyapunov`: also each member's largest Lyapunov exponent over the kept revolutions
+      (`rotorjax.lyapunov`'s method; independent mode only); `tolerance_revolutions`: the
+      revolutions of its tolerance check per member (0: none).
+    - `spectra`: also each member's full spectrum of its kept revolutions (`Sweep.spectrum`,
+      `Sweep.order`), from `samples_per_revolution` samples a revolution (default 32).
+    - `balance`: run the members in the order of their cost (None: on for an independent
+      sweep of at least 1024 members and 4 chunks).
 
-    A model's leaves that every member has alike (an `FERotor`'s matrices and basis, in a
-    sweep of its speed or a scalar field) enter the members' `vmap` once, not once per
-    member, so that its matrix-vector products are one product over the members.
+    **Returns:** a `Sweep`. A failed member has `success=False` and NaN Poincaré points;
+    the others are unaffected.
 
-    A sweep is not differentiable (its chunks run from the host): traced `params` or values
-    (`jax.grad`, `jax.jvp`, `jax.jit`) are refused with a `TypeError`; differentiate
-    `simulate`, or `jax.vmap` of it.
+    **Raises:** `ValueError` for an argument outside its range (named) and for a `store`
+    of a different sweep; `TypeError` for traced `params` or values (a sweep is not
+    differentiable: differentiate `simulate`, or `jax.vmap` of it).
 
-    **Returns:** a `Sweep`. Failed members (step budget exhausted, divergence) have
-    `success=False` and NaN Poincaré points; the other members are unaffected.
-    `Sweep.classification` gives each member's verdict.
-
-    A member is the solve of `simulate(member_params, speed=member_speed, x0=...,
-    revolutions=..., keep=..., solver=UnrolledTsit5())`, with the forcing's sin/cos from
-    `VectorField(fast_forcing=True)`, the PID control with a rejected step across the hard
-    law's kink retried to end next to the crossing (`rotorjax._controller.LandingController`;
-    `simulate` keeps its steps off the kink instead, as derivatives need) and its kept leg
-    solved one revolution at a time (`rotorjax._solve._solve_by_revolution`). Batched and
-    scalar XLA kernels round differently now and then in the last bit; adaptive step-size decisions carry such a
-    bit on, so results agree to the integration error (the README gives what was measured
-    on the Fig. 4 case), not bit for bit; the same holds between
-    runs on different numbers of devices. With `solver=diffrax.Tsit5(scan_kind="bounded")`
-    the device count changes no bit (at a higher cost per step).
+    How a member is solved, what balancing does, and the costs: docs/sweeps.md.
     """
     caller = "sweep"
     grid_values = name if isinstance(name, dict) else None

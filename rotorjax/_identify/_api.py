@@ -114,98 +114,56 @@ def identify(
     r"""Identify rotor parameters from a measured orbit: steady-state fitting of a
     periodic record, multiple shooting of any record.
 
-    The stages, in order:
-
-    1. the arguments checked (`_validated`), the record's noise (`_verdict.noise_level`)
-       and period (`_steady.record_period`), the equation-error estimate (`_estimate`);
-    2. `method="periodic"`, or `"auto"` on a periodic record: the model's periodic orbit
-       fitted to the whole record (`fit_periodic`: global search, Levenberg-Marquardt
-       through the fixed point, profile-likelihood intervals), the search widened once
-       when its best minimum is inconsistent with the noise;
-    3. `method="shooting"`, or `"auto"` on a record that is not periodic or whose
-       periodic fit stays inconsistent with the noise (but not where the rotor cannot
-       follow the record out of contact with any state, `_free_flight`: a wrong fixed
-       input, which the reason names): multiple shooting
-       (`fit_shooting`, `_shooting`); under `"auto"` the fit with the lower
-       full-record misfit is kept (the shooting fit's parameters evaluated by the
-       steady-state model over the whole record, no window state free), and the reason
-       says which (`choose`);
-    4. the verdict (`_finish`): covariance and intervals, the statistical test of the
-       misfit against the noise (`_verdict`), the plausibility checks, the `Fit`.
-
     **Arguments:**
 
     - `orbit`: the measured `Orbit` (keyphasor-aligned time; its speed is the shaft's).
     - `guess`: `RotorParams` holding the known values and the starting guess of the fitted
-      ones (> 0 for all but `kxy` and `g`, which are fitted in log space); or an `FERotor`
-      (see `node`), of which `kc`, `mu`, `delta` and the law's parameters can be fitted.
-    - `fit`: names of the `RotorParams` fields to fit, e.g. `("kc", "mu")` (default),
-      `("kc", "mu", "delta")`, or a comma-separated string; beside them the nuisances
-      `"imbalance_phase"` (rad: the direction of the imbalance force at the keyphasor
-      pulse) and `"probe_offset"` (the stator centre's (x, y) in the probes' frame, m:
-      two unknowns subtracted from the measured x, y inside the residual).
-    - `method`: `"auto"` (default: steady-state on a periodic record, multiple shooting
-      otherwise or when the steady-state fit is inconsistent with the noise),
-      `"periodic"` (steady-state only; a record that does not repeat is refused) or
-      `"shooting"` (multiple shooting only).
-    - `contact`: the contact law. Multiple shooting ends on it (a small `SmoothContact`
-      width approaches the hard law of the paper); the steady-state fit integrates its
-      hard law (the law a `SmoothContact` wraps) with steps landed on the kink.
-    - `anneal`: smoothing widths (relative to delta) of the multiple-shooting stages
-      before the final one; those not wider than `contact`'s width are skipped. `()` fits
-      at `contact` only.
-    - `window_revolutions`: revolutions per shooting window (a few; shorter for strongly
-      chaotic records).
-    - `join_weight`: weight of the join mismatch relative to one sample's misfit.
-    - `search`: where the fit starts. `"global"` (default): the guess, the
-      equation-error estimate (weak form of Eqs. 12-13, linear in kc, kc mu, e cos phase,
-      e sin phase, the offset) and `starts` Halton points over `bounds` are screened by
-      their loss (multiple shooting: in one vmap, window states from the data;
-      steady-state: the periodic orbit's misfit), and the `polish` best distinct ones are
-      polished; the lowest polished loss wins and every distinct minimum is reported
-      (`Fit.minima`). `"equation_error"`: one start,
-      the estimate (falling back to the guess where the record gives none); `"guess"`:
-      one start, the guess.
-    - `bounds`: the global search's region, name -> (low, high) in the field's
-      units (`probe_offset`: one pair for both components, m); defaults in
-      `global_candidates` (kc a factor 10 either way of the guess, mu in [0.01, 1], the
-      phase the whole circle, the offset 0.2 delta). `starts`: Halton points (>= 0);
-      `polish`: starts polished (>= 1).
+      ones (> 0 for all but `kxy` and `g`); or an `FERotor` (see `node`), of which `kc`,
+      `mu`, `delta` and the law's parameters can be fitted.
+    - `fit`: the fields to fit, e.g. `("kc", "mu")` (default), `("kc", "mu", "delta")`, or
+      a comma-separated string; beside them the nuisances `"imbalance_phase"` (rad) and
+      `"probe_offset"` (the stator centre's (x, y) in the probes' frame, m).
+    - `method`: `"auto"` (steady state on a periodic record, multiple shooting otherwise
+      or when the steady-state fit is inconsistent with the noise), `"periodic"` (a record
+      that does not repeat is refused) or `"shooting"`.
+    - `contact`: the contact law; multiple shooting ends on it, the steady-state fit
+      integrates its hard law (the law a `SmoothContact` wraps).
+    - `anneal`: smoothing widths (relative to delta) of the shooting stages before the
+      final one; those not wider than `contact`'s are skipped; `()`: `contact` only.
+    - `window_revolutions`: revolutions per shooting window; `join_weight`: the weight of
+      a join mismatch relative to one sample's misfit.
+    - `search`: where the fit starts: `"global"` (the guess, the equation-error estimate
+      and `starts` Halton points over `bounds` screened, the `polish` best polished),
+      `"equation_error"` (the estimate, or the guess where the record gives none) or
+      `"guess"`.
+    - `bounds`: the global search's region, name -> (low, high) in the field's units
+      (`probe_offset`: one pair for both components, m); default: kc a factor 10 either
+      way of the guess, mu in [0.01, 1], the whole circle of phase, an offset of 0.2 delta.
+      `starts`: Halton points (>= 0); `polish`: starts polished (>= 1).
     - `imbalance_phase`, `probe_offset`: the known values (rad; m), or the start where
       fitted.
-    - `optimizer`: None for Levenberg-Marquardt on the residuals; or an optax
-      transformation (e.g. `optax.adam(1e-2)`, `optax.lbfgs()`) run on $\frac12\|r\|^2$
-      (multiple shooting only: with one, `"auto"` shoots; not for an `FERotor`).
-    - `max_iterations`: optimiser steps per stage (integer >= 1); `reseeds`: restarts of
-      stuck windows per stage (integer >= 0); `ftol`: relative decrease of the loss
-      below which the final stage has converged (the earlier ones stop at
-      `max(ftol, 1e-3)`).
-    - `rtol`, `atol`: integrator tolerances (atol in metres); `max_steps`: the
-      integrator's step budget per revolution, None for the guess's default at the
-      record's speed (as `simulate`'s: 4000, more for a stiff `FERotor`); a window of k
-      revolutions, rounded up, gets `max_steps * k`;
-      `solver`: diffrax solver, default Tsit5.
-    - `progress`: a tqdm progress bar (stage, steps, loss) on stderr; False for none.
-    - `node`: for an `FERotor`, the node the record was taken at (a bearing probe's, in
-      [0, nodes - 1]); None: the rub node. The model's $(u_x, u_y)$ at that node
-      (`FERotor.observed_at(node)`) is compared with the record. An `FERotor` is fitted by
-      either method: the periodic one's Newton start is a simulation at the guess;
-      multiple shooting's window states, of which the record gives the node's only, start
-      from the guess's trajectory corrected to the record at each window's start, their
-      hidden part refined at the guess (`_shooting`). The record gives no equation-error
-      estimate (of the two-DOF rotor's equations), so the search starts from the guess and
-      the Halton points (`"global"`), or the guess alone. The nuisances
-      `imbalance_phase` and `probe_offset` are not fitted for it, nor is an `optimizer`
-      taken. `RotorParams`
-      has one node, the disc: `node` must be None.
+    - `optimizer`: None for Levenberg-Marquardt on the residuals, or an optax
+      transformation run on $\frac12\|r\|^2$ (multiple shooting only; not for an `FERotor`).
+    - `max_iterations`: optimiser steps per stage (>= 1); `reseeds`: restarts of stuck
+      windows per stage (>= 0); `ftol`: the relative decrease of the loss at which the
+      final stage has converged (earlier stages: `max(ftol, 1e-3)`).
+    - `rtol`, `atol`, `solver`: integrator tolerances (atol in m) and solver (default
+      Tsit5); `max_steps`: step budget per revolution (None: the guess's default at the
+      record's speed, as `simulate`'s).
+    - `progress`: a progress bar on stderr.
+    - `node`: for an `FERotor`, the node the record was taken at, in [0, nodes - 1]
+      (None: the rub node); None for a `RotorParams`.
 
     **Returns:** a `Fit`; `success=False` with a `reason` when the optimiser did not
     converge, a solve failed, the misfit is inconsistent with the noise (`Fit.misfit_ratio`
-    above `Fit.misfit_threshold`), or the fit is implausible. Bad arguments raise
-    `ValueError` or `TypeError` before any work, as does a record no search can fit
-    (`_record`): a probe that reads no motion, fewer than `MIN_SAMPLES_PER_REVOLUTION`
-    (16) samples a revolution, and for `method="periodic"` a record that does not repeat
+    above `Fit.misfit_threshold`), or the fit is implausible.
+
+    **Raises:** `ValueError` or `TypeError` for bad arguments, before any work, and for a
+    record no search can fit: a probe that reads no motion, fewer than
+    16 samples a revolution, and for `method="periodic"` a record that does not repeat
     within its length (two periods are compared).
+
+    The stages, the search and the verdict are described in docs/identification.md.
     """
     start_time = time.perf_counter()
     _refuse_traced((orbit, guess, imbalance_phase, probe_offset, bounds))

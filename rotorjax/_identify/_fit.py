@@ -24,72 +24,48 @@ class Fit(AbstractResult, AbstractSavable):
 
     **Fields:**
 
-    - `params`: the identified `RotorParams` (fitted fields replaced, the rest as guessed);
-      for an `FERotor` guess, that rotor observed at the record's node (`identify`'s
-      `node`), its fitted fields replaced.
-    - `start`: the model the winning optimisation started from (a global-search
-      candidate, the equation-error estimate, or the guess): `RotorParams`, or the
-      `FERotor` guess with its starting values.
-    - `fit`: names of the fitted fields (RotorParams fields and nuisances).
-    - `labels`: the names of the fitted unknowns in the order of `covariance`: the fitted
-      RotorParams fields, then `imbalance_phase`, `probe_offset_x`, `probe_offset_y`.
-    - `stderr`: standard error of each fitted field (its units), a dict name -> scalar
-      (`probe_offset`: a pair, m); `inf` where the data do not determine it.
-    - `covariance`: covariance of the fitted unknowns, in the order of `labels`;
-      `correlation`: the same normalised to unit diagonal.
-    - `imbalance_phase`: the direction (rad, in (-pi, pi]) of the imbalance force at the
-      keyphasor pulse, fitted or as given; `probe_offset`: the stator centre's position
-      in the probes' frame (m), fitted or as given, shape `(2,)`.
+    - `params`: the identified `RotorParams` (fitted fields replaced, the rest as guessed),
+      or the `FERotor` guess observed at the record's node with its fitted fields replaced;
+      `start`: the model the winning optimisation started from.
+    - `fit`: the fitted names (fields and nuisances); `labels`: the fitted unknowns in the
+      order of `covariance` (the fields, then `imbalance_phase`, `probe_offset_x`,
+      `probe_offset_y`).
+    - `stderr`: name -> standard error (the field's units; `probe_offset`: a pair, m;
+      `inf` where the data do not determine it); `covariance`, `correlation`: of the
+      fitted unknowns, in the order of `labels`.
+    - `imbalance_phase` (rad, in (-pi, pi]), `probe_offset` (m, shape `(2,)`): fitted or as
+      given.
     - `minima`: the distinct local minima the polished starts ended in, best first, each a
-      dict of the fitted values (`probe_offset` as a pair) with `loss` ($\\frac12\\|r\\|^2$),
-      `rms` (delta) and `converged`; one entry for a single start.
+      dict of the fitted values with `loss` ($\\frac12\\|r\\|^2$), `rms` (delta) and
+      `converged`.
     - `speed`: the record's shaft speed (rad/s).
-    - `success`: whether the optimiser converged, every solve succeeded, the covariance is
-      finite, and the fit passes the verdict (`_verdict`, "Plausibility"): the
-      misfit consistent with the noise, every fitted field determined, no field on the
-      search box, no window fitted far worse than the rest. `reason` says why not, with
-      the numbers and what the misfit suggests; `result`: the code of the first failed
-      check, a `RESULTS` member in the order of `Fit.outcomes` (0: success; -1: not
-      recorded).
-    - `noise`: the probe noise standard deviation estimated from the record (in delta),
-      the level the misfit is judged against.
-    - `loss_history`: $\\frac12\\|r\\|^2$ after each accepted step, over all stages;
-      `value_history`: the fitted fields there (their units), shape `(steps, len(fit))`;
-      `revolution_history`: the revolutions integrated until then.
-    - `rms`: root-mean-square misfit of the fitted samples, in units of delta.
-    - `t`: the fitted sample times (s); `measured`, `model`: $(x, y)$ (m) measured and
-      simulated at `t`, shape `(samples, 2)`, both in the probes' frame (the model plus
-      `probe_offset`); `window_states`: the fitted initial state
-      of each window, shape `(windows, 4)` ($u_x, u_x', u_y, u_y'$, primes $d/d\\tau$);
-      for an `FERotor` its whole integrated state, `(windows, state_size)`.
-    - `contact`: the `contact` argument with its fitted parameters (`"contact.*"` names in
-      `fit`), the same structure as passed (a periodic fit evaluates the hard law a
-      `SmoothContact` wraps, and returns it wrapped); `value(name)` reads a fitted value of
-      either kind.
-    - `log_likelihood`, `aic`, `bic`: the maximised Gaussian log-likelihood of the data
-      rows and Akaike's and Schwarz's criteria (`information_criteria`): the probe samples are
-      taken as independent Gaussian errors of one unknown variance $\\sigma^2$ (estimated
-      as $\\hat\\sigma^2 = \\mathrm{RSS}/N$, residuals in metres, $N$ = 2 x fitted samples),
-      $\\ln L = -\\frac N2(\\ln 2\\pi\\hat\\sigma^2 + 1)$; the free parameters are
-      $k$ = `len(fit)` (+ the state size per window, its initial state, for multiple
-      shooting: 4, or an `FERotor`'s `state_size`) + 1
-      ($\\sigma$); AIC =
-      $2k - 2\\ln L$, BIC = $k\\ln N - 2\\ln L$. Fits of one record with the same `fit`
-      and windows differ in $k$ only by their law's fitted parameters.
-    - `method`: `"periodic"` (steady-state fit of the model's periodic orbit) or
-      `"shooting"` (multiple shooting); `period`: the record's period k in revolutions
-      (0 for a shooting fit). For a periodic fit `window_states` holds the one fixed
-      point (1, state size), and the information criteria count no window state.
-    - `misfit_ratio`: $\\sqrt{\\mathrm{RSS}/(N - k)}$ / `noise`, $k$ the free unknowns
-      (`_verdict`); `misfit_threshold`: the ratio above which the fit is not a success,
-      the 99.9 % quantile of the ratio for a right model (allowing for the model's own
-      floor on a noise-free record).
-    - `intervals`: name -> the 95 % profile-likelihood interval of each fitted field a
-      steady-state fit consistent with the noise traced; `profiles`: the traced profiles
-      (name -> `value`, `dchi2`); `interval(name, level)` gives any level.
-    - `widths`: the smoothing widths of the stages; `iterations`: optimiser steps taken;
-      `simulated_revolutions`: revolutions integrated in all (Jacobian evaluations
-      included, each carrying its tangents); `wall_time`: seconds, compilation included.
+    - `success`, `reason`, `result`: whether the optimiser converged, every solve
+      succeeded, the covariance is finite and the fit passes the verdict (the misfit test
+      and the plausibility checks); why not; the code of the first failed check, in the
+      order of `Fit.outcomes` (0: success; -1: not recorded).
+    - `noise`: the probe noise standard deviation estimated from the record (delta).
+    - `loss_history`, `value_history`, `revolution_history`: after each accepted step, the
+      loss, the fitted values (shape `(steps, len(fit))`) and the revolutions integrated.
+    - `rms`: the root-mean-square misfit of the fitted samples (delta).
+    - `t`: the fitted sample times (s); `measured`, `model`: $(x, y)$ (m) in the probes'
+      frame at `t`, shape `(samples, 2)`; `window_states`: each window's fitted initial
+      state, shape `(windows, state_size)` (a periodic fit: its one fixed point).
+    - `contact`: the `contact` argument with its fitted parameters (`"contact.*"` names).
+    - `log_likelihood`, `aic`, `bic`: with $\\hat\\sigma^2 = \\mathrm{RSS}/N$ (residuals in m,
+      $N$ = 2 x fitted samples), $\\ln L = -\\frac N2(\\ln 2\\pi\\hat\\sigma^2 + 1)$,
+      AIC = $2k - 2\\ln L$, BIC = $k\\ln N - 2\\ln L$, $k$ = `len(fit)` + the state size
+      per shooting window + 1.
+    - `method`: `"periodic"` or `"shooting"`; `period`: the record's period in revolutions
+      (0 for a shooting fit).
+    - `misfit_ratio`: $\\sqrt{\\mathrm{RSS}/(N - k)}$ / `noise`, $k$ the free unknowns;
+      `misfit_threshold`: the ratio above which the fit is not a success.
+    - `intervals`: name -> the 95 % profile-likelihood interval (steady-state fits
+      consistent with the noise); `profiles`: the traced profiles (name -> `value`,
+      `dchi2`).
+    - `widths`: the stages' smoothing widths; `iterations`: optimiser steps;
+      `simulated_revolutions`: revolutions integrated, Jacobians included; `wall_time`: s.
+
+    How the verdict, the threshold and the intervals are computed: docs/identification.md.
     """
 
     params: RotorParams | FERotor

@@ -301,8 +301,8 @@ class FERotor(AbstractModel):
       read; default none. `observed_at` keeps the basis (the same model): at a node outside
       the corrected set its output is the modal reconstruction.
     - `stator_offset`: the stator's centre $(o_x, o_y)$ (m) at rest, the centre of the
-      clearance circle; default (0, 0) (`rotorjax._fe_stator`: the contact acts on the rub
-      node's displacement relative to the stator's centre, `contact_output`).
+      clearance circle; default (0, 0) (`rotorjax._model._fe._stator`: the contact acts on
+      the rub node's displacement relative to the stator's centre, `contact_output`).
     - `stator_mass` (kg, > 0), `stator_kx`, `stator_ky` (N/m, > 0), `stator_cx`,
       `stator_cy` (N s/m, >= 0, default 0): a flexible stator on springs and dampers to the
       ground, without gravity, pushed by $-f_c$; its $(u_{sx}, u_{sx}', u_{sy}, u_{sy}')$
@@ -312,14 +312,7 @@ class FERotor(AbstractModel):
     Speeds: `speed_ratio` is relative to `omega_bar`, the lowest undamped natural frequency
     of the non-rotating rotor without contact.
 
-    **Analyses that accept it:** `simulate` (its `Response` holds the observed node's
-    $(u_x, u_x', u_y, u_y')$; its `final_state` is the integrated state, $(q, q')$ or a
-    reduced model's $(\eta, \eta')$, from which a later `simulate(..., x0=...)`
-    continues), `x0="equilibrium"`, `Response.at`, `sweep` (speed and the scalar fields;
-    the speed of a `stack` of rotors, one per member),
-    `lyapunov`, `classify`, `periodic_orbit`, `continuation` (in speed and the scalar
-    fields), `identify` (both methods, `node=`), `save`/`load` and the figures of a
-    `Response` or `Sweep`.
+    What accepts an `FERotor`, and what each analysis reads of it: docs/flexible_rotor.md.
     """
 
     M: Matrix
