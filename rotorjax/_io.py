@@ -55,7 +55,7 @@ split, booleans as bytes).
 
 **Adding a result type.** Beside the class, call `rotorjax._layout.register(MyResult,
 Layout(dims={...}, units={...}))` and give the class the base `AbstractSavable`
-(`rotorjax._dataset`); fields not named in `dims` get dimensions of their own
+(`rotorjax._model._dataset`); fields not named in `dims` get dimensions of their own
 (`field_0`, ...). This module imports no result module: types are looked up in the
 registry.
 """

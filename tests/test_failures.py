@@ -93,7 +93,7 @@ def test_sweep_member_diverges_alone():
 
 
 def _assert_lyapunov_diverged(out, code, leg):
-    """The failure of `leg` (code `code` of `_lyapunov._REASONS`): no number anywhere."""
+    """The failure of `leg` (code `code` of `_lyapunov.EXPONENT_OUTCOMES`): no number anywhere."""
     assert not bool(out.success)
     assert int(out.result) == code and out.reason.startswith(leg) and BOUND in out.reason
     assert np.isnan(float(out)) and np.isnan(float(out.stderr))

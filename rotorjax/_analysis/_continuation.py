@@ -24,7 +24,7 @@ through grazing, but the correction a shallow episode of penetration $d$ makes t
 as $d^{3/2}$, so its Jacobian changes as $\sqrt d$ — with $k_c/k = 400$, very fast. A fold
 can then sit within a hair of a grazing point (see `continuation`), and a shallow episode
 lasts less than an integrator step; the map's integrations are forced to step finely
-around extrema of $r$ near $\delta$ (`rotorjax._periodic._grazing_windows`) so that the
+around extrema of $r$ near $\delta$ (`rotorjax._analysis._periodic._grazing_windows`) so that the
 discretised map does not jump there.
 
 At a period-doubling point the doubled branch is entered by solving the period-2k problem on

@@ -7,7 +7,7 @@ adaptive solve `simulate` uses, with `diffrax.ForwardMode()`; diffrax freezes th
 decisions (`stop_gradient` on the controller's factor), so this is the exact derivative of
 the Runge-Kutta map with its steps, which converges to the tangent flow as the tolerances
 shrink. The steps are kept off the hard law's kink at $r = \delta$
-(`rotorjax._controller.SwitchingController`): a step straddling it would make the tangent
+(`rotorjax._integrate._controller.SwitchingController`): a step straddling it would make the tangent
 first-order accurate in the step size and bias the exponent (by a few $10^{-2}$ per
 revolution on quasiperiodic orbits at the default tolerance, before that control).
 
@@ -24,7 +24,7 @@ revolution, the standard Benettin et al. procedure: a `lax.scan` of one-revoluti
 from $\tau = 0$ (`_one_revolution`), which under a sweep's `vmap` costs about half of what
 one solve over several revolutions landing on each of their ends did. The transient before
 them is one solve that is not differentiated, with the sweeps' cheaper step control at the
-kink (`rotorjax._controller.LandingController`). The forcing's sin/cos are the
+kink (`rotorjax._integrate._controller.LandingController`). The forcing's sin/cos are the
 sweeps' fast ones (`VectorField(fast_forcing=True)`), so `lyapunov` and
 `sweep(..., lyapunov=True)` are one computation (revolutions <= 250 000).
 

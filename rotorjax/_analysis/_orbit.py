@@ -252,7 +252,7 @@ class Orbit(AbstractSavable):
         - `probes`: mapping column name -> probe angle in degrees, counter-clockwise from
           $+x$ (x horizontal, y up, gravity along $-y$); each probe reads the displacement
           component along the unit vector toward it. Exactly two non-parallel probes, at
-          any angles (`rotorjax._probes`: the 2x2 system solved). Default: columns `x`,
+          any angles (`rotorjax._analysis._probes`: the 2x2 system solved). Default: columns `x`,
           `y` on the axes (`{"x": 0, "y": 90}`).
         - `units`: the displacement columns' unit: `"m"`, `"mm"`, `"um"` or `"mil"`.
         - `keyphasor`: the name of a column that is nonzero on the samples of a

@@ -1,11 +1,12 @@
 r"""Parameter sweeps and bifurcation data: many solves of Eqs. (12)-(13) at once.
 
 A sweep member is the solve behind `simulate` with its kept leg cut into one solve per
-revolution (`rotorjax._solve._solve_by_revolution`: under `vmap` a long kept leg would copy
-its whole sample buffer at every step), so its Poincaré points are step end points as
-`simulate`'s are; the members of a chunk are one `jax.vmap` of that solve, and the chunk is
-split across devices with `jax.shard_map`. Large sweeps order their members by cost first
-(`balance`), so that a chunk does not run its cheap members at the cost of its dearest.
+revolution (`rotorjax._integrate._solve.solve_by_revolution`: under `vmap` a long kept leg
+would copy its whole sample buffer at every step), so its Poincaré points are step end
+points as `simulate`'s are; the members of a chunk are one `jax.vmap` of that solve, and the
+chunk is split across devices with `jax.shard_map`. Large sweeps order their members by cost
+first (`balance`), so that a chunk does not run its cheap members at the cost of its
+dearest.
 
 **Using every core of a CPU.** JAX gives a CPU one device unless told otherwise, and one
 device runs on one core. Set
@@ -30,7 +31,7 @@ store, and the resubmitted job recomputes the others.
 **Two-parameter grids and exponents.** `sweep(params, {a: v1, b: v2}, ...)` flattens the
 outer product row-major into members (chunks, store and sharding as for one control) and
 reshapes every result to `(n1, n2, ...)`. `lyapunov=True` replaces each member's solve by
-`rotorjax.lyapunov`'s computation (`_lyapunov._exponents`: the transient, then one
+`rotorjax.lyapunov`'s computation (`_lyapunov.estimate_exponents`: the transient, then one
 tangent vector carried through `keep` one-revolution solves), vmapped the same way.
 """
 

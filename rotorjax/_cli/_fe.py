@@ -62,7 +62,7 @@ def read_npz(path: str, raw: bytes) -> dict:
 
 
 def read_ross(path: str):
-    """The `ross.Rotor` that `ross.Rotor.load` reads from `path` (`_fe_ross.ross_rotor`,
+    """The `ross.Rotor` that `ross.Rotor.load` reads from `path` (`_ross.ross_rotor`,
     which checks the file first)."""
     from .._model._fe._ross import ross_rotor
 

@@ -1,12 +1,12 @@
 r"""The one integration path: every solve of rotorjax goes through `integrate`.
 
-A model (`rotorjax._vector_field.AbstractModel`) says what is integrated; an
-`Integration` (`rotorjax._settings`) says how; a `Span` says over which interval of
-$\tau = n t$ and with how many revolutions' step budget. `integrate` builds the step-size
-control (`rotorjax._controller`), the divergence event and the diffrax call, and returns the
-solution with a solve's result code (`SOLVE_OUTCOMES`: success, the step budget, an
-integrator failure, the divergence event). Nothing in it knows the model's parameters: a second
-rotor model supplies its vector field, state size and output map and passes through
+A model (`rotorjax._model._rigid.AbstractModel`) says what is integrated; an `Integration`
+(`rotorjax._integrate._settings`) says how; a `Span` says over which interval of
+$\tau = n t$ and with how many revolutions' step budget. `integrate` builds the step-size control
+(`rotorjax._integrate._controller`), the divergence event and the diffrax call, and returns
+the solution with a solve's result code (`SOLVE_OUTCOMES`: success, the step budget, an
+integrator failure, the divergence event). Nothing in it knows the model's parameters: a
+second rotor model supplies its vector field, state size and output map and passes through
 unchanged.
 """
 

@@ -1,8 +1,8 @@
 """The integration settings every solve of rotorjax runs with, in one module.
 
-As diffrax hands `solver`, `stepsize_controller` and `saveat` to one `diffeqsolve`,
-rotorjax hands an `Integration` to one function, `rotorjax._integrate.integrate`. It holds
-what fixes how a trajectory is integrated but not what is integrated (the model, its
+As diffrax hands `solver`, `stepsize_controller` and `saveat` to one `diffeqsolve`, rotorjax
+hands an `Integration` to one function, `rotorjax._integrate._diffeqsolve.integrate`. It
+holds what fixes how a trajectory is integrated but not what is integrated (the model, its
 speed, its start) nor where it is sampled.
 
 Traced or static: `contact`, `solver` and `adjoint` are pytrees (their arrays traced,
@@ -41,7 +41,7 @@ class Integration(eqx.Module):
     - `rtol`, `atol`: the PID controller's tolerances (atol in metres).
     - `max_steps`: the step budget per revolution; a solve over k revolutions gets k times it.
     - `control`: the step-size control around the contact law's kink
-      (`rotorjax._controller`): `"switching"` keeps steps off it, which derivatives need;
+      (`rotorjax._integrate._controller`): `"switching"` keeps steps off it, which derivatives need;
       `"landing"` retries a rejected step across it to end next to the crossing (solves
       that are not differentiated); `"pid"` the PID controller alone.
     - `fast_forcing`: the vector field's shared-reduction sin/cos of the imbalance

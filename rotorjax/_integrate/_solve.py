@@ -24,7 +24,7 @@ paper), and a rotor off the stator moves about its static deflection, so a state
 clearances out, or ten times the static sag where gravity alone puts the rotor far from
 the centre, is no response of the model but a numerical blow-up (too loose tolerances)
 or a unit slip (metres given for clearances). The test is a boolean diffrax `Event`
-checked after every step (`_integrate.model_divergence_event`, which `integrate` adds to
+checked after every step (`_diffeqsolve.model_divergence_event`, which `integrate` adds to
 every solve); `simulate`, `sweep`, `periodic_orbit`,
 `lyapunov` and `identify` all integrate with it. An initial state beyond
 $\max(10\,\delta, 10\,|u_s|)$ draws a warning (`check_initial_state`).
@@ -405,8 +405,8 @@ def solve_window(
     revolutions. `settings.control`: "switching" keeps steps off the contact law's kink,
     which derivatives need; "landing" only retries a rejected step across it to end next
     to the crossing, for solves that are not differentiated (both in
-    `rotorjax._controller`). With "switching", the legs' start and end times are opaque
-    to XLA (`opaque_times`). `params`: `RotorParams` or a model (`AbstractModel`)."""
+    `rotorjax._integrate._controller`). With "switching", the legs' start and end times are
+    opaque to XLA (`opaque_times`). `params`: `RotorParams` or a model (`AbstractModel`)."""
     model = as_model(params)
     skip = window.revolutions - window.keep
     opaque = settings.control == "switching"

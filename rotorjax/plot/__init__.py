@@ -1,6 +1,6 @@
 """Figures of a response, in the layout of the paper's Figs. 3-13, and Fig. 14; bifurcation
-diagrams and branches; the cascade of a speed sweep and the orbit plot (`rotorjax._figures`);
-an FE rotor's Campbell diagram and mode shapes (`rotorjax._fe_figures`).
+diagrams and branches; the cascade of a speed sweep and the orbit plot (`rotorjax.plot._figures`);
+an FE rotor's Campbell diagram and mode shapes (`rotorjax.plot._fe`).
 
 Every function returns a matplotlib `Figure`; saving it is the caller's choice. Import
 matplotlib's backend as you like before calling (the CLI uses Agg).

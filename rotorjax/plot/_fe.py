@@ -1,7 +1,7 @@
 r"""Figures of a linear FE rotor without contact: the Campbell diagram and its mode shapes.
 
 Re-exported by `rotorjax.plot`. Both take an `FERotor` and compute what they draw with its
-`natural_frequencies`, `critical_speeds` and `mode_shapes` (`rotorjax._fe_modal`), in
+`natural_frequencies`, `critical_speeds` and `mode_shapes` (`rotorjax._model._fe._modal`), in
 rad/s.
 """
 

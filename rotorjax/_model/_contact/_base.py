@@ -58,7 +58,7 @@ class AbstractContact(eqx.Module):
         with no such surface in position space (the default).
 
         The integrator uses it to keep every Runge-Kutta step on one side of the surface
-        (`rotorjax._controller.SwitchingController`): a step whose stages straddle a jump
+        (`rotorjax._integrate._controller.SwitchingController`): a step whose stages straddle a jump
         in the force's Jacobian makes the solution's derivatives with respect to parameters
         and initial state (and so Lyapunov exponents) only first-order accurate in the step
         size. A law with a kink at first contact returns the gap $r - \delta$; its gradient

@@ -2,7 +2,7 @@ r"""A finite-element rotor with a rub at one node: the linear lateral dynamics
 
 $$M \ddot q + (C + n G)\,\dot q + K q = f_u(t) + f_g + f_c(q, \dot q)$$
 
-of any rotor, as an `AbstractModel` (`rotorjax._vector_field`) that `simulate` integrates.
+of any rotor, as an `AbstractModel` (`rotorjax._model._rigid`) that `simulate` integrates.
 
 Degrees of freedom: 4 per node, in the order $(x, y, \alpha, \beta)$ (ROSS's order without the
 axial and torsional ones), node $k$ at rows $4k, \dots, 4k+3$. A one-node rotor may instead
@@ -11,9 +11,9 @@ be given 2x2 matrices: only $(x, y)$, the Jeffcott rotor (`RotorParams`) as a sp
 Forces: the unbalance $m_e n^2 (\cos(nt + \varphi), \sin(nt + \varphi))$ at each node of
 `imbalance` (`m_e` in kg m, $\varphi$ in rad); gravity $-g$ along $y$ on the whole mass,
 $f_g = -g M e_y$ ($e_y$ one at every $y$ DOF: a rigid unit translation, so lumped and
-consistent mass matrices alike give the weight); the contact law's force (`rotorjax._contact`)
-at the rub node's $x, y$ with the clearance `delta`, stiffness `kc` and friction `mu`, the
-same names and units as `RotorParams`.
+consistent mass matrices alike give the weight); the contact law's force
+(`rotorjax._model._contact`) at the rub node's $x, y$ with the clearance `delta`, stiffness
+`kc` and friction `mu`, the same names and units as `RotorParams`.
 
 Time: as for the paper's rotor, $\tau = n t$ and primes $d/d\tau$ (`VectorField`); dividing
 by $n^2$, the state $z = (q, q')$ obeys
@@ -30,7 +30,7 @@ product.
 The output map (`FERotor.output`) gives the rub node's $(u_x, u_x', u_y, u_y')$, the four
 columns that `Response` keeps and every analysis reads.
 
-**The stator** (`rotorjax._fe_stator`): the clearance circle is centred at `stator_offset`
+**The stator** (`rotorjax._model._fe._stator`): the clearance circle is centred at `stator_offset`
 plus, for a flexible stator (a mass on springs and dampers in $x$ and $y$), its
 displacement; the contact law acts on the rub node's displacement and velocity relative to
 that centre (`FERotor.contact_output`), and a flexible stator's four states follow the
@@ -465,7 +465,7 @@ class FERotor(AbstractModel):
     def state_size(self) -> int:
         r"""The length of the integrated state: $(q, q')$, twice the DOFs, or $(\eta,
         \eta')$ of a reduced model; a flexible stator's four states
-        $(u_{sx}, u_{sx}', u_{sy}, u_{sy}')$ follow (`rotorjax._fe_stator`)."""
+        $(u_{sx}, u_{sx}', u_{sy}, u_{sy}')$ follow (`rotorjax._model._fe._stator`)."""
         return 2 * self.coordinates + (0 if self.stator_mass is None else 4)
 
     def _project(self, a):
@@ -787,7 +787,7 @@ class FERotor(AbstractModel):
     def contact_output(self, states) -> State:
         r"""The rub node's $(w_x, w_x', w_y, w_y')$ relative to the stator's centre, of
         `states` (..., `state_size`): $w = u_{rub} - u_s - o$, $w' = u_{rub}' - u_s'$
-        (`rotorjax._fe_stator`), what the contact law acts on."""
+        (`rotorjax._model._fe._stator`), what the contact law acts on."""
         out = self.rub_output(states)
         if self.stator_mass is not None:
             out = out - self.stator_output(states)
@@ -870,10 +870,10 @@ class FERotor(AbstractModel):
     def natural_frequencies(self, speed) -> np.ndarray:
         r"""The damped natural frequencies (rad/s) without contact at shaft speed `speed`
         (rad/s), ascending: $\operatorname{Im}\lambda > 0$ of the eigenvalues of
-        $M \ddot q + (C + \Omega G)\dot q + K q = 0$, ROSS's `run_modal` `wd`
-        of the underdamped modes (`rotorjax._fe_modal`: overdamped modes, $-\operatorname{Re}
-        \lambda \ge$ `OVERDAMPED` $\operatorname{Im}\lambda$, and rigid-body modes are left
-        out). NumPy, not differentiable."""
+        $M \ddot q + (C + \Omega G)\dot q + K q = 0$, ROSS's `run_modal` `wd` of the
+        underdamped modes (`rotorjax._model._fe._modal`: overdamped modes,
+        $-\operatorname{Re} \lambda \ge$ `OVERDAMPED` $\operatorname{Im}\lambda$, and
+        rigid-body modes are left out). NumPy, not differentiable."""
         from ._modal import modal_analysis
 
         modes = modal_analysis(self.M, self.K, self.C, self.G, speed, self.dofs_per_node)
@@ -883,7 +883,7 @@ class FERotor(AbstractModel):
         r"""The `modes` lowest modes (None: all) without contact at shaft speed `speed`
         (rad/s), ascending in damped natural frequency.
 
-        **Returns:** a `ModeShapes` (`rotorjax._fe_modal`): `frequencies` (rad/s),
+        **Returns:** a `ModeShapes` (`rotorjax._model._fe._modal`): `frequencies` (rad/s),
         `damping_ratios`, `log_decrements`, `shapes` (complex, (modes, nodes, DOFs a
         node), the largest translation of each 1) and `forward` (whether each whirls
         forward)."""

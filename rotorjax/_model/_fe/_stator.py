@@ -3,7 +3,7 @@ r"""The stator of an `FERotor`'s rub: its centre offset and an optional flexible
 The clearance circle is centred at the stator's centre $o + u_s$: the offset $o = (o_x, o_y)$
 (m, `stator_offset`) of its rest position from the origin of the rotor's coordinates, plus
 the stator's own displacement $u_s = (u_{sx}, u_{sy})$ where it is flexible. The contact law
-(`rotorjax._contact`) acts on the relative displacement and velocity at the rub node,
+(`rotorjax._model._contact`) acts on the relative displacement and velocity at the rub node,
 
 $$w = u_{rub} - u_s - o, \qquad \dot w = \dot u_{rub} - \dot u_s,$$
 
