@@ -1,6 +1,6 @@
 r"""The one integration path: every solve of rotorjax goes through `integrate`.
 
-A model (`rotorjax._model._rigid.AbstractModel`) says what is integrated; an `Integration`
+A model (`rotorjax._model._interface.AbstractModel`) says what is integrated; an `Integration`
 (`rotorjax._integrate._settings`) says how; a `Span` says over which interval of
 $\tau = n t$ and with how many revolutions' step budget. `integrate` builds the step-size control
 (`rotorjax._integrate._controller`), the divergence event and the diffrax call, and returns

@@ -76,7 +76,7 @@ class Parameter:
 
 
 class AbstractModel(eqx.Module):
-    """What `rotorjax._integrate.integrate` integrates: a rotor model in $\tau = n t$.
+    """What `rotorjax._integrate._diffeqsolve.integrate` integrates: a rotor model in $\tau = n t$.
 
     A model supplies its vector field for a contact law and a speed, the size of its
     state, its default start (the static deflection), the divergence bound of its rub

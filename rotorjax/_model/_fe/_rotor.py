@@ -2,7 +2,7 @@ r"""A finite-element rotor with a rub at one node: the linear lateral dynamics
 
 $$M \ddot q + (C + n G)\,\dot q + K q = f_u(t) + f_g + f_c(q, \dot q)$$
 
-of any rotor, as an `AbstractModel` (`rotorjax._model._rigid`) that `simulate` integrates.
+of any rotor, as an `AbstractModel` (`rotorjax._model._interface`) that `simulate` integrates.
 
 Degrees of freedom: 4 per node, in the order $(x, y, \alpha, \beta)$ (ROSS's order without the
 axial and torsional ones), node $k$ at rows $4k, \dots, 4k+3$. A one-node rotor may instead
