@@ -18,6 +18,7 @@ import pytest
 import rotorjax
 
 ROOT = Path(__file__).resolve().parent.parent
+PACKAGE = Path(rotorjax.__file__).resolve().parent
 SOURCES = sorted(
     [*(ROOT / "rotorjax").rglob("*.py"), *(ROOT / "docs").rglob("*.md"), ROOT / "README.md"]
 )
@@ -59,6 +60,10 @@ def _resolve(dotted: str) -> bool:
             obj = importlib.import_module(".".join(parts[:cut]))
         except ModuleNotFoundError:
             continue
+        # Only the imported package's own modules: an editable install of another
+        # checkout may still serve a module that this one removed.
+        if not Path(obj.__file__).resolve().is_relative_to(PACKAGE):
+            return False
         for name in parts[cut:]:
             # A dataclass field with no class default (an eqx.Module's) is still a name.
             fields = getattr(obj, "__dataclass_fields__", {})
@@ -95,11 +100,13 @@ def test_the_check_finds_a_stale_citation():
     pass what exists."""
     text = (
         "`rotorjax._fe_stator` `rotorjax.simulate(...)` `rotorjax._integrate._solve.no_such` "
+        "`rotorjax._deprecate` "
         "`_verdict.noise_level` `_verdict.no_such` rotorjax/_vector_field.py rotorjax/_io.py"
     )
     assert stale_references(text) == [
         "rotorjax._fe_stator",
         "rotorjax._integrate._solve.no_such",
+        "rotorjax._deprecate",
         "_verdict.no_such",
         "rotorjax/_vector_field.py",
     ]

@@ -49,7 +49,6 @@ import optax
 from tqdm.auto import tqdm
 
 from .._analysis._orbit import Orbit
-from .._deprecate import renamed
 from .._integrate._solve import default_solver
 from .._model._contact import AbstractContact, AbstractHardLaw, SmoothContact
 from .._model._fe._rotor import FERotor
