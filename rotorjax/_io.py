@@ -29,7 +29,7 @@ by what it holds:
   stored and the fields, a nested module as a block of its own
   (`contact.type = "SmoothContact"`, `contact.width = 0.05`,
   `contact.law.type = "HertzContact"`, `contact.law.friction.radius = 0.02`; see
-  `_encode_law`);
+  `_dataset.encode_law`);
 - strings and numbers: attributes of their own type; tuples, dicts, None, booleans:
   attributes holding JSON (netCDF has no type for them);
 - nested results (the events and children of a `Branch`, the sweep of a `Basins`):

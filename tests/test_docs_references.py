@@ -3,7 +3,8 @@ leave a stale citation behind.
 
 Checked: backticked dotted names `rotorjax.a.b` (imported module by module, then
 `getattr`), backticked `_module.name` (a private module of the package, by its last
-component, and a name in it), and paths `rotorjax/...py`, `tests/...py`,
+component, and a name in it), a backticked `_name` alone (a module, or a name some module
+or class of the package defines), and paths `rotorjax/...py`, `tests/...py`,
 `benchmarks/...py`, `experiments/...py` (the file exists). Nothing is executed but imports
 of rotorjax's own modules.
 """
@@ -27,6 +28,8 @@ SOURCES = sorted(
 DOTTED = re.compile(r"`(rotorjax(?:\.\w+)+)(?:\(|`)")
 # `_module.name` (a private module and one attribute path in it).
 PRIVATE = re.compile(r"`(_[a-z]\w*(?:\.\w+)+)(?:\(|`)")
+# `_name` or `_name()` alone: a private module, or a name some module or class defines.
+BARE = re.compile(r"`(_[a-z]\w*)(?:\(\))?`")
 PATH = re.compile(r"\b((?:rotorjax|tests|benchmarks|experiments)/[\w/]*\w\.py)\b")
 
 
@@ -39,6 +42,21 @@ def _modules() -> dict[str, list[str]]:
 
 
 MODULES = _modules()
+
+
+def _defined() -> set[str]:
+    """Every name a module of the package, or a class in one, defines."""
+    names = set(MODULES)
+    for full in (f for fulls in MODULES.values() for f in fulls):
+        if full.endswith("__main__"):  # running it is the command line
+            continue
+        module = importlib.import_module(full)
+        names.update(vars(module))
+        names.update(n for v in vars(module).values() if isinstance(v, type) for n in vars(v))
+    return names
+
+
+DEFINED = _defined()
 FILES = {path.name for path in (ROOT / "rotorjax").rglob("*.py")}
 # The attributes of a result file (`rotorjax._model._dataset`), not names in the package.
 FILE_ATTRIBUTES = {
@@ -91,6 +109,7 @@ def stale_references(text: str) -> list[str]:
                 stale.append(reference)
         elif not _private(reference):
             stale.append(reference)
+    stale += [name for name in BARE.findall(text) if name not in DEFINED]
     stale += [p for p in PATH.findall(text) if not (ROOT / p).exists()]
     return stale
 
@@ -101,13 +120,16 @@ def test_the_check_finds_a_stale_citation():
     text = (
         "`rotorjax._fe_stator` `rotorjax.simulate(...)` `rotorjax._integrate._solve.no_such` "
         "`rotorjax._deprecate` "
-        "`_verdict.noise_level` `_verdict.no_such` rotorjax/_vector_field.py rotorjax/_io.py"
+        "`_verdict.noise_level` `_verdict.no_such` `_encode_law` `_record_period()` "
+        "rotorjax/_vector_field.py rotorjax/_io.py"
     )
     assert stale_references(text) == [
         "rotorjax._fe_stator",
         "rotorjax._integrate._solve.no_such",
         "rotorjax._deprecate",
         "_verdict.no_such",
+        "_encode_law",
+        "_record_period",
         "rotorjax/_vector_field.py",
     ]
 
