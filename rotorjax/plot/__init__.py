@@ -1,6 +1,6 @@
 """Figures of a response, in the layout of the paper's Figs. 3-13, and Fig. 14; bifurcation
-diagrams and branches; the cascade of a speed sweep and the orbit plot (`rotorjax._figures`);
-an FE rotor's Campbell diagram and mode shapes (`rotorjax._fe_figures`).
+diagrams and branches; the cascade of a speed sweep and the orbit plot (`rotorjax.plot._figures`);
+an FE rotor's Campbell diagram and mode shapes (`rotorjax.plot._fe`).
 
 Every function returns a matplotlib `Figure`; saving it is the caller's choice. Import
 matplotlib's backend as you like before calling (the CLI uses Agg).
@@ -685,7 +685,7 @@ def redraw(result, *, delta: float | None = None) -> dict:
     if isinstance(result, PeriodicOrbit):
         result.check()
         k = result.period
-        # With the orbit's own contact law (an old file's: PeriodicOrbit's default).
+        # With the orbit's own contact law, which its period and state belong to.
         response = simulate(
             result.params,
             speed=result.speed,
