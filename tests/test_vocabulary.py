@@ -342,7 +342,15 @@ VOCABULARY = {
     "max_corrector_steps": Arg("corrector iterations per point at most", "int", 12),
     "switch": Arg("levels of branch switching at period doublings", "int", 1),
     # --- batches ---
-    "values": Arg("the values of the swept parameter (None: `name` is a dict of them)", None, None),
+    "values": Arg(
+        "the values of the swept parameter (None: `name` is a dict of them)",
+        None,
+        None,
+        others={
+            "FERotor.with_parameters": (REQUIRED, "the named parameters to set, name -> value"),
+        },
+    ),
+    "value": Arg("the value to set a control or a named parameter to", None),
     "mode": Arg(
         "'independent' members, or 'follow' (each from the last's state)", "Literal", "independent"
     ),
