@@ -30,8 +30,16 @@ Integrators:
   control and initial-step heuristic of Hairer's DOPRI5), compiled with numba
   and run on one core, one parameter set after another: the "compiled loop"
   baseline.
+* :func:`numba_dopri5_fe_sweep` -- the same integrator for a reduced finite-element rotor
+  with a rub at one node (:class:`ReducedRotor`: its projected M, K, C, G, loads and the
+  rub node's rows), over speeds (benchmarks/fe.py)::
 
-Both return the states at tau = 2 pi k for k = revolutions - keep, ..., revolutions - 1
+      eta'' = M^-1 [(f_g + R^T f_c(R eta) - K eta) / n^2 - (C / n + G) eta'
+                    + a cos(tau) + b sin(tau)]
+
+  with the contact force f_c of the paper's Eqs. (3)-(9) at the rub node's (u_x, u_y) = R eta.
+
+All return the states at tau = 2 pi k for k = revolutions - keep, ..., revolutions - 1
 (``keep`` rows, oldest first) after integrating from tau = 0 to
 tau = 2 pi revolutions.
 
@@ -43,6 +51,7 @@ import math
 import sys
 import time
 from pathlib import Path
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -329,6 +338,311 @@ def numba_dopri5_sweep(P, X0, revolutions, keep, rtol=1e-9, atol=1e-13):
     n_rej = np.zeros(P.shape[0], dtype=np.int64)
     _dopri5_sweep_loop(
         P, X0, int(revolutions), int(keep), float(rtol), float(atol), out, n_acc, n_rej
+    )
+    return out, n_acc, n_rej
+
+
+# ----------------------------------------------------------------------------
+# numba Dormand-Prince 5(4) of a reduced finite-element rotor
+# ----------------------------------------------------------------------------
+
+
+class ReducedRotor(NamedTuple):
+    r"""A finite-element rotor in reduced coordinates $q = T\eta$ with a rub at one node,
+    for :func:`numba_dopri5_fe_sweep`: every matrix and load already projected, $T^T a T$
+    and $T^T f$ (r coordinates).
+
+    - ``mass``, ``stiffness``, ``damping``, ``gyroscopic``: (r, r) (``gyroscopic`` is
+      multiplied by the speed n);
+    - ``gravity``: (r,) the weight (N), ``cos_load``, ``sin_load``: (r,) the unbalance force
+      over n^2, the coefficients of cos(tau) and sin(tau) (kg m);
+    - ``rub_rows``: (2, r), the rub node's (u_x, u_y) from eta;
+    - ``delta``, ``kc``, ``mu``: the rub, Eqs. (3)-(9) of the paper (``HardContact()`` with
+      Coulomb friction).
+    """
+
+    mass: np.ndarray
+    stiffness: np.ndarray
+    damping: np.ndarray
+    gyroscopic: np.ndarray
+    gravity: np.ndarray
+    cos_load: np.ndarray
+    sin_load: np.ndarray
+    rub_rows: np.ndarray
+    delta: float
+    kc: float
+    mu: float
+
+
+@numba.njit(cache=False, fastmath=False)
+def _fe_f(tau, z, cf, out):
+    r"""The reduced rotor in tau = n t, z = (eta, eta'), writes dz/dtau to ``out``::
+
+        eta'' = -A z + (M^-1 (f_g + R^T f_c)) / n^2 + M^-1 (a cos tau + b sin tau)
+
+    with A = M^-1 [K / n^2, C / n + G] (``cf``: per speed, from ``_fe_coefficients``)."""
+    operator, static, load, cos_load, sin_load, rows, delta, kc, mu = cf
+    r = rows.shape[1]
+    ux = 0.0
+    uy = 0.0
+    for j in range(r):
+        ux += rows[0, j] * z[j]
+        uy += rows[1, j] * z[j]
+    radius = math.sqrt(ux * ux + uy * uy)
+    fn = kc * (radius - delta) / radius if radius > delta else 0.0
+    fx = fn * (mu * uy - ux)
+    fy = fn * (-uy - mu * ux)
+    c, s = math.cos(tau), math.sin(tau)
+    for i in range(r):
+        out[i] = z[r + i]
+        acc = static[i] + load[i, 0] * fx + load[i, 1] * fy + cos_load[i] * c + sin_load[i] * s
+        for j in range(2 * r):
+            acc -= operator[i, j] * z[j]
+        out[r + i] = acc
+
+
+def _fe_coefficients(rotor: ReducedRotor, speed: float):
+    """``_fe_f``'s constants at shaft speed ``speed`` (rad/s): M^-1 applied once, in NumPy."""
+    n = float(speed)
+    solve = np.linalg.solve
+    operator = solve(
+        rotor.mass, np.hstack([rotor.stiffness / n**2, rotor.damping / n + rotor.gyroscopic])
+    )
+    return (
+        np.ascontiguousarray(operator),
+        solve(rotor.mass, rotor.gravity) / n**2,
+        np.ascontiguousarray(solve(rotor.mass, rotor.rub_rows.T) / n**2),
+        solve(rotor.mass, rotor.cos_load),
+        solve(rotor.mass, rotor.sin_load),
+        np.ascontiguousarray(rotor.rub_rows, dtype=np.float64),
+        float(rotor.delta),
+        float(rotor.kc),
+        float(rotor.mu),
+    )
+
+
+# The two-DOF integrator above keeps its fixed state size of 4, with which numba unrolls
+# its loops; this one, of any size, is measurably slower on that model.
+def _dopri5(f):
+    """The Dormand-Prince 5(4) integrator of :func:`numba_dopri5_poincare` for the
+    right-hand side ``f(tau, x, cf, out)`` (numba-compiled), of any state size:
+    ``core(cf, x0, revolutions, keep, rtol, atol, out)`` fills ``out`` (keep, size) and
+    returns (accepted, rejected) steps."""
+
+    @numba.njit(cache=False, fastmath=False)
+    def initial_step(tau, y, f0, cf, rtol, atol, hmax, y1, f1):
+        size = y.size
+        dnf = 0.0
+        dny = 0.0
+        for i in range(size):
+            sk = atol + rtol * abs(y[i])
+            dnf += (f0[i] / sk) ** 2
+            dny += (y[i] / sk) ** 2
+        if dnf <= 1e-10 or dny <= 1e-10:
+            h = 1e-6
+        else:
+            h = 0.01 * math.sqrt(dny / dnf)
+        h = min(h, hmax)
+        for i in range(size):
+            y1[i] = y[i] + h * f0[i]
+        f(tau + h, y1, cf, f1)
+        der2 = 0.0
+        for i in range(size):
+            sk = atol + rtol * abs(y[i])
+            der2 += ((f1[i] - f0[i]) / sk) ** 2
+        der2 = math.sqrt(der2) / h
+        der12 = max(der2, math.sqrt(dnf))
+        if der12 <= 1e-15:
+            h1 = max(1e-6, h * 1e-3)
+        else:
+            h1 = (0.01 / der12) ** 0.2
+        return min(100.0 * h, h1, hmax)
+
+    @numba.njit(cache=False, fastmath=False)
+    def core(cf, x0, revolutions, keep, rtol, atol, out):
+        size = x0.size
+        y = x0.copy()
+        ytmp = np.empty(size)
+        ynew = np.empty(size)
+        k1 = np.empty(size)
+        k2 = np.empty(size)
+        k3 = np.empty(size)
+        k4 = np.empty(size)
+        k5 = np.empty(size)
+        k6 = np.empty(size)
+        k7 = np.empty(size)
+
+        first_kept = revolutions - keep
+        if first_kept == 0:
+            out[0, :] = y
+        tau = 0.0
+        f(tau, y, cf, k1)
+        h = initial_step(tau, y, k1, cf, rtol, atol, TWO_PI, ytmp, k2)
+        facold = 1e-4
+        rejected_last = False
+        n_acc = 0
+        n_rej = 0
+        rev = 1
+        t_next = TWO_PI * rev
+        while rev <= revolutions:
+            if n_acc + n_rej >= MAX_STEPS:
+                raise RuntimeError("dopri5: too many steps")
+            clipped = tau + 1.01 * h >= t_next
+            if clipped:
+                h = t_next - tau
+            for i in range(size):
+                ytmp[i] = y[i] + h * A21 * k1[i]
+            f(tau + C2 * h, ytmp, cf, k2)
+            for i in range(size):
+                ytmp[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i])
+            f(tau + C3 * h, ytmp, cf, k3)
+            for i in range(size):
+                ytmp[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
+            f(tau + C4 * h, ytmp, cf, k4)
+            for i in range(size):
+                ytmp[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
+            f(tau + C5 * h, ytmp, cf, k5)
+            for i in range(size):
+                ytmp[i] = y[i] + h * (
+                    A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]
+                )
+            f(tau + h, ytmp, cf, k6)
+            for i in range(size):
+                ynew[i] = y[i] + h * (
+                    B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]
+                )
+            t_end = t_next if clipped else tau + h
+            f(t_end, ynew, cf, k7)
+
+            err = 0.0
+            for i in range(size):
+                ei = h * (
+                    E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]
+                )
+                sk = atol + rtol * max(abs(y[i]), abs(ynew[i]))
+                err += (ei / sk) ** 2
+            err = math.sqrt(err / size)
+
+            fac11 = err**EXPO1
+            if err <= 1.0:
+                fac = fac11 / facold**BETA
+                fac = max(1.0 / FAC_MAX, min(1.0 / FAC_MIN, fac / SAFETY))
+                h_new = h / fac
+                if rejected_last:
+                    h_new = min(h_new, h)
+                facold = max(err, 1e-4)
+                n_acc += 1
+                rejected_last = False
+                tau = t_end
+                for i in range(size):
+                    y[i] = ynew[i]
+                    k1[i] = k7[i]
+                if clipped:
+                    if first_kept <= rev < revolutions:
+                        out[rev - first_kept, :] = y
+                    rev += 1
+                    t_next = TWO_PI * rev
+            else:
+                h_new = h / min(1.0 / FAC_MIN, fac11 / SAFETY)
+                n_rej += 1
+                rejected_last = True
+            h = min(h_new, TWO_PI)
+        return n_acc, n_rej
+
+    return core
+
+
+_fe_core = _dopri5(_fe_f)
+
+
+@numba.njit(cache=False, fastmath=False)
+def _fe_sweep_loop(
+    operators,
+    statics,
+    loads,
+    cos_loads,
+    sin_loads,
+    rows,
+    scalars,
+    X0,
+    revolutions,
+    keep,
+    rtol,
+    atol,
+    out,
+    n_acc,
+    n_rej,
+):
+    """Sequential loop over speeds (one thread)."""
+    for b in range(X0.shape[0]):
+        cf = (
+            operators[b],
+            statics[b],
+            loads[b],
+            cos_loads[b],
+            sin_loads[b],
+            rows,
+            scalars[0],
+            scalars[1],
+            scalars[2],
+        )
+        n_acc[b], n_rej[b] = _fe_core(cf, X0[b], revolutions, keep, rtol, atol, out[b])
+
+
+def numba_dopri5_fe_sweep(rotor, speeds, X0, revolutions, keep, rtol=1e-9, atol=1e-13):
+    """Poincare points of a reduced FE rotor with a rub (`ReducedRotor`) at each of
+    ``speeds``, one speed after another on one core, from the Dormand-Prince 5(4) integrator
+    of :func:`numba_dopri5_poincare` (the same tableau, error norm, PI control, starting
+    step and clipping to every tau = 2 pi k) applied to `_fe_f`. The first call compiles
+    (seconds); time later calls. The per-speed constants (M^-1 applied to the operator and
+    loads, NumPy) are formed inside the call, as a solve forms them.
+
+    Parameters
+    ----------
+    rotor : ReducedRotor
+    speeds : array_like, shape (B,)
+        Shaft speeds n (rad/s), > 0.
+    X0 : array_like, shape (B, 2 r) or (2 r,)
+        States (eta, eta') at tau = 0, eta' = d eta / d tau.
+    revolutions, keep, rtol, atol
+        As in :func:`numba_dopri5_poincare`.
+
+    Returns
+    -------
+    poincare : numpy.ndarray, shape (B, keep, 2 r)
+        States at tau = 2 pi k, k = revolutions - keep, ..., revolutions - 1.
+    n_accepted, n_rejected : numpy.ndarray of int64, shape (B,)
+    """
+    speeds = np.asarray(speeds, dtype=np.float64).reshape(-1)
+    if speeds.size == 0 or not np.all(np.isfinite(speeds) & (speeds > 0)):
+        raise ValueError("speeds must be a non-empty array of finite speeds > 0 (rad/s)")
+    size = 2 * rotor.mass.shape[0]
+    X0 = np.asarray(X0, dtype=np.float64)
+    if X0.shape not in ((size,), (speeds.size, size)):
+        raise ValueError(f"X0 must have shape ({size},) or ({speeds.size}, {size}), got {X0.shape}")
+    # A copy: a broadcast view is read-only, which numba would compile for separately.
+    X0 = np.array(np.broadcast_to(X0, (speeds.size, size)), order="C")
+    if not 1 <= keep <= revolutions:
+        raise ValueError("need 1 <= keep <= revolutions")
+    per_speed = [_fe_coefficients(rotor, n) for n in speeds]
+    stacked = [np.ascontiguousarray(np.stack([c[i] for c in per_speed])) for i in range(5)]
+    scalars = np.array([rotor.delta, rotor.kc, rotor.mu], dtype=np.float64)
+    rows = per_speed[0][5]
+    out = np.empty((speeds.size, keep, size))
+    n_acc = np.zeros(speeds.size, dtype=np.int64)
+    n_rej = np.zeros(speeds.size, dtype=np.int64)
+    _fe_sweep_loop(
+        *stacked,
+        rows,
+        scalars,
+        X0,
+        int(revolutions),
+        int(keep),
+        float(rtol),
+        float(atol),
+        out,
+        n_acc,
+        n_rej,
     )
     return out, n_acc, n_rej
 

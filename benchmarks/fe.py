@@ -16,14 +16,20 @@ from a reference solution, in units of the clearance delta.
   and run time (the second call, after jit) are printed separately.
 - The reference: rotorjax at rtol 1e-11, atol 1e-16 with `--reference-modes` modes (full
   order where 0): the explicit full-order solve is too slow for a default run here.
-- The sweep: `rotorjax.sweep` of the 12-mode rotor over 64 speeds (0.8 to 1.6 times 1200
-  rpm, from rest), against `rotorjax.sweep` of the two-DOF model (benchmarks/sweep.py's
-  Fig. 4 case) over as many speeds and revolutions, both at the sweep's default rtol 1e-9,
-  atol 1e-13: wall time per member-revolution after compilation, steps per revolution and
-  time per member-step (`--sweep-only`: this part alone).
+- The sweep: `rotorjax.sweep` of the 12-mode rotor over `--members` speeds (0.8 to 1.6
+  times 1200 rpm, `--sweep-revolutions` from rest, the last Poincare point kept) on every
+  JAX device (one per core, as benchmarks/sweep.py), against the numba Dormand-Prince 5(4)
+  loop of the same reduced model (`_baselines.numba_dopri5_fe_sweep`: the rotor's M, K, C,
+  G projected on its basis, the hard rub law and the unbalance), one speed after another
+  on one core, both at the sweep's default rtol 1e-9, atol 1e-13. Each runs `--repeats`
+  times after compiling, interleaved, and the fastest run counts. Printed: both times
+  (wall and CPU), their ratio, steps per revolution, time per member-step, and the
+  Poincare points' error on `--reference-members` members against rotorjax at rtol
+  1e-12, atol 1e-16, beside the numba loop's own tight solve (that both integrate one
+  model). `--sweep-only`: this part alone.
 
     python benchmarks/fe.py
-    python benchmarks/fe.py --sweep-only
+    python benchmarks/fe.py --sweep-only --repeats 5
     python benchmarks/fe.py --markdown docs/benchmarks.md
 
 Needs ROSS (the `[ross]` extra).
@@ -36,16 +42,25 @@ import sys
 import time
 from pathlib import Path
 
+# One JAX device per core, as benchmarks/sweep.py (before jax is imported).
+if "jax" not in sys.modules and "xla_force_host_platform_device_count" not in os.environ.get(
+    "XLA_FLAGS", ""
+):
+    os.environ["XLA_FLAGS"] = (
+        os.environ.get("XLA_FLAGS", "")
+        + f" --xla_force_host_platform_device_count={os.cpu_count()}"
+    ).strip()
+
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
+from _baselines import ReducedRotor, numba_dopri5_fe_sweep  # noqa: E402
 from _report import recorded  # noqa: E402
 
 import rotorjax  # noqa: E402
-from rotorjax import presets  # noqa: E402
 
 DELTA, KC, UNBALANCE, PHASE, NODE = 7.95e-5, 1.1e6, 5e-4, -math.pi / 2, 12
 SPEED = 1200 * 2 * math.pi / 60
@@ -62,6 +77,10 @@ def main(argv=None) -> int:
     parser.add_argument("--atol", type=float, default=1e-11)
     parser.add_argument("--members", type=int, default=64)
     parser.add_argument("--sweep-revolutions", type=int, default=10)
+    parser.add_argument("--repeats", type=int, default=3, help="sweep runs each, best kept")
+    parser.add_argument(
+        "--reference-members", type=int, default=4, help="members checked at tight tolerance"
+    )
     parser.add_argument("--sweep-only", action="store_true", help="only the sweep section")
     parser.add_argument("--markdown", metavar="PATH", default=None)
     args = parser.parse_args(argv)
@@ -170,58 +189,128 @@ def _trajectories(args, ross_rotor):
         print(f"    {name:28s} {wall / t:8.1f} x  ({verdict}: {e:.2e} vs {err:.2e} delta)")
 
 
-def _sweep_cost(label, model, control, values, revolutions, x0=None, repeats=3):
-    """Run `rotorjax.sweep` once to compile, then `repeats` times, and print its cost (the
-    fastest run: a 64-member sweep of the two-DOF model takes a few hundredths of a second,
-    where one run's timing noise is large); returns (us per member-revolution, steps per
-    member-revolution)."""
-
-    def run():
-        out = rotorjax.sweep(
-            model, control, values, revolutions=revolutions, keep=1, x0=x0, progress=False
-        )
-        return out.num_steps, out.success
-
-    _, first = _timed(run)
-    walls = []
-    for _ in range(repeats):
-        (steps, ok), wall = _timed(run)
-        walls.append(wall)
-    wall = min(walls)
-    members = len(values)
-    steps = float(np.sum(steps))
-    per = wall / (members * revolutions) * 1e6
-    print(
-        f"  {label:34s} {wall:7.2f} s run (fastest of {repeats}), compile "
-        f"{max(first - wall, 0):5.1f} s, {per:8.1f} us per member-revolution "
-        f"({int(np.sum(np.asarray(ok)))}/{members} succeeded), "
-        f"{steps / (members * revolutions):4.0f} steps/rev, {wall / steps * 1e6:6.2f} us per "
-        "member-step"
+def _reduced(fe) -> ReducedRotor:
+    """The numba loop's model: `fe`'s matrices projected on its basis with NumPy, the
+    unbalance and gravity written from this script's constants (not read from rotorjax's
+    projected operator), the rub node's rows of the basis."""
+    T = np.asarray(fe.basis)
+    dofs = T.shape[0]
+    x, y = 4 * NODE, 4 * NODE + 1
+    cos_load, sin_load = np.zeros(dofs), np.zeros(dofs)
+    # m_e (cos(tau + phase), sin(tau + phase)) expanded in cos tau, sin tau.
+    cos_load[[x, y]] = UNBALANCE * math.cos(PHASE), UNBALANCE * math.sin(PHASE)
+    sin_load[[x, y]] = -UNBALANCE * math.sin(PHASE), UNBALANCE * math.cos(PHASE)
+    e_y = np.zeros(dofs)
+    e_y[1::4] = 1.0
+    M, K, C, G = (np.asarray(a) for a in (fe.M, fe.K, fe.C, fe.G))
+    return ReducedRotor(
+        *(T.T @ a @ T for a in (M, K, C, G)),
+        gravity=T.T @ (-float(fe.g) * M @ e_y),
+        cos_load=T.T @ cos_load,
+        sin_load=T.T @ sin_load,
+        rub_rows=T[[x, y]],
+        delta=DELTA,
+        kc=KC,
+        mu=0.0,
     )
-    return per, steps / (members * revolutions)
+
+
+def _rotorjax_sweep(fe, speeds, revolutions, rtol=1e-9, atol=1e-13):
+    """(rub node's Poincare points over delta (members, 4), steps (members,))."""
+    out = rotorjax.sweep(
+        fe,
+        "speed",
+        speeds,
+        revolutions=revolutions,
+        keep=1,
+        x0=np.zeros(fe.state_size),
+        rtol=rtol,
+        atol=atol,
+        progress=False,
+    )
+    if not bool(np.all(out.success)):
+        raise RuntimeError(f"rotorjax.sweep: {int(np.sum(~np.asarray(out.success)))} failed")
+    return np.asarray(out.poincare)[:, -1] / DELTA, np.asarray(out.num_steps)
+
+
+def _numba_sweep(fe, reduced, speeds, revolutions, rtol=1e-9, atol=1e-13):
+    """As `_rotorjax_sweep`, from the numba loop (the rub node's columns by `fe.output`)."""
+    points, accepted, rejected = numba_dopri5_fe_sweep(
+        reduced, speeds, np.zeros(fe.state_size), revolutions, 1, rtol, atol
+    )
+    return np.asarray(fe.output(points[:, -1])) / DELTA, accepted + rejected
+
+
+def _run(fn):
+    """(fn's result, its wall time, its CPU time) (s)."""
+    start, cpu = time.perf_counter(), time.process_time()
+    out = fn()
+    return out, time.perf_counter() - start, time.process_time() - cpu
 
 
 def _sweep(args, ross_rotor):
     B, N = args.members, args.sweep_revolutions
     fe = _rotor(ross_rotor, 12)
-    print(
-        f"\nSweep: rotorjax.sweep, {B} speeds x {N} revolutions, rtol 1e-9, atol 1e-13 (its "
-        f"defaults; run after jit, compile separately); the 12-mode FERotor over 0.8-1.6 x "
-        f"1200 rpm from rest ({fe.state_size} states), the two-DOF model "
-        f"(benchmarks/sweep.py's Fig. 4 case) over speed_ratio 1.3-1.8"
-    )
+    reduced = _reduced(fe)
     speeds = np.linspace(0.8, 1.6, B) * SPEED
-    per_fe, steps_fe = _sweep_cost(
-        "12-mode FERotor", fe, "speed", speeds, N, np.zeros(fe.state_size)
+    print(
+        f"\nSweep: the 12-mode FERotor ({fe.state_size} states) over {B} speeds, 0.8-1.6 x 1200 "
+        f"rpm, {N} revolutions from rest, rtol 1e-9, atol 1e-13 (the sweep's defaults), keep "
+        f"the last Poincare point; rotorjax.sweep on {len(jax.devices())} device(s) against "
+        "the numba DOPRI5 loop of the same reduced model on one core "
+        "(_baselines.numba_dopri5_fe_sweep); run after compiling, best of "
+        f"{args.repeats}, interleaved"
     )
-    params = presets.symmetric(1, c=4820.0)
-    per_2, steps_2 = _sweep_cost(
-        "two-DOF RotorParams", params, "speed_ratio", np.linspace(1.3, 1.8, B), N
+    start = time.perf_counter()
+    _rotorjax_sweep(fe, speeds, N)
+    compile_jax = time.perf_counter() - start
+    start = time.perf_counter()
+    _numba_sweep(fe, reduced, speeds[:2], 1)
+    compile_numba = time.perf_counter() - start
+    jax_runs, numba_runs = [], []
+    for _ in range(args.repeats):
+        jax_runs.append(_run(lambda: _rotorjax_sweep(fe, speeds, N)))
+        numba_runs.append(_run(lambda: _numba_sweep(fe, reduced, speeds, N)))
+    (jax_points, jax_steps), t_jax, cpu_jax = min(jax_runs, key=lambda r: r[1])
+    (nb_points, nb_steps), t_nb, cpu_nb = min(numba_runs, key=lambda r: r[1])
+
+    print(
+        f"\n  {'':30s} {'run (s)':>8s} {'CPU (s)':>8s} {'steps/rev':>10s} {'us/member-step':>15s}"
+    )
+    for name, t, cpu, steps in (
+        ("rotorjax.sweep", t_jax, cpu_jax, jax_steps),
+        ("numba DOPRI5 loop (1 core)", t_nb, cpu_nb, nb_steps),
+    ):
+        total = float(np.sum(steps))
+        print(f"  {name:30s} {t:8.3f} {cpu:8.3f} {total / (B * N):10.0f} {t / total * 1e6:15.3f}")
+    print(
+        f"  runs (s): rotorjax {', '.join(f'{r[1]:.3f}' for r in jax_runs)}; numba "
+        f"{', '.join(f'{r[1]:.3f}' for r in numba_runs)}; compile: rotorjax "
+        f"{max(compile_jax - t_jax, 0):.1f} s, numba {compile_numba:.1f} s"
     )
     print(
-        f"  ratio FERotor / two-DOF per member-revolution: {per_fe / per_2:.1f} (target <= 3): "
-        f"{steps_fe / steps_2:.2f} x the steps times {per_fe / steps_fe / (per_2 / steps_2):.1f} x "
-        "the cost per step"
+        f"  numba / rotorjax wall time: {t_nb / t_jax:.2f} x (target >= 3; above 1: rotorjax "
+        f"faster); CPU time: {cpu_nb / cpu_jax:.2f} x"
+    )
+
+    # Accuracy on a few members against a tight solve; the numba loop's tight solve is the
+    # check that it integrates rotorjax's model.
+    pick = np.linspace(0, B - 1, min(args.reference_members, B)).astype(int)
+    tight = dict(rtol=1e-12, atol=1e-16)
+    reference, _ = _rotorjax_sweep(fe, speeds[pick], N, **tight)
+    nb_tight, _ = _numba_sweep(fe, reduced, speeds[pick], N, **tight)
+    print(
+        f"\n  Poincare points of the rub node's (u_x, u_x', u_y, u_y') over delta, {len(pick)} "
+        f"members, against rotorjax at rtol {tight['rtol']:g}, atol {tight['atol']:g}:"
+    )
+    print(
+        f"    rotorjax.sweep: {np.max(np.abs(jax_points[pick] - reference)):.2e}; numba loop: "
+        f"{np.max(np.abs(nb_points[pick] - reference)):.2e}"
+    )
+    print(
+        f"    the same model: numba loop at rtol {tight['rtol']:g} against the reference: "
+        f"{np.max(np.abs(nb_tight - reference)):.2e}; at rtol 1e-9, numba against rotorjax "
+        f"over all {B} members: {np.max(np.abs(nb_points - jax_points)):.2e}"
     )
     print(f"  load average at the end of the sweeps: {os.getloadavg()[0]:.1f}")
 
