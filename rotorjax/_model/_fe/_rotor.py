@@ -22,10 +22,10 @@ $$q'' = M^{-1}\Big[\frac{f_g + f_c - K q}{n^2} - \Big(\frac{C}{n} + G\Big) q'
         + \sum_{\text{imbalance}} m_e \big(\cos(\tau + \varphi), \sin(\tau + \varphi)\big)
         \Big],$$
 
-the unbalance entering at its node's $x, y$ rows. $M^{-1}[K \;\; C \;\; G]$ and $M^{-1}$
-times the loads are formed once per solve (from the Cholesky factor of $M$), outside the
-integrator's loop; each evaluation applies the first to $(q/n^2, q'/n, q')$ as one matrix
-product.
+the unbalance entering at its node's $x, y$ rows. $M^{-1}K$, $M^{-1}C$, $M^{-1}G$ and
+$M^{-1}$ times the loads are formed once per solve (from the Cholesky factor of $M$),
+outside the integrator's loop; each evaluation gets $M^{-1}K q$, $M^{-1}C q'$, $M^{-1}G q'$
+and the rub node's $(u_x, u_x', u_y, u_y')$ from the state in one matrix product.
 
 The output map (`FERotor.output`) gives the rub node's $(u_x, u_x', u_y, u_y')$, the four
 columns that `Response` keeps and every analysis reads.
@@ -483,6 +483,15 @@ class FERotor(AbstractModel):
             return jnp.asarray(np.eye(self.M.shape[0])[[x, y]])
         return self.basis[jnp.array([x, y])]
 
+    def _node_map(self, node: int):
+        r"""The (2 `coordinates`, 4) map from $(q, q')$ (or $(\eta, \eta')$) to `node`'s
+        $(u_x, u_x', u_y, u_y')$."""
+        rows = self._rows(node).T
+        zero = jnp.zeros_like(rows[:, 0])
+        displacement = jnp.stack([rows[:, 0], zero, rows[:, 1], zero], axis=1)
+        velocity = jnp.stack([zero, rows[:, 0], zero, rows[:, 1]], axis=1)
+        return jnp.concatenate([displacement, velocity])
+
     def full_state(self, states):
         r"""The whole state $(q, q')$ (..., 2 dofs) of integrated `states` (..., `state_size`):
         $(T\eta, T\eta')$ for a reduced model, `states` itself at full order; a flexible
@@ -634,8 +643,17 @@ class FERotor(AbstractModel):
 
         cos_load, sin_load = self._unbalance()
         matrices = [self._project(a) for a in (self.K, self.C, self.G)]
+        r = self.coordinates
+        a_k, a_c, a_g = (solve(a).T for a in matrices)
+        zero = jnp.zeros((r, r))
+        linear = jnp.block([[a_k, zero, zero], [zero, a_c, a_g]])
+        operator = jnp.concatenate([linear, self._node_map(self.rub_node)], axis=1)
+        if self.stator_mass is not None:
+            # The stator's states: subtracted from the rub node's (contact_output).
+            stator = jnp.zeros((4, 3 * r + 4)).at[:, -4:].set(-jnp.eye(4))
+            operator = jnp.concatenate([operator, stator])
         projected = _Projected(
-            operator=solve(jnp.concatenate(matrices, axis=1)),
+            operator=operator,
             gravity=solve(self._project(self.gravity_force())),
             cos_load=solve(self._project(cos_load)),
             sin_load=solve(self._project(sin_load)),
@@ -760,10 +778,8 @@ class FERotor(AbstractModel):
 
     def node_output(self, states, node: int) -> State:
         """Node `node`'s $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`)."""
-        n = self.coordinates
-        rows = self._rows(node)
-        u, v = states[..., :n] @ rows.T, states[..., n : 2 * n] @ rows.T
-        return jnp.stack([u[..., 0], v[..., 0], u[..., 1], v[..., 1]], axis=-1)
+        # One product (not two and a stack): fewer kernels in a solve's step.
+        return states[..., : 2 * self.coordinates] @ self._node_map(node)
 
     def output(self, states) -> State:
         """The observed node's (`probe_node`, by default the rub node's)
@@ -931,15 +947,16 @@ def _block_diagonal(a, b):
 
 class _Projected(eqx.Module):
     r"""The FE rotor's matrices and loads in the integrated coordinates, premultiplied by
-    $M^{-1}$ and formed once per solve (`FERotor.vector_field`): the operator
-    $M^{-1}[K \;\; C \;\; G]$ (coordinates x 3 coordinates), which the field applies to
-    $(q/n^2, q'/n, q')$ in one matrix product (under `vmap` over speeds one product over the
-    batch, and fewer kernels in a step, which on the CPU set its cost), $M^{-1} f_g$,
-    the unbalance's coefficients of $\cos\tau$, $\sin\tau$ (over $n^2$), and $M^{-1}$
-    times the transpose of the rub node's two rows (the contact force's load; the rows
-    themselves, coordinates to $(u_x, u_y)$, are `FERotor.contact_output`'s)."""
+    $M^{-1}$ and formed once per solve (`FERotor.vector_field`): the operator (state x
+    (3 coordinates + 4)) that maps the state $z = (q, q')$ to $(M^{-1}K q, M^{-1}C q',
+    M^{-1}G q', w)$, $w$ the rub node's $(u_x, u_x', u_y, u_y')$ less a flexible stator's
+    (before the offset), which the field applies in one matrix product (under `vmap` over
+    speeds one product over the batch: on the CPU a step's cost follows its kernels),
+    $M^{-1} f_g$, the unbalance's coefficients of $\cos\tau$, $\sin\tau$ (over $n^2$),
+    and $M^{-1}$ times the transpose of the rub node's two rows (the contact force's
+    load)."""
 
-    operator: Float[Array, "coordinates 3*coordinates"]
+    operator: Float[Array, "state 3*coordinates+4"]
     gravity: Float[Array, " coordinates"]
     cos_load: Float[Array, " coordinates"]
     sin_load: Float[Array, " coordinates"]
@@ -956,11 +973,18 @@ class _FEField(eqx.Module):
     projected: _Projected
     fast_forcing: bool = eqx.field(static=True, default=False)
 
+    def _contact(self, products):
+        r"""The rub node's $(w_x, w_x', w_y, w_y')$ relative to the stator's centre
+        (`FERotor.contact_output`) from the operator's product's last four."""
+        offset = self.rotor.stator_offset
+        w = products[-4:]
+        return w[0] - offset[0], w[1], w[2] - offset[1], w[3]
+
     def __call__(self, tau, z, args=None):
         rotor, n, p = self.rotor, self.speed, self.projected
         size = rotor.coordinates
-        q, v = z[:size], z[size : 2 * size]
-        ux, vx, uy, vy = rotor.contact_output(z)
+        products = z @ p.operator
+        ux, vx, uy, vy = self._contact(products)
         fx, fy = self.contact.force(
             ux, uy, rotor.kc, rotor.mu, rotor.delta, vx=n * vx, vy=n * vy, speed=n
         )
@@ -970,8 +994,10 @@ class _FEField(eqx.Module):
         else:
             sin_tau, cos_tau = jnp.sin(tau), jnp.cos(tau)
         unbalance = p.cos_load * cos_tau + p.sin_load * sin_tau
-        linear = p.operator @ jnp.concatenate([q / n**2, v / n, v])
-        rates = [v, static / n**2 - linear + unbalance]
+        stiffness, damping = products[:size], products[size : 2 * size]
+        gyroscopic = products[2 * size : 3 * size]
+        linear = stiffness / n**2 + damping / n + gyroscopic
+        rates = [z[size : 2 * size], static / n**2 - linear + unbalance]
         if rotor.stator_mass is not None:
             rates.append(stator_rates(rotor, z[2 * size :], jnp.stack([fx, fy]), n))
         return jnp.concatenate(rates)
@@ -982,7 +1008,7 @@ class _FEField(eqx.Module):
         rotor = self.rotor
         if self.contact.switching(jnp.zeros(()), jnp.zeros(()), rotor.delta) is None:
             return None
-        ux, vx, uy, vy = rotor.contact_output(z)
+        ux, vx, uy, vy = self._contact(z @ self.projected.operator[:, -4:])
 
         def g(ux, uy):
             return self.contact.switching(ux, uy, rotor.delta)
