@@ -28,9 +28,9 @@ import numpy as np
 from .._deprecate import renamed
 from .._integrate._solve import Response, simulate
 from .._model._contact import AbstractContact, HardContact
-from .._model._interface import AbstractModel
 from .._model._misc import check_int, check_positive, check_speed_choice, check_tolerance
 from .._model._params import RotorParams
+from .._model._rigid import as_model
 from ._lyapunov import combined_uncertainty, lyapunov
 
 PERIOD_TOL = 1e-3
@@ -244,20 +244,23 @@ def classify(
         if np.ndim(response.success) != 0:
             raise ValueError(f"{caller}: pass one Response, not a batch (vmap over classify)")
         kept = response.poincare.shape[-2]
-    elif isinstance(response_or_params, (RotorParams, AbstractModel)):
+        model = None
+    else:
+        try:
+            model = as_model(response_or_params, caller)
+        except TypeError:
+            raise TypeError(
+                f"{caller}: response_or_params must be a Response or RotorParams (or an "
+                f"FERotor), got {type(response_or_params).__name__}"
+            ) from None
         revolutions = check_int(caller, "revolutions", revolutions)
         kept = check_int(caller, "keep", keep, 1, revolutions)
         check_speed_choice(caller, speed_ratio, speed)
-    else:
-        raise TypeError(
-            f"{caller}: response_or_params must be a Response or RotorParams (or an FERotor), got "
-            f"{type(response_or_params).__name__}"
-        )
     if max_period is not None:
         check_int(caller, "max_period", max_period, 1, max(kept // 2, 1))
-    if isinstance(response_or_params, (RotorParams, AbstractModel)):
+    if model is not None:
         response = simulate(
-            response_or_params,
+            model,
             speed_ratio,
             speed=speed,
             revolutions=revolutions,
@@ -274,7 +277,10 @@ def classify(
         )
         return "failed"
     period = poincare_period(
-        response.poincare, response.params.delta, period_tol=period_tol, max_period=max_period
+        response.poincare,
+        as_model(response.params).clearance,
+        period_tol=period_tol,
+        max_period=max_period,
     )
     exponent, uncertainty = None, 0.0
     if period == 0:
@@ -321,7 +327,7 @@ def classify_members(
     period-1 member whose `max_radius` stays below the clearance, `"failed"` for a failed
     member. Without exponents an aperiodic member is `"unresolved"`."""
     success = np.asarray(sweep.success)
-    delta = np.asarray(sweep.params.delta)
+    delta = np.asarray(as_model(sweep.params).clearance)
     keep = np.shape(sweep.poincare)[-2]
     if keep >= 2:
         period = poincare_period(

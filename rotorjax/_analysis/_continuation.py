@@ -41,21 +41,19 @@ import diffrax
 import jax.numpy as jnp
 import numpy as np
 
-from .._batch._members import model_controls
 from .._custom_types import State
 from .._deprecate import renamed
 from .._integrate._settings import integration
 from .._model._contact import AbstractContact, HardContact
-from .._model._controls import apply_control, check_control
+from .._model._controls import set_control
 from .._model._interface import AbstractModel
 from .._model._misc import check_int, check_tolerance, check_tolerances, resolve_speed
-from .._model._params import RotorParams
+from .._model._params import ParameterError, RotorParams
 from .._model._rigid import as_model
 from .._results import RESULTS
 from ._branch import EVENT_KINDS, Branch, BranchEvent
 from ._periodic import (
     MapSetup,
-    check_model,
     contact_episodes,
     settled_state,
     sorted_eigvals,
@@ -235,7 +233,7 @@ class _Tracer:
 
 
 def _event(tracer: _Tracer, p: _Point, kind: str) -> BranchEvent:
-    delta = float(tracer.setup.at(tracer.value(p.y))[0].delta)
+    delta = float(tracer.setup.at(tracer.value(p.y))[0].clearance)
     return BranchEvent(
         value=jnp.asarray(tracer.value(p.y)),
         state=jnp.asarray(p.y[:-1] * delta),
@@ -321,7 +319,7 @@ def _trace(tracer: _Tracer, first: _Point, lo, hi, step, min_step, max_step, max
 
 def _branch(tracer, points, events, children, termination, outcome, base_params, base_speed):
     values = np.array([tracer.value(p.y) for p in points])
-    deltas = np.array([float(tracer.setup.at(v)[0].delta) for v in values])
+    deltas = np.array([float(tracer.setup.at(v)[0].clearance) for v in values])
     mus = np.stack([p.multipliers for p in points])
     return Branch(
         values=jnp.asarray(values),
@@ -401,37 +399,38 @@ def _switch(tracer: _Tracer, event: _Point, epsilon: float):
     return None
 
 
-def _state_size(params, name: str) -> int:
-    """The state size of `params` (`RotorParams` or an `FERotor`, `check_model`), whose
-    control `name` must be the speed or one of its scalar fields (`model_controls`) for a
-    model other than the paper's rotor."""
-    size = check_model("continuation", params).state_size
-    if isinstance(params, AbstractModel):
-        allowed = ("speed", "speed_ratio") + model_controls(params)
-        if name not in allowed:
-            raise ValueError(
-                f"continuation: an {type(params).__name__} is continued in one of "
-                f"{', '.join(allowed)}; got {name!r}"
-            )
-    return size
+def _check_name(model: AbstractModel, name) -> None:
+    """`name` must be one of `model.controls` (the speed or one of its parameters)."""
+    if name not in model.controls:
+        raise ValueError(
+            f"continuation: name must be one of the controls of this "
+            f"{type(model.public).__name__}: it is continued in one of speed, speed_ratio, "
+            f"{', '.join(c for c in model.controls if c not in ('speed', 'speed_ratio'))}; "
+            f"got {name!r}"
+        )
 
 
-def _validate_value(name, value, params, speed, what):
+def _validate_value(name, value, model: AbstractModel, what):
+    """`value` of the control `name` must be finite and in its range: the speed > 0, a
+    parameter as the model validates it (naming the parameter and its range)."""
     v = float(value)
     if not math.isfinite(v):
         raise ValueError(f"continuation: {what} must be finite, got {value}")
-    if name in ("speed", "speed_ratio") and v <= 0:
-        raise ValueError(f"continuation: {what} ({name}) must be > 0, got {v}")
-    if isinstance(params, AbstractModel) and name not in ("speed", "speed_ratio"):
-        # A model's scalar field, checked as its constructor checks it.
-        strict = name == "delta"
-        if not (v > 0 if strict else v >= 0):
-            bound = "> 0" if strict else ">= 0"
-            raise ValueError(
-                f"continuation: {what} ({name}) must be {bound} for an "
-                f"{type(params).__name__}, got {v}"
-            )
-    apply_control(params, speed, name, v)  # RotorParams validates the value
+    if name in ("speed", "speed_ratio"):
+        if v <= 0:
+            raise ValueError(f"continuation: {what} ({name}) must be > 0, got {v}")
+        return
+    try:
+        model.with_control(name, v)
+    except ParameterError as error:
+        parameter = model.parameters.get(name)
+        bound = f" must be {parameter.range}" if parameter is not None else " is out of range"
+        kind = type(model.public).__name__
+        article = "an" if kind.startswith(("A", "E", "I", "O", "U", "FE")) else "a"
+        raise ParameterError(
+            error.name,
+            f"continuation: {what} ({name}){bound} for {article} {kind}, got {v} ({error})",
+        ) from None
 
 
 @renamed(guess="x0", tol="newton_tol")
@@ -510,8 +509,9 @@ def continuation(
     **Raises:** `ValueError`/`TypeError` for a bad argument, before any integration.
     """
     caller = "continuation"
-    check_control(caller, name)
-    size = _state_size(params, name)
+    model = as_model(params, caller)
+    _check_name(model, name)
+    size = model.state_size
     period = check_int(caller, "period", period)
     max_points = check_int(caller, "max_points", max_points, 2)
     max_corrector_steps = check_int(caller, "max_corrector_steps", max_corrector_steps)
@@ -528,21 +528,21 @@ def continuation(
             raise TypeError(
                 f"{caller}: the speed is the control {name!r}; give no speed_ratio/speed"
             )
-        base_speed = params.omega_bar
+        base_speed = model.omega_bar
     else:
-        base_speed = resolve_speed(params, speed_ratio, speed, caller)
-    _validate_value(name, start, params, base_speed, "start")
-    _validate_value(name, stop, params, base_speed, "stop")
+        base_speed = resolve_speed(model, speed_ratio, speed, caller)
+    _validate_value(name, start, model, "start")
+    _validate_value(name, stop, model, "stop")
     start, stop = float(start), float(stop)
     if start == stop:
         raise ValueError(f"{caller}: start and stop must differ, got {start}")
     if max_steps is None:
         # The larger of the two ends' budgets (each grows with the speed's inverse, kc, ...).
-        ends = (apply_control(params, base_speed, name, jnp.asarray(v)) for v in (start, stop))
-        max_steps = max(as_model(p).default_max_steps(n) for p, n in ends)
+        ends = (set_control(model, base_speed, name, jnp.asarray(v)) for v in (start, stop))
+        max_steps = max(m.default_max_steps(n) for m, n in ends)
     options = dict(contact=contact, solver=solver, max_steps=max_steps)
     settings = integration(caller, rtol=rtol, atol=atol, **options)
-    setup = MapSetup(params, base_speed, settings, name, period)
+    setup = MapSetup(model, base_speed, settings, name, period)
     scale = abs(start) if start != 0 else abs(stop - start)
     tracer = _Tracer(setup, scale, newton_tol, max_corrector_steps)
 
@@ -559,7 +559,7 @@ def continuation(
                     "x0= explicitly"
                 ),
             )
-    z = np.asarray(x0, dtype=np.float64) / float(p0.delta)
+    z = np.asarray(x0, dtype=np.float64) / float(p0.clearance)
     if z.shape != (size,) or not np.all(np.isfinite(z)):
         raise ValueError(f"{caller}: x0 must be a finite state of shape ({size},), got {x0!r}")
     y0 = np.concatenate([z, [start / scale]])

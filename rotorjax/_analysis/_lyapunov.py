@@ -51,8 +51,8 @@ from .._integrate._solve import Window, check_initial_state, flow_map, solve_win
 from .._layout import Layout, register, scalars
 from .._model._contact import AbstractContact, HardContact
 from .._model._dataset import AbstractSavable
-from .._model._interface import AbstractModel
-from .._model._misc import check_int, resolve_initial_state, resolve_model_state, resolve_speed
+from .._model._rigid import as_model
+from .._model._misc import check_int, resolve_initial_state, resolve_speed
 from .._results import RESULTS, AbstractCodedResult, message
 
 # Batches of the per-revolution log growth for the standard error by batch means.
@@ -217,9 +217,11 @@ register(
 def _one_revolution(params, speed, settings: Integration):
     """The once-per-revolution map in metres, and whether its solve succeeded."""
 
+    delta = as_model(params).clearance
+
     def step(x):
-        end, ok = flow_map(x / params.delta, params, speed, settings, 1)
-        return end * params.delta, ok
+        end, ok = flow_map(x / delta, params, speed, settings, 1)
+        return end * delta, ok
 
     return step
 
@@ -357,7 +359,8 @@ def _run(caller, params, speeds: tuple, counts: tuple, x0, options: dict):
     tolerance_revolutions), `options` the integration's (`contact`, `solver`, `rtol`,
     `atol`, `max_steps`). Returns the estimate's dict and the checked counts."""
     revolutions, transient, n_vectors, tolerance_revolutions = counts
-    n = resolve_speed(params, *speeds, caller)
+    model = as_model(params, caller)
+    n = resolve_speed(model, *speeds, caller)
     # The forcing's fast sin/cos (`VectorField(fast_forcing=True)`) hold for |tau| < 1.6e6.
     revolutions = check_int(caller, "revolutions", revolutions, 1, 250_000)
     transient = check_int(caller, "transient", transient, 0, revolutions - 1)
@@ -365,16 +368,13 @@ def _run(caller, params, speeds: tuple, counts: tuple, x0, options: dict):
         caller, "tolerance_revolutions", tolerance_revolutions, 0, revolutions - transient
     )
     settings = integration(
-        caller, adjoint=diffrax.RecursiveCheckpointAdjoint(), model=params, speeds=n, **options
+        caller, adjoint=diffrax.RecursiveCheckpointAdjoint(), model=model, speeds=n, **options
     )
-    if isinstance(params, AbstractModel):
-        state = resolve_model_state(params, x0, caller)
-    else:
-        state = resolve_initial_state(params, x0, settings.contact, caller)
-    check_initial_state(params, state, caller)
+    state = resolve_initial_state(model, x0, settings.contact, caller)
+    check_initial_state(model, state, caller)
     window = revolutions - transient
     plan = Plan(transient, window, n_vectors, tolerance_revolutions)
-    out = _exponents_jit(params, n, state, settings, plan)
+    out = _exponents_jit(model, n, state, settings, plan)
     return out, (revolutions, transient, tolerance_revolutions)
 
 
@@ -503,8 +503,8 @@ def lyapunov_spectrum(
 
     **Raises:** `ValueError`/`TypeError` for bad arguments, before any integration.
     """
-    # For an FERotor (a model): as many vectors as its state has components.
-    size = getattr(params, "state_size", 4)
+    # As many vectors as the model's state has components.
+    size = as_model(params, "lyapunov_spectrum").state_size
     caller = "lyapunov_spectrum"
     options = dict(contact=contact, solver=solver, rtol=rtol, atol=atol, max_steps=max_steps)
     out, (revolutions, transient, _) = _run(

@@ -38,7 +38,7 @@ from .._integrate._settings import Integration, integration
 from .._integrate._solve import TWO_PI, flow_map, simulate
 from .._layout import Layout, register, scalars
 from .._model._contact import AbstractContact, HardContact
-from .._model._controls import apply_control
+from .._model._controls import set_control
 from .._model._dataset import AbstractSavable
 from .._model._interface import AbstractModel
 from .._model._misc import check_int, check_tolerance, resolve_speed
@@ -75,16 +75,17 @@ def _orbit_points(
         settings, control="switching", adjoint=diffrax.RecursiveCheckpointAdjoint()
     )
     model = as_model(params)
+    delta = model.clearance
     sol, _ = integrate(
         model,
         settings,
         speed,
-        z * params.delta,
+        z * delta,
         Span(0.0, TWO_PI * revolutions, revolutions),
         diffrax.SaveAt(ts=taus),
         step_ts,
     )
-    ys = sol.ys / params.delta
+    ys = sol.ys / delta
     rub = model.contact_output(ys[:-1])
     r = jnp.hypot(rub[:, 0], rub[:, 2])
     i = jnp.argmax(r)
@@ -93,7 +94,7 @@ def _orbit_points(
     safe = jnp.where(curvature < 0, curvature, -1.0)
     peak = jnp.where(curvature < 0, r1 - 0.125 * (r2 - r0) ** 2 / safe, r1)
     ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(ys))
-    start = model.rub_output(z * params.delta)
+    start = model.rub_output(z * delta)
     beyond = jnp.hypot(start[0], start[2]) > model.divergence_bound()
     diverged = (sol.result == diffrax.RESULTS.event_occurred) | beyond
     return ys[:-1:_SAMPLES_PER_REVOLUTION], peak, r, ok & ~beyond, diverged
@@ -270,7 +271,7 @@ def sorted_eigvals(m) -> np.ndarray:
 
 
 @eqx.filter_jit
-def _linearised_map(z, value, params, speed, name, settings: Integration, period, refine):
+def _linearised_map(z, value, model, speed, name, settings: Integration, period, refine):
     r"""$G = P^k(z) - z$ at control value `value`, its Jacobians $\partial G/\partial z$ and
     $\partial G/\partial$`value` by forward-mode autodiff, and whether the solve succeeded.
 
@@ -278,7 +279,7 @@ def _linearised_map(z, value, params, speed, name, settings: Integration, period
     its event location."""
 
     def residual(z, value):
-        p, n = apply_control(params, speed, name, value)
+        p, n = set_control(model, speed, name, value)
         end, ok = flow_map(z, p, n, settings, period, refine)
         g = end - z
         return g, (g, ok)
@@ -289,16 +290,16 @@ def _linearised_map(z, value, params, speed, name, settings: Integration, period
 
 
 @eqx.filter_jit
-def _orbit_points_jit(z, value, params, speed, name, settings: Integration, period, refine):
+def _orbit_points_jit(z, value, model, speed, name, settings: Integration, period, refine):
     """`_orbit_points` at control value `value`."""
-    p, n = apply_control(params, speed, name, value)
+    p, n = set_control(model, speed, name, value)
     return _orbit_points(z, p, n, settings, period, refine)
 
 
 class MapSetup(eqx.Module):
     """Everything that fixes the stroboscopic map but the state and the control value."""
 
-    params: RotorParams
+    model: AbstractModel
     speed: Scalar
     settings: Integration
     name: str | None = eqx.field(static=True)
@@ -312,7 +313,7 @@ class MapSetup(eqx.Module):
     def _args(self, value):
         value = jnp.asarray(0.0 if value is None else value, dtype=jnp.float64)
         windows = _no_windows(self.period) if self.windows is None else self.windows
-        return (value, self.params, self.speed, self.name, self.settings, self.period, windows)
+        return (value, self.model, self.speed, self.name, self.settings, self.period, windows)
 
     def with_windows(self, r=None) -> "MapSetup":
         """This map with grazing windows placed from an orbit's r/delta samples `r` (over
@@ -337,10 +338,10 @@ class MapSetup(eqx.Module):
         return bool(_orbit_points_jit(jnp.asarray(z), *self._args(value))[4])
 
     def at(self, value):
-        """(params, speed) at control value `value`."""
+        """(model, speed) at control value `value`."""
         if value is None:
-            return self.params, self.speed
-        return apply_control(self.params, self.speed, self.name, jnp.asarray(value))
+            return self.model, self.speed
+        return set_control(self.model, self.speed, self.name, jnp.asarray(value))
 
 
 def _newton(setup: MapSetup, z, value, tol: float, max_iterations: int):
@@ -372,7 +373,7 @@ def _newton(setup: MapSetup, z, value, tol: float, max_iterations: int):
 
 
 def _make_orbit(setup: MapSetup, z, value, monodromy, residual, converged, iterations, code=None):
-    params, speed = setup.at(value)
+    model, speed = setup.at(value)
     points, peak, _, ok = setup.points(z, value) if converged else (None, np.nan, None, False)
     success = bool(converged and ok)
     integrated = bool(np.isfinite(residual)) and (ok or not converged)
@@ -381,11 +382,11 @@ def _make_orbit(setup: MapSetup, z, value, monodromy, residual, converged, itera
         if not integrated and np.all(np.isfinite(z)) and setup.diverged(z, value):
             outcome = RESULTS.diverged  # the map failed because the orbit left the bound
         code = PeriodicOrbit.code(RESULTS.successful if success else outcome)
-    size = as_model(params).state_size
+    size = model.state_size
     nan = np.full(size, np.nan)
-    delta = float(params.delta)
+    delta = float(model.clearance)
     return PeriodicOrbit(
-        params=params,
+        params=model.public,
         speed=jnp.asarray(speed),
         state=jnp.asarray(z * delta if success else nan),
         poincare=jnp.asarray(points * delta if success else np.full((setup.period, size), np.nan)),
@@ -426,8 +427,9 @@ def settled_state(
     the guess is the simulation's whole final state (a Poincaré point too). State in m;
     None when the simulation failed."""
     longest = 12
+    model = as_model(params, "periodic_orbit")
     response = simulate(
-        params,
+        model,
         speed=speed,
         revolutions=revolutions + 2 * longest,
         keep=2 * longest + 1,
@@ -437,22 +439,13 @@ def settled_state(
     points = np.asarray(response.poincare)
     if not np.all(np.isfinite(points)):
         return None
-    if isinstance(params, AbstractModel):
+    if not model.output_is_state:
+        # The Poincare points are the observed node's; the final state is a whole one.
         return response.final_state
-    q = _detect_period(points / float(params.delta), 1e-5, longest)
+    q = _detect_period(points / float(model.clearance), 1e-5, longest)
     if q is not None and q % period == 0:
         return jnp.asarray(points[-1::-period][: q // period].mean(axis=0))
     return jnp.asarray(points[-1])
-
-
-def check_model(caller: str, params) -> AbstractModel:
-    """`params` as a model (`as_model`): `RotorParams` or an `FERotor`; `TypeError`
-    otherwise."""
-    if not isinstance(params, (RotorParams, AbstractModel)):
-        raise TypeError(
-            f"{caller}: params must be RotorParams or an FERotor, got {type(params).__name__}"
-        )
-    return as_model(params)
 
 
 @renamed(guess="x0", tol="newton_tol")
@@ -508,24 +501,25 @@ def periodic_orbit(
     **Raises:** `ValueError`/`TypeError` for bad arguments, before any integration.
     """
     caller = "periodic_orbit"
-    size = check_model(caller, params).state_size
+    model = as_model(params, caller)
+    size = model.state_size
     period = check_int(caller, "period", period)
     max_newton_steps = check_int(caller, "max_newton_steps", max_newton_steps)
     settle = check_int(caller, "settle", settle)
     options = dict(contact=contact, solver=solver, max_steps=max_steps)
-    n = resolve_speed(params, speed_ratio, speed, caller)
-    settings = integration(caller, rtol=rtol, atol=atol, model=params, speeds=n, **options)
+    n = resolve_speed(model, speed_ratio, speed, caller)
+    settings = integration(caller, rtol=rtol, atol=atol, model=model, speeds=n, **options)
     check_tolerance(caller, "newton_tol", newton_tol, 1.0)
     if x0 is not None:
         x0 = jnp.asarray(x0, dtype=jnp.float64)
         if x0.shape != (size,) or not np.all(np.isfinite(np.asarray(x0))):
-            what = "[ux, ux', uy, uy']" if size == 4 else "(q, q')"
             raise ValueError(
-                f"{caller}: x0 must be a finite state {what} of shape ({size},), got {x0!r}"
+                f"{caller}: x0 must be a finite state {model.state_text} of shape ({size},), "
+                f"got {x0!r}"
             )
-    setup = MapSetup(params, n, settings, None, period)
+    setup = MapSetup(model, n, settings, None, period)
     if x0 is None:
-        x0 = settled_state(params, n, period, contact, settle)
+        x0 = settled_state(model, n, period, contact, settle)
         if x0 is None:
             nan = np.full(size, np.nan)
             failed = PeriodicOrbit.code(RESULTS.guess_failed)
@@ -533,7 +527,7 @@ def periodic_orbit(
                 setup, nan, None, np.full((size, size), np.nan), np.nan, False, 0, failed
             )
     z, monodromy, residual, converged, iterations = _newton(
-        setup, np.asarray(x0) / float(params.delta), None, newton_tol, max_newton_steps
+        setup, np.asarray(x0) / float(model.clearance), None, newton_tol, max_newton_steps
     )
     if converged:
         # Near grazing, polish on the map with the orbit's shallow contacts resolved.

@@ -36,6 +36,7 @@ from .._model._contact import AbstractContact, HardContact
 from .._model._dataset import AbstractSavable
 from .._model._misc import check_int, check_speed_choice, check_tolerance
 from .._model._params import RotorParams
+from .._model._rigid import as_model
 from .._results import AbstractResult
 from ._members import MEMBER_ARRAYS
 from ._sweep import Sweep, sweep
@@ -294,7 +295,8 @@ def basins(
     `sweep(rotor, "speed", ..., x0=states)`).
     """
     caller = "basins"
-    if not isinstance(params, RotorParams):
+    model = as_model(params, caller)
+    if not model.output_is_state:
         raise TypeError(
             "basins: params must be RotorParams, whose state is the grid's (ux, ux', uy, uy'), "
             f"got {type(params).__name__}; an FERotor's state is (q, q') over all its DOFs: "
@@ -324,7 +326,7 @@ def basins(
     else:
         control, value = "speed", float(speed)
     members = sweep(
-        params,
+        model,
         control,
         np.full(states.shape[0], value),
         revolutions=revolutions,
@@ -341,7 +343,7 @@ def basins(
         progress=progress,
     )
     success = np.asarray(members.success)
-    delta = float(params.delta)
+    delta = float(model.clearance)
     periods = poincare_period(members.poincare, delta, period_tol=period_tol, max_period=max_period)
     periods = np.where(success, periods, -1)
     labels, sets, set_periods = label_attractors(

@@ -22,14 +22,12 @@ from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
 from .._integrate._settings import Integration
-from .._integrate._solve import Response, Window, check_initial_state
+from .._integrate._solve import Response, Window, check_initial_states
 from .._model import _misc
 from .._model._contact import AbstractContact
-from .._model._controls import PARAM_FIELDS, apply_control, check_control
+from .._model._interface import AbstractModel
 from .._model._misc import check_int, check_speed_choice
-from .._model._params import RotorParams
-from .._model._rigid import as_model
-from .._model._statics import equilibrium_solve, static_state
+from .._model._rigid import each_member, each_omega_bar
 from .._results import RESULTS
 from ._store import SweepStore, check_writable, estimate_bytes
 
@@ -70,112 +68,72 @@ class Members(NamedTuple):
         return Window(revolutions, keep, max(self.spectra, 1))
 
 
-def model_controls(model) -> tuple[str, ...]:
-    """The fields a sweep of a model other than `RotorParams` (an `FERotor`) can vary: its
-    scalar leaves (delta, kc, mu, g; a flexible stator's), read from the model."""
-    return tuple(
-        f.name
-        for f in dataclasses.fields(model)
-        if not f.metadata.get("static")
-        and getattr(model, f.name) is not None
-        and np.ndim(getattr(model, f.name)) == 0
-    )
-
-
-def check_sweep_control(caller: str, name, params) -> None:
-    """`name` must be a control a sweep of `params` varies: one of `CONTROLS` for
-    `RotorParams`; for a model (an `FERotor`) speed_ratio, speed or one of its scalar
-    fields (`model_controls`), which the refusal lists."""
-    if isinstance(params, RotorParams):
-        check_control(caller, name)
-        return
-    count = as_model(params).member_count
+def check_sweep_control(caller: str, name, model: AbstractModel) -> None:
+    """`name` must be a control a sweep of `model` varies (`model.controls`: the speed and
+    its named parameters; a stack of models, one per member, its speed only), which the
+    refusal lists."""
+    kind = type(model.public).__name__
+    count = model.member_count
     if count is not None and name != "speed":
         raise ValueError(
-            f"{caller}: a stacked {type(params).__name__} ({count} members, one model each) "
-            f"sweeps 'speed' only, one value per member; got {name!r}"
+            f"{caller}: a stacked {kind} ({count} members, one model each) sweeps 'speed' "
+            f"only, one value per member; got {name!r}"
         )
-    allowed = model_controls(params)
-    if name not in ("speed_ratio", "speed") + allowed:
+    if name not in model.controls:
+        others = [c for c in model.controls if c not in ("speed_ratio", "speed")]
         raise ValueError(
-            f"{caller}: an {type(params).__name__} sweeps speed_ratio, speed or one of its "
-            f"scalar fields {', '.join(allowed)}; got {name!r}"
+            f"{caller}: name must be one of the controls of this {kind}: it sweeps "
+            f"speed_ratio, speed or one of its scalar fields {', '.join(others)}; got {name!r}"
         )
 
 
-def _model_members(model, names, values):
-    """`member_params` for a model (an `FERotor`): every leaf broadcast to the members (a
-    view: a chunk takes its members' copies), each control's leaf set to its column of
-    `values`, checked as the model's constructor checks it (delta > 0; the others >= 0)."""
-    kind = type(model).__name__
-    if as_model(model).member_count is not None:
+def _stacked_members(model: AbstractModel, names, values):
+    """The members of a model already batched, one model per member (`FERotor.stack`):
+    the model itself, whose members run at the values of the one control, the speed."""
+    count = model.member_count
+    kind = type(model.public).__name__
+    if tuple(names) != ("speed",):
+        raise ValueError(
+            f"sweep: a stacked {kind} ({count} members, one model each) sweeps 'speed' only, "
+            f"one value per member; got {', '.join(map(repr, names))}"
+        )
+    if values.shape[0] != count:
+        raise ValueError(
+            f"sweep: a stacked {kind} has {count} members but {values.shape[0]} values of "
+            "'speed' were given; give one speed per member"
+        )
+    return jax.tree.map(np.asarray, model)
+
+
+def member_models(model: AbstractModel, names, values) -> AbstractModel:
+    """Every member's model: `model`'s leaves broadcast to the members (a view: a chunk
+    takes its members' copies), each control in `names` set to its column of `values`
+    (shape (B,) for one control, (B, len(names)) for several) by `model.with_control`,
+    which validates the column, naming the parameter and its range. A stack of models
+    (`member_count`) is its own members."""
+    names = (names,) if isinstance(names, str) else tuple(names)
+    values = np.asarray(values).reshape(-1, len(names))
+    if model.member_count is not None:
         return _stacked_members(model, names, values)
     batched = jax.tree.map(
         lambda a: np.broadcast_to(np.asarray(a), (values.shape[0],) + np.shape(a)), model
     )
     for i, name in enumerate(names):
         check_sweep_control("sweep", name, model)
-        if name in ("speed_ratio", "speed"):
-            continue
-        column = values[:, i]
-        strict = name in ("delta", "stator_mass", "stator_kx", "stator_ky")
-        if not np.all(np.isfinite(column) & ((column > 0) if strict else (column >= 0))):
-            bound = "> 0" if strict else ">= 0"
-            raise ValueError(
-                f"sweep: the values of {name!r} must be finite and {bound} for an {kind}, "
-                f"got {column}"
-            )
-        batched = eqx.tree_at(lambda m: getattr(m, name), batched, column.astype(np.float64))
-    return batched
-
-
-def _stacked_members(model, names, values):
-    """The members of a model already batched, one model per member (`FERotor.stack`):
-    the model itself, whose members run at the values of the one control, the speed."""
-    count = as_model(model).member_count
-    if tuple(names) != ("speed",):
-        raise ValueError(
-            f"sweep: a stacked {type(model).__name__} ({count} members, one model each) "
-            f"sweeps 'speed' only, one value per member; got {', '.join(map(repr, names))}"
-        )
-    if values.shape[0] != count:
-        raise ValueError(
-            f"sweep: a stacked {type(model).__name__} has {count} members but {values.shape[0]} "
-            "values of 'speed' were given; give one speed per member"
-        )
-    return jax.tree.map(np.asarray, model)
-
-
-def member_params(params: RotorParams, names, values) -> RotorParams:
-    """Every member's parameters: `params` with each control in `names` set to its column
-    of `values` (shape (B,) for one control, (B, len(names)) for several); for a model
-    (an `FERotor`), the model batched so (`_model_members`)."""
-    names = (names,) if isinstance(names, str) else tuple(names)
-    values = np.asarray(values).reshape(-1, len(names))
-    if not isinstance(params, RotorParams):
-        return _model_members(params, names, values)
-    batched = RotorParams(
-        **{f: np.full(values.shape[0], float(getattr(params, f))) for f in PARAM_FIELDS}
-    )
-    for i, name in enumerate(names):
         if name not in ("speed_ratio", "speed"):
-            # RotorParams validates every member, naming the parameter.
-            batched, _ = apply_control(batched, None, name, values[:, i])
+            batched = batched.with_control(name, values[:, i].astype(np.float64))
     return batched
 
 
-def member_speeds(members: RotorParams, names, values, speed_ratio, speed, base=None) -> np.ndarray:
+def member_speeds(members: AbstractModel, names, values, speed_ratio, speed, base) -> np.ndarray:
     """The members' shaft speeds (rad/s) from the speed control among `names` or from
     `speed_ratio`/`speed`; `base`, the unbatched model they were made from, is asked
     whether its `omega_bar` is defined where a speed ratio needs it."""
     names = (names,) if isinstance(names, str) else tuple(names)
-    if base is not None and ("speed_ratio" in names or speed_ratio is not None):
-        as_model(base).check_reference_frequency("sweep")
+    if "speed_ratio" in names or speed_ratio is not None:
+        base.check_reference_frequency("sweep")
     values = np.asarray(values).reshape(-1, len(names))
-    if isinstance(members, RotorParams):
-        omega_bar = np.asarray(members.omega_bar)
-    else:
-        omega_bar = np.asarray(jax.vmap(lambda model: model.omega_bar)(members))
+    omega_bar = np.asarray(each_omega_bar(members, (values.shape[0],)))
     speed_names = [i for i, name in enumerate(names) if name in ("speed_ratio", "speed")]
     if len(speed_names) > 1:
         raise ValueError("sweep: at most one of the controls may be the speed")
@@ -196,79 +154,40 @@ def member_speeds(members: RotorParams, names, values, speed_ratio, speed, base=
     return speeds
 
 
-def initial_states(members: RotorParams, x0, contact: AbstractContact, size: int = 4):
-    """Initial state of each member, shape (B, 4), and which members have one (False only
-    for `x0="equilibrium"` where no equilibrium was found: those start from the static
-    deflection, and are reported failed with code 4 after the run)."""
-    if not isinstance(members, RotorParams):
-        return _model_states(members, x0, size, contact)
-    batch = np.shape(members.m)[0]
+def initial_states(members: AbstractModel, x0, contact: AbstractContact):
+    """Initial state of each member, shape (B, state size), and which members have one
+    (False only for `x0="equilibrium"` where no equilibrium was found: those start from
+    their default start, and are reported failed with code 4 after the run). `x0`: None
+    (each member's `initial_state`), "equilibrium" (each one's `equilibrium_solve`), or a
+    state of the model, or one per member."""
+    size, text = members.state_size, members.state_text
+    batch = np.shape(jax.tree.leaves(members)[0])[0]
     if x0 is None:
-        states = np.asarray(jax.vmap(static_state)(members))
-        if not np.all(np.isfinite(states)):
+        states = np.asarray(each_member(members, (batch,), lambda m: m.initial_state()))
+        bad = ~np.isfinite(states).all(axis=1)
+        if np.any(bad):
+            first = tree_take(members, int(np.argmax(bad)))
             raise ValueError(
-                "sweep: the default start, the static deflection of the linear support, is "
-                f"undefined for {int((~np.isfinite(states).all(axis=1)).sum())} members (a "
-                "singular stiffness matrix [[kxx, kxy], [kxy, kyy]], e.g. kxx = 0); pass x0"
+                f"sweep: {int(bad.sum())} of {batch} members have no default start; the "
+                f"first: {first.undefined_start_message('sweep')}"
             )
         return states, np.ones(batch, bool)
     if isinstance(x0, str):
         if x0 != "equilibrium":
-            raise ValueError(
-                f"sweep: x0 must be None, 'equilibrium' or states [ux, ux', uy, uy'], got {x0!r}"
-            )
-        u, ok, _ = jax.vmap(equilibrium_solve, in_axes=(0, None))(members, contact)
-        ok = np.asarray(ok)
-        u = np.asarray(u)
-        zero = np.zeros(batch)
-        states = np.stack([u[:, 0], zero, u[:, 1], zero], axis=-1)
-        # A member with no equilibrium runs from the static deflection (a valid start, so
+            raise ValueError(f"sweep: x0 must be None, 'equilibrium' or a state {text}, got {x0!r}")
+        states, ok = jax.vmap(lambda m: m.equilibrium_solve(contact)[:2])(members)
+        states, ok = np.asarray(states), np.asarray(ok)
+        # A member with no equilibrium runs from its default start (a valid start, so
         # the batch compiles and runs as one) and is marked failed afterwards.
-        fallback = np.asarray(jax.vmap(static_state)(members))
+        fallback = np.asarray(each_member(members, (batch,), lambda m: m.initial_state()))
         fallback = np.where(np.isfinite(fallback), fallback, 0.0)
         found = ok & np.all(np.isfinite(states), axis=1)
         return np.where(found[:, None], states, fallback), found
     x0 = np.asarray(x0, dtype=np.float64)
-    if x0.shape not in ((4,), (batch, 4)):
-        raise ValueError(
-            f"sweep: x0 must be a state of shape (4,) or one per value, shape ({batch}, 4); "
-            f"got shape {x0.shape}"
-        )
-    if not np.all(np.isfinite(x0)):
-        raise ValueError("sweep: x0 must be finite")
-    return np.array(np.broadcast_to(x0, (batch, 4))), np.ones(batch, bool)
-
-
-def _model_states(members, x0, size: int, contact: AbstractContact):
-    """`initial_states` for a model (an `FERotor`, batched, of state size `size`): its static
-    deflection, its equilibrium with contact (`"equilibrium"`: a member without one starts
-    from its static deflection and is marked failed), or `x0` of shape (`size`,) or one per
-    member."""
-    batch = np.shape(members.delta)[0]
-    kind = type(members).__name__
-    if x0 is None:
-        states = np.asarray(jax.vmap(lambda model: model.initial_state())(members))
-        if not np.all(np.isfinite(states)):
-            raise ValueError(
-                f"sweep: the default start of an {kind}, the static deflection K q = f_g, is "
-                f"undefined (K is singular); pass x0, a state (q, q') of shape ({size},)"
-            )
-        return states, np.ones(batch, bool)
-    if isinstance(x0, str):
-        if x0 != "equilibrium":
-            raise ValueError(
-                f"sweep: x0 must be None, 'equilibrium' or a state (q, q') for an {kind}, "
-                f"got {x0!r}"
-            )
-        q, ok, _ = jax.vmap(lambda model: model.equilibrium_solve(contact))(members)
-        q, fallback = np.asarray(q), _model_states(members, None, size, contact)[0]
-        found = np.asarray(ok) & np.all(np.isfinite(q), axis=1)
-        return np.where(found[:, None], q, fallback), found
-    x0 = np.asarray(x0, dtype=np.float64)
     if x0.shape not in ((size,), (batch, size)):
         raise ValueError(
-            f"sweep: x0 must be a state (q, q') of shape ({size},) or one per value, shape "
-            f"({batch}, {size}), for this {kind}; got shape {x0.shape}"
+            f"sweep: x0 must be a state {text} of shape ({size},) or one per value, shape "
+            f"({batch}, {size}); got shape {x0.shape}"
         )
     if not np.all(np.isfinite(x0)):
         raise ValueError("sweep: x0 must be finite")
@@ -344,12 +263,12 @@ def checked_counts(caller, mode, counts, lyapunov, spectra, samples_per_revoluti
     return revolutions, keep, tolerance_revolutions, spectra
 
 
-def sweep_members(caller, params, controls, mode, choice, x0, contact):
-    """The flat members of a sweep: the control values (in follow mode both branches,
-    ascending then descending), the result shape, and the members' (params, speeds,
-    initial states, whether each has a start)."""
+def sweep_members(caller, model: AbstractModel, controls, mode, choice, x0, contact):
+    """The flat members of a sweep of `model`: the control values (in follow mode both
+    branches, ascending then descending), the result shape, and the members' (models,
+    speeds, initial states, whether each has a start)."""
     names, values, grid = controls
-    stacked = as_model(params).member_count is not None
+    stacked = model.member_count is not None
     if stacked and mode != "independent":
         raise ValueError(
             "sweep: a stacked model (one model per member) needs mode='independent'; follow "
@@ -367,16 +286,13 @@ def sweep_members(caller, params, controls, mode, choice, x0, contact):
     else:
         flat = values[:, None]
         shape = values.shape
-    members = member_params(params, names, flat)
-    speeds = member_speeds(members, names, flat, *choice, base=params)
-    size = getattr(params, "state_size", 4)
+    members = member_models(model, names, flat)
+    speeds = member_speeds(members, names, flat, *choice, base=model)
+    size = model.state_size
     x0s, started = initial_states(
-        members, x0.reshape(-1, size) if is_state_grid(x0, shape, size) else x0, contact, size
+        members, x0.reshape(-1, size) if is_state_grid(x0, shape, size) else x0, contact
     )
-    # A model's warning reads the base model's bound (a batched model's is not formed);
-    # a stack's, its first member's: the clearance is a scale, not a verdict.
-    base = tree_take(params, 0) if stacked else params
-    check_initial_state(members if isinstance(params, RotorParams) else base, x0s, caller)
+    check_initial_states(members, x0s, caller)
     return values, shape, (members, speeds, x0s, started)
 
 
@@ -390,13 +306,12 @@ def members_max_steps(members, speeds) -> int:
     for a in leaves:
         if a.ndim == 1 and a.size == speeds.size and np.ptp(a) > 0:
             rows.update((int(np.argmin(a)), int(np.argmax(a))))
-    return max(
-        as_model(jax.tree.map(lambda a, i=i: a[i], members)).default_max_steps(speeds)
-        for i in sorted(rows)
-    )
+    return max(tree_take(members, i).default_max_steps(speeds) for i in sorted(rows))
 
 
-def sweep_definition(params, controls, choice, mode, x0, static: Members, chunk_size) -> dict:
+def sweep_definition(
+    model: AbstractModel, controls, choice, mode, x0, static: Members, chunk_size
+) -> dict:
     """What a sweep store records of the sweep it holds (a store of another is refused)."""
     names, values, grid = controls
     speed_ratio, speed = choice
@@ -404,7 +319,7 @@ def sweep_definition(params, controls, choice, mode, x0, static: Members, chunk_
     return {
         "control": list(names) if grid else names[0],
         "values": [v.tolist() for v in values] if grid else values.tolist(),
-        "params": describe_model(params),
+        "params": model.describe(),
         "speed_ratio": None if speed_ratio is None else float(speed_ratio),
         "speed": None if speed is None else float(speed),
         "revolutions": static.revolutions,
@@ -419,25 +334,6 @@ def sweep_definition(params, controls, choice, mode, x0, static: Members, chunk_
         "chunk_size": chunk_size,
         "code": code_fingerprint(),
     }
-
-
-def describe_model(params) -> dict:
-    """What a sweep store records of the base model: `RotorParams`' fields; for another
-    model (an `FERotor`) its type, its scalar fields, the SHA-256 of its arrays' bytes and
-    its static fields (rub node, probe node, imbalance nodes)."""
-    if isinstance(params, RotorParams):
-        return {f: float(getattr(params, f)) for f in PARAM_FIELDS}
-    out = {"type": type(params).__name__}
-    for f in dataclasses.fields(params):
-        value = getattr(params, f.name)
-        if f.metadata.get("static") or value is None:
-            out[f.name] = repr(value)
-        elif np.ndim(value) == 0:
-            out[f.name] = float(value)
-        else:
-            a = np.ascontiguousarray(np.asarray(value, dtype=np.float64))
-            out[f.name] = {"shape": list(a.shape), "sha256": hashlib.sha256(a).hexdigest()}
-    return out
 
 
 def use_balance(caller, balance, mode, members: int, chunk_size: int) -> bool:
@@ -520,10 +416,10 @@ def is_state_grid(x0, shape, size: int = 4) -> bool:
     )
 
 
-def controls(caller: str, name, values, mode: str, params):
+def controls(caller: str, name, values, mode: str, model: AbstractModel):
     """`(names, values, grid)`: the controls as a tuple, their values (one 1-D array, or a
     tuple of two for a grid) and whether it is a grid; validated (each a control of
-    `params`, `check_sweep_control`)."""
+    `model`, `check_sweep_control`)."""
 
     def axis(control, v):
         v = np.asarray(v, dtype=np.float64)
@@ -546,9 +442,9 @@ def controls(caller: str, name, values, mode: str, params):
             raise ValueError(f"{caller}: a two-parameter grid needs mode='independent'")
         names = tuple(name)
         for n in names:
-            check_sweep_control(caller, n, params)
+            check_sweep_control(caller, n, model)
         return names, tuple(axis(n, v) for n, v in name.items()), True
-    check_sweep_control(caller, name, params)
+    check_sweep_control(caller, name, model)
     if values is None:
         raise TypeError(f"{caller}: give the control's values")
     values = np.asarray(values, dtype=np.float64)
@@ -662,11 +558,8 @@ def shared_leaves(members):
     """`(varying, shared)`: a batch of members split into the leaves that differ between
     members (leading member axis kept) and those every member has alike (the member axis
     dropped), so that a chunk vmaps over the first only (`eqx.combine` joins them). A
-    model's matrices, equal in every member of a sweep of its speed or a scalar field,
-    are then one matrix in the batch, not one per member. `RotorParams` members stay whole
-    (`shared` None): their leaves are scalars."""
-    if isinstance(members, RotorParams):
-        return members, None
+    model's matrices, equal in every member of a sweep of its speed or a parameter, are
+    then one matrix in the batch, not one per member; a batch of one member stays whole."""
 
     def varies(a):
         a = np.asarray(a)

@@ -347,7 +347,8 @@ def sweep(
     caller = "sweep"
     grid_values = name if isinstance(name, dict) else None
     refuse_traced(caller, params, (values, grid_values, speed_ratio, speed, x0))
-    names, values, grid = controls(caller, name, values, mode, params)
+    model = as_model(params, caller)
+    names, values, grid = controls(caller, name, values, mode, model)
     counts = (revolutions, keep, tolerance_revolutions)
     revolutions, keep, tolerance_revolutions, spectra = checked_counts(
         caller, mode, counts, lyapunov, spectra, samples_per_revolution
@@ -359,10 +360,10 @@ def sweep(
     chunk_size = check_int(
         caller, "chunk_size", default_chunk if chunk_size is None else chunk_size
     )
-    if as_model(params).member_count is None and jnp.ndim(params.delta) != 0:
+    if model.member_count is None and jnp.ndim(model.clearance) != 0:
         raise ValueError("sweep: params must be one parameter set (scalar fields), not a batch")
     values, shape, (members, speeds, x0s, started) = sweep_members(
-        caller, params, (names, values, grid), mode, (speed_ratio, speed), x0, contact
+        caller, model, (names, values, grid), mode, (speed_ratio, speed), x0, contact
     )
     settings = integration(
         caller,
@@ -375,7 +376,7 @@ def sweep(
     )
     static = Members(settings, revolutions, keep, spectra)
     definition = sweep_definition(
-        params, (names, values, grid), (speed_ratio, speed), mode, x0, static, chunk_size
+        model, (names, values, grid), (speed_ratio, speed), mode, x0, static, chunk_size
     )
     balance = use_balance(caller, balance, mode, speeds.size, chunk_size)
     if lyapunov:
@@ -407,7 +408,7 @@ def sweep(
     return Sweep(
         name=tuple(names) if grid else names[0],
         values=tuple(jnp.asarray(v) for v in values) if grid else jnp.asarray(values),
-        params=jax.tree.map(shaped, members),
+        params=jax.tree.map(shaped, members.public),
         speed=shaped(speeds),
         direction=shaped(direction),
         revolutions=revolutions,

@@ -327,5 +327,7 @@ def given_speed(args) -> dict:
 
 def initial_state(args, params=None):
     """The library's `x0` for ``--x0`` (centred: a zero state of `params`'s size)."""
-    size = 4 if params is None else int(getattr(params, "state_size", 4))
+    from .._model._rigid import as_model
+
+    size = 4 if params is None else as_model(params).state_size
     return {"static": None, "equilibrium": "equilibrium", "centred": [0.0] * size}[args.x0]

@@ -100,12 +100,12 @@ def options(args, given: dict) -> dict:
         imbalance[int(where)] = (float(mass), float(phase))
     return {
         "rub_node": args.rub_node,
-        "probe_node": getattr(args, "probe_node", None),
+        "probe_node": vars(args).get("probe_node"),
         "modes": args.modes,
         "imbalance": imbalance,
         **(
             {}
-            if getattr(args, "stator_offset", None) is None
+            if vars(args).get("stator_offset") is None
             else {"stator_offset": tuple(args.stator_offset)}
         ),
         **given,
@@ -175,13 +175,13 @@ def _from_ross(args, ross_rotor, speeds, kwargs):
 def label(args) -> str:
     """A run name's rotor part: the file's stem and the FE options given."""
     parts = [Path(args.rotor).stem, f"rub{args.rub_node}"]
-    if getattr(args, "probe_node", None) is not None:
+    if vars(args).get("probe_node") is not None:
         parts.append(f"probe{args.probe_node}")
     if args.modes is not None:
         parts.append(f"modes{args.modes}")
     for where, mass, phase in sorted(tuple(item) for item in args.imbalance or ()):
         parts.append(f"imb{where}m{short_number(mass)}p{short_number(phase)}")
-    if getattr(args, "stator_offset", None) is not None:
+    if vars(args).get("stator_offset") is not None:
         parts.append("offset" + "_".join(short_number(v) for v in args.stator_offset))
     return "_".join(parts)
 

@@ -5,6 +5,7 @@ import time
 from pathlib import Path
 
 from .._batch._members import check_sweep_control
+from .._model._rigid import as_model
 from ._args import (
     UserError,
     add_chunk_size,
@@ -140,7 +141,7 @@ def run(args) -> int:
     speeds = values if args.param == "speed" else None
     params, given = rotor(args, extra=placeholders(args, [varied]), speeds=speeds)
     try:  # a stator field of a rotor without a flexible stator: before any output exists
-        check_sweep_control("--param", args.param, params)
+        check_sweep_control("--param", args.param, as_model(params))
     except ValueError as error:
         raise UserError(str(error)) from None
     parts = [

@@ -62,12 +62,11 @@ from .._layout import REVOLUTION_ATTRS, Layout, dims_for, layout_of, register, s
 from .._model._contact import AbstractContact, HardContact
 from .._model._dataset import AbstractSavable
 from .._model._interface import AbstractModel
-from .._model._misc import check_int, resolve_initial_state, resolve_model_state, resolve_speed
+from .._model._misc import check_int, resolve_speed, resolve_start
 from .._model._params import RotorParams, concrete_value
-from .._model._rigid import DIVERGENCE_CLEARANCES, RotorModel, as_model, each_member, each_omega_bar
+from .._model._rigid import DIVERGENCE_CLEARANCES, as_model, each_member, each_omega_bar
 from .._model._rigid import DIVERGENCE_STATIC as DIVERGENCE_STATIC
 from .._model._rigid import divergence_bound as divergence_bound
-from .._model._statics import equilibrium_solve
 from .._results import RESULTS, AbstractCodedResult, message
 from ._diffeqsolve import SOLVE_OUTCOMES, Span, integrate
 from ._settings import Integration, integration
@@ -164,18 +163,30 @@ def nan_unless(ok: BoolScalar, data, inputs):
     return data * jnp.where(ok, 1.0, jnp.nan) + jnp.where(ok, 0.0, jnp.nan) * zero
 
 
-def check_initial_state(params: RotorParams, x0: State, caller: str) -> None:
+def check_initial_state(model: AbstractModel, x0: State, caller: str) -> None:
     """Warn (eagerly) when a concrete initial state lies far outside the clearance, beyond
-    max(10 delta, 10 |static deflection|): most likely a unit slip."""
+    max(10 delta, 10 |static deflection|) at the rub node: most likely a unit slip."""
     x = concrete_value(x0)
-    if x is None:
+    delta = concrete_value(model.clearance)
+    bound = concrete_value(model.divergence_bound() / DIVERGENCE_CLEARANCES * 10.0)
+    if x is None or delta is None or bound is None:
         return
-    delta = concrete_value(params.delta)
-    bound = concrete_value(as_model(params).divergence_bound() / DIVERGENCE_CLEARANCES * 10.0)
-    if delta is None or bound is None:
-        return
-    u = np.asarray(as_model(params).contact_output(x))
-    r = np.hypot(u[..., 0], u[..., 2])
+    u = np.asarray(model.contact_output(x))
+    _warn_far_start(np.hypot(u[..., 0], u[..., 2]), bound, delta, caller)
+
+
+def check_initial_states(members: AbstractModel, x0s, caller: str) -> None:
+    """`check_initial_state` of each member of a batch of models (a sweep's), each start
+    `x0s[i]` against its own model's bound."""
+    batch = np.shape(x0s)[0]
+    delta = np.asarray(each_member(members, (batch,), lambda m: m.clearance))
+    bound = np.asarray(each_member(members, (batch,), lambda m: m.divergence_bound()))
+    u = np.asarray(jax.vmap(lambda m, x: as_model(m).contact_output(x))(members, x0s))
+    r = np.hypot(u[:, 0], u[:, 2])
+    _warn_far_start(r, bound / DIVERGENCE_CLEARANCES * 10.0, delta, caller)
+
+
+def _warn_far_start(r, bound, delta, caller: str) -> None:
     if np.any(r > bound):
         warnings.warn(
             f"rotorjax.{caller}: the initial deflection |u| = {float(np.max(r)):.3g} m is "
@@ -184,7 +195,7 @@ def check_initial_state(params: RotorParams, x0: State, caller: str) -> None:
             "d/dtau; was it given in clearances, millimetres, or as a speed in m/s? A state "
             "beyond the divergence bound max(100 delta, 10 |static deflection|) fails at once.",
             RuntimeWarning,
-            stacklevel=3,
+            stacklevel=4,
         )
 
 
@@ -255,13 +266,13 @@ class Response(AbstractCodedResult, AbstractSavable):
 
         **Returns:** a `Response`. `TypeError` for a response of `RotorParams`, which has
         one node (the disc), or of a model without nodes."""
-        if self.states is None or not hasattr(self.params, "observed_at"):
+        if self.states is None:
             raise TypeError(
                 f"Response.at: only a response of a model with nodes (an FERotor) can be "
                 f"observed at another node; this one is of {type(self.params).__name__}, "
                 "whose one node (the disc) is the waveform already"
             )
-        model = self.params.observed_at(node)
+        model = as_model(self.params).observed_at(node)
         out = model.output(self.states)
         return dataclasses.replace(
             self,
@@ -441,18 +452,18 @@ def _response(params, speed, x0, settings: Integration, window: Window, ys, stat
     start = model.contact_output(jnp.asarray(x0, dtype=jnp.float64))
     beyond = jnp.hypot(start[0], start[2]) > model.divergence_bound()
     code = jnp.where(beyond, Response.code(RESULTS.diverged), code)
-    invalid = invalid_inputs(params, contact, speed, x0, rtol, atol)
+    invalid = invalid_inputs(model.public, contact, speed, x0, rtol, atol)
     code = jnp.where(invalid, Response.code(RESULTS.invalid_inputs), code)
     success = code == 0
-    ys = nan_unless(success, ys, (params, contact, speed, x0, rtol, atol))
+    ys = nan_unless(success, ys, (model, contact, speed, x0, rtol, atol))
     # The observed node's columns; the last sample is the whole state, where a solve
     # continues. A model with more than those four keeps its whole trajectory (`states`,
     # for `Response.at`): keep * samples_per_revolution * state_size floats, which a sweep
     # member drops (it returns only the Poincare points and the final state).
     out = model.output(ys)
-    states = None if isinstance(model, RotorModel) else ys[:-1]
+    states = None if model.output_is_state else ys[:-1]
     return Response(
-        params=params,
+        params=model.public,
         contact=contact,
         speed=jnp.asarray(speed, dtype=jnp.float64),
         tau=taus[:-1],
@@ -560,12 +571,13 @@ def flow_map(
         step_ts = ends if refine is None else jnp.concatenate([ends, refine])
     span = Span(0.0, ends[-1], revolutions, opaque=True)
     model = as_model(params)
-    sol, _ = integrate(model, settings, speed, z * params.delta, span, step_ts=step_ts)
-    out = sol.ys[-1] / params.delta
+    delta = model.clearance
+    sol, _ = integrate(model, settings, speed, z * delta, span, step_ts=step_ts)
+    out = sol.ys[-1] / delta
     ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(out))
     rub = model.contact_output(z)
-    beyond = jnp.hypot(rub[0], rub[2]) * params.delta > model.divergence_bound()
-    bad = invalid_inputs(params, settings.contact, speed, z, settings.rtol, settings.atol)
+    beyond = jnp.hypot(rub[0], rub[2]) * delta > model.divergence_bound()
+    bad = invalid_inputs(model.public, settings.contact, speed, z, settings.rtol, settings.atol)
     return out, ok & ~beyond & ~bad
 
 
@@ -647,7 +659,8 @@ def simulate(
     revolutions = check_int(caller, "revolutions", revolutions)
     keep = check_int(caller, "keep", keep, 1, revolutions)
     samples_per_revolution = check_int(caller, "samples_per_revolution", samples_per_revolution)
-    n = resolve_speed(params, speed_ratio, speed, caller)
+    model = as_model(params, caller)
+    n = resolve_speed(model, speed_ratio, speed, caller)
     settings = integration(
         caller,
         contact=contact,
@@ -655,26 +668,15 @@ def simulate(
         rtol=rtol,
         atol=atol,
         max_steps=max_steps,
-        model=params,
+        model=model,
         speeds=n,
         adjoint=adjoint,
     )
-    found = True
-    if isinstance(params, AbstractModel) and isinstance(x0, str) and x0 == "equilibrium":
-        # The model's own (an FERotor's condensed solve); a failure is reported, as below.
-        q, found, _ = params.equilibrium_solve(contact)
-        state = jnp.where(found, q, 0.0)
-    elif isinstance(params, AbstractModel):
-        state = resolve_model_state(params, x0, caller)
-    elif isinstance(x0, str) and x0 == "equilibrium":
-        # A failed equilibrium is a numerical failure: reported in the Response, not raised.
-        u, found, _ = equilibrium_solve(params, contact)
-        state = jnp.where(found, jnp.stack([u[0], 0.0, u[1], 0.0]), 0.0)
-    else:
-        state = resolve_initial_state(params, x0, contact, caller)
-    check_initial_state(params, state, caller)
+    # A failed equilibrium is a numerical failure: reported in the Response, not raised.
+    state, found = resolve_start(model, x0, contact, caller)
+    check_initial_state(model, state, caller)
     window = Window(revolutions, keep, samples_per_revolution)
-    response = _solve_jit(params, n, state, settings, window)
+    response = _solve_jit(model, n, state, settings, window)
     if found is not True:
         response = _without_equilibrium(response, found)
     tolerances = concrete_value(rtol), concrete_value(atol)

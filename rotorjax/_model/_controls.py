@@ -1,12 +1,12 @@
 r"""The controls a sweep or a branch can vary, and how one is applied to a parameter set.
 
 `CONTROLS` (public, `rotorjax.CONTROLS`) names the speed, every `RotorParams` field (read
-from the dataclass) and the stiffness ratios; `apply_control` sets one.
+from the dataclass) and the stiffness ratios: the controls of the paper's rotor (a model's
+own are `AbstractModel.controls`); `set_control` sets one of a model.
 """
 
 import dataclasses
 
-import equinox as eqx
 import jax.numpy as jnp
 
 from ._params import RotorParams
@@ -24,38 +24,20 @@ $n/\bar\omega_n$, or `speed` in rad/s), any `RotorParams` field, or a stiffness 
 `"kxy/kyy"` varies $k_{xy}$, Fig. 18)."""
 
 
-def check_control(caller: str, name, extra: tuple = ()) -> str:
-    """`name` must be one of `CONTROLS` or of `extra` (a model's own scalar fields)."""
-    if name not in CONTROLS + tuple(extra):
-        known = ", ".join(dict.fromkeys(CONTROLS + tuple(extra)))
-        raise ValueError(f"{caller}: name must be one of {known}; got {name!r}")
-    return name
+def set_control(model, speed, name: str | None, value):
+    """(model, speed) with the control `name` set to `value`; traceable and batchable
+    (`value` may be an array, then the varied leaf is too).
 
-
-def apply_control(params: RotorParams, speed, name: str | None, value):
-    """(params, speed) with the control `name` set to `value`; traceable and batchable
-    (`value` may be an array, then the varied field is too).
-
-    `"speed_ratio"` sets $n = $ value $\\cdot\\,\\bar\\omega_n$ of `params`; `"speed"` sets
-    $n$ (rad/s); a field replaces that field; a ratio `"a/b"` sets a = value $\\cdot$ b.
-    For a model (an `FERotor`) `name` is one of its scalar fields (delta, kc, mu, g).
+    `"speed_ratio"` sets $n = $ value $\\cdot\\,\\bar\\omega_n$ of `model`; `"speed"` sets
+    $n$ (rad/s); any other of `model.controls` is `model.with_control(name, value)` (a
+    parameter, or the paper's rotor's stiffness ratio `"a/b"`: a = value $\\cdot$ b).
     Varying a parameter leaves `speed` (rad/s) as given; a caller holding the speed ratio
-    fixed recomputes it from the new parameters' $\\bar\\omega_n$. `RotorParams` validates
-    concrete values, naming the field."""
+    fixed recomputes it from the new model's $\\bar\\omega_n$. The model validates
+    concrete values, naming the parameter."""
     if name is None:
-        return params, speed
+        return model, speed
     if name == "speed_ratio":
-        return params, params.omega_bar * value
+        return model, model.omega_bar * value
     if name == "speed":
-        return params, jnp.asarray(value, dtype=jnp.float64)
-    if not isinstance(params, RotorParams):
-        # A model (an `FERotor`): one of its scalar fields, set as a leaf; its caller
-        # checks the name and a concrete value.
-        value = jnp.asarray(value, dtype=jnp.float64)
-        return eqx.tree_at(lambda m: getattr(m, name), params, value), speed
-    if name in RATIOS:
-        varied, fixed = RATIOS[name]
-        return dataclasses.replace(params, **{varied: value * getattr(params, fixed)}), speed
-    if name in PARAM_FIELDS:
-        return dataclasses.replace(params, **{name: value}), speed
-    raise ValueError(f"apply_control: name must be one of {', '.join(CONTROLS)}; got {name!r}")
+        return model, jnp.asarray(value, dtype=jnp.float64)
+    return model.with_control(name, value), speed

@@ -10,6 +10,7 @@ valid ranges (`parameters`: what `sweep` varies and `identify` fits) and its fil
 
 import abc
 import dataclasses
+import hashlib
 import math
 from collections.abc import Mapping
 
@@ -205,3 +206,82 @@ class AbstractModel(eqx.Module):
     def node_output(self, states, node: int) -> State:
         """Node `node`'s $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`)."""
         raise ValueError(f"node_output: a {type(self).__name__} has one node; got node={node}")
+
+    # What the analyses ask instead of testing a model's type.
+
+    @property
+    def clearance(self) -> Scalar:
+        r"""The radial clearance $\delta$ (m) at the rub node: the unit of the analyses'
+        scaled states ($z = x/\delta$) and of the figures' axes."""
+        return self.parameter("delta")
+
+    @property
+    def output_is_state(self) -> bool:
+        """Whether `output(states)` is the state itself (the paper's rotor, whose state is
+        the disc's $(u_x, u_x', u_y, u_y')$): then a `Response` keeps no separate `states`,
+        a Poincaré point is a whole state, and a grid of initial $(u_x, u_y)$ (`basins`)
+        is a grid of states."""
+        return False
+
+    @property
+    def nodes(self) -> int:
+        """The number of nodes whose outputs `node_output` reads."""
+        return 1
+
+    def observed_at(self, node: int) -> "AbstractModel":
+        """This model observed at `node`: the same model whose `output` is `node`'s
+        $(u_x, u_x', u_y, u_y')$. A model with one observed output refuses (`TypeError`)."""
+        raise TypeError(
+            f"observed_at: a {type(self.public).__name__} has one node, whose output is "
+            "the state already"
+        )
+
+    @property
+    def observes_rub(self) -> bool:
+        """Whether the observed node (`output`) is the rub node: then the observed radius
+        over `clearance` says where the rotor is in contact."""
+        return True
+
+    @property
+    def damping_ratio(self) -> Scalar | None:
+        r"""The damping ratio $\zeta$ that names the model in a figure's title, or None
+        where the model has no one (an `FERotor`'s damping is a matrix)."""
+        return None
+
+    @property
+    def has_modes(self) -> bool:
+        """Whether the model has a modal analysis without contact (`natural_frequencies`,
+        `mode_shapes`, `critical_speeds`), what `plot.campbell` and
+        `plot.mode_shape_figure` draw."""
+        return False
+
+    @property
+    def state_text(self) -> str:
+        """How a refusal writes a state of this model: `"(q, q')"`, or the paper's rotor's
+        `"[ux, ux', uy, uy']"`."""
+        return "(q, q')"
+
+    def undefined_start_message(self, caller: str) -> str:
+        """The refusal of a default start (`initial_state`) that is not finite: what it is,
+        why it is undefined, and the fix."""
+        return (
+            f"{caller}: the default start, the static deflection K q = f_g, is undefined: "
+            "the stiffness matrix K is singular; pass x0 (a state "
+            f"{self.state_text} of shape ({self.state_size},))"
+        )
+
+    def describe(self) -> dict:
+        """What a sweep store records of this model, to refuse a store written for another:
+        its type, its scalar leaves' values, the SHA-256 of its arrays' bytes and its
+        static fields."""
+        out = {"type": type(self).__name__}
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if f.metadata.get("static") or value is None:
+                out[f.name] = repr(value)
+            elif np.ndim(value) == 0:
+                out[f.name] = float(value)
+            else:
+                a = np.ascontiguousarray(np.asarray(value, dtype=np.float64))
+                out[f.name] = {"shape": list(a.shape), "sha256": hashlib.sha256(a).hexdigest()}
+        return out

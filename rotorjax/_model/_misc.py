@@ -14,12 +14,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._custom_types import Scalar, State
+from .._custom_types import Scalar
 from ._contact import AbstractContact
-from ._interface import DEFAULT_MAX_STEPS
-from ._params import RotorParams, concrete_value
-from ._rigid import as_model
-from ._statics import equilibrium_state, static_state
+from ._interface import DEFAULT_MAX_STEPS, AbstractModel
+from ._params import concrete_value
 
 VERSION = "0.1.0"
 """The package's version (`rotorjax.__version__`), recorded in every result file."""
@@ -98,12 +96,12 @@ def check_speed_choice(caller: str, speed_ratio, speed) -> None:
         raise TypeError(f"{caller}: {SPEED_ERROR}")
 
 
-def resolve_speed(params: RotorParams, speed_ratio, speed, caller: str) -> Scalar:
-    r"""Shaft speed $n$ (rad/s) from exactly one of `speed_ratio` ($n/\bar\omega_n$) and
-    `speed` (rad/s), validated (finite, > 0) when concrete."""
+def resolve_speed(model: AbstractModel, speed_ratio, speed, caller: str) -> Scalar:
+    r"""Shaft speed $n$ (rad/s) of `model` from exactly one of `speed_ratio`
+    ($n/\bar\omega_n$) and `speed` (rad/s), validated (finite, > 0) when concrete."""
     check_speed_choice(caller, speed_ratio, speed)
     if speed is None:
-        as_model(params).check_reference_frequency(caller)
+        model.check_reference_frequency(caller)
     name, value = ("speed_ratio", speed_ratio) if speed is None else ("speed", speed)
     if np.ndim(value) != 0:
         raise ValueError(
@@ -112,75 +110,55 @@ def resolve_speed(params: RotorParams, speed_ratio, speed, caller: str) -> Scala
         )
     check_positive(caller, name, value)
     value = jnp.asarray(value, dtype=jnp.float64)
-    return params.omega_bar * value if speed is None else value
+    return model.omega_bar * value if speed is None else value
 
 
-def resolve_initial_state(params: RotorParams, x0, contact: AbstractContact, caller: str) -> State:
-    """The initial state for `x0`: None (static deflection), "equilibrium" (the static
-    equilibrium with contact, `rotorjax.equilibrium_state`) or a finite state of shape
-    (4,)."""
-    if x0 is None:
-        state = static_state(params)
-        u = concrete_value(state)
-        if u is not None and not np.all(np.isfinite(u)):
-            raise ValueError(
-                f"{caller}: the default start, the static deflection of the linear support "
-                "K u = (0, -m g), is undefined: the stiffness matrix [[kxx, kxy], [kxy, kyy]] "
-                f"is singular (kxx={concrete_value(params.kxx)}, kyy={concrete_value(params.kyy)}, "
-                f"kxy={concrete_value(params.kxy)}); pass x0 (a state [ux, ux', uy, uy'] in "
-                "metres), or x0='equilibrium' where the stator holds the rotor"
-            )
-        return state
-    if isinstance(x0, str):
-        if x0 != "equilibrium":
-            raise ValueError(
-                f"{caller}: x0 must be None, 'equilibrium' or a state [ux, ux', uy, uy'], "
-                f"got {x0!r}"
-            )
-        return equilibrium_state(params, contact)
-    if np.shape(x0) != (4,):
-        raise ValueError(
-            f"{caller}: x0 must be a state [ux, ux', uy, uy'] of shape (4,), got shape "
-            f"{np.shape(x0)} (one state per call; for many states use rotorjax.sweep, "
-            "which takes one per member, or jax.vmap)"
-        )
-    if not isinstance(x0, jax.Array) and concrete_value(x0) is None:
-        raise TypeError(
-            f"{caller}: x0 must be a state [ux, ux', uy, uy'] of real numbers (m, primes "
-            f"d/dtau), got {x0!r}"
-        )
-    x0 = jnp.asarray(x0, dtype=jnp.float64)
-    check_finite(caller, "x0", x0)
-    return x0
-
-
-def resolve_model_state(model, x0, caller: str) -> State:
-    """The initial state of a rotor model other than the paper's (an `AbstractModel`, e.g.
-    an `FERotor`): None for its default start (`model.initial_state()`, the static
-    deflection), or a finite state of shape (`model.state_size`,)."""
-    size = model.state_size
+def resolve_start(model: AbstractModel, x0, contact: AbstractContact, caller: str):
+    """The initial state for `x0` of `model`, and whether it has one: None (the model's
+    default start, `initial_state`, the static deflection: refused where it is undefined,
+    `undefined_start_message`, or where the model refuses its reference frequency),
+    "equilibrium" (the static equilibrium with contact, `equilibrium_solve`; found False
+    where none was found, the state then zeros) or a finite state of shape
+    (`model.state_size`,). Returns (state, found)."""
+    size, text = model.state_size, model.state_text
     if x0 is None:
         state = model.initial_state()
-        if concrete_value(state) is not None and not np.all(np.isfinite(concrete_value(state))):
-            raise ValueError(
-                f"{caller}: the default start, the static deflection K q = f_g, is undefined: "
-                f"the stiffness matrix K is singular; pass x0 (a state (q, q') of shape ({size},))"
-            )
+        u = concrete_value(state)
+        if u is not None and not np.all(np.isfinite(u)):
+            raise ValueError(model.undefined_start_message(caller))
         # A K that the supports do not make positive definite has no stable static
         # deflection either (an indefinite K solves K q = f_g, to a point it falls from).
         model.check_reference_frequency(caller)
-        return state
+        return state, True
     if isinstance(x0, str):
-        raise ValueError(
-            f"{caller}: x0 must be None or a state (q, q') of shape ({size},) for a "
-            f"{type(model).__name__}, got {x0!r} (x0='equilibrium' is available for it in "
-            "simulate and sweep, not here)"
-        )
+        if x0 != "equilibrium":
+            raise ValueError(
+                f"{caller}: x0 must be None, 'equilibrium' or a state {text}, got {x0!r}"
+            )
+        state, found, _ = model.equilibrium_solve(contact)
+        return jnp.where(found, state, 0.0), found
     if np.shape(x0) != (size,):
         raise ValueError(
-            f"{caller}: x0 must be a state (q, q') of shape ({size},) (metres and radians, "
-            f"primes d/dtau), got shape {np.shape(x0)}"
+            f"{caller}: x0 must be a state {text} of shape ({size},), got shape "
+            f"{np.shape(x0)} (metres, primes d/dtau; one state per call; for many states "
+            "use rotorjax.sweep, which takes one per member, or jax.vmap)"
+        )
+    if not isinstance(x0, jax.Array) and concrete_value(x0) is None:
+        raise TypeError(
+            f"{caller}: x0 must be a state {text} of real numbers (m, primes d/dtau), got {x0!r}"
         )
     x0 = jnp.asarray(x0, dtype=jnp.float64)
     check_finite(caller, "x0", x0)
-    return x0
+    return x0, True
+
+
+def resolve_initial_state(model: AbstractModel, x0, contact: AbstractContact, caller: str):
+    """`resolve_start` for an analysis that needs a start: "equilibrium" where none is
+    found is a `RuntimeError` (as `rotorjax.equilibrium_state`)."""
+    state, found = resolve_start(model, x0, contact, caller)
+    if found is not True and not bool(found):
+        raise RuntimeError(
+            f"rotorjax.{caller}: no static equilibrium found (Newton's method on the static "
+            "force balance did not converge); pass x0 explicitly"
+        )
+    return state

@@ -21,11 +21,11 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._custom_types import Scalar, State
-from ._contact import AbstractContact
+from ._contact import AbstractContact, HardContact
 from ._interface import AbstractModel, Parameter
 from ._controls import PARAM_FIELDS, RATIOS
 from ._params import BOUNDS, RotorParams, concrete_value
-from ._statics import static_state
+from ._statics import equilibrium_solve, static_state
 
 # Cody-Waite split of pi/2 (fdlibm's pio2_1, pio2_2, pio2_3): k * _PIO2_1 is exact for
 # |k| < 2**20, so the reduction below is exact to double rounding for |x| < 1.6e6.
@@ -261,6 +261,37 @@ class RotorModel(AbstractModel):
             return self.with_parameters({varied: value * getattr(self.params, fixed)})
         return self.with_parameters({name: value})
 
+    def equilibrium_solve(self, contact: AbstractContact = HardContact()):
+        u, ok, residual = equilibrium_solve(self.params, contact)
+        zero = jnp.zeros_like(u[..., 0])
+        return jnp.stack([u[..., 0], zero, u[..., 1], zero], axis=-1), ok, residual
+
+    @property
+    def output_is_state(self) -> bool:
+        return True
+
+    @property
+    def damping_ratio(self) -> Scalar:
+        return self.params.zeta
+
+    @property
+    def state_text(self) -> str:
+        return "[ux, ux', uy, uy']"
+
+    def undefined_start_message(self, caller: str) -> str:
+        p = self.params
+        return (
+            f"{caller}: the default start, the static deflection of the linear support "
+            "K u = (0, -m g), is undefined: the stiffness matrix [[kxx, kxy], [kxy, kyy]] "
+            f"is singular (kxx={concrete_value(p.kxx)}, kyy={concrete_value(p.kyy)}, "
+            f"kxy={concrete_value(p.kxy)}); pass x0 (a state [ux, ux', uy, uy'] in "
+            "metres), or x0='equilibrium' where the stator holds the rotor"
+        )
+
+    def describe(self) -> dict:
+        # The parameter set alone: a store of the paper's rotor records its fields.
+        return {f: float(getattr(self.params, f)) for f in PARAM_FIELDS}
+
 
 # The SI unit of each RotorParams field, for messages.
 _UNITS = {
@@ -277,14 +308,22 @@ _UNITS = {
 }
 
 
-def as_model(params) -> AbstractModel:
-    """`params` as the model `integrate` takes: a model itself, or the paper's rotor
-    (`RotorModel`) for `RotorParams`."""
-    return params if isinstance(params, AbstractModel) else RotorModel(params)
+def as_model(params, caller: str = "rotorjax", name: str = "params") -> AbstractModel:
+    """`params` as a model: a model itself, or the paper's rotor (`RotorModel`) for
+    `RotorParams`; what every entry point does once with the input it was given.
+    `TypeError` naming `caller` and the argument `name` for anything else."""
+    if isinstance(params, AbstractModel):
+        return params
+    if isinstance(params, RotorParams):
+        return RotorModel(params)
+    raise TypeError(
+        f"{caller}: {name} must be RotorParams or an FERotor, got {type(params).__name__}"
+    )
 
 
 def each_member(params, shape: tuple[int, ...], quantity):
-    """`quantity(model)` of each member's model, shape `shape`: `params` is a model or
+    """`quantity(model)` of each member's model, shape `shape` (followed by the
+    quantity's own axes): `params` is a model or
     `RotorParams` batched along the leading `shape` axes of every leaf (a sweep's or a
     batched response's `params`), each member's model is `as_model` of its slice. Asks
     each member rather than the batch, since a model's quantity need not broadcast (an
@@ -292,7 +331,7 @@ def each_member(params, shape: tuple[int, ...], quantity):
     size = int(np.prod(shape, dtype=int))
     flat = jax.tree.map(lambda a: jnp.reshape(a, (size,) + jnp.shape(a)[len(shape) :]), params)
     values = jax.vmap(lambda member: quantity(as_model(member)))(flat)
-    return jnp.reshape(values, shape)
+    return jnp.reshape(values, shape + jnp.shape(values)[1:])
 
 
 def each_omega_bar(params, shape: tuple[int, ...]):

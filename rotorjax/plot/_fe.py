@@ -9,10 +9,15 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from .._model._fe._rotor import FERotor
+from .._model._rigid import as_model
 
 
 def _check_rotor(caller: str, rotor) -> None:
-    if not isinstance(rotor, FERotor):
+    try:
+        has_modes = as_model(rotor, caller, "rotor").has_modes
+    except TypeError:
+        has_modes = False
+    if not has_modes:
         raise TypeError(
             f"{caller}: rotor must be an FERotor (the figure draws its modes), got "
             f"{type(rotor).__name__}"

@@ -15,6 +15,7 @@ import numpy as np
 
 from .._model._gravity import gravity_forcing, gravity_threshold
 from .._model._params import RotorParams
+from .._model._rigid import as_model
 
 FREQUENCY_UNITS = ("order", "Hz", "cpm")
 SPEED_UNITS = ("ratio", "rad/s", "rpm")
@@ -378,12 +379,9 @@ def stator_centre(response):
     node, as (x, y) arrays of the waveform's length: the rub node's displacement minus the
     contact's (`contact_output`): an `FERotor`'s offset plus its flexible stator's motion.
     (0, 0) for the paper's rotor and where the response keeps no states."""
-    model, states = response.params, getattr(response, "states", None)
+    model, states = as_model(response.params), response.states
     zero = np.zeros(np.shape(response.waveform)[:-1])
-    observed = getattr(model, "probe_node", None)
-    if states is None or not hasattr(model, "contact_output"):
-        return zero, zero
-    if observed is not None and observed != model.rub_node:
+    if states is None or not model.observes_rub:
         return zero, zero
     centre = np.asarray(model.rub_output(states)) - np.asarray(model.contact_output(states))
     return centre[:, 0], centre[:, 2]
@@ -433,8 +431,7 @@ def _orbit_traces(result, delta, caller):
 
 def _fit_speed(fit) -> float | None:
     """The Fit's shaft speed (rad/s) where it records one (no keyphasor dots otherwise)."""
-    speed = getattr(fit, "speed", None)
-    return None if speed is None else float(speed)
+    return None if fit.speed is None else float(fit.speed)
 
 
 def gravity_figure(

@@ -874,6 +874,10 @@ class FERotor(AbstractModel):
             stator_cy=stator_cy,
         )
 
+    @property
+    def has_modes(self) -> bool:
+        return True
+
     def natural_frequencies(self, speed) -> np.ndarray:
         r"""The damped natural frequencies (rad/s) without contact at shaft speed `speed`
         (rad/s), ascending: $\operatorname{Im}\lambda > 0$ of the eigenvalues of
