@@ -136,7 +136,7 @@ def _run(args) -> int:
     rows = []
     for i in pick:
         s, q = flat[i]
-        p, _ = rotorjax._model._controls.apply_control(params, None, "kxx/kyy", q)
+        p = rotorjax._model._rigid.as_model(params).with_control("kxx/kyy", q).public
         rows.append([float(getattr(p, f)) for f in fields] + [s * float(p.omega_bar)])
     P = np.array(rows)
     x0 = np.asarray(

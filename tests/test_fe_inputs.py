@@ -226,6 +226,27 @@ def test_a_failed_fe_solve_names_the_fe_fields_not_the_two_dof_ones(linear_end):
     assert "m and delta must be > 0; kxx" not in response.reason
 
 
+def test_a_traced_negative_g_of_an_fe_rotor_fails_its_solve_naming_g(linear_end):
+    """Every named parameter's range (`FERotor.parameters`) is checked inside the solve: g
+    < 0 set past the constructor (which refuses it) fails as invalid inputs, naming g."""
+    import equinox as eqx
+
+    rotor = eqx.tree_at(lambda r: r.g, _rotor(delta=LINEAR), jnp.asarray(-1.0, dtype=jnp.float64))
+    with pytest.warns(RuntimeWarning, match="the solve failed"):
+        response = rj.simulate(
+            rotor,
+            speed=SPEED,
+            revolutions=1,
+            keep=1,
+            samples_per_revolution=1,
+            rtol=1e-11,
+            atol=1e-16,
+            adjoint=diffrax.ForwardMode(),
+        )
+    assert not bool(response.success)
+    assert "here g = -1.0" in response.reason, response.reason
+
+
 BAD_SCALARS = [
     (name, value)
     for name in ("delta", "kc", "mu", "g", "stator_offset")

@@ -61,7 +61,7 @@ from .._custom_types import (
 from .._layout import REVOLUTION_ATTRS, Layout, dims_for, layout_of, register, scalars
 from .._model._contact import AbstractContact, HardContact
 from .._model._dataset import AbstractSavable
-from .._model._interface import AbstractModel
+from .._model._interface import AbstractModel, Parameter
 from .._model._misc import check_int, resolve_speed, resolve_start
 from .._model._params import RotorParams, concrete_value
 from .._model._rigid import DIVERGENCE_CLEARANCES, as_model, each_member, each_omega_bar
@@ -96,9 +96,11 @@ def solve_reasons(result, codes: np.ndarray, culprits: str = "") -> list[str]:
     return words
 
 
-def _culprits(params: RotorParams, contact: AbstractContact, speed) -> str:
-    """The inputs of a result that are out of range, as ``"speed = 0"``; empty where they
-    cannot be read (traced) or are in range."""
+def _culprits(params, contact: AbstractContact, speed) -> str:
+    """The inputs of a result that are out of range, as ``"speed = 0"``: a value that is
+    not finite, a named parameter outside its range (`AbstractModel.parameters`), a speed
+    <= 0; empty where they cannot be read (traced) or are in range."""
+    model = as_model(params)
     values = {
         f.name: concrete_value(getattr(params, f.name))
         for f in dataclasses.fields(params)
@@ -107,13 +109,11 @@ def _culprits(params: RotorParams, contact: AbstractContact, speed) -> str:
     values["speed"] = concrete_value(speed)
     if any(v is None for v in values.values()):
         return ""
-    strict = {"m", "delta", "speed"}
+    ranges = {**model.parameters, "speed": Parameter("speed", 0.0, True)}
     bad = [
         f"{name} = {v.ravel()[0] if v.size == 1 else v}"
         for name, v in values.items()
-        if not np.all(np.isfinite(v))
-        or (name in strict and np.any(v <= 0))
-        or (name in ("kxx", "kyy", "c", "e", "kc", "mu") and np.any(v < 0))
+        if not np.all(np.isfinite(v)) or (name in ranges and not np.all(ranges[name].contains(v)))
     ]
     valid = concrete_value(contact.valid())
     if valid is not None and not np.all(valid):
@@ -124,22 +124,16 @@ def _culprits(params: RotorParams, contact: AbstractContact, speed) -> str:
 def invalid_inputs(
     params: RotorParams, contact: AbstractContact, speed, x0, rtol, atol
 ) -> BoolScalar:
-    """True where a (traced) input is out of the model's range: see the module docstring.
-    `speed` must be > 0, `rtol` in (0, 1), `atol` > 0, and they and `x0` finite."""
+    """True where a (traced) input is out of the model's range: a value that is not
+    finite, a named parameter outside its range (`AbstractModel.parameters`), `speed` <= 0,
+    `rtol` outside (0, 1), `atol` <= 0, or the contact law's own parameters out of range."""
+    model = as_model(params)
     fields = jax.tree_util.tree_leaves(params)
     finite = [jnp.all(jnp.isfinite(jnp.asarray(v))) for v in fields]
     finite += [jnp.all(jnp.isfinite(jnp.asarray(v))) for v in (speed, x0, rtol, atol)]
     bad = ~jnp.all(jnp.stack(finite))
-    # The fields a model has of these names (an FERotor: delta, kc, mu).
-    for name in ("m", "delta"):
-        bad = bad | (getattr(params, name, 1.0) <= 0)
-    for name in ("kxx", "kyy", "c", "e", "kc", "mu"):
-        bad = bad | (getattr(params, name, 0.0) < 0)
-    # A flexible stator's (an FERotor's; None where the stator is rigid).
-    for name in ("stator_mass", "stator_kx", "stator_ky", "stator_cx", "stator_cy"):
-        value = getattr(params, name, None)
-        if value is not None:
-            bad = bad | ((value < 0) if name in ("stator_cx", "stator_cy") else (value <= 0))
+    for name, parameter in model.parameters.items():
+        bad = bad | ~jnp.all(parameter.contains(model.parameter(name)))
     # A zero speed never reaches the end time; a zero rtol passes every step untested.
     bad = bad | jnp.any(jnp.asarray(speed) <= 0)
     bad = bad | jnp.any(jnp.asarray(rtol) <= 0) | jnp.any(jnp.asarray(rtol) >= 1)

@@ -11,6 +11,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._params import RotorParams, concrete_value
+from ._rigid import as_model
 
 
 def gravity_forcing(params: RotorParams, speed_ratio):
@@ -40,7 +41,9 @@ def gravity_threshold(params: RotorParams, ratio: float = 0.1):
     dominates at every speed); `TypeError` for `params` other than `RotorParams` (an
     `FERotor` has no one eccentricity to compare with).
     """
-    if not isinstance(params, RotorParams):
+    model = as_model(params, "gravity_threshold")
+    e = model.eccentricity
+    if e is None:
         raise TypeError(
             "gravity_threshold: params must be RotorParams, the two-DOF rotor whose imbalance "
             f"is one eccentricity e (m), got {type(params).__name__}; an FERotor's unbalance "
@@ -50,10 +53,11 @@ def gravity_threshold(params: RotorParams, ratio: float = 0.1):
     r = concrete_value(ratio)
     if r is not None and not (np.all(np.isfinite(r)) and np.all(r > 0)):
         raise ValueError(f"gravity_threshold: ratio must be finite and > 0, got {ratio}")
-    e, g = concrete_value(params.e), concrete_value(params.g)
-    if e is not None and g is not None and np.any((e == 0) & (g != 0)):
+    g = model.parameter("g")
+    e_value, g_value = concrete_value(e), concrete_value(g)
+    if e_value is not None and g_value is not None and np.any((e_value == 0) & (g_value != 0)):
         raise ValueError(
             "gravity_threshold: params.e must be > 0 m: with no imbalance, gravity "
             "dominates at every speed"
         )
-    return jnp.sqrt(jnp.abs(params.g) / (ratio * params.e)) / params.omega_bar
+    return jnp.sqrt(jnp.abs(g) / (ratio * e)) / model.omega_bar

@@ -59,6 +59,12 @@ class Parameter:
             return f"{'>' if self.strict else '>='} {self.low:g}"
         return f"in {'(' if self.strict else '['}{self.low:g}, {self.high:g}]"
 
+    def contains(self, values):
+        """Whether `values` lie in the range (traceable: a boolean array; NaN is outside)."""
+        v = jnp.asarray(values)
+        low_ok = v > self.low if self.strict else v >= self.low
+        return low_ok & (v <= self.high)
+
     def check(self, caller: str, values) -> np.ndarray | None:
         """Refuse (a `ParameterError` naming the parameter and its range) concrete `values`
         that are not finite or outside the range; traced values pass. Returns the concrete
@@ -71,7 +77,7 @@ class Parameter:
             unit = f" {self.unit}" if self.unit else ""
             raise ParameterError(
                 self.name,
-                f"{caller}: {self.name} must be finite and {self.range}{unit}, got {v}",
+                f"{caller}: {self.name!r} must be finite and {self.range}{unit}, got {v}",
             )
         return v
 
@@ -246,6 +252,13 @@ class AbstractModel(eqx.Module):
     def damping_ratio(self) -> Scalar | None:
         r"""The damping ratio $\zeta$ that names the model in a figure's title, or None
         where the model has no one (an `FERotor`'s damping is a matrix)."""
+        return None
+
+    @property
+    def eccentricity(self) -> Scalar | None:
+        r"""The imbalance as one eccentricity $\epsilon$ (m) of the whole rotor, the
+        amplitude of the forcing $\epsilon$ that gravity's $g/n^2$ is compared with
+        (`gravity_threshold`); None where the unbalance sits at nodes (an `FERotor`'s)."""
         return None
 
     @property

@@ -275,6 +275,10 @@ class RotorModel(AbstractModel):
         return self.params.zeta
 
     @property
+    def eccentricity(self) -> Scalar:
+        return self.params.e
+
+    @property
     def state_text(self) -> str:
         return "[ux, ux', uy, uy']"
 
