@@ -25,8 +25,7 @@ from .._model._contact import AbstractHardLaw, HardContact
 from .._model._dataset import AbstractSavable
 from .._model._misc import check_int, check_real, resolve_speed
 from .._model._params import RotorParams
-from .._model._rigid import RotorModel
-from .._model._statics import static_state
+from .._model._rigid import as_model
 from ._probes import (
     SPEED_TOLERANCE,
     check_probes,
@@ -446,10 +445,11 @@ def synthetic_orbit(
             f"{caller}: contact must be a hard law (HardContact(...), HertzContact(...)), got "
             f"{contact!r}"
         )
-    resolve_speed(params, speed_ratio, speed, caller=caller)
+    model = as_model(params, caller)
+    resolve_speed(model, speed_ratio, speed, caller=caller)
     transient = revolutions - keep
     response = simulate(
-        params,
+        model,
         speed_ratio,
         speed=speed,
         revolutions=revolutions,
@@ -464,7 +464,7 @@ def synthetic_orbit(
     tau = np.asarray(response.tau) - TWO_PI * transient
     ux, uy = np.asarray(response.ux), np.asarray(response.uy)
     rng = np.random.default_rng(seed)
-    sigma = noise * float(params.delta)
+    sigma = noise * float(model.clearance)
     x = ux + sigma * rng.standard_normal(ux.shape)
     y = uy + sigma * rng.standard_normal(uy.shape)
     return Orbit(tau / n, x, y, n)
@@ -529,20 +529,20 @@ def synthetic_probe_record(
     check_int(caller, "pulse_samples", pulse_samples, 1)
     if isinstance(noise, bool) or not (isinstance(noise, (int, float)) and noise >= 0):
         raise ValueError(f"{caller}: noise must be a fraction of delta >= 0, got {noise!r}")
-    n = float(resolve_speed(params, speed_ratio, speed, caller=caller))
+    model = as_model(params, caller).with_imbalance_phase(jnp.asarray(float(imbalance_phase)))
+    n = float(resolve_speed(model, speed_ratio, speed, caller=caller))
     transient = revolutions - keep
     tau0 = TWO_PI * (math.floor(transient) + start_fraction)
     count = int(keep * TWO_PI / n * rate)
     t_rec = tau0 / n + np.arange(count) / rate
     tau = n * t_rec
-    model = RotorModel(params, jnp.asarray(float(imbalance_phase)))
     # The plain PID control at the tight tolerances; the step budget covers every revolution.
     settings = Integration(
         HardContact(), default_solver(), rtol, atol, 4000, "pid", adjoint=_RECORD_ADJOINT
     )
     span = Span(0.0, float(tau[-1]), revolutions + 1)
     saveat = diffrax.SaveAt(ts=jnp.asarray(tau))
-    sol, code = integrate(model, settings, jnp.asarray(n), static_state(params), span, saveat)
+    sol, code = integrate(model, settings, jnp.asarray(n), model.initial_state(), span, saveat)
     if int(code) != 0:
         # Reported like every solve's failure: NaN data and a warning, not an exception.
         warnings.warn(
@@ -551,10 +551,10 @@ def synthetic_probe_record(
             RuntimeWarning,
             stacklevel=2,
         )
-    ys = np.asarray(sol.ys) if int(code) == 0 else np.full((tau.size, 4), np.nan)
+    ys = np.asarray(model.output(sol.ys)) if int(code) == 0 else np.full((tau.size, 4), np.nan)
     x, y = ys[:, 0] + float(probe_offset[0]), ys[:, 2] + float(probe_offset[1])
     rng = np.random.default_rng(seed)
-    sigma = noise * float(params.delta)
+    sigma = noise * float(model.clearance)
     columns = {"t": clock + t_rec - t_rec[0]}
     for name, s in zip(probes, xy_to_probes(probes, x, y)):
         columns[name] = (s + sigma * rng.standard_normal(s.shape)) / scale

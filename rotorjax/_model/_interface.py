@@ -18,7 +18,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .._custom_types import Scalar, State
+from .._custom_types import Float, Scalar, State
 from .._results import RESULTS, message
 from ._contact import AbstractContact, HardContact
 from ._params import ParameterError, concrete_value
@@ -260,6 +260,16 @@ class AbstractModel(eqx.Module):
         amplitude of the forcing $\epsilon$ that gravity's $g/n^2$ is compared with
         (`gravity_threshold`); None where the unbalance sits at nodes (an `FERotor`'s)."""
         return None
+
+    def with_imbalance_phase(self, imbalance_phase: Float | float = 0.0) -> "AbstractModel":
+        """This model with its imbalance in the direction `imbalance_phase` (rad) at
+        $\tau = 0$, the angle of a keyphasor pulse from the imbalance
+        (`synthetic_probe_record`). A model whose imbalance sits at nodes with phases of
+        their own refuses (`TypeError`)."""
+        raise TypeError(
+            f"a {type(self.public).__name__}'s imbalance has a phase at each of its nodes; "
+            "give them to its constructor"
+        )
 
     @property
     def has_modes(self) -> bool:

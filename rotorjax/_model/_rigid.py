@@ -20,7 +20,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._custom_types import Scalar, State
+from .._custom_types import Float, Scalar, State
 from ._contact import AbstractContact, HardContact
 from ._interface import AbstractModel, Parameter
 from ._controls import PARAM_FIELDS, RATIOS
@@ -226,7 +226,8 @@ class RotorModel(AbstractModel):
         # kxy (either sign) and g are fitted as increments over a scale, the rest in log space.
         kxx, kyy = concrete_value(self.params.kxx), concrete_value(self.params.kyy)
         kxy_scale = 1.0
-        if kxx is not None and kyy is not None and np.ndim(kxx) == 0:
+        # (Asked also of values out of range, whose solve reports them invalid.)
+        if kxx is not None and kyy is not None and np.ndim(kxx) == 0 and kxx * kyy > 0:
             kxy_scale = float(np.sqrt(kxx * kyy))
         out = {}
         for name in PARAM_FIELDS:
@@ -277,6 +278,9 @@ class RotorModel(AbstractModel):
     @property
     def eccentricity(self) -> Scalar:
         return self.params.e
+
+    def with_imbalance_phase(self, imbalance_phase: Float | float = 0.0) -> "RotorModel":
+        return dataclasses.replace(self, imbalance_phase=imbalance_phase)
 
     @property
     def state_text(self) -> str:

@@ -15,7 +15,7 @@ import numpy as np
 from .._analysis._orbit import Orbit
 from .._analysis._spectrum import full_spectrum, spectrum
 from .._integrate._solve import Response
-from .._model._rigid import as_model
+from .._model._rigid import as_model as _as_model
 from ._fe import campbell, mode_shape_figure
 from ._figures import (
     LABELS,
@@ -107,7 +107,7 @@ def response_figure(
     keyed = slice(None, None, response.samples_per_revolution)
     px = (np.asarray(response.poincare[:, 0]) - cx[keyed][: len(response.poincare)]) / delta
     py = (np.asarray(response.poincare[:, 2]) - cy[keyed][: len(response.poincare)]) / delta
-    ratio, zeta = float(response.speed_ratio), as_model(response.params).damping_ratio
+    ratio, zeta = float(response.speed_ratio), _as_model(response.params).damping_ratio
     zeta = "" if zeta is None else rf", $\zeta$ = {float(zeta):.4g}"
     title = rf"$n/\bar\omega_n$ = {ratio:.4g}{zeta}"
     panels = _Panels(coordinate, max_order, full, classification, title, circle=1.0, unit="δ")
