@@ -32,7 +32,6 @@ import numpy as np
 from jaxtyping import Array, Complex, Float
 
 from .._custom_types import BoolScalar, IntScalar, Scalar, State
-from .._deprecate import renamed
 from .._integrate._diffeqsolve import Span, integrate
 from .._integrate._settings import Integration, integration
 from .._integrate._solve import TWO_PI, flow_map, simulate
@@ -190,8 +189,7 @@ class PeriodicOrbit(AbstractCodedResult, AbstractSavable):
       `multipliers` are NaN.
     - `num_newton_steps`: Newton iterations taken.
     - `contact`: the contact law the orbit is a solution for (`periodic_orbit`'s
-      `contact`); `HardContact()`, the paper's, for an orbit read from a file written
-      before orbits recorded their law.
+      `contact`).
     """
 
     params: RotorParams
@@ -448,7 +446,6 @@ def settled_state(
     return jnp.asarray(points[-1])
 
 
-@renamed(guess="x0", tol="newton_tol")
 def periodic_orbit(
     params: RotorParams | AbstractModel,
     speed_ratio=None,
