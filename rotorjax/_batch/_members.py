@@ -556,14 +556,16 @@ def refuse_traced(caller: str, params, values) -> None:
 
 def shared_leaves(members):
     """`(varying, shared)`: a batch of members split into the leaves that differ between
-    members (leading member axis kept) and those every member has alike (the member axis
-    dropped), so that a chunk vmaps over the first only (`eqx.combine` joins them). A
+    members (leading member axis kept) and the arrays every member has alike (the member
+    axis dropped), so that a chunk vmaps over the first only (`eqx.combine` joins them). A
     model's matrices, equal in every member of a sweep of its speed or a parameter, are
-    then one matrix in the batch, not one per member; a batch of one member stays whole."""
+    then one matrix in the batch, not one per member. Scalar leaves stay per member (a
+    shared scalar saves nothing, and the paper's rotor's members, all scalars, compile as
+    one batched kernel); a batch of one member stays whole."""
 
     def varies(a):
         a = np.asarray(a)
-        return a.ndim == 0 or a.shape[0] < 2 or not bool(np.all(a == a[:1]))
+        return a.ndim < 2 or a.shape[0] < 2 or not bool(np.all(a == a[:1]))
 
     varying, shared = eqx.partition(members, jax.tree.map(varies, members))
     return varying, jax.tree.map(lambda a: np.asarray(a)[0], shared)

@@ -197,11 +197,14 @@ class RotorModel(AbstractModel):
     disc."""
 
     params: RotorParams
-    imbalance_phase: Scalar = 0.0
+    # None: the paper's 0, as a constant (no leaf, so a batch of members adds nothing to
+    # tau and compiles the forcing as the paper's).
+    imbalance_phase: Scalar | None = None
     state_size = 4
 
     def vector_field(self, contact, speed, fast_forcing=False) -> VectorField:
-        return VectorField(self.params, contact, speed, self.imbalance_phase, fast_forcing)
+        phase = 0.0 if self.imbalance_phase is None else self.imbalance_phase
+        return VectorField(self.params, contact, speed, phase, fast_forcing)
 
     def initial_state(self) -> State:
         return static_state(self.params)
