@@ -3,8 +3,11 @@
 A model (`AbstractModel`) supplies its vector field in $\tau = n t$ for a contact law and a
 speed, its state size, default start and equilibrium, the divergence bound, its outputs at
 any node, the reference frequency of `speed_ratio`, its named scalar parameters with their
-valid ranges (`parameters`: what `sweep` varies and `identify` fits) and its file layout.
-`RotorModel` (the paper's rotor, `rotorjax._model._rigid`) and `FERotor`
+valid ranges (`parameters`: what `sweep` varies and `identify` fits) and its file layout;
+and it answers what an analysis would otherwise learn from its type: its clearance, whether
+its output is its whole state (`output_is_state`), its nodes, its damping ratio and
+eccentricity where it has one, whether it has a modal analysis, how a refusal writes its
+state, and what a sweep store records of it (`describe`). `RotorModel` (the paper's rotor, `rotorjax._model._rigid`) and `FERotor`
 (`rotorjax._model._fe`) implement it; the analyses never ask which one they hold.
 """
 

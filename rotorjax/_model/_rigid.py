@@ -333,10 +333,10 @@ def as_model(params, caller: str = "rotorjax", name: str = "params") -> Abstract
 
 
 def each_member(params, shape: tuple[int, ...], quantity):
-    """`quantity(model)` of each member's model, shape `shape` (followed by the
-    quantity's own axes): `params` is a model or
-    `RotorParams` batched along the leading `shape` axes of every leaf (a sweep's or a
-    batched response's `params`), each member's model is `as_model` of its slice. Asks
+    """`quantity(model)` of each member's model, shape `shape` followed by the quantity's
+    own axes: `params` is a model or `RotorParams` batched along the leading `shape` axes
+    of every leaf (a sweep's or a batched response's `params`), each member's model is
+    `as_model` of its slice. Asks
     each member rather than the batch, since a model's quantity need not broadcast (an
     `FERotor`'s `omega_bar` is an eigenvalue of its matrices)."""
     size = int(np.prod(shape, dtype=int))
