@@ -10,6 +10,7 @@ import pytest
 import rotorjax as rj
 from rotorjax import presets
 from rotorjax._identify import _estimate, _shooting, _verdict
+from rotorjax._model._rigid import as_model
 from rotorjax._results import RESULTS
 from rotorjax._integrate._solve import default_solver
 
@@ -29,7 +30,7 @@ def _problem(params, orbit, windows=3, per_window=16):
     mask = np.ones(index.shape)
     mask[:-1, -1] = 0.0
     return _shooting.ShootingProblem(
-        guess=params,
+        guess=as_model(params),
         speed=orbit.speed,
         taus=jnp.asarray(tau[index]),
         data=jnp.asarray(data),
@@ -214,18 +215,19 @@ def test_equation_error_estimate_against_the_true_values(chaotic):
     """The closed-form weak-form estimate from the hard-law record lands near the values
     that generated it; fitting only one of kc, mu uses the other's known value."""
     params, orbit = chaotic
-    both = _estimate.equation_error_estimate(orbit, params, ("kc", "mu"))
+    model = as_model(params)
+    both = _estimate.equation_error_estimate(orbit, model, ("kc", "mu"))
     assert both["kc"] == pytest.approx(float(params.kc), rel=0.01)
     assert both["mu"] == pytest.approx(float(params.mu), rel=0.01)
-    kc_only = _estimate.equation_error_estimate(orbit, params, ("kc", "c"))
+    kc_only = _estimate.equation_error_estimate(orbit, model, ("kc", "c"))
     assert set(kc_only) == {"kc"}
     assert kc_only["kc"] == pytest.approx(float(params.kc), rel=0.01)
-    mu_only = _estimate.equation_error_estimate(orbit, params, ("mu",))
+    mu_only = _estimate.equation_error_estimate(orbit, model, ("mu",))
     assert mu_only["mu"] == pytest.approx(float(params.mu), rel=0.01)
     # A record that never touches the stator says nothing about the contact.
     free = rj.synthetic_orbit(params, 0.5, revolutions=54, keep=4, samples_per_revolution=32)
     assert np.max(np.hypot(free.x, free.y)) < float(params.delta)
-    assert _estimate.equation_error_estimate(free, params, ("kc", "mu")) == {}
+    assert _estimate.equation_error_estimate(free, model, ("kc", "mu")) == {}
 
 
 def test_identify_rejects_bad_start(ps1):

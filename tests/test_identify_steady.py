@@ -20,6 +20,7 @@ import rotorjax as rj
 from rotorjax import presets
 from rotorjax._identify import _steady, _verdict
 from rotorjax._integrate._solve import default_solver
+from rotorjax._model._rigid import as_model
 
 import _oracle
 
@@ -90,7 +91,7 @@ def test_steady_jacobian_is_the_implicit_function_theorem(ps1_record):
     fit = ("kc", "mu", "imbalance_phase")
     problem, index, data, z0 = _steady.steady_problem(
         ps1_record,
-        PS1,
+        as_model(PS1),
         fit,
         2,
         rtol=1e-12,

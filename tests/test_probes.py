@@ -333,15 +333,17 @@ def test_free_flight_test_against_the_integrator(sym1_records, tmp_path):
     angles 45 degrees off it fails it."""
     from rotorjax._identify._free_flight import free_flight_verdict
     from rotorjax._identify._verdict import noise_level
+    from rotorjax._model._rigid import as_model
 
     params, exact, noisy = sym1_records
     delta = float(params.delta)
-    verdict = free_flight_verdict(exact, params, 0.0, (0.0, 0.0), noise_level(exact, delta))
+    model = as_model(params)
+    verdict = free_flight_verdict(exact, model, 0.0, (0.0, 0.0), noise_level(exact, delta))
     assert verdict["arcs"] >= 4 and verdict["rms"] < 1e-9
-    right = free_flight_verdict(noisy, params, 0.0, (0.0, 0.0), noise_level(noisy, delta))
+    right = free_flight_verdict(noisy, model, 0.0, (0.0, 0.0), noise_level(noisy, delta))
     assert right["ratio"] < right["threshold"]
     misread = _read_at(noisy, (45.0, 135.0), tmp_path / "orbit.csv")
-    wrong = free_flight_verdict(misread, params, 0.0, (0.0, 0.0), noise_level(misread, delta))
+    wrong = free_flight_verdict(misread, model, 0.0, (0.0, 0.0), noise_level(misread, delta))
     assert wrong["ratio"] > wrong["threshold"]
 
 

@@ -108,7 +108,10 @@ VOCABULARY = {
     "node": Arg(
         "a node of an FE rotor, in [0, nodes - 1]",
         "int",
-        others={"identify": (None, "the node of the record; None: the rub node")},
+        others={
+            "identify": (None, "the node of the record; None: the rub node"),
+            "FERotor.observed_at": (None, "None: the rub node"),
+        },
     ),
     "rotor": Arg(
         "a rotor model: a `ross.Rotor` or a ROSS rotor file's path (from_ross), an `FERotor` "
@@ -199,7 +202,10 @@ VOCABULARY = {
     ),
     "radius": Arg("the journal radius R at the contact (m)", "float", 0.01),
     "imbalance_phase": Arg(
-        "the imbalance force's direction at the keyphasor pulse (rad)", "Float | float", 0.0
+        "the imbalance force's direction at the keyphasor pulse (rad)",
+        "Float | float",
+        0.0,
+        others={"AbstractModel.with_imbalance_phase": (REQUIRED, "the turn a model is given")},
     ),
     "fast_forcing": Arg(
         "evaluate the forcing's sin, cos with one shared range reduction", "bool", False

@@ -53,9 +53,10 @@ from .._deprecate import renamed
 from .._integrate._solve import default_solver
 from .._model._contact import AbstractContact, AbstractHardLaw, SmoothContact
 from .._model._fe._rotor import FERotor
+from .._model._interface import AbstractModel
 from .._model._misc import check_int, check_real, resolve_max_steps
 from .._model._params import RotorParams
-from .._model._rigid import as_model
+from .._model._rigid import checked_model
 from .._results import RESULTS
 from ._estimate import contact_exponent, equation_error_estimate
 from ._fit import Fit
@@ -65,8 +66,8 @@ from ._profiles import interval_from_profile
 from ._record import check_record, period_note
 from ._run import Outcome, Run
 from ._shooting import MultipleShooting, shooting_problem, shooting_windows
-from ._steady import PERIOD_LONGEST, record_period
-from ._unknowns import NUISANCE, check_fit, is_log, unknown_labels
+from ._steady import PERIOD_LONGEST, observes_state, record_period
+from ._unknowns import NUISANCE, check_fit, clearance, is_log, unknown_labels
 from ._verdict import (
     SIGNIFICANCE,
     consistent,
@@ -210,7 +211,7 @@ def identify(
     """
     start_time = time.perf_counter()
     _refuse_traced((orbit, guess, imbalance_phase, probe_offset, bounds))
-    guess = _observed(guess, node)
+    model = _observed(checked_model("identify", "guess", guess), node)
     run = Run(
         contact=contact,
         bounds=bounds,
@@ -233,15 +234,15 @@ def identify(
         method=method,
         progress=progress,
     )
-    fit, run = _validated(orbit, guess, fit, run)
-    noise, period = _noise_and_period(orbit, guess, run)
-    run = dataclasses.replace(run, estimate=_estimate(orbit, guess, fit, run))
+    fit, run = _validated(orbit, model, fit, run)
+    noise, period = _noise_and_period(orbit, model, run)
+    run = dataclasses.replace(run, estimate=_estimate(orbit, model, fit, run))
     with tqdm(desc="identify", unit="step", disable=not progress, leave=False) as bar:
-        steady, shooting, skipped = _fit_methods(orbit, guess, fit, period, noise, run, bar)
-    outcome, note = choose(steady, shooting, orbit, guess, fit, period, run)
+        steady, shooting, skipped = _fit_methods(orbit, model, fit, period, noise, run, bar)
+    outcome, note = choose(steady, shooting, orbit, model, fit, period, run)
     note = "; ".join(n for n in (note, skipped) if n)
     outcome = _with_profiles(outcome, orbit, noise)
-    return _finish(orbit, guess, fit, outcome, noise, note, time.perf_counter() - start_time)
+    return _finish(orbit, model, fit, outcome, noise, note, time.perf_counter() - start_time)
 
 
 def multiple_shooting(
@@ -295,18 +296,20 @@ def multiple_shooting(
         method="shooting",
         progress=False,
     )
-    fit, run = _validated(orbit, guess, fit, run)
-    problem, z0, _, _, window_revs = shooting_problem(orbit, guess, fit, run)
+    model = checked_model("identify", "guess", guess)
+    fit, run = _validated(orbit, model, fit, run)
+    problem, z0, _, _, window_revs = shooting_problem(orbit, model, fit, run)
     labels = unknown_labels(fit)
     x0 = jnp.concatenate([jnp.zeros(len(labels)), jnp.asarray(z0).ravel()])
     return MultipleShooting(problem, x0, contact, labels, float(window_revs))
 
 
-def _validated(orbit, guess, fit, run: Run) -> tuple[tuple[str, ...], Run]:
-    """The checked arguments of `identify`: the fit names, and `run` with its solver,
-    step budget, bounds and nuisances resolved. Bad arguments raise before any work."""
-    fit = _check_arguments(orbit, guess, fit, run)
-    check_record(orbit, float(guess.delta))
+def _validated(orbit, model: AbstractModel, fit, run: Run) -> tuple[tuple[str, ...], Run]:
+    """The checked arguments of `identify` (`model`: the guess as a model, observed at the
+    record's node): the fit names, and `run` with its solver, step budget, bounds and
+    nuisances resolved. Bad arguments raise before any work."""
+    fit = _check_arguments(orbit, model, fit, run)
+    check_record(orbit, float(clearance(model)))
     method = run.method
     if not isinstance(method, str) or method not in METHODS:
         raise ValueError(f"identify: method must be one of {METHODS}, got {method!r}")
@@ -315,29 +318,24 @@ def _validated(orbit, guess, fit, run: Run) -> tuple[tuple[str, ...], Run]:
             "identify: method='periodic' uses Levenberg-Marquardt; optimizer "
             "is for method='shooting'"
         )
-    run = _check_search(fit, run, as_model(guess).default_max_steps(orbit.speed))
+    run = _check_search(fit, model, run, model.default_max_steps(orbit.speed))
     if method != "periodic":
         shooting_windows(orbit, run.window_revolutions)
     return fit, run
 
 
-def _check_arguments(orbit, guess, fit, run: Run) -> tuple[str, ...]:
-    """The checked record, guess, law, fit names, stage widths, windows and optimiser."""
+def _check_arguments(orbit, model: AbstractModel, fit, run: Run) -> tuple[str, ...]:
+    """The checked record, law, fit names, stage widths, windows and optimiser."""
     if not isinstance(orbit, Orbit):
         raise TypeError(f"identify: orbit must be a rotorjax.Orbit, got {type(orbit).__name__}")
-    if not isinstance(guess, (RotorParams, FERotor)):
-        raise TypeError(
-            f"identify: guess must be RotorParams or an FERotor, got {type(guess).__name__}"
-        )
     contact, anneal = run.contact, run.anneal
     if not isinstance(contact, (SmoothContact, AbstractHardLaw)):
         raise TypeError(
             "identify: contact must be a contact law (SmoothContact(width, law), or a hard "
             f"law: HardContact(...), HertzContact(...)), got {contact!r}"
         )
-    fit = check_fit(fit, guess, contact)
-    if isinstance(guess, FERotor):
-        _check_fe_fit(fit, run)
+    fit = check_fit(fit, model, contact)
+    _check_model_fit(model, run)
     if isinstance(anneal, (str, bytes)) or not isinstance(anneal, Sequence):
         raise TypeError(f"identify: anneal must be a sequence of widths in (0, 1), got {anneal!r}")
     for w in anneal:
@@ -370,36 +368,32 @@ def _refuse_traced(inputs) -> None:
         )
 
 
-def _observed(guess, node):
-    """The guess observed at the record's `node`: an `FERotor` at `node` (None: its rub
-    node); `RotorParams`, which has one node, as it is (`node` must be None)."""
-    if not isinstance(guess, (RotorParams, FERotor)):
-        raise TypeError(
-            f"identify: guess must be RotorParams or an FERotor, got {type(guess).__name__}"
+def _observed(model: AbstractModel, node) -> AbstractModel:
+    """The guess observed at the record's `node` (`observed_at`; None: its rub node); a
+    model of one node (the two-DOF rotor's disc) takes `node=None` only."""
+    if node is not None and model.nodes == 1:
+        raise ValueError(
+            "identify: node is for an FERotor guess (the node its record was taken at); "
+            f"{type(model.public).__name__} has one node, the disc, whose record the orbit "
+            f"is: give node=None, got node={node!r}"
         )
-    if not isinstance(guess, FERotor):
-        if node is not None:
-            raise ValueError(
-                "identify: node is for an FERotor guess (the node its record was taken at); "
-                "RotorParams has one node, the disc, whose record the orbit is: give "
-                f"node=None, got node={node!r}"
-            )
-        return guess
-    return guess.observed_at(guess.rub_node if node is None else node)
+    return model.observed_at(node)
 
 
-def _check_fe_fit(fit, run: Run) -> None:
-    """What an `FERotor` supports (`identify`'s `node`; its fields are checked by
-    `check_fit`): both methods by Levenberg-Marquardt, its own imbalance phases."""
-    if run.optimizer is not None:
+def _check_model_fit(model: AbstractModel, run: Run) -> None:
+    """What the model supports: an optax optimizer where the record gives its whole state
+    (multiple shooting's window states from the data, `observes_state`), an imbalance
+    phase where it is a nuisance of the model (`AbstractModel.nuisances`)."""
+    kind = type(model.public).__name__
+    if run.optimizer is not None and not observes_state(model):
         raise ValueError(
-            "identify: an FERotor is fitted by Levenberg-Marquardt (optimizer=None): an optax "
-            "optimizer on its window states is not supported; got "
-            f"optimizer={run.optimizer!r}"
+            f"identify: an {kind} is fitted by Levenberg-Marquardt (optimizer=None): an optax "
+            "optimizer on its window states, which its record does not give, is not "
+            f"supported; got optimizer={run.optimizer!r}"
         )
-    if run.phase0 != 0:
+    if "imbalance_phase" not in model.nuisances and run.phase0 != 0:
         raise ValueError(
-            "identify: for an FERotor the imbalance phases are its own (FERotor(imbalance=)); "
+            f"identify: for an {kind} the imbalance phases are its own ({kind}(imbalance=)); "
             f"imbalance_phase must be 0, got {run.phase0!r}"
         )
 
@@ -419,7 +413,7 @@ def _check_integration(run: Run) -> None:
         )
 
 
-def _check_search(fit, run: Run, default_max_steps: int) -> Run:
+def _check_search(fit, model: AbstractModel, run: Run, default_max_steps: int) -> Run:
     """`run` with the global search's checked arguments and the nuisances' given values,
     the solver and step budget resolved (`default_max_steps`, the guess's at the record's
     speed, where `run.max_steps` is None)."""
@@ -442,7 +436,7 @@ def _check_search(fit, run: Run, default_max_steps: int) -> Run:
             raise ValueError(
                 f"identify: bounds of {name} must be finite with low < high, got {pair}"
             )
-        if is_log(name) and not lo > 0:
+        if is_log(name, model) and not lo > 0:
             raise ValueError(f"identify: bounds of {name} must be > 0 (log space), got {pair}")
         bounds[name] = (lo, hi)
     return dataclasses.replace(
@@ -457,10 +451,10 @@ def _check_search(fit, run: Run, default_max_steps: int) -> Run:
     )
 
 
-def _noise_and_period(orbit, guess, run: Run) -> tuple[float, int]:
+def _noise_and_period(orbit, model: AbstractModel, run: Run) -> tuple[float, int]:
     """The record's noise (delta) and period (revolutions; 0 when it does not repeat or
     is to be shot); `method="periodic"` on a record that does not repeat raises."""
-    delta = float(guess.delta)
+    delta = float(clearance(model))
     noise = noise_level(orbit, delta)
     period = record_period(orbit, delta, noise) if run.method != "shooting" else 0
     if run.method == "periodic" and not period:
@@ -473,13 +467,14 @@ def _noise_and_period(orbit, guess, run: Run) -> tuple[float, int]:
     return noise, period
 
 
-def _estimate(orbit, guess, fit, run: Run) -> dict:
-    """The equation-error estimate the search starts from (`{}` for `search="guess"`)."""
-    if run.search not in ("global", "equation_error") or isinstance(guess, FERotor):
-        return {}  # an FERotor: the estimate is of the two-DOF rotor's equations
+def _estimate(orbit, model: AbstractModel, fit, run: Run) -> dict:
+    """The equation-error estimate the search starts from (`{}` for `search="guess"` and
+    for a model that has none, `has_equation_error_estimate`)."""
+    if run.search not in ("global", "equation_error"):
+        return {}
     return equation_error_estimate(
         orbit,
-        guess,
+        model,
         fit,
         exponent=contact_exponent(run.contact),
         imbalance_phase=run.phase0,
@@ -487,7 +482,7 @@ def _estimate(orbit, guess, fit, run: Run) -> dict:
     )
 
 
-def _fit_methods(orbit, guess, fit, period, noise, run: Run, bar):
+def _fit_methods(orbit, model: AbstractModel, fit, period, noise, run: Run, bar):
     """The periodic fit (a periodic record, Levenberg-Marquardt), widened once when
     inconsistent with the noise; then multiple shooting where asked for or needed. Under
     `"auto"`, a periodic fit inconsistent with the noise whose rotor cannot follow the
@@ -499,14 +494,14 @@ def _fit_methods(orbit, guess, fit, period, noise, run: Run, bar):
     steady = shooting = None
     auto = run.method == "auto"
     if period and run.optimizer is None:
-        steady = fit_periodic(orbit, guess, fit, period, run)
+        steady = fit_periodic(orbit, model, fit, period, run)
         if auto and all(name in CONTACT_FIELDS or name.startswith("contact.") for name in fit):
             widened = "the widened search and " if run.search == "global" else ""
             note = _free_flight_note(steady, orbit, noise, widened + "multiple shooting")
             if note:
                 return steady, None, note
         if not consistent(steady, orbit, noise) and run.search == "global":
-            steady = better(steady, fit_periodic(orbit, guess, fit, period, run, wide=True))
+            steady = better(steady, fit_periodic(orbit, model, fit, period, run, wide=True))
         if auto:
             note = _free_flight_note(steady, orbit, noise, "multiple shooting")
             if note:
@@ -514,7 +509,7 @@ def _fit_methods(orbit, guess, fit, period, noise, run: Run, bar):
     if run.method == "shooting" or (
         auto and (steady is None or not consistent(steady, orbit, noise))
     ):
-        shooting = fit_shooting(orbit, guess, fit, run)
+        shooting = fit_shooting(orbit, model, fit, run)
     return steady, shooting, ""
 
 
@@ -612,9 +607,11 @@ def _problems(outcome: Outcome, fit, stderr, intervals, verdict, noise, delta) -
     return problems
 
 
-def _finish(orbit, guess, fit, outcome: Outcome, noise, note, wall_time) -> Fit:
+def _finish(orbit, model: AbstractModel, fit, outcome: Outcome, noise, note, wall_time) -> Fit:
     """The verdict and the `Fit`: standard errors, correlation, intervals, the misfit
-    test (`_verdict`), the plausibility checks, the information criteria."""
+    test (`_verdict`), the plausibility checks, the information criteria; its `params` and
+    `start` what the user passed (`public`)."""
+    delta = float(clearance(model))
     labels = unknown_labels(fit)
     stderr, correlation = _standard_errors(fit, labels, outcome.covariance)
     verdict = misfit_verdict(outcome, orbit, noise)
@@ -623,14 +620,14 @@ def _finish(orbit, guess, fit, outcome: Outcome, noise, note, wall_time) -> Fit:
         for name in fit
         if name not in NUISANCE and name in outcome.profiles
     }
-    found = _problems(outcome, fit, stderr, intervals, verdict, noise, float(guess.delta))
+    found = _problems(outcome, fit, stderr, intervals, verdict, noise, delta)
     problems = [text for _, text in found]
     first = found[0][0] if found else RESULTS.successful
     message = outcome.message + (f"; {note}" if note else "")
     values = np.array(outcome.value_history).reshape(-1, len(labels))
     return Fit(
-        params=outcome.params,
-        start=outcome.start,
+        params=outcome.params.public,
+        start=outcome.start.public,
         stderr=stderr,
         covariance=jnp.asarray(outcome.covariance),
         correlation=jnp.asarray(correlation),
@@ -653,9 +650,7 @@ def _finish(orbit, guess, fit, outcome: Outcome, noise, note, wall_time) -> Fit:
         misfit_threshold=verdict["threshold"],
         intervals={k: tuple(v) for k, v in intervals.items()},
         profiles=outcome.profiles,
-        **information_criteria(
-            outcome.rss, outcome.n_residuals, outcome.unknowns, float(guess.delta)
-        ),
+        **information_criteria(outcome.rss, outcome.n_residuals, outcome.unknowns, delta),
         fit=fit,
         labels=labels,
         reason="; ".join(problems + ([note] if note else [])) if problems else message,

@@ -32,12 +32,9 @@ A law whose fit is inconsistent with the noise (`Fit.misfit_ratio` above
 `best` is None and the reason says so.
 """
 
-import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 
-import equinox as eqx
-import jax.numpy as jnp
 import numpy as np
 
 from .._analysis._orbit import Orbit
@@ -49,11 +46,14 @@ from .._model._contact import (
     law_parameters,
 )
 from .._model._fe._rotor import FERotor
+from .._model._interface import AbstractModel
 from .._model._params import RotorParams
+from .._model._rigid import as_model, checked_model
 from .._results import AbstractResult
 from ._api import identify
 from ._fit import Fit
 from ._steady import record_period
+from ._unknowns import clearance
 from ._verdict import noise_level
 
 # The penetration (in delta) at which a fallback start matches the guess's linear force.
@@ -166,45 +166,30 @@ def _consistent(fit: Fit) -> bool:
     return math.isfinite(ratio) and ratio <= threshold
 
 
-def _replaced(model, **values):
-    """`model` (`RotorParams` or an `FERotor`) with the scalar fields `values` replaced."""
-    names = tuple(values)
-    return eqx.tree_at(
-        lambda m: tuple(getattr(m, f) for f in names),
-        model,
-        tuple(jnp.asarray(values[f], dtype=jnp.float64) for f in names),
-    )
-
-
-def _start(guess, law: AbstractHardLaw):
+def _start(guess: AbstractModel, law: AbstractHardLaw) -> AbstractModel:
     """The guess with kc carried to the law's units (the fallback start)."""
     exponent = float(getattr(law, "exponent", 1.0))
-    penetration = MATCH_PENETRATION * float(guess.delta)
-    return _replaced(guess, kc=guess.kc * penetration ** (1.0 - exponent))
+    penetration = MATCH_PENETRATION * float(clearance(guess))
+    return guess.with_parameters({"kc": guess.parameter("kc") * penetration ** (1.0 - exponent)})
 
 
 def _matched(other: Fit, other_law: AbstractHardLaw, law: AbstractHardLaw, guess):
     """A start for `law` from another law's fit: kc giving the same force at the rms
     penetration of that fit's orbit (or 0.1 delta without contact), mu and the other
-    fitted fields as that fit found them. For an `FERotor` fitted at another node than
-    its rub node the fitted orbit is not the rub node's: 0.1 delta then."""
-    params = other.params
-    delta = float(params.delta)
-    at_rub = not isinstance(params, FERotor) or params.probe_node in (None, params.rub_node)
+    fitted fields as that fit found them. For a model fitted at another node than its rub
+    node (`observes_rub`) the fitted orbit is not the rub node's: 0.1 delta then."""
+    fitted = as_model(other.params)
+    delta = float(clearance(fitted))
     model = np.asarray(other.model) - np.asarray(other.probe_offset)
-    if isinstance(params, FERotor):
-        model = model - np.asarray(params.stator_offset)
-    depth = np.hypot(model[:, 0], model[:, 1]) - delta if at_rub else np.zeros(0)
+    model = model - np.asarray(fitted.stator_centre, dtype=np.float64)
+    depth = np.hypot(model[:, 0], model[:, 1]) - delta if fitted.observes_rub else np.zeros(0)
     depth = depth[np.isfinite(depth) & (depth > 0)]
     d = float(np.sqrt(np.mean(depth**2))) if depth.size else MATCH_PENETRATION * delta
     e_other = float(getattr(other_law, "exponent", 1.0))
     e_law = float(getattr(law, "exponent", 1.0))
-    kc = float(params.kc) * d ** (e_other - e_law)
-    values = {f: getattr(params, f) for f in other.fit if f in _ROTOR_FIELDS and f != "kc"}
-    return _replaced(guess, **values, kc=kc)
-
-
-_ROTOR_FIELDS = tuple(f.name for f in dataclasses.fields(RotorParams))
+    kc = float(fitted.parameter("kc")) * d ** (e_other - e_law)
+    values = {f: fitted.parameter(f) for f in other.fit if f in fitted.parameters and f != "kc"}
+    return guess.with_parameters({**values, "kc": kc})
 
 
 def _loss(fit: Fit) -> float:
@@ -263,12 +248,13 @@ def compare_contact_laws(
             "compare_contact_laws: every law starts from its own estimate and from the "
             "other laws' fitted orbits; search (start) is not an argument here"
         )
+    model = checked_model("compare_contact_laws", "guess", guess)
     if isinstance(fit, str):
         fit = tuple(s.strip() for s in fit.split(",") if s.strip())
     kwargs = {"progress": False, **identify_kwargs}
     method = kwargs.pop("method", "auto")
     if method == "auto" and isinstance(orbit, Orbit):
-        delta = float(guess.delta)
+        delta = float(clearance(model))
         method = (
             "periodic" if record_period(orbit, delta, noise_level(orbit, delta)) else "shooting"
         )
@@ -284,7 +270,7 @@ def compare_contact_laws(
     fits = {
         name: identify(
             orbit,
-            _start(guess, law),
+            _start(model, law),
             names,
             contact=contact,
             search=own_search,
@@ -298,7 +284,7 @@ def compare_contact_laws(
         for other, (other_law, _, _) in setups.items():
             if other == name or not math.isfinite(_loss(first[other])):
                 continue
-            start = _matched(first[other], other_law, law, guess)
+            start = _matched(first[other], other_law, law, model)
             candidate = identify(
                 orbit, start, names, contact=contact, search="guess", method=method, **kwargs
             )

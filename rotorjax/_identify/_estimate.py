@@ -17,7 +17,7 @@ import numpy as np
 
 from .._analysis._orbit import Orbit
 from .._model._contact import AbstractContact, SmoothContact
-from .._model._params import RotorParams
+from .._model._interface import AbstractModel
 from ._unknowns import NUISANCE
 
 # The equation-error estimate takes the nuisances from the bumps whose radius stays below
@@ -56,16 +56,17 @@ def upsample(tau: np.ndarray, u: np.ndarray, factor: int) -> tuple[np.ndarray, n
 class _WeakForm:
     r"""The weak form of Eqs. (12)-(13) over one record: a bump $\psi$ of `half_width`
     samples centred on every sample, the record interpolated `FACTOR` times finer, the
-    rest of the rotor from `guess`."""
+    rest of the rotor from `guess` (a model with the two-DOF rotor's parameters,
+    `has_equation_error_estimate`)."""
 
-    def __init__(self, orbit: Orbit, guess: RotorParams, exponent: float):
+    def __init__(self, orbit: Orbit, guess: AbstractModel, exponent: float):
         tau = np.asarray(orbit.tau)
         n = float(orbit.speed)
         # A sixteenth of a revolution (4 samples at 64 a revolution): narrower bumps at
         # finer sampling would amplify the probe noise through psi''.
         half_width = max(4, round(orbit.samples_per_revolution / 16))
         names = ("m", "kxx", "kyy", "kxy", "c", "e", "delta", "g", "kc", "mu")
-        m, kxx, kyy, kxy, c, e, delta, g, kc, mu = (float(getattr(guess, f)) for f in names)
+        m, kxx, kyy, kxy, c, e, delta, g, kc, mu = (float(guess.parameter(f)) for f in names)
         self.kxx, self.kyy, self.kxy, self.g, self.n = kxx, kyy, kxy, g, n
         self.e, self.delta, self.kc, self.mu, self.exponent = e, delta, kc, mu, exponent
         self.t_fine, self.x_meas = upsample(tau, np.asarray(orbit.x), FACTOR)
@@ -179,7 +180,7 @@ def _contact_estimate(form: _WeakForm, wanted, phase: float, offset: np.ndarray)
 
 def equation_error_estimate(
     orbit: Orbit,
-    guess: RotorParams,
+    guess: AbstractModel,
     fit: tuple[str, ...],
     *,
     exponent: float = 1.0,
@@ -198,7 +199,8 @@ def equation_error_estimate(
     integrals run on the record interpolated `FACTOR` times finer (a contact episode spans
     only a few samples). One bump per sample whose support holds contact gives two rows of
     a linear least-squares problem in $(a, b)$; the rest of the rotor is taken from
-    `guess`. For a power law (`HertzContact`, known `exponent` $e$) the contact terms carry
+    `guess`, a model for which the estimate holds (`has_equation_error_estimate`: the
+    two-DOF rotor). For a power law (`HertzContact`, known `exponent` $e$) the contact terms carry
     $(r-\delta)_+^e/r$ and the problem stays linear in $k_c$ (N/m$^e$) and $\mu k_c$;
     damping is neglected.
 
@@ -221,11 +223,12 @@ def equation_error_estimate(
 
     **Returns:** the estimates of the fitted ones among kc, mu, imbalance_phase (rad),
     probe_offset (m, a pair), or `{}` when the record holds no contact (and no nuisance is
-    fitted) or the estimate is not physical ($k_c, \mu \le 0$).
+    fitted), the estimate is not physical ($k_c, \mu \le 0$) or the model has none (not
+    `has_equation_error_estimate`: an `FERotor`).
     """
     wanted = [name for name in ("kc", "mu") if name in fit]
     nuisance = [name for name in NUISANCE if name in fit]
-    if not wanted and not nuisance:
+    if not (wanted or nuisance) or not guess.has_equation_error_estimate:
         return {}
     form = _WeakForm(orbit, guess, exponent)
     phase, offset = float(imbalance_phase), np.array(probe_offset, dtype=np.float64)

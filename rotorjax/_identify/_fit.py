@@ -13,6 +13,7 @@ from .._model._contact import AbstractContact
 from .._model._dataset import AbstractSavable
 from .._model._fe._rotor import FERotor
 from .._model._params import RotorParams
+from .._model._rigid import as_model
 from .._results import RESULTS, AbstractResult
 from ._profiles import PROFILE_LEVEL, interval_from_profile
 from ._unknowns import NUISANCE, fitted_value, is_log
@@ -141,8 +142,9 @@ class Fit(AbstractResult, AbstractSavable):
     )
 
     def value(self, name: str) -> float:
-        """A fitted value: a `RotorParams` field or a `"contact.*"` law parameter."""
-        return fitted_value(self.params, self.contact, name)
+        """A fitted value: a parameter of the model (a `RotorParams` field) or a
+        `"contact.*"` law parameter."""
+        return fitted_value(as_model(self.params), self.contact, name)
 
     def interval(self, name: str, level: float = 0.95) -> tuple[float, float]:
         r"""A `level` confidence interval of a fitted field (its units).
@@ -172,7 +174,7 @@ class Fit(AbstractResult, AbstractSavable):
             return interval_from_profile(profile, level)
         value, err = self.value(name), float(self.stderr[name])
         z = NormalDist().inv_cdf(0.5 + 0.5 * level)
-        if is_log(name):
+        if is_log(name, as_model(self.params)):
             return value * _exp(-z * err / value), value * _exp(z * err / value)
         return value - z * err, value + z * err
 
@@ -200,8 +202,9 @@ class Fit(AbstractResult, AbstractSavable):
                 f"{name:>4} = {value:.6g} +/- {err:.2g}  ({rel:.2g} %); 95 % interval "
                 f"[{low:.6g}, {high:.6g}] ({how})"
             )
-        rotor = [name for name in self.fit if name not in NUISANCE and "." not in name]
-        started = ", ".join(f"{name} = {float(getattr(self.start, name)):.6g}" for name in rotor)
+        start = as_model(self.start)
+        rotor = [name for name in self.fit if name in start.parameters]
+        started = ", ".join(f"{name} = {float(start.parameter(name)):.6g}" for name in rotor)
         lines.append(f"started from {started}; {len(self.minima)} distinct minima found")
         fitted = (
             f"periodic orbit, period {self.period}"

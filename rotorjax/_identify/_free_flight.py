@@ -32,9 +32,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._model._contact import HardContact
-from .._model._params import RotorParams
-from .._model._rigid import RotorModel
 from ._estimate import FREE_MARGIN
+from ._unknowns import clearance
 from ._verdict import MISFIT_FLOOR, misfit_ratio, misfit_threshold
 
 # The shortest arc tested (samples): at 4 states it leaves 4 residuals an arc.
@@ -66,16 +65,17 @@ def _linear_part(model, speed: float):
     return a, b0, bc, bs, rows
 
 
-def free_flight_verdict(orbit, params, phase: float, offset, noise: float) -> dict | None:
+def free_flight_verdict(orbit, model, phase: float, offset, noise: float) -> dict | None:
     """The free-flight test (module docstring) of the record `orbit` against the rotor
-    `params` (`RotorParams` with the imbalance `phase`, rad; or an `FERotor`), the probe
-    `offset` (m) and the noise `noise` (delta). Returns `ratio`, `threshold`, `rms` (delta),
-    `samples` and `arcs`; None where the test cannot be taken (no record of the rub node,
-    no arc leaving residuals, a forcing not constant plus 1X)."""
-    if not params.observes_rub:
+    `model` (a model observed at the record's node) turned by the imbalance `phase` (rad;
+    `with_imbalance_phase`), the probe `offset` (m) and the noise `noise` (delta). Returns
+    `ratio`, `threshold`, `rms` (delta), `samples` and `arcs`; None where the test cannot be
+    taken (no record of the rub node, no arc leaving residuals, a forcing not constant plus
+    1X)."""
+    if not model.observes_rub:
         return None
-    model = RotorModel(params, phase) if isinstance(params, RotorParams) else params
-    delta = float(params.delta)
+    delta = float(clearance(model))
+    model = model.with_imbalance_phase(phase)
     data = (np.stack([np.asarray(orbit.x), np.asarray(orbit.y)], -1) - np.asarray(offset)) / delta
     tau = np.asarray(orbit.tau)
     n = model.state_size

@@ -10,7 +10,7 @@ import numpy as np
 import optax
 
 from .._model._contact import AbstractContact
-from .._model._params import RotorParams
+from .._model._interface import AbstractModel
 
 
 @dataclasses.dataclass(frozen=True)
@@ -48,7 +48,8 @@ class Outcome:
     """One method's fit of a record, before the verdict (`Fit`'s fields of the same names
     where it has them).
 
-    `x`: the fitted scaled unknowns; `phase` (rad), `offset` (m): the nuisances;
+    `x`: the fitted scaled unknowns; `params`, `start`: the fitted and the starting
+    model (the `Fit`'s are their `public`); `phase` (rad), `offset` (m): the nuisances;
     `rss`: the data rows' residual sum of squares (delta^2, inf where a solve failed);
     `n_residuals`: data rows; `unknowns`: free unknowns (window states included);
     `finite`: whether the residuals are finite; `residual`: the data rows (samples, 2) or
@@ -69,8 +70,8 @@ class Outcome:
     converged: bool
     message: str
     finite: bool
-    params: RotorParams
-    start: RotorParams
+    params: AbstractModel
+    start: AbstractModel
     contact: AbstractContact
     covariance: np.ndarray
     rms: float

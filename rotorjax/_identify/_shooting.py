@@ -5,7 +5,7 @@ The record is split into windows of a few revolutions. Each window is integrated
 variable: displacements start from the data, velocities (not measured) from a local
 polynomial fit of the data. The residual vector holds the misfit at every sample,
 $(H s_{model} - u_{measured})/\delta$ ($H$ the observed $(u_x, u_y)$ of the state $s$:
-its components 0 and 2 for `RotorParams`), and the mismatch at every join between windows
+its components 0 and 2 for the two-DOF rotor), and the mismatch at every join between windows
 (the whole end state of window $j$ minus the start state of window $j+1$, over $\delta$,
 times a weight).
 A single long trajectory would not do for chaotic data: its sensitivity to parameters
@@ -61,10 +61,16 @@ from .._integrate._diffeqsolve import Span, integrate
 from .._integrate._settings import Integration
 from .._integrate._solve import default_solver
 from .._model._contact import AbstractContact, SmoothContact
-from .._model._params import RotorParams
-from .._model._rigid import RotorModel
-from ._steady import observation_matrix, output_matrix
-from ._unknowns import build_contact, build_params, fitted_values, nuisance_values, unknown_labels
+from .._model._interface import AbstractModel
+from ._steady import observation_matrix, observes_state, output_matrix
+from ._unknowns import (
+    build_contact,
+    build_params,
+    clearance,
+    fitted_values,
+    nuisance_values,
+    unknown_labels,
+)
 
 # Levenberg-Marquardt steps on the window states alone, the parameters at the guess, that
 # refine the start of a model observed at one node (`refined_states`).
@@ -95,7 +101,7 @@ def _initial_velocity(tau: np.ndarray, u: np.ndarray, index: int, half: int = 3)
 class ShootingProblem(eqx.Module):
     """The multiple-shooting residual of one record; traced pieces are fields."""
 
-    guess: RotorParams
+    guess: AbstractModel
     speed: Float[Array, ""]
     taus: Float[Array, "windows points"]
     data: Float[Array, "windows points 2"]
@@ -111,25 +117,30 @@ class ShootingProblem(eqx.Module):
     phase0: Float[Array, ""] = 0.0
     offset0: Float[Array, " 2"] = (0.0, 0.0)
     # The observed (x, y) as rows of a linear map of the whole state (2, state size):
-    # components 0 and 2 for `RotorParams`, an FERotor's observed node's (x, y).
+    # components 0 and 2 for the two-DOF rotor, an FERotor's observed node's (x, y).
     observe: Float[Array, "2 state"] = ((1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0))
+    # The two state components `observe` selects where its rows are unit vectors (the
+    # two-DOF rotor's 0 and 2), read by slicing; None where (x, y) combine components.
+    components: tuple[int, int] | None = eqx.field(static=True, default=(0, 2))
     # A model observed at one node of many: the anchor rows of the first window's hidden
     # state, `ANCHOR_WEIGHT` times its components outside the node's output map (hidden,
-    # state), and the start they pull toward (`tracked_states`); None for `RotorParams`.
+    # state), and the start they pull toward (`tracked_states`); None where the record
+    # gives the whole state.
     anchor: Float[Array, "hidden state"] | None = None
     anchor_state: Float[Array, " state"] | None = None
 
     @property
     def state_size(self) -> int:
-        """The length of a window's state: 4 for `RotorParams`, an FERotor's `state_size`."""
+        """The length of a window's state, the model's `state_size`."""
         return np.shape(self.observe)[1]
 
     def observed(self, a, trailing: int = 0):
         """The observed $(u_x, u_y)$ of states `a` whose state axis is the one before the
-        `trailing` last: the components 0 and 2 for `RotorParams` (selected), $H a$
+        `trailing` last: the `components` where `observe` selects two (sliced), $H a$
         otherwise."""
-        if isinstance(self.guess, RotorParams):
-            return a[(..., slice(None, None, 2)) + (slice(None),) * trailing]
+        if self.components is not None:
+            i, j = self.components
+            return a[(..., slice(i, j + 1, j - i)) + (slice(None),) * trailing]
         axis = a.ndim - 1 - trailing
         return jnp.moveaxis(
             jnp.tensordot(jnp.asarray(self.observe), jnp.moveaxis(a, axis, 0), axes=1), 0, axis
@@ -140,11 +151,10 @@ class ShootingProblem(eqx.Module):
         params = build_params(theta, self.guess, self.fit)
         contact = build_contact(theta, contact, self.fit)
         phase, _ = nuisance_values(theta, self.fit, self.phase0, self.offset0)
-        delta = self.guess.delta
+        delta = clearance(self.guess)
         settings = Integration(contact, self.solver, self.rtol, self.atol, self.max_steps)
-        model = RotorModel(params, phase) if isinstance(params, RotorParams) else params
         sol, code = integrate(
-            model,
+            params.with_imbalance_phase(phase),
             settings,
             self.speed,
             z * delta,
@@ -187,7 +197,7 @@ class ShootingProblem(eqx.Module):
         (j_theta, j_z), (states, ok) = jax.vmap(jac, in_axes=(None, 0, 0, None))(
             theta, z, self.taus, contact
         )
-        ys = states / self.guess.delta
+        ys = states / clearance(self.guess)
         data, joins = self.residual_parts(ys, z, theta)
         r = jnp.concatenate([data.ravel(), joins.ravel(), *self.anchor_rows(z)])
         w = self.windows
@@ -376,7 +386,7 @@ def shooting_problem(orbit, guess, fit, run):
     # Windows of a whole number of samples, sharing their end samples.
     tau = np.asarray(orbit.tau)
     x_meas, y_meas = np.asarray(orbit.x), np.asarray(orbit.y)
-    delta = float(guess.delta)
+    delta = float(clearance(guess))
     per_window, windows = shooting_windows(orbit, run.window_revolutions)
     index = per_window * np.arange(windows)[:, None] + np.arange(per_window + 1)[None, :]
     mask = np.ones(index.shape)
@@ -398,6 +408,7 @@ def shooting_problem(orbit, guess, fit, run):
     offset0 = np.asarray(run.offset0, dtype=np.float64) / delta
     measured[:, 0] -= offset0[0]
     measured[:, 2] -= offset0[1]
+    observe = observation_matrix(guess)
     problem = ShootingProblem(
         guess=guess,
         speed=orbit.speed,
@@ -412,11 +423,12 @@ def shooting_problem(orbit, guess, fit, run):
         max_steps=int(run.max_steps * math.ceil(run.window_revolutions)),
         phase0=jnp.asarray(float(run.phase0)),
         offset0=jnp.asarray(offset0),
-        observe=jnp.asarray(observation_matrix(guess)),
+        observe=jnp.asarray(observe),
+        components=_components(observe),
     )
     window_revs = windows * per_window / orbit.samples_per_revolution
-    if isinstance(guess, RotorParams):
-        z0 = measured  # the disc's whole state
+    if observes_state(guess):
+        z0 = measured  # the record gives the whole state (the two-DOF rotor's disc)
     else:
         law = annealing_stages(run.contact, run.anneal)[0][0]
         z0 = tracked_states(problem, measured, law)
@@ -429,6 +441,19 @@ def shooting_problem(orbit, guess, fit, run):
             )
         z0 = refined_states(problem, z0, law, FE_REFINE)
     return problem, z0, index, mask, window_revs
+
+
+def _components(observe: np.ndarray) -> tuple[int, int] | None:
+    """The two state components the rows of `observe` select, ascending, where each row is
+    a unit vector; None otherwise."""
+    picked = []
+    for row in observe:
+        nonzero = np.flatnonzero(row)
+        if nonzero.size != 1 or row[nonzero[0]] != 1.0:
+            return None
+        picked.append(int(nonzero[0]))
+    i, j = picked
+    return (i, j) if i < j else None
 
 
 def _hidden_basis(guess) -> np.ndarray:
@@ -454,7 +479,7 @@ def tracked_states(problem: ShootingProblem, measured, contact) -> np.ndarray:
     pinv = np.linalg.pinv(out)
     theta = jnp.zeros(len(unknown_labels(problem.fit)))
     window = eqx.filter_jit(problem.window)
-    z = np.asarray(guess.initial_state()) / float(guess.delta)
+    z = np.asarray(guess.initial_state()) / float(clearance(guess))
     states = []
     for j in range(problem.windows):
         z = z + pinv @ (measured[j] - out @ z)
@@ -567,7 +592,8 @@ class MultipleShooting(eqx.Module):
         return shooting_residual_and_jacobian(self.problem, jnp.asarray(x), contact or self.contact)
 
     def params(self, x):
-        """The `RotorParams` at unknowns `x` (the fitted fields set, the others the guess's)."""
+        """The guess's `RotorParams` or `FERotor` at unknowns `x` (the fitted fields set,
+        the others the guess's)."""
         return build_params(
             jnp.asarray(x)[: len(self.labels)], self.problem.guess, self.problem.fit
-        )
+        ).public

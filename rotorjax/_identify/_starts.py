@@ -3,7 +3,7 @@ r"""Where the fits start: candidates, their screening, the distinct minima found
 **Global search** (`identify(search="global")`, the default). Candidates: the user's
 guess, the equation-error estimate, and `starts` Halton points over declared `bounds`
 (log-spaced for log-space fields), the nuisances of each from the contact-free equation
-error given its RotorParams values. Multiple shooting scores them all in one `vmap`
+error given its parameters' values. Multiple shooting scores them all in one `vmap`
 (`_screen_losses`): each window from the data, its state refined by one damped
 Gauss-Newton step (4 forward tangents), the data misfit at the final stage's law; the
 periodic fit scores each by its orbit's misfit after one Newton step. The `polish` best
@@ -28,6 +28,7 @@ from ._estimate import equation_error_estimate
 from ._unknowns import (
     NUISANCE,
     build_params,
+    clearance,
     fitted_values,
     is_log,
     linear_scale,
@@ -73,12 +74,12 @@ def _halton(count: int, dim: int) -> np.ndarray:
 def _box_bounds(fit, guess, bounds, phase0, offset0, law):
     """The global search's region in scaled unknowns: (low, high), each `(p,)`."""
     labels = unknown_labels(fit)
-    delta = float(guess.delta)
+    delta = float(clearance(guess))
     low, high = np.zeros(len(labels)), np.zeros(len(labels))
     for i, name in enumerate(labels):
         key = "probe_offset" if name.startswith("probe_offset") else name
-        if is_log(name):
-            g = float(law[name]) if name in law else float(getattr(guess, name))
+        if is_log(name, guess):
+            g = float(law[name]) if name in law else float(guess.parameter(name))
             default = {"kc": (g / KC_FACTOR, g * KC_FACTOR), "mu": MU_BOUNDS}
             lo, hi = bounds.get(key, default.get(name, (g / LOG_FACTOR, g * LOG_FACTOR)))
             low[i], high[i] = math.log(lo / g), math.log(hi / g)
@@ -90,7 +91,7 @@ def _box_bounds(fit, guess, bounds, phase0, offset0, law):
             lo, hi = bounds.get(key, (o - OFFSET_SPAN * delta, o + OFFSET_SPAN * delta))
             low[i], high[i] = (lo - o) / delta, (hi - o) / delta
         else:
-            g, scale = float(getattr(guess, name)), linear_scale(guess, name)
+            g, scale = float(guess.parameter(name)), float(linear_scale(guess, name))
             lo, hi = bounds.get(key, (g - LINEAR_SPAN * scale, g + LINEAR_SPAN * scale))
             low[i], high[i] = (lo - g) / scale, (hi - g) / scale
     return low, high
@@ -103,9 +104,9 @@ def global_candidates(fit, guess, orbit, run, *, bounds, starts) -> np.ndarray:
     fields).
 
     The nuisances enter the equations of motion linearly but for the contact indicator, so
-    for the guess and each Halton point of the RotorParams fields they are taken from the
+    for the guess and each Halton point of the model's parameters they are taken from the
     equation-error estimate given those fields (`equation_error_estimate` with only the
-    nuisances fitted), not drawn; they are drawn only when no RotorParams field is fitted.
+    nuisances fitted), not drawn; they are drawn only when no parameter of the model is fitted.
 
     Default bounds: kc within a factor `KC_FACTOR` of the guess, mu within `MU_BOUNDS`,
     other log-space fields a factor `LOG_FACTOR`, kxy and g `LINEAR_SPAN` scales, the phase
@@ -142,7 +143,9 @@ def steady_candidates(fit, guess, orbit, run, wide: bool) -> np.ndarray:
     if run.search == "equation_error":
         return scaled(estimate, fit, guess, run.phase0, run.offset0)[None, :]
     if wide and "kc" in fit and "kc" not in bounds:
-        anchors = [float(guess.kc)] + ([float(estimate["kc"])] if "kc" in estimate else [])
+        anchors = [float(guess.parameter("kc"))] + (
+            [float(estimate["kc"])] if "kc" in estimate else []
+        )
         span = 10.0**WIDE_DECADES
         bounds = {**bounds, "kc": (min(anchors) / span, max(anchors) * span)}
     count = run.starts * (WIDE_STARTS if wide else 1)
@@ -231,7 +234,7 @@ def distinct_best(candidates, losses, box, count) -> list[int]:
 
 def distinct_minima(runs, fit, guess, problem, n_data, contact, n_rows=None) -> tuple:
     """The distinct local minima of the polished runs, best first (`Fit.minima`)."""
-    labels, delta = unknown_labels(fit), float(guess.delta)
+    labels, delta = unknown_labels(fit), float(clearance(guess))
     scale = np.array(
         [
             1.0 if name == "imbalance_phase" else delta if name.startswith("probe_offset") else None

@@ -54,9 +54,7 @@ from .._integrate._settings import Integration
 from .._integrate._solve import TWO_PI, invalid_inputs
 from .._model._contact import HardContact
 from .._model._interface import AbstractModel
-from .._model._params import RotorParams
-from .._model._rigid import RotorModel
-from ._unknowns import build_contact, build_params, nuisance_values, unknown_labels
+from ._unknowns import build_contact, build_params, clearance, nuisance_values, unknown_labels
 
 # The longest period a record is tested for (`record_period`).
 PERIOD_LONGEST = 8
@@ -126,7 +124,7 @@ def _interpolation_error(u, tau, times, step) -> float:
 class _SteadyProblem(eqx.Module):
     """The periodic orbit of the k-revolution map at the record's sample phases."""
 
-    guess: RotorParams | AbstractModel
+    guess: AbstractModel
     speed: Scalar
     phases: Float[Array, " phases"]
     rtol: Scalar
@@ -138,7 +136,7 @@ class _SteadyProblem(eqx.Module):
     max_steps: int = eqx.field(static=True)
     period: int = eqx.field(static=True)
     # The observed (x, y) as rows of a linear map of the whole state (2, state size): the
-    # state's components 0 and 2 for `RotorParams`, an FERotor's node's (x, y), which a
+    # state's components 0 and 2 for the two-DOF rotor, an FERotor's node's (x, y), which a
     # reduced model (`modes`) reads as a combination of its coordinates.
     observe: Float[Array, "2 state"]
 
@@ -149,11 +147,10 @@ class _SteadyProblem(eqx.Module):
         contact = build_contact(theta, contact, self.fit)
         phase, _ = nuisance_values(theta, self.fit, self.phase0, self.offset0)
         end = TWO_PI * self.period
-        delta = self.guess.delta
+        delta = clearance(self.guess)
         settings = Integration(contact, self.solver, self.rtol, self.atol, self.max_steps)
-        model = RotorModel(params, phase) if isinstance(params, RotorParams) else params
         sol, code = integrate(
-            model,
+            params.with_imbalance_phase(phase),
             settings,
             self.speed,
             z * delta,
@@ -162,7 +159,7 @@ class _SteadyProblem(eqx.Module):
         )
         ys = sol.ys / delta
         ok = (code == 0) & jnp.all(jnp.isfinite(ys))
-        ok = ok & ~invalid_inputs(params, contact, self.speed, z, self.rtol, self.atol)
+        ok = ok & ~invalid_inputs(params.public, contact, self.speed, z, self.rtol, self.atol)
         return ys, ok
 
 
@@ -194,17 +191,18 @@ def steady_problem(
     orbit, guess, fit, period, *, rtol, atol, solver, max_steps, phase0, offset0, contact=None
 ) -> SteadySetup:
     """The steady-state problem of a record: the `_SteadyProblem`, each sample's phase
-    index, the data (samples, 2) in delta, and the start state (scaled) from the data; for
-    a model observed at one node of many (an `FERotor`), whose record does not give the
-    whole state, from a simulation at the guess with the hard law `contact` (default
-    `HardContact()`; `FE_SETTLE` revolutions, `periodic_orbit`'s `settled_state`)."""
+    index, the data (samples, 2) in delta, and the start state (scaled) from the data
+    (`guess`: a model, observed at the record's node); for a model whose record does not
+    give the whole state (`observes_state`: an `FERotor`), from a simulation at the guess
+    with the hard law `contact` (default `HardContact()`; `FE_SETTLE` revolutions,
+    `periodic_orbit`'s `settled_state`)."""
     tau = np.asarray(orbit.tau)
     end = TWO_PI * period
     phase = np.mod(tau, end)
     # Samples on a pulse read 0, not end - ulp.
     phase = np.where(end - phase < 1e-12 * end, 0.0, phase)
     phases, index = np.unique(np.round(phase, 12), return_inverse=True)
-    delta = float(guess.delta)
+    delta = float(clearance(guess))
     data = np.stack([np.asarray(orbit.x), np.asarray(orbit.y)], axis=-1) / delta
     problem = _SteadyProblem(
         guess=guess,
@@ -220,7 +218,7 @@ def steady_problem(
         period=int(period),
         observe=jnp.asarray(observation_matrix(guess)),
     )
-    if isinstance(guess, RotorParams):
+    if observes_state(guess):
         z0 = _start_state(tau, data, end) - _offset_state(offset0, delta)
     else:
         law = HardContact() if contact is None else contact
@@ -229,20 +227,24 @@ def steady_problem(
     return SteadySetup(problem, index, data, z0)
 
 
-def output_matrix(guess) -> np.ndarray:
-    """The observed node's $(u_x, u_x', u_y, u_y') = H_4 s$ of a whole state $s$ of an
-    `FERotor`: $H_4$ (4, state size); `output` is linear in the state."""
+def output_matrix(guess: AbstractModel) -> np.ndarray:
+    """The observed node's $(u_x, u_x', u_y, u_y') = H_4 s$ of a whole state $s$ of the
+    model: $H_4$ (4, state size); `output` is linear in the state."""
     size = guess.state_size
     unit = np.asarray(guess.output(np.eye(size))) - np.asarray(guess.output(np.zeros(size)))
     return unit.T
 
 
-def observation_matrix(guess) -> np.ndarray:
+def observes_state(guess: AbstractModel) -> bool:
+    """Whether the observed $(u_x, u_x', u_y, u_y')$ is the model's whole state ($H_4 = I$:
+    the two-DOF rotor's disc): then a record gives every state it needs, from the data."""
+    return guess.state_size == 4 and np.array_equal(output_matrix(guess), np.eye(4))
+
+
+def observation_matrix(guess: AbstractModel) -> np.ndarray:
     """The observed $(u_x, u_y) = H s$ of a whole state $s$: $H$ (2, state size), the
-    rows of `guess.output`'s components 0 and 2 (the state's components 0 and 2 for
-    `RotorParams`)."""
-    if isinstance(guess, RotorParams):
-        return np.eye(4)[[0, 2]]
+    rows of `guess.output`'s components 0 and 2 (the state's components 0 and 2 for the
+    two-DOF rotor)."""
     return output_matrix(guess)[[0, 2]]
 
 

@@ -1,43 +1,51 @@
 r"""The unknowns of an identification: which names may be fitted, their scaling, the
 search box.
 
-`identify` works on scaled unknowns $\theta$: log(value / start) for the fields that are
-positive by the model's bounds (and every contact-law parameter), (value - start) / scale
-for `kxy` (scale $\sqrt{k_{xx}k_{yy}}$) and `g` (1 m/s$^2$), the imbalance phase's
-increment in rad and the probe offset's in delta. Their order is that of `unknown_labels`: the
-fitted RotorParams fields and law parameters in `fit` order, then the phase and the two
-offset components.
+`identify` works on scaled unknowns $\theta$: log(value / start) for the model's parameters
+it fits in log space (`Parameter.log`: those positive by their range) and every contact-law
+parameter, (value - start) / scale for the others (`Parameter.scale`: the two-DOF rotor's
+`kxy`, scale $\sqrt{k_{xx}k_{yy}}$, and `g`, 1 m/s$^2$), the imbalance phase's increment in
+rad and the probe offset's in delta. What `fit=` may name is the model's: its `parameters`
+marked `fit`, the law's and its `nuisances`. Their order is that of `unknown_labels`: the
+fitted parameters and law parameters in `fit` order, then the phase and the two offset
+components.
 """
 
-import dataclasses
 import math
 from collections.abc import Sequence
 
-import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
 from .._model._contact import AbstractContact, law_parameters, replace_law_parameters
-from .._model._params import RotorParams
+from .._model._interface import AbstractModel
 
-# Fields identified in log space (positive by the model's bounds); kxy can take any sign.
-_LOG_FIELDS = ("m", "kxx", "kyy", "c", "e", "delta", "mu", "kc")
-_LINEAR_FIELDS = ("kxy", "g")
-# The search box: log-space fields stay within this factor of their start, kxy and g within
-# this many scales (sqrt(kxx kyy), 1 m/s^2) of it. A fit that ends on the box is not a success.
+# The search box: log-space fields stay within this factor of their start, linear ones
+# (kxy, g) within this many scales of it. A fit that ends on the box is not a success.
 SEARCH_RANGE = 1e3
-# The fields `fit=` may name of a model other than RotorParams (an FERotor): the contact's.
-MODEL_FIELDS = ("kc", "mu", "delta")
-# Nuisance parameters `fit=` may name beside RotorParams fields: the direction of the
-# imbalance force at the keyphasor pulse (rad, one unknown) and the stator centre's
-# position in the probes' frame (m, two unknowns).
+# Nuisance parameters `fit=` may name beside a model's parameters, where the model has
+# them (`AbstractModel.nuisances`): the direction of the imbalance force at the keyphasor
+# pulse (rad, one unknown) and the stator centre's position in the probes' frame (m, two
+# unknowns).
 NUISANCE = ("imbalance_phase", "probe_offset")
 # The probe offset's search box (in delta): the stator centre within a clearance of the
 # probes' zero. The imbalance phase is unbounded (reported wrapped to (-pi, pi]).
 OFFSET_RANGE = 1.0
 
 
-def check_fit(fit, guess: RotorParams, contact: AbstractContact) -> tuple[str, ...]:
+def clearance(model: AbstractModel):
+    """The clearance delta (m) the record and the residuals are scaled by."""
+    return model.parameter("delta")
+
+
+def fitted_fields(model: AbstractModel) -> tuple[str, ...]:
+    """The model's parameters `identify` may fit (`Parameter.fit`), in the model's order."""
+    return tuple(name for name, p in model.parameters.items() if p.fit)
+
+
+def check_fit(fit, model: AbstractModel, contact: AbstractContact) -> tuple[str, ...]:
+    """The fitted names, checked against what the model and the law have (a `ValueError`
+    listing them) and their starts (> 0 where fitted in log space)."""
     if isinstance(fit, str):
         fit = tuple(s.strip() for s in fit.split(",") if s.strip())
     if not isinstance(fit, Sequence) or not all(isinstance(name, str) for name in fit):
@@ -46,10 +54,7 @@ def check_fit(fit, guess: RotorParams, contact: AbstractContact) -> tuple[str, .
         )
     fit = tuple(fit)
     law = law_parameters(contact)
-    allowed = _LOG_FIELDS + _LINEAR_FIELDS + tuple(law) + NUISANCE
-    if not isinstance(guess, RotorParams):
-        # A model (an FERotor): its contact fields and the law's; no nuisance.
-        allowed = MODEL_FIELDS + tuple(law)
+    allowed = fitted_fields(model) + tuple(law) + model.nuisances
     if not fit:
         raise ValueError(f"identify: fit must name at least one of {allowed}, got {fit!r}")
     for name in fit:
@@ -60,16 +65,17 @@ def check_fit(fit, guess: RotorParams, contact: AbstractContact) -> tuple[str, .
                 if name.startswith("contact.")
                 else ""
             )
+            kind = type(model.public).__name__
             what = (
-                "RotorParams fields, the law's parameters or the nuisances"
-                if isinstance(guess, RotorParams)
-                else f"for an {type(guess).__name__} its fields or the law's parameters"
+                f"{kind} fields, the law's parameters or the nuisances"
+                if model.nuisances
+                else f"for an {kind} its fields or the law's parameters"
             )
             raise ValueError(f"identify: fit names {what} {allowed}; got {name!r}{hint}")
         if name in NUISANCE:
             continue
-        start = float(law[name]) if name in law else float(getattr(guess, name))
-        if is_log(name) and not start > 0:
+        start = float(law[name]) if name in law else float(model.parameter(name))
+        if is_log(name, model) and not start > 0:
             raise ValueError(
                 f"identify: the guess of {name} must be > 0 (it is fitted in log space), got "
                 f"{start}"
@@ -79,16 +85,20 @@ def check_fit(fit, guess: RotorParams, contact: AbstractContact) -> tuple[str, .
     return fit
 
 
-def is_log(name: str) -> bool:
-    """Whether a fitted name is fitted in log space (the contact law's all are)."""
-    return name in _LOG_FIELDS or name.startswith("contact.")
+def is_log(name: str, model: AbstractModel) -> bool:
+    """Whether a fitted name is fitted in log space: a law parameter (all are), or a
+    parameter of `model` whose `Parameter.log` says so."""
+    if name.startswith("contact."):
+        return True
+    parameter = model.parameters.get(name)
+    return parameter is not None and parameter.log
 
 
-def fitted_value(params: RotorParams, contact: AbstractContact, name: str) -> float:
-    """The value of a fitted name: a `RotorParams` field or a law parameter."""
+def fitted_value(model: AbstractModel, contact: AbstractContact, name: str) -> float:
+    """The value of a fitted name: a parameter of `model` or a law parameter."""
     if name.startswith("contact."):
         return float(law_parameters(contact)[name])
-    return float(getattr(params, name))
+    return float(model.parameter(name))
 
 
 def build_contact(theta, contact: AbstractContact, fit: tuple[str, ...]) -> AbstractContact:
@@ -102,14 +112,14 @@ def build_contact(theta, contact: AbstractContact, fit: tuple[str, ...]) -> Abst
     return replace_law_parameters(contact, values) if values else contact
 
 
-def linear_scale(guess: RotorParams, name: str) -> float:
-    if name == "kxy":
-        return float(jnp.sqrt(guess.kxx * guess.kyy))
-    return 1.0  # g in m/s^2
+def linear_scale(model: AbstractModel, name: str):
+    """The scale of a parameter fitted linearly (`Parameter.scale`; traced where the model's
+    values are)."""
+    return model.parameters[name].scale
 
 
 def unknown_labels(fit: tuple[str, ...]) -> tuple[str, ...]:
-    """The scaled unknowns' names: the RotorParams fields in `fit` order, then the phase
+    """The scaled unknowns' names: the fitted parameters in `fit` order, then the phase
     and the two offset components (`Fit.labels`)."""
     labels = [name for name in fit if name not in NUISANCE]
     if "imbalance_phase" in fit:
@@ -133,22 +143,19 @@ def nuisance_values(theta, fit, phase0, offset0):
     return phase, offset
 
 
-def build_params(theta, guess: RotorParams, fit: tuple[str, ...]) -> RotorParams:
-    """Parameters from the scaled unknowns: log(value/guess), or (value-guess)/scale."""
+def build_params(theta, guess: AbstractModel, fit: tuple[str, ...]) -> AbstractModel:
+    """The model from the scaled unknowns: log(value/guess), or (value-guess)/scale
+    (traceable)."""
     values = {}
     for i, name in enumerate(name for name in fit if name not in NUISANCE):
         if name.startswith("contact."):
             continue  # `build_contact`
-        g = getattr(guess, name)
-        if name in _LOG_FIELDS:
+        g = guess.parameter(name)
+        if is_log(name, guess):
             values[name] = g * jnp.exp(theta[i])
         else:
             values[name] = g + linear_scale(guess, name) * theta[i]
-    if isinstance(guess, RotorParams):
-        return dataclasses.replace(guess, **values)
-    # A model (an FERotor): its fitted fields are leaves, replaced as such.
-    names = tuple(values)
-    return eqx.tree_at(lambda p: [getattr(p, n) for n in names], guess, [values[n] for n in names])
+    return guess.with_parameters(values)
 
 
 def fitted_values(theta, guess, fit, problem, contact) -> np.ndarray:
@@ -162,7 +169,7 @@ def fitted_values(theta, guess, fit, problem, contact) -> np.ndarray:
     if "imbalance_phase" in fit:
         out.append(float(phase))
     if "probe_offset" in fit:
-        out += list(np.asarray(offset) * float(guess.delta))
+        out += list(np.asarray(offset) * float(clearance(guess)))
     return np.array(out)
 
 
@@ -177,10 +184,11 @@ def search_box(fit, guess, estimate=None) -> np.ndarray:
     estimate = estimate or {}
     out = []
     for name in unknown_labels(fit):
-        half = box.get(name, math.log(SEARCH_RANGE) if is_log(name) else SEARCH_RANGE)
+        log = is_log(name, guess)
+        half = box.get(name, math.log(SEARCH_RANGE) if log else SEARCH_RANGE)
         value = estimate.get(name)
-        if is_log(name) and name in _LOG_FIELDS and isinstance(value, (int, float)):
-            start = float(getattr(guess, name))
+        if log and name in guess.parameters and isinstance(value, (int, float)):
+            start = float(guess.parameter(name))
             if value > 0 and start > 0:
                 half += abs(math.log(value / start))
         out.append(half)
@@ -202,13 +210,14 @@ def scaled(values: dict, fit, guess, phase0, offset0) -> np.ndarray:
             theta.append(values.get(name, phase0) - phase0)
         elif name.startswith("probe_offset"):
             k = 0 if name.endswith("x") else 1
-            theta.append((values.get("probe_offset", offset0)[k] - offset0[k]) / float(guess.delta))
+            delta = float(clearance(guess))
+            theta.append((values.get("probe_offset", offset0)[k] - offset0[k]) / delta)
         elif name in values:
-            g = float(getattr(guess, name))
+            g = float(guess.parameter(name))
             theta.append(
                 math.log(values[name] / g)
-                if name in _LOG_FIELDS
-                else (values[name] - g) / linear_scale(guess, name)
+                if is_log(name, guess)
+                else (values[name] - g) / float(linear_scale(guess, name))
             )
         else:
             theta.append(0.0)

@@ -75,6 +75,7 @@ from ._unknowns import (
     SEARCH_RANGE,
     build_contact,
     build_params,
+    clearance,
     fitted_value,
     is_log,
     linear_scale,
@@ -217,12 +218,12 @@ def fit_covariance(r, jac, x, fit, guess, n_data, n_rows, contact):
     scale = np.array(
         [
             fitted_value(params, contact, name)
-            if is_log(name)
+            if is_log(name, guess)
             else 1.0
             if name == "imbalance_phase"
-            else float(guess.delta)
+            else float(clearance(guess))
             if name.startswith("probe_offset")
-            else linear_scale(guess, name)
+            else float(linear_scale(guess, name))
             for name in labels
         ]
     )
@@ -238,7 +239,7 @@ def implausibilities(fit, params, stderr, intervals, x, box, window_rms, contact
     for name in NUISANCE:
         if name not in fit:
             continue
-        unit = 1.0 if name == "imbalance_phase" else float(params.delta)
+        unit = 1.0 if name == "imbalance_phase" else float(clearance(params))
         worst = float(np.max(np.asarray(stderr[name]))) / unit
         if not worst <= MAX_NUISANCE_STDERR:
             problems.append(
@@ -248,13 +249,14 @@ def implausibilities(fit, params, stderr, intervals, x, box, window_rms, contact
     z = NormalDist().inv_cdf(0.975)
     for name in (name for name in fit if name not in NUISANCE):
         value, err = fitted_value(params, contact, name), float(stderr[name])
-        ref = abs(value) if is_log(name) else max(abs(value), linear_scale(params, name))
+        log = is_log(name, params)
+        ref = abs(value) if log else max(abs(value), float(linear_scale(params, name)))
         if name in intervals:
             low, high = intervals[name]
             wide = (
                 not (low > 0 and math.isfinite(high))
                 or high / low > math.exp(2 * z * MAX_RELATIVE_STDERR)
-                if is_log(name)
+                if log
                 else not (high - low <= 2 * z * MAX_RELATIVE_STDERR * ref)
             )
             if wide:
@@ -279,7 +281,7 @@ def implausibilities(fit, params, stderr, intervals, x, box, window_rms, contact
                 "probes' zero): the stator centre cannot be that far from it"
             )
             continue
-        span = f"a factor {SEARCH_RANGE:g}" if is_log(name) else f"{SEARCH_RANGE:g} scales"
+        span = f"a factor {SEARCH_RANGE:g}" if is_log(name, params) else f"{SEARCH_RANGE:g} scales"
         problems.append(
             f"{name} = {fitted_value(params, contact, name):.4g} ended on a bound of the search "
             f"({span} from its start): the data push it beyond any plausible value"

@@ -37,7 +37,8 @@ class Parameter:
     - `unit`: the SI unit, for messages.
     - `log`: whether `identify` fits it in log space (a positive parameter); otherwise it
       fits the increment over `scale` (e.g. a cross-coupling stiffness of either sign).
-    - `scale`: the linear fit's scale; `fit`: whether `identify` may fit it.
+    - `scale`: the linear fit's scale, a traced scalar where it depends on traced
+      values of the model; `fit`: whether `identify` may fit it.
     """
 
     name: str
@@ -205,3 +206,61 @@ class AbstractModel(eqx.Module):
     def node_output(self, states, node: int) -> State:
         """Node `node`'s $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`)."""
         raise ValueError(f"node_output: a {type(self).__name__} has one node; got node={node}")
+
+    # What an identification asks: the record's node, its nuisances, its closed-form start.
+
+    @property
+    def nodes(self) -> int:
+        """The number of nodes whose $(u_x, u_x', u_y, u_y')$ the model can output: 1 unless
+        the model has several (an `FERotor`'s)."""
+        return 1
+
+    def observed_at(self, node: int | None = None) -> "AbstractModel":
+        """This model observed at node `node` in [0, `nodes` - 1]: its `output` is that
+        node's; None: at its rub node. A model of one node is its own for None or 0; another
+        node is refused (`ValueError`)."""
+        if node is None or (not isinstance(node, bool) and node == 0):
+            return self
+        raise ValueError(
+            f"observed_at: a {type(self).__name__} has one node, node 0; got node={node!r}"
+        )
+
+    @property
+    def observes_rub(self) -> bool:
+        """Whether the observed node (`output`) is the rub node: then the observed radius
+        over the clearance says where the rotor is in contact."""
+        return True
+
+    @property
+    def stator_centre(self) -> tuple:
+        """The stator's centre at rest $(o_x, o_y)$ (m), in the frame of `rub_output`: the
+        centre of the clearance circle; (0, 0) unless the stator is offset."""
+        return (0.0, 0.0)
+
+    @property
+    def nuisances(self) -> tuple[str, ...]:
+        """What `identify` may fit of a record beside `parameters`: `"imbalance_phase"` (the
+        imbalance force's direction at the keyphasor pulse, `with_imbalance_phase`) and
+        `"probe_offset"` (the stator centre in the probes' frame), for a model whose record
+        gives its whole state; none by default."""
+        return ()
+
+    def with_imbalance_phase(self, imbalance_phase: Scalar | float) -> "AbstractModel":
+        r"""This model with its imbalance forcing turned by `imbalance_phase` $\varphi$
+        (rad): the forcing at $\tau$ is the unturned one's at $\tau + \varphi$
+        (traceable). A model without the nuisance `"imbalance_phase"` is its own for a
+        traced or zero phase and refuses a concrete nonzero one (`ValueError`)."""
+        value = concrete_value(imbalance_phase)
+        if value is not None and np.any(value != 0):
+            raise ValueError(
+                f"with_imbalance_phase: a {type(self).__name__} has no imbalance phase to "
+                f"turn; imbalance_phase must be 0, got {imbalance_phase!r}"
+            )
+        return self
+
+    @property
+    def has_equation_error_estimate(self) -> bool:
+        r"""Whether `identify`'s closed-form equation-error start (the weak form of Eqs.
+        (12)-(13), linear in $k_c$ and $\mu k_c$) holds for this model: the two-DOF rotor's
+        only."""
+        return False

@@ -224,10 +224,15 @@ class RotorModel(AbstractModel):
     def parameters(self) -> dict[str, Parameter]:
         # Every RotorParams field, with its range (RotorParams validates the same bounds);
         # kxy (either sign) and g are fitted as increments over a scale, the rest in log space.
+        # kxy's scale is sqrt(kxx kyy), traced where the stiffnesses are (identify's residual
+        # reads its guess's inside jit).
         kxx, kyy = concrete_value(self.params.kxx), concrete_value(self.params.kyy)
-        kxy_scale = 1.0
-        if kxx is not None and kyy is not None and np.ndim(kxx) == 0:
+        if kxx is None or kyy is None:
+            kxy_scale = jnp.sqrt(self.params.kxx * self.params.kyy)
+        elif np.ndim(kxx) == 0 and np.ndim(kyy) == 0:
             kxy_scale = float(np.sqrt(kxx * kyy))
+        else:
+            kxy_scale = 1.0
         out = {}
         for name in PARAM_FIELDS:
             unit = _UNITS[name]
@@ -255,6 +260,18 @@ class RotorModel(AbstractModel):
     def controls(self) -> tuple[str, ...]:
         return super().controls + tuple(RATIOS)
 
+    @property
+    def nuisances(self) -> tuple[str, ...]:
+        # The disc is the observed node and its state is the whole state.
+        return ("imbalance_phase", "probe_offset")
+
+    def with_imbalance_phase(self, imbalance_phase: Scalar | float) -> "RotorModel":
+        return dataclasses.replace(self, imbalance_phase=imbalance_phase)
+
+    @property
+    def has_equation_error_estimate(self) -> bool:
+        return True
+
     def with_control(self, name: str, value) -> "RotorModel":
         if name in RATIOS:
             varied, fixed = RATIOS[name]
@@ -281,6 +298,16 @@ def as_model(params) -> AbstractModel:
     """`params` as the model `integrate` takes: a model itself, or the paper's rotor
     (`RotorModel`) for `RotorParams`."""
     return params if isinstance(params, AbstractModel) else RotorModel(params)
+
+
+def checked_model(caller: str, name: str, params) -> AbstractModel:
+    """`params` as a model (`as_model`): a model itself, or `RotorModel` of `RotorParams`;
+    anything else is refused (`TypeError` naming `caller` and the argument `name`)."""
+    if not isinstance(params, (AbstractModel, RotorParams)):
+        raise TypeError(
+            f"{caller}: {name} must be RotorParams or an FERotor, got {type(params).__name__}"
+        )
+    return as_model(params)
 
 
 def each_member(params, shape: tuple[int, ...], quantity):

@@ -714,9 +714,9 @@ class FERotor(AbstractModel):
     def parameters(self) -> dict[str, Parameter]:
         # The scalar leaves: the rub's (fitted by identify), gravity and a flexible stator's.
         out = {
-            "delta": Parameter("delta", 0.0, True, unit="m"),
             "kc": Parameter("kc", unit="N/m"),
             "mu": Parameter("mu"),
+            "delta": Parameter("delta", 0.0, True, unit="m"),
             "g": Parameter("g", unit="m/s^2", fit=False),
         }
         if self.stator_mass is not None:
@@ -749,11 +749,12 @@ class FERotor(AbstractModel):
         """The number of nodes."""
         return self.M.shape[0] // self.dofs_per_node
 
-    def observed_at(self, node: int) -> "FERotor":
-        """This rotor observed at `node` (a bearing probe's node, say): the same model, whose
-        `output` (what a `Response`'s `waveform` and `poincare` hold and the analyses read)
-        is `node`'s $(u_x, u_x', u_y, u_y')$. The rub stays at `rub_node`."""
-        node = _check_node("node", node, self.nodes)
+    def observed_at(self, node: int | None = None) -> "FERotor":
+        """This rotor observed at `node` (a bearing probe's node, say; None: the rub node):
+        the same model, whose `output` (what a `Response`'s `waveform` and `poincare` hold
+        and the analyses read) is `node`'s $(u_x, u_x', u_y, u_y')$. The rub stays at
+        `rub_node`."""
+        node = self.rub_node if node is None else _check_node("node", node, self.nodes)
         observed = copy.copy(self)
         # A static field: the same model (the same leaves), another output map.
         object.__setattr__(observed, "probe_node", node)
@@ -764,6 +765,11 @@ class FERotor(AbstractModel):
         """Whether the observed node (`probe_node`) is the rub node: then the observed
         radius over `delta` says where the rotor is in contact."""
         return self.probe_node is None or self.probe_node == self.rub_node
+
+    @property
+    def stator_centre(self) -> tuple:
+        """The stator's centre at rest, `stator_offset` (m)."""
+        return (self.stator_offset[0], self.stator_offset[1])
 
     def node_output(self, states, node: int) -> State:
         """Node `node`'s $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`)."""
