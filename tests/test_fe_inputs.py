@@ -333,3 +333,48 @@ def test_two_dof_only_analyses_refuse_an_fe_rotor_naming_what_they_take():
         rj.gravity_threshold(rotor, ratio=0.1)
     with pytest.raises(TypeError, match="basins: params must be RotorParams.*FERotor's state"):
         rj.basins(rotor, speed=SPEED, ux=[0.0, 1e-5], uy=[0.0], revolutions=4, keep=2)
+
+
+def test_what_identify_asks_of_a_model_the_model_answers():
+    """`identify` asks the model, never its type (`tests/test_model_interface.py`): the
+    two-DOF rotor has one node, observes its rub, has the nuisances and the equation-error
+    start, and its forcing turned by a phase is the unturned one a phase later; an FERotor
+    has its nodes (None: the rub node), no nuisance, refuses a concrete turn of its own
+    imbalance, and its stator's centre is its `stator_offset`. The linear unknown kxy's
+    scale is sqrt(kxx kyy), also where the model is traced."""
+    from rotorjax._model._rigid import as_model
+
+    two_dof = as_model(rj.presets.symmetric(1, c=3943.6))
+    assert two_dof.nodes == 1 and two_dof.observed_at(None) is two_dof and two_dof.observes_rub
+    with pytest.raises(ValueError, match="has one node"):
+        two_dof.observed_at(1)
+    assert two_dof.nuisances == ("imbalance_phase", "probe_offset")
+    assert two_dof.has_equation_error_estimate
+    speed, x = 300.0, jnp.array([1e-5, -2e-5, 3e-5, 4e-5])
+    turned = two_dof.with_imbalance_phase(0.3).vector_field(rj.HardContact(), speed)
+    unturned = two_dof.vector_field(rj.HardContact(), speed)
+    np.testing.assert_allclose(turned(1.0, x), unturned(1.3, x), rtol=1e-13)
+    kxx, kyy = float(two_dof.parameter("kxx")), float(two_dof.parameter("kyy"))
+    assert two_dof.parameters["kxy"].scale == pytest.approx(np.sqrt(kxx * kyy), rel=1e-15)
+    traced = jax.jit(lambda model: model.parameters["kxy"].scale)(two_dof)
+    assert float(traced) == pytest.approx(np.sqrt(kxx * kyy), rel=1e-15)
+
+    beam = np.kron(np.array([[2.0, -1.0], [-1.0, 2.0]]), K)  # two nodes coupled by a spring
+    rotor = rj.FERotor(
+        np.kron(np.eye(2), M),
+        beam,
+        1e-4 * beam,
+        **{**RUB, "rub_node": 1},
+        stator_offset=(1e-6, -2e-6),
+    )
+    assert rotor.nodes == 2 and rotor.observed_at(None).probe_node == 1
+    assert rotor.observed_at(None).observes_rub and not rotor.observed_at(0).observes_rub
+    assert rotor.nuisances == () and not rotor.has_equation_error_estimate
+    assert rotor.with_imbalance_phase(0.0) is rotor
+    with pytest.raises(ValueError, match="imbalance_phase must be 0"):
+        rotor.with_imbalance_phase(0.3)
+    np.testing.assert_array_equal(np.asarray(rotor.stator_centre, dtype=float), [1e-6, -2e-6])
+    # What fit= may name is the model's: gravity is a parameter an FERotor does not fit.
+    assert not rotor.parameters["g"].fit
+    with pytest.raises(ValueError, match=r"for an FERotor its fields.*got 'g'"):
+        rj.identify(_circle_orbit(), rotor, fit=("kc", "g"), progress=False)

@@ -84,3 +84,30 @@ def test_bad_arguments_raise_naming_them(ps1):
         rj.multiple_shooting(orbit, params, fit=("kc", "spin"))
     with pytest.raises(TypeError, match="orbit must be a rotorjax.Orbit"):
         rj.multiple_shooting(np.zeros(3), params)
+
+
+def test_a_linear_unknown_is_scaled_by_the_model_and_differentiated(ps1):
+    """kxy, of either sign, is fitted linearly over the scale the model declares,
+    sqrt(kxx kyy) (`Parameter.scale`, read inside the jitted residual): the parameters at
+    the unknowns are guess + scale * x, and the Jacobian's kxy column agrees with central
+    differences of the residual."""
+    params, orbit = ps1
+    guess = dataclasses.replace(params, kxy=0.1 * params.kyy)
+    problem = rj.multiple_shooting(orbit, guess, fit=("kc", "kxy"), rtol=1e-12, atol=1e-17)
+    assert problem.labels == ("kc", "kxy")
+    scale = np.sqrt(float(params.kxx) * float(params.kyy))
+    x = np.asarray(problem.x0).copy()
+    x[1] = 0.02
+    assert float(problem.params(x).kxy) == pytest.approx(float(guess.kxy) + 0.02 * scale)
+    contact = rj.SmoothContact(width=0.05)
+    r, jac, ok = problem.residual_and_jacobian(x, contact)
+    assert bool(ok) and np.all(np.isfinite(np.asarray(r)))
+    h = 1e-5
+    e = np.zeros_like(x)
+    e[1] = h
+    fd = (
+        np.asarray(problem.residual(x + e, contact)[0])
+        - np.asarray(problem.residual(x - e, contact)[0])
+    ) / (2 * h)
+    assert np.max(np.abs(fd)) > 0
+    np.testing.assert_allclose(np.asarray(jac)[:, 1], fd, atol=1e-5 * np.max(np.abs(fd)) + 1e-9)
