@@ -24,7 +24,7 @@ through grazing, but the correction a shallow episode of penetration $d$ makes t
 as $d^{3/2}$, so its Jacobian changes as $\sqrt d$ — with $k_c/k = 400$, very fast. A fold
 can then sit within a hair of a grazing point (see `continuation`), and a shallow episode
 lasts less than an integrator step; the map's integrations are forced to step finely
-around extrema of $r$ near $\delta$ (`rotorjax._periodic._grazing_windows`) so that the
+around extrema of $r$ near $\delta$ (`rotorjax._analysis._periodic._grazing_windows`) so that the
 discretised map does not jump there.
 
 At a period-doubling point the doubled branch is entered by solving the period-2k problem on
@@ -43,7 +43,6 @@ import numpy as np
 
 from .._batch._members import model_controls
 from .._custom_types import State
-from .._deprecate import renamed
 from .._integrate._settings import integration
 from .._model._contact import AbstractContact, HardContact
 from .._model._controls import apply_control, check_control
@@ -434,7 +433,6 @@ def _validate_value(name, value, params, speed, what):
     apply_control(params, speed, name, v)  # RotorParams validates the value
 
 
-@renamed(guess="x0", tol="newton_tol")
 def continuation(
     params: RotorParams | AbstractModel,
     name: str,
@@ -483,9 +481,8 @@ def continuation(
     - `contact`, `solver`, `rtol`, `atol`, `newton_tol`, `max_steps`: as for `periodic_orbit`
       (None: the larger of the defaults at `start` and at `stop`).
     - `step`, `min_step`, `max_step`: arclength step sizes in the scaled unknowns
-      ($x/\delta$, $\lambda/|\lambda_\text{start}|$).
-      Folds next to grazing points are sharp: rounding the one in the example below takes
-      steps of ~5e-6.
+      ($x/\delta$, $\lambda/|\lambda_\text{start}|$); a fold next to a grazing point
+      may need a small `min_step` (docs/periodic_orbits.md).
     - `max_points`: points per branch at most; `max_corrector_steps`: Newton iterations per
       corrector.
     - `switch`: levels of period-doubling branch switching (0: none; 1: the doubled branches
@@ -495,17 +492,6 @@ def continuation(
     found at `start` (Newton's method from the guess fails, or the simulation behind the
     default guess does) it has no points, `success=False` and a `reason` (and a warning
     is issued); a branch that stops short of `stop` keeps the points it found.
-
-    For example, PS1 at $n = 1.54\bar\omega_n$ continued in `c` from $\zeta = 0.55$ down to
-    0.44: the orbit a simulation settles on at 0.55 touches the stator once per revolution;
-    where a second maximum of $r$ reaches the clearance the branch grazes and folds (on the
-    two-contact side a multiplier rises as the square root of the penetration, so the two
-    events lie close together and may be listed in either order); it returns unstable,
-    with two contacts per revolution, to a smooth fold, and comes down again as the stable
-    two-contact orbit a simulation settles on, which period-doubles, where the doubled
-    branch is entered. Between the two folds the two stable P1 orbits coexist
-    (simulations followed up and down in $\zeta$ jump between them there).
-    `tests/test_continuation.py` locates these events.
 
     **Raises:** `ValueError`/`TypeError` for a bad argument, before any integration.
     """
