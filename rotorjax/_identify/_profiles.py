@@ -41,7 +41,7 @@ def chi2_quantile(level: float) -> float:
 
 
 def trace_profiles(setup: SteadySetup, law, z, best: Optimised, fit, guess, box):
-    r"""Profile likelihoods of the fitted RotorParams fields and law parameters, about the
+    r"""Profile likelihoods of the fitted model parameters and law parameters, about the
     optimum `best` of the periodic fit `setup` at the hard `law` (fixed point `z`).
 
     For each, the unknown is held at values stepping out from the optimum on either side
