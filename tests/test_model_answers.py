@@ -32,8 +32,9 @@ def test_the_paper_rotor_answers_from_its_parameter_set():
     assert model.describe() == {
         f.name: float(getattr(P, f.name)) for f in dataclasses.fields(rj.RotorParams)
     }
-    with pytest.raises(TypeError, match="observed_at: a RotorParams has one node"):
-        model.observed_at(0)
+    assert model.observed_at(0) is model
+    with pytest.raises(ValueError, match="observed_at: a RotorParams has one node"):
+        model.observed_at(1)
 
 
 def test_an_fe_rotor_answers_from_its_fields():
