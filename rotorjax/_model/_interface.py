@@ -21,7 +21,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .._custom_types import Float, Scalar, State
+from .._custom_types import Scalar, State
 from .._results import RESULTS, message
 from ._contact import AbstractContact, HardContact
 from ._params import ParameterError, concrete_value
@@ -41,7 +41,8 @@ class Parameter:
     - `unit`: the SI unit, for messages.
     - `log`: whether `identify` fits it in log space (a positive parameter); otherwise it
       fits the increment over `scale` (e.g. a cross-coupling stiffness of either sign).
-    - `scale`: the linear fit's scale; `fit`: whether `identify` may fit it.
+    - `scale`: the linear fit's scale, a traced scalar where it depends on traced
+      values of the model; `fit`: whether `identify` may fit it.
     """
 
     name: str
@@ -216,7 +217,7 @@ class AbstractModel(eqx.Module):
         """Node `node`'s $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`)."""
         raise ValueError(f"node_output: a {type(self).__name__} has one node; got node={node}")
 
-    # What the analyses ask instead of testing a model's type.
+    # What the analyses and identify ask instead of testing a model's type.
 
     @property
     def clearance(self) -> Scalar:
@@ -237,12 +238,14 @@ class AbstractModel(eqx.Module):
         """The number of nodes whose outputs `node_output` reads."""
         return 1
 
-    def observed_at(self, node: int) -> "AbstractModel":
-        """This model observed at `node`: the same model whose `output` is `node`'s
-        $(u_x, u_x', u_y, u_y')$. A model with one observed output refuses (`TypeError`)."""
-        raise TypeError(
-            f"observed_at: a {type(self.public).__name__} has one node, whose output is "
-            "the state already"
+    def observed_at(self, node: int | None = None) -> "AbstractModel":
+        """This model observed at node `node` in [0, `nodes` - 1]: its `output` is that
+        node's; None: at its rub node. A model of one node is its own for None or 0; another
+        node is refused (`ValueError`)."""
+        if node is None or (not isinstance(node, bool) and node == 0):
+            return self
+        raise ValueError(
+            f"observed_at: a {type(self.public).__name__} has one node, node 0; got node={node!r}"
         )
 
     @property
@@ -263,16 +266,6 @@ class AbstractModel(eqx.Module):
         amplitude of the forcing $\epsilon$ that gravity's $g/n^2$ is compared with
         (`gravity_threshold`); None where the unbalance sits at nodes (an `FERotor`'s)."""
         return None
-
-    def with_imbalance_phase(self, imbalance_phase: Float | float = 0.0) -> "AbstractModel":
-        """This model with its imbalance in the direction `imbalance_phase` (rad) at
-        $\tau = 0$, the angle of a keyphasor pulse from the imbalance
-        (`synthetic_probe_record`). A model whose imbalance sits at nodes with phases of
-        their own refuses (`TypeError`)."""
-        raise TypeError(
-            f"a {type(self.public).__name__}'s imbalance has a phase at each of its nodes; "
-            "give them to its constructor"
-        )
 
     @property
     def has_modes(self) -> bool:
@@ -311,3 +304,37 @@ class AbstractModel(eqx.Module):
                 a = np.ascontiguousarray(np.asarray(value, dtype=np.float64))
                 out[f.name] = {"shape": list(a.shape), "sha256": hashlib.sha256(a).hexdigest()}
         return out
+
+    @property
+    def stator_centre(self) -> tuple:
+        """The stator's centre at rest $(o_x, o_y)$ (m), in the frame of `rub_output`: the
+        centre of the clearance circle; (0, 0) unless the stator is offset."""
+        return (0.0, 0.0)
+
+    @property
+    def nuisances(self) -> tuple[str, ...]:
+        """What `identify` may fit of a record beside `parameters`: `"imbalance_phase"` (the
+        imbalance force's direction at the keyphasor pulse, `with_imbalance_phase`) and
+        `"probe_offset"` (the stator centre in the probes' frame), for a model whose record
+        gives its whole state; none by default."""
+        return ()
+
+    def with_imbalance_phase(self, imbalance_phase: Scalar | float) -> "AbstractModel":
+        r"""This model with its imbalance forcing turned by `imbalance_phase` $\varphi$
+        (rad): the forcing at $\tau$ is the unturned one's at $\tau + \varphi$
+        (traceable). A model without the nuisance `"imbalance_phase"` is its own for a
+        traced or zero phase and refuses a concrete nonzero one (`ValueError`)."""
+        value = concrete_value(imbalance_phase)
+        if value is not None and np.any(value != 0):
+            raise ValueError(
+                f"with_imbalance_phase: a {type(self).__name__} has no imbalance phase to "
+                f"turn; imbalance_phase must be 0, got {imbalance_phase!r}"
+            )
+        return self
+
+    @property
+    def has_equation_error_estimate(self) -> bool:
+        r"""Whether `identify`'s closed-form equation-error start (the weak form of Eqs.
+        (12)-(13), linear in $k_c$ and $\mu k_c$) holds for this model: the two-DOF rotor's
+        only."""
+        return False

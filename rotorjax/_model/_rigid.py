@@ -20,7 +20,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._custom_types import Float, Scalar, State
+from .._custom_types import Scalar, State
 from ._contact import AbstractContact, HardContact
 from ._interface import AbstractModel, Parameter
 from ._controls import PARAM_FIELDS, RATIOS
@@ -227,11 +227,16 @@ class RotorModel(AbstractModel):
     def parameters(self) -> dict[str, Parameter]:
         # Every RotorParams field, with its range (RotorParams validates the same bounds);
         # kxy (either sign) and g are fitted as increments over a scale, the rest in log space.
+        # kxy's scale is sqrt(kxx kyy), traced where the stiffnesses are (identify's residual
+        # reads its guess's inside jit).
         kxx, kyy = concrete_value(self.params.kxx), concrete_value(self.params.kyy)
-        kxy_scale = 1.0
         # (Asked also of values out of range, whose solve reports them invalid.)
-        if kxx is not None and kyy is not None and np.ndim(kxx) == 0 and kxx * kyy > 0:
+        if kxx is None or kyy is None:
+            kxy_scale = jnp.sqrt(self.params.kxx * self.params.kyy)
+        elif np.ndim(kxx) == 0 and np.ndim(kyy) == 0 and kxx * kyy > 0:
             kxy_scale = float(np.sqrt(kxx * kyy))
+        else:
+            kxy_scale = 1.0
         out = {}
         for name in PARAM_FIELDS:
             unit = _UNITS[name]
@@ -259,6 +264,18 @@ class RotorModel(AbstractModel):
     def controls(self) -> tuple[str, ...]:
         return super().controls + tuple(RATIOS)
 
+    @property
+    def nuisances(self) -> tuple[str, ...]:
+        # The disc is the observed node and its state is the whole state.
+        return ("imbalance_phase", "probe_offset")
+
+    def with_imbalance_phase(self, imbalance_phase: Scalar | float) -> "RotorModel":
+        return dataclasses.replace(self, imbalance_phase=imbalance_phase)
+
+    @property
+    def has_equation_error_estimate(self) -> bool:
+        return True
+
     def with_control(self, name: str, value) -> "RotorModel":
         if name in RATIOS:
             varied, fixed = RATIOS[name]
@@ -281,9 +298,6 @@ class RotorModel(AbstractModel):
     @property
     def eccentricity(self) -> Scalar:
         return self.params.e
-
-    def with_imbalance_phase(self, imbalance_phase: Float | float = 0.0) -> "RotorModel":
-        return dataclasses.replace(self, imbalance_phase=imbalance_phase)
 
     @property
     def state_text(self) -> str:
