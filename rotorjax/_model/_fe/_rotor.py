@@ -720,6 +720,14 @@ class FERotor(AbstractModel):
                 out[name] = Parameter(name, unit="N s/m", fit=False)
         return out
 
+    @property
+    def controls(self) -> tuple[str, ...]:
+        # The rub's in the constructor's order (delta, kc, mu; `parameters` lists them in
+        # identify's fit order), then g and a flexible stator's.
+        rub = ("delta", "kc", "mu")
+        rest = tuple(name for name in self.parameters if name not in rub)
+        return ("speed_ratio", "speed") + rub + rest
+
     def parameter(self, name: str) -> Scalar:
         if name not in self.parameters:
             raise self.unknown_parameter("parameter", name)
