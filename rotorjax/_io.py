@@ -82,6 +82,7 @@ from ._model._dataset import (
 )
 from ._model._dataset import to_xarray as to_xarray
 from ._model._fe._rotor import FERotor
+from ._model._elements._rub import Rub, Stator
 from ._model._fe._stator import STATOR_FIELDS
 from ._model._params import ParameterError, RotorParams
 from ._model._rigid import as_model
@@ -403,8 +404,46 @@ def _decode_params(name: str, ds, path) -> RotorParams:
 
 
 _OPTIONAL_MODEL_FIELDS = ("basis", "stator_offset", *STATOR_FIELDS)
-"""An `FERotor`'s array fields a file may lack: None (a full-order model's basis, a rigid
+"""An `FERotor`'s array entries a file may lack: None (a full-order model's basis, a rigid
 stator's fields) or newer than the file (the stator's offset: (0, 0))."""
+_MODEL_STATIC = ("imbalance_nodes", "probe_node", "modes", "probe_nodes")
+_MODEL_ARRAYS = ("M", "K", "C", "G", "imbalance_mass", "imbalance_phase", "g", "basis")
+_ONE_RUB_ARRAYS = ("delta", "kc", "mu", "stator_offset", *STATOR_FIELDS)
+_RUB_ARRAYS = ("delta", "kc", "mu", "offset")
+_RUB_STATOR = ("stator_mass", "stator_kx", "stator_ky", "stator_cx", "stator_cy")
+
+
+def _model_layout(name: str, ds, path):
+    """The static and array entries that a file's `FERotor` holds (`FERotor.file_entries`):
+    the one-rub layout (`<name>.rub_node`, `<name>.kc`, ...) or, with `<name>.elements`,
+    each element's entries `<name>.<element>.<field>`. Returns (static names, array names,
+    the optional array names, the elements' descriptions or None)."""
+    if f"{name}.elements" not in ds.attrs:
+        return (
+            ("rub_node", *_MODEL_STATIC),
+            _MODEL_ARRAYS + _ONE_RUB_ARRAYS,
+            _OPTIONAL_MODEL_FIELDS,
+            None,
+        )
+    key = f"{name}.elements"
+    with _Entry(path, key):
+        elements = _unjson(_text(ds.attrs, path, key), tuples=False)
+    fields = ("type", "name", "node", "stator", "contact")
+    if (
+        not isinstance(elements, list)
+        or not elements
+        or not all(isinstance(e, dict) and set(e) == set(fields) for e in elements)
+    ):
+        raise _Entry(path, key).fail(
+            f"must be a non-empty list of {{{', '.join(fields)}}}, got {elements!r}"
+        )
+    arrays = list(_MODEL_ARRAYS)
+    for e in elements:
+        if e["type"] != "Rub" or not isinstance(e["name"], str):
+            raise _Entry(path, key).fail(f"names an element {e!r}; a file holds Rub elements")
+        extra = _RUB_STATOR if e["stator"] else ()
+        arrays += [f"{e['name']}.{field}" for field in _RUB_ARRAYS + extra]
+    return (*_MODEL_STATIC, "elements"), tuple(arrays), ("basis",), elements
 
 
 def _decode_model(name: str, ds, path) -> FERotor:
@@ -415,33 +454,55 @@ def _decode_model(name: str, ds, path) -> FERotor:
     kind = _text(ds.attrs, path, f"{name}.type")
     if kind != "FERotor":
         raise _Entry(path, f"{name}.type").fail(f"names {kind!r}; a file holds an FERotor")
+    static_names, array_names, optional, elements = _model_layout(name, ds, path)
     static, leaves = {}, {}
-    for field in dataclasses.fields(FERotor):
-        key = f"{name}.{field.name}"
-        if field.metadata.get("static"):
-            with _Entry(path, key):
-                static[field.name] = _unjson(_text(ds.attrs, path, key))
-        elif field.name not in _OPTIONAL_MODEL_FIELDS or key in ds.variables:
-            leaves[field.name] = jnp.asarray(_variable(ds, path, key), dtype=jnp.float64)
+    for field in static_names:
+        key = f"{name}.{field}"
+        with _Entry(path, key):
+            static[field] = _unjson(_text(ds.attrs, path, key))
+    for field in array_names:
+        key = f"{name}.{field}"
+        if field not in optional or key in ds.variables:
+            leaves[field] = jnp.asarray(_variable(ds, path, key), dtype=jnp.float64)
     _check_model_entries(name, ds, path, static, leaves)
     nodes = tuple(static["imbalance_nodes"] or ())
     lead = leaves["M"].ndim - 2  # a sweep's member axes
+    laws = {
+        e["name"]: _decode_contact(f"{name}.{e['name']}.contact", ds.attrs, path)
+        for e in elements or ()
+        if e["contact"]
+    }
 
     def build(a):
         imbalance = {
             node: (a["imbalance_mass"][k], a["imbalance_phase"][k]) for k, node in enumerate(nodes)
         }
         matrices = {k: a[k] for k in ("M", "K", "C", "G")}
-        scalars = {k: a[k] for k in ("delta", "kc", "mu", "g")}
-        # The stator's fields (absent from older files and for a rigid stator: defaults).
-        scalars.update({k: a[k] for k in ("stator_offset", *STATOR_FIELDS) if k in a})
         options = dict(
-            rub_node=static["rub_node"],
             probe_node=static["probe_node"],
             modes=static.get("modes"),
             probe_nodes=tuple(static.get("probe_nodes") or ()),
         )
-        model = FERotor(**matrices, **scalars, imbalance=imbalance, **options)
+        if elements is None:
+            scalars = {k: a[k] for k in ("delta", "kc", "mu")}
+            # The stator's fields (absent from older files and for a rigid stator: defaults).
+            scalars.update({k: a[k] for k in ("stator_offset", *STATOR_FIELDS) if k in a})
+            model = FERotor(
+                **matrices,
+                **scalars,
+                g=a["g"],
+                imbalance=imbalance,
+                rub_node=static["rub_node"],
+                **options,
+            )
+        else:
+            model = FERotor(
+                **matrices,
+                elements=tuple(_decode_rub(e, a, laws) for e in elements),
+                g=a["g"],
+                imbalance=imbalance,
+                **options,
+            )
         # A reduced model's basis: computed by the constructor from M and K, the stored one
         # put in place (bit for bit) once it is checked to be that basis.
         return model.with_basis(a["basis"]) if "basis" in a else model
@@ -458,7 +519,27 @@ def _decode_model(name: str, ds, path) -> FERotor:
     names = list(leaves)
     if not lead:
         return models[0]
-    return eqx.tree_at(lambda m: [getattr(m, k) for k in names], models[0], list(leaves.values()))
+    return eqx.tree_at(
+        lambda m: [m.file_entries()[1][k] for k in names], models[0], list(leaves.values())
+    )
+
+
+def _decode_rub(element: dict, a: dict, laws: dict) -> Rub:
+    """A file's `Rub` from its description in `<name>.elements` and its entries in `a`."""
+    prefix = element["name"]
+    stator = None
+    if element["stator"]:
+        stator = Stator(*(a[f"{prefix}.{field}"] for field in _RUB_STATOR))
+    return Rub(
+        element["node"],
+        a[f"{prefix}.delta"],
+        a[f"{prefix}.kc"],
+        a[f"{prefix}.mu"],
+        contact=laws.get(prefix),
+        stator=stator,
+        offset=a[f"{prefix}.offset"],
+        name=prefix,
+    )
 
 
 def _check_model_entries(name: str, ds, path, static: dict, leaves: dict) -> None:
@@ -492,15 +573,18 @@ def _check_model_entries(name: str, ds, path, static: dict, leaves: dict) -> Non
 def _check_model_shapes(name: str, path, model: FERotor, static: dict, leaves: dict, lead):
     """Each stored leaf of the shape of the rebuilt member's (after the member axes `lead`),
     and the static fields as the constructor reads them (sorted nodes, no duplicates)."""
+    static_entries, arrays = model.file_entries()
     for field, value in leaves.items():
-        want = tuple(lead) + tuple(np.shape(getattr(model, field)))
+        want = tuple(lead) + tuple(np.shape(arrays[field]))
         if tuple(value.shape) != want:
             raise _Entry(path, f"{name}.{field}", "variable").fail(
                 f"has shape {list(value.shape)}, but the model's other entries give "
                 f"{list(want)} (member axes {list(lead)})"
             )
     for field, value in static.items():
-        rebuilt = getattr(model, field)
+        if field == "elements":  # what the model was built from
+            continue
+        rebuilt = static_entries[field]
         if (tuple(value) if isinstance(value, tuple | list) else value) != rebuilt:
             raise _Entry(path, f"{name}.{field}").fail(
                 f"is {value!r}, which the model reads as {rebuilt!r} (unsorted or repeated?)"

@@ -73,13 +73,7 @@ class Members(NamedTuple):
 def model_controls(model) -> tuple[str, ...]:
     """The fields a sweep of a model other than `RotorParams` (an `FERotor`) can vary: its
     scalar leaves (delta, kc, mu, g; a flexible stator's), read from the model."""
-    return tuple(
-        f.name
-        for f in dataclasses.fields(model)
-        if not f.metadata.get("static")
-        and getattr(model, f.name) is not None
-        and np.ndim(getattr(model, f.name)) == 0
-    )
+    return tuple(as_model(model).parameters)
 
 
 def check_sweep_control(caller: str, name, params) -> None:
@@ -118,14 +112,16 @@ def _model_members(model, names, values):
         if name in ("speed_ratio", "speed"):
             continue
         column = values[:, i]
-        strict = name in ("delta", "stator_mass", "stator_kx", "stator_ky")
+        strict = as_model(model).parameters[name].strict
         if not np.all(np.isfinite(column) & ((column > 0) if strict else (column >= 0))):
             bound = "> 0" if strict else ">= 0"
             raise ValueError(
                 f"sweep: the values of {name!r} must be finite and {bound} for an {kind}, "
                 f"got {column}"
             )
-        batched = eqx.tree_at(lambda m: getattr(m, name), batched, column.astype(np.float64))
+        batched = eqx.tree_at(
+            lambda m: as_model(m).parameter(name), batched, column.astype(np.float64)
+        )
     return batched
 
 
@@ -428,15 +424,15 @@ def describe_model(params) -> dict:
     if isinstance(params, RotorParams):
         return {f: float(getattr(params, f)) for f in PARAM_FIELDS}
     out = {"type": type(params).__name__}
-    for f in dataclasses.fields(params):
-        value = getattr(params, f.name)
-        if f.metadata.get("static") or value is None:
-            out[f.name] = repr(value)
+    static, arrays = params.file_entries()
+    for name, value in {**arrays, **static}.items():
+        if name in static or value is None:
+            out[name] = repr(value)
         elif np.ndim(value) == 0:
-            out[f.name] = float(value)
+            out[name] = float(value)
         else:
             a = np.ascontiguousarray(np.asarray(value, dtype=np.float64))
-            out[f.name] = {"shape": list(a.shape), "sha256": hashlib.sha256(a).hexdigest()}
+            out[name] = {"shape": list(a.shape), "sha256": hashlib.sha256(a).hexdigest()}
     return out
 
 

@@ -100,11 +100,16 @@ def solve_reasons(result, codes: np.ndarray, culprits: str = "") -> list[str]:
 def _culprits(params: RotorParams, contact: AbstractContact, speed) -> str:
     """The inputs of a result that are out of range, as ``"speed = 0"``; empty where they
     cannot be read (traced) or are in range."""
-    values = {
-        f.name: concrete_value(getattr(params, f.name))
-        for f in dataclasses.fields(params)
-        if getattr(params, f.name) is not None and not f.metadata.get("static", False)
-    }
+    values = {}
+    for f in dataclasses.fields(params):
+        value = getattr(params, f.name)
+        if value is None or f.metadata.get("static", False):
+            continue
+        if isinstance(value, tuple):  # a model's force elements: by their parameters' names
+            model = as_model(params)
+            values.update({n: concrete_value(model.parameter(n)) for n in model.parameters})
+        else:
+            values[f.name] = concrete_value(value)
     values["speed"] = concrete_value(speed)
     if any(v is None for v in values.values()):
         return ""
@@ -113,8 +118,8 @@ def _culprits(params: RotorParams, contact: AbstractContact, speed) -> str:
         f"{name} = {v.ravel()[0] if v.size == 1 else v}"
         for name, v in values.items()
         if not np.all(np.isfinite(v))
-        or (name in strict and np.any(v <= 0))
-        or (name in ("kxx", "kyy", "c", "e", "kc", "mu") and np.any(v < 0))
+        or (name.rsplit(".")[-1] in strict and np.any(v <= 0))
+        or (name.rsplit(".")[-1] in ("kxx", "kyy", "c", "e", "kc", "mu") and np.any(v < 0))
     ]
     valid = concrete_value(contact.valid())
     if valid is not None and not np.all(valid):

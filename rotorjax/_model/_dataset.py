@@ -225,18 +225,22 @@ def _encode_params(
 
 
 def _encode_model(name, model, variables, attrs) -> None:
-    """A model (an `FERotor`, maybe batched over members): `<name>.type`, each static field
-    as a JSON attribute `<name>.<field>`, each array field as the variable `<name>.<field>`
-    with dimensions of its own (`<name>_<field>_<i>`), bit for bit."""
+    """A model (an `FERotor`, maybe batched over members): `<name>.type`, each static entry
+    (`file_entries`) as a JSON attribute `<name>.<entry>`, each array entry as the variable
+    `<name>.<entry>` with dimensions of its own (`<name>_<entry>_<i>`), bit for bit; an
+    element's own contact law as the attributes `<name>.<element>.contact.*`."""
     attrs[f"{name}.type"] = type(model).__name__
-    for field in dataclasses.fields(model):
-        value = getattr(model, field.name)
-        if field.metadata.get("static"):
-            attrs[f"{name}.{field.name}"] = json_text(value)
-        elif value is not None:  # None: an array field the model does not have (a basis)
+    static, arrays = model.file_entries()
+    for key, value in {**arrays, **static}.items():
+        if key in static:
+            attrs[f"{name}.{key}"] = json_text(value)
+        elif value is not None:  # None: an array the model does not have (a basis)
             a = np.asarray(value, dtype=np.float64)
-            dims = tuple(f"{name}_{field.name}_{i}" for i in range(a.ndim))
-            variables[f"{name}.{field.name}"] = (dims, a, {})
+            dims = tuple(f"{name}_{key}_{i}" for i in range(a.ndim))
+            variables[f"{name}.{key}"] = (dims, a, {})
+    for k, element in enumerate(static.get("elements", ())):
+        if element["contact"]:  # an element's own law, as a result's law is written
+            encode_law(f"{name}.{element['name']}.contact", model.elements[k].contact, attrs)
 
 
 def dataset(variables, coords, attrs):

@@ -6,12 +6,13 @@ equilibrium with the stator contact (Eqs. 10-11 with no motion and no imbalance)
 """
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
+import jax.scipy.linalg
 import optimistix as optx
 
 from .._custom_types import State
 from ._contact import AbstractContact, HardContact
-from ._fe._stator import stator_compliance
 from ._params import RotorParams
 
 
@@ -78,57 +79,82 @@ def equilibrium_state(params: RotorParams, contact: AbstractContact = HardContac
     return jnp.stack([u[0], 0.0, u[1], 0.0])
 
 
+def _element_forces(rotor, contact, u):
+    """Every element's static force at its displacements `u` (2 per element), stacked."""
+    forces = [
+        jnp.stack(e.static_force(u[2 * k], u[2 * k + 1], contact))
+        for k, e in enumerate(rotor.elements)
+    ]
+    return forces[0] if len(forces) == 1 else jnp.concatenate(forces)
+
+
+def _clearances(rotor):
+    """Each element's clearance, twice (its x and y), the unit of the condensed unknowns."""
+    if len(rotor.elements) == 1:
+        return rotor.elements[0].clearance
+    return jnp.concatenate([jnp.stack([e.clearance, e.clearance]) for e in rotor.elements])
+
+
 def _condensed_residual(u_scaled, args):
-    """The rub node's static balance after condensing the other DOFs out, in clearances:
-    $u - u_s - F f_c(u)$, $u_s$ the rub node's linear static deflection and $F$ its 2x2
+    """The rub nodes' static balance after condensing the other DOFs out, in clearances:
+    $u - u_s - F f_c(u)$, $u_s$ the rub nodes' linear static deflection and $F$ their
     compliance block."""
     rotor, contact, static, compliance = args
-    u = u_scaled * rotor.delta
-    fx, fy = contact.force(u[0], u[1], rotor.kc, rotor.mu, rotor.delta)
-    return (u - static - compliance @ jnp.stack([fx, fy])) / rotor.delta
+    scale = _clearances(rotor)
+    u = u_scaled * scale
+    return (u - static - compliance @ _element_forces(rotor, contact, u)) / scale
 
 
 @eqx.filter_jit
 def condensed_equilibrium_solve(rotor, contact: AbstractContact):
-    r"""The static equilibrium with contact of a linear rotor with a rub at one node (an
-    `FERotor`): $K q = f_g + P f_c(w)$ with $w = P^T q - u_s - o$ the rub displacement
-    relative to the stator's centre, $P$ placing the rub node's $(x, y)$ force, $o$ the
-    stator's offset and $u_s$ a flexible stator's displacement, $k_s u_s = -f_c$ (zero for
-    a rigid stator).
+    r"""The static equilibrium with contact of a linear rotor with rubs at its elements'
+    nodes (an `FERotor`): $K q = f_g + P f_c(w)$ with $w = P^T q - u_s - o$ each rub's
+    displacement relative to its stator's centre, $P$ placing each rub node's $(x, y)$
+    force, $o$ the stators' offsets and $u_s$ a flexible stator's displacement,
+    $k_s u_s = -f_c$ (zero for a rigid stator).
 
     Static condensation: $q = K^{-1}(f_g + P f_c)$ and $u_s = -k_s^{-1} f_c$, so $w$ solves
-    the two equations $w = w_s + F f_c(w)$ with $w_s = P^T K^{-1} f_g - o$ and the compliance
-    $F = P^T K^{-1} P + k_s^{-1}$ (`stator_compliance`); Newton's method (optimistix) from
-    $w_s$, then $q$ and $u_s$ from $w$. Returns (the state $(q, 0)$, with a flexible
-    stator's $(u_{sx}, 0, u_{sy}, 0)$ after it, ok, the residual in clearances).
-    Traceable."""
+    the $2k$ equations ($k$ elements) $w = w_s + F f_c(w)$ with $w_s = P^T K^{-1} f_g - o$
+    and the compliance $F = P^T K^{-1} P + k_s^{-1}$ (the elements' `compliance`);
+    Newton's method (optimistix) from $w_s$, then $q$ and $u_s$ from $w$. Returns (the
+    state $(q, 0)$, with each flexible stator's $(u_{sx}, 0, u_{sy}, 0)$ after it, ok, the
+    residual in clearances). Traceable."""
 
     dofs = rotor.K.shape[0]
-    x = rotor.dofs_per_node * rotor.rub_node
-    place = jnp.zeros((dofs, 2)).at[x, 0].set(1.0).at[x + 1, 1].set(1.0)
+    elements = rotor.elements
+    place = jnp.zeros((dofs, 2 * len(elements)))
+    for k, element in enumerate(elements):
+        x = rotor.dofs_per_node * element.node
+        place = place.at[x, 2 * k].set(1.0).at[x + 1, 2 * k + 1].set(1.0)
     gravity = rotor.gravity_force()
     deflection = jnp.linalg.solve(rotor.K, jnp.concatenate([gravity[:, None], place], axis=1))
-    static = deflection[:, 0] @ place - rotor.stator_offset
-    compliance = place.T @ deflection[:, 1:] + stator_compliance(rotor)
+    centres = [e.centre for e in elements]
+    own = [e.compliance() for e in elements]
+    if len(elements) == 1:
+        centre, own = centres[0], own[0]
+    else:
+        centre = jnp.concatenate(centres)
+        own = jax.scipy.linalg.block_diag(*own)
+    static = deflection[:, 0] @ place - centre
+    compliance = place.T @ deflection[:, 1:] + own
     args = (rotor, contact, static, compliance)
+    scale = _clearances(rotor)
     sol = optx.root_find(
         _condensed_residual,
         # In clearances: the contact's stiffness over the rotor's (kc F, hundreds) amplifies
         # rounding in the step, so the step test of the force-scaled solve above (1e-12)
         # would not be met; Newton's last step is far below this one anyway.
         optx.Newton(rtol=1e-10, atol=1e-12),
-        static / rotor.delta,
+        static / scale,
         args=args,
         max_steps=100,
         throw=False,
     )
     residual = jnp.max(jnp.abs(_condensed_residual(sol.value, args)))
     ok = (sol.result == optx.RESULTS.successful) & (residual < 1e-9)
-    u = sol.value * rotor.delta
-    fx, fy = contact.force(u[0], u[1], rotor.kc, rotor.mu, rotor.delta)
-    q = deflection[:, 0] + deflection[:, 1:] @ jnp.stack([fx, fy])
+    u = sol.value * scale
+    forces = _element_forces(rotor, contact, u)
+    q = deflection[:, 0] + deflection[:, 1:] @ forces
     state = [q, jnp.zeros_like(q)]
-    if rotor.stator_mass is not None:
-        sx, sy = -fx / rotor.stator_kx, -fy / rotor.stator_ky
-        state.append(jnp.stack([sx, jnp.zeros_like(sx), sy, jnp.zeros_like(sy)]))
+    state += [e.static_states(forces[2 * k : 2 * k + 2]) for k, e in enumerate(elements)]
     return jnp.concatenate(state), ok, residual

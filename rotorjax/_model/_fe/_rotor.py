@@ -53,6 +53,7 @@ construction, from the concrete M and K, and held fixed (a leaf: derivatives wit
 """
 
 import copy
+import dataclasses
 import math
 import os
 
@@ -63,15 +64,22 @@ import numpy as np
 
 from ..._custom_types import Array, Float, Scalar, State
 from .._contact import AbstractContact, HardContact
+from .._elements._base import AbstractElement
+from .._elements._rub import Rub, Stator
 from .._interface import Parameter, DEFAULT_MAX_STEPS, AbstractModel
 from .._params import ParameterError, concrete_value
 from .._rigid import DIVERGENCE_CLEARANCES, DIVERGENCE_STATIC, sincos
 from .._statics import condensed_equilibrium_solve
-from ._stator import as_real, check_offset, check_scalar, check_stator, stator_rates
+from ._stator import STATOR_FIELDS, as_real, check_scalar, check_stator
 
 Matrix = Float[Array, "dofs dofs"]
 
 _SYMMETRY_RTOL = 1e-10
+ONE_RUB_PARAMETERS = ("delta", "kc", "mu", "g", *STATOR_FIELDS)
+"""The named parameters of a one-rub `FERotor` (the shorthand's fields), in their order:
+what `--set` names for a rotor file."""
+SHORTHAND = ("rub_node", "delta", "kc", "mu", "stator_offset", *STATOR_FIELDS)
+"""The one-rub shorthand's arguments of `FERotor` (they build one `Rub`)."""
 STEPS_PER_PERIOD = 40
 """The default step budget (`FERotor.default_max_steps`) per period of the model's fastest
 linear motion: twice the most an explicit solver was measured to take (docs/flexible_rotor.md)."""
@@ -150,6 +158,63 @@ def _check_node(name: str, node, nodes: int) -> int:
             f"got {node}",
         )
     return int(node)
+
+
+def _shorthand_rub(nodes: int, stator_offset, rub_node, delta, kc, mu, **stator) -> Rub:
+    """The one rub that the shorthand `FERotor(..., rub_node=, delta=, kc=, mu=, stator_*=)`
+    describes, checked with the errors naming those arguments."""
+    if rub_node is None:
+        raise ParameterError(
+            "rub_node",
+            "FERotor: give elements=(Rub(...), ...) or the one-rub shorthand rub_node=, "
+            "delta=, kc=, mu=; got neither elements nor rub_node",
+        )
+    node = _check_node("rub_node", rub_node, nodes)
+    fields = check_stator(*(stator[k] for k in STATOR_FIELDS))
+    flexible = None
+    if fields["stator_mass"] is not None:
+        flexible = Stator(*(fields[k] for k in STATOR_FIELDS))
+    return Rub(node, delta, kc, mu, stator=flexible, offset=stator_offset)
+
+
+def _is_origin(offset) -> bool:
+    try:
+        return bool(np.all(np.asarray(offset, dtype=np.float64) == 0.0))
+    except (TypeError, ValueError):
+        return False
+
+
+def _check_elements(elements, nodes: int) -> tuple:
+    """`elements` as a non-empty tuple of `AbstractElement`s at nodes of the rotor, with
+    distinct names; else a `ParameterError` naming `elements`."""
+    if not isinstance(elements, (tuple, list)) or not elements:
+        raise ParameterError(
+            "elements",
+            f"FERotor: elements must be a non-empty tuple of elements (rotorjax.Rub, ...), "
+            f"got {elements!r}",
+        )
+    for k, element in enumerate(elements):
+        if not isinstance(element, AbstractElement):
+            raise ParameterError(
+                "elements",
+                f"FERotor: elements[{k}] must be an element (rotorjax.Rub, ...), got "
+                f"{type(element).__name__}",
+            )
+        if not 0 <= element.node < nodes:
+            raise ParameterError(
+                "elements",
+                f"FERotor: elements[{k}] ({element.name}) acts at node {element.node}; the "
+                f"node must be in [0, {nodes - 1}] (the rotor has {nodes} nodes)",
+            )
+    names = [e.name for e in elements]
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise ParameterError(
+            "elements",
+            f"FERotor: elements' names must differ (they name their parameters, "
+            f"'<name>.kc'); {', '.join(repeated)} is repeated: give each a name=",
+        )
+    return tuple(elements)
 
 
 def _imbalance_arrays(imbalance, nodes: int):
@@ -326,20 +391,11 @@ class FERotor(AbstractModel):
     K: Matrix
     C: Matrix
     G: Matrix
-    delta: Scalar
-    kc: Scalar
-    mu: Scalar
+    elements: tuple[AbstractElement, ...]
     imbalance_mass: Float[Array, " unbalances"]
     imbalance_phase: Float[Array, " unbalances"]
     g: Scalar
     basis: Matrix | None
-    stator_offset: Float[Array, "2"]
-    stator_mass: Scalar | None
-    stator_kx: Scalar | None
-    stator_ky: Scalar | None
-    stator_cx: Scalar | None
-    stator_cy: Scalar | None
-    rub_node: int = eqx.field(static=True)
     imbalance_nodes: tuple = eqx.field(static=True)
     probe_node: int | None = eqx.field(static=True)
     modes: int | None = eqx.field(static=True)
@@ -352,10 +408,11 @@ class FERotor(AbstractModel):
         C=None,
         G=None,
         *,
-        rub_node: int,
-        delta,
-        kc,
-        mu,
+        elements: tuple | None = None,
+        rub_node: int | None = None,
+        delta=None,
+        kc=None,
+        mu=None,
         imbalance: dict | None = None,
         g: float = 0.0,
         probe_node: int | None = None,
@@ -385,13 +442,32 @@ class FERotor(AbstractModel):
         _check_symmetric("G", self.G, sign=-1.0)
         _check_positive_definite("M", self.M)
         nodes = 1 if dofs == 2 else dofs // 4
-        self.rub_node = int(_check_node("rub_node", rub_node, nodes))
+        shorthand = dict(
+            rub_node=rub_node,
+            delta=delta,
+            kc=kc,
+            mu=mu,
+            stator_mass=stator_mass,
+            stator_kx=stator_kx,
+            stator_ky=stator_ky,
+            stator_cx=stator_cx,
+            stator_cy=stator_cy,
+        )
+        if elements is None:
+            self.elements = (_shorthand_rub(nodes, stator_offset, **shorthand),)
+        else:
+            given = [k for k, v in shorthand.items() if v is not None]
+            if given or not _is_origin(stator_offset):
+                given += [] if _is_origin(stator_offset) else ["stator_offset"]
+                raise ParameterError(
+                    "elements",
+                    f"FERotor: give either elements or the one-rub shorthand (rub_node, delta, "
+                    f"kc, mu, stator_*), not both; got elements and {', '.join(given)}",
+                )
+            self.elements = _check_elements(elements, nodes)
         self.probe_node = (
             None if probe_node is None else _check_node("probe_node", probe_node, nodes)
         )
-        self.delta = check_scalar("delta", delta, strict=True)
-        self.kc = check_scalar("kc", kc, strict=False)
-        self.mu = check_scalar("mu", mu, strict=False)
         self.g = check_scalar("g", g, strict=False)
         self.imbalance_nodes, self.imbalance_mass, self.imbalance_phase = _imbalance_arrays(
             {} if imbalance is None else imbalance, nodes
@@ -403,17 +479,57 @@ class FERotor(AbstractModel):
         self.probe_nodes = tuple(_check_node("probe_nodes", k, nodes) for k in probe_nodes)
         self.modes = _check_modes(modes, dofs)
         self.basis = None if self.modes is None else self._basis()
-        self.stator_offset = check_offset(stator_offset)
-        stator = check_stator(stator_mass, stator_kx, stator_ky, stator_cx, stator_cy)
-        for name, value in stator.items():
-            setattr(self, name, value)
+
+    # The one-rub properties: the first element's (the primary rub, which the default
+    # output observes and the divergence test and penetration analyses read); its
+    # parameters' values only for a rotor with one element (else `parameter("<name>.kc")`).
+
+    @property
+    def rub(self) -> AbstractElement:
+        """The first element: the primary rub."""
+        return self.elements[0]
+
+    @property
+    def rub_node(self) -> int:
+        """The primary rub's node."""
+        return self.elements[0].node
+
+    @property
+    def delta(self) -> Scalar:
+        """The primary rub's clearance (m): the unit of the analyses' displacements."""
+        return self.elements[0].clearance
+
+    @property
+    def stator_offset(self):
+        """The primary rub's stator centre $(o_x, o_y)$ (m), (0, 0) for an element without."""
+        return getattr(self.elements[0], "offset", jnp.zeros(2))
+
+    def _one(self, name: str):
+        if len(self.elements) != 1:
+            names = ", ".join(e.name for e in self.elements)
+            raise AttributeError(
+                f"FERotor.{name}: this rotor has {len(self.elements)} elements ({names}); "
+                f"name one: rotor.parameter('{self.elements[0].name}.{name}')"
+            )
+        element = self.elements[0]
+        return element.parameter(name) if name in element.parameters else None
+
+    kc = property(lambda self: self._one("kc"), doc="The one rub's contact stiffness (N/m).")
+    mu = property(lambda self: self._one("mu"), doc="The one rub's friction coefficient.")
+    stator_mass = property(
+        lambda self: self._one("stator_mass"), doc="The one rub's stator mass (kg; None: rigid)."
+    )
+    stator_kx = property(lambda self: self._one("stator_kx"), doc="Its stiffness in x (N/m).")
+    stator_ky = property(lambda self: self._one("stator_ky"), doc="Its stiffness in y (N/m).")
+    stator_cx = property(lambda self: self._one("stator_cx"), doc="Its damping in x (N s/m).")
+    stator_cy = property(lambda self: self._one("stator_cy"), doc="Its damping in y (N s/m).")
 
     def _basis(self):
         """The reduction basis (module docstring) from the concrete M and K."""
         M, K = concrete_value(self.M), concrete_value(self.K)
         if M is None or K is None:
             raise ParameterError("modes", "FERotor: modes needs concrete M and K (not traced)")
-        corrected = {self.rub_node, *self.probe_nodes, *self.imbalance_nodes}
+        corrected = {*(e.node for e in self.elements), *self.probe_nodes, *self.imbalance_nodes}
         if self.probe_node is not None:
             corrected.add(self.probe_node)
         loaded = [self._dof(k, d) for k in sorted(corrected) for d in (0, 1)]
@@ -473,7 +589,15 @@ class FERotor(AbstractModel):
         r"""The length of the integrated state: $(q, q')$, twice the DOFs, or $(\eta,
         \eta')$ of a reduced model; a flexible stator's four states
         $(u_{sx}, u_{sx}', u_{sy}, u_{sy}')$ follow (`rotorjax._fe_stator`)."""
-        return 2 * self.coordinates + (0 if self.stator_mass is None else 4)
+        return 2 * self.coordinates + sum(e.state_size for e in self.elements)
+
+    def _own_slices(self):
+        """Each element's own states' (start, stop) in the integrated state."""
+        start, out = 2 * self.coordinates, []
+        for e in self.elements:
+            out.append((start, start + e.state_size))
+            start += e.state_size
+        return out
 
     def _project(self, a):
         """A matrix (or, with `a` 1-D, a load) in the integrated coordinates: $T^T a T$ and
@@ -598,28 +722,35 @@ class FERotor(AbstractModel):
         dampers join the system where it is flexible), in the integrated coordinates
         (a reduced model's are fewer and slower). The fastest rate an explicit solver's step
         must resolve; None where a matrix or parameter is traced. NumPy."""
-        values = [concrete_value(a) for a in (self.M, self.K, self.C, self.G, self.kc)]
+        values = [concrete_value(a) for a in (self.M, self.K, self.C, self.G)]
         if any(v is None for v in values):
             return None
-        M, K, C, G, kc = values
+        M, K, C, G = values
         if self.basis is not None:
             T = np.asarray(self.basis)
             M, K, C, G = (T.T @ a @ T for a in (M, K, C, G))
         C = C + speed * G
-        rows = np.asarray(self._rows(self.rub_node))
-        if self.stator_mass is not None:
-            stator = [
-                concrete_value(getattr(self, f"stator_{name}"))
-                for name in ("mass", "kx", "ky", "cx", "cy")
-            ]
-            if any(v is None for v in stator):
+        coupling = []  # each element's (kc, its node's rows, its stator's first coordinate)
+        for element in self.elements:
+            names = element.parameters
+            kc = concrete_value(element.parameter("kc")) if "kc" in names else 0.0
+            stator = [concrete_value(element.parameter(n)) for n in STATOR_FIELDS if n in names]
+            if kc is None or any(v is None for v in stator):
                 return None
-            mass, kx, ky, cx, cy = stator
-            M = _block_diagonal(M, mass * np.eye(2))
-            K = _block_diagonal(K, np.diag([kx, ky]))
-            C = _block_diagonal(C, np.diag([cx, cy]))
-            rows = np.concatenate([rows, -np.eye(2)], axis=1)
-        K = K + kc * rows.T @ rows
+            at = None
+            if stator:
+                mass, kx, ky, cx, cy = stator
+                at = M.shape[0]
+                M = _block_diagonal(M, mass * np.eye(2))
+                K = _block_diagonal(K, np.diag([kx, ky]))
+                C = _block_diagonal(C, np.diag([cx, cy]))
+            coupling.append((kc, np.asarray(self._rows(element.node)), at))
+        for kc, rows, at in coupling:
+            B = np.zeros((2, M.shape[0]))
+            B[:, : rows.shape[1]] = rows
+            if at is not None:
+                B[:, at : at + 2] = -np.eye(2)
+            K = K + kc * B.T @ B
         size = M.shape[0]
         A = np.block(
             [
@@ -646,26 +777,43 @@ class FERotor(AbstractModel):
             gravity=solve(self._project(self.gravity_force())),
             cos_load=solve(self._project(cos_load)),
             sin_load=solve(self._project(sin_load)),
-            rub_load=solve(self._rows(self.rub_node).T),
+            loads=tuple(solve(self._rows(e.node).T) for e in self.elements),
         )
+        laws = [e.law(contact) for e in self.elements]
+        # What the step controller asks whether to watch the field's switching function:
+        # a law with a kink among the elements' (they may carry their own), else any.
+        kinked = [
+            law for law in laws if law.switching(jnp.zeros(()), jnp.zeros(()), 1.0) is not None
+        ]
+        watched = kinked[0] if kinked else laws[0]
         return _FEField(
-            self, contact, jnp.asarray(speed, dtype=jnp.float64), projected, fast_forcing
+            self, watched, jnp.asarray(speed, dtype=jnp.float64), projected, contact, fast_forcing
         )
 
     def initial_state(self):
         """The static deflection under gravity, $K q = f_g$ (in the integrated coordinates),
         with zero velocity; a flexible stator at rest."""
         q = jnp.linalg.solve(self._project(self.K), self._project(self.gravity_force()))
-        stator = jnp.zeros(0 if self.stator_mass is None else 4)
-        return jnp.concatenate([q, jnp.zeros_like(q), stator])
+        own = jnp.zeros(sum(e.state_size for e in self.elements))
+        return jnp.concatenate([q, jnp.zeros_like(q), own])
 
     def divergence_bound(self) -> Scalar:
         r"""$\max(100\,\delta, 10\,|w_s|)$ (m), $w_s$ the rub node's static deflection
-        relative to the stator's centre (`contact_output`)."""
-        out = self.contact_output(self.initial_state())
-        static = jnp.hypot(out[0], out[2])
-        static = jnp.where(jnp.isfinite(static), static, 0.0)
-        return jnp.maximum(DIVERGENCE_CLEARANCES * self.delta, DIVERGENCE_STATIC * static)
+        relative to the stator's centre (`contact_output`); with several elements the
+        largest of each one's (checked at the primary rub's node)."""
+        start = self.initial_state()
+        bounds = []
+        for k, element in enumerate(self.elements):
+            out = self.element_output(start, k)
+            static = jnp.hypot(out[0], out[2])
+            static = jnp.where(jnp.isfinite(static), static, 0.0)
+            clearance = element.clearance
+            clearance = 0.0 if clearance is None else DIVERGENCE_CLEARANCES * clearance
+            bounds.append(jnp.maximum(clearance, DIVERGENCE_STATIC * static))
+        bound = bounds[0]
+        for other in bounds[1:]:
+            bound = jnp.maximum(bound, other)
+        return bound
 
     @property
     def member_count(self) -> int | None:
@@ -712,25 +860,32 @@ class FERotor(AbstractModel):
 
     @property
     def parameters(self) -> dict[str, Parameter]:
-        # The scalar leaves: the rub's (fitted by identify), gravity and a flexible stator's.
-        out = {
-            "delta": Parameter("delta", 0.0, True, unit="m"),
-            "kc": Parameter("kc", unit="N/m"),
-            "mu": Parameter("mu"),
-            "g": Parameter("g", unit="m/s^2", fit=False),
-        }
-        if self.stator_mass is not None:
-            out["stator_mass"] = Parameter("stator_mass", 0.0, True, unit="kg", fit=False)
-            for name in ("stator_kx", "stator_ky"):
-                out[name] = Parameter(name, 0.0, True, unit="N/m", fit=False)
-            for name in ("stator_cx", "stator_cy"):
-                out[name] = Parameter(name, unit="N s/m", fit=False)
+        """The named scalar parameters: every element's (a rub's `delta`, `kc`, `mu`, fitted
+        by `identify`, and a flexible stator's), named `"<element name>.<name>"` where the
+        rotor has several elements and by their own names where it has one, and gravity
+        `g`."""
+        several = len(self.elements) > 1
+        out = {}
+        for element in self.elements:
+            for local, parameter in element.parameters.items():
+                name = f"{element.name}.{local}" if several else local
+                out[name] = dataclasses.replace(parameter, name=name)
+        out["g"] = Parameter("g", unit="m/s^2", fit=False)
+        if not several:  # the shorthand's order: delta, kc, mu, g, stator_*
+            order = {name: k for k, name in enumerate(ONE_RUB_PARAMETERS)}
+            out = dict(sorted(out.items(), key=lambda item: order.get(item[0], len(order))))
         return out
 
     def parameter(self, name: str) -> Scalar:
+        """The value (the leaf itself) of the named parameter `name` (one of `parameters`)."""
         if name not in self.parameters:
             raise self.unknown_parameter("parameter", name)
-        return getattr(self, name)
+        if name == "g":
+            return self.g
+        if len(self.elements) == 1:
+            return self.elements[0].parameter(name)
+        element, local = name.split(".", 1)
+        return next(e for e in self.elements if e.name == element).parameter(local)
 
     def with_parameters(self, values) -> "FERotor":
         parameters = self.parameters
@@ -742,7 +897,48 @@ class FERotor(AbstractModel):
         if not names:
             return self
         new = [jnp.asarray(values[n], dtype=jnp.float64) for n in names]
-        return eqx.tree_at(lambda r: [getattr(r, n) for n in names], self, new)
+        return eqx.tree_at(lambda r: [r.parameter(n) for n in names], self, new)
+
+    def file_entries(self) -> tuple[dict, dict]:
+        """What a file (`rotorjax.save`) and a sweep store's definition hold of this rotor:
+        (its static entries: nodes, modes; its array entries, None where absent), by
+        name. A one-rub rotor's are the shorthand's fields (`rub_node`, `delta`, `kc`,
+        `mu`, `stator_offset`, `stator_*`); a rotor with several elements has `elements`
+        (each one's type, name, node, whether its stator is flexible and whether it carries
+        its own law) and each element's leaves as `"<name>.<field>"` (`"seal_1.kc"`,
+        `"seal_1.offset"`)."""
+        static = dict(
+            imbalance_nodes=self.imbalance_nodes,
+            probe_node=self.probe_node,
+            modes=self.modes,
+            probe_nodes=self.probe_nodes,
+        )
+        arrays = {k: getattr(self, k) for k in ("M", "K", "C", "G")}
+        if len(self.elements) == 1 and self.elements[0].contact is None:
+            rub = self.elements[0]
+            static = dict(rub_node=rub.node, **static)
+            arrays.update(delta=rub.delta, kc=rub.kc, mu=rub.mu)
+            arrays.update(imbalance_mass=self.imbalance_mass, imbalance_phase=self.imbalance_phase)
+            arrays.update(g=self.g, basis=self.basis, stator_offset=rub.offset)
+            arrays.update({k: self._one(k) for k in STATOR_FIELDS})
+            return static, arrays
+        static["elements"] = [
+            dict(
+                type=type(e).__name__,
+                name=e.name,
+                node=e.node,
+                stator=e.stator is not None,
+                contact=e.contact is not None,
+            )
+            for e in self.elements
+        ]
+        arrays.update(imbalance_mass=self.imbalance_mass, imbalance_phase=self.imbalance_phase)
+        arrays.update(g=self.g, basis=self.basis)
+        for e in self.elements:
+            for local in e.parameters:
+                arrays[f"{e.name}.{local}"] = e.parameter(local)
+            arrays[f"{e.name}.offset"] = e.offset
+        return static, arrays
 
     @property
     def nodes(self) -> int:
@@ -782,24 +978,33 @@ class FERotor(AbstractModel):
         """The rub node's $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`)."""
         return self.node_output(states, self.rub_node)
 
+    def own_states(self, states, element: int = 0):
+        """Element `element`'s own states of `states` (..., `state_size`): a flexible
+        stator's $(u_{sx}, u_{sx}', u_{sy}, u_{sy}')$; empty for an element without."""
+        start, stop = self._own_slices()[element]
+        return jnp.asarray(states)[..., start:stop]
+
+    def element_output(self, states, element: int = 0) -> State:
+        r"""Element `element`'s node's $(u_x, u_x', u_y, u_y')$ as its force reads it, of
+        `states` (..., `state_size`): a rub's relative to its stator's centre,
+        $w = u - u_s - o$, $w' = u' - u_s'$."""
+        e = self.elements[element]
+        return e.relative(self.node_output(states, e.node), self.own_states(states, element))
+
     def stator_output(self, states) -> State:
-        r"""The stator's $(u_{sx}, u_{sx}', u_{sy}, u_{sy}')$ (m, primes $d/d\tau$) of
-        `states` (..., `state_size`), from its rest position (the offset not included):
-        the flexible stator's four states, zeros for a rigid stator."""
+        r"""The primary rub's stator's $(u_{sx}, u_{sx}', u_{sy}, u_{sy}')$ (m, primes
+        $d/d\tau$) of `states` (..., `state_size`), from its rest position (the offset not
+        included): a flexible stator's four states, zeros for a rigid stator."""
         states = jnp.asarray(states)
-        if self.stator_mass is None:
+        if self.elements[0].state_size == 0:
             return jnp.zeros(states.shape[:-1] + (4,), states.dtype)
-        return states[..., 2 * self.coordinates :]
+        return self.own_states(states, 0)
 
     def contact_output(self, states) -> State:
-        r"""The rub node's $(w_x, w_x', w_y, w_y')$ relative to the stator's centre, of
-        `states` (..., `state_size`): $w = u_{rub} - u_s - o$, $w' = u_{rub}' - u_s'$
-        (`rotorjax._fe_stator`), what the contact law acts on."""
-        out = self.rub_output(states)
-        if self.stator_mass is not None:
-            out = out - self.stator_output(states)
-        ox, oy = self.stator_offset[0], self.stator_offset[1]
-        return out - jnp.stack([ox, jnp.zeros_like(ox), oy, jnp.zeros_like(oy)])
+        r"""The primary rub's node's $(w_x, w_x', w_y, w_y')$ relative to its stator's
+        centre, of `states` (..., `state_size`): $w = u_{rub} - u_s - o$,
+        $w' = u_{rub}' - u_s'$ (`rotorjax._model._elements._rub`), what its law acts on."""
+        return self.element_output(states, 0)
 
     @classmethod
     def from_ross(
@@ -807,10 +1012,11 @@ class FERotor(AbstractModel):
         rotor,
         speed=None,
         *,
-        rub_node: int,
-        delta,
-        kc,
-        mu,
+        elements: tuple | None = None,
+        rub_node: int | None = None,
+        delta=None,
+        kc=None,
+        mu=None,
         imbalance: dict | None = None,
         g: float = 0.0,
         probe_node: int | None = None,
@@ -824,7 +1030,7 @@ class FERotor(AbstractModel):
         stator_cy=None,
     ) -> "FERotor":
         r"""The lateral `FERotor` of a ROSS rotor (`ross.Rotor`, ROSS 2.3: `pip install
-        rotorjax[ross]`), with a rub at `rub_node`.
+        rotorjax[ross]`), with its force `elements` (or the one rub at `rub_node`).
 
         ROSS's matrices (`Rotor.M`, `K`, `C`, `G`) are taken as they are, in ROSS's sign
         convention, which is `FERotor`'s, keeping each node's $(x, y, \alpha, \beta)$ and
@@ -842,7 +1048,7 @@ class FERotor(AbstractModel):
           `run_modal(speed)` does); the FERotor then holds those values at every speed.
           None: the bearings' only value, where none depends on speed (otherwise a
           `ValueError` naming `speed`).
-        - `rub_node`, `delta`, `kc`, `mu`, `imbalance`, `g`, `probe_node`, `modes`,
+        - `elements`, `rub_node`, `delta`, `kc`, `mu`, `imbalance`, `g`, `probe_node`, `modes`,
           `probe_nodes`, `stator_offset`, `stator_mass`, `stator_kx`, `stator_ky`,
           `stator_cx`, `stator_cy`: as `FERotor` (`modes=k`: the reduced model of its k
           lowest modes).
@@ -857,6 +1063,7 @@ class FERotor(AbstractModel):
         matrices = ross_matrices(rotor, speed)
         return cls(
             **matrices,
+            elements=elements,
             rub_node=rub_node,
             delta=delta,
             kc=kc,
@@ -942,56 +1149,69 @@ class _Projected(eqx.Module):
     $M^{-1}[K \;\; C \;\; G]$ (coordinates x 3 coordinates), which the field applies to
     $(q/n^2, q'/n, q')$ in one matrix product (under `vmap` over speeds one product over the
     batch, and fewer kernels in a step, which on the CPU set its cost), $M^{-1} f_g$,
-    the unbalance's coefficients of $\cos\tau$, $\sin\tau$ (over $n^2$), and $M^{-1}$
-    times the transpose of the rub node's two rows (the contact force's load; the rows
-    themselves, coordinates to $(u_x, u_y)$, are `FERotor.contact_output`'s)."""
+    the unbalance's coefficients of $\cos\tau$, $\sin\tau$ (over $n^2$), and, per element,
+    $M^{-1}$ times the transpose of its node's two rows (its force's load; the rows
+    themselves, coordinates to $(u_x, u_y)$, are `FERotor.node_output`'s)."""
 
     operator: Float[Array, "coordinates 3*coordinates"]
     gravity: Float[Array, " coordinates"]
     cos_load: Float[Array, " coordinates"]
     sin_load: Float[Array, " coordinates"]
-    rub_load: Float[Array, "coordinates 2"]
+    loads: tuple
 
 
 class _FEField(eqx.Module):
     r"""The FE rotor's right-hand side for one contact law and speed (`FERotor.vector_field`),
-    full order or reduced (`_Projected`), with the switching function at the rub node."""
+    full order or reduced (`_Projected`): the linear structure plus every element's force
+    at its node, with the elements' switching function.
+
+    `law`: the analysis's contact law (an element without its own uses it); `contact`: the
+    law the step controller asks whether the field has a switching function to watch (a
+    kinked one among the elements' laws, where there is one)."""
 
     rotor: FERotor
     contact: AbstractContact
     speed: Scalar
     projected: _Projected
+    law: AbstractContact
     fast_forcing: bool = eqx.field(static=True, default=False)
 
     def __call__(self, tau, z, args=None):
         rotor, n, p = self.rotor, self.speed, self.projected
         size = rotor.coordinates
         q, v = z[:size], z[size : 2 * size]
-        ux, vx, uy, vy = rotor.contact_output(z)
-        fx, fy = self.contact.force(
-            ux, uy, rotor.kc, rotor.mu, rotor.delta, vx=n * vx, vy=n * vy, speed=n
-        )
-        static = p.gravity + p.rub_load[:, 0] * fx + p.rub_load[:, 1] * fy
+        static, own_rates = p.gravity, []
+        for k, (element, load) in enumerate(zip(rotor.elements, p.loads)):
+            fx, fy, rates = element.force(
+                rotor.element_output(z, k), rotor.own_states(z, k), self.law, n
+            )
+            static = static + load[:, 0] * fx + load[:, 1] * fy
+            if rates is not None:
+                own_rates.append(rates)
         if self.fast_forcing:
             sin_tau, cos_tau = sincos(tau)
         else:
             sin_tau, cos_tau = jnp.sin(tau), jnp.cos(tau)
         unbalance = p.cos_load * cos_tau + p.sin_load * sin_tau
         linear = p.operator @ jnp.concatenate([q / n**2, v / n, v])
-        rates = [v, static / n**2 - linear + unbalance]
-        if rotor.stator_mass is not None:
-            rates.append(stator_rates(rotor, z[2 * size :], jnp.stack([fx, fy]), n))
-        return jnp.concatenate(rates)
+        return jnp.concatenate([v, static / n**2 - linear + unbalance, *own_rates])
 
     def switching(self, z):
-        r"""The contact law's switching function at the rub node and its $\tau$-derivative,
-        or None for a smooth law (`VectorField.switching`)."""
-        rotor = self.rotor
-        if self.contact.switching(jnp.zeros(()), jnp.zeros(()), rotor.delta) is None:
+        r"""The switching function and its $\tau$-derivative, or None where no element's
+        force has a kink (`VectorField.switching`). With several kinked elements, the
+        product of their functions each over its clearance, $g = \prod_i g_i/\delta_i$:
+        smooth, zero exactly where one of them is (so that the step controller sees every
+        element's crossing), and of order one."""
+        rotor, parts = self.rotor, []
+        for k, element in enumerate(rotor.elements):
+            part = element.switching(rotor.element_output(z, k), self.law)
+            if part is not None:
+                parts.append((part, element.clearance))
+        if not parts:
             return None
-        ux, vx, uy, vy = rotor.contact_output(z)
-
-        def g(ux, uy):
-            return self.contact.switching(ux, uy, rotor.delta)
-
-        return jax.jvp(g, (ux, uy), (vx, vy))
+        if len(parts) == 1:
+            return parts[0][0]
+        g, dg = jnp.ones(()), jnp.zeros(())
+        for (gi, dgi), scale in parts:
+            g, dg = g * (gi / scale), dg * (gi / scale) + g * (dgi / scale)
+        return g, dg

@@ -22,53 +22,13 @@ $(u_{sx}, u_{sx}', u_{sy}, u_{sy}')$ follow the rotor's $(q, q')$ (or a reduced 
 $(\eta, \eta')$) at the end of the integrated state; they are physical, never reduced.
 """
 
-import jax.numpy as jnp
-import numpy as np
-
-from ..._custom_types import Scalar
-from .._params import ParameterError, concrete_value
+from .._elements._checks import as_real as as_real
+from .._elements._checks import check_offset as check_offset
+from .._elements._checks import check_scalar as check_scalar
+from .._params import ParameterError
 
 STATOR_FIELDS = ("stator_mass", "stator_kx", "stator_ky", "stator_cx", "stator_cy")
 """The flexible stator's scalar fields of an `FERotor` (None for a rigid stator)."""
-
-
-def as_real(name: str, value, what: str = "a real number"):
-    """`value` as a float64 array, or a `ParameterError` naming `name` (`what` it must be)
-    for None, a string, a complex value or anything else that is not real numbers."""
-    complex_array = hasattr(value, "dtype") and jnp.issubdtype(value.dtype, jnp.complexfloating)
-    if value is None or isinstance(value, (str, bytes, complex)) or complex_array:
-        raise ParameterError(name, f"FERotor: {name} must be {what}, got {value!r}")
-    try:
-        return jnp.asarray(value, dtype=jnp.float64)
-    except (TypeError, ValueError):
-        raise ParameterError(name, f"FERotor: {name} must be {what}, got {value!r}") from None
-
-
-def check_offset(value):
-    """`stator_offset` as a finite float64 array of shape (2,), or a `ParameterError`."""
-    a = as_real("stator_offset", value, "(o_x, o_y), two real numbers (m)")
-    if a.shape != (2,):
-        raise ParameterError(
-            "stator_offset",
-            f"FERotor: stator_offset must be (o_x, o_y) in m, shape (2,), got shape {a.shape}",
-        )
-    v = concrete_value(a)
-    if v is not None and not np.all(np.isfinite(v)):
-        raise ParameterError("stator_offset", f"FERotor: stator_offset must be finite, got {v}")
-    return a
-
-
-def check_scalar(name: str, value, strict: bool) -> Scalar:
-    """`value` as a float64 scalar, finite and > 0 (`strict`) or >= 0 where concrete, or a
-    `ParameterError` naming `name`."""
-    a = as_real(name, value, f"a real number {'> 0' if strict else '>= 0'}")
-    if a.ndim != 0:
-        raise ParameterError(name, f"FERotor: {name} must be one number, got shape {a.shape}")
-    v = concrete_value(a)
-    bound = "> 0" if strict else ">= 0"
-    if v is not None and not (np.isfinite(v) and (v > 0 if strict else v >= 0)):
-        raise ParameterError(name, f"FERotor: {name} must be finite and {bound}, got {float(v)}")
-    return a
 
 
 def check_stator(mass, kx, ky, cx, cy) -> dict:
@@ -96,23 +56,3 @@ def check_stator(mass, kx, ky, cx, cy) -> dict:
     for name in ("stator_cx", "stator_cy"):
         out[name] = check_scalar(name, 0.0 if given[name] is None else given[name], strict=False)
     return out
-
-
-def stator_rates(rotor, stator, force, speed):
-    r"""$d/d\tau$ of the stator's $(u_{sx}, u_{sx}', u_{sy}, u_{sy}')$ (`stator`, 4) under
-    the contact force `force` $= (f_{cx}, f_{cy})$ (N) on the rotor, at speed `speed`
-    (rad/s): $u_s'' = [(-f_c - k_s u_s)/n^2 - c_s u_s'/n] / m_s$ (module docstring)."""
-    sx, vx, sy, vy = stator[0], stator[1], stator[2], stator[3]
-    n, m = speed, rotor.stator_mass
-    ax = ((-force[0] - rotor.stator_kx * sx) / n**2 - rotor.stator_cx * vx / n) / m
-    ay = ((-force[1] - rotor.stator_ky * sy) / n**2 - rotor.stator_cy * vy / n) / m
-    return jnp.stack([vx, ax, vy, ay])
-
-
-def stator_compliance(rotor):
-    r"""The stator's static compliance $\mathrm{diag}(1/k_{sx}, 1/k_{sy})$ (m/N), zero for a
-    rigid stator: the static balance $k_s u_s = -f_c$ adds it to the rub node's compliance
-    in `condensed_equilibrium_solve`."""
-    if rotor.stator_mass is None:
-        return jnp.zeros((2, 2))
-    return jnp.diag(jnp.stack([1.0 / rotor.stator_kx, 1.0 / rotor.stator_ky]))

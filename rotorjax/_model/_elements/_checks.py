@@ -1,0 +1,47 @@
+"""The checks every element's (and the FE rotor's) real inputs share: a `ParameterError`
+naming the field and its range."""
+
+import jax.numpy as jnp
+import numpy as np
+
+from ..._custom_types import Scalar
+from .._params import ParameterError, concrete_value
+
+
+def as_real(name: str, value, what: str = "a real number"):
+    """`value` as a float64 array, or a `ParameterError` naming `name` (`what` it must be)
+    for None, a string, a complex value or anything else that is not real numbers."""
+    complex_array = hasattr(value, "dtype") and jnp.issubdtype(value.dtype, jnp.complexfloating)
+    if value is None or isinstance(value, (str, bytes, complex)) or complex_array:
+        raise ParameterError(name, f"FERotor: {name} must be {what}, got {value!r}")
+    try:
+        return jnp.asarray(value, dtype=jnp.float64)
+    except (TypeError, ValueError):
+        raise ParameterError(name, f"FERotor: {name} must be {what}, got {value!r}") from None
+
+
+def check_offset(value):
+    """`stator_offset` as a finite float64 array of shape (2,), or a `ParameterError`."""
+    a = as_real("stator_offset", value, "(o_x, o_y), two real numbers (m)")
+    if a.shape != (2,):
+        raise ParameterError(
+            "stator_offset",
+            f"FERotor: stator_offset must be (o_x, o_y) in m, shape (2,), got shape {a.shape}",
+        )
+    v = concrete_value(a)
+    if v is not None and not np.all(np.isfinite(v)):
+        raise ParameterError("stator_offset", f"FERotor: stator_offset must be finite, got {v}")
+    return a
+
+
+def check_scalar(name: str, value, strict: bool) -> Scalar:
+    """`value` as a float64 scalar, finite and > 0 (`strict`) or >= 0 where concrete, or a
+    `ParameterError` naming `name`."""
+    a = as_real(name, value, f"a real number {'> 0' if strict else '>= 0'}")
+    if a.ndim != 0:
+        raise ParameterError(name, f"FERotor: {name} must be one number, got shape {a.shape}")
+    v = concrete_value(a)
+    bound = "> 0" if strict else ">= 0"
+    if v is not None and not (np.isfinite(v) and (v > 0 if strict else v >= 0)):
+        raise ParameterError(name, f"FERotor: {name} must be finite and {bound}, got {float(v)}")
+    return a
