@@ -1,0 +1,213 @@
+"""Force elements on an FE rotor: two rubs at two seals of one rotor against the independent
+integrator `tests/_fe_oracle.py` (NumPy/SciPy, physical time, every contact onset and exit
+of either rub located by events), at full order and reduced; the elements' names in
+parameters, sweeps and files; the one-rub shorthand as one `Rub`."""
+
+import _fe_oracle as oracle
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from test_fe import _beam_rotor_matrices
+
+import rotorjax as rj
+
+NODES, DISK_NODE, SEAL_NODE = 5, 1, 3
+DELTAS = {DISK_NODE: 2e-5, SEAL_NODE: 1.5e-5}  # m
+KC, MU = 2e7, 0.15
+IMBALANCE = {DISK_NODE: (1e-4, 0.3), SEAL_NODE: (1e-4, 2.0)}
+REVOLUTIONS, SAMPLES = 4, 16
+
+
+def _matrices():
+    """The five-node beam rotor of `test_fe`, stiffer in x at the bearings (test_fe_reduce):
+    an elliptic orbit, so that contact comes and goes at both seals."""
+    M, K, C, G = _beam_rotor_matrices(NODES, DISK_NODE)
+    for node in (0, NODES - 1):
+        K[4 * node, 4 * node] += 4e6
+    return M, K, C, G
+
+
+def _rubs():
+    return (
+        rj.Rub(DISK_NODE, DELTAS[DISK_NODE], KC, MU, name="seal_1"),
+        rj.Rub(SEAL_NODE, DELTAS[SEAL_NODE], 1.5 * KC, 0.1, name="seal_2"),
+    )
+
+
+def _rotor(**options):
+    return rj.FERotor(*_matrices(), elements=_rubs(), imbalance=IMBALANCE, **options)
+
+
+def _speed():
+    return 1.0 * float(_rotor().omega_bar)
+
+
+@pytest.fixture(scope="module")
+def reference():
+    """The oracle's states at `simulate`'s sample times, and its crossings."""
+    rubs = [
+        dict(node=e.node, delta=float(e.delta), kc=float(e.kc), mu=float(e.mu)) for e in _rubs()
+    ]
+    rotor = oracle.Rotor(*_matrices(), imbalance=IMBALANCE, g=0.0, speed=_speed(), rubs=rubs)
+    tau = oracle.tau_samples(REVOLUTIONS, REVOLUTIONS, SAMPLES)
+    states, crossings = oracle.integrate(rotor, oracle.static_state(rotor), tau / _speed())
+    return rotor, states, crossings
+
+
+def _simulate(model):
+    return rj.simulate(
+        model,
+        speed=_speed(),
+        revolutions=REVOLUTIONS,
+        keep=REVOLUTIONS,
+        samples_per_revolution=SAMPLES,
+        rtol=1e-10,
+        atol=1e-15,
+        max_steps=20000,
+    ).check()
+
+
+@pytest.mark.parametrize("modes", [None, 4 * NODES], ids=["full order", "all modes"])
+def test_two_rubs_match_the_independent_integrator(reference, modes):
+    rotor, states, crossings = reference
+    # Both rubs touch: each seal's radius exceeds its clearance at some samples.
+    for node, delta in DELTAS.items():
+        columns = oracle.node_columns(rotor, states, node)
+        assert np.max(np.hypot(columns[:, 0], columns[:, 2])) > delta
+    assert len(crossings) >= 4
+    model = _rotor(modes=modes)
+    for node, delta in DELTAS.items():
+        response = _simulate(model.observed_at(node))
+        expected = oracle.node_columns(rotor, states, node)
+        error = np.max(np.abs(np.asarray(response.waveform) - expected))
+        assert error < 1e-6 * delta, (node, error / delta)
+
+
+def test_the_reduced_basis_keeps_a_static_correction_at_every_rub_node():
+    """A unit load at either seal's x or y deflects the rotor (K q = e_j) within the span of
+    the reduced basis, to rounding: the static correction holds every element's node."""
+    M, K, _, _ = _matrices()
+    T = np.asarray(_rotor(modes=4).basis)
+    for node in DELTAS:
+        for direction in (0, 1):
+            load = np.zeros(M.shape[0])
+            load[4 * node + direction] = 1.0
+            q = np.linalg.solve(K, load)
+            fitted = T @ np.linalg.lstsq(T, q, rcond=None)[0]
+            assert np.max(np.abs(fitted - q)) < 1e-10 * np.max(np.abs(q))
+
+
+def test_elements_name_their_parameters():
+    rotor = _rotor()
+    names = tuple(rotor.parameters)
+    assert names == (
+        "seal_1.delta",
+        "seal_1.kc",
+        "seal_1.mu",
+        "seal_2.delta",
+        "seal_2.kc",
+        "seal_2.mu",
+        "g",
+    )
+    assert float(rotor.parameter("seal_2.kc")) == 1.5 * KC
+    assert rotor.parameters["seal_1.delta"].strict and rotor.parameters["seal_1.kc"].fit
+    changed = rotor.with_parameters({"seal_2.kc": 1e6})
+    assert float(changed.parameter("seal_2.kc")) == 1e6
+    assert float(changed.parameter("seal_1.kc")) == KC
+    with pytest.raises(ValueError, match="seal_2.kc must be finite and >= 0"):
+        rotor.with_parameters({"seal_2.kc": -1.0})
+    with pytest.raises(ValueError, match="'kc' is not a parameter"):
+        rotor.parameter("kc")
+    # The one-rub values are the one element's; with two, asked by name.
+    with pytest.raises(AttributeError, match=r"2 elements .*parameter\('seal_1.kc'\)"):
+        rotor.kc
+    assert rotor.rub_node == DISK_NODE and float(rotor.delta) == DELTAS[DISK_NODE]
+
+
+def test_the_shorthand_is_one_rub():
+    M, K, C, G = _matrices()
+    shorthand = rj.FERotor(M, K, C, G, rub_node=1, delta=2e-5, kc=KC, mu=MU, imbalance=IMBALANCE)
+    explicit = rj.FERotor(M, K, C, G, elements=(rj.Rub(1, 2e-5, KC, MU),), imbalance=IMBALANCE)
+    assert shorthand.elements[0].name == "rub_1"
+    assert tuple(shorthand.parameters) == ("delta", "kc", "mu", "g")
+    assert jax.tree.structure(shorthand) == jax.tree.structure(explicit)
+    same = jax.tree.map(lambda a, b: bool(jnp.all(a == b)), shorthand, explicit)
+    assert all(jax.tree.leaves(same))
+
+
+def test_bad_elements_are_refused_naming_them():
+    M, K, C, G = _matrices()
+    with pytest.raises(ValueError, match="seal is repeated"):
+        rj.FERotor(M, K, elements=(rj.Rub(1, 1e-5, 1, 0, name="seal"),) * 2)
+    with pytest.raises(ValueError, match="rub_1 is repeated"):
+        rj.FERotor(M, K, elements=(rj.Rub(1, 1e-5, 1, 0), rj.Rub(1, 2e-5, 1, 0)))
+    with pytest.raises(ValueError, match=r"acts at node 7; the node must be in \[0, 4\]"):
+        rj.FERotor(M, K, elements=(rj.Rub(7, 1e-5, 1, 0),))
+    with pytest.raises(ValueError, match="either elements or the one-rub shorthand"):
+        rj.FERotor(M, K, elements=_rubs(), kc=1.0)
+    with pytest.raises(ValueError, match="delta must be finite and > 0"):
+        rj.Rub(1, 0.0, 1.0, 0.0)
+    with pytest.raises(ValueError, match="name must be an identifier"):
+        rj.Rub(1, 1e-5, 1.0, 0.0, name="seal 1")
+
+
+def test_the_switching_function_of_two_rubs_is_zero_where_either_crosses():
+    """g = (g_1/delta_1)(g_2/delta_2) of the hard laws' g_i = r_i - delta_i: its sign is the
+    product of the rubs' sides, and its rate is d/dtau of g along the field (a `jax.jvp`
+    of g through the whole state, against the field's product rule)."""
+    model = _rotor()
+    field = model.vector_field(rj.HardContact(), _speed())
+    key = jax.random.PRNGKey(0)
+    for k in range(6):
+        z = 3e-5 * jax.random.normal(jax.random.fold_in(key, k), (model.state_size,))
+        g, dg = field.switching(z)
+        sides = [
+            float(jnp.hypot(*model.node_output(z, node)[::2]) - delta)
+            for node, delta in DELTAS.items()
+        ]
+        assert np.sign(float(g)) == np.sign(sides[0] * sides[1])
+        np.testing.assert_allclose(
+            float(g), sides[0] * sides[1] / (DELTAS[DISK_NODE] * DELTAS[SEAL_NODE]), rtol=1e-12
+        )
+        _, rate = jax.jvp(lambda z: field.switching(z)[0], (z,), (field(0.0, z),))
+        np.testing.assert_allclose(float(dg), float(rate), rtol=1e-10)
+
+
+def test_a_sweep_over_one_elements_parameter_is_each_members_simulate():
+    rotor = _rotor()
+    values = [1e7, 4e7]
+    # Both at tight tolerances: the sweep steps otherwise (landing controller, sincos).
+    options = dict(speed=_speed(), revolutions=2, keep=1, rtol=1e-11, atol=1e-16)
+    swept = rj.sweep(rotor, "seal_1.kc", values, **options)
+    for k, value in enumerate(values):
+        alone = rj.simulate(rotor.with_parameters({"seal_1.kc": value}), **options).check()
+        np.testing.assert_allclose(
+            np.asarray(swept.poincare[k]), np.asarray(alone.poincare), rtol=0, atol=1e-6 * 2e-5
+        )
+
+
+def test_a_rotor_with_elements_round_trips_through_a_file(tmp_path):
+    elements = (
+        rj.Rub(DISK_NODE, DELTAS[DISK_NODE], KC, MU, name="seal_1", offset=(1e-6, -2e-6)),
+        rj.Rub(
+            SEAL_NODE,
+            DELTAS[SEAL_NODE],
+            KC,
+            0.1,
+            contact=rj.SmoothContact(0.01),
+            stator=rj.Stator(2.0, 1e7, 2e7, cx=5.0),
+            name="seal_2",
+        ),
+    )
+    rotor = rj.FERotor(*_matrices(), elements=elements, imbalance=IMBALANCE, modes=6)
+    response = rj.simulate(rotor, speed=_speed(), revolutions=1, keep=1, samples_per_revolution=8)
+    path = rj.save(response, tmp_path / "two_rubs.nc")
+    loaded = rj.load(path)
+    assert [e.name for e in loaded.params.elements] == ["seal_1", "seal_2"]
+    assert loaded.params.elements[1].contact == elements[1].contact
+    assert loaded.params.elements[0].contact is None
+    assert jax.tree.structure(loaded.params) == jax.tree.structure(rotor)
+    for a, b in zip(jax.tree.leaves(loaded.params), jax.tree.leaves(rotor)):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    np.testing.assert_array_equal(np.asarray(loaded.states), np.asarray(response.states))
