@@ -57,7 +57,6 @@ from ._model._contact import HertzContact as HertzContact
 from ._model._contact import SlipFriction as SlipFriction
 from ._model._contact import SmoothContact as SmoothContact
 from ._model._controls import CONTROLS as CONTROLS
-from ._model._elements._base import AbstractElement as AbstractElement
 from ._model._elements._rub import Rub as Rub
 from ._model._elements._rub import Stator as Stator
 from ._model._fe._rotor import FERotor as FERotor

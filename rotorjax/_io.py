@@ -409,7 +409,7 @@ stator's fields) or newer than the file (the stator's offset: (0, 0))."""
 _MODEL_STATIC = ("imbalance_nodes", "probe_node", "modes", "probe_nodes")
 _MODEL_ARRAYS = ("M", "K", "C", "G", "imbalance_mass", "imbalance_phase", "g", "basis")
 _ONE_RUB_ARRAYS = ("delta", "kc", "mu", "stator_offset", *STATOR_FIELDS)
-_RUB_ARRAYS = ("delta", "kc", "mu", "offset")
+_RUB_ARRAYS = ("delta", "kc", "mu", "stator_offset")
 _RUB_STATOR = ("stator_mass", "stator_kx", "stator_ky", "stator_cx", "stator_cy")
 
 
@@ -537,7 +537,7 @@ def _decode_rub(element: dict, a: dict, laws: dict) -> Rub:
         a[f"{prefix}.mu"],
         contact=laws.get(prefix),
         stator=stator,
-        offset=a[f"{prefix}.offset"],
+        stator_offset=a[f"{prefix}.stator_offset"],
         name=prefix,
     )
 

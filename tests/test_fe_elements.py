@@ -189,7 +189,7 @@ def test_a_sweep_over_one_elements_parameter_is_each_members_simulate():
 
 def test_a_rotor_with_elements_round_trips_through_a_file(tmp_path):
     elements = (
-        rj.Rub(DISK_NODE, DELTAS[DISK_NODE], KC, MU, name="seal_1", offset=(1e-6, -2e-6)),
+        rj.Rub(DISK_NODE, DELTAS[DISK_NODE], KC, MU, name="seal_1", stator_offset=(1e-6, -2e-6)),
         rj.Rub(
             SEAL_NODE,
             DELTAS[SEAL_NODE],

@@ -76,8 +76,34 @@ VOCABULARY = {
         why="a field of RotorParams and an input of the contact laws (no default); figures "
         "and redraw take None: the result's own params.delta",
     ),
-    "mu": Arg("Coulomb friction coefficient", "float"),
-    "kc": Arg("contact stiffness (N/m)", "float"),
+    "mu": Arg(
+        "Coulomb friction coefficient",
+        "float",
+        others={
+            "FERotor": (
+                None,
+                "the one-rub shorthand: None where elements= gives the rotor's elements",
+            ),
+            "FERotor.from_ross": (
+                None,
+                "the one-rub shorthand: None where elements= gives the rotor's elements",
+            ),
+        },
+    ),
+    "kc": Arg(
+        "contact stiffness (N/m)",
+        "float",
+        others={
+            "FERotor": (
+                None,
+                "the one-rub shorthand: None where elements= gives the rotor's elements",
+            ),
+            "FERotor.from_ross": (
+                None,
+                "the one-rub shorthand: None where elements= gives the rotor's elements",
+            ),
+        },
+    ),
     "g": Arg(
         "gravitational acceleration (m/s^2)",
         "float",
@@ -96,7 +122,41 @@ VOCABULARY = {
     "K": Arg("an FE rotor's stiffness matrix (N/m, N m/rad)", None),
     "C": Arg("an FE rotor's damping matrix (N s/m; None: none)", None, None),
     "G": Arg("an FE rotor's gyroscopic matrix, times the speed (None: none)", None, None),
-    "rub_node": Arg("the node of an FE rotor whose x, y meet the stator", "int"),
+    "rub_node": Arg(
+        "the node of an FE rotor whose x, y meet the stator",
+        "int",
+        others={
+            "FERotor": (
+                None,
+                "the one-rub shorthand: None where elements= gives the rotor's elements",
+            ),
+            "FERotor.from_ross": (
+                None,
+                "the one-rub shorthand: None where elements= gives the rotor's elements",
+            ),
+        },
+    ),
+    "elements": Arg(
+        "an FE rotor's force elements, a tuple of `Rub`s (None: the one-rub shorthand); with "
+        "several, an element's parameter is named '<element name>.<field>', e.g. 'seal_1.kc'",
+        "tuple",
+        None,
+    ),
+    "element": Arg("the index of one of an FE rotor's `elements`", "int", 0),
+    "relative": Arg(
+        "a node's (u_x, u_x', u_y, u_y') as an element reads it (relative to a stator's centre)",
+        None,
+    ),
+    "node_state": Arg("a node's (u_x, u_x', u_y, u_y') (m, primes d/dtau)", None),
+    "own": Arg("an element's own states (a flexible stator's (u_sx, u_sx', u_sy, u_sy'))", None),
+    "force": Arg("a force (f_x, f_y) (N) on a node", None),
+    "stator": Arg("a rub's flexible `Stator` (None: a rigid stator)", None, None),
+    "mass": Arg("a flexible stator's mass (kg)", None),
+    "kx": Arg("a flexible stator's stiffness in x (N/m)", None),
+    "ky": Arg("a flexible stator's stiffness in y (N/m)", None),
+    "cx": Arg("a flexible stator's damping in x (N s/m)", None, 0.0),
+    "cy": Arg("a flexible stator's damping in y (N s/m)", None, 0.0),
+    "value": Arg("the value a control or a parameter is set to", None),
     "imbalance": Arg("an FE rotor's unbalance {node: (m_e (kg m), phase (rad))}", "dict", None),
     "states": Arg("states of a model, shape (..., state_size)", None),
     "probe_node": Arg(
@@ -161,6 +221,11 @@ VOCABULARY = {
         "AbstractContact | AbstractHardLaw",
         rj.HardContact(),
         others={
+            "Rub": (None, "None: the law the analysis is given (simulate's contact=)"),
+            **{
+                f"Rub.{method}": (REQUIRED, "the analysis's law, which the vector field passes")
+                for method in ("force", "law", "static_force", "switching")
+            },
             "identify": (
                 rj.SmoothContact(0.002),
                 "multiple shooting differentiates the windows' end states: its gradients "
@@ -333,6 +398,7 @@ VOCABULARY = {
     "name": Arg(
         "the name of a RotorParams field or control (the swept, continued or fitted one)",
         "str",
+        others={"Rub": (None, "a rub's name, which prefixes its parameters; None: rub_<node>")},
     ),
     "start": Arg("the start of a range (continuation: the control's first value)", None),
     "stop": Arg("the end of a range (continuation: the control's last value)", None),
@@ -343,7 +409,12 @@ VOCABULARY = {
     "max_corrector_steps": Arg("corrector iterations per point at most", "int", 12),
     "switch": Arg("levels of branch switching at period doublings", "int", 1),
     # --- batches ---
-    "values": Arg("the values of the swept parameter (None: `name` is a dict of them)", None, None),
+    "values": Arg(
+        "the values of the swept parameter (None: `name` is a dict of them)",
+        None,
+        None,
+        others={"FERotor.with_parameters": (REQUIRED, "name -> value, the parameters to set")},
+    ),
     "mode": Arg(
         "'independent' members, or 'follow' (each from the last's state)", "Literal", "independent"
     ),

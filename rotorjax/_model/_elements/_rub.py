@@ -84,7 +84,7 @@ class Rub(AbstractElement):
       analysis is given (`simulate(..., contact=...)`, `HardContact()` by default), so that
       `compare_contact_laws` and the CLI's `--contact` choose it.
     - `stator`: a flexible `Stator`, or None (default) for a rigid one.
-    - `offset`: the stator's centre $(o_x, o_y)$ (m) at rest; default (0, 0).
+    - `stator_offset`: the stator's centre $(o_x, o_y)$ (m) at rest; default (0, 0).
     - `name`: the name that prefixes the rub's parameters in a rotor with several elements
       (`"seal_1.kc"`); default `f"rub_{node}"`.
 
@@ -94,14 +94,22 @@ class Rub(AbstractElement):
     delta: Scalar
     kc: Scalar
     mu: Scalar
-    offset: Float[Array, "2"]
+    stator_offset: Float[Array, "2"]
     stator: Stator | None
     contact: AbstractContact | None
     node: int = eqx.field(static=True)
     name: str = eqx.field(static=True)
 
     def __init__(
-        self, node: int, delta, kc, mu, contact=None, stator=None, offset=(0.0, 0.0), name=None
+        self,
+        node: int,
+        delta,
+        kc,
+        mu,
+        contact=None,
+        stator=None,
+        stator_offset=(0.0, 0.0),
+        name=None,
     ):
         if isinstance(node, bool) or not isinstance(node, (int, np.integer)) or node < 0:
             raise ParameterError("node", f"Rub: node must be an integer >= 0, got {node!r}")
@@ -119,7 +127,7 @@ class Rub(AbstractElement):
                 "stator", f"Rub: stator must be a Stator(mass, kx, ky) or None, got {stator!r}"
             )
         self.stator = stator
-        self.offset = check_offset(offset)
+        self.stator_offset = check_offset(stator_offset)
         name = f"rub_{self.node}" if name is None else name
         if not isinstance(name, str) or not name.isidentifier():
             raise ParameterError(
@@ -157,7 +165,7 @@ class Rub(AbstractElement):
         out = node_state
         if self.stator is not None:
             out = out - own
-        ox, oy = self.offset[0], self.offset[1]
+        ox, oy = self.stator_offset[0], self.stator_offset[1]
         return out - jnp.stack([ox, jnp.zeros_like(ox), oy, jnp.zeros_like(oy)])
 
     def force(self, relative: State, own, contact: AbstractContact, speed: Scalar):
@@ -184,7 +192,7 @@ class Rub(AbstractElement):
 
     @property
     def centre(self):
-        return self.offset
+        return self.stator_offset
 
     def compliance(self):
         r"""The stator's $\mathrm{diag}(1/k_{sx}, 1/k_{sy})$ (m/N), zero for a rigid one."""

@@ -174,7 +174,7 @@ def _shorthand_rub(nodes: int, stator_offset, rub_node, delta, kc, mu, **stator)
     flexible = None
     if fields["stator_mass"] is not None:
         flexible = Stator(*(fields[k] for k in STATOR_FIELDS))
-    return Rub(node, delta, kc, mu, stator=flexible, offset=stator_offset)
+    return Rub(node, delta, kc, mu, stator=flexible, stator_offset=stator_offset)
 
 
 def _is_origin(offset) -> bool:
@@ -502,7 +502,7 @@ class FERotor(AbstractModel):
     @property
     def stator_offset(self):
         """The primary rub's stator centre $(o_x, o_y)$ (m), (0, 0) for an element without."""
-        return getattr(self.elements[0], "offset", jnp.zeros(2))
+        return self.elements[0].centre
 
     def _one(self, name: str):
         if len(self.elements) != 1:
@@ -906,7 +906,7 @@ class FERotor(AbstractModel):
         `mu`, `stator_offset`, `stator_*`); a rotor with several elements has `elements`
         (each one's type, name, node, whether its stator is flexible and whether it carries
         its own law) and each element's leaves as `"<name>.<field>"` (`"seal_1.kc"`,
-        `"seal_1.offset"`)."""
+        `"seal_1.stator_offset"`)."""
         static = dict(
             imbalance_nodes=self.imbalance_nodes,
             probe_node=self.probe_node,
@@ -919,7 +919,7 @@ class FERotor(AbstractModel):
             static = dict(rub_node=rub.node, **static)
             arrays.update(delta=rub.delta, kc=rub.kc, mu=rub.mu)
             arrays.update(imbalance_mass=self.imbalance_mass, imbalance_phase=self.imbalance_phase)
-            arrays.update(g=self.g, basis=self.basis, stator_offset=rub.offset)
+            arrays.update(g=self.g, basis=self.basis, stator_offset=rub.stator_offset)
             arrays.update({k: self._one(k) for k in STATOR_FIELDS})
             return static, arrays
         static["elements"] = [
@@ -937,7 +937,7 @@ class FERotor(AbstractModel):
         for e in self.elements:
             for local in e.parameters:
                 arrays[f"{e.name}.{local}"] = e.parameter(local)
-            arrays[f"{e.name}.offset"] = e.offset
+            arrays[f"{e.name}.stator_offset"] = e.stator_offset
         return static, arrays
 
     @property
