@@ -46,14 +46,11 @@ def parameter_names() -> tuple[str, ...]:
 
 def fe_parameter_names() -> tuple[str, ...]:
     """The names `--set` and `--params` accept for an FE rotor (`--rotor`): the FERotor's
-    scalar fields (delta, kc, mu, g and a flexible stator's stator_mass, stator_kx,
-    stator_ky, stator_cx, stator_cy), read from the class."""
-    import dataclasses
+    one-rub parameters (delta, kc, mu, g and a flexible stator's stator_mass, stator_kx,
+    stator_ky, stator_cx, stator_cy)."""
+    from .._model._fe._rotor import ONE_RUB_PARAMETERS
 
-    from .. import FERotor
-    from .._custom_types import Scalar
-
-    return tuple(f.name for f in dataclasses.fields(FERotor) if f.type in (Scalar, Scalar | None))
+    return ONE_RUB_PARAMETERS
 
 
 def fe_controls() -> tuple[str, ...]:

@@ -146,6 +146,13 @@ def invalid_inputs(
         value = getattr(params, name, None)
         if value is not None:
             bad = bad | ((value < 0) if name in ("stator_cx", "stator_cy") else (value <= 0))
+    # The force elements' parameters of a model with several (`"seal_1.kc"`), by their ranges.
+    model = as_model(params)
+    for name, parameter in model.parameters.items():
+        if "." in name:
+            value = model.parameter(name)
+            low = (value <= parameter.low) if parameter.strict else (value < parameter.low)
+            bad = bad | low | (value > parameter.high)
     # A zero speed never reaches the end time; a zero rtol passes every step untested.
     bad = bad | jnp.any(jnp.asarray(speed) <= 0)
     bad = bad | jnp.any(jnp.asarray(rtol) <= 0) | jnp.any(jnp.asarray(rtol) >= 1)

@@ -1,6 +1,6 @@
-r"""A finite-element rotor with a rub at one node: the linear lateral dynamics
+r"""A finite-element rotor: a linear structure plus force elements (rubs), the dynamics
 
-$$M \ddot q + (C + n G)\,\dot q + K q = f_u(t) + f_g + f_c(q, \dot q)$$
+$$M \ddot q + (C + n G)\,\dot q + K q = f_u(t) + f_g + \sum_e P_e f_e(q, \dot q)$$
 
 of any rotor, as an `AbstractModel` (`rotorjax._vector_field`) that `simulate` integrates.
 
@@ -11,14 +11,15 @@ be given 2x2 matrices: only $(x, y)$, the Jeffcott rotor (`RotorParams`) as a sp
 Forces: the unbalance $m_e n^2 (\cos(nt + \varphi), \sin(nt + \varphi))$ at each node of
 `imbalance` (`m_e` in kg m, $\varphi$ in rad); gravity $-g$ along $y$ on the whole mass,
 $f_g = -g M e_y$ ($e_y$ one at every $y$ DOF: a rigid unit translation, so lumped and
-consistent mass matrices alike give the weight); the contact law's force (`rotorjax._contact`)
-at the rub node's $x, y$ with the clearance `delta`, stiffness `kc` and friction `mu`, the
-same names and units as `RotorParams`.
+consistent mass matrices alike give the weight); each element's force $f_e$ at its node's
+$x, y$ ($P_e$ places it): a rub's (`rotorjax._model._elements._rub`) is its contact law's
+(`rotorjax._model._contact`) with its clearance `delta`, stiffness `kc` and friction `mu`,
+the same names and units as `RotorParams`.
 
 Time: as for the paper's rotor, $\tau = n t$ and primes $d/d\tau$ (`VectorField`); dividing
 by $n^2$, the state $z = (q, q')$ obeys
 
-$$q'' = M^{-1}\Big[\frac{f_g + f_c - K q}{n^2} - \Big(\frac{C}{n} + G\Big) q'
+$$q'' = M^{-1}\Big[\frac{f_g + \sum_e P_e f_e - K q}{n^2} - \Big(\frac{C}{n} + G\Big) q'
         + \sum_{\text{imbalance}} m_e \big(\cos(\tau + \varphi), \sin(\tau + \varphi)\big)
         \Big],$$
 
@@ -27,19 +28,19 @@ times the loads are formed once per solve (from the Cholesky factor of $M$), out
 integrator's loop; each evaluation applies the first to $(q/n^2, q'/n, q')$ as one matrix
 product.
 
-The output map (`FERotor.output`) gives the rub node's $(u_x, u_x', u_y, u_y')$, the four
-columns that `Response` keeps and every analysis reads.
+The output map (`FERotor.output`) gives the (first) rub node's $(u_x, u_x', u_y, u_y')$, the
+four columns that `Response` keeps and every analysis reads.
 
-**The stator** (`rotorjax._fe_stator`): the clearance circle is centred at `stator_offset`
-plus, for a flexible stator (a mass on springs and dampers in $x$ and $y$), its
-displacement; the contact law acts on the rub node's displacement and velocity relative to
-that centre (`FERotor.contact_output`), and a flexible stator's four states follow the
-rotor's in the integrated state.
+**The stator** (`rotorjax._model._elements._rub`): a rub's clearance circle is centred at its
+`stator_offset` plus, for a flexible stator (a mass on springs and dampers in $x$ and $y$),
+its displacement; the contact law acts on the rub node's displacement and velocity relative
+to that centre (`FERotor.element_output`), and each flexible stator's four states follow
+the rotor's in the integrated state, in the order of the elements.
 
 **Modal reduction** (`modes=k`): $q = T\eta$ with the basis $T$ (dofs x r) of the k lowest
 undamped modes of the non-rotating rotor ($K\varphi = \omega^2 M\varphi$, mass-normalised)
 and a static correction: the static deflections $K^{-1}e_j$ under unit loads at the $x, y$
-DOFs of the rub node, the observed node, the `probe_nodes` and the unbalanced nodes, and
+DOFs of every element's node, the observed node, the `probe_nodes` and the unbalanced nodes, and
 the gravity shape $K^{-1}M e_y$, each made $M$-orthogonal to the kept modes (and so
 $K$-orthogonal too), orthonormalised in the $M$ inner product (dependent ones dropped) and
 rotated to diagonalise their block of $T^T K T$ (residual pseudo-modes, Craig-Bampton-like).
@@ -336,7 +337,10 @@ def _basis_mismatch(M, computed, given) -> str | None:
 
 
 class FERotor(AbstractModel):
-    r"""A finite-element rotor with a rub at one node (module docstring: the equations).
+    r"""A finite-element rotor: a linear structure and force elements, each at a node (module
+    docstring: the equations; `rotorjax.Rub`: a rub). `FERotor(M, K, C, G,
+    elements=(Rub(1, delta, kc, mu, name="seal_1"), Rub(3, ...)))`, or the one-rub shorthand
+    `FERotor(M, K, C, G, rub_node=1, delta=..., kc=..., mu=...)`.
 
     **Arguments:**
 
@@ -348,6 +352,16 @@ class FERotor(AbstractModel):
     - `C`: the damping matrix (N s/m), same shape; None for none.
     - `G`: the gyroscopic matrix, skew-symmetric (refused otherwise), multiplied by the
       speed $n$ (rad/s); None for none.
+    - `elements`: the force elements, a non-empty tuple of `rotorjax.Rub`s at nodes in
+      [0, N - 1] with distinct names; their forces add. With several, an element's
+      parameter is named `"<element name>.<field>"` (`"seal_1.kc"`: `parameters`,
+      `sweep`, `identify`'s `fit`, files), and the one-rub properties (`rub_node`,
+      `delta`, `contact_output`, `stator_offset`, `stator_output`) are the first
+      element's, the primary rub whose node the default output observes; `kc`, `mu` and
+      the stator's values are then asked by name (`parameter("seal_1.kc")`). A rub
+      without its own law takes the analysis's (`simulate(..., contact=...)`). None
+      (default): the one-rub shorthand below builds the one `Rub` (named `f"rub_{node}"`),
+      whose parameters keep their plain names (`"kc"`).
     - `rub_node`: the node whose $x, y$ meet the stator, in [0, N - 1].
     - `delta`: the radial clearance (m) at the rub node; `kc`: the contact stiffness
       (N/m); `mu`: the friction coefficient (as `RotorParams`).
