@@ -211,3 +211,37 @@ def test_a_rotor_with_elements_round_trips_through_a_file(tmp_path):
     for a, b in zip(jax.tree.leaves(loaded.params), jax.tree.leaves(rotor)):
         np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
     np.testing.assert_array_equal(np.asarray(loaded.states), np.asarray(response.states))
+
+
+def test_the_equilibrium_with_two_rubs_balances_every_force():
+    """x0="equilibrium" with both seals pressed by gravity: K q = f_g + sum of the hard law's
+    forces at both nodes (written out here in NumPy), each rub penetrating."""
+    M, K, C, G = _matrices()
+    g = 9.81
+    sag = np.linalg.solve(K, -g * M @ np.tile([0.0, 1.0, 0.0, 0.0], NODES))
+    # Each stator centred so that the sag alone would press 0.3 clearances into it.
+    elements = tuple(
+        rj.Rub(
+            node,
+            delta,
+            KC,
+            MU,
+            stator_offset=(sag[4 * node], sag[4 * node + 1] + 1.3 * delta),
+            name=f"seal_{k}",
+        )
+        for k, (node, delta) in enumerate(DELTAS.items())
+    )
+    rotor = rj.FERotor(M, K, C, G, elements=elements, g=g)
+    state, ok, _ = rotor.equilibrium_solve(rj.HardContact())
+    assert bool(ok)
+    q = np.asarray(state[: M.shape[0]])
+    force = -g * M @ np.tile([0.0, 1.0, 0.0, 0.0], NODES)
+    for element in elements:
+        x = 4 * element.node
+        u = q[x : x + 2] - np.asarray(element.stator_offset)
+        r, delta = np.hypot(*u), float(element.delta)
+        assert r > delta  # in contact (the stiff seal holds it near the clearance)
+        normal = KC * (r - delta) / r
+        force[x] += normal * (MU * u[1] - u[0])
+        force[x + 1] += normal * (-u[1] - MU * u[0])
+    np.testing.assert_allclose(K @ q, force, rtol=0, atol=1e-9 * np.max(np.abs(force)))
