@@ -13,6 +13,7 @@ so that tests can check that the two agree.
 """
 
 import dataclasses
+import functools
 import math
 
 import equinox as eqx
@@ -22,6 +23,7 @@ import numpy as np
 
 from .._custom_types import Scalar, State
 from ._contact import AbstractContact
+from ._elements._rub import Rub
 from ._interface import AbstractModel, Parameter
 from ._controls import PARAM_FIELDS, RATIOS
 from ._params import BOUNDS, RotorParams, concrete_value
@@ -80,6 +82,20 @@ def sincos(x):
     return sin_x, cos_x
 
 
+@functools.cache
+def _disc_template() -> Rub:
+    return Rub(0, 1.0, 0.0, 0.0, name="disc")
+
+
+def disc_rub(params: RotorParams) -> Rub:
+    """The paper's rub as a `Rub` element at the disc (the one node, the stator centred and
+    rigid), holding `params`' `delta`, `kc` and `mu` as they are (traced or batched: the
+    element's checks are the parameters' own, made by `RotorParams`)."""
+    return eqx.tree_at(
+        lambda r: (r.delta, r.kc, r.mu), _disc_template(), (params.delta, params.kc, params.mu)
+    )
+
+
 class VectorField(eqx.Module):
     r"""Right-hand side of Eqs. (12)-(13) in $\tau = n t$.
 
@@ -115,11 +131,10 @@ class VectorField(eqx.Module):
         ux, vx, uy, vy = x[0], x[1], x[2], x[3]
         inv_mn2 = 1.0 / (p.m * self.speed**2)
         damping = p.c / (p.m * self.speed)
-        # Physical velocities (m/s) for damped and slip-dependent laws; the paper's law
-        # never reads them, so its arithmetic is Eqs. (8)-(9) alone.
-        fx, fy = self.contact.force(
-            ux, uy, p.kc, p.mu, p.delta, vx=self.speed * vx, vy=self.speed * vy, speed=self.speed
-        )
+        # The rub at the disc, the FE rotor's element (its law given physical velocities,
+        # m/s, for damped and slip-dependent laws; the paper's law never reads them, so its
+        # arithmetic is Eqs. (8)-(9) alone).
+        fx, fy, _ = disc_rub(p).force(x, None, self.contact, self.speed)
         if self.fast_forcing:
             sin_tau, cos_tau = sincos(phase)
         else:
@@ -138,12 +153,7 @@ class VectorField(eqx.Module):
         $g' = dg/d\tau = \partial_{u_x} g\, u_x' + \partial_{u_y} g\, u_y'$; `None` for
         a smooth law (see `AbstractContact.switching`)."""
 
-        def g(ux, uy):
-            return self.contact.switching(ux, uy, self.params.delta)
-
-        if g(x[0], x[2]) is None:
-            return None
-        return jax.jvp(g, (x[0], x[2]), (x[1], x[3]))
+        return disc_rub(self.params).switching(x, self.contact)
 
 
 class DimensionalVectorField(eqx.Module):
