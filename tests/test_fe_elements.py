@@ -245,3 +245,21 @@ def test_the_equilibrium_with_two_rubs_balances_every_force():
         force[x] += normal * (MU * u[1] - u[0])
         force[x + 1] += normal * (-u[1] - MU * u[0])
     np.testing.assert_allclose(K @ q, force, rtol=0, atol=1e-9 * np.max(np.abs(force)))
+
+
+def test_a_rub_with_its_own_law_keeps_it_and_one_without_takes_the_analysis_law():
+    M, K, C, G = _matrices()
+    law = rj.SmoothContact(0.01)
+    own = rj.FERotor(
+        M, K, C, G, elements=(rj.Rub(DISK_NODE, 8e-6, KC, MU, contact=law),), imbalance=IMBALANCE
+    )
+    shorthand = rj.FERotor(
+        M, K, C, G, rub_node=DISK_NODE, delta=8e-6, kc=KC, mu=MU, imbalance=IMBALANCE
+    )
+    options = dict(speed=_speed(), revolutions=2, keep=1)
+    kept = rj.simulate(own, contact=rj.HardContact(), **options)
+    given = rj.simulate(shorthand, contact=law, **options)
+    hard = rj.simulate(shorthand, contact=rj.HardContact(), **options)
+    assert float(np.max(np.hypot(kept.waveform[:, 0], kept.waveform[:, 2]))) > 8e-6  # touches
+    np.testing.assert_array_equal(np.asarray(kept.poincare), np.asarray(given.poincare))
+    assert np.max(np.abs(np.asarray(hard.poincare) - np.asarray(given.poincare))) > 0
