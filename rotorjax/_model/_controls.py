@@ -38,7 +38,8 @@ def apply_control(params: RotorParams, speed, name: str | None, value):
 
     `"speed_ratio"` sets $n = $ value $\\cdot\\,\\bar\\omega_n$ of `params`; `"speed"` sets
     $n$ (rad/s); a field replaces that field; a ratio `"a/b"` sets a = value $\\cdot$ b.
-    For a model (an `FERotor`) `name` is one of its scalar fields (delta, kc, mu, g).
+    For a model (an `FERotor`) `name` is one of its named parameters (`parameters`: delta,
+    kc, mu, g; `"seal_1.kc"` with several elements).
     Varying a parameter leaves `speed` (rad/s) as given; a caller holding the speed ratio
     fixed recomputes it from the new parameters' $\\bar\\omega_n$. `RotorParams` validates
     concrete values, naming the field."""
@@ -49,10 +50,10 @@ def apply_control(params: RotorParams, speed, name: str | None, value):
     if name == "speed":
         return params, jnp.asarray(value, dtype=jnp.float64)
     if not isinstance(params, RotorParams):
-        # A model (an `FERotor`): one of its scalar fields, set as a leaf; its caller
-        # checks the name and a concrete value.
+        # A model (an `FERotor`): one of its named parameters (`"kc"`, `"seal_1.kc"`), set as
+        # a leaf; its caller checks the name and a concrete value.
         value = jnp.asarray(value, dtype=jnp.float64)
-        return eqx.tree_at(lambda m: getattr(m, name), params, value), speed
+        return eqx.tree_at(lambda m: m.parameter(name), params, value), speed
     if name in RATIOS:
         varied, fixed = RATIOS[name]
         return dataclasses.replace(params, **{varied: value * getattr(params, fixed)}), speed
