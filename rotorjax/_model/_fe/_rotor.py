@@ -380,7 +380,7 @@ class FERotor(AbstractModel):
       read; default none. `observed_at` keeps the basis (the same model): at a node outside
       the corrected set its output is the modal reconstruction.
     - `stator_offset`: the stator's centre $(o_x, o_y)$ (m) at rest, the centre of the
-      clearance circle; default (0, 0) (`rotorjax._fe_stator`: the contact acts on the rub
+      clearance circle; default (0, 0) (`rotorjax.Rub`: the contact acts on the rub
       node's displacement relative to the stator's centre, `contact_output`).
     - `stator_mass` (kg, > 0), `stator_kx`, `stator_ky` (N/m, > 0), `stator_cx`,
       `stator_cy` (N s/m, >= 0, default 0): a flexible stator on springs and dampers to the
@@ -602,7 +602,7 @@ class FERotor(AbstractModel):
     def state_size(self) -> int:
         r"""The length of the integrated state: $(q, q')$, twice the DOFs, or $(\eta,
         \eta')$ of a reduced model; a flexible stator's four states
-        $(u_{sx}, u_{sx}', u_{sy}, u_{sy}')$ follow (`rotorjax._fe_stator`)."""
+        $(u_{sx}, u_{sx}', u_{sy}, u_{sy}')$ follow, each element's in turn (`rotorjax.Rub`)."""
         return 2 * self.coordinates + sum(e.state_size for e in self.elements)
 
     def _own_slices(self):
