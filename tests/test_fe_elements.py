@@ -102,12 +102,12 @@ def test_elements_name_their_parameters():
     rotor = _rotor()
     names = tuple(rotor.parameters)
     assert names == (
-        "seal_1.delta",
         "seal_1.kc",
         "seal_1.mu",
-        "seal_2.delta",
+        "seal_1.delta",
         "seal_2.kc",
         "seal_2.mu",
+        "seal_2.delta",
         "g",
     )
     assert float(rotor.parameter("seal_2.kc")) == 1.5 * KC
@@ -115,7 +115,7 @@ def test_elements_name_their_parameters():
     changed = rotor.with_parameters({"seal_2.kc": 1e6})
     assert float(changed.parameter("seal_2.kc")) == 1e6
     assert float(changed.parameter("seal_1.kc")) == KC
-    with pytest.raises(ValueError, match="seal_2.kc must be finite and >= 0"):
+    with pytest.raises(ValueError, match="'seal_2.kc' must be finite and >= 0"):
         rotor.with_parameters({"seal_2.kc": -1.0})
     with pytest.raises(ValueError, match="'kc' is not a parameter"):
         rotor.parameter("kc")
@@ -130,7 +130,7 @@ def test_the_shorthand_is_one_rub():
     shorthand = rj.FERotor(M, K, C, G, rub_node=1, delta=2e-5, kc=KC, mu=MU, imbalance=IMBALANCE)
     explicit = rj.FERotor(M, K, C, G, elements=(rj.Rub(1, 2e-5, KC, MU),), imbalance=IMBALANCE)
     assert shorthand.elements[0].name == "rub_1"
-    assert tuple(shorthand.parameters) == ("delta", "kc", "mu", "g")
+    assert tuple(shorthand.parameters) == ("kc", "mu", "delta", "g")
     assert jax.tree.structure(shorthand) == jax.tree.structure(explicit)
     same = jax.tree.map(lambda a, b: bool(jnp.all(a == b)), shorthand, explicit)
     assert all(jax.tree.leaves(same))

@@ -24,7 +24,7 @@ through grazing, but the correction a shallow episode of penetration $d$ makes t
 as $d^{3/2}$, so its Jacobian changes as $\sqrt d$ — with $k_c/k = 400$, very fast. A fold
 can then sit within a hair of a grazing point (see `continuation`), and a shallow episode
 lasts less than an integrator step; the map's integrations are forced to step finely
-around extrema of $r$ near $\delta$ (`rotorjax._periodic._grazing_windows`) so that the
+around extrema of $r$ near $\delta$ (`rotorjax._analysis._periodic._grazing_windows`) so that the
 discretised map does not jump there.
 
 At a period-doubling point the doubled branch is entered by solving the period-2k problem on
@@ -41,21 +41,18 @@ import diffrax
 import jax.numpy as jnp
 import numpy as np
 
-from .._batch._members import model_controls
 from .._custom_types import State
-from .._deprecate import renamed
 from .._integrate._settings import integration
 from .._model._contact import AbstractContact, HardContact
-from .._model._controls import apply_control, check_control
+from .._model._controls import set_control
 from .._model._interface import AbstractModel
 from .._model._misc import check_int, check_tolerance, check_tolerances, resolve_speed
-from .._model._params import RotorParams
+from .._model._params import ParameterError, RotorParams
 from .._model._rigid import as_model
 from .._results import RESULTS
 from ._branch import EVENT_KINDS, Branch, BranchEvent
 from ._periodic import (
     MapSetup,
-    check_model,
     contact_episodes,
     settled_state,
     sorted_eigvals,
@@ -235,7 +232,7 @@ class _Tracer:
 
 
 def _event(tracer: _Tracer, p: _Point, kind: str) -> BranchEvent:
-    delta = float(tracer.setup.at(tracer.value(p.y))[0].delta)
+    delta = float(tracer.setup.at(tracer.value(p.y))[0].clearance)
     return BranchEvent(
         value=jnp.asarray(tracer.value(p.y)),
         state=jnp.asarray(p.y[:-1] * delta),
@@ -321,7 +318,7 @@ def _trace(tracer: _Tracer, first: _Point, lo, hi, step, min_step, max_step, max
 
 def _branch(tracer, points, events, children, termination, outcome, base_params, base_speed):
     values = np.array([tracer.value(p.y) for p in points])
-    deltas = np.array([float(tracer.setup.at(v)[0].delta) for v in values])
+    deltas = np.array([float(tracer.setup.at(v)[0].clearance) for v in values])
     mus = np.stack([p.multipliers for p in points])
     return Branch(
         values=jnp.asarray(values),
@@ -401,40 +398,40 @@ def _switch(tracer: _Tracer, event: _Point, epsilon: float):
     return None
 
 
-def _state_size(params, name: str) -> int:
-    """The state size of `params` (`RotorParams` or an `FERotor`, `check_model`), whose
-    control `name` must be the speed or one of its scalar fields (`model_controls`) for a
-    model other than the paper's rotor."""
-    size = check_model("continuation", params).state_size
-    if isinstance(params, AbstractModel):
-        allowed = ("speed", "speed_ratio") + model_controls(params)
-        if name not in allowed:
-            raise ValueError(
-                f"continuation: an {type(params).__name__} is continued in one of "
-                f"{', '.join(allowed)}; got {name!r}"
-            )
-    return size
+def _check_name(model: AbstractModel, name) -> None:
+    """`name` must be one of `model.controls` (the speed or one of its parameters)."""
+    if name not in model.controls:
+        raise ValueError(
+            f"continuation: name must be one of the controls of this "
+            f"{type(model.public).__name__}: it is continued in one of speed, speed_ratio, "
+            f"{', '.join(c for c in model.controls if c not in ('speed', 'speed_ratio'))}; "
+            f"got {name!r}"
+        )
 
 
-def _validate_value(name, value, params, speed, what):
+def _validate_value(name, value, model: AbstractModel, what):
+    """`value` of the control `name` must be finite and in its range: the speed > 0, a
+    parameter as the model validates it (naming the parameter and its range)."""
     v = float(value)
     if not math.isfinite(v):
         raise ValueError(f"continuation: {what} must be finite, got {value}")
-    if name in ("speed", "speed_ratio") and v <= 0:
-        raise ValueError(f"continuation: {what} ({name}) must be > 0, got {v}")
-    if isinstance(params, AbstractModel) and name not in ("speed", "speed_ratio"):
-        # A model's scalar field, checked as its constructor checks it.
-        strict = name == "delta"
-        if not (v > 0 if strict else v >= 0):
-            bound = "> 0" if strict else ">= 0"
-            raise ValueError(
-                f"continuation: {what} ({name}) must be {bound} for an "
-                f"{type(params).__name__}, got {v}"
-            )
-    apply_control(params, speed, name, v)  # RotorParams validates the value
+    if name in ("speed", "speed_ratio"):
+        if v <= 0:
+            raise ValueError(f"continuation: {what} ({name}) must be > 0, got {v}")
+        return
+    try:
+        model.with_control(name, v)
+    except ParameterError as error:
+        parameter = model.parameters.get(name)
+        bound = f" must be {parameter.range}" if parameter is not None else " is out of range"
+        kind = type(model.public).__name__
+        article = "an" if kind.startswith(("A", "E", "I", "O", "U", "FE")) else "a"
+        raise ParameterError(
+            error.name,
+            f"continuation: {what} ({name}){bound} for {article} {kind}, got {v} ({error})",
+        ) from None
 
 
-@renamed(guess="x0", tol="newton_tol")
 def continuation(
     params: RotorParams | AbstractModel,
     name: str,
@@ -483,9 +480,8 @@ def continuation(
     - `contact`, `solver`, `rtol`, `atol`, `newton_tol`, `max_steps`: as for `periodic_orbit`
       (None: the larger of the defaults at `start` and at `stop`).
     - `step`, `min_step`, `max_step`: arclength step sizes in the scaled unknowns
-      ($x/\delta$, $\lambda/|\lambda_\text{start}|$).
-      Folds next to grazing points are sharp: rounding the one in the example below takes
-      steps of ~5e-6.
+      ($x/\delta$, $\lambda/|\lambda_\text{start}|$); a fold next to a grazing point
+      may need a small `min_step` (docs/periodic_orbits.md).
     - `max_points`: points per branch at most; `max_corrector_steps`: Newton iterations per
       corrector.
     - `switch`: levels of period-doubling branch switching (0: none; 1: the doubled branches
@@ -496,22 +492,12 @@ def continuation(
     default guess does) it has no points, `success=False` and a `reason` (and a warning
     is issued); a branch that stops short of `stop` keeps the points it found.
 
-    For example, PS1 at $n = 1.54\bar\omega_n$ continued in `c` from $\zeta = 0.55$ down to
-    0.44: the orbit a simulation settles on at 0.55 touches the stator once per revolution;
-    where a second maximum of $r$ reaches the clearance the branch grazes and folds (on the
-    two-contact side a multiplier rises as the square root of the penetration, so the two
-    events lie close together and may be listed in either order); it returns unstable,
-    with two contacts per revolution, to a smooth fold, and comes down again as the stable
-    two-contact orbit a simulation settles on, which period-doubles, where the doubled
-    branch is entered. Between the two folds the two stable P1 orbits coexist
-    (simulations followed up and down in $\zeta$ jump between them there).
-    `tests/test_continuation.py` locates these events.
-
     **Raises:** `ValueError`/`TypeError` for a bad argument, before any integration.
     """
     caller = "continuation"
-    check_control(caller, name)
-    size = _state_size(params, name)
+    model = as_model(params, caller)
+    _check_name(model, name)
+    size = model.state_size
     period = check_int(caller, "period", period)
     max_points = check_int(caller, "max_points", max_points, 2)
     max_corrector_steps = check_int(caller, "max_corrector_steps", max_corrector_steps)
@@ -528,21 +514,21 @@ def continuation(
             raise TypeError(
                 f"{caller}: the speed is the control {name!r}; give no speed_ratio/speed"
             )
-        base_speed = params.omega_bar
+        base_speed = model.omega_bar
     else:
-        base_speed = resolve_speed(params, speed_ratio, speed, caller)
-    _validate_value(name, start, params, base_speed, "start")
-    _validate_value(name, stop, params, base_speed, "stop")
+        base_speed = resolve_speed(model, speed_ratio, speed, caller)
+    _validate_value(name, start, model, "start")
+    _validate_value(name, stop, model, "stop")
     start, stop = float(start), float(stop)
     if start == stop:
         raise ValueError(f"{caller}: start and stop must differ, got {start}")
     if max_steps is None:
         # The larger of the two ends' budgets (each grows with the speed's inverse, kc, ...).
-        ends = (apply_control(params, base_speed, name, jnp.asarray(v)) for v in (start, stop))
-        max_steps = max(as_model(p).default_max_steps(n) for p, n in ends)
+        ends = (set_control(model, base_speed, name, jnp.asarray(v)) for v in (start, stop))
+        max_steps = max(m.default_max_steps(n) for m, n in ends)
     options = dict(contact=contact, solver=solver, max_steps=max_steps)
     settings = integration(caller, rtol=rtol, atol=atol, **options)
-    setup = MapSetup(params, base_speed, settings, name, period)
+    setup = MapSetup(model, base_speed, settings, name, period)
     scale = abs(start) if start != 0 else abs(stop - start)
     tracer = _Tracer(setup, scale, newton_tol, max_corrector_steps)
 
@@ -559,7 +545,7 @@ def continuation(
                     "x0= explicitly"
                 ),
             )
-    z = np.asarray(x0, dtype=np.float64) / float(p0.delta)
+    z = np.asarray(x0, dtype=np.float64) / float(p0.clearance)
     if z.shape != (size,) or not np.all(np.isfinite(z)):
         raise ValueError(f"{caller}: x0 must be a finite state of shape ({size},), got {x0!r}")
     y0 = np.concatenate([z, [start / scale]])

@@ -7,7 +7,7 @@ adaptive solve `simulate` uses, with `diffrax.ForwardMode()`; diffrax freezes th
 decisions (`stop_gradient` on the controller's factor), so this is the exact derivative of
 the Runge-Kutta map with its steps, which converges to the tangent flow as the tolerances
 shrink. The steps are kept off the hard law's kink at $r = \delta$
-(`rotorjax._controller.SwitchingController`): a step straddling it would make the tangent
+(`rotorjax._integrate._controller.SwitchingController`): a step straddling it would make the tangent
 first-order accurate in the step size and bias the exponent (by a few $10^{-2}$ per
 revolution on quasiperiodic orbits at the default tolerance, before that control).
 
@@ -24,7 +24,7 @@ revolution, the standard Benettin et al. procedure: a `lax.scan` of one-revoluti
 from $\tau = 0$ (`_one_revolution`), which under a sweep's `vmap` costs about half of what
 one solve over several revolutions landing on each of their ends did. The transient before
 them is one solve that is not differentiated, with the sweeps' cheaper step control at the
-kink (`rotorjax._controller.LandingController`). The forcing's sin/cos are the
+kink (`rotorjax._integrate._controller.LandingController`). The forcing's sin/cos are the
 sweeps' fast ones (`VectorField(fast_forcing=True)`), so `lyapunov` and
 `sweep(..., lyapunov=True)` are one computation (revolutions <= 250 000).
 
@@ -51,8 +51,8 @@ from .._integrate._solve import Window, check_initial_state, flow_map, solve_win
 from .._layout import Layout, register, scalars
 from .._model._contact import AbstractContact, HardContact
 from .._model._dataset import AbstractSavable
-from .._model._interface import AbstractModel
-from .._model._misc import check_int, resolve_initial_state, resolve_model_state, resolve_speed
+from .._model._rigid import as_model
+from .._model._misc import check_int, resolve_initial_state, resolve_speed
 from .._results import RESULTS, AbstractCodedResult, message
 
 # Batches of the per-revolution log growth for the standard error by batch means.
@@ -217,9 +217,11 @@ register(
 def _one_revolution(params, speed, settings: Integration):
     """The once-per-revolution map in metres, and whether its solve succeeded."""
 
+    delta = as_model(params).clearance
+
     def step(x):
-        end, ok = flow_map(x / params.delta, params, speed, settings, 1)
-        return end * params.delta, ok
+        end, ok = flow_map(x / delta, params, speed, settings, 1)
+        return end * delta, ok
 
     return step
 
@@ -357,7 +359,8 @@ def _run(caller, params, speeds: tuple, counts: tuple, x0, options: dict):
     tolerance_revolutions), `options` the integration's (`contact`, `solver`, `rtol`,
     `atol`, `max_steps`). Returns the estimate's dict and the checked counts."""
     revolutions, transient, n_vectors, tolerance_revolutions = counts
-    n = resolve_speed(params, *speeds, caller)
+    model = as_model(params, caller)
+    n = resolve_speed(model, *speeds, caller)
     # The forcing's fast sin/cos (`VectorField(fast_forcing=True)`) hold for |tau| < 1.6e6.
     revolutions = check_int(caller, "revolutions", revolutions, 1, 250_000)
     transient = check_int(caller, "transient", transient, 0, revolutions - 1)
@@ -365,16 +368,13 @@ def _run(caller, params, speeds: tuple, counts: tuple, x0, options: dict):
         caller, "tolerance_revolutions", tolerance_revolutions, 0, revolutions - transient
     )
     settings = integration(
-        caller, adjoint=diffrax.RecursiveCheckpointAdjoint(), model=params, speeds=n, **options
+        caller, adjoint=diffrax.RecursiveCheckpointAdjoint(), model=model, speeds=n, **options
     )
-    if isinstance(params, AbstractModel):
-        state = resolve_model_state(params, x0, caller)
-    else:
-        state = resolve_initial_state(params, x0, settings.contact, caller)
-    check_initial_state(params, state, caller)
+    state = resolve_initial_state(model, x0, settings.contact, caller)
+    check_initial_state(model, state, caller)
     window = revolutions - transient
     plan = Plan(transient, window, n_vectors, tolerance_revolutions)
-    out = _exponents_jit(params, n, state, settings, plan)
+    out = _exponents_jit(model, n, state, settings, plan)
     return out, (revolutions, transient, tolerance_revolutions)
 
 
@@ -396,26 +396,14 @@ def lyapunov(
     r"""Largest Lyapunov exponent of the once-per-revolution map, per revolution, with its
     standard error and an estimate of its tolerance error.
 
-    Integrates `transient` revolutions from `x0` (discarded), then propagates one tangent
-    vector with the flow for the remaining `revolutions - transient` revolutions by
-    forward-mode differentiation through the solve, renormalising it every revolution; the
-    exponent is the mean log growth. The hard contact force is continuous at $r = \delta$
-    (both $k_c(r-\delta)$ and its friction vanish there), so the tangent flow is well
-    defined; see the module notes.
-
-    Negative for a periodic attractor (it is $\ln|\rho|/k$ per revolution for the leading
-    Floquet multiplier $\rho$ of a period-$k$ orbit), zero for a quasiperiodic one, positive
-    for chaos. The finite-window estimate converges like $1/N$ for a window of $N$
-    revolutions.
-
-    **The tolerance check.** Over the first `tolerance_revolutions` revolutions of the
-    window, each revolution's tangent map is computed again at rtol/100 and atol/100 from
-    the same state, with its own tangent vector; `tolerance_error` is the absolute mean
-    difference of the two log growths per revolution. Cost: those revolutions once more at
-    the window's tolerance and once at the tighter one, which with a fifth-order method
-    takes about $100^{1/5} \approx 2.5$ times the steps; the default (100 revolutions of a
-    500-revolution window) adds about 0.7 times the window's cost.
-    `tolerance_revolutions=0` skips it.
+    Integrates `transient` revolutions from `x0` (discarded), then carries one tangent
+    vector through the remaining `revolutions - transient` revolutions (forward-mode
+    differentiation through the solve, renormalised every revolution); the exponent is
+    the mean log growth, $\ln|\rho|/k$ per revolution for the leading Floquet multiplier
+    $\rho$ of a period-$k$ orbit, zero for a quasiperiodic one, positive for chaos. The
+    tolerance check repeats its first `tolerance_revolutions` revolutions' tangent maps at
+    rtol/100 and atol/100; `tolerance_error` is the absolute mean difference of the two
+    log growths per revolution. Derivation and costs: docs/analysis.md.
 
     **Arguments:**
 
@@ -503,8 +491,8 @@ def lyapunov_spectrum(
 
     **Raises:** `ValueError`/`TypeError` for bad arguments, before any integration.
     """
-    # For an FERotor (a model): as many vectors as its state has components.
-    size = getattr(params, "state_size", 4)
+    # As many vectors as the model's state has components.
+    size = as_model(params, "lyapunov_spectrum").state_size
     caller = "lyapunov_spectrum"
     options = dict(contact=contact, solver=solver, rtol=rtol, atol=atol, max_steps=max_steps)
     out, (revolutions, transient, _) = _run(

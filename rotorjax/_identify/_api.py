@@ -49,10 +49,10 @@ import optax
 from tqdm.auto import tqdm
 
 from .._analysis._orbit import Orbit
-from .._deprecate import renamed
 from .._integrate._solve import default_solver
 from .._model._contact import AbstractContact, AbstractHardLaw, SmoothContact
 from .._model._fe._rotor import FERotor
+from .._model._interface import AbstractModel
 from .._model._misc import check_int, check_real, resolve_max_steps
 from .._model._params import RotorParams
 from .._model._rigid import as_model
@@ -65,8 +65,8 @@ from ._profiles import interval_from_profile
 from ._record import check_record, period_note
 from ._run import Outcome, Run
 from ._shooting import MultipleShooting, shooting_problem, shooting_windows
-from ._steady import PERIOD_LONGEST, record_period
-from ._unknowns import NUISANCE, check_fit, is_log, unknown_labels
+from ._steady import PERIOD_LONGEST, observes_state, record_period
+from ._unknowns import NUISANCE, check_fit, clearance, is_log, unknown_labels
 from ._verdict import (
     SIGNIFICANCE,
     consistent,
@@ -84,7 +84,6 @@ METHODS = ("auto", "periodic", "shooting")
 SEARCHES = ("global", "equation_error", "guess")
 
 
-@renamed(start="search")
 def identify(
     orbit: Orbit,
     guess: RotorParams | FERotor,
@@ -115,102 +114,60 @@ def identify(
     r"""Identify rotor parameters from a measured orbit: steady-state fitting of a
     periodic record, multiple shooting of any record.
 
-    The stages, in order:
-
-    1. the arguments checked (`_validated`), the record's noise (`_verdict.noise_level`)
-       and period (`_steady.record_period`), the equation-error estimate (`_estimate`);
-    2. `method="periodic"`, or `"auto"` on a periodic record: the model's periodic orbit
-       fitted to the whole record (`fit_periodic`: global search, Levenberg-Marquardt
-       through the fixed point, profile-likelihood intervals), the search widened once
-       when its best minimum is inconsistent with the noise;
-    3. `method="shooting"`, or `"auto"` on a record that is not periodic or whose
-       periodic fit stays inconsistent with the noise (but not where the rotor cannot
-       follow the record out of contact with any state, `_free_flight`: a wrong fixed
-       input, which the reason names): multiple shooting
-       (`fit_shooting`, `_shooting`); under `"auto"` the fit with the lower
-       full-record misfit is kept (the shooting fit's parameters evaluated by the
-       steady-state model over the whole record, no window state free), and the reason
-       says which (`choose`);
-    4. the verdict (`_finish`): covariance and intervals, the statistical test of the
-       misfit against the noise (`_verdict`), the plausibility checks, the `Fit`.
-
     **Arguments:**
 
     - `orbit`: the measured `Orbit` (keyphasor-aligned time; its speed is the shaft's).
     - `guess`: `RotorParams` holding the known values and the starting guess of the fitted
-      ones (> 0 for all but `kxy` and `g`, which are fitted in log space); or an `FERotor`
-      (see `node`), of which `kc`, `mu`, `delta` and the law's parameters can be fitted.
-    - `fit`: names of the `RotorParams` fields to fit, e.g. `("kc", "mu")` (default),
-      `("kc", "mu", "delta")`, or a comma-separated string; beside them the nuisances
-      `"imbalance_phase"` (rad: the direction of the imbalance force at the keyphasor
-      pulse) and `"probe_offset"` (the stator centre's (x, y) in the probes' frame, m:
-      two unknowns subtracted from the measured x, y inside the residual).
-    - `method`: `"auto"` (default: steady-state on a periodic record, multiple shooting
-      otherwise or when the steady-state fit is inconsistent with the noise),
-      `"periodic"` (steady-state only; a record that does not repeat is refused) or
-      `"shooting"` (multiple shooting only).
-    - `contact`: the contact law. Multiple shooting ends on it (a small `SmoothContact`
-      width approaches the hard law of the paper); the steady-state fit integrates its
-      hard law (the law a `SmoothContact` wraps) with steps landed on the kink.
-    - `anneal`: smoothing widths (relative to delta) of the multiple-shooting stages
-      before the final one; those not wider than `contact`'s width are skipped. `()` fits
-      at `contact` only.
-    - `window_revolutions`: revolutions per shooting window (a few; shorter for strongly
-      chaotic records).
-    - `join_weight`: weight of the join mismatch relative to one sample's misfit.
-    - `search`: where the fit starts. `"global"` (default): the guess, the
-      equation-error estimate (weak form of Eqs. 12-13, linear in kc, kc mu, e cos phase,
-      e sin phase, the offset) and `starts` Halton points over `bounds` are screened by
-      their loss (multiple shooting: in one vmap, window states from the data;
-      steady-state: the periodic orbit's misfit), and the `polish` best distinct ones are
-      polished; the lowest polished loss wins and every distinct minimum is reported
-      (`Fit.minima`). `"equation_error"`: one start,
-      the estimate (falling back to the guess where the record gives none); `"guess"`:
-      one start, the guess.
-    - `bounds`: the global search's region, name -> (low, high) in the field's
-      units (`probe_offset`: one pair for both components, m); defaults in
-      `global_candidates` (kc a factor 10 either way of the guess, mu in [0.01, 1], the
-      phase the whole circle, the offset 0.2 delta). `starts`: Halton points (>= 0);
-      `polish`: starts polished (>= 1).
+      ones (> 0 for all but `kxy` and `g`); or an `FERotor` (see `node`), of which `kc`,
+      `mu`, `delta` and the law's parameters can be fitted.
+    - `fit`: the fields to fit, e.g. `("kc", "mu")` (default), `("kc", "mu", "delta")`, or
+      a comma-separated string; beside them the nuisances `"imbalance_phase"` (rad) and
+      `"probe_offset"` (the stator centre's (x, y) in the probes' frame, m).
+    - `method`: `"auto"` (steady state on a periodic record, multiple shooting otherwise
+      or when the steady-state fit is inconsistent with the noise), `"periodic"` (a record
+      that does not repeat is refused) or `"shooting"`.
+    - `contact`: the contact law; multiple shooting ends on it, the steady-state fit
+      integrates its hard law (the law a `SmoothContact` wraps).
+    - `anneal`: smoothing widths (relative to delta) of the shooting stages before the
+      final one; those not wider than `contact`'s are skipped; `()`: `contact` only.
+    - `window_revolutions`: revolutions per shooting window; `join_weight`: the weight of
+      a join mismatch relative to one sample's misfit.
+    - `search`: where the fit starts: `"global"` (the guess, the equation-error estimate
+      and `starts` Halton points over `bounds` screened, the `polish` best polished),
+      `"equation_error"` (the estimate, or the guess where the record gives none) or
+      `"guess"`.
+    - `bounds`: the global search's region, name -> (low, high) in the field's units
+      (`probe_offset`: one pair for both components, m); default: kc a factor 10 either
+      way of the guess, mu in [0.01, 1], the whole circle of phase, an offset of 0.2 delta.
+      `starts`: Halton points (>= 0); `polish`: starts polished (>= 1).
     - `imbalance_phase`, `probe_offset`: the known values (rad; m), or the start where
       fitted.
-    - `optimizer`: None for Levenberg-Marquardt on the residuals; or an optax
-      transformation (e.g. `optax.adam(1e-2)`, `optax.lbfgs()`) run on $\frac12\|r\|^2$
-      (multiple shooting only: with one, `"auto"` shoots; not for an `FERotor`).
-    - `max_iterations`: optimiser steps per stage (integer >= 1); `reseeds`: restarts of
-      stuck windows per stage (integer >= 0); `ftol`: relative decrease of the loss
-      below which the final stage has converged (the earlier ones stop at
-      `max(ftol, 1e-3)`).
-    - `rtol`, `atol`: integrator tolerances (atol in metres); `max_steps`: the
-      integrator's step budget per revolution, None for the guess's default at the
-      record's speed (as `simulate`'s: 4000, more for a stiff `FERotor`); a window of k
-      revolutions, rounded up, gets `max_steps * k`;
-      `solver`: diffrax solver, default Tsit5.
-    - `progress`: a tqdm progress bar (stage, steps, loss) on stderr; False for none.
-    - `node`: for an `FERotor`, the node the record was taken at (a bearing probe's, in
-      [0, nodes - 1]); None: the rub node. The model's $(u_x, u_y)$ at that node
-      (`FERotor.observed_at(node)`) is compared with the record. An `FERotor` is fitted by
-      either method: the periodic one's Newton start is a simulation at the guess;
-      multiple shooting's window states, of which the record gives the node's only, start
-      from the guess's trajectory corrected to the record at each window's start, their
-      hidden part refined at the guess (`_shooting`). The record gives no equation-error
-      estimate (of the two-DOF rotor's equations), so the search starts from the guess and
-      the Halton points (`"global"`), or the guess alone. The nuisances
-      `imbalance_phase` and `probe_offset` are not fitted for it, nor is an `optimizer`
-      taken. `RotorParams`
-      has one node, the disc: `node` must be None.
+    - `optimizer`: None for Levenberg-Marquardt on the residuals, or an optax
+      transformation run on $\frac12\|r\|^2$ (multiple shooting only; not for an `FERotor`).
+    - `max_iterations`: optimiser steps per stage (>= 1); `reseeds`: restarts of stuck
+      windows per stage (>= 0); `ftol`: the relative decrease of the loss at which the
+      final stage has converged (earlier stages: `max(ftol, 1e-3)`).
+    - `rtol`, `atol`, `solver`: integrator tolerances (atol in m) and solver (default
+      Tsit5); `max_steps`: step budget per revolution (None: the guess's default at the
+      record's speed, as `simulate`'s).
+    - `progress`: a progress bar on stderr.
+    - `node`: for an `FERotor`, the node the record was taken at, in [0, nodes - 1]
+      (None: the rub node); None for a `RotorParams`.
 
     **Returns:** a `Fit`; `success=False` with a `reason` when the optimiser did not
     converge, a solve failed, the misfit is inconsistent with the noise (`Fit.misfit_ratio`
-    above `Fit.misfit_threshold`), or the fit is implausible. Bad arguments raise
-    `ValueError` or `TypeError` before any work, as does a record no search can fit
-    (`_record`): a probe that reads no motion, fewer than `MIN_SAMPLES_PER_REVOLUTION`
-    (16) samples a revolution, and for `method="periodic"` a record that does not repeat
+    above `Fit.misfit_threshold`), or the fit is implausible.
+
+    **Raises:** `ValueError` or `TypeError` for bad arguments, before any work, and for a
+    record no search can fit: a probe that reads no motion, fewer than
+    16 samples a revolution, and for `method="periodic"` a record that does not repeat
     within its length (two periods are compared).
+
+    The stages, the search and the verdict are described in docs/identification.md.
     """
     start_time = time.perf_counter()
     _refuse_traced((orbit, guess, imbalance_phase, probe_offset, bounds))
-    guess = _observed(guess, node)
+    model = _observed(as_model(guess, "identify", "guess"), node)
     run = Run(
         contact=contact,
         bounds=bounds,
@@ -233,15 +190,15 @@ def identify(
         method=method,
         progress=progress,
     )
-    fit, run = _validated(orbit, guess, fit, run)
-    noise, period = _noise_and_period(orbit, guess, run)
-    run = dataclasses.replace(run, estimate=_estimate(orbit, guess, fit, run))
+    fit, run = _validated(orbit, model, fit, run)
+    noise, period = _noise_and_period(orbit, model, run)
+    run = dataclasses.replace(run, estimate=_estimate(orbit, model, fit, run))
     with tqdm(desc="identify", unit="step", disable=not progress, leave=False) as bar:
-        steady, shooting, skipped = _fit_methods(orbit, guess, fit, period, noise, run, bar)
-    outcome, note = choose(steady, shooting, orbit, guess, fit, period, run)
+        steady, shooting, skipped = _fit_methods(orbit, model, fit, period, noise, run, bar)
+    outcome, note = choose(steady, shooting, orbit, model, fit, period, run)
     note = "; ".join(n for n in (note, skipped) if n)
     outcome = _with_profiles(outcome, orbit, noise)
-    return _finish(orbit, guess, fit, outcome, noise, note, time.perf_counter() - start_time)
+    return _finish(orbit, model, fit, outcome, noise, note, time.perf_counter() - start_time)
 
 
 def multiple_shooting(
@@ -295,18 +252,20 @@ def multiple_shooting(
         method="shooting",
         progress=False,
     )
-    fit, run = _validated(orbit, guess, fit, run)
-    problem, z0, _, _, window_revs = shooting_problem(orbit, guess, fit, run)
+    model = as_model(guess, "identify", "guess")
+    fit, run = _validated(orbit, model, fit, run)
+    problem, z0, _, _, window_revs = shooting_problem(orbit, model, fit, run)
     labels = unknown_labels(fit)
     x0 = jnp.concatenate([jnp.zeros(len(labels)), jnp.asarray(z0).ravel()])
     return MultipleShooting(problem, x0, contact, labels, float(window_revs))
 
 
-def _validated(orbit, guess, fit, run: Run) -> tuple[tuple[str, ...], Run]:
-    """The checked arguments of `identify`: the fit names, and `run` with its solver,
-    step budget, bounds and nuisances resolved. Bad arguments raise before any work."""
-    fit = _check_arguments(orbit, guess, fit, run)
-    check_record(orbit, float(guess.delta))
+def _validated(orbit, model: AbstractModel, fit, run: Run) -> tuple[tuple[str, ...], Run]:
+    """The checked arguments of `identify` (`model`: the guess as a model, observed at the
+    record's node): the fit names, and `run` with its solver, step budget, bounds and
+    nuisances resolved. Bad arguments raise before any work."""
+    fit = _check_arguments(orbit, model, fit, run)
+    check_record(orbit, float(clearance(model)))
     method = run.method
     if not isinstance(method, str) or method not in METHODS:
         raise ValueError(f"identify: method must be one of {METHODS}, got {method!r}")
@@ -315,29 +274,24 @@ def _validated(orbit, guess, fit, run: Run) -> tuple[tuple[str, ...], Run]:
             "identify: method='periodic' uses Levenberg-Marquardt; optimizer "
             "is for method='shooting'"
         )
-    run = _check_search(fit, run, as_model(guess).default_max_steps(orbit.speed))
+    run = _check_search(fit, model, run, model.default_max_steps(orbit.speed))
     if method != "periodic":
         shooting_windows(orbit, run.window_revolutions)
     return fit, run
 
 
-def _check_arguments(orbit, guess, fit, run: Run) -> tuple[str, ...]:
-    """The checked record, guess, law, fit names, stage widths, windows and optimiser."""
+def _check_arguments(orbit, model: AbstractModel, fit, run: Run) -> tuple[str, ...]:
+    """The checked record, law, fit names, stage widths, windows and optimiser."""
     if not isinstance(orbit, Orbit):
         raise TypeError(f"identify: orbit must be a rotorjax.Orbit, got {type(orbit).__name__}")
-    if not isinstance(guess, (RotorParams, FERotor)):
-        raise TypeError(
-            f"identify: guess must be RotorParams or an FERotor, got {type(guess).__name__}"
-        )
     contact, anneal = run.contact, run.anneal
     if not isinstance(contact, (SmoothContact, AbstractHardLaw)):
         raise TypeError(
             "identify: contact must be a contact law (SmoothContact(width, law), or a hard "
             f"law: HardContact(...), HertzContact(...)), got {contact!r}"
         )
-    fit = check_fit(fit, guess, contact)
-    if isinstance(guess, FERotor):
-        _check_fe_fit(fit, run)
+    fit = check_fit(fit, model, contact)
+    _check_model_fit(model, run)
     if isinstance(anneal, (str, bytes)) or not isinstance(anneal, Sequence):
         raise TypeError(f"identify: anneal must be a sequence of widths in (0, 1), got {anneal!r}")
     for w in anneal:
@@ -370,36 +324,32 @@ def _refuse_traced(inputs) -> None:
         )
 
 
-def _observed(guess, node):
-    """The guess observed at the record's `node`: an `FERotor` at `node` (None: its rub
-    node); `RotorParams`, which has one node, as it is (`node` must be None)."""
-    if not isinstance(guess, (RotorParams, FERotor)):
-        raise TypeError(
-            f"identify: guess must be RotorParams or an FERotor, got {type(guess).__name__}"
+def _observed(model: AbstractModel, node) -> AbstractModel:
+    """The guess observed at the record's `node` (`observed_at`; None: its rub node); a
+    model of one node (the two-DOF rotor's disc) takes `node=None` only."""
+    if node is not None and model.nodes == 1:
+        raise ValueError(
+            "identify: node is for an FERotor guess (the node its record was taken at); "
+            f"{type(model.public).__name__} has one node, the disc, whose record the orbit "
+            f"is: give node=None, got node={node!r}"
         )
-    if not isinstance(guess, FERotor):
-        if node is not None:
-            raise ValueError(
-                "identify: node is for an FERotor guess (the node its record was taken at); "
-                "RotorParams has one node, the disc, whose record the orbit is: give "
-                f"node=None, got node={node!r}"
-            )
-        return guess
-    return guess.observed_at(guess.rub_node if node is None else node)
+    return model.observed_at(node)
 
 
-def _check_fe_fit(fit, run: Run) -> None:
-    """What an `FERotor` supports (`identify`'s `node`; its fields are checked by
-    `check_fit`): both methods by Levenberg-Marquardt, its own imbalance phases."""
-    if run.optimizer is not None:
+def _check_model_fit(model: AbstractModel, run: Run) -> None:
+    """What the model supports: an optax optimizer where the record gives its whole state
+    (multiple shooting's window states from the data, `observes_state`), an imbalance
+    phase where it is a nuisance of the model (`AbstractModel.nuisances`)."""
+    kind = type(model.public).__name__
+    if run.optimizer is not None and not observes_state(model):
         raise ValueError(
-            "identify: an FERotor is fitted by Levenberg-Marquardt (optimizer=None): an optax "
-            "optimizer on its window states is not supported; got "
-            f"optimizer={run.optimizer!r}"
+            f"identify: an {kind} is fitted by Levenberg-Marquardt (optimizer=None): an optax "
+            "optimizer on its window states, which its record does not give, is not "
+            f"supported; got optimizer={run.optimizer!r}"
         )
-    if run.phase0 != 0:
+    if "imbalance_phase" not in model.nuisances and run.phase0 != 0:
         raise ValueError(
-            "identify: for an FERotor the imbalance phases are its own (FERotor(imbalance=)); "
+            f"identify: for an {kind} the imbalance phases are its own ({kind}(imbalance=)); "
             f"imbalance_phase must be 0, got {run.phase0!r}"
         )
 
@@ -419,7 +369,7 @@ def _check_integration(run: Run) -> None:
         )
 
 
-def _check_search(fit, run: Run, default_max_steps: int) -> Run:
+def _check_search(fit, model: AbstractModel, run: Run, default_max_steps: int) -> Run:
     """`run` with the global search's checked arguments and the nuisances' given values,
     the solver and step budget resolved (`default_max_steps`, the guess's at the record's
     speed, where `run.max_steps` is None)."""
@@ -442,7 +392,7 @@ def _check_search(fit, run: Run, default_max_steps: int) -> Run:
             raise ValueError(
                 f"identify: bounds of {name} must be finite with low < high, got {pair}"
             )
-        if is_log(name) and not lo > 0:
+        if is_log(name, model) and not lo > 0:
             raise ValueError(f"identify: bounds of {name} must be > 0 (log space), got {pair}")
         bounds[name] = (lo, hi)
     return dataclasses.replace(
@@ -457,10 +407,10 @@ def _check_search(fit, run: Run, default_max_steps: int) -> Run:
     )
 
 
-def _noise_and_period(orbit, guess, run: Run) -> tuple[float, int]:
+def _noise_and_period(orbit, model: AbstractModel, run: Run) -> tuple[float, int]:
     """The record's noise (delta) and period (revolutions; 0 when it does not repeat or
     is to be shot); `method="periodic"` on a record that does not repeat raises."""
-    delta = float(guess.delta)
+    delta = float(clearance(model))
     noise = noise_level(orbit, delta)
     period = record_period(orbit, delta, noise) if run.method != "shooting" else 0
     if run.method == "periodic" and not period:
@@ -473,13 +423,14 @@ def _noise_and_period(orbit, guess, run: Run) -> tuple[float, int]:
     return noise, period
 
 
-def _estimate(orbit, guess, fit, run: Run) -> dict:
-    """The equation-error estimate the search starts from (`{}` for `search="guess"`)."""
-    if run.search not in ("global", "equation_error") or isinstance(guess, FERotor):
-        return {}  # an FERotor: the estimate is of the two-DOF rotor's equations
+def _estimate(orbit, model: AbstractModel, fit, run: Run) -> dict:
+    """The equation-error estimate the search starts from (`{}` for `search="guess"` and
+    for a model that has none, `has_equation_error_estimate`)."""
+    if run.search not in ("global", "equation_error"):
+        return {}
     return equation_error_estimate(
         orbit,
-        guess,
+        model,
         fit,
         exponent=contact_exponent(run.contact),
         imbalance_phase=run.phase0,
@@ -487,7 +438,7 @@ def _estimate(orbit, guess, fit, run: Run) -> dict:
     )
 
 
-def _fit_methods(orbit, guess, fit, period, noise, run: Run, bar):
+def _fit_methods(orbit, model: AbstractModel, fit, period, noise, run: Run, bar):
     """The periodic fit (a periodic record, Levenberg-Marquardt), widened once when
     inconsistent with the noise; then multiple shooting where asked for or needed. Under
     `"auto"`, a periodic fit inconsistent with the noise whose rotor cannot follow the
@@ -499,14 +450,14 @@ def _fit_methods(orbit, guess, fit, period, noise, run: Run, bar):
     steady = shooting = None
     auto = run.method == "auto"
     if period and run.optimizer is None:
-        steady = fit_periodic(orbit, guess, fit, period, run)
+        steady = fit_periodic(orbit, model, fit, period, run)
         if auto and all(name in CONTACT_FIELDS or name.startswith("contact.") for name in fit):
             widened = "the widened search and " if run.search == "global" else ""
             note = _free_flight_note(steady, orbit, noise, widened + "multiple shooting")
             if note:
                 return steady, None, note
         if not consistent(steady, orbit, noise) and run.search == "global":
-            steady = better(steady, fit_periodic(orbit, guess, fit, period, run, wide=True))
+            steady = better(steady, fit_periodic(orbit, model, fit, period, run, wide=True))
         if auto:
             note = _free_flight_note(steady, orbit, noise, "multiple shooting")
             if note:
@@ -514,7 +465,7 @@ def _fit_methods(orbit, guess, fit, period, noise, run: Run, bar):
     if run.method == "shooting" or (
         auto and (steady is None or not consistent(steady, orbit, noise))
     ):
-        shooting = fit_shooting(orbit, guess, fit, run)
+        shooting = fit_shooting(orbit, model, fit, run)
     return steady, shooting, ""
 
 
@@ -612,9 +563,11 @@ def _problems(outcome: Outcome, fit, stderr, intervals, verdict, noise, delta) -
     return problems
 
 
-def _finish(orbit, guess, fit, outcome: Outcome, noise, note, wall_time) -> Fit:
+def _finish(orbit, model: AbstractModel, fit, outcome: Outcome, noise, note, wall_time) -> Fit:
     """The verdict and the `Fit`: standard errors, correlation, intervals, the misfit
-    test (`_verdict`), the plausibility checks, the information criteria."""
+    test (`_verdict`), the plausibility checks, the information criteria; its `params` and
+    `start` what the user passed (`public`)."""
+    delta = float(clearance(model))
     labels = unknown_labels(fit)
     stderr, correlation = _standard_errors(fit, labels, outcome.covariance)
     verdict = misfit_verdict(outcome, orbit, noise)
@@ -623,14 +576,14 @@ def _finish(orbit, guess, fit, outcome: Outcome, noise, note, wall_time) -> Fit:
         for name in fit
         if name not in NUISANCE and name in outcome.profiles
     }
-    found = _problems(outcome, fit, stderr, intervals, verdict, noise, float(guess.delta))
+    found = _problems(outcome, fit, stderr, intervals, verdict, noise, delta)
     problems = [text for _, text in found]
     first = found[0][0] if found else RESULTS.successful
     message = outcome.message + (f"; {note}" if note else "")
     values = np.array(outcome.value_history).reshape(-1, len(labels))
     return Fit(
-        params=outcome.params,
-        start=outcome.start,
+        params=outcome.params.public,
+        start=outcome.start.public,
         stderr=stderr,
         covariance=jnp.asarray(outcome.covariance),
         correlation=jnp.asarray(correlation),
@@ -653,9 +606,7 @@ def _finish(orbit, guess, fit, outcome: Outcome, noise, note, wall_time) -> Fit:
         misfit_threshold=verdict["threshold"],
         intervals={k: tuple(v) for k, v in intervals.items()},
         profiles=outcome.profiles,
-        **information_criteria(
-            outcome.rss, outcome.n_residuals, outcome.unknowns, float(guess.delta)
-        ),
+        **information_criteria(outcome.rss, outcome.n_residuals, outcome.unknowns, delta),
         fit=fit,
         labels=labels,
         reason="; ".join(problems + ([note] if note else [])) if problems else message,

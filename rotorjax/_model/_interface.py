@@ -10,6 +10,7 @@ valid ranges (`parameters`: what `sweep` varies and `identify` fits) and its fil
 
 import abc
 import dataclasses
+import hashlib
 import math
 from collections.abc import Mapping
 
@@ -37,7 +38,8 @@ class Parameter:
     - `unit`: the SI unit, for messages.
     - `log`: whether `identify` fits it in log space (a positive parameter); otherwise it
       fits the increment over `scale` (e.g. a cross-coupling stiffness of either sign).
-    - `scale`: the linear fit's scale; `fit`: whether `identify` may fit it.
+    - `scale`: the linear fit's scale, a traced scalar where it depends on traced
+      values of the model; `fit`: whether `identify` may fit it.
     """
 
     name: str
@@ -58,6 +60,12 @@ class Parameter:
             return f"{'>' if self.strict else '>='} {self.low:g}"
         return f"in {'(' if self.strict else '['}{self.low:g}, {self.high:g}]"
 
+    def contains(self, values):
+        """Whether `values` lie in the range (traceable: a boolean array; NaN is outside)."""
+        v = jnp.asarray(values)
+        low_ok = v > self.low if self.strict else v >= self.low
+        return low_ok & (v <= self.high)
+
     def check(self, caller: str, values) -> np.ndarray | None:
         """Refuse (a `ParameterError` naming the parameter and its range) concrete `values`
         that are not finite or outside the range; traced values pass. Returns the concrete
@@ -70,13 +78,13 @@ class Parameter:
             unit = f" {self.unit}" if self.unit else ""
             raise ParameterError(
                 self.name,
-                f"{caller}: {self.name} must be finite and {self.range}{unit}, got {v}",
+                f"{caller}: {self.name!r} must be finite and {self.range}{unit}, got {v}",
             )
         return v
 
 
 class AbstractModel(eqx.Module):
-    """What `rotorjax._integrate.integrate` integrates: a rotor model in $\tau = n t$.
+    """What `rotorjax._integrate._diffeqsolve.integrate` integrates: a rotor model in $\tau = n t$.
 
     A model supplies its vector field for a contact law and a speed, the size of its
     state, its default start (the static deflection), the divergence bound of its rub
@@ -205,3 +213,125 @@ class AbstractModel(eqx.Module):
     def node_output(self, states, node: int) -> State:
         """Node `node`'s $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`)."""
         raise ValueError(f"node_output: a {type(self).__name__} has one node; got node={node}")
+
+    # What the analyses and identify ask instead of testing a model's type.
+
+    @property
+    def clearance(self) -> Scalar:
+        r"""The radial clearance $\delta$ (m) at the rub node: the unit of the analyses'
+        scaled states ($z = x/\delta$) and of the figures' axes."""
+        return self.parameter("delta")
+
+    @property
+    def output_is_state(self) -> bool:
+        """Whether `output(states)` is the state itself (the paper's rotor, whose state is
+        the disc's $(u_x, u_x', u_y, u_y')$): then a `Response` keeps no separate `states`,
+        a Poincaré point is a whole state, and a grid of initial $(u_x, u_y)$ (`basins`)
+        is a grid of states."""
+        return False
+
+    @property
+    def nodes(self) -> int:
+        """The number of nodes whose outputs `node_output` reads."""
+        return 1
+
+    def observed_at(self, node: int | None = None) -> "AbstractModel":
+        """This model observed at node `node` in [0, `nodes` - 1]: its `output` is that
+        node's; None: at its rub node. A model of one node is its own for None or 0; another
+        node is refused (`ValueError`)."""
+        if node is None or (not isinstance(node, bool) and node == 0):
+            return self
+        raise ValueError(
+            f"observed_at: a {type(self.public).__name__} has one node, node 0; got node={node!r}"
+        )
+
+    @property
+    def observes_rub(self) -> bool:
+        """Whether the observed node (`output`) is the rub node: then the observed radius
+        over `clearance` says where the rotor is in contact."""
+        return True
+
+    @property
+    def damping_ratio(self) -> Scalar | None:
+        r"""The damping ratio $\zeta$ that names the model in a figure's title, or None
+        where the model has no one (an `FERotor`'s damping is a matrix)."""
+        return None
+
+    @property
+    def eccentricity(self) -> Scalar | None:
+        r"""The imbalance as one eccentricity $\epsilon$ (m) of the whole rotor, the
+        amplitude of the forcing $\epsilon$ that gravity's $g/n^2$ is compared with
+        (`gravity_threshold`); None where the unbalance sits at nodes (an `FERotor`'s)."""
+        return None
+
+    @property
+    def has_modes(self) -> bool:
+        """Whether the model has a modal analysis without contact (`natural_frequencies`,
+        `mode_shapes`, `critical_speeds`), what `plot.campbell` and
+        `plot.mode_shape_figure` draw."""
+        return False
+
+    @property
+    def state_text(self) -> str:
+        """How a refusal writes a state of this model: `"(q, q')"`, or the paper's rotor's
+        `"[ux, ux', uy, uy']"`."""
+        return "(q, q')"
+
+    def undefined_start_message(self, caller: str) -> str:
+        """The refusal of a default start (`initial_state`) that is not finite: what it is,
+        why it is undefined, and the fix."""
+        return (
+            f"{caller}: the default start, the static deflection K q = f_g, is undefined: "
+            "the stiffness matrix K is singular; pass x0 (a state "
+            f"{self.state_text} of shape ({self.state_size},))"
+        )
+
+    def describe(self) -> dict:
+        """What a sweep store records of this model, to refuse a store written for another:
+        its type, its scalar leaves' values, the SHA-256 of its arrays' bytes and its
+        static fields."""
+        out = {"type": type(self).__name__}
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if f.metadata.get("static") or value is None:
+                out[f.name] = repr(value)
+            elif np.ndim(value) == 0:
+                out[f.name] = float(value)
+            else:
+                a = np.ascontiguousarray(np.asarray(value, dtype=np.float64))
+                out[f.name] = {"shape": list(a.shape), "sha256": hashlib.sha256(a).hexdigest()}
+        return out
+
+    @property
+    def stator_centre(self) -> tuple:
+        """The stator's centre at rest $(o_x, o_y)$ (m), in the frame of `rub_output`: the
+        centre of the clearance circle; (0, 0) unless the stator is offset."""
+        return (0.0, 0.0)
+
+    @property
+    def nuisances(self) -> tuple[str, ...]:
+        """What `identify` may fit of a record beside `parameters`: `"imbalance_phase"` (the
+        imbalance force's direction at the keyphasor pulse, `with_imbalance_phase`) and
+        `"probe_offset"` (the stator centre in the probes' frame), for a model whose record
+        gives its whole state; none by default."""
+        return ()
+
+    def with_imbalance_phase(self, imbalance_phase: Scalar | float) -> "AbstractModel":
+        r"""This model with its imbalance forcing turned by `imbalance_phase` $\varphi$
+        (rad): the forcing at $\tau$ is the unturned one's at $\tau + \varphi$
+        (traceable). A model without the nuisance `"imbalance_phase"` is its own for a
+        traced or zero phase and refuses a concrete nonzero one (`ValueError`)."""
+        value = concrete_value(imbalance_phase)
+        if value is not None and np.any(value != 0):
+            raise ValueError(
+                f"with_imbalance_phase: a {type(self).__name__} has no imbalance phase to "
+                f"turn; imbalance_phase must be 0, got {imbalance_phase!r}"
+            )
+        return self
+
+    @property
+    def has_equation_error_estimate(self) -> bool:
+        r"""Whether `identify`'s closed-form equation-error start (the weak form of Eqs.
+        (12)-(13), linear in $k_c$ and $\mu k_c$) holds for this model: the two-DOF rotor's
+        only."""
+        return False

@@ -1,6 +1,6 @@
 """Figures of a response, in the layout of the paper's Figs. 3-13, and Fig. 14; bifurcation
-diagrams and branches; the cascade of a speed sweep and the orbit plot (`rotorjax._figures`);
-an FE rotor's Campbell diagram and mode shapes (`rotorjax._fe_figures`).
+diagrams and branches; the cascade of a speed sweep and the orbit plot (`rotorjax.plot._figures`);
+an FE rotor's Campbell diagram and mode shapes (`rotorjax.plot._fe`).
 
 Every function returns a matplotlib `Figure`; saving it is the caller's choice. Import
 matplotlib's backend as you like before calling (the CLI uses Agg).
@@ -15,6 +15,7 @@ import numpy as np
 from .._analysis._orbit import Orbit
 from .._analysis._spectrum import full_spectrum, spectrum
 from .._integrate._solve import Response
+from .._model._rigid import as_model as _as_model
 from ._fe import campbell, mode_shape_figure
 from ._figures import (
     LABELS,
@@ -106,8 +107,8 @@ def response_figure(
     keyed = slice(None, None, response.samples_per_revolution)
     px = (np.asarray(response.poincare[:, 0]) - cx[keyed][: len(response.poincare)]) / delta
     py = (np.asarray(response.poincare[:, 2]) - cy[keyed][: len(response.poincare)]) / delta
-    ratio, zeta = float(response.speed_ratio), getattr(response.params, "zeta", None)
-    zeta = "" if zeta is None else rf", $\zeta$ = {float(zeta):.4g}"  # none for an FERotor
+    ratio, zeta = float(response.speed_ratio), _as_model(response.params).damping_ratio
+    zeta = "" if zeta is None else rf", $\zeta$ = {float(zeta):.4g}"
     title = rf"$n/\bar\omega_n$ = {ratio:.4g}{zeta}"
     panels = _Panels(coordinate, max_order, full, classification, title, circle=1.0, unit="δ")
     return _four_panels(response, _Traces(time, ux, uy, px, py), panels)
@@ -685,7 +686,7 @@ def redraw(result, *, delta: float | None = None) -> dict:
     if isinstance(result, PeriodicOrbit):
         result.check()
         k = result.period
-        # With the orbit's own contact law (an old file's: PeriodicOrbit's default).
+        # With the orbit's own contact law, which its period and state belong to.
         response = simulate(
             result.params,
             speed=result.speed,

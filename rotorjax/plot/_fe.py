@@ -1,7 +1,7 @@
 r"""Figures of a linear FE rotor without contact: the Campbell diagram and its mode shapes.
 
 Re-exported by `rotorjax.plot`. Both take an `FERotor` and compute what they draw with its
-`natural_frequencies`, `critical_speeds` and `mode_shapes` (`rotorjax._fe_modal`), in
+`natural_frequencies`, `critical_speeds` and `mode_shapes` (`rotorjax._model._fe._modal`), in
 rad/s.
 """
 
@@ -9,10 +9,15 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from .._model._fe._rotor import FERotor
+from .._model._rigid import as_model
 
 
 def _check_rotor(caller: str, rotor) -> None:
-    if not isinstance(rotor, FERotor):
+    try:
+        has_modes = as_model(rotor, caller, "rotor").has_modes
+    except TypeError:
+        has_modes = False
+    if not has_modes:
         raise TypeError(
             f"{caller}: rotor must be an FERotor (the figure draws its modes), got "
             f"{type(rotor).__name__}"

@@ -27,9 +27,9 @@ from ._base import AbstractElement
 from ._checks import check_offset, check_scalar
 
 RUB_PARAMETERS = {
-    "delta": Parameter("delta", 0.0, True, unit="m"),
     "kc": Parameter("kc", unit="N/m"),
     "mu": Parameter("mu"),
+    "delta": Parameter("delta", 0.0, True, unit="m"),
 }
 STATOR_PARAMETERS = {
     "stator_mass": Parameter("stator_mass", 0.0, True, unit="kg", fit=False),

@@ -2,7 +2,7 @@ r"""A finite-element rotor: a linear structure plus force elements (rubs), the d
 
 $$M \ddot q + (C + n G)\,\dot q + K q = f_u(t) + f_g + \sum_e P_e f_e(q, \dot q)$$
 
-of any rotor, as an `AbstractModel` (`rotorjax._vector_field`) that `simulate` integrates.
+of any rotor, as an `AbstractModel` (`rotorjax._model._interface`) that `simulate` integrates.
 
 Degrees of freedom: 4 per node, in the order $(x, y, \alpha, \beta)$ (ROSS's order without the
 axial and torsional ones), node $k$ at rows $4k, \dots, 4k+3$. A one-node rotor may instead
@@ -55,6 +55,7 @@ construction, from the concrete M and K, and held fixed (a leaf: derivatives wit
 
 import copy
 import dataclasses
+import hashlib
 import math
 import os
 
@@ -391,14 +392,7 @@ class FERotor(AbstractModel):
     Speeds: `speed_ratio` is relative to `omega_bar`, the lowest undamped natural frequency
     of the non-rotating rotor without contact.
 
-    **Analyses that accept it:** `simulate` (its `Response` holds the observed node's
-    $(u_x, u_x', u_y, u_y')$; its `final_state` is the integrated state, $(q, q')$ or a
-    reduced model's $(\eta, \eta')$, from which a later `simulate(..., x0=...)`
-    continues), `x0="equilibrium"`, `Response.at`, `sweep` (speed and the scalar fields;
-    the speed of a `stack` of rotors, one per member),
-    `lyapunov`, `classify`, `periodic_orbit`, `continuation` (in speed and the scalar
-    fields), `identify` (both methods, `node=`), `save`/`load` and the figures of a
-    `Response` or `Sweep`.
+    What accepts an `FERotor`, and what each analysis reads of it: docs/flexible_rotor.md.
     """
 
     M: Matrix
@@ -885,8 +879,8 @@ class FERotor(AbstractModel):
                 name = f"{element.name}.{local}" if several else local
                 out[name] = dataclasses.replace(parameter, name=name)
         out["g"] = Parameter("g", unit="m/s^2", fit=False)
-        if not several:  # the shorthand's order: delta, kc, mu, g, stator_*
-            order = {name: k for k, name in enumerate(ONE_RUB_PARAMETERS)}
+        if not several:  # the shorthand's order: kc, mu, delta, g, stator_*
+            order = {name: k for k, name in enumerate(("kc", "mu", "delta", "g", *STATOR_FIELDS))}
             out = dict(sorted(out.items(), key=lambda item: order.get(item[0], len(order))))
         return out
 
@@ -954,16 +948,38 @@ class FERotor(AbstractModel):
             arrays[f"{e.name}.stator_offset"] = e.stator_offset
         return static, arrays
 
+    def describe(self) -> dict:
+        """What a sweep store records of this rotor (`AbstractModel.describe`): its type and
+        its `file_entries`, scalars by value, arrays by the SHA-256 of their bytes, static
+        entries by their repr."""
+        out = {"type": type(self).__name__}
+        static, arrays = self.file_entries()
+        for name, value in {**arrays, **static}.items():
+            if name in static or value is None:
+                out[name] = repr(value)
+            elif np.ndim(value) == 0:
+                out[name] = float(value)
+            else:
+                a = np.ascontiguousarray(np.asarray(value, dtype=np.float64))
+                out[name] = {"shape": list(a.shape), "sha256": hashlib.sha256(a).hexdigest()}
+        return out
+
+    @property
+    def clearance(self) -> Scalar:
+        """The primary rub's clearance `delta` (m): the unit of the analyses' scaled states."""
+        return self.delta
+
     @property
     def nodes(self) -> int:
         """The number of nodes."""
         return self.M.shape[0] // self.dofs_per_node
 
-    def observed_at(self, node: int) -> "FERotor":
-        """This rotor observed at `node` (a bearing probe's node, say): the same model, whose
-        `output` (what a `Response`'s `waveform` and `poincare` hold and the analyses read)
-        is `node`'s $(u_x, u_x', u_y, u_y')$. The rub stays at `rub_node`."""
-        node = _check_node("node", node, self.nodes)
+    def observed_at(self, node: int | None = None) -> "FERotor":
+        """This rotor observed at `node` (a bearing probe's node, say; None: the rub node):
+        the same model, whose `output` (what a `Response`'s `waveform` and `poincare` hold
+        and the analyses read) is `node`'s $(u_x, u_x', u_y, u_y')$. The rub stays at
+        `rub_node`."""
+        node = self.rub_node if node is None else _check_node("node", node, self.nodes)
         observed = copy.copy(self)
         # A static field: the same model (the same leaves), another output map.
         object.__setattr__(observed, "probe_node", node)
@@ -974,6 +990,11 @@ class FERotor(AbstractModel):
         """Whether the observed node (`probe_node`) is the rub node: then the observed
         radius over `delta` says where the rotor is in contact."""
         return self.probe_node is None or self.probe_node == self.rub_node
+
+    @property
+    def stator_centre(self) -> tuple:
+        """The stator's centre at rest, `stator_offset` (m)."""
+        return (self.stator_offset[0], self.stator_offset[1])
 
     def node_output(self, states, node: int) -> State:
         """Node `node`'s $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`)."""
@@ -1095,13 +1116,17 @@ class FERotor(AbstractModel):
             stator_cy=stator_cy,
         )
 
+    @property
+    def has_modes(self) -> bool:
+        return True
+
     def natural_frequencies(self, speed) -> np.ndarray:
         r"""The damped natural frequencies (rad/s) without contact at shaft speed `speed`
         (rad/s), ascending: $\operatorname{Im}\lambda > 0$ of the eigenvalues of
-        $M \ddot q + (C + \Omega G)\dot q + K q = 0$, ROSS's `run_modal` `wd`
-        of the underdamped modes (`rotorjax._fe_modal`: overdamped modes, $-\operatorname{Re}
-        \lambda \ge$ `OVERDAMPED` $\operatorname{Im}\lambda$, and rigid-body modes are left
-        out). NumPy, not differentiable."""
+        $M \ddot q + (C + \Omega G)\dot q + K q = 0$, ROSS's `run_modal` `wd` of the
+        underdamped modes (`rotorjax._model._fe._modal`: overdamped modes,
+        $-\operatorname{Re} \lambda \ge$ `OVERDAMPED` $\operatorname{Im}\lambda$, and
+        rigid-body modes are left out). NumPy, not differentiable."""
         from ._modal import modal_analysis
 
         modes = modal_analysis(self.M, self.K, self.C, self.G, speed, self.dofs_per_node)
@@ -1111,7 +1136,7 @@ class FERotor(AbstractModel):
         r"""The `modes` lowest modes (None: all) without contact at shaft speed `speed`
         (rad/s), ascending in damped natural frequency.
 
-        **Returns:** a `ModeShapes` (`rotorjax._fe_modal`): `frequencies` (rad/s),
+        **Returns:** a `ModeShapes` (`rotorjax._model._fe._modal`): `frequencies` (rad/s),
         `damping_ratios`, `log_decrements`, `shapes` (complex, (modes, nodes, DOFs a
         node), the largest translation of each 1) and `forward` (whether each whirls
         forward)."""
