@@ -263,3 +263,60 @@ def test_a_rub_with_its_own_law_keeps_it_and_one_without_takes_the_analysis_law(
     assert float(np.max(np.hypot(kept.waveform[:, 0], kept.waveform[:, 2]))) > 8e-6  # touches
     np.testing.assert_array_equal(np.asarray(kept.poincare), np.asarray(given.poincare))
     assert np.max(np.abs(np.asarray(hard.poincare) - np.asarray(given.poincare))) > 0
+
+
+def _stepped_seal(kc, mu):
+    """The three-node beam rotor of test_fe_periodic with two seals at its disc (node 1),
+    observed at the bearing node 0: `seal_1` (kc, mu) and a wider `seal_2`, both touched."""
+    M, K, C, G = _beam_rotor_matrices(nodes=3, disk_node=1)
+    elements = (
+        rj.Rub(1, 2e-5, kc, mu, name="seal_1"),
+        rj.Rub(1, 2.1e-5, 5e5, 0.05, name="seal_2"),
+    )
+    return rj.FERotor(M, K, C, G, elements=elements, imbalance={1: (2e-4, 0.7)}, probe_node=0)
+
+
+def test_identify_takes_an_elements_parameters_by_name():
+    rotor = _stepped_seal(1e6, 0.1)
+    t = np.linspace(0.0, 4 * 2 * np.pi / 250.0, 128, endpoint=False)
+    orbit = rj.Orbit(t, 1e-6 * np.cos(250.0 * t), 1e-6 * np.sin(250.0 * t), 250.0)
+    with pytest.raises(ValueError, match="seal_3.kc"):
+        rj.identify(orbit, rotor, fit=("seal_1.kc", "seal_3.kc"), node=0, progress=False)
+    with pytest.raises(ValueError, match="'kc'"):
+        rj.identify(orbit, rotor, fit=("kc",), node=0, progress=False)
+
+
+@pytest.mark.slow
+def test_one_seals_kc_and_mu_are_fitted_back_beside_the_other():
+    """A record at the bearing probe of the settled response, fitted from kc 50 % high and
+    mu twice the truth (periodic method): seal_1's kc and mu come back, seal_2 kept."""
+    speed = 250.0
+    response = rj.simulate(
+        _stepped_seal(1e6, 0.1).observed_at(0),
+        speed=speed,
+        revolutions=80,
+        keep=4,
+        samples_per_revolution=32,
+        rtol=1e-11,
+        atol=1e-16,
+    ).check()
+    at_disc = rj.simulate(
+        _stepped_seal(1e6, 0.1).observed_at(1), speed=speed, revolutions=80, keep=4
+    ).check()
+    assert np.max(np.hypot(at_disc.waveform[:, 0], at_disc.waveform[:, 2])) > 2.1e-5  # both
+    w = np.asarray(response.waveform)
+    orbit = rj.Orbit(np.asarray(response.t), w[:, 0], w[:, 2], speed)
+    fit = rj.identify(
+        orbit,
+        _stepped_seal(1.5e6, 0.2),
+        fit=("seal_1.kc", "seal_1.mu"),
+        node=0,
+        search="guess",
+        progress=False,
+        rtol=1e-10,
+        atol=1e-15,
+    )
+    assert bool(fit.success), fit.reason
+    assert float(fit.params.parameter("seal_1.kc")) == pytest.approx(1e6, rel=1e-6)
+    assert float(fit.params.parameter("seal_1.mu")) == pytest.approx(0.1, rel=1e-6)
+    assert float(fit.params.parameter("seal_2.kc")) == 5e5

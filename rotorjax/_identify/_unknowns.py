@@ -35,7 +35,7 @@ OFFSET_RANGE = 1.0
 
 def clearance(model: AbstractModel):
     """The clearance delta (m) the record and the residuals are scaled by."""
-    return model.parameter("delta")
+    return model.clearance
 
 
 def fitted_fields(model: AbstractModel) -> tuple[str, ...]:
