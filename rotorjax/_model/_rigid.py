@@ -207,11 +207,14 @@ class RotorModel(AbstractModel):
     disc."""
 
     params: RotorParams
-    imbalance_phase: Scalar = 0.0
+    # None: the paper's 0, as a constant (no leaf, so a batch of members adds nothing to
+    # tau and compiles the forcing as the paper's).
+    imbalance_phase: Scalar | None = None
     state_size = 4
 
     def vector_field(self, contact, speed, fast_forcing=False) -> VectorField:
-        return VectorField(self.params, contact, speed, self.imbalance_phase, fast_forcing)
+        phase = 0.0 if self.imbalance_phase is None else self.imbalance_phase
+        return VectorField(self.params, contact, speed, phase, fast_forcing)
 
     def initial_state(self) -> State:
         return static_state(self.params)
@@ -354,10 +357,10 @@ def as_model(params, caller: str = "rotorjax", name: str = "params") -> Abstract
 
 
 def each_member(params, shape: tuple[int, ...], quantity):
-    """`quantity(model)` of each member's model, shape `shape` (followed by the
-    quantity's own axes): `params` is a model or
-    `RotorParams` batched along the leading `shape` axes of every leaf (a sweep's or a
-    batched response's `params`), each member's model is `as_model` of its slice. Asks
+    """`quantity(model)` of each member's model, shape `shape` followed by the quantity's
+    own axes: `params` is a model or `RotorParams` batched along the leading `shape` axes
+    of every leaf (a sweep's or a batched response's `params`), each member's model is
+    `as_model` of its slice. Asks
     each member rather than the batch, since a model's quantity need not broadcast (an
     `FERotor`'s `omega_bar` is an eigenvalue of its matrices)."""
     size = int(np.prod(shape, dtype=int))
