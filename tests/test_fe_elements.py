@@ -1,0 +1,322 @@
+"""Force elements on an FE rotor: two rubs at two seals of one rotor against the independent
+integrator `tests/_fe_oracle.py` (NumPy/SciPy, physical time, every contact onset and exit
+of either rub located by events), at full order and reduced; the elements' names in
+parameters, sweeps and files; the one-rub shorthand as one `Rub`."""
+
+import _fe_oracle as oracle
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from test_fe import _beam_rotor_matrices
+
+import rotorjax as rj
+
+NODES, DISK_NODE, SEAL_NODE = 5, 1, 3
+DELTAS = {DISK_NODE: 2e-5, SEAL_NODE: 1.5e-5}  # m
+KC, MU = 2e7, 0.15
+IMBALANCE = {DISK_NODE: (1e-4, 0.3), SEAL_NODE: (1e-4, 2.0)}
+REVOLUTIONS, SAMPLES = 4, 16
+
+
+def _matrices():
+    """The five-node beam rotor of `test_fe`, stiffer in x at the bearings (test_fe_reduce):
+    an elliptic orbit, so that contact comes and goes at both seals."""
+    M, K, C, G = _beam_rotor_matrices(NODES, DISK_NODE)
+    for node in (0, NODES - 1):
+        K[4 * node, 4 * node] += 4e6
+    return M, K, C, G
+
+
+def _rubs():
+    return (
+        rj.Rub(DISK_NODE, DELTAS[DISK_NODE], KC, MU, name="seal_1"),
+        rj.Rub(SEAL_NODE, DELTAS[SEAL_NODE], 1.5 * KC, 0.1, name="seal_2"),
+    )
+
+
+def _rotor(**options):
+    return rj.FERotor(*_matrices(), elements=_rubs(), imbalance=IMBALANCE, **options)
+
+
+def _speed():
+    return 1.0 * float(_rotor().omega_bar)
+
+
+@pytest.fixture(scope="module")
+def reference():
+    """The oracle's states at `simulate`'s sample times, and its crossings."""
+    rubs = [
+        dict(node=e.node, delta=float(e.delta), kc=float(e.kc), mu=float(e.mu)) for e in _rubs()
+    ]
+    rotor = oracle.Rotor(*_matrices(), imbalance=IMBALANCE, g=0.0, speed=_speed(), rubs=rubs)
+    tau = oracle.tau_samples(REVOLUTIONS, REVOLUTIONS, SAMPLES)
+    states, crossings = oracle.integrate(rotor, oracle.static_state(rotor), tau / _speed())
+    return rotor, states, crossings
+
+
+def _simulate(model):
+    return rj.simulate(
+        model,
+        speed=_speed(),
+        revolutions=REVOLUTIONS,
+        keep=REVOLUTIONS,
+        samples_per_revolution=SAMPLES,
+        rtol=1e-10,
+        atol=1e-15,
+        max_steps=20000,
+    ).check()
+
+
+@pytest.mark.parametrize("modes", [None, 4 * NODES], ids=["full order", "all modes"])
+def test_two_rubs_match_the_independent_integrator(reference, modes):
+    rotor, states, crossings = reference
+    # Both rubs touch: each seal's radius exceeds its clearance at some samples.
+    for node, delta in DELTAS.items():
+        columns = oracle.node_columns(rotor, states, node)
+        assert np.max(np.hypot(columns[:, 0], columns[:, 2])) > delta
+    assert len(crossings) >= 4
+    model = _rotor(modes=modes)
+    for node, delta in DELTAS.items():
+        response = _simulate(model.observed_at(node))
+        expected = oracle.node_columns(rotor, states, node)
+        error = np.max(np.abs(np.asarray(response.waveform) - expected))
+        assert error < 1e-6 * delta, (node, error / delta)
+
+
+def test_the_reduced_basis_keeps_a_static_correction_at_every_rub_node():
+    """A unit load at either seal's x or y deflects the rotor (K q = e_j) within the span of
+    the reduced basis, to rounding: the static correction holds every element's node."""
+    M, K, _, _ = _matrices()
+    T = np.asarray(_rotor(modes=4).basis)
+    for node in DELTAS:
+        for direction in (0, 1):
+            load = np.zeros(M.shape[0])
+            load[4 * node + direction] = 1.0
+            q = np.linalg.solve(K, load)
+            fitted = T @ np.linalg.lstsq(T, q, rcond=None)[0]
+            assert np.max(np.abs(fitted - q)) < 1e-10 * np.max(np.abs(q))
+
+
+def test_elements_name_their_parameters():
+    rotor = _rotor()
+    names = tuple(rotor.parameters)
+    assert names == (
+        "seal_1.kc",
+        "seal_1.mu",
+        "seal_1.delta",
+        "seal_2.kc",
+        "seal_2.mu",
+        "seal_2.delta",
+        "g",
+    )
+    assert float(rotor.parameter("seal_2.kc")) == 1.5 * KC
+    assert rotor.parameters["seal_1.delta"].strict and rotor.parameters["seal_1.kc"].fit
+    changed = rotor.with_parameters({"seal_2.kc": 1e6})
+    assert float(changed.parameter("seal_2.kc")) == 1e6
+    assert float(changed.parameter("seal_1.kc")) == KC
+    with pytest.raises(ValueError, match="'seal_2.kc' must be finite and >= 0"):
+        rotor.with_parameters({"seal_2.kc": -1.0})
+    with pytest.raises(ValueError, match="'kc' is not a parameter"):
+        rotor.parameter("kc")
+    # The one-rub values are the one element's; with two, asked by name.
+    with pytest.raises(AttributeError, match=r"2 elements .*parameter\('seal_1.kc'\)"):
+        rotor.kc
+    assert rotor.rub_node == DISK_NODE and float(rotor.delta) == DELTAS[DISK_NODE]
+
+
+def test_the_shorthand_is_one_rub():
+    M, K, C, G = _matrices()
+    shorthand = rj.FERotor(M, K, C, G, rub_node=1, delta=2e-5, kc=KC, mu=MU, imbalance=IMBALANCE)
+    explicit = rj.FERotor(M, K, C, G, elements=(rj.Rub(1, 2e-5, KC, MU),), imbalance=IMBALANCE)
+    assert shorthand.elements[0].name == "rub_1"
+    assert tuple(shorthand.parameters) == ("kc", "mu", "delta", "g")
+    assert jax.tree.structure(shorthand) == jax.tree.structure(explicit)
+    same = jax.tree.map(lambda a, b: bool(jnp.all(a == b)), shorthand, explicit)
+    assert all(jax.tree.leaves(same))
+
+
+def test_bad_elements_are_refused_naming_them():
+    M, K, C, G = _matrices()
+    with pytest.raises(ValueError, match="seal is repeated"):
+        rj.FERotor(M, K, elements=(rj.Rub(1, 1e-5, 1, 0, name="seal"),) * 2)
+    with pytest.raises(ValueError, match="rub_1 is repeated"):
+        rj.FERotor(M, K, elements=(rj.Rub(1, 1e-5, 1, 0), rj.Rub(1, 2e-5, 1, 0)))
+    with pytest.raises(ValueError, match=r"acts at node 7; the node must be in \[0, 4\]"):
+        rj.FERotor(M, K, elements=(rj.Rub(7, 1e-5, 1, 0),))
+    with pytest.raises(ValueError, match="either elements or the one-rub shorthand"):
+        rj.FERotor(M, K, elements=_rubs(), kc=1.0)
+    with pytest.raises(ValueError, match="delta must be finite and > 0"):
+        rj.Rub(1, 0.0, 1.0, 0.0)
+    with pytest.raises(ValueError, match="name must be an identifier"):
+        rj.Rub(1, 1e-5, 1.0, 0.0, name="seal 1")
+
+
+def test_the_switching_function_of_two_rubs_is_zero_where_either_crosses():
+    """g = (g_1/delta_1)(g_2/delta_2) of the hard laws' g_i = r_i - delta_i: its sign is the
+    product of the rubs' sides, and its rate is d/dtau of g along the field (a `jax.jvp`
+    of g through the whole state, against the field's product rule)."""
+    model = _rotor()
+    field = model.vector_field(rj.HardContact(), _speed())
+    key = jax.random.PRNGKey(0)
+    for k in range(6):
+        z = 3e-5 * jax.random.normal(jax.random.fold_in(key, k), (model.state_size,))
+        g, dg = field.switching(z)
+        sides = [
+            float(jnp.hypot(*model.node_output(z, node)[::2]) - delta)
+            for node, delta in DELTAS.items()
+        ]
+        assert np.sign(float(g)) == np.sign(sides[0] * sides[1])
+        np.testing.assert_allclose(
+            float(g), sides[0] * sides[1] / (DELTAS[DISK_NODE] * DELTAS[SEAL_NODE]), rtol=1e-12
+        )
+        _, rate = jax.jvp(lambda z: field.switching(z)[0], (z,), (field(0.0, z),))
+        np.testing.assert_allclose(float(dg), float(rate), rtol=1e-10)
+
+
+def test_a_sweep_over_one_elements_parameter_is_each_members_simulate():
+    rotor = _rotor()
+    values = [1e7, 4e7]
+    # Both at tight tolerances: the sweep steps otherwise (landing controller, sincos).
+    options = dict(speed=_speed(), revolutions=2, keep=1, rtol=1e-11, atol=1e-16)
+    swept = rj.sweep(rotor, "seal_1.kc", values, **options)
+    for k, value in enumerate(values):
+        alone = rj.simulate(rotor.with_parameters({"seal_1.kc": value}), **options).check()
+        np.testing.assert_allclose(
+            np.asarray(swept.poincare[k]), np.asarray(alone.poincare), rtol=0, atol=1e-6 * 2e-5
+        )
+
+
+def test_a_rotor_with_elements_round_trips_through_a_file(tmp_path):
+    elements = (
+        rj.Rub(DISK_NODE, DELTAS[DISK_NODE], KC, MU, name="seal_1", stator_offset=(1e-6, -2e-6)),
+        rj.Rub(
+            SEAL_NODE,
+            DELTAS[SEAL_NODE],
+            KC,
+            0.1,
+            contact=rj.SmoothContact(0.01),
+            stator=rj.Stator(2.0, 1e7, 2e7, cx=5.0),
+            name="seal_2",
+        ),
+    )
+    rotor = rj.FERotor(*_matrices(), elements=elements, imbalance=IMBALANCE, modes=6)
+    response = rj.simulate(rotor, speed=_speed(), revolutions=1, keep=1, samples_per_revolution=8)
+    path = rj.save(response, tmp_path / "two_rubs.nc")
+    loaded = rj.load(path)
+    assert [e.name for e in loaded.params.elements] == ["seal_1", "seal_2"]
+    assert loaded.params.elements[1].contact == elements[1].contact
+    assert loaded.params.elements[0].contact is None
+    assert jax.tree.structure(loaded.params) == jax.tree.structure(rotor)
+    for a, b in zip(jax.tree.leaves(loaded.params), jax.tree.leaves(rotor)):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    np.testing.assert_array_equal(np.asarray(loaded.states), np.asarray(response.states))
+
+
+def test_the_equilibrium_with_two_rubs_balances_every_force():
+    """x0="equilibrium" with both seals pressed by gravity: K q = f_g + sum of the hard law's
+    forces at both nodes (written out here in NumPy), each rub penetrating."""
+    M, K, C, G = _matrices()
+    g = 9.81
+    sag = np.linalg.solve(K, -g * M @ np.tile([0.0, 1.0, 0.0, 0.0], NODES))
+    # Each stator centred so that the sag alone would press 0.3 clearances into it.
+    elements = tuple(
+        rj.Rub(
+            node,
+            delta,
+            KC,
+            MU,
+            stator_offset=(sag[4 * node], sag[4 * node + 1] + 1.3 * delta),
+            name=f"seal_{k}",
+        )
+        for k, (node, delta) in enumerate(DELTAS.items())
+    )
+    rotor = rj.FERotor(M, K, C, G, elements=elements, g=g)
+    state, ok, _ = rotor.equilibrium_solve(rj.HardContact())
+    assert bool(ok)
+    q = np.asarray(state[: M.shape[0]])
+    force = -g * M @ np.tile([0.0, 1.0, 0.0, 0.0], NODES)
+    for element in elements:
+        x = 4 * element.node
+        u = q[x : x + 2] - np.asarray(element.stator_offset)
+        r, delta = np.hypot(*u), float(element.delta)
+        assert r > delta  # in contact (the stiff seal holds it near the clearance)
+        normal = KC * (r - delta) / r
+        force[x] += normal * (MU * u[1] - u[0])
+        force[x + 1] += normal * (-u[1] - MU * u[0])
+    np.testing.assert_allclose(K @ q, force, rtol=0, atol=1e-9 * np.max(np.abs(force)))
+
+
+def test_a_rub_with_its_own_law_keeps_it_and_one_without_takes_the_analysis_law():
+    M, K, C, G = _matrices()
+    law = rj.SmoothContact(0.01)
+    own = rj.FERotor(
+        M, K, C, G, elements=(rj.Rub(DISK_NODE, 8e-6, KC, MU, contact=law),), imbalance=IMBALANCE
+    )
+    shorthand = rj.FERotor(
+        M, K, C, G, rub_node=DISK_NODE, delta=8e-6, kc=KC, mu=MU, imbalance=IMBALANCE
+    )
+    options = dict(speed=_speed(), revolutions=2, keep=1)
+    kept = rj.simulate(own, contact=rj.HardContact(), **options)
+    given = rj.simulate(shorthand, contact=law, **options)
+    hard = rj.simulate(shorthand, contact=rj.HardContact(), **options)
+    assert float(np.max(np.hypot(kept.waveform[:, 0], kept.waveform[:, 2]))) > 8e-6  # touches
+    np.testing.assert_array_equal(np.asarray(kept.poincare), np.asarray(given.poincare))
+    assert np.max(np.abs(np.asarray(hard.poincare) - np.asarray(given.poincare))) > 0
+
+
+def _stepped_seal(kc, mu):
+    """The three-node beam rotor of test_fe_periodic with two seals at its disc (node 1),
+    observed at the bearing node 0: `seal_1` (kc, mu) and a wider `seal_2`, both touched."""
+    M, K, C, G = _beam_rotor_matrices(nodes=3, disk_node=1)
+    elements = (
+        rj.Rub(1, 2e-5, kc, mu, name="seal_1"),
+        rj.Rub(1, 2.1e-5, 5e5, 0.05, name="seal_2"),
+    )
+    return rj.FERotor(M, K, C, G, elements=elements, imbalance={1: (2e-4, 0.7)}, probe_node=0)
+
+
+def test_identify_takes_an_elements_parameters_by_name():
+    rotor = _stepped_seal(1e6, 0.1)
+    t = np.linspace(0.0, 4 * 2 * np.pi / 250.0, 128, endpoint=False)
+    orbit = rj.Orbit(t, 1e-6 * np.cos(250.0 * t), 1e-6 * np.sin(250.0 * t), 250.0)
+    with pytest.raises(ValueError, match="seal_3.kc"):
+        rj.identify(orbit, rotor, fit=("seal_1.kc", "seal_3.kc"), node=0, progress=False)
+    with pytest.raises(ValueError, match="'kc'"):
+        rj.identify(orbit, rotor, fit=("kc",), node=0, progress=False)
+
+
+@pytest.mark.slow
+def test_one_seals_kc_and_mu_are_fitted_back_beside_the_other():
+    """A record at the bearing probe of the settled response, fitted from kc 50 % high and
+    mu twice the truth (periodic method): seal_1's kc and mu come back, seal_2 kept."""
+    speed = 250.0
+    response = rj.simulate(
+        _stepped_seal(1e6, 0.1).observed_at(0),
+        speed=speed,
+        revolutions=80,
+        keep=4,
+        samples_per_revolution=32,
+        rtol=1e-11,
+        atol=1e-16,
+    ).check()
+    at_disc = rj.simulate(
+        _stepped_seal(1e6, 0.1).observed_at(1), speed=speed, revolutions=80, keep=4
+    ).check()
+    assert np.max(np.hypot(at_disc.waveform[:, 0], at_disc.waveform[:, 2])) > 2.1e-5  # both
+    w = np.asarray(response.waveform)
+    orbit = rj.Orbit(np.asarray(response.t), w[:, 0], w[:, 2], speed)
+    fit = rj.identify(
+        orbit,
+        _stepped_seal(1.5e6, 0.2),
+        fit=("seal_1.kc", "seal_1.mu"),
+        node=0,
+        search="guess",
+        progress=False,
+        rtol=1e-10,
+        atol=1e-15,
+    )
+    assert bool(fit.success), fit.reason
+    assert float(fit.params.parameter("seal_1.kc")) == pytest.approx(1e6, rel=1e-6)
+    assert float(fit.params.parameter("seal_1.mu")) == pytest.approx(0.1, rel=1e-6)
+    assert float(fit.params.parameter("seal_2.kc")) == 5e5
