@@ -1,0 +1,303 @@
+r"""A third model costs one module: two rigid discs, each with its own rub, defined here.
+
+`TwoDiscs` is written against the model interface (`AbstractModel`) alone, in this file,
+and run through `simulate`, `sweep`, `lyapunov`, `periodic_orbit`, `identify` and
+`save`/`load`, each checked against something that does not use the code under test:
+
+- with the coupling spring at 0 (and disc 2 unforced) disc 1 is the paper's rotor,
+  `RotorParams` with the same values: the waveforms agree to 1e-9 clearances;
+- without contact the response is the closed-form steady state of the linear 2-node
+  structure, $(K - n^2 M + i n C)\,U = m_1 e n^2 (1, 0)$;
+- the linear orbit's largest Lyapunov exponent is $2\pi \max \operatorname{Re}\lambda / n$
+  per revolution, $\lambda$ the eigenvalues of the linear structure;
+- a period-1 orbit found by shooting is the long simulation's Poincaré point;
+- `identify` recovers the rub's `kc` and `mu` that simulated the record;
+- a saved result loads back bit for bit.
+
+The model: discs $i = 1, 2$ (mass $m_i$) on isotropic springs $k_i$ and dampers $c_i$ to
+the ground, coupled by a spring $k_b$ in $x$ and $y$, gravity $-g$ along $y$, the
+unbalance $m_1 e n^2 (\cos nt, \sin nt)$ at disc 1, and at each disc a stator ring of
+clearance $\delta_i$ with the contact law's force $F_i$ (stiffness $k_{c,i}$, friction
+$\mu_i$). In $\tau = n t$, state $(x_1, x_1', y_1, y_1', x_2, x_2', y_2, y_2')$:
+
+$$u_i'' = -\frac{c_i}{m_i n} u_i' - \frac{k_i u_i + k_b (u_i - u_j) - F_i}{m_i n^2}
+          + [i = 1]\, e\,(\cos\tau, \sin\tau) - (0, g/n^2).$$
+"""
+
+import math
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import rotorjax as rj
+from rotorjax._model._interface import AbstractModel, Parameter
+
+# Named parameters: "rub_i.field" for disc i's rub, the structure's by their own names.
+_FIELDS = {
+    "rub_1.delta": "delta_1",
+    "rub_1.kc": "kc_1",
+    "rub_1.mu": "mu_1",
+    "rub_2.delta": "delta_2",
+    "rub_2.kc": "kc_2",
+    "rub_2.mu": "mu_2",
+    "coupling": "coupling",
+    "e": "e",
+}
+_RANGES = {
+    "rub_1.delta": Parameter("rub_1.delta", 0.0, True, unit="m", fit=False),
+    "rub_1.kc": Parameter("rub_1.kc", unit="N/m"),
+    "rub_1.mu": Parameter("rub_1.mu"),
+    "rub_2.delta": Parameter("rub_2.delta", 0.0, True, unit="m", fit=False),
+    "rub_2.kc": Parameter("rub_2.kc", unit="N/m"),
+    "rub_2.mu": Parameter("rub_2.mu"),
+    "coupling": Parameter("coupling", unit="N/m", fit=False),
+    "e": Parameter("e", unit="m", fit=False),
+}
+
+
+def _scalar(x):
+    return jnp.asarray(x, dtype=jnp.float64)
+
+
+class _TwoDiscField(eqx.Module):
+    """The right-hand side in tau (module docstring) for one contact law and speed."""
+
+    model: "TwoDiscs"
+    contact: rj.AbstractContact
+    speed: object
+    fast_forcing: bool = eqx.field(static=True, default=False)
+
+    def __call__(self, tau, x, args=None):
+        p, n = self.model, self.speed
+        masses = (p.m_1, p.m_2)
+        springs = (p.k_1, p.k_2)
+        dampers = (p.c_1, p.c_2)
+        rubs = ((p.delta_1, p.kc_1, p.mu_1), (p.delta_2, p.kc_2, p.mu_2))
+        discs = (x[0:4], x[4:8])
+        rates = []
+        for i in (0, 1):
+            ux, vx, uy, vy = discs[i]
+            other = discs[1 - i]
+            delta, kc, mu = rubs[i]
+            fx, fy = self.contact.force(ux, uy, kc, mu, delta, vx=n * vx, vy=n * vy, speed=n)
+            m, k, c = masses[i], springs[i], dampers[i]
+            ax = -c / (m * n) * vx + (fx - k * ux - p.coupling * (ux - other[0])) / (m * n**2)
+            ay = -c / (m * n) * vy + (fy - k * uy - p.coupling * (uy - other[2])) / (m * n**2)
+            if i == 0:
+                ax = ax + p.e * jnp.cos(tau)
+                ay = ay + p.e * jnp.sin(tau)
+            rates.append(jnp.stack([vx, ax, vy, ay - p.g / n**2]))
+        return jnp.concatenate(rates)
+
+    def switching(self, x):
+        r"""One switching function for both rubs, $g = (r_1 - \delta_1)(r_2 - \delta_2)$
+        (scaled by the clearances), which changes sign wherever either disc crosses its
+        ring, and $g' = dg/d\tau$; None for a smooth law."""
+        p = self.model
+        if self.contact.switching(jnp.zeros(()), jnp.zeros(()), p.delta_1) is None:
+            return None
+
+        def g(u):
+            g1 = self.contact.switching(u[0], u[1], p.delta_1) / p.delta_1
+            g2 = self.contact.switching(u[2], u[3], p.delta_2) / p.delta_2
+            return g1 * g2
+
+        return jax.jvp(g, (x[jnp.array([0, 2, 4, 6])],), (x[jnp.array([1, 3, 5, 7])],))
+
+
+class TwoDiscs(AbstractModel):
+    """Two rigid discs on springs to the ground, coupled by a spring, each with a rub
+    (module docstring). SI units: kg, N/m, N s/m, m, m/s^2."""
+
+    m_1: object
+    k_1: object
+    c_1: object
+    m_2: object
+    k_2: object
+    c_2: object
+    coupling: object
+    e: object
+    delta_1: object
+    kc_1: object
+    mu_1: object
+    delta_2: object
+    kc_2: object
+    mu_2: object
+    g: object
+    state_size = 8
+
+    def __init__(self, m_1, k_1, c_1, m_2, k_2, c_2, coupling, e, rub_1, rub_2, g=0.0):
+        """`rub_i`: disc i's (delta, kc, mu)."""
+        values = dict(zip(("delta_1", "kc_1", "mu_1"), rub_1)) | dict(
+            zip(("delta_2", "kc_2", "mu_2"), rub_2)
+        )
+        values |= dict(m_1=m_1, k_1=k_1, c_1=c_1, m_2=m_2, k_2=k_2, c_2=c_2)
+        values |= dict(coupling=coupling, e=e, g=g)
+        for public, field in _FIELDS.items():
+            _RANGES[public].check("TwoDiscs", values[field])
+        for field, value in values.items():
+            setattr(self, field, _scalar(value))
+
+    # The linear structure, for omega_bar and the references below.
+
+    def matrices(self):
+        """(M, C, K) of one direction (x or y), 2x2, NumPy."""
+        m1, m2, k1, k2, c1, c2, kb = (
+            float(getattr(self, f)) for f in ("m_1", "m_2", "k_1", "k_2", "c_1", "c_2", "coupling")
+        )
+        M = np.diag([m1, m2])
+        C = np.diag([c1, c2])
+        K = np.array([[k1 + kb, -kb], [-kb, k2 + kb]])
+        return M, C, K
+
+    def _stiffness(self):
+        return jnp.array(
+            [[self.k_1 + self.coupling, -self.coupling], [-self.coupling, self.k_2 + self.coupling]]
+        )
+
+    @property
+    def delta(self):
+        """Disc 1's clearance (m): the length the analyses measure the observed node in."""
+        return self.delta_1
+
+    # AbstractModel
+
+    def vector_field(self, contact, speed, fast_forcing=False):
+        return _TwoDiscField(self, contact, _scalar(speed), fast_forcing)
+
+    def initial_state(self):
+        y = jnp.linalg.solve(self._stiffness(), -self.g * jnp.stack([self.m_1, self.m_2]))
+        zero = jnp.zeros_like(y[0])
+        return jnp.stack([zero, zero, y[0], zero, zero, zero, y[1], zero])
+
+    def divergence_bound(self):
+        static = jnp.abs(self.initial_state()[2])
+        return jnp.maximum(100.0 * self.delta_1, 10.0 * static)
+
+    @property
+    def omega_bar(self):
+        # The lowest undamped natural frequency of the structure.
+        M = jnp.diag(jnp.stack([self.m_1, self.m_2]))
+        scale = 1.0 / jnp.sqrt(jnp.diag(M))
+        a = self._stiffness() * scale[:, None] * scale[None, :]
+        return jnp.sqrt(jnp.linalg.eigvalsh(a)[0])
+
+    def output(self, states):
+        return self.node_output(states, 0)
+
+    def node_output(self, states, node):
+        if node not in (0, 1):
+            raise ValueError(f"TwoDiscs.node_output: node must be 0 or 1, got {node}")
+        return jnp.asarray(states)[..., 4 * node : 4 * node + 4]
+
+    @property
+    def parameters(self):
+        return dict(_RANGES)
+
+    def parameter(self, name):
+        if name not in _FIELDS:
+            raise self.unknown_parameter("parameter", name)
+        return getattr(self, _FIELDS[name])
+
+    def with_parameters(self, values):
+        for name, value in values.items():
+            if name not in _FIELDS:
+                raise self.unknown_parameter("with_parameters", name)
+            _RANGES[name].check("TwoDiscs", value)
+        names = [_FIELDS[n] for n in values]
+        if not names:
+            return self
+        new = [_scalar(v) for v in values.values()]
+        return eqx.tree_at(lambda p: [getattr(p, f) for f in names], self, new)
+
+
+# The cases. Disc 1 is the paper's symmetric rotor with 10 % damping; disc 2 is lighter and
+# stiffer, so that omega_bar (the lowest natural frequency) is disc 1's when uncoupled.
+M_1, K_1, E = 15.0, 2.0e6, 8.0e-5
+C_1 = 2 * M_1 * math.sqrt(K_1 / M_1) * 0.1
+M_2, K_2, C_2 = 10.0, 4.0e6, 1265.0
+RUB_1 = (9.0e-5, 4.0e7, 0.1)  # delta (m), kc (N/m), mu
+RUB_2 = (3.5e-5, 4.0e7, 0.1)
+COUPLING = 5.0e5  # N/m
+TIGHT = dict(rtol=1e-12, atol=1e-18)
+
+
+def _two_discs(coupling=COUPLING, rub_1=RUB_1, rub_2=RUB_2, g=9.81):
+    return TwoDiscs(M_1, K_1, C_1, M_2, K_2, C_2, coupling, E, rub_1, rub_2, g=g)
+
+
+def _paper_rotor(g=9.81):
+    """Disc 1 alone as `RotorParams`."""
+    delta, kc, mu = RUB_1
+    return rj.RotorParams(
+        m=M_1, kxx=K_1, kyy=K_1, kxy=0.0, c=C_1, e=E, delta=delta, mu=mu, kc=kc, g=g
+    )
+
+
+@pytest.fixture(scope="module")
+def linear():
+    """The coupled discs without contact (kc = 0 at both rubs) and without gravity."""
+    return _two_discs(rub_1=(RUB_1[0], 0.0, 0.1), rub_2=(RUB_2[0], 0.0, 0.1), g=0.0)
+
+
+@pytest.fixture(scope="module")
+def rubbing():
+    """The coupled discs at speed_ratio 1, both rubbing, on a period-1 orbit."""
+    return _two_discs()
+
+
+def _unbalance_response(model, speed):
+    r"""The closed-form steady state of the linear structure, node by node: the complex
+    amplitudes $U$ of $(K - n^2 M + i n C) U = (m_1 e n^2, 0)$, $u_x + i u_y = U e^{i\tau}$."""
+    M, C, K = model.matrices()
+    force = np.array([M[0, 0] * float(model.e) * speed**2, 0.0])
+    return np.linalg.solve(K - speed**2 * M + 1j * speed * C, force)
+
+
+def _columns(amplitude, tau):
+    """$(u_x, u_x', u_y, u_y')$ of $u_x + i u_y = U e^{i\tau}$ at `tau`."""
+    z = amplitude * np.exp(1j * np.asarray(tau))
+    return np.stack([z.real, (1j * z).real, z.imag, (1j * z).imag], axis=-1)
+
+
+def _eigenvalues(model):
+    """The eigenvalues (1/s) of one direction's linear structure, first-order form."""
+    M, C, K = model.matrices()
+    A = np.block([[np.zeros((2, 2)), np.eye(2)], [-np.linalg.solve(M, K), -np.linalg.solve(M, C)]])
+    return np.linalg.eigvals(A)
+
+
+# simulate
+
+
+def test_uncoupled_disc_is_the_paper_rotor():
+    """With the coupling at 0 and disc 2 unforced, disc 1 is `RotorParams` with its values:
+    the same waveform in contact (speed_ratio 1.5, tight tolerances) to 1e-9 clearances,
+    at the same speed (omega_bar is disc 1's)."""
+    model, paper = _two_discs(coupling=0.0), _paper_rotor()
+    assert float(model.omega_bar) == pytest.approx(float(paper.omega_bar), rel=1e-14)
+    run = dict(revolutions=10, keep=2, samples_per_revolution=32, **TIGHT)
+    ours, theirs = rj.simulate(model, 1.5, **run).check(), rj.simulate(paper, 1.5, **run).check()
+    delta = RUB_1[0]
+    assert np.max(np.hypot(theirs.ux, theirs.uy)) > 1.2 * delta  # in contact
+    np.testing.assert_allclose(ours.waveform / delta, theirs.waveform / delta, rtol=0, atol=1e-9)
+    # Disc 2 stays at its static deflection under gravity.
+    rest = np.array([0.0, 0.0, -M_2 * 9.81 / K_2, 0.0])
+    np.testing.assert_allclose(
+        ours.states[:, 4:], np.broadcast_to(rest, (64, 4)), atol=1e-12 * delta
+    )
+
+
+def test_linear_response_is_the_closed_form(linear):
+    """Without contact, after the transient, both discs follow the closed-form unbalance
+    response (disc 2 read through `node_output`)."""
+    speed = 1.5 * float(linear.omega_bar)
+    response = rj.simulate(linear, speed=speed, revolutions=80, keep=2, samples_per_revolution=16)
+    U = _unbalance_response(linear, speed)
+    for node in (0, 1):
+        got = linear.node_output(response.check().states, node)
+        want = _columns(U[node], response.tau)
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-8 * abs(U[node]))
