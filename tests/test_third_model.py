@@ -33,6 +33,7 @@ import numpy as np
 import pytest
 
 import rotorjax as rj
+from rotorjax._io import FileError
 from rotorjax._model._interface import AbstractModel, Parameter
 
 # Named parameters: "rub_i.field" for disc i's rub, the structure's by their own names.
@@ -291,13 +292,200 @@ def test_uncoupled_disc_is_the_paper_rotor():
     )
 
 
-def test_linear_response_is_the_closed_form(linear):
+@pytest.fixture(scope="module")
+def linear_response(linear):
+    speed = 1.5 * float(linear.omega_bar)
+    return rj.simulate(linear, speed=speed, revolutions=80, keep=2, samples_per_revolution=16)
+
+
+def test_linear_response_is_the_closed_form(linear, linear_response):
     """Without contact, after the transient, both discs follow the closed-form unbalance
     response (disc 2 read through `node_output`)."""
-    speed = 1.5 * float(linear.omega_bar)
-    response = rj.simulate(linear, speed=speed, revolutions=80, keep=2, samples_per_revolution=16)
-    U = _unbalance_response(linear, speed)
+    response = linear_response.check()
+    U = _unbalance_response(linear, float(response.speed))
     for node in (0, 1):
-        got = linear.node_output(response.check().states, node)
+        got = linear.node_output(response.states, node)
         want = _columns(U[node], response.tau)
         np.testing.assert_allclose(got, want, rtol=0, atol=1e-8 * abs(U[node]))
+
+
+# sweep
+
+
+def test_a_sweep_of_the_speed_and_a_named_parameter_is_the_closed_form(linear):
+    """`sweep` over a grid of the speed ratio and the model's named parameter "coupling"
+    (the spring between the discs): each member's Poincaré points are the closed-form
+    response at tau = 0 of its own coupling and speed (speed_ratio times omega_bar)."""
+    ratios, couplings = np.array([0.8, 1.6]), np.array([0.0, 2.0e6])
+    grid = {"speed_ratio": ratios, "coupling": couplings}
+    result = rj.sweep(linear, grid, revolutions=80, keep=2, progress=False)
+    assert np.all(result.success)
+    members = np.asarray(result.params.coupling).ravel()
+    speeds = np.asarray(result.speed).ravel()
+    poincare = np.reshape(result.poincare, (-1, 2, 4))
+    assert sorted(members) == sorted(np.repeat(couplings, 2))
+    for coupling, speed, points in zip(members, speeds, poincare):
+        model = linear.with_parameters({"coupling": coupling})
+        assert np.min(np.abs(speed / float(model.omega_bar) - ratios)) < 1e-12
+        want = _columns(_unbalance_response(model, speed)[0], 0.0)
+        np.testing.assert_allclose(
+            points, np.broadcast_to(want, (2, 4)), rtol=0, atol=1e-8 * abs(want).max()
+        )
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=ValueError,
+    reason="sweep reads the model's dataclass fields (rotorjax/_batch/_members.py "
+    "model_controls, check_sweep_control, _model_members), not its named parameters",
+)
+def test_a_sweep_of_a_rubs_named_parameter_is_the_paper_rotors():
+    """`sweep` over "rub_1.kc", a parameter named by its element (not a field of the
+    model): with the coupling at 0 it is the paper rotor's sweep over "kc"."""
+    stiffnesses = np.array([2.0e7, 4.0e7])
+    run = dict(speed_ratio=1.5, revolutions=10, keep=2, progress=False, **TIGHT)
+    ours = rj.sweep(_two_discs(coupling=0.0), "rub_1.kc", stiffnesses, **run)
+    theirs = rj.sweep(_paper_rotor(), "kc", stiffnesses, **run)
+    assert np.all(ours.success) and np.all(theirs.success)
+    delta = RUB_1[0]
+    np.testing.assert_allclose(ours.poincare / delta, theirs.poincare / delta, rtol=0, atol=1e-9)
+
+
+# lyapunov
+
+
+def test_the_linear_orbits_largest_exponent_is_the_slowest_decay(linear):
+    """Without contact the largest Lyapunov exponent of the once-per-revolution map is
+    $2\\pi \\max \\operatorname{Re}\\lambda / n$ per revolution, $\\lambda$ the linear
+    structure's eigenvalues: within three of its standard errors."""
+    speed = 1.5 * float(linear.omega_bar)
+    want = 2 * np.pi * np.max(_eigenvalues(linear).real) / speed
+    exponent = rj.lyapunov(
+        linear, speed=speed, revolutions=210, transient=10, tolerance_revolutions=0
+    ).check()
+    assert abs(float(exponent.exponent) - want) < 3 * float(exponent.stderr), (
+        float(exponent.exponent),
+        float(exponent.stderr),
+        want,
+    )
+
+
+@pytest.mark.slow
+def test_the_exponents_sum_to_the_damping_in_contact(rubbing):
+    """The contact force does not depend on velocity, so the vector field's divergence is
+    $-2 \\sum_i c_i/(m_i n)$ everywhere: the eight exponents of the rubbing orbit (both
+    discs rub: `test_the_period_1_orbit_is_the_long_simulations_poincare_point`) sum to
+    $-4\\pi (c_1/m_1 + c_2/m_2)/n$ per revolution."""
+    speed = float(rubbing.omega_bar)
+    spectrum = rj.lyapunov_spectrum(rubbing, speed=speed, revolutions=40, transient=20).check()
+    want = -4 * np.pi * (C_1 / M_1 + C_2 / M_2) / speed
+    assert float(np.sum(spectrum.exponents)) == pytest.approx(want, rel=1e-6)
+
+
+# periodic_orbit
+
+
+@pytest.mark.slow
+def test_the_period_1_orbit_is_the_long_simulations_poincare_point(rubbing):
+    """At speed_ratio 1 both discs rub on a period-1 orbit: shooting finds the state the
+    simulation settles to after 200 revolutions."""
+    orbit = rj.periodic_orbit(rubbing, 1.0, settle=50).check()
+    settled = rj.simulate(rubbing, 1.0, revolutions=200, keep=1, samples_per_revolution=64)
+    states = settled.check().states
+    for node, delta in enumerate((RUB_1[0], RUB_2[0])):
+        u = rubbing.node_output(states, node)
+        assert np.max(np.hypot(u[:, 0], u[:, 2])) > delta  # both rub
+    np.testing.assert_allclose(
+        orbit.state / RUB_1[0], settled.final_state / RUB_1[0], rtol=0, atol=1e-8
+    )
+    assert np.max(np.abs(orbit.multipliers)) < 1
+
+
+def test_the_linear_period_1_orbit_is_the_closed_form(linear):
+    """Without contact the period-1 orbit is the closed-form response at tau = 0 and its
+    Floquet multipliers are $e^{2\\pi\\lambda/n}$ (each twice: x and y)."""
+    speed = 1.5 * float(linear.omega_bar)
+    orbit = rj.periodic_orbit(linear, speed=speed, settle=20).check()
+    U = _unbalance_response(linear, speed)
+    want = np.concatenate([_columns(U[0], 0.0), _columns(U[1], 0.0)])
+    np.testing.assert_allclose(orbit.state, want, rtol=0, atol=1e-9 * abs(U).max())
+    multipliers = np.exp(2 * np.pi * _eigenvalues(linear) / speed)
+    got = np.asarray(orbit.multipliers)
+    for multiplier in multipliers:
+        assert np.sum(np.abs(got - multiplier) < 1e-8) == 2, (multiplier, got)
+
+
+# identify
+
+_IDENTIFY_GAP = (
+    "identify accepts RotorParams or an FERotor only (rotorjax/_identify/_api.py "
+    "_check_arguments, _observed: isinstance(guess, (RotorParams, FERotor)))"
+)
+
+
+@pytest.mark.xfail(strict=True, raises=TypeError, reason=_IDENTIFY_GAP)
+def test_identify_refuses_a_name_that_is_not_a_parameter():
+    """A fit of a name the model does not declare is refused before any work, naming the
+    model's parameters (a synthetic circular record: nothing is simulated)."""
+    model = _two_discs()
+    speed = float(model.omega_bar)
+    t = np.arange(4 * 64) * (2 * np.pi / 64) / speed
+    radius = 1.2 * RUB_1[0]
+    record = rj.Orbit(t, radius * np.cos(speed * t), radius * np.sin(speed * t), speed)
+    with pytest.raises(ValueError, match=r"rub_1\.kc"):
+        rj.identify(record, model, fit=("rub_3.kc",), progress=False)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, raises=TypeError, reason=_IDENTIFY_GAP)
+def test_identify_recovers_the_rub_it_simulated(rubbing):
+    """A record of disc 1 (four revolutions of the settled period-1 rub) is fitted back from
+    a guess with rub 1's kc 50 % high and mu twice the truth."""
+    speed = float(rubbing.omega_bar)
+    response = rj.simulate(
+        rubbing,
+        speed=speed,
+        revolutions=150,
+        keep=4,
+        samples_per_revolution=32,
+        rtol=1e-11,
+        atol=1e-16,
+    ).check()
+    record = rj.Orbit(
+        np.asarray(response.t), np.asarray(response.ux), np.asarray(response.uy), speed
+    )
+    _, kc, mu = RUB_1
+    guess = rubbing.with_parameters({"rub_1.kc": 1.5 * kc, "rub_1.mu": 2 * mu})
+    fit = rj.identify(
+        record,
+        guess,
+        fit=("rub_1.kc", "rub_1.mu"),
+        search="guess",
+        progress=False,
+        rtol=1e-10,
+        atol=1e-15,
+    )
+    assert bool(fit.success), fit.reason
+    assert float(fit.params.parameter("rub_1.kc")) == pytest.approx(kc, rel=1e-6)
+    assert float(fit.params.parameter("rub_1.mu")) == pytest.approx(mu, rel=1e-6)
+
+
+# save / load
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=FileError,
+    reason="load decodes RotorParams or an FERotor only (rotorjax/_io.py _decode_model: "
+    "params.type must be 'FERotor'); the interface has no file layout a model declares",
+)
+def test_a_saved_response_loads_back_exactly(linear_response, tmp_path):
+    """`save` then `load`: the same model (type and every leaf) and the same arrays, bit
+    for bit."""
+    path = rj.save(linear_response, tmp_path / "two_discs.nc")
+    loaded = rj.load(path)
+    assert type(loaded.params) is TwoDiscs
+    for name in _FIELDS:
+        assert float(loaded.params.parameter(name)) == float(linear_response.params.parameter(name))
+    for field in ("tau", "waveform", "poincare", "final_state", "states", "speed"):
+        np.testing.assert_array_equal(getattr(loaded, field), getattr(linear_response, field))
