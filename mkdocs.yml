@@ -65,6 +65,7 @@ nav:
       - Figures: plots.md
       - Result files: files.md
       - Command line: cli.md
+      - Writing a model or an element: writing_a_model.md
   - Notebooks:
       - Quick start: notebooks/01_quickstart.md
       - The paper's responses: notebooks/02_paper_responses.md
