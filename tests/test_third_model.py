@@ -160,8 +160,12 @@ class TwoDiscs(AbstractModel):
         )
 
     @property
-    def delta(self):
+    def clearance(self):
         """Disc 1's clearance (m): the length the analyses measure the observed node in."""
+        return self.delta_1
+
+    @property
+    def delta(self):
         return self.delta_1
 
     # AbstractModel
