@@ -21,11 +21,11 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._custom_types import Scalar, State
-from ._contact import AbstractContact
+from ._contact import AbstractContact, HardContact
 from ._interface import AbstractModel, Parameter
 from ._controls import PARAM_FIELDS, RATIOS
 from ._params import BOUNDS, RotorParams, concrete_value
-from ._statics import static_state
+from ._statics import equilibrium_solve, static_state
 
 # Cody-Waite split of pi/2 (fdlibm's pio2_1, pio2_2, pio2_3): k * _PIO2_1 is exact for
 # |k| < 2**20, so the reduction below is exact to double rounding for |x| < 1.6e6.
@@ -224,10 +224,16 @@ class RotorModel(AbstractModel):
     def parameters(self) -> dict[str, Parameter]:
         # Every RotorParams field, with its range (RotorParams validates the same bounds);
         # kxy (either sign) and g are fitted as increments over a scale, the rest in log space.
+        # kxy's scale is sqrt(kxx kyy), traced where the stiffnesses are (identify's residual
+        # reads its guess's inside jit).
         kxx, kyy = concrete_value(self.params.kxx), concrete_value(self.params.kyy)
-        kxy_scale = 1.0
-        if kxx is not None and kyy is not None and np.ndim(kxx) == 0:
+        # (Asked also of values out of range, whose solve reports them invalid.)
+        if kxx is None or kyy is None:
+            kxy_scale = jnp.sqrt(self.params.kxx * self.params.kyy)
+        elif np.ndim(kxx) == 0 and np.ndim(kyy) == 0 and kxx * kyy > 0:
             kxy_scale = float(np.sqrt(kxx * kyy))
+        else:
+            kxy_scale = 1.0
         out = {}
         for name in PARAM_FIELDS:
             unit = _UNITS[name]
@@ -255,11 +261,58 @@ class RotorModel(AbstractModel):
     def controls(self) -> tuple[str, ...]:
         return super().controls + tuple(RATIOS)
 
+    @property
+    def nuisances(self) -> tuple[str, ...]:
+        # The disc is the observed node and its state is the whole state.
+        return ("imbalance_phase", "probe_offset")
+
+    def with_imbalance_phase(self, imbalance_phase: Scalar | float) -> "RotorModel":
+        return dataclasses.replace(self, imbalance_phase=imbalance_phase)
+
+    @property
+    def has_equation_error_estimate(self) -> bool:
+        return True
+
     def with_control(self, name: str, value) -> "RotorModel":
         if name in RATIOS:
             varied, fixed = RATIOS[name]
             return self.with_parameters({varied: value * getattr(self.params, fixed)})
         return self.with_parameters({name: value})
+
+    def equilibrium_solve(self, contact: AbstractContact = HardContact()):
+        u, ok, residual = equilibrium_solve(self.params, contact)
+        zero = jnp.zeros_like(u[..., 0])
+        return jnp.stack([u[..., 0], zero, u[..., 1], zero], axis=-1), ok, residual
+
+    @property
+    def output_is_state(self) -> bool:
+        return True
+
+    @property
+    def damping_ratio(self) -> Scalar:
+        return self.params.zeta
+
+    @property
+    def eccentricity(self) -> Scalar:
+        return self.params.e
+
+    @property
+    def state_text(self) -> str:
+        return "[ux, ux', uy, uy']"
+
+    def undefined_start_message(self, caller: str) -> str:
+        p = self.params
+        return (
+            f"{caller}: the default start, the static deflection of the linear support "
+            "K u = (0, -m g), is undefined: the stiffness matrix [[kxx, kxy], [kxy, kyy]] "
+            f"is singular (kxx={concrete_value(p.kxx)}, kyy={concrete_value(p.kyy)}, "
+            f"kxy={concrete_value(p.kxy)}); pass x0 (a state [ux, ux', uy, uy'] in "
+            "metres), or x0='equilibrium' where the stator holds the rotor"
+        )
+
+    def describe(self) -> dict:
+        # The parameter set alone: a store of the paper's rotor records its fields.
+        return {f: float(getattr(self.params, f)) for f in PARAM_FIELDS}
 
 
 # The SI unit of each RotorParams field, for messages.
@@ -277,14 +330,22 @@ _UNITS = {
 }
 
 
-def as_model(params) -> AbstractModel:
-    """`params` as the model `integrate` takes: a model itself, or the paper's rotor
-    (`RotorModel`) for `RotorParams`."""
-    return params if isinstance(params, AbstractModel) else RotorModel(params)
+def as_model(params, caller: str = "rotorjax", name: str = "params") -> AbstractModel:
+    """`params` as a model: a model itself, or the paper's rotor (`RotorModel`) for
+    `RotorParams`; what every entry point does once with the input it was given.
+    `TypeError` naming `caller` and the argument `name` for anything else."""
+    if isinstance(params, AbstractModel):
+        return params
+    if isinstance(params, RotorParams):
+        return RotorModel(params)
+    raise TypeError(
+        f"{caller}: {name} must be RotorParams or an FERotor, got {type(params).__name__}"
+    )
 
 
 def each_member(params, shape: tuple[int, ...], quantity):
-    """`quantity(model)` of each member's model, shape `shape`: `params` is a model or
+    """`quantity(model)` of each member's model, shape `shape` (followed by the
+    quantity's own axes): `params` is a model or
     `RotorParams` batched along the leading `shape` axes of every leaf (a sweep's or a
     batched response's `params`), each member's model is `as_model` of its slice. Asks
     each member rather than the batch, since a model's quantity need not broadcast (an
@@ -292,7 +353,7 @@ def each_member(params, shape: tuple[int, ...], quantity):
     size = int(np.prod(shape, dtype=int))
     flat = jax.tree.map(lambda a: jnp.reshape(a, (size,) + jnp.shape(a)[len(shape) :]), params)
     values = jax.vmap(lambda member: quantity(as_model(member)))(flat)
-    return jnp.reshape(values, shape)
+    return jnp.reshape(values, shape + jnp.shape(values)[1:])
 
 
 def each_omega_bar(params, shape: tuple[int, ...]):
