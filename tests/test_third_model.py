@@ -164,10 +164,6 @@ class TwoDiscs(AbstractModel):
         """Disc 1's clearance (m): the length the analyses measure the observed node in."""
         return self.delta_1
 
-    @property
-    def delta(self):
-        return self.delta_1
-
     # AbstractModel
 
     def vector_field(self, contact, speed, fast_forcing=False):
@@ -337,12 +333,6 @@ def test_a_sweep_of_the_speed_and_a_named_parameter_is_the_closed_form(linear):
         )
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=ValueError,
-    reason="sweep reads the model's dataclass fields (rotorjax/_batch/_members.py "
-    "model_controls, check_sweep_control, _model_members), not its named parameters",
-)
 def test_a_sweep_of_a_rubs_named_parameter_is_the_paper_rotors():
     """`sweep` over "rub_1.kc", a parameter named by its element (not a field of the
     model): with the coupling at 0 it is the paper rotor's sweep over "kc"."""
@@ -422,12 +412,12 @@ def test_the_linear_period_1_orbit_is_the_closed_form(linear):
 # identify
 
 _IDENTIFY_GAP = (
-    "identify accepts RotorParams or an FERotor only (rotorjax/_identify/_api.py "
-    "_check_arguments, _observed: isinstance(guess, (RotorParams, FERotor)))"
+    "identify scales the record by model.parameter('delta') (rotorjax/_identify/_unknowns.py "
+    "clearance), not by the model's clearance: a model whose clearance is a rub's "
+    "'rub_1.delta' is refused"
 )
 
 
-@pytest.mark.xfail(strict=True, raises=TypeError, reason=_IDENTIFY_GAP)
 def test_identify_refuses_a_name_that_is_not_a_parameter():
     """A fit of a name the model does not declare is refused before any work, naming the
     model's parameters (a synthetic circular record: nothing is simulated)."""
@@ -441,7 +431,7 @@ def test_identify_refuses_a_name_that_is_not_a_parameter():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, raises=TypeError, reason=_IDENTIFY_GAP)
+@pytest.mark.xfail(strict=True, raises=ValueError, reason=_IDENTIFY_GAP)
 def test_identify_recovers_the_rub_it_simulated(rubbing):
     """A record of disc 1 (four revolutions of the settled period-1 rub) is fitted back from
     a guess with rub 1's kc 50 % high and mu twice the truth."""
