@@ -18,6 +18,7 @@ import math
 from collections.abc import Mapping
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -292,17 +293,24 @@ class AbstractModel(eqx.Module):
     def describe(self) -> dict:
         """What a sweep store records of this model, to refuse a store written for another:
         its type, its scalar leaves' values, the SHA-256 of its arrays' bytes and its
-        static fields."""
+        static fields. A field that holds modules (a tuple of force elements) is recorded
+        leaf by leaf (`<field><path>`), with its structure (their types and static fields)."""
         out = {"type": type(self).__name__}
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
             if f.metadata.get("static") or value is None:
                 out[f.name] = repr(value)
-            elif np.ndim(value) == 0:
-                out[f.name] = float(value)
-            else:
-                a = np.ascontiguousarray(np.asarray(value, dtype=np.float64))
-                out[f.name] = {"shape": list(a.shape), "sha256": hashlib.sha256(a).hexdigest()}
+                continue
+            leaves = jax.tree_util.tree_leaves_with_path(value)
+            if not (len(leaves) == 1 and leaves[0][0] == ()):
+                out[f"{f.name}.structure"] = repr(jax.tree.structure(value))
+            for path, leaf in leaves:
+                key = f.name + jax.tree_util.keystr(path)
+                if np.ndim(leaf) == 0:
+                    out[key] = float(leaf)
+                else:
+                    a = np.ascontiguousarray(np.asarray(leaf, dtype=np.float64))
+                    out[key] = {"shape": list(a.shape), "sha256": hashlib.sha256(a).hexdigest()}
         return out
 
     @property
