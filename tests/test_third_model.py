@@ -18,42 +18,26 @@ The model: discs $i = 1, 2$ (mass $m_i$) on isotropic springs $k_i$ and dampers 
 the ground, coupled by a spring $k_b$ in $x$ and $y$, gravity $-g$ along $y$, the
 unbalance $m_1 e n^2 (\cos nt, \sin nt)$ at disc 1, and at each disc a stator ring of
 clearance $\delta_i$ with the contact law's force $F_i$ (stiffness $k_{c,i}$, friction
-$\mu_i$). In $\tau = n t$, state $(x_1, x_1', y_1, y_1', x_2, x_2', y_2, y_2')$:
+$\mu_i$): a `rotorjax.Rub` element each, named "rub_1" and "rub_2". In $\tau = n t$,
+state $(x_1, x_1', y_1, y_1', x_2, x_2', y_2, y_2')$:
 
 $$u_i'' = -\frac{c_i}{m_i n} u_i' - \frac{k_i u_i + k_b (u_i - u_j) - F_i}{m_i n^2}
           + [i = 1]\, e\,(\cos\tau, \sin\tau) - (0, g/n^2).$$
 """
 
+import dataclasses
 import math
 
 import equinox as eqx
-import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 import rotorjax as rj
-from rotorjax._io import FileError
 from rotorjax._model._interface import AbstractModel, Parameter
 
-# Named parameters: "rub_i.field" for disc i's rub, the structure's by their own names.
-_FIELDS = {
-    "rub_1.delta": "delta_1",
-    "rub_1.kc": "kc_1",
-    "rub_1.mu": "mu_1",
-    "rub_2.delta": "delta_2",
-    "rub_2.kc": "kc_2",
-    "rub_2.mu": "mu_2",
-    "coupling": "coupling",
-    "e": "e",
-}
-_RANGES = {
-    "rub_1.delta": Parameter("rub_1.delta", 0.0, True, unit="m", fit=False),
-    "rub_1.kc": Parameter("rub_1.kc", unit="N/m"),
-    "rub_1.mu": Parameter("rub_1.mu"),
-    "rub_2.delta": Parameter("rub_2.delta", 0.0, True, unit="m", fit=False),
-    "rub_2.kc": Parameter("rub_2.kc", unit="N/m"),
-    "rub_2.mu": Parameter("rub_2.mu"),
+# The structure's named parameters; each rub names its own "<rub>.<field>" ("rub_1.kc").
+_STRUCTURE = {
     "coupling": Parameter("coupling", unit="N/m", fit=False),
     "e": Parameter("e", unit="m", fit=False),
 }
@@ -73,18 +57,14 @@ class _TwoDiscField(eqx.Module):
 
     def __call__(self, tau, x, args=None):
         p, n = self.model, self.speed
-        masses = (p.m_1, p.m_2)
-        springs = (p.k_1, p.k_2)
-        dampers = (p.c_1, p.c_2)
-        rubs = ((p.delta_1, p.kc_1, p.mu_1), (p.delta_2, p.kc_2, p.mu_2))
+        structure = ((p.m_1, p.k_1, p.c_1), (p.m_2, p.k_2, p.c_2))
         discs = (x[0:4], x[4:8])
         rates = []
-        for i in (0, 1):
+        for i, rub in enumerate(p.rubs):
             ux, vx, uy, vy = discs[i]
             other = discs[1 - i]
-            delta, kc, mu = rubs[i]
-            fx, fy = self.contact.force(ux, uy, kc, mu, delta, vx=n * vx, vy=n * vy, speed=n)
-            m, k, c = masses[i], springs[i], dampers[i]
+            fx, fy, _ = rub.force(rub.relative(discs[i], None), None, self.contact, n)
+            m, k, c = structure[i]
             ax = -c / (m * n) * vx + (fx - k * ux - p.coupling * (ux - other[0])) / (m * n**2)
             ay = -c / (m * n) * vy + (fy - k * uy - p.coupling * (uy - other[2])) / (m * n**2)
             if i == 0:
@@ -94,24 +74,22 @@ class _TwoDiscField(eqx.Module):
         return jnp.concatenate(rates)
 
     def switching(self, x):
-        r"""One switching function for both rubs, $g = (r_1 - \delta_1)(r_2 - \delta_2)$
-        (scaled by the clearances), which changes sign wherever either disc crosses its
-        ring, and $g' = dg/d\tau$; None for a smooth law."""
-        p = self.model
-        if self.contact.switching(jnp.zeros(()), jnp.zeros(()), p.delta_1) is None:
-            return None
-
-        def g(u):
-            g1 = self.contact.switching(u[0], u[1], p.delta_1) / p.delta_1
-            g2 = self.contact.switching(u[2], u[3], p.delta_2) / p.delta_2
-            return g1 * g2
-
-        return jax.jvp(g, (x[jnp.array([0, 2, 4, 6])],), (x[jnp.array([1, 3, 5, 7])],))
+        r"""One switching function for both rubs, the product of each rub's over its
+        clearance, $g = \prod_i g_i/\delta_i$ (for the hard law $g_i = r_i - \delta_i$),
+        which changes sign wherever either disc crosses its ring, and $g' = dg/d\tau$;
+        None where neither rub's law has a kink."""
+        g, dg, kinked = jnp.ones(()), jnp.zeros(()), False
+        for i, rub in enumerate(self.model.rubs):
+            part = rub.switching(rub.relative(x[4 * i : 4 * i + 4], None), self.contact)
+            if part is not None:
+                gi, dgi = part[0] / rub.clearance, part[1] / rub.clearance
+                g, dg, kinked = g * gi, dg * gi + g * dgi, True
+        return (g, dg) if kinked else None
 
 
 class TwoDiscs(AbstractModel):
     """Two rigid discs on springs to the ground, coupled by a spring, each with a rub
-    (module docstring). SI units: kg, N/m, N s/m, m, m/s^2."""
+    element (module docstring). SI units: kg, N/m, N s/m, m, m/s^2."""
 
     m_1: object
     k_1: object
@@ -121,26 +99,25 @@ class TwoDiscs(AbstractModel):
     c_2: object
     coupling: object
     e: object
-    delta_1: object
-    kc_1: object
-    mu_1: object
-    delta_2: object
-    kc_2: object
-    mu_2: object
     g: object
+    rubs: tuple
     state_size = 8
 
     def __init__(self, m_1, k_1, c_1, m_2, k_2, c_2, coupling, e, rub_1, rub_2, g=0.0):
-        """`rub_i`: disc i's (delta, kc, mu)."""
-        values = dict(zip(("delta_1", "kc_1", "mu_1"), rub_1)) | dict(
-            zip(("delta_2", "kc_2", "mu_2"), rub_2)
-        )
-        values |= dict(m_1=m_1, k_1=k_1, c_1=c_1, m_2=m_2, k_2=k_2, c_2=c_2)
+        """`rub_i`: disc i's rub as (delta, kc, mu): `rotorjax.Rub(i - 1, delta, kc, mu,
+        name=f"rub_{i}")`, which checks them."""
+        self.rubs = (rj.Rub(0, *rub_1, name="rub_1"), rj.Rub(1, *rub_2, name="rub_2"))
+        for name, value in dict(coupling=coupling, e=e).items():
+            _STRUCTURE[name].check("TwoDiscs", value)
+        values = dict(m_1=m_1, k_1=k_1, c_1=c_1, m_2=m_2, k_2=k_2, c_2=c_2)
         values |= dict(coupling=coupling, e=e, g=g)
-        for public, field in _FIELDS.items():
-            _RANGES[public].check("TwoDiscs", values[field])
         for field, value in values.items():
             setattr(self, field, _scalar(value))
+
+    @property
+    def clearance(self):
+        """Disc 1's clearance (m): the length the analyses measure the observed node in."""
+        return self.rubs[0].clearance
 
     # The linear structure, for omega_bar and the references below.
 
@@ -159,11 +136,6 @@ class TwoDiscs(AbstractModel):
             [[self.k_1 + self.coupling, -self.coupling], [-self.coupling, self.k_2 + self.coupling]]
         )
 
-    @property
-    def clearance(self):
-        """Disc 1's clearance (m): the length the analyses measure the observed node in."""
-        return self.delta_1
-
     # AbstractModel
 
     def vector_field(self, contact, speed, fast_forcing=False):
@@ -176,7 +148,7 @@ class TwoDiscs(AbstractModel):
 
     def divergence_bound(self):
         static = jnp.abs(self.initial_state()[2])
-        return jnp.maximum(100.0 * self.delta_1, 10.0 * static)
+        return jnp.maximum(100.0 * self.clearance, 10.0 * static)
 
     @property
     def omega_bar(self):
@@ -196,23 +168,38 @@ class TwoDiscs(AbstractModel):
 
     @property
     def parameters(self):
-        return dict(_RANGES)
+        out = dict(_STRUCTURE)
+        for rub in self.rubs:
+            for local, parameter in rub.parameters.items():
+                name = f"{rub.name}.{local}"
+                out[name] = dataclasses.replace(parameter, name=name)
+        return out
+
+    def _leaf(self, name):
+        """The leaf of the named parameter `name`, as a function of the model (for
+        `eqx.tree_at`)."""
+        if name not in self.parameters:
+            raise self.unknown_parameter("parameter", name)
+        if name in _STRUCTURE:
+            return lambda model: getattr(model, name)
+        element, _, local = name.partition(".")
+        k = [rub.name for rub in self.rubs].index(element)
+        return lambda model: model.rubs[k].parameter(local)
 
     def parameter(self, name):
-        if name not in _FIELDS:
-            raise self.unknown_parameter("parameter", name)
-        return getattr(self, _FIELDS[name])
+        return self._leaf(name)(self)
 
     def with_parameters(self, values):
+        parameters = self.parameters
         for name, value in values.items():
-            if name not in _FIELDS:
+            if name not in parameters:
                 raise self.unknown_parameter("with_parameters", name)
-            _RANGES[name].check("TwoDiscs", value)
-        names = [_FIELDS[n] for n in values]
-        if not names:
+            parameters[name].check("TwoDiscs", value)
+        if not values:
             return self
-        new = [_scalar(v) for v in values.values()]
-        return eqx.tree_at(lambda p: [getattr(p, f) for f in names], self, new)
+        leaves = [self._leaf(name) for name in values]
+        new = [_scalar(value) for value in values.values()]
+        return eqx.tree_at(lambda model: [leaf(model) for leaf in leaves], self, new)
 
 
 # The cases. Disc 1 is the paper's symmetric rotor with 10 % damping; disc 2 is lighter and
@@ -411,12 +398,6 @@ def test_the_linear_period_1_orbit_is_the_closed_form(linear):
 
 # identify
 
-_IDENTIFY_GAP = (
-    "identify scales the record by model.parameter('delta') (rotorjax/_identify/_unknowns.py "
-    "clearance), not by the model's clearance: a model whose clearance is a rub's "
-    "'rub_1.delta' is refused"
-)
-
 
 def test_identify_refuses_a_name_that_is_not_a_parameter():
     """A fit of a name the model does not declare is refused before any work, naming the
@@ -431,7 +412,6 @@ def test_identify_refuses_a_name_that_is_not_a_parameter():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, raises=ValueError, reason=_IDENTIFY_GAP)
 def test_identify_recovers_the_rub_it_simulated(rubbing):
     """A record of disc 1 (four revolutions of the settled period-1 rub) is fitted back from
     a guess with rub 1's kc 50 % high and mu twice the truth."""
@@ -469,9 +449,10 @@ def test_identify_recovers_the_rub_it_simulated(rubbing):
 
 @pytest.mark.xfail(
     strict=True,
-    raises=FileError,
-    reason="load decodes RotorParams or an FERotor only (rotorjax/_io.py _decode_model: "
-    "params.type must be 'FERotor'); the interface has no file layout a model declares",
+    raises=AttributeError,
+    reason="save asks the model for FERotor.file_entries, which AbstractModel does not "
+    "declare (rotorjax/_model/_dataset.py _encode_model), and load decodes an FERotor only "
+    "(rotorjax/_io.py _decode_model)",
 )
 def test_a_saved_response_loads_back_exactly(linear_response, tmp_path):
     """`save` then `load`: the same model (type and every leaf) and the same arrays, bit
@@ -479,7 +460,7 @@ def test_a_saved_response_loads_back_exactly(linear_response, tmp_path):
     path = rj.save(linear_response, tmp_path / "two_discs.nc")
     loaded = rj.load(path)
     assert type(loaded.params) is TwoDiscs
-    for name in _FIELDS:
+    for name in linear_response.params.parameters:
         assert float(loaded.params.parameter(name)) == float(linear_response.params.parameter(name))
     for field in ("tau", "waveform", "poincare", "final_state", "states", "speed"):
         np.testing.assert_array_equal(getattr(loaded, field), getattr(linear_response, field))
