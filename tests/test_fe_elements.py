@@ -110,6 +110,7 @@ def test_elements_name_their_parameters():
         "seal_2.delta",
         "g",
     )
+    assert rotor.controls == ("speed_ratio", "speed") + names
     assert float(rotor.parameter("seal_2.kc")) == 1.5 * KC
     assert rotor.parameters["seal_1.delta"].strict and rotor.parameters["seal_1.kc"].fit
     changed = rotor.with_parameters({"seal_2.kc": 1e6})

@@ -886,9 +886,9 @@ class FERotor(AbstractModel):
 
     @property
     def controls(self) -> tuple[str, ...]:
-        # The rub's in the constructor's order (delta, kc, mu; `parameters` lists them in
-        # identify's fit order), then g and a flexible stator's.
-        rub = ("delta", "kc", "mu")
+        # The one rub's in the constructor's order (delta, kc, mu; `parameters` lists them in
+        # identify's fit order), then g and a flexible stator's; several elements' as named.
+        rub = tuple(name for name in ("delta", "kc", "mu") if name in self.parameters)
         rest = tuple(name for name in self.parameters if name not in rub)
         return ("speed_ratio", "speed") + rub + rest
 
