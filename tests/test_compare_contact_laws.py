@@ -154,6 +154,13 @@ def test_bad_arguments(records):
         rj.synthetic_orbit(PARAMS, 1.54, contact=rj.SmoothContact())
 
 
+def test_a_guess_that_is_no_model_is_refused_naming_it(records):
+    """The guess becomes a model at compare_contact_laws' top: anything else is refused
+    before any fit, naming the argument."""
+    with pytest.raises(TypeError, match="compare_contact_laws: guess must be RotorParams or an"):
+        rj.compare_contact_laws(records["linear"], {"kc": 1e6})
+
+
 # A short, cheap record where the two laws are told apart in the default suite: at c = 6000
 # the rotor settles within 60 revolutions on a rubbing period-1 orbit whose penetration
 # varies along the arc of contact, so kc g and kc g^1.5 give different orbits; at 0.3 %
