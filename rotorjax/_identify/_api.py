@@ -55,7 +55,7 @@ from .._model._fe._rotor import FERotor
 from .._model._interface import AbstractModel
 from .._model._misc import check_int, check_real, resolve_max_steps
 from .._model._params import RotorParams
-from .._model._rigid import checked_model
+from .._model._rigid import as_model
 from .._results import RESULTS
 from ._estimate import contact_exponent, equation_error_estimate
 from ._fit import Fit
@@ -167,7 +167,7 @@ def identify(
     """
     start_time = time.perf_counter()
     _refuse_traced((orbit, guess, imbalance_phase, probe_offset, bounds))
-    model = _observed(checked_model("identify", "guess", guess), node)
+    model = _observed(as_model(guess, "identify", "guess"), node)
     run = Run(
         contact=contact,
         bounds=bounds,
@@ -252,7 +252,7 @@ def multiple_shooting(
         method="shooting",
         progress=False,
     )
-    model = checked_model("identify", "guess", guess)
+    model = as_model(guess, "identify", "guess")
     fit, run = _validated(orbit, model, fit, run)
     problem, z0, _, _, window_revs = shooting_problem(orbit, model, fit, run)
     labels = unknown_labels(fit)

@@ -48,7 +48,7 @@ from .._model._contact import (
 from .._model._fe._rotor import FERotor
 from .._model._interface import AbstractModel
 from .._model._params import RotorParams
-from .._model._rigid import as_model, checked_model
+from .._model._rigid import as_model
 from .._results import AbstractResult
 from ._api import identify
 from ._fit import Fit
@@ -248,7 +248,7 @@ def compare_contact_laws(
             "compare_contact_laws: every law starts from its own estimate and from the "
             "other laws' fitted orbits; search (start) is not an argument here"
         )
-    model = checked_model("compare_contact_laws", "guess", guess)
+    model = as_model(guess, "compare_contact_laws", "guess")
     if isinstance(fit, str):
         fit = tuple(s.strip() for s in fit.split(",") if s.strip())
     kwargs = {"progress": False, **identify_kwargs}
