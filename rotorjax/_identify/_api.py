@@ -65,8 +65,8 @@ from ._profiles import interval_from_profile
 from ._record import check_record, period_note
 from ._run import Outcome, Run
 from ._shooting import MultipleShooting, shooting_problem, shooting_windows
-from ._steady import PERIOD_LONGEST, observes_state, record_period
-from ._unknowns import NUISANCE, check_fit, clearance, is_log, unknown_labels
+from ._steady import PERIOD_LONGEST, record_period
+from ._unknowns import NUISANCE, check_fit, is_log, unknown_labels
 from ._verdict import (
     SIGNIFICANCE,
     consistent,
@@ -265,7 +265,7 @@ def _validated(orbit, model: AbstractModel, fit, run: Run) -> tuple[tuple[str, .
     record's node): the fit names, and `run` with its solver, step budget, bounds and
     nuisances resolved. Bad arguments raise before any work."""
     fit = _check_arguments(orbit, model, fit, run)
-    check_record(orbit, float(clearance(model)))
+    check_record(orbit, float(model.clearance))
     method = run.method
     if not isinstance(method, str) or method not in METHODS:
         raise ValueError(f"identify: method must be one of {METHODS}, got {method!r}")
@@ -338,10 +338,10 @@ def _observed(model: AbstractModel, node) -> AbstractModel:
 
 def _check_model_fit(model: AbstractModel, run: Run) -> None:
     """What the model supports: an optax optimizer where the record gives its whole state
-    (multiple shooting's window states from the data, `observes_state`), an imbalance
+    (multiple shooting's window states from the data, `output_is_state`), an imbalance
     phase where it is a nuisance of the model (`AbstractModel.nuisances`)."""
     kind = type(model.public).__name__
-    if run.optimizer is not None and not observes_state(model):
+    if run.optimizer is not None and not model.output_is_state:
         raise ValueError(
             f"identify: an {kind} is fitted by Levenberg-Marquardt (optimizer=None): an optax "
             "optimizer on its window states, which its record does not give, is not "
@@ -410,7 +410,7 @@ def _check_search(fit, model: AbstractModel, run: Run, default_max_steps: int) -
 def _noise_and_period(orbit, model: AbstractModel, run: Run) -> tuple[float, int]:
     """The record's noise (delta) and period (revolutions; 0 when it does not repeat or
     is to be shot); `method="periodic"` on a record that does not repeat raises."""
-    delta = float(clearance(model))
+    delta = float(model.clearance)
     noise = noise_level(orbit, delta)
     period = record_period(orbit, delta, noise) if run.method != "shooting" else 0
     if run.method == "periodic" and not period:
@@ -567,7 +567,7 @@ def _finish(orbit, model: AbstractModel, fit, outcome: Outcome, noise, note, wal
     """The verdict and the `Fit`: standard errors, correlation, intervals, the misfit
     test (`_verdict`), the plausibility checks, the information criteria; its `params` and
     `start` what the user passed (`public`)."""
-    delta = float(clearance(model))
+    delta = float(model.clearance)
     labels = unknown_labels(fit)
     stderr, correlation = _standard_errors(fit, labels, outcome.covariance)
     verdict = misfit_verdict(outcome, orbit, noise)

@@ -53,7 +53,6 @@ from .._results import AbstractResult
 from ._api import identify
 from ._fit import Fit
 from ._steady import record_period
-from ._unknowns import clearance
 from ._verdict import noise_level
 
 # The penetration (in delta) at which a fallback start matches the guess's linear force.
@@ -169,7 +168,7 @@ def _consistent(fit: Fit) -> bool:
 def _start(guess: AbstractModel, law: AbstractHardLaw) -> AbstractModel:
     """The guess with kc carried to the law's units (the fallback start)."""
     exponent = float(getattr(law, "exponent", 1.0))
-    penetration = MATCH_PENETRATION * float(clearance(guess))
+    penetration = MATCH_PENETRATION * float(guess.clearance)
     return guess.with_parameters({"kc": guess.parameter("kc") * penetration ** (1.0 - exponent)})
 
 
@@ -179,7 +178,7 @@ def _matched(other: Fit, other_law: AbstractHardLaw, law: AbstractHardLaw, guess
     fitted fields as that fit found them. For a model fitted at another node than its rub
     node (`observes_rub`) the fitted orbit is not the rub node's: 0.1 delta then."""
     fitted = as_model(other.params)
-    delta = float(clearance(fitted))
+    delta = float(fitted.clearance)
     model = np.asarray(other.model) - np.asarray(other.probe_offset)
     model = model - np.asarray(fitted.stator_centre, dtype=np.float64)
     depth = np.hypot(model[:, 0], model[:, 1]) - delta if fitted.observes_rub else np.zeros(0)
@@ -254,7 +253,7 @@ def compare_contact_laws(
     kwargs = {"progress": False, **identify_kwargs}
     method = kwargs.pop("method", "auto")
     if method == "auto" and isinstance(orbit, Orbit):
-        delta = float(clearance(model))
+        delta = float(model.clearance)
         method = (
             "periodic" if record_period(orbit, delta, noise_level(orbit, delta)) else "shooting"
         )

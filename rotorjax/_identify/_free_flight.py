@@ -33,7 +33,6 @@ import numpy as np
 
 from .._model._contact import HardContact
 from ._estimate import FREE_MARGIN
-from ._unknowns import clearance
 from ._verdict import MISFIT_FLOOR, misfit_ratio, misfit_threshold
 
 # The shortest arc tested (samples): at 4 states it leaves 4 residuals an arc.
@@ -74,7 +73,7 @@ def free_flight_verdict(orbit, model, phase: float, offset, noise: float) -> dic
     1X)."""
     if not model.observes_rub:
         return None
-    delta = float(clearance(model))
+    delta = float(model.clearance)
     model = model.with_imbalance_phase(phase)
     data = (np.stack([np.asarray(orbit.x), np.asarray(orbit.y)], -1) - np.asarray(offset)) / delta
     tau = np.asarray(orbit.tau)

@@ -39,7 +39,6 @@ from ._steady import SteadyEvaluations, SteadySetup, steady_problem
 from ._unknowns import (
     build_contact,
     build_params,
-    clearance,
     fitted_values,
     nuisance_values,
     project,
@@ -145,7 +144,7 @@ def _periodic_outcome(orbit, setup: SteadySetup, box, runs, revolutions, run) ->
     n = r.size
     covariance, rms = fit_covariance(r, jac, x, fit, guess, n, n, law)
     phase, offset = nuisance_values(jnp.asarray(x), fit, problem.phase0, problem.offset0)
-    delta = float(clearance(guess))
+    delta = float(guess.clearance)
     model_xy = np.full((data.shape[0], 2), np.nan)
     z_star = np.full(np.size(setup.z0), np.nan)
     problems = []
@@ -242,7 +241,7 @@ def _shooting_outcome(orbit, shot, runs, revolutions, widths, box) -> Outcome:
     finite = bool(np.all(np.isfinite(r)))
     covariance, rms = fit_covariance(r, jac, x, fit, guess, n_data, n_rows, contact)
     phase, offset = nuisance_values(jnp.asarray(x[:p]), fit, problem.phase0, problem.offset0)
-    delta = float(clearance(guess))
+    delta = float(guess.clearance)
     offset = np.asarray(offset) * delta
     keep = mask.astype(bool)
     model = _shooting_model(problem, x if finite else None, contact, index.shape)[keep]

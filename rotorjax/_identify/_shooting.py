@@ -62,11 +62,10 @@ from .._integrate._settings import Integration
 from .._integrate._solve import default_solver
 from .._model._contact import AbstractContact, SmoothContact
 from .._model._interface import AbstractModel
-from ._steady import observation_matrix, observes_state, output_matrix
+from ._steady import observation_matrix, output_matrix
 from ._unknowns import (
     build_contact,
     build_params,
-    clearance,
     fitted_values,
     nuisance_values,
     unknown_labels,
@@ -151,7 +150,7 @@ class ShootingProblem(eqx.Module):
         params = build_params(theta, self.guess, self.fit)
         contact = build_contact(theta, contact, self.fit)
         phase, _ = nuisance_values(theta, self.fit, self.phase0, self.offset0)
-        delta = clearance(self.guess)
+        delta = self.guess.clearance
         settings = Integration(contact, self.solver, self.rtol, self.atol, self.max_steps)
         sol, code = integrate(
             params.with_imbalance_phase(phase),
@@ -197,7 +196,7 @@ class ShootingProblem(eqx.Module):
         (j_theta, j_z), (states, ok) = jax.vmap(jac, in_axes=(None, 0, 0, None))(
             theta, z, self.taus, contact
         )
-        ys = states / clearance(self.guess)
+        ys = states / self.guess.clearance
         data, joins = self.residual_parts(ys, z, theta)
         r = jnp.concatenate([data.ravel(), joins.ravel(), *self.anchor_rows(z)])
         w = self.windows
@@ -386,7 +385,7 @@ def shooting_problem(orbit, guess, fit, run):
     # Windows of a whole number of samples, sharing their end samples.
     tau = np.asarray(orbit.tau)
     x_meas, y_meas = np.asarray(orbit.x), np.asarray(orbit.y)
-    delta = float(clearance(guess))
+    delta = float(guess.clearance)
     per_window, windows = shooting_windows(orbit, run.window_revolutions)
     index = per_window * np.arange(windows)[:, None] + np.arange(per_window + 1)[None, :]
     mask = np.ones(index.shape)
@@ -427,7 +426,7 @@ def shooting_problem(orbit, guess, fit, run):
         components=_components(observe),
     )
     window_revs = windows * per_window / orbit.samples_per_revolution
-    if observes_state(guess):
+    if guess.output_is_state:
         z0 = measured  # the record gives the whole state (the two-DOF rotor's disc)
     else:
         law = annealing_stages(run.contact, run.anneal)[0][0]
@@ -479,7 +478,7 @@ def tracked_states(problem: ShootingProblem, measured, contact) -> np.ndarray:
     pinv = np.linalg.pinv(out)
     theta = jnp.zeros(len(unknown_labels(problem.fit)))
     window = eqx.filter_jit(problem.window)
-    z = np.asarray(guess.initial_state()) / float(clearance(guess))
+    z = np.asarray(guess.initial_state()) / float(guess.clearance)
     states = []
     for j in range(problem.windows):
         z = z + pinv @ (measured[j] - out @ z)

@@ -28,7 +28,6 @@ from ._estimate import equation_error_estimate
 from ._unknowns import (
     NUISANCE,
     build_params,
-    clearance,
     fitted_values,
     is_log,
     linear_scale,
@@ -74,7 +73,7 @@ def _halton(count: int, dim: int) -> np.ndarray:
 def _box_bounds(fit, guess, bounds, phase0, offset0, law):
     """The global search's region in scaled unknowns: (low, high), each `(p,)`."""
     labels = unknown_labels(fit)
-    delta = float(clearance(guess))
+    delta = float(guess.clearance)
     low, high = np.zeros(len(labels)), np.zeros(len(labels))
     for i, name in enumerate(labels):
         key = "probe_offset" if name.startswith("probe_offset") else name
@@ -234,7 +233,7 @@ def distinct_best(candidates, losses, box, count) -> list[int]:
 
 def distinct_minima(runs, fit, guess, problem, n_data, contact, n_rows=None) -> tuple:
     """The distinct local minima of the polished runs, best first (`Fit.minima`)."""
-    labels, delta = unknown_labels(fit), float(clearance(guess))
+    labels, delta = unknown_labels(fit), float(guess.clearance)
     scale = np.array(
         [
             1.0 if name == "imbalance_phase" else delta if name.startswith("probe_offset") else None

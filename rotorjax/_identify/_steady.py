@@ -54,7 +54,7 @@ from .._integrate._settings import Integration
 from .._integrate._solve import TWO_PI, invalid_inputs
 from .._model._contact import HardContact
 from .._model._interface import AbstractModel
-from ._unknowns import build_contact, build_params, clearance, nuisance_values, unknown_labels
+from ._unknowns import build_contact, build_params, nuisance_values, unknown_labels
 
 # The longest period a record is tested for (`record_period`).
 PERIOD_LONGEST = 8
@@ -147,7 +147,7 @@ class _SteadyProblem(eqx.Module):
         contact = build_contact(theta, contact, self.fit)
         phase, _ = nuisance_values(theta, self.fit, self.phase0, self.offset0)
         end = TWO_PI * self.period
-        delta = clearance(self.guess)
+        delta = self.guess.clearance
         settings = Integration(contact, self.solver, self.rtol, self.atol, self.max_steps)
         sol, code = integrate(
             params.with_imbalance_phase(phase),
@@ -159,7 +159,7 @@ class _SteadyProblem(eqx.Module):
         )
         ys = sol.ys / delta
         ok = (code == 0) & jnp.all(jnp.isfinite(ys))
-        ok = ok & ~invalid_inputs(params.public, contact, self.speed, z, self.rtol, self.atol)
+        ok = ok & ~invalid_inputs(params, contact, self.speed, z, self.rtol, self.atol)
         return ys, ok
 
 
@@ -193,7 +193,7 @@ def steady_problem(
     """The steady-state problem of a record: the `_SteadyProblem`, each sample's phase
     index, the data (samples, 2) in delta, and the start state (scaled) from the data
     (`guess`: a model, observed at the record's node); for a model whose record does not
-    give the whole state (`observes_state`: an `FERotor`), from a simulation at the guess
+    give the whole state (not `output_is_state`: an `FERotor`), from a simulation at the guess
     with the hard law `contact` (default `HardContact()`; `FE_SETTLE` revolutions,
     `periodic_orbit`'s `settled_state`)."""
     tau = np.asarray(orbit.tau)
@@ -202,7 +202,7 @@ def steady_problem(
     # Samples on a pulse read 0, not end - ulp.
     phase = np.where(end - phase < 1e-12 * end, 0.0, phase)
     phases, index = np.unique(np.round(phase, 12), return_inverse=True)
-    delta = float(clearance(guess))
+    delta = float(guess.clearance)
     data = np.stack([np.asarray(orbit.x), np.asarray(orbit.y)], axis=-1) / delta
     problem = _SteadyProblem(
         guess=guess,
@@ -218,7 +218,7 @@ def steady_problem(
         period=int(period),
         observe=jnp.asarray(observation_matrix(guess)),
     )
-    if observes_state(guess):
+    if guess.output_is_state:
         z0 = _start_state(tau, data, end) - _offset_state(offset0, delta)
     else:
         law = HardContact() if contact is None else contact
@@ -233,12 +233,6 @@ def output_matrix(guess: AbstractModel) -> np.ndarray:
     size = guess.state_size
     unit = np.asarray(guess.output(np.eye(size))) - np.asarray(guess.output(np.zeros(size)))
     return unit.T
-
-
-def observes_state(guess: AbstractModel) -> bool:
-    """Whether the observed $(u_x, u_x', u_y, u_y')$ is the model's whole state ($H_4 = I$:
-    the two-DOF rotor's disc): then a record gives every state it needs, from the data."""
-    return guess.state_size == 4 and np.array_equal(output_matrix(guess), np.eye(4))
 
 
 def observation_matrix(guess: AbstractModel) -> np.ndarray:

@@ -33,11 +33,6 @@ NUISANCE = ("imbalance_phase", "probe_offset")
 OFFSET_RANGE = 1.0
 
 
-def clearance(model: AbstractModel):
-    """The clearance delta (m) the record and the residuals are scaled by."""
-    return model.parameter("delta")
-
-
 def fitted_fields(model: AbstractModel) -> tuple[str, ...]:
     """The model's parameters `identify` may fit (`Parameter.fit`), in the model's order."""
     return tuple(name for name, p in model.parameters.items() if p.fit)
@@ -169,7 +164,7 @@ def fitted_values(theta, guess, fit, problem, contact) -> np.ndarray:
     if "imbalance_phase" in fit:
         out.append(float(phase))
     if "probe_offset" in fit:
-        out += list(np.asarray(offset) * float(clearance(guess)))
+        out += list(np.asarray(offset) * float(guess.clearance))
     return np.array(out)
 
 
@@ -210,7 +205,7 @@ def scaled(values: dict, fit, guess, phase0, offset0) -> np.ndarray:
             theta.append(values.get(name, phase0) - phase0)
         elif name.startswith("probe_offset"):
             k = 0 if name.endswith("x") else 1
-            delta = float(clearance(guess))
+            delta = float(guess.clearance)
             theta.append((values.get("probe_offset", offset0)[k] - offset0[k]) / delta)
         elif name in values:
             g = float(guess.parameter(name))

@@ -75,7 +75,6 @@ from ._unknowns import (
     SEARCH_RANGE,
     build_contact,
     build_params,
-    clearance,
     fitted_value,
     is_log,
     linear_scale,
@@ -221,7 +220,7 @@ def fit_covariance(r, jac, x, fit, guess, n_data, n_rows, contact):
             if is_log(name, guess)
             else 1.0
             if name == "imbalance_phase"
-            else float(clearance(guess))
+            else float(guess.clearance)
             if name.startswith("probe_offset")
             else float(linear_scale(guess, name))
             for name in labels
@@ -239,7 +238,7 @@ def implausibilities(fit, params, stderr, intervals, x, box, window_rms, contact
     for name in NUISANCE:
         if name not in fit:
             continue
-        unit = 1.0 if name == "imbalance_phase" else float(clearance(params))
+        unit = 1.0 if name == "imbalance_phase" else float(params.clearance)
         worst = float(np.max(np.asarray(stderr[name]))) / unit
         if not worst <= MAX_NUISANCE_STDERR:
             problems.append(
