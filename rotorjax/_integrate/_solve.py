@@ -101,11 +101,15 @@ def _culprits(params, contact: AbstractContact, speed) -> str:
     not finite, a named parameter outside its range (`AbstractModel.parameters`), a speed
     <= 0; empty where they cannot be read (traced) or are in range."""
     model = as_model(params)
-    values = {
-        f.name: concrete_value(getattr(params, f.name))
-        for f in dataclasses.fields(params)
-        if getattr(params, f.name) is not None and not f.metadata.get("static", False)
-    }
+    values = {}
+    for f in dataclasses.fields(params):
+        value = getattr(params, f.name)
+        if value is None or f.metadata.get("static", False):
+            continue
+        if isinstance(value, tuple):  # a model's force elements: by their parameters' names
+            values.update({n: concrete_value(model.parameter(n)) for n in model.parameters})
+        else:
+            values[f.name] = concrete_value(value)
     values["speed"] = concrete_value(speed)
     if any(v is None for v in values.values()):
         return ""
