@@ -217,7 +217,8 @@ def test_a_stator_round_trips_through_files(tmp_path):
     assert jax.tree.structure(loaded) == jax.tree.structure(result)
     for a, b in zip(jax.tree.leaves(loaded), jax.tree.leaves(result), strict=True):
         np.testing.assert_array_equal(a, b)
-    # A file written before the stator (no stator_offset) loads with a centred stator.
+    # save always writes the stator's centre, so a file without it is damaged, and refused
+    # naming the entry (no reader of files older than the unreleased format).
     plain = _run(_jeffcott(), revolutions=2, keep=1)
     path = rj.save(plain, tmp_path / "plain.nc")
     with xr.open_dataset(path) as ds:
@@ -225,9 +226,8 @@ def test_a_stator_round_trips_through_files(tmp_path):
         assert names
         old = ds.drop_vars(names).load()
     old.to_netcdf(tmp_path / "old.nc")
-    again = rj.load(tmp_path / "old.nc")
-    np.testing.assert_array_equal(np.asarray(again.params.stator_offset), 0.0)
-    np.testing.assert_array_equal(np.asarray(again.waveform), np.asarray(plain.waveform))
+    with pytest.raises(rj._io.FileError, match="stator_offset is missing"):
+        rj.load(tmp_path / "old.nc")
 
 
 @pytest.mark.slow
