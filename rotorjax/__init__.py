@@ -31,13 +31,13 @@ from ._analysis._spectrum import FullSpectrum as FullSpectrum
 from ._analysis._spectrum import Spectrum as Spectrum
 from ._analysis._spectrum import full_spectrum as full_spectrum
 from ._analysis._spectrum import spectrum as spectrum
+from ._batch._devices import use_cpu_cores as use_cpu_cores
 from ._batch._maps import REGIMES as REGIMES
 from ._batch._maps import Basins as Basins
 from ._batch._maps import basins as basins
 from ._batch._maps import classify_sweep as classify_sweep
 from ._batch._result import Sweep as Sweep
 from ._batch._sweep import sweep as sweep
-from ._batch._sweep import use_cpu_cores as use_cpu_cores
 from ._identify import ContactLawComparison as ContactLawComparison
 from ._identify import Fit as Fit
 from ._identify import MultipleShooting as MultipleShooting

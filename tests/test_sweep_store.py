@@ -187,3 +187,16 @@ def test_balanced_sweep_orders_by_cost_and_resumes(tmp_path):
     (store / "order.json").unlink()
     with pytest.raises(ValueError, match="member order"):
         rotorjax.sweep(base, "speed_ratio", values, balance=True, store=store, **settings)
+
+
+def test_the_code_fingerprint_covers_every_module_of_the_batch_runner():
+    """A store's `code` covers every module that takes part in a sweep's chunks: all of
+    `_batch` but the maps and the result type, which read a finished sweep; and the digest
+    is a function of the sources alone (the same tree, the same value)."""
+    from rotorjax._batch import _fingerprint
+
+    batch = Path(rotorjax.__file__).parent / "_batch"
+    modules = {f"_batch/{p.name}" for p in batch.glob("*.py")}
+    readers = {"_batch/__init__.py", "_batch/_maps.py", "_batch/_result.py"}
+    assert modules - readers == {n for n in _fingerprint.ARITHMETIC if n.startswith("_batch/")}
+    assert _fingerprint.code_fingerprint() == _fingerprint.code_fingerprint()

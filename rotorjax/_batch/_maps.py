@@ -37,7 +37,7 @@ from .._model._misc import check_int, check_speed_choice, check_tolerance
 from .._model._params import RotorParams
 from .._model._rigid import as_model
 from .._results import AbstractResult
-from ._members import MEMBER_ARRAYS
+from ._definition import MEMBER_ARRAYS
 from ._sweep import Sweep, sweep
 
 # Regime categories of a map, in the order of their integer codes (`regime_codes`).

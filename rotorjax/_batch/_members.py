@@ -1,52 +1,29 @@
-"""A sweep's members and definition: what `rotorjax.sweep` checks and builds before its
-chunks run, and the helpers its chunk runners share.
+"""A sweep's members: what `rotorjax.sweep` checks and builds before its chunks run.
 
-The controls and their values, each member's parameters, speed and start, the argument
-checks, the definition a sweep store records (with the fingerprint of the code that
-computes a member's numbers), the store's chunk reads and writes, and the host-side
-handling of member batches (take, shard, gather).
+The controls and their values, each member's model, speed and start, the argument checks,
+the cost ordering's switch, and the host-side handling of member batches (take one member,
+split the leaves members share from those they vary, carry a follow sweep's state).
 """
 
-import dataclasses
-import hashlib
-import os
-import re
-import warnings
-from pathlib import Path
 from typing import NamedTuple
 
 import equinox as eqx
 import jax
 import numpy as np
-from jax.sharding import Mesh, NamedSharding
-from jax.sharding import PartitionSpec as P
 
 from .._integrate._settings import Integration
 from .._integrate._solve import Response, Window, check_initial_states
-from .._model import _misc
 from .._model._contact import AbstractContact
 from .._model._interface import AbstractModel
 from .._model._misc import check_int, check_speed_choice
 from .._model._rigid import each_member, each_omega_bar
 from .._results import RESULTS
-from ._store import SweepStore, check_writable, estimate_bytes
 
 # Cost ordering (`sweep(balance=...)`): revolutions of the short solve that measures each
 # member's cost, and the members and chunks a sweep needs before the default turns it on.
 BALANCE_REVOLUTIONS = 20
 _BALANCE_MIN_MEMBERS = 1024
 _BALANCE_MIN_CHUNKS = 4
-# Stored per member; `poincare` and `final_state` also carry the keep and state axes.
-MEMBER_ARRAYS = (
-    "poincare",
-    "final_state",
-    "success",
-    "result",
-    "num_steps",
-    "num_rejected",
-    "max_radius",
-)
-EXPONENT_ARRAYS = ("lyapunov", "lyapunov_stderr", "lyapunov_tolerance_error")
 
 
 class Members(NamedTuple):
@@ -214,17 +191,6 @@ def without_start(arrays: dict, started: np.ndarray) -> dict:
     return out
 
 
-def describe(module) -> dict:
-    out = {"type": type(module).__name__}
-    for f in dataclasses.fields(module):
-        value = getattr(module, f.name)
-        try:
-            out[f.name] = float(value)
-        except (TypeError, ValueError):
-            out[f.name] = repr(value)
-    return out
-
-
 def checked_counts(caller, mode, counts, lyapunov, spectra, samples_per_revolution):
     """`sweep`'s mode and counts checked: (revolutions, keep, tolerance_revolutions,
     spectra), `spectra` the waveform samples per revolution behind the spectra (0: none)."""
@@ -309,33 +275,6 @@ def members_max_steps(members, speeds) -> int:
     return max(tree_take(members, i).default_max_steps(speeds) for i in sorted(rows))
 
 
-def sweep_definition(
-    model: AbstractModel, controls, choice, mode, x0, static: Members, chunk_size
-) -> dict:
-    """What a sweep store records of the sweep it holds (a store of another is refused)."""
-    names, values, grid = controls
-    speed_ratio, speed = choice
-    settings = static.settings
-    return {
-        "control": list(names) if grid else names[0],
-        "values": [v.tolist() for v in values] if grid else values.tolist(),
-        "params": model.describe(),
-        "speed_ratio": None if speed_ratio is None else float(speed_ratio),
-        "speed": None if speed is None else float(speed),
-        "revolutions": static.revolutions,
-        "keep": static.keep,
-        "mode": mode,
-        "x0": x0 if x0 is None or isinstance(x0, str) else np.asarray(x0, float).tolist(),
-        "contact": describe(settings.contact),
-        "solver": repr(settings.solver),
-        "rtol": float(settings.rtol),
-        "atol": float(settings.atol),
-        "max_steps": settings.max_steps,
-        "chunk_size": chunk_size,
-        "code": code_fingerprint(),
-    }
-
-
 def use_balance(caller, balance, mode, members: int, chunk_size: int) -> bool:
     """Whether to run the members in the order of their cost (`sweep(balance=...)`)."""
     if balance is not None and not isinstance(balance, bool):
@@ -349,62 +288,6 @@ def use_balance(caller, balance, mode, members: int, chunk_size: int) -> bool:
             and members >= _BALANCE_MIN_CHUNKS * chunk_size
         )
     return balance
-
-
-def open_store(store, definition: dict, members: int, static: Members, chunk_size: int):
-    """The sweep's store (None: none) and whether this process writes it. Every process
-    reads the store, so that all agree on which chunks to compute (each chunk is a
-    computation all of them join); process 0 alone writes. `members`: all members (in
-    follow mode both branches')."""
-    writer = store is not None and jax.process_index() == 0
-    if writer:
-        per_branch = members // (2 if definition["mode"] == "follow" else 1)
-        chunks = -(-per_branch // chunk_size)
-        check_writable(store, estimate_bytes(members, static.keep, chunks))
-    if store is not None:
-        store = SweepStore(store, definition, create=writer)
-    return store, writer
-
-
-# The code that decides a member's numbers, relative to the package: the integration layer
-# (the solve, its step control, the solvers), the model layer (vector fields, elements,
-# contact laws, parameters, initial states), the exponents and spectra, and this batch
-# runner. A store's chunks are only comparable when all were computed by the same code: a
-# fix in any of them (a changed step rule, a different rounding of the forcing) changes
-# results in the last bits or beyond, while the version number may not have moved (an
-# editable install, a development checkout).
-ARITHMETIC = (
-    "_integrate",
-    "_model",
-    "_results.py",
-    "_analysis/_lyapunov.py",
-    "_analysis/_spectrum.py",
-    "_batch/_sweep.py",
-    "_batch/_members.py",
-)
-
-
-def code_fingerprint() -> dict:
-    """What a sweep store records of the code that computed its chunks: the rotorjax
-    version, the SHA-256 of the sources of `ARITHMETIC`, and the versions of JAX, jaxlib,
-    diffrax and equinox (whose compiled kernels and solvers round too)."""
-    from importlib import metadata
-
-    here = Path(__file__).parent.parent
-    digest = hashlib.sha256()
-    for name in ARITHMETIC:
-        files = sorted((here / name).rglob("*.py")) if (here / name).is_dir() else [here / name]
-        for file in files:
-            digest.update(file.relative_to(here).as_posix().encode() + b"\0")
-            digest.update(file.read_bytes())
-    versions = {}
-    for package in ("jax", "jaxlib", "diffrax", "equinox"):
-        try:
-            versions[package] = metadata.version(package)
-        except metadata.PackageNotFoundError:
-            versions[package] = None
-    # Read at call time (a test stands in another version by patching it).
-    return {"rotorjax": _misc.VERSION, "source": digest.hexdigest(), **versions}
 
 
 def is_state_grid(x0, shape, size: int = 4) -> bool:
@@ -455,92 +338,6 @@ def controls(caller: str, name, values, mode: str, model: AbstractModel):
     return (name,), values, False
 
 
-def chunk_shapes(
-    members: int, keep: int, lead=(), exponents: bool = False, spectra: int = 0, size: int = 4
-) -> dict:
-    """The arrays of a chunk of `members` and their shapes; `size`: the model's state size."""
-    lead = tuple(lead) + (members,)
-    shapes = dict(
-        poincare=lead + (keep, 4),
-        final_state=lead + (size,),
-        success=lead,
-        result=lead,
-        num_steps=lead,
-        num_rejected=lead,
-        max_radius=lead,
-    )
-    if exponents:
-        shapes.update({k: lead for k in EXPONENT_ARRAYS})
-    if spectra:
-        shapes["spectrum"] = lead + (keep * spectra,)
-    return shapes
-
-
-def member_arrays(spectra: int) -> tuple[str, ...]:
-    return MEMBER_ARRAYS + (("spectrum",) if spectra else ())
-
-
-def read_chunk(store, writer, index, shapes):
-    return None if store is None else store.read(index, shapes)
-
-
-def write_chunk(store, index: int, arrays: dict) -> bool:
-    """Write chunk `index`; on failure warn (the sweep goes on, unstored) and return False."""
-    try:
-        store.write(index, arrays)
-    except OSError as error:
-        warnings.warn(
-            f"rotorjax.sweep: writing chunk {index} to the store {store.path} failed ({error}); "
-            "the sweep goes on without storing and returns its results; the chunks already "
-            "written stay stored, and rerunning the same sweep resumes from them.",
-            RuntimeWarning,
-            stacklevel=4,
-        )
-        return False
-    return True
-
-
-def use_cpu_cores(count: int | None = None) -> int:
-    """Give JAX one CPU device per core, so that a sweep on a CPU runs on every core.
-
-    Sets JAX's `jax_num_cpu_devices` option to `count` (on a jax too old to have it, the
-    environment variable `XLA_FLAGS=--xla_force_host_platform_device_count=count`). It
-    must run before JAX's first computation (importing rotorjax is fine, computing is
-    not); setting the variable in the shell does the same.
-
-    **Arguments:**
-
-    - `count`: devices wanted; default `os.cpu_count()`.
-
-    **Returns:** the number of CPU devices JAX will have.
-
-    **Raises:** `RuntimeError` when JAX has already started with a different count.
-    """
-    if count is None:
-        count = os.cpu_count() or 1
-    else:
-        count = check_int("use_cpu_cores", "count", count)
-    if hasattr(jax.config, "jax_num_cpu_devices"):
-        try:
-            jax.config.update("jax_num_cpu_devices", count)
-        except RuntimeError:  # JAX's backends are already initialised
-            have = len(jax.devices("cpu"))
-            if have != count:
-                raise RuntimeError(
-                    f"rotorjax.use_cpu_cores: JAX already runs with {have} CPU device(s); "
-                    "call this before the first JAX computation"
-                ) from None
-            return have
-        return count
-    # Older jax: the XLA flag, read when the CPU backend starts.
-    flags = os.environ.get("XLA_FLAGS", "")
-    match = re.search(r"--xla_force_host_platform_device_count=(\d+)", flags)
-    if match:
-        flags = flags.replace(match.group(0), "")
-    os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={count}".strip()
-    return count
-
-
 def refuse_traced(caller: str, params, values) -> None:
     """A clear `TypeError` when `params` or `values` are traced (`jax.grad`, `jax.jvp`,
     `jax.jit` of a sweep): a sweep runs its chunks from the host (stores, devices,
@@ -573,36 +370,6 @@ def shared_leaves(members):
 
 def tree_take(tree, index):
     return jax.tree.map(lambda a: a[index], tree)
-
-
-def shard(tree, mesh: Mesh | None, spec: P):
-    """Place numpy inputs on the mesh (works with several processes, each supplying its
-    addressable shards)."""
-    if mesh is None:
-        return tree
-    sharding = NamedSharding(mesh, spec)
-
-    def place(a):
-        a = np.asarray(a)
-        return jax.make_array_from_callback(a.shape, sharding, lambda index: a[index])
-
-    return jax.tree.map(place, tree)
-
-
-def to_numpy(a) -> np.ndarray:
-    if getattr(a, "is_fully_addressable", True):
-        return np.asarray(a)
-    from jax.experimental import multihost_utils
-
-    return np.asarray(multihost_utils.process_allgather(a, tiled=True))
-
-
-def progress_bar(total: int, enabled: bool, name: str):
-    from tqdm.auto import tqdm
-
-    return tqdm(
-        total=total, unit="member", desc=f"sweep {name}", disable=not enabled, smoothing=0.1
-    )
 
 
 def follow_carry(arrays: dict, start: np.ndarray) -> np.ndarray:

@@ -45,7 +45,10 @@ import warnings
 import zipfile
 from pathlib import Path
 
+import jax
 import numpy as np
+
+from ._members import Members
 
 _FORMAT = "rotorjax-sweep"
 _VERSION = 1
@@ -229,3 +232,38 @@ class SweepStore:
             )
             return None
         return arrays
+
+
+def open_store(store, definition: dict, members: int, static: Members, chunk_size: int):
+    """The sweep's store (None: none) and whether this process writes it. Every process
+    reads the store, so that all agree on which chunks to compute (each chunk is a
+    computation all of them join); process 0 alone writes. `members`: all members (in
+    follow mode both branches')."""
+    writer = store is not None and jax.process_index() == 0
+    if writer:
+        per_branch = members // (2 if definition["mode"] == "follow" else 1)
+        chunks = -(-per_branch // chunk_size)
+        check_writable(store, estimate_bytes(members, static.keep, chunks))
+    if store is not None:
+        store = SweepStore(store, definition, create=writer)
+    return store, writer
+
+
+def read_chunk(store, writer, index, shapes):
+    return None if store is None else store.read(index, shapes)
+
+
+def write_chunk(store, index: int, arrays: dict) -> bool:
+    """Write chunk `index`; on failure warn (the sweep goes on, unstored) and return False."""
+    try:
+        store.write(index, arrays)
+    except OSError as error:
+        warnings.warn(
+            f"rotorjax.sweep: writing chunk {index} to the store {store.path} failed ({error}); "
+            "the sweep goes on without storing and returns its results; the chunks already "
+            "written stay stored, and rerunning the same sweep resumes from them.",
+            RuntimeWarning,
+            stacklevel=4,
+        )
+        return False
+    return True

@@ -61,32 +61,25 @@ from .._model._misc import check_int, check_tolerances
 from .._model._params import RotorParams
 from .._model._rigid import as_model
 from .._results import recode
+from ._definition import chunk_shapes, member_arrays, sweep_definition
+from ._devices import shard, to_numpy
 from ._members import (
     BALANCE_REVOLUTIONS,
     Members,
     checked_counts,
-    chunk_shapes,
     controls,
     follow_carry,
-    member_arrays,
     members_max_steps,
-    open_store,
-    progress_bar,
-    read_chunk,
     refuse_traced,
-    shard,
     shared_leaves,
-    sweep_definition,
     sweep_members,
-    to_numpy,
     tree_take,
     use_balance,
     without_start,
-    write_chunk,
 )
-from ._members import use_cpu_cores as use_cpu_cores
+from ._progress import progress_bar
 from ._result import Sweep as Sweep
-from ._store import SweepStore
+from ._store import SweepStore, open_store, read_chunk, write_chunk
 
 _DEFAULT_CHUNK = 256
 _LANES = 8
