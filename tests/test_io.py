@@ -665,8 +665,7 @@ def test_loaded_periodic_orbit_redraws_with_its_own_law(law_orbit, tmp_path):
     simulated with that law and differs from the paper's law's from the same state."""
     import matplotlib.pyplot as plt
 
-    from rotorjax.plot._figures import orbit_figure
-    from rotorjax.plot import redraw
+    from rotorjax.plot import orbit_figure, redraw
 
     loaded = rj.load(rj.save(law_orbit, tmp_path / "orbit.nc"))
 

@@ -1,14 +1,17 @@
-r"""Figures of a linear FE rotor without contact: the Campbell diagram and its mode shapes.
+r"""Figures of a model alone, before any solve: the gravity and imbalance terms of Eq. (13)
+against speed (Fig. 14), and a rotor's Campbell diagram and mode shapes without contact.
 
-Re-exported by `rotorjax.plot`. Both take an `FERotor` and compute what they draw with its
-`natural_frequencies`, `critical_speeds` and `mode_shapes` (`rotorjax._model._fe._modal`), in
-rad/s.
+`campbell` and `mode_shape_figure` take a model with modes (an `FERotor`) and compute what
+they draw with its `natural_frequencies`, `critical_speeds` and `mode_shapes`
+(`rotorjax._model._fe._modal`), in rad/s.
 """
 
 import matplotlib.pyplot as plt
 import numpy as np
 
 from .._model._fe._rotor import FERotor
+from .._model._gravity import gravity_forcing, gravity_threshold
+from .._model._params import RotorParams
 from .._model._rigid import as_model
 
 
@@ -122,4 +125,53 @@ def mode_shape_figure(rotor: FERotor, speed, *, modes: int | None = 4):
     axes[-1, 0].set_xlabel("node")
     axes[-1, 0].set_xticks(nodes)
     fig.suptitle(f"mode shapes at Ω = {float(speed):.4g} rad/s")
+    return fig
+
+
+def gravity_figure(
+    params: RotorParams,
+    speed_ratios=None,
+    *,
+    ratio: float = 0.1,
+):
+    r"""Fig. 14: the gravity and imbalance terms of Eq. (13) against shaft speed.
+
+    Plots the imbalance amplitude $\epsilon$ and the gravity term $g/n^2$ (m) on a log scale
+    against $n/\bar\omega_n$, with the threshold above which gravity is below `ratio`
+    times imbalance (`gravity_threshold`).
+
+    **Arguments:**
+
+    - `params`: the `RotorParams` (uses `e`, `g` and $\bar\omega_n$).
+    - `speed_ratios`: the speed ratios plotted; default 200 points from 0.5 to 6 or past
+      the threshold.
+    - `ratio`: the gravity-to-imbalance ratio that sets the threshold (0.1: the paper's
+      "an order of magnitude").
+
+    **Returns:** the matplotlib `Figure`.
+    """
+    threshold = float(gravity_threshold(params, ratio))
+    if speed_ratios is None:
+        speed_ratios = np.linspace(0.5, max(6.0, 1.5 * threshold), 200)
+    speed_ratios = np.asarray(speed_ratios, dtype=np.float64)
+    if speed_ratios.ndim != 1 or speed_ratios.size < 2 or np.any(~(speed_ratios > 0)):
+        raise ValueError("gravity_figure: speed_ratios must be a 1-D array of values > 0")
+    gravity = np.asarray(gravity_forcing(params, speed_ratios))
+    imbalance = np.full_like(speed_ratios, float(params.e))
+
+    fig, ax = plt.subplots(figsize=(6, 4), layout="constrained")
+    ax.semilogy(speed_ratios, imbalance, label="imbalance, ε")
+    ax.semilogy(speed_ratios, gravity, label="gravity, g / n²")
+    ax.semilogy(speed_ratios, ratio * imbalance, ls=":", color="C0", lw=0.8, label=f"{ratio:g} ε")
+    ax.axvline(
+        threshold,
+        ls="--",
+        color="k",
+        lw=0.8,
+        label=rf"threshold $n/\bar\omega_n$ = {threshold:.3g}",
+    )
+    ax.set_xlabel(r"shaft speed ratio $n/\bar\omega_n$ (–)")
+    ax.set_ylabel("forcing amplitude in Eq. (13) (m)")
+    ax.set_title(f"Influence of gravity, ε = {float(params.e):.3g} m")
+    ax.legend(fontsize="small")
     return fig
