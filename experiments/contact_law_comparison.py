@@ -53,7 +53,7 @@ def typical_penetration(params, speed_ratio, revolutions, x0=None) -> float:
 
 def matched(params, penetration):
     """The Hertzian law and the parameters with kc matched at `penetration` (m)."""
-    law, kc = rj._model._contact.matched_hertz(params.kc, penetration)
+    law, kc = rj.matched_hertz(params.kc, penetration)
     return law, dataclasses.replace(params, kc=kc)
 
 

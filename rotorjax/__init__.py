@@ -56,6 +56,7 @@ from ._model._contact import HardContact as HardContact
 from ._model._contact import HertzContact as HertzContact
 from ._model._contact import SlipFriction as SlipFriction
 from ._model._contact import SmoothContact as SmoothContact
+from ._model._contact import matched_hertz as matched_hertz
 from ._model._controls import CONTROLS as CONTROLS
 from ._model._elements._rub import Rub as Rub
 from ._model._elements._rub import Stator as Stator

@@ -239,3 +239,35 @@ def test_switching_declarations():
     law = rj.HertzContact()
     slope = jax.jacfwd(lambda u: jnp.stack(law.force(u, 0.0, KC_HERTZ, MU, DELTA)))
     assert np.all(np.abs(np.asarray(slope(jnp.asarray(DELTA * (1 + 1e-12))))) < 1e-3 * KC)
+
+
+def test_matched_hertz_has_the_linear_laws_force_at_the_penetration():
+    """At g0 the two laws' forces (each from its own `force`) agree; at 2 g0 their ratio
+    is the power law's 2^(e - 1)."""
+    params = presets.symmetric(1, c=4820.0)
+    kc, delta = float(params.kc), float(params.delta)
+    g0 = 0.1 * delta
+    r = delta + np.array([g0, 2 * g0])
+    for exponent in (1.0, 1.5, 2.2):
+        law, kc_hertz = rj.matched_hertz(kc, g0, exponent)
+        assert isinstance(law, rj.HertzContact) and law.exponent == exponent
+        linear, _ = rj.HardContact().force(r, 0 * r, kc, 0.0, delta)
+        hertz, _ = law.force(r, 0 * r, kc_hertz, 0.0, delta)
+        np.testing.assert_allclose(hertz[0], linear[0], rtol=1e-12)
+        np.testing.assert_allclose(hertz[1] / linear[1], 2.0 ** (exponent - 1.0), rtol=1e-12)
+    law, _ = rj.matched_hertz(kc, g0, alpha=0.3, friction=rj.SlipFriction(0.01))
+    assert law.alpha == 0.3 and law.friction == rj.SlipFriction(0.01)
+
+
+@pytest.mark.parametrize(
+    "args, match",
+    [
+        ((1e6, 0.0), "penetration must be finite and > 0, got 0.0"),
+        ((1e6, -1e-6), "penetration must be finite and > 0"),
+        ((float("nan"), 1e-6), "kc must be finite and > 0, got nan"),
+        ((1e6, 1e-6, 0.5), "HertzContact: exponent must be >= 1, got 0.5"),
+    ],
+)
+def test_matched_hertz_refuses_what_has_no_match(args, match):
+    with pytest.raises(ValueError, match=match):
+        rj.matched_hertz(*args)

@@ -1,5 +1,6 @@
 """Every notebook executes, at the small sizes ROTORJAX_FAST=1 selects."""
 
+import re
 from pathlib import Path
 
 import nbformat
@@ -20,6 +21,21 @@ def test_notebooks_are_stored_without_outputs():
         for cell in nb.cells:
             if cell.cell_type == "code":
                 assert not cell.outputs and cell.execution_count is None, path.name
+
+
+def test_notebooks_use_only_the_public_api():
+    """A notebook is what a user copies: its code reaches rotorjax through public names
+    only (`rj.x`, `rj.plot.x`, `rj.presets.x`), never a private module or name."""
+    private = re.compile(r"\b(?:rj|rotorjax)(?:\.\w+)*\._\w")
+    found = [
+        f"{path.name}: {line.strip()}"
+        for path in NOTEBOOKS
+        for cell in nbformat.read(path, as_version=4).cells
+        if cell.cell_type == "code"
+        for line in cell.source.splitlines()
+        if private.search(line)
+    ]
+    assert found == []
 
 
 def test_executed_copies_are_current():

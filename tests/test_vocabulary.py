@@ -256,6 +256,9 @@ VOCABULARY = {
     "friction": Arg("the friction law of a contact law", "AbstractFriction", rj.Coulomb()),
     "alpha": Arg("the Hunt-Crossley contact damping (s/m; None: undamped)", "float", None),
     "exponent": Arg("the Hertzian law's force exponent", "float", 1.5),
+    "penetration": Arg(
+        "the penetration r - delta (m) at which two contact laws' forces are matched", "float"
+    ),
     "width": Arg(
         "the smoothing width of `SmoothContact`, relative to delta",
         "float",

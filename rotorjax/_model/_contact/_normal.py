@@ -32,6 +32,8 @@ names `alpha`, `exponent` and the friction's `radius` of the law given to `ident
 (`alpha` must then be given, as its starting value).
 """
 
+import math
+
 import jax.numpy as jnp
 
 from ..._custom_types import Scalar
@@ -111,10 +113,38 @@ class HertzContact(AbstractHardLaw):
         return jnp.where(inside, jnp.where(inside, p, 1.0) ** self.exponent, 0.0)
 
 
-def matched_hertz(kc_linear: Scalar, penetration: Scalar, exponent: float = 1.5, **kwargs):
-    r"""The `HertzContact` and its $k_c$ matched to a linear law: the same force
-    $k_c^{lin} g_0 = k_c g_0^{e}$ at the penetration $g_0$ (m).
+def matched_hertz(
+    kc: float | Scalar,
+    penetration: float | Scalar,
+    exponent: float = 1.5,
+    *,
+    alpha: float | None = None,
+    friction: AbstractFriction = Coulomb(),
+):
+    r"""A `HertzContact` and its contact stiffness matched to the paper's linear law
+    (`HardContact`): the same normal force at the penetration $g_0$,
 
-    **Returns:** `(law, kc)` with kc in N/m^exponent.
+    $$k_c^{H} g_0^{e} = k_c\, g_0 \quad\Longrightarrow\quad k_c^{H} = k_c\, g_0^{1 - e}.$$
+
+    **Arguments:**
+
+    - `kc`: the linear law's contact stiffness $k_c$ (N/m), finite and > 0.
+    - `penetration`: $g_0 = r - \delta$ (m) where the two forces agree, finite and > 0.
+    - `exponent`: the Hertzian law's $e \ge 1$.
+    - `alpha`, `friction`: the Hertzian law's damping and friction law (`HertzContact`).
+
+    **Returns:** `(law, kc_hertz)`: the `HertzContact` and $k_c^{H}$ in N/m$^{e}$, to pass
+    as `kc` with that law.
+
+    **Raises:** `ValueError` naming `kc` or `penetration` when either is not finite and > 0
+    (traced values pass unchecked), and `HertzContact`'s for `exponent` or `alpha`.
     """
-    return HertzContact(exponent=exponent, **kwargs), kc_linear * penetration ** (1.0 - exponent)
+    for name, value in (("kc", kc), ("penetration", penetration)):
+        try:
+            v = float(value)
+        except Exception:  # traced: unchecked
+            continue
+        if not (math.isfinite(v) and v > 0):
+            raise ValueError(f"matched_hertz: {name} must be finite and > 0, got {value}")
+    law = HertzContact(exponent=exponent, alpha=alpha, friction=friction)
+    return law, kc * penetration ** (1.0 - exponent)
