@@ -33,6 +33,9 @@ refusal raises `OSError` naming the folder. Files get the process's default perm
 (0666 less the umask). A write that still fails later (disk filled meanwhile) is not fatal:
 `sweep` warns, keeps the computed results and every chunk already written, and a rerun
 resumes from there.
+
+`open_store`, `read_chunk` and `write_chunk` are how `rotorjax.sweep` uses a store: which
+process writes it, a chunk read back or None, a failed write warned about.
 """
 
 import hashlib
