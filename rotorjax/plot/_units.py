@@ -9,8 +9,6 @@ import numpy as np
 
 FREQUENCY_UNITS = ("order", "Hz", "cpm")
 SPEED_UNITS = ("ratio", "rad/s", "rpm")
-
-
 MICRONS = 1e6
 _DELTA = r"\delta"
 LABELS = {
