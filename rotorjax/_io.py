@@ -24,6 +24,12 @@ by what it holds:
 - `RotorParams`: one attribute per field (`params.kc = 1e7`, units in
   `parameter_units`); for a batch of members the fields that differ between members are
   variables along `member`, the rest attributes;
+- any other model (`AbstractModel`): `<field>.type`, its class name, and its file layout
+  (`AbstractModel.file_entries`): each static entry a JSON attribute `<field>.<entry>`,
+  each array entry a variable `<field>.<entry>` (`params.fields`, `params.k_1`,
+  `params.rubs.0.delta` for the default layout; `params.M`, `params.rub_node` for an
+  `FERotor`'s); `load` finds the class among the defined model classes and rebuilds the
+  model with its `from_file_entries`;
 - a contact law, and the equinox modules nested in it (a smoothed law's hard `law`, a
   friction law): a block of attributes per module, its class name, how each field is
   stored and the fields, a nested module as a block of its own
@@ -37,10 +43,11 @@ by what it holds:
 
 The attribute `rotorjax.fields` lists every field with how it was stored; `load` reads
 exactly those back and constructs the result with them. Loading never unpickles and never
-runs code from the file: types are looked up by name among the registered result types
-and the already imported subclasses of `AbstractContact`, `AbstractFriction` and
-`AbstractRegularisation` (nothing is imported by name), values are numbers, strings and
-JSON.
+runs code from the file: types are looked up by name among the registered result types,
+the already imported subclasses of `AbstractModel` and of the classes a model may hold
+(force elements, `Stator`, `AbstractContact`, `AbstractFriction`, `AbstractRegularisation`;
+nothing is imported by name: a model class must be defined before `load`), values are
+numbers, strings and JSON.
 
 **Why netCDF4-python (engine "netcdf4") and not h5netcdf.** xarray writes netCDF-4
 through either; the files are the same format (HDF5 underneath) and each reads the
@@ -66,7 +73,6 @@ import dataclasses
 import json
 from pathlib import Path
 
-import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
@@ -81,9 +87,8 @@ from ._model._dataset import (
     module_types,
 )
 from ._model._dataset import to_xarray as to_xarray
-from ._model._fe._rotor import FERotor
-from ._model._elements._rub import Rub, Stator
-from ._model._fe._stator import STATOR_FIELDS
+from ._model._entries import EntryError
+from ._model._interface import model_type
 from ._model._params import ParameterError, RotorParams
 from ._model._rigid import as_model
 
@@ -176,9 +181,9 @@ def load(path):
 
     **Raises:** `FileNotFoundError` for a missing file; `ValueError` for a file that is not
     a rotorjax result file, and its subclass `FileError` for one with a missing or invalid
-    entry, or entries that contradict each other (an `FERotor`'s basis that its M, K and
-    modes do not give, states wider than its state): the message names the file and the
-    entry.
+    entry, a model class that is not defined, or entries that contradict each other (a
+    reduced rotor's basis that its M, K and modes do not give, states wider than its
+    state): the message names the file and the entry.
     """
     path = Path(path)
     if not path.is_file():
@@ -397,192 +402,35 @@ def _decode_params(name: str, ds, path) -> RotorParams:
         raise _Entry(path, f"{name}.{error.name}", where).fail(f"is invalid ({error})") from None
 
 
-_OPTIONAL_MODEL_FIELDS = ("basis", *STATOR_FIELDS)
-"""An `FERotor`'s array entries a file may lack: those that are None (a full-order model's
-basis, a rigid stator's fields), which `save` does not write."""
-_MODEL_STATIC = ("imbalance_nodes", "probe_node", "modes", "probe_nodes")
-_MODEL_ARRAYS = ("M", "K", "C", "G", "imbalance_mass", "imbalance_phase", "g", "basis")
-_ONE_RUB_ARRAYS = ("delta", "kc", "mu", "stator_offset", *STATOR_FIELDS)
-_RUB_ARRAYS = ("delta", "kc", "mu", "stator_offset")
-_RUB_STATOR = ("stator_mass", "stator_kx", "stator_ky", "stator_cx", "stator_cy")
-
-
-def _model_layout(name: str, ds, path):
-    """The static and array entries that a file's `FERotor` holds (`FERotor.file_entries`):
-    the one-rub layout (`<name>.rub_node`, `<name>.kc`, ...) or, with `<name>.elements`,
-    each element's entries `<name>.<element>.<field>`. Returns (static names, array names,
-    the optional array names, the elements' descriptions or None)."""
-    if f"{name}.elements" not in ds.attrs:
-        return (
-            ("rub_node", *_MODEL_STATIC),
-            _MODEL_ARRAYS + _ONE_RUB_ARRAYS,
-            _OPTIONAL_MODEL_FIELDS,
-            None,
-        )
-    key = f"{name}.elements"
-    with _Entry(path, key):
-        elements = _unjson(_text(ds.attrs, path, key), tuples=False)
-    fields = ("type", "name", "node", "stator", "contact")
-    if (
-        not isinstance(elements, list)
-        or not elements
-        or not all(isinstance(e, dict) and set(e) == set(fields) for e in elements)
-    ):
-        raise _Entry(path, key).fail(
-            f"must be a non-empty list of {{{', '.join(fields)}}}, got {elements!r}"
-        )
-    arrays = list(_MODEL_ARRAYS)
-    for e in elements:
-        if e["type"] != "Rub" or not isinstance(e["name"], str):
-            raise _Entry(path, key).fail(f"names an element {e!r}; a file holds Rub elements")
-        extra = _RUB_STATOR if e["stator"] else ()
-        arrays += [f"{e['name']}.{field}" for field in _RUB_ARRAYS + extra]
-    return (*_MODEL_STATIC, "elements"), tuple(arrays), ("basis",), elements
-
-
-def _decode_model(name: str, ds, path) -> FERotor:
-    """An `FERotor` written by `_dataset._encode_model`, rebuilt by its constructor (which
-    checks it; vmapped over the members of a sweep's batch), every entry checked against the
-    others: the node lists against the unbalance masses, each leaf's shape against its
-    member's, the member axes against the result's, a basis against M, K and `modes`."""
-    kind = _text(ds.attrs, path, f"{name}.type")
-    if kind != "FERotor":
-        raise _Entry(path, f"{name}.type").fail(f"names {kind!r}; a file holds an FERotor")
-    static_names, array_names, optional, elements = _model_layout(name, ds, path)
-    static, leaves = {}, {}
-    for field in static_names:
-        key = f"{name}.{field}"
-        with _Entry(path, key):
-            static[field] = _unjson(_text(ds.attrs, path, key))
-    for field in array_names:
-        key = f"{name}.{field}"
-        if field not in optional or key in ds.variables:
-            leaves[field] = jnp.asarray(_variable(ds, path, key), dtype=jnp.float64)
-    _check_model_entries(name, ds, path, static, leaves)
-    nodes = tuple(static["imbalance_nodes"] or ())
-    lead = leaves["M"].ndim - 2  # a sweep's member axes
-    laws = {
-        e["name"]: _decode_contact(f"{name}.{e['name']}.contact", ds.attrs, path)
-        for e in elements or ()
-        if e["contact"]
-    }
-
-    def build(a):
-        imbalance = {
-            node: (a["imbalance_mass"][k], a["imbalance_phase"][k]) for k, node in enumerate(nodes)
-        }
-        matrices = {k: a[k] for k in ("M", "K", "C", "G")}
-        options = dict(
-            probe_node=static["probe_node"],
-            modes=static.get("modes"),
-            probe_nodes=tuple(static.get("probe_nodes") or ()),
-        )
-        if elements is None:
-            scalars = {k: a[k] for k in ("delta", "kc", "mu", "stator_offset")}
-            # A rigid stator's fields are None, not in the file: the constructor's defaults.
-            scalars.update({k: a[k] for k in STATOR_FIELDS if k in a})
-            model = FERotor(
-                **matrices,
-                **scalars,
-                g=a["g"],
-                imbalance=imbalance,
-                rub_node=static["rub_node"],
-                **options,
-            )
-        else:
-            model = FERotor(
-                **matrices,
-                elements=tuple(_decode_rub(e, a, laws) for e in elements),
-                g=a["g"],
-                imbalance=imbalance,
-                **options,
-            )
-        # A reduced model's basis: computed by the constructor from M and K, the stored one
-        # put in place (bit for bit) once it is checked to be that basis.
-        return model.with_basis(a["basis"]) if "basis" in a else model
-
-    shape = leaves["M"].shape[:lead]
-    try:
-        # Each member checked by the constructor; a batch takes the stored leaves as they are.
-        models = [build({k: v[index] for k, v in leaves.items()}) for index in np.ndindex(shape)]
-    except ParameterError as error:
-        raise _Entry(path, f"{name}.{error.name}", "variable").fail(
-            f"is invalid ({error})"
-        ) from None
-    _check_model_shapes(name, path, models[0], static, leaves, shape)
-    names = list(leaves)
-    if not lead:
-        return models[0]
-    return eqx.tree_at(
-        lambda m: [m.file_entries()[1][k] for k in names], models[0], list(leaves.values())
-    )
-
-
-def _decode_rub(element: dict, a: dict, laws: dict) -> Rub:
-    """A file's `Rub` from its description in `<name>.elements` and its entries in `a`."""
-    prefix = element["name"]
-    stator = None
-    if element["stator"]:
-        stator = Stator(*(a[f"{prefix}.{field}"] for field in _RUB_STATOR))
-    return Rub(
-        element["node"],
-        a[f"{prefix}.delta"],
-        a[f"{prefix}.kc"],
-        a[f"{prefix}.mu"],
-        contact=laws.get(prefix),
-        stator=stator,
-        stator_offset=a[f"{prefix}.stator_offset"],
-        name=prefix,
-    )
-
-
-def _check_model_entries(name: str, ds, path, static: dict, leaves: dict) -> None:
-    """What the constructor cannot see in a file's model: a basis stored for a full-order
-    model or missing from a reduced one, node lists that do not match the unbalance masses,
-    member axes that are not the result's."""
-    modes, key = static.get("modes"), f"{name}.modes"
-    if modes is None and "basis" in leaves:
-        raise _Entry(path, key).fail(f"is null (full order), but the file holds {name}.basis")
-    if modes is not None and "basis" not in leaves:
-        raise _Entry(path, key).fail(f"is {modes!r} (reduced), but the file holds no {name}.basis")
-    nodes = static.get("imbalance_nodes")
-    key = f"{name}.imbalance_nodes"
-    if not isinstance(nodes, tuple | type(None)):
-        raise _Entry(path, key).fail(f"must be a list of nodes, got {nodes!r}")
-    for field in ("imbalance_mass", "imbalance_phase"):
-        count = leaves[field].shape[-1] if leaves[field].ndim else None
-        if count != len(nodes or ()):
-            raise _Entry(path, key).fail(
-                f"lists {len(nodes or ())} node(s), but the variable {name}.{field} holds "
-                f"{count} unbalance(s) per member"
-            )
-    lead = leaves["M"].shape[:-2]
+def _decode_model(name: str, ds, path):
+    """The model written by `_dataset._encode_model`: its class (`<name>.type`) found among
+    the defined model classes (nothing is imported by name), rebuilt from its entries
+    (`<name>.<entry>`: the JSON attributes, the variables) by the class's
+    `from_file_entries`, which checks them; a refusal names the file and the entry."""
+    type_key = f"{name}.type"
+    prefix = f"{name}."
+    with _Entry(path, type_key):
+        cls = model_type(_text(ds.attrs, path, type_key), type_key)
+    static = {}
+    for key, text in ds.attrs.items():
+        if key.startswith(prefix) and key != type_key:
+            with _Entry(path, key):
+                static[key[len(prefix) :]] = _unjson(_text(ds.attrs, path, key))
+    arrays = {}
+    for key in ds.variables:
+        if key.startswith(prefix):
+            with _Entry(path, key, "variable"):
+                arrays[key[len(prefix) :]] = ds[key].values
     members = tuple(ds["success"].shape) if "success" in ds.variables else None
-    if lead and members is not None and lead != members:
-        raise _Entry(path, f"{name}.M", "variable").fail(
-            f"has member axes {list(lead)}, but the result's members are {list(members)}"
-        )
-
-
-def _check_model_shapes(name: str, path, model: FERotor, static: dict, leaves: dict, lead):
-    """Each stored leaf of the shape of the rebuilt member's (after the member axes `lead`),
-    and the static fields as the constructor reads them (sorted nodes, no duplicates)."""
-    static_entries, arrays = model.file_entries()
-    for field, value in leaves.items():
-        want = tuple(lead) + tuple(np.shape(arrays[field]))
-        if tuple(value.shape) != want:
-            raise _Entry(path, f"{name}.{field}", "variable").fail(
-                f"has shape {list(value.shape)}, but the model's other entries give "
-                f"{list(want)} (member axes {list(lead)})"
-            )
-    for field, value in static.items():
-        if field == "elements":  # what the model was built from
-            continue
-        rebuilt = static_entries[field]
-        if (tuple(value) if isinstance(value, tuple | list) else value) != rebuilt:
-            raise _Entry(path, f"{name}.{field}").fail(
-                f"is {value!r}, which the model reads as {rebuilt!r} (unsorted or repeated?)"
-            )
+    try:
+        return cls.from_file_entries(static, arrays, members)
+    except (EntryError, ParameterError) as error:
+        entry = error.entry if isinstance(error, EntryError) else error.name
+        kind = error.kind if isinstance(error, EntryError) else None
+        if kind is None:
+            kind = "attribute" if entry in static else "variable" if entry in arrays else "entry"
+        problem = error.problem if isinstance(error, EntryError) else f"is invalid ({error})"
+        raise _Entry(path, f"{name}.{entry}", kind).fail(problem) from None
 
 
 def _check_states(path, layout, values: dict) -> None:

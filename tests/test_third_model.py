@@ -447,13 +447,6 @@ def test_identify_recovers_the_rub_it_simulated(rubbing):
 # save / load
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AttributeError,
-    reason="save asks the model for FERotor.file_entries, which AbstractModel does not "
-    "declare (rotorjax/_model/_dataset.py _encode_model), and load decodes an FERotor only "
-    "(rotorjax/_io.py _decode_model)",
-)
 def test_a_saved_response_loads_back_exactly(linear_response, tmp_path):
     """`save` then `load`: the same model (type and every leaf) and the same arrays, bit
     for bit."""

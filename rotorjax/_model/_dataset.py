@@ -17,6 +17,7 @@ import numpy as np
 from .._layout import PARAM_NAMES, PARAM_UNITS, STATE, Layout, dims_for, layout_of
 from ._contact import AbstractContact, AbstractFriction
 from ._contact._regularise import AbstractRegularisation
+from ._entries import check_file_type
 from ._interface import AbstractModel
 from ._misc import VERSION
 from ._params import RotorParams
@@ -91,8 +92,7 @@ def encode(result) -> tuple[dict, dict, dict, dict]:
         kind = _kind(value)
         kinds[name] = kind
         if isinstance(value, AbstractModel):
-            # A model other than the paper's rotor (an FERotor): a result's `params`, or a
-            # fit's `start`.
+            # A model other than the paper's rotor: a result's `params`, or a fit's `start`.
             kind = kinds[name] = "model"
             _encode_model(name, value, variables, attrs)
             continue
@@ -105,7 +105,7 @@ def encode(result) -> tuple[dict, dict, dict, dict]:
         elif kind == "array":
             a = np.asarray(value)
             dims = dims_for(name, a.ndim, layout, members)
-            # A model's whole state (an FERotor's final_state) is no (ux, ux', uy, uy').
+            # A model's whole state (`Layout.states`) is no (ux, ux', uy, uy').
             dims = tuple(
                 "state" if d == "component" and n != len(STATE) else d
                 for d, n in zip(dims, a.shape, strict=True)
@@ -225,22 +225,22 @@ def _encode_params(
 
 
 def _encode_model(name, model, variables, attrs) -> None:
-    """A model (an `FERotor`, maybe batched over members): `<name>.type`, each static entry
-    (`file_entries`) as a JSON attribute `<name>.<entry>`, each array entry as the variable
-    `<name>.<entry>` with dimensions of its own (`<name>_<entry>_<i>`), bit for bit; an
-    element's own contact law as the attributes `<name>.<element>.contact.*`."""
+    """A model (maybe batched over members) by its file layout (`file_entries`):
+    `<name>.type`, its class name; each static entry as the JSON attribute
+    `<name>.<entry>`; each array entry as the variable `<name>.<entry>` with dimensions of
+    its own (`<name>_<entry>_<i>`), bit for bit."""
+    check_file_type(type(model), name)
     attrs[f"{name}.type"] = type(model).__name__
     static, arrays = model.file_entries()
-    for key, value in {**arrays, **static}.items():
+    for key, value in static.items():
+        attrs[f"{name}.{key}"] = json_text(value)
+    for key, value in arrays.items():
         if key in static:
-            attrs[f"{name}.{key}"] = json_text(value)
-        elif value is not None:  # None: an array the model does not have (a basis)
-            a = np.asarray(value, dtype=np.float64)
+            raise TypeError(f"rotorjax.save: {name}.{key} is both a static and an array entry")
+        if value is not None:  # None: an array the model does not have (a basis)
+            a = np.asarray(value)
             dims = tuple(f"{name}_{key}_{i}" for i in range(a.ndim))
             variables[f"{name}.{key}"] = (dims, a, {})
-    for k, element in enumerate(static.get("elements", ())):
-        if element["contact"]:  # an element's own law, as a result's law is written
-            encode_law(f"{name}.{element['name']}.contact", model.elements[k].contact, attrs)
 
 
 def dataset(variables, coords, attrs):

@@ -25,7 +25,22 @@ import numpy as np
 from .._custom_types import Scalar, State
 from .._results import RESULTS, message
 from ._contact import AbstractContact, HardContact
+from ._entries import (
+    batch_axes,
+    check_parameters,
+    file_root,
+    file_type,
+    module_entries,
+    module_from_entries,
+)
 from ._params import ParameterError, concrete_value
+
+
+def model_type(name, key: str) -> type:
+    """The model class (a subclass of `AbstractModel`, defined and imported) that a file's
+    entry `key` names `name`; an `EntryError` naming `key` otherwise."""
+    return file_type(name, key, AbstractModel)
+
 
 DEFAULT_MAX_STEPS = 4000
 """The integrator's default step budget per revolution (a leg of k revolutions gets k
@@ -87,6 +102,7 @@ class Parameter:
         return v
 
 
+@file_root
 class AbstractModel(eqx.Module):
     """What `rotorjax._integrate._diffeqsolve.integrate` integrates: a rotor model in $\tau = n t$.
 
@@ -312,6 +328,40 @@ class AbstractModel(eqx.Module):
                     a = np.ascontiguousarray(np.asarray(leaf, dtype=np.float64))
                     out[key] = {"shape": list(a.shape), "sha256": hashlib.sha256(a).hexdigest()}
         return out
+
+    # The file layout: what `rotorjax.save` writes of a model and `load` rebuilds it from.
+
+    def file_entries(self) -> tuple[dict, dict]:
+        """What a file (`rotorjax.save`) holds of this model, by entry name: (static
+        entries, JSON values; array entries, arrays kept bit for bit, None where the model
+        has none). The default layout (`rotorjax._model._entries`) holds every field: arrays,
+        numbers, strings, None, equinox modules (force elements, contact laws) and tuples
+        of them, with the layout itself and the nested modules' class names as static
+        entries. **Raises:** `TypeError` naming the field for a value it does not hold."""
+        return module_entries(self)
+
+    @classmethod
+    def from_file_entries(cls, static: dict, arrays: dict, members=None) -> "AbstractModel":
+        """The model of this class rebuilt from its `file_entries` (as a file holds them).
+
+        **Arguments:**
+
+        - `static`, `arrays`: the static and array entries, by name.
+        - `members`: the member axes of the result that holds the model (a sweep's), or
+          None; a batch of models carries them ahead of every array entry.
+
+        **Returns:** the model, every leaf the stored one. The default rebuilds each module
+        by its constructor where that takes the module's fields (per member of a batch) and
+        must give them back, else field by field with its `__check_init__`, then checks
+        every named parameter (`parameters`) against its range, one value per member.
+
+        **Raises:** `EntryError` (`rotorjax._model._entries`) naming the entry that is
+        missing, of the wrong kind or refused; `load` names the file with it."""
+        lead = batch_axes(arrays, members)
+        placed = {}
+        model = module_from_entries(cls, static, arrays, lead=lead, placed=placed)
+        check_parameters(model, placed, lead)
+        return model
 
     @property
     def stator_centre(self) -> tuple:

@@ -27,10 +27,12 @@ import equinox as eqx
 import jax.numpy as jnp
 
 from ..._custom_types import Scalar
+from .._entries import file_root
 from ._friction import AbstractFriction
 from ._regularise import AbstractRegularisation, Exact
 
 
+@file_root
 class AbstractContact(eqx.Module):
     """A rotor-stator contact law: `force` and, for hard laws, where it is not smooth."""
 

@@ -28,9 +28,11 @@ import equinox as eqx
 import jax.numpy as jnp
 
 from ..._custom_types import Scalar
+from .._entries import file_root
 from ._regularise import AbstractRegularisation
 
 
+@file_root
 class AbstractFriction(eqx.Module):
     """A friction law: the direction $\\sigma$ of $F_T$ relative to the paper's."""
 

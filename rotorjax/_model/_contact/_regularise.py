@@ -27,6 +27,7 @@ import equinox as eqx
 import jax.numpy as jnp
 
 from ..._custom_types import Scalar
+from .._entries import file_root
 
 
 def ramp(x: Scalar, h: Scalar) -> Scalar:
@@ -42,6 +43,7 @@ def smooth_sign(x: Scalar, h: Scalar) -> Scalar:
     return 2.0 * s**3 * (10.0 - 15.0 * s + 6.0 * s * s) - 1.0
 
 
+@file_root
 class AbstractRegularisation(eqx.Module):
     """How a law evaluates its clips and signs: exactly (`Exact`) or blended (`Blend`)."""
 

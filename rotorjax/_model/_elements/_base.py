@@ -16,9 +16,11 @@ import jax.numpy as jnp
 
 from ..._custom_types import Scalar, State
 from .._contact import AbstractContact
+from .._entries import file_root
 from .._interface import Parameter
 
 
+@file_root
 class AbstractElement(eqx.Module):
     """A force element at one node (module docstring).
 

@@ -21,6 +21,7 @@ import numpy as np
 
 from ..._custom_types import Array, Float, Scalar, State
 from .._contact import AbstractContact
+from .._entries import file_root
 from .._interface import Parameter
 from .._params import ParameterError
 from ._base import AbstractElement
@@ -41,6 +42,7 @@ STATOR_PARAMETERS = {
 """A flexible stator's parameters, as a `Rub` names them (`Stator`'s fields)."""
 
 
+@file_root
 class Stator(eqx.Module):
     """A flexible stator: a mass on springs and dampers to the ground (module docstring).
 

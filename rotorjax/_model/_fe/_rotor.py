@@ -72,6 +72,7 @@ from .._interface import Parameter, DEFAULT_MAX_STEPS, AbstractModel
 from .._params import ParameterError, concrete_value
 from .._rigid import DIVERGENCE_CLEARANCES, DIVERGENCE_STATIC, sincos
 from .._statics import condensed_equilibrium_solve
+from ._files import rotor_file_entries, rotor_from_file_entries
 from ._stator import STATOR_FIELDS, as_real, check_scalar, check_stator
 
 Matrix = Float[Array, "dofs dofs"]
@@ -939,40 +940,20 @@ class FERotor(AbstractModel):
         name. A one-rub rotor's are the shorthand's fields (`rub_node`, `delta`, `kc`,
         `mu`, `stator_offset`, `stator_*`); a rotor with several elements has `elements`
         (each one's type, name, node, whether its stator is flexible and whether it carries
-        its own law) and each element's leaves as `"<name>.<field>"` (`"seal_1.kc"`,
-        `"seal_1.stator_offset"`)."""
-        static = dict(
-            imbalance_nodes=self.imbalance_nodes,
-            probe_node=self.probe_node,
-            modes=self.modes,
-            probe_nodes=self.probe_nodes,
-        )
-        arrays = {k: getattr(self, k) for k in ("M", "K", "C", "G")}
-        if len(self.elements) == 1 and self.elements[0].contact is None:
-            rub = self.elements[0]
-            static = dict(rub_node=rub.node, **static)
-            arrays.update(delta=rub.delta, kc=rub.kc, mu=rub.mu)
-            arrays.update(imbalance_mass=self.imbalance_mass, imbalance_phase=self.imbalance_phase)
-            arrays.update(g=self.g, basis=self.basis, stator_offset=rub.stator_offset)
-            arrays.update({k: self._one(k) for k in STATOR_FIELDS})
-            return static, arrays
-        static["elements"] = [
-            dict(
-                type=type(e).__name__,
-                name=e.name,
-                node=e.node,
-                stator=e.stator is not None,
-                contact=e.contact is not None,
-            )
-            for e in self.elements
-        ]
-        arrays.update(imbalance_mass=self.imbalance_mass, imbalance_phase=self.imbalance_phase)
-        arrays.update(g=self.g, basis=self.basis)
-        for e in self.elements:
-            for local in e.parameters:
-                arrays[f"{e.name}.{local}"] = e.parameter(local)
-            arrays[f"{e.name}.stator_offset"] = e.stator_offset
-        return static, arrays
+        its own law), each element's leaves as `"<name>.<field>"` (`"seal_1.kc"`,
+        `"seal_1.stator_offset"`) and its own law's block `"<name>.contact"`
+        (`rotorjax._model._fe._files`)."""
+        return rotor_file_entries(self)
+
+    @classmethod
+    def from_file_entries(cls, static: dict, arrays: dict, members=None) -> "FERotor":
+        """The rotor of a file's entries (`file_entries`; `AbstractModel.from_file_entries`),
+        rebuilt by the constructor member by member of a batch, every entry checked against
+        the others (node lists, shapes, member axes, a basis against M, K and `modes`).
+
+        **Returns:** the rotor, every leaf the stored one. **Raises:** `EntryError` naming
+        the entry; `ParameterError` naming the constructor's argument."""
+        return rotor_from_file_entries(cls, static, arrays, members)
 
     def describe(self) -> dict:
         """What a sweep store records of this rotor (`AbstractModel.describe`): its type and

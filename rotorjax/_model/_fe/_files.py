@@ -1,0 +1,247 @@
+"""An `FERotor`'s file layout: its entries (`FERotor.file_entries`) and the rotor rebuilt
+from them (`FERotor.from_file_entries`).
+
+Static entries: `imbalance_nodes`, `probe_node`, `modes`, `probe_nodes` and either the
+one-rub shorthand's `rub_node` or `elements` (each element's type, name, node, whether its
+stator is flexible and whether it carries its own law). Array entries: `M`, `K`, `C`, `G`,
+`imbalance_mass`, `imbalance_phase`, `g`, a reduced rotor's `basis`, and the rub's leaves:
+the shorthand's `delta`, `kc`, `mu`, `stator_offset`, `stator_*` (a flexible stator's), or
+each element's `"<name>.<field>"`. An element's own contact law is the default layout's
+block `"<name>.contact"` (`rotorjax._model._entries`).
+
+The rotor is rebuilt by its constructor, member by member of a batch (a sweep's), and every
+entry is checked against the others: the node lists against the unbalance masses, each
+leaf's shape against its member's, the member axes against the result's, a basis against
+M, K and `modes`.
+"""
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+
+from .._contact import AbstractContact
+from .._elements._rub import Rub, Stator
+from .._entries import EntryError, module_entries, nested_from_entries
+from .._params import ParameterError
+from ._stator import STATOR_FIELDS
+
+STATIC = ("imbalance_nodes", "probe_node", "modes", "probe_nodes")
+MATRICES = ("M", "K", "C", "G", "imbalance_mass", "imbalance_phase", "g", "basis")
+ONE_RUB = ("delta", "kc", "mu", "stator_offset", *STATOR_FIELDS)
+RUB = ("delta", "kc", "mu", "stator_offset")
+RUB_STATOR = ("stator_mass", "stator_kx", "stator_ky", "stator_cx", "stator_cy")
+ELEMENT = ("type", "name", "node", "stator", "contact")
+
+
+def rotor_file_entries(rotor) -> tuple[dict, dict]:
+    """`rotor`'s (static entries, array entries) (module docstring), None for an array it
+    has not."""
+    static = dict(
+        imbalance_nodes=rotor.imbalance_nodes,
+        probe_node=rotor.probe_node,
+        modes=rotor.modes,
+        probe_nodes=rotor.probe_nodes,
+    )
+    arrays = {k: getattr(rotor, k) for k in ("M", "K", "C", "G")}
+    arrays.update(imbalance_mass=rotor.imbalance_mass, imbalance_phase=rotor.imbalance_phase)
+    arrays.update(g=rotor.g, basis=rotor.basis)
+    elements = rotor.elements
+    if len(elements) == 1 and elements[0].contact is None:
+        rub = elements[0]
+        static = dict(rub_node=rub.node, **static)
+        arrays.update(delta=rub.delta, kc=rub.kc, mu=rub.mu, stator_offset=rub.stator_offset)
+        arrays.update(
+            {k: rub.parameter(k) if rub.stator is not None else None for k in STATOR_FIELDS}
+        )
+        return static, arrays
+    static["elements"] = [
+        dict(
+            type=type(e).__name__,
+            name=e.name,
+            node=e.node,
+            stator=e.stator is not None,
+            contact=e.contact is not None,
+        )
+        for e in elements
+    ]
+    for e in elements:
+        for local in e.parameters:
+            arrays[f"{e.name}.{local}"] = e.parameter(local)
+        arrays[f"{e.name}.stator_offset"] = e.stator_offset
+        if e.contact is not None:
+            law_static, law_arrays = module_entries(e.contact, f"{e.name}.contact")
+            static.update(law_static)
+            arrays.update(law_arrays)
+    return static, arrays
+
+
+def _static(static: dict, key: str):
+    if key not in static:
+        raise EntryError(key, "is missing", "attribute")
+    return static[key]
+
+
+def _layout(static: dict):
+    """(static names, array names, optional array names, the elements' descriptions or
+    None) of the file's rotor."""
+    if "elements" not in static:
+        return ("rub_node", *STATIC), MATRICES + ONE_RUB, ("basis", *STATOR_FIELDS), None
+    elements = static["elements"]
+    if (
+        not isinstance(elements, (list, tuple))
+        or not elements
+        or not all(isinstance(e, dict) and set(e) == set(ELEMENT) for e in elements)
+    ):
+        raise EntryError(
+            "elements",
+            f"must be a non-empty list of {{{', '.join(ELEMENT)}}}, got {elements!r}",
+            "attribute",
+        )
+    arrays = list(MATRICES)
+    for e in elements:
+        if e["type"] != "Rub" or not isinstance(e["name"], str):
+            raise EntryError("elements", f"names an element {e!r}; a file holds Rub elements")
+        extra = RUB_STATOR if e["stator"] else ()
+        arrays += [f"{e['name']}.{field}" for field in RUB + extra]
+    return (*STATIC, "elements"), tuple(arrays), ("basis",), elements
+
+
+def rotor_from_file_entries(cls, static: dict, arrays: dict, members=None):
+    """The `FERotor` (class `cls`) of a file's entries (module docstring), every leaf the
+    stored one; `members`: the result's member axes, or None. **Raises:** `EntryError`
+    naming the entry, `ParameterError` naming the constructor's argument."""
+    static_names, array_names, optional, elements = _layout(static)
+    given = {field: _static(static, field) for field in static_names}
+    leaves = {}
+    for field in array_names:
+        if field not in optional or field in arrays:
+            if field not in arrays:
+                raise EntryError(field, "is missing", "variable")
+            leaves[field] = jnp.asarray(arrays[field], dtype=jnp.float64)
+    _check_entries(given, leaves, members)
+    nodes = tuple(given["imbalance_nodes"] or ())
+    lead = leaves["M"].ndim - 2  # a sweep's member axes
+
+    def build(a, index):
+        imbalance = {
+            node: (a["imbalance_mass"][k], a["imbalance_phase"][k]) for k, node in enumerate(nodes)
+        }
+        matrices = {k: a[k] for k in ("M", "K", "C", "G")}
+        options = dict(
+            probe_node=given["probe_node"],
+            modes=given.get("modes"),
+            probe_nodes=tuple(given.get("probe_nodes") or ()),
+        )
+        if elements is None:
+            scalars = {k: a[k] for k in ("delta", "kc", "mu", "stator_offset")}
+            # A rigid stator's fields are None, not in the file: the constructor's defaults.
+            scalars.update({k: a[k] for k in STATOR_FIELDS if k in a})
+            model = cls(
+                **matrices,
+                **scalars,
+                g=a["g"],
+                imbalance=imbalance,
+                rub_node=given["rub_node"],
+                **options,
+            )
+        else:
+            member = {k: np.asarray(v)[index] for k, v in arrays.items()}
+            rubs = tuple(_rub(e, a, static, member) for e in elements)
+            model = cls(**matrices, elements=rubs, g=a["g"], imbalance=imbalance, **options)
+        # A reduced model's basis: computed by the constructor from M and K, the stored one
+        # put in place (bit for bit) once it is checked to be that basis.
+        return model.with_basis(a["basis"]) if "basis" in a else model
+
+    shape = leaves["M"].shape[:lead]
+    # Each member checked by the constructor; a batch takes the stored leaves as they are.
+    models = [build({k: v[index] for k, v in leaves.items()}, index) for index in np.ndindex(shape)]
+    _check_shapes(models[0], given, leaves, shape)
+    if not lead:
+        return models[0]
+    batch = dict(leaves)
+    for e in elements or ():
+        if e["contact"]:  # the law's own arrays, batched as stored
+            prefix = f"{e['name']}.contact."
+            batch.update({k: jnp.asarray(v) for k, v in arrays.items() if k.startswith(prefix)})
+    names = list(batch)
+    return eqx.tree_at(
+        lambda m: [rotor_file_entries(m)[1][k] for k in names], models[0], list(batch.values())
+    )
+
+
+def _rub(element: dict, a: dict, static: dict, member: dict) -> Rub:
+    """A file's `Rub` from its description in `elements`, its leaves in `a` and its law's
+    block (`<name>.contact`) in `static` and `member` (one member's arrays)."""
+    prefix = element["name"]
+    law = None
+    if element["contact"]:
+        law = nested_from_entries(AbstractContact, static, member, f"{prefix}.contact")
+    try:
+        stator = None
+        if element["stator"]:
+            stator = Stator(*(a[f"{prefix}.{field}"] for field in RUB_STATOR))
+        return Rub(
+            element["node"],
+            a[f"{prefix}.delta"],
+            a[f"{prefix}.kc"],
+            a[f"{prefix}.mu"],
+            contact=law,
+            stator=stator,
+            stator_offset=a[f"{prefix}.stator_offset"],
+            name=prefix,
+        )
+    except ParameterError as error:
+        key = f"{prefix}.{error.name}"
+        raise EntryError(key if key in a else "elements", f"is invalid ({error})") from None
+
+
+def _check_entries(static: dict, leaves: dict, members) -> None:
+    """What the constructor cannot see: a basis stored for a full-order model or missing
+    from a reduced one, node lists that do not match the unbalance masses, member axes
+    that are not the result's."""
+    modes = static.get("modes")
+    if modes is None and "basis" in leaves:
+        raise EntryError("modes", "is null (full order), but the file holds its basis")
+    if modes is not None and "basis" not in leaves:
+        raise EntryError("modes", f"is {modes!r} (reduced), but the file holds no basis")
+    nodes = static.get("imbalance_nodes")
+    if not isinstance(nodes, tuple | type(None)):
+        raise EntryError("imbalance_nodes", f"must be a list of nodes, got {nodes!r}")
+    for field in ("imbalance_mass", "imbalance_phase"):
+        count = leaves[field].shape[-1] if leaves[field].ndim else None
+        if count != len(nodes or ()):
+            raise EntryError(
+                "imbalance_nodes",
+                f"lists {len(nodes or ())} node(s), but the array {field} holds {count} "
+                "unbalance(s) per member",
+            )
+    lead = leaves["M"].shape[:-2]
+    if lead and members is not None and lead != tuple(members):
+        raise EntryError(
+            "M",
+            f"has member axes {list(lead)}, but the result's members are {list(members)}",
+            "variable",
+        )
+
+
+def _check_shapes(model, static: dict, leaves: dict, lead) -> None:
+    """Each stored leaf of the shape of the rebuilt member's (after the member axes `lead`),
+    and the static fields as the constructor reads them (sorted nodes, no duplicates)."""
+    static_entries, arrays = rotor_file_entries(model)
+    for field, value in leaves.items():
+        want = tuple(lead) + tuple(np.shape(arrays[field]))
+        if tuple(value.shape) != want:
+            raise EntryError(
+                field,
+                f"has shape {list(value.shape)}, but the model's other entries give "
+                f"{list(want)} (member axes {list(lead)})",
+                "variable",
+            )
+    for field, value in static.items():
+        if field == "elements":  # what the model was built from
+            continue
+        rebuilt = static_entries[field]
+        if (tuple(value) if isinstance(value, tuple | list) else value) != rebuilt:
+            raise EntryError(
+                field, f"is {value!r}, which the model reads as {rebuilt!r} (unsorted or repeated?)"
+            )
