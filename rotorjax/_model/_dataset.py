@@ -229,9 +229,12 @@ def _encode_model(name, model, variables, attrs) -> None:
     `<name>.type`, its class name; each static entry as the JSON attribute
     `<name>.<entry>`; each array entry as the variable `<name>.<entry>` with dimensions of
     its own (`<name>_<entry>_<i>`), bit for bit."""
-    check_file_type(type(model), name)
+    try:
+        check_file_type(type(model), "the model")
+        static, arrays = model.file_entries()
+    except TypeError as error:
+        raise TypeError(f"rotorjax.save: cannot save the field {name}: {error}") from None
     attrs[f"{name}.type"] = type(model).__name__
-    static, arrays = model.file_entries()
     for key, value in static.items():
         attrs[f"{name}.{key}"] = json_text(value)
     for key, value in arrays.items():

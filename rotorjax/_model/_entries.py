@@ -120,9 +120,9 @@ def check_file_type(cls: type, where: str) -> None:
     registered type (`file_types`) whose name no other shares."""
     if file_types().get(cls.__name__) is not cls:
         raise TypeError(
-            f"rotorjax.save: cannot save {where}, a {cls.__module__}.{cls.__qualname__}: a "
-            "file names it by its class name, which must be a subclass of AbstractModel, "
-            "AbstractElement, Stator or a contact-law class, and unique among them"
+            f"{where} is a {cls.__module__}.{cls.__qualname__}, which a file names by its class "
+            "name: it must be a subclass of AbstractModel, AbstractElement, Stator or a "
+            "contact-law class, and its name unique among them"
         )
 
 
@@ -144,7 +144,7 @@ def _fields_entries(module, prefix: str, static: dict, arrays: dict) -> dict:
     kinds = {}
     for f in dataclasses.fields(module):
         if f.name in _META:
-            raise TypeError(f"rotorjax.save: a saved module's field may not be named {f.name!r}")
+            raise TypeError(f"the field {_key(prefix, f.name)} has a name a file reserves")
         kinds[f.name] = _entries_of(getattr(module, f.name), _key(prefix, f.name), static, arrays)
     return kinds
 
@@ -154,7 +154,7 @@ def _entries_of(value, key: str, static: dict, arrays: dict):
     if isinstance(value, (jax.Array, np.ndarray, np.generic)):
         if np.asarray(value).dtype.kind not in "iuf":
             raise TypeError(
-                f"rotorjax.save: {key} is a {np.asarray(value).dtype} array; the default file "
+                f"the field {key} is a {np.asarray(value).dtype} array; the default file "
                 "layout holds real arrays (floats or integers)"
             )
         arrays[key] = value
@@ -172,7 +172,7 @@ def _entries_of(value, key: str, static: dict, arrays: dict):
     if isinstance(value, tuple):
         return [_entries_of(v, _key(key, i), static, arrays) for i, v in enumerate(value)]
     raise TypeError(
-        f"rotorjax.save: {key} is a {type(value).__name__}; the default file layout holds "
+        f"the field {key} is a {type(value).__name__}; the default file layout holds "
         "arrays, numbers, strings, None, equinox modules and tuples of them (a model "
         "holding others defines file_entries and from_file_entries)"
     )
