@@ -496,6 +496,11 @@ VOCABULARY = {
     "path": Arg("a file path", None),
     "result": Arg("a result (`Response`, `Sweep`, `Fit`, ...)", None),
     "attrs": Arg("extra file attributes", "dict", None),
+    "static": Arg("a model's static file entries, JSON values by name", "dict"),
+    "arrays": Arg("a model's array file entries, by name", "dict"),
+    "members": Arg(
+        "the member axes of the result that holds a model in a file (None: none)", None, None
+    ),
     # --- figures ---
     "ax": Arg("the matplotlib axes to draw on (None: a new figure)", None, None),
     "axes": Arg("the matplotlib axes (one per panel) to draw on (None: a new figure)", None, None),
