@@ -125,25 +125,31 @@ def _disc():
 
 def _batch(model, members):
     """`members` copies of `model`, every leaf along a leading member axis (as a sweep's
-    members are), k differing."""
-    batch = jax.tree.map(lambda a: np.broadcast_to(np.asarray(a), (members, *np.shape(a))), model)
-    return eqx.tree_at(lambda d: d.k, batch, np.linspace(1e6, 3e6, members))
+    members are)."""
+    return jax.tree.map(lambda a: np.broadcast_to(np.asarray(a), (members, *np.shape(a))), model)
 
 
 def _response(model, members=None):
+    """A `Response` of `model` built from its fields: one, or a batch of `members` (a
+    `Disc`'s k differing between them)."""
     lead = () if members is None else (members,)
+    size = model.state_size
+    if members is not None:
+        model = _batch(model, members)
+        if isinstance(model, Disc):
+            model = eqx.tree_at(lambda d: d.k, model, np.linspace(1e6, 3e6, members))
 
     def full(shape, value=0.0, dtype=jnp.float64):
         return jnp.full(lead + shape, value, dtype=dtype)
 
     return rj.Response(
-        params=model if members is None else _batch(model, members),
+        params=model,
         contact=rj.HardContact(),
         speed=full((), 300.0),
         tau=full((4,)) + jnp.arange(4) * (np.pi / 2),
         waveform=full((4, 4), 1e-5),
         poincare=full((1, 4), 1e-5),
-        final_state=full((8,), 2e-5),
+        final_state=full((size,), 2e-5),
         success=full((), True, bool),
         result=full((), 0, jnp.int32),
         num_steps=full((), 10, jnp.int32),
@@ -153,17 +159,20 @@ def _response(model, members=None):
         rtol=1e-9,
         atol=1e-13,
         max_steps=4000,
-        states=full((4, 8), 1e-5),
+        states=full((4, size), 1e-5),
     )
 
 
-def _assert_same(a, b):
+def _assert_same(a, b, kinds=True):
+    """The same class, structure and leaves (values, dtype, shape), and with `kinds` each
+    leaf a NumPy array where the other is."""
     assert type(a) is type(b)
     leaves_a, tree_a = jax.tree.flatten(a)
     leaves_b, tree_b = jax.tree.flatten(b)
     assert tree_a == tree_b  # static fields, nested types
     for x, y in zip(leaves_a, leaves_b, strict=True):
-        assert type(x) is type(y) or (isinstance(x, jax.Array) and isinstance(y, jax.Array))
+        if kinds:
+            assert isinstance(x, jax.Array) == isinstance(y, jax.Array), (type(x), type(y))
         x, y = np.asarray(x), np.asarray(y)
         assert x.dtype == y.dtype and x.shape == y.shape
         assert np.array_equal(x, y)
@@ -189,6 +198,33 @@ def test_a_model_defined_here_loads_back_exactly(saved, name):
     assert ds.attrs["params.type"] == "Disc"
     assert ds.attrs["params.rub.contact.law.friction.type"] == '"SlipFriction"'
     assert "params.rub.stator.kx" in ds.variables and "params.rub.contact.law.alpha" in ds
+
+
+def _two_rubs():
+    """A two-node `FERotor` whose second rub has a flexible stator and its own law, with a
+    JAX array among the law's fields."""
+    M = np.diag([10.0, 10.0, 0.1, 0.1, 8.0, 8.0, 0.1, 0.1])
+    K = np.diag([2e6, 2e6, 1e4, 1e4, 3e6, 3e6, 1e4, 1e4])
+    K[0, 4] = K[4, 0] = K[1, 5] = K[5, 1] = -5e5
+    law = rj.SmoothContact(0.02, rj.HertzContact(alpha=jnp.asarray(0.3)))
+    elements = (
+        rj.Rub(0, DELTA, 2e7, 0.1, name="seal_1"),
+        rj.Rub(1, DELTA, 2e7, 0.2, contact=law, stator=rj.Stator(2.0, 1e7, 2e7), name="seal_2"),
+    )
+    return rj.FERotor(M, K, 1e-4 * K, elements=elements, imbalance={0: (1e-4, 0.5)})
+
+
+@pytest.mark.parametrize("members", [None, 3])
+def test_an_fe_rotors_own_law_loads_back_exactly(tmp_path, members):
+    """`FERotor`'s own layout holds an element's law as the default layout's block
+    (`params.seal_2.contact.*`): one rotor, and a batch of three (the law's fields along
+    the members too, as a sweep's are). Its layout gives back JAX arrays."""
+    result = _response(_two_rubs(), members)
+    loaded = rj.load(rj.save(result, tmp_path / "two_rubs.nc"))
+    _assert_same(loaded, result, kinds=members is None)
+    ds = rj._io.open_dataset(tmp_path / "two_rubs.nc")
+    assert ds.attrs["params.seal_2.contact.law.type"] == '"HertzContact"'
+    assert "params.seal_2.contact.law.alpha" in ds.variables
 
 
 def _edited(source, tmp_path, attrs=(), variables=()):

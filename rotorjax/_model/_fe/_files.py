@@ -42,18 +42,10 @@ def rotor_file_entries(rotor) -> tuple[dict, dict]:
         modes=rotor.modes,
         probe_nodes=rotor.probe_nodes,
     )
-    arrays = {k: getattr(rotor, k) for k in ("M", "K", "C", "G")}
-    arrays.update(imbalance_mass=rotor.imbalance_mass, imbalance_phase=rotor.imbalance_phase)
-    arrays.update(g=rotor.g, basis=rotor.basis)
+    arrays = _own_arrays(rotor)
     elements = rotor.elements
-    if len(elements) == 1 and elements[0].contact is None:
-        rub = elements[0]
-        static = dict(rub_node=rub.node, **static)
-        arrays.update(delta=rub.delta, kc=rub.kc, mu=rub.mu, stator_offset=rub.stator_offset)
-        arrays.update(
-            {k: rub.parameter(k) if rub.stator is not None else None for k in STATOR_FIELDS}
-        )
-        return static, arrays
+    if _is_shorthand(rotor):
+        return dict(rub_node=elements[0].node, **static), arrays
     static["elements"] = [
         dict(
             type=type(e).__name__,
@@ -65,14 +57,34 @@ def rotor_file_entries(rotor) -> tuple[dict, dict]:
         for e in elements
     ]
     for e in elements:
-        for local in e.parameters:
-            arrays[f"{e.name}.{local}"] = e.parameter(local)
-        arrays[f"{e.name}.stator_offset"] = e.stator_offset
         if e.contact is not None:
             law_static, law_arrays = module_entries(e.contact, f"{e.name}.contact")
             static.update(law_static)
             arrays.update(law_arrays)
     return static, arrays
+
+
+def _is_shorthand(rotor) -> bool:
+    return len(rotor.elements) == 1 and rotor.elements[0].contact is None
+
+
+def _own_arrays(rotor) -> dict:
+    """The rotor's array entries but its elements' laws': each the leaf itself (None where
+    absent), so that `eqx.tree_at` can replace it."""
+    arrays = {k: getattr(rotor, k) for k in ("M", "K", "C", "G")}
+    arrays.update(imbalance_mass=rotor.imbalance_mass, imbalance_phase=rotor.imbalance_phase)
+    arrays.update(g=rotor.g, basis=rotor.basis)
+    if _is_shorthand(rotor):
+        rub = rotor.elements[0]
+        arrays.update(delta=rub.delta, kc=rub.kc, mu=rub.mu, stator_offset=rub.stator_offset)
+        flexible = rub.stator is not None
+        arrays.update({k: rub.parameter(k) if flexible else None for k in STATOR_FIELDS})
+        return arrays
+    for e in rotor.elements:
+        for local in e.parameters:
+            arrays[f"{e.name}.{local}"] = e.parameter(local)
+        arrays[f"{e.name}.stator_offset"] = e.stator_offset
+    return arrays
 
 
 def _static(static: dict, key: str):
@@ -158,15 +170,17 @@ def rotor_from_file_entries(cls, static: dict, arrays: dict, members=None):
     _check_shapes(models[0], given, leaves, shape)
     if not lead:
         return models[0]
-    batch = dict(leaves)
-    for e in elements or ():
-        if e["contact"]:  # the law's own arrays, batched as stored
-            prefix = f"{e['name']}.contact."
-            batch.update({k: jnp.asarray(v) for k, v in arrays.items() if k.startswith(prefix)})
-    names = list(batch)
-    return eqx.tree_at(
-        lambda m: [rotor_file_entries(m)[1][k] for k in names], models[0], list(batch.values())
+    names = list(leaves)
+    batch = eqx.tree_at(
+        lambda m: [_own_arrays(m)[k] for k in names], models[0], list(leaves.values())
     )
+    for k, e in enumerate(elements or ()):
+        if e["contact"]:  # the law batched as stored
+            law = nested_from_entries(
+                AbstractContact, static, arrays, f"{e['name']}.contact", tuple(shape)
+            )
+            batch = eqx.tree_at(lambda m, k=k: m.elements[k].contact, batch, law)
+    return batch
 
 
 def _rub(element: dict, a: dict, static: dict, member: dict) -> Rub:
@@ -227,7 +241,7 @@ def _check_entries(static: dict, leaves: dict, members) -> None:
 def _check_shapes(model, static: dict, leaves: dict, lead) -> None:
     """Each stored leaf of the shape of the rebuilt member's (after the member axes `lead`),
     and the static fields as the constructor reads them (sorted nodes, no duplicates)."""
-    static_entries, arrays = rotor_file_entries(model)
+    static_entries, arrays = rotor_file_entries(model)[0], _own_arrays(model)
     for field, value in leaves.items():
         want = tuple(lead) + tuple(np.shape(arrays[field]))
         if tuple(value.shape) != want:
