@@ -409,8 +409,10 @@ def _decode_model(name: str, ds, path):
     `from_file_entries`, which checks them; a refusal names the file and the entry."""
     type_key = f"{name}.type"
     prefix = f"{name}."
-    with _Entry(path, type_key):
-        cls = model_type(_text(ds.attrs, path, type_key), type_key)
+    try:
+        cls = model_type(_text(ds.attrs, path, type_key), f"{name}.type")
+    except EntryError as error:
+        raise _Entry(path, type_key).fail(error.problem) from None
     static = {}
     for key, text in ds.attrs.items():
         if key.startswith(prefix) and key != type_key:

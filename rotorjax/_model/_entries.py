@@ -39,6 +39,7 @@ themselves, so that every leaf is the file's (a NumPy array stays one). A failur
 
 import dataclasses
 import inspect
+import re
 
 import equinox as eqx
 import jax
@@ -93,12 +94,16 @@ def file_type(name, key: str, root: type | None = None) -> type:
     types = file_types(root)
     cls = types.get(name) if isinstance(name, str) else None
     if cls is None:
-        what = "a type a file may hold" if root is None else f"a subclass of {root.__name__}"
+        what = (
+            "a class a model may hold (a force element, a Stator, a contact law)"
+            if root is None
+            else f"a subclass of {root.__name__}"
+        )
         shared = " (a name two classes share)" if isinstance(name, str) and name in types else ""
         raise EntryError(
             key,
-            f"names {name!r}{shared}, which is not {what} this rotorjax knows: define the "
-            "class (import the module that defines it) before load",
+            f"names {name!r}{shared}, which is not {what} defined in this process: define "
+            "the class (import the module that defines it) before load",
             "attribute",
         )
     return cls
@@ -305,13 +310,15 @@ def _assemble(cls: type, values: dict):
 
 def _refusal(prefix: str, values: dict, error: Exception) -> EntryError:
     """The `EntryError` for `error`, raised by the checks of the module at `prefix`: naming
-    the field it names (a `ParameterError`'s, or one its message mentions), else the
-    module's layout."""
+    the field it names (a `ParameterError`'s, possibly prefixed: `stator_mass`; or one its
+    message mentions as a word), else the module's layout."""
     name = error.name if isinstance(error, ParameterError) else None
+    if name is not None and name not in values:  # a Stator's "stator_mass" names its mass
+        name = next((f for f in values if name.endswith(f"_{f}")), None)
     if name not in values:
         text = str(error)
-        named = sorted((f for f in values if f in text), key=len, reverse=True)
-        name = named[0] if named else None
+        named = [f for f in values if re.search(rf"\b{re.escape(f)}\b", text)]
+        name = max(named, key=len) if named else None
     key = _key(prefix, name) if name is not None else _key(prefix, "fields")
     return EntryError(key, f"is invalid ({type(error).__name__}: {error})")
 
