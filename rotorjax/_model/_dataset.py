@@ -17,7 +17,7 @@ import numpy as np
 from .._layout import PARAM_NAMES, PARAM_UNITS, STATE, Layout, dims_for, layout_of
 from ._contact import AbstractContact, AbstractFriction
 from ._contact._regularise import AbstractRegularisation
-from ._entries import check_file_type
+from ._entries import check_file_type, file_types
 from ._interface import AbstractModel
 from ._misc import VERSION
 from ._params import RotorParams
@@ -28,19 +28,14 @@ FORMAT_VERSION = 1
 
 def module_types() -> dict[str, type]:
     """The equinox modules a file may name inside a contact law, by class name: every
-    subclass (at any depth) of `AbstractContact`, `AbstractFriction` and
-    `AbstractRegularisation` that has been imported. Nothing else is ever constructed from a
-    file; a name two such classes share is refused (`None` marks it)."""
-    found, todo = {}, [AbstractContact, AbstractFriction, AbstractRegularisation]
-    seen = set()
-    while todo:
-        for sub in todo.pop().__subclasses__():
-            if sub in seen:
-                continue
-            seen.add(sub)
-            name = sub.__name__
-            found[name] = sub if found.get(name, sub) is sub else None
-            todo.append(sub)
+    concrete subclass (at any depth) of `AbstractContact`, `AbstractFriction` and
+    `AbstractRegularisation` that has been imported (`_entries.file_types`). Nothing else
+    is ever constructed from a file; a name two such classes share is refused (`None`
+    marks it)."""
+    found = {}
+    for root in (AbstractContact, AbstractFriction, AbstractRegularisation):
+        for name, cls in file_types(root).items():
+            found[name] = cls if found.get(name, cls) is cls else None
     return found
 
 
