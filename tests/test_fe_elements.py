@@ -321,3 +321,80 @@ def test_one_seals_kc_and_mu_are_fitted_back_beside_the_other():
     assert float(fit.params.parameter("seal_1.kc")) == pytest.approx(1e6, rel=1e-6)
     assert float(fit.params.parameter("seal_1.mu")) == pytest.approx(0.1, rel=1e-6)
     assert float(fit.params.parameter("seal_2.kc")) == 5e5
+
+
+def _one_and_two_seals():
+    """The three-node beam rotor with `seal_1` at its disc (node 1), alone (its parameters
+    named by the one-rub shorthand, "kc") and beside a `seal_2` at node 2 whose clearance
+    (1 m) the rotor never reaches ("seal_1.kc")."""
+    M, K, C, G = _beam_rotor_matrices(nodes=3, disk_node=1)
+    seal_1 = rj.Rub(1, 2e-5, 1e6, 0.1, name="seal_1")
+    seal_2 = rj.Rub(2, 1.0, 5e5, 0.05, name="seal_2")
+    options = dict(imbalance={1: (2e-4, 0.7)}, probe_node=0)
+    return (
+        rj.FERotor(M, K, C, G, elements=(seal_1,), **options),
+        rj.FERotor(M, K, C, G, elements=(seal_1, seal_2), **options),
+    )
+
+
+def _run(**options):
+    from rotorjax._identify._run import Run
+
+    settings = dict(contact=rj.SmoothContact(width=0.002), bounds={}, starts=8, polish=1)
+    settings |= dict(search="global", phase0=0.0, offset0=np.zeros(2), rtol=1e-9, atol=1e-13)
+    settings |= dict(solver=None, max_steps=None, max_iterations=10, ftol=1e-8, anneal=())
+    settings |= dict(window_revolutions=0.5, join_weight=10.0, optimizer=None, reseeds=0)
+    return Run(**(settings | options))
+
+
+def test_an_elements_contact_parameters_get_the_one_rubs_search_by_their_role():
+    """`fit=("seal_1.kc", "seal_1.mu")` on the two-seal rotor starts the search from the
+    same candidates as `("kc", "mu")` on the one-seal rotor (its default bounds, its
+    widened search, a bound given by name): the treatment comes from the parameters' roles,
+    not their names. The box itself is the documented one: kc within `KC_FACTOR` of the
+    guess, mu within `MU_BOUNDS`, kc over `WIDE_DECADES` decades either way when widened."""
+    from rotorjax._identify import _starts
+
+    one, two = _one_and_two_seals()
+    t = np.linspace(0.0, 4 * 2 * np.pi / 250.0, 128, endpoint=False)
+    orbit = rj.Orbit(t, 1e-6 * np.cos(250.0 * t), 1e-6 * np.sin(250.0 * t), 250.0)
+    short, named = ("kc", "mu"), ("seal_1.kc", "seal_1.mu")
+    for wide in (False, True):
+        ours = _starts.steady_candidates(named, two, orbit, _run(), wide)
+        theirs = _starts.steady_candidates(short, one, orbit, _run(), wide)
+        np.testing.assert_array_equal(ours, theirs)
+        decades = _starts.WIDE_DECADES * np.log(10) if wide else np.log(_starts.KC_FACTOR)
+        low, high = np.log(np.array(_starts.MU_BOUNDS) / 0.1)
+        assert np.all((ours[:, 0] >= -decades) & (ours[:, 0] <= decades))
+        assert np.all((ours[:, 1] >= low) & (ours[:, 1] <= high))
+        # The Halton points fill the box: some beyond the narrower default of other fields.
+        assert np.max(np.abs(ours[:, 0])) > np.log(_starts.LOG_FACTOR)
+        assert np.min(ours[:, 1]) < -np.log(_starts.LOG_FACTOR)
+    given = _starts.steady_candidates(
+        named, two, orbit, _run(bounds={"seal_1.kc": (5e5, 2e6)}), True
+    )
+    np.testing.assert_array_equal(
+        given, _starts.steady_candidates(short, one, orbit, _run(bounds={"kc": (5e5, 2e6)}), True)
+    )
+    assert np.all((given[:, 0] >= np.log(0.5) - 1e-15) & (given[:, 0] <= np.log(2) + 1e-15))
+
+
+def test_an_elements_contact_parameters_act_only_in_contact_and_change_units_with_the_law():
+    """The free-flight test's question (`contact_only`: may the search end before the
+    widened one?) has the one-rub answer for the element's names; `compare_contact_laws`'
+    fallback start carries every rub's kc to a Hertzian law's units, $k_c (0.1\\delta)^{1-e}$,
+    as it carries the one rub's."""
+    from rotorjax._identify import _compare
+    from rotorjax._identify._unknowns import contact_only
+
+    one, two = _one_and_two_seals()
+    assert contact_only(("kc", "mu"), one) and contact_only(("seal_1.kc", "seal_1.mu"), two)
+    assert contact_only(("seal_2.kc",), two)
+    assert not contact_only(("kc", "delta"), one)
+    assert not contact_only(("seal_1.kc", "seal_1.delta"), two)
+    law = rj.HertzContact()
+    ours, theirs = _compare._start(two, law), _compare._start(one, law)
+    assert float(ours.parameter("seal_1.kc")) == float(theirs.parameter("kc"))
+    factor = (_compare.MATCH_PENETRATION * 2e-5) ** (1.0 - float(law.exponent))
+    assert float(ours.parameter("seal_2.kc")) == pytest.approx(5e5 * factor, rel=1e-15)
+    assert float(ours.parameter("seal_1.mu")) == 0.1

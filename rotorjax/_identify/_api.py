@@ -66,7 +66,7 @@ from ._record import check_record, period_note
 from ._run import Outcome, Run
 from ._shooting import MultipleShooting, shooting_problem, shooting_windows
 from ._steady import PERIOD_LONGEST, record_period
-from ._unknowns import NUISANCE, check_fit, is_log, unknown_labels
+from ._unknowns import NUISANCE, check_fit, contact_only, is_log, unknown_labels
 from ._verdict import (
     SIGNIFICANCE,
     consistent,
@@ -77,8 +77,6 @@ from ._verdict import (
     noise_level,
 )
 
-# The fields of the contact law (with its own, `contact.*`): the free flight holds none.
-CONTACT_FIELDS = ("kc", "mu")
 # The methods `identify` can use, and its search strategies.
 METHODS = ("auto", "periodic", "shooting")
 SEARCHES = ("global", "equation_error", "guess")
@@ -442,8 +440,8 @@ def _fit_methods(orbit, model: AbstractModel, fit, period, noise, run: Run, bar)
     """The periodic fit (a periodic record, Levenberg-Marquardt), widened once when
     inconsistent with the noise; then multiple shooting where asked for or needed. Under
     `"auto"`, a periodic fit inconsistent with the noise whose rotor cannot follow the
-    record out of contact either (`free_flight_verdict`) ends the search: where only the
-    contact law's parameters are fitted, which the free flight does not hold, before the
+    record out of contact either (`free_flight_verdict`) ends the search: where every fitted
+    name acts only in contact (`contact_only`: the free flight holds none), before the
     widened search; otherwise before the shooting. Returns (periodic outcome or None,
     shooting outcome or None, the note saying why the search ended early, or '')."""
     run = dataclasses.replace(run, bar=bar)
@@ -451,7 +449,7 @@ def _fit_methods(orbit, model: AbstractModel, fit, period, noise, run: Run, bar)
     auto = run.method == "auto"
     if period and run.optimizer is None:
         steady = fit_periodic(orbit, model, fit, period, run)
-        if auto and all(name in CONTACT_FIELDS or name.startswith("contact.") for name in fit):
+        if auto and contact_only(fit, model):
             widened = "the widened search and " if run.search == "global" else ""
             note = _free_flight_note(steady, orbit, noise, widened + "multiple shooting")
             if note:

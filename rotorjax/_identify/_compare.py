@@ -46,7 +46,7 @@ from .._model._contact import (
     law_parameters,
 )
 from .._model._fe._rotor import FERotor
-from .._model._interface import AbstractModel
+from .._model._interface import CONTACT_STIFFNESS, AbstractModel
 from .._model._params import RotorParams
 from .._model._rigid import as_model
 from .._results import AbstractResult
@@ -165,16 +165,28 @@ def _consistent(fit: Fit) -> bool:
     return math.isfinite(ratio) and ratio <= threshold
 
 
+def _stiffnesses(model: AbstractModel) -> tuple[str, ...]:
+    """The model's contact stiffnesses (`Parameter.role`): `"kc"`, or every rub's."""
+    return tuple(name for name, p in model.parameters.items() if p.role == CONTACT_STIFFNESS)
+
+
 def _start(guess: AbstractModel, law: AbstractHardLaw) -> AbstractModel:
-    """The guess with kc carried to the law's units (the fallback start)."""
+    """The guess with every contact stiffness carried to the law's units (the fallback
+    start)."""
     exponent = float(getattr(law, "exponent", 1.0))
     penetration = MATCH_PENETRATION * float(guess.clearance)
-    return guess.with_parameters({"kc": guess.parameter("kc") * penetration ** (1.0 - exponent)})
+    return guess.with_parameters(
+        {
+            name: guess.parameter(name) * penetration ** (1.0 - exponent)
+            for name in _stiffnesses(guess)
+        }
+    )
 
 
 def _matched(other: Fit, other_law: AbstractHardLaw, law: AbstractHardLaw, guess):
-    """A start for `law` from another law's fit: kc giving the same force at the rms
-    penetration of that fit's orbit (or 0.1 delta without contact), mu and the other
+    """A start for `law` from another law's fit: every contact stiffness (`"kc"`, each
+    rub's) giving the same force at the rms penetration of that fit's orbit (or 0.1 delta
+    without contact), mu and the other
     fitted fields as that fit found them. For a model fitted at another node than its rub
     node (`observes_rub`) the fitted orbit is not the rub node's: 0.1 delta then."""
     fitted = as_model(other.params)
@@ -186,9 +198,10 @@ def _matched(other: Fit, other_law: AbstractHardLaw, law: AbstractHardLaw, guess
     d = float(np.sqrt(np.mean(depth**2))) if depth.size else MATCH_PENETRATION * delta
     e_other = float(getattr(other_law, "exponent", 1.0))
     e_law = float(getattr(law, "exponent", 1.0))
-    kc = float(fitted.parameter("kc")) * d ** (e_other - e_law)
-    values = {f: fitted.parameter(f) for f in other.fit if f in fitted.parameters and f != "kc"}
-    return guess.with_parameters({**values, "kc": kc})
+    stiffnesses = _stiffnesses(fitted)
+    kc = {name: float(fitted.parameter(name)) * d ** (e_other - e_law) for name in stiffnesses}
+    values = {f: fitted.parameter(f) for f in other.fit if f in fitted.parameters and f not in kc}
+    return guess.with_parameters({**values, **kc})
 
 
 def _loss(fit: Fit) -> float:

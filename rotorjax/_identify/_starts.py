@@ -11,9 +11,9 @@ distinct ones (`distinct_best`) are polished; the lowest converged loss wins and
 distinct minima found are reported (`Fit.minima`, `distinct_minima`).
 
 **A widened search** (a periodic fit inconsistent with the noise): `WIDE_STARTS` times
-the starts, and $k_c$ over `WIDE_DECADES` decades either way of the guess and of the
-law's own equation-error estimate (whatever the guess's magnitude, the law's units
-included).
+the starts, and every contact stiffness (`Parameter.role`, `"kc"` or `"seal_1.kc"`) over
+`WIDE_DECADES` decades either way of the guess and of the law's own equation-error
+estimate (whatever the guess's magnitude, the law's units included).
 """
 
 import math
@@ -25,6 +25,7 @@ import numpy as np
 
 from .._model._contact import law_parameters
 from ._estimate import equation_error_estimate
+from .._model._interface import CONTACT_STIFFNESS, FRICTION
 from ._unknowns import (
     NUISANCE,
     build_params,
@@ -33,12 +34,14 @@ from ._unknowns import (
     linear_scale,
     nuisance_values,
     project,
+    role,
     scaled,
     unknown_labels,
 )
 
 # The global start's default bounds (`global_candidates`): a factor either way of the guess for
-# kc and for the other log-space fields; mu within [MU_BOUNDS]; kxy, g within this many
+# a contact stiffness and for the other log-space fields; a friction coefficient within
+# [MU_BOUNDS] (by `Parameter.role`, whatever the element's name); kxy, g within this many
 # scales; the phase over the whole circle; the offset within this fraction of delta.
 KC_FACTOR = 10.0
 LOG_FACTOR = 3.0
@@ -79,8 +82,10 @@ def _box_bounds(fit, guess, bounds, phase0, offset0, law):
         key = "probe_offset" if name.startswith("probe_offset") else name
         if is_log(name, guess):
             g = float(law[name]) if name in law else float(guess.parameter(name))
-            default = {"kc": (g / KC_FACTOR, g * KC_FACTOR), "mu": MU_BOUNDS}
-            lo, hi = bounds.get(key, default.get(name, (g / LOG_FACTOR, g * LOG_FACTOR)))
+            default = {CONTACT_STIFFNESS: (g / KC_FACTOR, g * KC_FACTOR), FRICTION: MU_BOUNDS}
+            lo, hi = bounds.get(
+                key, default.get(role(name, guess), (g / LOG_FACTOR, g * LOG_FACTOR))
+            )
             low[i], high[i] = math.log(lo / g), math.log(hi / g)
         elif name == "imbalance_phase":
             lo, hi = bounds.get(key, (phase0 - math.pi, phase0 + math.pi))
@@ -107,8 +112,9 @@ def global_candidates(fit, guess, orbit, run, *, bounds, starts) -> np.ndarray:
     equation-error estimate given those fields (`equation_error_estimate` with only the
     nuisances fitted), not drawn; they are drawn only when no parameter of the model is fitted.
 
-    Default bounds: kc within a factor `KC_FACTOR` of the guess, mu within `MU_BOUNDS`,
-    other log-space fields a factor `LOG_FACTOR`, kxy and g `LINEAR_SPAN` scales, the phase
+    Default bounds (by `Parameter.role`): a contact stiffness (`"kc"`, `"seal_1.kc"`) within
+    a factor `KC_FACTOR` of the guess, a friction coefficient within `MU_BOUNDS`, other
+    log-space fields a factor `LOG_FACTOR`, kxy and g `LINEAR_SPAN` scales, the phase
     the whole circle, the offset `OFFSET_SPAN` delta from the given one.
     """
     labels = unknown_labels(fit)
@@ -132,21 +138,22 @@ def global_candidates(fit, guess, orbit, run, *, bounds, starts) -> np.ndarray:
 
 
 def steady_candidates(fit, guess, orbit, run, wide: bool) -> np.ndarray:
-    """The periodic fit's starts (scaled unknowns), as `global_candidates`; `wide`: kc over
-    `WIDE_DECADES` decades either way of the guess and of the estimate, `WIDE_STARTS`
-    times the Halton points."""
+    """The periodic fit's starts (scaled unknowns), as `global_candidates`; `wide`: every
+    contact stiffness without given bounds over `WIDE_DECADES` decades either way of the
+    guess and of the estimate, `WIDE_STARTS` times the Halton points."""
     p = len(unknown_labels(fit))
     estimate, bounds = run.estimate, run.bounds
     if run.search == "guess":
         return np.zeros((1, p))
     if run.search == "equation_error":
         return scaled(estimate, fit, guess, run.phase0, run.offset0)[None, :]
-    if wide and "kc" in fit and "kc" not in bounds:
-        anchors = [float(guess.parameter("kc"))] + (
-            [float(estimate["kc"])] if "kc" in estimate else []
-        )
-        span = 10.0**WIDE_DECADES
-        bounds = {**bounds, "kc": (min(anchors) / span, max(anchors) * span)}
+    span = 10.0**WIDE_DECADES
+    for name in fit if wide else ():
+        if role(name, guess) == CONTACT_STIFFNESS and name not in bounds:
+            anchors = [float(guess.parameter(name))] + (
+                [float(estimate[name])] if name in estimate else []
+            )
+            bounds = {**bounds, name: (min(anchors) / span, max(anchors) * span)}
     count = run.starts * (WIDE_STARTS if wide else 1)
     return global_candidates(fit, guess, orbit, run, bounds=bounds, starts=count)
 

@@ -89,6 +89,26 @@ def is_log(name: str, model: AbstractModel) -> bool:
     return parameter is not None and parameter.log
 
 
+def role(name: str, model: AbstractModel) -> str:
+    """The role (`Parameter.role`: `"contact_stiffness"`, `"friction"`, `"clearance"` or
+    `""`) of a fitted name: its parameter's in `model`, `""` for a law parameter or a
+    nuisance."""
+    parameter = model.parameters.get(name)
+    return "" if parameter is None else parameter.role
+
+
+def contact_only(fit: tuple[str, ...], model: AbstractModel) -> bool:
+    """Whether every fitted name acts only in contact, so that the rotor's motion clear of
+    the stator holds none of them: a law parameter (`"contact.*"`) or a parameter of
+    `model` that says so (`Parameter.contact_only`: any contact's stiffness or friction,
+    `"kc"` or `"seal_1.kc"`)."""
+    parameters = model.parameters
+    return all(
+        name.startswith("contact.") or (name in parameters and parameters[name].contact_only)
+        for name in fit
+    )
+
+
 def fitted_value(model: AbstractModel, contact: AbstractContact, name: str) -> float:
     """The value of a fitted name: a parameter of `model` or a law parameter."""
     if name.startswith("contact."):

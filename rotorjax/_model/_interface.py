@@ -31,6 +31,12 @@ DEFAULT_MAX_STEPS = 4000
 """The integrator's default step budget per revolution (a leg of k revolutions gets k
 times as many): every model's unless it needs more (`AbstractModel.default_max_steps`)."""
 
+CONTACT_STIFFNESS, FRICTION, CLEARANCE = "contact_stiffness", "friction", "clearance"
+ROLES = ("", CONTACT_STIFFNESS, FRICTION, CLEARANCE)
+r"""What a parameter is to the analyses that treat every contact's parameters alike
+(`Parameter.role`): a contact law's stiffness $k_c$ (in the law's units), its friction
+coefficient $\mu$, its clearance $\delta$, or "" (anything else)."""
+
 
 @dataclasses.dataclass(frozen=True)
 class Parameter:
@@ -44,6 +50,13 @@ class Parameter:
       fits the increment over `scale` (e.g. a cross-coupling stiffness of either sign).
     - `scale`: the linear fit's scale, a traced scalar where it depends on traced
       values of the model; `fit`: whether `identify` may fit it.
+    - `role`: one of `ROLES`: `"contact_stiffness"`, `"friction"`, `"clearance"` for a
+      contact's (a rub's `kc`, `mu`, `delta`, whatever the element's name), `""` for any
+      other. `identify` reads it for its default search bounds, its widened search and
+      the free-flight test, `compare_contact_laws` to carry a stiffness to another law's
+      units.
+
+    **Raises:** `ValueError` for a `role` not in `ROLES`.
     """
 
     name: str
@@ -54,6 +67,19 @@ class Parameter:
     log: bool = True
     scale: float = 1.0
     fit: bool = True
+    role: str = ""
+
+    def __post_init__(self):
+        if self.role not in ROLES:
+            raise ValueError(
+                f"Parameter {self.name!r}: role must be one of {ROLES}, got {self.role!r}"
+            )
+
+    @property
+    def contact_only(self) -> bool:
+        """Whether the parameter acts only in contact (a contact's stiffness or friction):
+        the rotor's motion clear of the stator does not depend on it."""
+        return self.role in (CONTACT_STIFFNESS, FRICTION)
 
     @property
     def range(self) -> str:

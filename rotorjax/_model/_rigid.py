@@ -23,7 +23,7 @@ import numpy as np
 
 from .._custom_types import Scalar, State
 from ._contact import AbstractContact, HardContact
-from ._elements._rub import Rub
+from ._elements._rub import RUB_PARAMETERS, Rub
 from ._interface import AbstractModel, Parameter
 from ._controls import PARAM_FIELDS, RATIOS
 from ._params import BOUNDS, RotorParams, concrete_value
@@ -236,7 +236,8 @@ class RotorModel(AbstractModel):
     @property
     def parameters(self) -> dict[str, Parameter]:
         # Every RotorParams field, with its range (RotorParams validates the same bounds);
-        # kxy (either sign) and g are fitted as increments over a scale, the rest in log space.
+        # kxy (either sign) and g are fitted as increments over a scale, the rest in log space;
+        # the disc's rub's kc, mu, delta with a rub's roles.
         # kxy's scale is sqrt(kxx kyy), traced where the stiffnesses are (identify's residual
         # reads its guess's inside jit).
         kxx, kyy = concrete_value(self.params.kxx), concrete_value(self.params.kyy)
@@ -255,7 +256,8 @@ class RotorModel(AbstractModel):
                 out[name] = Parameter(name, -math.inf, unit=unit, log=False, scale=scale)
             else:
                 low, strict, _ = BOUNDS[name]
-                out[name] = Parameter(name, low, strict, unit=unit)
+                role = RUB_PARAMETERS[name].role if name in RUB_PARAMETERS else ""
+                out[name] = Parameter(name, low, strict, unit=unit, role=role)
         return out
 
     def parameter(self, name: str) -> Scalar:

@@ -21,16 +21,17 @@ import numpy as np
 
 from ..._custom_types import Array, Float, Scalar, State
 from .._contact import AbstractContact
-from .._interface import Parameter
+from .._interface import CLEARANCE, CONTACT_STIFFNESS, FRICTION, Parameter
 from .._params import ParameterError
 from ._base import AbstractElement
 from ._checks import check_offset, check_scalar
 
 RUB_PARAMETERS = {
-    "kc": Parameter("kc", unit="N/m"),
-    "mu": Parameter("mu"),
-    "delta": Parameter("delta", 0.0, True, unit="m"),
+    "kc": Parameter("kc", unit="N/m", role=CONTACT_STIFFNESS),
+    "mu": Parameter("mu", role=FRICTION),
+    "delta": Parameter("delta", 0.0, True, unit="m", role=CLEARANCE),
 }
+"""A rub's parameters, with the roles (`Parameter.role`) that identify reads."""
 STATOR_PARAMETERS = {
     "stator_mass": Parameter("stator_mass", 0.0, True, unit="kg", fit=False),
     "stator_kx": Parameter("stator_kx", 0.0, True, unit="N/m", fit=False),
