@@ -119,7 +119,7 @@ def test_no_step_but_the_slivers_has_stages_across_the_kink(control):
     field = rj.VectorField(PARAMS, rj.HardContact(), 1.54 * float(PARAMS.omega_bar))
     wrap = {"switching": switching_controller, "landing": landing_controller}[control]
     x0 = rj.simulate(PARAMS, 1.54, revolutions=100, keep=1).final_state
-    controller = wrap(diffrax.PIDController(rtol=1e-9, atol=1e-13), field)
+    controller = wrap(diffrax.PIDController(rtol=1e-9, atol=1e-13), field, x0)
     steps = [
         (float(t0), float(t1), y0)
         for t0, t1, y0, accepted, _ in recorded_steps(field, controller, x0, 10 * np.pi)

@@ -144,7 +144,7 @@ def test_landing_controller_saves_steps_at_the_plain_controllers_accuracy():
     exact, _ = solve(diffrax.PIDController(rtol=1e-13, atol=1e-17))
     pid = diffrax.PIDController(rtol=1e-9, atol=1e-13)
     plain, plain_steps = solve(pid)
-    landing, landing_steps = solve(landing_controller(pid, term.vector_field))
+    landing, landing_steps = solve(landing_controller(pid, term.vector_field, y0))
     plain_error = np.abs(plain - exact).max() / float(p.delta)
     landing_error = np.abs(landing - exact).max() / float(p.delta)
     # Measured: 6449 against 4339 steps, errors 1.3e-7 and 1.6e-8 delta.

@@ -375,24 +375,27 @@ class LandingController(_Wrapping):
         return keep, next_t0, next_t1, made_jump, state, result
 
 
-def _watching(wrapper, controller, field):
+def _watching(wrapper, controller, field, y0):
     """`controller` wrapped in `wrapper` watching `field.switching` (a model's vector field,
-    of any state size), or `controller` itself when the contact law `field.contact` is
-    smooth (its `switching` is None)."""
-    if field.contact.switching(jnp.zeros(()), jnp.zeros(()), jnp.ones(())) is None:
+    of any state size), or `controller` itself when the field has no switching function
+    (`field.switching` returns None for a state like `y0`: no force of the model has a
+    kink, for a smooth law or a model without a rub). Only `y0`'s shape is read."""
+    if eqx.filter_eval_shape(field.switching, y0) is None:
         return controller
     return wrapper(controller, field.switching)
 
 
 def landing_controller(
-    controller: diffrax.AbstractAdaptiveStepSizeController, field
+    controller: diffrax.AbstractAdaptiveStepSizeController, field, y0
 ) -> diffrax.AbstractAdaptiveStepSizeController:
-    """`controller` wrapped in a `LandingController` for `field` (`_watching`)."""
-    return _watching(LandingController, controller, field)
+    """`controller` wrapped in a `LandingController` for `field` at states like `y0`
+    (`_watching`)."""
+    return _watching(LandingController, controller, field, y0)
 
 
 def switching_controller(
-    controller: diffrax.AbstractAdaptiveStepSizeController, field
+    controller: diffrax.AbstractAdaptiveStepSizeController, field, y0
 ) -> diffrax.AbstractAdaptiveStepSizeController:
-    """`controller` wrapped in a `SwitchingController` for `field` (`_watching`)."""
-    return _watching(SwitchingController, controller, field)
+    """`controller` wrapped in a `SwitchingController` for `field` at states like `y0`
+    (`_watching`)."""
+    return _watching(SwitchingController, controller, field, y0)

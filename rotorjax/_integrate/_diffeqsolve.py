@@ -101,14 +101,15 @@ def opaque_times(t0, t1, opaque: bool = True):
     )
 
 
-def step_controller(settings: Integration, field, step_ts=None):
+def step_controller(settings: Integration, field, y0, step_ts=None):
     """The PID controller at the settings' tolerances, wrapped for `settings.control`
-    around `field`'s switching function, and made to step to `step_ts` when given."""
+    around `field`'s switching function at states like `y0` (not wrapped where the field
+    has none), and made to step to `step_ts` when given."""
     pid = diffrax.PIDController(rtol=settings.rtol, atol=settings.atol)
     if settings.control == "switching":
-        pid = switching_controller(pid, field)
+        pid = switching_controller(pid, field, y0)
     elif settings.control == "landing":
-        pid = landing_controller(pid, field)
+        pid = landing_controller(pid, field, y0)
     if step_ts is None:
         return pid
     return diffrax.ClipStepSizeController(pid, step_ts=step_ts)
@@ -142,7 +143,7 @@ def integrate(
         None,
         y0,
         saveat=saveat,
-        stepsize_controller=step_controller(settings, field, step_ts),
+        stepsize_controller=step_controller(settings, field, y0, step_ts),
         max_steps=settings.max_steps * span.revolutions,
         throw=False,
         adjoint=settings.adjoint,

@@ -126,8 +126,11 @@ class AbstractModel(eqx.Module):
 
     @abc.abstractmethod
     def vector_field(self, contact: AbstractContact, speed: Scalar, fast_forcing: bool):
-        """The right-hand side `f(tau, x, args)` in $\tau = n t$, with a `switching(x)`
-        method (the contact law's switching function at the rub node, or None)."""
+        r"""The right-hand side `f(tau, x, args)` in $\tau = n t$, with a `switching(x)`
+        method: $(g, dg/d\tau)$ of a function whose sign changes where a force's kink is
+        crossed (a rub's contact, every element's where several have one), or None where
+        no force has a kink (a smooth law, no rub). The step controller watches it
+        (`rotorjax._integrate._controller`); None leaves the controller unwrapped."""
 
     @abc.abstractmethod
     def initial_state(self):

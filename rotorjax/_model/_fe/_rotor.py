@@ -805,15 +805,8 @@ class FERotor(AbstractModel):
             sin_load=solve(self._project(sin_load)),
             loads=tuple(solve(self._rows(e.node).T) for e in self.elements),
         )
-        laws = [e.law(contact) for e in self.elements]
-        # What the step controller asks whether to watch the field's switching function:
-        # a law with a kink among the elements' (they may carry their own), else any.
-        kinked = [
-            law for law in laws if law.switching(jnp.zeros(()), jnp.zeros(()), 1.0) is not None
-        ]
-        watched = kinked[0] if kinked else laws[0]
         return _FEField(
-            self, watched, jnp.asarray(speed, dtype=jnp.float64), projected, contact, fast_forcing
+            self, jnp.asarray(speed, dtype=jnp.float64), projected, contact, fast_forcing
         )
 
     def initial_state(self):
@@ -1231,12 +1224,9 @@ class _FEField(eqx.Module):
     full order or reduced (`_Projected`): the linear structure plus every element's force
     at its node, with the elements' switching function.
 
-    `law`: the analysis's contact law (an element without its own uses it); `contact`: the
-    law the step controller asks whether the field has a switching function to watch (a
-    kinked one among the elements' laws, where there is one)."""
+    `law`: the analysis's contact law (an element without its own uses it)."""
 
     rotor: FERotor
-    contact: AbstractContact
     speed: Scalar
     projected: _Projected
     law: AbstractContact
