@@ -4,6 +4,7 @@ of either rub located by events), at full order and reduced; the elements' names
 parameters, sweeps and files; the one-rub shorthand as one `Rub`."""
 
 import _fe_oracle as oracle
+import diffrax
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -398,3 +399,50 @@ def test_an_elements_contact_parameters_act_only_in_contact_and_change_units_wit
     factor = (_compare.MATCH_PENETRATION * 2e-5) ** (1.0 - float(law.exponent))
     assert float(ours.parameter("seal_2.kc")) == pytest.approx(5e5 * factor, rel=1e-15)
     assert float(ours.parameter("seal_1.mu")) == 0.1
+
+
+def test_a_start_beyond_any_elements_own_bound_has_diverged():
+    """The divergence check watches every element's node against its own bound,
+    $\\max(100\\,\\delta_i, 10\\,|u_{s,i}|)$: a start with seal_2's node at 1.2 times its bound
+    (within seal_1's bound, the largest, and with seal_1's node at rest) has diverged, in
+    the event the solve stops at and in `simulate`'s start check; at 0.8 times it has not."""
+    from rotorjax._integrate._diffeqsolve import model_divergence_event
+
+    rotor = _rotor()
+    start = np.asarray(rotor.initial_state())
+    bounds = np.asarray(rotor.divergence_bounds())
+    for k, node in enumerate((DISK_NODE, SEAL_NODE)):
+        static = rotor.node_output(start, node)
+        assert bounds[k] == max(100 * DELTAS[node], 10 * float(np.hypot(static[0], static[2])))
+    assert float(rotor.divergence_bound()) == bounds.max() > 1.2 * bounds[1]
+    event = model_divergence_event(rotor)
+    starts = {}
+    for factor, beyond in ((1.2, True), (0.8, False)):
+        x0 = start.copy()
+        x0[rotor.dofs_per_node * SEAL_NODE] += factor * bounds[1]
+        moved = rotor.node_output(x0, SEAL_NODE)
+        assert np.hypot(moved[0], moved[2]) == pytest.approx(factor * bounds[1], rel=1e-3)
+        np.testing.assert_array_equal(
+            rotor.node_output(x0, DISK_NODE), rotor.node_output(start, DISK_NODE)
+        )
+        assert bool(rotor.beyond_bounds(x0)) is beyond
+        assert bool(event.cond_fn(0.0, jnp.asarray(x0), None)) is beyond
+        starts[beyond] = x0
+    with pytest.warns(RuntimeWarning, match="diverged"):
+        response = rj.simulate(rotor, speed=_speed(), x0=starts[True], revolutions=1, keep=1)
+    assert not bool(response.success)
+    values = ", ".join(f"{b:.4g}" for b in bounds)
+    assert response.reason.endswith(f"here the bounds at the elements' nodes are {values} m")
+
+
+def test_two_rubs_watch_their_switching_function_only_where_a_law_has_a_kink():
+    """The step controller wraps the PID controller for the two rubs' hard law and leaves
+    it alone for a smooth one (their product switching function is then None)."""
+    from rotorjax._integrate._controller import switching_controller
+
+    rotor = _rotor()
+    pid = diffrax.PIDController(rtol=1e-9, atol=1e-13)
+    x0 = rotor.initial_state()
+    hard = switching_controller(pid, rotor.vector_field(rj.HardContact(), _speed()), x0)
+    smooth = switching_controller(pid, rotor.vector_field(rj.SmoothContact(0.01), _speed()), x0)
+    assert hard is not pid and smooth is pid

@@ -64,8 +64,8 @@ def _orbit_points(
     excursion $\\max r/\\delta$ over the k revolutions (sampled, refined by a parabola through
     the largest sample and its neighbours), the samples of $r/\\delta$ (256 per
     revolution, from $\\tau = 0$), whether the solve succeeded, and whether it diverged:
-    the rub node's deflection beyond `model.divergence_bound()` (m) at the start or during
-    the k revolutions (the integrated state is in m, so the divergence event's scale is 1)."""
+    a watched node's deflection beyond its bound (`model.beyond_bounds`: the rub node's, or
+    each element's) at the start or during the k revolutions (the integrated state is in m, so the divergence event's scale is 1)."""
     n = _SAMPLES_PER_REVOLUTION * revolutions
     taus = TWO_PI * jnp.arange(n + 1) / _SAMPLES_PER_REVOLUTION
     ends = TWO_PI * jnp.arange(1, revolutions + 1, dtype=jnp.float64)
@@ -93,8 +93,7 @@ def _orbit_points(
     safe = jnp.where(curvature < 0, curvature, -1.0)
     peak = jnp.where(curvature < 0, r1 - 0.125 * (r2 - r0) ** 2 / safe, r1)
     ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(ys))
-    start = model.rub_output(z * delta)
-    beyond = jnp.hypot(start[0], start[2]) > model.divergence_bound()
+    beyond = model.beyond_bounds(z * delta)
     diverged = (sol.result == diffrax.RESULTS.event_occurred) | beyond
     return ys[:-1:_SAMPLES_PER_REVOLUTION], peak, r, ok & ~beyond, diverged
 

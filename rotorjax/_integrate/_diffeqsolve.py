@@ -18,7 +18,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from .._custom_types import IntScalar, Scalar
+from .._custom_types import Array, Float, IntScalar
 from .._model._interface import AbstractModel
 from .._results import RESULTS, code
 from ._controller import landing_controller, switching_controller
@@ -52,21 +52,24 @@ class Span(NamedTuple):
 
 
 class _Beyond(eqx.Module):
-    """diffrax event condition: the rub node's deflection (the model's output) is beyond
-    `bound` (m)."""
+    """diffrax event condition: the deflection at any node the model watches
+    (`AbstractModel.divergence_outputs`: the rub node's, or each element's) is beyond its
+    bound in `bounds` (the state's units)."""
 
-    bound: Scalar
+    bounds: Float[Array, " k"]
     model: AbstractModel
 
     def __call__(self, t, y, args, **kwargs):
-        u = self.model.contact_output(y)
-        return u[0] * u[0] + u[2] * u[2] > self.bound * self.bound
+        u = self.model.divergence_outputs(y)
+        return jnp.any(u[..., 0] * u[..., 0] + u[..., 2] * u[..., 2] > self.bounds * self.bounds)
 
 
 def model_divergence_event(model: AbstractModel, scale=1.0) -> diffrax.Event:
-    """A boolean diffrax `Event` that stops a solve once the rub node's deflection exceeds
-    `model.divergence_bound()`; `scale`: the unit of the integrated state in metres."""
-    return diffrax.Event(_Beyond(model.divergence_bound() / scale, model))
+    """A boolean diffrax `Event` that stops a solve once the deflection at any node the
+    model watches exceeds its bound (`model.divergence_bounds()`: the rub node's
+    `divergence_bound()`, or each element's); `scale`: the unit of the integrated state in
+    metres. The bounds are computed once, outside the solve's loop."""
+    return diffrax.Event(_Beyond(model.divergence_bounds() / scale, model))
 
 
 def result_code(sol: diffrax.Solution) -> IntScalar:

@@ -25,7 +25,8 @@ clearances out, or ten times the static sag where gravity alone puts the rotor f
 the centre, is no response of the model but a numerical blow-up (too loose tolerances)
 or a unit slip (metres given for clearances). The test is a boolean diffrax `Event`
 checked after every step (`_diffeqsolve.model_divergence_event`, which `integrate` adds to
-every solve); `simulate`, `sweep`, `periodic_orbit`,
+every solve), at every node the model watches (`AbstractModel.divergence_bounds`: each
+force element's node of an `FERotor`, against its own bound); `simulate`, `sweep`, `periodic_orbit`,
 `lyapunov` and `identify` all integrate with it. An initial state beyond
 $\max(10\,\delta, 10\,|u_s|)$ draws a warning (`check_initial_state`).
 
@@ -77,18 +78,23 @@ TWO_PI = 2.0 * math.pi
 
 def solve_reasons(result, codes: np.ndarray, culprits: str = "") -> list[str]:
     """The words for the flat solve `codes` of `result` (a `Response` or `Sweep`, whose
-    `outcomes` name them): a divergence names the bound's value (m) unless it is traced
+    `outcomes` name them): a divergence names the bounds' values (m, one for each node the
+    check watches, `AbstractModel.divergence_bounds`) unless they are traced
     (eager `jax.grad` with respect to delta); invalid inputs name the `culprits`, the inputs
     found out of range (empty where none can be named: traced tolerances are not kept)."""
     shape = np.shape(result.success)
-    bound = concrete_value(each_member(result.params, shape, lambda m: m.divergence_bound()))
-    bounds = np.broadcast_to(np.nan if bound is None else bound, shape)
+    bound = concrete_value(each_member(result.params, shape, lambda m: m.divergence_bounds()))
+    bounds = np.full(shape + (1,), np.nan) if bound is None else np.asarray(bound)
     words = []
-    for c, b in zip(codes, bounds.ravel()):
+    for c, b in zip(codes, bounds.reshape(-1, bounds.shape[-1])):
         outcome = result.outcomes[int(c)]
         text = message(outcome)
-        if outcome is RESULTS.diverged and not np.isnan(b):
-            text = f"{text}; here the bound is {float(b):.4g} m"
+        if outcome is RESULTS.diverged and not np.any(np.isnan(b)):
+            if b.size == 1:
+                text = f"{text}; here the bound is {float(b[0]):.4g} m"
+            else:
+                values = ", ".join(f"{float(v):.4g}" for v in b)
+                text = f"{text}; here the bounds at the elements' nodes are {values} m"
         elif outcome is RESULTS.invalid_inputs:
             text = as_model(result.params).invalid_inputs_message
             text = f"{text}; here {culprits}" if culprits else text
@@ -447,8 +453,7 @@ def _response(params, speed, x0, settings: Integration, window: Window, ys, stat
         (stats.code == 0) & ~jnp.all(jnp.isfinite(ys)), Response.code(RESULTS.nonfinite), stats.code
     )
     model = as_model(params)
-    start = model.contact_output(jnp.asarray(x0, dtype=jnp.float64))
-    beyond = jnp.hypot(start[0], start[2]) > model.divergence_bound()
+    beyond = model.beyond_bounds(jnp.asarray(x0, dtype=jnp.float64))
     code = jnp.where(beyond, Response.code(RESULTS.diverged), code)
     invalid = invalid_inputs(model.public, contact, speed, x0, rtol, atol)
     code = jnp.where(invalid, Response.code(RESULTS.invalid_inputs), code)
@@ -573,8 +578,7 @@ def flow_map(
     sol, _ = integrate(model, settings, speed, z * delta, span, step_ts=step_ts)
     out = sol.ys[-1] / delta
     ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(out))
-    rub = model.contact_output(z)
-    beyond = jnp.hypot(rub[0], rub[2]) * delta > model.divergence_bound()
+    beyond = model.beyond_bounds(z * delta)
     bad = invalid_inputs(model.public, settings.contact, speed, z, settings.rtol, settings.atol)
     return out, ok & ~beyond & ~bad
 

@@ -138,7 +138,28 @@ class AbstractModel(eqx.Module):
 
     @abc.abstractmethod
     def divergence_bound(self) -> Scalar:
-        """The radius (m) at the rub node beyond which a solve has diverged."""
+        """The radius (m) at the rub node beyond which a solve has diverged (with several
+        elements, the largest of `divergence_bounds`)."""
+
+    def divergence_bounds(self):
+        """The radii (m), shape `(k,)`, beyond which a solve has diverged, one for each of
+        the `k` nodes the divergence check watches (`divergence_outputs`): the rub node's
+        `divergence_bound()` unless the model says otherwise (an `FERotor`: each
+        element's node, with its own bound)."""
+        return jnp.reshape(self.divergence_bound(), (1,))
+
+    def divergence_outputs(self, states):
+        """The $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`) at the nodes whose
+        radii the divergence check compares with `divergence_bounds`, shape (..., k, 4):
+        the rub node's relative to the stator's centre (`contact_output`) unless the model
+        says otherwise."""
+        return self.contact_output(states)[..., None, :]
+
+    def beyond_bounds(self, states):
+        """Whether `states` (..., `state_size`) has diverged: the radius at any watched node
+        (`divergence_outputs`) beyond its bound (`divergence_bounds`); shape (...)."""
+        u = self.divergence_outputs(states)
+        return jnp.any(jnp.hypot(u[..., 0], u[..., 2]) > self.divergence_bounds(), axis=-1)
 
     @property
     @abc.abstractmethod

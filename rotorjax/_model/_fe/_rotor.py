@@ -819,7 +819,13 @@ class FERotor(AbstractModel):
     def divergence_bound(self) -> Scalar:
         r"""$\max(100\,\delta, 10\,|w_s|)$ (m), $w_s$ the rub node's static deflection
         relative to the stator's centre (`contact_output`); with several elements the
-        largest of each one's (checked at the primary rub's node)."""
+        largest of `divergence_bounds`."""
+        return jnp.max(self.divergence_bounds(), axis=-1)
+
+    def divergence_bounds(self):
+        r"""Each element's bound (m), shape `(elements,)`: $\max(100\,\delta_i, 10\,|w_{s,i}|)$,
+        $w_{s,i}$ its node's static deflection as its force reads it (`element_output`),
+        $\delta_i$ its clearance (0 for an element without one)."""
         start = self.initial_state()
         bounds = []
         for k, element in enumerate(self.elements):
@@ -829,10 +835,15 @@ class FERotor(AbstractModel):
             clearance = element.clearance
             clearance = 0.0 if clearance is None else DIVERGENCE_CLEARANCES * clearance
             bounds.append(jnp.maximum(clearance, DIVERGENCE_STATIC * static))
-        bound = bounds[0]
-        for other in bounds[1:]:
-            bound = jnp.maximum(bound, other)
-        return bound
+        return jnp.stack(bounds, axis=-1)
+
+    def divergence_outputs(self, states):
+        """Every element's node's $(u_x, u_x', u_y, u_y')$ as its force reads it
+        (`element_output`), shape (..., elements, 4): a solve has diverged when any is
+        beyond its element's bound (`divergence_bounds`)."""
+        return jnp.stack(
+            [self.element_output(states, k) for k in range(len(self.elements))], axis=-2
+        )
 
     @property
     def member_count(self) -> int | None:
