@@ -446,3 +446,23 @@ def test_two_rubs_watch_their_switching_function_only_where_a_law_has_a_kink():
     hard = switching_controller(pid, rotor.vector_field(rj.HardContact(), _speed()), x0)
     smooth = switching_controller(pid, rotor.vector_field(rj.SmoothContact(0.01), _speed()), x0)
     assert hard is not pid and smooth is pid
+
+
+def test_the_observed_radius_says_where_the_rotor_touches_only_with_every_rub_there():
+    """`observes_rub` (what the free-flight test and the contact shading ask): the two
+    seals at nodes 1 and 3 watched at node 1 do not (seal_2 touches where node 1's radius
+    says nothing); two seals at one node do when the primary one is the tighter, not when
+    the other is; one rub does."""
+    M, K, C, G = _beam_rotor_matrices(nodes=3, disk_node=1)
+
+    def rotor(*elements):
+        return rj.FERotor(M, K, C, G, elements=elements)
+
+    seal_1 = rj.Rub(1, 2e-5, 1e6, 0.1, name="seal_1")
+    assert rotor(seal_1).observes_rub
+    assert not _rotor().observes_rub
+    assert rotor(seal_1, rj.Rub(1, 2.1e-5, 5e5, 0.05, name="seal_2")).observes_rub
+    assert not rotor(seal_1, rj.Rub(1, 1.9e-5, 5e5, 0.05, name="seal_2")).observes_rub
+    offset = rj.Rub(1, 2.1e-5, 5e5, 0.05, stator_offset=(1e-6, 0.0), name="seal_2")
+    assert not rotor(seal_1, offset).observes_rub
+    assert not rotor(seal_1, rj.Rub(2, 1.0, 5e5, 0.05, name="seal_2")).observes_rub

@@ -1017,9 +1017,26 @@ class FERotor(AbstractModel):
 
     @property
     def observes_rub(self) -> bool:
-        """Whether the observed node (`probe_node`) is the rub node: then the observed
-        radius over `delta` says where the rotor is in contact."""
-        return self.probe_node is None or self.probe_node == self.rub_node
+        """Whether the observed radius over `delta` says where the rotor is in contact: the
+        observed node (`probe_node`) is the rub node, and every other element with a
+        clearance acts there too, about the same centre, with a clearance no smaller than
+        the primary rub's (a rub elsewhere, or a tighter one, touches where the observed
+        radius does not say). False where those values are traced."""
+        if not (self.probe_node is None or self.probe_node == self.rub_node):
+            return False
+        primary = self.elements[0]
+        delta, centre = concrete_value(primary.clearance), concrete_value(primary.centre)
+        for element in self.elements[1:]:
+            if element.clearance is None:
+                continue
+            clearance, other = concrete_value(element.clearance), concrete_value(element.centre)
+            if element.node != primary.node or any(
+                v is None for v in (delta, centre, clearance, other)
+            ):
+                return False
+            if not (np.all(clearance >= delta) and np.array_equal(other, centre)):
+                return False
+        return True
 
     @property
     def stator_centre(self) -> tuple:
