@@ -466,3 +466,42 @@ def test_the_observed_radius_says_where_the_rotor_touches_only_with_every_rub_th
     offset = rj.Rub(1, 2.1e-5, 5e5, 0.05, stator_offset=(1e-6, 0.0), name="seal_2")
     assert not rotor(seal_1, offset).observes_rub
     assert not rotor(seal_1, rj.Rub(2, 1.0, 5e5, 0.05, name="seal_2")).observes_rub
+
+
+@pytest.mark.slow
+def test_a_rub_that_never_touches_leaves_the_fit_of_the_other_as_the_one_rubs():
+    """The global periodic fit of one noisy bearing-probe record: `("seal_1.kc",
+    "seal_1.mu")` on the rotor with an untouched `seal_2` gives the fit `("kc", "mu")` gives
+    on the rotor without it (same starts, `test_an_elements_contact_parameters_get_the_one_
+    rubs_search_by_their_role`; the untouched rub adds no force), to the solves' accuracy."""
+    one, two = _one_and_two_seals()
+    speed = 250.0
+    response = rj.simulate(
+        one.observed_at(0),
+        speed=speed,
+        revolutions=60,
+        keep=4,
+        samples_per_revolution=32,
+        rtol=1e-11,
+        atol=1e-16,
+    ).check()
+    w = np.asarray(response.waveform)
+    rng = np.random.default_rng(3)
+    x, y = (w[:, k] + 0.01 * 2e-5 * rng.standard_normal(len(w)) for k in (0, 2))
+    orbit = rj.Orbit(np.asarray(response.t), x, y, speed)
+    options = dict(node=0, method="periodic", starts=4, polish=1, progress=False)
+    options |= dict(rtol=1e-10, atol=1e-15)
+    short = rj.identify(
+        orbit, one.with_parameters({"kc": 1.5e6, "mu": 0.2}), ("kc", "mu"), **options
+    )
+    named = rj.identify(
+        orbit,
+        two.with_parameters({"seal_1.kc": 1.5e6, "seal_1.mu": 0.2}),
+        ("seal_1.kc", "seal_1.mu"),
+        **options,
+    )
+    assert bool(short.success) and bool(named.success), (short.reason, named.reason)
+    for a, b in (("kc", "seal_1.kc"), ("mu", "seal_1.mu")):
+        assert named.value(b) == pytest.approx(short.value(a), rel=1e-6)
+        assert float(named.stderr[b]) == pytest.approx(float(short.stderr[a]), rel=1e-3)
+    assert float(named.params.parameter("seal_2.kc")) == 5e5
