@@ -65,7 +65,8 @@ def _orbit_points(
     the largest sample and its neighbours), the samples of $r/\\delta$ (256 per
     revolution, from $\\tau = 0$), whether the solve succeeded, and whether it diverged:
     a watched node's deflection beyond its bound (`model.beyond_bounds`: the rub node's, or
-    each element's) at the start or during the k revolutions (the integrated state is in m, so the divergence event's scale is 1)."""
+    each element's) at the start or during the k revolutions (the integrated state is in
+    m, so the divergence event's scale is 1)."""
     n = _SAMPLES_PER_REVOLUTION * revolutions
     taus = TWO_PI * jnp.arange(n + 1) / _SAMPLES_PER_REVOLUTION
     ends = TWO_PI * jnp.arange(1, revolutions + 1, dtype=jnp.float64)

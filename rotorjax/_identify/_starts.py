@@ -24,8 +24,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._model._contact import law_parameters
-from ._estimate import equation_error_estimate
 from .._model._interface import CONTACT_STIFFNESS, FRICTION
+from ._estimate import equation_error_estimate
 from ._unknowns import (
     NUISANCE,
     build_params,

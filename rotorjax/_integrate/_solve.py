@@ -26,8 +26,8 @@ the centre, is no response of the model but a numerical blow-up (too loose toler
 or a unit slip (metres given for clearances). The test is a boolean diffrax `Event`
 checked after every step (`_diffeqsolve.model_divergence_event`, which `integrate` adds to
 every solve), at every node the model watches (`AbstractModel.divergence_bounds`: each
-force element's node of an `FERotor`, against its own bound); `simulate`, `sweep`, `periodic_orbit`,
-`lyapunov` and `identify` all integrate with it. An initial state beyond
+force element's node of an `FERotor`, against its own bound); `simulate`, `sweep`,
+`periodic_orbit`, `lyapunov` and `identify` all integrate with it. An initial state beyond
 $\max(10\,\delta, 10\,|u_s|)$ draws a warning (`check_initial_state`).
 
 **Parameter values checked in the computation.** Concrete parameter values are checked
