@@ -502,6 +502,6 @@ def test_a_rub_that_never_touches_leaves_the_fit_of_the_other_as_the_one_rubs():
     )
     assert bool(short.success) and bool(named.success), (short.reason, named.reason)
     for a, b in (("kc", "seal_1.kc"), ("mu", "seal_1.mu")):
-        assert named.value(b) == pytest.approx(short.value(a), rel=1e-6)
-        assert float(named.stderr[b]) == pytest.approx(float(short.stderr[a]), rel=1e-3)
+        assert named.value(b) == pytest.approx(short.value(a), rel=1e-9)
+        assert float(named.stderr[b]) == pytest.approx(float(short.stderr[a]), rel=1e-9)
     assert float(named.params.parameter("seal_2.kc")) == 5e5
