@@ -4,6 +4,7 @@ of either rub located by events), at full order and reduced; the elements' names
 parameters, sweeps and files; the one-rub shorthand as one `Rub`."""
 
 import _fe_oracle as oracle
+import diffrax
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -321,3 +322,186 @@ def test_one_seals_kc_and_mu_are_fitted_back_beside_the_other():
     assert float(fit.params.parameter("seal_1.kc")) == pytest.approx(1e6, rel=1e-6)
     assert float(fit.params.parameter("seal_1.mu")) == pytest.approx(0.1, rel=1e-6)
     assert float(fit.params.parameter("seal_2.kc")) == 5e5
+
+
+def _one_and_two_seals():
+    """The three-node beam rotor with `seal_1` at its disc (node 1), alone (its parameters
+    named by the one-rub shorthand, "kc") and beside a `seal_2` at node 2 whose clearance
+    (1 m) the rotor never reaches ("seal_1.kc")."""
+    M, K, C, G = _beam_rotor_matrices(nodes=3, disk_node=1)
+    seal_1 = rj.Rub(1, 2e-5, 1e6, 0.1, name="seal_1")
+    seal_2 = rj.Rub(2, 1.0, 5e5, 0.05, name="seal_2")
+    options = dict(imbalance={1: (2e-4, 0.7)}, probe_node=0)
+    return (
+        rj.FERotor(M, K, C, G, elements=(seal_1,), **options),
+        rj.FERotor(M, K, C, G, elements=(seal_1, seal_2), **options),
+    )
+
+
+def _run(**options):
+    from rotorjax._identify._run import Run
+
+    settings = dict(contact=rj.SmoothContact(width=0.002), bounds={}, starts=8, polish=1)
+    settings |= dict(search="global", phase0=0.0, offset0=np.zeros(2), rtol=1e-9, atol=1e-13)
+    settings |= dict(solver=None, max_steps=None, max_iterations=10, ftol=1e-8, anneal=())
+    settings |= dict(window_revolutions=0.5, join_weight=10.0, optimizer=None, reseeds=0)
+    return Run(**(settings | options))
+
+
+def test_an_elements_contact_parameters_get_the_one_rubs_search_by_their_role():
+    """`fit=("seal_1.kc", "seal_1.mu")` on the two-seal rotor starts the search from the
+    same candidates as `("kc", "mu")` on the one-seal rotor (its default bounds, its
+    widened search, a bound given by name): the treatment comes from the parameters' roles,
+    not their names. The box itself is the documented one: kc within `KC_FACTOR` of the
+    guess, mu within `MU_BOUNDS`, kc over `WIDE_DECADES` decades either way when widened."""
+    from rotorjax._identify import _starts
+
+    one, two = _one_and_two_seals()
+    t = np.linspace(0.0, 4 * 2 * np.pi / 250.0, 128, endpoint=False)
+    orbit = rj.Orbit(t, 1e-6 * np.cos(250.0 * t), 1e-6 * np.sin(250.0 * t), 250.0)
+    short, named = ("kc", "mu"), ("seal_1.kc", "seal_1.mu")
+    for wide in (False, True):
+        ours = _starts.steady_candidates(named, two, orbit, _run(), wide)
+        theirs = _starts.steady_candidates(short, one, orbit, _run(), wide)
+        np.testing.assert_array_equal(ours, theirs)
+        decades = _starts.WIDE_DECADES * np.log(10) if wide else np.log(_starts.KC_FACTOR)
+        low, high = np.log(np.array(_starts.MU_BOUNDS) / 0.1)
+        assert np.all((ours[:, 0] >= -decades) & (ours[:, 0] <= decades))
+        assert np.all((ours[:, 1] >= low) & (ours[:, 1] <= high))
+        # The Halton points fill the box: some beyond the narrower default of other fields.
+        assert np.max(np.abs(ours[:, 0])) > np.log(_starts.LOG_FACTOR)
+        assert np.min(ours[:, 1]) < -np.log(_starts.LOG_FACTOR)
+    given = _starts.steady_candidates(
+        named, two, orbit, _run(bounds={"seal_1.kc": (5e5, 2e6)}), True
+    )
+    np.testing.assert_array_equal(
+        given, _starts.steady_candidates(short, one, orbit, _run(bounds={"kc": (5e5, 2e6)}), True)
+    )
+    assert np.all((given[:, 0] >= np.log(0.5) - 1e-15) & (given[:, 0] <= np.log(2) + 1e-15))
+
+
+def test_an_elements_contact_parameters_act_only_in_contact_and_change_units_with_the_law():
+    """The free-flight test's question (`contact_only`: may the search end before the
+    widened one?) has the one-rub answer for the element's names; `compare_contact_laws`'
+    fallback start carries every rub's kc to a Hertzian law's units, $k_c (0.1\\delta)^{1-e}$,
+    as it carries the one rub's."""
+    from rotorjax._identify import _compare
+    from rotorjax._identify._unknowns import contact_only
+
+    one, two = _one_and_two_seals()
+    assert contact_only(("kc", "mu"), one) and contact_only(("seal_1.kc", "seal_1.mu"), two)
+    assert contact_only(("seal_2.kc",), two)
+    assert not contact_only(("kc", "delta"), one)
+    assert not contact_only(("seal_1.kc", "seal_1.delta"), two)
+    law = rj.HertzContact()
+    ours, theirs = _compare._start(two, law), _compare._start(one, law)
+    assert float(ours.parameter("seal_1.kc")) == float(theirs.parameter("kc"))
+    factor = (_compare.MATCH_PENETRATION * 2e-5) ** (1.0 - float(law.exponent))
+    assert float(ours.parameter("seal_2.kc")) == pytest.approx(5e5 * factor, rel=1e-15)
+    assert float(ours.parameter("seal_1.mu")) == 0.1
+
+
+def test_a_start_beyond_any_elements_own_bound_has_diverged():
+    """The divergence check watches every element's node against its own bound,
+    $\\max(100\\,\\delta_i, 10\\,|u_{s,i}|)$: a start with seal_2's node at 1.2 times its bound
+    (within seal_1's bound, the largest, and with seal_1's node at rest) has diverged, in
+    the event the solve stops at and in `simulate`'s start check; at 0.8 times it has not."""
+    from rotorjax._integrate._diffeqsolve import model_divergence_event
+
+    rotor = _rotor()
+    start = np.asarray(rotor.initial_state())
+    bounds = np.asarray(rotor.divergence_bounds())
+    for k, node in enumerate((DISK_NODE, SEAL_NODE)):
+        static = rotor.node_output(start, node)
+        assert bounds[k] == max(100 * DELTAS[node], 10 * float(np.hypot(static[0], static[2])))
+    assert float(rotor.divergence_bound()) == bounds.max() > 1.2 * bounds[1]
+    event = model_divergence_event(rotor)
+    starts = {}
+    for factor, beyond in ((1.2, True), (0.8, False)):
+        x0 = start.copy()
+        x0[rotor.dofs_per_node * SEAL_NODE] += factor * bounds[1]
+        moved = rotor.node_output(x0, SEAL_NODE)
+        assert np.hypot(moved[0], moved[2]) == pytest.approx(factor * bounds[1], rel=1e-3)
+        np.testing.assert_array_equal(
+            rotor.node_output(x0, DISK_NODE), rotor.node_output(start, DISK_NODE)
+        )
+        assert bool(rotor.beyond_bounds(x0)) is beyond
+        assert bool(event.cond_fn(0.0, jnp.asarray(x0), None)) is beyond
+        starts[beyond] = x0
+    with pytest.warns(RuntimeWarning, match="diverged"):
+        response = rj.simulate(rotor, speed=_speed(), x0=starts[True], revolutions=1, keep=1)
+    assert not bool(response.success)
+    values = ", ".join(f"{b:.4g}" for b in bounds)
+    assert response.reason.endswith(f"here the bounds at the elements' nodes are {values} m")
+
+
+def test_two_rubs_watch_their_switching_function_only_where_a_law_has_a_kink():
+    """The step controller wraps the PID controller for the two rubs' hard law and leaves
+    it alone for a smooth one (their product switching function is then None)."""
+    from rotorjax._integrate._controller import switching_controller
+
+    rotor = _rotor()
+    pid = diffrax.PIDController(rtol=1e-9, atol=1e-13)
+    x0 = rotor.initial_state()
+    hard = switching_controller(pid, rotor.vector_field(rj.HardContact(), _speed()), x0)
+    smooth = switching_controller(pid, rotor.vector_field(rj.SmoothContact(0.01), _speed()), x0)
+    assert hard is not pid and smooth is pid
+
+
+def test_the_observed_radius_says_where_the_rotor_touches_only_with_every_rub_there():
+    """`observes_rub` (what the free-flight test and the contact shading ask): the two
+    seals at nodes 1 and 3 watched at node 1 do not (seal_2 touches where node 1's radius
+    says nothing); two seals at one node do when the primary one is the tighter, not when
+    the other is; one rub does."""
+    M, K, C, G = _beam_rotor_matrices(nodes=3, disk_node=1)
+
+    def rotor(*elements):
+        return rj.FERotor(M, K, C, G, elements=elements)
+
+    seal_1 = rj.Rub(1, 2e-5, 1e6, 0.1, name="seal_1")
+    assert rotor(seal_1).observes_rub
+    assert not _rotor().observes_rub
+    assert rotor(seal_1, rj.Rub(1, 2.1e-5, 5e5, 0.05, name="seal_2")).observes_rub
+    assert not rotor(seal_1, rj.Rub(1, 1.9e-5, 5e5, 0.05, name="seal_2")).observes_rub
+    offset = rj.Rub(1, 2.1e-5, 5e5, 0.05, stator_offset=(1e-6, 0.0), name="seal_2")
+    assert not rotor(seal_1, offset).observes_rub
+    assert not rotor(seal_1, rj.Rub(2, 1.0, 5e5, 0.05, name="seal_2")).observes_rub
+
+
+@pytest.mark.slow
+def test_a_rub_that_never_touches_leaves_the_fit_of_the_other_as_the_one_rubs():
+    """The global periodic fit of one noisy bearing-probe record: `("seal_1.kc",
+    "seal_1.mu")` on the rotor with an untouched `seal_2` gives the fit `("kc", "mu")` gives
+    on the rotor without it (same starts, `test_an_elements_contact_parameters_get_the_one_
+    rubs_search_by_their_role`; the untouched rub adds no force), to the solves' accuracy."""
+    one, two = _one_and_two_seals()
+    speed = 250.0
+    response = rj.simulate(
+        one.observed_at(0),
+        speed=speed,
+        revolutions=60,
+        keep=4,
+        samples_per_revolution=32,
+        rtol=1e-11,
+        atol=1e-16,
+    ).check()
+    w = np.asarray(response.waveform)
+    rng = np.random.default_rng(3)
+    x, y = (w[:, k] + 0.01 * 2e-5 * rng.standard_normal(len(w)) for k in (0, 2))
+    orbit = rj.Orbit(np.asarray(response.t), x, y, speed)
+    options = dict(node=0, method="periodic", starts=4, polish=1, progress=False)
+    options |= dict(rtol=1e-10, atol=1e-15)
+    short = rj.identify(
+        orbit, one.with_parameters({"kc": 1.5e6, "mu": 0.2}), ("kc", "mu"), **options
+    )
+    named = rj.identify(
+        orbit,
+        two.with_parameters({"seal_1.kc": 1.5e6, "seal_1.mu": 0.2}),
+        ("seal_1.kc", "seal_1.mu"),
+        **options,
+    )
+    assert bool(short.success) and bool(named.success), (short.reason, named.reason)
+    for a, b in (("kc", "seal_1.kc"), ("mu", "seal_1.mu")):
+        assert named.value(b) == pytest.approx(short.value(a), rel=1e-9)
+        assert float(named.stderr[b]) == pytest.approx(float(short.stderr[a]), rel=1e-9)
+    assert float(named.params.parameter("seal_2.kc")) == 5e5

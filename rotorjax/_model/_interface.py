@@ -46,6 +46,12 @@ DEFAULT_MAX_STEPS = 4000
 """The integrator's default step budget per revolution (a leg of k revolutions gets k
 times as many): every model's unless it needs more (`AbstractModel.default_max_steps`)."""
 
+CONTACT_STIFFNESS, FRICTION, CLEARANCE = "contact_stiffness", "friction", "clearance"
+ROLES = ("", CONTACT_STIFFNESS, FRICTION, CLEARANCE)
+r"""What a parameter is to the analyses that treat every contact's parameters alike
+(`Parameter.role`): a contact law's stiffness $k_c$ (in the law's units), its friction
+coefficient $\mu$, its clearance $\delta$, or "" (anything else)."""
+
 
 @dataclasses.dataclass(frozen=True)
 class Parameter:
@@ -59,6 +65,13 @@ class Parameter:
       fits the increment over `scale` (e.g. a cross-coupling stiffness of either sign).
     - `scale`: the linear fit's scale, a traced scalar where it depends on traced
       values of the model; `fit`: whether `identify` may fit it.
+    - `role`: one of `ROLES`: `"contact_stiffness"`, `"friction"`, `"clearance"` for a
+      contact's (a rub's `kc`, `mu`, `delta`, whatever the element's name), `""` for any
+      other. `identify` reads it for its default search bounds, its widened search and
+      the free-flight test, `compare_contact_laws` to carry a stiffness to another law's
+      units.
+
+    **Raises:** `ValueError` for a `role` not in `ROLES`.
     """
 
     name: str
@@ -69,6 +82,19 @@ class Parameter:
     log: bool = True
     scale: float = 1.0
     fit: bool = True
+    role: str = ""
+
+    def __post_init__(self):
+        if self.role not in ROLES:
+            raise ValueError(
+                f"Parameter {self.name!r}: role must be one of {ROLES}, got {self.role!r}"
+            )
+
+    @property
+    def contact_only(self) -> bool:
+        """Whether the parameter acts only in contact (a contact's stiffness or friction):
+        the rotor's motion clear of the stator does not depend on it."""
+        return self.role in (CONTACT_STIFFNESS, FRICTION)
 
     @property
     def range(self) -> str:
@@ -116,8 +142,11 @@ class AbstractModel(eqx.Module):
 
     @abc.abstractmethod
     def vector_field(self, contact: AbstractContact, speed: Scalar, fast_forcing: bool):
-        """The right-hand side `f(tau, x, args)` in $\tau = n t$, with a `switching(x)`
-        method (the contact law's switching function at the rub node, or None)."""
+        r"""The right-hand side `f(tau, x, args)` in $\tau = n t$, with a `switching(x)`
+        method: $(g, dg/d\tau)$ of a function whose sign changes where a force's kink is
+        crossed (a rub's contact, every element's where several have one), or None where
+        no force has a kink (a smooth law, no rub). The step controller watches it
+        (`rotorjax._integrate._controller`); None leaves the controller unwrapped."""
 
     @abc.abstractmethod
     def initial_state(self):
@@ -125,7 +154,28 @@ class AbstractModel(eqx.Module):
 
     @abc.abstractmethod
     def divergence_bound(self) -> Scalar:
-        """The radius (m) at the rub node beyond which a solve has diverged."""
+        """The radius (m) at the rub node beyond which a solve has diverged (with several
+        elements, the largest of `divergence_bounds`)."""
+
+    def divergence_bounds(self):
+        """The radii (m), shape `(k,)`, beyond which a solve has diverged, one for each of
+        the `k` nodes the divergence check watches (`divergence_outputs`): the rub node's
+        `divergence_bound()` unless the model says otherwise (an `FERotor`: each
+        element's node, with its own bound)."""
+        return jnp.reshape(self.divergence_bound(), (1,))
+
+    def divergence_outputs(self, states):
+        """The $(u_x, u_x', u_y, u_y')$ of `states` (..., `state_size`) at the nodes whose
+        radii the divergence check compares with `divergence_bounds`, shape (..., k, 4):
+        the rub node's relative to the stator's centre (`contact_output`) unless the model
+        says otherwise."""
+        return self.contact_output(states)[..., None, :]
+
+    def beyond_bounds(self, states):
+        """Whether `states` (..., `state_size`) has diverged: the radius at any watched node
+        (`divergence_outputs`) beyond its bound (`divergence_bounds`); shape (...)."""
+        u = self.divergence_outputs(states)
+        return jnp.any(jnp.hypot(u[..., 0], u[..., 2]) > self.divergence_bounds(), axis=-1)
 
     @property
     @abc.abstractmethod

@@ -806,15 +806,8 @@ class FERotor(AbstractModel):
             sin_load=solve(self._project(sin_load)),
             loads=tuple(solve(self._rows(e.node).T) for e in self.elements),
         )
-        laws = [e.law(contact) for e in self.elements]
-        # What the step controller asks whether to watch the field's switching function:
-        # a law with a kink among the elements' (they may carry their own), else any.
-        kinked = [
-            law for law in laws if law.switching(jnp.zeros(()), jnp.zeros(()), 1.0) is not None
-        ]
-        watched = kinked[0] if kinked else laws[0]
         return _FEField(
-            self, watched, jnp.asarray(speed, dtype=jnp.float64), projected, contact, fast_forcing
+            self, jnp.asarray(speed, dtype=jnp.float64), projected, contact, fast_forcing
         )
 
     def initial_state(self):
@@ -827,7 +820,13 @@ class FERotor(AbstractModel):
     def divergence_bound(self) -> Scalar:
         r"""$\max(100\,\delta, 10\,|w_s|)$ (m), $w_s$ the rub node's static deflection
         relative to the stator's centre (`contact_output`); with several elements the
-        largest of each one's (checked at the primary rub's node)."""
+        largest of `divergence_bounds`."""
+        return jnp.max(self.divergence_bounds(), axis=-1)
+
+    def divergence_bounds(self):
+        r"""Each element's bound (m), shape `(elements,)`: $\max(100\,\delta_i, 10\,|w_{s,i}|)$,
+        $w_{s,i}$ its node's static deflection as its force reads it (`element_output`),
+        $\delta_i$ its clearance (0 for an element without one)."""
         start = self.initial_state()
         bounds = []
         for k, element in enumerate(self.elements):
@@ -837,10 +836,15 @@ class FERotor(AbstractModel):
             clearance = element.clearance
             clearance = 0.0 if clearance is None else DIVERGENCE_CLEARANCES * clearance
             bounds.append(jnp.maximum(clearance, DIVERGENCE_STATIC * static))
-        bound = bounds[0]
-        for other in bounds[1:]:
-            bound = jnp.maximum(bound, other)
-        return bound
+        return jnp.stack(bounds, axis=-1)
+
+    def divergence_outputs(self, states):
+        """Every element's node's $(u_x, u_x', u_y, u_y')$ as its force reads it
+        (`element_output`), shape (..., elements, 4): a solve has diverged when any is
+        beyond its element's bound (`divergence_bounds`)."""
+        return jnp.stack(
+            [self.element_output(states, k) for k in range(len(self.elements))], axis=-2
+        )
 
     @property
     def member_count(self) -> int | None:
@@ -994,9 +998,26 @@ class FERotor(AbstractModel):
 
     @property
     def observes_rub(self) -> bool:
-        """Whether the observed node (`probe_node`) is the rub node: then the observed
-        radius over `delta` says where the rotor is in contact."""
-        return self.probe_node is None or self.probe_node == self.rub_node
+        """Whether the observed radius over `delta` says where the rotor is in contact: the
+        observed node (`probe_node`) is the rub node, and every other element with a
+        clearance acts there too, about the same centre, with a clearance no smaller than
+        the primary rub's (a rub elsewhere, or a tighter one, touches where the observed
+        radius does not say). False where those values are traced."""
+        if not (self.probe_node is None or self.probe_node == self.rub_node):
+            return False
+        primary = self.elements[0]
+        delta, centre = concrete_value(primary.clearance), concrete_value(primary.centre)
+        for element in self.elements[1:]:
+            if element.clearance is None:
+                continue
+            clearance, other = concrete_value(element.clearance), concrete_value(element.centre)
+            if element.node != primary.node or any(
+                v is None for v in (delta, centre, clearance, other)
+            ):
+                return False
+            if not (np.all(clearance >= delta) and np.array_equal(other, centre)):
+                return False
+        return True
 
     @property
     def stator_centre(self) -> tuple:
@@ -1212,12 +1233,9 @@ class _FEField(eqx.Module):
     full order or reduced (`_Projected`): the linear structure plus every element's force
     at its node, with the elements' switching function.
 
-    `law`: the analysis's contact law (an element without its own uses it); `contact`: the
-    law the step controller asks whether the field has a switching function to watch (a
-    kinked one among the elements' laws, where there is one)."""
+    `law`: the analysis's contact law (an element without its own uses it)."""
 
     rotor: FERotor
-    contact: AbstractContact
     speed: Scalar
     projected: _Projected
     law: AbstractContact
