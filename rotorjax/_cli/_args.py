@@ -8,7 +8,7 @@ import textwrap
 
 X0_CHOICES = ("static", "equilibrium", "centred")
 
-FE_ONLY = ("rub_node", "probe_node", "modes", "imbalance", "stator_offset")
+FE_ONLY = ("rub_node", "rub", "probe_node", "modes", "imbalance", "stator_offset")
 """The destinations of the options that describe an FE rotor (`--rotor FILE`) only."""
 
 
@@ -59,6 +59,36 @@ def fe_controls() -> tuple[str, ...]:
     return ("speed_ratio", "speed") + fe_parameter_names()
 
 
+def rub_fields() -> tuple[str, ...]:
+    """A rub's parameters (`rotorjax.Rub`'s, a flexible stator's among them), which an FE
+    rotor's `--rub NAME:K` names ``NAME.<field>`` on the command line."""
+    from .._model._elements._rub import RUB_PARAMETERS, STATOR_PARAMETERS
+
+    return (*RUB_PARAMETERS, *STATOR_PARAMETERS)
+
+
+def is_rub_parameter(name: str) -> bool:
+    """Whether `name` is ``NAME.<field>``: a field of a rub NAME (`--rub NAME:K`; which
+    rubs the rotor has is checked when it is built)."""
+    element, sep, field = name.partition(".")
+    return bool(sep) and element.isidentifier() and field in rub_fields()
+
+
+def control(text: str) -> str:
+    """An argparse type: a sweep's or map's control, one of a preset's (`rotorjax.CONTROLS`)
+    or an FE rotor's (`fe_controls`), or a rub's parameter ``NAME.<field>`` (which the rotor
+    takes is checked when it is built)."""
+    from .. import CONTROLS
+
+    known = tuple(dict.fromkeys(CONTROLS + fe_controls()))
+    if text not in known and not is_rub_parameter(text):
+        raise argparse.ArgumentTypeError(
+            f"CONTROL must be one of {', '.join(known)} or a rub's NAME.<field> (--rub NAME:K; "
+            f"{', '.join(rub_fields())}), got {text!r}"
+        )
+    return text
+
+
 def number(name: str, value) -> float:
     """A finite float for parameter `name`; `argparse.ArgumentTypeError` otherwise."""
     if isinstance(value, bool):
@@ -81,10 +111,11 @@ def setting(text: str) -> tuple[str, float]:
     names, fe = parameter_names(), fe_parameter_names()
     if not sep:
         raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
-    if name not in names + fe:
+    if name not in names + fe and not is_rub_parameter(name):
         raise argparse.ArgumentTypeError(
             f"unknown parameter {name!r} in {text!r}; one of {', '.join(names)} "
-            f"(an FE rotor, --rotor: {', '.join(fe)})"
+            f"(an FE rotor, --rotor: {', '.join(fe)}; with --rub NAME:K, NAME.<field> for "
+            f"{', '.join(rub_fields())})"
         )
     return name, number(name, value)
 
@@ -103,6 +134,17 @@ def integer(text: str, lowest: int, what: str = "an integer") -> int:
 def node(text: str) -> int:
     """An argparse type: a node index, an integer >= 0 (its range is the rotor's)."""
     return integer(text, 0, "a node index")
+
+
+def rub(text: str) -> tuple[str, int]:
+    """An argparse type: ``NAME:K``, a rub named NAME (an identifier, `rotorjax.Rub`'s
+    `name`) at node K."""
+    name, sep, where = text.rpartition(":")
+    if not sep or not name.isidentifier():
+        raise argparse.ArgumentTypeError(
+            f"expected NAME:K, NAME an identifier such as seal_1 and K a node, got {text!r}"
+        )
+    return name, node(where)
 
 
 def unbalance(text: str) -> tuple[int, float, float]:
@@ -169,7 +211,8 @@ def add_rotor(parser, *, preset_default=None, speed_required=False, speed_help="
         metavar="FILE",
         help="an FE rotor instead of a preset: an .npz of M, K (and C, G), SI units, 4 DOFs "
         "a node (x, y, alpha, beta), or a ROSS rotor .toml (Rotor.save; needs the [ross] "
-        "extra); with --rub-node and --set delta=, kc=, mu=",
+        "extra); with --rub-node and --set delta=, kc=, mu=, or with rubs --rub NAME:K and "
+        "--set NAME.delta=, NAME.kc=, NAME.mu=",
     )
     parser.set_defaults(preset_default=preset_default, rotor_sha256=None)
     parser.add_argument(
@@ -179,7 +222,8 @@ def add_rotor(parser, *, preset_default=None, speed_required=False, speed_help="
         metavar="NAME=VALUE",
         help="override one parameter (SI units), repeatable: any RotorParams field "
         "(m, kxx, kyy, kxy, c, e, delta, mu, kc, g) or zeta (sets c); with --rotor an FE "
-        "rotor's scalar field (delta, kc, mu, g); applied after --params",
+        "rotor's scalar field (delta, kc, mu, g; with --rub NAME:K, NAME.delta, NAME.kc, "
+        "NAME.mu, ...); applied after --params",
     )
     parser.add_argument(
         "--params",
@@ -216,6 +260,15 @@ def add_fe(parser, probe_node: bool = True):
     fe.add_argument(
         "--rub-node", type=node, metavar="K", help="the node whose x, y meet the stator"
     )
+    fe.add_argument(
+        "--rub",
+        action="append",
+        type=rub,
+        metavar="NAME:K",
+        help="a rub named NAME at node K instead of --rub-node, repeatable (rubs at several "
+        "nodes); its parameters --set NAME.delta=, NAME.kc=, NAME.mu= (a flexible stator: "
+        "NAME.stator_mass=, NAME.stator_kx=, NAME.stator_ky=, NAME.stator_cx=, NAME.stator_cy=)",
+    )
     if probe_node:
         fe.add_argument(
             "--probe-node",
@@ -240,8 +293,9 @@ def add_fe(parser, probe_node: bool = True):
         "--stator-offset",
         type=offset,
         metavar="OX,OY",
-        help="the stator centre's offset from the rotor's axis in m (default 0,0); a "
-        "flexible stator: --set stator_mass=, stator_kx=, stator_ky= (stator_cx=, stator_cy=)",
+        help="the stator centre's offset from the rotor's axis in m (default 0,0; the "
+        "--rub-node rub's only, refused beside --rub); a flexible stator: --set stator_mass=, "
+        "stator_kx=, stator_ky= (stator_cx=, stator_cy=)",
     )
 
 

@@ -16,7 +16,9 @@ from ._args import (
     node,
     positive_float,
 )
+from .._model._rigid import as_model
 from ._compare import COMPARE_LAWS, compare
+from ._fe import library_fit, rubs
 from ._rotor import rotor, source
 from ._runs import (
     RECORDS,
@@ -206,6 +208,8 @@ def run(args) -> int:
         speed = {"speed": args.speed_ratio * float(guess.omega_bar)}
     fit = tuple(s.strip() for s in args.fit.split(",") if s.strip())
     parts = [path.stem, "fit-" + "-".join(fit), *speed_parts(given_speed(args))]
+    if rubs(args):  # a rub's NAME.kc as the library names it
+        fit = library_fit(args, guess, fit)
     if args.node is not None:
         parts.insert(1, f"node{args.node}")
     folder = Path(args.out) / folder_name(args, given, *parts)
@@ -296,7 +300,7 @@ def _fit_values(result) -> dict:
         elif name == "probe_offset":
             values[name] = finite_all(result.probe_offset)
         else:
-            values[name] = finite(getattr(result.params, name))
+            values[name] = finite(as_model(result.params).parameter(name))
     return values
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from ._args import (
     UserError,
+    control,
     add_chunk_size,
     add_integration,
     add_out,
@@ -17,6 +18,7 @@ from ._args import (
     formatter,
     given_speed,
 )
+from ._fe import library_control, rubs
 from ._rotor import placeholders, rotor, source
 from ._runs import (
     RECORDS,
@@ -37,17 +39,13 @@ OUTPUTS = RECORDS + ("map.nc", "regime_map.png")
 
 def axis(text: str) -> tuple[str, float, float, int]:
     """``CONTROL:FROM:TO:NUM`` of `rotorjax map`'s --x and --y: a control of a preset
-    (`rotorjax.CONTROLS`) or of an FE rotor (`fe_controls`; which one the rotor takes is
-    checked with the rotor)."""
-    from .. import CONTROLS
-
+    (`rotorjax.CONTROLS`) or of an FE rotor (`fe_controls`, a rub's NAME.<field>; which one
+    the rotor takes is checked with the rotor)."""
     parts = text.split(":")
     if len(parts) != 4:
         raise argparse.ArgumentTypeError(f"expected CONTROL:FROM:TO:NUM, got {text!r}")
     name, start, stop, num = parts
-    known = tuple(dict.fromkeys(CONTROLS + fe_controls()))
-    if name not in known:
-        raise argparse.ArgumentTypeError(f"CONTROL must be one of {', '.join(known)}, got {name!r}")
+    control(name)
     try:
         start, stop, num = float(start), float(stop), int(num)
     except ValueError:
@@ -105,7 +103,7 @@ def _speed_and_varied(args) -> tuple[dict, list[str]]:
     if xname == yname:
         raise UserError("--x and --y must be different controls")
     for flag, name in (("--x", xname), ("--y", yname)):
-        if args.rotor is not None and name not in fe_controls():
+        if args.rotor is not None and not rubs(args) and name not in fe_controls():
             raise UserError(
                 f"{flag}: an FE rotor's map varies two of {', '.join(fe_controls())}, got {name!r}"
             )
@@ -132,6 +130,10 @@ def run(args) -> int:
     speed, varied = _speed_and_varied(args)
     (xname, x0, x1, xn), (yname, y0, y1, yn) = args.x, args.y
     params, given = rotor(args, extra=placeholders(args, varied))
+    xlib, ylib = xname, yname  # the library's names of the axes (a rub's NAME.kc)
+    if args.rotor is not None:
+        xlib = library_control(args, params, "--x", xname)
+        ylib = library_control(args, params, "--y", yname)
     parts = ["map", *_axis_parts(args.x), *_axis_parts(args.y), *speed_parts(speed)]
     folder = Path(args.out) / folder_name(args, given, *parts, skip=set(varied))
     prepare(folder, args, OUTPUTS, store=True)
@@ -154,7 +156,7 @@ def run(args) -> int:
         folder,
         sweep,
         params,
-        {xname: xs, yname: ys},
+        {xlib: xs, ylib: ys},
         lyapunov=True,
         chunk_size=args.chunk_size,
         store=folder / "store",

@@ -4,8 +4,15 @@ then each `--set NAME=VALUE`."""
 import argparse
 import json
 
-from ._args import FE_ONLY, UserError, fe_parameter_names, number, parameter_names
-from ._fe import fe_rotor
+from ._args import (
+    FE_ONLY,
+    UserError,
+    fe_parameter_names,
+    is_rub_parameter,
+    number,
+    parameter_names,
+)
+from ._fe import fe_rotor, required, rubs
 
 PARAMS_BYTES = 1 << 20
 """The most `--params` reads: a parameter file or a run record is a few kB."""
@@ -38,12 +45,12 @@ def read_params_file(path: str) -> dict[str, float]:
     if not isinstance(data, dict):
         raise UserError(f"--params: {path!r} must hold a JSON object of NAME: VALUE")
     names = parameter_names() + fe_parameter_names()
-    unknown = sorted(set(data) - set(names))
+    unknown = sorted(n for n in set(data) - set(names) if not is_rub_parameter(n))
     if unknown:
         raise UserError(
             f"--params: unknown parameter(s) {', '.join(map(repr, unknown))} in {path!r}; "
             f"allowed: {', '.join(parameter_names())} (an FE rotor, --rotor: "
-            f"{', '.join(fe_parameter_names())})"
+            f"{', '.join(fe_parameter_names())}; with --rub NAME:K, NAME.kc, ...)"
         )
     try:
         return {name: number(name, value) for name, value in data.items()}
@@ -100,10 +107,16 @@ def placeholders(args, varied) -> dict[str, float]:
     """Placeholders for the values a sweep or map varies that its rotor requires (an FE
     rotor's delta, kc, mu; a preset's c, kxy), so that they need not be given (`rotor`'s
     `extra`); with a flexible stator (a stator field given), its swept field too."""
-    required = ("delta", "kc", "mu") if args.rotor is not None else ("c", "kxy")
-    if args.rotor is not None and any(name.startswith("stator_") for name in overrides(args)):
-        required += tuple(n for n in fe_parameter_names() if n.startswith("stator_"))
-    return {v: 1.0 for v in varied if v in required}
+    if args.rotor is None:
+        return {v: 1.0 for v in varied if v in ("c", "kxy")}
+    needed = required(args)
+    given = overrides(args)
+    if rubs(args):  # a rub's stator fields where any of that rub's is given
+        flexible = {n.partition(".")[0] for n in given if n.partition(".")[2].startswith("stator_")}
+        needed += tuple(v for v in varied if v.partition(".")[0] in flexible and "stator_" in v)
+    elif any(name.startswith("stator_") for name in given):
+        needed += tuple(n for n in fe_parameter_names() if n.startswith("stator_"))
+    return {v: 1.0 for v in varied if v in needed}
 
 
 def source(args) -> str:

@@ -65,11 +65,11 @@ def run_name(preset: str, given: dict, *parts: str, skip=()) -> str:
 
 def folder_name(args, given: dict, *parts: str, skip=()) -> str:
     """The run folder's name: `run_name` of the preset, or for an FE rotor (--rotor) its
-    file's stem and options (`_fe.label`), every scalar given in the FERotor's field order,
-    then `parts`."""
+    file's stem and options (`_fe.label`, its rubs among them), every scalar given in the
+    FERotor's field order (each rub's in turn), then `parts`."""
     if args.rotor is None:
         return run_name(args.preset, given, *parts, skip=skip)
-    names = fe_parameter_names()
+    names = _fe.parameter_order(args)
     diffs = [
         f"{name}{short_number(given[name])}" for name in names if name in given and name not in skip
     ]
@@ -164,6 +164,9 @@ def write_records(run: Run, **settings) -> Path:
     if args.rotor is None:
         record["params"] = {name: float(getattr(run.params, name)) for name in PARAM_FIELDS}
         record["zeta"] = float(run.params.zeta)
+    elif _fe.rubs(args):
+        record["rotor"] = _fe.describe(args, run.params)
+        record["params"] = _fe.values(args, run.params)
     else:
         record["rotor"] = _fe.describe(args, run.params)
         # The scalars the rotor has (a rigid stator's stator_* are None, left out); a

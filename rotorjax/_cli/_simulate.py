@@ -15,6 +15,7 @@ from ._args import (
     initial_state,
     positive_int,
 )
+from . import _fe
 from ._rotor import rotor
 from ._runs import (
     RECORDS,
@@ -94,7 +95,7 @@ def run(args) -> int:
         f"{args.preset}, n = {float(response.speed_ratio):.6g} omega_bar, "
         f"zeta = {float(params.zeta):.4g}"
         if args.rotor is None
-        else f"{args.rotor} ({params.nodes} nodes, rub at node {params.rub_node}), "
+        else f"{args.rotor} ({params.nodes} nodes, {_fe.rubs_text(args, params)}), "
         f"n = {float(response.speed_ratio):.6g} omega_bar"
     )
     print(f"rotorjax simulate: {what}: {verdict}")

@@ -13,6 +13,7 @@ from ._args import (
     add_out,
     add_rotor,
     add_x0,
+    control,
     epilog,
     fe_controls,
     formatter,
@@ -20,6 +21,7 @@ from ._args import (
     initial_state,
     positive_int,
 )
+from ._fe import library_control, rubs
 from ._rotor import overrides, placeholders, rotor, source
 from ._runs import (
     RECORDS,
@@ -39,8 +41,6 @@ OUTPUTS = RECORDS + ("sweep.nc", "bifurcation_ux.png", "bifurcation_uy.png", "ca
 
 
 def add_parser(sub) -> None:
-    from .. import CONTROLS
-
     sweep = sub.add_parser(
         "sweep",
         help="bifurcation diagram: Poincaré points against a parameter",
@@ -53,6 +53,9 @@ def add_parser(sub) -> None:
             "--to 1.6 --num 100",
             "rotorjax sweep --rotor rotor.npz --rub-node 1 --set delta=1e-4 --set kc=1e7 "
             "--set mu=0.1 --imbalance 1:2e-4 --param speed_ratio --from 1.2 --to 1.8",
+            "rotorjax sweep --rotor rotor.npz --rub seal_1:1 --rub seal_2:3 --set seal_1.delta=1e-4 "
+            "--set seal_1.mu=0.1 --set seal_2.delta=2e-4 --set seal_2.kc=1e7 --set seal_2.mu=0.1 "
+            "--imbalance 1:2e-4 --param seal_1.kc --from 1e6 --to 1e7",
             more=", the control, its range and the number of values",
             what=" (some members failed; they are flagged in sweep.nc)",
         ),
@@ -66,11 +69,12 @@ def add_parser(sub) -> None:
     sweep.add_argument(
         "--param",
         default="kxx/kyy",
-        choices=tuple(dict.fromkeys(CONTROLS + fe_controls())),
+        type=control,
         metavar="CONTROL",
         help="the control: speed_ratio, speed, a RotorParams field, kxx/kyy or "
         f"kxy/kyy (default: %(default)s; an FE rotor: {', '.join(fe_controls())}, the "
-        "stator's with a flexible stator); a required value it varies need not be given",
+        "stator's with a flexible stator; with --rub NAME:K, NAME.kc, ...); a required "
+        "value it varies need not be given",
     )
     sweep.add_argument("--from", dest="start", type=float, required=True, help="first value")
     sweep.add_argument("--to", dest="stop", type=float, required=True, help="last value")
@@ -109,7 +113,8 @@ def _speed_and_varied(args) -> tuple[dict, str, set[str]]:
     varied = RATIOS.get(args.param, (args.param,))[0]
     varies_speed = args.param in ("speed_ratio", "speed")
     allowed = fe_controls()
-    if args.rotor is not None and args.param not in allowed:
+    # The controls of rubs --rub NAME:K are the rotor's, checked once it is built.
+    if args.rotor is not None and not rubs(args) and args.param not in allowed:
         raise UserError(
             f"--param: an FE rotor sweeps one of {', '.join(allowed)}, got {args.param!r}"
         )
@@ -140,8 +145,11 @@ def run(args) -> int:
     values = np.linspace(args.start, args.stop, args.num)
     speeds = values if args.param == "speed" else None
     params, given = rotor(args, extra=placeholders(args, [varied]), speeds=speeds)
+    name = (
+        args.param if args.rotor is None else library_control(args, params, "--param", args.param)
+    )
     try:  # a stator field of a rotor without a flexible stator: before any output exists
-        check_sweep_control("--param", args.param, as_model(params))
+        check_sweep_control("--param", name, as_model(params))
     except ValueError as error:
         raise UserError(str(error)) from None
     parts = [
@@ -171,7 +179,7 @@ def run(args) -> int:
         folder,
         sweep,
         params,
-        args.param,
+        name,
         values,
         mode=args.mode,
         x0=initial_state(args, params),
