@@ -5,11 +5,13 @@ spells them; the run record repeats the run; bad input is one line on stderr, ex
 
 import json
 
+import equinox as eqx
 import numpy as np
 import pytest
 
 import rotorjax as rj
 from rotorjax import _cli
+from rotorjax._cli import _rotor, _runs
 
 # The three-node rotor of tests/test_cli_fe.py: bearing nodes 0 and 2 on support springs,
 # joined by the shaft's springs to a disk node 1; DOFs (x, y, alpha, beta) per node.
@@ -81,7 +83,7 @@ def _simulate_argv(path, out):
 
 
 @pytest.fixture(scope="module")
-def two_rub_run(rotor_file):
+def two_rub_run(rotor_file):  # simulate's classification compiles the exponents' equations
     """`simulate` of the two-seal rotor: its exit code and run folder."""
     out = rotor_file.parent / "out"
     code = _cli.main(_simulate_argv(rotor_file, out))
@@ -89,11 +91,35 @@ def two_rub_run(rotor_file):
     return code, run
 
 
+def _parsed(argv):
+    """The arguments `main` runs `argv` with (a run record's repeated)."""
+    parser = _cli.build_parser()
+    record = _runs.run_record(argv)
+    args = parser.parse_args(argv) if record is None else _runs.repeat(parser, argv, *record)
+    args.argv = argv
+    return args
+
+
+def test_the_clis_rotor_of_two_rubs_is_the_librarys(rotor_file, tmp_path):
+    """The FERotor that `--rub NAME:K` and `--set NAME.<field>=` build is the library's
+    rotor of the same elements, leaf for leaf; so is the one its run record rebuilds."""
+    args = _parsed(_simulate_argv(rotor_file, tmp_path))
+    rotor, given = _rotor.rotor(args)
+    assert eqx.tree_equal(rotor, _library_rotor())
+    assert _runs.folder_name(args, given).startswith(RUN)
+    _runs.write_records(_runs.Run(args, rotor, given, tmp_path))
+    again = _parsed(["simulate", "--params", str(tmp_path / "run.json")])
+    rebuilt, given_again = _rotor.rotor(again)
+    assert eqx.tree_equal(rebuilt, rotor) and given_again == given
+    assert _runs.folder_name(again, given_again) == _runs.folder_name(args, given)
+
+
 def _assert_same_response(loaded, reference):
     for name in ("waveform", "poincare", "final_state", "tau", "speed"):
         np.testing.assert_array_equal(getattr(loaded, name), getattr(reference, name), name)
 
 
+@pytest.mark.slow  # a two-rub FE rotor's simulation and its exponents (tests above: its rotor)
 def test_two_rubs_simulate_is_the_librarys_simulate(two_rub_run):
     code, run = two_rub_run
     assert code == 0 and run.name.startswith(RUN)
@@ -109,6 +135,7 @@ def test_two_rubs_simulate_is_the_librarys_simulate(two_rub_run):
     assert record["rotor"]["rubs"] == [{"name": n, "node": s["node"]} for n, s in SEALS.items()]
 
 
+@pytest.mark.slow  # the simulation above, repeated
 def test_a_two_rub_run_record_repeats_it(two_rub_run, tmp_path):
     _, run = two_rub_run
     again = tmp_path / "again"
@@ -116,6 +143,7 @@ def test_a_two_rub_run_record_repeats_it(two_rub_run, tmp_path):
     _assert_same_response(rj.load(again / run.name / "response.nc"), rj.load(run / "response.nc"))
 
 
+@pytest.mark.slow  # a two-rub FE sweep's compilation
 def test_a_sweep_of_one_rubs_stiffness_is_the_librarys_sweep(rotor_file, tmp_path):
     """`sweep --param seal_1.kc`, seal_1.kc not given (the sweep varies it)."""
     argv = ["sweep", "--rotor", str(rotor_file), *_rub_args("seal_1.kc")]
@@ -199,6 +227,16 @@ def _misuses(path):
             [*sweep, "--param", "seal_1.stator_kx", "--from", "1", "--to", "2"],
             ("--param", "seal_1.kc", "'seal_1.stator_kx'"),
         ),
+        "one rub's parameter without its name": (
+            [
+                "sweep",
+                "--rotor",
+                str(path),
+                *("--rub", "seal_1:1", "--set", "seal_1.delta=9e-5", "--set", "seal_1.kc=8e8"),
+                *("--set", "seal_1.mu=0.25", "--param", "kc", "--from", "1", "--to", "2"),
+            ],
+            ("--param", "seal_1.delta, seal_1.kc, seal_1.mu", "got 'kc'"),
+        ),
         "a map of another rub's stiffness": (
             ["map", *sweep[1:-2], "--x", "speed_ratio:1:2:2", "--y", "seal_3.kc:1:2:2"],
             ("--y", "seal_1.kc", "'seal_3.kc'"),
@@ -227,3 +265,43 @@ def test_misuse_of_rubs_is_one_line_exit_2(case, rotor_file, tmp_path, capsys):
     (rotor_file.with_name("orbit.csv")).write_text("t,x,y\n" + rows)
     argv, words = _misuses(rotor_file)[case]
     _one_line_exit_2(argv, capsys, tmp_path / "out", *words)
+
+
+@pytest.mark.slow  # a two-rub FE rotor's periodic fit
+def test_identify_fits_one_rubs_kc_and_mu_beside_the_other(tmp_path):
+    """tests/test_fe_elements.py's two seals at the disc of the three-node beam rotor, a
+    record of its settled response at the bearing node 0 written as CSV: `identify --fit
+    seal_1.kc,seal_1.mu` from kc 50 % high and mu twice the truth gives them back, seal_2
+    kept (fit.json)."""
+    from test_fe import _beam_rotor_matrices
+    from test_fe_elements import _stepped_seal
+
+    speed = 250.0
+    response = rj.simulate(
+        _stepped_seal(1e6, 0.1).observed_at(0),
+        speed=speed,
+        revolutions=80,
+        keep=4,
+        samples_per_revolution=32,
+        rtol=1e-11,
+        atol=1e-16,
+    ).check()
+    w = np.asarray(response.waveform)
+    rj.Orbit(np.asarray(response.t), w[:, 0], w[:, 2], speed).to_csv(tmp_path / "bearing.csv")
+    np.savez(tmp_path / "beam.npz", **dict(zip("MKCG", _beam_rotor_matrices(3, 1))))
+    argv = ["identify", str(tmp_path / "bearing.csv"), "--rotor", str(tmp_path / "beam.npz")]
+    argv += ["--rub", "seal_1:1", "--rub", "seal_2:1", "--imbalance", "1:2e-4:0.7"]
+    seals = {"seal_1": (2e-5, 1.5e6, 0.2), "seal_2": (2.1e-5, 5e5, 0.05)}
+    for name, values in seals.items():
+        for field, value in zip(("delta", "kc", "mu"), values):
+            argv += ["--set", f"{name}.{field}={value!r}"]
+    argv += ["--node", "0", "--speed", repr(speed), "--fit", "seal_1.kc,seal_1.mu"]
+    assert _cli.main([*argv, "--out", str(tmp_path / "out")]) == 0
+    (run,) = (tmp_path / "out").iterdir()
+    assert run.name.startswith("beam_seal_1-node1_seal_2-node1_")
+    fit = json.loads((run / "fit.json").read_text())
+    assert fit["success"] and set(fit["values"]) == {"seal_1.kc", "seal_1.mu"}
+    assert fit["values"]["seal_1.kc"] == pytest.approx(1e6, rel=1e-4)
+    assert fit["values"]["seal_1.mu"] == pytest.approx(0.1, rel=1e-4)
+    saved = rj.load(run / "fit.nc")
+    assert float(saved.params.parameter("seal_2.kc")) == 5e5

@@ -1,7 +1,8 @@
 """The `rotorjax` command line: `rotorjax demo`, and one subcommand per task.
 
 Every subcommand but `demo` takes the same rotor description (`--preset`, `--set NAME=VALUE`,
-`--params FILE`; or an FE rotor, `--rotor FILE` with `--rub-node`, `--modes`, ...), the same speed choice (`--speed-ratio` xor `--speed`) and the same
+`--params FILE`; or an FE rotor, `--rotor FILE` with `--rub-node` or rubs `--rub NAME:K`,
+`--modes`, ...), the same speed choice (`--speed-ratio` xor `--speed`) and the same
 integration names as the library (`--revolutions`, `--keep`, `--samples-per-revolution`,
 `--max-steps`, per revolution). Each run writes into its own run folder `OUT/RUN/`, where
 RUN names the preset, every parameter set differently from the preset, the speed (and
