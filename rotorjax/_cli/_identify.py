@@ -16,7 +16,6 @@ from ._args import (
     node,
     positive_float,
 )
-from .._model._rigid import as_model
 from ._compare import COMPARE_LAWS, compare
 from ._fe import library_fit, rubs
 from ._rotor import rotor, source
@@ -300,7 +299,7 @@ def _fit_values(result) -> dict:
         elif name == "probe_offset":
             values[name] = finite_all(result.probe_offset)
         else:
-            values[name] = finite(as_model(result.params).parameter(name))
+            values[name] = finite(result.value(name))
     return values
 
 

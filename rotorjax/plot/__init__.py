@@ -634,7 +634,7 @@ def fit_figure(fit, *, revolutions: float | None = None):
                 f"offset = ({o[0]:.3g}, {o[1]:.3g}) ± ({err[0] * 1e6:.2g}, {err[1] * 1e6:.2g}) μm"
             )
         else:
-            parts.append(f"{name} = {float(getattr(fit.params, name)):.4g} ± {float(err):.2g}")
+            parts.append(f"{name} = {fit.value(name):.4g} ± {float(err):.2g}")
     verdict = "" if bool(fit.success) else "NOT a success: "
     fig.suptitle(verdict + ", ".join(parts), fontsize="small")
     return fig
