@@ -17,6 +17,7 @@ from ._args import (
     positive_float,
 )
 from ._compare import COMPARE_LAWS, compare
+from ._fe import library_fit, rubs
 from ._rotor import rotor, source
 from ._runs import (
     RECORDS,
@@ -206,6 +207,8 @@ def run(args) -> int:
         speed = {"speed": args.speed_ratio * float(guess.omega_bar)}
     fit = tuple(s.strip() for s in args.fit.split(",") if s.strip())
     parts = [path.stem, "fit-" + "-".join(fit), *speed_parts(given_speed(args))]
+    if rubs(args):  # a rub's NAME.kc as the library names it
+        fit = library_fit(args, guess, fit)
     if args.node is not None:
         parts.insert(1, f"node{args.node}")
     folder = Path(args.out) / folder_name(args, given, *parts)
@@ -296,7 +299,7 @@ def _fit_values(result) -> dict:
         elif name == "probe_offset":
             values[name] = finite_all(result.probe_offset)
         else:
-            values[name] = finite(getattr(result.params, name))
+            values[name] = finite(result.value(name))
     return values
 
 
