@@ -151,7 +151,11 @@ def test_hertz_record_from_a_linear_magnitude_guess():
     law's magnitude. Before: kc 98 % low, and `compare_contact_laws` ranked the linear law
     best by dBIC 1855 (the search box, a factor 1000 around the guess, held the fit away
     from the equation-error estimate's 2.6e12). Now kc is within 1 %, its interval holds
-    the truth, and the Hertzian law ranks first, consistent with the noise."""
+    the truth, and the Hertzian law ranks first, consistent with the noise, the linear law
+    behind it.
+
+    The verdict on a Hertzian record: the guess with delta 10 % low is flagged (the
+    steady-state fit alone, for time: `method="periodic"`)."""
     delta = float(PS1.delta)
     kc = 10 * 8e8 * (0.1 * delta) ** -0.5
     truth = dataclasses.replace(PS1, kc=PS1.kc * 0 + kc)
@@ -164,8 +168,14 @@ def test_hertz_record_from_a_linear_magnitude_guess():
     assert bool(fit.success), fit.reason
     comparison = rj.compare_contact_laws(orbit, guess)
     assert comparison.best == "hertz" and comparison.ranking[0] == "hertz"
+    assert comparison.ranking == ["hertz", "linear"]
     assert comparison.consistent["hertz"]
     assert comparison.fits["hertz"].value("kc") == pytest.approx(kc, rel=0.01)
+    wrong = dataclasses.replace(truth, delta=0.9 * truth.delta)
+    flagged = rj.identify(
+        orbit, wrong, contact=rj.HertzContact(), method="periodic", progress=False
+    )
+    assert not bool(flagged.success) and flagged.misfit_ratio > flagged.misfit_threshold
 
 
 @pytest.mark.slow
@@ -241,31 +251,3 @@ def test_method_choice():
         rj.identify(orbit, params, method="periodic", progress=False)
     with pytest.raises(ValueError, match="method must be one of"):
         rj.identify(orbit, params, method="steady", progress=False)
-
-
-@pytest.mark.slow
-def test_identification_quality_in_the_default_run():
-    """What a regression in identification would break, small enough for the default run,
-    on oracle records:
-
-    - the law ranking: a Hertzian record (10 revolutions at 32 samples, 1 % noise) is
-      ranked Hertzian, consistent with the noise, the linear law behind it;
-    - the verdict: the same record's guess with delta 10 % low is flagged (the
-      steady-state fit alone, for time: `method="periodic"`);
-
-    The recovery of the imbalance phase and the probe offset from an oracle probe record
-    is `tests/test_probes.py::test_fits_a_raw_probe_record_with_nuisances`, in the default
-    run too.
-    """
-    delta = float(PS1.delta)
-    kc = 8e8 * (0.1 * delta) ** -0.5
-    truth = dataclasses.replace(PS1, kc=PS1.kc * 0 + kc)
-    orbit = _orbit(truth, 1.54, noise=0.01, seed=4, exponent=1.5)
-    comparison = rj.compare_contact_laws(orbit, dataclasses.replace(PS1, mu=PS1.mu * 0 + 0.1))
-    assert comparison.ranking == ["hertz", "linear"] and comparison.best == "hertz"
-    assert comparison.fits["hertz"].value("kc") == pytest.approx(kc, rel=0.02)
-    wrong = dataclasses.replace(truth, delta=0.9 * truth.delta)
-    flagged = rj.identify(
-        orbit, wrong, contact=rj.HertzContact(), method="periodic", progress=False
-    )
-    assert not bool(flagged.success) and flagged.misfit_ratio > flagged.misfit_threshold
