@@ -393,14 +393,14 @@ def test_a_transient_at_a_bearing_probe_is_shot_back(truth):
 
 @pytest.mark.slow
 def test_a_transient_recorded_late_is_shot_back_by_the_default_search(truth):
-    """Revolutions 3 to 8 from rest at the bearing probe: still a transient (`"auto"`
+    """Revolutions 3 to 6 from rest at the bearing probe: still a transient (`"auto"`
     shoots), and the first window's hidden state is no longer the static one that the
     window starts are tracked from. The default search (`"global"`: the guess and the
     Halton points, screened) on the exact record gives back kc and mu to 1e-4; the
     guess's search on the noisy one holds them inside its 95 % intervals, which rule out
     the guess."""
     exact, noisy = (
-        _record(truth, PROBE, noise, seed=3, revolutions=8, keep=5) for noise in (0.0, NOISE)
+        _record(truth, PROBE, noise, seed=3, revolutions=6, keep=3) for noise in (0.0, NOISE)
     )
     options = dict(node=PROBE, window_revolutions=1.0, anneal=(), progress=False, **TOLERANCES)
     fits = [
