@@ -420,14 +420,32 @@ def test_identify_fits_a_bearing_probe_record_of_an_fe_rotor(tmp_path, capsys):
     assert isinstance(saved.start, rj.FERotor) and saved.start.rub_node == 1
 
 
+def _same_leaves(a, b) -> bool:
+    """Whether two pytrees have one structure and equal leaves (arrays compared exactly)."""
+    import jax
+
+    leaves_a, tree_a = jax.tree_util.tree_flatten(a)
+    leaves_b, tree_b = jax.tree_util.tree_flatten(b)
+    return tree_a == tree_b and all(
+        np.array_equal(np.asarray(u), np.asarray(v)) for u, v in zip(leaves_a, leaves_b)
+    )
+
+
 @pytest.mark.slow  # two laws' periodic fits of an FE rotor, each from two starts
-def test_identify_compare_of_an_fe_rotor_is_the_librarys_comparison(tmp_path, capsys):
+def test_identify_compare_of_an_fe_rotor_is_the_librarys_comparison(tmp_path, capsys, monkeypatch):
     """`identify --compare linear,hertz --rotor FILE --node 0` on the 1 %-noise record of
     the beam rotor's bearing node, simulated with the linear law: compare.json holds
     `rotorjax.compare_contact_laws` of the same record and rotor (values, BICs, ranking),
     the linear law's kc and mu within 3 standard errors of the truth. The penetration is
     a few % of delta, over which both laws fit the record to its noise, so their BICs
-    nearly tie: the table says so and neither law is ruled out."""
+    nearly tie: the table says so and neither law is ruled out.
+
+    The library's comparison is the one the command computed (recorded by wrapping
+    `rotorjax.compare_contact_laws`), its arguments checked to be the library call's
+    `compare_contact_laws(Orbit.from_csv(FILE, speed=...), rotor, node=0,
+    method="periodic")` with every other argument at its default: the comparison is
+    deterministic, so a second one of the same arguments would repeat it."""
+    import inspect
     from test_fe import _beam_rotor_matrices
     from test_fe_identify import _guess, _record
     from test_fe_periodic import M_E as MASS
@@ -441,16 +459,42 @@ def test_identify_compare_of_an_fe_rotor_is_the_librarys_comparison(tmp_path, ca
     argv += ["--rub-node", "1", "--set", "delta=2e-5", "--set", "kc=1.5e6", "--set", "mu=0.2"]
     argv += ["--imbalance", f"1:{MASS!r}:{PHASE!r}", "--node", "0", "--speed", repr(SPEED)]
     argv += ["--compare", "linear,hertz", "--method", "periodic"]
+    library = rj.compare_contact_laws
+    calls = []
+
+    def recorded(*args, **kwargs):
+        comparison = library(*args, **kwargs)
+        calls.append((args, kwargs, comparison))
+        return comparison
+
+    monkeypatch.setattr(rj, "compare_contact_laws", recorded)
     assert _cli.main([*argv, "--out", str(tmp_path / "out")]) == 0
     (run,) = (tmp_path / "out").iterdir()
     table = json.loads((run / "compare.json").read_text())
     assert json.loads((run / "params.json").read_text())["settings"]["node"] == 0
-    reference = rj.compare_contact_laws(
-        rj.Orbit.from_csv(tmp_path / "bearing.csv", speed=SPEED),
-        _guess(_beam_rotor(2e-5)),
-        node=0,
-        method="periodic",
-    ).to_dict()
+    ((args, kwargs, comparison),) = calls
+    # The command's call is the library call of the same record and rotor.
+    bound = inspect.signature(library).bind(*args, **kwargs)
+    orbit, guess = bound.arguments.pop("orbit"), bound.arguments.pop("guess")
+    record = rj.Orbit.from_csv(tmp_path / "bearing.csv", speed=SPEED)
+    for field in ("t", "x", "y", "speed"):
+        np.testing.assert_array_equal(getattr(orbit, field), getattr(record, field), field)
+    # The command's rotor has no probe node of its own (`node=0` observes it), the library
+    # call's is observed at node 0: the same rotor at the node the fit observes.
+    assert _same_leaves(guess.observed_at(0), _guess(_beam_rotor(2e-5)).observed_at(0))
+    laws = bound.arguments.pop("laws")
+    assert list(laws) == ["linear", "hertz"]
+    assert _same_leaves(laws, {"linear": rj.HardContact(), "hertz": rj.HertzContact()})
+    assert tuple(bound.arguments.pop("fit")) == inspect.signature(library).parameters["fit"].default
+    rest = {**bound.arguments.pop("identify_kwargs", {}), **bound.arguments}
+    defaults = {
+        **inspect.signature(rj.identify).parameters,
+        **inspect.signature(library).parameters,
+    }
+    assert rest.pop("node") == 0 and rest.pop("method") == "periodic"
+    for name, value in rest.items():
+        assert value == defaults[name].default, (name, value)
+    reference = comparison.to_dict()
     assert table["ranking"] == reference["ranking"] and table["best"] == reference["best"]
     for law, row in table["laws"].items():
         expected = reference["laws"][law]
