@@ -304,9 +304,10 @@ def fit():
         params,
         ("kc", "contact.alpha"),
         contact=law,
-        max_iterations=3,
+        # One optimiser step of the hard stage alone: the file holds what any fit holds.
+        max_iterations=1,
         reseeds=0,
-        anneal=(0.05,),
+        anneal=(),
     )
 
 
