@@ -126,9 +126,11 @@ def test_no_step_but_the_slivers_has_stages_across_the_kink(control):
         if accepted
     ]
     sliver = 1e-7 * max(t1 - t0 for t0, t1, _ in steps)
+    # Seven evaluations a step over thousands of steps: compiled once, not dispatched op by op.
+    compiled = jax.jit(lambda t, y: field(t, y))
     straddling, short = 0, 0
     for t0, t1, y0 in steps:
-        sides = stage_gaps(field, DELTA, t0, t1, y0) > 0
+        sides = stage_gaps(compiled, DELTA, t0, t1, y0) > 0
         if not np.all(sides == sides[0]):
             if t1 - t0 <= sliver:
                 short += 1
