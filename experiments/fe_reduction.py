@@ -15,7 +15,7 @@ clearance set to `CLEARANCE_FRACTION` of the linear unbalance response there (so
 Run: `python experiments/fe_reduction.py [--fast] [--out DIR]` (in an environment
 with the `[ross]` extra for ROSS's two examples). Prints markdown tables
 (docs/flexible_rotor_reduction.md) and writes them to DIR/fe_reduction.md when `--out` is
-given; `--fast`: the beam rotor only, 3 revolutions, 4 and 8 modes (a smoke test).
+given; `--fast`: the beam rotor only, 1 revolution for both tables, 4 and 8 modes (a smoke test).
 """
 
 import argparse
@@ -151,7 +151,9 @@ def main():
     args = parser.parse_args()
     cases = [_beam()]
     if args.fast:
-        REVOLUTIONS, SOLVER_REVOLUTIONS, MODES = 3, 1, (4, 8)
+        # One window for both tables: the solver table's full-order and 8-mode Tsit5 runs
+        # then reuse the reduction table's compiled solves.
+        REVOLUTIONS, SOLVER_REVOLUTIONS, MODES = 1, 1, (4, 8)
     else:
         try:
             cases += [_ross("rotor_example", 2), _ross("rotor_example_with_damping", 12)]
