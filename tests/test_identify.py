@@ -284,13 +284,15 @@ def test_identifies_chaotic_record_of_40_revolutions(noise):
     """Fig. 13's chaotic case at full size (40 revolutions, 64 a revolution), from kc off
     by 2 and mu = 0.1: from the guess itself some windows settle in local minima (kc
     about 12 % high); from the equation-error start the fit recovers kc, mu, and with
-    probe noise of 1 % of delta the truth lies within a few reported standard errors."""
+    probe noise of 1 % of delta the truth lies within a few reported standard errors.
+    The global search screens its starts as by default and polishes the best one only
+    (the estimate wins the screen; polishing two more starts asserted nothing)."""
     params = presets.asymmetric(2)
     orbit = rj.synthetic_orbit(
         params, 2.0, revolutions=340, keep=40, samples_per_revolution=64, noise=noise
     )
     guess = dataclasses.replace(params, kc=2 * params.kc, mu=0.1)
-    fit = rj.identify(orbit, guess)
+    fit = rj.identify(orbit, guess, polish=1)
     assert bool(fit.success), fit.reason
     assert float(fit.start.kc) != float(guess.kc)  # the estimate, not the guess
     assert fit.value_history.shape == (fit.loss_history.size, 2)
