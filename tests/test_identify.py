@@ -161,10 +161,14 @@ def test_wrong_clearance_is_not_a_success(ps1):
     """Issue 15 item 2: the record simulated with delta, fitted with delta 10 % too large.
     The model's contact starts beyond most of the measured rub, kc runs away (to 2e30 +/-
     4e34 before this check) and the orbit cannot be matched: not a success, and the reason
-    names the unidentified kc and the misfit."""
+    names the unidentified kc and the misfit. The record is periodic: the steady-state fit,
+    its best start polished, is the one judged (the multiple-shooting fallback's verdict on
+    this record is tested with a wrong speed)."""
     params, orbit = ps1
-    fit = rj.identify(orbit, dataclasses.replace(params, delta=1.1 * params.delta))
+    wrong = dataclasses.replace(params, delta=1.1 * params.delta)
+    fit = rj.identify(orbit, wrong, method="periodic", polish=1)
     assert not bool(fit.success)
+    assert "kc is not determined by the data" in fit.reason
     assert "misfit is inconsistent with the noise" in fit.reason
     assert fit.misfit_ratio > fit.misfit_threshold
     with pytest.raises(RuntimeError, match="misfit"):
