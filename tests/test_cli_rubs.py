@@ -12,12 +12,10 @@ import pytest
 import rotorjax as rj
 from rotorjax import _cli
 from rotorjax._cli import _rotor, _runs
+from test_cli_fe import _matrices
 
-# The three-node rotor of tests/test_cli_fe.py: bearing nodes 0 and 2 on support springs,
-# joined by the shaft's springs to a disk node 1; DOFs (x, y, alpha, beta) per node.
-BEARING_MASS, DISK_MASS = 5.0, 15.0  # kg
-SUPPORT_K, SHAFT_K = 4.0e6, 4.0e6  # N/m
-TILT_J, TILT_K, POLAR = 0.05, 2.0e4, 0.1  # kg m^2, N m/rad, kg m^2 (the disk's)
+# The three-node rotor of tests/test_cli_fe.py (`_matrices`): bearing nodes 0 and 2 on
+# support springs, joined by the shaft's springs to a disk node 1.
 M_E = 7.5e-4  # kg m
 # A seal at the disk and one at a bearing, of different clearances, stiffnesses, frictions.
 SEALS = {
@@ -25,23 +23,6 @@ SEALS = {
     "seal_2": dict(node=0, delta=2e-4, kc=2e8, mu=0.1),
 }
 SHORT = dict(revolutions=4, keep=2, samples_per_revolution=8)
-
-
-def _matrices():
-    masses = [BEARING_MASS, DISK_MASS, BEARING_MASS]
-    M = np.diag([v for m in masses for v in (m, m, TILT_J, TILT_J)])
-    K = np.zeros((12, 12))
-    for d in (0, 1):  # x, y: ground - node 0 - node 1 - node 2 - ground
-        a, b, c = d, 4 + d, 8 + d
-        K[a, a] = K[c, c] = SUPPORT_K + SHAFT_K
-        K[b, b] = 2 * SHAFT_K
-        K[a, b] = K[b, a] = K[b, c] = K[c, b] = -SHAFT_K
-    for d in (2, 3, 6, 7, 10, 11):
-        K[d, d] = TILT_K
-    C = 2e-4 * K + 20.0 * M
-    G = np.zeros((12, 12))
-    G[6, 7], G[7, 6] = POLAR, -POLAR
-    return M, K, C, G
 
 
 def _library_rotor(**changes):
