@@ -255,20 +255,10 @@ def test_identify_fits_one_rubs_kc_and_mu_beside_the_other(tmp_path):
     seal_1.kc,seal_1.mu` from kc 50 % high and mu twice the truth gives them back, seal_2
     kept (fit.json)."""
     from test_fe import _beam_rotor_matrices
-    from test_fe_elements import _stepped_seal
+    from test_fe_elements import SEAL_RECORD_SPEED, seal_record
 
-    speed = 250.0
-    response = rj.simulate(
-        _stepped_seal(1e6, 0.1).observed_at(0),
-        speed=speed,
-        revolutions=80,
-        keep=4,
-        samples_per_revolution=32,
-        rtol=1e-11,
-        atol=1e-16,
-    ).check()
-    w = np.asarray(response.waveform)
-    rj.Orbit(np.asarray(response.t), w[:, 0], w[:, 2], speed).to_csv(tmp_path / "bearing.csv")
+    speed = SEAL_RECORD_SPEED
+    seal_record().to_csv(tmp_path / "bearing.csv")
     np.savez(tmp_path / "beam.npz", **dict(zip("MKCG", _beam_rotor_matrices(3, 1))))
     argv = ["identify", str(tmp_path / "bearing.csv"), "--rotor", str(tmp_path / "beam.npz")]
     argv += ["--rub", "seal_1:1", "--rub", "seal_2:1", "--imbalance", "1:2e-4:0.7"]

@@ -288,26 +288,36 @@ def test_identify_takes_an_elements_parameters_by_name():
         rj.identify(orbit, rotor, fit=("kc",), node=0, progress=False)
 
 
-@pytest.mark.slow
-def test_one_seals_kc_and_mu_are_fitted_back_beside_the_other():
-    """A record at the bearing probe of the settled response, fitted from kc 50 % high and
-    mu twice the truth (periodic method): seal_1's kc and mu come back, seal_2 kept."""
-    speed = 250.0
+SEAL_RECORD_SPEED = 250.0  # rad/s
+
+
+def seal_record() -> rj.Orbit:
+    """The bearing probe's (node 0) record of `_stepped_seal(1e6, 0.1)`'s settled response
+    at `SEAL_RECORD_SPEED`: the last 4 of 80 revolutions, 32 samples a revolution, noise-free
+    (also the record of tests/test_cli_rubs.py's identify)."""
     response = rj.simulate(
         _stepped_seal(1e6, 0.1).observed_at(0),
-        speed=speed,
+        speed=SEAL_RECORD_SPEED,
         revolutions=80,
         keep=4,
         samples_per_revolution=32,
         rtol=1e-11,
         atol=1e-16,
     ).check()
+    w = np.asarray(response.waveform)
+    return rj.Orbit(np.asarray(response.t), w[:, 0], w[:, 2], SEAL_RECORD_SPEED)
+
+
+@pytest.mark.slow
+def test_one_seals_kc_and_mu_are_fitted_back_beside_the_other():
+    """A record at the bearing probe of the settled response, fitted from kc 50 % high and
+    mu twice the truth (periodic method): seal_1's kc and mu come back, seal_2 kept."""
+    speed = SEAL_RECORD_SPEED
+    orbit = seal_record()
     at_disc = rj.simulate(
         _stepped_seal(1e6, 0.1).observed_at(1), speed=speed, revolutions=80, keep=4
     ).check()
     assert np.max(np.hypot(at_disc.waveform[:, 0], at_disc.waveform[:, 2])) > 2.1e-5  # both
-    w = np.asarray(response.waveform)
-    orbit = rj.Orbit(np.asarray(response.t), w[:, 0], w[:, 2], speed)
     fit = rj.identify(
         orbit,
         _stepped_seal(1.5e6, 0.2),
