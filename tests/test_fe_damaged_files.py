@@ -15,6 +15,7 @@ import netCDF4
 import numpy as np
 import pytest
 import xarray as xr
+from _responses import response_of
 from test_fe import _beam_rotor_matrices
 
 import rotorjax as rj
@@ -40,28 +41,7 @@ def _response(rotor, members=None):
         rotor = jax.tree.map(lambda a: jnp.broadcast_to(a, lead + a.shape), rotor)
         rotor = _with(rotor, kc=jnp.linspace(1e6, 3e6, members))
 
-    def full(shape, value=0.0, dtype=jnp.float64):
-        return jnp.full(lead + shape, value, dtype=dtype)
-
-    return rj.Response(
-        params=rotor,
-        contact=rj.HardContact(),
-        speed=full((), 300.0),
-        tau=full((4,)) + jnp.arange(4) * (np.pi / 2),
-        waveform=full((4, 4), 1e-5),
-        poincare=full((1, 4), 1e-5),
-        final_state=full((rotor.state_size,), 2e-5),
-        success=full((), True, bool),
-        result=full((), 0, jnp.int32),
-        num_steps=full((), 10, jnp.int32),
-        num_rejected=full((), 1, jnp.int32),
-        samples_per_revolution=4,
-        solver="Tsit5()",
-        rtol=1e-9,
-        atol=1e-13,
-        max_steps=4000,
-        states=full((4, rotor.state_size), 1e-5),
-    )
+    return response_of(rotor, lead, state_size=rotor.state_size, states=True)
 
 
 def _with(rotor, **leaves):

@@ -19,6 +19,7 @@ import pytest
 
 import rotorjax as rj
 from rotorjax import _cli
+from _responses import response_of
 
 P = rj.presets.symmetric(1, c=4820.0)
 # A smoothed Hertzian law: the contact block has nested modules and fields of each kind.
@@ -29,27 +30,7 @@ def _response(params=P, members=None):
     """A small `Response` built from its fields (one, or a batch of `members`)."""
     lead = () if members is None else (members,)
 
-    def full(shape, value=0.0, dtype=jnp.float64):
-        return jnp.full(lead + shape, value, dtype=dtype)
-
-    return rj.Response(
-        params=params,
-        contact=LAW,
-        speed=full((), 500.0),
-        tau=full((4,)) + jnp.arange(4) * (np.pi / 2),
-        waveform=full((4, 4), 1e-5),
-        poincare=full((1, 4), 1e-5),
-        final_state=full((4,), 2e-5),
-        success=full((), True, bool),
-        result=full((), 0, jnp.int32),
-        num_steps=full((), 10, jnp.int32),
-        num_rejected=full((), 1, jnp.int32),
-        samples_per_revolution=4,
-        solver="Tsit5()",
-        rtol=1e-9,
-        atol=1e-13,
-        max_steps=4000,
-    )
+    return response_of(params, lead, contact=LAW, speed=500.0)
 
 
 @pytest.fixture(scope="module")

@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 
 import rotorjax as rj
+from _responses import response_of
 from rotorjax._model._interface import AbstractModel, Parameter
 from rotorjax._model._params import ParameterError
 
@@ -139,28 +140,7 @@ def _response(model, members=None):
         if isinstance(model, Disc):
             model = eqx.tree_at(lambda d: d.k, model, np.linspace(1e6, 3e6, members))
 
-    def full(shape, value=0.0, dtype=jnp.float64):
-        return jnp.full(lead + shape, value, dtype=dtype)
-
-    return rj.Response(
-        params=model,
-        contact=rj.HardContact(),
-        speed=full((), 300.0),
-        tau=full((4,)) + jnp.arange(4) * (np.pi / 2),
-        waveform=full((4, 4), 1e-5),
-        poincare=full((1, 4), 1e-5),
-        final_state=full((size,), 2e-5),
-        success=full((), True, bool),
-        result=full((), 0, jnp.int32),
-        num_steps=full((), 10, jnp.int32),
-        num_rejected=full((), 1, jnp.int32),
-        samples_per_revolution=4,
-        solver="Tsit5()",
-        rtol=1e-9,
-        atol=1e-13,
-        max_steps=4000,
-        states=full((4, size), 1e-5),
-    )
+    return response_of(model, lead, state_size=size, states=True)
 
 
 def _assert_same(a, b, kinds=True):
