@@ -220,6 +220,12 @@ def _check_elements(elements, nodes: int) -> tuple:
     return tuple(elements)
 
 
+def imbalance_names(node: int) -> tuple[str, str]:
+    """The parameter names of the unbalance at `node` (`FERotor.parameters`): its magnitude
+    $m_e$ (kg m) and its phase (rad), `("imbalance_<node>.m_e", "imbalance_<node>.phase")`."""
+    return f"imbalance_{node}.m_e", f"imbalance_{node}.phase"
+
+
 def _imbalance_arrays(imbalance, nodes: int):
     """`{node: (m_e, phase)}` as (nodes tuple, m_e array, phase array), checked."""
     if not isinstance(imbalance, dict):
@@ -893,8 +899,10 @@ class FERotor(AbstractModel):
     def parameters(self) -> dict[str, Parameter]:
         """The named scalar parameters: every element's (a rub's `delta`, `kc`, `mu`, fitted
         by `identify`, and a flexible stator's), named `"<element name>.<name>"` where the
-        rotor has several elements and by their own names where it has one, and gravity
-        `g`."""
+        rotor has several elements and by their own names where it has one, gravity `g`,
+        and each unbalanced node's `imbalance` entry as `"imbalance_<node>.m_e"` (kg m,
+        >= 0, fitted in log space) and `"imbalance_<node>.phase"` (rad, any real, fitted
+        linearly in rad) (`imbalance_names`)."""
         several = len(self.elements) > 1
         out = {}
         for element in self.elements:
@@ -902,6 +910,11 @@ class FERotor(AbstractModel):
                 name = f"{element.name}.{local}" if several else local
                 out[name] = dataclasses.replace(parameter, name=name)
         out["g"] = Parameter("g", unit="m/s^2", fit=False)
+        for node in self.imbalance_nodes:
+            # The unbalance's magnitude in log space (a start > 0), its direction linearly.
+            mass, phase = imbalance_names(node)
+            out[mass] = Parameter(mass, unit="kg m")
+            out[phase] = Parameter(phase, -math.inf, unit="rad", log=False)
         if not several:  # the shorthand's order: kc, mu, delta, g, stator_*
             order = {name: k for k, name in enumerate(("kc", "mu", "delta", "g", *STATOR_FIELDS))}
             out = dict(sorted(out.items(), key=lambda item: order.get(item[0], len(order))))
@@ -921,6 +934,9 @@ class FERotor(AbstractModel):
             raise self.unknown_parameter("parameter", name)
         if name == "g":
             return self.g
+        if name in self._imbalance_slots:
+            field, k = self._imbalance_slots[name]
+            return getattr(self, field)[..., k]
         if len(self.elements) == 1:
             return self.elements[0].parameter(name)
         element, local = name.split(".", 1)
@@ -932,11 +948,28 @@ class FERotor(AbstractModel):
             if name not in parameters:
                 raise self.unknown_parameter("with_parameters", name)
             parameters[name].check("FERotor", value)
-        names = tuple(values)
+        slots = self._imbalance_slots
+        names = tuple(n for n in values if n not in slots)
+        out = self
+        for name in (n for n in values if n in slots):
+            # An entry of the unbalance arrays, not a leaf of its own: set by index.
+            field, k = slots[name]
+            value = jnp.asarray(values[name], dtype=jnp.float64)
+            array = getattr(out, field).at[..., k].set(value)
+            out = eqx.tree_at(lambda r, field=field: getattr(r, field), out, array)
         if not names:
-            return self
+            return out
         new = [jnp.asarray(values[n], dtype=jnp.float64) for n in names]
-        return eqx.tree_at(lambda r: [r.parameter(n) for n in names], self, new)
+        return eqx.tree_at(lambda r: [r.parameter(n) for n in names], out, new)
+
+    @property
+    def _imbalance_slots(self) -> dict[str, tuple[str, int]]:
+        """Each unbalance parameter's name -> (its array field, its index there)."""
+        out = {}
+        for k, node in enumerate(self.imbalance_nodes):
+            mass, phase = imbalance_names(node)
+            out[mass], out[phase] = ("imbalance_mass", k), ("imbalance_phase", k)
+        return out
 
     def file_entries(self) -> tuple[dict, dict]:
         """What a file (`rotorjax.save`) and a sweep store's definition hold of this rotor:
