@@ -29,6 +29,7 @@ from ._probes import (
     SPEED_TOLERANCE,
     check_probes,
     keyphasor_reference,
+    node_probes,
     probes_to_xy,
     resample_uniform,
     unit_scale,
@@ -59,6 +60,9 @@ class Orbit(AbstractSavable):
     - `x`, `y`: rotor displacements (m) along the support's x and y axes (y up, gravity in
       -y), the probes' DC gap removed so that 0 is the stator centre.
     - `speed`: shaft speed $n$ (rad/s), > 0.
+    - `node`: the node of the rotor the probe pair reads, an integer >= 0 (an `FERotor`'s
+      bearing, say), or None (default): the model's observed node (`identify(node=)`).
+      A record of several probe pairs is a sequence of orbits, one a node, on one clock.
 
     Validated on construction: finite values, matching shapes, strictly increasing and
     uniform sampling, at least `MIN_REVOLUTIONS` revolutions. Bad data raise `ValueError`.
@@ -68,8 +72,14 @@ class Orbit(AbstractSavable):
     x: Taus = eqx.field(converter=_as_float)
     y: Taus = eqx.field(converter=_as_float)
     speed: Scalar = eqx.field(converter=_as_float)
+    node: int | None = eqx.field(static=True, default=None)
 
     def __check_init__(self):
+        node = self.node
+        if node is not None and (
+            isinstance(node, bool) or not isinstance(node, (int, np.integer)) or node < 0
+        ):
+            raise ValueError(f"Orbit: node must be None or an integer >= 0, got {node!r}")
         t, x, y = (np.asarray(a) for a in (self.t, self.x, self.y))
         speed = np.asarray(self.speed)
         if speed.shape != () or not np.isfinite(speed) or speed <= 0:
@@ -173,7 +183,7 @@ class Orbit(AbstractSavable):
           `Orbit.from_arrays`. The defaults read today's format: columns `t`, `x`, `y` in
           s and m, `speed=` given.
 
-        **Returns:** the `Orbit`.
+        **Returns:** the `Orbit`; for `probes={node: ...}`, a tuple of orbits, one a node.
         """
         path = Path(path)
         caller = f"Orbit.from_csv: {path}"
@@ -191,8 +201,10 @@ class Orbit(AbstractSavable):
         ]
         header = lines[0] if lines else ""
         names = [h.strip().strip('"').lower() for h in header.split(",")]
-        probes = check_probes(caller, probes)
-        wanted = [str(time).lower(), *(name.lower() for name in probes)]
+        pairs = node_probes(caller, probes)
+        probes = {} if pairs else check_probes(caller, probes)
+        columns_read = [c for mapping in pairs.values() for c in mapping] if pairs else probes
+        wanted = [str(time).lower(), *(name.lower() for name in columns_read)]
         if keyphasor is not None:
             wanted.append(str(keyphasor).lower())
         missing = [c for c in wanted if c not in names]
@@ -218,15 +230,26 @@ class Orbit(AbstractSavable):
                 f"{caller}: {data.shape[1]} columns of data but {len(names)} in the header"
             )
         columns = {name: data[:, names.index(name)] for name in wanted}
-        return cls._from_columns(
-            caller,
-            columns,
+        options = dict(
             time=str(time).lower(),
-            probes={name.lower(): angle for name, angle in probes.items()},
             units=units,
             keyphasor=None if keyphasor is None else str(keyphasor).lower(),
             speed=speed,
             resample=resample,
+        )
+        if pairs:
+            return tuple(
+                cls._from_columns(
+                    caller,
+                    columns,
+                    probes={name.lower(): angle for name, angle in mapping.items()},
+                    node=node,
+                    **options,
+                )
+                for node, mapping in pairs.items()
+            )
+        return cls._from_columns(
+            caller, columns, probes={name.lower(): a for name, a in probes.items()}, **options
         )
 
     @classmethod
@@ -252,7 +275,10 @@ class Orbit(AbstractSavable):
           $+x$ (x horizontal, y up, gravity along $-y$); each probe reads the displacement
           component along the unit vector toward it. Exactly two non-parallel probes, at
           any angles (`rotorjax._analysis._probes`: the 2x2 system solved). Default: columns `x`,
-          `y` on the axes (`{"x": 0, "y": 90}`).
+          `y` on the axes (`{"x": 0, "y": 90}`). Several probe pairs, one at each of
+          several nodes (an XY pair at each bearing): `{node: (x_column, y_column), ...}`
+          (the pair on the x and y axes) or `{node: {column: angle, column: angle}, ...}`;
+          every pair shares the time column and the keyphasor.
         - `units`: the displacement columns' unit: `"m"`, `"mm"`, `"um"` or `"mil"`.
         - `keyphasor`: the name of a column that is nonzero on the samples of a
           once-per-revolution pulse. The speed comes from its rising edges (a record
@@ -267,7 +293,12 @@ class Orbit(AbstractSavable):
         The probes' zero is taken as the stator centre; a known offset is subtracted
         beforehand, an unknown one fitted with `identify(..., fit=(..., "probe_offset"))`.
 
-        **Returns:** the `Orbit`.
+        **Returns:** the `Orbit`; for `probes={node: ...}`, a tuple of orbits in the order
+        of `probes`, each with its `node` (what `identify` takes as a record of several
+        probe pairs).
+
+        **Raises:** `ValueError` for a missing column, a node that is not an integer >= 0,
+        a pair that does not name two columns.
         """
         if not hasattr(data, "__getitem__"):
             raise TypeError(
@@ -275,27 +306,28 @@ class Orbit(AbstractSavable):
                 f"{type(data).__name__}"
             )
         caller = "Orbit.from_arrays"
-        probes = check_probes(caller, probes)
-        wanted = [time, *probes, *([] if keyphasor is None else [keyphasor])]
+        pairs = node_probes(caller, probes)
+        probes = {} if pairs else check_probes(caller, probes)
+        columns_read = [c for mapping in pairs.values() for c in mapping] if pairs else probes
+        wanted = [time, *columns_read, *([] if keyphasor is None else [keyphasor])]
         columns = {}
         for name in wanted:
             try:
                 columns[name] = np.asarray(data[name], dtype=np.float64)
             except (KeyError, IndexError, ValueError):
                 raise ValueError(f"{caller}: data has no column {name!r}") from None
-        return cls._from_columns(
-            caller,
-            columns,
-            time=time,
-            probes=probes,
-            units=units,
-            keyphasor=keyphasor,
-            speed=speed,
-            resample=resample,
-        )
+        options = dict(time=time, units=units, keyphasor=keyphasor, speed=speed, resample=resample)
+        if pairs:
+            return tuple(
+                cls._from_columns(caller, columns, probes=mapping, node=node, **options)
+                for node, mapping in pairs.items()
+            )
+        return cls._from_columns(caller, columns, probes=probes, **options)
 
     @classmethod
-    def _from_columns(cls, caller, columns, *, time, probes, units, keyphasor, speed, resample):
+    def _from_columns(
+        cls, caller, columns, *, time, probes, units, keyphasor, speed, resample, node=None
+    ):
         scale = unit_scale(caller, units)
         if not isinstance(resample, bool):
             raise TypeError(f"{caller}: resample must be True or False, got {resample!r}")
@@ -331,7 +363,7 @@ class Orbit(AbstractSavable):
             raise ValueError(f"{caller}: pass speed= (rad/s) or a keyphasor= column")
         if resample and t.size >= 4:
             t, (x, y) = resample_uniform(t, [x, y])
-        return cls(t, x, y, speed)
+        return cls(t, x, y, speed, node)
 
     @classmethod
     def from_npz(cls, path, *, speed=None) -> "Orbit":

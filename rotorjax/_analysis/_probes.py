@@ -86,6 +86,32 @@ def check_probes(caller: str, probes) -> dict:
     return out
 
 
+def node_probes(caller: str, probes) -> dict:
+    """Several probe pairs, `{node: (x_column, y_column)}` or `{node: {column: angle, ...}}`,
+    as node -> checked probe mapping (`check_probes`; a pair of names reads the x and y
+    axes); `{}` where `probes` is one pair's mapping (column names as keys) or None."""
+    if probes is None or not hasattr(probes, "items") or not probes:
+        return {}
+    keys = list(probes)
+    if all(isinstance(k, str) for k in keys):
+        return {}
+    out = {}
+    for node, pair in probes.items():
+        if isinstance(node, bool) or not isinstance(node, (int, np.integer)) or node < 0:
+            raise ValueError(
+                f"{caller}: probes' keys are column names (one pair) or nodes (several pairs, "
+                f"integers >= 0); got {node!r}"
+            )
+        if isinstance(pair, (tuple, list)):
+            if len(pair) != 2 or not all(isinstance(c, str) for c in pair):
+                raise ValueError(
+                    f"{caller}: probes[{node}] must be (x_column, y_column), got {pair!r}"
+                )
+            pair = {pair[0]: 0.0, pair[1]: 90.0}
+        out[int(node)] = check_probes(f"{caller}: probes[{node}]", pair)
+    return out
+
+
 def _direction(angle: float) -> tuple[float, float]:
     """(cos, sin) of an angle in degrees, exact on the axes (so x, y probes pass unchanged)."""
     quarter = angle / 90.0

@@ -62,7 +62,7 @@ from ._fit import Fit
 from ._free_flight import free_flight_verdict
 from ._methods import better, choose, fit_periodic, fit_shooting
 from ._profiles import interval_from_profile
-from ._record import check_record, period_note
+from ._record import check_record, period_note, probe_record
 from ._run import Outcome, Run
 from ._shooting import MultipleShooting, shooting_problem, shooting_windows
 from ._steady import PERIOD_LONGEST, record_period
@@ -114,7 +114,12 @@ def identify(
 
     **Arguments:**
 
-    - `orbit`: the measured `Orbit` (keyphasor-aligned time; its speed is the shaft's).
+    - `orbit`: the measured `Orbit` (keyphasor-aligned time; its speed is the shaft's);
+      or a record of several probe pairs, a sequence of `Orbit`s each at its `node` (an
+      `FERotor`'s bearings: `Orbit.from_csv(..., probes={node: (x, y), ...})`), sharing
+      one clock (the same `t` and `speed`): they are fitted together, the misfit summed
+      over the pairs, each pair's in delta as one pair's, and the model is observed at
+      the first pair's node. A pair whose `node` is None reads `node`.
     - `guess`: `RotorParams` holding the known values and the starting guess of the fitted
       ones (> 0 for all but `kxy` and `g`); or an `FERotor` (see `node`), of which `kc`,
       `mu`, `delta` and the law's parameters can be fitted.
@@ -150,14 +155,16 @@ def identify(
       record's speed, as `simulate`'s).
     - `progress`: a progress bar on stderr.
     - `node`: for an `FERotor`, the node the record was taken at, in [0, nodes - 1]
-      (None: the rub node); None for a `RotorParams`.
+      (None: the rub node), for each probe pair whose `Orbit.node` is None; None for a
+      `RotorParams`.
 
     **Returns:** a `Fit`; `success=False` with a `reason` when the optimiser did not
     converge, a solve failed, the misfit is inconsistent with the noise (`Fit.misfit_ratio`
     above `Fit.misfit_threshold`), or the fit is implausible.
 
-    **Raises:** `ValueError` or `TypeError` for bad arguments, before any work, and for a
-    record no search can fit: a probe that reads no motion, fewer than
+    **Raises:** `ValueError` or `TypeError` for bad arguments, before any work (a probe
+    pair at a node the guess lacks, two pairs at one node, pairs on different clocks or
+    speeds), and for a record no search can fit: a probe that reads no motion, fewer than
     16 samples a revolution, and for `method="periodic"` a record that does not repeat
     within its length (two periods are compared).
 
@@ -165,7 +172,9 @@ def identify(
     """
     start_time = time.perf_counter()
     _refuse_traced((orbit, guess, imbalance_phase, probe_offset, bounds))
-    model = _observed(as_model(guess, "identify", "guess"), node)
+    model = as_model(guess, "identify", "guess")
+    orbit = probe_record(orbit, model, node)
+    model = _observed(model, orbit.nodes[0], node)
     run = Run(
         contact=contact,
         bounds=bounds,
@@ -251,6 +260,9 @@ def multiple_shooting(
         progress=False,
     )
     model = as_model(guess, "identify", "guess")
+    orbit = probe_record(orbit, model, None)
+    if orbit.nodes[0] is not None:  # else the guess as given, observed where it is
+        model = model.observed_at(orbit.nodes[0])
     fit, run = _validated(orbit, model, fit, run)
     problem, z0, _, _, window_revs = shooting_problem(orbit, model, fit, run)
     labels = unknown_labels(fit)
@@ -279,9 +291,8 @@ def _validated(orbit, model: AbstractModel, fit, run: Run) -> tuple[tuple[str, .
 
 
 def _check_arguments(orbit, model: AbstractModel, fit, run: Run) -> tuple[str, ...]:
-    """The checked record, law, fit names, stage widths, windows and optimiser."""
-    if not isinstance(orbit, Orbit):
-        raise TypeError(f"identify: orbit must be a rotorjax.Orbit, got {type(orbit).__name__}")
+    """The checked law, fit names, stage widths, windows and optimiser (`orbit`: the
+    `Record`, checked by `probe_record`)."""
     contact, anneal = run.contact, run.anneal
     if not isinstance(contact, (SmoothContact, AbstractHardLaw)):
         raise TypeError(
@@ -322,16 +333,17 @@ def _refuse_traced(inputs) -> None:
         )
 
 
-def _observed(model: AbstractModel, node) -> AbstractModel:
-    """The guess observed at the record's `node` (`observed_at`; None: its rub node); a
-    model of one node (the two-DOF rotor's disc) takes `node=None` only."""
+def _observed(model: AbstractModel, first, node) -> AbstractModel:
+    """The guess observed at the record's first probe pair's node `first` (`observed_at`;
+    None: its rub node); a model of one node (the two-DOF rotor's disc) takes
+    `identify(node=None)` only."""
     if node is not None and model.nodes == 1:
         raise ValueError(
             "identify: node is for an FERotor guess (the node its record was taken at); "
             f"{type(model.public).__name__} has one node, the disc, whose record the orbit "
             f"is: give node=None, got node={node!r}"
         )
-    return model.observed_at(node)
+    return model.observed_at(first)
 
 
 def _check_model_fit(model: AbstractModel, run: Run) -> None:

@@ -145,12 +145,14 @@ def _periodic_outcome(orbit, setup: SteadySetup, box, runs, revolutions, run) ->
     covariance, rms = fit_covariance(r, jac, x, fit, guess, n, n, law)
     phase, offset = nuisance_values(jnp.asarray(x), fit, problem.phase0, problem.offset0)
     delta = float(guess.clearance)
-    model_xy = np.full((data.shape[0], 2), np.nan)
+    pairs = data.shape[1] // 2
+    offsets = np.tile(np.asarray(offset), pairs)  # every pair reads the stator centre alike
+    model_xy = np.full(data.shape, np.nan)
     z_star = np.full(np.size(setup.z0), np.nan)
     problems = []
     if finite:
         z_star = ev.z  # at the last accepted point, the optimum
-        model_xy = (r.reshape(-1, 2) + data - np.asarray(offset)) * delta
+        model_xy = (r.reshape(data.shape) + data - offsets) * delta
         if best["converged"]:
             problems = _unstable(ev.monodromy)
     end = Optimised(x, r, jac, best["converged"], best["message"], best["iterations"])
@@ -171,11 +173,12 @@ def _periodic_outcome(orbit, setup: SteadySetup, box, runs, revolutions, run) ->
         contact=_rewrap(run.contact, build_contact(jnp.asarray(x), law, fit)),
         covariance=covariance,
         rms=rms,
-        residual=r.reshape(-1, 2) if finite else None,
+        # The diagnosis reads the first pair's, whose node the model is observed at.
+        residual=r.reshape(data.shape)[:, :2] if finite else None,
         radius=np.hypot(model_xy[:, 0], model_xy[:, 1]) / delta,
         t=np.asarray(orbit.t),
-        measured=np.stack([np.asarray(orbit.x), np.asarray(orbit.y)], -1),
-        model=model_xy + np.asarray(offset) * delta,
+        measured=orbit.xy,
+        model=model_xy + offsets * delta,
         window_states=z_star[None, :] * delta,
         minima=distinct_minima(runs, fit, guess, problem, n, law, n),
         problems=problems,
@@ -213,10 +216,10 @@ def fit_shooting(orbit, guess, fit, run: Run) -> Outcome:
 
 
 def _shooting_model(problem, x, contact, shape) -> np.ndarray:
-    """The fitted windows' (x, y) in delta, shape `shape` + (2,) (NaN where the
-    residuals are not finite: `x` None)."""
+    """The fitted windows' (x, y) of each probe pair in delta, shape `shape` + (2 pairs,)
+    (NaN where the residuals are not finite: `x` None)."""
     if x is None:
-        return np.full((*shape, 2), np.nan)
+        return np.full((*shape, np.shape(problem.observe)[0]), np.nan)
     p = len(unknown_labels(problem.fit))
     ys = jax.vmap(problem.window, in_axes=(None, 0, 0, None))(
         jnp.asarray(x[:p]),
@@ -233,7 +236,8 @@ def _shooting_outcome(orbit, shot, runs, revolutions, widths, box) -> Outcome:
     problem, index, mask = shot
     guess, fit = problem.guess, problem.fit
     p = len(unknown_labels(fit))
-    windows, n_rows, n_data = index.shape[0], problem.data.size, int(mask.sum()) * 2
+    pairs = len(orbit.pairs)
+    windows, n_rows, n_data = index.shape[0], problem.data.size, int(mask.sum()) * 2 * pairs
     best = best_polished(runs)
     x, r, jac = best["x"], best["r"], best["jac"]
     contact = best["ev"].contact
@@ -246,7 +250,6 @@ def _shooting_outcome(orbit, shot, runs, revolutions, widths, box) -> Outcome:
     keep = mask.astype(bool)
     model = _shooting_model(problem, x if finite else None, contact, index.shape)[keep]
     tau = np.asarray(orbit.tau)
-    x_meas, y_meas = np.asarray(orbit.x), np.asarray(orbit.y)
     data_rows = r[:n_rows]
     return Outcome(
         method="shooting",
@@ -265,11 +268,12 @@ def _shooting_outcome(orbit, shot, runs, revolutions, widths, box) -> Outcome:
         contact=build_contact(jnp.asarray(x[:p]), contact, fit),
         covariance=covariance,
         rms=rms,
-        residual=data_rows.reshape(*index.shape, 2)[keep] if finite else None,
+        # The diagnosis reads the first pair's, whose node the model is observed at.
+        residual=data_rows.reshape(*index.shape, 2 * pairs)[keep][:, :2] if finite else None,
         radius=np.hypot(model[:, 0], model[:, 1]),
         t=tau[index][keep] / float(orbit.speed),
-        measured=np.stack([x_meas[index][keep], y_meas[index][keep]], axis=-1),
-        model=model * delta + offset,
+        measured=orbit.xy[index][keep],
+        model=model * delta + np.tile(offset, pairs),
         window_states=x[p:].reshape(-1, problem.state_size) * delta,
         minima=distinct_minima(runs, fit, guess, problem, n_data, contact),
         problems=[],

@@ -26,16 +26,23 @@ needs, is refused before it (`check_record`), with the numbers that make it unfi
   the refusal of a record that does not repeat says the longest period its length can show
   (`period_note`). Multiple shooting needs two windows (`_shooting.shooting_windows`).
 
+**Several probe pairs.** A machine carries an XY probe pair at each bearing; a record of
+several pairs is a sequence of `Orbit`s, each at its `node`, sampled on one clock (the same
+`t` and `speed`). `probe_record` checks them against the model (`Record`); the fit's
+residual holds every pair's samples, each in delta as one pair's.
+
 A record that passes may still end in a truthful failure (pure noise, a record the guess
 cannot reach): the search runs and the `Fit` says why it failed.
 """
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
 from .._analysis._orbit import SAMPLING_TOLERANCE, Orbit
 from .._integrate._solve import TWO_PI
+from .._model._interface import AbstractModel
 
 # A probe whose peak-to-peak reading is below this fraction of delta reads no motion.
 STILL = 1e-6
@@ -48,17 +55,11 @@ def check_record(orbit: Orbit, delta: float) -> None:
     """Refuse (`ValueError`, with the numbers) a record no search can fit: a probe that
     reads no motion, or sampling too coarse to resolve the rub (module docstring).
 
-    **Arguments:** the record `orbit`, the guess's clearance `delta` (m)."""
-    ptp = {name: float(np.ptp(np.asarray(u))) for name, u in (("x", orbit.x), ("y", orbit.y))}
-    still = [name for name, span in ptp.items() if span <= STILL * delta]
-    if still:
-        spans = " and ".join(f"{ptp[name]:.3g} m in {name}" for name in still)
-        what = "the record is constant" if len(still) == 2 else f"probe {still[0]} is constant"
-        raise ValueError(
-            f"identify: {what} (peak to peak {spans}, below {STILL:g} delta = "
-            f"{STILL * delta:.3g} m): nothing to fit; a rotor driven by its imbalance moves "
-            "in x and y every revolution (check the probe channels and their units)"
-        )
+    **Arguments:** the record `orbit` (an `Orbit` or a `Record`), the guess's clearance
+    `delta` (m)."""
+    orbit = as_record(orbit)
+    for i, pair in enumerate(orbit.pairs):
+        _check_motion(pair, delta, "" if len(orbit.pairs) == 1 else f" at orbit[{i}]")
     per_revolution = orbit.samples_per_revolution
     if per_revolution < MIN_SAMPLES_PER_REVOLUTION * (1 - SAMPLING_TOLERANCE):
         raise ValueError(
@@ -67,6 +68,21 @@ def check_record(orbit: Orbit, delta: float) -> None:
             f"to {MIN_SAMPLES_PER_REVOLUTION // 2}X, the Nyquist frequency of "
             f"{MIN_SAMPLES_PER_REVOLUTION} samples a revolution): record at a sampling rate "
             f"of at least {MIN_SAMPLES_PER_REVOLUTION * float(orbit.speed) / TWO_PI:.4g} Hz"
+        )
+
+
+def _check_motion(pair: Orbit, delta: float, where: str) -> None:
+    """Refuse a probe pair one of whose probes reads no motion (`STILL`); `where` names the
+    pair in a record of several ('' for one)."""
+    ptp = {name: float(np.ptp(np.asarray(u))) for name, u in (("x", pair.x), ("y", pair.y))}
+    still = [name for name, span in ptp.items() if span <= STILL * delta]
+    if still:
+        spans = " and ".join(f"{ptp[name]:.3g} m in {name}" for name in still)
+        what = "the record is constant" if len(still) == 2 else f"probe {still[0]} is constant"
+        raise ValueError(
+            f"identify: {what}{where} (peak to peak {spans}, below {STILL:g} delta = "
+            f"{STILL * delta:.3g} m): nothing to fit; a rotor driven by its imbalance moves "
+            "in x and y every revolution (check the probe channels and their units)"
         )
 
 
@@ -81,3 +97,108 @@ def period_note(orbit: Orbit, longest: int) -> str:
         f"at most {testable} (the test compares it with itself one period later: two periods "
         f"are needed; a record of {2 * longest} revolutions shows periods up to {longest})"
     )
+
+
+class Record:
+    """The probe pairs of one record at the nodes they read, on one clock: what every stage
+    of `identify` reads (`probe_record` builds it).
+
+    `pairs`: the `Orbit`s; `nodes`: the node each reads (None: the model's observed node,
+    for a one-node model or `identify(node=None)`). `t`, `tau`, `speed`,
+    `samples_per_revolution`, `revolutions` are the shared clock's; `x`, `y` the first
+    pair's (the pair the model is observed at: the equation-error estimate and the
+    free-flight test read it); `xy` every pair's $(x, y)$ (m), shape (samples, 2 pairs),
+    the columns `x, y` of each pair in order; `rows` the same as (2 pairs, samples)."""
+
+    def __init__(self, pairs: Sequence[Orbit], nodes: Sequence[int | None]):
+        self.pairs, self.nodes = tuple(pairs), tuple(nodes)
+        first = self.pairs[0]
+        self.t, self.tau, self.speed = first.t, first.tau, first.speed
+        self.x, self.y = first.x, first.y
+        self.samples_per_revolution = first.samples_per_revolution
+        self.revolutions = first.revolutions
+
+    @property
+    def xy(self) -> np.ndarray:
+        return np.concatenate(
+            [np.stack([np.asarray(o.x), np.asarray(o.y)], -1) for o in self.pairs], -1
+        )
+
+    @property
+    def rows(self) -> np.ndarray:
+        return np.concatenate([np.stack([np.asarray(o.x), np.asarray(o.y)]) for o in self.pairs])
+
+
+def as_record(orbit) -> Record:
+    """`orbit` as a `Record`: a `Record` itself, or an `Orbit` as the one probe pair of one
+    (at its `node`), unchecked against any model."""
+    return orbit if isinstance(orbit, Record) else Record((orbit,), (orbit.node,))
+
+
+def probe_record(orbit, model: AbstractModel, node, caller: str = "identify") -> Record:
+    """The checked `Record` of `orbit` (an `Orbit`, or a sequence of them: one probe pair a
+    node) for `model` (the guess as a model); `node`: `identify`'s, the node of a pair whose
+    `Orbit.node` is None.
+
+    **Raises:** `TypeError` for anything but orbits; `ValueError` for an empty sequence, a
+    node outside the model's [0, nodes - 1], two pairs at one node, a pair's node that
+    disagrees with `node`, and pairs not on one clock (their `t` or `speed` differ)."""
+    single = isinstance(orbit, Orbit)
+    if not single and (isinstance(orbit, (str, bytes)) or not isinstance(orbit, Sequence)):
+        raise TypeError(
+            f"{caller}: orbit must be a rotorjax.Orbit or a sequence of them (one probe pair a "
+            f"node), got {type(orbit).__name__}"
+        )
+    pairs = (orbit,) if single else tuple(orbit)
+    if not pairs:
+        raise ValueError(
+            f"{caller}: orbit must hold at least one probe pair, got an empty {type(orbit).__name__}"
+        )
+    for i, pair in enumerate(pairs):
+        if not isinstance(pair, Orbit):
+            raise TypeError(
+                f"{caller}: orbit[{i}] must be a rotorjax.Orbit, got {type(pair).__name__}"
+            )
+    name = (lambda i: "orbit") if single else (lambda i: f"orbit[{i}]")
+    nodes = []
+    for i, pair in enumerate(pairs):
+        own = pair.node
+        if own is not None and node is not None and own != node:
+            raise ValueError(
+                f"{caller}: {name(i)}.node is {own} but node={node}: give the node once (on the "
+                "Orbit, or node= for a pair without one)"
+            )
+        resolved = own if own is not None else node
+        if resolved is not None and not 0 <= resolved < model.nodes:
+            raise ValueError(
+                f"{caller}: {name(i)}.node must be in [0, {model.nodes - 1}] (the guess's "
+                f"{type(model.public).__name__} has {model.nodes} node"
+                f"{'s' if model.nodes > 1 else ''}), got {resolved}"
+            )
+        # A one-node model's pair reads its one node, the model's observed node.
+        nodes.append(None if model.nodes == 1 else resolved)
+    for i, n in enumerate(nodes):
+        if n in nodes[:i]:
+            where = "its one node" if model.nodes == 1 else f"node {n}"
+            raise ValueError(
+                f"{caller}: orbit[{nodes.index(n)}] and orbit[{i}] are both probe pairs at "
+                f"{where}: one pair a node"
+            )
+    first = pairs[0]
+    for i, pair in enumerate(pairs[1:], 1):
+        if np.asarray(pair.t).shape != np.asarray(first.t).shape:
+            raise ValueError(
+                f"{caller}: orbit[{i}] has {np.size(pair.t)} samples, orbit[0] "
+                f"{np.size(first.t)}: the probe pairs of one record share one clock (the same t)"
+            )
+        if not np.array_equal(np.asarray(pair.t), np.asarray(first.t)):
+            raise ValueError(
+                f"{caller}: orbit[{i}].t differs from orbit[0].t: the probe pairs of one record "
+                "share one clock (the same sample times)"
+            )
+        if float(pair.speed) != float(first.speed):
+            raise ValueError(
+                f"{caller}: orbit[{i}].speed = {float(pair.speed):.6g} rad/s, orbit[0].speed = "
+                f"{float(first.speed):.6g}: the probe pairs of one record share one speed"
+            )
+    return Record(pairs, nodes)

@@ -62,6 +62,7 @@ from .._integrate._settings import Integration
 from .._integrate._solve import default_solver
 from .._model._contact import AbstractContact, SmoothContact
 from .._model._interface import AbstractModel
+from ._record import as_record
 from ._steady import observation_matrix, output_matrix
 from ._unknowns import (
     build_contact,
@@ -115,9 +116,10 @@ class ShootingProblem(eqx.Module):
     # values where not fitted.
     phase0: Float[Array, ""] = 0.0
     offset0: Float[Array, " 2"] = (0.0, 0.0)
-    # The observed (x, y) as rows of a linear map of the whole state (2, state size):
-    # components 0 and 2 for the two-DOF rotor, an FERotor's observed node's (x, y).
-    observe: Float[Array, "2 state"] = ((1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0))
+    # The observed (x, y) of each probe pair as rows of a linear map of the whole state
+    # (2 pairs, state size): components 0 and 2 for the two-DOF rotor, an FERotor's probe
+    # pairs' nodes' (x, y).
+    observe: Float[Array, "pairs2 state"] = ((1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0))
     # The two state components `observe` selects where its rows are unit vectors (the
     # two-DOF rotor's 0 and 2), read by slicing; None where (x, y) combine components.
     components: tuple[int, int] | None = eqx.field(static=True, default=(0, 2))
@@ -127,6 +129,8 @@ class ShootingProblem(eqx.Module):
     # gives the whole state.
     anchor: Float[Array, "hidden state"] | None = None
     anchor_state: Float[Array, " state"] | None = None
+    # The node of each probe pair (`Record.nodes`; None: the node `guess` is observed at).
+    nodes: tuple = eqx.field(static=True, default=(None,))
 
     @property
     def state_size(self) -> int:
@@ -168,6 +172,7 @@ class ShootingProblem(eqx.Module):
         window states: the model's observed (x, y) against the measured displacements less
         the probe offset."""
         _, offset = nuisance_values(theta, self.fit, self.phase0, self.offset0)
+        offset = jnp.tile(offset, len(self.nodes))  # every pair reads the stator centre alike
         data = (self.observed(ys) - (self.data - offset)) * self.mask[..., None]
         joins = (ys[:-1, -1, :] - z[1:]) * self.join_weight
         return data, joins
@@ -206,10 +211,11 @@ class ShootingProblem(eqx.Module):
         j_theta_xy = self.observed(j_theta, trailing=1)
         if "probe_offset" in self.fit:
             i = labels.index("probe_offset_x")
-            j_theta_xy = j_theta_xy + jnp.zeros((2, p)).at[0, i].set(1.0).at[1, i + 1].set(1.0)
+            unit = jnp.zeros((2, p)).at[0, i].set(1.0).at[1, i + 1].set(1.0)
+            j_theta_xy = j_theta_xy + jnp.tile(unit, (len(self.nodes), 1))
         jd_theta = j_theta_xy * self.mask[..., None, None]
         jd_z = self.observed(j_z, trailing=1) * self.mask[..., None, None]
-        rows = jd_theta.shape[1] * 2
+        rows = jd_theta.shape[1] * jd_theta.shape[2]
         jd = jnp.concatenate(
             [
                 jd_theta.reshape(w * rows, p),
@@ -382,32 +388,35 @@ def shooting_problem(orbit, guess, fit, run):
     scaled states (windows, state size), the sample index of each window point, the data
     mask, and the revolutions one residual evaluation integrates.
     """
+    orbit = as_record(orbit)
     # Windows of a whole number of samples, sharing their end samples.
     tau = np.asarray(orbit.tau)
-    x_meas, y_meas = np.asarray(orbit.x), np.asarray(orbit.y)
     delta = float(guess.clearance)
     per_window, windows = shooting_windows(orbit, run.window_revolutions)
     index = per_window * np.arange(windows)[:, None] + np.arange(per_window + 1)[None, :]
     mask = np.ones(index.shape)
     mask[:-1, -1] = 0.0  # the shared end sample belongs to the next window
-    data = np.stack([x_meas[index], y_meas[index]], axis=-1) / delta
-    measured = np.zeros((windows, 4))
+    data = orbit.xy[index] / delta
+    pairs = len(orbit.pairs)
+    measured = np.zeros((windows, 4 * pairs))
     # The cubic fit spans about 1/16 of a revolution (3 samples at 64 a revolution): at
     # finer sampling a fixed number of samples would amplify the probe noise.
     half = max(3, round(orbit.samples_per_revolution / 32))
-    for j in range(windows):
-        k = index[j, 0]
-        measured[j] = [
-            x_meas[k],
-            _initial_velocity(tau, x_meas, k, half),
-            y_meas[k],
-            _initial_velocity(tau, y_meas, k, half),
-        ]
+    for i, pair in enumerate(orbit.pairs):
+        x_meas, y_meas = np.asarray(pair.x), np.asarray(pair.y)
+        for j in range(windows):
+            k = index[j, 0]
+            measured[j, 4 * i : 4 * i + 4] = [
+                x_meas[k],
+                _initial_velocity(tau, x_meas, k, half),
+                y_meas[k],
+                _initial_velocity(tau, y_meas, k, half),
+            ]
     measured /= delta
     offset0 = np.asarray(run.offset0, dtype=np.float64) / delta
-    measured[:, 0] -= offset0[0]
-    measured[:, 2] -= offset0[1]
-    observe = observation_matrix(guess)
+    measured[:, 0::4] -= offset0[0]
+    measured[:, 2::4] -= offset0[1]
+    observe = observation_matrix(guess, orbit.nodes)
     problem = ShootingProblem(
         guess=guess,
         speed=orbit.speed,
@@ -424,6 +433,7 @@ def shooting_problem(orbit, guess, fit, run):
         offset0=jnp.asarray(offset0),
         observe=jnp.asarray(observe),
         components=_components(observe),
+        nodes=orbit.nodes,
     )
     window_revs = windows * per_window / orbit.samples_per_revolution
     if guess.output_is_state:
@@ -431,7 +441,7 @@ def shooting_problem(orbit, guess, fit, run):
     else:
         law = annealing_stages(run.contact, run.anneal)[0][0]
         z0 = tracked_states(problem, measured, law)
-        hidden = _hidden_basis(guess)
+        hidden = _hidden_basis(guess, orbit.nodes)
         if hidden.shape[1]:
             problem = dataclasses.replace(
                 problem,
@@ -444,7 +454,9 @@ def shooting_problem(orbit, guess, fit, run):
 
 def _components(observe: np.ndarray) -> tuple[int, int] | None:
     """The two state components the rows of `observe` select, ascending, where each row is
-    a unit vector; None otherwise."""
+    a unit vector; None otherwise (several probe pairs among them)."""
+    if len(observe) != 2:
+        return None
     picked = []
     for row in observe:
         nonzero = np.flatnonzero(row)
@@ -455,10 +467,10 @@ def _components(observe: np.ndarray) -> tuple[int, int] | None:
     return (i, j) if i < j else None
 
 
-def _hidden_basis(guess) -> np.ndarray:
-    """An orthonormal basis (state, hidden) of the states the observed node's $(u_x, u_x',
-    u_y, u_y')$ does not see: the null space of its output map."""
-    _, sv, vt = np.linalg.svd(output_matrix(guess))
+def _hidden_basis(guess, nodes=(None,)) -> np.ndarray:
+    """An orthonormal basis (state, hidden) of the states the probe pairs' nodes' $(u_x,
+    u_x', u_y, u_y')$ do not see: the null space of their output map."""
+    _, sv, vt = np.linalg.svd(output_matrix(guess, nodes))
     return vt[int(np.sum(sv > 1e-12 * sv[0])) :].T
 
 
@@ -474,7 +486,7 @@ def tracked_states(problem: ShootingProblem, measured, contact) -> np.ndarray:
     hidden states so follow the model driven by the record, as an observer's would.
     """
     guess = problem.guess
-    out = output_matrix(guess)
+    out = output_matrix(guess, problem.nodes)
     pinv = np.linalg.pinv(out)
     theta = jnp.zeros(len(unknown_labels(problem.fit)))
     window = eqx.filter_jit(problem.window)
@@ -499,7 +511,7 @@ def refined_states(problem: ShootingProblem, z0, contact, iterations: int) -> np
     parameters, moving it too would fit the windows to the wrong model and may start the
     joint fit in another minimum. A model whose node state is its whole state (the
     Jeffcott rotor's one node) keeps `z0`."""
-    hidden = _hidden_basis(problem.guess)
+    hidden = _hidden_basis(problem.guess, problem.nodes)
     if hidden.shape[1] == 0 or iterations == 0:
         return np.asarray(z0)
     p = len(unknown_labels(problem.fit))

@@ -54,6 +54,7 @@ from .._integrate._settings import Integration
 from .._integrate._solve import TWO_PI, invalid_inputs
 from .._model._contact import HardContact
 from .._model._interface import AbstractModel
+from ._record import as_record
 from ._unknowns import build_contact, build_params, nuisance_values, unknown_labels
 
 # The longest period a record is tested for (`record_period`).
@@ -92,7 +93,7 @@ def record_period(orbit, delta: float, noise: float, longest: int = PERIOD_LONGE
     quasiperiodic, a long period or a transient). `noise`: the record's noise estimate
     (delta). At least two repetitions of k revolutions are needed."""
     tau = np.asarray(orbit.tau)
-    u = np.stack([np.asarray(orbit.x), np.asarray(orbit.y)]) / delta
+    u = as_record(orbit).rows / delta
     span = tau[-1] - tau[0]
     step = tau[1] - tau[0]
     for k in range(1, longest + 1):
@@ -135,10 +136,11 @@ class _SteadyProblem(eqx.Module):
     solver: diffrax.AbstractAdaptiveSolver = eqx.field(static=True)
     max_steps: int = eqx.field(static=True)
     period: int = eqx.field(static=True)
-    # The observed (x, y) as rows of a linear map of the whole state (2, state size): the
-    # state's components 0 and 2 for the two-DOF rotor, an FERotor's node's (x, y), which a
-    # reduced model (`modes`) reads as a combination of its coordinates.
-    observe: Float[Array, "2 state"]
+    # The observed (x, y) of each probe pair as rows of a linear map of the whole state
+    # (2 pairs, state size): the state's components 0 and 2 for the two-DOF rotor, an
+    # FERotor's nodes' (x, y), which a reduced model (`modes`) reads as a combination of its
+    # coordinates.
+    observe: Float[Array, "pairs2 state"]
 
     def orbit(self, theta, z, contact):
         """States (scaled by delta) at the sample phases and at $2\\pi k$, from scaled
@@ -183,7 +185,7 @@ class SteadySetup(NamedTuple):
 
     problem: "_SteadyProblem"
     index: np.ndarray  # each sample's phase index
-    data: np.ndarray  # (samples, 2), in delta
+    data: np.ndarray  # (samples, 2 pairs), in delta
     z0: np.ndarray  # the start state (scaled) from the data
 
 
@@ -191,11 +193,12 @@ def steady_problem(
     orbit, guess, fit, period, *, rtol, atol, solver, max_steps, phase0, offset0, contact=None
 ) -> SteadySetup:
     """The steady-state problem of a record: the `_SteadyProblem`, each sample's phase
-    index, the data (samples, 2) in delta, and the start state (scaled) from the data
+    index, the data (samples, 2 pairs: each probe pair's x, y) in delta, and the start state (scaled) from the data
     (`guess`: a model, observed at the record's node); for a model whose record does not
     give the whole state (not `output_is_state`: an `FERotor`), from a simulation at the guess
     with the hard law `contact` (default `HardContact()`; `FE_SETTLE` revolutions,
     `periodic_orbit`'s `settled_state`)."""
+    orbit = as_record(orbit)
     tau = np.asarray(orbit.tau)
     end = TWO_PI * period
     phase = np.mod(tau, end)
@@ -203,7 +206,7 @@ def steady_problem(
     phase = np.where(end - phase < 1e-12 * end, 0.0, phase)
     phases, index = np.unique(np.round(phase, 12), return_inverse=True)
     delta = float(guess.clearance)
-    data = np.stack([np.asarray(orbit.x), np.asarray(orbit.y)], axis=-1) / delta
+    data = orbit.xy / delta
     problem = _SteadyProblem(
         guess=guess,
         speed=orbit.speed,
@@ -216,7 +219,7 @@ def steady_problem(
         solver=solver,
         max_steps=int(max_steps),
         period=int(period),
-        observe=jnp.asarray(observation_matrix(guess)),
+        observe=jnp.asarray(observation_matrix(guess, orbit.nodes)),
     )
     if guess.output_is_state:
         z0 = _start_state(tau, data, end) - _offset_state(offset0, delta)
@@ -227,19 +230,25 @@ def steady_problem(
     return SteadySetup(problem, index, data, z0)
 
 
-def output_matrix(guess: AbstractModel) -> np.ndarray:
-    """The observed node's $(u_x, u_x', u_y, u_y') = H_4 s$ of a whole state $s$ of the
-    model: $H_4$ (4, state size); `output` is linear in the state."""
+def output_matrix(guess: AbstractModel, nodes=(None,)) -> np.ndarray:
+    """The probe pairs' nodes' $(u_x, u_x', u_y, u_y') = H_4 s$ of a whole state $s$ of the
+    model: $H_4$ (4 pairs, state size), four rows a node of `nodes` (None: the node `guess`
+    is observed at); `output` is linear in the state."""
     size = guess.state_size
-    unit = np.asarray(guess.output(np.eye(size))) - np.asarray(guess.output(np.zeros(size)))
-    return unit.T
+    blocks = []
+    for node in nodes:
+        seen = guess if node is None else guess.observed_at(node)
+        unit = np.asarray(seen.output(np.eye(size))) - np.asarray(seen.output(np.zeros(size)))
+        blocks.append(unit.T)
+    return np.concatenate(blocks)
 
 
-def observation_matrix(guess: AbstractModel) -> np.ndarray:
-    """The observed $(u_x, u_y) = H s$ of a whole state $s$: $H$ (2, state size), the
-    rows of `guess.output`'s components 0 and 2 (the state's components 0 and 2 for the
-    two-DOF rotor)."""
-    return output_matrix(guess)[[0, 2]]
+def observation_matrix(guess: AbstractModel, nodes=(None,)) -> np.ndarray:
+    """The probe pairs' observed $(u_x, u_y) = H s$ of a whole state $s$: $H$ (2 pairs,
+    state size), the rows of each node's `output` components 0 and 2 (the state's
+    components 0 and 2 for the two-DOF rotor)."""
+    rows = output_matrix(guess, nodes)
+    return rows[np.concatenate([[4 * k, 4 * k + 2] for k in range(len(nodes))])]
 
 
 def _offset_state(offset, delta):
@@ -285,7 +294,9 @@ class SteadyEvaluations:
         if "probe_offset_x" in labels:
             i = labels.index("probe_offset_x")
             offsets[0, i] = offsets[1, i + 1] = 1.0
-        self.offset_columns = offsets
+        # Every probe pair reads the stator centre's offset alike.
+        self.pairs = np.shape(problem.observe)[0] // 2
+        self.offset_columns = np.tile(offsets, (self.pairs, 1))
         self.revolutions = 0.0
         self.failure = (
             "the periodic orbit was not found (Newton's method did not converge, the orbit "
@@ -404,7 +415,7 @@ class SteadyEvaluations:
             )
             observe = np.asarray(self.problem.observe)
             model = ys[:-1][self.index] @ observe.T
-            r = (model - (self.data - np.asarray(offset))).ravel()
+            r = (model - (self.data - np.tile(np.asarray(offset), self.pairs))).ravel()
             observed = np.einsum("ba,nap->nbp", observe, j_orbit[self.index])
             jac = (observed + self.offset_columns).reshape(r.size, -1)
             ok = bool(np.all(np.isfinite(jac)))
@@ -442,7 +453,7 @@ class SteadyEvaluations:
             theta, self.problem.fit, self.problem.phase0, self.problem.offset0
         )
         observed = ys[:-1][self.index] @ np.asarray(self.problem.observe).T
-        r = observed - (self.data - np.asarray(offset))
+        r = observed - (self.data - np.tile(np.asarray(offset), self.pairs))
         return 0.5 * float(np.sum(r * r))
 
     def _map(self, theta, z):

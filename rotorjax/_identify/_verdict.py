@@ -68,6 +68,7 @@ from statistics import NormalDist
 import jax.numpy as jnp
 import numpy as np
 
+from ._record import as_record
 from ._steady import STEADY_FLOOR
 from ._unknowns import (
     NUISANCE,
@@ -112,7 +113,7 @@ def _difference_sigma(u: np.ndarray) -> float:
 def noise_level(orbit, delta: float) -> float:
     """Probe noise standard deviation (in delta) estimated from the record alone (module
     docstring)."""
-    return _difference_sigma(np.stack([np.asarray(orbit.x), np.asarray(orbit.y)])) / delta
+    return _difference_sigma(as_record(orbit).rows) / delta
 
 
 @functools.lru_cache(maxsize=64)
@@ -312,7 +313,8 @@ def misfit_verdict(outcome, orbit, noise: float) -> dict:
     record the misfit is judged against the model's own error."""
     n, k = outcome.n_residuals, outcome.unknowns
     ratio = misfit_ratio(outcome.rss, n, k, noise) if math.isfinite(outcome.rss) else math.inf
-    base = misfit_threshold(np.asarray(orbit.t).size, n, k)
+    # Each pair's two probes are as many samples again for the noise estimate's null law.
+    base = misfit_threshold(np.asarray(orbit.t).size * len(as_record(orbit).pairs), n, k)
     floor = _floor(outcome)
     threshold = base * math.sqrt(1.0 + (floor / noise) ** 2) if noise > 0 else math.inf
     return {"ratio": ratio, "threshold": threshold, "base": base}
