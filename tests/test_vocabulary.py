@@ -438,7 +438,11 @@ VOCABULARY = {
     "velocity": Arg("the initial (ux', uy') of a basin map (m; primes d/dtau)", None, (0.0, 0.0)),
     "count": Arg("CPU devices to expose (None: all cores)", "int", None),
     # --- records and identification ---
-    "orbit": Arg("a measured `Orbit`", "Orbit"),
+    "orbit": Arg(
+        "a measured `Orbit` (identify, multiple_shooting: or a sequence of them, one probe pair "
+        "a node)",
+        "Orbit",
+    ),
     "guess": Arg(
         "`RotorParams` (identify: or an `FERotor`): the known values and the fitted ones' "
         "starting guess",

@@ -83,7 +83,7 @@ SEARCHES = ("global", "equation_error", "guess")
 
 
 def identify(
-    orbit: Orbit,
+    orbit: Orbit | Sequence[Orbit],
     guess: RotorParams | FERotor,
     fit: Sequence[str] | str = ("kc", "mu"),
     *,
@@ -209,7 +209,7 @@ def identify(
 
 
 def multiple_shooting(
-    orbit: Orbit,
+    orbit: Orbit | Sequence[Orbit],
     guess: RotorParams | FERotor,
     fit: Sequence[str] | str = ("kc", "mu"),
     *,
