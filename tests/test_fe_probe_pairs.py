@@ -198,8 +198,8 @@ def test_two_pairs_shooting_residual_and_jacobian_are_each_pairs(transient_pairs
     n2 = windows * points * 4
     data2 = r2[:n2].reshape(windows, points, 2, 2)
     jac2 = j2[:n2].reshape(windows, points, 2, 2, -1)
-    for k, pair in enumerate((a, b)):
-        one = rj.multiple_shooting(pair, guess, **options)
+    ones = [rj.multiple_shooting(pair, guess, **options) for pair in (a, b)]
+    for k, one in enumerate(ones):
         r1, j1, ok1 = (np.asarray(v) for v in one.residual_and_jacobian(x, contact))
         assert ok1 and j1.shape[1] == j2.shape[1]
         n1 = windows * points * 2
@@ -210,13 +210,15 @@ def test_two_pairs_shooting_residual_and_jacobian_are_each_pairs(transient_pairs
         np.testing.assert_allclose(
             jac2[:, :, k], j1[:n1].reshape(windows, points, 2, -1), rtol=0, atol=1e-10 * scale
         )
+    # One pair in a list is that pair's record: the same start, residual and Jacobian.
     listed = rj.multiple_shooting([a], guess, **options)
-    alone = rj.multiple_shooting(a, guess, **options)
-    assert np.array_equal(np.asarray(listed.x0), np.asarray(alone.x0))
-    assert np.array_equal(
-        np.asarray(listed.residual(x[: alone.x0.size], contact)[0]),
-        np.asarray(alone.residual(x[: alone.x0.size], contact)[0]),
-    )
+    assert np.array_equal(np.asarray(listed.x0), np.asarray(ones[0].x0))
+    for mine, theirs in zip(
+        listed.residual_and_jacobian(x, contact),
+        ones[0].residual_and_jacobian(x, contact),
+        strict=True,
+    ):
+        assert np.array_equal(np.asarray(mine), np.asarray(theirs))
 
 
 def test_the_unbalance_is_two_named_parameters():
@@ -352,3 +354,50 @@ def test_an_unbalance_fit_recovers_the_oracles_magnitude_and_phase(oracle_pairs)
         assert float(exact.params.parameter(name)) == pytest.approx(value, rel=1e-4), name
         low, high = noisy.interval(name)
         assert low < value < high, (name, low, high)
+
+
+@pytest.mark.slow
+def test_a_two_pair_transient_is_shot_back():
+    """The oracle's first four revolutions from rest at both bearings (a transient: `"auto"`
+    shoots), exact: from kc 50 % high and mu twice the truth, multiple shooting of both pairs
+    together gives back kc and mu, its model holding both pairs' columns."""
+    import _fe_oracle
+
+    M, K, C, G = _beam_rotor_matrices(nodes=3, disk_node=1)
+    oracle = _fe_oracle.Rotor(
+        M,
+        K,
+        C,
+        G,
+        rub_node=1,
+        delta=DELTA,
+        kc=KC,
+        mu=MU,
+        imbalance={1: (M_E, PHASE)},
+        g=0.0,
+        speed=SPEED,
+        offset=OFFSET,
+    )
+    times = 2 * np.pi / SPEED * np.arange(4 * 32 + 1) / 32
+    states, _ = _fe_oracle.integrate(oracle, _fe_oracle.static_state(oracle), times, rtol=1e-10)
+    pairs = []
+    for node in BEARINGS:
+        c = _fe_oracle.node_columns(oracle, states, node)
+        pairs.append(rj.Orbit(times, c[:, 0], c[:, 2], SPEED, node=node))
+    guess = _rotor(kc=1.5 * KC, mu=2 * MU)
+    options = dict(window_revolutions=1.0, anneal=(), search="guess", progress=False)
+    fit = rj.identify(pairs, guess, **options, **TOLERANCES)
+    assert bool(fit.success), fit.reason
+    assert fit.method == "shooting"
+    assert np.asarray(fit.model).shape == (times.size, 4)
+    assert float(fit.params.kc) == pytest.approx(KC, rel=1e-4)
+    assert float(fit.params.mu) == pytest.approx(MU, rel=1e-4)
+
+
+def test_an_orbits_node_survives_a_file(tmp_path):
+    for node in (2, None):
+        pair = _sine_pair(node)
+        rj.save(pair, tmp_path / "pair.nc")
+        back = rj.load(tmp_path / "pair.nc")
+        assert back.node == node
+        assert np.array_equal(np.asarray(back.x), np.asarray(pair.x))

@@ -49,11 +49,12 @@ class Fit(AbstractResult, AbstractSavable):
       loss, the fitted values (shape `(steps, len(fit))`) and the revolutions integrated.
     - `rms`: the root-mean-square misfit of the fitted samples (delta).
     - `t`: the fitted sample times (s); `measured`, `model`: $(x, y)$ (m) in the probes'
-      frame at `t`, shape `(samples, 2)`; `window_states`: each window's fitted initial
+      frame at `t`, shape `(samples, 2)`, for a record of several probe pairs each pair's
+      $(x, y)$ in the record's order, shape `(samples, 2 pairs)`; `window_states`: each window's fitted initial
       state, shape `(windows, state_size)` (a periodic fit: its one fixed point).
     - `contact`: the `contact` argument with its fitted parameters (`"contact.*"` names).
     - `log_likelihood`, `aic`, `bic`: with $\\hat\\sigma^2 = \\mathrm{RSS}/N$ (residuals in m,
-      $N$ = 2 x fitted samples), $\\ln L = -\\frac N2(\\ln 2\\pi\\hat\\sigma^2 + 1)$,
+      $N$ = 2 x fitted samples x probe pairs), $\\ln L = -\\frac N2(\\ln 2\\pi\\hat\\sigma^2 + 1)$,
       AIC = $2k - 2\\ln L$, BIC = $k\\ln N - 2\\ln L$, $k$ = `len(fit)` + the state size
       per shooting window + 1.
     - `method`: `"periodic"` or `"shooting"`; `period`: the record's period in revolutions

@@ -51,7 +51,7 @@ STILL = 1e-6
 MIN_SAMPLES_PER_REVOLUTION = 16
 
 
-def check_record(orbit: Orbit, delta: float) -> None:
+def check_record(orbit: "Orbit | Record", delta: float) -> None:
     """Refuse (`ValueError`, with the numbers) a record no search can fit: a probe that
     reads no motion, or sampling too coarse to resolve the rub (module docstring).
 
