@@ -210,7 +210,7 @@ def controls(args, rotor) -> dict[str, str]:
     """The controls of the FE rotor `rotor` as the command line names them, each to the
     library's name (`model.controls`): the same, but for a rotor of one `--rub NAME:K`,
     whose parameters the library names by their fields alone (kc) and the command line
-    ``NAME.kc``."""
+    ``NAME.kc`` (an unbalance's, ``imbalance_<node>.m_e``, keep their names)."""
     from .._model._rigid import as_model
 
     library = as_model(one_member(rotor)).controls
@@ -218,7 +218,11 @@ def controls(args, rotor) -> dict[str, str]:
         return {name: name for name in library}
     prefix = rubs(args)[0][0]
     unprefixed = ("speed_ratio", "speed", "g")
-    return {(name if name in unprefixed else f"{prefix}.{name}"): name for name in library}
+    # A name with a dot is already qualified (an unbalance's "imbalance_<node>.m_e").
+    return {
+        (name if name in unprefixed or "." in name else f"{prefix}.{name}"): name
+        for name in library
+    }
 
 
 def library_control(args, rotor, flag: str, name: str) -> str:
