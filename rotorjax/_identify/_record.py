@@ -159,6 +159,8 @@ def probe_record(orbit, model: AbstractModel, node, caller: str = "identify") ->
             raise TypeError(
                 f"{caller}: orbit[{i}] must be a rotorjax.Orbit, got {type(pair).__name__}"
             )
+    if node is not None and (isinstance(node, bool) or not isinstance(node, (int, np.integer))):
+        raise ValueError(f"{caller}: node must be None or an integer, got {node!r}")
     name = (lambda i: "orbit") if single else (lambda i: f"orbit[{i}]")
     nodes = []
     for i, pair in enumerate(pairs):
@@ -169,11 +171,14 @@ def probe_record(orbit, model: AbstractModel, node, caller: str = "identify") ->
                 "Orbit, or node= for a pair without one)"
             )
         resolved = own if own is not None else node
-        if resolved is not None and not 0 <= resolved < model.nodes:
+        # A one-node model's node= is refused with its reason by `identify` itself.
+        checked = own if model.nodes == 1 else resolved
+        if checked is not None and not 0 <= checked < model.nodes:
+            given = "node" if own is None else f"{name(i)}.node"
             raise ValueError(
-                f"{caller}: {name(i)}.node must be in [0, {model.nodes - 1}] (the guess's "
+                f"{caller}: {given} must be in [0, {model.nodes - 1}] (the guess's "
                 f"{type(model.public).__name__} has {model.nodes} node"
-                f"{'s' if model.nodes > 1 else ''}), got {resolved}"
+                f"{'s' if model.nodes > 1 else ''}), got {checked}"
             )
         # A one-node model's pair reads its one node, the model's observed node.
         nodes.append(None if model.nodes == 1 else resolved)
