@@ -110,6 +110,8 @@ def test_elements_name_their_parameters():
         "seal_2.mu",
         "seal_2.delta",
         "g",
+        # The unbalance's, after the elements' and gravity (`FERotor.parameters`).
+        *(f"imbalance_{node}.{name}" for node in sorted(IMBALANCE) for name in ("m_e", "phase")),
     )
     assert rotor.controls == ("speed_ratio", "speed") + names
     assert float(rotor.parameter("seal_2.kc")) == 1.5 * KC
@@ -132,7 +134,10 @@ def test_the_shorthand_is_one_rub():
     shorthand = rj.FERotor(M, K, C, G, rub_node=1, delta=2e-5, kc=KC, mu=MU, imbalance=IMBALANCE)
     explicit = rj.FERotor(M, K, C, G, elements=(rj.Rub(1, 2e-5, KC, MU),), imbalance=IMBALANCE)
     assert shorthand.elements[0].name == "rub_1"
-    assert tuple(shorthand.parameters) == ("kc", "mu", "delta", "g")
+    unbalance = tuple(
+        f"imbalance_{node}.{name}" for node in sorted(IMBALANCE) for name in ("m_e", "phase")
+    )
+    assert tuple(shorthand.parameters) == ("kc", "mu", "delta", "g", *unbalance)
     assert jax.tree.structure(shorthand) == jax.tree.structure(explicit)
     same = jax.tree.map(lambda a, b: bool(jnp.all(a == b)), shorthand, explicit)
     assert all(jax.tree.leaves(same))
