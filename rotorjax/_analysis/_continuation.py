@@ -32,7 +32,6 @@ the hyperplane a distance $\epsilon$ from the event along the critical eigenvect
 orthogonal to the period-k branch, which therefore does not cross it).
 """
 
-import dataclasses
 import math
 import warnings
 from typing import NamedTuple
@@ -55,7 +54,6 @@ from ._periodic import (
     MapSetup,
     contact_episodes,
     settled_state,
-    sorted_eigvals,
 )
 
 
@@ -64,8 +62,9 @@ class _Point(NamedTuple):
 
     y: np.ndarray
     tangent: np.ndarray
-    monodromy: np.ndarray
+    jacobian: np.ndarray  # dG/dz there
     multipliers: np.ndarray
+    tests: dict  # the test functions' values (`MapSetup.stability`)
     points: np.ndarray
     max_radius: float
     radius: np.ndarray  # r/delta samples over the orbit
@@ -85,15 +84,7 @@ def _null_vector(jz, jv_scaled):
 
 
 def _test_functions(p: "_Point") -> dict:
-    size = len(p.multipliers)
-    eye = np.eye(size)
-    mu = p.multipliers
-    pairs = [mu[i] * mu[j] - 1.0 for i in range(size) for j in range(i + 1, size)]
-    return {
-        "fold": float(np.linalg.det(p.monodromy - eye)),
-        "period_doubling": float(np.linalg.det(p.monodromy + eye)),
-        "neimark_sacker": float(np.real(np.prod(pairs))),
-    }
+    return p.tests
 
 
 def _changed(kind: str, a: "_Point", b: "_Point", fa: dict, fb: dict) -> bool:
@@ -170,12 +161,12 @@ class _Tracer:
         t = _null_vector(jz, jv)
         if t @ tangent_hint < 0:
             t = -t
-        m = jz + np.eye(len(jz))
+        multipliers, tests = self.setup.stability(jz)
         points, peak, r, ok = self.setup.points(y[:-1], y[-1] * self.scale)
         if not ok:
             peak = np.nan
         episodes = contact_episodes(r) if ok else -1
-        return _Point(y, t, m, sorted_eigvals(m), points, peak, r, episodes, iterations)
+        return _Point(y, t, jz, multipliers, tests, points, peak, r, episodes, iterations)
 
     def locate(self, a: _Point, b: _Point, kind: str, max_iterations: int = 24):
         """The point between accepted points `a` and `b` where test function `kind`
@@ -235,7 +226,7 @@ def _event(tracer: _Tracer, p: _Point, kind: str) -> BranchEvent:
     delta = float(tracer.setup.at(tracer.value(p.y))[0].clearance)
     return BranchEvent(
         value=jnp.asarray(tracer.value(p.y)),
-        state=jnp.asarray(p.y[:-1] * delta),
+        state=jnp.asarray(tracer.setup.state(p.y[:-1]) * delta),
         multipliers=jnp.asarray(p.multipliers),
         max_radius=jnp.asarray(p.max_radius),
         kind=kind,
@@ -322,7 +313,9 @@ def _branch(tracer, points, events, children, termination, outcome, base_params,
     mus = np.stack([p.multipliers for p in points])
     return Branch(
         values=jnp.asarray(values),
-        states=jnp.asarray(np.stack([p.y[:-1] for p in points]) * deltas[:, None]),
+        states=jnp.asarray(
+            np.stack([tracer.setup.state(p.y[:-1]) for p in points]) * deltas[:, None]
+        ),
         poincare=jnp.asarray(np.stack([p.points for p in points]) * deltas[:, None, None]),
         multipliers=jnp.asarray(mus),
         stable=jnp.asarray(np.max(np.abs(mus), axis=1) < 1.0),
@@ -370,20 +363,17 @@ def _failed(tracer: _Tracer, params, speed, reason: str) -> Branch:
 def _switch(tracer: _Tracer, event: _Point, epsilon: float):
     """The first point of the period-doubled branch born at `event`, or None."""
     parent = tracer.setup
-    doubled_map = dataclasses.replace(parent, period=2 * parent.period, windows=None)
-    doubled = _Tracer(
-        doubled_map.with_windows(np.tile(event.radius, 2)),
-        tracer.scale,
-        tracer.tol,
-        tracer.max_corrector,
-    )
-    mu, vecs = np.linalg.eig(event.monodromy)
-    v = np.real(vecs[:, np.argmin(np.abs(mu + 1.0))])
-    normal = np.concatenate([v, [0.0]])
-    normal = normal - (normal @ event.tangent) * event.tangent
+    doubled = _Tracer(parent.doubled(event.radius), tracer.scale, tracer.tol, tracer.max_corrector)
+    # The event point and its tangent in the doubled problem's unknowns (the same for
+    # shooting; for harmonic balance the harmonics spread over the doubled basis, which
+    # keeps the tangent's norm).
+    y = np.concatenate([parent.embed_doubled(event.y[:-1]), event.y[-1:]])
+    tangent = np.concatenate([parent.embed_doubled(event.tangent[:-1]), event.tangent[-1:]])
+    normal = np.concatenate([parent.doubling_direction(event.jacobian), [0.0]])
+    normal = normal - (normal @ tangent) * tangent
     normal /= np.linalg.norm(normal)
     for eps in (epsilon, epsilon / 3, epsilon / 10):
-        result = doubled.correct(event.y + eps * normal, normal)
+        result = doubled.correct(y + eps * normal, normal)
         if result is None:
             continue
         y, jz, jv, its = result
@@ -392,8 +382,8 @@ def _switch(tracer: _Tracer, event: _Point, epsilon: float):
         if np.max(np.abs(first.points[1] - first.points[0])) > 0.1 * eps:
             # The event point itself (the period-k orbit traversed twice) starts the
             # doubled branch, so that a plot joins it to its parent.
-            _, jz, jv, ok = doubled.linearise(event.y)
-            origin = doubled.point(event.y, jz, jv, normal, 0) if ok else None
+            _, jz, jv, ok = doubled.linearise(y)
+            origin = doubled.point(y, jz, jv, normal, 0) if ok else None
             return doubled, first, origin
     return None
 
@@ -548,8 +538,8 @@ def continuation(
     z = np.asarray(x0, dtype=np.float64) / float(p0.clearance)
     if z.shape != (size,) or not np.all(np.isfinite(z)):
         raise ValueError(f"{caller}: x0 must be a finite state of shape ({size},), got {x0!r}")
-    y0 = np.concatenate([z, [start / scale]])
-    result = tracer.correct(y0, _value_axis(size + 1))
+    y0 = np.concatenate([setup.unknowns(z, start), [start / scale]])
+    result = tracer.correct(y0, _value_axis(len(y0)))
     if result is None:
         return _failed(
             tracer,
@@ -560,12 +550,12 @@ def continuation(
                 "(a Poincaré point of a simulation near the orbit), or raise max_steps"
             ),
         )
-    direction = _value_axis(size + 1) * np.sign(stop - start)
+    direction = _value_axis(len(y0)) * np.sign(stop - start)
     first = tracer.point(*result[:3], direction, result[3])
     tracer.setup = tracer.setup.with_windows(first.radius)
     if tracer.setup.windows is not None:
         # Near grazing, polish on the map with the orbit's shallow contacts resolved.
-        result = tracer.correct(first.y, _value_axis(size + 1))
+        result = tracer.correct(first.y, _value_axis(len(y0)))
         if result is None:
             return _failed(
                 tracer,

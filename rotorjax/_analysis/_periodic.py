@@ -335,6 +335,46 @@ class MapSetup(eqx.Module):
         revolutions (or starts beyond it)."""
         return bool(_orbit_points_jit(jnp.asarray(z), *self._args(value))[4])
 
+    def stability(self, jz):
+        r"""(Floquet multipliers by decreasing modulus, the continuation's test functions)
+        from $\partial G/\partial z$ = `jz`: the monodromy is $M$ = `jz` + I; fold
+        $\det(M - I)$, period doubling $\det(M + I)$, Neimark-Sacker the bialternate
+        product $\prod_{i<j}(\mu_i\mu_j - 1)$."""
+        m = jz + np.eye(len(jz))
+        mu = sorted_eigvals(m)
+        size = len(mu)
+        pairs = [mu[i] * mu[j] - 1.0 for i in range(size) for j in range(i + 1, size)]
+        eye = np.eye(size)
+        return mu, {
+            "fold": float(np.linalg.det(m - eye)),
+            "period_doubling": float(np.linalg.det(m + eye)),
+            "neimark_sacker": float(np.real(np.prod(pairs))),
+        }
+
+    def state(self, z):
+        r"""The orbit's scaled state at $\tau = 0$ from the unknowns `z`: `z` itself."""
+        return z
+
+    def unknowns(self, z, value=None):
+        r"""The unknowns of the orbit through the scaled state `z` at $\tau = 0$: `z`."""
+        return z
+
+    def doubled(self, r) -> "MapSetup":
+        """The period-2k map, its grazing windows from the k-period orbit's r/delta
+        samples `r`."""
+        doubled = dataclasses.replace(self, period=2 * self.period, windows=None)
+        return doubled.with_windows(np.tile(r, 2))
+
+    def embed_doubled(self, z):
+        """The period-k unknowns `z` as the period-2k problem's: the same state."""
+        return z
+
+    def doubling_direction(self, jz):
+        """The direction in the period-2k unknowns along which the doubled branch leaves a
+        period-doubling point: the monodromy's eigenvector at the multiplier nearest -1."""
+        mu, vecs = np.linalg.eig(jz + np.eye(len(jz)))
+        return np.real(vecs[:, np.argmin(np.abs(mu + 1.0))])
+
     def at(self, value):
         """(model, speed) at control value `value`."""
         if value is None:
