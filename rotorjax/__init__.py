@@ -18,6 +18,8 @@ from ._analysis._branch import BranchEvent as BranchEvent
 from ._analysis._classify import classify as classify
 from ._analysis._classify import poincare_period as poincare_period
 from ._analysis._continuation import continuation as continuation
+from ._analysis._harmonic import HarmonicOrbit as HarmonicOrbit
+from ._analysis._harmonic import harmonic_balance as harmonic_balance
 from ._analysis._lyapunov import LyapunovExponent as LyapunovExponent
 from ._analysis._lyapunov import LyapunovSpectrum as LyapunovSpectrum
 from ._analysis._lyapunov import lyapunov as lyapunov

@@ -75,6 +75,12 @@ class RESULTS(eqx.Enumeration):
         "traced parameter values): raise max_steps or loosen rtol/atol"
     )
     guess_failed = "the simulation behind the default initial state failed: pass x0= explicitly"
+    # Newton's method on the harmonic balance equations (`HarmonicOrbit`).
+    balance_failed = (
+        "Newton's method on the harmonic balance residual D X - P f(x) did not converge "
+        "within max_newton_steps (or met a singular Jacobian); try another x0, more "
+        "harmonics, or a smooth contact law (SmoothContact)"
+    )
     # A continuation (`Branch`); its `termination` says where, in words.
     max_points_reached = "max_points reached before the end of the range"
     corrector_failed = "the corrector failed with the step size below min_step"
