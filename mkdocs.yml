@@ -61,6 +61,7 @@ nav:
       - Analysis: analysis.md
       - Sweeps and cascades: sweeps.md
       - Periodic orbits: periodic_orbits.md
+      - Harmonic balance: harmonic_balance.md
       - Identification: identification.md
       - Figures: plots.md
       - Result files: files.md

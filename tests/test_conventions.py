@@ -96,6 +96,7 @@ SPEED_CALLS = {
     "simulate": lambda **s: rj.simulate(LINEAR, revolutions=2, keep=1, **s),
     "sweep": lambda **s: rj.sweep(LINEAR, "c", [4820.0], revolutions=2, keep=1, **s),
     "periodic_orbit": lambda **s: rj.periodic_orbit(LINEAR, **s),
+    "harmonic_balance": lambda **s: rj.harmonic_balance(LINEAR, **s),
     "lyapunov": lambda **s: rj.lyapunov(LINEAR, revolutions=2, transient=1, **s),
     "lyapunov_spectrum": lambda **s: rj.lyapunov_spectrum(LINEAR, revolutions=2, transient=1, **s),
     "classify": lambda **s: rj.classify(LINEAR, revolutions=4, keep=2, **s),

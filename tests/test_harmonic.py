@@ -7,7 +7,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 from _oracle import linear_monodromy, linear_steady_state
-from test_fe_periodic import SPEED, TOLERANCES, _beam_rotor, _matched
+from test_fe import _beam_rotor_matrices, _unbalance_response
+from test_fe_periodic import G, M_E, PHASE, SPEED, TOLERANCES, _beam_rotor, _matched
 from test_io import round_trip
 
 import rotorjax as rj
@@ -170,3 +171,182 @@ def test_newton_jacobian_matches_central_differences(fig3):
     minus = _linearised_balance(jnp.asarray(z), jnp.asarray(value - h), *args)[0]
     fd_value = (np.asarray(plus) - np.asarray(minus)) / (2 * h)
     np.testing.assert_allclose(jac_value, fd_value, rtol=0, atol=1e-6 * np.abs(fd_value).max())
+
+
+def test_sub_harmonic_balance_of_a_linear_orbit_is_its_repetition(linear):
+    """period=2 (harmonics of tau / 2) off the stator: the P1 response again, its odd
+    harmonics zero, and the multipliers of the two-revolution map, the squares of the
+    closed-form monodromy's."""
+    delta = float(linear.delta)
+    n = float(linear.speed(LINEAR_RATIO))
+    orbit = rj.harmonic_balance(
+        linear, LINEAR_RATIO, period=2, harmonics=4, x0=np.zeros(4), newton_tol=1e-13
+    ).check()
+    assert orbit.poincare.shape == (2, 4)
+    odd = np.asarray(orbit.coefficients)[[1, 3, 5, 7]]  # a_1, a_3, b_1, b_3
+    assert np.abs(odd).max() / delta < 1e-12
+    tau = np.linspace(0.0, 4 * np.pi, 33)
+    assert _distance(orbit.waveform(tau), linear_steady_state(linear, n, tau), delta) < 1e-10
+    twice = np.linalg.eigvals(linear_monodromy(linear, n)) ** 2
+    assert _matched(orbit.multipliers, twice) < 1e-10
+
+
+@pytest.fixture(scope="module")
+def smooth_fig3(fig3):
+    """Fig. 3's rubbing P1 with a wide smooth law, whose harmonics decay fast."""
+    law = rj.SmoothContact(width=0.5)
+    return law, rj.harmonic_balance(fig3, RATIO, harmonics=20, contact=law, settle=60).check()
+
+
+def test_smooth_orbit_returns_after_one_revolution(fig3, smooth_fig3):
+    """One revolution of `simulate` from the balanced orbit's state returns to it, to the
+    truncation error; and det M = exp(trace of the linearised field over a revolution),
+    the trace -2 c / (m n) whatever the contact does (Coulomb friction of fixed direction
+    adds none): the product of Hill's multipliers, exp(2 pi sum lambda)."""
+    law, orbit = smooth_fig3
+    delta = float(fig3.delta)
+    assert float(orbit.max_radius) > 1.0 - law.width  # in the law's contact zone
+    assert float(orbit.residual) < 1e-10
+    back = rj.simulate(
+        fig3, RATIO, revolutions=1, keep=1, x0=orbit.state, contact=law, rtol=1e-11, atol=1e-17
+    )
+    assert _distance(back.final_state, orbit.state, delta) < float(orbit.truncation_error)
+    np.testing.assert_allclose(
+        orbit.waveform(2 * np.pi * np.arange(3)), np.tile(orbit.state, (3, 1)), rtol=0, atol=1e-15
+    )
+    n = float(fig3.speed(RATIO))
+    expected = np.exp(-2 * 2 * np.pi * float(fig3.c) / (float(fig3.m) * n))
+    np.testing.assert_allclose(np.prod(np.asarray(orbit.multipliers)).real, expected, rtol=1e-6)
+    assert bool(orbit.stable)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "width, harmonics, tight",
+    [(0.5, (10, 20, 40), 40), (0.2, (20, 40, 80), 80)],
+    ids=["stable", "unstable"],
+)
+def test_smooth_law_orbits_converge_to_shooting(fig3, width, harmonics, tight):
+    """Fig. 3's P1 with a smooth law (stable at width 0.5, a period-doubling unstable one
+    at 0.2): the difference to shooting's orbit falls with H and stays within the
+    truncation error estimate (plus shooting's own accuracy, 1e-9 delta); Hill's
+    multipliers give shooting's verdict and, at the largest H, its multipliers to 1e-6."""
+    law = rj.SmoothContact(width=width)
+    delta = float(fig3.delta)
+    reference = rj.periodic_orbit(fig3, RATIO, contact=law, newton_tol=1e-10).check()
+    differences = []
+    for h in harmonics:
+        orbit = rj.harmonic_balance(fig3, RATIO, harmonics=h, contact=law, x0=reference.state)
+        orbit.check()
+        difference = _distance(orbit.state, reference.state, delta)
+        assert difference < float(orbit.truncation_error) + 1e-9, h
+        assert abs(float(orbit.max_radius) - float(reference.max_radius)) < (
+            float(orbit.truncation_error) + 1e-9
+        )
+        differences.append(difference)
+        if h == tight:
+            assert _matched(orbit.multipliers, reference.multipliers) < 1e-6
+            assert bool(orbit.stable) == bool(reference.stable)
+    assert differences[1] < 0.1 * differences[0]
+    assert differences[2] < differences[1] or differences[2] < 1e-9
+
+
+def test_non_contacting_fe_rotor_is_the_linear_unbalance_response():
+    """An FERotor off the stator (whole state (q, q'), 24 of them), from the linear
+    start: a_0 the static deflection, a_1, b_1 the closed-form unbalance response Q
+    (q = Re(Q e^{i tau})), and the multipliers exp(2 pi lambda_i / n) of the first-order
+    system's eigenvalues."""
+    rotor = _beam_rotor(delta=1e-2, g=G)
+    orbit = rj.harmonic_balance(rotor, speed=SPEED, harmonics=1, settle=0).check()
+    M, K, C, Gyro = (np.asarray(a) for a in (rotor.M, rotor.K, rotor.C, rotor.G))
+    dofs = M.shape[0]
+    assert orbit.coefficients.shape == (3, 2 * dofs)
+    Q = _unbalance_response(M, K, C, Gyro, SPEED, 1, M_E, PHASE)
+    e_y = np.zeros(dofs)
+    e_y[1::4] = 1.0
+    static = np.linalg.solve(K, -G * M @ e_y)
+    zero = np.zeros(dofs)
+    expected = np.stack(
+        [
+            np.concatenate([static, zero]),
+            np.concatenate([Q.real, -Q.imag]),
+            np.concatenate([-Q.imag, -Q.real]),
+        ]
+    )
+    amplitude = np.max(np.abs(Q))
+    assert np.max(np.abs(np.asarray(orbit.coefficients) - expected)) < 1e-10 * amplitude
+    inverse = np.linalg.inv(M)
+    A = np.block(
+        [[np.zeros((dofs, dofs)), np.eye(dofs)], [-inverse @ K, -inverse @ (C + SPEED * Gyro)]]
+    )
+    assert _matched(orbit.multipliers, np.exp(2 * np.pi * np.linalg.eigvals(A) / SPEED)) < 1e-9
+
+
+@pytest.mark.slow
+def test_fig4_p2_stable_p1_unstable_as_shooting_finds(fig4):
+    """Fig. 4 with the hard law: the period-2 orbit (harmonics of tau / 2) is stable and the
+    P1 orbit it doubled from unstable, as shooting finds them; both within the truncation
+    error of shooting's states. The hard law's kink makes the verdict need H >= 40."""
+    delta = float(fig4.delta)
+    for period, harmonics, stable in ((2, 80, True), (1, 40, False)):
+        reference = rj.periodic_orbit(fig4, RATIO, period=period, newton_tol=1e-10).check()
+        assert bool(reference.stable) is stable
+        orbit = rj.harmonic_balance(
+            fig4, RATIO, period=period, harmonics=harmonics, x0=reference.state
+        ).check()
+        assert bool(orbit.stable) is stable
+        assert _distance(orbit.state, reference.state, delta) < float(orbit.truncation_error)
+        assert _distance(orbit.poincare, reference.poincare, delta) < float(orbit.truncation_error)
+        if period == 2:  # two distinct Poincaré points: a genuine period-2 orbit
+            points = np.asarray(orbit.poincare)[:, [0, 2]] / delta
+            assert np.abs(points[0] - points[1]).max() > 0.1
+        else:  # the leading multiplier real and below -1: a period doubling
+            leading = np.asarray(orbit.multipliers)[0]
+            assert abs(leading.imag) < 1e-9 and leading.real < -1.0
+
+
+def _offset_fe_rotor(modes=None) -> rj.FERotor:
+    """The three-node beam rotor of tests/test_fe_periodic.py with its stator offset by
+    delta / 3: one contact a revolution, not a full annular rub."""
+    M, K, C, Gyro = _beam_rotor_matrices(nodes=3, disk_node=1)
+    delta = 3e-5
+    return rj.FERotor(
+        M,
+        K,
+        C,
+        Gyro,
+        rub_node=1,
+        delta=delta,
+        kc=1e6,
+        mu=0.1,
+        imbalance={1: (M_E, PHASE)},
+        probe_node=0,
+        stator_offset=(delta / 3, 0.0),
+        modes=modes,
+    )
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("modes", [None, 4], ids=["full", "reduced"])
+def test_rubbing_fe_rotor_orbit_converges_to_shooting(modes):
+    """An FERotor rubbing once a revolution (a smooth law): the balanced orbit of its whole
+    state (the reduced model's modal coordinates with modes=4) approaches shooting's as H
+    grows, within the truncation error; Hill's multipliers are shooting's."""
+    rotor = _offset_fe_rotor(modes)
+    delta = 3e-5
+    law = rj.SmoothContact(width=0.5)
+    reference = rj.periodic_orbit(rotor, speed=SPEED, settle=60, contact=law, **TOLERANCES)
+    reference.check()
+    assert float(reference.max_radius) > 1.0 - law.width  # in the law's contact zone
+    differences = []
+    for harmonics in (5, 10):
+        orbit = rj.harmonic_balance(
+            rotor, speed=SPEED, harmonics=harmonics, contact=law, x0=reference.state
+        ).check()
+        assert orbit.coefficients.shape == (2 * harmonics + 1, rotor.state_size)
+        difference = _distance(orbit.state, reference.state, delta)
+        assert difference < float(orbit.truncation_error) + 1e-8
+        differences.append(difference)
+    assert differences[1] < 0.5 * differences[0]
+    assert _matched(orbit.multipliers, reference.multipliers) < 1e-6
+    assert bool(orbit.stable) == bool(reference.stable)

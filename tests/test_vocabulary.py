@@ -399,7 +399,25 @@ VOCABULARY = {
     "ratio": Arg("the gravity-to-imbalance force ratio of the gravity criterion", "float", 0.1),
     "kind": Arg("a branch event's kind ('fold', 'period_doubling', ...)", "str"),
     # --- shooting and continuation ---
-    "newton_tol": Arg("Newton's tolerance on the residual max|P^k(x) - x| / delta", "float", 1e-8),
+    "newton_tol": Arg(
+        "Newton's tolerance on the residual / delta (shooting's max|P^k(x) - x|)",
+        "float",
+        1e-8,
+        others={
+            "harmonic_balance": (
+                1e-10,
+                "no integrator's error bounds the harmonic balance residual max|R| / delta: "
+                "Newton reaches round-off",
+            )
+        },
+    ),
+    "harmonics": Arg("H, the harmonics of tau / period a harmonic balance keeps", "int", 10),
+    "samples": Arg(
+        "the AFT's samples a period (None: the power of two >= 4 (2 harmonics + 1))",
+        "int",
+        None,
+    ),
+    "tau": Arg("times in tau = n t (rad) a series is evaluated at", None),
     "max_newton_steps": Arg("Newton iterations at most", "int", 40),
     "settle": Arg("revolutions of the simulation behind the default x0", "int", 300),
     "name": Arg(
@@ -566,6 +584,7 @@ RESULT_TYPES = (
     rj.ContactLawComparison,
     rj.Fit,
     rj.FullSpectrum,
+    rj.HarmonicOrbit,
     rj.MultipleShooting,
     rj.LyapunovExponent,
     rj.LyapunovSpectrum,

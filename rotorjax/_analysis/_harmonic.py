@@ -63,6 +63,7 @@ _CLASS_TOL = 1e-4
 # The step-length limit of Newton's method on the scaled coefficients, as shooting's: a
 # step longer than about the clearance leaves where the linearisation means anything.
 _MAX_STEP = 0.5
+_BACKTRACKS = 6
 
 
 def default_samples(harmonics: int) -> int:
@@ -370,12 +371,15 @@ class BalanceSetup(eqx.Module):
 
 def _newton(setup: BalanceSetup, z, value, tol: float, max_iterations: int):
     """Newton's method on $R(Z) = 0$ at fixed control value, its step limited to
-    `_MAX_STEP` (scaled).
+    `_MAX_STEP` (scaled) and halved (up to `_BACKTRACKS` times) until $|R|_2$ decreases:
+    the hard law's Jacobian jumps where a sample crosses the clearance, and a full step
+    can overshoot there.
 
     **Returns:** (z, dR/dZ, residual, converged, iterations), numpy."""
     z = np.asarray(z, dtype=np.float64)
+    current = setup.linearise(z, value)
     for iteration in range(max_iterations + 1):
-        r, jz, _, step, ok = setup.linearise(z, value)
+        r, jz, _, step, ok = current
         residual = float(np.max(np.abs(r)))
         if not np.isfinite(residual):
             return z, jz, residual, False, iteration
@@ -386,6 +390,12 @@ def _newton(setup: BalanceSetup, z, value, tol: float, max_iterations: int):
         size = float(np.max(np.abs(step)))
         if size > _MAX_STEP:
             step = step * (_MAX_STEP / size)
+        norm = float(np.linalg.norm(r))
+        for halving in range(_BACKTRACKS + 1):
+            current = setup.linearise(z + step, value)
+            if float(np.linalg.norm(current[0])) < norm or halving == _BACKTRACKS:
+                break
+            step = 0.5 * step
         z = z + step
     return z, jz, residual, False, iteration
 
