@@ -10,16 +10,16 @@ $x' = f(\tau, x)$ and projected on the same harmonics, the residual is
 
 $$R(X) = D X - P\,f(\tau_j, E X),$$
 
-$D$ the derivative of the series ($a_h \mapsto (h/k) b_h$ of the sine's row, $b_h \mapsto -(h/k) a_h$
-of the cosine's), $E$ the series evaluated at `samples` equally spaced $\tau_j$ of the period and
-$P$ the discrete projection on the harmonics (alternating frequency-time, AFT: the nonlinear
-force is evaluated in time, its harmonics taken by a real DFT). Newton's method solves
+$D$ the map from the coefficients of $x$ to those of $x'$ ($a'_h = (h/k) b_h$,
+$b'_h = -(h/k) a_h$), $E$ the series evaluated at `samples` equally spaced $\tau_j$ of the
+period and $P$ the discrete projection on the harmonics (alternating frequency-time, AFT:
+the nonlinear force is evaluated in time, its harmonics taken by a real DFT). Newton's method solves
 $R = 0$ with the Jacobian $\partial R/\partial X$ by forward-mode differentiation through
 the AFT (`jax.jacfwd`), the linear solve by `lineax` (LU). Unknowns and residual are scaled
 by the clearance ($Z = X/\delta$), as shooting's.
 
 **Hill's method.** A perturbation $e^{\lambda\tau} p(\tau)$, $p$ of period $2\pi k$, of the
-orbit satisfies $-\partial R/\partial X\, P = \lambda P$ in the harmonic balance of $p$: the
+orbit satisfies $-\partial R/\partial X\, V = \lambda V$, V the harmonics of $p$: the
 eigenvalues of $-\partial R/\partial X$ (the Hill matrix in the real basis, similar to the
 complex one) are the Floquet exponents, each repeated at $\lambda + i m/k$, m = -H..H. Of
 these the `state_size` whose eigenvectors are most concentrated on the central harmonic
@@ -126,9 +126,12 @@ def _linearised_balance(
 
     One compiled kernel per (model structure, H, samples), speed and values traced: what
     Newton's method here and a continuation's corrector evaluate."""
-    args = (model, speed, name, contact, period, harmonics, samples)
-    jac_z, jac_value = jax.jacfwd(_residual, argnums=(0, 1))(z, value, *args)
-    r = _residual(z, value, *args)
+
+    def residual(z, value):
+        r = _residual(z, value, model, speed, name, contact, period, harmonics, samples)
+        return r, r
+
+    (jac_z, jac_value), r = jax.jacfwd(residual, argnums=(0, 1), has_aux=True)(z, value)
     size = r.size
     matrix = jnp.reshape(jac_z, (size, size))
     solution = lx.linear_solve(lx.MatrixLinearOperator(matrix), -jnp.ravel(r), lx.LU(), throw=False)
