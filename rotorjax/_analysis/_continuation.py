@@ -50,11 +50,18 @@ from .._model._params import ParameterError, RotorParams
 from .._model._rigid import as_model
 from .._results import RESULTS
 from ._branch import EVENT_KINDS, Branch, BranchEvent
+from ._harmonic import default_samples
+from ._harmonic_map import BalanceMap
 from ._periodic import (
     MapSetup,
     contact_episodes,
     settled_state,
 )
+
+
+METHODS = ("shooting", "harmonic_balance")
+"""How `continuation` writes a periodic orbit: a fixed point of the stroboscopic map, or
+the Fourier coefficients of harmonic balance."""
 
 
 class _Point(NamedTuple):
@@ -286,6 +293,8 @@ def _trace(tracer: _Tracer, first: _Point, lo, hi, step, min_step, max_step, max
                     continue
                 if kind == "neimark_sacker" and not _is_neimark_sacker(e.multipliers):
                     continue
+                if not tracer.setup.accepts(kind, e.multipliers):
+                    continue
                 found.append((float(a.tangent @ (e.y - a.y)), kind, e))
         for _, kind, e in sorted(found, key=lambda f: f[0]):
             if e is b:  # located at the step's end (bisection never left a's side)
@@ -369,7 +378,9 @@ def _switch(tracer: _Tracer, event: _Point, epsilon: float):
     # keeps the tangent's norm).
     y = np.concatenate([parent.embed_doubled(event.y[:-1]), event.y[-1:]])
     tangent = np.concatenate([parent.embed_doubled(event.tangent[:-1]), event.tangent[-1:]])
-    normal = np.concatenate([parent.doubling_direction(event.jacobian), [0.0]])
+    normal = np.concatenate(
+        [parent.doubling_direction(event.y[:-1], tracer.value(event.y), event.jacobian), [0.0]]
+    )
     normal = normal - (normal @ tangent) * tangent
     normal /= np.linalg.norm(normal)
     for eps in (epsilon, epsilon / 3, epsilon / 10):
@@ -445,6 +456,9 @@ def continuation(
     switch: int = 1,
     settle: int = 300,
     max_steps: int | None = None,
+    method: str = "shooting",
+    harmonics: int = 10,
+    samples: int | None = None,
 ) -> Branch:
     r"""Continue a branch of period-`period` orbits in the control parameter `name`.
 
@@ -476,6 +490,13 @@ def continuation(
       corrector.
     - `switch`: levels of period-doubling branch switching (0: none; 1: the doubled branches
       of this branch; 2: theirs too ...).
+    - `method`: `"shooting"` (the stroboscopic map, integrated) or `"harmonic_balance"`
+      (the Fourier coefficients of the whole state, `rotorjax.harmonic_balance`'s
+      residual, its multipliers by Hill's method; `solver`, `rtol`, `atol` and
+      `max_steps` then serve only the simulation behind the start). A doubled branch of
+      harmonic balance keeps the frequencies: 2H harmonics of $\tau/(2k)$.
+    - `harmonics`, `samples`: H and the AFT samples a period of `"harmonic_balance"` (as
+      `harmonic_balance`'s); ignored by shooting.
 
     **Returns:** a `Branch`, whose `children` are the doubled branches. When no orbit is
     found at `start` (Newton's method from the guess fails, or the simulation behind the
@@ -485,6 +506,8 @@ def continuation(
     **Raises:** `ValueError`/`TypeError` for a bad argument, before any integration.
     """
     caller = "continuation"
+    if method not in METHODS:
+        raise ValueError(f"{caller}: method must be one of {METHODS}, got {method!r}")
     model = as_model(params, caller)
     _check_name(model, name)
     size = model.state_size
@@ -518,7 +541,14 @@ def continuation(
         max_steps = max(m.default_max_steps(n) for m, n in ends)
     options = dict(contact=contact, solver=solver, max_steps=max_steps)
     settings = integration(caller, rtol=rtol, atol=atol, **options)
-    setup = MapSetup(model, base_speed, settings, name, period)
+    if method == "harmonic_balance":
+        harmonics = check_int(caller, "harmonics", harmonics)
+        samples = default_samples(harmonics) if samples is None else samples
+        samples = check_int(caller, "samples", samples, 2 * harmonics + 1)
+        speed_array = jnp.asarray(base_speed, dtype=jnp.float64)
+        setup = BalanceMap(model, speed_array, contact, name, period, harmonics, samples)
+    else:
+        setup = MapSetup(model, base_speed, settings, name, period)
     scale = abs(start) if start != 0 else abs(stop - start)
     tracer = _Tracer(setup, scale, newton_tol, max_corrector_steps)
 

@@ -3,10 +3,11 @@ r"""The harmonic balance problem in the form `continuation`'s tracer follows.
 `continuation(..., method="harmonic_balance")` traces $R(Z, \lambda) = 0$ (the harmonic
 balance residual of `rotorjax._analysis._harmonic`, scaled coefficients $Z = X/\delta$
 flattened) with the tracer that follows $P^k_\lambda(z) - z = 0$ for shooting: this module
-answers it what `MapSetup` answers for the map. The multipliers and the test functions come
-from Hill's method (`hill_exponents`): fold $\prod(\mu_i - 1)$, period doubling
-$\prod(\mu_i + 1)$, Neimark-Sacker $\prod_{i<j}(\mu_i\mu_j - 1)$, the same products of the
-multipliers as shooting's determinants of the monodromy.
+answers it what `MapSetup` answers for the map. The multipliers come from Hill's method
+(`hill_exponents`); the fold's test function is the sign of $\det(\partial R/\partial Z)$,
+which changes where a real Floquet exponent crosses zero (as shooting's
+$\det(M - I) = \det(\partial G/\partial z)$ does), period doubling and Neimark-Sacker are
+shooting's products of the multipliers (`balance_tests`).
 
 The period-$2k$ problem of a period-doubling point keeps the harmonics' frequencies: the
 period-$k$ orbit's $H$ harmonics of $\tau/k$ are the even ones of the $2H$ of $\tau/(2k)$.
@@ -38,12 +39,23 @@ def _radius(z, value, model, speed, name, period: int):
     return jnp.hypot(rub[:, 0], rub[:, 2])
 
 
-def multiplier_tests(mu: np.ndarray) -> dict:
-    """The continuation's test functions of the multipliers `mu`."""
+# A period-doubling point located by the sign change of prod(mu + 1) is one only where a
+# multiplier is this close to -1: Hill's selection of the multipliers can change between
+# two points of a branch, and the product's sign with it.
+_DOUBLING_TOL = 1e-2
+
+
+def balance_tests(jz, mu: np.ndarray) -> dict:
+    r"""The continuation's test functions at a point of Jacobian $\partial R/\partial Z$ =
+    `jz` and Hill multipliers `mu`: fold, the sign of $\det(\partial R/\partial Z)$ times
+    the geometric mean of its eigenvalues' moduli (zero where a real Floquet exponent
+    crosses zero, whatever multipliers Hill's selection keeps); period doubling
+    $\prod(\mu_i + 1)$ and Neimark-Sacker $\prod_{i<j}(\mu_i\mu_j - 1)$, as shooting's."""
+    sign, log_det = np.linalg.slogdet(jz)
     size = len(mu)
     pairs = [mu[i] * mu[j] - 1.0 for i in range(size) for j in range(i + 1, size)]
     return {
-        "fold": float(np.real(np.prod(mu - 1.0))),
+        "fold": float(sign * np.exp(log_det / len(jz))),
         "period_doubling": float(np.real(np.prod(mu + 1.0))),
         "neimark_sacker": float(np.real(np.prod(pairs))),
     }
@@ -90,7 +102,14 @@ class BalanceMap(eqx.Module):
     def stability(self, jz):
         """(Hill's multipliers by decreasing modulus, the test functions)."""
         _, mu = hill_exponents(jz, self.model.state_size, self.period, self.harmonics)
-        return mu, multiplier_tests(mu)
+        return mu, balance_tests(jz, mu)
+
+    def accepts(self, kind: str, multipliers) -> bool:
+        """Whether an event of `kind` located where Hill's multipliers are `multipliers` is
+        one: a period doubling only with a multiplier near -1."""
+        if kind == "period_doubling":
+            return bool(np.min(np.abs(np.asarray(multipliers) + 1.0)) < _DOUBLING_TOL)
+        return True
 
     def points(self, z, value=None):
         """(Poincaré points (period, s) scaled, max r/delta, r/delta samples, ok), numpy."""

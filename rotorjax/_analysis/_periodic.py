@@ -108,6 +108,8 @@ def _orbit_points(
 # graded grid around each such extremum resolve episodes down to d ~ 1e-8, where the
 # correction is below the Newton tolerances.
 _GRAZING_BAND = 0.02
+# The relative spread of r/delta over an orbit below which the orbit is a circle.
+_ROUND_TOLERANCE = 1e-9
 _WINDOW_OFFSETS = 2e-4 * 1.3 ** np.arange(22)  # out to ~0.05 rad either side
 _WINDOWS_PER_REVOLUTION = 3
 
@@ -140,6 +142,10 @@ def _extrema(r: np.ndarray):
 def contact_episodes(r: np.ndarray) -> int:
     """The number of separate contact episodes ($r > \\delta$) of the periodic samples `r`
     (r/delta): maxima above the clearance less minima above it."""
+    if np.ptp(r) <= _ROUND_TOLERANCE * np.max(np.abs(r)):
+        # A circular orbit (an isotropic rotor's synchronous whirl): its extrema are
+        # rounding noise; it is in contact all round or nowhere.
+        return int(np.all(r > 1.0))
     _, value, is_max = _extrema(r)
     episodes = int(np.sum(is_max & (value > 1.0)) - np.sum(~is_max & (value > 1.0)))
     if episodes == 0 and np.all(r > 1.0):
@@ -351,6 +357,11 @@ class MapSetup(eqx.Module):
             "neimark_sacker": float(np.real(np.prod(pairs))),
         }
 
+    def accepts(self, kind: str, multipliers) -> bool:
+        """Whether an event of `kind` located where the multipliers are `multipliers` is
+        one: every located sign change of the monodromy's test functions is."""
+        return True
+
     def state(self, z):
         r"""The orbit's scaled state at $\tau = 0$ from the unknowns `z`: `z` itself."""
         return z
@@ -369,7 +380,7 @@ class MapSetup(eqx.Module):
         """The period-k unknowns `z` as the period-2k problem's: the same state."""
         return z
 
-    def doubling_direction(self, jz):
+    def doubling_direction(self, z, value, jz):
         """The direction in the period-2k unknowns along which the doubled branch leaves a
         period-doubling point: the monodromy's eigenvector at the multiplier nearest -1."""
         mu, vecs = np.linalg.eig(jz + np.eye(len(jz)))
