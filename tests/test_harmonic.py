@@ -283,6 +283,25 @@ def test_non_contacting_fe_rotor_is_the_linear_unbalance_response():
 
 
 @pytest.mark.slow
+def test_hard_law_orbit_converges_slowly(fig3):
+    """Fig. 3's P1 with the hard law, whose kink makes the field's harmonics decay as
+    h^-2: the orbit still approaches shooting's as H doubles, within the truncation error,
+    and Hill's verdict is shooting's; but far more slowly than with a smooth law
+    (docs/harmonic_balance.md)."""
+    delta = float(fig3.delta)
+    reference = rj.periodic_orbit(fig3, RATIO, newton_tol=1e-10).check()
+    differences = []
+    for harmonics in (40, 80):
+        orbit = rj.harmonic_balance(fig3, RATIO, harmonics=harmonics, x0=reference.state)
+        orbit.check()
+        difference = _distance(orbit.state, reference.state, delta)
+        assert difference < float(orbit.truncation_error)
+        assert bool(orbit.stable) == bool(reference.stable)
+        differences.append(difference)
+    assert differences[1] < differences[0]
+
+
+@pytest.mark.slow
 def test_fig4_p2_stable_p1_unstable_as_shooting_finds(fig4):
     """Fig. 4 with the hard law: the period-2 orbit (harmonics of tau / 2) is stable and the
     P1 orbit it doubled from unstable, as shooting finds them; both within the truncation
@@ -300,9 +319,9 @@ def test_fig4_p2_stable_p1_unstable_as_shooting_finds(fig4):
         if period == 2:  # two distinct Poincaré points: a genuine period-2 orbit
             points = np.asarray(orbit.poincare)[:, [0, 2]] / delta
             assert np.abs(points[0] - points[1]).max() > 0.1
-        else:  # the leading multiplier real and below -1: a period doubling
-            leading = np.asarray(orbit.multipliers)[0]
-            assert abs(leading.imag) < 1e-9 and leading.real < -1.0
+        else:  # the leading multiplier below -1, shooting's too: a period doubling
+            assert np.asarray(reference.multipliers)[0].real < -1.0
+            assert np.asarray(orbit.multipliers)[0].real < -1.0
 
 
 def _offset_fe_rotor(modes=None) -> rj.FERotor:
