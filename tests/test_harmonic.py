@@ -251,7 +251,7 @@ def test_smooth_law_orbits_converge_to_shooting(fig3, width, harmonics, tight):
     assert differences[2] < differences[1] or differences[2] < 1e-9
 
 
-def test_non_contacting_fe_rotor_is_the_linear_unbalance_response():
+def test_non_contacting_fe_rotor_is_the_linear_unbalance_response(tmp_path):
     """An FERotor off the stator (whole state (q, q'), 24 of them), from the linear
     start: a_0 the static deflection, a_1, b_1 the closed-form unbalance response Q
     (q = Re(Q e^{i tau})), and the multipliers exp(2 pi lambda_i / n) of the first-order
@@ -280,6 +280,7 @@ def test_non_contacting_fe_rotor_is_the_linear_unbalance_response():
         [[np.zeros((dofs, dofs)), np.eye(dofs)], [-inverse @ K, -inverse @ (C + SPEED * Gyro)]]
     )
     assert _matched(orbit.multipliers, np.exp(2 * np.pi * np.linalg.eigvals(A) / SPEED)) < 1e-9
+    round_trip(orbit, tmp_path, "fe_harmonic.nc")  # the whole state's width, from the file
 
 
 @pytest.mark.slow
@@ -369,3 +370,21 @@ def test_rubbing_fe_rotor_orbit_converges_to_shooting(modes):
     assert differences[1] < 0.5 * differences[0]
     assert _matched(orbit.multipliers, reference.multipliers) < 1e-6
     assert bool(orbit.stable) == bool(reference.stable)
+
+
+def test_a_model_defined_outside_the_package_balances_through_the_interface():
+    """tests/test_third_model.py's two discs, each with its own Rub (no contact: kc = 0),
+    a model rotorjax never saw: the orbit is the closed-form response of the linear
+    structure and the multipliers e^{2 pi lambda / n} (each twice: x and y)."""
+    from test_third_model import RUB_1, RUB_2, _columns, _eigenvalues, _two_discs
+    from test_third_model import _unbalance_response as _two_disc_response
+
+    model = _two_discs(rub_1=(RUB_1[0], 0.0, 0.1), rub_2=(RUB_2[0], 0.0, 0.1), g=0.0)
+    speed = 1.5 * float(model.omega_bar)
+    orbit = rj.harmonic_balance(model, speed=speed, harmonics=2, settle=0).check()
+    U = _two_disc_response(model, speed)
+    tau = np.linspace(0.0, 2 * np.pi, 9)
+    want = np.concatenate([_columns(U[0], tau), _columns(U[1], tau)], axis=-1)
+    np.testing.assert_allclose(orbit.waveform(tau), want, rtol=0, atol=1e-10 * abs(U).max())
+    expected = np.exp(2 * np.pi * _eigenvalues(model) / speed)
+    assert _matched(orbit.multipliers, np.concatenate([expected, expected])) < 1e-9
