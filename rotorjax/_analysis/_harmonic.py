@@ -203,16 +203,18 @@ def hill_exponents(jacobian, state_size: int, period: int, harmonics: int):
     # |c_h|^2 + |c_-h|^2 = (|a_h|^2 + |b_h|^2) / 2 for c_{+-h} = (a_h -+ i b_h) / 2.
     others = 0.5 * np.sum(np.abs(v[1:]) ** 2, axis=(0, 1))
     weight = central / (central + others)
-    chosen: list[complex] = []
-    for index in np.argsort(-weight, kind="stable"):
-        candidate = values[index]
-        shifts = [(candidate - kept) * period / 1j for kept in chosen]
+    order = np.argsort(-weight, kind="stable")
+    chosen: list[int] = []
+    for index in order:
+        shifts = [(values[index] - values[kept]) * period / 1j for kept in chosen]
         if any(abs(s - round(s.real)) < _CLASS_TOL and round(s.real) != 0 for s in shifts):
             continue
-        chosen.append(candidate)
+        chosen.append(index)
         if len(chosen) == state_size:
             break
-    exponents = np.asarray(chosen, dtype=complex)
+    # Should the class rule leave too few (a badly truncated matrix), fill by weight alone.
+    chosen += [i for i in order if i not in chosen][: state_size - len(chosen)]
+    exponents = values[np.asarray(chosen)].astype(complex)
     multipliers = np.exp(TWO_PI * period * exponents)
     order = np.argsort(-np.abs(multipliers), kind="stable")
     return exponents[order], multipliers[order]
