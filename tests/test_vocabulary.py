@@ -465,7 +465,17 @@ VOCABULARY = {
     "fit": Arg(
         "the names of the RotorParams fields to fit (and nuisances)", "Sequence", ("kc", "mu")
     ),
-    "method": Arg("identify's method: 'auto', 'periodic' or 'shooting'", "str", "auto"),
+    "method": Arg(
+        "identify's method: 'auto', 'periodic' or 'shooting'",
+        "str",
+        "auto",
+        others={
+            "continuation": (
+                "shooting",
+                "a branch's orbits by 'shooting' (the map) or 'harmonic_balance'",
+            ),
+        },
+    ),
     "search": Arg(
         "identify's global-search strategy: 'global', 'equation_error', 'guess'", "str", "global"
     ),
