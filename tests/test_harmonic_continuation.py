@@ -5,6 +5,7 @@ run-up and run-down sweeps."""
 
 import numpy as np
 import pytest
+from scipy.interpolate import CubicSpline
 from scipy.optimize import minimize_scalar
 
 import rotorjax as rj
@@ -116,3 +117,95 @@ def test_folds_and_grazing_of_a_ring_rub_match_the_closed_form(branch):
         atol=1e-6,
     )
     assert max(abs(np.asarray(orbit.multipliers))) > 1.0
+
+
+@pytest.mark.slow
+def test_fe_ring_rub_folds_are_the_jumps_of_a_run_up_and_a_run_down():
+    """The three-node beam rotor of tests/test_fe.py rubbing a ring at its disc (no
+    friction, no gravity): its frequency-domain branch over speed turns at the upper fold,
+    where a time-integrated run-up (`sweep(mode="follow")`) jumps down, and back at the
+    grazing point, where the run-down jumps up; where both are stable the branch's radius
+    is the settled simulation's."""
+    from test_fe import _beam_rotor_matrices
+
+    delta = 2e-5
+    matrices = _beam_rotor_matrices(nodes=3, disk_node=1)
+    rotor = rj.FERotor(
+        *matrices,
+        rub_node=1,
+        delta=delta,
+        kc=1e7,
+        mu=0.0,
+        imbalance={1: (2e-4, 0.7)},
+        g=0.0,
+        probe_node=1,
+    )
+    branch = rj.continuation(
+        rotor,
+        "speed",
+        430.0,
+        850.0,
+        method="harmonic_balance",
+        harmonics=3,
+        switch=0,
+        step=0.1,
+        max_step=1.0,
+        settle=100,
+    )
+    assert bool(branch.success), branch.termination
+    values, radius = np.asarray(branch.values), np.asarray(branch.max_radius)
+    stable = np.asarray(branch.stable)
+    step = np.diff(values)
+    turn = int(np.argmax(step < 0))  # the upper fold: the branch turns back
+    back = turn + int(np.argmax(step[turn:] > 0))  # and forward again, at grazing
+    upper_fold, lower_turn = values[turn], values[back]
+    assert [float(e.value) for e in branch.events_of("fold")][0] == pytest.approx(upper_fold)
+    assert radius[back] == pytest.approx(1.0, abs=1e-6)
+
+    speeds = np.arange(440.0, 821.0, 10.0)
+    sweep = rj.sweep(
+        rotor,
+        "speed",
+        speeds,
+        mode="follow",
+        revolutions=40,
+        keep=4,
+        x0=np.asarray(branch.states[0]),
+        progress=False,
+    )
+    assert np.all(np.asarray(sweep.success))
+    points = np.asarray(sweep.poincare)
+    r = np.hypot(points[..., 0], points[..., 2]) / delta  # (member, kept revolution)
+    settled = np.ptp(r, axis=-1) < 1e-3 * r.mean(axis=-1)
+    rubbing = r.min(axis=-1) > 1.0
+    direction = np.asarray(sweep.direction)
+    # Both by ascending speed: the run-up's members, and the run-down's reversed.
+    up, down = (direction == 1), (direction == -1)
+    r_up, r_down = r[up].max(-1), r[down][::-1].max(-1)
+    rub_up, rub_down = rubbing[up], rubbing[down][::-1]
+    settled_up, settled_down = settled[up], settled[down][::-1]
+    # The run-up rubs up to its jump, the run-down is clear of the stator down to its jump:
+    # each jumps once (the member after the last settled one may still be leaving).
+    last_up = int(np.flatnonzero(rub_up & settled_up).max())
+    first_down = int(np.flatnonzero(rub_down & settled_down).max())
+    assert np.all(rub_up[: last_up + 1] & settled_up[: last_up + 1])
+    assert not np.any(rub_up[last_up + 2 :])
+    assert np.all(rub_down[: first_down + 1]) and not np.any(rub_down[first_down + 1 :])
+    # The upper fold is smooth: the run-up leaves the branch within the sweep's step of it.
+    assert speeds[last_up] < upper_fold < speeds[last_up + 1]
+    # At the grazing turn the clear orbit's basin shrinks to nothing: the run-down jumps no
+    # later than where the branch turns, and within one step of it.
+    assert lower_turn < speeds[first_down + 1] and speeds[first_down] - lower_turn < 10.0
+
+    # Where the branch is stable, away from the jumps, its radius is the simulation's: the
+    # settled sweep (its speeds evenly spaced, its radius smooth on either side of a jump)
+    # read by a spline at the branch's own points.
+    for part, simulated, keep in (
+        (slice(0, turn), r_up, np.arange(len(speeds)) < last_up),
+        (slice(back + 1, None), r_down, np.arange(len(speeds)) > first_down + 1),
+    ):
+        assert np.all(stable[part][2:-2])
+        inside = (values[part] >= speeds[keep][0]) & (values[part] <= speeds[keep][-1])
+        assert np.sum(inside) >= 3
+        expected = CubicSpline(speeds[keep], simulated[keep])(values[part][inside])
+        np.testing.assert_allclose(radius[part][inside], expected, rtol=1e-3)

@@ -30,6 +30,12 @@ discretised map does not jump there.
 At a period-doubling point the doubled branch is entered by solving the period-2k problem on
 the hyperplane a distance $\epsilon$ from the event along the critical eigenvector (made
 orthogonal to the period-k branch, which therefore does not cross it).
+
+The tracer asks its setup for everything that depends on how an orbit is written
+(`MapSetup.linearise`, `stability`, `points`, `state`, `unknowns`, `doubled`,
+`embed_doubled`, `doubling_direction`, `accepts`): `MapSetup` for shooting, `BalanceMap`
+(`rotorjax._analysis._harmonic_map`) for harmonic balance, whose unknowns are the Fourier
+coefficients, whose multipliers are Hill's and whose fold test is $\det(\partial R/\partial Z)$.
 """
 
 import math
@@ -462,8 +468,9 @@ def continuation(
 ) -> Branch:
     r"""Continue a branch of period-`period` orbits in the control parameter `name`.
 
-    Pseudo-arclength continuation of $P^k_\lambda(x) = x$ (k = `period`) from `start` towards
-    `stop`, through folds, unstable parts kept, with fold, period-doubling,
+    Pseudo-arclength continuation of $P^k_\lambda(x) = x$ (k = `period`; with
+    `method="harmonic_balance"`, of the harmonic balance equations $R(X, \lambda) = 0$) from
+    `start` towards `stop`, through folds, unstable parts kept, with fold, period-doubling,
     Neimark-Sacker and grazing points located (see the module docstring), and, at each
     period-doubling point, the doubled branch continued as a child.
 
