@@ -30,9 +30,14 @@ discretised map does not jump there.
 At a period-doubling point the doubled branch is entered by solving the period-2k problem on
 the hyperplane a distance $\epsilon$ from the event along the critical eigenvector (made
 orthogonal to the period-k branch, which therefore does not cross it).
+
+The tracer asks its setup for everything that depends on how an orbit is written
+(`MapSetup.linearise`, `stability`, `points`, `state`, `unknowns`, `doubled`,
+`embed_doubled`, `doubling_direction`, `accepts`): `MapSetup` for shooting, `BalanceMap`
+(`rotorjax._analysis._harmonic_map`) for harmonic balance, whose unknowns are the Fourier
+coefficients, whose multipliers are Hill's and whose fold test is $\det(\partial R/\partial Z)$.
 """
 
-import dataclasses
 import math
 import warnings
 from typing import NamedTuple
@@ -51,12 +56,18 @@ from .._model._params import ParameterError, RotorParams
 from .._model._rigid import as_model
 from .._results import RESULTS
 from ._branch import EVENT_KINDS, Branch, BranchEvent
+from ._harmonic import default_samples
+from ._harmonic_map import BalanceMap
 from ._periodic import (
     MapSetup,
     contact_episodes,
     settled_state,
-    sorted_eigvals,
 )
+
+
+METHODS = ("shooting", "harmonic_balance")
+"""How `continuation` writes a periodic orbit: a fixed point of the stroboscopic map, or
+the Fourier coefficients of harmonic balance."""
 
 
 class _Point(NamedTuple):
@@ -64,8 +75,9 @@ class _Point(NamedTuple):
 
     y: np.ndarray
     tangent: np.ndarray
-    monodromy: np.ndarray
+    jacobian: np.ndarray  # dG/dz there
     multipliers: np.ndarray
+    tests: dict  # the test functions' values (`MapSetup.stability`)
     points: np.ndarray
     max_radius: float
     radius: np.ndarray  # r/delta samples over the orbit
@@ -85,15 +97,7 @@ def _null_vector(jz, jv_scaled):
 
 
 def _test_functions(p: "_Point") -> dict:
-    size = len(p.multipliers)
-    eye = np.eye(size)
-    mu = p.multipliers
-    pairs = [mu[i] * mu[j] - 1.0 for i in range(size) for j in range(i + 1, size)]
-    return {
-        "fold": float(np.linalg.det(p.monodromy - eye)),
-        "period_doubling": float(np.linalg.det(p.monodromy + eye)),
-        "neimark_sacker": float(np.real(np.prod(pairs))),
-    }
+    return p.tests
 
 
 def _changed(kind: str, a: "_Point", b: "_Point", fa: dict, fb: dict) -> bool:
@@ -170,12 +174,12 @@ class _Tracer:
         t = _null_vector(jz, jv)
         if t @ tangent_hint < 0:
             t = -t
-        m = jz + np.eye(len(jz))
+        multipliers, tests = self.setup.stability(jz)
         points, peak, r, ok = self.setup.points(y[:-1], y[-1] * self.scale)
         if not ok:
             peak = np.nan
         episodes = contact_episodes(r) if ok else -1
-        return _Point(y, t, m, sorted_eigvals(m), points, peak, r, episodes, iterations)
+        return _Point(y, t, jz, multipliers, tests, points, peak, r, episodes, iterations)
 
     def locate(self, a: _Point, b: _Point, kind: str, max_iterations: int = 24):
         """The point between accepted points `a` and `b` where test function `kind`
@@ -235,7 +239,7 @@ def _event(tracer: _Tracer, p: _Point, kind: str) -> BranchEvent:
     delta = float(tracer.setup.at(tracer.value(p.y))[0].clearance)
     return BranchEvent(
         value=jnp.asarray(tracer.value(p.y)),
-        state=jnp.asarray(p.y[:-1] * delta),
+        state=jnp.asarray(tracer.setup.state(p.y[:-1]) * delta),
         multipliers=jnp.asarray(p.multipliers),
         max_radius=jnp.asarray(p.max_radius),
         kind=kind,
@@ -295,6 +299,8 @@ def _trace(tracer: _Tracer, first: _Point, lo, hi, step, min_step, max_step, max
                     continue
                 if kind == "neimark_sacker" and not _is_neimark_sacker(e.multipliers):
                     continue
+                if not tracer.setup.accepts(kind, e.multipliers):
+                    continue
                 found.append((float(a.tangent @ (e.y - a.y)), kind, e))
         for _, kind, e in sorted(found, key=lambda f: f[0]):
             if e is b:  # located at the step's end (bisection never left a's side)
@@ -322,7 +328,9 @@ def _branch(tracer, points, events, children, termination, outcome, base_params,
     mus = np.stack([p.multipliers for p in points])
     return Branch(
         values=jnp.asarray(values),
-        states=jnp.asarray(np.stack([p.y[:-1] for p in points]) * deltas[:, None]),
+        states=jnp.asarray(
+            np.stack([tracer.setup.state(p.y[:-1]) for p in points]) * deltas[:, None]
+        ),
         poincare=jnp.asarray(np.stack([p.points for p in points]) * deltas[:, None, None]),
         multipliers=jnp.asarray(mus),
         stable=jnp.asarray(np.max(np.abs(mus), axis=1) < 1.0),
@@ -370,20 +378,19 @@ def _failed(tracer: _Tracer, params, speed, reason: str) -> Branch:
 def _switch(tracer: _Tracer, event: _Point, epsilon: float):
     """The first point of the period-doubled branch born at `event`, or None."""
     parent = tracer.setup
-    doubled_map = dataclasses.replace(parent, period=2 * parent.period, windows=None)
-    doubled = _Tracer(
-        doubled_map.with_windows(np.tile(event.radius, 2)),
-        tracer.scale,
-        tracer.tol,
-        tracer.max_corrector,
+    doubled = _Tracer(parent.doubled(event.radius), tracer.scale, tracer.tol, tracer.max_corrector)
+    # The event point and its tangent in the doubled problem's unknowns (the same for
+    # shooting; for harmonic balance the harmonics spread over the doubled basis, which
+    # keeps the tangent's norm).
+    y = np.concatenate([parent.embed_doubled(event.y[:-1]), event.y[-1:]])
+    tangent = np.concatenate([parent.embed_doubled(event.tangent[:-1]), event.tangent[-1:]])
+    normal = np.concatenate(
+        [parent.doubling_direction(event.y[:-1], tracer.value(event.y), event.jacobian), [0.0]]
     )
-    mu, vecs = np.linalg.eig(event.monodromy)
-    v = np.real(vecs[:, np.argmin(np.abs(mu + 1.0))])
-    normal = np.concatenate([v, [0.0]])
-    normal = normal - (normal @ event.tangent) * event.tangent
+    normal = normal - (normal @ tangent) * tangent
     normal /= np.linalg.norm(normal)
     for eps in (epsilon, epsilon / 3, epsilon / 10):
-        result = doubled.correct(event.y + eps * normal, normal)
+        result = doubled.correct(y + eps * normal, normal)
         if result is None:
             continue
         y, jz, jv, its = result
@@ -392,8 +399,8 @@ def _switch(tracer: _Tracer, event: _Point, epsilon: float):
         if np.max(np.abs(first.points[1] - first.points[0])) > 0.1 * eps:
             # The event point itself (the period-k orbit traversed twice) starts the
             # doubled branch, so that a plot joins it to its parent.
-            _, jz, jv, ok = doubled.linearise(event.y)
-            origin = doubled.point(event.y, jz, jv, normal, 0) if ok else None
+            _, jz, jv, ok = doubled.linearise(y)
+            origin = doubled.point(y, jz, jv, normal, 0) if ok else None
             return doubled, first, origin
     return None
 
@@ -455,11 +462,15 @@ def continuation(
     switch: int = 1,
     settle: int = 300,
     max_steps: int | None = None,
+    method: str = "shooting",
+    harmonics: int = 10,
+    samples: int | None = None,
 ) -> Branch:
     r"""Continue a branch of period-`period` orbits in the control parameter `name`.
 
-    Pseudo-arclength continuation of $P^k_\lambda(x) = x$ (k = `period`) from `start` towards
-    `stop`, through folds, unstable parts kept, with fold, period-doubling,
+    Pseudo-arclength continuation of $P^k_\lambda(x) = x$ (k = `period`; with
+    `method="harmonic_balance"`, of the harmonic balance equations $R(X, \lambda) = 0$) from
+    `start` towards `stop`, through folds, unstable parts kept, with fold, period-doubling,
     Neimark-Sacker and grazing points located (see the module docstring), and, at each
     period-doubling point, the doubled branch continued as a child.
 
@@ -486,6 +497,13 @@ def continuation(
       corrector.
     - `switch`: levels of period-doubling branch switching (0: none; 1: the doubled branches
       of this branch; 2: theirs too ...).
+    - `method`: `"shooting"` (the stroboscopic map, integrated) or `"harmonic_balance"`
+      (the Fourier coefficients of the whole state, `rotorjax.harmonic_balance`'s
+      residual, its multipliers by Hill's method; `solver`, `rtol`, `atol` and
+      `max_steps` then serve only the simulation behind the start). A doubled branch of
+      harmonic balance keeps the frequencies: 2H harmonics of $\tau/(2k)$.
+    - `harmonics`, `samples`: H and the AFT samples a period of `"harmonic_balance"` (as
+      `harmonic_balance`'s); ignored by shooting.
 
     **Returns:** a `Branch`, whose `children` are the doubled branches. When no orbit is
     found at `start` (Newton's method from the guess fails, or the simulation behind the
@@ -495,6 +513,8 @@ def continuation(
     **Raises:** `ValueError`/`TypeError` for a bad argument, before any integration.
     """
     caller = "continuation"
+    if method not in METHODS:
+        raise ValueError(f"{caller}: method must be one of {METHODS}, got {method!r}")
     model = as_model(params, caller)
     _check_name(model, name)
     size = model.state_size
@@ -528,7 +548,14 @@ def continuation(
         max_steps = max(m.default_max_steps(n) for m, n in ends)
     options = dict(contact=contact, solver=solver, max_steps=max_steps)
     settings = integration(caller, rtol=rtol, atol=atol, **options)
-    setup = MapSetup(model, base_speed, settings, name, period)
+    if method == "harmonic_balance":
+        harmonics = check_int(caller, "harmonics", harmonics)
+        samples = default_samples(harmonics) if samples is None else samples
+        samples = check_int(caller, "samples", samples, 2 * harmonics + 1)
+        speed_array = jnp.asarray(base_speed, dtype=jnp.float64)
+        setup = BalanceMap(model, speed_array, contact, name, period, harmonics, samples)
+    else:
+        setup = MapSetup(model, base_speed, settings, name, period)
     scale = abs(start) if start != 0 else abs(stop - start)
     tracer = _Tracer(setup, scale, newton_tol, max_corrector_steps)
 
@@ -548,8 +575,8 @@ def continuation(
     z = np.asarray(x0, dtype=np.float64) / float(p0.clearance)
     if z.shape != (size,) or not np.all(np.isfinite(z)):
         raise ValueError(f"{caller}: x0 must be a finite state of shape ({size},), got {x0!r}")
-    y0 = np.concatenate([z, [start / scale]])
-    result = tracer.correct(y0, _value_axis(size + 1))
+    y0 = np.concatenate([setup.unknowns(z, start), [start / scale]])
+    result = tracer.correct(y0, _value_axis(len(y0)))
     if result is None:
         return _failed(
             tracer,
@@ -560,12 +587,12 @@ def continuation(
                 "(a Poincaré point of a simulation near the orbit), or raise max_steps"
             ),
         )
-    direction = _value_axis(size + 1) * np.sign(stop - start)
+    direction = _value_axis(len(y0)) * np.sign(stop - start)
     first = tracer.point(*result[:3], direction, result[3])
     tracer.setup = tracer.setup.with_windows(first.radius)
     if tracer.setup.windows is not None:
         # Near grazing, polish on the map with the orbit's shallow contacts resolved.
-        result = tracer.correct(first.y, _value_axis(size + 1))
+        result = tracer.correct(first.y, _value_axis(len(y0)))
         if result is None:
             return _failed(
                 tracer,
