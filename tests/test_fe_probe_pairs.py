@@ -181,11 +181,12 @@ def transient_pairs():
     return pairs
 
 
+@pytest.mark.slow
 def test_two_pairs_shooting_residual_and_jacobian_are_each_pairs(transient_pairs):
     """`multiple_shooting` of a two-pair record: at the same unknowns, its data rows and their
     Jacobian are the one-pair problems' (each pair's at its node), interleaved sample by
-    sample (x, y of pair 0, then of pair 1); and one pair given as a list is the pair itself,
-    exactly."""
+    sample (x, y of pair 0, then of pair 1). (Slow: three problems compiled; the fast
+    sibling below checks the one-pair list.)"""
     a, b = transient_pairs
     guess = _rotor(kc=1.5 * KC, mu=2 * MU)
     options = dict(window_revolutions=1.0, **TOLERANCES)
@@ -210,12 +211,22 @@ def test_two_pairs_shooting_residual_and_jacobian_are_each_pairs(transient_pairs
         np.testing.assert_allclose(
             jac2[:, :, k], j1[:n1].reshape(windows, points, 2, -1), rtol=0, atol=1e-10 * scale
         )
-    # One pair in a list is that pair's record: the same start, residual and Jacobian.
+
+
+def test_one_probe_pair_in_a_list_is_that_pairs_record(transient_pairs):
+    """One pair given as a list is the pair itself: the same start, residual and Jacobian,
+    exactly."""
+    a, _ = transient_pairs
+    guess = _rotor(kc=1.5 * KC, mu=2 * MU)
+    options = dict(window_revolutions=1.0, **TOLERANCES)
+    one = rj.multiple_shooting(a, guess, **options)
     listed = rj.multiple_shooting([a], guess, **options)
-    assert np.array_equal(np.asarray(listed.x0), np.asarray(ones[0].x0))
+    assert np.array_equal(np.asarray(listed.x0), np.asarray(one.x0))
+    x = np.asarray(one.x0) + np.random.default_rng(1).normal(0, 1e-3, one.x0.shape)
+    contact = rj.SmoothContact(width=0.05)
     for mine, theirs in zip(
         listed.residual_and_jacobian(x, contact),
-        ones[0].residual_and_jacobian(x, contact),
+        one.residual_and_jacobian(x, contact),
         strict=True,
     ):
         assert np.array_equal(np.asarray(mine), np.asarray(theirs))
