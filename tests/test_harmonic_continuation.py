@@ -209,3 +209,31 @@ def test_fe_ring_rub_folds_are_the_jumps_of_a_run_up_and_a_run_down():
         assert np.sum(inside) >= 3
         expected = CubicSpline(speeds[keep], simulated[keep])(values[part][inside])
         np.testing.assert_allclose(radius[part][inside], expected, rtol=1e-3)
+
+
+def test_a_frequency_domain_branch_saves_loads_and_draws_as_shootings(branch, tmp_path):
+    """The branch is a `Branch`: it round-trips through a file bit for bit, and the branch
+    figure draws its stable and unstable parts and its folds."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from rotorjax.plot import branches_figure
+
+    rj.save(branch, tmp_path / "branch.nc")
+    loaded = rj.load(tmp_path / "branch.nc")
+    for field in ("values", "states", "poincare", "multipliers", "stable", "max_radius"):
+        assert np.array_equal(
+            np.asarray(getattr(loaded, field)), np.asarray(getattr(branch, field))
+        )
+    assert [e.kind for e in loaded.events] == [e.kind for e in branch.events]
+    labels = {line.get_label() for line in branches_figure(loaded).axes[0].lines}
+    assert {"P1 stable", "P1 unstable", "fold"} <= labels
+
+
+def test_a_bad_method_is_refused():
+    with pytest.raises(
+        ValueError, match=r"method must be one of \('shooting', 'harmonic_balance'\)"
+    ):
+        rj.continuation(_jeffcott(), "speed", 200.0, 300.0, method="hb")
+    with pytest.raises(ValueError, match="harmonics"):
+        rj.continuation(_jeffcott(), "speed", 200.0, 300.0, method="harmonic_balance", harmonics=0)
