@@ -63,3 +63,27 @@ def test_stack_refuses_rotors_that_differ_in_more_than_values():
         rj.FERotor.stack([ROTORS[0], other])
     with pytest.raises(ValueError, match="non-empty sequence"):
         rj.FERotor.stack([])
+
+
+def test_each_member_asks_each_member_or_once_for_members_alike():
+    # `each_member` computes what depends on leaves all members share once; each member's
+    # answer must still be its own rotor's, asked alone.
+    import jax
+
+    from rotorjax._model._rigid import _first_if_alike, each_member
+
+    stack = rj.FERotor.stack(ROTORS)  # M alike, K differs
+    alike = jax.tree.map(lambda a: np.broadcast_to(np.asarray(a), (3,) + np.shape(a)), ROTORS[0])
+    for batch, rotors in ((stack, ROTORS), (alike, [ROTORS[0]] * 3)):
+        shape = (len(rotors),)
+        omega = each_member(batch, shape, lambda m: m.omega_bar)
+        np.testing.assert_array_equal(omega, [float(r.omega_bar) for r in rotors])
+        states = np.arange(len(rotors) * 8, dtype=float).reshape(len(rotors), 8) * 1e-6
+        out = each_member(batch, shape, lambda m, x: m.contact_output(x), states)
+        for i, rotor in enumerate(rotors):
+            np.testing.assert_array_equal(out[i], rotor.contact_output(states[i]))
+    # Alike means equal bit for bit in every member: not -0.0 against 0.0, never NaN.
+    assert _first_if_alike(np.array([0.0, 0.0]), 1) == 0.0
+    assert _first_if_alike(np.array([0.0, -0.0]), 1) is None
+    assert _first_if_alike(np.array([np.nan, np.nan]), 1) is None
+    assert _first_if_alike(np.array([[1.0, 2.0], [1.0, 3.0]]), 1) is None

@@ -316,16 +316,18 @@ def sweep(
         traced=False,
     )
     static = Members(settings, revolutions, keep, spectra)
-    definition = sweep_definition(
-        model, (names, values, grid), (speed_ratio, speed), mode, x0, static, chunk_size
-    )
     balance = use_balance(caller, balance, mode, speeds.size, chunk_size)
-    if lyapunov:
-        definition["lyapunov"] = {"tolerance_revolutions": tolerance_revolutions}
-    if balance:  # only then, so that stores of unbalanced sweeps keep their hash
-        definition["balance"] = {"revolutions": min(BALANCE_REVOLUTIONS, revolutions)}
-    if spectra:  # only then, so that stores of sweeps without spectra keep their hash
-        definition["spectra_samples_per_revolution"] = spectra
+    definition = None
+    if store is not None:  # what a store records; without one, not worth its cost
+        definition = sweep_definition(
+            model, (names, values, grid), (speed_ratio, speed), mode, x0, static, chunk_size
+        )
+        if lyapunov:
+            definition["lyapunov"] = {"tolerance_revolutions": tolerance_revolutions}
+        if balance:  # only then, so that stores of unbalanced sweeps keep their hash
+            definition["balance"] = {"revolutions": min(BALANCE_REVOLUTIONS, revolutions)}
+        if spectra:  # only then, so that stores of sweeps without spectra keep their hash
+            definition["spectra_samples_per_revolution"] = spectra
     store, writer = open_store(store, definition, speeds.size, static, chunk_size)
     devices = list(jax.devices() if devices is None else devices)
     label = "/".join(names) if grid else names[0]
@@ -344,6 +346,10 @@ def sweep(
 
     def shaped(a):
         a = np.asarray(a)
+        if a.ndim and a.shape[0] > 1 and a.strides[0] == 0:
+            # A leaf every member has alike (a broadcast view, `member_models`): broadcast
+            # on the device rather than copied member by member to it.
+            return jnp.broadcast_to(jnp.asarray(a[0]), shape + a.shape[1:])
         return jnp.asarray(a.reshape(shape + a.shape[1:]))
 
     return Sweep(

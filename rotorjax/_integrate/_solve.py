@@ -185,7 +185,7 @@ def check_initial_states(members: AbstractModel, x0s, caller: str) -> None:
     batch = np.shape(x0s)[0]
     delta = np.asarray(each_member(members, (batch,), lambda m: m.clearance))
     bound = np.asarray(each_member(members, (batch,), lambda m: m.divergence_bound()))
-    u = np.asarray(jax.vmap(lambda m, x: as_model(m).contact_output(x))(members, x0s))
+    u = np.asarray(each_member(members, (batch,), lambda m, x: m.contact_output(x), x0s))
     r = np.hypot(u[:, 0], u[:, 2])
     _warn_far_start(r, bound / DIVERGENCE_CLEARANCES * 10.0, delta, caller)
 

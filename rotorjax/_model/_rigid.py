@@ -358,17 +358,50 @@ def as_model(params, caller: str = "rotorjax", name: str = "params") -> Abstract
     )
 
 
-def each_member(params, shape: tuple[int, ...], quantity):
-    """`quantity(model)` of each member's model, shape `shape` followed by the quantity's
-    own axes: `params` is a model or `RotorParams` batched along the leading `shape` axes
-    of every leaf (a sweep's or a batched response's `params`), each member's model is
-    `as_model` of its slice. Asks
-    each member rather than the batch, since a model's quantity need not broadcast (an
-    `FERotor`'s `omega_bar` is an eigenvalue of its matrices)."""
+def each_member(params, shape: tuple[int, ...], quantity, *batched):
+    """`quantity(model, *args)` of each member's model, shape `shape` followed by the
+    quantity's own axes: `params` is a model or `RotorParams` batched along the leading
+    `shape` axes of every leaf (a sweep's or a batched response's `params`), each member's
+    model is `as_model` of its slice; `batched`: arrays with the same leading axes, each
+    member's slices passed as `args`. Asks each member rather than the batch, since a
+    model's quantity need not broadcast (an `FERotor`'s `omega_bar` is an eigenvalue of its
+    matrices)."""
     size = int(np.prod(shape, dtype=int))
-    flat = jax.tree.map(lambda a: jnp.reshape(a, (size,) + jnp.shape(a)[len(shape) :]), params)
-    values = jax.vmap(lambda member: quantity(as_model(member)))(flat)
+
+    def flat(a):
+        return jnp.reshape(a, (size,) + jnp.shape(a)[len(shape) :])
+
+    # The leaves every member has alike enter unbatched, so that what depends on them alone
+    # (an FERotor's omega_bar: an eigenproblem of M and K) is computed once, not per member.
+    # `shared`: those leaves' first member, None elsewhere; `varying`: the others.
+    shared = jax.tree.map(lambda a: _first_if_alike(a, len(shape)), params)
+    varies = jax.tree.map(lambda first: first is None, shared, is_leaf=lambda x: x is None)
+    varying = eqx.filter(params, varies)
+    args = (jax.tree.map(flat, varying), tuple(flat(b) for b in batched))
+    if not jax.tree_util.tree_leaves(args):
+        one = quantity(as_model(shared))
+        values = jnp.broadcast_to(one, (size,) + jnp.shape(one))
+    else:
+        values = jax.vmap(lambda v, b: quantity(as_model(eqx.combine(v, shared)), *b))(*args)
     return jnp.reshape(values, shape + jnp.shape(values)[1:])
+
+
+def _first_if_alike(a, lead: int):
+    """A concrete leaf's first member where every member (its leading `lead` axes) has the
+    same value, else None (and for a traced leaf)."""
+    if isinstance(a, jax.core.Tracer):
+        return None
+    value = np.asarray(a)
+    if value.size == 0:
+        return None
+    first = value[(0,) * lead]
+    # A broadcast view (a sweep's members) is alike by its strides, without a comparison.
+    if all(stride == 0 for stride in value.strides[:lead]):
+        return first
+    same = value == first
+    if np.issubdtype(value.dtype, np.floating):
+        same = same & (np.signbit(value) == np.signbit(first))  # -0.0 is not 0.0 here
+    return first if bool(np.all(same)) else None
 
 
 def each_omega_bar(params, shape: tuple[int, ...]):
