@@ -356,15 +356,18 @@ class LandingController(_Wrapping):
     before: float = eqx.field(static=True, default=1e-3)
 
     def init(self, terms, t0, t1, y0, dt0, args, func, error_order):
-        return self.controller.init(terms, t0, t1, y0, dt0, args, func, error_order)
+        # (wrapped state, g at the start of the next step): g at a step's start is g at the
+        # end of the last accepted one, carried rather than evaluated again.
+        t1, inner = self.controller.init(terms, t0, t1, y0, dt0, args, func, error_order)
+        return t1, (inner, jax.lax.stop_gradient(self.switching(y0)[0]))
 
     def adapt_step_size(
         self, t0, t1, y0, y1_candidate, args, y_error, error_order, controller_state
     ):
-        keep, next_t0, next_t1, made_jump, state, result = self.controller.adapt_step_size(
-            t0, t1, y0, y1_candidate, args, y_error, error_order, controller_state
+        inner, g0 = controller_state
+        keep, next_t0, next_t1, made_jump, inner, result = self.controller.adapt_step_size(
+            t0, t1, y0, y1_candidate, args, y_error, error_order, inner
         )
-        g0 = jax.lax.stop_gradient(self.switching(y0)[0])
         g1 = jax.lax.stop_gradient(self.switching(y1_candidate)[0])
         crossed = (g0 > 0) != (g1 > 0)
         denominator = jnp.where(crossed, g0 - g1, 1.0)
@@ -372,7 +375,7 @@ class LandingController(_Wrapping):
         target = t0 + jax.lax.stop_gradient(t1 - t0) * root * (1.0 - self.before)
         land = ~keep & crossed & (target > t0)
         next_t1 = jax.lax.stop_gradient(jnp.where(land, target, next_t1))
-        return keep, next_t0, next_t1, made_jump, state, result
+        return keep, next_t0, next_t1, made_jump, (inner, jnp.where(keep, g1, g0)), result
 
 
 def _watching(wrapper, controller, field, y0):

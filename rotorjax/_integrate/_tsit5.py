@@ -54,13 +54,22 @@ class UnrolledTsit5(diffrax.AbstractERK):
     def order(self, terms):
         return 5
 
+    def init(self, terms, t0, t1, y0, args):
+        """The FSAL stage at the start, `(None, f(t0, y0))`: evaluated here, once before the
+        solve's loop, so that a step needs no branch for a first step (`None`: no flag)."""
+        return None, terms.vf(t0, y0, args)
+
     def step(self, terms, t0, t1, y0, args, solver_state, made_jump):
         first_step, f0 = solver_state
         h = t1 - t0
-        # As diffrax: the stored FSAL stage is invalid on the first step and after a jump.
-        # The predicate is unbatched so that a vmapped solve keeps a real branch.
-        stale = eqxi.unvmap_any(first_step | made_jump)
-        f0 = jax.lax.cond(stale, lambda: terms.vf(t0, y0, args), lambda: f0)
+        # As diffrax: the stored FSAL stage is invalid after a jump, and on the first step
+        # of a state whose flag `first_step` says so (not `init`'s, whose stage is valid).
+        # The predicate is unbatched so that a vmapped solve keeps a real branch. Without a
+        # jump (`made_jump` statically False) there is no branch at all.
+        stale = made_jump if first_step is None else first_step | made_jump
+        if stale is not False:
+            stale = eqxi.unvmap_any(stale)
+            f0 = jax.lax.cond(stale, lambda: terms.vf(t0, y0, args), lambda: f0)
         # The stage derivatives f_j, with h applied once to each weighted sum (h sum_j a_j
         # f_j, equal to sum_j a_j (h f_j) but for rounding), not to each f_j: XLA
         # computes a cheap product such as h f_j again inside every later stage that
@@ -79,7 +88,8 @@ class UnrolledTsit5(diffrax.AbstractERK):
         # Any cotangent reaching the step raises (at trace time); tangents pass unchanged.
         y1, y_error, k, fi = eqxi.nondifferentiable_backward((y1, y_error, k, fi), msg=_NO_VJP)
         dense_info = {"y0": y0, "y1": y1, "k": k}
-        return y1, y_error, dense_info, (False, fi), diffrax.RESULTS.successful
+        state = (None if first_step is None else False, fi)
+        return y1, y_error, dense_info, state, diffrax.RESULTS.successful
 
 
 def _combine(weights: np.ndarray, ks: list):

@@ -800,7 +800,6 @@ class FERotor(AbstractModel):
         operator = jnp.pad(operator, ((0, self.state_size - 2 * r), (0, 0)))
         projected = _Projected(
             operator=operator,
-            nodes=operator[:, 3 * r :],
             gravity=solve(self._project(self.gravity_force())),
             cos_load=solve(self._project(cos_load)),
             sin_load=solve(self._project(sin_load)),
@@ -1215,13 +1214,11 @@ class _Projected(eqx.Module):
     $(M^{-1}K q, M^{-1}C q', M^{-1}G q')$ and each element's node's
     $(u_x, u_x', u_y, u_y')$, which the field applies in one matrix product (under `vmap`
     over speeds one product over the batch: on the CPU a step's cost follows its kernels
-    more than their arithmetic); `nodes`, its last columns (the nodes' alone, for the
-    switching function); $M^{-1} f_g$; the unbalance's coefficients of $\cos\tau$,
+    more than their arithmetic); $M^{-1} f_g$; the unbalance's coefficients of $\cos\tau$,
     $\sin\tau$ (over $n^2$); and, per element, $M^{-1}$ times the transpose of its
     node's two rows (its force's load)."""
 
     operator: Float[Array, "state 3*coordinates+4*elements"]
-    nodes: Float[Array, "state 4*elements"]
     gravity: Float[Array, " coordinates"]
     cos_load: Float[Array, " coordinates"]
     sin_load: Float[Array, " coordinates"]
@@ -1270,7 +1267,9 @@ class _FEField(eqx.Module):
         smooth, zero exactly where one of them is (so that the step controller sees every
         element's crossing), and of order one."""
         rotor, parts = self.rotor, []
-        nodes = z @ self.projected.nodes
+        # The field's own product, sliced: at a stage's state (a step's end) XLA then
+        # computes the product once for both.
+        nodes = (z @ self.projected.operator)[..., 3 * rotor.coordinates :]
         for k, element in enumerate(rotor.elements):
             own = rotor.own_states(z, k)
             part = element.switching(element.relative(nodes[4 * k : 4 * k + 4], own), self.law)
