@@ -110,7 +110,10 @@ def member_speeds(members: AbstractModel, names, values, speed_ratio, speed, bas
     if "speed_ratio" in names or speed_ratio is not None:
         base.check_reference_frequency("sweep")
     values = np.asarray(values).reshape(-1, len(names))
-    omega_bar = np.asarray(each_omega_bar(members, (values.shape[0],)))
+
+    def omega_bar():  # only for a speed ratio: an FERotor's is an eigenproblem
+        return np.asarray(each_omega_bar(members, (values.shape[0],)))
+
     speed_names = [i for i, name in enumerate(names) if name in ("speed_ratio", "speed")]
     if len(speed_names) > 1:
         raise ValueError("sweep: at most one of the controls may be the speed")
@@ -119,11 +122,11 @@ def member_speeds(members: AbstractModel, names, values, speed_ratio, speed, bas
         if speed_ratio is not None or speed is not None:
             raise TypeError(f"sweep: a control is {names[i]!r}; do not pass speed_ratio or speed")
         column = values[:, i]
-        speeds = column * omega_bar if names[i] == "speed_ratio" else column.copy()
+        speeds = column * omega_bar() if names[i] == "speed_ratio" else column.copy()
     else:
         check_speed_choice("sweep", speed_ratio, speed)
         if speed is None:
-            speeds = float(speed_ratio) * omega_bar
+            speeds = float(speed_ratio) * omega_bar()
         else:
             speeds = np.full(values.shape[0], float(speed))
     if not np.all(np.isfinite(speeds) & (speeds > 0)):

@@ -50,10 +50,9 @@ from .._analysis._lyapunov import EXPONENT_OUTCOMES, Plan, estimate_exponents
 from .._analysis._spectrum import full_amplitude
 from .._integrate._settings import Integration, integration
 from .._integrate._solve import (
-    Window,
+    max_contact_radius,
     member_settings,
     solve_by_revolution,
-    solve_window,
 )
 from .._integrate._tsit5 import UnrolledTsit5
 from .._model._contact import AbstractContact, HardContact
@@ -89,15 +88,9 @@ _RADIUS_SAMPLES = 64
 
 def _max_radius(p, n, x, settings: Integration):
     """The largest radius (m) over one revolution from `x` (at a whole revolution, so the
-    forcing's phase is 0), sampled `_RADIUS_SAMPLES` times; NaN if that solve fails.
-    (`solve_window`, not `solve_by_revolution`: one revolution has no long buffer to avoid, and
-    the latter with 64 samples and no transient sets off an XLA simplifier warning under
-    `shard_map`.)"""
-    response = solve_window(p, n, x, member_settings(settings), Window(1, 1, _RADIUS_SAMPLES))
-    # At the rub node (the stator's), whichever node the model observes.
-    states = response.waveform if response.states is None else response.states
-    rub = as_model(p).contact_output(states)
-    return jnp.max(jnp.hypot(rub[:, 0], rub[:, 2]))
+    forcing's phase is 0), sampled `_RADIUS_SAMPLES` times, at the rub node (the
+    stator's), whichever node the model observes; NaN if that solve fails."""
+    return max_contact_radius(p, n, x, member_settings(settings), _RADIUS_SAMPLES)
 
 
 def _member_outputs(response, p, n, members: Members) -> dict:

@@ -433,6 +433,38 @@ def solve_window(
     return _response(params, speed, x0, settings, window, sol.ys, stats.after(sol, code))
 
 
+def max_contact_radius(
+    params: RotorParams, speed: Scalar, x0: State, settings: Integration, samples: int
+) -> Scalar:
+    """The largest radius (m) of the primary rub's node relative to its stator's centre
+    (`AbstractModel.contact_output`) at `samples` points a revolution, over the one
+    revolution from `x0` (at a whole revolution: the forcing's phase 0): `solve_window`
+    of `Window(1, 1, samples)`, the same solve and samples, its states reduced to their
+    radius as they are saved; NaN where that solve's `Response` fails.
+
+    Why not `solve_window`: under `vmap` a solve copies its saved samples at every step,
+    and the radius is one number a sample against the whole state."""
+    model = as_model(params)
+    window = Window(1, 1, samples)
+    taus = _sample_times(window)
+    ends = TWO_PI * jnp.arange(2, dtype=jnp.float64)
+
+    def radius(t, y, args):
+        w = model.contact_output(y)
+        return jnp.hypot(w[0], w[2])
+
+    y = jnp.asarray(x0, dtype=jnp.float64)
+    span = Span(ends[0], ends[-1], 1, settings.control == "switching")
+    sol, code = integrate(model, settings, speed, y, span, diffrax.SaveAt(ts=taus, fn=radius), ends)
+    # As `_response`: a solve that failed, a non-finite sample, a start beyond the bounds,
+    # invalid inputs.
+    failed = (code != 0) | ~jnp.all(jnp.isfinite(sol.ys)) | model.beyond_bounds(y)
+    failed = failed | invalid_inputs(
+        model.public, settings.contact, speed, x0, settings.rtol, settings.atol
+    )
+    return jnp.where(failed, jnp.nan, jnp.max(sol.ys[:-1]))
+
+
 def _sample_times(window: Window):
     """The kept leg's sample times in tau: `window.samples_per_revolution` a revolution
     from the end of the transient, and the end."""
