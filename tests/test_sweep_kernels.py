@@ -1,6 +1,9 @@
 """The fast kernels behind sweeps: the forcing's sin/cos, the unrolled Tsit5 step and the
 switching controller's values computed once a step (`_once`)."""
 
+import collections
+import re
+
 import diffrax
 import jax
 import jax.numpy as jnp
@@ -150,3 +153,95 @@ def test_landing_controller_saves_steps_at_the_plain_controllers_accuracy():
     # Measured: 6449 against 4339 steps, errors 1.3e-7 and 1.6e-8 delta.
     assert landing_steps < 0.8 * plain_steps
     assert landing_error < 2 * plain_error
+
+
+FE_M = np.diag([10.0, 10.0, 0.1, 0.1])
+FE_K = np.diag([1e6, 1e6, 1e4, 1e4])
+
+
+def _fe_rotor():
+    return rotorjax.FERotor(
+        FE_M, FE_K, 1e-4 * FE_K, rub_node=0, delta=1e-4, kc=1e7, mu=0.1, imbalance={0: (1e-3, 0.0)}
+    )
+
+
+def test_max_contact_radius_is_the_largest_radius_of_solve_windows_samples():
+    # The sweep's max_radius saves only the radius of each sample; the same solve saving
+    # whole states (solve_window) and reducing them after must give the same number, and
+    # both NaN for a start beyond the divergence bound.
+    from rotorjax._integrate._settings import integration
+    from rotorjax._integrate._solve import (
+        Window,
+        max_contact_radius,
+        member_settings,
+        solve_window,
+    )
+
+    from rotorjax._model._rigid import as_model
+
+    p = presets.symmetric(1, c=4820.0)
+    fe = _fe_rotor()
+    offset = jnp.zeros(4).at[0].set(5e-5)
+    cases = [
+        (p, float(p.speed(1.54)), jnp.asarray(rotorjax.static_state(p)) + offset),
+        (fe, 400.0, fe.initial_state().at[0].add(2e-4)),
+    ]
+    for params, speed, x0 in cases:
+        model = as_model(params)
+        settings = member_settings(
+            integration("test", solver=rotorjax.UnrolledTsit5(), model=model, traced=False)
+        )
+        for start in (x0, 1e3 * x0):
+            radius = float(max_contact_radius(model, speed, start, settings, 64))
+            r = solve_window(model, speed, start, settings, Window(1, 1, 64))
+            states = r.waveform if r.states is None else r.states
+            w = model.contact_output(states)
+            expected = float(jnp.max(jnp.hypot(w[:, 0], w[:, 2])))
+            if start is x0:
+                assert expected > float(model.clearance)  # in contact: the law is exercised
+                np.testing.assert_allclose(radius, expected, rtol=1e-14)
+            else:  # beyond the divergence bound: both fail
+                assert np.isnan(expected) and np.isnan(radius)
+
+
+def _loop_body_kernels(hlo: str) -> list[collections.Counter]:
+    """The kernels of each while loop's body in compiled HLO text: its instructions other
+    than parameters, tuples, constants and bitcasts, counted by opcode."""
+    bodies = set(re.findall(r"while\(.*?body=%?([\w.\-]+)", hlo))
+    free = {"parameter", "get-tuple-element", "tuple", "constant", "bitcast"}
+    out = []
+    for name in bodies:
+        block = re.search(r"\n%?" + re.escape(name) + r" .*?\{\n(.*?)\n\}", hlo, re.S).group(1)
+        ops = re.findall(r"= \S+ ([a-z\-]+)\(", block)
+        out.append(collections.Counter(op for op in ops if op not in free))
+    return out
+
+
+@pytest.mark.parametrize("model", ["fe", "two_dof"])
+def test_a_sweep_members_step_is_one_branch_free_kernel_sequence(model):
+    # A vmapped sweep member's step costs about its kernel count. Before the FSAL stage
+    # moved to UnrolledTsit5.init, LandingController carried g and the FE switching
+    # function read the field's product, this loop body held 46 kernels and a conditional
+    # (FE) and 30 and a conditional (two-DOF); counted on this jax/XLA, a rise is a
+    # regression to look at.
+    from rotorjax._integrate._diffeqsolve import Span, integrate
+    from rotorjax._integrate._settings import integration
+    from rotorjax._integrate._solve import member_settings
+    from rotorjax._model._rigid import as_model
+
+    params = _fe_rotor() if model == "fe" else presets.symmetric(1, c=4820.0)
+    m = as_model(params)
+    settings = member_settings(
+        integration("test", solver=rotorjax.UnrolledTsit5(), model=m, traced=False)
+    )
+    x0 = m.initial_state()
+
+    def member(m, n):
+        sol, code = integrate(m, settings, n, x0, Span(0.0, 2 * np.pi, 1))
+        return sol.ys[-1], code
+
+    speeds = jnp.linspace(300.0, 400.0, 8)
+    hlo = jax.jit(jax.vmap(member, in_axes=(None, 0))).lower(m, speeds).compile().as_text()
+    step = max(_loop_body_kernels(hlo), key=lambda c: sum(c.values()))
+    assert step["conditional"] == 0
+    assert sum(step.values()) <= {"fe": 44, "two_dof": 30}[model], step
