@@ -50,10 +50,9 @@ from .._analysis._lyapunov import EXPONENT_OUTCOMES, Plan, estimate_exponents
 from .._analysis._spectrum import full_amplitude
 from .._integrate._settings import Integration, integration
 from .._integrate._solve import (
-    Window,
+    max_contact_radius,
     member_settings,
     solve_by_revolution,
-    solve_window,
 )
 from .._integrate._tsit5 import UnrolledTsit5
 from .._model._contact import AbstractContact, HardContact
@@ -89,15 +88,9 @@ _RADIUS_SAMPLES = 64
 
 def _max_radius(p, n, x, settings: Integration):
     """The largest radius (m) over one revolution from `x` (at a whole revolution, so the
-    forcing's phase is 0), sampled `_RADIUS_SAMPLES` times; NaN if that solve fails.
-    (`solve_window`, not `solve_by_revolution`: one revolution has no long buffer to avoid, and
-    the latter with 64 samples and no transient sets off an XLA simplifier warning under
-    `shard_map`.)"""
-    response = solve_window(p, n, x, member_settings(settings), Window(1, 1, _RADIUS_SAMPLES))
-    # At the rub node (the stator's), whichever node the model observes.
-    states = response.waveform if response.states is None else response.states
-    rub = as_model(p).contact_output(states)
-    return jnp.max(jnp.hypot(rub[:, 0], rub[:, 2]))
+    forcing's phase is 0), sampled `_RADIUS_SAMPLES` times, at the rub node (the
+    stator's), whichever node the model observes; NaN if that solve fails."""
+    return max_contact_radius(p, n, x, member_settings(settings), _RADIUS_SAMPLES)
 
 
 def _member_outputs(response, p, n, members: Members) -> dict:
@@ -316,16 +309,18 @@ def sweep(
         traced=False,
     )
     static = Members(settings, revolutions, keep, spectra)
-    definition = sweep_definition(
-        model, (names, values, grid), (speed_ratio, speed), mode, x0, static, chunk_size
-    )
     balance = use_balance(caller, balance, mode, speeds.size, chunk_size)
-    if lyapunov:
-        definition["lyapunov"] = {"tolerance_revolutions": tolerance_revolutions}
-    if balance:  # only then, so that stores of unbalanced sweeps keep their hash
-        definition["balance"] = {"revolutions": min(BALANCE_REVOLUTIONS, revolutions)}
-    if spectra:  # only then, so that stores of sweeps without spectra keep their hash
-        definition["spectra_samples_per_revolution"] = spectra
+    definition = None
+    if store is not None:  # what a store records; without one, not worth its cost
+        definition = sweep_definition(
+            model, (names, values, grid), (speed_ratio, speed), mode, x0, static, chunk_size
+        )
+        if lyapunov:
+            definition["lyapunov"] = {"tolerance_revolutions": tolerance_revolutions}
+        if balance:  # only then, so that stores of unbalanced sweeps keep their hash
+            definition["balance"] = {"revolutions": min(BALANCE_REVOLUTIONS, revolutions)}
+        if spectra:  # only then, so that stores of sweeps without spectra keep their hash
+            definition["spectra_samples_per_revolution"] = spectra
     store, writer = open_store(store, definition, speeds.size, static, chunk_size)
     devices = list(jax.devices() if devices is None else devices)
     label = "/".join(names) if grid else names[0]
@@ -344,6 +339,10 @@ def sweep(
 
     def shaped(a):
         a = np.asarray(a)
+        if a.ndim and a.shape[0] > 1 and a.strides[0] == 0:
+            # A leaf every member has alike (a broadcast view, `member_models`): broadcast
+            # on the device rather than copied member by member to it.
+            return jnp.broadcast_to(jnp.asarray(a[0]), shape + a.shape[1:])
         return jnp.asarray(a.reshape(shape + a.shape[1:]))
 
     return Sweep(
