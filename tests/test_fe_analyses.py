@@ -142,8 +142,18 @@ def test_follow_sweep_carries_the_whole_state():
     [
         ("kxx", [1e6], dict(speed_ratio=1.5), "sweeps speed_ratio, speed or one of its scalar"),
         # Fields of the FERotor that are not scalars: the refusal lists its own controls.
-        ("imbalance_mass", [1e-4], dict(speed_ratio=1.5), "fields delta, kc, mu, g; got 'imb"),
-        ("stator_offset", [1e-5], dict(speed_ratio=1.5), "fields delta, kc, mu, g; got 'stat"),
+        (
+            "imbalance_mass",
+            [1e-4],
+            dict(speed_ratio=1.5),
+            "fields delta, kc, mu, g, imbalance_1.m_e, imbalance_1.phase; got 'imb",
+        ),
+        (
+            "stator_offset",
+            [1e-5],
+            dict(speed_ratio=1.5),
+            "fields delta, kc, mu, g, imbalance_1.m_e, imbalance_1.phase; got 'stat",
+        ),
         ("delta", [-1e-5], dict(speed_ratio=1.5), "'delta' must be finite and > 0"),
         ("speed_ratio", [1.5], dict(x0=np.zeros(4)), r"shape \(16,\)"),
         ("speed_ratio", [1.5], dict(x0="rest"), "x0 must be None, 'equilibrium' or a state"),

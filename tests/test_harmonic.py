@@ -347,12 +347,13 @@ def _offset_fe_rotor(modes=None) -> rj.FERotor:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("modes", [None, 4], ids=["full", "reduced"])
-def test_rubbing_fe_rotor_orbit_converges_to_shooting(modes):
-    """An FERotor rubbing once a revolution (a smooth law): the balanced orbit of its whole
-    state (the reduced model's modal coordinates with modes=4) approaches shooting's as H
-    grows, within the truncation error; Hill's multipliers are shooting's."""
-    rotor = _offset_fe_rotor(modes)
+def test_rubbing_fe_rotor_orbit_converges_to_shooting():
+    """An FERotor reduced to 4 modes (and the static correction at its rub node) rubbing
+    once a revolution (a smooth law): the balanced orbit of its modal coordinates
+    approaches shooting's as H grows, within the truncation error; Hill's multipliers are
+    shooting's. (The full-order rotor balances through the same code: the fast tests'
+    contact-free FE case.)"""
+    rotor = _offset_fe_rotor(4)
     delta = 3e-5
     law = rj.SmoothContact(width=0.5)
     reference = rj.periodic_orbit(rotor, speed=SPEED, settle=60, contact=law, **TOLERANCES)
