@@ -421,6 +421,13 @@ def _start(setup: BalanceSetup, x0, settle: int):
         x0 = settled_state(model, speed, period, setup.contact, settle)
         if x0 is None:
             return None
+    return simulated_coefficients(model, speed, x0, period, harmonics, setup.contact)
+
+
+def simulated_coefficients(model: AbstractModel, speed, x0, period: int, harmonics: int, contact):
+    """The scaled coefficients (2H + 1, s) of `period` revolutions simulated from the state
+    `x0` (m) at $\tau = 0$: a start for Newton's method on the orbit through `x0`. None
+    when the simulation failed."""
     # A power of two a revolution, at least 2H + 2 a period: no harmonic kept is aliased.
     per_revolution = 1 << int(np.ceil(np.log2(max(128, (2 * harmonics + 2) / period))))
     response = simulate(
@@ -430,7 +437,7 @@ def _start(setup: BalanceSetup, x0, settle: int):
         keep=period,
         samples_per_revolution=per_revolution,
         x0=x0,
-        contact=setup.contact,
+        contact=contact,
     )
     states = response.waveform if model.output_is_state else response.states
     if not bool(response.success) or not np.all(np.isfinite(np.asarray(states))):

@@ -17,12 +17,12 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .._integrate._solve import TWO_PI, simulate
+from .._integrate._solve import TWO_PI
 from .._model._contact import AbstractContact
 from .._model._controls import set_control
 from .._model._interface import AbstractModel
 from .._custom_types import Scalar
-from ._harmonic import BalanceSetup, coefficients_of, hill_exponents, series
+from ._harmonic import BalanceSetup, hill_exponents, series, simulated_coefficients
 
 # Samples per revolution of r/delta, as shooting's (`contact_episodes` reads them).
 _SAMPLES_PER_REVOLUTION = 256
@@ -144,22 +144,9 @@ class BalanceMap(eqx.Module):
         tau = 0: the harmonics of `period` revolutions simulated from it (NaN where the
         simulation failed)."""
         model, speed = self.at(value)
-        harmonics, period = self.harmonics, self.period
-        per_revolution = 1 << int(np.ceil(np.log2(max(16, (2 * harmonics + 2) / period))))
-        delta = float(model.clearance)
-        response = simulate(
-            model,
-            speed=speed,
-            revolutions=period,
-            keep=period,
-            samples_per_revolution=per_revolution,
-            x0=jnp.asarray(z) * delta,
-            contact=self.contact,
-        )
-        states = response.waveform if model.output_is_state else response.states
-        if not bool(response.success):
-            return np.full(int(np.prod(self.shape)), np.nan)
-        return np.ravel(np.asarray(coefficients_of(states, period, harmonics)) / delta)
+        x0 = jnp.asarray(z) * float(model.clearance)
+        out = simulated_coefficients(model, speed, x0, self.period, self.harmonics, self.contact)
+        return np.full(int(np.prod(self.shape)), np.nan) if out is None else np.ravel(out)
 
     def doubled(self, r=None) -> "BalanceMap":
         """The period-2k problem, with 2H harmonics of tau/(2k) (the same frequencies)."""
