@@ -237,3 +237,56 @@ def test_a_bad_method_is_refused():
         rj.continuation(_jeffcott(), "speed", 200.0, 300.0, method="hb")
     with pytest.raises(ValueError, match="harmonics"):
         rj.continuation(_jeffcott(), "speed", 200.0, 300.0, method="harmonic_balance", harmonics=0)
+
+
+def test_the_doubled_problem_holds_the_orbit_as_its_even_harmonics():
+    """A period-k series written in the period-2k problem's unknowns (`embed_doubled`, how
+    the frequency-domain continuation enters a period-doubled branch) is the same function
+    of tau, with the same norm."""
+    import jax.numpy as jnp
+
+    from rotorjax._analysis._harmonic import series
+    from rotorjax._analysis._harmonic_map import BalanceMap
+
+    rotor = _jeffcott()
+    harmonics, period = 4, 1
+    setup = BalanceMap(rotor, jnp.asarray(300.0), rj.HardContact(), "speed", period, harmonics, 32)
+    z = np.random.default_rng(0).normal(size=(2 * harmonics + 1) * rotor.state_size)
+    doubled = setup.embed_doubled(z)
+    assert doubled.shape == ((4 * harmonics + 1) * rotor.state_size,)
+    assert np.linalg.norm(doubled) == pytest.approx(np.linalg.norm(z), rel=1e-15)
+    tau = np.linspace(0.0, 4 * np.pi, 37)
+    once = series(z.reshape(2 * harmonics + 1, -1), tau, period)
+    twice = series(doubled.reshape(4 * harmonics + 1, -1), tau, 2 * period)
+    np.testing.assert_allclose(twice, once, rtol=0, atol=1e-12)
+
+
+@pytest.mark.slow
+def test_a_period_doubling_in_the_frequency_domain_is_shootings_and_switched_onto():
+    """The paper's rotor at 1.54 omega_n continued in c from zeta = 0.48 to 0.455 (a smooth
+    law, H = 40): the P1 branch period-doubles where shooting's does, and the doubled child
+    (2H harmonics of tau/2) ends on shooting's stable P2 orbit."""
+    base = rj.presets.symmetric(1, zeta=0.48)
+    law = rj.SmoothContact(0.05)
+    per_zeta = float(rj.presets.symmetric(1, zeta=1.0).c)
+    options = dict(speed_ratio=1.54, contact=law, switch=1)
+    start, stop = 0.48 * per_zeta, 0.455 * per_zeta
+    balanced = rj.continuation(
+        base, "c", start, stop, method="harmonic_balance", harmonics=40, **options
+    )
+    shot = rj.continuation(base, "c", start, stop, **options)
+    assert bool(balanced.success) and bool(shot.success)
+    (hb_doubling,) = balanced.events_of("period_doubling")
+    (shot_doubling,) = shot.events_of("period_doubling")
+    # Measured 2.2e-5 in zeta apart (H = 40's truncation).
+    assert abs(float(hb_doubling.value) - float(shot_doubling.value)) < 1e-4 * per_zeta
+    assert np.min(np.abs(np.asarray(hb_doubling.multipliers) + 1.0)) < 1e-2
+    (child,), (reference,) = balanced.children, shot.children
+    assert child.period == 2 and bool(child.success) and bool(child.stable[-1])
+    np.testing.assert_allclose(float(child.values[-1]), stop, rtol=1e-10)
+    ours, theirs = np.asarray(child.poincare[-1]), np.asarray(reference.poincare[-1])
+    delta = float(base.delta)
+    # The two Poincaré points of P2, in either order: measured 2.0e-4 delta apart (the
+    # velocities; H = 40 with this law).
+    distance = min(np.abs(ours - theirs).max(), np.abs(ours - theirs[::-1]).max()) / delta
+    assert distance < 1e-3
