@@ -112,7 +112,8 @@ def test_two_rubs_simulate_is_the_librarys_simulate(two_rub_run):
     ]
     record = json.loads((run / "params.json").read_text())
     expected = {f"{n}.{k}": v for n, s in SEALS.items() for k, v in s.items() if k != "node"}
-    assert record["params"] == {**expected, "g": 0.0}
+    unbalance = {"imbalance_1.m_e": M_E, "imbalance_1.phase": 0.0}  # named parameters too
+    assert record["params"] == {**expected, "g": 0.0, **unbalance}
     assert record["rotor"]["rubs"] == [{"name": n, "node": s["node"]} for n, s in SEALS.items()]
 
 
