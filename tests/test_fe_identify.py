@@ -295,8 +295,10 @@ def test_compare_contact_laws_on_a_full_annular_rub_sees_one_force(truth, probe_
     the linear fit's intervals hold kc and mu, and the two fitted laws give one force at
     the rub node's penetration of the fitted orbit: kc_hertz d^1.5 = kc_linear d."""
     _, noisy = probe_records
+    # A small global search (the guess is near the record's orbit): 8 Halton starts, one
+    # polished, for each law.
     comparison = rj.compare_contact_laws(
-        noisy, _guess(truth), node=PROBE, method="periodic", **TOLERANCES
+        noisy, _guess(truth), node=PROBE, method="periodic", starts=8, polish=1, **TOLERANCES
     )
     linear, hertz = comparison.fits["linear"], comparison.fits["hertz"]
     assert comparison.success and all(comparison.consistent.values()), comparison.reason
