@@ -50,7 +50,7 @@ from .._model._misc import check_int, check_tolerance, resolve_speed
 from .._model._params import RotorParams
 from .._model._rigid import as_model, each_omega_bar
 from .._results import RESULTS, AbstractCodedResult
-from ._periodic import settled_state
+from ._periodic import refined_peak, settled_state
 
 Coefficients = Float[Array, "coefficient state"]
 
@@ -149,8 +149,9 @@ def _linearised_balance(
 def _orbit_summary(z, value, model, speed, name, contact, period: int, harmonics: int):
     """Of the scaled coefficients `z`: the Poincaré points (period, s) in m, the largest
     $r/\\delta$ at the rub node (256 samples a revolution, refined by a parabola), whether
-    any sample lies beyond a divergence bound, and the truncation error: the largest
-    harmonic $H+1..2H$ of $f(x(\\tau))/\\delta$, by AFT on `default_samples(2H)` points."""
+    any sample lies beyond a divergence bound, the truncation error: the largest
+    harmonic $H+1..2H$ of $f(x(\\tau))/\\delta$, by AFT on `default_samples(2H)` points, and
+    the $r/\\delta$ samples (from $\\tau = 0$)."""
     model, speed = set_control(model, speed, name, value)
     delta = model.clearance
     x = z * delta
@@ -159,11 +160,7 @@ def _orbit_summary(z, value, model, speed, name, contact, period: int, harmonics
     dense = _basis(_period_taus(period, n), period, harmonics) @ x
     rub = model.contact_output(dense) / delta
     r = jnp.hypot(rub[:, 0], rub[:, 2])
-    i = jnp.argmax(r)
-    r0, r1, r2 = r[(i - 1) % n], r[i], r[(i + 1) % n]
-    curvature = r0 - 2.0 * r1 + r2
-    safe = jnp.where(curvature < 0, curvature, -1.0)
-    peak = jnp.where(curvature < 0, r1 - 0.125 * (r2 - r0) ** 2 / safe, r1)
+    peak = refined_peak(r)
     beyond = jnp.any(model.beyond_bounds(dense))
     samples = default_samples(2 * harmonics)
     taus = _period_taus(period, samples)
@@ -172,7 +169,7 @@ def _orbit_summary(z, value, model, speed, name, contact, period: int, harmonics
     left_out = jnp.concatenate(
         [upper[1 + harmonics : 1 + 2 * harmonics], upper[1 + 3 * harmonics :]], axis=0
     )
-    return poincare, peak, beyond, jnp.max(jnp.abs(left_out))
+    return poincare, peak, beyond, jnp.max(jnp.abs(left_out)), r
 
 
 def series(coefficients, tau, period: int):
@@ -361,11 +358,12 @@ class BalanceSetup(eqx.Module):
         return np.asarray(r), np.asarray(jz), np.asarray(jv), np.asarray(step), bool(ok)
 
     def summary(self, z, value=None):
-        """(Poincaré points in m, max r/delta, beyond a bound, truncation error), numpy."""
-        pts, peak, beyond, truncation = _orbit_summary(
+        """(Poincaré points in m, max r/delta, beyond a bound, truncation error, the r/delta
+        samples at the rub node), numpy."""
+        pts, peak, beyond, truncation, r = _orbit_summary(
             jnp.asarray(z), *self._args(value), self.harmonics
         )
-        return np.asarray(pts), float(peak), bool(beyond), float(truncation)
+        return np.asarray(pts), float(peak), bool(beyond), float(truncation), np.asarray(r)
 
     def at(self, value):
         """(model, speed) at control value `value`."""
@@ -451,7 +449,7 @@ def _make_orbit(setup: BalanceSetup, z, value, jacobian, residual, converged, it
     delta = float(model.clearance)
     outcome = RESULTS.successful if converged else code
     if converged:
-        points, peak, beyond, truncation = setup.summary(z, value)
+        points, peak, beyond, truncation, _ = setup.summary(z, value)
         if beyond:
             outcome = RESULTS.diverged
     success = outcome is RESULTS.successful

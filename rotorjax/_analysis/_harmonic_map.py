@@ -17,27 +17,11 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .._integrate._solve import TWO_PI
 from .._model._contact import AbstractContact
 from .._model._controls import set_control
 from .._model._interface import AbstractModel
 from .._custom_types import Scalar
 from ._harmonic import BalanceSetup, hill_exponents, series, simulated_coefficients
-
-# Samples per revolution of r/delta, as shooting's (`contact_episodes` reads them).
-_SAMPLES_PER_REVOLUTION = 256
-
-
-@eqx.filter_jit
-def _radius(z, value, model, speed, name, period: int):
-    """r/delta at the rub node at 256 samples a revolution of the series of the scaled
-    coefficients `z`, from tau = 0."""
-    model, _ = set_control(model, speed, name, value)
-    delta = model.clearance
-    taus = TWO_PI * jnp.arange(_SAMPLES_PER_REVOLUTION * period) / _SAMPLES_PER_REVOLUTION
-    rub = model.contact_output(series(z, taus, period) * delta) / delta
-    return jnp.hypot(rub[:, 0], rub[:, 2])
-
 
 # A period-doubling point located by the sign change of prod(mu + 1) is one only where a
 # multiplier is this close to -1: Hill's selection of the multipliers can change between
@@ -91,9 +75,6 @@ class BalanceMap(eqx.Module):
     def shape(self) -> tuple[int, int]:
         return (2 * self.harmonics + 1, self.model.state_size)
 
-    def _value(self, value):
-        return jnp.asarray(0.0 if value is None else value, dtype=jnp.float64)
-
     def linearise(self, z, value=None):
         """(R, dR/dZ, dR/dvalue, ok), numpy, flattened."""
         r, jz, jv, _, ok = self.balance.linearise(np.reshape(z, self.shape), value)
@@ -113,19 +94,8 @@ class BalanceMap(eqx.Module):
 
     def points(self, z, value=None):
         """(Poincaré points (period, s) scaled, max r/delta, r/delta samples, ok), numpy."""
-        coefficients = np.reshape(z, self.shape)
-        pts, peak, beyond, _ = self.balance.summary(coefficients, value)
+        pts, peak, beyond, _, r = self.balance.summary(np.reshape(z, self.shape), value)
         delta = float(self.at(value)[0].clearance)
-        r = np.asarray(
-            _radius(
-                jnp.asarray(coefficients),
-                self._value(value),
-                self.model,
-                self.speed,
-                self.name,
-                self.period,
-            )
-        )
         ok = bool(np.all(np.isfinite(pts)) and np.all(np.isfinite(r)) and not beyond)
         return pts / delta, peak, r, ok
 

@@ -52,6 +52,18 @@ Multipliers = Complex[Array, " size"]
 _SAMPLES_PER_REVOLUTION = 256
 
 
+def refined_peak(r):
+    """The largest value of the periodic samples `r`, refined by a parabola through the
+    largest sample and its neighbours (the largest sample itself where they do not curve
+    down)."""
+    n = r.shape[0]
+    i = jnp.argmax(r)
+    r0, r1, r2 = r[(i - 1) % n], r[i], r[(i + 1) % n]
+    curvature = r0 - 2.0 * r1 + r2
+    safe = jnp.where(curvature < 0, curvature, -1.0)
+    return jnp.where(curvature < 0, r1 - 0.125 * (r2 - r0) ** 2 / safe, r1)
+
+
 def _orbit_points(
     z: State,
     params: RotorParams,
@@ -88,11 +100,7 @@ def _orbit_points(
     ys = sol.ys / delta
     rub = model.contact_output(ys[:-1])
     r = jnp.hypot(rub[:, 0], rub[:, 2])
-    i = jnp.argmax(r)
-    r0, r1, r2 = r[(i - 1) % n], r[i], r[(i + 1) % n]
-    curvature = r0 - 2.0 * r1 + r2
-    safe = jnp.where(curvature < 0, curvature, -1.0)
-    peak = jnp.where(curvature < 0, r1 - 0.125 * (r2 - r0) ** 2 / safe, r1)
+    peak = refined_peak(r)
     ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(ys))
     beyond = model.beyond_bounds(z * delta)
     diverged = (sol.result == diffrax.RESULTS.event_occurred) | beyond
