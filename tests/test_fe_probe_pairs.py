@@ -287,16 +287,13 @@ def test_unbalance_derivatives_forward_and_reverse():
 SETTLE, KEEP = 30, 4  # revolutions from rest to the settled partial rub; revolutions kept
 
 
-@pytest.fixture(scope="module")
-def oracle_pairs():
-    """The oracle's (`tests/_fe_oracle.py`) settled partial rub at both bearings, 32 samples a
-    revolution over the last `KEEP` of `SETTLE` revolutions, keyphasor-aligned (its unbalance
-    force m_e n^2 (cos(n t + phase), sin(n t + phase)), t = 0 a pulse): exact and with noise
-    of `NOISE` delta, by noise."""
+def _oracle_rotor():
+    """The independent oracle's (`tests/_fe_oracle.py`) rotor of `_rotor()`'s truth: the
+    three-node beam rotor, its rub at the disc with the offset stator, the unbalance."""
     import _fe_oracle
 
     M, K, C, G = _beam_rotor_matrices(nodes=3, disk_node=1)
-    oracle = _fe_oracle.Rotor(
+    return _fe_oracle.Rotor(
         M,
         K,
         C,
@@ -310,6 +307,17 @@ def oracle_pairs():
         speed=SPEED,
         offset=OFFSET,
     )
+
+
+@pytest.fixture(scope="module")
+def oracle_pairs():
+    """The oracle's (`tests/_fe_oracle.py`) settled partial rub at both bearings, 32 samples a
+    revolution over the last `KEEP` of `SETTLE` revolutions, keyphasor-aligned (its unbalance
+    force m_e n^2 (cos(n t + phase), sin(n t + phase)), t = 0 a pulse): exact and with noise
+    of `NOISE` delta, by noise."""
+    import _fe_oracle
+
+    oracle = _oracle_rotor()
     times = 2 * np.pi / SPEED * ((SETTLE - KEEP) + np.arange(KEEP * 32) / 32)
     states, _ = _fe_oracle.integrate(oracle, _fe_oracle.static_state(oracle), times, rtol=1e-10)
     rng = np.random.default_rng(0)
@@ -374,21 +382,7 @@ def test_a_two_pair_transient_is_shot_back():
     together gives back kc and mu, its model holding both pairs' columns."""
     import _fe_oracle
 
-    M, K, C, G = _beam_rotor_matrices(nodes=3, disk_node=1)
-    oracle = _fe_oracle.Rotor(
-        M,
-        K,
-        C,
-        G,
-        rub_node=1,
-        delta=DELTA,
-        kc=KC,
-        mu=MU,
-        imbalance={1: (M_E, PHASE)},
-        g=0.0,
-        speed=SPEED,
-        offset=OFFSET,
-    )
+    oracle = _oracle_rotor()
     times = 2 * np.pi / SPEED * np.arange(4 * 32 + 1) / 32
     states, _ = _fe_oracle.integrate(oracle, _fe_oracle.static_state(oracle), times, rtol=1e-10)
     pairs = []
