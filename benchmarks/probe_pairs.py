@@ -35,12 +35,20 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 import _fe_oracle  # noqa: E402
 from _report import recorded  # noqa: E402
-from test_fe import _beam_rotor_matrices  # noqa: E402
 
-SPEED, M_E, PHASE = 250.0, 2e-4, 0.7
-DELTA, KC, MU = 2e-5, 1e6, 0.1
-OFFSET = (0.3 * DELTA, 0.0)
-BEARINGS = (0, 2)
+# The case of tests/test_fe_probe_pairs.py: its rotor, the oracle's twin of it, its truth.
+from test_fe_probe_pairs import (  # noqa: E402
+    BEARINGS,
+    DELTA,
+    KC,
+    M_E,
+    MU,
+    PHASE,
+    SPEED,
+    _oracle_rotor,
+    _rotor,
+)
+
 SETTLE, KEEP, SAMPLES = 30, 4, 32
 NOISE = 0.01
 UNBALANCE = ("imbalance_1.m_e", "imbalance_1.phase")
@@ -48,38 +56,8 @@ TRUTH = {"kc": KC, "mu": MU, UNBALANCE[0]: M_E, UNBALANCE[1]: PHASE}
 OPTIONS = dict(method="periodic", search="guess", polish=1, progress=False, rtol=1e-10, atol=1e-15)
 
 
-def _rotor(kc, mu, m_e, phase):
-    M, K, C, G = _beam_rotor_matrices(nodes=3, disk_node=1)
-    return rj.FERotor(
-        M,
-        K,
-        C,
-        G,
-        rub_node=1,
-        delta=DELTA,
-        kc=kc,
-        mu=mu,
-        imbalance={1: (m_e, phase)},
-        stator_offset=OFFSET,
-    )
-
-
 def _oracle_columns():
-    M, K, C, G = _beam_rotor_matrices(nodes=3, disk_node=1)
-    oracle = _fe_oracle.Rotor(
-        M,
-        K,
-        C,
-        G,
-        rub_node=1,
-        delta=DELTA,
-        kc=KC,
-        mu=MU,
-        imbalance={1: (M_E, PHASE)},
-        g=0.0,
-        speed=SPEED,
-        offset=OFFSET,
-    )
+    oracle = _oracle_rotor()
     times = 2 * np.pi / SPEED * ((SETTLE - KEEP) + np.arange(KEEP * SAMPLES) / SAMPLES)
     states, _ = _fe_oracle.integrate(oracle, _fe_oracle.static_state(oracle), times, rtol=1e-10)
     return times, {node: _fe_oracle.node_columns(oracle, states, node) for node in BEARINGS}
