@@ -23,43 +23,21 @@ import time
 from pathlib import Path
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 import rotorjax as rj
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from _report import recorded  # noqa: E402
-from test_fe import _beam_rotor_matrices  # noqa: E402
+
+# The cases of tests/test_harmonic.py: its FE rotor rubbing once a revolution (the stator
+# offset by delta / 3), at the speed and tolerances of tests/test_fe_periodic.py.
+from test_fe_periodic import SPEED as FE_SPEED  # noqa: E402
+from test_fe_periodic import TOLERANCES as FE_TOLERANCES  # noqa: E402
+from test_fe_periodic import _matched  # noqa: E402
+from test_harmonic import _offset_fe_rotor as fe_rotor  # noqa: E402
 
 RATIO = 1.54
-FE_SPEED, FE_DELTA, M_E, PHASE = 250.0, 3e-5, 2e-4, 0.7
-FE_TOLERANCES = dict(rtol=1e-10, atol=1e-15)
-
-
-def _matched(a, b) -> float:
-    distance = np.abs(np.asarray(a)[:, None] - np.asarray(b)[None, :])
-    rows, cols = linear_sum_assignment(distance)
-    return float(distance[rows, cols].max())
-
-
-def fe_rotor(modes=None) -> rj.FERotor:
-    """The three-node beam rotor, its stator offset by delta / 3 in x."""
-    M, K, C, G = _beam_rotor_matrices(nodes=3, disk_node=1)
-    return rj.FERotor(
-        M,
-        K,
-        C,
-        G,
-        rub_node=1,
-        delta=FE_DELTA,
-        kc=1e6,
-        mu=0.1,
-        imbalance={1: (M_E, PHASE)},
-        probe_node=0,
-        stator_offset=(FE_DELTA / 3, 0.0),
-        modes=modes,
-    )
 
 
 def cases(names):
