@@ -23,6 +23,19 @@ The closing lines give the false-alarm count: flagged fits among the fits of rig
 
     PYTHONPATH=. python benchmarks/identify_records.py [--seeds 4] [--kinds ...]
         [--markdown docs/benchmarks.md]
+
+`--harmonic` runs instead the frequency-domain comparison (issue 35): the PS1 period-2
+record above (1 % noise, the guess kc off by 2 and mu = 0.1) and a periodic record of a
+28-DOF beam rotor reduced to 12 modes (`FERotor(..., modes=12)`, seven nodes of
+tests/test_fe.py's beam, the disc, rub and unbalance at node 3, a bearing probe at node 0,
+4 revolutions at 32 samples after 80 from rest, simulated by rotorjax at rtol 1e-11 as
+tests/test_fe_identify.py's records, 1 % noise, kc 50 % high and mu half the truth), each
+fitted by `method="harmonic_balance"` and by `method="periodic"` in the same run: wall
+time (median over the seeds; the first seed's includes compilation), kc and mu errors
+(median / largest) and 95 % interval coverage, and time_hb / time_periodic (medians).
+
+    PYTHONPATH=. python benchmarks/identify_records.py --harmonic [--seeds 3]
+        [--fe-seeds 1] [--harmonic-cases two_dof,fe] [--markdown docs/identification.md]
 """
 
 import argparse
@@ -163,9 +176,110 @@ def main():
         default=None,
         help="also write the output as this script's section of PATH",
     )
+    parser.add_argument(
+        "--harmonic",
+        action="store_true",
+        help="the frequency-domain fit against the periodic one (module docstring)",
+    )
+    parser.add_argument("--fe-seeds", type=int, default=1)
+    parser.add_argument(
+        "--harmonic-cases",
+        default="two_dof,fe",
+        help="with --harmonic: which records, comma-separated (two_dof, fe)",
+    )
     args = parser.parse_args()
+    if args.harmonic:
+        with recorded(args.markdown, "identify-harmonic"):
+            _harmonic(args)
+        return
     with recorded(args.markdown, "identify-records"):
         _benchmark(args)
+
+
+def _fe_case():
+    """The 12-mode rotor (module docstring), its record's clearance set at 0.9 of the
+    contact-free response's largest radius at the disc, so that it rubs part of each
+    revolution."""
+    from test_fe import _beam_rotor_matrices
+    from test_fe_periodic import M_E, PHASE, SPEED
+
+    M, K, C, G = _beam_rotor_matrices(nodes=7, disk_node=3)
+
+    def rotor(delta, kc):
+        return rj.FERotor(
+            M,
+            K,
+            C,
+            G,
+            rub_node=3,
+            delta=delta,
+            kc=kc,
+            mu=0.1,
+            imbalance={3: (M_E, PHASE)},
+            modes=12,
+            probe_nodes=(0,),
+            probe_node=0,
+        )
+
+    free = rj.simulate(rotor(1.0, 1e6).observed_at(3), speed=SPEED, revolutions=80, keep=2).check()
+    w = np.asarray(free.waveform)
+    delta = 0.9 * float(np.max(np.hypot(w[:, 0], w[:, 2])))
+    return rotor(delta, 1e6), SPEED
+
+
+def _fe_record(truth, speed, noise, seed):
+    response = rj.simulate(
+        truth.observed_at(0),
+        speed=speed,
+        revolutions=80,
+        keep=4,
+        samples_per_revolution=32,
+        rtol=1e-11,
+        atol=1e-16,
+    ).check()
+    w = np.asarray(response.waveform)
+    rng = np.random.default_rng(seed)
+    delta = float(truth.delta)
+    x, y = (w[:, k] + noise * delta * rng.standard_normal(len(w)) for k in (0, 2))
+    return rj.Orbit(np.asarray(response.t), x, y, speed)
+
+
+def _compare(name, records, truth, guess, seeds, **kwargs):
+    """Each method's fits of `records`; prints a row a method and the time ratio."""
+    medians = {}
+    for method in ("harmonic_balance", "periodic"):
+        fits, times = [], []
+        for orbit in records[:seeds]:
+            t = time.perf_counter()
+            fits.append(rj.identify(orbit, guess, method=method, progress=False, **kwargs))
+            times.append(time.perf_counter() - t)
+        medians[method] = statistics.median(times)
+        _row(f"{name}, {method}", fits, truth, False, times)
+        print(f"    first seed {times[0]:.1f} s (compilation included)")
+    print(f"    time_hb / time_periodic = {medians['harmonic_balance'] / medians['periodic']:.2f}")
+
+
+def _harmonic(args):
+    header = (
+        f"{'kind':<38} {'kc err':>17} {'mu err':>19} {'kc cov':>6} {'mu cov':>6} "
+        f"{'success':>7} {'ratio':>7} {'method':>9} {'time (s) med / max':>17}"
+    )
+    print(f"errors median / largest; intervals 95 %; {args.seeds} seeds (two-DOF)")
+    print(header)
+    cases = args.harmonic_cases.split(",")
+    if "two_dof" in cases:
+        trajectory = _trajectory("ps1")
+        delta = float(PS1.delta)
+        records = [_noisy(trajectory, 0.01, delta, seed) for seed in range(args.seeds)]
+        _compare("PS1 period 2, 1 %", records, PS1, _poor(PS1), args.seeds)
+    if "fe" not in cases:
+        return
+    truth, speed = _fe_case()
+    records = [_fe_record(truth, speed, 0.01, seed) for seed in range(args.fe_seeds)]
+    # mu below the truth: at twice it the guess's own response diverges (no start).
+    guess = truth.with_parameters({"kc": 1.5 * truth.kc, "mu": 0.5 * truth.mu})
+    print(f"12-mode FE rotor, delta {float(truth.delta):.3g} m; {args.fe_seeds} seeds")
+    _compare("FE 12 modes, probe, 1 %", records, truth, guess, args.fe_seeds, node=0)
 
 
 def _benchmark(args):

@@ -411,7 +411,18 @@ VOCABULARY = {
             )
         },
     ),
-    "harmonics": Arg("H, the harmonics of tau / period a harmonic balance keeps", "int", 10),
+    "harmonics": Arg(
+        "H, the harmonics of tau / period a harmonic balance keeps",
+        "int",
+        10,
+        others={
+            "identify": (
+                None,
+                "the record's period k sets it: 32 harmonics of the shaft speed, H = 32 k, "
+                "for the hard law's slow convergence in H",
+            )
+        },
+    ),
     "samples": Arg(
         "the AFT's samples a period (None: the power of two >= 4 (2 harmonics + 1))",
         "int",

@@ -105,14 +105,57 @@ def _field_samples(model: AbstractModel, contact, speed, x, taus):
     return jax.vmap(lambda tau, state: field(tau, state, None))(taus, x)
 
 
+def balance_residual(model: AbstractModel, speed, contact, z, period: int, samples: int, scale):
+    r"""The harmonic balance residual $R(X)/\delta_s = D Z - P f(\tau_j, E Z \delta_s)
+    /\delta_s$ of the scaled coefficients $Z = X/\delta_s$ (shape (2H + 1, s), H read off
+    it) of `model` at `speed` (rad/s) under `contact`, by AFT on `samples` points a period
+    of `period` revolutions; `scale`: $\delta_s$ (m), the clearance the unknowns are
+    scaled by (traceable: `identify` differentiates it in the model's parameters)."""
+    harmonics = (z.shape[0] - 1) // 2
+    taus = _period_taus(period, samples)
+    x = _basis(taus, period, harmonics) @ z * scale
+    f = _field_samples(model, contact, speed, x, taus)
+    return _derivative(period, harmonics) @ z - _projection(period, harmonics, samples) @ f / scale
+
+
+def balance_jacobian(model: AbstractModel, speed, contact, z, period: int, samples: int, scale):
+    r"""$\partial R/\partial Z$ of `balance_residual` (same arguments) as a matrix over the
+    flattened Z, from the field's Jacobian $A_j = \partial f/\partial x$ at the samples
+    alone ($s$ tangents, not $(2H + 1)s$): the AFT product's harmonics are a discrete
+    convolution, $\widehat{(Ax)}_h = \sum_{h'} \hat A_{h - h'} c_{h'}$ (indices modulo
+    `samples`, exact), so that $\partial R/\partial Z = D \otimes I - S\,[\hat
+    A_{h-h'}]\,T$, $T$, $S$ the real-complex changes of basis; $\hat A$ by one FFT."""
+    harmonics = (z.shape[0] - 1) // 2
+    size = z.shape[1]
+    taus = _period_taus(period, samples)
+    x = _basis(taus, period, harmonics) @ z * scale
+    field = model.vector_field(contact, speed, False)
+    a = jax.vmap(jax.jacfwd(lambda tau, state: field(tau, state, None), argnums=1))(taus, x)
+    spectrum = jnp.fft.fft(a, axis=0) / samples  # \hat A_m, (samples, s, s)
+    rows = jnp.arange(0, harmonics + 1)
+    cols = jnp.arange(1, harmonics + 1)
+
+    def block(shift):  # \hat A_{h - shift} for the rows h = 0..H: (H + 1, ..., s, s)
+        return spectrum[jnp.mod(rows[:, None] - shift[None, :], samples)]
+
+    plus, minus = block(cols), block(-cols)
+    # Columns: the real unknowns a_0, a_h' (c_{+-h'} = a_h'/2), b_h' (c_{+-h'} = -+ i b_h'/2).
+    columns = jnp.concatenate(
+        [block(jnp.zeros(1, dtype=int)), 0.5 * (plus + minus), 0.5j * (minus - plus)], axis=1
+    )
+    # Rows: a_0 = Re f_0, a_h = 2 Re f_h, b_h = -2 Im f_h.
+    field_part = jnp.concatenate(
+        [columns[:1].real, 2.0 * columns[1:].real, -2.0 * columns[1:].imag], axis=0
+    )
+    n = (2 * harmonics + 1) * size
+    field_part = jnp.reshape(jnp.transpose(field_part, (0, 2, 1, 3)), (n, n))
+    return jnp.kron(_derivative(period, harmonics), jnp.eye(size)) - field_part
+
+
 def _residual(z, value, model, speed, name, contact, period: int, harmonics: int, samples: int):
     """R(Z)/delta at control value `value` (scaled coefficients Z, shape (2H + 1, s))."""
     model, speed = set_control(model, speed, name, value)
-    delta = model.clearance
-    taus = _period_taus(period, samples)
-    x = _basis(taus, period, harmonics) @ z * delta
-    f = _field_samples(model, contact, speed, x, taus)
-    return _derivative(period, harmonics) @ z - _projection(period, harmonics, samples) @ f / delta
+    return balance_residual(model, speed, contact, z, period, samples, model.clearance)
 
 
 @eqx.filter_jit

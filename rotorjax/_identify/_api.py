@@ -5,10 +5,12 @@ probes, keyphasor-aligned time) and the known rest of the rotor, find the parame
 simulated orbit matches the record, with uncertainties, and say whether the match is as
 good as the record's noise allows.
 
-**Two methods.** A machine at constant speed on a periodic attractor writes a periodic
+**The methods.** A machine at constant speed on a periodic attractor writes a periodic
 record. For it `identify` fits the model's periodic orbit to the whole record
 (`method="periodic"`, `_steady`): the fixed point of the $k$-revolution map, differentiated
 by the implicit function theorem, no state free but the one the parameters determine.
+`method="harmonic_balance"` (`_harmonic`) fits the same periodic orbit solved in the
+frequency domain, its Fourier coefficients by harmonic balance, differentiated likewise.
 Any record (chaotic, quasiperiodic, a transient) can be fitted by multiple shooting
 (`method="shooting"`, `_shooting`), whose free window states follow a trajectory the model
 cannot predict for long. `method="auto"` (the default) fits a periodic record steadily and
@@ -30,7 +32,8 @@ standard errors and in `Fit.correlation`.
 **The stages**, each a module of this package: the unknowns and their scaling
 (`_unknowns`); the equation-error start (`_estimate`); the candidates and their screening
 (`_starts`); what a record must hold to be searched at all (`_record`); the two
-methods' problems (`_steady`, `_shooting`) and fits (`_methods`); the optimisers
+methods' problems (`_steady`, `_harmonic`, `_shooting`) and fits (`_methods`,
+`_harmonic`); the optimisers
 (`_optimise`); the profile likelihoods (`_profiles`); the statistical verdict and the
 plausibility checks (`_verdict`); the result (`_fit`). `identify` below runs them
 in order: validate, estimate, the periodic fit, the shooting fit, choose, finish.
@@ -60,6 +63,7 @@ from .._results import RESULTS
 from ._estimate import contact_exponent, equation_error_estimate
 from ._fit import Fit
 from ._free_flight import free_flight_verdict
+from ._harmonic import fit_harmonic
 from ._methods import better, choose, fit_periodic, fit_shooting
 from ._profiles import interval_from_profile
 from ._record import check_record, period_note, probe_record
@@ -78,7 +82,10 @@ from ._verdict import (
 )
 
 # The methods `identify` can use, and its search strategies.
-METHODS = ("auto", "periodic", "shooting")
+METHODS = ("auto", "periodic", "harmonic_balance", "shooting")
+# The methods that fit a record by its periodic orbit (a record that does not repeat is
+# refused).
+STEADY_METHODS = ("periodic", "harmonic_balance")
 SEARCHES = ("global", "equation_error", "guess")
 
 
@@ -108,6 +115,7 @@ def identify(
     solver: diffrax.AbstractAdaptiveSolver | None = None,
     progress: bool = True,
     node: int | None = None,
+    harmonics: int | None = None,
 ) -> Fit:
     r"""Identify rotor parameters from a measured orbit: steady-state fitting of a
     periodic record, multiple shooting of any record.
@@ -128,7 +136,10 @@ def identify(
       `"probe_offset"` (the stator centre's (x, y) in the probes' frame, m).
     - `method`: `"auto"` (steady state on a periodic record, multiple shooting otherwise
       or when the steady-state fit is inconsistent with the noise), `"periodic"` (a record
-      that does not repeat is refused) or `"shooting"`.
+      that does not repeat is refused), `"harmonic_balance"` (the periodic orbit as a
+      Fourier series solved by harmonic balance with the hard law, differentiated by the
+      implicit function theorem, no time integration in the fit; a record that does not
+      repeat is refused) or `"shooting"`.
     - `contact`: the contact law; multiple shooting ends on it, the steady-state fit
       integrates its hard law (the law a `SmoothContact` wraps).
     - `anneal`: smoothing widths (relative to delta) of the shooting stages before the
@@ -157,6 +168,9 @@ def identify(
     - `node`: for an `FERotor`, the node the record was taken at, in [0, nodes - 1]
       (None: the rub node), for each probe pair whose `Orbit.node` is None; None for a
       `RotorParams`.
+    - `harmonics`: for `method="harmonic_balance"`, the harmonics H >= 1 of $\tau/k$ of
+      the orbit (k the record's period); None: 32 harmonics of the shaft speed, H = 32 k
+      (the hard law's slow convergence in H, docs/identification.md).
 
     **Returns:** a `Fit`; `success=False` with a `reason` when the optimiser did not
     converge, a solve failed, the misfit is inconsistent with the noise (`Fit.misfit_ratio`
@@ -195,6 +209,7 @@ def identify(
         optimizer=optimizer,
         reseeds=reseeds,
         method=method,
+        harmonics=harmonics,
         progress=progress,
     )
     fit, run = _validated(orbit, model, fit, run)
@@ -279,13 +294,20 @@ def _validated(orbit, model: AbstractModel, fit, run: Run) -> tuple[tuple[str, .
     method = run.method
     if not isinstance(method, str) or method not in METHODS:
         raise ValueError(f"identify: method must be one of {METHODS}, got {method!r}")
-    if method == "periodic" and run.optimizer is not None:
+    if method in STEADY_METHODS and run.optimizer is not None:
         raise ValueError(
-            "identify: method='periodic' uses Levenberg-Marquardt; optimizer "
+            f"identify: method={method!r} uses Levenberg-Marquardt; optimizer "
             "is for method='shooting'"
         )
+    if run.harmonics is not None:
+        if method != "harmonic_balance":
+            raise ValueError(
+                "identify: harmonics is for method='harmonic_balance' (the orbit's Fourier "
+                f"series); give harmonics=None with method={method!r}, got {run.harmonics!r}"
+            )
+        check_int("identify", "harmonics", run.harmonics, 1)
     run = _check_search(fit, model, run, model.default_max_steps(orbit.speed))
-    if method != "periodic":
+    if method not in STEADY_METHODS:
         shooting_windows(orbit, run.window_revolutions)
     return fit, run
 
@@ -423,9 +445,9 @@ def _noise_and_period(orbit, model: AbstractModel, run: Run) -> tuple[float, int
     delta = float(model.clearance)
     noise = noise_level(orbit, delta)
     period = record_period(orbit, delta, noise) if run.method != "shooting" else 0
-    if run.method == "periodic" and not period:
+    if run.method in STEADY_METHODS and not period:
         raise ValueError(
-            f"identify: method='periodic' needs a record that repeats after at most "
+            f"identify: method={run.method!r} needs a record that repeats after at most "
             f"{PERIOD_LONGEST} revolutions to within its noise ({noise:.2g} delta); this one "
             f"does not (chaotic, quasiperiodic, a long period or a transient)"
             f"{period_note(orbit, PERIOD_LONGEST)}: use method='shooting' or 'auto'"
@@ -459,15 +481,16 @@ def _fit_methods(orbit, model: AbstractModel, fit, period, noise, run: Run, bar)
     run = dataclasses.replace(run, bar=bar)
     steady = shooting = None
     auto = run.method == "auto"
+    fit_steady = fit_harmonic if run.method == "harmonic_balance" else fit_periodic
     if period and run.optimizer is None:
-        steady = fit_periodic(orbit, model, fit, period, run)
+        steady = fit_steady(orbit, model, fit, period, run)
         if auto and contact_only(fit, model):
             widened = "the widened search and " if run.search == "global" else ""
             note = _free_flight_note(steady, orbit, noise, widened + "multiple shooting")
             if note:
                 return steady, None, note
         if not consistent(steady, orbit, noise) and run.search == "global":
-            steady = better(steady, fit_periodic(orbit, model, fit, period, run, wide=True))
+            steady = better(steady, fit_steady(orbit, model, fit, period, run, wide=True))
         if auto:
             note = _free_flight_note(steady, orbit, noise, "multiple shooting")
             if note:
@@ -502,9 +525,9 @@ def _free_flight_note(steady: Outcome, orbit, noise: float, skipped: str) -> str
 
 
 def _with_profiles(outcome: Outcome, orbit, noise: float) -> Outcome:
-    """The outcome with its profile likelihoods traced: only for a periodic fit
-    consistent with the noise, where intervals mean something."""
-    if outcome.method != "periodic" or not consistent(outcome, orbit, noise):
+    """The outcome with its profile likelihoods traced: only for a fit of the periodic
+    orbit (`Outcome.trace`) consistent with the noise, where intervals mean something."""
+    if outcome.trace is None or not consistent(outcome, orbit, noise):
         return outcome
     profiles, more = outcome.trace()
     return dataclasses.replace(outcome, profiles=profiles, revolutions=outcome.revolutions + more)

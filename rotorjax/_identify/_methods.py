@@ -12,7 +12,10 @@ covariance at the best optimum.
 
 **The choice** (`choose`, under `method="auto"` with both fits): the one whose parameters
 give the lower misfit over the whole record, the shooting fit's evaluated by the periodic
-orbit, no window state free.
+orbit, no window state free. The steady-state fit under `"auto"` is this module's
+time-domain one: the frequency-domain fit (`_harmonic`, `method="harmonic_balance"`) is
+run only when named, since on the benchmark's periodic records it was not faster at equal
+accuracy (docs/identification.md, "In the frequency domain").
 """
 
 import math
@@ -88,7 +91,7 @@ def fit_periodic(orbit, guess, fit, period: int, run: Run, wide: bool = False) -
     box = search_box(fit, guess, run.estimate)
     candidates = steady_candidates(fit, guess, orbit, run, wide)
     candidates = np.array([project(c, box) for c in candidates])
-    chosen, revolutions = _screen_periodic(setup, law, candidates, box, run.polish)
+    chosen, revolutions = screen_periodic(setup, law, candidates, box, run.polish)
     runs = []
     for k in chosen:
         label = f"periodic fit, start {len(runs) + 1}/{len(chosen)}"
@@ -104,10 +107,20 @@ def fit_periodic(orbit, guess, fit, period: int, run: Run, wide: bool = False) -
         end = levenberg_marquardt(ev, candidates[k], box, run.max_iterations, run.ftol)
         runs.append(polished(end, ev, candidates[k]))
     revolutions += sum(r["ev"].revolutions for r in runs)
-    return _periodic_outcome(orbit, setup, box, runs, revolutions, run)
+    return steady_outcome(
+        orbit,
+        setup,
+        box,
+        runs,
+        revolutions,
+        run,
+        method="periodic",
+        state=lambda ev: ev.z,  # the fixed point at the last accepted point, the optimum
+        unstable=lambda ev: _unstable(ev.monodromy),
+    )
 
 
-def _screen_periodic(setup: SteadySetup, law, candidates, box, count):
+def screen_periodic(setup: SteadySetup, law, candidates, box, count):
     """The `count` best distinct candidates by their periodic orbit's misfit after one
     Newton step, at a looser tolerance (ranking needs no tight solve). Returns (their
     indices, the revolutions integrated)."""
@@ -133,8 +146,14 @@ def _unstable(monodromy) -> list[str]:
     ]
 
 
-def _periodic_outcome(orbit, setup: SteadySetup, box, runs, revolutions, run) -> Outcome:
-    """The `Outcome` of the periodic fit's best run."""
+def steady_outcome(
+    orbit, setup, box, runs, revolutions, run, *, method: str, state, unstable
+) -> Outcome:
+    """The `Outcome` of a steady-state fit's best run: the periodic fit's (`setup` a
+    `SteadySetup`) or the frequency-domain fit's (a `HarmonicSetup`). `method`: the
+    outcome's method; `state(ev)`: the orbit's scaled state at the pulses, from the best
+    run's evaluations `ev`; `unstable(ev)`: the reasons against a converged fit whose orbit
+    is unstable ([] when stable)."""
     problem, data = setup.problem, setup.data
     guess, fit, law = problem.guess, problem.fit, hard_law(run.contact)
     best = best_polished(runs)
@@ -148,16 +167,16 @@ def _periodic_outcome(orbit, setup: SteadySetup, box, runs, revolutions, run) ->
     pairs = data.shape[1] // 2
     offsets = np.tile(np.asarray(offset), pairs)  # every pair reads the stator centre alike
     model_xy = np.full(data.shape, np.nan)
-    z_star = np.full(np.size(setup.z0), np.nan)
+    z_star = np.full(guess.state_size, np.nan)
     problems = []
     if finite:
-        z_star = ev.z  # at the last accepted point, the optimum
+        z_star = np.asarray(state(ev))
         model_xy = (r.reshape(data.shape) + data - offsets) * delta
         if best["converged"]:
-            problems = _unstable(ev.monodromy)
+            problems = unstable(ev)
     end = Optimised(x, r, jac, best["converged"], best["message"], best["iterations"])
     return Outcome(
-        method="periodic",
+        method=method,
         period=problem.period,
         x=x,
         phase=float(phase),

@@ -18,7 +18,6 @@ from statistics import NormalDist
 import numpy as np
 
 from ._optimise import Optimised, levenberg_marquardt
-from ._steady import SteadyEvaluations, SteadySetup
 from ._unknowns import NUISANCE, fitted_values, unknown_labels
 
 # Profile-likelihood intervals: each side is traced until the profiled chi^2 rises by the
@@ -40,9 +39,11 @@ def chi2_quantile(level: float) -> float:
     return z * z
 
 
-def trace_profiles(setup: SteadySetup, law, z, best: Optimised, fit, guess, box):
+def trace_profiles(setup, law, z, best: Optimised, fit, guess, box):
     r"""Profile likelihoods of the fitted model parameters and law parameters, about the
-    optimum `best` of the periodic fit `setup` at the hard `law` (fixed point `z`).
+    optimum `best` of the periodic fit `setup` (a `SteadySetup`, or a `HarmonicSetup`: whose
+    `evaluations(law, z, template, free)` the re-optimisations run on) at the hard `law`
+    (its fixed point or coefficients `z`).
 
     For each, the unknown is held at values stepping out from the optimum on either side
     and the others re-optimised (Levenberg-Marquardt, warm-started); the profiled
@@ -50,7 +51,7 @@ def trace_profiles(setup: SteadySetup, law, z, best: Optimised, fit, guess, box)
     is recorded until it passes the `PROFILE_LEVEL` quantile of $\chi^2_1$ or the search
     box ends. Returns ({name: {"value": (...), "dchi2": (...)}} in the field's units,
     sorted by value; revolutions integrated)."""
-    problem, index, data = setup.problem, setup.index, setup.data
+    problem = setup.problem
     x, r, jac = best.x, best.r, best.jac
     labels = unknown_labels(fit)
     p = len(labels)
@@ -77,7 +78,7 @@ def trace_profiles(setup: SteadySetup, law, z, best: Optimised, fit, guess, box)
                     break
                 template = np.array(x, dtype=np.float64)
                 template[i] = trial
-                ev = SteadyEvaluations(problem, index, data, law, zz, template, free)
+                ev = setup.evaluations(law, zz, template, free)
                 if free.size:
                     moved, r_i, _, _, _, _ = levenberg_marquardt(
                         ev, warm, box[free], PROFILE_ITERATIONS, PROFILE_FTOL

@@ -17,7 +17,8 @@ from .._model._interface import AbstractModel
 class Run:
     """The settings every stage of one `identify` call shares (its checked arguments), the
     law, the equation-error estimate and the progress bar (`identify`'s arguments of the
-    same names; `phase0`, `offset0` are `imbalance_phase`, `probe_offset`)."""
+    same names; `phase0`, `offset0` are `imbalance_phase`, `probe_offset`; `harmonics`: the
+    frequency-domain fit's H, None for its default)."""
 
     contact: AbstractContact
     bounds: dict
@@ -38,6 +39,7 @@ class Run:
     optimizer: optax.GradientTransformation | None
     reseeds: int
     method: str = "auto"
+    harmonics: int | None = None
     progress: bool = True
     estimate: dict = dataclasses.field(default_factory=dict)
     bar: object = None

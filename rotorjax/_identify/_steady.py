@@ -188,6 +188,12 @@ class SteadySetup(NamedTuple):
     data: np.ndarray  # (samples, 2 pairs), in delta
     z0: np.ndarray  # the start state (scaled) from the data
 
+    def evaluations(self, law, z, template, free=None, progress=None):
+        """The `SteadyEvaluations` of this problem from fixed point `z`."""
+        return SteadyEvaluations(
+            self.problem, self.index, self.data, law, z, template, free, progress=progress
+        )
+
 
 def steady_problem(
     orbit, guess, fit, period, *, rtol, atol, solver, max_steps, phase0, offset0, contact=None

@@ -1,0 +1,470 @@
+r"""Steady-state fitting of a periodic record in the frequency domain
+(`identify(method="harmonic_balance")`).
+
+The model of a record that repeats every $k$ revolutions is its periodic orbit written as
+a truncated Fourier series of the whole state, $x(\tau) = E(\tau)\,Z\,\delta$, the scaled
+coefficients $Z(\theta)$ solving the harmonic balance equations $R(Z, \theta) = D Z -
+P f(\tau_j, E Z\delta)/\delta = 0$ (`rotorjax._analysis._harmonic`, alternating
+frequency-time on `samples` points a period). The residual of every sample $i$ is the
+model's observed $(u_x, u_y) = H\,E(\tau_i)\,Z$ less the measured one (less the probe
+offset), in delta: the periodic method's (`_steady`) with the orbit from the balance
+equations instead of the $k$-revolution map, so that no time integration enters a fit.
+
+**Derivatives.** One linearisation gives $R$, $\partial R/\partial Z$ (from the field's
+Jacobian at the AFT samples, `balance_jacobian`) and $\partial R/\partial\theta$
+(forward mode in the $p$ scaled unknowns $\theta$, through the model built from them,
+`build_params`). Newton's method on $R = 0$ (warm-started from the last accepted orbit,
+predicted to first order) uses the first, and at its solution the implicit function
+theorem gives $dZ/d\theta = -(\partial R/\partial Z)^{-1}\partial R/\partial\theta$ from
+the same LU factors (lineax). The residuals are linear in $Z$, so their Jacobian is
+$H E(\tau_i)\, dZ/d\theta$ plus the offset's columns. Newton's iterations are never
+differentiated.
+
+**The law and H.** The balance is solved with the hard law the fit names (the law inside
+a `SmoothContact`), as the periodic method integrates it: a smoothing width large enough
+to speed the convergence in H biases the orbit by more than a probe's noise. The hard
+law's harmonics decay slowly (its force's slope jumps at $r = \delta$), so H is large:
+`harmonics_for(period)` a period by default (docs/identification.md measures the model
+error against shooting's orbit).
+
+**Start.** The harmonics of `period` revolutions simulated from the periodic method's
+start state (the record's own state at the pulses; an `FERotor`'s from a settled
+simulation at the guess); each polished start, and any evaluation whose Newton's method
+fails from the last orbit, from the harmonics of `SETTLE_PERIODS` periods simulated at its
+own parameters (`HarmonicEvaluations.settled`). The candidates are ranked by the periodic
+method's screen (`screen_periodic`).
+
+**Stability.** A fitted orbit whose Hill multipliers (`hill_exponents`) leave the unit
+circle is reported against the fit, as the periodic method reports its monodromy's.
+"""
+
+import math
+from typing import NamedTuple
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import lineax as lx
+import numpy as np
+
+from .._analysis._harmonic import (
+    balance_jacobian,
+    balance_residual,
+    default_samples,
+    hill_exponents,
+    series,
+    simulated_coefficients,
+)
+from .._custom_types import Array, Float, Scalar
+from .._integrate._solve import simulate
+from .._model._interface import AbstractModel
+from ._methods import hard_law, screen_periodic, steady_outcome
+from ._optimise import levenberg_marquardt
+from ._run import Outcome, Run
+from ._starts import polished, steady_candidates
+from ._steady import SteadySetup, steady_problem
+from ._unknowns import (
+    build_contact,
+    build_params,
+    nuisance_values,
+    project,
+    search_box,
+    unknown_labels,
+)
+
+# The harmonics of the shaft speed a revolution kept by default (H = this times the period).
+HARMONICS_PER_REVOLUTION = 32
+# Newton's method on R(Z) = 0: its tolerance (max |R|, scaled), iterations at most, the
+# longest step (scaled, as the periodic method's) and the step halvings.
+NEWTON_TOL = 1e-9
+# Newton's method has also converged when its residual stops halving below this: the hard
+# law's AFT residual is piecewise smooth, and a sample next to the kink can stall it.
+NEWTON_FLOOR = 1e-7
+NEWTON_STEPS = 30
+NEWTON_STEP = 0.5
+BACKTRACKS = 6
+# The screen settles a candidate by up to this many Newton steps from the start.
+SCREEN_STEPS = 3
+# Periods simulated at a candidate's parameters from the start state when Newton's method
+# fails from the last orbit and from the start coefficients (a start outside the hard
+# law's basin of Newton convergence); the harmonics of the last period start it again.
+SETTLE_PERIODS = 20
+
+
+def harmonics_for(period: int) -> int:
+    """The default harmonics of $\\tau/k$ for a period-`period` record:
+    `HARMONICS_PER_REVOLUTION` harmonics of the shaft speed."""
+    return HARMONICS_PER_REVOLUTION * int(period)
+
+
+class _HarmonicProblem(eqx.Module):
+    """The harmonic balance residual of the model built from the scaled unknowns."""
+
+    guess: AbstractModel
+    speed: Scalar
+    phase0: Scalar
+    offset0: Float[Array, " 2"]
+    fit: tuple[str, ...] = eqx.field(static=True)
+    period: int = eqx.field(static=True)
+    samples: int = eqx.field(static=True)
+
+    def _at(self, theta, contact):
+        params = build_params(theta, self.guess, self.fit)
+        contact = build_contact(theta, contact, self.fit)
+        phase, _ = nuisance_values(theta, self.fit, self.phase0, self.offset0)
+        return params.with_imbalance_phase(phase), contact
+
+    def balance(self, theta, z, contact):
+        """$R(Z, \\theta)$, scaled by the guess's clearance."""
+        model, contact = self._at(theta, contact)
+        scale = self.guess.clearance
+        return balance_residual(model, self.speed, contact, z, self.period, self.samples, scale)
+
+    def jacobian(self, theta, z, contact):
+        """$\\partial R/\\partial Z$ (`balance_jacobian`)."""
+        model, contact = self._at(theta, contact)
+        scale = self.guess.clearance
+        return balance_jacobian(model, self.speed, contact, z, self.period, self.samples, scale)
+
+
+@eqx.filter_jit
+def _linearise(problem: _HarmonicProblem, theta, z, contact):
+    """(R, dR/dZ as a matrix, the Newton step, dZ/dtheta by the implicit function theorem,
+    ok) at (theta, z): dR/dZ from the field's Jacobian at the samples (`balance_jacobian`),
+    dR/dtheta by forward mode, one LU factorisation for both solves."""
+
+    def residual(theta):
+        r = problem.balance(theta, z, contact)
+        return r, r
+
+    j_theta, r = jax.jacfwd(residual, has_aux=True)(theta)
+    size = r.size
+    matrix = problem.jacobian(theta, z, contact)
+    operator = lx.MatrixLinearOperator(matrix)
+    solver = lx.LU()
+    state = solver.init(operator, {})
+
+    def solve(b):
+        return lx.linear_solve(operator, b, solver, state=state, throw=False)
+
+    newton = solve(-jnp.ravel(r))
+    dz = jax.vmap(lambda b: solve(b).value, in_axes=1, out_axes=1)(
+        -jnp.reshape(j_theta, (size, -1))
+    )
+    ok = (
+        (newton.result == lx.RESULTS.successful)
+        & jnp.all(jnp.isfinite(matrix))
+        & jnp.all(jnp.isfinite(newton.value))
+        & jnp.all(jnp.isfinite(dz))
+    )
+    step = jnp.reshape(newton.value, r.shape)
+    return r, matrix, step, jnp.reshape(dz, (*r.shape, -1)), ok
+
+
+@eqx.filter_jit
+def _balance(problem: _HarmonicProblem, theta, z, contact):
+    """R at (theta, z) alone: what a step's acceptance needs, without tangents."""
+    return problem.balance(theta, z, contact)
+
+
+class HarmonicSetup(NamedTuple):
+    """The frequency-domain problem of a record (`harmonic_problem`)."""
+
+    problem: _HarmonicProblem
+    index: np.ndarray  # each sample's phase index
+    data: np.ndarray  # (samples, 2 pairs), in delta
+    z0: np.ndarray  # the start coefficients (2H + 1, s), scaled; NaN when none was found
+    x0: np.ndarray  # the start state (m) they were simulated from
+    basis: np.ndarray  # E at the unique phases, (phases, 2H + 1)
+    observe: np.ndarray  # the probe pairs' (x, y) of a whole state, (2 pairs, s)
+    steady: SteadySetup  # the periodic method's problem of the record, whose screen ranks
+
+    def evaluations(self, law, z, template, free=None, progress=None):
+        """The `HarmonicEvaluations` of this problem from coefficients `z`."""
+        return HarmonicEvaluations(self, law, z, template, free, progress=progress)
+
+
+def harmonic_problem(orbit, guess, fit, period, harmonics, run: Run) -> HarmonicSetup:
+    """The frequency-domain problem of a record: the periodic method's phases, data and
+    start state (`steady_problem`), the balance residual at `harmonics` harmonics of
+    $\\tau/k$ and `default_samples(harmonics)` AFT samples, and the start coefficients
+    (module docstring) with the hard law of `run.contact`."""
+    law = hard_law(run.contact)
+    steady = steady_problem(
+        orbit,
+        guess,
+        fit,
+        period,
+        rtol=run.rtol,
+        atol=run.atol,
+        solver=run.solver,
+        max_steps=run.max_steps,
+        phase0=run.phase0,
+        offset0=run.offset0,
+        contact=law,
+    )
+    source = steady.problem
+    problem = _HarmonicProblem(
+        guess=guess,
+        speed=source.speed,
+        phase0=source.phase0,
+        offset0=source.offset0,
+        fit=fit,
+        period=int(period),
+        samples=default_samples(harmonics),
+    )
+    delta = float(guess.clearance)
+    size = guess.state_size
+    z0 = np.full((2 * harmonics + 1, size), np.nan)
+    x0 = np.asarray(steady.z0) * delta
+    if np.all(np.isfinite(x0)):
+        start = simulated_coefficients(
+            guess, source.speed, jnp.asarray(x0), int(period), harmonics, law
+        )
+        if start is not None:
+            z0 = np.asarray(start)
+    basis = np.asarray(series(np.eye(2 * harmonics + 1), source.phases, int(period)))
+    return HarmonicSetup(
+        problem, steady.index, steady.data, z0, x0, basis, np.asarray(source.observe), steady
+    )
+
+
+class HarmonicEvaluations:
+    """The residuals of one frequency-domain fit: each evaluation solves the balance
+    equations by Newton's method (warm-started from the last accepted orbit) and returns
+    the residuals and their Jacobian by the implicit function theorem (module docstring).
+
+    The interface of `SteadyEvaluations`: `residual`, `residual_and_jacobian`, `screen`,
+    `record`, `failure`, the histories; `free`, `template` as there; `z` the last accepted
+    coefficients; `revolutions`: those simulated for the settled starts (`settled`)."""
+
+    def __init__(self, setup: HarmonicSetup, contact, z0, template, free=None, *, progress=None):
+        self.setup, self.contact = setup, contact
+        self.problem, self.index, self.data = setup.problem, setup.index, setup.data
+        self.template = np.asarray(template, dtype=np.float64)
+        self.free = np.arange(self.template.size) if free is None else np.asarray(free)
+        self.z = np.asarray(z0, dtype=np.float64)
+        self.accepted, self.dz, self.jacobian = None, None, None
+        labels = unknown_labels(self.problem.fit)
+        self.p = len(labels)
+        offsets = np.zeros((2, self.p))
+        if "probe_offset_x" in labels:
+            i = labels.index("probe_offset_x")
+            offsets[0, i] = offsets[1, i + 1] = 1.0
+        # Every probe pair reads the stator centre's offset alike.
+        self.pairs = setup.observe.shape[0] // 2
+        self.offset_columns = np.tile(offsets, (self.pairs, 1))
+        self.revolutions = 0.0
+        self.failure = (
+            "the harmonic balance orbit was not found (Newton's method on its equations did "
+            "not converge from the last orbit or the start, or met a singular Jacobian)"
+        )
+        self.cache: dict = {}
+        self.loss_history: list[float] = []
+        self.value_history: list[np.ndarray] = []
+        self.revolution_history: list[float] = []
+        self.bar, self.stage = progress if progress is not None else (None, "")
+
+    def theta(self, x) -> np.ndarray:
+        theta = self.template.copy()
+        theta[self.free] = x
+        return theta
+
+    def _linearise(self, theta, z):
+        out = _linearise(self.problem, jnp.asarray(theta), jnp.asarray(z), self.contact)
+        r, matrix, step, dz, ok = (np.asarray(a) for a in out)
+        return r, matrix, step, dz, bool(ok)
+
+    def newton(self, theta, z, steps=NEWTON_STEPS):
+        r"""Newton's method on $R(Z) = 0$ from `z`, the step limited to `NEWTON_STEP` and
+        halved until $\|R\|_2$ decreases (trial steps by the residual alone): (Z, dR/dZ,
+        dZ/dtheta) at the solution, or None."""
+        z = np.asarray(z, dtype=np.float64)
+        if not np.all(np.isfinite(z)):
+            return None
+        theta_j = jnp.asarray(theta)
+        last = math.inf
+        for _ in range(steps + 1):
+            r, matrix, step, dz, ok = self._linearise(theta, z)
+            residual = float(np.max(np.abs(r)))
+            if not ok or not math.isfinite(residual):
+                return None
+            if residual <= NEWTON_TOL or (residual <= NEWTON_FLOOR and residual > 0.5 * last):
+                return z, matrix, dz
+            last = residual
+            size = float(np.max(np.abs(step)))
+            if size > NEWTON_STEP:
+                step = step * (NEWTON_STEP / size)
+            norm = float(np.linalg.norm(r))
+            for _ in range(BACKTRACKS):
+                trial = np.asarray(
+                    _balance(self.problem, theta_j, jnp.asarray(z + step), self.contact)
+                )
+                if float(np.linalg.norm(trial)) < norm:
+                    break
+                step = 0.5 * step
+            z = z + step
+        return None
+
+    def settled(self, theta):
+        """The start coefficients at `theta`: the harmonics of the last of `SETTLE_PERIODS`
+        periods simulated from the start state (NaN when the simulation failed)."""
+        problem, setup = self.problem, self.setup
+        if not np.all(np.isfinite(setup.x0)):
+            return np.full(setup.z0.shape, np.nan)
+        theta_j = jnp.asarray(theta)
+        model = build_params(theta_j, problem.guess, problem.fit)
+        phase, _ = nuisance_values(theta_j, problem.fit, problem.phase0, problem.offset0)
+        model = model.with_imbalance_phase(phase)
+        contact = build_contact(theta_j, self.contact, problem.fit)
+        period, harmonics = problem.period, (setup.z0.shape[0] - 1) // 2
+        response = simulate(
+            model,
+            speed=problem.speed,
+            revolutions=SETTLE_PERIODS * period,
+            keep=1,
+            samples_per_revolution=2,
+            x0=jnp.asarray(setup.x0),
+            contact=contact,
+        )
+        self.revolutions += SETTLE_PERIODS * period
+        final = np.asarray(response.final_state)
+        start = None
+        if bool(response.success) and np.all(np.isfinite(final)):
+            start = simulated_coefficients(
+                model, problem.speed, jnp.asarray(final), period, harmonics, contact
+            )
+            self.revolutions += period
+        return np.full(setup.z0.shape, np.nan) if start is None else np.asarray(start)
+
+    def _misfit(self, theta, z):
+        """The data residuals at coefficients `z` (flat), numpy."""
+        _, offset = nuisance_values(
+            jnp.asarray(theta), self.problem.fit, self.problem.phase0, self.problem.offset0
+        )
+        model = (self.setup.basis @ z)[self.index] @ self.setup.observe.T
+        return (model - (self.data - np.tile(np.asarray(offset), self.pairs))).ravel()
+
+    def evaluate(self, x):
+        """(r, J over the free unknowns, ok, Z) at free unknowns `x`."""
+        key = np.asarray(x, dtype=np.float64).tobytes()
+        if key in self.cache:
+            return self.cache[key][:4]
+        theta = self.theta(np.asarray(x, dtype=np.float64))
+        z = self.z
+        if self.accepted is not None:
+            z = z + self.dz @ (theta - self.accepted)
+        solved = self.newton(theta, z)
+        if solved is None and self.accepted is not None:
+            solved = self.newton(theta, self.z)
+        if solved is None:
+            solved = self.newton(theta, self.settled(theta))
+        if solved is None:
+            n = self.data.size
+            out = (np.full(n, np.nan), np.full((n, self.free.size), np.nan), False, None)
+            out += (None, None, None)
+        else:
+            z, matrix, dz = solved
+            r = self._misfit(theta, z)
+            # dZ/dtheta (c, s, p) to the observed samples: H E dZ/dtheta.
+            per_phase = np.einsum("fc,csp->fsp", self.setup.basis, dz)
+            observed = np.einsum("bs,fsp->fbp", self.setup.observe, per_phase)[self.index]
+            jac = (observed + self.offset_columns).reshape(r.size, -1)
+            ok = bool(np.all(np.isfinite(jac)) and np.all(np.isfinite(r)))
+            out = (r, jac[:, self.free], ok, z, matrix, theta, dz)
+        self.cache = {key: out}
+        return out[:4]
+
+    def screen(self, x) -> float:
+        """The loss $\\frac12\\|r\\|^2$ of a candidate after at most `SCREEN_STEPS` Newton
+        steps from the start (inf where the linearisation fails): enough to rank
+        candidates."""
+        theta = self.theta(np.asarray(x, dtype=np.float64))
+        z = self.z
+        if not np.all(np.isfinite(z)):
+            return math.inf
+        for _ in range(SCREEN_STEPS):
+            r, _, step, _, ok = self._linearise(theta, z)
+            if not ok:
+                return math.inf
+            size = float(np.max(np.abs(step)))
+            z = z + (step * (NEWTON_STEP / size) if size > NEWTON_STEP else step)
+            if float(np.max(np.abs(r))) <= NEWTON_FLOOR:
+                break
+        r = self._misfit(theta, z)
+        return 0.5 * float(r @ r) if np.all(np.isfinite(r)) else math.inf
+
+    def residual(self, x):
+        r, _, ok, _ = self.evaluate(x)
+        return r, ok
+
+    def residual_and_jacobian(self, x):
+        r, jac, ok, _ = self.evaluate(x)
+        return r, jac, ok
+
+    def record(self, x, loss):
+        """An accepted step: the next evaluations start Newton from its orbit."""
+        _, _, ok, z = self.evaluate(x)
+        if ok:
+            _, _, _, _, matrix, theta, dz = self.cache[np.asarray(x, dtype=np.float64).tobytes()]
+            self.z, self.accepted, self.dz, self.jacobian = z, theta, dz, matrix
+        self.loss_history.append(loss)
+        self.value_history.append(self.theta(np.asarray(x)))
+        self.revolution_history.append(self.revolutions)
+        if self.bar is not None:
+            self.bar.update(1)
+            self.bar.set_postfix_str(f"{self.stage}, loss {loss:.4g}", refresh=False)
+
+
+def fit_harmonic(orbit, guess, fit, period: int, run: Run, wide: bool = False) -> Outcome:
+    """The frequency-domain fit: the periodic fit's candidates (`steady_candidates`; `wide`
+    the widened search) ranked by the periodic fit's screen (`screen_periodic`: one Newton
+    step of the k-revolution map each, the misfit of a balance orbit far from converged
+    ranks badly), the `run.polish` best distinct ones polished by Levenberg-Marquardt on
+    the balance residuals, each from the harmonics of its own settled orbit (`settled`),
+    the outcome at the best."""
+    harmonics = harmonics_for(period) if run.harmonics is None else run.harmonics
+    setup = harmonic_problem(orbit, guess, fit, period, harmonics, run)
+    law = hard_law(run.contact)
+    box = search_box(fit, guess, run.estimate)
+    candidates = steady_candidates(fit, guess, orbit, run, wide)
+    candidates = np.array([project(c, box) for c in candidates])
+    chosen, revolutions = screen_periodic(setup.steady, law, candidates, box, run.polish)
+    runs = []
+    for k in chosen:
+        label = f"harmonic balance fit, start {len(runs) + 1}/{len(chosen)}"
+        seed = setup.evaluations(law, setup.z0, candidates[k])
+        start = seed.settled(candidates[k])
+        revolutions += seed.revolutions
+        if not np.all(np.isfinite(start)):
+            start = setup.z0
+        ev = setup.evaluations(law, start, candidates[k], progress=(run.bar, label))
+        end = levenberg_marquardt(ev, candidates[k], box, run.max_iterations, run.ftol)
+        runs.append(polished(end, ev, candidates[k]))
+    revolutions += sum(r["ev"].revolutions for r in runs)
+    return steady_outcome(
+        orbit,
+        setup,
+        box,
+        runs,
+        revolutions,
+        run,
+        method="harmonic_balance",
+        state=lambda ev: series(ev.z, 0.0, setup.problem.period),  # at the optimum
+        unstable=lambda ev: [] if ev.jacobian is None else _unstable(setup, ev.jacobian),
+    )
+
+
+def _unstable(setup: HarmonicSetup, jacobian) -> list[str]:
+    """The reason against a fit whose balance orbit is unstable by Hill's method ([] when
+    stable)."""
+    problem = setup.problem
+    harmonics = (setup.z0.shape[0] - 1) // 2
+    _, multipliers = hill_exponents(jacobian, setup.z0.shape[1], problem.period, harmonics)
+    largest = float(np.max(np.abs(multipliers)))
+    if largest < 1.0:
+        return []
+    return [
+        f"the fitted periodic orbit is unstable (largest Floquet multiplier by Hill's method "
+        f"{largest:.6g}): a machine cannot run on it; a local minimum"
+    ]
