@@ -6,7 +6,8 @@ The rotor is ROSS's `rotor_example()` (7 nodes, two disks at nodes 2 and 4, bear
 and 6) with its bearings given damping (`BEARING_DAMPING`): ROSS's bearings there have
 none, so the unbalance response at a critical speed would be unbounded and a transient
 would never die out. The rub is at an interstage seal at midspan (node 3), the unbalance at
-the disk of node 2, the probe at the bearing of node 0; the model keeps `MODES` modes.
+the disk of node 2, the probe at the bearing of node 0; the model keeps `MODES` modes
+(`FAST_MODES` with --fast).
 
 Writes (into `--out`, and in full mode the figures also into docs/gallery/): the Campbell
 diagram, the two bifurcation diagrams, the identified fit's figure, and `flexible_rotor.md`
@@ -31,6 +32,7 @@ RUB_NODE, UNBALANCED_NODE, PROBE_NODE = 3, 2, 0
 DELTA, KC, MU = 1e-4, 1e7, 0.1  # m, N/m, -
 UNBALANCE = 1e-3  # kg m
 MODES = 12
+FAST_MODES = 4  # --fast: the same analyses on a smaller reduced model
 FIT_SPEED = 100.0  # rad/s: a periodic (P1) rub, just above the first critical speed
 NOISE = 0.01  # probe noise, in clearances
 
@@ -62,8 +64,12 @@ def fe_rotor(ross, kc=KC, mu=MU, modes=MODES):
 
 def sizes(fast: bool) -> dict:
     if fast:
-        return dict(speeds=4, revolutions=20, keep=4, record=60, samples=16, iterations=20)
-    return dict(speeds=9, revolutions=60, keep=10, record=60, samples=32, iterations=100)
+        return dict(
+            speeds=4, revolutions=20, keep=4, record=60, samples=16, iterations=20, modes=FAST_MODES
+        )
+    return dict(
+        speeds=9, revolutions=60, keep=10, record=60, samples=32, iterations=100, modes=MODES
+    )
 
 
 def bearing_record(rotor, size) -> rj.Orbit:
@@ -95,14 +101,14 @@ def main(argv=None):
     places = [args.out] if args.fast else [args.out, HERE.parent / "docs" / "gallery"]
     size = sizes(args.fast)
     ross = ross_rotor()
-    rotor = fe_rotor(ross)
+    rotor = fe_rotor(ross, modes=size["modes"])
     lines = ["# A flexible rotor rubbing at a seal", ""]
     lines += [
         "`python experiments/fe_flexible_rotor.py` (with the `[ross]` extra) writes this page",
         f"({'fast' if args.fast else 'full'} sizes). ROSS's `rotor_example()` with bearing "
         f"damping {BEARING_DAMPING:g} N s/m, a rub at node {RUB_NODE} (delta {DELTA:g} m, "
         f"kc {KC:g} N/m, mu {MU:g}), {UNBALANCE:g} kg m of unbalance at node "
-        f"{UNBALANCED_NODE}, {MODES} modes; the probe at the bearing of node {PROBE_NODE}.",
+        f"{UNBALANCED_NODE}, {size['modes']} modes; the probe at the bearing of node {PROBE_NODE}.",
         "",
     ]
 
@@ -159,7 +165,7 @@ def main(argv=None):
         )
 
     record = bearing_record(rotor, size)
-    guess = fe_rotor(ross, kc=1.3 * KC, mu=0.5 * MU)
+    guess = fe_rotor(ross, kc=1.3 * KC, mu=0.5 * MU, modes=size["modes"])
     fit = rj.identify(
         record,
         guess,

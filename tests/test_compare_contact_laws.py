@@ -6,6 +6,7 @@ table prints and converts to a dict; identify fits a law's own parameter."""
 import dataclasses
 import math
 
+import numpy as np
 import pytest
 
 import rotorjax as rj
@@ -143,8 +144,17 @@ def test_fits_and_ranks_a_damped_law():
     assert comparison.fits["linear"].rms > 1.2 * fit.rms
 
 
-def test_bad_arguments(records):
-    orbit = records["linear"]
+def _circular_record():
+    """Four revolutions of a circular orbit at 1.2 delta, 64 samples a revolution: a
+    record for the refusals, which come before any fit (nothing is simulated)."""
+    speed = float(PARAMS.speed(1.54))
+    t = np.arange(4 * 64) * (2 * np.pi / 64) / speed
+    radius = 1.2 * DELTA
+    return rj.Orbit(t, radius * np.cos(speed * t), radius * np.sin(speed * t), speed)
+
+
+def test_bad_arguments():
+    orbit = _circular_record()
     with pytest.raises(TypeError, match="laws"):
         rj.compare_contact_laws(orbit, PARAMS, laws={"smooth": rj.SmoothContact()})
     # A law parameter is fitted from its value in the law: an undamped law has no alpha.
@@ -154,11 +164,11 @@ def test_bad_arguments(records):
         rj.synthetic_orbit(PARAMS, 1.54, contact=rj.SmoothContact())
 
 
-def test_a_guess_that_is_no_model_is_refused_naming_it(records):
+def test_a_guess_that_is_no_model_is_refused_naming_it():
     """The guess becomes a model at compare_contact_laws' top: anything else is refused
     before any fit, naming the argument."""
     with pytest.raises(TypeError, match="compare_contact_laws: guess must be RotorParams or an"):
-        rj.compare_contact_laws(records["linear"], {"kc": 1e6})
+        rj.compare_contact_laws(_circular_record(), {"kc": 1e6})
 
 
 # A short, cheap record where the two laws are told apart in the default suite: at c = 6000

@@ -10,6 +10,7 @@ import rotorjax as rj
 from rotorjax._results import RESULTS
 
 RATIO = 1.54
+SETTLE_REVOLUTIONS = 600  # of the sweeps from a fold's orbit (_settle_from)
 
 
 def _c(zeta):
@@ -141,9 +142,11 @@ def _zeta(c):
 
 def test_from_055_period_doubling_matches_sweep(from_055):
     branch = from_055
-    sweep = _brute_force_poincare([0.48, 0.46, 0.44])
+    # Four members over SETTLE_REVOLUTIONS: the sweep program of _settle_from (its size),
+    # compiled once for both tests of the branch.
+    sweep = _brute_force_poincare([0.48, 0.46, 0.45, 0.44], revolutions=SETTLE_REVOLUTIONS)
     assert np.ptp(sweep[0], axis=0).max() < 1e-5  # P1 at zeta = 0.48
-    for s in sweep[1:]:  # P2 at 0.46 and 0.44
+    for s in sweep[1:]:  # P2 at 0.46, 0.45 and 0.44
         assert np.abs(s[0] - s[2]).max() < 1e-5 < np.abs(s[0] - s[1]).max()
 
     doublings = branch.events_of("period_doubling")
@@ -157,11 +160,11 @@ def test_from_055_period_doubling_matches_sweep(from_055):
     assert doubled.period == 2 and bool(doubled.stable[-1])
     np.testing.assert_allclose(float(doubled.values[-1]), _c(0.44), rtol=1e-10)
     points = np.asarray(doubled.poincare[-1]) / float(branch.params.delta)
-    sim = sweep[2, -2:]
+    sim = sweep[3, -2:]
     assert min(np.abs(sim - points).max(), np.abs(sim - points[::-1]).max()) < 1e-5
 
 
-def _settle_from(zetas, states, revolutions=600):
+def _settle_from(zetas, states, revolutions=SETTLE_REVOLUTIONS):
     """Last Poincaré point of simulations at `zetas` from `states` (m), scaled."""
     base = rj.presets.symmetric(1, zeta=0.5)
     sweep = rj.sweep(
@@ -170,7 +173,7 @@ def _settle_from(zetas, states, revolutions=600):
         [_c(z) for z in zetas],
         speed_ratio=RATIO,
         revolutions=revolutions,
-        keep=2,
+        keep=4,  # as _brute_force_sweep's
         x0=np.asarray(states),
         progress=False,
     )

@@ -78,10 +78,13 @@ def test_two_rubs_match_the_independent_integrator(reference, modes):
         assert np.max(np.hypot(columns[:, 0], columns[:, 2])) > delta
     assert len(crossings) >= 4
     model = _rotor(modes=modes)
+    # One solve, read at each seal (`node_output`; the observed node is static, so
+    # `observed_at` would compile a solve per seal).
+    response = _simulate(model)
     for node, delta in DELTAS.items():
-        response = _simulate(model.observed_at(node))
         expected = oracle.node_columns(rotor, states, node)
-        error = np.max(np.abs(np.asarray(response.waveform) - expected))
+        got = np.asarray(model.node_output(response.states, node))
+        error = np.max(np.abs(got - expected))
         assert error < 1e-6 * delta, (node, error / delta)
 
 

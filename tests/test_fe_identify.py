@@ -232,8 +232,16 @@ def test_fe_rotor_map_derivatives_forward_and_reverse(truth):
         np.testing.assert_allclose(jac[1] @ direction, fd, atol=1e-5 * float(jnp.max(jnp.abs(fd))))
 
 
-def test_what_an_fe_rotor_does_not_support_is_refused(truth, probe_records):
-    exact, _ = probe_records
+def _circular_record() -> rj.Orbit:
+    """Four revolutions of a circular orbit at 1.2 delta, 32 samples a revolution: a
+    record for the refusals, which come before any fit (nothing is simulated)."""
+    t = np.arange(4 * 32) * (2 * np.pi / 32) / SPEED
+    radius = 1.2 * DELTA
+    return rj.Orbit(t, radius * np.cos(SPEED * t), radius * np.sin(SPEED * t), SPEED)
+
+
+def test_what_an_fe_rotor_does_not_support_is_refused(truth):
+    exact = _circular_record()
     guess = _guess(truth)
     options = dict(progress=False)
     with pytest.raises(ValueError, match=r"FERotor is fitted by Levenberg-Marquardt.*optimizer="):
@@ -378,17 +386,18 @@ def test_a_reduced_rotors_transient_at_the_rub_node_is_shot_back(truth):
 
 @pytest.mark.slow
 def test_a_transient_at_a_bearing_probe_is_shot_back(truth):
-    """Five revolutions from rest at the bearing probe (not the rub node; the record does
+    """Three revolutions from rest at the bearing probe (not the rub node; the record does
     not repeat): multiple shooting (`method="auto"`) from kc 50 % high and mu twice the
     truth gives back kc and mu on the exact record, and holds them inside the 95 %
-    intervals of the noisy one, which rule out the guess."""
-    exact, noisy = (_transient(truth, PROBE, 5, noise, seed=3) for noise in (0.0, NOISE))
+    intervals of the noisy one, which rule out the guess. (Three revolutions, as the late
+    record below: the same shapes and settings, so one compiled shooting problem.)"""
+    exact, noisy = (_transient(truth, PROBE, 3, noise, seed=3) for noise in (0.0, NOISE))
     fits = [rj.identify(record, _guess(truth), node=PROBE, **SHOOTING) for record in (exact, noisy)]
     for fit in fits:
         assert bool(fit.success), fit.reason
         assert fit.method == "shooting" and fit.period == 0
         assert fit.params.probe_node == PROBE
-        assert np.asarray(fit.window_states).shape == (4, truth.state_size)
+        assert np.asarray(fit.window_states).shape == (2, truth.state_size)
     _check_fitted_back(*fits, rel=1e-3)
     assert float(fits[1].rms) == pytest.approx(NOISE, rel=0.3)
 

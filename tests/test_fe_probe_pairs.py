@@ -377,13 +377,13 @@ def test_an_unbalance_fit_recovers_the_oracles_magnitude_and_phase(oracle_pairs)
 
 @pytest.mark.slow
 def test_a_two_pair_transient_is_shot_back():
-    """The oracle's first four revolutions from rest at both bearings (a transient: `"auto"`
+    """The oracle's first three revolutions from rest at both bearings (a transient: `"auto"`
     shoots), exact: from kc 50 % high and mu twice the truth, multiple shooting of both pairs
     together gives back kc and mu, its model holding both pairs' columns."""
     import _fe_oracle
 
     oracle = _oracle_rotor()
-    times = 2 * np.pi / SPEED * np.arange(4 * 32 + 1) / 32
+    times = 2 * np.pi / SPEED * np.arange(3 * 32 + 1) / 32
     states, _ = _fe_oracle.integrate(oracle, _fe_oracle.static_state(oracle), times, rtol=1e-10)
     pairs = []
     for node in BEARINGS:

@@ -51,9 +51,12 @@ def test_a_batched_fe_response_reports_each_members_speed_ratio():
 
 
 def test_a_delta_sweep_names_each_members_own_bound():
-    # Each member's model answers for itself: the bound moves with the swept delta.
+    # Each member's model answers for itself: the bound moves with the swept delta. With
+    # spectra, as `swept`: the same compiled sweep (two members, 4 revolutions, keep 2).
     deltas = [2e-6, 4e-6]
-    s = rj.sweep(ROTOR, "delta", deltas, speed=OMEGA_BAR, revolutions=4, keep=2, progress=False)
+    s = rj.sweep(
+        ROTOR, "delta", deltas, speed=OMEGA_BAR, revolutions=4, keep=2, spectra=True, progress=False
+    )
     for reason, delta in zip(s.reason, deltas):
         assert reason.endswith(f"here the bound is {100 * delta:.4g} m"), reason
 

@@ -117,13 +117,13 @@ def test_response_round_trip_with_every_contact_law(name, tmp_path):
     plt.close("all")
 
 
-def test_contact_law_arrays_and_a_law_without_its_fields_entry(tmp_path):
-    """Law fields that are arrays (a fitted parameter, a batch's broadcast field) keep their
-    dtype, shape and array type; a law block without its `.fields` entry (which `save`
-    always writes) is refused, naming the entry."""
+@pytest.fixture(scope="module")
+def batch():
+    """A `jax.vmap` of simulate over two speeds whose law fields are arrays, so that the
+    batch broadcasts them along `member` too."""
     import jax.numpy as jnp
 
-    batch = jax.vmap(
+    return jax.vmap(
         lambda n: rj.simulate(
             presets.symmetric(1, c=4820.0),
             speed=n,
@@ -133,6 +133,12 @@ def test_contact_law_arrays_and_a_law_without_its_fields_entry(tmp_path):
             contact=rj.SmoothContact(jnp.asarray(0.05), rj.HertzContact(alpha=jnp.asarray(0.4))),
         ),
     )(jnp.array([500.0, 560.0]))
+
+
+def test_contact_law_arrays_and_a_law_without_its_fields_entry(batch, tmp_path):
+    """Law fields that are arrays (a fitted parameter, a batch's broadcast field) keep their
+    dtype, shape and array type; a law block without its `.fields` entry (which `save`
+    always writes) is refused, naming the entry."""
     assert np.shape(batch.contact.law.alpha) == (2,)
     round_trip(batch, tmp_path, "batch.nc")
     flat = rj._io.to_xarray(
@@ -184,12 +190,8 @@ def test_response_round_trip(response, tmp_path):
     assert isinstance(loaded.contact, rj.SmoothContact) and loaded.contact.width == 0.05
 
 
-def test_batch_of_responses_round_trip(tmp_path):
+def test_batch_of_responses_round_trip(batch, tmp_path):
     """A `jax.vmap` of simulate stacks every field along `member`."""
-    params = presets.symmetric(1, c=4820.0)
-    batch = jax.vmap(
-        lambda n: rj.simulate(params, speed=n, revolutions=20, keep=4, samples_per_revolution=8)
-    )(jax.numpy.array([500.0, 560.0]))
     _, path = round_trip(batch, tmp_path)
     with xr.open_dataset(path) as ds:
         assert ds.waveform.dims == ("member", "tau_index", "component")
@@ -294,21 +296,38 @@ def test_periodic_orbit_and_branch_round_trip(branch, law_orbit, tmp_path):
 
 
 @pytest.fixture(scope="module")
-def fit():
-    params = presets.symmetric(1, c=4820.0)
-    orbit = rj.synthetic_orbit(params, RATIO, revolutions=54, keep=4, samples_per_revolution=16)
+def measured():
+    return rj.synthetic_orbit(
+        presets.symmetric(1, c=4820.0), RATIO, revolutions=54, keep=4, samples_per_revolution=16
+    )
+
+
+def _fit(orbit, **options):
     # A non-default law with a fitted law parameter: Fit.contact holds jax arrays.
     law = rj.HertzContact(exponent=1.2, alpha=0.3, friction=rj.SlipFriction(radius=0.02))
-    return orbit, rj.identify(
+    return rj.identify(
         orbit,
-        params,
+        presets.symmetric(1, c=4820.0),
         ("kc", "contact.alpha"),
         contact=law,
         # One optimiser step of the hard stage alone: the file holds what any fit holds.
         max_iterations=1,
         reseeds=0,
         anneal=(),
+        **options,
     )
+
+
+@pytest.fixture(scope="module")
+def fit(measured):
+    return measured, _fit(measured)
+
+
+@pytest.fixture(scope="module")
+def guess_fit(measured):
+    """The fit of `fit` from the guess alone, without the global search's screening: a
+    figure of a fit needs a `Fit`, not where its search started."""
+    return measured, _fit(measured, search="guess")
 
 
 @pytest.mark.slow
@@ -602,7 +621,7 @@ def _artist_data(figure):
 
 
 def test_every_loaded_result_redraws(
-    response, small_sweep, branch, fit, law_orbit, tmp_path, monkeypatch
+    response, small_sweep, branch, guess_fit, law_orbit, tmp_path, monkeypatch
 ):
     """`rotorjax plot FILE` draws, from the file, the figures that fit each result, with
     the data the API draws from the result itself."""
@@ -613,7 +632,7 @@ def test_every_loaded_result_redraws(
     from rotorjax.plot import redraw
 
     orbit, branch = branch
-    measured, fit = fit
+    measured, fit = guess_fit
     expected = {
         "response": ["response", "orbit"],
         "sweep": ["bifurcation_ux", "bifurcation_uy"],

@@ -16,8 +16,10 @@ from rotorjax.plot import gravity_figure, response_figure
 
 @pytest.fixture(scope="module")
 def period2():
+    # The sizes of `rotorjax simulate`'s defaults (test_cli_simulate_writes_data_and_figure):
+    # one compiled solve for both.
     params = presets.symmetric(1, c=4820.0)
-    response = rotorjax.simulate(params, 1.54, revolutions=300, keep=8, samples_per_revolution=32)
+    response = rotorjax.simulate(params, 1.54, revolutions=300, keep=8, samples_per_revolution=128)
     return response.check()
 
 

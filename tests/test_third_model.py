@@ -217,9 +217,9 @@ def _two_discs(coupling=COUPLING, rub_1=RUB_1, rub_2=RUB_2, g=9.81):
     return TwoDiscs(M_1, K_1, C_1, M_2, K_2, C_2, coupling, E, rub_1, rub_2, g=g)
 
 
-def _paper_rotor(g=9.81):
-    """Disc 1 alone as `RotorParams`."""
-    delta, kc, mu = RUB_1
+def _paper_rotor(g=9.81, kc=RUB_1[1]):
+    """Disc 1 alone as `RotorParams` (its rub's stiffness `kc`)."""
+    delta, _, mu = RUB_1
     return rj.RotorParams(
         m=M_1, kxx=K_1, kyy=K_1, kxy=0.0, c=C_1, e=E, delta=delta, mu=mu, kc=kc, g=g
     )
@@ -260,6 +260,10 @@ def _eigenvalues(model):
 
 # simulate
 
+# The paper rotor's runs at speed_ratio 1.5: one compiled simulate for every test here that
+# compares against it.
+PAPER_RUN = dict(revolutions=10, keep=2, samples_per_revolution=32, **TIGHT)
+
 
 def test_uncoupled_disc_is_the_paper_rotor():
     """With the coupling at 0 and disc 2 unforced, disc 1 is `RotorParams` with its values:
@@ -267,8 +271,8 @@ def test_uncoupled_disc_is_the_paper_rotor():
     at the same speed (omega_bar is disc 1's)."""
     model, paper = _two_discs(coupling=0.0), _paper_rotor()
     assert float(model.omega_bar) == pytest.approx(float(paper.omega_bar), rel=1e-14)
-    run = dict(revolutions=10, keep=2, samples_per_revolution=32, **TIGHT)
-    ours, theirs = rj.simulate(model, 1.5, **run).check(), rj.simulate(paper, 1.5, **run).check()
+    ours = rj.simulate(model, 1.5, **PAPER_RUN).check()
+    theirs = rj.simulate(paper, 1.5, **PAPER_RUN).check()
     delta = RUB_1[0]
     assert np.max(np.hypot(theirs.ux, theirs.uy)) > 1.2 * delta  # in contact
     np.testing.assert_allclose(ours.waveform / delta, theirs.waveform / delta, rtol=0, atol=1e-9)
@@ -322,14 +326,24 @@ def test_a_sweep_of_the_speed_and_a_named_parameter_is_the_closed_form(linear):
 
 def test_a_sweep_of_a_rubs_named_parameter_is_the_paper_rotors():
     """`sweep` over "rub_1.kc", a parameter named by its element (not a field of the
-    model): with the coupling at 0 it is the paper rotor's sweep over "kc"."""
+    model): with the coupling at 0 each member is the paper rotor with that "kc", simulated
+    on its own."""
     stiffnesses = np.array([2.0e7, 4.0e7])
-    run = dict(speed_ratio=1.5, revolutions=10, keep=2, progress=False, **TIGHT)
-    ours = rj.sweep(_two_discs(coupling=0.0), "rub_1.kc", stiffnesses, **run)
-    theirs = rj.sweep(_paper_rotor(), "kc", stiffnesses, **run)
-    assert np.all(ours.success) and np.all(theirs.success)
+    ours = rj.sweep(
+        _two_discs(coupling=0.0),
+        "rub_1.kc",
+        stiffnesses,
+        speed_ratio=1.5,
+        revolutions=PAPER_RUN["revolutions"],
+        keep=PAPER_RUN["keep"],
+        progress=False,
+        **TIGHT,
+    )
+    assert np.all(ours.success)
     delta = RUB_1[0]
-    np.testing.assert_allclose(ours.poincare / delta, theirs.poincare / delta, rtol=0, atol=1e-9)
+    for kc, points in zip(stiffnesses, ours.poincare, strict=True):
+        theirs = rj.simulate(_paper_rotor(kc=float(kc)), 1.5, **PAPER_RUN).check()
+        np.testing.assert_allclose(points / delta, theirs.poincare / delta, rtol=0, atol=1e-9)
 
 
 # lyapunov
