@@ -73,13 +73,14 @@ def write_section(path, name: str, command: str, output: str) -> None:
 
 
 @contextlib.contextmanager
-def recorded(path, name: str, argv=None):
-    """Record what the block prints into section `name` of `path` (None: record nothing)."""
+def recorded(path, name: str, argv=None, script=None):
+    """Record what the block prints into section `name` of `path` (None: record nothing);
+    the section names the command `benchmarks/<script>.py` (`script` defaults to `name`)."""
     if path is None:
         yield
         return
     argv = sys.argv[1:] if argv is None else list(argv)
-    command = " ".join(["python", f"benchmarks/{name}.py"] + argv)
+    command = " ".join(["python", f"benchmarks/{script or name}.py"] + argv)
     tee = _Tee(sys.stdout)
     old, sys.stdout = sys.stdout, tee
     try:

@@ -186,7 +186,11 @@ def main():
         help="also write the output as this script's section of PATH (docs/benchmarks.md)",
     )
     args = parser.parse_args()
-    with recorded(args.markdown, "identify" if not args.optimisers else "identify-optimisers"):
+    with recorded(
+        args.markdown,
+        "identify" if not args.optimisers else "identify-optimisers",
+        script="identify",
+    ):
         _optimisers(args) if args.optimisers else _benchmark(args)
 
 

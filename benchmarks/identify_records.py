@@ -189,10 +189,10 @@ def main():
     )
     args = parser.parse_args()
     if args.harmonic:
-        with recorded(args.markdown, "identify-harmonic"):
+        with recorded(args.markdown, "identify-harmonic", script="identify_records"):
             _harmonic(args)
         return
-    with recorded(args.markdown, "identify-records"):
+    with recorded(args.markdown, "identify-records", script="identify_records"):
         _benchmark(args)
 
 

@@ -16,9 +16,18 @@ import pytest
 
 import rotorjax as rj
 from rotorjax import presets
-from rotorjax._analysis._harmonic import balance_jacobian, balance_residual, default_samples
+from rotorjax._analysis._harmonic import (
+    balance_jacobian,
+    balance_residual,
+    default_samples,
+    low_rank_solve,
+    series,
+)
 from rotorjax._identify import _harmonic
+from rotorjax._identify._optimise import levenberg_marquardt
 from rotorjax._identify._run import Run
+from rotorjax._identify._starts import polished
+from rotorjax._identify._unknowns import search_box
 from rotorjax._integrate._solve import default_solver
 from rotorjax._model._rigid import as_model
 
@@ -96,16 +105,51 @@ def test_balance_jacobian_is_forward_mode_through_the_aft():
         np.testing.assert_allclose(fast, dense, atol=1e-12 * float(jnp.max(jnp.abs(dense))))
 
 
+def test_low_rank_solve_is_the_dense_solve():
+    """The balance Jacobian's solve by its low-rank split (mean sample Jacobian, rank-2
+    deviations: the two-DOF rub's force directions and node displacement; Woodbury's
+    identity) equals the dense LU solve of `balance_jacobian`'s matrix to round-off, on a
+    period-2 orbit through the clearance; a split of rank 1 leaves the deviations out and
+    says so (`captured` false)."""
+    model, law = as_model(PS1), rj.HardContact()
+    speed = 1.54 * float(PS1.omega_bar)
+    rng = np.random.default_rng(1)
+    solve = jax.jit(low_rank_solve, static_argnums=(4, 5, 8))
+    harmonics, period = 8, 2
+    z = rng.standard_normal((2 * harmonics + 1, 4)) * 0.3
+    z /= np.arange(1, 2 * harmonics + 2)[:, None]
+    z[1, 0] = z[harmonics + 1, 2] = 1.0  # a whirl through the clearance: contact
+    samples = default_samples(harmonics)
+    args = (model, speed, law, jnp.asarray(z), period, samples, model.clearance)
+    matrix = jax.jit(balance_jacobian, static_argnums=(4, 5))(*args)
+    rhs = rng.standard_normal((z.size, 3))
+    dense = np.linalg.solve(np.asarray(matrix), rhs)
+    y, captured, finite = solve(*args, jnp.asarray(rhs), 2)
+    assert bool(captured) and bool(finite)
+    np.testing.assert_allclose(np.asarray(y), dense, atol=1e-11 * np.max(np.abs(dense)))
+    _, captured, _ = solve(*args, jnp.asarray(rhs), 1)
+    assert not bool(captured)
+
+
 def test_harmonic_jacobian_is_the_implicit_function_theorem(ps1_record):
     """The residuals' Jacobian (dZ/dtheta by the implicit function theorem from the
     balance's own LU factors) against central differences of the residuals, each with its
-    own Newton solve, for kc, mu and the imbalance phase. A smooth law and a small H keep
-    it fast: the derivative's correctness does not depend on either."""
+    own Newton solve, for kc, mu and the imbalance phase; by the dense solves and by the
+    low-rank split (rank 2, `low_rank_solve`), which give the same residuals. A smooth law
+    and a small H keep it fast: the derivative's correctness does not depend on either."""
     fit = ("kc", "mu", "imbalance_phase")
     law = rj.SmoothContact(0.2)
-    setup = _harmonic.harmonic_problem(ps1_record, as_model(PS1), fit, 2, 12, _run(law))
+    dense = _harmonic.harmonic_problem(ps1_record, as_model(PS1), fit, 2, 12, _run(law))
+    assert dense.width is None  # four states: dense solves by default
     x = np.array([0.05, -0.1, 0.02])
+    jacobians = []
+    for setup in (dense, dense._replace(width=2)):
+        jacobians.append(_implicit_jacobian_checked(setup, law, x))
+    np.testing.assert_allclose(jacobians[1], jacobians[0], atol=1e-9 * np.max(np.abs(jacobians[0])))
 
+
+def _implicit_jacobian_checked(setup, law, x):
+    """The residuals' Jacobian at `x`, checked against central differences."""
     central = setup.evaluations(law, setup.z0, x)
     r, jac, ok = central.residual_and_jacobian(x)
     assert ok
@@ -127,6 +171,38 @@ def test_harmonic_jacobian_is_the_implicit_function_theorem(ps1_record):
         assert ok_plus and ok_minus
         fd = (plus - minus) / (2 * h)
         np.testing.assert_allclose(jac[:, k], fd, atol=1e-5 * np.max(np.abs(fd)))
+    if setup.width is not None:
+        assert central.width == setup.width  # the split held throughout
+    return jac
+
+
+def test_the_correction_makes_the_residuals_the_time_domain_ones(ps1_record, monkeypatch):
+    """Defect correction (`defect_corrected`, its time-domain polish left out): at the
+    balance fit's optimum the corrected residuals and their Jacobian are the periodic
+    method's there (the k-revolution map's orbit, solved here on its own from the balance
+    orbit's state at tau = 0: at these parameters, far from the record's, the record's own
+    start settles on another orbit) to the Newton tolerances, and the correction is what
+    the truncation of the series leaves (nonzero)."""
+    monkeypatch.setattr(_harmonic, "CORRECTION_ITERATIONS", 0)
+    fit = ("kc", "mu")
+    law = rj.SmoothContact(0.2)
+    setup = _harmonic.harmonic_problem(ps1_record, as_model(PS1), fit, 2, 12, _run(law))
+    box = search_box(fit, as_model(PS1))
+    x0 = np.array([0.1, 0.05])
+    ev = setup.evaluations(law, setup.z0, x0)
+    end = levenberg_marquardt(ev, x0, box, 20, 1e-10)
+    assert end.converged, end.message
+    corrected = _harmonic.defect_corrected(setup, law, polished(end, ev, x0), box, _run(law))
+    assert corrected is not None
+    fixed_setup, fixed, _, monodromy, revolutions = corrected
+    assert revolutions > 0 and np.all(np.isfinite(monodromy))
+    np.testing.assert_array_equal(fixed["x"], end.x)
+    state = np.asarray(series(ev.z, 0.0, 2))
+    r_time, j_time, ok = setup.steady.evaluations(law, state, end.x).residual_and_jacobian(end.x)
+    assert ok
+    np.testing.assert_allclose(fixed["r"], r_time, atol=1e-7 * np.max(np.abs(r_time)))
+    np.testing.assert_allclose(fixed["jac"], j_time, atol=1e-6 * np.max(np.abs(j_time)))
+    assert np.max(np.abs(fixed_setup.correction[0])) > 1e-4 * np.max(np.abs(r_time))
 
 
 def test_bad_harmonics_and_records_are_refused(ps1_record):
@@ -157,8 +233,9 @@ def test_bad_harmonics_and_records_are_refused(ps1_record):
 @pytest.mark.slow
 def test_ps1_is_recovered_and_agrees_with_the_periodic_method(ps1_record):
     """Fig. 4's period-2 rub at 1 % noise from kc off by 2 and mu = 0.1: the
-    frequency-domain fit is a success, holds the truth inside both 95 % intervals, and
-    each value lies inside the time-domain periodic fit's interval and vice versa."""
+    frequency-domain fit is a success, holds the truth inside both 95 % intervals, each
+    value lies inside the time-domain periodic fit's interval and vice versa, and the two
+    agree to a hundredth of a standard error."""
     guess = dataclasses.replace(PS1, kc=2 * PS1.kc, mu=0.1)
     hb = rj.identify(ps1_record, guess, method="harmonic_balance", progress=False)
     periodic = rj.identify(ps1_record, guess, method="periodic", progress=False)
@@ -172,6 +249,10 @@ def test_ps1_is_recovered_and_agrees_with_the_periodic_method(ps1_record):
         p_low, p_high = periodic.interval(name)
         assert p_low < hb.value(name) < p_high
         assert low < periodic.value(name) < high
+        # The defect correction ends at the time-domain fit's optimum, not at the series'
+        # biased one (kc 2-3 % low at these harmonics: 2-3 standard errors).
+        gap = abs(hb.value(name) - periodic.value(name))
+        assert gap < 0.01 * float(periodic.stderr[name]), (name, gap, periodic.stderr[name])
 
 
 @pytest.mark.slow

@@ -118,24 +118,27 @@ def balance_residual(model: AbstractModel, speed, contact, z, period: int, sampl
     return _derivative(period, harmonics) @ z - _projection(period, harmonics, samples) @ f / scale
 
 
-def balance_jacobian(model: AbstractModel, speed, contact, z, period: int, samples: int, scale):
-    r"""$\partial R/\partial Z$ of `balance_residual` (same arguments) as a matrix over the
-    flattened Z, from the field's Jacobian $A_j = \partial f/\partial x$ at the samples
-    alone ($s$ tangents, not $(2H + 1)s$): the AFT product's harmonics are a discrete
-    convolution, $\widehat{(Ax)}_h = \sum_{h'} \hat A_{h - h'} c_{h'}$ (indices modulo
-    `samples`, exact), so that $\partial R/\partial Z = D \otimes I - S\,[\hat
-    A_{h-h'}]\,T$, $T$, $S$ the real-complex changes of basis; $\hat A$ by one FFT."""
+def _field_jacobians(model: AbstractModel, speed, contact, z, period: int, samples: int, scale):
+    """The field's Jacobians $A_j = \\partial f/\\partial x$ at the AFT samples of the scaled
+    coefficients `z`, shape (samples, s, s)."""
     harmonics = (z.shape[0] - 1) // 2
-    size = z.shape[1]
     taus = _period_taus(period, samples)
     x = _basis(taus, period, harmonics) @ z * scale
     field = model.vector_field(contact, speed, False)
-    a = jax.vmap(jax.jacfwd(lambda tau, state: field(tau, state, None), argnums=1))(taus, x)
-    spectrum = jnp.fft.fft(a, axis=0) / samples  # \hat A_m, (samples, s, s)
+    return jax.vmap(jax.jacfwd(lambda tau, state: field(tau, state, None), argnums=1))(taus, x)
+
+
+def _convolution(a, harmonics: int, samples: int):
+    r"""The matrix of the AFT product $c \mapsto P(a_j\,(Ec)_j)$ over flattened real
+    coefficients, for samples `a` of shape (samples, d1, d2): shape ((2H + 1) d1,
+    (2H + 1) d2). Its harmonics are a discrete convolution, $\widehat{(ac)}_h = \sum_{h'}
+    \hat a_{h - h'} c_{h'}$ (indices modulo `samples`, exact), $\hat a$ by one FFT, between
+    the real-complex changes of basis."""
+    spectrum = jnp.fft.fft(a, axis=0) / samples  # \hat a_m, (samples, d1, d2)
     rows = jnp.arange(0, harmonics + 1)
     cols = jnp.arange(1, harmonics + 1)
 
-    def block(shift):  # \hat A_{h - shift} for the rows h = 0..H: (H + 1, ..., s, s)
+    def block(shift):  # \hat a_{h - shift} for the rows h = 0..H: (H + 1, ..., d1, d2)
         return spectrum[jnp.mod(rows[:, None] - shift[None, :], samples)]
 
     plus, minus = block(cols), block(-cols)
@@ -144,12 +147,120 @@ def balance_jacobian(model: AbstractModel, speed, contact, z, period: int, sampl
         [block(jnp.zeros(1, dtype=int)), 0.5 * (plus + minus), 0.5j * (minus - plus)], axis=1
     )
     # Rows: a_0 = Re f_0, a_h = 2 Re f_h, b_h = -2 Im f_h.
-    field_part = jnp.concatenate(
+    part = jnp.concatenate(
         [columns[:1].real, 2.0 * columns[1:].real, -2.0 * columns[1:].imag], axis=0
     )
-    n = (2 * harmonics + 1) * size
-    field_part = jnp.reshape(jnp.transpose(field_part, (0, 2, 1, 3)), (n, n))
-    return jnp.kron(_derivative(period, harmonics), jnp.eye(size)) - field_part
+    count = 2 * harmonics + 1
+    return jnp.reshape(jnp.transpose(part, (0, 2, 1, 3)), (count * a.shape[1], count * a.shape[2]))
+
+
+def balance_jacobian(model: AbstractModel, speed, contact, z, period: int, samples: int, scale):
+    r"""$\partial R/\partial Z$ of `balance_residual` (same arguments) as a matrix over the
+    flattened Z, from the field's Jacobian $A_j = \partial f/\partial x$ at the samples
+    alone ($s$ tangents, not $(2H + 1)s$): $\partial R/\partial Z = D \otimes I -
+    C[A]$, $C[A]$ the AFT product's matrix (`_convolution`)."""
+    harmonics = (z.shape[0] - 1) // 2
+    a = jax.lax.optimization_barrier(  # computed once (`low_rank_solve`)
+        _field_jacobians(model, speed, contact, z, period, samples, scale)
+    )
+    size = z.shape[1]
+    return jnp.kron(_derivative(period, harmonics), jnp.eye(size)) - _convolution(
+        a, harmonics, samples
+    )
+
+
+# A sample Jacobians' variation is of rank `width` when what it leaves out is at most this
+# fraction of it (Frobenius norms; round-off leaves about 1e-12).
+LOW_RANK_TOL = 1e-10
+
+
+def low_rank_solve(
+    model: AbstractModel, speed, contact, z, period: int, samples: int, scale, rhs, width: int
+):
+    r"""Solve $\partial R/\partial Z\, Y = $ `rhs` ((2H + 1) s rows, any columns) without
+    forming or factorising the ((2H + 1) s)-square matrix, where the nonlinear forces act
+    through few coordinates (a rub: the force's two directions, from its node's
+    displacement).
+
+    The sample Jacobians split as $A_j = \bar A + U G_j V^T$: $\bar A$ their mean, $U$,
+    $V$ the leading `width` left and right singular vectors of the deviations $A_j - \bar
+    A$ stacked side by side and one above the other (the eigenvectors of $\sum_j \Delta_j
+    \Delta_j^T$ and $\sum_j \Delta_j^T\Delta_j$, $\Delta_j = A_j - \bar A$), $G_j = U^T
+    \Delta_j V$. Then
+    $\partial R/\partial Z = M - \mathcal{U} Q \mathcal{V}^T$: $M = D\otimes I - I
+    \otimes\bar A$, one $2s$ block a harmonic; $Q = C[G]$ ((2H + 1) `width` square,
+    `_convolution`); $\mathcal U = I \otimes U$, $\mathcal V = I\otimes V$. By
+    Woodbury's identity,
+
+    $$Y = M^{-1}B + M^{-1}\mathcal U\,(I - Q W)^{-1} Q\,\mathcal V^T M^{-1} B,
+    \qquad W = \mathcal V^T M^{-1} \mathcal U,$$
+
+    exact when the deviations have rank <= `width` (`captured`: what the split leaves out,
+    $\|\Delta_j - U G_j V^T\|_F$ over all j, is at most `LOW_RANK_TOL` of $\|\Delta_j\|_F$;
+    else the caller solves the dense system, `balance_jacobian`).
+
+    **Returns:** (Y, shape of `rhs`; captured; whether Y is finite)."""
+    # Computed once: fused into each of its consumers, XLA would evaluate it again in each.
+    a = jax.lax.optimization_barrier(
+        _field_jacobians(model, speed, contact, z, period, samples, scale)
+    )
+    return _low_rank_solve(a, period, (z.shape[0] - 1) // 2, samples, rhs, width)
+
+
+def _low_rank_solve(a, period: int, harmonics: int, samples: int, rhs, width: int):
+    """`low_rank_solve` from the sample Jacobians `a` (samples, s, s)."""
+    size = a.shape[1]
+    mean = jnp.mean(a, axis=0)
+    d = jax.lax.optimization_barrier(a - mean)
+    # The leading singular vectors from the Gram matrices' eigenvectors (eigh, ascending);
+    # whether they capture the deviations, from what they leave out, computed directly.
+    u = jnp.linalg.eigh(jnp.einsum("jik,jlk->il", d, d))[1][:, ::-1][:, :width]
+    v = jnp.linalg.eigh(jnp.einsum("jki,jkl->il", d, d))[1][:, ::-1][:, :width]
+    g = jnp.einsum("ik,jil,lm->jkm", u, d, v)  # U^T (A_j - mean) V, (samples, w, w)
+    rest = d - jnp.einsum("ik,jkm,lm->jil", u, g, v)
+    captured = jnp.sqrt(jnp.sum(rest**2)) <= LOW_RANK_TOL * jnp.sqrt(jnp.sum(d**2))
+    q = _convolution(g, harmonics, samples)
+    # M's blocks: -mean for a_0; [[-mean, w I], [-w I, -mean]] on (a_h, b_h), w = h/k.
+    eye = jnp.eye(size)
+    w = jnp.arange(1, harmonics + 1, dtype=jnp.float64)[:, None, None] / period
+    pairs = jnp.concatenate(
+        [
+            jnp.concatenate([jnp.broadcast_to(-mean, (harmonics, size, size)), w * eye], axis=2),
+            jnp.concatenate([-w * eye, jnp.broadcast_to(-mean, (harmonics, size, size))], axis=2),
+        ],
+        axis=1,
+    )
+    inverse0 = jnp.linalg.inv(-mean)
+    inverses = jnp.linalg.inv(pairs)  # (H, 2s, 2s)
+
+    def m_solve(y):  # M^{-1} y, y (2H + 1, s, m)
+        pair = jnp.concatenate([y[1 : harmonics + 1], y[harmonics + 1 :]], axis=1)
+        out = inverses @ pair
+        return jnp.concatenate([(inverse0 @ y[0])[None], out[:, :size], out[:, size:]], axis=0)
+
+    # W block by block: V^T M_0^{-1} U, and [V 0; 0 V]^T M_h^{-1} [U 0; 0 U] on each pair.
+    zero = jnp.zeros((size, width))
+    u2 = jnp.concatenate([jnp.concatenate([u, zero], 1), jnp.concatenate([zero, u], 1)], 0)
+    v2 = jnp.concatenate([jnp.concatenate([v, zero], 1), jnp.concatenate([zero, v], 1)], 0)
+    w0 = v.T @ inverse0 @ u
+    wp = jnp.einsum("ik,hil,lm->hkm", v2, inverses, u2)  # (H, 2w, 2w)
+    count = 2 * harmonics + 1
+    ia = jnp.arange(1, harmonics + 1)
+    ib = ia + harmonics
+    big = jnp.zeros((count, width, count, width)).at[0, :, 0, :].set(w0)
+    big = big.at[ia, :, ia, :].set(wp[:, :width, :width])
+    big = big.at[ia, :, ib, :].set(wp[:, :width, width:])
+    big = big.at[ib, :, ia, :].set(wp[:, width:, :width])
+    big = big.at[ib, :, ib, :].set(wp[:, width:, width:])
+    capacitance = jnp.eye(count * width) - q @ jnp.reshape(big, (count * width, count * width))
+
+    shape = jnp.shape(rhs)
+    b = jnp.reshape(rhs, (count, size, -1))
+    y0 = m_solve(b)
+    t = jnp.reshape(jnp.einsum("sk,csm->ckm", v, y0), (count * width, -1))
+    correction = jnp.linalg.solve(capacitance, q @ t)
+    y = y0 + m_solve(jnp.einsum("sk,ckm->csm", u, jnp.reshape(correction, (count, width, -1))))
+    return jnp.reshape(y, shape), captured, jnp.all(jnp.isfinite(y))
 
 
 def _residual(z, value, model, speed, name, contact, period: int, harmonics: int, samples: int):

@@ -34,8 +34,22 @@ fails from the last orbit, from the harmonics of `SETTLE_PERIODS` periods simula
 own parameters (`HarmonicEvaluations.settled`). The candidates are ranked by the periodic
 method's screen (`screen_periodic`).
 
-**Stability.** A fitted orbit whose Hill multipliers (`hill_exponents`) leave the unit
-circle is reported against the fit, as the periodic method reports its monodromy's.
+**Solves.** On models of at least `4 * LOW_RANK_WIDTH` states the solves with
+$\partial R/\partial Z$ go through its low-rank split (`low_rank_solve`: the mean sample
+Jacobian, one block a harmonic, and deviations of rank `LOW_RANK_WIDTH`, by Woodbury's
+identity), never forming the matrix; where the split does not hold, dense LU from then on.
+
+**Defect correction.** The series' truncation biases the orbit near the kink, where kc
+acts (by 2-3 standard errors of kc on PS1, with a sensitivity to kc several times the
+orbit's). The optimum is polished by a few iterations on the periodic method's residuals,
+started from the balance orbit, and the balance residuals are corrected about the result
+(`defect_corrected`): the outcome's residuals and Jacobian are the time-domain ones at the
+optimum, and its profiles are traced on the corrected series. A fit whose time-domain orbit is not found from the balance orbit is
+reported against (`UNCORRECTED`).
+
+**Stability.** The corrected fit's orbit is reported against the fit when the monodromy of
+its time-domain orbit has a multiplier outside the unit circle, as the periodic method
+does; an uncorrected one, when its Hill multipliers (`hill_exponents`) do.
 """
 
 import math
@@ -52,16 +66,18 @@ from .._analysis._harmonic import (
     balance_residual,
     default_samples,
     hill_exponents,
+    low_rank_solve,
     series,
     simulated_coefficients,
 )
 from .._custom_types import Array, Float, Scalar
 from .._integrate._solve import simulate
 from .._model._interface import AbstractModel
+from ._methods import _unstable as periodic_unstable
 from ._methods import hard_law, screen_periodic, steady_outcome
 from ._optimise import levenberg_marquardt
 from ._run import Outcome, Run
-from ._starts import polished, steady_candidates
+from ._starts import best_polished, polished, steady_candidates
 from ._steady import SteadySetup, steady_problem
 from ._unknowns import (
     build_contact,
@@ -83,6 +99,22 @@ NEWTON_FLOOR = 1e-7
 NEWTON_STEPS = 30
 NEWTON_STEP = 0.5
 BACKTRACKS = 6
+# The rank of the sample Jacobians' variation that the balance's solves assume on models of
+# at least 4 times as many states (`low_rank_solve`): one rub whose friction reads its
+# node's velocity, or two displacement-only rubs; a larger one falls back to dense solves.
+LOW_RANK_WIDTH = 4
+# Levenberg-Marquardt iterations at most on the periodic method's residuals from the
+# balance fit's optimum (`defect_corrected`; and at most the fit's `max_iterations`): its
+# truncation moves it a few standard errors, a few iterations.
+CORRECTION_ITERATIONS = 50
+# The time-domain polish is skipped where its first Gauss-Newton step is below this many
+# standard errors in every unknown (a series that the truncation leaves unbiased).
+SETTLED_STEP = 1e-3
+# The reason against a fit whose defect correction failed.
+UNCORRECTED = (
+    "the time-domain periodic orbit at the fitted values was not found from the harmonic "
+    "balance orbit, so the series' truncation is not corrected (kc may be off by a few %)"
+)
 # The screen settles a candidate by up to this many Newton steps from the start.
 SCREEN_STEPS = 3
 # Periods simulated at a candidate's parameters from the start state when Newton's method
@@ -126,6 +158,15 @@ class _HarmonicProblem(eqx.Module):
         scale = self.guess.clearance
         return balance_jacobian(model, self.speed, contact, z, self.period, self.samples, scale)
 
+    def solve(self, theta, z, contact, rhs, width: int):
+        """$(\\partial R/\\partial Z)^{-1}$ `rhs` by the low-rank split (`low_rank_solve`):
+        (Y, captured, finite)."""
+        model, contact = self._at(theta, contact)
+        scale = self.guess.clearance
+        return low_rank_solve(
+            model, self.speed, contact, z, self.period, self.samples, scale, rhs, width
+        )
+
 
 @eqx.filter_jit
 def _linearise(problem: _HarmonicProblem, theta, z, contact):
@@ -167,6 +208,36 @@ def _balance(problem: _HarmonicProblem, theta, z, contact):
     return problem.balance(theta, z, contact)
 
 
+@eqx.filter_jit
+def _linearise_low_rank(problem: _HarmonicProblem, theta, z, contact, width: int):
+    """`_linearise`'s (R, the Newton step, dZ/dtheta, ok) and whether the low-rank split
+    holds (`low_rank_solve`, `width` static), without the dense dR/dZ: both solves in one
+    call, the Newton right-hand side beside dR/dtheta's columns."""
+
+    def residual(theta):
+        r = problem.balance(theta, z, contact)
+        return r, r
+
+    j_theta, r = jax.jacfwd(residual, has_aux=True)(theta)
+    size = r.size
+    rhs = -jnp.concatenate([jnp.ravel(r)[:, None], jnp.reshape(j_theta, (size, -1))], axis=1)
+    y, captured, finite = problem.solve(theta, z, contact, rhs, width)
+    ok = finite & jnp.all(jnp.isfinite(r)) & jnp.all(jnp.isfinite(j_theta))
+    return r, jnp.reshape(y[:, 0], r.shape), jnp.reshape(y[:, 1:], (*r.shape, -1)), ok, captured
+
+
+@eqx.filter_jit
+def _dense_jacobian(problem: _HarmonicProblem, theta, z, contact):
+    """dR/dZ as a matrix (Hill's method at a fit's optimum, after low-rank solves)."""
+    return problem.jacobian(theta, z, contact)
+
+
+def low_rank_width(state_size: int) -> int | None:
+    """The rank the balance Jacobian's split assumes (`low_rank_solve`) for a model of
+    `state_size` states, or None (dense solves) where the state is too small to gain."""
+    return LOW_RANK_WIDTH if state_size >= 4 * LOW_RANK_WIDTH else None
+
+
 class HarmonicSetup(NamedTuple):
     """The frequency-domain problem of a record (`harmonic_problem`)."""
 
@@ -178,6 +249,17 @@ class HarmonicSetup(NamedTuple):
     basis: np.ndarray  # E at the unique phases, (phases, 2H + 1)
     observe: np.ndarray  # the probe pairs' (x, y) of a whole state, (2 pairs, s)
     steady: SteadySetup  # the periodic method's problem of the record, whose screen ranks
+    width: int | None  # the low-rank solves' rank (`low_rank_width`), None: dense solves
+    # (c, C, theta_k): c + C (theta - theta_k) added to the residuals, C to their Jacobian
+    # over all the unknowns (`defect_corrected`); None: none.
+    correction: tuple | None = None
+
+    def corrections(self, theta):
+        """(what the correction adds to the residuals at `theta`, to their Jacobian)."""
+        if self.correction is None:
+            return 0.0, 0.0
+        c, jac, at = self.correction
+        return c + jac @ (np.asarray(theta) - at), jac
 
     def evaluations(self, law, z, template, free=None, progress=None):
         """The `HarmonicEvaluations` of this problem from coefficients `z`."""
@@ -225,7 +307,15 @@ def harmonic_problem(orbit, guess, fit, period, harmonics, run: Run) -> Harmonic
             z0 = np.asarray(start)
     basis = np.asarray(series(np.eye(2 * harmonics + 1), source.phases, int(period)))
     return HarmonicSetup(
-        problem, steady.index, steady.data, z0, x0, basis, np.asarray(source.observe), steady
+        problem,
+        steady.index,
+        steady.data,
+        z0,
+        x0,
+        basis,
+        np.asarray(source.observe),
+        steady,
+        low_rank_width(size),
     )
 
 
@@ -244,6 +334,7 @@ class HarmonicEvaluations:
         self.template = np.asarray(template, dtype=np.float64)
         self.free = np.arange(self.template.size) if free is None else np.asarray(free)
         self.z = np.asarray(z0, dtype=np.float64)
+        self.width = setup.width
         self.accepted, self.dz, self.jacobian = None, None, None
         labels = unknown_labels(self.problem.fit)
         self.p = len(labels)
@@ -271,9 +362,30 @@ class HarmonicEvaluations:
         return theta
 
     def _linearise(self, theta, z):
-        out = _linearise(self.problem, jnp.asarray(theta), jnp.asarray(z), self.contact)
+        """(R, dR/dZ or None, the Newton step, dZ/dtheta, ok): by the low-rank split while
+        it holds (`width`), else dense (and dense from then on)."""
+        theta, z = jnp.asarray(theta), jnp.asarray(z)
+        if self.width is not None:
+            out = _linearise_low_rank(self.problem, theta, z, self.contact, self.width)
+            r, step, dz, ok, captured = (np.asarray(a) for a in out)
+            if bool(captured):
+                return r, None, step, dz, bool(ok)
+            self.width = None
+        out = _linearise(self.problem, theta, z, self.contact)
         r, matrix, step, dz, ok = (np.asarray(a) for a in out)
         return r, matrix, step, dz, bool(ok)
+
+    def hill_jacobian(self):
+        """dR/dZ at the last accepted orbit (None before one): Hill's matrix."""
+        if self.accepted is None:
+            return None
+        if self.jacobian is None:
+            self.jacobian = np.asarray(
+                _dense_jacobian(
+                    self.problem, jnp.asarray(self.accepted), jnp.asarray(self.z), self.contact
+                )
+            )
+        return self.jacobian
 
     def newton(self, theta, z, steps=NEWTON_STEPS):
         r"""Newton's method on $R(Z) = 0$ from `z`, the step limited to `NEWTON_STEP` and
@@ -343,7 +455,8 @@ class HarmonicEvaluations:
             jnp.asarray(theta), self.problem.fit, self.problem.phase0, self.problem.offset0
         )
         model = (self.setup.basis @ z)[self.index] @ self.setup.observe.T
-        return (model - (self.data - np.tile(np.asarray(offset), self.pairs))).ravel()
+        r = (model - (self.data - np.tile(np.asarray(offset), self.pairs))).ravel()
+        return r + self.setup.corrections(theta)[0]
 
     def evaluate(self, x):
         """(r, J over the free unknowns, ok, Z) at free unknowns `x`."""
@@ -370,6 +483,7 @@ class HarmonicEvaluations:
             per_phase = np.einsum("fc,csp->fsp", self.setup.basis, dz)
             observed = np.einsum("bs,fsp->fbp", self.setup.observe, per_phase)[self.index]
             jac = (observed + self.offset_columns).reshape(r.size, -1)
+            jac = jac + self.setup.corrections(theta)[1]
             ok = bool(np.all(np.isfinite(jac)) and np.all(np.isfinite(r)))
             out = (r, jac[:, self.free], ok, z, matrix, theta, dz)
         self.cache = {key: out}
@@ -442,6 +556,27 @@ def fit_harmonic(orbit, guess, fit, period: int, run: Run, wide: bool = False) -
         end = levenberg_marquardt(ev, candidates[k], box, run.max_iterations, run.ftol)
         runs.append(polished(end, ev, candidates[k]))
     revolutions += sum(r["ev"].revolutions for r in runs)
+    best = best_polished(runs)
+    corrected = defect_corrected(setup, law, best, box, run)
+    if corrected is not None:
+        setup, fixed, orbit_state, monodromy, more = corrected
+        revolutions += more
+        runs = [fixed if r is best else r for r in runs]
+
+        def state(ev):
+            return orbit_state
+
+        def unstable(ev):
+            return periodic_unstable(monodromy)
+    else:  # the uncorrected fit, reported against (UNCORRECTED)
+
+        def state(ev):
+            return series(ev.z, 0.0, setup.problem.period)  # at the optimum
+
+        def unstable(ev):
+            hill = [] if ev.accepted is None else _unstable(setup, ev.hill_jacobian())
+            return [UNCORRECTED] + hill
+
     return steady_outcome(
         orbit,
         setup,
@@ -450,8 +585,77 @@ def fit_harmonic(orbit, guess, fit, period: int, run: Run, wide: bool = False) -
         revolutions,
         run,
         method="harmonic_balance",
-        state=lambda ev: series(ev.z, 0.0, setup.problem.period),  # at the optimum
-        unstable=lambda ev: [] if ev.jacobian is None else _unstable(setup, ev.jacobian),
+        state=state,
+        unstable=unstable,
+    )
+
+
+def _settled(r, jac, ok) -> bool:
+    """Whether the Gauss-Newton step of residuals `r` (Jacobian `jac`) is below
+    `SETTLED_STEP` standard errors in every unknown."""
+    if not ok or r.size <= jac.shape[1]:
+        return False
+    try:
+        inverse = np.linalg.inv(jac.T @ jac)
+    except np.linalg.LinAlgError:
+        return False
+    step = -inverse @ (jac.T @ r)
+    stderr = np.sqrt(np.diag(inverse) * float(r @ r) / (r.size - jac.shape[1]))
+    return bool(np.all(np.abs(step) <= SETTLED_STEP * stderr))
+
+
+def defect_corrected(setup: HarmonicSetup, law, best: dict, box, run: Run):
+    r"""The balance fit's optimum $x_h$ corrected for the truncation of its series: the
+    periodic method's residuals $r_t$ (the $k$-revolution map's fixed point, Newton's
+    method from the balance orbit's state at tau = 0), polished by at most
+    `CORRECTION_ITERATIONS` (and `run.max_iterations`) Levenberg-Marquardt iterations from
+    $x_h$ to their optimum
+    $x^*$, a few standard errors away; then the balance residuals $r_h$ are corrected about
+    $x^*$ (defect correction), $r_h(x) + c + C(x - x^*)$ with $c = r_t(x^*) - r_h(x^*)$,
+    $C = J_t(x^*) - J_h(x^*)$, so that at $x^*$ the residuals and their Jacobian are the
+    time-domain ones (the misfit, covariance and verdict those of the orbit the record came
+    from), and the profile intervals around it are traced on the corrected series.
+
+    **Returns:** (the corrected setup, the corrected best run, the fixed point (scaled)
+    and monodromy at $x^*$, revolutions integrated), or None where the time-domain orbit
+    or the balance orbit at $x^*$ is not found."""
+    ev, x = best["ev"], np.asarray(best["x"], dtype=np.float64)
+    if not np.all(np.isfinite(best["r"])):
+        return None
+    start = np.asarray(series(ev.z, 0.0, setup.problem.period))
+    steady = setup.steady.evaluations(law, start, ev.theta(x))
+    iterations = min(CORRECTION_ITERATIONS, run.max_iterations)
+    settled = _settled(*steady.residual_and_jacobian(x))
+    if settled:
+        iterations = 0  # the balance optimum is the time-domain one already
+    end = levenberg_marquardt(steady, x, box, iterations, run.ftol)
+    if settled:
+        end = end._replace(converged=True, message=best["message"])
+    if not np.all(np.isfinite(end.r)) or steady.monodromy is None:
+        return None
+    x_star = np.asarray(end.x)
+    balance = setup.evaluations(law, ev.z, x_star)
+    r_h, j_h, ok = balance.residual_and_jacobian(x_star)
+    if not ok:
+        return None
+    theta = balance.theta(x_star)
+    setup = setup._replace(correction=(end.r - r_h, end.jac - j_h, theta))
+    label = "harmonic balance fit, corrected"
+    corrected = setup.evaluations(law, balance.z, x_star, progress=(run.bar, label))
+    final = levenberg_marquardt(corrected, x_star, box, 0, run.ftol)  # records x*: no step
+    if not np.all(np.isfinite(final.r)):
+        return None
+    final = final._replace(
+        converged=best["converged"] and end.converged,
+        message=end.message,
+        iterations=best["iterations"] + end.iterations,
+    )
+    return (
+        setup,
+        polished(final, corrected, best["start"]),
+        steady.z,
+        steady.monodromy,
+        (steady.revolutions + corrected.revolutions + balance.revolutions),
     )
 
 
