@@ -73,8 +73,7 @@ from .._analysis._harmonic import (
 from .._custom_types import Array, Float, Scalar
 from .._integrate._solve import simulate
 from .._model._interface import AbstractModel
-from ._methods import _unstable as periodic_unstable
-from ._methods import hard_law, screen_periodic, steady_outcome
+from ._methods import hard_law, monodromy_unstable, screen_periodic, steady_outcome
 from ._optimise import levenberg_marquardt
 from ._run import Outcome, Run
 from ._starts import best_polished, polished, steady_candidates
@@ -567,7 +566,7 @@ def fit_harmonic(orbit, guess, fit, period: int, run: Run, wide: bool = False) -
             return orbit_state
 
         def unstable(ev):
-            return periodic_unstable(monodromy)
+            return monodromy_unstable(monodromy)
     else:  # the uncorrected fit, reported against (UNCORRECTED)
 
         def state(ev):

@@ -116,7 +116,7 @@ def fit_periodic(orbit, guess, fit, period: int, run: Run, wide: bool = False) -
         run,
         method="periodic",
         state=lambda ev: ev.z,  # the fixed point at the last accepted point, the optimum
-        unstable=lambda ev: _unstable(ev.monodromy),
+        unstable=lambda ev: monodromy_unstable(ev.monodromy),
     )
 
 
@@ -135,7 +135,7 @@ def screen_periodic(setup: SteadySetup, law, candidates, box, count):
     return distinct_best(candidates, np.array(screened), box, count), revolutions
 
 
-def _unstable(monodromy) -> list[str]:
+def monodromy_unstable(monodromy) -> list[str]:
     """The reason against a periodic fit whose orbit is unstable ([] when stable)."""
     multipliers = np.abs(np.linalg.eigvals(monodromy))
     if np.max(multipliers) < 1.0:
