@@ -147,3 +147,38 @@ def test_a_loaded_fit_with_a_huge_stderr_has_an_unbounded_interval(tmp_path):
     fit = rj.load(rj.save(_fit(1e5), tmp_path / "fit.nc"))
     fit = dataclasses.replace(fit, stderr={**fit.stderr, "kc": 1e9 * float(PARAMS.kc)})
     assert dataclasses.replace(fit, profiles={}).interval("kc") == (0.0, math.inf)
+
+
+def test_the_fit_figure_draws_every_probe_pair():
+    """A fit of two probe pairs: each panel draws both pairs (the orbit panel: the
+    clearance, then each pair's measured and fitted orbit, the second pair's data its own,
+    the probe offset taken off both), labelled by pair; one pair keeps the plain labels."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    one = dataclasses.replace(_fit(1e6), probe_offset=jnp.array([1e-6, -2e-6]))
+    second = 0.5 * one.measured[:, ::-1]
+    two = dataclasses.replace(
+        one,
+        measured=jnp.concatenate([one.measured, second], axis=1),
+        model=jnp.concatenate([one.model, 0.9 * second], axis=1),
+    )
+    delta = float(PARAMS.delta)
+    offset = np.asarray(one.probe_offset)
+    for fit, pairs in ((one, 1), (two, 2)):
+        fig = rj.plot.fit_figure(fit)
+        orbit, waveforms, residuals = fig.axes
+        assert len(orbit.lines) == 1 + 2 * pairs
+        assert len(waveforms.lines) == 4 * pairs
+        assert len(residuals.lines) == 2 * pairs + 1  # and the zero line
+        for j in range(pairs):
+            xy = np.asarray(fit.measured)[:, 2 * j : 2 * j + 2]
+            np.testing.assert_allclose(
+                orbit.lines[1 + 2 * j].get_xdata(), (xy[:, 0] - offset[0]) / delta
+            )
+            np.testing.assert_allclose(
+                orbit.lines[1 + 2 * j].get_ydata(), (xy[:, 1] - offset[1]) / delta
+            )
+        labels = [line.get_label() for line in orbit.lines]
+        assert labels[1] == ("measured" if pairs == 1 else "measured, pair 1")
+        matplotlib.pyplot.close(fig)

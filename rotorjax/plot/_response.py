@@ -396,7 +396,8 @@ def fit_figure(fit, *, revolutions: float | None = None):
     and the fitted model) with the clearance circle; (b) the waveforms $x/\\delta$,
     $y/\\delta$ measured and fitted against shaft revolutions; (c) the residuals
     (measured - model) / delta of both probes' directions, with the rms misfit and the
-    estimated probe noise; the title holds the fitted values and standard errors.
+    estimated probe noise; the title holds the fitted values and standard errors. A record
+    of several probe pairs draws each pair in each panel, numbered in the record's order.
 
     **Arguments:**
 
@@ -407,8 +408,10 @@ def fit_figure(fit, *, revolutions: float | None = None):
     """
     delta = float(fit.params.delta)
     offset = np.asarray(fit.probe_offset)
-    measured = (np.asarray(fit.measured) - offset) / delta
-    model = (np.asarray(fit.model) - offset) / delta
+    pairs = np.shape(fit.measured)[1] // 2
+    shift = np.tile(offset, pairs)  # every pair reads the stator centre alike
+    measured = (np.asarray(fit.measured) - shift) / delta
+    model = (np.asarray(fit.model) - shift) / delta
     t = np.asarray(fit.t)
     speed = float(fit.speed)
     rev = t * speed / (2 * np.pi)
@@ -418,24 +421,51 @@ def fit_figure(fit, *, revolutions: float | None = None):
     ax = fig.add_subplot(grid[:, 0])
     theta = np.linspace(0, 2 * np.pi, 400)
     ax.plot(np.cos(theta), np.sin(theta), color="k", lw=1.2, label="clearance")
-    ax.plot(measured[:, 0], measured[:, 1], ".", ms=2, color="C0", label="measured")
-    ax.plot(model[:, 0], model[:, 1], lw=0.7, color="C3", label="fitted model")
+
+    def named(label, pair):  # one pair: the labels as they were; several: numbered
+        return label if pairs == 1 else f"{label}, pair {pair + 1}"
+
+    for j in range(pairs):
+        x, y = 2 * j, 2 * j + 1
+        ax.plot(
+            measured[:, x], measured[:, y], ".", ms=2, color=f"C{2 * j}", label=named("measured", j)
+        )
+        ax.plot(
+            model[:, x], model[:, y], lw=0.7, color=f"C{2 * j + 3}", label=named("fitted model", j)
+        )
     ax.set_aspect("equal")
     ax.set_xlabel("x / δ (stator frame)")
     ax.set_ylabel("y / δ")
     ax.set_title("(a) orbit")
     ax.legend(loc="upper right", fontsize="small")
     ax = fig.add_subplot(grid[0, 1])
-    for k, name in enumerate("xy"):
-        ax.plot(rev[shown], measured[shown, k], ".", ms=2, color=f"C{k}", label=f"{name} measured")
-        ax.plot(rev[shown], model[shown, k], lw=0.7, color=f"C{k + 2}", label=f"{name} fitted")
+    for j in range(pairs):
+        for k, name in enumerate("xy"):
+            c = 2 * j + k
+            ax.plot(
+                rev[shown],
+                measured[shown, c],
+                ".",
+                ms=2,
+                color=f"C{c}",
+                label=named(f"{name} measured", j),
+            )
+            ax.plot(
+                rev[shown],
+                model[shown, c],
+                lw=0.7,
+                color=f"C{c + 2}",
+                label=named(f"{name} fitted", j),
+            )
     ax.set_ylabel("displacement / δ")
     ax.set_title("(b) waveforms")
     ax.legend(loc="upper right", fontsize="x-small", ncol=2)
     ax = fig.add_subplot(grid[1, 1], sharex=ax)
     residual = measured - model
-    for k, name in enumerate("xy"):
-        ax.plot(rev[shown], residual[shown, k], ".", ms=2, color=f"C{k}", label=name)
+    for j in range(pairs):
+        for k, name in enumerate("xy"):
+            c = 2 * j + k
+            ax.plot(rev[shown], residual[shown, c], ".", ms=2, color=f"C{c}", label=named(name, j))
     ax.axhline(0.0, color="k", lw=0.5)
     ax.set_xlabel("shaft revolutions, nt / 2π")
     ax.set_ylabel("(measured - model) / δ")
