@@ -156,6 +156,21 @@ MISUSES = {
         "missing.json",
     ],
     "identify CSV without a speed": ["identify", "ORBIT", "--preset", "sym3"],
+    "identify --pair without columns": [
+        *("identify", "ORBIT", "--preset", "sym3", "--speed", "100", "--pair", "3:x"),
+    ],
+    "identify --pair beside --probes": [
+        *("identify", "ORBIT", "--preset", "sym3", "--speed", "100", "--pair", "0:x,y"),
+        *("--probes", "x:0,y:90"),
+    ],
+    "identify --pair beside --node": [
+        *("identify", "ORBIT", "--preset", "sym3", "--speed", "100", "--pair", "0:x,y"),
+        *("--node", "1"),
+    ],
+    "identify --pair twice at a node": [
+        *("identify", "ORBIT", "--preset", "sym3", "--speed", "100", "--pair", "0:x,y"),
+        *("--pair", "0:x,y"),
+    ],
 }
 
 
@@ -485,6 +500,60 @@ def test_identify_failed_fit_is_exit_1_with_its_record(orbit_csv, tmp_path, caps
     record = json.loads((run / "fit.json").read_text())  # standard JSON: no NaN
     assert record["success"] is False and record["reason"]
     assert json.loads((run / "params.json").read_text())["settings"]["max_steps"] == 1
+
+
+def test_identify_harmonics_for_another_method_is_exit_2(orbit_csv, tmp_path, capsys):
+    """`--harmonics` belongs to `--method harmonic_balance`: with another method, the
+    library's refusal, one line, exit 2, before any fitting."""
+    path, speed = orbit_csv
+    argv = ["identify", str(path), "--preset", "sym1", "--set", "c=4820", "--speed", str(speed)]
+    out = tmp_path / "out"
+    assert _cli.main([*argv, "--method", "periodic", "--harmonics", "40", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "harmonics is for method='harmonic_balance'" in err[0], err
+
+
+class _Captured(Exception):
+    """Raised by a stand-in for `identify`, with what the command line passed it."""
+
+
+def test_identify_reads_several_probe_pairs_and_passes_the_method(tmp_path, monkeypatch):
+    """`--pair NODE:XCOL,YCOL`, repeated: `identify` gets one `Orbit` a pair, each at its
+    node with its own columns (read in um here), on the record's one clock; and
+    `--method harmonic_balance --harmonics H` reach it as given."""
+    speed = 300.0
+    t = np.arange(64) * (2 * np.pi / speed / 16)
+    columns = {
+        "x0": np.cos(speed * t),
+        "y0": np.sin(speed * t),
+        "x2": 2 * np.cos(speed * t + 0.3),
+        "y2": -np.sin(speed * t),
+    }
+    path = tmp_path / "record.csv"
+    rows = ["t," + ",".join(columns)]
+    rows += [
+        ",".join(f"{v:.17g}" for v in (ti, *(c[i] for c in columns.values())))
+        for i, ti in enumerate(t)
+    ]
+    path.write_text("\n".join(rows) + "\n")
+    seen = {}
+
+    def identify(orbit, guess, fit, **kwargs):
+        seen.update(orbit=orbit, kwargs=kwargs)
+        raise _Captured
+
+    monkeypatch.setattr(rotorjax, "identify", identify)
+    argv = ["identify", str(path), "--preset", "sym3", "--speed", str(speed), "--units", "um"]
+    argv += ["--pair", "0:x0,y0", "--pair", "2:x2,y2", "--method", "harmonic_balance"]
+    with pytest.raises(_Captured):
+        _cli.main([*argv, "--harmonics", "24", "--out", str(tmp_path / "out")])
+    orbits = seen["orbit"]
+    assert [o.node for o in orbits] == [0, 2]
+    for o, (x, y) in zip(orbits, (("x0", "y0"), ("x2", "y2"))):
+        np.testing.assert_allclose(np.asarray(o.t), t, rtol=1e-12)
+        np.testing.assert_allclose(np.asarray(o.x), 1e-6 * columns[x], rtol=1e-12, atol=1e-20)
+        np.testing.assert_allclose(np.asarray(o.y), 1e-6 * columns[y], rtol=1e-12, atol=1e-20)
+    assert seen["kwargs"]["method"] == "harmonic_balance" and seen["kwargs"]["harmonics"] == 24
 
 
 def test_out_that_is_a_file_is_exit_2(tmp_path, capsys):

@@ -15,6 +15,7 @@ from ._args import (
     given_speed,
     node,
     positive_float,
+    positive_int,
 )
 from ._compare import COMPARE_LAWS, compare
 from ._fe import library_fit, rubs
@@ -55,6 +56,22 @@ def probe_columns(text: str) -> dict:
     return probes
 
 
+def probe_pair(text: str) -> tuple:
+    """`--pair 3:x3,y3` -> (3, ("x3", "y3")): a node and its x and y probe columns."""
+    node_text, sep, columns = text.partition(":")
+    names = [c.strip() for c in columns.split(",")]
+    try:
+        node = int(node_text)
+        if not sep or node < 0 or len(names) != 2 or not all(names):
+            raise ValueError
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected NODE:X_COLUMN,Y_COLUMN (a node >= 0 and its x and y probe columns), "
+            f"got {text!r}"
+        ) from None
+    return node, tuple(names)
+
+
 def add_probe_options(parser) -> None:
     """The probe-record options of `identify` (Orbit.from_csv's arguments)."""
     parser.add_argument(
@@ -67,6 +84,16 @@ def add_probe_options(parser) -> None:
         metavar="COL:DEG,COL:DEG",
         help="two probe columns and their angles in degrees CCW from +x, "
         "e.g. a_um:45,b_um:135 (default: columns x, y on the axes)",
+    )
+    parser.add_argument(
+        "--pair",
+        type=probe_pair,
+        action="append",
+        default=None,
+        metavar="NODE:XCOL,YCOL",
+        help="an FE rotor's probe pair: its node and its x and y columns (on the axes); "
+        "repeat it for a record of several pairs, fitted together (instead of --probes "
+        "and --node)",
     )
     parser.add_argument(
         "--units",
@@ -88,9 +115,16 @@ def add_probe_options(parser) -> None:
 
 def record_options(args) -> dict:
     """Orbit.from_csv's probe-record arguments from the options of `add_probe_options`."""
+    pairs = getattr(args, "pair", None)
+    if pairs:
+        if args.probes is not None:
+            raise UserError("--pair: give the probe columns by --pair or by --probes, not both")
+        nodes = [node for node, _ in pairs]
+        if len(set(nodes)) != len(nodes):
+            raise UserError(f"--pair: each node once, got nodes {nodes}")
     return {
         "time": args.time,
-        "probes": args.probes,
+        "probes": dict(pairs) if pairs else args.probes,
         "units": args.units,
         "keyphasor": args.keyphasor,
         "resample": args.resample,
@@ -161,10 +195,19 @@ def add_parser(sub) -> None:
     ident.add_argument("--fit", default="kc,mu", help="fields to fit (default: %(default)s)")
     ident.add_argument(
         "--method",
-        choices=("auto", "periodic", "shooting"),
+        choices=("auto", "periodic", "harmonic_balance", "shooting"),
         default="auto",
-        help="steady-state fit of the periodic orbit, multiple shooting, or "
-        "auto: steady-state for a periodic record (default: %(default)s)",
+        help="steady-state fit of the periodic orbit (periodic: the k-revolution map; "
+        "harmonic_balance: its Fourier series), multiple shooting, or auto: steady-state "
+        "for a periodic record (default: %(default)s)",
+    )
+    ident.add_argument(
+        "--harmonics",
+        type=positive_int,
+        default=None,
+        metavar="H",
+        help="with --method harmonic_balance: the harmonics of the orbit's period "
+        "(default: 32 a revolution)",
     )
     ident.add_argument(
         "--window-revolutions",
@@ -213,11 +256,15 @@ def run(args) -> int:
         parts.insert(1, f"node{args.node}")
     folder = Path(args.out) / folder_name(args, given, *parts)
     prepare(folder, args, OUTPUTS)
+    if args.pair and args.node is not None:
+        raise UserError("--pair: each pair names its node; give --pair or --node, not both")
     orbit = read_orbit(path, speed.get("speed"), record_options(args))
+    first = orbit[0] if isinstance(orbit, tuple) else orbit  # several pairs: one clock
+    pairs = f", {len(orbit)} probe pairs" if isinstance(orbit, tuple) else ""
     print(
-        f"rotorjax identify: {path.name}, {orbit.revolutions:.1f} revolutions at "
-        f"{float(orbit.speed):.6g} rad/s ({orbit.samples_per_revolution:.1f} samples/rev); "
-        f"{source(args)}, fitting {', '.join(fit)}"
+        f"rotorjax identify: {path.name}, {first.revolutions:.1f} revolutions at "
+        f"{float(first.speed):.6g} rad/s ({first.samples_per_revolution:.1f} samples/rev"
+        f"{pairs}); {source(args)}, fitting {', '.join(fit)}"
     )
     if args.compare:
         return compare(Run(args, guess, given, folder), path, orbit, fit)
@@ -231,6 +278,7 @@ def run(args) -> int:
         max_steps=args.max_steps,
         progress=sys.stderr.isatty(),  # stderr: errors only
         node=args.node,
+        harmonics=args.harmonics,
     )
     folder.mkdir(parents=True, exist_ok=True)
     # The fit first, as the library returned it: every later step reads it, and a step that
@@ -240,12 +288,14 @@ def run(args) -> int:
         write_records(
             Run(args, guess, given, folder),
             orbit=str(path),
-            speed=float(orbit.speed),
+            speed=float(first.speed),
             fit=list(fit),
             window_revolutions=args.window_revolutions,
             max_steps=args.max_steps,
             method=args.method,
             node=args.node,
+            harmonics=args.harmonics,
+            pairs=[[node, list(columns)] for node, columns in args.pair or []],
         )
     )
     failed = _after_fit(folder, result, written)
