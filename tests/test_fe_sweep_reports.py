@@ -94,3 +94,20 @@ def test_cascade_and_redraw_of_a_swept_fe_rotor_also_from_its_file(swept, tmp_pa
         np.testing.assert_allclose(rows, np.array([0.99, 1.01]) * SPEEDS[0] / OMEGA_BAR)
         figures = redraw(result)
         assert set(figures) == {"bifurcation_ux", "bifurcation_uy", "cascade", "cascade_map"}
+
+
+def test_an_unbalance_sweep_varies_each_members_unbalance():
+    """A sweep of an unbalance's named parameters (`imbalance_0.m_e`, `imbalance_0.phase`):
+    with no contact force the rotor is linear and isotropic and starts from rest, so twice
+    the mass times eccentricity gives twice the response, and a phase of pi/2 the same
+    response turned by pi/2 ((x, y) -> (-y, x), velocities alike). With spectra, as
+    `swept`: the same compiled sweep."""
+    kwargs = dict(speed=150.0, revolutions=4, keep=2, spectra=True, progress=False)
+    mass = rj.sweep(ROTOR, "imbalance_0.m_e", [1e-3, 2e-3], **kwargs).check()
+    p = np.asarray(mass.poincare)  # (member, point, (x, x', y, y'))
+    np.testing.assert_allclose(p[1], 2 * p[0], rtol=1e-6, atol=1e-6 * np.max(np.abs(p)))
+    phase = rj.sweep(ROTOR, "imbalance_0.phase", [0.0, math.pi / 2], **kwargs).check()
+    q = np.asarray(phase.poincare)
+    turned = np.stack([-q[0][:, 2], -q[0][:, 3], q[0][:, 0], q[0][:, 1]], axis=-1)
+    np.testing.assert_allclose(q[1], turned, atol=1e-6 * np.max(np.abs(q)))
+    np.testing.assert_allclose(q[0], p[0], rtol=1e-12)  # phase 0, m_e 1e-3: the rotor as built

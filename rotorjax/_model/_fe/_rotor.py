@@ -954,7 +954,7 @@ class FERotor(AbstractModel):
             # An entry of the unbalance arrays, not a leaf of its own: set by index.
             field, k = slots[name]
             value = jnp.asarray(values[name], dtype=jnp.float64)
-            array = getattr(out, field).at[..., k].set(value)
+            array = jnp.asarray(getattr(out, field), dtype=jnp.float64).at[..., k].set(value)
             out = eqx.tree_at(lambda r, field=field: getattr(r, field), out, array)
         if not names:
             return out
