@@ -44,8 +44,9 @@ acts (by 2-3 standard errors of kc on PS1, with a sensitivity to kc several time
 orbit's). The optimum is polished by a few iterations on the periodic method's residuals,
 started from the balance orbit, and the balance residuals are corrected about the result
 (`defect_corrected`): the outcome's residuals and Jacobian are the time-domain ones at the
-optimum, and its profiles are traced on the corrected series. A fit whose time-domain orbit is not found from the balance orbit is
-reported against (`UNCORRECTED`).
+optimum; its profiles are traced on the corrected series (low-rank solves) or on the
+k-revolution map (dense solves: a small model). A fit whose time-domain orbit is not found
+from the balance orbit is reported against (`UNCORRECTED`).
 
 **Stability.** The corrected fit's orbit is reported against the fit when the monodromy of
 its time-domain orbit has a multiplier outside the unit circle, as the periodic method
@@ -567,6 +568,11 @@ def fit_harmonic(orbit, guess, fit, period: int, run: Run, wide: bool = False) -
 
         def unstable(ev):
             return monodromy_unstable(monodromy)
+
+        # Profiles: on the k-revolution map where the balance is solved dense (a small
+        # model, whose orbit costs little to integrate: the periodic method's own
+        # intervals), on the corrected series where its solves are low-rank.
+        profile = (setup.steady, orbit_state) if setup.width is None else None
     else:  # the uncorrected fit, reported against (UNCORRECTED)
 
         def state(ev):
@@ -575,6 +581,8 @@ def fit_harmonic(orbit, guess, fit, period: int, run: Run, wide: bool = False) -
         def unstable(ev):
             hill = [] if ev.accepted is None else _unstable(setup, ev.hill_jacobian())
             return [UNCORRECTED] + hill
+
+        profile = None
 
     return steady_outcome(
         orbit,
@@ -586,6 +594,7 @@ def fit_harmonic(orbit, guess, fit, period: int, run: Run, wide: bool = False) -
         method="harmonic_balance",
         state=state,
         unstable=unstable,
+        profile=profile,
     )
 
 
@@ -613,7 +622,7 @@ def defect_corrected(setup: HarmonicSetup, law, best: dict, box, run: Run):
     $x^*$ (defect correction), $r_h(x) + c + C(x - x^*)$ with $c = r_t(x^*) - r_h(x^*)$,
     $C = J_t(x^*) - J_h(x^*)$, so that at $x^*$ the residuals and their Jacobian are the
     time-domain ones (the misfit, covariance and verdict those of the orbit the record came
-    from), and the profile intervals around it are traced on the corrected series.
+    from).
 
     **Returns:** (the corrected setup, the corrected best run, the fixed point (scaled)
     and monodromy at $x^*$, revolutions integrated), or None where the time-domain orbit

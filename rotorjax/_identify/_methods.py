@@ -147,13 +147,14 @@ def monodromy_unstable(monodromy) -> list[str]:
 
 
 def steady_outcome(
-    orbit, setup, box, runs, revolutions, run, *, method: str, state, unstable
+    orbit, setup, box, runs, revolutions, run, *, method: str, state, unstable, profile=None
 ) -> Outcome:
     """The `Outcome` of a steady-state fit's best run: the periodic fit's (`setup` a
     `SteadySetup`) or the frequency-domain fit's (a `HarmonicSetup`). `method`: the
     outcome's method; `state(ev)`: the orbit's scaled state at the pulses, from the best
     run's evaluations `ev`; `unstable(ev)`: the reasons against a converged fit whose orbit
-    is unstable ([] when stable)."""
+    is unstable ([] when stable); `profile`: None (the profiles on `setup`, from the best
+    run's orbit), or the (setup, orbit) to trace them on instead."""
     problem, data = setup.problem, setup.data
     guess, fit, law = problem.guess, problem.fit, hard_law(run.contact)
     best = best_polished(runs)
@@ -175,6 +176,11 @@ def steady_outcome(
         if best["converged"]:
             problems = unstable(ev)
     end = Optimised(x, r, jac, best["converged"], best["message"], best["iterations"])
+
+    def trace():
+        on, z = profile or (setup, ev.z)
+        return trace_profiles(on, law, z, end, fit, guess, box)
+
     return Outcome(
         method=method,
         period=problem.period,
@@ -211,7 +217,7 @@ def steady_outcome(
         widths=(0.0,),
         window_rms=None,
         box=box,
-        trace=lambda: trace_profiles(setup, law, ev.z, end, fit, guess, box),
+        trace=trace,
     )
 
 
