@@ -74,11 +74,17 @@ from .._analysis._harmonic import (
 from .._custom_types import Array, Float, Scalar
 from .._integrate._solve import simulate
 from .._model._interface import AbstractModel
-from ._methods import hard_law, monodromy_unstable, screen_periodic, steady_outcome
+from ._methods import (
+    hard_law,
+    monodromy_unstable,
+    screen_periodic,
+    steady_outcome,
+    steady_setup,
+)
 from ._optimise import levenberg_marquardt
 from ._run import Outcome, Run
 from ._starts import best_polished, polished, steady_candidates
-from ._steady import SteadySetup, steady_problem
+from ._steady import SteadySetup
 from ._unknowns import (
     build_contact,
     build_params,
@@ -272,19 +278,7 @@ def harmonic_problem(orbit, guess, fit, period, harmonics, run: Run) -> Harmonic
     $\\tau/k$ and `default_samples(harmonics)` AFT samples, and the start coefficients
     (module docstring) with the hard law of `run.contact`."""
     law = hard_law(run.contact)
-    steady = steady_problem(
-        orbit,
-        guess,
-        fit,
-        period,
-        rtol=run.rtol,
-        atol=run.atol,
-        solver=run.solver,
-        max_steps=run.max_steps,
-        phase0=run.phase0,
-        offset0=run.offset0,
-        contact=law,
-    )
+    steady = steady_setup(orbit, guess, fit, period, run)
     source = steady.problem
     problem = _HarmonicProblem(
         guess=guess,

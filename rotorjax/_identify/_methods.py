@@ -67,7 +67,9 @@ def _rewrap(contact: AbstractContact, law: AbstractContact) -> AbstractContact:
     return law
 
 
-def _steady_setup(orbit, guess, fit, period, run):
+def steady_setup(orbit, guess, fit, period, run):
+    """The periodic method's problem of a record (`steady_problem`) with `run`'s settings
+    and the hard law of its contact."""
     return steady_problem(
         orbit,
         guess,
@@ -86,7 +88,7 @@ def _steady_setup(orbit, guess, fit, period, run):
 def fit_periodic(orbit, guess, fit, period: int, run: Run, wide: bool = False) -> Outcome:
     """The periodic fit (module docstring); `wide`: the widened search
     (`steady_candidates`)."""
-    setup = _steady_setup(orbit, guess, fit, period, run)
+    setup = steady_setup(orbit, guess, fit, period, run)
     law = hard_law(run.contact)
     box = search_box(fit, guess, run.estimate)
     candidates = steady_candidates(fit, guess, orbit, run, wide)
@@ -322,7 +324,7 @@ def better(a: Outcome, b: Outcome) -> Outcome:
 
 def _steady_rss(orbit, guess, fit, period, theta, run) -> float:
     """The steady-state model's residual sum of squares at scaled unknowns `theta`."""
-    problem, index, data, z0 = _steady_setup(orbit, guess, fit, period, run)
+    problem, index, data, z0 = steady_setup(orbit, guess, fit, period, run)
     ev = SteadyEvaluations(problem, index, data, hard_law(run.contact), z0, theta)
     r, ok = ev.residual(np.asarray(theta))
     return float(r @ r) if ok else math.inf
