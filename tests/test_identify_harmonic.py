@@ -176,6 +176,34 @@ def _implicit_jacobian_checked(setup, law, x):
     return jac
 
 
+def _balance_fit(record, monkeypatch):
+    """The balance fit of kc and mu (H = 12, `SmoothContact(0.2)`) from x0, with the
+    correction's time-domain polish left out: (setup, law, box, x0, evaluations, end)."""
+    monkeypatch.setattr(_harmonic, "CORRECTION_ITERATIONS", 0)
+    fit = ("kc", "mu")
+    law = rj.SmoothContact(0.2)
+    setup = _harmonic.harmonic_problem(record, as_model(PS1), fit, 2, 12, _run(law))
+    box = search_box(fit, as_model(PS1))
+    x0 = np.array([0.1, 0.05])
+    ev = setup.evaluations(law, setup.z0, x0)
+    end = levenberg_marquardt(ev, x0, box, 20, 1e-10)
+    assert end.converged, end.message
+    return setup, law, box, x0, ev, end
+
+
+def _is_the_time_domain_run(setup, law, ev, end, fixed, rtol):
+    """Assert that run `fixed` is at `end.x` with the periodic method's residuals and
+    Jacobian there (the k-revolution map's orbit from the balance orbit's state), to
+    `rtol` = (residuals', Jacobian's) of their largest; returns those residuals."""
+    np.testing.assert_array_equal(fixed["x"], end.x)
+    state = np.asarray(series(ev.z, 0.0, 2))
+    r_time, j_time, ok = setup.steady.evaluations(law, state, end.x).residual_and_jacobian(end.x)
+    assert ok
+    np.testing.assert_allclose(fixed["r"], r_time, atol=rtol[0] * np.max(np.abs(r_time)))
+    np.testing.assert_allclose(fixed["jac"], j_time, atol=rtol[1] * np.max(np.abs(j_time)))
+    return r_time
+
+
 def test_the_correction_makes_the_residuals_the_time_domain_ones(ps1_record, monkeypatch):
     """Defect correction (`defect_corrected`, its time-domain polish left out): at the
     balance fit's optimum the corrected residuals and their Jacobian are the periodic
@@ -183,26 +211,31 @@ def test_the_correction_makes_the_residuals_the_time_domain_ones(ps1_record, mon
     orbit's state at tau = 0: at these parameters, far from the record's, the record's own
     start settles on another orbit) to the Newton tolerances, and the correction is what
     the truncation of the series leaves (nonzero)."""
-    monkeypatch.setattr(_harmonic, "CORRECTION_ITERATIONS", 0)
-    fit = ("kc", "mu")
-    law = rj.SmoothContact(0.2)
-    setup = _harmonic.harmonic_problem(ps1_record, as_model(PS1), fit, 2, 12, _run(law))
-    box = search_box(fit, as_model(PS1))
-    x0 = np.array([0.1, 0.05])
-    ev = setup.evaluations(law, setup.z0, x0)
-    end = levenberg_marquardt(ev, x0, box, 20, 1e-10)
-    assert end.converged, end.message
+    setup, law, box, x0, ev, end = _balance_fit(ps1_record, monkeypatch)
     corrected = _harmonic.defect_corrected(setup, law, polished(end, ev, x0), box, _run(law))
     assert corrected is not None
     fixed_setup, fixed, _, monodromy, revolutions = corrected
     assert revolutions > 0 and np.all(np.isfinite(monodromy))
-    np.testing.assert_array_equal(fixed["x"], end.x)
-    state = np.asarray(series(ev.z, 0.0, 2))
-    r_time, j_time, ok = setup.steady.evaluations(law, state, end.x).residual_and_jacobian(end.x)
-    assert ok
-    np.testing.assert_allclose(fixed["r"], r_time, atol=1e-7 * np.max(np.abs(r_time)))
-    np.testing.assert_allclose(fixed["jac"], j_time, atol=1e-6 * np.max(np.abs(j_time)))
+    r_time = _is_the_time_domain_run(setup, law, ev, end, fixed, rtol=(1e-7, 1e-6))
     assert np.max(np.abs(fixed_setup.correction[0])) > 1e-4 * np.max(np.abs(r_time))
+
+
+def test_without_a_balance_orbit_at_the_optimum_the_time_domain_fit_is_the_outcome(
+    ps1_record, monkeypatch
+):
+    """Where the balance has no orbit at the corrected optimum (Newton's method cycling
+    at the hard law's kink; here every balance solve after the fit fails), the run
+    `defect_corrected` returns is the periodic method's own at x*: its residuals and
+    Jacobian those of the k-revolution map's orbit there, the setup without a
+    correction."""
+    setup, law, box, x0, ev, end = _balance_fit(ps1_record, monkeypatch)
+    monkeypatch.setattr(_harmonic.HarmonicEvaluations, "newton", lambda *args, **kw: None)
+    corrected = _harmonic.defect_corrected(setup, law, polished(end, ev, x0), box, _run(law))
+    assert corrected is not None
+    fixed_setup, fixed, state, monodromy, _ = corrected
+    assert fixed_setup.correction is None
+    _is_the_time_domain_run(setup, law, ev, end, fixed, rtol=(1e-9, 1e-8))
+    assert np.all(np.isfinite(state)) and np.all(np.isfinite(monodromy))
 
 
 def test_bad_harmonics_and_records_are_refused(ps1_record):

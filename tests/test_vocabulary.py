@@ -418,8 +418,9 @@ VOCABULARY = {
         others={
             "identify": (
                 None,
-                "the record's period k sets it: 32 harmonics of the shaft speed, H = 32 k, "
-                "for the hard law's slow convergence in H",
+                "the record's period k and the model's size set it: 32 harmonics of the "
+                "shaft speed, H = 32 k, on a model solved by the low-rank split, 12 on a "
+                "smaller one",
             )
         },
     ),

@@ -169,8 +169,10 @@ def identify(
       (None: the rub node), for each probe pair whose `Orbit.node` is None; None for a
       `RotorParams`.
     - `harmonics`: for `method="harmonic_balance"`, the harmonics H >= 1 of $\tau/k$ of
-      the orbit (k the record's period); None: 32 harmonics of the shaft speed, H = 32 k
-      (the hard law's slow convergence in H, docs/identification.md).
+      the orbit (k the record's period); None: 32 harmonics of the shaft speed, H = 32 k,
+      on a model whose balance is solved by its low-rank split (an `FERotor`), 12, H = 12 k,
+      on a smaller one, whose time-domain polish removes the coarser series' bias
+      (docs/identification.md).
 
     **Returns:** a `Fit`; `success=False` with a `reason` when the optimiser did not
     converge, a solve failed, the misfit is inconsistent with the noise (`Fit.misfit_ratio`

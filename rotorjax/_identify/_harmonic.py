@@ -23,9 +23,11 @@ differentiated.
 **The law and H.** The balance is solved with the hard law the fit names (the law inside
 a `SmoothContact`), as the periodic method integrates it: a smoothing width large enough
 to speed the convergence in H biases the orbit by more than a probe's noise. The hard
-law's harmonics decay slowly (its force's slope jumps at $r = \delta$), so H is large:
-`harmonics_for(period)` a period by default (docs/identification.md measures the model
-error against shooting's orbit).
+law's harmonics decay slowly (its force's slope jumps at $r = \delta$), and its AFT
+residual is piecewise smooth: Newton's method can cycle between two pieces (given up after
+`NEWTON_STALL` iterations without progress). H by default is `harmonics_for(period,
+state_size)`: many harmonics on a large model, whose time-domain polish is dear, fewer on
+a small one, whose polish (below) removes the coarser series' bias at little cost.
 
 **Start.** The harmonics of `period` revolutions simulated from the periodic method's
 start state (the record's own state at the pulses; an `FERotor`'s from a settled
@@ -54,6 +56,7 @@ does; an uncorrected one, when its Hill multipliers (`hill_exponents`) do.
 """
 
 import math
+import warnings
 from typing import NamedTuple
 
 import equinox as eqx
@@ -94,8 +97,14 @@ from ._unknowns import (
     unknown_labels,
 )
 
-# The harmonics of the shaft speed a revolution kept by default (H = this times the period).
+# The harmonics of the shaft speed a revolution kept by default (H = this times the
+# period): on a model whose balance is solved by the low-rank split (an FE rotor), whose
+# time-domain polish integrates every state's tangent, a series close enough that the
+# polish takes a step or none; on a smaller model, solved dense, the series that reaches
+# the optimum's basin, the polish (cheap there) removing its bias (on PS1, 4 a revolution
+# leave the hard law's balance without a solution from the start, 8 reach it).
 HARMONICS_PER_REVOLUTION = 32
+DENSE_HARMONICS_PER_REVOLUTION = 12
 # Newton's method on R(Z) = 0: its tolerance (max |R|, scaled), iterations at most, the
 # longest step (scaled, as the periodic method's) and the step halvings.
 NEWTON_TOL = 1e-9
@@ -105,6 +114,9 @@ NEWTON_FLOOR = 1e-7
 NEWTON_STEPS = 30
 NEWTON_STEP = 0.5
 BACKTRACKS = 6
+# Newton's method has failed when its residual has not halved its least value in this many
+# iterations (a start from which it cycles between two pieces of the hard law's residual).
+NEWTON_STALL = 10
 # The rank of the sample Jacobians' variation that the balance's solves assume on models of
 # at least 4 times as many states (`low_rank_solve`): one rub whose friction reads its
 # node's velocity, or two displacement-only rubs; a larger one falls back to dense solves.
@@ -129,10 +141,13 @@ SCREEN_STEPS = 3
 SETTLE_PERIODS = 20
 
 
-def harmonics_for(period: int) -> int:
-    """The default harmonics of $\\tau/k$ for a period-`period` record:
-    `HARMONICS_PER_REVOLUTION` harmonics of the shaft speed."""
-    return HARMONICS_PER_REVOLUTION * int(period)
+def harmonics_for(period: int, state_size: int) -> int:
+    """The default harmonics of $\\tau/k$ for a period-`period` record of a model of
+    `state_size` states: `HARMONICS_PER_REVOLUTION` harmonics of the shaft speed where its
+    solves are low-rank (`low_rank_width`), `DENSE_HARMONICS_PER_REVOLUTION` where dense."""
+    dense = low_rank_width(state_size) is None
+    per_revolution = DENSE_HARMONICS_PER_REVOLUTION if dense else HARMONICS_PER_REVOLUTION
+    return per_revolution * int(period)
 
 
 class _HarmonicProblem(eqx.Module):
@@ -389,7 +404,7 @@ class HarmonicEvaluations:
         if not np.all(np.isfinite(z)):
             return None
         theta_j = jnp.asarray(theta)
-        last = math.inf
+        last, least, since = math.inf, math.inf, 0
         for _ in range(steps + 1):
             r, matrix, step, dz, ok = self._linearise(theta, z)
             residual = float(np.max(np.abs(r)))
@@ -397,6 +412,9 @@ class HarmonicEvaluations:
                 return None
             if residual <= NEWTON_TOL or (residual <= NEWTON_FLOOR and residual > 0.5 * last):
                 return z, matrix, dz
+            least, since = (residual, 0) if residual <= 0.5 * least else (least, since + 1)
+            if since >= NEWTON_STALL:
+                return None
             last = residual
             size = float(np.max(np.abs(step)))
             if size > NEWTON_STEP:
@@ -424,15 +442,17 @@ class HarmonicEvaluations:
         model = model.with_imbalance_phase(phase)
         contact = build_contact(theta_j, self.contact, problem.fit)
         period, harmonics = problem.period, (setup.z0.shape[0] - 1) // 2
-        response = simulate(
-            model,
-            speed=problem.speed,
-            revolutions=SETTLE_PERIODS * period,
-            keep=1,
-            samples_per_revolution=2,
-            x0=jnp.asarray(setup.x0),
-            contact=contact,
-        )
+        with warnings.catch_warnings():  # a failed settle is handled: NaN, the next start
+            warnings.simplefilter("ignore", RuntimeWarning)
+            response = simulate(
+                model,
+                speed=problem.speed,
+                revolutions=SETTLE_PERIODS * period,
+                keep=1,
+                samples_per_revolution=2,
+                x0=jnp.asarray(setup.x0),
+                contact=contact,
+            )
         self.revolutions += SETTLE_PERIODS * period
         final = np.asarray(response.final_state)
         start = None
@@ -531,7 +551,8 @@ def fit_harmonic(orbit, guess, fit, period: int, run: Run, wide: bool = False) -
     ranks badly), the `run.polish` best distinct ones polished by Levenberg-Marquardt on
     the balance residuals, each from the harmonics of its own settled orbit (`settled`),
     the outcome at the best."""
-    harmonics = harmonics_for(period) if run.harmonics is None else run.harmonics
+    size = guess.state_size
+    harmonics = harmonics_for(period, size) if run.harmonics is None else run.harmonics
     setup = harmonic_problem(orbit, guess, fit, period, harmonics, run)
     law = hard_law(run.contact)
     box = search_box(fit, guess, run.estimate)
@@ -566,7 +587,8 @@ def fit_harmonic(orbit, guess, fit, period: int, run: Run, wide: bool = False) -
         # Profiles: on the k-revolution map where the balance is solved dense (a small
         # model, whose orbit costs little to integrate: the periodic method's own
         # intervals), on the corrected series where its solves are low-rank.
-        profile = (setup.steady, orbit_state) if setup.width is None else None
+        on_map = setup.width is None or setup.correction is None
+        profile = (setup.steady, orbit_state) if on_map else None
     else:  # the uncorrected fit, reported against (UNCORRECTED)
 
         def state(ev):
@@ -618,16 +640,26 @@ def defect_corrected(setup: HarmonicSetup, law, best: dict, box, run: Run):
     time-domain ones (the misfit, covariance and verdict those of the orbit the record came
     from).
 
-    **Returns:** (the corrected setup, the corrected best run, the fixed point (scaled)
-    and monodromy at $x^*$, revolutions integrated), or None where the time-domain orbit
-    or the balance orbit at $x^*$ is not found."""
+    The time-domain orbit at $x_h$ is solved from the balance orbit's state, else from the
+    record's state at the pulses. Where the balance has no orbit at $x^*$, the run is the
+    time-domain fit at $x^*$ itself (the setup left without a correction).
+
+    **Returns:** (the setup, corrected or not, the best run at $x^*$, the fixed point
+    (scaled) and monodromy at $x^*$, revolutions integrated), or None where the
+    time-domain orbit is not found."""
     ev, x = best["ev"], np.asarray(best["x"], dtype=np.float64)
     if not np.all(np.isfinite(best["r"])):
         return None
     start = np.asarray(series(ev.z, 0.0, setup.problem.period))
     steady = setup.steady.evaluations(law, start, ev.theta(x))
+    first = steady.residual_and_jacobian(x)
+    if not first[2] and np.all(np.isfinite(setup.steady.z0)):
+        # Not found from the balance orbit (a coarse series far from the orbit): from the
+        # record's own state at the pulses, as the periodic method starts.
+        steady = setup.steady.evaluations(law, setup.steady.z0, ev.theta(x))
+        first = steady.residual_and_jacobian(x)
     iterations = min(CORRECTION_ITERATIONS, run.max_iterations)
-    settled = _settled(*steady.residual_and_jacobian(x))
+    settled = _settled(*first)
     if settled:
         iterations = 0  # the balance optimum is the time-domain one already
     end = levenberg_marquardt(steady, x, box, iterations, run.ftol)
@@ -635,11 +667,22 @@ def defect_corrected(setup: HarmonicSetup, law, best: dict, box, run: Run):
         end = end._replace(converged=True, message=best["message"])
     if not np.all(np.isfinite(end.r)) or steady.monodromy is None:
         return None
+    revolutions = steady.revolutions
+    end = end._replace(
+        converged=best["converged"] and end.converged,
+        iterations=best["iterations"] + end.iterations,
+    )
     x_star = np.asarray(end.x)
     balance = setup.evaluations(law, ev.z, x_star)
     r_h, j_h, ok = balance.residual_and_jacobian(x_star)
+    revolutions += balance.revolutions
     if not ok:
-        return None
+        # No balance orbit at x* (the hard law's AFT residual is piecewise smooth, and
+        # Newton's method can cycle between two pieces next to a sample at the kink):
+        # the time-domain fit at x* itself, uncorrected series left out (its profiles are
+        # traced on the k-revolution map).
+        fixed = polished(end, steady, best["start"])
+        return setup, fixed, steady.z, steady.monodromy, revolutions
     theta = balance.theta(x_star)
     setup = setup._replace(correction=(end.r - r_h, end.jac - j_h, theta))
     label = "harmonic balance fit, corrected"
@@ -647,17 +690,13 @@ def defect_corrected(setup: HarmonicSetup, law, best: dict, box, run: Run):
     final = levenberg_marquardt(corrected, x_star, box, 0, run.ftol)  # records x*: no step
     if not np.all(np.isfinite(final.r)):
         return None
-    final = final._replace(
-        converged=best["converged"] and end.converged,
-        message=end.message,
-        iterations=best["iterations"] + end.iterations,
-    )
+    final = final._replace(converged=end.converged, message=end.message, iterations=end.iterations)
     return (
         setup,
         polished(final, corrected, best["start"]),
         steady.z,
         steady.monodromy,
-        (steady.revolutions + corrected.revolutions + balance.revolutions),
+        revolutions + corrected.revolutions,
     )
 
 

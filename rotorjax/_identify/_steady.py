@@ -180,6 +180,22 @@ def _linearise(problem: _SteadyProblem, theta, z, contact):
     return ys, j_theta, j_z, ok
 
 
+@eqx.filter_jit
+def _advance(problem: _SteadyProblem, theta, z, contact, times):
+    """$P^k$ applied `times` (traced) times from `z`, each application the orbit solve of
+    `_linearise` without its tangents, stopping at the first failed one: (the state, ok)."""
+
+    def apply(carry):
+        i, z, _ = carry
+        ys, ok = problem.orbit(theta, z, contact)
+        return i + 1, jnp.where(ok, ys[-1], z), ok
+
+    _, z, ok = jax.lax.while_loop(
+        lambda carry: (carry[0] < times) & carry[2], apply, (jnp.asarray(0), z, jnp.asarray(True))
+    )
+    return z, ok
+
+
 class SteadySetup(NamedTuple):
     """The steady-state problem of a record (`steady_problem`)."""
 
@@ -345,12 +361,13 @@ class SteadyEvaluations:
     def _settle(self, theta, z, times=None):
         """`z` after `times` (default `SETTLE`) applications of the k-revolution map (None
         on a failure)."""
-        for _ in range(SETTLE if times is None else times):
-            ys, _ = self._map(theta, z)
-            if ys is None:
-                return None
-            z = ys[-1]
-        return z
+        times = SETTLE if times is None else times
+        out = _advance(
+            self.problem, jnp.asarray(theta), jnp.asarray(z), self.contact, jnp.asarray(times)
+        )
+        self.revolutions += self.problem.period * times
+        z, ok = (np.asarray(a) for a in out)
+        return z if bool(ok) else None
 
     def _newton(self, theta, z):
         """Newton's method for the fixed point from `z`: (z*, ys, d ys/d theta,
