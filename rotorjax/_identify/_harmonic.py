@@ -87,14 +87,13 @@ from ._methods import (
 from ._optimise import levenberg_marquardt
 from ._run import Outcome, Run
 from ._starts import best_polished, polished, steady_candidates
-from ._steady import SteadySetup
+from ._steady import OrbitEvaluations, SteadySetup
 from ._unknowns import (
     build_contact,
     build_params,
     nuisance_values,
     project,
     search_box,
-    unknown_labels,
 )
 
 # The harmonics of the shaft speed a revolution kept by default (H = this times the
@@ -328,47 +327,30 @@ def harmonic_problem(orbit, guess, fit, period, harmonics, run: Run) -> Harmonic
     )
 
 
-class HarmonicEvaluations:
+class HarmonicEvaluations(OrbitEvaluations):
     """The residuals of one frequency-domain fit: each evaluation solves the balance
     equations by Newton's method (warm-started from the last accepted orbit) and returns
     the residuals and their Jacobian by the implicit function theorem (module docstring).
 
-    The interface of `SteadyEvaluations`: `residual`, `residual_and_jacobian`, `screen`,
-    `record`, `failure`, the histories; `free`, `template` as there; `z` the last accepted
+    The interface of `SteadyEvaluations` (`OrbitEvaluations`); `z` the last accepted
     coefficients; `revolutions`: those simulated for the settled starts (`settled`)."""
 
+    failure = (
+        "the harmonic balance orbit was not found (Newton's method on its equations did "
+        "not converge from the last orbit or the start, or met a singular Jacobian)"
+    )
+
     def __init__(self, setup: HarmonicSetup, contact, z0, template, free=None, *, progress=None):
+        pairs = setup.observe.shape[0] // 2
+        super().__init__(setup.problem.fit, pairs, z0, template, free, progress)
         self.setup, self.contact = setup, contact
         self.problem, self.index, self.data = setup.problem, setup.index, setup.data
-        self.template = np.asarray(template, dtype=np.float64)
-        self.free = np.arange(self.template.size) if free is None else np.asarray(free)
-        self.z = np.asarray(z0, dtype=np.float64)
         self.width = setup.width
-        self.accepted, self.dz, self.jacobian = None, None, None
-        labels = unknown_labels(self.problem.fit)
-        self.p = len(labels)
-        offsets = np.zeros((2, self.p))
-        if "probe_offset_x" in labels:
-            i = labels.index("probe_offset_x")
-            offsets[0, i] = offsets[1, i + 1] = 1.0
-        # Every probe pair reads the stator centre's offset alike.
-        self.pairs = setup.observe.shape[0] // 2
-        self.offset_columns = np.tile(offsets, (self.pairs, 1))
-        self.revolutions = 0.0
-        self.failure = (
-            "the harmonic balance orbit was not found (Newton's method on its equations did "
-            "not converge from the last orbit or the start, or met a singular Jacobian)"
-        )
-        self.cache: dict = {}
-        self.loss_history: list[float] = []
-        self.value_history: list[np.ndarray] = []
-        self.revolution_history: list[float] = []
-        self.bar, self.stage = progress if progress is not None else (None, "")
+        self.jacobian = None
 
-    def theta(self, x) -> np.ndarray:
-        theta = self.template.copy()
-        theta[self.free] = x
-        return theta
+    def accept(self, orbit, matrix, theta, dz):
+        super().accept(orbit, matrix, theta, dz)
+        self.jacobian = matrix
 
     def _linearise(self, theta, z):
         """(R, dR/dZ or None, the Newton step, dZ/dtheta, ok): by the low-rank split while
@@ -521,27 +503,6 @@ class HarmonicEvaluations:
                 break
         r = self._misfit(theta, z)
         return 0.5 * float(r @ r) if np.all(np.isfinite(r)) else math.inf
-
-    def residual(self, x):
-        r, _, ok, _ = self.evaluate(x)
-        return r, ok
-
-    def residual_and_jacobian(self, x):
-        r, jac, ok, _ = self.evaluate(x)
-        return r, jac, ok
-
-    def record(self, x, loss):
-        """An accepted step: the next evaluations start Newton from its orbit."""
-        _, _, ok, z = self.evaluate(x)
-        if ok:
-            _, _, _, _, matrix, theta, dz = self.cache[np.asarray(x, dtype=np.float64).tobytes()]
-            self.z, self.accepted, self.dz, self.jacobian = z, theta, dz, matrix
-        self.loss_history.append(loss)
-        self.value_history.append(self.theta(np.asarray(x)))
-        self.revolution_history.append(self.revolutions)
-        if self.bar is not None:
-            self.bar.update(1)
-            self.bar.set_postfix_str(f"{self.stage}, loss {loss:.4g}", refresh=False)
 
 
 def fit_harmonic(orbit, guess, fit, period: int, run: Run, wide: bool = False) -> Outcome:

@@ -291,40 +291,39 @@ def _start_state(tau, data, end, half: int = 3) -> np.ndarray:
     return np.array(state)
 
 
-class SteadyEvaluations:
-    """The residuals of one steady-state fit: each evaluation solves for the fixed point
-    (warm-started from the last accepted one) and returns the residuals and their
-    Jacobian by the implicit function theorem (module docstring).
+class OrbitEvaluations:
+    """What the steady fits' evaluations share (`SteadyEvaluations`, the frequency-domain
+    `HarmonicEvaluations`): the unknowns, the probe offset's columns of the Jacobian, the
+    histories and the progress bar, and `residual`, `residual_and_jacobian` and `record`
+    on top of a subclass's `evaluate(x)` -> (r, J over the free unknowns, ok, ...), which
+    keeps its last result in `cache` as (r, J, ok, orbit, its matrix, theta, dz/dtheta),
+    and its `accept(orbit, matrix, theta, dz)`.
 
     `free`: the indices of the scaled unknowns being optimised (all but those a profile
-    holds); `template`: the full unknowns, the held ones at their values. The same
-    interface as the multiple-shooting evaluations: `residual`, `residual_and_jacobian`,
-    `record`; `revolutions` integrated so far. `progress`: None, or a (tqdm bar, stage
-    label) pair that each accepted step updates."""
+    holds); `template`: the full unknowns, the held ones at their values; `z0`: the first
+    orbit (a fixed point, or coefficients); `fit`: the unknowns' names; `pairs`: the
+    record's probe pairs. `progress`: None, or a (tqdm bar, stage label) pair that each
+    accepted step updates."""
 
-    def __init__(self, problem, index, data, contact, z0, template, free=None, *, progress=None):
-        self.problem, self.index, self.data, self.contact = problem, index, data, contact
+    failure = "the periodic orbit was not found"
+
+    def __init__(self, fit, pairs: int, z0, template, free=None, progress=None):
         self.template = np.asarray(template, dtype=np.float64)
         self.free = np.arange(self.template.size) if free is None else np.asarray(free)
         self.z = np.asarray(z0, dtype=np.float64)
-        # The accepted point's unknowns and dz*/dtheta there: a Newton start predicted to
+        # The accepted point's unknowns and dz/dtheta there: a Newton start predicted to
         # first order for the next evaluation.
-        self.accepted, self.dz, self.monodromy = None, None, None
-        self.p = len(unknown_labels(problem.fit))
+        self.accepted, self.dz = None, None
+        labels = unknown_labels(fit)
+        self.p = len(labels)
         offsets = np.zeros((2, self.p))
-        labels = unknown_labels(problem.fit)
         if "probe_offset_x" in labels:
             i = labels.index("probe_offset_x")
             offsets[0, i] = offsets[1, i + 1] = 1.0
         # Every probe pair reads the stator centre's offset alike.
-        self.pairs = np.shape(problem.observe)[0] // 2
-        self.offset_columns = np.tile(offsets, (self.pairs, 1))
+        self.pairs = pairs
+        self.offset_columns = np.tile(offsets, (pairs, 1))
         self.revolutions = 0.0
-        self.failure = (
-            "the periodic orbit was not found (Newton's method did not converge, the orbit "
-            "near the record's state is unstable even after settling, or a solve failed: "
-            "step budget of max_steps, divergence)"
-        )
         self.cache: dict = {}
         self.loss_history: list[float] = []
         self.value_history: list[np.ndarray] = []
@@ -335,6 +334,58 @@ class SteadyEvaluations:
         theta = self.template.copy()
         theta[self.free] = x
         return theta
+
+    def evaluate(self, x):
+        raise NotImplementedError
+
+    def accept(self, orbit, matrix, theta, dz):
+        """Keep an accepted step's orbit as the next evaluations' start."""
+        self.z, self.accepted, self.dz = orbit, theta, dz
+
+    def residual(self, x):
+        r, _, ok = self.evaluate(x)[:3]
+        return r, ok
+
+    def residual_and_jacobian(self, x):
+        return self.evaluate(x)[:3]
+
+    def record(self, x, loss):
+        """An accepted step: the next evaluations start Newton from its orbit."""
+        if self.evaluate(x)[2]:
+            _, _, _, orbit, matrix, theta, dz = self.cache[
+                np.asarray(x, dtype=np.float64).tobytes()
+            ]
+            self.accept(orbit, matrix, theta, dz)
+        self.loss_history.append(loss)
+        self.value_history.append(self.theta(np.asarray(x)))
+        self.revolution_history.append(self.revolutions)
+        if self.bar is not None:
+            self.bar.update(1)
+            self.bar.set_postfix_str(f"{self.stage}, loss {loss:.4g}", refresh=False)
+
+
+class SteadyEvaluations(OrbitEvaluations):
+    """The residuals of one steady-state fit: each evaluation solves for the fixed point
+    (warm-started from the last accepted one) and returns the residuals and their
+    Jacobian by the implicit function theorem (module docstring). The interface of the
+    multiple-shooting evaluations (`OrbitEvaluations`); `monodromy`: the accepted fixed
+    point's."""
+
+    failure = (
+        "the periodic orbit was not found (Newton's method did not converge, the orbit "
+        "near the record's state is unstable even after settling, or a solve failed: "
+        "step budget of max_steps, divergence)"
+    )
+
+    def __init__(self, problem, index, data, contact, z0, template, free=None, *, progress=None):
+        pairs = np.shape(problem.observe)[0] // 2
+        super().__init__(problem.fit, pairs, z0, template, free, progress)
+        self.problem, self.index, self.data, self.contact = problem, index, data, contact
+        self.monodromy = None
+
+    def accept(self, orbit, matrix, theta, dz):
+        super().accept(orbit, matrix, theta, dz)
+        self.monodromy = matrix
 
     def solve(self, theta, z):
         """The stable fixed point near `z`: (z*, ys, d ys/d theta, d ys/d z) at it, or None.
@@ -486,24 +537,3 @@ class SteadyEvaluations:
         self.revolutions += self.problem.period * (5 + self.p)
         ys, _, j_z, ok = (np.asarray(a) for a in out)
         return (ys, j_z[-1]) if bool(ok) else (None, None)
-
-    def residual(self, x):
-        r, _, ok, _, _ = self.evaluate(x)
-        return r, ok
-
-    def residual_and_jacobian(self, x):
-        r, jac, ok, _, _ = self.evaluate(x)
-        return r, jac, ok
-
-    def record(self, x, loss):
-        """An accepted step: the next evaluations start Newton from its fixed point."""
-        _, _, ok, z, _ = self.evaluate(x)
-        if ok:
-            _, _, _, _, monodromy, theta, dz = self.cache[np.asarray(x, dtype=np.float64).tobytes()]
-            self.z, self.accepted, self.dz, self.monodromy = z, theta, dz, monodromy
-        self.loss_history.append(loss)
-        self.value_history.append(self.theta(np.asarray(x)))
-        self.revolution_history.append(self.revolutions)
-        if self.bar is not None:
-            self.bar.update(1)
-            self.bar.set_postfix_str(f"{self.stage}, loss {loss:.4g}", refresh=False)
