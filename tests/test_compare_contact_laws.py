@@ -19,12 +19,27 @@ KC = {"linear": float(PARAMS.kc), "hertz": float(PARAMS.kc) * (0.1 * DELTA) ** -
 LAWS = {"linear": rj.HardContact(), "hertz": rj.HertzContact(exponent=1.5)}
 
 
+class _PerLaw(dict):
+    """law name -> value, each made by `make(name)` the first time a test reads it: a test
+    (or an xdist worker that took only some of this module's tests) pays for the laws it
+    reads, not for every law's record and comparison."""
+
+    def __init__(self, make):
+        super().__init__()
+        self._make = make
+
+    def __missing__(self, name):
+        if name not in LAWS:
+            raise KeyError(name)
+        self[name] = value = self._make(name)
+        return value
+
+
 @pytest.fixture(scope="module")
 def records():
-    out = {}
-    for name, law in LAWS.items():
+    def record(name):
         truth = dataclasses.replace(PARAMS, kc=PARAMS.kc * 0 + KC[name])
-        out[name] = rj.synthetic_orbit(
+        return rj.synthetic_orbit(
             truth,
             1.54,
             revolutions=210,
@@ -32,18 +47,17 @@ def records():
             samples_per_revolution=64,
             noise=0.01,
             seed=3,
-            contact=law,
+            contact=LAWS[name],
         )
-    return out
+
+    return _PerLaw(record)
 
 
 @pytest.fixture(scope="module")
 def comparisons(records):
     # The guess: the linear law's kc off by a factor 2 (only a fallback start) and mu = 0.1.
     guess = dataclasses.replace(PARAMS, kc=2 * PARAMS.kc, mu=PARAMS.mu * 0 + 0.1)
-    return {
-        name: rj.compare_contact_laws(orbit, guess, laws=LAWS) for name, orbit in records.items()
-    }
+    return _PerLaw(lambda name: rj.compare_contact_laws(records[name], guess, laws=LAWS))
 
 
 @pytest.mark.slow

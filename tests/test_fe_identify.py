@@ -32,23 +32,34 @@ def truth():
     return _beam_rotor(DELTA)
 
 
-def _record(rotor, node, noise: float, seed: int = 0, revolutions=80, keep=4) -> rj.Orbit:
+def _simulated(rotor, node, revolutions=80, keep=4, **tolerances) -> rj.Response:
     """The last `keep` of `revolutions` revolutions (32 samples each) from rest at `node`
     (by default four of the settled response), keyphasor-aligned ($\\tau = 0$ at the
-    pulses), with Gaussian noise of `noise` delta on x and y."""
-    response = rj.simulate(
+    pulses): one compiled program for every rotor, node and tolerance of the same counts
+    (the tolerances are traced)."""
+    tolerances = tolerances or dict(rtol=1e-11, atol=1e-16)
+    return rj.simulate(
         rotor.observed_at(node),
         speed=SPEED,
         revolutions=revolutions,
         keep=keep,
         samples_per_revolution=32,
-        rtol=1e-11,
-        atol=1e-16,
+        **tolerances,
     ).check()
+
+
+def _noisy(response: rj.Response, noise: float, seed: int = 0) -> rj.Orbit:
+    """The record of `response` (`_simulated`) with Gaussian noise of `noise` delta on x
+    and y."""
     w = np.asarray(response.waveform)
     rng = np.random.default_rng(seed)
     x, y = (w[:, k] + noise * DELTA * rng.standard_normal(len(w)) for k in (0, 2))
     return rj.Orbit(np.asarray(response.t), x, y, SPEED)
+
+
+def _record(rotor, node, noise: float, seed: int = 0, revolutions=80, keep=4) -> rj.Orbit:
+    """`_simulated` at `node` with Gaussian noise of `noise` delta on x and y (`_noisy`)."""
+    return _noisy(_simulated(rotor, node, revolutions, keep), noise, seed)
 
 
 def _guess(rotor):
@@ -70,7 +81,9 @@ def _check_fitted_back(exact, noisy, rel: float) -> None:
 
 @pytest.fixture(scope="module")
 def probe_records(truth):
-    return _record(truth, PROBE, 0.0), _record(truth, PROBE, NOISE, seed=3)
+    """The exact and the noisy bearing-probe record: one simulation, two noise levels."""
+    response = _simulated(truth, PROBE)
+    return _noisy(response, 0.0), _noisy(response, NOISE, seed=3)
 
 
 @pytest.mark.slow
@@ -315,14 +328,8 @@ def test_compare_contact_laws_on_a_full_annular_rub_sees_one_force(truth, probe_
     for name, value in (("kc", KC), ("mu", MU)):
         low, high = linear.interval(name)
         assert low < value < high, (name, low, high)
-    at_rub = rj.simulate(
-        linear.params.observed_at(truth.rub_node),
-        speed=SPEED,
-        revolutions=80,
-        keep=2,
-        samples_per_revolution=32,
-        **TOLERANCES,
-    ).check()
+    # Four settled revolutions, as the rub-node record above: the same compiled simulation.
+    at_rub = _simulated(linear.params, truth.rub_node, **TOLERANCES)
     w = np.asarray(at_rub.waveform)
     radius = np.hypot(w[:, 0], w[:, 2])
     assert np.ptp(radius) < 1e-3 * DELTA  # a circle: one penetration
@@ -410,9 +417,8 @@ def test_a_transient_recorded_late_is_shot_back_by_the_default_search(truth):
     Halton points, screened) on the exact record gives back kc and mu to 1e-4; the
     guess's search on the noisy one holds them inside its 95 % intervals, which rule out
     the guess."""
-    exact, noisy = (
-        _record(truth, PROBE, noise, seed=3, revolutions=6, keep=3) for noise in (0.0, NOISE)
-    )
+    response = _simulated(truth, PROBE, revolutions=6, keep=3)  # one simulation, two records
+    exact, noisy = (_noisy(response, noise, seed=3) for noise in (0.0, NOISE))
     options = dict(node=PROBE, window_revolutions=1.0, anneal=(), progress=False, **TOLERANCES)
     fits = [
         rj.identify(exact, _guess(truth), **options),
