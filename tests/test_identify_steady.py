@@ -84,15 +84,13 @@ def test_record_period_against_the_oracle_period(ps1_record):
     assert _steady.record_period(broken, delta, _verdict.noise_level(broken, delta)) == 0
 
 
-def test_steady_jacobian_is_the_implicit_function_theorem(ps1_record):
-    """The steady-state residuals' Jacobian (forward-mode tangents through the fixed point
-    by the implicit function theorem) against central differences of the residuals, each
-    with its own Newton solve, for kc, mu and the imbalance phase."""
-    fit = ("kc", "mu", "imbalance_phase")
-    problem, index, data, z0 = _steady.steady_problem(
-        ps1_record,
+def _ps1_problem(record):
+    """The steady-state problem of a PS1 record in kc, mu and the imbalance phase, period
+    2, at tight tolerances: (problem, index, data, z0)."""
+    return _steady.steady_problem(
+        record,
         as_model(PS1),
-        fit,
+        ("kc", "mu", "imbalance_phase"),
         2,
         rtol=1e-12,
         atol=1e-17,
@@ -101,6 +99,13 @@ def test_steady_jacobian_is_the_implicit_function_theorem(ps1_record):
         phase0=0.0,
         offset0=(0.0, 0.0),
     )
+
+
+def test_steady_jacobian_is_the_implicit_function_theorem(ps1_record):
+    """The steady-state residuals' Jacobian (forward-mode tangents through the fixed point
+    by the implicit function theorem) against central differences of the residuals, each
+    with its own Newton solve, for kc, mu and the imbalance phase."""
+    problem, index, data, z0 = _ps1_problem(ps1_record)
     x = np.array([0.05, -0.1, 0.02])
     ev = _steady.SteadyEvaluations(problem, index, data, rj.HardContact(), z0, x)
     r, jac, ok = ev.residual_and_jacobian(x)
@@ -114,6 +119,24 @@ def test_steady_jacobian_is_the_implicit_function_theorem(ps1_record):
         fd = (plus.residual(x + step)[0] - minus.residual(x - step)[0]) / (2 * h)
         # Measured: agreement to ~1e-7 of the column's largest entry; bound 1e-5.
         np.testing.assert_allclose(jac[:, k], fd, atol=1e-5 * np.max(np.abs(fd)))
+
+
+def test_settling_is_the_k_revolution_map_applied_again_and_again(ps1_record):
+    """A start is settled (the screen's, an unstable orbit's) by one compiled loop of
+    k-revolution maps without tangents: the state after 3 is that of 3 maps of the
+    tangent-carrying solve that Newton's method uses, to rounding; a failed map is
+    reported (None), as a failed solve is."""
+    problem, index, data, z0 = _ps1_problem(ps1_record)
+    x = np.array([0.05, -0.1, 0.02])
+    ev = _steady.SteadyEvaluations(problem, index, data, rj.HardContact(), z0, x)
+    z = np.asarray(z0)
+    for _ in range(3):
+        ys, _ = ev._map(x, z)
+        z = ys[-1]
+    settled = ev._settle(x, z0, 3)
+    np.testing.assert_allclose(settled, z, rtol=0, atol=1e-12)
+    assert np.max(np.abs(settled - z0)) > 1e-3  # it moved: the record's start is noisy
+    assert ev._settle(x, np.full(4, np.nan), 3) is None
 
 
 @pytest.mark.slow
