@@ -547,7 +547,8 @@ def fit_harmonic(orbit, guess, fit, period: int, run: Run, wide: bool = False) -
 
         # Profiles: on the k-revolution map where the balance is solved dense (a small
         # model, whose orbit costs little to integrate: the periodic method's own
-        # intervals), on the corrected series where its solves are low-rank.
+        # intervals) or has no correction (no balance orbit at x*), on the corrected
+        # series where its solves are low-rank.
         on_map = setup.width is None or setup.correction is None
         profile = (setup.steady, orbit_state) if on_map else None
     else:  # the uncorrected fit, reported against (UNCORRECTED)

@@ -367,9 +367,9 @@ class OrbitEvaluations:
 class SteadyEvaluations(OrbitEvaluations):
     """The residuals of one steady-state fit: each evaluation solves for the fixed point
     (warm-started from the last accepted one) and returns the residuals and their
-    Jacobian by the implicit function theorem (module docstring). The interface of the
-    multiple-shooting evaluations (`OrbitEvaluations`); `monodromy`: the accepted fixed
-    point's."""
+    Jacobian by the implicit function theorem (module docstring). `OrbitEvaluations`'
+    interface, the one the multiple-shooting evaluations have too; `monodromy`: the
+    accepted fixed point's."""
 
     failure = (
         "the periodic orbit was not found (Newton's method did not converge, the orbit "
