@@ -58,6 +58,7 @@ nav:
       - Simulate: simulate.md
       - A flexible rotor: flexible_rotor.md
       - "Flexible rotor: modal reduction": flexible_rotor_reduction.md
+      - Journal bearings: journal_bearings.md
       - Analysis: analysis.md
       - Sweeps and cascades: sweeps.md
       - Periodic orbits: periodic_orbits.md

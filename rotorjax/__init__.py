@@ -60,6 +60,8 @@ from ._model._contact import SlipFriction as SlipFriction
 from ._model._contact import SmoothContact as SmoothContact
 from ._model._contact import matched_hertz as matched_hertz
 from ._model._controls import CONTROLS as CONTROLS
+from ._model._elements._bearing import BearingCoefficients as BearingCoefficients
+from ._model._elements._bearing import JournalBearing as JournalBearing
 from ._model._elements._rub import Rub as Rub
 from ._model._elements._rub import Stator as Stator
 from ._model._fe._rotor import FERotor as FERotor

@@ -163,6 +163,12 @@ VOCABULARY = {
         None,
     ),
     "caller": Arg("the entry point a refusal names, e.g. 'simulate'", "str"),
+    # --- the journal bearing ---
+    "diameter": Arg("a journal bearing's journal diameter D (m)", None),
+    "length": Arg("a journal bearing's axial length L (m)", None),
+    "clearance": Arg("an element's radial clearance (m): a journal bearing's c", None),
+    "viscosity": Arg("a journal bearing's oil viscosity (Pa s)", None),
+    "load": Arg("the static load (N, along -y) a journal bearing carries", None),
     "node": Arg(
         "a node of an FE rotor, in [0, nodes - 1]",
         "int",
@@ -224,8 +230,13 @@ VOCABULARY = {
         others={
             "Rub": (None, "None: the law the analysis is given (simulate's contact=)"),
             **{
-                f"Rub.{method}": (REQUIRED, "the analysis's law, which the vector field passes")
-                for method in ("force", "law", "static_force", "switching")
+                f"{owner}.{method}": (REQUIRED, "the analysis's law, which the vector field passes")
+                for owner, methods in (
+                    ("Rub", ("force", "law", "static_force", "switching")),
+                    ("JournalBearing", ("force", "static_force")),
+                    ("AbstractElement", ("law", "switching")),
+                )
+                for method in methods
             },
             "identify": (
                 rj.SmoothContact(0.002),
@@ -435,7 +446,13 @@ VOCABULARY = {
     "name": Arg(
         "the name of a RotorParams field or control (the swept, continued or fitted one)",
         "str",
-        others={"Rub": (None, "a rub's name, which prefixes its parameters; None: rub_<node>")},
+        others={
+            "Rub": (None, "a rub's name, which prefixes its parameters; None: rub_<node>"),
+            "JournalBearing": (
+                None,
+                "a bearing's name, which prefixes its parameters; None: bearing_<node>",
+            ),
+        },
     ),
     "start": Arg("the start of a range (continuation: the control's first value)", None),
     "stop": Arg("the end of a range (continuation: the control's last value)", None),
@@ -605,6 +622,7 @@ OVERLOADED = {
 
 RESULT_TYPES = (
     rj.Basins,
+    rj.BearingCoefficients,
     rj.Branch,
     rj.BranchEvent,
     rj.ContactLawComparison,

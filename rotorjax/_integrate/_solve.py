@@ -65,7 +65,7 @@ from .._model._dataset import AbstractSavable
 from .._model._interface import AbstractModel, Parameter
 from .._model._misc import check_int, resolve_speed, resolve_start
 from .._model._params import RotorParams, concrete_value
-from .._model._rigid import DIVERGENCE_CLEARANCES, as_model, each_member, each_omega_bar
+from .._model._rigid import as_model, each_member, each_omega_bar
 from .._model._rigid import DIVERGENCE_STATIC as DIVERGENCE_STATIC
 from .._model._rigid import divergence_bound as divergence_bound
 from .._results import RESULTS, AbstractCodedResult, message
@@ -172,7 +172,7 @@ def check_initial_state(model: AbstractModel, x0: State, caller: str) -> None:
     max(10 delta, 10 |static deflection|) at the rub node: most likely a unit slip."""
     x = concrete_value(x0)
     delta = concrete_value(model.clearance)
-    bound = concrete_value(model.divergence_bound() / DIVERGENCE_CLEARANCES * 10.0)
+    bound = concrete_value(model.start_bound())
     if x is None or delta is None or bound is None:
         return
     u = np.asarray(model.contact_output(x))
@@ -184,10 +184,10 @@ def check_initial_states(members: AbstractModel, x0s, caller: str) -> None:
     `x0s[i]` against its own model's bound."""
     batch = np.shape(x0s)[0]
     delta = np.asarray(each_member(members, (batch,), lambda m: m.clearance))
-    bound = np.asarray(each_member(members, (batch,), lambda m: m.divergence_bound()))
+    bound = np.asarray(each_member(members, (batch,), lambda m: m.start_bound()))
     u = np.asarray(each_member(members, (batch,), lambda m, x: m.contact_output(x), x0s))
     r = np.hypot(u[:, 0], u[:, 2])
-    _warn_far_start(r, bound / DIVERGENCE_CLEARANCES * 10.0, delta, caller)
+    _warn_far_start(r, bound, delta, caller)
 
 
 def _warn_far_start(r, bound, delta, caller: str) -> None:

@@ -35,6 +35,11 @@ from ._entries import (
 )
 from ._params import ParameterError, concrete_value
 
+DIVERGENCE_CLEARANCES = 100.0
+"""The divergence bound in clearances: |u| > max(100 delta, 10 |static deflection|)."""
+DIVERGENCE_STATIC = 10.0
+"""The divergence bound's multiple of the linear static deflection's magnitude."""
+
 
 def model_type(name, key: str) -> type:
     """The model class (a subclass of `AbstractModel`, defined and imported) that a file's
@@ -156,6 +161,12 @@ class AbstractModel(eqx.Module):
     def divergence_bound(self) -> Scalar:
         """The radius (m) at the rub node beyond which a solve has diverged (with several
         elements, the largest of `divergence_bounds`)."""
+
+    def start_bound(self) -> Scalar:
+        """The radius (m) at the rub node beyond which a given start is most likely a unit
+        slip (simulate warns): a tenth of `divergence_bound`, unless the model says
+        otherwise (an `FERotor`: the largest of its elements' `start_bound`)."""
+        return self.divergence_bound() / DIVERGENCE_CLEARANCES * 10.0
 
     def divergence_bounds(self):
         """The radii (m), shape `(k,)`, beyond which a solve has diverged, one for each of

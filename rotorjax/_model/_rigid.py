@@ -23,6 +23,8 @@ import numpy as np
 
 from .._custom_types import Scalar, State
 from ._contact import AbstractContact, HardContact
+from ._interface import DIVERGENCE_CLEARANCES as DIVERGENCE_CLEARANCES
+from ._interface import DIVERGENCE_STATIC as DIVERGENCE_STATIC
 from ._elements._rub import RUB_PARAMETERS, Rub
 from ._interface import AbstractModel, Parameter
 from ._controls import PARAM_FIELDS, RATIOS
@@ -184,12 +186,6 @@ class DimensionalVectorField(eqx.Module):
             - p.g
         )
         return jnp.stack([vx, ax, vy, ay])
-
-
-DIVERGENCE_CLEARANCES = 100.0
-"""The divergence bound in clearances: |u| > max(100 delta, 10 |static deflection|)."""
-DIVERGENCE_STATIC = 10.0
-"""The divergence bound's multiple of the linear static deflection's magnitude."""
 
 
 def divergence_bound(params: RotorParams) -> Scalar:

@@ -17,7 +17,7 @@ import jax.numpy as jnp
 from ..._custom_types import Scalar, State
 from .._contact import AbstractContact
 from .._entries import file_root
-from .._interface import Parameter
+from .._interface import DIVERGENCE_CLEARANCES, DIVERGENCE_STATIC, Parameter
 
 
 @file_root
@@ -50,6 +50,19 @@ class AbstractElement(eqx.Module):
     def clearance(self) -> Scalar | None:
         """The radial clearance (m) of an element with one, else None."""
         return None
+
+    def divergence_bound(self, static) -> Scalar:
+        r"""The deflection (m) from its centre beyond which a solve stops as diverged, given
+        the node's static deflection `static` (m): $\max(100\,\delta, 10\,|w_s|)$ for an
+        element with a clearance $\delta$, $10\,|w_s|$ without one."""
+        clearance = self.clearance
+        clearance = 0.0 if clearance is None else DIVERGENCE_CLEARANCES * clearance
+        return jnp.maximum(clearance, DIVERGENCE_STATIC * static)
+
+    def start_bound(self, static) -> Scalar:
+        """The deflection (m) from its centre beyond which a given start is most likely a
+        unit slip (simulate warns): a tenth of `divergence_bound`."""
+        return self.divergence_bound(static) / DIVERGENCE_CLEARANCES * 10.0
 
     def law(self, contact: AbstractContact) -> AbstractContact:
         """The contact law the element uses when an analysis is given `contact`."""

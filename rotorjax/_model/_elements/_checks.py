@@ -8,16 +8,17 @@ from ..._custom_types import Scalar
 from .._params import ParameterError, concrete_value
 
 
-def as_real(name: str, value, what: str = "a real number"):
+def as_real(name: str, value, what: str = "a real number", owner: str = "FERotor"):
     """`value` as a float64 array, or a `ParameterError` naming `name` (`what` it must be)
-    for None, a string, a complex value or anything else that is not real numbers."""
+    for None, a string, a complex value or anything else that is not real numbers; the
+    message starts with `owner`, the class it is given to."""
     complex_array = hasattr(value, "dtype") and jnp.issubdtype(value.dtype, jnp.complexfloating)
     if value is None or isinstance(value, (str, bytes, complex)) or complex_array:
-        raise ParameterError(name, f"FERotor: {name} must be {what}, got {value!r}")
+        raise ParameterError(name, f"{owner}: {name} must be {what}, got {value!r}")
     try:
         return jnp.asarray(value, dtype=jnp.float64)
     except (TypeError, ValueError):
-        raise ParameterError(name, f"FERotor: {name} must be {what}, got {value!r}") from None
+        raise ParameterError(name, f"{owner}: {name} must be {what}, got {value!r}") from None
 
 
 def check_offset(value):
@@ -34,14 +35,14 @@ def check_offset(value):
     return a
 
 
-def check_scalar(name: str, value, strict: bool) -> Scalar:
+def check_scalar(name: str, value, strict: bool, owner: str = "FERotor") -> Scalar:
     """`value` as a float64 scalar, finite and > 0 (`strict`) or >= 0 where concrete, or a
     `ParameterError` naming `name`."""
-    a = as_real(name, value, f"a real number {'> 0' if strict else '>= 0'}")
+    a = as_real(name, value, f"a real number {'> 0' if strict else '>= 0'}", owner)
     if a.ndim != 0:
-        raise ParameterError(name, f"FERotor: {name} must be one number, got shape {a.shape}")
+        raise ParameterError(name, f"{owner}: {name} must be one number, got shape {a.shape}")
     v = concrete_value(a)
     bound = "> 0" if strict else ">= 0"
     if v is not None and not (np.isfinite(v) and (v > 0 if strict else v >= 0)):
-        raise ParameterError(name, f"FERotor: {name} must be finite and {bound}, got {float(v)}")
+        raise ParameterError(name, f"{owner}: {name} must be finite and {bound}, got {float(v)}")
     return a

@@ -6,7 +6,7 @@ one-rub shorthand's `rub_node` or `elements` (each element's type, name, node, w
 stator is flexible and whether it carries its own law). Array entries: `M`, `K`, `C`, `G`,
 `imbalance_mass`, `imbalance_phase`, `g`, a reduced rotor's `basis`, and the rub's leaves:
 the shorthand's `delta`, `kc`, `mu`, `stator_offset`, `stator_*` (a flexible stator's), or
-each element's `"<name>.<field>"`. An element's own contact law is the default layout's
+each element's `"<name>.<field>"` (another element's: its parameters). An element's own contact law is the default layout's
 block `"<name>.contact"` (`rotorjax._model._entries`).
 
 The rotor is rebuilt by its constructor, member by member of a batch (a sweep's), and every
@@ -20,8 +20,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._contact import AbstractContact
+from .._elements._base import AbstractElement
 from .._elements._rub import Rub, Stator
-from .._entries import EntryError, module_entries, nested_from_entries
+from .._entries import EntryError, file_type, module_entries, nested_from_entries
 from .._params import ParameterError
 from ._stator import STATOR_FIELDS
 
@@ -51,13 +52,13 @@ def rotor_file_entries(rotor) -> tuple[dict, dict]:
             type=type(e).__name__,
             name=e.name,
             node=e.node,
-            stator=e.stator is not None,
-            contact=e.contact is not None,
+            stator=isinstance(e, Rub) and e.stator is not None,
+            contact=isinstance(e, Rub) and e.contact is not None,
         )
         for e in elements
     ]
     for e in elements:
-        if e.contact is not None:
+        if isinstance(e, Rub) and e.contact is not None:
             law_static, law_arrays = module_entries(e.contact, f"{e.name}.contact")
             static.update(law_static)
             arrays.update(law_arrays)
@@ -65,7 +66,8 @@ def rotor_file_entries(rotor) -> tuple[dict, dict]:
 
 
 def _is_shorthand(rotor) -> bool:
-    return len(rotor.elements) == 1 and rotor.elements[0].contact is None
+    one = rotor.elements[0]
+    return len(rotor.elements) == 1 and isinstance(one, Rub) and one.contact is None
 
 
 def _own_arrays(rotor) -> dict:
@@ -83,7 +85,8 @@ def _own_arrays(rotor) -> dict:
     for e in rotor.elements:
         for local in e.parameters:
             arrays[f"{e.name}.{local}"] = e.parameter(local)
-        arrays[f"{e.name}.stator_offset"] = e.stator_offset
+        if isinstance(e, Rub):
+            arrays[f"{e.name}.stator_offset"] = e.stator_offset
     return arrays
 
 
@@ -93,9 +96,10 @@ def _static(static: dict, key: str):
     return static[key]
 
 
-def _layout(static: dict):
+def _layout(static: dict, arrays: dict):
     """(static names, array names, optional array names, the elements' descriptions or
-    None) of the file's rotor."""
+    None) of the file's rotor. An element other than a `Rub` is its parameters'
+    `"<name>.<parameter>"` entries (the arrays that `arrays` holds under its name)."""
     if "elements" not in static:
         return ("rub_node", *STATIC), MATRICES + ONE_RUB, ("basis", *STATOR_FIELDS), None
     elements = static["elements"]
@@ -109,20 +113,24 @@ def _layout(static: dict):
             f"must be a non-empty list of {{{', '.join(ELEMENT)}}}, got {elements!r}",
             "attribute",
         )
-    arrays = list(MATRICES)
+    names = list(MATRICES)
     for e in elements:
-        if e["type"] != "Rub" or not isinstance(e["name"], str):
-            raise EntryError("elements", f"names an element {e!r}; a file holds Rub elements")
+        if not isinstance(e["name"], str):
+            raise EntryError("elements", f"names an element {e!r} without a name")
+        if e["type"] != "Rub":
+            file_type(e["type"], "elements", AbstractElement)
+            names += sorted(k for k in arrays if k.startswith(f"{e['name']}."))
+            continue
         extra = RUB_STATOR if e["stator"] else ()
-        arrays += [f"{e['name']}.{field}" for field in RUB + extra]
-    return (*STATIC, "elements"), tuple(arrays), ("basis",), elements
+        names += [f"{e['name']}.{field}" for field in RUB + extra]
+    return (*STATIC, "elements"), tuple(names), ("basis",), elements
 
 
 def rotor_from_file_entries(cls, static: dict, arrays: dict, members=None):
     """The `FERotor` (class `cls`) of a file's entries (module docstring), every leaf the
     stored one; `members`: the result's member axes, or None. **Raises:** `EntryError`
     naming the entry, `ParameterError` naming the constructor's argument."""
-    static_names, array_names, optional, elements = _layout(static)
+    static_names, array_names, optional, elements = _layout(static, arrays)
     given = {field: _static(static, field) for field in static_names}
     leaves = {}
     for field in array_names:
@@ -158,7 +166,7 @@ def rotor_from_file_entries(cls, static: dict, arrays: dict, members=None):
             )
         else:
             member = {k: np.asarray(v)[index] for k, v in arrays.items()}
-            rubs = tuple(_rub(e, a, static, member) for e in elements)
+            rubs = tuple(_element(e, a, static, member) for e in elements)
             model = cls(**matrices, elements=rubs, g=a["g"], imbalance=imbalance, **options)
         # A reduced model's basis: computed by the constructor from M and K, the stored one
         # put in place (bit for bit) once it is checked to be that basis.
@@ -181,6 +189,23 @@ def rotor_from_file_entries(cls, static: dict, arrays: dict, members=None):
             )
             batch = eqx.tree_at(lambda m, k=k: m.elements[k].contact, batch, law)
     return batch
+
+
+def _element(element: dict, a: dict, static: dict, member: dict) -> AbstractElement:
+    """A file's element from its description in `elements` and its leaves in `a`: a `Rub`
+    (`_rub`), or another element class built as `cls(node, **parameters, name=name)`."""
+    if element["type"] == "Rub":
+        return _rub(element, a, static, member)
+    cls = file_type(element["type"], "elements", AbstractElement)
+    prefix = element["name"]
+    given = {k.removeprefix(f"{prefix}."): v for k, v in a.items() if k.startswith(f"{prefix}.")}
+    try:
+        return cls(element["node"], **given, name=prefix)
+    except ParameterError as error:
+        key = f"{prefix}.{error.name}"
+        raise EntryError(key if key in a else "elements", f"is invalid ({error})") from None
+    except TypeError as error:
+        raise EntryError("elements", f"cannot rebuild {element!r} ({error})") from None
 
 
 def _rub(element: dict, a: dict, static: dict, member: dict) -> Rub:

@@ -70,7 +70,7 @@ from .._elements._base import AbstractElement
 from .._elements._rub import Rub, Stator
 from .._interface import Parameter, DEFAULT_MAX_STEPS, AbstractModel
 from .._params import ParameterError, concrete_value
-from .._rigid import DIVERGENCE_CLEARANCES, DIVERGENCE_STATIC, sincos
+from .._rigid import sincos
 from .._statics import condensed_equilibrium_solve
 from ._files import rotor_file_entries, rotor_from_file_entries
 from ._stator import STATOR_FIELDS, as_real, check_scalar, check_stator
@@ -829,19 +829,27 @@ class FERotor(AbstractModel):
         return jnp.max(self.divergence_bounds(), axis=-1)
 
     def divergence_bounds(self):
-        r"""Each element's bound (m), shape `(elements,)`: $\max(100\,\delta_i, 10\,|w_{s,i}|)$,
-        $w_{s,i}$ its node's static deflection as its force reads it (`element_output`),
-        $\delta_i$ its clearance (0 for an element without one)."""
+        r"""Each element's bound (m), shape `(elements,)`: its `divergence_bound` of its
+        node's static deflection $|w_{s,i}|$ as its force reads it (`element_output`), for a
+        rub $\max(100\,\delta_i, 10\,|w_{s,i}|)$."""
+        return self._element_bounds(lambda e, static: e.divergence_bound(static))
+
+    def _element_bounds(self, bound):
+        """`bound(element, static)` of each element, `static` its node's static deflection
+        (0 where undefined), shape `(elements,)`."""
         start = self.initial_state()
         bounds = []
         for k, element in enumerate(self.elements):
             out = self.element_output(start, k)
             static = jnp.hypot(out[0], out[2])
             static = jnp.where(jnp.isfinite(static), static, 0.0)
-            clearance = element.clearance
-            clearance = 0.0 if clearance is None else DIVERGENCE_CLEARANCES * clearance
-            bounds.append(jnp.maximum(clearance, DIVERGENCE_STATIC * static))
+            bounds.append(bound(element, static))
         return jnp.stack(bounds, axis=-1)
+
+    def start_bound(self):
+        """The largest of the elements' `start_bound` of their nodes' static deflections
+        (`AbstractModel.start_bound`)."""
+        return jnp.max(self._element_bounds(lambda e, static: e.start_bound(static)), axis=-1)
 
     def divergence_outputs(self, states):
         """Every element's node's $(u_x, u_x', u_y, u_y')$ as its force reads it
