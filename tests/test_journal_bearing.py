@@ -226,6 +226,15 @@ def _least_damped(bearing, speed):
     return values[lead], vectors[:, lead], np.linalg.inv(vectors)[lead], np.asarray(out.position)
 
 
+def _threshold(bearing, low=300.0, high=1500.0):
+    """The speed (rad/s) where `_least_damped`'s real part crosses zero, by bisection."""
+    assert _least_damped(bearing, low)[0].real < 0 < _least_damped(bearing, high)[0].real
+    for _ in range(44):
+        mid = 0.5 * (low + high)
+        low, high = (mid, high) if _least_damped(bearing, mid)[0].real < 0 else (low, mid)
+    return 0.5 * (low + high)
+
+
 def test_whirl_grows_above_the_threshold_and_decays_below_at_the_eigenvalues_rate():
     """The threshold speed where the least-damped eigenvalue's real part crosses zero
     (bisection); at 0.8 and 1.25 times it, a small whirl started along that mode decays or
@@ -233,12 +242,7 @@ def test_whirl_grows_above_the_threshold_and_decays_below_at_the_eigenvalues_rat
     nonlinear terms at the whirl's amplitude, 1e-3 clearances, are of that order); above
     the threshold the whirl is below half the shaft speed (oil whirl)."""
     rotor, bearing = _rigid_rotor()
-    low, high = 300.0, 1500.0
-    assert _least_damped(bearing, low)[0].real < 0 < _least_damped(bearing, high)[0].real
-    for _ in range(40):
-        mid = 0.5 * (low + high)
-        low, high = (mid, high) if _least_damped(bearing, mid)[0].real < 0 else (low, mid)
-    threshold = 0.5 * (low + high)
+    threshold = _threshold(bearing)
     revolutions, samples = 24, 16
     for ratio, grows in ((0.8, False), (1.25, True)):
         speed = ratio * threshold
@@ -308,3 +312,73 @@ def test_a_rotor_on_a_bearing_round_trips_through_a_file(tmp_path):
     for name in ("viscosity", "clearance", "diameter", "length"):
         assert float(bearing.parameter(name)) == float(rotor.elements[0].parameter(name))
     np.testing.assert_array_equal(np.asarray(back.states), np.asarray(out.states))
+
+
+def test_the_equilibrium_of_a_rigid_rotor_is_its_bearings_and_a_rest_of_the_dynamics():
+    """`x0="equilibrium"` at a speed: the condensed static balance (the film lending the
+    free structure its support) puts the journal where `coefficients` does for the
+    rotor's weight, from a crawl (eccentricity 0.92) to 3000 rad/s (0.37); `simulate`
+    from there stays there."""
+    rotor, bearing = _rigid_rotor()
+    c = ROTOR_BEARING["clearance"]
+    for speed in (30.0, 300.0, 3000.0):
+        state, ok, residual = rotor.equilibrium_solve(rj.HardContact(), speed)
+        assert bool(ok) and float(residual) < 1e-12
+        position = np.asarray(bearing.coefficients(MASS * GRAVITY, speed).position)
+        assert np.max(np.abs(np.asarray(state)[:2] - position)) < 1e-12 * c
+        assert np.all(np.asarray(state)[2:] == 0.0)
+    rest = np.asarray(rotor.equilibrium_solve(rj.HardContact(), 300.0)[0])
+    out = rj.simulate(rotor, speed=300.0, x0="equilibrium", revolutions=3, keep=3)
+    assert bool(out.success)
+    drift = np.asarray(out.states)[:, :2] - rest[None, :2]
+    assert np.max(np.abs(drift)) < 1e-9 * c
+
+
+def test_a_flexible_rotor_rests_on_two_bearings_each_carrying_its_share():
+    """A free-free beam rotor (a disc at mid-span) on two journal bearings: at its
+    equilibrium each journal sits where a single bearing puts a journal under half the
+    rotor's weight, and the disc sags below them by the shaft's own bending."""
+    from test_fe import BEARING_K, _beam_rotor_matrices
+
+    M, K, _, G = _beam_rotor_matrices(3, 1)
+    for i in (0, 1, 8, 9):  # the test rotor's bearings, removed: held by the films alone
+        K[i, i] -= BEARING_K
+    bearings = tuple(
+        rj.JournalBearing(n, 0.04, 0.02, 5e-5, 0.01, name=f"bearing_{n}") for n in (0, 2)
+    )
+    rotor = rj.FERotor(M, K, 2e-5 * K, G, elements=bearings, g=9.81)
+    weight = 9.81 * np.sum(M[0::4, 0::4])  # every node's translational mass
+    speed = 300.0
+    state, ok, _ = rotor.equilibrium_solve(rj.HardContact(), speed)
+    assert bool(ok)
+    state = np.asarray(state)
+    share = np.asarray(bearings[0].coefficients(0.5 * weight, speed).position)
+    for node in (0, 2):
+        journal = state[4 * node : 4 * node + 2]
+        assert np.max(np.abs(journal - share)) < 1e-9 * 5e-5, (node, journal, share)
+    assert state[5] < state[1]  # the disc (node 1) below the journals
+
+
+def test_the_linearised_rotor_is_the_rigid_rotor_on_the_bearings_coefficients():
+    """`mode_shapes` at a speed: the rotor linearised about its own equilibrium (the FE
+    condensation and the element's derivative) has the eigenvalues of m u'' + C u' + K u =
+    0 with `coefficients`' K and C; `stability_threshold` is the bisection's speed where
+    the least-damped one crosses zero, and the log decrement changes sign there."""
+    rotor, bearing = _rigid_rotor()
+    for speed in (400.0, 1200.0):
+        out = bearing.coefficients(MASS * GRAVITY, speed)
+        k, c = np.asarray(out.stiffness), np.asarray(out.damping)
+        a = np.block([[np.zeros((2, 2)), np.eye(2)], [-k / MASS, -c / MASS]])
+        values = np.linalg.eigvals(a)
+        values = values[values.imag > 0]
+        values = values[np.argsort(values.imag)]
+        modes = rotor.mode_shapes(speed)
+        np.testing.assert_allclose(modes.frequencies, values.imag, rtol=1e-10)
+        log_decrements = -2 * np.pi * values.real / values.imag
+        np.testing.assert_allclose(modes.log_decrements, log_decrements, rtol=1e-8)
+        np.testing.assert_allclose(rotor.natural_frequencies(speed), values.imag, rtol=1e-10)
+    threshold = rotor.stability_threshold(np.linspace(300.0, 1500.0, 7))
+    assert abs(threshold - _threshold(bearing)) < 1e-9 * threshold
+    assert np.min(rotor.mode_shapes(0.99 * threshold).log_decrements) > 0
+    assert np.min(rotor.mode_shapes(1.01 * threshold).log_decrements) < 0
+    assert rotor.stability_threshold([300.0, 800.0]) is None

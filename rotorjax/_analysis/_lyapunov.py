@@ -370,7 +370,7 @@ def _run(caller, params, speeds: tuple, counts: tuple, x0, options: dict):
     settings = integration(
         caller, adjoint=diffrax.RecursiveCheckpointAdjoint(), model=model, speeds=n, **options
     )
-    state = resolve_initial_state(model, x0, settings.contact, caller)
+    state = resolve_initial_state(model, x0, settings.contact, caller, n)
     check_initial_state(model, state, caller)
     window = revolutions - transient
     plan = Plan(transient, window, n_vectors, tolerance_revolutions)

@@ -134,12 +134,13 @@ def member_speeds(members: AbstractModel, names, values, speed_ratio, speed, bas
     return speeds
 
 
-def initial_states(members: AbstractModel, x0, contact: AbstractContact):
+def initial_states(members: AbstractModel, x0, contact: AbstractContact, speeds=None):
     """Initial state of each member, shape (B, state size), and which members have one
     (False only for `x0="equilibrium"` where no equilibrium was found: those start from
     their default start, and are reported failed with code 4 after the run). `x0`: None
     (each member's `initial_state`), "equilibrium" (each one's `equilibrium_solve`), or a
-    state of the model, or one per member."""
+    state of the model, or one per member. `speeds`: each member's shaft speed (rad/s), at
+    which its equilibrium is solved."""
     size, text = members.state_size, members.state_text
     batch = np.shape(jax.tree.leaves(members)[0])[0]
     if x0 is None:
@@ -155,7 +156,12 @@ def initial_states(members: AbstractModel, x0, contact: AbstractContact):
     if isinstance(x0, str):
         if x0 != "equilibrium":
             raise ValueError(f"sweep: x0 must be None, 'equilibrium' or a state {text}, got {x0!r}")
-        states, ok = jax.vmap(lambda m: m.equilibrium_solve(contact)[:2])(members)
+        if speeds is None:
+            states, ok = jax.vmap(lambda m: m.equilibrium_solve(contact)[:2])(members)
+        else:
+            states, ok = jax.vmap(lambda m, n: m.equilibrium_solve(contact, n)[:2])(
+                members, np.asarray(speeds, dtype=np.float64)
+            )
         states, ok = np.asarray(states), np.asarray(ok)
         # A member with no equilibrium runs from its default start (a valid start, so
         # the batch compiles and runs as one) and is marked failed afterwards.
@@ -259,7 +265,7 @@ def sweep_members(caller, model: AbstractModel, controls, mode, choice, x0, cont
     speeds = member_speeds(members, names, flat, *choice, base=model)
     size = model.state_size
     x0s, started = initial_states(
-        members, x0.reshape(-1, size) if is_state_grid(x0, shape, size) else x0, contact
+        members, x0.reshape(-1, size) if is_state_grid(x0, shape, size) else x0, contact, speeds
     )
     check_initial_states(members, x0s, caller)
     return values, shape, (members, speeds, x0s, started)

@@ -707,7 +707,7 @@ def simulate(
         adjoint=adjoint,
     )
     # A failed equilibrium is a numerical failure: reported in the Response, not raised.
-    state, found = resolve_start(model, x0, contact, caller)
+    state, found = resolve_start(model, x0, contact, caller, n)
     check_initial_state(model, state, caller)
     window = Window(revolutions, keep, samples_per_revolution)
     response = _solve_jit(model, n, state, settings, window)

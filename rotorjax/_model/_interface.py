@@ -219,9 +219,11 @@ class AbstractModel(eqx.Module):
         members."""
         return None
 
-    def equilibrium_solve(self, contact: AbstractContact = HardContact()):
+    def equilibrium_solve(self, contact: AbstractContact = HardContact(), speed=None):
         """The static equilibrium with contact, `x0="equilibrium"`: (the state, whether it
-        was found, the residual). A model that has none refuses it (`TypeError`)."""
+        was found, the residual), at the shaft speed `speed` (rad/s) where the model's
+        forces at rest depend on it (a journal bearing's film). A model that has none
+        refuses it (`TypeError`)."""
         raise TypeError(
             f"x0='equilibrium' is not available for a {type(self).__name__} (RotorParams and "
             "FERotor have it); pass x0, a state of the model"

@@ -113,13 +113,14 @@ def resolve_speed(model: AbstractModel, speed_ratio, speed, caller: str) -> Scal
     return model.omega_bar * value if speed is None else value
 
 
-def resolve_start(model: AbstractModel, x0, contact: AbstractContact, caller: str):
+def resolve_start(model: AbstractModel, x0, contact: AbstractContact, caller: str, speed=None):
     """The initial state for `x0` of `model`, and whether it has one: None (the model's
     default start, `initial_state`, the static deflection: refused where it is undefined,
     `undefined_start_message`, or where the model refuses its reference frequency),
     "equilibrium" (the static equilibrium with contact, `equilibrium_solve`; found False
     where none was found, the state then zeros) or a finite state of shape
-    (`model.state_size`,). Returns (state, found)."""
+    (`model.state_size`,). `speed`: the shaft speed (rad/s) of the equilibrium. Returns
+    (state, found)."""
     size, text = model.state_size, model.state_text
     if x0 is None:
         state = model.initial_state()
@@ -135,7 +136,7 @@ def resolve_start(model: AbstractModel, x0, contact: AbstractContact, caller: st
             raise ValueError(
                 f"{caller}: x0 must be None, 'equilibrium' or a state {text}, got {x0!r}"
             )
-        state, found, _ = model.equilibrium_solve(contact)
+        state, found, _ = model.equilibrium_solve(contact, speed)
         return jnp.where(found, state, 0.0), found
     if np.shape(x0) != (size,):
         raise ValueError(
@@ -152,10 +153,12 @@ def resolve_start(model: AbstractModel, x0, contact: AbstractContact, caller: st
     return x0, True
 
 
-def resolve_initial_state(model: AbstractModel, x0, contact: AbstractContact, caller: str):
+def resolve_initial_state(
+    model: AbstractModel, x0, contact: AbstractContact, caller: str, speed=None
+):
     """`resolve_start` for an analysis that needs a start: "equilibrium" where none is
     found is a `RuntimeError` (as `rotorjax.equilibrium_state`)."""
-    state, found = resolve_start(model, x0, contact, caller)
+    state, found = resolve_start(model, x0, contact, caller, speed)
     if found is not True and not bool(found):
         raise RuntimeError(
             f"rotorjax.{caller}: no static equilibrium found (Newton's method on the static "

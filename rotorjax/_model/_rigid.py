@@ -290,7 +290,7 @@ class RotorModel(AbstractModel):
             return self.with_parameters({varied: value * getattr(self.params, fixed)})
         return self.with_parameters({name: value})
 
-    def equilibrium_solve(self, contact: AbstractContact = HardContact()):
+    def equilibrium_solve(self, contact: AbstractContact = HardContact(), speed=None):
         u, ok, residual = equilibrium_solve(self.params, contact)
         zero = jnp.zeros_like(u[..., 0])
         return jnp.stack([u[..., 0], zero, u[..., 1], zero], axis=-1), ok, residual

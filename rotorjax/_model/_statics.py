@@ -79,13 +79,23 @@ def equilibrium_state(params: RotorParams, contact: AbstractContact = HardContac
     return jnp.stack([u[0], 0.0, u[1], 0.0])
 
 
-def _element_forces(rotor, contact, u):
-    """Every element's static force at its displacements `u` (2 per element), stacked."""
+def _element_forces(rotor, contact, u, speed=None):
+    """Every element's static force at its displacements `u` (2 per element), stacked;
+    `speed`: the shaft speed (rad/s) that a fluid film's force at rest needs."""
     forces = [
-        jnp.stack(e.static_force(u[2 * k], u[2 * k + 1], contact))
+        jnp.stack(e.static_force(u[2 * k], u[2 * k + 1], contact, speed))
         for k, e in enumerate(rotor.elements)
     ]
     return forces[0] if len(forces) == 1 else jnp.concatenate(forces)
+
+
+def _supports(rotor, speed):
+    """Each element's lent support stiffness (`AbstractElement.static_support`), twice (its
+    x and y), or None where no element lends one."""
+    supports = [e.static_support(speed) for e in rotor.elements]
+    if all(k is None for k in supports):
+        return None
+    return jnp.concatenate([jnp.stack([k, k]) if k is not None else jnp.zeros(2) for k in supports])
 
 
 def _clearances(rotor):
@@ -99,14 +109,22 @@ def _condensed_residual(u_scaled, args):
     """The rub nodes' static balance after condensing the other DOFs out, in clearances:
     $u - u_s - F f_c(u)$, $u_s$ the rub nodes' linear static deflection and $F$ their
     compliance block."""
-    rotor, contact, static, compliance = args
+    rotor, contact, static, compliance, speed, supports = args
     scale = _clearances(rotor)
     u = u_scaled * scale
-    return (u - static - compliance @ _element_forces(rotor, contact, u)) / scale
+    forces = _element_forces(rotor, contact, u, speed)
+    if supports is not None:  # the lent supports' force, given back
+        forces = forces + supports * u
+    return (u - static - compliance @ forces) / scale
+
+
+# A structure held by its bearings' films: Newton's full steps leave the bore (where the
+# film has no force) from a start far from the equilibrium; a trust region does not.
+_SUPPORTED = optx.LevenbergMarquardt(rtol=1e-10, atol=1e-12)
 
 
 @eqx.filter_jit
-def condensed_equilibrium_solve(rotor, contact: AbstractContact):
+def condensed_equilibrium_solve(rotor, contact: AbstractContact, speed=None):
     r"""The static equilibrium with contact of a linear rotor with rubs at its elements'
     nodes (an `FERotor`): $K q = f_g + P f_c(w)$ with $w = P^T q - u_s - o$ each rub's
     displacement relative to its stator's centre, $P$ placing each rub node's $(x, y)$
@@ -118,7 +136,13 @@ def condensed_equilibrium_solve(rotor, contact: AbstractContact):
     and the compliance $F = P^T K^{-1} P + k_s^{-1}$ (the elements' `compliance`);
     Newton's method (optimistix) from $w_s$, then $q$ and $u_s$ from $w$. Returns (the
     state $(q, 0)$, with each flexible stator's $(u_{sx}, 0, u_{sy}, 0)$ after it, ok, the
-    residual in clearances). Traceable."""
+    residual in clearances). Traceable.
+
+    An element whose force at rest depends on the shaft speed `speed` (rad/s; a journal
+    bearing's film) may be the structure's only support: it lends the condensation a
+    stiffness $s$ at its node (`static_support`), added to $K$ and given back in its force,
+    $f(w) + s\,w$, which leaves the equilibrium as it is; Newton's method then starts from
+    its `static_start` of $w_s$."""
 
     dofs = rotor.K.shape[0]
     elements = rotor.elements
@@ -127,7 +151,9 @@ def condensed_equilibrium_solve(rotor, contact: AbstractContact):
         x = rotor.dofs_per_node * element.node
         place = place.at[x, 2 * k].set(1.0).at[x + 1, 2 * k + 1].set(1.0)
     gravity = rotor.gravity_force()
-    deflection = jnp.linalg.solve(rotor.K, jnp.concatenate([gravity[:, None], place], axis=1))
+    supports = _supports(rotor, speed)
+    stiffness = rotor.K if supports is None else rotor.K + (place * supports) @ place.T
+    deflection = jnp.linalg.solve(stiffness, jnp.concatenate([gravity[:, None], place], axis=1))
     centres = [e.centre for e in elements]
     own = [e.compliance() for e in elements]
     if len(elements) == 1:
@@ -137,15 +163,18 @@ def condensed_equilibrium_solve(rotor, contact: AbstractContact):
         own = jax.scipy.linalg.block_diag(*own)
     static = deflection[:, 0] @ place - centre
     compliance = place.T @ deflection[:, 1:] + own
-    args = (rotor, contact, static, compliance)
+    args = (rotor, contact, static, compliance, speed, supports)
     scale = _clearances(rotor)
+    start = jnp.concatenate(
+        [e.static_start(static[2 * k : 2 * k + 2]) for k, e in enumerate(elements)]
+    )
     sol = optx.root_find(
         _condensed_residual,
         # In clearances: the contact's stiffness over the rotor's (kc F, hundreds) amplifies
         # rounding in the step, so the step test of the force-scaled solve above (1e-12)
         # would not be met; Newton's last step is far below this one anyway.
-        optx.Newton(rtol=1e-10, atol=1e-12),
-        static / scale,
+        optx.Newton(rtol=1e-10, atol=1e-12) if supports is None else _SUPPORTED,
+        start / scale,
         args=args,
         max_steps=100,
         throw=False,
@@ -153,8 +182,9 @@ def condensed_equilibrium_solve(rotor, contact: AbstractContact):
     residual = jnp.max(jnp.abs(_condensed_residual(sol.value, args)))
     ok = (sol.result == optx.RESULTS.successful) & (residual < 1e-9)
     u = sol.value * scale
-    forces = _element_forces(rotor, contact, u)
-    q = deflection[:, 0] + deflection[:, 1:] @ forces
+    forces = _element_forces(rotor, contact, u, speed)
+    lent = forces if supports is None else forces + supports * u
+    q = deflection[:, 0] + deflection[:, 1:] @ lent
     state = [q, jnp.zeros_like(q)]
     state += [e.static_states(forces[2 * k : 2 * k + 2]) for k, e in enumerate(elements)]
     return jnp.concatenate(state), ok, residual

@@ -94,9 +94,21 @@ class AbstractElement(eqx.Module):
         """The element's own static compliance (2, 2) (m/N) in series with the node's."""
         return jnp.zeros((2, 2))
 
-    def static_force(self, ux, uy, contact: AbstractContact):
-        """The force `(fx, fy)` (N) at rest at the displacement `(ux, uy)` from `centre`."""
+    def static_force(self, ux, uy, contact: AbstractContact, speed=None):
+        """The force `(fx, fy)` (N) at rest at the displacement `(ux, uy)` from `centre`,
+        the shaft turning at `speed` (rad/s; None where not given)."""
         raise TypeError(f"{type(self).__name__} has no static force (x0='equilibrium')")
+
+    def static_support(self, speed) -> Scalar | None:
+        """A stiffness (N/m) the static balance lends the structure at the element's node
+        and gives back in its force (`condensed_equilibrium_solve`), for an element that may
+        be the structure's only support; None (default): none."""
+        return None
+
+    def static_start(self, static):
+        """Newton's start for the element's displacement `(ux, uy)` at rest from the
+        structure's static deflection `static` there (default: `static` itself)."""
+        return static
 
     def static_states(self, force):
         """The element's own states at rest under its force `force` (fx, fy)."""

@@ -257,11 +257,23 @@ class JournalBearing(AbstractElement):
         if speed is None:
             raise TypeError(
                 "JournalBearing: the static equilibrium of an oil film depends on the shaft "
-                "speed, which x0='equilibrium' does not take: pass x0 (a single bearing's "
-                "equilibrium under a load is JournalBearing.coefficients(load, speed).position)"
+                "speed: give the analysis a speed (x0='equilibrium' at that speed)"
             )
         zero = jnp.zeros_like(ux)
         return self.film_force(ux, uy, zero, zero, speed)
+
+    def static_support(self, speed) -> Scalar:
+        r"""The film's stiffness scale at `speed`, $\eta\omega R L^3/c^3$ (N/m): a support for
+        a structure that only its bearings hold."""
+        R = 0.5 * self.diameter
+        return self.viscosity * speed * R * self.length**3 / self.radial_clearance**3
+
+    def static_start(self, static):
+        """The structure's static deflection `static`, brought within half the clearance:
+        the film's force has no value beyond the clearance."""
+        r = jnp.hypot(static[0], static[1])
+        limit = 0.5 * self.radial_clearance
+        return static * jnp.where(r > limit, limit / jnp.where(r > 0, r, 1.0), 1.0)
 
 
 class BearingCoefficients(eqx.Module):

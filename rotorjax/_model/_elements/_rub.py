@@ -203,7 +203,7 @@ class Rub(AbstractElement):
             return jnp.zeros((2, 2))
         return jnp.diag(jnp.stack([1.0 / self.stator.kx, 1.0 / self.stator.ky]))
 
-    def static_force(self, ux, uy, contact: AbstractContact):
+    def static_force(self, ux, uy, contact: AbstractContact, speed=None):
         return self.law(contact).force(ux, uy, self.kc, self.mu, self.delta)
 
     def static_states(self, force):

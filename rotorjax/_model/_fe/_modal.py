@@ -220,13 +220,13 @@ def critical_speeds(frequencies_at, speeds, modes: int) -> np.ndarray:
     for i, k in zip(*np.nonzero(gap[:-1] * gap[1:] <= 0)):
         if gap[i, k] == 0 and i > 0:
             continue  # a grid point on the line: counted once, from the interval before it
-        root = _illinois(lambda n: frequencies_at(n)[k] - n, s[i], s[i + 1])
+        root = illinois(lambda n: frequencies_at(n)[k] - n, s[i], s[i + 1])
         if abs(frequencies_at(root)[k] - root) <= CRITICAL_JUMP * max(abs(root), s[i + 1]):
             roots.append(root)
     return np.unique(np.asarray(roots, dtype=np.float64))
 
 
-def _illinois(f, a: float, b: float) -> float:
+def illinois(f, a: float, b: float) -> float:
     """A root of `f` in [a, b], f(a) f(b) <= 0: regula falsi with the Illinois step."""
     fa, fb = f(a), f(b)
     for _ in range(100):

@@ -1186,17 +1186,73 @@ class FERotor(AbstractModel):
     def has_modes(self) -> bool:
         return True
 
+    def linearised(self, speed) -> tuple[np.ndarray, np.ndarray]:
+        r"""The stiffness and damping matrices (N/m, N s/m) of the rotor linearised at shaft
+        speed `speed` (rad/s): $K$ and $C$ with, at each journal bearing's node (an element
+        that lends the structure its support, `static_support`), the film's
+        $K_b = -\partial f/\partial u$ and $C_b = -\partial f/\partial \dot u$ at the
+        rotor's static equilibrium at that speed (`equilibrium_solve`); $K$ and $C$ as they
+        are for a rotor without bearings. The rubs are left out (the rotor without contact).
+        **Raises:** `RuntimeError` where the equilibrium is not found. NumPy."""
+        from ._modal import check_speed
+
+        speed = check_speed("FERotor.linearised", speed)
+        K, C = np.array(self.K, dtype=float), np.array(self.C, dtype=float)
+        bearings = [k for k, e in enumerate(self.elements) if e.static_support(speed) is not None]
+        if not bearings:
+            return K, C
+        state, ok, residual = self.equilibrium_solve(HardContact(), speed)
+        if not bool(ok):
+            raise RuntimeError(
+                f"FERotor.linearised: no static equilibrium at speed {speed:.6g} rad/s "
+                f"(residual {float(residual):.3g} clearances); the bearings cannot be linearised"
+            )
+        for k in bearings:
+            element = self.elements[k]
+            node = self.element_output(state, k)
+
+            def force(node_state, element=element, k=k):
+                own = self.own_states(state, k)
+                relative = element.relative(node_state, own)
+                fx, fy, _ = element.force(relative, own, HardContact(), speed)
+                return jnp.stack([fx, fy])
+
+            jac = np.asarray(jax.jacfwd(force)(node))  # over (u_x, u_x', u_y, u_y'), ' = d/dtau
+            rows = [self._dof(element.node, 0), self._dof(element.node, 1)]
+            K[np.ix_(rows, rows)] -= jac[:, [0, 2]]
+            C[np.ix_(rows, rows)] -= jac[:, [1, 3]] / speed
+        return K, C
+
     def natural_frequencies(self, speed) -> np.ndarray:
         r"""The damped natural frequencies (rad/s) without contact at shaft speed `speed`
         (rad/s), ascending: $\operatorname{Im}\lambda > 0$ of the eigenvalues of
         $M \ddot q + (C + \Omega G)\dot q + K q = 0$, ROSS's `run_modal` `wd` of the
         underdamped modes (`rotorjax._model._fe._modal`: overdamped modes,
         $-\operatorname{Re} \lambda \ge$ `OVERDAMPED` $\operatorname{Im}\lambda$, and
-        rigid-body modes are left out). NumPy, not differentiable."""
-        from ._modal import modal_analysis
+        rigid-body modes are left out). With journal bearings, $K$ and $C$ are the rotor's
+        `linearised` at that speed. NumPy, not differentiable."""
+        return self.mode_shapes(speed).frequencies
 
-        modes = modal_analysis(self.M, self.K, self.C, self.G, speed, self.dofs_per_node)
-        return modes.frequencies
+    def stability_threshold(self, speeds) -> float | None:
+        r"""The lowest shaft speed (rad/s) in the range of `speeds` (increasing) at which
+        the least-damped mode's logarithmic decrement (`mode_shapes`) crosses zero: the
+        onset of oil whirl on journal bearings. Bracketed by `speeds` and refined by the
+        Illinois method to 1e-12 relative; None where every mode is damped over the whole
+        range, `speeds[0]` where the rotor is unstable there already."""
+        from ._modal import illinois, check_speeds
+
+        speeds = check_speeds("stability_threshold", speeds)
+
+        def least(n):
+            return float(np.min(self.mode_shapes(n).log_decrements))
+
+        values = [least(n) for n in speeds]
+        if values[0] <= 0:
+            return float(speeds[0])
+        for i in range(len(speeds) - 1):
+            if values[i + 1] <= 0:
+                return float(illinois(least, speeds[i], speeds[i + 1]))
+        return None
 
     def mode_shapes(self, speed, modes: int | None = None):
         r"""The `modes` lowest modes (None: all) without contact at shaft speed `speed`
@@ -1208,7 +1264,8 @@ class FERotor(AbstractModel):
         forward)."""
         from ._modal import modal_analysis
 
-        return modal_analysis(self.M, self.K, self.C, self.G, speed, self.dofs_per_node, modes)
+        K, C = self.linearised(speed)
+        return modal_analysis(self.M, K, C, self.G, speed, self.dofs_per_node, modes)
 
     def critical_speeds(self, speeds, modes: int | None = None) -> np.ndarray:
         r"""The critical speeds (rad/s) in the range of `speeds` (rad/s, increasing):
@@ -1225,14 +1282,17 @@ class FERotor(AbstractModel):
         self.mode_shapes(speeds[0], modes)  # checks `modes`
         return critical_speeds(self.natural_frequencies, speeds, modes)
 
-    def equilibrium_solve(self, contact: AbstractContact = HardContact()):
+    def equilibrium_solve(self, contact: AbstractContact = HardContact(), speed=None):
         r"""The static equilibrium with contact $K q = f_g + f_c$ at the rub node
         (`x0="equilibrium"`), by static condensation onto the rub node's $(x, y)$ and
-        Newton's method: (the state, found, the residual in clearances). The state is
+        Newton's method: (the state, found, the residual in clearances); `speed` (rad/s):
+        the shaft speed, which a journal bearing's film at rest needs. The state is
         $(q, 0)$, or for a reduced model $(\eta, 0)$ with $\eta = T^T M q$: the
         equilibrium lies in the span of the static correction (gravity's and the rub
         node's load shapes), so the projection is exact."""
-        state, ok, residual = condensed_equilibrium_solve(self, contact)
+        if speed is not None:  # traced, so that each speed does not compile anew
+            speed = jnp.asarray(speed, dtype=jnp.float64)
+        state, ok, residual = condensed_equilibrium_solve(self, contact, speed)
         dofs = self.M.shape[0]
         if self.basis is not None:
             q = state[:dofs]
