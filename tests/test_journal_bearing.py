@@ -382,3 +382,39 @@ def test_the_linearised_rotor_is_the_rigid_rotor_on_the_bearings_coefficients():
     assert np.min(rotor.mode_shapes(0.99 * threshold).log_decrements) > 0
     assert np.min(rotor.mode_shapes(1.01 * threshold).log_decrements) < 0
     assert rotor.stability_threshold([300.0, 800.0]) is None
+
+
+def test_a_ross_rotor_on_journal_bearings_has_ross_run_modals_modes():
+    """A symmetric ROSS rotor (six shaft elements, a disc at mid-span) on two
+    `CylindricalBearing`s loaded with half its weight, against the same rotor's matrices
+    in rotorjax with a `JournalBearing` of the same geometry at each end (the loads from the
+    rotor's own statics): `run_modal`'s damped natural frequencies and logarithmic
+    decrements of the six lowest modes within 1e-6, at two speeds (the lowest mode
+    unstable at both: oil whip of the flexible rotor)."""
+    rs = pytest.importorskip("ross")
+    steel = rs.materials.steel
+    shaft = [rs.ShaftElement(L=0.25, idl=0.0, odl=0.05, material=steel) for _ in range(6)]
+    disk = [rs.DiskElement.from_geometry(n=3, material=steel, width=0.07, i_d=0.05, o_d=0.28)]
+    free = rs.Rotor(shaft, disk, [rs.BearingElement(n, kxx=0.0, cxx=0.0) for n in (0, 6)])
+    geometry = dict(
+        bearing_length=0.02, journal_diameter=0.05, radial_clearance=5e-5, oil_viscosity=0.01
+    )
+    bearings = tuple(
+        rj.JournalBearing(n, 0.05, 0.02, 5e-5, 0.01, name=f"bearing_{n}") for n in (0, 6)
+    )
+    rotor = rj.FERotor.from_ross(free, elements=bearings, g=9.81)
+    weight = 0.5 * free.m * 9.81
+    for speed in (300.0, 600.0):
+        theirs = rs.Rotor(
+            shaft,
+            disk,
+            [rs.CylindricalBearing(n, speed=[speed], weight=weight, **geometry) for n in (0, 6)],
+        ).run_modal(speed)
+        order = np.argsort(np.asarray(theirs.wd))
+        wd, log_dec = np.asarray(theirs.wd)[order][:6], np.asarray(theirs.log_dec)[order][:6]
+        ours = rotor.mode_shapes(speed, 6)
+        np.testing.assert_allclose(ours.frequencies, wd, rtol=1e-6)
+        np.testing.assert_allclose(
+            ours.log_decrements, log_dec, rtol=1e-6, atol=1e-6 * np.max(np.abs(log_dec))
+        )
+        assert log_dec[0] < 0
