@@ -418,3 +418,35 @@ def test_a_ross_rotor_on_journal_bearings_has_ross_run_modals_modes():
             ours.log_decrements, log_dec, rtol=1e-6, atol=1e-6 * np.max(np.abs(log_dec))
         )
         assert log_dec[0] < 0
+
+
+def test_the_film_force_is_smooth_where_the_film_carries_load():
+    """The film's ends move with the state, but the pressure is zero at both, and the
+    closed form is analytic in the arc's direction and the eccentricity (no kink to
+    smooth for gradient-based fits): its second derivatives (forward over reverse) are
+    the central differences of its first, at journal states that squeeze and rotate,
+    near the bore (0.9 clearances) included."""
+    bearing, speed = _bearing(), 300.0
+
+    def force(s):
+        return jnp.stack(bearing.film_force(s[0], s[1], s[2], s[3], speed))
+
+    jacobian = jax.jit(jax.jacrev(force))
+    hessian = jax.jit(jax.jacfwd(jax.jacrev(force)))
+    scales = np.array([1e-4, 1e-4, 0.03, 0.03])
+    states = _states(3, seed=7)
+    states[0, :2] = 0.9e-4 * np.array([0.6, -0.8])  # 0.9 clearances
+    for s in states:
+        step = 1e-5 * scales
+        central = np.stack(
+            [
+                (jacobian(s + step[j] * np.eye(4)[j]) - jacobian(s - step[j] * np.eye(4)[j]))
+                / (2 * step[j])
+                for j in range(4)
+            ],
+            axis=-1,
+        )
+        ours = np.asarray(hessian(s))
+        weight = scales[None, :, None] * scales[None, None, :]
+        norm = np.max(np.abs(central * weight))
+        assert np.max(np.abs((ours - central) * weight)) < 1e-5 * norm, s
