@@ -450,3 +450,20 @@ def test_the_film_force_is_smooth_where_the_film_carries_load():
         weight = scales[None, :, None] * scales[None, None, :]
         norm = np.max(np.abs(central * weight))
         assert np.max(np.abs((ours - central) * weight)) < 1e-5 * norm, s
+
+
+def test_a_speed_sweep_starts_each_member_at_its_own_equilibrium():
+    """`sweep(..., "speed", x0="equilibrium")`: each member starts from the rotor's
+    equilibrium at its own speed (the film's load depends on it), and with no unbalance it
+    stays there: each member's Poincare points are `equilibrium_solve` at its speed, and
+    the members' starts differ."""
+    rotor, _ = _rigid_rotor()
+    speeds = np.array([150.0, 600.0])  # both below the whirl threshold (867 rad/s)
+    out = rj.sweep(rotor, "speed", speeds, revolutions=2, keep=2, x0="equilibrium", progress=False)
+    assert bool(np.all(out.success))
+    c = ROTOR_BEARING["clearance"]
+    rests = [np.asarray(rotor.equilibrium_solve(rj.HardContact(), n)[0]) for n in speeds]
+    for k, rest in enumerate(rests):
+        points = np.asarray(out.poincare)[k]  # (u_x, u_x', u_y, u_y')
+        assert np.max(np.abs(points[:, [0, 2]] - rest[None, :2])) < 1e-8 * c
+    assert np.max(np.abs(rests[0][:2] - rests[1][:2])) > 0.1 * c
