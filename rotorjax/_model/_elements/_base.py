@@ -68,6 +68,16 @@ class AbstractElement(eqx.Module):
         """The contact law the element uses when an analysis is given `contact`."""
         return contact
 
+    def own_law(self) -> AbstractContact | None:
+        """The element's own contact law, which a file stores with it; None (default): it
+        takes the analysis's, or has none."""
+        return None
+
+    def file_arrays(self) -> dict:
+        """The element's array entries in a file, by local name: its parameters' leaves
+        (themselves, so that `eqx.tree_at` can replace them)."""
+        return {local: self.parameter(local) for local in self.parameters}
+
     def relative(self, node_state: State, own) -> State:
         """The node's $(u_x, u_x', u_y, u_y')$ as the element's force reads it (relative to
         a stator's centre, say), from `node_state` and the element's states `own`."""

@@ -163,6 +163,13 @@ class Rub(AbstractElement):
     def law(self, contact: AbstractContact) -> AbstractContact:
         return contact if self.contact is None else self.contact
 
+    def own_law(self) -> AbstractContact | None:
+        return self.contact
+
+    def file_arrays(self) -> dict:
+        """Its parameters' leaves and the stator's offset."""
+        return {**super().file_arrays(), "stator_offset": self.stator_offset}
+
     def relative(self, node_state: State, own) -> State:
         r"""$(w_x, w_x', w_y, w_y')$: the node's relative to the stator's centre."""
         out = node_state

@@ -52,22 +52,24 @@ def rotor_file_entries(rotor) -> tuple[dict, dict]:
             type=type(e).__name__,
             name=e.name,
             node=e.node,
-            stator=isinstance(e, Rub) and e.stator is not None,
-            contact=isinstance(e, Rub) and e.contact is not None,
+            stator=e.state_size > 0,
+            contact=e.own_law() is not None,
         )
         for e in elements
     ]
     for e in elements:
-        if isinstance(e, Rub) and e.contact is not None:
-            law_static, law_arrays = module_entries(e.contact, f"{e.name}.contact")
+        if e.own_law() is not None:
+            law_static, law_arrays = module_entries(e.own_law(), f"{e.name}.contact")
             static.update(law_static)
             arrays.update(law_arrays)
     return static, arrays
 
 
 def _is_shorthand(rotor) -> bool:
+    """Whether the file writes the one-rub shorthand: a rotor of one `Rub` without its own
+    law (the layout is the rub's, so the test is of its type)."""
     one = rotor.elements[0]
-    return len(rotor.elements) == 1 and isinstance(one, Rub) and one.contact is None
+    return len(rotor.elements) == 1 and isinstance(one, Rub) and one.own_law() is None
 
 
 def _own_arrays(rotor) -> dict:
@@ -83,10 +85,7 @@ def _own_arrays(rotor) -> dict:
         arrays.update({k: rub.parameter(k) if flexible else None for k in STATOR_FIELDS})
         return arrays
     for e in rotor.elements:
-        for local in e.parameters:
-            arrays[f"{e.name}.{local}"] = e.parameter(local)
-        if isinstance(e, Rub):
-            arrays[f"{e.name}.stator_offset"] = e.stator_offset
+        arrays.update({f"{e.name}.{local}": leaf for local, leaf in e.file_arrays().items()})
     return arrays
 
 
