@@ -89,6 +89,13 @@ def _element_forces(rotor, contact, u, speed=None):
     return forces[0] if len(forces) == 1 else jnp.concatenate(forces)
 
 
+def _lent(forces, u, supports, centre):
+    """The elements' static forces with the lent supports' force given back: `supports`
+    times the node's displacement, the element's `u` plus its `centre` (what the
+    condensation added to K); `forces` as they are where no element lends one."""
+    return forces if supports is None else forces + supports * (u + centre)
+
+
 def _supports(rotor, speed):
     """Each element's lent support stiffness (`AbstractElement.static_support`), twice (its
     x and y), or None where no element lends one."""
@@ -109,12 +116,10 @@ def _condensed_residual(u_scaled, args):
     """The rub nodes' static balance after condensing the other DOFs out, in clearances:
     $u - u_s - F f_c(u)$, $u_s$ the rub nodes' linear static deflection and $F$ their
     compliance block."""
-    rotor, contact, static, compliance, speed, supports = args
+    rotor, contact, static, compliance, speed, supports, centre = args
     scale = _clearances(rotor)
     u = u_scaled * scale
-    forces = _element_forces(rotor, contact, u, speed)
-    if supports is not None:  # the lent supports' force, given back
-        forces = forces + supports * u
+    forces = _lent(_element_forces(rotor, contact, u, speed), u, supports, centre)
     return (u - static - compliance @ forces) / scale
 
 
@@ -141,7 +146,7 @@ def condensed_equilibrium_solve(rotor, contact: AbstractContact, speed=None):
     An element whose force at rest depends on the shaft speed `speed` (rad/s; a journal
     bearing's film) may be the structure's only support: it lends the condensation a
     stiffness $s$ at its node (`static_support`), added to $K$ and given back in its force,
-    $f(w) + s\,w$, which leaves the equilibrium as it is; Newton's method then starts from
+    $f(w) + s\,(w + o)$ (the node's displacement), which leaves the equilibrium as it is; Newton's method then starts from
     its `static_start` of $w_s$."""
 
     dofs = rotor.K.shape[0]
@@ -163,7 +168,7 @@ def condensed_equilibrium_solve(rotor, contact: AbstractContact, speed=None):
         own = jax.scipy.linalg.block_diag(*own)
     static = deflection[:, 0] @ place - centre
     compliance = place.T @ deflection[:, 1:] + own
-    args = (rotor, contact, static, compliance, speed, supports)
+    args = (rotor, contact, static, compliance, speed, supports, centre)
     scale = _clearances(rotor)
     start = jnp.concatenate(
         [e.static_start(static[2 * k : 2 * k + 2]) for k, e in enumerate(elements)]
@@ -183,8 +188,7 @@ def condensed_equilibrium_solve(rotor, contact: AbstractContact, speed=None):
     ok = (sol.result == optx.RESULTS.successful) & (residual < 1e-9)
     u = sol.value * scale
     forces = _element_forces(rotor, contact, u, speed)
-    lent = forces if supports is None else forces + supports * u
-    q = deflection[:, 0] + deflection[:, 1:] @ lent
+    q = deflection[:, 0] + deflection[:, 1:] @ _lent(forces, u, supports, centre)
     state = [q, jnp.zeros_like(q)]
     state += [e.static_states(forces[2 * k : 2 * k + 2]) for k, e in enumerate(elements)]
     return jnp.concatenate(state), ok, residual

@@ -57,7 +57,7 @@ from .._contact import AbstractContact
 from .._interface import Parameter
 from .._params import ParameterError, concrete_value
 from ._base import AbstractElement
-from ._checks import as_real, check_scalar
+from ._checks import as_real, check_name, check_node, check_scalar
 
 OWNER = "JournalBearing"
 MAX_LENGTH_RATIO = 1.0
@@ -161,11 +161,7 @@ class JournalBearing(AbstractElement):
     name: str = eqx.field(static=True)
 
     def __init__(self, node: int, diameter, length, clearance, viscosity, name=None):
-        if isinstance(node, bool) or not isinstance(node, (int, np.integer)) or node < 0:
-            raise ParameterError(
-                "node", f"JournalBearing: node must be an integer >= 0, got {node!r}"
-            )
-        self.node = int(node)
+        self.node = check_node(OWNER, node)
         self.diameter = check_scalar("diameter", diameter, strict=True, owner=OWNER)
         self.length = check_scalar("length", length, strict=True, owner=OWNER)
         self.radial_clearance = check_scalar("clearance", clearance, strict=True, owner=OWNER)
@@ -177,13 +173,7 @@ class JournalBearing(AbstractElement):
                 f"JournalBearing: length / diameter must be <= {MAX_LENGTH_RATIO} (the short-"
                 f"bearing theory), got {float(ratio):.4g}",
             )
-        name = f"bearing_{self.node}" if name is None else name
-        if not isinstance(name, str) or not name.isidentifier():
-            raise ParameterError(
-                "name",
-                f"JournalBearing: name must be an identifier such as 'bearing_1', got {name!r}",
-            )
-        self.name = name
+        self.name = check_name(OWNER, name, f"bearing_{self.node}", "bearing_1")
 
     @property
     def parameters(self) -> dict[str, Parameter]:

@@ -46,3 +46,22 @@ def check_scalar(name: str, value, strict: bool, owner: str = "FERotor") -> Scal
     if v is not None and not (np.isfinite(v) and (v > 0 if strict else v >= 0)):
         raise ParameterError(name, f"{owner}: {name} must be finite and {bound}, got {float(v)}")
     return a
+
+
+def check_node(owner: str, node) -> int:
+    """An element's `node` as an int, or a `ParameterError` naming it: an integer >= 0
+    (checked against the rotor's nodes by `FERotor`)."""
+    if isinstance(node, bool) or not isinstance(node, (int, np.integer)) or node < 0:
+        raise ParameterError("node", f"{owner}: node must be an integer >= 0, got {node!r}")
+    return int(node)
+
+
+def check_name(owner: str, name, default: str, example: str) -> str:
+    """An element's `name` (`default` where None), or a `ParameterError` naming it: an
+    identifier such as `example`, since it prefixes the element's parameters."""
+    name = default if name is None else name
+    if not isinstance(name, str) or not name.isidentifier():
+        raise ParameterError(
+            "name", f"{owner}: name must be an identifier such as {example!r}, got {name!r}"
+        )
+    return name

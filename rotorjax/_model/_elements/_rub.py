@@ -17,7 +17,6 @@ $(u_{sx}, u_{sx}', u_{sy}, u_{sy}')$ are the element's own.
 import equinox as eqx
 import jax
 import jax.numpy as jnp
-import numpy as np
 
 from ..._custom_types import Array, Float, Scalar, State
 from .._contact import AbstractContact
@@ -25,7 +24,7 @@ from .._entries import file_root
 from .._interface import CLEARANCE, CONTACT_STIFFNESS, FRICTION, Parameter
 from .._params import ParameterError
 from ._base import AbstractElement
-from ._checks import check_offset, check_scalar
+from ._checks import check_name, check_node, check_offset, check_scalar
 
 RUB_PARAMETERS = {
     "kc": Parameter("kc", unit="N/m", role=CONTACT_STIFFNESS),
@@ -114,9 +113,7 @@ class Rub(AbstractElement):
         stator_offset=(0.0, 0.0),
         name=None,
     ):
-        if isinstance(node, bool) or not isinstance(node, (int, np.integer)) or node < 0:
-            raise ParameterError("node", f"Rub: node must be an integer >= 0, got {node!r}")
-        self.node = int(node)
+        self.node = check_node("Rub", node)
         self.delta = check_scalar("delta", delta, strict=True)
         self.kc = check_scalar("kc", kc, strict=False)
         self.mu = check_scalar("mu", mu, strict=False)
@@ -131,12 +128,7 @@ class Rub(AbstractElement):
             )
         self.stator = stator
         self.stator_offset = check_offset(stator_offset)
-        name = f"rub_{self.node}" if name is None else name
-        if not isinstance(name, str) or not name.isidentifier():
-            raise ParameterError(
-                "name", f"Rub: name must be an identifier such as 'seal_1', got {name!r}"
-            )
-        self.name = name
+        self.name = check_name("Rub", name, f"rub_{self.node}", "seal_1")
 
     @property
     def parameters(self) -> dict[str, Parameter]:

@@ -192,19 +192,23 @@ def rotor_from_file_entries(cls, static: dict, arrays: dict, members=None):
 
 def _element(element: dict, a: dict, static: dict, member: dict) -> AbstractElement:
     """A file's element from its description in `elements` and its leaves in `a`: a `Rub`
-    (`_rub`), or another element class built as `cls(node, **parameters, name=name)`."""
-    if element["type"] == "Rub":
-        return _rub(element, a, static, member)
-    cls = file_type(element["type"], "elements", AbstractElement)
+    (`_rub`), or another element class built as `cls(node, **parameters, name=name)`. A
+    value its constructor refuses is an `EntryError` naming the entry."""
     prefix = element["name"]
-    given = {k.removeprefix(f"{prefix}."): v for k, v in a.items() if k.startswith(f"{prefix}.")}
     try:
-        return cls(element["node"], **given, name=prefix)
+        if element["type"] == "Rub":
+            return _rub(element, a, static, member)
+        cls = file_type(element["type"], "elements", AbstractElement)
+        given = {
+            k.removeprefix(f"{prefix}."): v for k, v in a.items() if k.startswith(f"{prefix}.")
+        }
+        try:
+            return cls(element["node"], **given, name=prefix)
+        except TypeError as error:
+            raise EntryError("elements", f"cannot rebuild {element!r} ({error})") from None
     except ParameterError as error:
         key = f"{prefix}.{error.name}"
         raise EntryError(key if key in a else "elements", f"is invalid ({error})") from None
-    except TypeError as error:
-        raise EntryError("elements", f"cannot rebuild {element!r} ({error})") from None
 
 
 def _rub(element: dict, a: dict, static: dict, member: dict) -> Rub:
@@ -214,23 +218,19 @@ def _rub(element: dict, a: dict, static: dict, member: dict) -> Rub:
     law = None
     if element["contact"]:
         law = nested_from_entries(AbstractContact, static, member, f"{prefix}.contact")
-    try:
-        stator = None
-        if element["stator"]:
-            stator = Stator(*(a[f"{prefix}.{field}"] for field in RUB_STATOR))
-        return Rub(
-            element["node"],
-            a[f"{prefix}.delta"],
-            a[f"{prefix}.kc"],
-            a[f"{prefix}.mu"],
-            contact=law,
-            stator=stator,
-            stator_offset=a[f"{prefix}.stator_offset"],
-            name=prefix,
-        )
-    except ParameterError as error:
-        key = f"{prefix}.{error.name}"
-        raise EntryError(key if key in a else "elements", f"is invalid ({error})") from None
+    stator = None
+    if element["stator"]:
+        stator = Stator(*(a[f"{prefix}.{field}"] for field in RUB_STATOR))
+    return Rub(
+        element["node"],
+        a[f"{prefix}.delta"],
+        a[f"{prefix}.kc"],
+        a[f"{prefix}.mu"],
+        contact=law,
+        stator=stator,
+        stator_offset=a[f"{prefix}.stator_offset"],
+        name=prefix,
+    )
 
 
 def _check_entries(static: dict, leaves: dict, members) -> None:
